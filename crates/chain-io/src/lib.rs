@@ -1,0 +1,64 @@
+//! The data contract of the chain toolkit.
+//!
+//! Every stage (`chain-sim`, `chain-analyze`, `chain-fit`, `chain-report`)
+//! talks to the next through files defined here:
+//!
+//! * [`trajectory`]: the simulator's tidy table, one row per sample and
+//!   grain (`t_us`, `grain`, `x_mm`, `v_mm_per_us`), written with
+//!   [`TrajectoryWriter`] and read sample by sample with
+//!   [`TrajectoryReader`].
+//! * [`provenance`]: the JSON carried in Parquet key-value metadata, the
+//!   simulator's [`RunRecord`] under `chain.run` and the later stages under
+//!   `chain.stages`, so that any file explains itself.
+//! * [`table`]: generic Parquet tables with that metadata, for derived data.
+//! * [`sink`] and [`source`]: `-` for stdout/stdin, and outputs that appear
+//!   only when complete (temporary name, then rename).
+//!
+//! `docs/data-contract.md` in the repository is the prose version.
+//!
+//! # Example
+//!
+//! Write a two-sample trajectory of a single grain and read it back:
+//!
+//! ```
+//! use chain_io::{OutputTarget, RunRecord, TrajectoryReader, TrajectoryWriter};
+//!
+//! let dir = tempfile::tempdir()?;
+//! let path = dir.path().join("one-grain.parquet");
+//! // One grain of 10 mg between two walls with prefactor a = 2.
+//! let run = RunRecord::synthetic(&[10.0], &[2.0, 2.0], 1.0);
+//!
+//! let mut writer = TrajectoryWriter::create(&OutputTarget::File(path.clone()), 1)?;
+//! writer.push(0.0, &[0.0], &[0.5])?;
+//! writer.push(1.0, &[0.5], &[0.5])?;
+//! writer.finish(vec![run.to_metadata()])?;
+//!
+//! let reader = TrajectoryReader::open(path.to_str().unwrap())?;
+//! let run = reader.run().clone();
+//! let mut energies = Vec::new();
+//! reader.for_each_frame(true, true, |frame| {
+//!     energies.push(run.kinetic_energy(frame.v_mm_per_us) + run.potential_energy(frame.x_mm));
+//!     Ok(())
+//! })?;
+//! // K = 10·0.25/2; at x = 0.5 the right wall is compressed: V = 2·0.5^2.5.
+//! assert_eq!(energies, vec![1.25, 1.25 + 2.0 * 0.5f64.powf(2.5)]);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod error;
+pub mod provenance;
+pub mod sink;
+pub mod source;
+pub mod table;
+pub mod trajectory;
+
+pub use error::{Error, Result};
+pub use provenance::{
+    ContactKind, ContactRecord, EnergyRecord, GrainRecord, KickRecord, MaterialRecord, RUN_KEY,
+    RunRecord, RunSummary, STAGES_KEY, StageRecord, TimeStepRecord, ToolInfo, WallRecord,
+    WallsRecord,
+};
+pub use sink::{Output, OutputTarget};
+pub use source::{Input, open_input};
+pub use table::{TableReader, TableWriter, writer_properties};
+pub use trajectory::{Frame, TrajectoryReader, TrajectoryWriter, trajectory_schema};

@@ -1,0 +1,332 @@
+//! Provenance carried in Parquet key-value metadata.
+//!
+//! Every file of the toolkit explains itself without its ancestors:
+//!
+//! * [`RUN_KEY`] (`chain.run`) holds the simulator's [`RunRecord`]: the
+//!   config as given and everything resolved from it. Derived files carry
+//!   it unchanged.
+//! * [`STAGES_KEY`] (`chain.stages`) holds a JSON array of [`StageRecord`]s,
+//!   one per stage after the simulator, oldest first. Each stage appends
+//!   its own entry to what it read.
+
+use serde::{Deserialize, Serialize};
+
+/// Key of the simulator's run record (JSON).
+pub const RUN_KEY: &str = "chain.run";
+/// Key of the list of later stages (JSON array).
+pub const STAGES_KEY: &str = "chain.stages";
+
+/// A tool and its version, as written into every output.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ToolInfo {
+    pub name: String,
+    pub version: String,
+}
+
+impl ToolInfo {
+    pub fn new(name: &str, version: &str) -> Self {
+        ToolInfo {
+            name: name.to_owned(),
+            version: version.to_owned(),
+        }
+    }
+}
+
+/// One stage after the simulator: which tool, with which parameters, on
+/// which input.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageRecord {
+    pub tool: ToolInfo,
+    /// The subcommand or analysis, e.g. `vmax`.
+    pub stage: String,
+    pub input: String,
+    pub parameters: serde_json::Value,
+}
+
+/// Elastic constants of a material, in the toolkit's units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MaterialRecord {
+    /// Table I slug (`stainless-steel`), or `None` for an inline material.
+    pub name: Option<String>,
+    pub youngs_gpa: f64,
+    pub poisson: f64,
+    pub density_mg_per_mm3: f64,
+}
+
+/// One grain as simulated (1-based `grain`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GrainRecord {
+    pub grain: u32,
+    pub radius_mm: f64,
+    pub mass_mg: f64,
+    pub material: MaterialRecord,
+}
+
+/// What sits on either side of a contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactKind {
+    /// Between grains `contact` and `contact + 1`.
+    GrainGrain,
+    /// Grain 1 against the left wall (`contact` = 0).
+    LeftWall,
+    /// Grain N against the right wall (`contact` = N).
+    RightWall,
+    /// An end with no wall: never any force (`a` = 0).
+    FreeEnd,
+}
+
+/// One of the N+1 contacts. Contact `k` joins grain `k` and grain `k+1`,
+/// where grain 0 and grain N+1 stand for the left and right walls (fixed,
+/// displacement 0). With `x` the displacements from the barely-touching rest
+/// positions, the overlap is `δ_k = x_k − x_{k+1}` and the potential
+/// `a·δ_k^{5/2}` for `δ_k > 0`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContactRecord {
+    pub contact: u32,
+    pub kind: ContactKind,
+    /// The prefactor D of Eq. (2) (for a wall, D_w); `None` at a free end.
+    pub d_mm_us2_per_mg: Option<f64>,
+    /// R_i R_j / (R_i + R_j), or the grain radius R at a wall.
+    pub radius_eff_mm: f64,
+    /// a = 2/(5D) · sqrt(radius_eff), Eq. (1); 0 at a free end.
+    pub a_mg_per_sqrt_mm_per_us2: f64,
+}
+
+/// A wall as resolved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WallRecord {
+    /// `material`, `d_w` or `free`.
+    pub kind: String,
+    pub material: Option<MaterialRecord>,
+    pub d_w_mm_us2_per_mg: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WallsRecord {
+    pub left: WallRecord,
+    pub right: WallRecord,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KickRecord {
+    pub grain: u32,
+    pub v_mm_per_us: f64,
+}
+
+/// How the time step was chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TimeStepRecord {
+    /// What the config asked for: a number or `"auto"`.
+    pub requested: serde_json::Value,
+    pub dt_us: f64,
+    /// Shortest two-body Hertz collision time among the contacts at the
+    /// largest initial speed, t_c = 2.94328·δ_max/v.
+    pub shortest_collision_time_us: Option<f64>,
+    /// t_c / dt.
+    pub steps_per_collision: Option<f64>,
+}
+
+/// Kinetic, potential and total energy, in mg·mm²/µs².
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EnergyRecord {
+    pub kinetic_mg_mm2_per_us2: f64,
+    pub potential_mg_mm2_per_us2: f64,
+    pub total_mg_mm2_per_us2: f64,
+}
+
+/// What the run measured while it ran (only known at its end).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub samples: u64,
+    /// Largest |E(t) − E(0)| / E(0) over the energy checks.
+    pub max_rel_energy_error: f64,
+    /// How many times the energy was checked (every sample and every
+    /// `energy_check_every_steps` steps).
+    pub energy_checks: u64,
+    pub energy_check_every_steps: u64,
+    pub final_energy: EnergyRecord,
+    /// ∫F dt of the left wall on grain 1 (positive: pushes right), summed
+    /// every step exactly as velocity Verlet transfers momentum, in mg·mm/µs.
+    pub wall_impulse_left_mg_mm_per_us: f64,
+    /// ∫F dt of the right wall on grain N (negative: pushes left).
+    pub wall_impulse_right_mg_mm_per_us: f64,
+}
+
+/// The simulator's run record, stored as JSON under [`RUN_KEY`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    pub tool: ToolInfo,
+    pub name: Option<String>,
+    pub description: Option<String>,
+    /// A path, or `preset:NAME`.
+    pub config_source: String,
+    /// The config exactly as given.
+    pub config: serde_json::Value,
+    pub grain_count: u32,
+    pub grains: Vec<GrainRecord>,
+    pub walls: WallsRecord,
+    /// N+1 entries, contact 0 (left wall) to contact N (right wall).
+    pub contacts: Vec<ContactRecord>,
+    pub kicks: Vec<KickRecord>,
+    pub integrator: String,
+    pub time_step: TimeStepRecord,
+    pub t_end_us: f64,
+    pub sample_every_us: f64,
+    pub steps_per_sample: u64,
+    pub initial_energy: EnergyRecord,
+    pub summary: RunSummary,
+}
+
+impl RunRecord {
+    /// Grain masses in mg, grain 1 first.
+    pub fn masses_mg(&self) -> Vec<f64> {
+        self.grains.iter().map(|g| g.mass_mg).collect()
+    }
+
+    /// Potential prefactors a_k of contacts 0..=N.
+    pub fn prefactors(&self) -> Vec<f64> {
+        self.contacts
+            .iter()
+            .map(|c| c.a_mg_per_sqrt_mm_per_us2)
+            .collect()
+    }
+
+    /// Overlap of contact `k` (0..=N) for displacements `x` (grain 1 first).
+    pub fn overlap(x: &[f64], k: usize) -> f64 {
+        let left = if k == 0 { 0.0 } else { x[k - 1] };
+        let right = if k == x.len() { 0.0 } else { x[k] };
+        left - right
+    }
+
+    /// Kinetic energy Σ m v²/2.
+    pub fn kinetic_energy(&self, v: &[f64]) -> f64 {
+        self.grains
+            .iter()
+            .zip(v)
+            .map(|(g, v)| 0.5 * g.mass_mg * v * v)
+            .sum()
+    }
+
+    /// Potential energy Σ a_k δ_k^{5/2} over contacts with δ_k > 0.
+    pub fn potential_energy(&self, x: &[f64]) -> f64 {
+        self.contacts
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let d = Self::overlap(x, k);
+                if d > 0.0 {
+                    c.a_mg_per_sqrt_mm_per_us2 * d * d * d.sqrt()
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    }
+}
+
+impl RunRecord {
+    /// A run record for hand-built (synthetic) trajectories in tests and
+    /// examples: grains of the given masses (radius 1 mm, no material),
+    /// contacts with the given prefactors a_0..a_N (N+1 of them; 0 means no
+    /// force, as at a free end), a fixed sampling interval, no kick.
+    pub fn synthetic(masses_mg: &[f64], prefactors: &[f64], sample_every_us: f64) -> RunRecord {
+        assert_eq!(
+            prefactors.len(),
+            masses_mg.len() + 1,
+            "N grains have N+1 contacts"
+        );
+        let n = masses_mg.len();
+        // No real material: the constants are zero (JSON has no NaN).
+        let material = MaterialRecord {
+            name: Some("synthetic".into()),
+            youngs_gpa: 0.0,
+            poisson: 0.0,
+            density_mg_per_mm3: 0.0,
+        };
+        let grains = masses_mg
+            .iter()
+            .enumerate()
+            .map(|(i, &m)| GrainRecord {
+                grain: i as u32 + 1,
+                radius_mm: 1.0,
+                mass_mg: m,
+                material: material.clone(),
+            })
+            .collect();
+        let contacts = prefactors
+            .iter()
+            .enumerate()
+            .map(|(k, &a)| ContactRecord {
+                contact: k as u32,
+                kind: if a == 0.0 {
+                    ContactKind::FreeEnd
+                } else if k == 0 {
+                    ContactKind::LeftWall
+                } else if k == n {
+                    ContactKind::RightWall
+                } else {
+                    ContactKind::GrainGrain
+                },
+                d_mm_us2_per_mg: None,
+                radius_eff_mm: 1.0,
+                a_mg_per_sqrt_mm_per_us2: a,
+            })
+            .collect();
+        let wall = WallRecord {
+            kind: "synthetic".into(),
+            material: None,
+            d_w_mm_us2_per_mg: None,
+        };
+        let zero = EnergyRecord {
+            kinetic_mg_mm2_per_us2: 0.0,
+            potential_mg_mm2_per_us2: 0.0,
+            total_mg_mm2_per_us2: 0.0,
+        };
+        RunRecord {
+            tool: ToolInfo::new("synthetic", "0"),
+            name: Some("synthetic".into()),
+            description: None,
+            config_source: "synthetic".into(),
+            config: serde_json::Value::Null,
+            grain_count: n as u32,
+            grains,
+            walls: WallsRecord {
+                left: wall.clone(),
+                right: wall,
+            },
+            contacts,
+            kicks: Vec::new(),
+            integrator: "none".into(),
+            time_step: TimeStepRecord {
+                requested: serde_json::Value::Null,
+                dt_us: sample_every_us,
+                shortest_collision_time_us: None,
+                steps_per_collision: None,
+            },
+            t_end_us: 0.0,
+            sample_every_us,
+            steps_per_sample: 1,
+            initial_energy: zero,
+            summary: RunSummary {
+                steps: 0,
+                samples: 0,
+                max_rel_energy_error: 0.0,
+                energy_checks: 0,
+                energy_check_every_steps: 0,
+                final_energy: zero,
+                wall_impulse_left_mg_mm_per_us: 0.0,
+                wall_impulse_right_mg_mm_per_us: 0.0,
+            },
+        }
+    }
+
+    /// The record as the JSON stored under [`RUN_KEY`].
+    pub fn to_metadata(&self) -> (String, String) {
+        (
+            RUN_KEY.to_owned(),
+            serde_json::to_string(self).expect("run records serialise"),
+        )
+    }
+}

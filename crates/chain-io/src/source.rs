@@ -1,0 +1,45 @@
+//! Where a stage reads: a file, or `-` for standard input.
+//!
+//! Parquet keeps its index in a footer at the end of the file, so a reader
+//! needs random access. Standard input is therefore spooled to an anonymous
+//! temporary file first (unlinked at once, gone when the process ends):
+//! memory stays bounded whatever the size of the stream; the disk holds one
+//! copy while the stage runs.
+
+use std::fs::File;
+use std::io::{self, Seek};
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// An input opened for random access, with the name to use in messages.
+pub struct Input {
+    pub file: File,
+    pub name: PathBuf,
+}
+
+/// Opens `arg` (`-` is standard input) for random-access reading.
+pub fn open_input(arg: &str) -> Result<Input> {
+    if arg == "-" {
+        let mut spool = tempfile::tempfile().map_err(|e| Error::io("-", e))?;
+        io::copy(&mut io::stdin().lock(), &mut spool).map_err(|e| Error::io("-", e))?;
+        spool.rewind().map_err(|e| Error::io("-", e))?;
+        Ok(Input {
+            file: spool,
+            name: PathBuf::from("-"),
+        })
+    } else {
+        let path = Path::new(arg);
+        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        if file.metadata().map(|m| m.is_dir()).unwrap_or(false) {
+            return Err(Error::Invalid {
+                path: path.to_path_buf(),
+                problem: "is a folder, expected a file".into(),
+            });
+        }
+        Ok(Input {
+            file,
+            name: path.to_path_buf(),
+        })
+    }
+}
