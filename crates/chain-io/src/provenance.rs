@@ -171,6 +171,10 @@ pub struct RunRecord {
     pub contacts: Vec<ContactRecord>,
     pub kicks: Vec<KickRecord>,
     pub integrator: String,
+    /// Which compiled kernel ran the integrator (`avx512`, `exact-avx2`,
+    /// `exact`): trajectories are bit-identical for the same kernel.
+    #[serde(default)]
+    pub kernel: String,
     pub time_step: TimeStepRecord,
     pub t_end_us: f64,
     pub sample_every_us: f64,
@@ -299,6 +303,7 @@ impl RunRecord {
             contacts,
             kicks: Vec::new(),
             integrator: "none".into(),
+            kernel: String::new(),
             time_step: TimeStepRecord {
                 requested: serde_json::Value::Null,
                 dt_us: sample_every_us,

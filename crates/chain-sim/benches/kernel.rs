@@ -1,0 +1,59 @@
+//! `cargo bench -p chain-sim --bench kernel`: ns per grain-step of the
+//! integration kernel alone (no output), for the two benchmark systems.
+use std::time::Instant;
+
+use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
+use chain_sim::{Chain, Plan, RunConfig};
+
+fn system(n: usize, all_kicked: bool) -> (Chain, Plan) {
+    let kicks: Vec<String> = if all_kicked {
+        (1..=n)
+            .map(|i| {
+                format!(
+                    "{{\"grain\": {i}, \"v_mm_per_us\": {}}}",
+                    if i % 2 == 1 { 9.899e-5 } else { -9.899e-5 }
+                )
+            })
+            .collect()
+    } else {
+        vec!["{\"grain\": 1, \"v_mm_per_us\": 9.899e-5}".into()]
+    };
+    let json = format!(
+        r#"{{"grains": [{{"count": {n}, "radius_mm": 6.0, "material": "stainless-steel"}}],
+        "walls": {{"left": {{"material": "stainless-steel"}}, "right": {{"d_w": 19.0}}}},
+        "kicks": [{}], "t_end_us": 10000.0, "sample_every_us": 10.0}}"#,
+        kicks.join(",")
+    );
+    let config = RunConfig::from_json(&json, "bench").unwrap();
+    let chain = Chain::from_config(&config, "bench").unwrap();
+    let plan = Plan::from_config(&config, &chain, "bench").unwrap();
+    (chain, plan)
+}
+
+fn main() {
+    for (label, n, all) in [
+        ("N=38, one end kicked", 38, false),
+        ("N=1000, all kicked ±v0", 1000, true),
+    ] {
+        let (chain, plan) = system(n, all);
+        for kernel in [Kernel::Fastest, Kernel::Exact] {
+            let mut state = ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
+            let mut vv = VelocityVerlet::with_kernel(kernel);
+            // Warm up into the dynamics, then time.
+            vv.advance(&mut state, plan.dt_us, 20_000);
+            let target = 2e8 as u64;
+            let steps = (target / n as u64).max(1000);
+            let t0 = Instant::now();
+            let mut done = 0;
+            while done < steps {
+                vv.advance(&mut state, plan.dt_us, 1000);
+                done += 1000;
+            }
+            let ns = t0.elapsed().as_secs_f64() * 1e9 / (done as f64 * n as f64);
+            println!(
+                "{label}: {ns:.3} ns per grain-step (kernel {})",
+                vv.kernel_name()
+            );
+        }
+    }
+}

@@ -1,0 +1,34 @@
+use chain_sim::{Overrides, SimError, Simulation, load_config};
+
+/// Check a run description and print what it resolves to, without running.
+#[derive(clap::Args)]
+#[command(after_help = "\
+Prints the resolved chain as JSON: grains, contacts (D, a), the time step and
+why, the number of steps and samples, the initial energy. Exits non-zero with
+one line naming the field when the config is wrong.
+
+Examples:
+  chain-sim check my-chain.json
+  chain-sim check preset:fig9-toy-n39 | jq .time_step")]
+pub struct Args {
+    /// Run description: a JSON file, `-` for stdin, or preset:NAME.
+    config: String,
+}
+
+pub fn run(args: Args) -> Result<(), SimError> {
+    let loaded = load_config(&args.config, &Overrides::default())?;
+    let sim = Simulation::new(&loaded.config, &loaded.source)?;
+    let mut record =
+        serde_json::to_value(sim.record(&loaded.config, loaded.as_given, &loaded.source))
+            .expect("records serialise");
+    // Nothing has run yet: the summary would only be zeros.
+    if let Some(obj) = record.as_object_mut() {
+        obj.remove("summary");
+        obj.insert("steps".into(), serde_json::json!(sim.plan.steps()));
+        obj.insert("samples".into(), serde_json::json!(sim.plan.samples));
+        if let Some(note) = &sim.plan.note {
+            obj.insert("note".into(), serde_json::json!(note));
+        }
+    }
+    super::print_out(&(serde_json::to_string_pretty(&record).expect("JSON") + "\n"))
+}

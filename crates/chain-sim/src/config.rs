@@ -1,0 +1,294 @@
+//! The run description (JSON): which grains, which walls, which kicks, how
+//! long and how finely to sample. Unknown keys are errors, so a typo is
+//! caught instead of silently ignored.
+//!
+//! ```json
+//! {
+//!   "name": "steel chain, rubber walls",
+//!   "grains": [{"count": 38, "radius_mm": 6.0, "material": "stainless-steel"}],
+//!   "walls": {"left": {"material": "rubber-hard"}, "right": {"d_w": 19.0}},
+//!   "kicks": [{"grain": 1, "v_mm_per_us": 9.899e-5}],
+//!   "dt_us": "auto",
+//!   "t_end_us": 10000.0,
+//!   "sample_every_us": 1.0
+//! }
+//! ```
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::error::SimError;
+use crate::materials::{self, Material};
+
+/// A parsed (not yet validated) run description.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Segments from left to right.
+    pub grains: Vec<Segment>,
+    pub walls: Walls,
+    #[serde(default)]
+    pub kicks: Vec<Kick>,
+    /// A number of µs, or `"auto"` (the default).
+    #[serde(default)]
+    pub dt_us: TimeStep,
+    pub t_end_us: f64,
+    pub sample_every_us: f64,
+    /// `velocity-verlet` (the default and, for now, the only scheme).
+    #[serde(default)]
+    pub integrator: Option<String>,
+}
+
+/// `count` grains of one radius and one material.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Segment {
+    pub count: i64,
+    pub radius_mm: f64,
+    pub material: MaterialSpec,
+}
+
+/// A Table I slug, or the constants inline.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum MaterialSpec {
+    Named(String),
+    Inline(InlineMaterial),
+}
+
+impl<'de> Deserialize<'de> for MaterialSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        // By hand rather than `untagged`, whose error says only that no
+        // variant matched.
+        match Value::deserialize(d)? {
+            Value::String(s) => Ok(MaterialSpec::Named(s)),
+            obj @ Value::Object(_) => serde_json::from_value(obj)
+                .map(MaterialSpec::Inline)
+                .map_err(|e| serde::de::Error::custom(format!("inline material: {e}"))),
+            other => Err(serde::de::Error::custom(format!(
+                "expected a Table I slug (see `chain-sim materials`) or \
+                 {{\"youngs_gpa\": …, \"poisson\": …, \"density_mg_per_mm3\": …}}, found {other}"
+            ))),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InlineMaterial {
+    pub youngs_gpa: f64,
+    pub poisson: f64,
+    pub density_mg_per_mm3: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Walls {
+    pub left: WallSpec,
+    pub right: WallSpec,
+}
+
+/// A wall: of a material (D_w from Eq. (2) with the end grain), with D_w
+/// given directly (the paper's contrived walls), or absent (`free`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d_w: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free: Option<bool>,
+}
+
+/// An initial velocity: 1-based grain, + is towards the right wall.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Kick {
+    pub grain: i64,
+    pub v_mm_per_us: f64,
+}
+
+/// `dt_us`: a number, or `"auto"`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum TimeStep {
+    #[default]
+    Auto,
+    Fixed(f64),
+}
+
+impl Serialize for TimeStep {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            TimeStep::Auto => s.serialize_str("auto"),
+            TimeStep::Fixed(dt) => s.serialize_f64(*dt),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for TimeStep {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match Value::deserialize(d)? {
+            Value::String(s) if s == "auto" => Ok(TimeStep::Auto),
+            Value::Number(n) => Ok(TimeStep::Fixed(n.as_f64().unwrap_or(f64::NAN))),
+            other => Err(serde::de::Error::custom(format!(
+                "expected a number of µs or \"auto\", found {other}"
+            ))),
+        }
+    }
+}
+
+/// A resolved wall.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Wall {
+    Material(Material),
+    Prefactor(f64),
+    Free,
+}
+
+impl RunConfig {
+    /// Parses JSON text; `source` names the file in messages.
+    pub fn from_json(text: &str, source: &str) -> Result<RunConfig, SimError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(de).map_err(|err| {
+            let path = err.path().to_string();
+            let inner = err.into_inner();
+            let problem = if inner.is_eof() {
+                format!(
+                    "the JSON ends early (line {}); is the file truncated?",
+                    inner.line()
+                )
+            } else if inner.is_syntax() {
+                format!(
+                    "malformed JSON at line {} column {}: {inner}",
+                    inner.line(),
+                    inner.column()
+                )
+            } else {
+                clean_serde_message(&inner.to_string())
+            };
+            SimError::Config {
+                file: source.into(),
+                field: if path == "." { String::new() } else { path },
+                problem,
+            }
+        })
+    }
+
+    /// Reads and parses a file.
+    pub fn from_file(path: &std::path::Path) -> Result<RunConfig, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::Config {
+            file: path.display().to_string(),
+            field: String::new(),
+            problem: format!("cannot read the run description: {e}"),
+        })?;
+        RunConfig::from_json(&text, &path.display().to_string())
+    }
+}
+
+/// serde's messages end with " at line L column C"; the path already says
+/// where, and a trailing position of the whole document misleads.
+fn clean_serde_message(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_owned(),
+        None => msg.to_owned(),
+    }
+}
+
+/// Resolves a material spec; `field` names it in errors.
+pub fn resolve_material(
+    spec: &MaterialSpec,
+    source: &str,
+    field: &str,
+) -> Result<Material, SimError> {
+    let err = |problem: String| SimError::Config {
+        file: source.into(),
+        field: field.into(),
+        problem,
+    };
+    match spec {
+        MaterialSpec::Named(name) => materials::lookup(name).cloned().ok_or_else(|| {
+            err(format!(
+                "unknown material `{name}`; known: {}",
+                materials::known_slugs()
+            ))
+        }),
+        MaterialSpec::Inline(m) => {
+            if !(m.youngs_gpa.is_finite() && m.youngs_gpa > 0.0) {
+                return Err(err(format!("youngs_gpa must be > 0, got {}", m.youngs_gpa)));
+            }
+            if !(m.poisson > -1.0 && m.poisson <= 0.5) {
+                return Err(err(format!(
+                    "poisson must be in (-1, 0.5], got {}",
+                    m.poisson
+                )));
+            }
+            if !(m.density_mg_per_mm3.is_finite() && m.density_mg_per_mm3 > 0.0) {
+                return Err(err(format!(
+                    "density_mg_per_mm3 must be > 0, got {}",
+                    m.density_mg_per_mm3
+                )));
+            }
+            Ok(Material::inline(
+                m.youngs_gpa,
+                m.poisson,
+                m.density_mg_per_mm3,
+            ))
+        }
+    }
+}
+
+/// Resolves a wall spec: exactly one of `material`, `d_w`, `free: true`.
+pub fn resolve_wall(spec: &WallSpec, source: &str, field: &str) -> Result<Wall, SimError> {
+    let err = |f: &str, problem: String| SimError::Config {
+        file: source.into(),
+        field: if f.is_empty() {
+            field.to_owned()
+        } else {
+            format!("{field}.{f}")
+        },
+        problem,
+    };
+    let given = [
+        spec.material.is_some(),
+        spec.d_w.is_some(),
+        spec.free.is_some(),
+    ]
+    .iter()
+    .filter(|b| **b)
+    .count();
+    if given != 1 {
+        return Err(err(
+            "",
+            "expected exactly one of {\"material\": NAME}, {\"d_w\": NUMBER} or {\"free\": true}"
+                .into(),
+        ));
+    }
+    if let Some(m) = &spec.material {
+        return Ok(Wall::Material(resolve_material(
+            m,
+            source,
+            &format!("{field}.material"),
+        )?));
+    }
+    if let Some(d) = spec.d_w {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(err(
+                "d_w",
+                format!("must be a number > 0 (mm µs² mg⁻¹), got {d}"),
+            ));
+        }
+        return Ok(Wall::Prefactor(d));
+    }
+    match spec.free {
+        Some(true) => Ok(Wall::Free),
+        _ => Err(err(
+            "free",
+            "only `true` is meaningful; give a wall instead".into(),
+        )),
+    }
+}

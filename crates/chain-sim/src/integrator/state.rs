@@ -1,0 +1,211 @@
+//! The chain's state in the layout the kernels want.
+//!
+//! Positions are kept as *displacements* from the barely-touching rest
+//! positions, not absolute coordinates: overlaps are micrometres on
+//! millimetre coordinates, and a difference of two absolute positions would
+//! lose about three of the sixteen digits a double has.
+//!
+//! Layout (length `L`, a multiple of 8, at least N+2, 64-byte aligned):
+//! index 0 is the left wall, 1..=N the grains, N+1 the right wall, the rest
+//! padding. Walls and padding have zero displacement, zero velocity and
+//! zero inverse mass, so every loop runs over whole SIMD lanes with no
+//! special cases at the ends:
+//!
+//! * `x[i]`, `v[i]` for i in 0..L (`x` has eight more zeros after L, so a
+//!   kernel may read one vector past the end);
+//! * contact k (k in 0..L) joins slots k and k+1 with overlap
+//!   `x[k] − x[k+1]`; the scratch `f[k + 1]` holds its compressive force,
+//!   `f[0]` = 0, so slot i feels `f[i] − f[i+1]`;
+//! * `c[k]` = (5/2)·a_k, zero for padding and free ends.
+//!
+//! Overlaps below `overlap_floor` count as open contacts. The Hertz
+//! precursor ahead of a solitary wave decays super-exponentially, so
+//! without a floor its overlaps, forces and velocities sink into subnormal
+//! numbers, and every arithmetic operation on a subnormal costs a
+//! microcode assist of ~100 cycles: a few per step triple the cost of the
+//! whole chain. The floor is a power of two, 2⁻⁴⁰⁰ ≈ 4e-121 times the
+//! largest two-body overlap of the initial kick (so it scales exactly with
+//! the Hertz scaling symmetry), and forces it drops are ~1e-180 of the
+//! wave's: no physical effect.
+
+use chain_io::EnergyRecord;
+
+/// Eight doubles on a cache line.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+pub(crate) struct Lane(pub(crate) [f64; 8]);
+
+/// A 64-byte aligned buffer of doubles (whole lanes), so that the vector
+/// kernels load and store whole cache lines.
+#[derive(Debug, Clone)]
+pub(crate) struct Aligned(Vec<Lane>);
+
+impl Aligned {
+    pub(crate) fn zeros(len: usize) -> Aligned {
+        Aligned(vec![Lane::default(); len.div_ceil(8)])
+    }
+}
+
+impl std::ops::Deref for Aligned {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        // SAFETY: `Lane` is `repr(C)` over `[f64; 8]`, so the lanes are a
+        // contiguous run of doubles.
+        unsafe { std::slice::from_raw_parts(self.0.as_ptr().cast::<f64>(), self.0.len() * 8) }
+    }
+}
+
+impl std::ops::DerefMut for Aligned {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        // SAFETY: as above; the borrow is unique.
+        unsafe {
+            std::slice::from_raw_parts_mut(self.0.as_mut_ptr().cast::<f64>(), self.0.len() * 8)
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct ChainState {
+    pub(crate) n: usize,
+    pub(crate) lanes: usize,
+    pub(crate) x: Aligned,
+    pub(crate) v: Aligned,
+    pub(crate) f: Aligned,
+    pub(crate) c: Aligned,
+    pub(crate) inv_m: Aligned,
+    pub(crate) masses: Vec<f64>,
+    pub(crate) a: Vec<f64>,
+    /// ∫F dt of the left wall on grain 1 and of the right wall on grain N.
+    pub(crate) wall_impulse: [f64; 2],
+    /// Overlaps at or below this are treated as open contacts (mm).
+    pub(crate) overlap_floor: f64,
+}
+
+impl ChainState {
+    /// A chain at rest in its barely-touching positions with velocities `v0`.
+    /// `a` are the N+1 contact prefactors (V = a δ^{5/2}).
+    pub fn new(masses: &[f64], a: &[f64], v0: &[f64]) -> ChainState {
+        let n = masses.len();
+        assert!(n >= 1 && a.len() == n + 1 && v0.len() == n);
+        let lanes = (n + 2).div_ceil(8) * 8;
+        let mut s = ChainState {
+            n,
+            lanes,
+            x: Aligned::zeros(lanes + 8),
+            v: Aligned::zeros(lanes),
+            f: Aligned::zeros(lanes + 8),
+            c: Aligned::zeros(lanes),
+            inv_m: Aligned::zeros(lanes),
+            masses: masses.to_vec(),
+            a: a.to_vec(),
+            wall_impulse: [0.0; 2],
+            overlap_floor: overlap_floor(masses, a, v0),
+        };
+        for (k, ak) in a.iter().enumerate() {
+            s.c[k] = 2.5 * ak;
+        }
+        for i in 0..n {
+            s.inv_m[i + 1] = 1.0 / masses[i];
+            s.v[i + 1] = v0[i];
+        }
+        s.update_forces();
+        s
+    }
+
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Displacements of grains 1..=N, mm.
+    pub fn x(&self) -> &[f64] {
+        &self.x[1..=self.n]
+    }
+
+    /// Velocities of grains 1..=N, mm/µs.
+    pub fn v(&self) -> &[f64] {
+        &self.v[1..=self.n]
+    }
+
+    /// The cumulative wall impulses (left on grain 1, right on grain N).
+    pub fn wall_impulse(&self) -> [f64; 2] {
+        self.wall_impulse
+    }
+
+    /// Recomputes the contact forces from the positions (scalar; used at
+    /// start-up and by tests).
+    pub fn update_forces(&mut self) {
+        for k in 0..self.lanes {
+            let d = self.x[k] - self.x[k + 1];
+            let d = if d > self.overlap_floor { d } else { 0.0 };
+            self.f[k + 1] = self.c[k] * (d * d.sqrt());
+        }
+    }
+
+    /// Kinetic, potential and total energy of the synchronised state.
+    pub fn energy(&self) -> EnergyRecord {
+        let kinetic: f64 = self
+            .masses
+            .iter()
+            .zip(self.v())
+            .map(|(m, v)| 0.5 * m * v * v)
+            .sum();
+        let potential: f64 = self
+            .a
+            .iter()
+            .enumerate()
+            .map(|(k, a)| {
+                let d = self.x[k] - self.x[k + 1];
+                if d > 0.0 { a * d * d * d.sqrt() } else { 0.0 }
+            })
+            .sum();
+        EnergyRecord {
+            kinetic_mg_mm2_per_us2: kinetic,
+            potential_mg_mm2_per_us2: potential,
+            total_mg_mm2_per_us2: kinetic + potential,
+        }
+    }
+
+    /// Overlaps at or below this count as open contacts (see the module doc).
+    pub fn overlap_floor(&self) -> f64 {
+        self.overlap_floor
+    }
+
+    /// Total momentum Σ m v, mg·mm/µs.
+    pub fn momentum(&self) -> f64 {
+        self.masses.iter().zip(self.v()).map(|(m, v)| m * v).sum()
+    }
+
+    /// True when every displacement and velocity is finite.
+    pub fn is_finite(&self) -> bool {
+        self.x.iter().chain(self.v.iter()).all(|z| z.is_finite())
+    }
+}
+
+/// 2⁻⁴⁰⁰ times the largest two-body overlap any contact reaches at the
+/// largest initial speed, rounded down to a power of two; 0 when nothing
+/// moves.
+fn overlap_floor(masses: &[f64], a: &[f64], v0: &[f64]) -> f64 {
+    let v = v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let n = masses.len();
+    let mut largest = 0.0f64;
+    for (k, &ak) in a.iter().enumerate() {
+        if ak <= 0.0 || v == 0.0 {
+            continue;
+        }
+        let mu = match k {
+            0 => masses[0],
+            k if k == n => masses[n - 1],
+            k => masses[k - 1] * masses[k] / (masses[k - 1] + masses[k]),
+        };
+        largest = largest.max(crate::hertz::max_overlap(mu, ak, v));
+    }
+    if largest > 0.0 && largest.is_finite() {
+        (largest.log2().floor() - 400.0).exp2()
+    } else {
+        0.0
+    }
+}

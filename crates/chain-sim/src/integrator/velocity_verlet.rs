@@ -1,0 +1,437 @@
+//! Velocity Verlet (Allen & Tildesley; the paper's scheme).
+//!
+//! One step of length h from a synchronised state (x, v, F(x)):
+//!
+//! ```text
+//! v ← v + (h/2) F(x)/m      half kick
+//! x ← x + h v               drift
+//! F ← F(x)                  Hertz forces, F_k = (5/2) a_k δ_k^{3/2} for δ_k > 0
+//! v ← v + (h/2) F(x)/m      half kick
+//! ```
+//!
+//! It is symplectic and time-reversible, so the energy error does not
+//! drift: it oscillates, of order (h/t_c)², around zero. Momentum
+//! exchanged at a contact is exactly equal and opposite each step.
+//!
+//! Within a block of steps the closing half kick of one step and the
+//! opening half kick of the next are merged into one full kick (the
+//! "leapfrog" form): the same scheme with one pass over the chain fewer per
+//! step. The state is synchronised again at the end of every block.
+//!
+//! Two kernels compute the same scheme over the fixed-width lanes of
+//! [`super::state`]:
+//!
+//! * **exact** (portable, compiled also for AVX2): two passes per step,
+//!   plain IEEE adds, multiplies and correctly rounded square roots — no
+//!   fused multiply-add, no reassociation — so its portable and AVX2 builds
+//!   give bit-identical trajectories on every x86-64 (and any other) CPU.
+//! * **avx512** (chosen at run time when the CPU has AVX-512F): one fused
+//!   pass per step, the neighbour's displacement and force shifted in
+//!   registers (`valignq`) rather than reloaded, and δ^{1/2} from the
+//!   14-bit `vrsqrt14pd` estimate refined by two Newton steps
+//!   r ← r(3/2 − δr²/2) (relative error ≈ 2⁻⁵² after rounding, against
+//!   2⁻⁵³ for a correctly rounded root). The hardware square root is the
+//!   bottleneck of the exact kernel; this one is about twice as fast.
+//!   Its trajectories agree with the exact kernel's to rounding at first
+//!   and, the dynamics being chaotic, drift apart after long times: choose
+//!   `Kernel::Exact` (`--exact`) where bit-reproducibility across machines
+//!   matters more than speed.
+//!
+//! Both respect the exact scaling symmetry of the Hertz law bit for bit
+//! (every operation commutes with scaling by powers of two).
+
+use super::state::Aligned;
+use super::{ChainState, Integrator};
+
+/// Which kernel to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Kernel {
+    /// The fastest this CPU has.
+    #[default]
+    Fastest,
+    /// Correctly rounded square roots, bit-identical on every machine.
+    Exact,
+}
+
+#[derive(Debug, Clone)]
+pub struct VelocityVerlet {
+    kernel: Kernel,
+    /// dt/m and (dt/2)/m per slot, cached for the last dt.
+    full: Aligned,
+    half: Aligned,
+    dt: f64,
+}
+
+impl Default for VelocityVerlet {
+    fn default() -> Self {
+        Self::with_kernel(Kernel::Fastest)
+    }
+}
+
+impl VelocityVerlet {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn with_kernel(kernel: Kernel) -> Self {
+        VelocityVerlet {
+            kernel,
+            full: Aligned::zeros(0),
+            half: Aligned::zeros(0),
+            dt: 0.0,
+        }
+    }
+
+    /// The kernel that runs on this CPU, by name.
+    pub fn kernel_name(&self) -> &'static str {
+        match (self.kernel, has_avx512()) {
+            (Kernel::Fastest, true) => "avx512",
+            (_, _) if has_avx2() => "exact-avx2",
+            _ => "exact",
+        }
+    }
+
+    fn prepare(&mut self, state: &ChainState, dt: f64) {
+        if self.dt != dt || self.full.len() != state.lanes {
+            self.full = Aligned::zeros(state.lanes);
+            self.half = Aligned::zeros(state.lanes);
+            for i in 0..state.lanes {
+                self.full[i] = dt * state.inv_m[i];
+                self.half[i] = 0.5 * dt * state.inv_m[i];
+            }
+            self.dt = dt;
+        }
+    }
+}
+
+impl Integrator for VelocityVerlet {
+    fn name(&self) -> &'static str {
+        "velocity-verlet"
+    }
+
+    fn variant(&self) -> &'static str {
+        self.kernel_name()
+    }
+
+    fn advance(&mut self, state: &mut ChainState, dt: f64, steps: u64) {
+        if steps == 0 {
+            return;
+        }
+        self.prepare(state, dt);
+        let mut k = Block {
+            x: &mut state.x,
+            v: &mut state.v,
+            f: &mut state.f,
+            c: &state.c,
+            full: &self.full,
+            half: &self.half,
+            lanes: state.lanes,
+            n: state.n,
+            dt,
+            floor: state.overlap_floor,
+            impulse: state.wall_impulse,
+        };
+        #[cfg(target_arch = "x86_64")]
+        {
+            if self.kernel == Kernel::Fastest && has_avx512() {
+                // SAFETY: the CPU has AVX-512F (checked), and the buffers
+                // have the layout `block_avx512` reads (see state.rs).
+                unsafe { block_avx512(&mut k, steps) };
+            } else if has_avx2() {
+                // SAFETY: the CPU has AVX2, checked.
+                unsafe { block_exact_avx2(&mut k, steps) };
+            } else {
+                block_exact(&mut k, steps);
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        block_exact(&mut k, steps);
+        state.wall_impulse = k.impulse;
+    }
+}
+
+fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The buffers one block of steps works on.
+struct Block<'a> {
+    x: &'a mut [f64],
+    v: &'a mut [f64],
+    f: &'a mut [f64],
+    c: &'a [f64],
+    full: &'a [f64],
+    half: &'a [f64],
+    lanes: usize,
+    n: usize,
+    dt: f64,
+    floor: f64,
+    impulse: [f64; 2],
+}
+
+/// The exact kernel without any target feature: exposed so that tests can
+/// compare the compiled variants bit for bit.
+#[doc(hidden)]
+pub fn advance_exact_portable(state: &mut ChainState, dt: f64, steps: u64) {
+    let mut vv = VelocityVerlet::with_kernel(Kernel::Exact);
+    vv.prepare(state, dt);
+    let mut k = Block {
+        x: &mut state.x,
+        v: &mut state.v,
+        f: &mut state.f,
+        c: &state.c,
+        full: &vv.full,
+        half: &vv.half,
+        lanes: state.lanes,
+        n: state.n,
+        dt,
+        floor: state.overlap_floor,
+        impulse: state.wall_impulse,
+    };
+    block_exact(&mut k, steps);
+    state.wall_impulse = k.impulse;
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn block_exact_avx2(k: &mut Block<'_>, steps: u64) {
+    block_exact(k, steps)
+}
+
+/// Exact kernel: forces, then half kick + drift, then (steps − 1) ×
+/// (forces, full kick + drift), then forces and the closing half kick.
+#[inline(always)]
+fn block_exact(k: &mut Block<'_>, steps: u64) {
+    let lanes = k.lanes;
+    let dt = k.dt;
+    let right = k.n + 1;
+    forces(k.x, k.f, k.c, k.floor, lanes);
+    // Wall impulses, trapezoidal in the forces exactly as the kicks use them.
+    let mut imp_left = k.impulse[0] + 0.5 * dt * k.f[1];
+    let mut imp_right = k.impulse[1] - 0.5 * dt * k.f[right];
+    kick_drift(k.x, k.v, k.f, k.half, dt, lanes);
+    for _ in 1..steps {
+        forces(k.x, k.f, k.c, k.floor, lanes);
+        imp_left += dt * k.f[1];
+        imp_right -= dt * k.f[right];
+        kick_drift(k.x, k.v, k.f, k.full, dt, lanes);
+    }
+    forces(k.x, k.f, k.c, k.floor, lanes);
+    imp_left += 0.5 * dt * k.f[1];
+    imp_right -= 0.5 * dt * k.f[right];
+    kick(k.v, k.f, k.half, lanes);
+    k.impulse = [imp_left, imp_right];
+}
+
+/// f[k+1] = c_k · δ^{3/2}, δ = x_k − x_{k+1} when above the floor, else 0.
+#[inline(always)]
+fn forces(x: &[f64], f: &mut [f64], c: &[f64], floor: f64, lanes: usize) {
+    let x0 = &x[..lanes];
+    let x1 = &x[1..lanes + 1];
+    let out = &mut f[1..lanes + 1];
+    let c = &c[..lanes];
+    for i in 0..lanes {
+        let d = x0[i] - x1[i];
+        let d = if d > floor { d } else { 0.0 };
+        out[i] = c[i] * (d * d.sqrt());
+    }
+}
+
+/// v_i += w_i (f_i − f_{i+1}); x_i += dt v_i.
+#[inline(always)]
+fn kick_drift(x: &mut [f64], v: &mut [f64], f: &[f64], w: &[f64], dt: f64, lanes: usize) {
+    let x = &mut x[..lanes];
+    let v = &mut v[..lanes];
+    let f0 = &f[..lanes];
+    let f1 = &f[1..lanes + 1];
+    let w = &w[..lanes];
+    for i in 0..lanes {
+        let vi = v[i] + w[i] * (f0[i] - f1[i]);
+        v[i] = vi;
+        x[i] += dt * vi;
+    }
+}
+
+/// v_i += w_i (f_i − f_{i+1}).
+#[inline(always)]
+fn kick(v: &mut [f64], f: &[f64], w: &[f64], lanes: usize) {
+    let v = &mut v[..lanes];
+    let f0 = &f[..lanes];
+    let f1 = &f[1..lanes + 1];
+    let w = &w[..lanes];
+    for i in 0..lanes {
+        v[i] += w[i] * (f0[i] - f1[i]);
+    }
+}
+
+/// The AVX-512 kernel: `steps + 1` fused sweeps (half kick + drift,
+/// `steps − 1` × full kick + drift, closing half kick). In each sweep,
+/// vector j of contacts needs slots 8j..8j+8 of x (its own vector and the
+/// first lane of the next, shifted in with `valignq`), and vector j of
+/// grains needs contacts 8j−1..8j+7 (the last lane of the previous force
+/// vector, carried in a register). The next vector's x is loaded before
+/// this one's is drifted, so one left-to-right pass is a whole step.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn block_avx512(k: &mut Block<'_>, steps: u64) {
+    use std::arch::x86_64::*;
+
+    let vectors = k.lanes / 8;
+    let right_vector = k.n / 8;
+    let right_lane = k.n % 8;
+    let x = k.x.as_mut_ptr();
+    let v = k.v.as_mut_ptr();
+    let c = k.c.as_ptr();
+    let zero = _mm512_setzero_pd();
+    let mut imp_left = zero;
+    let mut imp_right = zero;
+
+    let p = Sweep {
+        x,
+        v,
+        c,
+        vectors,
+        right_vector,
+        dt: k.dt,
+        // A positive floor keeps δ/2 and the root estimate normal numbers.
+        floor: k.floor.max(1e-200),
+    };
+    // SAFETY (all three): the buffers have the layout `sweep` reads.
+    unsafe {
+        sweep(
+            &p,
+            k.half.as_ptr(),
+            0.5 * k.dt,
+            true,
+            &mut imp_left,
+            &mut imp_right,
+        );
+        for _ in 1..steps {
+            sweep(
+                &p,
+                k.full.as_ptr(),
+                k.dt,
+                true,
+                &mut imp_left,
+                &mut imp_right,
+            );
+        }
+        sweep(
+            &p,
+            k.half.as_ptr(),
+            0.5 * k.dt,
+            false,
+            &mut imp_left,
+            &mut imp_right,
+        );
+    }
+
+    let mut left = [0.0; 8];
+    let mut right = [0.0; 8];
+    // SAFETY: 8 doubles each.
+    unsafe {
+        _mm512_storeu_pd(left.as_mut_ptr(), imp_left);
+        _mm512_storeu_pd(right.as_mut_ptr(), imp_right);
+    }
+    k.impulse[0] += left[0];
+    k.impulse[1] -= right[right_lane];
+}
+
+#[cfg(target_arch = "x86_64")]
+struct Sweep {
+    x: *mut f64,
+    v: *mut f64,
+    c: *const f64,
+    vectors: usize,
+    right_vector: usize,
+    dt: f64,
+    floor: f64,
+}
+
+/// One sweep: forces at the current x, kick with `w`, drift if asked;
+/// `weight`·(wall forces) is added to the impulse accumulators.
+///
+/// # Safety
+/// AVX-512F must be present; `x` must hold `8·vectors + 8` doubles and
+/// `v`, `c`, `w` `8·vectors`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn sweep(
+    p: &Sweep,
+    w: *const f64,
+    weight: f64,
+    drift: bool,
+    imp_left: &mut std::arch::x86_64::__m512d,
+    imp_right: &mut std::arch::x86_64::__m512d,
+) {
+    use std::arch::x86_64::*;
+    let zero = _mm512_setzero_pd();
+    let floor = _mm512_set1_pd(p.floor);
+    let half = _mm512_set1_pd(0.5);
+    let three_halves = _mm512_set1_pd(1.5);
+    let dtv = _mm512_set1_pd(p.dt);
+    let weight = _mm512_set1_pd(weight);
+    let (x, v, c) = (p.x, p.v, p.c);
+    let mut carry = zero;
+    // SAFETY (all loads and stores): offsets stay below the lengths above.
+    let mut xj = unsafe { _mm512_loadu_pd(x) };
+    for j in 0..p.vectors {
+        let o = 8 * j;
+        let xn = unsafe { _mm512_loadu_pd(x.add(o + 8)) };
+        let xs = _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
+            _mm512_castpd_si512(xn),
+            _mm512_castpd_si512(xj),
+        ));
+        let raw = _mm512_sub_pd(xj, xs);
+        // Closed contacts (δ > floor) keep δ; open ones get 0 force, and
+        // the root is taken of the floor instead, to stay finite.
+        let closed = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(raw, floor);
+        let d = _mm512_maskz_mov_pd(closed, raw);
+        let dd = _mm512_max_pd(raw, floor);
+        let hd = _mm512_mul_pd(half, dd);
+        let mut r = _mm512_rsqrt14_pd(dd);
+        r = _mm512_mul_pd(r, _mm512_fnmadd_pd(_mm512_mul_pd(hd, r), r, three_halves));
+        r = _mm512_mul_pd(r, _mm512_fnmadd_pd(_mm512_mul_pd(hd, r), r, three_halves));
+        let cj = unsafe { _mm512_loadu_pd(c.add(o)) };
+        let g = _mm512_mul_pd(cj, _mm512_mul_pd(d, _mm512_mul_pd(d, r)));
+        let gprev = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
+            _mm512_castpd_si512(g),
+            _mm512_castpd_si512(carry),
+        ));
+        let wj = unsafe { _mm512_loadu_pd(w.add(o)) };
+        let vj = _mm512_fmadd_pd(wj, _mm512_sub_pd(gprev, g), unsafe {
+            _mm512_loadu_pd(v.add(o))
+        });
+        unsafe { _mm512_storeu_pd(v.add(o), vj) };
+        if drift {
+            unsafe { _mm512_storeu_pd(x.add(o), _mm512_fmadd_pd(dtv, vj, xj)) };
+        }
+        if j == 0 {
+            *imp_left = _mm512_fmadd_pd(weight, g, *imp_left);
+        }
+        if j == p.right_vector {
+            *imp_right = _mm512_fmadd_pd(weight, g, *imp_right);
+        }
+        carry = g;
+        xj = xn;
+    }
+}
