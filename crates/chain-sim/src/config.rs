@@ -157,23 +157,28 @@ impl RunConfig {
         serde_path_to_error::deserialize(de).map_err(|err| {
             let path = err.path().to_string();
             let inner = err.into_inner();
-            let problem = if inner.is_eof() {
-                format!(
-                    "the JSON ends early (line {}); is the file truncated?",
-                    inner.line()
-                )
+            // Syntax errors have no meaningful field path (serde's is `?`).
+            let (field, problem) = if inner.is_eof() {
+                (String::new(), format!("the JSON ends early (line {}); is the file truncated?", inner.line()))
             } else if inner.is_syntax() {
-                format!(
-                    "malformed JSON at line {} column {}: {inner}",
-                    inner.line(),
-                    inner.column()
+                (
+                    String::new(),
+                    format!(
+                        "malformed JSON at line {} column {}: {}",
+                        inner.line(),
+                        inner.column(),
+                        clean_serde_message(&inner.to_string())
+                    ),
                 )
             } else {
-                clean_serde_message(&inner.to_string())
+                (
+                    if path == "." { String::new() } else { path },
+                    clean_serde_message(&inner.to_string()),
+                )
             };
             SimError::Config {
                 file: source.into(),
-                field: if path == "." { String::new() } else { path },
+                field,
                 problem,
             }
         })

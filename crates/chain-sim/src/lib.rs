@@ -11,8 +11,8 @@
 //!
 //! # Example
 //!
-//! One steel grain (R = 6 mm) kicked between two steel walls bounces off
-//! each in turn; after one full contact its speed is the same as before:
+//! One steel grain (R = 6 mm) kicked between two steel walls presses into
+//! the right wall as deep as the two-body Hertz result says:
 //!
 //! ```
 //! use chain_sim::{RunConfig, Simulation, hertz};
@@ -21,17 +21,19 @@
 //!     "grains": [{"count": 1, "radius_mm": 6.0, "material": "stainless-steel"}],
 //!     "walls": {"left": {"material": "stainless-steel"}, "right": {"material": "stainless-steel"}},
 //!     "kicks": [{"grain": 1, "v_mm_per_us": 1e-4}],
-//!     "t_end_us": 200.0,
-//!     "sample_every_us": 1.0
+//!     "t_end_us": 60.0,
+//!     "sample_every_us": 0.5
 //! }"#, "example")?;
 //! let mut sim = Simulation::new(&config, "example")?;
-//! let t_c = sim.plan.shortest_collision_time_us.unwrap();
-//! while sim.t_us() < 1.5 * t_c {
+//! let mut deepest = 0.0f64;
+//! while sim.has_next() {
 //!     sim.advance_to_next_sample("example")?;
+//!     deepest = deepest.max(sim.state().x()[0]);
 //! }
-//! // Half-way through the second contact (with the left wall) the grain is
-//! // moving left at the kick speed, to within the integrator's accuracy.
-//! assert!((sim.state().v()[0] + 1e-4).abs() < 1e-9);
+//! let grain = &sim.chain.grains[0];
+//! let wall = &sim.chain.contacts[1];
+//! let delta_max = hertz::max_overlap(grain.mass_mg, wall.a_mg_per_sqrt_mm_per_us2, 1e-4);
+//! assert!((deepest / delta_max - 1.0).abs() < 1e-3);
 //! assert!(sim.max_rel_energy_error() < 1e-6);
 //! # Ok::<(), chain_sim::SimError>(())
 //! ```

@@ -221,3 +221,23 @@ fn long_time_average_of_k_over_e_is_five_ninths() {
     let mean = sum / count as f64;
     assert!((mean / (5.0 / 9.0) - 1.0).abs() < 0.02, "⟨K⟩/E = {mean}, expected 5/9 = 0.5556");
 }
+
+/// The presets are the paper's systems. Each must resolve, and the
+/// automatic time step must hold |ΔE/E| ≤ 1e-6 on each through its first
+/// 30 ms (steel clock; stretched for other materials), which covers the
+/// ISW, its wall rebounds and the collisions of the toy model's waves.
+#[test]
+fn every_preset_resolves_and_auto_dt_holds_energy_to_1e_6() {
+    assert!(chain_sim::presets::PRESETS.len() >= 40);
+    for (name, json) in chain_sim::presets::PRESETS {
+        let mut cfg = RunConfig::from_json(json, name).unwrap();
+        let clock = cfg.sample_every_us / if name.starts_with("toy") { 5.0 } else { 10.0 };
+        cfg.t_end_us = cfg.t_end_us.min(30_000.0 * clock);
+        let mut sim = Simulation::new(&cfg, name).unwrap();
+        while sim.has_next() {
+            sim.advance_to_next_sample(name).unwrap();
+        }
+        let err = sim.max_rel_energy_error();
+        assert!(err <= 1e-6, "{name}: max |ΔE/E| = {err:.3e}");
+    }
+}

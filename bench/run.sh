@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# `make bench`: ns per grain-step of `chain-sim run` as a whole process
+# (integration, sampling, Parquet output), of its kernel alone, and of the
+# C velocity-Verlet yardstick (bench/baseline.c, -O3 -march=native), all in
+# one run so that the ratios compare like with like on a noisy machine.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=target/bench
+mkdir -p "$out"
+cargo build --release -q -p chain-sim
+gcc -O3 -march=native -o "$out/baseline" bench/baseline.c -lm
+
+v0=9.899e-5
+steel='{"count": COUNT, "radius_mm": 6.0, "material": "stainless-steel"}'
+walls='"walls": {"left": {"material": "stainless-steel"}, "right": {"d_w": 19.0}}'
+# N = 38, left end kicked; 200 ms sampled every 10 µs.
+cat > "$out/n38.json" <<JSON
+{"grains": [${steel/COUNT/38}], $walls, "kicks": [{"grain": 1, "v_mm_per_us": $v0}],
+ "t_end_us": 200000.0, "sample_every_us": 10.0}
+JSON
+# N = 1000, every grain kicked, alternating ±v0 so every contact works; 5 ms.
+kicks=$(for i in $(seq 1 1000); do
+  if (( i % 2 )); then s=$v0; else s=-$v0; fi
+  printf '{"grain": %d, "v_mm_per_us": %s}' "$i" "$s"
+  if (( i < 1000 )); then printf ','; fi
+done)
+cat > "$out/n1000.json" <<JSON
+{"grains": [${steel/COUNT/1000}], $walls, "kicks": [$kicks],
+ "t_end_us": 5000.0, "sample_every_us": 10.0}
+JSON
+
+ns_of() { sed -E 's/.* ([0-9.]+) ns per grain-step.*/\1/'; }
+dt_of() { sed -E 's/.* steps of dt = ([0-9.e+-]+) µs.*/\1/'; }
+steps_of() { sed -E 's/.* grains, ([0-9]+) steps.*/\1/'; }
+
+printf '%-28s %12s %12s %12s %8s\n' system "chain-sim" "--exact" "C baseline" "C/sim"
+for sys in n38:38:0 n1000:1000:1; do
+  IFS=: read -r name n all <<<"$sys"
+  line=$(./target/release/chain-sim run "$out/$name.json" -o "$out/$name.parquet" 2>&1 | tail -1)
+  exact=$(./target/release/chain-sim run "$out/$name.json" --exact -o "$out/$name.parquet" 2>&1 | tail -1 | ns_of)
+  sim=$(echo "$line" | ns_of)
+  dt=$(echo "$line" | dt_of)
+  steps=$(echo "$line" | steps_of)
+  c=$("$out/baseline" "$n" "$all" "$dt" "$steps" | sed -E 's/^([0-9.]+) ns.*/\1/')
+  printf '%-28s %12s %12s %12s %8.2f\n' "N=$n $([ "$all" = 1 ] && echo 'all kicked ±v0' || echo 'one end kicked')" "$sim ns" "$exact ns" "$c ns" "$(echo "$c / $sim" | bc -l)"
+done
+echo
+echo "kernel alone (no output):"
+cargo bench -q -p chain-sim --bench kernel 2>/dev/null | sed 's/^/  /'
+rm -f "$out"/*.parquet
