@@ -8,7 +8,7 @@
 //! | `x_mm`        | f64  | displacement from the barely-touching rest, mm  |
 //! | `v_mm_per_us` | f64  | velocity, mm/µs (+ is towards the right wall)   |
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow_array::{Array, ArrayRef, Float64Array, RecordBatch, UInt32Array};
@@ -223,13 +223,13 @@ impl TrajectoryReader {
                 .column_by_name(GRAIN)
                 .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
                 .ok_or_else(|| Error::Column {
-                    path: name.clone(),
+                    path: name.to_path_buf(),
                     column: GRAIN.into(),
                     problem: "expected u32".into(),
                 })?;
             if g.null_count() > 0 || t.null_count() > 0 {
                 return Err(Error::Invalid {
-                    path: name.clone(),
+                    path: name.to_path_buf(),
                     problem: "null values in t_us or grain".into(),
                 });
             }
@@ -303,22 +303,18 @@ impl TrajectoryReader {
     }
 }
 
-fn f64_column<'b>(
-    batch: &'b RecordBatch,
-    column: &str,
-    name: &PathBuf,
-) -> Result<&'b Float64Array> {
+fn f64_column<'b>(batch: &'b RecordBatch, column: &str, name: &Path) -> Result<&'b Float64Array> {
     let arr = batch
         .column_by_name(column)
         .and_then(|c| c.as_any().downcast_ref::<Float64Array>())
         .ok_or_else(|| Error::Column {
-            path: name.clone(),
+            path: name.to_path_buf(),
             column: column.into(),
             problem: "expected f64".into(),
         })?;
     if arr.null_count() > 0 {
         return Err(Error::Column {
-            path: name.clone(),
+            path: name.to_path_buf(),
             column: column.into(),
             problem: "has null values".into(),
         });
@@ -326,9 +322,9 @@ fn f64_column<'b>(
     Ok(arr)
 }
 
-fn out_of_order(name: &PathBuf, row: u64, n: usize, found: u32, expected: usize) -> Error {
+fn out_of_order(name: &Path, row: u64, n: usize, found: u32, expected: usize) -> Error {
     Error::Row {
-        path: name.clone(),
+        path: name.to_path_buf(),
         row,
         problem: format!(
             "expected grain {expected} of {n} at the same t_us as the sample's first row, found grain {found} (rows must be sorted by time, then grain)"
@@ -336,10 +332,10 @@ fn out_of_order(name: &PathBuf, row: u64, n: usize, found: u32, expected: usize)
     }
 }
 
-fn check_time(t: f64, last: &mut f64, row: u64, name: &PathBuf) -> Result<()> {
+fn check_time(t: f64, last: &mut f64, row: u64, name: &Path) -> Result<()> {
     if !t.is_finite() || t <= *last {
         return Err(Error::Row {
-            path: name.clone(),
+            path: name.to_path_buf(),
             row,
             problem: format!("t_us = {t} does not increase on the previous sample ({last})"),
         });
@@ -374,7 +370,7 @@ impl FrameBuffer {
         x: Option<&f64>,
         v: Option<&f64>,
         row: u64,
-        name: &PathBuf,
+        name: &Path,
     ) -> Result<()> {
         if self.len == 0 {
             self.t = t;

@@ -159,7 +159,13 @@ impl RunConfig {
             let inner = err.into_inner();
             // Syntax errors have no meaningful field path (serde's is `?`).
             let (field, problem) = if inner.is_eof() {
-                (String::new(), format!("the JSON ends early (line {}); is the file truncated?", inner.line()))
+                (
+                    String::new(),
+                    format!(
+                        "the JSON ends early (line {}); is the file truncated?",
+                        inner.line()
+                    ),
+                )
             } else if inner.is_syntax() {
                 (
                     String::new(),

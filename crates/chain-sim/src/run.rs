@@ -122,7 +122,7 @@ impl Simulation {
             let e = self.state.energy().total_mg_mm2_per_us2;
             let rel = ((e - e0) / e0).abs();
             // NaN (a blown-up state) must register as the worst error.
-            if !(rel <= self.max_rel_error) {
+            if rel.is_nan() || rel > self.max_rel_error {
                 self.max_rel_error = if rel.is_nan() { f64::INFINITY } else { rel };
             }
         }
@@ -357,7 +357,7 @@ pub fn run(
 
     let record = sim.record(config, config_as_given, source);
     let err = record.summary.max_rel_energy_error;
-    if !(err <= options.energy_tolerance) {
+    if err.is_nan() || err > options.energy_tolerance {
         let message = format!(
             "largest relative energy error {err:.3e} exceeds {:.1e}: dt_us = {} is too large for these contacts (shortest collision time {} µs; \"auto\" uses t_c/{AUTO_DT_DIVISOR})",
             options.energy_tolerance,

@@ -12,7 +12,9 @@ fn bin() -> Command {
 }
 
 fn corpus(kind: &str) -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/configs").join(kind);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/configs")
+        .join(kind);
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -51,11 +53,29 @@ fn every_bad_config_gives_its_one_line_error_and_no_output() {
         let (out, dir) = run_to_dir(&config, &[]);
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(1), "{}: {err}", config.display());
-        assert_eq!(err.lines().count(), 1, "{}: not one line:\n{err}", config.display());
-        assert!(err.contains(&*config.to_string_lossy()), "{}: the file is not named: {err}", config.display());
-        assert!(err.contains(expected), "{}:\n  expected …{expected}…\n  got {err}", config.display());
+        assert_eq!(
+            err.lines().count(),
+            1,
+            "{}: not one line:\n{err}",
+            config.display()
+        );
+        assert!(
+            err.contains(&*config.to_string_lossy()),
+            "{}: the file is not named: {err}",
+            config.display()
+        );
+        assert!(
+            err.contains(expected),
+            "{}:\n  expected …{expected}…\n  got {err}",
+            config.display()
+        );
         assert!(!err.contains("panicked"), "{err}");
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "{}: left a file", config.display());
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "{}: left a file",
+            config.display()
+        );
     }
 }
 
@@ -65,7 +85,10 @@ fn a_missing_config_file_is_named() {
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(err.lines().count(), 1);
-    assert!(err.contains("no/such/config.json: cannot read the run description"), "{err}");
+    assert!(
+        err.contains("no/such/config.json: cannot read the run description"),
+        "{err}"
+    );
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
 
@@ -73,7 +96,12 @@ fn a_missing_config_file_is_named() {
 fn every_good_config_runs_and_writes_the_contract() {
     for config in corpus("good") {
         let (out, dir) = run_to_dir(&config, &["--quiet"]);
-        assert!(out.status.success(), "{}: {}", config.display(), stderr(&out));
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            config.display(),
+            stderr(&out)
+        );
         let path = dir.path().join("out.parquet");
         let reader = TrajectoryReader::open(path.to_str().unwrap()).unwrap();
         let run = reader.run().clone();
@@ -90,7 +118,11 @@ fn every_good_config_runs_and_writes_the_contract() {
             })
             .unwrap();
         assert_eq!(count, samples);
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "only the output remains");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "only the output remains"
+        );
     }
 }
 
@@ -110,11 +142,19 @@ fn literal_dt_and_rounding_notes() {
     assert_eq!(run.steps_per_sample, 100_000);
     assert_eq!(run.summary.steps, 200_000);
     assert!(run.summary.max_rel_energy_error < 1e-12);
-    assert!(stderr(&out).contains("ns per grain-step"), "summary line: {}", stderr(&out));
+    assert!(
+        stderr(&out).contains("ns per grain-step"),
+        "summary line: {}",
+        stderr(&out)
+    );
 
     let (out, _tmp) = run_to_dir(&dir.join("t-end-not-a-multiple.json"), &[]);
     assert!(out.status.success());
-    assert!(stderr(&out).contains("the run ends at the last sample, 10 µs"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("the run ends at the last sample, 10 µs"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 /// A time step far too large is a warning with the figure, or an error
@@ -126,21 +166,32 @@ fn too_large_a_dt_warns_or_fails_under_strict() {
     let (out, tmp) = run_to_dir(&config, &["--dt-us", "1"]);
     assert!(out.status.success());
     let err = stderr(&out);
-    assert!(err.contains("warning: largest relative energy error"), "{err}");
+    assert!(
+        err.contains("warning: largest relative energy error"),
+        "{err}"
+    );
     assert!(tmp.path().join("out.parquet").exists());
 
     let (out, tmp) = run_to_dir(&config, &["--dt-us", "1", "--strict"]);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("exceeds 1.0e-5") && err.contains("(--strict)"), "{err}");
+    assert!(
+        err.contains("exceeds 1.0e-5") && err.contains("(--strict)"),
+        "{err}"
+    );
     assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
 }
 
 #[test]
 fn output_to_stdout_is_a_whole_parquet_file() {
     let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/configs/good/minimal.json");
-    let out = bin().arg("run").arg(&config).args(["-o", "-", "--quiet"]).output().unwrap();
+    let out = bin()
+        .arg("run")
+        .arg(&config)
+        .args(["-o", "-", "--quiet"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(&out.stdout[..4], b"PAR1");
     assert_eq!(&out.stdout[out.stdout.len() - 4..], b"PAR1");
@@ -156,15 +207,25 @@ fn output_to_stdout_is_a_whole_parquet_file() {
 /// docs/data-contract.md is parsed and checked against a written file.
 #[test]
 fn written_trajectory_matches_the_documented_columns() {
-    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/data-contract.md")).unwrap();
-    let start = doc.find("<!-- trajectory-columns:begin -->").expect("begin marker");
-    let end = doc.find("<!-- trajectory-columns:end -->").expect("end marker");
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/data-contract.md"),
+    )
+    .unwrap();
+    let start = doc
+        .find("<!-- trajectory-columns:begin -->")
+        .expect("begin marker");
+    let end = doc
+        .find("<!-- trajectory-columns:end -->")
+        .expect("end marker");
     let documented: Vec<(String, String)> = doc[start..end]
         .lines()
         .filter(|l| l.starts_with("| `"))
         .map(|l| {
             let cells: Vec<&str> = l.split('|').map(str::trim).collect();
-            (cells[1].trim_matches('`').to_owned(), cells[2].trim_matches('`').to_owned())
+            (
+                cells[1].trim_matches('`').to_owned(),
+                cells[2].trim_matches('`').to_owned(),
+            )
         })
         .collect();
     assert_eq!(documented.len(), 4, "{documented:?}");
@@ -172,7 +233,8 @@ fn written_trajectory_matches_the_documented_columns() {
     let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/configs/good/minimal.json");
     let (out, dir) = run_to_dir(&config, &["--quiet"]);
     assert!(out.status.success());
-    let reader = chain_io::TableReader::open(dir.path().join("out.parquet").to_str().unwrap()).unwrap();
+    let reader =
+        chain_io::TableReader::open(dir.path().join("out.parquet").to_str().unwrap()).unwrap();
     let fields: Vec<(String, String)> = reader
         .schema()
         .fields()
@@ -207,7 +269,10 @@ fn presets_list_show_and_run() {
     let out = bin().args(["preset", "nope"]).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("no preset `nope`; known:"));
-    let out = bin().args(["check", "preset:steel-n38-dw-19"]).output().unwrap();
+    let out = bin()
+        .args(["check", "preset:steel-n38-dw-19"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let check: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(check["grain_count"], 38);

@@ -13,7 +13,9 @@ const V0: f64 = 9.899e-5;
 const KERNELS: [Kernel; 2] = [Kernel::Fastest, Kernel::Exact];
 
 fn steel_mass(r: f64) -> f64 {
-    lookup("stainless-steel").unwrap().density_mg_per_mm3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
+    lookup("stainless-steel").unwrap().density_mg_per_mm3 * 4.0 / 3.0
+        * std::f64::consts::PI
+        * r.powi(3)
 }
 
 /// One grain between two walls, kicked towards the right one: a
@@ -44,9 +46,16 @@ fn single_grain_collision(d_w: f64, kernel: Kernel) {
             let frac = x_prev / (x_prev - x);
             let t_cross = t - dt + frac * dt;
             let v_cross = v_prev + frac * (vel - v_prev);
-            assert!((x_max / delta_max - 1.0).abs() < 1e-7, "δ_max {x_max} vs {delta_max}");
+            assert!(
+                (x_max / delta_max - 1.0).abs() < 1e-7,
+                "δ_max {x_max} vs {delta_max}"
+            );
             assert!((t_cross / t_c - 1.0).abs() < 1e-6, "t_c {t_cross} vs {t_c}");
-            assert!((v_cross / -v - 1.0).abs() < 1e-7, "exit speed {v_cross} vs {}", -v);
+            assert!(
+                (v_cross / -v - 1.0).abs() < 1e-7,
+                "exit speed {v_cross} vs {}",
+                -v
+            );
             return;
         }
         assert!(t < 2.0 * t_c, "the grain never left the wall");
@@ -86,11 +95,17 @@ fn two_equal_grains_exchange_their_velocities() {
         let dt = t_c / 5000.0;
         for _ in 0..6000 {
             vv.advance(&mut state, dt, 1);
-            assert!((state.momentum() - p0).abs() <= 1e-13 * p0, "momentum drifted");
+            assert!(
+                (state.momentum() - p0).abs() <= 1e-13 * p0,
+                "momentum drifted"
+            );
         }
         let [v1, v2] = [state.v()[0], state.v()[1]];
         assert!(v1.abs() < 1e-7 * V0, "the kicked grain keeps {v1}");
-        assert!((v2 / V0 - 1.0).abs() < 1e-7, "the struck grain leaves with {v2}");
+        assert!(
+            (v2 / V0 - 1.0).abs() < 1e-7,
+            "the struck grain leaves with {v2}"
+        );
         // Free flight afterwards: both keep their velocities exactly.
         let before = state.v().to_vec();
         vv.advance(&mut state, dt, 1000);
@@ -115,7 +130,14 @@ fn steel_chain(n: usize, left: &str, right: &str, t_end: f64, sample: f64, dt: &
 /// to 1e-6 through the ISW, its rebounds and the start of quasi-equilibrium.
 #[test]
 fn auto_dt_keeps_energy_error_below_1e_6_in_a_soft_wall_chain() {
-    let cfg = steel_chain(38, r#"{"d_w": 19.0}"#, r#"{"d_w": 19.0}"#, 30_000.0, 10.0, "\"auto\"");
+    let cfg = steel_chain(
+        38,
+        r#"{"d_w": 19.0}"#,
+        r#"{"d_w": 19.0}"#,
+        30_000.0,
+        10.0,
+        "\"auto\"",
+    );
     for exact in [false, true] {
         let mut sim = Simulation::with_kernel(&cfg, "test", exact).unwrap();
         while sim.has_next() {
@@ -131,7 +153,14 @@ fn auto_dt_keeps_energy_error_below_1e_6_in_a_soft_wall_chain() {
 /// chain's momentum changes exactly by the wall impulses the kernel sums.
 #[test]
 fn momentum_changes_by_the_wall_impulses() {
-    let cfg = steel_chain(38, r#"{"material": "stainless-steel"}"#, r#"{"d_w": 5.0}"#, 20_000.0, 10.0, "\"auto\"");
+    let cfg = steel_chain(
+        38,
+        r#"{"material": "stainless-steel"}"#,
+        r#"{"d_w": 5.0}"#,
+        20_000.0,
+        10.0,
+        "\"auto\"",
+    );
     for exact in [false, true] {
         let mut sim = Simulation::with_kernel(&cfg, "test", exact).unwrap();
         let p0 = sim.state().momentum();
@@ -139,10 +168,16 @@ fn momentum_changes_by_the_wall_impulses() {
             sim.advance_to_next_sample("test").unwrap();
         }
         let [left, right] = sim.state().wall_impulse();
-        assert!(left > 0.0 && right < 0.0, "walls push inwards: {left} {right}");
+        assert!(
+            left > 0.0 && right < 0.0,
+            "walls push inwards: {left} {right}"
+        );
         let dp = sim.state().momentum() - p0;
         let scale = left.abs() + right.abs();
-        assert!((dp - (left + right)).abs() < 1e-10 * scale, "Δp = {dp}, impulses {left} + {right}");
+        assert!(
+            (dp - (left + right)).abs() < 1e-10 * scale,
+            "Δp = {dp}, impulses {left} + {right}"
+        );
     }
 }
 
@@ -153,7 +188,14 @@ fn momentum_changes_by_the_wall_impulses() {
 /// bit: x'(t/2) = 16 x(t), v'(t/2) = 32 v(t).
 #[test]
 fn kick_times_32_is_time_over_2_and_displacement_times_16_exactly() {
-    let base = steel_chain(38, r#"{"material": "stainless-steel"}"#, r#"{"d_w": 19.0}"#, 4000.0, 1.0, "0.01");
+    let base = steel_chain(
+        38,
+        r#"{"material": "stainless-steel"}"#,
+        r#"{"d_w": 19.0}"#,
+        4000.0,
+        1.0,
+        "0.01",
+    );
     let mut scaled = base.clone();
     scaled.kicks[0].v_mm_per_us *= 32.0;
     scaled.t_end_us /= 2.0;
@@ -170,8 +212,20 @@ fn kick_times_32_is_time_over_2_and_displacement_times_16_exactly() {
             b.advance_to_next_sample("scaled").unwrap();
             assert_eq!(b.t_us() * 2.0, a.t_us());
             for i in 0..38 {
-                assert_eq!(b.state().x()[i], 16.0 * a.state().x()[i], "x of grain {} at {} µs", i + 1, a.t_us());
-                assert_eq!(b.state().v()[i], 32.0 * a.state().v()[i], "v of grain {} at {} µs", i + 1, a.t_us());
+                assert_eq!(
+                    b.state().x()[i],
+                    16.0 * a.state().x()[i],
+                    "x of grain {} at {} µs",
+                    i + 1,
+                    a.t_us()
+                );
+                assert_eq!(
+                    b.state().v()[i],
+                    32.0 * a.state().v()[i],
+                    "v of grain {} at {} µs",
+                    i + 1,
+                    a.t_us()
+                );
             }
             moved += a.state().x().iter().filter(|x| **x != 0.0).count();
         }
@@ -183,7 +237,14 @@ fn kick_times_32_is_time_over_2_and_displacement_times_16_exactly() {
 /// the AVX-512 kernel agrees with them to rounding over a short run.
 #[test]
 fn kernels_agree() {
-    let cfg = steel_chain(38, r#"{"material": "stainless-steel"}"#, r#"{"d_w": 19.0}"#, 10.0, 10.0, "\"auto\"");
+    let cfg = steel_chain(
+        38,
+        r#"{"material": "stainless-steel"}"#,
+        r#"{"d_w": 19.0}"#,
+        10.0,
+        10.0,
+        "\"auto\"",
+    );
     let chain = Chain::from_config(&cfg, "test").unwrap();
     let new_state = || ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
     let dt = 0.05;
@@ -198,7 +259,11 @@ fn kernels_agree() {
     VelocityVerlet::with_kernel(Kernel::Fastest).advance(&mut fastest, dt, steps);
     let v_scale = V0;
     for i in 0..38 {
-        assert!((fastest.v()[i] - exact.v()[i]).abs() < 1e-9 * v_scale, "grain {}", i + 1);
+        assert!(
+            (fastest.v()[i] - exact.v()[i]).abs() < 1e-9 * v_scale,
+            "grain {}",
+            i + 1
+        );
     }
 }
 
@@ -207,7 +272,14 @@ fn kernels_agree() {
 /// 20–50 ms; average over 100–400 ms.
 #[test]
 fn long_time_average_of_k_over_e_is_five_ninths() {
-    let cfg = steel_chain(38, r#"{"material": "stainless-steel"}"#, r#"{"material": "stainless-steel"}"#, 400_000.0, 5.0, "\"auto\"");
+    let cfg = steel_chain(
+        38,
+        r#"{"material": "stainless-steel"}"#,
+        r#"{"material": "stainless-steel"}"#,
+        400_000.0,
+        5.0,
+        "\"auto\"",
+    );
     let mut sim = Simulation::new(&cfg, "test").unwrap();
     let e0 = sim.initial_energy().total_mg_mm2_per_us2;
     let (mut sum, mut count) = (0.0, 0u64);
@@ -219,7 +291,10 @@ fn long_time_average_of_k_over_e_is_five_ninths() {
         }
     }
     let mean = sum / count as f64;
-    assert!((mean / (5.0 / 9.0) - 1.0).abs() < 0.02, "⟨K⟩/E = {mean}, expected 5/9 = 0.5556");
+    assert!(
+        (mean / (5.0 / 9.0) - 1.0).abs() < 0.02,
+        "⟨K⟩/E = {mean}, expected 5/9 = 0.5556"
+    );
 }
 
 /// The presets are the paper's systems. Each must resolve, and the

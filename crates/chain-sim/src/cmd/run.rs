@@ -65,7 +65,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         sample_every_us: args.sample_every_us,
         dt_us: args.dt_us,
     };
-    if !(args.energy_tolerance > 0.0) {
+    if args.energy_tolerance.is_nan() || args.energy_tolerance <= 0.0 {
         return Err(SimError::Usage(format!(
             "--energy-tolerance: expected a number > 0, got {}",
             args.energy_tolerance
