@@ -1,0 +1,498 @@
+//! Space–time heatmaps of kinetic-energy density (Figs. 1, 2, 9): time on
+//! the horizontal axis, grain on the vertical one, a logarithmic colour
+//! scale shared by all panels, and one colour bar.
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::data::{Source, for_each_batch, open_table};
+use crate::error::{Error, Result};
+use crate::font::FAMILY;
+use crate::render::{Figure, Raster, RasterImage};
+use crate::style;
+
+/// What a time bin shows when it holds several samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Agg {
+    /// The largest value (solitary-wave tracks stay visible).
+    Max,
+    /// The mean.
+    Mean,
+}
+
+/// The unit of the time axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TimeUnit {
+    Us,
+    Ms,
+    S,
+}
+
+impl TimeUnit {
+    pub fn per_us(self) -> f64 {
+        match self {
+            TimeUnit::Us => 1.0,
+            TimeUnit::Ms => 1e-3,
+            TimeUnit::S => 1e-6,
+        }
+    }
+    pub fn label(self) -> &'static str {
+        match self {
+            TimeUnit::Us => "t (µs)",
+            TimeUnit::Ms => "t (ms)",
+            TimeUnit::S => "t (s)",
+        }
+    }
+}
+
+/// Colour maps, dark (low) to light (high).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ColorMapName {
+    Viridis,
+    /// Blue–cyan–yellow–red, like the paper's figures.
+    Jet,
+    Gray,
+}
+
+const VIRIDIS: [(u8, u8, u8); 8] = [
+    (68, 1, 84),
+    (70, 50, 127),
+    (54, 92, 141),
+    (39, 127, 143),
+    (31, 162, 136),
+    (74, 194, 110),
+    (160, 219, 57),
+    (254, 232, 37),
+];
+const JET: [(u8, u8, u8); 6] = [
+    (0, 0, 131),
+    (0, 60, 255),
+    (0, 255, 255),
+    (255, 255, 0),
+    (255, 60, 0),
+    (128, 0, 0),
+];
+const GRAY: [(u8, u8, u8); 2] = [(0, 0, 0), (255, 255, 255)];
+
+impl ColorMapName {
+    /// Colour of `f` in [0, 1] (clamped).
+    pub fn at(self, f: f64) -> RGBColor {
+        let stops: &[(u8, u8, u8)] = match self {
+            ColorMapName::Viridis => &VIRIDIS,
+            ColorMapName::Jet => &JET,
+            ColorMapName::Gray => &GRAY,
+        };
+        let f = if f.is_finite() {
+            f.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let pos = f * (stops.len() - 1) as f64;
+        let i = (pos.floor() as usize).min(stops.len() - 2);
+        let w = pos - i as f64;
+        let mix = |a: u8, b: u8| (f64::from(a) * (1.0 - w) + f64::from(b) * w).round() as u8;
+        let (a, b) = (stops[i], stops[i + 1]);
+        RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    }
+}
+
+/// One panel: a grid of `grains × bins` values (NaN where no sample fell).
+#[derive(Debug, Clone)]
+pub struct HeatPanel {
+    pub title: String,
+    pub t0_us: f64,
+    pub t1_us: f64,
+    pub g0: i64,
+    pub g1: i64,
+    pub bins: usize,
+    /// Row `g − g0`, column `bin`.
+    pub cells: Vec<f64>,
+}
+
+impl HeatPanel {
+    pub fn rows(&self) -> usize {
+        (self.g1 - self.g0 + 1) as usize
+    }
+
+    pub fn get(&self, row: usize, bin: usize) -> f64 {
+        self.cells[row * self.bins + bin]
+    }
+
+    /// Largest finite positive value.
+    pub fn max(&self) -> f64 {
+        self.cells
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// Column names and binning of [`load_panel`].
+#[derive(Debug, Clone)]
+pub struct HeatColumns<'a> {
+    pub t: &'a str,
+    pub grain: &'a str,
+    pub value: &'a str,
+}
+
+/// Reads a ke-density table into a panel of at most `bins` time bins over
+/// `[t_min, t_max]` (default: the file's range), two streaming passes.
+pub fn load_panel(
+    path: &Path,
+    cols: &HeatColumns<'_>,
+    bins: usize,
+    t_min: Option<f64>,
+    t_max: Option<f64>,
+    agg: Agg,
+) -> Result<(Source, HeatPanel)> {
+    let names = [cols.t, cols.grain, cols.value];
+    if path.as_os_str() == "-" {
+        return Err(Error::input(
+            path,
+            "heatmap reads its input twice (ranges, then bins): give a file, not standard input",
+        ));
+    }
+    // Pass 1: ranges and the number of distinct times.
+    let reader = open_table(path)?;
+    let source = Source::from_reader(&reader);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut g0, mut g1) = (i64::MAX, i64::MIN);
+    let mut distinct = 0usize;
+    let mut last = f64::NAN;
+    for_each_batch(reader, &names[..2], |c| {
+        for (&t, &g) in c[0].iter().zip(&c[1]) {
+            if t_min.is_some_and(|m| t < m) || t_max.is_some_and(|m| t > m) {
+                continue;
+            }
+            if t != last {
+                distinct += 1;
+                last = t;
+            }
+            lo = lo.min(t);
+            hi = hi.max(t);
+            g0 = g0.min(g as i64);
+            g1 = g1.max(g as i64);
+        }
+        Ok(())
+    })?;
+    // Check the value column before complaining about emptiness.
+    crate::data::check_columns(&open_table(path)?, &names)?;
+    if distinct == 0 {
+        return Err(Error::input(
+            path,
+            "no rows in the chosen time range: nothing to draw",
+        ));
+    }
+    let t0 = t_min.unwrap_or(lo);
+    let t1 = t_max.unwrap_or(hi);
+    let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+    if g1 - g0 > 100_000 {
+        return Err(Error::input(
+            path,
+            format!("grain indices span {g0}..{g1}: not a per-grain table?"),
+        ));
+    }
+    let bins = bins.min(distinct).max(1);
+    let rows = (g1 - g0 + 1) as usize;
+    let mut sum = vec![0.0f64; rows * bins];
+    let mut count = vec![0u32; rows * bins];
+    let mut best = vec![f64::NAN; rows * bins];
+    let width = (t1 - t0) / bins as f64;
+    for_each_batch(open_table(path)?, &names, |c| {
+        for ((&t, &g), &v) in c[0].iter().zip(&c[1]).zip(&c[2]) {
+            let g = g as i64;
+            if t < t0 || t > t1 || !v.is_finite() {
+                continue;
+            }
+            let b = (((t - t0) / width) as usize).min(bins - 1);
+            let i = (g - g0) as usize * bins + b;
+            sum[i] += v;
+            count[i] += 1;
+            if best[i].is_nan() || v > best[i] {
+                best[i] = v;
+            }
+        }
+        Ok(())
+    })?;
+    let mut cells: Vec<f64> = match agg {
+        Agg::Max => best,
+        Agg::Mean => sum
+            .iter()
+            .zip(&count)
+            .map(|(&s, &n)| if n > 0 { s / f64::from(n) } else { f64::NAN })
+            .collect(),
+    };
+    // Bins that caught no sample (uneven sampling) repeat the previous one.
+    for r in 0..rows {
+        for b in 1..bins {
+            if cells[r * bins + b].is_nan() {
+                cells[r * bins + b] = cells[r * bins + b - 1];
+            }
+        }
+    }
+    Ok((
+        source,
+        HeatPanel {
+            title: String::new(),
+            t0_us: t0,
+            t1_us: t1,
+            g0,
+            g1,
+            bins,
+            cells,
+        },
+    ))
+}
+
+#[derive(Debug, Clone)]
+pub struct Heatmap {
+    pub title: Option<String>,
+    pub panels: Vec<HeatPanel>,
+    pub letters: Vec<String>,
+    pub cols: usize,
+    pub panel_size: (u32, u32),
+    pub time_unit: TimeUnit,
+    /// log10 of the values at the bottom and top of the colour scale.
+    pub log_lo: f64,
+    pub log_hi: f64,
+    pub colormap: ColorMapName,
+    pub value_label: String,
+    pub grain_label: String,
+}
+
+const BAR_W: u32 = 150;
+
+impl Heatmap {
+    fn rows(&self) -> usize {
+        self.panels.len().div_ceil(self.cols.max(1)).max(1)
+    }
+
+    fn cols(&self) -> usize {
+        self.cols.max(1).min(self.panels.len().max(1))
+    }
+
+    /// Colour of a value on the log scale (≤ 0 or NaN: the lowest colour).
+    pub fn color_of(&self, v: f64) -> RGBColor {
+        let f = if v > 0.0 {
+            (v.log10() - self.log_lo) / (self.log_hi - self.log_lo)
+        } else {
+            0.0
+        };
+        self.colormap.at(f)
+    }
+
+    /// Default colour range: `decades` below the largest value of all panels.
+    pub fn auto_range(panels: &[HeatPanel], decades: f64) -> (f64, f64) {
+        let max = panels
+            .iter()
+            .map(HeatPanel::max)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let hi = if max > 0.0 { max.log10().ceil() } else { 0.0 };
+        (hi - decades.max(0.5), hi)
+    }
+}
+
+impl Figure for Heatmap {
+    fn size(&self) -> (u32, u32) {
+        let title = if self.title.is_some() {
+            style::TITLE_H
+        } else {
+            0
+        };
+        (
+            self.cols() as u32 * self.panel_size.0 + BAR_W,
+            self.rows() as u32 * self.panel_size.1 + title,
+        )
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        raster: &mut Raster,
+    ) -> Result<(), String> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        let area = match &self.title {
+            Some(t) => root.titled(t, (FAMILY, style::TITLE_FONT)).map_err(err)?,
+            None => root.clone(),
+        };
+        let (w, _) = area.dim_in_pixel();
+        let (panels_area, bar_area) = area.split_horizontally(w.saturating_sub(BAR_W));
+        let cells = panels_area.split_evenly((self.rows(), self.cols()));
+        for (i, (p, cell)) in self.panels.iter().zip(cells.iter()).enumerate() {
+            let letter = (self.panels.len() > 1)
+                .then(|| self.letters.get(i).map(String::as_str))
+                .flatten();
+            self.draw_panel(cell, p, letter, raster)?;
+        }
+        self.draw_bar(&bar_area)
+    }
+}
+
+impl Heatmap {
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        cell: &DrawingArea<DB, Shift>,
+        p: &HeatPanel,
+        letter: Option<&str>,
+        raster: &mut Raster,
+    ) -> Result<(), String> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        let k = self.time_unit.per_us();
+        let (t0, t1) = (p.t0_us * k, p.t1_us * k);
+        let (y0, y1) = (p.g0 as f64 - 0.5, p.g1 as f64 + 0.5);
+        let mut builder = ChartBuilder::on(cell);
+        builder
+            .margin(10)
+            .margin_right(20)
+            .x_label_area_size(48)
+            .y_label_area_size(60);
+        let caption = style::caption(letter, &p.title);
+        if !caption.is_empty() {
+            builder.caption(&caption, (FAMILY, style::CAPTION_FONT));
+        }
+        let mut chart = builder.build_cartesian_2d(t0..t1, y0..y1).map_err(err)?;
+        let rows = p.rows();
+        let (px, py) = chart.plotting_area().get_pixel_range();
+        let placed = raster.place(cell, || {
+            let mut rgb = Vec::with_capacity(rows * p.bins * 3);
+            for r in (0..rows).rev() {
+                for b in 0..p.bins {
+                    let c = self.color_of(p.get(r, b));
+                    rgb.extend_from_slice(&[c.0, c.1, c.2]);
+                }
+            }
+            RasterImage {
+                x: px.start,
+                y: py.start,
+                w: px.end - px.start,
+                h: py.end - py.start,
+                width: p.bins as u32,
+                height: rows as u32,
+                rgb,
+            }
+        })?;
+        if !placed {
+            let dt = (t1 - t0) / p.bins as f64;
+            chart
+                .draw_series((0..rows).flat_map(|r| {
+                    let g = (p.g0 + r as i64) as f64;
+                    (0..p.bins).map(move |b| {
+                        let c = self.color_of(p.get(r, b));
+                        let xa = t0 + b as f64 * dt;
+                        Rectangle::new([(xa, g - 0.5), (xa + dt, g + 0.5)], c.filled())
+                    })
+                }))
+                .map_err(err)?;
+        }
+        let grains = p.g1 - p.g0 + 1;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(self.time_unit.label())
+            .y_desc(self.grain_label.as_str())
+            .x_labels(7)
+            .y_labels(grains.clamp(2, 9) as usize)
+            .x_label_formatter(&|v| style::tick(*v, false))
+            .y_label_formatter(&|v| {
+                if (v - v.round()).abs() < 1e-9 {
+                    format!("{}", v.round() as i64)
+                } else {
+                    String::new()
+                }
+            })
+            .label_style((FAMILY, style::TICK_FONT))
+            .axis_desc_style((FAMILY, style::AXIS_FONT))
+            .draw()
+            .map_err(err)?;
+        Ok(())
+    }
+
+    fn draw_bar<DB: DrawingBackend>(&self, bar: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        let (lo, hi) = (self.log_lo, self.log_hi);
+        let (_, h) = bar.dim_in_pixel();
+        let pad = (h / 8).min(120);
+        let mut chart = ChartBuilder::on(bar)
+            .margin_top(pad)
+            .margin_bottom(pad)
+            .margin_left(8)
+            .margin_right(14)
+            .right_y_label_area_size(92)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(err)?;
+        let steps = 128;
+        let dv = (hi - lo) / steps as f64;
+        chart
+            .draw_series((0..steps).map(|i| {
+                let v = lo + (i as f64 + 0.5) * dv;
+                let c = self.colormap.at((v - lo) / (hi - lo));
+                Rectangle::new(
+                    [(0.0, lo + i as f64 * dv), (1.0, lo + (i + 1) as f64 * dv)],
+                    c.filled(),
+                )
+            }))
+            .map_err(err)?;
+        let decades = (hi - lo).round().max(1.0) as usize;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(decades + 1)
+            .y_label_formatter(&|v| {
+                if (v - v.round()).abs() < 1e-6 {
+                    style::pow10_label(v.round() as i32)
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(self.value_label.as_str())
+            .label_style((FAMILY, style::TICK_FONT))
+            .axis_desc_style((FAMILY, style::AXIS_FONT))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.0, lo), (1.0, hi)],
+                BLACK.stroke_width(1),
+            )))
+            .map_err(err)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colormap_ends_and_clamps() {
+        assert_eq!(ColorMapName::Viridis.at(0.0), RGBColor(68, 1, 84));
+        assert_eq!(ColorMapName::Viridis.at(1.0), RGBColor(254, 232, 37));
+        assert_eq!(ColorMapName::Viridis.at(7.0), RGBColor(254, 232, 37));
+        assert_eq!(ColorMapName::Gray.at(0.5), RGBColor(128, 128, 128));
+    }
+
+    #[test]
+    fn log_scale_maps_decades() {
+        let hm = Heatmap {
+            title: None,
+            panels: vec![],
+            letters: vec![],
+            cols: 1,
+            panel_size: (100, 100),
+            time_unit: TimeUnit::Ms,
+            log_lo: -4.0,
+            log_hi: 0.0,
+            colormap: ColorMapName::Gray,
+            value_label: String::new(),
+            grain_label: String::new(),
+        };
+        assert_eq!(hm.color_of(1e-2), RGBColor(128, 128, 128));
+        assert_eq!(hm.color_of(0.0), RGBColor(0, 0, 0));
+        assert_eq!(hm.color_of(1e-9), RGBColor(0, 0, 0));
+        assert_eq!(hm.color_of(10.0), RGBColor(255, 255, 255));
+    }
+}

@@ -1,0 +1,103 @@
+//! Shared look: fonts sizes, palette, panel letters, tick labels.
+
+use plotters::style::RGBColor;
+
+pub const TITLE_H: u32 = 40;
+pub const TITLE_FONT: u32 = 22;
+pub const CAPTION_FONT: u32 = 19;
+pub const AXIS_FONT: u32 = 17;
+pub const TICK_FONT: u32 = 14;
+pub const LEGEND_FONT: u32 = 14;
+
+/// A colour-blind-safe palette (Okabe–Ito), black last.
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(120, 120, 120),
+    RGBColor(0, 0, 0),
+];
+
+pub fn color(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// "(a) title", "(a)", "title" or "".
+pub fn caption(letter: Option<&str>, title: &str) -> String {
+    match (letter, title.is_empty()) {
+        (Some(l), false) => format!("({l}) {title}"),
+        (Some(l), true) => format!("({l})"),
+        (None, _) => title.to_owned(),
+    }
+}
+
+/// Panel letters: the characters of `given` (e.g. "bd"), else a, b, c, …
+pub fn letters(given: Option<&str>, n: usize) -> Vec<String> {
+    match given {
+        Some(s) if !s.is_empty() => s.chars().map(|c| c.to_string()).collect(),
+        _ => (0..n)
+            .map(|i| char::from(b'a' + (i % 26) as u8).to_string())
+            .collect(),
+    }
+}
+
+const SUPERSCRIPT: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+
+/// "10⁻³" for an integer power of ten.
+pub fn pow10_label(e: i32) -> String {
+    let mut s = String::from("10");
+    if e < 0 {
+        s.push('⁻');
+    }
+    for d in e.unsigned_abs().to_string().bytes() {
+        s.push(SUPERSCRIPT[(d - b'0') as usize]);
+    }
+    s
+}
+
+/// A tick label. On a log axis, powers of ten read 10ⁿ (plain for 0.1, 1,
+/// 10, 100) and the other ticks get no label; linear ticks are short
+/// numbers.
+pub fn tick(v: f64, log: bool) -> String {
+    if log {
+        if v <= 0.0 {
+            return String::new();
+        }
+        let e = v.log10();
+        if (e - e.round()).abs() > 1e-6 {
+            return String::new();
+        }
+        let e = e.round() as i32;
+        return match e {
+            -1 => "0.1".into(),
+            0 => "1".into(),
+            1 => "10".into(),
+            2 => "100".into(),
+            _ => pow10_label(e),
+        };
+    }
+    if v.abs() < 1e-12 {
+        return "0".into();
+    }
+    crate::data::fmt_num(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels() {
+        assert_eq!(tick(1e-3, true), "10⁻³");
+        assert_eq!(tick(1e4, true), "10⁴");
+        assert_eq!(tick(3e-3, true), "");
+        assert_eq!(tick(1.0, true), "1");
+        assert_eq!(tick(0.25, false), "0.25");
+        assert_eq!(caption(Some("b"), "D_w = 19"), "(b) D_w = 19");
+        assert_eq!(letters(Some("bd"), 2), vec!["b", "d"]);
+        assert_eq!(letters(None, 3), vec!["a", "b", "c"]);
+    }
+}

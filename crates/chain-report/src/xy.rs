@@ -1,0 +1,481 @@
+//! x–y panels: lines, markers with error bars, histogram steps, on linear
+//! or logarithmic axes, in an (a)–(d) grid. Every kind except the heatmap
+//! is drawn with this.
+
+use plotters::coord::Shift;
+use plotters::coord::ranged1d::{Ranged, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+
+use crate::font::FAMILY;
+use crate::render::{Figure, Raster};
+use crate::style;
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mark {
+    /// A polyline in x order.
+    Line,
+    /// Markers, with error bars where `err` is given.
+    Points,
+    /// Markers joined by a thin line.
+    PointsLine,
+    /// A histogram: bars between the midpoints of neighbouring x.
+    Steps,
+    /// A fitted or predicted curve: a thin black (or coloured) line.
+    Fit,
+}
+
+#[derive(Debug, Clone)]
+pub struct Series {
+    pub label: Option<String>,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// Symmetric error (± err) on y.
+    pub err: Option<Vec<f64>>,
+    pub mark: Mark,
+    /// Palette index; `None` picks the series' position.
+    pub color: Option<usize>,
+}
+
+impl Series {
+    pub fn new(label: Option<String>, x: Vec<f64>, y: Vec<f64>, mark: Mark) -> Self {
+        Series {
+            label,
+            x,
+            y,
+            err: None,
+            mark,
+            color: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct Panel {
+    /// Shown as "(a) title".
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub x_log: bool,
+    pub y_log: bool,
+    pub x_range: Option<(f64, f64)>,
+    pub y_range: Option<(f64, f64)>,
+    pub series: Vec<Series>,
+}
+
+#[derive(Debug, Clone)]
+pub struct XyFigure {
+    pub title: Option<String>,
+    pub panels: Vec<Panel>,
+    /// Panel letters in order (`abcd…` by default).
+    pub letters: Vec<String>,
+    pub cols: usize,
+    pub panel_size: (u32, u32),
+}
+
+impl XyFigure {
+    pub fn new(title: Option<String>, panels: Vec<Panel>, cols: usize) -> Self {
+        let letters = style::letters(None, panels.len());
+        XyFigure {
+            title,
+            panels,
+            letters,
+            cols: cols.max(1),
+            panel_size: (640, 460),
+        }
+    }
+
+    fn rows(&self) -> usize {
+        self.panels.len().div_ceil(self.cols).max(1)
+    }
+}
+
+impl Figure for XyFigure {
+    fn size(&self) -> (u32, u32) {
+        let cols = self.cols.min(self.panels.len().max(1)) as u32;
+        let title = if self.title.is_some() {
+            style::TITLE_H
+        } else {
+            0
+        };
+        (
+            cols * self.panel_size.0,
+            self.rows() as u32 * self.panel_size.1 + title,
+        )
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        _raster: &mut Raster,
+    ) -> Result<(), String> {
+        let area = match &self.title {
+            Some(t) => root
+                .titled(t, (FAMILY, style::TITLE_FONT))
+                .map_err(|e| e.to_string())?,
+            None => root.clone(),
+        };
+        let cols = self.cols.min(self.panels.len().max(1));
+        let cells = area.split_evenly((self.rows(), cols));
+        for (i, (panel, cell)) in self.panels.iter().zip(cells.iter()).enumerate() {
+            let letter = if self.panels.len() > 1 {
+                self.letters.get(i).map(String::as_str)
+            } else {
+                None
+            };
+            draw_panel(cell, panel, letter)?;
+        }
+        Ok(())
+    }
+}
+
+/// Data range of the panel on one axis (with error bars for y).
+fn extent(panel: &Panel, y_axis: bool, log: bool) -> Option<(f64, f64)> {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for s in &panel.series {
+        let vals = if y_axis { &s.y } else { &s.x };
+        for (i, &v) in vals.iter().enumerate() {
+            let e = if y_axis {
+                s.err
+                    .as_ref()
+                    .and_then(|e| e.get(i))
+                    .copied()
+                    .unwrap_or(0.0)
+            } else {
+                0.0
+            };
+            for w in [v - e, v + e] {
+                if w.is_finite() && (!log || w > 0.0) {
+                    lo = lo.min(w);
+                    hi = hi.max(w);
+                }
+            }
+            if log && v > 0.0 {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        if s.mark == Mark::Steps && y_axis && !log {
+            lo = lo.min(0.0);
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// Range shown on an axis: log axes span whole decades; linear axes get 4 %
+/// padding (none on x for lines: time axes start at the data).
+fn axis_range(panel: &Panel, y_axis: bool) -> (f64, f64) {
+    let log = if y_axis { panel.y_log } else { panel.x_log };
+    let given = if y_axis { panel.y_range } else { panel.x_range };
+    if let Some(r) = given {
+        return r;
+    }
+    let (lo, hi) = extent(panel, y_axis, log).unwrap_or(if log { (1.0, 10.0) } else { (0.0, 1.0) });
+    if log {
+        let (a, b) = (lo.log10().floor(), hi.log10().ceil());
+        let b = if b <= a { a + 1.0 } else { b };
+        // A hair wider, so that rounding keeps both end decades as ticks.
+        return (10f64.powf(a) * 0.9999, 10f64.powf(b) * 1.0001);
+    }
+    if hi <= lo {
+        let d = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
+        return (lo - d, hi + d);
+    }
+    let lines_only = panel
+        .series
+        .iter()
+        .all(|s| matches!(s.mark, Mark::Line | Mark::Fit));
+    let pad = 0.04 * (hi - lo);
+    if !y_axis && lines_only {
+        (lo, hi)
+    } else {
+        (lo - pad, hi + pad)
+    }
+}
+
+/// Draws one panel in `area`.
+pub fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    letter: Option<&str>,
+) -> Result<(), String> {
+    let (x0, x1) = axis_range(panel, false);
+    let (y0, y1) = axis_range(panel, true);
+    let caption = style::caption(letter, &panel.title);
+    match (panel.x_log, panel.y_log) {
+        (false, false) => draw_in(
+            area,
+            panel,
+            &caption,
+            RangedCoordf64::from(x0..x1),
+            RangedCoordf64::from(y0..y1),
+        ),
+        (true, false) => draw_in(
+            area,
+            panel,
+            &caption,
+            LogCoord::from((x0..x1).log_scale().base(10.0)),
+            RangedCoordf64::from(y0..y1),
+        ),
+        (false, true) => draw_in(
+            area,
+            panel,
+            &caption,
+            RangedCoordf64::from(x0..x1),
+            LogCoord::from((y0..y1).log_scale().base(10.0)),
+        ),
+        (true, true) => draw_in(
+            area,
+            panel,
+            &caption,
+            LogCoord::from((x0..x1).log_scale().base(10.0)),
+            LogCoord::from((y0..y1).log_scale().base(10.0)),
+        ),
+    }
+}
+
+fn draw_in<DB, X, Y>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    caption: &str,
+    xr: X,
+    yr: Y,
+) -> Result<(), String>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (xl, yl) = (panel.x_log, panel.y_log);
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin(12)
+        .margin_right(22)
+        .x_label_area_size(48)
+        .y_label_area_size(74);
+    if !caption.is_empty() {
+        builder.caption(caption, (FAMILY, style::CAPTION_FONT));
+    }
+    let (x0, x1) = (xr.range().start, xr.range().end);
+    let (y0, y1) = (yr.range().start, yr.range().end);
+    let mut chart = builder.build_cartesian_2d(xr, yr).map_err(err)?;
+    let xfmt = move |v: &f64| style::tick(*v, xl);
+    let yfmt = move |v: &f64| style::tick(*v, yl);
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .x_labels(if xl { 12 } else { 8 })
+        .y_labels(if yl { 12 } else { 8 })
+        .x_label_formatter(&xfmt)
+        .y_label_formatter(&yfmt)
+        .label_style((FAMILY, style::TICK_FONT))
+        .axis_desc_style((FAMILY, style::AXIS_FONT))
+        .max_light_lines(if xl || yl { 9 } else { 4 })
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()
+        .map_err(err)?;
+
+    let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+    let mut labelled = false;
+    for (i, s) in panel.series.iter().enumerate() {
+        let color = style::color(s.color.unwrap_or(i));
+        let n = s.x.len().min(s.y.len());
+        let pts: Vec<(f64, f64)> = (0..n)
+            .map(|k| (s.x[k], s.y[k]))
+            .filter(|&(x, y)| ok(x, xl) && ok(y, yl))
+            .collect();
+        let legend_style = match s.mark {
+            Mark::Fit => ShapeStyle::from(&color).stroke_width(2),
+            _ => ShapeStyle::from(&color).stroke_width(3),
+        };
+        let label = s.label.as_deref();
+        labelled |= label.is_some();
+        macro_rules! with_label {
+            ($anno:expr, $legend:expr) => {{
+                let anno = $anno;
+                if let Some(l) = label {
+                    anno.label(l).legend($legend);
+                }
+            }};
+        }
+        match s.mark {
+            Mark::Line | Mark::Fit => {
+                let width = if s.mark == Mark::Fit { 2 } else { 1 };
+                with_label!(
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            pts.clone(),
+                            color.stroke_width(width),
+                        )))
+                        .map_err(err)?,
+                    move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_style)
+                );
+            }
+            Mark::Points | Mark::PointsLine => {
+                if let Some(errs) = &s.err {
+                    let mut bars = Vec::new();
+                    for k in 0..n {
+                        let (x, y, e) = (s.x[k], s.y[k], errs.get(k).copied().unwrap_or(0.0));
+                        if !(ok(x, xl) && ok(y, yl)) || e.is_nan() || e <= 0.0 {
+                            continue;
+                        }
+                        let lo = if yl && y - e <= 0.0 { y * 1e-3 } else { y - e };
+                        bars.push(((x, lo), (x, y + e)));
+                    }
+                    chart
+                        .draw_series(
+                            bars.iter()
+                                .map(|&(a, b)| PathElement::new(vec![a, b], color.stroke_width(1))),
+                        )
+                        .map_err(err)?;
+                    chart
+                        .draw_series(bars.iter().flat_map(|&(a, b)| [a, b]).map(|end| {
+                            EmptyElement::at(end)
+                                + PathElement::new(vec![(-4, 0), (4, 0)], color.stroke_width(1))
+                        }))
+                        .map_err(err)?;
+                }
+                if s.mark == Mark::PointsLine {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            pts.clone(),
+                            color.mix(0.6).stroke_width(1),
+                        )))
+                        .map_err(err)?;
+                }
+                match i % 3 {
+                    0 => with_label!(
+                        chart
+                            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                            .map_err(err)?,
+                        move |(x, y)| Circle::new((x + 10, y), 4, color.filled())
+                    ),
+                    1 => with_label!(
+                        chart
+                            .draw_series(pts.iter().map(|&p| {
+                                EmptyElement::at(p)
+                                    + Rectangle::new([(-4, -4), (4, 4)], color.filled())
+                            }))
+                            .map_err(err)?,
+                        move |(x, y)| Rectangle::new(
+                            [(x + 6, y - 4), (x + 14, y + 4)],
+                            color.filled()
+                        )
+                    ),
+                    _ => with_label!(
+                        chart
+                            .draw_series(pts.iter().map(|&p| TriangleMarker::new(
+                                p,
+                                5,
+                                color.filled()
+                            )))
+                            .map_err(err)?,
+                        move |(x, y)| TriangleMarker::new((x + 10, y), 5, color.filled())
+                    ),
+                }
+            }
+            Mark::Steps => {
+                let edges = bin_edges(&s.x[..n]);
+                let base = if yl { chart.y_range().start } else { 0.0 };
+                chart
+                    .draw_series((0..n).filter(|&k| ok(s.y[k], yl)).map(|k| {
+                        Rectangle::new(
+                            [(edges[k], base), (edges[k + 1], s.y[k])],
+                            color.mix(0.35).filled(),
+                        )
+                    }))
+                    .map_err(err)?;
+                let mut path = Vec::with_capacity(2 * n + 2);
+                for k in 0..n {
+                    let y = if ok(s.y[k], yl) { s.y[k] } else { base };
+                    path.push((edges[k], y));
+                    path.push((edges[k + 1], y));
+                }
+                with_label!(
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            path,
+                            color.stroke_width(1)
+                        )))
+                        .map_err(err)?,
+                    move |(x, y)| Rectangle::new(
+                        [(x, y - 5), (x + 20, y + 5)],
+                        color.mix(0.5).filled()
+                    )
+                );
+            }
+        }
+    }
+    if labelled {
+        let corner = legend_corner(panel, (x0, x1), (y0, y1));
+        chart
+            .configure_series_labels()
+            .position(corner)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(150, 150, 150))
+            .label_font((FAMILY, style::LEGEND_FONT))
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The corner of the plot with the fewest data points (upper right first).
+fn legend_corner(panel: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> SeriesLabelPosition {
+    let norm = |v: f64, lo: f64, hi: f64, log: bool| -> f64 {
+        if log {
+            (v.log10() - lo.log10()) / (hi.log10() - lo.log10())
+        } else {
+            (v - lo) / (hi - lo)
+        }
+    };
+    let mut counts = [0usize; 4];
+    for s in &panel.series {
+        for (&x, &y) in s.x.iter().zip(&s.y) {
+            if (panel.x_log && x <= 0.0) || (panel.y_log && y <= 0.0) {
+                continue;
+            }
+            let (u, v) = (norm(x, x0, x1, panel.x_log), norm(y, y0, y1, panel.y_log));
+            let right = u > 0.5;
+            let left = u < 0.5;
+            let top = v > 0.62;
+            let bottom = v < 0.38;
+            counts[0] += usize::from(right && top);
+            counts[1] += usize::from(left && top);
+            counts[2] += usize::from(right && bottom);
+            counts[3] += usize::from(left && bottom);
+        }
+    }
+    let best = (0..4).min_by_key(|&i| (counts[i], i)).unwrap_or(0);
+    [
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::UpperLeft,
+        SeriesLabelPosition::LowerRight,
+        SeriesLabelPosition::LowerLeft,
+    ][best]
+        .clone()
+}
+
+/// Bar edges around centres: halfway between neighbours, the outer ones
+/// mirrored.
+pub fn bin_edges(x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    if n == 0 {
+        return vec![0.0];
+    }
+    if n == 1 {
+        return vec![x[0] - 0.5, x[0] + 0.5];
+    }
+    let mut e = Vec::with_capacity(n + 1);
+    e.push(x[0] - (x[1] - x[0]) / 2.0);
+    for k in 0..n - 1 {
+        e.push((x[k] + x[k + 1]) / 2.0);
+    }
+    e.push(x[n - 1] + (x[n - 1] - x[n - 2]) / 2.0);
+    e
+}
