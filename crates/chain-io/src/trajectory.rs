@@ -66,7 +66,15 @@ impl TrajectoryWriter {
         assert!(grains > 0, "a chain has at least one grain");
         let schema = trajectory_schema();
         let frames_per_group = (ROW_GROUP_ROWS / grains).max(1);
-        let props = writer_properties(frames_per_group * grains);
+        // Displacements and velocities are all distinct: a dictionary only
+        // costs hashing before the writer gives up on it. Times repeat N
+        // times and grains cycle, which dictionaries compress to almost
+        // nothing.
+        let props = writer_properties(frames_per_group * grains)
+            .into_builder()
+            .set_column_dictionary_enabled(X_MM.into(), false)
+            .set_column_dictionary_enabled(V_MM_PER_US.into(), false)
+            .build();
         let table = TableWriter::create(target, schema.clone(), props)?;
         let frames_per_batch = (BATCH_ROWS / grains).max(1);
         let cap = frames_per_batch * grains;

@@ -73,6 +73,11 @@ pub fn run(args: Args) -> Result<(), SimError> {
     }
     let loaded = load_config(&args.config, &overrides)?;
     let target = OutputTarget::parse(&args.output);
+    if target == OutputTarget::Stdout && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+        return Err(SimError::Usage(
+            "-o -: stdout is a terminal; pipe it into the next stage or give a file name".into(),
+        ));
+    }
     let options = RunOptions {
         strict: args.strict,
         energy_tolerance: args.energy_tolerance,
