@@ -142,8 +142,11 @@ pub struct RunSummary {
     pub samples: u64,
     /// Largest |E(t) − E(0)| / E(0) over the energy checks.
     pub max_rel_energy_error: f64,
-    /// How many times the energy was checked (every sample and every
-    /// `energy_check_every_steps` steps).
+    /// How many times the energy was checked: at a sample once at least
+    /// `energy_check_every_steps` steps have passed since the last check,
+    /// within a long sample interval every 1024 steps, and at the last
+    /// sample. (So with fewer than 64 steps per sample not every sample is
+    /// checked.)
     pub energy_checks: u64,
     pub energy_check_every_steps: u64,
     pub final_energy: EnergyRecord,

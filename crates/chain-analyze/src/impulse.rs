@@ -1,0 +1,191 @@
+//! `impulse`: per sample the force of each wall on its end grain and the
+//! cumulative impulse I(t) = ∫F dt (trapezoid rule over the samples); over a
+//! time range (default the last 10 %) the mean force, the least-squares
+//! slope of I(t), and the mean overlap parameter
+//! ⟨δ^{3/2}⟩ = |F_avg|/(5/2·a) = D_w·|F_avg|/√R (Figs. 7b, d and 8).
+//!
+//! Signs follow the simulator's `summary.wall_impulse_*`: the left wall
+//! pushes right (F ≥ 0), the right wall pushes left (F ≤ 0).
+
+use std::sync::Arc;
+
+use arrow_array::{Float64Array, RecordBatch};
+use arrow_schema::{DataType, SchemaRef};
+use chain_io::Frame;
+use serde_json::json;
+
+use crate::analysis::{Analysis, Context, Needs, TimeRange, batch, schema};
+use crate::error::{Error, Result};
+use crate::physics::Chain;
+
+pub const COLUMNS: [&str; 5] = [
+    "t_us",
+    "force_left_mg_mm_per_us2",
+    "force_right_mg_mm_per_us2",
+    "impulse_left_mg_mm_per_us",
+    "impulse_right_mg_mm_per_us",
+];
+
+/// Trapezoid integral and least-squares line of one wall over the range.
+#[derive(Debug, Clone, Copy, Default)]
+struct Side {
+    /// Cumulative impulse from the first sample.
+    impulse: f64,
+    prev_f: f64,
+    /// Integral of F over the range (trapezoid between range samples).
+    range_integral: f64,
+    range_prev_f: f64,
+    // Sums for the slope of I(t) over the range, t shifted by the range start.
+    st: f64,
+    si: f64,
+    stt: f64,
+    sti: f64,
+}
+
+pub struct Impulse {
+    chain: Chain,
+    input: String,
+    range: TimeRange,
+    reported: (f64, f64),
+    rows: bool,
+    schema: SchemaRef,
+    prev_t: Option<f64>,
+    range_first_t: Option<f64>,
+    range_prev_t: f64,
+    range_n: u64,
+    left: Side,
+    right: Side,
+    cols: [Vec<f64>; 5],
+}
+
+impl Impulse {
+    /// `reported`: the simulator's exact (left, right) wall impulses.
+    pub fn new(ctx: &Context, range: TimeRange, reported: (f64, f64)) -> Impulse {
+        Impulse {
+            chain: ctx.chain.clone(),
+            input: ctx.input.clone(),
+            range,
+            reported,
+            rows: true,
+            schema: schema(&COLUMNS.map(|c| (c, DataType::Float64))),
+            prev_t: None,
+            range_first_t: None,
+            range_prev_t: 0.0,
+            range_n: 0,
+            left: Side::default(),
+            right: Side::default(),
+            cols: Default::default(),
+        }
+    }
+
+    pub fn without_rows(mut self) -> Self {
+        self.rows = false;
+        self
+    }
+}
+
+impl Analysis for Impulse {
+    fn name(&self) -> &'static str {
+        "impulse"
+    }
+    fn needs(&self) -> Needs {
+        Needs { x: true, v: false }
+    }
+    fn schema(&self) -> SchemaRef {
+        self.schema.clone()
+    }
+    fn parameters(&self) -> serde_json::Value {
+        json!({"from_us": self.range.from_us, "to_us": self.range.to_us, "integration": "trapezoid"})
+    }
+    fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
+        let t = frame.t_us;
+        let (fl, fr) = self.chain.wall_forces(frame.x_mm);
+        if let Some(pt) = self.prev_t {
+            let h = 0.5 * (t - pt);
+            self.left.impulse += h * (self.left.prev_f + fl);
+            self.right.impulse += h * (self.right.prev_f + fr);
+        }
+        self.left.prev_f = fl;
+        self.right.prev_f = fr;
+        self.prev_t = Some(t);
+        if self.range.contains(t) {
+            let t_first = *self.range_first_t.get_or_insert(t);
+            if self.range_n > 0 {
+                let h = 0.5 * (t - self.range_prev_t);
+                self.left.range_integral += h * (self.left.range_prev_f + fl);
+                self.right.range_integral += h * (self.right.range_prev_f + fr);
+            }
+            self.range_prev_t = t;
+            self.range_n += 1;
+            let s = t - t_first;
+            for (side, f) in [(&mut self.left, fl), (&mut self.right, fr)] {
+                side.range_prev_f = f;
+                side.st += s;
+                side.si += side.impulse;
+                side.stt += s * s;
+                side.sti += s * side.impulse;
+            }
+        }
+        if self.rows {
+            for (c, v) in
+                self.cols
+                    .iter_mut()
+                    .zip([t, fl, fr, self.left.impulse, self.right.impulse])
+            {
+                c.push(v);
+            }
+        }
+        Ok(())
+    }
+    fn buffered_rows(&self) -> usize {
+        self.cols[0].len()
+    }
+    fn take_batch(&mut self) -> Option<RecordBatch> {
+        if self.cols[0].is_empty() {
+            return None;
+        }
+        let cols = self
+            .cols
+            .iter_mut()
+            .map(|c| Arc::new(Float64Array::from(std::mem::take(c))) as _)
+            .collect();
+        Some(batch(&self.schema, cols))
+    }
+    fn finish(&mut self) -> Result<serde_json::Value> {
+        if self.range_n < 2 {
+            return Err(Error::input(
+                &self.input,
+                format!(
+                    "{} sample(s) between {} and {} µs; a mean force needs at least 2",
+                    self.range_n, self.range.from_us, self.range.to_us
+                ),
+            ));
+        }
+        let duration = self.range_prev_t - self.range_first_t.unwrap_or(0.0);
+        let n = self.range_n as f64;
+        let slope = |s: &Side| {
+            let d = n * s.stt - s.st * s.st;
+            (d > 0.0).then(|| (n * s.sti - s.st * s.si) / d)
+        };
+        let a_l = self.chain.a[0];
+        let a_r = self.chain.a[self.chain.n];
+        let fl = self.left.range_integral / duration;
+        let fr = self.right.range_integral / duration;
+        let delta = |f: f64, a: f64| (a > 0.0).then(|| f.abs() / (2.5 * a));
+        Ok(json!({
+            "from_us": self.range.from_us,
+            "to_us": self.range.to_us,
+            "samples": self.range_n,
+            "mean_force_left_mg_mm_per_us2": fl,
+            "mean_force_right_mg_mm_per_us2": fr,
+            "impulse_slope_left_mg_mm_per_us2": slope(&self.left),
+            "impulse_slope_right_mg_mm_per_us2": slope(&self.right),
+            "delta32_left_mm3_2": delta(fl, a_l),
+            "delta32_right_mm3_2": delta(fr, a_r),
+            "impulse_total_left_mg_mm_per_us": self.left.impulse,
+            "impulse_total_right_mg_mm_per_us": self.right.impulse,
+            "reported_impulse_left_mg_mm_per_us": self.reported.0,
+            "reported_impulse_right_mg_mm_per_us": self.reported.1,
+        }))
+    }
+}

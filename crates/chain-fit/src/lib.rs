@@ -1,0 +1,45 @@
+//! Model fits of the chain toolkit, with argmin.
+//!
+//! The study's fits (paper.md): Eq. (4), the erfc relaxation of |v_max|
+//! (Figs. 3, 4); power laws (Figs. 4c, d and 5b, d); straight lines (the
+//! impulse slope, Fig. 7); a quadratic in log–log space (Fig. 8); and a
+//! Maxwell–Boltzmann fit of a velocity histogram (Fig. 6). One module per
+//! model in [`models`], each a [`Model`]; [`fit::fit`] does the rest:
+//! range selection, the optional windowed envelope, the input checks
+//! (finite, enough points, not constant, positive for logs), least squares
+//! with argmin ([`solver`]), and the statistics ([`stats`]): standard
+//! errors from cov = s²(JᵀJ)⁻¹ at the optimum, R², residual standard
+//! deviation. Results are [`FitResult`]s (JSON, `chain-fit/1`); [`sweep`]
+//! writes one Parquet row per fit for fits of fits.
+//!
+//! # Example
+//!
+//! ```
+//! use chain_fit::{Data, FitOptions, fit, models::Line};
+//!
+//! let x: Vec<f64> = (0..20).map(|i| i as f64).collect();
+//! let y: Vec<f64> = x.iter().map(|x| 1.0 + 2.0 * x + if (*x as i32) % 2 == 0 { 0.1 } else { -0.1 }).collect();
+//! let data = Data::new("example", x, y);
+//! let r = fit(&Line::new("t_us", "y_mm"), &data, "t_us", "y_mm", &FitOptions::default())?;
+//! assert!(r.solver.converged);
+//! assert!((r.value("slope").unwrap() - 2.0).abs() < 3.0 * r.stderr("slope").unwrap());
+//! # Ok::<(), chain_fit::Error>(())
+//! ```
+
+pub mod cli;
+pub mod data;
+pub mod error;
+pub mod fit;
+pub mod model;
+pub mod models;
+pub mod result;
+pub mod solver;
+pub mod stats;
+pub mod sweep;
+pub mod table;
+
+pub use data::{Data, Range};
+pub use error::{Error, Result};
+pub use fit::{Curve, FitOptions, fit, fit_with_curve};
+pub use model::Model;
+pub use result::FitResult;

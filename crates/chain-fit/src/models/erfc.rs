@@ -1,0 +1,359 @@
+//! Eq. (4) of the paper: |v_max|(t) = v_A·erfc((t − τ*)/σ) + v_B, the
+//! relaxation of the fastest grain's speed from the solitary-wave level
+//! (2v_A + v_B) to the quasi-equilibrium level v_B (Figs. 3 and 4).
+//!
+//! Starting values come from the data: the plateaus from the medians of
+//! the first and last tenth of the points, τ* where a moving average
+//! crosses the midpoint (the split that misclassifies the fewest smoothed
+//! points), σ from the slope there (dy/dt = −2v_A/(√π σ) at t = τ*). A
+//! coarse profile search over (τ*, σ), with v_A and v_B solved exactly for
+//! each pair, gives a second start; the lower optimum wins.
+
+use std::f64::consts::PI;
+
+use crate::data::{Data, median, moving_average};
+use crate::error::Result;
+use crate::model::{Derived, Model, ParamSpec, unit_of};
+
+/// The erfc relaxation model. `x` is time in µs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Erfc {
+    pub x_unit: String,
+    pub y_unit: String,
+}
+
+impl Erfc {
+    pub fn new(x_column: &str, y_column: &str) -> Self {
+        Erfc {
+            x_unit: unit_of(x_column),
+            y_unit: unit_of(y_column),
+        }
+    }
+}
+
+/// erfc from libm.
+pub fn erfc(z: f64) -> f64 {
+    libm::erfc(z)
+}
+
+/// The model function with p = [v_a, tau_star, sigma, v_b].
+pub fn erfc_model(t: f64, p: &[f64]) -> f64 {
+    p[0] * erfc((t - p[1]) / p[2]) + p[3]
+}
+
+/// Least-squares (v_a, v_b) for fixed τ*, σ, and the residual sum of squares.
+fn profile(data: &Data, tau: f64, sigma: f64) -> Option<(f64, f64, f64)> {
+    let n = data.len() as f64;
+    let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
+    for (&x, &y) in data.x.iter().zip(&data.y) {
+        let e = erfc((x - tau) / sigma);
+        se += e;
+        see += e * e;
+        sy += y;
+        sey += e * y;
+    }
+    let det = n * see - se * se;
+    if det.abs() <= 1e-12 * n * see.max(1e-300) {
+        return None;
+    }
+    let a = (n * sey - se * sy) / det;
+    let b = (sy - a * se) / n;
+    let rss: f64 = data
+        .x
+        .iter()
+        .zip(&data.y)
+        .map(|(&x, &y)| {
+            let r = y - a * erfc((x - tau) / sigma) - b;
+            r * r
+        })
+        .sum();
+    Some((a, b, rss))
+}
+
+/// The data-derived start (plateaus, smoothed midpoint crossing, slope).
+pub fn data_start(data: &Data) -> [f64; 4] {
+    let n = data.len();
+    let x = &data.x;
+    let span = (x[n - 1] - x[0]).max(f64::MIN_POSITIVE);
+    let k = (n / 10).max(1);
+    let hi = median(&data.y[..k]);
+    let lo = median(&data.y[n - k..]);
+    let smooth = moving_average(&data.y, (n / 40).max(1));
+    let mid = 0.5 * (hi + lo);
+    let falling = hi >= lo;
+    // Split j: points [0, j) on the early side, [j, n) on the late side.
+    let wrong_early = |s: f64| if falling { s < mid } else { s > mid };
+    let wrong_late = |s: f64| if falling { s > mid } else { s < mid };
+    let mut late_wrong: usize = smooth.iter().filter(|&&s| wrong_late(s)).count();
+    let mut early_wrong = 0usize;
+    let (mut best_j, mut best) = (0usize, usize::MAX);
+    #[allow(clippy::needless_range_loop)] // j runs to n inclusive (the split after the last point)
+    for j in 0..=n {
+        let errors = early_wrong + late_wrong;
+        if errors < best {
+            best = errors;
+            best_j = j;
+        }
+        if j < n {
+            if wrong_early(smooth[j]) {
+                early_wrong += 1;
+            }
+            if wrong_late(smooth[j]) {
+                late_wrong -= 1;
+            }
+        }
+    }
+    let tau = match best_j {
+        0 => x[0],
+        j if j >= n => x[n - 1],
+        j => 0.5 * (x[j - 1] + x[j]),
+    };
+    let a = 0.5 * (hi - lo);
+    // Slope of the smoothed curve around τ0 (least squares over ±span/20).
+    let w = span / 20.0;
+    let (mut sx, mut sy, mut sxx, mut sxy, mut m) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for i in 0..n {
+        if (x[i] - tau).abs() <= w {
+            let u = x[i] - tau;
+            sx += u;
+            sy += smooth[i];
+            sxx += u * u;
+            sxy += u * smooth[i];
+            m += 1.0;
+        }
+    }
+    let slope = if m >= 3.0 {
+        let d = m * sxx - sx * sx;
+        if d > 0.0 {
+            (m * sxy - sx * sy) / d
+        } else {
+            0.0
+        }
+    } else {
+        0.0
+    };
+    let min_dx = x
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let min_sigma = if min_dx.is_finite() {
+        min_dx
+    } else {
+        span / n as f64
+    };
+    let sigma = if slope != 0.0 && a != 0.0 {
+        (2.0 * a.abs() / (PI.sqrt() * slope.abs())).clamp(min_sigma, 2.0 * span)
+    } else {
+        span / 4.0
+    };
+    [a, tau, sigma, lo]
+}
+
+/// The best point of a coarse (τ*, σ) grid, v_a and v_b profiled out.
+pub fn grid_start(data: &Data) -> Option<[f64; 4]> {
+    let n = data.len();
+    let x0 = data.x[0];
+    let span = data.x[n - 1] - x0;
+    if span <= 0.0 {
+        return None;
+    }
+    let mut best: Option<(f64, [f64; 4])> = None;
+    for it in 0..=40 {
+        let tau = x0 + span * it as f64 / 40.0;
+        for is in 0..=12 {
+            // σ from span/1000 to span, log-spaced.
+            let sigma = span * 10f64.powf(-3.0 + 3.0 * is as f64 / 12.0);
+            if let Some((a, b, rss)) = profile(data, tau, sigma)
+                && best.is_none_or(|(c, _)| rss < c)
+            {
+                best = Some((rss, [a, tau, sigma, b]));
+            }
+        }
+    }
+    best.map(|(_, p)| p)
+}
+
+impl Model for Erfc {
+    fn name(&self) -> &'static str {
+        "erfc"
+    }
+
+    fn formula(&self) -> String {
+        format!(
+            "y = v_a*erfc((x - tau_star_us)/sigma_us) + v_b  (Eq. 4; y in {}, x in {})",
+            self.y_unit, self.x_unit
+        )
+    }
+
+    fn fit_space(&self) -> &'static str {
+        "linear"
+    }
+
+    fn params(&self) -> Vec<ParamSpec> {
+        vec![
+            ParamSpec {
+                name: "v_a".into(),
+                unit: self.y_unit.clone(),
+                description: "half the drop: the early level is 2 v_a + v_b".into(),
+            },
+            ParamSpec {
+                name: "tau_star_us".into(),
+                unit: "us".into(),
+                description: "midpoint of the relaxation to quasi-equilibrium".into(),
+            },
+            ParamSpec {
+                name: "sigma_us".into(),
+                unit: "us".into(),
+                description: "relaxation time (width of the erfc step), > 0".into(),
+            },
+            ParamSpec {
+                name: "v_b".into(),
+                unit: self.y_unit.clone(),
+                description: "quasi-equilibrium level (late plateau)".into(),
+            },
+        ]
+    }
+
+    fn prepare(&self, data: &Data, x_name: &str, y_name: &str) -> Result<Data> {
+        data.check_finite(x_name, y_name)?;
+        data.check_count(4, "erfc")?;
+        data.check_not_constant(y_name)?;
+        data.check_x_spread(x_name, 4, "erfc")?;
+        let mut d = data.clone();
+        d.sort_by_x();
+        Ok(d)
+    }
+
+    fn eval(&self, x: f64, p: &[f64]) -> f64 {
+        erfc_model(x, p)
+    }
+
+    fn gradient(&self, x: f64, p: &[f64], out: &mut [f64]) {
+        let z = (x - p[1]) / p[2];
+        let g = 2.0 / PI.sqrt() * (-z * z).exp();
+        out[0] = erfc(z);
+        out[1] = p[0] * g / p[2];
+        out[2] = p[0] * g * z / p[2];
+        out[3] = 1.0;
+    }
+
+    fn starts(&self, data: &Data) -> Result<Vec<Vec<f64>>> {
+        let mut starts = vec![data_start(data).to_vec()];
+        if let Some(g) = grid_start(data) {
+            starts.push(g.to_vec());
+        }
+        Ok(starts)
+    }
+
+    fn scales(&self, data: &Data, start: &[f64]) -> Vec<f64> {
+        let n = data.len();
+        let span = data.x[n - 1] - data.x[0];
+        let ys = data.y.iter().map(|y| y.abs()).fold(0.0, f64::max);
+        vec![
+            start[0].abs().max(1e-3 * ys),
+            0.1 * span,
+            start[2].abs().clamp(1e-3 * span, span),
+            ys,
+        ]
+    }
+
+    fn canonical(&self, p: &mut [f64]) {
+        // erfc(−z) = 2 − erfc(z): (v_a, τ, −σ, v_b) ≡ (−v_a, τ, σ, v_b + 2v_a).
+        if p[2] < 0.0 {
+            p[2] = -p[2];
+            p[3] += 2.0 * p[0];
+            p[0] = -p[0];
+        }
+    }
+
+    fn derived(&self, p: &[f64], cov: &[Vec<f64>]) -> Vec<Derived> {
+        // Early level 2 v_a + v_b: var = 4 var(a) + var(b) + 4 cov(a, b).
+        let var = 4.0 * cov[0][0] + cov[3][3] + 4.0 * cov[0][3];
+        vec![Derived {
+            name: "v_early".into(),
+            value: 2.0 * p[0] + p[3],
+            stderr: Some(var.max(0.0).sqrt()),
+            unit: self.y_unit.clone(),
+            description: "early (solitary-wave) level 2 v_a + v_b".into(),
+        }]
+    }
+
+    fn warnings(&self, data: &Data, p: &[f64], _se: &[f64]) -> Vec<String> {
+        let mut w = Vec::new();
+        if self.x_unit != "us" {
+            w.push(format!(
+                "x is in `{}`, not µs: tau_star_us and sigma_us are in the units of x",
+                self.x_unit
+            ));
+        }
+        let (x0, x1) = (data.x[0], data.x[data.len() - 1]);
+        if p[1] < x0 || p[1] > x1 {
+            w.push(format!(
+                "tau_star_us = {:.6e} lies outside the fitted x range [{x0}, {x1}]: the step is not \
+                 inside the data; widen --range",
+                p[1]
+            ));
+        }
+        if p[2] > x1 - x0 {
+            w.push(
+                "sigma_us is larger than the fitted range: the relaxation is not resolved".into(),
+            );
+        }
+        if p[0] < 0.0 {
+            w.push("v_a < 0: the series rises instead of relaxing".into());
+        }
+        w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let m = Erfc::new("t_us", "vmax_mm_per_us");
+        let p = [0.3, 2.0e4, 5.0e3, 0.1];
+        let mut g = [0.0; 4];
+        for &x in &[1.0e4, 2.1e4, 3.0e4] {
+            m.gradient(x, &p, &mut g);
+            for k in 0..4 {
+                let h = 1e-6 * p[k].abs();
+                let mut a = p;
+                let mut b = p;
+                a[k] += h;
+                b[k] -= h;
+                let fd = (erfc_model(x, &a) - erfc_model(x, &b)) / (2.0 * h);
+                assert!(
+                    (fd - g[k]).abs() <= 1e-6 * g[k].abs().max(1e-9),
+                    "k={k}: {fd} vs {}",
+                    g[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn canonical_flips_negative_sigma() {
+        let m = Erfc::new("t_us", "y");
+        let mut p = [0.3, 10.0, -2.0, 0.1];
+        let before: Vec<f64> = (0..5).map(|i| erfc_model(i as f64 * 5.0, &p)).collect();
+        m.canonical(&mut p);
+        assert!(p[2] > 0.0);
+        for (i, b) in before.iter().enumerate() {
+            assert!((erfc_model(i as f64 * 5.0, &p) - b).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn data_start_finds_the_step() {
+        let x: Vec<f64> = (0..600).map(|i| i as f64 * 100.0).collect();
+        let p = [0.2, 25_000.0, 6_000.0, 0.05];
+        let y: Vec<f64> = x.iter().map(|&t| erfc_model(t, &p)).collect();
+        let s = data_start(&Data::new("t", x, y));
+        assert!((s[1] - 25_000.0).abs() < 1_000.0, "{s:?}");
+        assert!((s[2] / 6_000.0 - 1.0).abs() < 0.3, "{s:?}");
+        assert!((s[0] / 0.2 - 1.0).abs() < 0.1, "{s:?}");
+    }
+}

@@ -1,0 +1,105 @@
+//! A straight line y = intercept + slope·x: the slope of the cumulative
+//! wall impulse (the mean force, Fig. 7b, d) and any other line.
+//!
+//! The points of a cumulative series are strongly correlated, so the
+//! standard errors from s²(JᵀJ)⁻¹ (which assume independent residuals)
+//! understate the slope's real uncertainty there; they are exact for
+//! independent noise.
+
+use crate::data::{Data, median};
+use crate::error::Result;
+use crate::model::{Model, ParamSpec, unit_of, unit_ratio};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Line {
+    pub x_unit: String,
+    pub y_unit: String,
+}
+
+impl Line {
+    pub fn new(x_column: &str, y_column: &str) -> Self {
+        Line {
+            x_unit: unit_of(x_column),
+            y_unit: unit_of(y_column),
+        }
+    }
+}
+
+/// A crude two-point line through the medians of the first and last
+/// thirds (x sorted): a start the solver then improves.
+pub fn two_point(x: &[f64], y: &[f64]) -> (f64, f64) {
+    let n = x.len();
+    let k = (n / 3).max(1);
+    let (xa, ya) = (median(&x[..k]), median(&y[..k]));
+    let (xb, yb) = (median(&x[n - k..]), median(&y[n - k..]));
+    let slope = if xb > xa { (yb - ya) / (xb - xa) } else { 0.0 };
+    (ya - slope * xa, slope)
+}
+
+/// Sorted copy with the standard checks for a model of `k` parameters.
+pub(crate) fn checked(
+    data: &Data,
+    x_name: &str,
+    y_name: &str,
+    k: usize,
+    model: &str,
+) -> Result<Data> {
+    data.check_finite(x_name, y_name)?;
+    data.check_count(k, model)?;
+    data.check_not_constant(y_name)?;
+    data.check_x_spread(x_name, k, model)?;
+    let mut d = data.clone();
+    d.sort_by_x();
+    Ok(d)
+}
+
+pub(crate) fn span_and_scale(data: &Data) -> (f64, f64) {
+    let n = data.len();
+    let span = (data.x[n - 1] - data.x[0]).abs().max(f64::MIN_POSITIVE);
+    let ys = data.y.iter().map(|y| y.abs()).fold(0.0, f64::max);
+    (span, if ys > 0.0 { ys } else { 1.0 })
+}
+
+impl Model for Line {
+    fn name(&self) -> &'static str {
+        "line"
+    }
+    fn formula(&self) -> String {
+        "y = intercept + slope*x".into()
+    }
+    fn fit_space(&self) -> &'static str {
+        "linear"
+    }
+    fn params(&self) -> Vec<ParamSpec> {
+        vec![
+            ParamSpec {
+                name: "intercept".into(),
+                unit: self.y_unit.clone(),
+                description: "y at x = 0".into(),
+            },
+            ParamSpec {
+                name: "slope".into(),
+                unit: unit_ratio(&self.y_unit, &self.x_unit),
+                description: "dy/dx".into(),
+            },
+        ]
+    }
+    fn prepare(&self, data: &Data, x_name: &str, y_name: &str) -> Result<Data> {
+        checked(data, x_name, y_name, 2, "line")
+    }
+    fn eval(&self, x: f64, p: &[f64]) -> f64 {
+        p[0] + p[1] * x
+    }
+    fn gradient(&self, x: f64, _p: &[f64], out: &mut [f64]) {
+        out[0] = 1.0;
+        out[1] = x;
+    }
+    fn starts(&self, data: &Data) -> Result<Vec<Vec<f64>>> {
+        let (a, b) = two_point(&data.x, &data.y);
+        Ok(vec![vec![a, b]])
+    }
+    fn scales(&self, data: &Data, _start: &[f64]) -> Vec<f64> {
+        let (span, ys) = span_and_scale(data);
+        vec![ys, ys / span]
+    }
+}

@@ -1,0 +1,137 @@
+//! The JSON a fit writes (`chain-fit/1`).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// Version tag of the result format.
+pub const SCHEMA: &str = "chain-fit/1";
+
+/// A fitted parameter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamValue {
+    pub value: f64,
+    /// sqrt of the diagonal of cov = s²(JᵀJ)⁻¹.
+    pub stderr: f64,
+    pub unit: String,
+    pub description: String,
+}
+
+/// A quantity derived from the parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DerivedValue {
+    pub value: f64,
+    pub stderr: Option<f64>,
+    pub unit: String,
+    pub description: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Statistics {
+    pub n_points: usize,
+    pub n_parameters: usize,
+    pub dof: usize,
+    /// Σ (y − f)², in the fit space.
+    pub rss: f64,
+    /// Σ (y − ȳ)², in the fit space.
+    pub tss: f64,
+    /// 1 − RSS/TSS.
+    pub r_squared: f64,
+    /// s = sqrt(RSS/(n − p)).
+    pub residual_std: f64,
+}
+
+/// The x range: what was asked for and what the fitted points span (in
+/// the input's x, before any log).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FittedRange {
+    pub requested_lo: Option<f64>,
+    pub requested_hi: Option<f64>,
+    pub x_first: f64,
+    pub x_last: f64,
+    /// Points in the range before the envelope.
+    pub n_selected: usize,
+    /// Window width of the envelope (x units), if one was used.
+    pub envelope_width: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolverReport {
+    pub method: String,
+    /// `converged` or `not-converged`.
+    pub status: String,
+    pub converged: bool,
+    /// argmin's termination reason (or ours, for a stall).
+    pub termination: String,
+    pub iterations: u64,
+    pub cost_evaluations: u64,
+    pub starts_tried: usize,
+    /// The start the reported solution came from.
+    pub start: BTreeMap<String, f64>,
+}
+
+/// Where the input came from: the simulator's run record and every stage
+/// since, this fit last.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Provenance {
+    pub input: String,
+    /// `chain.run` of the input, parsed (null if it had none).
+    pub run: serde_json::Value,
+    /// `chain.stages` of the input, then this fit's stage record.
+    pub stages: Vec<serde_json::Value>,
+    /// The input's other key-value metadata (e.g. `chain.analyze.result`,
+    /// or `chain.fit.inputs` of a sweep table), parsed where it is JSON.
+    #[serde(default)]
+    pub metadata: BTreeMap<String, serde_json::Value>,
+}
+
+/// A selection of rows by one column's value (`--where`, `--group-by`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GroupKey {
+    pub column: String,
+    pub value: String,
+}
+
+/// One fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitResult {
+    pub schema: String,
+    pub model: String,
+    pub formula: String,
+    /// `linear` or `log10-log10`: where residuals, RSS and R² are taken.
+    pub fit_space: String,
+    pub x_column: String,
+    pub y_column: String,
+    pub input: String,
+    pub selection: Vec<GroupKey>,
+    /// Parameter names in the model's order.
+    pub parameter_order: Vec<String>,
+    pub parameters: BTreeMap<String, ParamValue>,
+    /// cov = s²(JᵀJ)⁻¹, rows and columns in `parameter_order`.
+    pub covariance: Vec<Vec<f64>>,
+    pub derived: BTreeMap<String, DerivedValue>,
+    pub statistics: Statistics,
+    pub range: FittedRange,
+    pub solver: SolverReport,
+    pub settings: serde_json::Value,
+    pub warnings: Vec<String>,
+    pub provenance: Provenance,
+}
+
+impl FitResult {
+    /// Value of a parameter or derived quantity by name.
+    pub fn value(&self, name: &str) -> Option<f64> {
+        self.parameters
+            .get(name)
+            .map(|p| p.value)
+            .or_else(|| self.derived.get(name).map(|d| d.value))
+    }
+
+    /// Standard error of a parameter or derived quantity by name.
+    pub fn stderr(&self, name: &str) -> Option<f64> {
+        self.parameters
+            .get(name)
+            .map(|p| p.stderr)
+            .or_else(|| self.derived.get(name).and_then(|d| d.stderr))
+    }
+}
