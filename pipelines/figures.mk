@@ -1,0 +1,379 @@
+# The figure pipelines: `make fig1` ... `make fig10`, `make report`, `make all`.
+# Included by the Makefile (which sets SHELL := bash, .SHELLFLAGS := -eu -o
+# pipefail -c and .DELETE_ON_ERROR). Every target is a real file, so a second
+# `make` reruns nothing; `make -j2` runs two stages at once.
+#
+# Where things go (FOUT = out, or out-quick with QUICK=1):
+#   FOUT/trajectories/PRESET.parquet  long runs that several analyses read (kept:
+#                                     5-7 analyses each, any of them can be rerun
+#                                     or added without simulating again)
+#   FOUT/figN/trajectory-*.parquet    the short early-time runs of the heatmaps
+#                                     (Figs. 1, 2), kept for inspection
+#   FOUT/figN/*.parquet, *.json       analysis tables, fit results, figures
+#   FOUT/report/index.html            the page
+#   FOUT/log/stages.txt               seconds per stage (appended)
+# The N sweeps (one analysis each) are piped: chain-sim ... -o - | chain-analyze.
+#
+# QUICK=1: short runs and small sweeps, for CI (see README).
+
+ANALYZE := $(BIN)/chain-analyze
+FIT     := pipelines/lib/fit.sh
+REPORT  := $(BIN)/chain-report
+SIM     := pipelines/lib/sim.sh
+export BIN
+
+ALL_DW  := 0.0041 0.0071 0.05 0.5 5 10 19 30 50 75
+ALL_HOM := diamond quartz boron-carbide magnesium-oxide pyrex stainless-steel \
+           red-oak-wood plutonium polyurethane-ii pvc polyurethane-iii polyurethane-i \
+           teflon parylene-teflon-ptfe cork polyolefin-elastomer rubber-hard silicone-rubber
+
+ifeq ($(QUICK),1)
+FOUT     := out-quick
+# Long runs: 50 000 us on the steel clock (the |v_max| relaxation of the N = 38
+# chain happens 20-50 ms in), stretched by the clock factor for other materials.
+T_LONG   := 50000
+T_LONG_US := 50000
+DW       := 0.0071 5 19 75
+HOM      := diamond stainless-steel pvc silicone-rubber
+SWEEP_N  := 010 020 038
+T_FIT    :=
+else
+FOUT     := out
+T_LONG   := -
+T_LONG_US := 1000000
+DW       := $(ALL_DW)
+HOM      := $(ALL_HOM)
+SWEEP_N  := 010 020 038 080 160 320
+# the erfc fits of |v_max| use the first T_FIT us (steel clock)
+T_FIT    := 200000
+endif
+
+# Heatmaps (Figs. 1, 2): the first 10 000 us on the steel clock, a sample every 2 us.
+T_EARLY := 10000
+S_EARLY := 2
+FIG1_DW  := 0.0071 5 19 75
+FIG2_HOM := diamond stainless-steel pvc silicone-rubber
+# Fig. 3 panels
+DW_HARD  := $(filter 0.0041 0.0071 0.05 0.5,$(DW))
+DW_SOFT  := $(filter 5 10 19 30 50 75,$(DW))
+HOM_HARD := $(filter diamond quartz boron-carbide magnesium-oxide pyrex stainless-steel red-oak-wood plutonium,$(HOM))
+HOM_SOFT := $(filter-out $(HOM_HARD),$(HOM))
+# Last 10 % of the steel runs (impulse line), the tail of kappa(t) (from 10 %)
+T_LAST10 := $(shell awk 'BEGIN { print 0.9 * $(T_LONG_US) }')
+T_TAIL   := $(shell awk 'BEGIN { print 0.1 * $(T_LONG_US) }')
+
+# the preset of a stem: dw19 -> steel-n38-dw-19, pvc -> homogeneous-n38-pvc
+preset-of = $(if $(filter dw%,$(1)),steel-n38-$(patsubst dw%,dw-%,$(1)),homogeneous-n38-$(1))
+traj-dw  = $(FOUT)/trajectories/steel-n38-dw-$(1).parquet
+traj-hom = $(FOUT)/trajectories/homogeneous-n38-$(1).parquet
+
+# Each stage logs its wall time to FOUT/log/stages.txt.
+T0 = @mkdir -p $(@D) $(FOUT)/log; t0=$$(date +%s.%N); set -x;
+T1 = ; { set +x; } 2>/dev/null; awk -v a=$$t0 -v b=$$(date +%s.%N) 'BEGIN { printf "%8.2f  %s\n", b - a, "$@" }' >> $(FOUT)/log/stages.txt
+
+comma := ,
+empty :=
+space := $(empty) $(empty)
+
+FIGURES := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10
+# the figure stems on the page
+STEMS := fig1 fig2 fig3 fig4 fig5a fig5bd fig5c fig6a fig6b fig6d fig7 fig7cd fig8 fig9 fig10
+
+.PHONY: all report figures $(FIGURES) quick
+
+# ---------------------------------------------------------------- runs
+
+# Long runs (several analyses each), kept. The toys run their preset (100 000 us).
+# Full mode: the Makefile's $(OUT)/trajectories rule (the presets as they are).
+ifneq ($(FOUT),$(OUT))
+$(FOUT)/trajectories/%.parquet: $(BIN)/chain-sim
+	$(T0) $(SIM) $* $(if $(filter toy-%,$*),-,$(T_LONG)) - -o $@ $(T1)
+endif
+
+# Early-time heatmap runs, kept for inspection.
+$(FOUT)/fig1/trajectory-dw%.parquet: $(BIN)/chain-sim
+	$(T0) $(SIM) steel-n38-dw-$* $(T_EARLY) $(S_EARLY) -o $@ $(T1)
+$(FOUT)/fig2/trajectory-%.parquet: $(BIN)/chain-sim
+	$(T0) $(SIM) homogeneous-n38-$* $(T_EARLY) $(S_EARLY) -o $@ $(T1)
+
+# ---------------------------------------------------------------- Fig. 1, 2, 9: heatmaps
+
+$(FOUT)/fig1/ke-dw%.parquet: $(FOUT)/fig1/trajectory-dw%.parquet $(ANALYZE)
+	$(T0) $(ANALYZE) ke-density $< -o $@ $(T1)
+$(FOUT)/fig2/ke-%.parquet: $(FOUT)/fig2/trajectory-%.parquet $(ANALYZE)
+	$(T0) $(ANALYZE) ke-density $< -o $@ $(T1)
+$(FOUT)/fig9/ke-n39.parquet: $(FOUT)/trajectories/toy-n39-3-rubber.parquet $(ANALYZE)
+	$(T0) $(ANALYZE) ke-density $< --normalize kick -o $@ $(T1)
+$(FOUT)/fig9/ke-n40.parquet: $(FOUT)/trajectories/toy-n40-4-rubber.parquet $(ANALYZE)
+	$(T0) $(ANALYZE) ke-density $< --normalize kick -o $@ $(T1)
+
+KE_FIG1 := $(foreach d,$(FIG1_DW),$(FOUT)/fig1/ke-dw$(d).parquet)
+KE_FIG2 := $(foreach m,$(FIG2_HOM),$(FOUT)/fig2/ke-$(m).parquet)
+
+$(FOUT)/fig1/fig1.json: $(KE_FIG1) $(REPORT)
+	$(T0) $(REPORT) heatmap $(KE_FIG1) --label-from dw \
+	    --title "Fig. 1: kinetic energy density, steel grains (N = 38, D_g = 0.0071) between soft walls" \
+	    --caption "Kinetic energy per grain over the total energy, log scale, the first $(T_EARLY) µs (preset runs shortened with --t-end-us)." \
+	    -o $(FOUT)/fig1/fig1 $(T1)
+$(FOUT)/fig2/fig2.json: $(KE_FIG2) $(REPORT)
+	$(T0) $(REPORT) heatmap $(KE_FIG2) --label-from material \
+	    --title "Fig. 2: kinetic energy density, homogeneous chains (N = 38, D_w = D_g = D)" \
+	    --caption "Kinetic energy per grain over the total energy, log scale. Each panel spans $(T_EARLY) µs × (ρD/ρD_steel)^{2/5}, the same number of steps for every material." \
+	    -o $(FOUT)/fig2/fig2 $(T1)
+$(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet $(REPORT)
+	$(T0) $(REPORT) heatmap label:"3 soft grains, N = 39" $(FOUT)/fig9/ke-n39.parquet \
+	    label:"4 soft grains, N = 40" $(FOUT)/fig9/ke-n40.parquet --letters bd \
+	    --colorbar-label "kinetic energy / E_kick" \
+	    --title "Fig. 9: toy models, hard-rubber grains of half radius in a steel chain, rubber walls" \
+	    --caption "Both ends kicked towards the centre with v0 = 9.899e-5 mm/µs; kinetic energy per grain over the kick energy." \
+	    -o $(FOUT)/fig9/fig9 $(T1)
+
+# ---------------------------------------------------------------- per-run analyses
+
+# steel N = 38 with wall prefactor D_w
+$(FOUT)/fig3/vmax-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
+	$(T0) $(ANALYZE) vmax $< -o $@ $(T1)
+$(FOUT)/fig5/fluctuation-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
+	$(T0) $(ANALYZE) fluctuation $< -o $@ $(T1)
+$(FOUT)/fig5/energy-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
+	$(T0) $(ANALYZE) energy $< -o $@ $(T1)
+$(FOUT)/fig6/vel-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
+	$(T0) $(ANALYZE) velocities $< -o $@ $(T1)
+$(FOUT)/fig7/contacts-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
+	$(T0) $(ANALYZE) contacts $< -o $@ $(T1)
+$(FOUT)/fig7/impulse-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
+	$(T0) $(ANALYZE) impulse $< -o $@ $(T1)
+
+# homogeneous N = 38 of material M (windows scale with the clock factor)
+$(FOUT)/fig3/vmax-%.parquet: $(call traj-hom,%) $(ANALYZE)
+	$(T0) $(ANALYZE) vmax $< -o $@ $(T1)
+$(FOUT)/fig5/fluctuation-%.parquet: $(call traj-hom,%) $(ANALYZE)
+	$(T0) $(ANALYZE) fluctuation $< --tau-us $$(awk -v f=$$(pipelines/lib/clock.sh homogeneous-n38-$*) 'BEGIN { printf "%.10g", 100 * f }') -o $@ $(T1)
+$(FOUT)/fig6/vel-%.parquet: $(call traj-hom,%) $(ANALYZE)
+	$(T0) $(ANALYZE) velocities $< -o $@ $(T1)
+$(FOUT)/fig7/contacts-%.parquet: $(call traj-hom,%) $(ANALYZE)
+	$(T0) $(ANALYZE) contacts $< -o $@ $(T1)
+$(FOUT)/fig7/impulse-%.parquet: $(call traj-hom,%) $(ANALYZE)
+	$(T0) $(ANALYZE) impulse $< -o $@ $(T1)
+
+# N sweeps: one analysis each, so the trajectory flows through a pipe.
+$(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
+	$(T0) $(SIM) sweep-dw19-n$* $(T_LONG) - -o - | $(ANALYZE) fluctuation - -o $@ $(T1)
+$(FOUT)/fig5/fluct-steel-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
+	$(T0) $(SIM) sweep-steel-n$* $(T_LONG) - -o - | $(ANALYZE) fluctuation - -o $@ $(T1)
+
+# toy models: DCT of v^2 of a soft grain over the first 100 000 us
+$(FOUT)/fig10/spectrum-n39.parquet: $(FOUT)/trajectories/toy-n39-3-rubber.parquet $(ANALYZE)
+	$(T0) $(ANALYZE) spectrum $< --grain 19 --to-us 100000 -o $@ $(T1)
+$(FOUT)/fig10/spectrum-n40.parquet: $(FOUT)/trajectories/toy-n40-4-rubber.parquet $(ANALYZE)
+	$(T0) $(ANALYZE) spectrum $< --grain 21 --to-us 100000 -o $@ $(T1)
+
+# ---------------------------------------------------------------- fits
+
+# erfc over the first T_FIT us (steel clock, times the clock factor): the
+# relaxation is over well before (tau* + 3 sigma < 110 ms at D_w = 75), and
+# chain-fit erfc's cost grows faster than linearly (1e5 points: 14-47 s).
+$(FOUT)/fig4/erfc-%.json: $(FOUT)/fig3/vmax-%.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) erfc $< $(if $(T_FIT),--range 0:$$(awk -v f=$$(pipelines/lib/clock.sh $(call preset-of,$*)) 'BEGIN { printf "%.10g", $(T_FIT) * f }')) -o $@ $(T1)
+$(FOUT)/fig6/maxwell-%.json: $(FOUT)/fig6/vel-%.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) maxwell --zero-mean $< -o $@ $(T1)
+$(FOUT)/fig7/impulse-line-dw19.json: $(FOUT)/fig7/impulse-dw19.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) line $< --range $(T_LAST10): -o $@ $(T1)
+$(FOUT)/fig5/kappa-tail-dw5.json: $(FOUT)/fig5/fluctuation-dw5.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) powerlaw $< --range $(T_TAIL): -o $@ $(T1)
+
+VMAX_DW      := $(foreach d,$(DW),$(FOUT)/fig3/vmax-dw$(d).parquet)
+VMAX_HOM     := $(foreach m,$(HOM),$(FOUT)/fig3/vmax-$(m).parquet)
+ERFC_DW      := $(foreach d,$(DW),$(FOUT)/fig4/erfc-dw$(d).json)
+ERFC_HOM     := $(foreach m,$(HOM),$(FOUT)/fig4/erfc-$(m).json)
+FLUCT_DW     := $(foreach d,$(DW),$(FOUT)/fig5/fluctuation-dw$(d).parquet)
+FLUCT_HOM    := $(foreach m,$(HOM),$(FOUT)/fig5/fluctuation-$(m).parquet)
+FLUCT_N_DW19 := $(foreach n,$(SWEEP_N),$(FOUT)/fig5/fluct-dw19-n$(n).parquet)
+FLUCT_N_STEEL:= $(foreach n,$(SWEEP_N),$(FOUT)/fig5/fluct-steel-n$(n).parquet)
+VEL_DW       := $(foreach d,$(DW),$(FOUT)/fig6/vel-dw$(d).parquet)
+VEL_HOM      := $(foreach m,$(HOM),$(FOUT)/fig6/vel-$(m).parquet)
+MAXWELL_DW   := $(foreach d,$(DW),$(FOUT)/fig6/maxwell-dw$(d).json)
+MAXWELL_HOM  := $(foreach m,$(HOM),$(FOUT)/fig6/maxwell-$(m).json)
+CONTACTS_DW  := $(foreach d,$(DW),$(FOUT)/fig7/contacts-dw$(d).parquet)
+CONTACTS_HOM := $(foreach m,$(HOM),$(FOUT)/fig7/contacts-$(m).parquet)
+IMPULSE_DW   := $(foreach d,$(DW),$(FOUT)/fig7/impulse-dw$(d).parquet)
+IMPULSE_HOM  := $(foreach m,$(HOM),$(FOUT)/fig7/impulse-$(m).parquet)
+
+# points across runs (chain-report collect), then a fit through them
+# (the erfc fits that converged: chain-fit writes "converged": true/false)
+converged = $$(grep -l '"converged": *true' $(1))
+$(FOUT)/fig4/sigma-hom.parquet: $(ERFC_HOM) $(REPORT)
+	$(T0) $(REPORT) collect --x rho-d --y /parameters/sigma_us/value --err /parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+$(FOUT)/fig4/tau-hom.parquet: $(ERFC_HOM) $(REPORT)
+	$(T0) $(REPORT) collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+$(FOUT)/fig5/kappa-n-dw19.parquet: $(FLUCT_N_DW19) $(REPORT)
+	$(T0) $(REPORT) collect --x n --y /kappa_final $(FLUCT_N_DW19) -o $@ $(T1)
+$(FOUT)/fig5/kappa-n-steel.parquet: $(FLUCT_N_STEEL) $(REPORT)
+	$(T0) $(REPORT) collect --x n --y /kappa_final $(FLUCT_N_STEEL) -o $@ $(T1)
+$(FOUT)/fig8/delta32-hom.parquet: $(IMPULSE_HOM) $(REPORT)
+	$(T0) $(REPORT) collect --x rho-d --y /delta32_right_mm3_2 $(IMPULSE_HOM) -o $@ $(T1)
+$(FOUT)/fig8/delta32-dw.parquet: $(IMPULSE_DW) $(REPORT)
+	$(T0) $(REPORT) collect --x rho-dw --y /delta32_right_mm3_2 $(IMPULSE_DW) -o $@ $(T1)
+
+$(FOUT)/fig4/sigma-vs-rhod.json: $(FOUT)/fig4/sigma-hom.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+$(FOUT)/fig4/tau-vs-rhod.json: $(FOUT)/fig4/tau-hom.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+$(FOUT)/fig5/kappa-vs-n-dw19.json: $(FOUT)/fig5/kappa-n-dw19.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+$(FOUT)/fig5/kappa-vs-n-steel.json: $(FOUT)/fig5/kappa-n-steel.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+$(FOUT)/fig8/delta32-homogeneous.json: $(FOUT)/fig8/delta32-hom.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+$(FOUT)/fig8/delta32-soft.json: $(FOUT)/fig8/delta32-dw.parquet $(BIN)/chain-fit
+	$(T0) $(FIT) quadratic $< --x x --y y -o $@ $(T1)
+
+# ---------------------------------------------------------------- Figs. 3-8, 10
+
+$(FOUT)/fig3/fig3.json: $(VMAX_DW) $(VMAX_HOM) $(REPORT)
+	$(T0) $(REPORT) series --label-from dw \
+	    panel:"steel grains, harder walls" $(DW_HARD:%=$(FOUT)/fig3/vmax-dw%.parquet) \
+	    panel:"steel grains, soft walls" $(DW_SOFT:%=$(FOUT)/fig3/vmax-dw%.parquet) \
+	    panel:"homogeneous, ρD ≤ 0.3" $(foreach m,$(HOM_HARD),label:$(m) $(FOUT)/fig3/vmax-$(m).parquet) \
+	    panel:"homogeneous, ρD > 0.3" $(foreach m,$(HOM_SOFT),label:$(m) $(FOUT)/fig3/vmax-$(m).parquet) \
+	    --title "Fig. 3: speed of the fastest grain, N = 38" \
+	    --caption "|v_max|(t); (a), (b) steel grains (D_g = 0.0071) with walls of prefactor D_w; (c), (d) homogeneous chains (D_w = D_g = D)." \
+	    -o $(FOUT)/fig3/fig3 $(T1)
+
+$(FOUT)/fig4/fig4.json: $(ERFC_DW) $(ERFC_HOM) $(FOUT)/fig4/sigma-vs-rhod.json $(FOUT)/fig4/tau-vs-rhod.json $(REPORT)
+	$(T0) $(REPORT) scatter \
+	    panel:"σ, steel grains" y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr $(call converged,$(ERFC_DW)) \
+	    panel:"τ*, steel grains" y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr $(call converged,$(ERFC_DW)) \
+	    panel:"σ, homogeneous" x:rho-d y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/sigma-vs-rhod.json slope:0.4 \
+	    panel:"τ*, homogeneous" x:rho-d y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/tau-vs-rhod.json slope:0.4 \
+	    --title "Fig. 4: erfc fits (Eq. 4) of |v_max|(t)" \
+	    --caption "Relaxation time σ and midpoint τ* against ρD_w (steel grains) and ρD (homogeneous chains), with power-law fits and the exact-scaling slope 0.4. Fits that did not converge are left out (see the fit table)." \
+	    -o $(FOUT)/fig4/fig4 $(T1)
+
+FIG5_FITS := $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(FOUT)/fig5/kappa-tail-dw5.json $(FOUT)/fig5/energy-dw19.parquet
+$(FOUT)/fig5/fig5a.json: $(FLUCT_DW) $(FOUT)/fig5/kappa-tail-dw5.json $(REPORT)
+	$(T0) $(REPORT) kappa $(FLUCT_DW) fit:$(FOUT)/fig5/kappa-tail-dw5.json --label-from dw \
+	    --title "Fig. 5(a): running kinetic-energy fluctuation κ(t), steel grains, N = 38" \
+	    --caption "κ(t) (Eq. 6) over τ = 100 µs windows, for each wall prefactor D_w; black: power-law fit of the D_w = 5 tail (t ≥ $(T_TAIL) µs)." \
+	    -o $(FOUT)/fig5/fig5a $(T1)
+$(FOUT)/fig5/fig5bd.json: $(FLUCT_N_DW19) $(FLUCT_N_STEEL) $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(REPORT)
+	$(T0) $(REPORT) scatter --x n --y /kappa_final --letters bd \
+	    panel:"steel grains, rubber walls (D_w = 19)" $(FLUCT_N_DW19) fit:$(FOUT)/fig5/kappa-vs-n-dw19.json slope:-0.5 \
+	    panel:"homogeneous steel" $(FLUCT_N_STEEL) fit:$(FOUT)/fig5/kappa-vs-n-steel.json slope:-0.5 \
+	    --title "Fig. 5(b), (d): κ(t → ∞) against N" \
+	    --caption "κ at the end of the run against the chain length, power-law fits and the slope −1/2 guide." \
+	    -o $(FOUT)/fig5/fig5bd $(T1)
+$(FOUT)/fig5/fig5c.json: $(FLUCT_HOM) $(REPORT)
+	$(T0) $(REPORT) scatter --x rho-d --y /kappa_final --letters c $(FLUCT_HOM) \
+	    --title "Fig. 5(c): κ(t → ∞), homogeneous chains, N = 38" \
+	    --caption "κ at the end of the run, windows τ = 100 µs × (ρD/ρD_steel)^{2/5}." \
+	    -o $(FOUT)/fig5/fig5c $(T1)
+
+$(FOUT)/fig6/fig6a.json: $(FOUT)/fig6/vel-dw19.parquet $(FOUT)/fig6/maxwell-dw19.json $(FOUT)/fig6/vel-stainless-steel.parquet $(FOUT)/fig6/maxwell-stainless-steel.json $(REPORT)
+	$(T0) $(REPORT) hist --letters ac \
+	    panel:"steel grains, D_w = 19" $(FOUT)/fig6/vel-dw19.parquet fit:$(FOUT)/fig6/maxwell-dw19.json \
+	    panel:"homogeneous steel" $(FOUT)/fig6/vel-stainless-steel.parquet fit:$(FOUT)/fig6/maxwell-stainless-steel.json \
+	    --title "Fig. 6(a), (c): velocity distributions deep in quasi-equilibrium" \
+	    --caption "Histogram of the grain velocities over the last 10 % of the run, with the Maxwell–Boltzmann fit (zero mean)." \
+	    -o $(FOUT)/fig6/fig6a $(T1)
+$(FOUT)/fig6/fig6b.json: $(MAXWELL_DW) $(VEL_DW) $(REPORT)
+	$(T0) $(REPORT) means --x dw --letters b \
+	    series:"⟨Σ m v²/2⟩" y:/mean_kinetic_mg_mm2_per_us2 $(VEL_DW) \
+	    series:"N k_BT/2" y:/derived/kinetic_from_t_mg_mm2_per_us2/value err:/derived/kinetic_from_t_mg_mm2_per_us2/stderr $(MAXWELL_DW) \
+	    --title "Fig. 6(b): kinetic energy from T and from the velocities, steel grains" \
+	    --caption "Last 10 % of each run; N k_BT/2 from the Maxwell–Boltzmann fit against ⟨Σ m v²/2⟩." \
+	    -o $(FOUT)/fig6/fig6b $(T1)
+$(FOUT)/fig6/fig6d.json: $(MAXWELL_HOM) $(VEL_HOM) $(REPORT)
+	$(T0) $(REPORT) scatter --x rho-d --letters d \
+	    series:"⟨Σ m v²/2⟩" y:/mean_kinetic_mg_mm2_per_us2 $(VEL_HOM) \
+	    series:"N k_BT/2" y:/derived/kinetic_from_t_mg_mm2_per_us2/value err:/derived/kinetic_from_t_mg_mm2_per_us2/stderr $(MAXWELL_HOM) \
+	    --title "Fig. 6(d): kinetic energy from T and from the velocities, homogeneous chains" \
+	    --caption "Last 10 % of each run (log–log: the same kick speed gives each material a different energy)." \
+	    -o $(FOUT)/fig6/fig6d $(T1)
+
+$(FOUT)/fig7/fig7.json: $(CONTACTS_DW) $(IMPULSE_DW) $(FOUT)/fig7/impulse-line-dw19.json $(REPORT)
+	$(T0) $(REPORT) means --x dw \
+	    panel:"contacts, steel grains" series:grain–grain y:/grain_grain_mean err:/grain_grain_std $(CONTACTS_DW) \
+	    series:grain–wall y:/grain_wall_mean err:/grain_wall_std $(CONTACTS_DW) \
+	    panel:"impulse slope, steel grains" y:abs:/impulse_slope_right_mg_mm_per_us2 $(IMPULSE_DW) \
+	    --title "Fig. 7(a), (b): contacts and wall impulse deep in quasi-equilibrium, steel grains" \
+	    --caption "Last 10 % of each run: mean ± std of the number of contacts, and the least-squares slope of the right-wall impulse I(t)." \
+	    -o $(FOUT)/fig7/fig7 $(T1)
+$(FOUT)/fig7/fig7cd.json: $(CONTACTS_HOM) $(IMPULSE_HOM) $(REPORT)
+	$(T0) $(REPORT) means --x rho-d --letters cd \
+	    panel:"contacts, homogeneous" series:grain–grain y:/grain_grain_mean err:/grain_grain_std $(CONTACTS_HOM) \
+	    series:grain–wall y:/grain_wall_mean err:/grain_wall_std $(CONTACTS_HOM) \
+	    panel:"impulse slope, homogeneous" y:abs:/impulse_slope_right_mg_mm_per_us2 $(IMPULSE_HOM) \
+	    --title "Fig. 7(c), (d): contacts and wall impulse deep in quasi-equilibrium, homogeneous chains" \
+	    --caption "Last 10 % of each run." \
+	    -o $(FOUT)/fig7/fig7cd $(T1)
+
+$(FOUT)/fig8/fig8.json: $(IMPULSE_DW) $(IMPULSE_HOM) $(FOUT)/fig8/delta32-soft.json $(FOUT)/fig8/delta32-homogeneous.json $(REPORT)
+	$(T0) $(REPORT) scatter --y /delta32_right_mm3_2 \
+	    series:"soft walls (steel grains)" $(IMPULSE_DW) series:homogeneous x:rho-d $(IMPULSE_HOM) \
+	    fit:$(FOUT)/fig8/delta32-soft.json fit:$(FOUT)/fig8/delta32-homogeneous.json \
+	    --title "Fig. 8: end-grain–wall overlap ⟨δ^{3/2}⟩ against ρD_w" \
+	    --caption "From the mean right-wall force over the last 10 % of each run; quadratic (log–log) fit for the soft walls, power law for the homogeneous chains (exact scaling: slope 0.6)." \
+	    -o $(FOUT)/fig8/fig8 $(T1)
+
+$(FOUT)/fig10/fig10.json: $(FOUT)/fig10/spectrum-n39.parquet $(FOUT)/fig10/spectrum-n40.parquet $(REPORT)
+	$(T0) $(REPORT) spectrum label:"grain 19, N = 39 (3 soft grains)" $(FOUT)/fig10/spectrum-n39.parquet \
+	    label:"grain 21, N = 40 (4 soft grains)" $(FOUT)/fig10/spectrum-n40.parquet --x-range 0:8000 \
+	    --title "Fig. 10: DCT of v² of a soft grain, the first 100 000 µs" \
+	    --caption "Discrete cosine transform (DCT-II) of the squared speed; components below 200 Hz removed." \
+	    -o $(FOUT)/fig10/fig10 $(T1)
+
+# ---------------------------------------------------------------- targets
+
+fig1:  $(FOUT)/fig1/fig1.json
+fig2:  $(FOUT)/fig2/fig2.json
+fig3:  $(FOUT)/fig3/fig3.json
+fig4:  $(FOUT)/fig4/fig4.json
+fig5:  $(FOUT)/fig5/fig5a.json $(FOUT)/fig5/fig5bd.json $(FOUT)/fig5/fig5c.json $(FOUT)/fig5/energy-dw19.parquet
+fig6:  $(FOUT)/fig6/fig6a.json $(FOUT)/fig6/fig6b.json $(FOUT)/fig6/fig6d.json
+fig7:  $(FOUT)/fig7/fig7.json $(FOUT)/fig7/fig7cd.json
+fig8:  $(FOUT)/fig8/fig8.json
+fig9:  $(FOUT)/fig9/fig9.json
+fig10: $(FOUT)/fig10/fig10.json
+figures: $(FIGURES)
+
+SIDECARS := $(FOUT)/fig1/fig1.json $(FOUT)/fig2/fig2.json $(FOUT)/fig3/fig3.json $(FOUT)/fig4/fig4.json \
+            $(FOUT)/fig5/fig5a.json $(FOUT)/fig5/fig5bd.json $(FOUT)/fig5/fig5c.json \
+            $(FOUT)/fig6/fig6a.json $(FOUT)/fig6/fig6b.json $(FOUT)/fig6/fig6d.json \
+            $(FOUT)/fig7/fig7.json $(FOUT)/fig7/fig7cd.json $(FOUT)/fig8/fig8.json \
+            $(FOUT)/fig9/fig9.json $(FOUT)/fig10/fig10.json
+
+$(FOUT)/report/index.html: $(SIDECARS) $(FIG5_FITS) data/paper-values.json $(REPORT)
+	$(T0) $(REPORT) page --figures $(FOUT) --values data/paper-values.json --fits $(FOUT) -o $@ \
+	    --title "Granular chains with soft boundaries: the figures, reproduced$(if $(filter 1,$(QUICK)), (QUICK=1: short runs, small sweeps))" \
+	    --expect $(subst $(space),$(comma),$(strip $(STEMS))) $(T1)
+
+report: $(FOUT)/report/index.html
+	@echo "report: $<"
+
+# `make all`: each figure in turn (every one with -j from the command line),
+# timed; then the page; then the timing table and the slowest stages.
+# (Under `make -n` only the figure targets are listed: the loop would run.)
+ifneq (,$(findstring n,$(firstword -$(MAKEFLAGS))))
+all: $(FIGURES) report
+else
+all: $(BIN)/chain-sim $(ANALYZE) $(BIN)/chain-fit $(REPORT)
+	@mkdir -p $(FOUT)/log; : > $(FOUT)/log/figures.txt; touch $(FOUT)/log/stages.txt; start=$$(date +%s.%N); \
+	skip=$$(wc -l < $(FOUT)/log/stages.txt); \
+	for f in $(FIGURES) report; do \
+	    t0=$$(date +%s.%N); \
+	    $(MAKE) --no-print-directory $$f; \
+	    awk -v a=$$t0 -v b=$$(date +%s.%N) -v f=$$f 'BEGIN { printf "  %-8s %8.1f s\n", f, b - a }' >> $(FOUT)/log/figures.txt; \
+	done; \
+	echo; echo "== time per figure (what it still needed; runs shared with an earlier figure count there)$(if $(filter 1,$(QUICK)), [QUICK=1])"; \
+	cat $(FOUT)/log/figures.txt; \
+	awk -v a=$$start -v b=$$(date +%s.%N) 'BEGIN { printf "  %-8s %8.1f s\n", "total", b - a }'; \
+	tail -n +$$((skip + 1)) $(FOUT)/log/stages.txt > $(FOUT)/log/this-build.txt; \
+	if [ -s $(FOUT)/log/this-build.txt ]; then \
+	    echo "== slowest stages of this build (seconds; all: $(FOUT)/log/stages.txt)"; \
+	    sort -rn $(FOUT)/log/this-build.txt | awk 'NR <= 10'; fi; \
+	echo "report: $(FOUT)/report/index.html"
+endif
+
+quick:
+	$(MAKE) --no-print-directory QUICK=1 all
