@@ -25,7 +25,7 @@ SIM_SOURCES := $(shell find crates/chain-sim crates/chain-io -name '*.rs' -o -na
 IO_SOURCES  := $(shell find crates/chain-io -name '*.rs' -o -name Cargo.toml) Cargo.toml
 crate-sources = $(shell find crates/$(1) -name '*.rs' -o -name '*.ttf' -o -name Cargo.toml) $(IO_SOURCES)
 
-.PHONY: help build test bench trajectory clean
+.PHONY: help build test bench bench-sim bench-analyze trajectory clean
 .DEFAULT_GOAL := help
 
 help:
@@ -35,7 +35,7 @@ help:
 	@echo "make trajectory   simulate preset steel-n38-dw-19 (N=38 steel, rubber walls, 1 s) to $(OUT)/trajectories/"
 	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
 	@echo "make test         run every test (release build)"
-	@echo "make bench        benchmark chain-sim against bench/baseline.c"
+	@echo "make bench        chain-sim against bench/baseline.c, then chain-analyze on 10^8 rows (bench-sim, bench-analyze)"
 	@echo "make clean        remove $(OUT)/ and out-quick/ (not target/)"
 
 build: $(BIN)/chain-sim $(BIN)/chain-analyze $(BIN)/chain-fit $(BIN)/chain-report
@@ -71,8 +71,15 @@ $(OUT)/trajectories/%.parquet: $(BIN)/chain-sim
 test:
 	$(CARGO) test --workspace --release --features chain-analyze/polars
 
-bench:
+# The simulator against the C yardstick, then the analyses' single-pass
+# throughput (arrow readers and polars lazy) on a 10^8-row trajectory.
+bench: bench-sim bench-analyze
+
+bench-sim:
 	bash bench/run.sh
+
+bench-analyze:
+	CHAIN_ANALYZE_BENCH_ROWS=$${CHAIN_ANALYZE_BENCH_ROWS:-1e8} $(CARGO) bench -p chain-analyze --features polars
 
 clean:
 	rm -rf $(OUT) out-quick
