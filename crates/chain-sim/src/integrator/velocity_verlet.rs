@@ -91,6 +91,23 @@ impl VelocityVerlet {
         }
     }
 
+    /// The buffers of `state` and the cached kick factors, for one block.
+    fn block<'a>(&'a self, state: &'a mut ChainState, dt: f64) -> Block<'a> {
+        Block {
+            x: &mut state.x,
+            v: &mut state.v,
+            f: &mut state.f,
+            c: &state.c,
+            full: &self.full,
+            half: &self.half,
+            lanes: state.lanes,
+            n: state.n,
+            dt,
+            floor: state.overlap_floor,
+            impulse: state.wall_impulse,
+        }
+    }
+
     fn prepare(&mut self, state: &ChainState, dt: f64) {
         if self.dt != dt || self.full.len() != state.lanes {
             self.full = Aligned::zeros(state.lanes);
@@ -118,19 +135,7 @@ impl Integrator for VelocityVerlet {
             return;
         }
         self.prepare(state, dt);
-        let mut k = Block {
-            x: &mut state.x,
-            v: &mut state.v,
-            f: &mut state.f,
-            c: &state.c,
-            full: &self.full,
-            half: &self.half,
-            lanes: state.lanes,
-            n: state.n,
-            dt,
-            floor: state.overlap_floor,
-            impulse: state.wall_impulse,
-        };
+        let mut k = self.block(state, dt);
         #[cfg(target_arch = "x86_64")]
         {
             if self.kernel == Kernel::Fastest && has_avx512() {
@@ -193,19 +198,7 @@ struct Block<'a> {
 pub fn advance_exact_portable(state: &mut ChainState, dt: f64, steps: u64) {
     let mut vv = VelocityVerlet::with_kernel(Kernel::Exact);
     vv.prepare(state, dt);
-    let mut k = Block {
-        x: &mut state.x,
-        v: &mut state.v,
-        f: &mut state.f,
-        c: &state.c,
-        full: &vv.full,
-        half: &vv.half,
-        lanes: state.lanes,
-        n: state.n,
-        dt,
-        floor: state.overlap_floor,
-        impulse: state.wall_impulse,
-    };
+    let mut k = vv.block(state, dt);
     block_exact(&mut k, steps);
     state.wall_impulse = k.impulse;
 }
