@@ -6,6 +6,10 @@
 //! panic, Ctrl-C unwinding through `main` — removes the temporary file, so
 //! an interrupted run never leaves a file that looks whole. Killing the
 //! process outright can leave the temporary (`.NAME.tmp-PID`), never `NAME`.
+//!
+//! A target that exists and is not a regular file (`/dev/null`, a FIFO, a
+//! terminal) is written directly: renaming a temporary over it would
+//! replace the device with a plain file.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Stdout, Write};
@@ -58,6 +62,8 @@ impl std::str::FromStr for OutputTarget {
 
 enum Inner {
     Stdout(BufWriter<Stdout>),
+    /// A device or FIFO, written in place.
+    Direct(BufWriter<File>, PathBuf),
     File {
         writer: Option<BufWriter<File>>,
         temp: PathBuf,
@@ -72,6 +78,21 @@ pub struct Output {
 
 impl Output {
     fn create_file(target: &Path) -> Result<Output> {
+        if let Ok(meta) = std::fs::metadata(target)
+            && !meta.is_file()
+            && !meta.is_dir()
+        {
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(target)
+                .map_err(|e| Error::io(target, e))?;
+            return Ok(Output {
+                inner: Inner::Direct(
+                    BufWriter::with_capacity(1 << 20, file),
+                    target.to_path_buf(),
+                ),
+            });
+        }
         let dir = match target.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
@@ -105,6 +126,7 @@ impl Output {
     pub fn commit(mut self) -> Result<()> {
         match &mut self.inner {
             Inner::Stdout(w) => w.flush().map_err(|e| Error::io("-", e)),
+            Inner::Direct(w, path) => w.flush().map_err(|e| Error::io(&*path, e)),
             Inner::File {
                 writer,
                 temp,
@@ -127,18 +149,21 @@ impl Write for Output {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
         match &mut self.inner {
             Inner::Stdout(w) => w.write(buf),
+            Inner::Direct(w, _) => w.write(buf),
             Inner::File { writer, .. } => writer.as_mut().expect("open").write(buf),
         }
     }
     fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
         match &mut self.inner {
             Inner::Stdout(w) => w.write_all(buf),
+            Inner::Direct(w, _) => w.write_all(buf),
             Inner::File { writer, .. } => writer.as_mut().expect("open").write_all(buf),
         }
     }
     fn flush(&mut self) -> io::Result<()> {
         match &mut self.inner {
             Inner::Stdout(w) => w.flush(),
+            Inner::Direct(w, _) => w.flush(),
             Inner::File { writer, .. } => writer.as_mut().expect("open").flush(),
         }
     }
@@ -182,6 +207,26 @@ mod tests {
         }
         assert!(!path.exists());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    /// `-o /dev/null` must not replace the device with a regular file.
+    #[cfg(unix)]
+    #[test]
+    fn devices_are_written_in_place() {
+        use std::os::unix::fs::FileTypeExt;
+        let mut out = OutputTarget::parse("/dev/null").open().unwrap();
+        out.write_all(b"discarded").unwrap();
+        out.commit().unwrap();
+        let meta = std::fs::metadata("/dev/null").unwrap();
+        assert!(
+            meta.file_type().is_char_device(),
+            "/dev/null is no longer a device"
+        );
+        let stray = std::fs::read_dir("/dev")
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name().to_string_lossy().starts_with(".null.tmp-"));
+        assert!(!stray, "a temporary was left in /dev");
     }
 
     #[test]

@@ -257,6 +257,28 @@ fn written_trajectory_matches_the_documented_columns() {
     assert!(run.initial_energy.total_mg_mm2_per_us2 > 0.0);
 }
 
+/// `-o /dev/null` (a common way to time a run) writes to the device; the
+/// atomic rename must not replace it with a regular file.
+#[cfg(unix)]
+#[test]
+fn output_to_dev_null_keeps_the_device() {
+    use std::os::unix::fs::FileTypeExt;
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/configs/good/minimal.json");
+    let out = bin()
+        .arg("run")
+        .arg(&config)
+        .args(["-o", "/dev/null", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        std::fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device()
+    );
+}
+
 #[test]
 fn presets_list_show_and_run() {
     let out = bin().arg("presets").output().unwrap();
