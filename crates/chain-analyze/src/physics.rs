@@ -145,8 +145,9 @@ mod tests {
         let chain = Chain::from_run(&run);
         let x = [-0.01, 0.02, -0.03];
         let v = [0.3, -0.2, 0.1];
-        assert!((chain.kinetic(&v) - run.kinetic_energy(&v)).abs() < 1e-15);
-        assert!((chain.potential(&x) - run.potential_energy(&x)).abs() < 1e-15);
+        let law = run.chain();
+        assert!((chain.kinetic(&v) - law.kinetic(&v)).abs() < 1e-15);
+        assert!((chain.potential(&x) - law.potential(&x)).abs() < 1e-15);
         // δ_0 = 0.01 > 0 (left wall), δ_1 = −0.03, δ_2 = 0.05 > 0, δ_3 = −0.03.
         assert_eq!(
             chain.contacts(&x),

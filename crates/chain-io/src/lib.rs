@@ -10,7 +10,10 @@
 //! * [`provenance`]: the JSON carried in Parquet key-value metadata, the
 //!   simulator's [`RunRecord`] under `chain.run` and the later stages under
 //!   `chain.stages`, so that any file explains itself.
-//! * [`table`]: generic Parquet tables with that metadata, for derived data.
+//! * [`table`]: generic Parquet tables with that metadata, for derived data:
+//!   writer settings, stdout spooling, numeric columns with a null policy.
+//! * [`spec`] and [`tables`]: typed table contracts, one declaration per
+//!   table that its producer writes and its consumers read.
 //! * [`sink`] and [`source`]: `-` for stdout/stdin, and outputs that appear
 //!   only when complete (temporary name, then rename).
 //!
@@ -34,10 +37,10 @@
 //! writer.finish(vec![run.to_metadata()])?;
 //!
 //! let reader = TrajectoryReader::open(path.to_str().unwrap())?;
-//! let run = reader.run().clone();
+//! let chain = reader.run().chain();
 //! let mut energies = Vec::new();
 //! reader.for_each_frame(true, true, |frame| {
-//!     energies.push(run.kinetic_energy(frame.v_mm_per_us) + run.potential_energy(frame.x_mm));
+//!     energies.push(chain.energy(frame.x_mm, frame.v_mm_per_us));
 //!     Ok(())
 //! })?;
 //! // K = 10·0.25/2; at x = 0.5 the right wall is compressed: V = 2·0.5^2.5.
@@ -49,16 +52,26 @@ pub mod error;
 pub mod provenance;
 pub mod sink;
 pub mod source;
+pub mod spec;
 pub mod table;
+pub mod tables;
 pub mod trajectory;
+
+// The table contracts' generated code names these.
+#[doc(hidden)]
+pub use arrow_array;
 
 pub use error::{Error, Result};
 pub use provenance::{
-    ContactKind, ContactRecord, EnergyRecord, GrainRecord, KickRecord, MaterialRecord, RUN_KEY,
-    RunRecord, RunSummary, STAGES_KEY, StageRecord, TimeStepRecord, ToolInfo, WallRecord,
-    WallsRecord,
+    ANALYSIS_RESULT_KEY, ClockRecord, ContactKind, ContactRecord, EnergyRecord, GrainRecord,
+    KickRecord, MaterialRecord, RUN_KEY, RunRecord, RunSummary, STAGES_KEY, StageRecord,
+    TimeStepRecord, ToolInfo, WallRecord, WallsRecord,
 };
 pub use sink::{Output, OutputTarget};
 pub use source::{Input, open_input};
-pub use table::{TableReader, TableWriter, writer_properties};
+pub use spec::{ColumnSpec, ColumnType, ColumnValue, TableSpec};
+pub use table::{
+    Loaded, NullPolicy, TableReader, TableWriter, Values, carry_metadata, derived_properties,
+    writer_properties,
+};
 pub use trajectory::{Frame, TrajectoryReader, TrajectoryWriter, trajectory_schema};

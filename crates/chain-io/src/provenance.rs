@@ -8,13 +8,22 @@
 //! * [`STAGES_KEY`] (`chain.stages`) holds a JSON array of [`StageRecord`]s,
 //!   one per stage after the simulator, oldest first. Each stage appends
 //!   its own entry to what it read.
+//! * [`ANALYSIS_RESULT_KEY`] (`chain.analyze.result`) holds an analysis'
+//!   scalar results (the typed results are beside each table's contract in
+//!   [`crate::tables`]).
+//!
+//! Numbers round-trip: serde_json is built with `float_roundtrip`, so every
+//! f64 of a record reads back bit for bit.
 
+use chain_physics::{Chain, Side, elastic};
 use serde::{Deserialize, Serialize};
 
 /// Key of the simulator's run record (JSON).
 pub const RUN_KEY: &str = "chain.run";
 /// Key of the list of later stages (JSON array).
 pub const STAGES_KEY: &str = "chain.stages";
+/// Key of an analysis' scalar results (JSON object).
+pub const ANALYSIS_RESULT_KEY: &str = "chain.analyze.result";
 
 /// A tool and its version, as written into every output.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -157,6 +166,23 @@ pub struct RunSummary {
     pub wall_impulse_right_mg_mm_per_us: f64,
 }
 
+/// The chain's clock against a reference material: a homogeneous chain is an
+/// exact time-rescaling of the reference one by `factor` =
+/// (ρD/ρD_ref)^{2/5} at the same kick and radius (`chain_physics::elastic`).
+/// Recorded when every grain is of one material and radius; the walls do
+/// not enter (steel grains between soft walls run on the steel clock).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClockRecord {
+    /// The reference material's slug (`stainless-steel`).
+    pub reference: String,
+    /// ρD of the reference, (mm/µs)⁻².
+    pub rho_d_reference_us2_per_mm2: f64,
+    /// ρD of this chain's grains.
+    pub rho_d_us2_per_mm2: f64,
+    /// (ρD/ρD_ref)^{2/5}.
+    pub factor: f64,
+}
+
 /// The simulator's run record, stored as JSON under [`RUN_KEY`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
@@ -184,9 +210,93 @@ pub struct RunRecord {
     pub steps_per_sample: u64,
     pub initial_energy: EnergyRecord,
     pub summary: RunSummary,
+    /// The clock factor against steel, for chains of one grain material
+    /// (absent in files written before it was recorded).
+    #[serde(default)]
+    pub clock: Option<ClockRecord>,
 }
 
 impl RunRecord {
+    /// Parses and checks a record: N ≥ 1 grains listed, N + 1 contacts.
+    pub fn from_json(text: &str) -> Result<RunRecord, String> {
+        let run: RunRecord =
+            serde_json::from_str(text).map_err(|e| format!("not a valid run record ({e})"))?;
+        run.check()?;
+        Ok(run)
+    }
+
+    /// The structural checks every reader relies on.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.grain_count as usize;
+        if n == 0 || self.grains.len() != n {
+            return Err(format!(
+                "grain_count {} does not match the {} grains listed",
+                self.grain_count,
+                self.grains.len()
+            ));
+        }
+        if self.contacts.len() != n + 1 {
+            return Err(format!(
+                "{} contacts listed; a chain of {n} grains has {}",
+                self.contacts.len(),
+                n + 1
+            ));
+        }
+        Ok(())
+    }
+
+    /// The chain as the contact law sees it: masses and prefactors.
+    pub fn chain(&self) -> Chain {
+        Chain::new(self.masses_mg(), self.prefactors())
+    }
+
+    /// The grain next to a wall (grain 1 on the left, grain N on the right).
+    pub fn end_grain(&self, side: Side) -> &GrainRecord {
+        match side {
+            Side::Left => &self.grains[0],
+            Side::Right => &self.grains[self.grains.len() - 1],
+        }
+    }
+
+    /// D of the grain–grain contacts (contact 1), if there are two grains.
+    pub fn d_g(&self) -> Option<f64> {
+        self.contacts
+            .get(1)
+            .filter(|_| self.grains.len() >= 2)?
+            .d_mm_us2_per_mg
+    }
+
+    /// D_w of a wall contact (`None` at a free end).
+    pub fn d_w(&self, side: Side) -> Option<f64> {
+        let k = match side {
+            Side::Left => 0,
+            Side::Right => self.grains.len(),
+        };
+        self.contacts.get(k)?.d_mm_us2_per_mg
+    }
+
+    /// ρD of the grains: grain 1's density × D_g.
+    pub fn rho_d(&self) -> Option<f64> {
+        Some(elastic::rho_d(
+            self.grains.first()?.material.density_mg_per_mm3,
+            self.d_g()?,
+        ))
+    }
+
+    /// ρD_w of a wall: the density of the grain against it × D_w (the
+    /// paper's abscissa for soft walls).
+    pub fn rho_d_w(&self, side: Side) -> Option<f64> {
+        Some(elastic::rho_d(
+            self.end_grain(side).material.density_mg_per_mm3,
+            self.d_w(side)?,
+        ))
+    }
+
+    /// The clock factor, 1 when not recorded.
+    pub fn clock_factor(&self) -> f64 {
+        self.clock.as_ref().map_or(1.0, |c| c.factor)
+    }
+
     /// Grain masses in mg, grain 1 first.
     pub fn masses_mg(&self) -> Vec<f64> {
         self.grains.iter().map(|g| g.mass_mg).collect()
@@ -198,38 +308,6 @@ impl RunRecord {
             .iter()
             .map(|c| c.a_mg_per_sqrt_mm_per_us2)
             .collect()
-    }
-
-    /// Overlap of contact `k` (0..=N) for displacements `x` (grain 1 first).
-    pub fn overlap(x: &[f64], k: usize) -> f64 {
-        let left = if k == 0 { 0.0 } else { x[k - 1] };
-        let right = if k == x.len() { 0.0 } else { x[k] };
-        left - right
-    }
-
-    /// Kinetic energy Σ m v²/2.
-    pub fn kinetic_energy(&self, v: &[f64]) -> f64 {
-        self.grains
-            .iter()
-            .zip(v)
-            .map(|(g, v)| 0.5 * g.mass_mg * v * v)
-            .sum()
-    }
-
-    /// Potential energy Σ a_k δ_k^{5/2} over contacts with δ_k > 0.
-    pub fn potential_energy(&self, x: &[f64]) -> f64 {
-        self.contacts
-            .iter()
-            .enumerate()
-            .map(|(k, c)| {
-                let d = Self::overlap(x, k);
-                if d > 0.0 {
-                    c.a_mg_per_sqrt_mm_per_us2 * d * d * d.sqrt()
-                } else {
-                    0.0
-                }
-            })
-            .sum()
     }
 }
 
@@ -317,6 +395,7 @@ impl RunRecord {
             sample_every_us,
             steps_per_sample: 1,
             initial_energy: zero,
+            clock: None,
             summary: RunSummary {
                 steps: 0,
                 samples: 0,

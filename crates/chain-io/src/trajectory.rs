@@ -165,17 +165,6 @@ impl TrajectoryReader {
             table.require_column(name, ty)?;
         }
         let run = table.run_record()?;
-        if run.grain_count == 0 || run.grains.len() != run.grain_count as usize {
-            return Err(Error::Metadata {
-                path: table.name().clone(),
-                key: crate::provenance::RUN_KEY.into(),
-                problem: format!(
-                    "grain_count {} does not match the {} grains listed",
-                    run.grain_count,
-                    run.grains.len()
-                ),
-            });
-        }
         Ok(TrajectoryReader { table, run })
     }
 

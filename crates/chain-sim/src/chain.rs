@@ -4,7 +4,9 @@
 
 use std::f64::consts::PI;
 
-use chain_io::{ContactKind, ContactRecord, GrainRecord, KickRecord, WallRecord, WallsRecord};
+use chain_io::{
+    ClockRecord, ContactKind, ContactRecord, GrainRecord, KickRecord, WallRecord, WallsRecord,
+};
 
 use crate::config::{RunConfig, TimeStep, Wall, resolve_material, resolve_wall};
 use crate::error::SimError;
@@ -18,6 +20,9 @@ use crate::materials::Material;
 /// on the paper's systems with a margin (checked by the
 /// `auto_dt_keeps_energy_error_below_1e_6_*` tests and the presets test).
 pub const AUTO_DT_DIVISOR: f64 = 2000.0;
+
+/// The material whose clock the clock factors are measured against.
+pub const CLOCK_REFERENCE: &str = "stainless-steel";
 
 /// The resolved chain.
 #[derive(Debug, Clone)]
@@ -182,6 +187,25 @@ impl Chain {
             walls: [left, right],
             contacts,
             v0,
+        })
+    }
+
+    /// The clock factor against stainless steel when every grain is of one
+    /// material and radius (`None` otherwise, e.g. the toy models).
+    pub fn clock(&self) -> Option<ClockRecord> {
+        let first = self.materials.first()?;
+        let r = self.grains.first()?.radius_mm;
+        if self.materials.iter().any(|m| m != first) || self.grains.iter().any(|g| g.radius_mm != r)
+        {
+            return None;
+        }
+        let steel = crate::materials::lookup(CLOCK_REFERENCE).expect("Table I has steel");
+        let (rho_d, rho_d_ref) = (first.rho_d(), steel.rho_d());
+        Some(ClockRecord {
+            reference: CLOCK_REFERENCE.into(),
+            rho_d_reference_us2_per_mm2: rho_d_ref,
+            rho_d_us2_per_mm2: rho_d,
+            factor: chain_physics::elastic::clock_factor(rho_d, rho_d_ref),
         })
     }
 

@@ -212,6 +212,7 @@ impl Simulation {
             steps_per_sample: self.plan.steps_per_sample,
             initial_energy: self.initial,
             summary: self.summary(),
+            clock: self.chain.clock(),
         }
     }
 }

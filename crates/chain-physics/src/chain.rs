@@ -1,0 +1,235 @@
+//! A chain of N grains between two walls as the contact law sees it:
+//! masses m_1..m_N and the N + 1 contact prefactors a_0..a_N, contact k
+//! joining grain k and grain k + 1, where "grain 0" and "grain N + 1" are
+//! the walls (displacement 0). A free end is a contact with a = 0.
+//!
+//! [`Chain`] holds them and computes the sums every stage needs from the
+//! displacements `x` and velocities `v` of grains 1..N (slices of length
+//! N): kinetic and potential energy, wall overlaps and forces, and the
+//! number of closed contacts.
+//!
+//! ```
+//! use chain_physics::Chain;
+//!
+//! // One grain of 10 mg between walls with a = 2; pressed 0.5 mm into the
+//! // right wall and moving at 0.5 mm/µs.
+//! let chain = Chain::new(vec![10.0], vec![2.0, 2.0]);
+//! assert_eq!(chain.kinetic(&[0.5]), 1.25);
+//! assert_eq!(chain.potential(&[0.5]), 2.0 * 0.5f64.powf(2.5));
+//! let (left, right) = chain.wall_forces(&[0.5]);
+//! assert_eq!(left, 0.0);
+//! assert!(right < 0.0); // the right wall pushes left
+//! ```
+
+use crate::hertz;
+
+/// Masses and contact prefactors of an N-grain chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    /// m_i in mg, grain 1 first.
+    mass_mg: Vec<f64>,
+    /// m_i / 2, for K = Σ (m_i/2) v_i².
+    half_mass: Vec<f64>,
+    /// a_k of contacts 0..=N (0 at a free end).
+    a: Vec<f64>,
+}
+
+/// Closed contacts (δ > 0) in one configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ContactCount {
+    pub grain_grain: u32,
+    /// Grain–wall contacts; a free end (a = 0) never counts.
+    pub grain_wall: u32,
+}
+
+impl Chain {
+    /// `masses` of grains 1..=N, `prefactors` a_0..a_N (N + 1 of them).
+    ///
+    /// # Panics
+    /// If there are no grains or the counts do not match: callers validate
+    /// records first and report bad ones as errors.
+    pub fn new(masses: Vec<f64>, prefactors: Vec<f64>) -> Chain {
+        assert!(
+            !masses.is_empty() && prefactors.len() == masses.len() + 1,
+            "a chain of N ≥ 1 grains has N + 1 contacts"
+        );
+        let half_mass = masses.iter().map(|m| 0.5 * m).collect();
+        Chain {
+            mass_mg: masses,
+            half_mass,
+            a: prefactors,
+        }
+    }
+
+    /// N.
+    pub fn len(&self) -> usize {
+        self.mass_mg.len()
+    }
+
+    /// Always false: a chain has a grain.
+    pub fn is_empty(&self) -> bool {
+        self.mass_mg.is_empty()
+    }
+
+    pub fn masses(&self) -> &[f64] {
+        &self.mass_mg
+    }
+
+    /// a_0..a_N.
+    pub fn prefactors(&self) -> &[f64] {
+        &self.a
+    }
+
+    /// Mean grain mass, mg.
+    pub fn mean_mass(&self) -> f64 {
+        self.mass_mg.iter().sum::<f64>() / self.len() as f64
+    }
+
+    /// Whether contact 0 (left) / N (right) is a wall rather than a free end.
+    pub fn has_wall(&self, side: Side) -> bool {
+        self.a[self.contact_of(side)] > 0.0
+    }
+
+    /// The contact index of a wall: 0 or N.
+    pub fn contact_of(&self, side: Side) -> usize {
+        match side {
+            Side::Left => 0,
+            Side::Right => self.len(),
+        }
+    }
+
+    /// Reduced mass of the two bodies of contact k (a wall is infinitely heavy).
+    pub fn reduced_mass(&self, k: usize) -> f64 {
+        let n = self.len();
+        match k {
+            0 => hertz::reduced_mass_on_wall(self.mass_mg[0]),
+            k if k == n => hertz::reduced_mass_on_wall(self.mass_mg[n - 1]),
+            k => hertz::reduced_mass(self.mass_mg[k - 1], self.mass_mg[k]),
+        }
+    }
+
+    /// Overlap of contact k for displacements `x` of grains 1..=N.
+    #[inline]
+    pub fn overlap(x: &[f64], k: usize) -> f64 {
+        let left = if k == 0 { 0.0 } else { x[k - 1] };
+        let right = if k == x.len() { 0.0 } else { x[k] };
+        hertz::overlap(left, right)
+    }
+
+    /// Overlap of the left wall contact, δ_0 = 0 − x_1.
+    #[inline]
+    pub fn left_overlap(x: &[f64]) -> f64 {
+        hertz::overlap(0.0, x[0])
+    }
+
+    /// Overlap of the right wall contact, δ_N = x_N − 0.
+    #[inline]
+    pub fn right_overlap(x: &[f64]) -> f64 {
+        hertz::overlap(x[x.len() - 1], 0.0)
+    }
+
+    /// K = Σ m_i v_i² / 2.
+    #[inline]
+    pub fn kinetic(&self, v: &[f64]) -> f64 {
+        let mut k = 0.0;
+        for (h, v) in self.half_mass.iter().zip(v) {
+            k += h * v * v;
+        }
+        k
+    }
+
+    /// V = Σ_k a_k δ_k^{5/2} over the N + 1 contacts, summed in contact order.
+    #[inline]
+    pub fn potential(&self, x: &[f64]) -> f64 {
+        let n = self.len();
+        let mut v = hertz::potential(self.a[0], Self::left_overlap(x));
+        for (w, a) in x.windows(2).zip(&self.a[1..n]) {
+            v += hertz::potential(*a, hertz::overlap(w[0], w[1]));
+        }
+        v + hertz::potential(self.a[n], Self::right_overlap(x))
+    }
+
+    /// K + V.
+    pub fn energy(&self, x: &[f64], v: &[f64]) -> f64 {
+        self.kinetic(v) + self.potential(x)
+    }
+
+    /// Σ m_i v_i, mg mm/µs.
+    pub fn momentum(&self, v: &[f64]) -> f64 {
+        self.mass_mg.iter().zip(v).map(|(m, v)| m * v).sum()
+    }
+
+    /// Forces of the walls on the end grains, (left ≥ 0, right ≤ 0).
+    #[inline]
+    pub fn wall_forces(&self, x: &[f64]) -> (f64, f64) {
+        let n = self.len();
+        (
+            hertz::force(self.a[0], Self::left_overlap(x)),
+            // 0 − F rather than −F: an open contact gives +0, not −0.
+            0.0 - hertz::force(self.a[n], Self::right_overlap(x)),
+        )
+    }
+
+    /// Closed contacts (δ > 0) among grains and against walls.
+    #[inline]
+    pub fn contacts(&self, x: &[f64]) -> ContactCount {
+        let mut gg = 0u32;
+        for w in x.windows(2) {
+            gg += (hertz::overlap(w[0], w[1]) > 0.0) as u32;
+        }
+        let gw = (self.has_wall(Side::Left) && Self::left_overlap(x) > 0.0) as u32
+            + (self.has_wall(Side::Right) && Self::right_overlap(x) > 0.0) as u32;
+        ContactCount {
+            grain_grain: gg,
+            grain_wall: gw,
+        }
+    }
+}
+
+/// Which wall.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sums_over_three_grains() {
+        let chain = Chain::new(vec![1.0, 2.0, 3.0], vec![5.0, 7.0, 11.0, 13.0]);
+        let x = [-0.01, 0.02, -0.03];
+        let v = [0.3, -0.2, 0.1];
+        assert!((chain.kinetic(&v) - (0.5 * 0.09 + 1.0 * 0.04 + 1.5 * 0.01)).abs() < 1e-16);
+        // δ_0 = 0.01 (left wall), δ_1 = −0.03, δ_2 = 0.05, δ_3 = −0.03.
+        let expected = 5.0 * 0.01f64.powf(2.5) + 11.0 * 0.05f64.powf(2.5);
+        assert!((chain.potential(&x) - expected).abs() < 1e-15);
+        assert_eq!(
+            chain.contacts(&x),
+            ContactCount {
+                grain_grain: 1,
+                grain_wall: 1
+            }
+        );
+        let (fl, fr) = chain.wall_forces(&x);
+        assert!((fl - 2.5 * 5.0 * 0.01f64.powf(1.5)).abs() < 1e-15);
+        assert_eq!(fr, 0.0);
+        for k in 0..=3 {
+            let d = Chain::overlap(&x, k);
+            assert_eq!(d, [0.01, -0.03, 0.05, -0.03][k], "contact {k}");
+        }
+        assert_eq!(chain.reduced_mass(0), 1.0);
+        assert_eq!(chain.reduced_mass(1), 2.0 / 3.0);
+        assert_eq!(chain.reduced_mass(3), 3.0);
+    }
+
+    #[test]
+    fn free_ends_never_count() {
+        let chain = Chain::new(vec![1.0, 1.0], vec![0.0, 1.0, 0.0]);
+        assert_eq!(chain.contacts(&[-1.0, 1.0]).grain_wall, 0);
+        assert_eq!(chain.wall_forces(&[-1.0, 1.0]), (0.0, 0.0));
+        assert!(!chain.has_wall(Side::Left));
+    }
+}

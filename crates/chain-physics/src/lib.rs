@@ -1,0 +1,36 @@
+//! The physics of the chain toolkit in one place: the Hertz contact law and
+//! the exact results the simulator, the analyses and the tests are held to.
+//!
+//! | module | what | paper |
+//! |---|---|---|
+//! | [`hertz`] | overlap, potential a δ^{5/2}, force (5/2) a δ^{3/2}, the prefactor a, effective radius, reduced mass, two-body collision (δ_max, t_c) | Eq. (1) |
+//! | [`elastic`] | D from two materials, ρD, the clock factor (ρD/ρD_ref)^{2/5} | Eq. (2), Sec. III |
+//! | [`chain`] | a chain's masses and prefactors and the sums over it: K, V, wall forces, contacts | Sec. II |
+//! | [`equilibrium`] | the virial ⟨K⟩/E = 5/9, κ_eq = √(8/(9N+10)) | Sec. III |
+//!
+//! Every other crate calls these functions rather than writing the law
+//! again: the kernels of `chain-sim` keep their own lane layouts, but
+//! their scalar reference and their tests use this crate.
+//!
+//! # Example
+//!
+//! A steel grain kicked into a steel wall: how deep and how long.
+//!
+//! ```
+//! use chain_physics::{elastic, hertz};
+//!
+//! let steel = elastic::compliance(193.0, 0.305);
+//! let d_w = elastic::contact_d(steel, steel);
+//! let a = hertz::prefactor(d_w, hertz::effective_radius_on_wall(6.0));
+//! let m = 7.82 * 4.0 / 3.0 * std::f64::consts::PI * 6.0f64.powi(3);
+//! let mu = hertz::reduced_mass_on_wall(m);
+//! let t_c = hertz::contact_time(mu, a, 9.899e-5);
+//! assert!((t_c - 68.0).abs() < 1.0, "{t_c}"); // µs
+//! ```
+
+pub mod chain;
+pub mod elastic;
+pub mod equilibrium;
+pub mod hertz;
+
+pub use chain::{Chain, ContactCount, Side};
