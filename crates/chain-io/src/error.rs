@@ -39,6 +39,27 @@ pub enum Error {
     },
     #[error("{path}: {problem}")]
     Invalid { path: PathBuf, problem: String },
+    /// A malformed argument (a value spec, an option), not tied to a file.
+    #[error("{0}")]
+    Usage(String),
+}
+
+/// The longest text an error message echoes back before cutting it.
+pub const ECHO_LIMIT: usize = 80;
+
+/// `text` cut to [`ECHO_LIMIT`] characters (with `…` when cut), so that an
+/// error that quotes what it was given stays one readable line.
+pub fn clip(text: &str) -> String {
+    let one_line: String = text
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    if one_line.chars().count() <= ECHO_LIMIT {
+        one_line
+    } else {
+        let cut: String = one_line.chars().take(ECHO_LIMIT - 1).collect();
+        format!("{cut}…")
+    }
 }
 
 impl Error {

@@ -49,6 +49,7 @@
 //! ```
 
 pub mod error;
+pub mod pick;
 pub mod provenance;
 pub mod sink;
 pub mod source;
@@ -61,7 +62,7 @@ pub mod trajectory;
 #[doc(hidden)]
 pub use arrow_array;
 
-pub use error::{Error, Result};
+pub use error::{Error, Result, clip};
 pub use provenance::{
     ANALYSIS_RESULT_KEY, ClockRecord, ContactKind, ContactRecord, EnergyRecord, GrainRecord,
     KickRecord, MaterialRecord, RUN_KEY, RunRecord, RunSummary, STAGES_KEY, StageRecord,
