@@ -27,6 +27,7 @@
 //! ```
 
 pub mod cli;
+pub mod curve;
 pub mod data;
 pub mod error;
 pub mod fit;

@@ -65,6 +65,15 @@ pub trait Model {
     fn to_input(&self, v: f64, _is_x: bool) -> f64 {
         v
     }
+    /// The inverse of [`Model::to_input`]: an input value in the fit space
+    /// (log10 for the log axes).
+    fn input_to_fit_space(&self, v: f64, _is_x: bool) -> f64 {
+        v
+    }
+    /// A legend line for a result of this model (figures draw it).
+    fn legend(&self, result: &crate::result::FitResult) -> String {
+        format!("{} fit", result.model)
+    }
     /// The model's settings, recorded in the result and the stage record.
     fn settings(&self) -> serde_json::Value {
         serde_json::json!({})

@@ -452,7 +452,6 @@ impl TableReader {
     fn find(&self, column: &str, expected: &str) -> Result<&arrow_schema::Field> {
         self.schema()
             .field_with_name(column)
-            .map(|f| f.as_ref())
             .map_err(|_| Error::Column {
                 path: self.name.clone(),
                 column: column.into(),

@@ -190,6 +190,14 @@ impl Model for Erfc {
         "linear"
     }
 
+    fn legend(&self, r: &crate::result::FitResult) -> String {
+        format!(
+            "erfc fit: σ = {} µs, R² = {}",
+            r.value_with_error("sigma_us"),
+            crate::curve::short_number(r.statistics.r_squared)
+        )
+    }
+
     fn params(&self) -> Vec<ParamSpec> {
         vec![
             ParamSpec {

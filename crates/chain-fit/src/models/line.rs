@@ -70,6 +70,9 @@ impl Model for Line {
     fn fit_space(&self) -> &'static str {
         "linear"
     }
+    fn legend(&self, r: &crate::result::FitResult) -> String {
+        format!("line fit: slope = {}", r.value_with_error("slope"))
+    }
     fn params(&self) -> Vec<ParamSpec> {
         vec![
             ParamSpec {

@@ -231,6 +231,15 @@ impl Model for Maxwell {
         }
         w
     }
+    fn legend(&self, r: &crate::result::FitResult) -> String {
+        match r.value("kbt_mg_mm2_per_us2") {
+            Some(t) => format!(
+                "Maxwell–Boltzmann, k_BT = {}",
+                crate::curve::short_number(t)
+            ),
+            None => format!("Maxwell–Boltzmann, σ_v = {}", r.value_with_error("sigma_v")),
+        }
+    }
     fn settings(&self) -> serde_json::Value {
         serde_json::json!({
             "zero_mean": self.zero_mean,

@@ -51,3 +51,44 @@ impl ModelKind {
         }
     }
 }
+
+/// The names of the models, in the order of [`ModelKind`].
+pub const NAMES: &[&str] = &["erfc", "powerlaw", "line", "quadratic", "maxwell"];
+
+/// The model that wrote a result, from its name, columns and settings
+/// (`None` for an unknown name). The settings are those the model records
+/// (`Model::settings`); a missing setting takes the command line's default.
+pub fn rebuild(
+    name: &str,
+    x_column: &str,
+    y_column: &str,
+    settings: &serde_json::Value,
+) -> Option<Box<dyn crate::Model>> {
+    let space = || match settings.get("space").and_then(|s| s.as_str()) {
+        Some("linear") => Space::Linear,
+        _ => Space::Log,
+    };
+    Some(match name {
+        "erfc" => Box::new(Erfc::new(x_column, y_column)),
+        "powerlaw" => Box::new(PowerLaw::new(x_column, y_column, space())),
+        "line" => Box::new(Line::new(x_column, y_column)),
+        "quadratic" => Box::new(Quadratic { space: space() }),
+        "maxwell" => {
+            let zero_mean = settings
+                .get("zero_mean")
+                .and_then(|z| z.as_bool())
+                .unwrap_or(false);
+            let mut m = Maxwell::new(x_column, y_column, zero_mean);
+            m.mass_mg = settings.get("mass_mg").and_then(|v| v.as_f64());
+            m.grains = settings
+                .get("grains")
+                .and_then(|v| v.as_u64())
+                .map(|g| g as u32);
+            m.mean_kinetic = settings
+                .get("mean_kinetic_mg_mm2_per_us2")
+                .and_then(|v| v.as_f64());
+            Box::new(m)
+        }
+        _ => return None,
+    })
+}

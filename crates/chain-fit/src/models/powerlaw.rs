@@ -172,6 +172,15 @@ impl Model for PowerLaw {
             (Space::Log, _) => 10f64.powf(v),
         }
     }
+    fn input_to_fit_space(&self, v: f64, _is_x: bool) -> f64 {
+        match self.space {
+            Space::Linear => v,
+            Space::Log => v.log10(),
+        }
+    }
+    fn legend(&self, r: &crate::result::FitResult) -> String {
+        format!("fit ∝ x^b, b = {}", r.value_with_error("b"))
+    }
     fn settings(&self) -> serde_json::Value {
         serde_json::json!({ "space": self.space })
     }

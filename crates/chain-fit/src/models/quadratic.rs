@@ -100,6 +100,18 @@ impl Model for Quadratic {
             Space::Log => 10f64.powf(v),
         }
     }
+    fn input_to_fit_space(&self, v: f64, _is_x: bool) -> f64 {
+        match self.space {
+            Space::Linear => v,
+            Space::Log => v.log10(),
+        }
+    }
+    fn legend(&self, r: &crate::result::FitResult) -> String {
+        format!(
+            "quadratic fit, R² = {}",
+            crate::curve::short_number(r.statistics.r_squared)
+        )
+    }
     fn settings(&self) -> serde_json::Value {
         serde_json::json!({ "space": self.space })
     }
