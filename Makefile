@@ -19,42 +19,21 @@ SHELL := bash
 # Keep every file a pattern rule made (trajectories, tables): they are results.
 .SECONDARY:
 
-# Rebuild the binaries only when a source, the materials or a preset changes.
-SIM_SOURCES := $(shell find crates/chain-sim crates/chain-io -name '*.rs' -o -name Cargo.toml) \
-               Cargo.toml data/materials.csv $(wildcard pipelines/presets/*.json)
-IO_SOURCES  := $(shell find crates/chain-io -name '*.rs' -o -name Cargo.toml) Cargo.toml
-crate-sources = $(shell find crates/$(1) -name '*.rs' -o -name '*.ttf' -o -name Cargo.toml) $(IO_SOURCES)
+# The four binaries come from one cargo invocation with one feature set, so
+# every dependency compiles once (four `cargo build -p` runs resolve features
+# four ways and compiled parquet four times). cargo rewrites only the
+# binaries whose code changed, so stages that use an untouched tool do not
+# rerun; when a source is newer than a binary, make asks cargo again (a
+# no-op build takes a second).
+TOOLS   := chain-sim chain-analyze chain-fit chain-report
+BINARIES := $(TOOLS:%=$(BIN)/%)
+SOURCES := $(shell find crates -name '*.rs' -o -name Cargo.toml -o -name '*.ttf') \
+           Cargo.toml Cargo.lock data/materials.csv $(wildcard pipelines/presets/*.json)
 
-.PHONY: help build test bench bench-sim bench-analyze trajectory clean
-.DEFAULT_GOAL := help
+build: $(BINARIES)
 
-help:
-	@echo "make all          every figure (out/figN/) and the report page out/report/index.html; prints a timing table"
-	@echo "make fig1 ... fig10   one figure and exactly what it needs; make report: the page"
-	@echo "make all QUICK=1  the same with short runs and small sweeps, in out-quick/ (what CI runs)"
-	@echo "make trajectory   simulate preset steel-n38-dw-19 (N=38 steel, rubber walls, 1 s) to $(OUT)/trajectories/"
-	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
-	@echo "make test         run every test (release build)"
-	@echo "make bench        chain-sim against bench/baseline.c, then chain-analyze on 10^8 rows (bench-sim, bench-analyze)"
-	@echo "make clean        remove $(OUT)/ and out-quick/ (not target/)"
-
-build: $(BIN)/chain-sim $(BIN)/chain-analyze $(BIN)/chain-fit $(BIN)/chain-report
-
-$(BIN)/chain-sim: $(SIM_SOURCES)
-	$(CARGO) build --release -p chain-sim
-	@touch $@
-
-$(BIN)/chain-analyze: $(call crate-sources,chain-analyze)
-	$(CARGO) build --release -p chain-analyze
-	@touch $@
-
-$(BIN)/chain-fit: $(call crate-sources,chain-fit)
-	$(CARGO) build --release -p chain-fit
-	@touch $@
-
-$(BIN)/chain-report: $(call crate-sources,chain-report)
-	$(CARGO) build --release -p chain-report
-	@touch $@
+$(BINARIES) &: $(SOURCES)
+	$(CARGO) build --release --bins
 
 trajectory: $(OUT)/trajectories/steel-n38-dw-19.parquet
 	@echo "trajectory: $<  (inspect: $(BIN)/chain-sim check preset:steel-n38-dw-19)"
@@ -68,8 +47,12 @@ $(OUT)/trajectories/%.parquet: $(BIN)/chain-sim
 	@mkdir -p $(@D)
 	$(T0) $(BIN)/chain-sim run preset:$* -o $@ $(T1)
 
+# The same profile and features as `build`, so the tests reuse its
+# artifacts. (polars is not among them: its build costs more than all the
+# rest; the Python consumer test reads our files with polars from PyPI, and
+# `make bench-analyze` builds the Rust polars comparison.)
 test:
-	$(CARGO) test --workspace --release --features chain-analyze/polars
+	$(CARGO) test --workspace --release
 
 # The simulator against the C yardstick, then the analyses' single-pass
 # throughput (arrow readers and polars lazy) on a 10^8-row trajectory.
