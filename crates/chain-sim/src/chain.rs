@@ -8,9 +8,10 @@ use chain_io::{
     ClockRecord, ContactKind, ContactRecord, GrainRecord, KickRecord, WallRecord, WallsRecord,
 };
 
+use chain_physics::hertz;
+
 use crate::config::{RunConfig, TimeStep, Wall, resolve_material, resolve_wall};
 use crate::error::SimError;
-use crate::hertz;
 use crate::materials::Material;
 
 /// The automatic time step is the shortest two-body collision time among
@@ -21,8 +22,7 @@ use crate::materials::Material;
 /// `auto_dt_keeps_energy_error_below_1e_6_*` tests and the presets test).
 pub const AUTO_DT_DIVISOR: f64 = 2000.0;
 
-/// The material whose clock the clock factors are measured against.
-pub const CLOCK_REFERENCE: &str = "stainless-steel";
+pub use crate::materials::CLOCK_REFERENCE;
 
 /// The resolved chain.
 #[derive(Debug, Clone)]
@@ -56,31 +56,26 @@ impl Chain {
             .collect()
     }
 
-    /// Reduced mass of the two bodies of contact `k` (a wall is infinitely
-    /// heavy).
-    pub fn reduced_mass(&self, k: usize) -> f64 {
-        let n = self.len();
-        match k {
-            0 => self.grains[0].mass_mg,
-            k if k == n => self.grains[n - 1].mass_mg,
-            k => {
-                let (m1, m2) = (self.grains[k - 1].mass_mg, self.grains[k].mass_mg);
-                m1 * m2 / (m1 + m2)
-            }
-        }
+    /// The chain as the contact law sees it (masses and prefactors): its
+    /// energies, reduced masses and wall forces are `chain_physics`'s.
+    pub fn physics(&self) -> chain_physics::Chain {
+        chain_physics::Chain::new(self.masses(), self.prefactors())
     }
 
-    /// The shortest Hertz collision time among the contacts at relative
-    /// speed `v` (None when no contact can act or v = 0).
+    /// The shortest two-body Hertz collision time among the contacts at
+    /// relative speed `v` (None when no contact can act or v = 0).
     pub fn shortest_collision_time(&self, v: f64) -> Option<f64> {
         if v <= 0.0 {
             return None;
         }
+        let physics = self.physics();
         self.contacts
             .iter()
             .enumerate()
             .filter(|(_, c)| c.a_mg_per_sqrt_mm_per_us2 > 0.0)
-            .map(|(k, c)| hertz::contact_time(self.reduced_mass(k), c.a_mg_per_sqrt_mm_per_us2, v))
+            .map(|(k, c)| {
+                hertz::contact_time(physics.reduced_mass(k), c.a_mg_per_sqrt_mm_per_us2, v)
+            })
             .min_by(f64::total_cmp)
     }
 
@@ -88,7 +83,7 @@ impl Chain {
     /// names the file in errors.
     pub fn from_config(config: &RunConfig, source: &str) -> Result<Chain, SimError> {
         let err = |field: String, problem: String| SimError::Config {
-            file: source.into(),
+            path: source.into(),
             field,
             problem,
         };
@@ -145,9 +140,8 @@ impl Chain {
             grains[0].radius_mm,
         ));
         for k in 1..n {
-            let (r1, r2) = (grains[k - 1].radius_mm, grains[k].radius_mm);
             let d = materials[k - 1].prefactor_with(&materials[k]);
-            let r_eff = r1 * r2 / (r1 + r2);
+            let r_eff = hertz::effective_radius(grains[k - 1].radius_mm, grains[k].radius_mm);
             contacts.push(ContactRecord {
                 contact: k as u32,
                 kind: ContactKind::GrainGrain,
@@ -199,14 +193,7 @@ impl Chain {
         {
             return None;
         }
-        let steel = crate::materials::lookup(CLOCK_REFERENCE).expect("Table I has steel");
-        let (rho_d, rho_d_ref) = (first.rho_d(), steel.rho_d());
-        Some(ClockRecord {
-            reference: CLOCK_REFERENCE.into(),
-            rho_d_reference_us2_per_mm2: rho_d_ref,
-            rho_d_us2_per_mm2: rho_d,
-            factor: chain_physics::elastic::clock_factor(rho_d, rho_d_ref),
-        })
+        Some(first.clock())
     }
 
     pub fn walls_record(&self) -> WallsRecord {
@@ -250,6 +237,7 @@ fn wall_contact(
     grain: &Material,
     radius: f64,
 ) -> ContactRecord {
+    let r_eff = hertz::effective_radius_on_wall(radius);
     let d = match wall {
         Wall::Material(m) => Some(grain.prefactor_with(m)),
         Wall::Prefactor(d) => Some(*d),
@@ -263,8 +251,8 @@ fn wall_contact(
             ContactKind::FreeEnd
         },
         d_mm_us2_per_mg: d,
-        radius_eff_mm: radius,
-        a_mg_per_sqrt_mm_per_us2: d.map_or(0.0, |d| hertz::prefactor(d, radius)),
+        radius_eff_mm: r_eff,
+        a_mg_per_sqrt_mm_per_us2: d.map_or(0.0, |d| hertz::prefactor(d, r_eff)),
     }
 }
 
@@ -294,7 +282,7 @@ impl Plan {
 
     pub fn from_config(config: &RunConfig, chain: &Chain, source: &str) -> Result<Plan, SimError> {
         let err = |field: &str, problem: String| SimError::Config {
-            file: source.into(),
+            path: source.into(),
             field: field.into(),
             problem,
         };

@@ -183,7 +183,7 @@ impl RunConfig {
                 )
             };
             SimError::Config {
-                file: source.into(),
+                path: source.into(),
                 field,
                 problem,
             }
@@ -193,7 +193,7 @@ impl RunConfig {
     /// Reads and parses a file.
     pub fn from_file(path: &std::path::Path) -> Result<RunConfig, SimError> {
         let text = std::fs::read_to_string(path).map_err(|e| SimError::Config {
-            file: path.display().to_string(),
+            path: path.display().to_string(),
             field: String::new(),
             problem: format!("cannot read the run description: {e}"),
         })?;
@@ -217,7 +217,7 @@ pub fn resolve_material(
     field: &str,
 ) -> Result<Material, SimError> {
     let err = |problem: String| SimError::Config {
-        file: source.into(),
+        path: source.into(),
         field: field.into(),
         problem,
     };
@@ -256,7 +256,7 @@ pub fn resolve_material(
 /// Resolves a wall spec: exactly one of `material`, `d_w`, `free: true`.
 pub fn resolve_wall(spec: &WallSpec, source: &str, field: &str) -> Result<Wall, SimError> {
     let err = |f: &str, problem: String| SimError::Config {
-        file: source.into(),
+        path: source.into(),
         field: if f.is_empty() {
             field.to_owned()
         } else {

@@ -5,9 +5,12 @@
 //! * [`materials`]: Table I (`data/materials.csv`).
 //! * [`config`]: the JSON run description.
 //! * [`chain`]: grains, contacts (D and a, walls included), time step.
-//! * [`hertz`]: exact two-body results (largest overlap, contact time).
 //! * [`integrator`]: the schemes behind one trait; velocity Verlet first.
 //! * [`run`]: the driver, sampling to a Parquet trajectory (`chain-io`).
+//! * [`presets`]: the paper's systems, generated from the study's constants.
+//!
+//! The contact law itself (overlap, potential, force, Eq. (2), reduced
+//! masses, the two-body collision) is `chain_physics`'s; this crate calls it.
 //!
 //! # Example
 //!
@@ -15,7 +18,8 @@
 //! the right wall as deep as the two-body Hertz result says:
 //!
 //! ```
-//! use chain_sim::{RunConfig, Simulation, hertz};
+//! use chain_physics::hertz;
+//! use chain_sim::{RunConfig, Simulation};
 //!
 //! let config = RunConfig::from_json(r#"{
 //!     "grains": [{"count": 1, "radius_mm": 6.0, "material": "stainless-steel"}],
@@ -30,9 +34,9 @@
 //!     sim.advance_to_next_sample("example")?;
 //!     deepest = deepest.max(sim.state().x()[0]);
 //! }
-//! let grain = &sim.chain.grains[0];
-//! let wall = &sim.chain.contacts[1];
-//! let delta_max = hertz::max_overlap(grain.mass_mg, wall.a_mg_per_sqrt_mm_per_us2, 1e-4);
+//! let mu = sim.chain.physics().reduced_mass(1); // the grain on the right wall
+//! let a = sim.chain.contacts[1].a_mg_per_sqrt_mm_per_us2;
+//! let delta_max = hertz::max_overlap(mu, a, 1e-4);
 //! assert!((deepest / delta_max - 1.0).abs() < 1e-3);
 //! assert!(sim.max_rel_energy_error() < 1e-6);
 //! # Ok::<(), chain_sim::SimError>(())
@@ -41,7 +45,6 @@
 pub mod chain;
 pub mod config;
 pub mod error;
-pub mod hertz;
 pub mod integrator;
 pub mod materials;
 pub mod presets;
@@ -91,7 +94,7 @@ pub struct LoadedConfig {
 pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, SimError> {
     let (text, source) = if let Some(name) = arg.strip_prefix("preset:") {
         let json = presets::get(name).ok_or_else(|| SimError::Config {
-            file: arg.into(),
+            path: arg.into(),
             field: String::new(),
             problem: format!("no such preset; known: {}", presets::names().join(", ")),
         })?;
@@ -100,7 +103,7 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
         let mut text = String::new();
         std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(|e| {
             SimError::Config {
-                file: "-".into(),
+                path: "-".into(),
                 field: String::new(),
                 problem: format!("cannot read the run description from stdin: {e}"),
             }
@@ -108,7 +111,7 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
         (text, "-".to_owned())
     } else {
         let text = std::fs::read_to_string(arg).map_err(|e| SimError::Config {
-            file: arg.into(),
+            path: arg.into(),
             field: String::new(),
             problem: format!("cannot read the run description: {e}"),
         })?;

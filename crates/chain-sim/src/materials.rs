@@ -1,7 +1,26 @@
 //! Materials: Table I of the paper, shipped in `data/materials.csv` and
 //! compiled into the binary so that it runs anywhere.
+//!
+//! The elastic arithmetic (Eq. (2), ρD, the clock factor) is
+//! `chain_physics::elastic`'s; this module only looks materials up.
+//!
+//! ```
+//! use chain_sim::materials::lookup;
+//!
+//! let steel = lookup("stainless-steel").unwrap();
+//! assert!((steel.prefactor_with(steel) - 0.0071).abs() < 1e-4); // D_g of Sec. III
+//! assert_eq!(steel.clock().factor, 1.0); // the reference runs on its own clock
+//! let teflon = lookup("teflon").unwrap();
+//! assert!((teflon.clock().factor - 3.994).abs() < 1e-3);
+//! ```
 
 use std::sync::OnceLock;
+
+use chain_io::ClockRecord;
+use chain_physics::elastic;
+
+/// The material whose clock the clock factors are measured against.
+pub const CLOCK_REFERENCE: &str = "stainless-steel";
 
 /// The CSV as committed (comment lines start with `#`).
 pub const MATERIALS_CSV: &str = include_str!("../../../data/materials.csv");
@@ -36,17 +55,31 @@ impl Material {
 
     /// (1 − σ²)/Y: this material's half of the bracket in Eq. (2).
     pub fn compliance(&self) -> f64 {
-        (1.0 - self.poisson * self.poisson) / self.youngs_gpa
+        elastic::compliance(self.youngs_gpa, self.poisson)
     }
 
-    /// D of Eq. (2) for a contact of this material with `other`, mm µs² mg⁻¹.
+    /// D of Eq. (2) for a contact of this material with `other` (a grain or
+    /// a wall), mm µs² mg⁻¹.
     pub fn prefactor_with(&self, other: &Material) -> f64 {
-        0.75 * (self.compliance() + other.compliance())
+        elastic::contact_d(self.compliance(), other.compliance())
     }
 
     /// ρD for two grains of this material, (mm/µs)⁻², the paper's sort key.
     pub fn rho_d(&self) -> f64 {
-        self.density_mg_per_mm3 * self.prefactor_with(self)
+        elastic::rho_d(self.density_mg_per_mm3, self.prefactor_with(self))
+    }
+
+    /// The clock of a homogeneous chain of this material against
+    /// [`CLOCK_REFERENCE`]: factor (ρD/ρD_steel)^{2/5}.
+    pub fn clock(&self) -> ClockRecord {
+        let reference = lookup(CLOCK_REFERENCE).expect("Table I has the reference material");
+        let (rho_d, rho_d_ref) = (self.rho_d(), reference.rho_d());
+        ClockRecord {
+            reference: CLOCK_REFERENCE.into(),
+            rho_d_reference_us2_per_mm2: rho_d_ref,
+            rho_d_us2_per_mm2: rho_d,
+            factor: elastic::clock_factor(rho_d, rho_d_ref),
+        }
     }
 
     /// The record written into a trajectory's metadata.

@@ -54,7 +54,7 @@ impl Simulation {
         let integrator =
             integrator::by_name(config.integrator.as_deref(), exact).ok_or_else(|| {
                 SimError::Config {
-                    file: source.into(),
+                    path: source.into(),
                     field: "integrator".into(),
                     problem: format!(
                         "unknown scheme `{}`; known: {}",
@@ -63,7 +63,7 @@ impl Simulation {
                     ),
                 }
             })?;
-        let state = ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
+        let state = ChainState::from_chain(chain.physics(), &chain.v0);
         let initial = state.energy();
         Ok(Simulation {
             chain,
@@ -148,7 +148,7 @@ impl Simulation {
         }
         if !self.state.is_finite() {
             return Err(SimError::Run {
-                file: source.into(),
+                path: source.into(),
                 problem: format!(
                     "the state is no longer finite at t = {} µs: dt_us = {} is far too large for these contacts (shortest collision time {:?} µs)",
                     self.t_us(),
@@ -347,7 +347,7 @@ pub fn run(
     };
     if !completed {
         return Err(SimError::Run {
-            file: target.display_name().display().to_string(),
+            path: target.display_name().display().to_string(),
             problem: "the writer stopped early".into(),
         });
     }
@@ -372,7 +372,7 @@ pub fn run(
             // Dropping the writer removes the temporary file.
             drop(writer);
             return Err(SimError::Run {
-                file: source.into(),
+                path: source.into(),
                 problem: format!("{message} (--strict)"),
             });
         }

@@ -3,7 +3,7 @@
 //! symmetry of the Hertz law, the virial theorem. Every test runs on both
 //! kernels (see `integrator::velocity_verlet`).
 
-use chain_sim::hertz;
+use chain_physics::hertz;
 use chain_sim::integrator::velocity_verlet::advance_exact_portable;
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
 use chain_sim::materials::lookup;
@@ -24,7 +24,7 @@ fn steel_mass(r: f64) -> f64 {
 fn single_grain_collision(d_w: f64, kernel: Kernel) {
     let r = 6.0;
     let m = steel_mass(r);
-    let a = hertz::prefactor(d_w, r);
+    let a = hertz::prefactor(d_w, hertz::effective_radius_on_wall(r));
     let v = 2.0 * V0;
     let delta_max = (5.0 * m * v * v / (4.0 * (r.sqrt() / d_w))).powf(0.4);
     let t_c = hertz::CONTACT_TIME_FACTOR * delta_max / v;
@@ -86,8 +86,8 @@ fn two_equal_grains_exchange_their_velocities() {
     let steel = lookup("stainless-steel").unwrap();
     let r = 6.0;
     let m = steel_mass(r);
-    let a = hertz::prefactor(steel.prefactor_with(steel), r / 2.0);
-    let t_c = hertz::contact_time(m / 2.0, a, V0);
+    let a = hertz::prefactor(steel.prefactor_with(steel), hertz::effective_radius(r, r));
+    let t_c = hertz::contact_time(hertz::reduced_mass(m, m), a, V0);
     for kernel in KERNELS {
         let mut state = ChainState::new(&[m, m], &[0.0, a, 0.0], &[V0, 0.0]);
         let p0 = state.momentum();

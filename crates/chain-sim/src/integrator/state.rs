@@ -16,7 +16,11 @@
 //! * contact k (k in 0..L) joins slots k and k+1 with overlap
 //!   `x[k] − x[k+1]`; the scratch `f[k + 1]` holds its compressive force,
 //!   `f[0]` = 0, so slot i feels `f[i] − f[i+1]`;
-//! * `c[k]` = (5/2)·a_k, zero for padding and free ends.
+//! * `c[k]` = (5/2)·a_k ([`hertz::force_coefficient`]), zero for padding
+//!   and free ends, so the force is [`hertz::closed_force`]`(c[k], δ)`.
+//!
+//! Energies, momentum and reduced masses are those of the
+//! [`chain_physics::Chain`] the state holds: the contact law has one home.
 //!
 //! Overlaps below `overlap_floor` count as open contacts. The Hertz
 //! precursor ahead of a solitary wave decays super-exponentially, so
@@ -29,6 +33,7 @@
 //! wave's: no physical effect.
 
 use chain_io::EnergyRecord;
+use chain_physics::{Chain, hertz};
 
 /// Eight doubles on a cache line.
 #[derive(Debug, Clone, Copy, Default)]
@@ -73,8 +78,8 @@ pub struct ChainState {
     pub(crate) f: Aligned,
     pub(crate) c: Aligned,
     pub(crate) inv_m: Aligned,
-    pub(crate) masses: Vec<f64>,
-    pub(crate) a: Vec<f64>,
+    /// Masses and prefactors, for the energy and momentum sums.
+    pub(crate) chain: Chain,
     /// ∫F dt of the left wall on grain 1 and of the right wall on grain N.
     pub(crate) wall_impulse: [f64; 2],
     /// Overlaps at or below this are treated as open contacts (mm).
@@ -85,8 +90,13 @@ impl ChainState {
     /// A chain at rest in its barely-touching positions with velocities `v0`.
     /// `a` are the N+1 contact prefactors (V = a δ^{5/2}).
     pub fn new(masses: &[f64], a: &[f64], v0: &[f64]) -> ChainState {
-        let n = masses.len();
-        assert!(n >= 1 && a.len() == n + 1 && v0.len() == n);
+        Self::from_chain(Chain::new(masses.to_vec(), a.to_vec()), v0)
+    }
+
+    /// As [`ChainState::new`], from the chain's masses and prefactors.
+    pub fn from_chain(chain: Chain, v0: &[f64]) -> ChainState {
+        let n = chain.len();
+        assert!(n >= 1 && v0.len() == n);
         let lanes = (n + 2).div_ceil(8) * 8;
         let mut s = ChainState {
             n,
@@ -96,16 +106,15 @@ impl ChainState {
             f: Aligned::zeros(lanes + 8),
             c: Aligned::zeros(lanes),
             inv_m: Aligned::zeros(lanes),
-            masses: masses.to_vec(),
-            a: a.to_vec(),
             wall_impulse: [0.0; 2],
-            overlap_floor: overlap_floor(masses, a, v0),
+            overlap_floor: overlap_floor(&chain, v0),
+            chain,
         };
-        for (k, ak) in a.iter().enumerate() {
-            s.c[k] = 2.5 * ak;
+        for (k, ak) in s.chain.prefactors().iter().enumerate() {
+            s.c[k] = hertz::force_coefficient(*ak);
         }
         for i in 0..n {
-            s.inv_m[i + 1] = 1.0 / masses[i];
+            s.inv_m[i + 1] = 1.0 / s.chain.masses()[i];
             s.v[i + 1] = v0[i];
         }
         s.update_forces();
@@ -130,6 +139,11 @@ impl ChainState {
         &self.v[1..=self.n]
     }
 
+    /// The masses and prefactors.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
     /// The cumulative wall impulses (left on grain 1, right on grain N).
     pub fn wall_impulse(&self) -> [f64; 2] {
         self.wall_impulse
@@ -141,27 +155,16 @@ impl ChainState {
         for k in 0..self.lanes {
             let d = self.x[k] - self.x[k + 1];
             let d = if d > self.overlap_floor { d } else { 0.0 };
-            self.f[k + 1] = self.c[k] * (d * d.sqrt());
+            self.f[k + 1] = hertz::closed_force(self.c[k], d);
         }
     }
 
-    /// Kinetic, potential and total energy of the synchronised state.
+    /// Kinetic, potential and total energy of the synchronised state (the
+    /// potential summed in contact order 0..N; no overlap floor: every
+    /// closed contact counts).
     pub fn energy(&self) -> EnergyRecord {
-        let kinetic: f64 = self
-            .masses
-            .iter()
-            .zip(self.v())
-            .map(|(m, v)| 0.5 * m * v * v)
-            .sum();
-        let potential: f64 = self
-            .a
-            .iter()
-            .enumerate()
-            .map(|(k, a)| {
-                let d = self.x[k] - self.x[k + 1];
-                if d > 0.0 { a * d * d * d.sqrt() } else { 0.0 }
-            })
-            .sum();
+        let kinetic = self.chain.kinetic(self.v());
+        let potential = self.chain.potential(self.x());
         EnergyRecord {
             kinetic_mg_mm2_per_us2: kinetic,
             potential_mg_mm2_per_us2: potential,
@@ -176,7 +179,7 @@ impl ChainState {
 
     /// Total momentum Σ m v, mg·mm/µs.
     pub fn momentum(&self) -> f64 {
-        self.masses.iter().zip(self.v()).map(|(m, v)| m * v).sum()
+        self.chain.momentum(self.v())
     }
 
     /// True when every displacement and velocity is finite.
@@ -188,20 +191,14 @@ impl ChainState {
 /// 2⁻⁴⁰⁰ times the largest two-body overlap any contact reaches at the
 /// largest initial speed, rounded down to a power of two; 0 when nothing
 /// moves.
-fn overlap_floor(masses: &[f64], a: &[f64], v0: &[f64]) -> f64 {
+fn overlap_floor(chain: &Chain, v0: &[f64]) -> f64 {
     let v = v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let n = masses.len();
     let mut largest = 0.0f64;
-    for (k, &ak) in a.iter().enumerate() {
+    for (k, &ak) in chain.prefactors().iter().enumerate() {
         if ak <= 0.0 || v == 0.0 {
             continue;
         }
-        let mu = match k {
-            0 => masses[0],
-            k if k == n => masses[n - 1],
-            k => masses[k - 1] * masses[k] / (masses[k - 1] + masses[k]),
-        };
-        largest = largest.max(crate::hertz::max_overlap(mu, ak, v));
+        largest = largest.max(hertz::max_overlap(chain.reduced_mass(k), ak, v));
     }
     if largest > 0.0 && largest.is_finite() {
         (largest.log2().floor() - 400.0).exp2()

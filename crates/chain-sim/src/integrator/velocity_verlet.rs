@@ -40,6 +40,8 @@
 //! Both respect the exact scaling symmetry of the Hertz law bit for bit
 //! (every operation commutes with scaling by powers of two).
 
+use chain_physics::hertz;
+
 use super::state::Aligned;
 use super::{ChainState, Integrator};
 
@@ -234,7 +236,8 @@ fn block_exact(k: &mut Block<'_>, steps: u64) {
     k.impulse = [imp_left, imp_right];
 }
 
-/// f[k+1] = c_k · δ^{3/2}, δ = x_k − x_{k+1} when above the floor, else 0.
+/// f[k+1] = c_k · δ^{3/2}, δ = x_k − x_{k+1} when above the floor, else 0
+/// ([`hertz::closed_force`]: the same expression, c·(δ·√δ)).
 #[inline(always)]
 fn forces(x: &[f64], f: &mut [f64], c: &[f64], floor: f64, lanes: usize) {
     let x0 = &x[..lanes];
@@ -244,7 +247,7 @@ fn forces(x: &[f64], f: &mut [f64], c: &[f64], floor: f64, lanes: usize) {
     for i in 0..lanes {
         let d = x0[i] - x1[i];
         let d = if d > floor { d } else { 0.0 };
-        out[i] = c[i] * (d * d.sqrt());
+        out[i] = hertz::closed_force(c[i], d);
     }
 }
 
