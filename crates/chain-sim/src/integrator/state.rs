@@ -113,9 +113,9 @@ impl ChainState {
         for (k, ak) in s.chain.prefactors().iter().enumerate() {
             s.c[k] = hertz::force_coefficient(*ak);
         }
-        for i in 0..n {
-            s.inv_m[i + 1] = 1.0 / s.chain.masses()[i];
-            s.v[i + 1] = v0[i];
+        for (i, (m, v)) in s.chain.masses().iter().zip(v0).enumerate() {
+            s.inv_m[i + 1] = 1.0 / m;
+            s.v[i + 1] = *v;
         }
         s.update_forces();
         s
