@@ -24,9 +24,9 @@ use crate::materials::{self, Material};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
     /// Segments from left to right.
     pub grains: Vec<Segment>,
@@ -39,7 +39,7 @@ pub struct RunConfig {
     pub t_end_us: f64,
     pub sample_every_us: f64,
     /// `velocity-verlet` (the default and, for now, the only scheme).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub integrator: Option<String>,
 }
 

@@ -47,6 +47,7 @@ pub mod config;
 pub mod error;
 pub mod integrator;
 pub mod materials;
+pub mod numfmt;
 pub mod presets;
 pub mod run;
 
@@ -93,12 +94,12 @@ pub struct LoadedConfig {
 /// Reads a run description. `arg` is a path, `-`, or `preset:NAME`.
 pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, SimError> {
     let (text, source) = if let Some(name) = arg.strip_prefix("preset:") {
-        let json = presets::get(name).ok_or_else(|| SimError::Config {
+        let preset = presets::get(name).ok_or_else(|| SimError::Config {
             path: arg.into(),
             field: String::new(),
             problem: format!("no such preset; known: {}", presets::names().join(", ")),
         })?;
-        (json.to_owned(), arg.to_owned())
+        (preset.json(), arg.to_owned())
     } else if arg == "-" {
         let mut text = String::new();
         std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(|e| {

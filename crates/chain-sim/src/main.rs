@@ -1,7 +1,11 @@
 //! The `chain-sim` command: a thin layer over the library that parses
-//! arguments, calls it, and turns any error into one line and exit code 1.
+//! arguments, dispatches to `cmd/NAME.rs`, and turns any error into one
+//! line (`chain-sim: error: …`) and an exit status: 1 for a failed command,
+//! 2 for a command-line mistake, 0 for a closed stdout pipe.
 
 mod cmd;
+
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
@@ -11,7 +15,18 @@ use clap::{Parser, Subcommand};
     version,
     about = "Simulate 1D chains of Hertzian spheres between walls (no dissipation), velocity Verlet, Parquet trajectories",
     long_about = None,
-    after_help = "Examples:\n  chain-sim run preset:fig1-steel-dw19 -o dw19.parquet\n  chain-sim run my-chain.json -o - | chain-analyze vmax - -o vmax.parquet\n  chain-sim check my-chain.json\n  chain-sim presets\n  chain-sim materials\n\nUnits: mm, µs, mg (1 GPa = 1 mg mm⁻¹ µs⁻²). See docs/data-contract.md for the output."
+    after_help = "\
+Units: mm, µs, mg (1 GPa = 1 mg mm⁻¹ µs⁻²). CONFIG is a JSON run description:
+a path, `-` for stdin, or preset:NAME (`chain-sim presets`). The trajectory's
+format is in docs/data-contract.md; `chain-sim SUBCOMMAND --help` for more.
+
+Examples:
+  chain-sim presets
+  chain-sim run preset:steel-n38-dw-19 --t-end-us 20000 -o dw19.parquet
+  chain-sim run my-chain.json -o - | chain-analyze vmax - -o vmax.parquet
+  chain-sim check my-chain.json
+  chain-sim clock preset:homogeneous-n38-teflon
+  chain-sim materials"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -22,22 +37,24 @@ struct Cli {
 enum Command {
     Run(cmd::run::Args),
     Check(cmd::check::Args),
+    Clock(cmd::clock::Args),
     Materials(cmd::materials::Args),
-    Presets(cmd::presets::ListArgs),
-    Preset(cmd::presets::ShowArgs),
+    Presets(cmd::presets::Args),
+    Preset(cmd::preset::Args),
 }
 
-fn main() {
-    let cli = Cli::parse();
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return cmd::usage_error(e),
+    };
     let result = match cli.command {
         Command::Run(args) => cmd::run::run(args),
         Command::Check(args) => cmd::check::run(args),
+        Command::Clock(args) => cmd::clock::run(args),
         Command::Materials(args) => cmd::materials::run(args),
-        Command::Presets(args) => cmd::presets::list(args),
-        Command::Preset(args) => cmd::presets::show(args),
+        Command::Presets(args) => cmd::presets::run(args),
+        Command::Preset(args) => cmd::preset::run(args),
     };
-    if let Err(err) = result {
-        eprintln!("chain-sim: error: {err}");
-        std::process::exit(1);
-    }
+    cmd::finish(result)
 }

@@ -4,12 +4,14 @@ use chain_sim::{Overrides, SimError, Simulation, load_config};
 #[derive(clap::Args)]
 #[command(after_help = "\
 Prints the resolved chain as JSON: grains, contacts (D, a), the time step and
-why, the number of steps and samples, the initial energy. Exits non-zero with
-one line naming the field when the config is wrong.
+why, the number of steps and samples, the initial energy, and `clock` (the
+clock factor against steel, null for a chain of mixed grains). Exits non-zero
+with one line naming the field when the config is wrong.
 
 Examples:
   chain-sim check my-chain.json
-  chain-sim check preset:fig9-toy-n39 | jq .time_step")]
+  chain-sim check preset:toy-n39-3-rubber | grep '\"dt_us\"'
+  chain-sim check preset:homogeneous-n38-teflon | grep -A4 '\"clock\"'")]
 pub struct Args {
     /// Run description: a JSON file, `-` for stdin, or preset:NAME.
     config: String,

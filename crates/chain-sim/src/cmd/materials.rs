@@ -1,11 +1,12 @@
 use chain_sim::{SimError, materials};
 
-/// Print the materials of Table I (slug, Y, σ, ρ, ρD).
+/// Print the materials of Table I (slug, Y, σ, ρ, D, ρD).
 #[derive(clap::Args)]
 #[command(after_help = "\
 The slug is what a config names (case-insensitive):
   {\"material\": \"stainless-steel\"}
-D for a contact follows Eq. (2): D = ¾[(1−σ₁²)/Y₁ + (1−σ₂²)/Y₂].
+D for a contact follows Eq. (2): D = ¾[(1−σ₁²)/Y₁ + (1−σ₂²)/Y₂]; `D self` is two
+grains of the material, ρD the paper's sort key.
 
 Examples:
   chain-sim materials
