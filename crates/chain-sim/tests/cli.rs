@@ -1,21 +1,21 @@
 //! The `chain-sim` binary: the good/bad config corpus (each bad config with
 //! the one-line error it must give), the trajectory contract as
-//! `docs/data-contract.md` states it, stdout output, `--strict`.
+//! `docs/data-contract.md` states it, stdout output, `--strict`, the error
+//! and exit conventions.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use chain_io::TrajectoryReader;
+use chain_testkit::{Ran, Tool, WorkDir, repo_root, shell};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_chain-sim"))
+fn configs(kind: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/configs")
+        .join(kind)
 }
 
 fn corpus(kind: &str) -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/configs")
-        .join(kind);
-    let mut files: Vec<_> = std::fs::read_dir(dir)
+    let mut files: Vec<_> = std::fs::read_dir(configs(kind))
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
@@ -24,22 +24,20 @@ fn corpus(kind: &str) -> Vec<PathBuf> {
     files
 }
 
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
+fn minimal() -> String {
+    configs("good")
+        .join("minimal.json")
+        .to_string_lossy()
+        .into_owned()
 }
 
-/// Runs a config to a fresh folder; returns the output and the folder.
-fn run_to_dir(config: &Path, extra: &[&str]) -> (Output, tempfile::TempDir) {
-    let dir = tempfile::tempdir().unwrap();
-    let out = bin()
-        .arg("run")
-        .arg(config)
-        .arg("-o")
-        .arg(dir.path().join("out.parquet"))
-        .args(extra)
-        .output()
-        .unwrap();
-    (out, dir)
+/// Runs a config to `out.parquet` in a fresh folder.
+fn run_to_dir(config: &str, extra: &[&str]) -> (Ran, WorkDir) {
+    let dir = WorkDir::new();
+    let out = dir.str("out.parquet");
+    let mut args = vec!["run", config, "-o", &out];
+    args.extend_from_slice(extra);
+    (Tool::Sim.run(&args), dir)
 }
 
 #[test]
@@ -49,61 +47,31 @@ fn every_bad_config_gives_its_one_line_error_and_no_output() {
     for config in bad {
         let expected = std::fs::read_to_string(config.with_extension("expected"))
             .unwrap_or_else(|_| panic!("{} has no .expected file", config.display()));
-        let expected = expected.trim();
-        let (out, dir) = run_to_dir(&config, &[]);
-        let err = stderr(&out);
-        assert_eq!(out.status.code(), Some(1), "{}: {err}", config.display());
-        assert_eq!(
-            err.lines().count(),
-            1,
-            "{}: not one line:\n{err}",
-            config.display()
-        );
-        assert!(
-            err.contains(&*config.to_string_lossy()),
-            "{}: the file is not named: {err}",
-            config.display()
-        );
-        assert!(
-            err.contains(expected),
-            "{}:\n  expected …{expected}…\n  got {err}",
-            config.display()
-        );
-        assert!(!err.contains("panicked"), "{err}");
-        assert_eq!(
-            std::fs::read_dir(dir.path()).unwrap().count(),
-            0,
-            "{}: left a file",
-            config.display()
-        );
+        let name = config.to_string_lossy();
+        let (ran, dir) = run_to_dir(&name, &[]);
+        assert_eq!(ran.code(), Some(1), "{name}: {}", ran.stderr());
+        ran.one_line_error(Tool::Sim, &[&name, expected.trim()]);
+        assert!(dir.files().is_empty(), "{name}: left {:?}", dir.files());
     }
 }
 
 #[test]
 fn a_missing_config_file_is_named() {
-    let (out, dir) = run_to_dir(Path::new("no/such/config.json"), &[]);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(1));
-    assert_eq!(err.lines().count(), 1);
-    assert!(
-        err.contains("no/such/config.json: cannot read the run description"),
-        "{err}"
+    let (ran, dir) = run_to_dir("no/such/config.json", &[]);
+    assert_eq!(ran.code(), Some(1));
+    ran.one_line_error(
+        Tool::Sim,
+        &["no/such/config.json: cannot read the run description"],
     );
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    assert!(dir.files().is_empty());
 }
 
 #[test]
 fn every_good_config_runs_and_writes_the_contract() {
     for config in corpus("good") {
-        let (out, dir) = run_to_dir(&config, &["--quiet"]);
-        assert!(
-            out.status.success(),
-            "{}: {}",
-            config.display(),
-            stderr(&out)
-        );
-        let path = dir.path().join("out.parquet");
-        let reader = TrajectoryReader::open(path.to_str().unwrap()).unwrap();
+        let (ran, dir) = run_to_dir(&config.to_string_lossy(), &["--quiet"]);
+        ran.ok();
+        let reader = TrajectoryReader::open(&dir.str("out.parquet")).unwrap();
         let run = reader.run().clone();
         let n = run.grain_count as usize;
         assert_eq!(run.contacts.len(), n + 1);
@@ -118,11 +86,7 @@ fn every_good_config_runs_and_writes_the_contract() {
             })
             .unwrap();
         assert_eq!(count, samples);
-        assert_eq!(
-            std::fs::read_dir(dir.path()).unwrap().count(),
-            1,
-            "only the output remains"
-        );
+        assert_eq!(dir.files(), ["out.parquet"], "only the output remains");
     }
 }
 
@@ -131,10 +95,10 @@ fn every_good_config_runs_and_writes_the_contract() {
 /// the last sample and says so.
 #[test]
 fn literal_dt_and_rounding_notes() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/configs/good");
-    let (out, tmp) = run_to_dir(&dir.join("paper-literal-dt.json"), &[]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let run = TrajectoryReader::open(tmp.path().join("out.parquet").to_str().unwrap())
+    let good = configs("good");
+    let (ran, dir) = run_to_dir(&good.join("paper-literal-dt.json").to_string_lossy(), &[]);
+    let ran = ran.ok();
+    let run = TrajectoryReader::open(&dir.str("out.parquet"))
         .unwrap()
         .run()
         .clone();
@@ -143,17 +107,19 @@ fn literal_dt_and_rounding_notes() {
     assert_eq!(run.summary.steps, 200_000);
     assert!(run.summary.max_rel_energy_error < 1e-12);
     assert!(
-        stderr(&out).contains("ns per grain-step"),
+        ran.stderr().contains("ns per grain-step"),
         "summary line: {}",
-        stderr(&out)
+        ran.stderr()
     );
 
-    let (out, _tmp) = run_to_dir(&dir.join("t-end-not-a-multiple.json"), &[]);
-    assert!(out.status.success());
+    let (ran, _dir) = run_to_dir(
+        &good.join("t-end-not-a-multiple.json").to_string_lossy(),
+        &[],
+    );
+    let err = ran.ok().stderr();
     assert!(
-        stderr(&out).contains("the run ends at the last sample, 10 µs"),
-        "{}",
-        stderr(&out)
+        err.contains("the run ends at the last sample, 10 µs"),
+        "{err}"
     );
 }
 
@@ -161,44 +127,31 @@ fn literal_dt_and_rounding_notes() {
 /// under --strict that leaves no file.
 #[test]
 fn too_large_a_dt_warns_or_fails_under_strict() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/configs/good");
-    let config = dir.join("minimal.json");
-    let (out, tmp) = run_to_dir(&config, &["--dt-us", "1"]);
-    assert!(out.status.success());
-    let err = stderr(&out);
+    let (ran, dir) = run_to_dir(&minimal(), &["--dt-us", "1"]);
+    let err = ran.ok().stderr();
     assert!(
-        err.contains("warning: largest relative energy error"),
+        err.contains("chain-sim: warning: largest relative energy error"),
         "{err}"
     );
-    assert!(tmp.path().join("out.parquet").exists());
+    assert_eq!(dir.files(), ["out.parquet"]);
 
-    let (out, tmp) = run_to_dir(&config, &["--dt-us", "1", "--strict"]);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(
-        err.contains("exceeds 1.0e-5") && err.contains("(--strict)"),
-        "{err}"
-    );
-    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
+    let (ran, dir) = run_to_dir(&minimal(), &["--dt-us", "1", "--strict"]);
+    assert_eq!(ran.code(), Some(1));
+    ran.one_line_error(Tool::Sim, &["exceeds 1.0e-5", "(--strict)"]);
+    assert!(dir.files().is_empty());
 }
 
 #[test]
 fn output_to_stdout_is_a_whole_parquet_file() {
-    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/configs/good/minimal.json");
-    let out = bin()
-        .arg("run")
-        .arg(&config)
-        .args(["-o", "-", "--quiet"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(&out.stdout[..4], b"PAR1");
-    assert_eq!(&out.stdout[out.stdout.len() - 4..], b"PAR1");
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("piped.parquet");
-    std::fs::write(&path, &out.stdout).unwrap();
-    let reader = TrajectoryReader::open(path.to_str().unwrap()).unwrap();
+    let ran = Tool::Sim
+        .run(&["run", &minimal(), "-o", "-", "--quiet"])
+        .ok();
+    let bytes = &ran.output.stdout;
+    assert_eq!(&bytes[..4], b"PAR1");
+    assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
+    let dir = WorkDir::new();
+    std::fs::write(dir.path("piped.parquet"), bytes).unwrap();
+    let reader = TrajectoryReader::open(&dir.str("piped.parquet")).unwrap();
     assert_eq!(reader.samples(), 201);
 }
 
@@ -207,10 +160,7 @@ fn output_to_stdout_is_a_whole_parquet_file() {
 /// docs/data-contract.md is parsed and checked against a written file.
 #[test]
 fn written_trajectory_matches_the_documented_columns() {
-    let doc = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/data-contract.md"),
-    )
-    .unwrap();
+    let doc = std::fs::read_to_string(repo_root().join("docs/data-contract.md")).unwrap();
     let start = doc
         .find("<!-- trajectory-columns:begin -->")
         .expect("begin marker");
@@ -230,11 +180,9 @@ fn written_trajectory_matches_the_documented_columns() {
         .collect();
     assert_eq!(documented.len(), 4, "{documented:?}");
 
-    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/configs/good/minimal.json");
-    let (out, dir) = run_to_dir(&config, &["--quiet"]);
-    assert!(out.status.success());
-    let reader =
-        chain_io::TableReader::open(dir.path().join("out.parquet").to_str().unwrap()).unwrap();
+    let (ran, dir) = run_to_dir(&minimal(), &["--quiet"]);
+    ran.ok();
+    let reader = chain_io::TableReader::open(&dir.str("out.parquet")).unwrap();
     let fields: Vec<(String, String)> = reader
         .schema()
         .fields()
@@ -249,8 +197,10 @@ fn written_trajectory_matches_the_documented_columns() {
         })
         .collect();
     assert_eq!(fields, documented);
-    // And the metadata keys the contract names.
+    // The metadata keys the contract names, in the footer and in the
+    // embedded Arrow schema (which pyarrow reads).
     assert!(reader.metadata().contains_key("chain.run"));
+    assert!(reader.schema().metadata().contains_key("chain.run"));
     let run = reader.run_record().unwrap();
     assert_eq!(run.tool.name, "chain-sim");
     assert_eq!(run.grains.len(), 3);
@@ -263,14 +213,9 @@ fn written_trajectory_matches_the_documented_columns() {
 #[test]
 fn output_to_dev_null_keeps_the_device() {
     use std::os::unix::fs::FileTypeExt;
-    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/configs/good/minimal.json");
-    let out = bin()
-        .arg("run")
-        .arg(&config)
-        .args(["-o", "/dev/null", "--quiet"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
+    Tool::Sim
+        .run(&["run", &minimal(), "-o", "/dev/null", "--quiet"])
+        .ok();
     assert!(
         std::fs::metadata("/dev/null")
             .unwrap()
@@ -280,31 +225,174 @@ fn output_to_dev_null_keeps_the_device() {
 }
 
 #[test]
-fn presets_list_show_and_run() {
-    let out = bin().arg("presets").output().unwrap();
-    let list = String::from_utf8(out.stdout).unwrap();
-    assert!(list.lines().count() >= 40);
+fn presets_list_show_and_check() {
+    let list = Tool::Sim.run(&["presets"]).ok().stdout();
+    assert_eq!(list.lines().count(), chain_sim::presets::all().len());
     assert!(list.contains("steel-n38-dw-19") && list.contains("toy-n39-3-rubber"));
-    let out = bin().args(["preset", "toy-n40-4-rubber"]).output().unwrap();
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let shown = Tool::Sim.run(&["preset", "toy-n40-4-rubber"]).ok().stdout();
+    let json: serde_json::Value = serde_json::from_str(&shown).unwrap();
     assert_eq!(json["kicks"].as_array().unwrap().len(), 2);
-    let out = bin().args(["preset", "nope"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    assert!(stderr(&out).contains("no preset `nope`; known:"));
-    let out = bin()
-        .args(["check", "preset:steel-n38-dw-19"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
-    let check: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ran = Tool::Sim.run(&["preset", "nope"]);
+    assert_eq!(ran.code(), Some(1));
+    ran.one_line_error(Tool::Sim, &["no preset `nope`; known:"]);
+    let ran = Tool::Sim.run(&["run", "preset:fig1-steel-dw19", "-o", "x.parquet"]);
+    ran.one_line_error(
+        Tool::Sim,
+        &[
+            "preset:fig1-steel-dw19: no such preset; known:",
+            "steel-n38-dw-19",
+        ],
+    );
+
+    let check = Tool::Sim
+        .run(&["check", "preset:steel-n38-dw-19"])
+        .ok()
+        .stdout();
+    let check: serde_json::Value = serde_json::from_str(&check).unwrap();
     assert_eq!(check["grain_count"], 38);
     assert_eq!(check["contacts"][38]["d_mm_us2_per_mg"], 19.0);
+    // Steel grains run on the steel clock, whatever their walls.
+    assert_eq!(check["clock"]["factor"], 1.0);
+    assert_eq!(check["clock"]["reference"], "stainless-steel");
+    let toy = Tool::Sim
+        .run(&["check", "preset:toy-n39-3-rubber"])
+        .ok()
+        .stdout();
+    let toy: serde_json::Value = serde_json::from_str(&toy).unwrap();
+    assert!(toy["clock"].is_null(), "{}", toy["clock"]);
+}
+
+/// `chain-sim clock` prints the factor the run record holds, to 17
+/// significant digits (so it reads back as the same double), and refuses a
+/// chain of mixed grains.
+#[test]
+fn clock_prints_the_recorded_factor_or_refuses_a_mixed_chain() {
+    for name in [
+        "homogeneous-n38-teflon",
+        "homogeneous-n38-diamond",
+        "sweep-steel-n010",
+    ] {
+        let printed = Tool::Sim
+            .run(&["clock", &format!("preset:{name}")])
+            .ok()
+            .stdout();
+        assert_eq!(printed.lines().count(), 1, "{printed}");
+        let factor: f64 = printed.trim().parse().unwrap();
+        let check = Tool::Sim
+            .run(&["check", &format!("preset:{name}")])
+            .ok()
+            .stdout();
+        let check: serde_json::Value = serde_json::from_str(&check).unwrap();
+        assert_eq!(factor, check["clock"]["factor"].as_f64().unwrap(), "{name}");
+    }
+    let steel = Tool::Sim.run(&["clock", "preset:steel-n38-dw-19"]).ok();
+    assert_eq!(steel.stdout(), "1\n");
+    let toy = Tool::Sim.run(&["clock", "preset:toy-n39-3-rubber"]);
+    assert_eq!(toy.code(), Some(1));
+    toy.one_line_error(
+        Tool::Sim,
+        &["preset:toy-n39-3-rubber", "grains", "no clock factor"],
+    );
 }
 
 #[test]
 fn materials_prints_table_one() {
-    let out = bin().arg("materials").output().unwrap();
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = Tool::Sim.run(&["materials"]).ok().stdout();
     assert_eq!(text.lines().count(), 19);
     assert!(text.contains("silicone-rubber") && text.contains("52.43"));
+}
+
+/// Command-line mistakes: clap's first line in the tool's error form, exit
+/// 2; `--help` and `--version` exit 0.
+#[test]
+fn usage_errors_are_one_line_with_exit_2() {
+    for args in [
+        vec!["run", "preset:steel-n38-dw-19"],
+        vec![
+            "run",
+            "preset:steel-n38-dw-19",
+            "-o",
+            "x.parquet",
+            "--bogus",
+        ],
+        vec!["frobnicate"],
+        vec![
+            "run",
+            "x.json",
+            "-o",
+            "x.parquet",
+            "--energy-tolerance",
+            "-1",
+        ],
+        vec!["run", "x.json", "-o", "x.parquet", "--dt-us", "soon"],
+        vec!["clock"],
+    ] {
+        let ran = Tool::Sim.run(&args);
+        assert_eq!(ran.code(), Some(2), "{args:?}: {}", ran.stderr());
+        ran.one_line_error(Tool::Sim, &["(see chain-sim --help)"]);
+    }
+    let dir = WorkDir::new();
+    let ran = Tool::Sim.run_in(
+        dir.root(),
+        &["run", "x.json", "-o", "x.parquet", "--dt-us", "soon"],
+    );
+    ran.one_line_error(Tool::Sim, &["--dt-us", "`soon`", "auto"]);
+    assert!(dir.files().is_empty());
+    for flag in ["--help", "--version"] {
+        Tool::Sim.run(&[flag]).ok();
+    }
+    Tool::Sim.run(&["run", "--help"]).ok();
+}
+
+/// A failure writing stdout is an I/O error naming `-`; a closed pipe is a
+/// quiet success.
+#[cfg(target_os = "linux")]
+#[test]
+fn stdout_failures_are_io_errors_and_a_closed_pipe_is_quiet() {
+    let dir = WorkDir::new();
+    let ran = shell(dir.root(), "chain-sim materials > /dev/full");
+    assert_eq!(ran.code(), Some(1));
+    ran.one_line_error(Tool::Sim, &["chain-sim: error: -: "]);
+    let ran = shell(
+        dir.root(),
+        "chain-sim presets | head -n 1; chain-sim preset steel-n38-dw-19 | head -c 10 >/dev/null",
+    );
+    let ran = ran.ok();
+    assert_eq!(ran.stderr(), "", "a closed pipe is not an error");
+}
+
+/// `presets --write-to` writes every preset atomically as NAME.json and
+/// names a stray JSON file it finds without touching it.
+#[test]
+fn presets_write_to_a_folder() {
+    let dir = WorkDir::new();
+    dir.write("stray.json", "{}");
+    let out = dir.str("presets");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(dir.path("presets/stray.json"), "{}").unwrap();
+    let ran = Tool::Sim.run(&["presets", "--write-to", &out]).ok();
+    assert!(
+        ran.stderr().contains("presets/stray.json: not a preset"),
+        "{}",
+        ran.stderr()
+    );
+    let mut files: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    let mut expected: Vec<String> = chain_sim::presets::all()
+        .iter()
+        .map(|p| p.file_name())
+        .chain(["stray.json".to_owned()])
+        .collect();
+    expected.sort();
+    assert_eq!(files, expected);
+    let teflon = std::fs::read_to_string(dir.path("presets/homogeneous-n38-teflon.json")).unwrap();
+    assert_eq!(
+        teflon,
+        chain_sim::presets::get("homogeneous-n38-teflon")
+            .unwrap()
+            .json()
+    );
 }

@@ -299,14 +299,19 @@ fn long_time_average_of_k_over_e_is_five_ninths() {
 
 /// The presets are the paper's systems. Each must resolve, and the
 /// automatic time step must hold |ΔE/E| ≤ 1e-6 on each through its first
-/// 30 ms (steel clock; stretched for other materials), which covers the
-/// ISW, its wall rebounds and the collisions of the toy model's waves.
+/// 30 ms on its own clock (the steel clock stretched by the clock factor;
+/// the toy models run on steel's), which covers the ISW, its wall rebounds
+/// and the collisions of the toy model's waves.
 #[test]
 fn every_preset_resolves_and_auto_dt_holds_energy_to_1e_6() {
-    assert!(chain_sim::presets::PRESETS.len() >= 40);
-    for (name, json) in chain_sim::presets::PRESETS {
-        let mut cfg = RunConfig::from_json(json, name).unwrap();
-        let clock = cfg.sample_every_us / if name.starts_with("toy") { 5.0 } else { 10.0 };
+    assert!(chain_sim::presets::all().len() >= 40);
+    for preset in chain_sim::presets::all() {
+        let name = preset.name.as_str();
+        let mut cfg = preset.config.clone();
+        let clock = Chain::from_config(&cfg, name)
+            .unwrap()
+            .clock()
+            .map_or(1.0, |c| c.factor);
         cfg.t_end_us = cfg.t_end_us.min(30_000.0 * clock);
         let mut sim = Simulation::new(&cfg, name).unwrap();
         while sim.has_next() {
@@ -315,4 +320,18 @@ fn every_preset_resolves_and_auto_dt_holds_energy_to_1e_6() {
         let err = sim.max_rel_energy_error();
         assert!(err <= 1e-6, "{name}: max |ΔE/E| = {err:.3e}");
     }
+}
+
+/// The collision-time constant C = (4/5)Γ(2/5)Γ(1/2)/Γ(9/10) of
+/// `chain_physics::hertz` is the 2.94328 that docs/data-contract.md quotes
+/// for the automatic time step (chain-physics checks C by quadrature).
+#[test]
+fn the_documented_contact_time_factor() {
+    assert!((hertz::CONTACT_TIME_FACTOR - 2.94328).abs() < 1e-5);
+    let doc =
+        std::fs::read_to_string(chain_testkit::repo_root().join("docs/data-contract.md")).unwrap();
+    assert!(
+        doc.contains("t_c = 2.94328·δ_max/v"),
+        "the contract quotes C"
+    );
 }
