@@ -37,7 +37,7 @@ fn main() {
     ] {
         let (chain, plan) = system(n, all);
         for kernel in [Kernel::Fastest, Kernel::Exact] {
-            let mut state = ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
+            let mut state = ChainState::from_chain(chain.physics(), &chain.v0);
             let mut vv = VelocityVerlet::with_kernel(kernel);
             // Warm up into the dynamics, then time.
             vv.advance(&mut state, plan.dt_us, 20_000);

@@ -287,6 +287,15 @@ fn clock_prints_the_recorded_factor_or_refuses_a_mixed_chain() {
     }
     let steel = Tool::Sim.run(&["clock", "preset:steel-n38-dw-19"]).ok();
     assert_eq!(steel.stdout(), "1\n");
+    // To 10 digits: the factor the preset's sample interval of 10 µs × factor holds.
+    let teflon = Tool::Sim
+        .run(&["clock", "--digits", "10", "preset:homogeneous-n38-teflon"])
+        .ok();
+    assert_eq!(teflon.stdout(), "3.994325872\n");
+    let teflon = chain_sim::presets::get("homogeneous-n38-teflon").unwrap();
+    assert_eq!(teflon.config.sample_every_us, 39.94325872);
+    let ran = Tool::Sim.run(&["clock", "--digits", "18", "preset:homogeneous-n38-teflon"]);
+    assert_eq!(ran.code(), Some(2));
     let toy = Tool::Sim.run(&["clock", "preset:toy-n39-3-rubber"]);
     assert_eq!(toy.code(), Some(1));
     toy.one_line_error(

@@ -246,7 +246,7 @@ fn kernels_agree() {
         "\"auto\"",
     );
     let chain = Chain::from_config(&cfg, "test").unwrap();
-    let new_state = || ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
+    let new_state = || ChainState::from_chain(chain.physics(), &chain.v0);
     let dt = 0.05;
     let steps = 20_000; // 1000 µs: the wave is half-way down the chain
     let mut portable = new_state();
