@@ -3,6 +3,9 @@ use chain_sim::{SimError, presets};
 /// Print one preset's JSON (to copy and edit).
 #[derive(clap::Args)]
 #[command(after_help = "\
+Prints the config as JSON, as pipelines/presets/NAME.json holds it: a starting
+point for a run description of your own.
+
 Examples:
   chain-sim preset toy-n39-3-rubber > my-toy.json
   chain-sim check my-toy.json")]

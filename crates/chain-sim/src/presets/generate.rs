@@ -34,10 +34,14 @@
 //! ```
 
 use crate::config::{Kick, MaterialSpec, RunConfig, Segment, TimeStep, WallSpec, Walls};
-use crate::materials::{self, CLOCK_REFERENCE};
+use crate::materials;
 use crate::numfmt::significant;
 use crate::presets::Preset;
 
+/// The grains of the main chain (Table I slug).
+pub const STEEL: &str = "stainless-steel";
+/// The soft material of the walls and of the toy model's soft grains.
+pub const RUBBER: &str = "rubber-hard";
 /// v₀, the kick of grain 1 (and of grain N, inwards, in the toy model), mm/µs.
 pub const KICK_MM_PER_US: f64 = 9.899e-5;
 /// R of every steel grain, mm.
@@ -97,7 +101,7 @@ pub fn presets() -> Vec<Preset> {
         out.push(steel(
             &format!("sweep-steel-n{n:03}"),
             n,
-            material_wall(CLOCK_REFERENCE),
+            material_wall(STEEL),
             &format!("homogeneous steel N={n}"),
             &format!("Fig. 5(d): N = {n} steel grains between steel walls, left end kicked."),
         ));
@@ -124,7 +128,7 @@ fn steel(name: &str, n: i64, wall: WallSpec, title: &str, description: &str) -> 
         config(
             title,
             description,
-            vec![segment(n, RADIUS_MM, CLOCK_REFERENCE)],
+            vec![segment(n, RADIUS_MM, STEEL)],
             wall,
             vec![kick(1, KICK_MM_PER_US)],
         ),
@@ -163,11 +167,11 @@ fn toy(soft: i64) -> Preset {
              centre with v0 (Figs. 9, 10). Sampled every 5 us for the DCT of Fig. 10 (first 100 000 us)."
         ),
         vec![
-            segment(TOY_OUTER_GRAINS, RADIUS_MM, CLOCK_REFERENCE),
-            segment(soft, RADIUS_MM / 2.0, "rubber-hard"),
-            segment(TOY_OUTER_GRAINS, RADIUS_MM, CLOCK_REFERENCE),
+            segment(TOY_OUTER_GRAINS, RADIUS_MM, STEEL),
+            segment(soft, RADIUS_MM / 2.0, RUBBER),
+            segment(TOY_OUTER_GRAINS, RADIUS_MM, STEEL),
         ],
-        material_wall("rubber-hard"),
+        material_wall(RUBBER),
         vec![kick(1, KICK_MM_PER_US), kick(n, -KICK_MM_PER_US)],
     );
     config.t_end_us = TOY_T_END_US;
