@@ -70,7 +70,7 @@ pub use provenance::{
 };
 pub use sink::{Output, OutputTarget};
 pub use source::{Input, open_input};
-pub use spec::{ColumnSpec, ColumnType, ColumnValue, TableSpec};
+pub use spec::{ColumnSpec, ColumnType, ColumnValue, RowBuffer, TableSpec};
 pub use table::{
     Loaded, NullPolicy, TableReader, TableWriter, Values, carry_metadata, derived_properties,
     writer_properties,

@@ -6,12 +6,18 @@
 //! name:
 //!
 //! * `Row`, one row as a struct;
-//! * `Rows`, a column buffer: `push(Row)`, `len()`, `take_batch()`;
+//! * `Rows`, a column buffer: `push(Row)`, `len()`, `take_batch()`, also
+//!   through the [`RowBuffer`] trait, so that a writer can drain any
+//!   table's buffer without knowing its columns;
 //! * `col::FIELD`, each column's name as a `&'static str` constant, so a
 //!   consumer that names a column by its constant stops compiling when the
 //!   column is renamed;
 //! * `SPEC`, the [`TableSpec`] (names, types, meanings) from which the
 //!   Arrow schema is built and against which the docs are tested.
+//!
+//! Items written after the column block (a table's typed result object,
+//! say) are placed in the same module, so that everything a consumer needs
+//! about one table has one path.
 //!
 //! ```
 //! chain_io::table_contract! {
@@ -31,11 +37,17 @@
 //! assert_eq!(batch.num_rows(), 1);
 //! assert_eq!(batch.schema().field(1).name(), "grain");
 //! assert!(rows.take_batch().is_none());
+//!
+//! // Any table's buffer, drained by a writer that knows only the trait:
+//! use chain_io::spec::RowBuffer;
+//! rows.push(speeds::Row { t_us: 1.0, grain: 1 });
+//! let buffer: &mut dyn RowBuffer = &mut rows;
+//! assert_eq!((buffer.spec().name, buffer.len()), ("speeds", 1));
 //! ```
 
 use std::sync::Arc;
 
-use arrow_array::{ArrayRef, BooleanArray, Float64Array, UInt32Array, UInt64Array};
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, UInt32Array, UInt64Array};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 
 /// The column types the toolkit's tables use.
@@ -140,6 +152,21 @@ impl ColumnValue for bool {
     }
 }
 
+/// Rows of one table buffered column by column until a writer drains them:
+/// the `Rows` that [`table_contract!`](crate::table_contract) generates.
+pub trait RowBuffer {
+    /// The table these rows belong to.
+    fn spec(&self) -> &'static TableSpec;
+    /// Rows buffered.
+    fn len(&self) -> usize;
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The buffered rows as one record batch of [`Self::spec`]'s schema
+    /// (emptying the buffer), or `None` when there are none.
+    fn take_batch(&mut self) -> Option<RecordBatch>;
+}
+
 /// Declares a table contract; see the [module docs](self).
 #[macro_export]
 macro_rules! table_contract {
@@ -148,6 +175,7 @@ macro_rules! table_contract {
         $vis:vis mod $module:ident = $table:literal {
             $( $(#[doc = $doc:literal])+ $field:ident : $ty:ty ),+ $(,)?
         }
+        $( $extra:item )*
     ) => {
         $(#[$meta])*
         $vis mod $module {
@@ -210,6 +238,20 @@ macro_rules! table_contract {
                     )
                 }
             }
+
+            impl $crate::spec::RowBuffer for Rows {
+                fn spec(&self) -> &'static $crate::TableSpec {
+                    &SPEC
+                }
+                fn len(&self) -> usize {
+                    Rows::len(self)
+                }
+                fn take_batch(&mut self) -> Option<$crate::arrow_array::RecordBatch> {
+                    Rows::take_batch(self)
+                }
+            }
+
+            $( $extra )*
         }
     };
     (@first $a:expr $(, $rest:expr)*) => { $a };
