@@ -70,11 +70,11 @@ fn time<F: FnOnce()>(label: &str, rows: u64, f: F) {
     );
 }
 
-fn table(path: &str, out: &std::path::Path, make: impl FnOnce(&Context) -> Box<dyn Analysis>) {
+fn table<A: Analysis>(path: &str, out: &std::path::Path, make: impl FnOnce(&Context) -> A) {
     let r = TrajectoryReader::open(path).unwrap();
     let ctx = Context::new(path, r.run(), r.samples());
     let mut a = make(&ctx);
-    run_to_table(r, a.as_mut(), &OutputTarget::File(out.to_path_buf())).unwrap();
+    run_to_table(r, &mut a, &OutputTarget::File(out.to_path_buf())).unwrap();
 }
 
 /// The same questions asked of polars' lazy engine (feature `polars`):
@@ -159,29 +159,27 @@ fn main() {
             .unwrap();
         std::hint::black_box(acc);
     });
-    time("vmax", rows, || table(p, &out, |_| Box::new(Vmax::new())));
-    time("energy", rows, || {
-        table(p, &out, |c| Box::new(Energy::new(c, None)))
-    });
+    time("vmax", rows, || table(p, &out, |_| Vmax::new()));
+    time("energy", rows, || table(p, &out, |c| Energy::new(c, None)));
     time("fluctuation", rows, || {
-        table(p, &out, |c| Box::new(Fluctuation::new(c, 100.0).unwrap()))
+        table(p, &out, |c| Fluctuation::new(c, 100.0).unwrap())
     });
     time("velocities (last 10 %)", rows, || {
         table(p, &out, |c| {
             let r = RangeSpec::LastFraction(0.1).resolve(c).unwrap();
-            Box::new(Velocities::new(c, r, 61, Scale::Mass, None).unwrap())
+            Velocities::new(c, r, 61, Scale::Mass, None).unwrap()
         })
     });
     time("contacts", rows, || {
         table(p, &out, |c| {
             let r = RangeSpec::LastFraction(0.1).resolve(c).unwrap();
-            Box::new(Contacts::new(c, r))
+            Contacts::new(c, r)
         })
     });
     time("impulse", rows, || {
         table(p, &out, |c| {
             let r = RangeSpec::LastFraction(0.1).resolve(c).unwrap();
-            Box::new(Impulse::new(c, r, (0.0, 0.0)))
+            Impulse::new(c, r, (0.0, 0.0))
         })
     });
     time("summary (4 analyses)", rows, || {

@@ -1,20 +1,21 @@
 //! What every analysis shares: the [`Analysis`] trait, the run context
 //! (chain, reference energy, time span), time ranges, and the driver that
 //! streams a trajectory through an analysis into a Parquet table.
+//!
+//! The driver owns the plumbing: it drains the analysis' row buffer
+//! ([`RowBuffer`], the table contract's `Rows`) every [`BATCH_ROWS`] rows,
+//! so memory stays bounded whatever the file size, and stores the typed
+//! results under [`ANALYSIS_RESULT_KEY`].
 
-use std::io::Write;
-use std::sync::Arc;
-
-use arrow_array::{ArrayRef, RecordBatch};
-use arrow_schema::{DataType, Field, Schema, SchemaRef};
-use chain_io::{Frame, OutputTarget, RunRecord, StageRecord, TableWriter, ToolInfo};
+use arrow_array::RecordBatch;
+use chain_io::{
+    ANALYSIS_RESULT_KEY, Frame, OutputTarget, RowBuffer, RunRecord, StageRecord, TableWriter,
+    ToolInfo, derived_properties,
+};
+use chain_physics::Chain;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::physics::Chain;
-
-/// Key of the analysis' scalar results in the output's key-value metadata.
-pub const RESULT_KEY: &str = "chain.analyze.result";
 
 /// Rows an analysis buffers before the driver writes them out.
 pub const BATCH_ROWS: usize = 1 << 16;
@@ -26,26 +27,25 @@ pub struct Needs {
     pub v: bool,
 }
 
-/// A streaming analysis: frames go in one at a time, in order; rows come out
-/// in batches; scalar results come out at the end.
+/// A streaming analysis: frames go in one at a time, in order; rows collect
+/// in its table's buffer, which the driver drains; typed results come out
+/// at the end.
 pub trait Analysis {
+    /// Its result object, `chain_io::tables::NAME::Results`.
+    type Results: Serialize;
     /// The analysis' name on the command line (`vmax`, `energy`, …).
     fn name(&self) -> &'static str;
     /// The columns it reads.
     fn needs(&self) -> Needs;
-    /// The schema of its output table.
-    fn schema(&self) -> SchemaRef;
     /// Its parameters as resolved, for the provenance record.
     fn parameters(&self) -> serde_json::Value;
     /// One sample of the chain.
     fn push(&mut self, frame: &Frame<'_>) -> Result<()>;
-    /// How many output rows are buffered.
-    fn buffered_rows(&self) -> usize;
-    /// The buffered rows as a batch (emptying the buffer), if there are any.
-    fn take_batch(&mut self) -> Option<RecordBatch>;
-    /// Called after the last frame: computes the scalar results (and any
-    /// rows that only exist at the end, such as a histogram).
-    fn finish(&mut self) -> Result<serde_json::Value>;
+    /// Its output rows so far (also what fixes the output's schema).
+    fn rows(&mut self) -> &mut dyn RowBuffer;
+    /// Called after the last frame: computes the results (and any rows
+    /// that only exist at the end, such as a histogram).
+    fn finish(&mut self) -> Result<Self::Results>;
 }
 
 /// What the analyses know about a run before reading any sample.
@@ -72,16 +72,16 @@ impl Context {
     /// every multiple of `sample_every_us` from 0, the last at or before
     /// `t_end_us`); a record without a sample interval gets `[0, t_end_us]`.
     pub fn new(input: &str, run: &RunRecord, samples: u64) -> Context {
-        let chain = Chain::from_run(run);
+        let chain = run.chain();
         let e0 = run.initial_energy.total_mg_mm2_per_us2;
         let kick_energy = run
             .kicks
             .iter()
             .filter_map(|k| {
                 let i = k.grain as usize;
-                (1..=chain.n)
+                (1..=chain.len())
                     .contains(&i)
-                    .then(|| 0.5 * chain.mass_mg[i - 1] * k.v_mm_per_us * k.v_mm_per_us)
+                    .then(|| 0.5 * chain.masses()[i - 1] * k.v_mm_per_us * k.v_mm_per_us)
             })
             .sum();
         let t_last_us = if run.sample_every_us > 0.0 && samples > 0 {
@@ -134,7 +134,7 @@ impl RefEnergy {
                 "no recorded initial energy and the first sample was read without positions",
             ));
         }
-        let e = chain.kinetic(frame.v_mm_per_us) + chain.potential(frame.x_mm);
+        let e = chain.energy(frame.x_mm, frame.v_mm_per_us);
         if !(e.is_finite() && e > 0.0) {
             return Err(Error::input(
                 input,
@@ -222,36 +222,26 @@ impl RangeSpec {
     }
 }
 
-/// An Arrow schema of non-null columns.
-pub fn schema(fields: &[(&str, DataType)]) -> SchemaRef {
-    Arc::new(Schema::new(
-        fields
-            .iter()
-            .map(|(n, t)| Field::new(*n, t.clone(), false))
-            .collect::<Vec<_>>(),
-    ))
-}
-
-/// A batch from columns that match `schema` by construction.
-pub fn batch(schema: &SchemaRef, columns: Vec<ArrayRef>) -> RecordBatch {
-    RecordBatch::try_new(schema.clone(), columns).expect("columns match the schema")
-}
-
-/// Writer properties of the output tables: snappy like every table of the
-/// toolkit, but no dictionary encoding: derived columns are almost all
-/// distinct floats, and trying a dictionary for them costs more than the
-/// analysis itself.
-pub fn output_properties() -> parquet::file::properties::WriterProperties {
-    parquet::file::properties::WriterProperties::builder()
-        .set_compression(parquet::basic::Compression::SNAPPY)
-        .set_dictionary_enabled(false)
-        .set_max_row_group_row_count(Some(1 << 20))
-        .build()
-}
-
 /// This tool, as written into provenance.
 pub fn tool() -> ToolInfo {
     ToolInfo::new("chain-analyze", env!("CARGO_PKG_VERSION"))
+}
+
+/// Feeds one frame to `analysis`, then hands its buffered rows to `write`
+/// once there are [`BATCH_ROWS`] of them.
+fn push_and_drain<A: Analysis + ?Sized>(
+    analysis: &mut A,
+    frame: &Frame<'_>,
+    mut write: impl FnMut(RecordBatch) -> Result<()>,
+) -> Result<()> {
+    analysis.push(frame)?;
+    let rows = analysis.rows();
+    if rows.len() >= BATCH_ROWS
+        && let Some(batch) = rows.take_batch()
+    {
+        write(batch)?;
+    }
+    Ok(())
 }
 
 /// Streams `frames` through `analysis` without any file: returns the output
@@ -259,20 +249,16 @@ pub fn tool() -> ToolInfo {
 pub fn run_in_memory<'a, A: Analysis + ?Sized>(
     analysis: &mut A,
     frames: impl IntoIterator<Item = Frame<'a>>,
-) -> Result<(Vec<RecordBatch>, serde_json::Value)> {
+) -> Result<(Vec<RecordBatch>, A::Results)> {
     let mut out = Vec::new();
     for f in frames {
-        analysis.push(&f)?;
-        if analysis.buffered_rows() >= BATCH_ROWS
-            && let Some(b) = analysis.take_batch()
-        {
+        push_and_drain(analysis, &f, |b| {
             out.push(b);
-        }
+            Ok(())
+        })?;
     }
     let result = analysis.finish()?;
-    if let Some(b) = analysis.take_batch() {
-        out.push(b);
-    }
+    out.extend(analysis.rows().take_batch());
     Ok((out, result))
 }
 
@@ -301,15 +287,16 @@ where
     }
 }
 
-/// Reads `input`, runs `analysis` over every sample and writes its table
-/// to `target` (a file appears only when complete; for `-` the table is
-/// spooled to a temporary file and copied to stdout only once complete, so
-/// an error never leaves a partial table in a pipe). Returns the results.
+/// Reads `reader`, runs `analysis` over every sample and writes its table
+/// to `target`, with the carried provenance and the results under
+/// [`ANALYSIS_RESULT_KEY`]. The writer makes the output appear only when
+/// complete (a file by rename; `-` spooled and copied to stdout at the
+/// end), so an error never leaves a partial table. Returns the results.
 pub fn run_to_table<A: Analysis + ?Sized>(
     reader: chain_io::TrajectoryReader,
     analysis: &mut A,
     target: &OutputTarget,
-) -> Result<serde_json::Value> {
+) -> Result<A::Results> {
     let stage = StageRecord {
         tool: tool(),
         stage: analysis.name().to_owned(),
@@ -317,48 +304,26 @@ pub fn run_to_table<A: Analysis + ?Sized>(
         parameters: analysis.parameters(),
     };
     let mut metadata = reader.table().carried_metadata(stage)?;
-    let spool = match target {
-        OutputTarget::Stdout => Some(tempfile::tempdir().map_err(|e| Error::Write {
-            path: "-".into(),
-            source: e,
-        })?),
-        OutputTarget::File(_) => None,
-    };
-    let file_target = match &spool {
-        Some(dir) => OutputTarget::File(dir.path().join("out.parquet")),
-        None => target.clone(),
-    };
-    let schema = analysis.schema();
-    let mut writer = TableWriter::create(&file_target, schema, output_properties())?;
+    let schema = analysis.rows().spec().schema();
+    let mut writer = TableWriter::create(target, schema, derived_properties())?;
     let needs = analysis.needs();
     stream(reader, needs, |frame| {
-        analysis.push(frame)?;
-        if analysis.buffered_rows() >= BATCH_ROWS
-            && let Some(b) = analysis.take_batch()
-        {
-            writer.write(&b)?;
-        }
-        Ok(())
+        push_and_drain(analysis, frame, |b| Ok(writer.write(&b)?))
     })?;
     let result = analysis.finish()?;
-    if let Some(b) = analysis.take_batch() {
+    if let Some(b) = analysis.rows().take_batch() {
         writer.write(&b)?;
     }
-    metadata.push((RESULT_KEY.to_owned(), result.to_string()));
+    metadata.push((ANALYSIS_RESULT_KEY.to_owned(), result_json(&result)));
     writer.finish(metadata)?;
-    if let (Some(dir), OutputTarget::File(path)) = (&spool, &file_target) {
-        let mut file = std::fs::File::open(path).map_err(|e| Error::Write {
-            path: dir.path().display().to_string(),
-            source: e,
-        })?;
-        let stdout = std::io::stdout();
-        let mut lock = stdout.lock();
-        std::io::copy(&mut file, &mut lock)
-            .and_then(|_| lock.flush())
-            .map_err(|e| Error::Write {
-                path: "-".into(),
-                source: e,
-            })?;
-    }
     Ok(result)
+}
+
+/// The results as stored in the metadata: a JSON object with its keys
+/// sorted (through `serde_json::Value`), as the analyses have always
+/// written them.
+pub fn result_json(result: &impl Serialize) -> String {
+    serde_json::to_value(result)
+        .expect("results serialise (string keys only)")
+        .to_string()
 }

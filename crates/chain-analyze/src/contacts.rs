@@ -2,18 +2,13 @@
 //! grain–wall contacts, and their mean and spread over a time range
 //! (default the last 10 %) (Fig. 7a, c).
 
-use std::sync::Arc;
-
-use arrow_array::{Float64Array, RecordBatch, UInt32Array};
-use arrow_schema::{DataType, SchemaRef};
-use chain_io::Frame;
+use chain_io::tables::contacts::{Results, Row, Rows};
+use chain_io::{Frame, RowBuffer};
+use chain_physics::Chain;
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, TimeRange, batch, schema};
+use crate::analysis::{Analysis, Context, Needs, TimeRange};
 use crate::error::{Error, Result};
-use crate::physics::Chain;
-
-pub const COLUMNS: [&str; 3] = ["t_us", "grain_grain", "grain_wall"];
 
 /// Mean and population standard deviation of a stream of numbers.
 #[derive(Debug, Clone, Copy, Default)]
@@ -46,11 +41,8 @@ pub struct Contacts {
     chain: Chain,
     input: String,
     range: TimeRange,
-    rows: bool,
-    schema: SchemaRef,
-    t: Vec<f64>,
-    gg: Vec<u32>,
-    gw: Vec<u32>,
+    keep_rows: bool,
+    rows: Rows,
     gg_m: Moments,
     gw_m: Moments,
 }
@@ -61,35 +53,28 @@ impl Contacts {
             chain: ctx.chain.clone(),
             input: ctx.input.clone(),
             range,
-            rows: true,
-            schema: schema(&[
-                (COLUMNS[0], DataType::Float64),
-                (COLUMNS[1], DataType::UInt32),
-                (COLUMNS[2], DataType::UInt32),
-            ]),
-            t: Vec::new(),
-            gg: Vec::new(),
-            gw: Vec::new(),
+            keep_rows: true,
+            rows: Rows::default(),
             gg_m: Moments::default(),
             gw_m: Moments::default(),
         }
     }
 
+    /// Results only, no table rows (for `summary`).
     pub fn without_rows(mut self) -> Self {
-        self.rows = false;
+        self.keep_rows = false;
         self
     }
 }
 
 impl Analysis for Contacts {
+    type Results = Results;
+
     fn name(&self) -> &'static str {
         "contacts"
     }
     fn needs(&self) -> Needs {
         Needs { x: true, v: false }
-    }
-    fn schema(&self) -> SchemaRef {
-        self.schema.clone()
     }
     fn parameters(&self) -> serde_json::Value {
         json!({"from_us": self.range.from_us, "to_us": self.range.to_us})
@@ -100,31 +85,25 @@ impl Analysis for Contacts {
             self.gg_m.add(c.grain_grain as f64);
             self.gw_m.add(c.grain_wall as f64);
         }
-        if self.rows {
-            self.t.push(frame.t_us);
-            self.gg.push(c.grain_grain);
-            self.gw.push(c.grain_wall);
+        if self.keep_rows {
+            self.rows.push(Row {
+                t_us: frame.t_us,
+                grain_grain: c.grain_grain,
+                grain_wall: c.grain_wall,
+            });
         }
         Ok(())
     }
-    fn buffered_rows(&self) -> usize {
-        self.t.len()
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        &mut self.rows
     }
-    fn take_batch(&mut self) -> Option<RecordBatch> {
-        if self.t.is_empty() {
-            return None;
-        }
-        Some(batch(
-            &self.schema,
-            vec![
-                Arc::new(Float64Array::from(std::mem::take(&mut self.t))),
-                Arc::new(UInt32Array::from(std::mem::take(&mut self.gg))),
-                Arc::new(UInt32Array::from(std::mem::take(&mut self.gw))),
-            ],
-        ))
-    }
-    fn finish(&mut self) -> Result<serde_json::Value> {
-        if self.gg_m.count() == 0 {
+    fn finish(&mut self) -> Result<Results> {
+        let (Some(gg_mean), Some(gg_std), Some(gw_mean), Some(gw_std)) = (
+            self.gg_m.mean(),
+            self.gg_m.std(),
+            self.gw_m.mean(),
+            self.gw_m.std(),
+        ) else {
             return Err(Error::input(
                 &self.input,
                 format!(
@@ -132,15 +111,15 @@ impl Analysis for Contacts {
                     self.range.from_us, self.range.to_us
                 ),
             ));
-        }
-        Ok(json!({
-            "from_us": self.range.from_us,
-            "to_us": self.range.to_us,
-            "samples": self.gg_m.count(),
-            "grain_grain_mean": self.gg_m.mean(),
-            "grain_grain_std": self.gg_m.std(),
-            "grain_wall_mean": self.gw_m.mean(),
-            "grain_wall_std": self.gw_m.std(),
-        }))
+        };
+        Ok(Results {
+            from_us: self.range.from_us,
+            to_us: self.range.to_us,
+            samples: self.gg_m.count(),
+            grain_grain_mean: gg_mean,
+            grain_grain_std: gg_std,
+            grain_wall_mean: gw_mean,
+            grain_wall_std: gw_std,
+        })
     }
 }

@@ -2,25 +2,14 @@
 //! and K/E. Over a long run the time average of K/E must come out as 5/9,
 //! the virial share for a potential of degree 5/2.
 
-use std::sync::Arc;
-
-use arrow_array::{Float64Array, RecordBatch};
-use arrow_schema::{DataType, SchemaRef};
-use chain_io::Frame;
+use chain_io::tables::energy::{Results, Row, Rows};
+use chain_io::{Frame, RowBuffer};
+use chain_physics::Chain;
+use chain_physics::equilibrium::VIRIAL_KINETIC_FRACTION;
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, RefEnergy, batch, schema};
+use crate::analysis::{Analysis, Context, Needs, RefEnergy};
 use crate::error::Result;
-use crate::physics::{Chain, VIRIAL_KINETIC_FRACTION};
-
-pub const COLUMNS: [&str; 6] = [
-    "t_us",
-    "kinetic_mg_mm2_per_us2",
-    "potential_mg_mm2_per_us2",
-    "total_mg_mm2_per_us2",
-    "rel_energy_error",
-    "kinetic_fraction",
-];
 
 /// Energy bookkeeping over a trajectory.
 pub struct Energy {
@@ -28,9 +17,8 @@ pub struct Energy {
     input: String,
     e_ref: RefEnergy,
     reported: Option<f64>,
-    rows: bool,
-    schema: SchemaRef,
-    cols: [Vec<f64>; 6],
+    keep_rows: bool,
+    rows: Rows,
     samples: u64,
     sum_fraction: f64,
     max_abs_err: f64,
@@ -44,9 +32,8 @@ impl Energy {
             input: ctx.input.clone(),
             e_ref: RefEnergy::new(ctx),
             reported,
-            rows: true,
-            schema: schema(&COLUMNS.map(|c| (c, DataType::Float64))),
-            cols: Default::default(),
+            keep_rows: true,
+            rows: Rows::default(),
             samples: 0,
             sum_fraction: 0.0,
             max_abs_err: 0.0,
@@ -55,20 +42,19 @@ impl Energy {
 
     /// Results only, no table rows (for `summary`).
     pub fn without_rows(mut self) -> Self {
-        self.rows = false;
+        self.keep_rows = false;
         self
     }
 }
 
 impl Analysis for Energy {
+    type Results = Results;
+
     fn name(&self) -> &'static str {
         "energy"
     }
     fn needs(&self) -> Needs {
         Needs { x: true, v: true }
-    }
-    fn schema(&self) -> SchemaRef {
-        self.schema.clone()
     }
     fn parameters(&self) -> serde_json::Value {
         json!({})
@@ -84,38 +70,32 @@ impl Analysis for Energy {
         self.samples += 1;
         self.sum_fraction += frac;
         self.max_abs_err = self.max_abs_err.max(err.abs());
-        if self.rows {
-            for (c, val) in self.cols.iter_mut().zip([frame.t_us, k, v, e, err, frac]) {
-                c.push(val);
-            }
+        if self.keep_rows {
+            self.rows.push(Row {
+                t_us: frame.t_us,
+                kinetic_mg_mm2_per_us2: k,
+                potential_mg_mm2_per_us2: v,
+                total_mg_mm2_per_us2: e,
+                rel_energy_error: err,
+                kinetic_fraction: frac,
+            });
         }
         Ok(())
     }
 
-    fn buffered_rows(&self) -> usize {
-        self.cols[0].len()
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        &mut self.rows
     }
 
-    fn take_batch(&mut self) -> Option<RecordBatch> {
-        if self.cols[0].is_empty() {
-            return None;
-        }
-        let cols = self
-            .cols
-            .iter_mut()
-            .map(|c| Arc::new(Float64Array::from(std::mem::take(c))) as _)
-            .collect();
-        Some(batch(&self.schema, cols))
-    }
-
-    fn finish(&mut self) -> Result<serde_json::Value> {
-        Ok(json!({
-            "samples": self.samples,
-            "e_ref_mg_mm2_per_us2": self.e_ref.value(),
-            "max_abs_rel_energy_error": self.max_abs_err,
-            "reported_max_rel_energy_error": self.reported,
-            "mean_kinetic_fraction": if self.samples > 0 { Some(self.sum_fraction / self.samples as f64) } else { None },
-            "virial_kinetic_fraction": VIRIAL_KINETIC_FRACTION,
-        }))
+    fn finish(&mut self) -> Result<Results> {
+        Ok(Results {
+            samples: self.samples,
+            e_ref_mg_mm2_per_us2: self.e_ref.value(),
+            max_abs_rel_energy_error: self.max_abs_err,
+            reported_max_rel_energy_error: self.reported,
+            mean_kinetic_fraction: (self.samples > 0)
+                .then(|| self.sum_fraction / self.samples as f64),
+            virial_kinetic_fraction: VIRIAL_KINETIC_FRACTION,
+        })
     }
 }

@@ -7,12 +7,13 @@ pub enum Error {
     /// Reading the trajectory or writing the output.
     #[error(transparent)]
     Io(#[from] chain_io::Error),
-    /// An option that does not fit the input (time range, grain, bins …).
-    #[error("{input}: {problem}")]
-    Input { input: String, problem: String },
+    /// An option that does not fit the input `path` (time range, grain, …).
+    #[error("{path}: {problem}")]
+    Input { path: String, problem: String },
     /// An option that is wrong whatever the input.
     #[error("option {option}: {problem}")]
     Option { option: String, problem: String },
+    /// Writing a JSON output (`path` is `-` for stdout).
     #[error("{path}: {source}")]
     Write {
         path: String,
@@ -22,9 +23,9 @@ pub enum Error {
 }
 
 impl Error {
-    pub(crate) fn input(input: impl std::fmt::Display, problem: impl Into<String>) -> Self {
+    pub(crate) fn input(path: impl std::fmt::Display, problem: impl Into<String>) -> Self {
         Error::Input {
-            input: input.to_string(),
+            path: path.to_string(),
             problem: problem.into(),
         }
     }
@@ -34,6 +35,16 @@ impl Error {
             option: option.to_owned(),
             problem: problem.into(),
         }
+    }
+
+    /// Whether this is a write into a closed pipe (`| head`): the reader
+    /// has all it wanted, which is no failure.
+    pub fn is_broken_pipe(&self) -> bool {
+        let io = match self {
+            Error::Io(chain_io::Error::Io { source, .. }) | Error::Write { source, .. } => source,
+            _ => return false,
+        };
+        io.kind() == std::io::ErrorKind::BrokenPipe
     }
 }
 

@@ -7,25 +7,14 @@
 //! the last one, when its last sample is within one sample interval of its
 //! end; a last window shorter than that is dropped.
 
-use std::sync::Arc;
-
-use arrow_array::{Float64Array, RecordBatch, UInt64Array};
-use arrow_schema::{DataType, SchemaRef};
-use chain_io::Frame;
+use chain_io::tables::fluctuation::{Results, Row, Rows};
+use chain_io::{Frame, RowBuffer};
+use chain_physics::Chain;
+use chain_physics::equilibrium::VIRIAL_KINETIC_FRACTION;
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, RefEnergy, batch, schema};
+use crate::analysis::{Analysis, Context, Needs, RefEnergy};
 use crate::error::{Error, Result};
-use crate::physics::{Chain, VIRIAL_KINETIC_FRACTION};
-
-pub const COLUMNS: [&str; 6] = [
-    "window",
-    "t_start_us",
-    "t_end_us",
-    "samples",
-    "sigma_k",
-    "kappa",
-];
 
 pub struct Fluctuation {
     chain: Chain,
@@ -33,8 +22,8 @@ pub struct Fluctuation {
     tau_us: f64,
     e_ref: RefEnergy,
     needs_x: bool,
-    rows: bool,
-    schema: SchemaRef,
+    keep_rows: bool,
+    rows: Rows,
     t0: Option<f64>,
     /// Index (0-based) of the window being filled.
     current: u64,
@@ -46,12 +35,6 @@ pub struct Fluctuation {
     last_kappa: Option<f64>,
     last_t: f64,
     sample_every_us: f64,
-    window: Vec<u64>,
-    start: Vec<f64>,
-    end: Vec<f64>,
-    count: Vec<u64>,
-    sigma: Vec<f64>,
-    kappa: Vec<f64>,
 }
 
 impl Fluctuation {
@@ -68,15 +51,8 @@ impl Fluctuation {
             tau_us,
             e_ref: RefEnergy::new(ctx),
             needs_x: ctx.needs_first_sample_energy(),
-            rows: true,
-            schema: schema(&[
-                (COLUMNS[0], DataType::UInt64),
-                (COLUMNS[1], DataType::Float64),
-                (COLUMNS[2], DataType::Float64),
-                (COLUMNS[3], DataType::UInt64),
-                (COLUMNS[4], DataType::Float64),
-                (COLUMNS[5], DataType::Float64),
-            ]),
+            keep_rows: true,
+            rows: Rows::default(),
             t0: None,
             current: 0,
             n: 0,
@@ -87,17 +63,12 @@ impl Fluctuation {
             last_kappa: None,
             last_t: f64::NEG_INFINITY,
             sample_every_us: ctx.sample_every_us,
-            window: Vec::new(),
-            start: Vec::new(),
-            end: Vec::new(),
-            count: Vec::new(),
-            sigma: Vec::new(),
-            kappa: Vec::new(),
         })
     }
 
+    /// Results only, no table rows (for `summary`).
     pub fn without_rows(mut self) -> Self {
-        self.rows = false;
+        self.keep_rows = false;
         self
     }
 
@@ -111,13 +82,15 @@ impl Fluctuation {
         self.sum_sigma += sigma;
         let kappa = self.sum_sigma / self.windows as f64;
         self.last_kappa = Some(kappa);
-        if self.rows {
-            self.window.push(self.current + 1);
-            self.start.push(t0 + self.current as f64 * self.tau_us);
-            self.end.push(t0 + (self.current + 1) as f64 * self.tau_us);
-            self.count.push(self.n);
-            self.sigma.push(sigma);
-            self.kappa.push(kappa);
+        if self.keep_rows {
+            self.rows.push(Row {
+                window: self.current + 1,
+                t_start_us: t0 + self.current as f64 * self.tau_us,
+                t_end_us: t0 + (self.current + 1) as f64 * self.tau_us,
+                samples: self.n,
+                sigma_k: sigma,
+                kappa,
+            });
         }
         self.n = 0;
         self.sum_sq = 0.0;
@@ -125,6 +98,8 @@ impl Fluctuation {
 }
 
 impl Analysis for Fluctuation {
+    type Results = Results;
+
     fn name(&self) -> &'static str {
         "fluctuation"
     }
@@ -133,9 +108,6 @@ impl Analysis for Fluctuation {
             x: self.needs_x,
             v: true,
         }
-    }
-    fn schema(&self) -> SchemaRef {
-        self.schema.clone()
     }
     fn parameters(&self) -> serde_json::Value {
         json!({"tau_us": self.tau_us})
@@ -157,26 +129,10 @@ impl Analysis for Fluctuation {
         self.last_t = frame.t_us;
         Ok(())
     }
-    fn buffered_rows(&self) -> usize {
-        self.window.len()
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        &mut self.rows
     }
-    fn take_batch(&mut self) -> Option<RecordBatch> {
-        if self.window.is_empty() {
-            return None;
-        }
-        Some(batch(
-            &self.schema,
-            vec![
-                Arc::new(UInt64Array::from(std::mem::take(&mut self.window))),
-                Arc::new(Float64Array::from(std::mem::take(&mut self.start))),
-                Arc::new(Float64Array::from(std::mem::take(&mut self.end))),
-                Arc::new(UInt64Array::from(std::mem::take(&mut self.count))),
-                Arc::new(Float64Array::from(std::mem::take(&mut self.sigma))),
-                Arc::new(Float64Array::from(std::mem::take(&mut self.kappa))),
-            ],
-        ))
-    }
-    fn finish(&mut self) -> Result<serde_json::Value> {
+    fn finish(&mut self) -> Result<Results> {
         // The open window counts if its samples reach its end (the next
         // sample would open the following window); else it is dropped.
         if let Some(t0) = self.t0 {
@@ -186,11 +142,11 @@ impl Analysis for Fluctuation {
                 self.close_window();
             }
         }
-        Ok(json!({
-            "tau_us": self.tau_us,
-            "windows": self.windows,
-            "k_virial_mg_mm2_per_us2": self.e_ref.value().map(|e| VIRIAL_KINETIC_FRACTION * e),
-            "kappa_final": self.last_kappa,
-        }))
+        Ok(Results {
+            tau_us: self.tau_us,
+            windows: self.windows,
+            k_virial_mg_mm2_per_us2: self.e_ref.value().map(|e| VIRIAL_KINETIC_FRACTION * e),
+            kappa_final: self.last_kappa,
+        })
     }
 }

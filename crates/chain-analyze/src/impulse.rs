@@ -7,28 +7,17 @@
 //! Signs follow the simulator's `summary.wall_impulse_*`: the left wall
 //! pushes right (F ≥ 0), the right wall pushes left (F ≤ 0).
 
-use std::sync::Arc;
-
-use arrow_array::{Float64Array, RecordBatch};
-use arrow_schema::{DataType, SchemaRef};
-use chain_io::Frame;
+use chain_io::tables::impulse::{Results, Row, Rows};
+use chain_io::{Frame, RowBuffer};
+use chain_physics::{Chain, Side, hertz};
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, TimeRange, batch, schema};
+use crate::analysis::{Analysis, Context, Needs, TimeRange};
 use crate::error::{Error, Result};
-use crate::physics::Chain;
-
-pub const COLUMNS: [&str; 5] = [
-    "t_us",
-    "force_left_mg_mm_per_us2",
-    "force_right_mg_mm_per_us2",
-    "impulse_left_mg_mm_per_us",
-    "impulse_right_mg_mm_per_us",
-];
 
 /// Trapezoid integral and least-squares line of one wall over the range.
 #[derive(Debug, Clone, Copy, Default)]
-struct Side {
+struct WallSums {
     /// Cumulative impulse from the first sample.
     impulse: f64,
     prev_f: f64,
@@ -47,15 +36,14 @@ pub struct Impulse {
     input: String,
     range: TimeRange,
     reported: (f64, f64),
-    rows: bool,
-    schema: SchemaRef,
+    keep_rows: bool,
+    rows: Rows,
     prev_t: Option<f64>,
     range_first_t: Option<f64>,
     range_prev_t: f64,
     range_n: u64,
-    left: Side,
-    right: Side,
-    cols: [Vec<f64>; 5],
+    left: WallSums,
+    right: WallSums,
 }
 
 impl Impulse {
@@ -66,33 +54,32 @@ impl Impulse {
             input: ctx.input.clone(),
             range,
             reported,
-            rows: true,
-            schema: schema(&COLUMNS.map(|c| (c, DataType::Float64))),
+            keep_rows: true,
+            rows: Rows::default(),
             prev_t: None,
             range_first_t: None,
             range_prev_t: 0.0,
             range_n: 0,
-            left: Side::default(),
-            right: Side::default(),
-            cols: Default::default(),
+            left: WallSums::default(),
+            right: WallSums::default(),
         }
     }
 
+    /// Results only, no table rows (for `summary`).
     pub fn without_rows(mut self) -> Self {
-        self.rows = false;
+        self.keep_rows = false;
         self
     }
 }
 
 impl Analysis for Impulse {
+    type Results = Results;
+
     fn name(&self) -> &'static str {
         "impulse"
     }
     fn needs(&self) -> Needs {
         Needs { x: true, v: false }
-    }
-    fn schema(&self) -> SchemaRef {
-        self.schema.clone()
     }
     fn parameters(&self) -> serde_json::Value {
         json!({"from_us": self.range.from_us, "to_us": self.range.to_us, "integration": "trapezoid"})
@@ -126,32 +113,21 @@ impl Analysis for Impulse {
                 side.sti += s * side.impulse;
             }
         }
-        if self.rows {
-            for (c, v) in
-                self.cols
-                    .iter_mut()
-                    .zip([t, fl, fr, self.left.impulse, self.right.impulse])
-            {
-                c.push(v);
-            }
+        if self.keep_rows {
+            self.rows.push(Row {
+                t_us: t,
+                force_left_mg_mm_per_us2: fl,
+                force_right_mg_mm_per_us2: fr,
+                impulse_left_mg_mm_per_us: self.left.impulse,
+                impulse_right_mg_mm_per_us: self.right.impulse,
+            });
         }
         Ok(())
     }
-    fn buffered_rows(&self) -> usize {
-        self.cols[0].len()
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        &mut self.rows
     }
-    fn take_batch(&mut self) -> Option<RecordBatch> {
-        if self.cols[0].is_empty() {
-            return None;
-        }
-        let cols = self
-            .cols
-            .iter_mut()
-            .map(|c| Arc::new(Float64Array::from(std::mem::take(c))) as _)
-            .collect();
-        Some(batch(&self.schema, cols))
-    }
-    fn finish(&mut self) -> Result<serde_json::Value> {
+    fn finish(&mut self) -> Result<Results> {
         if self.range_n < 2 {
             return Err(Error::input(
                 &self.input,
@@ -163,29 +139,31 @@ impl Analysis for Impulse {
         }
         let duration = self.range_prev_t - self.range_first_t.unwrap_or(0.0);
         let n = self.range_n as f64;
-        let slope = |s: &Side| {
+        let slope = |s: &WallSums| {
             let d = n * s.stt - s.st * s.st;
             (d > 0.0).then(|| (n * s.sti - s.st * s.si) / d)
         };
-        let a_l = self.chain.a[0];
-        let a_r = self.chain.a[self.chain.n];
         let fl = self.left.range_integral / duration;
         let fr = self.right.range_integral / duration;
-        let delta = |f: f64, a: f64| (a > 0.0).then(|| f.abs() / (2.5 * a));
-        Ok(json!({
-            "from_us": self.range.from_us,
-            "to_us": self.range.to_us,
-            "samples": self.range_n,
-            "mean_force_left_mg_mm_per_us2": fl,
-            "mean_force_right_mg_mm_per_us2": fr,
-            "impulse_slope_left_mg_mm_per_us2": slope(&self.left),
-            "impulse_slope_right_mg_mm_per_us2": slope(&self.right),
-            "delta32_left_mm3_2": delta(fl, a_l),
-            "delta32_right_mm3_2": delta(fr, a_r),
-            "impulse_total_left_mg_mm_per_us": self.left.impulse,
-            "impulse_total_right_mg_mm_per_us": self.right.impulse,
-            "reported_impulse_left_mg_mm_per_us": self.reported.0,
-            "reported_impulse_right_mg_mm_per_us": self.reported.1,
-        }))
+        // ⟨δ^{3/2}⟩ from F = (5/2)a·δ^{3/2}; undefined at a free end (a = 0).
+        let delta = |f: f64, wall: Side| {
+            let a = self.chain.prefactors()[self.chain.contact_of(wall)];
+            (a > 0.0).then(|| f.abs() / hertz::force_coefficient(a))
+        };
+        Ok(Results {
+            from_us: self.range.from_us,
+            to_us: self.range.to_us,
+            samples: self.range_n,
+            mean_force_left_mg_mm_per_us2: fl,
+            mean_force_right_mg_mm_per_us2: fr,
+            impulse_slope_left_mg_mm_per_us2: slope(&self.left),
+            impulse_slope_right_mg_mm_per_us2: slope(&self.right),
+            delta32_left_mm3_2: delta(fl, Side::Left),
+            delta32_right_mm3_2: delta(fr, Side::Right),
+            impulse_total_left_mg_mm_per_us: self.left.impulse,
+            impulse_total_right_mg_mm_per_us: self.right.impulse,
+            reported_impulse_left_mg_mm_per_us: self.reported.0,
+            reported_impulse_right_mg_mm_per_us: self.reported.1,
+        })
     }
 }

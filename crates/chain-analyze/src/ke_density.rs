@@ -1,29 +1,15 @@
 //! `ke-density`: per sample and grain the kinetic energy m_i v_i²/2 divided
 //! by a normalising energy (Figs. 1, 2 and 9).
 
-use std::sync::Arc;
-
-use arrow_array::{Float64Array, RecordBatch, UInt32Array};
-use arrow_schema::{DataType, SchemaRef};
-use chain_io::Frame;
-use serde::Serialize;
+use chain_io::tables::ke_density::{Results, Row, Rows};
+use chain_io::{Frame, RowBuffer};
+use chain_physics::Chain;
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, RefEnergy, batch, schema};
+pub use chain_io::tables::ke_density::Normalize;
+
+use crate::analysis::{Analysis, Context, Needs, RefEnergy};
 use crate::error::{Error, Result};
-use crate::physics::Chain;
-
-pub const COLUMNS: [&str; 4] = ["t_us", "grain", "kinetic_mg_mm2_per_us2", "ke_norm"];
-
-/// What the kinetic energies are divided by.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum Normalize {
-    /// The reference total energy E_ref (Figs. 1, 2).
-    Total,
-    /// The energy of the initial kicks (Fig. 9).
-    Kick,
-}
 
 pub struct KeDensity {
     chain: Chain,
@@ -33,11 +19,7 @@ pub struct KeDensity {
     e_ref: RefEnergy,
     kick_energy: f64,
     needs_x: bool,
-    schema: SchemaRef,
-    t: Vec<f64>,
-    grain: Vec<u32>,
-    ke: Vec<f64>,
-    norm: Vec<f64>,
+    rows: Rows,
     used: Option<f64>,
 }
 
@@ -62,22 +44,15 @@ impl KeDensity {
             e_ref: RefEnergy::new(ctx),
             kick_energy: ctx.kick_energy,
             needs_x: normalize == Normalize::Total && ctx.needs_first_sample_energy(),
-            schema: schema(&[
-                (COLUMNS[0], DataType::Float64),
-                (COLUMNS[1], DataType::UInt32),
-                (COLUMNS[2], DataType::Float64),
-                (COLUMNS[3], DataType::Float64),
-            ]),
-            t: Vec::new(),
-            grain: Vec::new(),
-            ke: Vec::new(),
-            norm: Vec::new(),
+            rows: Rows::default(),
             used: None,
         })
     }
 }
 
 impl Analysis for KeDensity {
+    type Results = Results;
+
     fn name(&self) -> &'static str {
         "ke-density"
     }
@@ -86,9 +61,6 @@ impl Analysis for KeDensity {
             x: self.needs_x,
             v: true,
         }
-    }
-    fn schema(&self) -> SchemaRef {
-        self.schema.clone()
     }
     fn parameters(&self) -> serde_json::Value {
         json!({"normalize": self.normalize, "stride": self.stride})
@@ -103,36 +75,30 @@ impl Analysis for KeDensity {
             return Ok(());
         }
         let inv = 1.0 / e;
-        for (i, (m, v)) in self.chain.mass_mg.iter().zip(frame.v_mm_per_us).enumerate() {
+        for (i, (m, v)) in self
+            .chain
+            .masses()
+            .iter()
+            .zip(frame.v_mm_per_us)
+            .enumerate()
+        {
             let k = 0.5 * m * v * v;
-            self.t.push(frame.t_us);
-            self.grain.push(i as u32 + 1);
-            self.ke.push(k);
-            self.norm.push(k * inv);
+            self.rows.push(Row {
+                t_us: frame.t_us,
+                grain: i as u32 + 1,
+                kinetic_mg_mm2_per_us2: k,
+                ke_norm: k * inv,
+            });
         }
         Ok(())
     }
-    fn buffered_rows(&self) -> usize {
-        self.t.len()
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        &mut self.rows
     }
-    fn take_batch(&mut self) -> Option<RecordBatch> {
-        if self.t.is_empty() {
-            return None;
-        }
-        Some(batch(
-            &self.schema,
-            vec![
-                Arc::new(Float64Array::from(std::mem::take(&mut self.t))),
-                Arc::new(UInt32Array::from(std::mem::take(&mut self.grain))),
-                Arc::new(Float64Array::from(std::mem::take(&mut self.ke))),
-                Arc::new(Float64Array::from(std::mem::take(&mut self.norm))),
-            ],
-        ))
-    }
-    fn finish(&mut self) -> Result<serde_json::Value> {
-        Ok(json!({
-            "normalize": self.normalize,
-            "normalizing_energy_mg_mm2_per_us2": self.used,
-        }))
+    fn finish(&mut self) -> Result<Results> {
+        Ok(Results {
+            normalize: self.normalize,
+            normalizing_energy_mg_mm2_per_us2: self.used,
+        })
     }
 }

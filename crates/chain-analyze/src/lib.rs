@@ -1,7 +1,12 @@
 //! Analyses of Hertzian-chain trajectories, streaming: every analysis reads
 //! a `chain-sim` trajectory sample by sample (memory bounded whatever the
-//! file size) and writes a tidy table whose metadata carries the run record
-//! and this stage's parameters. `docs/analyses.md` lists every output column.
+//! file size) and writes a tidy table whose metadata carries the run record,
+//! this stage's parameters and the analysis' typed results.
+//!
+//! Each table's columns and result object are declared once, in
+//! `chain_io::tables` (`chain_io::tables::vmax::{Row, Rows, SPEC, Results}`
+//! …), and described in `docs/analyses.md`; the contact law comes from
+//! `chain_physics` (through `chain_io::RunRecord::chain`).
 //!
 //! | module | analysis | paper |
 //! |---|---|---|
@@ -20,17 +25,18 @@
 //! The fastest grain of a hand-built two-sample trajectory:
 //!
 //! ```
-//! use chain_analyze::{Analysis, vmax::Vmax, run_in_memory};
-//! use chain_io::Frame;
+//! use chain_analyze::{run_in_memory, vmax::Vmax};
+//! use chain_io::{Frame, tables};
 //!
 //! let x = [0.0; 3];
 //! let frames = [
 //!     Frame { index: 0, t_us: 0.0, x_mm: &x, v_mm_per_us: &[1.0, 0.0, 0.0] },
 //!     Frame { index: 1, t_us: 1.0, x_mm: &x, v_mm_per_us: &[0.0, -0.5, 0.25] },
 //! ];
-//! let (batches, _) = run_in_memory(&mut Vmax::new(), frames)?;
+//! let (batches, _results) = run_in_memory(&mut Vmax::new(), frames)?;
 //! let b = &batches[0];
 //! assert_eq!(b.num_rows(), 2);
+//! assert_eq!(b.schema(), tables::vmax::SPEC.schema());
 //! # Ok::<(), chain_analyze::Error>(())
 //! ```
 
@@ -41,14 +47,12 @@ pub mod error;
 pub mod fluctuation;
 pub mod impulse;
 pub mod ke_density;
-pub mod physics;
 pub mod spectrum;
 pub mod summary;
 pub mod velocities;
 pub mod vmax;
 
 pub use analysis::{
-    Analysis, Context, Needs, RESULT_KEY, RangeSpec, TimeRange, run_in_memory, run_to_table, stream,
+    Analysis, Context, Needs, RangeSpec, TimeRange, run_in_memory, run_to_table, stream,
 };
 pub use error::{Error, Result};
-pub use physics::{Chain, VIRIAL_KINETIC_FRACTION};

@@ -5,17 +5,12 @@
 //! with `rustdct` (no normalisation factor). Component k oscillates at
 //! f_k = k / (2LΔt): in Hz, f_k = k·10⁶ / (2LΔt_us).
 
-use std::sync::Arc;
-
-use arrow_array::{Float64Array, RecordBatch, UInt32Array};
-use arrow_schema::{DataType, SchemaRef};
-use chain_io::Frame;
+use chain_io::tables::spectrum::{Results, Row, Rows};
+use chain_io::{Frame, RowBuffer};
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, TimeRange, batch, schema};
+use crate::analysis::{Analysis, Context, Needs, TimeRange};
 use crate::error::{Error, Result};
-
-pub const COLUMNS: [&str; 4] = ["k", "frequency_hz", "dct_mm2_per_us2", "power"];
 
 /// Most samples one spectrum may hold (2²³ = 8 388 608: 64 MiB of f64, and
 /// about 4 times that in FFT buffers, so the whole stays well under 1 GB).
@@ -42,22 +37,21 @@ pub struct Spectrum {
     grain: u32,
     range: TimeRange,
     cut_hz: f64,
-    schema: SchemaRef,
+    rows: Rows,
     s: Vec<f64>,
     t_first: f64,
     t_prev: f64,
     dt: Option<f64>,
-    out: Option<RecordBatch>,
 }
 
 impl Spectrum {
     pub fn new(ctx: &Context, grain: u32, range: TimeRange, cut_hz: f64) -> Result<Spectrum> {
-        if grain == 0 || grain as usize > ctx.chain.n {
+        if grain == 0 || grain as usize > ctx.chain.len() {
             return Err(Error::input(
                 &ctx.input,
                 format!(
                     "--grain {grain} is out of range: the chain has grains 1 to {}",
-                    ctx.chain.n
+                    ctx.chain.len()
                 ),
             ));
         }
@@ -72,30 +66,23 @@ impl Spectrum {
             grain,
             range,
             cut_hz,
-            schema: schema(&[
-                (COLUMNS[0], DataType::UInt32),
-                (COLUMNS[1], DataType::Float64),
-                (COLUMNS[2], DataType::Float64),
-                (COLUMNS[3], DataType::Float64),
-            ]),
+            rows: Rows::default(),
             s: Vec::new(),
             t_first: 0.0,
             t_prev: 0.0,
             dt: None,
-            out: None,
         })
     }
 }
 
 impl Analysis for Spectrum {
+    type Results = Results;
+
     fn name(&self) -> &'static str {
         "spectrum"
     }
     fn needs(&self) -> Needs {
         Needs { x: false, v: true }
-    }
-    fn schema(&self) -> SchemaRef {
-        self.schema.clone()
     }
     fn parameters(&self) -> serde_json::Value {
         json!({"grain": self.grain, "from_us": self.range.from_us, "to_us": self.range.to_us,
@@ -133,13 +120,10 @@ impl Analysis for Spectrum {
         self.s.push(v * v);
         Ok(())
     }
-    fn buffered_rows(&self) -> usize {
-        0
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        &mut self.rows
     }
-    fn take_batch(&mut self) -> Option<RecordBatch> {
-        self.out.take()
-    }
-    fn finish(&mut self) -> Result<serde_json::Value> {
+    fn finish(&mut self) -> Result<Results> {
         let len = self.s.len();
         if self.dt.is_none() || len < 2 {
             return Err(Error::input(
@@ -153,7 +137,6 @@ impl Analysis for Spectrum {
         // The mean spacing from first to last (uniform, checked above).
         let dt = (self.t_prev - self.t_first) / (len - 1) as f64;
         let x = dct2(&std::mem::take(&mut self.s));
-        let (mut ks, mut fs, mut xs, mut ps) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut peak: Option<(usize, f64)> = None;
         for (k, &xk) in x.iter().enumerate() {
             let f = frequency_hz(k, len, dt);
@@ -163,30 +146,23 @@ impl Analysis for Spectrum {
             if peak.is_none_or(|(_, p)| xk.abs() > p) {
                 peak = Some((k, xk.abs()));
             }
-            ks.push(k as u32);
-            fs.push(f);
-            xs.push(xk);
-            ps.push(xk * xk);
+            self.rows.push(Row {
+                k: k as u32,
+                frequency_hz: f,
+                dct_mm2_per_us2: xk,
+                power: xk * xk,
+            });
         }
-        self.out = Some(batch(
-            &self.schema,
-            vec![
-                Arc::new(UInt32Array::from(ks)),
-                Arc::new(Float64Array::from(fs)),
-                Arc::new(Float64Array::from(xs)),
-                Arc::new(Float64Array::from(ps)),
-            ],
-        ));
-        Ok(json!({
-            "grain": self.grain,
-            "from_us": self.range.from_us,
-            "to_us": self.range.to_us,
-            "samples": len,
-            "dt_us": dt,
-            "cut_hz": self.cut_hz,
-            "resolution_hz": frequency_hz(1, len, dt),
-            "peak_k": peak.map(|p| p.0),
-            "peak_frequency_hz": peak.map(|p| frequency_hz(p.0, len, dt)),
-        }))
+        Ok(Results {
+            grain: self.grain,
+            from_us: self.range.from_us,
+            to_us: self.range.to_us,
+            samples: len as u64,
+            dt_us: dt,
+            cut_hz: self.cut_hz,
+            resolution_hz: frequency_hz(1, len, dt),
+            peak_k: peak.map(|p| p.0 as u32),
+            peak_frequency_hz: peak.map(|p| frequency_hz(p.0, len, dt)),
+        })
     }
 }

@@ -2,6 +2,7 @@
 //! shell pipelines: energy error, ⟨K⟩/E, κ at the end, mean contacts and
 //! mean wall forces, with the provenance of the file.
 
+use chain_io::tables::{contacts, energy, fluctuation, impulse};
 use chain_io::{Frame, RunRecord, StageRecord, TrajectoryReader};
 use serde::Serialize;
 use serde_json::json;
@@ -61,7 +62,7 @@ impl Summary {
             t_first: None,
             t_last: 0.0,
             samples: 0,
-            grains: ctx.chain.n,
+            grains: ctx.chain.len(),
         })
     }
 
@@ -98,10 +99,10 @@ pub struct SummaryResults {
     pub samples: u64,
     pub t_first_us: Option<f64>,
     pub t_last_us: f64,
-    pub energy: serde_json::Value,
-    pub fluctuation: serde_json::Value,
-    pub contacts: serde_json::Value,
-    pub impulse: serde_json::Value,
+    pub energy: energy::Results,
+    pub fluctuation: fluctuation::Results,
+    pub contacts: contacts::Results,
+    pub impulse: impulse::Results,
 }
 
 /// What `chain-analyze summary` prints: results first, provenance last.

@@ -14,50 +14,29 @@
 //! those outside are counted in the result's `outside`. `--v-max` fixes the
 //! span from the start (nothing is kept).
 
-use std::sync::Arc;
-
-use arrow_array::{Float64Array, RecordBatch, UInt32Array, UInt64Array};
-use arrow_schema::{DataType, SchemaRef};
-use chain_io::Frame;
-use serde::Serialize;
+use chain_io::tables::velocities::{Results, Row, Rows};
+use chain_io::{Frame, RowBuffer};
+use chain_physics::Chain;
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, TimeRange, batch, schema};
-use crate::error::{Error, Result};
+pub use chain_io::tables::velocities::Scale;
 
-pub const COLUMNS: [&str; 8] = [
-    "bin",
-    "v_lo_mm_per_us",
-    "v_hi_mm_per_us",
-    "v_mid_mm_per_us",
-    "count",
-    "density_per_mm_per_us",
-    "mass_ref_mg",
-    "mean_kinetic_mg_mm2_per_us2",
-];
+use crate::analysis::{Analysis, Context, Needs, TimeRange};
+use crate::error::{Error, Result};
 
 /// Values kept in memory before the bin span is frozen (128 MiB).
 pub const MAX_KEPT: usize = 1 << 24;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum Scale {
-    /// u_i = v_i·sqrt(m_i/m_ref): one distribution for mixed masses.
-    Mass,
-    /// The raw velocities.
-    None,
-}
-
 pub struct Velocities {
     input: String,
+    chain: Chain,
     range: TimeRange,
     bins: usize,
     scale: Scale,
     v_max_opt: Option<f64>,
     factor: Vec<f64>,
-    half_mass: Vec<f64>,
     mass_ref: f64,
-    schema: SchemaRef,
+    rows: Rows,
     kept: Vec<f64>,
     keep_limit: usize,
     span: Option<f64>,
@@ -68,7 +47,6 @@ pub struct Velocities {
     values: u64,
     sum_k: f64,
     sum_u2: f64,
-    out: Option<RecordBatch>,
 }
 
 impl Velocities {
@@ -93,7 +71,7 @@ impl Velocities {
         let chain = &ctx.chain;
         let mass_ref = chain.mean_mass();
         let factor = chain
-            .mass_mg
+            .masses()
             .iter()
             .map(|m| match scale {
                 Scale::Mass => (m / mass_ref).sqrt(),
@@ -102,23 +80,14 @@ impl Velocities {
             .collect();
         Ok(Velocities {
             input: ctx.input.clone(),
+            chain: chain.clone(),
             range,
             bins,
             scale,
             v_max_opt: v_max,
             factor,
-            half_mass: chain.mass_mg.iter().map(|m| 0.5 * m).collect(),
             mass_ref,
-            schema: schema(&[
-                (COLUMNS[0], DataType::UInt32),
-                (COLUMNS[1], DataType::Float64),
-                (COLUMNS[2], DataType::Float64),
-                (COLUMNS[3], DataType::Float64),
-                (COLUMNS[4], DataType::UInt64),
-                (COLUMNS[5], DataType::Float64),
-                (COLUMNS[6], DataType::Float64),
-                (COLUMNS[7], DataType::Float64),
-            ]),
+            rows: Rows::default(),
             kept: Vec::new(),
             keep_limit: MAX_KEPT,
             span: v_max,
@@ -129,7 +98,6 @@ impl Velocities {
             values: 0,
             sum_k: 0.0,
             sum_u2: 0.0,
-            out: None,
         })
     }
 
@@ -154,14 +122,13 @@ impl Velocities {
 }
 
 impl Analysis for Velocities {
+    type Results = Results;
+
     fn name(&self) -> &'static str {
         "velocities"
     }
     fn needs(&self) -> Needs {
         Needs { x: false, v: true }
-    }
-    fn schema(&self) -> SchemaRef {
-        self.schema.clone()
     }
     fn parameters(&self) -> serde_json::Value {
         json!({"from_us": self.range.from_us, "to_us": self.range.to_us, "bins": self.bins,
@@ -172,11 +139,8 @@ impl Analysis for Velocities {
             return Ok(());
         }
         self.samples += 1;
-        let mut k = 0.0;
         for i in 0..frame.v_mm_per_us.len() {
-            let v = frame.v_mm_per_us[i];
-            k += self.half_mass[i] * v * v;
-            let u = v * self.factor[i];
+            let u = frame.v_mm_per_us[i] * self.factor[i];
             self.sum_u2 += u * u;
             self.max_abs = self.max_abs.max(u.abs());
             match self.span {
@@ -185,7 +149,7 @@ impl Analysis for Velocities {
             }
         }
         self.values += frame.v_mm_per_us.len() as u64;
-        self.sum_k += k;
+        self.sum_k += self.chain.kinetic(frame.v_mm_per_us);
         if self.span.is_none() && self.kept.len() >= self.keep_limit {
             let s = 1.25 * self.max_abs.max(f64::MIN_POSITIVE);
             self.span = Some(s);
@@ -195,13 +159,10 @@ impl Analysis for Velocities {
         }
         Ok(())
     }
-    fn buffered_rows(&self) -> usize {
-        0
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        &mut self.rows
     }
-    fn take_batch(&mut self) -> Option<RecordBatch> {
-        self.out.take()
-    }
-    fn finish(&mut self) -> Result<serde_json::Value> {
+    fn finish(&mut self) -> Result<Results> {
         if self.samples == 0 {
             return Err(Error::input(
                 &self.input,
@@ -229,39 +190,29 @@ impl Analysis for Velocities {
         let w = 2.0 * span / self.bins as f64;
         let total = self.values as f64;
         let mean_k = self.sum_k / self.samples as f64;
-        let n = self.bins;
-        let lo: Vec<f64> = (0..n).map(|i| -span + i as f64 * w).collect();
-        let hi: Vec<f64> = (0..n).map(|i| -span + (i + 1) as f64 * w).collect();
-        let mid: Vec<f64> = (0..n).map(|i| -span + (i as f64 + 0.5) * w).collect();
-        let density: Vec<f64> = self
-            .counts
-            .iter()
-            .map(|&c| c as f64 / (total * w))
-            .collect();
-        self.out = Some(batch(
-            &self.schema,
-            vec![
-                Arc::new(UInt32Array::from_iter_values(0..n as u32)),
-                Arc::new(Float64Array::from(lo)),
-                Arc::new(Float64Array::from(hi)),
-                Arc::new(Float64Array::from(mid)),
-                Arc::new(UInt64Array::from(self.counts.clone())),
-                Arc::new(Float64Array::from(density)),
-                Arc::new(Float64Array::from(vec![self.mass_ref; n])),
-                Arc::new(Float64Array::from(vec![mean_k; n])),
-            ],
-        ));
-        Ok(json!({
-            "from_us": self.range.from_us,
-            "to_us": self.range.to_us,
-            "samples": self.samples,
-            "values": self.values,
-            "outside": self.outside,
-            "span_mm_per_us": span,
-            "scale": self.scale,
-            "mass_ref_mg": self.mass_ref,
-            "mean_kinetic_mg_mm2_per_us2": mean_k,
-            "mean_u2_mm2_per_us2": self.sum_u2 / total,
-        }))
+        for (i, &count) in self.counts.iter().enumerate() {
+            self.rows.push(Row {
+                bin: i as u32,
+                v_lo_mm_per_us: -span + i as f64 * w,
+                v_hi_mm_per_us: -span + (i + 1) as f64 * w,
+                v_mid_mm_per_us: -span + (i as f64 + 0.5) * w,
+                count,
+                density_per_mm_per_us: count as f64 / (total * w),
+                mass_ref_mg: self.mass_ref,
+                mean_kinetic_mg_mm2_per_us2: mean_k,
+            });
+        }
+        Ok(Results {
+            from_us: self.range.from_us,
+            to_us: self.range.to_us,
+            samples: self.samples,
+            values: self.values,
+            outside: self.outside,
+            span_mm_per_us: span,
+            scale: self.scale,
+            mass_ref_mg: self.mass_ref,
+            mean_kinetic_mg_mm2_per_us2: mean_k,
+            mean_u2_mm2_per_us2: self.sum_u2 / total,
+        })
     }
 }

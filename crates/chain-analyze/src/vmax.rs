@@ -1,44 +1,22 @@
 //! `vmax`: per sample the largest speed max_i |v_i| and the grain holding it
 //! (Fig. 3; the input of the erfc fit of Eq. (4)).
 
-use std::sync::Arc;
-
-use arrow_array::{Float64Array, RecordBatch, UInt32Array};
-use arrow_schema::{DataType, SchemaRef};
-use chain_io::Frame;
+use chain_io::tables::vmax::{Results, Row, Rows};
+use chain_io::{Frame, RowBuffer};
 use serde_json::json;
 
-use crate::analysis::{Analysis, Needs, batch, schema};
+use crate::analysis::{Analysis, Needs};
 use crate::error::Result;
 
-pub const COLUMNS: [&str; 3] = ["t_us", "vmax_mm_per_us", "grain"];
-
 /// The fastest grain of every sample.
+#[derive(Default)]
 pub struct Vmax {
-    schema: SchemaRef,
-    t: Vec<f64>,
-    vmax: Vec<f64>,
-    grain: Vec<u32>,
-}
-
-impl Default for Vmax {
-    fn default() -> Self {
-        Self::new()
-    }
+    rows: Rows,
 }
 
 impl Vmax {
     pub fn new() -> Vmax {
-        Vmax {
-            schema: schema(&[
-                (COLUMNS[0], DataType::Float64),
-                (COLUMNS[1], DataType::Float64),
-                (COLUMNS[2], DataType::UInt32),
-            ]),
-            t: Vec::new(),
-            vmax: Vec::new(),
-            grain: Vec::new(),
-        }
+        Vmax::default()
     }
 }
 
@@ -58,42 +36,30 @@ pub fn fastest(v: &[f64]) -> (f64, u32) {
 }
 
 impl Analysis for Vmax {
+    type Results = Results;
+
     fn name(&self) -> &'static str {
         "vmax"
     }
     fn needs(&self) -> Needs {
         Needs { x: false, v: true }
     }
-    fn schema(&self) -> SchemaRef {
-        self.schema.clone()
-    }
     fn parameters(&self) -> serde_json::Value {
         json!({})
     }
     fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
-        let (s, g) = fastest(frame.v_mm_per_us);
-        self.t.push(frame.t_us);
-        self.vmax.push(s);
-        self.grain.push(g);
+        let (vmax_mm_per_us, grain) = fastest(frame.v_mm_per_us);
+        self.rows.push(Row {
+            t_us: frame.t_us,
+            vmax_mm_per_us,
+            grain,
+        });
         Ok(())
     }
-    fn buffered_rows(&self) -> usize {
-        self.t.len()
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        &mut self.rows
     }
-    fn take_batch(&mut self) -> Option<RecordBatch> {
-        if self.t.is_empty() {
-            return None;
-        }
-        Some(batch(
-            &self.schema,
-            vec![
-                Arc::new(Float64Array::from(std::mem::take(&mut self.t))),
-                Arc::new(Float64Array::from(std::mem::take(&mut self.vmax))),
-                Arc::new(UInt32Array::from(std::mem::take(&mut self.grain))),
-            ],
-        ))
-    }
-    fn finish(&mut self) -> Result<serde_json::Value> {
-        Ok(json!({}))
+    fn finish(&mut self) -> Result<Results> {
+        Ok(Results {})
     }
 }

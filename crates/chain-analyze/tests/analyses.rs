@@ -6,20 +6,25 @@ mod common;
 use std::path::Path;
 
 use chain_analyze::analysis::{Analysis, Context, RangeSpec, run_to_table};
-use chain_analyze::contacts::{self, Contacts};
-use chain_analyze::energy::{self, Energy};
-use chain_analyze::fluctuation::{self, Fluctuation};
-use chain_analyze::impulse::{self, Impulse};
-use chain_analyze::ke_density::{self, KeDensity, Normalize};
+use chain_analyze::contacts::Contacts;
+use chain_analyze::energy::Energy;
+use chain_analyze::fluctuation::Fluctuation;
+use chain_analyze::impulse::Impulse;
+use chain_analyze::ke_density::{KeDensity, Normalize};
 use chain_analyze::spectrum::{self, Spectrum};
 use chain_analyze::summary::{SummaryOptions, summarize};
-use chain_analyze::velocities::{self, Scale, Velocities};
-use chain_analyze::vmax::{self, Vmax};
+use chain_analyze::velocities::{Scale, Velocities};
+use chain_analyze::vmax::Vmax;
+use chain_io::tables::{
+    contacts, energy, fluctuation, impulse, ke_density, spectrum as dct, velocities, vmax,
+};
 use chain_io::{OutputTarget, TrajectoryReader};
+use chain_testkit::synthetic::{self, Sample, kick, run};
 use common::*;
 
-/// Runs the analysis built by `make` on `traj` into a file and reads it back.
-fn analyze(traj: &Path, make: impl FnOnce(&Context) -> Box<dyn Analysis>) -> Table {
+/// Runs the analysis built by `make` on `traj` into a file and reads it
+/// back; checks that the results returned are the ones stored.
+fn analyze<A: Analysis>(traj: &Path, make: impl FnOnce(&Context) -> A) -> Table {
     let reader = TrajectoryReader::open(traj.to_str().unwrap()).unwrap();
     let ctx = Context::new(
         &reader.name().display().to_string(),
@@ -28,8 +33,10 @@ fn analyze(traj: &Path, make: impl FnOnce(&Context) -> Box<dyn Analysis>) -> Tab
     );
     let mut a = make(&ctx);
     let out = traj.with_file_name("out.parquet");
-    run_to_table(reader, a.as_mut(), &OutputTarget::File(out.clone())).unwrap();
-    read_table(&out)
+    let results = run_to_table(reader, &mut a, &OutputTarget::File(out.clone())).unwrap();
+    let table = read_table(&out);
+    assert_eq!(table.result(), serde_json::to_value(&results).unwrap());
+    table
 }
 
 fn ctx_of(traj: &Path) -> Context {
@@ -39,7 +46,7 @@ fn ctx_of(traj: &Path) -> Context {
 
 /// One grain of 4 mg flying at 0.5 mm/µs with free ends: K = 0.5 exactly,
 /// V = 0, nothing touches.
-fn constant_velocity() -> (tempfile::TempDir, std::path::PathBuf) {
+fn constant_velocity() -> (chain_testkit::WorkDir, std::path::PathBuf) {
     let run = run(&[4.0], &[0.0, 0.0], 1.0, 9.0, None);
     let samples: Vec<Sample> = (0..10)
         .map(|i| (i as f64, vec![0.5 * i as f64], vec![0.5]))
@@ -50,38 +57,38 @@ fn constant_velocity() -> (tempfile::TempDir, std::path::PathBuf) {
 #[test]
 fn constant_velocity_grain() {
     let (_d, p) = constant_velocity();
-    let e = analyze(&p, |c| Box::new(Energy::new(c, Some(0.0))));
-    assert_eq!(e.columns, energy::COLUMNS);
+    let e = analyze(&p, |c| Energy::new(c, Some(0.0)));
+    e.assert_contract(&energy::SPEC);
     assert_eq!(e.f64("t_us"), (0..10).map(|i| i as f64).collect::<Vec<_>>());
     assert!(e.f64("kinetic_mg_mm2_per_us2").iter().all(|&k| k == 0.5));
     assert!(e.f64("potential_mg_mm2_per_us2").iter().all(|&v| v == 0.0));
     assert!(e.f64("rel_energy_error").iter().all(|&v| v == 0.0));
     assert!(e.f64("kinetic_fraction").iter().all(|&v| v == 1.0));
-    let r = e.result();
-    assert_eq!(r["max_abs_rel_energy_error"], 0.0);
-    assert_eq!(r["mean_kinetic_fraction"], 1.0);
-    assert_eq!(r["e_ref_mg_mm2_per_us2"], 0.5);
+    let r: energy::Results = e.results();
+    assert_eq!(r.max_abs_rel_energy_error, 0.0);
+    assert_eq!(r.mean_kinetic_fraction, Some(1.0));
+    assert_eq!(r.e_ref_mg_mm2_per_us2, Some(0.5));
+    assert_eq!(r.virial_kinetic_fraction, 5.0 / 9.0);
 
-    let v = analyze(&p, |_| Box::new(Vmax::new()));
-    assert_eq!(v.columns, vmax::COLUMNS);
+    let v = analyze(&p, |_| Vmax::new());
+    v.assert_contract(&vmax::SPEC);
+    assert_eq!(v.results::<vmax::Results>(), vmax::Results {});
     assert!(v.f64("vmax_mm_per_us").iter().all(|&s| s == 0.5));
     assert!(v.u32("grain").iter().all(|&g| g == 1));
 
     let c = analyze(&p, |c| {
-        Box::new(Contacts::new(c, RangeSpec::Whole.resolve(c).unwrap()))
+        Contacts::new(c, RangeSpec::Whole.resolve(c).unwrap())
     });
     assert!(c.u32("grain_grain").iter().all(|&g| g == 0));
     assert!(c.u32("grain_wall").iter().all(|&g| g == 0));
 
     // Free ends: no force, no impulse, and no ⟨δ^{3/2}⟩ (a = 0).
     let i = analyze(&p, |c| {
-        Box::new(Impulse::new(
-            c,
-            RangeSpec::Whole.resolve(c).unwrap(),
-            (0.0, 0.0),
-        ))
+        Impulse::new(c, RangeSpec::Whole.resolve(c).unwrap(), (0.0, 0.0))
     });
     assert!(i.f64("impulse_left_mg_mm_per_us").iter().all(|&x| x == 0.0));
+    let r: impulse::Results = i.results();
+    assert_eq!((r.delta32_left_mm3_2, r.delta32_right_mm3_2), (None, None));
     assert!(i.result()["delta32_left_mm3_2"].is_null());
 }
 
@@ -93,7 +100,7 @@ fn outputs_carry_the_run_record_and_the_stage() {
         .table()
         .metadata()[chain_io::RUN_KEY]
         .clone();
-    let t = analyze(&p, |c| Box::new(Fluctuation::new(c, 3.0).unwrap()));
+    let t = analyze(&p, |c| Fluctuation::new(c, 3.0).unwrap());
     assert_eq!(
         t.metadata[chain_io::RUN_KEY],
         original,
@@ -121,17 +128,19 @@ fn two_sample_chain_contacts_and_overlaps() {
     ];
     let (_d, p) = traj(&run, &samples);
     let c = analyze(&p, |c| {
-        Box::new(Contacts::new(c, RangeSpec::Whole.resolve(c).unwrap()))
+        Contacts::new(c, RangeSpec::Whole.resolve(c).unwrap())
     });
-    assert_eq!(c.columns, contacts::COLUMNS);
+    c.assert_contract(&contacts::SPEC);
     assert_eq!(c.u32("grain_grain"), vec![1, 2]);
     assert_eq!(c.u32("grain_wall"), vec![1, 0]);
-    let r = c.result();
-    assert_eq!(r["grain_grain_mean"], 1.5);
-    assert_eq!(r["grain_grain_std"], 0.5);
-    assert_eq!(r["grain_wall_mean"], 0.5);
+    let r: contacts::Results = c.results();
+    assert_eq!(r.grain_grain_mean, 1.5);
+    assert_eq!(r.grain_grain_std, 0.5);
+    assert_eq!(r.grain_wall_mean, 0.5);
+    assert_eq!(r.grain_wall_std, 0.5);
+    assert_eq!(r.samples, 2);
 
-    let e = analyze(&p, |c| Box::new(Energy::new(c, None)));
+    let e = analyze(&p, |c| Energy::new(c, None));
     let v = e.f64("potential_mg_mm2_per_us2");
     let p52 = |d: f64| d.powf(2.5);
     assert_close(v[0], 1.0 * p52(0.04) + 3.0 * p52(0.01), 1e-14);
@@ -143,13 +152,9 @@ fn two_sample_chain_contacts_and_overlaps() {
 
     // Wall forces: 5/2·a·δ^{3/2}; the left wall touches in sample 0 only.
     let i = analyze(&p, |c| {
-        Box::new(Impulse::new(
-            c,
-            RangeSpec::Whole.resolve(c).unwrap(),
-            (0.0, 0.0),
-        ))
+        Impulse::new(c, RangeSpec::Whole.resolve(c).unwrap(), (0.0, 0.0))
     });
-    assert_eq!(i.columns, impulse::COLUMNS);
+    i.assert_contract(&impulse::SPEC);
     let fl = i.f64("force_left_mg_mm_per_us2");
     assert_close(fl[0], 2.5 * 0.04f64.powf(1.5), 1e-14);
     assert_eq!(fl[1], 0.0);
@@ -175,7 +180,7 @@ fn constant_wall_forces() {
         }
         .resolve(c)
         .unwrap();
-        Box::new(Impulse::new(c, r, (1.0, -1.0)))
+        Impulse::new(c, r, (1.0, -1.0))
     });
     let fl = 2.5 * al * 0.09f64.powf(1.5);
     let fr = -2.5 * ar * 0.04f64.powf(1.5);
@@ -185,42 +190,20 @@ fn constant_wall_forces() {
         assert_close(il[k], fl * t, 1e-13);
         assert_close(ir[k], fr * t, 1e-13);
     }
-    let r = i.result();
-    assert_eq!(r["samples"], 13);
-    assert_close(
-        r["mean_force_left_mg_mm_per_us2"].as_f64().unwrap(),
-        fl,
-        1e-13,
-    );
-    assert_close(
-        r["mean_force_right_mg_mm_per_us2"].as_f64().unwrap(),
-        fr,
-        1e-13,
-    );
-    assert_close(
-        r["impulse_slope_left_mg_mm_per_us2"].as_f64().unwrap(),
-        fl,
-        1e-10,
-    );
-    assert_close(
-        r["impulse_slope_right_mg_mm_per_us2"].as_f64().unwrap(),
-        fr,
-        1e-10,
-    );
-    assert_close(
-        r["delta32_left_mm3_2"].as_f64().unwrap(),
-        0.09f64.powf(1.5),
-        1e-13,
-    );
-    assert_close(
-        r["delta32_right_mm3_2"].as_f64().unwrap(),
-        0.04f64.powf(1.5),
-        1e-13,
-    );
-    assert_eq!(r["reported_impulse_left_mg_mm_per_us"], 1.0);
+    let r: impulse::Results = i.results();
+    assert_eq!(r.samples, 13);
+    assert_close(r.mean_force_left_mg_mm_per_us2, fl, 1e-13);
+    assert_close(r.mean_force_right_mg_mm_per_us2, fr, 1e-13);
+    assert_close(r.impulse_slope_left_mg_mm_per_us2.unwrap(), fl, 1e-10);
+    assert_close(r.impulse_slope_right_mg_mm_per_us2.unwrap(), fr, 1e-10);
+    assert_close(r.delta32_left_mm3_2.unwrap(), 0.09f64.powf(1.5), 1e-13);
+    assert_close(r.delta32_right_mm3_2.unwrap(), 0.04f64.powf(1.5), 1e-13);
+    assert_close(r.impulse_total_left_mg_mm_per_us, fl * 10.0, 1e-13);
+    assert_eq!(r.reported_impulse_left_mg_mm_per_us, 1.0);
+    assert_eq!(r.reported_impulse_right_mg_mm_per_us, -1.0);
     // Both walls touch: two grain–wall contacts; the grains are apart.
     let c = analyze(&p, |c| {
-        Box::new(Contacts::new(c, RangeSpec::Whole.resolve(c).unwrap()))
+        Contacts::new(c, RangeSpec::Whole.resolve(c).unwrap())
     });
     assert!(c.u32("grain_wall").iter().all(|&n| n == 2));
     assert!(c.u32("grain_grain").iter().all(|&n| n == 0));
@@ -234,8 +217,8 @@ fn fluctuation_is_zero_at_the_virial_value() {
     let run = run(&[10.0], &[4.0, 0.0], 1.0, 29.0, None);
     let samples: Vec<Sample> = (0..30).map(|i| (i as f64, vec![-1.0], vec![1.0])).collect();
     let (_d, p) = traj(&run, &samples);
-    let f = analyze(&p, |c| Box::new(Fluctuation::new(c, 10.0).unwrap()));
-    assert_eq!(f.columns, fluctuation::COLUMNS);
+    let f = analyze(&p, |c| Fluctuation::new(c, 10.0).unwrap());
+    f.assert_contract(&fluctuation::SPEC);
     assert_eq!(f.u64("window"), vec![1, 2, 3]);
     assert_eq!(f.u64("samples"), vec![10, 10, 10]);
     assert_eq!(f.f64("t_start_us"), vec![0.0, 10.0, 20.0]);
@@ -245,7 +228,7 @@ fn fluctuation_is_zero_at_the_virial_value() {
     }
 
     // Recorded E = 9 (so ⟨K⟩_v = 5), K alternating 4 and 6: σ_K = 0.2.
-    let run = common::run(&[2.0], &[0.0, 0.0], 1.0, 24.0, Some(9.0));
+    let run = synthetic::run(&[2.0], &[0.0, 0.0], 1.0, 24.0, Some(9.0));
     let samples: Vec<Sample> = (0..25)
         .map(|i| {
             let k: f64 = if i % 2 == 0 { 4.0 } else { 6.0 };
@@ -253,7 +236,7 @@ fn fluctuation_is_zero_at_the_virial_value() {
         })
         .collect();
     let (_d, p) = traj(&run, &samples);
-    let f = analyze(&p, |c| Box::new(Fluctuation::new(c, 10.0).unwrap()));
+    let f = analyze(&p, |c| Fluctuation::new(c, 10.0).unwrap());
     // Windows [0,10) and [10,20) are whole; [20,30) has 5 samples: dropped.
     assert_eq!(f.u64("window"), vec![1, 2]);
     for s in f.f64("sigma_k") {
@@ -262,8 +245,10 @@ fn fluctuation_is_zero_at_the_virial_value() {
     for s in f.f64("kappa") {
         assert_close(s, 0.2, 1e-14);
     }
-    assert_eq!(f.result()["windows"], 2);
-    assert_close(f.result()["kappa_final"].as_f64().unwrap(), 0.2, 1e-14);
+    let r: fluctuation::Results = f.results();
+    assert_eq!((r.windows, r.tau_us), (2, 10.0));
+    assert_close(r.kappa_final.unwrap(), 0.2, 1e-14);
+    assert_eq!(r.k_virial_mg_mm2_per_us2, Some(5.0));
 }
 
 /// κ is the running mean of σ_K over windows of different σ.
@@ -278,7 +263,7 @@ fn kappa_is_the_running_mean() {
         .map(|(i, k)| (i as f64, vec![0.0], vec![k.sqrt()]))
         .collect();
     let (_d, p) = traj(&run, &samples);
-    let f = analyze(&p, |c| Box::new(Fluctuation::new(c, 2.0).unwrap()));
+    let f = analyze(&p, |c| Fluctuation::new(c, 2.0).unwrap());
     let s = f.f64("sigma_k");
     let k = f.f64("kappa");
     for (got, want) in s.iter().zip([0.0, 0.2, 0.4]) {
@@ -304,9 +289,9 @@ fn velocity_histogram_with_mixed_masses() {
     let (_d, p) = traj(&run, &samples);
     let h = analyze(&p, |c| {
         let r = RangeSpec::LastFraction(0.5).resolve(c).unwrap();
-        Box::new(Velocities::new(c, r, 4, Scale::Mass, None).unwrap())
+        Velocities::new(c, r, 4, Scale::Mass, None).unwrap()
     });
-    assert_eq!(h.columns, velocities::COLUMNS);
+    h.assert_contract(&velocities::SPEC);
     let u = 2.0 * (1.0f64 / 2.5).sqrt();
     let lo = h.f64("v_lo_mm_per_us");
     let hi = h.f64("v_hi_mm_per_us");
@@ -317,16 +302,15 @@ fn velocity_histogram_with_mixed_masses() {
     let d = h.f64("density_per_mm_per_us");
     let w = hi[0] - lo[0];
     assert_close(d.iter().sum::<f64>() * w, 1.0, 1e-14);
-    let r = h.result();
-    assert_eq!(r["samples"], 5);
-    assert_close(
-        r["mean_kinetic_mg_mm2_per_us2"].as_f64().unwrap(),
-        4.0,
-        1e-14,
-    );
-    assert_close(r["mass_ref_mg"].as_f64().unwrap(), 2.5, 1e-14);
-    // k_B T = m_ref ⟨u²⟩ = 2.5 · 1.6 = 4 = ⟨K⟩ per grain · 2 … per grain m v²: 4 and 4.
-    assert_close(r["mean_u2_mm2_per_us2"].as_f64().unwrap(), u * u, 1e-14);
+    let r: velocities::Results = h.results();
+    assert_eq!((r.samples, r.values, r.outside), (5, 10, 0));
+    assert_eq!(r.scale, Scale::Mass);
+    assert_close(r.mean_kinetic_mg_mm2_per_us2, 4.0, 1e-14);
+    assert_close(r.mass_ref_mg, 2.5, 1e-14);
+    assert_close(r.span_mm_per_us, u, 1e-14);
+    // Every value is ±u: ⟨u²⟩ = u² (and k_B T = m_ref⟨u²⟩ = 2.5·1.6 = 4:
+    // each grain has m v² = 4).
+    assert_close(r.mean_u2_mm2_per_us2, u * u, 1e-14);
     assert!(
         h.f64("mean_kinetic_mg_mm2_per_us2")
             .iter()
@@ -336,7 +320,7 @@ fn velocity_histogram_with_mixed_masses() {
     // Raw velocities: ±2 and ±1 in 4 bins over ±2.
     let h = analyze(&p, |c| {
         let r = RangeSpec::Whole.resolve(c).unwrap();
-        Box::new(Velocities::new(c, r, 4, Scale::None, None).unwrap())
+        Velocities::new(c, r, 4, Scale::None, None).unwrap()
     });
     assert_eq!(h.u64("count"), vec![5, 5, 0, 10]);
 }
@@ -365,9 +349,9 @@ fn dct_of_a_pure_cosine_peaks_at_its_frequency() {
     let (_d, p) = traj(&run, &samples);
     let s = analyze(&p, |c| {
         let r = RangeSpec::Whole.resolve(c).unwrap();
-        Box::new(Spectrum::new(c, 2, r, 200.0).unwrap())
+        Spectrum::new(c, 2, r, 200.0).unwrap()
     });
-    assert_eq!(s.columns, spectrum::COLUMNS);
+    s.assert_contract(&dct::SPEC);
     let f = s.f64("frequency_hz");
     let x = s.f64("dct_mm2_per_us2");
     let k = s.u32("k");
@@ -375,9 +359,11 @@ fn dct_of_a_pure_cosine_peaks_at_its_frequency() {
     assert_eq!(k[0], 4);
     assert_close(f[0], 200.0, 1e-12);
     assert_eq!(f.len(), len - 4);
-    let r = s.result();
-    assert_eq!(r["peak_k"], 20);
-    assert_close(r["peak_frequency_hz"].as_f64().unwrap(), 1000.0, 1e-12);
+    let r: dct::Results = s.results();
+    assert_eq!(r.peak_k, Some(20));
+    assert_eq!((r.samples, r.grain, r.dt_us), (len as u64, 2, 1.0));
+    assert_close(r.resolution_hz, 50.0, 1e-12);
+    assert_close(r.peak_frequency_hz.unwrap(), 1000.0, 1e-12);
     for ((k, f), x) in k.iter().zip(&f).zip(&x) {
         if *k == 20 {
             assert_close(*f, 1000.0, 1e-12);
@@ -414,19 +400,17 @@ fn ke_density_normalisations() {
         .map(|i| (i as f64, vec![0.0, 0.0], vec![2.0, 1.0]))
         .collect();
     let (_d, p) = traj(&r, &samples);
-    let t = analyze(&p, |c| {
-        Box::new(KeDensity::new(c, Normalize::Total, 1).unwrap())
-    });
-    assert_eq!(t.columns, ke_density::COLUMNS);
+    let t = analyze(&p, |c| KeDensity::new(c, Normalize::Total, 1).unwrap());
+    t.assert_contract(&ke_density::SPEC);
     assert_eq!(t.u32("grain"), vec![1, 2, 1, 2, 1, 2, 1, 2]);
     assert_eq!(t.f64("kinetic_mg_mm2_per_us2")[..2], [4.0, 4.0]);
     assert_eq!(t.f64("ke_norm")[..2], [0.25, 0.25]);
-    let t = analyze(&p, |c| {
-        Box::new(KeDensity::new(c, Normalize::Kick, 2).unwrap())
-    });
+    let t = analyze(&p, |c| KeDensity::new(c, Normalize::Kick, 2).unwrap());
     assert_eq!(t.f64("t_us"), vec![0.0, 0.0, 2.0, 2.0]);
     assert_eq!(t.f64("ke_norm"), vec![1.0, 1.0, 1.0, 1.0]);
-    assert_eq!(t.result()["normalizing_energy_mg_mm2_per_us2"], 4.0);
+    let r: ke_density::Results = t.results();
+    assert_eq!(r.normalize, Normalize::Kick);
+    assert_eq!(r.normalizing_energy_mg_mm2_per_us2, Some(4.0));
 }
 
 #[test]
@@ -438,7 +422,7 @@ fn vmax_picks_the_fastest_grain_and_the_lowest_on_ties() {
         (2.0, vec![0.0; 3], vec![0.0, 0.0, -0.7]),
     ];
     let (_d, p) = traj(&r, &samples);
-    let t = analyze(&p, |_| Box::new(Vmax::new()));
+    let t = analyze(&p, |_| Vmax::new());
     assert_eq!(t.f64("vmax_mm_per_us"), vec![0.3, 0.5, 0.7]);
     assert_eq!(t.u32("grain"), vec![2, 1, 3]);
 }
@@ -488,13 +472,21 @@ fn summary_in_one_pass() {
         range: RangeSpec::Whole,
         ..SummaryOptions::default()
     };
-    let s = summarize(reader, &opts).unwrap().to_value();
-    assert_eq!(s["samples"], 10);
-    assert_eq!(s["energy"]["mean_kinetic_fraction"], 1.0);
-    assert_eq!(s["contacts"]["grain_grain_mean"], 0.0);
+    let report = summarize(reader, &opts).unwrap();
+    let r = &report.results;
+    assert_eq!((r.grains, r.samples), (1, 10));
+    assert_eq!((r.t_first_us, r.t_last_us), (Some(0.0), 9.0));
+    assert_eq!(r.energy.mean_kinetic_fraction, Some(1.0));
+    assert_eq!(r.contacts.grain_grain_mean, 0.0);
+    assert_eq!(r.impulse.impulse_total_left_mg_mm_per_us, 0.0);
     // σ_K with ⟨K⟩_v = 5/9 E and K = E: (4/9)/(5/9) = 0.8 — but no window
     // of 100 µs fits in 10 µs.
-    assert_eq!(s["fluctuation"]["windows"], 0);
+    assert_eq!(
+        (r.fluctuation.windows, r.fluctuation.kappa_final),
+        (0, None)
+    );
+    let s = report.to_value();
+    assert_eq!(s["fluctuation"]["kappa_final"], serde_json::Value::Null);
     assert!(s["chain.run"]["grains"].is_array());
     assert_eq!(s["chain.stages"][0]["stage"], "summary");
 }
@@ -526,7 +518,7 @@ fn velocity_histogram_freezes_its_span_past_the_cap() {
     });
     let (batches, r) = run_in_memory(&mut h, frames).unwrap();
     // Frozen after 2 values at 1.25·1.0: bins of 0.5 over ±1.25.
-    assert_close(r["span_mm_per_us"].as_f64().unwrap(), 1.25, 1e-15);
-    assert_eq!(r["outside"], 1);
+    assert_close(r.span_mm_per_us, 1.25, 1e-15);
+    assert_eq!(r.outside, 1);
     assert_eq!(u64s(&batches, "count"), vec![0, 1, 0, 0, 2]);
 }

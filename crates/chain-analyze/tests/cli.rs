@@ -1,44 +1,20 @@
-//! The binary: every analysis on a hand-built trajectory with the columns
-//! that docs/analyses.md lists, stdin/stdout pipes, and bad input (one line
-//! on stderr, non-zero exit, no output file).
+//! The binary: every analysis on a hand-built trajectory writes its table's
+//! contract and a result object that reads as its typed contract; pipes on
+//! both sides; bad input (one line `chain-analyze: error: …` on stderr,
+//! non-zero exit, no output file); stdout failures reported as I/O.
 
 mod common;
 
-use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
 
+use chain_io::{TableSpec, tables};
+use chain_testkit::synthetic::{Sample, kick, run};
+use chain_testkit::{Tool, WorkDir, shell};
 use common::*;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_chain-analyze"))
-}
-
-fn run_args(args: &[&str]) -> Output {
-    bin().args(args).output().unwrap()
-}
-
-/// The column lists of docs/analyses.md, per analysis.
-fn documented_columns() -> BTreeMap<String, Vec<String>> {
-    let doc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/analyses.md");
-    let text = std::fs::read_to_string(&doc).unwrap();
-    let mut out: BTreeMap<String, Vec<String>> = BTreeMap::new();
-    let mut current = None;
-    for line in text.lines() {
-        if let Some(h) = line.strip_prefix("## ") {
-            current = h.split_whitespace().next().map(str::to_owned);
-        } else if let (Some(name), Some(rest)) = (&current, line.strip_prefix("| `")) {
-            let col = rest.split('`').next().unwrap().to_owned();
-            out.entry(name.clone()).or_default().push(col);
-        }
-    }
-    out
-}
 
 /// Two steel-like grains between walls, 201 samples: something happens in
 /// every analysis.
-fn sample_trajectory() -> (tempfile::TempDir, PathBuf) {
+fn sample_trajectory() -> (WorkDir, PathBuf) {
     let mut r = run(&[2.0, 3.0], &[40.0, 20.0, 60.0], 1.0, 200.0, None);
     kick(&mut r, 1, 0.1);
     let samples: Vec<Sample> = (0..=200)
@@ -64,67 +40,60 @@ fn args_for(analysis: &str) -> Vec<&'static str> {
     }
 }
 
-const TABLES: [&str; 8] = [
-    "energy",
-    "ke-density",
-    "vmax",
-    "fluctuation",
-    "velocities",
-    "contacts",
-    "impulse",
-    "spectrum",
-];
+/// Runs `analysis` on `traj` into `out` and checks it succeeded.
+fn analyze(analysis: &str, traj: &Path, out: &Path) -> Table {
+    let mut args = vec![
+        analysis,
+        traj.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend(args_for(analysis));
+    Tool::Analyze.run(&args).ok();
+    read_table(out)
+}
+
+/// Reads the result object of `t` as the typed contract `T` and checks
+/// that it says exactly what was written (no field lost or renamed).
+fn typed_results<T: serde::Serialize + serde::de::DeserializeOwned>(t: &Table) {
+    let typed: T = t.results();
+    assert_eq!(serde_json::to_value(&typed).unwrap(), t.result());
+}
 
 #[test]
-fn every_analysis_writes_the_documented_columns() {
-    let docs = documented_columns();
+fn every_analysis_writes_its_contract() {
     let (dir, traj) = sample_trajectory();
-    for a in TABLES {
-        let out = dir.path().join(format!("{a}.parquet"));
-        let mut args = vec![a, traj.to_str().unwrap(), "-o", out.to_str().unwrap()];
-        args.extend(args_for(a));
-        let o = run_args(&args);
-        assert!(
-            o.status.success(),
-            "{a}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let t = read_table(&out);
-        assert_eq!(
-            Some(&t.columns),
-            docs.get(a),
-            "{a}: columns differ from docs/analyses.md"
-        );
-        assert!(
-            t.batches.iter().map(|b| b.num_rows()).sum::<usize>() > 0,
-            "{a}: no rows"
-        );
+    for spec in tables::ALL {
+        let out = dir.path(&format!("{}.parquet", spec.name));
+        let t = analyze(spec.name, &traj, &out);
+        t.assert_contract(spec);
+        assert!(t.rows() > 0, "{}: no rows", spec.name);
         assert!(t.metadata.contains_key(chain_io::RUN_KEY));
         assert!(t.metadata.contains_key(chain_io::STAGES_KEY));
-        assert!(t.result().is_object());
+        match spec.name {
+            "energy" => typed_results::<tables::energy::Results>(&t),
+            "ke-density" => typed_results::<tables::ke_density::Results>(&t),
+            "vmax" => typed_results::<tables::vmax::Results>(&t),
+            "fluctuation" => typed_results::<tables::fluctuation::Results>(&t),
+            "velocities" => typed_results::<tables::velocities::Results>(&t),
+            "contacts" => typed_results::<tables::contacts::Results>(&t),
+            "impulse" => typed_results::<tables::impulse::Results>(&t),
+            "spectrum" => typed_results::<tables::spectrum::Results>(&t),
+            other => panic!("a table without a test: {other}"),
+        }
     }
 }
 
 #[test]
 fn pipes_on_both_sides() {
-    let (_dir, traj) = sample_trajectory();
-    let bytes = std::fs::read(&traj).unwrap();
-    let mut child = bin()
-        .args(["vmax", "-", "-o", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let writer = std::thread::spawn(move || stdin.write_all(&bytes));
-    let o = child.wait_with_output().unwrap();
-    writer.join().unwrap().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("vmax.parquet");
-    std::fs::write(&p, &o.stdout).unwrap();
-    let t = read_table(&p);
+    let (dir, _traj) = sample_trajectory();
+    shell(
+        dir.root(),
+        "cat traj.parquet | chain-analyze vmax - -o - > vmax.parquet",
+    )
+    .ok();
+    let t = read_table(&dir.path("vmax.parquet"));
+    t.assert_contract(&tables::vmax::SPEC);
     assert_eq!(t.u32("grain").len(), 201);
     let stages: Vec<chain_io::StageRecord> =
         serde_json::from_str(&t.metadata[chain_io::STAGES_KEY]).unwrap();
@@ -134,10 +103,16 @@ fn pipes_on_both_sides() {
 #[test]
 fn summary_prints_json() {
     let (_dir, traj) = sample_trajectory();
-    let o = run_args(&["summary", traj.to_str().unwrap(), "--tau-us", "20"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let ran = Tool::Analyze
+        .run(&["summary", traj.to_str().unwrap(), "--tau-us", "20"])
+        .ok();
+    let v: serde_json::Value = serde_json::from_str(&ran.stdout()).unwrap();
     for key in [
+        "input",
+        "grains",
+        "samples",
+        "t_first_us",
+        "t_last_us",
         "energy",
         "fluctuation",
         "contacts",
@@ -148,30 +123,51 @@ fn summary_prints_json() {
         assert!(v.get(key).is_some(), "summary lacks {key}");
     }
     assert_eq!(v["samples"], 201);
-    assert_eq!(v["fluctuation"]["windows"], 10);
+    let f: tables::fluctuation::Results = serde_json::from_value(v["fluctuation"].clone()).unwrap();
+    assert_eq!((f.windows, f.tau_us), (10, 20.0));
 }
 
+/// The top-level help and every analysis' own page show worked examples
+/// (the lead's chain-testkit test runs them all) and, for the tables, the
+/// contract's columns.
 #[test]
-fn help_has_worked_examples() {
-    let o = run_args(&["--help"]);
-    let s = String::from_utf8_lossy(&o.stdout);
-    assert!(s.contains("chain-sim run") && s.contains("spectrum"), "{s}");
-    let o = run_args(&["spectrum", "--help"]);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("--grain 19"));
+fn help_pages_have_worked_examples_and_the_columns() {
+    let top = Tool::Analyze.run(&["--help"]).ok().stdout();
+    assert!(top.contains("Examples:\n  # "), "{top}");
+    assert!(top.contains("chain-sim run my-chain.json -o - | chain-analyze vmax -"));
+    let pages: Vec<(&str, Option<&TableSpec>)> = tables::ALL
+        .iter()
+        .map(|s| (s.name, Some(s)))
+        .chain([("summary", None)])
+        .collect();
+    for (name, spec) in pages {
+        let help = Tool::Analyze.run(&[name, "--help"]).ok().stdout();
+        let examples = help
+            .split("\nExamples:\n")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{name} --help has no Examples section:\n{help}"));
+        assert!(
+            examples.contains(&format!("  chain-analyze {name} ")),
+            "{name} --help shows no example of itself:\n{help}"
+        );
+        if let Some(spec) = spec {
+            let columns = spec.names().join(", ");
+            assert!(
+                help.replace('\n', " ").contains(&columns),
+                "{name} --help does not list its columns {columns}:\n{help}"
+            );
+        }
+    }
 }
 
-/// Runs a failing command: non-zero, one line on stderr containing each of
-/// `needles`, and no output file (nor temporary) left behind.
+/// Runs a failing command: a clean failure with one line
+/// `chain-analyze: error: …` containing each of `needles`, and no output
+/// file (nor temporary) left behind.
 #[track_caller]
 fn fails(args: &[&str], out: &Path, needles: &[&str]) {
-    let o = run_args(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "{args:?} succeeded");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line, got: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: expected {n:?} in: {err}");
-    }
+    Tool::Analyze
+        .run(args)
+        .one_line_error(Tool::Analyze, needles);
     assert!(!out.exists(), "{} left behind", out.display());
     let dir = out.parent().unwrap();
     for e in std::fs::read_dir(dir).into_iter().flatten() {
@@ -183,12 +179,11 @@ fn fails(args: &[&str], out: &Path, needles: &[&str]) {
 #[test]
 fn bad_input_is_one_line_and_leaves_nothing() {
     let (dir, traj) = sample_trajectory();
-    let out = dir.path().join("out.parquet");
+    let out = dir.path("out.parquet");
     let o = out.to_str().unwrap();
 
     // Not Parquet.
-    let junk = dir.path().join("junk.parquet");
-    std::fs::write(&junk, b"t_us,grain\n0,1\n").unwrap();
+    let junk = dir.write("junk.parquet", "t_us,grain\n0,1\n");
     fails(
         &["vmax", junk.to_str().unwrap(), "-o", o],
         &out,
@@ -197,7 +192,7 @@ fn bad_input_is_one_line_and_leaves_nothing() {
 
     // Truncated Parquet.
     let bytes = std::fs::read(&traj).unwrap();
-    let cut = dir.path().join("cut.parquet");
+    let cut = dir.path("cut.parquet");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     fails(
         &["energy", cut.to_str().unwrap(), "-o", o],
@@ -213,28 +208,13 @@ fn bad_input_is_one_line_and_leaves_nothing() {
     );
 
     // Without the required columns: a table with other columns.
-    let other = dir.path().join("other.parquet");
-    {
-        use arrow_array::{Float64Array, RecordBatch};
-        use arrow_schema::{DataType, Field, Schema};
-        use std::sync::Arc;
-        let schema = Arc::new(Schema::new(vec![Field::new(
-            "t_us",
-            DataType::Float64,
-            false,
-        )]));
-        let mut w = chain_io::TableWriter::create(
-            &chain_io::OutputTarget::File(other.clone()),
-            schema.clone(),
-            chain_io::writer_properties(1024),
-        )
-        .unwrap();
-        let b =
-            RecordBatch::try_new(schema, vec![Arc::new(Float64Array::from(vec![0.0]))]).unwrap();
-        w.write(&b).unwrap();
-        let r = run(&[1.0], &[0.0, 0.0], 1.0, 0.0, None);
-        w.finish(vec![r.to_metadata()]).unwrap();
-    }
+    let other = dir.path("other.parquet");
+    let r = run(&[1.0], &[0.0, 0.0], 1.0, 0.0, None);
+    chain_testkit::synthetic::write_f64_table(
+        &other,
+        &[("t_us", vec![0.0])],
+        vec![r.to_metadata()],
+    );
     fails(
         &["vmax", other.to_str().unwrap(), "-o", o],
         &out,
@@ -242,7 +222,7 @@ fn bad_input_is_one_line_and_leaves_nothing() {
     );
 
     // Without chain.run metadata.
-    let bare = dir.path().join("bare.parquet");
+    let bare = dir.path("bare.parquet");
     {
         let mut w =
             chain_io::TrajectoryWriter::create(&chain_io::OutputTarget::File(bare.clone()), 1)
@@ -257,11 +237,11 @@ fn bad_input_is_one_line_and_leaves_nothing() {
     );
 
     let t = traj.to_str().unwrap();
-    // Time range outside the run (0 to 200 µs).
+    // Time range outside the run (0 to 200 µs): the error names the input.
     fails(
         &["contacts", t, "-o", o, "--from-us", "100", "--to-us", "500"],
         &out,
-        &["outside the run", "200"],
+        &["traj.parquet", "outside the run", "200"],
     );
     fails(
         &["velocities", t, "-o", o, "--from-us", "-5"],
@@ -312,7 +292,7 @@ fn bad_input_is_one_line_and_leaves_nothing() {
         &["--stride"],
     );
     // Output folder missing.
-    let nowhere = dir.path().join("no/such/dir/out.parquet");
+    let nowhere = dir.path("no/such/dir/out.parquet");
     fails(
         &["vmax", t, "-o", nowhere.to_str().unwrap()],
         &nowhere,
@@ -320,10 +300,33 @@ fn bad_input_is_one_line_and_leaves_nothing() {
     );
 }
 
+/// A command-line mistake: clap's first line in the tool's error form,
+/// exit 2; help and version exit 0.
+#[test]
+fn usage_errors_exit_2_in_the_same_form() {
+    let (_dir, traj) = sample_trajectory();
+    let t = traj.to_str().unwrap();
+    for args in [
+        vec!["vmax", t],
+        vec!["vmax", t, "-o", "x.parquet", "--bogus"],
+        vec!["spectrum", t, "-o", "x.parquet"],
+        vec!["velocities", t, "-o", "x.parquet", "--scale", "weird"],
+        vec!["nonsense"],
+    ] {
+        let ran = Tool::Analyze.run(&args);
+        ran.fails_with(2);
+        ran.one_line_error(Tool::Analyze, &["(see chain-analyze --help)"]);
+    }
+    Tool::Analyze.run(&["--help"]).ok();
+    Tool::Analyze.run(&["vmax", "--help"]).ok();
+    let v = Tool::Analyze.run(&["--version"]).ok().stdout();
+    assert!(v.starts_with("chain-analyze "), "{v}");
+}
+
 #[test]
 fn bad_input_on_a_pipe_writes_nothing_to_stdout() {
-    let (dir, traj) = sample_trajectory();
-    let o = run_args(&[
+    let (_dir, traj) = sample_trajectory();
+    let ran = Tool::Analyze.run(&[
         "spectrum",
         traj.to_str().unwrap(),
         "-o",
@@ -331,7 +334,35 @@ fn bad_input_on_a_pipe_writes_nothing_to_stdout() {
         "--grain",
         "9",
     ]);
-    assert!(!o.status.success());
-    assert!(o.stdout.is_empty(), "partial output on stdout");
-    drop(dir);
+    ran.one_line_error(Tool::Analyze, &["--grain 9"]);
+    assert!(ran.output.stdout.is_empty(), "partial output on stdout");
+}
+
+/// A full disk behind stdout is an I/O error naming `-`; a reader that
+/// closes the pipe early (`| head`) is no failure at all.
+#[test]
+fn stdout_failures_are_io_and_a_closed_pipe_is_quiet() {
+    // Enough rows that the table overflows any pipe buffer.
+    let r = run(&[1.0, 2.0], &[1.0, 1.0, 1.0], 1.0, 19_999.0, Some(1.0));
+    let samples: Vec<Sample> = (0..20_000)
+        .map(|i| {
+            let t = i as f64;
+            (t, vec![0.0, 0.0], vec![(0.01 * t).sin(), (0.013 * t).cos()])
+        })
+        .collect();
+    let (dir, _traj) = traj(&r, &samples);
+    if Path::new("/dev/full").exists() {
+        for script in [
+            "chain-analyze vmax traj.parquet -o - > /dev/full",
+            "chain-analyze summary traj.parquet > /dev/full",
+        ] {
+            shell(dir.root(), script).one_line_error(Tool::Analyze, &["error: -: ", "space"]);
+        }
+    }
+    let ran = shell(
+        dir.root(),
+        "chain-analyze ke-density traj.parquet -o - | head -c 100 > /dev/null",
+    );
+    assert_eq!(ran.code(), Some(0), "{}", ran.stderr());
+    assert_eq!(ran.stderr(), "", "a closed pipe is no error");
 }

@@ -6,13 +6,15 @@
 
 mod common;
 
-use std::path::Path;
-use std::process::Command;
+use std::path::{Path, PathBuf};
 
+use chain_io::{ColumnType, tables};
+use chain_testkit::synthetic::{Sample, kick, run};
+use chain_testkit::{Tool, WorkDir};
 use common::*;
 use polars::prelude::*;
 
-fn sample_trajectory() -> (tempfile::TempDir, std::path::PathBuf) {
+fn sample_trajectory() -> (WorkDir, PathBuf) {
     let mut r = run(&[2.0, 3.0], &[40.0, 20.0, 60.0], 1.0, 200.0, None);
     kick(&mut r, 1, 0.1);
     let samples: Vec<Sample> = (0..=200)
@@ -28,96 +30,24 @@ fn sample_trajectory() -> (tempfile::TempDir, std::path::PathBuf) {
     traj(&r, &samples)
 }
 
-/// An analysis, its extra arguments, and its columns with their polars types.
-type Expected = (
-    &'static str,
-    Vec<&'static str>,
-    Vec<(&'static str, DataType)>,
-);
+/// The options each analysis needs on the sample trajectory.
+fn args_for(analysis: &str) -> Vec<&'static str> {
+    match analysis {
+        "velocities" => vec!["--bins", "11"],
+        "spectrum" => vec!["--grain", "1", "--cut-hz", "0"],
+        "fluctuation" => vec!["--tau-us", "20"],
+        _ => vec![],
+    }
+}
 
-fn expected() -> Vec<Expected> {
-    use DataType::{Float64 as F, UInt32 as U, UInt64 as L};
-    vec![
-        (
-            "energy",
-            vec![],
-            vec![
-                ("t_us", F),
-                ("kinetic_mg_mm2_per_us2", F),
-                ("potential_mg_mm2_per_us2", F),
-                ("total_mg_mm2_per_us2", F),
-                ("rel_energy_error", F),
-                ("kinetic_fraction", F),
-            ],
-        ),
-        (
-            "ke-density",
-            vec![],
-            vec![
-                ("t_us", F),
-                ("grain", U),
-                ("kinetic_mg_mm2_per_us2", F),
-                ("ke_norm", F),
-            ],
-        ),
-        (
-            "vmax",
-            vec![],
-            vec![("t_us", F), ("vmax_mm_per_us", F), ("grain", U)],
-        ),
-        (
-            "fluctuation",
-            vec!["--tau-us", "20"],
-            vec![
-                ("window", L),
-                ("t_start_us", F),
-                ("t_end_us", F),
-                ("samples", L),
-                ("sigma_k", F),
-                ("kappa", F),
-            ],
-        ),
-        (
-            "velocities",
-            vec!["--bins", "11"],
-            vec![
-                ("bin", U),
-                ("v_lo_mm_per_us", F),
-                ("v_hi_mm_per_us", F),
-                ("v_mid_mm_per_us", F),
-                ("count", L),
-                ("density_per_mm_per_us", F),
-                ("mass_ref_mg", F),
-                ("mean_kinetic_mg_mm2_per_us2", F),
-            ],
-        ),
-        (
-            "contacts",
-            vec![],
-            vec![("t_us", F), ("grain_grain", U), ("grain_wall", U)],
-        ),
-        (
-            "impulse",
-            vec![],
-            vec![
-                ("t_us", F),
-                ("force_left_mg_mm_per_us2", F),
-                ("force_right_mg_mm_per_us2", F),
-                ("impulse_left_mg_mm_per_us", F),
-                ("impulse_right_mg_mm_per_us", F),
-            ],
-        ),
-        (
-            "spectrum",
-            vec!["--grain", "1", "--cut-hz", "0"],
-            vec![
-                ("k", U),
-                ("frequency_hz", F),
-                ("dct_mm2_per_us2", F),
-                ("power", F),
-            ],
-        ),
-    ]
+/// The polars type a contract's column type reads as.
+fn polars_type(ty: ColumnType) -> DataType {
+    match ty {
+        ColumnType::F64 => DataType::Float64,
+        ColumnType::U32 => DataType::UInt32,
+        ColumnType::U64 => DataType::UInt64,
+        ColumnType::Bool => DataType::Boolean,
+    }
 }
 
 fn read(path: &Path) -> (DataFrame, Vec<(String, String)>) {
@@ -136,30 +66,29 @@ fn read(path: &Path) -> (DataFrame, Vec<(String, String)>) {
 }
 
 #[test]
-fn polars_reads_every_output_with_the_documented_columns() {
+fn polars_reads_every_output_with_the_contract_columns() {
     let (dir, traj) = sample_trajectory();
-    for (analysis, extra, columns) in expected() {
-        let out = dir.path().join(format!("{analysis}.parquet"));
-        let o = Command::new(env!("CARGO_BIN_EXE_chain-analyze"))
-            .args([
-                analysis,
-                traj.to_str().unwrap(),
-                "-o",
-                out.to_str().unwrap(),
-            ])
-            .args(&extra)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for spec in tables::ALL {
+        let analysis = spec.name;
+        let out = dir.path(&format!("{analysis}.parquet"));
+        let mut args = vec![
+            analysis,
+            traj.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend(args_for(analysis));
+        Tool::Analyze.run(&args).ok();
         let (df, kv) = read(&out);
         let got: Vec<(String, DataType)> = df
             .schema()
             .iter()
             .map(|(n, t)| (n.to_string(), t.clone()))
             .collect();
-        let want: Vec<(String, DataType)> = columns
+        let want: Vec<(String, DataType)> = spec
+            .columns
             .iter()
-            .map(|(n, t)| (n.to_string(), t.clone()))
+            .map(|c| (c.name.to_string(), polars_type(c.ty)))
             .collect();
         assert_eq!(got, want, "{analysis}");
         assert!(df.height() > 0, "{analysis}: empty");
@@ -173,12 +102,10 @@ fn polars_reads_every_output_with_the_documented_columns() {
 #[test]
 fn a_lazy_query_agrees_with_the_arrow_reading() {
     let (dir, traj) = sample_trajectory();
-    let out = dir.path().join("vmax.parquet");
-    let o = Command::new(env!("CARGO_BIN_EXE_chain-analyze"))
-        .args(["vmax", traj.to_str().unwrap(), "-o", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+    let out = dir.path("vmax.parquet");
+    Tool::Analyze
+        .run(&["vmax", traj.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .ok();
     let arrow = read_table(&out).f64("vmax_mm_per_us");
     let mean_arrow = arrow.iter().sum::<f64>() / arrow.len() as f64;
     let df = LazyFrame::scan_parquet(

@@ -1,51 +1,33 @@
 //! End to end with the real simulator: `chain-sim run … -o - | chain-analyze
-//! … - -o …`, checking physics with exact or known answers.
-//!
-//! The `chain-sim` binary is taken from beside this test's own profile
-//! folder (`target/<profile>/chain-sim`) and built with cargo if missing.
+//! … - -o …`, checking physics with exact or known answers. Both binaries
+//! are the ones cargo built beside this test (chain-testkit's `Tool`).
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::sync::OnceLock;
+use std::path::Path;
+use std::process::Stdio;
 
+use chain_io::tables;
+use chain_testkit::{Tool, WorkDir};
 use common::*;
-
-fn chain_sim() -> &'static Path {
-    static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let exe = std::env::current_exe().unwrap();
-        // target/<profile>/deps/this-test → target/<profile>
-        let profile_dir = exe.parent().unwrap().parent().unwrap().to_path_buf();
-        let bin = profile_dir.join("chain-sim");
-        if !bin.exists() {
-            let mut cargo = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-            cargo.args(["build", "-p", "chain-sim"]);
-            if profile_dir.file_name().is_some_and(|n| n == "release") {
-                cargo.arg("--release");
-            }
-            let status = cargo.status().expect("cargo runs");
-            assert!(status.success(), "cargo build -p chain-sim failed");
-        }
-        assert!(bin.exists(), "no chain-sim at {}", bin.display());
-        bin
-    })
-}
 
 /// `chain-sim run CONFIG -o - | chain-analyze ARGS… - -o OUT`, checked for
 /// success on both sides.
-fn pipeline(dir: &Path, config: &serde_json::Value, args: &[&str], out: &Path) {
-    let cfg = dir.join("config.json");
-    std::fs::write(&cfg, serde_json::to_vec_pretty(config).unwrap()).unwrap();
-    let mut sim = Command::new(chain_sim())
+fn pipeline(dir: &WorkDir, config: &serde_json::Value, args: &[&str], out: &Path) {
+    let cfg = dir.write(
+        "config.json",
+        &serde_json::to_string_pretty(config).unwrap(),
+    );
+    let mut sim = Tool::Sim
+        .command()
         .args(["run", cfg.to_str().unwrap(), "-o", "-"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let sim_out = sim.stdout.take().unwrap();
-    let analyze = Command::new(env!("CARGO_BIN_EXE_chain-analyze"))
+    let analyze = Tool::Analyze
+        .command()
         .args(&args[..1])
         .arg("-")
         .args(["-o", out.to_str().unwrap()])
@@ -99,21 +81,21 @@ fn single_grain(t_end: f64, sample_every: f64, dt: serde_json::Value) -> serde_j
 /// every contact, period t_c: the DCT of v² peaks at 1/t_c.
 #[test]
 fn dct_of_a_single_grain_peaks_at_the_inverse_hertz_contact_time() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("dct.parquet");
+    let dir = WorkDir::new();
+    let out = dir.path("dct.parquet");
     let t_end = 20_000.0;
     pipeline(
-        dir.path(),
+        &dir,
         &single_grain(t_end, 1.0, "auto".into()),
         &["spectrum", "--grain", "1"],
         &out,
     );
     let t = read_table(&out);
-    let r = t.result();
+    let r: tables::spectrum::Results = t.results();
     let t_c = steel_wall_contact_time(6.0, V0);
     let f_c = 1e6 / t_c;
-    let peak = r["peak_frequency_hz"].as_f64().unwrap();
-    let resolution = r["resolution_hz"].as_f64().unwrap();
+    let peak = r.peak_frequency_hz.unwrap();
+    let resolution = r.resolution_hz;
     assert_close(resolution, 1e6 / (2.0 * (t_end + 1.0)), 1e-9);
     assert!(
         (peak - f_c).abs() <= 1.5 * resolution,
@@ -128,18 +110,18 @@ fn dct_of_a_single_grain_peaks_at_the_inverse_hertz_contact_time() {
 /// are the samples, so the largest sampled error must be the reported one.
 #[test]
 fn energy_error_is_what_the_simulator_reported() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("energy.parquet");
+    let dir = WorkDir::new();
+    let out = dir.path("energy.parquet");
     pipeline(
-        dir.path(),
+        &dir,
         &single_grain(1024.0, 3.2, 0.05.into()),
         &["energy"],
         &out,
     );
     let t = read_table(&out);
-    let r = t.result();
-    let ours = r["max_abs_rel_energy_error"].as_f64().unwrap();
-    let reported = r["reported_max_rel_energy_error"].as_f64().unwrap();
+    let r: tables::energy::Results = t.results();
+    let ours = r.max_abs_rel_energy_error;
+    let reported = r.reported_max_rel_energy_error.unwrap();
     let run: chain_io::RunRecord = serde_json::from_str(&t.metadata[chain_io::RUN_KEY]).unwrap();
     assert_eq!(
         run.summary.energy_check_every_steps, 64,
@@ -157,8 +139,8 @@ fn energy_error_is_what_the_simulator_reported() {
 /// N = 38 steel chain between steel walls.
 #[test]
 fn mean_kinetic_fraction_is_five_ninths() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("energy.parquet");
+    let dir = WorkDir::new();
+    let out = dir.path("energy.parquet");
     let config = serde_json::json!({
         "grains": [{"count": 38, "radius_mm": 6.0, "material": "stainless-steel"}],
         "walls": {"left": {"material": "stainless-steel"}, "right": {"material": "stainless-steel"}},
@@ -167,9 +149,9 @@ fn mean_kinetic_fraction_is_five_ninths() {
         "t_end_us": 200_000.0,
         "sample_every_us": 10.0,
     });
-    pipeline(dir.path(), &config, &["energy"], &out);
-    let r = read_table(&out).result();
-    let frac = r["mean_kinetic_fraction"].as_f64().unwrap();
+    pipeline(&dir, &config, &["energy"], &out);
+    let r: tables::energy::Results = read_table(&out).results();
+    let frac = r.mean_kinetic_fraction.unwrap();
     assert!(
         (frac / (5.0 / 9.0) - 1.0).abs() < 0.02,
         "⟨K⟩/E = {frac}, expected 5/9 within 2 %"
@@ -179,22 +161,27 @@ fn mean_kinetic_fraction_is_five_ninths() {
 /// The sampled impulse integral against the simulator's step-by-step one.
 #[test]
 fn sampled_wall_impulse_matches_the_exact_one() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("impulse.parquet");
+    let dir = WorkDir::new();
+    let out = dir.path("impulse.parquet");
     pipeline(
-        dir.path(),
+        &dir,
         &single_grain(2000.0, 1.0, "auto".into()),
         &["impulse", "--last-fraction", "1"],
         &out,
     );
-    let r = read_table(&out).result();
-    for side in ["left", "right"] {
-        let ours = r[format!("impulse_total_{side}_mg_mm_per_us")]
-            .as_f64()
-            .unwrap();
-        let exact = r[format!("reported_impulse_{side}_mg_mm_per_us")]
-            .as_f64()
-            .unwrap();
+    let r: tables::impulse::Results = read_table(&out).results();
+    for (side, ours, exact) in [
+        (
+            "left",
+            r.impulse_total_left_mg_mm_per_us,
+            r.reported_impulse_left_mg_mm_per_us,
+        ),
+        (
+            "right",
+            r.impulse_total_right_mg_mm_per_us,
+            r.reported_impulse_right_mg_mm_per_us,
+        ),
+    ] {
         assert!(exact.abs() > 0.0);
         // 1 µs samples on a 68 µs contact: see docs/analyses.md, Accuracy.
         assert!(
@@ -207,7 +194,7 @@ fn sampled_wall_impulse_matches_the_exact_one() {
 /// Every analysis runs on a real trajectory from a pipe.
 #[test]
 fn every_analysis_runs_on_a_simulated_chain() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = WorkDir::new();
     let config = serde_json::json!({
         "grains": [{"count": 5, "radius_mm": 6.0, "material": "stainless-steel"}],
         "walls": {"left": {"material": "stainless-steel"}, "right": {"d_w": 19.0}},
@@ -226,12 +213,14 @@ fn every_analysis_runs_on_a_simulated_chain() {
         vec!["impulse"],
         vec!["spectrum", "--grain", "3"],
     ] {
-        let out = dir.path().join(format!("{}.parquet", args[0]));
-        pipeline(dir.path(), &config, &args, &out);
+        let out = dir.path(&format!("{}.parquet", args[0]));
+        pipeline(&dir, &config, &args, &out);
         let t = read_table(&out);
         let run: chain_io::RunRecord =
             serde_json::from_str(&t.metadata[chain_io::RUN_KEY]).unwrap();
         assert_eq!(run.grain_count, 5);
-        assert!(t.batches.iter().map(|b| b.num_rows()).sum::<usize>() > 0);
+        let spec = tables::ALL.iter().find(|s| s.name == args[0]).unwrap();
+        t.assert_contract(spec);
+        assert!(t.rows() > 0);
     }
 }

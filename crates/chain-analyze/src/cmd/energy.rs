@@ -1,0 +1,29 @@
+use chain_analyze::Result;
+use chain_analyze::energy::Energy;
+use chain_io::tables::energy::SPEC;
+
+const PROSE: &str = "\
+One row per sample: K, V (walls included), E = K + V, the relative error
+(E − E_ref)/E_ref and K/E. The result holds the largest sampled error beside
+the one the simulator reported, and the time average of K/E, which over a long
+run must come out as the virial value 5/9.";
+
+const EXAMPLES: &str = "\
+chain-analyze energy traj.parquet -o energy.parquet
+
+# Straight from the simulator, without a trajectory file:
+chain-sim run my-chain.json -o - | chain-analyze energy - -o energy.parquet";
+
+/// Per sample K, V, E, the relative energy error and K/E.
+#[derive(clap::Args)]
+#[command(after_help = super::usage(PROSE, &SPEC, EXAMPLES))]
+pub struct Args {
+    #[command(flatten)]
+    io: super::Io,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let (reader, ctx) = args.io.open()?;
+    let reported = Some(reader.run().summary.max_rel_energy_error);
+    args.io.write(reader, Energy::new(&ctx, reported))
+}

@@ -1,0 +1,64 @@
+use chain_analyze::Result;
+use chain_analyze::velocities::{Scale, Velocities};
+use chain_io::tables::velocities::SPEC;
+
+const PROSE: &str = "\
+One row per bin of a normalised histogram of every grain's velocity at every
+sample of a time range (default: the last 10 % of the run), spanning the
+fastest value unless --v-max fixes the span (Fig. 6; the input of the
+Maxwell–Boltzmann fit of chain-fit).
+
+Mixed masses: --scale mass (default) bins u = v·sqrt(m/m_ref), m_ref the mean
+mass, so that every grain follows the same Maxwell–Boltzmann curve.";
+
+const EXAMPLES: &str = "\
+# The last 10 % of the run, 61 bins:
+chain-analyze velocities traj.parquet -o vel.parquet
+
+# 81 bins over ±10⁻⁴ mm/µs from t = 10 000 µs, raw velocities:
+chain-analyze velocities traj.parquet -o vel-raw.parquet --bins 81 \\
+    --from-us 10000 --scale none --v-max 1e-4";
+
+/// How velocities of grains of different masses are put on one axis.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ScaleArg {
+    /// u_i = v_i·sqrt(m_i/m_ref): one distribution for mixed masses.
+    Mass,
+    /// The raw velocities.
+    None,
+}
+
+impl From<ScaleArg> for Scale {
+    fn from(arg: ScaleArg) -> Scale {
+        match arg {
+            ScaleArg::Mass => Scale::Mass,
+            ScaleArg::None => Scale::None,
+        }
+    }
+}
+
+/// Normalised histogram of grain velocities over a range, default the last 10 % (Fig. 6).
+#[derive(clap::Args)]
+#[command(after_help = super::usage(PROSE, &SPEC, EXAMPLES))]
+pub struct Args {
+    #[command(flatten)]
+    io: super::Io,
+    #[command(flatten)]
+    range: super::Range,
+    /// Number of bins.
+    #[arg(long, default_value_t = 61)]
+    bins: usize,
+    /// How velocities of grains of different masses are put on one axis.
+    #[arg(long, value_enum, default_value = "mass")]
+    scale: ScaleArg,
+    /// Bins span ±V mm/µs (default: the largest |u| in the range).
+    #[arg(long, value_name = "V", allow_negative_numbers = true)]
+    v_max: Option<f64>,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let (reader, ctx) = args.io.open()?;
+    let range = args.range.spec(super::LAST_TENTH).resolve(&ctx)?;
+    let analysis = Velocities::new(&ctx, range, args.bins, args.scale.into(), args.v_max)?;
+    args.io.write(reader, analysis)
+}

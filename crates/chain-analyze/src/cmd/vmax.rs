@@ -1,0 +1,26 @@
+use chain_analyze::Result;
+use chain_analyze::vmax::Vmax;
+use chain_io::tables::vmax::SPEC;
+
+const PROSE: &str = "\
+One row per sample: the largest speed max_i |v_i| and the grain holding it
+(the lowest index on a tie). Fig. 3, and the input of `chain-fit erfc`.";
+
+const EXAMPLES: &str = "\
+chain-analyze vmax traj.parquet -o vmax.parquet
+
+# In a pipe on both sides:
+chain-sim run my-chain.json -o - | chain-analyze vmax - -o - > vmax-piped.parquet";
+
+/// Per sample max_i |v_i| and the grain holding it (Fig. 3).
+#[derive(clap::Args)]
+#[command(after_help = super::usage(PROSE, &SPEC, EXAMPLES))]
+pub struct Args {
+    #[command(flatten)]
+    io: super::Io,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let (reader, _) = args.io.open()?;
+    args.io.write(reader, Vmax::new())
+}
