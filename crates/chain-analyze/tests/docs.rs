@@ -1,0 +1,227 @@
+//! docs/analyses.md is the human description of the analysis tables; this
+//! checks it against the code: every table of `chain_io::tables` has a
+//! section whose column table lists the contract's columns with their
+//! types, in order, and every result field an analysis writes is in the
+//! section's result table (and nothing else is).
+
+mod common;
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use chain_analyze::analysis::{Analysis, Context, RangeSpec, run_in_memory};
+use chain_analyze::contacts::Contacts;
+use chain_analyze::energy::Energy;
+use chain_analyze::fluctuation::Fluctuation;
+use chain_analyze::impulse::Impulse;
+use chain_analyze::ke_density::{KeDensity, Normalize};
+use chain_analyze::spectrum::Spectrum;
+use chain_analyze::summary::{SummaryOptions, summarize};
+use chain_analyze::velocities::{Scale, Velocities};
+use chain_analyze::vmax::Vmax;
+use chain_io::{Frame, RunRecord, TrajectoryReader, tables};
+use chain_testkit::repo_root;
+use chain_testkit::synthetic::{Sample, kick, run};
+
+/// What one `## NAME …` section of the page documents.
+#[derive(Debug, Default)]
+struct Section {
+    /// `| column | type | meaning |` rows: (name, type).
+    columns: Vec<(String, String)>,
+    /// The names in the first cell of `| result | meaning |` rows.
+    results: BTreeSet<String>,
+}
+
+/// The cells of a Markdown table row (`\|` is a literal bar).
+fn cells(line: &str) -> Vec<String> {
+    line.replace("\\|", "\u{1}")
+        .trim()
+        .trim_matches('|')
+        .split('|')
+        .map(|c| c.trim().replace('\u{1}', "|"))
+        .collect()
+}
+
+/// `` `a_{left,right}_b`, `c` `` → a_left_b, a_right_b, c.
+fn names(cell: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for quoted in cell.split('`').skip(1).step_by(2) {
+        match (quoted.find('{'), quoted.find('}')) {
+            (Some(open), Some(close)) => {
+                for alt in quoted[open + 1..close].split(',') {
+                    out.push(format!("{}{alt}{}", &quoted[..open], &quoted[close + 1..]));
+                }
+            }
+            _ => out.push(quoted.to_owned()),
+        }
+    }
+    out
+}
+
+fn sections() -> BTreeMap<String, Section> {
+    let text = std::fs::read_to_string(repo_root().join("docs/analyses.md")).unwrap();
+    let mut out: BTreeMap<String, Section> = BTreeMap::new();
+    let mut current: Option<String> = None;
+    // Which table a `|` line belongs to: its header's first cell.
+    let mut table: Option<String> = None;
+    for line in text.lines() {
+        if let Some(h) = line.strip_prefix("## ") {
+            current = h.split_whitespace().next().map(str::to_owned);
+            table = None;
+            continue;
+        }
+        if !line.starts_with('|') {
+            table = None;
+            continue;
+        }
+        let row = cells(line);
+        if row[0].starts_with("---") {
+            continue;
+        }
+        let Some(head) = &table else {
+            table = Some(row[0].clone());
+            continue;
+        };
+        let Some(name) = &current else { continue };
+        let section = out.entry(name.clone()).or_default();
+        match head.as_str() {
+            "column" => {
+                let col = names(&row[0]);
+                assert_eq!(col.len(), 1, "one column per row: {line}");
+                section.columns.push((col[0].clone(), row[1].clone()));
+            }
+            "result" => section.results.extend(names(&row[0])),
+            _ => {}
+        }
+    }
+    out
+}
+
+#[test]
+fn every_table_is_documented_with_its_contract() {
+    let docs = sections();
+    for spec in tables::ALL {
+        let section = docs
+            .get(spec.name)
+            .unwrap_or_else(|| panic!("docs/analyses.md has no section `## {}`", spec.name));
+        let want: Vec<(String, String)> = spec
+            .columns
+            .iter()
+            .map(|c| (c.name.to_owned(), c.ty.doc_name().to_owned()))
+            .collect();
+        assert_eq!(
+            section.columns, want,
+            "docs/analyses.md, `## {}`: the column table differs from chain_io::tables",
+            spec.name
+        );
+    }
+    for (name, section) in &docs {
+        assert!(
+            section.columns.is_empty() || tables::ALL.iter().any(|s| s.name == name),
+            "docs/analyses.md documents columns of `{name}`, which is no table of chain_io::tables"
+        );
+    }
+}
+
+/// Three grains between walls, kicked, 41 samples 1 µs apart: every
+/// analysis has something in every range.
+fn chain() -> (RunRecord, Vec<Sample>) {
+    let mut r = run(&[1.0, 2.0, 1.0], &[3.0, 5.0, 5.0, 3.0], 1.0, 40.0, None);
+    kick(&mut r, 1, 0.5);
+    let samples = (0..=40)
+        .map(|i| {
+            let w = 0.3 * i as f64;
+            let x = vec![-0.01 * w.cos(), 0.01 * w.sin(), 0.01 * w.cos()];
+            let v = vec![0.3 * w.sin(), 0.3 * w.cos(), -0.3 * w.sin()];
+            (i as f64, x, v)
+        })
+        .collect();
+    (r, samples)
+}
+
+/// The keys of the result object `analysis` writes for [`chain`].
+fn result_keys<A: Analysis>(make: impl FnOnce(&Context) -> A) -> BTreeSet<String> {
+    let (r, samples) = chain();
+    let ctx = Context::new("docs", &r, samples.len() as u64);
+    let mut analysis = make(&ctx);
+    let frames = samples.iter().enumerate().map(|(i, (t, x, v))| Frame {
+        index: i as u64,
+        t_us: *t,
+        x_mm: x,
+        v_mm_per_us: v,
+    });
+    let (_, results) = run_in_memory(&mut analysis, frames).unwrap();
+    match serde_json::to_value(&results).unwrap() {
+        serde_json::Value::Object(map) => map.keys().cloned().collect(),
+        other => panic!("a result object, not {other}"),
+    }
+}
+
+#[test]
+fn every_result_field_written_is_documented() {
+    let whole = |c: &Context| RangeSpec::Whole.resolve(c).unwrap();
+    let written: Vec<(&str, BTreeSet<String>)> = vec![
+        ("energy", result_keys(|c| Energy::new(c, Some(0.0)))),
+        (
+            "ke-density",
+            result_keys(|c| KeDensity::new(c, Normalize::Kick, 1).unwrap()),
+        ),
+        ("vmax", result_keys(|_| Vmax::new())),
+        (
+            "fluctuation",
+            result_keys(|c| Fluctuation::new(c, 10.0).unwrap()),
+        ),
+        (
+            "velocities",
+            result_keys(|c| Velocities::new(c, whole(c), 5, Scale::Mass, None).unwrap()),
+        ),
+        ("contacts", result_keys(|c| Contacts::new(c, whole(c)))),
+        (
+            "impulse",
+            result_keys(|c| Impulse::new(c, whole(c), (0.0, 0.0))),
+        ),
+        (
+            "spectrum",
+            result_keys(|c| Spectrum::new(c, 2, whole(c), 0.0).unwrap()),
+        ),
+    ];
+    let docs = sections();
+    assert_eq!(
+        written.iter().map(|(n, _)| *n).collect::<Vec<_>>(),
+        tables::ALL.iter().map(|s| s.name).collect::<Vec<_>>(),
+        "every table's analysis is checked"
+    );
+    for (name, keys) in written {
+        assert_eq!(
+            docs[name].results, keys,
+            "docs/analyses.md, `## {name}`: the result table differs from what the analysis writes"
+        );
+    }
+
+    // The summary: its top-level fields.
+    let dir = chain_testkit::WorkDir::new();
+    let path = dir.path("t.parquet");
+    let (r, samples) = chain();
+    chain_testkit::synthetic::write_trajectory(&path, &r, &samples);
+    let reader = TrajectoryReader::open(path.to_str().unwrap()).unwrap();
+    let report = summarize(reader, &SummaryOptions::default()).unwrap();
+    let keys: BTreeSet<String> = match report.to_value() {
+        serde_json::Value::Object(map) => map.keys().cloned().collect(),
+        other => panic!("an object, not {other}"),
+    };
+    assert_eq!(
+        docs["summary"].results, keys,
+        "docs/analyses.md, `## summary`: the field table differs from what summary prints"
+    );
+}
+
+#[test]
+fn the_parser_reads_cells_and_brace_lists() {
+    assert_eq!(
+        cells("| `a` | f64 | x \\| y |"),
+        vec!["`a`", "f64", "x | y"]
+    );
+    assert_eq!(
+        names("`from_us`, `f_{left,right}_mm`"),
+        vec!["from_us", "f_left_mm", "f_right_mm"]
+    );
+}
