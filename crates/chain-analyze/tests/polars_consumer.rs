@@ -1,6 +1,6 @@
 //! A consumer reading the outputs with polars, as chain-fit and users do:
-//! the documented columns and types, the provenance in the key-value
-//! metadata, and a lazy query over a table. Needs `--features polars`
+//! the contract's columns and types (chain_io::tables), the provenance in
+//! the key-value metadata, and a lazy query over a table. Needs `--features polars`
 //! (polars is minutes of build, so it is kept out of the default test run).
 #![cfg(feature = "polars")]
 
