@@ -119,14 +119,14 @@ impl Data {
         for i in 0..self.len() {
             for (name, v) in [(x_name, self.x[i]), (y_name, self.y[i])] {
                 if !v.is_finite() {
-                    return Err(Error::Column {
-                        input: self.input.clone(),
-                        column: name.to_owned(),
-                        problem: format!(
+                    return Err(Error::column(
+                        &self.input,
+                        name,
+                        format!(
                             "row {}: value {v} is not a finite number (NaN and ±inf cannot be fitted)",
                             self.rows[i]
                         ),
-                    });
+                    ));
                 }
             }
         }
@@ -153,15 +153,15 @@ impl Data {
     /// y is not constant (a constant series determines no shape).
     pub fn check_not_constant(&self, y_name: &str) -> Result<()> {
         if is_constant(&self.y) {
-            return Err(Error::Column {
-                input: self.input.clone(),
-                column: y_name.to_owned(),
-                problem: format!(
+            return Err(Error::column(
+                &self.input,
+                y_name,
+                format!(
                     "constant series (every one of the {} values is {}): nothing to fit",
                     self.len(),
                     self.y.first().copied().unwrap_or(f64::NAN)
                 ),
-            });
+            ));
         }
         Ok(())
     }
@@ -172,14 +172,14 @@ impl Data {
         xs.sort_by(f64::total_cmp);
         xs.dedup();
         if xs.len() < k {
-            return Err(Error::Column {
-                input: self.input.clone(),
-                column: x_name.to_owned(),
-                problem: format!(
+            return Err(Error::column(
+                &self.input,
+                x_name,
+                format!(
                     "only {} distinct value(s); the {model} model needs at least {k}",
                     xs.len()
                 ),
-            });
+            ));
         }
         Ok(())
     }
@@ -188,14 +188,14 @@ impl Data {
     pub fn check_positive(&self, name: &str, use_x: bool, model: &str) -> Result<()> {
         let v = if use_x { &self.x } else { &self.y };
         if let Some(i) = v.iter().position(|&v| v <= 0.0) {
-            return Err(Error::Column {
-                input: self.input.clone(),
-                column: name.to_owned(),
-                problem: format!(
+            return Err(Error::column(
+                &self.input,
+                name,
+                format!(
                     "row {}: value {} is not positive, but the {model} fit takes its logarithm",
                     self.rows[i], v[i]
                 ),
-            });
+            ));
         }
         Ok(())
     }

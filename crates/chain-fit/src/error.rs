@@ -1,46 +1,76 @@
 //! The one error type of `chain-fit`.
 
+use std::path::PathBuf;
+
 /// Everything that stops a fit. Each message is one line naming the input
-/// (file or `-`), the column or row, and what was expected, so the binary
-/// prints it as it is and exits non-zero.
+/// (`path`: a file, `-`, or a label), the column or row, and what was
+/// expected, so the binary prints it as it is and exits non-zero.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// Reading or writing a file of the data contract failed.
+    /// Reading or writing a file of the data contract failed (an I/O
+    /// failure on standard output is one of these, naming `-`).
     #[error(transparent)]
     Io(#[from] chain_io::Error),
     /// A column is absent, of the wrong type, or holds a bad value.
-    #[error("{input}: column `{column}`: {problem}")]
+    #[error("{}: column `{column}`: {problem}", path.display())]
     Column {
-        input: String,
+        path: PathBuf,
         column: String,
         problem: String,
     },
     /// The data cannot support the fit (too few points, constant series,
     /// non-positive values for a log-space fit, …).
-    #[error("{input}: {problem}")]
-    Data { input: String, problem: String },
+    #[error("{}: {problem}", path.display())]
+    Data { path: PathBuf, problem: String },
     /// A command-line option has a value that makes no sense.
     #[error("{0}")]
     Usage(String),
     /// The optimiser itself failed (not the same as "did not converge",
     /// which is a result with `converged: false`).
-    #[error("{input}: the {model} fit failed: {problem}")]
+    #[error("{}: the {model} fit failed: {problem}", path.display())]
     Solver {
-        input: String,
+        path: PathBuf,
         model: String,
         problem: String,
     },
-    /// Writing JSON or a table failed.
-    #[error("{path}: {problem}")]
-    Output { path: String, problem: String },
+    /// Building JSON or a table in memory failed (writing it is `Io`).
+    #[error("{}: {problem}", path.display())]
+    Output { path: PathBuf, problem: String },
 }
 
 impl Error {
-    pub fn data(input: &str, problem: impl Into<String>) -> Self {
+    pub fn data(path: impl Into<PathBuf>, problem: impl Into<String>) -> Self {
         Error::Data {
-            input: input.to_owned(),
+            path: path.into(),
             problem: problem.into(),
         }
+    }
+
+    pub fn column(
+        path: impl Into<PathBuf>,
+        column: impl Into<String>,
+        problem: impl Into<String>,
+    ) -> Self {
+        Error::Column {
+            path: path.into(),
+            column: column.into(),
+            problem: problem.into(),
+        }
+    }
+
+    /// An I/O failure writing to `path` (`-` for standard output).
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io(chain_io::Error::Io {
+            path: path.into(),
+            source,
+        })
+    }
+
+    /// A write to a closed pipe (`chain-fit … | head`): the binary exits
+    /// quietly with status 0.
+    pub fn is_broken_pipe(&self) -> bool {
+        matches!(self, Error::Io(chain_io::Error::Io { source, .. })
+            if source.kind() == std::io::ErrorKind::BrokenPipe)
     }
 }
 

@@ -46,6 +46,13 @@ pub fn fit(
     fit_with_curve(model, raw, x_column, y_column, opts).map(|(r, _)| r)
 }
 
+impl Curve {
+    /// The column of the fitted values in a `--curve` table.
+    pub const FITTED_COLUMN: &str = "fitted";
+    /// The column of the fit-space residuals in a `--curve` table.
+    pub const RESIDUAL_COLUMN: &str = "residual";
+}
+
 /// [`fit`], also returning the fitted points (sorted by x).
 pub fn fit_with_curve(
     model: &dyn Model,
@@ -86,7 +93,7 @@ pub fn fit_with_curve(
     let m = specs.len();
     let starts = model.starts(&prepared)?;
     let solver_err = |problem: String| Error::Solver {
-        input: raw.input.clone(),
+        path: raw.input.clone().into(),
         model: model.name().to_owned(),
         problem,
     };

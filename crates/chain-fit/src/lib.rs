@@ -26,11 +26,12 @@
 //! # Ok::<(), chain_fit::Error>(())
 //! ```
 
-pub mod cli;
+pub mod collect;
 pub mod curve;
 pub mod data;
 pub mod error;
 pub mod fit;
+pub mod job;
 pub mod model;
 pub mod models;
 pub mod result;
@@ -42,5 +43,6 @@ pub mod table;
 pub use data::{Data, Range};
 pub use error::{Error, Result};
 pub use fit::{Curve, FitOptions, fit, fit_with_curve};
+pub use job::{Done, FitJob};
 pub use model::Model;
 pub use result::FitResult;

@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+use chain_io::{RunRecord, StageRecord};
 use serde::{Deserialize, Serialize};
 
 /// Version tag of the result format.
@@ -75,10 +76,11 @@ pub struct SolverReport {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Provenance {
     pub input: String,
-    /// `chain.run` of the input, parsed (null if it had none).
-    pub run: serde_json::Value,
+    /// `chain.run` of the input (null if it had none, e.g. a `collect`
+    /// table of many runs).
+    pub run: Option<RunRecord>,
     /// `chain.stages` of the input, then this fit's stage record.
-    pub stages: Vec<serde_json::Value>,
+    pub stages: Vec<StageRecord>,
     /// The input's other key-value metadata (e.g. `chain.analyze.result`,
     /// or `chain.fit.inputs` of a sweep table), parsed where it is JSON.
     #[serde(default)]
@@ -133,5 +135,24 @@ impl FitResult {
             .get(name)
             .map(|p| p.stderr)
             .or_else(|| self.derived.get(name).and_then(|d| d.stderr))
+    }
+}
+
+impl FitResult {
+    /// Writes the result as pretty JSON: a file appears only when complete;
+    /// `-` is standard output (a failure there is an I/O error naming `-`).
+    pub fn write(&self, target: &chain_io::OutputTarget) -> crate::Result<()> {
+        use std::io::Write;
+        let name = target.display_name();
+        let text = serde_json::to_string_pretty(self).map_err(|e| crate::Error::Output {
+            path: name.clone(),
+            problem: format!("cannot serialise the result ({e})"),
+        })?;
+        let mut out = target.open()?;
+        out.write_all(text.as_bytes())
+            .and_then(|_| out.write_all(b"\n"))
+            .map_err(|e| crate::Error::io(name, e))?;
+        out.commit()?;
+        Ok(())
     }
 }

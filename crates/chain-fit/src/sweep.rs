@@ -1,6 +1,11 @@
 //! Sweep mode: one model over many inputs (or over the groups of one
 //! table) → a Parquet table with one row per fit, ready for the next fit
 //! (Fig. 4 is a power law through erfc fits).
+//!
+//! The fixed columns are named once, in [`col`]; between `residual_std`
+//! and `run_name` come the model's parameters and derived quantities, each
+//! with its standard error (`NAME_se`). The run columns come from the
+//! input's typed `chain.run` ([`RunRecord`]).
 
 use std::sync::Arc;
 
@@ -8,11 +13,75 @@ use arrow_array::{
     ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema};
-use chain_io::{OutputTarget, TableWriter, writer_properties};
-use serde_json::Value;
+use chain_io::{OutputTarget, RunRecord, TableWriter, writer_properties};
+use chain_physics::Side;
 
 use crate::error::{Error, Result};
 use crate::result::{FitResult, GroupKey};
+
+/// The fixed columns of a sweep table, in order (docs/fit.md, "Sweep table").
+#[allow(non_upper_case_globals)]
+pub mod col {
+    /// The input's name (text).
+    pub const input: &str = "input";
+    /// `COL=VALUE,…` of `--where` and `--group-by` (text, null if none).
+    pub const selection: &str = "selection";
+    /// `converged`, `not-converged` or `error` (text).
+    pub const status: &str = "status";
+    pub const converged: &str = "converged";
+    /// The one-line message of a fit that failed (text, null if fitted).
+    pub const error: &str = "error";
+    pub const iterations: &str = "iterations";
+    pub const n_points: &str = "n_points";
+    pub const x_first: &str = "x_first";
+    pub const x_last: &str = "x_last";
+    pub const r_squared: &str = "r_squared";
+    pub const residual_std: &str = "residual_std";
+    /// `chain.run.name`.
+    pub const run_name: &str = "run_name";
+    pub const grain_count: &str = "grain_count";
+    /// The density of grain 1.
+    pub const density_mg_per_mm3: &str = "density_mg_per_mm3";
+    /// D of the grain–grain contacts ([`RunRecord::d_g`](chain_io::RunRecord::d_g)).
+    pub const d_g_mm_us2_per_mg: &str = "d_g_mm_us2_per_mg";
+    pub const d_w_left_mm_us2_per_mg: &str = "d_w_left_mm_us2_per_mg";
+    pub const d_w_right_mm_us2_per_mg: &str = "d_w_right_mm_us2_per_mg";
+    /// ρD of the grains ([`RunRecord::rho_d`](chain_io::RunRecord::rho_d)).
+    pub const rho_d_g_us2_per_mm2: &str = "rho_d_g_us2_per_mm2";
+    /// ρD_w: [`RunRecord::rho_d_w`](chain_io::RunRecord::rho_d_w) of the
+    /// right wall (the grain next to the far wall), as the value spec `rho-dw`.
+    pub const rho_d_w_us2_per_mm2: &str = "rho_d_w_us2_per_mm2";
+}
+
+/// The suffix of a standard-error column (`sigma_us` → `sigma_us_se`).
+pub const SE_SUFFIX: &str = "_se";
+
+/// The fixed columns before the model's, in order.
+pub const LEADING: [&str; 11] = [
+    col::input,
+    col::selection,
+    col::status,
+    col::converged,
+    col::error,
+    col::iterations,
+    col::n_points,
+    col::x_first,
+    col::x_last,
+    col::r_squared,
+    col::residual_std,
+];
+
+/// The run columns after the model's, in order.
+pub const RUN_COLUMNS: [&str; 8] = [
+    col::run_name,
+    col::grain_count,
+    col::density_mg_per_mm3,
+    col::d_g_mm_us2_per_mg,
+    col::d_w_left_mm_us2_per_mg,
+    col::d_w_right_mm_us2_per_mg,
+    col::rho_d_g_us2_per_mm2,
+    col::rho_d_w_us2_per_mm2,
+];
 
 /// One fit of a sweep: its input, the rows it selected, and the result or
 /// the one-line error that stopped it.
@@ -22,46 +91,14 @@ pub struct SweepRow {
     pub selection: Vec<GroupKey>,
     /// `--group-by` value of this row, if grouping.
     pub group: Option<GroupKey>,
-    pub run: Value,
+    pub run: Option<RunRecord>,
     pub outcome: std::result::Result<FitResult, String>,
 }
 
-/// What a run record says about the system, for fits of fits.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct RunDescriptors {
-    pub name: Option<String>,
-    pub grain_count: Option<u32>,
-    /// Density of grain 1.
-    pub density: Option<f64>,
-    /// D of contact 1 (grain 1 – grain 2).
-    pub d_g: Option<f64>,
-    /// D_w of the left (contact 0) and right (contact N) walls.
-    pub d_w_left: Option<f64>,
-    pub d_w_right: Option<f64>,
-}
-
-impl RunDescriptors {
-    /// Reads what it can from a `chain.run` JSON (missing fields → None).
-    pub fn from_run(run: &Value) -> RunDescriptors {
-        let contacts = run.get("contacts").and_then(Value::as_array);
-        let d_of = |k: usize| -> Option<f64> { contacts?.get(k)?.get("d_mm_us2_per_mg")?.as_f64() };
-        let n = run.get("grain_count").and_then(Value::as_u64);
-        RunDescriptors {
-            name: run.get("name").and_then(Value::as_str).map(str::to_owned),
-            grain_count: n.map(|n| n as u32),
-            density: run
-                .get("grains")
-                .and_then(Value::as_array)
-                .and_then(|g| g.first())
-                .and_then(|g| g.get("material"))
-                .and_then(|m| m.get("density_mg_per_mm3"))
-                .and_then(Value::as_f64)
-                .filter(|d| *d > 0.0),
-            d_g: if n.unwrap_or(0) >= 2 { d_of(1) } else { None },
-            d_w_left: d_of(0),
-            d_w_right: n.and_then(|n| d_of(n as usize)),
-        }
-    }
+/// A material constant of the run, `None` where the record has no real
+/// material (a synthetic record's density is 0).
+fn material(v: Option<f64>) -> Option<f64> {
+    v.filter(|v| *v > 0.0)
 }
 
 fn f64_col(v: Vec<Option<f64>>) -> ArrayRef {
@@ -91,13 +128,13 @@ pub fn write_sweep(
     let ok = |r: &SweepRow| r.outcome.as_ref().ok().cloned();
     let results: Vec<Option<FitResult>> = rows.iter().map(ok).collect();
     push(
-        "input",
+        col::input,
         DataType::Utf8,
         false,
         str_col(rows.iter().map(|r| Some(r.input.clone())).collect()),
     );
     // The group-by column under its own name: numbers if every value is one.
-    if let Some(col) = rows
+    if let Some(group_col) = rows
         .iter()
         .find_map(|r| r.group.as_ref().map(|g| g.column.clone()))
     {
@@ -113,12 +150,12 @@ pub fn write_sweep(
             })
             .collect();
         match nums {
-            Some(n) => push(&col, DataType::Float64, true, f64_col(n)),
-            None => push(&col, DataType::Utf8, true, str_col(values)),
+            Some(n) => push(&group_col, DataType::Float64, true, f64_col(n)),
+            None => push(&group_col, DataType::Utf8, true, str_col(values)),
         }
     }
     push(
-        "selection",
+        col::selection,
         DataType::Utf8,
         true,
         str_col(
@@ -136,7 +173,7 @@ pub fn write_sweep(
         ),
     );
     push(
-        "status",
+        col::status,
         DataType::Utf8,
         false,
         str_col(
@@ -152,7 +189,7 @@ pub fn write_sweep(
         ),
     );
     push(
-        "converged",
+        col::converged,
         DataType::Boolean,
         false,
         Arc::new(BooleanArray::from(
@@ -163,7 +200,7 @@ pub fn write_sweep(
         )),
     );
     push(
-        "error",
+        col::error,
         DataType::Utf8,
         true,
         str_col(
@@ -173,7 +210,7 @@ pub fn write_sweep(
         ),
     );
     push(
-        "iterations",
+        col::iterations,
         DataType::UInt64,
         true,
         Arc::new(UInt64Array::from(
@@ -184,7 +221,7 @@ pub fn write_sweep(
         )),
     );
     push(
-        "n_points",
+        col::n_points,
         DataType::UInt64,
         true,
         Arc::new(UInt64Array::from(
@@ -196,10 +233,10 @@ pub fn write_sweep(
     );
     type Get = fn(&FitResult) -> f64;
     let stats: [(&str, Get); 4] = [
-        ("x_first", |f| f.range.x_first),
-        ("x_last", |f| f.range.x_last),
-        ("r_squared", |f| f.statistics.r_squared),
-        ("residual_std", |f| f.statistics.residual_std),
+        (col::x_first, |f| f.range.x_first),
+        (col::x_last, |f| f.range.x_last),
+        (col::r_squared, |f| f.statistics.r_squared),
+        (col::residual_std, |f| f.statistics.residual_std),
     ];
     for (name, get) in stats {
         push(
@@ -226,7 +263,7 @@ pub fn write_sweep(
             ),
         );
         push(
-            &format!("{p}_se"),
+            &format!("{p}{SE_SUFFIX}"),
             DataType::Float64,
             true,
             f64_col(
@@ -262,7 +299,7 @@ pub fn write_sweep(
             ),
         );
         push(
-            &format!("{d}_se"),
+            &format!("{d}{SE_SUFFIX}"),
             DataType::Float64,
             true,
             f64_col(
@@ -277,44 +314,51 @@ pub fn write_sweep(
             ),
         );
     }
-    let desc: Vec<RunDescriptors> = rows
-        .iter()
-        .map(|r| RunDescriptors::from_run(&r.run))
-        .collect();
+    let runs: Vec<Option<&RunRecord>> = rows.iter().map(|r| r.run.as_ref()).collect();
     push(
-        "run_name",
+        col::run_name,
         DataType::Utf8,
         true,
-        str_col(desc.iter().map(|d| d.name.clone()).collect()),
+        str_col(
+            runs.iter()
+                .map(|r| r.and_then(|r| r.name.clone()))
+                .collect(),
+        ),
     );
     push(
-        "grain_count",
+        col::grain_count,
         DataType::UInt32,
         true,
         Arc::new(UInt32Array::from(
-            desc.iter().map(|d| d.grain_count).collect::<Vec<_>>(),
+            runs.iter()
+                .map(|r| r.map(|r| r.grain_count))
+                .collect::<Vec<_>>(),
         )),
     );
-    type GetD = fn(&RunDescriptors) -> Option<f64>;
-    let run_cols: [(&str, GetD); 6] = [
-        ("density_mg_per_mm3", |d| d.density),
-        ("d_g_mm_us2_per_mg", |d| d.d_g),
-        ("d_w_left_mm_us2_per_mg", |d| d.d_w_left),
-        ("d_w_right_mm_us2_per_mg", |d| d.d_w_right),
-        ("rho_d_g_us2_per_mm2", |d| Some(d.density? * d.d_g?)),
-        ("rho_d_w_us2_per_mm2", |d| Some(d.density? * d.d_w_left?)),
+    type GetRun = fn(&RunRecord) -> Option<f64>;
+    let run_cols: [(&str, GetRun); 6] = [
+        (col::density_mg_per_mm3, |r| {
+            material(Some(r.end_grain(Side::Left).material.density_mg_per_mm3))
+        }),
+        (col::d_g_mm_us2_per_mg, |r| r.d_g()),
+        (col::d_w_left_mm_us2_per_mg, |r| r.d_w(Side::Left)),
+        (col::d_w_right_mm_us2_per_mg, |r| r.d_w(Side::Right)),
+        (col::rho_d_g_us2_per_mm2, |r| material(r.rho_d())),
+        (col::rho_d_w_us2_per_mm2, |r| {
+            material(r.rho_d_w(Side::Right))
+        }),
     ];
     for (name, get) in run_cols {
         push(
             name,
             DataType::Float64,
             true,
-            f64_col(desc.iter().map(get).collect()),
+            f64_col(runs.iter().map(|r| r.and_then(get)).collect()),
         );
     }
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), cols).map_err(|e| Error::Output {
-        path: target.display_name().display().to_string(),
+        path: target.display_name(),
         problem: format!("cannot build the sweep table ({e})"),
     })?;
     let mut w = TableWriter::create(target, schema, writer_properties(rows.len().max(1)))?;

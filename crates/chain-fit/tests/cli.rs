@@ -1,41 +1,30 @@
 //! The `chain-fit` binary: results, provenance, sweeps, degenerate inputs
 //! (one clear error line, non-zero exit, never a panic), non-convergence
-//! (exit 3), and the end-to-end fit of a real |v_max| series from
-//! `chain-sim` and `chain-analyze`.
+//! (exit 3), the command line's errors and its output on a closed or full
+//! stdout.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::sync::Arc;
+use std::path::Path;
+use std::process::Stdio;
 
-use arrow_array::{ArrayRef, Float64Array, RecordBatch};
-use arrow_schema::{DataType, Field, Schema};
-use chain_io::{OutputTarget, RunRecord, TableReader, TableWriter, writer_properties};
+use chain_io::{NullPolicy, RunRecord, TableReader, Values};
+use chain_testkit::synthetic::write_f64_table;
+use chain_testkit::{Ran, Tool, WorkDir};
 use serde_json::Value;
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_chain-fit")
+fn run(args: &[&str]) -> Ran {
+    Tool::Fit.run(args)
 }
 
-/// Writes a Parquet table of f64 columns with the given metadata.
+/// Exit status 1 and exactly one line on stderr, `chain-fit: error: …`,
+/// containing every one of `needles`.
+#[track_caller]
+fn fails(ran: &Ran, needles: &[&str]) -> String {
+    ran.fails_with(1);
+    ran.one_line_error(Tool::Fit, needles)
+}
+
 fn write_table(path: &Path, cols: &[(&str, Vec<f64>)], metadata: Vec<(String, String)>) {
-    let schema = Arc::new(Schema::new(
-        cols.iter()
-            .map(|(n, _)| Field::new(*n, DataType::Float64, false))
-            .collect::<Vec<_>>(),
-    ));
-    let arrays: Vec<ArrayRef> = cols
-        .iter()
-        .map(|(_, v)| Arc::new(Float64Array::from(v.clone())) as ArrayRef)
-        .collect();
-    let batch = RecordBatch::try_new(schema.clone(), arrays).unwrap();
-    let mut w = TableWriter::create(
-        &OutputTarget::File(path.to_path_buf()),
-        schema,
-        writer_properties(1 << 16),
-    )
-    .unwrap();
-    w.write(&batch).unwrap();
-    w.finish(metadata).unwrap();
+    write_f64_table(path, cols, metadata);
 }
 
 fn provenance() -> Vec<(String, String)> {
@@ -65,53 +54,32 @@ fn erfc_series(sigma: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             let u = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            3e-5 * libm_erfc((x - 25_000.0) / sigma) + 2.8e-5 + 2e-6 * u
+            3e-5 * chain_fit::models::erfc::erfc((x - 25_000.0) / sigma) + 2.8e-5 + 2e-6 * u
         })
         .collect();
     (t, y)
-}
-
-fn libm_erfc(z: f64) -> f64 {
-    chain_fit::models::erfc::erfc(z)
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .output()
-        .expect("runs chain-fit")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Exit status 1 with exactly one line on stderr that contains `needle`.
-fn assert_one_line_error(o: &Output, needle: &str) {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stderr: {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "one line expected: {err}"
-    );
-    assert!(err.contains(needle), "`{needle}` not in: {err}");
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// Numeric columns of a table, nulls as NaN.
+fn columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
+    TableReader::open(path.to_str().unwrap())
+        .unwrap()
+        .read_f64(names, NullPolicy::AsNan)
+        .unwrap()
+}
+
 #[test]
 fn erfc_result_json_has_parameters_statistics_and_provenance() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("vmax.parquet");
+    let dir = WorkDir::new();
+    let input = dir.path("vmax.parquet");
     let (t, y) = erfc_series(6_000.0, 1);
     write_table(&input, &[("t_us", t), ("vmax_mm_per_us", y)], provenance());
-    let out = dir.path().join("fit.json");
-    let o = run(&["erfc", input.to_str().unwrap(), "-o", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path("fit.json");
+    run(&["erfc", input.to_str().unwrap(), "-o", out.to_str().unwrap()]).ok();
     let r = read_json(&out);
     assert_eq!(r["schema"], "chain-fit/1");
     assert_eq!(r["model"], "erfc");
@@ -161,11 +129,12 @@ fn erfc_result_json_has_parameters_statistics_and_provenance() {
 
 #[test]
 fn stdin_to_stdout_and_range_and_envelope() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("vmax.parquet");
+    let dir = WorkDir::new();
+    let input = dir.path("vmax.parquet");
     let (t, y) = erfc_series(6_000.0, 2);
     write_table(&input, &[("t_us", t), ("vmax_mm_per_us", y)], provenance());
-    let child = Command::new(bin())
+    let child = Tool::Fit
+        .command()
         .args([
             "erfc",
             "-",
@@ -182,7 +151,7 @@ fn stdin_to_stdout_and_range_and_envelope() {
         .spawn()
         .unwrap();
     let o = child.wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(r["input"], "-");
     assert_eq!(r["range"]["requested_lo"], 5000.0);
@@ -197,7 +166,7 @@ fn stdin_to_stdout_and_range_and_envelope() {
 #[test]
 fn sweep_then_powerlaw_fit_of_fits() {
     // σ_k = 2000·k^0.5 for k = 1..6, in one long table with a column `k`.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = WorkDir::new();
     let (mut tt, mut yy, mut kk) = (Vec::new(), Vec::new(), Vec::new());
     for k in 1..=6 {
         let (t, y) = erfc_series(2_000.0 * (k as f64).sqrt(), 10 + k);
@@ -205,22 +174,22 @@ fn sweep_then_powerlaw_fit_of_fits() {
         tt.extend(t);
         yy.extend(y);
     }
-    let input = dir.path().join("all.parquet");
+    let input = dir.path("all.parquet");
     write_table(
         &input,
         &[("k", kk), ("t_us", tt), ("vmax_mm_per_us", yy)],
         provenance(),
     );
-    let sweep = dir.path().join("sweep.parquet");
-    let o = run(&[
+    let sweep = dir.path("sweep.parquet");
+    run(&[
         "erfc",
         input.to_str().unwrap(),
         "--group-by",
         "k",
         "-o",
         sweep.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ])
+    .ok();
     let reader = TableReader::open(sweep.to_str().unwrap()).unwrap();
     assert_eq!(reader.num_rows(), 6);
     let stages = reader.stages().unwrap();
@@ -237,8 +206,8 @@ fn sweep_then_powerlaw_fit_of_fits() {
     ] {
         assert!(reader.schema().field_with_name(col).is_ok(), "{col}");
     }
-    let out = dir.path().join("pl.json");
-    let o = run(&[
+    let out = dir.path("pl.json");
+    run(&[
         "powerlaw",
         sweep.to_str().unwrap(),
         "--x",
@@ -249,8 +218,8 @@ fn sweep_then_powerlaw_fit_of_fits() {
         "converged=true",
         "-o",
         out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ])
+    .ok();
     let r = read_json(&out);
     assert_eq!(r["statistics"]["n_points"], 6);
     let b = &r["parameters"]["b"];
@@ -264,17 +233,17 @@ fn sweep_then_powerlaw_fit_of_fits() {
 
 #[test]
 fn several_inputs_make_a_sweep_table() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = WorkDir::new();
     let mut paths = Vec::new();
     for k in 0..3 {
-        let p = dir.path().join(format!("v{k}.parquet"));
+        let p = dir.path(&format!("v{k}.parquet"));
         let (t, y) = erfc_series(4_000.0 + 1_000.0 * k as f64, 20 + k);
         write_table(&p, &[("t_us", t), ("vmax_mm_per_us", y)], provenance());
         paths.push(p.to_str().unwrap().to_owned());
     }
     // The third input is broken: a constant series. Its row says so, the
     // others are fitted, and the exit status is 3.
-    let bad = dir.path().join("flat.parquet");
+    let bad = dir.path("flat.parquet");
     write_table(
         &bad,
         &[
@@ -284,22 +253,20 @@ fn several_inputs_make_a_sweep_table() {
         provenance(),
     );
     paths.push(bad.to_str().unwrap().to_owned());
-    let out = dir.path().join("sweep.parquet");
+    let out = dir.path("sweep.parquet");
     let mut args = vec!["erfc"];
     args.extend(paths.iter().map(String::as_str));
     args.extend(["-o", out.to_str().unwrap()]);
     let o = run(&args);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    assert!(stderr(&o).contains("constant series"), "{}", stderr(&o));
+    assert_eq!(o.code(), Some(3), "{}", o.stderr());
+    assert!(o.stderr().contains("constant series"), "{}", o.stderr());
     let reader = TableReader::open(out.to_str().unwrap()).unwrap();
     assert_eq!(reader.num_rows(), 4);
     assert!(reader.metadata().contains_key("chain.fit.inputs"));
-    let loaded =
-        chain_fit::table::Loaded::read(out.to_str().unwrap(), &["sigma_us", "status"], &[])
-            .unwrap();
-    let sig = match &loaded.columns["sigma_us"] {
-        chain_fit::table::Values::Num(v) => v.clone(),
-        _ => panic!("sigma_us is numeric"),
+    let loaded = reader.load(&["sigma_us", "status"], &[]).unwrap();
+    let sig = match loaded.column("sigma_us") {
+        Some(Values::Num(v)) => v.clone(),
+        other => panic!("sigma_us is numeric: {other:?}"),
     };
     for (k, s) in sig.iter().take(3).enumerate() {
         let want = 4_000.0 + 1_000.0 * k as f64;
@@ -311,7 +278,7 @@ fn several_inputs_make_a_sweep_table() {
 
 #[test]
 fn maxwell_gives_temperature_and_kinetic_comparison() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = WorkDir::new();
     let s = 0.01f64;
     let v: Vec<f64> = (0..61).map(|i| -0.045 + 0.0015 * i as f64).collect();
     let dens: Vec<f64> = v
@@ -319,7 +286,7 @@ fn maxwell_gives_temperature_and_kinetic_comparison() {
         .map(|&v| chain_fit::models::maxwell::gaussian(v, 1.0, 0.0, s))
         .collect();
     let n = v.len();
-    let input = dir.path().join("vel.parquet");
+    let input = dir.path("vel.parquet");
     write_table(
         &input,
         &[
@@ -331,15 +298,15 @@ fn maxwell_gives_temperature_and_kinetic_comparison() {
         ],
         provenance(),
     );
-    let out = dir.path().join("mb.json");
-    let o = run(&[
+    let out = dir.path("mb.json");
+    run(&[
         "maxwell",
         input.to_str().unwrap(),
         "--zero-mean",
         "-o",
         out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ])
+    .ok();
     let r = read_json(&out);
     let kbt = r["derived"]["kbt_mg_mm2_per_us2"]["value"]
         .as_f64()
@@ -352,17 +319,16 @@ fn maxwell_gives_temperature_and_kinetic_comparison() {
 
 #[test]
 fn line_and_quadratic_through_the_binary() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = WorkDir::new();
     let x: Vec<f64> = (1..=20).map(|i| i as f64).collect();
     let y: Vec<f64> = x
         .iter()
         .map(|x| 5.0 - 0.25 * x + 0.01 * (x * 7.0).sin())
         .collect();
-    let input = dir.path().join("xy.parquet");
+    let input = dir.path("xy.parquet");
     write_table(&input, &[("x", x.clone()), ("y", y)], vec![]);
-    let o = run(&["line", input.to_str().unwrap(), "--x", "x", "--y", "y"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = run(&["line", input.to_str().unwrap(), "--x", "x", "--y", "y"]).ok();
+    let r: Value = serde_json::from_str(&o.stdout()).unwrap();
     assert!((r["parameters"]["slope"]["value"].as_f64().unwrap() + 0.25).abs() < 0.01);
     // No chain.run in the input: provenance.run is null, the stage is there.
     assert!(r["provenance"]["run"].is_null());
@@ -375,7 +341,7 @@ fn line_and_quadratic_through_the_binary() {
             10f64.powf(0.2 - 0.5 * u + 0.8 * u * u)
         })
         .collect();
-    let input = dir.path().join("q.parquet");
+    let input = dir.path("q.parquet");
     write_table(&input, &[("rho_d", x), ("delta", q)], vec![]);
     let o = run(&[
         "quadratic",
@@ -384,17 +350,17 @@ fn line_and_quadratic_through_the_binary() {
         "rho_d",
         "--y",
         "delta",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    ])
+    .ok();
+    let r: Value = serde_json::from_str(&o.stdout()).unwrap();
     assert_eq!(r["fit_space"], "log10-log10");
     for (n, want) in [("c0", 0.2), ("c1", -0.5), ("c2", 0.8)] {
         let v = r["parameters"][n]["value"].as_f64().unwrap();
         assert!((v - want).abs() < 1e-8, "{n} = {v}");
     }
     // --curve: the fitted points back in the input's units.
-    let curve = dir.path().join("curve.parquet");
-    let o = run(&[
+    let curve = dir.path("curve.parquet");
+    run(&[
         "quadratic",
         input.to_str().unwrap(),
         "--x",
@@ -403,20 +369,18 @@ fn line_and_quadratic_through_the_binary() {
         "delta",
         "--curve",
         curve.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let c = chain_fit::table::Loaded::read(
-        curve.to_str().unwrap(),
-        &["rho_d", "delta", "fitted", "residual"],
-        &[],
-    )
-    .unwrap();
-    assert_eq!(c.rows, 20);
-    let num = |name: &str| match &c.columns[name] {
-        chain_fit::table::Values::Num(v) => v.iter().map(|v| v.unwrap()).collect::<Vec<f64>>(),
-        _ => panic!("{name} is numeric"),
-    };
-    let (cx, cy, cf, cr) = (num("rho_d"), num("delta"), num("fitted"), num("residual"));
+    ])
+    .ok();
+    let reader = TableReader::open(curve.to_str().unwrap()).unwrap();
+    let stages = reader.stages().unwrap();
+    let c = reader
+        .read_f64(
+            &["rho_d", "delta", "fitted", "residual"],
+            NullPolicy::Refuse,
+        )
+        .unwrap();
+    assert_eq!(c[0].len(), 20);
+    let (cx, cy, cf, cr) = (&c[0], &c[1], &c[2], &c[3]);
     assert_eq!(cx[0], 1.0);
     assert_eq!(cx[19], 20.0);
     for i in 0..20 {
@@ -428,19 +392,18 @@ fn line_and_quadratic_through_the_binary() {
         );
         assert!(cr[i].abs() < 1e-9);
     }
-    assert_eq!(
-        c.stages_json().unwrap().last().unwrap()["tool"]["name"],
-        "chain-fit"
-    );
-    // quadratic has no default columns.
+    assert_eq!(stages.last().unwrap().tool.name, "chain-fit");
+    // quadratic has no default columns: --x and --y are required (a
+    // command-line mistake, exit 2, one line naming both).
     let o = run(&["quadratic", input.to_str().unwrap()]);
-    assert_one_line_error(&o, "give --x COL and --y COL");
+    assert_eq!(o.code(), Some(2), "{}", o.stderr());
+    o.one_line_error(Tool::Fit, &["required", "--x <COL>", "--y <COL>"]);
 }
 
 #[test]
 fn degenerate_inputs_give_one_error_line() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = |name: &str| dir.path().join(name);
+    let dir = WorkDir::new();
+    let p = |name: &str| dir.path(name);
 
     // Fewer points than parameters (+1).
     write_table(
@@ -451,11 +414,11 @@ fn degenerate_inputs_give_one_error_line() {
         ],
         vec![],
     );
-    assert_one_line_error(
+    fails(
         &run(&["erfc", p("few.parquet").to_str().unwrap()]),
-        "need at least 5",
+        &["need at least 5"],
     );
-    assert_one_line_error(
+    fails(
         &run(&[
             "line",
             p("few.parquet").to_str().unwrap(),
@@ -466,7 +429,7 @@ fn degenerate_inputs_give_one_error_line() {
             "--range",
             "1.5:",
         ]),
-        "need at least 3",
+        &["need at least 3"],
     );
 
     // NaN and infinity.
@@ -479,8 +442,8 @@ fn degenerate_inputs_give_one_error_line() {
         vec![],
     );
     let o = run(&["erfc", p("nan.parquet").to_str().unwrap()]);
-    assert_one_line_error(&o, "row 4");
-    assert!(stderr(&o).contains("not a finite number"));
+    fails(&o, &["row 4"]);
+    assert!(o.stderr().contains("not a finite number"));
     let mut ti = t.clone();
     ti[7] = f64::INFINITY;
     y[4] = 6.0;
@@ -495,7 +458,7 @@ fn degenerate_inputs_give_one_error_line() {
         "--y",
         "vmax_mm_per_us",
     ]);
-    assert_one_line_error(&o, "column `t_us`: row 7");
+    fails(&o, &["column `t_us`: row 7"]);
     // A range does not hide a non-finite x.
     let o = run(&[
         "line",
@@ -505,7 +468,7 @@ fn degenerate_inputs_give_one_error_line() {
         "--range",
         "0:5",
     ]);
-    assert_one_line_error(&o, "column `t_us`: row 7");
+    fails(&o, &["column `t_us`: row 7"]);
 
     // Non-positive values for log-space fits.
     let mut yz = y.clone();
@@ -524,7 +487,7 @@ fn degenerate_inputs_give_one_error_line() {
         "kappa",
     ]);
     // x = 0 on row 0 comes first.
-    assert_one_line_error(&o, "row 0: value 0 is not positive");
+    fails(&o, &["row 0: value 0 is not positive"]);
     let x1: Vec<f64> = (1..=10).map(|i| i as f64).collect();
     let mut yneg = y.clone();
     yneg[3] = -1.0;
@@ -541,7 +504,7 @@ fn degenerate_inputs_give_one_error_line() {
         "--y",
         "kappa",
     ]);
-    assert_one_line_error(&o, "column `kappa`: row 3: value -1 is not positive");
+    fails(&o, &["column `kappa`: row 3: value -1 is not positive"]);
 
     // A constant series.
     write_table(
@@ -559,11 +522,11 @@ fn degenerate_inputs_give_one_error_line() {
             "vmax_mm_per_us",
         ]);
         assert!(
-            stderr(&o).contains("constant series") || stderr(&o).contains("not positive"),
+            o.stderr().contains("constant series") || o.stderr().contains("not positive"),
             "{model}: {}",
-            stderr(&o)
+            o.stderr()
         );
-        assert_eq!(o.status.code(), Some(1), "{model}");
+        assert_eq!(o.code(), Some(1), "{model}");
     }
     // A constant x for a line.
     write_table(
@@ -571,42 +534,45 @@ fn degenerate_inputs_give_one_error_line() {
         &[("t_us", vec![1.0; 10]), ("vmax_mm_per_us", t.clone())],
         vec![],
     );
-    assert_one_line_error(
+    fails(
         &run(&[
             "line",
             p("flatx.parquet").to_str().unwrap(),
             "--y",
             "vmax_mm_per_us",
         ]),
-        "only 1 distinct value",
+        &["only 1 distinct value"],
     );
 
     // A missing column, a range with no points, a bad --range, not Parquet.
-    assert_one_line_error(
+    fails(
         &run(&["erfc", p("flat.parquet").to_str().unwrap(), "--y", "nope"]),
-        "column `nope`: missing; the file has: t_us, vmax_mm_per_us",
+        &[
+            "flat.parquet: column `nope`: missing",
+            "the file has: t_us, vmax_mm_per_us",
+        ],
     );
-    assert_one_line_error(
+    fails(
         &run(&[
             "erfc",
             p("nan.parquet").to_str().unwrap(),
             "--range",
             "100:200",
         ]),
-        "no points with t_us in the range [100:200]",
+        &["no points with t_us in the range [100:200]"],
     );
-    assert_one_line_error(
+    fails(
         &run(&["erfc", p("nan.parquet").to_str().unwrap(), "--range", "9:1"]),
-        "--range",
+        &["--range"],
     );
     std::fs::write(p("text.parquet"), "not parquet").unwrap();
-    assert_one_line_error(
+    fails(
         &run(&["erfc", p("text.parquet").to_str().unwrap()]),
-        "not a readable Parquet file",
+        &["not a readable Parquet file"],
     );
-    assert_one_line_error(
+    fails(
         &run(&["erfc", p("missing.parquet").to_str().unwrap()]),
-        "missing.parquet",
+        &["missing.parquet"],
     );
     // No output file is left behind by a failed fit.
     let out = p("never.json");
@@ -616,17 +582,17 @@ fn degenerate_inputs_give_one_error_line() {
         "-o",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.code(), Some(1));
     assert!(!out.exists());
 }
 
 #[test]
 fn non_convergence_is_reported_in_status_and_exit_code() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("vmax.parquet");
+    let dir = WorkDir::new();
+    let input = dir.path("vmax.parquet");
     let (t, y) = erfc_series(6_000.0, 3);
     write_table(&input, &[("t_us", t), ("vmax_mm_per_us", y)], vec![]);
-    let out = dir.path().join("fit.json");
+    let out = dir.path("fit.json");
     let o = run(&[
         "erfc",
         input.to_str().unwrap(),
@@ -635,8 +601,8 @@ fn non_convergence_is_reported_in_status_and_exit_code() {
         "-o",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    let err = stderr(&o);
+    assert_eq!(o.code(), Some(3), "{}", o.stderr());
+    let err = o.stderr();
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("did not converge"), "{err}");
     let r = read_json(&out);
@@ -651,202 +617,200 @@ fn non_convergence_is_reported_in_status_and_exit_code() {
 
 #[test]
 fn help_has_worked_examples() {
-    let o = run(&["--help"]);
-    assert!(o.status.success());
-    let h = String::from_utf8_lossy(&o.stdout);
+    let top = run(&["--help"]).ok().stdout();
     for s in [
         "Examples:",
-        "chain-analyze vmax - -o - | chain-fit erfc -",
-        "--envelope",
-        "--group-by",
+        "| chain-fit erfc - -o fit.json",
+        "erfc",
+        "powerlaw",
+        "line",
+        "quadratic",
+        "maxwell",
+        "collect",
         "Exit status",
     ] {
-        assert!(h.contains(s), "help lacks `{s}`");
+        assert!(top.contains(s), "chain-fit --help lacks `{s}`");
     }
-    let o = run(&["nosuchmodel", "x"]);
-    assert_eq!(o.status.code(), Some(2));
-}
-
-// ---------------------------------------------------------------------
-// End to end: chain-sim → chain-analyze vmax → chain-fit erfc.
-
-/// `target/<profile>/NAME`, built with cargo (same profile) if missing.
-fn sibling_binary(name: &str, package: &str) -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    // target/<profile>/deps/cli-HASH → target/<profile>
-    let dir = exe.parent().and_then(Path::parent).unwrap().to_path_buf();
-    let path = dir.join(name);
-    if !path.exists() {
-        let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-        cmd.args(["build", "-p", package, "--bin", name]);
-        if dir.file_name().is_some_and(|p| p == "release") {
-            cmd.arg("--release");
-        }
-        let status = cmd.status().expect("runs cargo build");
-        assert!(status.success(), "cargo build -p {package} failed");
-    }
-    assert!(path.exists(), "{} missing after the build", path.display());
-    path
-}
-
-fn config(walls: &str) -> String {
-    format!(
-        r#"{{"grains":[{{"count":38,"radius_mm":6.0,"material":"stainless-steel"}}],"walls":{walls},"kicks":[{{"grain":1,"v_mm_per_us":9.899e-5}}],"dt_us":"auto","t_end_us":60000.0,"sample_every_us":10.0}}"#
-    )
-}
-
-/// Pipes the three stages through a shell, as a user would.
-fn pipeline(dir: &Path, name: &str, walls: &str, extra: &str) -> Value {
-    let sim = sibling_binary("chain-sim", "chain-sim");
-    let analyze = sibling_binary("chain-analyze", "chain-analyze");
-    let cfg = dir.join(format!("{name}.json"));
-    std::fs::write(&cfg, config(walls)).unwrap();
-    let out = dir.join(format!("{name}-fit.json"));
-    let script = format!(
-        "set -o pipefail; '{}' run '{}' -o - 2>/dev/null | '{}' vmax - -o - | '{}' erfc - {extra} -o '{}'",
-        sim.display(),
-        cfg.display(),
-        analyze.display(),
-        bin(),
-        out.display()
-    );
-    let o = Command::new("bash").args(["-c", &script]).output().unwrap();
-    assert!(o.status.success(), "pipeline failed: {}", stderr(&o));
-    read_json(&out)
-}
-
-fn param(r: &Value, name: &str) -> (f64, f64) {
-    (
-        r["parameters"][name]["value"].as_f64().unwrap(),
-        r["parameters"][name]["stderr"].as_f64().unwrap(),
-    )
-}
-
-#[test]
-fn end_to_end_steel_chain_with_steel_and_soft_walls() {
-    let dir = tempfile::tempdir().unwrap();
-    let steel = pipeline(
-        dir.path(),
-        "steel",
-        r#"{"left":{"material":"stainless-steel"},"right":{"material":"stainless-steel"}}"#,
-        "",
-    );
-    let soft = pipeline(
-        dir.path(),
-        "dw19",
-        r#"{"left":{"d_w":19.0},"right":{"d_w":19.0}}"#,
-        "",
-    );
-    let soft_env = pipeline(
-        dir.path(),
-        "dw19-env",
-        r#"{"left":{"d_w":19.0},"right":{"d_w":19.0}}"#,
-        "--envelope 500",
-    );
-    for (label, r) in [
-        ("steel", &steel),
-        ("D_w=19", &soft),
-        ("D_w=19 envelope", &soft_env),
+    // `-h` and `--help` show the same examples.
+    assert_eq!(run(&["-h"]).ok().stdout(), top);
+    for (sub, needles) in [
+        (
+            "erfc",
+            &["--envelope", "--group-by", "[default: t_us]", "--curve"][..],
+        ),
+        (
+            "powerlaw",
+            &["--space", "[default: kappa]", "chain-fit collect"][..],
+        ),
+        ("line", &["[default: impulse_left_mg_mm_per_us]"][..]),
+        ("quadratic", &["--x <COL>", "--space"][..]),
+        (
+            "maxwell",
+            &[
+                "--zero-mean",
+                "--mass-mg",
+                "[default: density_per_mm_per_us]",
+            ][..],
+        ),
+        ("collect", &["rho-dw", "series:", "[default: rho-dw]"][..]),
     ] {
-        let (tau, tau_se) = param(r, "tau_star_us");
-        let (sigma, _) = param(r, "sigma_us");
-        let (vb, _) = param(r, "v_b");
-        let (va, _) = param(r, "v_a");
-        let r2 = r["statistics"]["r_squared"].as_f64().unwrap();
-        println!(
-            "{label}: tau* = {tau:.0} ± {tau_se:.0} us, sigma = {sigma:.0} us, v_a = {va:.3e}, \
-             v_b = {vb:.3e}, R² = {r2:.3}, n = {}",
-            r["statistics"]["n_points"]
-        );
-        assert_eq!(r["solver"]["converged"], true, "{label}");
-        // The relaxation happens milliseconds to tens of milliseconds in,
-        // inside the 60 ms run, over a few milliseconds.
-        assert!((3_000.0..40_000.0).contains(&tau), "{label}: tau* = {tau}");
-        assert!(
-            (1_000.0..25_000.0).contains(&sigma),
-            "{label}: sigma = {sigma}"
-        );
-        // From the solitary-wave level (~6e-5 mm/µs, below the 9.9e-5 kick)
-        // down to a quasi-equilibrium level about half of it.
-        assert!(
-            va > 0.0 && (1.5e-5..4.5e-5).contains(&vb),
-            "{label}: v_a {va}, v_b {vb}"
-        );
-        assert!(2.0 * va + vb < 9.9e-5, "{label}");
-        assert!(r2 > 0.4, "{label}: R² = {r2}");
-        assert_eq!(r["provenance"]["run"]["grain_count"], 38);
-        let stages = r["provenance"]["stages"].as_array().unwrap();
-        assert_eq!(stages.first().unwrap()["stage"], "vmax");
-        assert_eq!(stages.last().unwrap()["tool"]["name"], "chain-fit");
+        let h = run(&[sub, "--help"]).ok().stdout();
+        assert!(h.contains("Examples:\n"), "{sub}: no examples");
+        assert!(h.contains("Exit status"), "{sub}: no exit status");
+        for n in needles {
+            assert!(h.contains(n), "chain-fit {sub} --help lacks `{n}`");
+        }
     }
-    // The same steel run through the other analyses: the line fit of the
-    // cumulative wall impulse over the last 10 % must give chain-analyze's
-    // own least-squares slope, and the Maxwell-Boltzmann temperature must
-    // give N k_BT/2 close to the measured mean kinetic energy (Fig. 6).
-    let sim = sibling_binary("chain-sim", "chain-sim");
-    let analyze = sibling_binary("chain-analyze", "chain-analyze");
-    let traj = dir.path().join("steel.parquet");
-    let o = Command::new(&sim)
-        .args(["run", dir.path().join("steel.json").to_str().unwrap(), "-o"])
-        .arg(&traj)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    for analysis in ["impulse", "velocities"] {
-        let o = Command::new(&analyze)
-            .arg(analysis)
-            .arg(&traj)
-            .arg("-o")
-            .arg(dir.path().join(format!("{analysis}.parquet")))
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{analysis}: {}", stderr(&o));
-    }
-    let imp = dir.path().join("impulse.parquet");
-    let reader = TableReader::open(imp.to_str().unwrap()).unwrap();
-    let result: Value = serde_json::from_str(&reader.metadata()["chain.analyze.result"]).unwrap();
-    let want = result["impulse_slope_left_mg_mm_per_us2"].as_f64().unwrap();
-    let from = result["from_us"].as_f64().unwrap();
-    let o = run(&[
-        "line",
-        imp.to_str().unwrap(),
-        "--range",
-        &format!("{from}:"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let line: Value = serde_json::from_slice(&o.stdout).unwrap();
-    let slope = line["parameters"]["slope"]["value"].as_f64().unwrap();
-    println!("impulse slope {slope:.9e} (chain-analyze {want:.9e})");
-    assert!((slope / want - 1.0).abs() < 1e-8, "{slope} vs {want}");
-    let vel = dir.path().join("velocities.parquet");
-    let o = run(&["maxwell", vel.to_str().unwrap(), "--zero-mean"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let mb: Value = serde_json::from_slice(&o.stdout).unwrap();
-    let ratio = mb["derived"]["kinetic_ratio"]["value"].as_f64().unwrap();
-    println!(
-        "maxwell: k_BT = {:.4e}, N k_BT/2 / <K> = {ratio:.4}, R² = {:.4}",
-        mb["derived"]["kbt_mg_mm2_per_us2"]["value"]
-            .as_f64()
-            .unwrap(),
-        mb["statistics"]["r_squared"].as_f64().unwrap()
-    );
-    assert!((0.9..1.1).contains(&ratio), "{ratio}");
-    assert!(mb["statistics"]["r_squared"].as_f64().unwrap() > 0.95);
+    assert!(run(&["--version"]).ok().stdout().starts_with("chain-fit "));
+}
 
-    // Soft walls delay the relaxation (Fig. 4a, b) and make the plain fit
-    // poorer (the paper's R² ~ 0.5–0.6); the envelope recovers a good fit.
-    let tau = |r: &Value| param(r, "tau_star_us");
-    let ((ts, ts_se), (tw, tw_se)) = (tau(&steel), tau(&soft));
-    assert!(
-        tw - ts > 3.0 * (ts_se.hypot(tw_se)),
-        "steel {ts} vs D_w=19 {tw}"
+/// Command-line mistakes: one line, `chain-fit: error: …`, exit 2.
+#[test]
+fn command_line_errors_are_one_line_with_status_2() {
+    for (args, needle) in [
+        (&["nosuchmodel", "x"][..], "nosuchmodel"),
+        (&[][..], "no subcommand"),
+        (&["erfc"][..], "<IN>"),
+        (&["erfc", "x.parquet", "--bogus"][..], "--bogus"),
+        (&["erfc", "x.parquet", "--max-iters", "many"][..], "many"),
+        // A model's own option belongs to that model only.
+        (&["erfc", "x.parquet", "--zero-mean"][..], "--zero-mean"),
+        (&["powerlaw", "x.parquet", "--space", "cubic"][..], "cubic"),
+        (&["collect", "--x", "n"][..], "<ITEMS>"),
+    ] {
+        let o = run(args);
+        assert_eq!(o.code(), Some(2), "{args:?}: {}", o.stderr());
+        let line = o.one_line_error(Tool::Fit, &[needle, "(see chain-fit --help)"]);
+        assert!(!line.contains("error: error"), "{line}");
+    }
+}
+
+/// Options that parse but make no sense are bad input (status 1).
+#[test]
+fn bad_option_values_give_one_error_line() {
+    let dir = WorkDir::new();
+    let input = dir.path("vmax.parquet");
+    let (t, y) = erfc_series(6_000.0, 4);
+    write_table(&input, &[("t_us", t), ("vmax_mm_per_us", y)], vec![]);
+    let i = input.to_str().unwrap();
+    fails(&run(&["erfc", i, "--envelope", "-5"]), &["--envelope -5"]);
+    fails(&run(&["erfc", i, "--max-iters", "0"]), &["--max-iters"]);
+    fails(&run(&["erfc", i, "--where", "=1"]), &["--where `=1`"]);
+    fails(&run(&["erfc", "-", "-"]), &["only once"]);
+    fails(&run(&["erfc", i, i, "--curve", "c.parquet"]), &["--curve"]);
+    fails(
+        &run(&["erfc", i, "--curve", "-"]),
+        &["--curve needs a file"],
     );
-    let r2 = |r: &Value| r["statistics"]["r_squared"].as_f64().unwrap();
-    assert!(
-        r2(&soft) < r2(&steel),
-        "R²: soft {} vs steel {}",
-        r2(&soft),
-        r2(&steel)
+    fails(
+        &run(&["erfc", i, "--where", "grain=1"]),
+        &[i, "column `grain`: missing"],
     );
-    assert!(r2(&soft_env) > r2(&soft) + 0.1);
+}
+
+/// Standard output that fails is an I/O error naming `-`; one that the
+/// reader closed (`| head`) is a quiet success.
+#[test]
+fn stdout_failures_are_io_errors_and_a_closed_pipe_is_quiet() {
+    let dir = WorkDir::new();
+    let input = dir.path("vmax.parquet");
+    let (t, y) = erfc_series(6_000.0, 5);
+    write_table(&input, &[("t_us", t), ("vmax_mm_per_us", y)], vec![]);
+    let i = input.to_str().unwrap();
+    if Path::new("/dev/full").exists() {
+        for args in [&["erfc", i][..], &["erfc", i, "--sweep"][..]] {
+            let o = Tool::Fit
+                .command()
+                .args(args)
+                .stdout(std::fs::File::create("/dev/full").unwrap())
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&o.stderr).into_owned();
+            assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+            assert_eq!(err.lines().count(), 1, "{err}");
+            assert!(err.starts_with("chain-fit: error: -: "), "{err}");
+            assert!(err.contains("No space left"), "{err}");
+        }
+    }
+    // The JSON and the sweep table into a pipe whose reader is gone before
+    // the fit ends (`true` reads nothing): EPIPE, a quiet exit 0.
+    for extra in ["", "--sweep"] {
+        let script = format!("chain-fit erfc '{i}' {extra} | true");
+        let o = chain_testkit::shell(dir.root(), &script);
+        assert_eq!(o.code(), Some(0), "{script}: {}", o.stderr());
+        assert_eq!(o.stderr(), "", "{script}");
+    }
+}
+
+/// The sweep's run columns come from the typed run record: ρD_w is that of
+/// the right wall (grain N's density), as the value spec `rho-dw`.
+#[test]
+fn sweep_run_columns_come_from_the_run_record() {
+    let dir = WorkDir::new();
+    let mut record = RunRecord::synthetic(&[7.0, 7.0, 7.0], &[1.0, 2.0, 2.0, 1.0], 10.0);
+    for (k, d) in [0.5, 0.25, 0.25, 2.0].into_iter().enumerate() {
+        record.contacts[k].d_mm_us2_per_mg = Some(d);
+    }
+    for (g, rho) in [3.0, 5.0, 11.0].into_iter().enumerate() {
+        record.grains[g].material.density_mg_per_mm3 = rho;
+    }
+    let input = dir.path("vmax.parquet");
+    let (t, y) = erfc_series(6_000.0, 6);
+    write_table(
+        &input,
+        &[("t_us", t), ("vmax_mm_per_us", y)],
+        vec![record.to_metadata()],
+    );
+    let out = dir.path("sweep.parquet");
+    run(&[
+        "erfc",
+        input.to_str().unwrap(),
+        "--sweep",
+        "-o",
+        out.to_str().unwrap(),
+    ])
+    .ok();
+    use chain_fit::sweep::col;
+    let c = columns(
+        &out,
+        &[
+            col::density_mg_per_mm3,
+            col::d_g_mm_us2_per_mg,
+            col::d_w_left_mm_us2_per_mg,
+            col::d_w_right_mm_us2_per_mg,
+            col::rho_d_g_us2_per_mm2,
+            col::rho_d_w_us2_per_mm2,
+            col::grain_count,
+        ],
+    );
+    let got: Vec<f64> = c.iter().map(|v| v[0]).collect();
+    // grain 1's density; D_g; D_w left and right; ρ_1·D_g; ρ_N·D_w,right; N.
+    assert_eq!(got, vec![3.0, 0.25, 0.5, 2.0, 0.75, 22.0, 3.0]);
+    // The same ρD_w as `chain-fit collect --x rho-dw` (chain_io::pick).
+    let table = dir.path("points.parquet");
+    Tool::Fit
+        .run(&[
+            "collect",
+            "--y",
+            "n",
+            input.to_str().unwrap(),
+            "-o",
+            table.to_str().unwrap(),
+        ])
+        .ok();
+    assert_eq!(columns(&table, &["x"])[0], vec![22.0]);
+    // A synthetic record has no material: the ρ columns are null.
+    let bare = dir.path("bare.parquet");
+    let (t, y) = erfc_series(6_000.0, 7);
+    write_table(&bare, &[("t_us", t), ("vmax_mm_per_us", y)], provenance());
+    run(&[
+        "erfc",
+        bare.to_str().unwrap(),
+        "--sweep",
+        "-o",
+        out.to_str().unwrap(),
+    ])
+    .ok();
+    let c = columns(&out, &[col::density_mg_per_mm3, col::rho_d_w_us2_per_mm2]);
+    assert!(c[0][0].is_nan() && c[1][0].is_nan(), "{c:?}");
 }

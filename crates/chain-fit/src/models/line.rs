@@ -6,9 +6,16 @@
 //! understate the slope's real uncertainty there; they are exact for
 //! independent noise.
 
+use chain_io::tables::impulse;
+
 use crate::data::{Data, median};
 use crate::error::Result;
 use crate::model::{Model, ParamSpec, unit_of, unit_ratio};
+
+/// The columns `chain-fit line` fits by default: the left wall's
+/// cumulative impulse of `chain-analyze impulse`.
+pub const DEFAULT_COLUMNS: (&str, &str) =
+    (impulse::col::t_us, impulse::col::impulse_left_mg_mm_per_us);
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Line {

@@ -11,10 +11,84 @@
 
 use std::f64::consts::PI;
 
+use chain_io::tables::velocities;
+
 use crate::data::Data;
 use crate::error::Result;
 use crate::model::{Derived, Model, ParamSpec, unit_of};
 use crate::models::line::{checked, span_and_scale};
+use crate::table::Table;
+
+/// The columns `chain-fit maxwell` fits by default: the histogram of
+/// `chain-analyze velocities`.
+pub const DEFAULT_COLUMNS: (&str, &str) = (
+    velocities::col::v_mid_mm_per_us,
+    velocities::col::density_per_mm_per_us,
+);
+
+/// Columns of `chain-analyze velocities` read when present: the reference
+/// mass and the measured mean kinetic energy.
+pub const OPTIONAL_COLUMNS: [&str; 2] = [
+    velocities::col::mass_ref_mg,
+    velocities::col::mean_kinetic_mg_mm2_per_us2,
+];
+
+/// What the command line says about a Maxwell–Boltzmann fit; what it
+/// leaves open comes from each input ([`MaxwellOptions::build`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MaxwellOptions {
+    pub zero_mean: bool,
+    pub mass_mg: Option<f64>,
+    pub grains: Option<u32>,
+    pub mean_kinetic: Option<f64>,
+}
+
+impl MaxwellOptions {
+    /// The model for one input: the mass from the options, else the
+    /// `mass_ref_mg` column, else the run's grain mass if all grains have
+    /// it (to 1e-12); N from the options, else `chain.run`; the mean
+    /// kinetic energy from the options, else its column.
+    pub fn build(&self, x_column: &str, y_column: &str, input: Option<&Table>) -> Maxwell {
+        let run = input.and_then(|t| t.run.as_ref());
+        let run_mass = run.and_then(|r| {
+            let masses = r.masses_mg();
+            let first = *masses.first()?;
+            masses
+                .iter()
+                .all(|&v| (v - first).abs() <= 1e-12 * first.abs())
+                .then_some(first)
+        });
+        let column = |name: &str| input.and_then(|t| t.first_number(name));
+        let mut m = Maxwell::new(x_column, y_column, self.zero_mean);
+        m.mass_mg = self
+            .mass_mg
+            .or_else(|| column(velocities::col::mass_ref_mg))
+            .or(run_mass);
+        m.grains = self.grains.or_else(|| run.map(|r| r.grain_count));
+        m.mean_kinetic = self
+            .mean_kinetic
+            .or_else(|| column(velocities::col::mean_kinetic_mg_mm2_per_us2));
+        m
+    }
+
+    /// The options a result records in its settings ([`Model::settings`]).
+    pub fn from_settings(settings: &serde_json::Value) -> MaxwellOptions {
+        MaxwellOptions {
+            zero_mean: settings
+                .get("zero_mean")
+                .and_then(|z| z.as_bool())
+                .unwrap_or(false),
+            mass_mg: settings.get("mass_mg").and_then(|v| v.as_f64()),
+            grains: settings
+                .get("grains")
+                .and_then(|v| v.as_u64())
+                .and_then(|g| u32::try_from(g).ok()),
+            mean_kinetic: settings
+                .get("mean_kinetic_mg_mm2_per_us2")
+                .and_then(|v| v.as_f64()),
+        }
+    }
+}
 
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Maxwell {

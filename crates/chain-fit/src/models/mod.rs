@@ -1,4 +1,17 @@
-//! One module per model. [`ModelKind`] is the name on the command line.
+//! One module per model. [`ModelChoice`] is a model as a command line (or
+//! a result's recorded settings) chooses it; it builds the [`Model`] for
+//! each input.
+//!
+//! ```
+//! use chain_fit::models::{ModelChoice, Space, rebuild};
+//!
+//! let choice = ModelChoice::PowerLaw { space: Space::Linear };
+//! let model = choice.build("n", "kappa", None);
+//! assert_eq!(model.fit_space(), "linear");
+//! // A result records the settings; the same model comes back from them.
+//! let again = rebuild("powerlaw", "n", "kappa", &model.settings()).unwrap();
+//! assert_eq!(again.settings(), model.settings());
+//! ```
 
 pub mod erfc;
 pub mod line;
@@ -8,52 +21,95 @@ pub mod quadratic;
 
 pub use erfc::Erfc;
 pub use line::Line;
-pub use maxwell::Maxwell;
+pub use maxwell::{Maxwell, MaxwellOptions};
 pub use powerlaw::{PowerLaw, Space};
 pub use quadratic::Quadratic;
 
-/// The models `chain-fit` knows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ModelKind {
+use crate::model::Model;
+use crate::table::Table;
+
+/// The names of the models, in the order of [`ModelChoice`].
+pub const NAMES: &[&str] = &["erfc", "powerlaw", "line", "quadratic", "maxwell"];
+
+/// A model with the options it was chosen with.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ModelChoice {
     /// |v_max|(t) = v_a·erfc((t − τ*)/σ) + v_b, Eq. (4) (Figs. 3, 4)
     Erfc,
     /// y = a·x^b, fitted in log10–log10 by default (Figs. 4c, d; 5b, d)
-    Powerlaw,
+    PowerLaw { space: Space },
     /// y = intercept + slope·x (impulse slope, Fig. 7b, d)
     Line,
     /// log10 y = c0 + c1 log10 x + c2 (log10 x)² (Fig. 8, soft walls)
-    Quadratic,
+    Quadratic { space: Space },
     /// Gaussian velocity distribution → k_BT (Fig. 6)
-    Maxwell,
+    Maxwell(MaxwellOptions),
 }
 
-impl ModelKind {
-    pub fn name(self) -> &'static str {
+impl ModelChoice {
+    /// The name on the command line and in results.
+    pub fn name(&self) -> &'static str {
         match self {
-            ModelKind::Erfc => "erfc",
-            ModelKind::Powerlaw => "powerlaw",
-            ModelKind::Line => "line",
-            ModelKind::Quadratic => "quadratic",
-            ModelKind::Maxwell => "maxwell",
+            ModelChoice::Erfc => "erfc",
+            ModelChoice::PowerLaw { .. } => "powerlaw",
+            ModelChoice::Line => "line",
+            ModelChoice::Quadratic { .. } => "quadratic",
+            ModelChoice::Maxwell(_) => "maxwell",
         }
     }
 
-    /// Default (x, y) columns: the names `chain-analyze` writes
-    /// (docs/analyses.md); `None` where there is no natural default.
-    pub fn default_columns(self) -> (Option<&'static str>, Option<&'static str>) {
+    /// Default (x, y) columns: those of the `chain-analyze` table the model
+    /// is made for (`chain_io::tables`); `None` where there is no natural
+    /// default.
+    pub fn default_columns(&self) -> Option<(&'static str, &'static str)> {
         match self {
-            ModelKind::Erfc => (Some("t_us"), Some("vmax_mm_per_us")),
-            ModelKind::Powerlaw => (Some("t_end_us"), Some("kappa")),
-            ModelKind::Line => (Some("t_us"), Some("impulse_left_mg_mm_per_us")),
-            ModelKind::Quadratic => (None, None),
-            ModelKind::Maxwell => (Some("v_mid_mm_per_us"), Some("density_per_mm_per_us")),
+            ModelChoice::Erfc => Some(erfc::DEFAULT_COLUMNS),
+            ModelChoice::PowerLaw { .. } => Some(powerlaw::DEFAULT_COLUMNS),
+            ModelChoice::Line => Some(line::DEFAULT_COLUMNS),
+            ModelChoice::Quadratic { .. } => None,
+            ModelChoice::Maxwell(_) => Some(maxwell::DEFAULT_COLUMNS),
         }
     }
-}
 
-/// The names of the models, in the order of [`ModelKind`].
-pub const NAMES: &[&str] = &["erfc", "powerlaw", "line", "quadratic", "maxwell"];
+    /// Columns read when present (maxwell's mass and mean kinetic energy).
+    pub fn optional_columns(&self) -> &'static [&'static str] {
+        match self {
+            ModelChoice::Maxwell(_) => &maxwell::OPTIONAL_COLUMNS,
+            _ => &[],
+        }
+    }
+
+    /// The model for one input: maxwell fills what its options leave open
+    /// from the input's columns and run record. With no input, the model
+    /// as the options alone give it.
+    pub fn build(&self, x_column: &str, y_column: &str, input: Option<&Table>) -> Box<dyn Model> {
+        match self {
+            ModelChoice::Erfc => Box::new(Erfc::new(x_column, y_column)),
+            ModelChoice::PowerLaw { space } => Box::new(PowerLaw::new(x_column, y_column, *space)),
+            ModelChoice::Line => Box::new(Line::new(x_column, y_column)),
+            ModelChoice::Quadratic { space } => Box::new(Quadratic { space: *space }),
+            ModelChoice::Maxwell(options) => Box::new(options.build(x_column, y_column, input)),
+        }
+    }
+
+    /// The choice a result records: its model name and settings
+    /// (`Model::settings`); a missing setting takes the command line's
+    /// default. `None` for an unknown name.
+    pub fn from_settings(name: &str, settings: &serde_json::Value) -> Option<ModelChoice> {
+        let space = || match settings.get("space").and_then(|s| s.as_str()) {
+            Some("linear") => Space::Linear,
+            _ => Space::Log,
+        };
+        Some(match name {
+            "erfc" => ModelChoice::Erfc,
+            "powerlaw" => ModelChoice::PowerLaw { space: space() },
+            "line" => ModelChoice::Line,
+            "quadratic" => ModelChoice::Quadratic { space: space() },
+            "maxwell" => ModelChoice::Maxwell(MaxwellOptions::from_settings(settings)),
+            _ => return None,
+        })
+    }
+}
 
 /// The model that wrote a result, from its name, columns and settings
 /// (`None` for an unknown name). The settings are those the model records
@@ -63,32 +119,6 @@ pub fn rebuild(
     x_column: &str,
     y_column: &str,
     settings: &serde_json::Value,
-) -> Option<Box<dyn crate::Model>> {
-    let space = || match settings.get("space").and_then(|s| s.as_str()) {
-        Some("linear") => Space::Linear,
-        _ => Space::Log,
-    };
-    Some(match name {
-        "erfc" => Box::new(Erfc::new(x_column, y_column)),
-        "powerlaw" => Box::new(PowerLaw::new(x_column, y_column, space())),
-        "line" => Box::new(Line::new(x_column, y_column)),
-        "quadratic" => Box::new(Quadratic { space: space() }),
-        "maxwell" => {
-            let zero_mean = settings
-                .get("zero_mean")
-                .and_then(|z| z.as_bool())
-                .unwrap_or(false);
-            let mut m = Maxwell::new(x_column, y_column, zero_mean);
-            m.mass_mg = settings.get("mass_mg").and_then(|v| v.as_f64());
-            m.grains = settings
-                .get("grains")
-                .and_then(|v| v.as_u64())
-                .map(|g| g as u32);
-            m.mean_kinetic = settings
-                .get("mean_kinetic_mg_mm2_per_us2")
-                .and_then(|v| v.as_f64());
-            Box::new(m)
-        }
-        _ => return None,
-    })
+) -> Option<Box<dyn Model>> {
+    ModelChoice::from_settings(name, settings).map(|c| c.build(x_column, y_column, None))
 }

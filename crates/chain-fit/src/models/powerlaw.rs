@@ -5,10 +5,16 @@
 //! (log10 y = log10_a + b·log10 x: relative errors, what a log–log plot
 //! shows); `--space linear` fits a·x^b to y itself (absolute errors).
 
+use chain_io::tables::fluctuation;
+
 use crate::data::Data;
 use crate::error::Result;
 use crate::model::{Derived, Model, ParamSpec, unit_of};
 use crate::models::line::{checked, span_and_scale, two_point};
+
+/// The columns `chain-fit powerlaw` fits by default: κ(t) of
+/// `chain-analyze fluctuation` (the late-time tail, with `--range`).
+pub const DEFAULT_COLUMNS: (&str, &str) = (fluctuation::col::t_end_us, fluctuation::col::kappa);
 
 /// Where the residuals are taken.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
