@@ -42,7 +42,7 @@ use chain_io::{OutputTarget, STAGES_KEY, StageRecord, TableWriter, writer_proper
 use serde_json::json;
 
 use crate::error::{Error, Result};
-use crate::job::{INPUTS_KEY, InputRecord, stage_record, to_json};
+use crate::job::{INPUTS_KEY, InputRecord, parquet_target, stage_record, to_json};
 
 /// The columns of a collect table, in order.
 #[allow(non_upper_case_globals)]
@@ -160,6 +160,7 @@ impl Collect {
 
     /// Evaluates every input, writes the table (sorted by x); the points.
     pub fn run(&self) -> Result<Vec<Point>> {
+        let target = parquet_target(&self.output)?;
         let entries = parse_items(&self.items)?;
         let x = ValueSpec::parse(&self.x)?;
         let y = self.y.as_deref().map(ValueSpec::parse).transpose()?;
@@ -190,12 +191,7 @@ impl Collect {
             &self.items.join(" "),
             json!({ "x": self.x, "y": self.y, "err": self.err, "items": self.items }),
         );
-        write_table(
-            &OutputTarget::parse(&self.output),
-            &points,
-            &[stage],
-            &inputs,
-        )?;
+        write_table(&target, &points, &[stage], &inputs)?;
         Ok(points)
     }
 }

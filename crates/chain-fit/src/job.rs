@@ -63,6 +63,20 @@ pub struct InputRecord {
     pub stages: Vec<StageRecord>,
 }
 
+/// Where a Parquet table goes: `-` is standard output, refused when that is
+/// a terminal (binary data there helps no one), before any work is done.
+pub fn parquet_target(output: &str) -> Result<OutputTarget> {
+    let target = OutputTarget::parse(output);
+    if target == OutputTarget::Stdout && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+        return Err(Error::Usage(
+            "-o -: stdout is a terminal; the output is a Parquet table: pipe it into the next \
+             stage or give a file name"
+                .into(),
+        ));
+    }
+    Ok(target)
+}
+
 /// This tool's stage record.
 pub fn stage_record(stage: &str, input: &str, parameters: serde_json::Value) -> StageRecord {
     StageRecord {
@@ -204,7 +218,8 @@ impl FitJob {
         }
         let read = |input: &str| Table::read(input, &required, self.model.optional_columns());
         if self.is_sweep() {
-            self.run_sweep(&x, &y, &conditions, &opts, read)
+            let target = parquet_target(&self.output)?;
+            self.run_sweep(&x, &y, &conditions, &opts, read, &target)
         } else {
             self.run_one(&x, &y, &conditions, &opts, read(&self.inputs[0])?)
         }
@@ -283,6 +298,7 @@ impl FitJob {
         conditions: &[Condition],
         opts: &FitOptions,
         read: impl Fn(&str) -> Result<Table>,
+        target: &OutputTarget,
     ) -> Result<Done> {
         let mut rows_out: Vec<SweepRow> = Vec::new();
         let mut inputs: Vec<InputRecord> = Vec::new();
@@ -363,8 +379,7 @@ impl FitJob {
                 (INPUTS_KEY.into(), to_json(&inputs)),
             ],
         };
-        let target = OutputTarget::parse(&self.output);
-        let failed = write_sweep(&target, &param_names, &rows_out, metadata)?;
+        let failed = write_sweep(target, &param_names, &rows_out, metadata)?;
         Ok(Done {
             converged: failed == 0,
             notices,
