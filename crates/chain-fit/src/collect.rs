@@ -2,7 +2,7 @@
 //! result) into an x–y table that `chain-fit powerlaw TABLE --x x --y y`
 //! fits, e.g. σ of erfc fits against ρD (Fig. 4c), κ(∞) against N (Fig. 5b,
 //! d), ⟨δ^{3/2}⟩ against ρD_w (Fig. 8). Each value is a
-//! [`ValueSpec`](chain_io::pick::ValueSpec) evaluated on the input's
+//! [`ValueSpec`] evaluated on the input's
 //! provenance ([`Source`]).
 //!
 //! Inputs are ITEMS: file names, and tokens that apply to the files after

@@ -1,5 +1,5 @@
 //! What `chain-fit MODEL IN…` runs: one model over one or more input
-//! tables, to one JSON result ([`FitResult`]) or to a sweep table (one row
+//! tables, to one JSON result ([`FitResult`](crate::FitResult)) or to a sweep table (one row
 //! per input or group, [`crate::sweep`]). The binary only turns its options
 //! into a [`FitJob`].
 //!

@@ -12,6 +12,14 @@
 //! deviation. Results are [`FitResult`]s (JSON, `chain-fit/1`); [`sweep`]
 //! writes one Parquet row per fit for fits of fits.
 //!
+//! What the binary runs lives here too: [`job::FitJob`] fits a model over
+//! input tables ([`table`]: columns, `--where`, `--group-by`, the typed
+//! `chain.run`) to a JSON result or a sweep table; [`collect`] makes the
+//! x–y table of a fit across runs from one value per input. [`curve`]
+//! evaluates a result's fitted curve, so that a reader (chain-report)
+//! draws fits without a copy of any model. The binary (`src/main.rs`,
+//! `src/cmd/NAME.rs`) only parses the command line.
+//!
 //! # Example
 //!
 //! ```

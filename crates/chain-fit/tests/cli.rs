@@ -1,76 +1,15 @@
 //! The `chain-fit` binary: results, provenance, sweeps, degenerate inputs
 //! (one clear error line, non-zero exit, never a panic), non-convergence
-//! (exit 3), the command line's errors and its output on a closed or full
-//! stdout.
+//! (exit 3).
 
-use std::path::Path;
+mod common;
+
 use std::process::Stdio;
 
 use chain_io::{NullPolicy, RunRecord, TableReader, Values};
-use chain_testkit::synthetic::write_f64_table;
-use chain_testkit::{Ran, Tool, WorkDir};
+use chain_testkit::{Tool, WorkDir};
+use common::{columns, erfc_series, fails, provenance, read_json, run, write_table};
 use serde_json::Value;
-
-fn run(args: &[&str]) -> Ran {
-    Tool::Fit.run(args)
-}
-
-/// Exit status 1 and exactly one line on stderr, `chain-fit: error: …`,
-/// containing every one of `needles`.
-#[track_caller]
-fn fails(ran: &Ran, needles: &[&str]) -> String {
-    ran.fails_with(1);
-    ran.one_line_error(Tool::Fit, needles)
-}
-
-fn write_table(path: &Path, cols: &[(&str, Vec<f64>)], metadata: Vec<(String, String)>) {
-    write_f64_table(path, cols, metadata);
-}
-
-fn provenance() -> Vec<(String, String)> {
-    let run = RunRecord::synthetic(&[7.0, 7.0, 7.0], &[1.0, 2.0, 2.0, 1.0], 10.0);
-    let stage = serde_json::json!([{
-        "tool": {"name": "chain-analyze", "version": "0"},
-        "stage": "vmax", "input": "traj.parquet", "parameters": {}
-    }]);
-    vec![
-        run.to_metadata(),
-        ("chain.stages".into(), stage.to_string()),
-        ("chain.analyze.result".into(), r#"{"samples": 600}"#.into()),
-    ]
-}
-
-/// A noisy erfc series in `vmax` columns: τ* = 25 ms, σ = 6 ms.
-fn erfc_series(sigma: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
-    let t: Vec<f64> = (0..600).map(|i| i as f64 * 100.0).collect();
-    let mut state = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    let y = t
-        .iter()
-        .map(|&x| {
-            // A small LCG is enough for a test fixture's jitter.
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            3e-5 * chain_fit::models::erfc::erfc((x - 25_000.0) / sigma) + 2.8e-5 + 2e-6 * u
-        })
-        .collect();
-    (t, y)
-}
-
-fn read_json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-/// Numeric columns of a table, nulls as NaN.
-fn columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
-    TableReader::open(path.to_str().unwrap())
-        .unwrap()
-        .read_f64(names, NullPolicy::AsNan)
-        .unwrap()
-}
 
 #[test]
 fn erfc_result_json_has_parameters_statistics_and_provenance() {
@@ -613,133 +552,6 @@ fn non_convergence_is_reported_in_status_and_exit_code() {
         "Maximum number of iterations reached"
     );
     assert!(!r["warnings"].as_array().unwrap().is_empty());
-}
-
-#[test]
-fn help_has_worked_examples() {
-    let top = run(&["--help"]).ok().stdout();
-    for s in [
-        "Examples:",
-        "| chain-fit erfc - -o fit.json",
-        "erfc",
-        "powerlaw",
-        "line",
-        "quadratic",
-        "maxwell",
-        "collect",
-        "Exit status",
-    ] {
-        assert!(top.contains(s), "chain-fit --help lacks `{s}`");
-    }
-    // `-h` and `--help` show the same examples.
-    assert_eq!(run(&["-h"]).ok().stdout(), top);
-    for (sub, needles) in [
-        (
-            "erfc",
-            &["--envelope", "--group-by", "[default: t_us]", "--curve"][..],
-        ),
-        (
-            "powerlaw",
-            &["--space", "[default: kappa]", "chain-fit collect"][..],
-        ),
-        ("line", &["[default: impulse_left_mg_mm_per_us]"][..]),
-        ("quadratic", &["--x <COL>", "--space"][..]),
-        (
-            "maxwell",
-            &[
-                "--zero-mean",
-                "--mass-mg",
-                "[default: density_per_mm_per_us]",
-            ][..],
-        ),
-        ("collect", &["rho-dw", "series:", "[default: rho-dw]"][..]),
-    ] {
-        let h = run(&[sub, "--help"]).ok().stdout();
-        assert!(h.contains("Examples:\n"), "{sub}: no examples");
-        assert!(h.contains("Exit status"), "{sub}: no exit status");
-        for n in needles {
-            assert!(h.contains(n), "chain-fit {sub} --help lacks `{n}`");
-        }
-    }
-    assert!(run(&["--version"]).ok().stdout().starts_with("chain-fit "));
-}
-
-/// Command-line mistakes: one line, `chain-fit: error: …`, exit 2.
-#[test]
-fn command_line_errors_are_one_line_with_status_2() {
-    for (args, needle) in [
-        (&["nosuchmodel", "x"][..], "nosuchmodel"),
-        (&[][..], "no subcommand"),
-        (&["erfc"][..], "<IN>"),
-        (&["erfc", "x.parquet", "--bogus"][..], "--bogus"),
-        (&["erfc", "x.parquet", "--max-iters", "many"][..], "many"),
-        // A model's own option belongs to that model only.
-        (&["erfc", "x.parquet", "--zero-mean"][..], "--zero-mean"),
-        (&["powerlaw", "x.parquet", "--space", "cubic"][..], "cubic"),
-        (&["collect", "--x", "n"][..], "<ITEMS>"),
-    ] {
-        let o = run(args);
-        assert_eq!(o.code(), Some(2), "{args:?}: {}", o.stderr());
-        let line = o.one_line_error(Tool::Fit, &[needle, "(see chain-fit --help)"]);
-        assert!(!line.contains("error: error"), "{line}");
-    }
-}
-
-/// Options that parse but make no sense are bad input (status 1).
-#[test]
-fn bad_option_values_give_one_error_line() {
-    let dir = WorkDir::new();
-    let input = dir.path("vmax.parquet");
-    let (t, y) = erfc_series(6_000.0, 4);
-    write_table(&input, &[("t_us", t), ("vmax_mm_per_us", y)], vec![]);
-    let i = input.to_str().unwrap();
-    fails(&run(&["erfc", i, "--envelope", "-5"]), &["--envelope -5"]);
-    fails(&run(&["erfc", i, "--max-iters", "0"]), &["--max-iters"]);
-    fails(&run(&["erfc", i, "--where", "=1"]), &["--where `=1`"]);
-    fails(&run(&["erfc", "-", "-"]), &["only once"]);
-    fails(&run(&["erfc", i, i, "--curve", "c.parquet"]), &["--curve"]);
-    fails(
-        &run(&["erfc", i, "--curve", "-"]),
-        &["--curve needs a file"],
-    );
-    fails(
-        &run(&["erfc", i, "--where", "grain=1"]),
-        &[i, "column `grain`: missing"],
-    );
-}
-
-/// Standard output that fails is an I/O error naming `-`; one that the
-/// reader closed (`| head`) is a quiet success.
-#[test]
-fn stdout_failures_are_io_errors_and_a_closed_pipe_is_quiet() {
-    let dir = WorkDir::new();
-    let input = dir.path("vmax.parquet");
-    let (t, y) = erfc_series(6_000.0, 5);
-    write_table(&input, &[("t_us", t), ("vmax_mm_per_us", y)], vec![]);
-    let i = input.to_str().unwrap();
-    if Path::new("/dev/full").exists() {
-        for args in [&["erfc", i][..], &["erfc", i, "--sweep"][..]] {
-            let o = Tool::Fit
-                .command()
-                .args(args)
-                .stdout(std::fs::File::create("/dev/full").unwrap())
-                .output()
-                .unwrap();
-            let err = String::from_utf8_lossy(&o.stderr).into_owned();
-            assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
-            assert_eq!(err.lines().count(), 1, "{err}");
-            assert!(err.starts_with("chain-fit: error: -: "), "{err}");
-            assert!(err.contains("No space left"), "{err}");
-        }
-    }
-    // The JSON and the sweep table into a pipe whose reader is gone before
-    // the fit ends (`true` reads nothing): EPIPE, a quiet exit 0.
-    for extra in ["", "--sweep"] {
-        let script = format!("chain-fit erfc '{i}' {extra} | true");
-        let o = chain_testkit::shell(dir.root(), &script);
-        assert_eq!(o.code(), Some(0), "{script}: {}", o.stderr());
-        assert_eq!(o.stderr(), "", "{script}");
-    }
 }
 
 /// The sweep's run columns come from the typed run record: ρD_w is that of
