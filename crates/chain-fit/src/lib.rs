@@ -12,6 +12,14 @@
 //! deviation. Results are [`FitResult`]s (JSON, `chain-fit/1`); [`sweep`]
 //! writes one Parquet row per fit for fits of fits.
 //!
+//! What the binary runs lives here too: [`job::FitJob`] fits a model over
+//! input tables ([`table`]: columns, `--where`, `--group-by`, the typed
+//! `chain.run`) to a JSON result or a sweep table; [`collect`] makes the
+//! x–y table of a fit across runs from one value per input. [`curve`]
+//! evaluates a result's fitted curve, so that a reader (chain-report)
+//! draws fits without a copy of any model. The binary (`src/main.rs`,
+//! `src/cmd/NAME.rs`) only parses the command line.
+//!
 //! # Example
 //!
 //! ```
@@ -26,11 +34,12 @@
 //! # Ok::<(), chain_fit::Error>(())
 //! ```
 
-pub mod cli;
+pub mod collect;
 pub mod curve;
 pub mod data;
 pub mod error;
 pub mod fit;
+pub mod job;
 pub mod model;
 pub mod models;
 pub mod result;
@@ -42,5 +51,6 @@ pub mod table;
 pub use data::{Data, Range};
 pub use error::{Error, Result};
 pub use fit::{Curve, FitOptions, fit, fit_with_curve};
+pub use job::{Done, FitJob};
 pub use model::Model;
 pub use result::FitResult;
