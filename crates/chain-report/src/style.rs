@@ -1,5 +1,7 @@
-//! Shared look: fonts sizes, palette, panel letters, tick labels.
+//! Shared look: font sizes, palette, panel letters, tick labels, the unit
+//! of time axes.
 
+use chain_fit::curve::short_number;
 use plotters::style::RGBColor;
 
 pub const TITLE_H: u32 = 40;
@@ -82,7 +84,35 @@ pub fn tick(v: f64, log: bool) -> String {
     if v.abs() < 1e-12 {
         return "0".into();
     }
-    crate::data::fmt_num(v)
+    short_number(v)
+}
+
+/// The unit of a time axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TimeUnit {
+    Us,
+    Ms,
+    S,
+}
+
+impl TimeUnit {
+    /// This unit per µs (the tables' time unit).
+    pub fn per_us(self) -> f64 {
+        match self {
+            TimeUnit::Us => 1.0,
+            TimeUnit::Ms => 1e-3,
+            TimeUnit::S => 1e-6,
+        }
+    }
+
+    /// The axis label.
+    pub fn label(self) -> &'static str {
+        match self {
+            TimeUnit::Us => "t (µs)",
+            TimeUnit::Ms => "t (ms)",
+            TimeUnit::S => "t (s)",
+        }
+    }
 }
 
 #[cfg(test)]
@@ -99,5 +129,8 @@ mod tests {
         assert_eq!(caption(Some("b"), "D_w = 19"), "(b) D_w = 19");
         assert_eq!(letters(Some("bd"), 2), vec!["b", "d"]);
         assert_eq!(letters(None, 3), vec!["a", "b", "c"]);
+        assert_eq!(tick(1234.6, false), "1235");
+        assert_eq!(tick(2.5e-5, false), "2.5e-5");
+        assert_eq!(TimeUnit::Ms.per_us() * 20_000.0, 20.0);
     }
 }

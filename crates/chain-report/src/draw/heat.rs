@@ -1,51 +1,14 @@
-//! Space–time heatmaps of kinetic-energy density (Figs. 1, 2, 9): time on
-//! the horizontal axis, grain on the vertical one, a logarithmic colour
-//! scale shared by all panels, and one colour bar.
-
-use std::path::Path;
+//! Drawing space–time heatmaps (Figs. 1, 2, 9): time on the horizontal
+//! axis, grain on the vertical one, a logarithmic colour scale shared by
+//! all panels, and one colour bar. The cells come binned
+//! ([`crate::plot::heatmap`] reads and bins the tables).
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::data::{Source, for_each_batch, open_table};
-use crate::error::{Error, Result};
+use crate::figure::{Figure, Raster, RasterImage};
 use crate::font::FAMILY;
-use crate::render::{Figure, Raster, RasterImage};
-use crate::style;
-
-/// What a time bin shows when it holds several samples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Agg {
-    /// The largest value (solitary-wave tracks stay visible).
-    Max,
-    /// The mean.
-    Mean,
-}
-
-/// The unit of the time axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum TimeUnit {
-    Us,
-    Ms,
-    S,
-}
-
-impl TimeUnit {
-    pub fn per_us(self) -> f64 {
-        match self {
-            TimeUnit::Us => 1.0,
-            TimeUnit::Ms => 1e-3,
-            TimeUnit::S => 1e-6,
-        }
-    }
-    pub fn label(self) -> &'static str {
-        match self {
-            TimeUnit::Us => "t (µs)",
-            TimeUnit::Ms => "t (ms)",
-            TimeUnit::S => "t (s)",
-        }
-    }
-}
+use crate::style::{self, TimeUnit};
 
 /// Colour maps, dark (low) to light (high).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -130,123 +93,7 @@ impl HeatPanel {
     }
 }
 
-/// Column names and binning of [`load_panel`].
-#[derive(Debug, Clone)]
-pub struct HeatColumns<'a> {
-    pub t: &'a str,
-    pub grain: &'a str,
-    pub value: &'a str,
-}
-
-/// Reads a ke-density table into a panel of at most `bins` time bins over
-/// `[t_min, t_max]` (default: the file's range), two streaming passes.
-pub fn load_panel(
-    path: &Path,
-    cols: &HeatColumns<'_>,
-    bins: usize,
-    t_min: Option<f64>,
-    t_max: Option<f64>,
-    agg: Agg,
-) -> Result<(Source, HeatPanel)> {
-    let names = [cols.t, cols.grain, cols.value];
-    if path.as_os_str() == "-" {
-        return Err(Error::input(
-            path,
-            "heatmap reads its input twice (ranges, then bins): give a file, not standard input",
-        ));
-    }
-    // Pass 1: ranges and the number of distinct times.
-    let reader = open_table(path)?;
-    let source = Source::from_reader(&reader);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let (mut g0, mut g1) = (i64::MAX, i64::MIN);
-    let mut distinct = 0usize;
-    let mut last = f64::NAN;
-    for_each_batch(reader, &names[..2], |c| {
-        for (&t, &g) in c[0].iter().zip(&c[1]) {
-            if t_min.is_some_and(|m| t < m) || t_max.is_some_and(|m| t > m) {
-                continue;
-            }
-            if t != last {
-                distinct += 1;
-                last = t;
-            }
-            lo = lo.min(t);
-            hi = hi.max(t);
-            g0 = g0.min(g as i64);
-            g1 = g1.max(g as i64);
-        }
-        Ok(())
-    })?;
-    // Check the value column before complaining about emptiness.
-    crate::data::check_columns(&open_table(path)?, &names)?;
-    if distinct == 0 {
-        return Err(Error::input(
-            path,
-            "no rows in the chosen time range: nothing to draw",
-        ));
-    }
-    let t0 = t_min.unwrap_or(lo);
-    let t1 = t_max.unwrap_or(hi);
-    let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
-    if g1 - g0 > 100_000 {
-        return Err(Error::input(
-            path,
-            format!("grain indices span {g0}..{g1}: not a per-grain table?"),
-        ));
-    }
-    let bins = bins.min(distinct).max(1);
-    let rows = (g1 - g0 + 1) as usize;
-    let mut sum = vec![0.0f64; rows * bins];
-    let mut count = vec![0u32; rows * bins];
-    let mut best = vec![f64::NAN; rows * bins];
-    let width = (t1 - t0) / bins as f64;
-    for_each_batch(open_table(path)?, &names, |c| {
-        for ((&t, &g), &v) in c[0].iter().zip(&c[1]).zip(&c[2]) {
-            let g = g as i64;
-            if t < t0 || t > t1 || !v.is_finite() {
-                continue;
-            }
-            let b = (((t - t0) / width) as usize).min(bins - 1);
-            let i = (g - g0) as usize * bins + b;
-            sum[i] += v;
-            count[i] += 1;
-            if best[i].is_nan() || v > best[i] {
-                best[i] = v;
-            }
-        }
-        Ok(())
-    })?;
-    let mut cells: Vec<f64> = match agg {
-        Agg::Max => best,
-        Agg::Mean => sum
-            .iter()
-            .zip(&count)
-            .map(|(&s, &n)| if n > 0 { s / f64::from(n) } else { f64::NAN })
-            .collect(),
-    };
-    // Bins that caught no sample (uneven sampling) repeat the previous one.
-    for r in 0..rows {
-        for b in 1..bins {
-            if cells[r * bins + b].is_nan() {
-                cells[r * bins + b] = cells[r * bins + b - 1];
-            }
-        }
-    }
-    Ok((
-        source,
-        HeatPanel {
-            title: String::new(),
-            t0_us: t0,
-            t1_us: t1,
-            g0,
-            g1,
-            bins,
-            cells,
-        },
-    ))
-}
-
+/// Heatmap panels in a grid with one colour bar.
 #[derive(Debug, Clone)]
 pub struct Heatmap {
     pub title: Option<String>,

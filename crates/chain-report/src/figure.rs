@@ -1,4 +1,5 @@
-//! Rendering a figure to PNG and SVG, atomically, with provenance.
+//! A figure on disk: drawn to PNG and SVG, written atomically with its
+//! provenance sidecar.
 //!
 //! A [`Figure`] draws itself on any plotters backend. [`write_figure`]
 //! draws it twice — into an RGB buffer encoded as PNG, and into an SVG
@@ -15,6 +16,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use chain_io::OutputTarget;
+use chain_io::pick::Source;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;
@@ -105,6 +107,31 @@ pub struct InputRecord {
     pub run_name: Option<String>,
     /// `chain.stages` (Parquet) or the provenance object (JSON), when present.
     pub stages: Option<serde_json::Value>,
+}
+
+impl InputRecord {
+    /// What a table or JSON input says about itself.
+    pub fn of(source: &Source) -> InputRecord {
+        InputRecord {
+            path: source.path.display().to_string(),
+            run_name: source.run.as_ref().and_then(|r| r.name.clone()),
+            stages: source.stages.clone(),
+        }
+    }
+
+    /// A fit result drawn over a panel: its path and the run it fitted.
+    pub fn of_fit(path: &Path, fit: &chain_fit::FitResult) -> InputRecord {
+        InputRecord {
+            path: path.display().to_string(),
+            run_name: fit
+                .provenance
+                .run
+                .pointer("/name")
+                .and_then(serde_json::Value::as_str)
+                .map(str::to_owned),
+            stages: None,
+        }
+    }
 }
 
 impl Provenance {

@@ -1,14 +1,14 @@
-//! x–y panels: lines, markers with error bars, histogram steps, on linear
-//! or logarithmic axes, in an (a)–(d) grid. Every kind except the heatmap
-//! is drawn with this.
+//! Drawing x–y panels: lines, markers with error bars, histogram steps, on
+//! linear or logarithmic axes, in an (a)–(d) grid. Every plot kind except
+//! the heatmap draws with this.
 
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
+use crate::figure::{Figure, Raster};
 use crate::font::FAMILY;
-use crate::render::{Figure, Raster};
 use crate::style;
 
 /// How a series is drawn.

@@ -1,0 +1,191 @@
+//! One file per subcommand, each with its usage text and worked examples;
+//! the options every figure has ([`FigArgs`]) and the axis options of the
+//! line and point kinds ([`AxisArgs`]) are here. The commands only turn
+//! their arguments into the library's plain options and call it.
+
+use std::path::PathBuf;
+
+use chain_report::Result;
+use chain_report::plot::lines::{LineKind, LineOptions, Lines};
+use chain_report::plot::points::{PointKind, PointOptions, Points};
+use chain_report::plot::{self, Axes, FigureOptions, Scale, parse_range};
+use chain_report::source::LabelFrom;
+use chain_report::style::TimeUnit;
+
+pub mod heatmap;
+pub mod hist;
+pub mod kappa;
+pub mod means;
+pub mod page;
+pub mod scatter;
+pub mod series;
+pub mod spectrum;
+
+/// Options every figure has.
+#[derive(Debug, clap::Args)]
+pub struct FigArgs {
+    /// Output stem: writes STEM.png, STEM.svg and STEM.json (the folder must exist).
+    #[arg(short, long, value_name = "STEM")]
+    pub output: PathBuf,
+    /// Title above the figure.
+    #[arg(long)]
+    pub title: Option<String>,
+    /// Caption for the report page (kept in STEM.json).
+    #[arg(long)]
+    pub caption: Option<String>,
+    /// Panels per row.
+    #[arg(long, default_value_t = 2)]
+    pub cols: usize,
+    /// Panel letters in order, e.g. `bd` (default a, b, c, …).
+    #[arg(long)]
+    pub letters: Option<String>,
+    /// Width of one panel in pixels.
+    #[arg(long, default_value_t = 640)]
+    pub panel_width: u32,
+    /// Height of one panel in pixels.
+    #[arg(long, default_value_t = 460)]
+    pub panel_height: u32,
+    /// Default legend/panel label of an input (a `label:` token overrides it).
+    #[arg(long, value_enum, default_value_t = LabelFrom::Name)]
+    pub label_from: LabelFrom,
+}
+
+impl FigArgs {
+    pub fn options(self) -> FigureOptions {
+        FigureOptions {
+            output: self.output,
+            title: self.title,
+            caption: self.caption,
+            cols: self.cols,
+            letters: self.letters,
+            panel_size: (self.panel_width, self.panel_height),
+            label_from: self.label_from,
+        }
+    }
+}
+
+/// The axis options of the line and point kinds.
+#[derive(Debug, clap::Args)]
+pub struct AxisArgs {
+    /// x axis scale [default: the kind's, see above].
+    #[arg(long, value_enum)]
+    pub x_scale: Option<Scale>,
+    /// y axis scale [default: the kind's, see above].
+    #[arg(long, value_enum)]
+    pub y_scale: Option<Scale>,
+    /// x axis label [default: from the column or value spec].
+    #[arg(long)]
+    pub x_label: Option<String>,
+    /// y axis label [default: from the column or value spec].
+    #[arg(long)]
+    pub y_label: Option<String>,
+    /// x axis range as LO:HI in the axis' units (after --time-unit).
+    #[arg(long, value_name = "LO:HI", value_parser = parse_range)]
+    pub x_range: Option<(f64, f64)>,
+    /// y axis range as LO:HI.
+    #[arg(long, value_name = "LO:HI", value_parser = parse_range)]
+    pub y_range: Option<(f64, f64)>,
+}
+
+impl AxisArgs {
+    pub fn options(self) -> Axes {
+        Axes {
+            x_scale: self.x_scale,
+            y_scale: self.y_scale,
+            x_label: self.x_label,
+            y_label: self.y_label,
+            x_range: self.x_range,
+            y_range: self.y_range,
+        }
+    }
+}
+
+/// The arguments of the line kinds (series, kappa, spectrum, hist).
+#[derive(Debug, clap::Args)]
+pub struct LineArgs {
+    #[command(flatten)]
+    pub fig: FigArgs,
+    /// Tables and tokens (panel:, label:, xlabel:, ylabel:, fit:, slope:).
+    #[arg(required = true, value_name = "ITEMS")]
+    pub items: Vec<String>,
+    /// x column [default: the kind's, see above].
+    #[arg(long)]
+    pub x_col: Option<String>,
+    /// y column [default: the kind's, see above].
+    #[arg(long)]
+    pub y_col: Option<String>,
+    /// Unit of the time axis when the x column is in µs (`*_us`).
+    #[arg(long, value_enum, default_value_t = TimeUnit::Ms)]
+    pub time_unit: TimeUnit,
+    /// Points kept per curve (min/max per bucket, so peaks stay).
+    #[arg(long, default_value_t = 4000)]
+    pub max_points: usize,
+    #[command(flatten)]
+    pub axes: AxisArgs,
+}
+
+impl LineArgs {
+    /// Draws the figure of line kind `kind`.
+    pub fn run<K: LineKind>(self, kind: K) -> Result<()> {
+        let plot = Lines {
+            kind,
+            options: LineOptions {
+                x_col: self.x_col,
+                y_col: self.y_col,
+                time_unit: self.time_unit,
+                axes: self.axes.options(),
+                max_points: self.max_points,
+            },
+        };
+        plot::write(&plot, &self.items, &self.fig.options()).map(|_| ())
+    }
+}
+
+/// The arguments of the point kinds (scatter, means).
+#[derive(Debug, clap::Args)]
+pub struct PointArgs {
+    #[command(flatten)]
+    pub fig: FigArgs,
+    /// Inputs (tables or fit JSON) and tokens (panel:, series:, x:, y:, err:, xlabel:, ylabel:, fit:, slope:, table:, xcol:, ycol:, errcol:).
+    #[arg(required = true, value_name = "ITEMS")]
+    pub items: Vec<String>,
+    /// x of each input's point: n, dw, d, rho-dw, rho-d, clock, run:/PTR, result:/PTR or /PTR, optionally after abs: or neg:.
+    #[arg(long, default_value = "rho-dw", value_name = "SPEC")]
+    pub x: String,
+    /// y of each input's point (same grammar as --x).
+    #[arg(long, value_name = "SPEC")]
+    pub y: Option<String>,
+    /// Error bar (±) of each point (same grammar).
+    #[arg(long, value_name = "SPEC")]
+    pub err: Option<String>,
+    /// x column of `table:FILE` items.
+    #[arg(long, default_value = "x")]
+    pub x_col: String,
+    /// y column of `table:FILE` items.
+    #[arg(long, default_value = "y")]
+    pub y_col: String,
+    /// Error column of `table:FILE` items (skipped when the table lacks it).
+    #[arg(long, default_value = "err")]
+    pub err_col: String,
+    #[command(flatten)]
+    pub axes: AxisArgs,
+}
+
+impl PointArgs {
+    /// Draws the figure of point kind `kind`.
+    pub fn run<K: PointKind>(self, kind: K) -> Result<()> {
+        let plot = Points {
+            kind,
+            options: PointOptions {
+                x: self.x,
+                y: self.y,
+                err: self.err,
+                x_col: self.x_col,
+                y_col: self.y_col,
+                err_col: self.err_col,
+                axes: self.axes.options(),
+            },
+        };
+        plot::write(&plot, &self.items, &self.fig.options()).map(|_| ())
+    }
+}

@@ -1,0 +1,200 @@
+//! ITEMS: the inputs of the x–y kinds, a list of files and the tokens that
+//! arrange them into panels and series (`docs/report.md`).
+//!
+//! | token | meaning |
+//! |---|---|
+//! | `panel:TITLE` | starts a new panel (a), (b), … |
+//! | `label:TEXT` | legend label of the next file (line kinds) |
+//! | `series:TEXT` | starts a new series of points (point kinds) |
+//! | `x:SPEC` `y:SPEC` `err:SPEC` | value specs for the next files (point kinds) |
+//! | `xcol:C` `ycol:C` `errcol:C` | columns of the next `table:` items |
+//! | `xlabel:TEXT` `ylabel:TEXT` | axis labels of the current panel |
+//! | `fit:FILE.json` | draws a `chain-fit` result over the current panel |
+//! | `slope:B` | a guide line ∝ x^B through the panel's points |
+//! | `table:FILE` | points from columns of a table (point kinds) |
+//!
+//! ```
+//! use chain_report::items::{Entry, parse_items};
+//!
+//! let items: Vec<String> = ["panel:soft walls", "y:/kappa_final", "a.parquet", "slope:-0.5"]
+//!     .iter().map(|s| s.to_string()).collect();
+//! let panels = parse_items(&items)?;
+//! assert_eq!(panels[0].title.as_deref(), Some("soft walls"));
+//! assert!(matches!(&panels[0].entries[0], Entry::File { y: Some(y), .. } if y == "/kappa_final"));
+//! # Ok::<(), chain_report::Error>(())
+//! ```
+
+use std::path::PathBuf;
+
+use crate::error::{Error, Result};
+
+/// One panel's worth of items, as given.
+#[derive(Debug, Default, Clone)]
+pub struct PanelItems {
+    pub title: Option<String>,
+    pub x_label: Option<String>,
+    pub y_label: Option<String>,
+    pub entries: Vec<Entry>,
+}
+
+/// One input of a panel, with the tokens in force where it stood.
+#[derive(Debug, Clone)]
+pub enum Entry {
+    File {
+        path: PathBuf,
+        label: Option<String>,
+        series: Option<String>,
+        x: Option<String>,
+        y: Option<String>,
+        err: Option<String>,
+    },
+    Table {
+        path: PathBuf,
+        series: Option<String>,
+        /// Column overrides (`xcol:`, `ycol:`, `errcol:`).
+        cols: [Option<String>; 3],
+    },
+    Fit(PathBuf),
+    Slope(f64),
+}
+
+const TOKENS: [&str; 14] = [
+    "panel:", "label:", "series:", "x:", "y:", "err:", "xlabel:", "ylabel:", "fit:", "slope:",
+    "table:", "xcol:", "ycol:", "errcol:",
+];
+
+/// Splits ITEMS into panels. An item starting with `./` is always a file.
+pub fn parse_items(items: &[String]) -> Result<Vec<PanelItems>> {
+    let mut panels: Vec<PanelItems> = Vec::new();
+    let mut cur = PanelItems::default();
+    let mut started = false;
+    let (mut label, mut series) = (None::<String>, None::<String>);
+    let (mut x, mut y, mut err) = (None::<String>, None::<String>, None::<String>);
+    let mut cols: [Option<String>; 3] = [None, None, None];
+    for item in items {
+        let (key, rest) = match item.split_once(':') {
+            Some((k, r)) if TOKENS.contains(&format!("{k}:").as_str()) => (k, r),
+            _ => ("", item.as_str()),
+        };
+        match key {
+            "panel" => {
+                if started {
+                    panels.push(std::mem::take(&mut cur));
+                }
+                started = true;
+                cur.title = Some(rest.to_owned());
+                // A new panel starts from the command-line defaults.
+                (label, series, x, y, err) = (None, None, None, None, None);
+                cols = [None, None, None];
+            }
+            "label" => label = Some(rest.to_owned()),
+            "series" => series = Some(rest.to_owned()),
+            "x" => x = Some(rest.to_owned()),
+            "y" => y = Some(rest.to_owned()),
+            "err" => err = Some(rest.to_owned()),
+            "xlabel" => cur.x_label = Some(rest.to_owned()),
+            "ylabel" => cur.y_label = Some(rest.to_owned()),
+            "fit" => cur.entries.push(Entry::Fit(PathBuf::from(rest))),
+            "slope" => {
+                let b: f64 = rest.parse().map_err(|_| {
+                    Error::usage(format!("`{item}`: expected slope:NUMBER, e.g. slope:-0.5"))
+                })?;
+                cur.entries.push(Entry::Slope(b));
+            }
+            "xcol" => cols[0] = Some(rest.to_owned()),
+            "ycol" => cols[1] = Some(rest.to_owned()),
+            "errcol" => cols[2] = Some(rest.to_owned()),
+            "table" => {
+                started = true;
+                cur.entries.push(Entry::Table {
+                    path: PathBuf::from(rest),
+                    series: series.clone(),
+                    cols: cols.clone(),
+                });
+            }
+            _ => {
+                started = true;
+                cur.entries.push(Entry::File {
+                    path: PathBuf::from(rest),
+                    label: label.take(),
+                    series: series.clone(),
+                    x: x.clone(),
+                    y: y.clone(),
+                    err: err.clone(),
+                });
+            }
+        }
+    }
+    if started || !cur.entries.is_empty() {
+        panels.push(cur);
+    }
+    if panels.iter().all(|p| p.entries.is_empty()) {
+        return Err(Error::usage("no input files among the ITEMS"));
+    }
+    Ok(panels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s(v: &[&str]) -> Vec<String> {
+        v.iter().map(|x| (*x).to_owned()).collect()
+    }
+
+    #[test]
+    fn items_split_into_panels() {
+        let p = parse_items(&s(&[
+            "panel:soft walls",
+            "series:steel",
+            "y:/sigma",
+            "a.json",
+            "b.json",
+            "fit:f.json",
+            "panel:homogeneous",
+            "label:Steel",
+            "c.parquet",
+            "slope:-0.5",
+        ]))
+        .unwrap();
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[0].title.as_deref(), Some("soft walls"));
+        assert_eq!(p[0].entries.len(), 3);
+        match &p[0].entries[1] {
+            Entry::File { series, y, .. } => {
+                assert_eq!(series.as_deref(), Some("steel"));
+                assert_eq!(y.as_deref(), Some("/sigma"));
+            }
+            e => panic!("{e:?}"),
+        }
+        match &p[1].entries[0] {
+            Entry::File { label, .. } => assert_eq!(label.as_deref(), Some("Steel")),
+            e => panic!("{e:?}"),
+        }
+        assert!(matches!(p[1].entries[1], Entry::Slope(b) if b == -0.5));
+        // Without panel: tokens all files form one panel.
+        assert_eq!(parse_items(&s(&["a", "b"])).unwrap().len(), 1);
+        assert!(parse_items(&s(&["slope:x", "a"])).is_err());
+        assert!(parse_items(&s(&["panel:x"])).is_err());
+    }
+
+    #[test]
+    fn table_items_take_the_column_tokens() {
+        let p = parse_items(&s(&[
+            "xcol:rho",
+            "ycol:sigma_us",
+            "table:t.parquet",
+            "panel:b",
+            "table:u.parquet",
+        ]))
+        .unwrap();
+        match (&p[0].entries[0], &p[1].entries[0]) {
+            (Entry::Table { cols: a, .. }, Entry::Table { cols: b, .. }) => {
+                assert_eq!(a[0].as_deref(), Some("rho"));
+                assert_eq!(a[1].as_deref(), Some("sigma_us"));
+                assert!(b.iter().all(Option::is_none), "panel: resets the columns");
+            }
+            e => panic!("{e:?}"),
+        }
+    }
+}

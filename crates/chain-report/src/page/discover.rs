@@ -1,0 +1,188 @@
+//! Finding what the page shows: the figures (`STEM.json` sidecars written
+//! by chain-report, with `STEM.png` beside them) and the fit results
+//! (chain-fit JSON, read through chain-fit's library).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use chain_fit::FitResult;
+use serde_json::Value;
+
+use crate::error::{Error, Result};
+use crate::figure::{TOOL, with_ext};
+
+/// A figure found under `--figures`.
+#[derive(Debug, Clone)]
+pub struct FoundFigure {
+    /// The name on the page (`fig1`; `fig5-fig1` when two folders hold a `fig1`).
+    pub stem: String,
+    pub png: PathBuf,
+    pub svg: Option<PathBuf>,
+    /// The sidecar: title, caption, kind, inputs.
+    pub sidecar: Value,
+}
+
+/// A fit result found under `--fits`.
+#[derive(Debug, Clone)]
+pub struct FoundFit {
+    pub path: PathBuf,
+    pub result: FitResult,
+}
+
+/// All files under `dir` (sorted), depth-first; unreadable folders are an error.
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+    let rd = std::fs::read_dir(dir).map_err(|e| Error::file(dir, e))?;
+    let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            walk(&p, out)?;
+        } else {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// The JSON documents under `dir` (files that do not parse are skipped:
+/// they are not ours).
+fn json_documents(dir: &Path) -> Result<Vec<(PathBuf, Value)>> {
+    let mut files = Vec::new();
+    walk(dir, &mut files)?;
+    Ok(files
+        .into_iter()
+        .filter(|f| f.extension().and_then(|e| e.to_str()) == Some("json"))
+        .filter_map(|f| {
+            let doc = serde_json::from_str::<Value>(&std::fs::read_to_string(&f).ok()?).ok()?;
+            Some((f, doc))
+        })
+        .collect())
+}
+
+/// Sort key that orders fig2 before fig10.
+pub fn natural_key(s: &str) -> Vec<(u64, String)> {
+    let mut out = Vec::new();
+    let mut num = String::new();
+    let mut txt = String::new();
+    for c in s.chars() {
+        if c.is_ascii_digit() {
+            if !txt.is_empty() {
+                out.push((u64::MAX, std::mem::take(&mut txt)));
+            }
+            num.push(c);
+        } else {
+            if !num.is_empty() {
+                out.push((num.parse().unwrap_or(u64::MAX - 1), String::new()));
+                num.clear();
+            }
+            txt.push(c);
+        }
+    }
+    if !num.is_empty() {
+        out.push((num.parse().unwrap_or(u64::MAX - 1), String::new()));
+    }
+    if !txt.is_empty() {
+        out.push((u64::MAX, txt));
+    }
+    out
+}
+
+/// Figures under `dir` (not under `skip`, the page's own folder), in
+/// natural order.
+pub fn find_figures(dir: &Path, skip: Option<&Path>) -> Result<Vec<FoundFigure>> {
+    let mut out = Vec::new();
+    for (f, doc) in json_documents(dir)? {
+        if skip.is_some_and(|s| f.starts_with(s))
+            || doc.get("tool").and_then(Value::as_str) != Some(TOOL)
+        {
+            continue;
+        }
+        let stem_path = f.with_extension("");
+        let png = with_ext(&stem_path, "png");
+        if !png.is_file() {
+            return Err(Error::input(
+                &f,
+                format!("figure record without its image {}", png.display()),
+            ));
+        }
+        let svg = Some(with_ext(&stem_path, "svg")).filter(|p| p.is_file());
+        let stem = stem_path
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        out.push(FoundFigure {
+            stem,
+            png,
+            svg,
+            sidecar: doc,
+        });
+    }
+    out.sort_by_key(|f| natural_key(&f.stem));
+    // Same stem in two folders: prefix the folder name to keep both.
+    let mut seen: BTreeMap<String, usize> = BTreeMap::new();
+    for f in &out {
+        *seen.entry(f.stem.clone()).or_default() += 1;
+    }
+    for f in &mut out {
+        if seen[&f.stem] > 1 {
+            let parent = f
+                .png
+                .parent()
+                .and_then(|p| p.file_name())
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            f.stem = format!("{parent}-{}", f.stem);
+        }
+    }
+    Ok(out)
+}
+
+/// Fit results under `dir`: every JSON whose `schema` is `chain-fit/…`,
+/// read as a [`FitResult`] (one that does not read is an error, so a
+/// change of chain-fit's schema fails the page instead of dropping rows).
+pub fn find_fits(dir: &Path) -> Result<Vec<FoundFit>> {
+    let mut out = Vec::new();
+    for (path, doc) in json_documents(dir)? {
+        let is_fit = doc
+            .get("schema")
+            .and_then(Value::as_str)
+            .is_some_and(|s| s.starts_with("chain-fit/"));
+        if is_fit {
+            let result = FitResult::read(&path)?;
+            out.push(FoundFit { path, result });
+        }
+    }
+    Ok(out)
+}
+
+/// Fails unless every stem of `expect` was found.
+pub fn check_expected(figures: &[FoundFigure], expect: &[String], dir: &Path) -> Result<()> {
+    for want in expect {
+        if !figures.iter().any(|f| &f.stem == want) {
+            return Err(Error::input(
+                dir,
+                format!(
+                    "expected figure `{want}` not found (found: {})",
+                    figures
+                        .iter()
+                        .map(|f| f.stem.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn natural_order() {
+        let mut v = vec!["fig10", "fig2", "fig1", "fig5b"];
+        v.sort_by_key(|s| natural_key(s));
+        assert_eq!(v, vec!["fig1", "fig2", "fig5b", "fig10"]);
+    }
+}

@@ -1,0 +1,244 @@
+//! The point kinds (`scatter`, `means`): one point per input, its x, y and
+//! error bar each a value spec ([`chain_io::pick::ValueSpec`]) on the
+//! input's provenance (a table's `chain.run` and `chain.analyze.result`, or
+//! a fit result), or one point per row of a table's columns (`table:`, a
+//! chain-fit sweep). Points group into series by `series:` tokens; `fit:`
+//! and `slope:` overlays as for the line kinds. What sets one kind apart is
+//! a [`PointKind`]: its axes and its marks.
+
+use chain_io::NullPolicy;
+use chain_io::pick::{Source, ValueSpec};
+
+use crate::draw::xy::{Mark, Series, XyFigure};
+use crate::error::{Error, Result};
+use crate::figure::{InputRecord, Provenance};
+use crate::items::{Entry, PanelItems, parse_items};
+use crate::plot::labels::spec_label;
+use crate::plot::overlay::{self, Overlay};
+use crate::plot::{Axes, FigureOptions, Plot, Scale};
+use crate::source::open_table;
+
+/// What one point kind draws by default.
+pub trait PointKind {
+    /// The subcommand.
+    const NAME: &'static str;
+    /// Default x and y scales.
+    const SCALES: (Scale, Scale);
+    /// How the points are drawn.
+    const MARK: Mark;
+}
+
+/// Options of the point kinds.
+#[derive(Debug, Clone)]
+pub struct PointOptions {
+    /// x of each input's point (a value spec; `x:` items override it).
+    pub x: String,
+    /// y of each input's point (`y:` items override it).
+    pub y: Option<String>,
+    /// Error bar (±) of each point.
+    pub err: Option<String>,
+    /// Columns of `table:` items (`xcol:` … override them); the error
+    /// column is skipped when the table lacks it.
+    pub x_col: String,
+    pub y_col: String,
+    pub err_col: String,
+    pub axes: Axes,
+}
+
+impl Default for PointOptions {
+    fn default() -> Self {
+        PointOptions {
+            x: "rho-dw".into(),
+            y: None,
+            err: None,
+            x_col: "x".into(),
+            y_col: "y".into(),
+            err_col: "err".into(),
+            axes: Axes::default(),
+        }
+    }
+}
+
+/// A point kind with its options: the [`Plot`].
+#[derive(Debug, Clone)]
+pub struct Points<K> {
+    pub kind: K,
+    pub options: PointOptions,
+}
+
+/// One point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    pub series: Option<String>,
+    pub x: f64,
+    pub y: f64,
+    pub err: Option<f64>,
+}
+
+/// One panel's points as read, and its overlays.
+#[derive(Debug, Clone)]
+pub struct PointPanel {
+    pub items: PanelItems,
+    pub points: Vec<Point>,
+    pub overlays: Vec<Overlay>,
+}
+
+impl<K> Points<K> {
+    /// The point of every file entry of a panel and the rows of its
+    /// `table:` entries, each input listed in `inputs`.
+    fn gather(&self, items: &PanelItems, inputs: &mut Provenance) -> Result<Vec<Point>> {
+        let o = &self.options;
+        let mut out = Vec::new();
+        for entry in &items.entries {
+            match entry {
+                Entry::File {
+                    path,
+                    series,
+                    x,
+                    y,
+                    err,
+                    ..
+                } => {
+                    let source = Source::open(path)?;
+                    let xs = ValueSpec::parse(x.as_deref().unwrap_or(&o.x))?;
+                    let ys = y.as_deref().or(o.y.as_deref()).ok_or_else(|| {
+                        Error::usage("no y value: give --y SPEC or a y:SPEC item before the files")
+                    })?;
+                    let ys = ValueSpec::parse(ys)?;
+                    let es = err
+                        .as_deref()
+                        .or(o.err.as_deref())
+                        .map(ValueSpec::parse)
+                        .transpose()?;
+                    out.push(Point {
+                        series: series.clone(),
+                        x: xs.eval(&source)?,
+                        y: ys.eval(&source)?,
+                        err: es.map(|s| s.eval(&source)).transpose()?,
+                    });
+                    inputs.add_input(InputRecord::of(&source));
+                }
+                Entry::Table { path, series, cols } => {
+                    let xc = cols[0].as_deref().unwrap_or(&o.x_col);
+                    let yc = cols[1].as_deref().unwrap_or(&o.y_col);
+                    let ec = cols[2].as_deref().unwrap_or(&o.err_col);
+                    let reader = open_table(path)?;
+                    let source = Source::from_reader(&reader)?;
+                    let has_err = reader.schema().field_with_name(ec).is_ok();
+                    let names: Vec<&str> = if has_err {
+                        vec![xc, yc, ec]
+                    } else {
+                        vec![xc, yc]
+                    };
+                    // Null cells (a failed fit in a chain-fit sweep) drop the row.
+                    let c = reader.read_f64(&names, NullPolicy::AsNan)?;
+                    for (r, (&x, &y)) in c[0].iter().zip(&c[1]).enumerate() {
+                        if !(x.is_finite() && y.is_finite()) {
+                            continue;
+                        }
+                        out.push(Point {
+                            series: series.clone(),
+                            x,
+                            y,
+                            err: if has_err {
+                                Some(c[2][r]).filter(|e| e.is_finite())
+                            } else {
+                                None
+                            },
+                        });
+                    }
+                    inputs.add_input(InputRecord::of(&source));
+                }
+                Entry::Fit(_) | Entry::Slope(_) => {}
+            }
+        }
+        Ok(out)
+    }
+
+    /// What names an axis by default: the first input's spec (file) or
+    /// column (`table:`) of axis `k` (0 = x, 1 = y).
+    fn first_name(&self, items: &PanelItems, k: usize) -> String {
+        let o = &self.options;
+        let (spec, col) = if k == 0 {
+            (Some(&o.x), &o.x_col)
+        } else {
+            (o.y.as_ref(), &o.y_col)
+        };
+        items
+            .entries
+            .iter()
+            .find_map(|e| match e {
+                Entry::File { x, y, .. } => {
+                    let own = if k == 0 { x } else { y };
+                    own.clone().or(spec.cloned())
+                }
+                Entry::Table { cols, .. } => Some(cols[k].clone().unwrap_or(col.clone())),
+                Entry::Fit(_) | Entry::Slope(_) => None,
+            })
+            .unwrap_or_default()
+    }
+}
+
+impl<K: PointKind> Plot for Points<K> {
+    type Data = Vec<PointPanel>;
+    type Figure = XyFigure;
+
+    fn name(&self) -> &'static str {
+        K::NAME
+    }
+
+    fn load(
+        &self,
+        items: &[String],
+        _fig: &FigureOptions,
+        inputs: &mut Provenance,
+    ) -> Result<Vec<PointPanel>> {
+        let mut panels = Vec::new();
+        for items in parse_items(items)? {
+            let points = self.gather(&items, inputs)?;
+            let overlays = overlay::load(&items, inputs)?;
+            panels.push(PointPanel {
+                items,
+                points,
+                overlays,
+            });
+        }
+        Ok(panels)
+    }
+
+    fn draw(&self, data: Vec<PointPanel>, fig: &FigureOptions) -> Result<XyFigure> {
+        let mut panels = Vec::new();
+        for p in data {
+            let labels = (
+                spec_label(&self.first_name(&p.items, 0)),
+                spec_label(&self.first_name(&p.items, 1)),
+            );
+            let mut panel = self.options.axes.panel(&p.items, K::SCALES, labels);
+            // One series per label, in order of first appearance.
+            let mut order: Vec<Option<String>> = Vec::new();
+            for pt in &p.points {
+                if !order.contains(&pt.series) {
+                    order.push(pt.series.clone());
+                }
+            }
+            for (i, label) in order.iter().enumerate() {
+                let mut sel: Vec<&Point> = p.points.iter().filter(|q| &q.series == label).collect();
+                sel.sort_by(|a, b| a.x.total_cmp(&b.x));
+                let mut s = Series::new(
+                    label.clone(),
+                    sel.iter().map(|q| q.x).collect(),
+                    sel.iter().map(|q| q.y).collect(),
+                    K::MARK,
+                );
+                if sel.iter().any(|q| q.err.is_some()) {
+                    s.err = Some(sel.iter().map(|q| q.err.unwrap_or(0.0)).collect());
+                }
+                s.color = Some(i);
+                panel.series.push(s);
+            }
+            overlay::draw(&mut panel, &p.overlays, 1.0)?;
+            panels.push(panel);
+        }
+        Ok(fig.xy_figure(panels))
+    }
+}
