@@ -83,12 +83,18 @@ fn usage_error(e: clap::Error) -> ! {
         }
         _ => {
             let text = e.render().to_string();
-            let first = text
-                .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("bad arguments");
-            let first = first.strip_prefix("error: ").unwrap_or(first);
-            eprintln!("{TOOL}: error: {first} (see {TOOL} --help)");
+            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+            let first = lines.next().unwrap_or("bad arguments");
+            let mut message = first.strip_prefix("error: ").unwrap_or(first).to_owned();
+            // "the following required arguments were not provided:" lists
+            // them on the next lines: keep them on this one.
+            if message.ends_with(':') {
+                for l in lines.take_while(|l| !l.starts_with("Usage:")) {
+                    message.push(' ');
+                    message.push_str(l);
+                }
+            }
+            eprintln!("{TOOL}: error: {message} (see {TOOL} --help)");
         }
     }
     std::process::exit(2);

@@ -21,7 +21,8 @@ Each table is streamed twice (ranges, then bins), so it must be a file, not `-`.
 Examples:
   chain-analyze ke-density traj.parquet -o ke.parquet
   chain-report heatmap ke.parquet --label-from dw -o fig1
-  chain-report heatmap ke.parquet --t-max-us 5000 --time-unit us --colormap jet --vmin 1e-5 -o early
+  chain-report heatmap ke.parquet --t-max-us 5000 --time-unit us \\
+      --colormap jet --vmin 1e-5 -o early
   chain-analyze ke-density toy39.parquet --normalize kick -o ke-toy.parquet
   chain-report heatmap label:\"3 soft grains, N = 39\" ke-toy.parquet \\
       --colorbar-label \"kinetic energy / E_kick\" --title \"Fig. 9\" -o fig9")]

@@ -17,9 +17,10 @@ Examples:
   chain-analyze contacts dw5.parquet -o contacts-dw5.parquet
   chain-analyze contacts traj.parquet -o contacts-dw19.parquet
   chain-report means --x dw \\
-      series:grain–grain y:/grain_grain_mean err:/grain_grain_std contacts-dw5.parquet contacts-dw19.parquet \\
-      series:grain–wall y:/grain_wall_mean err:/grain_wall_std contacts-dw5.parquet contacts-dw19.parquet \\
-      --title \"Fig. 7(a)\" -o fig7")]
+      series:grain–grain y:/grain_grain_mean err:/grain_grain_std \\
+      contacts-dw5.parquet contacts-dw19.parquet \\
+      series:grain–wall y:/grain_wall_mean err:/grain_wall_std \\
+      contacts-dw5.parquet contacts-dw19.parquet --title \"Fig. 7(a)\" -o fig7")]
 pub struct Args {
     #[command(flatten)]
     pub points: PointArgs,

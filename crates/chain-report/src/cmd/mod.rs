@@ -67,10 +67,10 @@ impl FigArgs {
 /// The axis options of the line and point kinds.
 #[derive(Debug, clap::Args)]
 pub struct AxisArgs {
-    /// x axis scale [default: the kind's, see above].
+    /// x axis scale [default: the kind's, see below].
     #[arg(long, value_enum)]
     pub x_scale: Option<Scale>,
-    /// y axis scale [default: the kind's, see above].
+    /// y axis scale [default: the kind's, see below].
     #[arg(long, value_enum)]
     pub y_scale: Option<Scale>,
     /// x axis label [default: from the column or value spec].
@@ -79,7 +79,7 @@ pub struct AxisArgs {
     /// y axis label [default: from the column or value spec].
     #[arg(long)]
     pub y_label: Option<String>,
-    /// x axis range as LO:HI in the axis' units (after --time-unit).
+    /// x axis range as LO:HI in the axis' units (a time axis in --time-unit).
     #[arg(long, value_name = "LO:HI", value_parser = parse_range)]
     pub x_range: Option<(f64, f64)>,
     /// y axis range as LO:HI.
@@ -108,10 +108,10 @@ pub struct LineArgs {
     /// Tables and tokens (panel:, label:, xlabel:, ylabel:, fit:, slope:).
     #[arg(required = true, value_name = "ITEMS")]
     pub items: Vec<String>,
-    /// x column [default: the kind's, see above].
+    /// x column [default: the kind's, see below].
     #[arg(long)]
     pub x_col: Option<String>,
-    /// y column [default: the kind's, see above].
+    /// y column [default: the kind's, see below].
     #[arg(long)]
     pub y_col: Option<String>,
     /// Unit of the time axis when the x column is in µs (`*_us`).

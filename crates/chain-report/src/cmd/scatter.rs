@@ -22,7 +22,8 @@ Examples:
   chain-sim run preset:steel-n38-dw-5 --t-end-us 20000 -o dw5.parquet
   chain-analyze impulse dw5.parquet -o impulse-dw5.parquet
   chain-analyze impulse traj.parquet -o impulse-dw19.parquet
-  chain-report scatter --y /delta32_right_mm3_2 impulse-dw5.parquet impulse-dw19.parquet -o fig8
+  chain-report scatter --y /delta32_right_mm3_2 \\
+      impulse-dw5.parquet impulse-dw19.parquet -o fig8
   chain-analyze vmax dw5.parquet -o vmax-dw5.parquet
   chain-analyze vmax traj.parquet -o vmax-dw19.parquet
   chain-fit erfc vmax-dw5.parquet -o erfc-dw5.json

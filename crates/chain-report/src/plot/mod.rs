@@ -21,10 +21,19 @@
 //! [`crate::draw`].
 //!
 //! ```
-//! use chain_report::plot::{Plot, lines::{LineOptions, Lines}, series::Series};
+//! use chain_report::plot::{FigureOptions, Plot, lines::{LineOptions, Lines}, series::Series, write};
+//!
+//! let dir = tempfile::tempdir()?;
+//! let table = dir.path().join("vmax.parquet");
+//! let t: Vec<f64> = (0..100).map(|i| f64::from(i) * 10.0).collect();
+//! let v: Vec<f64> = t.iter().map(|t| 1e-4 * (-t / 300.0).exp()).collect();
+//! chain_testkit::synthetic::write_f64_table(&table, &[("t_us", t), ("vmax_mm_per_us", v)], vec![]);
 //!
 //! let plot = Lines { kind: Series, options: LineOptions::default() };
 //! assert_eq!(plot.name(), "series");
+//! let written = write(&plot, &[table.display().to_string()], &FigureOptions::new(dir.path().join("fig3")))?;
+//! assert!(written.svg.is_file());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 use std::path::PathBuf;

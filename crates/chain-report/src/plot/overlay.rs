@@ -19,7 +19,10 @@ const CURVE_POINTS: usize = 300;
 /// One overlay of a panel, read.
 #[derive(Debug, Clone)]
 pub enum Overlay {
-    Fit { path: PathBuf, result: FitResult },
+    Fit {
+        path: PathBuf,
+        result: Box<FitResult>,
+    },
     Slope(f64),
 }
 
@@ -34,7 +37,7 @@ pub fn load(items: &PanelItems, inputs: &mut Provenance) -> Result<Vec<Overlay>>
                 inputs.add_input(InputRecord::of_fit(path, &result));
                 out.push(Overlay::Fit {
                     path: path.clone(),
-                    result,
+                    result: Box::new(result),
                 });
             }
             Entry::Slope(b) => out.push(Overlay::Slope(*b)),

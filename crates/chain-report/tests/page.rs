@@ -1,0 +1,244 @@
+//! The report page of the `chain-report` binary: figures, the paper's
+//! values beside measured ones (from real chain-fit results), the fit
+//! table, and the shipped `data/paper-values.json`.
+
+mod common;
+
+use chain_testkit::{Tool, WorkDir, repo_root};
+use common::*;
+use serde_json::json;
+
+#[test]
+fn page_shows_figures_values_and_fits() {
+    let dir = WorkDir::new();
+    let figs = dir.path("out");
+    for sub in ["fig1", "fig5", "report"] {
+        std::fs::create_dir_all(figs.join(sub)).unwrap();
+    }
+    let ke = figs.join("fig1/ke.parquet");
+    ke_density(&ke, 8, 100, "steel-dw19", 19.0);
+    Tool::Report
+        .run(&[
+            "heatmap",
+            "-o",
+            s(&figs.join("fig1/fig1")),
+            s(&ke),
+            "--title",
+            "Kinetic energy density",
+            "--caption",
+            "Steel grains, rubber walls.",
+        ])
+        .ok();
+    let fl = figs.join("fig5/fluct.parquet");
+    fluctuation_table(&fl, "steel-dw19", 19.0, 500.0);
+    Tool::Report
+        .run(&["kappa", "-o", s(&figs.join("fig5/fig5a")), s(&fl)])
+        .ok();
+    let kappa_final = 0.15 + 500.0 / 50_000.0;
+    // κ(∞) against N, κ ∝ N^-0.52, fitted by chain-fit.
+    let ns: Vec<f64> = [10.0, 20.0, 38.0, 80.0, 160.0].to_vec();
+    let ks: Vec<f64> = ns
+        .iter()
+        .enumerate()
+        .map(|(i, n)| 1.2 * n.powf(-0.52) * (1.0 + 0.02 * (i as f64 * 2.0).sin()))
+        .collect();
+    let points = figs.join("fig5/kappa-n.parquet");
+    chain_testkit::synthetic::write_f64_table(&points, &[("x", ns), ("y", ks)], vec![]);
+    let fit_path = figs.join("fig5/kappa-n.json");
+    let pl = fit("powerlaw", &points, &["--x", "x", "--y", "y"], &fit_path);
+    let b = pl.value_with_error("b");
+    assert!(b.starts_with("-0.5"), "{b}");
+    let values = dir.write(
+        "paper-values.json",
+        &serde_json::to_string(&json!({
+            "paper": "Test paper",
+            "values": [
+                {"id": "kappa-n38", "quantity": "κ(∞) at N = 38", "figure": "Fig. 5", "paper": "≈ 15 %",
+                 "source": "it is ≈15% of the kinetic energy value", "check": {"value": 0.15, "rel_tol": 0.2},
+                 "measured": {"file": "fig5/fluct.parquet", "value": "/kappa_final", "label": "D_w = 19"}},
+                {"id": "kappa-exp", "quantity": "exponent of κ(∞) ~ N^b", "figure": "Fig. 5b", "paper": "−0.5",
+                 "source": "κ ~ N^-0.5", "prediction": {"text": "−0.5", "basis": "central limit"}, "check": {"value": -0.5, "abs_tol": 0.1},
+                 "measured": [{"file": "fig5/kappa-n.json", "value": "/parameters/b/value", "stderr": "/parameters/b/stderr"},
+                              {"file": "fig5/not-built.json", "value": "/parameters/b/value"}]},
+                {"id": "delay", "quantity": "rebound delay", "figure": "Fig. 1", "paper": "≈ 1600 µs", "source": "≈1600 µs for D_w = 19"}
+            ]
+        }))
+        .unwrap(),
+    );
+    let page = figs.join("report/index.html");
+    let page_args = |expect: &'static str| {
+        vec![
+            "page".to_owned(),
+            "--figures".into(),
+            s(&figs).into(),
+            "--values".into(),
+            s(&values).into(),
+            "--fits".into(),
+            s(&figs).into(),
+            "-o".into(),
+            s(&page).into(),
+            "--expect".into(),
+            expect.into(),
+        ]
+    };
+    let args = page_args("fig1,fig5a");
+    Tool::Report
+        .run(&args.iter().map(String::as_str).collect::<Vec<_>>())
+        .ok();
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        html.contains("<img src=\"fig1.png\"") && html.contains("<img src=\"fig5a.png\""),
+        "{html}"
+    );
+    assert!(html.find("fig1.png").unwrap() < html.find("fig5a.png").unwrap());
+    assert!(figs.join("report/fig1.png").is_file() && figs.join("report/fig5a.svg").is_file());
+    assert!(html.contains("Reproducing: Test paper."));
+    assert!(html.contains("Steel grains, rubber walls."));
+    let kappa = chain_fit::curve::short_number(kappa_final);
+    assert!(html.contains(&format!("D_w = 19: {kappa}")), "κ measured");
+    assert!(
+        html.contains(&format!("fig5/kappa-n.json: {b}")),
+        "exponent measured"
+    );
+    assert!(html.contains("−0.5 (central limit)"), "prediction");
+    assert_eq!(html.matches("class=\"agrees\"").count(), 2, "{html}");
+    assert!(html.contains("not built (fig5/not-built.json)"));
+    assert!(html.contains("≈1600 µs for D_w = 19"));
+    // The fit table: every chain-fit result, its parameters with units.
+    assert!(
+        html.contains("<td>fig5/kappa-n.json</td><td></td><td>powerlaw</td>"),
+        "{html}"
+    );
+    assert!(html.contains(&format!("b = {b} <br>")), "{html}");
+    assert!(html.contains("1 fit results"));
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "self-contained"
+    );
+    // Expecting a figure that is not there fails with one line.
+    let args = page_args("fig2");
+    Tool::Report
+        .run(&args.iter().map(String::as_str).collect::<Vec<_>>())
+        .one_line_error(
+            Tool::Report,
+            &["expected figure `fig2` not found", "fig1, fig5a"],
+        );
+    // A chain-fit result that no longer reads as one fails the page.
+    std::fs::write(
+        figs.join("fig5/drifted.json"),
+        r#"{"schema": "chain-fit/1", "model": "powerlaw"}"#,
+    )
+    .unwrap();
+    let args = page_args("fig1");
+    Tool::Report
+        .run(&args.iter().map(String::as_str).collect::<Vec<_>>())
+        .one_line_error(Tool::Report, &["drifted.json", "not a chain-fit result"]);
+}
+
+#[test]
+fn shipped_paper_values_are_well_formed() {
+    let path = repo_root().join("data/paper-values.json");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let entries = doc["values"].as_array().unwrap();
+    assert!(entries.len() >= 12);
+    let mut ids = std::collections::BTreeSet::new();
+    for e in entries {
+        let id = e["id"].as_str().unwrap();
+        assert!(ids.insert(id.to_owned()), "duplicate id {id}");
+        for k in ["quantity", "figure", "paper", "source"] {
+            assert!(!e[k].as_str().unwrap_or("").is_empty(), "{id}: {k}");
+        }
+        let measured: Vec<&serde_json::Value> = match &e["measured"] {
+            serde_json::Value::Array(a) => a.iter().collect(),
+            serde_json::Value::Null => vec![],
+            m => vec![m],
+        };
+        for m in measured {
+            assert!(m["file"].is_string(), "{id}");
+            chain_io::pick::ValueSpec::parse(m["value"].as_str().unwrap()).unwrap();
+            if let Some(s) = m["stderr"].as_str() {
+                chain_io::pick::ValueSpec::parse(s).unwrap();
+            }
+        }
+    }
+    for want in [
+        "kappa-inf-n38",
+        "rebound-delay-dw19",
+        "erfc-r2-soft",
+        "toy3-band",
+        "toy4-bands",
+        "kinetic-from-t",
+        "sigma-exponent-homogeneous",
+        "delta32-exponent-homogeneous",
+    ] {
+        assert!(ids.contains(want), "{want}");
+    }
+    // The page renders it with nothing built yet: every measurement reads "not built".
+    let dir = WorkDir::new();
+    std::fs::create_dir_all(dir.path("out/report")).unwrap();
+    let page = dir.path("out/report/index.html");
+    let out = dir.path("out");
+    Tool::Report
+        .run(&[
+            "page",
+            "--figures",
+            s(&out),
+            "--values",
+            s(&path),
+            "--fits",
+            s(&out),
+            "-o",
+            s(&page),
+        ])
+        .ok();
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("≈1600 µs for D_w = 19"));
+    assert!(html.contains("not built (fig10/spectrum-n39.parquet)"));
+    assert!(!html.contains("class=\"agrees\"") && !html.contains("class=\"differs\""));
+    assert!(
+        html.contains("No chain-fit results were found.")
+            && html.contains("No figures were found.")
+    );
+}
+
+#[test]
+fn page_beside_its_figures_without_values() {
+    // As the --help example does: figures, fits and the page in one folder.
+    let dir = WorkDir::new();
+    let v = dir.path("vmax.parquet");
+    vmax_table(&v, "steel-dw19", 19.0, 20_000.0, 5_000.0, 1000);
+    Tool::Report
+        .run_in(
+            dir.root(),
+            &["series", "vmax.parquet", "--title", "Fig. 3", "-o", "fig3"],
+        )
+        .ok();
+    fit("erfc", &v, &[], &dir.path("erfc.json"));
+    Tool::Report
+        .run_in(
+            dir.root(),
+            &[
+                "page",
+                "--figures",
+                ".",
+                "--fits",
+                ".",
+                "-o",
+                "index.html",
+                "--expect",
+                "fig3",
+            ],
+        )
+        .ok();
+    let html = std::fs::read_to_string(dir.path("index.html")).unwrap();
+    assert!(html.contains("<img src=\"fig3.png\""), "{html}");
+    assert!(html.contains("1 figures, 1 fit results"), "{html}");
+    assert!(
+        !html.contains("id=\"values\""),
+        "no values table without --values"
+    );
+    assert!(html.contains("no values file"));
+    // The figures were "copied" onto themselves, whole.
+    assert_eq!(png_info(&dir.path("fig3.png")).0, 640);
+}
