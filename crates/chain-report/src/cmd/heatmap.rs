@@ -1,5 +1,6 @@
 //! `chain-report heatmap`: space–time heatmaps of ke-density tables.
 
+use chain_io::tables::ke_density;
 use chain_report::Result;
 use chain_report::draw::heat::ColorMapName;
 use chain_report::plot::heatmap::{Agg, HeatColumns, HeatmapPlot};
@@ -33,13 +34,13 @@ pub struct Args {
     #[arg(required = true, value_name = "ITEMS")]
     pub items: Vec<String>,
     /// Time column.
-    #[arg(long, default_value = "t_us")]
+    #[arg(long, default_value = ke_density::col::t_us)]
     pub t_col: String,
     /// Grain column (1-based index).
-    #[arg(long, default_value = "grain")]
+    #[arg(long, default_value = ke_density::col::grain)]
     pub grain_col: String,
     /// Value column (coloured on a log scale).
-    #[arg(long, default_value = "ke_norm")]
+    #[arg(long, default_value = ke_density::col::ke_norm)]
     pub value_col: String,
     /// Time bins per panel (at most one per sample).
     #[arg(long, default_value_t = 600)]

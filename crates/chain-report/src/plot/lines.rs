@@ -3,7 +3,7 @@
 //! sets one kind apart from another is a [`LineKind`]: its default
 //! columns (the table contract's), its axes and how a curve is drawn.
 
-use std::path::PathBuf;
+use std::path::Path;
 
 use chain_io::NullPolicy;
 use chain_io::pick::Source;
@@ -15,7 +15,7 @@ use crate::items::{Entry, PanelItems, parse_items};
 use crate::plot::labels::column_label;
 use crate::plot::overlay::{self, Overlay};
 use crate::plot::{Axes, FigureOptions, Plot, Scale};
-use crate::source::{label, open_table};
+use crate::source::{LabelFrom, label, open_table};
 use crate::style::TimeUnit;
 
 /// What one line kind draws by default.
@@ -101,11 +101,8 @@ impl<K: LineKind> Lines<K> {
         }
     }
 
-    fn read_curve(
-        &self,
-        path: &PathBuf,
-        label_from: crate::source::LabelFrom,
-    ) -> Result<(Source, Curve)> {
+    /// One table's curve, labelled as `label_from` says.
+    fn read_curve(&self, path: &Path, label_from: LabelFrom) -> Result<(Source, Curve)> {
         let (x_col, y_col) = self.columns();
         let reader = open_table(path)?;
         let source = Source::from_reader(&reader)?;
