@@ -123,12 +123,7 @@ impl InputRecord {
     pub fn of_fit(path: &Path, fit: &chain_fit::FitResult) -> InputRecord {
         InputRecord {
             path: path.display().to_string(),
-            run_name: fit
-                .provenance
-                .run
-                .pointer("/name")
-                .and_then(serde_json::Value::as_str)
-                .map(str::to_owned),
+            run_name: fit.provenance.run.as_ref().and_then(|r| r.name.clone()),
             stages: None,
         }
     }

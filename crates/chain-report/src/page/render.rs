@@ -203,8 +203,8 @@ fn fits_table(h: &mut String, opts: &PageOptions, fits: &[FoundFit]) {
         let run = r
             .provenance
             .run
-            .pointer("/name")
-            .and_then(Value::as_str)
+            .as_ref()
+            .and_then(|run| run.name.as_deref())
             .unwrap_or("");
         let line = |name: &str, unit: &str| {
             let unit = if unit == "1" { "" } else { unit };
