@@ -28,7 +28,7 @@ SHELL := bash
 TOOLS   := chain-sim chain-analyze chain-fit chain-report
 BINARIES := $(TOOLS:%=$(BIN)/%)
 SOURCES := $(shell find crates -name '*.rs' -o -name Cargo.toml -o -name '*.ttf') \
-           Cargo.toml Cargo.lock data/materials.csv $(wildcard pipelines/presets/*.json)
+           Cargo.toml Cargo.lock data/materials.csv
 
 build: $(BINARIES)
 

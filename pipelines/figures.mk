@@ -199,21 +199,21 @@ CONTACTS_HOM := $(foreach m,$(HOM),$(FOUT)/fig7/contacts-$(m).parquet)
 IMPULSE_DW   := $(foreach d,$(DW),$(FOUT)/fig7/impulse-dw$(d).parquet)
 IMPULSE_HOM  := $(foreach m,$(HOM),$(FOUT)/fig7/impulse-$(m).parquet)
 
-# points across runs (chain-report collect), then a fit through them
+# points across runs (chain-fit collect), then a fit through them
 # (the erfc fits that converged: chain-fit writes "converged": true/false)
 converged = $$(grep -l '"converged": *true' $(1))
-$(FOUT)/fig4/sigma-hom.parquet: $(ERFC_HOM) $(REPORT)
-	$(T0) $(REPORT) collect --x rho-d --y /parameters/sigma_us/value --err /parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
-$(FOUT)/fig4/tau-hom.parquet: $(ERFC_HOM) $(REPORT)
-	$(T0) $(REPORT) collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
-$(FOUT)/fig5/kappa-n-dw19.parquet: $(FLUCT_N_DW19) $(REPORT)
-	$(T0) $(REPORT) collect --x n --y /kappa_final $(FLUCT_N_DW19) -o $@ $(T1)
-$(FOUT)/fig5/kappa-n-steel.parquet: $(FLUCT_N_STEEL) $(REPORT)
-	$(T0) $(REPORT) collect --x n --y /kappa_final $(FLUCT_N_STEEL) -o $@ $(T1)
-$(FOUT)/fig8/delta32-hom.parquet: $(IMPULSE_HOM) $(REPORT)
-	$(T0) $(REPORT) collect --x rho-d --y /delta32_right_mm3_2 $(IMPULSE_HOM) -o $@ $(T1)
-$(FOUT)/fig8/delta32-dw.parquet: $(IMPULSE_DW) $(REPORT)
-	$(T0) $(REPORT) collect --x rho-dw --y /delta32_right_mm3_2 $(IMPULSE_DW) -o $@ $(T1)
+$(FOUT)/fig4/sigma-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
+	$(T0) $(BIN)/chain-fit collect --x rho-d --y /parameters/sigma_us/value --err /parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+$(FOUT)/fig4/tau-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
+	$(T0) $(BIN)/chain-fit collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+$(FOUT)/fig5/kappa-n-dw19.parquet: $(FLUCT_N_DW19) $(BIN)/chain-fit
+	$(T0) $(BIN)/chain-fit collect --x n --y /kappa_final $(FLUCT_N_DW19) -o $@ $(T1)
+$(FOUT)/fig5/kappa-n-steel.parquet: $(FLUCT_N_STEEL) $(BIN)/chain-fit
+	$(T0) $(BIN)/chain-fit collect --x n --y /kappa_final $(FLUCT_N_STEEL) -o $@ $(T1)
+$(FOUT)/fig8/delta32-hom.parquet: $(IMPULSE_HOM) $(BIN)/chain-fit
+	$(T0) $(BIN)/chain-fit collect --x rho-d --y /delta32_right_mm3_2 $(IMPULSE_HOM) -o $@ $(T1)
+$(FOUT)/fig8/delta32-dw.parquet: $(IMPULSE_DW) $(BIN)/chain-fit
+	$(T0) $(BIN)/chain-fit collect --x rho-dw --y /delta32_right_mm3_2 $(IMPULSE_DW) -o $@ $(T1)
 
 $(FOUT)/fig4/sigma-vs-rhod.json: $(FOUT)/fig4/sigma-hom.parquet $(BIN)/chain-fit
 	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)

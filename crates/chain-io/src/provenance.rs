@@ -417,3 +417,68 @@ impl RunRecord {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every f64 of a run record reads back bit for bit (serde_json's
+    /// `float_roundtrip`), including values whose shortest decimal form the
+    /// default parser rounds one ulp off.
+    #[test]
+    fn every_f64_round_trips_bit_for_bit() {
+        let awkward = [
+            0.1 + 0.2,
+            1.0 / 3.0,
+            -100.983_612_080_875_4,
+            5e-324,
+            2.225_073_858_507_201e-308,
+            1.797_693_134_862_315_7e308,
+            9.899e-5,
+            0.029_498_525_073_746_312,
+            std::f64::consts::PI * 1e-7,
+        ];
+        let mut masses = Vec::new();
+        let mut x = 1.234_567_890_123_456_7e-3;
+        for i in 0..200 {
+            // Pseudo-random mantissas: x ← frac(x · 1e3 + i · π).
+            x = (x * 1e3 + i as f64 * std::f64::consts::PI).fract() + 1e-3;
+            masses.push(x * 10f64.powi(i % 17 - 8));
+        }
+        masses.extend(awkward);
+        let prefactors: Vec<f64> = masses
+            .iter()
+            .map(|m| m * 0.999_999_9)
+            .chain([0.5])
+            .collect();
+        let mut run = RunRecord::synthetic(&masses, &prefactors, 0.1 + 0.2);
+        run.summary.wall_impulse_left_mg_mm_per_us = -100.983_612_080_875_4;
+        let (_, text) = run.to_metadata();
+        let back = RunRecord::from_json(&text).unwrap();
+        for (a, b) in run.grains.iter().zip(&back.grains) {
+            assert_eq!(a.mass_mg.to_bits(), b.mass_mg.to_bits(), "{}", a.mass_mg);
+        }
+        for (a, b) in run.contacts.iter().zip(&back.contacts) {
+            assert_eq!(
+                a.a_mg_per_sqrt_mm_per_us2.to_bits(),
+                b.a_mg_per_sqrt_mm_per_us2.to_bits()
+            );
+        }
+        assert_eq!(back, run);
+        assert_eq!(
+            back.summary.wall_impulse_left_mg_mm_per_us.to_bits(),
+            (-100.983_612_080_875_4f64).to_bits()
+        );
+    }
+
+    #[test]
+    fn records_with_the_wrong_contact_count_are_refused() {
+        let mut run = RunRecord::synthetic(&[1.0, 2.0], &[1.0, 1.0, 1.0], 1.0);
+        run.contacts.pop();
+        let err = RunRecord::from_json(&run.to_metadata().1).unwrap_err();
+        assert!(
+            err.contains("2 contacts listed; a chain of 2 grains has 3"),
+            "{err}"
+        );
+    }
+}

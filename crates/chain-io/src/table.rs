@@ -6,8 +6,9 @@
 //!   dictionaries, for tables of distinct floats).
 //! * **Metadata every reader sees.** The key-value metadata goes into the
 //!   Parquet footer *and* into the Arrow schema embedded in it
-//!   (`ARROW:schema`): polars and DuckDB read the former, pyarrow (and
-//!   pandas through it) the latter.
+//!   (`ARROW:schema`): polars and DuckDB read the former, pyarrow the
+//!   latter, and pandas finds it in `df.attrs` (the schema's
+//!   `PANDAS_ATTRS` entry: the parsed values as one JSON object).
 //! * **Pipes end whole.** A table written to `-` is spooled to an anonymous
 //!   temporary file (gone on any exit) and copied to stdout only once it is
 //!   complete, so a failing stage never leaves half a table in a pipe.
@@ -38,6 +39,24 @@ use crate::source::{Input, open_input};
 
 /// The key under which Parquet files keep their Arrow schema.
 pub const ARROW_SCHEMA_KEY: &str = "ARROW:schema";
+
+/// The Arrow-schema key pandas (≥ 2.1) reads into `DataFrame.attrs`.
+pub const PANDAS_ATTRS_KEY: &str = "PANDAS_ATTRS";
+
+/// The metadata as one JSON object for pandas' `df.attrs`: each value
+/// parsed when it is JSON (so `df.attrs["chain.run"]["grain_count"]`
+/// works), else kept as a string.
+fn pandas_attrs(metadata: &[(String, String)]) -> String {
+    let map: serde_json::Map<String, serde_json::Value> = metadata
+        .iter()
+        .map(|(k, v)| {
+            let value =
+                serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.clone()));
+            (k.clone(), value)
+        })
+        .collect();
+    serde_json::Value::Object(map).to_string()
+}
 
 /// Writer properties the toolkit uses unless a stage needs others:
 /// snappy (fast, and what every Parquet reader has), and a row-group size
@@ -148,12 +167,10 @@ impl TableWriter {
             .into_iter()
             .filter(|(k, _)| k != ARROW_SCHEMA_KEY)
             .collect();
-        let with_meta = self.schema.as_ref().clone().with_metadata(
-            metadata
-                .iter()
-                .cloned()
-                .collect::<std::collections::HashMap<_, _>>(),
-        );
+        let mut schema_meta: std::collections::HashMap<String, String> =
+            metadata.iter().cloned().collect();
+        schema_meta.insert(PANDAS_ATTRS_KEY.to_owned(), pandas_attrs(&metadata));
+        let with_meta = self.schema.as_ref().clone().with_metadata(schema_meta);
         for (key, value) in metadata {
             self.writer
                 .append_key_value_metadata(KeyValue::new(key, value));

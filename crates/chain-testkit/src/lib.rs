@@ -19,7 +19,7 @@
 //!     .run(&["run", "preset:steel-n38-dw-19", "--t-end-us", "2000", "-o", traj.to_str().unwrap()])
 //!     .ok();
 //! Tool::Analyze
-//!     .run(&["vmax", traj.to_str().unwrap(), "-o", dir.str("vmax.parquet")])
+//!     .run(&["vmax", traj.to_str().unwrap(), "-o", &dir.str("vmax.parquet")])
 //!     .ok();
 //! ```
 
