@@ -66,10 +66,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) => return usage_error(e),
-    };
+    let cli: Cli = chain_io::cli::parse("chain-analyze");
     let result = match cli.command {
         Command::Energy(args) => cmd::energy::run(args),
         Command::KeDensity(args) => cmd::ke_density::run(args),
@@ -85,34 +82,6 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         // `| head` closed the pipe: the reader has what it wanted.
         Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("chain-analyze: error: {e}");
-            ExitCode::FAILURE
-        }
+        Err(e) => chain_io::cli::fail("chain-analyze", &e),
     }
-}
-
-/// `--help` and `--version` print and exit 0; a command-line mistake is
-/// clap's first paragraph on one line (it names the problem, and on its
-/// indented lines the argument: `… not provided: --output <OUT>`), exit 2.
-fn usage_error(e: clap::Error) -> ExitCode {
-    use clap::error::ErrorKind;
-    if matches!(
-        e.kind(),
-        ErrorKind::DisplayHelp
-            | ErrorKind::DisplayVersion
-            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
-    ) {
-        e.exit();
-    }
-    let text = e.render().to_string();
-    let first: Vec<&str> = text
-        .lines()
-        .take_while(|l| !l.trim().is_empty())
-        .map(str::trim)
-        .collect();
-    let first = first.join(" ");
-    let first = first.strip_prefix("error: ").unwrap_or(&first);
-    eprintln!("chain-analyze: error: {first} (see chain-analyze --help)");
-    ExitCode::from(2)
 }

@@ -5,12 +5,10 @@
 
 mod cmd;
 
-use clap::error::ErrorKind;
 use clap::{Parser, Subcommand};
 
 const TOOL: &str = "chain-fit";
 const EXIT_ERROR: i32 = 1;
-const EXIT_USAGE: i32 = 2;
 const EXIT_NOT_CONVERGED: i32 = 3;
 
 const EXAMPLES: &str = "\
@@ -51,10 +49,7 @@ enum Command {
 }
 
 fn main() {
-    let code = match Cli::try_parse() {
-        Ok(cli) => run(cli),
-        Err(e) => command_line_error(e),
-    };
+    let code = run(chain_io::cli::parse(TOOL));
     std::process::exit(code);
 }
 
@@ -72,7 +67,7 @@ fn run(cli: Cli) -> i32 {
         // `chain-fit … -o - | head`: the reader has all it wanted.
         Err(e) if e.is_broken_pipe() => 0,
         Err(e) => {
-            eprintln!("{TOOL}: error: {e}");
+            let _ = chain_io::cli::fail(TOOL, &e);
             EXIT_ERROR
         }
     }
@@ -81,55 +76,11 @@ fn run(cli: Cli) -> i32 {
 /// Prints the notices of fits that did not converge; the exit status.
 fn fitted(done: chain_fit::Done) -> i32 {
     for notice in &done.notices {
-        eprintln!("{TOOL}: warning: {notice}");
+        chain_io::cli::warn(TOOL, notice);
     }
     if done.converged {
         0
     } else {
         EXIT_NOT_CONVERGED
     }
-}
-
-/// `--help` and `--version` print and exit 0; a mistake is one line,
-/// `chain-fit: error: …`, and exit status 2.
-fn command_line_error(e: clap::Error) -> i32 {
-    match e.kind() {
-        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
-            // A closed pipe (`chain-fit --help | head`) is not an error.
-            let _ = e.print();
-            0
-        }
-        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-            eprintln!(
-                "{TOOL}: error: no subcommand: chain-fit erfc|powerlaw|line|quadratic|maxwell IN… \
-                 or chain-fit collect ITEMS… (see {TOOL} --help)"
-            );
-            EXIT_USAGE
-        }
-        _ => {
-            eprintln!(
-                "{TOOL}: error: {} (see {TOOL} --help)",
-                first_line(&e.render().to_string())
-            );
-            EXIT_USAGE
-        }
-    }
-}
-
-/// The first line of clap's message without its `error: `, with the
-/// indented lines that complete it (the missing arguments of "the
-/// following required arguments were not provided:").
-fn first_line(message: &str) -> String {
-    let mut lines = message.lines();
-    let first = lines.next().unwrap_or_default();
-    let mut out = first.strip_prefix("error: ").unwrap_or(first).to_owned();
-    if out.ends_with(':') {
-        let rest: Vec<&str> = lines
-            .take_while(|l| l.starts_with("  "))
-            .map(str::trim)
-            .collect();
-        out.push(' ');
-        out.push_str(&rest.join(", "));
-    }
-    out
 }

@@ -63,7 +63,7 @@ fn help_has_worked_examples() {
 fn command_line_errors_are_one_line_with_status_2() {
     for (args, needle) in [
         (&["nosuchmodel", "x"][..], "nosuchmodel"),
-        (&[][..], "no subcommand"),
+        (&[][..], "a subcommand is required"),
         (&["erfc"][..], "<IN>"),
         (&["erfc", "x.parquet", "--bogus"][..], "--bogus"),
         (&["erfc", "x.parquet", "--max-iters", "many"][..], "many"),

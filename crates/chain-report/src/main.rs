@@ -48,10 +48,7 @@ enum Command {
 }
 
 fn main() {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) => usage_error(e),
-    };
+    let cli: Cli = chain_io::cli::parse(TOOL);
     let result = match cli.command {
         Command::Heatmap(a) => cmd::heatmap::run(a),
         Command::Series(a) => cmd::series::run(a),
@@ -64,38 +61,9 @@ fn main() {
     };
     if let Err(err) = result {
         if err.is_usage() {
-            eprintln!("{TOOL}: error: {err} (see {TOOL} --help)");
-            std::process::exit(2);
+            chain_io::cli::usage_exit(TOOL, &err.to_string());
         }
-        eprintln!("{TOOL}: error: {err}");
-        std::process::exit(1);
+        let _ = chain_io::cli::fail(TOOL, &err);
+        std::process::exit(chain_io::cli::EXIT_ERROR as i32);
     }
-}
-
-/// `--help` and `--version` print to stdout and exit 0; any other parse
-/// failure prints clap's first line as one error line and exits 2.
-fn usage_error(e: clap::Error) -> ! {
-    use clap::error::ErrorKind;
-    match e.kind() {
-        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => e.exit(),
-        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-            eprintln!("{TOOL}: error: a subcommand is required (see {TOOL} --help)");
-        }
-        _ => {
-            let text = e.render().to_string();
-            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
-            let first = lines.next().unwrap_or("bad arguments");
-            let mut message = first.strip_prefix("error: ").unwrap_or(first).to_owned();
-            // "the following required arguments were not provided:" lists
-            // them on the next lines: keep them on this one.
-            if message.ends_with(':') {
-                for l in lines.take_while(|l| !l.starts_with("Usage:")) {
-                    message.push(' ');
-                    message.push_str(l);
-                }
-            }
-            eprintln!("{TOOL}: error: {message} (see {TOOL} --help)");
-        }
-    }
-    std::process::exit(2);
 }

@@ -44,10 +44,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) => return cmd::usage_error(e),
-    };
+    let cli: Cli = chain_io::cli::parse("chain-sim");
     let result = match cli.command {
         Command::Run(args) => cmd::run::run(args),
         Command::Check(args) => cmd::check::run(args),

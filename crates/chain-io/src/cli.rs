@@ -1,0 +1,118 @@
+//! What the four binaries share on the command line: parsing with one form
+//! for mistakes, one form for errors, and stdout that may be a closed pipe.
+//!
+//! * [`parse`]: `--help` / `--version` print and exit 0; a mistake is one
+//!   line `TOOL: error: … (see TOOL --help)` and exit status
+//!   [`EXIT_USAGE`].
+//! * [`fail`]: an error as one line `TOOL: error: …`, exit status
+//!   [`EXIT_ERROR`].
+//! * [`print_stdout`]: writes text to stdout; a failure is an I/O error
+//!   naming `-`; [`is_broken_pipe`] tells a reader that closed the pipe
+//!   (`| head`), which is not an error.
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use crate::error::{Error, Result};
+
+/// Exit status of an error (bad input, failed run).
+pub const EXIT_ERROR: u8 = 1;
+/// Exit status of a command-line mistake.
+pub const EXIT_USAGE: u8 = 2;
+
+/// Parses the command line of `tool`, or prints the help, the version or
+/// the one-line mistake and exits.
+pub fn parse<C: clap::Parser>(tool: &str) -> C {
+    match C::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            match e.kind() {
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+                    // A closed pipe (`TOOL --help | head`) is no error.
+                    let _ = e.print();
+                    std::process::exit(0);
+                }
+                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    usage_exit(tool, "a subcommand is required")
+                }
+                _ => usage_exit(tool, &usage_line(&e.render().to_string())),
+            }
+        }
+    }
+}
+
+/// Prints `TOOL: error: MESSAGE (see TOOL --help)` and exits [`EXIT_USAGE`].
+pub fn usage_exit(tool: &str, message: &str) -> ! {
+    eprintln!("{tool}: error: {message} (see {tool} --help)");
+    std::process::exit(EXIT_USAGE as i32);
+}
+
+/// clap's message as one line: its first paragraph without `error: `, the
+/// indented lines that complete it joined on (they name the arguments of
+/// "the following required arguments were not provided:").
+pub fn usage_line(rendered: &str) -> String {
+    let first: Vec<&str> = rendered
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let line = first.join(" ");
+    let line = line.strip_prefix("error: ").unwrap_or(&line);
+    if line.is_empty() {
+        "bad arguments".into()
+    } else {
+        line.to_owned()
+    }
+}
+
+/// Prints `TOOL: error: ERR` and returns the error exit status.
+pub fn fail(tool: &str, err: &dyn std::fmt::Display) -> ExitCode {
+    eprintln!("{tool}: error: {err}");
+    ExitCode::from(EXIT_ERROR)
+}
+
+/// Prints `TOOL: warning: TEXT`.
+pub fn warn(tool: &str, text: &dyn std::fmt::Display) {
+    eprintln!("{tool}: warning: {text}");
+}
+
+/// Writes `text` to stdout and flushes; a failure is an I/O error on `-`.
+pub fn print_stdout(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|_| out.flush())
+        .map_err(|e| Error::io("-", e))
+}
+
+/// Whether an I/O error is a reader closing the pipe (EPIPE).
+pub fn is_broken_pipe(err: &std::io::Error) -> bool {
+    err.kind() == std::io::ErrorKind::BrokenPipe
+}
+
+impl Error {
+    /// Whether this is a write to `-` that failed because the reader closed
+    /// the pipe: the reader has what it wanted, so it is no error.
+    pub fn is_broken_pipe(&self) -> bool {
+        matches!(self, Error::Io { source, .. } if is_broken_pipe(source))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clap_messages_become_one_line() {
+        let rendered = "error: the following required arguments were not provided:\n  --output <OUT>\n\nUsage: chain-analyze vmax --output <OUT> <INPUT>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            usage_line(rendered),
+            "the following required arguments were not provided: --output <OUT>"
+        );
+        assert_eq!(
+            usage_line("error: unexpected argument '-x' found\n\nUsage: …\n"),
+            "unexpected argument '-x' found"
+        );
+        assert_eq!(usage_line(""), "bad arguments");
+    }
+}
