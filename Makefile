@@ -45,7 +45,7 @@ traj-%: $(OUT)/trajectories/%.parquet
 # leaves nothing that Make would take for finished.
 $(OUT)/trajectories/%.parquet: $(BIN)/chain-sim
 	@mkdir -p $(@D)
-	$(T0) $(BIN)/chain-sim run preset:$* -o $@ $(T1)
+	$(T0) $(BIN)/chain-sim run preset:$* $(if $(filter exact,$(KERNEL)),--exact) -o $@ $(T1)
 
 # The same profile and features as `build`, so the tests reuse its
 # artifacts. (polars is not among them: its build costs more than all the

@@ -16,6 +16,16 @@
 #
 # QUICK=1: short runs and small sweeps, for CI (see README).
 
+# KERNEL=exact: every run on the exact kernel, bit-identical on every machine
+# (the default for QUICK=1, whose numbers CI compares with a committed
+# summary); KERNEL=fastest: AVX-512 where the CPU has it.
+ifeq ($(QUICK),1)
+KERNEL ?= exact
+else
+KERNEL ?= fastest
+endif
+export KERNEL
+
 ANALYZE := $(BIN)/chain-analyze
 FIT     := pipelines/lib/fit.sh
 REPORT  := $(BIN)/chain-report

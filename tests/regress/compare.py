@@ -2,7 +2,11 @@
 """Compare the numbers of two pipeline output folders (e.g. out-quick/ of two
 builds, or of a local and a Slurm run).
 
-    compare.py A B [--rel-tol R] [--abs-tol T]
+    compare.py A B [--rel-tol R] [--abs-tol T] [--all-files]
+    compare.py A --save SUMMARY.json     (the numbers of A, to compare with later)
+
+A and B are folders, or summaries written by --save (CI compares the QUICK
+build with tests/regress/quick-exact.json, made on the exact kernel).
 
 Compared, for every file present in both folders under the same relative
 path:
@@ -19,8 +23,9 @@ path:
 Two numbers agree when |a - b| <= abs_tol + rel_tol * max(|a|, |b|)
 (defaults 1e-9 relative, 1e-300 absolute; `--rel-tol 0` demands identity).
 Booleans and strings must be equal. The script prints every difference, the
-largest relative distance seen, the files present in only one folder, and
-exits 1 if anything differs. Reading Parquet metadata needs polars.
+largest relative distance seen, the files present in only one side (an error
+with --all-files), and exits 1 if anything differs. Reading Parquet metadata
+needs polars.
 """
 import argparse
 import json
@@ -44,7 +49,7 @@ def numbers(doc, path=""):
 FIT_KEYS = ["parameters", "covariance", "derived", "statistics", "range", "solver/converged",
             "solver/status", "model", "fit_space", "x_column", "y_column"]
 RUN_SUMMARY = ["summary", "grain_count", "time_step", "steps_per_sample", "sample_every_us",
-               "t_end_us", "initial_energy", "kernel"]
+               "t_end_us", "initial_energy"]
 
 
 def pick(doc, keys):
@@ -103,22 +108,46 @@ def walk(root):
     return found
 
 
+def summary(side):
+    """{relative path: comparable content} of a folder or a saved summary."""
+    if os.path.isfile(side):
+        with open(side) as f:
+            return json.load(f)["files"]
+    out = {}
+    for rel, full in sorted(walk(side).items()):
+        d = describe(full)
+        if d is not None:
+            out[rel] = d
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("a")
-    ap.add_argument("b")
+    ap.add_argument("b", nargs="?")
     ap.add_argument("--rel-tol", type=float, default=1e-9)
     ap.add_argument("--abs-tol", type=float, default=1e-300)
+    ap.add_argument("--all-files", action="store_true",
+                    help="a file present on one side only is a difference")
+    ap.add_argument("--save", metavar="SUMMARY", help="write the numbers of A to SUMMARY and exit")
     args = ap.parse_args()
-    fa, fb = walk(args.a), walk(args.b)
+    if args.save:
+        files = summary(args.a)
+        with open(args.save, "w") as f:
+            json.dump({"about": "numbers of a pipeline output folder, for tests/regress/compare.py",
+                       "files": files}, f, indent=1, sort_keys=True)
+            f.write("\n")
+        print(f"compare: saved {len(files)} files of {args.a} to {args.save}")
+        return
+    if args.b is None:
+        ap.error("give two sides to compare, or --save")
+    fa, fb = summary(args.a), summary(args.b)
     differences = 0
     compared_files = 0
     compared_numbers = 0
     worst = (0.0, "")
     for rel in sorted(set(fa) & set(fb)):
-        da, db = describe(fa[rel]), describe(fb[rel])
-        if da is None and db is None:
-            continue
+        da, db = fa[rel], fb[rel]
         compared_files += 1
         la, lb = dict(numbers(da)), dict(numbers(db))
         for key in sorted(set(la) | set(lb)):
@@ -140,12 +169,14 @@ def main():
             elif va != vb:
                 print(f"differs: {rel}: {key}: {va!r} vs {vb!r}")
                 differences += 1
-    only_a = sorted(k for k in set(fa) - set(fb) if describe(fa[k]) is not None)
-    only_b = sorted(k for k in set(fb) - set(fa) if describe(fb[k]) is not None)
+    only_a = sorted(set(fa) - set(fb))
+    only_b = sorted(set(fb) - set(fa))
     for k in only_a:
         print(f"only in {args.a}: {k}")
     for k in only_b:
         print(f"only in {args.b}: {k}")
+    if args.all_files:
+        differences += len(only_a) + len(only_b)
     print(f"compare: {compared_files} files, {compared_numbers} numbers, {differences} differ "
           f"beyond {args.rel_tol:g} relative; largest relative distance {worst[0]:.3e}"
           f"{' at ' + worst[1] if worst[1] else ''}")

@@ -5,14 +5,29 @@ use std::collections::BTreeMap;
 use chain_io::{RunRecord, StageRecord};
 use serde::{Deserialize, Serialize};
 
+/// JSON has no NaN: serde_json writes a NaN (an undefined R², a standard
+/// error of a singular fit) as `null`, so `null` reads back as NaN.
+fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+fn matrix_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+    let m = Vec::<Vec<Option<f64>>>::deserialize(d)?;
+    Ok(m.into_iter()
+        .map(|row| row.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+        .collect())
+}
+
 /// Version tag of the result format.
 pub const SCHEMA: &str = "chain-fit/1";
 
 /// A fitted parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ParamValue {
+    #[serde(deserialize_with = "f64_or_nan")]
     pub value: f64,
     /// sqrt of the diagonal of cov = s²(JᵀJ)⁻¹.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub stderr: f64,
     pub unit: String,
     pub description: String,
@@ -21,6 +36,7 @@ pub struct ParamValue {
 /// A quantity derived from the parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DerivedValue {
+    #[serde(deserialize_with = "f64_or_nan")]
     pub value: f64,
     pub stderr: Option<f64>,
     pub unit: String,
@@ -33,12 +49,16 @@ pub struct Statistics {
     pub n_parameters: usize,
     pub dof: usize,
     /// Σ (y − f)², in the fit space.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub rss: f64,
     /// Σ (y − ȳ)², in the fit space.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub tss: f64,
     /// 1 − RSS/TSS.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub r_squared: f64,
     /// s = sqrt(RSS/(n − p)).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub residual_std: f64,
 }
 
@@ -48,7 +68,9 @@ pub struct Statistics {
 pub struct FittedRange {
     pub requested_lo: Option<f64>,
     pub requested_hi: Option<f64>,
+    #[serde(deserialize_with = "f64_or_nan")]
     pub x_first: f64,
+    #[serde(deserialize_with = "f64_or_nan")]
     pub x_last: f64,
     /// Points in the range before the envelope.
     pub n_selected: usize,
@@ -110,6 +132,7 @@ pub struct FitResult {
     pub parameter_order: Vec<String>,
     pub parameters: BTreeMap<String, ParamValue>,
     /// cov = s²(JᵀJ)⁻¹, rows and columns in `parameter_order`.
+    #[serde(deserialize_with = "matrix_or_nan")]
     pub covariance: Vec<Vec<f64>>,
     pub derived: BTreeMap<String, DerivedValue>,
     pub statistics: Statistics,
@@ -154,5 +177,23 @@ impl FitResult {
             .map_err(|e| crate::Error::io(name, e))?;
         out.commit()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A NaN written as `null` (an R² of a constant fit, a stderr of a
+    /// singular one) reads back as NaN instead of failing the reader.
+    #[test]
+    fn null_numbers_read_back_as_nan() {
+        let p: ParamValue =
+            serde_json::from_str(r#"{"value": 1.5, "stderr": null, "unit": "us", "description": ""}"#)
+                .unwrap();
+        assert_eq!(p.value, 1.5);
+        assert!(p.stderr.is_nan());
+        let back: ParamValue = serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();
+        assert!(back.stderr.is_nan());
     }
 }
