@@ -40,7 +40,8 @@ Examples:
   chain-analyze spectrum toy39.parquet -o dct.parquet --grain 19 --to-us 10000
 
   # Kinetic energy per grain over the initial kick energy, every 10th sample:
-  chain-analyze ke-density toy39.parquet -o ke.parquet --normalize kick --stride 10
+  chain-analyze ke-density toy39.parquet -o ke.parquet \\
+      --normalize kick --stride 10
 
   # Headline numbers as JSON:
   chain-analyze summary traj.parquet | grep mean_kinetic_fraction";

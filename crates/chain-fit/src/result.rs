@@ -188,9 +188,10 @@ mod tests {
     /// singular one) reads back as NaN instead of failing the reader.
     #[test]
     fn null_numbers_read_back_as_nan() {
-        let p: ParamValue =
-            serde_json::from_str(r#"{"value": 1.5, "stderr": null, "unit": "us", "description": ""}"#)
-                .unwrap();
+        let p: ParamValue = serde_json::from_str(
+            r#"{"value": 1.5, "stderr": null, "unit": "us", "description": ""}"#,
+        )
+        .unwrap();
         assert_eq!(p.value, 1.5);
         assert!(p.stderr.is_nan());
         let back: ParamValue = serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();

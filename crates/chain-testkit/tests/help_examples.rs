@@ -135,6 +135,19 @@ fn every_help_example_runs() {
         }
         let mut tool_examples = 0;
         for (page, help) in &pages {
+            // clap wraps help text to the terminal: an example line wider
+            // than 80 columns breaks on a standard terminal, and a broken
+            // example does not paste.
+            for line in help.lines().filter(|l| {
+                let t = l.trim_start();
+                TOOLS.iter().any(|tool| t.starts_with(&format!("{tool} ")))
+            }) {
+                if line.chars().count() > 80 {
+                    failures.push(format!(
+                        "{page}: example wider than 80 columns (continue it with ` \\`): {line}"
+                    ));
+                }
+            }
             let lines = examples(help);
             tool_examples += lines.len();
             total += lines.len();

@@ -14,7 +14,8 @@ const EXAMPLES: &str = "\
 chain-analyze impulse traj.parquet -o impulse.parquet
 
 # Statistics over 15 000 µs ≤ t ≤ 20 000 µs:
-chain-analyze impulse traj.parquet -o impulse-late.parquet --from-us 15000 --to-us 20000";
+chain-analyze impulse traj.parquet -o impulse-late.parquet \\
+    --from-us 15000 --to-us 20000";
 
 /// Wall forces and cumulative impulse; mean force and ⟨δ^{3/2}⟩ over a range (Figs. 7b, d, 8).
 #[derive(clap::Args)]

@@ -12,7 +12,8 @@ const EXAMPLES: &str = "\
 chain-analyze ke-density traj.parquet -o ke.parquet
 
 # Fig. 9: over the initial kick energy, every 10th sample:
-chain-analyze ke-density toy39.parquet -o ke-kick.parquet --normalize kick --stride 10";
+chain-analyze ke-density toy39.parquet -o ke-kick.parquet \\
+    --normalize kick --stride 10";
 
 /// What the kinetic energies are divided by.
 #[derive(Clone, Copy, clap::ValueEnum)]

@@ -10,7 +10,8 @@ const EXAMPLES: &str = "\
 chain-analyze vmax traj.parquet -o vmax.parquet
 
 # In a pipe on both sides:
-chain-sim run my-chain.json -o - | chain-analyze vmax - -o - > vmax-piped.parquet";
+chain-sim run my-chain.json -o - \\
+    | chain-analyze vmax - -o - > vmax-piped.parquet";
 
 /// Per sample max_i |v_i| and the grain holding it (Fig. 3).
 #[derive(clap::Args)]

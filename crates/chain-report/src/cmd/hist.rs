@@ -16,7 +16,8 @@ Examples:
   chain-analyze velocities traj.parquet -o vel.parquet
   chain-fit maxwell --zero-mean vel.parquet -o maxwell.json
   chain-report hist vel.parquet fit:maxwell.json -o fig6a
-  chain-report hist panel:\"steel grains, D_w = 19\" vel.parquet --y-col count -o counts")]
+  chain-report hist panel:\"steel grains, D_w = 19\" vel.parquet \\
+      --y-col count -o counts")]
 pub struct Args {
     #[command(flatten)]
     pub lines: LineArgs,

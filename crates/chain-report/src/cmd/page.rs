@@ -16,7 +16,8 @@ One HTML file, inline CSS, no scripts, nothing fetched; images first, the page l
 
 Examples:
   chain-analyze vmax traj.parquet -o vmax.parquet
-  chain-report series vmax.parquet --title \"Fig. 3: speed of the fastest grain\" -o fig3
+  chain-report series vmax.parquet \\
+      --title \"Fig. 3: speed of the fastest grain\" -o fig3
   chain-fit erfc vmax.parquet -o erfc.json
   chain-report page --figures . --fits . -o index.html --expect fig3")]
 pub struct Args {

@@ -28,7 +28,8 @@ Examples:
   chain-analyze vmax traj.parquet -o vmax-dw19.parquet
   chain-fit erfc vmax-dw5.parquet -o erfc-dw5.json
   chain-fit erfc vmax-dw19.parquet -o erfc-dw19.json
-  chain-report scatter panel:σ y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr \\
+  chain-report scatter panel:σ y:/parameters/sigma_us/value \\
+      err:/parameters/sigma_us/stderr \\
       erfc-dw5.json erfc-dw19.json slope:0.4 \\
       panel:τ* y:/parameters/tau_star_us/value erfc-dw5.json erfc-dw19.json -o fig4")]
 pub struct Args {

@@ -17,10 +17,12 @@ Examples:
   chain-analyze vmax traj.parquet -o vmax.parquet
   chain-report series vmax.parquet --label-from dw -o fig3
   chain-fit erfc vmax.parquet -o erfc.json
-  chain-report series panel:\"steel grains, rubber walls\" vmax.parquet fit:erfc.json \\
+  chain-report series panel:\"steel grains, rubber walls\" vmax.parquet \\
+      fit:erfc.json \\
       --title \"Fig. 3\" -o fig3-fit
   chain-analyze vmax toy39.parquet -o vmax-toy.parquet
-  chain-report series label:\"toy, N = 39\" vmax-toy.parquet label:\"steel, N = 38\" vmax.parquet \\
+  chain-report series label:\"toy, N = 39\" vmax-toy.parquet \\
+      label:\"steel, N = 38\" vmax.parquet \\
       --time-unit us --x-range 0:5000 -o two")]
 pub struct Args {
     #[command(flatten)]

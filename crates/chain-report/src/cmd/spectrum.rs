@@ -13,7 +13,8 @@ linear axes. Tokens as for `series`.
 
 Examples:
   chain-analyze spectrum toy39.parquet --grain 19 -o spectrum.parquet
-  chain-report spectrum label:\"grain 19, N = 39\" spectrum.parquet --x-range 0:8000 -o fig10
+  chain-report spectrum label:\"grain 19, N = 39\" spectrum.parquet \\
+      --x-range 0:8000 -o fig10
   chain-report spectrum spectrum.parquet --y-col power --y-scale log -o power")]
 pub struct Args {
     #[command(flatten)]

@@ -17,7 +17,8 @@ Examples:
   # The factor to 10 significant digits, as the presets' sampling holds it:
   chain-sim clock --digits 10 preset:homogeneous-n38-teflon
   # 20 ms on the steel clock, as the Teflon chain's run length:
-  chain-sim clock preset:homogeneous-n38-teflon | awk '{ printf \"%.10g\\n\", 20000 * $1 }'")]
+  chain-sim clock preset:homogeneous-n38-teflon \\
+      | awk '{ printf \"%.10g\\n\", 20000 * $1 }'")]
 pub struct Args {
     /// Run description: a JSON file, `-` for stdin, or preset:NAME.
     config: String,

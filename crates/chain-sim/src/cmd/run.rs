@@ -33,7 +33,8 @@ Examples:
       --strict --energy-tolerance 1e-7 -o literal.parquet
 
   # Bit-identical on every machine (the exact kernel):
-  chain-sim run preset:toy-n39-3-rubber --t-end-us 20000 --exact -q -o toy.parquet")]
+  chain-sim run preset:toy-n39-3-rubber --t-end-us 20000 --exact -q \\
+      -o toy.parquet")]
 pub struct Args {
     /// Run description: a JSON file, `-` for stdin, or preset:NAME.
     config: String,
