@@ -54,6 +54,12 @@ $(OUT)/trajectories/%.parquet: $(BIN)/chain-sim
 test:
 	$(CARGO) test --workspace --release
 
+# Every input surface fuzzed (tests named fuzz_*, each through
+# chain_testkit::fuzz): FUZZ_CASES cases per surface, each with a deadline.
+FUZZ_CASES ?= 10000
+fuzz:
+	CHAIN_FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test --workspace --release -- fuzz_
+
 # The simulator against the C yardstick, then the analyses' single-pass
 # throughput (arrow readers and polars lazy) on a 10^8-row trajectory.
 bench: bench-sim bench-analyze

@@ -26,6 +26,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
+pub mod fuzz;
 pub mod synthetic;
 
 /// A temporary folder, removed when dropped.

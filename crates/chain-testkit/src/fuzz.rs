@@ -1,0 +1,212 @@
+//! The fuzz harness every input surface uses: proptest-generated (and
+//! mutated) inputs, a bounded number of cases, and a deadline per case so
+//! that a hang fails the test instead of stalling CI.
+//!
+//! * [`cases`]: how many cases a surface runs — `CHAIN_FUZZ_CASES` (CI's
+//!   fuzz step sets 10 000), else 256 for an ordinary `cargo test`.
+//! * [`config`]: a `ProptestConfig` with that many cases and no failure
+//!   persistence files written into the source tree.
+//! * [`within`]: runs one case on a thread and fails if it takes longer
+//!   than the deadline (a hang) or panics (a panic is a bug: bad input must
+//!   be an error).
+//! * [`mutate`]: byte-level mutations of a valid input (bit flips,
+//!   truncation, splices, overwrites with interesting bytes).
+//!
+//! ```no_run
+//! use chain_testkit::fuzz;
+//! use proptest::prelude::*;
+//!
+//! proptest! {
+//!     #![proptest_config(fuzz::config())]
+//!     #[test]
+//!     fn parser_never_panics(text in ".{0,200}") {
+//!         fuzz::within(std::time::Duration::from_secs(5), move || {
+//!             let _ = text.parse::<f64>();
+//!         });
+//!     }
+//! }
+//! ```
+
+use std::sync::mpsc;
+use std::time::Duration;
+
+pub use proptest;
+use proptest::test_runner::{Config, FileFailurePersistence};
+
+/// Cases per surface: `CHAIN_FUZZ_CASES`, else 256.
+pub fn cases() -> u32 {
+    std::env::var("CHAIN_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|&n: &u32| n > 0)
+        .unwrap_or(256)
+}
+
+/// A proptest configuration with [`cases`] cases, no persistence files.
+pub fn config() -> Config {
+    Config {
+        cases: cases(),
+        failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
+        ..Config::default()
+    }
+}
+
+/// Runs `f` on its own thread; panics (failing the case) if `f` panics or
+/// does not return within `deadline`.
+#[track_caller]
+pub fn within<F: FnOnce() + Send + 'static>(deadline: Duration, f: F) {
+    let (tx, rx) = mpsc::channel();
+    let handle = std::thread::spawn(move || {
+        f();
+        let _ = tx.send(());
+    });
+    match rx.recv_timeout(deadline) {
+        Ok(()) => {
+            handle.join().expect("joined");
+        }
+        Err(mpsc::RecvTimeoutError::Timeout) => {
+            panic!("a fuzz case did not finish within {deadline:?}: a hang")
+        }
+        Err(mpsc::RecvTimeoutError::Disconnected) => {
+            // The thread ended without sending: it panicked.
+            let err = handle.join().expect_err("the case panicked");
+            let msg = err
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| err.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            panic!("a fuzz case panicked (bad input must be an error): {msg}");
+        }
+    }
+}
+
+/// One byte-level mutation of an input.
+#[derive(Debug, Clone)]
+pub enum Mutation {
+    /// Flip bit `bit` of the byte at `at` (positions wrap around the input).
+    FlipBit { at: usize, bit: u8 },
+    /// Keep only the first `len` bytes.
+    Truncate { len: usize },
+    /// Overwrite the bytes at `at` with `bytes`.
+    Overwrite { at: usize, bytes: Vec<u8> },
+    /// Insert `bytes` at `at`.
+    Insert { at: usize, bytes: Vec<u8> },
+    /// Copy `len` bytes from `from` to `to`.
+    Splice { from: usize, to: usize, len: usize },
+}
+
+/// Applies `mutations` to a copy of `input`.
+pub fn mutate(input: &[u8], mutations: &[Mutation]) -> Vec<u8> {
+    let mut out = input.to_vec();
+    for m in mutations {
+        let n = out.len().max(1);
+        match m {
+            Mutation::FlipBit { at, bit } => {
+                if !out.is_empty() {
+                    out[at % n] ^= 1 << (bit % 8);
+                }
+            }
+            Mutation::Truncate { len } => out.truncate(len % (out.len() + 1)),
+            Mutation::Overwrite { at, bytes } => {
+                for (i, b) in bytes.iter().enumerate() {
+                    if !out.is_empty() {
+                        let k = (at + i) % n;
+                        out[k] = *b;
+                    }
+                }
+            }
+            Mutation::Insert { at, bytes } => {
+                let at = at % (out.len() + 1);
+                out.splice(at..at, bytes.iter().copied());
+            }
+            Mutation::Splice { from, to, len } => {
+                if !out.is_empty() {
+                    let from = from % n;
+                    let len = (*len).min(out.len() - from);
+                    let chunk = out[from..from + len].to_vec();
+                    let to = to % (out.len() + 1);
+                    out.splice(to..to, chunk);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// A proptest strategy for 1 to `most` mutations of an input of about
+/// `size` bytes, biased towards bytes that break parsers (0, 0xff, quotes,
+/// braces, digits, `-`, `e`).
+pub fn mutations(
+    size: usize,
+    most: usize,
+) -> impl proptest::strategy::Strategy<Value = Vec<Mutation>> {
+    use proptest::prelude::*;
+    let size = size.max(1);
+    let interesting = prop_oneof![
+        Just(0u8),
+        Just(0xff),
+        Just(b'"'),
+        Just(b'{'),
+        Just(b'}'),
+        Just(b'['),
+        Just(b','),
+        Just(b'-'),
+        Just(b'e'),
+        Just(b'9'),
+        any::<u8>(),
+    ];
+    let bytes = proptest::collection::vec(interesting, 1..8);
+    let one = prop_oneof![
+        (0..size, 0u8..8).prop_map(|(at, bit)| Mutation::FlipBit { at, bit }),
+        (0..size).prop_map(|len| Mutation::Truncate { len }),
+        (0..size, bytes.clone()).prop_map(|(at, bytes)| Mutation::Overwrite { at, bytes }),
+        (0..size, bytes).prop_map(|(at, bytes)| Mutation::Insert { at, bytes }),
+        (0..size, 0..size, 1..64usize).prop_map(|(from, to, len)| Mutation::Splice {
+            from,
+            to,
+            len
+        }),
+    ];
+    proptest::collection::vec(one, 1..=most.max(1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mutations_apply() {
+        let m = mutate(
+            b"abcd",
+            &[
+                Mutation::FlipBit { at: 0, bit: 0 },
+                Mutation::Truncate { len: 3 },
+            ],
+        );
+        assert_eq!(m, b"`bc");
+        let m = mutate(
+            b"abcd",
+            &[Mutation::Splice {
+                from: 0,
+                to: 4,
+                len: 2,
+            }],
+        );
+        assert_eq!(m, b"abcdab");
+        assert_eq!(mutate(b"", &[Mutation::FlipBit { at: 3, bit: 1 }]), b"");
+    }
+
+    #[test]
+    #[should_panic(expected = "a hang")]
+    fn a_hang_fails() {
+        within(Duration::from_millis(50), || {
+            std::thread::sleep(Duration::from_secs(2))
+        });
+    }
+
+    #[test]
+    #[should_panic(expected = "panicked")]
+    fn a_panic_fails() {
+        within(Duration::from_secs(5), || panic!("boom"));
+    }
+}
