@@ -19,6 +19,9 @@ SHELL := bash
 # Keep every file a pattern rule made (trajectories, tables): they are results.
 .SECONDARY:
 
+.PHONY: help build test fuzz bench bench-sim bench-analyze trajectory clean
+.DEFAULT_GOAL := help
+
 # The four binaries come from one cargo invocation with one feature set, so
 # every dependency compiles once (four `cargo build -p` runs resolve features
 # four ways and compiled parquet four times). cargo rewrites only the
