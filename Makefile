@@ -22,6 +22,19 @@ SHELL := bash
 .PHONY: help build test fuzz bench bench-sim bench-analyze trajectory clean
 .DEFAULT_GOAL := help
 
+help:
+	@echo "make all          every figure (out/figN/) and the report page out/report/index.html; prints a timing table"
+	@echo "make fig1 ... fig10   one figure and exactly what it needs; make report: the page"
+	@echo "make all QUICK=1  the same with short runs and small sweeps, in out-quick/ (what CI runs; exact kernel)"
+	@echo "make all KERNEL=exact  every run on the bit-reproducible kernel"
+	@echo "make trajectory   simulate preset steel-n38-dw-19 (N=38 steel, rubber walls, 1 s) to $(OUT)/trajectories/"
+	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
+	@echo "make test         run every test (release build)"
+	@echo "make fuzz         every input surface fuzzed, FUZZ_CASES (10000) cases each"
+	@echo "make bench        chain-sim against bench/baseline.c, then chain-analyze on 10^8 rows (bench-sim, bench-analyze)"
+	@echo "make clean        remove $(OUT)/ and out-quick/ (not target/)"
+
+
 # The four binaries come from one cargo invocation with one feature set, so
 # every dependency compiles once (four `cargo build -p` runs resolve features
 # four ways and compiled parquet four times). cargo rewrites only the
