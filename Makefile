@@ -35,21 +35,28 @@ help:
 	@echo "make clean        remove $(OUT)/ and out-quick/ (not target/)"
 
 
-# The four binaries come from one cargo invocation with one feature set, so
-# every dependency compiles once (four `cargo build -p` runs resolve features
-# four ways and compiled parquet four times). cargo rewrites only the
-# binaries whose code changed, so stages that use an untouched tool do not
-# rerun; when a source is newer than a binary, make asks cargo again (a
-# no-op build takes a second).
-TOOLS   := chain-sim chain-analyze chain-fit chain-report
+# Every binary is built by the same single cargo invocation with one feature
+# set, so every dependency compiles once (four `cargo build -p` runs
+# resolved features four ways and compiled parquet four times). Each binary
+# is out of date only when the sources of its own crates change, so editing
+# chain-report reruns only the figures, not the analyses; the first stale
+# binary's recipe builds them all, the others then find cargo with nothing
+# to do.
+TOOLS    := chain-sim chain-analyze chain-fit chain-report
 BINARIES := $(TOOLS:%=$(BIN)/%)
-SOURCES := $(shell find crates -name '*.rs' -o -name Cargo.toml -o -name '*.ttf') \
-           Cargo.toml Cargo.lock data/materials.csv
+crate-sources = $(shell find $(1:%=crates/%) -name '*.rs' -o -name Cargo.toml -o -name '*.ttf') \
+                Cargo.toml Cargo.lock
+LIB_CRATES := chain-physics chain-io
 
 build: $(BINARIES)
 
-$(BINARIES) &: $(SOURCES)
+$(BIN)/chain-sim: $(call crate-sources,chain-sim $(LIB_CRATES)) data/materials.csv
+$(BIN)/chain-analyze: $(call crate-sources,chain-analyze $(LIB_CRATES))
+$(BIN)/chain-fit: $(call crate-sources,chain-fit $(LIB_CRATES))
+$(BIN)/chain-report: $(call crate-sources,chain-report chain-fit $(LIB_CRATES))
+$(BINARIES):
 	$(CARGO) build --release --bins
+	@touch $@
 
 trajectory: $(OUT)/trajectories/steel-n38-dw-19.parquet
 	@echo "trajectory: $<  (inspect: $(BIN)/chain-sim check preset:steel-n38-dw-19)"
