@@ -44,6 +44,7 @@
 
 pub mod chain;
 pub mod config;
+pub mod ensemble;
 pub mod error;
 pub mod integrator;
 pub mod materials;

@@ -9,6 +9,7 @@
 //! |---|---|---|---|
 //! | velocity Verlet | [`velocity_verlet`] | 2 | symplectic, time-reversible; the paper's scheme |
 
+pub mod ensemble;
 pub mod state;
 pub mod velocity_verlet;
 

@@ -191,7 +191,7 @@ impl ChainState {
 /// 2⁻⁴⁰⁰ times the largest two-body overlap any contact reaches at the
 /// largest initial speed, rounded down to a power of two; 0 when nothing
 /// moves.
-fn overlap_floor(chain: &Chain, v0: &[f64]) -> f64 {
+pub(crate) fn overlap_floor(chain: &Chain, v0: &[f64]) -> f64 {
     let v = v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut largest = 0.0f64;
     for (k, &ak) in chain.prefactors().iter().enumerate() {

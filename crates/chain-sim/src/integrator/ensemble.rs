@@ -1,0 +1,507 @@
+//! Velocity Verlet for an ensemble: K realisations of one chain advanced
+//! together, one member per SIMD lane.
+//!
+//! Every member is a whole chain with the same masses, contacts and time
+//! step; only its state differs. Storing the state slot-major with the
+//! members innermost — `x[group][slot][lane]`, 8 lanes per group — makes
+//! every operation of the scheme a plain element-wise vector operation:
+//! no lane ever needs its neighbour (the single-chain AVX-512 kernel must
+//! shift contacts across lanes with `valignq`), and one vector instruction
+//! advances 8 members (AVX-512) or 4 (AVX2).
+//!
+//! Slot 0 is the left wall, 1..=N the grains, N+1 the right wall; walls
+//! stay at x = v = 0. Contact k joins slots k and k+1.
+//!
+//! The scheme and its block structure are exactly those of
+//! [`super::velocity_verlet`] (half kick + drift, full kicks + drifts,
+//! closing half kick per block; wall impulses summed as the kicks transfer
+//! momentum), and each variant repeats, per lane, the floating-point
+//! operations of its single-chain counterpart in the same order:
+//!
+//! * [`EnsembleKernel::Exact`]: plain IEEE operations and correctly rounded
+//!   square roots, no fused multiply-add. Member m is **bit-identical** to
+//!   a single exact run from member m's initial state with the same time
+//!   step (tested), on every machine.
+//! * [`EnsembleKernel::Fast`]: on CPUs with AVX-512F, the single-pass sweep
+//!   of the AVX-512 single-chain kernel (δ^{1/2} from `vrsqrt14pd` and two
+//!   Newton steps, fused multiply-adds), lane-wise: member m is
+//!   bit-identical to a single AVX-512 run of member m. Elsewhere it is the
+//!   exact kernel.
+//!
+//! Memory is 3 × (N + 2) × 8 doubles per group of 8 members (x, v and the
+//! force scratch) plus the shared coefficients: K × N, independent of the
+//! run length.
+
+use chain_physics::hertz;
+
+use super::state::{overlap_floor, Lane};
+
+/// Members per group: one AVX-512 vector of doubles (two AVX2 vectors).
+pub const LANES: usize = 8;
+
+/// Which variant to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EnsembleKernel {
+    /// The fastest this CPU has (AVX-512 rsqrt sweep, else exact).
+    #[default]
+    Fast,
+    /// Correctly rounded square roots, bit-identical on every machine.
+    Exact,
+}
+
+impl EnsembleKernel {
+    /// The name recorded in `chain.run.kernel`: the single-chain kernel
+    /// whose results each member reproduces, with `-lanes`.
+    pub fn name(self) -> &'static str {
+        match (self, has_avx512()) {
+            (EnsembleKernel::Fast, true) => "avx512-lanes",
+            _ if has_avx512() => "exact-avx512-lanes",
+            _ if has_avx2() => "exact-avx2-lanes",
+            _ => "exact-lanes",
+        }
+    }
+
+    /// The single-chain kernel a member is bit-identical to.
+    pub fn single_kernel_name(self) -> &'static str {
+        match (self, has_avx512()) {
+            (EnsembleKernel::Fast, true) => "avx512",
+            _ if has_avx2() => "exact-avx2",
+            _ => "exact",
+        }
+    }
+}
+
+/// The state of K members of one chain.
+#[derive(Debug, Clone)]
+pub struct EnsembleState {
+    n: usize,
+    members: usize,
+    groups: usize,
+    /// N + 2 slots per group: walls and grains.
+    slots: usize,
+    /// Per group, `slots` lanes each.
+    x: Vec<Lane>,
+    v: Vec<Lane>,
+    /// Force scratch: f[k + 1] holds contact k's force; f[0] = 0.
+    f: Vec<Lane>,
+    /// (5/2) a_k of contacts 0..=N.
+    c: Vec<f64>,
+    /// 1/m of slots 0..N+1 (0 for the walls).
+    inv_m: Vec<f64>,
+    /// Per group and lane: overlaps at or below this are open contacts.
+    floor: Vec<Lane>,
+    /// Per group and lane: ∫F dt of the left wall on grain 1, of the right
+    /// wall on grain N.
+    impulse_left: Vec<Lane>,
+    impulse_right: Vec<Lane>,
+    chain: chain_physics::Chain,
+}
+
+impl EnsembleState {
+    /// Members at rest in the barely-touching positions with initial
+    /// velocities `v0[m]` (N each); `a` the N + 1 contact prefactors.
+    pub fn new(masses: &[f64], a: &[f64], v0: &[Vec<f64>]) -> EnsembleState {
+        let n = masses.len();
+        assert!(n >= 1 && a.len() == n + 1 && !v0.is_empty());
+        let members = v0.len();
+        let groups = members.div_ceil(LANES);
+        let slots = n + 2;
+        let mut s = EnsembleState {
+            n,
+            members,
+            groups,
+            slots,
+            x: vec![Lane::default(); groups * slots],
+            v: vec![Lane::default(); groups * slots],
+            f: vec![Lane::default(); groups * (slots + 1)],
+            c: a.iter().map(|&ak| hertz::force_coefficient(ak)).collect(),
+            inv_m: std::iter::once(0.0)
+                .chain(masses.iter().map(|m| 1.0 / m))
+                .chain(std::iter::once(0.0))
+                .collect(),
+            floor: vec![Lane::default(); groups],
+            impulse_left: vec![Lane::default(); groups],
+            impulse_right: vec![Lane::default(); groups],
+            chain: chain_physics::Chain::new(masses.to_vec(), a.to_vec()),
+        };
+        for (m, vm) in v0.iter().enumerate() {
+            assert_eq!(vm.len(), n, "member {m}: {n} initial velocities");
+            let (g, l) = (m / LANES, m % LANES);
+            for (i, &vi) in vm.iter().enumerate() {
+                s.v[g * slots + i + 1].0[l] = vi;
+            }
+            s.floor[g].0[l] = overlap_floor(&s.chain, vm);
+        }
+        s
+    }
+
+    /// N.
+    pub fn grains(&self) -> usize {
+        self.n
+    }
+
+    /// K.
+    pub fn members(&self) -> usize {
+        self.members
+    }
+
+    /// Displacements of member m's grains 1..=N, into `out`.
+    pub fn x_of(&self, m: usize, out: &mut [f64]) {
+        self.gather(&self.x, m, out)
+    }
+
+    /// Velocities of member m's grains 1..=N, into `out`.
+    pub fn v_of(&self, m: usize, out: &mut [f64]) {
+        self.gather(&self.v, m, out)
+    }
+
+    fn gather(&self, buf: &[Lane], m: usize, out: &mut [f64]) {
+        let (g, l) = (m / LANES, m % LANES);
+        let base = g * self.slots + 1;
+        for (i, o) in out.iter_mut().enumerate().take(self.n) {
+            *o = buf[base + i].0[l];
+        }
+    }
+
+    /// The overlap floor of member m (see `state.rs`).
+    pub fn overlap_floor(&self, m: usize) -> f64 {
+        self.floor[m / LANES].0[m % LANES]
+    }
+
+    /// Member m's wall impulses (left on grain 1, right on grain N).
+    pub fn wall_impulse(&self, m: usize) -> [f64; 2] {
+        let (g, l) = (m / LANES, m % LANES);
+        [self.impulse_left[g].0[l], self.impulse_right[g].0[l]]
+    }
+
+    /// Member m's energy, as `ChainState::energy` computes it.
+    pub fn energy(&self, m: usize) -> chain_io::EnergyRecord {
+        let mut x = vec![0.0; self.n];
+        let mut v = vec![0.0; self.n];
+        self.x_of(m, &mut x);
+        self.v_of(m, &mut v);
+        let kinetic = self.chain.kinetic(&v);
+        let potential = self.chain.potential(&x);
+        chain_io::EnergyRecord {
+            kinetic_mg_mm2_per_us2: kinetic,
+            potential_mg_mm2_per_us2: potential,
+            total_mg_mm2_per_us2: kinetic + potential,
+        }
+    }
+
+    /// True when every member's state is finite.
+    pub fn is_finite(&self) -> bool {
+        self.x
+            .iter()
+            .chain(self.v.iter())
+            .all(|l| l.0.iter().all(|z| z.is_finite()))
+    }
+
+    /// Advances every member by `steps` steps of `dt` (one block: the state
+    /// is synchronised on entry and exit).
+    pub fn advance(&mut self, kernel: EnsembleKernel, dt: f64, steps: u64) {
+        if steps == 0 {
+            return;
+        }
+        // The kick factors exactly as the single-chain kernel computes them.
+        let full: Vec<f64> = self.inv_m.iter().map(|im| dt * im).collect();
+        let half: Vec<f64> = self.inv_m.iter().map(|im| 0.5 * dt * im).collect();
+        let slots = self.slots;
+        for g in 0..self.groups {
+            let mut block = GroupBlock {
+                x: &mut self.x[g * slots..(g + 1) * slots],
+                v: &mut self.v[g * slots..(g + 1) * slots],
+                f: &mut self.f[g * (slots + 1)..(g + 1) * (slots + 1)],
+                c: &self.c,
+                full: &full,
+                half: &half,
+                n: self.n,
+                dt,
+                floor: self.floor[g],
+                impulse_left: &mut self.impulse_left[g],
+                impulse_right: &mut self.impulse_right[g],
+            };
+            #[cfg(target_arch = "x86_64")]
+            {
+                if kernel == EnsembleKernel::Fast && has_avx512() {
+                    // SAFETY: the CPU has AVX-512F (checked); the slices
+                    // have the lengths `block_fast_avx512` indexes.
+                    unsafe { block_fast_avx512(&mut block, steps) };
+                    continue;
+                } else if has_avx512() {
+                    // SAFETY: AVX-512F present (checked).
+                    unsafe { block_exact_avx512(&mut block, steps) };
+                    continue;
+                } else if has_avx2() {
+                    // SAFETY: AVX2 present (checked).
+                    unsafe { block_exact_avx2(&mut block, steps) };
+                    continue;
+                }
+            }
+            let _ = kernel;
+            block_exact(&mut block, steps);
+        }
+    }
+
+    /// The exact kernel without any target feature, for tests comparing
+    /// the compiled variants bit for bit.
+    #[doc(hidden)]
+    pub fn advance_exact_portable(&mut self, dt: f64, steps: u64) {
+        let full: Vec<f64> = self.inv_m.iter().map(|im| dt * im).collect();
+        let half: Vec<f64> = self.inv_m.iter().map(|im| 0.5 * dt * im).collect();
+        let slots = self.slots;
+        for g in 0..self.groups {
+            let mut block = GroupBlock {
+                x: &mut self.x[g * slots..(g + 1) * slots],
+                v: &mut self.v[g * slots..(g + 1) * slots],
+                f: &mut self.f[g * (slots + 1)..(g + 1) * (slots + 1)],
+                c: &self.c,
+                full: &full,
+                half: &half,
+                n: self.n,
+                dt,
+                floor: self.floor[g],
+                impulse_left: &mut self.impulse_left[g],
+                impulse_right: &mut self.impulse_right[g],
+            };
+            block_exact(&mut block, steps);
+        }
+    }
+}
+
+/// One group's buffers for one block of steps.
+struct GroupBlock<'a> {
+    x: &'a mut [Lane],
+    v: &'a mut [Lane],
+    f: &'a mut [Lane],
+    c: &'a [f64],
+    full: &'a [f64],
+    half: &'a [f64],
+    n: usize,
+    dt: f64,
+    floor: Lane,
+    impulse_left: &'a mut Lane,
+    impulse_right: &'a mut Lane,
+}
+
+fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn block_exact_avx512(b: &mut GroupBlock<'_>, steps: u64) {
+    block_exact(b, steps)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn block_exact_avx2(b: &mut GroupBlock<'_>, steps: u64) {
+    block_exact(b, steps)
+}
+
+/// The exact kernel, lane-wise: forces, then half kick + drift, then
+/// (steps − 1) × (forces, full kick + drift), then forces and the closing
+/// half kick; per lane the operations of `velocity_verlet::block_exact`.
+#[inline(always)]
+fn block_exact(b: &mut GroupBlock<'_>, steps: u64) {
+    let dt = b.dt;
+    let n = b.n;
+    let right = n + 1;
+    forces(b);
+    let mut imp_left = *b.impulse_left;
+    let mut imp_right = *b.impulse_right;
+    for l in 0..LANES {
+        imp_left.0[l] += 0.5 * dt * b.f[1].0[l];
+        imp_right.0[l] -= 0.5 * dt * b.f[right].0[l];
+    }
+    kick_drift(b, false);
+    for _ in 1..steps {
+        forces(b);
+        for l in 0..LANES {
+            imp_left.0[l] += dt * b.f[1].0[l];
+            imp_right.0[l] -= dt * b.f[right].0[l];
+        }
+        kick_drift(b, true);
+    }
+    forces(b);
+    for l in 0..LANES {
+        imp_left.0[l] += 0.5 * dt * b.f[1].0[l];
+        imp_right.0[l] -= 0.5 * dt * b.f[right].0[l];
+    }
+    kick(b);
+    *b.impulse_left = imp_left;
+    *b.impulse_right = imp_right;
+}
+
+/// f[k+1] = c_k · δ^{3/2} for contacts k = 0..=N, δ = x_k − x_{k+1} when
+/// above the floor, else 0.
+#[inline(always)]
+fn forces(b: &mut GroupBlock<'_>) {
+    let floor = b.floor.0;
+    for k in 0..=b.n {
+        let (x0, x1) = (b.x[k].0, b.x[k + 1].0);
+        let c = b.c[k];
+        let out = &mut b.f[k + 1].0;
+        for l in 0..LANES {
+            let d = hertz::overlap(x0[l], x1[l]);
+            let d = if d > floor[l] { d } else { 0.0 };
+            out[l] = hertz::closed_force(c, d);
+        }
+    }
+}
+
+/// v_i += w_i (f_i − f_{i+1}); x_i += dt v_i for the grains, with w the
+/// full (`full`) or half kick factors.
+#[inline(always)]
+fn kick_drift(b: &mut GroupBlock<'_>, full: bool) {
+    let dt = b.dt;
+    let w = if full { b.full } else { b.half };
+    for i in 1..=b.n {
+        let (f0, f1) = (b.f[i].0, b.f[i + 1].0);
+        let wi = w[i];
+        let (x, v) = (&mut b.x[i].0, &mut b.v[i].0);
+        for l in 0..LANES {
+            let vi = v[l] + wi * (f0[l] - f1[l]);
+            v[l] = vi;
+            x[l] += dt * vi;
+        }
+    }
+}
+
+/// The closing half kick v_i += w_i (f_i − f_{i+1}).
+#[inline(always)]
+fn kick(b: &mut GroupBlock<'_>) {
+    for i in 1..=b.n {
+        let (f0, f1) = (b.f[i].0, b.f[i + 1].0);
+        let wi = b.half[i];
+        let v = &mut b.v[i].0;
+        for l in 0..LANES {
+            v[l] += wi * (f0[l] - f1[l]);
+        }
+    }
+}
+
+/// The AVX-512 sweep kernel, lane-wise: `steps + 1` single-pass sweeps
+/// (half kick + drift, `steps − 1` × full kick + drift, closing half kick).
+/// Per member it performs the operations of `velocity_verlet::sweep` in
+/// the same order; the masked multiply that zeroes open contacts gives the
+/// same +0 as the single kernel's zeroed overlap.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn block_fast_avx512(b: &mut GroupBlock<'_>, steps: u64) {
+    use std::arch::x86_64::*;
+    let zero = _mm512_setzero_pd();
+    let mut imp_left = zero;
+    let mut imp_right = zero;
+    // A positive floor keeps δ/2 and the root estimate normal numbers.
+    let floor = {
+        let mut f = b.floor.0;
+        for v in &mut f {
+            *v = v.max(1e-200);
+        }
+        f
+    };
+    let dt = b.dt;
+    // SAFETY (all): AVX-512F is present and the slices hold N + 2 lanes.
+    unsafe {
+        sweep_avx512(b, &floor, b.half, 0.5 * dt, true, &mut imp_left, &mut imp_right);
+        for _ in 1..steps {
+            sweep_avx512(b, &floor, b.full, dt, true, &mut imp_left, &mut imp_right);
+        }
+        sweep_avx512(b, &floor, b.half, 0.5 * dt, false, &mut imp_left, &mut imp_right);
+        let mut left = [0.0; LANES];
+        let mut right = [0.0; LANES];
+        _mm512_storeu_pd(left.as_mut_ptr(), imp_left);
+        _mm512_storeu_pd(right.as_mut_ptr(), imp_right);
+        for l in 0..LANES {
+            b.impulse_left.0[l] += left[l];
+            b.impulse_right.0[l] -= right[l];
+        }
+    }
+}
+
+/// One sweep over the contacts and grains of a group: the force of contact
+/// k from the (not yet drifted) x_k and x_{k+1}, then grain k's kick with
+/// contacts k − 1 and k and its drift.
+///
+/// # Safety
+/// AVX-512F must be present; `b.x`, `b.v` hold N + 2 lanes, `w` N + 2
+/// doubles, `b.c` N + 1.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn sweep_avx512(
+    b: &mut GroupBlock<'_>,
+    floor: &[f64; LANES],
+    w: &[f64],
+    weight: f64,
+    drift: bool,
+    imp_left: &mut std::arch::x86_64::__m512d,
+    imp_right: &mut std::arch::x86_64::__m512d,
+) {
+    use std::arch::x86_64::*;
+    let n = b.n;
+    let x = b.x.as_mut_ptr().cast::<f64>();
+    let v = b.v.as_mut_ptr().cast::<f64>();
+    // SAFETY (loads and stores): slot s lives at 8s..8s+8, s ≤ N + 1.
+    unsafe {
+        let floor = _mm512_loadu_pd(floor.as_ptr());
+        let half = _mm512_set1_pd(0.5);
+        let three_halves = _mm512_set1_pd(1.5);
+        let dtv = _mm512_set1_pd(b.dt);
+        let weight = _mm512_set1_pd(weight);
+        let mut gprev = _mm512_setzero_pd();
+        // Slot 0 is the left wall: x = 0.
+        let mut xk = _mm512_loadu_pd(x);
+        for k in 0..=n {
+            let xn = _mm512_loadu_pd(x.add(8 * (k + 1)));
+            let raw = _mm512_sub_pd(xk, xn);
+            let closed = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(raw, floor);
+            let dd = _mm512_max_pd(raw, floor);
+            let hd = _mm512_mul_pd(half, dd);
+            let mut r = _mm512_rsqrt14_pd(dd);
+            r = _mm512_mul_pd(r, _mm512_fnmadd_pd(_mm512_mul_pd(hd, r), r, three_halves));
+            r = _mm512_mul_pd(r, _mm512_fnmadd_pd(_mm512_mul_pd(hd, r), r, three_halves));
+            let ck = _mm512_set1_pd(*b.c.get_unchecked(k));
+            // Closed: dd = δ, as the single kernel's d; open: exactly +0.
+            let g = _mm512_maskz_mul_pd(closed, ck, _mm512_mul_pd(dd, _mm512_mul_pd(dd, r)));
+            if k == 0 {
+                *imp_left = _mm512_fmadd_pd(weight, g, *imp_left);
+            }
+            if k == n {
+                *imp_right = _mm512_fmadd_pd(weight, g, *imp_right);
+            }
+            if k >= 1 {
+                // Grain k: contacts k − 1 (gprev) and k (g).
+                let o = 8 * k;
+                let wk = _mm512_set1_pd(*w.get_unchecked(k));
+                let vk = _mm512_fmadd_pd(wk, _mm512_sub_pd(gprev, g), _mm512_loadu_pd(v.add(o)));
+                _mm512_storeu_pd(v.add(o), vk);
+                if drift {
+                    _mm512_storeu_pd(x.add(o), _mm512_fmadd_pd(dtv, vk, xk));
+                }
+            }
+            gprev = g;
+            xk = xn;
+        }
+    }
+}
