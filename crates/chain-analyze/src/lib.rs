@@ -30,8 +30,8 @@
 //!
 //! let x = [0.0; 3];
 //! let frames = [
-//!     Frame { index: 0, t_us: 0.0, x_mm: &x, v_mm_per_us: &[1.0, 0.0, 0.0] },
-//!     Frame { index: 1, t_us: 1.0, x_mm: &x, v_mm_per_us: &[0.0, -0.5, 0.25] },
+//!     Frame { index: 0, t_us: 0.0, member: 0, slot: 0, x_mm: &x, v_mm_per_us: &[1.0, 0.0, 0.0] },
+//!     Frame { index: 1, t_us: 1.0, member: 0, slot: 0, x_mm: &x, v_mm_per_us: &[0.0, -0.5, 0.25] },
 //! ];
 //! let (batches, _results) = run_in_memory(&mut Vmax::new(), frames)?;
 //! let b = &batches[0];

@@ -513,6 +513,8 @@ fn velocity_histogram_freezes_its_span_past_the_cap() {
     let frames = vs.iter().enumerate().map(|(i, v)| Frame {
         index: i as u64,
         t_us: i as f64,
+        member: 0,
+        slot: 0,
         x_mm: &x,
         v_mm_per_us: v,
     });

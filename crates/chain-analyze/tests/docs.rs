@@ -146,6 +146,8 @@ fn result_keys<A: Analysis>(make: impl FnOnce(&Context) -> A) -> BTreeSet<String
     let frames = samples.iter().enumerate().map(|(i, (t, x, v))| Frame {
         index: i as u64,
         t_us: *t,
+        member: 0,
+        slot: 0,
         x_mm: x,
         v_mm_per_us: v,
     });

@@ -183,6 +183,49 @@ pub struct ClockRecord {
     pub factor: f64,
 }
 
+/// An ensemble: K realisations of the system that differ only by a seeded
+/// perturbation of their initial velocities (`chain-sim/src/ensemble.rs`).
+/// Any member can be rerun alone from (config, perturbation, seed, member).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnsembleRecord {
+    /// K, the members of the ensemble (0..K).
+    pub members: u32,
+    /// ε: each perturbation's kinetic energy over the kick energy.
+    pub perturbation: f64,
+    pub seed: u64,
+    /// How member m's initial state is derived from the config, ε and the
+    /// seed.
+    pub derivation: String,
+    /// The members this file holds, when not all of them (a rerun of one
+    /// member: `[m]`); absent means 0..K.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub only: Option<Vec<u32>>,
+    /// Per member held (in file order): what a plain run's `initial_energy`
+    /// and `summary` say of it.
+    pub per_member: Vec<MemberRecord>,
+}
+
+impl EnsembleRecord {
+    /// The members the file holds, in order.
+    pub fn member_ids(&self) -> Vec<u32> {
+        match &self.only {
+            Some(ids) => ids.clone(),
+            None => (0..self.members).collect(),
+        }
+    }
+}
+
+/// One member's energies and wall impulses.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MemberRecord {
+    pub member: u32,
+    pub initial_energy_mg_mm2_per_us2: f64,
+    pub final_energy_mg_mm2_per_us2: f64,
+    pub max_rel_energy_error: f64,
+    pub wall_impulse_left_mg_mm_per_us: f64,
+    pub wall_impulse_right_mg_mm_per_us: f64,
+}
+
 /// The simulator's run record, stored as JSON under [`RUN_KEY`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
@@ -214,6 +257,10 @@ pub struct RunRecord {
     /// (absent in files written before it was recorded).
     #[serde(default)]
     pub clock: Option<ClockRecord>,
+    /// The ensemble, for a trajectory of several realisations (absent for
+    /// a plain run). `initial_energy` and `summary` then describe member 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ensemble: Option<EnsembleRecord>,
 }
 
 impl RunRecord {
@@ -234,6 +281,23 @@ impl RunRecord {
                 self.grain_count,
                 self.grains.len()
             ));
+        }
+        if let Some(e) = &self.ensemble {
+            let ids = e.member_ids();
+            if e.members == 0 || ids.is_empty() || ids.iter().any(|&m| m >= e.members) {
+                return Err(format!(
+                    "ensemble of {} members lists members {:?}",
+                    e.members,
+                    crate::error::clip(&format!("{ids:?}"))
+                ));
+            }
+            if e.per_member.len() != ids.len() {
+                return Err(format!(
+                    "ensemble: {} per-member records for {} members",
+                    e.per_member.len(),
+                    ids.len()
+                ));
+            }
         }
         if self.contacts.len() != n + 1 {
             return Err(format!(
@@ -396,6 +460,7 @@ impl RunRecord {
             steps_per_sample: 1,
             initial_energy: zero,
             clock: None,
+            ensemble: None,
             summary: RunSummary {
                 steps: 0,
                 samples: 0,

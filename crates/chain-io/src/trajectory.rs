@@ -1,12 +1,23 @@
-//! The trajectory table written by `chain-sim`: one row per sample time and
-//! grain, sorted by time then grain, row groups of whole sample times.
+//! The trajectory table written by `chain-sim`: one row per sample time,
+//! member and grain, sorted by time, then member, then grain, in row groups
+//! of whole sample times.
 //!
-//! | column        | type | meaning                                         |
-//! |---------------|------|-------------------------------------------------|
-//! | `t_us`        | f64  | sample time, µs                                 |
-//! | `grain`       | u32  | grain index, 1-based, left to right             |
-//! | `x_mm`        | f64  | displacement from the barely-touching rest, mm  |
-//! | `v_mm_per_us` | f64  | velocity, mm/µs (+ is towards the right wall)   |
+//! | column        | type | meaning                                                  |
+//! |---------------|------|----------------------------------------------------------|
+//! | `t_us`        | f64  | sample time, µs                                          |
+//! | `member`      | u32  | ensemble member, 0-based (only in ensemble trajectories) |
+//! | `grain`       | u32  | grain index, 1-based, left to right                      |
+//! | `x_mm`        | f64  | displacement from the barely-touching rest, mm           |
+//! | `v_mm_per_us` | f64  | velocity, mm/µs (+ is towards the right wall)            |
+//!
+//! A file without the `member` column is one member, member 0: every file
+//! written before ensembles existed stays valid. An ensemble file lists its
+//! members in `chain.run.ensemble`; each sample time holds every listed
+//! member in that order, each with grains 1..N.
+//!
+//! The reader refuses a file whose rows are out of this order, whose
+//! members differ in their sample counts (a sample missing a member), or
+//! whose positions or velocities are not finite, naming the row.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -20,11 +31,12 @@ use crate::sink::OutputTarget;
 use crate::table::{TableReader, TableWriter, writer_properties};
 
 pub const T_US: &str = "t_us";
+pub const MEMBER: &str = "member";
 pub const GRAIN: &str = "grain";
 pub const X_MM: &str = "x_mm";
 pub const V_MM_PER_US: &str = "v_mm_per_us";
 
-/// The columns of a trajectory, in order, with their Arrow types.
+/// The columns of a one-member trajectory, in order, with their Arrow types.
 pub const COLUMNS: [(&str, DataType); 4] = [
     (T_US, DataType::Float64),
     (GRAIN, DataType::UInt32),
@@ -32,10 +44,28 @@ pub const COLUMNS: [(&str, DataType); 4] = [
     (V_MM_PER_US, DataType::Float64),
 ];
 
-/// The Arrow schema of a trajectory.
+/// The columns of an ensemble trajectory: `member` after `t_us`.
+pub const ENSEMBLE_COLUMNS: [(&str, DataType); 5] = [
+    (T_US, DataType::Float64),
+    (MEMBER, DataType::UInt32),
+    (GRAIN, DataType::UInt32),
+    (X_MM, DataType::Float64),
+    (V_MM_PER_US, DataType::Float64),
+];
+
+/// The Arrow schema of a one-member trajectory.
 pub fn trajectory_schema() -> SchemaRef {
+    schema_of(&COLUMNS)
+}
+
+/// The Arrow schema of an ensemble trajectory.
+pub fn ensemble_trajectory_schema() -> SchemaRef {
+    schema_of(&ENSEMBLE_COLUMNS)
+}
+
+fn schema_of(columns: &[(&str, DataType)]) -> SchemaRef {
     Arc::new(Schema::new(
-        COLUMNS
+        columns
             .iter()
             .map(|(name, ty)| Field::new(*name, ty.clone(), false))
             .collect::<Vec<_>>(),
@@ -47,13 +77,17 @@ const ROW_GROUP_ROWS: usize = 1 << 20;
 /// About this many rows per record batch handed to the Parquet writer.
 const BATCH_ROWS: usize = 1 << 16;
 
-/// Streams samples of an N-grain chain into a trajectory table. Memory is
-/// bounded by one batch, whatever the length of the run.
+/// Streams samples of an N-grain chain (or of an ensemble of them) into a
+/// trajectory table. Memory is bounded by one batch, whatever the length
+/// of the run.
 pub struct TrajectoryWriter {
     table: TableWriter,
     grains: usize,
-    frames_per_batch: usize,
+    /// The members of an ensemble file (`None`: no member column).
+    members: Option<Vec<u32>>,
+    rows_per_batch: usize,
     t: Vec<f64>,
+    member: Vec<u32>,
     grain: Vec<u32>,
     x: Vec<f64>,
     v: Vec<f64>,
@@ -62,52 +96,93 @@ pub struct TrajectoryWriter {
 }
 
 impl TrajectoryWriter {
+    /// A one-member trajectory (no `member` column).
     pub fn create(target: &OutputTarget, grains: usize) -> Result<Self> {
+        Self::with_members(target, grains, None)
+    }
+
+    /// An ensemble trajectory of the listed members, written in this order
+    /// at every sample time.
+    pub fn create_ensemble(
+        target: &OutputTarget,
+        grains: usize,
+        members: Vec<u32>,
+    ) -> Result<Self> {
+        assert!(!members.is_empty(), "an ensemble has at least one member");
+        Self::with_members(target, grains, Some(members))
+    }
+
+    fn with_members(
+        target: &OutputTarget,
+        grains: usize,
+        members: Option<Vec<u32>>,
+    ) -> Result<Self> {
         assert!(grains > 0, "a chain has at least one grain");
-        let schema = trajectory_schema();
-        let frames_per_group = (ROW_GROUP_ROWS / grains).max(1);
+        let (schema, k) = match &members {
+            None => (trajectory_schema(), 1),
+            Some(ids) => (ensemble_trajectory_schema(), ids.len()),
+        };
+        let rows_per_sample = grains * k;
+        let samples_per_group = (ROW_GROUP_ROWS / rows_per_sample).max(1);
         // Displacements and velocities are all distinct: a dictionary only
-        // costs hashing before the writer gives up on it. Times repeat N
-        // times and grains cycle, which dictionaries compress to almost
-        // nothing.
-        let props = writer_properties(frames_per_group * grains)
+        // costs hashing before the writer gives up on it. Times repeat N·K
+        // times and members and grains cycle, which dictionaries compress to
+        // almost nothing.
+        let props = writer_properties(samples_per_group * rows_per_sample)
             .into_builder()
             .set_column_dictionary_enabled(X_MM.into(), false)
             .set_column_dictionary_enabled(V_MM_PER_US.into(), false)
             .build();
         let table = TableWriter::create(target, schema.clone(), props)?;
-        let frames_per_batch = (BATCH_ROWS / grains).max(1);
-        let cap = frames_per_batch * grains;
+        let rows_per_batch = (BATCH_ROWS / grains).max(1) * grains;
         Ok(TrajectoryWriter {
             table,
             grains,
-            frames_per_batch,
-            t: Vec::with_capacity(cap),
-            grain: Vec::with_capacity(cap),
-            x: Vec::with_capacity(cap),
-            v: Vec::with_capacity(cap),
+            members,
+            rows_per_batch,
+            t: Vec::with_capacity(rows_per_batch),
+            member: Vec::new(),
+            grain: Vec::with_capacity(rows_per_batch),
+            x: Vec::with_capacity(rows_per_batch),
+            v: Vec::with_capacity(rows_per_batch),
             schema,
             frames: 0,
         })
     }
 
-    /// Appends one sample: the displacements and velocities of grains 1..=N.
+    /// Appends one sample of a one-member trajectory: the displacements and
+    /// velocities of grains 1..=N.
     pub fn push(&mut self, t_us: f64, x: &[f64], v: &[f64]) -> Result<()> {
+        debug_assert!(self.members.is_none(), "ensemble files take push_member");
+        self.push_frame(t_us, 0, x, v)
+    }
+
+    /// Appends member `member`'s state at `t_us`. The caller pushes the
+    /// members in the listed order at every sample time.
+    pub fn push_member(&mut self, t_us: f64, member: u32, x: &[f64], v: &[f64]) -> Result<()> {
+        debug_assert!(self.members.is_some(), "one-member files take push");
+        self.push_frame(t_us, member, x, v)
+    }
+
+    fn push_frame(&mut self, t_us: f64, member: u32, x: &[f64], v: &[f64]) -> Result<()> {
         debug_assert_eq!(x.len(), self.grains);
         debug_assert_eq!(v.len(), self.grains);
         self.t.extend(std::iter::repeat_n(t_us, self.grains));
+        if self.members.is_some() {
+            self.member.extend(std::iter::repeat_n(member, self.grains));
+        }
         self.grain.extend(1..=self.grains as u32);
         self.x.extend_from_slice(x);
         self.v.extend_from_slice(v);
         self.frames += 1;
-        if self.t.len() >= self.frames_per_batch * self.grains {
+        if self.t.len() >= self.rows_per_batch {
             self.flush_batch()?;
         }
         Ok(())
     }
 
-    /// Number of samples pushed so far.
-    pub fn samples(&self) -> u64 {
+    /// Member frames (member-samples) pushed so far.
+    pub fn frames(&self) -> u64 {
         self.frames
     }
 
@@ -115,17 +190,24 @@ impl TrajectoryWriter {
         if self.t.is_empty() {
             return Ok(());
         }
-        let columns: Vec<ArrayRef> = vec![
-            Arc::new(Float64Array::from(std::mem::take(&mut self.t))),
-            Arc::new(UInt32Array::from(std::mem::take(&mut self.grain))),
-            Arc::new(Float64Array::from(std::mem::take(&mut self.x))),
-            Arc::new(Float64Array::from(std::mem::take(&mut self.v))),
-        ];
+        let mut columns: Vec<ArrayRef> =
+            vec![Arc::new(Float64Array::from(std::mem::take(&mut self.t)))];
+        if self.members.is_some() {
+            columns.push(Arc::new(UInt32Array::from(std::mem::take(
+                &mut self.member,
+            ))));
+        }
+        columns.push(Arc::new(UInt32Array::from(std::mem::take(&mut self.grain))));
+        columns.push(Arc::new(Float64Array::from(std::mem::take(&mut self.x))));
+        columns.push(Arc::new(Float64Array::from(std::mem::take(&mut self.v))));
         let batch =
             RecordBatch::try_new(self.schema.clone(), columns).expect("columns match schema");
         self.table.write(&batch)?;
-        let cap = self.frames_per_batch * self.grains;
+        let cap = self.rows_per_batch;
         self.t.reserve(cap);
+        if self.members.is_some() {
+            self.member.reserve(cap);
+        }
         self.grain.reserve(cap);
         self.x.reserve(cap);
         self.v.reserve(cap);
@@ -139,33 +221,90 @@ impl TrajectoryWriter {
     }
 }
 
-/// One sample of the chain, lent by [`TrajectoryReader::for_each_frame`].
+/// One member's state at one sample time, lent by
+/// [`TrajectoryReader::for_each_frame`].
 #[derive(Debug, Clone, Copy)]
 pub struct Frame<'a> {
-    /// 0-based position of this sample in the file.
+    /// 0-based sample index (the same for every member of one time).
     pub index: u64,
     pub t_us: f64,
+    /// The member (0 in a one-member file).
+    pub member: u32,
+    /// Position of the member in the file's member list (0..K).
+    pub slot: usize,
     pub x_mm: &'a [f64],
     pub v_mm_per_us: &'a [f64],
 }
 
-/// Reads a trajectory sample by sample, checking the contract as it goes:
-/// the four columns with their types, the `chain.run` record, and rows in
-/// order (grains 1..=N at one time, times increasing).
+/// Reads a trajectory frame by frame (one member at one sample time),
+/// checking the contract as it goes: the columns with their types, the
+/// `chain.run` record, rows in order (grains 1..=N of one member at one
+/// time; the listed members in order; times increasing) and finite values.
 pub struct TrajectoryReader {
     table: TableReader,
     run: RunRecord,
+    /// The members in file order; `[0]` without a member column.
+    members: Vec<u32>,
+    has_member_column: bool,
 }
 
 impl TrajectoryReader {
     /// Opens a file, or `-` for standard input.
     pub fn open(arg: &str) -> Result<Self> {
         let table = TableReader::open(arg)?;
-        for (name, ty) in COLUMNS.iter() {
+        let has_member_column = table.schema().field_with_name(MEMBER).is_ok();
+        let columns: &[(&str, DataType)] = if has_member_column {
+            &ENSEMBLE_COLUMNS
+        } else {
+            &COLUMNS
+        };
+        for (name, ty) in columns {
             table.require_column(name, ty)?;
         }
         let run = table.run_record()?;
-        Ok(TrajectoryReader { table, run })
+        let members = match (&run.ensemble, has_member_column) {
+            (Some(e), true) => e.member_ids(),
+            (None, false) => vec![0],
+            (None, true) => {
+                return Err(Error::Metadata {
+                    path: table.name().clone(),
+                    key: crate::provenance::RUN_KEY.into(),
+                    problem: "the file has a member column but chain.run lists no ensemble".into(),
+                });
+            }
+            (Some(_), false) => {
+                return Err(Error::Column {
+                    path: table.name().clone(),
+                    column: MEMBER.into(),
+                    problem: "missing, but chain.run describes an ensemble".into(),
+                });
+            }
+        };
+        let rows_per_sample = run.grain_count as u64 * members.len() as u64;
+        let rows = table.num_rows();
+        if rows == 0 {
+            return Err(Error::Invalid {
+                path: table.name().clone(),
+                problem: "the trajectory has no samples (0 rows)".into(),
+            });
+        }
+        if rows % rows_per_sample != 0 {
+            return Err(Error::Invalid {
+                path: table.name().clone(),
+                problem: format!(
+                    "{rows} rows is not a whole number of samples of {} members × {} grains; \
+                     is the file truncated?",
+                    members.len(),
+                    run.grain_count
+                ),
+            });
+        }
+        Ok(TrajectoryReader {
+            table,
+            run,
+            members,
+            has_member_column,
+        })
     }
 
     pub fn run(&self) -> &RunRecord {
@@ -184,14 +323,24 @@ impl TrajectoryReader {
         self.run.grain_count as usize
     }
 
-    /// Number of samples in the file (rows / N).
-    pub fn samples(&self) -> u64 {
-        self.table.num_rows() / self.grains() as u64
+    /// The members in file order (`[0]` for a one-member file).
+    pub fn members(&self) -> &[u32] {
+        &self.members
     }
 
-    /// Calls `f` for every sample in order. `columns` chooses what is
-    /// decoded: pass `false` for a column the caller does not need (its
-    /// slice is then empty), which saves decoding time.
+    /// Whether the file is an ensemble trajectory (has a member column).
+    pub fn is_ensemble(&self) -> bool {
+        self.has_member_column
+    }
+
+    /// Number of sample times in the file (rows / (N·K)).
+    pub fn samples(&self) -> u64 {
+        self.table.num_rows() / (self.grains() as u64 * self.members.len() as u64)
+    }
+
+    /// Calls `f` for every frame in file order. `need_x` / `need_v` choose
+    /// what is decoded: pass `false` for a column the caller does not need
+    /// (its slice is then empty), which saves decoding time.
     pub fn for_each_frame<F>(self, need_x: bool, need_v: bool, mut f: F) -> Result<()>
     where
         F: FnMut(Frame<'_>) -> Result<()>,
@@ -199,90 +348,105 @@ impl TrajectoryReader {
         let n = self.grains();
         let name = self.table.name().clone();
         let mut columns = vec![T_US, GRAIN];
+        if self.has_member_column {
+            columns.push(MEMBER);
+        }
         if need_x {
             columns.push(X_MM);
         }
         if need_v {
             columns.push(V_MM_PER_US);
         }
+        let mut order = Order::new(self.members.clone(), n, name.clone());
         let batch_rows = (BATCH_ROWS / n).max(1) * n;
         let batches = self.table.batches(&columns, batch_rows)?;
-        // A sample can straddle two batches when another writer chose
-        // batch sizes that are not multiples of N: carry the partial one.
+        // A frame can straddle two batches when another writer chose batch
+        // sizes that are not multiples of N: carry the partial one.
         let mut carry = FrameBuffer::new(n);
         let mut row: u64 = 0;
-        let mut index: u64 = 0;
-        let mut last_t = f64::NEG_INFINITY;
+        let members = self.has_member_column;
         for batch in batches {
             let batch = batch?;
-            let t = f64_column(&batch, T_US, &name)?;
-            let g = batch
-                .column_by_name(GRAIN)
-                .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
-                .ok_or_else(|| Error::Column {
-                    path: name.to_path_buf(),
-                    column: GRAIN.into(),
-                    problem: "expected u32".into(),
-                })?;
-            if g.null_count() > 0 || t.null_count() > 0 {
-                return Err(Error::Invalid {
-                    path: name.to_path_buf(),
-                    problem: "null values in t_us or grain".into(),
-                });
-            }
-            let t = t.values();
-            let g = g.values();
+            let t = f64_column(&batch, T_US, &name)?.values();
+            let g = u32_column(&batch, GRAIN, &name)?.values();
+            let m = if members {
+                Some(u32_column(&batch, MEMBER, &name)?.values())
+            } else {
+                None
+            };
             let x = if need_x {
-                f64_column(&batch, X_MM, &name)?.values().as_ref()
+                finite_column(&batch, X_MM, &name, row)?
             } else {
                 &[][..]
             };
             let v = if need_v {
-                f64_column(&batch, V_MM_PER_US, &name)?.values().as_ref()
+                finite_column(&batch, V_MM_PER_US, &name, row)?
             } else {
                 &[][..]
             };
+            let member_at = |i: usize| m.map_or(0, |m| m[i]);
             let len = t.len();
             let mut start = 0usize;
-            // Finish a sample carried over from the previous batch.
+            // Finish a frame carried over from the previous batch.
             while carry.len > 0 && start < len {
-                carry.push_row(t[start], g[start], x.get(start), v.get(start), row, &name)?;
+                carry.push_row(
+                    t[start],
+                    member_at(start),
+                    g[start],
+                    x.get(start),
+                    v.get(start),
+                    row,
+                    &name,
+                )?;
                 start += 1;
                 row += 1;
                 if carry.len == n {
-                    check_time(carry.t, &mut last_t, row - n as u64, &name)?;
+                    let (index, slot) = order.next(carry.t, carry.member, row - n as u64)?;
                     f(Frame {
                         index,
                         t_us: carry.t,
+                        member: carry.member,
+                        slot,
                         x_mm: if need_x { &carry.x } else { &[] },
                         v_mm_per_us: if need_v { &carry.v } else { &[] },
                     })?;
-                    index += 1;
                     carry.len = 0;
                 }
             }
-            // Whole samples inside this batch: no copy.
+            // Whole frames inside this batch: no copy.
             while start + n <= len {
-                let t0 = t[start];
+                let (t0, m0) = (t[start], member_at(start));
                 for k in 0..n {
-                    if g[start + k] as usize != k + 1 || t[start + k] != t0 {
+                    if g[start + k] as usize != k + 1
+                        || t[start + k] != t0
+                        || member_at(start + k) != m0
+                    {
                         return Err(out_of_order(&name, row + k as u64, n, g[start + k], k + 1));
                     }
                 }
-                check_time(t0, &mut last_t, row, &name)?;
+                let (index, slot) = order.next(t0, m0, row)?;
                 f(Frame {
                     index,
                     t_us: t0,
+                    member: m0,
+                    slot,
                     x_mm: if need_x { &x[start..start + n] } else { &[] },
                     v_mm_per_us: if need_v { &v[start..start + n] } else { &[] },
                 })?;
-                index += 1;
                 start += n;
                 row += n as u64;
             }
-            // The start of a sample that goes on in the next batch.
+            // The start of a frame that goes on in the next batch.
             while start < len {
-                carry.push_row(t[start], g[start], x.get(start), v.get(start), row, &name)?;
+                carry.push_row(
+                    t[start],
+                    member_at(start),
+                    g[start],
+                    x.get(start),
+                    v.get(start),
+                    row,
+                    &name,
+                )?;
                 start += 1;
                 row += 1;
             }
@@ -291,8 +455,90 @@ impl TrajectoryReader {
             return Err(Error::Invalid {
                 path: name,
                 problem: format!(
-                    "the last sample has {} of {n} grains; is the file truncated?",
+                    "the last frame has {} of {n} grains; is the file truncated?",
                     carry.len
+                ),
+            });
+        }
+        order.finish()
+    }
+}
+
+/// The expected sequence of (time, member) frames.
+struct Order {
+    members: Vec<u32>,
+    slot: usize,
+    index: u64,
+    t: f64,
+    name: PathBuf,
+}
+
+impl Order {
+    fn new(members: Vec<u32>, _n: usize, name: PathBuf) -> Order {
+        Order {
+            members,
+            slot: 0,
+            index: 0,
+            t: f64::NEG_INFINITY,
+            name,
+        }
+    }
+
+    /// Checks the next frame's time and member; returns its sample index
+    /// and member slot.
+    fn next(&mut self, t: f64, member: u32, row: u64) -> Result<(u64, usize)> {
+        let expected = self.members[self.slot];
+        if member != expected {
+            return Err(Error::Row {
+                path: self.name.clone(),
+                row,
+                problem: format!(
+                    "member {member} where member {expected} was expected (rows must be sorted by \
+                     time, then member, every sample holding each of the {} members)",
+                    self.members.len()
+                ),
+            });
+        }
+        if self.slot == 0 {
+            if !t.is_finite() || t <= self.t {
+                return Err(Error::Row {
+                    path: self.name.clone(),
+                    row,
+                    problem: format!(
+                        "t_us = {t} does not increase on the previous sample ({})",
+                        self.t
+                    ),
+                });
+            }
+            self.t = t;
+        } else if t != self.t {
+            return Err(Error::Row {
+                path: self.name.clone(),
+                row,
+                problem: format!(
+                    "member {member} at t_us = {t}, but the sample's first member is at {}: the \
+                     members have different samples",
+                    self.t
+                ),
+            });
+        }
+        let out = (self.index, self.slot);
+        self.slot += 1;
+        if self.slot == self.members.len() {
+            self.slot = 0;
+            self.index += 1;
+        }
+        Ok(out)
+    }
+
+    fn finish(self) -> Result<()> {
+        if self.slot != 0 {
+            return Err(Error::Invalid {
+                path: self.name,
+                problem: format!(
+                    "the last sample holds {} of the {} members; is the file truncated?",
+                    self.slot,
+                    self.members.len()
                 ),
             });
         }
@@ -319,32 +565,66 @@ fn f64_column<'b>(batch: &'b RecordBatch, column: &str, name: &Path) -> Result<&
     Ok(arr)
 }
 
+fn u32_column<'b>(batch: &'b RecordBatch, column: &str, name: &Path) -> Result<&'b UInt32Array> {
+    let arr = batch
+        .column_by_name(column)
+        .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
+        .ok_or_else(|| Error::Column {
+            path: name.to_path_buf(),
+            column: column.into(),
+            problem: "expected u32".into(),
+        })?;
+    if arr.null_count() > 0 {
+        return Err(Error::Column {
+            path: name.to_path_buf(),
+            column: column.into(),
+            problem: "has null values".into(),
+        });
+    }
+    Ok(arr)
+}
+
+/// An f64 column whose values are all finite (a NaN or ±inf position or
+/// velocity is refused, naming its row: no analysis may take a blown-up
+/// state for a quiet one).
+fn finite_column<'b>(
+    batch: &'b RecordBatch,
+    column: &str,
+    name: &Path,
+    first_row: u64,
+) -> Result<&'b [f64]> {
+    let values = f64_column(batch, column, name)?.values();
+    if !values.iter().all(|v| v.is_finite())
+        && let Some(i) = values.iter().position(|v| !v.is_finite())
+    {
+        return Err(Error::Row {
+            path: name.to_path_buf(),
+            row: first_row + i as u64,
+            problem: format!(
+                "{column} = {}: positions and velocities must be finite",
+                values[i]
+            ),
+        });
+    }
+    Ok(values)
+}
+
 fn out_of_order(name: &Path, row: u64, n: usize, found: u32, expected: usize) -> Error {
     Error::Row {
         path: name.to_path_buf(),
         row,
         problem: format!(
-            "expected grain {expected} of {n} at the same t_us as the sample's first row, found grain {found} (rows must be sorted by time, then grain)"
+            "expected grain {expected} of {n} of the same member at the same t_us as the frame's \
+             first row, found grain {found} (rows must be sorted by time, then member, then grain)"
         ),
     }
-}
-
-fn check_time(t: f64, last: &mut f64, row: u64, name: &Path) -> Result<()> {
-    if !t.is_finite() || t <= *last {
-        return Err(Error::Row {
-            path: name.to_path_buf(),
-            row,
-            problem: format!("t_us = {t} does not increase on the previous sample ({last})"),
-        });
-    }
-    *last = t;
-    Ok(())
 }
 
 struct FrameBuffer {
     n: usize,
     len: usize,
     t: f64,
+    member: u32,
     x: Vec<f64>,
     v: Vec<f64>,
 }
@@ -355,14 +635,17 @@ impl FrameBuffer {
             n,
             len: 0,
             t: 0.0,
+            member: 0,
             x: vec![0.0; n],
             v: vec![0.0; n],
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn push_row(
         &mut self,
         t: f64,
+        member: u32,
         g: u32,
         x: Option<&f64>,
         v: Option<&f64>,
@@ -371,8 +654,9 @@ impl FrameBuffer {
     ) -> Result<()> {
         if self.len == 0 {
             self.t = t;
+            self.member = member;
         }
-        if g as usize != self.len + 1 || t != self.t {
+        if g as usize != self.len + 1 || t != self.t || member != self.member {
             return Err(out_of_order(name, row, self.n, g, self.len + 1));
         }
         if let Some(x) = x {

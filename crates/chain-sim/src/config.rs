@@ -41,6 +41,57 @@ pub struct RunConfig {
     /// `velocity-verlet` (the default and, for now, the only scheme).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub integrator: Option<String>,
+    /// K realisations of the system instead of one (see `ensemble.rs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ensemble: Option<EnsembleSpec>,
+}
+
+/// `"ensemble": {"members": K, "perturbation": ε, "seed": S}`: member 0 is
+/// the system as described, members 1..K add a seeded perturbation of
+/// kinetic energy ε × the kick energy to the initial velocities.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnsembleSpec {
+    /// K, 1 ..= `ensemble::MAX_MEMBERS`.
+    pub members: i64,
+    /// ε ≥ 0 (default `ensemble::DEFAULT_PERTURBATION`).
+    #[serde(default = "default_perturbation")]
+    pub perturbation: f64,
+    /// The seed of the members' perturbations (default 0).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_perturbation() -> f64 {
+    crate::ensemble::DEFAULT_PERTURBATION
+}
+
+impl EnsembleSpec {
+    /// Checks K and ε; `source` names the file in errors.
+    pub fn check(&self, source: &str) -> Result<(u32, f64, u64), SimError> {
+        let err = |field: &str, problem: String| SimError::Config {
+            path: source.into(),
+            field: format!("ensemble.{field}"),
+            problem,
+        };
+        let max = crate::ensemble::MAX_MEMBERS;
+        if self.members < 1 || self.members > max as i64 {
+            return Err(err(
+                "members",
+                format!("must be a whole number in 1..={max}, got {}", self.members),
+            ));
+        }
+        if !(self.perturbation.is_finite() && self.perturbation >= 0.0) {
+            return Err(err(
+                "perturbation",
+                format!(
+                    "must be a finite number ≥ 0 (the perturbation's kinetic energy over the kick energy), got {}",
+                    self.perturbation
+                ),
+            ));
+        }
+        Ok((self.members as u32, self.perturbation, self.seed))
+    }
 }
 
 /// `count` grains of one radius and one material.
@@ -151,8 +202,22 @@ pub enum Wall {
 }
 
 impl RunConfig {
-    /// Parses JSON text; `source` names the file in messages.
+    /// Parses JSON text: one JSON object and nothing after it; `source`
+    /// names the file in messages.
     pub fn from_json(text: &str, source: &str) -> Result<RunConfig, SimError> {
+        // Syntax first, and the whole text: a typed parse alone accepts
+        // trailing text and (serde's sequence form of a struct) an array.
+        let value: Value = serde_json::from_str(text).map_err(|e| json_error(e, source))?;
+        if !value.is_object() {
+            return Err(SimError::Config {
+                path: source.into(),
+                field: String::new(),
+                problem: format!(
+                    "expected a JSON object (a run description: {{\"grains\": …, \"walls\": …}}), found {}",
+                    kind_of(&value)
+                ),
+            });
+        }
         let de = &mut serde_json::Deserializer::from_str(text);
         serde_path_to_error::deserialize(de).map_err(|err| {
             let path = err.path().to_string();
@@ -190,14 +255,95 @@ impl RunConfig {
         })
     }
 
-    /// Reads and parses a file.
+    /// Reads and parses a file (at most [`CONFIG_LIMIT`] bytes).
     pub fn from_file(path: &std::path::Path) -> Result<RunConfig, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::Config {
-            path: path.display().to_string(),
+        let source = path.display().to_string();
+        let text = read_limited(open_config_file(path, &source)?, &source)?;
+        RunConfig::from_json(&text, &source)
+    }
+}
+
+/// The longest run description read, bytes: a config is a few kilobytes;
+/// this stops `/dev/zero` or a wrong file from filling the memory.
+pub const CONFIG_LIMIT: u64 = 16 << 20;
+
+/// Reads at most [`CONFIG_LIMIT`] bytes of text from `reader`.
+pub fn read_limited(reader: impl std::io::Read, source: &str) -> Result<String, SimError> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    reader
+        .take(CONFIG_LIMIT + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| SimError::Config {
+            path: source.into(),
             field: String::new(),
             problem: format!("cannot read the run description: {e}"),
         })?;
-        RunConfig::from_json(&text, &path.display().to_string())
+    if bytes.len() as u64 > CONFIG_LIMIT {
+        return Err(SimError::Config {
+            path: source.into(),
+            field: String::new(),
+            problem: format!(
+                "longer than {} MiB: not a run description",
+                CONFIG_LIMIT >> 20
+            ),
+        });
+    }
+    String::from_utf8(bytes).map_err(|e| SimError::Config {
+        path: source.into(),
+        field: String::new(),
+        problem: format!(
+            "not UTF-8 text (byte {}): not a run description",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
+/// Opens a config file for reading; a folder is an error.
+pub fn open_config_file(path: &std::path::Path, source: &str) -> Result<std::fs::File, SimError> {
+    let err = |problem: String| SimError::Config {
+        path: source.into(),
+        field: String::new(),
+        problem,
+    };
+    let file = std::fs::File::open(path)
+        .map_err(|e| err(format!("cannot read the run description: {e}")))?;
+    if file.metadata().is_ok_and(|m| m.is_dir()) {
+        return Err(err("is a folder, expected a JSON file".into()));
+    }
+    Ok(file)
+}
+
+/// A syntax error of the whole text, one line.
+fn json_error(inner: serde_json::Error, source: &str) -> SimError {
+    let problem = if inner.is_eof() {
+        format!(
+            "the JSON ends early (line {}); is the file truncated?",
+            inner.line()
+        )
+    } else {
+        format!(
+            "malformed JSON at line {} column {}: {}",
+            inner.line(),
+            inner.column(),
+            clean_serde_message(&inner.to_string())
+        )
+    };
+    SimError::Config {
+        path: source.into(),
+        field: String::new(),
+        problem,
+    }
+}
+
+fn kind_of(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
     }
 }
 

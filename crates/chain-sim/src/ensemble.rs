@@ -102,7 +102,8 @@ pub fn perturbation(chain: &Chain, v0: &[f64], epsilon: f64, seed: u64, member: 
     }
     let e_kick = 0.5 * dot(masses, v0, v0);
     let uu = dot(masses, &u, &u);
-    if !(uu > 0.0) || !(e_kick > 0.0) {
+    // NaN-safe: a zero (or NaN) norm or kick energy leaves the member unperturbed.
+    if uu.is_nan() || e_kick.is_nan() || uu <= 0.0 || e_kick <= 0.0 {
         return vec![0.0; n];
     }
     let s = (2.0 * epsilon * e_kick / uu).sqrt();
@@ -152,7 +153,10 @@ mod tests {
                 let p_scale: f64 = m.iter().zip(&dv).map(|(m, d)| (m * d).abs()).sum();
                 assert!(p.abs() <= 1e-12 * p_scale, "member {member}: momentum {p}");
                 let e = 0.5 * dot(m, &dv, &dv);
-                assert!((e / (eps * e_kick) - 1.0).abs() < 1e-12, "member {member}: {e}");
+                assert!(
+                    (e / (eps * e_kick) - 1.0).abs() < 1e-12,
+                    "member {member}: {e}"
+                );
                 let cross = dot(m, &dv, &v0);
                 assert!(cross.abs() <= 1e-12 * (2.0 * e * 2.0 * e_kick).sqrt());
                 // The member's kinetic energy is exactly (1 + ε) E_kick.
@@ -170,7 +174,11 @@ mod tests {
         assert_eq!(a, perturbation(&chain, &v0, 1e-8, 7, 3));
         assert_ne!(a, perturbation(&chain, &v0, 1e-8, 7, 4));
         assert_ne!(a, perturbation(&chain, &v0, 1e-8, 8, 3));
-        assert!(perturbation(&chain, &v0, 1e-8, 7, 0).iter().all(|d| *d == 0.0));
+        assert!(
+            perturbation(&chain, &v0, 1e-8, 7, 0)
+                .iter()
+                .all(|d| *d == 0.0)
+        );
     }
 
     /// The generator against its published reference outputs.

@@ -51,11 +51,13 @@ pub mod materials;
 pub mod numfmt;
 pub mod presets;
 pub mod run;
+pub mod simulation;
 
 pub use chain::{AUTO_DT_DIVISOR, Chain, Plan};
 pub use config::RunConfig;
 pub use error::SimError;
-pub use run::{RunOptions, RunOutcome, Simulation, run};
+pub use run::{RunOptions, RunOutcome, run};
+pub use simulation::{Simulation, SimulationOptions};
 
 /// Command-line changes to a config, applied before it is checked.
 #[derive(Debug, Clone, Default)]
@@ -64,6 +66,12 @@ pub struct Overrides {
     pub sample_every_us: Option<f64>,
     /// A number, or `auto`.
     pub dt_us: Option<String>,
+    /// `ensemble.members` (adds an ensemble to a config without one).
+    pub members: Option<i64>,
+    /// `ensemble.seed`.
+    pub seed: Option<u64>,
+    /// `ensemble.perturbation`.
+    pub perturbation: Option<f64>,
 }
 
 impl Overrides {
@@ -77,6 +85,15 @@ impl Overrides {
         }
         if let Some(d) = &self.dt_us {
             out.push(format!("--dt-us {d}"));
+        }
+        if let Some(k) = self.members {
+            out.push(format!("--members {k}"));
+        }
+        if let Some(s) = self.seed {
+            out.push(format!("--seed {s}"));
+        }
+        if let Some(e) = self.perturbation {
+            out.push(format!("--perturbation {e}"));
         }
         out
     }
@@ -98,32 +115,31 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
         let preset = presets::get(name).ok_or_else(|| SimError::Config {
             path: arg.into(),
             field: String::new(),
-            problem: format!("no such preset; known: {}", presets::names().join(", ")),
+            problem: format!(
+                "no such preset; `chain-sim presets` lists the {}",
+                presets::names().len()
+            ),
         })?;
         (preset.json(), arg.to_owned())
     } else if arg == "-" {
-        let mut text = String::new();
-        std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(|e| {
-            SimError::Config {
-                path: "-".into(),
-                field: String::new(),
-                problem: format!("cannot read the run description from stdin: {e}"),
-            }
-        })?;
-        (text, "-".to_owned())
+        (
+            config::read_limited(std::io::stdin().lock(), "-")?,
+            "-".to_owned(),
+        )
     } else {
-        let text = std::fs::read_to_string(arg).map_err(|e| SimError::Config {
-            path: arg.into(),
-            field: String::new(),
-            problem: format!("cannot read the run description: {e}"),
-        })?;
-        (text, arg.to_owned())
+        let file = config::open_config_file(std::path::Path::new(arg), arg)?;
+        (config::read_limited(file, arg)?, arg.to_owned())
     };
-    // Parse once as typed config for precise messages (line, field path).
+    // The typed parse gives precise messages (line, field path) and checks
+    // that the text is one JSON object.
     let config = RunConfig::from_json(&text, &source)?;
-    let mut as_given: serde_json::Value =
-        serde_json::from_str(&text).expect("valid JSON parsed above");
     let changes = overrides.describe();
+    let mut as_given: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| SimError::Config {
+            path: source.clone(),
+            field: String::new(),
+            problem: format!("malformed JSON: {e}"),
+        })?;
     if changes.is_empty() {
         return Ok(LoadedConfig {
             config,
@@ -131,7 +147,13 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
             source,
         });
     }
-    let obj = as_given.as_object_mut().expect("a config is a JSON object");
+    let Some(obj) = as_given.as_object_mut() else {
+        return Err(SimError::Config {
+            path: source,
+            field: String::new(),
+            problem: "expected a JSON object".into(),
+        });
+    };
     if let Some(t) = overrides.t_end_us {
         obj.insert("t_end_us".into(), serde_json::json!(t));
     }
@@ -146,12 +168,39 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
                 Ok(x) if x.is_finite() => serde_json::json!(x),
                 _ => {
                     return Err(SimError::Usage(format!(
-                        "--dt-us: expected a number of µs or `auto`, got `{d}`"
+                        "--dt-us: expected a number of µs or `auto`, got `{}`",
+                        chain_io::clip(d)
                     )));
                 }
             }
         };
         obj.insert("dt_us".into(), value);
+    }
+    if overrides.members.is_some() || overrides.seed.is_some() || overrides.perturbation.is_some() {
+        let ensemble = obj
+            .entry("ensemble")
+            .or_insert_with(|| serde_json::json!({}));
+        let Some(e) = ensemble.as_object_mut() else {
+            return Err(SimError::Config {
+                path: source,
+                field: "ensemble".into(),
+                problem: "expected an object {\"members\": K, …}".into(),
+            });
+        };
+        if let Some(k) = overrides.members {
+            e.insert("members".into(), serde_json::json!(k));
+        }
+        if let Some(s) = overrides.seed {
+            e.insert("seed".into(), serde_json::json!(s));
+        }
+        if let Some(p) = overrides.perturbation {
+            e.insert("perturbation".into(), serde_json::json!(p));
+        }
+        if !e.contains_key("members") {
+            return Err(SimError::Usage(
+                "--seed and --perturbation set up an ensemble: give --members K too".into(),
+            ));
+        }
     }
     let source = format!("{source} (with {})", changes.join(" "));
     let config = RunConfig::from_json(&as_given.to_string(), &source)?;

@@ -234,14 +234,14 @@ fn presets_list_show_and_check() {
     assert_eq!(json["kicks"].as_array().unwrap().len(), 2);
     let ran = Tool::Sim.run(&["preset", "nope"]);
     assert_eq!(ran.code(), Some(1));
-    ran.one_line_error(Tool::Sim, &["no preset `nope`; known:"]);
+    ran.one_line_error(
+        Tool::Sim,
+        &["no preset `nope`; `chain-sim presets` lists the 42"],
+    );
     let ran = Tool::Sim.run(&["run", "preset:fig1-steel-dw19", "-o", "x.parquet"]);
     ran.one_line_error(
         Tool::Sim,
-        &[
-            "preset:fig1-steel-dw19: no such preset; known:",
-            "steel-n38-dw-19",
-        ],
+        &["preset:fig1-steel-dw19: no such preset; `chain-sim presets` lists the 42"],
     );
 
     let check = Tool::Sim

@@ -2,7 +2,7 @@
 
 use chain_sim::integrator::ensemble::{EnsembleKernel, EnsembleState};
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
-use chain_sim::{Chain, Plan, RunConfig, load_config, Overrides};
+use chain_sim::{Chain, Overrides, Plan, RunConfig, load_config};
 
 fn preset(name: &str) -> (Chain, Plan) {
     let loaded = load_config(&format!("preset:{name}"), &Overrides::default()).unwrap();
@@ -22,7 +22,13 @@ fn members(chain: &Chain, k: usize) -> Vec<Vec<f64>> {
                 .v0
                 .iter()
                 .enumerate()
-                .map(|(i, v)| v + if m == 0 { 0.0 } else { 1e-9 * ((m * 31 + i * 17) % 13) as f64 - 6e-9 })
+                .map(|(i, v)| {
+                    v + if m == 0 {
+                        0.0
+                    } else {
+                        1e-9 * ((m * 31 + i * 17) % 13) as f64 - 6e-9
+                    }
+                })
                 .collect()
         })
         .collect()
@@ -46,12 +52,30 @@ fn compare(name: &str, k: usize, blocks: &[u64], single: Kernel, lanes: Ensemble
         ens.x_of(m, &mut x);
         ens.v_of(m, &mut v);
         for i in 0..n {
-            assert_eq!(x[i].to_bits(), s.x()[i].to_bits(), "{name} member {m} grain {} x", i + 1);
-            assert_eq!(v[i].to_bits(), s.v()[i].to_bits(), "{name} member {m} grain {} v", i + 1);
+            assert_eq!(
+                x[i].to_bits(),
+                s.x()[i].to_bits(),
+                "{name} member {m} grain {} x",
+                i + 1
+            );
+            assert_eq!(
+                v[i].to_bits(),
+                s.v()[i].to_bits(),
+                "{name} member {m} grain {} v",
+                i + 1
+            );
         }
         let (a, b) = (ens.wall_impulse(m), s.wall_impulse());
-        assert_eq!(a[0].to_bits(), b[0].to_bits(), "{name} member {m} left impulse");
-        assert_eq!(a[1].to_bits(), b[1].to_bits(), "{name} member {m} right impulse");
+        assert_eq!(
+            a[0].to_bits(),
+            b[0].to_bits(),
+            "{name} member {m} left impulse"
+        );
+        assert_eq!(
+            a[1].to_bits(),
+            b[1].to_bits(),
+            "{name} member {m} right impulse"
+        );
         assert_eq!(ens.overlap_floor(m), s.overlap_floor());
     }
 }
@@ -59,9 +83,23 @@ fn compare(name: &str, k: usize, blocks: &[u64], single: Kernel, lanes: Ensemble
 #[test]
 fn exact_lanes_are_bit_identical_to_single_exact_runs() {
     // 11 members: one full group and a partial one.
-    let long: Vec<u64> = std::iter::repeat_n(1024, 300).chain([700, 1, 1024]).collect();
-    compare("steel-n38-dw-19", 11, &long, Kernel::Exact, EnsembleKernel::Exact);
-    compare("toy-n39-3-rubber", 5, &[1024, 333, 1024], Kernel::Exact, EnsembleKernel::Exact);
+    let long: Vec<u64> = std::iter::repeat_n(1024, 300)
+        .chain([700, 1, 1024])
+        .collect();
+    compare(
+        "steel-n38-dw-19",
+        11,
+        &long,
+        Kernel::Exact,
+        EnsembleKernel::Exact,
+    );
+    compare(
+        "toy-n39-3-rubber",
+        5,
+        &[1024, 333, 1024],
+        Kernel::Exact,
+        EnsembleKernel::Exact,
+    );
 }
 
 #[test]
@@ -70,9 +108,23 @@ fn fast_lanes_are_bit_identical_to_single_fast_runs() {
         eprintln!("no AVX-512 here: the fast lanes are the exact lanes (tested above)");
         return;
     }
-    let long: Vec<u64> = std::iter::repeat_n(1024, 300).chain([700, 1, 1024]).collect();
-    compare("steel-n38-dw-19", 9, &long, Kernel::Fastest, EnsembleKernel::Fast);
-    compare("homogeneous-n38-teflon", 8, &[1024, 55, 1024], Kernel::Fastest, EnsembleKernel::Fast);
+    let long: Vec<u64> = std::iter::repeat_n(1024, 300)
+        .chain([700, 1, 1024])
+        .collect();
+    compare(
+        "steel-n38-dw-19",
+        9,
+        &long,
+        Kernel::Fastest,
+        EnsembleKernel::Fast,
+    );
+    compare(
+        "homogeneous-n38-teflon",
+        8,
+        &[1024, 55, 1024],
+        Kernel::Fastest,
+        EnsembleKernel::Fast,
+    );
 }
 
 #[test]
@@ -85,14 +137,19 @@ fn speed() {
             let mut ens = EnsembleState::new(&chain.masses(), &chain.prefactors(), &v0);
             let t = std::time::Instant::now();
             let blocks = 100;
-            for _ in 0..blocks { ens.advance(kernel, plan.dt_us, 1024); }
-            let ns = t.elapsed().as_secs_f64() * 1e9 / (blocks as f64 * 1024.0 * k as f64 * chain.len() as f64);
+            for _ in 0..blocks {
+                ens.advance(kernel, plan.dt_us, 1024);
+            }
+            let ns = t.elapsed().as_secs_f64() * 1e9
+                / (blocks as f64 * 1024.0 * k as f64 * chain.len() as f64);
             println!("{name} K={k} {kernel:?}: {ns:.3} ns per member-grain-step");
         }
         let mut s = ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
         let mut vv = VelocityVerlet::with_kernel(Kernel::Fastest);
         let t = std::time::Instant::now();
-        for _ in 0..1000 { vv.advance(&mut s, plan.dt_us, 1024); }
+        for _ in 0..1000 {
+            vv.advance(&mut s, plan.dt_us, 1024);
+        }
         let ns = t.elapsed().as_secs_f64() * 1e9 / (1000.0 * 1024.0 * chain.len() as f64);
         println!("{name} single fastest: {ns:.3} ns per grain-step");
     }

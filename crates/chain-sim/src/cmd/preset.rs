@@ -17,9 +17,9 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), SimError> {
     let preset = presets::get(&args.name).ok_or_else(|| {
         SimError::Usage(format!(
-            "no preset `{}`; known: {}",
+            "no preset `{}`; `chain-sim presets` lists the {}",
             chain_io::clip(&args.name),
-            presets::names().join(", ")
+            presets::names().len()
         ))
     })?;
     super::print_out(&preset.json())

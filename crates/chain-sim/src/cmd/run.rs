@@ -16,6 +16,13 @@ A minimal config (units mm, µs, mg):
    \"kicks\": [{\"grain\": 1, \"v_mm_per_us\": 9.899e-5}],
    \"dt_us\": \"auto\", \"t_end_us\": 10000.0, \"sample_every_us\": 1.0}
 
+Ensembles: --members K runs K realisations together, one per SIMD lane
+(member 0 is the system as given; members 1..K add a seeded perturbation of
+kinetic energy ε × the kick energy, zero momentum, orthogonal to the kick);
+the trajectory gains a `member` column and chain.run an `ensemble` record.
+--only-member M reruns member M alone, bit-identical to its rows in the whole
+ensemble's file.
+
 A progress bar with ETA is drawn on stderr when it is a terminal; one summary
 line follows (steps, dt, energy error, ns per grain-step).
 
@@ -32,6 +39,11 @@ Examples:
   chain-sim run my-chain.json --t-end-us 10 --dt-us 1e-5 \\
       --strict --energy-tolerance 1e-7 -o literal.parquet
 
+  # An ensemble of 8 realisations, and its member 5 rerun alone:
+  chain-sim run my-chain.json --members 8 --seed 1 -q -o ensemble.parquet
+  chain-sim run my-chain.json --members 8 --seed 1 --only-member 5 -q \\
+      -o member5.parquet
+
   # Bit-identical on every machine (the exact kernel):
   chain-sim run preset:toy-n39-3-rubber --t-end-us 20000 --exact -q \\
       -o toy.parquet")]
@@ -43,13 +55,13 @@ pub struct Args {
     #[arg(short, long, value_name = "OUT")]
     output: String,
     /// Override t_end_us of the config.
-    #[arg(long, value_name = "US", allow_negative_numbers = true)]
+    #[arg(long, value_name = "US", allow_hyphen_values = true)]
     t_end_us: Option<f64>,
     /// Override sample_every_us of the config.
-    #[arg(long, value_name = "US", allow_negative_numbers = true)]
+    #[arg(long, value_name = "US", allow_hyphen_values = true)]
     sample_every_us: Option<f64>,
     /// Override dt_us of the config (a number or `auto`).
-    #[arg(long, value_name = "US|auto", value_parser = time_step, allow_negative_numbers = true)]
+    #[arg(long, value_name = "US|auto", value_parser = time_step, allow_hyphen_values = true)]
     dt_us: Option<String>,
     /// Fail, writing nothing, when the energy error passes --energy-tolerance
     /// (otherwise it is a warning).
@@ -57,13 +69,26 @@ pub struct Args {
     strict: bool,
     /// Largest acceptable relative energy error |E − E₀|/E₀.
     #[arg(long, value_name = "REL", value_parser = super::positive,
-          allow_negative_numbers = true,
+          allow_hyphen_values = true,
           default_value_t = chain_sim::run::DEFAULT_ENERGY_TOLERANCE)]
     energy_tolerance: f64,
     /// Use the exact kernel (correctly rounded square roots): bit-identical
     /// trajectories on every machine, about half the speed of AVX-512.
     #[arg(long)]
     exact: bool,
+    /// Run an ensemble of K members (sets ensemble.members of the config).
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
+    members: Option<i64>,
+    /// The ensemble's seed (sets ensemble.seed; default 0).
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+    /// ε, each perturbation's kinetic energy over the kick energy (sets
+    /// ensemble.perturbation; default 1e-8).
+    #[arg(long, value_name = "EPS", allow_hyphen_values = true)]
+    perturbation: Option<f64>,
+    /// Run only member M of the ensemble (0-based).
+    #[arg(long, value_name = "M")]
+    only_member: Option<u32>,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     quiet: bool,
@@ -86,6 +111,9 @@ pub fn run(args: Args) -> Result<(), SimError> {
         t_end_us: args.t_end_us,
         sample_every_us: args.sample_every_us,
         dt_us: args.dt_us,
+        members: args.members,
+        seed: args.seed,
+        perturbation: args.perturbation,
     };
     let loaded = load_config(&args.config, &overrides)?;
     let target = OutputTarget::parse(&args.output);
@@ -99,6 +127,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         energy_tolerance: args.energy_tolerance,
         progress: !args.quiet,
         exact: args.exact,
+        only_member: args.only_member,
     };
     let outcome = simulate(
         &loaded.config,

@@ -34,7 +34,7 @@
 
 use chain_physics::hertz;
 
-use super::state::{overlap_floor, Lane};
+use super::state::{Lane, overlap_floor};
 
 /// Members per group: one AVX-512 vector of doubles (two AVX2 vectors).
 pub const LANES: usize = 8;
@@ -372,6 +372,7 @@ fn forces(b: &mut GroupBlock<'_>) {
 /// v_i += w_i (f_i − f_{i+1}); x_i += dt v_i for the grains, with w the
 /// full (`full`) or half kick factors.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // i indexes x, v, f and w alike
 fn kick_drift(b: &mut GroupBlock<'_>, full: bool) {
     let dt = b.dt;
     let w = if full { b.full } else { b.half };
@@ -389,6 +390,7 @@ fn kick_drift(b: &mut GroupBlock<'_>, full: bool) {
 
 /// The closing half kick v_i += w_i (f_i − f_{i+1}).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // i indexes v, f and w alike
 fn kick(b: &mut GroupBlock<'_>) {
     for i in 1..=b.n {
         let (f0, f1) = (b.f[i].0, b.f[i + 1].0);
@@ -423,11 +425,27 @@ unsafe fn block_fast_avx512(b: &mut GroupBlock<'_>, steps: u64) {
     let dt = b.dt;
     // SAFETY (all): AVX-512F is present and the slices hold N + 2 lanes.
     unsafe {
-        sweep_avx512(b, &floor, b.half, 0.5 * dt, true, &mut imp_left, &mut imp_right);
+        sweep_avx512(
+            b,
+            &floor,
+            b.half,
+            0.5 * dt,
+            true,
+            &mut imp_left,
+            &mut imp_right,
+        );
         for _ in 1..steps {
             sweep_avx512(b, &floor, b.full, dt, true, &mut imp_left, &mut imp_right);
         }
-        sweep_avx512(b, &floor, b.half, 0.5 * dt, false, &mut imp_left, &mut imp_right);
+        sweep_avx512(
+            b,
+            &floor,
+            b.half,
+            0.5 * dt,
+            false,
+            &mut imp_left,
+            &mut imp_right,
+        );
         let mut left = [0.0; LANES];
         let mut right = [0.0; LANES];
         _mm512_storeu_pd(left.as_mut_ptr(), imp_left);

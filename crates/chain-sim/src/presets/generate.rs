@@ -188,6 +188,7 @@ fn config(
     kicks: Vec<Kick>,
 ) -> RunConfig {
     RunConfig {
+        ensemble: None,
         name: Some(title.into()),
         description: Some(description.into()),
         grains,

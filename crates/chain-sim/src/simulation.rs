@@ -1,0 +1,438 @@
+//! A chain, or an ensemble of its realisations, integrated sample by
+//! sample: the library's way to run a simulation without files.
+//!
+//! One [`Simulation`] holds one or more *members* (realisations of the
+//! system; see [`crate::ensemble`]) and one engine that advances them all:
+//!
+//! * one member: the single-chain [`crate::integrator::VelocityVerlet`]
+//!   kernels (a plain run, or one member of an ensemble rerun alone);
+//! * several: [`crate::integrator::ensemble`], one member per SIMD lane,
+//!   each bit-identical to its single-chain run.
+//!
+//! Both advance in the same blocks (at most [`ENERGY_CHECK_MAX_STEPS`]
+//! steps, and whole sample intervals), check every member's energy at the
+//! same steps, and sum the wall impulses the same way, so a member's
+//! trajectory and record are the same whichever engine ran it.
+
+use chain_io::{
+    EnergyRecord, EnsembleRecord, MemberRecord, RunRecord, RunSummary, TimeStepRecord, ToolInfo,
+};
+
+use crate::chain::{AUTO_DT_DIVISOR, Chain, Plan};
+use crate::config::{RunConfig, TimeStep};
+use crate::ensemble;
+use crate::error::SimError;
+use crate::integrator::ensemble::{EnsembleKernel, EnsembleState};
+use crate::integrator::{self, ChainState, Integrator};
+
+/// The energy is checked at a sample once at least this many steps have
+/// passed since the last check, and within a sample every
+/// [`ENERGY_CHECK_MAX_STEPS`] steps.
+pub const ENERGY_CHECK_MIN_STEPS: u64 = 64;
+pub const ENERGY_CHECK_MAX_STEPS: u64 = 1024;
+
+/// What advances the members.
+enum Engine {
+    Single {
+        state: ChainState,
+        integrator: Box<dyn Integrator + Send>,
+    },
+    Lanes {
+        state: EnsembleState,
+        kernel: EnsembleKernel,
+    },
+}
+
+impl Engine {
+    fn advance(&mut self, dt: f64, steps: u64) {
+        match self {
+            Engine::Single { state, integrator } => integrator.advance(state, dt, steps),
+            Engine::Lanes { state, kernel } => state.advance(*kernel, dt, steps),
+        }
+    }
+
+    fn energy(&self, slot: usize) -> EnergyRecord {
+        match self {
+            Engine::Single { state, .. } => state.energy(),
+            Engine::Lanes { state, .. } => state.energy(slot),
+        }
+    }
+
+    fn wall_impulse(&self, slot: usize) -> [f64; 2] {
+        match self {
+            Engine::Single { state, .. } => state.wall_impulse(),
+            Engine::Lanes { state, .. } => state.wall_impulse(slot),
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        match self {
+            Engine::Single { state, .. } => state.is_finite(),
+            Engine::Lanes { state, .. } => state.is_finite(),
+        }
+    }
+
+    fn kernel_name(&self) -> &'static str {
+        match self {
+            Engine::Single { integrator, .. } => integrator.variant(),
+            Engine::Lanes { kernel, .. } => kernel.single_kernel_name(),
+        }
+    }
+}
+
+/// The ensemble a simulation belongs to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnsembleSetup {
+    pub members: u32,
+    pub perturbation: f64,
+    pub seed: u64,
+    /// Set when only these members run (a rerun of one member).
+    pub only: Option<Vec<u32>>,
+}
+
+/// How a simulation is built beyond its config.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SimulationOptions {
+    /// The bit-reproducible kernel (see `integrator::velocity_verlet`).
+    pub exact: bool,
+    /// Run only this member of the config's ensemble (bit-identical to it
+    /// in the whole ensemble's file).
+    pub only_member: Option<u32>,
+}
+
+/// One or more members of a chain being integrated, sample by sample.
+pub struct Simulation {
+    pub chain: Chain,
+    pub plan: Plan,
+    engine: Engine,
+    /// The members held, in order.
+    members: Vec<u32>,
+    ensemble: Option<EnsembleSetup>,
+    initial: Vec<EnergyRecord>,
+    sample: u64,
+    steps_since_check: u64,
+    max_rel_error: Vec<f64>,
+    energy_checks: u64,
+}
+
+impl Simulation {
+    /// Resolves and checks a config; `source` names it in errors.
+    pub fn new(config: &RunConfig, source: &str) -> Result<Simulation, SimError> {
+        Self::with_options(config, source, SimulationOptions::default())
+    }
+
+    /// As [`Simulation::new`]; `exact` picks the bit-reproducible kernel.
+    pub fn with_kernel(
+        config: &RunConfig,
+        source: &str,
+        exact: bool,
+    ) -> Result<Simulation, SimError> {
+        Self::with_options(
+            config,
+            source,
+            SimulationOptions {
+                exact,
+                only_member: None,
+            },
+        )
+    }
+
+    pub fn with_options(
+        config: &RunConfig,
+        source: &str,
+        options: SimulationOptions,
+    ) -> Result<Simulation, SimError> {
+        let chain = Chain::from_config(config, source)?;
+        let plan = Plan::from_config(config, &chain, source)?;
+        let integrator = integrator::by_name(config.integrator.as_deref(), options.exact)
+            .ok_or_else(|| SimError::Config {
+                path: source.into(),
+                field: "integrator".into(),
+                problem: format!(
+                    "unknown scheme `{}`; known: {}",
+                    chain_io::clip(config.integrator.as_deref().unwrap_or("")),
+                    integrator::KNOWN.join(", ")
+                ),
+            })?;
+        let physics = chain.physics();
+        let (ensemble, members, v0s) = match (&config.ensemble, options.only_member) {
+            (None, None) => (None, vec![0], vec![chain.v0.clone()]),
+            (None, Some(_)) => {
+                return Err(SimError::Usage(
+                    "--only-member: the config has no ensemble (give --members K)".into(),
+                ));
+            }
+            (Some(spec), only) => {
+                let (k, perturbation, seed) = spec.check(source)?;
+                let members: Vec<u32> = match only {
+                    Some(m) if m >= k => {
+                        return Err(SimError::Usage(format!(
+                            "--only-member {m}: the ensemble has members 0..{k}"
+                        )));
+                    }
+                    Some(m) => vec![m],
+                    None => (0..k).collect(),
+                };
+                let v0s =
+                    ensemble::initial_velocities(&physics, &chain.v0, perturbation, seed, &members);
+                let setup = EnsembleSetup {
+                    members: k,
+                    perturbation,
+                    seed,
+                    only: only.map(|m| vec![m]),
+                };
+                (Some(setup), members, v0s)
+            }
+        };
+        let engine = if v0s.len() == 1 {
+            Engine::Single {
+                state: ChainState::from_chain(physics, &v0s[0]),
+                integrator,
+            }
+        } else {
+            Engine::Lanes {
+                state: EnsembleState::new(physics.masses(), physics.prefactors(), &v0s),
+                kernel: if options.exact {
+                    EnsembleKernel::Exact
+                } else {
+                    EnsembleKernel::Fast
+                },
+            }
+        };
+        let initial = (0..members.len()).map(|s| engine.energy(s)).collect();
+        let k = members.len();
+        Ok(Simulation {
+            chain,
+            plan,
+            engine,
+            members,
+            ensemble,
+            initial,
+            sample: 0,
+            steps_since_check: 0,
+            max_rel_error: vec![0.0; k],
+            energy_checks: 0,
+        })
+    }
+
+    /// The single-chain state (the first member's when there is one member).
+    ///
+    /// # Panics
+    /// For a simulation of several members: use [`Simulation::member_x`].
+    pub fn state(&self) -> &ChainState {
+        match &self.engine {
+            Engine::Single { state, .. } => state,
+            Engine::Lanes { .. } => panic!("several members: use member_x / member_v"),
+        }
+    }
+
+    /// The members held, in order.
+    pub fn members(&self) -> &[u32] {
+        &self.members
+    }
+
+    pub fn ensemble(&self) -> Option<&EnsembleSetup> {
+        self.ensemble.as_ref()
+    }
+
+    /// Displacements of the member in slot `slot` (grains 1..=N), into `out`.
+    pub fn member_x(&self, slot: usize, out: &mut [f64]) {
+        match &self.engine {
+            Engine::Single { state, .. } => out.copy_from_slice(state.x()),
+            Engine::Lanes { state, .. } => state.x_of(slot, out),
+        }
+    }
+
+    /// Velocities of the member in slot `slot`, into `out`.
+    pub fn member_v(&self, slot: usize, out: &mut [f64]) {
+        match &self.engine {
+            Engine::Single { state, .. } => out.copy_from_slice(state.v()),
+            Engine::Lanes { state, .. } => state.v_of(slot, out),
+        }
+    }
+
+    pub fn integrator_name(&self) -> &'static str {
+        "velocity-verlet"
+    }
+
+    /// The kernel whose arithmetic ran (`avx512`, `exact-avx2`, `exact`):
+    /// every member is bit-identical to a single run on this kernel.
+    pub fn integrator_variant(&self) -> &'static str {
+        self.engine.kernel_name()
+    }
+
+    /// Which engine ran: `single` or `lanes`.
+    pub fn engine_name(&self) -> &'static str {
+        match self.engine {
+            Engine::Single { .. } => "single",
+            Engine::Lanes { .. } => "lanes",
+        }
+    }
+
+    /// E(0) of the first member held.
+    pub fn initial_energy(&self) -> EnergyRecord {
+        self.initial[0]
+    }
+
+    /// Index of the current sample (0 at the start).
+    pub fn sample(&self) -> u64 {
+        self.sample
+    }
+
+    /// Time of the current sample, µs (an exact multiple of the interval).
+    pub fn t_us(&self) -> f64 {
+        self.sample as f64 * self.plan.sample_every_us
+    }
+
+    /// False once the last sample has been reached.
+    pub fn has_next(&self) -> bool {
+        self.sample + 1 < self.plan.samples
+    }
+
+    /// Largest |E − E₀|/E₀ seen so far, over every member.
+    pub fn max_rel_energy_error(&self) -> f64 {
+        self.max_rel_error.iter().fold(0.0, |a, &b| a.max(b))
+    }
+
+    fn check_energy(&mut self) {
+        self.energy_checks += 1;
+        self.steps_since_check = 0;
+        for slot in 0..self.members.len() {
+            let e0 = self.initial[slot].total_mg_mm2_per_us2;
+            if e0 > 0.0 {
+                let e = self.engine.energy(slot).total_mg_mm2_per_us2;
+                let rel = ((e - e0) / e0).abs();
+                // NaN (a blown-up state) must register as the worst error.
+                let worst = &mut self.max_rel_error[slot];
+                if rel.is_nan() || rel > *worst {
+                    *worst = if rel.is_nan() { f64::INFINITY } else { rel };
+                }
+            }
+        }
+    }
+
+    /// Integrates to the next sample time. Errors when the state stops
+    /// being finite (a time step far too large).
+    pub fn advance_to_next_sample(&mut self, source: &str) -> Result<(), SimError> {
+        let dt = self.plan.dt_us;
+        let mut remaining = self.plan.steps_per_sample;
+        while remaining > 0 {
+            let steps = remaining.min(ENERGY_CHECK_MAX_STEPS);
+            self.engine.advance(dt, steps);
+            remaining -= steps;
+            self.steps_since_check += steps;
+            if steps == ENERGY_CHECK_MAX_STEPS {
+                self.check_energy();
+            }
+        }
+        self.sample += 1;
+        if self.steps_since_check >= ENERGY_CHECK_MIN_STEPS || !self.has_next() {
+            self.check_energy();
+        }
+        if !self.engine.is_finite() {
+            return Err(SimError::Run {
+                path: source.into(),
+                problem: format!(
+                    "the state is no longer finite at t = {} µs: dt_us = {} is far too large for these contacts (shortest collision time {:?} µs)",
+                    self.t_us(),
+                    dt,
+                    self.plan.shortest_collision_time_us
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// What the run measured for the member in `slot`.
+    pub fn member_summary(&self, slot: usize) -> RunSummary {
+        let [left, right] = self.engine.wall_impulse(slot);
+        RunSummary {
+            steps: self.sample * self.plan.steps_per_sample,
+            samples: self.sample + 1,
+            max_rel_energy_error: self.max_rel_error[slot],
+            energy_checks: self.energy_checks,
+            energy_check_every_steps: ENERGY_CHECK_MIN_STEPS,
+            final_energy: self.engine.energy(slot),
+            wall_impulse_left_mg_mm_per_us: left,
+            wall_impulse_right_mg_mm_per_us: right,
+        }
+    }
+
+    /// What the run measured, for the metadata: the first member's.
+    pub fn summary(&self) -> RunSummary {
+        self.member_summary(0)
+    }
+
+    /// The ensemble record: K, ε, the seed, how a member is derived, and
+    /// every held member's energies and impulses.
+    pub fn ensemble_record(&self) -> Option<EnsembleRecord> {
+        let e = self.ensemble.as_ref()?;
+        Some(EnsembleRecord {
+            members: e.members,
+            perturbation: e.perturbation,
+            seed: e.seed,
+            derivation: ensemble::DERIVATION.into(),
+            only: e.only.clone(),
+            per_member: self
+                .members
+                .iter()
+                .enumerate()
+                .map(|(slot, &member)| {
+                    let s = self.member_summary(slot);
+                    MemberRecord {
+                        member,
+                        initial_energy_mg_mm2_per_us2: self.initial[slot].total_mg_mm2_per_us2,
+                        final_energy_mg_mm2_per_us2: s.final_energy.total_mg_mm2_per_us2,
+                        max_rel_energy_error: s.max_rel_energy_error,
+                        wall_impulse_left_mg_mm_per_us: s.wall_impulse_left_mg_mm_per_us,
+                        wall_impulse_right_mg_mm_per_us: s.wall_impulse_right_mg_mm_per_us,
+                    }
+                })
+                .collect(),
+        })
+    }
+
+    /// The full run record for the metadata. `initial_energy` and
+    /// `summary` describe the first member held (member 0 of a whole
+    /// ensemble): exactly what the plain run of the system records.
+    pub fn record(
+        &self,
+        config: &RunConfig,
+        config_as_given: serde_json::Value,
+        source: &str,
+    ) -> RunRecord {
+        RunRecord {
+            tool: ToolInfo::new("chain-sim", env!("CARGO_PKG_VERSION")),
+            name: config.name.clone(),
+            description: config.description.clone(),
+            config_source: source.into(),
+            config: config_as_given,
+            grain_count: self.chain.len() as u32,
+            grains: self.chain.grains.clone(),
+            walls: self.chain.walls_record(),
+            contacts: self.chain.contacts.clone(),
+            kicks: self.chain.kicks_record(),
+            integrator: self.integrator_name().into(),
+            kernel: self.integrator_variant().into(),
+            time_step: TimeStepRecord {
+                requested: match config.dt_us {
+                    TimeStep::Auto => serde_json::json!(format!("auto (t_c / {AUTO_DT_DIVISOR})")),
+                    TimeStep::Fixed(dt) => serde_json::json!(dt),
+                },
+                dt_us: self.plan.dt_us,
+                shortest_collision_time_us: self.plan.shortest_collision_time_us,
+                steps_per_collision: self
+                    .plan
+                    .shortest_collision_time_us
+                    .map(|t| t / self.plan.dt_us),
+            },
+            t_end_us: self.plan.t_last_us(),
+            sample_every_us: self.plan.sample_every_us,
+            steps_per_sample: self.plan.steps_per_sample,
+            initial_energy: self.initial[0],
+            summary: self.summary(),
+            clock: self.chain.clock(),
+            ensemble: self.ensemble_record(),
+        }
+    }
+}
