@@ -30,6 +30,7 @@ cat > "$out/n1000.json" <<JSON
 JSON
 
 ns_of() { sed -E 's/.* ([0-9.]+) ns per grain-step.*/\1/'; }
+member_ns_of() { sed -E 's/.* ([0-9.]+) ns per member-grain-step.*/\1/'; }
 dt_of() { sed -E 's/.* steps of dt = ([0-9.e+-]+) µs.*/\1/'; }
 steps_of() { sed -E 's/.* grains, ([0-9]+) steps.*/\1/'; }
 
@@ -43,6 +44,24 @@ for sys in n38:38:0 n1000:1000:1; do
   steps=$(echo "$line" | steps_of)
   c=$("$out/baseline" "$n" "$all" "$dt" "$steps" | sed -E 's/^([0-9.]+) ns.*/\1/')
   printf '%-28s %12s %12s %12s %8.2f\n' "N=$n $([ "$all" = 1 ] && echo 'all kicked ±v0' || echo 'one end kicked')" "$sim ns" "$exact ns" "$c ns" "$(echo "$c / $sim" | bc -l)"
+done
+echo
+# Ensembles: K members in SIMD lanes, the whole process (integration,
+# sampling, Parquet output), against the C loop running the same K members
+# one after another. N = 38 for the first 50 ms (one end kicked), N = 1000
+# for its 5 ms (every grain kicked).
+K=${BENCH_MEMBERS:-32}
+echo "ensembles of K = $K members (ns per member-grain-step):"
+printf '%-28s %12s %12s %12s %8s\n' system "chain-sim" "--exact" "C, K runs" "C/sim"
+for sys in n38:38:0:50000 n1000:1000:1:5000; do
+  IFS=: read -r name n all t_end <<<"$sys"
+  line=$(./target/release/chain-sim run "$out/$name.json" --members "$K" --t-end-us "$t_end" -o "$out/$name-ens.parquet" 2>&1 | tail -1)
+  exact=$(./target/release/chain-sim run "$out/$name.json" --members "$K" --t-end-us "$t_end" --exact -o "$out/$name-ens.parquet" 2>&1 | tail -1 | member_ns_of)
+  sim=$(echo "$line" | member_ns_of)
+  dt=$(echo "$line" | dt_of)
+  steps=$(echo "$line" | sed -E 's/.* members, ([0-9]+) steps.*/\1/')
+  c=$("$out/baseline" "$n" "$all" "$dt" "$steps" "$K" | sed -E 's/^([0-9.]+) ns.*/\1/')
+  printf '%-28s %12s %12s %12s %8.2f\n' "N=$n × $K members" "$sim ns" "$exact ns" "$c ns" "$(echo "$c / $sim" | bc -l)"
 done
 echo
 echo "kernel alone (no output):"

@@ -2,6 +2,7 @@
 //! integration kernel alone (no output), for the two benchmark systems.
 use std::time::Instant;
 
+use chain_sim::integrator::ensemble::{EnsembleKernel, EnsembleState};
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
 use chain_sim::{Chain, Plan, RunConfig};
 
@@ -53,6 +54,30 @@ fn main() {
             println!(
                 "{label}: {ns:.3} ns per grain-step (kernel {})",
                 vv.kernel_name()
+            );
+        }
+        // K members in lanes: ns per member-grain-step.
+        let k = std::env::var("BENCH_MEMBERS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(32usize);
+        let v0: Vec<Vec<f64>> = (0..k).map(|_| chain.v0.clone()).collect();
+        let physics = chain.physics();
+        for kernel in [EnsembleKernel::Fast, EnsembleKernel::Exact] {
+            let mut state = EnsembleState::new(physics.masses(), physics.prefactors(), &v0);
+            state.advance(kernel, plan.dt_us, 20_000);
+            let target = 2e9 as u64;
+            let steps = (target / (n * k) as u64).max(1000);
+            let t0 = Instant::now();
+            let mut done = 0;
+            while done < steps {
+                state.advance(kernel, plan.dt_us, 1000);
+                done += 1000;
+            }
+            let ns = t0.elapsed().as_secs_f64() * 1e9 / (done as f64 * (n * k) as f64);
+            println!(
+                "{label}, {k} members in lanes: {ns:.3} ns per member-grain-step (kernel {})",
+                kernel.name()
             );
         }
     }
