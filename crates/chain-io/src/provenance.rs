@@ -62,10 +62,19 @@ pub struct MaterialRecord {
     pub density_mg_per_mm3: f64,
 }
 
-/// One grain as simulated (1-based `grain`).
+fn one() -> u32 {
+    1
+}
+
+/// A run of `count` identical grains, the first of them 1-based `grain`
+/// (`count` is 1 in files written before runs were merged). A chain of one
+/// material and radius is one record, whatever its N, so `chain.run` stays
+/// small for any N.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrainRecord {
     pub grain: u32,
+    #[serde(default = "one")]
+    pub count: u32,
     pub radius_mm: f64,
     pub mass_mg: f64,
     pub material: MaterialRecord,
@@ -90,9 +99,14 @@ pub enum ContactKind {
 /// displacement 0). With `x` the displacements from the barely-touching rest
 /// positions, the overlap is `δ_k = x_k − x_{k+1}` and the potential
 /// `a·δ_k^{5/2}` for `δ_k > 0`.
+///
+/// A record stands for `count` consecutive identical contacts, the first of
+/// them `contact` (1 in files written before runs were merged).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContactRecord {
     pub contact: u32,
+    #[serde(default = "one")]
+    pub count: u32,
     pub kind: ContactKind,
     /// The prefactor D of Eq. (2) (for a wall, D_w); `None` at a free end.
     pub d_mm_us2_per_mg: Option<f64>,
@@ -272,14 +286,71 @@ impl RunRecord {
         Ok(run)
     }
 
-    /// The structural checks every reader relies on.
+    /// The structural checks every reader relies on: grains 1..N and
+    /// contacts 0..N each listed once, in order; masses, radii and the
+    /// sample interval positive and finite; prefactors finite, positive
+    /// except at a free end (0).
     pub fn check(&self) -> Result<(), String> {
-        let n = self.grain_count as usize;
-        if n == 0 || self.grains.len() != n {
+        let n = self.grain_count as u64;
+        if n == 0 {
+            return Err("grain_count is 0: a chain has at least one grain".into());
+        }
+        let mut next = 1u64;
+        for g in &self.grains {
+            if g.grain as u64 != next || g.count == 0 {
+                return Err(format!(
+                    "grains: expected a run starting at grain {next}, found grain {} × {}",
+                    g.grain, g.count
+                ));
+            }
+            if !(g.mass_mg.is_finite() && g.mass_mg > 0.0) {
+                return Err(format!(
+                    "grain {}: mass_mg {} must be > 0",
+                    g.grain, g.mass_mg
+                ));
+            }
+            if !(g.radius_mm.is_finite() && g.radius_mm > 0.0) {
+                return Err(format!(
+                    "grain {}: radius_mm {} must be > 0",
+                    g.grain, g.radius_mm
+                ));
+            }
+            next += g.count as u64;
+        }
+        if next != n + 1 {
             return Err(format!(
-                "grain_count {} does not match the {} grains listed",
-                self.grain_count,
-                self.grains.len()
+                "grain_count {n} does not match the {} grains listed",
+                next - 1
+            ));
+        }
+        let mut next = 0u64;
+        for c in &self.contacts {
+            if c.contact as u64 != next || c.count == 0 {
+                return Err(format!(
+                    "contacts: expected a run starting at contact {next}, found contact {} × {}",
+                    c.contact, c.count
+                ));
+            }
+            let a = c.a_mg_per_sqrt_mm_per_us2;
+            let free = c.kind == ContactKind::FreeEnd;
+            if !(a.is_finite() && (a > 0.0 || (free && a == 0.0))) {
+                return Err(format!(
+                    "contact {}: prefactor a = {a} must be > 0 (0 only at a free end)",
+                    c.contact
+                ));
+            }
+            next += c.count as u64;
+        }
+        if next != n + 1 {
+            return Err(format!(
+                "{next} contacts listed; a chain of {n} grains has {}",
+                n + 1
+            ));
+        }
+        if !(self.sample_every_us.is_finite() && self.sample_every_us > 0.0) {
+            return Err(format!(
+                "sample_every_us {} must be > 0",
+                self.sample_every_us
             ));
         }
         if let Some(e) = &self.ensemble {
@@ -299,13 +370,6 @@ impl RunRecord {
                 ));
             }
         }
-        if self.contacts.len() != n + 1 {
-            return Err(format!(
-                "{} contacts listed; a chain of {n} grains has {}",
-                self.contacts.len(),
-                n + 1
-            ));
-        }
         Ok(())
     }
 
@@ -322,21 +386,37 @@ impl RunRecord {
         }
     }
 
+    /// The record of grain `i` (1-based).
+    pub fn grain(&self, i: u32) -> Option<&GrainRecord> {
+        let at = self.grains.partition_point(|g| g.grain <= i);
+        self.grains
+            .get(at.checked_sub(1)?)
+            .filter(|g| i < g.grain + g.count)
+    }
+
+    /// The record of contact `k` (0..=N).
+    pub fn contact(&self, k: u32) -> Option<&ContactRecord> {
+        let at = self.contacts.partition_point(|c| c.contact <= k);
+        self.contacts
+            .get(at.checked_sub(1)?)
+            .filter(|c| k < c.contact + c.count)
+    }
+
     /// D of the grain–grain contacts (contact 1), if there are two grains.
     pub fn d_g(&self) -> Option<f64> {
-        self.contacts
-            .get(1)
-            .filter(|_| self.grains.len() >= 2)?
-            .d_mm_us2_per_mg
+        if self.grain_count < 2 {
+            return None;
+        }
+        self.contact(1)?.d_mm_us2_per_mg
     }
 
     /// D_w of a wall contact (`None` at a free end).
     pub fn d_w(&self, side: Side) -> Option<f64> {
         let k = match side {
             Side::Left => 0,
-            Side::Right => self.grains.len(),
+            Side::Right => self.grain_count,
         };
-        self.contacts.get(k)?.d_mm_us2_per_mg
+        self.contact(k)?.d_mm_us2_per_mg
     }
 
     /// ρD of the grains: grain 1's density × D_g.
@@ -363,14 +443,17 @@ impl RunRecord {
 
     /// Grain masses in mg, grain 1 first.
     pub fn masses_mg(&self) -> Vec<f64> {
-        self.grains.iter().map(|g| g.mass_mg).collect()
+        self.grains
+            .iter()
+            .flat_map(|g| std::iter::repeat_n(g.mass_mg, g.count as usize))
+            .collect()
     }
 
     /// Potential prefactors a_k of contacts 0..=N.
     pub fn prefactors(&self) -> Vec<f64> {
         self.contacts
             .iter()
-            .map(|c| c.a_mg_per_sqrt_mm_per_us2)
+            .flat_map(|c| std::iter::repeat_n(c.a_mg_per_sqrt_mm_per_us2, c.count as usize))
             .collect()
     }
 }
@@ -399,6 +482,7 @@ impl RunRecord {
             .enumerate()
             .map(|(i, &m)| GrainRecord {
                 grain: i as u32 + 1,
+                count: 1,
                 radius_mm: 1.0,
                 mass_mg: m,
                 material: material.clone(),
@@ -409,6 +493,7 @@ impl RunRecord {
             .enumerate()
             .map(|(k, &a)| ContactRecord {
                 contact: k as u32,
+                count: 1,
                 kind: if a == 0.0 {
                     ContactKind::FreeEnd
                 } else if k == 0 {
@@ -508,9 +593,9 @@ mod tests {
         for i in 0..200 {
             // Pseudo-random mantissas: x ← frac(x · 1e3 + i · π).
             x = (x * 1e3 + i as f64 * std::f64::consts::PI).fract() + 1e-3;
-            masses.push(x * 10f64.powi(i % 17 - 8));
+            masses.push(x.abs() * 10f64.powi(i % 17 - 8));
         }
-        masses.extend(awkward);
+        masses.extend(awkward.iter().map(|v| v.abs()));
         let prefactors: Vec<f64> = masses
             .iter()
             .map(|m| m * 0.999_999_9)

@@ -24,36 +24,64 @@ pub const AUTO_DT_DIVISOR: f64 = 2000.0;
 
 pub use crate::materials::CLOCK_REFERENCE;
 
-/// The resolved chain.
+/// The largest kick speed accepted, mm/µs (1 km/s; the paper's kick is
+/// 9.9·10⁻⁵): beyond it the collision times underflow the time step.
+pub const MAX_KICK_MM_PER_US: f64 = 1.0;
+
+/// The most grains one chain may have, over all its segments: tested (a
+/// short run and `check` at this N, `make bench`), about 110 bytes of state
+/// per grain (2.2 GB here) besides what the output buffers hold.
+pub const MAX_GRAINS: u64 = 20_000_000;
+
+/// The resolved chain. Grains and contacts are kept as runs of identical
+/// records (a homogeneous chain is one grain record and three contact
+/// records whatever its N), with the per-grain masses and per-contact
+/// prefactors expanded for the kernels.
 #[derive(Debug, Clone)]
 pub struct Chain {
+    /// Runs of identical grains, left to right (`count` each).
     pub grains: Vec<GrainRecord>,
+    /// The material of each record of `grains`.
     pub materials: Vec<Material>,
     pub walls: [Wall; 2],
-    /// N+1 contacts; contact k joins grain k and k+1 (0 and N+1: walls).
+    /// Runs of identical contacts 0..=N; contact k joins grain k and k+1
+    /// (0 and N+1: the walls).
     pub contacts: Vec<ContactRecord>,
     /// Initial velocities of grains 1..=N.
     pub v0: Vec<f64>,
+    masses: Vec<f64>,
+    prefactors: Vec<f64>,
 }
 
 impl Chain {
     pub fn len(&self) -> usize {
-        self.grains.len()
+        self.masses.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.grains.is_empty()
+        self.masses.is_empty()
     }
 
+    /// m_1..m_N.
     pub fn masses(&self) -> Vec<f64> {
-        self.grains.iter().map(|g| g.mass_mg).collect()
+        self.masses.clone()
     }
 
+    /// a_0..a_N.
     pub fn prefactors(&self) -> Vec<f64> {
-        self.contacts
-            .iter()
-            .map(|c| c.a_mg_per_sqrt_mm_per_us2)
-            .collect()
+        self.prefactors.clone()
+    }
+
+    /// The record of contact `k` (0..=N).
+    pub fn contact(&self, k: usize) -> &ContactRecord {
+        let at = self.contacts.partition_point(|c| c.contact as usize <= k);
+        &self.contacts[at - 1]
+    }
+
+    /// The grain record and material of grain `i` (1-based).
+    pub fn grain(&self, i: usize) -> (&GrainRecord, &Material) {
+        let at = self.grains.partition_point(|g| g.grain as usize <= i);
+        (&self.grains[at - 1], &self.materials[at - 1])
     }
 
     /// The chain as the contact law sees it (masses and prefactors): its
@@ -69,13 +97,11 @@ impl Chain {
             return None;
         }
         let physics = self.physics();
-        self.contacts
+        self.prefactors
             .iter()
             .enumerate()
-            .filter(|(_, c)| c.a_mg_per_sqrt_mm_per_us2 > 0.0)
-            .map(|(k, c)| {
-                hertz::contact_time(physics.reduced_mass(k), c.a_mg_per_sqrt_mm_per_us2, v)
-            })
+            .filter(|(_, a)| **a > 0.0)
+            .map(|(k, &a)| hertz::contact_time(physics.reduced_mass(k), a, v))
             .min_by(f64::total_cmp)
     }
 
@@ -93,8 +119,8 @@ impl Chain {
                 "expected at least one segment of grains".into(),
             ));
         }
-        let mut grains = Vec::new();
-        let mut materials = Vec::new();
+        // Counts first, over all segments, before anything is allocated.
+        let mut total: u64 = 0;
         for (s, seg) in config.grains.iter().enumerate() {
             if seg.count < 1 {
                 return Err(err(
@@ -102,12 +128,23 @@ impl Chain {
                     format!("must be ≥ 1, got {}", seg.count),
                 ));
             }
-            if seg.count > 100_000_000 {
+            total = total.saturating_add(seg.count as u64);
+            if total > MAX_GRAINS {
                 return Err(err(
                     format!("grains[{s}].count"),
-                    format!("{} grains is more than this tool handles (10⁸)", seg.count),
+                    format!(
+                        "the chain would have {} grains or more; this tool handles up to {MAX_GRAINS} in all",
+                        total
+                    ),
                 ));
             }
+        }
+        let mut grains: Vec<GrainRecord> = Vec::new();
+        let mut materials: Vec<Material> = Vec::new();
+        // Per segment: (first grain, count, radius, material).
+        let mut segments: Vec<(usize, usize, f64, Material)> = Vec::new();
+        let mut first = 1usize;
+        for (s, seg) in config.grains.iter().enumerate() {
             if !(seg.radius_mm.is_finite() && seg.radius_mm > 0.0) {
                 return Err(err(
                     format!("grains[{s}].radius_mm"),
@@ -117,46 +154,110 @@ impl Chain {
             let material =
                 resolve_material(&seg.material, source, &format!("grains[{s}].material"))?;
             let mass = material.density_mg_per_mm3 * 4.0 / 3.0 * PI * seg.radius_mm.powi(3);
-            for _ in 0..seg.count {
-                grains.push(GrainRecord {
-                    grain: grains.len() as u32 + 1,
-                    radius_mm: seg.radius_mm,
-                    mass_mg: mass,
-                    material: material.record(),
-                });
-                materials.push(material.clone());
+            if !(mass.is_finite() && mass > 0.0) {
+                return Err(err(
+                    format!("grains[{s}]"),
+                    format!(
+                        "the grain mass ρ·(4/3)πR³ = {mass} mg is not a positive finite number"
+                    ),
+                ));
             }
+            let count = seg.count as usize;
+            let record = GrainRecord {
+                grain: first as u32,
+                count: count as u32,
+                radius_mm: seg.radius_mm,
+                mass_mg: mass,
+                material: material.record(),
+            };
+            match grains.last_mut() {
+                // Equal consecutive segments are one run.
+                Some(last)
+                    if last.radius_mm == record.radius_mm
+                        && last.mass_mg == record.mass_mg
+                        && last.material == record.material =>
+                {
+                    last.count += count as u32;
+                }
+                _ => {
+                    grains.push(record);
+                    materials.push(material.clone());
+                }
+            }
+            segments.push((first, count, seg.radius_mm, material));
+            first += count;
         }
-        let n = grains.len();
+        let n = first - 1;
+        let masses: Vec<f64> = grains
+            .iter()
+            .flat_map(|g| std::iter::repeat_n(g.mass_mg, g.count as usize))
+            .collect();
         let left = resolve_wall(&config.walls.left, source, "walls.left")?;
         let right = resolve_wall(&config.walls.right, source, "walls.right")?;
 
-        let mut contacts = Vec::with_capacity(n + 1);
-        contacts.push(wall_contact(
+        // Contacts as runs: the wall, within each segment its identical
+        // grain–grain contacts, between segments one contact, the wall.
+        let mut contacts: Vec<ContactRecord> = Vec::new();
+        let mut push = |c: ContactRecord| match contacts.last_mut() {
+            Some(last)
+                if last.kind == c.kind
+                    && last.d_mm_us2_per_mg == c.d_mm_us2_per_mg
+                    && last.radius_eff_mm == c.radius_eff_mm
+                    && last.a_mg_per_sqrt_mm_per_us2 == c.a_mg_per_sqrt_mm_per_us2
+                    && last.contact + last.count == c.contact =>
+            {
+                last.count += c.count
+            }
+            _ => contacts.push(c),
+        };
+        let (_, _, r_first, m_first) = &segments[0];
+        push(wall_contact(
             0,
             ContactKind::LeftWall,
             &left,
-            &materials[0],
-            grains[0].radius_mm,
+            m_first,
+            *r_first,
         ));
-        for k in 1..n {
-            let d = materials[k - 1].prefactor_with(&materials[k]);
-            let r_eff = hertz::effective_radius(grains[k - 1].radius_mm, grains[k].radius_mm);
-            contacts.push(ContactRecord {
-                contact: k as u32,
-                kind: ContactKind::GrainGrain,
-                d_mm_us2_per_mg: Some(d),
-                radius_eff_mm: r_eff,
-                a_mg_per_sqrt_mm_per_us2: hertz::prefactor(d, r_eff),
-            });
+        for (i, (start, count, r, m)) in segments.iter().enumerate() {
+            if i > 0 {
+                // Between the last grain of the previous segment and this one.
+                let (_, _, r0, m0) = &segments[i - 1];
+                push(grain_contact(start - 1, 1, m0, *r0, m, *r));
+            }
+            if *count > 1 {
+                push(grain_contact(*start, count - 1, m, *r, m, *r));
+            }
         }
-        contacts.push(wall_contact(
+        let (_, _, r_last, m_last) = &segments[segments.len() - 1];
+        push(wall_contact(
             n,
             ContactKind::RightWall,
             &right,
-            &materials[n - 1],
-            grains[n - 1].radius_mm,
+            m_last,
+            *r_last,
         ));
+        let prefactors: Vec<f64> = contacts
+            .iter()
+            .flat_map(|c| std::iter::repeat_n(c.a_mg_per_sqrt_mm_per_us2, c.count as usize))
+            .collect();
+        for c in &contacts {
+            let a = c.a_mg_per_sqrt_mm_per_us2;
+            if !(a.is_finite() && (a > 0.0 || c.kind == ContactKind::FreeEnd)) {
+                return Err(err(
+                    if c.contact == 0 {
+                        "walls.left".into()
+                    } else if c.contact as usize == n {
+                        "walls.right".into()
+                    } else {
+                        "grains".into()
+                    },
+                    format!(
+                        "contact {}: the Hertz prefactor a = {a} is not a positive finite number (D = {:?}, R_eff = {})",
+                        c.contact, c.d_mm_us2_per_mg, c.radius_eff_mm
+                    ),
+                ));
+            }
+        }
 
         let mut v0 = vec![0.0; n];
         for (i, kick) in config.kicks.iter().enumerate() {
@@ -166,10 +267,13 @@ impl Chain {
                     format!("must be a grain index in 1..={n}, got {}", kick.grain),
                 ));
             }
-            if !kick.v_mm_per_us.is_finite() {
+            if !(kick.v_mm_per_us.is_finite() && kick.v_mm_per_us.abs() <= MAX_KICK_MM_PER_US) {
                 return Err(err(
                     format!("kicks[{i}].v_mm_per_us"),
-                    "must be a finite number".into(),
+                    format!(
+                        "must be a finite number of at most {MAX_KICK_MM_PER_US} mm/µs in size, got {}",
+                        kick.v_mm_per_us
+                    ),
                 ));
             }
             // Two kicks on one grain add up.
@@ -181,6 +285,8 @@ impl Chain {
             walls: [left, right],
             contacts,
             v0,
+            masses,
+            prefactors,
         })
     }
 
@@ -208,7 +314,7 @@ impl Chain {
                 Wall::Material(m) => Some(m.record()),
                 _ => None,
             },
-            d_w_mm_us2_per_mg: self.contacts[k].d_mm_us2_per_mg,
+            d_w_mm_us2_per_mg: self.contact(k).d_mm_us2_per_mg,
         };
         let n = self.len();
         WallsRecord {
@@ -230,6 +336,28 @@ impl Chain {
     }
 }
 
+/// `count` identical grain–grain contacts from contact `first` on, between
+/// grains of materials `m1`, `m2` and radii `r1`, `r2`.
+fn grain_contact(
+    first: usize,
+    count: usize,
+    m1: &Material,
+    r1: f64,
+    m2: &Material,
+    r2: f64,
+) -> ContactRecord {
+    let d = m1.prefactor_with(m2);
+    let r_eff = hertz::effective_radius(r1, r2);
+    ContactRecord {
+        contact: first as u32,
+        count: count as u32,
+        kind: ContactKind::GrainGrain,
+        d_mm_us2_per_mg: Some(d),
+        radius_eff_mm: r_eff,
+        a_mg_per_sqrt_mm_per_us2: hertz::prefactor(d, r_eff),
+    }
+}
+
 fn wall_contact(
     k: usize,
     kind: ContactKind,
@@ -245,6 +373,7 @@ fn wall_contact(
     };
     ContactRecord {
         contact: k as u32,
+        count: 1,
         kind: if d.is_some() {
             kind
         } else {
@@ -255,6 +384,12 @@ fn wall_contact(
         a_mg_per_sqrt_mm_per_us2: d.map_or(0.0, |d| hertz::prefactor(d, r_eff)),
     }
 }
+
+/// At most this many steps per sample interval.
+pub const MAX_STEPS_PER_SAMPLE: f64 = 1e12;
+/// At most this many steps in one run (the paper's literal dt = 10⁻⁵ µs
+/// over 10⁶ µs is 10¹¹).
+pub const MAX_STEPS: f64 = 1e15;
 
 /// The time step and the sampling plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -307,10 +442,10 @@ impl Plan {
             ));
         }
         let intervals = (t_end / every * (1.0 + 1e-12)).floor();
-        if intervals > 1e12 {
+        if intervals.is_nan() || intervals > 1e12 {
             return Err(err(
                 "sample_every_us",
-                format!("{intervals} samples is too many"),
+                format!("{intervals:e} samples; at most 1e12"),
             ));
         }
         let samples = intervals as u64 + 1;
@@ -323,6 +458,16 @@ impl Plan {
         }
         let v_max = chain.v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let t_c = chain.shortest_collision_time(v_max);
+        if let Some(t) = t_c
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(err(
+                "kicks",
+                format!(
+                    "the shortest two-body collision time is {t} µs: the kick speed {v_max} mm/µs and the contacts' prefactors are beyond what double precision resolves"
+                ),
+            ));
+        }
         let (dt, steps_per_sample) = match config.dt_us {
             TimeStep::Fixed(dt) => {
                 if !(dt.is_finite() && dt > 0.0) {
@@ -349,10 +494,10 @@ impl Plan {
                         ),
                     ));
                 }
-                if steps > 1e12 {
+                if steps > MAX_STEPS_PER_SAMPLE {
                     return Err(err(
                         "dt_us",
-                        format!("{steps} steps per sample is too many"),
+                        format!("{steps:e} steps per sample; at most {MAX_STEPS_PER_SAMPLE:e}"),
                     ));
                 }
                 // Steps are counted per sample, so the sample times stay
@@ -362,12 +507,35 @@ impl Plan {
             TimeStep::Auto => match t_c {
                 Some(t_c) => {
                     let steps = (every / (t_c / AUTO_DT_DIVISOR)).ceil().max(1.0);
+                    if !(steps.is_finite() && steps <= MAX_STEPS_PER_SAMPLE) {
+                        return Err(err(
+                            "sample_every_us",
+                            format!(
+                                "the automatic step t_c/{AUTO_DT_DIVISOR} = {:e} µs needs {steps:e} steps per sample of {every} µs; at most {MAX_STEPS_PER_SAMPLE:e}",
+                                t_c / AUTO_DT_DIVISOR
+                            ),
+                        ));
+                    }
                     (every / steps, steps as u64)
                 }
                 // Nothing moves: one step per sample is exact.
                 None => (every, 1),
             },
         };
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(err("dt_us", format!("the time step came out as {dt} µs")));
+        }
+        match (samples - 1).checked_mul(steps_per_sample) {
+            Some(total) if total as f64 <= MAX_STEPS => {}
+            _ => {
+                return Err(err(
+                    "t_end_us",
+                    format!(
+                        "{samples} samples × {steps_per_sample} steps is more than the {MAX_STEPS:e} steps one run may take; shorten t_end_us or lengthen dt_us"
+                    ),
+                ));
+            }
+        }
         Ok(Plan {
             dt_us: dt,
             steps_per_sample,

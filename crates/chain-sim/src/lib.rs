@@ -44,6 +44,7 @@
 
 pub mod chain;
 pub mod config;
+pub mod cost;
 pub mod ensemble;
 pub mod error;
 pub mod integrator;

@@ -27,6 +27,10 @@ pub struct RunOptions {
     pub exact: bool,
     /// Run only this member of the config's ensemble.
     pub only_member: Option<u32>,
+    /// Start even past the sizes of [`crate::cost::Cost::is_large`].
+    pub allow_large: bool,
+    /// Print the plan (one line on stderr) before the first step.
+    pub print_plan: bool,
 }
 
 impl Default for RunOptions {
@@ -37,6 +41,8 @@ impl Default for RunOptions {
             progress: true,
             exact: false,
             only_member: None,
+            allow_large: false,
+            print_plan: false,
         }
     }
 }
@@ -124,6 +130,21 @@ pub fn run(
         },
     )?;
     let mut warnings: Vec<String> = sim.plan.note.iter().cloned().collect();
+    let cost = sim.cost();
+    if cost.is_large() && !options.allow_large {
+        return Err(SimError::Run {
+            path: source.into(),
+            problem: format!(
+                "refused before the first step: {} (past {} of output or {:e} grain-steps; --allow-large starts it anyway)",
+                cost.line(),
+                crate::cost::bytes(crate::cost::LARGE_OUTPUT_BYTES),
+                crate::cost::LARGE_GRAIN_STEPS as f64
+            ),
+        });
+    }
+    if options.print_plan {
+        eprintln!("chain-sim: plan: {}", cost.line());
+    }
     let n = sim.chain.len();
     let members = sim.members().to_vec();
     let k = members.len();

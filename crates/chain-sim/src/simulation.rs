@@ -261,6 +261,22 @@ impl Simulation {
         self.engine.kernel_name()
     }
 
+    /// What the run will cost (see [`crate::cost`]).
+    pub fn cost(&self) -> crate::cost::Cost {
+        let exact = self.integrator_variant() != "avx512";
+        crate::cost::Cost::new(
+            self.chain.len() as u64,
+            self.members.len() as u64,
+            self.plan.samples,
+            self.plan.steps_per_sample,
+            self.plan.steps(),
+            match self.engine {
+                Engine::Single { .. } => crate::cost::Engine::Single { exact },
+                Engine::Lanes { .. } => crate::cost::Engine::Lanes { exact },
+            },
+        )
+    }
+
     /// Which engine ran: `single` or `lanes`.
     pub fn engine_name(&self) -> &'static str {
         match self.engine {

@@ -74,7 +74,8 @@ fn every_good_config_runs_and_writes_the_contract() {
         let reader = TrajectoryReader::open(&dir.str("out.parquet")).unwrap();
         let run = reader.run().clone();
         let n = run.grain_count as usize;
-        assert_eq!(run.contacts.len(), n + 1);
+        assert_eq!(run.prefactors().len(), n + 1);
+        assert_eq!(run.masses_mg().len(), n);
         let samples = reader.samples();
         assert_eq!(samples, run.summary.samples);
         let mut count = 0u64;
@@ -178,7 +179,7 @@ fn written_trajectory_matches_the_documented_columns() {
             )
         })
         .collect();
-    assert_eq!(documented.len(), 4, "{documented:?}");
+    assert_eq!(documented.len(), 5, "{documented:?}");
 
     let (ran, dir) = run_to_dir(&minimal(), &["--quiet"]);
     ran.ok();
@@ -196,14 +197,33 @@ fn written_trajectory_matches_the_documented_columns() {
             (f.name().clone(), ty.to_owned())
         })
         .collect();
-    assert_eq!(fields, documented);
+    // A one-member file has every documented column but `member`.
+    let plain: Vec<(String, String)> = documented
+        .iter()
+        .filter(|(name, _)| name != "member")
+        .cloned()
+        .collect();
+    assert_eq!(fields, plain);
+    let (ran, dir) = run_to_dir(&minimal(), &["--quiet", "--members", "3"]);
+    ran.ok();
+    let reader = chain_io::TableReader::open(&dir.str("out.parquet")).unwrap();
+    let names: Vec<String> = reader
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    let documented_names: Vec<String> = documented.iter().map(|(n, _)| n.clone()).collect();
+    assert_eq!(names, documented_names);
     // The metadata keys the contract names, in the footer and in the
     // embedded Arrow schema (which pyarrow reads).
     assert!(reader.metadata().contains_key("chain.run"));
     assert!(reader.schema().metadata().contains_key("chain.run"));
     let run = reader.run_record().unwrap();
     assert_eq!(run.tool.name, "chain-sim");
-    assert_eq!(run.grains.len(), 3);
+    assert_eq!(run.masses_mg().len(), 3);
+    // Three identical grains are one run of the record.
+    assert_eq!((run.grains.len(), run.grains[0].count), (1, 3));
     assert!(run.initial_energy.total_mg_mm2_per_us2 > 0.0);
 }
 
@@ -250,7 +270,10 @@ fn presets_list_show_and_check() {
         .stdout();
     let check: serde_json::Value = serde_json::from_str(&check).unwrap();
     assert_eq!(check["grain_count"], 38);
-    assert_eq!(check["contacts"][38]["d_mm_us2_per_mg"], 19.0);
+    // Contacts as runs: the left wall, 37 grain–grain, the right wall.
+    assert_eq!(check["contacts"][2]["contact"], 38);
+    assert_eq!(check["contacts"][2]["d_mm_us2_per_mg"], 19.0);
+    assert_eq!(check["contacts"][1]["count"], 37);
     // Steel grains run on the steel clock, whatever their walls.
     assert_eq!(check["clock"]["factor"], 1.0);
     assert_eq!(check["clock"]["reference"], "stainless-steel");

@@ -72,19 +72,16 @@ fn names_match_the_systems() {
         if let Some(d) = name.strip_prefix("steel-n38-dw-") {
             assert_eq!(n, 38);
             let d: f64 = d.parse().unwrap();
-            assert_eq!(chain.contacts[0].d_mm_us2_per_mg, Some(d), "{name}");
-            assert_eq!(chain.contacts[n].d_mm_us2_per_mg, Some(d), "{name}");
+            assert_eq!(chain.contact(0).d_mm_us2_per_mg, Some(d), "{name}");
+            assert_eq!(chain.contact(n).d_mm_us2_per_mg, Some(d), "{name}");
         } else if let Some(n_text) = name.strip_prefix("sweep-dw19-n") {
             assert_eq!(n, n_text.parse::<usize>().unwrap());
-            assert_eq!(
-                chain.contacts[n].d_mm_us2_per_mg,
-                Some(generate::RUBBER_D_W)
-            );
+            assert_eq!(chain.contact(n).d_mm_us2_per_mg, Some(generate::RUBBER_D_W));
         } else if let Some(n_text) = name.strip_prefix("sweep-steel-n") {
             assert_eq!(n, n_text.parse::<usize>().unwrap());
             assert_eq!(
-                chain.contacts[0].d_mm_us2_per_mg,
-                chain.contacts[1].d_mm_us2_per_mg
+                chain.contact(0).d_mm_us2_per_mg,
+                chain.contact(1).d_mm_us2_per_mg
             );
         } else if let Some(slug) = name.strip_prefix("homogeneous-n38-") {
             assert_eq!(n, 38);
@@ -96,15 +93,18 @@ fn names_match_the_systems() {
             );
             // Walls of the grains' material: D_w = D_g.
             assert_eq!(
-                chain.contacts[0].d_mm_us2_per_mg,
-                chain.contacts[1].d_mm_us2_per_mg
+                chain.contact(0).d_mm_us2_per_mg,
+                chain.contact(1).d_mm_us2_per_mg
             );
         } else if name.starts_with("toy-") {
-            let soft = chain
-                .materials
+            let soft: u32 = chain
+                .grains
                 .iter()
-                .filter(|m| m.slug.as_deref() == Some("rubber-hard"));
-            assert_eq!(n, 36 + soft.count(), "{name}");
+                .zip(&chain.materials)
+                .filter(|(_, m)| m.slug.as_deref() == Some("rubber-hard"))
+                .map(|(g, _)| g.count)
+                .sum();
+            assert_eq!(n, 36 + soft as usize, "{name}");
             assert_eq!(chain.v0[0], generate::KICK_MM_PER_US);
             assert_eq!(chain.v0[n - 1], -generate::KICK_MM_PER_US);
         } else {

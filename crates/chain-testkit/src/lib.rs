@@ -143,6 +143,40 @@ impl Tool {
         }
     }
 
+    /// Runs the tool with `args`; kills it and fails the test if it has not
+    /// finished within `seconds` (a hang).
+    #[track_caller]
+    pub fn run_within(self, seconds: f64, args: &[&str]) -> Ran {
+        let mut child = self
+            .command()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the tool starts");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs_f64(seconds);
+        loop {
+            if child.try_wait().expect("waitable").is_some() {
+                break;
+            }
+            if std::time::Instant::now() > deadline {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!(
+                    "`{} {}` did not finish within {seconds} s: a hang",
+                    self.name(),
+                    args.join(" ")
+                );
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        let output = child.wait_with_output().expect("output");
+        Ran {
+            what: format!("{} {}", self.name(), args.join(" ")),
+            output,
+        }
+    }
+
     /// Runs the tool with `args` in folder `dir`.
     pub fn run_in(self, dir: &Path, args: &[&str]) -> Ran {
         let output = self

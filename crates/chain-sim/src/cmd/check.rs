@@ -28,6 +28,19 @@ pub fn run(args: Args) -> Result<(), SimError> {
         obj.remove("summary");
         obj.insert("steps".into(), serde_json::json!(sim.plan.steps()));
         obj.insert("samples".into(), serde_json::json!(sim.plan.samples));
+        let cost = sim.cost();
+        obj.insert(
+            "cost".into(),
+            serde_json::json!({
+                "plan": cost.line(),
+                "grain_steps": cost.grain_steps,
+                "rows": cost.rows,
+                "bytes_on_disk_estimate": cost.bytes,
+                "seconds_estimate": cost.seconds,
+                "ns_per_grain_step_assumed": cost.ns_per_grain_step,
+                "large": cost.is_large(),
+            }),
+        );
         if let Some(note) = &sim.plan.note {
             obj.insert("note".into(), serde_json::json!(note));
         }

@@ -23,8 +23,12 @@ the trajectory gains a `member` column and chain.run an `ensemble` record.
 --only-member M reruns member M alone, bit-identical to its rows in the whole
 ensemble's file.
 
-A progress bar with ETA is drawn on stderr when it is a terminal; one summary
-line follows (steps, dt, energy error, ns per grain-step).
+Before the first step a plan line (on a terminal; `chain-sim check` prints
+it as `cost`) says what the run will cost: steps, rows, bytes on disk, an
+estimate of the time. A run past 16 GB of output or 10^14 grain-steps is
+refused unless --allow-large. A progress bar with ETA is drawn
+on stderr when it is a terminal; one summary line follows (steps, dt, energy
+error, ns per grain-step).
 
 Examples:
   # The paper's steel chain with rubber walls (the preset runs 1 s; here its
@@ -89,6 +93,10 @@ pub struct Args {
     /// Run only member M of the ensemble (0-based).
     #[arg(long, value_name = "M")]
     only_member: Option<u32>,
+    /// Start a run past the size limits (16 GB of output or 10^14
+    /// grain-steps); without it such a run is refused before its first step.
+    #[arg(long)]
+    allow_large: bool,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     quiet: bool,
@@ -128,6 +136,9 @@ pub fn run(args: Args) -> Result<(), SimError> {
         progress: !args.quiet,
         exact: args.exact,
         only_member: args.only_member,
+        allow_large: args.allow_large,
+        // The plan is for a person watching; logs get the summary line.
+        print_plan: !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()),
     };
     let outcome = simulate(
         &loaded.config,
