@@ -7,7 +7,8 @@
 # per event to LOG: wall-clock time (seconds since the epoch, µs), pid,
 # event. Events: start; `got SIG` for each signal received (TERM, INT, HUP,
 # USR1, USR2, CONT, XCPU, ALRM); `child-exit N` when the sleep ends (143 if
-# a SIGTERM killed it, 137 SIGKILL); on a terminating signal (TERM, INT,
+# a SIGTERM killed it, 137 SIGKILL; a killed child makes the probe fail
+# with the same status after lingering 2 s); on a terminating signal (TERM, INT,
 # HUP) a cleanup of CLEANUP_S seconds, logged as it goes (cleanup-begin,
 # cleanup-tick every 0.5 s, cleanup-done), then exit 128+signal. SIGKILL
 # cannot be trapped: it shows as a cleanup that never reaches cleanup-done.
@@ -62,4 +63,13 @@ done
 # still holds the child's own status.
 wait "$child" && status=0 || status=$?
 note "child-exit $status"
+if (( status > 128 )); then
+    # The child was killed by a signal. Slurm signals a step's processes one
+    # at a time (the child was seen to get SIGTERM ~1 ms before its parent),
+    # so linger a moment for a signal meant for this shell, then fail with
+    # the child's status, as a `set -e` stage script would.
+    for _ in 1 2 3 4 5 6 7 8 9 10; do sleep 0.2; done
+    note "exit $status"
+    exit "$status"
+fi
 note done
