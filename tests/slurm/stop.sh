@@ -54,6 +54,7 @@ for name in slurmd slurmctld munged; do
 done
 
 # Wait for each to exit; KILL the ones that do not in time.
+t_term=$EPOCHREALTIME
 deadline=$((SECONDS + wait_s))
 for i in "${!pids[@]}"; do
     while ours "${names[$i]}" "${pids[$i]}" && (( SECONDS < deadline )); do
@@ -64,6 +65,8 @@ for i in "${!pids[@]}"; do
         kill -KILL "${pids[$i]}" 2>/dev/null || true
     fi
 done
+
+t_exited=$EPOCHREALTIME
 
 # The daemons were adopted by pid 1 when start.sh exited; an exited one is
 # a zombie until pid 1 reaps it (this container's init takes a few seconds).
@@ -88,4 +91,5 @@ if [[ ${#left[@]} -gt 0 ]]; then
 fi
 [[ ${#zombies[@]} -eq 0 ]] || echo "stop.sh: exited, not yet reaped by pid 1: ${zombies[*]}" >&2
 mv "$state/pids" "$state/pids.stopped"
-echo "stop.sh: stopped ${names[*]:-nothing} (${pids[*]:-})" >&2
+awk -v a="$t_term" -v b="$t_exited" -v c="$EPOCHREALTIME" -v w="${names[*]:-nothing} (${pids[*]:-})" \
+    'BEGIN { printf "stop.sh: stopped %s: exited %.1f s after SIGTERM, gone from ps after %.1f s\n", w, b - a, c - a }' >&2
