@@ -16,6 +16,8 @@
 #   SLURM_KILLWAIT       KillWait: seconds between SIGTERM and SIGKILL when a
 #                        step is cancelled or times out (default 5; Slurm's 30)
 #   SLURM_PROCTRACK, SLURM_TASKPLUGIN, SLURM_SELECT   override the plugins
+#   SLURM_SELECT_PARAMS  SelectTypeParameters (default CR_CPU; CR_CPU_Memory
+#                        to try a cluster where memory is consumable)
 #
 # Needs: tests/slurm/install.sh done, root (slurmd must start tasks as the
 # submitting user, and munged's key must be owned by the daemon's user).
@@ -90,6 +92,7 @@ taskplugin=${SLURM_TASKPLUGIN:-task/affinity}
 # deliberately not consumable (no CR_*_Memory): a step with no --mem would
 # otherwise be given all of the node's memory and serialise the others.
 select=${SLURM_SELECT:-select/cons_tres}
+select_params=${SLURM_SELECT_PARAMS:-CR_CPU}
 killwait=${SLURM_KILLWAIT:-5}
 
 cat >"$state/slurm.conf" <<EOF
@@ -120,7 +123,7 @@ MpiDefault=none
 ProctrackType=$proctrack
 TaskPlugin=$taskplugin
 SelectType=$select
-SelectTypeParameters=CR_CPU
+SelectTypeParameters=$select_params
 SchedulerType=sched/backfill
 # The node counts as configured (CPUs, memory) even if slurmd measures it
 # a little differently, instead of being drained.
