@@ -6,7 +6,8 @@
 # time (exit status of srun, signals and their order, time to clean up).
 #
 #   bash tests/slurm/smoke.sh [STATE]          # STATE defaults to target/slurm
-#   SMOKE_SKIP_TIMELIMIT=1 bash tests/slurm/smoke.sh   # skip part (c), 60-95 s
+#   SMOKE_PARTS='a b' bash tests/slurm/smoke.sh        # some parts only
+#                                  # (default 'a b c'; (c) takes 60-95 s)
 #
 # Parts:
 #   (a) tests/slurm/toy/Makefile with make -j through
@@ -137,6 +138,10 @@ check() {  # description command...
     fi
 }
 measured() { echo "measured: $*"; }
+want() { [[ " ${SMOKE_PARTS:-a b c} " == *" $1 "* ]]; }
+# A probe experiment's result line, and one field of it.
+r() { cat "$work/$1.result" 2>/dev/null || echo "rc=? (no result)"; }
+field() { r "$1" | tr ' ' '\n' | awk -F= -v k="$2" '$1 == k { print $2 }'; }
 same() { [[ "$1" == "$2" ]]; }
 salloc_in() {  # part jobname ; runs `smoke.sh --in-alloc part` in a fresh allocation
     salloc -Q -N1 -n"$cpus" -J "$2" bash "${BASH_SOURCE[0]}" --in-alloc "$1" "$work"
@@ -145,6 +150,7 @@ salloc_in() {  # part jobname ; runs `smoke.sh --in-alloc part` in a fresh alloc
 echo "smoke: cluster at $state, $cpus CPUs, KillWait=${killwait}s"
 
 # ---- (a) make -j, one step per target ---------------------------------------
+if want a; then
 parts=6 stage_s=2
 make -s -f "$toy" -j"$parts" PARTS=$parts STAGE_S=$stage_s OUT="$work/a-local"
 t0=$EPOCHREALTIME
@@ -163,14 +169,16 @@ check "(a) each target was its own step" \
 # Most stages running at any one time, from their start/end stamps.
 overlap=$(sed 's/.*start=\([0-9.]*\) end=\([0-9.]*\)/\1 1\n\2 -1/' "$work"/a/part-*.meta | sort -n |
           awk '{ n += $2; if (n > m) m = n } END { print m }')
-want=$(( cpus < parts ? cpus : parts ))
-check "(a) $want steps ran side by side (measured $overlap), never more than the $cpus CPUs" same "$overlap" "$want"
+want_overlap=$(( cpus < parts ? cpus : parts ))
+check "(a) $want_overlap steps ran side by side (measured $overlap), never more than the $cpus CPUs" same "$overlap" "$want_overlap"
 check "(a) a second make has nothing to do" \
     make -q -f "$toy" PARTS=$parts STAGE_S=$stage_s OUT="$work/a" LAUNCH="$LAUNCH"
 ideal=$(( (parts + cpus - 1) / cpus * stage_s ))
 measured "(a) $parts stages of ${stage_s}s on $cpus CPUs: $(dt "$t0" "$t1") s wall with salloc (ideal ${ideal} s)"
+fi
 
 # ---- (b) scancel -------------------------------------------------------------
+if want b; then
 # make -k: part 2 sleeps 300 s and is cancelled once it runs.
 salloc -Q -N1 -n"$cpus" -J smoke-b \
     make -k -s -f "$toy" -j"$cpus" PARTS=4 STAGE_S=1 SLOW=2 SLOW_S=300 OUT="$work/b" LAUNCH="$LAUNCH" \
@@ -209,8 +217,6 @@ check "(b) the rerun left the finished targets alone" \
 
 # Probes: what the step's processes and srun see.
 salloc_in signals smoke-signals >"$work/signals.log" 2>&1 || true
-r() { cat "$work/$1.result" 2>/dev/null || echo "rc=? (no result)"; }
-field() { r "$1" | tr ' ' '\n' | awk -F= -v k="$2" '$1 == k { print $2 }'; }
 for e in b-scancel b-scancel-term b-srun-int b-srun-int-quit b-srun-term; do
     measured "($e) $(r "$e")"
 done
@@ -224,11 +230,10 @@ check "(b) srun --quit-on-interrupt: one SIGINT kills the step (137), no time to
     same "$(field b-srun-int-quit rc) $(field b-srun-int-quit cleanup_done)" "137 no"
 check "(b) SIGTERM to srun: the step is killed (137), the stage gets no SIGTERM" \
     same "$(field b-srun-term rc) $(field b-srun-term signals)" "137 none"
+fi
 
 # ---- (c) time limit ----------------------------------------------------------
-if [[ ${SMOKE_SKIP_TIMELIMIT:-0} == 1 ]]; then
-    echo "smoke: (c) skipped (SMOKE_SKIP_TIMELIMIT=1)"
-else
+if want c; then
     salloc_in timelimit smoke-timelimit >"$work/timelimit.log" 2>&1 || true
     log=$work/c-timelimit.log
     t_start=$(awk '$3 == "start" { print $1; exit }' "$log")

@@ -8,10 +8,10 @@
 #   STAGE_S    seconds each part sleeps (default 2), to see steps overlap
 #   SLOW       a part number that sleeps SLOW_S seconds instead (a target to
 #              cancel or time out); SLOW_S defaults to 300
-#   OUT        output folder (default out-toy)
+#   OUT        output folder (default target/slurm-toy, ignored by git)
 
 LAUNCH  ?=
-OUT     ?= out-toy
+OUT     ?= target/slurm-toy
 PARTS   ?= 6
 STAGE_S ?= 2
 SLOW    ?=
