@@ -19,6 +19,21 @@ SHELL := bash
 # Keep every file a pattern rule made (trajectories, tables): they are results.
 .SECONDARY:
 
+# The launcher: every stage command (a simulation, an analysis, a fit, a
+# figure, the page; a whole pipe line through pipelines/lib/stage.sh) runs
+# as `$(LAUNCH) COMMAND`. Empty: here, as a plain process. On a cluster, set
+# it to an srun line inside an allocation, and every stage is one job step
+# (README, "Running on a cluster"):
+#   salloc -N 4 make -j 128 all LAUNCH='$(SRUN)'
+#   salloc -N 4 make -j 128 all LAUNCH='srun -N1 -n1 --exclusive'
+# SRUN is the recommended line (tests/slurm/README.md): one task on one CPU
+# of the allocation, only its own CPUs, quiet while it waits for a free CPU,
+# killed by one Ctrl-C (as a local stage), named after its target in
+# `squeue -s`; SRUN_FLAGS adds to it (--mem-per-cpu=, --time=, ...).
+LAUNCH ?=
+SRUN_FLAGS ?=
+SRUN = srun -N1 -n1 --exclusive --quiet --quit-on-interrupt --job-name=$(@F) $(SRUN_FLAGS)
+
 .PHONY: help build test fuzz bench bench-sim bench-analyze trajectory clean
 .DEFAULT_GOAL := help
 
@@ -27,6 +42,10 @@ help:
 	@echo "make fig1 ... fig10   one figure and exactly what it needs; make report: the page"
 	@echo "make all QUICK=1  the same with short runs and small sweeps, in out-quick/ (what CI runs; exact kernel)"
 	@echo "make all KERNEL=exact  every run on the bit-reproducible kernel"
+	@echo "make all FOUT=DIR the figures' files in DIR instead of out/ (out-quick/ with QUICK=1)"
+	@echo "make all LAUNCH='\$$(SRUN)'  inside salloc/sbatch: every stage one Slurm step (SRUN_FLAGS='--mem-per-cpu=2G ...')"
+	@echo "make sweep SWEEP=pipelines/sweeps/NAME.json   every run and analysis of a sweep -> $(OUT)/sweeps/NAME/ (LAUNCH as above)"
+	@echo "make plan SWEEP=pipelines/sweeps/NAME.json    what a sweep costs: steps, core-hours, disk, steps submitted"
 	@echo "make trajectory   simulate preset steel-n38-dw-19 (N=38 steel, rubber walls, 1 s) to $(OUT)/trajectories/"
 	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
 	@echo "make test         run every test (release build)"
@@ -68,7 +87,7 @@ traj-%: $(OUT)/trajectories/%.parquet
 # leaves nothing that Make would take for finished.
 $(OUT)/trajectories/%.parquet: $(BIN)/chain-sim
 	@mkdir -p $(@D)
-	$(T0) $(BIN)/chain-sim run preset:$* $(if $(filter exact,$(KERNEL)),--exact) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-sim run preset:$* $(if $(filter exact,$(KERNEL)),--exact) -o $@ $(T1)
 
 # The same profile and features as `build`, so the tests reuse its
 # artifacts. (polars is not among them: its build costs more than all the

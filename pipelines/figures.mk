@@ -15,6 +15,12 @@
 # The N sweeps (one analysis each) are piped: chain-sim ... -o - | chain-analyze.
 #
 # QUICK=1: short runs and small sweeps, for CI (see README).
+# FOUT=DIR on the command line puts the figures' files in DIR instead (the
+# Slurm test builds QUICK=1 into its own folder and compares it with out-quick/).
+#
+# Every stage command runs behind $(LAUNCH) (the Makefile: empty = here; an
+# srun line = one Slurm step per stage). A pipe is one stage: $(STAGE) runs
+# the whole line, so the launcher wraps both of its commands.
 
 # KERNEL=exact: every run on the exact kernel, bit-identical on every machine
 # (the default for QUICK=1, whose numbers CI compares with a committed
@@ -30,6 +36,7 @@ ANALYZE := $(BIN)/chain-analyze
 FIT     := pipelines/lib/fit.sh
 REPORT  := $(BIN)/chain-report
 SIM     := pipelines/lib/sim.sh
+STAGE   := pipelines/lib/stage.sh
 export BIN
 
 ALL_DW  := 0.0041 0.0071 0.05 0.5 5 10 19 30 50 75
@@ -97,41 +104,41 @@ STEMS := fig1 fig2 fig3 fig4 fig5a fig5bd fig5c fig6a fig6b fig6d fig7 fig7cd fi
 # Full mode: the Makefile's $(OUT)/trajectories rule (the presets as they are).
 ifneq ($(FOUT),$(OUT))
 $(FOUT)/trajectories/%.parquet: $(BIN)/chain-sim
-	$(T0) $(SIM) $* $(if $(filter toy-%,$*),-,$(T_LONG)) - -o $@ $(T1)
+	$(T0) $(LAUNCH) $(SIM) $* $(if $(filter toy-%,$*),-,$(T_LONG)) - -o $@ $(T1)
 endif
 
 # Early-time heatmap runs, kept for inspection.
 $(FOUT)/fig1/trajectory-dw%.parquet: $(BIN)/chain-sim
-	$(T0) $(SIM) steel-n38-dw-$* $(T_EARLY) $(S_EARLY) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(SIM) steel-n38-dw-$* $(T_EARLY) $(S_EARLY) -o $@ $(T1)
 $(FOUT)/fig2/trajectory-%.parquet: $(BIN)/chain-sim
-	$(T0) $(SIM) homogeneous-n38-$* $(T_EARLY) $(S_EARLY) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(SIM) homogeneous-n38-$* $(T_EARLY) $(S_EARLY) -o $@ $(T1)
 
 # ---------------------------------------------------------------- Fig. 1, 2, 9: heatmaps
 
 $(FOUT)/fig1/ke-dw%.parquet: $(FOUT)/fig1/trajectory-dw%.parquet $(ANALYZE)
-	$(T0) $(ANALYZE) ke-density $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) ke-density $< -o $@ $(T1)
 $(FOUT)/fig2/ke-%.parquet: $(FOUT)/fig2/trajectory-%.parquet $(ANALYZE)
-	$(T0) $(ANALYZE) ke-density $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) ke-density $< -o $@ $(T1)
 $(FOUT)/fig9/ke-n39.parquet: $(FOUT)/trajectories/toy-n39-3-rubber.parquet $(ANALYZE)
-	$(T0) $(ANALYZE) ke-density $< --normalize kick -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) ke-density $< --normalize kick -o $@ $(T1)
 $(FOUT)/fig9/ke-n40.parquet: $(FOUT)/trajectories/toy-n40-4-rubber.parquet $(ANALYZE)
-	$(T0) $(ANALYZE) ke-density $< --normalize kick -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) ke-density $< --normalize kick -o $@ $(T1)
 
 KE_FIG1 := $(foreach d,$(FIG1_DW),$(FOUT)/fig1/ke-dw$(d).parquet)
 KE_FIG2 := $(foreach m,$(FIG2_HOM),$(FOUT)/fig2/ke-$(m).parquet)
 
 $(FOUT)/fig1/fig1.json: $(KE_FIG1) $(REPORT)
-	$(T0) $(REPORT) heatmap $(KE_FIG1) --label-from dw \
+	$(T0) $(LAUNCH) $(REPORT) heatmap $(KE_FIG1) --label-from dw \
 	    --title "Fig. 1: kinetic energy density, steel grains (N = 38, D_g = 0.0071) between soft walls" \
 	    --caption "Kinetic energy per grain over the total energy, log scale, the first $(T_EARLY) µs (preset runs shortened with --t-end-us)." \
 	    -o $(FOUT)/fig1/fig1 $(T1)
 $(FOUT)/fig2/fig2.json: $(KE_FIG2) $(REPORT)
-	$(T0) $(REPORT) heatmap $(KE_FIG2) --label-from material \
+	$(T0) $(LAUNCH) $(REPORT) heatmap $(KE_FIG2) --label-from material \
 	    --title "Fig. 2: kinetic energy density, homogeneous chains (N = 38, D_w = D_g = D)" \
 	    --caption "Kinetic energy per grain over the total energy, log scale. Each panel spans $(T_EARLY) µs × (ρD/ρD_steel)^{2/5}, the same number of steps for every material." \
 	    -o $(FOUT)/fig2/fig2 $(T1)
 $(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet $(REPORT)
-	$(T0) $(REPORT) heatmap label:"3 soft grains, N = 39" $(FOUT)/fig9/ke-n39.parquet \
+	$(T0) $(LAUNCH) $(REPORT) heatmap label:"3 soft grains, N = 39" $(FOUT)/fig9/ke-n39.parquet \
 	    label:"4 soft grains, N = 40" $(FOUT)/fig9/ke-n40.parquet --letters bd \
 	    --colorbar-label "kinetic energy / E_kick" \
 	    --title "Fig. 9: toy models, hard-rubber grains of half radius in a steel chain, rubber walls" \
@@ -142,41 +149,41 @@ $(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet 
 
 # steel N = 38 with wall prefactor D_w
 $(FOUT)/fig3/vmax-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(ANALYZE) vmax $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) vmax $< -o $@ $(T1)
 $(FOUT)/fig5/fluctuation-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(ANALYZE) fluctuation $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) fluctuation $< -o $@ $(T1)
 $(FOUT)/fig5/energy-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(ANALYZE) energy $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) energy $< -o $@ $(T1)
 $(FOUT)/fig6/vel-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(ANALYZE) velocities $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) velocities $< -o $@ $(T1)
 $(FOUT)/fig7/contacts-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(ANALYZE) contacts $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) contacts $< -o $@ $(T1)
 $(FOUT)/fig7/impulse-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(ANALYZE) impulse $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) impulse $< -o $@ $(T1)
 
 # homogeneous N = 38 of material M (windows scale with the clock factor)
 $(FOUT)/fig3/vmax-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(ANALYZE) vmax $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) vmax $< -o $@ $(T1)
 $(FOUT)/fig5/fluctuation-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(ANALYZE) fluctuation $< --tau-us $$(awk -v f=$$(pipelines/lib/clock.sh homogeneous-n38-$*) 'BEGIN { printf "%.10g", 100 * f }') -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) fluctuation $< --tau-us $$(awk -v f=$$(pipelines/lib/clock.sh homogeneous-n38-$*) 'BEGIN { printf "%.10g", 100 * f }') -o $@ $(T1)
 $(FOUT)/fig6/vel-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(ANALYZE) velocities $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) velocities $< -o $@ $(T1)
 $(FOUT)/fig7/contacts-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(ANALYZE) contacts $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) contacts $< -o $@ $(T1)
 $(FOUT)/fig7/impulse-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(ANALYZE) impulse $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) impulse $< -o $@ $(T1)
 
 # N sweeps: one analysis each, so the trajectory flows through a pipe.
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(SIM) sweep-dw19-n$* $(T_LONG) - -o - | $(ANALYZE) fluctuation - -o $@ $(T1)
+	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-dw19-n$* $(T_LONG) - -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
 $(FOUT)/fig5/fluct-steel-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(SIM) sweep-steel-n$* $(T_LONG) - -o - | $(ANALYZE) fluctuation - -o $@ $(T1)
+	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-steel-n$* $(T_LONG) - -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
 
 # toy models: DCT of v^2 of a soft grain over the first 100 000 us
 $(FOUT)/fig10/spectrum-n39.parquet: $(FOUT)/trajectories/toy-n39-3-rubber.parquet $(ANALYZE)
-	$(T0) $(ANALYZE) spectrum $< --grain 19 --to-us 100000 -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) spectrum $< --grain 19 --to-us 100000 -o $@ $(T1)
 $(FOUT)/fig10/spectrum-n40.parquet: $(FOUT)/trajectories/toy-n40-4-rubber.parquet $(ANALYZE)
-	$(T0) $(ANALYZE) spectrum $< --grain 21 --to-us 100000 -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) spectrum $< --grain 21 --to-us 100000 -o $@ $(T1)
 
 # ---------------------------------------------------------------- fits
 
@@ -184,13 +191,13 @@ $(FOUT)/fig10/spectrum-n40.parquet: $(FOUT)/trajectories/toy-n40-4-rubber.parque
 # relaxation is over well before (tau* + 3 sigma < 110 ms at D_w = 75), and
 # chain-fit erfc's cost grows faster than linearly (1e5 points: 14-47 s).
 $(FOUT)/fig4/erfc-%.json: $(FOUT)/fig3/vmax-%.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) erfc $< $(if $(T_FIT),--range 0:$$(awk -v f=$$(pipelines/lib/clock.sh $(call preset-of,$*)) 'BEGIN { printf "%.10g", $(T_FIT) * f }')) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) erfc $< $(if $(T_FIT),--range 0:$$(awk -v f=$$(pipelines/lib/clock.sh $(call preset-of,$*)) 'BEGIN { printf "%.10g", $(T_FIT) * f }')) -o $@ $(T1)
 $(FOUT)/fig6/maxwell-%.json: $(FOUT)/fig6/vel-%.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) maxwell --zero-mean $< -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) maxwell --zero-mean $< -o $@ $(T1)
 $(FOUT)/fig7/impulse-line-dw19.json: $(FOUT)/fig7/impulse-dw19.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) line $< --range $(T_LAST10): -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) line $< --range $(T_LAST10): -o $@ $(T1)
 $(FOUT)/fig5/kappa-tail-dw5.json: $(FOUT)/fig5/fluctuation-dw5.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) powerlaw $< --range $(T_TAIL): -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --range $(T_TAIL): -o $@ $(T1)
 
 VMAX_DW      := $(foreach d,$(DW),$(FOUT)/fig3/vmax-dw$(d).parquet)
 VMAX_HOM     := $(foreach m,$(HOM),$(FOUT)/fig3/vmax-$(m).parquet)
@@ -213,35 +220,35 @@ IMPULSE_HOM  := $(foreach m,$(HOM),$(FOUT)/fig7/impulse-$(m).parquet)
 # (the erfc fits that converged: chain-fit writes "converged": true/false)
 converged = $$(grep -l '"converged": *true' $(1))
 $(FOUT)/fig4/sigma-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
-	$(T0) $(BIN)/chain-fit collect --x rho-d --y /parameters/sigma_us/value --err /parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/sigma_us/value --err /parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
 $(FOUT)/fig4/tau-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
-	$(T0) $(BIN)/chain-fit collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
 $(FOUT)/fig5/kappa-n-dw19.parquet: $(FLUCT_N_DW19) $(BIN)/chain-fit
-	$(T0) $(BIN)/chain-fit collect --x n --y /kappa_final $(FLUCT_N_DW19) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x n --y /kappa_final $(FLUCT_N_DW19) -o $@ $(T1)
 $(FOUT)/fig5/kappa-n-steel.parquet: $(FLUCT_N_STEEL) $(BIN)/chain-fit
-	$(T0) $(BIN)/chain-fit collect --x n --y /kappa_final $(FLUCT_N_STEEL) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x n --y /kappa_final $(FLUCT_N_STEEL) -o $@ $(T1)
 $(FOUT)/fig8/delta32-hom.parquet: $(IMPULSE_HOM) $(BIN)/chain-fit
-	$(T0) $(BIN)/chain-fit collect --x rho-d --y /delta32_right_mm3_2 $(IMPULSE_HOM) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /delta32_right_mm3_2 $(IMPULSE_HOM) -o $@ $(T1)
 $(FOUT)/fig8/delta32-dw.parquet: $(IMPULSE_DW) $(BIN)/chain-fit
-	$(T0) $(BIN)/chain-fit collect --x rho-dw --y /delta32_right_mm3_2 $(IMPULSE_DW) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-dw --y /delta32_right_mm3_2 $(IMPULSE_DW) -o $@ $(T1)
 
 $(FOUT)/fig4/sigma-vs-rhod.json: $(FOUT)/fig4/sigma-hom.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
 $(FOUT)/fig4/tau-vs-rhod.json: $(FOUT)/fig4/tau-hom.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
 $(FOUT)/fig5/kappa-vs-n-dw19.json: $(FOUT)/fig5/kappa-n-dw19.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
 $(FOUT)/fig5/kappa-vs-n-steel.json: $(FOUT)/fig5/kappa-n-steel.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
 $(FOUT)/fig8/delta32-homogeneous.json: $(FOUT)/fig8/delta32-hom.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
 $(FOUT)/fig8/delta32-soft.json: $(FOUT)/fig8/delta32-dw.parquet $(BIN)/chain-fit
-	$(T0) $(FIT) quadratic $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) quadratic $< --x x --y y -o $@ $(T1)
 
 # ---------------------------------------------------------------- Figs. 3-8, 10
 
 $(FOUT)/fig3/fig3.json: $(VMAX_DW) $(VMAX_HOM) $(REPORT)
-	$(T0) $(REPORT) series --label-from dw \
+	$(T0) $(LAUNCH) $(REPORT) series --label-from dw \
 	    panel:"steel grains, harder walls" $(DW_HARD:%=$(FOUT)/fig3/vmax-dw%.parquet) \
 	    panel:"steel grains, soft walls" $(DW_SOFT:%=$(FOUT)/fig3/vmax-dw%.parquet) \
 	    panel:"homogeneous, ρD ≤ 0.3" $(foreach m,$(HOM_HARD),label:$(m) $(FOUT)/fig3/vmax-$(m).parquet) \
@@ -251,7 +258,7 @@ $(FOUT)/fig3/fig3.json: $(VMAX_DW) $(VMAX_HOM) $(REPORT)
 	    -o $(FOUT)/fig3/fig3 $(T1)
 
 $(FOUT)/fig4/fig4.json: $(ERFC_DW) $(ERFC_HOM) $(FOUT)/fig4/sigma-vs-rhod.json $(FOUT)/fig4/tau-vs-rhod.json $(REPORT)
-	$(T0) $(REPORT) scatter \
+	$(T0) $(LAUNCH) $(REPORT) scatter \
 	    panel:"σ, steel grains" y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr $(call converged,$(ERFC_DW)) \
 	    panel:"τ*, steel grains" y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr $(call converged,$(ERFC_DW)) \
 	    panel:"σ, homogeneous" x:rho-d y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/sigma-vs-rhod.json slope:0.4 \
@@ -262,39 +269,39 @@ $(FOUT)/fig4/fig4.json: $(ERFC_DW) $(ERFC_HOM) $(FOUT)/fig4/sigma-vs-rhod.json $
 
 FIG5_FITS := $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(FOUT)/fig5/kappa-tail-dw5.json $(FOUT)/fig5/energy-dw19.parquet
 $(FOUT)/fig5/fig5a.json: $(FLUCT_DW) $(FOUT)/fig5/kappa-tail-dw5.json $(REPORT)
-	$(T0) $(REPORT) kappa $(FLUCT_DW) fit:$(FOUT)/fig5/kappa-tail-dw5.json --label-from dw \
+	$(T0) $(LAUNCH) $(REPORT) kappa $(FLUCT_DW) fit:$(FOUT)/fig5/kappa-tail-dw5.json --label-from dw \
 	    --title "Fig. 5(a): running kinetic-energy fluctuation κ(t), steel grains, N = 38" \
 	    --caption "κ(t) (Eq. 6) over τ = 100 µs windows, for each wall prefactor D_w; black: power-law fit of the D_w = 5 tail (t ≥ $(T_TAIL) µs)." \
 	    -o $(FOUT)/fig5/fig5a $(T1)
 $(FOUT)/fig5/fig5bd.json: $(FLUCT_N_DW19) $(FLUCT_N_STEEL) $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(REPORT)
-	$(T0) $(REPORT) scatter --x n --y /kappa_final --letters bd \
+	$(T0) $(LAUNCH) $(REPORT) scatter --x n --y /kappa_final --letters bd \
 	    panel:"steel grains, rubber walls (D_w = 19)" $(FLUCT_N_DW19) fit:$(FOUT)/fig5/kappa-vs-n-dw19.json slope:-0.5 \
 	    panel:"homogeneous steel" $(FLUCT_N_STEEL) fit:$(FOUT)/fig5/kappa-vs-n-steel.json slope:-0.5 \
 	    --title "Fig. 5(b), (d): κ(t → ∞) against N" \
 	    --caption "κ at the end of the run against the chain length, power-law fits and the slope −1/2 guide." \
 	    -o $(FOUT)/fig5/fig5bd $(T1)
 $(FOUT)/fig5/fig5c.json: $(FLUCT_HOM) $(REPORT)
-	$(T0) $(REPORT) scatter --x rho-d --y /kappa_final --letters c $(FLUCT_HOM) \
+	$(T0) $(LAUNCH) $(REPORT) scatter --x rho-d --y /kappa_final --letters c $(FLUCT_HOM) \
 	    --title "Fig. 5(c): κ(t → ∞), homogeneous chains, N = 38" \
 	    --caption "κ at the end of the run, windows τ = 100 µs × (ρD/ρD_steel)^{2/5}." \
 	    -o $(FOUT)/fig5/fig5c $(T1)
 
 $(FOUT)/fig6/fig6a.json: $(FOUT)/fig6/vel-dw19.parquet $(FOUT)/fig6/maxwell-dw19.json $(FOUT)/fig6/vel-stainless-steel.parquet $(FOUT)/fig6/maxwell-stainless-steel.json $(REPORT)
-	$(T0) $(REPORT) hist --letters ac \
+	$(T0) $(LAUNCH) $(REPORT) hist --letters ac \
 	    panel:"steel grains, D_w = 19" $(FOUT)/fig6/vel-dw19.parquet fit:$(FOUT)/fig6/maxwell-dw19.json \
 	    panel:"homogeneous steel" $(FOUT)/fig6/vel-stainless-steel.parquet fit:$(FOUT)/fig6/maxwell-stainless-steel.json \
 	    --title "Fig. 6(a), (c): velocity distributions deep in quasi-equilibrium" \
 	    --caption "Histogram of the grain velocities over the last 10 % of the run, with the Maxwell–Boltzmann fit (zero mean)." \
 	    -o $(FOUT)/fig6/fig6a $(T1)
 $(FOUT)/fig6/fig6b.json: $(MAXWELL_DW) $(VEL_DW) $(REPORT)
-	$(T0) $(REPORT) means --x dw --letters b \
+	$(T0) $(LAUNCH) $(REPORT) means --x dw --letters b \
 	    series:"⟨Σ m v²/2⟩" y:/mean_kinetic_mg_mm2_per_us2 $(VEL_DW) \
 	    series:"N k_BT/2" y:/derived/kinetic_from_t_mg_mm2_per_us2/value err:/derived/kinetic_from_t_mg_mm2_per_us2/stderr $(MAXWELL_DW) \
 	    --title "Fig. 6(b): kinetic energy from T and from the velocities, steel grains" \
 	    --caption "Last 10 % of each run; N k_BT/2 from the Maxwell–Boltzmann fit against ⟨Σ m v²/2⟩." \
 	    -o $(FOUT)/fig6/fig6b $(T1)
 $(FOUT)/fig6/fig6d.json: $(MAXWELL_HOM) $(VEL_HOM) $(REPORT)
-	$(T0) $(REPORT) scatter --x rho-d --letters d \
+	$(T0) $(LAUNCH) $(REPORT) scatter --x rho-d --letters d \
 	    series:"⟨Σ m v²/2⟩" y:/mean_kinetic_mg_mm2_per_us2 $(VEL_HOM) \
 	    series:"N k_BT/2" y:/derived/kinetic_from_t_mg_mm2_per_us2/value err:/derived/kinetic_from_t_mg_mm2_per_us2/stderr $(MAXWELL_HOM) \
 	    --title "Fig. 6(d): kinetic energy from T and from the velocities, homogeneous chains" \
@@ -302,7 +309,7 @@ $(FOUT)/fig6/fig6d.json: $(MAXWELL_HOM) $(VEL_HOM) $(REPORT)
 	    -o $(FOUT)/fig6/fig6d $(T1)
 
 $(FOUT)/fig7/fig7.json: $(CONTACTS_DW) $(IMPULSE_DW) $(FOUT)/fig7/impulse-line-dw19.json $(REPORT)
-	$(T0) $(REPORT) means --x dw \
+	$(T0) $(LAUNCH) $(REPORT) means --x dw \
 	    panel:"contacts, steel grains" series:grain–grain y:/grain_grain_mean err:/grain_grain_std $(CONTACTS_DW) \
 	    series:grain–wall y:/grain_wall_mean err:/grain_wall_std $(CONTACTS_DW) \
 	    panel:"impulse slope, steel grains" y:abs:/impulse_slope_right_mg_mm_per_us2 $(IMPULSE_DW) \
@@ -310,7 +317,7 @@ $(FOUT)/fig7/fig7.json: $(CONTACTS_DW) $(IMPULSE_DW) $(FOUT)/fig7/impulse-line-d
 	    --caption "Last 10 % of each run: mean ± std of the number of contacts, and the least-squares slope of the right-wall impulse I(t)." \
 	    -o $(FOUT)/fig7/fig7 $(T1)
 $(FOUT)/fig7/fig7cd.json: $(CONTACTS_HOM) $(IMPULSE_HOM) $(REPORT)
-	$(T0) $(REPORT) means --x rho-d --letters cd \
+	$(T0) $(LAUNCH) $(REPORT) means --x rho-d --letters cd \
 	    panel:"contacts, homogeneous" series:grain–grain y:/grain_grain_mean err:/grain_grain_std $(CONTACTS_HOM) \
 	    series:grain–wall y:/grain_wall_mean err:/grain_wall_std $(CONTACTS_HOM) \
 	    panel:"impulse slope, homogeneous" y:abs:/impulse_slope_right_mg_mm_per_us2 $(IMPULSE_HOM) \
@@ -319,7 +326,7 @@ $(FOUT)/fig7/fig7cd.json: $(CONTACTS_HOM) $(IMPULSE_HOM) $(REPORT)
 	    -o $(FOUT)/fig7/fig7cd $(T1)
 
 $(FOUT)/fig8/fig8.json: $(IMPULSE_DW) $(IMPULSE_HOM) $(FOUT)/fig8/delta32-soft.json $(FOUT)/fig8/delta32-homogeneous.json $(REPORT)
-	$(T0) $(REPORT) scatter --y /delta32_right_mm3_2 \
+	$(T0) $(LAUNCH) $(REPORT) scatter --y /delta32_right_mm3_2 \
 	    series:"soft walls (steel grains)" $(IMPULSE_DW) series:homogeneous x:rho-d $(IMPULSE_HOM) \
 	    fit:$(FOUT)/fig8/delta32-soft.json fit:$(FOUT)/fig8/delta32-homogeneous.json \
 	    --title "Fig. 8: end-grain–wall overlap ⟨δ^{3/2}⟩ against ρD_w" \
@@ -327,7 +334,7 @@ $(FOUT)/fig8/fig8.json: $(IMPULSE_DW) $(IMPULSE_HOM) $(FOUT)/fig8/delta32-soft.j
 	    -o $(FOUT)/fig8/fig8 $(T1)
 
 $(FOUT)/fig10/fig10.json: $(FOUT)/fig10/spectrum-n39.parquet $(FOUT)/fig10/spectrum-n40.parquet $(REPORT)
-	$(T0) $(REPORT) spectrum label:"grain 19, N = 39 (3 soft grains)" $(FOUT)/fig10/spectrum-n39.parquet \
+	$(T0) $(LAUNCH) $(REPORT) spectrum label:"grain 19, N = 39 (3 soft grains)" $(FOUT)/fig10/spectrum-n39.parquet \
 	    label:"grain 21, N = 40 (4 soft grains)" $(FOUT)/fig10/spectrum-n40.parquet --x-range 0:8000 \
 	    --title "Fig. 10: DCT of v² of a soft grain, the first 100 000 µs" \
 	    --caption "Discrete cosine transform (DCT-II) of the squared speed; components below 200 Hz removed." \
@@ -354,7 +361,7 @@ SIDECARS := $(FOUT)/fig1/fig1.json $(FOUT)/fig2/fig2.json $(FOUT)/fig3/fig3.json
             $(FOUT)/fig9/fig9.json $(FOUT)/fig10/fig10.json
 
 $(FOUT)/report/index.html: $(SIDECARS) $(FIG5_FITS) data/paper-values.json $(REPORT)
-	$(T0) $(REPORT) page --figures $(FOUT) --values data/paper-values.json --fits $(FOUT) -o $@ \
+	$(T0) $(LAUNCH) $(REPORT) page --figures $(FOUT) --values data/paper-values.json --fits $(FOUT) -o $@ \
 	    --title "Granular chains with soft boundaries: the figures, reproduced$(if $(filter 1,$(QUICK)), (QUICK=1: short runs, small sweeps))" \
 	    --expect $(subst $(space),$(comma),$(strip $(STEMS))) $(T1)
 
@@ -363,19 +370,25 @@ report: $(FOUT)/report/index.html
 
 # `make all`: each figure in turn (every one with -j from the command line),
 # timed; then the page; then the timing table and the slowest stages.
+# Under a launcher (LAUNCH set: a cluster) in one graph instead, the page
+# and everything it needs at once, so that no figure waits for the slowest
+# stage of the one before while the allocation's CPUs idle (the files are
+# the same). ALL_BY_FIGURE=1|0 chooses either way.
 # (Under `make -n` only the figure targets are listed: the loop would run.)
+ALL_BY_FIGURE ?= $(if $(strip $(LAUNCH)),0,1)
+ALL_PASSES = $(if $(filter 1,$(ALL_BY_FIGURE)),$(FIGURES) report,report)
 ifneq (,$(findstring n,$(firstword -$(MAKEFLAGS))))
 all: $(FIGURES) report
 else
 all: $(BIN)/chain-sim $(ANALYZE) $(BIN)/chain-fit $(REPORT)
 	@mkdir -p $(FOUT)/log; : > $(FOUT)/log/figures.txt; touch $(FOUT)/log/stages.txt; start=$$(date +%s.%N); \
 	skip=$$(wc -l < $(FOUT)/log/stages.txt); \
-	for f in $(FIGURES) report; do \
+	for f in $(ALL_PASSES); do \
 	    t0=$$(date +%s.%N); \
 	    $(MAKE) --no-print-directory $$f; \
 	    awk -v a=$$t0 -v b=$$(date +%s.%N) -v f=$$f 'BEGIN { printf "  %-8s %8.1f s\n", f, b - a }' >> $(FOUT)/log/figures.txt; \
 	done; \
-	echo; echo "== time per figure (what it still needed; runs shared with an earlier figure count there)$(if $(filter 1,$(QUICK)), [QUICK=1])"; \
+	echo; echo "== time per figure (what it still needed; runs shared with an earlier figure count there)$(if $(filter 1,$(QUICK)), [QUICK=1])$(if $(filter 1,$(ALL_BY_FIGURE)),, [one graph: report = every figure and the page])"; \
 	cat $(FOUT)/log/figures.txt; \
 	awk -v a=$$start -v b=$$(date +%s.%N) 'BEGIN { printf "  %-8s %8.1f s\n", "total", b - a }'; \
 	tail -n +$$((skip + 1)) $(FOUT)/log/stages.txt > $(FOUT)/log/this-build.txt; \
