@@ -48,6 +48,7 @@ pub mod error;
 pub mod integrator;
 pub mod materials;
 pub mod numfmt;
+pub mod plan;
 pub mod presets;
 pub mod run;
 

@@ -4,6 +4,7 @@
 pub mod check;
 pub mod clock;
 pub mod materials;
+pub mod plan;
 pub mod preset;
 pub mod presets;
 pub mod run;
