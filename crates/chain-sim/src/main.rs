@@ -41,6 +41,7 @@ enum Command {
     Materials(cmd::materials::Args),
     Presets(cmd::presets::Args),
     Preset(cmd::preset::Args),
+    Plan(cmd::plan::Args),
 }
 
 fn main() -> ExitCode {
@@ -52,6 +53,7 @@ fn main() -> ExitCode {
         Command::Materials(args) => cmd::materials::run(args),
         Command::Presets(args) => cmd::presets::run(args),
         Command::Preset(args) => cmd::preset::run(args),
+        Command::Plan(args) => cmd::plan::run(args),
     };
     cmd::finish(result)
 }
