@@ -34,7 +34,7 @@ LAUNCH ?=
 SRUN_FLAGS ?=
 SRUN = srun -N1 -n1 --exclusive --quiet --quit-on-interrupt --job-name=$(@F) $(SRUN_FLAGS)
 
-.PHONY: help build test fuzz bench bench-sim bench-analyze trajectory clean
+.PHONY: help build test fuzz bench bench-sim bench-analyze trajectory clean sweep plan
 .DEFAULT_GOAL := help
 
 help:
@@ -87,7 +87,7 @@ traj-%: $(OUT)/trajectories/%.parquet
 # leaves nothing that Make would take for finished.
 $(OUT)/trajectories/%.parquet: $(BIN)/chain-sim
 	@mkdir -p $(@D)
-	$(T0) $(LAUNCH) $(BIN)/chain-sim run preset:$* $(if $(filter exact,$(KERNEL)),--exact) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-sim run preset:$* $(EXACT_FLAG) -o $@ $(T1)
 
 # The same profile and features as `build`, so the tests reuse its
 # artifacts. (polars is not among them: its build costs more than all the
@@ -115,4 +115,8 @@ bench-analyze:
 clean:
 	rm -rf $(OUT) out-quick
 
+# chain-sim's flag for KERNEL (pipelines/figures.mk sets KERNEL).
+EXACT_FLAG = $(if $(filter exact,$(KERNEL)),--exact)
+
 include pipelines/figures.mk
+include pipelines/lib/sweep.mk

@@ -84,9 +84,11 @@ preset-of = $(if $(filter dw%,$(1)),steel-n38-$(patsubst dw%,dw-%,$(1)),homogene
 traj-dw  = $(FOUT)/trajectories/steel-n38-dw-$(1).parquet
 traj-hom = $(FOUT)/trajectories/homogeneous-n38-$(1).parquet
 
-# Each stage logs its wall time to FOUT/log/stages.txt.
-T0 = @mkdir -p $(@D) $(FOUT)/log; t0=$$(date +%s.%N); set -x;
-T1 = ; { set +x; } 2>/dev/null; awk -v a=$$t0 -v b=$$(date +%s.%N) 'BEGIN { printf "%8.2f  %s\n", b - a, "$@" }' >> $(FOUT)/log/stages.txt
+# Each stage logs its wall time to LOG_DIR/stages.txt (FOUT/log; a sweep's
+# own log folder for its files).
+LOG_DIR = $(FOUT)/log
+T0 = @mkdir -p $(@D) $(LOG_DIR); t0=$$(date +%s.%N); set -x;
+T1 = ; { set +x; } 2>/dev/null; awk -v a=$$t0 -v b=$$(date +%s.%N) 'BEGIN { printf "%8.2f  %s\n", b - a, "$@" }' >> $(LOG_DIR)/stages.txt
 
 comma := ,
 empty :=

@@ -1,0 +1,51 @@
+# Sweeps (pipelines/sweeps/README.md): a JSON description of many runs,
+# expanded by `chain-sim plan` into make rules, made like the figures: each
+# stage behind $(LAUNCH), every output a real file written whole, a rerun
+# makes only what is missing. Included by the Makefile after figures.mk
+# (BIN, ANALYZE, STAGE, T0/T1, LOG_DIR, KERNEL, EXACT_FLAG).
+#
+#   make sweep SWEEP=pipelines/sweeps/NAME.json   every file -> out/sweeps/NAME/
+#   make plan  SWEEP=pipelines/sweeps/NAME.json   its cost first (PLAN_FLAGS='--cores 128')
+#   SWEEP_DIR=DIR   another folder for its files
+#   SHARD=K/N       only runs K, K+N, K+2N, ... (1-based): N allocations, one
+#                   `make sweep SHARD=k/N` each, for a sweep longer than one
+#                   allocation may run
+
+ifneq ($(strip $(SWEEP)),)
+SWEEP_NAME := $(basename $(notdir $(SWEEP)))
+SWEEP_DIR  ?= $(OUT)/sweeps/$(SWEEP_NAME)
+SWEEP_MK   := $(SWEEP_DIR)/sweep.mk
+
+# The rules of every run, written anew when the description or chain-sim
+# changes (make then reads them and starts over). Rebuilding chain-sim does
+# not rerun a sweep's stages: the tools are order-only prerequisites of its
+# files (remove the files to redo them); a config file it runs is a real one.
+$(SWEEP_MK): $(SWEEP) $(BIN)/chain-sim
+	@mkdir -p $(@D)
+	$(BIN)/chain-sim plan $(SWEEP) --dir $(SWEEP_DIR) --makefile $@
+include $(SWEEP_MK)
+
+ifdef SWEEP_RUNS
+ifneq ($(strip $(SHARD)),)
+SWEEP_SHARD := $(subst /, ,$(SHARD))
+SWEEP_INDICES := $(shell k=$(word 1,$(SWEEP_SHARD)); n=$(word 2,$(SWEEP_SHARD)); \
+    [ "$(words $(SWEEP_SHARD))" = 2 ] && [ "$$k" -ge 1 ] 2>/dev/null && [ "$$k" -le "$$n" ] && \
+    seq "$$k" "$$n" $(SWEEP_RUNS))
+ifeq ($(SWEEP_INDICES),)
+$(error SHARD=$(SHARD): expected K/N with 1 <= K <= N (and K <= $(SWEEP_RUNS) runs))
+endif
+else
+SWEEP_INDICES := $(shell seq 1 $(SWEEP_RUNS))
+endif
+endif
+SWEEP_FILES = $(foreach i,$(SWEEP_INDICES),$(SWEEP_RUN_$(i)))
+
+# No recipe, so that `make -q sweep SWEEP=...` says whether every file is made.
+sweep: $(SWEEP_FILES)
+
+plan: $(BIN)/chain-sim
+	$(BIN)/chain-sim plan $(SWEEP) --dir $(SWEEP_DIR) --kernel $(KERNEL) $(PLAN_FLAGS)
+else
+sweep plan:
+	@echo "make $@: which sweep? make $@ SWEEP=pipelines/sweeps/NAME.json (pipelines/sweeps/README.md)" >&2; exit 2
+endif
