@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# `make all QUICK=1` through a running test cluster (tests/slurm/start.sh),
+# every stage a Slurm step of one allocation, compared number for number with
+# a local QUICK build.
+#
+#   bash tests/slurm/pipeline.sh [STATE [LOCAL]]
+#
+# STATE: the cluster's state folder (default target/slurm); the Slurm build
+# goes to STATE/out-quick, a record per step to STATE/steps/. LOCAL: the
+# local QUICK build to compare with (default out-quick, as CI makes it just
+# before); when it is not complete (`make -q QUICK=1 LOCAL/report/index.html`), the local
+# build is made first into STATE/out-quick-local, and timed.
+#
+# Checks: make succeeds inside `salloc`; every stage (a line of the
+# build's log/stages.txt) ran as its own step of that one allocation
+# (tests/slurm/record.sh at the end of LAUNCH); the files under the two
+# folders agree exactly (tests/regress/compare.py --rel-tol 0 --all-files);
+# a second make has nothing to do; no temporary is left. Prints `ok`/`not
+# ok` lines, `measured:` lines (local and Slurm wall times), and exits 1 if
+# a check failed. Needs the Python of tests/python/run.sh (PYTHON, default
+# target/venv-py/bin/python) for compare.py, and the binaries built.
+set -euo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+state=$(realpath -m "${1:-$repo/target/slurm}")
+cd "$repo"
+local_out=${2:-out-quick}
+python=${PYTHON:-$repo/target/venv-py/bin/python}
+
+[[ -e $state/env.sh ]] || { echo "pipeline.sh: no cluster at $state: run tests/slurm/start.sh first" >&2; exit 1; }
+. "$state/env.sh"
+sinfo -h >/dev/null || { echo "pipeline.sh: the cluster at $state does not answer" >&2; exit 1; }
+[[ -x $python ]] || { echo "pipeline.sh: no $python (tests/python/run.sh makes it; or set PYTHON)" >&2; exit 1; }
+cpus=$(sinfo -h -N -o %c | head -n1)
+
+passed=0 failed=0
+check() {  # description command...
+    local what=$1; shift
+    if "$@"; then
+        echo "ok - $what"; passed=$((passed + 1))
+    else
+        echo "not ok - $what"; failed=$((failed + 1))
+    fi
+}
+measured() { echo "measured: $*"; }
+same() { [[ "$1" == "$2" ]]; }
+seconds() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
+
+make build -s >/dev/null
+
+# (the page itself: `report` is a phony target, which make -q never finds made)
+if make -q QUICK=1 FOUT="$local_out" "$local_out/report/index.html" 2>/dev/null; then
+    echo "pipeline: comparing with the local build in $local_out"
+else
+    local_out=$state/out-quick-local
+    rm -rf "$local_out"
+    t0=$EPOCHREALTIME
+    make -s -j"$cpus" all QUICK=1 FOUT="$local_out" >"$state/pipeline-local.log" 2>&1
+    t1=$EPOCHREALTIME
+    measured "local make -j$cpus all QUICK=1: $(seconds "$t0" "$t1") s wall"
+fi
+
+out=$state/out-quick
+steps=$state/steps
+rm -rf "$out" "$steps"
+mkdir -p "$steps"
+# The recommended launcher (the Makefile's SRUN), and a record of each step.
+launch="\$(SRUN) $here/record.sh $steps"
+t0=$EPOCHREALTIME
+salloc -Q -N1 -n"$cpus" -J pipeline-quick \
+    make -j"$cpus" all QUICK=1 FOUT="$out" LAUNCH="$launch" >"$state/pipeline-slurm.log" 2>&1 \
+    && rc=0 || rc=$?
+t1=$EPOCHREALTIME
+slurm_s=$(seconds "$t0" "$t1")
+measured "salloc -N1 -n$cpus make -j$cpus all QUICK=1 LAUNCH='\$(SRUN)': $slurm_s s wall"
+
+check "make all QUICK=1 inside salloc succeeds (log: $state/pipeline-slurm.log)" same "$rc" 0
+# salloc loses a signal death (tests/slurm/README.md): make -q says for sure.
+check "a second make has nothing to do" make -q QUICK=1 FOUT="$out" "$out/report/index.html"
+stages=$(wc -l <"$out/log/stages.txt" 2>/dev/null || echo 0)
+records=$(find "$steps" -type f | wc -l)
+check "every stage ran through the launcher ($records records, $stages stages)" \
+    same "$records" "$stages"
+jobs=$(cut -d' ' -f1 "$steps"/* 2>/dev/null | sort -u)
+check "all stages ran in one allocation (job $jobs)" \
+    same "$(wc -w <<<"$jobs")" 1
+check "each stage was its own job step" \
+    same "$(cut -d' ' -f2 "$steps"/* | grep -cv '^-$')" "$stages"
+check "each step id is distinct" \
+    same "$(cut -d' ' -f2 "$steps"/* | sort -u | wc -l)" "$stages"
+pipes=$(grep -l 'stage.sh' "$steps"/* | wc -l)
+check "the piped N sweeps ran whole inside their step (stage.sh: $pipes steps)" test "$pipes" -gt 0
+check "no temporary is left (.NAME.tmp-PID)" \
+    same "$(find "$out" -name '.*.tmp-*' | wc -l)" 0
+"$python" tests/regress/compare.py "$local_out" "$out" --rel-tol 0 --all-files \
+    >"$state/pipeline-compare.txt" 2>&1 && cmp_rc=0 || cmp_rc=$?
+check "every file and number equals the local build's ($(tail -n1 "$state/pipeline-compare.txt"))" \
+    same "$cmp_rc" 0
+measured "stages: $stages in $slurm_s s on $cpus CPUs; sum of the stages' own times $(awk '{ s += $1 } END { printf "%.1f", s }' "$out/log/stages.txt") s"
+
+echo "pipeline: $passed passed, $failed failed"
+(( failed == 0 ))
