@@ -1035,11 +1035,6 @@ pub fn makefile(sweep: &Sweep, dir: &str) -> Result<String, SimError> {
             chain_io::clip(dir)
         )));
     }
-    if sweep.runs.iter().any(|r| r.config_file.is_some()) && sweep.source == "-" {
-        return Err(SimError::Usage(
-            "a sweep read from stdin cannot be a makefile's source: give its file".into(),
-        ));
-    }
     let dir = dir.trim_end_matches('/');
     let mut mk = String::new();
     let outputs: usize = sweep.runs.iter().map(|r| r.outputs(dir).len()).sum();

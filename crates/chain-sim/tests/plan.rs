@@ -1,0 +1,327 @@
+//! `chain-sim plan` and the sweeps it expands: the shipped sweeps' plans,
+//! the makefile fragment made by `make sweep` (runs, resumes, shards), a
+//! 1000-run sweep as one command, calibration, members (once `chain-sim run`
+//! takes them), and the error conventions.
+
+use std::path::Path;
+use std::process::Command;
+
+use chain_testkit::{Ran, Tool, WorkDir, repo_root};
+use serde_json::Value;
+
+fn plan_json(args: &[&str]) -> Value {
+    let mut a = vec!["plan"];
+    a.extend_from_slice(args);
+    a.push("--json");
+    let ran = Tool::Sim.run_in(&repo_root(), &a).ok();
+    serde_json::from_str(&ran.stdout()).expect("plan --json prints JSON")
+}
+
+/// `make ARGS` in the repository with the binaries this test runs (never
+/// rebuilt: `-o` takes them as old), output kept for messages.
+fn make(args: &[&str]) -> Ran {
+    let bin = Tool::Sim.path().parent().unwrap().to_path_buf();
+    let mut cmd = Command::new("make");
+    cmd.current_dir(repo_root())
+        .arg(format!("BIN={}", bin.display()))
+        .args(["-o", &format!("{}/chain-sim", bin.display())])
+        .args(["-o", &format!("{}/chain-analyze", bin.display())])
+        .args(args)
+        .stdin(std::process::Stdio::null());
+    Ran {
+        what: format!("make {}", args.join(" ")),
+        output: cmd.output().expect("make starts"),
+    }
+}
+
+fn files_under(dir: &Path, ext: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.to_string_lossy().ends_with(ext) {
+                out.push(p.strip_prefix(dir).unwrap().to_string_lossy().into_owned());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn the_small_sweep_plans_six_runs_and_fourteen_files() {
+    let j = plan_json(&["pipelines/sweeps/small.json", "--ns-per-grain-step", "2"]);
+    let t = &j["totals"];
+    assert_eq!(t["runs"], 6);
+    assert_eq!(
+        t["job_steps"], 14,
+        "4 trajectories + 8 tables + 2 piped tables"
+    );
+    assert_eq!(t["jobs"], 1);
+    assert_eq!(t["trajectory_files"], 4);
+    let runs = j["runs"].as_array().unwrap();
+    let ids: Vec<&str> = runs.iter().map(|r| r["id"].as_str().unwrap()).collect();
+    assert_eq!(ids[0], "steel-n38-dw-19_t5000_dtauto");
+    assert_eq!(ids[5], "sweep-steel-n020_t5000");
+    // steps × grains, and the cost at the given 2 ns
+    let r = &runs[1];
+    assert_eq!(r["steps"], 500_000, "5000 µs at dt = 0.01");
+    assert_eq!(r["grain_steps"], 500_000 * 38);
+    let secs = r["seconds"].as_f64().unwrap();
+    assert!((secs - 500_000.0 * 38.0 * 2e-9).abs() < 1e-12, "{secs}");
+    assert_eq!(runs[4]["kept"], false, "one analysis: piped");
+    assert_eq!(runs[4]["files"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn the_paper_study_plans_forty_ensembles_at_the_literal_step() {
+    let j = plan_json(&[
+        "pipelines/sweeps/paper-study.json",
+        "--ns-per-grain-step",
+        "1",
+    ]);
+    let t = &j["totals"];
+    assert_eq!(t["runs"], 40, "28 N = 38 systems + 12 N sweeps");
+    assert_eq!(t["members"], 40 * 32);
+    // 1e11 steps each, 32 members, 28 × 38 + 2 × (10 + 20 + 38 + 80 + 160 + 320) grains
+    assert_eq!(t["steps"], 40u64 * 100_000_000_000);
+    let grains = 28 * 38 + 2 * (10 + 20 + 38 + 80 + 160 + 320);
+    assert_eq!(t["grain_steps"], 100_000_000_000u64 * 32 * grains);
+    assert_eq!(t["trajectory_files"], 28);
+    assert_eq!(t["table_files"], 28 * 6 + 12);
+    assert_eq!(t["job_steps"], 28 * 7 + 12);
+    // every kept trajectory: 1e5 + 1 samples × 38 grains × 32 members × 28 B
+    let f = &j["runs"][0]["files"][0];
+    assert_eq!(f["kind"], "trajectory");
+    assert_eq!(f["rows"], 100_001u64 * 38 * 32);
+    assert_eq!(f["bytes_per_row"], 28);
+    assert_eq!(
+        j["runs"][0]["command"],
+        "chain-sim run preset:steel-n38-dw-0.0041 --t-end-us 1e6 --sample-every-us 10 --dt-us 1e-5 --members 32 --seed 1"
+    );
+}
+
+#[test]
+fn make_sweep_makes_every_file_resumes_and_shards() {
+    let dir = WorkDir::new();
+    let out = dir.str("small");
+    let sweep = format!("SWEEP=pipelines/sweeps/small.json");
+    let sweep_dir = format!("SWEEP_DIR={out}");
+    make(&["-s", "-j2", "sweep", &sweep, &sweep_dir, "KERNEL=exact"]).ok();
+    let made = files_under(Path::new(&out), ".parquet");
+    assert_eq!(made.len(), 14, "{made:?}");
+    assert!(made.contains(&"fluct-tau50/sweep-steel-n010_t5000.parquet".to_owned()));
+    assert!(made.contains(&"trajectories/steel-n38-dw-5_t5000_dt0.01.parquet".to_owned()));
+    let log = std::fs::read_to_string(format!("{out}/log/stages.txt")).unwrap();
+    assert_eq!(log.lines().count(), 14, "one stage per file:\n{log}");
+    // the exact kernel ran (KERNEL passes through)
+    let traj = chain_io::TrajectoryReader::open(&format!(
+        "{out}/trajectories/steel-n38-dw-19_t5000_dtauto.parquet"
+    ))
+    .unwrap();
+    assert!(traj.run().kernel.contains("exact"), "{}", traj.run().kernel);
+    make(&["-q", "sweep", &sweep, &sweep_dir]).ok();
+    // a file lost: only it is made again
+    std::fs::remove_file(format!("{out}/energy/steel-n38-dw-5_t5000_dtauto.parquet")).unwrap();
+    let ran = make(&["sweep", &sweep, &sweep_dir]).ok();
+    let err = ran.stderr();
+    let stages: Vec<&str> = err.lines().filter(|l| l.starts_with("+ ")).collect();
+    assert_eq!(stages.len(), 1, "{stages:?}");
+    assert!(stages[0].contains("chain-analyze energy"), "{stages:?}");
+    // shards: runs 2, 4, 6 of 6
+    let ran = make(&["-n", "-B", "sweep", &sweep, &sweep_dir, "SHARD=2/2"]).ok();
+    let sims = ran.stdout().matches("chain-sim run preset:").count();
+    assert_eq!(sims, 3, "{}", ran.stdout());
+    let bad = make(&["-n", "sweep", &sweep, &sweep_dir, "SHARD=3/2"]);
+    assert!(
+        bad.stderr().contains("SHARD=3/2: expected K/N"),
+        "{}",
+        bad.stderr()
+    );
+    assert_ne!(bad.code(), Some(0));
+}
+
+#[test]
+fn a_thousand_run_sweep_is_one_command() {
+    let dir = WorkDir::new();
+    let ends: Vec<String> = (1..=100).map(|i| (1000 + 10 * i).to_string()).collect();
+    let sweep = dir.write(
+        "big.json",
+        &format!(
+            r#"{{"groups": [{{"presets": ["steel-n38-dw-*"],
+                "overrides": {{"t_end_us": [{}]}}, "analyses": ["vmax"]}}]}}"#,
+            ends.join(", ")
+        ),
+    );
+    let j = plan_json(&[
+        sweep.to_str().unwrap(),
+        "--ns-per-grain-step",
+        "2",
+        "--totals",
+    ]);
+    assert_eq!(j["totals"]["runs"], 1000);
+    assert_eq!(j["totals"]["job_steps"], 1000);
+    let sweep_arg = format!("SWEEP={}", sweep.display());
+    let dir_arg = format!("SWEEP_DIR={}", dir.str("big"));
+    let ran = make(&[
+        "-n",
+        "sweep",
+        &sweep_arg,
+        &dir_arg,
+        "LAUNCH=srun -N1 -n1 --exclusive",
+    ])
+    .ok();
+    let steps = ran
+        .stdout()
+        .lines()
+        .filter(|l| l.contains("srun -N1 -n1 --exclusive") && l.contains("stage.sh"))
+        .count();
+    assert_eq!(
+        steps, 1000,
+        "every run one srun step, piped into its analysis"
+    );
+}
+
+#[test]
+fn calibration_runs_here_and_says_so() {
+    let j = plan_json(&[
+        "preset:toy-n39-3-rubber",
+        "--calibrate",
+        "1e6",
+        "--kernel",
+        "exact",
+    ]);
+    let s = &j["speeds"][0];
+    let ns = s["ns_per_grain_step"].as_f64().unwrap();
+    assert!(ns.is_finite() && ns > 0.0, "{ns}");
+    let how = s["how"].as_str().unwrap();
+    assert!(how.contains("grain-steps in"), "{how}");
+    assert!(how.contains("--exact"), "{how}");
+    assert!(j["measured_on"].as_str().unwrap().contains("CPUs"));
+    assert_eq!(j["runs"][0]["ns_per_grain_step"].as_f64().unwrap(), ns);
+}
+
+/// Ensembles (issue 9): gated on `chain-sim run --help` mentioning
+/// `--members`, as the flag is being added beside this work.
+#[test]
+fn members_run_as_ensembles_once_chain_sim_takes_them() {
+    let help = Tool::Sim.run(&["run", "--help"]).ok().stdout();
+    if !help.contains("--members") {
+        eprintln!("skipped: chain-sim run has no --members yet");
+        // the expansion is there all the same
+        let j = plan_json(&[
+            "pipelines/sweeps/paper-study.json",
+            "--ns-per-grain-step",
+            "1",
+        ]);
+        assert!(
+            j["runs"][0]["command"]
+                .as_str()
+                .unwrap()
+                .contains("--members 32 --seed 1")
+        );
+        return;
+    }
+    let dir = WorkDir::new();
+    let sweep = dir.write(
+        "ens.json",
+        r#"{"groups": [{"presets": ["steel-n38-dw-19"], "overrides": {"t_end_us": 200},
+            "members": 3, "seeds": 5, "analyses": ["vmax", "energy"]}]}"#,
+    );
+    let sweep_arg = format!("SWEEP={}", sweep.display());
+    let dir_arg = format!("SWEEP_DIR={}", dir.str("ens"));
+    make(&["-s", "sweep", &sweep_arg, &dir_arg]).ok();
+    // rows: every sample of every grain of every member
+    let j = plan_json(&[sweep.to_str().unwrap(), "--ns-per-grain-step", "1"]);
+    let planned = j["runs"][0]["files"][0]["rows"].as_u64().unwrap();
+    let file =
+        std::fs::File::open(dir.path("ens/trajectories/steel-n38-dw-19_t200_m3_seed5.parquet"))
+            .unwrap();
+    let reader = parquet::file::reader::SerializedFileReader::new(file).unwrap();
+    let rows = parquet::file::reader::FileReader::metadata(&reader)
+        .file_metadata()
+        .num_rows();
+    assert_eq!(rows as u64, planned);
+    assert_eq!(
+        planned,
+        21 * 38 * 3,
+        "200 µs sampled every 10 µs, 3 members"
+    );
+}
+
+#[test]
+fn mistakes_are_one_line_naming_the_file() {
+    let dir = WorkDir::new();
+    let bad = dir.write(
+        "bad.json",
+        r#"{"groups": [{"presets": ["steel-n38-dw-19"], "analyses": ["vmx"]}]}"#,
+    );
+    let b = bad.to_str().unwrap();
+    let ran = Tool::Sim.run(&["plan", b, "--ns-per-grain-step", "1"]);
+    assert_eq!(ran.code(), Some(1));
+    ran.one_line_error(
+        Tool::Sim,
+        &[b, "groups[0].analyses[0]", "unknown analysis `vmx`"],
+    );
+    let ran = Tool::Sim.run(&["plan", &dir.str("absent.json")]);
+    ran.one_line_error(Tool::Sim, &["absent.json: cannot read the sweep"]);
+    let ran = Tool::Sim.run(&["plan", "preset:nope"]);
+    ran.one_line_error(Tool::Sim, &["preset:nope", "no such preset"]);
+    // a folder make cannot use
+    let ok = dir.write(
+        "ok.json",
+        r#"{"groups": [{"presets": ["toy-n39-3-rubber"]}]}"#,
+    );
+    let ran = Tool::Sim.run(&[
+        "plan",
+        ok.to_str().unwrap(),
+        "--dir",
+        "a b",
+        "--makefile",
+        &dir.str("x.mk"),
+    ]);
+    ran.one_line_error(Tool::Sim, &["--dir `a b`"]);
+    assert!(!dir.path("x.mk").exists());
+    // the command line: exit 2
+    let ran = Tool::Sim.run(&["plan", ok.to_str().unwrap(), "--ns-per-grain-step", "-1"]);
+    assert_eq!(ran.code(), Some(2), "{}", ran.stderr());
+    let ran = Tool::Sim.run(&["plan", ok.to_str().unwrap(), "--kernel", "avx"]);
+    assert_eq!(ran.code(), Some(2), "{}", ran.stderr());
+}
+
+#[test]
+fn the_makefile_is_written_whole_and_plans_nothing() {
+    let dir = WorkDir::new();
+    let mk = dir.str("s.mk");
+    let ran = Tool::Sim
+        .run_in(
+            &repo_root(),
+            &[
+                "plan",
+                "pipelines/sweeps/small.json",
+                "--dir",
+                "out/sweeps/t",
+                "--makefile",
+                &mk,
+            ],
+        )
+        .ok();
+    assert!(ran.stdout().is_empty());
+    assert!(
+        ran.stderr()
+            .contains("6 runs, 14 files under out/sweeps/t/"),
+        "{}",
+        ran.stderr()
+    );
+    let text = std::fs::read_to_string(&mk).unwrap();
+    assert!(text.contains("SWEEP_RUNS := 6\n"));
+    assert_eq!(
+        text.matches("\n\t$(T0) $(LAUNCH) ").count(),
+        14,
+        "one rule per file"
+    );
+    assert_eq!(dir.files(), vec!["s.mk".to_owned()], "no temporary left");
+}
