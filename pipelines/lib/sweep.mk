@@ -20,10 +20,13 @@ SWEEP_MK   := $(SWEEP_DIR)/sweep.mk
 # changes (make then reads them and starts over). Rebuilding chain-sim does
 # not rerun a sweep's stages: the tools are order-only prerequisites of its
 # files (remove the files to redo them); a config file it runs is a real one.
+# (`make plan` alone needs no rules.)
 $(SWEEP_MK): $(SWEEP) $(BIN)/chain-sim
 	@mkdir -p $(@D)
 	$(BIN)/chain-sim plan $(SWEEP) --dir $(SWEEP_DIR) --makefile $@
+ifneq ($(filter-out plan,$(or $(MAKECMDGOALS),plan)),)
 include $(SWEEP_MK)
+endif
 
 ifdef SWEEP_RUNS
 ifneq ($(strip $(SHARD)),)

@@ -7,7 +7,7 @@
 #   bash tests/slurm/faults.sh [STATE]      # STATE defaults to target/slurm
 #
 # The sweep (written to STATE/faults/sweep.json): first two slow runs of about
-# 10 s each, SLOW_A (a kept trajectory and its vmax) and SLOW_B (piped into
+# 3 × LIMIT each (their length from a calibration here), SLOW_A (a kept trajectory and its vmax) and SLOW_B (piped into
 # fluctuation), then six quick runs (18 files). LAUNCH is the Makefile's
 # SRUN with `timeout --kill-after=2 LIMIT` inside the step (LIMIT 4 s): the
 # time limit used is timeout's, enforced to the second, not srun's --time,
@@ -30,7 +30,6 @@ repo=$(cd "$here/../.." && pwd)
 state=$(realpath -m "${1:-$repo/target/slurm}")
 cd "$repo"
 limit=${FAULTS_LIMIT_S:-4}
-slow_t=${FAULTS_SLOW_T_US:-4000000}
 
 [[ -e $state/env.sh ]] || { echo "faults.sh: no cluster at $state: run tests/slurm/start.sh first" >&2; exit 1; }
 . "$state/env.sh"
@@ -52,6 +51,21 @@ check() {  # description command...
 measured() { echo "measured: $*"; }
 same() { [[ "$1" == "$2" ]]; }
 
+make build -s >/dev/null
+# The slow runs' length: about 3 × LIMIT on this machine, from chain-sim
+# plan's calibration of the same system (FAULTS_SLOW_T_US to set it).
+if [[ -n ${FAULTS_SLOW_T_US:-} ]]; then
+    slow_t=$FAULTS_SLOW_T_US
+else
+    cal=$(target/release/chain-sim plan - --calibrate 2e8 --json <<<'{"groups": [{"presets": ["steel-n38-dw-5"],
+        "overrides": {"t_end_us": 1000000, "sample_every_us": 1000}}]}')
+    ns=$(grep -o '"ns_per_grain_step": [0-9.e+-]*' <<<"$cal" | head -n1 | awk '{ print $2 }')
+    dt=$(grep -o '"dt_us": [0-9.e+-]*' <<<"$cal" | head -n1 | awk '{ print $2 }')
+    slow_t=$(awk -v ns="$ns" -v dt="$dt" -v l="$limit" \
+        'BEGIN { t = 3 * l / (ns * 1e-9 * 38) * dt; printf "%d", (int(t / 1000) + 1) * 1000 }')
+    measured "slow runs: ${slow_t} µs of steel-n38-dw-5 (${ns} ns per grain-step here: about $((3 * limit)) s each)"
+fi
+
 cat >"$work/sweep.json" <<JSON
 {"about": "tests/slurm/faults.sh: two slow runs first, then quick ones",
  "groups": [
@@ -65,7 +79,6 @@ cat >"$work/sweep.json" <<JSON
 JSON
 dir=$work/out
 mk=(make -j"$cpus" SWEEP="$work/sweep.json" SWEEP_DIR="$dir")
-make build -s >/dev/null
 "${mk[@]}" -s "$dir/sweep.mk" 2>/dev/null
 t=$(target/release/chain-sim plan "$work/sweep.json" --dir "$dir" --ns-per-grain-step 1 --json)
 # the files of the sweep, in order, from the plan (no jq, no python needed)

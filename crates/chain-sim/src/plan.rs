@@ -1234,7 +1234,12 @@ pub struct Totals {
     pub steps_submitted: usize,
     pub longest_seconds: f64,
     pub longest: String,
+    /// Runs longer than [`DAY_S`] on one CPU.
+    pub over_a_day: usize,
 }
+
+/// A day, in seconds: past it a single step outlasts many clusters' limit.
+pub const DAY_S: f64 = 86400.0;
 
 pub fn totals(est: &[RunEstimate]) -> Totals {
     let mut t = Totals {
@@ -1256,6 +1261,9 @@ pub fn totals(est: &[RunEstimate]) -> Totals {
             }
         }
         t.steps_submitted += e.steps_submitted();
+        if e.seconds > DAY_S {
+            t.over_a_day += 1;
+        }
         if e.seconds > t.longest_seconds || t.longest.is_empty() {
             t.longest_seconds = e.seconds;
             t.longest = e.run.id.clone();
@@ -1384,6 +1392,17 @@ pub fn report(
         duration(t.longest_seconds)
     )
     .unwrap();
+    if t.over_a_day > 0 {
+        writeln!(
+            s,
+            "note: {} run{} need more than a day on one CPU, longer than many clusters \
+             allow one job: split {} (fewer members or a shorter t_end_us per run)",
+            t.over_a_day,
+            plural(t.over_a_day as u64),
+            if t.over_a_day == 1 { "it" } else { "them" },
+        )
+        .unwrap();
+    }
     if let Some(c) = opts.cores {
         let wall = (t.seconds / c as f64).max(t.longest_seconds);
         writeln!(
@@ -1464,6 +1483,7 @@ pub fn report_json(
             "core_hours": t.seconds / 3600.0,
             "longest_run": t.longest,
             "longest_seconds": t.longest_seconds,
+            "runs_over_a_day": t.over_a_day,
             "trajectory_bytes": t.trajectory_bytes,
             "trajectory_files": t.trajectory_files,
             "table_bytes": t.table_bytes,
