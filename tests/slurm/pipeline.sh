@@ -15,7 +15,11 @@
 # build's log/stages.txt) ran as its own step of that one allocation
 # (tests/slurm/record.sh at the end of LAUNCH); the files under the two
 # folders agree exactly (tests/regress/compare.py --rel-tol 0 --all-files);
-# a second make has nothing to do; no temporary is left. Prints `ok`/`not
+# a second make has nothing to do; no temporary is left. Then a second
+# Slurm build (STATE/out-quick-int) is interrupted as Ctrl-C would (SIGINT
+# to make's process group) after 30 stages, and the same make again must
+# complete it without remaking what was made, equal to the local build.
+# Prints `ok`/`not
 # ok` lines, `measured:` lines (local and Slurm wall times), and exits 1 if
 # a check failed. Needs the Python of tests/python/run.sh (PYTHON, default
 # target/venv-py/bin/python) for compare.py, and the binaries built.
@@ -78,7 +82,7 @@ measured "salloc -N1 -n$cpus make -j$cpus all QUICK=1 LAUNCH='\$(SRUN)': $slurm_
 check "make all QUICK=1 inside salloc succeeds (log: $state/pipeline-slurm.log)" same "$rc" 0
 # salloc loses a signal death (tests/slurm/README.md): make -q says for sure.
 check "a second make has nothing to do" make -q QUICK=1 FOUT="$out" "$out/report/index.html"
-stages=$(wc -l <"$out/log/stages.txt" 2>/dev/null || echo 0)
+stages=$(wc -l 2>/dev/null <"$out/log/stages.txt" || echo 0)
 records=$(find "$steps" -type f | wc -l)
 check "every stage ran through the launcher ($records records, $stages stages)" \
     same "$records" "$stages"
@@ -98,6 +102,49 @@ check "no temporary is left (.NAME.tmp-PID)" \
 check "every file and number equals the local build's ($(tail -n1 "$state/pipeline-compare.txt"))" \
     same "$cmp_rc" 0
 measured "stages: $stages in $slurm_s s on $cpus CPUs; sum of the stages' own times $(awk '{ s += $1 } END { printf "%.1f", s }' "$out/log/stages.txt") s"
+
+# ---- an interrupted cluster run resumes as a local one ------------------------
+# Ctrl-C in a terminal sends SIGINT to make's process group (salloc gives it
+# the terminal; srun with --quit-on-interrupt forwards it to the step):
+# emulated by signalling that group once part of the build is made.
+int=$state/out-quick-int
+rm -rf "$int" "$steps-int"
+mkdir -p "$steps-int"
+salloc -Q -N1 -n"$cpus" -J pipeline-int \
+    make -j"$cpus" all QUICK=1 FOUT="$int" LAUNCH="\$(SRUN) $here/record.sh $steps-int" \
+    >"$state/pipeline-int.log" 2>&1 &
+salloc_pid=$!
+make_pid= group=
+for _ in $(seq 1 600); do
+    [[ -z $make_pid ]] && make_pid=$(ps -o pid=,comm= --ppid "$salloc_pid" 2>/dev/null | awk '$2 == "make" { print $1; exit }')
+    (( $(wc -l 2>/dev/null <"$int/log/stages.txt" || echo 0) >= 30 )) && break
+    sleep 0.05
+done
+[[ -n $make_pid ]] && group=$(ps -o pgid= -p "$make_pid" | tr -d ' ')
+if [[ -n $group && $group != "$(ps -o pgid= -p $$ | tr -d ' ')" ]]; then
+    kill -INT -- "-$group"
+fi
+wait "$salloc_pid" || true
+done_before=$(wc -l 2>/dev/null <"$int/log/stages.txt" || echo 0)
+check "the interrupt found make's own process group ($group) while it ran ($done_before stages done)" \
+    test -n "$group" -a "$done_before" -lt "$stages"
+check "make stopped on the interrupt (Interrupt in its log)" grep -q "Interrupt" "$state/pipeline-int.log"
+check "the interrupted build is not complete (make -q)" \
+    bash -c '! make -q QUICK=1 FOUT="$1" "$1/report/index.html"' _ "$int"
+find "$int" -name '*.parquet' -o -name '*.json' | sort | xargs stat -c '%n %Y.%y' >"$state/pipeline-int.mtimes"
+measured "interrupted after $done_before of $stages stages; temporaries left: $(find "$int" -name '.*.tmp-*' | wc -l)"
+salloc -Q -N1 -n"$cpus" -J pipeline-resume \
+    make -j"$cpus" all QUICK=1 FOUT="$int" LAUNCH='$(SRUN)' >"$state/pipeline-resume.log" 2>&1 \
+    && rc=0 || rc=$?
+check "rerunning the same make completes it" same "$rc" 0
+check "the files made before the interrupt were not made again" \
+    cmp -s "$state/pipeline-int.mtimes" <(cut -d' ' -f1 "$state/pipeline-int.mtimes" | xargs stat -c '%n %Y.%y')
+check "the resumed stages and those before add up to the whole build" \
+    same "$(wc -l <"$int/log/stages.txt")" "$stages"
+"$python" tests/regress/compare.py "$local_out" "$int" --rel-tol 0 --all-files \
+    >"$state/pipeline-int-compare.txt" 2>&1 && cmp_rc=0 || cmp_rc=$?
+check "the resumed build equals the local one ($(tail -n1 "$state/pipeline-int-compare.txt"))" \
+    same "$cmp_rc" 0
 
 echo "pipeline: $passed passed, $failed failed"
 (( failed == 0 ))
