@@ -697,6 +697,9 @@ fn analyses(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Analys
 
 /// The shape of a run and, for a homogeneous chain, its clock factor.
 fn resolve(config: &str, values: &Values, source: &str) -> Result<(Shape, Option<f64>), SimError> {
+    // `..Default::default()`: Overrides may grow fields (ensembles) that a
+    // plan leaves as they are.
+    #[allow(clippy::needless_update)]
     let overrides = Overrides {
         t_end_us: values.t_end_us,
         sample_every_us: values.sample_every_us,

@@ -108,9 +108,9 @@ fn the_paper_study_plans_forty_ensembles_at_the_literal_step() {
 fn make_sweep_makes_every_file_resumes_and_shards() {
     let dir = WorkDir::new();
     let out = dir.str("small");
-    let sweep = format!("SWEEP=pipelines/sweeps/small.json");
+    let sweep = "SWEEP=pipelines/sweeps/small.json";
     let sweep_dir = format!("SWEEP_DIR={out}");
-    make(&["-s", "-j2", "sweep", &sweep, &sweep_dir, "KERNEL=exact"]).ok();
+    make(&["-s", "-j2", "sweep", sweep, &sweep_dir, "KERNEL=exact"]).ok();
     let made = files_under(Path::new(&out), ".parquet");
     assert_eq!(made.len(), 14, "{made:?}");
     assert!(made.contains(&"fluct-tau50/sweep-steel-n010_t5000.parquet".to_owned()));
@@ -123,19 +123,19 @@ fn make_sweep_makes_every_file_resumes_and_shards() {
     ))
     .unwrap();
     assert!(traj.run().kernel.contains("exact"), "{}", traj.run().kernel);
-    make(&["-q", "sweep", &sweep, &sweep_dir]).ok();
+    make(&["-q", "sweep", sweep, &sweep_dir]).ok();
     // a file lost: only it is made again
     std::fs::remove_file(format!("{out}/energy/steel-n38-dw-5_t5000_dtauto.parquet")).unwrap();
-    let ran = make(&["sweep", &sweep, &sweep_dir]).ok();
+    let ran = make(&["sweep", sweep, &sweep_dir]).ok();
     let err = ran.stderr();
     let stages: Vec<&str> = err.lines().filter(|l| l.starts_with("+ ")).collect();
     assert_eq!(stages.len(), 1, "{stages:?}");
     assert!(stages[0].contains("chain-analyze energy"), "{stages:?}");
     // shards: runs 2, 4, 6 of 6
-    let ran = make(&["-n", "-B", "sweep", &sweep, &sweep_dir, "SHARD=2/2"]).ok();
+    let ran = make(&["-n", "-B", "sweep", sweep, &sweep_dir, "SHARD=2/2"]).ok();
     let sims = ran.stdout().matches("chain-sim run preset:").count();
     assert_eq!(sims, 3, "{}", ran.stdout());
-    let bad = make(&["-n", "sweep", &sweep, &sweep_dir, "SHARD=3/2"]);
+    let bad = make(&["-n", "sweep", sweep, &sweep_dir, "SHARD=3/2"]);
     assert!(
         bad.stderr().contains("SHARD=3/2: expected K/N"),
         "{}",
