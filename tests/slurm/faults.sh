@@ -107,7 +107,7 @@ run_with_faults() {  # name make-args...
     done
     # Let it write (its temporary exists), then cancel it.
     for _ in $(seq 1 50); do
-        tmp=$(find "${slow_a_traj%/*}" -name ".$step_name.tmp-*" 2>/dev/null | head -n1)
+        tmp=$( { find "${slow_a_traj%/*}" -name ".$step_name.tmp-*" 2>/dev/null || true; } | head -n1)
         [[ -n $tmp ]] && break
         sleep 0.1
     done

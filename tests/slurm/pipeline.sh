@@ -116,7 +116,9 @@ salloc -Q -N1 -n"$cpus" -J pipeline-int \
 salloc_pid=$!
 make_pid= group=
 for _ in $(seq 1 600); do
-    [[ -z $make_pid ]] && make_pid=$(ps -o pid=,comm= --ppid "$salloc_pid" 2>/dev/null | awk '$2 == "make" { print $1; exit }')
+    # (ps fails while salloc has no child yet)
+    [[ -z $make_pid ]] && make_pid=$( { ps -o pid=,comm= --ppid "$salloc_pid" 2>/dev/null || true; } |
+                                      awk '$2 == "make" { print $1; exit }')
     (( $(wc -l 2>/dev/null <"$int/log/stages.txt" || echo 0) >= 30 )) && break
     sleep 0.05
 done
@@ -139,8 +141,13 @@ salloc -Q -N1 -n"$cpus" -J pipeline-resume \
 check "rerunning the same make completes it" same "$rc" 0
 check "the files made before the interrupt were not made again" \
     cmp -s "$state/pipeline-int.mtimes" <(cut -d' ' -f1 "$state/pipeline-int.mtimes" | xargs stat -c '%n %Y.%y')
-check "the resumed stages and those before add up to the whole build" \
-    same "$(wc -l <"$int/log/stages.txt")" "$stages"
+# Every stage logged at least once; twice only for a target make deleted on
+# the interrupt after its stage had logged (it was still in its recipe).
+check "the stages before and after the interrupt add up to the whole build" \
+    same "$(awk '{ print $2 }' "$int/log/stages.txt" | sort -u | wc -l)" "$stages"
+deleted=$(grep -c "Deleting file" "$state/pipeline-int.log" || true)
+check "only a target deleted on the interrupt was made twice ($deleted deleted)" \
+    test "$(awk '{ print $2 }' "$int/log/stages.txt" | sort | uniq -d | wc -l)" -le "$deleted"
 "$python" tests/regress/compare.py "$local_out" "$int" --rel-tol 0 --all-files \
     >"$state/pipeline-int-compare.txt" 2>&1 && cmp_rc=0 || cmp_rc=$?
 check "the resumed build equals the local one ($(tail -n1 "$state/pipeline-int-compare.txt"))" \
