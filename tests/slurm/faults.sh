@@ -7,7 +7,7 @@
 #   bash tests/slurm/faults.sh [STATE]      # STATE defaults to target/slurm
 #
 # The sweep (written to STATE/faults/sweep.json): first two slow runs of about
-# 3 × LIMIT each (their length from a calibration here), SLOW_A (a kept trajectory and its vmax) and SLOW_B (piped into
+# 3 × LIMIT each (their length from a short timed run here), SLOW_A (a kept trajectory and its vmax) and SLOW_B (piped into
 # fluctuation), then six quick runs (18 files). LAUNCH is the Makefile's
 # SRUN with `timeout --kill-after=2 LIMIT` inside the step (LIMIT 4 s): the
 # time limit used is timeout's, enforced to the second, not srun's --time,
@@ -52,18 +52,17 @@ measured() { echo "measured: $*"; }
 same() { [[ "$1" == "$2" ]]; }
 
 make build -s >/dev/null
-# The slow runs' length: about 3 × LIMIT on this machine, from chain-sim
-# plan's calibration of the same system (FAULTS_SLOW_T_US to set it).
+# The slow runs' length: about 3 × LIMIT of wall time on this machine as it
+# is now (a timed short run of the same system; FAULTS_SLOW_T_US sets it).
 if [[ -n ${FAULTS_SLOW_T_US:-} ]]; then
     slow_t=$FAULTS_SLOW_T_US
 else
-    cal=$(target/release/chain-sim plan - --calibrate 2e8 --json <<<'{"groups": [{"presets": ["steel-n38-dw-5"],
-        "overrides": {"t_end_us": 1000000, "sample_every_us": 1000}}]}')
-    ns=$(grep -o '"ns_per_grain_step": [0-9.e+-]*' <<<"$cal" | head -n1 | awk '{ print $2 }')
-    dt=$(grep -o '"dt_us": [0-9.e+-]*' <<<"$cal" | head -n1 | awk '{ print $2 }')
-    slow_t=$(awk -v ns="$ns" -v dt="$dt" -v l="$limit" \
-        'BEGIN { t = 3 * l / (ns * 1e-9 * 38) * dt; printf "%d", (int(t / 1000) + 1) * 1000 }')
-    measured "slow runs: ${slow_t} µs of steel-n38-dw-5 (${ns} ns per grain-step here: about $((3 * limit)) s each)"
+    t0=$EPOCHREALTIME
+    target/release/chain-sim run preset:steel-n38-dw-5 --t-end-us 200000 --sample-every-us 1000 -q -o /dev/null
+    t1=$EPOCHREALTIME
+    slow_t=$(awk -v a="$t0" -v b="$t1" -v l="$limit" \
+        'BEGIN { t = 200000 * 3 * l / (b - a); printf "%d", (int(t / 1000) + 1) * 1000 }')
+    measured "slow runs: ${slow_t} µs of steel-n38-dw-5 (200000 µs took $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }') s here: about $((3 * limit)) s each)"
 fi
 
 cat >"$work/sweep.json" <<JSON

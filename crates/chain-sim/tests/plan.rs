@@ -198,7 +198,8 @@ fn calibration_runs_here_and_says_so() {
     let ns = s["ns_per_grain_step"].as_f64().unwrap();
     assert!(ns.is_finite() && ns > 0.0, "{ns}");
     let how = s["how"].as_str().unwrap();
-    assert!(how.contains("grain-steps in"), "{how}");
+    assert!(how.contains("the fastest of 3 runs of"), "{how}");
+    assert!(how.contains(" s wall"), "{how}");
     assert!(how.contains("--exact"), "{how}");
     assert!(j["measured_on"].as_str().unwrap().contains("CPUs"));
     assert_eq!(j["runs"][0]["ns_per_grain_step"].as_f64().unwrap(), ns);

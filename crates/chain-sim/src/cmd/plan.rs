@@ -17,7 +17,9 @@ trajectory and analysis schemas, uncompressed), the longest step, and how
 many Slurm job steps `make sweep LAUNCH='$(SRUN)'` submits (one per file, in
 one allocation). The ns per grain-step come from --ns-per-grain-step, or
 else from one short calibration run on this machine per kind of run (grains,
-members, steps per sample), about --calibrate grain-steps each; say which
+members, steps per sample), --calibrate grain-steps each: three runs, timed
+by their CPU time (what a core-hour is; wall time where the system does not
+say), the fastest of which counts; say which
 kernel the runs will use (--kernel; make passes KERNEL).
 
 With --makefile FILE it writes, instead, the make rules of every run and
@@ -52,7 +54,7 @@ pub struct Args {
     ns_per_grain_step: Option<f64>,
     /// Grain-steps of each calibration run (at least 1000 steps).
     #[arg(long, value_name = "GRAIN_STEPS", value_parser = super::positive,
-          default_value_t = 1e8)]
+          default_value_t = 3e8)]
     calibrate: f64,
     /// CPUs of the allocation: adds a lower bound of the wall time.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
@@ -124,14 +126,31 @@ fn describe(k: &plan::CalibrationKey) -> String {
     )
 }
 
-/// Times one short run like `run` with this very binary.
+/// Calibration runs per kind of run; the fastest counts (the others were
+/// slowed by whatever else the machine ran).
+const CALIBRATION_REPEATS: usize = 3;
+
+/// CPU seconds (user + system) of this process's waited-for children, from
+/// /proc/self/stat (cutime, cstime, in USER_HZ = 100 ticks per second on
+/// Linux); None elsewhere.
+fn children_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // the fields after the command name, which is in parentheses: state is
+    // field 3, cutime 16, cstime 17
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = f.get(13)?.parse::<f64>().ok()? + f.get(14)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Times short runs like `run` with this very binary, `grain_steps` in all.
 fn calibrate(
     run: &RunSpec,
     grain_steps: f64,
     kernel: Kernel,
     members: bool,
 ) -> Result<Speed, SimError> {
-    let (mut args, done) = run.calibration_args(grain_steps, members);
+    let (mut args, done) = run.calibration_args(grain_steps / CALIBRATION_REPEATS as f64, members);
     if kernel == Kernel::Exact {
         args.push("--exact".into());
     }
@@ -139,33 +158,59 @@ fn calibrate(
     let shown = format!("chain-sim {}", args.join(" "));
     let exe = std::env::current_exe()
         .map_err(|e| SimError::Usage(format!("cannot find chain-sim itself to calibrate: {e}")))?;
-    let t0 = Instant::now();
-    let out = Command::new(exe)
-        .args(&args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .output()
-        .map_err(|e| SimError::Usage(format!("calibration run `{shown}`: {e}")))?;
-    let seconds = t0.elapsed().as_secs_f64();
-    if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        return Err(SimError::Run {
-            path: run.config.clone(),
-            problem: format!(
-                "calibration run `{shown}` failed: {}",
-                err.lines().last().unwrap_or("no message")
-            ),
-        });
+    let mut times = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..CALIBRATION_REPEATS {
+        let c0 = children_cpu_seconds();
+        let t0 = Instant::now();
+        let out = Command::new(&exe)
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .output()
+            .map_err(|e| SimError::Usage(format!("calibration run `{shown}`: {e}")))?;
+        times.push(t0.elapsed().as_secs_f64());
+        if let (Some(a), Some(b)) = (c0, children_cpu_seconds()) {
+            cpu.push(b - a);
+        }
+        if !out.status.success() {
+            let err = String::from_utf8_lossy(&out.stderr);
+            return Err(SimError::Run {
+                path: run.config.clone(),
+                problem: format!(
+                    "calibration run `{shown}` failed: {}",
+                    err.lines().last().unwrap_or("no message")
+                ),
+            });
+        }
     }
+    // CPU time where the system says it (what a core-hour is, and what a
+    // busy machine's other work does not add to), else wall time.
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|t| numfmt::significant(*t, 3))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let (best, what) = if cpu.len() == times.len() && cpu.iter().all(|c| *c > 0.0) {
+        (
+            cpu.iter().copied().fold(f64::INFINITY, f64::min),
+            format!("{} s of CPU ({} s wall)", list(&cpu), list(&times)),
+        )
+    } else {
+        (
+            times.iter().copied().fold(f64::INFINITY, f64::min),
+            format!("{} s wall", list(&times)),
+        )
+    };
     let k = run.calibration_key();
     let faithful = members || k.members == 1;
     Ok(Speed {
-        ns_per_grain_step: seconds * 1e9 / done as f64,
+        ns_per_grain_step: best * 1e9 / done as f64,
         how: format!(
-            "{:.2e} grain-steps in {} s: {shown}{}",
+            "the fastest of {CALIBRATION_REPEATS} runs of {:.2e} grain-steps, {what}: {shown}{}",
             done as f64,
-            numfmt::significant(seconds, 3),
             if faithful {
                 String::new()
             } else {
