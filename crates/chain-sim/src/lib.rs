@@ -50,6 +50,7 @@ pub mod error;
 pub mod integrator;
 pub mod materials;
 pub mod numfmt;
+pub mod plan;
 pub mod presets;
 pub mod run;
 pub mod simulation;
