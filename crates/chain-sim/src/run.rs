@@ -25,8 +25,8 @@ pub struct RunOptions {
     pub progress: bool,
     /// Use the bit-reproducible kernel (see `integrator::velocity_verlet`).
     pub exact: bool,
-    /// Run only this member of the config's ensemble.
-    pub only_member: Option<u32>,
+    /// Run only these members of the config's ensemble (first, last).
+    pub only_members: Option<(u32, u32)>,
     /// Start even past the sizes of [`crate::cost::Cost::is_large`].
     pub allow_large: bool,
     /// Print the plan (one line on stderr) before the first step.
@@ -40,7 +40,7 @@ impl Default for RunOptions {
             energy_tolerance: DEFAULT_ENERGY_TOLERANCE,
             progress: true,
             exact: false,
-            only_member: None,
+            only_members: None,
             allow_large: false,
             print_plan: false,
         }
@@ -126,7 +126,7 @@ pub fn run(
         source,
         SimulationOptions {
             exact: options.exact,
-            only_member: options.only_member,
+            only_members: options.only_members,
         },
     )?;
     let mut warnings: Vec<String> = sim.plan.note.iter().cloned().collect();

@@ -95,9 +95,10 @@ pub struct EnsembleSetup {
 pub struct SimulationOptions {
     /// The bit-reproducible kernel (see `integrator::velocity_verlet`).
     pub exact: bool,
-    /// Run only this member of the config's ensemble (bit-identical to it
-    /// in the whole ensemble's file).
-    pub only_member: Option<u32>,
+    /// Run only these members of the config's ensemble, `first..=last`
+    /// (each bit-identical to its rows in the whole ensemble's file): a
+    /// rerun of one member, or one shard of an ensemble split across jobs.
+    pub only_members: Option<(u32, u32)>,
 }
 
 /// One or more members of a chain being integrated, sample by sample.
@@ -132,7 +133,7 @@ impl Simulation {
             source,
             SimulationOptions {
                 exact,
-                only_member: None,
+                only_members: None,
             },
         )
     }
@@ -155,22 +156,27 @@ impl Simulation {
                 ),
             })?;
         let physics = chain.physics();
-        let (ensemble, members, v0s) = match (&config.ensemble, options.only_member) {
+        let (ensemble, members, v0s) = match (&config.ensemble, options.only_members) {
             (None, None) => (None, vec![0], vec![chain.v0.clone()]),
             (None, Some(_)) => {
                 return Err(SimError::Usage(
-                    "--only-member: the config has no ensemble (give --members K)".into(),
+                    "--only-member(s): the config has no ensemble (give --members K)".into(),
                 ));
             }
             (Some(spec), only) => {
                 let (k, perturbation, seed) = spec.check(source)?;
                 let members: Vec<u32> = match only {
-                    Some(m) if m >= k => {
+                    Some((first, last)) if first > last || last >= k => {
                         return Err(SimError::Usage(format!(
-                            "--only-member {m}: the ensemble has members 0..{k}"
+                            "--only-member(s) {first}{}: the ensemble has members 0..{k}",
+                            if first == last {
+                                String::new()
+                            } else {
+                                format!("-{last}")
+                            }
                         )));
                     }
-                    Some(m) => vec![m],
+                    Some((first, last)) => (first..=last).collect(),
                     None => (0..k).collect(),
                 };
                 let v0s =
@@ -179,7 +185,7 @@ impl Simulation {
                     members: k,
                     perturbation,
                     seed,
-                    only: only.map(|m| vec![m]),
+                    only: only.map(|_| members.clone()),
                 };
                 (Some(setup), members, v0s)
             }

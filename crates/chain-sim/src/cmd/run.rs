@@ -20,8 +20,9 @@ Ensembles: --members K runs K realisations together, one per SIMD lane
 (member 0 is the system as given; members 1..K add a seeded perturbation of
 kinetic energy ε × the kick energy, zero momentum, orthogonal to the kick);
 the trajectory gains a `member` column and chain.run an `ensemble` record.
---only-member M reruns member M alone, bit-identical to its rows in the whole
-ensemble's file.
+--only-member M reruns member M alone, and --only-members A-B members A to B
+(one shard of an ensemble split across jobs), each bit-identical to its rows
+in the whole ensemble's file.
 
 Before the first step a plan line (on a terminal; `chain-sim check` prints
 it as `cost`) says what the run will cost: steps, rows, bytes on disk, an
@@ -91,8 +92,12 @@ pub struct Args {
     #[arg(long, value_name = "EPS", allow_hyphen_values = true)]
     perturbation: Option<f64>,
     /// Run only member M of the ensemble (0-based).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", conflicts_with = "only_members")]
     only_member: Option<u32>,
+    /// Run only members A to B of the ensemble (inclusive, e.g. 8-15): one
+    /// shard of an ensemble split across jobs.
+    #[arg(long, value_name = "A-B", value_parser = member_range)]
+    only_members: Option<(u32, u32)>,
     /// Start a run past the size limits (16 GB of output or 10^14
     /// grain-steps); without it such a run is refused before its first step.
     #[arg(long)]
@@ -100,6 +105,25 @@ pub struct Args {
     /// No progress bar and no summary line.
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// `A-B`, two member numbers, A ≤ B.
+fn member_range(text: &str) -> Result<(u32, u32), String> {
+    let bad = || {
+        format!(
+            "expected A-B, two member numbers with A ≤ B (e.g. 8-15), got `{}`",
+            chain_io::clip(text)
+        )
+    };
+    let (a, b) = text.split_once('-').ok_or_else(bad)?;
+    let (a, b): (u32, u32) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if a > b {
+        return Err(bad());
+    }
+    Ok((a, b))
 }
 
 /// `auto` or a finite number, kept as given (it is echoed in `chain.run`).
@@ -135,7 +159,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         energy_tolerance: args.energy_tolerance,
         progress: !args.quiet,
         exact: args.exact,
-        only_member: args.only_member,
+        only_members: args.only_member.map(|m| (m, m)).or(args.only_members),
         allow_large: args.allow_large,
         // The plan is for a person watching; logs get the summary line.
         print_plan: !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()),
