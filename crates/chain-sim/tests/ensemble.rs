@@ -136,7 +136,11 @@ fn bad_ensemble_settings_are_one_line() {
         ),
         (
             &["--members", "4", "--only-member", "4"],
-            &["--only-member 4", "0..4"],
+            &["--only-member(s) 4", "0..4"],
+        ),
+        (
+            &["--members", "4", "--only-members", "2-7"],
+            &["--only-member(s) 2-7", "0..4"],
         ),
         (&["--only-member", "1"], &["--only-member", "no ensemble"]),
         (&["--seed", "3"], &["--members"]),
