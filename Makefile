@@ -84,10 +84,14 @@ traj-%: $(OUT)/trajectories/%.parquet
 	@echo "trajectory: $<"
 
 # chain-sim writes to a temporary name and renames, so an interrupted run
-# leaves nothing that Make would take for finished.
+# leaves nothing that Make would take for finished; with CHECKPOINT=5m (or a
+# number of samples) a long run keeps a checkpoint and the next make resumes
+# it (pipelines/lib/resumable.sh) instead of starting again.
+CHECKPOINT ?=
+export CHECKPOINT
 $(OUT)/trajectories/%.parquet: $(BIN)/chain-sim
 	@mkdir -p $(@D)
-	$(T0) $(LAUNCH) $(BIN)/chain-sim run preset:$* $(EXACT_FLAG) -o $@ $(T1)
+	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(BIN)/chain-sim run preset:$* $(EXACT_FLAG) -o $@ $(T1)
 
 # The same profile and features as `build`, so the tests reuse its
 # artifacts. (polars is not among them: its build costs more than all the

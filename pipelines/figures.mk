@@ -106,7 +106,7 @@ STEMS := fig1 fig2 fig3 fig4 fig5a fig5bd fig5c fig6a fig6b fig6d fig7 fig7cd fi
 # Full mode: the Makefile's $(OUT)/trajectories rule (the presets as they are).
 ifneq ($(FOUT),$(OUT))
 $(FOUT)/trajectories/%.parquet: $(BIN)/chain-sim
-	$(T0) $(LAUNCH) $(SIM) $* $(if $(filter toy-%,$*),-,$(T_LONG)) - -o $@ $(T1)
+	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(SIM) $* $(if $(filter toy-%,$*),-,$(T_LONG)) - -o $@ $(T1)
 endif
 
 # Early-time heatmap runs, kept for inspection.

@@ -43,6 +43,7 @@
 //! ```
 
 pub mod chain;
+pub mod checkpoint;
 pub mod config;
 pub mod cost;
 pub mod ensemble;
@@ -58,7 +59,7 @@ pub mod simulation;
 pub use chain::{AUTO_DT_DIVISOR, Chain, Plan};
 pub use config::RunConfig;
 pub use error::SimError;
-pub use run::{RunOptions, RunOutcome, run};
+pub use run::{RunOptions, RunOutcome, resume, run};
 pub use simulation::{Simulation, SimulationOptions};
 
 /// Command-line changes to a config, applied before it is checked.

@@ -36,6 +36,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Run(cmd::run::Args),
+    Resume(cmd::resume::Args),
     Check(cmd::check::Args),
     Clock(cmd::clock::Args),
     Materials(cmd::materials::Args),
@@ -48,6 +49,7 @@ fn main() -> ExitCode {
     let cli: Cli = chain_io::cli::parse("chain-sim");
     let result = match cli.command {
         Command::Run(args) => cmd::run::run(args),
+        Command::Resume(args) => cmd::resume::run(args),
         Command::Check(args) => cmd::check::run(args),
         Command::Clock(args) => cmd::clock::run(args),
         Command::Materials(args) => cmd::materials::run(args),

@@ -1,13 +1,15 @@
 //! The driver: integrate, sample, check energy, write the trajectory.
 
 use std::io::IsTerminal;
-use std::sync::mpsc::{Receiver, sync_channel};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread;
 use std::time::Instant;
 
-use chain_io::{OutputTarget, RunRecord, TrajectoryWriter};
+use chain_io::{OutputTarget, RunRecord, TrajectoryReader, TrajectoryWriter};
 
 use crate::chain::AUTO_DT_DIVISOR;
+use crate::checkpoint::{self, At, Every, Header, PlanRecord};
 use crate::config::RunConfig;
 use crate::error::SimError;
 use crate::simulation::{Simulation, SimulationOptions};
@@ -31,6 +33,9 @@ pub struct RunOptions {
     pub allow_large: bool,
     /// Print the plan (one line on stderr) before the first step.
     pub print_plan: bool,
+    /// Keep a checkpoint folder beside the output and save the state this
+    /// often (see [`crate::checkpoint`]).
+    pub checkpoint: Option<Every>,
 }
 
 impl Default for RunOptions {
@@ -43,6 +48,7 @@ impl Default for RunOptions {
             only_members: None,
             allow_large: false,
             print_plan: false,
+            checkpoint: None,
         }
     }
 }
@@ -56,7 +62,7 @@ pub struct RunOutcome {
     pub ns_per_grain_step: f64,
     /// Members integrated.
     pub members: usize,
-    pub kernel: &'static str,
+    pub kernel: String,
     /// Lines for the user (rounding notes, energy warnings).
     pub warnings: Vec<String>,
 }
@@ -110,10 +116,152 @@ struct Block {
     v: Vec<f64>,
 }
 
+/// What the integrator tells the writer thread.
+enum ToWriter {
+    Samples(Block),
+    /// Close the current part (a checkpoint) and report its rows.
+    Cut(SyncSender<Result<u64, SimError>>),
+}
+
+/// Where the writer thread puts the rows: the output itself, or the parts
+/// of a checkpoint folder.
+enum Sink {
+    Direct(TrajectoryWriter),
+    Parts(Parts),
+}
+
+/// The parts of a checkpointed run: part `next` is being written.
+struct Parts {
+    dir: PathBuf,
+    next: usize,
+    current: Option<(TrajectoryWriter, u64)>,
+    layout: Layout,
+    /// The record every part carries (structurally valid; the final file
+    /// gets the final one).
+    metadata: (String, String),
+}
+
+/// How rows are laid out: N grains, the members in order, and whether the
+/// file has a member column.
+#[derive(Clone)]
+struct Layout {
+    grains: usize,
+    members: Vec<u32>,
+    ensemble: bool,
+}
+
+impl Layout {
+    fn writer(&self, target: &OutputTarget) -> Result<TrajectoryWriter, SimError> {
+        Ok(if self.ensemble {
+            TrajectoryWriter::create_ensemble(target, self.grains, self.members.clone())?
+        } else {
+            TrajectoryWriter::create(target, self.grains)?
+        })
+    }
+
+    fn push(
+        &self,
+        w: &mut TrajectoryWriter,
+        t: f64,
+        member: u32,
+        x: &[f64],
+        v: &[f64],
+    ) -> Result<(), SimError> {
+        if self.ensemble {
+            w.push_member(t, member, x, v)?;
+        } else {
+            w.push(t, x, v)?;
+        }
+        Ok(())
+    }
+}
+
+impl Parts {
+    fn writer(&mut self) -> Result<&mut (TrajectoryWriter, u64), SimError> {
+        if self.current.is_none() {
+            let path = self.dir.join(checkpoint::part_name(self.next));
+            self.current = Some((self.layout.writer(&OutputTarget::File(path))?, 0));
+        }
+        Ok(self.current.as_mut().expect("just opened"))
+    }
+
+    /// Closes the current part (an empty part when nothing was written).
+    fn cut(&mut self) -> Result<u64, SimError> {
+        let (w, rows) = match self.current.take() {
+            Some(c) => c,
+            None => (
+                self.layout.writer(&OutputTarget::File(
+                    self.dir.join(checkpoint::part_name(self.next)),
+                ))?,
+                0,
+            ),
+        };
+        w.finish(vec![self.metadata.clone()])?;
+        self.next += 1;
+        Ok(rows)
+    }
+}
+
+fn write_blocks(mut sink: Sink, rx: Receiver<ToWriter>, layout: Layout) -> Result<Sink, SimError> {
+    let (n, k) = (layout.grains, layout.members.len());
+    for msg in rx {
+        match msg {
+            ToWriter::Samples(block) => {
+                for (s, t) in block.t.iter().enumerate() {
+                    for (slot, &member) in layout.members.iter().enumerate() {
+                        let at = (s * k + slot) * n;
+                        let (x, v) = (&block.x[at..at + n], &block.v[at..at + n]);
+                        match &mut sink {
+                            Sink::Direct(w) => layout.push(w, *t, member, x, v)?,
+                            Sink::Parts(parts) => {
+                                let (w, rows) = parts.writer()?;
+                                layout.push(w, *t, member, x, v)?;
+                                *rows += n as u64;
+                            }
+                        }
+                    }
+                }
+            }
+            ToWriter::Cut(reply) => {
+                let result = match &mut sink {
+                    Sink::Parts(parts) => parts.cut(),
+                    Sink::Direct(_) => Ok(0),
+                };
+                let failed = result.is_err();
+                let _ = reply.send(result);
+                if failed {
+                    break;
+                }
+            }
+        }
+    }
+    Ok(sink)
+}
+
+/// A checkpointed run's folder and what its next checkpoint needs.
+struct Checkpointing {
+    dir: PathBuf,
+    header: Header,
+    every: Every,
+    last: Instant,
+    last_sample: u64,
+}
+
+impl Checkpointing {
+    fn due(&self, sample: u64) -> bool {
+        match self.every {
+            Every::Seconds(s) => self.last.elapsed().as_secs_f64() >= s,
+            Every::Samples(n) => sample - self.last_sample >= n,
+        }
+    }
+}
+
 /// Runs `config` and writes its trajectory to `target`. The Parquet
 /// encoding runs on a second thread, so a densely sampled run costs little
 /// more than the integration. Nothing is left at `target` unless the run
 /// completes (and, under `strict`, stays within the energy tolerance).
+/// With `options.checkpoint` the run keeps a checkpoint folder beside the
+/// output and can be finished by [`resume`] after any interruption.
 pub fn run(
     config: &RunConfig,
     config_as_given: serde_json::Value,
@@ -121,7 +269,7 @@ pub fn run(
     target: &OutputTarget,
     options: &RunOptions,
 ) -> Result<RunOutcome, SimError> {
-    let mut sim = Simulation::with_options(
+    let sim = Simulation::with_options(
         config,
         source,
         SimulationOptions {
@@ -129,7 +277,6 @@ pub fn run(
             only_members: options.only_members,
         },
     )?;
-    let mut warnings: Vec<String> = sim.plan.note.iter().cloned().collect();
     let cost = sim.cost();
     if cost.is_large() && !options.allow_large {
         return Err(SimError::Run {
@@ -145,17 +292,234 @@ pub fn run(
     if options.print_plan {
         eprintln!("chain-sim: plan: {}", cost.line());
     }
-    let n = sim.chain.len();
-    let members = sim.members().to_vec();
-    let k = members.len();
-    let writer = match sim.ensemble() {
-        None => TrajectoryWriter::create(target, n)?,
-        Some(_) => TrajectoryWriter::create_ensemble(target, n, members.clone())?,
+    let checkpointing = match options.checkpoint {
+        None => None,
+        Some(every) => {
+            let OutputTarget::File(path) = target else {
+                return Err(SimError::Usage(
+                    "--checkpoint-every needs an output file (-o FILE), not a pipe".into(),
+                ));
+            };
+            let dir = checkpoint::folder_of(path);
+            if dir.exists() {
+                return Err(SimError::Run {
+                    path: dir.display().to_string(),
+                    problem: "a checkpoint of this output exists: `chain-sim resume` finishes it (or remove the folder to start again)".into(),
+                });
+            }
+            // The folder appears only with its header: made under a
+            // temporary name, then renamed into place.
+            let tmp = dir.with_file_name(format!(
+                ".{}.tmp-{}",
+                dir.file_name().unwrap_or_default().to_string_lossy(),
+                std::process::id()
+            ));
+            let io = |path: &PathBuf, e: std::io::Error| {
+                SimError::Io(chain_io::Error::Io {
+                    path: path.clone(),
+                    source: e,
+                })
+            };
+            std::fs::create_dir(&tmp).map_err(|e| io(&tmp, e))?;
+            let header = Header {
+                format: checkpoint::FORMAT.into(),
+                tool_version: env!("CARGO_PKG_VERSION").into(),
+                output: path.clone(),
+                source: source.into(),
+                config: config_as_given.clone(),
+                exact: options.exact,
+                only_members: options.only_members,
+                allow_large: options.allow_large,
+                every: every.into(),
+                plan: plan_record(&sim),
+                at: None,
+            };
+            if let Err(e) = checkpoint::write_header(&tmp, &header)
+                .and_then(|_| std::fs::rename(&tmp, &dir).map_err(|e| io(&dir, e)))
+            {
+                let _ = std::fs::remove_dir_all(&tmp);
+                return Err(e);
+            }
+            Some(Checkpointing {
+                dir,
+                header,
+                every,
+                last: Instant::now(),
+                last_sample: 0,
+            })
+        }
     };
-    let ensemble_file = sim.ensemble().is_some();
+    drive(
+        sim,
+        config,
+        config_as_given,
+        source,
+        target,
+        options,
+        checkpointing,
+        Vec::new(),
+    )
+}
 
-    let (tx, rx) = sync_channel::<Block>(4);
-    let writer_thread = thread::spawn(move || write_blocks(writer, rx, n, &members, ensemble_file));
+/// Finishes a checkpointed run from its checkpoint folder (or its output
+/// file's name): rebuilds the chain from the config the header holds,
+/// checks the plan is the same, puts the state back, and continues; the
+/// result is bit-identical to the run never stopped.
+pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> {
+    let dir = if arg.join(checkpoint::HEADER).is_file()
+        || arg.extension().is_some_and(|e| e == "checkpoint")
+    {
+        arg.to_path_buf()
+    } else {
+        checkpoint::folder_of(arg)
+    };
+    // A finished run has no folder (or one without a header, killed while
+    // it was removed): resuming it again is no error.
+    let output_of_dir = dir.with_extension("");
+    if !dir.join(checkpoint::HEADER).is_file() && output_of_dir.is_file() {
+        checkpoint::remove(&dir);
+        return already_finished(&output_of_dir, "nothing to resume");
+    }
+    let mut header = checkpoint::load(&dir)?;
+    // Killed after the output was committed and before the folder went:
+    // the run is finished; only the folder is left to remove.
+    if header.at.as_ref().is_some_and(|a| a.complete) && header.output.is_file() {
+        checkpoint::remove(&dir);
+        return already_finished(&header.output, "removed its checkpoint folder");
+    }
+    checkpoint::load_state(&dir, &mut header)?;
+    let config = RunConfig::from_json(&header.config.to_string(), &header.source)?;
+    let mut sim = Simulation::with_options(
+        &config,
+        &header.source,
+        SimulationOptions {
+            exact: header.exact,
+            only_members: header.only_members,
+        },
+    )?;
+    if plan_record(&sim) != header.plan {
+        return Err(SimError::Run {
+            path: dir.display().to_string(),
+            problem: format!(
+                "this chain-sim plans the run differently from the one that wrote the checkpoint (version {}): {:?} vs {:?}",
+                header.tool_version,
+                plan_record(&sim),
+                header.plan
+            ),
+        });
+    }
+    checkpoint::remove_unnamed(&dir, &header);
+    let target = OutputTarget::File(header.output.clone());
+    let mut opts = options.clone();
+    opts.exact = header.exact;
+    opts.only_members = header.only_members;
+    opts.allow_large = header.allow_large;
+    let (part_rows, state) = match &header.at {
+        Some(at) => (at.part_rows.clone(), Some(at.state.clone())),
+        None => (Vec::new(), None),
+    };
+    let complete = header.at.as_ref().is_some_and(|a| a.complete);
+    if let Some(state) = &state {
+        sim.restore(state).map_err(|problem| SimError::Run {
+            path: dir.display().to_string(),
+            problem,
+        })?;
+    }
+    let every: Every = header.every.into();
+    let checkpointing = Checkpointing {
+        dir,
+        header: header.clone(),
+        every,
+        last: Instant::now(),
+        last_sample: sim.sample(),
+    };
+    let as_given = header.config.clone();
+    if complete {
+        return finish_parts(
+            sim,
+            &config,
+            as_given,
+            &header.source,
+            &target,
+            &opts,
+            checkpointing,
+            part_rows,
+            0.0,
+        );
+    }
+    drive(
+        sim,
+        &config,
+        as_given,
+        &header.source,
+        &target,
+        &opts,
+        Some(checkpointing),
+        part_rows,
+    )
+}
+
+/// The outcome of resuming a run that had finished.
+fn already_finished(output: &Path, what: &str) -> Result<RunOutcome, SimError> {
+    let reader = TrajectoryReader::open(&output.display().to_string())?;
+    let record = reader.run().clone();
+    Ok(RunOutcome {
+        members: record.ensemble.as_ref().map_or(1, |e| e.per_member.len()),
+        ns_per_grain_step: 0.0,
+        wall_seconds: 0.0,
+        kernel: record.kernel.clone(),
+        warnings: vec![format!("{} was already finished; {what}", output.display())],
+        record,
+    })
+}
+
+fn plan_record(sim: &Simulation) -> PlanRecord {
+    PlanRecord {
+        dt_us: sim.plan.dt_us,
+        steps_per_sample: sim.plan.steps_per_sample,
+        samples: sim.plan.samples,
+        grains: sim.chain.len(),
+        members: sim.members().to_vec(),
+    }
+}
+
+/// The integration loop with its writer thread, from the simulation's
+/// current sample (0, or a checkpoint's) to the end.
+#[allow(clippy::too_many_arguments)]
+fn drive(
+    mut sim: Simulation,
+    config: &RunConfig,
+    config_as_given: serde_json::Value,
+    source: &str,
+    target: &OutputTarget,
+    options: &RunOptions,
+    mut checkpointing: Option<Checkpointing>,
+    mut part_rows: Vec<u64>,
+) -> Result<RunOutcome, SimError> {
+    let n = sim.chain.len();
+    let k = sim.members().len();
+    let layout = Layout {
+        grains: n,
+        members: sim.members().to_vec(),
+        ensemble: sim.ensemble().is_some(),
+    };
+    let resumed = sim.sample() > 0 || !part_rows.is_empty();
+    let sink = match &checkpointing {
+        None => Sink::Direct(layout.writer(target)?),
+        Some(c) => Sink::Parts(Parts {
+            dir: c.dir.clone(),
+            next: part_rows.len() + 1,
+            current: None,
+            layout: layout.clone(),
+            metadata: sim
+                .record(config, config_as_given.clone(), source)
+                .to_metadata(),
+        }),
+    };
+
+    let (tx, rx) = sync_channel::<ToWriter>(4);
+    let writer_layout = layout.clone();
+    let writer_thread = thread::spawn(move || write_blocks(sink, rx, writer_layout));
 
     let progress = (options.progress && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(sim.plan.samples);
@@ -165,25 +529,53 @@ pub fn run(
             )
             .expect("valid template"),
         );
+        bar.set_position(sim.sample());
         bar
     });
 
     let started = Instant::now();
+    let first_sample = sim.sample();
     // The integration loop; whatever it returns, the writer thread is
     // joined before leaving, so an error never leaves a stray temporary.
     let integrated = (|| -> Result<bool, SimError> {
         let per_block = samples_per_block(n * k);
         let mut block = new_block(n * k, per_block);
-        push_sample(&mut block, &sim, n);
+        if !resumed {
+            push_sample(&mut block, &sim, n);
+        }
         loop {
-            if block.t.len() == per_block || !sim.has_next() {
+            let at_checkpoint = checkpointing
+                .as_ref()
+                .is_some_and(|c| c.due(sim.sample()) && sim.has_next() && !block.t.is_empty());
+            if block.t.len() == per_block || !sim.has_next() || at_checkpoint {
                 let full = std::mem::replace(&mut block, new_block(n * k, per_block));
-                if tx.send(full).is_err() {
+                if !full.t.is_empty() && tx.send(ToWriter::Samples(full)).is_err() {
                     return Ok(false);
                 }
                 if let Some(bar) = &progress {
                     bar.set_position(sim.sample() + 1);
                 }
+            }
+            if at_checkpoint && let Some(c) = checkpointing.as_mut() {
+                let (reply_tx, reply_rx) = sync_channel(1);
+                if tx.send(ToWriter::Cut(reply_tx)).is_err() {
+                    return Ok(false);
+                }
+                let rows = reply_rx.recv().map_err(|_| SimError::Run {
+                    path: c.dir.display().to_string(),
+                    problem: "the writer stopped before the checkpoint".into(),
+                })??;
+                part_rows.push(rows);
+                let state = sim.snapshot();
+                c.header.at = Some(At {
+                    state: state.clone(),
+                    state_file: format!("state-{:06}.f64", part_rows.len()),
+                    part_rows: part_rows.clone(),
+                    complete: false,
+                });
+                checkpoint::save(&c.dir, &c.header, &state)?;
+                c.last = Instant::now();
+                c.last_sample = sim.sample();
             }
             if !sim.has_next() {
                 return Ok(true);
@@ -192,26 +584,138 @@ pub fn run(
             push_sample(&mut block, &sim, n);
         }
     })();
+    // The last part closes with everything written.
+    let closed = match (&integrated, &checkpointing) {
+        (Ok(true), Some(_)) => {
+            let (reply_tx, reply_rx) = sync_channel(1);
+            tx.send(ToWriter::Cut(reply_tx))
+                .ok()
+                .and_then(|_| reply_rx.recv().ok())
+        }
+        _ => None,
+    };
     drop(tx);
     let written = writer_thread
         .join()
         .expect("the writer thread does not panic");
-    let (writer, completed) = match (integrated, written) {
-        (Err(e), _) | (Ok(_), Err(e)) => return Err(e),
-        (Ok(completed), Ok(writer)) => (writer, completed),
+    let sink = match (integrated, written) {
+        (Err(e), _) | (Ok(_), Err(e)) => return Err(give_up(e, checkpointing.as_ref())),
+        (Ok(false), _) => {
+            return Err(SimError::Run {
+                path: target.display_name().display().to_string(),
+                problem: "the writer stopped early".into(),
+            });
+        }
+        (Ok(true), Ok(sink)) => sink,
     };
-    if !completed {
-        return Err(SimError::Run {
-            path: target.display_name().display().to_string(),
-            problem: "the writer stopped early".into(),
-        });
-    }
     let wall_seconds = started.elapsed().as_secs_f64();
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
+    let steps_done = (sim.sample() - first_sample) * sim.plan.steps_per_sample;
+    match (sink, checkpointing) {
+        (Sink::Direct(writer), None) => finish(
+            sim,
+            writer,
+            config,
+            config_as_given,
+            source,
+            options,
+            wall_seconds,
+            steps_done,
+        ),
+        (Sink::Parts(_), Some(mut c)) => {
+            let rows = match closed {
+                Some(Ok(rows)) => rows,
+                Some(Err(e)) => return Err(e),
+                None => {
+                    return Err(SimError::Run {
+                        path: c.dir.display().to_string(),
+                        problem: "the writer stopped before the last part".into(),
+                    });
+                }
+            };
+            part_rows.push(rows);
+            // Every sample is in the parts: only the assembly is left.
+            let state = sim.snapshot();
+            c.header.at = Some(At {
+                state: state.clone(),
+                state_file: format!("state-{:06}.f64", part_rows.len()),
+                part_rows: part_rows.clone(),
+                complete: true,
+            });
+            checkpoint::save(&c.dir, &c.header, &state)?;
+            let ns = if steps_done > 0 {
+                wall_seconds * 1e9 / (steps_done as f64 * (n * k) as f64)
+            } else {
+                0.0
+            };
+            finish_parts(
+                sim,
+                config,
+                config_as_given,
+                source,
+                target,
+                options,
+                c,
+                part_rows,
+                ns,
+            )
+        }
+        _ => unreachable!("the sink matches the checkpointing"),
+    }
+}
 
+/// An error ends a checkpointed run for good unless it is an I/O error
+/// (disk full, a lost mount): then the folder stays for `resume`.
+fn give_up(e: SimError, c: Option<&Checkpointing>) -> SimError {
+    if let Some(c) = c
+        && !matches!(e, SimError::Io(_))
+    {
+        checkpoint::remove(&c.dir);
+    }
+    e
+}
+
+/// Checks the energy error and writes the footer with the final record.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    sim: Simulation,
+    writer: TrajectoryWriter,
+    config: &RunConfig,
+    config_as_given: serde_json::Value,
+    source: &str,
+    options: &RunOptions,
+    wall_seconds: f64,
+    steps_done: u64,
+) -> Result<RunOutcome, SimError> {
     let record = sim.record(config, config_as_given, source);
+    let warnings = energy_check(&sim, &record, source, options)?;
+    writer.finish(vec![record.to_metadata()])?;
+    let grain_steps = steps_done as f64 * (sim.chain.len() * sim.members().len()) as f64;
+    Ok(RunOutcome {
+        members: sim.members().len(),
+        ns_per_grain_step: if grain_steps > 0.0 {
+            wall_seconds * 1e9 / grain_steps
+        } else {
+            0.0
+        },
+        record,
+        wall_seconds,
+        kernel: sim.integrator_variant().to_owned(),
+        warnings,
+    })
+}
+
+/// The energy warning (or, under `strict`, the error) of a finished run,
+/// and the plan's notes.
+fn energy_check(
+    sim: &Simulation,
+    record: &RunRecord,
+    source: &str,
+    options: &RunOptions,
+) -> Result<Vec<String>, SimError> {
+    let mut warnings: Vec<String> = sim.plan.note.iter().cloned().collect();
     let err = sim.max_rel_energy_error();
     if err.is_nan() || err > options.energy_tolerance {
         let message = format!(
@@ -224,8 +728,6 @@ pub fn run(
                 .map_or("n/a".to_string(), |t| format!("{t:.4}")),
         );
         if options.strict {
-            // Dropping the writer removes the temporary file.
-            drop(writer);
             return Err(SimError::Run {
                 path: source.into(),
                 problem: format!("{message} (--strict)"),
@@ -233,18 +735,73 @@ pub fn run(
         }
         warnings.push(message);
     }
+    Ok(warnings)
+}
+
+/// Writes the output from the parts of a checkpointed run, through the
+/// writer an uninterrupted run uses (so the files are byte-identical), and
+/// removes the checkpoint folder.
+#[allow(clippy::too_many_arguments)]
+fn finish_parts(
+    sim: Simulation,
+    config: &RunConfig,
+    config_as_given: serde_json::Value,
+    source: &str,
+    target: &OutputTarget,
+    options: &RunOptions,
+    c: Checkpointing,
+    part_rows: Vec<u64>,
+    ns_per_grain_step: f64,
+) -> Result<RunOutcome, SimError> {
+    let started = Instant::now();
+    let record = sim.record(config, config_as_given, source);
+    let warnings = match energy_check(&sim, &record, source, options) {
+        Ok(w) => w,
+        Err(e) => return Err(give_up(e, Some(&c))),
+    };
+    let layout = Layout {
+        grains: sim.chain.len(),
+        members: sim.members().to_vec(),
+        ensemble: sim.ensemble().is_some(),
+    };
+    let mut writer = layout.writer(target)?;
+    let expected: u64 = sim.plan.samples * (layout.grains * layout.members.len()) as u64;
+    let total: u64 = part_rows.iter().sum();
+    if total != expected {
+        return Err(SimError::Run {
+            path: c.dir.display().to_string(),
+            problem: format!("the parts hold {total} rows, the run {expected}"),
+        });
+    }
+    for i in 1..=part_rows.len() {
+        let part = c.dir.join(checkpoint::part_name(i));
+        let reader =
+            TrajectoryReader::open(part.to_str().ok_or_else(|| {
+                SimError::Usage("the checkpoint folder's path is not UTF-8".into())
+            })?)?;
+        let mut failed = None;
+        reader.for_each_frame(true, true, |f| {
+            if let Err(e) = layout.push(&mut writer, f.t_us, f.member, f.x_mm, f.v_mm_per_us) {
+                failed = Some(e);
+                return Err(chain_io::Error::Invalid {
+                    path: part.clone(),
+                    problem: "the output stopped".into(),
+                });
+            }
+            Ok(())
+        })?;
+        if let Some(e) = failed {
+            return Err(e);
+        }
+    }
     writer.finish(vec![record.to_metadata()])?;
-    let grain_steps = record.summary.steps as f64 * (n * k) as f64;
+    checkpoint::remove(&c.dir);
     Ok(RunOutcome {
-        members: k,
-        ns_per_grain_step: if grain_steps > 0.0 {
-            wall_seconds * 1e9 / grain_steps
-        } else {
-            0.0
-        },
+        members: layout.members.len(),
+        ns_per_grain_step,
+        wall_seconds: started.elapsed().as_secs_f64(),
         record,
-        wall_seconds,
-        kernel: sim.integrator_variant(),
+        kernel: sim.integrator_variant().to_owned(),
         warnings,
     })
 }
@@ -272,28 +829,4 @@ fn push_sample(block: &mut Block, sim: &Simulation, n: usize) {
         sim.member_x(slot, &mut block.x[at..]);
         sim.member_v(slot, &mut block.v[at..]);
     }
-}
-
-fn write_blocks(
-    mut writer: TrajectoryWriter,
-    rx: Receiver<Block>,
-    n: usize,
-    members: &[u32],
-    ensemble_file: bool,
-) -> Result<TrajectoryWriter, SimError> {
-    let k = members.len();
-    for block in rx {
-        for (s, t) in block.t.iter().enumerate() {
-            for (slot, &member) in members.iter().enumerate() {
-                let at = (s * k + slot) * n;
-                let (x, v) = (&block.x[at..at + n], &block.v[at..at + n]);
-                if ensemble_file {
-                    writer.push_member(*t, member, x, v)?;
-                } else {
-                    writer.push(*t, x, v)?;
-                }
-            }
-        }
-    }
-    Ok(writer)
 }

@@ -101,6 +101,23 @@ pub struct SimulationOptions {
     pub only_members: Option<(u32, u32)>,
 }
 
+/// Everything a simulation holds that the config does not: what a
+/// checkpoint saves and a resume puts back.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimulationState {
+    pub sample: u64,
+    pub steps_since_check: u64,
+    pub energy_checks: u64,
+    /// Per member slot.
+    pub max_rel_error: Vec<f64>,
+    /// Per member slot: the wall impulses (left, right).
+    pub wall_impulse: Vec<[f64; 2]>,
+    /// Per member slot: displacements then velocities of grains 1..=N
+    /// (kept beside the header in a binary file, not in JSON).
+    #[serde(skip)]
+    pub xv: Vec<(Vec<f64>, Vec<f64>)>,
+}
+
 /// One or more members of a chain being integrated, sample by sample.
 pub struct Simulation {
     pub chain: Chain,
@@ -265,6 +282,63 @@ impl Simulation {
     /// every member is bit-identical to a single run on this kernel.
     pub fn integrator_variant(&self) -> &'static str {
         self.engine.kernel_name()
+    }
+
+    /// The state beyond the config, for a checkpoint (at a sample).
+    pub fn snapshot(&self) -> SimulationState {
+        let n = self.chain.len();
+        let xv = (0..self.members.len())
+            .map(|slot| {
+                let (mut x, mut v) = (vec![0.0; n], vec![0.0; n]);
+                self.member_x(slot, &mut x);
+                self.member_v(slot, &mut v);
+                (x, v)
+            })
+            .collect();
+        SimulationState {
+            sample: self.sample,
+            steps_since_check: self.steps_since_check,
+            energy_checks: self.energy_checks,
+            max_rel_error: self.max_rel_error.clone(),
+            wall_impulse: (0..self.members.len())
+                .map(|s| self.engine.wall_impulse(s))
+                .collect(),
+            xv,
+        }
+    }
+
+    /// Puts back a state taken by [`Simulation::snapshot`] from a
+    /// simulation of the same config; an error says what does not fit.
+    pub fn restore(&mut self, state: &SimulationState) -> Result<(), String> {
+        let k = self.members.len();
+        let n = self.chain.len();
+        if state.xv.len() != k
+            || state.max_rel_error.len() != k
+            || state.wall_impulse.len() != k
+            || state.xv.iter().any(|(x, v)| x.len() != n || v.len() != n)
+        {
+            return Err(format!(
+                "the checkpoint holds {} members, the run {k} members of {n} grains",
+                state.xv.len()
+            ));
+        }
+        if state.sample >= self.plan.samples {
+            return Err(format!(
+                "the checkpoint is at sample {} of a run of {}",
+                state.sample, self.plan.samples
+            ));
+        }
+        for (slot, ((x, v), imp)) in state.xv.iter().zip(&state.wall_impulse).enumerate() {
+            match &mut self.engine {
+                Engine::Single { state, .. } => state.restore(x, v, *imp),
+                Engine::Lanes { state, .. } => state.restore(slot, x, v, *imp),
+            }
+        }
+        self.sample = state.sample;
+        self.steps_since_check = state.steps_since_check;
+        self.energy_checks = state.energy_checks;
+        self.max_rel_error = state.max_rel_error.clone();
+        Ok(())
     }
 
     /// What the run will cost (see [`crate::cost`]).

@@ -7,6 +7,7 @@ pub mod materials;
 pub mod plan;
 pub mod preset;
 pub mod presets;
+pub mod resume;
 pub mod run;
 
 use std::process::ExitCode;

@@ -49,6 +49,12 @@ Examples:
   chain-sim run my-chain.json --members 8 --seed 1 --only-member 5 -q \\
       -o member5.parquet
 
+  # A long run that survives being killed: a checkpoint every 30 s, and,
+  # after any interruption, the rest of it (the same file, byte for byte):
+  chain-sim run preset:steel-n38-dw-19 --t-end-us 20000 --checkpoint-every 30s \\
+      -q -o long.parquet
+  chain-sim resume long.parquet -q
+
   # Bit-identical on every machine (the exact kernel):
   chain-sim run preset:toy-n39-3-rubber --t-end-us 20000 --exact -q \\
       -o toy.parquet")]
@@ -98,6 +104,11 @@ pub struct Args {
     /// shard of an ensemble split across jobs.
     #[arg(long, value_name = "A-B", value_parser = member_range)]
     only_members: Option<(u32, u32)>,
+    /// Save a checkpoint this often: a wall time (60s, 5m, 1h) or a number
+    /// of samples. The run keeps OUT.checkpoint/ beside OUT and, killed at
+    /// any moment, is finished by `chain-sim resume OUT`, byte-identical.
+    #[arg(long, value_name = "TIME|SAMPLES", value_parser = chain_sim::checkpoint::Every::parse)]
+    checkpoint_every: Option<chain_sim::checkpoint::Every>,
     /// Start a run past the size limits (16 GB of output or 10^14
     /// grain-steps); without it such a run is refused before its first step.
     #[arg(long)]
@@ -163,6 +174,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         allow_large: args.allow_large,
         // The plan is for a person watching; logs get the summary line.
         print_plan: !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        checkpoint: args.checkpoint_every,
     };
     let outcome = simulate(
         &loaded.config,

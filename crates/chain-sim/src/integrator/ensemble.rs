@@ -163,6 +163,20 @@ impl EnsembleState {
         }
     }
 
+    /// Puts member m in a state taken earlier (a checkpoint): see
+    /// `ChainState::restore`.
+    pub fn restore(&mut self, m: usize, x: &[f64], v: &[f64], wall_impulse: [f64; 2]) {
+        assert!(x.len() == self.n && v.len() == self.n && m < self.members);
+        let (g, l) = (m / LANES, m % LANES);
+        let base = g * self.slots + 1;
+        for i in 0..self.n {
+            self.x[base + i].0[l] = x[i];
+            self.v[base + i].0[l] = v[i];
+        }
+        self.impulse_left[g].0[l] = wall_impulse[0];
+        self.impulse_right[g].0[l] = wall_impulse[1];
+    }
+
     /// The overlap floor of member m (see `state.rs`).
     pub fn overlap_floor(&self, m: usize) -> f64 {
         self.floor[m / LANES].0[m % LANES]

@@ -129,6 +129,19 @@ impl ChainState {
         self.n == 0
     }
 
+    /// Puts the chain in a synchronised state taken earlier (a checkpoint):
+    /// displacements, velocities and the wall impulses so far. Forces
+    /// follow from the displacements (every kernel recomputes them at the
+    /// start of a block), so this and the state it was taken from advance
+    /// bit for bit alike.
+    pub fn restore(&mut self, x: &[f64], v: &[f64], wall_impulse: [f64; 2]) {
+        assert!(x.len() == self.n && v.len() == self.n);
+        self.x[1..=self.n].copy_from_slice(x);
+        self.v[1..=self.n].copy_from_slice(v);
+        self.wall_impulse = wall_impulse;
+        self.update_forces();
+    }
+
     /// Displacements of grains 1..=N, mm.
     pub fn x(&self) -> &[f64] {
         &self.x[1..=self.n]
