@@ -15,7 +15,8 @@
 //! * [`spec`] and [`tables`]: typed table contracts, one declaration per
 //!   table that its producer writes and its consumers read.
 //! * [`sink`] and [`source`]: `-` for stdout/stdin, and outputs that appear
-//!   only when complete (temporary name, then rename).
+//!   only when complete (temporary name, then rename); [`cleanup`]: no
+//!   temporary survives an error, a signal or (at the next run) a kill -9.
 //!
 //! `docs/data-contract.md` in the repository is the prose version.
 //!
@@ -48,6 +49,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod cleanup;
 pub mod cli;
 pub mod error;
 pub mod pick;

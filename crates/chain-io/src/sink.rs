@@ -1,11 +1,20 @@
 //! Where a stage writes: a file that appears only when complete, or stdout.
 //!
 //! A file output is written to a hidden temporary name in the target's own
-//! folder (so the final `rename` is atomic on one file system) and renamed
-//! by [`Output::commit`]. Dropping an uncommitted [`Output`] — an error, a
-//! panic, Ctrl-C unwinding through `main` — removes the temporary file, so
-//! an interrupted run never leaves a file that looks whole. Killing the
-//! process outright can leave the temporary (`.NAME.tmp-PID`), never `NAME`.
+//! folder, `.NAME.tmp-PID` (so the final `rename` is atomic on one file
+//! system), and renamed by [`Output::commit`]. Nothing that looks whole is
+//! ever left, and no temporary either ([`crate::cleanup`]):
+//!
+//! * dropping an uncommitted [`Output`] (an error, a panic) removes the
+//!   temporary, and so does a commit that fails (the final rename too);
+//! * SIGINT, SIGTERM and SIGHUP remove every open temporary before the
+//!   process ends with the signal's status;
+//! * after a `kill -9`, the next output to the same target removes the
+//!   temporaries whose process is gone.
+//!
+//! A target that is a folder, or whose folder does not exist, is refused
+//! when the output is opened (before any work, when the stage opens it
+//! first or checks it with [`crate::guard::check`]).
 //!
 //! A target that exists and is not a regular file (`/dev/null`, a FIFO, a
 //! terminal) is written directly: renaming a temporary over it would
@@ -15,6 +24,7 @@ use std::fs::File;
 use std::io::{self, BufWriter, Stdout, Write};
 use std::path::{Path, PathBuf};
 
+use crate::cleanup;
 use crate::error::{Error, Result};
 
 /// The destination named on a command line: `-` is standard output.
@@ -78,9 +88,9 @@ pub struct Output {
 
 impl Output {
     fn create_file(target: &Path) -> Result<Output> {
+        let (dir, file_name) = creatable(target)?;
         if let Ok(meta) = std::fs::metadata(target)
             && !meta.is_file()
-            && !meta.is_dir()
         {
             let file = std::fs::OpenOptions::new()
                 .write(true)
@@ -93,26 +103,15 @@ impl Output {
                 ),
             });
         }
-        let dir = match target.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        if !dir.is_dir() {
-            return Err(Error::Invalid {
-                path: target.to_path_buf(),
-                problem: format!("the folder {} does not exist", dir.display()),
-            });
-        }
-        let file_name = target
-            .file_name()
-            .ok_or_else(|| Error::Invalid {
-                path: target.to_path_buf(),
-                problem: "expected a file name, not a folder".into(),
-            })?
-            .to_string_lossy()
-            .into_owned();
-        let temp = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
-        let file = File::create(&temp).map_err(|e| Error::io(&temp, e))?;
+        let temp = dir.join(cleanup::temp_name(&file_name, std::process::id()));
+        cleanup::watch_signals();
+        // Created and registered under the lock: a signal's cleanup sees
+        // every temporary that exists.
+        let mut registry = cleanup::lock();
+        cleanup::remove_stale(&dir, &file_name);
+        let file = File::create(&temp).map_err(|e| Error::io(target, e))?;
+        registry.push(temp.clone());
+        drop(registry);
         Ok(Output {
             inner: Inner::File {
                 writer: Some(BufWriter::with_capacity(1 << 20, file)),
@@ -123,6 +122,7 @@ impl Output {
     }
 
     /// Flushes and, for a file, renames the temporary to its final name.
+    /// On any failure the temporary is removed.
     pub fn commit(mut self) -> Result<()> {
         match &mut self.inner {
             Inner::Stdout(w) => w.flush().map_err(|e| Error::io("-", e)),
@@ -132,17 +132,56 @@ impl Output {
                 temp,
                 target,
             } => {
-                let w = writer.take().expect("committed once");
-                let file = w
+                let Some(w) = writer.take() else {
+                    return Ok(());
+                };
+                let done = w
                     .into_inner()
-                    .map_err(|e| Error::io(&*temp, e.into_error()))?;
-                file.sync_data().map_err(|e| Error::io(&*temp, e))?;
-                drop(file);
-                std::fs::rename(&*temp, &*target).map_err(|e| Error::io(&*target, e))?;
-                Ok(())
+                    .map_err(|e| Error::io(&*target, e.into_error()))
+                    .and_then(|file| file.sync_data().map_err(|e| Error::io(&*target, e)));
+                // The rename under the lock: a signal arriving now finds
+                // either the temporary (and removes it) or the whole file.
+                let mut registry = cleanup::lock();
+                let done =
+                    done.and_then(|()| std::fs::rename(&*temp, &*target).map_err(|e| Error::io(&*target, e)));
+                if done.is_err() {
+                    let _ = std::fs::remove_file(&*temp);
+                }
+                cleanup::unregister(&mut registry, temp);
+                done
             }
         }
     }
+}
+
+/// The folder and file name of a file target, or why it cannot be created:
+/// a folder, a name ending in `/`, a folder that does not exist.
+pub(crate) fn creatable(target: &Path) -> Result<(PathBuf, std::ffi::OsString)> {
+    let invalid = |problem: String| Error::Invalid {
+        path: target.to_path_buf(),
+        problem,
+    };
+    if target.is_dir() {
+        return Err(invalid("is a folder; expected a file name".into()));
+    }
+    let text = target.as_os_str().to_string_lossy();
+    let file_name = match target.file_name() {
+        Some(n) if !text.ends_with('/') => n.to_os_string(),
+        _ => return Err(invalid("expected a file name, not a folder".into())),
+    };
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        let problem = if dir.exists() {
+            format!("{} is not a folder", dir.display())
+        } else {
+            format!("the folder {} does not exist", dir.display())
+        };
+        return Err(invalid(problem));
+    }
+    Ok((dir, file_name))
 }
 
 impl Write for Output {
@@ -150,23 +189,29 @@ impl Write for Output {
         match &mut self.inner {
             Inner::Stdout(w) => w.write(buf),
             Inner::Direct(w, _) => w.write(buf),
-            Inner::File { writer, .. } => writer.as_mut().expect("open").write(buf),
+            Inner::File { writer, .. } => open_writer(writer)?.write(buf),
         }
     }
     fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
         match &mut self.inner {
             Inner::Stdout(w) => w.write_all(buf),
             Inner::Direct(w, _) => w.write_all(buf),
-            Inner::File { writer, .. } => writer.as_mut().expect("open").write_all(buf),
+            Inner::File { writer, .. } => open_writer(writer)?.write_all(buf),
         }
     }
     fn flush(&mut self) -> io::Result<()> {
         match &mut self.inner {
             Inner::Stdout(w) => w.flush(),
             Inner::Direct(w, _) => w.flush(),
-            Inner::File { writer, .. } => writer.as_mut().expect("open").flush(),
+            Inner::File { writer, .. } => open_writer(writer)?.flush(),
         }
     }
+}
+
+fn open_writer(writer: &mut Option<BufWriter<File>>) -> io::Result<&mut BufWriter<File>> {
+    writer
+        .as_mut()
+        .ok_or_else(|| io::Error::other("the output was already committed"))
 }
 
 impl Drop for Output {
@@ -176,7 +221,9 @@ impl Drop for Output {
         {
             // Not committed: throw the partial file away.
             writer.take();
+            let mut registry = cleanup::lock();
             let _ = std::fs::remove_file(&*temp);
+            cleanup::unregister(&mut registry, temp);
         }
     }
 }
@@ -227,6 +274,58 @@ mod tests {
             .filter_map(|e| e.ok())
             .any(|e| e.file_name().to_string_lossy().starts_with(".null.tmp-"));
         assert!(!stray, "a temporary was left in /dev");
+    }
+
+    /// A failed final rename (the target became a folder meanwhile) leaves
+    /// no temporary: `commit()` used to take the writer first, so `Drop`
+    /// skipped the cleanup.
+    #[test]
+    fn failed_rename_removes_the_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.bin");
+        let mut out = OutputTarget::File(path.clone()).open().unwrap();
+        out.write_all(b"whole").unwrap();
+        std::fs::create_dir(&path).unwrap();
+        std::fs::write(path.join("inside"), b"x").unwrap();
+        let err = out.commit().unwrap_err();
+        assert!(err.to_string().contains("out.bin"), "{err}");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("out.bin")]);
+        assert!(
+            !cleanup::lock().iter().any(|p| p.starts_with(dir.path())),
+            "still registered"
+        );
+    }
+
+    /// A folder as target is refused when the output opens, before any work.
+    #[test]
+    fn a_folder_is_no_target() {
+        let dir = tempfile::tempdir().unwrap();
+        for target in [dir.path().to_path_buf(), dir.path().join("new/")] {
+            let err = OutputTarget::File(target).open().err().unwrap();
+            assert!(err.to_string().contains("folder"), "{err}");
+        }
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    /// The temporary of a process that is gone (kill -9) is removed by the
+    /// next output to the same target.
+    #[test]
+    fn stale_temporaries_are_removed_on_open() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.bin");
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let stale = dir.path().join(format!(".out.bin.tmp-{dead}"));
+        std::fs::write(&stale, b"partial").unwrap();
+        let out = OutputTarget::File(path.clone()).open().unwrap();
+        assert!(!stale.exists());
+        out.commit().unwrap();
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 
     #[test]
