@@ -184,6 +184,24 @@ pub struct Written {
     pub json: PathBuf,
 }
 
+impl Written {
+    /// The files a figure with output stem `stem` writes (`fig1.png` is
+    /// taken as the stem `fig1`).
+    pub fn for_stem(stem: &Path) -> Written {
+        let stem = strip_known_ext(stem);
+        Written {
+            png: with_ext(&stem, "png"),
+            svg: with_ext(&stem, "svg"),
+            json: with_ext(&stem, "json"),
+        }
+    }
+
+    /// The three files.
+    pub fn files(&self) -> [&Path; 3] {
+        [&self.png, &self.svg, &self.json]
+    }
+}
+
 /// `STEM` + `.ext` (the stem may contain dots: `out/fig1/fig1`).
 pub fn with_ext(stem: &Path, ext: &str) -> PathBuf {
     let mut s = stem.as_os_str().to_owned();
@@ -195,12 +213,7 @@ pub fn with_ext(stem: &Path, ext: &str) -> PathBuf {
 /// Draws `fig` and writes `STEM.png`, `STEM.svg`, `STEM.json` atomically.
 pub fn write_figure(fig: &impl Figure, stem: &Path, prov: &Provenance) -> Result<Written> {
     crate::font::register();
-    let stem = strip_known_ext(stem);
-    let written = Written {
-        png: with_ext(&stem, "png"),
-        svg: with_ext(&stem, "svg"),
-        json: with_ext(&stem, "json"),
-    };
+    let written = Written::for_stem(stem);
     let mut prov = prov.clone();
     prov.outputs = [&written.png, &written.svg, &written.json]
         .iter()
