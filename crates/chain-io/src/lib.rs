@@ -17,6 +17,7 @@
 //! * [`sink`] and [`source`]: `-` for stdout/stdin, and outputs that appear
 //!   only when complete (temporary name, then rename); [`cleanup`]: no
 //!   temporary survives an error, a signal or (at the next run) a kill -9.
+//! * [`guard`]: no output may be an input; every tool checks before work.
 //!
 //! `docs/data-contract.md` in the repository is the prose version.
 //!
@@ -52,6 +53,7 @@
 pub mod cleanup;
 pub mod cli;
 pub mod error;
+pub mod guard;
 pub mod pick;
 pub mod provenance;
 pub mod sink;

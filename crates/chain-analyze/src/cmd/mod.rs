@@ -27,8 +27,10 @@ pub struct Io {
 }
 
 impl Io {
-    /// Opens the input.
+    /// Opens the input, once the output is known to be creatable and not
+    /// the input itself.
     pub fn open(&self) -> Result<(TrajectoryReader, Context)> {
+        chain_io::guard::check([&self.input], [&self.output])?;
         open(&self.input)
     }
 

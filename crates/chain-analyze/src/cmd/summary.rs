@@ -40,6 +40,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
+    chain_io::guard::check([&args.input], [&args.output])?;
     let reader = TrajectoryReader::open(&args.input)?;
     let opts = SummaryOptions {
         tau_us: args.tau_us,

@@ -1,6 +1,6 @@
 //! `chain-fit collect`: one point per input into an x–y table.
 
-use chain_fit::collect::{Collect, DEFAULT_X, Point};
+use chain_fit::collect::{Collect, DEFAULT_X, Point, parse_items};
 
 /// One point per input (a table or a fit result) into an x–y table to fit
 ///
@@ -63,6 +63,11 @@ Exit status: 0 written; 1 bad input (one line on stderr naming the file
 and the spec); 2 bad command line.";
 
 pub fn run(args: Args) -> chain_fit::Result<Vec<Point>> {
+    let inputs: Vec<_> = parse_items(&args.items)?
+        .into_iter()
+        .map(|e| e.path)
+        .collect();
+    chain_io::guard::check(&inputs, [&args.output])?;
     Collect {
         items: args.items,
         x: args.x,

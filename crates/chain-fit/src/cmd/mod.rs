@@ -70,6 +70,8 @@ pub struct FitArgs {
 impl FitArgs {
     /// Fits `model` as these options say.
     pub fn run(self, model: ModelChoice) -> chain_fit::Result<Done> {
+        let outputs = std::iter::once(&self.output).chain(self.curve.as_ref());
+        chain_io::guard::check(&self.inputs, outputs)?;
         FitJob {
             model,
             inputs: self.inputs,

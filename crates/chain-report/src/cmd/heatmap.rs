@@ -78,6 +78,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    super::guard(&a.items, &a.fig.output)?;
     let plot = HeatmapPlot {
         columns: HeatColumns {
             t: a.t_col,

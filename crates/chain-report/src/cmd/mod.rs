@@ -6,6 +6,8 @@
 use std::path::PathBuf;
 
 use chain_report::Result;
+use chain_report::figure::Written;
+use chain_report::items::{Entry, parse_items};
 use chain_report::plot::lines::{LineKind, LineOptions, Lines};
 use chain_report::plot::points::{PointKind, PointOptions, Points};
 use chain_report::plot::{self, Axes, FigureOptions, Scale, parse_range};
@@ -20,6 +22,22 @@ pub mod page;
 pub mod scatter;
 pub mod series;
 pub mod spectrum;
+
+/// Refuses, before any drawing, a figure whose files (STEM.png, .svg,
+/// .json) would overwrite one of the files among `items` or that cannot
+/// be written.
+pub fn guard(items: &[String], stem: &std::path::Path) -> Result<()> {
+    let inputs: Vec<PathBuf> = parse_items(items)?
+        .into_iter()
+        .flat_map(|panel| panel.entries)
+        .filter_map(|e| match e {
+            Entry::File { path, .. } | Entry::Table { path, .. } | Entry::Fit(path) => Some(path),
+            Entry::Slope(_) => None,
+        })
+        .collect();
+    chain_io::guard::check(&inputs, Written::for_stem(stem).files())?;
+    Ok(())
+}
 
 /// Options every figure has.
 #[derive(Debug, clap::Args)]
@@ -127,6 +145,7 @@ pub struct LineArgs {
 impl LineArgs {
     /// Draws the figure of line kind `kind`.
     pub fn run<K: LineKind>(self, kind: K) -> Result<()> {
+        guard(&self.items, &self.fig.output)?;
         let plot = Lines {
             kind,
             options: LineOptions {
@@ -174,6 +193,7 @@ pub struct PointArgs {
 impl PointArgs {
     /// Draws the figure of point kind `kind`.
     pub fn run<K: PointKind>(self, kind: K) -> Result<()> {
+        guard(&self.items, &self.fig.output)?;
         let plot = Points {
             kind,
             options: PointOptions {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use chain_report::Result;
-use chain_report::page::{DEFAULT_TITLE, PageOptions, write_page};
+use chain_report::page::{DEFAULT_TITLE, PageOptions, discover, write_page};
 
 /// The report page: every figure and a table of fitted values beside
 /// what the paper states.
@@ -43,6 +43,20 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    // The page must not replace a file it reads: the values, a figure
+    // (image or record) or a fit result.
+    let mut inputs: Vec<PathBuf> = a.values.iter().cloned().collect();
+    if a.figures.is_dir() {
+        for f in discover::find_figures(&a.figures, None)? {
+            inputs.push(f.png.with_extension("json"));
+            inputs.extend(f.svg);
+            inputs.push(f.png);
+        }
+    }
+    if a.fits.is_dir() {
+        inputs.extend(discover::find_fits(&a.fits)?.into_iter().map(|f| f.path));
+    }
+    chain_io::guard::check(&inputs, [&a.output])?;
     write_page(&PageOptions {
         figures: a.figures,
         values: a.values,

@@ -82,6 +82,9 @@ fn time_step(text: &str) -> Result<String, String> {
 }
 
 pub fn run(args: Args) -> Result<(), SimError> {
+    // A preset is no file; `-o` must not be the config file.
+    let config = Some(&args.config).filter(|c| !c.starts_with("preset:"));
+    chain_io::guard::check(config, [&args.output])?;
     let overrides = Overrides {
         t_end_us: args.t_end_us,
         sample_every_us: args.sample_every_us,
