@@ -142,8 +142,9 @@ impl Output {
                 // The rename under the lock: a signal arriving now finds
                 // either the temporary (and removes it) or the whole file.
                 let mut registry = cleanup::lock();
-                let done =
-                    done.and_then(|()| std::fs::rename(&*temp, &*target).map_err(|e| Error::io(&*target, e)));
+                let done = done.and_then(|()| {
+                    std::fs::rename(&*temp, &*target).map_err(|e| Error::io(&*target, e))
+                });
                 if done.is_err() {
                     let _ = std::fs::remove_file(&*temp);
                 }
