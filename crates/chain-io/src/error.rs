@@ -13,19 +13,19 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    #[error("{path}: not a readable Parquet file ({source})")]
+    #[error("{path}: not a readable Parquet file ({})", clip(&source.to_string()))]
     Parquet {
         path: PathBuf,
         #[source]
         source: parquet::errors::ParquetError,
     },
-    #[error("{path}: column `{column}`: {problem}")]
+    #[error("{path}: column `{}`: {problem}", clip(column))]
     Column {
         path: PathBuf,
         column: String,
         problem: String,
     },
-    #[error("{path}: metadata `{key}`: {problem}")]
+    #[error("{path}: metadata `{}`: {problem}", clip(key))]
     Metadata {
         path: PathBuf,
         key: String,

@@ -18,6 +18,8 @@
 //!   only when complete (temporary name, then rename); [`cleanup`]: no
 //!   temporary survives an error, a signal or (at the next run) a kill -9.
 //! * [`guard`]: no output may be an input; every tool checks before work.
+//! * [`checksum`]: every table records a checksum of its decoded columns
+//!   and metadata; every reader verifies it, so a damaged file is an error.
 //!
 //! `docs/data-contract.md` in the repository is the prose version.
 //!
@@ -50,6 +52,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod checksum;
 pub mod cleanup;
 pub mod cli;
 pub mod error;

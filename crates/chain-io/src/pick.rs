@@ -55,7 +55,7 @@ impl Source {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
             let doc: Value = serde_json::from_str(&text).map_err(|e| Error::Invalid {
                 path: path.to_path_buf(),
-                problem: format!("not valid JSON ({e})"),
+                problem: format!("not valid JSON ({})", crate::error::clip(&e.to_string())),
             })?;
             let run_value = doc
                 .pointer("/provenance/run")
@@ -68,7 +68,10 @@ impl Source {
                         Error::Metadata {
                             path: path.to_path_buf(),
                             key: "provenance.run".into(),
-                            problem: format!("not a valid run record ({e})"),
+                            problem: format!(
+                                "not a valid run record ({})",
+                                crate::error::clip(&e.to_string())
+                            ),
                         }
                     })?),
                     None => None,
@@ -243,7 +246,13 @@ impl ValueSpec {
             Base::Run(p) => {
                 let run = serde_json::to_value(src.run(&self.text)?).expect("records serialise");
                 run.pointer(p).and_then(Value::as_f64).ok_or_else(|| {
-                    self.invalid(src, format!("chain.run{p} is missing or not a number"))
+                    self.invalid(
+                        src,
+                        format!(
+                            "chain.run{} is missing or not a number",
+                            crate::error::clip(p)
+                        ),
+                    )
                 })
             }
             Base::Result(p) => {
@@ -253,9 +262,12 @@ impl ValueSpec {
                         format!("needs `{ANALYSIS_RESULT_KEY}` metadata, which the file lacks"),
                     )
                 })?;
-                res.pointer(p)
-                    .and_then(Value::as_f64)
-                    .ok_or_else(|| self.invalid(src, format!("{p} is missing or not a number")))
+                res.pointer(p).and_then(Value::as_f64).ok_or_else(|| {
+                    self.invalid(
+                        src,
+                        format!("{} is missing or not a number", crate::error::clip(p)),
+                    )
+                })
             }
         }
     }

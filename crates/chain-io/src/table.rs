@@ -12,10 +12,20 @@
 //! * **Pipes end whole.** A table written to `-` is spooled to an anonymous
 //!   temporary file (gone on any exit) and copied to stdout only once it is
 //!   complete, so a failing stage never leaves half a table in a pipe.
-//! * **Reading numbers.** [`TableReader::read_f64`] and
-//!   [`TableReader::load`] read numeric (and text) columns with a stated
-//!   null policy ([`NullPolicy`]); [`TableReader::carried_metadata`] carries
-//!   the provenance forward.
+//! * **Reading numbers.** [`TableReader::read_f64`],
+//!   [`TableReader::for_each_f64_batch`] and [`TableReader::load`] read
+//!   numeric (and text) columns with a stated null policy ([`NullPolicy`]).
+//!   The policy for values: **a NaN or an infinity in a column read as
+//!   numbers is an error** naming the file, the column and the row (a
+//!   missing value is a null, never a NaN; only [`NullPolicy::AsNan`] turns
+//!   nulls into NaN for the caller). [`TableReader::require_rows`] refuses
+//!   an empty table where a stage needs rows.
+//! * **Damage is seen.** Every table carries a checksum of its decoded
+//!   columns and its metadata ([`crate::checksum`]); the reader checks the
+//!   metadata when the file opens and the columns it reads when it has read
+//!   them, and the footer's row count against its row groups.
+//! * **Carried forward.** [`TableReader::carried_metadata`] carries the
+//!   provenance (not the checksum) to a derived table.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -32,7 +42,8 @@ use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
-use crate::error::{Error, Result};
+use crate::checksum::{CHECKSUM_KEY, RECORD_START, Record, SCHEME, Sums, Verifier};
+use crate::error::{Error, Result, clip};
 use crate::provenance::{RUN_KEY, RunRecord, STAGES_KEY, StageRecord};
 use crate::sink::{Output, OutputTarget};
 use crate::source::{Input, open_input};
@@ -107,11 +118,14 @@ impl Write for Sink {
     }
 }
 
-/// A Parquet table being written to a file (atomically) or stdout (spooled).
+/// A Parquet table being written to a file (atomically) or stdout (spooled),
+/// with the checksum of what it holds ([`crate::checksum`]).
 pub struct TableWriter {
     writer: ArrowWriter<Sink>,
     schema: SchemaRef,
     name: PathBuf,
+    sums: Sums,
+    created_by: String,
 }
 
 impl TableWriter {
@@ -123,6 +137,7 @@ impl TableWriter {
         props: WriterProperties,
     ) -> Result<Self> {
         let name = target.display_name();
+        let created_by = props.created_by().to_owned();
         let sink = match target {
             OutputTarget::Stdout => {
                 Sink::Spool(tempfile::tempfile().map_err(|e| Error::io("-", e))?)
@@ -136,16 +151,20 @@ impl TableWriter {
         let writer = ArrowWriter::try_new_with_options(sink, schema.clone(), options)
             .map_err(|e| Error::parquet(&name, e))?;
         Ok(TableWriter {
+            sums: Sums::new(&schema),
             writer,
             schema,
             name,
+            created_by,
         })
     }
 
     pub fn write(&mut self, batch: &RecordBatch) -> Result<()> {
         self.writer
             .write(batch)
-            .map_err(|e| Error::parquet(&self.name, e))
+            .map_err(|e| Error::parquet(&self.name, e))?;
+        self.sums.update(batch);
+        Ok(())
     }
 
     /// Rows written so far (flushed or buffered).
@@ -159,14 +178,23 @@ impl TableWriter {
         flushed.max(0) as u64 + self.writer.in_progress_rows() as u64
     }
 
-    /// Adds the key-value metadata (to the footer and to the embedded Arrow
-    /// schema), writes the footer, and commits: renames the file into place,
-    /// or copies the spool to stdout.
+    /// Adds the key-value metadata and the checksum record (to the footer
+    /// and to the embedded Arrow schema), writes the footer, and commits:
+    /// renames the file into place, or copies the spool to stdout.
     pub fn finish(mut self, metadata: Vec<(String, String)>) -> Result<()> {
         let metadata: Vec<(String, String)> = metadata
             .into_iter()
-            .filter(|(k, _)| k != ARROW_SCHEMA_KEY)
+            .filter(|(k, _)| k != ARROW_SCHEMA_KEY && k != CHECKSUM_KEY)
             .collect();
+        // The record covers the other entries (not the embedded schema,
+        // which holds the record too: every key is in both places).
+        let as_read: BTreeMap<String, String> = metadata.iter().cloned().collect();
+        let record = self.sums.record(&self.created_by, &as_read);
+        let mut metadata = metadata;
+        metadata.push((
+            CHECKSUM_KEY.to_owned(),
+            serde_json::to_string(&record).expect("a checksum record serialises"),
+        ));
         let mut schema_meta: std::collections::HashMap<String, String> =
             metadata.iter().cloned().collect();
         schema_meta.insert(PANDAS_ATTRS_KEY.to_owned(), pandas_attrs(&metadata));
@@ -313,27 +341,39 @@ pub fn column_values(col: &dyn Array) -> Option<Values> {
     })
 }
 
-/// A numeric column as f64 values, nulls handled by `policy`.
+/// A numeric column as f64 values, nulls handled by `policy`; a NaN or an
+/// infinity is an error naming the row (`first_row` is the row of the
+/// column's first value in the file).
 pub fn column_f64(
     arr: &ArrayRef,
     path: &std::path::Path,
     column: &str,
     policy: NullPolicy,
+    first_row: u64,
 ) -> Result<Vec<f64>> {
     if arr.null_count() > 0 && policy == NullPolicy::Refuse {
+        let row = (0..arr.len()).find(|&i| arr.is_null(i)).unwrap_or(0);
         return Err(Error::Column {
             path: path.into(),
             column: column.into(),
-            problem: "has null values".into(),
+            problem: format!("row {}: null, expected a number", first_row + row as u64),
         });
     }
     if let DataType::Float64 = arr.data_type()
         && arr.null_count() == 0
     {
-        return Ok(arr.as_primitive::<types::Float64Type>().values().to_vec());
+        let values = arr.as_primitive::<types::Float64Type>().values();
+        if let Some(i) = values.iter().position(|x| !x.is_finite()) {
+            return Err(not_finite(path, column, first_row + i as u64, values[i]));
+        }
+        return Ok(values.to_vec());
     }
     match column_values(arr.as_ref()) {
-        Some(Values::Num(v)) => Ok(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect()),
+        Some(Values::Num(v)) => {
+            finite(&v, path, column, first_row)?;
+            // Only a null (NullPolicy::AsNan) reads as NaN.
+            Ok(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+        }
         _ => Err(Error::Column {
             path: path.into(),
             column: column.into(),
@@ -342,20 +382,47 @@ pub fn column_f64(
     }
 }
 
+/// The policy for numbers read: NaN and ±inf are refused, naming the row.
+fn finite(v: &[Option<f64>], path: &std::path::Path, column: &str, first_row: u64) -> Result<()> {
+    match v.iter().position(|x| x.is_some_and(|x| !x.is_finite())) {
+        Some(i) => Err(not_finite(
+            path,
+            column,
+            first_row + i as u64,
+            v[i].unwrap_or_default(),
+        )),
+        None => Ok(()),
+    }
+}
+
+fn not_finite(path: &std::path::Path, column: &str, row: u64, x: f64) -> Error {
+    Error::Column {
+        path: path.into(),
+        column: column.into(),
+        problem: format!("row {row}: {x} is not a finite number"),
+    }
+}
+
 /// A Parquet table opened for reading, its key-value metadata at hand.
 pub struct TableReader {
     builder: ParquetRecordBatchReaderBuilder<std::fs::File>,
     name: PathBuf,
     metadata: BTreeMap<String, String>,
+    /// The checksum record, when the file has one that applies.
+    checksum: Option<Record>,
 }
 
 impl TableReader {
     /// Opens a file, or `-` for standard input, and reads its footer.
     pub fn open(arg: &str) -> Result<Self> {
         let Input { file, name } = open_input(arg)?;
-        let builder =
-            ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| Error::parquet(&name, e))?;
-        let metadata = builder
+        let file_len = file
+            .metadata()
+            .map(|m| m.len())
+            .map_err(|e| Error::io(&name, e))?;
+        let builder = contained(&name, || ParquetRecordBatchReaderBuilder::try_new(file))?
+            .map_err(|e| Error::parquet(&name, e))?;
+        let mut metadata: BTreeMap<String, String> = builder
             .metadata()
             .file_metadata()
             .key_value_metadata()
@@ -365,11 +432,66 @@ impl TableReader {
                     .collect()
             })
             .unwrap_or_default();
+        check_layout(&name, builder.metadata(), file_len)?;
+        let file = builder.metadata().file_metadata();
+        let grouped: i64 = builder
+            .metadata()
+            .row_groups()
+            .iter()
+            .map(|g| g.num_rows())
+            .sum();
+        if file.num_rows() != grouped || file.num_rows() < 0 {
+            return Err(Error::Invalid {
+                path: name,
+                problem: format!(
+                    "the footer counts {} rows but its row groups {grouped}; the file is damaged",
+                    file.num_rows()
+                ),
+            });
+        }
+        let created_by = file.created_by().unwrap_or_default().to_owned();
+        let rows = file.num_rows() as u64;
+        // The record is known by its content too: a damaged key is no
+        // way around the check.
+        if let Some(key) = metadata
+            .iter()
+            .find(|(k, v)| *k != CHECKSUM_KEY && v.starts_with(RECORD_START))
+            .map(|(k, _)| k.clone())
+        {
+            return Err(Error::Metadata {
+                path: name,
+                key: clip(&key),
+                problem: "holds a checksum record under another key: the file is damaged".into(),
+            });
+        }
+        let checksum = match metadata.remove(CHECKSUM_KEY) {
+            None => None,
+            Some(raw) => checked_record(&name, &raw, &created_by, rows, &metadata)?,
+        };
         Ok(TableReader {
             builder,
             name,
             metadata,
+            checksum,
         })
+    }
+
+    /// Whether the file carries a checksum that its reads are verified
+    /// against ([`crate::checksum`]).
+    pub fn is_checksummed(&self) -> bool {
+        self.checksum.is_some()
+    }
+
+    /// An error naming the file unless it has at least one row: for a
+    /// stage that needs rows (`what` says what they are).
+    pub fn require_rows(&self, what: &str) -> Result<()> {
+        if self.num_rows() == 0 {
+            return Err(Error::Invalid {
+                path: self.name.clone(),
+                problem: format!("has no rows; expected {what}"),
+            });
+        }
+        Ok(())
     }
 
     /// The name used in messages (`-` for standard input).
@@ -377,7 +499,8 @@ impl TableReader {
         &self.name
     }
 
-    /// The footer's key-value metadata (including `ARROW:schema`).
+    /// The footer's key-value metadata (including `ARROW:schema`, without
+    /// the checksum record).
     pub fn metadata(&self) -> &BTreeMap<String, String> {
         &self.metadata
     }
@@ -401,7 +524,7 @@ impl TableReader {
         RunRecord::from_json(raw).map_err(|problem| Error::Metadata {
             path: self.name.clone(),
             key: RUN_KEY.into(),
-            problem,
+            problem: clip(&problem),
         })
     }
 
@@ -412,7 +535,10 @@ impl TableReader {
             Some(raw) => serde_json::from_str(raw).map_err(|e| Error::Metadata {
                 path: self.name.clone(),
                 key: STAGES_KEY.into(),
-                problem: format!("not a JSON array of stage records ({e})"),
+                problem: format!(
+                    "not a JSON array of stage records ({})",
+                    clip(&e.to_string())
+                ),
             }),
         }
     }
@@ -427,7 +553,7 @@ impl TableReader {
                 .map_err(|e| Error::Metadata {
                     path: self.name.clone(),
                     key: key.into(),
-                    problem: format!("not valid JSON ({e})"),
+                    problem: format!("not valid JSON ({})", clip(&e.to_string())),
                 }),
         }
     }
@@ -474,12 +600,15 @@ impl TableReader {
                 column: column.into(),
                 problem: format!(
                     "missing (expected {expected}); the file has: {}",
-                    self.schema()
-                        .fields()
-                        .iter()
-                        .map(|f| f.name().as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    clip(
+                        &self
+                            .schema()
+                            .fields()
+                            .iter()
+                            .map(|f| f.name().as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
                 ),
             })
     }
@@ -498,6 +627,8 @@ impl TableReader {
             indices.push(idx);
         }
         let mask = ProjectionMask::roots(self.builder.parquet_schema(), indices);
+        let read: Vec<String> = columns.iter().map(|c| (*c).to_owned()).collect();
+        let verifier = self.checksum.as_ref().map(|r| Verifier::new(r, &read));
         let reader = self
             .builder
             .with_projection(mask)
@@ -505,8 +636,9 @@ impl TableReader {
             .build()
             .map_err(|e| Error::parquet(&self.name, e))?;
         Ok(Batches {
-            reader,
+            reader: Some(reader),
             name: self.name,
+            verifier,
         })
     }
 
@@ -520,6 +652,7 @@ impl TableReader {
     ) -> Result<()> {
         self.require_numeric(columns)?;
         let path = self.name.clone();
+        let mut row = 0u64;
         for batch in self.batches(columns, 1 << 16)? {
             let batch = batch?;
             let mut cols = Vec::with_capacity(columns.len());
@@ -529,8 +662,9 @@ impl TableReader {
                     column: (*c).into(),
                     problem: "missing from a record batch".into(),
                 })?;
-                cols.push(column_f64(arr, &path, c, policy)?);
+                cols.push(column_f64(arr, &path, c, policy, row)?);
             }
+            row += batch.num_rows() as u64;
             f(&cols)?;
         }
         Ok(())
@@ -583,6 +717,7 @@ impl TableReader {
         let mut rows = 0usize;
         for batch in self.batches(&wanted, 1 << 16)? {
             let batch = batch?;
+            let first_row = rows as u64;
             rows += batch.num_rows();
             for c in &wanted {
                 let col = batch.column_by_name(c).ok_or_else(|| Error::Column {
@@ -590,14 +725,30 @@ impl TableReader {
                     column: (*c).to_owned(),
                     problem: "missing from a record batch".into(),
                 })?;
-                let values = column_values(col.as_ref()).expect("types checked above");
+                let values = column_values(col.as_ref()).ok_or_else(|| Error::Column {
+                    path: name.clone(),
+                    column: (*c).to_owned(),
+                    problem: format!(
+                        "has type {}, expected a number, a string or a boolean",
+                        col.data_type()
+                    ),
+                })?;
+                if let Values::Num(v) = &values {
+                    finite(v, &name, c, first_row)?;
+                }
                 match (columns.get_mut(*c), values) {
                     (None, v) => {
                         columns.insert((*c).to_owned(), v);
                     }
                     (Some(Values::Num(all)), Values::Num(v)) => all.extend(v),
                     (Some(Values::Text(all)), Values::Text(v)) => all.extend(v),
-                    _ => unreachable!("a column keeps its type across batches"),
+                    _ => {
+                        return Err(Error::Column {
+                            path: name.clone(),
+                            column: (*c).to_owned(),
+                            problem: "changes type between record batches".into(),
+                        });
+                    }
                 }
             }
         }
@@ -660,22 +811,187 @@ pub fn carry_metadata(
     Ok(out)
 }
 
-/// Record batches of a [`TableReader`], errors naming the file.
+/// Record batches of a [`TableReader`], errors naming the file. When the
+/// file has a checksum, the last batch is followed by an error if what was
+/// read does not match it.
 pub struct Batches {
-    reader: ParquetRecordBatchReader,
+    /// `None` once the decoder failed.
+    reader: Option<ParquetRecordBatchReader>,
     name: PathBuf,
+    verifier: Option<Verifier>,
 }
 
 impl Iterator for Batches {
     type Item = Result<RecordBatch>;
     fn next(&mut self) -> Option<Self::Item> {
-        self.reader.next().map(|r| {
-            r.map_err(|e| Error::Invalid {
-                path: self.name.clone(),
-                problem: format!("cannot decode Parquet data ({e}); is the file truncated?"),
-            })
-        })
+        let reader = self.reader.as_mut()?;
+        let next = match contained(&self.name, || reader.next()) {
+            Ok(next) => next,
+            Err(e) => {
+                // The decoder's state is unknown after a panic: stop here.
+                self.reader = None;
+                self.verifier = None;
+                return Some(Err(e));
+            }
+        };
+        match next {
+            Some(Ok(batch)) => {
+                if let Some(v) = &mut self.verifier {
+                    v.sums.update(&batch);
+                }
+                Some(Ok(batch))
+            }
+            Some(Err(e)) => {
+                self.verifier = None;
+                self.reader = None;
+                Some(Err(Error::Invalid {
+                    path: self.name.clone(),
+                    problem: format!(
+                        "cannot decode Parquet data ({}); is the file truncated or damaged?",
+                        clip(&e.to_string())
+                    ),
+                }))
+            }
+            None => {
+                let v = self.verifier.take()?;
+                let damaged = |what: String| Error::Invalid {
+                    path: self.name.clone(),
+                    problem: format!(
+                        "{what} does not match the file's checksum (chain.checksum): the file changed after it was written"
+                    ),
+                };
+                if v.sums.rows() != v.rows {
+                    return Some(Err(damaged(format!(
+                        "the number of rows read ({})",
+                        v.sums.rows()
+                    ))));
+                }
+                v.sums
+                    .mismatch(&v.expected)
+                    .map(|c| Err(damaged(format!("column `{}`", clip(&c)))))
+            }
+        }
     }
+}
+
+thread_local! {
+    /// Whether this thread runs the Parquet decoder under [`contained`].
+    static CONTAINED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f` (the parquet crate's footer parser or decoder) so that a panic
+/// in it, which damaged input can trigger (a missing dictionary, an
+/// impossible length), becomes an error naming the file instead of ending
+/// the process; its message is kept off stderr.
+fn contained<T>(name: &std::path::Path, f: impl FnOnce() -> T) -> Result<T> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !CONTAINED.with(|c| c.get()) {
+                previous(info);
+            }
+        }));
+    });
+    let was = CONTAINED.with(|c| c.replace(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    CONTAINED.with(|c| c.set(was));
+    result.map_err(|panic| {
+        let msg = panic
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+            .unwrap_or_default();
+        Error::Invalid {
+            path: name.to_path_buf(),
+            problem: format!(
+                "cannot decode Parquet data ({}); the file is damaged",
+                clip(&msg)
+            ),
+        }
+    })
+}
+
+/// Checks the footer's layout before anything is decoded: every column
+/// chunk inside the file and every count non-negative (the parquet crate
+/// panics on a negative offset or size instead of failing).
+fn check_layout(
+    name: &std::path::Path,
+    meta: &parquet::file::metadata::ParquetMetaData,
+    file_len: u64,
+) -> Result<()> {
+    let damaged = |what: String| Error::Invalid {
+        path: name.to_path_buf(),
+        problem: format!("{what}; the file is damaged"),
+    };
+    for (g, group) in meta.row_groups().iter().enumerate() {
+        if group.num_rows() < 0 {
+            return Err(damaged(format!(
+                "row group {g} counts {} rows",
+                group.num_rows()
+            )));
+        }
+        for (c, col) in group.columns().iter().enumerate() {
+            let start = col
+                .dictionary_page_offset()
+                .unwrap_or(col.data_page_offset());
+            let inside = start >= 4
+                && col.data_page_offset() >= start
+                && col.compressed_size() >= 0
+                && col.num_values() >= 0
+                && (start as u64)
+                    .checked_add(col.compressed_size() as u64)
+                    .is_some_and(|end| end <= file_len);
+            if !inside {
+                return Err(damaged(format!(
+                    "column chunk {c} of row group {g} lies outside the file"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The checksum record of a file, checked against its metadata and row
+/// count; `None` when it does not apply (another writer rewrote the file,
+/// or a newer scheme).
+fn checked_record(
+    name: &std::path::Path,
+    raw: &str,
+    created_by: &str,
+    rows: u64,
+    metadata: &BTreeMap<String, String>,
+) -> Result<Option<Record>> {
+    let damaged = |problem: String| Error::Metadata {
+        path: name.to_path_buf(),
+        key: CHECKSUM_KEY.into(),
+        problem,
+    };
+    let unreadable = || damaged("not a checksum record: the file is damaged".into());
+    let value: serde_json::Value = serde_json::from_str(raw).map_err(|_| unreadable())?;
+    match value.get("scheme").and_then(|s| s.as_str()) {
+        Some(SCHEME) => {}
+        // A later version's scheme: not this reader's to check.
+        Some(_) => return Ok(None),
+        None => return Err(unreadable()),
+    }
+    let record: Record = serde_json::from_value(value).map_err(|_| unreadable())?;
+    if record.writer != created_by {
+        // Rewritten by another program, which kept our metadata.
+        return Ok(None);
+    }
+    if record.rows != rows {
+        return Err(damaged(format!(
+            "records {} rows, the footer {rows}: the file is damaged",
+            record.rows
+        )));
+    }
+    if record.metadata != crate::checksum::metadata_crc(metadata) {
+        return Err(damaged(
+            "the key-value metadata does not match its checksum: the file changed after it was written".into(),
+        ));
+    }
+    Ok(Some(record))
 }
 
 /// Shorthand for a shared schema.
@@ -725,7 +1041,8 @@ mod tests {
         let open = || TableReader::open(path.to_str().unwrap()).unwrap();
         let err = open().read_f64(&["y"], NullPolicy::Refuse).unwrap_err();
         assert!(
-            err.to_string().contains("column `y`: has null values"),
+            err.to_string()
+                .contains("column `y`: row 1: null, expected a number"),
             "{err}"
         );
         let y = open().read_f64(&["y"], NullPolicy::AsNan).unwrap();
@@ -740,5 +1057,170 @@ mod tests {
         );
         let err = open().load(&["nope"], &[]).unwrap_err();
         assert!(err.to_string().contains("the file has: y"), "{err}");
+    }
+
+    fn table_of(path: &std::path::Path, columns: Vec<(&str, ArrayRef)>) {
+        let schema = Arc::new(Schema::new(
+            columns
+                .iter()
+                .map(|(n, a)| Field::new(*n, a.data_type().clone(), true))
+                .collect::<Vec<_>>(),
+        ));
+        let cols = columns.into_iter().map(|(_, a)| a).collect();
+        let mut w = TableWriter::create(
+            &OutputTarget::File(path.to_path_buf()),
+            schema.clone(),
+            writer_properties(2),
+        )
+        .unwrap();
+        w.write(&RecordBatch::try_new(schema, cols).unwrap())
+            .unwrap();
+        w.finish(vec![]).unwrap();
+    }
+
+    /// NaN and ±inf are errors naming the file, the column and the row in
+    /// every reader of numbers; a null under AsNan is still NaN.
+    #[test]
+    fn non_finite_numbers_are_refused_with_their_row() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let y: ArrayRef = Arc::new(Float64Array::from(vec![1.0, 2.0, 3.0, bad]));
+            let z: ArrayRef = Arc::new(arrow_array::Float32Array::from(vec![
+                Some(1.0),
+                None,
+                Some(bad as f32),
+                Some(0.0),
+            ]));
+            table_of(&path, vec![("y", y), ("z", z)]);
+            let open = || TableReader::open(path.to_str().unwrap()).unwrap();
+            let errors = [
+                open().read_f64(&["y"], NullPolicy::Refuse).unwrap_err(),
+                open()
+                    .for_each_f64_batch(&["y"], NullPolicy::AsNan, |_| Ok(()))
+                    .unwrap_err(),
+                open().load(&["y"], &[]).unwrap_err(),
+            ];
+            for err in errors {
+                let err = err.to_string();
+                assert!(err.contains("t.parquet: column `y`: row 3: "), "{err}");
+                assert!(err.contains("is not a finite number"), "{err}");
+            }
+            let err = open().read_f64(&["z"], NullPolicy::AsNan).unwrap_err();
+            assert!(err.to_string().contains("column `z`: row 2: "), "{err}");
+            let err = open().load(&["z"], &[]).unwrap_err();
+            assert!(err.to_string().contains("column `z`: row 2: "), "{err}");
+        }
+    }
+
+    #[test]
+    fn an_empty_table_is_refused_where_rows_are_needed() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        table_of(
+            &path,
+            vec![("y", Arc::new(Float64Array::from(Vec::<f64>::new())))],
+        );
+        let r = TableReader::open(path.to_str().unwrap()).unwrap();
+        let err = r.require_rows("one row per sample").unwrap_err();
+        assert!(
+            err.to_string()
+                .ends_with("t.parquet: has no rows; expected one row per sample"),
+            "{err}"
+        );
+    }
+
+    /// Every codec the parquet crate has opens (pyarrow, polars (zstd),
+    /// DuckDB and Spark write them); the toolkit itself writes snappy.
+    #[test]
+    fn every_codec_reads() {
+        use parquet::basic::{BrotliLevel, GzipLevel, ZstdLevel};
+        let dir = tempfile::tempdir().unwrap();
+        let codecs = [
+            Compression::UNCOMPRESSED,
+            Compression::SNAPPY,
+            Compression::GZIP(GzipLevel::default()),
+            Compression::LZ4,
+            Compression::LZ4_RAW,
+            Compression::ZSTD(ZstdLevel::default()),
+            Compression::BROTLI(BrotliLevel::default()),
+        ];
+        let values: Vec<f64> = (0..1000).map(|i| (i as f64 * 0.37).sin()).collect();
+        for codec in codecs {
+            let path = dir.path().join(format!("{codec:?}.parquet"));
+            let schema = Arc::new(Schema::new(vec![Field::new("y", DataType::Float64, false)]));
+            let file = File::create(&path).unwrap();
+            let props = WriterProperties::builder().set_compression(codec).build();
+            let mut w = ArrowWriter::try_new(file, schema.clone(), Some(props)).unwrap();
+            let col: ArrayRef = Arc::new(Float64Array::from(values.clone()));
+            w.write(&RecordBatch::try_new(schema, vec![col]).unwrap())
+                .unwrap();
+            w.close().unwrap();
+            let r = TableReader::open(path.to_str().unwrap()).unwrap();
+            let got = r.read_f64(&["y"], NullPolicy::Refuse);
+            assert_eq!(got.unwrap_or_else(|e| panic!("{codec:?}: {e}"))[0], values);
+        }
+        let written = dir.path().join("ours.parquet");
+        one_column_table(&written);
+        let meta = parquet::file::reader::SerializedFileReader::new(File::open(&written).unwrap())
+            .unwrap();
+        use parquet::file::reader::FileReader;
+        assert_eq!(
+            meta.metadata().row_group(0).column(0).compression(),
+            Compression::SNAPPY
+        );
+    }
+
+    /// The checksum: a table reads back verified; a changed value, row
+    /// count or metadata entry is refused; a file without one reads.
+    #[test]
+    fn damage_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        one_column_table(&path);
+        let r = TableReader::open(path.to_str().unwrap()).unwrap();
+        assert!(r.is_checksummed());
+        assert!(!r.metadata().contains_key(CHECKSUM_KEY));
+        r.read_f64(&["y"], NullPolicy::AsNan).unwrap();
+        // Change one byte in every place; count what is accepted changed.
+        let bytes = std::fs::read(&path).unwrap();
+        let reference = TableReader::open(path.to_str().unwrap()).unwrap();
+        let mut want_meta = reference.metadata().clone();
+        want_meta.remove(ARROW_SCHEMA_KEY);
+        let want = reference.load(&["y"], &[]).unwrap().columns;
+        let mut accepted_changed = Vec::new();
+        let mut metadata_lost = Vec::new();
+        let damaged = dir.path().join("d.parquet");
+        for at in 0..bytes.len() {
+            for bit in [0u8, 3, 7] {
+                let mut b = bytes.clone();
+                b[at] ^= 1 << bit;
+                std::fs::write(&damaged, &b).unwrap();
+                let Ok(r) = TableReader::open(damaged.to_str().unwrap()) else {
+                    continue;
+                };
+                let mut meta = r.metadata().clone();
+                // The embedded schema repeats the metadata for pyarrow; the
+                // readers here take types from it (compared by the column
+                // sums) and the metadata from the footer.
+                meta.remove(ARROW_SCHEMA_KEY);
+                let Ok(got) = r.load(&["y"], &[]) else {
+                    continue;
+                };
+                if meta.is_empty() && got.columns == want {
+                    // A flip in a thrift field header that drops the whole
+                    // key-value list: the values read are the same, and a
+                    // stage that needs `chain.run` refuses the file.
+                    metadata_lost.push((at, bit));
+                } else if got.columns != want || meta != want_meta {
+                    accepted_changed.push((at, bit));
+                }
+            }
+        }
+        assert!(metadata_lost.len() <= 3, "metadata lost: {metadata_lost:?}");
+        assert!(
+            accepted_changed.is_empty(),
+            "accepted with changed data: {accepted_changed:?}"
+        );
     }
 }
