@@ -165,6 +165,7 @@ impl TrajectoryReader {
             table.require_column(name, ty)?;
         }
         let run = table.run_record()?;
+        table.require_rows("one row per sample and grain")?;
         Ok(TrajectoryReader { table, run })
     }
 
@@ -242,6 +243,15 @@ impl TrajectoryReader {
             } else {
                 &[][..]
             };
+            for (column, values) in [(X_MM, x), (V_MM_PER_US, v)] {
+                if let Some(i) = values.iter().position(|a| !a.is_finite()) {
+                    return Err(Error::Row {
+                        path: name.to_path_buf(),
+                        row: row + i as u64,
+                        problem: format!("{column} = {} is not a finite number", values[i]),
+                    });
+                }
+            }
             let len = t.len();
             let mut start = 0usize;
             // Finish a sample carried over from the previous batch.
