@@ -11,6 +11,8 @@
 //!   be an error).
 //! * [`mutate`]: byte-level mutations of a valid input (bit flips,
 //!   truncation, splices, overwrites with interesting bytes).
+//! * [`json_edits`] and [`apply_edit`]: edits of a JSON document as values
+//!   (extremes, nulls, wrong types, removed keys, arrays cut or grown).
 //!
 //! ```no_run
 //! use chain_testkit::fuzz;
@@ -170,6 +172,150 @@ pub fn mutations(
     proptest::collection::vec(one, 1..=most.max(1))
 }
 
+// JSON documents (run descriptions, `chain.run`, fit results) edited as
+// values, which reaches deeper than byte mutations of their text.
+
+/// One edit of a JSON document.
+#[derive(Debug, Clone)]
+pub enum JsonEdit {
+    /// Replace the `at`-th node (in document order) by `value`.
+    Replace { at: usize, value: serde_json::Value },
+    /// Remove the `at`-th node from its parent.
+    Remove { at: usize },
+    /// Cut the `at`-th array to `len` items, or grow it by repeating its last.
+    Resize { at: usize, len: usize },
+}
+
+fn nodes(v: &serde_json::Value, path: Vec<String>, out: &mut Vec<Vec<String>>) {
+    out.push(path.clone());
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let mut p = path.clone();
+                p.push(k.clone());
+                nodes(x, p, out);
+            }
+        }
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                let mut p = path.clone();
+                p.push(i.to_string());
+                nodes(x, p, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+fn node_mut<'a>(
+    v: &'a mut serde_json::Value,
+    path: &[String],
+) -> Option<&'a mut serde_json::Value> {
+    let mut cur = v;
+    for p in path {
+        cur = match cur {
+            serde_json::Value::Object(m) => m.get_mut(p)?,
+            serde_json::Value::Array(a) => a.get_mut(p.parse::<usize>().ok()?)?,
+            _ => return None,
+        };
+    }
+    Some(cur)
+}
+
+pub fn apply_edit(doc: &mut serde_json::Value, edit: &JsonEdit) {
+    let mut all = Vec::new();
+    nodes(doc, Vec::new(), &mut all);
+    let pick = |at: usize| all[at % all.len()].clone();
+    match edit {
+        JsonEdit::Replace { at, value } => {
+            if let Some(n) = node_mut(doc, &pick(*at)) {
+                *n = value.clone();
+            }
+        }
+        JsonEdit::Remove { at } => {
+            let path = pick(*at);
+            if let Some((last, parent)) = path.split_last()
+                && let Some(p) = node_mut(doc, parent)
+            {
+                match p {
+                    serde_json::Value::Object(m) => {
+                        m.remove(last);
+                    }
+                    serde_json::Value::Array(a) => {
+                        if let Ok(i) = last.parse::<usize>()
+                            && i < a.len()
+                        {
+                            a.remove(i);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+        JsonEdit::Resize { at, len } => {
+            // The nearest array at or above the node.
+            let mut path = pick(*at);
+            loop {
+                if let Some(serde_json::Value::Array(a)) = node_mut(doc, &path) {
+                    let len = len % (a.len() + 4);
+                    if len <= a.len() {
+                        a.truncate(len);
+                    } else if let Some(last) = a.last().cloned() {
+                        a.resize(len, last);
+                    }
+                    break;
+                }
+                if path.pop().is_none() {
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// Values that break arithmetic and parsers.
+pub fn nasty_value() -> impl proptest::strategy::Strategy<Value = serde_json::Value> {
+    use proptest::prelude::*;
+    use serde_json::{Value, json};
+    prop_oneof![
+        Just(json!(0)),
+        Just(json!(-1)),
+        Just(json!(0.0)),
+        Just(json!(-0.5)),
+        Just(json!(1e308)),
+        Just(json!(-1e308)),
+        Just(json!(5e-324)),
+        Just(json!(1e-300)),
+        Just(json!(4294967297u64)),
+        Just(json!(u64::MAX)),
+        Just(json!(i64::MIN)),
+        Just(Value::Null),
+        Just(json!(true)),
+        Just(json!("")),
+        Just(json!("x")),
+        Just(json!([])),
+        Just(json!({})),
+        Just(json!([1, 2, 3])),
+        any::<f64>()
+            .prop_filter("finite", |x| x.is_finite())
+            .prop_map(|x| json!(x)),
+        any::<i32>().prop_map(|x| json!(x)),
+    ]
+}
+
+/// A strategy for 1 to `most` edits of a JSON document: values replaced by
+/// [`nasty_value`]s (4 in 7), nodes removed (1 in 7), arrays cut or grown
+/// (2 in 7, e.g. a contact list one short).
+pub fn json_edits(most: usize) -> impl proptest::strategy::Strategy<Value = Vec<JsonEdit>> {
+    use proptest::prelude::*;
+    let edit = prop_oneof![
+        4 => (any::<usize>(), nasty_value()).prop_map(|(at, value)| JsonEdit::Replace { at, value }),
+        1 => any::<usize>().prop_map(|at| JsonEdit::Remove { at }),
+        2 => (any::<usize>(), any::<usize>()).prop_map(|(at, len)| JsonEdit::Resize { at, len }),
+    ];
+    proptest::collection::vec(edit, 1..=most.max(1))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -194,6 +340,24 @@ mod tests {
         );
         assert_eq!(m, b"abcdab");
         assert_eq!(mutate(b"", &[Mutation::FlipBit { at: 3, bit: 1 }]), b"");
+    }
+
+    #[test]
+    fn json_edits_apply() {
+        let mut doc = serde_json::json!({"a": [1, 2, 3], "b": {"c": 1.5}});
+        // Nodes in order: root, a, a/0, a/1, a/2, b, b/c.
+        apply_edit(&mut doc, &JsonEdit::Resize { at: 3, len: 1 });
+        assert_eq!(doc["a"], serde_json::json!([1]));
+        apply_edit(
+            &mut doc,
+            &JsonEdit::Replace {
+                at: 4,
+                value: serde_json::Value::Null,
+            },
+        );
+        assert_eq!(doc["b"]["c"], serde_json::Value::Null);
+        apply_edit(&mut doc, &JsonEdit::Remove { at: 3 });
+        assert!(doc.get("b").is_none(), "{doc}");
     }
 
     #[test]
