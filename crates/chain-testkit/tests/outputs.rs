@@ -47,15 +47,20 @@ fn refused(dir: &WorkDir, tool: Tool, script: &str, input: &str) {
     assert!(!before.is_empty(), "fixture {input} missing");
     let ran = shell(
         dir.root(),
-        &format!("{script} 2> err.txt; echo $? > code.txt"),
+        &format!("set +e; {script} 2> err.txt; echo $? > code.txt"),
     );
-    let err = std::fs::read_to_string(dir.path("err.txt")).unwrap();
-    let code: i32 = std::fs::read_to_string(dir.path("code.txt"))
-        .unwrap()
-        .trim()
-        .parse()
-        .unwrap();
-    let _ = ran;
+    let read = |name: &str| {
+        std::fs::read_to_string(dir.path(name)).unwrap_or_else(|e| {
+            panic!(
+                "`{script}`: {name}: {e}; {:?} {} {:?}",
+                ran.output.status,
+                ran.stderr(),
+                dir.files()
+            )
+        })
+    };
+    let err = read("err.txt");
+    let code: i32 = read("code.txt").trim().parse().unwrap();
     assert!(code != 0 && code != 101, "`{script}`: exit {code}: {err}");
     let lines: Vec<&str> = err.lines().collect();
     assert_eq!(lines.len(), 1, "`{script}`: one line expected:\n{err}");

@@ -27,6 +27,13 @@ pub mod spectrum;
 /// .json) would overwrite one of the files among `items` or that cannot
 /// be written.
 pub fn guard(items: &[String], stem: &std::path::Path) -> Result<()> {
+    if stem.is_dir() || stem.as_os_str().to_string_lossy().ends_with('/') {
+        return Err(chain_io::Error::Invalid {
+            path: stem.to_path_buf(),
+            problem: "is a folder; expected an output stem such as out/fig1".into(),
+        }
+        .into());
+    }
     let inputs: Vec<PathBuf> = parse_items(items)?
         .into_iter()
         .flat_map(|panel| panel.entries)
