@@ -101,8 +101,14 @@ fn material(v: Option<f64>) -> Option<f64> {
     v.filter(|v| *v > 0.0)
 }
 
+/// A number column; an undefined value (NaN, ±inf: a standard error of a
+/// singular fit) is written as null, as readers refuse non-finite numbers.
 fn f64_col(v: Vec<Option<f64>>) -> ArrayRef {
-    Arc::new(Float64Array::from(v))
+    Arc::new(Float64Array::from(
+        v.into_iter()
+            .map(|x| x.filter(|x| x.is_finite()))
+            .collect::<Vec<_>>(),
+    ))
 }
 
 fn str_col(v: Vec<Option<String>>) -> ArrayRef {
