@@ -494,14 +494,19 @@ fn degenerate_inputs_give_one_error_line() {
     fails(
         &run(&[
             "erfc",
-            p("nan.parquet").to_str().unwrap(),
+            p("flat.parquet").to_str().unwrap(),
             "--range",
             "100:200",
         ]),
         &["no points with t_us in the range [100:200]"],
     );
     fails(
-        &run(&["erfc", p("nan.parquet").to_str().unwrap(), "--range", "9:1"]),
+        &run(&[
+            "erfc",
+            p("flat.parquet").to_str().unwrap(),
+            "--range",
+            "9:1",
+        ]),
         &["--range"],
     );
     std::fs::write(p("text.parquet"), "not parquet").unwrap();
