@@ -445,9 +445,9 @@ fn the_seeds_are_valid() {
     for s in seeds {
         assert!(!s.batches.is_empty());
     }
-    // The analysis tables carry the run (collect tables carry their
-    // inputs' records elsewhere).
-    for s in &seeds[..5] {
+    // The analysis tables carry the run (sweep and collect tables carry
+    // their inputs' records elsewhere).
+    for s in &seeds[..4] {
         assert!(s.metadata.iter().any(|(k, _)| k == RUN_KEY));
     }
     let _ = DataType::Null;
