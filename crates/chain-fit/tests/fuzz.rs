@@ -131,6 +131,13 @@ fn job(model: ModelChoice, input: &str, output: &str) -> FitJob {
 /// Every model, a few option sets, and collect on `path`; errors are
 /// fine, a panic or a hang fails the case.
 fn fit_all(path: PathBuf) {
+    fit_some(path, usize::MAX);
+}
+
+/// As [`fit_all`], with only the first `most` fits (and collect): the
+/// metadata surface needs the readers and one fit of each kind, not every
+/// option set on valid data.
+fn fit_some(path: PathBuf, most: usize) {
     fuzz::within(DEADLINE, move || {
         let input = path.to_str().unwrap().to_owned();
         let json = path.with_extension("json").to_str().unwrap().to_owned();
@@ -192,8 +199,8 @@ fn fit_all(path: PathBuf) {
         jobs.push(grouped);
         let mut sweep = job(ModelChoice::Erfc, &input, &table);
         sweep.inputs.push(input.clone());
-        jobs.push(sweep);
-        for j in jobs {
+        jobs.insert(0, sweep);
+        for j in jobs.into_iter().take(most) {
             let _ = j.run();
         }
         for (x, y) in [
@@ -370,7 +377,7 @@ proptest! {
                 *v = text;
             }
         }
-        fit_all(write_table(seed.schema.clone(), &seed.batches, metadata));
+        fit_some(write_table(seed.schema.clone(), &seed.batches, metadata), 7);
     }
 
     #[test]
