@@ -15,7 +15,11 @@
 //! * [`spec`] and [`tables`]: typed table contracts, one declaration per
 //!   table that its producer writes and its consumers read.
 //! * [`sink`] and [`source`]: `-` for stdout/stdin, and outputs that appear
-//!   only when complete (temporary name, then rename).
+//!   only when complete (temporary name, then rename); [`cleanup`]: no
+//!   temporary survives an error, a signal or (at the next run) a kill -9.
+//! * [`guard`]: no output may be an input; every tool checks before work.
+//! * [`checksum`]: every table records a checksum of its decoded columns
+//!   and metadata; every reader verifies it, so a damaged file is an error.
 //!
 //! `docs/data-contract.md` in the repository is the prose version.
 //!
@@ -48,8 +52,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod checksum;
+pub mod cleanup;
 pub mod cli;
 pub mod error;
+pub mod guard;
 pub mod pick;
 pub mod provenance;
 pub mod sink;
