@@ -34,7 +34,7 @@ LAUNCH ?=
 SRUN_FLAGS ?=
 SRUN = srun -N1 -n1 --exclusive --quiet --quit-on-interrupt --job-name=$(@F) $(SRUN_FLAGS)
 
-.PHONY: help build test fuzz bench bench-sim bench-analyze trajectory clean sweep plan
+.PHONY: help build test fuzz bench bench-sim bench-analyze trajectory clean sweep plan sweep-rules
 .DEFAULT_GOAL := help
 
 help:
@@ -46,6 +46,7 @@ help:
 	@echo "make all LAUNCH='\$$(SRUN)'  inside salloc/sbatch: every stage one Slurm step (SRUN_FLAGS='--mem-per-cpu=2G ...')"
 	@echo "make sweep SWEEP=pipelines/sweeps/NAME.json   every run and analysis of a sweep -> $(OUT)/sweeps/NAME/ (LAUNCH as above)"
 	@echo "make plan SWEEP=pipelines/sweeps/NAME.json    what a sweep costs: steps, core-hours, disk, steps submitted"
+	@echo "  MAX_STEP_HOURS=24 (both): ensembles longer than a step may run are split into shards of members"
 	@echo "make trajectory   simulate preset steel-n38-dw-19 (N=38 steel, rubber walls, 1 s) to $(OUT)/trajectories/"
 	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
 	@echo "make test         run every test (release build)"

@@ -7,14 +7,26 @@
 #   make sweep SWEEP=pipelines/sweeps/NAME.json   every file -> out/sweeps/NAME/
 #   make plan  SWEEP=pipelines/sweeps/NAME.json   its cost first (PLAN_FLAGS='--cores 128')
 #   SWEEP_DIR=DIR   another folder for its files
-#   SHARD=K/N       only runs K, K+N, K+2N, ... (1-based): N allocations, one
+#   MAX_STEP_HOURS=H  the longest a job step may run (the cluster's limit;
+#                   else the sweep's max_step_hours): longer ensembles are
+#                   split into shards of members, one target and step each
+#   NS_PER_GRAIN_STEP=NS  size those shards (and cost the plan) at this
+#                   speed, e.g. measured on the cluster's nodes (default: the
+#                   documented speed of each engine on KERNEL)
+#   SHARD=K/N       only parts K, K+N, K+2N, ... (1-based; a part is a run or
+#                   a shard of its members): N allocations, one
 #                   `make sweep SHARD=k/N` each, for a sweep longer than one
 #                   allocation may run
 
 ifneq ($(strip $(SWEEP)),)
 SWEEP_NAME := $(basename $(notdir $(SWEEP)))
 SWEEP_DIR  ?= $(OUT)/sweeps/$(SWEEP_NAME)
-SWEEP_MK   := $(SWEEP_DIR)/sweep.mk
+# How runs are split depends on the kernel and the limit: one set of rules
+# per choice, so that changing one writes the rules anew.
+SWEEP_SIZING := --kernel $(KERNEL)$(if $(MAX_STEP_HOURS), --max-step-hours $(MAX_STEP_HOURS))$(if \
+    $(NS_PER_GRAIN_STEP), --ns-per-grain-step $(NS_PER_GRAIN_STEP))
+SWEEP_MK   := $(SWEEP_DIR)/sweep.$(KERNEL)$(if $(MAX_STEP_HOURS),.$(MAX_STEP_HOURS)h)$(if \
+    $(NS_PER_GRAIN_STEP),.$(NS_PER_GRAIN_STEP)ns).mk
 
 # The rules of every run, written anew when the description or chain-sim
 # changes (make then reads them and starts over). Rebuilding chain-sim does
@@ -23,7 +35,10 @@ SWEEP_MK   := $(SWEEP_DIR)/sweep.mk
 # (`make plan` alone needs no rules.)
 $(SWEEP_MK): $(SWEEP) $(BIN)/chain-sim
 	@mkdir -p $(@D)
-	$(BIN)/chain-sim plan $(SWEEP) --dir $(SWEEP_DIR) --makefile $@
+	$(BIN)/chain-sim plan $(SWEEP) --dir $(SWEEP_DIR) $(SWEEP_SIZING) --makefile $@
+# `make sweep-rules`: only write them (and say where).
+sweep-rules: $(SWEEP_MK)
+	@echo $(SWEEP_MK)
 ifneq ($(filter-out plan,$(or $(MAKECMDGOALS),plan)),)
 include $(SWEEP_MK)
 endif
@@ -47,8 +62,8 @@ SWEEP_FILES = $(foreach i,$(SWEEP_INDICES),$(SWEEP_RUN_$(i)))
 sweep: $(SWEEP_FILES)
 
 plan: $(BIN)/chain-sim
-	$(BIN)/chain-sim plan $(SWEEP) --dir $(SWEEP_DIR) --kernel $(KERNEL) $(PLAN_FLAGS)
+	$(BIN)/chain-sim plan $(SWEEP) --dir $(SWEEP_DIR) $(SWEEP_SIZING) $(PLAN_FLAGS)
 else
-sweep plan:
+sweep plan sweep-rules:
 	@echo "make $@: which sweep? make $@ SWEEP=pipelines/sweeps/NAME.json (pipelines/sweeps/README.md)" >&2; exit 2
 endif

@@ -78,7 +78,7 @@ cat >"$work/sweep.json" <<JSON
 JSON
 dir=$work/out
 mk=(make -j"$cpus" SWEEP="$work/sweep.json" SWEEP_DIR="$dir")
-"${mk[@]}" -s "$dir/sweep.mk" 2>/dev/null
+"${mk[@]}" -s sweep-rules >/dev/null 2>&1
 t=$(target/release/chain-sim plan "$work/sweep.json" --dir "$dir" --ns-per-grain-step 1 --json)
 # the files of the sweep, in order, from the plan (no jq, no python needed)
 mapfile -t all < <(grep -o '"path": "[^"]*"' <<<"$t" | cut -d'"' -f4)

@@ -1,7 +1,8 @@
 //! `chain-sim plan` and the sweeps it expands: the shipped sweeps' plans,
 //! the makefile fragment made by `make sweep` (runs, resumes, shards), a
-//! 1000-run sweep as one command, calibration, members (once `chain-sim run`
-//! takes them), and the error conventions.
+//! 1000-run sweep as one command, calibration (of ensembles too), ensembles
+//! split into member shards under a time limit (bit-identical to the whole
+//! run), and the error conventions.
 
 use std::path::Path;
 use std::process::Command;
@@ -93,15 +94,62 @@ fn the_paper_study_plans_forty_ensembles_at_the_literal_step() {
     assert_eq!(t["trajectory_files"], 28);
     assert_eq!(t["table_files"], 28 * 6 + 12);
     assert_eq!(t["job_steps"], 28 * 7 + 12);
-    // every kept trajectory: 1e5 + 1 samples × 38 grains × 32 members × 28 B
+    // every kept trajectory: 1e5 + 1 samples × 38 grains × 32 members × 32 B
+    // (the ensemble schema: t_us, member, grain, x, v)
     let f = &j["runs"][0]["files"][0];
     assert_eq!(f["kind"], "trajectory");
     assert_eq!(f["rows"], 100_001u64 * 38 * 32);
-    assert_eq!(f["bytes_per_row"], 28);
+    assert_eq!(f["bytes_per_row"], 32);
+    assert_eq!(f["disk_bytes"], 100_001u64 * 38 * 32 * 16);
+    // 1.2·10^14 grain-steps: past chain-sim run's limit, so asked for
     assert_eq!(
         j["runs"][0]["command"],
-        "chain-sim run preset:steel-n38-dw-0.0041 --t-end-us 1e6 --sample-every-us 10 --dt-us 1e-5 --members 32 --seed 1"
+        "chain-sim run preset:steel-n38-dw-0.0041 --t-end-us 1e6 --sample-every-us 10 --dt-us 1e-5 --members 32 --seed 1 --allow-large"
     );
+    assert_eq!(t["steps_allowed_large"], 28 + 2 * 4, "N ≥ 38");
+    assert_eq!(t["shards"], 0, "no limit: no shards");
+}
+
+#[test]
+fn the_paper_study_at_a_day_per_step_splits_into_member_shards() {
+    let j = plan_json(&[
+        "pipelines/sweeps/paper-study.json",
+        "--documented",
+        "--kernel",
+        "exact",
+        "--max-step-hours",
+        "24",
+    ]);
+    let t = &j["totals"];
+    assert_eq!(t["runs"], 40);
+    assert_eq!(t["members"], 40 * 32);
+    // exact kernel: 32 members of N = 38 in lanes take 64 h, 8 take 16 h;
+    // N = 80 and more: one member each (single-chain, 1.3 ns)
+    let runs = j["runs"].as_array().unwrap();
+    let shards = |i: usize| runs[i]["shards"].as_array().map_or(0, |s| s.len());
+    assert_eq!(shards(0), 4);
+    let s = &runs[0]["shards"][1];
+    assert_eq!(s["members"], serde_json::json!([8, 15]));
+    assert!(
+        s["command"]
+            .as_str()
+            .unwrap()
+            .ends_with("--members 32 --seed 1 --only-members 8-15"),
+        "{s}"
+    );
+    assert_eq!(t["steps_over_the_limit"], 0);
+    assert!(t["longest_seconds"].as_f64().unwrap() <= 24.0 * 3600.0);
+    assert_eq!(t["steps_allowed_large"], 0);
+    assert!(t["shard_tables"].as_str().unwrap().contains("per shard"));
+    // the grain-steps do not change by splitting
+    let whole = plan_json(&[
+        "pipelines/sweeps/paper-study.json",
+        "--documented",
+        "--kernel",
+        "exact",
+    ]);
+    assert_eq!(t["grain_steps"], whole["totals"]["grain_steps"]);
+    assert_eq!(whole["totals"]["shards"], 0);
 }
 
 #[test]
@@ -205,52 +253,123 @@ fn calibration_runs_here_and_says_so() {
     assert_eq!(j["runs"][0]["ns_per_grain_step"].as_f64().unwrap(), ns);
 }
 
-/// Ensembles (issue 9): gated on `chain-sim run --help` mentioning
-/// `--members`, as the flag is being added beside this work.
 #[test]
-fn members_run_as_ensembles_once_chain_sim_takes_them() {
-    let help = Tool::Sim.run(&["run", "--help"]).ok().stdout();
-    if !help.contains("--members") {
-        eprintln!("skipped: chain-sim run has no --members yet");
-        // the expansion is there all the same
-        let j = plan_json(&[
-            "pipelines/sweeps/paper-study.json",
-            "--ns-per-grain-step",
-            "1",
-        ]);
-        assert!(
-            j["runs"][0]["command"]
-                .as_str()
-                .unwrap()
-                .contains("--members 32 --seed 1")
-        );
-        return;
-    }
+fn calibration_runs_real_ensembles() {
     let dir = WorkDir::new();
     let sweep = dir.write(
         "ens.json",
         r#"{"groups": [{"presets": ["steel-n38-dw-19"], "overrides": {"t_end_us": 200},
-            "members": 3, "seeds": 5, "analyses": ["vmax", "energy"]}]}"#,
+            "members": [8, 3], "seeds": 5}]}"#,
     );
+    let j = plan_json(&[sweep.to_str().unwrap(), "--calibrate", "3e6"]);
+    let speeds = j["speeds"].as_array().unwrap();
+    assert_eq!(speeds.len(), 2, "{speeds:?}");
+    for (sp, k) in speeds.iter().zip(["8", "3"]) {
+        let how = sp["how"].as_str().unwrap();
+        assert!(how.contains(&format!("--members {k} --seed 5")), "{how}");
+        assert!(
+            sp["parts"]
+                .as_str()
+                .unwrap()
+                .contains(&format!("{k} members"))
+        );
+    }
+    // 3 members fill a group of 8 lanes: the speed is per lane, said so
+    assert!(speeds[1]["how"].as_str().unwrap().contains("per lane"));
+}
+
+/// Every frame of a trajectory: (t, member, x, v), in file order.
+fn frames(path: &Path) -> Vec<(f64, u32, Vec<f64>, Vec<f64>)> {
+    let mut out = Vec::new();
+    chain_io::TrajectoryReader::open(path.to_str().unwrap())
+        .unwrap()
+        .for_each_frame(true, true, |f| {
+            out.push((f.t_us, f.member, f.x_mm.to_vec(), f.v_mm_per_us.to_vec()));
+            Ok(())
+        })
+        .unwrap();
+    out
+}
+
+/// An ensemble over the limit: `make sweep MAX_STEP_HOURS=…` makes one
+/// trajectory per shard of members, each bit-identical to those members
+/// of the whole run, and its analyses per shard.
+#[test]
+fn make_sweep_splits_members_into_shards_identical_to_the_whole_run() {
+    let dir = WorkDir::new();
+    let sweep = dir.write(
+        "ens.json",
+        r#"{"groups": [{"presets": ["steel-n38-dw-19"], "overrides": {"t_end_us": 200},
+            "members": 10, "seeds": 5, "analyses": ["vmax", "energy"]}]}"#,
+    );
+    // 6780 steps of 38 grains at 1000 ns: one member 0.26 s, 8 (a group of
+    // lanes) 2.1 s, 10 (two groups) 4.1 s: a 3.6 s limit makes shards of
+    // 8 and 2
+    let sizing = ["MAX_STEP_HOURS=0.001", "NS_PER_GRAIN_STEP=1000"];
     let sweep_arg = format!("SWEEP={}", sweep.display());
     let dir_arg = format!("SWEEP_DIR={}", dir.str("ens"));
-    make(&["-s", "sweep", &sweep_arg, &dir_arg]).ok();
-    // rows: every sample of every grain of every member
-    let j = plan_json(&[sweep.to_str().unwrap(), "--ns-per-grain-step", "1"]);
-    let planned = j["runs"][0]["files"][0]["rows"].as_u64().unwrap();
-    let file =
-        std::fs::File::open(dir.path("ens/trajectories/steel-n38-dw-19_t200_m3_seed5.parquet"))
-            .unwrap();
-    let reader = parquet::file::reader::SerializedFileReader::new(file).unwrap();
-    let rows = parquet::file::reader::FileReader::metadata(&reader)
-        .file_metadata()
-        .num_rows();
-    assert_eq!(rows as u64, planned);
-    assert_eq!(
-        planned,
-        21 * 38 * 3,
-        "200 µs sampled every 10 µs, 3 members"
-    );
+    let mut args = vec!["-s", "-j2", "sweep", &sweep_arg, &dir_arg, "KERNEL=exact"];
+    args.extend(sizing);
+    make(&args).ok();
+    let id = "steel-n38-dw-19_t200_m10_seed5";
+    let made = files_under(&dir.path("ens"), ".parquet");
+    let want: Vec<String> = ["energy", "trajectories", "vmax"]
+        .iter()
+        .flat_map(|d| ["0-7", "8-9"].map(|m| format!("{d}/{id}_members{m}.parquet")))
+        .collect();
+    assert_eq!(made, want);
+    assert!(dir.path("ens/sweep.exact.0.001h.1000ns.mk").exists());
+    // the plan says the same, and its rows are the files'
+    let j = plan_json(&[
+        sweep.to_str().unwrap(),
+        "--max-step-hours",
+        "0.001",
+        "--ns-per-grain-step",
+        "1000",
+        "--kernel",
+        "exact",
+        "--dir",
+        &dir.str("ens"),
+    ]);
+    assert_eq!(j["totals"]["shards"], 2);
+    assert_eq!(j["runs"][0]["files"][0]["rows"], 21 * 38 * 8);
+    // the whole run, once, against its shards
+    let whole = dir.path("whole.parquet");
+    Tool::Sim
+        .run(&[
+            "run",
+            "preset:steel-n38-dw-19",
+            "--t-end-us",
+            "200",
+            "--members",
+            "10",
+            "--seed",
+            "5",
+            "--exact",
+            "-q",
+            "-o",
+            whole.to_str().unwrap(),
+        ])
+        .ok();
+    let all = frames(&whole);
+    let traj = |m: &str| dir.path(&format!("ens/trajectories/{id}_members{m}.parquet"));
+    let (a, b) = (frames(&traj("0-7")), frames(&traj("8-9")));
+    assert_eq!(a.len() + b.len(), all.len());
+    let (mut ia, mut ib) = (a.iter(), b.iter());
+    for f in &all {
+        let shard = if f.1 < 8 { ia.next() } else { ib.next() };
+        assert_eq!(shard, Some(f), "member {} at t = {}", f.1, f.0);
+    }
+    assert_eq!(a[0].1, 0, "member 0 in the first shard");
+    // a rerun makes nothing: every part is there
+    make(
+        &[
+            &["-q", "sweep", &sweep_arg, &dir_arg, "KERNEL=exact"][..],
+            &sizing,
+        ]
+        .concat(),
+    )
+    .ok();
 }
 
 #[test]

@@ -1,8 +1,5 @@
-use std::process::{Command, Stdio};
-use std::time::Instant;
-
-use chain_sim::plan::{self, ReportOptions, RunSpec, Speed, Sweep};
-use chain_sim::{SimError, numfmt};
+use chain_sim::SimError;
+use chain_sim::plan::{self, CalibrationKey, Part, ReportOptions, Sizing, Speed};
 
 /// What a sweep costs before it runs, or its makefile fragment.
 #[derive(clap::Args)]
@@ -12,18 +9,29 @@ pipelines/sweeps/README.md), `-` for one on stdin, or one run description
 (preset:NAME or a config file) for the plan of that one run.
 
 Prints, per run and in total: steps, grain-steps (steps × grains × members),
-expected core-hours, the disk each file needs (rows × bytes per row of the
-trajectory and analysis schemas, uncompressed), the longest step, and how
-many Slurm job steps `make sweep LAUNCH='$(SRUN)'` submits (one per file, in
-one allocation). The ns per grain-step come from --ns-per-grain-step, or
-else from one short calibration run on this machine per kind of run (grains,
-members, steps per sample), --calibrate grain-steps each: three runs, timed
-by their CPU time (what a core-hour is; wall time where the system does not
-say), the fastest of which counts; say which
-kernel the runs will use (--kernel; make passes KERNEL).
+expected core-hours, the disk each file needs (trajectories at the measured
+Parquet bytes per row, tables at their schemas' widths), the longest step,
+and how many Slurm job steps `make sweep LAUNCH='$(SRUN)'` submits (one per
+file, in one allocation).
+
+With a time limit per step (--max-step-hours, or `max_step_hours` in the
+sweep: the cluster's), an ensemble that would outlast it is split into
+shards of its members (`chain-sim run ... --only-members A-B`, member 0 in
+the first), each its own make target and job step, with its own analyses.
+Shards are sized at --ns-per-grain-step, or else at the documented speed of
+their engine on the kernel (src/cost.rs), never at a calibration: the same
+sweep always splits the same way, so the files keep their names.
+
+The ns per grain-step of the estimate: --ns-per-grain-step; --documented
+for src/cost.rs's figure per engine and kernel; or else a calibration here,
+per kind of part (grains, members, steps per sample): three short runs like
+it (ensembles in lanes, as the part will run), --calibrate grain-steps in
+all, timed by their CPU time (what a core-hour is; wall time where the
+system does not say), the fastest of which counts. Say which kernel the runs
+use (--kernel; make passes KERNEL).
 
 With --makefile FILE it writes, instead, the make rules of every run and
-analysis (what `make sweep SWEEP=...` includes) and calibrates nothing.
+shard (what `make sweep SWEEP=...` includes) and calibrates nothing.
 
 Examples:
   # What the paper's steel chain with rubber walls costs here:
@@ -31,6 +39,10 @@ Examples:
   # Every steel chain of the paper as 8-member ensembles, at 2 ns:
   chain-sim plan - --ns-per-grain-step 2 --totals <<< \\
       '{\"groups\": [{\"presets\": [\"steel-n38-*\"], \"members\": 8}]}'
+  # 32 members of 1 s at dt = 1e-5 µs, split for a 24 h limit per step:
+  chain-sim plan - --documented --max-step-hours 24 --kernel exact \\
+      --totals <<< '{\"groups\": [{\"presets\": [\"steel-n38-dw-19\"], \\
+      \"overrides\": {\"dt_us\": 1e-5}, \"members\": 32}]}'
   # One config, machine-readable:
   chain-sim plan my-chain.json --ns-per-grain-step 2 --json | grep core_hours
   # The rules of a sweep, for make:
@@ -48,11 +60,20 @@ pub struct Args {
     /// The kernel the runs will use, and that calibrations run.
     #[arg(long, value_enum, default_value = "fastest")]
     kernel: Kernel,
-    /// Cost every run at this speed instead of calibrating (e.g. from
-    /// `make bench` on the cluster's nodes).
-    #[arg(long, value_name = "NS", value_parser = super::positive)]
+    /// The longest a job step may run, in hours (overrides the sweep's
+    /// `max_step_hours`): longer ensembles are split into member shards.
+    #[arg(long, value_name = "HOURS", value_parser = super::positive)]
+    max_step_hours: Option<f64>,
+    /// Cost every run, and size shards, at this speed instead of
+    /// calibrating (e.g. from `make bench` on the cluster's nodes).
+    #[arg(long, value_name = "NS", value_parser = super::positive,
+          conflicts_with = "documented")]
     ns_per_grain_step: Option<f64>,
-    /// Grain-steps of each calibration run (at least 1000 steps).
+    /// Cost every run at the documented speed of its engine and kernel
+    /// (src/cost.rs) instead of calibrating.
+    #[arg(long)]
+    documented: bool,
+    /// Grain-steps of each calibration (at least 1000 steps per run).
     #[arg(long, value_name = "GRAIN_STEPS", value_parser = super::positive,
           default_value_t = 3e8)]
     calibrate: f64,
@@ -62,7 +83,8 @@ pub struct Args {
     /// Only the totals, no line per run.
     #[arg(long)]
     totals: bool,
-    /// The plan as JSON (every run with its files, the speeds, the totals).
+    /// The plan as JSON (every run with its shards and files, the speeds,
+    /// the totals).
     #[arg(long)]
     json: bool,
 }
@@ -73,255 +95,142 @@ enum Kernel {
     Fastest,
 }
 
-impl Kernel {
-    fn name(self) -> &'static str {
+/// Where the speed of each part comes from.
+enum Speeds {
+    Given(f64),
+    Documented,
+    Calibrated(Vec<(CalibrationKey, Speed)>),
+}
+
+impl Speeds {
+    fn of(&self, p: &Part, exact: bool) -> f64 {
         match self {
-            Kernel::Exact => "exact",
-            Kernel::Fastest => "fastest",
-        }
-    }
-}
-
-/// Whether this chain-sim's `run` takes `--members` (issue 9's ensembles).
-fn run_takes_members() -> bool {
-    use clap::Args as _;
-    super::run::Args::augment_args(clap::Command::new("run"))
-        .get_arguments()
-        .any(|a| a.get_long() == Some("members"))
-}
-
-fn read_first_line(path: &str, prefix: &str) -> Option<String> {
-    let text = std::fs::read_to_string(path).ok()?;
-    text.lines()
-        .find(|l| l.starts_with(prefix))
-        .map(|l| l.split_once(':').map_or(l, |(_, v)| v).trim().to_owned())
-}
-
-/// This machine in a few words: host, CPU model, CPUs, load average.
-fn machine() -> String {
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .map(|h| h.trim().to_owned())
-        .unwrap_or_else(|_| "this host".into());
-    let model = read_first_line("/proc/cpuinfo", "model name").unwrap_or_default();
-    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
-    let load = std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|l| l.split_whitespace().next().map(str::to_owned))
-        .unwrap_or_else(|| "?".into());
-    format!("{host}, {model}, {cpus} CPUs, load average {load}")
-}
-
-fn describe(k: &plan::CalibrationKey) -> String {
-    format!(
-        "N = {}, {} member{}, {}{} steps per sample",
-        k.grains,
-        k.members,
-        if k.members == 1 { "" } else { "s" },
-        if k.steps_per_sample == plan::CALIBRATION_MAX_STEPS_PER_SAMPLE {
-            "≥ "
-        } else {
-            ""
-        },
-        k.steps_per_sample
-    )
-}
-
-/// Calibration runs per kind of run; the fastest counts (the others were
-/// slowed by whatever else the machine ran).
-const CALIBRATION_REPEATS: usize = 3;
-
-/// CPU seconds (user + system) of this process's waited-for children, from
-/// /proc/self/stat (cutime, cstime, in USER_HZ = 100 ticks per second on
-/// Linux); None elsewhere.
-fn children_cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // the fields after the command name, which is in parentheses: state is
-    // field 3, cutime 16, cstime 17
-    let rest = &stat[stat.rfind(')')? + 1..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = f.get(13)?.parse::<f64>().ok()? + f.get(14)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
-
-/// Times short runs like `run` with this very binary, `grain_steps` in all.
-fn calibrate(
-    run: &RunSpec,
-    grain_steps: f64,
-    kernel: Kernel,
-    members: bool,
-) -> Result<Speed, SimError> {
-    let (mut args, done) = run.calibration_args(grain_steps / CALIBRATION_REPEATS as f64, members);
-    if kernel == Kernel::Exact {
-        args.push("--exact".into());
-    }
-    args.extend(["-q".into(), "-o".into(), "-".into()]);
-    let shown = format!("chain-sim {}", args.join(" "));
-    let exe = std::env::current_exe()
-        .map_err(|e| SimError::Usage(format!("cannot find chain-sim itself to calibrate: {e}")))?;
-    let mut times = Vec::new();
-    let mut cpu = Vec::new();
-    for _ in 0..CALIBRATION_REPEATS {
-        let c0 = children_cpu_seconds();
-        let t0 = Instant::now();
-        let out = Command::new(&exe)
-            .args(&args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .output()
-            .map_err(|e| SimError::Usage(format!("calibration run `{shown}`: {e}")))?;
-        times.push(t0.elapsed().as_secs_f64());
-        if let (Some(a), Some(b)) = (c0, children_cpu_seconds()) {
-            cpu.push(b - a);
-        }
-        if !out.status.success() {
-            let err = String::from_utf8_lossy(&out.stderr);
-            return Err(SimError::Run {
-                path: run.config.clone(),
-                problem: format!(
-                    "calibration run `{shown}` failed: {}",
-                    err.lines().last().unwrap_or("no message")
-                ),
-            });
-        }
-    }
-    // CPU time where the system says it (what a core-hour is, and what a
-    // busy machine's other work does not add to), else wall time.
-    let list = |v: &[f64]| {
-        v.iter()
-            .map(|t| numfmt::significant(*t, 3))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let (best, what) = if cpu.len() == times.len() && cpu.iter().all(|c| *c > 0.0) {
-        (
-            cpu.iter().copied().fold(f64::INFINITY, f64::min),
-            format!("{} s of CPU ({} s wall)", list(&cpu), list(&times)),
-        )
-    } else {
-        (
-            times.iter().copied().fold(f64::INFINITY, f64::min),
-            format!("{} s wall", list(&times)),
-        )
-    };
-    let k = run.calibration_key();
-    let faithful = members || k.members == 1;
-    Ok(Speed {
-        ns_per_grain_step: best * 1e9 / done as f64,
-        how: format!(
-            "the fastest of {CALIBRATION_REPEATS} runs of {:.2e} grain-steps, {what}: {shown}{}",
-            done as f64,
-            if faithful {
-                String::new()
-            } else {
-                "; as one member: this chain-sim run has no --members yet".into()
+            Speeds::Given(ns) => *ns,
+            Speeds::Documented => p.engine(exact).ns_per_grain_step(),
+            Speeds::Calibrated(list) => {
+                let k = CalibrationKey::of(p);
+                list.iter()
+                    .find(|(s, _)| *s == k)
+                    .map_or(f64::NAN, |(_, sp)| sp.ns_per_grain_step)
             }
-        ),
-    })
+        }
+    }
+
+    /// Each speed with what it is for.
+    fn labelled(&self, parts: &[Part], exact: bool) -> Vec<(String, Speed)> {
+        match self {
+            Speeds::Given(ns) => vec![(
+                "every run".into(),
+                Speed {
+                    ns_per_grain_step: *ns,
+                    how: "given (--ns-per-grain-step)".into(),
+                },
+            )],
+            Speeds::Documented => {
+                let mut engines: Vec<_> = parts.iter().map(|p| p.engine(exact)).collect();
+                engines.sort();
+                engines.dedup();
+                engines
+                    .into_iter()
+                    .map(|e| {
+                        (
+                            e.describe(),
+                            Speed {
+                                ns_per_grain_step: e.ns_per_grain_step(),
+                                how: "documented (src/cost.rs, --documented)".into(),
+                            },
+                        )
+                    })
+                    .collect()
+            }
+            Speeds::Calibrated(list) => list
+                .iter()
+                .map(|(k, sp)| (k.describe(), sp.clone()))
+                .collect(),
+        }
+    }
 }
 
 pub fn run(args: Args) -> Result<(), SimError> {
-    let sweep: Sweep = plan::load(&args.sweep)?;
+    let sweep = plan::load(&args.sweep)?;
     let dir = args
         .dir
         .clone()
         .unwrap_or_else(|| plan::default_dir(&sweep.source));
     let dir = dir.trim_end_matches('/').to_owned();
-    let members_wanted = sweep.runs.iter().any(|r| r.members.is_some());
-    let members_supported = run_takes_members();
+    let exact = args.kernel == Kernel::Exact;
+    let sizing = Sizing {
+        max_step_hours: args.max_step_hours.or(sweep.max_step_hours),
+        ns_per_grain_step: args.ns_per_grain_step,
+        exact,
+    };
+    let parts = plan::parts(&sweep, &sizing);
 
     if let Some(file) = &args.makefile {
-        if members_wanted && !members_supported {
-            eprintln!(
-                "chain-sim: warning: {}: runs with members need `chain-sim run --members` \
-                 (ensembles, not in this chain-sim yet): their rules will fail",
-                sweep.source
-            );
+        let mut made_by = format!("chain-sim plan {} --dir {dir}", sweep.source);
+        if exact {
+            made_by.push_str(" --kernel exact");
         }
-        let text = plan::makefile(&sweep, &dir)?;
+        if let Some(h) = args.max_step_hours {
+            made_by.push_str(&format!(" --max-step-hours {}", plan::number(h)));
+        }
+        if let Some(ns) = args.ns_per_grain_step {
+            made_by.push_str(&format!(" --ns-per-grain-step {}", plan::number(ns)));
+        }
+        made_by.push_str(" --makefile FILE");
+        let text = plan::makefile(&sweep, &parts, &dir, &made_by)?;
         let target = chain_io::OutputTarget::parse(file);
         let mut out = target.open()?;
         std::io::Write::write_all(&mut out, text.as_bytes()).map_err(|e| SimError::io(file, e))?;
         out.commit()?;
-        let files: usize = sweep.runs.iter().map(|r| r.outputs(&dir).len()).sum();
+        let files: usize = parts.iter().map(|p| p.outputs(&dir).len()).sum();
+        let shards = parts.iter().filter(|p| p.shard.is_some()).count();
         eprintln!(
-            "chain-sim plan: {} runs, {files} files under {dir}/ -> {file}",
-            sweep.runs.len()
+            "chain-sim plan: {} runs{}, {files} files under {dir}/ -> {file}",
+            sweep.runs.len(),
+            if shards > 0 {
+                format!(" ({shards} shards)")
+            } else {
+                String::new()
+            }
         );
         return Ok(());
     }
 
-    // One speed per kind of run: given, or calibrated once per kind.
-    let mut speeds: Vec<(plan::CalibrationKey, Speed)> = Vec::new();
-    if let Some(ns) = args.ns_per_grain_step {
-        for r in &sweep.runs {
-            let k = r.calibration_key();
-            if !speeds.iter().any(|(s, _)| *s == k) {
-                speeds.push((
+    let speeds = if let Some(ns) = args.ns_per_grain_step {
+        Speeds::Given(ns)
+    } else if args.documented {
+        Speeds::Documented
+    } else {
+        let exe = std::env::current_exe().map_err(|e| {
+            SimError::Usage(format!("cannot find chain-sim itself to calibrate: {e}"))
+        })?;
+        let mut list: Vec<(CalibrationKey, Speed)> = Vec::new();
+        for p in &parts {
+            let k = CalibrationKey::of(p);
+            if !list.iter().any(|(s, _)| *s == k) {
+                list.push((
                     k,
-                    Speed {
-                        ns_per_grain_step: ns,
-                        how: "given (--ns-per-grain-step)".into(),
-                    },
+                    plan::estimate::calibrate(&exe, p, args.calibrate, exact)?,
                 ));
             }
         }
-    } else {
-        for r in &sweep.runs {
-            let k = r.calibration_key();
-            if speeds.iter().any(|(s, _)| *s == k) {
-                continue;
-            }
-            speeds.push((
-                k,
-                calibrate(r, args.calibrate, args.kernel, members_supported)?,
-            ));
-        }
-    }
-    let speed_of = |r: &RunSpec| {
-        let k = r.calibration_key();
-        speeds
-            .iter()
-            .find(|(s, _)| *s == k)
-            .map_or(f64::NAN, |(_, sp)| sp.ns_per_grain_step)
+        Speeds::Calibrated(list)
     };
-    let est = plan::estimate(&sweep, &dir, &speed_of);
-    let labelled: Vec<(String, Speed)> = if args.ns_per_grain_step.is_some() {
-        speeds
-            .first()
-            .map(|(_, sp)| ("every run".to_owned(), sp.clone()))
-            .into_iter()
-            .collect()
-    } else {
-        speeds
-            .iter()
-            .map(|(k, sp)| (describe(k), sp.clone()))
-            .collect()
+    let est = plan::estimate(&parts, &dir, &sizing, &|p| speeds.of(p, exact));
+    let opts = ReportOptions {
+        totals_only: args.totals,
+        cores: args.cores,
+        sizing,
+        measured_on: matches!(speeds, Speeds::Calibrated(_)).then(plan::estimate::machine),
     };
+    let labelled = speeds.labelled(&parts, exact);
     let text = if args.json {
-        serde_json::to_string_pretty(&plan::report_json(
-            &sweep,
-            &dir,
-            &est,
-            &labelled,
-            args.kernel.name(),
-            args.ns_per_grain_step.is_none().then(machine).as_deref(),
-        ))
-        .expect("JSON")
+        serde_json::to_string_pretty(&plan::report_json(&sweep, &dir, &est, &labelled, &opts))
+            .expect("JSON")
             + "\n"
     } else {
-        plan::report(
-            &sweep,
-            &dir,
-            &est,
-            &labelled,
-            &ReportOptions {
-                totals_only: args.totals,
-                cores: args.cores,
-                kernel: args.kernel.name().into(),
-                measured_on: args.ns_per_grain_step.is_none().then(machine),
-            },
-        )
+        plan::report(&sweep, &dir, &est, &labelled, &opts)
     };
     super::print_out(&text)
 }

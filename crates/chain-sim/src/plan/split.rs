@@ -1,0 +1,97 @@
+//! Splitting runs into shards of members, so that no job step outlasts a
+//! time limit (a cluster's, `max_step_hours`): each shard is `chain-sim run
+//! … --only-members A-B` (bit-identical to those members' rows of the whole
+//! run), its own make target and job step; member 0 is always in the first.
+//!
+//! Shards are sized at a speed known without running anything — the one
+//! given (`--ns-per-grain-step`) or the documented speed of each shard's
+//! engine on the kernel ([`crate::cost`]) — so the same sweep always splits
+//! the same way and its file names are stable; a calibrated speed only
+//! changes the estimate. The lanes engine integrates members in groups of
+//! [`LANES`], so a shard holds a multiple of 8 members (a smaller one costs
+//! as much per step), or one member (the single-chain kernels) when even
+//! 8 would outlast the limit. The shards are as even as that allows.
+
+use super::{Part, RunSpec, Sweep};
+use crate::cost::LANES;
+
+/// How runs are split.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sizing {
+    /// The longest a step may run, in hours (`None`: runs are not split).
+    pub max_step_hours: Option<f64>,
+    /// The ns per (member-)grain-step shards are sized at; `None`: the
+    /// documented speed of each shard's engine on the kernel.
+    pub ns_per_grain_step: Option<f64>,
+    /// The kernel the runs use (the exact one is slower).
+    pub exact: bool,
+}
+
+impl Sizing {
+    /// The seconds `part` is sized at.
+    pub fn seconds(&self, part: &Part) -> f64 {
+        let c = part.cost(self.exact);
+        match self.ns_per_grain_step {
+            Some(ns) => c.at(ns).seconds,
+            None => c.seconds,
+        }
+    }
+
+    /// Whether `part` outlasts the limit at the sizing speed.
+    pub fn over(&self, part: &Part) -> bool {
+        self.max_step_hours
+            .is_some_and(|h| self.seconds(part) > h * 3600.0)
+    }
+
+    /// The speed the shards are sized at, in words.
+    pub fn speed(&self) -> String {
+        match self.ns_per_grain_step {
+            Some(ns) => format!("{} ns per grain-step (given)", super::number(ns)),
+            None => format!(
+                "the documented speed of each shard's engine on the {} kernel (src/cost.rs)",
+                if self.exact { "exact" } else { "fastest" }
+            ),
+        }
+    }
+}
+
+/// The parts of `run`: the whole run, or its shards when it outlasts the
+/// limit.
+pub fn split<'a>(run: &'a RunSpec, sizing: &Sizing) -> Vec<Part<'a>> {
+    let whole = run.whole();
+    let k = run.member_count();
+    if k == 1 || !sizing.over(&whole) {
+        return vec![whole];
+    }
+    let fits = |size: u64| {
+        !sizing.over(&Part {
+            run,
+            shard: Some((0, size - 1)),
+        })
+    };
+    let lanes = LANES as u64;
+    // The largest multiple of 8 below K that fits, else one member.
+    let largest = (1..=(k - 1) / lanes)
+        .rev()
+        .map(|groups| groups * lanes)
+        .find(|&s| fits(s))
+        .unwrap_or(1);
+    let shards = k.div_ceil(largest);
+    let size = if largest == 1 {
+        1
+    } else {
+        (k.div_ceil(shards).div_ceil(lanes) * lanes).min(largest)
+    };
+    (0..k)
+        .step_by(size as usize)
+        .map(|first| Part {
+            run,
+            shard: Some((first, (first + size).min(k) - 1)),
+        })
+        .collect()
+}
+
+/// Every part of the sweep, in order: each run, or its shards.
+pub fn parts<'a>(sweep: &'a Sweep, sizing: &Sizing) -> Vec<Part<'a>> {
+    sweep.runs.iter().flat_map(|r| split(r, sizing)).collect()
+}
