@@ -75,7 +75,7 @@ pub struct Args {
     documented: bool,
     /// Grain-steps of each calibration (at least 1000 steps per run).
     #[arg(long, value_name = "GRAIN_STEPS", value_parser = super::positive,
-          default_value_t = 3e8)]
+          default_value_t = 1.5e9)]
     calibrate: f64,
     /// CPUs of the allocation: adds a lower bound of the wall time.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]

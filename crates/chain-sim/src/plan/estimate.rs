@@ -85,15 +85,21 @@ pub fn calibration_run(part: &Part, grain_steps: f64) -> CalibrationRun {
     let every = bucket(shape.steps_per_sample).min(steps).max(1);
     let samples = (steps / every).max(1);
     let dt = shape.dt_us;
+    // 12 digits: `4096 × 1e-5` as 0.04096, not 0.040960000000000003 (a run
+    // takes a sample interval within 10^-6 of a multiple of dt); the end is
+    // that interval times the samples, as the run divides it back
+    let interval: f64 = numfmt::significant(every as f64 * dt, 12)
+        .parse()
+        .expect("a number");
     let mut args = vec![
         "run".to_owned(),
         part.run.config.clone(),
         "--dt-us".into(),
         number(dt),
         "--sample-every-us".into(),
-        number(every as f64 * dt),
+        number(interval),
         "--t-end-us".into(),
-        number((samples * every) as f64 * dt),
+        number(samples as f64 * interval),
     ];
     if let Some(m) = part.run.members {
         args.extend(["--members".into(), m.to_string()]);
@@ -297,8 +303,10 @@ pub struct Totals {
     pub longest: String,
     /// Parts longer than [`DAY_S`] on one CPU.
     pub over_a_day: usize,
-    /// Parts past the limit even so.
+    /// Parts past the limit even so (at the sizing speed).
     pub over_limit: usize,
+    /// Parts past the limit at the speed of the estimate.
+    pub over_limit_here: usize,
     /// Parts run with `--allow-large`.
     pub large: usize,
 }
@@ -306,7 +314,8 @@ pub struct Totals {
 /// A day, in seconds: past it a single step outlasts many clusters' limit.
 pub const DAY_S: f64 = 86400.0;
 
-pub fn totals(est: &[PartEstimate]) -> Totals {
+/// The totals; `limit_s`, the limit per step, if there is one.
+pub fn totals(est: &[PartEstimate], limit_s: Option<f64>) -> Totals {
     let mut t = Totals {
         parts: est.len(),
         ..Default::default()
@@ -343,6 +352,7 @@ pub fn totals(est: &[PartEstimate]) -> Totals {
         t.steps_submitted += e.steps_submitted();
         t.over_a_day += usize::from(e.seconds > DAY_S);
         t.over_limit += usize::from(e.over_limit);
+        t.over_limit_here += usize::from(limit_s.is_some_and(|l| e.seconds > l));
         t.large += usize::from(e.part.cost(false).is_large());
         if e.seconds > t.longest_seconds || t.longest.is_empty() {
             t.longest_seconds = e.seconds;

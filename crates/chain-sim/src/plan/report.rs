@@ -60,7 +60,7 @@ pub fn report(
     opts: &ReportOptions,
 ) -> String {
     let mut s = String::new();
-    let t = totals(est);
+    let t = totals(est, opts.sizing.max_step_hours.map(|h| h * 3600.0));
     writeln!(
         s,
         "plan: {}{}: {} run{} in {} group{}, kernel {}, files under {dir}/",
@@ -227,6 +227,20 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
         .unwrap(),
         _ => {}
     }
+    if let (Some(h), None) = (opts.sizing.max_step_hours, opts.sizing.ns_per_grain_step) {
+        if t.over_limit_here > t.over_limit {
+            writeln!(
+                s,
+                "note: at the speeds above {} step{} would outlast the {} limit (the shards are \
+                 sized at the documented speeds): size them at this machine's with \
+                 --ns-per-grain-step (make's NS_PER_GRAIN_STEP)",
+                t.over_limit_here,
+                plural(t.over_limit_here as u64),
+                duration(h * 3600.0),
+            )
+            .unwrap();
+        }
+    }
     if t.shards > 0 {
         writeln!(s, "note: {SHARD_TABLES}").unwrap();
     }
@@ -253,17 +267,15 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
     }
     writeln!(
         s,
-        "disk: ≈ {}: {} trajector{} ≈ {} (Parquet, rows × {} B per row measured; {} \
-         uncompressed), {} analysis table{} ≤ {} (rows × the widths of their schemas)",
+        "disk: ≈ {}: {} trajector{} ≈ {} (Parquet at the bytes per row measured: {} B, {} \
+         with members; {} uncompressed), {} analysis table{} ≤ {} (rows × the widths of \
+         their schemas)",
         bytes(t.trajectory_disk_bytes + t.table_bytes),
         t.trajectory_files,
         if t.trajectory_files == 1 { "y" } else { "ies" },
         bytes(t.trajectory_disk_bytes),
-        if t.members > t.runs as u64 {
-            cost::DISK_BYTES_PER_ENSEMBLE_ROW
-        } else {
-            cost::DISK_BYTES_PER_ROW
-        },
+        cost::DISK_BYTES_PER_ROW,
+        cost::DISK_BYTES_PER_ENSEMBLE_ROW,
         bytes(t.trajectory_bytes),
         t.table_files,
         plural(t.table_files as u64),
@@ -306,7 +318,7 @@ pub fn report_json(
     speeds: &[(String, Speed)],
     opts: &ReportOptions,
 ) -> Value {
-    let t = totals(est);
+    let t = totals(est, opts.sizing.max_step_hours.map(|h| h * 3600.0));
     let runs: Vec<Value> = by_run(est)
         .into_iter()
         .map(|run| {
@@ -372,6 +384,7 @@ pub fn report_json(
             "longest_seconds": t.longest_seconds,
             "steps_over_a_day": t.over_a_day,
             "steps_over_the_limit": t.over_limit,
+            "steps_over_the_limit_at_these_speeds": t.over_limit_here,
             "steps_allowed_large": t.large,
             "trajectory_bytes": t.trajectory_bytes,
             "trajectory_disk_bytes": t.trajectory_disk_bytes,

@@ -447,7 +447,7 @@ fn estimates_add_up() {
     let sizing = Sizing::default();
     let p = whole(&s);
     let est = estimate(&p, "d", &sizing, &|_| 2.0);
-    let t = totals(&est);
+    let t = totals(&est, None);
     assert_eq!((t.runs, t.parts, t.shards), (2, 2, 0));
     assert_eq!(
         t.grain_steps,
@@ -497,7 +497,7 @@ fn the_report_counts_shards() {
     };
     let p = parts(&s, &sizing);
     let est = estimate(&p, "d", &sizing, &|p| p.engine(true).ns_per_grain_step());
-    let t = totals(&est);
+    let t = totals(&est, None);
     assert_eq!((t.runs, t.split_runs, t.shards, t.parts), (1, 1, 4, 4));
     assert_eq!(t.members, 32);
     assert_eq!(t.steps, 100_000_000_000, "the run's steps, once");
@@ -524,4 +524,13 @@ fn the_report_counts_shards() {
     assert_eq!(shards[3]["members"], serde_json::json!([24, 31]));
     assert_eq!(j["runs"][0]["files"].as_array().unwrap().len(), 12);
     assert_eq!(j["runs"][0]["command"], serde_json::Value::Null);
+    // calibrated slower than documented: the shards (16 h sized) would take
+    // 25 h here, and the plan says how to size them by this speed
+    let slow = estimate(&p, "d", &sizing, &|_| 3.0);
+    let text = report(&s, "d", &slow, &[], &opts);
+    assert!(
+        text.contains("note: at the speeds above 4 steps would outlast the 24 h limit"),
+        "{text}"
+    );
+    assert!(!report(&s, "d", &est, &[], &opts).contains("would outlast"));
 }
