@@ -86,11 +86,14 @@ pub fn calibration_run(part: &Part, grain_steps: f64) -> CalibrationRun {
     let samples = (steps / every).max(1);
     let dt = shape.dt_us;
     // 12 digits: `4096 × 1e-5` as 0.04096, not 0.040960000000000003 (a run
-    // takes a sample interval within 10^-6 of a multiple of dt); the end is
-    // that interval times the samples, as the run divides it back
-    let interval: f64 = numfmt::significant(every as f64 * dt, 12)
-        .parse()
-        .expect("a number");
+    // takes a sample interval within 10^-6 of a multiple of dt, and an end
+    // within 10^-12 of a multiple of the interval)
+    let twelve = |x: f64| -> f64 { numfmt::significant(x, 12).parse().expect("a number") };
+    let interval = twelve(every as f64 * dt);
+    let end = match twelve(samples as f64 * interval) {
+        t if (t / interval - samples as f64).abs() < 1e-13 * samples as f64 => t,
+        _ => samples as f64 * interval,
+    };
     let mut args = vec![
         "run".to_owned(),
         part.run.config.clone(),
@@ -99,7 +102,7 @@ pub fn calibration_run(part: &Part, grain_steps: f64) -> CalibrationRun {
         "--sample-every-us".into(),
         number(interval),
         "--t-end-us".into(),
-        number(samples as f64 * interval),
+        number(end),
     ];
     if let Some(m) = part.run.members {
         args.extend(["--members".into(), m.to_string()]);
