@@ -47,7 +47,8 @@ fn bytes_of(est: &[PartEstimate], trajectory: bool) -> u64 {
 /// What the sharded runs' analyses make, for the note.
 const SHARD_TABLES: &str = "the analyses of a split run run per shard: \
     ANALYSIS/RUN_membersA-B.parquet holds the rows of that shard's members; nothing combines \
-    the shards' tables yet (`chain-analyze ensemble` reduces one table): read them together \
+    the shards' tables yet (the coming `chain-analyze ensemble` reduces one table): read them \
+    together \
     (polars: pl.scan_parquet(\"DIR/ANALYSIS/RUN_members*.parquet\"))";
 
 /// The plan as text: the speed and where it comes from, a line per run,
