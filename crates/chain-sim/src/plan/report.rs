@@ -228,19 +228,19 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
         .unwrap(),
         _ => {}
     }
-    if let (Some(h), None) = (opts.sizing.max_step_hours, opts.sizing.ns_per_grain_step) {
-        if t.over_limit_here > t.over_limit {
-            writeln!(
-                s,
-                "note: at the speeds above {} step{} would outlast the {} limit (the shards are \
+    if let (Some(h), None) = (opts.sizing.max_step_hours, opts.sizing.ns_per_grain_step)
+        && t.over_limit_here > t.over_limit
+    {
+        writeln!(
+            s,
+            "note: at the speeds above {} step{} would outlast the {} limit (the shards are \
                  sized at the documented speeds): size them at this machine's with \
                  --ns-per-grain-step (make's NS_PER_GRAIN_STEP)",
-                t.over_limit_here,
-                plural(t.over_limit_here as u64),
-                duration(h * 3600.0),
-            )
-            .unwrap();
-        }
+            t.over_limit_here,
+            plural(t.over_limit_here as u64),
+            duration(h * 3600.0),
+        )
+        .unwrap();
     }
     if t.shards > 0 {
         writeln!(s, "note: {SHARD_TABLES}").unwrap();
