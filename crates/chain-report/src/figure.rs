@@ -176,6 +176,24 @@ pub fn xml_comment_safe(s: &str) -> String {
     out
 }
 
+/// The largest figure drawn, in pixels (an RGB buffer of 192 MiB).
+pub const MAX_PIXELS: u64 = 64 << 20;
+
+/// A figure's size, if it can be drawn: at least one pixel each way, at
+/// most [`MAX_PIXELS`] in all. A command-line mistake otherwise.
+pub fn check_size(fig: &impl Figure) -> Result<(u32, u32)> {
+    let (w, h) = fig.size();
+    let pixels = u64::from(w) * u64::from(h);
+    if w == 0 || h == 0 || pixels > MAX_PIXELS {
+        return Err(Error::usage(format!(
+            "the figure would be {w} × {h} pixels; it must have between 1 and {} M: \
+             give another --panel-width or --panel-height, or fewer panels",
+            MAX_PIXELS >> 20
+        )));
+    }
+    Ok((w, h))
+}
+
 /// The files a figure was written to.
 #[derive(Debug, Clone)]
 pub struct Written {
@@ -207,6 +225,7 @@ pub fn write_figure(fig: &impl Figure, stem: &Path, prov: &Provenance) -> Result
         .map(|p| p.display().to_string())
         .collect();
     // Draw both before writing anything: a drawing error leaves no file.
+    check_size(fig)?;
     let png = render_png(fig, &written.png, &prov)?;
     let svg = render_svg(fig, &written.svg, &prov)?;
     let json = serde_json::to_string_pretty(&prov).expect("provenance serialises") + "\n";
@@ -274,8 +293,11 @@ pub fn encode_png(
     Ok(out)
 }
 
-fn render_svg(fig: &impl Figure, path: &Path, prov: &Provenance) -> Result<String> {
-    let (w, h) = fig.size();
+/// Draws `fig` as SVG in memory (`path` names it in errors), with the
+/// provenance comment of `prov`: what [`write_figure`] writes as
+/// `STEM.svg`.
+pub fn render_svg(fig: &impl Figure, path: &Path, prov: &Provenance) -> Result<String> {
+    let (w, h) = check_size(fig)?;
     let mut s = String::new();
     let mut raster = Raster {
         deferred: true,

@@ -96,9 +96,16 @@ pub fn parse_items(items: &[String]) -> Result<Vec<PanelItems>> {
             "ylabel" => cur.y_label = Some(rest.to_owned()),
             "fit" => cur.entries.push(Entry::Fit(PathBuf::from(rest))),
             "slope" => {
-                let b: f64 = rest.parse().map_err(|_| {
-                    Error::usage(format!("`{item}`: expected slope:NUMBER, e.g. slope:-0.5"))
-                })?;
+                let b: f64 = rest
+                    .parse()
+                    .ok()
+                    .filter(|b: &f64| b.is_finite())
+                    .ok_or_else(|| {
+                        Error::usage(format!(
+                            "`{}`: expected slope:NUMBER (a finite number), e.g. slope:-0.5",
+                            chain_io::clip(item)
+                        ))
+                    })?;
                 cur.entries.push(Entry::Slope(b));
             }
             "xcol" => cols[0] = Some(rest.to_owned()),
@@ -175,6 +182,8 @@ mod tests {
         // Without panel: tokens all files form one panel.
         assert_eq!(parse_items(&s(&["a", "b"])).unwrap().len(), 1);
         assert!(parse_items(&s(&["slope:x", "a"])).is_err());
+        assert!(parse_items(&s(&["slope:inf", "a"])).is_err());
+        assert!(parse_items(&s(&["slope:NaN", "a"])).is_err());
         assert!(parse_items(&s(&["panel:x"])).is_err());
     }
 

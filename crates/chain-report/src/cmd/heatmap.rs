@@ -52,19 +52,29 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = TimeUnit::Ms)]
     pub time_unit: TimeUnit,
     /// Start of the time axis in µs: one value, or one per panel (comma separated).
-    #[arg(long, value_delimiter = ',', value_name = "US")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "US",
+        allow_hyphen_values = true
+    )]
     pub t_min_us: Vec<f64>,
     /// End of the time axis in µs: one value, or one per panel.
-    #[arg(long, value_delimiter = ',', value_name = "US")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "US",
+        allow_hyphen_values = true
+    )]
     pub t_max_us: Vec<f64>,
     /// Value at the bottom of the colour scale (default: --decades below the top).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub vmin: Option<f64>,
     /// Value at the top of the colour scale (default: the largest value, rounded up to a power of ten).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub vmax: Option<f64>,
     /// Decades shown when --vmin is not given.
-    #[arg(long, default_value_t = 6.0)]
+    #[arg(long, default_value_t = 6.0, allow_hyphen_values = true)]
     pub decades: f64,
     /// Colour map, dark (low) to light (high).
     #[arg(long, value_enum, default_value_t = ColorMapName::Viridis)]

@@ -80,10 +80,10 @@ pub struct AxisArgs {
     #[arg(long)]
     pub y_label: Option<String>,
     /// x axis range as LO:HI in the axis' units (a time axis in --time-unit).
-    #[arg(long, value_name = "LO:HI", value_parser = parse_range)]
+    #[arg(long, value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     pub x_range: Option<(f64, f64)>,
-    /// y axis range as LO:HI.
-    #[arg(long, value_name = "LO:HI", value_parser = parse_range)]
+    /// y axis range as LO:HI (LO may be negative: --y-range -1:1).
+    #[arg(long, value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     pub y_range: Option<(f64, f64)>,
 }
 

@@ -6,6 +6,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use crate::draw::limits;
 use crate::figure::{Figure, Raster, RasterImage};
 use crate::font::FAMILY;
 use crate::style::{self, TimeUnit};
@@ -149,9 +150,11 @@ impl Figure for Heatmap {
         } else {
             0
         };
+        let cols = u32::try_from(self.cols()).unwrap_or(u32::MAX);
+        let rows = u32::try_from(self.rows()).unwrap_or(u32::MAX);
         (
-            self.cols() as u32 * self.panel_size.0 + BAR_W,
-            self.rows() as u32 * self.panel_size.1 + title,
+            cols.saturating_mul(self.panel_size.0).saturating_add(BAR_W),
+            rows.saturating_mul(self.panel_size.1).saturating_add(title),
         )
     }
 
@@ -190,6 +193,9 @@ impl Heatmap {
         let k = self.time_unit.per_us();
         let (t0, t1) = (p.t0_us * k, p.t1_us * k);
         let (y0, y1) = (p.g0 as f64 - 0.5, p.g1 as f64 + 0.5);
+        let place = letter.map(|l| format!("panel ({l}), ")).unwrap_or_default();
+        limits::drawable(t0, t1, false).map_err(|e| format!("{place}time axis: {e}"))?;
+        limits::drawable(y0, y1, false).map_err(|e| format!("{place}grain axis: {e}"))?;
         let mut builder = ChartBuilder::on(cell);
         builder
             .margin(10)
@@ -260,6 +266,8 @@ impl Heatmap {
     fn draw_bar<DB: DrawingBackend>(&self, bar: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         let (lo, hi) = (self.log_lo, self.log_hi);
+        limits::drawable(lo, hi, false)
+            .map_err(|e| format!("colour bar (log10 of the values): {e}"))?;
         let (_, h) = bar.dim_in_pixel();
         let pad = (h / 8).min(120);
         let mut chart = ChartBuilder::on(bar)

@@ -7,6 +7,7 @@ use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
+use crate::draw::limits::{self, on_axis};
 use crate::figure::{Figure, Raster};
 use crate::font::FAMILY;
 use crate::style;
@@ -99,9 +100,10 @@ impl Figure for XyFigure {
         } else {
             0
         };
+        let rows = u32::try_from(self.rows()).unwrap_or(u32::MAX);
         (
-            cols * self.panel_size.0,
-            self.rows() as u32 * self.panel_size.1 + title,
+            cols.saturating_mul(self.panel_size.0),
+            rows.saturating_mul(self.panel_size.1).saturating_add(title),
         )
     }
 
@@ -147,12 +149,12 @@ fn extent(panel: &Panel, y_axis: bool, log: bool) -> Option<(f64, f64)> {
                 0.0
             };
             for w in [v - e, v + e] {
-                if w.is_finite() && (!log || w > 0.0) {
+                if on_axis(w, log) {
                     lo = lo.min(w);
                     hi = hi.max(w);
                 }
             }
-            if log && v > 0.0 {
+            if log && on_axis(v, log) {
                 lo = lo.min(v);
                 hi = hi.max(v);
             }
@@ -165,7 +167,8 @@ fn extent(panel: &Panel, y_axis: bool, log: bool) -> Option<(f64, f64)> {
 }
 
 /// Range shown on an axis: log axes span whole decades; linear axes get 4 %
-/// padding (none on x for lines: time axes start at the data).
+/// padding (none on x for lines: time axes start at the data); a linear
+/// range too narrow to draw ([`limits::too_narrow`]) is widened.
 fn axis_range(panel: &Panel, y_axis: bool) -> (f64, f64) {
     let log = if y_axis { panel.y_log } else { panel.x_log };
     let given = if y_axis { panel.y_range } else { panel.x_range };
@@ -179,7 +182,7 @@ fn axis_range(panel: &Panel, y_axis: bool) -> (f64, f64) {
         // A hair wider, so that rounding keeps both end decades as ticks.
         return (10f64.powf(a) * 0.9999, 10f64.powf(b) * 1.0001);
     }
-    if hi <= lo {
+    if limits::too_narrow(lo, hi) {
         let d = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
         return (lo - d, hi + d);
     }
@@ -203,6 +206,12 @@ pub fn draw_panel<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let (x0, x1) = axis_range(panel, false);
     let (y0, y1) = axis_range(panel, true);
+    // The last check before plotters: a range it cannot draw would hang it.
+    let place = letter.map(|l| format!("panel ({l}), ")).unwrap_or_default();
+    limits::drawable(x0, x1, panel.x_log)
+        .map_err(|e| format!("{place}x axis: {e} (give --x-range)"))?;
+    limits::drawable(y0, y1, panel.y_log)
+        .map_err(|e| format!("{place}y axis: {e} (give --y-range)"))?;
     let caption = style::caption(letter, &panel.title);
     match (panel.x_log, panel.y_log) {
         (false, false) => draw_in(
@@ -280,7 +289,7 @@ where
         .draw()
         .map_err(err)?;
 
-    let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+    let ok = on_axis;
     let mut labelled = false;
     for (i, s) in panel.series.iter().enumerate() {
         let color = style::color(s.color.unwrap_or(i));

@@ -10,9 +10,10 @@ use chain_io::pick::Source;
 use chain_io::tables::ke_density;
 
 use crate::draw::heat::{ColorMapName, HeatPanel, Heatmap};
+use crate::draw::limits;
 use crate::error::{Error, Result};
 use crate::figure::{InputRecord, Provenance};
-use crate::plot::{FigureOptions, Plot};
+use crate::plot::{FigureOptions, Plot, bad_cell, check_column};
 use crate::source::{label, open_table};
 use crate::style::{self, TimeUnit};
 
@@ -116,24 +117,39 @@ impl Plot for HeatmapPlot {
             return Err(Error::usage("heatmap: no input files"));
         }
         let per_panel = |v: &[f64], i: usize, what: &str| -> Result<Option<f64>> {
-            match v.len() {
-                0 => Ok(None),
-                1 => Ok(Some(v[0])),
-                n if n == files.len() => Ok(Some(v[i])),
-                n => Err(Error::usage(format!(
-                    "--{what}: {n} values for {} panels (give one, or one per panel)",
-                    files.len()
-                ))),
+            let got = match v.len() {
+                0 => None,
+                1 => Some(v[0]),
+                n if n == files.len() => Some(v[i]),
+                n => {
+                    return Err(Error::usage(format!(
+                        "--{what}: {n} values for {} panels (give one, or one per panel)",
+                        files.len()
+                    )));
+                }
+            };
+            if let Some(t) = got {
+                limits::value(t).map_err(|e| Error::usage(format!("--{what} {e}")))?;
             }
+            Ok(got)
         };
         let mut panels = Vec::new();
         for (i, (path, title)) in files.iter().enumerate() {
+            let t_min = per_panel(&self.t_min_us, i, "t-min-us")?;
+            let t_max = per_panel(&self.t_max_us, i, "t-max-us")?;
+            if let (Some(a), Some(b)) = (t_min, t_max)
+                && a >= b
+            {
+                return Err(Error::usage(format!(
+                    "--t-min-us {a} is not below --t-max-us {b}"
+                )));
+            }
             let (source, mut panel) = load_panel(
                 path,
                 &self.columns,
                 self.bins.max(1),
-                per_panel(&self.t_min_us, i, "t-min-us")?,
-                per_panel(&self.t_max_us, i, "t-max-us")?,
+                t_min,
+                t_max,
                 self.agg,
             )?;
             panel.title = title
@@ -146,17 +162,24 @@ impl Plot for HeatmapPlot {
     }
 
     fn draw(&self, panels: Vec<HeatPanel>, fig: &FigureOptions) -> Result<Heatmap> {
+        if !(self.decades.is_finite() && self.decades <= limits::MAX_DECADES) {
+            return Err(Error::usage(format!(
+                "--decades {}: expected a number of decades up to {}",
+                limits::show(self.decades),
+                limits::MAX_DECADES
+            )));
+        }
         let (auto_lo, auto_hi) = Heatmap::auto_range(&panels, self.decades);
-        let log_hi = match self.vmax {
-            Some(v) if v > 0.0 => v.log10(),
-            Some(v) => return Err(Error::usage(format!("--vmax {v}: must be > 0"))),
-            None => auto_hi,
+        let log10_of = |v: Option<f64>, what: &str| match v {
+            Some(v) if v > 0.0 && v.is_finite() => Ok(Some(v.log10())),
+            Some(v) => Err(Error::usage(format!(
+                "--{what} {}: must be a finite number > 0",
+                limits::show(v)
+            ))),
+            None => Ok(None),
         };
-        let log_lo = match self.vmin {
-            Some(v) if v > 0.0 => v.log10(),
-            Some(v) => return Err(Error::usage(format!("--vmin {v}: must be > 0"))),
-            None => log_hi - (auto_hi - auto_lo),
-        };
+        let log_hi = log10_of(self.vmax, "vmax")?.unwrap_or(auto_hi);
+        let log_lo = log10_of(self.vmin, "vmin")?.unwrap_or(log_hi - (auto_hi - auto_lo));
         if log_lo >= log_hi {
             return Err(Error::usage("--vmin must be below --vmax"));
         }
@@ -176,6 +199,11 @@ impl Plot for HeatmapPlot {
         })
     }
 }
+
+/// The largest grain index (in magnitude) a heatmap reads.
+const MAX_GRAIN: f64 = 1e9;
+/// The most cells (grains × time bins) of one panel.
+const MAX_CELLS: usize = 10_000_000;
 
 /// Reads a ke-density table into a panel of at most `bins` time bins over
 /// `[t_min, t_max]` (default: the file's range), in two streaming passes.
@@ -202,7 +230,19 @@ pub fn load_panel(
     let (mut g0, mut g1) = (i64::MAX, i64::MIN);
     let mut distinct = 0usize;
     let mut last = f64::NAN;
+    let mut row = 0usize;
     reader.for_each_f64_batch(&names[..2], NullPolicy::Refuse, |c| {
+        check_column(path, &cols.t, &c[0], row)?;
+        for (i, &g) in c[1].iter().enumerate() {
+            if !(g.is_finite() && g.fract() == 0.0 && g.abs() <= MAX_GRAIN) {
+                let problem = format!(
+                    "{}, expected a grain index (a whole number within ±{MAX_GRAIN:e})",
+                    limits::show(g)
+                );
+                return Err(bad_cell(path, &cols.grain, row + i, &problem));
+            }
+        }
+        row += c[0].len();
         for (&t, &g) in c[0].iter().zip(&c[1]) {
             if t_min.is_some_and(|m| t < m) || t_max.is_some_and(|m| t > m) {
                 continue;
@@ -226,7 +266,13 @@ pub fn load_panel(
     }
     let t0 = t_min.unwrap_or(lo);
     let t1 = t_max.unwrap_or(hi);
-    let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+    // One time only (or a span too narrow to draw): a 1 µs wide panel, or
+    // wider where 1 µs is below what the bounds resolve.
+    let t1 = if limits::too_narrow(t0, t1) {
+        t0 + 1f64.max(t0.abs() * 1e-9)
+    } else {
+        t1
+    };
     if g1 - g0 > 100_000 {
         return Err(Error::input(
             path,
@@ -236,14 +282,25 @@ pub fn load_panel(
     // Pass 2: the bins.
     let bins = bins.min(distinct).max(1);
     let rows = (g1 - g0 + 1) as usize;
+    if rows * bins > MAX_CELLS {
+        return Err(Error::input(
+            path,
+            format!(
+                "{rows} grains × {bins} time bins: more than {MAX_CELLS} cells; give fewer --bins"
+            ),
+        ));
+    }
     let mut sum = vec![0.0f64; rows * bins];
     let mut count = vec![0u32; rows * bins];
     let mut best = vec![f64::NAN; rows * bins];
     let width = (t1 - t0) / bins as f64;
+    let mut row = 0usize;
     open_table(path)?.for_each_f64_batch(&names, NullPolicy::Refuse, |c| {
+        check_column(path, &cols.value, &c[2], row)?;
+        row += c[2].len();
         for ((&t, &g), &v) in c[0].iter().zip(&c[1]).zip(&c[2]) {
             let g = g as i64;
-            if t < t0 || t > t1 || !v.is_finite() {
+            if t < t0 || t > t1 || g < g0 || g > g1 {
                 continue;
             }
             let b = (((t - t0) / width) as usize).min(bins - 1);

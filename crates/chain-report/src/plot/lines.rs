@@ -14,7 +14,7 @@ use crate::figure::{InputRecord, Provenance};
 use crate::items::{Entry, PanelItems, parse_items};
 use crate::plot::labels::column_label;
 use crate::plot::overlay::{self, Overlay};
-use crate::plot::{Axes, FigureOptions, Plot, Scale};
+use crate::plot::{Axes, FigureOptions, Plot, Scale, check_column};
 use crate::source::{LabelFrom, label, open_table};
 use crate::style::TimeUnit;
 
@@ -110,6 +110,8 @@ impl<K: LineKind> Lines<K> {
         if cols[0].is_empty() {
             return Err(Error::input(path, "the table has no rows"));
         }
+        check_column(path, &x_col, &cols[0], 0)?;
+        check_column(path, &y_col, &cols[1], 0)?;
         let y = cols.pop().expect("two columns");
         let factor = self.x_factor();
         let x: Vec<f64> = cols[0].iter().map(|v| v * factor).collect();
@@ -182,7 +184,7 @@ impl<K: LineKind> Plot for Lines<K> {
                 &p.items,
                 K::SCALES,
                 (column_label(&x_col, unit), column_label(&y_col, unit)),
-            );
+            )?;
             for (i, c) in p.curves.into_iter().enumerate() {
                 let mut s = Series::new(Some(c.label), c.x, c.y, K::MARK);
                 s.color = Some(i);

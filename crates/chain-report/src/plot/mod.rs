@@ -36,10 +36,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
+use crate::draw::limits;
 use crate::draw::xy::{Panel, XyFigure};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::figure::{Figure, Provenance, Written, write_figure};
 use crate::items::PanelItems;
 use crate::source::LabelFrom;
@@ -126,6 +127,30 @@ impl FigureOptions {
     }
 }
 
+/// Every value of `column` (rows `first_row`…) within what a figure
+/// shows ([`limits::value`]: finite, within ±1e300), or an error naming
+/// the file, the column and the first bad row (counted from 0).
+pub fn check_column(
+    path: &Path,
+    column: &str,
+    values: &[f64],
+    first_row: usize,
+) -> chain_io::Result<()> {
+    for (i, &v) in values.iter().enumerate() {
+        limits::value(v).map_err(|e| bad_cell(path, column, first_row + i, &e))?;
+    }
+    Ok(())
+}
+
+/// "FILE: column `C`: row R: PROBLEM".
+pub fn bad_cell(path: &Path, column: &str, row: usize, problem: &str) -> chain_io::Error {
+    chain_io::Error::Column {
+        path: path.to_path_buf(),
+        column: chain_io::clip(column),
+        problem: format!("row {row}: {problem}"),
+    }
+}
+
 /// Linear or logarithmic axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Scale {
@@ -150,14 +175,28 @@ pub struct Axes {
 impl Axes {
     /// An empty panel for `items`: labels from the items, else these
     /// options, else the given defaults; scales from these options, else
-    /// the kind's.
+    /// the kind's. A given range must suit its axis' scale (a log axis:
+    /// LO ≥ 1e-300, at most 300 decades; see [`crate::draw::limits`]).
     pub fn panel(
         &self,
         items: &PanelItems,
         default_scales: (Scale, Scale),
         default_labels: (String, String),
-    ) -> Panel {
-        Panel {
+    ) -> Result<Panel> {
+        let x_log = self.x_scale.unwrap_or(default_scales.0) == Scale::Log;
+        let y_log = self.y_scale.unwrap_or(default_scales.1) == Scale::Log;
+        for (opt, range, log) in [
+            ("--x-range", self.x_range, x_log),
+            ("--y-range", self.y_range, y_log),
+        ] {
+            if let Some((lo, hi)) = range {
+                limits::given(lo, hi, log).map_err(|e| {
+                    let scale = if log { "log" } else { "linear" };
+                    Error::usage(format!("{opt} on a {scale} axis: {e}"))
+                })?;
+            }
+        }
+        Ok(Panel {
             title: items.title.clone().unwrap_or_default(),
             x_label: items
                 .x_label
@@ -169,16 +208,18 @@ impl Axes {
                 .clone()
                 .or_else(|| self.y_label.clone())
                 .unwrap_or(default_labels.1),
-            x_log: self.x_scale.unwrap_or(default_scales.0) == Scale::Log,
-            y_log: self.y_scale.unwrap_or(default_scales.1) == Scale::Log,
+            x_log,
+            y_log,
             x_range: self.x_range,
             y_range: self.y_range,
             series: Vec::new(),
-        }
+        })
     }
 }
 
-/// Parses an axis range `LO:HI` (LO < HI), for `--x-range` and `--y-range`.
+/// Parses an axis range `LO:HI` (LO < HI, finite, within ±1e300 and not
+/// too narrow to draw: [`crate::draw::limits::given`]), for `--x-range`
+/// and `--y-range`.
 pub fn parse_range(text: &str) -> Result<(f64, f64), String> {
     let bad = || "expected LO:HI with LO < HI, e.g. 0:8000".to_owned();
     let (a, b) = text.split_once(':').ok_or_else(bad)?;
@@ -187,6 +228,7 @@ pub fn parse_range(text: &str) -> Result<(f64, f64), String> {
     if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
         return Err(bad());
     }
+    limits::given(a, b, false)?;
     Ok((a, b))
 }
 
@@ -202,5 +244,8 @@ mod tests {
         assert!(parse_range("5").is_err());
         assert!(parse_range("a:b").is_err());
         assert!(parse_range("NaN:1").is_err());
+        assert!(parse_range("0:inf").is_err());
+        assert!(parse_range("-1e308:0").is_err());
+        assert!(parse_range("1:1.0000000000000002").is_err());
     }
 }

@@ -3,11 +3,12 @@
 //! `slope:B` (a guide line ∝ x^B through the geometric centre of the
 //! panel's points).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use chain_fit::FitResult;
 use chain_fit::curve::short_number;
 
+use crate::draw::limits::{self, on_axis};
 use crate::draw::xy::{Mark, Panel, Series};
 use crate::error::{Error, Result};
 use crate::figure::{InputRecord, Provenance};
@@ -34,6 +35,7 @@ pub fn load(items: &PanelItems, inputs: &mut Provenance) -> Result<Vec<Overlay>>
         match entry {
             Entry::Fit(path) => {
                 let result = FitResult::read(path)?;
+                check_fit(path, &result)?;
                 inputs.add_input(InputRecord::of_fit(path, &result));
                 out.push(Overlay::Fit {
                     path: path.clone(),
@@ -45,6 +47,34 @@ pub fn load(items: &PanelItems, inputs: &mut Provenance) -> Result<Vec<Overlay>>
         }
     }
     Ok(out)
+}
+
+/// Whether a fit result can be drawn: its model is one chain-fit knows,
+/// its parameters are all there, its fitted x range lies within what an
+/// axis shows. An error names the fit file.
+pub fn check_fit(path: &Path, result: &FitResult) -> Result<()> {
+    let problem = |e: chain_fit::Error| match e {
+        chain_fit::Error::Data { problem, .. } | chain_fit::Error::Column { problem, .. } => {
+            problem
+        }
+        other => other.to_string(),
+    };
+    result
+        .rebuild_model()
+        .map_err(|e| Error::input(path, problem(e)))?;
+    result
+        .parameter_values()
+        .map_err(|e| Error::input(path, problem(e)))?;
+    for (name, v) in [
+        ("range.x_first", result.range.x_first),
+        ("range.x_last", result.range.x_last),
+    ] {
+        // null (NaN) means no range: the fit is drawn over the panel's data.
+        if !v.is_nan() {
+            limits::value(v).map_err(|e| Error::input(path, format!("{name} is {e}")))?;
+        }
+    }
+    Ok(())
 }
 
 /// Adds the overlays to a panel whose data series are in place. The fits'
@@ -83,7 +113,13 @@ pub fn draw(panel: &mut Panel, overlays: &[Overlay], x_factor: f64) -> Result<()
                 // Evaluate in the fit's own x units.
                 let (xs, ys) =
                     result.curve(lo / x_factor, hi / x_factor, CURVE_POINTS, panel.x_log)?;
-                let xs = xs.iter().map(|v| v * x_factor).collect();
+                // Samples beyond what the axes show are left out.
+                let (xs, ys) = xs
+                    .iter()
+                    .map(|v| v * x_factor)
+                    .zip(ys)
+                    .filter(|&(x, y)| on_axis(x, panel.x_log) && on_axis(y, panel.y_log))
+                    .unzip();
                 let mut s = Series::new(Some(result.legend()), xs, ys, Mark::Fit);
                 // Black, then dark grey: the palette's last two.
                 s.color = Some(7 - (fits % 2));
@@ -104,11 +140,11 @@ pub fn draw(panel: &mut Panel, overlays: &[Overlay], x_factor: f64) -> Result<()
                 let n = data.len() as f64;
                 let lx = data.iter().map(|p| p.0.log10()).sum::<f64>() / n;
                 let ly = data.iter().map(|p| p.1.log10()).sum::<f64>() / n;
-                let xs = vec![xlo, xhi];
-                let ys = xs
+                let (xs, ys) = [xlo, xhi]
                     .iter()
-                    .map(|x: &f64| 10f64.powf(ly + b * (x.log10() - lx)))
-                    .collect();
+                    .map(|&x| (x, 10f64.powf(ly + b * (x.log10() - lx))))
+                    .filter(|&(x, y)| on_axis(x, true) && on_axis(y, true))
+                    .unzip();
                 let mut s = Series::new(
                     Some(format!("slope {}", short_number(*b))),
                     xs,

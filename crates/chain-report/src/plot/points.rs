@@ -9,13 +9,14 @@
 use chain_io::NullPolicy;
 use chain_io::pick::{Source, ValueSpec};
 
+use crate::draw::limits;
 use crate::draw::xy::{Mark, Series, XyFigure};
 use crate::error::{Error, Result};
 use crate::figure::{InputRecord, Provenance};
 use crate::items::{Entry, PanelItems, parse_items};
 use crate::plot::labels::spec_label;
 use crate::plot::overlay::{self, Overlay};
-use crate::plot::{Axes, FigureOptions, Plot, Scale};
+use crate::plot::{Axes, FigureOptions, Plot, Scale, bad_cell};
 use crate::source::open_table;
 
 /// What one point kind draws by default.
@@ -110,11 +111,19 @@ impl<K> Points<K> {
                         .or(o.err.as_deref())
                         .map(ValueSpec::parse)
                         .transpose()?;
+                    // A value a figure cannot show names its file and spec.
+                    let eval = |spec: &ValueSpec| -> Result<f64> {
+                        let v = spec.eval(&source)?;
+                        limits::value(v).map_err(|e| {
+                            Error::input(path, format!("`{}` is {e}", chain_io::clip(&spec.text)))
+                        })?;
+                        Ok(v)
+                    };
                     out.push(Point {
                         series: series.clone(),
-                        x: xs.eval(&source)?,
-                        y: ys.eval(&source)?,
-                        err: es.map(|s| s.eval(&source)).transpose()?,
+                        x: eval(&xs)?,
+                        y: eval(&ys)?,
+                        err: es.as_ref().map(eval).transpose()?,
                     });
                     inputs.add_input(InputRecord::of(&source));
                 }
@@ -131,7 +140,15 @@ impl<K> Points<K> {
                         vec![xc, yc]
                     };
                     // Null cells (a failed fit in a chain-fit sweep) drop the row.
+                    // Finite values beyond what a figure shows are errors.
                     let c = reader.read_f64(&names, NullPolicy::AsNan)?;
+                    for (col, name) in c.iter().zip(&names) {
+                        for (r, &v) in col.iter().enumerate() {
+                            if v.is_finite() {
+                                limits::value(v).map_err(|e| bad_cell(path, name, r, &e))?;
+                            }
+                        }
+                    }
                     for (r, (&x, &y)) in c[0].iter().zip(&c[1]).enumerate() {
                         if !(x.is_finite() && y.is_finite()) {
                             continue;
@@ -213,7 +230,7 @@ impl<K: PointKind> Plot for Points<K> {
                 spec_label(&self.first_name(&p.items, 0)),
                 spec_label(&self.first_name(&p.items, 1)),
             );
-            let mut panel = self.options.axes.panel(&p.items, K::SCALES, labels);
+            let mut panel = self.options.axes.panel(&p.items, K::SCALES, labels)?;
             // One series per label, in order of first appearance.
             let mut order: Vec<Option<String>> = Vec::new();
             for pt in &p.points {

@@ -268,3 +268,51 @@ pub fn sidecar(stem: &Path) -> Value {
 pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
+
+/// Runs the tool like [`Tool::run`], but kills it and fails the test if
+/// it has not finished after `secs` seconds (a hang).
+#[track_caller]
+pub fn run_timeout(tool: Tool, args: &[&str], secs: u64) -> chain_testkit::Ran {
+    use std::time::{Duration, Instant};
+    let out = tempfile::tempdir().unwrap();
+    let (o, e) = (out.path().join("stdout"), out.path().join("stderr"));
+    let mut child = tool
+        .command()
+        .args(args)
+        .stdout(std::fs::File::create(&o).unwrap())
+        .stderr(std::fs::File::create(&e).unwrap())
+        .spawn()
+        .expect("the tool starts");
+    let what = format!("{} {}", tool.name(), args.join(" "));
+    let deadline = Instant::now() + Duration::from_secs(secs);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("`{what}` did not finish within {secs} s: a hang");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    chain_testkit::Ran {
+        what,
+        output: std::process::Output {
+            status,
+            stdout: std::fs::read(&o).unwrap(),
+            stderr: std::fs::read(&e).unwrap(),
+        },
+    }
+}
+
+/// The names of the files in `dir` that a failed figure must not leave:
+/// `stem.*` and temporaries.
+pub fn litter(dir: &Path, stem: &str) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&format!("{stem}.")) || n.contains(".tmp-"))
+        .collect()
+}
