@@ -17,22 +17,67 @@ pub enum Error {
     #[error(transparent)]
     Fit(#[from] chain_fit::Error),
     /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    #[error("{}: {source}", show_path(path))]
     File {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
     /// A file that is there but does not hold what was expected.
-    #[error("{path}: {problem}")]
+    #[error("{}: {problem}", show_path(path))]
     Input { path: PathBuf, problem: String },
     /// A command-line mistake found after parsing (a bad ITEMS token, an
     /// impossible colour range): exit status 2, like clap's own.
     #[error("{0}")]
     Usage(String),
     /// plotters could not draw, or the PNG could not be encoded.
-    #[error("drawing {path}: {problem}")]
+    #[error("drawing {}: {problem}", show_path(path))]
     Draw { path: PathBuf, problem: String },
+}
+
+/// The longest path a message shows whole; longer ones keep their end
+/// (the file name).
+const PATH_LIMIT: usize = 200;
+/// The longest error line [`one_line`] lets through.
+pub const LINE_LIMIT: usize = 600;
+
+/// A path as a message shows it: control characters as spaces, at most
+/// [`PATH_LIMIT`] characters (`…` and the end of a longer one).
+pub fn show_path(path: &std::path::Path) -> String {
+    let s: String = path
+        .display()
+        .to_string()
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    let n = s.chars().count();
+    if n <= PATH_LIMIT {
+        s
+    } else {
+        format!(
+            "…{}",
+            s.chars().skip(n - (PATH_LIMIT - 1)).collect::<String>()
+        )
+    }
+}
+
+/// An error message as one short line, whatever it echoes: control
+/// characters (a newline in a file name or a value) as spaces, and a line
+/// longer than [`LINE_LIMIT`] characters cut in the middle, so that its
+/// start (the file) and its end (what was expected) stay. The binary
+/// prints every error through this; the messages themselves clip what
+/// they echo (`chain_io::clip`), this is the backstop.
+pub fn one_line(message: &str) -> String {
+    let s: Vec<char> = message
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    if s.len() <= LINE_LIMIT {
+        return s.into_iter().collect();
+    }
+    let head: String = s[..LINE_LIMIT / 2].iter().collect();
+    let tail: String = s[s.len() - (LINE_LIMIT / 2 - 3)..].iter().collect();
+    format!("{head} … {tail}")
 }
 
 impl Error {
@@ -63,6 +108,24 @@ impl Error {
                 | Error::Io(chain_io::Error::Usage(_))
                 | Error::Fit(chain_fit::Error::Usage(_))
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_stay_one_short_line() {
+        assert_eq!(one_line("a\nb\tc"), "a b c");
+        let long = format!("start {} end", "x".repeat(100_000));
+        let cut = one_line(&long);
+        assert!(cut.chars().count() <= LINE_LIMIT);
+        assert!(cut.starts_with("start ") && cut.ends_with(" end"));
+        let p = PathBuf::from(format!("/{}/fig1.json", "d".repeat(5000)));
+        let shown = show_path(&p);
+        assert!(shown.chars().count() <= 200 && shown.ends_with("/fig1.json"));
+        assert_eq!(show_path(std::path::Path::new("a\nb.json")), "a b.json");
     }
 }
 

@@ -1,6 +1,7 @@
 //! The `chain-report` command: a thin layer over the library that parses
-//! the arguments, runs one subcommand, and turns any error into one line
-//! on stderr (`chain-report: error: …`) and an exit status: 1 for a file
+//! the arguments, runs one subcommand, and turns any error into one short
+//! line on stderr (`chain-report: error: …`, through
+//! [`chain_report::error::one_line`]) and an exit status: 1 for a file
 //! that is missing or wrong, 2 for a mistake on the command line.
 
 mod cmd;
@@ -60,10 +61,12 @@ fn main() {
         Command::Page(a) => cmd::page::run(a),
     };
     if let Err(err) = result {
+        // One short line, whatever the error echoes.
+        let line = chain_report::error::one_line(&err.to_string());
         if err.is_usage() {
-            chain_io::cli::usage_exit(TOOL, &err.to_string());
+            chain_io::cli::usage_exit(TOOL, &line);
         }
-        let _ = chain_io::cli::fail(TOOL, &err);
+        let _ = chain_io::cli::fail(TOOL, &line);
         std::process::exit(chain_io::cli::EXIT_ERROR as i32);
     }
 }
