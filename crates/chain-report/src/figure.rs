@@ -176,6 +176,23 @@ pub fn xml_comment_safe(s: &str) -> String {
     out
 }
 
+/// An image of a figure as its sidecar lists it: the file name (beside
+/// the sidecar) and the SHA-256 of its bytes, so that the page publishes
+/// only the images this run of chain-report wrote.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq, Eq)]
+pub struct ImageRecord {
+    pub file: String,
+    pub sha256: String,
+}
+
+/// The sidecar `STEM.json`: the provenance, then the images.
+#[derive(Serialize)]
+struct Sidecar<'a> {
+    #[serde(flatten)]
+    provenance: &'a Provenance,
+    images: Vec<ImageRecord>,
+}
+
 /// The largest figure drawn, in pixels (an RGB buffer of 192 MiB).
 pub const MAX_PIXELS: u64 = 64 << 20;
 
@@ -228,7 +245,21 @@ pub fn write_figure(fig: &impl Figure, stem: &Path, prov: &Provenance) -> Result
     check_size(fig)?;
     let png = render_png(fig, &written.png, &prov)?;
     let svg = render_svg(fig, &written.svg, &prov)?;
-    let json = serde_json::to_string_pretty(&prov).expect("provenance serialises") + "\n";
+    let image = |path: &Path, bytes: &[u8]| ImageRecord {
+        file: path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        sha256: crate::sha256::sha256_hex(bytes),
+    };
+    let sidecar = Sidecar {
+        provenance: &prov,
+        images: vec![
+            image(&written.png, &png),
+            image(&written.svg, svg.as_bytes()),
+        ],
+    };
+    let json = serde_json::to_string_pretty(&sidecar).expect("provenance serialises") + "\n";
     write_atomic(&written.png, &png)?;
     write_atomic(&written.svg, svg.as_bytes())?;
     write_atomic(&written.json, json.as_bytes())?;

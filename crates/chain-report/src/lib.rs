@@ -11,7 +11,9 @@
 //!   [`draw::heat`] maps; [`style`] and [`font`] their look;
 //! * [`figure`]: a figure on disk: PNG + SVG + provenance sidecar, written
 //!   atomically;
-//! * [`page`]: the self-contained HTML report (discover, measure, render).
+//! * [`page`]: the self-contained HTML report (discover, measure, render,
+//!   and what it may publish);
+//! * [`sha256`]: the image hashes of the sidecars.
 //!
 //! Fitted curves and their legends come from chain-fit's library
 //! ([`chain_fit::FitResult`]); values picked out of an input's provenance
@@ -50,6 +52,7 @@ pub mod font;
 pub mod items;
 pub mod page;
 pub mod plot;
+pub mod sha256;
 pub mod source;
 pub mod style;
 

@@ -242,3 +242,169 @@ fn page_beside_its_figures_without_values() {
     // The figures were "copied" onto themselves, whole.
     assert_eq!(png_info(&dir.path("fig3.png")).0, 640);
 }
+
+/// A folder with one figure (`stem`) and the page's folder `report/`.
+fn one_figure(dir: &WorkDir, stem: &str) -> std::path::PathBuf {
+    let figs = dir.path("out");
+    std::fs::create_dir_all(figs.join("report")).unwrap();
+    let v = figs.join("vmax.parquet");
+    vmax_table(&v, "steel-dw19", 19.0, 20_000.0, 5_000.0, 300);
+    Tool::Report
+        .run(&["series", s(&v), "-o", s(&figs.join(stem))])
+        .ok();
+    figs
+}
+
+fn page_of(figs: &std::path::Path) -> chain_testkit::Ran {
+    run_timeout(
+        Tool::Report,
+        &[
+            "page",
+            "--figures",
+            s(figs),
+            "--fits",
+            s(figs),
+            "-o",
+            s(&figs.join("report/index.html")),
+        ],
+        60,
+    )
+}
+
+/// Every `href` and `src` of a page.
+fn links(html: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for attr in ["href=\"", "src=\""] {
+        for (i, _) in html.match_indices(attr) {
+            let rest = &html[i + attr.len()..];
+            out.push(rest[..rest.find('"').unwrap()].to_owned());
+        }
+    }
+    out
+}
+
+#[test]
+fn figure_names_never_become_schemes_or_paths() {
+    let dir = WorkDir::new();
+    let stem = "javascript:alert(document.domain)%2F%2F";
+    let figs = one_figure(&dir, stem);
+    page_of(&figs).ok();
+    let html = std::fs::read_to_string(figs.join("report/index.html")).unwrap();
+    let links = links(&html);
+    assert!(links.iter().any(|l| l.ends_with(".svg")), "{links:?}");
+    for l in &links {
+        // A fragment, or a relative file name: no scheme, no folder.
+        assert!(
+            l.starts_with('#') || !(l.contains(':') || l.contains('/') || l.starts_with('.')),
+            "{l}"
+        );
+    }
+    assert!(!html.contains("javascript:alert(document.domain)%2F%2F.svg\""));
+    let encoded = "javascript%3Aalert%28document.domain%29%252F%252F";
+    assert!(html.contains(&format!("src=\"{encoded}.png\"")), "{html}");
+    assert!(html.contains(&format!("href=\"{encoded}.svg\"")), "{html}");
+    // The links name the copies beside the page.
+    assert!(figs.join(format!("report/{stem}.svg")).is_file());
+    assert!(figs.join(format!("report/{stem}.png")).is_file());
+}
+
+#[test]
+fn names_the_page_cannot_link_are_refused() {
+    let dir = WorkDir::new();
+    let figs = one_figure(&dir, "fig3");
+    // A sidecar in a folder whose name holds a newline: the duplicate stem
+    // would get that folder's name as a prefix.
+    let odd = figs.join("a\nb");
+    std::fs::create_dir_all(&odd).unwrap();
+    for ext in ["png", "svg", "json"] {
+        std::fs::copy(
+            figs.join(format!("fig3.{ext}")),
+            odd.join(format!("fig3.{ext}")),
+        )
+        .unwrap();
+    }
+    page_of(&figs).one_line_error(Tool::Report, &["fig3.json", "not a plain file name"]);
+    assert!(!figs.join("report/index.html").exists());
+    assert!(
+        std::fs::read_dir(figs.join("report"))
+            .unwrap()
+            .next()
+            .is_none(),
+        "nothing copied"
+    );
+}
+
+#[test]
+fn only_the_images_chain_report_wrote_are_published() {
+    let dir = WorkDir::new();
+    let figs = one_figure(&dir, "fig3");
+    let svg_path = figs.join("fig3.svg");
+    let svg = std::fs::read_to_string(&svg_path).unwrap();
+    let evil = svg.replacen("</svg>", "<script>alert(document.domain)</script></svg>", 1);
+    let side_path = figs.join("fig3.json");
+    let side = std::fs::read_to_string(&side_path).unwrap();
+    let report = figs.join("report");
+    let nothing_published = || {
+        assert!(!report.join("index.html").exists());
+        assert!(
+            std::fs::read_dir(&report).unwrap().next().is_none(),
+            "nothing copied"
+        );
+    };
+    // An SVG changed after chain-report wrote it: its hash differs.
+    std::fs::write(&svg_path, &evil).unwrap();
+    page_of(&figs).one_line_error(Tool::Report, &["fig3.svg", "sha256"]);
+    nothing_published();
+    // A sidecar forged to match: the SVG holds what chain-report never writes.
+    let forged = side.replace(
+        &chain_report::sha256::sha256_hex(svg.as_bytes()),
+        &chain_report::sha256::sha256_hex(evil.as_bytes()),
+    );
+    assert_ne!(forged, side);
+    std::fs::write(&side_path, &forged).unwrap();
+    page_of(&figs).one_line_error(Tool::Report, &["fig3.svg", "<script>", "not published"]);
+    nothing_published();
+    // An event handler on an element chain-report does write.
+    let evil = svg.replacen("<rect ", "<rect onload=\"alert(1)\" ", 1);
+    std::fs::write(&svg_path, &evil).unwrap();
+    std::fs::write(
+        &side_path,
+        side.replace(
+            &chain_report::sha256::sha256_hex(svg.as_bytes()),
+            &chain_report::sha256::sha256_hex(evil.as_bytes()),
+        ),
+    )
+    .unwrap();
+    page_of(&figs).one_line_error(Tool::Report, &["fig3.svg", "onload"]);
+    nothing_published();
+    // A "PNG" that is a web page.
+    std::fs::write(&svg_path, &svg).unwrap();
+    std::fs::write(&side_path, &side).unwrap();
+    std::fs::write(
+        figs.join("fig3.png"),
+        "<html><script>alert(1)</script></html>",
+    )
+    .unwrap();
+    page_of(&figs).one_line_error(Tool::Report, &["fig3.png", "sha256"]);
+    nothing_published();
+    // A sidecar that names chain-report but lists no images.
+    let v = figs.join("vmax.parquet");
+    Tool::Report
+        .run(&["series", s(&v), "-o", s(&figs.join("fig3"))])
+        .ok();
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&side_path).unwrap()).unwrap();
+    doc.as_object_mut().unwrap().remove("images");
+    std::fs::write(&side_path, doc.to_string()).unwrap();
+    page_of(&figs).one_line_error(Tool::Report, &["fig3.json", "images"]);
+    nothing_published();
+    // Drawn again, it is published.
+    Tool::Report
+        .run(&["series", s(&v), "-o", s(&figs.join("fig3"))])
+        .ok();
+    page_of(&figs).ok();
+    assert_eq!(
+        std::fs::read(report.join("fig3.svg")).unwrap(),
+        std::fs::read(&svg_path).unwrap()
+    );
+}

@@ -10,15 +10,21 @@ use serde_json::Value;
 
 use crate::error::{Error, Result};
 use crate::figure::{TOOL, with_ext};
+use crate::page::publish;
 
-/// A figure found under `--figures`.
+/// A figure found under `--figures`, its images read and checked
+/// ([`crate::page::publish`]).
 #[derive(Debug, Clone)]
 pub struct FoundFigure {
     /// The name on the page (`fig1`; `fig5-fig1` when two folders hold a `fig1`).
     pub stem: String,
     pub png: PathBuf,
     pub svg: Option<PathBuf>,
-    /// The sidecar: title, caption, kind, inputs.
+    /// The bytes of `png` and `svg` as read, hashed and checked: what the
+    /// page publishes.
+    pub png_bytes: Vec<u8>,
+    pub svg_bytes: Option<Vec<u8>>,
+    /// The sidecar: title, caption, kind, inputs, images.
     pub sidecar: Value,
 }
 
@@ -98,22 +104,37 @@ pub fn find_figures(dir: &Path, skip: Option<&Path>) -> Result<Vec<FoundFigure>>
             continue;
         }
         let stem_path = f.with_extension("");
-        let png = with_ext(&stem_path, "png");
-        if !png.is_file() {
-            return Err(Error::input(
-                &f,
-                format!("figure record without its image {}", png.display()),
-            ));
-        }
-        let svg = Some(with_ext(&stem_path, "svg")).filter(|p| p.is_file());
         let stem = stem_path
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
+        let png = with_ext(&stem_path, "png");
+        let svg = with_ext(&stem_path, "svg");
+        let (mut png_bytes, mut svg_bytes) = (None, None);
+        for (name, sha) in listed_images(&f, &doc)? {
+            let (path, slot) = if name == format!("{stem}.png") {
+                (&png, &mut png_bytes)
+            } else if name == format!("{stem}.svg") {
+                (&svg, &mut svg_bytes)
+            } else {
+                return Err(Error::input(
+                    &f,
+                    format!(
+                        "images: `{}` is not {stem}.png or {stem}.svg, the images of this figure",
+                        chain_io::clip(&name)
+                    ),
+                ));
+            };
+            *slot = Some(checked_image(path, &sha)?);
+        }
+        let png_bytes = png_bytes
+            .ok_or_else(|| Error::input(&f, format!("images: {stem}.png is not listed")))?;
         out.push(FoundFigure {
             stem,
             png,
-            svg,
+            svg: svg_bytes.is_some().then_some(svg),
+            png_bytes,
+            svg_bytes,
             sidecar: doc,
         });
     }
@@ -133,8 +154,59 @@ pub fn find_figures(dir: &Path, skip: Option<&Path>) -> Result<Vec<FoundFigure>>
                 .unwrap_or_default();
             f.stem = format!("{parent}-{}", f.stem);
         }
+        // The copies beside the page are STEM.png and STEM.svg.
+        publish::file_name(&format!("{}.png", f.stem)).map_err(|e| {
+            Error::input(
+                with_ext(&f.png.with_extension(""), "json"),
+                format!("figure name: {e}"),
+            )
+        })?;
     }
     Ok(out)
+}
+
+/// The images a sidecar lists: `images: [{"file": NAME, "sha256": HEX}]`.
+fn listed_images(sidecar: &Path, doc: &Value) -> Result<Vec<(String, String)>> {
+    let bad = || {
+        Error::input(
+            sidecar,
+            "expected `images`: the list of the figure's files and their sha256 \
+             (written by an older chain-report? draw the figure again)",
+        )
+    };
+    let list = doc
+        .get("images")
+        .and_then(Value::as_array)
+        .ok_or_else(bad)?;
+    list.iter()
+        .map(|i| {
+            let file = i.get("file").and_then(Value::as_str).ok_or_else(bad)?;
+            let sha = i.get("sha256").and_then(Value::as_str).ok_or_else(bad)?;
+            Ok((file.to_owned(), sha.to_owned()))
+        })
+        .collect()
+}
+
+/// An image's bytes, if they hash to what its sidecar records and hold
+/// what chain-report writes (a PNG; an SVG of its elements only).
+fn checked_image(path: &Path, sha: &str) -> Result<Vec<u8>> {
+    let bytes = std::fs::read(path).map_err(|e| Error::file(path, e))?;
+    if crate::sha256::sha256_hex(&bytes) != sha {
+        return Err(Error::input(
+            path,
+            "its sha256 differs from the one its sidecar records \
+             (changed after chain-report wrote it, or left from another run): not published",
+        ));
+    }
+    let checked = if path.extension().is_some_and(|e| e == "svg") {
+        std::str::from_utf8(&bytes)
+            .map_err(|_| "not UTF-8 text".to_owned())
+            .and_then(publish::check_svg)
+    } else {
+        publish::check_png(&bytes)
+    };
+    checked.map_err(|e| Error::input(path, format!("{e}: not published")))?;
+    Ok(bytes)
 }
 
 /// Fit results under `dir`: every JSON whose `schema` is `chain-fit/…`,

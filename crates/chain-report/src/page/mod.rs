@@ -5,7 +5,10 @@
 //! * [`discover`]: the figures (chain-report sidecars) and the fit results
 //!   (chain-fit JSON) under the given folders;
 //! * [`measure`]: the values of `data/paper-values.json`, each with its check;
-//! * [`render`]: the HTML.
+//! * [`render`]: the HTML;
+//! * [`publish`]: what the page may link and copy (checked names, images
+//!   that hash to their sidecar's record and hold only what chain-report
+//!   writes).
 //!
 //! ```no_run
 //! use chain_report::page::{PageOptions, write_page};
@@ -24,6 +27,7 @@ use crate::figure::write_atomic;
 
 pub mod discover;
 pub mod measure;
+pub mod publish;
 pub mod render;
 
 /// What the page is built from and where it goes.
@@ -102,11 +106,13 @@ pub fn write_page(opts: &PageOptions) -> Result<()> {
         None => Vec::new(),
     };
 
+    // Everything is read and checked above; only now is anything written:
+    // the checked bytes, under names checked in `discover`.
     let mut shown = Vec::new();
     for f in &figures {
-        let png = copy_beside(&f.png, &out_dir, &format!("{}.png", f.stem))?;
-        let svg = match &f.svg {
-            Some(svg) => Some(copy_beside(svg, &out_dir, &format!("{}.svg", f.stem))?),
+        let png = publish_beside(&f.png_bytes, &out_dir, &format!("{}.png", f.stem))?;
+        let svg = match &f.svg_bytes {
+            Some(svg) => Some(publish_beside(svg, &out_dir, &format!("{}.svg", f.stem))?),
             None => None,
         };
         shown.push(render::Shown {
@@ -119,9 +125,10 @@ pub fn write_page(opts: &PageOptions) -> Result<()> {
     write_atomic(&opts.output, html.as_bytes())
 }
 
-/// Copies `from` to `dir/name` atomically; returns `name`.
-fn copy_beside(from: &Path, dir: &Path, name: &str) -> Result<String> {
-    let bytes = std::fs::read(from).map_err(|e| Error::file(from, e))?;
-    write_atomic(&dir.join(name), &bytes)?;
-    Ok(name.to_owned())
+/// Writes `bytes` to `dir/name` atomically (`name` a plain file name:
+/// [`publish::file_name`]); returns the link to it.
+fn publish_beside(bytes: &[u8], dir: &Path, name: &str) -> Result<String> {
+    publish::file_name(name).map_err(|e| Error::input(dir.join(name), e))?;
+    write_atomic(&dir.join(name), bytes)?;
+    Ok(publish::href(name))
 }

@@ -11,9 +11,11 @@ use crate::figure::{TOOL, VERSION, xml_comment_safe};
 use crate::page::PageOptions;
 use crate::page::discover::{FoundFigure, FoundFit};
 use crate::page::measure::{Outcome, PaperValues, Statement};
+use crate::page::publish::href;
 
-/// A figure as the page shows it: its record and the names of its copies
-/// beside the page.
+/// A figure as the page shows it: its record and the links to its copies
+/// beside the page (checked, percent-encoded file names:
+/// [`crate::page::publish::href`]).
 #[derive(Debug, Clone)]
 pub struct Shown<'a> {
     pub figure: &'a FoundFigure,
@@ -117,7 +119,7 @@ fn head(
         let _ = writeln!(
             h,
             "<li><a href=\"#{}\">{}</a> {}</li>",
-            esc(&f.stem),
+            href(&f.stem),
             esc(&f.stem),
             esc(title)
         );
