@@ -60,11 +60,22 @@ pub fn usage_line(rendered: &str) -> String {
     let line = first.join(" ");
     let line = line.strip_prefix("error: ").unwrap_or(&line);
     if line.is_empty() {
-        "bad arguments".into()
-    } else {
-        line.to_owned()
+        return "bad arguments".into();
     }
+    // clap quotes the value it refused whole: keep the line short, its
+    // start (the value's beginning) and its end (the option, what was
+    // expected).
+    let chars: Vec<char> = line.chars().collect();
+    if chars.len() <= USAGE_LINE_LIMIT {
+        return line.to_owned();
+    }
+    let head: String = chars[..USAGE_LINE_LIMIT / 2].iter().collect();
+    let tail: String = chars[chars.len() - USAGE_LINE_LIMIT / 2..].iter().collect();
+    format!("{head}…{tail}")
 }
+
+/// The longest command-line mistake [`usage_line`] prints whole.
+const USAGE_LINE_LIMIT: usize = 300;
 
 /// Prints `TOOL: error: ERR` and returns the error exit status.
 pub fn fail(tool: &str, err: &dyn std::fmt::Display) -> ExitCode {
@@ -114,5 +125,15 @@ mod tests {
             "unexpected argument '-x' found"
         );
         assert_eq!(usage_line(""), "bad arguments");
+        let long = format!(
+            "error: invalid value '{}' for '--y-range <LO:HI>': expected LO:HI\n",
+            "1".repeat(20_000)
+        );
+        let line = usage_line(&long);
+        assert!(line.chars().count() <= 301, "{}", line.len());
+        assert!(
+            line.starts_with("invalid value '111")
+                && line.ends_with("'--y-range <LO:HI>': expected LO:HI")
+        );
     }
 }
