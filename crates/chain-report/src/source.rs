@@ -13,12 +13,52 @@ use chain_physics::Side;
 
 use crate::error::{Error, Result};
 
+/// The largest JSON document read (a fit result, the paper's values, a
+/// sidecar): far above any the toolkit writes.
+pub const MAX_JSON_BYTES: u64 = 64 << 20;
+
+/// Checks that `path` is a regular file (not a folder, a pipe or a device,
+/// which could block or never end) of at most `max_bytes`, before it is
+/// opened. `-` (standard input, for tables) passes.
+pub fn regular_file(path: &Path, max_bytes: Option<u64>) -> Result<()> {
+    if path.as_os_str() == "-" {
+        return Ok(());
+    }
+    let meta = std::fs::metadata(path).map_err(|e| Error::file(path, e))?;
+    if !meta.is_file() {
+        return Err(Error::input(
+            path,
+            "not a regular file (a folder, a pipe or a device); expected a file",
+        ));
+    }
+    if let Some(max) = max_bytes.filter(|&m| meta.len() > m) {
+        return Err(Error::input(
+            path,
+            format!(
+                "{} bytes: more than the {} MiB a JSON document of the toolkit can be",
+                meta.len(),
+                max >> 20
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Opens a Parquet table with `chain_io`, naming the file on error.
 pub fn open_table(path: &Path) -> Result<TableReader> {
+    regular_file(path, None)?;
     let arg = path
         .to_str()
         .ok_or_else(|| Error::input(path, "file name is not UTF-8"))?;
     Ok(TableReader::open(arg)?)
+}
+
+/// What an input (a table, or a `.json` fit result) says about itself,
+/// once it is known to be a regular file of a sane size.
+pub fn open_source(path: &Path) -> Result<Source> {
+    let json = path.extension().is_some_and(|e| e == "json");
+    regular_file(path, json.then_some(MAX_JSON_BYTES))?;
+    Ok(Source::open(path)?)
 }
 
 /// Where a default legend or panel label comes from.

@@ -100,3 +100,176 @@ fn command_line_mistakes_exit_2_and_help_exits_0() {
         );
     }
 }
+
+/// Every error line stays short, whatever it echoes: values cut
+/// (`chain_io::clip`), paths shown whole up to 200 characters, and the
+/// binary's backstop ([`chain_report::error::one_line`]).
+#[test]
+fn long_values_are_cut_and_never_printed_raw() {
+    let dir = WorkDir::new();
+    let v = dir.path("vmax.parquet");
+    vmax_table(&v, "steel-dw19", 19.0, 20_000.0, 5_000.0, 200);
+    let long = "x".repeat(20_000);
+    let out = dir.str("fig");
+    let check = |args: &[&str], needles: &[&str]| {
+        let ran = run_timeout(Tool::Report, args, 60);
+        let line = ran.one_line_error(Tool::Report, needles);
+        let start: String = line.chars().take(300).collect();
+        assert!(
+            line.chars().count() <= 700,
+            "{} chars: {start}…",
+            line.len()
+        );
+        assert!(!line.contains("Some("), "{start}…");
+        assert!(!line.contains(&"x".repeat(300)), "{start}…");
+    };
+    check(
+        &["series", s(&v), &format!("slope:{long}"), "-o", &out],
+        &["slope:NUMBER"],
+    );
+    check(
+        &["series", &format!("table:{long}"), "-o", &out],
+        &["only scatter and means"],
+    );
+    check(
+        &["scatter", "--y", &format!("/{long}"), s(&v), "-o", &out],
+        &["vmax.parquet"],
+    );
+    check(
+        &["scatter", "--y", &format!("bogus{long}"), s(&v), "-o", &out],
+        &["value `bogus"],
+    );
+    check(
+        &[
+            "series",
+            s(&v),
+            "--y-range",
+            &format!("1:{long}"),
+            "-o",
+            &out,
+        ],
+        &["--y-range"],
+    );
+    check(
+        &["series", "--y-col", &long, s(&v), "-o", &out],
+        &["vmax.parquet"],
+    );
+    check(
+        &["series", &format!("{long}.parquet"), "-o", &out],
+        &["xxx.parquet"],
+    );
+    // The page: an expected stem, an entry of the values file.
+    std::fs::create_dir_all(dir.path("report")).unwrap();
+    let page = dir.str("report/index.html");
+    let root = dir.str(".");
+    check(
+        &[
+            "page",
+            "--figures",
+            &root,
+            "--fits",
+            &root,
+            "-o",
+            &page,
+            "--expect",
+            &long,
+        ],
+        &["expected figure `xxx"],
+    );
+    let values = dir.write(
+        "values.json",
+        &serde_json::json!({"values": [{"id": long, "measured": 3}]}).to_string(),
+    );
+    check(
+        &[
+            "page",
+            "--figures",
+            &root,
+            "--fits",
+            &root,
+            "--values",
+            s(&values),
+            "-o",
+            &page,
+        ],
+        &["values.json", "must be an object"],
+    );
+    let values = dir.write("values.json", &format!("{{\"values\": [\"{long}\" 1]}}"));
+    check(
+        &[
+            "page",
+            "--figures",
+            &root,
+            "--fits",
+            &root,
+            "--values",
+            s(&values),
+            "-o",
+            &page,
+        ],
+        &["values.json", "not valid JSON"],
+    );
+    assert!(!dir.path("report/index.html").exists());
+}
+
+/// Inputs that are not regular files (a pipe would block, a device never
+/// ends) are refused before they are opened.
+#[test]
+fn pipes_and_devices_are_not_read() {
+    let dir = WorkDir::new();
+    let v = dir.path("vmax.parquet");
+    vmax_table(&v, "steel-dw19", 19.0, 20_000.0, 5_000.0, 200);
+    let fifo = dir.path("pipe.json");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let table_fifo = dir.path("pipe.parquet");
+    std::process::Command::new("mkfifo")
+        .arg(&table_fifo)
+        .status()
+        .unwrap();
+    let out = dir.str("fig");
+    for args in [
+        vec!["series", s(&v), &format!("fit:{}", s(&fifo)), "-o", &out],
+        vec!["series", s(&table_fifo), "-o", &out],
+        vec!["scatter", "--y", "/a", s(&fifo), "-o", &out],
+        vec!["series", s(&v), "fit:/dev/zero", "-o", &out],
+    ] {
+        run_timeout(Tool::Report, &args, 60).one_line_error(Tool::Report, &["not a regular file"]);
+    }
+    std::fs::create_dir_all(dir.path("report")).unwrap();
+    let root = dir.str(".");
+    run_timeout(
+        Tool::Report,
+        &[
+            "page",
+            "--figures",
+            &root,
+            "--fits",
+            &root,
+            "--values",
+            "/dev/zero",
+            "-o",
+            &dir.str("report/index.html"),
+        ],
+        60,
+    )
+    .one_line_error(Tool::Report, &["/dev/zero", "not a regular file"]);
+    // A pipe among the figures and fits is skipped, not read.
+    run_timeout(
+        Tool::Report,
+        &[
+            "page",
+            "--figures",
+            &root,
+            "--fits",
+            &root,
+            "-o",
+            &dir.str("report/index.html"),
+        ],
+        60,
+    )
+    .ok();
+}

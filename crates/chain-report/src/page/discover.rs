@@ -11,6 +11,7 @@ use serde_json::Value;
 use crate::error::{Error, Result};
 use crate::figure::{TOOL, with_ext};
 use crate::page::publish;
+use crate::source::{MAX_JSON_BYTES, regular_file};
 
 /// A figure found under `--figures`, its images read and checked
 /// ([`crate::page::publish`]).
@@ -43,21 +44,23 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
     for p in entries {
         if p.is_dir() {
             walk(&p, out)?;
-        } else {
+        } else if p.is_file() {
+            // Pipes, sockets and devices are skipped: reading one could block.
             out.push(p);
         }
     }
     Ok(())
 }
 
-/// The JSON documents under `dir` (files that do not parse are skipped:
-/// they are not ours).
+/// The JSON documents under `dir` (files that do not parse, or are larger
+/// than any the toolkit writes, are skipped: they are not ours).
 fn json_documents(dir: &Path) -> Result<Vec<(PathBuf, Value)>> {
     let mut files = Vec::new();
     walk(dir, &mut files)?;
     Ok(files
         .into_iter()
         .filter(|f| f.extension().and_then(|e| e.to_str()) == Some("json"))
+        .filter(|f| std::fs::metadata(f).is_ok_and(|m| m.len() <= MAX_JSON_BYTES))
         .filter_map(|f| {
             let doc = serde_json::from_str::<Value>(&std::fs::read_to_string(&f).ok()?).ok()?;
             Some((f, doc))
@@ -190,6 +193,7 @@ fn listed_images(sidecar: &Path, doc: &Value) -> Result<Vec<(String, String)>> {
 /// An image's bytes, if they hash to what its sidecar records and hold
 /// what chain-report writes (a PNG; an SVG of its elements only).
 fn checked_image(path: &Path, sha: &str) -> Result<Vec<u8>> {
+    regular_file(path, None)?;
     let bytes = std::fs::read(path).map_err(|e| Error::file(path, e))?;
     if crate::sha256::sha256_hex(&bytes) != sha {
         return Err(Error::input(
@@ -231,15 +235,23 @@ pub fn find_fits(dir: &Path) -> Result<Vec<FoundFit>> {
 pub fn check_expected(figures: &[FoundFigure], expect: &[String], dir: &Path) -> Result<()> {
     for want in expect {
         if !figures.iter().any(|f| &f.stem == want) {
+            // The names found, up to about 200 characters.
+            let mut found = String::new();
+            for (i, f) in figures.iter().enumerate() {
+                if found.len() > 200 {
+                    found.push_str(&format!(", … ({} more)", figures.len() - i));
+                    break;
+                }
+                if i > 0 {
+                    found.push_str(", ");
+                }
+                found.push_str(&chain_io::clip(&f.stem));
+            }
             return Err(Error::input(
                 dir,
                 format!(
-                    "expected figure `{want}` not found (found: {})",
-                    figures
-                        .iter()
-                        .map(|f| f.stem.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    "expected figure `{}` not found (found: {found})",
+                    chain_io::clip(want)
                 ),
             ));
         }

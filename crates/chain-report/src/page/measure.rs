@@ -13,10 +13,11 @@
 use std::path::{Path, PathBuf};
 
 use chain_fit::curve::short_number;
-use chain_io::pick::{Source, ValueSpec};
+use chain_io::pick::ValueSpec;
 use serde_json::Value;
 
 use crate::error::{Error, Result};
+use crate::source::{MAX_JSON_BYTES, open_source, regular_file};
 
 /// The paper's values file, read.
 #[derive(Debug, Clone)]
@@ -29,9 +30,14 @@ pub struct PaperValues {
 
 impl PaperValues {
     pub fn read(path: &Path) -> Result<PaperValues> {
+        regular_file(path, Some(MAX_JSON_BYTES))?;
         let text = std::fs::read_to_string(path).map_err(|e| Error::file(path, e))?;
-        let doc: Value = serde_json::from_str(&text)
-            .map_err(|e| Error::input(path, format!("not valid JSON ({e})")))?;
+        let doc: Value = serde_json::from_str(&text).map_err(|e| {
+            Error::input(
+                path,
+                format!("not valid JSON ({})", chain_io::clip(&e.to_string())),
+            )
+        })?;
         let entries = doc
             .get("values")
             .and_then(Value::as_array)
@@ -179,7 +185,7 @@ fn statement(entry: &Value, base: &Path, values_path: &Path) -> Result<Statement
 }
 
 fn measure(entry: &Value, base: &Path, values_path: &Path) -> Result<Vec<Measured>> {
-    let id = entry.get("id").and_then(Value::as_str).unwrap_or("?");
+    let id = chain_io::clip(entry.get("id").and_then(Value::as_str).unwrap_or("?"));
     let list = match entry.get("measured") {
         None | Some(Value::Null) => return Ok(Vec::new()),
         Some(Value::Array(a)) => a.clone(),
@@ -221,7 +227,7 @@ fn measure(entry: &Value, base: &Path, values_path: &Path) -> Result<Vec<Measure
             });
             continue;
         }
-        let source = Source::open(&path)?;
+        let source = open_source(&path)?;
         let v = spec(value_spec)?.eval(&source)?;
         let scale = m.get("scale").and_then(Value::as_f64).unwrap_or(1.0);
         let e = match m.get("stderr").and_then(Value::as_str) {

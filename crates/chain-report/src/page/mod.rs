@@ -22,7 +22,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, show_path};
 use crate::figure::write_atomic;
 
 pub mod discover;
@@ -77,7 +77,7 @@ pub fn write_page(opts: &PageOptions) -> Result<()> {
     if !out_dir.is_dir() {
         return Err(Error::input(
             &opts.output,
-            format!("the folder {} does not exist", out_dir.display()),
+            format!("the folder {} does not exist", show_path(&out_dir)),
         ));
     }
     if !opts.figures.is_dir() {

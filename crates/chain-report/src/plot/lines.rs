@@ -9,7 +9,7 @@ use chain_io::NullPolicy;
 use chain_io::pick::Source;
 
 use crate::draw::xy::{Mark, Series, XyFigure};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, show_path};
 use crate::figure::{InputRecord, Provenance};
 use crate::items::{Entry, PanelItems, parse_items};
 use crate::plot::labels::column_label;
@@ -159,7 +159,7 @@ impl<K: LineKind> Plot for Lines<K> {
                     Entry::Table { path, .. } => {
                         return Err(Error::usage(format!(
                             "table:{}: only scatter and means take table: items",
-                            path.display()
+                            show_path(path)
                         )));
                     }
                     Entry::Fit(_) | Entry::Slope(_) => {}

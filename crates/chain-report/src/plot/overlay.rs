@@ -13,6 +13,7 @@ use crate::draw::xy::{Mark, Panel, Series};
 use crate::error::{Error, Result};
 use crate::figure::{InputRecord, Provenance};
 use crate::items::{Entry, PanelItems};
+use crate::source::{MAX_JSON_BYTES, regular_file};
 
 /// Samples of a fitted curve.
 const CURVE_POINTS: usize = 300;
@@ -34,6 +35,7 @@ pub fn load(items: &PanelItems, inputs: &mut Provenance) -> Result<Vec<Overlay>>
     for entry in &items.entries {
         match entry {
             Entry::Fit(path) => {
+                regular_file(path, Some(MAX_JSON_BYTES))?;
                 let result = FitResult::read(path)?;
                 check_fit(path, &result)?;
                 inputs.add_input(InputRecord::of_fit(path, &result));

@@ -17,7 +17,7 @@ use crate::items::{Entry, PanelItems, parse_items};
 use crate::plot::labels::spec_label;
 use crate::plot::overlay::{self, Overlay};
 use crate::plot::{Axes, FigureOptions, Plot, Scale, bad_cell};
-use crate::source::open_table;
+use crate::source::{open_source, open_table};
 
 /// What one point kind draws by default.
 pub trait PointKind {
@@ -100,7 +100,7 @@ impl<K> Points<K> {
                     err,
                     ..
                 } => {
-                    let source = Source::open(path)?;
+                    let source = open_source(path)?;
                     let xs = ValueSpec::parse(x.as_deref().unwrap_or(&o.x))?;
                     let ys = y.as_deref().or(o.y.as_deref()).ok_or_else(|| {
                         Error::usage("no y value: give --y SPEC or a y:SPEC item before the files")
