@@ -243,7 +243,13 @@ impl ValueSpec {
             Base::Run(p) => {
                 let run = serde_json::to_value(src.run(&self.text)?).expect("records serialise");
                 run.pointer(p).and_then(Value::as_f64).ok_or_else(|| {
-                    self.invalid(src, format!("chain.run{p} is missing or not a number"))
+                    self.invalid(
+                        src,
+                        format!(
+                            "chain.run{} is missing or not a number",
+                            crate::error::clip(p)
+                        ),
+                    )
                 })
             }
             Base::Result(p) => {
@@ -253,9 +259,12 @@ impl ValueSpec {
                         format!("needs `{ANALYSIS_RESULT_KEY}` metadata, which the file lacks"),
                     )
                 })?;
-                res.pointer(p)
-                    .and_then(Value::as_f64)
-                    .ok_or_else(|| self.invalid(src, format!("{p} is missing or not a number")))
+                res.pointer(p).and_then(Value::as_f64).ok_or_else(|| {
+                    self.invalid(
+                        src,
+                        format!("{} is missing or not a number", crate::error::clip(p)),
+                    )
+                })
             }
         }
     }
@@ -303,5 +312,8 @@ mod tests {
         assert!(ValueSpec::parse("run:grain_count").is_err());
         let err = ValueSpec::parse("/nope").unwrap().eval(&src).unwrap_err();
         assert!(err.to_string().contains("/nope is missing"), "{err}");
+        let long = format!("/{}", "x".repeat(10_000));
+        let err = ValueSpec::parse(&long).unwrap().eval(&src).unwrap_err();
+        assert!(err.to_string().len() < 300, "the pointer is clipped");
     }
 }
