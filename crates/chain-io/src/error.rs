@@ -13,7 +13,7 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    #[error("{path}: not a readable Parquet file ({source})")]
+    #[error("{path}: not a readable Parquet file ({})", reason(source))]
     Parquet {
         path: PathBuf,
         #[source]
@@ -62,6 +62,15 @@ pub fn clip(text: &str) -> String {
     }
 }
 
+/// A Parquet or Arrow error as a message says it: arrow's reasons can end in a
+/// Rust debug dump (`Utf8Error { …, error_len: Some(1), … }`, kilobytes
+/// long), which is cut off; the rest is clipped.
+pub(crate) fn reason(e: &dyn std::fmt::Display) -> String {
+    let text = e.to_string();
+    let cut = text.find(" {").map_or(text.as_str(), |i| &text[..i]);
+    clip(cut)
+}
+
 impl Error {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
@@ -80,3 +89,19 @@ impl Error {
 
 /// Shorthand used across the crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parquet_reasons_are_short_and_never_debug_dumps() {
+        let e = parquet::errors::ParquetError::General(format!(
+            "Unable to get root as message: Utf8Error {{ error_len: Some(1), {} }}",
+            "x".repeat(5000)
+        ));
+        let r = reason(&e);
+        assert!(r.ends_with("Utf8Error") && !r.contains("Some("), "{r}");
+        assert!(r.chars().count() <= ECHO_LIMIT);
+    }
+}

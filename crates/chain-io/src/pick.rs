@@ -55,7 +55,7 @@ impl Source {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
             let doc: Value = serde_json::from_str(&text).map_err(|e| Error::Invalid {
                 path: path.to_path_buf(),
-                problem: format!("not valid JSON ({e})"),
+                problem: format!("not valid JSON ({})", crate::error::clip(&e.to_string())),
             })?;
             let run_value = doc
                 .pointer("/provenance/run")
@@ -68,7 +68,10 @@ impl Source {
                         Error::Metadata {
                             path: path.to_path_buf(),
                             key: "provenance.run".into(),
-                            problem: format!("not a valid run record ({e})"),
+                            problem: format!(
+                                "not a valid run record ({})",
+                                crate::error::clip(&e.to_string())
+                            ),
                         }
                     })?),
                     None => None,

@@ -342,6 +342,39 @@ pub fn column_f64(
     }
 }
 
+/// Every column chunk the footer describes lies inside the file: the
+/// parquet crate asserts it (and panics) when it reads the chunk, so a
+/// corrupt footer is refused here, as an error naming the file.
+fn check_chunks(
+    meta: &parquet::file::metadata::ParquetMetaData,
+    file_len: u64,
+    name: &std::path::Path,
+) -> Result<()> {
+    for (g, group) in meta.row_groups().iter().enumerate() {
+        for (c, col) in group.columns().iter().enumerate() {
+            let start = col
+                .dictionary_page_offset()
+                .unwrap_or_else(|| col.data_page_offset());
+            let len = col.compressed_size();
+            let inside = start >= 0
+                && len >= 0
+                && (start as u64)
+                    .checked_add(len as u64)
+                    .is_some_and(|end| end <= file_len);
+            if !inside {
+                return Err(Error::Invalid {
+                    path: name.to_path_buf(),
+                    problem: format!(
+                        "not a readable Parquet file (row group {g}, column {c}: its data at \
+                         bytes {start}+{len} lies outside the file's {file_len} bytes)"
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A Parquet table opened for reading, its key-value metadata at hand.
 pub struct TableReader {
     builder: ParquetRecordBatchReaderBuilder<std::fs::File>,
@@ -353,8 +386,10 @@ impl TableReader {
     /// Opens a file, or `-` for standard input, and reads its footer.
     pub fn open(arg: &str) -> Result<Self> {
         let Input { file, name } = open_input(arg)?;
+        let file_len = file.metadata().map(|m| m.len()).unwrap_or(u64::MAX);
         let builder =
             ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| Error::parquet(&name, e))?;
+        check_chunks(builder.metadata(), file_len, &name)?;
         let metadata = builder
             .metadata()
             .file_metadata()
@@ -401,7 +436,12 @@ impl TableReader {
         RunRecord::from_json(raw).map_err(|problem| Error::Metadata {
             path: self.name.clone(),
             key: RUN_KEY.into(),
-            problem,
+            // serde quotes the value it refused, however long.
+            problem: if problem.chars().count() > 200 {
+                crate::error::clip(&problem)
+            } else {
+                problem
+            },
         })
     }
 
@@ -412,7 +452,10 @@ impl TableReader {
             Some(raw) => serde_json::from_str(raw).map_err(|e| Error::Metadata {
                 path: self.name.clone(),
                 key: STAGES_KEY.into(),
-                problem: format!("not a JSON array of stage records ({e})"),
+                problem: format!(
+                    "not a JSON array of stage records ({})",
+                    crate::error::clip(&e.to_string())
+                ),
             }),
         }
     }
@@ -427,7 +470,7 @@ impl TableReader {
                 .map_err(|e| Error::Metadata {
                     path: self.name.clone(),
                     key: key.into(),
-                    problem: format!("not valid JSON ({e})"),
+                    problem: format!("not valid JSON ({})", crate::error::clip(&e.to_string())),
                 }),
         }
     }
@@ -672,7 +715,10 @@ impl Iterator for Batches {
         self.reader.next().map(|r| {
             r.map_err(|e| Error::Invalid {
                 path: self.name.clone(),
-                problem: format!("cannot decode Parquet data ({e}); is the file truncated?"),
+                problem: format!(
+                    "cannot decode Parquet data ({}); is the file truncated?",
+                    crate::error::reason(&e)
+                ),
             })
         })
     }
