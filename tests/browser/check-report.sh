@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Opens the report page in headless Debian Chromium and fails if any image
-# is missing, did not load, or is blank (a single colour); saves a
-# screenshot of the page.
+# (every <img>, and every SVG the page links) is missing, did not load, or
+# is blank (a single colour), or if any link or image source leaves the
+# report's folder (a scheme such as javascript:, another origin, ../);
+# saves a screenshot of the page.
 #
 #   tests/browser/check-report.sh [PAGE] [SCREENSHOT]
 #
@@ -69,20 +71,46 @@ function verdict(img) {
   } catch (e) { r.why = 'pixels unreadable: ' + e; }
   return r;
 }
-function check() {
+// Links and image sources: same origin, plain http, inside the report's
+// folder (fragments excepted).
+function strayLinks(doc) {
+  var folder = new URL('.', doc.baseURI).href;
+  var out = [];
+  Array.prototype.forEach.call(doc.querySelectorAll('a[href], img[src]'), function (el) {
+    var raw = el.getAttribute(el.tagName === 'A' ? 'href' : 'src');
+    if (raw.charAt(0) === '#') return;
+    var u = new URL(raw, doc.baseURI);
+    if (u.protocol !== 'http:' || u.origin !== location.origin || u.href.indexOf(folder) !== 0) {
+      out.push({src: raw, w: 0, h: 0, ok: false, why: 'leaves the report folder (' + u.protocol + ')'});
+    }
+  });
+  return out;
+}
+// The SVGs the page links, loaded as images.
+function linkedSvgs(doc) {
+  return Array.prototype.filter.call(doc.querySelectorAll('a[href]'), function (a) {
+    return /\.svg$/.test(a.getAttribute('href'));
+  }).map(function (a) {
+    var img = new Image();
+    img.src = new URL(a.getAttribute('href'), doc.baseURI).pathname.split('/').pop();
+    return img;
+  });
+}
+function loaded(img) {
+  return img.complete ? Promise.resolve() : new Promise(function (ok) { img.onload = ok; img.onerror = ok; });
+}
+function check(imgs) {
   var doc = document.getElementById('page').contentDocument;
-  var imgs = Array.prototype.slice.call(doc.images);
-  var out = imgs.map(verdict);
+  var out = imgs.map(verdict).concat(strayLinks(doc));
   var bad = out.filter(function (r) { return !r.ok; });
   document.getElementById('result').textContent =
     (imgs.length === 0 ? 'FAIL no images on the page' : bad.length ? 'FAIL' : 'OK') + '\n' + JSON.stringify(out);
 }
 document.getElementById('page').addEventListener('load', function () {
   var doc = document.getElementById('page').contentDocument;
-  var imgs = Array.prototype.slice.call(doc.images);
-  Promise.all(imgs.map(function (img) {
-    return img.complete ? Promise.resolve() : new Promise(function (ok) { img.onload = ok; img.onerror = ok; });
-  })).then(check);
+  // The checker sits beside the page: a linked SVG's file name loads here.
+  var all = Array.prototype.slice.call(doc.images).concat(linkedSvgs(doc));
+  Promise.all(all.map(loaded)).then(function () { check(all); });
 });
 </script>
 </body></html>
@@ -130,4 +158,4 @@ SIZE=$(wc -c <"$WORK/shot.png")
 cp "$WORK/shot.png" "$SHOT.tmp-$$" && mv "$SHOT.tmp-$$" "$SHOT"
 
 N=$(printf '%s' "$DETAIL" | python3 -c 'import json,sys; print(len(json.load(sys.stdin)))')
-echo "check-report: OK: $N images loaded and non-blank on $PAGE; screenshot $SHOT"
+echo "check-report: OK: $N images (PNGs shown, SVGs linked) loaded and non-blank, every link inside the report on $PAGE; screenshot $SHOT"

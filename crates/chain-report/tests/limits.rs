@@ -302,3 +302,30 @@ fn negative_option_values_are_values() {
         &["no rows"],
     );
 }
+
+/// docs/report.md states the limits the code applies.
+#[test]
+fn the_documented_limits_are_the_code_s() {
+    use chain_report::draw::limits::*;
+    let doc = std::fs::read_to_string(chain_testkit::repo_root().join("docs/report.md")).unwrap();
+    let section = doc
+        .split("## What a figure can show")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("docs/report.md: `## What a figure can show`");
+    let show = |v: f64| format!("{v:e}");
+    for (what, v) in [
+        ("MAX_VALUE", MAX_VALUE),
+        ("MIN_LOG_VALUE", MIN_LOG_VALUE),
+        ("MIN_REL_SPAN", MIN_REL_SPAN),
+        ("MAX_AXIS", MAX_AXIS),
+        ("MIN_LOG_AXIS", MIN_LOG_AXIS),
+    ] {
+        assert!(section.contains(&show(v)), "{what} = {} is not in the section", show(v));
+    }
+    assert!(section.contains(&format!("at most {MAX_DECADES} decades")));
+    assert_eq!(chain_report::figure::MAX_PIXELS, 64 << 20);
+    assert!(section.contains("64 M pixels"));
+    assert_eq!(chain_report::source::MAX_JSON_BYTES, 64 << 20);
+    assert!(section.contains("64 MiB"));
+}

@@ -85,6 +85,17 @@ pub fn write<P: Plot>(plot: &P, items: &[String], fig: &FigureOptions) -> Result
     write_figure(&figure, &fig.output, &provenance)
 }
 
+/// Reads and lays out `plot` of `items` and draws it as SVG in memory,
+/// writing nothing: [`write`] without the files (what the fuzz tests run
+/// every input through; the PNG pass draws the same ranges).
+pub fn render_svg<P: Plot>(plot: &P, items: &[String], fig: &FigureOptions) -> Result<String> {
+    crate::font::register();
+    let mut provenance = Provenance::new(plot.name(), fig.title.clone(), fig.caption.clone());
+    let data = plot.load(items, fig, &mut provenance)?;
+    let figure = plot.draw(data, fig)?;
+    crate::figure::render_svg(&figure, &fig.output, &provenance)
+}
+
 /// Options every figure has.
 #[derive(Debug, Clone)]
 pub struct FigureOptions {

@@ -61,9 +61,22 @@ pub fn check_fit(path: &Path, result: &FitResult) -> Result<()> {
         }
         other => other.to_string(),
     };
-    result
+    let model = result
         .rebuild_model()
         .map_err(|e| Error::input(path, problem(e)))?;
+    // The model evaluates its parameters by position: they must be its own.
+    let names: Vec<String> = model.params().into_iter().map(|p| p.name).collect();
+    if names != result.parameter_order {
+        return Err(Error::input(
+            path,
+            format!(
+                "parameter_order [{}] is not the parameters of the {} model [{}]",
+                chain_io::clip(&result.parameter_order.join(", ")),
+                model.name(),
+                names.join(", ")
+            ),
+        ));
+    }
     result
         .parameter_values()
         .map_err(|e| Error::input(path, problem(e)))?;
