@@ -342,6 +342,45 @@ pub fn column_f64(
     }
 }
 
+thread_local! {
+    /// How deep this thread is in [`guarded`] calls (their panics print nothing).
+    static GUARDED: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+}
+
+/// Runs a call into the parquet crate, which asserts (panics) on some
+/// corrupt files ("Decoder for dict should have been set", a column chunk
+/// outside the file): a panic becomes an error naming the file, and prints
+/// nothing (a panic hook, installed once, stays silent inside `guarded` and
+/// hands every other panic to the hook before it).
+fn guarded<T>(name: &std::path::Path, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    static QUIET_HOOK: std::sync::Once = std::sync::Once::new();
+    QUIET_HOOK.call_once(|| {
+        let before = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if GUARDED.with(|g| g.get()) == 0 {
+                before(info);
+            }
+        }));
+    });
+    GUARDED.with(|g| g.set(g.get() + 1));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    GUARDED.with(|g| g.set(g.get() - 1));
+    result.unwrap_or_else(|panic| {
+        let why = panic
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| panic.downcast_ref::<&str>().copied())
+            .unwrap_or("a corrupt file");
+        Err(Error::Invalid {
+            path: name.to_path_buf(),
+            problem: format!(
+                "not a readable Parquet file (the Parquet reader gave up: {})",
+                crate::error::clip(why)
+            ),
+        })
+    })
+}
+
 /// Every column chunk the footer describes lies inside the file: the
 /// parquet crate asserts it (and panics) when it reads the chunk, so a
 /// corrupt footer is refused here, as an error naming the file.
@@ -387,8 +426,9 @@ impl TableReader {
     pub fn open(arg: &str) -> Result<Self> {
         let Input { file, name } = open_input(arg)?;
         let file_len = file.metadata().map(|m| m.len()).unwrap_or(u64::MAX);
-        let builder =
-            ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| Error::parquet(&name, e))?;
+        let builder = guarded(&name, || {
+            ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| Error::parquet(&name, e))
+        })?;
         check_chunks(builder.metadata(), file_len, &name)?;
         let metadata = builder
             .metadata()
@@ -528,7 +568,8 @@ impl TableReader {
     }
 
     /// Reads only `columns`, in batches of about `batch_rows` rows. The
-    /// batches hold the columns in the file's order.
+    /// batches hold the columns in the file's order. A file that makes the
+    /// parquet crate panic reads as an error ([`guarded`]).
     pub fn batches(self, columns: &[&str], batch_rows: usize) -> Result<Batches> {
         let schema = self.builder.schema().clone();
         let mut indices = Vec::with_capacity(columns.len());
@@ -541,12 +582,14 @@ impl TableReader {
             indices.push(idx);
         }
         let mask = ProjectionMask::roots(self.builder.parquet_schema(), indices);
-        let reader = self
-            .builder
-            .with_projection(mask)
-            .with_batch_size(batch_rows.max(1))
-            .build()
-            .map_err(|e| Error::parquet(&self.name, e))?;
+        let (builder, name) = (self.builder, &self.name);
+        let reader = guarded(name, || {
+            builder
+                .with_projection(mask)
+                .with_batch_size(batch_rows.max(1))
+                .build()
+                .map_err(|e| Error::parquet(name, e))
+        })?;
         Ok(Batches {
             reader,
             name: self.name,
@@ -712,15 +755,20 @@ pub struct Batches {
 impl Iterator for Batches {
     type Item = Result<RecordBatch>;
     fn next(&mut self) -> Option<Self::Item> {
-        self.reader.next().map(|r| {
-            r.map_err(|e| Error::Invalid {
-                path: self.name.clone(),
-                problem: format!(
-                    "cannot decode Parquet data ({}); is the file truncated?",
-                    crate::error::reason(&e)
-                ),
-            })
-        })
+        let (reader, name) = (&mut self.reader, &self.name);
+        let next = guarded(name, || Ok(reader.next()));
+        match next {
+            Err(e) => Some(Err(e)),
+            Ok(next) => next.map(|r| {
+                r.map_err(|e| Error::Invalid {
+                    path: name.clone(),
+                    problem: format!(
+                        "cannot decode Parquet data ({}); is the file truncated?",
+                        crate::error::reason(&e)
+                    ),
+                })
+            }),
+        }
     }
 }
 
@@ -732,6 +780,23 @@ pub fn schema_ref(schema: arrow_schema::Schema) -> SchemaRef {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_panic_of_the_parquet_reader_is_an_error() {
+        let p = std::path::Path::new("t.parquet");
+        let e = guarded(p, || -> Result<()> {
+            panic!("Decoder for dict should have been set")
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("t.parquet: not a readable Parquet file"),
+            "{e}"
+        );
+        assert!(e.contains("Decoder for dict"), "{e}");
+        assert_eq!(guarded(p, || Ok(3)).unwrap(), 3);
+        assert!(GUARDED.with(|g| g.get()) == 0);
+    }
     use arrow_array::Float64Array;
     use arrow_schema::{Field, Schema};
 
