@@ -758,3 +758,88 @@ fn an_inf_on_a_log_axis_ends() {
     let out = dir.path("fig");
     fuzz::within(DEADLINE, move || assert!(!draw_table(2, &file, &out)));
 }
+
+/// What `fuzz_table_bytes` found: a footer whose column chunk lies outside
+/// the file made the parquet crate panic (an assertion in
+/// `ColumnChunkMetaData::byte_range`; before the fix, flipping bit 7 of
+/// footer byte 515, 599 or 686 of the x–y table did it). Every bit flip of
+/// that footer is now an error or a figure, and some are that error.
+#[test]
+fn corrupt_footers_are_errors_not_panics() {
+    let dir = WorkDir::new();
+    let table = table_fixtures(&dir).remove(7);
+    let bytes = std::fs::read(&table).unwrap();
+    let footer = u32::from_le_bytes(bytes[bytes.len() - 8..bytes.len() - 4].try_into().unwrap());
+    let start = bytes.len() - 8 - footer as usize;
+    let folder = dir.path("scan");
+    std::fs::create_dir_all(&folder).unwrap();
+    let gave_up = dir.path("gave-up.parquet");
+    let keep = gave_up.clone();
+    fuzz::within(Duration::from_secs(300), move || {
+        let (mut outside, mut panicked) = (0, 0);
+        for at in start..bytes.len() - 8 {
+            for bit in 0..8 {
+                let flipped = fuzz::mutate(&bytes, &[Mutation::FlipBit { at, bit }]);
+                let file = folder.join("xy.parquet");
+                std::fs::write(&file, &flipped).unwrap();
+                let points = Points {
+                    kind: chain_report::plot::scatter::Scatter,
+                    options: PointOptions::default(),
+                };
+                let items = [format!("table:{}", file.display())];
+                if let Err(e) = render_svg(&points, &items, &options(&folder.join("fig"))) {
+                    let e = e.to_string();
+                    outside += usize::from(e.contains("lies outside the file"));
+                    if e.contains("the Parquet reader gave up") {
+                        panicked += 1;
+                        std::fs::write(&keep, &flipped).unwrap();
+                    }
+                }
+            }
+        }
+        assert!(outside > 0, "no flip reached a chunk outside the file");
+        assert!(panicked > 0, "no flip reached a panic of the parquet crate");
+    });
+    // The binary prints such a file's error as one line, no panic message.
+    let ran = common::run_timeout(
+        chain_testkit::Tool::Report,
+        &[
+            "scatter",
+            &format!("table:{}", gave_up.display()),
+            "-o",
+            &dir.path("fig").display().to_string(),
+        ],
+        60,
+    );
+    ran.one_line_error(
+        chain_testkit::Tool::Report,
+        &["gave-up.parquet", "the Parquet reader gave up"],
+    );
+}
+
+/// What `fuzz_fit_json` found: a maxwell result whose settings no longer
+/// match its parameters (zero_mean flipped: the model wants 3, the result
+/// has 2) indexed out of bounds in the model; now it names the fit file.
+#[test]
+fn a_fit_with_another_model_s_parameters_is_refused() {
+    let dir = WorkDir::new();
+    let fits = fit_fixtures(&dir);
+    let (_, text, _) = fits.iter().find(|f| f.0 == "maxwell").unwrap();
+    let mut doc: Value = serde_json::from_str(text).unwrap();
+    let zero_mean = doc.pointer_mut("/settings/zero_mean").expect("maxwell settings");
+    assert_eq!(*zero_mean, Value::Bool(true));
+    *zero_mean = Value::Bool(false);
+    let bad = dir.path("bad.json");
+    std::fs::write(&bad, doc.to_string()).unwrap();
+    let vel = dir.path("vel.parquet");
+    let items = [vel.display().to_string(), format!("fit:{}", bad.display())];
+    let out = dir.path("fig");
+    fuzz::within(DEADLINE, move || {
+        let hist = Lines {
+            kind: chain_report::plot::hist::Hist,
+            options: LineOptions::default(),
+        };
+        let err = render_svg(&hist, &items, &options(&out)).unwrap_err().to_string();
+        assert!(err.contains("bad.json") && err.contains("parameter_order"), "{err}");
+    });
+}
