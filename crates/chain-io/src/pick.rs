@@ -315,5 +315,8 @@ mod tests {
         assert!(ValueSpec::parse("run:grain_count").is_err());
         let err = ValueSpec::parse("/nope").unwrap().eval(&src).unwrap_err();
         assert!(err.to_string().contains("/nope is missing"), "{err}");
+        let long = format!("/{}", "x".repeat(10_000));
+        let err = ValueSpec::parse(&long).unwrap().eval(&src).unwrap_err();
+        assert!(err.to_string().len() < 300, "the pointer is clipped");
     }
 }
