@@ -30,6 +30,8 @@ table_contract! {
     pub mod energy = "energy" {
         /// sample time, µs
         t_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
         /// K = Σ m_i v_i²/2
         kinetic_mg_mm2_per_us2: f64,
         /// V = Σ_k a_k δ_k^{5/2} over the N+1 contacts with δ_k > 0, walls included
@@ -59,6 +61,10 @@ table_contract! {
         /// The virial value 5/9 it is compared with.
         pub virial_kinetic_fraction: f64,
     }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
 }
 
 table_contract! {
@@ -68,6 +74,8 @@ table_contract! {
         t_us: f64,
         /// 1-based grain index
         grain: u32,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
         /// m_i v_i²/2
         kinetic_mg_mm2_per_us2: f64,
         /// kinetic energy of the grain / the normalising energy
@@ -91,6 +99,10 @@ table_contract! {
         /// The energy divided by (`None` without samples).
         pub normalizing_energy_mg_mm2_per_us2: Option<f64>,
     }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
 }
 
 table_contract! {
@@ -98,6 +110,8 @@ table_contract! {
     pub mod vmax = "vmax" {
         /// sample time, µs
         t_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
         /// max_i |v_i|
         vmax_mm_per_us: f64,
         /// the grain holding it (the lowest index on a tie)
@@ -107,6 +121,10 @@ table_contract! {
     /// The result of `vmax`: nothing beyond the rows (an empty object).
     #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
     pub struct Results {}
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
 }
 
 table_contract! {
@@ -118,6 +136,8 @@ table_contract! {
         t_start_us: f64,
         /// t_m + τ
         t_end_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
         /// n_τ, samples in the window
         samples: u64,
         /// Eq. (5): sqrt(Σ (K − ⟨K⟩_v)² / n_τ) / ⟨K⟩_v with ⟨K⟩_v = 5/9·E_ref
@@ -138,6 +158,23 @@ table_contract! {
         /// κ of the last complete window (`None` without one).
         pub kappa_final: Option<f64>,
     }
+
+    /// What `fluctuation` pools over the members of an ensemble (the
+    /// result's `pooled`).
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Pooled {
+        /// Members pooled.
+        pub members: u32,
+        /// Complete windows of all members together.
+        pub windows: u64,
+        /// sqrt of the mean of σ_K² over every window of every member
+        /// (`None` without a window).
+        pub sigma_k_rms: Option<f64>,
+    }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results, Pooled>;
 }
 
 table_contract! {
@@ -152,6 +189,8 @@ table_contract! {
         v_hi_mm_per_us: f64,
         /// bin centre
         v_mid_mm_per_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble); `POOLED` (2³²−1) in a histogram of all members
+        member: u32,
         /// values in the bin
         count: u64,
         /// count / (total · bin width): integrates to 1
@@ -192,7 +231,19 @@ table_contract! {
         pub mean_kinetic_mg_mm2_per_us2: f64,
         /// ⟨u²⟩, so k_BT = m_ref⟨u²⟩.
         pub mean_u2_mm2_per_us2: f64,
+        /// For one histogram of every member of an ensemble (the default
+        /// for K > 1): K, the members pooled. Then `samples` and `values`
+        /// count member-samples and their velocities. Absent otherwise.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub pooled_members: Option<u32>,
     }
+
+    /// The `member` of every row of a histogram that pools all members.
+    pub const POOLED: u32 = u32::MAX;
+
+    /// The result object as stored: [`Results`] for one member or a pooled
+    /// histogram, the ensemble form for `--per-member`.
+    pub type Stored = crate::tables::AnyResults<Results>;
 }
 
 table_contract! {
@@ -200,6 +251,8 @@ table_contract! {
     pub mod contacts = "contacts" {
         /// sample time, µs
         t_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
         /// number of grain–grain contacts with δ > 0
         grain_grain: u32,
         /// number of grain–wall contacts with δ > 0 (0, 1 or 2; a free end never counts)
@@ -219,6 +272,15 @@ table_contract! {
         pub grain_wall_mean: f64,
         pub grain_wall_std: f64,
     }
+
+    /// What `contacts` pools over the members of an ensemble (the result's
+    /// `pooled`): the same statistics over every sample of the range of
+    /// every member (`samples` counts member-samples).
+    pub type Pooled = Results;
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results, Pooled>;
 }
 
 table_contract! {
@@ -226,6 +288,8 @@ table_contract! {
     pub mod impulse = "impulse" {
         /// sample time, µs
         t_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
         /// force of the left wall on grain 1, 5/2·a_0·δ_0^{3/2} (≥ 0, pushes right)
         force_left_mg_mm_per_us2: f64,
         /// force of the right wall on grain N, −5/2·a_N·δ_N^{3/2} (≤ 0, pushes left)
@@ -260,6 +324,10 @@ table_contract! {
         pub reported_impulse_left_mg_mm_per_us: f64,
         pub reported_impulse_right_mg_mm_per_us: f64,
     }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
 }
 
 table_contract! {
@@ -269,6 +337,8 @@ table_contract! {
         k: u32,
         /// f_k
         frequency_hz: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
         /// X_k
         dct_mm2_per_us2: f64,
         /// X_k²
@@ -295,6 +365,10 @@ table_contract! {
         /// Its frequency f_k.
         pub peak_frequency_hz: Option<f64>,
     }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
 }
 
 /// Every analysis table, for tests and docs.
@@ -308,3 +382,381 @@ pub const ALL: &[crate::TableSpec] = &[
     impulse::SPEC,
     spectrum::SPEC,
 ];
+
+/// The spread of one numeric result field over the members of an ensemble.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Spread {
+    /// The mean over the members where the field is defined.
+    pub mean: f64,
+    /// Their standard deviation, ddof = 1 (`None` for n < 2).
+    pub std: Option<f64>,
+    /// The standard error of the mean, std/√n.
+    pub sem: Option<f64>,
+    /// Members where the field is defined (not `null`): K, unless the
+    /// field can be undefined.
+    pub n: u32,
+}
+
+impl Spread {
+    /// The spread of `values` (two passes; identical values give exactly
+    /// that value and a spread of 0). `None` for no values.
+    pub fn of(values: &[f64]) -> Option<Spread> {
+        let first = *values.first()?;
+        let n = values.len();
+        let mean = if values.iter().all(|v| v.to_bits() == first.to_bits()) {
+            first
+        } else {
+            values.iter().sum::<f64>() / n as f64
+        };
+        let std = (n >= 2).then(|| {
+            let ss: f64 = values.iter().map(|v| (v - mean) * (v - mean)).sum();
+            (ss / (n - 1) as f64).sqrt()
+        });
+        Some(Spread {
+            mean,
+            std,
+            sem: std.map(|s| s / (n as f64).sqrt()),
+            n: n as u32,
+        })
+    }
+}
+
+/// One member's own result object, with its member number.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MemberResults<R> {
+    pub member: u32,
+    #[serde(flatten)]
+    pub results: R,
+}
+
+/// The result object of an analysis of an ensemble of K > 1 members: the
+/// fields of the one-member object `R` hold the mean over the members (so a
+/// JSON pointer such as `/kappa_final` reads the ensemble mean), beside
+/// them every member's own object, the spread of every numeric field and
+/// what the analysis pools over the members (`P`, where it pools).
+///
+/// The mean object: a number is the mean over the members where it is
+/// defined (`null` only where no member defines it); an integer field is
+/// that mean rounded to the nearest integer (exact where the members
+/// agree, as for sample counts); a string or other value is the first
+/// member's (the members agree: they come from the options). Nested
+/// objects (`summary`) are averaged field by field; their fields appear in
+/// `across_members` as `object/field`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EnsembleResults<R, P = ()> {
+    #[serde(flatten)]
+    pub mean: R,
+    /// K.
+    pub members: u32,
+    /// Every member's own result object, in file order.
+    pub per_member: Vec<MemberResults<R>>,
+    /// For every numeric field: mean, std (ddof = 1), sem = std/√n, n.
+    pub across_members: std::collections::BTreeMap<String, Spread>,
+    /// What the analysis pools over every member's samples (fluctuation,
+    /// contacts; absent for the others).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pooled: Option<P>,
+}
+
+/// A stored result object: one member's (exactly the object of a run
+/// without an ensemble), or an ensemble's. Reads either (untagged).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(untagged)]
+pub enum AnyResults<R, P = ()> {
+    Ensemble(EnsembleResults<R, P>),
+    One(R),
+}
+
+impl<R, P> AnyResults<R, P> {
+    /// The one-member object, or the ensemble's mean object.
+    pub fn mean(&self) -> &R {
+        match self {
+            AnyResults::Ensemble(e) => &e.mean,
+            AnyResults::One(r) => r,
+        }
+    }
+
+    /// The one-member object (`None` for an ensemble).
+    pub fn one(self) -> Option<R> {
+        match self {
+            AnyResults::One(r) => Some(r),
+            AnyResults::Ensemble(_) => None,
+        }
+    }
+
+    /// The ensemble's object (`None` for one member).
+    pub fn ensemble(self) -> Option<EnsembleResults<R, P>> {
+        match self {
+            AnyResults::Ensemble(e) => Some(e),
+            AnyResults::One(_) => None,
+        }
+    }
+}
+
+impl<R, P> EnsembleResults<R, P>
+where
+    R: serde::Serialize + serde::de::DeserializeOwned,
+{
+    /// The ensemble object of `members` ((member, its results), file
+    /// order, at least one) and what was pooled.
+    ///
+    /// ```
+    /// use chain_io::tables::{EnsembleResults, fluctuation};
+    ///
+    /// let member = |m: u32, kappa: f64| (m, fluctuation::Results {
+    ///     tau_us: 100.0, windows: 10, k_virial_mg_mm2_per_us2: Some(1.0),
+    ///     kappa_final: Some(kappa),
+    /// });
+    /// let e: EnsembleResults<fluctuation::Results> =
+    ///     EnsembleResults::of(vec![member(0, 0.1), member(1, 0.3)], None).unwrap();
+    /// assert_eq!(e.members, 2);
+    /// assert_eq!(e.mean.windows, 10);
+    /// assert!((e.mean.kappa_final.unwrap() - 0.2).abs() < 1e-15);
+    /// let s = e.across_members["kappa_final"];
+    /// assert!((s.std.unwrap() - 0.02f64.sqrt()).abs() < 1e-15);
+    /// assert_eq!(s.n, 2);
+    /// assert_eq!(e.per_member[1].member, 1);
+    /// ```
+    pub fn of(members: Vec<(u32, R)>, pooled: Option<P>) -> Result<Self, String> {
+        if members.is_empty() {
+            return Err("an ensemble result needs at least one member".into());
+        }
+        let values = members
+            .iter()
+            .map(|(_, r)| serde_json::to_value(r).map_err(|e| e.to_string()))
+            .collect::<Result<Vec<_>, _>>()?;
+        let refs: Vec<&serde_json::Value> = values.iter().collect();
+        let mut across = std::collections::BTreeMap::new();
+        let mean = mean_value(&refs, "", &mut across);
+        let mean: R = serde_json::from_value(mean)
+            .map_err(|e| format!("the members' mean does not read as the result object ({e})"))?;
+        Ok(EnsembleResults {
+            mean,
+            members: members.len() as u32,
+            per_member: members
+                .into_iter()
+                .map(|(member, results)| MemberResults { member, results })
+                .collect(),
+            across_members: across,
+            pooled,
+        })
+    }
+}
+
+/// The mean of the members' `values` at `path` (see [`EnsembleResults`]),
+/// recording the spread of every number in `across`.
+fn mean_value(
+    values: &[&serde_json::Value],
+    path: &str,
+    across: &mut std::collections::BTreeMap<String, Spread>,
+) -> serde_json::Value {
+    use serde_json::Value;
+    let join = |key: &str| {
+        if path.is_empty() {
+            key.to_owned()
+        } else {
+            format!("{path}/{key}")
+        }
+    };
+    // An object (in any member): field by field, in the first object's order.
+    if let Some(Value::Object(first)) = values.iter().find(|v| v.is_object()) {
+        let mut out = serde_json::Map::new();
+        for key in first.keys() {
+            let field: Vec<&Value> = values
+                .iter()
+                .map(|v| v.get(key).unwrap_or(&Value::Null))
+                .collect();
+            out.insert(key.clone(), mean_value(&field, &join(key), across));
+        }
+        return Value::Object(out);
+    }
+    let numbers: Vec<&serde_json::Number> = values
+        .iter()
+        .filter_map(|v| match v {
+            Value::Number(n) => Some(n),
+            _ => None,
+        })
+        .collect();
+    if numbers.is_empty() {
+        // Strings, booleans, arrays, all-null: the first member's.
+        return values
+            .iter()
+            .find(|v| !v.is_null())
+            .map_or(Value::Null, |v| (*v).clone());
+    }
+    let floats: Vec<f64> = numbers.iter().filter_map(|n| n.as_f64()).collect();
+    let Some(spread) = Spread::of(&floats) else {
+        return Value::Null;
+    };
+    across.insert(path.to_owned(), spread);
+    if numbers.iter().all(|n| n.is_u64()) {
+        let exact: Vec<u64> = numbers.iter().filter_map(|n| n.as_u64()).collect();
+        if exact.iter().all(|&v| v == exact[0]) {
+            return Value::from(exact[0]);
+        }
+        return Value::from(spread.mean.round() as u64);
+    }
+    if numbers.iter().all(|n| n.is_i64() || n.is_u64()) {
+        return Value::from(spread.mean.round() as i64);
+    }
+    serde_json::Number::from_f64(spread.mean).map_or(Value::Null, Value::Number)
+}
+
+/// The ensemble reduction (`chain-analyze ensemble`): from any per-member
+/// table (sorted by its key, then member), one row per key value with the
+/// number of members and the mean, standard deviation and standard error
+/// over the members of every other numeric column. Its columns follow
+/// from the input's, by [`COLUMN_RULE`]:
+///
+/// ```
+/// use chain_io::tables::{ensemble, vmax};
+///
+/// let out = ensemble::output_columns(&vmax::SPEC.schema()).unwrap();
+/// let names: Vec<&str> = out.schema.fields().iter().map(|f| f.name().as_str()).collect();
+/// assert_eq!(names, ["t_us", "members", "vmax_mm_per_us_mean", "vmax_mm_per_us_std",
+///                    "vmax_mm_per_us_sem", "grain_mean", "grain_std", "grain_sem"]);
+/// assert_eq!(ensemble::mean("vmax_mm_per_us"), "vmax_mm_per_us_mean");
+/// ```
+pub mod ensemble {
+    use std::sync::Arc;
+
+    use arrow_schema::{DataType, Field, Schema, SchemaRef};
+
+    /// The stage and table name.
+    pub const NAME: &str = "ensemble";
+    /// The input's member column; the key is every column before it.
+    pub const MEMBER: &str = "member";
+    /// The output's count of members at each key.
+    pub const MEMBERS: &str = "members";
+    /// The metadata key of the reduction's own result object
+    /// ([`Results`]); `chain.analyze.result` is carried from the input.
+    pub const RESULT_KEY: &str = "chain.ensemble.result";
+
+    /// `C_mean`: the mean over the members of column C.
+    pub fn mean(column: &str) -> String {
+        format!("{column}_mean")
+    }
+    /// `C_std`: their standard deviation, ddof = 1.
+    pub fn std(column: &str) -> String {
+        format!("{column}_std")
+    }
+    /// `C_sem`: the standard error of the mean, `C_std`/√K.
+    pub fn sem(column: &str) -> String {
+        format!("{column}_sem")
+    }
+
+    /// The naming rule of the output's columns, in order, as
+    /// docs/analyses.md lists it: (column, type, meaning).
+    pub const COLUMN_RULE: &[(&str, &str, &str)] = &[
+        (
+            "KEY",
+            "as in the input",
+            "every column before `member`, unchanged (`t_us`; `window`, `t_start_us`, `t_end_us`; `t_us`, `grain`; …)",
+        ),
+        (MEMBERS, "u32", "K, the members at this key"),
+        (
+            "C_mean",
+            "f64",
+            "for every numeric column C after `member`, in order: the mean over the members",
+        ),
+        ("C_std", "f64", "their standard deviation (ddof = 1)"),
+        ("C_sem", "f64", "the standard error of the mean, C_std/√K"),
+    ];
+
+    /// The key and statistics columns of an input, and the output schema.
+    #[derive(Debug, Clone)]
+    pub struct Columns {
+        /// Indices (in the input) of the key columns.
+        pub keys: Vec<usize>,
+        /// Index of `member`.
+        pub member: usize,
+        /// Indices of the numeric columns after `member`.
+        pub statistics: Vec<usize>,
+        /// Columns after `member` that are not numbers (left out).
+        pub skipped: Vec<usize>,
+        pub schema: SchemaRef,
+    }
+
+    /// Whether a column of this type can be a key (or a statistic).
+    pub fn is_key_type(t: &DataType) -> bool {
+        matches!(t, DataType::Float64 | DataType::UInt32 | DataType::UInt64)
+    }
+
+    /// The output columns for an input of `schema`; an error (a sentence)
+    /// when the input has no `member` column of type u32, no key, a key
+    /// column of another type than f64, u32 or u64, or names that clash.
+    pub fn output_columns(schema: &Schema) -> Result<Columns, String> {
+        let member = schema.index_of(MEMBER).map_err(|_| {
+            "has no `member` column: not a per-member table (the reduction reads the \
+             tables of chain-analyze, whose key columns come before `member`)"
+                .to_owned()
+        })?;
+        if schema.field(member).data_type() != &DataType::UInt32 {
+            return Err(format!(
+                "column `member` has type {}, expected u32",
+                schema.field(member).data_type()
+            ));
+        }
+        if member == 0 {
+            return Err("column `member` comes first: the table has no key column".into());
+        }
+        let mut fields = Vec::new();
+        for f in &schema.fields()[..member] {
+            if !is_key_type(f.data_type()) {
+                return Err(format!(
+                    "key column `{}` has type {}, expected f64, u32 or u64",
+                    f.name(),
+                    f.data_type()
+                ));
+            }
+            fields.push(Field::new(f.name(), f.data_type().clone(), false));
+        }
+        fields.push(Field::new(MEMBERS, DataType::UInt32, false));
+        let mut statistics = Vec::new();
+        let mut skipped = Vec::new();
+        for (i, f) in schema.fields().iter().enumerate().skip(member + 1) {
+            if is_key_type(f.data_type()) {
+                statistics.push(i);
+                for name in [mean(f.name()), std(f.name()), sem(f.name())] {
+                    fields.push(Field::new(name, DataType::Float64, false));
+                }
+            } else {
+                skipped.push(i);
+            }
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for f in &fields {
+            if !seen.insert(f.name().clone()) {
+                return Err(format!(
+                    "the output would have two columns named `{}`",
+                    f.name()
+                ));
+            }
+        }
+        Ok(Columns {
+            keys: (0..member).collect(),
+            member,
+            statistics,
+            skipped,
+            schema: Arc::new(Schema::new(fields)),
+        })
+    }
+
+    /// The reduction's own result object, stored under [`RESULT_KEY`].
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Results {
+        /// The stage that wrote the input (`vmax`, …), if recorded.
+        pub input_stage: Option<String>,
+        /// K, the members at every key.
+        pub members: u32,
+        /// The members, in the input's order.
+        pub member_ids: Vec<u32>,
+        /// Rows written: one per key value.
+        pub keys: u64,
+        pub key_columns: Vec<String>,
+        /// The input columns reduced to C_mean, C_std, C_sem.
+        pub statistics: Vec<String>,
+        /// Input columns left out (not numbers).
+        pub skipped: Vec<String>,
+    }
+}
