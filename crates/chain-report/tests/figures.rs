@@ -229,6 +229,7 @@ fn spectrum_in_hz() {
         let f = f64::from(k) * 5.0;
         let d = 1e-9 * (-((f - 4500.0) / 300.0).powi(2)).exp();
         rows.push(chain_io::tables::spectrum::Row {
+            member: 0,
             k,
             frequency_hz: f,
             dct_mm2_per_us2: d,
@@ -452,6 +453,7 @@ fn scatter_from_a_sweep_table_skips_failed_fits() {
             let mut rows = chain_io::tables::vmax::Rows::default();
             for k in 0..100 {
                 rows.push(chain_io::tables::vmax::Row {
+                    member: 0,
                     t_us: f64::from(k),
                     vmax_mm_per_us: 1e-4,
                     grain: 1,

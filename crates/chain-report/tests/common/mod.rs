@@ -67,6 +67,7 @@ pub fn ke_density(path: &Path, n: usize, samples: usize, name: &str, dw: f64) {
             let d = i as f64 - pos;
             let ke = (-(d * d)).exp() * 0.5 + 1e-7;
             rows.push(ke_density::Row {
+                member: 0,
                 t_us: s as f64 * 2.0,
                 grain: i as u32,
                 kinetic_mg_mm2_per_us2: ke,
@@ -92,6 +93,7 @@ pub fn vmax_table(path: &Path, name: &str, dw: f64, tau: f64, sigma: f64, sample
         let t = i as f64 * 50.0;
         let step = 0.5 * (1.0 - ((t - tau) / sigma).tanh());
         rows.push(vmax::Row {
+            member: 0,
             t_us: t,
             vmax_mm_per_us: 1e-4 * (step + 0.1) * (1.0 + 0.2 * (t / 300.0).sin()),
             grain: (i % 38) as u32 + 1,
@@ -113,6 +115,7 @@ pub fn fluctuation_table(path: &Path, name: &str, dw: f64, c: f64) {
         let kappa = 0.15 + c / t;
         kappa_final = kappa;
         rows.push(fluctuation::Row {
+            member: 0,
             window: m,
             t_start_us: t - 100.0,
             t_end_us: t,
@@ -141,6 +144,7 @@ pub fn velocities_table(path: &Path, name: &str, s_v: f64) {
         let density =
             (-(mid * mid) / (2.0 * s_v * s_v)).exp() / ((2.0 * std::f64::consts::PI).sqrt() * s_v);
         rows.push(velocities::Row {
+            member: 0,
             bin: k,
             v_lo_mm_per_us: mid - width / 2.0,
             v_hi_mm_per_us: mid + width / 2.0,
