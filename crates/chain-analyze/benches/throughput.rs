@@ -160,7 +160,7 @@ fn main() {
         std::hint::black_box(acc);
     });
     time("vmax", rows, || table(p, &out, |_| Vmax::new()));
-    time("energy", rows, || table(p, &out, |c| Energy::new(c, None)));
+    time("energy", rows, || table(p, &out, |c| Energy::new(c)));
     time("fluctuation", rows, || {
         table(p, &out, |c| Fluctuation::new(c, 100.0).unwrap())
     });
@@ -179,7 +179,7 @@ fn main() {
     time("impulse", rows, || {
         table(p, &out, |c| {
             let r = RangeSpec::LastFraction(0.1).resolve(c).unwrap();
-            Impulse::new(c, r, (0.0, 0.0))
+            Impulse::new(c, r)
         })
     });
     time("summary (4 analyses)", rows, || {

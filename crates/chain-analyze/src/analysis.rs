@@ -8,12 +8,14 @@
 //! results under [`ANALYSIS_RESULT_KEY`].
 
 use arrow_array::RecordBatch;
+use chain_io::tables::{AnyResults, EnsembleResults};
 use chain_io::{
     ANALYSIS_RESULT_KEY, Frame, OutputTarget, RowBuffer, RunRecord, StageRecord, TableWriter,
     ToolInfo, derived_properties,
 };
 use chain_physics::Chain;
 use serde::Serialize;
+use serde::de::DeserializeOwned;
 
 use crate::error::{Error, Result};
 
@@ -48,14 +50,226 @@ pub trait Analysis {
     fn finish(&mut self) -> Result<Self::Results>;
 }
 
+/// One member's share of a per-member analysis: its running state, fed
+/// that member's frames in time order. [`PerMember`] holds one per member
+/// slot, routes every frame to its member's state, and lends all of them
+/// the one row buffer of the table, so rows follow the frames (time, then
+/// member) in large batches.
+pub trait MemberState: Sized {
+    /// The table's row buffer (`chain_io::tables::NAME::Rows`).
+    type Rows: RowBuffer + Default;
+    /// One member's result object (`chain_io::tables::NAME::Results`).
+    type Results: Serialize + DeserializeOwned;
+    /// What the analysis pools over the members (`()` where it pools
+    /// nothing).
+    type Pooled: Serialize + DeserializeOwned;
+    /// Whether [`MemberState::end_sample`] must run once every member of a
+    /// sample has been pushed (for tables keyed below the sample, such as
+    /// `ke-density`'s time and grain).
+    const ENDS_SAMPLES: bool = false;
+
+    fn name(&self) -> &'static str;
+    fn needs(&self) -> Needs;
+    fn parameters(&self) -> serde_json::Value;
+    /// The state of `member` in slot `slot`, from this prototype (which
+    /// holds the options) and what the run record says of the member
+    /// (`None` when the analysis was built without a context).
+    fn for_member(&self, slot: usize, member: u32, info: Option<&MemberInfo>) -> Result<Self>;
+    /// One sample of this member.
+    fn push(&mut self, frame: &Frame<'_>, rows: &mut Self::Rows) -> Result<()>;
+    /// After the last member of a sample (only if `ENDS_SAMPLES`).
+    fn end_sample(_states: &mut [Self], _rows: &mut Self::Rows) {}
+    /// This member's results after its last frame (and any rows that only
+    /// exist at the end).
+    fn finish(&mut self, rows: &mut Self::Rows) -> Result<Self::Results>;
+    /// Every member's results, in slot order. The default finishes the
+    /// members one after another; tables keyed by something other than time
+    /// (a spectrum's `k`) interleave the members' final rows.
+    fn finish_all(states: &mut [Self], rows: &mut Self::Rows) -> Result<Vec<Self::Results>> {
+        states.iter_mut().map(|s| s.finish(rows)).collect()
+    }
+    /// What is pooled over the members (called after `finish_all`, for
+    /// K > 1 only).
+    fn pooled(_states: &[Self]) -> Option<Self::Pooled> {
+        None
+    }
+}
+
+/// A per-member analysis over an ensemble (or one member): one
+/// [`MemberState`] per member slot, frames routed by `frame.slot`, one row
+/// buffer for all. Memory: K states, whatever the run length.
+///
+/// Results: for one member exactly that member's object; for K > 1 the
+/// ensemble object ([`EnsembleResults`]: the mean over the members in the
+/// same fields, `members`, `per_member`, `across_members`, and `pooled`
+/// where the analysis pools).
+pub struct PerMember<S: MemberState> {
+    proto: S,
+    input: String,
+    infos: Vec<MemberInfo>,
+    states: Vec<S>,
+    ids: Vec<u32>,
+    rows: S::Rows,
+    sample: Option<u64>,
+}
+
+impl<S: MemberState> PerMember<S> {
+    /// The analysis whose options `proto` holds, over the members of `ctx`
+    /// ([`Context::members`]); `None` for analyses that need nothing of the
+    /// run record (then any members are taken as they come).
+    pub fn from_proto(proto: S, ctx: Option<&Context>) -> Self {
+        PerMember {
+            proto,
+            input: ctx.map_or_else(|| "-".to_owned(), |c| c.input.clone()),
+            infos: ctx.map(|c| c.members.clone()).unwrap_or_default(),
+            states: Vec::new(),
+            ids: Vec::new(),
+            rows: S::Rows::default(),
+            sample: None,
+        }
+    }
+
+    /// The prototype (the options), before any frame.
+    pub fn proto_mut(&mut self) -> &mut S {
+        &mut self.proto
+    }
+
+    /// The members' states so far, in slot order.
+    pub fn states(&self) -> &[S] {
+        &self.states
+    }
+
+    fn spawn(&mut self, slot: usize, member: u32) -> Result<()> {
+        if slot != self.states.len() {
+            return Err(Error::Input {
+                path: self.input.clone(),
+                problem: format!(
+                    "a frame of member slot {slot} came before slot {}: frames must come in \
+                     (time, member) order",
+                    self.states.len()
+                ),
+            });
+        }
+        let info = if self.infos.is_empty() {
+            None
+        } else {
+            let info = self.infos.get(slot).ok_or_else(|| Error::Input {
+                path: self.input.clone(),
+                problem: format!(
+                    "a frame of member {member} in slot {slot}, but the run record lists {} \
+                     member(s)",
+                    self.infos.len()
+                ),
+            })?;
+            if info.member != member {
+                return Err(Error::Input {
+                    path: self.input.clone(),
+                    problem: format!(
+                        "slot {slot} holds member {member}, but the run record lists member {} \
+                         there",
+                        info.member
+                    ),
+                });
+            }
+            Some(info)
+        };
+        let state = self.proto.for_member(slot, member, info)?;
+        self.states.push(state);
+        self.ids.push(member);
+        Ok(())
+    }
+
+    /// Pushes a frame to its member's state.
+    #[inline]
+    pub fn push_frame(&mut self, frame: &Frame<'_>) -> Result<()> {
+        if S::ENDS_SAMPLES && self.sample != Some(frame.index) {
+            if self.sample.is_some() {
+                S::end_sample(&mut self.states, &mut self.rows);
+            }
+            self.sample = Some(frame.index);
+        }
+        if frame.slot >= self.states.len() {
+            self.spawn(frame.slot, frame.member)?;
+        }
+        self.states[frame.slot].push(frame, &mut self.rows)
+    }
+
+    /// Finishes every member and combines their results.
+    pub fn finish_members(&mut self) -> Result<AnyResults<S::Results, S::Pooled>> {
+        if S::ENDS_SAMPLES && self.sample.take().is_some() {
+            S::end_sample(&mut self.states, &mut self.rows);
+        }
+        if self.states.is_empty() {
+            // No frame at all: one member, as before ensembles.
+            let member = self.infos.first().map_or(0, |i| i.member);
+            self.spawn(0, member)?;
+        }
+        let mut results = S::finish_all(&mut self.states, &mut self.rows)?;
+        if results.len() == 1 {
+            return Ok(AnyResults::One(results.pop().expect("one result")));
+        }
+        let pooled = S::pooled(&self.states);
+        let members = self.ids.iter().copied().zip(results).collect();
+        EnsembleResults::of(members, pooled)
+            .map(AnyResults::Ensemble)
+            .map_err(|problem| Error::Input {
+                path: self.input.clone(),
+                problem,
+            })
+    }
+}
+
+impl<S: MemberState> Analysis for PerMember<S> {
+    type Results = AnyResults<S::Results, S::Pooled>;
+
+    fn name(&self) -> &'static str {
+        self.proto.name()
+    }
+    fn needs(&self) -> Needs {
+        self.proto.needs()
+    }
+    fn parameters(&self) -> serde_json::Value {
+        self.proto.parameters()
+    }
+    #[inline]
+    fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
+        self.push_frame(frame)
+    }
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        &mut self.rows
+    }
+    fn finish(&mut self) -> Result<Self::Results> {
+        self.finish_members()
+    }
+}
+
+/// What the run record says of one member of the file (for a run without
+/// an ensemble: member 0, from `chain.run.initial_energy` and `summary`;
+/// for an ensemble: `chain.run.ensemble.per_member`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MemberInfo {
+    pub member: u32,
+    /// The member's simulated E(0) if recorded (> 0), else `None`: then its
+    /// first sample's K + V is its reference energy.
+    pub recorded_energy: Option<f64>,
+    /// The kinetic energy the initial state puts in: the kicks' Σ m v²/2,
+    /// times (1 + ε) for a perturbed member m ≥ 1 (the perturbation adds
+    /// exactly ε × the kick energy, orthogonal to the kick).
+    pub kick_energy: f64,
+    /// The simulator's max |E − E(0)|/E(0) of this member.
+    pub reported_max_rel_energy_error: f64,
+    /// The simulator's exact (left, right) wall impulses of this member.
+    pub reported_impulse: (f64, f64),
+}
+
 /// What the analyses know about a run before reading any sample.
 #[derive(Debug, Clone)]
 pub struct Context {
     /// The input's name for messages (`-` for stdin).
     pub input: String,
     pub chain: Chain,
-    /// The simulator's E(0) if recorded (> 0), else `None`: then the first
-    /// sample's K + V is the reference energy.
+    /// The first member's E(0) if recorded (> 0), else `None` (see
+    /// [`MemberInfo::recorded_energy`]).
     pub recorded_energy: Option<f64>,
     /// Energy of the initial kicks, Σ m_g v_g²/2 (0 if there are none).
     pub kick_energy: f64,
@@ -64,6 +278,8 @@ pub struct Context {
     pub t_last_us: f64,
     pub sample_every_us: f64,
     pub samples: u64,
+    /// The members of the file, in file order (their slots).
+    pub members: Vec<MemberInfo>,
 }
 
 impl Context {
@@ -73,8 +289,7 @@ impl Context {
     /// `t_end_us`); a record without a sample interval gets `[0, t_end_us]`.
     pub fn new(input: &str, run: &RunRecord, samples: u64) -> Context {
         let chain = run.chain();
-        let e0 = run.initial_energy.total_mg_mm2_per_us2;
-        let kick_energy = run
+        let kick_energy: f64 = run
             .kicks
             .iter()
             .filter_map(|k| {
@@ -84,6 +299,37 @@ impl Context {
                     .then(|| 0.5 * chain.masses()[i - 1] * k.v_mm_per_us * k.v_mm_per_us)
             })
             .sum();
+        let recorded = |e0: f64| (e0.is_finite() && e0 > 0.0).then_some(e0);
+        let members = match &run.ensemble {
+            None => vec![MemberInfo {
+                member: 0,
+                recorded_energy: recorded(run.initial_energy.total_mg_mm2_per_us2),
+                kick_energy,
+                reported_max_rel_energy_error: run.summary.max_rel_energy_error,
+                reported_impulse: (
+                    run.summary.wall_impulse_left_mg_mm_per_us,
+                    run.summary.wall_impulse_right_mg_mm_per_us,
+                ),
+            }],
+            Some(e) => e
+                .per_member
+                .iter()
+                .map(|m| MemberInfo {
+                    member: m.member,
+                    recorded_energy: recorded(m.initial_energy_mg_mm2_per_us2),
+                    kick_energy: if m.member == 0 {
+                        kick_energy
+                    } else {
+                        kick_energy * (1.0 + e.perturbation)
+                    },
+                    reported_max_rel_energy_error: m.max_rel_energy_error,
+                    reported_impulse: (
+                        m.wall_impulse_left_mg_mm_per_us,
+                        m.wall_impulse_right_mg_mm_per_us,
+                    ),
+                })
+                .collect(),
+        };
         let t_last_us = if run.sample_every_us > 0.0 && samples > 0 {
             (samples - 1) as f64 * run.sample_every_us
         } else {
@@ -92,34 +338,39 @@ impl Context {
         Context {
             input: input.to_owned(),
             chain,
-            recorded_energy: (e0.is_finite() && e0 > 0.0).then_some(e0),
+            recorded_energy: members[0].recorded_energy,
             kick_energy,
             t_first_us: 0.0,
             t_last_us,
             sample_every_us: run.sample_every_us,
             samples,
+            members,
         }
     }
 
-    /// Whether the reference energy must be computed from the first sample
-    /// (which then needs `x` as well as `v`).
+    /// Whether some member's reference energy must be computed from its
+    /// first sample (which then needs `x` as well as `v`).
     pub fn needs_first_sample_energy(&self) -> bool {
-        self.recorded_energy.is_none()
+        self.members.iter().any(|m| m.recorded_energy.is_none())
+    }
+
+    /// Members in the file (K).
+    pub fn member_count(&self) -> usize {
+        self.members.len()
     }
 }
 
-/// The reference energy E_ref: the recorded E(0), or K + V of the first
-/// sample. Resolved on the first frame.
+/// The reference energy E_ref of one member: its recorded E(0), or K + V of
+/// its first sample. Resolved on the first frame.
 #[derive(Debug, Clone, Copy)]
 pub struct RefEnergy {
     value: Option<f64>,
 }
 
 impl RefEnergy {
-    pub fn new(ctx: &Context) -> Self {
-        RefEnergy {
-            value: ctx.recorded_energy,
-        }
+    /// `recorded`: the member's [`MemberInfo::recorded_energy`].
+    pub fn new(recorded: Option<f64>) -> Self {
+        RefEnergy { value: recorded }
     }
 
     /// E_ref, computing it from `frame` if not yet known.

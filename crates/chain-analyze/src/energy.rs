@@ -1,54 +1,88 @@
-//! `energy`: per sample K, V (walls included), E, the relative energy error
-//! and K/E. Over a long run the time average of K/E must come out as 5/9,
-//! the virial share for a potential of degree 5/2.
+//! `energy`: per sample and member K, V (walls included), E, the relative
+//! energy error and K/E. Over a long run the time average of K/E must come
+//! out as 5/9, the virial share for a potential of degree 5/2.
 
+use chain_io::Frame;
 use chain_io::tables::energy::{Results, Row, Rows};
-use chain_io::{Frame, RowBuffer};
 use chain_physics::Chain;
 use chain_physics::equilibrium::VIRIAL_KINETIC_FRACTION;
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, RefEnergy};
-use crate::error::Result;
+use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember, RefEnergy};
+use crate::error::{Error, Result};
 
-/// Energy bookkeeping over a trajectory.
-pub struct Energy {
+/// Energy bookkeeping over a trajectory, member by member.
+pub type Energy = PerMember<EnergyMember>;
+
+/// One member's share of [`Energy`].
+#[derive(Debug, Clone)]
+pub struct EnergyMember {
     chain: Chain,
     input: String,
+    member: u32,
     e_ref: RefEnergy,
     reported: Option<f64>,
     keep_rows: bool,
-    rows: Rows,
     samples: u64,
     sum_fraction: f64,
     max_abs_err: f64,
 }
 
 impl Energy {
-    /// `reported`: the simulator's `summary.max_rel_energy_error`.
-    pub fn new(ctx: &Context, reported: Option<f64>) -> Energy {
-        Energy {
+    /// Each member's reference energy and reported error from its record.
+    pub fn new(ctx: &Context) -> Energy {
+        PerMember::from_proto(EnergyMember::new(ctx), Some(ctx))
+    }
+
+    /// Results only, no table rows (for `summary`).
+    pub fn without_rows(mut self) -> Self {
+        self.proto_mut().keep_rows = false;
+        self
+    }
+}
+
+impl EnergyMember {
+    /// The prototype: the options, no member yet.
+    pub fn new(ctx: &Context) -> EnergyMember {
+        EnergyMember {
             chain: ctx.chain.clone(),
             input: ctx.input.clone(),
-            e_ref: RefEnergy::new(ctx),
-            reported,
+            member: 0,
+            e_ref: RefEnergy::new(None),
+            reported: None,
             keep_rows: true,
-            rows: Rows::default(),
             samples: 0,
             sum_fraction: 0.0,
             max_abs_err: 0.0,
         }
     }
 
-    /// Results only, no table rows (for `summary`).
+    /// Results only, no table rows.
     pub fn without_rows(mut self) -> Self {
         self.keep_rows = false;
         self
     }
 }
 
-impl Analysis for Energy {
+/// The member's record, or an error naming the input when the analysis was
+/// built without one.
+pub(crate) fn info<'a>(
+    input: &str,
+    member: u32,
+    info: Option<&'a MemberInfo>,
+) -> Result<&'a MemberInfo> {
+    info.ok_or_else(|| {
+        Error::input(
+            input,
+            format!("member {member}: the run record does not describe it"),
+        )
+    })
+}
+
+impl MemberState for EnergyMember {
+    type Rows = Rows;
     type Results = Results;
+    type Pooled = ();
 
     fn name(&self) -> &'static str {
         "energy"
@@ -59,8 +93,17 @@ impl Analysis for Energy {
     fn parameters(&self) -> serde_json::Value {
         json!({})
     }
+    fn for_member(&self, _slot: usize, member: u32, i: Option<&MemberInfo>) -> Result<Self> {
+        let i = info(&self.input, member, i)?;
+        Ok(EnergyMember {
+            member,
+            e_ref: RefEnergy::new(i.recorded_energy),
+            reported: Some(i.reported_max_rel_energy_error),
+            ..self.clone()
+        })
+    }
 
-    fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
+    fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
         let e0 = self.e_ref.get(&self.chain, frame, &self.input)?;
         let k = self.chain.kinetic(frame.v_mm_per_us);
         let v = self.chain.potential(frame.x_mm);
@@ -71,8 +114,9 @@ impl Analysis for Energy {
         self.sum_fraction += frac;
         self.max_abs_err = self.max_abs_err.max(err.abs());
         if self.keep_rows {
-            self.rows.push(Row {
+            rows.push(Row {
                 t_us: frame.t_us,
+                member: self.member,
                 kinetic_mg_mm2_per_us2: k,
                 potential_mg_mm2_per_us2: v,
                 total_mg_mm2_per_us2: e,
@@ -83,11 +127,7 @@ impl Analysis for Energy {
         Ok(())
     }
 
-    fn rows(&mut self) -> &mut dyn RowBuffer {
-        &mut self.rows
-    }
-
-    fn finish(&mut self) -> Result<Results> {
+    fn finish(&mut self, _rows: &mut Rows) -> Result<Results> {
         Ok(Results {
             samples: self.samples,
             e_ref_mg_mm2_per_us2: self.e_ref.value(),

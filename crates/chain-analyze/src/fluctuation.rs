@@ -1,29 +1,36 @@
 //! `fluctuation`: σ_K of Eq. (5) over consecutive windows of τ, with ⟨K⟩_v
 //! the virial value 5/9·E_ref (not the window mean), and κ(t_M) of Eq. (6),
-//! the running mean of σ_K (Fig. 5).
+//! the running mean of σ_K (Fig. 5), for every member; an ensemble also
+//! pools σ_K over every window of every member.
 //!
 //! Window m holds the samples with t_m ≤ t < t_m + τ, t_m = t_0 + (m−1)τ;
 //! a window is complete once a sample at or past its end arrives, or, for
 //! the last one, when its last sample is within one sample interval of its
 //! end; a last window shorter than that is dropped.
 
-use chain_io::tables::fluctuation::{Results, Row, Rows};
-use chain_io::{Frame, RowBuffer};
+use chain_io::Frame;
+use chain_io::tables::fluctuation::{Pooled, Results, Row, Rows};
 use chain_physics::Chain;
 use chain_physics::equilibrium::VIRIAL_KINETIC_FRACTION;
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, RefEnergy};
+use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember, RefEnergy};
+use crate::energy::info;
 use crate::error::{Error, Result};
 
-pub struct Fluctuation {
+/// σ_K and κ member by member.
+pub type Fluctuation = PerMember<FluctuationMember>;
+
+/// One member's share of [`Fluctuation`].
+#[derive(Debug, Clone)]
+pub struct FluctuationMember {
     chain: Chain,
     input: String,
+    member: u32,
     tau_us: f64,
     e_ref: RefEnergy,
     needs_x: bool,
     keep_rows: bool,
-    rows: Rows,
     t0: Option<f64>,
     /// Index (0-based) of the window being filled.
     current: u64,
@@ -32,6 +39,8 @@ pub struct Fluctuation {
     k_virial: f64,
     windows: u64,
     sum_sigma: f64,
+    /// Σ σ_K² over the complete windows (for the pooled RMS).
+    sum_sigma_sq: f64,
     last_kappa: Option<f64>,
     last_t: f64,
     sample_every_us: f64,
@@ -39,20 +48,36 @@ pub struct Fluctuation {
 
 impl Fluctuation {
     pub fn new(ctx: &Context, tau_us: f64) -> Result<Fluctuation> {
+        Ok(PerMember::from_proto(
+            FluctuationMember::new(ctx, tau_us)?,
+            Some(ctx),
+        ))
+    }
+
+    /// Results only, no table rows (for `summary`).
+    pub fn without_rows(mut self) -> Self {
+        self.proto_mut().keep_rows = false;
+        self
+    }
+}
+
+impl FluctuationMember {
+    /// The prototype: the options, no member yet.
+    pub fn new(ctx: &Context, tau_us: f64) -> Result<FluctuationMember> {
         if !(tau_us.is_finite() && tau_us > 0.0) {
             return Err(Error::option(
                 "--tau-us",
                 format!("{tau_us}: expected a positive number of µs"),
             ));
         }
-        Ok(Fluctuation {
+        Ok(FluctuationMember {
             chain: ctx.chain.clone(),
             input: ctx.input.clone(),
+            member: 0,
             tau_us,
-            e_ref: RefEnergy::new(ctx),
+            e_ref: RefEnergy::new(None),
             needs_x: ctx.needs_first_sample_energy(),
             keep_rows: true,
-            rows: Rows::default(),
             t0: None,
             current: 0,
             n: 0,
@@ -60,19 +85,20 @@ impl Fluctuation {
             k_virial: 0.0,
             windows: 0,
             sum_sigma: 0.0,
+            sum_sigma_sq: 0.0,
             last_kappa: None,
             last_t: f64::NEG_INFINITY,
             sample_every_us: ctx.sample_every_us,
         })
     }
 
-    /// Results only, no table rows (for `summary`).
+    /// Results only, no table rows.
     pub fn without_rows(mut self) -> Self {
         self.keep_rows = false;
         self
     }
 
-    fn close_window(&mut self) {
+    fn close_window(&mut self, rows: &mut Rows) {
         if self.n == 0 {
             return;
         }
@@ -80,13 +106,15 @@ impl Fluctuation {
         let sigma = (self.sum_sq / self.n as f64).sqrt() / self.k_virial;
         self.windows += 1;
         self.sum_sigma += sigma;
+        self.sum_sigma_sq += sigma * sigma;
         let kappa = self.sum_sigma / self.windows as f64;
         self.last_kappa = Some(kappa);
         if self.keep_rows {
-            self.rows.push(Row {
+            rows.push(Row {
                 window: self.current + 1,
                 t_start_us: t0 + self.current as f64 * self.tau_us,
                 t_end_us: t0 + (self.current + 1) as f64 * self.tau_us,
+                member: self.member,
                 samples: self.n,
                 sigma_k: sigma,
                 kappa,
@@ -95,10 +123,27 @@ impl Fluctuation {
         self.n = 0;
         self.sum_sq = 0.0;
     }
+
+    /// σ_K pooled over every window of every member of `states`.
+    pub fn pooled_of<'a>(states: impl Iterator<Item = &'a FluctuationMember>) -> Pooled {
+        let (mut members, mut windows, mut sum_sq) = (0u32, 0u64, 0.0f64);
+        for s in states {
+            members += 1;
+            windows += s.windows;
+            sum_sq += s.sum_sigma_sq;
+        }
+        Pooled {
+            members,
+            windows,
+            sigma_k_rms: (windows > 0).then(|| (sum_sq / windows as f64).sqrt()),
+        }
+    }
 }
 
-impl Analysis for Fluctuation {
+impl MemberState for FluctuationMember {
+    type Rows = Rows;
     type Results = Results;
+    type Pooled = Pooled;
 
     fn name(&self) -> &'static str {
         "fluctuation"
@@ -112,7 +157,15 @@ impl Analysis for Fluctuation {
     fn parameters(&self) -> serde_json::Value {
         json!({"tau_us": self.tau_us})
     }
-    fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
+    fn for_member(&self, _slot: usize, member: u32, i: Option<&MemberInfo>) -> Result<Self> {
+        let i = info(&self.input, member, i)?;
+        Ok(FluctuationMember {
+            member,
+            e_ref: RefEnergy::new(i.recorded_energy),
+            ..self.clone()
+        })
+    }
+    fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
         let e = self.e_ref.get(&self.chain, frame, &self.input)?;
         self.k_virial = VIRIAL_KINETIC_FRACTION * e;
         let t0 = *self.t0.get_or_insert(frame.t_us);
@@ -120,7 +173,7 @@ impl Analysis for Fluctuation {
         let idx = ((frame.t_us - t0) / self.tau_us + 1e-9).floor() as u64;
         if idx != self.current {
             // A sample at or past the end: the current window is complete.
-            self.close_window();
+            self.close_window(rows);
             self.current = idx;
         }
         let d = self.chain.kinetic(frame.v_mm_per_us) - self.k_virial;
@@ -129,17 +182,14 @@ impl Analysis for Fluctuation {
         self.last_t = frame.t_us;
         Ok(())
     }
-    fn rows(&mut self) -> &mut dyn RowBuffer {
-        &mut self.rows
-    }
-    fn finish(&mut self) -> Result<Results> {
+    fn finish(&mut self, rows: &mut Rows) -> Result<Results> {
         // The open window counts if its samples reach its end (the next
         // sample would open the following window); else it is dropped.
         if let Some(t0) = self.t0 {
             let end = t0 + (self.current + 1) as f64 * self.tau_us;
             let dt = self.sample_every_us.max(0.0);
             if self.n > 0 && dt > 0.0 && self.last_t + dt >= end - 1e-9 * (1.0 + end.abs()) {
-                self.close_window();
+                self.close_window(rows);
             }
         }
         Ok(Results {
@@ -148,5 +198,8 @@ impl Analysis for Fluctuation {
             k_virial_mg_mm2_per_us2: self.e_ref.value().map(|e| VIRIAL_KINETIC_FRACTION * e),
             kappa_final: self.last_kappa,
         })
+    }
+    fn pooled(states: &[Self]) -> Option<Pooled> {
+        Some(Self::pooled_of(states.iter()))
     }
 }

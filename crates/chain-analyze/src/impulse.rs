@@ -1,4 +1,4 @@
-//! `impulse`: per sample the force of each wall on its end grain and the
+//! `impulse`: per sample and member the force of each wall on its end grain and the
 //! cumulative impulse I(t) = ∫F dt (trapezoid rule over the samples); over a
 //! time range (default the last 10 %) the mean force, the least-squares
 //! slope of I(t), and the mean overlap parameter
@@ -7,12 +7,13 @@
 //! Signs follow the simulator's `summary.wall_impulse_*`: the left wall
 //! pushes right (F ≥ 0), the right wall pushes left (F ≤ 0).
 
+use chain_io::Frame;
 use chain_io::tables::impulse::{Results, Row, Rows};
-use chain_io::{Frame, RowBuffer};
 use chain_physics::{Chain, Side, hertz};
 use serde_json::json;
 
-use crate::analysis::{Analysis, Context, Needs, TimeRange};
+use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember, TimeRange};
+use crate::energy::info;
 use crate::error::{Error, Result};
 
 /// Trapezoid integral and least-squares line of one wall over the range.
@@ -31,13 +32,18 @@ struct WallSums {
     sti: f64,
 }
 
-pub struct Impulse {
+/// Wall forces and impulses member by member.
+pub type Impulse = PerMember<ImpulseMember>;
+
+/// One member's share of [`Impulse`].
+#[derive(Debug, Clone)]
+pub struct ImpulseMember {
     chain: Chain,
     input: String,
+    member: u32,
     range: TimeRange,
     reported: (f64, f64),
     keep_rows: bool,
-    rows: Rows,
     prev_t: Option<f64>,
     range_first_t: Option<f64>,
     range_prev_t: f64,
@@ -47,15 +53,28 @@ pub struct Impulse {
 }
 
 impl Impulse {
-    /// `reported`: the simulator's exact (left, right) wall impulses.
-    pub fn new(ctx: &Context, range: TimeRange, reported: (f64, f64)) -> Impulse {
-        Impulse {
+    /// Each member's reported (left, right) wall impulses from its record.
+    pub fn new(ctx: &Context, range: TimeRange) -> Impulse {
+        PerMember::from_proto(ImpulseMember::new(ctx, range), Some(ctx))
+    }
+
+    /// Results only, no table rows (for `summary`).
+    pub fn without_rows(mut self) -> Self {
+        self.proto_mut().keep_rows = false;
+        self
+    }
+}
+
+impl ImpulseMember {
+    /// The prototype: the options, no member yet.
+    pub fn new(ctx: &Context, range: TimeRange) -> ImpulseMember {
+        ImpulseMember {
             chain: ctx.chain.clone(),
             input: ctx.input.clone(),
+            member: 0,
             range,
-            reported,
+            reported: (0.0, 0.0),
             keep_rows: true,
-            rows: Rows::default(),
             prev_t: None,
             range_first_t: None,
             range_prev_t: 0.0,
@@ -65,15 +84,17 @@ impl Impulse {
         }
     }
 
-    /// Results only, no table rows (for `summary`).
+    /// Results only, no table rows.
     pub fn without_rows(mut self) -> Self {
         self.keep_rows = false;
         self
     }
 }
 
-impl Analysis for Impulse {
+impl MemberState for ImpulseMember {
+    type Rows = Rows;
     type Results = Results;
+    type Pooled = ();
 
     fn name(&self) -> &'static str {
         "impulse"
@@ -84,7 +105,15 @@ impl Analysis for Impulse {
     fn parameters(&self) -> serde_json::Value {
         json!({"from_us": self.range.from_us, "to_us": self.range.to_us, "integration": "trapezoid"})
     }
-    fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
+    fn for_member(&self, _slot: usize, member: u32, i: Option<&MemberInfo>) -> Result<Self> {
+        let i = info(&self.input, member, i)?;
+        Ok(ImpulseMember {
+            member,
+            reported: i.reported_impulse,
+            ..self.clone()
+        })
+    }
+    fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
         let t = frame.t_us;
         let (fl, fr) = self.chain.wall_forces(frame.x_mm);
         if let Some(pt) = self.prev_t {
@@ -114,8 +143,9 @@ impl Analysis for Impulse {
             }
         }
         if self.keep_rows {
-            self.rows.push(Row {
+            rows.push(Row {
                 t_us: t,
+                member: self.member,
                 force_left_mg_mm_per_us2: fl,
                 force_right_mg_mm_per_us2: fr,
                 impulse_left_mg_mm_per_us: self.left.impulse,
@@ -124,10 +154,7 @@ impl Analysis for Impulse {
         }
         Ok(())
     }
-    fn rows(&mut self) -> &mut dyn RowBuffer {
-        &mut self.rows
-    }
-    fn finish(&mut self) -> Result<Results> {
+    fn finish(&mut self, _rows: &mut Rows) -> Result<Results> {
         if self.range_n < 2 {
             return Err(Error::input(
                 &self.input,

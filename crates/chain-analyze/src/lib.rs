@@ -3,6 +3,15 @@
 //! file size) and writes a tidy table whose metadata carries the run record,
 //! this stage's parameters and the analysis' typed results.
 //!
+//! Ensembles: a trajectory of K members is analysed member by member
+//! ([`PerMember`]: one [`MemberState`] per member, frames routed by their
+//! slot, one row buffer for the table); every per-member table has a
+//! `member` column after its key, and the results of K > 1 members hold
+//! the mean over the members in the one-member fields beside each member's
+//! own (`chain_io::tables::EnsembleResults`). [`ensemble::reduce`] turns
+//! any per-member table into mean, standard deviation and standard error
+//! over the members at every key.
+//!
 //! Each table's columns and result object are declared once, in
 //! `chain_io::tables` (`chain_io::tables::vmax::{Row, Rows, SPEC, Results}`
 //! …), and described in `docs/analyses.md`; the contact law comes from
@@ -19,10 +28,11 @@
 //! | [`impulse`] | wall forces, I(t), ⟨δ^{3/2}⟩ | Figs. 7b, d, 8 |
 //! | [`spectrum`] | DCT-II of v² of one grain | Fig. 10 |
 //! | [`summary`] | the headline numbers as JSON | |
+//! | [`ensemble`] | mean, std, sem over the members of any per-member table | |
 //!
 //! # Example
 //!
-//! The fastest grain of a hand-built two-sample trajectory:
+//! The fastest grain of a hand-built two-sample, two-member trajectory:
 //!
 //! ```
 //! use chain_analyze::{run_in_memory, vmax::Vmax};
@@ -31,18 +41,23 @@
 //! let x = [0.0; 3];
 //! let frames = [
 //!     Frame { index: 0, t_us: 0.0, member: 0, slot: 0, x_mm: &x, v_mm_per_us: &[1.0, 0.0, 0.0] },
+//!     Frame { index: 0, t_us: 0.0, member: 1, slot: 1, x_mm: &x, v_mm_per_us: &[0.0, 2.0, 0.0] },
 //!     Frame { index: 1, t_us: 1.0, member: 0, slot: 0, x_mm: &x, v_mm_per_us: &[0.0, -0.5, 0.25] },
+//!     Frame { index: 1, t_us: 1.0, member: 1, slot: 1, x_mm: &x, v_mm_per_us: &[0.0, 0.0, 3.0] },
 //! ];
-//! let (batches, _results) = run_in_memory(&mut Vmax::new(), frames)?;
+//! let (batches, results) = run_in_memory(&mut Vmax::new(), frames)?;
 //! let b = &batches[0];
-//! assert_eq!(b.num_rows(), 2);
+//! assert_eq!(b.num_rows(), 4);
 //! assert_eq!(b.schema(), tables::vmax::SPEC.schema());
+//! // Two members: the ensemble form of the result.
+//! assert_eq!(results.ensemble().unwrap().members, 2);
 //! # Ok::<(), chain_analyze::Error>(())
 //! ```
 
 pub mod analysis;
 pub mod contacts;
 pub mod energy;
+pub mod ensemble;
 pub mod error;
 pub mod fluctuation;
 pub mod impulse;
@@ -53,6 +68,7 @@ pub mod velocities;
 pub mod vmax;
 
 pub use analysis::{
-    Analysis, Context, Needs, RangeSpec, TimeRange, run_in_memory, run_to_table, stream,
+    Analysis, Context, MemberInfo, MemberState, Needs, PerMember, RangeSpec, TimeRange,
+    run_in_memory, run_to_table, stream,
 };
 pub use error::{Error, Result};

@@ -16,7 +16,13 @@ for stdin), streams it once, and writes a tidy Parquet table (OUT, `-` for
 stdout) whose metadata carries the run record (`chain.run`), the stages
 (`chain.stages`, this one appended) and the analysis' scalar results
 (`chain.analyze.result`). The columns of every table are listed in
-docs/analyses.md. Units: mm, µs, mg; frequencies in Hz.";
+docs/analyses.md. Units: mm, µs, mg; frequencies in Hz.
+
+Ensembles (chain-sim run --members K): every analysis reads them; per-member
+tables gain a `member` column after their key, results for K > 1 hold the
+mean over the members (plus per_member, across_members); velocities pools
+the members into one histogram unless --per-member. `ensemble` reduces any
+per-member table to mean, std and sem over the members at every key.";
 
 const EXAMPLES: &str = "\
 Examples:
@@ -44,7 +50,12 @@ Examples:
       --normalize kick --stride 10
 
   # Headline numbers as JSON:
-  chain-analyze summary traj.parquet | grep mean_kinetic_fraction";
+  chain-analyze summary traj.parquet | grep mean_kinetic_fraction
+
+  # An ensemble of 8: |v_max|(t) per member, then mean, std, sem over them:
+  chain-sim run my-chain.json --members 8 -q -o ens.parquet
+  chain-analyze vmax ens.parquet -o vmax-ens.parquet
+  chain-analyze ensemble vmax-ens.parquet -o vmax-mean.parquet";
 
 #[derive(Parser)]
 #[command(name = "chain-analyze", version, about = ABOUT, long_about = LONG_ABOUT, after_help = EXAMPLES)]
@@ -64,6 +75,7 @@ enum Command {
     Impulse(cmd::impulse::Args),
     Spectrum(cmd::spectrum::Args),
     Summary(cmd::summary::Args),
+    Ensemble(cmd::ensemble::Args),
 }
 
 fn main() -> ExitCode {
@@ -78,6 +90,7 @@ fn main() -> ExitCode {
         Command::Impulse(args) => cmd::impulse::run(args),
         Command::Spectrum(args) => cmd::spectrum::run(args),
         Command::Summary(args) => cmd::summary::run(args),
+        Command::Ensemble(args) => cmd::ensemble::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -8,13 +8,21 @@
 //! k_BT/m_ref: one Maxwell–Boltzmann curve fits the whole chain, and
 //! k_BT = m_ref·⟨u²⟩. For equal masses u = v exactly.
 //!
-//! Memory: the values of the range are kept (8 bytes each) so the bins can
-//! span exactly ±max|u|; past [`MAX_KEPT`] values the span is frozen at 1.25
-//! times the largest |u| seen so far, later values are binned directly and
-//! those outside are counted in the result's `outside`. `--v-max` fixes the
-//! span from the start (nothing is kept).
+//! Ensembles: by default one histogram pools every member's values (its
+//! rows carry `member` = [`POOLED`], its result `pooled_members` = K);
+//! [`Velocities::per_member`] makes one histogram per member instead, rows
+//! sorted by bin, then member, all on one span (the largest |u| of every
+//! member, so that the bins line up for the ensemble reduction; with
+//! `--v-max` each member's histogram is the one its run alone gives).
+//!
+//! Memory: the values of the range are kept (8 bytes each, all members
+//! together) so the bins can span exactly ±max|u|; past [`MAX_KEPT`] values
+//! the span is frozen at 1.25 times the largest |u| seen so far, later
+//! values are binned directly and those outside are counted in the result's
+//! `outside`. `--v-max` fixes the span from the start (nothing is kept).
 
-use chain_io::tables::velocities::{Results, Row, Rows};
+use chain_io::tables::velocities::{POOLED, Results, Row, Rows, Stored};
+use chain_io::tables::{AnyResults, EnsembleResults};
 use chain_io::{Frame, RowBuffer};
 use chain_physics::Chain;
 use serde_json::json;
@@ -27,6 +35,39 @@ use crate::error::{Error, Result};
 /// Values kept in memory before the bin span is frozen (128 MiB).
 pub const MAX_KEPT: usize = 1 << 24;
 
+/// One member's histogram and sums.
+#[derive(Debug, Clone)]
+struct Member {
+    member: u32,
+    kept: Vec<f64>,
+    counts: Vec<u64>,
+    outside: u64,
+    samples: u64,
+    values: u64,
+    sum_k: f64,
+    sum_u2: f64,
+}
+
+impl Member {
+    #[inline]
+    fn bin(&mut self, u: f64, span: f64, bins: usize) {
+        let w = 2.0 * span / bins as f64;
+        let i = ((u + span) / w).floor();
+        if i >= 0.0 && u <= span {
+            let i = (i as usize).min(bins - 1);
+            self.counts[i] += 1;
+        } else {
+            self.outside += 1;
+        }
+    }
+
+    fn bin_kept(&mut self, span: f64, bins: usize) {
+        for u in std::mem::take(&mut self.kept) {
+            self.bin(u, span, bins);
+        }
+    }
+}
+
 pub struct Velocities {
     input: String,
     chain: Chain,
@@ -34,19 +75,15 @@ pub struct Velocities {
     bins: usize,
     scale: Scale,
     v_max_opt: Option<f64>,
+    per_member: bool,
     factor: Vec<f64>,
     mass_ref: f64,
     rows: Rows,
-    kept: Vec<f64>,
     keep_limit: usize,
+    kept: usize,
     span: Option<f64>,
-    counts: Vec<u64>,
-    outside: u64,
     max_abs: f64,
-    samples: u64,
-    values: u64,
-    sum_k: f64,
-    sum_u2: f64,
+    members: Vec<Member>,
 }
 
 impl Velocities {
@@ -85,19 +122,15 @@ impl Velocities {
             bins,
             scale,
             v_max_opt: v_max,
+            per_member: false,
             factor,
             mass_ref,
             rows: Rows::default(),
-            kept: Vec::new(),
             keep_limit: MAX_KEPT,
+            kept: 0,
             span: v_max,
-            counts: vec![0; bins],
-            outside: 0,
             max_abs: 0.0,
-            samples: 0,
-            values: 0,
-            sum_k: 0.0,
-            sum_u2: 0.0,
+            members: Vec::new(),
         })
     }
 
@@ -108,21 +141,83 @@ impl Velocities {
         self
     }
 
-    #[inline]
-    fn bin(&mut self, u: f64, span: f64) {
+    /// One histogram per member of an ensemble instead of one pooled
+    /// histogram (no effect on one member).
+    pub fn per_member(mut self, yes: bool) -> Self {
+        self.per_member = yes;
+        self
+    }
+
+    fn member_at(&mut self, frame: &Frame<'_>) -> Result<&mut Member> {
+        let slot = frame.slot;
+        if slot == self.members.len() {
+            self.members.push(Member {
+                member: frame.member,
+                kept: Vec::new(),
+                counts: vec![0; self.bins],
+                outside: 0,
+                samples: 0,
+                values: 0,
+                sum_k: 0.0,
+                sum_u2: 0.0,
+            });
+        } else if slot > self.members.len() {
+            return Err(Error::input(
+                &self.input,
+                format!(
+                    "a frame of member slot {slot} came before slot {}: frames must come in \
+                     (time, member) order",
+                    self.members.len()
+                ),
+            ));
+        }
+        Ok(&mut self.members[slot])
+    }
+
+    /// The rows of one histogram of `counts` over `total` values.
+    #[allow(clippy::too_many_arguments)]
+    fn histogram_row(
+        &self,
+        i: usize,
+        span: f64,
+        member: u32,
+        count: u64,
+        total: u64,
+        mean_k: f64,
+    ) -> Row {
         let w = 2.0 * span / self.bins as f64;
-        let i = ((u + span) / w).floor();
-        if i >= 0.0 && u <= span {
-            let i = (i as usize).min(self.bins - 1);
-            self.counts[i] += 1;
-        } else {
-            self.outside += 1;
+        Row {
+            bin: i as u32,
+            v_lo_mm_per_us: -span + i as f64 * w,
+            v_hi_mm_per_us: -span + (i + 1) as f64 * w,
+            v_mid_mm_per_us: -span + (i as f64 + 0.5) * w,
+            member,
+            count,
+            density_per_mm_per_us: count as f64 / (total as f64 * w),
+            mass_ref_mg: self.mass_ref,
+            mean_kinetic_mg_mm2_per_us2: mean_k,
+        }
+    }
+
+    fn results(&self, m: &Member, span: f64) -> Results {
+        Results {
+            from_us: self.range.from_us,
+            to_us: self.range.to_us,
+            samples: m.samples,
+            values: m.values,
+            outside: m.outside,
+            span_mm_per_us: span,
+            scale: self.scale,
+            mass_ref_mg: self.mass_ref,
+            mean_kinetic_mg_mm2_per_us2: m.sum_k / m.samples as f64,
+            mean_u2_mm2_per_us2: m.sum_u2 / m.values as f64,
+            pooled_members: None,
         }
     }
 }
 
 impl Analysis for Velocities {
-    type Results = Results;
+    type Results = Stored;
 
     fn name(&self) -> &'static str {
         "velocities"
@@ -131,30 +226,48 @@ impl Analysis for Velocities {
         Needs { x: false, v: true }
     }
     fn parameters(&self) -> serde_json::Value {
-        json!({"from_us": self.range.from_us, "to_us": self.range.to_us, "bins": self.bins,
-               "scale": self.scale, "v_max_mm_per_us": self.v_max_opt})
+        let mut p = json!({"from_us": self.range.from_us, "to_us": self.range.to_us,
+                           "bins": self.bins, "scale": self.scale,
+                           "v_max_mm_per_us": self.v_max_opt});
+        if self.per_member {
+            p["per_member"] = json!(true);
+        }
+        p
     }
     fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
         if !self.range.contains(frame.t_us) {
             return Ok(());
         }
-        self.samples += 1;
-        for i in 0..frame.v_mm_per_us.len() {
-            let u = frame.v_mm_per_us[i] * self.factor[i];
-            self.sum_u2 += u * u;
-            self.max_abs = self.max_abs.max(u.abs());
-            match self.span {
-                Some(s) => self.bin(u, s),
-                None => self.kept.push(u),
+        let span = self.span;
+        let bins = self.bins;
+        let kinetic = self.chain.kinetic(frame.v_mm_per_us);
+        let n = frame.v_mm_per_us.len();
+        let mut max_abs = self.max_abs;
+        let factor = std::mem::take(&mut self.factor);
+        let m = self.member_at(frame)?;
+        m.samples += 1;
+        for (v, f) in frame.v_mm_per_us.iter().zip(&factor) {
+            let u = v * f;
+            m.sum_u2 += u * u;
+            max_abs = max_abs.max(u.abs());
+            match span {
+                Some(s) => m.bin(u, s, bins),
+                None => m.kept.push(u),
             }
         }
-        self.values += frame.v_mm_per_us.len() as u64;
-        self.sum_k += self.chain.kinetic(frame.v_mm_per_us);
-        if self.span.is_none() && self.kept.len() >= self.keep_limit {
-            let s = 1.25 * self.max_abs.max(f64::MIN_POSITIVE);
-            self.span = Some(s);
-            for u in std::mem::take(&mut self.kept) {
-                self.bin(u, s);
+        m.values += n as u64;
+        m.sum_k += kinetic;
+        self.factor = factor;
+        self.max_abs = max_abs;
+        if span.is_none() {
+            self.kept += n;
+            if self.kept >= self.keep_limit {
+                let s = 1.25 * self.max_abs.max(f64::MIN_POSITIVE);
+                self.span = Some(s);
+                for m in &mut self.members {
+                    m.bin_kept(s, bins);
+                }
+                self.kept = 0;
             }
         }
         Ok(())
@@ -162,8 +275,8 @@ impl Analysis for Velocities {
     fn rows(&mut self) -> &mut dyn RowBuffer {
         &mut self.rows
     }
-    fn finish(&mut self) -> Result<Results> {
-        if self.samples == 0 {
+    fn finish(&mut self) -> Result<Stored> {
+        if self.members.iter().all(|m| m.samples == 0) {
             return Err(Error::input(
                 &self.input,
                 format!(
@@ -181,38 +294,59 @@ impl Analysis for Velocities {
                 } else {
                     1.0
                 };
-                for u in std::mem::take(&mut self.kept) {
-                    self.bin(u, s);
+                let bins = self.bins;
+                for m in &mut self.members {
+                    m.bin_kept(s, bins);
                 }
                 s
             }
         };
-        let w = 2.0 * span / self.bins as f64;
-        let total = self.values as f64;
-        let mean_k = self.sum_k / self.samples as f64;
-        for (i, &count) in self.counts.iter().enumerate() {
-            self.rows.push(Row {
-                bin: i as u32,
-                v_lo_mm_per_us: -span + i as f64 * w,
-                v_hi_mm_per_us: -span + (i + 1) as f64 * w,
-                v_mid_mm_per_us: -span + (i as f64 + 0.5) * w,
-                count,
-                density_per_mm_per_us: count as f64 / (total * w),
-                mass_ref_mg: self.mass_ref,
-                mean_kinetic_mg_mm2_per_us2: mean_k,
-            });
-        }
-        Ok(Results {
-            from_us: self.range.from_us,
-            to_us: self.range.to_us,
-            samples: self.samples,
-            values: self.values,
-            outside: self.outside,
-            span_mm_per_us: span,
-            scale: self.scale,
-            mass_ref_mg: self.mass_ref,
-            mean_kinetic_mg_mm2_per_us2: mean_k,
-            mean_u2_mm2_per_us2: self.sum_u2 / total,
-        })
+        let members = std::mem::take(&mut self.members);
+        let mut rows = std::mem::take(&mut self.rows);
+        let out = if members.len() == 1 {
+            let m = &members[0];
+            let mean_k = m.sum_k / m.samples as f64;
+            for (i, &count) in m.counts.iter().enumerate() {
+                rows.push(self.histogram_row(i, span, m.member, count, m.values, mean_k));
+            }
+            AnyResults::One(self.results(m, span))
+        } else if self.per_member {
+            let means: Vec<f64> = members.iter().map(|m| m.sum_k / m.samples as f64).collect();
+            for i in 0..self.bins {
+                for (m, &mean_k) in members.iter().zip(&means) {
+                    rows.push(self.histogram_row(i, span, m.member, m.counts[i], m.values, mean_k));
+                }
+            }
+            let each = members
+                .iter()
+                .map(|m| (m.member, self.results(m, span)))
+                .collect();
+            AnyResults::Ensemble(
+                EnsembleResults::of(each, None).map_err(|p| Error::input(&self.input, p))?,
+            )
+        } else {
+            // One histogram of every member's values.
+            let mut all = members[0].clone();
+            all.member = POOLED;
+            for m in &members[1..] {
+                for (a, c) in all.counts.iter_mut().zip(&m.counts) {
+                    *a += c;
+                }
+                all.outside += m.outside;
+                all.samples += m.samples;
+                all.values += m.values;
+                all.sum_k += m.sum_k;
+                all.sum_u2 += m.sum_u2;
+            }
+            let mean_k = all.sum_k / all.samples as f64;
+            for (i, &count) in all.counts.iter().enumerate() {
+                rows.push(self.histogram_row(i, span, POOLED, count, all.values, mean_k));
+            }
+            let mut r = self.results(&all, span);
+            r.pooled_members = Some(members.len() as u32);
+            AnyResults::One(r)
+        };
+        self.rows = rows;
+        Ok(out)
     }
 }

@@ -1,22 +1,32 @@
 //! `vmax`: per sample the largest speed max_i |v_i| and the grain holding it
-//! (Fig. 3; the input of the erfc fit of Eq. (4)).
+//! (Fig. 3; the input of the erfc fit of Eq. (4)), for every member.
 
+use chain_io::Frame;
 use chain_io::tables::vmax::{Results, Row, Rows};
-use chain_io::{Frame, RowBuffer};
 use serde_json::json;
 
-use crate::analysis::{Analysis, Needs};
+use crate::analysis::{MemberInfo, MemberState, Needs, PerMember};
 use crate::error::Result;
 
-/// The fastest grain of every sample.
-#[derive(Default)]
-pub struct Vmax {
-    rows: Rows,
+/// The fastest grain of every sample of every member.
+pub type Vmax = PerMember<VmaxMember>;
+
+/// One member's share of [`Vmax`].
+#[derive(Debug, Clone, Default)]
+pub struct VmaxMember {
+    member: u32,
 }
 
 impl Vmax {
+    /// Needs nothing of the run record: any members, as they come.
     pub fn new() -> Vmax {
-        Vmax::default()
+        PerMember::from_proto(VmaxMember::default(), None)
+    }
+}
+
+impl Default for Vmax {
+    fn default() -> Self {
+        Vmax::new()
     }
 }
 
@@ -35,8 +45,10 @@ pub fn fastest(v: &[f64]) -> (f64, u32) {
     (best, at as u32 + 1)
 }
 
-impl Analysis for Vmax {
+impl MemberState for VmaxMember {
+    type Rows = Rows;
     type Results = Results;
+    type Pooled = ();
 
     fn name(&self) -> &'static str {
         "vmax"
@@ -47,19 +59,21 @@ impl Analysis for Vmax {
     fn parameters(&self) -> serde_json::Value {
         json!({})
     }
-    fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
+    fn for_member(&self, _slot: usize, member: u32, _info: Option<&MemberInfo>) -> Result<Self> {
+        Ok(VmaxMember { member })
+    }
+    #[inline]
+    fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
         let (vmax_mm_per_us, grain) = fastest(frame.v_mm_per_us);
-        self.rows.push(Row {
+        rows.push(Row {
             t_us: frame.t_us,
+            member: self.member,
             vmax_mm_per_us,
             grain,
         });
         Ok(())
     }
-    fn rows(&mut self) -> &mut dyn RowBuffer {
-        &mut self.rows
-    }
-    fn finish(&mut self) -> Result<Results> {
+    fn finish(&mut self, _rows: &mut Rows) -> Result<Results> {
         Ok(Results {})
     }
 }

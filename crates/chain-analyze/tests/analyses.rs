@@ -57,7 +57,7 @@ fn constant_velocity() -> (chain_testkit::WorkDir, std::path::PathBuf) {
 #[test]
 fn constant_velocity_grain() {
     let (_d, p) = constant_velocity();
-    let e = analyze(&p, |c| Energy::new(c, Some(0.0)));
+    let e = analyze(&p, |c| Energy::new(c));
     e.assert_contract(&energy::SPEC);
     assert_eq!(e.f64("t_us"), (0..10).map(|i| i as f64).collect::<Vec<_>>());
     assert!(e.f64("kinetic_mg_mm2_per_us2").iter().all(|&k| k == 0.5));
@@ -84,7 +84,7 @@ fn constant_velocity_grain() {
 
     // Free ends: no force, no impulse, and no ⟨δ^{3/2}⟩ (a = 0).
     let i = analyze(&p, |c| {
-        Impulse::new(c, RangeSpec::Whole.resolve(c).unwrap(), (0.0, 0.0))
+        Impulse::new(c, RangeSpec::Whole.resolve(c).unwrap())
     });
     assert!(i.f64("impulse_left_mg_mm_per_us").iter().all(|&x| x == 0.0));
     let r: impulse::Results = i.results();
@@ -140,7 +140,7 @@ fn two_sample_chain_contacts_and_overlaps() {
     assert_eq!(r.grain_wall_std, 0.5);
     assert_eq!(r.samples, 2);
 
-    let e = analyze(&p, |c| Energy::new(c, None));
+    let e = analyze(&p, |c| Energy::new(c));
     let v = e.f64("potential_mg_mm2_per_us2");
     let p52 = |d: f64| d.powf(2.5);
     assert_close(v[0], 1.0 * p52(0.04) + 3.0 * p52(0.01), 1e-14);
@@ -152,7 +152,7 @@ fn two_sample_chain_contacts_and_overlaps() {
 
     // Wall forces: 5/2·a·δ^{3/2}; the left wall touches in sample 0 only.
     let i = analyze(&p, |c| {
-        Impulse::new(c, RangeSpec::Whole.resolve(c).unwrap(), (0.0, 0.0))
+        Impulse::new(c, RangeSpec::Whole.resolve(c).unwrap())
     });
     i.assert_contract(&impulse::SPEC);
     let fl = i.f64("force_left_mg_mm_per_us2");
@@ -168,7 +168,10 @@ fn two_sample_chain_contacts_and_overlaps() {
 #[test]
 fn constant_wall_forces() {
     let (al, ar) = (3.0, 5.0);
-    let run = run(&[1.0, 1.0], &[al, 0.0, ar], 0.5, 10.0, Some(1.0));
+    let mut run = run(&[1.0, 1.0], &[al, 0.0, ar], 0.5, 10.0, Some(1.0));
+    // The simulator's impulses, reported beside the sampled ones.
+    run.summary.wall_impulse_left_mg_mm_per_us = 1.0;
+    run.summary.wall_impulse_right_mg_mm_per_us = -1.0;
     let samples: Vec<Sample> = (0..=20)
         .map(|i| (0.5 * i as f64, vec![-0.09, 0.04], vec![0.0, 0.0]))
         .collect();
@@ -180,7 +183,7 @@ fn constant_wall_forces() {
         }
         .resolve(c)
         .unwrap();
-        Impulse::new(c, r, (1.0, -1.0))
+        Impulse::new(c, r)
     });
     let fl = 2.5 * al * 0.09f64.powf(1.5);
     let fr = -2.5 * ar * 0.04f64.powf(1.5);
@@ -473,7 +476,7 @@ fn summary_in_one_pass() {
         ..SummaryOptions::default()
     };
     let report = summarize(reader, &opts).unwrap();
-    let r = &report.results;
+    let r = report.results.clone().one().expect("one member");
     assert_eq!((r.grains, r.samples), (1, 10));
     assert_eq!((r.t_first_us, r.t_last_us), (Some(0.0), 9.0));
     assert_eq!(r.energy.mean_kinetic_fraction, Some(1.0));
@@ -519,6 +522,7 @@ fn velocity_histogram_freezes_its_span_past_the_cap() {
         v_mm_per_us: v,
     });
     let (batches, r) = run_in_memory(&mut h, frames).unwrap();
+    let r = r.one().expect("one member");
     // Frozen after 2 values at 1.25·1.0: bins of 0.5 over ±1.25.
     assert_close(r.span_mm_per_us, 1.25, 1e-15);
     assert_eq!(r.outside, 1);

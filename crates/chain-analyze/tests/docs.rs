@@ -2,7 +2,9 @@
 //! checks it against the code: every table of `chain_io::tables` has a
 //! section whose column table lists the contract's columns with their
 //! types, in order, and every result field an analysis writes is in the
-//! section's result table (and nothing else is).
+//! section's result table (and nothing else is) — for one member and for an
+//! ensemble (its extra fields, what it pools) — and the reduction's section
+//! lists its naming rule and result fields.
 
 mod common;
 
@@ -29,6 +31,12 @@ struct Section {
     columns: Vec<(String, String)>,
     /// The names in the first cell of `| result | meaning |` rows.
     results: BTreeSet<String>,
+    /// `| pooled | meaning |`: the fields of an ensemble's `pooled` object.
+    pooled: BTreeSet<String>,
+    /// `| pooled result | meaning |`: result fields of a pooled histogram.
+    pooled_results: BTreeSet<String>,
+    /// `| ensemble result | meaning |`: the fields every ensemble adds.
+    ensemble_results: BTreeSet<String>,
 }
 
 /// The cells of a Markdown table row (`\|` is a literal bar).
@@ -90,6 +98,9 @@ fn sections() -> BTreeMap<String, Section> {
                 section.columns.push((col[0].clone(), row[1].clone()));
             }
             "result" => section.results.extend(names(&row[0])),
+            "pooled" => section.pooled.extend(names(&row[0])),
+            "pooled result" => section.pooled_results.extend(names(&row[0])),
+            "ensemble result" => section.ensemble_results.extend(names(&row[0])),
             _ => {}
         }
     }
@@ -114,9 +125,21 @@ fn every_table_is_documented_with_its_contract() {
             spec.name
         );
     }
+    // The reduction's columns follow a rule, documented as such.
+    let rule: Vec<(String, String)> = tables::ensemble::COLUMN_RULE
+        .iter()
+        .map(|(n, t, _)| (n.to_string(), t.to_string()))
+        .collect();
+    assert_eq!(
+        docs[tables::ensemble::NAME].columns,
+        rule,
+        "docs/analyses.md, `## ensemble`: the column rule differs from chain_io::tables::ensemble"
+    );
     for (name, section) in &docs {
         assert!(
-            section.columns.is_empty() || tables::ALL.iter().any(|s| s.name == name),
+            section.columns.is_empty()
+                || tables::ALL.iter().any(|s| s.name == name)
+                || name == tables::ensemble::NAME,
             "docs/analyses.md documents columns of `{name}`, which is no table of chain_io::tables"
         );
     }
@@ -162,7 +185,7 @@ fn result_keys<A: Analysis>(make: impl FnOnce(&Context) -> A) -> BTreeSet<String
 fn every_result_field_written_is_documented() {
     let whole = |c: &Context| RangeSpec::Whole.resolve(c).unwrap();
     let written: Vec<(&str, BTreeSet<String>)> = vec![
-        ("energy", result_keys(|c| Energy::new(c, Some(0.0)))),
+        ("energy", result_keys(|c| Energy::new(c))),
         (
             "ke-density",
             result_keys(|c| KeDensity::new(c, Normalize::Kick, 1).unwrap()),
@@ -177,10 +200,7 @@ fn every_result_field_written_is_documented() {
             result_keys(|c| Velocities::new(c, whole(c), 5, Scale::Mass, None).unwrap()),
         ),
         ("contacts", result_keys(|c| Contacts::new(c, whole(c)))),
-        (
-            "impulse",
-            result_keys(|c| Impulse::new(c, whole(c), (0.0, 0.0))),
-        ),
+        ("impulse", result_keys(|c| Impulse::new(c, whole(c)))),
         (
             "spectrum",
             result_keys(|c| Spectrum::new(c, 2, whole(c), 0.0).unwrap()),
@@ -213,6 +233,142 @@ fn every_result_field_written_is_documented() {
     assert_eq!(
         docs["summary"].results, keys,
         "docs/analyses.md, `## summary`: the field table differs from what summary prints"
+    );
+}
+
+/// [`chain`] as an ensemble of two members (member 1 slightly faster).
+fn ensemble_chain() -> (RunRecord, Vec<common::EnsembleSample>) {
+    let (mut r, samples) = chain();
+    common::make_ensemble(&mut r, &[0, 1], 2, 1e-8);
+    let samples = samples
+        .into_iter()
+        .map(|(t, x, v)| {
+            let v1: Vec<f64> = v.iter().map(|v| v * 1.01).collect();
+            (t, vec![(x.clone(), v), (x, v1)])
+        })
+        .collect();
+    (r, samples)
+}
+
+/// The result object `analysis` writes for [`ensemble_chain`].
+fn ensemble_result<A: Analysis>(make: impl FnOnce(&Context) -> A) -> serde_json::Value {
+    let (r, samples) = ensemble_chain();
+    let ctx = Context::new("docs", &r, samples.len() as u64);
+    let mut analysis = make(&ctx);
+    let ids = [0, 1];
+    let (_, results) =
+        run_in_memory(&mut analysis, common::ensemble_frames(&ids, &samples)).unwrap();
+    serde_json::to_value(&results).unwrap()
+}
+
+fn keys(v: &serde_json::Value) -> BTreeSet<String> {
+    match v {
+        serde_json::Value::Object(map) => map.keys().cloned().collect(),
+        other => panic!("an object, not {other}"),
+    }
+}
+
+#[test]
+fn ensemble_results_are_documented() {
+    let docs = sections();
+    let extra = &docs["Ensembles:"].ensemble_results;
+    assert_eq!(
+        extra,
+        &["members", "per_member", "across_members", "pooled"]
+            .map(String::from)
+            .into(),
+        "docs/analyses.md, `## Ensembles`: the fields an ensemble adds"
+    );
+    let whole = |c: &Context| RangeSpec::Whole.resolve(c).unwrap();
+    let written: Vec<(&str, serde_json::Value)> = vec![
+        ("energy", ensemble_result(Energy::new)),
+        (
+            "ke-density",
+            ensemble_result(|c| KeDensity::new(c, Normalize::Kick, 1).unwrap()),
+        ),
+        ("vmax", ensemble_result(|_| Vmax::new())),
+        (
+            "fluctuation",
+            ensemble_result(|c| Fluctuation::new(c, 10.0).unwrap()),
+        ),
+        (
+            "velocities",
+            ensemble_result(|c| {
+                Velocities::new(c, whole(c), 5, Scale::Mass, None)
+                    .unwrap()
+                    .per_member(true)
+            }),
+        ),
+        ("contacts", ensemble_result(|c| Contacts::new(c, whole(c)))),
+        ("impulse", ensemble_result(|c| Impulse::new(c, whole(c)))),
+        (
+            "spectrum",
+            ensemble_result(|c| Spectrum::new(c, 2, whole(c), 0.0).unwrap()),
+        ),
+    ];
+    for (name, result) in written {
+        let section = &docs[name];
+        let mut want = section.results.clone();
+        want.extend(["members", "per_member", "across_members"].map(String::from));
+        if !section.pooled.is_empty() {
+            want.insert("pooled".into());
+            assert_eq!(
+                keys(&result["pooled"]),
+                section.pooled,
+                "docs/analyses.md, `## {name}`: the pooled table differs from what it pools"
+            );
+        }
+        assert_eq!(
+            keys(&result),
+            want,
+            "docs/analyses.md, `## {name}`: an ensemble's result fields"
+        );
+        // Every member's own object has the one-member fields.
+        for m in result["per_member"].as_array().unwrap() {
+            let mut own = section.results.clone();
+            own.insert("member".into());
+            assert_eq!(keys(m), own, "`## {name}`: a per_member entry");
+        }
+    }
+    // The default pooled histogram: the one-member fields and pooled ones.
+    let pooled = ensemble_result(|c| Velocities::new(c, whole(c), 5, Scale::Mass, None).unwrap());
+    let mut want = docs["velocities"].results.clone();
+    want.extend(docs["velocities"].pooled_results.iter().cloned());
+    assert_eq!(
+        keys(&pooled),
+        want,
+        "`## velocities`: a pooled histogram's result"
+    );
+
+    // The summary of an ensemble.
+    let dir = chain_testkit::WorkDir::new();
+    let path = dir.path("e.parquet");
+    let (r, samples) = ensemble_chain();
+    common::write_ensemble(&path, &r, &samples);
+    let reader = TrajectoryReader::open(path.to_str().unwrap()).unwrap();
+    let report = summarize(reader, &SummaryOptions::default()).unwrap();
+    let mut want = docs["summary"].results.clone();
+    want.extend(extra.iter().cloned());
+    assert_eq!(
+        keys(&report.to_value()),
+        want,
+        "`## summary` of an ensemble"
+    );
+
+    // The reduction's own result object.
+    let results = tables::ensemble::Results {
+        input_stage: None,
+        members: 2,
+        member_ids: vec![0, 1],
+        keys: 1,
+        key_columns: vec![],
+        statistics: vec![],
+        skipped: vec![],
+    };
+    assert_eq!(
+        keys(&serde_json::to_value(&results).unwrap()),
+        docs[tables::ensemble::NAME].results,
+        "docs/analyses.md, `## ensemble`: the result table"
     );
 }
 

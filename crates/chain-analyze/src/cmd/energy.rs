@@ -24,6 +24,5 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<()> {
     let (reader, ctx) = args.io.open()?;
-    let reported = Some(reader.run().summary.max_rel_energy_error);
-    args.io.write(reader, Energy::new(&ctx, reported))
+    args.io.write(reader, Energy::new(&ctx))
 }

@@ -30,10 +30,5 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let (reader, ctx) = args.io.open()?;
     let range = args.range.spec(super::LAST_TENTH).resolve(&ctx)?;
-    let s = &reader.run().summary;
-    let reported = (
-        s.wall_impulse_left_mg_mm_per_us,
-        s.wall_impulse_right_mg_mm_per_us,
-    );
-    args.io.write(reader, Impulse::new(&ctx, range, reported))
+    args.io.write(reader, Impulse::new(&ctx, range))
 }

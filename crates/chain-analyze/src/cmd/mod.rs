@@ -4,6 +4,7 @@
 
 pub mod contacts;
 pub mod energy;
+pub mod ensemble;
 pub mod fluctuation;
 pub mod impulse;
 pub mod ke_density;

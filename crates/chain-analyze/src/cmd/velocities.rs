@@ -9,7 +9,12 @@ fastest value unless --v-max fixes the span (Fig. 6; the input of the
 Maxwell–Boltzmann fit of chain-fit).
 
 Mixed masses: --scale mass (default) bins u = v·sqrt(m/m_ref), m_ref the mean
-mass, so that every grain follows the same Maxwell–Boltzmann curve.";
+mass, so that every grain follows the same Maxwell–Boltzmann curve.
+
+Ensembles: one histogram pools every member's velocities (rows carry member
+4294967295, the result pooled_members = K); --per-member writes one histogram
+per member instead, all on one span (rows sorted by bin, then member), the
+input of `chain-analyze ensemble`.";
 
 const EXAMPLES: &str = "\
 # The last 10 % of the run, 61 bins:
@@ -17,7 +22,12 @@ chain-analyze velocities traj.parquet -o vel.parquet
 
 # 81 bins over ±10⁻⁴ mm/µs from t = 10 000 µs, raw velocities:
 chain-analyze velocities traj.parquet -o vel-raw.parquet --bins 81 \\
-    --from-us 10000 --scale none --v-max 1e-4";
+    --from-us 10000 --scale none --v-max 1e-4
+
+# One histogram per member of an ensemble, and their mean:
+chain-sim run my-chain.json --members 4 -q -o ens.parquet
+chain-analyze velocities ens.parquet -o vel-4.parquet --per-member
+chain-analyze ensemble vel-4.parquet -o vel-mean.parquet";
 
 /// How velocities of grains of different masses are put on one axis.
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -54,11 +64,15 @@ pub struct Args {
     /// Bins span ±V mm/µs (default: the largest |u| in the range).
     #[arg(long, value_name = "V", allow_negative_numbers = true)]
     v_max: Option<f64>,
+    /// An ensemble: one histogram per member (default: one of all members).
+    #[arg(long)]
+    per_member: bool,
 }
 
 pub fn run(args: Args) -> Result<()> {
     let (reader, ctx) = args.io.open()?;
     let range = args.range.spec(super::LAST_TENTH).resolve(&ctx)?;
-    let analysis = Velocities::new(&ctx, range, args.bins, args.scale.into(), args.v_max)?;
+    let analysis = Velocities::new(&ctx, range, args.bins, args.scale.into(), args.v_max)?
+        .per_member(args.per_member);
     args.io.write(reader, analysis)
 }

@@ -118,3 +118,75 @@ pub fn close(a: f64, b: f64, tol: f64) -> bool {
 pub fn assert_close(a: f64, b: f64, tol: f64) {
     assert!(close(a, b, tol), "{a} vs {b} (tol {tol})");
 }
+
+/// One sample of an ensemble: time, then every member's (x, v), in order.
+pub type EnsembleSample = (f64, Vec<(Vec<f64>, Vec<f64>)>);
+
+/// Makes `run` the record of an ensemble holding `members` (of `k` in
+/// all), each with `run`'s initial energy and summary, perturbation `eps`.
+pub fn make_ensemble(run: &mut RunRecord, members: &[u32], k: u32, eps: f64) {
+    let per_member = members
+        .iter()
+        .map(|&m| chain_io::MemberRecord {
+            member: m,
+            initial_energy_mg_mm2_per_us2: run.initial_energy.total_mg_mm2_per_us2,
+            final_energy_mg_mm2_per_us2: run.initial_energy.total_mg_mm2_per_us2,
+            max_rel_energy_error: run.summary.max_rel_energy_error,
+            wall_impulse_left_mg_mm_per_us: run.summary.wall_impulse_left_mg_mm_per_us,
+            wall_impulse_right_mg_mm_per_us: run.summary.wall_impulse_right_mg_mm_per_us,
+        })
+        .collect();
+    let all: Vec<u32> = (0..k).collect();
+    run.ensemble = Some(chain_io::EnsembleRecord {
+        members: k,
+        perturbation: eps,
+        seed: 0,
+        derivation: "synthetic".into(),
+        only: (members != all.as_slice()).then(|| members.to_vec()),
+        per_member,
+    });
+}
+
+/// Writes an ensemble trajectory of `samples` (every sample holding the
+/// members `run.ensemble` lists, in order).
+pub fn write_ensemble(path: &Path, run: &RunRecord, samples: &[EnsembleSample]) {
+    let n = run.grain_count as usize;
+    let ids = run.ensemble.as_ref().expect("an ensemble").member_ids();
+    let mut w = chain_io::TrajectoryWriter::create_ensemble(
+        &chain_io::OutputTarget::File(path.to_path_buf()),
+        n,
+        ids.clone(),
+    )
+    .unwrap();
+    for (t, members) in samples {
+        assert_eq!(members.len(), ids.len());
+        for (m, (x, v)) in ids.iter().zip(members) {
+            w.push_member(*t, *m, x, v).unwrap();
+        }
+    }
+    w.finish(vec![run.to_metadata()]).unwrap();
+}
+
+/// Frames of an in-memory ensemble, as the reader lends them.
+pub fn ensemble_frames<'a>(
+    ids: &'a [u32],
+    samples: &'a [EnsembleSample],
+) -> impl Iterator<Item = chain_io::Frame<'a>> + 'a {
+    samples
+        .iter()
+        .enumerate()
+        .flat_map(move |(i, (t, members))| {
+            members
+                .iter()
+                .zip(ids)
+                .enumerate()
+                .map(move |(slot, ((x, v), &m))| chain_io::Frame {
+                    index: i as u64,
+                    t_us: *t,
+                    member: m,
+                    slot,
+                    x_mm: x,
+                    v_mm_per_us: v,
+                })
+        })
+}
