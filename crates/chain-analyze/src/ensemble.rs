@@ -249,8 +249,9 @@ impl Reducer {
                     format!("member {member} twice at key ({})", self.describe(&g.key))
                 } else if expected[p..].contains(&member) {
                     format!(
-                        "member {} missing at key ({}): found member {member} (rows must be \
-                         sorted by key, then member, every key holding each of the {} members)",
+                        "expected member {} at key ({}), found member {member}: a member is \
+                         missing or out of order (rows must be sorted by key, then member, \
+                         every key holding each of the {} members)",
                         expected[p],
                         self.describe(&g.key),
                         expected.len()
