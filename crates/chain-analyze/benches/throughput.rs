@@ -160,7 +160,7 @@ fn main() {
         std::hint::black_box(acc);
     });
     time("vmax", rows, || table(p, &out, |_| Vmax::new()));
-    time("energy", rows, || table(p, &out, |c| Energy::new(c)));
+    time("energy", rows, || table(p, &out, Energy::new));
     time("fluctuation", rows, || {
         table(p, &out, |c| Fluctuation::new(c, 100.0).unwrap())
     });

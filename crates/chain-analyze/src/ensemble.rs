@@ -16,7 +16,7 @@
 //! never appears.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow_array::{Array, ArrayRef, Float64Array, RecordBatch, UInt32Array, UInt64Array};
@@ -83,11 +83,11 @@ impl Col<'_> {
     }
 }
 
-fn column<'a>(batch: &'a RecordBatch, i: usize, name: &str, path: &PathBuf) -> Result<Col<'a>> {
+fn column<'a>(batch: &'a RecordBatch, i: usize, name: &str, path: &Path) -> Result<Col<'a>> {
     let c = batch.column(i);
     if c.null_count() > 0 {
         return Err(chain_io::Error::Column {
-            path: path.clone(),
+            path: path.to_path_buf(),
             column: name.into(),
             problem: "has null values".into(),
         }
@@ -102,7 +102,7 @@ fn column<'a>(batch: &'a RecordBatch, i: usize, name: &str, path: &PathBuf) -> R
         Ok(Col::U64(a.values()))
     } else {
         Err(chain_io::Error::Column {
-            path: path.clone(),
+            path: path.to_path_buf(),
             column: name.into(),
             problem: format!("has type {}, expected f64, u32 or u64", c.data_type()),
         }

@@ -57,7 +57,7 @@ fn constant_velocity() -> (chain_testkit::WorkDir, std::path::PathBuf) {
 #[test]
 fn constant_velocity_grain() {
     let (_d, p) = constant_velocity();
-    let e = analyze(&p, |c| Energy::new(c));
+    let e = analyze(&p, Energy::new);
     e.assert_contract(&energy::SPEC);
     assert_eq!(e.f64("t_us"), (0..10).map(|i| i as f64).collect::<Vec<_>>());
     assert!(e.f64("kinetic_mg_mm2_per_us2").iter().all(|&k| k == 0.5));
@@ -140,7 +140,7 @@ fn two_sample_chain_contacts_and_overlaps() {
     assert_eq!(r.grain_wall_std, 0.5);
     assert_eq!(r.samples, 2);
 
-    let e = analyze(&p, |c| Energy::new(c));
+    let e = analyze(&p, Energy::new);
     let v = e.f64("potential_mg_mm2_per_us2");
     let p52 = |d: f64| d.powf(2.5);
     assert_close(v[0], 1.0 * p52(0.04) + 3.0 * p52(0.01), 1e-14);

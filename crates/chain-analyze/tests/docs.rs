@@ -185,7 +185,7 @@ fn result_keys<A: Analysis>(make: impl FnOnce(&Context) -> A) -> BTreeSet<String
 fn every_result_field_written_is_documented() {
     let whole = |c: &Context| RangeSpec::Whole.resolve(c).unwrap();
     let written: Vec<(&str, BTreeSet<String>)> = vec![
-        ("energy", result_keys(|c| Energy::new(c))),
+        ("energy", result_keys(Energy::new)),
         (
             "ke-density",
             result_keys(|c| KeDensity::new(c, Normalize::Kick, 1).unwrap()),

@@ -517,18 +517,21 @@ fn the_reduction_keeps_multi_column_keys_with_their_types() {
     assert_eq!(m.result()["kappa_final"], f.result()["kappa_final"]);
 }
 
+/// A bad table: its name, rows, run record and what the error must say.
+type BadCase = (
+    &'static str,
+    Vec<(f64, u32, f64, u32)>,
+    Option<RunRecord>,
+    Vec<&'static str>,
+);
+
 /// Every way the reduction's input can be wrong: one line naming the row,
 /// exit 1, no output and no litter.
 #[test]
 fn bad_tables_are_refused_with_the_row_and_no_output() {
     let run3 = ensemble_record(3);
     let ok = |t: f64| [(t, 0, 1.0, 1), (t, 1, 2.0, 1), (t, 2, 3.0, 1)];
-    let mut cases: Vec<(
-        &str,
-        Vec<(f64, u32, f64, u32)>,
-        Option<RunRecord>,
-        Vec<&str>,
-    )> = Vec::new();
+    let mut cases: Vec<BadCase> = Vec::new();
     // A member missing in the middle of the table.
     let mut rows: Vec<_> = ok(0.0).into();
     rows.extend([(10.0, 0, 1.0, 1), (10.0, 2, 1.0, 1)]);
