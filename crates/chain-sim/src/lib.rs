@@ -44,11 +44,13 @@
 
 pub mod chain;
 pub mod config;
+pub mod cost;
 pub mod ensemble;
 pub mod error;
 pub mod integrator;
 pub mod materials;
 pub mod numfmt;
+pub mod plan;
 pub mod presets;
 pub mod run;
 pub mod simulation;

@@ -25,8 +25,12 @@ pub struct RunOptions {
     pub progress: bool,
     /// Use the bit-reproducible kernel (see `integrator::velocity_verlet`).
     pub exact: bool,
-    /// Run only this member of the config's ensemble.
-    pub only_member: Option<u32>,
+    /// Run only these members of the config's ensemble (first, last).
+    pub only_members: Option<(u32, u32)>,
+    /// Start even past the sizes of [`crate::cost::Cost::is_large`].
+    pub allow_large: bool,
+    /// Print the plan (one line on stderr) before the first step.
+    pub print_plan: bool,
 }
 
 impl Default for RunOptions {
@@ -36,7 +40,9 @@ impl Default for RunOptions {
             energy_tolerance: DEFAULT_ENERGY_TOLERANCE,
             progress: true,
             exact: false,
-            only_member: None,
+            only_members: None,
+            allow_large: false,
+            print_plan: false,
         }
     }
 }
@@ -120,10 +126,25 @@ pub fn run(
         source,
         SimulationOptions {
             exact: options.exact,
-            only_member: options.only_member,
+            only_members: options.only_members,
         },
     )?;
     let mut warnings: Vec<String> = sim.plan.note.iter().cloned().collect();
+    let cost = sim.cost();
+    if cost.is_large() && !options.allow_large {
+        return Err(SimError::Run {
+            path: source.into(),
+            problem: format!(
+                "refused before the first step: {} (past {} of output or {:e} grain-steps; --allow-large starts it anyway)",
+                cost.line(),
+                crate::cost::bytes(crate::cost::LARGE_OUTPUT_BYTES),
+                crate::cost::LARGE_GRAIN_STEPS as f64
+            ),
+        });
+    }
+    if options.print_plan {
+        eprintln!("chain-sim: plan: {}", cost.line());
+    }
     let n = sim.chain.len();
     let members = sim.members().to_vec();
     let k = members.len();
