@@ -187,7 +187,7 @@ fn kappa_curves_log_log_with_custom_columns() {
         &[
             "kappa_x",
             "fl0.parquet",
-            "the file has: window, t_start_us, t_end_us, samples, sigma_k, kappa",
+            "the file has: window, t_start_us, t_end_us, member, samples, sigma_k, kappa",
         ],
     );
     assert_eq!(ran.code(), Some(1));
