@@ -117,6 +117,41 @@ pub fn contact_time(reduced_mass_mg: f64, a: f64, v_mm_per_us: f64) -> f64 {
     CONTACT_TIME_FACTOR * max_overlap(reduced_mass_mg, a, v_mm_per_us) / v_mm_per_us.abs()
 }
 
+/// W(f) = 2 ∫_f^1 dx/√(1 − x^{5/2}) for f in [0, 1): the time a two-body
+/// collision spends with δ ≥ f·δ_max, in units of δ_max/|v| (energy
+/// conservation: dδ/dt = v √(1 − (δ/δ_max)^{5/2})). W(0) is
+/// [`CONTACT_TIME_FACTOR`]; W(1/2) ≈ 1.914, so the overlap's full width at
+/// half maximum is about 65 % of t_c. Composite Simpson in u with
+/// x = 1 − u² (a smooth integrand), 4096 intervals: 1e-10 relative.
+pub fn width_factor(fraction: f64) -> f64 {
+    let f = fraction.clamp(0.0, 1.0);
+    let top = (1.0 - f).sqrt();
+    if top == 0.0 {
+        return 0.0;
+    }
+    let g = |u: f64| {
+        if u == 0.0 {
+            // lim 2u/√(1 − (1 − u²)^{5/2}) = 2/√(5/2).
+            return 2.0 / 2.5f64.sqrt();
+        }
+        let x = 1.0 - u * u;
+        2.0 * u / (1.0 - x * x * x.sqrt()).sqrt()
+    };
+    let n = 4096;
+    let h = top / n as f64;
+    let mut sum = g(0.0) + g(top);
+    for i in 1..n {
+        sum += if i % 2 == 1 { 4.0 } else { 2.0 } * g(i as f64 * h);
+    }
+    2.0 * sum * h / 3.0
+}
+
+/// How long a two-body collision keeps δ ≥ `fraction`·δ_max, µs:
+/// W(f)·δ_max/|v| ([`width_factor`]); `fraction` = 0 gives [`contact_time`].
+pub fn overlap_width(reduced_mass_mg: f64, a: f64, v_mm_per_us: f64, fraction: f64) -> f64 {
+    width_factor(fraction) * max_overlap(reduced_mass_mg, a, v_mm_per_us) / v_mm_per_us.abs()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -174,6 +209,97 @@ mod tests {
         let d = max_overlap(mu, a, v);
         assert!((potential(a, d) / (0.5 * mu * v * v) - 1.0).abs() < 1e-14);
         assert!((contact_time(mu, a, -v) - CONTACT_TIME_FACTOR * d / v).abs() < 1e-12);
+    }
+
+    /// The two-body contact time and impulse of a grain bouncing off a Hertz
+    /// wall, against a direct numerical integration of m δ'' = −(5/2) a δ^{3/2}
+    /// from δ = 0, δ' = v (RK4, the exit located by cubic Hermite
+    /// interpolation): t_c to 1e-6 relative, the exit speed v (so the
+    /// impulse ∫F dt = 2mv) to 1e-9. Cases: unit values and a steel grain
+    /// (R = 6 mm) on a D_w = 19 wall at the kick speed (the paper's soft wall).
+    #[test]
+    fn wall_contact_time_and_impulse_by_integration() {
+        let steel_mass = 7.82 * 4.0 / 3.0 * std::f64::consts::PI * 216.0;
+        let cases = [
+            (1.0, 1.0, 1.0),
+            (
+                steel_mass,
+                prefactor(19.0, effective_radius_on_wall(6.0)),
+                9.899e-5,
+            ),
+        ];
+        for (m, a, v) in cases {
+            let tc = contact_time(reduced_mass_on_wall(m), a, v);
+            let acc = |d: f64| -force(a, d) / m;
+            let h = tc / 200_000.0;
+            let (mut t, mut d, mut u) = (0.0f64, 0.0f64, v);
+            let mut impulse = 0.0;
+            // Where δ crosses δ_max/2 going up and down (linear between
+            // steps: the step is 1/200 000 of t_c).
+            let half = 0.5 * max_overlap(m, a, v);
+            let mut above: Option<f64> = None;
+            let mut width = None;
+            loop {
+                // RK4 on (δ, δ').
+                let (k1d, k1u) = (u, acc(d));
+                let (k2d, k2u) = (u + 0.5 * h * k1u, acc(d + 0.5 * h * k1d));
+                let (k3d, k3u) = (u + 0.5 * h * k2u, acc(d + 0.5 * h * k2d));
+                let (k4d, k4u) = (u + h * k3u, acc(d + h * k3d));
+                let dn = d + h / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d);
+                let un = u + h / 6.0 * (k1u + 2.0 * k2u + 2.0 * k3u + k4u);
+                impulse += h / 6.0 * (k1u + 2.0 * k2u + 2.0 * k3u + k4u) * -m;
+                let cross = t + h * (half - d) / (dn - d);
+                if d < half && dn >= half {
+                    above = Some(cross);
+                } else if d >= half && dn < half {
+                    width = above.map(|t0| cross - t0);
+                }
+                if dn <= 0.0 && t > 0.5 * tc {
+                    // The exit: the root of the cubic Hermite between steps.
+                    let p = |s: f64| {
+                        let (s2, s3) = (s * s, s * s * s);
+                        (2.0 * s3 - 3.0 * s2 + 1.0) * d
+                            + (s3 - 2.0 * s2 + s) * h * u
+                            + (-2.0 * s3 + 3.0 * s2) * dn
+                            + (s3 - s2) * h * un
+                    };
+                    let (mut lo, mut hi) = (0.0, 1.0);
+                    for _ in 0..60 {
+                        let mid = 0.5 * (lo + hi);
+                        if p(mid) > 0.0 { lo = mid } else { hi = mid }
+                    }
+                    let t_exit = t + lo * h;
+                    assert!(
+                        (t_exit / tc - 1.0).abs() < 1e-6,
+                        "m = {m}: integrated {t_exit}, analytic {tc}"
+                    );
+                    assert!((un / -v - 1.0).abs() < 1e-9, "exit speed {un}, in {v}");
+                    // The impulse of the wall (−m Δδ' summed): 2mv.
+                    assert!((impulse / (2.0 * m * v) - 1.0).abs() < 1e-9, "{impulse}");
+                    let w = width.expect("crossed half the peak twice");
+                    let want = overlap_width(m, a, v, 0.5);
+                    assert!((w / want - 1.0).abs() < 1e-6, "width {w}, analytic {want}");
+                    break;
+                }
+                (t, d, u) = (t + h, dn, un);
+                assert!(t < 2.0 * tc, "no exit");
+            }
+        }
+        // The steel grain on the D_w = 19 wall at v0: about 1.6 ms.
+        let a = prefactor(19.0, effective_radius_on_wall(6.0));
+        let tc = contact_time(steel_mass, a, 9.899e-5);
+        assert!((tc - 1600.0).abs() < 20.0, "{tc}");
+    }
+
+    #[test]
+    fn width_factor_limits() {
+        assert!((width_factor(0.0) / CONTACT_TIME_FACTOR - 1.0).abs() < 1e-9);
+        assert_eq!(width_factor(1.0), 0.0);
+        let w = width_factor(0.5);
+        assert!(w > 1.9 && w < 1.93, "{w}");
+        assert!(
+            (overlap_width(2.0, 3.0, -0.5, 0.0) / contact_time(2.0, 3.0, 0.5) - 1.0).abs() < 1e-9
+        );
     }
 
     #[test]
