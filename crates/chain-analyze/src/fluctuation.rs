@@ -11,7 +11,7 @@
 use chain_io::Frame;
 use chain_io::tables::fluctuation::{Pooled, Results, Row, Rows};
 use chain_physics::Chain;
-use chain_physics::equilibrium::VIRIAL_KINETIC_FRACTION;
+use chain_physics::equilibrium::{VIRIAL_KINETIC_FRACTION, kappa_eq};
 use serde_json::json;
 
 use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember, RefEnergy};
@@ -44,7 +44,17 @@ pub struct FluctuationMember {
     last_kappa: Option<f64>,
     last_t: f64,
     sample_every_us: f64,
+    /// The late part: windows starting at or after `late_from_us`.
+    late_fraction: f64,
+    late_from_us: f64,
+    late_windows: u64,
+    late_sum: f64,
+    late_sum_sq: f64,
+    kappa_eq: f64,
 }
+
+/// The default late part of `fluctuation`: the last half of the run.
+pub const LATE_FRACTION: f64 = 0.5;
 
 impl Fluctuation {
     pub fn new(ctx: &Context, tau_us: f64) -> Result<Fluctuation> {
@@ -58,6 +68,21 @@ impl Fluctuation {
     pub fn without_rows(mut self) -> Self {
         self.proto_mut().keep_rows = false;
         self
+    }
+
+    /// The late part of the mean and RMS of σ_K: windows starting in the
+    /// last `fraction` of the run's span (default [`LATE_FRACTION`]).
+    pub fn late_fraction(mut self, ctx: &Context, fraction: f64) -> Result<Self> {
+        if !(fraction > 0.0 && fraction <= 1.0) {
+            return Err(Error::option(
+                "--late-fraction",
+                format!("{fraction}: expected a number in (0, 1]"),
+            ));
+        }
+        let p = self.proto_mut();
+        p.late_fraction = fraction;
+        p.late_from_us = ctx.t_last_us - fraction * (ctx.t_last_us - ctx.t_first_us);
+        Ok(self)
     }
 }
 
@@ -89,6 +114,12 @@ impl FluctuationMember {
             last_kappa: None,
             last_t: f64::NEG_INFINITY,
             sample_every_us: ctx.sample_every_us,
+            late_fraction: LATE_FRACTION,
+            late_from_us: ctx.t_last_us - LATE_FRACTION * (ctx.t_last_us - ctx.t_first_us),
+            late_windows: 0,
+            late_sum: 0.0,
+            late_sum_sq: 0.0,
+            kappa_eq: kappa_eq(ctx.chain.len() as u32),
         })
     }
 
@@ -109,10 +140,16 @@ impl FluctuationMember {
         self.sum_sigma_sq += sigma * sigma;
         let kappa = self.sum_sigma / self.windows as f64;
         self.last_kappa = Some(kappa);
+        let t_start = t0 + self.current as f64 * self.tau_us;
+        if t_start >= self.late_from_us - 1e-9 * (1.0 + self.late_from_us.abs()) {
+            self.late_windows += 1;
+            self.late_sum += sigma;
+            self.late_sum_sq += sigma * sigma;
+        }
         if self.keep_rows {
             rows.push(Row {
                 window: self.current + 1,
-                t_start_us: t0 + self.current as f64 * self.tau_us,
+                t_start_us: t_start,
                 t_end_us: t0 + (self.current + 1) as f64 * self.tau_us,
                 member: self.member,
                 samples: self.n,
@@ -197,6 +234,14 @@ impl MemberState for FluctuationMember {
             windows: self.windows,
             k_virial_mg_mm2_per_us2: self.e_ref.value().map(|e| VIRIAL_KINETIC_FRACTION * e),
             kappa_final: self.last_kappa,
+            kappa_eq: self.kappa_eq,
+            late_fraction: self.late_fraction,
+            late_from_us: self.t0.map(|_| self.late_from_us),
+            late_windows: self.late_windows,
+            sigma_k_mean_late: (self.late_windows > 0)
+                .then(|| self.late_sum / self.late_windows as f64),
+            sigma_k_rms_late: (self.late_windows > 0)
+                .then(|| (self.late_sum_sq / self.late_windows as f64).sqrt()),
         })
     }
     fn pooled(states: &[Self]) -> Option<Pooled> {

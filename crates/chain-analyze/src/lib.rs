@@ -27,6 +27,8 @@
 //! | [`contacts`] | grain–grain and grain–wall contacts | Fig. 7a, c |
 //! | [`impulse`] | wall forces, I(t), ⟨δ^{3/2}⟩ | Figs. 7b, d, 8 |
 //! | [`spectrum`] | DCT-II of v² of one grain | Fig. 10 |
+//! | [`walls`] | grain–wall contact episodes, the ISW's dwell at the far wall | Sec. III (≈ 1600 µs at D_w = 19) |
+//! | [`ergodicity`] | Thirumalai–Mountain Ω(t), time against ensemble averages | Sec. III ("found to be ergodic") |
 //! | [`summary`] | the headline numbers as JSON | |
 //! | [`ensemble`] | mean, std, sem over the members of any per-member table | |
 //!
@@ -58,6 +60,7 @@ pub mod analysis;
 pub mod contacts;
 pub mod energy;
 pub mod ensemble;
+pub mod ergodicity;
 pub mod error;
 pub mod fluctuation;
 pub mod impulse;
@@ -66,6 +69,7 @@ pub mod spectrum;
 pub mod summary;
 pub mod velocities;
 pub mod vmax;
+pub mod walls;
 
 pub use analysis::{
     Analysis, Context, MemberInfo, MemberState, Needs, PerMember, RangeSpec, TimeRange,

@@ -49,6 +49,10 @@ Examples:
   chain-analyze ke-density toy39.parquet -o ke.parquet \\
       --normalize kick --stride 10
 
+  # Wall-contact episodes; the energy metric of Thirumalai and Mountain:
+  chain-analyze walls traj.parquet -o walls.parquet
+  chain-analyze ergodicity traj.parquet -o ergodicity.parquet
+
   # Headline numbers as JSON:
   chain-analyze summary traj.parquet | grep mean_kinetic_fraction
 
@@ -76,6 +80,8 @@ enum Command {
     Spectrum(cmd::spectrum::Args),
     Summary(cmd::summary::Args),
     Ensemble(cmd::ensemble::Args),
+    Walls(cmd::walls::Args),
+    Ergodicity(cmd::ergodicity::Args),
 }
 
 fn main() -> ExitCode {
@@ -91,6 +97,8 @@ fn main() -> ExitCode {
         Command::Spectrum(args) => cmd::spectrum::run(args),
         Command::Summary(args) => cmd::summary::run(args),
         Command::Ensemble(args) => cmd::ensemble::run(args),
+        Command::Walls(args) => cmd::walls::run(args),
+        Command::Ergodicity(args) => cmd::ergodicity::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,7 +7,7 @@
 //! f_k = k / (2LΔt): in Hz, f_k = k·10⁶ / (2LΔt_us).
 
 use chain_io::Frame;
-use chain_io::tables::spectrum::{Results, Row, Rows};
+use chain_io::tables::spectrum::{Band, Results, Row, Rows};
 use serde_json::json;
 
 use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember, TimeRange};
@@ -33,6 +33,65 @@ pub fn frequency_hz(k: usize, len: usize, dt_us: f64) -> f64 {
     k as f64 * 1e6 / (2.0 * len as f64 * dt_us)
 }
 
+/// The default band threshold: a fraction of the largest smoothed power.
+pub const BAND_FRACTION: f64 = 0.2;
+/// The default width of the smoothing of the power, Hz.
+pub const SMOOTH_HZ: f64 = 100.0;
+
+/// The bands of a power spectrum: `power[j]` at frequency `f0 + j·df`, smoothed
+/// by a centred moving average of `window` components (fewer at the edges);
+/// a band is a maximal run of components whose smoothed power exceeds
+/// `fraction` × the largest smoothed power. Each band's `power_fraction` is
+/// its share of the sum of the (unsmoothed) `power`.
+pub fn bands(power: &[f64], f0: f64, df: f64, window: usize, fraction: f64) -> Vec<Band> {
+    let n = power.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let half = window.max(1) / 2;
+    let mut prefix = Vec::with_capacity(n + 1);
+    prefix.push(0.0);
+    for p in power {
+        prefix.push(prefix.last().unwrap() + p);
+    }
+    let smooth: Vec<f64> = (0..n)
+        .map(|j| {
+            let (lo, hi) = (j.saturating_sub(half), (j + half + 1).min(n));
+            (prefix[hi] - prefix[lo]) / (hi - lo) as f64
+        })
+        .collect();
+    let total = prefix[n];
+    let top = smooth.iter().copied().fold(0.0, f64::max);
+    if !(top > 0.0 && total > 0.0) {
+        return Vec::new();
+    }
+    let threshold = fraction * top;
+    let mut out = Vec::new();
+    let mut j = 0;
+    while j < n {
+        if smooth[j] <= threshold {
+            j += 1;
+            continue;
+        }
+        let start = j;
+        let mut peak = j;
+        while j < n && smooth[j] > threshold {
+            if smooth[j] > smooth[peak] {
+                peak = j;
+            }
+            j += 1;
+        }
+        let sum: f64 = power[start..j].iter().sum();
+        out.push(Band {
+            lo_hz: f0 + start as f64 * df,
+            hi_hz: f0 + (j - 1) as f64 * df,
+            peak_hz: f0 + peak as f64 * df,
+            power_fraction: sum / total,
+        });
+    }
+    out
+}
+
 /// The spectrum of one grain, member by member.
 pub type Spectrum = PerMember<SpectrumMember>;
 
@@ -44,6 +103,8 @@ pub struct SpectrumMember {
     grain: u32,
     range: TimeRange,
     cut_hz: f64,
+    band_fraction: f64,
+    smooth_hz: f64,
     /// Samples one member may hold: [`MAX_SAMPLES`] shared by the members.
     cap: usize,
     members: usize,
@@ -77,6 +138,8 @@ impl Spectrum {
             grain,
             range,
             cut_hz,
+            band_fraction: BAND_FRACTION,
+            smooth_hz: SMOOTH_HZ,
             cap: MAX_SAMPLES / members,
             members,
             s: Vec::new(),
@@ -85,6 +148,28 @@ impl Spectrum {
             dt: None,
         };
         Ok(PerMember::from_proto(proto, Some(ctx)))
+    }
+
+    /// The band threshold (a fraction of the largest smoothed power, in
+    /// (0, 1)) and the smoothing width in Hz (≥ 0; below one component's
+    /// width, no smoothing).
+    pub fn bands(mut self, fraction: f64, smooth_hz: f64) -> Result<Spectrum> {
+        if !(fraction > 0.0 && fraction < 1.0) {
+            return Err(Error::option(
+                "--band-fraction",
+                format!("{fraction}: expected a number in (0, 1)"),
+            ));
+        }
+        if !(smooth_hz.is_finite() && smooth_hz >= 0.0) {
+            return Err(Error::option(
+                "--smooth-hz",
+                format!("{smooth_hz}: expected a width ≥ 0 in Hz"),
+            ));
+        }
+        let p = self.proto_mut();
+        p.band_fraction = fraction;
+        p.smooth_hz = smooth_hz;
+        Ok(self)
     }
 }
 
@@ -112,6 +197,19 @@ impl SpectrumMember {
         // The mean spacing from first to last (uniform, checked above).
         let dt = (self.t_prev - self.t_first) / (len - 1) as f64;
         let x = dct2(&std::mem::take(&mut self.s));
+        let resolution = frequency_hz(1, len, dt);
+        let first = (0..len).find(|&k| frequency_hz(k, len, dt) >= self.cut_hz);
+        let found = first.map_or_else(Vec::new, |k0| {
+            let power: Vec<f64> = x[k0..].iter().map(|v| v * v).collect();
+            let window = (self.smooth_hz / resolution).round().max(1.0) as usize;
+            bands(
+                &power,
+                frequency_hz(k0, len, dt),
+                resolution,
+                window,
+                self.band_fraction,
+            )
+        });
         let mut peak: Option<(usize, f64)> = None;
         for (k, &xk) in x.iter().enumerate() {
             if frequency_hz(k, len, dt) < self.cut_hz {
@@ -128,9 +226,12 @@ impl SpectrumMember {
             samples: len as u64,
             dt_us: dt,
             cut_hz: self.cut_hz,
-            resolution_hz: frequency_hz(1, len, dt),
+            resolution_hz: resolution,
             peak_k: peak.map(|p| p.0 as u32),
             peak_frequency_hz: peak.map(|p| frequency_hz(p.0, len, dt)),
+            band_fraction: self.band_fraction,
+            smooth_hz: self.smooth_hz,
+            bands: found,
         };
         Ok(Transformed {
             x,
@@ -154,7 +255,8 @@ impl MemberState for SpectrumMember {
     }
     fn parameters(&self) -> serde_json::Value {
         json!({"grain": self.grain, "from_us": self.range.from_us, "to_us": self.range.to_us,
-               "cut_hz": self.cut_hz, "signal": "v^2", "transform": "DCT-II, unnormalised"})
+               "cut_hz": self.cut_hz, "band_fraction": self.band_fraction,
+               "smooth_hz": self.smooth_hz, "signal": "v^2", "transform": "DCT-II, unnormalised"})
     }
     fn for_member(&self, _slot: usize, member: u32, _info: Option<&MemberInfo>) -> Result<Self> {
         Ok(SpectrumMember {
@@ -244,5 +346,38 @@ impl MemberState for SpectrumMember {
             }
         }
         Ok(done.into_iter().map(|d| d.results).collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two boxes of power on a floor: two bands with their edges and
+    /// shares, exact; smoothing widens a band by half a window each side.
+    #[test]
+    fn bands_of_boxes() {
+        let mut p = vec![0.01; 100];
+        p[10..15].iter_mut().for_each(|v| *v = 1.0);
+        p[60..62].iter_mut().for_each(|v| *v = 0.5);
+        let total: f64 = p.iter().sum();
+        let b = bands(&p, 200.0, 10.0, 1, 0.2);
+        assert_eq!(b.len(), 2, "{b:?}");
+        assert_eq!(
+            (b[0].lo_hz, b[0].hi_hz, b[0].peak_hz),
+            (300.0, 340.0, 300.0)
+        );
+        assert_eq!((b[1].lo_hz, b[1].hi_hz), (800.0, 810.0));
+        assert!((b[0].power_fraction - 5.0 / total).abs() < 1e-12);
+        assert!((b[1].power_fraction - 1.0 / total).abs() < 1e-12);
+        // A threshold above the second box's height leaves one band.
+        assert_eq!(bands(&p, 200.0, 10.0, 1, 0.6).len(), 1);
+        // A 3-component average: the first box's average exceeds 0.2 one
+        // component further on each side (1/3 + 0.02/3 > 0.2).
+        let s = bands(&p, 200.0, 10.0, 3, 0.2);
+        assert_eq!((s[0].lo_hz, s[0].hi_hz), (290.0, 350.0));
+        assert_eq!(s[0].peak_hz, 310.0);
+        assert!(bands(&[], 0.0, 1.0, 1, 0.5).is_empty());
+        assert!(bands(&[0.0; 4], 0.0, 1.0, 1, 0.5).is_empty());
     }
 }

@@ -79,6 +79,8 @@ fn every_analysis_writes_its_contract() {
             "contacts" => typed_results::<tables::contacts::Results>(&t),
             "impulse" => typed_results::<tables::impulse::Results>(&t),
             "spectrum" => typed_results::<tables::spectrum::Results>(&t),
+            "walls" => typed_results::<tables::walls::Results>(&t),
+            "ergodicity" => typed_results::<tables::ergodicity::Results>(&t),
             other => panic!("a table without a test: {other}"),
         }
     }

@@ -13,6 +13,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use chain_analyze::analysis::{Analysis, Context, RangeSpec, run_in_memory};
 use chain_analyze::contacts::Contacts;
 use chain_analyze::energy::Energy;
+use chain_analyze::ergodicity::{self, Ergodicity};
 use chain_analyze::fluctuation::Fluctuation;
 use chain_analyze::impulse::Impulse;
 use chain_analyze::ke_density::{KeDensity, Normalize};
@@ -20,6 +21,7 @@ use chain_analyze::spectrum::Spectrum;
 use chain_analyze::summary::{SummaryOptions, summarize};
 use chain_analyze::velocities::{Scale, Velocities};
 use chain_analyze::vmax::Vmax;
+use chain_analyze::walls::Walls;
 use chain_io::{Frame, RunRecord, TrajectoryReader, tables};
 use chain_testkit::repo_root;
 use chain_testkit::synthetic::{Sample, kick, run};
@@ -205,6 +207,14 @@ fn every_result_field_written_is_documented() {
             "spectrum",
             result_keys(|c| Spectrum::new(c, 2, whole(c), 0.0).unwrap()),
         ),
+        (
+            "walls",
+            result_keys(|c| Walls::new(c, Some(tables::walls::Wall::Right))),
+        ),
+        (
+            "ergodicity",
+            result_keys(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
+        ),
     ];
     let docs = sections();
     assert_eq!(
@@ -304,6 +314,14 @@ fn ensemble_results_are_documented() {
         (
             "spectrum",
             ensemble_result(|c| Spectrum::new(c, 2, whole(c), 0.0).unwrap()),
+        ),
+        (
+            "walls",
+            ensemble_result(|c| Walls::new(c, Some(tables::walls::Wall::Right))),
+        ),
+        (
+            "ergodicity",
+            ensemble_result(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
         ),
     ];
     for (name, result) in written {

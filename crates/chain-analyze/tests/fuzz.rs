@@ -26,6 +26,7 @@ use arrow_array::{
 use arrow_schema::{DataType, Field, Schema};
 use chain_analyze::contacts::Contacts;
 use chain_analyze::energy::Energy;
+use chain_analyze::ergodicity::{Ergodicity, Options};
 use chain_analyze::fluctuation::Fluctuation;
 use chain_analyze::impulse::Impulse;
 use chain_analyze::ke_density::KeDensity;
@@ -33,6 +34,7 @@ use chain_analyze::spectrum::Spectrum;
 use chain_analyze::summary::{SummaryOptions, summarize};
 use chain_analyze::velocities::{Scale, Velocities};
 use chain_analyze::vmax::Vmax;
+use chain_analyze::walls::{Walls, far_wall};
 use chain_analyze::{Analysis, Context, RangeSpec, run_to_table};
 use chain_io::tables::ke_density::Normalize;
 use chain_io::{OutputTarget, RUN_KEY, TableReader, TrajectoryReader};
@@ -148,13 +150,8 @@ fn analyse_all(path: PathBuf) {
         // Written in place, no temporary and no fsync: 10^4 cases stay fast.
         let target = OutputTarget::File(PathBuf::from("/dev/null"));
         type Build = fn(&Context, &chain_io::RunRecord) -> chain_analyze::Result<Box<dyn Dyn>>;
-        let builds: [Build; 10] = [
-            |c, r| {
-                Ok(Box::new(Energy::new(
-                    c,
-                    Some(r.summary.max_rel_energy_error),
-                )))
-            },
+        let builds: [Build; 12] = [
+            |c, _| Ok(Box::new(Energy::new(c))),
             |c, _| Ok(Box::new(KeDensity::new(c, Normalize::Total, 1)?)),
             |c, _| Ok(Box::new(KeDensity::new(c, Normalize::Kick, 2)?)),
             |_, _| Ok(Box::new(Vmax::new())),
@@ -164,18 +161,7 @@ fn analyse_all(path: PathBuf) {
                 Ok(Box::new(Velocities::new(c, range, 9, Scale::Mass, None)?))
             },
             |c, _| Ok(Box::new(Contacts::new(c, RangeSpec::Whole.resolve(c)?))),
-            |c, r| {
-                let s = &r.summary;
-                let reported = (
-                    s.wall_impulse_left_mg_mm_per_us,
-                    s.wall_impulse_right_mg_mm_per_us,
-                );
-                Ok(Box::new(Impulse::new(
-                    c,
-                    RangeSpec::Whole.resolve(c)?,
-                    reported,
-                )))
-            },
+            |c, _| Ok(Box::new(Impulse::new(c, RangeSpec::Whole.resolve(c)?))),
             |c, _| {
                 let range = RangeSpec::Between {
                     from_us: Some(0.0),
@@ -188,6 +174,8 @@ fn analyse_all(path: PathBuf) {
                 let range = RangeSpec::Whole.resolve(c)?;
                 Ok(Box::new(Spectrum::new(c, 1, range, 1e3)?))
             },
+            |c, r| Ok(Box::new(Walls::new(c, far_wall(r)))),
+            |c, _| Ok(Box::new(Ergodicity::new(c, Options::default())?)),
         ];
         for build in builds {
             let Ok(reader) = TrajectoryReader::open(&arg) else {
@@ -552,7 +540,7 @@ fn the_seed_is_valid() {
         let run = reader.run().clone();
         let ctx = Context::new("seed", &run, reader.samples());
         let out = OutputTarget::File(PathBuf::from("/dev/null"));
-        run_to_table(reader, &mut Energy::new(&ctx, None), &out).unwrap();
+        run_to_table(reader, &mut Energy::new(&ctx), &out).unwrap();
     }
     let _ = Path::new("");
 }

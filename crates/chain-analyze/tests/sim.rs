@@ -224,3 +224,83 @@ fn every_analysis_runs_on_a_simulated_chain() {
         assert!(t.rows() > 0);
     }
 }
+
+/// A single steel grain between steel walls that touch it at rest, kicked at
+/// v0: every wall-contact episode is a free two-body Hertz bounce, so its
+/// duration is t_c (computed here from the elastic constants, not from
+/// chain-physics), its impulse 2mv0, its peak δ_max and its speeds v0.
+#[test]
+fn wall_episodes_of_a_single_grain_are_hertz_bounces() {
+    let dir = WorkDir::new();
+    let out = dir.path("walls.parquet");
+    pipeline(
+        &dir,
+        &single_grain(400.0, 1.0, 0.01.into()),
+        &["walls"],
+        &out,
+    );
+    let t = read_table(&out);
+    let r: tables::walls::Results = t.results();
+    let t_c = steel_wall_contact_time(6.0, V0);
+    let m = RHO * 4.0 / 3.0 * std::f64::consts::PI * 216.0;
+    let d_w = 0.75 * 2.0 * (1.0 - SIGMA * SIGMA) / Y;
+    let delta_max = (5.0 * m * V0 * V0 / (4.0 * 6.0f64.sqrt() / d_w)).powf(0.4);
+    let (wall, start, dur) = (t.u32("wall"), t.f64("start_us"), t.f64("duration_us"));
+    let (imp, peak, cens) = (
+        t.f64("impulse_mg_mm_per_us"),
+        t.f64("peak_overlap_mm"),
+        t.u32("censored"),
+    );
+    let (vin, vout, ht) = (
+        t.f64("speed_in_mm_per_us"),
+        t.f64("speed_out_mm_per_us"),
+        t.f64("hertz_time_us"),
+    );
+    // 400 µs / 68 µs: 5 complete bounces, right first, and one cut at the end.
+    assert_eq!(wall.len(), 6, "{wall:?} {dur:?}");
+    assert_eq!((r.episodes_right, r.episodes_left, r.censored), (3, 3, 1));
+    let mut worst = [0.0f64; 5];
+    for i in 0..6 {
+        if cens[i] != 0 {
+            assert_eq!(cens[i], tables::walls::OPEN_AT_END);
+            continue;
+        }
+        let k = (start[i] / t_c).round();
+        // Rows: wall 0 episodes, then wall 1; the right wall at even k.
+        assert_eq!(wall[i], u32::from((k as u32).is_multiple_of(2)), "row {i}");
+        for (j, (got, want)) in [
+            (start[i], k * t_c),
+            (dur[i], t_c),
+            (imp[i], 2.0 * m * V0),
+            (peak[i], delta_max),
+            (vin[i].min(vout[i]), V0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let rel = if j == 0 {
+                (got - want).abs() / t_c
+            } else {
+                (got / want - 1.0).abs()
+            };
+            worst[j] = worst[j].max(rel);
+        }
+        assert_close(ht[i], t_c, 1e-4);
+    }
+    // Measured (1 µs samples, t_c = 68 µs): start 6.6e-6 t_c, duration
+    // 1.7e-6 (the constant 2.94328 here is rounded at that level), impulse
+    // 3.3e-5, peak (the sampled maximum) 1.5e-4, speeds 3.4e-5.
+    for (j, tol) in [3e-5, 2e-5, 1e-4, 5e-4, 1e-4].into_iter().enumerate() {
+        assert!(
+            worst[j] < tol,
+            "quantity {j}: worst relative error {:e}",
+            worst[j]
+        );
+    }
+    assert_eq!(r.far_wall, Some(tables::walls::Wall::Right));
+    assert_eq!(r.isw_complete, Some(true));
+    assert_close(r.isw_dwell_us.unwrap(), t_c, 2e-4);
+    assert_close(r.hertz_contact_time_us.unwrap(), t_c, 1e-4);
+    assert_close(r.isw_half_width_over_hertz.unwrap(), 1.0, 1e-3);
+    assert_eq!(r.sample_interval_us, 1.0);
+}

@@ -6,13 +6,21 @@ const PROSE: &str = "\
 One row per window of τ from the first sample: σ_K of Eq. (5), the spread of
 K about the virial value ⟨K⟩_v = 5/9·E_ref (not the window mean) over ⟨K⟩_v,
 and κ of Eq. (6), the running mean of σ_K (Fig. 5). A last window whose
-samples do not reach its end is dropped.";
+samples do not reach its end is dropped. The result reports, over the late
+windows (those starting in the last --late-fraction of the run), both the
+mean of σ_K (Eq. (6)'s estimator) and its RMS beside κ_eq = √(8/(9N+10)):
+for short windows the mean sits below κ_eq (an estimator property: the mean
+of a square root is below the root of the mean), the RMS matches it.";
 
 const EXAMPLES: &str = "\
 chain-analyze fluctuation traj.parquet -o kappa.parquet
 
 # Shorter windows:
-chain-analyze fluctuation traj.parquet -o kappa-50.parquet --tau-us 50";
+chain-analyze fluctuation traj.parquet -o kappa-50.parquet --tau-us 50
+
+# Mean and RMS of σ_K over the last 20 % of the run:
+chain-analyze fluctuation traj.parquet -o kappa-late.parquet \\
+    --late-fraction 0.2";
 
 /// σ_K over windows of τ (Eq. 5, ⟨K⟩_v = 5/9·E) and κ, its running mean (Eq. 6).
 #[derive(clap::Args)]
@@ -28,9 +36,19 @@ pub struct Args {
         allow_negative_numbers = true
     )]
     tau_us: f64,
+    /// The late part for sigma_k_mean_late and sigma_k_rms_late: the last F
+    /// of the run.
+    #[arg(
+        long,
+        default_value_t = chain_analyze::fluctuation::LATE_FRACTION,
+        value_name = "F",
+        allow_negative_numbers = true
+    )]
+    late_fraction: f64,
 }
 
 pub fn run(args: Args) -> Result<()> {
     let (reader, ctx) = args.io.open()?;
-    args.io.write(reader, Fluctuation::new(&ctx, args.tau_us)?)
+    let analysis = Fluctuation::new(&ctx, args.tau_us)?.late_fraction(&ctx, args.late_fraction)?;
+    args.io.write(reader, analysis)
 }

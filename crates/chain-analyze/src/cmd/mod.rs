@@ -5,6 +5,7 @@
 pub mod contacts;
 pub mod energy;
 pub mod ensemble;
+pub mod ergodicity;
 pub mod fluctuation;
 pub mod impulse;
 pub mod ke_density;
@@ -12,6 +13,7 @@ pub mod spectrum;
 pub mod summary;
 pub mod velocities;
 pub mod vmax;
+pub mod walls;
 
 use chain_analyze::{Analysis, Context, RangeSpec, Result, run_to_table};
 use chain_io::{OutputTarget, TableSpec, TrajectoryReader};

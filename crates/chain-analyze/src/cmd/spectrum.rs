@@ -6,14 +6,22 @@ const PROSE: &str = "\
 One row per component of the DCT-II (unnormalised) of v² of one grain over a
 time range (default: the whole run), on a frequency axis in Hz; components
 below --cut-hz are removed (Fig. 10). The samples of the range must be
-uniform.";
+uniform. Bands (in the result): the power X_k² above the cut, smoothed by a
+centred moving average of --smooth-hz, and every contiguous range of
+components where it exceeds --band-fraction of its largest value, each with
+its edges, the frequency of its largest smoothed power and its share of the
+power above the cut.";
 
 const EXAMPLES: &str = "\
 # Fig. 10: grain 19 of the toy chain over the first 10 000 µs:
 chain-analyze spectrum toy39.parquet -o dct.parquet --grain 19 --to-us 10000
 
 # Every component, none cut:
-chain-analyze spectrum traj.parquet -o dct-all.parquet --grain 1 --cut-hz 0";
+chain-analyze spectrum traj.parquet -o dct-all.parquet --grain 1 --cut-hz 0
+
+# Bands where the power, smoothed over 200 Hz, exceeds 10 % of its maximum:
+chain-analyze spectrum toy39.parquet -o dct-bands.parquet --grain 19 \\
+    --band-fraction 0.1 --smooth-hz 200";
 
 /// DCT-II of v² of one grain over a range, in Hz, low components removed (Fig. 10).
 #[derive(clap::Args)]
@@ -34,11 +42,28 @@ pub struct Args {
         allow_negative_numbers = true
     )]
     cut_hz: f64,
+    /// A band: smoothed power above this fraction of its largest value.
+    #[arg(
+        long,
+        default_value_t = chain_analyze::spectrum::BAND_FRACTION,
+        value_name = "F",
+        allow_negative_numbers = true
+    )]
+    band_fraction: f64,
+    /// Width of the moving average smoothing the power for the bands, Hz.
+    #[arg(
+        long,
+        default_value_t = chain_analyze::spectrum::SMOOTH_HZ,
+        value_name = "HZ",
+        allow_negative_numbers = true
+    )]
+    smooth_hz: f64,
 }
 
 pub fn run(args: Args) -> Result<()> {
     let (reader, ctx) = args.io.open()?;
     let range = args.range.spec(RangeSpec::Whole).resolve(&ctx)?;
-    let analysis = Spectrum::new(&ctx, args.grain, range, args.cut_hz)?;
+    let analysis = Spectrum::new(&ctx, args.grain, range, args.cut_hz)?
+        .bands(args.band_fraction, args.smooth_hz)?;
     args.io.write(reader, analysis)
 }

@@ -157,6 +157,24 @@ table_contract! {
         pub k_virial_mg_mm2_per_us2: Option<f64>,
         /// κ of the last complete window (`None` without one).
         pub kappa_final: Option<f64>,
+        /// κ_eq = √(8/(9N+10)), the microcanonical value (chain-physics).
+        #[serde(default)]
+        pub kappa_eq: f64,
+        /// The late part: the windows starting at or after this time, the
+        /// last `late_fraction` of the span of the samples.
+        #[serde(default)]
+        pub late_fraction: f64,
+        pub late_from_us: Option<f64>,
+        /// Complete windows in the late part.
+        #[serde(default)]
+        pub late_windows: u64,
+        /// Mean of σ_K over the late windows: Eq. (6)'s estimator
+        /// (`None` without one).
+        #[serde(default)]
+        pub sigma_k_mean_late: Option<f64>,
+        /// sqrt of the mean of σ_K² over the late windows (`None` without one).
+        #[serde(default)]
+        pub sigma_k_rms_late: Option<f64>,
     }
 
     /// What `fluctuation` pools over the members of an ensemble (the
@@ -364,11 +382,213 @@ table_contract! {
         pub peak_k: Option<u32>,
         /// Its frequency f_k.
         pub peak_frequency_hz: Option<f64>,
+        /// The band threshold: a band is a contiguous run of components
+        /// whose smoothed power exceeds this fraction of the largest
+        /// smoothed power above the cut (`--band-fraction`).
+        #[serde(default)]
+        pub band_fraction: f64,
+        /// Width of the moving average the power is smoothed with, Hz
+        /// (`--smooth-hz`; the window holds round(smooth_hz/resolution_hz)
+        /// components, at least 1, centred).
+        #[serde(default)]
+        pub smooth_hz: f64,
+        /// The bands, by frequency.
+        #[serde(default)]
+        pub bands: Vec<Band>,
+    }
+
+    /// One spectral band: a contiguous range of components whose smoothed
+    /// power exceeds `band_fraction` of the largest.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Band {
+        /// Frequency of the band's first component, Hz.
+        pub lo_hz: f64,
+        /// Frequency of its last component, Hz.
+        pub hi_hz: f64,
+        /// Frequency of its largest smoothed power, Hz.
+        pub peak_hz: f64,
+        /// The band's share of the (unsmoothed) power above the cut.
+        pub power_fraction: f64,
     }
 
     /// The result object as stored: [`Results`] for one member, the
     /// ensemble form for several.
     pub type Stored = crate::tables::AnyResults<Results>;
+}
+
+table_contract! {
+    /// `walls`: one row per grain–wall contact episode (the ISW's dwell at
+    /// the far wall). Rows are sorted by wall, episode, then member.
+    pub mod walls = "walls" {
+        /// 0 = left wall (grain 1), 1 = right wall (grain N)
+        wall: u32,
+        /// 1-based index of the episode at its wall, in time order
+        episode: u32,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
+        /// the grain touching the wall: 1 or N
+        grain: u32,
+        /// the overlap's zero crossing into contact, interpolated linearly between samples (the first sample if already in contact there)
+        start_us: f64,
+        /// the zero crossing out of contact, interpolated (the last sample if still in contact there)
+        end_us: f64,
+        /// end_us − start_us
+        duration_us: f64,
+        /// the largest sampled overlap δ of the episode, mm
+        peak_overlap_mm: f64,
+        /// ∫ F dt over the episode, F = 5/2·a·δ^{3/2} (≥ 0: the wall's push, away from it), trapezoid over the samples with F = 0 at the interpolated ends
+        impulse_mg_mm_per_us: f64,
+        /// the grain's speed toward the wall at the start, interpolated between samples
+        speed_in_mm_per_us: f64,
+        /// its speed away from the wall at the end, interpolated
+        speed_out_mm_per_us: f64,
+        /// the two-body Hertz contact time of the grain on the wall at speed_in (chain-physics)
+        hertz_time_us: f64,
+        /// 0 complete; 1 already in contact at the first sample; 2 still in contact at the last; 3 both
+        censored: u32,
+    }
+
+    /// Which wall.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum Wall {
+        Left,
+        Right,
+    }
+
+    /// `censored` flags.
+    pub const OPEN_AT_START: u32 = 1;
+    pub const OPEN_AT_END: u32 = 2;
+
+    /// The result of `walls`.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Results {
+        /// The time resolution of the episodes: the sample interval, µs.
+        pub sample_interval_us: f64,
+        /// Samples read.
+        pub samples: u64,
+        /// Episodes at each wall (rows), censored ones included.
+        pub episodes_left: u64,
+        pub episodes_right: u64,
+        /// Episodes cut by the start or end of the file (`censored` ≠ 0).
+        pub censored: u64,
+        /// The wall opposite the kicked end (the kick on grain g ≤ N/2 is
+        /// at the left end); `None` without a kick or a wall there.
+        pub far_wall: Option<Wall>,
+        /// The first episode at the far wall, the ISW's arrival (`None`
+        /// without one).
+        pub isw_start_us: Option<f64>,
+        pub isw_end_us: Option<f64>,
+        /// Its duration: the ISW's dwell at the far wall.
+        pub isw_dwell_us: Option<f64>,
+        /// Whether it ended within the file (else the dwell is a lower bound).
+        pub isw_complete: Option<bool>,
+        pub isw_speed_in_mm_per_us: Option<f64>,
+        pub isw_peak_overlap_mm: Option<f64>,
+        pub isw_impulse_mg_mm_per_us: Option<f64>,
+        /// The two-body Hertz contact time of the end grain on the far
+        /// wall at the ISW's incoming speed (chain-physics), µs.
+        pub hertz_contact_time_us: Option<f64>,
+        /// isw_dwell_us / hertz_contact_time_us.
+        pub isw_dwell_over_hertz: Option<f64>,
+        /// The ISW's first pulse in that episode: the running maximum of
+        /// the overlap until it first falls below half of it (the ISW
+        /// rebounding; in a chain whose end grain then stays pressed into
+        /// a soft wall the episode itself never ends).
+        pub isw_pulse_peak_mm: Option<f64>,
+        /// Where the overlap crosses half that peak going up and coming
+        /// down (interpolated).
+        pub isw_pulse_rise_us: Option<f64>,
+        pub isw_pulse_fall_us: Option<f64>,
+        /// isw_pulse_fall_us − isw_pulse_rise_us: the pulse's full width at
+        /// half maximum.
+        pub isw_half_width_us: Option<f64>,
+        /// The same width for the two-body Hertz collision of the end grain
+        /// on the wall at the ISW's incoming speed (chain-physics
+        /// `overlap_width`, about 0.65 t_c).
+        pub hertz_half_width_us: Option<f64>,
+        /// isw_half_width_us / hertz_half_width_us.
+        pub isw_half_width_over_hertz: Option<f64>,
+    }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
+}
+
+table_contract! {
+    /// `ergodicity`: the Thirumalai–Mountain energy metric, one row per
+    /// sample from `--from-us` and member.
+    pub mod ergodicity = "ergodicity" {
+        /// sample time, µs
+        t_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
+        /// Ω(t)/E_ref² with Ω(t) = (1/N) Σ_i (ē_i(t) − ⟨ē(t)⟩)², ē_i the time average of grain i's energy from the start to t
+        omega: f64,
+        /// Ω(t₀)/Ω(t), t₀ the first sample of the range
+        omega_ratio: f64,
+    }
+
+    /// The result of `ergodicity`.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Results {
+        /// t₀, the first sample at or after `--from-us`.
+        pub from_us: Option<f64>,
+        /// Samples from t₀ (rows).
+        pub samples: u64,
+        /// Ω(t₀)/E_ref² and Ω at the last sample / E_ref².
+        pub omega_first: Option<f64>,
+        pub omega_final: Option<f64>,
+        /// Ω(t₀)/Ω at the last sample.
+        pub ratio_final: Option<f64>,
+        /// The fit of omega_ratio = intercept + slope·t over the last
+        /// `fit_fraction` of [t₀, t_end].
+        pub fit_fraction: f64,
+        pub fit_from_us: Option<f64>,
+        pub fit_samples: u64,
+        pub ratio_slope_per_us: Option<f64>,
+        pub ratio_intercept: Option<f64>,
+        pub ratio_r2: Option<f64>,
+        /// slope > 0 and R² ≥ `min_r2`.
+        pub ratio_linear: bool,
+        pub min_r2: f64,
+        /// The time averages compared with the ensemble: grain energies
+        /// averaged over the last `late_fraction` of the run.
+        pub late_fraction: f64,
+        pub late_from_us: f64,
+        /// The largest |z| allowed (`--max-z`).
+        pub max_z: f64,
+        /// The system's verdict, the same in every member's object:
+        /// `ergodic` or `not shown`.
+        pub verdict: String,
+        /// Why (the criterion and the numbers).
+        pub reason: String,
+    }
+
+    /// The time averages against the ensemble average (the result's
+    /// `pooled`, K > 1).
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Pooled {
+        pub members: u32,
+        /// The ensemble average: over the members at this sample (the last).
+        pub ensemble_at_us: f64,
+        /// max over grains of |z_i|, z_i = (T_i − A_i)/√(se_T² + se_A²):
+        /// T_i the members' mean of grain i's late time average, A_i the
+        /// members' mean of e_i at `ensemble_at_us`, se their standard
+        /// errors over the members.
+        pub max_abs_z: f64,
+        /// The grain of the largest |z|.
+        pub grain_at_max_z: u32,
+        /// (T_i − A_i)/A_i there.
+        pub rel_diff_at_max_z: f64,
+        /// max over grains of |T_i − A_i|/A_i.
+        pub max_abs_rel_diff: f64,
+    }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results, Pooled>;
 }
 
 /// Every analysis table, for tests and docs.
@@ -381,6 +601,8 @@ pub const ALL: &[crate::TableSpec] = &[
     contacts::SPEC,
     impulse::SPEC,
     spectrum::SPEC,
+    walls::SPEC,
+    ergodicity::SPEC,
 ];
 
 /// The spread of one numeric result field over the members of an ensemble.
@@ -505,7 +727,9 @@ where
     ///
     /// let member = |m: u32, kappa: f64| (m, fluctuation::Results {
     ///     tau_us: 100.0, windows: 10, k_virial_mg_mm2_per_us2: Some(1.0),
-    ///     kappa_final: Some(kappa),
+    ///     kappa_final: Some(kappa), kappa_eq: 0.15, late_fraction: 0.5,
+    ///     late_from_us: Some(500.0), late_windows: 5,
+    ///     sigma_k_mean_late: Some(0.14), sigma_k_rms_late: Some(0.15),
     /// });
     /// let e: EnsembleResults<fluctuation::Results> =
     ///     EnsembleResults::of(vec![member(0, 0.1), member(1, 0.3)], None).unwrap();

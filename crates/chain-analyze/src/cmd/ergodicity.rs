@@ -1,0 +1,69 @@
+use chain_analyze::Result;
+use chain_analyze::ergodicity::{self, Ergodicity, Options};
+use chain_io::tables::ergodicity::SPEC;
+
+const PROSE: &str = "\
+The energy metric of Thirumalai and Mountain: with e_i each grain's energy
+(kinetic, half of each grain-grain contact's potential, all of its wall
+contact's: Σ e_i = E) and ē_i(t) its mean over the samples from t₀ (the first
+at or after --from-us) to t, Ω(t) = (1/N) Σ_i (ē_i − ⟨ē⟩)². One row per
+sample from t₀ and member: Ω/E_ref² and Ω(t₀)/Ω(t), which grows linearly in
+t for an ergodic system (fitted over the last --fit-fraction of [t₀, t_end]).
+For an ensemble, each grain's time-averaged energy over the last
+--late-fraction of the run is compared with the ensemble average over the
+members at the last sample, in standard errors. Verdict \"ergodic\" only if
+every member's ratio grows linearly (slope > 0, R² ≥ --min-r2) and every
+grain is within --max-z standard errors; otherwise \"not shown\" and why
+(one member is never enough).";
+
+const EXAMPLES: &str = "\
+chain-analyze ergodicity traj.parquet -o ergodicity.parquet
+
+# An ensemble of 4, the metric from 5000 µs on:
+chain-sim run my-chain.json --members 4 -q -o ens4.parquet
+chain-analyze ergodicity ens4.parquet -o ergodicity-ens.parquet \\
+    --from-us 5000 --late-fraction 0.5";
+
+/// The Thirumalai–Mountain energy metric Ω(t) and an ergodicity verdict.
+#[derive(clap::Args)]
+#[command(after_help = super::usage(PROSE, &SPEC, EXAMPLES))]
+pub struct Args {
+    #[command(flatten)]
+    io: super::Io,
+    /// Start of the time averages t₀, µs.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        value_name = "T0",
+        allow_negative_numbers = true
+    )]
+    from_us: f64,
+    /// Fit Ω(t₀)/Ω(t) over the last F of [t₀, t_end].
+    #[arg(long, default_value_t = ergodicity::FIT_FRACTION, value_name = "F",
+          allow_negative_numbers = true)]
+    fit_fraction: f64,
+    /// Time averages against the ensemble over the last F of the run.
+    #[arg(long, default_value_t = ergodicity::LATE_FRACTION, value_name = "F",
+          allow_negative_numbers = true)]
+    late_fraction: f64,
+    /// Smallest R² of the line for "grows linearly".
+    #[arg(long, default_value_t = ergodicity::MIN_R2, value_name = "R2",
+          allow_negative_numbers = true)]
+    min_r2: f64,
+    /// Largest |time average − ensemble average| in standard errors.
+    #[arg(long, default_value_t = ergodicity::MAX_Z, value_name = "Z",
+          allow_negative_numbers = true)]
+    max_z: f64,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let (reader, ctx) = args.io.open()?;
+    let opts = Options {
+        from_us: args.from_us,
+        fit_fraction: args.fit_fraction,
+        late_fraction: args.late_fraction,
+        min_r2: args.min_r2,
+        max_z: args.max_z,
+    };
+    args.io.write(reader, Ergodicity::new(&ctx, opts)?)
+}

@@ -1,0 +1,512 @@
+//! `ergodicity`: the energy metric of Thirumalai and Mountain, member by
+//! member, and (for an ensemble) each grain's time-averaged energy deep in
+//! the run against the ensemble average over the members.
+//!
+//! Grain energies ([`grain_energies`]): e_i = m_i v_i²/2 plus half the
+//! potential of each grain–grain contact it is in, plus the whole potential
+//! of its wall contact (the wall holds no energy), so Σ_i e_i = E = K + V
+//! exactly (up to rounding). With ē_i(t) the mean of e_i over the samples
+//! from t₀ (the first sample at or after `--from-us`) to t,
+//! Ω(t) = (1/N) Σ_i (ē_i(t) − ⟨ē(t)⟩)², ⟨·⟩ the mean over grains. The rows
+//! hold Ω/E_ref² (dimensionless) and Ω(t₀)/Ω(t); an ergodic system has
+//! Ω(t₀)/Ω(t) growing linearly in t (its slope the rate of self-averaging),
+//! fitted here by least squares over the last `--fit-fraction` of
+//! [t₀, t_end].
+//!
+//! Time against ensemble (K ≥ 2 members): T_i, the members' mean of grain
+//! i's time average over the last `--late-fraction` of the run, against
+//! A_i, the members' mean of e_i at the last sample; z_i = (T_i − A_i) /
+//! √(se_T² + se_A²) with the standard errors over the members.
+//!
+//! Verdict `ergodic` only if every member's ratio grows linearly (slope > 0,
+//! R² ≥ `--min-r2`) and max_i |z_i| ≤ `--max-z`; otherwise `not shown`, with
+//! the reason (one member: no ensemble to compare with).
+
+use chain_io::Frame;
+use chain_io::tables::ergodicity::{Pooled, Results, Row, Rows};
+use chain_physics::{Chain, hertz};
+use serde_json::json;
+
+use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember, RefEnergy};
+use crate::energy::info;
+use crate::error::{Error, Result};
+
+/// Default options.
+pub const FIT_FRACTION: f64 = 0.5;
+pub const LATE_FRACTION: f64 = 0.2;
+pub const MIN_R2: f64 = 0.9;
+pub const MAX_Z: f64 = 3.5;
+
+/// Every grain's energy e_i into `out` (length N): m_i v_i²/2, half of each
+/// grain–grain contact's potential a δ^{5/2}, all of a wall contact's.
+/// Σ e_i = `chain.energy(x, v)` up to rounding.
+pub fn grain_energies(chain: &Chain, x: &[f64], v: &[f64], out: &mut [f64]) {
+    let n = chain.len();
+    let a = chain.prefactors();
+    let m = chain.masses();
+    for i in 0..n {
+        out[i] = 0.5 * m[i] * v[i] * v[i];
+    }
+    out[0] += hertz::potential(a[0], Chain::left_overlap(x));
+    out[n - 1] += hertz::potential(a[n], Chain::right_overlap(x));
+    for k in 1..n {
+        let half = 0.5 * hertz::potential(a[k], hertz::overlap(x[k - 1], x[k]));
+        out[k - 1] += half;
+        out[k] += half;
+    }
+}
+
+/// The options of the analysis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    pub from_us: f64,
+    pub fit_fraction: f64,
+    pub late_fraction: f64,
+    pub min_r2: f64,
+    pub max_z: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            from_us: 0.0,
+            fit_fraction: FIT_FRACTION,
+            late_fraction: LATE_FRACTION,
+            min_r2: MIN_R2,
+            max_z: MAX_Z,
+        }
+    }
+}
+
+/// Online mean and co-moments of (t, r), for the straight-line fit.
+#[derive(Debug, Clone, Copy, Default)]
+struct LineFit {
+    n: u64,
+    mt: f64,
+    mr: f64,
+    ctt: f64,
+    crr: f64,
+    ctr: f64,
+}
+
+impl LineFit {
+    fn push(&mut self, t: f64, r: f64) {
+        self.n += 1;
+        let k = self.n as f64;
+        let dt = t - self.mt;
+        let dr = r - self.mr;
+        self.mt += dt / k;
+        self.mr += dr / k;
+        self.ctt += dt * (t - self.mt);
+        self.crr += dr * (r - self.mr);
+        self.ctr += dt * (r - self.mr);
+    }
+    /// (slope, intercept, R²) where defined.
+    fn line(&self) -> Option<(f64, f64, f64)> {
+        if self.n < 3
+            || self.ctt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+            || !self.crr.is_finite()
+        {
+            return None;
+        }
+        let slope = self.ctr / self.ctt;
+        let r2 = if self.crr > 0.0 {
+            self.ctr * self.ctr / (self.ctt * self.crr)
+        } else {
+            1.0
+        };
+        Some((slope, self.mr - slope * self.mt, r2))
+    }
+}
+
+/// The metric member by member.
+pub type Ergodicity = PerMember<ErgodicityMember>;
+
+/// One member's share of [`Ergodicity`].
+#[derive(Debug, Clone)]
+pub struct ErgodicityMember {
+    chain: Chain,
+    input: String,
+    member: u32,
+    opts: Options,
+    e_ref: RefEnergy,
+    fit_from_us: f64,
+    late_from_us: f64,
+    e: Vec<f64>,
+    sums: Vec<f64>,
+    count: u64,
+    t0: Option<f64>,
+    omega0: f64,
+    omega: f64,
+    fit: LineFit,
+    fit_first: Option<f64>,
+    late: Vec<f64>,
+    late_n: u64,
+    last: Vec<f64>,
+    last_t: f64,
+}
+
+impl Ergodicity {
+    pub fn new(ctx: &Context, opts: Options) -> Result<Ergodicity> {
+        for (name, f) in [
+            ("--fit-fraction", opts.fit_fraction),
+            ("--late-fraction", opts.late_fraction),
+        ] {
+            if !(f > 0.0 && f <= 1.0) {
+                return Err(Error::option(
+                    name,
+                    format!("{f}: expected a number in (0, 1]"),
+                ));
+            }
+        }
+        if !(opts.min_r2 >= 0.0 && opts.min_r2 <= 1.0) {
+            return Err(Error::option(
+                "--min-r2",
+                format!("{}: expected a number in [0, 1]", opts.min_r2),
+            ));
+        }
+        if !(opts.max_z.is_finite() && opts.max_z > 0.0) {
+            return Err(Error::option(
+                "--max-z",
+                format!("{}: expected a positive number", opts.max_z),
+            ));
+        }
+        let (t_first, t_last) = (ctx.t_first_us, ctx.t_last_us);
+        let eps = 1e-9 * (1.0 + t_last.abs());
+        if !(opts.from_us.is_finite()
+            && opts.from_us >= t_first - eps
+            && opts.from_us <= t_last + eps)
+        {
+            return Err(Error::input(
+                &ctx.input,
+                format!(
+                    "--from-us {} is outside the run, which has samples from {t_first} to {t_last} µs",
+                    opts.from_us
+                ),
+            ));
+        }
+        let from = opts.from_us.max(t_first);
+        let n = ctx.chain.len();
+        let proto = ErgodicityMember {
+            chain: ctx.chain.clone(),
+            input: ctx.input.clone(),
+            member: 0,
+            opts,
+            e_ref: RefEnergy::new(None),
+            fit_from_us: t_last - opts.fit_fraction * (t_last - from),
+            late_from_us: t_last - opts.late_fraction * (t_last - t_first),
+            e: vec![0.0; n],
+            sums: vec![0.0; n],
+            count: 0,
+            t0: None,
+            omega0: 0.0,
+            omega: 0.0,
+            fit: LineFit::default(),
+            fit_first: None,
+            late: vec![0.0; n],
+            late_n: 0,
+            last: vec![0.0; n],
+            last_t: f64::NAN,
+        };
+        Ok(PerMember::from_proto(proto, Some(ctx)))
+    }
+}
+
+/// (1/N) Σ (y_i − ȳ)², two passes.
+fn spread(y: impl Iterator<Item = f64> + Clone) -> f64 {
+    let (mut n, mut s) = (0usize, 0.0);
+    for v in y.clone() {
+        n += 1;
+        s += v;
+    }
+    let mean = s / n as f64;
+    y.map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64
+}
+
+/// Mean and standard error (ddof = 1) of `v`.
+fn mean_se(v: &[f64]) -> (f64, f64) {
+    let k = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / k;
+    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (k - 1.0);
+    (mean, (var / k).sqrt())
+}
+
+/// The time averages against the ensemble average, for K ≥ 2 members
+/// that all have late samples.
+fn compare(states: &[ErgodicityMember]) -> Option<Pooled> {
+    if states.len() < 2 || states.iter().any(|s| s.late_n == 0) {
+        return None;
+    }
+    let n = states[0].chain.len();
+    let mut best: Option<(f64, u32, f64)> = None;
+    let mut max_rel = 0.0f64;
+    for i in 0..n {
+        let t: Vec<f64> = states.iter().map(|s| s.late[i] / s.late_n as f64).collect();
+        let a: Vec<f64> = states.iter().map(|s| s.last[i]).collect();
+        let (tm, ts) = mean_se(&t);
+        let (am, asd) = mean_se(&a);
+        let se = (ts * ts + asd * asd).sqrt();
+        let diff = tm - am;
+        let z = if se > 0.0 {
+            diff / se
+        } else if diff == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+        let rel = diff / am;
+        max_rel = max_rel.max(rel.abs());
+        if best.is_none_or(|(bz, _, _)| z.abs() > bz) {
+            best = Some((z.abs(), i as u32 + 1, rel));
+        }
+    }
+    let (z, grain, rel) = best?;
+    Some(Pooled {
+        members: states.len() as u32,
+        ensemble_at_us: states[0].last_t,
+        max_abs_z: z,
+        grain_at_max_z: grain,
+        rel_diff_at_max_z: rel,
+        max_abs_rel_diff: max_rel,
+    })
+}
+
+impl ErgodicityMember {
+    fn results(&self) -> Results {
+        let line = self.fit.line();
+        let ratio_linear = line.is_some_and(|(s, _, r2)| s > 0.0 && r2 >= self.opts.min_r2);
+        let defined = self.count > 0;
+        Results {
+            from_us: self.t0,
+            samples: self.count,
+            omega_first: defined.then_some(self.omega0),
+            omega_final: defined.then_some(self.omega),
+            ratio_final: defined.then(|| self.omega0 / self.omega),
+            fit_fraction: self.opts.fit_fraction,
+            fit_from_us: self.fit_first,
+            fit_samples: self.fit.n,
+            ratio_slope_per_us: line.map(|l| l.0),
+            ratio_intercept: line.map(|l| l.1),
+            ratio_r2: line.map(|l| l.2),
+            ratio_linear,
+            min_r2: self.opts.min_r2,
+            late_fraction: self.opts.late_fraction,
+            late_from_us: self.late_from_us,
+            max_z: self.opts.max_z,
+            verdict: String::new(),
+            reason: String::new(),
+        }
+    }
+}
+
+/// The system's verdict from every member's result and the comparison.
+fn verdict(results: &[Results], cmp: Option<&Pooled>, opts: &Options) -> (String, String) {
+    let mut why = Vec::new();
+    let bad: Vec<String> = results
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| !r.ratio_linear)
+        .map(|(m, r)| match (r.ratio_slope_per_us, r.ratio_r2) {
+            (Some(s), Some(r2)) => format!("slot {m}: slope {s:.3e}/µs, R² {r2:.3}"),
+            _ => format!("slot {m}: no fit (too few samples)"),
+        })
+        .collect();
+    if !bad.is_empty() {
+        why.push(format!(
+            "Ω(t₀)/Ω(t) does not grow linearly (slope > 0, R² ≥ {}) in {} of {} member(s) ({})",
+            opts.min_r2,
+            bad.len(),
+            results.len(),
+            bad.into_iter().take(3).collect::<Vec<_>>().join("; ")
+        ));
+    }
+    match cmp {
+        None if results.len() < 2 => why.push(
+            "one member: the time averages have no ensemble to be compared with \
+             (chain-sim run --members K, K ≥ 2)"
+                .into(),
+        ),
+        None => why.push("no late samples to compare with the ensemble".into()),
+        Some(c) if c.max_abs_z.is_nan() || c.max_abs_z > opts.max_z => why.push(format!(
+            "grain {}'s time-averaged energy differs from the ensemble average by {:.2} \
+             standard errors (> {}; relative difference {:.3})",
+            c.grain_at_max_z, c.max_abs_z, opts.max_z, c.rel_diff_at_max_z
+        )),
+        Some(_) => {}
+    }
+    if why.is_empty() {
+        let c = cmp.expect("compared");
+        (
+            "ergodic".into(),
+            format!(
+                "Ω(t₀)/Ω(t) grows linearly (R² ≥ {}) in all {} members, and every grain's \
+                 time-averaged energy is within {} standard errors of the ensemble average \
+                 (largest {:.2}, grain {})",
+                opts.min_r2,
+                results.len(),
+                opts.max_z,
+                c.max_abs_z,
+                c.grain_at_max_z
+            ),
+        )
+    } else {
+        ("not shown".into(), why.join("; "))
+    }
+}
+
+impl MemberState for ErgodicityMember {
+    type Rows = Rows;
+    type Results = Results;
+    type Pooled = Pooled;
+
+    fn name(&self) -> &'static str {
+        "ergodicity"
+    }
+    fn needs(&self) -> Needs {
+        Needs { x: true, v: true }
+    }
+    fn parameters(&self) -> serde_json::Value {
+        json!({"from_us": self.opts.from_us, "fit_fraction": self.opts.fit_fraction,
+               "late_fraction": self.opts.late_fraction, "min_r2": self.opts.min_r2,
+               "max_z": self.opts.max_z, "wall_energy": "to the end grain"})
+    }
+    fn for_member(&self, _slot: usize, member: u32, i: Option<&MemberInfo>) -> Result<Self> {
+        let i = info(&self.input, member, i)?;
+        Ok(ErgodicityMember {
+            member,
+            e_ref: RefEnergy::new(i.recorded_energy),
+            ..self.clone()
+        })
+    }
+    fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
+        let e_ref = self.e_ref.get(&self.chain, frame, &self.input)?;
+        let t = frame.t_us;
+        let eps = 1e-9 * (1.0 + t.abs());
+        let in_range = t >= self.opts.from_us - eps;
+        let in_late = t >= self.late_from_us - eps;
+        if !(in_range || in_late) {
+            return Ok(());
+        }
+        grain_energies(&self.chain, frame.x_mm, frame.v_mm_per_us, &mut self.e);
+        if in_late {
+            for (l, e) in self.late.iter_mut().zip(&self.e) {
+                *l += e;
+            }
+            self.late_n += 1;
+        }
+        self.last.copy_from_slice(&self.e);
+        self.last_t = t;
+        if !in_range {
+            return Ok(());
+        }
+        for (s, e) in self.sums.iter_mut().zip(&self.e) {
+            *s += e;
+        }
+        self.count += 1;
+        let k = self.count as f64;
+        let omega = spread(self.sums.iter().map(|s| s / k)) / (e_ref * e_ref);
+        if self.t0.is_none() {
+            if omega.is_nan() || omega <= 0.0 {
+                return Err(Error::input(
+                    &self.input,
+                    format!(
+                        "member {}: Ω(t₀) = {omega} at t₀ = {t} µs (every grain has the same \
+                         energy there): no ratio Ω(t₀)/Ω(t); choose another --from-us",
+                        self.member
+                    ),
+                ));
+            }
+            self.t0 = Some(t);
+            self.omega0 = omega;
+        }
+        self.omega = omega;
+        let ratio = self.omega0 / omega;
+        if t >= self.fit_from_us - eps {
+            self.fit_first.get_or_insert(t);
+            self.fit.push(t - self.fit_from_us, ratio);
+        }
+        rows.push(Row {
+            t_us: t,
+            member: self.member,
+            omega,
+            omega_ratio: ratio,
+        });
+        Ok(())
+    }
+    fn finish(&mut self, rows: &mut Rows) -> Result<Results> {
+        let mut r = Self::finish_all(std::slice::from_mut(self), rows)?;
+        Ok(r.pop().expect("one member"))
+    }
+    fn finish_all(states: &mut [Self], _rows: &mut Rows) -> Result<Vec<Results>> {
+        if let Some(s) = states.iter().find(|s| s.count == 0) {
+            return Err(Error::input(
+                &s.input,
+                format!(
+                    "member {}: no sample at or after --from-us {} µs",
+                    s.member, s.opts.from_us
+                ),
+            ));
+        }
+        let mut results: Vec<Results> = states
+            .iter()
+            .map(|s| {
+                let mut r = s.results();
+                // The fit's intercept is in t shifted by fit_from_us.
+                if let (Some(b), Some(c)) = (r.ratio_slope_per_us, r.ratio_intercept) {
+                    r.ratio_intercept = Some(c - b * s.fit_from_us);
+                }
+                r
+            })
+            .collect();
+        let cmp = compare(states);
+        let opts = states.first().map(|s| s.opts).unwrap_or_default();
+        let (v, why) = verdict(&results, cmp.as_ref(), &opts);
+        for r in &mut results {
+            r.verdict = v.clone();
+            r.reason = why.clone();
+        }
+        Ok(results)
+    }
+    fn pooled(states: &[Self]) -> Option<Pooled> {
+        compare(states)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grain_energies_split_contacts_and_give_walls_to_their_grain() {
+        let chain = Chain::new(vec![1.0, 2.0, 3.0], vec![5.0, 7.0, 11.0, 13.0]);
+        // δ_0 = 0.01 (left wall), δ_1 = −0.03, δ_2 = 0.05, δ_3 = −0.03.
+        let x = [-0.01, 0.02, -0.03];
+        let v = [0.3, -0.2, 0.1];
+        let mut e = [0.0; 3];
+        grain_energies(&chain, &x, &v, &mut e);
+        let v0 = 5.0 * 0.01f64.powf(2.5);
+        let v2 = 11.0 * 0.05f64.powf(2.5);
+        assert!((e[0] - (0.045 + v0)).abs() < 1e-15);
+        assert!((e[1] - (0.04 + 0.5 * v2)).abs() < 1e-15);
+        assert!((e[2] - (0.015 + 0.5 * v2)).abs() < 1e-15);
+        let sum: f64 = e.iter().sum();
+        assert!((sum / chain.energy(&x, &v) - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn the_line_fit_is_exact_on_a_line() {
+        let mut f = LineFit::default();
+        for i in 0..10 {
+            f.push(i as f64, 3.0 + 0.5 * i as f64);
+        }
+        let (s, c, r2) = f.line().unwrap();
+        assert!((s - 0.5).abs() < 1e-14 && (c - 3.0).abs() < 1e-13 && (r2 - 1.0).abs() < 1e-14);
+        let mut g = LineFit::default();
+        for (t, r) in [(0.0, 1.0), (1.0, -1.0), (2.0, 1.0), (3.0, -1.0)] {
+            g.push(t, r);
+        }
+        // slope −0.4, R² = 0.2 (by hand: c_tr = −2, c_tt = 5, c_rr = 4).
+        let (s, _, r2) = g.line().unwrap();
+        assert!((s + 0.4).abs() < 1e-15 && (r2 - 0.2).abs() < 1e-15);
+    }
+}
