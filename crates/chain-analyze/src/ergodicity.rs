@@ -15,12 +15,25 @@
 //!
 //! Time against ensemble (K ≥ 2 members): T_i, the members' mean of grain
 //! i's time average over the last `--late-fraction` of the run, against
-//! A_i, the members' mean of e_i at the last sample; z_i = (T_i − A_i) /
-//! √(se_T² + se_A²) with the standard errors over the members.
+//! A_i, the ensemble average of e_i over the members at `--snapshots`
+//! instants spread evenly over that part (the last at the last sample),
+//! averaged over the instants; z_i = (T_i − A_i) / √(se_T² + se_A²), se_T
+//! the standard error of T_i over the members, se_A that of A_i over the
+//! K × S member-instants. One instant (`--snapshots 1`) is the textbook
+//! ensemble average, but a grain's energy at one instant is broadly
+//! (nearly exponentially) distributed, and a few members estimate neither
+//! its mean nor its spread well.
 //!
-//! Verdict `ergodic` only if every member's ratio grows linearly (slope > 0,
-//! R² ≥ `--min-r2`) and max_i |z_i| ≤ `--max-z`; otherwise `not shown`, with
-//! the reason (one member: no ensemble to compare with).
+//! `--energy kinetic` uses e_i = m_i v_i²/2 alone: equipartition makes its
+//! mean the same for every grain at equilibrium, whatever the masses and the
+//! walls, while the total energy's share of the contacts differs at the
+//! ends (a wall contact's potential is all the end grain's).
+//!
+//! Verdict `ergodic` only if the members' mean ratio grows linearly
+//! (slope above 0, R² ≥ `--min-r2`, the fit over the same part) and
+//! max_i |z_i| ≤ `--max-z`; otherwise `not shown`, with the reason (one
+//! member: no ensemble to compare with). Each member's own fit is in its
+//! result.
 
 use chain_io::Frame;
 use chain_io::tables::ergodicity::{Pooled, Results, Row, Rows};
@@ -36,6 +49,18 @@ pub const FIT_FRACTION: f64 = 0.5;
 pub const LATE_FRACTION: f64 = 0.2;
 pub const MIN_R2: f64 = 0.9;
 pub const MAX_Z: f64 = 3.5;
+pub const SNAPSHOTS: u32 = 10;
+
+/// Which energy of a grain the metric averages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GrainEnergy {
+    /// Kinetic, half of each grain–grain contact's potential, all of the
+    /// wall contact's: Σ e_i = E.
+    Total,
+    /// m_i v_i²/2 alone.
+    Kinetic,
+}
 
 /// Every grain's energy e_i into `out` (length N): m_i v_i²/2, half of each
 /// grain–grain contact's potential a δ^{5/2}, all of a wall contact's.
@@ -64,6 +89,8 @@ pub struct Options {
     pub late_fraction: f64,
     pub min_r2: f64,
     pub max_z: f64,
+    pub snapshots: u32,
+    pub energy: GrainEnergy,
 }
 
 impl Default for Options {
@@ -74,6 +101,8 @@ impl Default for Options {
             late_fraction: LATE_FRACTION,
             min_r2: MIN_R2,
             max_z: MAX_Z,
+            snapshots: SNAPSHOTS,
+            energy: GrainEnergy::Total,
         }
     }
 }
@@ -142,8 +171,15 @@ pub struct ErgodicityMember {
     fit_first: Option<f64>,
     late: Vec<f64>,
     late_n: u64,
-    last: Vec<f64>,
-    last_t: f64,
+    /// e at each snapshot instant (S × N), and the instants.
+    snaps: Vec<f64>,
+    snap_times: Vec<f64>,
+    /// The instants asked for.
+    snap_at: Vec<f64>,
+    /// This sample's (t, ratio) in the fit range, for the ensemble fit.
+    fresh: Option<(f64, f64)>,
+    /// The fit of the members' mean ratio (kept in slot 0).
+    ens_fit: LineFit,
 }
 
 impl Ergodicity {
@@ -163,6 +199,12 @@ impl Ergodicity {
             return Err(Error::option(
                 "--min-r2",
                 format!("{}: expected a number in [0, 1]", opts.min_r2),
+            ));
+        }
+        if opts.snapshots == 0 || opts.snapshots > 10_000 {
+            return Err(Error::option(
+                "--snapshots",
+                format!("{}: expected 1 to 10000", opts.snapshots),
             ));
         }
         if !(opts.max_z.is_finite() && opts.max_z > 0.0) {
@@ -205,8 +247,17 @@ impl Ergodicity {
             fit_first: None,
             late: vec![0.0; n],
             late_n: 0,
-            last: vec![0.0; n],
-            last_t: f64::NAN,
+            snaps: Vec::new(),
+            snap_times: Vec::new(),
+            snap_at: {
+                let late = t_last - opts.late_fraction * (t_last - t_first);
+                let k = opts.snapshots as f64;
+                (1..=opts.snapshots)
+                    .map(|j| late + j as f64 / k * (t_last - late))
+                    .collect()
+            },
+            fresh: None,
+            ens_fit: LineFit::default(),
         };
         Ok(PerMember::from_proto(proto, Some(ctx)))
     }
@@ -234,7 +285,11 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
 /// The time averages against the ensemble average, for K ≥ 2 members
 /// that all have late samples.
 fn compare(states: &[ErgodicityMember]) -> Option<Pooled> {
-    if states.len() < 2 || states.iter().any(|s| s.late_n == 0) {
+    if states.len() < 2
+        || states
+            .iter()
+            .any(|s| s.late_n == 0 || s.snap_times.is_empty())
+    {
         return None;
     }
     let n = states[0].chain.len();
@@ -242,7 +297,10 @@ fn compare(states: &[ErgodicityMember]) -> Option<Pooled> {
     let mut max_rel = 0.0f64;
     for i in 0..n {
         let t: Vec<f64> = states.iter().map(|s| s.late[i] / s.late_n as f64).collect();
-        let a: Vec<f64> = states.iter().map(|s| s.last[i]).collect();
+        let a: Vec<f64> = states
+            .iter()
+            .flat_map(|s| s.snaps.chunks(n).map(move |c| c[i]))
+            .collect();
         let (tm, ts) = mean_se(&t);
         let (am, asd) = mean_se(&a);
         let se = (ts * ts + asd * asd).sqrt();
@@ -261,9 +319,13 @@ fn compare(states: &[ErgodicityMember]) -> Option<Pooled> {
         }
     }
     let (z, grain, rel) = best?;
+    let line = states[0].ens_fit.line();
     Some(Pooled {
+        mean_ratio_slope_per_us: line.map(|l| l.0),
+        mean_ratio_r2: line.map(|l| l.2),
+        mean_ratio_linear: line.is_some_and(|(b, _, r2)| b > 0.0 && r2 >= states[0].opts.min_r2),
         members: states.len() as u32,
-        ensemble_at_us: states[0].last_t,
+        snapshot_times_us: states[0].snap_times.clone(),
         max_abs_z: z,
         grain_at_max_z: grain,
         rel_diff_at_max_z: rel,
@@ -293,57 +355,71 @@ impl ErgodicityMember {
             late_fraction: self.opts.late_fraction,
             late_from_us: self.late_from_us,
             max_z: self.opts.max_z,
+            snapshots: self.opts.snapshots,
+            energy: match self.opts.energy {
+                GrainEnergy::Total => "total".into(),
+                GrainEnergy::Kinetic => "kinetic".into(),
+            },
             verdict: String::new(),
             reason: String::new(),
         }
     }
 }
 
-/// The system's verdict from every member's result and the comparison.
+/// The system's verdict from every member's result and the comparison:
+/// for K ≥ 2, the members' mean ratio must grow linearly and every grain's
+/// time average lie within `max_z` standard errors of the ensemble average;
+/// one member is never enough.
 fn verdict(results: &[Results], cmp: Option<&Pooled>, opts: &Options) -> (String, String) {
+    let line = |s: Option<f64>, r2: Option<f64>| match (s, r2) {
+        (Some(s), Some(r2)) => format!("slope {s:.3e}/µs, R² {r2:.3}"),
+        _ => "no fit (fewer than 3 samples)".into(),
+    };
     let mut why = Vec::new();
-    let bad: Vec<String> = results
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| !r.ratio_linear)
-        .map(|(m, r)| match (r.ratio_slope_per_us, r.ratio_r2) {
-            (Some(s), Some(r2)) => format!("slot {m}: slope {s:.3e}/µs, R² {r2:.3}"),
-            _ => format!("slot {m}: no fit (too few samples)"),
-        })
-        .collect();
-    if !bad.is_empty() {
+    if results.len() < 2 {
+        let r = &results[0];
         why.push(format!(
-            "Ω(t₀)/Ω(t) does not grow linearly (slope > 0, R² ≥ {}) in {} of {} member(s) ({})",
+            "one member: the time averages have no ensemble to be compared with \
+             (chain-sim run --members K, K ≥ 2); its Ω(t₀)/Ω(t) {} linearly ({})",
+            if r.ratio_linear {
+                "grows"
+            } else {
+                "does not grow"
+            },
+            line(r.ratio_slope_per_us, r.ratio_r2)
+        ));
+        return ("not shown".into(), why.join("; "));
+    }
+    let Some(c) = cmp else {
+        return (
+            "not shown".into(),
+            "no late samples to compare with the ensemble".into(),
+        );
+    };
+    if !c.mean_ratio_linear {
+        why.push(format!(
+            "the members' mean Ω(t₀)/Ω(t) does not grow linearly (slope > 0, R² ≥ {}): {}",
             opts.min_r2,
-            bad.len(),
-            results.len(),
-            bad.into_iter().take(3).collect::<Vec<_>>().join("; ")
+            line(c.mean_ratio_slope_per_us, c.mean_ratio_r2)
         ));
     }
-    match cmp {
-        None if results.len() < 2 => why.push(
-            "one member: the time averages have no ensemble to be compared with \
-             (chain-sim run --members K, K ≥ 2)"
-                .into(),
-        ),
-        None => why.push("no late samples to compare with the ensemble".into()),
-        Some(c) if c.max_abs_z.is_nan() || c.max_abs_z > opts.max_z => why.push(format!(
+    if c.max_abs_z.is_nan() || c.max_abs_z > opts.max_z {
+        why.push(format!(
             "grain {}'s time-averaged energy differs from the ensemble average by {:.2} \
              standard errors (> {}; relative difference {:.3})",
             c.grain_at_max_z, c.max_abs_z, opts.max_z, c.rel_diff_at_max_z
-        )),
-        Some(_) => {}
+        ));
     }
     if why.is_empty() {
-        let c = cmp.expect("compared");
         (
             "ergodic".into(),
             format!(
-                "Ω(t₀)/Ω(t) grows linearly (R² ≥ {}) in all {} members, and every grain's \
-                 time-averaged energy is within {} standard errors of the ensemble average \
-                 (largest {:.2}, grain {})",
-                opts.min_r2,
+                "the mean over {} members of Ω(t₀)/Ω(t) grows linearly ({}; R² ≥ {}), and \
+                 every grain's time-averaged energy is within {} standard errors of the \
+                 ensemble average (largest {:.2}, grain {})",
                 results.len(),
+                line(c.mean_ratio_slope_per_us, c.mean_ratio_r2),
+                opts.min_r2,
                 opts.max_z,
                 c.max_abs_z,
                 c.grain_at_max_z
@@ -358,6 +434,7 @@ impl MemberState for ErgodicityMember {
     type Rows = Rows;
     type Results = Results;
     type Pooled = Pooled;
+    const ENDS_SAMPLES: bool = true;
 
     fn name(&self) -> &'static str {
         "ergodicity"
@@ -368,7 +445,8 @@ impl MemberState for ErgodicityMember {
     fn parameters(&self) -> serde_json::Value {
         json!({"from_us": self.opts.from_us, "fit_fraction": self.opts.fit_fraction,
                "late_fraction": self.opts.late_fraction, "min_r2": self.opts.min_r2,
-               "max_z": self.opts.max_z, "wall_energy": "to the end grain"})
+               "max_z": self.opts.max_z, "snapshots": self.opts.snapshots,
+               "energy": self.opts.energy, "wall_energy": "to the end grain"})
     }
     fn for_member(&self, _slot: usize, member: u32, i: Option<&MemberInfo>) -> Result<Self> {
         let i = info(&self.input, member, i)?;
@@ -387,15 +465,34 @@ impl MemberState for ErgodicityMember {
         if !(in_range || in_late) {
             return Ok(());
         }
-        grain_energies(&self.chain, frame.x_mm, frame.v_mm_per_us, &mut self.e);
+        match self.opts.energy {
+            GrainEnergy::Total => {
+                grain_energies(&self.chain, frame.x_mm, frame.v_mm_per_us, &mut self.e)
+            }
+            GrainEnergy::Kinetic => {
+                for ((e, m), v) in self
+                    .e
+                    .iter_mut()
+                    .zip(self.chain.masses())
+                    .zip(frame.v_mm_per_us)
+                {
+                    *e = 0.5 * m * v * v;
+                }
+            }
+        }
         if in_late {
             for (l, e) in self.late.iter_mut().zip(&self.e) {
                 *l += e;
             }
             self.late_n += 1;
         }
-        self.last.copy_from_slice(&self.e);
-        self.last_t = t;
+        // The next snapshot: the first sample at or after its instant.
+        if let Some(&at) = self.snap_at.get(self.snap_times.len())
+            && t >= at - eps
+        {
+            self.snaps.extend_from_slice(&self.e);
+            self.snap_times.push(t);
+        }
         if !in_range {
             return Ok(());
         }
@@ -424,6 +521,7 @@ impl MemberState for ErgodicityMember {
         if t >= self.fit_from_us - eps {
             self.fit_first.get_or_insert(t);
             self.fit.push(t - self.fit_from_us, ratio);
+            self.fresh = Some((t, ratio));
         }
         rows.push(Row {
             t_us: t,
@@ -469,6 +567,26 @@ impl MemberState for ErgodicityMember {
     }
     fn pooled(states: &[Self]) -> Option<Pooled> {
         compare(states)
+    }
+    /// The members' mean ratio at this sample, into slot 0's ensemble fit
+    /// (when every member has one at the same time).
+    fn end_sample(states: &mut [Self], _rows: &mut Rows) {
+        let Some((t, _)) = states.first().and_then(|s| s.fresh) else {
+            return;
+        };
+        let mut sum = 0.0;
+        let mut all = true;
+        for s in states.iter_mut() {
+            match s.fresh.take() {
+                Some((ts, r)) if ts == t => sum += r,
+                _ => all = false,
+            }
+        }
+        if all {
+            let k = states.len() as f64;
+            let from = states[0].fit_from_us;
+            states[0].ens_fit.push(t - from, sum / k);
+        }
     }
 }
 

@@ -36,17 +36,19 @@ pub fn frequency_hz(k: usize, len: usize, dt_us: f64) -> f64 {
 /// The default band threshold: a fraction of the largest smoothed power.
 pub const BAND_FRACTION: f64 = 0.2;
 /// The default width of the smoothing of the power, Hz.
-pub const SMOOTH_HZ: f64 = 100.0;
+pub const SMOOTH_HZ: f64 = 200.0;
 
 /// The bands of a power spectrum: `power[j]` at frequency `f0 + j·df`, smoothed
 /// by a centred moving average of `window` components (fewer at the edges);
 /// a band is a maximal run of components whose smoothed power exceeds
-/// `fraction` × the largest smoothed power. Each band's `power_fraction` is
-/// its share of the sum of the (unsmoothed) `power`.
-pub fn bands(power: &[f64], f0: f64, df: f64, window: usize, fraction: f64) -> Vec<Band> {
+/// `fraction` × the largest smoothed power, at least `window` components
+/// wide (a narrower run only grazes the threshold: the smoothing does not
+/// resolve it; these are counted, not returned). Each band's
+/// `power_fraction` is its share of the sum of the (unsmoothed) `power`.
+pub fn bands(power: &[f64], f0: f64, df: f64, window: usize, fraction: f64) -> (Vec<Band>, u64) {
     let n = power.len();
     if n == 0 {
-        return Vec::new();
+        return (Vec::new(), 0);
     }
     let half = window.max(1) / 2;
     let mut prefix = Vec::with_capacity(n + 1);
@@ -63,8 +65,9 @@ pub fn bands(power: &[f64], f0: f64, df: f64, window: usize, fraction: f64) -> V
     let total = prefix[n];
     let top = smooth.iter().copied().fold(0.0, f64::max);
     if !(top > 0.0 && total > 0.0) {
-        return Vec::new();
+        return (Vec::new(), 0);
     }
+    let mut narrow = 0;
     let threshold = fraction * top;
     let mut out = Vec::new();
     let mut j = 0;
@@ -81,6 +84,10 @@ pub fn bands(power: &[f64], f0: f64, df: f64, window: usize, fraction: f64) -> V
             }
             j += 1;
         }
+        if j - start < window {
+            narrow += 1;
+            continue;
+        }
         let sum: f64 = power[start..j].iter().sum();
         out.push(Band {
             lo_hz: f0 + start as f64 * df,
@@ -89,7 +96,7 @@ pub fn bands(power: &[f64], f0: f64, df: f64, window: usize, fraction: f64) -> V
             power_fraction: sum / total,
         });
     }
-    out
+    (out, narrow)
 }
 
 /// The spectrum of one grain, member by member.
@@ -199,17 +206,20 @@ impl SpectrumMember {
         let x = dct2(&std::mem::take(&mut self.s));
         let resolution = frequency_hz(1, len, dt);
         let first = (0..len).find(|&k| frequency_hz(k, len, dt) >= self.cut_hz);
-        let found = first.map_or_else(Vec::new, |k0| {
-            let power: Vec<f64> = x[k0..].iter().map(|v| v * v).collect();
-            let window = (self.smooth_hz / resolution).round().max(1.0) as usize;
-            bands(
-                &power,
-                frequency_hz(k0, len, dt),
-                resolution,
-                window,
-                self.band_fraction,
-            )
-        });
+        let (found, narrow) = first.map_or_else(
+            || (Vec::new(), 0),
+            |k0| {
+                let power: Vec<f64> = x[k0..].iter().map(|v| v * v).collect();
+                let window = (self.smooth_hz / resolution).round().max(1.0) as usize;
+                bands(
+                    &power,
+                    frequency_hz(k0, len, dt),
+                    resolution,
+                    window,
+                    self.band_fraction,
+                )
+            },
+        );
         let mut peak: Option<(usize, f64)> = None;
         for (k, &xk) in x.iter().enumerate() {
             if frequency_hz(k, len, dt) < self.cut_hz {
@@ -232,6 +242,7 @@ impl SpectrumMember {
             band_fraction: self.band_fraction,
             smooth_hz: self.smooth_hz,
             bands: found,
+            narrow_bands: narrow,
         };
         Ok(Transformed {
             x,
@@ -361,7 +372,8 @@ mod tests {
         p[10..15].iter_mut().for_each(|v| *v = 1.0);
         p[60..62].iter_mut().for_each(|v| *v = 0.5);
         let total: f64 = p.iter().sum();
-        let b = bands(&p, 200.0, 10.0, 1, 0.2);
+        let (b, narrow) = bands(&p, 200.0, 10.0, 1, 0.2);
+        assert_eq!(narrow, 0);
         assert_eq!(b.len(), 2, "{b:?}");
         assert_eq!(
             (b[0].lo_hz, b[0].hi_hz, b[0].peak_hz),
@@ -371,13 +383,16 @@ mod tests {
         assert!((b[0].power_fraction - 5.0 / total).abs() < 1e-12);
         assert!((b[1].power_fraction - 1.0 / total).abs() < 1e-12);
         // A threshold above the second box's height leaves one band.
-        assert_eq!(bands(&p, 200.0, 10.0, 1, 0.6).len(), 1);
+        assert_eq!(bands(&p, 200.0, 10.0, 1, 0.6).0.len(), 1);
         // A 3-component average: the first box's average exceeds 0.2 one
         // component further on each side (1/3 + 0.02/3 > 0.2).
-        let s = bands(&p, 200.0, 10.0, 3, 0.2);
+        // The second box's run, 2 components, is narrower than the window:
+        // left out and counted.
+        let (s, narrow) = bands(&p, 200.0, 10.0, 3, 0.2);
+        assert_eq!((s.len(), narrow), (1, 1));
         assert_eq!((s[0].lo_hz, s[0].hi_hz), (290.0, 350.0));
         assert_eq!(s[0].peak_hz, 310.0);
-        assert!(bands(&[], 0.0, 1.0, 1, 0.5).is_empty());
-        assert!(bands(&[0.0; 4], 0.0, 1.0, 1, 0.5).is_empty());
+        assert!(bands(&[], 0.0, 1.0, 1, 0.5).0.is_empty());
+        assert!(bands(&[0.0; 4], 0.0, 1.0, 1, 0.5).0.is_empty());
     }
 }

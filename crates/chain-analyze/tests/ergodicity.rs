@@ -78,13 +78,15 @@ fn time_against_ensemble_by_hand() {
     let ctx = Context::new("hand", &r, 3);
     let opts = Options {
         late_fraction: 1.0,
+        snapshots: 1,
         ..Options::default()
     };
     let mut a = Ergodicity::new(&ctx, opts).unwrap();
     let (_, results) = run_in_memory(&mut a, ensemble_frames(&[0, 1], &samples)).unwrap();
     let e = results.ensemble().unwrap();
     let p = e.pooled.unwrap();
-    assert_eq!((p.members, p.grain_at_max_z, p.ensemble_at_us), (2, 1, 2.0));
+    assert_eq!((p.members, p.grain_at_max_z), (2, 1));
+    assert_eq!(p.snapshot_times_us, [2.0]);
     assert_close(p.max_abs_z, 1.0 / 37f64.sqrt(), 1e-13);
     assert_close(p.rel_diff_at_max_z, 1.0 / 6.0, 1e-13);
     assert_close(p.max_abs_rel_diff, 1.0 / 6.0, 1e-13);

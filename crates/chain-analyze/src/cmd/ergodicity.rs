@@ -11,7 +11,9 @@ sample from t₀ and member: Ω/E_ref² and Ω(t₀)/Ω(t), which grows linearly
 t for an ergodic system (fitted over the last --fit-fraction of [t₀, t_end]).
 For an ensemble, each grain's time-averaged energy over the last
 --late-fraction of the run is compared with the ensemble average over the
-members at the last sample, in standard errors. Verdict \"ergodic\" only if
+members at --snapshots instants of that part, in standard errors.
+--energy kinetic averages m v²/2 alone (equipartition: the same mean for
+every grain, walls and masses notwithstanding). Verdict \"ergodic\" only if
 every member's ratio grows linearly (slope > 0, R² ≥ --min-r2) and every
 grain is within --max-z standard errors; otherwise \"not shown\" and why
 (one member is never enough).";
@@ -22,7 +24,11 @@ chain-analyze ergodicity traj.parquet -o ergodicity.parquet
 # An ensemble of 4, the metric from 5000 µs on:
 chain-sim run my-chain.json --members 4 -q -o ens4.parquet
 chain-analyze ergodicity ens4.parquet -o ergodicity-ens.parquet \\
-    --from-us 5000 --late-fraction 0.5";
+    --from-us 5000 --late-fraction 0.5
+
+# Kinetic energies only, the ensemble average at the last sample alone:
+chain-analyze ergodicity ens4.parquet -o ergodicity-ke.parquet \\
+    --energy kinetic --snapshots 1";
 
 /// The Thirumalai–Mountain energy metric Ω(t) and an ergodicity verdict.
 #[derive(clap::Args)]
@@ -54,6 +60,18 @@ pub struct Args {
     #[arg(long, default_value_t = ergodicity::MAX_Z, value_name = "Z",
           allow_negative_numbers = true)]
     max_z: f64,
+    /// Instants of the ensemble average, spread evenly over the late part.
+    #[arg(long, default_value_t = ergodicity::SNAPSHOTS, value_name = "S")]
+    snapshots: u32,
+    /// The grain energy averaged: total (Σ e_i = E) or kinetic.
+    #[arg(long, value_enum, default_value_t = Energy::Total)]
+    energy: Energy,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Energy {
+    Total,
+    Kinetic,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -64,6 +82,11 @@ pub fn run(args: Args) -> Result<()> {
         late_fraction: args.late_fraction,
         min_r2: args.min_r2,
         max_z: args.max_z,
+        snapshots: args.snapshots,
+        energy: match args.energy {
+            Energy::Total => ergodicity::GrainEnergy::Total,
+            Energy::Kinetic => ergodicity::GrainEnergy::Kinetic,
+        },
     };
     args.io.write(reader, Ergodicity::new(&ctx, opts)?)
 }

@@ -19,9 +19,9 @@ chain-analyze spectrum toy39.parquet -o dct.parquet --grain 19 --to-us 10000
 # Every component, none cut:
 chain-analyze spectrum traj.parquet -o dct-all.parquet --grain 1 --cut-hz 0
 
-# Bands where the power, smoothed over 200 Hz, exceeds 10 % of its maximum:
+# Bands where the power, smoothed over 300 Hz, exceeds 10 % of its maximum:
 chain-analyze spectrum toy39.parquet -o dct-bands.parquet --grain 19 \\
-    --band-fraction 0.1 --smooth-hz 200";
+    --band-fraction 0.1 --smooth-hz 300";
 
 /// DCT-II of v² of one grain over a range, in Hz, low components removed (Fig. 10).
 #[derive(clap::Args)]

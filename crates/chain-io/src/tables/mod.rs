@@ -395,6 +395,10 @@ table_contract! {
         /// The bands, by frequency.
         #[serde(default)]
         pub bands: Vec<Band>,
+        /// Runs above the threshold narrower than the smoothing window,
+        /// left out of `bands`.
+        #[serde(default)]
+        pub narrow_bands: u64,
     }
 
     /// One spectral band: a contiguous range of components whose smoothed
@@ -559,6 +563,12 @@ table_contract! {
         pub late_from_us: f64,
         /// The largest |z| allowed (`--max-z`).
         pub max_z: f64,
+        /// Instants of the ensemble average (`--snapshots`).
+        #[serde(default)]
+        pub snapshots: u32,
+        /// `total` (kinetic + contact shares, Σ e_i = E) or `kinetic`.
+        #[serde(default)]
+        pub energy: String,
         /// The system's verdict, the same in every member's object:
         /// `ergodic` or `not shown`.
         pub verdict: String,
@@ -571,12 +581,20 @@ table_contract! {
     #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
     pub struct Pooled {
         pub members: u32,
-        /// The ensemble average: over the members at this sample (the last).
-        pub ensemble_at_us: f64,
+        /// The instants of the ensemble average: the samples at or after
+        /// `--snapshots` instants spread evenly over the late part (the
+        /// last at the last sample).
+        pub snapshot_times_us: Vec<f64>,
+        /// The fit of the members' mean omega_ratio against t (the same
+        /// part as the members' fits; `None` with fewer than 3 samples).
+        pub mean_ratio_slope_per_us: Option<f64>,
+        pub mean_ratio_r2: Option<f64>,
+        /// Its slope > 0 and R² ≥ `min_r2`.
+        pub mean_ratio_linear: bool,
         /// max over grains of |z_i|, z_i = (T_i − A_i)/√(se_T² + se_A²):
         /// T_i the members' mean of grain i's late time average, A_i the
-        /// members' mean of e_i at `ensemble_at_us`, se their standard
-        /// errors over the members.
+        /// mean of e_i over the members and the snapshots, se_T the
+        /// standard error over the members, se_A over the member-snapshots.
         pub max_abs_z: f64,
         /// The grain of the largest |z|.
         pub grain_at_max_z: u32,
