@@ -151,3 +151,40 @@ fn grain_energies_sum_to_the_energy_of_a_real_run() {
     assert!(with_wall > 100, "the right wall is pressed in many samples");
     let _ = tables::ergodicity::SPEC;
 }
+
+/// Two identical members of two free grains over 21 samples: the members'
+/// mean ratio is each member's, so its fit is theirs; and the snapshots fall
+/// on the samples asked for (late part [0, 20], S = 4: 5, 10, 15, 20).
+#[test]
+fn the_ensemble_fit_and_snapshots() {
+    let mut r = run(&[1.0, 1.0], &[0.0, 0.0, 0.0], 1.0, 20.0, Some(1.0));
+    make_ensemble(&mut r, &[0, 1], 2, 0.0);
+    let x = vec![0.0, 0.0];
+    let samples: Vec<EnsembleSample> = (0..=20)
+        .map(|i| {
+            let w = 0.7 * i as f64;
+            let v = vec![w.cos(), 0.5 * w.sin() + 0.2];
+            (i as f64, vec![(x.clone(), v.clone()), (x.clone(), v)])
+        })
+        .collect();
+    let ctx = Context::new("same", &r, 21);
+    let opts = Options {
+        late_fraction: 1.0,
+        snapshots: 4,
+        ..Options::default()
+    };
+    let mut a = Ergodicity::new(&ctx, opts).unwrap();
+    let (_, results) = run_in_memory(&mut a, ensemble_frames(&[0, 1], &samples)).unwrap();
+    let e = results.ensemble().unwrap();
+    let p = e.pooled.as_ref().unwrap();
+    let own = &e.per_member[0].results;
+    assert_eq!(own.fit_samples, 11, "the last half of [0, 20]");
+    assert_close(
+        p.mean_ratio_slope_per_us.unwrap(),
+        own.ratio_slope_per_us.unwrap(),
+        1e-12,
+    );
+    assert_close(p.mean_ratio_r2.unwrap(), own.ratio_r2.unwrap(), 1e-12);
+    assert_eq!(p.snapshot_times_us, [5.0, 10.0, 15.0, 20.0]);
+    assert_eq!(p.members, 2);
+}
