@@ -64,7 +64,8 @@ pub fn bands(power: &[f64], f0: f64, df: f64, window: usize, fraction: f64) -> (
         .collect();
     let total = prefix[n];
     let top = smooth.iter().copied().fold(0.0, f64::max);
-    if !(top > 0.0 && total > 0.0) {
+    // Not a finite positive spectrum (a NaN or infinite speed): no bands.
+    if !(top > 0.0 && top.is_finite() && total > 0.0 && total.is_finite()) {
         return (Vec::new(), 0);
     }
     let mut narrow = 0;
@@ -72,7 +73,8 @@ pub fn bands(power: &[f64], f0: f64, df: f64, window: usize, fraction: f64) -> (
     let mut out = Vec::new();
     let mut j = 0;
     while j < n {
-        if smooth[j] <= threshold {
+        // `!(>)`: a NaN is never above, so the scan always moves on.
+        if !(smooth[j] > threshold) {
             j += 1;
             continue;
         }
@@ -394,5 +396,8 @@ mod tests {
         assert_eq!(s[0].peak_hz, 310.0);
         assert!(bands(&[], 0.0, 1.0, 1, 0.5).0.is_empty());
         assert!(bands(&[0.0; 4], 0.0, 1.0, 1, 0.5).0.is_empty());
+        // Non-finite power (a fuzzed speed) gives no bands and ends.
+        assert!(bands(&[1.0, f64::INFINITY, 1.0], 0.0, 1.0, 3, 0.5).0.is_empty());
+        assert!(bands(&[1.0, f64::NAN, 1.0], 0.0, 1.0, 1, 0.5).0.is_empty());
     }
 }

@@ -275,6 +275,19 @@ fn kappa_is_the_running_mean() {
     for (got, want) in k.iter().zip([0.0, 0.1, 0.2]) {
         assert_close(*got, want, 1e-13);
     }
+    // The late part, the last 80 % of [0, 5]: the windows starting at 2 and
+    // 4 µs, σ = 0.2 and 0.4: mean 0.3, RMS √0.1; κ_eq for N = 1.
+    let f = analyze(&p, |c| {
+        Fluctuation::new(c, 2.0)
+            .unwrap()
+            .late_fraction(c, 0.8)
+            .unwrap()
+    });
+    let r: fluctuation::Results = f.results();
+    assert_eq!((r.late_windows, r.late_from_us), (2, Some(1.0)));
+    assert_close(r.sigma_k_mean_late.unwrap(), 0.3, 1e-13);
+    assert_close(r.sigma_k_rms_late.unwrap(), 0.1f64.sqrt(), 1e-13);
+    assert_close(r.kappa_eq, (8.0f64 / 19.0).sqrt(), 1e-15);
 }
 
 /// Two grains of masses 1 and 4 with v = ±2 and ±1: the mass scaling maps

@@ -184,6 +184,47 @@ fn bad_input_is_one_line_and_leaves_nothing() {
     let out = dir.path("out.parquet");
     let o = out.to_str().unwrap();
 
+    // The new analyses' options out of range.
+    let t = traj.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec!["ergodicity", t, "-o", o, "--from-us", "-5"],
+            "--from-us -5",
+        ),
+        (
+            vec!["ergodicity", t, "-o", o, "--late-fraction", "0"],
+            "--late-fraction",
+        ),
+        (vec!["ergodicity", t, "-o", o, "--max-z", "0"], "--max-z"),
+        (
+            vec!["ergodicity", t, "-o", o, "--snapshots", "0"],
+            "--snapshots",
+        ),
+        (
+            vec!["fluctuation", t, "-o", o, "--late-fraction", "1.5"],
+            "--late-fraction",
+        ),
+        (
+            vec![
+                "spectrum",
+                t,
+                "-o",
+                o,
+                "--grain",
+                "1",
+                "--band-fraction",
+                "1",
+            ],
+            "--band-fraction",
+        ),
+        (
+            vec!["spectrum", t, "-o", o, "--grain", "1", "--smooth-hz", "-1"],
+            "--smooth-hz",
+        ),
+    ] {
+        fails(&args, &out, &[needle]);
+    }
+
     // Not Parquet.
     let junk = dir.write("junk.parquet", "t_us,grain\n0,1\n");
     fails(
