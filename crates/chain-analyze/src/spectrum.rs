@@ -73,8 +73,8 @@ pub fn bands(power: &[f64], f0: f64, df: f64, window: usize, fraction: f64) -> (
     let mut out = Vec::new();
     let mut j = 0;
     while j < n {
-        // `!(>)`: a NaN is never above, so the scan always moves on.
-        if !(smooth[j] > threshold) {
+        // A NaN is never above, so the scan always moves on.
+        if smooth[j].is_nan() || smooth[j] <= threshold {
             j += 1;
             continue;
         }
@@ -397,7 +397,11 @@ mod tests {
         assert!(bands(&[], 0.0, 1.0, 1, 0.5).0.is_empty());
         assert!(bands(&[0.0; 4], 0.0, 1.0, 1, 0.5).0.is_empty());
         // Non-finite power (a fuzzed speed) gives no bands and ends.
-        assert!(bands(&[1.0, f64::INFINITY, 1.0], 0.0, 1.0, 3, 0.5).0.is_empty());
+        assert!(
+            bands(&[1.0, f64::INFINITY, 1.0], 0.0, 1.0, 3, 0.5)
+                .0
+                .is_empty()
+        );
         assert!(bands(&[1.0, f64::NAN, 1.0], 0.0, 1.0, 1, 0.5).0.is_empty());
     }
 }
