@@ -407,6 +407,7 @@ fn table_fixtures(dir: &WorkDir) -> Vec<PathBuf> {
                         let d = 1e-9 * (-((f - 2500.0) / 300.0).powi(2)).exp();
                         rows.push(chain_io::tables::spectrum::Row {
                             k,
+                            member: 0,
                             frequency_hz: f,
                             dct_mm2_per_us2: d,
                             power: d * d,
@@ -427,6 +428,7 @@ fn table_fixtures(dir: &WorkDir) -> Vec<PathBuf> {
                     for k in 0..20u32 {
                         rows.push(chain_io::tables::contacts::Row {
                             t_us: f64::from(k),
+                            member: 0,
                             grain_grain: 30 + k % 3,
                             grain_wall: 2,
                         });
@@ -826,7 +828,9 @@ fn a_fit_with_another_model_s_parameters_is_refused() {
     let fits = fit_fixtures(&dir);
     let (_, text, _) = fits.iter().find(|f| f.0 == "maxwell").unwrap();
     let mut doc: Value = serde_json::from_str(text).unwrap();
-    let zero_mean = doc.pointer_mut("/settings/zero_mean").expect("maxwell settings");
+    let zero_mean = doc
+        .pointer_mut("/settings/zero_mean")
+        .expect("maxwell settings");
     assert_eq!(*zero_mean, Value::Bool(true));
     *zero_mean = Value::Bool(false);
     let bad = dir.path("bad.json");
@@ -839,7 +843,12 @@ fn a_fit_with_another_model_s_parameters_is_refused() {
             kind: chain_report::plot::hist::Hist,
             options: LineOptions::default(),
         };
-        let err = render_svg(&hist, &items, &options(&out)).unwrap_err().to_string();
-        assert!(err.contains("bad.json") && err.contains("parameter_order"), "{err}");
+        let err = render_svg(&hist, &items, &options(&out))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("bad.json") && err.contains("parameter_order"),
+            "{err}"
+        );
     });
 }
