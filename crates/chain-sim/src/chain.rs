@@ -148,7 +148,10 @@ impl Chain {
             if !(seg.radius_mm.is_finite() && seg.radius_mm > 0.0) {
                 return Err(err(
                     format!("grains[{s}].radius_mm"),
-                    format!("must be a number > 0 (mm), got {}", seg.radius_mm),
+                    format!(
+                        "must be a number > 0 (mm), got {}",
+                        crate::numfmt::echo(seg.radius_mm)
+                    ),
                 ));
             }
             let material =
@@ -252,8 +255,12 @@ impl Chain {
                         "grains".into()
                     },
                     format!(
-                        "contact {}: the Hertz prefactor a = {a} is not a positive finite number (D = {:?}, R_eff = {})",
-                        c.contact, c.d_mm_us2_per_mg, c.radius_eff_mm
+                        "contact {}: the Hertz prefactor a = {} is not a positive finite number (D = {} mm µs² mg⁻¹, R_eff = {} mm)",
+                        c.contact,
+                        crate::numfmt::echo(a),
+                        c.d_mm_us2_per_mg
+                            .map_or_else(|| "none".to_owned(), crate::numfmt::echo),
+                        crate::numfmt::echo(c.radius_eff_mm)
                     ),
                 ));
             }
@@ -272,7 +279,7 @@ impl Chain {
                     format!("kicks[{i}].v_mm_per_us"),
                     format!(
                         "must be a finite number of at most {MAX_KICK_MM_PER_US} mm/µs in size, got {}",
-                        kick.v_mm_per_us
+                        crate::numfmt::echo(kick.v_mm_per_us)
                     ),
                 ));
             }
@@ -425,20 +432,30 @@ impl Plan {
         if !(t_end.is_finite() && t_end > 0.0) {
             return Err(err(
                 "t_end_us",
-                format!("must be a number > 0 (µs), got {t_end}"),
+                format!(
+                    "must be a number > 0 (µs), got {}",
+                    crate::numfmt::echo(t_end)
+                ),
             ));
         }
         let every = config.sample_every_us;
         if !(every.is_finite() && every > 0.0) {
             return Err(err(
                 "sample_every_us",
-                format!("must be a number > 0 (µs), got {every}"),
+                format!(
+                    "must be a number > 0 (µs), got {}",
+                    crate::numfmt::echo(every)
+                ),
             ));
         }
         if every > t_end {
             return Err(err(
                 "sample_every_us",
-                format!("{every} µs is longer than the run (t_end_us = {t_end})"),
+                format!(
+                    "{} µs is longer than the run (t_end_us = {})",
+                    crate::numfmt::echo(every),
+                    crate::numfmt::echo(t_end)
+                ),
             ));
         }
         let intervals = (t_end / every * (1.0 + 1e-12)).floor();
@@ -453,7 +470,10 @@ impl Plan {
         let t_last = intervals * every;
         if (t_last - t_end).abs() > 1e-9 * t_end {
             note = Some(format!(
-                "t_end_us = {t_end} is not a multiple of sample_every_us = {every}: the run ends at the last sample, {t_last} µs"
+                "t_end_us = {} is not a multiple of sample_every_us = {}: the run ends at the last sample, {} µs",
+                crate::numfmt::echo(t_end),
+                crate::numfmt::echo(every),
+                crate::numfmt::echo(t_last)
             ));
         }
         let v_max = chain.v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -464,7 +484,9 @@ impl Plan {
             return Err(err(
                 "kicks",
                 format!(
-                    "the shortest two-body collision time is {t} µs: the kick speed {v_max} mm/µs and the contacts' prefactors are beyond what double precision resolves"
+                    "the shortest two-body collision time is {} µs: the kick speed {} mm/µs and the contacts' prefactors are beyond what double precision resolves",
+                    crate::numfmt::echo(t),
+                    crate::numfmt::echo(v_max)
                 ),
             ));
         }
@@ -473,14 +495,19 @@ impl Plan {
                 if !(dt.is_finite() && dt > 0.0) {
                     return Err(err(
                         "dt_us",
-                        format!("must be a number > 0 (µs) or \"auto\", got {dt}"),
+                        format!(
+                            "must be a number > 0 (µs) or \"auto\", got {}",
+                            crate::numfmt::echo(dt)
+                        ),
                     ));
                 }
                 if dt > every * (1.0 + 1e-12) {
                     return Err(err(
                         "dt_us",
                         format!(
-                            "{dt} µs is longer than the sample interval sample_every_us = {every}"
+                            "{} µs is longer than the sample interval sample_every_us = {}",
+                            crate::numfmt::echo(dt),
+                            crate::numfmt::echo(every)
                         ),
                     ));
                 }
@@ -490,7 +517,9 @@ impl Plan {
                     return Err(err(
                         "sample_every_us",
                         format!(
-                            "{every} µs is not a multiple of dt_us = {dt} ({ratio:.4} steps); choose a dt that divides it, or \"auto\""
+                            "{} µs is not a multiple of dt_us = {} ({ratio:.4} steps); choose a dt that divides it, or \"auto\"",
+                            crate::numfmt::echo(every),
+                            crate::numfmt::echo(dt)
                         ),
                     ));
                 }
@@ -511,8 +540,9 @@ impl Plan {
                         return Err(err(
                             "sample_every_us",
                             format!(
-                                "the automatic step t_c/{AUTO_DT_DIVISOR} = {:e} µs needs {steps:e} steps per sample of {every} µs; at most {MAX_STEPS_PER_SAMPLE:e}",
-                                t_c / AUTO_DT_DIVISOR
+                                "the automatic step t_c/{AUTO_DT_DIVISOR} = {:e} µs needs {steps:e} steps per sample of {} µs; at most {MAX_STEPS_PER_SAMPLE:e}",
+                                t_c / AUTO_DT_DIVISOR,
+                                crate::numfmt::echo(every)
                             ),
                         ));
                     }

@@ -148,6 +148,43 @@ pub struct PlanRecord {
     pub members: Vec<u32>,
 }
 
+impl PlanRecord {
+    /// What differs between two plans, one short clause per field (the
+    /// member lists by count and first difference: they can be thousands).
+    pub fn differences(&self, other: &PlanRecord) -> String {
+        let mut out = Vec::new();
+        if self.dt_us.to_bits() != other.dt_us.to_bits() {
+            out.push(format!("dt {} µs vs {} µs", self.dt_us, other.dt_us));
+        }
+        if self.steps_per_sample != other.steps_per_sample {
+            out.push(format!(
+                "{} vs {} steps per sample",
+                self.steps_per_sample, other.steps_per_sample
+            ));
+        }
+        if self.samples != other.samples {
+            out.push(format!("{} vs {} samples", self.samples, other.samples));
+        }
+        if self.grains != other.grains {
+            out.push(format!("{} vs {} grains", self.grains, other.grains));
+        }
+        if self.members != other.members {
+            let first = self
+                .members
+                .iter()
+                .zip(&other.members)
+                .position(|(a, b)| a != b)
+                .unwrap_or(self.members.len().min(other.members.len()));
+            out.push(format!(
+                "{} vs {} members (first difference at position {first})",
+                self.members.len(),
+                other.members.len()
+            ));
+        }
+        out.join(", ")
+    }
+}
+
 /// One checkpoint: the state at a sample, and the parts holding every
 /// sample up to it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -308,6 +345,27 @@ pub fn remove(dir: &Path) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plan_differences_are_short_for_any_ensemble() {
+        let plan = |members: Vec<u32>, samples| PlanRecord {
+            dt_us: 0.01,
+            steps_per_sample: 100,
+            samples,
+            grains: 38,
+            members,
+        };
+        let a = plan((0..4096).collect(), 10);
+        let mut members: Vec<u32> = (0..4096).collect();
+        members[7] = 9999;
+        let b = plan(members, 11);
+        let why = a.differences(&b);
+        assert_eq!(
+            why,
+            "10 vs 11 samples, 4096 vs 4096 members (first difference at position 7)"
+        );
+        assert_eq!(a.differences(&a), "");
+    }
 
     #[test]
     fn intervals_parse() {

@@ -81,12 +81,13 @@ impl EnsembleSpec {
                 format!("must be a whole number in 1..={max}, got {}", self.members),
             ));
         }
-        if !(self.perturbation.is_finite() && self.perturbation >= 0.0) {
+        let most = crate::ensemble::MAX_PERTURBATION;
+        if !(self.perturbation.is_finite() && (0.0..=most).contains(&self.perturbation)) {
             return Err(err(
                 "perturbation",
                 format!(
-                    "must be a finite number ≥ 0 (the perturbation's kinetic energy over the kick energy), got {}",
-                    self.perturbation
+                    "must be a number in 0..={most} (the perturbation's kinetic energy over the kick energy), got {}",
+                    crate::numfmt::echo(self.perturbation)
                 ),
             ));
         }
@@ -376,18 +377,21 @@ pub fn resolve_material(
         }),
         MaterialSpec::Inline(m) => {
             if !(m.youngs_gpa.is_finite() && m.youngs_gpa > 0.0) {
-                return Err(err(format!("youngs_gpa must be > 0, got {}", m.youngs_gpa)));
+                return Err(err(format!(
+                    "youngs_gpa must be > 0, got {}",
+                    crate::numfmt::echo(m.youngs_gpa)
+                )));
             }
             if !(m.poisson > -1.0 && m.poisson <= 0.5) {
                 return Err(err(format!(
                     "poisson must be in (-1, 0.5], got {}",
-                    m.poisson
+                    crate::numfmt::echo(m.poisson)
                 )));
             }
             if !(m.density_mg_per_mm3.is_finite() && m.density_mg_per_mm3 > 0.0) {
                 return Err(err(format!(
                     "density_mg_per_mm3 must be > 0, got {}",
-                    m.density_mg_per_mm3
+                    crate::numfmt::echo(m.density_mg_per_mm3)
                 )));
             }
             Ok(Material::inline(
@@ -436,7 +440,10 @@ pub fn resolve_wall(spec: &WallSpec, source: &str, field: &str) -> Result<Wall, 
         if !(d.is_finite() && d > 0.0) {
             return Err(err(
                 "d_w",
-                format!("must be a number > 0 (mm µs² mg⁻¹), got {d}"),
+                format!(
+                    "must be a number > 0 (mm µs² mg⁻¹), got {}",
+                    crate::numfmt::echo(d)
+                ),
             ));
         }
         return Ok(Wall::Prefactor(d));

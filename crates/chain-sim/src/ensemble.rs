@@ -43,6 +43,11 @@ pub const DEFAULT_PERTURBATION: f64 = 1e-8;
 /// lists a few numbers per member).
 pub const MAX_MEMBERS: u32 = 4096;
 
+/// The largest ε: a perturbation of at most the kick's own energy. Past it
+/// the members are other systems, not realisations of this one, and the
+/// automatic step (set by the kick speed) no longer resolves their contacts.
+pub const MAX_PERTURBATION: f64 = 1.0;
+
 /// How member m's initial state is derived, for the run record.
 pub const DERIVATION: &str = "member 0: the config's initial velocities v0; member m >= 1: \
     v0 + s*P(u), u_i = (top 53 bits of SplitMix64 draw i) * 2^-52 - 1 for grains i = 1..N in \

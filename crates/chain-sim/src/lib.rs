@@ -78,16 +78,18 @@ pub struct Overrides {
 }
 
 impl Overrides {
+    /// The overrides as a user typed them; numbers in Rust's shortest
+    /// round-trip form (`{:?}`: 5e-324, not 324 digits of `{}`).
     fn describe(&self) -> Vec<String> {
         let mut out = Vec::new();
         if let Some(t) = self.t_end_us {
-            out.push(format!("--t-end-us {t}"));
+            out.push(format!("--t-end-us {t:?}"));
         }
         if let Some(s) = self.sample_every_us {
-            out.push(format!("--sample-every-us {s}"));
+            out.push(format!("--sample-every-us {s:?}"));
         }
         if let Some(d) = &self.dt_us {
-            out.push(format!("--dt-us {d}"));
+            out.push(format!("--dt-us {}", chain_io::clip(d)));
         }
         if let Some(k) = self.members {
             out.push(format!("--members {k}"));
@@ -96,7 +98,7 @@ impl Overrides {
             out.push(format!("--seed {s}"));
         }
         if let Some(e) = self.perturbation {
-            out.push(format!("--perturbation {e}"));
+            out.push(format!("--perturbation {e:?}"));
         }
         out
     }

@@ -401,10 +401,9 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
         return Err(SimError::Run {
             path: dir.display().to_string(),
             problem: format!(
-                "this chain-sim plans the run differently from the one that wrote the checkpoint (version {}): {:?} vs {:?}",
+                "this chain-sim plans the run differently from the one that wrote the checkpoint (version {}): {}",
                 header.tool_version,
-                plan_record(&sim),
-                header.plan
+                plan_record(&sim).differences(&header.plan)
             ),
         });
     }

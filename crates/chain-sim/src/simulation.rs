@@ -429,10 +429,12 @@ impl Simulation {
             return Err(SimError::Run {
                 path: source.into(),
                 problem: format!(
-                    "the state is no longer finite at t = {} µs: dt_us = {} is far too large for these contacts (shortest collision time {:?} µs)",
+                    "the state is no longer finite at t = {} µs: dt_us = {} is far too large for these contacts (shortest collision time {} µs)",
                     self.t_us(),
                     dt,
-                    self.plan.shortest_collision_time_us
+                    self.plan
+                        .shortest_collision_time_us
+                        .map_or_else(|| "n/a".to_owned(), crate::numfmt::echo)
                 ),
             });
         }
