@@ -49,6 +49,7 @@ help:
 	@echo "  MAX_STEP_HOURS=24 (both): ensembles longer than a step may run are split into shards of members"
 	@echo "make trajectory   simulate preset steel-n38-dw-19 (N=38 steel, rubber walls, 1 s) to $(OUT)/trajectories/"
 	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
+	@echo "make ens-NAME     an ensemble of any preset, MEMBERS (32) realisations in one run, to $(OUT)/ensembles/kK/"
 	@echo "make test         run every test (release build)"
 	@echo "make fuzz         every input surface fuzzed, FUZZ_CASES (10000) cases each"
 	@echo "make bench        chain-sim against bench/baseline.c, then chain-analyze on 10^8 rows (bench-sim, bench-analyze)"
@@ -125,3 +126,14 @@ EXACT_FLAG = $(if $(filter exact,$(KERNEL)),--exact)
 
 include pipelines/figures.mk
 include pipelines/lib/sweep.mk
+
+# Ensembles of any preset: `make ens-PRESET [MEMBERS=32]` runs K = MEMBERS
+# realisations in one process (member 0 the preset itself, the others
+# perturbed; see docs/data-contract.md) into $(OUT)/ensembles/kK/PRESET.parquet
+# (the folder names K, so another K is another file). CHECKPOINT applies.
+MEMBERS ?= 32
+ens-%: $(OUT)/ensembles/k$(MEMBERS)/%.parquet
+	@echo "ensemble of $(MEMBERS): $<"
+$(OUT)/ensembles/k$(MEMBERS)/%.parquet: $(BIN)/chain-sim
+	@mkdir -p $(@D)
+	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(BIN)/chain-sim run preset:$* --members $(MEMBERS) $(EXACT_FLAG) -o $@ $(T1)
