@@ -149,12 +149,9 @@ fn analyse_all(path: PathBuf) {
         let target = OutputTarget::File(PathBuf::from("/dev/null"));
         type Build = fn(&Context, &chain_io::RunRecord) -> chain_analyze::Result<Box<dyn Dyn>>;
         let builds: [Build; 10] = [
-            |c, r| {
-                Ok(Box::new(Energy::new(
-                    c,
-                    Some(r.summary.max_rel_energy_error),
-                )))
-            },
+            // Each member's reported energy error and wall impulses come
+            // from its own record (the context holds them).
+            |c, _| Ok(Box::new(Energy::new(c))),
             |c, _| Ok(Box::new(KeDensity::new(c, Normalize::Total, 1)?)),
             |c, _| Ok(Box::new(KeDensity::new(c, Normalize::Kick, 2)?)),
             |_, _| Ok(Box::new(Vmax::new())),
@@ -164,18 +161,7 @@ fn analyse_all(path: PathBuf) {
                 Ok(Box::new(Velocities::new(c, range, 9, Scale::Mass, None)?))
             },
             |c, _| Ok(Box::new(Contacts::new(c, RangeSpec::Whole.resolve(c)?))),
-            |c, r| {
-                let s = &r.summary;
-                let reported = (
-                    s.wall_impulse_left_mg_mm_per_us,
-                    s.wall_impulse_right_mg_mm_per_us,
-                );
-                Ok(Box::new(Impulse::new(
-                    c,
-                    RangeSpec::Whole.resolve(c)?,
-                    reported,
-                )))
-            },
+            |c, _| Ok(Box::new(Impulse::new(c, RangeSpec::Whole.resolve(c)?))),
             |c, _| {
                 let range = RangeSpec::Between {
                     from_us: Some(0.0),
@@ -552,7 +538,7 @@ fn the_seed_is_valid() {
         let run = reader.run().clone();
         let ctx = Context::new("seed", &run, reader.samples());
         let out = OutputTarget::File(PathBuf::from("/dev/null"));
-        run_to_table(reader, &mut Energy::new(&ctx, None), &out).unwrap();
+        run_to_table(reader, &mut Energy::new(&ctx), &out).unwrap();
     }
     let _ = Path::new("");
 }
