@@ -754,7 +754,8 @@ fn an_inf_on_a_log_axis_ends() {
     let dir = WorkDir::new();
     let tables = table_fixtures(&dir);
     let d = decode(&tables[2]);
-    let batch = with_cell(&d.batch, 5, 7, f64::INFINITY);
+    let kappa = d.batch.schema().index_of("kappa").expect("a kappa column");
+    let batch = with_cell(&d.batch, kappa, 7, f64::INFINITY);
     let file = dir.path("inf.parquet");
     write_batch(&file, batch, d.metadata);
     let out = dir.path("fig");
@@ -765,7 +766,9 @@ fn an_inf_on_a_log_axis_ends() {
 /// the file made the parquet crate panic (an assertion in
 /// `ColumnChunkMetaData::byte_range`; before the fix, flipping bit 7 of
 /// footer byte 515, 599 or 686 of the x–y table did it). Every bit flip of
-/// that footer is now an error or a figure, and some are that error.
+/// that footer is now an error or a figure, and some are that error
+/// (found by the footer's layout check, before the decoder could panic; a
+/// panic that still happens is contained as "cannot decode Parquet data").
 #[test]
 fn corrupt_footers_are_errors_not_panics() {
     let dir = WorkDir::new();
@@ -778,7 +781,7 @@ fn corrupt_footers_are_errors_not_panics() {
     let gave_up = dir.path("gave-up.parquet");
     let keep = gave_up.clone();
     fuzz::within(Duration::from_secs(300), move || {
-        let (mut outside, mut panicked) = (0, 0);
+        let mut outside = 0;
         for at in start..bytes.len() - 8 {
             for bit in 0..8 {
                 let flipped = fuzz::mutate(&bytes, &[Mutation::FlipBit { at, bit }]);
@@ -791,16 +794,17 @@ fn corrupt_footers_are_errors_not_panics() {
                 let items = [format!("table:{}", file.display())];
                 if let Err(e) = render_svg(&points, &items, &options(&folder.join("fig"))) {
                     let e = e.to_string();
-                    outside += usize::from(e.contains("lies outside the file"));
-                    if e.contains("the Parquet reader gave up") {
-                        panicked += 1;
-                        std::fs::write(&keep, &flipped).unwrap();
+                    if e.contains("lies outside the file") {
+                        outside += 1;
+                        if outside == 1 {
+                            std::fs::write(&keep, &flipped).unwrap();
+                        }
                     }
+                    assert!(!e.contains('\n'), "a multi-line error: {e}");
                 }
             }
         }
         assert!(outside > 0, "no flip reached a chunk outside the file");
-        assert!(panicked > 0, "no flip reached a panic of the parquet crate");
     });
     // The binary prints such a file's error as one line, no panic message.
     let ran = common::run_timeout(
@@ -815,7 +819,7 @@ fn corrupt_footers_are_errors_not_panics() {
     );
     ran.one_line_error(
         chain_testkit::Tool::Report,
-        &["gave-up.parquet", "the Parquet reader gave up"],
+        &["gave-up.parquet", "lies outside the file"],
     );
 }
 
