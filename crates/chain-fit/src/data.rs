@@ -12,6 +12,9 @@ pub struct Data {
     pub y: Vec<f64>,
     /// 0-based row in the source table of each point.
     pub rows: Vec<u64>,
+    /// The standard error of each y (`--err COL`), for a weighted fit;
+    /// `None` for an unweighted one.
+    pub err: Option<Vec<f64>>,
 }
 
 /// A closed interval `[lo, hi]` of x; either end may be open.
@@ -71,6 +74,53 @@ impl Data {
             x,
             y,
             rows,
+            err: None,
+        }
+    }
+
+    /// The same points with a standard error for each y (a weighted fit).
+    pub fn with_err(mut self, err: Vec<f64>) -> Data {
+        assert_eq!(err.len(), self.x.len(), "one error per point");
+        self.err = Some(err);
+        self
+    }
+
+    /// An empty set of points of the same input (with an error column if
+    /// this one has one).
+    fn empty_like(&self) -> Data {
+        Data {
+            input: self.input.clone(),
+            x: Vec::new(),
+            y: Vec::new(),
+            rows: Vec::new(),
+            err: self.err.as_ref().map(|_| Vec::new()),
+        }
+    }
+
+    /// Appends point `i` of `from`.
+    fn push_from(&mut self, from: &Data, i: usize) {
+        self.x.push(from.x[i]);
+        self.y.push(from.y[i]);
+        self.rows.push(from.rows[i]);
+        if let (Some(out), Some(e)) = (self.err.as_mut(), from.err.as_ref()) {
+            out.push(e[i]);
+        }
+    }
+
+    /// log10 of x and y; an error e of y becomes e/(y·ln 10), the error of
+    /// log10 y to first order. Every x and y must be > 0.
+    pub fn log10(&self) -> Data {
+        Data {
+            input: self.input.clone(),
+            x: self.x.iter().map(|v| v.log10()).collect(),
+            y: self.y.iter().map(|v| v.log10()).collect(),
+            rows: self.rows.clone(),
+            err: self.err.as_ref().map(|e| {
+                e.iter()
+                    .zip(&self.y)
+                    .map(|(e, y)| e / (y.abs() * std::f64::consts::LN_10))
+                    .collect()
+            }),
         }
     }
 
@@ -86,17 +136,10 @@ impl Data {
     /// non-finite x (so that the finiteness check reports them instead of
     /// a range dropping them silently).
     pub fn select(&self, range: &Range) -> Data {
-        let mut out = Data {
-            input: self.input.clone(),
-            x: Vec::new(),
-            y: Vec::new(),
-            rows: Vec::new(),
-        };
+        let mut out = self.empty_like();
         for i in 0..self.len() {
             if !self.x[i].is_finite() || range.contains(self.x[i]) {
-                out.x.push(self.x[i]);
-                out.y.push(self.y[i]);
-                out.rows.push(self.rows[i]);
+                out.push_from(self, i);
             }
         }
         out
@@ -112,6 +155,9 @@ impl Data {
         self.x = idx.iter().map(|&i| self.x[i]).collect();
         self.y = idx.iter().map(|&i| self.y[i]).collect();
         self.rows = idx.iter().map(|&i| self.rows[i]).collect();
+        if let Some(e) = &self.err {
+            self.err = Some(idx.iter().map(|&i| e[i]).collect());
+        }
     }
 
     /// Every x and y finite: otherwise an error naming the first bad row.
@@ -129,6 +175,18 @@ impl Data {
                     ));
                 }
             }
+        }
+        if let Some(err) = &self.err
+            && let Some(i) = err.iter().position(|e| !(e.is_finite() && *e > 0.0))
+        {
+            return Err(Error::data(
+                &self.input,
+                format!(
+                    "row {}: the error of {y_name} is {}; a weighted fit needs every error \
+                     positive and finite",
+                    self.rows[i], err[i]
+                ),
+            ));
         }
         Ok(())
     }
@@ -204,42 +262,37 @@ impl Data {
     /// of `width` (x units) starting at the first x, and each non-empty
     /// window gives one point, (window centre, max y in the window). Needs
     /// sorted x.
+    /// The error column, when there is one, goes with the window's maximum.
     pub fn envelope(&self, width: f64) -> Data {
-        let mut out = Data {
-            input: self.input.clone(),
-            x: Vec::new(),
-            y: Vec::new(),
-            rows: Vec::new(),
-        };
+        let mut out = self.empty_like();
         if self.is_empty() {
             return out;
         }
         let x0 = self.x[0];
-        let mut current: Option<(i64, f64, u64)> = None;
+        // (window, index of its maximum so far)
+        let mut current: Option<(i64, usize)> = None;
+        let flush = |out: &mut Data, cw: i64, best: usize| {
+            out.push_from(self, best);
+            *out.x.last_mut().expect("pushed") = x0 + (cw as f64 + 0.5) * width;
+        };
         for i in 0..self.len() {
             let w = ((self.x[i] - x0) / width).floor() as i64;
             match current {
-                Some((cw, best, row)) if cw == w => {
-                    if self.y[i] > best {
-                        current = Some((cw, self.y[i], self.rows[i]));
-                    } else {
-                        current = Some((cw, best, row));
+                Some((cw, best)) if cw == w => {
+                    if self.y[i] > self.y[best] {
+                        current = Some((cw, i));
                     }
                 }
                 _ => {
-                    if let Some((cw, best, row)) = current {
-                        out.x.push(x0 + (cw as f64 + 0.5) * width);
-                        out.y.push(best);
-                        out.rows.push(row);
+                    if let Some((cw, best)) = current {
+                        flush(&mut out, cw, best);
                     }
-                    current = Some((w, self.y[i], self.rows[i]));
+                    current = Some((w, i));
                 }
             }
         }
-        if let Some((cw, best, row)) = current {
-            out.x.push(x0 + (cw as f64 + 0.5) * width);
-            out.y.push(best);
-            out.rows.push(row);
+        if let Some((cw, best)) = current {
+            flush(&mut out, cw, best);
         }
         out
     }

@@ -1,16 +1,20 @@
 //! One fit from points to a [`FitResult`]: select, envelope, check, solve
-//! with argmin, then the statistics.
+//! (Levenberg–Marquardt behind argmin, [`crate::solver`]), then the
+//! statistics. A weighted fit (`Data::err`) minimises Σ((y − f)/err)² and
+//! reports (JᵀWJ)⁻¹.
 
 use std::collections::BTreeMap;
 
 use crate::data::{Data, Range};
 use crate::error::{Error, Result};
 use crate::model::Model;
+use crate::model::Start;
 use crate::result::{
-    DerivedValue, FitResult, FittedRange, ParamValue, Provenance, SCHEMA, SolverReport, Statistics,
+    CoarseStage, DerivedValue, FitResult, FittedRange, ParamValue, Provenance, SCHEMA, SolverReport,
+    StartRecord, Statistics, Uncertainty,
 };
 use crate::solver::{self, SolverOptions};
-use crate::stats::{Goodness, invert_spd, jtj};
+use crate::stats::{Goodness, invert_spd};
 
 /// How to fit, apart from the model.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -61,6 +65,12 @@ pub fn fit_with_curve(
     y_column: &str,
     opts: &FitOptions,
 ) -> Result<(FitResult, Curve)> {
+    fit_from(model, raw, x_column, y_column, opts, None)
+}
+
+/// The points a fit is made to: `raw` in the range, checked, through the
+/// envelope if asked.
+fn points(raw: &Data, x_column: &str, y_column: &str, opts: &FitOptions) -> Result<Data> {
     let selected = raw.select(&opts.range);
     if selected.is_empty() {
         return Err(Error::data(
@@ -74,30 +84,52 @@ pub fn fit_with_curve(
         ));
     }
     selected.check_finite(x_column, y_column)?;
-    let n_selected = selected.len();
-    let points = match opts.envelope {
+    Ok(match opts.envelope {
         Some(w) => {
             if !(w > 0.0 && w.is_finite()) {
                 return Err(Error::Usage(format!(
                     "--envelope {w}: the window width must be a positive number (x units)"
                 )));
             }
-            let mut s = selected.clone();
+            let mut s = selected;
             s.sort_by_x();
             s.envelope(w)
         }
         None => selected,
-    };
+    })
+}
+
+/// [`fit_with_curve`] from the given starts instead of the model's own
+/// (`None`: the model's). A refit of a perturbed series (a jackknife)
+/// starts from the full fit's optimum.
+pub fn fit_from(
+    model: &dyn Model,
+    raw: &Data,
+    x_column: &str,
+    y_column: &str,
+    opts: &FitOptions,
+    starts: Option<Vec<Start>>,
+) -> Result<(FitResult, Curve)> {
+    let n_selected = raw.select(&opts.range).len();
+    let points = points(raw, x_column, y_column, opts)?;
     let prepared = model.prepare(&points, x_column, y_column)?;
     let specs = model.params();
     let m = specs.len();
-    let starts = model.starts(&prepared)?;
+    let starts = match starts {
+        Some(s) => s,
+        None => model.starts(&prepared)?,
+    };
     let solver_err = |problem: String| Error::Solver {
         path: raw.input.clone().into(),
         model: model.name().to_owned(),
         problem,
     };
-    let sol = solver::solve(model, &prepared, &starts, &opts.solver).map_err(solver_err)?;
+    let weights: Option<Vec<f64>> = prepared
+        .err
+        .as_ref()
+        .map(|e| e.iter().map(|e| 1.0 / e).collect());
+    let w = weights.as_deref();
+    let sol = solver::solve(model, &prepared, w, &starts, &opts.solver).map_err(solver_err)?;
     let mut p = sol.params.clone();
     model.canonical(&mut p);
     if p.iter().any(|v| !v.is_finite()) {
@@ -106,28 +138,37 @@ pub fn fit_with_curve(
         )));
     }
 
-    let mut rows = Vec::with_capacity(prepared.len());
-    let mut fitted = Vec::with_capacity(prepared.len());
-    let mut g = vec![0.0; m];
-    for &x in &prepared.x {
-        fitted.push(model.eval(x, &p));
-        model.gradient(x, &p, &mut g);
-        rows.push(g.clone());
-    }
+    // One pass at the solution: the fitted values and JᵀWJ.
+    let mut fitted = vec![0.0; prepared.len()];
+    let sums = solver::accumulate(model, &prepared.x, &prepared.y, w, &p, Some(&mut fitted))
+        .ok_or_else(|| solver_err("the model is not finite at the solution".into()))?;
     let good = Goodness::new(&prepared.y, &fitted, m);
-    let inv = invert_spd(&jtj(&rows)).ok_or_else(|| {
+    let jtj: Vec<Vec<f64>> = (0..m)
+        .map(|a| sums.h[a * m..(a + 1) * m].to_vec())
+        .collect();
+    let names: Vec<String> = specs.iter().map(|s| s.name.clone()).collect();
+    let inv = invert_spd(&jtj).ok_or_else(|| {
         solver_err(format!(
             "the parameters are not identifiable: JᵀJ is singular at the solution {}",
-            fmt_params(
-                &specs.iter().map(|s| s.name.clone()).collect::<Vec<_>>(),
-                &p
-            )
+            fmt_params(&names, &p)
         ))
     })?;
-    let s2 = good.residual_variance();
+    let (cov_scale, uncertainty, chi2) = match &prepared.err {
+        // Errors given: (JᵀWJ)⁻¹ as it stands (the errors taken as exact).
+        Some(_) => (
+            1.0,
+            Uncertainty {
+                method: "weights".into(),
+                note: WEIGHTS_NOTE.into(),
+                ..Uncertainty::classical()
+            },
+            Some(sums.rss),
+        ),
+        None => (good.residual_variance(), Uncertainty::classical(), None),
+    };
     let cov: Vec<Vec<f64>> = inv
         .iter()
-        .map(|r| r.iter().map(|v| v * s2).collect())
+        .map(|r| r.iter().map(|v| v * cov_scale).collect())
         .collect();
     let se: Vec<f64> = (0..m).map(|k| cov[k][k].max(0.0).sqrt()).collect();
 
@@ -138,6 +179,7 @@ pub fn fit_with_curve(
             ParamValue {
                 value: p[k],
                 stderr: se[k],
+                stderr_members: None,
                 unit: spec.unit.clone(),
                 description: spec.description.clone(),
             },
@@ -152,6 +194,7 @@ pub fn fit_with_curve(
                 DerivedValue {
                     value: d.value,
                     stderr: d.stderr.filter(|v| v.is_finite()),
+                    stderr_members: None,
                     unit: d.unit,
                     description: d.description,
                 },
@@ -168,7 +211,6 @@ pub fn fit_with_curve(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
             (a.min(x), b.max(x))
         });
-    let names: Vec<String> = specs.iter().map(|s| s.name.clone()).collect();
     // The points as given, in the prepared (x-sorted) order: every
     // prepare() sorts stably by a monotone map of x, so sorting the input
     // points by x gives the same order (no round trip through log10).
@@ -196,6 +238,30 @@ pub fn fit_with_curve(
         fitted: fitted.iter().map(|&f| model.to_input(f, false)).collect(),
         residual: prepared.y.iter().zip(&fitted).map(|(y, f)| y - f).collect(),
     };
+    let named = |v: &[f64]| -> BTreeMap<String, f64> {
+        names.iter().cloned().zip(v.iter().copied()).collect()
+    };
+    let starts_report: Vec<StartRecord> = sol
+        .starts
+        .iter()
+        .enumerate()
+        .map(|(i, s)| StartRecord {
+            name: s.name.clone(),
+            start: named(&s.start),
+            outcome: s.outcome.clone(),
+            termination: s.termination.clone(),
+            iterations: s.iterations,
+            evaluations: s.evaluations,
+            cost: s.cost.is_finite().then_some(s.cost),
+            coarse: s.coarse.as_ref().map(|c| CoarseStage {
+                outcome: c.outcome.clone(),
+                iterations: c.iterations,
+                evaluations: c.evaluations,
+            }),
+            chosen: i == sol.chosen,
+        })
+        .collect();
+    let dof = good.dof();
     let result = FitResult {
         schema: SCHEMA.into(),
         model: model.name().into(),
@@ -212,11 +278,13 @@ pub fn fit_with_curve(
         statistics: Statistics {
             n_points: good.n,
             n_parameters: m,
-            dof: good.dof(),
+            dof,
             rss: good.rss,
             tss: good.tss,
             r_squared: good.r_squared(),
             residual_std: good.residual_std(),
+            chi_squared: chi2,
+            chi_squared_reduced: chi2.map(|c| c / dof as f64),
         },
         range: FittedRange {
             requested_lo: opts.range.lo,
@@ -227,9 +295,7 @@ pub fn fit_with_curve(
             envelope_width: opts.envelope,
         },
         solver: SolverReport {
-            method: "argmin 0.11 TrustRegion with the Steihaug subproblem on the Gauss-Newton \
-                     model (Hessian JᵀJ), scaled variables"
-                .into(),
+            method: solver::METHOD.into(),
             status: if sol.converged {
                 "converged".into()
             } else {
@@ -238,20 +304,24 @@ pub fn fit_with_curve(
             converged: sol.converged,
             termination: sol.termination.clone(),
             iterations: sol.iterations,
-            cost_evaluations: sol.cost_evaluations,
+            cost_evaluations: sol.evaluations,
             starts_tried: starts.len(),
-            start: names
-                .iter()
-                .cloned()
-                .zip(sol.start.iter().copied())
-                .collect(),
+            start: named(&sol.start),
+            total_iterations: sol.total_iterations(),
+            total_evaluations: sol.total_evaluations(),
+            starts: starts_report,
         },
+        uncertainty,
         settings: model.settings(),
         warnings,
         provenance: Provenance::default(),
     };
     Ok((result, curve))
 }
+
+/// What `stderr` of a weighted fit means.
+pub const WEIGHTS_NOTE: &str = "a weighted fit: stderr = sqrt(diag((JᵀWJ)⁻¹)) with W = 1/err², the \
+                                given errors taken as exact (not rescaled by χ²/dof)";
 
 fn describe_range(r: &Range) -> String {
     let f = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();

@@ -27,6 +27,24 @@ pub struct Derived {
     pub description: String,
 }
 
+/// A starting point of the solver, with the name a result reports it by.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Start {
+    /// `data` (derived from the data), `grid` (a coarse search), `optimum`
+    /// (a refit from a known solution), …
+    pub name: String,
+    pub params: Vec<f64>,
+}
+
+impl Start {
+    pub fn new(name: &str, params: Vec<f64>) -> Start {
+        Start {
+            name: name.to_owned(),
+            params,
+        }
+    }
+}
+
 /// A model `y = f(x; p)` fitted by least squares in the space it names.
 pub trait Model {
     /// The name on the command line (`erfc`, `powerlaw`, …).
@@ -44,9 +62,34 @@ pub trait Model {
     fn eval(&self, x: f64, p: &[f64]) -> f64;
     /// ∂f/∂p_j at x, into `out` (length = number of parameters).
     fn gradient(&self, x: f64, p: &[f64], out: &mut [f64]);
+    /// f at every x into `f`, and with `jac` ∂f/∂p_k at x_i into
+    /// `jac[k·n + i]` (n = x.len(): contiguous columns, what the solver's
+    /// sums read). The default calls [`Model::eval`] and
+    /// [`Model::gradient`]; a model whose value and derivatives share work
+    /// (erfc) computes both in one go.
+    fn eval_many(&self, x: &[f64], p: &[f64], f: &mut [f64], jac: Option<&mut [f64]>) {
+        let n = x.len();
+        match jac {
+            None => {
+                for (fi, &xi) in f.iter_mut().zip(x) {
+                    *fi = self.eval(xi, p);
+                }
+            }
+            Some(jac) => {
+                let mut g = vec![0.0; p.len()];
+                for (i, &xi) in x.iter().enumerate() {
+                    f[i] = self.eval(xi, p);
+                    self.gradient(xi, p, &mut g);
+                    for (k, gk) in g.iter().enumerate() {
+                        jac[k * n + i] = *gk;
+                    }
+                }
+            }
+        }
+    }
     /// Starting values derived from the (prepared) data, most trusted
     /// first; the solver is run from each and the lowest cost wins.
-    fn starts(&self, data: &Data) -> Result<Vec<Vec<f64>>>;
+    fn starts(&self, data: &Data) -> Result<Vec<Start>>;
     /// Typical size of each parameter, for the scaled variables the solver
     /// works in (p = p_start + scale ⊙ q).
     fn scales(&self, data: &Data, start: &[f64]) -> Vec<f64>;

@@ -26,9 +26,15 @@ pub const SCHEMA: &str = "chain-fit/1";
 pub struct ParamValue {
     #[serde(deserialize_with = "f64_or_nan")]
     pub value: f64,
-    /// sqrt of the diagonal of cov = s²(JᵀJ)⁻¹.
+    /// sqrt of the diagonal of `covariance`: s²(JᵀJ)⁻¹, which assumes
+    /// independent residuals of equal variance, or (JᵀWJ)⁻¹ of a weighted
+    /// fit (the given errors taken as exact). See [`Uncertainty`].
     #[serde(deserialize_with = "f64_or_nan")]
     pub stderr: f64,
+    /// The standard error from the members' scatter (jackknife over the
+    /// members of an ensemble); absent for a fit of one series.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stderr_members: Option<f64>,
     pub unit: String,
     pub description: String,
 }
@@ -39,8 +45,107 @@ pub struct DerivedValue {
     #[serde(deserialize_with = "f64_or_nan")]
     pub value: f64,
     pub stderr: Option<f64>,
+    /// As [`ParamValue::stderr_members`]: the quantity computed for every
+    /// leave-one-member-out fit, jackknifed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stderr_members: Option<f64>,
     pub unit: String,
     pub description: String,
+}
+
+/// Where the standard errors come from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Uncertainty {
+    /// `classical` (s²(JᵀJ)⁻¹: independent residuals of equal variance),
+    /// `weights` (a weighted fit: (JᵀWJ)⁻¹ from the given errors) or
+    /// `jackknife` (an ensemble: `stderr` classical as above,
+    /// `stderr_members` from the members' scatter).
+    pub method: String,
+    /// K, the members whose mean series was fitted (absent: one series).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub members: Option<u32>,
+    /// The column of the errors of a weighted fit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub err_column: Option<String>,
+    /// The jackknife covariance of the parameters (rows and columns in
+    /// `parameter_order`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance_members: Option<Vec<Vec<f64>>>,
+    /// The leave-one-member-out refits: how many, how many converged, and
+    /// their iterations together.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refits: Option<Refits>,
+    /// What the errors mean, in words.
+    pub note: String,
+}
+
+impl Default for Uncertainty {
+    fn default() -> Self {
+        Uncertainty::classical()
+    }
+}
+
+impl Uncertainty {
+    /// s²(JᵀJ)⁻¹ of one series.
+    pub fn classical() -> Uncertainty {
+        Uncertainty {
+            method: "classical".into(),
+            members: None,
+            err_column: None,
+            covariance_members: None,
+            refits: None,
+            note: CLASSICAL_NOTE.into(),
+        }
+    }
+}
+
+/// What `stderr` of an unweighted fit assumes.
+pub const CLASSICAL_NOTE: &str = "stderr = sqrt(diag(s²(JᵀJ)⁻¹)) assumes independent residuals of \
+                                  equal variance; for a time series of a chaotic run they are \
+                                  correlated and the errors are optimistic";
+
+/// The leave-one-member-out refits of a jackknife.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Refits {
+    pub count: u32,
+    pub converged: u32,
+    pub iterations: u64,
+}
+
+/// The coarse stage of a start.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoarseStage {
+    pub outcome: String,
+    pub iterations: u64,
+    pub evaluations: u64,
+}
+
+/// One start of the solver, as the result reports it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StartRecord {
+    /// `data`, `grid`, `two-point`, `moments`, `optimum` (a refit from a
+    /// known solution), …
+    pub name: String,
+    /// The starting values.
+    pub start: BTreeMap<String, f64>,
+    /// `converged`, `stalled`, `diverged`, `max-iters` or `error`.
+    pub outcome: String,
+    /// The test that stopped it, or what went wrong.
+    pub termination: String,
+    /// Iterations: each one evaluation of the residuals, Jᵀr and JᵀJ at a
+    /// trial point.
+    pub iterations: u64,
+    /// Evaluations: the iterations plus the one at the start.
+    pub evaluations: u64,
+    /// ½Σr² at its end in the solver's scaled units (comparable between the
+    /// starts of one fit; null for an error).
+    pub cost: Option<f64>,
+    /// The coarse stage on binned points (fits of more than 8192 points):
+    /// its outcome, iterations and evaluations, each on ≤ 2048 points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coarse: Option<CoarseStage>,
+    /// The start whose solution is reported.
+    pub chosen: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -60,6 +165,12 @@ pub struct Statistics {
     /// s = sqrt(RSS/(n − p)).
     #[serde(deserialize_with = "f64_or_nan")]
     pub residual_std: f64,
+    /// A weighted fit: χ² = Σ ((y − f)/err)², in the fit space.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chi_squared: Option<f64>,
+    /// χ²/(n − p): about 1 when the model fits within the errors.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chi_squared_reduced: Option<f64>,
 }
 
 /// The x range: what was asked for and what the fitted points span (in
@@ -84,13 +195,26 @@ pub struct SolverReport {
     /// `converged` or `not-converged`.
     pub status: String,
     pub converged: bool,
-    /// argmin's termination reason (or ours, for a stall).
+    /// The stopping test of the chosen start (`gtol: …`, `ftol: …`,
+    /// argmin's `Maximum number of iterations reached`, `stalled: …`).
     pub termination: String,
+    /// Iterations of the chosen start (one evaluation of r, Jᵀr and JᵀJ
+    /// each); every start's are in `starts`.
     pub iterations: u64,
+    /// Evaluations of the chosen start (its iterations + 1).
     pub cost_evaluations: u64,
     pub starts_tried: usize,
     /// The start the reported solution came from.
     pub start: BTreeMap<String, f64>,
+    /// Iterations of every start together.
+    #[serde(default)]
+    pub total_iterations: u64,
+    /// Evaluations of every start together.
+    #[serde(default)]
+    pub total_evaluations: u64,
+    /// Every start tried, in order.
+    #[serde(default)]
+    pub starts: Vec<StartRecord>,
 }
 
 /// Where the input came from: the simulator's run record and every stage
@@ -138,6 +262,10 @@ pub struct FitResult {
     pub statistics: Statistics,
     pub range: FittedRange,
     pub solver: SolverReport,
+    /// Where the standard errors come from (absent in results written
+    /// before it existed: classical).
+    #[serde(default)]
+    pub uncertainty: Uncertainty,
     pub settings: serde_json::Value,
     pub warnings: Vec<String>,
     pub provenance: Provenance,
@@ -158,6 +286,21 @@ impl FitResult {
             .get(name)
             .map(|p| p.stderr)
             .or_else(|| self.derived.get(name).and_then(|d| d.stderr))
+    }
+
+    /// The members' standard error of a parameter or derived quantity
+    /// (jackknife over an ensemble's members), if the fit has one.
+    pub fn stderr_members(&self, name: &str) -> Option<f64> {
+        self.parameters
+            .get(name)
+            .and_then(|p| p.stderr_members)
+            .or_else(|| self.derived.get(name).and_then(|d| d.stderr_members))
+    }
+
+    /// The most honest standard error there is: the members' where the fit
+    /// has one, else `stderr`.
+    pub fn best_stderr(&self, name: &str) -> Option<f64> {
+        self.stderr_members(name).or_else(|| self.stderr(name))
     }
 }
 

@@ -1,31 +1,61 @@
-//! Least squares with argmin.
+//! Least squares: a Levenberg–Marquardt solver of our own behind argmin's
+//! [`Solver`] trait.
 //!
-//! The solver is argmin's trust-region method with the Steihaug–CG
-//! subproblem on the Gauss–Newton model of the cost
-//! ½Σ r_i² (gradient Jᵀr, Hessian JᵀJ): a Levenberg–Marquardt-style
-//! method (the trust radius plays the role of the damping). It works in
-//! scaled variables, p = p_start + s ⊙ q, with residuals divided by a
-//! typical |y|, so that every q and the cost are of order one whatever the
-//! units. argmin's trust region has no stopping test of its own; the
-//! [`Converging`] wrapper adds MINPACK-style ones.
+//! The cost is ½Σ r_i² with r_i = w_i (f(x_i; p) − y_i) / y_s (w_i = 1/err_i
+//! for a weighted fit, else 1; y_s a typical |w y|, so that the cost is of
+//! order one whatever the units). The solver works in scaled variables,
+//! p = p_start + s ⊙ q (s: the model's typical size of each parameter).
+//!
+//! One iteration is one evaluation: the residuals, the cost, Jᵀr and JᵀJ at
+//! the trial point, in one pass over the points ([`accumulate`]: the model
+//! fills contiguous chunks of f and of the Jacobian's columns,
+//! [`Model::eval_many`], and the sums are taken over the chunk). The step
+//! solves (JᵀJ + μ·D) h = −Jᵀr with D the running maximum of diag(JᵀJ)
+//! (Moré's scaling); μ follows Nielsen's update (×max(1/3, 1 − (2ρ − 1)³)
+//! after an accepted step, ×ν with ν doubling after a rejected one), ρ the
+//! ratio of the actual to the predicted reduction. Stopping tests, after
+//! MINPACK:
+//!
+//! * **gtol**: every |cos| between a Jacobian column and r is ≤ `gtol`
+//!   (1e-8): converged;
+//! * **ftol**: an accepted step lowered the cost by ≤ `ftol` (1e-12)
+//!   relative, and the model predicted no more: converged;
+//! * **xtol**: the step is ≤ `xtol` (1e-12) relative to q in the D-norm:
+//!   converged;
+//! * an exact fit (cost ≤ 1e-28): converged.
+//!
+//! ftol and xtol mean "no further progress is possible"; they count as
+//! convergence only near a stationary point (largest cosine ≤ 1e-5), else
+//! the start has **stalled**. A start also stops early, not converged, when
+//! it makes no progress (the cost fell by < 1e-7 relative over the last
+//! [`PROGRESS_WINDOW`] iterations), when μ runs away (every step rejected),
+//! or when the parameters **diverge** (|q| > 1e10 scale units): a bad start
+//! costs a few dozen evaluations, not hundreds.
 
 use argmin::core::{
-    CostFunction, Error as ArgminError, Executor, Gradient, Hessian, IterState, KV, Problem,
-    Solver, State, TerminationReason, TerminationStatus,
+    Error as ArgminError, Executor, IterState, KV, Problem, Solver, State, TerminationReason,
+    TerminationStatus,
 };
-use argmin::solver::trustregion::{Steihaug, TrustRegion};
 
 use crate::data::Data;
-use crate::model::Model;
+use crate::model::{Model, Start};
 
 /// Options of the least-squares solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverOptions {
-    /// Most trust-region iterations per start.
+    /// Most iterations (= evaluations after the first) per start.
     pub max_iters: u64,
     /// Converged when every |cos| between a Jacobian column and the
-    /// residual vector is below this (MINPACK's gtol).
+    /// residual vector is at most this (MINPACK's gtol).
     pub gtol: f64,
+    /// Converged when an accepted step's actual and predicted relative
+    /// reductions of the cost are at most this (MINPACK's ftol).
+    pub ftol: f64,
+    /// Converged when the step is at most this relative to q (D-norm;
+    /// MINPACK's xtol).
+    pub xtol: f64,
+    /// Solve large fits on binned points first ([`solve`]).
+    pub coarse: bool,
 }
 
 impl Default for SolverOptions {
@@ -33,35 +63,208 @@ impl Default for SolverOptions {
         SolverOptions {
             max_iters: 500,
             gtol: 1e-8,
+            ftol: 1e-15,
+            xtol: 1e-15,
+            coarse: true,
         }
     }
 }
 
-/// What came out of one solve.
+/// The method as a result names it.
+pub const METHOD: &str = "Levenberg-Marquardt (chain-fit's own, behind argmin 0.11's Solver \
+                          trait): analytic Jacobian, one evaluation of r, Jᵀr and JᵀJ per \
+                          iteration, Moré's scaling, Nielsen's damping, scaled variables";
+
+/// Iterations over which a start must lower the cost by 1e-7 relative.
+pub const PROGRESS_WINDOW: usize = 25;
+
+/// Largest cosine at which ftol/xtol count as convergence.
+const STATIONARY_COSINE: f64 = 1e-5;
+
+/// How one start ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartReport {
+    /// The start's name (`data`, `grid`, …; [`Start::name`]).
+    pub name: String,
+    /// Its parameter values.
+    pub start: Vec<f64>,
+    /// Where it ended (physical parameters; empty for an error).
+    pub params: Vec<f64>,
+    /// ½Σr² in scaled units (comparable between starts of one fit).
+    pub cost: f64,
+    pub converged: bool,
+    /// `converged`, `stalled`, `diverged`, `max-iters` or `error`.
+    pub outcome: String,
+    /// The test that stopped it (`gtol`, `ftol`, …), or what went wrong.
+    pub termination: String,
+    /// Iterations: each one evaluation of r, Jᵀr and JᵀJ at a trial point.
+    pub iterations: u64,
+    /// Evaluations of r, Jᵀr and JᵀJ: the iterations plus the one at the
+    /// start.
+    pub evaluations: u64,
+    /// The coarse stage on binned points, when there was one.
+    pub coarse: Option<CoarseReport>,
+    /// The earlier start whose refinement this one shares (same coarse
+    /// optimum).
+    pub same_as: Option<usize>,
+}
+
+/// How the coarse stage of a start (on binned points) ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoarseReport {
+    pub outcome: String,
+    pub iterations: u64,
+    pub evaluations: u64,
+}
+
+/// What came out of a fit's solves: the chosen start's solution and every
+/// start's report.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {
     pub params: Vec<f64>,
     /// ½Σ r² in scaled units.
     pub cost: f64,
     pub converged: bool,
-    /// argmin's termination reason, or ours.
+    /// The chosen start's termination.
     pub termination: String,
+    /// The chosen start's iterations.
     pub iterations: u64,
-    /// Cost-function evaluations counted by argmin.
-    pub cost_evaluations: u64,
+    /// The chosen start's evaluations.
+    pub evaluations: u64,
     pub start: Vec<f64>,
+    /// Index of the chosen start in `starts`.
+    pub chosen: usize,
+    pub starts: Vec<StartReport>,
 }
 
-type St = IterState<Vec<f64>, Vec<f64>, (), Vec<Vec<f64>>, (), f64>;
+impl Solution {
+    /// Iterations over every start.
+    pub fn total_iterations(&self) -> u64 {
+        self.starts.iter().map(|s| s.iterations).sum()
+    }
+    /// Evaluations over every start.
+    pub fn total_evaluations(&self) -> u64 {
+        self.starts.iter().map(|s| s.evaluations).sum()
+    }
+}
 
-/// The least-squares problem in scaled variables.
-struct Lsq<'a> {
+/// Points per chunk of [`accumulate`]: the model fills this many values of
+/// f and of each Jacobian column at a time.
+const CHUNK: usize = 256;
+
+/// Sums over the points at one parameter vector, in physical parameters:
+/// `rss` = Σ w²(f − y)², `g` = Σ w² (f − y) ∂f/∂p, `h` = Σ w² ∂f/∂p ∂f/∂pᵀ
+/// (m × m, row-major).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sums {
+    pub rss: f64,
+    pub g: Vec<f64>,
+    pub h: Vec<f64>,
+}
+
+/// Dot product with four accumulators (vectorisable; the order of the sum
+/// is fixed, so results are reproducible).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// One pass over the points: the residual sum of squares, Jᵀr and JᵀJ at
+/// `p` (weighted by `w` = 1/err when given), and the fitted values into
+/// `fitted` when asked. `None` when anything is not finite.
+pub fn accumulate(
+    model: &dyn Model,
+    x: &[f64],
+    y: &[f64],
+    w: Option<&[f64]>,
+    p: &[f64],
+    mut fitted: Option<&mut [f64]>,
+) -> Option<Sums> {
+    let m = p.len();
+    let mut sums = Sums {
+        rss: 0.0,
+        g: vec![0.0; m],
+        h: vec![0.0; m * m],
+    };
+    let mut f = [0.0f64; CHUNK];
+    let mut r = [0.0f64; CHUNK];
+    let mut jac = vec![0.0f64; m * CHUNK];
+    for start in (0..x.len()).step_by(CHUNK) {
+        let end = (start + CHUNK).min(x.len());
+        let len = end - start;
+        let (xc, yc) = (&x[start..end], &y[start..end]);
+        model.eval_many(xc, p, &mut f[..len], Some(&mut jac[..m * len]));
+        if let Some(out) = fitted.as_deref_mut() {
+            out[start..end].copy_from_slice(&f[..len]);
+        }
+        match w {
+            None => {
+                for i in 0..len {
+                    r[i] = f[i] - yc[i];
+                }
+            }
+            Some(w) => {
+                let wc = &w[start..end];
+                for i in 0..len {
+                    r[i] = wc[i] * (f[i] - yc[i]);
+                }
+                for k in 0..m {
+                    for (j, wi) in jac[k * len..(k + 1) * len].iter_mut().zip(wc) {
+                        *j *= wi;
+                    }
+                }
+            }
+        }
+        let r = &r[..len];
+        sums.rss += dot(r, r);
+        for a in 0..m {
+            let ja = &jac[a * len..(a + 1) * len];
+            sums.g[a] += dot(ja, r);
+            for b in 0..=a {
+                sums.h[a * m + b] += dot(ja, &jac[b * len..(b + 1) * len]);
+            }
+        }
+    }
+    for a in 0..m {
+        for b in 0..a {
+            sums.h[b * m + a] = sums.h[a * m + b];
+        }
+    }
+    let finite = sums.rss.is_finite()
+        && sums.g.iter().all(|v| v.is_finite())
+        && sums.h.iter().all(|v| v.is_finite());
+    finite.then_some(sums)
+}
+
+/// The least-squares problem of one start, in scaled variables.
+pub struct Lsq<'a> {
     model: &'a dyn Model,
     x: &'a [f64],
     y: &'a [f64],
+    w: Option<&'a [f64]>,
     p0: Vec<f64>,
     scale: Vec<f64>,
     y_scale: f64,
+}
+
+/// The cost, gradient and Gauss–Newton Hessian at a point, scaled.
+#[derive(Debug, Clone, PartialEq)]
+struct Normal {
+    cost: f64,
+    g: Vec<f64>,
+    h: Vec<f64>,
 }
 
 impl Lsq<'_> {
@@ -74,372 +277,640 @@ impl Lsq<'_> {
             .collect()
     }
 
-    /// Residuals r and scaled Jacobian J (rows), or None if not finite.
-    fn residuals_jacobian(&self, q: &[f64], want_j: bool) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+    fn evaluate(&self, q: &[f64]) -> Option<Normal> {
         let p = self.physical(q);
+        let s = accumulate(self.model, self.x, self.y, self.w, &p, None)?;
         let m = p.len();
-        let mut r = Vec::with_capacity(self.x.len());
-        let mut jac = Vec::new();
-        let mut g = vec![0.0; m];
-        for (&x, &y) in self.x.iter().zip(self.y) {
-            let f = self.model.eval(x, &p);
-            let ri = (f - y) / self.y_scale;
-            if !ri.is_finite() {
-                return None;
+        let ys2 = self.y_scale * self.y_scale;
+        let g = (0..m).map(|a| s.g[a] * self.scale[a] / ys2).collect();
+        let h = (0..m * m)
+            .map(|k| s.h[k] * self.scale[k / m] * self.scale[k % m] / ys2)
+            .collect();
+        Some(Normal {
+            cost: 0.5 * s.rss / ys2,
+            g,
+            h,
+        })
+    }
+}
+
+/// Solves the m × m symmetric positive-definite system a·h = b by Cholesky;
+/// `None` if a is not positive definite to working precision.
+fn cholesky_solve(a: &[f64], b: &[f64]) -> Option<Vec<f64>> {
+    let m = b.len();
+    let mut l = vec![0.0; m * m];
+    for i in 0..m {
+        for j in 0..=i {
+            let mut s = a[i * m + j];
+            for k in 0..j {
+                s -= l[i * m + k] * l[j * m + k];
             }
-            r.push(ri);
-            if want_j {
-                self.model.gradient(x, &p, &mut g);
-                let row: Vec<f64> = g
-                    .iter()
-                    .zip(&self.scale)
-                    .map(|(g, s)| g * s / self.y_scale)
-                    .collect();
-                if row.iter().any(|v| !v.is_finite()) {
+            if i == j {
+                if !(s > 1e-300 && s.is_finite()) {
                     return None;
                 }
-                jac.push(row);
+                l[i * m + i] = s.sqrt();
+            } else {
+                l[i * m + j] = s / l[j * m + j];
             }
         }
-        Some((r, jac))
     }
-}
-
-impl CostFunction for Lsq<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, q: &Vec<f64>) -> Result<f64, ArgminError> {
-        Ok(match self.residuals_jacobian(q, false) {
-            Some((r, _)) => 0.5 * r.iter().map(|r| r * r).sum::<f64>(),
-            None => f64::INFINITY,
-        })
+    let mut z = vec![0.0; m];
+    for i in 0..m {
+        let s: f64 = (0..i).map(|k| l[i * m + k] * z[k]).sum();
+        z[i] = (b[i] - s) / l[i * m + i];
     }
-}
-
-impl Gradient for Lsq<'_> {
-    type Param = Vec<f64>;
-    type Gradient = Vec<f64>;
-    fn gradient(&self, q: &Vec<f64>) -> Result<Vec<f64>, ArgminError> {
-        let m = q.len();
-        let mut g = vec![0.0; m];
-        if let Some((r, j)) = self.residuals_jacobian(q, true) {
-            for (ri, row) in r.iter().zip(&j) {
-                for k in 0..m {
-                    g[k] += row[k] * ri;
-                }
-            }
-        }
-        Ok(g)
+    let mut h = vec![0.0; m];
+    for i in (0..m).rev() {
+        let s: f64 = (i + 1..m).map(|k| l[k * m + i] * h[k]).sum();
+        h[i] = (z[i] - s) / l[i * m + i];
     }
-}
-
-impl Hessian for Lsq<'_> {
-    type Param = Vec<f64>;
-    type Hessian = Vec<Vec<f64>>;
-    fn hessian(&self, q: &Vec<f64>) -> Result<Vec<Vec<f64>>, ArgminError> {
-        let m = q.len();
-        let mut h = vec![vec![0.0; m]; m];
-        match self.residuals_jacobian(q, true) {
-            Some((_, j)) => {
-                for row in &j {
-                    for a in 0..m {
-                        for b in 0..m {
-                            h[a][b] += row[a] * row[b];
-                        }
-                    }
-                }
-            }
-            // Outside the domain: a unit Hessian keeps the subproblem sane;
-            // the step from here is rejected anyway (infinite cost).
-            None => (0..m).for_each(|k| h[k][k] = 1.0),
-        }
-        Ok(h)
-    }
-}
-
-type Tr = TrustRegion<Steihaug<Vec<f64>, f64>, f64>;
-
-fn trust_region(n: usize, radius: f64) -> Result<Tr, ArgminError> {
-    let subproblem: Steihaug<Vec<f64>, f64> = Steihaug::new()
-        .with_epsilon(1e-15)?
-        .with_max_iters(4 * n as u64 + 4);
-    TrustRegion::new(subproblem)
-        .with_radius(radius)?
-        .with_max_radius(MAX_RADIUS)
-}
-
-const MAX_RADIUS: f64 = 1e6;
-
-/// argmin's trust region with convergence tests added, and with the
-/// radius growth argmin 0.11 misses: it doubles the radius only when the
-/// step lies on the boundary to 10·ε *absolute*, which a Steihaug boundary
-/// step rarely does, so a radius once shrunk never grows and the solver
-/// crawls. After a very successful step (ρ > 3/4) on the boundary this
-/// wrapper restarts argmin's trust region from the current point with
-/// twice the radius.
-#[derive(Clone)]
-pub struct Converging {
-    inner: Tr,
-    n: usize,
-    gtol: f64,
-    radius: f64,
-    rejected: u32,
-    tiny_decrease: bool,
-    /// How many times the radius was regrown.
-    pub regrown: u32,
-}
-
-impl Converging {
-    pub fn new(n: usize, gtol: f64) -> Result<Self, ArgminError> {
-        Ok(Converging {
-            inner: trust_region(n, 1.0)?,
-            n,
-            gtol,
-            radius: 1.0,
-            rejected: 0,
-            tiny_decrease: false,
-            regrown: 0,
-        })
-    }
+    h.iter().all(|v| v.is_finite()).then_some(h)
 }
 
 /// Largest |cos| between a Jacobian column and the residual vector, from
-/// g = Jᵀr, H = JᵀJ and cost = ½|r|².
-fn max_cosine(g: &[f64], h: &[Vec<f64>], cost: f64) -> f64 {
-    let rnorm = (2.0 * cost).sqrt();
-    g.iter()
-        .enumerate()
-        .map(|(k, gk)| {
-            let cn = h[k][k].sqrt();
+/// g = Jᵀr, diag(JᵀJ) and cost = ½|r|².
+fn max_cosine(n: &Normal) -> f64 {
+    let m = n.g.len();
+    let rnorm = (2.0 * n.cost).sqrt();
+    (0..m)
+        .map(|k| {
+            let cn = n.h[k * m + k].sqrt();
             if cn == 0.0 || rnorm == 0.0 {
                 0.0
             } else {
-                gk.abs() / (cn * rnorm)
+                n.g[k].abs() / (cn * rnorm)
             }
         })
         .fold(0.0, f64::max)
 }
 
-impl<O> Solver<O, St> for Converging
-where
-    Tr: Solver<O, St>,
-{
+type St = IterState<Vec<f64>, (), (), (), (), f64>;
+
+/// Levenberg–Marquardt as an argmin [`Solver`] (see the module docs).
+#[derive(Debug, Clone)]
+pub struct LevenbergMarquardt {
+    opts: SolverOptions,
+    current: Option<Normal>,
+    /// Running maximum of diag(JᵀJ) (Moré's scaling D).
+    d: Vec<f64>,
+    mu: f64,
+    nu: f64,
+    /// Costs after each iteration (for the progress test).
+    history: Vec<f64>,
+    /// Set by `next_iter`, reported by `terminate`.
+    stop: Option<(bool, String)>,
+    trace: bool,
+}
+
+impl LevenbergMarquardt {
+    pub fn new(opts: SolverOptions) -> Self {
+        LevenbergMarquardt {
+            opts,
+            current: None,
+            d: Vec::new(),
+            mu: 1e-3,
+            nu: 2.0,
+            history: Vec::new(),
+            stop: None,
+            trace: std::env::var_os("CHAIN_FIT_TRACE").is_some(),
+        }
+    }
+
+    fn eval(problem: &mut Problem<Lsq<'_>>, q: &[f64]) -> Result<Option<Normal>, ArgminError> {
+        problem.problem("evaluation_count", |p| Ok(p.evaluate(q)))
+    }
+
+    fn update_d(&mut self, n: &Normal) {
+        let m = n.g.len();
+        let biggest = (0..m).map(|k| n.h[k * m + k]).fold(0.0, f64::max);
+        let floor = (1e-12 * biggest).max(1e-300);
+        if self.d.is_empty() {
+            self.d = vec![0.0; m];
+        }
+        for k in 0..m {
+            self.d[k] = self.d[k].max(n.h[k * m + k]).max(floor);
+        }
+    }
+
+    /// The stopping tests that do not need a step: an exact fit, gtol.
+    fn stationary(&self, n: &Normal) -> Option<(bool, String)> {
+        if n.cost <= 1e-28 {
+            return Some((true, "exact fit (cost ≈ 0)".into()));
+        }
+        let c = max_cosine(n);
+        (c <= self.opts.gtol).then(|| {
+            (
+                true,
+                format!("gtol: every gradient cosine ≤ {:e}", self.opts.gtol),
+            )
+        })
+    }
+}
+
+impl<'a> Solver<Lsq<'a>, St> for LevenbergMarquardt {
     fn name(&self) -> &str {
-        "argmin TrustRegion(Steihaug) on the Gauss-Newton model"
+        "Levenberg-Marquardt"
     }
 
     fn init(
         &mut self,
-        problem: &mut Problem<O>,
+        problem: &mut Problem<Lsq<'a>>,
         state: St,
     ) -> Result<(St, Option<KV>), ArgminError> {
-        self.inner.init(problem, state)
+        let q = state
+            .get_param()
+            .cloned()
+            .ok_or_else(|| ArgminError::msg("no starting point"))?;
+        let Some(n) = Self::eval(problem, &q)? else {
+            return Err(ArgminError::msg(
+                "the model is not finite at this start (a residual or a derivative is NaN or ±inf)",
+            ));
+        };
+        self.update_d(&n);
+        self.stop = self.stationary(&n);
+        let cost = n.cost;
+        self.history.push(cost);
+        self.current = Some(n);
+        Ok((state.param(q).cost(cost), None))
     }
 
     fn next_iter(
         &mut self,
-        problem: &mut Problem<O>,
+        problem: &mut Problem<Lsq<'a>>,
         state: St,
     ) -> Result<(St, Option<KV>), ArgminError> {
-        let before = state.get_param().cloned();
-        let cost_before = state.get_cost();
-        let g = state.get_gradient().cloned();
-        let h = state.get_hessian().cloned();
-        let (state, kv) = self.inner.next_iter(problem, state)?;
-        if let Some(r) = kv
-            .as_ref()
-            .and_then(|kv| kv.get("radius"))
-            .and_then(|v| v.get_float())
-        {
-            self.radius = r;
-        }
-        let cost_after = state.get_cost();
-        let accepted = before.as_ref() != state.get_param();
-        let drop = cost_before - cost_after;
-        self.tiny_decrease = accepted && drop >= 0.0 && drop <= 1e-13 * cost_after.abs();
-        if accepted {
-            self.rejected = 0;
-        } else {
-            self.rejected += 1;
-        }
-        // ρ of an accepted step, from the model at the previous point.
-        if let (true, Some(q0), Some(q1), Some(g), Some(h)) =
-            (accepted, before.as_ref(), state.get_param(), g, h)
-        {
-            let p: Vec<f64> = q1.iter().zip(q0).map(|(a, b)| a - b).collect();
-            let pnorm = p.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let gp: f64 = g.iter().zip(&p).map(|(a, b)| a * b).sum();
-            let php: f64 = (0..p.len())
-                .map(|i| p[i] * h[i].iter().zip(&p).map(|(a, b)| a * b).sum::<f64>())
-                .sum();
-            let predicted = -(gp + 0.5 * php);
-            let rho = if predicted > 0.0 {
-                drop / predicted
-            } else {
-                0.0
-            };
-            if rho > 0.75 && pnorm >= 0.99 * self.radius && self.radius < MAX_RADIUS {
-                let r = (2.0 * self.radius).min(MAX_RADIUS);
-                self.inner = trust_region(self.n, r)?;
-                self.radius = r;
-                self.regrown += 1;
-                let (state, _) = self.inner.init(problem, state)?;
-                return Ok((state, kv));
+        let cur = self.current.clone().expect("init ran");
+        let q = state.get_param().cloned().expect("init set the parameters");
+        let m = q.len();
+        // Solve (H + μD) h = −g, raising μ until the system is positive
+        // definite (it is unless H is singular and μ tiny).
+        let minus_g: Vec<f64> = cur.g.iter().map(|v| -v).collect();
+        let mut step = None;
+        for _ in 0..80 {
+            let mut a = cur.h.clone();
+            for k in 0..m {
+                a[k * m + k] += self.mu * self.d[k];
             }
+            if let Some(h) = cholesky_solve(&a, &minus_g) {
+                step = Some(h);
+                break;
+            }
+            self.mu *= self.nu;
+            self.nu *= 2.0;
         }
-        Ok((state, kv))
-    }
-
-    fn terminate(&mut self, state: &St) -> TerminationStatus {
-        let cost = state.get_cost();
-        let (Some(g), Some(h)) = (state.get_gradient(), state.get_hessian()) else {
-            return TerminationStatus::NotTerminated;
+        let Some(h) = step else {
+            self.stop = Some((false, "stalled: no damping makes the step defined".into()));
+            return Ok((state, None));
         };
-        // An exact fit (noise-free data): nothing left to reduce.
-        if cost <= 1e-28 || g.iter().all(|g| g.abs() <= 1e-14) {
-            return TerminationStatus::Terminated(TerminationReason::SolverConverged);
+        let dh: f64 = (0..m).map(|k| self.d[k] * h[k] * h[k]).sum();
+        let gh: f64 = (0..m).map(|k| cur.g[k] * h[k]).sum();
+        // L(0) − L(h) = ½ hᵀ(μDh − g).
+        let predicted = 0.5 * (self.mu * dh - gh);
+        let trial: Vec<f64> = q.iter().zip(&h).map(|(a, b)| a + b).collect();
+        let next = Self::eval(problem, &trial)?;
+        let rho = match &next {
+            Some(n) if predicted > 0.0 => (cur.cost - n.cost) / predicted,
+            _ => f64::NEG_INFINITY,
+        };
+        let step_norm = dh.sqrt();
+        let q_norm = (0..m)
+            .map(|k| self.d[k] * q[k] * q[k])
+            .sum::<f64>()
+            .sqrt();
+        // A step whose predicted reduction is below the cost's rounding
+        // (a few ulps) is accepted unless it raises the cost beyond that:
+        // the gradient, not the cost, then says how far the optimum is.
+        let negligible = predicted <= 1e-14 * cur.cost
+            && next
+                .as_ref()
+                .is_some_and(|n| n.cost <= cur.cost * (1.0 + 1e-14));
+        let accepted = rho > 1e-4 || negligible;
+        let mut state = state;
+        let mut small_reduction = false;
+        if accepted {
+            let n = next.expect("accepted steps are finite");
+            let actual_rel = (cur.cost - n.cost) / cur.cost;
+            let predicted_rel = predicted / cur.cost;
+            small_reduction = actual_rel <= self.opts.ftol
+                && predicted_rel <= self.opts.ftol
+                && (rho <= 2.0 || negligible);
+            if rho > 1e-4 {
+                self.mu *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+            }
+            self.nu = 2.0;
+            self.update_d(&n);
+            state = state.param(trial.clone()).cost(n.cost);
+            self.current = Some(n);
+        } else {
+            self.mu *= self.nu;
+            self.nu *= 2.0;
         }
-        let cosine = max_cosine(g, h, cost);
-        if std::env::var_os("CHAIN_FIT_TRACE").is_some() {
+        let cur = self.current.as_ref().expect("set");
+        self.history.push(cur.cost);
+        let cosine = max_cosine(cur);
+        if self.trace {
             eprintln!(
-                "chain-fit trace: iter {} cost {cost:.9e} cos {cosine:.3e} radius {:.3e} rejected {}",
-                state.get_iter(),
-                self.radius,
-                self.rejected
+                "chain-fit trace: iter {} cost {:.9e} cos {cosine:.3e} mu {:.3e} rho {rho:.3e} {}",
+                state.get_iter() + 1,
+                cur.cost,
+                self.mu,
+                if accepted { "accepted" } else { "rejected" }
             );
         }
-        // An accepted step that lowered the cost by a relative 1e-13 or
-        // less, near a stationary point (MINPACK's ftol).
-        if self.tiny_decrease && cosine <= 1e-5 {
-            return TerminationStatus::Terminated(TerminationReason::SolverConverged);
-        }
-        if cosine <= self.gtol {
-            return TerminationStatus::Terminated(TerminationReason::SolverConverged);
-        }
-        // Steps keep failing and the trust region has collapsed: the cost
-        // cannot be lowered in floating point from here.
-        let qnorm = state
-            .get_param()
-            .map(|q| q.iter().map(|v| v * v).sum::<f64>().sqrt())
-            .unwrap_or(0.0);
-        // (When the step is so small that the predicted reduction rounds to
-        // zero, argmin's ratio is 0/0 and the radius stops shrinking: ten
-        // rejections in a row count as a collapse too.)
-        if (self.rejected >= 3 && self.radius <= 1e-10 * (1.0 + qnorm)) || self.rejected >= 10 {
-            return if cosine <= 1e-5 {
-                TerminationStatus::Terminated(TerminationReason::SolverConverged)
+        let stationary_or_stalled = |test: &str| {
+            if cosine <= STATIONARY_COSINE {
+                (true, test.to_owned())
             } else {
-                TerminationStatus::Terminated(TerminationReason::SolverExit(format!(
-                    "stalled: the trust region collapsed at a point that is not a minimum \
-                     (largest gradient cosine {cosine:.2e})"
+                (
+                    false,
+                    format!(
+                        "stalled: {test} at a point that is not a minimum (largest gradient \
+                         cosine {cosine:.2e})"
+                    ),
+                )
+            }
+        };
+        let q_now = state.get_param().expect("set");
+        self.stop = if let Some(s) = self.stationary(cur) {
+            Some(s)
+        } else if small_reduction {
+            Some(stationary_or_stalled(&format!(
+                "ftol: the cost fell by ≤ {:e} relative",
+                self.opts.ftol
+            )))
+        } else if step_norm <= self.opts.xtol * (q_norm + self.opts.xtol) {
+            Some(stationary_or_stalled(&format!(
+                "xtol: the step is ≤ {:e} of the parameters",
+                self.opts.xtol
+            )))
+        } else if q_now.iter().any(|v| v.abs() > 1e10) {
+            Some((
+                false,
+                "diverged: the parameters ran away from the start (> 1e10 scale units)".into(),
+            ))
+        } else if self.mu > 1e30 {
+            Some(stationary_or_stalled(
+                "every step rejected (the damping ran away)",
+            ))
+        } else if self.history.len() > PROGRESS_WINDOW {
+            let before = self.history[self.history.len() - 1 - PROGRESS_WINDOW];
+            if before - cur.cost <= 1e-7 * cur.cost.abs() {
+                Some(stationary_or_stalled(&format!(
+                    "no progress: the cost fell by < 1e-7 relative over {PROGRESS_WINDOW} iterations"
                 )))
-            };
+            } else {
+                None
+            }
+        } else {
+            None
+        };
+        Ok((state, None))
+    }
+
+    fn terminate(&mut self, _state: &St) -> TerminationStatus {
+        match &self.stop {
+            None => TerminationStatus::NotTerminated,
+            Some((true, _)) => TerminationStatus::Terminated(TerminationReason::SolverConverged),
+            Some((false, why)) => {
+                TerminationStatus::Terminated(TerminationReason::SolverExit(why.clone()))
+            }
         }
-        TerminationStatus::NotTerminated
     }
 }
 
-/// Fits `model` to prepared `data` from one start.
-pub fn solve_from(
-    model: &dyn Model,
-    data: &Data,
-    start: &[f64],
-    opts: &SolverOptions,
-) -> Result<Solution, String> {
-    let scale: Vec<f64> = model
+/// Scales of the scaled variables: the model's, with a unit where it gives
+/// none that makes sense.
+fn scales_for(model: &dyn Model, data: &Data, start: &[f64]) -> Vec<f64> {
+    model
         .scales(data, start)
         .into_iter()
         .map(|s| if s.is_finite() && s > 0.0 { s } else { 1.0 })
-        .collect();
+        .collect()
+}
+
+/// One run of the solver from one point.
+#[derive(Debug, Clone, PartialEq)]
+struct Run {
+    params: Vec<f64>,
+    cost: f64,
+    converged: bool,
+    outcome: String,
+    termination: String,
+    iterations: u64,
+    evaluations: u64,
+}
+
+impl Run {
+    fn failed(why: String, evaluations: u64) -> Run {
+        Run {
+            params: Vec::new(),
+            cost: f64::INFINITY,
+            converged: false,
+            outcome: "error".into(),
+            termination: why,
+            iterations: 0,
+            evaluations,
+        }
+    }
+}
+
+/// Levenberg–Marquardt on (x, y, w) from `start`.
+fn run(
+    model: &dyn Model,
+    data: &Data,
+    w: Option<&[f64]>,
+    start: &[f64],
+    opts: &SolverOptions,
+) -> Run {
+    let scale = scales_for(model, data, start);
     let y_scale = {
-        let m = data.y.iter().map(|y| y.abs()).fold(0.0, f64::max);
+        let m = match w {
+            None => data.y.iter().map(|y| y.abs()).fold(0.0, f64::max),
+            Some(w) => data
+                .y
+                .iter()
+                .zip(w)
+                .map(|(y, w)| (y * w).abs())
+                .fold(0.0, f64::max),
+        };
         if m > 0.0 && m.is_finite() { m } else { 1.0 }
     };
     let problem = Lsq {
         model,
         x: &data.x,
         y: &data.y,
+        w,
         p0: start.to_vec(),
         scale,
         y_scale,
     };
     let n = start.len();
-    let solver = Converging::new(n, opts.gtol).map_err(|e| e.to_string())?;
-    let q0 = vec![0.0; n];
-    let res = Executor::new(problem, solver)
-        .configure(|s| s.param(q0).max_iters(opts.max_iters).counting(true))
+    let res = match Executor::new(problem, LevenbergMarquardt::new(*opts))
+        .configure(|s| s.param(vec![0.0; n]).max_iters(opts.max_iters))
         .timer(false)
         .run()
-        .map_err(|e| e.to_string())?;
+    {
+        Ok(res) => res,
+        Err(e) => return Run::failed(e.to_string(), 1),
+    };
+    let evaluations = res
+        .problem()
+        .counts
+        .get("evaluation_count")
+        .copied()
+        .unwrap_or(0);
     let state = res.state();
-    let q = state
-        .get_best_param()
-        .or(state.get_param())
-        .cloned()
-        .ok_or("argmin returned no parameters")?;
+    let Some(q) = state.get_param().cloned() else {
+        return Run::failed("argmin returned no parameters".into(), evaluations);
+    };
     let reason = state.get_termination_reason();
     let converged = matches!(reason, Some(TerminationReason::SolverConverged));
     let termination = match reason {
         Some(TerminationReason::SolverExit(s)) => s.clone(),
+        Some(TerminationReason::SolverConverged) => res
+            .solver()
+            .stop
+            .as_ref()
+            .map(|s| s.1.clone())
+            .unwrap_or_else(|| "Solver converged".into()),
         Some(r) => r.text().to_owned(),
         None => "not terminated".to_owned(),
     };
-    let cost_evaluations = state
-        .get_func_counts()
-        .get("cost_count")
-        .copied()
-        .unwrap_or(0);
-    let lsq = res
-        .problem()
-        .problem
-        .as_ref()
-        .ok_or("argmin lost the problem")?;
-    let params = lsq.physical(&q);
-    Ok(Solution {
-        params,
-        cost: state.get_best_cost(),
+    let outcome = match reason {
+        Some(TerminationReason::SolverConverged) => "converged",
+        Some(TerminationReason::MaxItersReached) => "max-iters",
+        _ if termination.starts_with("diverged") => "diverged",
+        _ => "stalled",
+    };
+    let Some(lsq) = res.problem().problem.as_ref() else {
+        return Run::failed("argmin lost the problem".into(), evaluations);
+    };
+    Run {
+        params: lsq.physical(&q),
+        cost: state.get_cost(),
         converged,
+        outcome: outcome.into(),
         termination,
         iterations: state.get_iter(),
-        cost_evaluations,
-        start: start.to_vec(),
-    })
+        evaluations,
+    }
+}
+
+/// Fits `model` to prepared `data` (weights `w` = 1/err in the fit space,
+/// or none) from one start, on every point.
+pub fn solve_from(
+    model: &dyn Model,
+    data: &Data,
+    w: Option<&[f64]>,
+    start: &Start,
+    opts: &SolverOptions,
+) -> StartReport {
+    report(start, run(model, data, w, &start.params, opts), None)
+}
+
+fn report(start: &Start, r: Run, coarse: Option<&Run>) -> StartReport {
+    StartReport {
+        name: start.name.clone(),
+        start: start.params.clone(),
+        params: r.params,
+        cost: r.cost,
+        converged: r.converged,
+        outcome: r.outcome,
+        termination: r.termination,
+        iterations: r.iterations,
+        evaluations: r.evaluations,
+        coarse: coarse.map(|c| CoarseReport {
+            outcome: c.outcome.clone(),
+            iterations: c.iterations,
+            evaluations: c.evaluations,
+        }),
+        same_as: None,
+    }
+}
+
+/// Fits with more points than this first solve each start on binned data
+/// ([`COARSE_BINS`] bins), then refine on every point from there.
+pub const COARSE_ABOVE: usize = 8192;
+/// Bins of the coarse stage.
+pub const COARSE_BINS: usize = 2048;
+
+/// The points binned in x: each non-empty bin of equal width is one point
+/// at the bin's weighted mean x and y, with weight √(Σ w²) (√count for an
+/// unweighted fit), so that Σ over bins approximates Σ over points.
+pub fn coarsen(data: &Data, w: Option<&[f64]>, bins: usize) -> Option<(Data, Vec<f64>)> {
+    let (lo, hi) = data
+        .x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let span = hi - lo;
+    if !(span > 0.0 && span.is_finite()) || bins == 0 {
+        return None;
+    }
+    let width = span / bins as f64;
+    let (mut sw, mut sx, mut sy) = (vec![0.0; bins], vec![0.0; bins], vec![0.0; bins]);
+    for i in 0..data.len() {
+        let b = (((data.x[i] - lo) / width) as usize).min(bins - 1);
+        let wi = w.map_or(1.0, |w| w[i] * w[i]);
+        sw[b] += wi;
+        sx[b] += wi * data.x[i];
+        sy[b] += wi * data.y[i];
+    }
+    let mut out = Data::new(data.input.clone(), Vec::new(), Vec::new());
+    let mut weights = Vec::new();
+    for b in 0..bins {
+        if sw[b] > 0.0 {
+            out.x.push(sx[b] / sw[b]);
+            out.y.push(sy[b] / sw[b]);
+            out.rows.push(b as u64);
+            weights.push(sw[b].sqrt());
+        }
+    }
+    Some((out, weights))
 }
 
 /// Fits from each start and keeps the lowest cost (a converged solution is
-/// preferred over a lower non-converged one only if within 1e-9).
+/// preferred over a lower non-converged one only if within 1e-9; on a tie
+/// the earlier start wins). An error only if every start failed.
+///
+/// With more than [`COARSE_ABOVE`] points (and `opts.coarse`), each start
+/// is first solved on the binned points ([`coarsen`], gtol 1e-6), then on
+/// every point from the coarse optimum (from the start itself if the
+/// coarse stage did not converge). A start whose coarse optimum equals an
+/// earlier start's (to 1e-6 of the parameters' scales) shares that start's
+/// refinement instead of repeating it.
 pub fn solve(
     model: &dyn Model,
     data: &Data,
-    starts: &[Vec<f64>],
+    w: Option<&[f64]>,
+    starts: &[Start],
     opts: &SolverOptions,
 ) -> Result<Solution, String> {
-    let mut best: Option<Solution> = None;
-    let mut last_err = None;
+    let coarse = if opts.coarse && data.len() > COARSE_ABOVE {
+        coarsen(data, w, COARSE_BINS)
+    } else {
+        None
+    };
+    let coarse_opts = SolverOptions {
+        gtol: opts.gtol.max(1e-6),
+        ..*opts
+    };
+    let mut reports: Vec<StartReport> = Vec::new();
+    // (index of the report, coarse optimum) of the starts refined so far.
+    let mut refined: Vec<(usize, Vec<f64>)> = Vec::new();
     for s in starts {
-        match solve_from(model, data, s, opts) {
-            Ok(sol) => {
-                let better = match &best {
-                    None => true,
-                    Some(b) => {
-                        let tol = 1e-9 * b.cost.abs().max(1e-300);
-                        if sol.converged != b.converged {
-                            if sol.converged {
-                                sol.cost <= b.cost + tol
-                            } else {
-                                sol.cost < b.cost - tol
-                            }
-                        } else {
-                            sol.cost < b.cost
-                        }
+        let Some((cdata, cw)) = &coarse else {
+            reports.push(solve_from(model, data, w, s, opts));
+            continue;
+        };
+        let c = run(model, cdata, Some(cw), &s.params, &coarse_opts);
+        if !c.converged {
+            let full = run(model, data, w, &s.params, opts);
+            reports.push(report(s, full, Some(&c)));
+            continue;
+        }
+        let scale = scales_for(model, data, &c.params);
+        let same = refined.iter().find(|(_, q)| {
+            q.iter()
+                .zip(&c.params)
+                .zip(&scale)
+                .all(|((a, b), s)| (a - b).abs() <= 1e-6 * s)
+        });
+        if let Some((j, _)) = same {
+            let j = *j;
+            let first = &reports[j];
+            let mut r = report(
+                s,
+                Run {
+                    params: first.params.clone(),
+                    cost: first.cost,
+                    converged: first.converged,
+                    outcome: first.outcome.clone(),
+                    termination: format!(
+                        "the coarse optimum is start `{}`'s: its refinement is shared",
+                        first.name
+                    ),
+                    iterations: 0,
+                    evaluations: 0,
+                },
+                Some(&c),
+            );
+            r.same_as = Some(j);
+            reports.push(r);
+            continue;
+        }
+        let full = run(model, data, w, &c.params, opts);
+        refined.push((reports.len(), c.params.clone()));
+        reports.push(report(s, full, Some(&c)));
+    }
+    let mut best: Option<usize> = None;
+    for (i, sol) in reports.iter().enumerate() {
+        if sol.outcome == "error" {
+            continue;
+        }
+        let better = match best {
+            None => true,
+            Some(b) => {
+                let b = &reports[b];
+                let tol = 1e-9 * b.cost.abs().max(1e-300);
+                if sol.converged != b.converged {
+                    if sol.converged {
+                        sol.cost <= b.cost + tol
+                    } else {
+                        sol.cost < b.cost - tol
                     }
-                };
-                if better {
-                    best = Some(sol);
+                } else {
+                    sol.cost < b.cost
                 }
             }
-            Err(e) => last_err = Some(e),
+        };
+        if better {
+            best = Some(i);
         }
     }
-    best.ok_or_else(|| last_err.unwrap_or_else(|| "no starting values".into()))
+    let Some(chosen) = best else {
+        return Err(reports
+            .last()
+            .map(|r| r.termination.clone())
+            .unwrap_or_else(|| "no starting values".into()));
+    };
+    let b = &reports[chosen];
+    Ok(Solution {
+        params: b.params.clone(),
+        cost: b.cost,
+        converged: b.converged,
+        termination: b.termination.clone(),
+        iterations: b.iterations,
+        evaluations: b.evaluations,
+        start: b.start.clone(),
+        chosen,
+        starts: reports,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_a_known_system() {
+        let a = [4.0, 2.0, 0.6, 2.0, 2.0, 0.5, 0.6, 0.5, 3.0];
+        let b = [1.0, -2.0, 0.5];
+        let h = cholesky_solve(&a, &b).unwrap();
+        for i in 0..3 {
+            let s: f64 = (0..3).map(|k| a[i * 3 + k] * h[k]).sum();
+            assert!((s - b[i]).abs() < 1e-14, "{s} vs {}", b[i]);
+        }
+        assert!(cholesky_solve(&[1.0, 1.0, 1.0, 1.0], &[1.0, 1.0]).is_none());
+    }
+
+    #[test]
+    fn dot_matches_the_naive_sum() {
+        let a: Vec<f64> = (0..11).map(|i| i as f64 * 0.5).collect();
+        let b: Vec<f64> = (0..11).map(|i| 1.0 - i as f64).collect();
+        let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert!((dot(&a, &b) - naive).abs() < 1e-12);
+    }
 }

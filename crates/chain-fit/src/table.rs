@@ -174,6 +174,18 @@ impl Table {
     /// (x, y) of `rows` as fit data; a null or a text column is an error
     /// naming the row (a fit refuses nulls: select rows with `--where`).
     pub fn data(&self, x: &str, y: &str, rows: &[usize]) -> Result<Data> {
+        self.data_with_err(x, y, None, rows)
+    }
+
+    /// [`Table::data`] with the standard error of each y from column `err`
+    /// (a weighted fit), when given.
+    pub fn data_with_err(
+        &self,
+        x: &str,
+        y: &str,
+        err: Option<&str>,
+        rows: &[usize],
+    ) -> Result<Data> {
         let col = |name: &str| -> Result<&Vec<Option<f64>>> {
             match self.column(name) {
                 Values::Num(v) => Ok(v),
@@ -185,12 +197,13 @@ impl Table {
             }
         };
         let (xs, ys) = (col(x)?, col(y)?);
-        let mut d = Data {
-            input: self.input.clone(),
-            x: Vec::with_capacity(rows.len()),
-            y: Vec::with_capacity(rows.len()),
-            rows: Vec::with_capacity(rows.len()),
-        };
+        let es = err.map(col).transpose()?;
+        let mut d = Data::new(
+            self.input.clone(),
+            Vec::with_capacity(rows.len()),
+            Vec::with_capacity(rows.len()),
+        );
+        let mut e = Vec::with_capacity(if es.is_some() { rows.len() } else { 0 });
         for &i in rows {
             let value = |name: &str, v: Option<f64>| {
                 v.ok_or_else(|| {
@@ -202,9 +215,15 @@ impl Table {
                 })
             };
             let (xv, yv) = (value(x, xs[i])?, value(y, ys[i])?);
+            if let (Some(name), Some(es)) = (err, es) {
+                e.push(value(name, es[i])?);
+            }
             d.x.push(xv);
             d.y.push(yv);
             d.rows.push(i as u64);
+        }
+        if es.is_some() {
+            d.err = Some(e);
         }
         Ok(d)
     }

@@ -7,7 +7,9 @@
 //! crosses the midpoint (the split that misclassifies the fewest smoothed
 //! points), σ from the slope there (dy/dt = −2v_A/(√π σ) at t = τ*). A
 //! coarse profile search over (τ*, σ), with v_A and v_B solved exactly for
-//! each pair, gives a second start; the lower optimum wins.
+//! each pair, gives a second start; the lower optimum wins. The search
+//! costs about what two evaluations of the model do, whatever the number
+//! of points ([`grid_start`]).
 
 use std::f64::consts::PI;
 
@@ -15,7 +17,7 @@ use chain_io::tables::vmax;
 
 use crate::data::{Data, median, moving_average};
 use crate::error::Result;
-use crate::model::{Derived, Model, ParamSpec, unit_of};
+use crate::model::{Derived, Model, ParamSpec, Start, unit_of};
 
 /// The columns `chain-fit erfc` fits by default: `chain-analyze vmax`'s.
 pub const DEFAULT_COLUMNS: (&str, &str) = (vmax::col::t_us, vmax::col::vmax_mm_per_us);
@@ -41,12 +43,45 @@ pub fn erfc(z: f64) -> f64 {
     libm::erfc(z)
 }
 
+/// 2/√π.
+const TWO_OVER_SQRT_PI: f64 = std::f64::consts::FRAC_2_SQRT_PI;
+
+/// erfc(z) and its slope's magnitude 2/√π·exp(−z²), with the tails where
+/// both are exact constants taken without a call: erfc(z) = 0 and
+/// exp(−z²) = 0 in f64 for z > 27.3, erfc(z) = 2 to the last bit for
+/// z < −6 (erfc(6) = 2.2e-17 < half an ulp of 2).
+#[inline]
+pub fn erfc_and_slope(z: f64) -> (f64, f64) {
+    if z > 27.5 {
+        (0.0, 0.0)
+    } else if z < -27.5 {
+        (2.0, 0.0)
+    } else {
+        let e = if z < -6.0 { 2.0 } else { erfc(z) };
+        (e, TWO_OVER_SQRT_PI * (-z * z).exp())
+    }
+}
+
+/// erfc(z) with the exact constant tails of [`erfc_and_slope`].
+#[inline]
+fn erfc_fast(z: f64) -> f64 {
+    if z > 27.5 {
+        0.0
+    } else if z < -6.0 {
+        2.0
+    } else {
+        erfc(z)
+    }
+}
+
 /// The model function with p = [v_a, tau_star, sigma, v_b].
 pub fn erfc_model(t: f64, p: &[f64]) -> f64 {
     p[0] * erfc((t - p[1]) / p[2]) + p[3]
 }
 
-/// Least-squares (v_a, v_b) for fixed τ*, σ, and the residual sum of squares.
+/// Least-squares (v_a, v_b) for fixed τ*, σ, and the residual sum of
+/// squares, in two passes over the points (the reference that
+/// [`grid_start_exhaustive`] uses).
 fn profile(data: &Data, tau: f64, sigma: f64) -> Option<(f64, f64, f64)> {
     let n = data.len() as f64;
     let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
@@ -155,8 +190,143 @@ pub fn data_start(data: &Data) -> [f64; 4] {
     [a, tau, sigma, lo]
 }
 
-/// The best point of a coarse (τ*, σ) grid, v_a and v_b profiled out.
+/// τ* steps of the grid: τ* = x0 + span·i/GRID_TAUS, i = 0..=GRID_TAUS.
+const GRID_TAUS: usize = 40;
+/// σ values of the grid: σ = span·10^(−3 + 3j/GRID_SIGMAS), j = 0..=GRID_SIGMAS.
+const GRID_SIGMAS: usize = 12;
+/// Bins of the approximate search (a multiple of [`GRID_TAUS`]): their
+/// width, span/2000, is half the smallest σ of the grid.
+const GRID_BINS: usize = 2000;
+/// Cells of the approximate search re-ranked on every point.
+const GRID_RERANK: usize = 3;
+
+fn grid_cell(x0: f64, span: f64, it: usize, is: usize) -> (f64, f64) {
+    let tau = x0 + span * it as f64 / GRID_TAUS as f64;
+    // σ from span/1000 to span, log-spaced.
+    let sigma = span * 10f64.powf(-3.0 + 3.0 * is as f64 / GRID_SIGMAS as f64);
+    (tau, sigma)
+}
+
+/// (v_a, v_b, RSS) from the sums over the points of e, e², y − ȳ, e(y − ȳ)
+/// and (y − ȳ)² (y centred, so that the RSS does not cancel against a
+/// large offset).
+fn profile_from_sums(
+    n: f64,
+    se: f64,
+    see: f64,
+    sey: f64,
+    syy: f64,
+    mean_y: f64,
+) -> Option<(f64, f64, f64)> {
+    let det = n * see - se * se;
+    if det.abs() <= 1e-12 * n * see.max(1e-300) {
+        return None;
+    }
+    // Centred: sy = 0.
+    let a = n * sey / det;
+    let b = -a * se / n;
+    let rss = syy - 2.0 * a * sey + a * a * see + 2.0 * a * b * se + n * b * b;
+    Some((a, b + mean_y, rss.max(0.0)))
+}
+
+/// [`profile`] in one pass over the points (centred y).
+fn profile_one_pass(data: &Data, mean_y: f64, tau: f64, sigma: f64) -> Option<(f64, f64, f64)> {
+    let (mut se, mut see, mut sey, mut syy) = (0.0, 0.0, 0.0, 0.0);
+    for (&x, &y) in data.x.iter().zip(&data.y) {
+        let e = erfc_fast((x - tau) / sigma);
+        let yc = y - mean_y;
+        se += e;
+        see += e * e;
+        sey += e * yc;
+        syy += yc * yc;
+    }
+    profile_from_sums(data.len() as f64, se, see, sey, syy, mean_y)
+}
+
+/// The best point of a coarse (τ*, σ) grid, v_a and v_b profiled out: 41
+/// τ* from the first to the last x, 13 σ log-spaced from span/1000 to
+/// span, the lowest RSS wins (the first on a tie). Every point against
+/// every cell (41·13 passes over the data) is what
+/// [`grid_start_exhaustive`] does; this search finds the same cell at the
+/// cost of about two passes. The points are binned in x (2000 bins of
+/// width span/2000, half the smallest σ), each bin standing at its centre
+/// with its count and its sum of y; the τ* of the grid fall on bin edges,
+/// so for one σ every cell's sums are correlations of the bins with one
+/// array of erfc values at the 4000 centre-to-τ* offsets (13 × 4000 erfc
+/// calls in all). The three best cells of that approximation are then
+/// ranked by their exact RSS over every point.
 pub fn grid_start(data: &Data) -> Option<[f64; 4]> {
+    let n = data.len();
+    let x0 = data.x[0];
+    let span = data.x[n - 1] - x0;
+    if !(span > 0.0 && span.is_finite()) {
+        return None;
+    }
+    if n <= 4 * GRID_RERANK * GRID_TAUS {
+        return grid_start_exhaustive(data);
+    }
+    let mean_y = data.y.iter().sum::<f64>() / n as f64;
+    let bins = GRID_BINS;
+    let w = span / bins as f64;
+    let mut count = vec![0.0f64; bins];
+    let mut sum_y = vec![0.0f64; bins];
+    let mut syy = 0.0;
+    for (&x, &y) in data.x.iter().zip(&data.y) {
+        let b = (((x - x0) / w) as usize).min(bins - 1);
+        let yc = y - mean_y;
+        count[b] += 1.0;
+        sum_y[b] += yc;
+        syy += yc * yc;
+    }
+    let per_tau = bins / GRID_TAUS;
+    // e[d + bins] = erfc((d + ½)·w/σ) for d = −bins..bins: bin b against
+    // τ_i = x0 + i·per_tau·w is offset d = b − i·per_tau.
+    let mut e = vec![0.0f64; 2 * bins];
+    let mut e2c = vec![0.0f64; bins];
+    let mut ec = vec![0.0f64; bins];
+    let mut cells: Vec<(f64, usize, usize)> = Vec::with_capacity((GRID_TAUS + 1) * 13);
+    for is in 0..=GRID_SIGMAS {
+        let (_, sigma) = grid_cell(x0, span, 0, is);
+        for (k, v) in e.iter_mut().enumerate() {
+            *v = erfc_fast((k as f64 - bins as f64 + 0.5) * w / sigma);
+        }
+        for it in 0..=GRID_TAUS {
+            let off = bins - it * per_tau;
+            let ei = &e[off..off + bins];
+            for b in 0..bins {
+                ec[b] = ei[b] * count[b];
+                e2c[b] = ei[b] * ec[b];
+            }
+            let se: f64 = ec.iter().sum();
+            let see: f64 = e2c.iter().sum();
+            let sey: f64 = ei.iter().zip(&sum_y).map(|(a, b)| a * b).sum();
+            if let Some((_, _, rss)) = profile_from_sums(n as f64, se, see, sey, syy, mean_y) {
+                cells.push((rss, it, is));
+            }
+        }
+    }
+    // The best few cells (in grid order on ties), then their exact RSS.
+    cells.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    let mut best: Option<(f64, (usize, usize), [f64; 4])> = None;
+    for &(_, it, is) in cells.iter().take(GRID_RERANK) {
+        let (tau, sigma) = grid_cell(x0, span, it, is);
+        if let Some((a, b, rss)) = profile_one_pass(data, mean_y, tau, sigma) {
+            let better = match &best {
+                None => true,
+                Some((c, cell, _)) => rss < *c || (rss == *c && (it, is) < *cell),
+            };
+            if better {
+                best = Some((rss, (it, is), [a, tau, sigma, b]));
+            }
+        }
+    }
+    best.map(|(_, _, p)| p)
+}
+
+/// The grid of [`grid_start`] searched exhaustively: every cell's exact
+/// profile over every point (41 · 13 · 2 passes). Used for small data and
+/// as the reference the fast search is tested against.
+pub fn grid_start_exhaustive(data: &Data) -> Option<[f64; 4]> {
     let n = data.len();
     let x0 = data.x[0];
     let span = data.x[n - 1] - x0;
@@ -164,11 +334,9 @@ pub fn grid_start(data: &Data) -> Option<[f64; 4]> {
         return None;
     }
     let mut best: Option<(f64, [f64; 4])> = None;
-    for it in 0..=40 {
-        let tau = x0 + span * it as f64 / 40.0;
-        for is in 0..=12 {
-            // σ from span/1000 to span, log-spaced.
-            let sigma = span * 10f64.powf(-3.0 + 3.0 * is as f64 / 12.0);
+    for it in 0..=GRID_TAUS {
+        for is in 0..=GRID_SIGMAS {
+            let (tau, sigma) = grid_cell(x0, span, it, is);
             if let Some((a, b, rss)) = profile(data, tau, sigma)
                 && best.is_none_or(|(c, _)| rss < c)
             {
@@ -244,17 +412,44 @@ impl Model for Erfc {
 
     fn gradient(&self, x: f64, p: &[f64], out: &mut [f64]) {
         let z = (x - p[1]) / p[2];
-        let g = 2.0 / PI.sqrt() * (-z * z).exp();
-        out[0] = erfc(z);
+        let (e, g) = erfc_and_slope(z);
+        out[0] = e;
         out[1] = p[0] * g / p[2];
         out[2] = p[0] * g * z / p[2];
         out[3] = 1.0;
     }
 
-    fn starts(&self, data: &Data) -> Result<Vec<Vec<f64>>> {
-        let mut starts = vec![data_start(data).to_vec()];
+    fn eval_many(&self, x: &[f64], p: &[f64], f: &mut [f64], jac: Option<&mut [f64]>) {
+        let (a, tau, sigma, b) = (p[0], p[1], p[2], p[3]);
+        let n = x.len();
+        match jac {
+            None => {
+                for (fi, &xi) in f.iter_mut().zip(x) {
+                    *fi = a * erfc_fast((xi - tau) / sigma) + b;
+                }
+            }
+            Some(jac) => {
+                let (j0, rest) = jac.split_at_mut(n);
+                let (j1, rest) = rest.split_at_mut(n);
+                let (j2, j3) = rest.split_at_mut(n);
+                let a_over_s = a / sigma;
+                for i in 0..n {
+                    let z = (x[i] - tau) / sigma;
+                    let (e, g) = erfc_and_slope(z);
+                    f[i] = a * e + b;
+                    j0[i] = e;
+                    j1[i] = a_over_s * g;
+                    j2[i] = a_over_s * g * z;
+                }
+                j3[..n].fill(1.0);
+            }
+        }
+    }
+
+    fn starts(&self, data: &Data) -> Result<Vec<Start>> {
+        let mut starts = vec![Start::new("data", data_start(data).to_vec())];
         if let Some(g) = grid_start(data) {
-            starts.push(g.to_vec());
+            starts.push(Start::new("grid", g.to_vec()));
         }
         Ok(starts)
     }

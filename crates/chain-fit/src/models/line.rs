@@ -10,7 +10,7 @@ use chain_io::tables::impulse;
 
 use crate::data::{Data, median};
 use crate::error::Result;
-use crate::model::{Model, ParamSpec, unit_of, unit_ratio};
+use crate::model::{Model, ParamSpec, Start, unit_of, unit_ratio};
 
 /// The columns `chain-fit line` fits by default: the left wall's
 /// cumulative impulse of `chain-analyze impulse`.
@@ -104,9 +104,9 @@ impl Model for Line {
         out[0] = 1.0;
         out[1] = x;
     }
-    fn starts(&self, data: &Data) -> Result<Vec<Vec<f64>>> {
+    fn starts(&self, data: &Data) -> Result<Vec<Start>> {
         let (a, b) = two_point(&data.x, &data.y);
-        Ok(vec![vec![a, b]])
+        Ok(vec![Start::new("two-point", vec![a, b])])
     }
     fn scales(&self, data: &Data, _start: &[f64]) -> Vec<f64> {
         let (span, ys) = span_and_scale(data);

@@ -15,7 +15,7 @@ use chain_io::tables::velocities;
 
 use crate::data::Data;
 use crate::error::Result;
-use crate::model::{Derived, Model, ParamSpec, unit_of};
+use crate::model::{Derived, Model, ParamSpec, Start, unit_of};
 use crate::models::line::{checked, span_and_scale};
 use crate::table::Table;
 
@@ -191,7 +191,7 @@ impl Model for Maxwell {
         }
         out[si] = f * (d * d / (s * s * s) - 1.0 / s);
     }
-    fn starts(&self, data: &Data) -> Result<Vec<Vec<f64>>> {
+    fn starts(&self, data: &Data) -> Result<Vec<Start>> {
         // Moments of the histogram (weights |y|), area by the trapezoid rule.
         let w: f64 = data.y.iter().map(|y| y.abs()).sum();
         let mean = if self.zero_mean || w == 0.0 {
@@ -223,11 +223,12 @@ impl Model for Maxwell {
             .map(|(x, y)| 0.5 * (y[0] + y[1]) * (x[1] - x[0]))
             .sum();
         let norm = if area != 0.0 { area } else { 1.0 };
-        Ok(if self.zero_mean {
-            vec![vec![norm, s]]
+        let p = if self.zero_mean {
+            vec![norm, s]
         } else {
-            vec![vec![norm, mean, s]]
-        })
+            vec![norm, mean, s]
+        };
+        Ok(vec![Start::new("moments", p)])
     }
     fn scales(&self, data: &Data, start: &[f64]) -> Vec<f64> {
         let (span, _) = span_and_scale(data);

@@ -9,7 +9,7 @@ use chain_io::tables::fluctuation;
 
 use crate::data::Data;
 use crate::error::Result;
-use crate::model::{Derived, Model, ParamSpec, unit_of};
+use crate::model::{Derived, Model, ParamSpec, Start, unit_of};
 use crate::models::line::{checked, span_and_scale, two_point};
 
 /// The columns `chain-fit powerlaw` fits by default: κ(t) of
@@ -89,12 +89,7 @@ impl Model for PowerLaw {
         data.check_positive(x_name, true, "powerlaw")?;
         if self.space == Space::Log {
             data.check_positive(y_name, false, "powerlaw (log space)")?;
-            let logged = Data {
-                input: data.input.clone(),
-                x: data.x.iter().map(|v| v.log10()).collect(),
-                y: data.y.iter().map(|v| v.log10()).collect(),
-                rows: data.rows.clone(),
-            };
+            let logged = data.log10();
             checked(&logged, x_name, y_name, 2, "powerlaw")
         } else {
             checked(data, x_name, y_name, 2, "powerlaw")
@@ -119,11 +114,11 @@ impl Model for PowerLaw {
             }
         }
     }
-    fn starts(&self, data: &Data) -> Result<Vec<Vec<f64>>> {
+    fn starts(&self, data: &Data) -> Result<Vec<Start>> {
         match self.space {
             Space::Log => {
                 let (a, b) = two_point(&data.x, &data.y);
-                Ok(vec![vec![a, b]])
+                Ok(vec![Start::new("two-point", vec![a, b])])
             }
             Space::Linear => {
                 // Two-point line in log space through the positive points.
@@ -136,10 +131,10 @@ impl Model for PowerLaw {
                     .unzip();
                 if lx.len() >= 2 {
                     let (la, b) = two_point(&lx, &ly);
-                    Ok(vec![vec![la.exp(), b]])
+                    Ok(vec![Start::new("two-point", vec![la.exp(), b])])
                 } else {
                     let mean = data.y.iter().sum::<f64>() / data.len() as f64;
-                    Ok(vec![vec![mean, 0.0]])
+                    Ok(vec![Start::new("mean", vec![mean, 0.0])])
                 }
             }
         }

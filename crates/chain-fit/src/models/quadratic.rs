@@ -5,7 +5,7 @@
 
 use crate::data::Data;
 use crate::error::Result;
-use crate::model::{Derived, Model, ParamSpec};
+use crate::model::{Derived, Model, ParamSpec, Start};
 use crate::models::line::{checked, span_and_scale, two_point};
 use crate::models::powerlaw::Space;
 
@@ -47,12 +47,7 @@ impl Model for Quadratic {
         if self.space == Space::Log {
             data.check_positive(x_name, true, "quadratic (log space)")?;
             data.check_positive(y_name, false, "quadratic (log space)")?;
-            let logged = Data {
-                input: data.input.clone(),
-                x: data.x.iter().map(|v| v.log10()).collect(),
-                y: data.y.iter().map(|v| v.log10()).collect(),
-                rows: data.rows.clone(),
-            };
+            let logged = data.log10();
             checked(&logged, x_name, y_name, 3, "quadratic")
         } else {
             checked(data, x_name, y_name, 3, "quadratic")
@@ -66,9 +61,9 @@ impl Model for Quadratic {
         out[1] = u;
         out[2] = u * u;
     }
-    fn starts(&self, data: &Data) -> Result<Vec<Vec<f64>>> {
+    fn starts(&self, data: &Data) -> Result<Vec<Start>> {
         let (a, b) = two_point(&data.x, &data.y);
-        Ok(vec![vec![a, b, 0.0]])
+        Ok(vec![Start::new("two-point", vec![a, b, 0.0])])
     }
     fn scales(&self, data: &Data, _start: &[f64]) -> Vec<f64> {
         let (span, ys) = span_and_scale(data);
