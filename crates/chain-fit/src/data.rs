@@ -86,14 +86,14 @@ impl Data {
     }
 
     /// An empty set of points of the same input (with an error column if
-    /// this one has one).
-    fn empty_like(&self) -> Data {
+    /// this one has one), with room for `n`.
+    fn empty_like(&self, n: usize) -> Data {
         Data {
             input: self.input.clone(),
-            x: Vec::new(),
-            y: Vec::new(),
-            rows: Vec::new(),
-            err: self.err.as_ref().map(|_| Vec::new()),
+            x: Vec::with_capacity(n),
+            y: Vec::with_capacity(n),
+            rows: Vec::with_capacity(n),
+            err: self.err.as_ref().map(|_| Vec::with_capacity(n)),
         }
     }
 
@@ -136,9 +136,13 @@ impl Data {
     /// non-finite x (so that the finiteness check reports them instead of
     /// a range dropping them silently).
     pub fn select(&self, range: &Range) -> Data {
-        let mut out = self.empty_like();
+        if *range == Range::default() {
+            return self.clone();
+        }
+        let keep = |x: f64| !x.is_finite() || range.contains(x);
+        let mut out = self.empty_like(self.x.iter().filter(|&&x| keep(x)).count());
         for i in 0..self.len() {
-            if !self.x[i].is_finite() || range.contains(self.x[i]) {
+            if keep(self.x[i]) {
                 out.push_from(self, i);
             }
         }
@@ -226,17 +230,21 @@ impl Data {
 
     /// x takes at least `k` distinct values.
     pub fn check_x_spread(&self, x_name: &str, k: usize, model: &str) -> Result<()> {
-        let mut xs = self.x.clone();
-        xs.sort_by(f64::total_cmp);
-        xs.dedup();
-        if xs.len() < k {
+        let distinct = if self.x.is_empty() {
+            0
+        } else if self.x.windows(2).all(|w| w[0] <= w[1]) {
+            1 + self.x.windows(2).filter(|w| w[0] != w[1]).count()
+        } else {
+            let mut xs = self.x.clone();
+            xs.sort_by(f64::total_cmp);
+            xs.dedup();
+            xs.len()
+        };
+        if distinct < k {
             return Err(Error::column(
                 &self.input,
                 x_name,
-                format!(
-                    "only {} distinct value(s); the {model} model needs at least {k}",
-                    xs.len()
-                ),
+                format!("only {distinct} distinct value(s); the {model} model needs at least {k}"),
             ));
         }
         Ok(())
@@ -264,7 +272,7 @@ impl Data {
     /// sorted x.
     /// The error column, when there is one, goes with the window's maximum.
     pub fn envelope(&self, width: f64) -> Data {
-        let mut out = self.empty_like();
+        let mut out = self.empty_like(0);
         if self.is_empty() {
             return out;
         }
@@ -330,13 +338,19 @@ pub fn median(v: &[f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
+    // Selection instead of a sort: O(n), the same value.
     let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
     let m = s.len() / 2;
-    if s.len() % 2 == 1 {
-        s[m]
+    let (lower, mid, _) = s.select_nth_unstable_by(m, f64::total_cmp);
+    let mid = *mid;
+    if v.len() % 2 == 1 {
+        mid
     } else {
-        0.5 * (s[m - 1] + s[m])
+        let below = lower.iter().copied().fold(f64::NEG_INFINITY, |a, b| match a.total_cmp(&b) {
+            std::cmp::Ordering::Less => b,
+            _ => a,
+        });
+        0.5 * (below + mid)
     }
 }
 

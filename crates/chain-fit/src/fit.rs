@@ -3,6 +3,7 @@
 //! statistics. A weighted fit (`Data::err`) minimises Σ((y − f)/err)² and
 //! reports (JᵀWJ)⁻¹.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 use crate::data::{Data, Range};
@@ -47,7 +48,7 @@ pub fn fit(
     y_column: &str,
     opts: &FitOptions,
 ) -> Result<FitResult> {
-    fit_with_curve(model, raw, x_column, y_column, opts).map(|(r, _)| r)
+    fit_core(model, raw, x_column, y_column, opts, None, false).map(|(r, _)| r)
 }
 
 impl Curve {
@@ -68,10 +69,33 @@ pub fn fit_with_curve(
     fit_from(model, raw, x_column, y_column, opts, None)
 }
 
+/// [`fit`] from the given starts instead of the model's own (`None`: the
+/// model's), without the fitted points.
+pub fn fit_starting(
+    model: &dyn Model,
+    raw: &Data,
+    x_column: &str,
+    y_column: &str,
+    opts: &FitOptions,
+    starts: Option<Vec<Start>>,
+) -> Result<FitResult> {
+    fit_core(model, raw, x_column, y_column, opts, starts, false).map(|(r, _)| r)
+}
+
 /// The points a fit is made to: `raw` in the range, checked, through the
-/// envelope if asked.
-fn points(raw: &Data, x_column: &str, y_column: &str, opts: &FitOptions) -> Result<Data> {
-    let selected = raw.select(&opts.range);
+/// envelope if asked; and the number in the range.
+fn points<'a>(
+    raw: &'a Data,
+    x_column: &str,
+    y_column: &str,
+    opts: &FitOptions,
+) -> Result<(Cow<'a, Data>, usize)> {
+    // Borrowed when every point is in the range (no copy of a large series).
+    let selected: Cow<Data> = if opts.range == Range::default() {
+        Cow::Borrowed(raw)
+    } else {
+        Cow::Owned(raw.select(&opts.range))
+    };
     if selected.is_empty() {
         return Err(Error::data(
             &raw.input,
@@ -84,19 +108,21 @@ fn points(raw: &Data, x_column: &str, y_column: &str, opts: &FitOptions) -> Resu
         ));
     }
     selected.check_finite(x_column, y_column)?;
-    Ok(match opts.envelope {
+    let n_selected = selected.len();
+    let points = match opts.envelope {
         Some(w) => {
             if !(w > 0.0 && w.is_finite()) {
                 return Err(Error::Usage(format!(
                     "--envelope {w}: the window width must be a positive number (x units)"
                 )));
             }
-            let mut s = selected;
+            let mut s = selected.into_owned();
             s.sort_by_x();
-            s.envelope(w)
+            Cow::Owned(s.envelope(w))
         }
         None => selected,
-    })
+    };
+    Ok((points, n_selected))
 }
 
 /// [`fit_with_curve`] from the given starts instead of the model's own
@@ -110,8 +136,20 @@ pub fn fit_from(
     opts: &FitOptions,
     starts: Option<Vec<Start>>,
 ) -> Result<(FitResult, Curve)> {
-    let n_selected = raw.select(&opts.range).len();
-    let points = points(raw, x_column, y_column, opts)?;
+    fit_core(model, raw, x_column, y_column, opts, starts, true)
+        .map(|(r, c)| (r, c.expect("asked for")))
+}
+
+fn fit_core(
+    model: &dyn Model,
+    raw: &Data,
+    x_column: &str,
+    y_column: &str,
+    opts: &FitOptions,
+    starts: Option<Vec<Start>>,
+    want_curve: bool,
+) -> Result<(FitResult, Option<Curve>)> {
+    let (points, n_selected) = points(raw, x_column, y_column, opts)?;
     let prepared = model.prepare(&points, x_column, y_column)?;
     let specs = model.params();
     let m = specs.len();
@@ -138,11 +176,22 @@ pub fn fit_from(
         )));
     }
 
-    // One pass at the solution: the fitted values and JᵀWJ.
-    let mut fitted = vec![0.0; prepared.len()];
-    let sums = solver::accumulate(model, &prepared.x, &prepared.y, w, &p, Some(&mut fitted))
-        .ok_or_else(|| solver_err("the model is not finite at the solution".into()))?;
-    let good = Goodness::new(&prepared.y, &fitted, m);
+    // The sums at the solution (JᵀWJ, RSS): the solver's last evaluation
+    // when it is at this point and nothing more is needed, else one pass
+    // (which also gives the fitted values).
+    let (sums, fitted, good) = match &sol.sums {
+        Some(s) if p == sol.params && w.is_none() && !want_curve => {
+            let good = Goodness::from_rss(&prepared.y, s.rss, m);
+            (s.clone(), None, good)
+        }
+        _ => {
+            let mut fitted = vec![0.0; prepared.len()];
+            let s = solver::accumulate(model, &prepared.x, &prepared.y, w, &p, Some(&mut fitted))
+                .ok_or_else(|| solver_err("the model is not finite at the solution".into()))?;
+            let good = Goodness::new(&prepared.y, &fitted, m);
+            (s, Some(fitted), good)
+        }
+    };
     let jtj: Vec<Vec<f64>> = (0..m)
         .map(|a| sums.h[a * m..(a + 1) * m].to_vec())
         .collect();
@@ -211,33 +260,36 @@ pub fn fit_from(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
             (a.min(x), b.max(x))
         });
-    // The points as given, in the prepared (x-sorted) order: every
-    // prepare() sorts stably by a monotone map of x, so sorting the input
-    // points by x gives the same order (no round trip through log10).
-    let mut sorted = points.clone();
-    sorted.sort_by_x();
-    let (cx, cy) = if sorted.rows == prepared.rows {
-        (sorted.x, sorted.y)
-    } else {
-        (
-            prepared
-                .x
-                .iter()
-                .map(|&x| model.to_input(x, true))
-                .collect(),
-            prepared
-                .y
-                .iter()
-                .map(|&y| model.to_input(y, false))
-                .collect(),
-        )
-    };
-    let curve = Curve {
-        x: cx,
-        y: cy,
-        fitted: fitted.iter().map(|&f| model.to_input(f, false)).collect(),
-        residual: prepared.y.iter().zip(&fitted).map(|(y, f)| y - f).collect(),
-    };
+    let curve = fitted.filter(|_| want_curve).map(|fitted| {
+        // The points as given, in the prepared (x-sorted) order: every
+        // prepare() sorts stably by a monotone map of x, so sorting the
+        // input points by x gives the same order (no round trip through
+        // log10).
+        let mut sorted = points.clone().into_owned();
+        sorted.sort_by_x();
+        let (cx, cy) = if sorted.rows == prepared.rows {
+            (sorted.x, sorted.y)
+        } else {
+            (
+                prepared
+                    .x
+                    .iter()
+                    .map(|&x| model.to_input(x, true))
+                    .collect(),
+                prepared
+                    .y
+                    .iter()
+                    .map(|&y| model.to_input(y, false))
+                    .collect(),
+            )
+        };
+        Curve {
+            x: cx,
+            y: cy,
+            fitted: fitted.iter().map(|&f| model.to_input(f, false)).collect(),
+            residual: prepared.y.iter().zip(&fitted).map(|(y, f)| y - f).collect(),
+        }
+    });
     let named = |v: &[f64]| -> BTreeMap<String, f64> {
         names.iter().cloned().zip(v.iter().copied()).collect()
     };

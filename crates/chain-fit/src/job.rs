@@ -254,15 +254,21 @@ impl FitJob {
         let model = self.model.build(x, y, Some(&table));
         let rows = table.select(conditions);
         let data = table.data(x, y, &rows)?;
-        let (mut result, curve) = fit_with_curve(model.as_ref(), &data, x, y, opts)?;
+        let (mut result, curve) = match &self.curve {
+            Some(_) => {
+                let (r, c) = fit_with_curve(model.as_ref(), &data, x, y, opts)?;
+                (r, Some(c))
+            }
+            None => (fit(model.as_ref(), &data, x, y, opts)?, None),
+        };
         result.selection = selection_keys(conditions);
         let stage = self.stage(&table.input, x, y, model.as_ref());
-        if let Some(path) = &self.curve {
+        if let (Some(path), Some(curve)) = (&self.curve, &curve) {
             write_curve(
                 &OutputTarget::parse(path),
                 x,
                 y,
-                &curve,
+                curve,
                 table.carried_metadata(stage.clone())?,
             )?;
         }

@@ -44,13 +44,14 @@ pub mod model;
 pub mod models;
 pub mod result;
 pub mod solver;
+pub mod special;
 pub mod stats;
 pub mod sweep;
 pub mod table;
 
 pub use data::{Data, Range};
 pub use error::{Error, Result};
-pub use fit::{Curve, FitOptions, fit, fit_with_curve};
+pub use fit::{Curve, FitOptions, fit, fit_from, fit_starting, fit_with_curve};
 pub use job::{Done, FitJob};
 pub use model::Model;
 pub use result::FitResult;

@@ -54,6 +54,9 @@ pub struct SolverOptions {
     /// Converged when the step is at most this relative to q (D-norm;
     /// MINPACK's xtol).
     pub xtol: f64,
+    /// Converged when the Gauss–Newton step is at most this many standard
+    /// errors (the distance to the optimum that matters for the result).
+    pub setol: f64,
     /// Solve large fits on binned points first ([`solve`]).
     pub coarse: bool,
 }
@@ -62,9 +65,10 @@ impl Default for SolverOptions {
     fn default() -> Self {
         SolverOptions {
             max_iters: 500,
-            gtol: 1e-8,
-            ftol: 1e-15,
+            gtol: 1e-10,
+            ftol: 1e-18,
             xtol: 1e-15,
+            setol: 1e-6,
             coarse: true,
         }
     }
@@ -78,8 +82,9 @@ pub const METHOD: &str = "Levenberg-Marquardt (chain-fit's own, behind argmin 0.
 /// Iterations over which a start must lower the cost by 1e-7 relative.
 pub const PROGRESS_WINDOW: usize = 25;
 
-/// Largest cosine at which ftol/xtol count as convergence.
-const STATIONARY_COSINE: f64 = 1e-5;
+/// The largest Gauss–Newton step (in standard errors) at which a start
+/// that cannot progress (ftol, xtol, no progress) counts as converged.
+const FLOOR_DISTANCE: f64 = 1e-2;
 
 /// How one start ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -107,6 +112,9 @@ pub struct StartReport {
     /// The earlier start whose refinement this one shares (same coarse
     /// optimum).
     pub same_as: Option<usize>,
+    /// [`accumulate`]'s sums at `params` (none for an error or a shared
+    /// refinement).
+    pub sums: Option<Sums>,
 }
 
 /// How the coarse stage of a start (on binned points) ended.
@@ -134,6 +142,9 @@ pub struct Solution {
     pub start: Vec<f64>,
     /// Index of the chosen start in `starts`.
     pub chosen: usize,
+    /// [`accumulate`]'s sums at `params`, from the solver's last
+    /// evaluation.
+    pub sums: Option<Sums>,
     pub starts: Vec<StartReport>,
 }
 
@@ -162,23 +173,92 @@ pub struct Sums {
     pub h: Vec<f64>,
 }
 
-/// Dot product with four accumulators (vectorisable; the order of the sum
-/// is fixed, so results are reproducible).
+/// Dot product with eight accumulators: lane j sums the products of the
+/// elements i ≡ j (mod 8), the lanes are added pairwise, then the tail in
+/// order. The order is fixed, so the result is the same on every machine:
+/// on x86-64 the lanes are four SSE2 registers (SSE2 is part of the
+/// x86-64 baseline), elsewhere eight scalars.
 #[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let body = n - n % 8;
+    let lanes = lanes8(&a[..body], &b[..body]);
+    let mut s = ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3]))
+        + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
+    for (x, y) in a[body..].iter().zip(&b[body..]) {
         s += x * y;
     }
     s
+}
+
+/// The eight lane sums of [`dot`] over slices whose length is a multiple
+/// of 8.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn lanes8(a: &[f64], b: &[f64]) -> [f64; 8] {
+    use std::arch::x86_64::{_mm_add_pd, _mm_loadu_pd, _mm_mul_pd, _mm_setzero_pd, _mm_storeu_pd};
+    debug_assert!(a.len() == b.len() && a.len() % 8 == 0);
+    let mut out = [0.0f64; 8];
+    // SAFETY: SSE2 is always present on x86-64; every load reads
+    // a[i..i + 8] and b[i..i + 8] with i + 8 ≤ len, inside both slices; the
+    // stores write the eight elements of `out`.
+    unsafe {
+        let (mut s0, mut s1, mut s2, mut s3) = (
+            _mm_setzero_pd(),
+            _mm_setzero_pd(),
+            _mm_setzero_pd(),
+            _mm_setzero_pd(),
+        );
+        let (pa, pb) = (a.as_ptr(), b.as_ptr());
+        let mut i = 0;
+        while i + 8 <= a.len() {
+            s0 = _mm_add_pd(s0, _mm_mul_pd(_mm_loadu_pd(pa.add(i)), _mm_loadu_pd(pb.add(i))));
+            s1 = _mm_add_pd(
+                s1,
+                _mm_mul_pd(_mm_loadu_pd(pa.add(i + 2)), _mm_loadu_pd(pb.add(i + 2))),
+            );
+            s2 = _mm_add_pd(
+                s2,
+                _mm_mul_pd(_mm_loadu_pd(pa.add(i + 4)), _mm_loadu_pd(pb.add(i + 4))),
+            );
+            s3 = _mm_add_pd(
+                s3,
+                _mm_mul_pd(_mm_loadu_pd(pa.add(i + 6)), _mm_loadu_pd(pb.add(i + 6))),
+            );
+            i += 8;
+        }
+        let p = out.as_mut_ptr();
+        _mm_storeu_pd(p, s0);
+        _mm_storeu_pd(p.add(2), s1);
+        _mm_storeu_pd(p.add(4), s2);
+        _mm_storeu_pd(p.add(6), s3);
+    }
+    out
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+#[inline]
+fn lanes8(a: &[f64], b: &[f64]) -> [f64; 8] {
+    let mut acc = [0.0f64; 8];
+    for (x, y) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc
+}
+
+/// [`lanes8`] without SIMD (the reference the tests compare with).
+#[cfg(test)]
+fn lanes8_scalar(a: &[f64], b: &[f64]) -> [f64; 8] {
+    let mut acc = [0.0f64; 8];
+    for (x, y) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc
 }
 
 /// One pass over the points: the residual sum of squares, Jᵀr and JᵀJ at
@@ -265,6 +345,8 @@ struct Normal {
     cost: f64,
     g: Vec<f64>,
     h: Vec<f64>,
+    /// The same sums unscaled, in physical parameters.
+    sums: Sums,
 }
 
 impl Lsq<'_> {
@@ -290,6 +372,7 @@ impl Lsq<'_> {
             cost: 0.5 * s.rss / ys2,
             g,
             h,
+            sums: s,
         })
     }
 }
@@ -328,6 +411,25 @@ fn cholesky_solve(a: &[f64], b: &[f64]) -> Option<Vec<f64>> {
     h.iter().all(|v| v.is_finite()).then_some(h)
 }
 
+/// The length of the Gauss–Newton step −(JᵀJ)⁻¹Jᵀr in standard errors:
+/// √(−gᵀh / s²) with s² = 2·cost/dof, the squared distance to the optimum
+/// of the local linear model in units of the parameters' covariance. ∞
+/// where JᵀJ is singular.
+fn gn_distance(n: &Normal, dof: f64) -> f64 {
+    if n.cost <= 0.0 {
+        return 0.0;
+    }
+    let minus_g: Vec<f64> = n.g.iter().map(|v| -v).collect();
+    match cholesky_solve(&n.h, &minus_g) {
+        Some(h) => {
+            let q: f64 = -(0..h.len()).map(|k| n.g[k] * h[k]).sum::<f64>();
+            let s2 = 2.0 * n.cost / dof.max(1.0);
+            (q.max(0.0) / s2).sqrt()
+        }
+        None => f64::INFINITY,
+    }
+}
+
 /// Largest |cos| between a Jacobian column and the residual vector, from
 /// g = Jᵀr, diag(JᵀJ) and cost = ½|r|².
 fn max_cosine(n: &Normal) -> f64 {
@@ -360,6 +462,8 @@ pub struct LevenbergMarquardt {
     history: Vec<f64>,
     /// Set by `next_iter`, reported by `terminate`.
     stop: Option<(bool, String)>,
+    /// Points − parameters, for the standard errors of `setol`.
+    dof: f64,
     trace: bool,
 }
 
@@ -373,6 +477,7 @@ impl LevenbergMarquardt {
             nu: 2.0,
             history: Vec::new(),
             stop: None,
+            dof: 1.0,
             trace: std::env::var_os("CHAIN_FIT_TRACE").is_some(),
         }
     }
@@ -393,16 +498,25 @@ impl LevenbergMarquardt {
         }
     }
 
-    /// The stopping tests that do not need a step: an exact fit, gtol.
-    fn stationary(&self, n: &Normal) -> Option<(bool, String)> {
+    /// The stopping tests that do not need a step: an exact fit, gtol,
+    /// setol.
+    fn stationary(&self, n: &Normal, distance: f64) -> Option<(bool, String)> {
         if n.cost <= 1e-28 {
             return Some((true, "exact fit (cost ≈ 0)".into()));
         }
-        let c = max_cosine(n);
-        (c <= self.opts.gtol).then(|| {
-            (
+        if max_cosine(n) <= self.opts.gtol {
+            return Some((
                 true,
                 format!("gtol: every gradient cosine ≤ {:e}", self.opts.gtol),
+            ));
+        }
+        (distance <= self.opts.setol).then(|| {
+            (
+                true,
+                format!(
+                    "setol: the Gauss-Newton step is ≤ {:e} standard errors",
+                    self.opts.setol
+                ),
             )
         })
     }
@@ -428,7 +542,11 @@ impl<'a> Solver<Lsq<'a>, St> for LevenbergMarquardt {
             ));
         };
         self.update_d(&n);
-        self.stop = self.stationary(&n);
+        self.dof = problem
+            .problem
+            .as_ref()
+            .map_or(1.0, |p| (p.x.len() as f64 - q.len() as f64).max(1.0));
+        self.stop = self.stationary(&n, gn_distance(&n, self.dof));
         let cost = n.cost;
         self.history.push(cost);
         self.current = Some(n);
@@ -509,9 +627,11 @@ impl<'a> Solver<Lsq<'a>, St> for LevenbergMarquardt {
         let cur = self.current.as_ref().expect("set");
         self.history.push(cur.cost);
         let cosine = max_cosine(cur);
+        let distance = gn_distance(cur, self.dof);
         if self.trace {
             eprintln!(
-                "chain-fit trace: iter {} cost {:.9e} cos {cosine:.3e} mu {:.3e} rho {rho:.3e} {}",
+                "chain-fit trace: iter {} cost {:.9e} cos {cosine:.3e} gn-step {distance:.3e} SE \
+                 mu {:.3e} rho {rho:.3e} {}",
                 state.get_iter() + 1,
                 cur.cost,
                 self.mu,
@@ -519,20 +639,21 @@ impl<'a> Solver<Lsq<'a>, St> for LevenbergMarquardt {
             );
         }
         let stationary_or_stalled = |test: &str| {
-            if cosine <= STATIONARY_COSINE {
+            if distance <= FLOOR_DISTANCE {
                 (true, test.to_owned())
             } else {
                 (
                     false,
                     format!(
-                        "stalled: {test} at a point that is not a minimum (largest gradient \
-                         cosine {cosine:.2e})"
+                        "stalled: {test} at a point that is not a minimum (the Gauss-Newton \
+                         step is {distance:.2e} standard errors, largest gradient cosine \
+                         {cosine:.2e})"
                     ),
                 )
             }
         };
         let q_now = state.get_param().expect("set");
-        self.stop = if let Some(s) = self.stationary(cur) {
+        self.stop = if let Some(s) = self.stationary(cur, distance) {
             Some(s)
         } else if small_reduction {
             Some(stationary_or_stalled(&format!(
@@ -599,11 +720,32 @@ struct Run {
     termination: String,
     iterations: u64,
     evaluations: u64,
+    /// (JᵀJ)/s² at the end in physical parameters (m × m): the metric in
+    /// which a parameter difference is measured in standard errors.
+    metric: Vec<f64>,
+    /// The sums at the end point (what the statistics need).
+    sums: Option<Sums>,
 }
 
 impl Run {
+    /// The distance from `p` to this run's end point in its standard
+    /// errors.
+    fn distance(&self, p: &[f64]) -> f64 {
+        let m = p.len();
+        if self.metric.len() != m * m || self.params.len() != m {
+            return f64::INFINITY;
+        }
+        let d: Vec<f64> = p.iter().zip(&self.params).map(|(a, b)| a - b).collect();
+        let q: f64 = (0..m)
+            .map(|a| (0..m).map(|b| d[a] * self.metric[a * m + b] * d[b]).sum::<f64>())
+            .sum();
+        q.max(0.0).sqrt()
+    }
+
     fn failed(why: String, evaluations: u64) -> Run {
         Run {
+            metric: Vec::new(),
+            sums: None,
             params: Vec::new(),
             cost: f64::INFINITY,
             converged: false,
@@ -686,7 +828,18 @@ fn run(
     let Some(lsq) = res.problem().problem.as_ref() else {
         return Run::failed("argmin lost the problem".into(), evaluations);
     };
+    let metric = match &res.solver().current {
+        Some(nrm) if nrm.cost > 0.0 => {
+            let s2 = 2.0 * nrm.cost / res.solver().dof;
+            (0..n * n)
+                .map(|k| nrm.h[k] / (lsq.scale[k / n] * lsq.scale[k % n] * s2))
+                .collect()
+        }
+        _ => Vec::new(),
+    };
     Run {
+        metric,
+        sums: res.solver().current.as_ref().map(|c| c.sums.clone()),
         params: lsq.physical(&q),
         cost: state.get_cost(),
         converged,
@@ -720,6 +873,7 @@ fn report(start: &Start, r: Run, coarse: Option<&Run>) -> StartReport {
         termination: r.termination,
         iterations: r.iterations,
         evaluations: r.evaluations,
+        sums: r.sums,
         coarse: coarse.map(|c| CoarseReport {
             outcome: c.outcome.clone(),
             iterations: c.iterations,
@@ -734,6 +888,9 @@ fn report(start: &Start, r: Run, coarse: Option<&Run>) -> StartReport {
 pub const COARSE_ABOVE: usize = 8192;
 /// Bins of the coarse stage.
 pub const COARSE_BINS: usize = 2048;
+/// Two coarse optima closer than this many of the coarse fit's standard
+/// errors are one minimum (each is within 1e-2 of its own).
+pub const SAME_OPTIMUM: f64 = 0.1;
 
 /// The points binned in x: each non-empty bin of equal width is one point
 /// at the bin's weighted mean x and y, with weight √(Σ w²) (√count for an
@@ -778,9 +935,9 @@ pub fn coarsen(data: &Data, w: Option<&[f64]>, bins: usize) -> Option<(Data, Vec
 /// With more than [`COARSE_ABOVE`] points (and `opts.coarse`), each start
 /// is first solved on the binned points ([`coarsen`], gtol 1e-6), then on
 /// every point from the coarse optimum (from the start itself if the
-/// coarse stage did not converge). A start whose coarse optimum equals an
-/// earlier start's (to 1e-6 of the parameters' scales) shares that start's
-/// refinement instead of repeating it.
+/// coarse stage did not converge). A start whose coarse optimum is an
+/// earlier start's (within [`SAME_OPTIMUM`] of its standard errors) shares
+/// that start's refinement instead of repeating it.
 pub fn solve(
     model: &dyn Model,
     data: &Data,
@@ -795,11 +952,12 @@ pub fn solve(
     };
     let coarse_opts = SolverOptions {
         gtol: opts.gtol.max(1e-6),
+        setol: opts.setol.max(1e-2),
         ..*opts
     };
     let mut reports: Vec<StartReport> = Vec::new();
-    // (index of the report, coarse optimum) of the starts refined so far.
-    let mut refined: Vec<(usize, Vec<f64>)> = Vec::new();
+    // (index of the report, coarse run) of the starts refined so far.
+    let mut refined: Vec<(usize, Run)> = Vec::new();
     for s in starts {
         let Some((cdata, cw)) = &coarse else {
             reports.push(solve_from(model, data, w, s, opts));
@@ -811,13 +969,9 @@ pub fn solve(
             reports.push(report(s, full, Some(&c)));
             continue;
         }
-        let scale = scales_for(model, data, &c.params);
-        let same = refined.iter().find(|(_, q)| {
-            q.iter()
-                .zip(&c.params)
-                .zip(&scale)
-                .all(|((a, b), s)| (a - b).abs() <= 1e-6 * s)
-        });
+        let same = refined
+            .iter()
+            .find(|(_, r)| r.distance(&c.params) <= SAME_OPTIMUM);
         if let Some((j, _)) = same {
             let j = *j;
             let first = &reports[j];
@@ -834,6 +988,8 @@ pub fn solve(
                     ),
                     iterations: 0,
                     evaluations: 0,
+                    metric: Vec::new(),
+                    sums: None,
                 },
                 Some(&c),
             );
@@ -842,7 +998,7 @@ pub fn solve(
             continue;
         }
         let full = run(model, data, w, &c.params, opts);
-        refined.push((reports.len(), c.params.clone()));
+        refined.push((reports.len(), c.clone()));
         reports.push(report(s, full, Some(&c)));
     }
     let mut best: Option<usize> = None;
@@ -886,6 +1042,7 @@ pub fn solve(
         evaluations: b.evaluations,
         start: b.start.clone(),
         chosen,
+        sums: b.sums.clone(),
         starts: reports,
     })
 }
@@ -907,10 +1064,17 @@ mod tests {
     }
 
     #[test]
-    fn dot_matches_the_naive_sum() {
-        let a: Vec<f64> = (0..11).map(|i| i as f64 * 0.5).collect();
-        let b: Vec<f64> = (0..11).map(|i| 1.0 - i as f64).collect();
-        let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-        assert!((dot(&a, &b) - naive).abs() < 1e-12);
+    fn dot_matches_the_naive_sum_and_the_scalar_lanes_bit_for_bit() {
+        for n in [0usize, 1, 7, 8, 11, 64, 257] {
+            let a: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let b: Vec<f64> = (0..n).map(|i| 1.0 - (i as f64 * 0.11).cos()).collect();
+            let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert!((dot(&a, &b) - naive).abs() < 1e-12, "{n}");
+            let body = n - n % 8;
+            assert_eq!(
+                lanes8(&a[..body], &b[..body]),
+                lanes8_scalar(&a[..body], &b[..body])
+            );
+        }
     }
 }

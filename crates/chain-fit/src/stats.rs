@@ -78,6 +78,13 @@ impl Goodness {
         let rss = y.iter().zip(fitted).map(|(a, b)| (a - b).powi(2)).sum();
         Goodness { n, p, rss, tss }
     }
+    /// From a residual sum of squares already known (TSS from `y`).
+    pub fn from_rss(y: &[f64], rss: f64, p: usize) -> Self {
+        let n = y.len();
+        let mean = y.iter().sum::<f64>() / n as f64;
+        let tss = y.iter().map(|v| (v - mean).powi(2)).sum();
+        Goodness { n, p, rss, tss }
+    }
     pub fn dof(&self) -> usize {
         self.n - self.p
     }

@@ -16,6 +16,7 @@ use std::f64::consts::PI;
 use chain_io::tables::vmax;
 
 use crate::data::{Data, median, moving_average};
+use crate::solver::dot;
 use crate::error::Result;
 use crate::model::{Derived, Model, ParamSpec, Start, unit_of};
 
@@ -38,31 +39,26 @@ impl Erfc {
     }
 }
 
-/// erfc from libm.
+/// erfc (fdlibm's algorithm with the platform's exp: [`crate::special`]).
 pub fn erfc(z: f64) -> f64 {
-    libm::erfc(z)
+    crate::special::erfc(z)
 }
 
-/// 2/√π.
-const TWO_OVER_SQRT_PI: f64 = std::f64::consts::FRAC_2_SQRT_PI;
-
-/// erfc(z) and its slope's magnitude 2/√π·exp(−z²), with the tails where
-/// both are exact constants taken without a call: erfc(z) = 0 and
-/// exp(−z²) = 0 in f64 for z > 27.3, erfc(z) = 2 to the last bit for
-/// z < −6 (erfc(6) = 2.2e-17 < half an ulp of 2).
+/// erfc(z) and its slope's magnitude 2/√π·exp(−z²) in one call
+/// ([`crate::special::erfc_and_slope`]), the tail where both vanish in f64
+/// (z > 27.5) taken without one.
 #[inline]
 pub fn erfc_and_slope(z: f64) -> (f64, f64) {
     if z > 27.5 {
         (0.0, 0.0)
-    } else if z < -27.5 {
-        (2.0, 0.0)
     } else {
-        let e = if z < -6.0 { 2.0 } else { erfc(z) };
-        (e, TWO_OVER_SQRT_PI * (-z * z).exp())
+        crate::special::erfc_and_slope(z)
     }
 }
 
-/// erfc(z) with the exact constant tails of [`erfc_and_slope`].
+/// erfc(z) with the tails where it is a constant in f64 taken without a
+/// call: 0 for z > 27.5, 2 to the last bit for z < −6 (erfc(6) = 2.2e-17 is
+/// below half an ulp of 2).
 #[inline]
 fn erfc_fast(z: f64) -> f64 {
     if z > 27.5 {
@@ -197,8 +193,13 @@ const GRID_SIGMAS: usize = 12;
 /// Bins of the approximate search (a multiple of [`GRID_TAUS`]): their
 /// width, span/2000, is half the smallest σ of the grid.
 const GRID_BINS: usize = 2000;
-/// Cells of the approximate search re-ranked on every point.
+/// Cells of the lattice search re-ranked at the bins' mean x, at most.
 const GRID_RERANK: usize = 3;
+/// Cells whose lattice RSS is within this fraction of the best are
+/// re-ranked. The lattice RSS of the competitive cells is within 2.2e-3 of
+/// the exact one on every series of the study (56 whole and first-200-ms
+/// |v_max| series, the QUICK ones, synthetic ones).
+const GRID_MARGIN: f64 = 0.02;
 
 fn grid_cell(x0: f64, span: f64, it: usize, is: usize) -> (f64, f64) {
     let tau = x0 + span * it as f64 / GRID_TAUS as f64;
@@ -229,20 +230,6 @@ fn profile_from_sums(
     Some((a, b + mean_y, rss.max(0.0)))
 }
 
-/// [`profile`] in one pass over the points (centred y).
-fn profile_one_pass(data: &Data, mean_y: f64, tau: f64, sigma: f64) -> Option<(f64, f64, f64)> {
-    let (mut se, mut see, mut sey, mut syy) = (0.0, 0.0, 0.0, 0.0);
-    for (&x, &y) in data.x.iter().zip(&data.y) {
-        let e = erfc_fast((x - tau) / sigma);
-        let yc = y - mean_y;
-        se += e;
-        see += e * e;
-        sey += e * yc;
-        syy += yc * yc;
-    }
-    profile_from_sums(data.len() as f64, se, see, sey, syy, mean_y)
-}
-
 /// The best point of a coarse (τ*, σ) grid, v_a and v_b profiled out: 41
 /// τ* from the first to the last x, 13 σ log-spaced from span/1000 to
 /// span, the lowest RSS wins (the first on a tie). Every point against
@@ -253,8 +240,13 @@ fn profile_one_pass(data: &Data, mean_y: f64, tau: f64, sigma: f64) -> Option<(f
 /// with its count and its sum of y; the τ* of the grid fall on bin edges,
 /// so for one σ every cell's sums are correlations of the bins with one
 /// array of erfc values at the 4000 centre-to-τ* offsets (13 × 4000 erfc
-/// calls in all). The three best cells of that approximation are then
-/// ranked by their exact RSS over every point.
+/// calls in all). When other cells of that approximation come within 2 %
+/// of the best (its error is ~1e-3), the best three are ranked again with
+/// every bin at the mean x of its points (second order in the bin width).
+/// On every series of the study tried (the 56 whole and first-200-ms
+/// |v_max| series of the full build, the QUICK ones, synthetic ones) this
+/// picks the exhaustive search's cell; the test suite checks it on seeded
+/// synthetic series.
 pub fn grid_start(data: &Data) -> Option<[f64; 4]> {
     let n = data.len();
     let x0 = data.x[0];
@@ -269,48 +261,91 @@ pub fn grid_start(data: &Data) -> Option<[f64; 4]> {
     let bins = GRID_BINS;
     let w = span / bins as f64;
     let mut count = vec![0.0f64; bins];
+    let mut sum_x = vec![0.0f64; bins];
     let mut sum_y = vec![0.0f64; bins];
     let mut syy = 0.0;
     for (&x, &y) in data.x.iter().zip(&data.y) {
         let b = (((x - x0) / w) as usize).min(bins - 1);
         let yc = y - mean_y;
         count[b] += 1.0;
+        sum_x[b] += x;
         sum_y[b] += yc;
         syy += yc * yc;
     }
     let per_tau = bins / GRID_TAUS;
+    // Prefix sums of the counts and of the centred y: where erfc is 2 (far
+    // before τ*) a cell's sums need no products.
+    let mut count_before = vec![0.0f64; bins + 1];
+    let mut y_before = vec![0.0f64; bins + 1];
+    for b in 0..bins {
+        count_before[b + 1] = count_before[b] + count[b];
+        y_before[b + 1] = y_before[b] + sum_y[b];
+    }
     // e[d + bins] = erfc((d + ½)·w/σ) for d = −bins..bins: bin b against
     // τ_i = x0 + i·per_tau·w is offset d = b − i·per_tau.
     let mut e = vec![0.0f64; 2 * bins];
-    let mut e2c = vec![0.0f64; bins];
-    let mut ec = vec![0.0f64; bins];
-    let mut cells: Vec<(f64, usize, usize)> = Vec::with_capacity((GRID_TAUS + 1) * 13);
+    let mut e2 = vec![0.0f64; 2 * bins];
+    // (RSS, τ index, σ index, v_a, v_b) of every cell, from the bins.
+    let mut cells: Vec<(f64, usize, usize, f64, f64)> =
+        Vec::with_capacity((GRID_TAUS + 1) * (GRID_SIGMAS + 1));
     for is in 0..=GRID_SIGMAS {
         let (_, sigma) = grid_cell(x0, span, 0, is);
-        for (k, v) in e.iter_mut().enumerate() {
-            *v = erfc_fast((k as f64 - bins as f64 + 0.5) * w / sigma);
+        // erfc(−z) = 2 − erfc(z): the offsets below τ* mirror those above.
+        for j in 0..bins {
+            let v = erfc_fast((j as f64 + 0.5) * w / sigma);
+            e[bins + j] = v;
+            e[bins - 1 - j] = 2.0 - v;
         }
+        for (v, v2) in e.iter().zip(e2.iter_mut()) {
+            *v2 = v * v;
+        }
+        // e is exactly 2 below `live_lo` and exactly 0 from `live_hi` on.
+        let live_lo = e.iter().position(|&v| v != 2.0).unwrap_or(e.len());
+        let live_hi = e.iter().rposition(|&v| v != 0.0).map_or(0, |k| k + 1);
         for it in 0..=GRID_TAUS {
             let off = bins - it * per_tau;
-            let ei = &e[off..off + bins];
-            for b in 0..bins {
-                ec[b] = ei[b] * count[b];
-                e2c[b] = ei[b] * ec[b];
-            }
-            let se: f64 = ec.iter().sum();
-            let see: f64 = e2c.iter().sum();
-            let sey: f64 = ei.iter().zip(&sum_y).map(|(a, b)| a * b).sum();
-            if let Some((_, _, rss)) = profile_from_sums(n as f64, se, see, sey, syy, mean_y) {
-                cells.push((rss, it, is));
+            // Bins [0, lo) see e = 2, [lo, hi) the live part, [hi, bins) 0.
+            let lo = live_lo.saturating_sub(off).min(bins);
+            let hi = live_hi.saturating_sub(off).clamp(lo, bins);
+            let live = off + lo..off + hi;
+            let se = 2.0 * count_before[lo] + dot(&e[live.clone()], &count[lo..hi]);
+            let see = 4.0 * count_before[lo] + dot(&e2[live.clone()], &count[lo..hi]);
+            let sey = 2.0 * y_before[lo] + dot(&e[live], &sum_y[lo..hi]);
+            if let Some((a, b, rss)) = profile_from_sums(n as f64, se, see, sey, syy, mean_y) {
+                cells.push((rss, it, is, a, b));
             }
         }
     }
-    // The best few cells (in grid order on ties), then their exact RSS.
+    // The best cell, unless others come within the approximation's
+    // margin: then those (at most three) by their exact RSS.
     cells.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
-    let mut best: Option<(f64, (usize, usize), [f64; 4])> = None;
-    for &(_, it, is) in cells.iter().take(GRID_RERANK) {
+    let (best_rss, it, is, a, b) = *cells.first()?;
+    let close: Vec<_> = cells
+        .iter()
+        .take(GRID_RERANK)
+        .filter(|c| c.0 <= best_rss * (1.0 + GRID_MARGIN))
+        .collect();
+    if close.len() == 1 {
         let (tau, sigma) = grid_cell(x0, span, it, is);
-        if let Some((a, b, rss)) = profile_one_pass(data, mean_y, tau, sigma) {
+        return Some([a, tau, sigma, b]);
+    }
+    // Re-ranked with every bin at its mean x (second order in the bin
+    // width, where the lattice is first order).
+    let means: Vec<(f64, f64, f64)> = (0..bins)
+        .filter(|&b| count[b] > 0.0)
+        .map(|b| (sum_x[b] / count[b], count[b], sum_y[b]))
+        .collect();
+    let mut best: Option<(f64, (usize, usize), [f64; 4])> = None;
+    for &&(_, it, is, _, _) in &close {
+        let (tau, sigma) = grid_cell(x0, span, it, is);
+        let (mut se, mut see, mut sey) = (0.0, 0.0, 0.0);
+        for &(xm, c, ys) in &means {
+            let e = erfc_fast((xm - tau) / sigma);
+            se += c * e;
+            see += c * e * e;
+            sey += e * ys;
+        }
+        if let Some((a, b, rss)) = profile_from_sums(n as f64, se, see, sey, syy, mean_y) {
             let better = match &best {
                 None => true,
                 Some((c, cell, _)) => rss < *c || (rss == *c && (it, is) < *cell),
@@ -433,8 +468,9 @@ impl Model for Erfc {
                 let (j1, rest) = rest.split_at_mut(n);
                 let (j2, j3) = rest.split_at_mut(n);
                 let a_over_s = a / sigma;
+                let inv_sigma = 1.0 / sigma;
                 for i in 0..n {
-                    let z = (x[i] - tau) / sigma;
+                    let z = (x[i] - tau) * inv_sigma;
                     let (e, g) = erfc_and_slope(z);
                     f[i] = a * e + b;
                     j0[i] = e;
