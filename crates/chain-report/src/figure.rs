@@ -176,12 +176,65 @@ pub fn xml_comment_safe(s: &str) -> String {
     out
 }
 
+/// An image of a figure as its sidecar lists it: the file name (beside
+/// the sidecar) and the SHA-256 of its bytes, so that the page publishes
+/// only the images this run of chain-report wrote.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq, Eq)]
+pub struct ImageRecord {
+    pub file: String,
+    pub sha256: String,
+}
+
+/// The sidecar `STEM.json`: the provenance, then the images.
+#[derive(Serialize)]
+struct Sidecar<'a> {
+    #[serde(flatten)]
+    provenance: &'a Provenance,
+    images: Vec<ImageRecord>,
+}
+
+/// The largest figure drawn, in pixels (an RGB buffer of 192 MiB).
+pub const MAX_PIXELS: u64 = 64 << 20;
+
+/// A figure's size, if it can be drawn: at least one pixel each way, at
+/// most [`MAX_PIXELS`] in all. A command-line mistake otherwise.
+pub fn check_size(fig: &impl Figure) -> Result<(u32, u32)> {
+    let (w, h) = fig.size();
+    let pixels = u64::from(w) * u64::from(h);
+    if w == 0 || h == 0 || pixels > MAX_PIXELS {
+        return Err(Error::usage(format!(
+            "the figure would be {w} × {h} pixels; it must have between 1 and {} M: \
+             give another --panel-width or --panel-height, or fewer panels",
+            MAX_PIXELS >> 20
+        )));
+    }
+    Ok((w, h))
+}
+
 /// The files a figure was written to.
 #[derive(Debug, Clone)]
 pub struct Written {
     pub png: PathBuf,
     pub svg: PathBuf,
     pub json: PathBuf,
+}
+
+impl Written {
+    /// The files a figure with output stem `stem` writes (`fig1.png` is
+    /// taken as the stem `fig1`).
+    pub fn for_stem(stem: &Path) -> Written {
+        let stem = strip_known_ext(stem);
+        Written {
+            png: with_ext(&stem, "png"),
+            svg: with_ext(&stem, "svg"),
+            json: with_ext(&stem, "json"),
+        }
+    }
+
+    /// The three files.
+    pub fn files(&self) -> [&Path; 3] {
+        [&self.png, &self.svg, &self.json]
+    }
 }
 
 /// `STEM` + `.ext` (the stem may contain dots: `out/fig1/fig1`).
@@ -195,21 +248,31 @@ pub fn with_ext(stem: &Path, ext: &str) -> PathBuf {
 /// Draws `fig` and writes `STEM.png`, `STEM.svg`, `STEM.json` atomically.
 pub fn write_figure(fig: &impl Figure, stem: &Path, prov: &Provenance) -> Result<Written> {
     crate::font::register();
-    let stem = strip_known_ext(stem);
-    let written = Written {
-        png: with_ext(&stem, "png"),
-        svg: with_ext(&stem, "svg"),
-        json: with_ext(&stem, "json"),
-    };
+    let written = Written::for_stem(stem);
     let mut prov = prov.clone();
     prov.outputs = [&written.png, &written.svg, &written.json]
         .iter()
         .map(|p| p.display().to_string())
         .collect();
     // Draw both before writing anything: a drawing error leaves no file.
+    check_size(fig)?;
     let png = render_png(fig, &written.png, &prov)?;
     let svg = render_svg(fig, &written.svg, &prov)?;
-    let json = serde_json::to_string_pretty(&prov).expect("provenance serialises") + "\n";
+    let image = |path: &Path, bytes: &[u8]| ImageRecord {
+        file: path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        sha256: crate::sha256::sha256_hex(bytes),
+    };
+    let sidecar = Sidecar {
+        provenance: &prov,
+        images: vec![
+            image(&written.png, &png),
+            image(&written.svg, svg.as_bytes()),
+        ],
+    };
+    let json = serde_json::to_string_pretty(&sidecar).expect("provenance serialises") + "\n";
     write_atomic(&written.png, &png)?;
     write_atomic(&written.svg, svg.as_bytes())?;
     write_atomic(&written.json, json.as_bytes())?;
@@ -274,8 +337,11 @@ pub fn encode_png(
     Ok(out)
 }
 
-fn render_svg(fig: &impl Figure, path: &Path, prov: &Provenance) -> Result<String> {
-    let (w, h) = fig.size();
+/// Draws `fig` as SVG in memory (`path` names it in errors), with the
+/// provenance comment of `prov`: what [`write_figure`] writes as
+/// `STEM.svg`.
+pub fn render_svg(fig: &impl Figure, path: &Path, prov: &Provenance) -> Result<String> {
+    let (w, h) = check_size(fig)?;
     let mut s = String::new();
     let mut raster = Raster {
         deferred: true,

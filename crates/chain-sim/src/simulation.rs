@@ -95,9 +95,27 @@ pub struct EnsembleSetup {
 pub struct SimulationOptions {
     /// The bit-reproducible kernel (see `integrator::velocity_verlet`).
     pub exact: bool,
-    /// Run only this member of the config's ensemble (bit-identical to it
-    /// in the whole ensemble's file).
-    pub only_member: Option<u32>,
+    /// Run only these members of the config's ensemble, `first..=last`
+    /// (each bit-identical to its rows in the whole ensemble's file): a
+    /// rerun of one member, or one shard of an ensemble split across jobs.
+    pub only_members: Option<(u32, u32)>,
+}
+
+/// Everything a simulation holds that the config does not: what a
+/// checkpoint saves and a resume puts back.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimulationState {
+    pub sample: u64,
+    pub steps_since_check: u64,
+    pub energy_checks: u64,
+    /// Per member slot.
+    pub max_rel_error: Vec<f64>,
+    /// Per member slot: the wall impulses (left, right).
+    pub wall_impulse: Vec<[f64; 2]>,
+    /// Per member slot: displacements then velocities of grains 1..=N
+    /// (kept beside the header in a binary file, not in JSON).
+    #[serde(skip)]
+    pub xv: Vec<(Vec<f64>, Vec<f64>)>,
 }
 
 /// One or more members of a chain being integrated, sample by sample.
@@ -132,7 +150,7 @@ impl Simulation {
             source,
             SimulationOptions {
                 exact,
-                only_member: None,
+                only_members: None,
             },
         )
     }
@@ -155,22 +173,27 @@ impl Simulation {
                 ),
             })?;
         let physics = chain.physics();
-        let (ensemble, members, v0s) = match (&config.ensemble, options.only_member) {
+        let (ensemble, members, v0s) = match (&config.ensemble, options.only_members) {
             (None, None) => (None, vec![0], vec![chain.v0.clone()]),
             (None, Some(_)) => {
                 return Err(SimError::Usage(
-                    "--only-member: the config has no ensemble (give --members K)".into(),
+                    "--only-member(s): the config has no ensemble (give --members K)".into(),
                 ));
             }
             (Some(spec), only) => {
                 let (k, perturbation, seed) = spec.check(source)?;
                 let members: Vec<u32> = match only {
-                    Some(m) if m >= k => {
+                    Some((first, last)) if first > last || last >= k => {
                         return Err(SimError::Usage(format!(
-                            "--only-member {m}: the ensemble has members 0..{k}"
+                            "--only-member(s) {first}{}: the ensemble has members 0..{k}",
+                            if first == last {
+                                String::new()
+                            } else {
+                                format!("-{last}")
+                            }
                         )));
                     }
-                    Some(m) => vec![m],
+                    Some((first, last)) => (first..=last).collect(),
                     None => (0..k).collect(),
                 };
                 let v0s =
@@ -179,7 +202,7 @@ impl Simulation {
                     members: k,
                     perturbation,
                     seed,
-                    only: only.map(|m| vec![m]),
+                    only: only.map(|_| members.clone()),
                 };
                 (Some(setup), members, v0s)
             }
@@ -259,6 +282,63 @@ impl Simulation {
     /// every member is bit-identical to a single run on this kernel.
     pub fn integrator_variant(&self) -> &'static str {
         self.engine.kernel_name()
+    }
+
+    /// The state beyond the config, for a checkpoint (at a sample).
+    pub fn snapshot(&self) -> SimulationState {
+        let n = self.chain.len();
+        let xv = (0..self.members.len())
+            .map(|slot| {
+                let (mut x, mut v) = (vec![0.0; n], vec![0.0; n]);
+                self.member_x(slot, &mut x);
+                self.member_v(slot, &mut v);
+                (x, v)
+            })
+            .collect();
+        SimulationState {
+            sample: self.sample,
+            steps_since_check: self.steps_since_check,
+            energy_checks: self.energy_checks,
+            max_rel_error: self.max_rel_error.clone(),
+            wall_impulse: (0..self.members.len())
+                .map(|s| self.engine.wall_impulse(s))
+                .collect(),
+            xv,
+        }
+    }
+
+    /// Puts back a state taken by [`Simulation::snapshot`] from a
+    /// simulation of the same config; an error says what does not fit.
+    pub fn restore(&mut self, state: &SimulationState) -> Result<(), String> {
+        let k = self.members.len();
+        let n = self.chain.len();
+        if state.xv.len() != k
+            || state.max_rel_error.len() != k
+            || state.wall_impulse.len() != k
+            || state.xv.iter().any(|(x, v)| x.len() != n || v.len() != n)
+        {
+            return Err(format!(
+                "the checkpoint holds {} members, the run {k} members of {n} grains",
+                state.xv.len()
+            ));
+        }
+        if state.sample >= self.plan.samples {
+            return Err(format!(
+                "the checkpoint is at sample {} of a run of {}",
+                state.sample, self.plan.samples
+            ));
+        }
+        for (slot, ((x, v), imp)) in state.xv.iter().zip(&state.wall_impulse).enumerate() {
+            match &mut self.engine {
+                Engine::Single { state, .. } => state.restore(x, v, *imp),
+                Engine::Lanes { state, .. } => state.restore(slot, x, v, *imp),
+            }
+        }
+        self.sample = state.sample;
+        self.steps_since_check = state.steps_since_check;
+        self.energy_checks = state.energy_checks;
+        self.max_rel_error = state.max_rel_error.clone();
+        Ok(())
     }
 
     /// What the run will cost (see [`crate::cost`]).

@@ -4,6 +4,7 @@
 
 pub mod contacts;
 pub mod energy;
+pub mod ensemble;
 pub mod fluctuation;
 pub mod impulse;
 pub mod ke_density;
@@ -27,8 +28,10 @@ pub struct Io {
 }
 
 impl Io {
-    /// Opens the input.
+    /// Opens the input, once the output is known to be creatable and not
+    /// the input itself.
     pub fn open(&self) -> Result<(TrajectoryReader, Context)> {
+        chain_io::guard::check([&self.input], [&self.output])?;
         open(&self.input)
     }
 
