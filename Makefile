@@ -34,7 +34,7 @@ LAUNCH ?=
 SRUN_FLAGS ?=
 SRUN = srun -N1 -n1 --exclusive --quiet --quit-on-interrupt --job-name=$(@F) $(SRUN_FLAGS)
 
-.PHONY: help build test fuzz bench bench-sim bench-analyze trajectory clean sweep plan sweep-rules
+.PHONY: help build test fuzz bench bench-sim bench-analyze bench-fit trajectory clean sweep plan sweep-rules
 .DEFAULT_GOAL := help
 
 help:
@@ -51,7 +51,7 @@ help:
 	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
 	@echo "make test         run every test (release build)"
 	@echo "make fuzz         every input surface fuzzed, FUZZ_CASES (10000) cases each"
-	@echo "make bench        chain-sim against bench/baseline.c, then chain-analyze on 10^8 rows (bench-sim, bench-analyze)"
+	@echo "make bench        chain-sim against bench/baseline.c, chain-analyze on 10^8 rows, chain-fit erfc against scipy (bench-sim, bench-analyze, bench-fit)"
 	@echo "make clean        remove $(OUT)/ and out-quick/ (not target/)"
 
 
@@ -109,13 +109,18 @@ fuzz:
 
 # The simulator against the C yardstick, then the analyses' single-pass
 # throughput (arrow readers and polars lazy) on a 10^8-row trajectory.
-bench: bench-sim bench-analyze
+bench: bench-sim bench-analyze bench-fit
 
 bench-sim:
 	bash bench/run.sh
 
 bench-analyze:
 	CHAIN_ANALYZE_BENCH_ROWS=$${CHAIN_ANALYZE_BENCH_ROWS:-1e8} $(CARGO) bench -p chain-analyze --features polars
+
+# chain-fit erfc against scipy's curve_fit on the same 2·10^4 and 10^5
+# points, interleaved, the ratio of the medians (bench/fit_scipy.py).
+bench-fit:
+	bash bench/fit-scipy.sh
 
 clean:
 	rm -rf $(OUT) out-quick

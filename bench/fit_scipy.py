@@ -3,7 +3,7 @@
 same synthetic |v_max|(t) series (bench/fit-scipy.sh runs this in a venv
 with numpy, scipy and pyarrow from PyPI).
 
-    fit_scipy.py CHAIN_FIT OUT_DIR [--reps R]
+    fit_scipy.py CHAIN_FIT FIT_TIMED OUT_DIR [--reps R]
 
 The series are Eq. (4) with Gaussian noise, sampled every 10 us as
 chain-analyze vmax samples a run: v_a = 2e-5, tau* = 16 ms, sigma = 8 ms,
@@ -24,12 +24,16 @@ data already in memory), with scipy's default tolerances (ftol = xtol =
 series; the optimum both are compared with is scipy's from the same p0
 with ftol = xtol = gtol = 1e-15 (untimed), and the default fit's distance
 from it is shown too.
-chain-fit: `chain-fit erfc FILE -o OUT.json` timed as a whole process
-(start, reading Parquet, both starts, statistics, writing the JSON).
-The two alternate, R repetitions each; the table gives the median and the
-minimum, the ratio of the medians, and the largest relative difference of
-the four parameters. Exit status 1 if the optima differ by more than 1e-6
-relative or chain-fit's median time exceeds scipy's.
+chain-fit: the same call alone, the data already in memory
+(crates/chain-fit/examples/fit_timed.rs times `chain_fit::fit` around
+the erfc fit: starts, solver, statistics), and, for information, `chain-fit
+erfc FILE -o OUT.json` as a whole process (start, reading Parquet, the
+fit, writing the JSON). The sides alternate, R repetitions each (default
+3); the table gives the medians and minima, the ratio of the medians
+(chain-fit / scipy: below 1 is faster), and the largest relative
+difference of the four parameters from the tight optimum. Exit status 1
+if an optimum differs by more than 1e-6 relative or chain-fit's median
+time for the call exceeds scipy's.
 """
 import json
 import os
@@ -72,12 +76,12 @@ def user_p0(t, y):
 
 def main():
     args = sys.argv[1:]
-    reps = 5
+    reps = 3
     if "--reps" in args:
         i = args.index("--reps")
         reps = int(args[i + 1])
         del args[i:i + 2]
-    chain_fit, out = args
+    chain_fit, fit_timed, out = args
     os.makedirs(out, exist_ok=True)
     cases = [(20000, False), (100000, False), (20000, True), (100000, True)]
     load_before = os.getloadavg()
@@ -89,15 +93,21 @@ def main():
         pq.write_table(pa.table({"t_us": t, "vmax_mm_per_us": y}), path)
         result = path[:-len(".parquet")] + ".json"
         p0 = user_p0(t, y)
-        sp_times, cf_times = [], []
+        sp_times, cf_times, proc_times = [], [], []
         for _ in range(reps):
             t0 = time.perf_counter()
             popt, _, info, _, _ = curve_fit(model, t, y, p0=p0, full_output=True)
             sp_times.append(time.perf_counter() - t0)
+            ran = subprocess.run([fit_timed, path], capture_output=True, text=True)
+            if ran.returncode != 0:
+                print(f"fit_timed failed on {path}: {ran.stderr.strip()}", file=sys.stderr)
+                sys.exit(1)
+            timed = json.loads(ran.stdout)
+            cf_times.append(timed["ms"] * 1e-3)
             t0 = time.perf_counter()
             ran = subprocess.run([chain_fit, "erfc", path, "-o", result],
                                  capture_output=True, text=True)
-            cf_times.append(time.perf_counter() - t0)
+            proc_times.append(time.perf_counter() - t0)
             if ran.returncode != 0:
                 print(f"chain-fit failed on {path}: {ran.stderr.strip()}", file=sys.stderr)
                 sys.exit(1)
@@ -105,37 +115,43 @@ def main():
         with open(result) as f:
             fit = json.load(f)
         ours = [fit["parameters"][k]["value"] for k in PARAMS]
-        diff = max(abs(a - b) / abs(b) for a, b in zip(ours, ref))
+        timed_ours = [timed["parameters"][k] for k in PARAMS]
+        diff = max(max(abs(a - b) / abs(b) for a, b in zip(v, ref)) for v in (ours, timed_ours))
         sp_diff = max(abs(a - b) / abs(b) for a, b in zip(popt, ref))
-        sp_med, cf_med = np.median(sp_times), np.median(cf_times)
-        solver = fit["solver"]
-        starts = " ".join(
-            f"{s['name']}:{s.get('coarse', {}).get('iterations', 0)}+{s['iterations']}"
-            for s in solver["starts"])
+        sp_med, cf_med, proc_med = np.median(sp_times), np.median(cf_times), np.median(proc_times)
         rows.append((n, "mid-span" if mid else "whole run", sp_med, min(sp_times), info["nfev"],
-                     cf_med, min(cf_times), starts, cf_med / sp_med, diff, sp_diff))
+                     cf_med, min(cf_times), proc_med, " ".join(timed["starts"]),
+                     cf_med / sp_med, proc_med / sp_med, diff, sp_diff, ref, ours))
         if diff > 1e-6 or cf_med > sp_med:
             failed = True
     load_after = os.getloadavg()
     print(f"chain-fit erfc against scipy {__import__('scipy').__version__} curve_fit (lm), "
-          f"{reps} repetitions each, alternating; times in ms (median / min)")
+          f"{reps} repetitions each, interleaved; times in ms (median / min)")
     print(f"load average before {load_before[0]:.2f}, after {load_after[0]:.2f} "
           f"({os.cpu_count()} CPUs)")
     head = (f"{'points':>7} {'step':<10} {'scipy':>15} {'nfev':>5} {'chain-fit':>15} "
-            f"{'iterations (coarse+full)':<26} {'cf/scipy':>8} {'cf: rel diff':>12} "
-            f"{'scipy: rel diff':>15}")
+            f"{'process':>8} {'starts (coarse+full)':<22} {'cf/scipy':>8} {'proc/sp':>7} "
+            f"{'cf rel diff':>11} {'sp rel diff':>11}")
     print(head)
-    for n, kind, sm, smin, nfev, cm, cmin, starts, ratio, diff, sp_diff in rows:
+    for (n, kind, sm, smin, nfev, cm, cmin, pm, starts, ratio, pratio, diff, sp_diff,
+         _, _) in rows:
         print(f"{n:>7} {kind:<10} {sm * 1e3:7.1f} /{smin * 1e3:6.1f} {nfev:>5} "
-              f"{cm * 1e3:7.1f} /{cmin * 1e3:6.1f} {starts:<26} {ratio:8.2f} {diff:12.2e} "
-              f"{sp_diff:15.2e}")
-    print("rel diff: the largest relative difference of the four parameters from scipy's "
-          "tightly converged optimum (ftol = xtol = gtol = 1e-15)")
+              f"{cm * 1e3:7.1f} /{cmin * 1e3:6.1f} {pm * 1e3:8.1f} {starts:<22} {ratio:8.2f} "
+              f"{pratio:7.2f} {diff:11.2e} {sp_diff:11.2e}")
+    print("optima (v_a, tau_star_us, sigma_us, v_b): scipy tight / chain-fit")
+    for row in rows:
+        ref, ours = row[13], row[14]
+        print(f"  {row[0]:>7} {row[1]:<10} " + " ".join(f"{v:.9e}" for v in ref))
+        print(f"  {'':>7} {'':<10} " + " ".join(f"{v:.9e}" for v in ours))
+    print("chain-fit: the fit call alone (data in memory), as scipy's; process: `chain-fit erfc` "
+          "as a whole (start, Parquet in, JSON out). rel diff: the largest relative difference "
+          "of the four parameters from scipy's tightly converged optimum (ftol = xtol = gtol = "
+          "1e-15); sp rel diff: scipy's default tolerances")
     if failed:
         print("bench-fit: FAILED: an optimum differs by more than 1e-6 relative or chain-fit is "
               "slower than scipy", file=sys.stderr)
         sys.exit(1)
-    print("bench-fit: same optima (≤ 1e-6 relative), chain-fit no slower than scipy")
+    print("bench-fit: same optima (<= 1e-6 relative), chain-fit no slower than scipy")
 
 
 if __name__ == "__main__":
