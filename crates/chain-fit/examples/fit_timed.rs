@@ -8,7 +8,9 @@ use chain_fit::{FitOptions, fit, models::Erfc, table::Table};
 use chain_io::tables::vmax;
 
 fn main() {
-    let path = std::env::args().nth(1).expect("usage: fit_timed VMAX.parquet");
+    let path = std::env::args()
+        .nth(1)
+        .expect("usage: fit_timed VMAX.parquet");
     let (x, y) = (vmax::col::t_us, vmax::col::vmax_mm_per_us);
     let table = Table::read(&path, &[x, y], &[]).unwrap_or_else(|e| panic!("{e}"));
     let rows: Vec<usize> = (0..table.loaded.rows).collect();

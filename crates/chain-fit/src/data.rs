@@ -346,10 +346,13 @@ pub fn median(v: &[f64]) -> f64 {
     if v.len() % 2 == 1 {
         mid
     } else {
-        let below = lower.iter().copied().fold(f64::NEG_INFINITY, |a, b| match a.total_cmp(&b) {
-            std::cmp::Ordering::Less => b,
-            _ => a,
-        });
+        let below = lower
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, |a, b| match a.total_cmp(&b) {
+                std::cmp::Ordering::Less => b,
+                _ => a,
+            });
         0.5 * (below + mid)
     }
 }

@@ -11,8 +11,8 @@ use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::model::Start;
 use crate::result::{
-    CoarseStage, DerivedValue, FitResult, FittedRange, ParamValue, Provenance, SCHEMA, SolverReport,
-    StartRecord, Statistics, Uncertainty,
+    CoarseStage, DerivedValue, FitResult, FittedRange, ParamValue, Provenance, SCHEMA,
+    SolverReport, StartRecord, Statistics, Uncertainty,
 };
 use crate::solver::{self, SolverOptions};
 use crate::stats::{Goodness, invert_spd};
@@ -355,8 +355,11 @@ fn fit_core(
             },
             converged: sol.converged,
             termination: sol.termination.clone(),
-            iterations: sol.iterations,
-            cost_evaluations: sol.evaluations,
+            // Every start's together (on purpose: the chosen start's alone
+            // hid the iterations the others spent); each start's are in
+            // `starts`.
+            iterations: sol.total_iterations(),
+            cost_evaluations: sol.total_evaluations(),
             starts_tried: starts.len(),
             start: named(&sol.start),
             total_iterations: sol.total_iterations(),

@@ -39,8 +39,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::data::Range;
+use crate::ensemble::{MEMBER_COLUMN, fit_rows};
 use crate::error::{Error, Result};
-use crate::fit::{Curve, FitOptions, fit, fit_with_curve};
+use crate::fit::{Curve, FitOptions};
 use crate::model::Model;
 use crate::models::ModelChoice;
 use crate::result::{GroupKey, Provenance};
@@ -112,6 +113,9 @@ pub struct FitJob {
     pub curve: Option<String>,
     /// Most solver iterations per start.
     pub max_iters: u64,
+    /// The column of y's standard errors: a weighted fit (e.g. the `err`
+    /// column of a `chain-fit collect` table).
+    pub err: Option<String>,
 }
 
 /// How a job ended, when it wrote its output.
@@ -141,6 +145,7 @@ impl FitJob {
             sweep: false,
             curve: None,
             max_iters: SolverOptions::default().max_iters,
+            err: None,
         }
     }
 
@@ -216,7 +221,16 @@ impl FitJob {
         if let Some(g) = &self.group_by {
             required.push(g);
         }
-        let read = |input: &str| Table::read(input, &required, self.model.optional_columns());
+        if let Some(e) = &self.err {
+            required.push(e);
+        }
+        // An ensemble's member column, when there is one (fitted through
+        // the members' mean; docs/fit.md "Ensembles").
+        let mut optional: Vec<&str> = self.model.optional_columns().to_vec();
+        if self.err.is_none() && ![x.as_str(), y.as_str()].contains(&MEMBER_COLUMN) {
+            optional.push(MEMBER_COLUMN);
+        }
+        let read = |input: &str| Table::read(input, &required, &optional);
         if self.is_sweep() {
             let target = parquet_target(&self.output)?;
             self.run_sweep(&x, &y, &conditions, &opts, read, &target)
@@ -238,6 +252,7 @@ impl FitJob {
                 "group_by": self.group_by,
                 "envelope": self.envelope,
                 "max_iters": self.max_iters,
+                "err": self.err,
                 "settings": model.settings(),
             }),
         )
@@ -253,14 +268,16 @@ impl FitJob {
     ) -> Result<Done> {
         let model = self.model.build(x, y, Some(&table));
         let rows = table.select(conditions);
-        let data = table.data(x, y, &rows)?;
-        let (mut result, curve) = match &self.curve {
-            Some(_) => {
-                let (r, c) = fit_with_curve(model.as_ref(), &data, x, y, opts)?;
-                (r, Some(c))
-            }
-            None => (fit(model.as_ref(), &data, x, y, opts)?, None),
-        };
+        let (mut result, curve) = fit_rows(
+            model.as_ref(),
+            &table,
+            x,
+            y,
+            self.err.as_deref(),
+            &rows,
+            opts,
+            self.curve.is_some(),
+        )?;
         result.selection = selection_keys(conditions);
         let stage = self.stage(&table.input, x, y, model.as_ref());
         if let (Some(path), Some(curve)) = (&self.curve, &curve) {
@@ -333,10 +350,9 @@ impl FitJob {
                 selection.extend(group.clone());
                 let mut stages = table.stages.clone();
                 stages.push(self.stage(&table.input, x, y, model.as_ref()));
-                let outcome = table
-                    .data(x, y, &rows)
-                    .and_then(|d| fit(model.as_ref(), &d, x, y, opts))
-                    .map(|mut r| {
+                let err = self.err.as_deref();
+                let outcome = fit_rows(model.as_ref(), &table, x, y, err, &rows, opts, false)
+                    .map(|(mut r, _)| {
                         r.selection = selection.clone();
                         r.provenance = Provenance {
                             input: table.input.clone(),

@@ -37,6 +37,7 @@
 pub mod collect;
 pub mod curve;
 pub mod data;
+pub mod ensemble;
 pub mod error;
 pub mod fit;
 pub mod job;

@@ -31,9 +31,10 @@ pub struct ParamValue {
     /// fit (the given errors taken as exact). See [`Uncertainty`].
     #[serde(deserialize_with = "f64_or_nan")]
     pub stderr: f64,
-    /// The standard error from the members' scatter (jackknife over the
-    /// members of an ensemble); absent for a fit of one series.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The standard error from the members' scatter (delete-one-member
+    /// jackknife over the members of an ensemble); null for a fit of one
+    /// series or of one member (there is no scatter to take it from).
+    #[serde(default)]
     pub stderr_members: Option<f64>,
     pub unit: String,
     pub description: String,
@@ -46,8 +47,8 @@ pub struct DerivedValue {
     pub value: f64,
     pub stderr: Option<f64>,
     /// As [`ParamValue::stderr_members`]: the quantity computed for every
-    /// leave-one-member-out fit, jackknifed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// leave-one-member-out fit, jackknifed (null without members).
+    #[serde(default)]
     pub stderr_members: Option<f64>,
     pub unit: String,
     pub description: String,
@@ -198,10 +199,11 @@ pub struct SolverReport {
     /// The stopping test of the chosen start (`gtol: …`, `ftol: …`,
     /// argmin's `Maximum number of iterations reached`, `stalled: …`).
     pub termination: String,
-    /// Iterations of the chosen start (one evaluation of r, Jᵀr and JᵀJ
-    /// each); every start's are in `starts`.
+    /// Iterations of every start together on every point (one evaluation
+    /// of r, Jᵀr and JᵀJ each); each start's, and its coarse stage on
+    /// binned points, are in `starts`.
     pub iterations: u64,
-    /// Evaluations of the chosen start (its iterations + 1).
+    /// Evaluations of every start together (each start's iterations + 1).
     pub cost_evaluations: u64,
     pub starts_tried: usize,
     /// The start the reported solution came from.

@@ -213,7 +213,10 @@ fn lanes8(a: &[f64], b: &[f64]) -> [f64; 8] {
         let (pa, pb) = (a.as_ptr(), b.as_ptr());
         let mut i = 0;
         while i + 8 <= a.len() {
-            s0 = _mm_add_pd(s0, _mm_mul_pd(_mm_loadu_pd(pa.add(i)), _mm_loadu_pd(pb.add(i))));
+            s0 = _mm_add_pd(
+                s0,
+                _mm_mul_pd(_mm_loadu_pd(pa.add(i)), _mm_loadu_pd(pb.add(i))),
+            );
             s1 = _mm_add_pd(
                 s1,
                 _mm_mul_pd(_mm_loadu_pd(pa.add(i + 2)), _mm_loadu_pd(pb.add(i + 2))),
@@ -592,10 +595,7 @@ impl<'a> Solver<Lsq<'a>, St> for LevenbergMarquardt {
             _ => f64::NEG_INFINITY,
         };
         let step_norm = dh.sqrt();
-        let q_norm = (0..m)
-            .map(|k| self.d[k] * q[k] * q[k])
-            .sum::<f64>()
-            .sqrt();
+        let q_norm = (0..m).map(|k| self.d[k] * q[k] * q[k]).sum::<f64>().sqrt();
         // A step whose predicted reduction is below the cost's rounding
         // (a few ulps) is accepted unless it raises the cost beyond that:
         // the gradient, not the cost, then says how far the optimum is.
@@ -737,7 +737,11 @@ impl Run {
         }
         let d: Vec<f64> = p.iter().zip(&self.params).map(|(a, b)| a - b).collect();
         let q: f64 = (0..m)
-            .map(|a| (0..m).map(|b| d[a] * self.metric[a * m + b] * d[b]).sum::<f64>())
+            .map(|a| {
+                (0..m)
+                    .map(|b| d[a] * self.metric[a * m + b] * d[b])
+                    .sum::<f64>()
+            })
             .sum();
         q.max(0.0).sqrt()
     }

@@ -4,7 +4,8 @@
 //!
 //! The fixed columns are named once, in [`col`]; between `residual_std`
 //! and `run_name` come the model's parameters and derived quantities, each
-//! with its standard error (`NAME_se`). The run columns come from the
+//! with its standard error (`NAME_se`, classical) and the members'
+//! (`NAME_se_members`, jackknife over an ensemble's members; null for one). The run columns come from the
 //! input's typed `chain.run` ([`RunRecord`]).
 
 use std::sync::Arc;
@@ -55,6 +56,9 @@ pub mod col {
 
 /// The suffix of a standard-error column (`sigma_us` → `sigma_us_se`).
 pub const SE_SUFFIX: &str = "_se";
+/// The suffix of the members' (jackknife) standard-error column
+/// (`sigma_us` → `sigma_us_se_members`; null for a fit of one series).
+pub const SE_MEMBERS_SUFFIX: &str = "_se_members";
 
 /// The fixed columns before the model's, in order.
 pub const LEADING: [&str; 11] = [
@@ -283,6 +287,21 @@ pub fn write_sweep(
                     .collect(),
             ),
         );
+        push(
+            &format!("{p}{SE_MEMBERS_SUFFIX}"),
+            DataType::Float64,
+            true,
+            f64_col(
+                results
+                    .iter()
+                    .map(|r| {
+                        r.as_ref()
+                            .and_then(|f| f.parameters.get(p))
+                            .and_then(|v| v.stderr_members)
+                    })
+                    .collect(),
+            ),
+        );
     }
     let mut derived: Vec<String> = Vec::new();
     for f in results.iter().flatten() {
@@ -315,6 +334,21 @@ pub fn write_sweep(
                         r.as_ref()
                             .and_then(|f| f.derived.get(d))
                             .and_then(|v| v.stderr)
+                    })
+                    .collect(),
+            ),
+        );
+        push(
+            &format!("{d}{SE_MEMBERS_SUFFIX}"),
+            DataType::Float64,
+            true,
+            f64_col(
+                results
+                    .iter()
+                    .map(|r| {
+                        r.as_ref()
+                            .and_then(|f| f.derived.get(d))
+                            .and_then(|v| v.stderr_members)
                     })
                     .collect(),
             ),

@@ -125,6 +125,7 @@ fn job(model: ModelChoice, input: &str, output: &str) -> FitJob {
         sweep: false,
         curve: None,
         max_iters: 40,
+        err: None,
     }
 }
 

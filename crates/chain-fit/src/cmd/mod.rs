@@ -65,6 +65,10 @@ pub struct FitArgs {
     /// Most solver iterations per start.
     #[arg(long, default_value_t = 500, value_name = "N")]
     pub max_iters: u64,
+    /// A weighted fit: COL holds the standard error of each y (e.g. `err`
+    /// of a `chain-fit collect` table).
+    #[arg(long, value_name = "COL")]
+    pub err: Option<String>,
 }
 
 impl FitArgs {
@@ -85,6 +89,7 @@ impl FitArgs {
             sweep: self.sweep,
             curve: self.curve,
             max_iters: self.max_iters,
+            err: self.err,
         }
         .run()
     }

@@ -16,9 +16,9 @@ use std::f64::consts::PI;
 use chain_io::tables::vmax;
 
 use crate::data::{Data, median, moving_average};
-use crate::solver::dot;
 use crate::error::Result;
 use crate::model::{Derived, Model, ParamSpec, Start, unit_of};
+use crate::solver::dot;
 
 /// The columns `chain-fit erfc` fits by default: `chain-analyze vmax`'s.
 pub const DEFAULT_COLUMNS: (&str, &str) = (vmax::col::t_us, vmax::col::vmax_mm_per_us);

@@ -1,0 +1,221 @@
+//! Fits of ensembles: K members of a known erfc, each with a member-to-
+//! member offset of τ* and σ (what a chaotic run's realisations differ by:
+//! a correlated error, the same for every sample of a member) plus
+//! independent white noise. Over repeated experiments the jackknife
+//! standard error of the ensemble-mean fit matches the spread of the
+//! estimates; the classical one, which assumes independent residuals,
+//! does not.
+
+use chain_fit::FitOptions;
+use chain_fit::ensemble::{Members, fit_members};
+use chain_fit::models::Erfc;
+use chain_testkit::WorkDir;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::{RngCore, SeedableRng};
+
+mod common;
+use common::{read_json, run, write_table};
+
+struct Normal(Xoshiro256PlusPlus);
+
+impl Normal {
+    fn new(seed: u64) -> Self {
+        Normal(Xoshiro256PlusPlus::seed_from_u64(seed))
+    }
+    fn uniform(&mut self) -> f64 {
+        ((self.0.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
+    }
+    fn sample(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+const TAU: f64 = 25_000.0;
+const SIGMA: f64 = 6_000.0;
+/// Member-to-member scatter of τ* and σ (µs).
+const TAU_SPREAD: f64 = 800.0;
+const SIGMA_SPREAD: f64 = 400.0;
+
+/// (t, y, member) rows sorted by t then member: K members of 1500 samples.
+fn ensemble(k: usize, rng: &mut Normal) -> (Vec<f64>, Vec<f64>, Vec<u32>) {
+    let n = 1500;
+    let members: Vec<(f64, f64)> = (0..k)
+        .map(|_| {
+            (
+                TAU + TAU_SPREAD * rng.sample(),
+                SIGMA + SIGMA_SPREAD * rng.sample(),
+            )
+        })
+        .collect();
+    let (mut t, mut y, mut m) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..n {
+        let ti = i as f64 * 40.0;
+        for (j, (tau, sigma)) in members.iter().enumerate() {
+            t.push(ti);
+            y.push(
+                3e-5 * chain_fit::models::erfc::erfc((ti - tau) / sigma)
+                    + 2.8e-5
+                    + 2e-6 * rng.sample(),
+            );
+            m.push(j as u32);
+        }
+    }
+    (t, y, m)
+}
+
+/// 40 experiments of K = 16 members: the median jackknife standard error
+/// of τ* and σ is within a factor 1.4 of the spread of the 40 estimates
+/// (the jackknife's own relative scatter at K = 16 is about 18 %); the
+/// classical one is below half of it (it sees only the white noise).
+#[test]
+fn jackknife_matches_the_spread_of_repeated_experiments() {
+    let (k, experiments) = (16, 40);
+    let model = Erfc::new("t_us", "vmax_mm_per_us");
+    let names = ["tau_star_us", "sigma_us"];
+    let mut est = vec![Vec::new(); 2];
+    let mut jack = vec![Vec::new(); 2];
+    let mut classical = vec![Vec::new(); 2];
+    for e in 0..experiments {
+        let mut rng = Normal::new(0x5eed_0000 + e);
+        let (t, y, m) = ensemble(k, &mut rng);
+        let members = Members::from_columns("synthetic", &t, &y, &m, "t_us").unwrap();
+        let (r, _) = fit_members(
+            &model,
+            &members,
+            "t_us",
+            "vmax_mm_per_us",
+            &FitOptions::default(),
+            false,
+        )
+        .unwrap();
+        assert!(r.solver.converged);
+        assert_eq!(r.uncertainty.method, "jackknife");
+        assert_eq!(r.uncertainty.members, Some(k as u32));
+        let refits = r.uncertainty.refits.as_ref().unwrap();
+        assert_eq!((refits.count, refits.converged), (k as u32, k as u32));
+        for (i, n) in names.iter().enumerate() {
+            let p = &r.parameters[*n];
+            est[i].push(p.value);
+            jack[i].push(p.stderr_members.unwrap());
+            classical[i].push(p.stderr);
+        }
+    }
+    let median = |v: &[f64]| {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        s[s.len() / 2]
+    };
+    for (i, n) in names.iter().enumerate() {
+        let mean = est[i].iter().sum::<f64>() / experiments as f64;
+        let spread = (est[i].iter().map(|v| (v - mean).powi(2)).sum::<f64>()
+            / (experiments as f64 - 1.0))
+            .sqrt();
+        let (j, c) = (median(&jack[i]), median(&classical[i]));
+        let ratio = j / spread;
+        eprintln!("{n}: spread {spread:.1}, jackknife {j:.1} (ratio {ratio:.2}), classical {c:.1}");
+        assert!(
+            (1.0 / 1.4..=1.4).contains(&ratio),
+            "{n}: jackknife s.e. {j:.1} against the spread {spread:.1} of {experiments} \
+             experiments (ratio {ratio:.2})"
+        );
+        assert!(
+            c < 0.5 * spread,
+            "{n}: the classical s.e. {c:.1} should miss the members' scatter {spread:.1}"
+        );
+        // The truth within 3 spreads/√experiments of the mean estimate.
+        let truth = if i == 0 { TAU } else { SIGMA };
+        assert!(
+            (mean - truth).abs() < 3.0 * spread,
+            "{n}: {mean} vs {truth}"
+        );
+    }
+}
+
+/// Through the binary: a per-member vmax table gives the ensemble fit with
+/// `stderr_members`; one member gives null and says why; a ragged table is
+/// one error line naming the file and the member column.
+#[test]
+fn member_tables_through_the_binary() {
+    let dir = WorkDir::new();
+    let mut rng = Normal::new(7);
+    let (t, y, m) = ensemble(4, &mut rng);
+    let mf: Vec<f64> = m.iter().map(|&v| f64::from(v)).collect();
+    let four = dir.path("vmax4.parquet");
+    write_table(
+        &four,
+        &[
+            ("t_us", t.clone()),
+            ("member", mf.clone()),
+            ("vmax_mm_per_us", y.clone()),
+        ],
+        vec![],
+    );
+    let out = dir.path("fit4.json");
+    run(&["erfc", four.to_str().unwrap(), "-o", out.to_str().unwrap()]).ok();
+    let r = read_json(&out);
+    assert_eq!(r["uncertainty"]["method"], "jackknife");
+    assert_eq!(r["uncertainty"]["members"], 4);
+    assert_eq!(r["statistics"]["n_points"], 1500);
+    let tau = &r["parameters"]["tau_star_us"];
+    assert!(tau["stderr_members"].as_f64().unwrap() > tau["stderr"].as_f64().unwrap());
+    assert!((tau["value"].as_f64().unwrap() - TAU).abs() < 3000.0);
+
+    // Member 0 alone.
+    let keep: Vec<usize> = (0..t.len()).filter(|&i| m[i] == 0).collect();
+    let one = dir.path("vmax1.parquet");
+    let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    write_table(
+        &one,
+        &[
+            ("t_us", pick(&t)),
+            ("member", pick(&mf)),
+            ("vmax_mm_per_us", pick(&y)),
+        ],
+        vec![],
+    );
+    let out1 = dir.path("fit1.json");
+    run(&["erfc", one.to_str().unwrap(), "-o", out1.to_str().unwrap()]).ok();
+    let r1 = read_json(&out1);
+    assert_eq!(r1["uncertainty"]["members"], 1);
+    assert!(r1["parameters"]["tau_star_us"]["stderr_members"].is_null());
+    assert!(
+        r1["uncertainty"]["note"]
+            .as_str()
+            .unwrap()
+            .contains("no jackknife")
+    );
+
+    // A member missing at one t.
+    let ragged = dir.path("ragged.parquet");
+    let cut = |v: &[f64]| v[..v.len() - 1].to_vec();
+    write_table(
+        &ragged,
+        &[
+            ("t_us", cut(&t)),
+            ("member", cut(&mf)),
+            ("vmax_mm_per_us", cut(&y)),
+        ],
+        vec![],
+    );
+    let ran = run(&[
+        "erfc",
+        ragged.to_str().unwrap(),
+        "-o",
+        dir.path("x.json").to_str().unwrap(),
+    ]);
+    common::fails(&ran, &["ragged.parquet", "member"]);
+
+    // A sweep of both: the members' standard error column, null for one.
+    let sweep = dir.path("sweep.parquet");
+    run(&[
+        "erfc",
+        four.to_str().unwrap(),
+        one.to_str().unwrap(),
+        "-o",
+        sweep.to_str().unwrap(),
+    ])
+    .ok();
+    let cols = common::columns(&sweep, &["tau_star_us_se_members", "tau_star_us_se"]);
+    assert!(cols[0][0] > cols[1][0] && cols[0][1].is_nan(), "{cols:?}");
+}
