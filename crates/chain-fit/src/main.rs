@@ -45,6 +45,7 @@ enum Command {
     Line(cmd::line::Args),
     Quadratic(cmd::quadratic::Args),
     Maxwell(cmd::maxwell::Args),
+    KappaTail(cmd::kappa_tail::Args),
     Collect(cmd::collect::Args),
 }
 
@@ -60,6 +61,7 @@ fn run(cli: Cli) -> i32 {
         Command::Line(a) => cmd::line::run(a).map(fitted),
         Command::Quadratic(a) => cmd::quadratic::run(a).map(fitted),
         Command::Maxwell(a) => cmd::maxwell::run(a).map(fitted),
+        Command::KappaTail(a) => cmd::kappa_tail::run(a).map(fitted),
         Command::Collect(a) => cmd::collect::run(a).map(|_| 0),
     };
     match result {

@@ -219,3 +219,64 @@ fn member_tables_through_the_binary() {
     let cols = common::columns(&sweep, &["tau_star_us_se_members", "tau_star_us_se"]);
     assert!(cols[0][0] > cols[1][0] && cols[0][1].is_nan(), "{cols:?}");
 }
+
+/// κ(t) = κ∞ + A·t^(−b) through the running mean of K = 8 members' σ_K
+/// (each the running mean of white noise about κ∞, so its residuals are
+/// strongly correlated in t), plus the known tail: κ∞, A and b come back
+/// within 3 jackknife standard errors, b within 5 % of 1, through the
+/// binary.
+#[test]
+fn kappa_tail_recovers_plateau_amplitude_and_exponent() {
+    let (kappa_inf, a, b) = (0.15, 2000.0, 1.0);
+    let (k, windows, tau) = (8usize, 2000usize, 100.0);
+    let mut rng = Normal::new(11);
+    let mut running = vec![0.0; k];
+    let (mut t, mut m, mut y) = (Vec::new(), Vec::new(), Vec::new());
+    for w in 1..=windows {
+        let t_end = w as f64 * tau;
+        for (j, sum) in running.iter_mut().enumerate() {
+            *sum += 0.02 * rng.sample();
+            t.push(t_end);
+            m.push(j as f64);
+            y.push(kappa_inf + a * t_end.powf(-b) + *sum / w as f64);
+        }
+    }
+    let dir = WorkDir::new();
+    let input = dir.path("fluct.parquet");
+    write_table(
+        &input,
+        &[("t_end_us", t), ("member", m), ("kappa", y)],
+        vec![],
+    );
+    let out = dir.path("tail.json");
+    run(&[
+        "kappa-tail",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ])
+    .ok();
+    let r = read_json(&out);
+    assert_eq!(r["model"], "kappa-tail");
+    assert_eq!(r["uncertainty"]["method"], "jackknife");
+    // The late part: t ≥ 0.1 × 2·10⁵ µs, 1801 windows.
+    assert_eq!(r["statistics"]["n_points"], 1801);
+    for (name, truth) in [("kappa_inf", kappa_inf), ("a", a), ("b", b)] {
+        let p = &r["parameters"][name];
+        let (v, se) = (
+            p["value"].as_f64().unwrap(),
+            p["stderr_members"].as_f64().unwrap(),
+        );
+        eprintln!(
+            "{name}: {v} ± {se} (classical {}) against {truth}",
+            p["stderr"]
+        );
+        assert!(
+            (v - truth).abs() < 3.0 * se,
+            "{name}: {v} ± {se} against {truth}"
+        );
+        assert!(se > 0.0 && se < 0.2 * truth.abs(), "{name}: {se}");
+    }
+    let b_fit = r["parameters"]["b"]["value"].as_f64().unwrap();
+    assert!((b_fit - 1.0).abs() < 0.05, "b = {b_fit}");
+}

@@ -18,6 +18,7 @@ Exit status: 0 converged; 1 bad input or failed fit (one line on stderr);
 
 pub mod collect;
 pub mod erfc;
+pub mod kappa_tail;
 pub mod line;
 pub mod maxwell;
 pub mod powerlaw;

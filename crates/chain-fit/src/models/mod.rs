@@ -14,12 +14,14 @@
 //! ```
 
 pub mod erfc;
+pub mod kappa_tail;
 pub mod line;
 pub mod maxwell;
 pub mod powerlaw;
 pub mod quadratic;
 
 pub use erfc::Erfc;
+pub use kappa_tail::KappaTail;
 pub use line::Line;
 pub use maxwell::{Maxwell, MaxwellOptions};
 pub use powerlaw::{PowerLaw, Space};
@@ -29,7 +31,14 @@ use crate::model::Model;
 use crate::table::Table;
 
 /// The names of the models, in the order of [`ModelChoice`].
-pub const NAMES: &[&str] = &["erfc", "powerlaw", "line", "quadratic", "maxwell"];
+pub const NAMES: &[&str] = &[
+    "erfc",
+    "powerlaw",
+    "line",
+    "quadratic",
+    "maxwell",
+    "kappa-tail",
+];
 
 /// A model with the options it was chosen with.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,6 +53,8 @@ pub enum ModelChoice {
     Quadratic { space: Space },
     /// Gaussian velocity distribution → k_BT (Fig. 6)
     Maxwell(MaxwellOptions),
+    /// κ(t) = κ∞ + A·t^(−b) over the late part of the running κ (Fig. 5)
+    KappaTail { late_fraction: f64 },
 }
 
 impl ModelChoice {
@@ -55,6 +66,7 @@ impl ModelChoice {
             ModelChoice::Line => "line",
             ModelChoice::Quadratic { .. } => "quadratic",
             ModelChoice::Maxwell(_) => "maxwell",
+            ModelChoice::KappaTail { .. } => "kappa-tail",
         }
     }
 
@@ -68,6 +80,7 @@ impl ModelChoice {
             ModelChoice::Line => Some(line::DEFAULT_COLUMNS),
             ModelChoice::Quadratic { .. } => None,
             ModelChoice::Maxwell(_) => Some(maxwell::DEFAULT_COLUMNS),
+            ModelChoice::KappaTail { .. } => Some(kappa_tail::DEFAULT_COLUMNS),
         }
     }
 
@@ -89,6 +102,9 @@ impl ModelChoice {
             ModelChoice::Line => Box::new(Line::new(x_column, y_column)),
             ModelChoice::Quadratic { space } => Box::new(Quadratic { space: *space }),
             ModelChoice::Maxwell(options) => Box::new(options.build(x_column, y_column, input)),
+            ModelChoice::KappaTail { late_fraction } => Box::new(KappaTail {
+                late_fraction: *late_fraction,
+            }),
         }
     }
 
@@ -106,6 +122,12 @@ impl ModelChoice {
             "line" => ModelChoice::Line,
             "quadratic" => ModelChoice::Quadratic { space: space() },
             "maxwell" => ModelChoice::Maxwell(MaxwellOptions::from_settings(settings)),
+            "kappa-tail" => ModelChoice::KappaTail {
+                late_fraction: settings
+                    .get("late_fraction")
+                    .and_then(|v| v.as_f64())
+                    .unwrap_or(kappa_tail::DEFAULT_LATE_FRACTION),
+            },
             _ => return None,
         })
     }
