@@ -50,7 +50,7 @@ pub const ONE_MEMBER_NOTE: &str = "one member: no jackknife (stderr_members null
 /// One fit of `rows` of `table`: the series itself, or for an input with a
 /// `member` column the ensemble mean with the jackknife over the members
 /// ([`fit_members`]). `err` names the column of y's errors (a weighted fit;
-/// not with members).
+/// refused for a table of several members).
 #[allow(clippy::too_many_arguments)]
 pub fn fit_rows(
     model: &dyn Model,
@@ -62,11 +62,18 @@ pub fn fit_rows(
     opts: &FitOptions,
     want_curve: bool,
 ) -> Result<(FitResult, Option<Curve>)> {
-    let members = match err {
-        Some(_) => None,
-        None => Members::from_table(table, x, y, rows)?,
-    };
-    match members {
+    let members = Members::from_table(table, x, y, rows)?;
+    if let (Some(e), Some(m)) = (err, &members)
+        && m.len() > 1
+    {
+        return Err(Error::Usage(format!(
+            "--err {e}: {} has {} members; an ensemble is fitted through its members' \
+             mean with jackknife errors, not weighted",
+            table.input,
+            m.len()
+        )));
+    }
+    match members.filter(|_| err.is_none()) {
         Some(m) => fit_members(model, &m, x, y, opts, want_curve),
         None => {
             let data = table.data_with_err(x, y, err, rows)?;
@@ -260,7 +267,7 @@ impl Members {
             .take_while(|&&v| v.to_bits() == x[0].to_bits())
             .count();
         let ids: Vec<u32> = member[..k].to_vec();
-        if x.len() % k != 0 {
+        if !x.len().is_multiple_of(k) {
             return Err(bad(
                 x.len() - 1,
                 format!(
@@ -276,7 +283,7 @@ impl Members {
         for j in 0..n {
             let x0 = x[j * k];
             if let Some(&prev) = xs.last()
-                && !(x0 > prev)
+                && x0.partial_cmp(&prev) != Some(std::cmp::Ordering::Greater)
             {
                 return Err(Error::column(
                     input,

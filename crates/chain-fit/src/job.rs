@@ -227,7 +227,7 @@ impl FitJob {
         // An ensemble's member column, when there is one (fitted through
         // the members' mean; docs/fit.md "Ensembles").
         let mut optional: Vec<&str> = self.model.optional_columns().to_vec();
-        if self.err.is_none() && ![x.as_str(), y.as_str()].contains(&MEMBER_COLUMN) {
+        if ![x.as_str(), y.as_str()].contains(&MEMBER_COLUMN) {
             optional.push(MEMBER_COLUMN);
         }
         let read = |input: &str| Table::read(input, &required, &optional);

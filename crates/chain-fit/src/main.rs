@@ -29,8 +29,8 @@ Exit status: 0 converged; 1 bad input or failed fit (one line on stderr);
 2 bad command line; 3 a fit did not converge (result still written).";
 
 /// Fits the study's models (Eq. (4), power law, line, log-log quadratic,
-/// Maxwell-Boltzmann) to chain-toolkit tables with argmin: standard
-/// errors, R², provenance.
+/// Maxwell-Boltzmann, κ(t)'s tail) to chain-toolkit tables with argmin:
+/// standard errors (jackknife over an ensemble's members), R², provenance.
 #[derive(Debug, Parser)]
 #[command(name = TOOL, version, after_help = EXAMPLES)]
 struct Cli {

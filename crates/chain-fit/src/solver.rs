@@ -198,7 +198,7 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 #[inline]
 fn lanes8(a: &[f64], b: &[f64]) -> [f64; 8] {
     use std::arch::x86_64::{_mm_add_pd, _mm_loadu_pd, _mm_mul_pd, _mm_setzero_pd, _mm_storeu_pd};
-    debug_assert!(a.len() == b.len() && a.len() % 8 == 0);
+    debug_assert!(a.len() == b.len() && a.len().is_multiple_of(8));
     let mut out = [0.0f64; 8];
     // SAFETY: SSE2 is always present on x86-64; every load reads
     // a[i..i + 8] and b[i..i + 8] with i + 8 ≤ len, inside both slices; the

@@ -280,3 +280,90 @@ fn kappa_tail_recovers_plateau_amplitude_and_exponent() {
     let b_fit = r["parameters"]["b"]["value"].as_f64().unwrap();
     assert!((b_fit - 1.0).abs() < 0.05, "b = {b_fit}");
 }
+
+/// A running κ that drifts like log t has no plateau: one error line
+/// saying the tail is not identifiable, not a solver crawling for 500
+/// iterations per start.
+#[test]
+fn kappa_tail_without_a_plateau_is_an_error() {
+    let t: Vec<f64> = (1..=500).map(|w| w as f64 * 100.0).collect();
+    let y: Vec<f64> = t.iter().map(|&t| 0.1 + 0.01 * t.ln()).collect();
+    let dir = WorkDir::new();
+    let input = dir.path("drift.parquet");
+    write_table(&input, &[("t_end_us", t), ("kappa", y)], vec![]);
+    let ran = run(&[
+        "kappa-tail",
+        input.to_str().unwrap(),
+        "-o",
+        dir.path("x.json").to_str().unwrap(),
+    ]);
+    common::fails(&ran, &["drift.parquet", "not identifiable", "b → 0"]);
+}
+
+/// The exponent through the runs' honest errors: a weighted power law
+/// (`--err`) of points whose errors differ by a factor 10 gives the exact
+/// exponent's neighbourhood with χ²/dof about 1 and an exponent error
+/// from the given errors; `--err` on a table of several members is an
+/// error (an ensemble is fitted through its mean).
+#[test]
+fn weighted_powerlaw_takes_the_given_errors() {
+    let mut rng = Normal::new(3);
+    let x: Vec<f64> = (0..40).map(|i| 10f64.powf(0.5 + i as f64 * 0.05)).collect();
+    let rel: Vec<f64> = (0..40)
+        .map(|i| if i % 2 == 0 { 0.01 } else { 0.1 })
+        .collect();
+    let y: Vec<f64> = x
+        .iter()
+        .zip(&rel)
+        .map(|(x, r)| 3.0 * x.powf(0.4) * (1.0 + r * rng.sample()))
+        .collect();
+    let err: Vec<f64> = y.iter().zip(&rel).map(|(y, r)| y * r).collect();
+    let dir = WorkDir::new();
+    let input = dir.path("points.parquet");
+    write_table(&input, &[("x", x), ("y", y), ("err", err)], vec![]);
+    let out = dir.path("pl.json");
+    run(&[
+        "powerlaw",
+        input.to_str().unwrap(),
+        "--x",
+        "x",
+        "--y",
+        "y",
+        "--err",
+        "err",
+        "-o",
+        out.to_str().unwrap(),
+    ])
+    .ok();
+    let r = read_json(&out);
+    assert_eq!(r["uncertainty"]["method"], "weights");
+    let b = &r["parameters"]["b"];
+    let (v, se) = (b["value"].as_f64().unwrap(), b["stderr"].as_f64().unwrap());
+    assert!((v - 0.4).abs() < 3.0 * se, "b = {v} ± {se}");
+    let chi2 = r["statistics"]["chi_squared_reduced"].as_f64().unwrap();
+    assert!((0.5..2.0).contains(&chi2), "χ²/dof = {chi2}");
+
+    let (t, yv, m) = ensemble(2, &mut rng);
+    let members = dir.path("two.parquet");
+    let e = vec![1e-6; t.len()];
+    let mf: Vec<f64> = m.iter().map(|&v| f64::from(v)).collect();
+    write_table(
+        &members,
+        &[
+            ("t_us", t),
+            ("member", mf),
+            ("vmax_mm_per_us", yv),
+            ("e", e),
+        ],
+        vec![],
+    );
+    let ran = run(&[
+        "erfc",
+        members.to_str().unwrap(),
+        "--err",
+        "e",
+        "-o",
+        dir.path("y.json").to_str().unwrap(),
+    ]);
+    common::fails(&ran, &["two.parquet", "2 members"]);
+}

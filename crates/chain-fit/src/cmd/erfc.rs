@@ -7,7 +7,9 @@ use chain_fit::models::{ModelChoice, erfc::DEFAULT_COLUMNS};
 /// |v_max|(t) = v_a·erfc((t − τ*)/σ) + v_b: the fastest grain's speed
 /// relaxes from the solitary-wave level 2v_a + v_b to the
 /// quasi-equilibrium level v_b around τ* over σ (both in µs). The input is
-/// a `chain-analyze vmax` table.
+/// a `chain-analyze vmax` table, the whole run by default; of an ensemble
+/// (`member` column) the members' mean |v_max|(t) is fitted, with jackknife
+/// errors over the members (`stderr_members`) beside the classical ones.
 #[derive(Debug, clap::Args)]
 #[command(
     mut_arg("x", |a| a.default_value(DEFAULT_COLUMNS.0)),
@@ -29,6 +31,12 @@ Examples:
   # the same straight from the simulator, through pipes:
   chain-sim run my-chain.json -o - | chain-analyze vmax - -o - \\
       | chain-fit erfc - -o fit.json
+
+  # an ensemble of 4 members: the fit of their mean |v_max|(t), with
+  # jackknife standard errors over the members:
+  chain-sim run my-chain.json --members 4 -q -o - \\
+      | chain-analyze vmax - -o vmax4.parquet
+  chain-fit erfc vmax4.parquet -o fit4.json
 
   # only t in [0, 15000] µs, fitting the running maximum over 500 µs
   # windows (robust to the soft-wall gaps of Fig. 3a, b):

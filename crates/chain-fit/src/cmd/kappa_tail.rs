@@ -31,8 +31,10 @@ pub struct Args {
 const EXAMPLES: &str = concat!(
     "\
 Examples:
-  # κ(t) of a run in windows of 100 µs, then its tail from 10 % of the run:
-  chain-analyze fluctuation traj.parquet -o fluct.parquet
+  # κ(t) of four members of a 200 ms run in windows of 100 µs, then its
+  # tail from 10 % of the run, with jackknife errors over the members:
+  chain-sim run my-chain.json --t-end-us 200000 --members 4 -q -o - \\
+      | chain-analyze fluctuation - -o fluct.parquet
   chain-fit kappa-tail fluct.parquet -o kappa-tail.json
 
   # from the second half of the run on:

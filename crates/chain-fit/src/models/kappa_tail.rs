@@ -9,8 +9,13 @@
 //! is fitted through the members' mean with the jackknife over members
 //! (`stderr_members`, [`crate::ensemble`]).
 //!
-//! Starts: for each b of a grid (0.1 … 4), κ∞ and A by linear least
-//! squares on (1, t^(−b)); the best three by RSS.
+//! Start: b profiled: for each b, κ∞ and A by linear least squares on
+//! (1, t^(−b)); the profile RSS(b) is scanned on 81 log-spaced b from
+//! 0.01 to 10 and its minimum refined by golden section. A minimum at
+//! either end of the scan means the tail is not identifiable over the
+//! fitted range (b → 0: κ(t) drifts like log t with no plateau in sight;
+//! b → ∞: no tail): an error saying so, instead of a solver crawling
+//! along the valley.
 
 use chain_io::tables::fluctuation;
 
@@ -24,8 +29,11 @@ pub const DEFAULT_COLUMNS: (&str, &str) = (fluctuation::col::t_end_us, fluctuati
 /// The part of the run fitted by default: t ≥ this fraction of the last t.
 pub const DEFAULT_LATE_FRACTION: f64 = 0.1;
 
-/// b of the start grid.
-const B_GRID: [f64; 12] = [0.1, 0.2, 0.35, 0.5, 0.7, 0.85, 1.0, 1.2, 1.5, 2.0, 3.0, 4.0];
+/// The scan of b for the start: `B_SCAN` log-spaced values over
+/// [`B_LO`, `B_HI`].
+const B_LO: f64 = 0.01;
+const B_HI: f64 = 10.0;
+const B_SCAN: usize = 81;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct KappaTail {
@@ -53,7 +61,7 @@ fn profile(x: &[f64], y: &[f64], b: f64) -> Option<(f64, f64, f64)> {
         suy += u * yi;
     }
     let det = n * suu - su * su;
-    if !(det.abs() > 1e-300 * n * suu) || !det.is_finite() {
+    if det.abs() <= 1e-300 * n * suu || !det.is_finite() {
         return None;
     }
     let a = (n * suy - su * sy) / det;
@@ -158,22 +166,63 @@ impl Model for KappaTail {
         }
     }
     fn starts(&self, data: &Data) -> Result<Vec<Start>> {
-        let mut cells: Vec<(f64, [f64; 3])> = B_GRID
-            .iter()
-            .filter_map(|&b| profile(&data.x, &data.y, b).map(|(k, a, rss)| (rss, [k, a, b])))
+        let rss = |b: f64| profile(&data.x, &data.y, b).map_or(f64::INFINITY, |(_, _, r)| r);
+        let bs: Vec<f64> = (0..B_SCAN)
+            .map(|i| B_LO * (B_HI / B_LO).powf(i as f64 / (B_SCAN - 1) as f64))
             .collect();
-        cells.sort_by(|a, b| a.0.total_cmp(&b.0));
-        if cells.is_empty() {
+        let scan: Vec<f64> = bs.iter().map(|&b| rss(b)).collect();
+        let best = (0..B_SCAN)
+            .filter(|&i| scan[i].is_finite())
+            .min_by(|&i, &j| scan[i].total_cmp(&scan[j]))
+            .ok_or_else(|| {
+                Error::data(
+                    &data.input,
+                    "kappa-tail: no start: t^(−b) is not finite on these points",
+                )
+            })?;
+        if best == 0 || best == B_SCAN - 1 {
             return Err(Error::data(
                 &data.input,
-                "kappa-tail: no start: t^(−b) is not finite on these points",
+                format!(
+                    "kappa-tail: the tail is not identifiable over t = {}..{} µs: the best \
+                     exponent b is at the edge of [{B_LO}, {B_HI}] ({}): κ(t) shows no \
+                     approach to a plateau there; fit a longer run or a later part \
+                     (--late-fraction, --range)",
+                    data.x[0],
+                    data.x[data.len() - 1],
+                    if best == 0 {
+                        "b → 0, a drift like log t"
+                    } else {
+                        "b → ∞"
+                    }
+                ),
             ));
         }
-        Ok(cells
-            .iter()
-            .take(3)
-            .map(|(_, p)| Start::new(&format!("grid-b{}", p[2]), p.to_vec()))
-            .collect())
+        // Golden section on log b between the neighbours of the best.
+        let (mut lo, mut hi) = (bs[best - 1].ln(), bs[best + 1].ln());
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        let (mut fc, mut fd) = (rss(c.exp()), rss(d.exp()));
+        for _ in 0..40 {
+            if fc < fd {
+                hi = d;
+                d = c;
+                fd = fc;
+                c = hi - g * (hi - lo);
+                fc = rss(c.exp());
+            } else {
+                lo = c;
+                c = d;
+                fc = fd;
+                d = lo + g * (hi - lo);
+                fd = rss(d.exp());
+            }
+        }
+        let b = (0.5 * (lo + hi)).exp();
+        let (k, a, _) = profile(&data.x, &data.y, b).ok_or_else(|| {
+            Error::data(&data.input, "kappa-tail: the profile start is not finite")
+        })?;
+        Ok(vec![Start::new("profile", vec![k, a, b])])
     }
     fn scales(&self, data: &Data, start: &[f64]) -> Vec<f64> {
         let ys = data
