@@ -12,6 +12,9 @@ pub struct Data {
     pub y: Vec<f64>,
     /// 0-based row in the source table of each point.
     pub rows: Vec<u64>,
+    /// The standard error of each y (`--err COL`), for a weighted fit;
+    /// `None` for an unweighted one.
+    pub err: Option<Vec<f64>>,
 }
 
 /// A closed interval `[lo, hi]` of x; either end may be open.
@@ -71,6 +74,53 @@ impl Data {
             x,
             y,
             rows,
+            err: None,
+        }
+    }
+
+    /// The same points with a standard error for each y (a weighted fit).
+    pub fn with_err(mut self, err: Vec<f64>) -> Data {
+        assert_eq!(err.len(), self.x.len(), "one error per point");
+        self.err = Some(err);
+        self
+    }
+
+    /// An empty set of points of the same input (with an error column if
+    /// this one has one), with room for `n`.
+    fn empty_like(&self, n: usize) -> Data {
+        Data {
+            input: self.input.clone(),
+            x: Vec::with_capacity(n),
+            y: Vec::with_capacity(n),
+            rows: Vec::with_capacity(n),
+            err: self.err.as_ref().map(|_| Vec::with_capacity(n)),
+        }
+    }
+
+    /// Appends point `i` of `from`.
+    fn push_from(&mut self, from: &Data, i: usize) {
+        self.x.push(from.x[i]);
+        self.y.push(from.y[i]);
+        self.rows.push(from.rows[i]);
+        if let (Some(out), Some(e)) = (self.err.as_mut(), from.err.as_ref()) {
+            out.push(e[i]);
+        }
+    }
+
+    /// log10 of x and y; an error e of y becomes e/(y·ln 10), the error of
+    /// log10 y to first order. Every x and y must be > 0.
+    pub fn log10(&self) -> Data {
+        Data {
+            input: self.input.clone(),
+            x: self.x.iter().map(|v| v.log10()).collect(),
+            y: self.y.iter().map(|v| v.log10()).collect(),
+            rows: self.rows.clone(),
+            err: self.err.as_ref().map(|e| {
+                e.iter()
+                    .zip(&self.y)
+                    .map(|(e, y)| e / (y.abs() * std::f64::consts::LN_10))
+                    .collect()
+            }),
         }
     }
 
@@ -86,17 +136,14 @@ impl Data {
     /// non-finite x (so that the finiteness check reports them instead of
     /// a range dropping them silently).
     pub fn select(&self, range: &Range) -> Data {
-        let mut out = Data {
-            input: self.input.clone(),
-            x: Vec::new(),
-            y: Vec::new(),
-            rows: Vec::new(),
-        };
+        if *range == Range::default() {
+            return self.clone();
+        }
+        let keep = |x: f64| !x.is_finite() || range.contains(x);
+        let mut out = self.empty_like(self.x.iter().filter(|&&x| keep(x)).count());
         for i in 0..self.len() {
-            if !self.x[i].is_finite() || range.contains(self.x[i]) {
-                out.x.push(self.x[i]);
-                out.y.push(self.y[i]);
-                out.rows.push(self.rows[i]);
+            if keep(self.x[i]) {
+                out.push_from(self, i);
             }
         }
         out
@@ -112,6 +159,9 @@ impl Data {
         self.x = idx.iter().map(|&i| self.x[i]).collect();
         self.y = idx.iter().map(|&i| self.y[i]).collect();
         self.rows = idx.iter().map(|&i| self.rows[i]).collect();
+        if let Some(e) = &self.err {
+            self.err = Some(idx.iter().map(|&i| e[i]).collect());
+        }
     }
 
     /// Every x and y finite: otherwise an error naming the first bad row.
@@ -129,6 +179,18 @@ impl Data {
                     ));
                 }
             }
+        }
+        if let Some(err) = &self.err
+            && let Some(i) = err.iter().position(|e| !(e.is_finite() && *e > 0.0))
+        {
+            return Err(Error::data(
+                &self.input,
+                format!(
+                    "row {}: the error of {y_name} is {}; a weighted fit needs every error \
+                     positive and finite",
+                    self.rows[i], err[i]
+                ),
+            ));
         }
         Ok(())
     }
@@ -168,17 +230,21 @@ impl Data {
 
     /// x takes at least `k` distinct values.
     pub fn check_x_spread(&self, x_name: &str, k: usize, model: &str) -> Result<()> {
-        let mut xs = self.x.clone();
-        xs.sort_by(f64::total_cmp);
-        xs.dedup();
-        if xs.len() < k {
+        let distinct = if self.x.is_empty() {
+            0
+        } else if self.x.windows(2).all(|w| w[0] <= w[1]) {
+            1 + self.x.windows(2).filter(|w| w[0] != w[1]).count()
+        } else {
+            let mut xs = self.x.clone();
+            xs.sort_by(f64::total_cmp);
+            xs.dedup();
+            xs.len()
+        };
+        if distinct < k {
             return Err(Error::column(
                 &self.input,
                 x_name,
-                format!(
-                    "only {} distinct value(s); the {model} model needs at least {k}",
-                    xs.len()
-                ),
+                format!("only {distinct} distinct value(s); the {model} model needs at least {k}"),
             ));
         }
         Ok(())
@@ -204,42 +270,37 @@ impl Data {
     /// of `width` (x units) starting at the first x, and each non-empty
     /// window gives one point, (window centre, max y in the window). Needs
     /// sorted x.
+    /// The error column, when there is one, goes with the window's maximum.
     pub fn envelope(&self, width: f64) -> Data {
-        let mut out = Data {
-            input: self.input.clone(),
-            x: Vec::new(),
-            y: Vec::new(),
-            rows: Vec::new(),
-        };
+        let mut out = self.empty_like(0);
         if self.is_empty() {
             return out;
         }
         let x0 = self.x[0];
-        let mut current: Option<(i64, f64, u64)> = None;
+        // (window, index of its maximum so far)
+        let mut current: Option<(i64, usize)> = None;
+        let flush = |out: &mut Data, cw: i64, best: usize| {
+            out.push_from(self, best);
+            *out.x.last_mut().expect("pushed") = x0 + (cw as f64 + 0.5) * width;
+        };
         for i in 0..self.len() {
             let w = ((self.x[i] - x0) / width).floor() as i64;
             match current {
-                Some((cw, best, row)) if cw == w => {
-                    if self.y[i] > best {
-                        current = Some((cw, self.y[i], self.rows[i]));
-                    } else {
-                        current = Some((cw, best, row));
+                Some((cw, best)) if cw == w => {
+                    if self.y[i] > self.y[best] {
+                        current = Some((cw, i));
                     }
                 }
                 _ => {
-                    if let Some((cw, best, row)) = current {
-                        out.x.push(x0 + (cw as f64 + 0.5) * width);
-                        out.y.push(best);
-                        out.rows.push(row);
+                    if let Some((cw, best)) = current {
+                        flush(&mut out, cw, best);
                     }
-                    current = Some((w, self.y[i], self.rows[i]));
+                    current = Some((w, i));
                 }
             }
         }
-        if let Some((cw, best, row)) = current {
-            out.x.push(x0 + (cw as f64 + 0.5) * width);
-            out.y.push(best);
-            out.rows.push(row);
+        if let Some((cw, best)) = current {
+            flush(&mut out, cw, best);
         }
         out
     }
@@ -277,13 +338,22 @@ pub fn median(v: &[f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
+    // Selection instead of a sort: O(n), the same value.
     let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
     let m = s.len() / 2;
-    if s.len() % 2 == 1 {
-        s[m]
+    let (lower, mid, _) = s.select_nth_unstable_by(m, f64::total_cmp);
+    let mid = *mid;
+    if v.len() % 2 == 1 {
+        mid
     } else {
-        0.5 * (s[m - 1] + s[m])
+        let below = lower
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, |a, b| match a.total_cmp(&b) {
+                std::cmp::Ordering::Less => b,
+                _ => a,
+            });
+        0.5 * (below + mid)
     }
 }
 

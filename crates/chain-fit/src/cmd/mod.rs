@@ -9,7 +9,9 @@ macro_rules! output_and_exit {
 Output: one input → a JSON result (schema chain-fit/1: parameters with
 standard errors from s²(JᵀJ)⁻¹, R², residual std, points, range, solver
 status, provenance); several inputs, --group-by or --sweep → a Parquet
-table, one row per fit (docs/fit.md). `-` is stdin/stdout.
+table, one row per fit (docs/fit.md). `-` is stdin/stdout. An input with a
+`member` column is fitted through the members' mean, with jackknife
+errors over the members (stderr_members; docs/fit.md, Ensembles).
 
 Exit status: 0 converged; 1 bad input or failed fit (one line on stderr);
 2 bad command line; 3 a fit did not converge (result still written)."
@@ -18,6 +20,7 @@ Exit status: 0 converged; 1 bad input or failed fit (one line on stderr);
 
 pub mod collect;
 pub mod erfc;
+pub mod kappa_tail;
 pub mod line;
 pub mod maxwell;
 pub mod powerlaw;
@@ -65,6 +68,10 @@ pub struct FitArgs {
     /// Most solver iterations per start.
     #[arg(long, default_value_t = 500, value_name = "N")]
     pub max_iters: u64,
+    /// A weighted fit: COL holds the standard error of each y (e.g. `err`
+    /// of a `chain-fit collect` table).
+    #[arg(long, value_name = "COL")]
+    pub err: Option<String>,
 }
 
 impl FitArgs {
@@ -85,6 +92,7 @@ impl FitArgs {
             sweep: self.sweep,
             curve: self.curve,
             max_iters: self.max_iters,
+            err: self.err,
         }
         .run()
     }

@@ -7,7 +7,9 @@
 //! crosses the midpoint (the split that misclassifies the fewest smoothed
 //! points), σ from the slope there (dy/dt = −2v_A/(√π σ) at t = τ*). A
 //! coarse profile search over (τ*, σ), with v_A and v_B solved exactly for
-//! each pair, gives a second start; the lower optimum wins.
+//! each pair, gives a second start; the lower optimum wins. The search
+//! costs about what two evaluations of the model do, whatever the number
+//! of points ([`grid_start`]).
 
 use std::f64::consts::PI;
 
@@ -15,7 +17,8 @@ use chain_io::tables::vmax;
 
 use crate::data::{Data, median, moving_average};
 use crate::error::Result;
-use crate::model::{Derived, Model, ParamSpec, unit_of};
+use crate::model::{Derived, Model, ParamSpec, Start, unit_of};
+use crate::solver::dot;
 
 /// The columns `chain-fit erfc` fits by default: `chain-analyze vmax`'s.
 pub const DEFAULT_COLUMNS: (&str, &str) = (vmax::col::t_us, vmax::col::vmax_mm_per_us);
@@ -36,9 +39,35 @@ impl Erfc {
     }
 }
 
-/// erfc from libm.
+/// erfc (fdlibm's algorithm with the platform's exp: [`crate::special`]).
 pub fn erfc(z: f64) -> f64 {
-    libm::erfc(z)
+    crate::special::erfc(z)
+}
+
+/// erfc(z) and its slope's magnitude 2/√π·exp(−z²) in one call
+/// ([`crate::special::erfc_and_slope`]), the tail where both vanish in f64
+/// (z > 27.5) taken without one.
+#[inline]
+pub fn erfc_and_slope(z: f64) -> (f64, f64) {
+    if z > 27.5 {
+        (0.0, 0.0)
+    } else {
+        crate::special::erfc_and_slope(z)
+    }
+}
+
+/// erfc(z) with the tails where it is a constant in f64 taken without a
+/// call: 0 for z > 27.5, 2 to the last bit for z < −6 (erfc(6) = 2.2e-17 is
+/// below half an ulp of 2).
+#[inline]
+fn erfc_fast(z: f64) -> f64 {
+    if z > 27.5 {
+        0.0
+    } else if z < -6.0 {
+        2.0
+    } else {
+        erfc(z)
+    }
 }
 
 /// The model function with p = [v_a, tau_star, sigma, v_b].
@@ -46,7 +75,9 @@ pub fn erfc_model(t: f64, p: &[f64]) -> f64 {
     p[0] * erfc((t - p[1]) / p[2]) + p[3]
 }
 
-/// Least-squares (v_a, v_b) for fixed τ*, σ, and the residual sum of squares.
+/// Least-squares (v_a, v_b) for fixed τ*, σ, and the residual sum of
+/// squares, in two passes over the points (the reference that
+/// [`grid_start_exhaustive`] uses).
 fn profile(data: &Data, tau: f64, sigma: f64) -> Option<(f64, f64, f64)> {
     let n = data.len() as f64;
     let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
@@ -155,8 +186,182 @@ pub fn data_start(data: &Data) -> [f64; 4] {
     [a, tau, sigma, lo]
 }
 
-/// The best point of a coarse (τ*, σ) grid, v_a and v_b profiled out.
+/// τ* steps of the grid: τ* = x0 + span·i/GRID_TAUS, i = 0..=GRID_TAUS.
+const GRID_TAUS: usize = 40;
+/// σ values of the grid: σ = span·10^(−3 + 3j/GRID_SIGMAS), j = 0..=GRID_SIGMAS.
+const GRID_SIGMAS: usize = 12;
+/// Bins of the approximate search (a multiple of [`GRID_TAUS`]): their
+/// width, span/2000, is half the smallest σ of the grid.
+const GRID_BINS: usize = 2000;
+/// Cells of the lattice search re-ranked at the bins' mean x, at most.
+const GRID_RERANK: usize = 3;
+/// Cells whose lattice RSS is within this fraction of the best are
+/// re-ranked. The lattice RSS of the competitive cells is within 2.2e-3 of
+/// the exact one on every series of the study (56 whole and first-200-ms
+/// |v_max| series, the QUICK ones, synthetic ones).
+const GRID_MARGIN: f64 = 0.02;
+
+fn grid_cell(x0: f64, span: f64, it: usize, is: usize) -> (f64, f64) {
+    let tau = x0 + span * it as f64 / GRID_TAUS as f64;
+    // σ from span/1000 to span, log-spaced.
+    let sigma = span * 10f64.powf(-3.0 + 3.0 * is as f64 / GRID_SIGMAS as f64);
+    (tau, sigma)
+}
+
+/// (v_a, v_b, RSS) from the sums over the points of e, e², y − ȳ, e(y − ȳ)
+/// and (y − ȳ)² (y centred, so that the RSS does not cancel against a
+/// large offset).
+fn profile_from_sums(
+    n: f64,
+    se: f64,
+    see: f64,
+    sey: f64,
+    syy: f64,
+    mean_y: f64,
+) -> Option<(f64, f64, f64)> {
+    let det = n * see - se * se;
+    if det.abs() <= 1e-12 * n * see.max(1e-300) {
+        return None;
+    }
+    // Centred: sy = 0.
+    let a = n * sey / det;
+    let b = -a * se / n;
+    let rss = syy - 2.0 * a * sey + a * a * see + 2.0 * a * b * se + n * b * b;
+    Some((a, b + mean_y, rss.max(0.0)))
+}
+
+/// The best point of a coarse (τ*, σ) grid, v_a and v_b profiled out: 41
+/// τ* from the first to the last x, 13 σ log-spaced from span/1000 to
+/// span, the lowest RSS wins (the first on a tie). Every point against
+/// every cell (41·13 passes over the data) is what
+/// [`grid_start_exhaustive`] does; this search finds the same cell at the
+/// cost of about two passes. The points are binned in x (2000 bins of
+/// width span/2000, half the smallest σ), each bin standing at its centre
+/// with its count and its sum of y; the τ* of the grid fall on bin edges,
+/// so for one σ every cell's sums are correlations of the bins with one
+/// array of erfc values at the 4000 centre-to-τ* offsets (13 × 4000 erfc
+/// calls in all). When other cells of that approximation come within 2 %
+/// of the best (its error is ~1e-3), the best three are ranked again with
+/// every bin at the mean x of its points (second order in the bin width).
+/// On every series of the study tried (the 56 whole and first-200-ms
+/// |v_max| series of the full build, the QUICK ones, synthetic ones) this
+/// picks the exhaustive search's cell; the test suite checks it on seeded
+/// synthetic series.
 pub fn grid_start(data: &Data) -> Option<[f64; 4]> {
+    let n = data.len();
+    let x0 = data.x[0];
+    let span = data.x[n - 1] - x0;
+    if !(span > 0.0 && span.is_finite()) {
+        return None;
+    }
+    if n <= 4 * GRID_RERANK * GRID_TAUS {
+        return grid_start_exhaustive(data);
+    }
+    let mean_y = data.y.iter().sum::<f64>() / n as f64;
+    let bins = GRID_BINS;
+    let w = span / bins as f64;
+    let mut count = vec![0.0f64; bins];
+    let mut sum_x = vec![0.0f64; bins];
+    let mut sum_y = vec![0.0f64; bins];
+    let mut syy = 0.0;
+    for (&x, &y) in data.x.iter().zip(&data.y) {
+        let b = (((x - x0) / w) as usize).min(bins - 1);
+        let yc = y - mean_y;
+        count[b] += 1.0;
+        sum_x[b] += x;
+        sum_y[b] += yc;
+        syy += yc * yc;
+    }
+    let per_tau = bins / GRID_TAUS;
+    // Prefix sums of the counts and of the centred y: where erfc is 2 (far
+    // before τ*) a cell's sums need no products.
+    let mut count_before = vec![0.0f64; bins + 1];
+    let mut y_before = vec![0.0f64; bins + 1];
+    for b in 0..bins {
+        count_before[b + 1] = count_before[b] + count[b];
+        y_before[b + 1] = y_before[b] + sum_y[b];
+    }
+    // e[d + bins] = erfc((d + ½)·w/σ) for d = −bins..bins: bin b against
+    // τ_i = x0 + i·per_tau·w is offset d = b − i·per_tau.
+    let mut e = vec![0.0f64; 2 * bins];
+    let mut e2 = vec![0.0f64; 2 * bins];
+    // (RSS, τ index, σ index, v_a, v_b) of every cell, from the bins.
+    let mut cells: Vec<(f64, usize, usize, f64, f64)> =
+        Vec::with_capacity((GRID_TAUS + 1) * (GRID_SIGMAS + 1));
+    for is in 0..=GRID_SIGMAS {
+        let (_, sigma) = grid_cell(x0, span, 0, is);
+        // erfc(−z) = 2 − erfc(z): the offsets below τ* mirror those above.
+        for j in 0..bins {
+            let v = erfc_fast((j as f64 + 0.5) * w / sigma);
+            e[bins + j] = v;
+            e[bins - 1 - j] = 2.0 - v;
+        }
+        for (v, v2) in e.iter().zip(e2.iter_mut()) {
+            *v2 = v * v;
+        }
+        // e is exactly 2 below `live_lo` and exactly 0 from `live_hi` on.
+        let live_lo = e.iter().position(|&v| v != 2.0).unwrap_or(e.len());
+        let live_hi = e.iter().rposition(|&v| v != 0.0).map_or(0, |k| k + 1);
+        for it in 0..=GRID_TAUS {
+            let off = bins - it * per_tau;
+            // Bins [0, lo) see e = 2, [lo, hi) the live part, [hi, bins) 0.
+            let lo = live_lo.saturating_sub(off).min(bins);
+            let hi = live_hi.saturating_sub(off).clamp(lo, bins);
+            let live = off + lo..off + hi;
+            let se = 2.0 * count_before[lo] + dot(&e[live.clone()], &count[lo..hi]);
+            let see = 4.0 * count_before[lo] + dot(&e2[live.clone()], &count[lo..hi]);
+            let sey = 2.0 * y_before[lo] + dot(&e[live], &sum_y[lo..hi]);
+            if let Some((a, b, rss)) = profile_from_sums(n as f64, se, see, sey, syy, mean_y) {
+                cells.push((rss, it, is, a, b));
+            }
+        }
+    }
+    // The best cell, unless others come within the approximation's
+    // margin: then those (at most three) by their exact RSS.
+    cells.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    let (best_rss, it, is, a, b) = *cells.first()?;
+    let close: Vec<_> = cells
+        .iter()
+        .take(GRID_RERANK)
+        .filter(|c| c.0 <= best_rss * (1.0 + GRID_MARGIN))
+        .collect();
+    if close.len() == 1 {
+        let (tau, sigma) = grid_cell(x0, span, it, is);
+        return Some([a, tau, sigma, b]);
+    }
+    // Re-ranked with every bin at its mean x (second order in the bin
+    // width, where the lattice is first order).
+    let means: Vec<(f64, f64, f64)> = (0..bins)
+        .filter(|&b| count[b] > 0.0)
+        .map(|b| (sum_x[b] / count[b], count[b], sum_y[b]))
+        .collect();
+    let mut best: Option<(f64, (usize, usize), [f64; 4])> = None;
+    for &&(_, it, is, _, _) in &close {
+        let (tau, sigma) = grid_cell(x0, span, it, is);
+        let (mut se, mut see, mut sey) = (0.0, 0.0, 0.0);
+        for &(xm, c, ys) in &means {
+            let e = erfc_fast((xm - tau) / sigma);
+            se += c * e;
+            see += c * e * e;
+            sey += e * ys;
+        }
+        if let Some((a, b, rss)) = profile_from_sums(n as f64, se, see, sey, syy, mean_y) {
+            let better = match &best {
+                None => true,
+                Some((c, cell, _)) => rss < *c || (rss == *c && (it, is) < *cell),
+            };
+            if better {
+                best = Some((rss, (it, is), [a, tau, sigma, b]));
+            }
+        }
+    }
+    best.map(|(_, _, p)| p)
+}
+
+/// The grid of [`grid_start`] searched exhaustively: every cell's exact
+/// profile over every point (41 · 13 · 2 passes). Used for small data and
+/// as the reference the fast search is tested against.
+pub fn grid_start_exhaustive(data: &Data) -> Option<[f64; 4]> {
     let n = data.len();
     let x0 = data.x[0];
     let span = data.x[n - 1] - x0;
@@ -164,11 +369,9 @@ pub fn grid_start(data: &Data) -> Option<[f64; 4]> {
         return None;
     }
     let mut best: Option<(f64, [f64; 4])> = None;
-    for it in 0..=40 {
-        let tau = x0 + span * it as f64 / 40.0;
-        for is in 0..=12 {
-            // σ from span/1000 to span, log-spaced.
-            let sigma = span * 10f64.powf(-3.0 + 3.0 * is as f64 / 12.0);
+    for it in 0..=GRID_TAUS {
+        for is in 0..=GRID_SIGMAS {
+            let (tau, sigma) = grid_cell(x0, span, it, is);
             if let Some((a, b, rss)) = profile(data, tau, sigma)
                 && best.is_none_or(|(c, _)| rss < c)
             {
@@ -244,17 +447,45 @@ impl Model for Erfc {
 
     fn gradient(&self, x: f64, p: &[f64], out: &mut [f64]) {
         let z = (x - p[1]) / p[2];
-        let g = 2.0 / PI.sqrt() * (-z * z).exp();
-        out[0] = erfc(z);
+        let (e, g) = erfc_and_slope(z);
+        out[0] = e;
         out[1] = p[0] * g / p[2];
         out[2] = p[0] * g * z / p[2];
         out[3] = 1.0;
     }
 
-    fn starts(&self, data: &Data) -> Result<Vec<Vec<f64>>> {
-        let mut starts = vec![data_start(data).to_vec()];
+    fn eval_many(&self, x: &[f64], p: &[f64], f: &mut [f64], jac: Option<&mut [f64]>) {
+        let (a, tau, sigma, b) = (p[0], p[1], p[2], p[3]);
+        let n = x.len();
+        match jac {
+            None => {
+                for (fi, &xi) in f.iter_mut().zip(x) {
+                    *fi = a * erfc_fast((xi - tau) / sigma) + b;
+                }
+            }
+            Some(jac) => {
+                let (j0, rest) = jac.split_at_mut(n);
+                let (j1, rest) = rest.split_at_mut(n);
+                let (j2, j3) = rest.split_at_mut(n);
+                let a_over_s = a / sigma;
+                let inv_sigma = 1.0 / sigma;
+                for i in 0..n {
+                    let z = (x[i] - tau) * inv_sigma;
+                    let (e, g) = erfc_and_slope(z);
+                    f[i] = a * e + b;
+                    j0[i] = e;
+                    j1[i] = a_over_s * g;
+                    j2[i] = a_over_s * g * z;
+                }
+                j3[..n].fill(1.0);
+            }
+        }
+    }
+
+    fn starts(&self, data: &Data) -> Result<Vec<Start>> {
+        let mut starts = vec![Start::new("data", data_start(data).to_vec())];
         if let Some(g) = grid_start(data) {
-            starts.push(g.to_vec());
+            starts.push(Start::new("grid", g.to_vec()));
         }
         Ok(starts)
     }
