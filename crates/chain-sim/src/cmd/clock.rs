@@ -1,4 +1,4 @@
-use chain_sim::{Chain, Overrides, SimError, load_config, numfmt};
+use chain_sim::{Chain, Overrides, Plan, SimError, load_config, numfmt};
 
 /// Print the clock factor (ρD/ρD_steel)^{2/5} of a config's grains.
 #[derive(clap::Args)]
@@ -16,9 +16,11 @@ Examples:
   chain-sim clock my-chain.json
   # The factor to 10 significant digits, as the presets' sampling holds it:
   chain-sim clock --digits 10 preset:homogeneous-n38-teflon
-  # 20 ms on the steel clock, as the Teflon chain's run length:
-  chain-sim clock preset:homogeneous-n38-teflon \\
-      | awk '{ printf \"%.10g\\n\", 20000 * $1 }'")]
+  # A run of 20 ms sampled every 10 us on the steel clock, on the Teflon
+  # chain's clock, with exactly the steel run's samples and steps (the
+  # factor is applied inside, without rounding):
+  chain-sim run preset:homogeneous-n38-teflon --steel-clock \\
+      --t-end-us 20000 --sample-every-us 10 -q -o teflon.parquet")]
 pub struct Args {
     /// Run description: a JSON file, `-` for stdin, or preset:NAME.
     config: String,
@@ -40,4 +42,152 @@ pub fn run(args: Args) -> Result<(), SimError> {
         "{}\n",
         numfmt::significant(clock.factor, args.digits.into())
     ))
+}
+
+/// The run length and sample interval of a config, given on the steel
+/// clock (`t_end_us`, `every_us`), on its own clock: each times the clock
+/// factor, as doubles (no rounding on the way). The run length is chosen so
+/// that the run has exactly the number of samples a steel run of
+/// `t_end_us`, `every_us` has (the automatic time step, t_c/divisor,
+/// scales by the same factor, so the steps per sample are the steel
+/// run's too: tested for every homogeneous preset). `overrides` are the
+/// other command-line changes (members, …); their times are ignored.
+pub fn on_steel_clock(
+    config: &str,
+    overrides: &Overrides,
+    t_end_us: f64,
+    every_us: f64,
+) -> Result<(f64, f64), SimError> {
+    let base = Overrides {
+        t_end_us: None,
+        sample_every_us: None,
+        ..overrides.clone()
+    };
+    let loaded = load_config(config, &base)?;
+    let chain = Chain::from_config(&loaded.config, &loaded.source)?;
+    let bad = |field: &str, problem: String| SimError::Config {
+        path: loaded.source.clone(),
+        field: field.into(),
+        problem,
+    };
+    let clock = chain.clock().ok_or_else(|| {
+        bad(
+            "grains",
+            "--steel-clock: no clock factor: the grains are not all of one material and radius"
+                .into(),
+        )
+    })?;
+    for (name, v) in [("--t-end-us", t_end_us), ("--sample-every-us", every_us)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(SimError::Usage(format!(
+                "{name}: with --steel-clock, expected a number > 0 (µs on the steel clock), got {v}"
+            )));
+        }
+    }
+    let f = clock.factor;
+    let every = every_us * f;
+    let mut t_end = t_end_us * f;
+    // The samples of the steel run, counted as its plan counts them; the
+    // scaled run gets the same count (n intervals of the scaled interval,
+    // if t_end·f and every·f round apart).
+    let mut steel = loaded.config.clone();
+    (steel.t_end_us, steel.sample_every_us) = (t_end_us, every_us);
+    let mut scaled = loaded.config.clone();
+    (scaled.t_end_us, scaled.sample_every_us) = (t_end, every);
+    let samples = |c: &chain_sim::RunConfig| -> Result<u64, SimError> {
+        Ok(Plan::from_config(c, &chain, &loaded.source)?.samples)
+    };
+    let want = samples(&steel)?;
+    if samples(&scaled)? != want {
+        t_end = (want - 1) as f64 * every;
+        scaled.t_end_us = t_end;
+        if samples(&scaled)? != want {
+            return Err(bad(
+                "t_end_us",
+                format!("--steel-clock: no run length on this clock gives the steel run's {want} samples"),
+            ));
+        }
+    }
+    Ok((t_end, every))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// (samples, steps per sample, steps) of a preset run with these
+    /// overrides.
+    fn shape(preset: &str, t_end_us: f64, every_us: f64) -> (u64, u64, u64) {
+        let o = Overrides {
+            t_end_us: Some(t_end_us),
+            sample_every_us: Some(every_us),
+            ..Overrides::default()
+        };
+        let loaded = load_config(&format!("preset:{preset}"), &o).unwrap();
+        let chain = Chain::from_config(&loaded.config, &loaded.source).unwrap();
+        let plan = Plan::from_config(&loaded.config, &chain, &loaded.source).unwrap();
+        (plan.samples, plan.steps_per_sample, plan.steps())
+    }
+
+    /// The pipelines' runs (pipelines/figures.mk): the long runs of QUICK=1
+    /// and of full mode, sampled as the presets are (10 µs), and the
+    /// heatmaps' early runs (10 ms every 2 µs), all on the steel clock.
+    const PIPELINE_RUNS: [(f64, f64); 3] = [(50_000.0, 10.0), (1.0e6, 10.0), (10_000.0, 2.0)];
+
+    #[test]
+    fn every_homogeneous_preset_has_the_steel_samples_and_steps() {
+        let homogeneous: Vec<&str> = chain_sim::presets::names()
+            .into_iter()
+            .filter(|n| n.starts_with("homogeneous-"))
+            .collect();
+        assert_eq!(homogeneous.len(), 18);
+        for (t, every) in PIPELINE_RUNS {
+            let steel = shape("homogeneous-n38-stainless-steel", t, every);
+            assert_eq!(steel.0, (t / every) as u64 + 1);
+            for name in &homogeneous {
+                let (t_m, every_m) =
+                    on_steel_clock(&format!("preset:{name}"), &Overrides::default(), t, every)
+                        .unwrap();
+                assert_eq!(shape(name, t_m, every_m), steel, "{name} at {t} µs every {every} µs");
+            }
+        }
+    }
+
+    #[test]
+    fn the_rounded_path_it_replaces_loses_samples() {
+        // pipelines/lib/sim.sh before: t_end and the interval each times the
+        // factor, printed with %.10g. Some material loses a sample that way
+        // (PTFE: 20 000 against steel's 20 001), so the test above can fail.
+        let g10 = |v: f64| numfmt::significant(v, 10).parse::<f64>().unwrap();
+        let lost = chain_sim::presets::names()
+            .into_iter()
+            .filter(|n| n.starts_with("homogeneous-"))
+            .filter(|name| {
+                let loaded = load_config(&format!("preset:{name}"), &Overrides::default()).unwrap();
+                let clock = Chain::from_config(&loaded.config, &loaded.source)
+                    .unwrap()
+                    .clock()
+                    .unwrap();
+                let (t, every) = (200_000.0 * clock.factor, 10.0 * clock.factor);
+                shape(name, g10(t), g10(every)).0 != 20_001
+            })
+            .count();
+        assert!(lost > 0);
+    }
+
+    #[test]
+    fn mixed_grains_have_no_steel_clock() {
+        let e = on_steel_clock("preset:toy-n39-3-rubber", &Overrides::default(), 1000.0, 5.0)
+            .unwrap_err();
+        assert!(e.to_string().contains("no clock factor"), "{e}");
+        let e = on_steel_clock("preset:steel-n38-dw-19", &Overrides::default(), -1.0, 5.0)
+            .unwrap_err();
+        assert!(e.to_string().contains("--t-end-us"), "{e}");
+        // Steel grains: the factor is 1, the times are the steel ones.
+        assert_eq!(
+            on_steel_clock("preset:steel-n38-dw-19", &Overrides::default(), 20_000.0, 10.0)
+                .unwrap(),
+            (20_000.0, 10.0)
+        );
+    }
 }

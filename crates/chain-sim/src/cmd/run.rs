@@ -44,6 +44,11 @@ Examples:
   chain-sim run my-chain.json --t-end-us 10 --dt-us 1e-5 \\
       --strict --energy-tolerance 1e-7 -o literal.parquet
 
+  # 50 ms sampled every 10 us on the steel clock, on the Teflon chain's
+  # clock: exactly the steel run's samples and steps:
+  chain-sim run preset:homogeneous-n38-teflon --steel-clock \\
+      --t-end-us 50000 --sample-every-us 10 -q -o teflon.parquet
+
   # An ensemble of 8 realisations, and its member 5 rerun alone:
   chain-sim run my-chain.json --members 8 --seed 1 -q -o ensemble.parquet
   chain-sim run my-chain.json --members 8 --seed 1 --only-member 5 -q \\
@@ -71,6 +76,12 @@ pub struct Args {
     /// Override sample_every_us of the config.
     #[arg(long, value_name = "US", allow_hyphen_values = true)]
     sample_every_us: Option<f64>,
+    /// --t-end-us and --sample-every-us are on the steel clock: each is
+    /// multiplied by the config's clock factor (ρD/ρD_steel)^{2/5} inside,
+    /// without rounding, so that the run has exactly the samples and steps of
+    /// the steel run (grains of one material and radius; see `chain-sim clock`).
+    #[arg(long, requires_all = ["t_end_us", "sample_every_us"])]
+    steel_clock: bool,
     /// Override dt_us of the config (a number or `auto`).
     #[arg(long, value_name = "US|auto", value_parser = time_step, allow_hyphen_values = true)]
     dt_us: Option<String>,
@@ -153,7 +164,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
     // A preset is no file; `-o` must not be the config file.
     let config = Some(&args.config).filter(|c| !c.starts_with("preset:"));
     chain_io::guard::check(config, [&args.output])?;
-    let overrides = Overrides {
+    let mut overrides = Overrides {
         t_end_us: args.t_end_us,
         sample_every_us: args.sample_every_us,
         dt_us: args.dt_us,
@@ -161,6 +172,12 @@ pub fn run(args: Args) -> Result<(), SimError> {
         seed: args.seed,
         perturbation: args.perturbation,
     };
+    if args.steel_clock
+        && let (Some(t), Some(every)) = (args.t_end_us, args.sample_every_us)
+    {
+        let (t, every) = super::clock::on_steel_clock(&args.config, &overrides, t, every)?;
+        (overrides.t_end_us, overrides.sample_every_us) = (Some(t), Some(every));
+    }
     let loaded = load_config(&args.config, &overrides)?;
     let target = OutputTarget::parse(&args.output);
     if target == OutputTarget::Stdout && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
