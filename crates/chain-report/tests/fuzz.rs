@@ -408,6 +408,7 @@ fn table_fixtures(dir: &WorkDir) -> Vec<PathBuf> {
                         rows.push(chain_io::tables::spectrum::Row {
                             k,
                             frequency_hz: f,
+                            member: 0,
                             dct_mm2_per_us2: d,
                             power: d * d,
                         });
@@ -427,6 +428,7 @@ fn table_fixtures(dir: &WorkDir) -> Vec<PathBuf> {
                     for k in 0..20u32 {
                         rows.push(chain_io::tables::contacts::Row {
                             t_us: f64::from(k),
+                            member: 0,
                             grain_grain: 30 + k % 3,
                             grain_wall: 2,
                         });
@@ -752,7 +754,9 @@ fn an_inf_on_a_log_axis_ends() {
     let dir = WorkDir::new();
     let tables = table_fixtures(&dir);
     let d = decode(&tables[2]);
-    let batch = with_cell(&d.batch, 5, 7, f64::INFINITY);
+    // κ, the column the kappa kind draws on its log y axis
+    let kappa = d.batch.schema().index_of("kappa").unwrap();
+    let batch = with_cell(&d.batch, kappa, 7, f64::INFINITY);
     let file = dir.path("inf.parquet");
     write_batch(&file, batch, d.metadata);
     let out = dir.path("fig");
@@ -773,10 +777,10 @@ fn corrupt_footers_are_errors_not_panics() {
     let start = bytes.len() - 8 - footer as usize;
     let folder = dir.path("scan");
     std::fs::create_dir_all(&folder).unwrap();
-    let gave_up = dir.path("gave-up.parquet");
+    let gave_up = dir.path("outside.parquet");
     let keep = gave_up.clone();
     fuzz::within(Duration::from_secs(300), move || {
-        let (mut outside, mut panicked) = (0, 0);
+        let mut outside = 0;
         for at in start..bytes.len() - 8 {
             for bit in 0..8 {
                 let flipped = fuzz::mutate(&bytes, &[Mutation::FlipBit { at, bit }]);
@@ -789,16 +793,16 @@ fn corrupt_footers_are_errors_not_panics() {
                 let items = [format!("table:{}", file.display())];
                 if let Err(e) = render_svg(&points, &items, &options(&folder.join("fig"))) {
                     let e = e.to_string();
-                    outside += usize::from(e.contains("lies outside the file"));
-                    if e.contains("the Parquet reader gave up") {
-                        panicked += 1;
+                    if e.contains("lies outside the file") {
+                        outside += 1;
                         std::fs::write(&keep, &flipped).unwrap();
                     }
                 }
             }
         }
+        // (chain-io now checks the footer's layout before decoding, so the
+        // flips that made the parquet crate panic end here.)
         assert!(outside > 0, "no flip reached a chunk outside the file");
-        assert!(panicked > 0, "no flip reached a panic of the parquet crate");
     });
     // The binary prints such a file's error as one line, no panic message.
     let ran = common::run_timeout(
@@ -813,7 +817,7 @@ fn corrupt_footers_are_errors_not_panics() {
     );
     ran.one_line_error(
         chain_testkit::Tool::Report,
-        &["gave-up.parquet", "the Parquet reader gave up"],
+        &["outside.parquet", "lies outside the file"],
     );
 }
 
@@ -826,7 +830,9 @@ fn a_fit_with_another_model_s_parameters_is_refused() {
     let fits = fit_fixtures(&dir);
     let (_, text, _) = fits.iter().find(|f| f.0 == "maxwell").unwrap();
     let mut doc: Value = serde_json::from_str(text).unwrap();
-    let zero_mean = doc.pointer_mut("/settings/zero_mean").expect("maxwell settings");
+    let zero_mean = doc
+        .pointer_mut("/settings/zero_mean")
+        .expect("maxwell settings");
     assert_eq!(*zero_mean, Value::Bool(true));
     *zero_mean = Value::Bool(false);
     let bad = dir.path("bad.json");
@@ -839,7 +845,12 @@ fn a_fit_with_another_model_s_parameters_is_refused() {
             kind: chain_report::plot::hist::Hist,
             options: LineOptions::default(),
         };
-        let err = render_svg(&hist, &items, &options(&out)).unwrap_err().to_string();
-        assert!(err.contains("bad.json") && err.contains("parameter_order"), "{err}");
+        let err = render_svg(&hist, &items, &options(&out))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("bad.json") && err.contains("parameter_order"),
+            "{err}"
+        );
     });
 }

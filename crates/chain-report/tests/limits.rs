@@ -321,7 +321,11 @@ fn the_documented_limits_are_the_code_s() {
         ("MAX_AXIS", MAX_AXIS),
         ("MIN_LOG_AXIS", MIN_LOG_AXIS),
     ] {
-        assert!(section.contains(&show(v)), "{what} = {} is not in the section", show(v));
+        assert!(
+            section.contains(&show(v)),
+            "{what} = {} is not in the section",
+            show(v)
+        );
     }
     assert!(section.contains(&format!("at most {MAX_DECADES} decades")));
     assert_eq!(chain_report::figure::MAX_PIXELS, 64 << 20);

@@ -54,12 +54,15 @@ fn page_shows_figures_values_and_fits() {
             "paper": "Test paper",
             "values": [
                 {"id": "kappa-n38", "quantity": "κ(∞) at N = 38", "figure": "Fig. 5", "paper": "≈ 15 %",
-                 "source": "it is ≈15% of the kinetic energy value", "check": {"value": 0.15, "rel_tol": 0.2},
+                 "source": "it is ≈15% of the kinetic energy value", "check": {"range": [0.1, 0.2]},
                  "measured": {"file": "fig5/fluct.parquet", "value": "/kappa_final", "label": "D_w = 19"}},
                 {"id": "kappa-exp", "quantity": "exponent of κ(∞) ~ N^b", "figure": "Fig. 5b", "paper": "−0.5",
-                 "source": "κ ~ N^-0.5", "prediction": {"text": "−0.5", "basis": "central limit"}, "check": {"value": -0.5, "abs_tol": 0.1},
+                 "source": "κ ~ N^-0.5", "prediction": {"text": "−0.5", "basis": "central limit"}, "check": {"value": -0.5},
                  "measured": [{"file": "fig5/kappa-n.json", "value": "/parameters/b/value", "stderr": "/parameters/b/stderr"},
                               {"file": "fig5/not-built.json", "value": "/parameters/b/value"}]},
+                {"id": "kappa-shown", "quantity": "κ(∞), no number stated", "figure": "Fig. 5", "paper": "levels off",
+                 "source": "levels off at a constant value",
+                 "measured": {"file": "fig5/fluct.parquet", "value": "/kappa_final", "label": "D_w = 19"}},
                 {"id": "delay", "quantity": "rebound delay", "figure": "Fig. 1", "paper": "≈ 1600 µs", "source": "≈1600 µs for D_w = 19"}
             ]
         }))
@@ -101,7 +104,22 @@ fn page_shows_figures_values_and_fits() {
         "exponent measured"
     );
     assert!(html.contains("−0.5 (central limit)"), "prediction");
-    assert_eq!(html.matches("class=\"agrees\"").count(), 2, "{html}");
+    // κ(∞) inside the stated range agrees; the exponent, fitted to data made
+    // with N^-0.52, is 2.2 classical s.e. from −0.5 and differs; a value
+    // with no stated number is shown.
+    assert_eq!(html.matches("class=\"agrees\"").count(), 1, "{html}");
+    assert_eq!(html.matches("class=\"shown\"").count(), 1, "{html}");
+    assert_eq!(html.matches("class=\"differs\"").count(), 1, "{html}");
+    assert!(html.contains(">differs (2.2 s.e.)</span>"), "{html}");
+    assert_eq!(
+        html.matches("<b>The check.</b>").count(),
+        1,
+        "the criterion, once"
+    );
+    assert!(
+        html.contains("classical s.e. of one run, assumes independent residuals"),
+        "{html}"
+    );
     assert!(html.contains("not built (fig5/not-built.json)"));
     assert!(html.contains("≈1600 µs for D_w = 19"));
     // The fit table: every chain-fit result, its parameters with units.

@@ -145,6 +145,17 @@ pub struct LineArgs {
     /// Points kept per curve (min/max per bucket, so peaks stay).
     #[arg(long, default_value_t = 4000)]
     pub max_points: usize,
+    /// A column drawn as a band of ± its value around each curve (an
+    /// ensemble table's C_std: one standard deviation across members).
+    #[arg(long, value_name = "COL")]
+    pub band_col: Option<String>,
+    /// Divide each table's x by its run's clock factor (ρD/ρD_steel)^{2/5}:
+    /// times on the steel clock.
+    #[arg(long)]
+    pub x_over_clock: bool,
+    /// Divide each table's y by its run's kick speed v0.
+    #[arg(long)]
+    pub y_over_kick: bool,
     #[command(flatten)]
     pub axes: AxisArgs,
 }
@@ -161,6 +172,9 @@ impl LineArgs {
                 time_unit: self.time_unit,
                 axes: self.axes.options(),
                 max_points: self.max_points,
+                band_col: self.band_col,
+                x_over_clock: self.x_over_clock,
+                y_over_kick: self.y_over_kick,
             },
         };
         plot::write(&plot, &self.items, &self.fig.options()).map(|_| ())

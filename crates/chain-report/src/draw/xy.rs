@@ -314,6 +314,9 @@ where
         }
         match s.mark {
             Mark::Line | Mark::Fit => {
+                if let Some(band) = &s.err {
+                    draw_band(&mut chart, s, band, (xl, yl), color)?;
+                }
                 let width = if s.mark == Mark::Fit { 2 } else { 1 };
                 with_label!(
                     chart
@@ -431,6 +434,48 @@ where
             .draw()
             .map_err(err)?;
     }
+    Ok(())
+}
+
+/// A band of ± `band` around a line (an ensemble's spread), one light
+/// filled polygon; on a log y axis its lower edge stops at the axis.
+fn draw_band<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    s: &Series,
+    band: &[f64],
+    (xl, yl): (bool, bool),
+    color: RGBColor,
+) -> Result<(), String>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let floor = chart.y_range().start;
+    let n = s.x.len().min(s.y.len()).min(band.len());
+    let edges: Vec<(f64, f64, f64)> = (0..n)
+        .filter(|&k| on_axis(s.x[k], xl) && on_axis(s.y[k], yl) && band[k].is_finite())
+        .map(|k| {
+            let (y, e) = (s.y[k], band[k].abs());
+            let lo = if yl && y - e <= 0.0 { floor } else { y - e };
+            (s.x[k], lo, y + e)
+        })
+        .collect();
+    if edges.len() < 2 {
+        return Ok(());
+    }
+    // One polygon: the upper edge forwards, the lower one back.
+    let outline: Vec<(f64, f64)> = edges
+        .iter()
+        .map(|&(x, _, hi)| (x, hi))
+        .chain(edges.iter().rev().map(|&(x, lo, _)| (x, lo)))
+        .collect();
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            outline,
+            color.mix(0.18).filled(),
+        )))
+        .map_err(|e| e.to_string())?;
     Ok(())
 }
 

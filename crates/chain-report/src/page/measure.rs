@@ -1,23 +1,55 @@
 //! The values of `data/paper-values.json`: each statement of the paper,
 //! the value the pipelines measured for it (a value spec on a file under
-//! `--fits`) and its check, *agrees* or *differs*.
+//! `--fits`) and its check.
+//!
+//! **The criterion** ([`CRITERION`], written once on the page): a value
+//! *agrees* when it lies within 2 combined standard errors of the number it
+//! is checked against — the exact prediction where there is one (2/5, 3/5,
+//! 5/9, κ_eq = √(8/(9N+10))), else the number the paper states — or inside
+//! a range the paper states (widened by 2 standard errors); otherwise it
+//! *differs*, and the page says by how many standard errors. A statement
+//! without a number (no `check`) is *shown*; so is a value checked against a
+//! number that carries no standard error (nothing to judge the distance by).
+//!
+//! The standard error is the one the input carries: a chain-fit result's
+//! `stderr_members` (jackknife over an ensemble's members) where it has one,
+//! else its classical `stderr` (which assumes independent residuals: for one
+//! chaotic run, optimistic); an analysis table's `across_members/FIELD/sem`
+//! (over K members). Each value on the page says which it is.
 //!
 //! ```
-//! use chain_report::page::measure::Check;
+//! use chain_report::page::measure::{Check, Judgement};
 //!
-//! let check = Check::from_entry(&serde_json::json!({"check": {"value": -0.5, "abs_tol": 0.1}})).unwrap();
-//! assert!(check.verdict(-0.52, Some(0.03)).agrees);
-//! assert!(!check.verdict(-0.8, Some(0.01)).agrees);
+//! let check = Check::from_entry(&serde_json::json!({"check": {"value": 0.4}})).unwrap().unwrap();
+//! assert_eq!(check.verdict(0.381, Some(0.01), None).judgement, Judgement::Agrees);
+//! let v = check.verdict(0.369, Some(0.01), None);
+//! assert_eq!(v.judgement, Judgement::Differs);
+//! assert_eq!(v.text(), "differs (3.1 s.e.)");
 //! ```
 
 use std::path::{Path, PathBuf};
 
 use chain_fit::curve::short_number;
-use chain_io::pick::ValueSpec;
+use chain_io::pick::{Source, ValueSpec};
+use chain_physics::equilibrium::{VIRIAL_KINETIC_FRACTION, kappa_eq};
 use serde_json::Value;
 
 use crate::error::{Error, Result};
 use crate::source::{MAX_JSON_BYTES, open_source, regular_file};
+
+/// How many combined standard errors a value may lie from its number.
+pub const SE_LIMIT: f64 = 2.0;
+
+/// The check column's criterion, as the page states it (once, above the table).
+pub const CRITERION: &str = "agrees: the measured value lies within 2 combined standard errors \
+    of the number it is checked against (the exact prediction where there is one, else the \
+    number the paper states), or inside a range the paper states (widened by 2 standard errors). \
+    differs: otherwise, with the distance in standard errors (from the range's nearer end). \
+    shown: the paper states no number, or the value carries no standard error to judge by. \
+    The standard error is the jackknife one over the ensemble's members where a fit has it, \
+    the standard error of the mean over the members for an analysis result, and otherwise a \
+    fit's classical one, labelled as such: it assumes independent residuals, which one chaotic \
+    run does not have, and is optimistic.";
 
 /// The paper's values file, read.
 #[derive(Debug, Clone)]
@@ -76,70 +108,274 @@ pub struct Measured {
 pub enum Outcome {
     /// The file does not exist yet (`measured.file`).
     NotBuilt(String),
-    /// The value ± its standard error, and the check's verdict (if the
-    /// statement has a check).
+    /// The value ± its standard error (and where that comes from), and the
+    /// check's verdict.
     Value {
         value: f64,
         stderr: Option<f64>,
-        verdict: Option<Verdict>,
+        error_kind: Option<ErrorKind>,
+        verdict: Verdict,
     },
 }
 
-/// Whether a value agrees, and against what.
+/// Where a standard error comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ErrorKind {
+    /// A fit's jackknife over an ensemble's members (`stderr_members`); the
+    /// classical one beside it, if the fit has it.
+    Jackknife {
+        members: Option<u64>,
+        classical: Option<f64>,
+    },
+    /// The standard error of the mean over an ensemble's members
+    /// (`across_members/FIELD/sem`).
+    Members { members: Option<u64> },
+    /// A fit's classical standard error of one series: assumes independent
+    /// residuals.
+    Classical,
+    /// A weighted fit's: from the errors of its points, taken as exact.
+    Weighted,
+    /// Given by the values file's `stderr` spec, of no known kind.
+    Given,
+}
+
+impl ErrorKind {
+    /// How the page labels it.
+    pub fn label(&self) -> String {
+        let k = |m: &Option<u64>| m.map(|m| format!(" over {m} members")).unwrap_or_default();
+        match self {
+            ErrorKind::Jackknife { members, classical } => format!(
+                "jackknife s.e.{}{}",
+                k(members),
+                classical
+                    .filter(|c| c.is_finite())
+                    .map(|c| format!("; classical s.e. {}", short_number(c)))
+                    .unwrap_or_default()
+            ),
+            ErrorKind::Members { members } => format!("s.e. of the mean{}", k(members)),
+            ErrorKind::Classical => {
+                "classical s.e. of one run, assumes independent residuals".to_owned()
+            }
+            ErrorKind::Weighted => "s.e. of a weighted fit, from its points' errors".to_owned(),
+            ErrorKind::Given => "s.e.".to_owned(),
+        }
+    }
+}
+
+/// The check's outcome.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Judgement {
+    Agrees,
+    Differs,
+    /// Nothing to judge by: no stated number, or no standard error.
+    Shown,
+}
+
+impl Judgement {
+    /// The word on the page (also its CSS class).
+    pub fn word(self) -> &'static str {
+        match self {
+            Judgement::Agrees => "agrees",
+            Judgement::Differs => "differs",
+            Judgement::Shown => "shown",
+        }
+    }
+}
+
+/// A value's verdict, and against what.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Verdict {
-    pub agrees: bool,
-    /// "within [lo, hi]" or "target ± tol (± 2 s.e.)".
+    pub judgement: Judgement,
+    /// The distance from the number (or the range's nearer end; 0 inside
+    /// it) in combined standard errors, where there is one.
+    pub distance_se: Option<f64>,
+    /// "0.4 ± 2 s.e.", "within [lo, hi]", "no number stated", …
     pub why: String,
 }
 
-/// The check of a statement: a range to overlap, or a target within a
-/// tolerance (absolute or relative), allowing 2 standard errors.
+impl Verdict {
+    /// The cell's text: `agrees (1.2 s.e.)`, `differs (3.1 s.e.)`, `shown`.
+    pub fn text(&self) -> String {
+        match (self.judgement, self.distance_se) {
+            (Judgement::Shown, _) => "shown".to_owned(),
+            (j, Some(d)) if d.is_finite() => format!("{} ({:.1} s.e.)", j.word(), d),
+            (j, _) => j.word().to_owned(),
+        }
+    }
+
+    fn shown(why: impl Into<String>) -> Verdict {
+        Verdict {
+            judgement: Judgement::Shown,
+            distance_se: None,
+            why: why.into(),
+        }
+    }
+}
+
+/// The number a value is checked against: given, or exact theory.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    /// A number (the paper's, or a prediction written out: 0.4, 0.6, 1).
+    Number(f64),
+    /// 5/9 (`chain_physics::equilibrium::VIRIAL_KINETIC_FRACTION`).
+    VirialKineticFraction,
+    /// κ_eq = √(8/(9N+10)) with N from the measured file's run record.
+    KappaEq,
+}
+
+/// The check of a statement.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Check {
+    /// Within [`SE_LIMIT`] combined standard errors of a number (which may
+    /// carry its own standard error, `stderr`, combined in quadrature).
+    Target { target: Target, stderr: f64 },
+    /// Inside a range the paper states.
     Range { lo: f64, hi: f64 },
-    Target { value: f64, tol: f64 },
 }
 
 impl Check {
-    /// The entry's `check`, if it has one that says something.
-    pub fn from_entry(entry: &Value) -> Option<Check> {
-        let check = entry.get("check")?;
-        if let Some(r) = check.get("range").and_then(Value::as_array) {
-            return Some(Check::Range {
-                lo: r
-                    .first()
-                    .and_then(Value::as_f64)
-                    .unwrap_or(f64::NEG_INFINITY),
-                hi: r.get(1).and_then(Value::as_f64).unwrap_or(f64::INFINITY),
-            });
+    /// The entry's `check`: `Ok(None)` when it has none (the value is
+    /// shown); an error names what is wrong with it.
+    pub fn from_entry(entry: &Value) -> std::result::Result<Option<Check>, String> {
+        let Some(check) = entry.get("check") else {
+            return Ok(None);
+        };
+        let obj = check.as_object().ok_or(
+            "check: expected an object, {\"value\": X}, {\"exact\": NAME} or {\"range\": [lo, hi]}",
+        )?;
+        for k in ["abs_tol", "rel_tol"] {
+            if obj.contains_key(k) {
+                return Err(format!(
+                    "check.{k}: a tolerance is no check; a value agrees within 2 standard errors \
+                     of its number, or inside a range the paper states (\"range\": [lo, hi])"
+                ));
+            }
         }
-        let value = check.get("value").and_then(Value::as_f64)?;
-        let tol = check
-            .get("abs_tol")
-            .and_then(Value::as_f64)
-            .or_else(|| {
-                check
-                    .get("rel_tol")
-                    .and_then(Value::as_f64)
-                    .map(|r| r * value.abs())
-            })
-            .unwrap_or(0.0);
-        Some(Check::Target { value, tol })
+        if let Some(key) = obj
+            .keys()
+            .find(|k| !matches!(k.as_str(), "value" | "exact" | "range" | "stderr" | "note"))
+        {
+            return Err(format!(
+                "check.{}: unknown (value, exact, range, stderr, note)",
+                chain_io::clip(key)
+            ));
+        }
+        if let Some(r) = obj.get("range") {
+            let pair = r.as_array().filter(|a| a.len() == 2);
+            let num = |i: usize| pair.and_then(|a| a[i].as_f64());
+            return match (num(0), num(1)) {
+                (Some(lo), Some(hi)) if lo <= hi => Ok(Some(Check::Range { lo, hi })),
+                _ => Err("check.range: expected [lo, hi], two numbers with lo ≤ hi".into()),
+            };
+        }
+        let target = match (obj.get("value"), obj.get("exact")) {
+            (Some(v), None) => Target::Number(
+                v.as_f64()
+                    .filter(|v| v.is_finite())
+                    .ok_or("check.value: expected a number")?,
+            ),
+            (None, Some(Value::String(name))) => match name.as_str() {
+                "virial_kinetic_fraction" => Target::VirialKineticFraction,
+                "kappa_eq" => Target::KappaEq,
+                other => {
+                    return Err(format!(
+                        "check.exact: `{}` is none of virial_kinetic_fraction, kappa_eq",
+                        chain_io::clip(other)
+                    ));
+                }
+            },
+            (Some(_), Some(_)) => return Err("check: give value or exact, not both".into()),
+            (None, Some(_)) => return Err("check.exact: expected a name".into()),
+            (None, None) => return Ok(None),
+        };
+        let stderr = match obj.get("stderr") {
+            None => 0.0,
+            Some(v) => v
+                .as_f64()
+                .filter(|e| e.is_finite() && *e >= 0.0)
+                .ok_or("check.stderr: expected a number ≥ 0")?,
+        };
+        Ok(Some(Check::Target { target, stderr }))
     }
 
-    /// The verdict on `v` ± `e`.
-    pub fn verdict(&self, v: f64, e: Option<f64>) -> Verdict {
-        let e = e.unwrap_or(0.0).abs();
-        match *self {
-            Check::Range { lo, hi } => Verdict {
-                agrees: v + e >= lo && v - e <= hi,
-                why: format!("within [{}, {}]", short_number(lo), short_number(hi)),
-            },
-            Check::Target { value, tol } => Verdict {
-                agrees: (v - value).abs() <= tol + 2.0 * e,
-                why: format!("{} ± {} (± 2 s.e.)", short_number(value), short_number(tol)),
-            },
+    /// The number a target stands for; `grains` is N of the measured run.
+    fn number(target: &Target, grains: Option<u32>) -> Option<(f64, String)> {
+        match target {
+            Target::Number(v) => Some((*v, short_number(*v))),
+            Target::VirialKineticFraction => Some((VIRIAL_KINETIC_FRACTION, "5/9".into())),
+            Target::KappaEq => grains.filter(|n| *n > 0).map(|n| {
+                let k = kappa_eq(n);
+                (k, format!("κ_eq(N = {n}) = {}", short_number(k)))
+            }),
+        }
+    }
+
+    /// The verdict on `v` ± `e` (`e` its standard error, if it has one);
+    /// `grains`: N of the measured run (for κ_eq).
+    pub fn verdict(&self, v: f64, e: Option<f64>, grains: Option<u32>) -> Verdict {
+        let e = e.filter(|e| e.is_finite() && *e > 0.0);
+        if !v.is_finite() {
+            return Verdict::shown("the value is not a number");
+        }
+        match self {
+            Check::Range { lo, hi } => {
+                let why = format!("within [{}, {}]", short_number(*lo), short_number(*hi));
+                let gap = if v < *lo {
+                    lo - v
+                } else if v > *hi {
+                    v - hi
+                } else {
+                    0.0
+                };
+                match e {
+                    Some(e) => {
+                        let d = gap / e;
+                        Verdict {
+                            judgement: if d <= SE_LIMIT {
+                                Judgement::Agrees
+                            } else {
+                                Judgement::Differs
+                            },
+                            distance_se: Some(d),
+                            why: format!("{why} (± 2 s.e.)"),
+                        }
+                    }
+                    None => Verdict {
+                        judgement: if gap == 0.0 {
+                            Judgement::Agrees
+                        } else {
+                            Judgement::Differs
+                        },
+                        distance_se: None,
+                        why: if gap == 0.0 {
+                            why
+                        } else {
+                            format!("outside [{}, {}]", short_number(*lo), short_number(*hi))
+                        },
+                    },
+                }
+            }
+            Check::Target { target, stderr } => {
+                let Some((t, name)) = Check::number(target, grains) else {
+                    return Verdict::shown("κ_eq needs N: the measured file has no run record");
+                };
+                let combined = (e.unwrap_or(0.0).powi(2) + stderr.powi(2)).sqrt();
+                if combined <= 0.0 {
+                    return Verdict::shown(format!(
+                        "against {name}: no standard error to judge the distance by"
+                    ));
+                }
+                let d = (v - t).abs() / combined;
+                Verdict {
+                    judgement: if d <= SE_LIMIT {
+                        Judgement::Agrees
+                    } else {
+                        Judgement::Differs
+                    },
+                    distance_se: Some(d),
+                    why: format!("{name} ± 2 combined s.e."),
+                }
+            }
         }
     }
 }
@@ -184,8 +420,109 @@ fn statement(entry: &Value, base: &Path, values_path: &Path) -> Result<Statement
     })
 }
 
+/// A number at `pointer` in the source's result document.
+fn at(source: &Source, pointer: &str) -> Option<f64> {
+    source
+        .result
+        .as_ref()?
+        .pointer(pointer)?
+        .as_f64()
+        .filter(|v| v.is_finite())
+}
+
+fn count_at(source: &Source, pointer: &str) -> Option<u64> {
+    source.result.as_ref()?.pointer(pointer)?.as_u64()
+}
+
+/// The JSON pointer of a plain `/POINTER` or `result:/POINTER` spec.
+fn pointer_of(spec: &str) -> Option<&str> {
+    let p = spec.strip_prefix("result:").unwrap_or(spec);
+    p.starts_with('/').then_some(p)
+}
+
+/// The standard error the input carries for the value at `value_spec`, and
+/// its kind: a fit's `…/stderr_members` (jackknife) or `…/stderr` beside
+/// `…/value`; an analysis result's `/across_members/FIELD/sem`. With
+/// `stderr_spec` given, that (upgraded to the jackknife sibling of a
+/// `…/stderr` where the fit has one).
+fn uncertainty(
+    source: &Source,
+    value_spec: &str,
+    stderr_spec: Option<&str>,
+) -> std::result::Result<(Option<f64>, Option<ErrorKind>), String> {
+    let members = count_at(source, "/uncertainty/members");
+    let jackknife = |base: &str| {
+        at(source, &format!("{base}/stderr_members")).map(|e| {
+            (
+                Some(e),
+                Some(ErrorKind::Jackknife {
+                    members,
+                    classical: at(source, &format!("{base}/stderr")),
+                }),
+            )
+        })
+    };
+    let classical = || {
+        // A fit of one series (or a weighted fit): its stderr is classical.
+        match source
+            .result
+            .as_ref()
+            .and_then(|r| r.pointer("/uncertainty/method"))
+            .and_then(Value::as_str)
+        {
+            Some("weights") => ErrorKind::Weighted,
+            _ => ErrorKind::Classical,
+        }
+    };
+    if let Some(spec) = stderr_spec {
+        if let Some(base) = pointer_of(spec).and_then(|p| p.strip_suffix("/stderr")) {
+            if let Some(j) = jackknife(base) {
+                return Ok(j);
+            }
+            let e = ValueSpec::parse(spec)
+                .and_then(|s| s.eval(source))
+                .map_err(|e| e.to_string())?;
+            return Ok((Some(e), Some(classical())));
+        }
+        let e = ValueSpec::parse(spec)
+            .and_then(|s| s.eval(source))
+            .map_err(|e| e.to_string())?;
+        let kind = if spec.contains("across_members") && spec.ends_with("/sem") {
+            ErrorKind::Members {
+                members: count_at(source, &spec.replace("/sem", "/n")),
+            }
+        } else {
+            ErrorKind::Given
+        };
+        return Ok((Some(e), Some(kind)));
+    }
+    let Some(p) = pointer_of(value_spec) else {
+        return Ok((None, None));
+    };
+    if let Some(base) = p.strip_suffix("/value") {
+        if let Some(j) = jackknife(base) {
+            return Ok(j);
+        }
+        if let Some(e) = at(source, &format!("{base}/stderr")) {
+            return Ok((Some(e), Some(classical())));
+        }
+    }
+    let field = &p[1..];
+    if let Some(e) = at(source, &format!("/across_members/{field}/sem")) {
+        return Ok((
+            Some(e),
+            Some(ErrorKind::Members {
+                members: count_at(source, &format!("/across_members/{field}/n")),
+            }),
+        ));
+    }
+    Ok((None, None))
+}
+
 fn measure(entry: &Value, base: &Path, values_path: &Path) -> Result<Vec<Measured>> {
     let id = chain_io::clip(entry.get("id").and_then(Value::as_str).unwrap_or("?"));
+    let check = Check::from_entry(entry)
+        .map_err(|e| Error::input(values_path, format!("entry `{id}`: {e}")))?;
     let list = match entry.get("measured") {
         None | Some(Value::Null) => return Ok(Vec::new()),
         Some(Value::Array(a)) => a.clone(),
@@ -197,7 +534,6 @@ fn measure(entry: &Value, base: &Path, values_path: &Path) -> Result<Vec<Measure
             ));
         }
     };
-    let check = Check::from_entry(entry);
     let spec = |text: &str| {
         ValueSpec::parse(text).map_err(|e| Error::input(values_path, format!("entry `{id}`: {e}")))
     };
@@ -230,17 +566,25 @@ fn measure(entry: &Value, base: &Path, values_path: &Path) -> Result<Vec<Measure
         let source = open_source(&path)?;
         let v = spec(value_spec)?.eval(&source)?;
         let scale = m.get("scale").and_then(Value::as_f64).unwrap_or(1.0);
-        let e = match m.get("stderr").and_then(Value::as_str) {
-            Some(es) => Some(spec(es)?.eval(&source)?),
-            None => None,
+        let stderr_spec = m.get("stderr").and_then(Value::as_str);
+        if let Some(s) = stderr_spec {
+            spec(s)?;
+        }
+        let (e, error_kind) = uncertainty(&source, value_spec, stderr_spec)
+            .map_err(|e| Error::input(&path, format!("entry `{id}`: measured.stderr: {e}")))?;
+        let (value, stderr) = (v * scale, e.map(|e| (e * scale).abs()));
+        let grains = source.run.as_ref().map(|r| r.grain_count);
+        let verdict = match &check {
+            Some(c) => c.verdict(value, stderr, grains),
+            None => Verdict::shown("the paper states no number"),
         };
-        let (value, stderr) = (v * scale, e.map(|e| e * scale));
         out.push(Measured {
             label,
             outcome: Outcome::Value {
                 value,
                 stderr,
-                verdict: check.as_ref().map(|c| c.verdict(value, stderr)),
+                error_kind,
+                verdict,
             },
         });
     }
@@ -252,30 +596,135 @@ mod tests {
     use super::*;
     use serde_json::json;
 
-    fn verdict(entry: Value, v: f64, e: Option<f64>) -> Option<bool> {
-        Check::from_entry(&entry).map(|c| c.verdict(v, e).agrees)
+    fn check(c: Value) -> Check {
+        Check::from_entry(&json!({ "check": c })).unwrap().unwrap()
     }
 
     #[test]
-    fn checks_use_range_and_tolerance() {
-        let e = json!({"check": {"range": [0.5, 0.6]}});
-        assert_eq!(verdict(e.clone(), 0.55, None), Some(true));
-        assert_eq!(verdict(e.clone(), 0.7, Some(0.01)), Some(false));
-        assert_eq!(verdict(e, 0.62, Some(0.05)), Some(true));
-        let e = json!({"check": {"value": -0.5, "abs_tol": 0.1}});
-        assert_eq!(verdict(e.clone(), -0.45, None), Some(true));
-        assert_eq!(verdict(e, -0.8, Some(0.01)), Some(false));
-        let e = json!({"check": {"value": 0.15, "rel_tol": 0.2}});
-        assert_eq!(verdict(e.clone(), 0.179, None), Some(true));
-        assert_eq!(verdict(e, 0.181, None), Some(false));
-        assert_eq!(verdict(json!({}), 1.0, None), None);
-        assert_eq!(verdict(json!({"check": {"note": "x"}}), 1.0, None), None);
+    fn two_standard_errors_decide() {
+        let c = check(json!({"value": 0.4}));
+        let v = c.verdict(0.4 + 1.9 * 0.02, Some(0.02), None);
+        assert_eq!(v.judgement, Judgement::Agrees);
+        assert_eq!(v.text(), "agrees (1.9 s.e.)");
+        let v = c.verdict(0.4 - 2.1 * 0.02, Some(0.02), None);
+        assert_eq!(v.judgement, Judgement::Differs);
+        assert_eq!(v.text(), "differs (2.1 s.e.)");
+        // The issue's case: 0.3545 ± 0.021 against 2/5 differs.
         assert_eq!(
-            Check::from_entry(&json!({"check": {"range": [0.5, 0.6]}}))
-                .unwrap()
-                .verdict(0.55, None)
-                .why,
-            "within [0.5, 0.6]"
+            c.verdict(0.3545, Some(0.021), None).text(),
+            "differs (2.2 s.e.)"
         );
+        // Combined in quadrature with the number's own error.
+        let c = check(json!({"value": 1.0, "stderr": 0.3}));
+        assert_eq!(c.verdict(1.9, Some(0.4), None).text(), "agrees (1.8 s.e.)");
+        // No standard error: nothing to judge by.
+        let v = check(json!({"value": 0.4})).verdict(0.4, None, None);
+        assert_eq!(v.judgement, Judgement::Shown);
+    }
+
+    #[test]
+    fn exact_predictions_from_chain_physics() {
+        let c = check(json!({"exact": "kappa_eq"}));
+        let k = (8.0f64 / (9.0 * 38.0 + 10.0)).sqrt();
+        assert_eq!(
+            c.verdict(k, Some(1e-3), Some(38)).text(),
+            "agrees (0.0 s.e.)"
+        );
+        assert_eq!(
+            c.verdict(k * 0.95, Some(1e-3), Some(38)).judgement,
+            Judgement::Differs
+        );
+        assert!(c.verdict(k, Some(1e-3), Some(38)).why.contains("N = 38"));
+        assert_eq!(
+            c.verdict(k, Some(1e-3), None).judgement,
+            Judgement::Shown,
+            "κ_eq needs N"
+        );
+        let c = check(json!({"exact": "virial_kinetic_fraction"}));
+        assert_eq!(
+            c.verdict(5.0 / 9.0 + 0.019, Some(0.01), None).judgement,
+            Judgement::Agrees
+        );
+        assert_eq!(
+            c.verdict(5.0 / 9.0 + 0.021, Some(0.01), None).judgement,
+            Judgement::Differs
+        );
+    }
+
+    #[test]
+    fn ranges_the_paper_states() {
+        let c = check(json!({"range": [4000, 5000]}));
+        assert_eq!(c.verdict(4500.0, None, None).text(), "agrees");
+        let v = c.verdict(780.0, None, None);
+        assert_eq!(v.text(), "differs");
+        assert_eq!(v.why, "outside [4000, 5000]");
+        assert_eq!(
+            c.verdict(5190.0, Some(100.0), None).text(),
+            "agrees (1.9 s.e.)"
+        );
+        assert_eq!(
+            c.verdict(3790.0, Some(100.0), None).text(),
+            "differs (2.1 s.e.)"
+        );
+        assert_eq!(
+            c.verdict(4200.0, Some(100.0), None).text(),
+            "agrees (0.0 s.e.)"
+        );
+    }
+
+    #[test]
+    fn no_number_is_shown_and_tolerances_are_refused() {
+        assert_eq!(Check::from_entry(&json!({})), Ok(None));
+        let e = Check::from_entry(&json!({"check": {"value": 0.15, "rel_tol": 0.33}})).unwrap_err();
+        assert!(
+            e.contains("rel_tol") && e.contains("2 standard errors"),
+            "{e}"
+        );
+        assert!(Check::from_entry(&json!({"check": {"value": 1, "abs_tol": 0.1}})).is_err());
+        assert!(Check::from_entry(&json!({"check": {"range": [2, 1]}})).is_err());
+        assert!(Check::from_entry(&json!({"check": {"exact": "pi"}})).is_err());
+        assert!(Check::from_entry(&json!({"check": {"valeu": 1}})).is_err());
+    }
+
+    fn src(doc: Value) -> Source {
+        Source::from_parts("fit.json", None, Some(doc))
+    }
+
+    #[test]
+    fn the_uncertainty_the_input_carries() {
+        // A fit of an ensemble: the jackknife error, the classical one beside it.
+        let fit = src(
+            json!({"parameters": {"b": {"value": 0.39, "stderr": 0.002, "stderr_members": 0.02}},
+                             "uncertainty": {"method": "jackknife", "members": 32}}),
+        );
+        for stderr in [None, Some("/parameters/b/stderr")] {
+            let (e, kind) = uncertainty(&fit, "/parameters/b/value", stderr).unwrap();
+            assert_eq!(e, Some(0.02));
+            let kind = kind.unwrap();
+            assert_eq!(
+                kind.label(),
+                "jackknife s.e. over 32 members; classical s.e. 0.002"
+            );
+        }
+        // A fit of one series: classical, and labelled so.
+        let fit = src(json!({"parameters": {"b": {"value": 0.39, "stderr": 0.002}}}));
+        let (e, kind) = uncertainty(&fit, "/parameters/b/value", None).unwrap();
+        assert_eq!((e, kind.clone()), (Some(0.002), Some(ErrorKind::Classical)));
+        assert!(
+            kind.unwrap()
+                .label()
+                .contains("assumes independent residuals")
+        );
+        // An analysis result of an ensemble: the s.e. of the mean.
+        let table = src(json!({"kappa_final": 0.14,
+            "across_members": {"kappa_final": {"mean": 0.14, "std": 0.01, "sem": 0.002, "n": 25}}}));
+        let (e, kind) = uncertainty(&table, "/kappa_final", None).unwrap();
+        assert_eq!(e, Some(0.002));
+        assert_eq!(kind.unwrap().label(), "s.e. of the mean over 25 members");
+        // One run, no error anywhere.
+        let (e, kind) =
+            uncertainty(&src(json!({"kappa_final": 0.14})), "/kappa_final", None).unwrap();
+        assert_eq!((e, kind), (None, None));
+        assert!(uncertainty(&fit, "/parameters/b/value", Some("/nope")).is_err());
     }
 }

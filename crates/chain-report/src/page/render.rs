@@ -10,7 +10,7 @@ use serde_json::Value;
 use crate::figure::{TOOL, VERSION, xml_comment_safe};
 use crate::page::PageOptions;
 use crate::page::discover::{FoundFigure, FoundFit};
-use crate::page::measure::{Outcome, PaperValues, Statement};
+use crate::page::measure::{CRITERION, Outcome, PaperValues, Statement};
 use crate::page::publish::href;
 
 /// A figure as the page shows it: its record and the links to its copies
@@ -51,7 +51,8 @@ const CSS: &str = "body{font-family:'DejaVu Sans',Verdana,sans-serif;margin:2em 
 h1{font-size:1.6em}h2{margin-top:2em;border-bottom:1px solid #ccc}\
 table{border-collapse:collapse;margin:1em 0;font-size:.9em}th,td{border:1px solid #ccc;padding:.3em .5em;vertical-align:top}\
 th{background:#f2f2f2}td.num{font-variant-numeric:tabular-nums;white-space:nowrap}\
-.agrees{color:#05702d;font-weight:bold}.differs{color:#b00020;font-weight:bold}.missing{color:#888}\
+.agrees{color:#05702d;font-weight:bold}.differs{color:#b00020;font-weight:bold}.shown{color:#444}.missing{color:#888}\
+.se{color:#555;font-size:.85em}\
 figure{margin:1.5em 0;padding:1em;border:1px solid #ddd}figure img{max-width:100%;height:auto;display:block}\
 figcaption{margin-top:.5em}blockquote{margin:0;color:#555;font-style:italic}details{font-size:.85em;color:#444}";
 
@@ -129,7 +130,13 @@ fn head(
 
 /// The paper's statements beside the measured values.
 fn values_table(h: &mut String, statements: &[Statement]) {
-    h.push_str("<h2 id=\"values\">The paper's values beside ours</h2>\n<table>\n<tr><th>quantity</th><th>figure</th><th>the paper</th><th>prediction</th><th>measured here</th><th>check</th><th>where the paper says it</th></tr>\n");
+    h.push_str("<h2 id=\"values\">The paper's values beside ours</h2>\n");
+    let _ = writeln!(
+        h,
+        "<p id=\"criterion\"><b>The check.</b> {}</p>",
+        esc(CRITERION)
+    );
+    h.push_str("<table>\n<tr><th>quantity</th><th>figure</th><th>the paper</th><th>prediction</th><th>measured here</th><th>check</th><th>where the paper says it</th></tr>\n");
     for st in statements {
         let mut mcell = String::new();
         let mut scell = String::new();
@@ -141,25 +148,28 @@ fn values_table(h: &mut String, statements: &[Statement]) {
                 Outcome::Value {
                     value,
                     stderr,
+                    error_kind,
                     verdict,
                 } => {
+                    let kind = match (stderr, error_kind) {
+                        (Some(e), Some(k)) if e.is_finite() && *e > 0.0 => {
+                            format!(" <span class=\"se\">({})</span>", esc(&k.label()))
+                        }
+                        _ => String::new(),
+                    };
                     let _ = write!(
                         mcell,
-                        "{}: {}<br>",
+                        "{}: {}{kind}<br>",
                         esc(&m.label),
                         esc(&pm(*value, *stderr))
                     );
-                    match verdict {
-                        Some(v) => {
-                            let class = if v.agrees { "agrees" } else { "differs" };
-                            let _ = write!(
-                                scell,
-                                "<span class=\"{class}\" title=\"{}\">{class}</span><br>",
-                                esc(&v.why)
-                            );
-                        }
-                        None => scell.push_str("<br>"),
-                    }
+                    let class = verdict.judgement.word();
+                    let _ = write!(
+                        scell,
+                        "<span class=\"{class}\" title=\"{}\">{}</span><br>",
+                        esc(&verdict.why),
+                        esc(&verdict.text())
+                    );
                 }
                 Outcome::NotBuilt(file) => {
                     let _ = write!(

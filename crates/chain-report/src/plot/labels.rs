@@ -9,6 +9,19 @@ use crate::style::TimeUnit;
 /// An axis label for a column, with its unit; a time column (`t…_us`)
 /// reads in `time_unit`.
 pub fn column_label(col: &str, time_unit: TimeUnit) -> String {
+    // An ensemble table's (chain-analyze ensemble) reductions of a column.
+    for (suffix, what) in [
+        ("_mean", "mean over members"),
+        ("_std", "std across members"),
+        ("_sem", "s.e. of the mean"),
+    ] {
+        if let Some(base) = col.strip_suffix(suffix) {
+            let l = column_label(base, time_unit);
+            if l != base {
+                return format!("{l}, {what}");
+            }
+        }
+    }
     match col {
         c if c.ends_with("_us") && c.starts_with('t') => time_unit.label().to_owned(),
         vmax::col::vmax_mm_per_us => "|v_max| (mm/µs)".into(),

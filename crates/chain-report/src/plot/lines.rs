@@ -45,6 +45,16 @@ pub struct LineOptions {
     pub axes: Axes,
     /// Points kept per curve (min/max per bucket, so peaks stay).
     pub max_points: usize,
+    /// A column of each table drawn as a band of ± its value around the
+    /// curve (an ensemble table's `C_std`: one standard deviation across
+    /// members).
+    pub band_col: Option<String>,
+    /// x of each table divided by its run's clock factor (ρD/ρD_steel)^{2/5}
+    /// (`chain.run.clock`): times on the steel clock.
+    pub x_over_clock: bool,
+    /// y of each table divided by its run's kick speed v0 (the largest
+    /// |v| of `chain.run.kicks`).
+    pub y_over_kick: bool,
 }
 
 impl Default for LineOptions {
@@ -55,6 +65,9 @@ impl Default for LineOptions {
             time_unit: TimeUnit::Ms,
             axes: Axes::default(),
             max_points: 4000,
+            band_col: None,
+            x_over_clock: false,
+            y_over_kick: false,
         }
     }
 }
@@ -81,6 +94,8 @@ pub struct Curve {
     pub label: String,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
+    /// ± half-width of a band around the curve, per point.
+    pub band: Option<Vec<f64>>,
 }
 
 impl<K: LineKind> Lines<K> {
@@ -106,24 +121,64 @@ impl<K: LineKind> Lines<K> {
         let (x_col, y_col) = self.columns();
         let reader = open_table(path)?;
         let source = Source::from_reader(&reader)?;
-        let mut cols = reader.read_f64(&[&x_col, &y_col], NullPolicy::Refuse)?;
+        let mut names: Vec<&str> = vec![&x_col, &y_col];
+        if let Some(b) = &self.options.band_col {
+            names.push(b);
+        }
+        let mut cols = reader.read_f64(&names, NullPolicy::Refuse)?;
         if cols[0].is_empty() {
             return Err(Error::input(path, "the table has no rows"));
         }
-        check_column(path, &x_col, &cols[0], 0)?;
-        check_column(path, &y_col, &cols[1], 0)?;
-        let y = cols.pop().expect("two columns");
-        let factor = self.x_factor();
+        for (i, name) in names.iter().enumerate() {
+            check_column(path, name, &cols[i], 0)?;
+        }
+        let band = (cols.len() == 3).then(|| cols.pop().expect("three columns"));
+        let mut y = cols.pop().expect("two columns");
+        let mut factor = self.x_factor();
+        if self.options.x_over_clock {
+            let clock = source.run.as_ref().and_then(|r| r.clock.as_ref()).ok_or_else(|| {
+                Error::input(
+                    path,
+                    "--x-over-clock: chain.run has no clock factor (no run record, or grains of mixed materials or radii)",
+                )
+            })?;
+            factor /= clock.factor;
+        }
+        let mut y_factor = 1.0;
+        if self.options.y_over_kick {
+            let v0 = source
+                .run
+                .as_ref()
+                .map(|r| {
+                    r.kicks
+                        .iter()
+                        .fold(0.0f64, |m, k| m.max(k.v_mm_per_us.abs()))
+                })
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .ok_or_else(|| {
+                    Error::input(path, "--y-over-kick: chain.run records no kick (v0)")
+                })?;
+            y_factor = 1.0 / v0;
+        }
         let x: Vec<f64> = cols[0].iter().map(|v| v * factor).collect();
-        let (x, y) = if K::THIN {
-            decimate(&x, &y, self.options.max_points)
+        if y_factor != 1.0 {
+            y.iter_mut().for_each(|v| *v *= y_factor);
+        }
+        let mut band = band;
+        if let Some(b) = band.as_mut() {
+            b.iter_mut().for_each(|v| *v = v.abs() * y_factor);
+        }
+        let keep = if K::THIN {
+            decimate_indices(&y, self.options.max_points)
         } else {
-            (x, y)
+            (0..x.len().min(y.len())).collect()
         };
+        let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
         let curve = Curve {
             label: label(&source, label_from),
-            x,
-            y,
+            x: pick(&x),
+            y: pick(&y),
+            band: band.as_deref().map(pick),
         };
         Ok((source, curve))
     }
@@ -188,6 +243,7 @@ impl<K: LineKind> Plot for Lines<K> {
             for (i, c) in p.curves.into_iter().enumerate() {
                 let mut s = Series::new(Some(c.label), c.x, c.y, K::MARK);
                 s.color = Some(i);
+                s.err = c.band;
                 panel.series.push(s);
             }
             overlay::draw(&mut panel, &p.overlays, self.x_factor())?;
@@ -201,12 +257,22 @@ impl<K: LineKind> Plot for Lines<K> {
 /// minimum and the maximum of each bucket (in x order) so that peaks stay.
 pub fn decimate(x: &[f64], y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>) {
     let n = x.len().min(y.len());
+    let keep = decimate_indices(&y[..n], max_points);
+    (
+        keep.iter().map(|&i| x[i]).collect(),
+        keep.iter().map(|&i| y[i]).collect(),
+    )
+}
+
+/// The indices [`decimate`] keeps (in order), so that other columns (a
+/// band) follow the same points.
+pub fn decimate_indices(y: &[f64], max_points: usize) -> Vec<usize> {
+    let n = y.len();
     if n <= max_points || max_points < 4 {
-        return (x[..n].to_vec(), y[..n].to_vec());
+        return (0..n).collect();
     }
     let buckets = max_points / 2;
-    let mut ox = Vec::with_capacity(buckets * 2);
-    let mut oy = Vec::with_capacity(buckets * 2);
+    let mut out = Vec::with_capacity(buckets * 2);
     for b in 0..buckets {
         let lo = b * n / buckets;
         let hi = ((b + 1) * n / buckets).max(lo + 1);
@@ -219,16 +285,13 @@ pub fn decimate(x: &[f64], y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>)
                 imax = i;
             }
         }
-        for i in if imin <= imax {
+        out.extend(if imin <= imax {
             [imin, imax]
         } else {
             [imax, imin]
-        } {
-            ox.push(x[i]);
-            oy.push(y[i]);
-        }
+        });
     }
-    (ox, oy)
+    out
 }
 
 #[cfg(test)]
