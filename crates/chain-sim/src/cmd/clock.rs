@@ -104,7 +104,9 @@ pub fn on_steel_clock(
         if samples(&scaled)? != want {
             return Err(bad(
                 "t_end_us",
-                format!("--steel-clock: no run length on this clock gives the steel run's {want} samples"),
+                format!(
+                    "--steel-clock: no run length on this clock gives the steel run's {want} samples"
+                ),
             ));
         }
     }
@@ -148,7 +150,11 @@ mod tests {
                 let (t_m, every_m) =
                     on_steel_clock(&format!("preset:{name}"), &Overrides::default(), t, every)
                         .unwrap();
-                assert_eq!(shape(name, t_m, every_m), steel, "{name} at {t} µs every {every} µs");
+                assert_eq!(
+                    shape(name, t_m, every_m),
+                    steel,
+                    "{name} at {t} µs every {every} µs"
+                );
             }
         }
     }
@@ -177,16 +183,26 @@ mod tests {
 
     #[test]
     fn mixed_grains_have_no_steel_clock() {
-        let e = on_steel_clock("preset:toy-n39-3-rubber", &Overrides::default(), 1000.0, 5.0)
-            .unwrap_err();
+        let e = on_steel_clock(
+            "preset:toy-n39-3-rubber",
+            &Overrides::default(),
+            1000.0,
+            5.0,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("no clock factor"), "{e}");
-        let e = on_steel_clock("preset:steel-n38-dw-19", &Overrides::default(), -1.0, 5.0)
-            .unwrap_err();
+        let e =
+            on_steel_clock("preset:steel-n38-dw-19", &Overrides::default(), -1.0, 5.0).unwrap_err();
         assert!(e.to_string().contains("--t-end-us"), "{e}");
         // Steel grains: the factor is 1, the times are the steel ones.
         assert_eq!(
-            on_steel_clock("preset:steel-n38-dw-19", &Overrides::default(), 20_000.0, 10.0)
-                .unwrap(),
+            on_steel_clock(
+                "preset:steel-n38-dw-19",
+                &Overrides::default(),
+                20_000.0,
+                10.0
+            )
+            .unwrap(),
             (20_000.0, 10.0)
         );
     }
