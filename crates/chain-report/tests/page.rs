@@ -117,7 +117,7 @@ fn page_shows_figures_values_and_fits() {
         "the criterion, once"
     );
     assert!(
-        html.contains("classical s.e. of one run, assumes independent residuals"),
+        html.contains("classical s.e., assumes independent residuals"),
         "{html}"
     );
     assert!(html.contains("not built (fig5/not-built.json)"));

@@ -131,8 +131,9 @@ pub enum ErrorKind {
     /// (`across_members/FIELD/sem`).
     Members { members: Option<u64> },
     /// A fit's classical standard error of one series: assumes independent
-    /// residuals.
-    Classical,
+    /// residuals. `members`: the fitted series was an ensemble's rows
+    /// (K members taken as one series); `one_run`: it was one run's.
+    Classical { one_run: bool, members: Option<u64> },
     /// A weighted fit's: from the errors of its points, taken as exact.
     Weighted,
     /// Given by the values file's `stderr` spec, of no known kind.
@@ -153,8 +154,16 @@ impl ErrorKind {
                     .unwrap_or_default()
             ),
             ErrorKind::Members { members } => format!("s.e. of the mean{}", k(members)),
-            ErrorKind::Classical => {
+            ErrorKind::Classical {
+                members: Some(m), ..
+            } => format!(
+                "classical s.e., the {m} members' rows fitted as one series: assumes independent residuals"
+            ),
+            ErrorKind::Classical { one_run: true, .. } => {
                 "classical s.e. of one run, assumes independent residuals".to_owned()
+            }
+            ErrorKind::Classical { .. } => {
+                "classical s.e., assumes independent residuals".to_owned()
             }
             ErrorKind::Weighted => "s.e. of a weighted fit, from its points' errors".to_owned(),
             ErrorKind::Given => "s.e.".to_owned(),
@@ -464,14 +473,18 @@ fn uncertainty(
     };
     let classical = || {
         // A fit of one series (or a weighted fit): its stderr is classical.
-        match source
-            .result
-            .as_ref()
+        let doc = source.result.as_ref();
+        match doc
             .and_then(|r| r.pointer("/uncertainty/method"))
             .and_then(Value::as_str)
         {
             Some("weights") => ErrorKind::Weighted,
-            _ => ErrorKind::Classical,
+            _ => ErrorKind::Classical {
+                one_run: doc
+                    .and_then(|r| r.pointer("/provenance/run"))
+                    .is_some_and(|r| !r.is_null()),
+                members: count_at(source, "/provenance/run/ensemble/members").filter(|m| *m > 1),
+            },
         }
     };
     if let Some(spec) = stderr_spec {
@@ -709,7 +722,30 @@ mod tests {
         // A fit of one series: classical, and labelled so.
         let fit = src(json!({"parameters": {"b": {"value": 0.39, "stderr": 0.002}}}));
         let (e, kind) = uncertainty(&fit, "/parameters/b/value", None).unwrap();
-        assert_eq!((e, kind.clone()), (Some(0.002), Some(ErrorKind::Classical)));
+        let classical = ErrorKind::Classical {
+            one_run: false,
+            members: None,
+        };
+        assert_eq!((e, kind.clone()), (Some(0.002), Some(classical)));
+        let fit = src(
+            json!({"parameters": {"b": {"value": 0.39, "stderr": 0.002}},
+                             "provenance": {"run": {"name": "steel"}}}),
+        );
+        let (_, one) = uncertainty(&fit, "/parameters/b/value", None).unwrap();
+        assert_eq!(
+            one.unwrap().label(),
+            "classical s.e. of one run, assumes independent residuals"
+        );
+        let fit = src(
+            json!({"parameters": {"b": {"value": 0.39, "stderr": 0.002}},
+                             "provenance": {"run": {"name": "steel", "ensemble": {"members": 4}}}}),
+        );
+        let (_, rows) = uncertainty(&fit, "/parameters/b/value", None).unwrap();
+        assert!(
+            rows.unwrap()
+                .label()
+                .contains("the 4 members' rows fitted as one series")
+        );
         assert!(
             kind.unwrap()
                 .label()
