@@ -1,20 +1,28 @@
-# The figure pipelines: `make fig1` ... `make fig10`, `make report`, `make all`.
+# The figure pipelines: `make fig1` ... `make fig11`, `make report`, `make all`.
 # Included by the Makefile (which sets SHELL := bash, .SHELLFLAGS := -eu -o
 # pipefail -c and .DELETE_ON_ERROR). Every target is a real file, so a second
 # `make` reruns nothing; `make -j2` runs two stages at once.
 #
 # Where things go (FOUT = out, or out-quick with QUICK=1):
-#   FOUT/trajectories/PRESET.parquet  long runs that several analyses read (kept:
-#                                     5-7 analyses each, any of them can be rerun
-#                                     or added without simulating again)
+#   FOUT/ensembles/PRESET.parquet     the long runs of Figs. 3-8 and 11, MEMBERS
+#                                     realisations each (chain-sim run --members),
+#                                     that several analyses read (kept: 5-7
+#                                     analyses each, any of them can be rerun or
+#                                     added without simulating again)
+#   FOUT/trajectories/toy-*.parquet   the toy models' runs (Figs. 9, 10; one each)
 #   FOUT/figN/trajectory-*.parquet    the short early-time runs of the heatmaps
 #                                     (Figs. 1, 2), kept for inspection
-#   FOUT/figN/*.parquet, *.json       analysis tables, fit results, figures
+#   FOUT/figN/*.parquet, *.json       analysis tables (one row per member), fit
+#                                     results, figures
+#   FOUT/figN/mean/*.parquet          those tables reduced over the members
+#                                     (chain-analyze ensemble: C_mean, C_std, C_sem)
 #   FOUT/report/index.html            the page
 #   FOUT/log/stages.txt               seconds per stage (appended)
 # The N sweeps (one analysis each) are piped: chain-sim ... -o - | chain-analyze.
 #
-# QUICK=1: short runs and small sweeps, for CI (see README).
+# QUICK=1: short runs, small sweeps and ensembles, for CI (see README).
+# MEMBERS=K: the realisations of every run of Figs. 3-8 and 11 (default 32;
+# 4 with QUICK=1); at least 2 (the figures draw their spread).
 # FOUT=DIR on the command line puts the figures' files in DIR instead (the
 # Slurm test builds QUICK=1 into its own folder and compares it with out-quick/).
 #
@@ -44,25 +52,29 @@ ALL_HOM := diamond quartz boron-carbide magnesium-oxide pyrex stainless-steel \
            red-oak-wood plutonium polyurethane-ii pvc polyurethane-iii polyurethane-i \
            teflon parylene-teflon-ptfe cork polyolefin-elastomer rubber-hard silicone-rubber
 
+# Long runs (the steel clock; sim.sh scales both exactly for other
+# materials): T_LONG us, a sample every S_LONG us (the presets' 10 us).
 ifeq ($(QUICK),1)
 FOUT     := out-quick
-# Long runs: 50 000 us on the steel clock (the |v_max| relaxation of the N = 38
-# chain happens 20-50 ms in), stretched by the clock factor for other materials.
+# 50 000 us: the |v_max| relaxation of the N = 38 chain happens 20-50 ms in.
 T_LONG   := 50000
-T_LONG_US := 50000
+MEMBERS  ?= 4
 DW       := 0.0071 5 19 75
 HOM      := diamond stainless-steel pvc silicone-rubber
 SWEEP_N  := 010 020 038
-T_FIT    :=
 else
 FOUT     := out
-T_LONG   := -
-T_LONG_US := 1000000
+# 1 s, as the presets (the paper's "deep in QEQ" is the last 10 %).
+T_LONG   := 1000000
+MEMBERS  ?= 32
 DW       := $(ALL_DW)
 HOM      := $(ALL_HOM)
 SWEEP_N  := 010 020 038 080 160 320
-# the erfc fits of |v_max| use the first T_FIT us (steel clock)
-T_FIT    := 200000
+endif
+S_LONG    := 10
+T_LONG_US := $(T_LONG)
+ifneq ($(filter-out 0 1,$(MEMBERS)),$(MEMBERS))
+$(error MEMBERS=$(MEMBERS): the figures need an ensemble of at least 2 members)
 endif
 
 # Heatmaps (Figs. 1, 2): the first 10 000 us on the steel clock, a sample every 2 us.
@@ -79,10 +91,9 @@ HOM_SOFT := $(filter-out $(HOM_HARD),$(HOM))
 T_LAST10 := $(shell awk 'BEGIN { print 0.9 * $(T_LONG_US) }')
 T_TAIL   := $(shell awk 'BEGIN { print 0.1 * $(T_LONG_US) }')
 
-# the preset of a stem: dw19 -> steel-n38-dw-19, pvc -> homogeneous-n38-pvc
-preset-of = $(if $(filter dw%,$(1)),steel-n38-$(patsubst dw%,dw-%,$(1)),homogeneous-n38-$(1))
-traj-dw  = $(FOUT)/trajectories/steel-n38-dw-$(1).parquet
-traj-hom = $(FOUT)/trajectories/homogeneous-n38-$(1).parquet
+# the ensembles of MEMBERS realisations of Figs. 3-8 and 11
+traj-dw  = $(FOUT)/ensembles/steel-n38-dw-$(1).parquet
+traj-hom = $(FOUT)/ensembles/homogeneous-n38-$(1).parquet
 
 # Each stage logs its wall time to LOG_DIR/stages.txt (FOUT/log; a sweep's
 # own log folder for its files).
@@ -94,19 +105,23 @@ comma := ,
 empty :=
 space := $(empty) $(empty)
 
-FIGURES := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10
+FIGURES := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11
 # the figure stems on the page
-STEMS := fig1 fig2 fig3 fig4 fig5a fig5bd fig5c fig6a fig6b fig6d fig7 fig7cd fig8 fig9 fig10
+STEMS := fig1 fig2 fig3 fig4 fig5a fig5bd fig5c fig6a fig6b fig6d fig7 fig7cd fig8 fig9 fig10 fig11
 
 .PHONY: all report figures $(FIGURES) quick
 
 # ---------------------------------------------------------------- runs
 
-# Long runs (several analyses each), kept. The toys run their preset (100 000 us).
-# Full mode: the Makefile's $(OUT)/trajectories rule (the presets as they are).
+# Long runs (several analyses each), kept: ensembles of MEMBERS realisations,
+# T_LONG us sampled every S_LONG us on the steel clock.
+$(FOUT)/ensembles/%.parquet: $(BIN)/chain-sim
+	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(SIM) $* $(T_LONG) $(S_LONG) --members $(MEMBERS) -o $@ $(T1)
+# The toys run their preset (100 000 us). Full mode: the Makefile's
+# $(OUT)/trajectories rule (the presets as they are).
 ifneq ($(FOUT),$(OUT))
 $(FOUT)/trajectories/%.parquet: $(BIN)/chain-sim
-	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(SIM) $* $(if $(filter toy-%,$*),-,$(T_LONG)) - -o $@ $(T1)
+	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(SIM) $* - - -o $@ $(T1)
 endif
 
 # Early-time heatmap runs, kept for inspection.
@@ -166,8 +181,9 @@ $(FOUT)/fig7/impulse-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
 # homogeneous N = 38 of material M (windows scale with the clock factor)
 $(FOUT)/fig3/vmax-%.parquet: $(call traj-hom,%) $(ANALYZE)
 	$(T0) $(LAUNCH) $(ANALYZE) vmax $< -o $@ $(T1)
+# (tau = 100 us on the steel clock: the clock factor to 17 digits, exact)
 $(FOUT)/fig5/fluctuation-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) fluctuation $< --tau-us $$(awk -v f=$$(pipelines/lib/clock.sh homogeneous-n38-$*) 'BEGIN { printf "%.10g", 100 * f }') -o $@ $(T1)
+	$(T0) $(LAUNCH) $(ANALYZE) fluctuation $< --tau-us $$(awk -v f=$$($(BIN)/chain-sim clock preset:homogeneous-n38-$*) 'BEGIN { printf "%.17g", 100 * f }') -o $@ $(T1)
 $(FOUT)/fig6/vel-%.parquet: $(call traj-hom,%) $(ANALYZE)
 	$(T0) $(LAUNCH) $(ANALYZE) velocities $< -o $@ $(T1)
 $(FOUT)/fig7/contacts-%.parquet: $(call traj-hom,%) $(ANALYZE)
@@ -177,9 +193,15 @@ $(FOUT)/fig7/impulse-%.parquet: $(call traj-hom,%) $(ANALYZE)
 
 # N sweeps: one analysis each, so the trajectory flows through a pipe.
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-dw19-n$* $(T_LONG) - -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
+	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-dw19-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
 $(FOUT)/fig5/fluct-steel-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-steel-n$* $(T_LONG) - -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
+	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-steel-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
+
+# Per-member tables reduced over the members (mean, std, sem at every key).
+$(FOUT)/fig3/mean/%.parquet: $(FOUT)/fig3/%.parquet $(ANALYZE)
+	$(T0) $(LAUNCH) $(ANALYZE) ensemble $< -o $@ $(T1)
+$(FOUT)/fig5/mean/%.parquet: $(FOUT)/fig5/%.parquet $(ANALYZE)
+	$(T0) $(LAUNCH) $(ANALYZE) ensemble $< -o $@ $(T1)
 
 # toy models: DCT of v^2 of a soft grain over the first 100 000 us
 $(FOUT)/fig10/spectrum-n39.parquet: $(FOUT)/trajectories/toy-n39-3-rubber.parquet $(ANALYZE)
@@ -189,11 +211,10 @@ $(FOUT)/fig10/spectrum-n40.parquet: $(FOUT)/trajectories/toy-n40-4-rubber.parque
 
 # ---------------------------------------------------------------- fits
 
-# erfc over the first T_FIT us (steel clock, times the clock factor): the
-# relaxation is over well before (tau* + 3 sigma < 110 ms at D_w = 75), and
-# chain-fit erfc's cost grows faster than linearly (1e5 points: 14-47 s).
+# erfc over the whole run, of the per-member table (chain-fit fits the
+# ensemble: the mean series, errors from the members' scatter).
 $(FOUT)/fig4/erfc-%.json: $(FOUT)/fig3/vmax-%.parquet $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(FIT) erfc $< $(if $(T_FIT),--range 0:$$(awk -v f=$$(pipelines/lib/clock.sh $(call preset-of,$*)) 'BEGIN { printf "%.10g", $(T_FIT) * f }')) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) erfc $< -o $@ $(T1)
 $(FOUT)/fig6/maxwell-%.json: $(FOUT)/fig6/vel-%.parquet $(BIN)/chain-fit
 	$(T0) $(LAUNCH) $(FIT) maxwell --zero-mean $< -o $@ $(T1)
 $(FOUT)/fig7/impulse-line-dw19.json: $(FOUT)/fig7/impulse-dw19.parquet $(BIN)/chain-fit
@@ -203,6 +224,9 @@ $(FOUT)/fig5/kappa-tail-dw5.json: $(FOUT)/fig5/fluctuation-dw5.parquet $(BIN)/ch
 
 VMAX_DW      := $(foreach d,$(DW),$(FOUT)/fig3/vmax-dw$(d).parquet)
 VMAX_HOM     := $(foreach m,$(HOM),$(FOUT)/fig3/vmax-$(m).parquet)
+VMEAN_DW     := $(foreach d,$(DW),$(FOUT)/fig3/mean/vmax-dw$(d).parquet)
+VMEAN_HOM    := $(foreach m,$(HOM),$(FOUT)/fig3/mean/vmax-$(m).parquet)
+FMEAN_DW     := $(foreach d,$(DW),$(FOUT)/fig5/mean/fluctuation-dw$(d).parquet)
 ERFC_DW      := $(foreach d,$(DW),$(FOUT)/fig4/erfc-dw$(d).json)
 ERFC_HOM     := $(foreach m,$(HOM),$(FOUT)/fig4/erfc-$(m).json)
 FLUCT_DW     := $(foreach d,$(DW),$(FOUT)/fig5/fluctuation-dw$(d).parquet)
@@ -226,9 +250,9 @@ $(FOUT)/fig4/sigma-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
 $(FOUT)/fig4/tau-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
 	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
 $(FOUT)/fig5/kappa-n-dw19.parquet: $(FLUCT_N_DW19) $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x n --y /kappa_final $(FLUCT_N_DW19) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x n --y /kappa_final --err /across_members/kappa_final/sem $(FLUCT_N_DW19) -o $@ $(T1)
 $(FOUT)/fig5/kappa-n-steel.parquet: $(FLUCT_N_STEEL) $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x n --y /kappa_final $(FLUCT_N_STEEL) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x n --y /kappa_final --err /across_members/kappa_final/sem $(FLUCT_N_STEEL) -o $@ $(T1)
 $(FOUT)/fig8/delta32-hom.parquet: $(IMPULSE_HOM) $(BIN)/chain-fit
 	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /delta32_right_mm3_2 $(IMPULSE_HOM) -o $@ $(T1)
 $(FOUT)/fig8/delta32-dw.parquet: $(IMPULSE_DW) $(BIN)/chain-fit
@@ -249,14 +273,19 @@ $(FOUT)/fig8/delta32-soft.json: $(FOUT)/fig8/delta32-dw.parquet $(BIN)/chain-fit
 
 # ---------------------------------------------------------------- Figs. 3-8, 10
 
-$(FOUT)/fig3/fig3.json: $(VMAX_DW) $(VMAX_HOM) $(REPORT)
-	$(T0) $(LAUNCH) $(REPORT) series --label-from dw \
-	    panel:"steel grains, harder walls" $(DW_HARD:%=$(FOUT)/fig3/vmax-dw%.parquet) \
-	    panel:"steel grains, soft walls" $(DW_SOFT:%=$(FOUT)/fig3/vmax-dw%.parquet) \
-	    panel:"homogeneous, ρD ≤ 0.3" $(foreach m,$(HOM_HARD),label:$(m) $(FOUT)/fig3/vmax-$(m).parquet) \
-	    panel:"homogeneous, ρD > 0.3" $(foreach m,$(HOM_SOFT),label:$(m) $(FOUT)/fig3/vmax-$(m).parquet) \
+# Fig. 3 on a logarithmic time axis: the SW -> QEQ transition (10-50 ms on
+# the steel clock) gets its own decade, and the whole run stays in view (a
+# first-50-ms panel beside each full one would double the panels and cut
+# the soft-wall and soft-material curves, whose transition is later).
+$(FOUT)/fig3/fig3.json: $(VMEAN_DW) $(VMEAN_HOM) $(REPORT)
+	$(T0) $(LAUNCH) $(REPORT) series --label-from dw --x-scale log \
+	    --y-col vmax_mm_per_us_mean --band-col vmax_mm_per_us_std \
+	    panel:"steel grains, harder walls" $(DW_HARD:%=$(FOUT)/fig3/mean/vmax-dw%.parquet) \
+	    panel:"steel grains, soft walls" $(DW_SOFT:%=$(FOUT)/fig3/mean/vmax-dw%.parquet) \
+	    panel:"homogeneous, ρD ≤ 0.3" $(foreach m,$(HOM_HARD),label:$(m) $(FOUT)/fig3/mean/vmax-$(m).parquet) \
+	    panel:"homogeneous, ρD > 0.3" $(foreach m,$(HOM_SOFT),label:$(m) $(FOUT)/fig3/mean/vmax-$(m).parquet) \
 	    --title "Fig. 3: speed of the fastest grain, N = 38" \
-	    --caption "|v_max|(t); (a), (b) steel grains (D_g = 0.0071) with walls of prefactor D_w; (c), (d) homogeneous chains (D_w = D_g = D)." \
+	    --caption "|v_max|(t), the mean over $(MEMBERS) members, with a band of ± one standard deviation across them; (a), (b) steel grains (D_g = 0.0071) with walls of prefactor D_w; (c), (d) homogeneous chains (D_w = D_g = D). Logarithmic time axis (the sample at t = 0 left out), so that the transition from the solitary wave to quasi-equilibrium (10–50 ms for steel, later for soft walls and softer materials) is visible beside the whole run." \
 	    -o $(FOUT)/fig3/fig3 $(T1)
 
 $(FOUT)/fig4/fig4.json: $(ERFC_DW) $(ERFC_HOM) $(FOUT)/fig4/sigma-vs-rhod.json $(FOUT)/fig4/tau-vs-rhod.json $(REPORT)
@@ -270,22 +299,23 @@ $(FOUT)/fig4/fig4.json: $(ERFC_DW) $(ERFC_HOM) $(FOUT)/fig4/sigma-vs-rhod.json $
 	    -o $(FOUT)/fig4/fig4 $(T1)
 
 FIG5_FITS := $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(FOUT)/fig5/kappa-tail-dw5.json $(FOUT)/fig5/energy-dw19.parquet
-$(FOUT)/fig5/fig5a.json: $(FLUCT_DW) $(FOUT)/fig5/kappa-tail-dw5.json $(REPORT)
-	$(T0) $(LAUNCH) $(REPORT) kappa $(FLUCT_DW) fit:$(FOUT)/fig5/kappa-tail-dw5.json --label-from dw \
+$(FOUT)/fig5/fig5a.json: $(FMEAN_DW) $(FOUT)/fig5/kappa-tail-dw5.json $(REPORT)
+	$(T0) $(LAUNCH) $(REPORT) kappa $(FMEAN_DW) fit:$(FOUT)/fig5/kappa-tail-dw5.json --label-from dw \
+	    --y-col kappa_mean --band-col kappa_std \
 	    --title "Fig. 5(a): running kinetic-energy fluctuation κ(t), steel grains, N = 38" \
-	    --caption "κ(t) (Eq. 6) over τ = 100 µs windows, for each wall prefactor D_w; black: power-law fit of the D_w = 5 tail (t ≥ $(T_TAIL) µs)." \
+	    --caption "κ(t) (Eq. 6) over τ = 100 µs windows, for each wall prefactor D_w: the mean over $(MEMBERS) members, with a band of ± one standard deviation across them; black: power-law fit of the D_w = 5 tail (t ≥ $(T_TAIL) µs)." \
 	    -o $(FOUT)/fig5/fig5a $(T1)
 $(FOUT)/fig5/fig5bd.json: $(FLUCT_N_DW19) $(FLUCT_N_STEEL) $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(REPORT)
-	$(T0) $(LAUNCH) $(REPORT) scatter --x n --y /kappa_final --letters bd \
+	$(T0) $(LAUNCH) $(REPORT) scatter --x n --y /kappa_final --err /across_members/kappa_final/sem --letters bd \
 	    panel:"steel grains, rubber walls (D_w = 19)" $(FLUCT_N_DW19) fit:$(FOUT)/fig5/kappa-vs-n-dw19.json slope:-0.5 \
 	    panel:"homogeneous steel" $(FLUCT_N_STEEL) fit:$(FOUT)/fig5/kappa-vs-n-steel.json slope:-0.5 \
 	    --title "Fig. 5(b), (d): κ(t → ∞) against N" \
-	    --caption "κ at the end of the run against the chain length, power-law fits and the slope −1/2 guide." \
+	    --caption "κ at the end of the run against the chain length (mean over $(MEMBERS) members ± its standard error), power-law fits and the slope −1/2 guide." \
 	    -o $(FOUT)/fig5/fig5bd $(T1)
 $(FOUT)/fig5/fig5c.json: $(FLUCT_HOM) $(REPORT)
-	$(T0) $(LAUNCH) $(REPORT) scatter --x rho-d --y /kappa_final --letters c $(FLUCT_HOM) \
+	$(T0) $(LAUNCH) $(REPORT) scatter --x rho-d --y /kappa_final --err /across_members/kappa_final/sem --letters c $(FLUCT_HOM) \
 	    --title "Fig. 5(c): κ(t → ∞), homogeneous chains, N = 38" \
-	    --caption "κ at the end of the run, windows τ = 100 µs × (ρD/ρD_steel)^{2/5}." \
+	    --caption "κ at the end of the run (mean over $(MEMBERS) members ± its standard error), windows τ = 100 µs × (ρD/ρD_steel)^{2/5}." \
 	    -o $(FOUT)/fig5/fig5c $(T1)
 
 $(FOUT)/fig6/fig6a.json: $(FOUT)/fig6/vel-dw19.parquet $(FOUT)/fig6/maxwell-dw19.json $(FOUT)/fig6/vel-stainless-steel.parquet $(FOUT)/fig6/maxwell-stainless-steel.json $(REPORT)
@@ -342,6 +372,15 @@ $(FOUT)/fig10/fig10.json: $(FOUT)/fig10/spectrum-n39.parquet $(FOUT)/fig10/spect
 	    --caption "Discrete cosine transform (DCT-II) of the squared speed; components below 200 Hz removed." \
 	    -o $(FOUT)/fig10/fig10 $(T1)
 
+# Fig. 11: the scaling collapse of the homogeneous chains.
+$(FOUT)/fig11/fig11.json: $(VMEAN_HOM) $(REPORT)
+	$(T0) $(LAUNCH) $(REPORT) series --x-scale log --x-over-clock --y-over-kick --y-col vmax_mm_per_us_mean \
+	    --x-label "t / (ρD/ρD_steel)^{2/5} (ms, steel clock)" --y-label "|v_max| / v0, mean over members" \
+	    $(foreach m,$(HOM),label:$(m) $(FOUT)/fig3/mean/vmax-$(m).parquet) \
+	    --title "Fig. 11: the scaling collapse, homogeneous chains, N = 38" \
+	    --caption "Ensemble-mean |v_max|/v0 ($(MEMBERS) members) against t/(ρD/ρD_steel)^{2/5}, every homogeneous material on one panel (the clock factor of each run's chain.run, v0 its kick). At a fixed kick and radius the Hertz law makes each chain an exact time-rescaling of the steel one, so the curves fall on one: the exact scaling, shown. A violation would be a curve that leaves the others by more than the members' spread (Fig. 3's bands) — a transition shifted in scaled time, or a different plateau — which would point at a run not on its material's clock (time step, sampling, walls) rather than at physics." \
+	    -o $(FOUT)/fig11/fig11 $(T1)
+
 # ---------------------------------------------------------------- targets
 
 fig1:  $(FOUT)/fig1/fig1.json
@@ -354,17 +393,18 @@ fig7:  $(FOUT)/fig7/fig7.json $(FOUT)/fig7/fig7cd.json
 fig8:  $(FOUT)/fig8/fig8.json
 fig9:  $(FOUT)/fig9/fig9.json
 fig10: $(FOUT)/fig10/fig10.json
+fig11: $(FOUT)/fig11/fig11.json
 figures: $(FIGURES)
 
 SIDECARS := $(FOUT)/fig1/fig1.json $(FOUT)/fig2/fig2.json $(FOUT)/fig3/fig3.json $(FOUT)/fig4/fig4.json \
             $(FOUT)/fig5/fig5a.json $(FOUT)/fig5/fig5bd.json $(FOUT)/fig5/fig5c.json \
             $(FOUT)/fig6/fig6a.json $(FOUT)/fig6/fig6b.json $(FOUT)/fig6/fig6d.json \
             $(FOUT)/fig7/fig7.json $(FOUT)/fig7/fig7cd.json $(FOUT)/fig8/fig8.json \
-            $(FOUT)/fig9/fig9.json $(FOUT)/fig10/fig10.json
+            $(FOUT)/fig9/fig9.json $(FOUT)/fig10/fig10.json $(FOUT)/fig11/fig11.json
 
 $(FOUT)/report/index.html: $(SIDECARS) $(FIG5_FITS) data/paper-values.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) page --figures $(FOUT) --values data/paper-values.json --fits $(FOUT) -o $@ \
-	    --title "Granular chains with soft boundaries: the figures, reproduced$(if $(filter 1,$(QUICK)), (QUICK=1: short runs, small sweeps))" \
+	    --title "Granular chains with soft boundaries: the figures, reproduced$(if $(filter 1,$(QUICK)), (QUICK=1: short runs, small sweeps, $(MEMBERS) members))" \
 	    --expect $(subst $(space),$(comma),$(strip $(STEMS))) $(T1)
 
 report: $(FOUT)/report/index.html
