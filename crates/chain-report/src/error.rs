@@ -111,6 +111,9 @@ impl Error {
     }
 }
 
+/// Shorthand used across the crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,6 +131,3 @@ mod tests {
         assert_eq!(show_path(std::path::Path::new("a\nb.json")), "a b.json");
     }
 }
-
-/// Shorthand used across the crate.
-pub type Result<T, E = Error> = std::result::Result<T, E>;

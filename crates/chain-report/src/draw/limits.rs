@@ -136,7 +136,11 @@ pub fn drawable(lo: f64, hi: f64, log: bool) -> Result<(), String> {
 
 /// Whether a linear span is too small to draw (and gets widened).
 pub fn too_narrow(lo: f64, hi: f64) -> bool {
-    !(hi - lo >= MIN_REL_SPAN * lo.abs().max(hi.abs())) || hi <= lo
+    // A NaN span is too narrow as well: it compares as unordered.
+    let wide = (hi - lo)
+        .partial_cmp(&(MIN_REL_SPAN * lo.abs().max(hi.abs())))
+        .is_some_and(|o| o != std::cmp::Ordering::Less);
+    !wide || hi <= lo
 }
 
 #[cfg(test)]
