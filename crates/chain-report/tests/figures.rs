@@ -538,3 +538,120 @@ fn big_heatmap_timing() {
         .ok();
     eprintln!("heatmap of 3.8 M rows: {:.2} s", t.elapsed().as_secs_f64());
 }
+
+/// `--x-over-clock --y-over-kick` (Fig. 11): two homogeneous chains, one
+/// the other's exact time-rescaling by f = 2.5 at another kick, fall on one
+/// curve; the band (an ensemble's std) follows y; a run without a clock
+/// factor is refused, naming the file.
+#[test]
+fn scaled_axes_collapse_a_clock_rescaled_run() {
+    use chain_io::{ClockRecord, KickRecord};
+    use chain_report::figure::Provenance;
+    use chain_report::plot::lines::{LineOptions, Lines};
+    use chain_report::plot::{FigureOptions, Plot};
+
+    let dir = WorkDir::new();
+    let table = |name: &str, f: Option<f64>, v0: f64| {
+        let mut run = run_record(name, 38, 0.0071);
+        run.clock = f.map(|factor| ClockRecord {
+            reference: "stainless-steel".into(),
+            rho_d_reference_us2_per_mm2: 0.0551,
+            rho_d_us2_per_mm2: 0.0551 * factor.powf(2.5),
+            factor,
+        });
+        run.kicks = vec![KickRecord {
+            grain: 1,
+            v_mm_per_us: v0,
+        }];
+        let f = f.unwrap_or(1.0);
+        let steel_t: Vec<f64> = (0..300).map(|i| f64::from(i) * 10.0).collect();
+        let g = |t: f64| 0.6 + 0.3 * (-t / 800.0).exp() * (t / 40.0).cos();
+        let p = dir.path(&format!("{name}.parquet"));
+        chain_testkit::synthetic::write_f64_table(
+            &p,
+            &[
+                ("t_us", steel_t.iter().map(|t| t * f).collect()),
+                (
+                    "vmax_mm_per_us_mean",
+                    steel_t.iter().map(|&t| v0 * g(t)).collect(),
+                ),
+                (
+                    "vmax_mm_per_us_std",
+                    steel_t.iter().map(|_| 0.05 * v0).collect(),
+                ),
+            ],
+            metadata(&run, None),
+        );
+        p
+    };
+    let steel = table("steel", Some(1.0), 1e-4);
+    let soft = table("soft", Some(2.5), 3e-4);
+    let plot = Lines {
+        kind: chain_report::plot::series::Series,
+        options: LineOptions {
+            y_col: Some("vmax_mm_per_us_mean".into()),
+            band_col: Some("vmax_mm_per_us_std".into()),
+            x_over_clock: true,
+            y_over_kick: true,
+            ..LineOptions::default()
+        },
+    };
+    let fig = FigureOptions::new(dir.path("collapse"));
+    let mut prov = Provenance::new("series", None, None);
+    let items = [s(&steel).to_owned(), s(&soft).to_owned()];
+    let panels = plot.load(&items, &fig, &mut prov).unwrap();
+    let (a, b) = (&panels[0].curves[0], &panels[0].curves[1]);
+    assert_eq!(a.x.len(), 300);
+    for k in 0..300 {
+        assert!((a.x[k] - b.x[k]).abs() <= 1e-12 * a.x[k].abs(), "x at {k}");
+        assert!((a.y[k] - b.y[k]).abs() <= 1e-12, "y at {k}");
+    }
+    assert!((a.y[0] - 0.9).abs() < 1e-12, "|v_max|/v0 at t = 0");
+    let band = b.band.as_ref().unwrap();
+    assert!(
+        band.iter().all(|e| (e - 0.05).abs() < 1e-12),
+        "the band over v0"
+    );
+    // Without the scaling the curves differ: the test can fail.
+    let plain = Lines {
+        kind: chain_report::plot::series::Series,
+        options: LineOptions {
+            y_col: Some("vmax_mm_per_us_mean".into()),
+            ..LineOptions::default()
+        },
+    };
+    let panels = plain.load(&items, &fig, &mut prov).unwrap();
+    assert!(panels[0].curves[1].x[1] > 2.0 * panels[0].curves[0].x[1]);
+    // The band is drawn (one polygon per curve), on a log time axis too.
+    let stem = dir.path("band");
+    Tool::Report
+        .run(&[
+            "series",
+            s(&steel),
+            "--y-col",
+            "vmax_mm_per_us_mean",
+            "--band-col",
+            "vmax_mm_per_us_std",
+            "--x-scale",
+            "log",
+            "-o",
+            s(&stem),
+        ])
+        .ok();
+    let svg = std::fs::read_to_string(dir.path("band.svg")).unwrap();
+    assert_eq!(svg.matches("<polygon").count(), 1, "one band");
+    assert!(
+        svg.contains("mean over members"),
+        "the axis says it is a mean"
+    );
+    // A run of mixed grains has no clock factor.
+    let toy = table("toy", None, 1e-4);
+    let e = plot
+        .load(&[s(&toy).to_owned()], &fig, &mut prov)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--x-over-clock") && e.contains("toy.parquet"),
+        "{e}"
+    );
+}
