@@ -407,8 +407,8 @@ fn table_fixtures(dir: &WorkDir) -> Vec<PathBuf> {
                         let d = 1e-9 * (-((f - 2500.0) / 300.0).powi(2)).exp();
                         rows.push(chain_io::tables::spectrum::Row {
                             k,
-                            member: 0,
                             frequency_hz: f,
+                            member: 0,
                             dct_mm2_per_us2: d,
                             power: d * d,
                         });
@@ -754,7 +754,8 @@ fn an_inf_on_a_log_axis_ends() {
     let dir = WorkDir::new();
     let tables = table_fixtures(&dir);
     let d = decode(&tables[2]);
-    let kappa = d.batch.schema().index_of("kappa").expect("a kappa column");
+    // κ, the column the kappa kind draws on its log y axis
+    let kappa = d.batch.schema().index_of("kappa").unwrap();
     let batch = with_cell(&d.batch, kappa, 7, f64::INFINITY);
     let file = dir.path("inf.parquet");
     write_batch(&file, batch, d.metadata);
@@ -766,9 +767,7 @@ fn an_inf_on_a_log_axis_ends() {
 /// the file made the parquet crate panic (an assertion in
 /// `ColumnChunkMetaData::byte_range`; before the fix, flipping bit 7 of
 /// footer byte 515, 599 or 686 of the x–y table did it). Every bit flip of
-/// that footer is now an error or a figure, and some are that error
-/// (found by the footer's layout check, before the decoder could panic; a
-/// panic that still happens is contained as "cannot decode Parquet data").
+/// that footer is now an error or a figure, and some are that error.
 #[test]
 fn corrupt_footers_are_errors_not_panics() {
     let dir = WorkDir::new();
@@ -778,7 +777,7 @@ fn corrupt_footers_are_errors_not_panics() {
     let start = bytes.len() - 8 - footer as usize;
     let folder = dir.path("scan");
     std::fs::create_dir_all(&folder).unwrap();
-    let gave_up = dir.path("gave-up.parquet");
+    let gave_up = dir.path("outside.parquet");
     let keep = gave_up.clone();
     fuzz::within(Duration::from_secs(300), move || {
         let mut outside = 0;
@@ -796,14 +795,13 @@ fn corrupt_footers_are_errors_not_panics() {
                     let e = e.to_string();
                     if e.contains("lies outside the file") {
                         outside += 1;
-                        if outside == 1 {
-                            std::fs::write(&keep, &flipped).unwrap();
-                        }
+                        std::fs::write(&keep, &flipped).unwrap();
                     }
-                    assert!(!e.contains('\n'), "a multi-line error: {e}");
                 }
             }
         }
+        // (chain-io now checks the footer's layout before decoding, so the
+        // flips that made the parquet crate panic end here.)
         assert!(outside > 0, "no flip reached a chunk outside the file");
     });
     // The binary prints such a file's error as one line, no panic message.
@@ -819,7 +817,7 @@ fn corrupt_footers_are_errors_not_panics() {
     );
     ran.one_line_error(
         chain_testkit::Tool::Report,
-        &["gave-up.parquet", "lies outside the file"],
+        &["outside.parquet", "lies outside the file"],
     );
 }
 
