@@ -87,9 +87,12 @@ DW_HARD  := $(filter 0.0041 0.0071 0.05 0.5,$(DW))
 DW_SOFT  := $(filter 5 10 19 30 50 75,$(DW))
 HOM_HARD := $(filter diamond quartz boron-carbide magnesium-oxide pyrex stainless-steel red-oak-wood plutonium,$(HOM))
 HOM_SOFT := $(filter-out $(HOM_HARD),$(HOM))
-# Last 10 % of the steel runs (impulse line), the tail of kappa(t) (from 10 %)
+# Last 10 % of the steel runs (impulse line)
 T_LAST10 := $(shell awk 'BEGIN { print 0.9 * $(T_LONG_US) }')
-T_TAIL   := $(shell awk 'BEGIN { print 0.1 * $(T_LONG_US) }')
+# κ(t) = κ∞ + A t^-b is fitted from this fraction of the run on (chain-fit
+# kappa-tail): the last 90 % of 1 s; QUICK's 50 ms runs show no plateau
+# before 30 % of the run (chain-fit refuses an exponent at its scan's edge).
+KAPPA_TAIL_FROM := $(if $(filter 1,$(QUICK)),0.3,0.1)
 
 # the ensembles of MEMBERS realisations of Figs. 3-8 and 11
 traj-dw  = $(FOUT)/ensembles/steel-n38-dw-$(1).parquet
@@ -220,7 +223,7 @@ $(FOUT)/fig6/maxwell-%.json: $(FOUT)/fig6/vel-%.parquet $(BIN)/chain-fit
 $(FOUT)/fig7/impulse-line-dw19.json: $(FOUT)/fig7/impulse-dw19.parquet $(BIN)/chain-fit
 	$(T0) $(LAUNCH) $(FIT) line $< --range $(T_LAST10): -o $@ $(T1)
 $(FOUT)/fig5/kappa-tail-dw5.json: $(FOUT)/fig5/fluctuation-dw5.parquet $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(FIT) powerlaw $< --range $(T_TAIL): -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) kappa-tail $< --late-fraction $(KAPPA_TAIL_FROM) -o $@ $(T1)
 
 VMAX_DW      := $(foreach d,$(DW),$(FOUT)/fig3/vmax-dw$(d).parquet)
 VMAX_HOM     := $(foreach m,$(HOM),$(FOUT)/fig3/vmax-$(m).parquet)
@@ -246,9 +249,9 @@ IMPULSE_HOM  := $(foreach m,$(HOM),$(FOUT)/fig7/impulse-$(m).parquet)
 # (the erfc fits that converged: chain-fit writes "converged": true/false)
 converged = $$(grep -l '"converged": *true' $(1))
 $(FOUT)/fig4/sigma-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/sigma_us/value --err /parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/sigma_us/value --err /parameters/sigma_us/stderr_members $(call converged,$(ERFC_HOM)) -o $@ $(T1)
 $(FOUT)/fig4/tau-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr_members $(call converged,$(ERFC_HOM)) -o $@ $(T1)
 $(FOUT)/fig5/kappa-n-dw19.parquet: $(FLUCT_N_DW19) $(BIN)/chain-fit
 	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x n --y /kappa_final --err /across_members/kappa_final/sem $(FLUCT_N_DW19) -o $@ $(T1)
 $(FOUT)/fig5/kappa-n-steel.parquet: $(FLUCT_N_STEEL) $(BIN)/chain-fit
@@ -259,13 +262,13 @@ $(FOUT)/fig8/delta32-dw.parquet: $(IMPULSE_DW) $(BIN)/chain-fit
 	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-dw --y /delta32_right_mm3_2 $(IMPULSE_DW) -o $@ $(T1)
 
 $(FOUT)/fig4/sigma-vs-rhod.json: $(FOUT)/fig4/sigma-hom.parquet $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y --err err -o $@ $(T1)
 $(FOUT)/fig4/tau-vs-rhod.json: $(FOUT)/fig4/tau-hom.parquet $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y --err err -o $@ $(T1)
 $(FOUT)/fig5/kappa-vs-n-dw19.json: $(FOUT)/fig5/kappa-n-dw19.parquet $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y --err err -o $@ $(T1)
 $(FOUT)/fig5/kappa-vs-n-steel.json: $(FOUT)/fig5/kappa-n-steel.parquet $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
+	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y --err err -o $@ $(T1)
 $(FOUT)/fig8/delta32-homogeneous.json: $(FOUT)/fig8/delta32-hom.parquet $(BIN)/chain-fit
 	$(T0) $(LAUNCH) $(FIT) powerlaw $< --x x --y y -o $@ $(T1)
 $(FOUT)/fig8/delta32-soft.json: $(FOUT)/fig8/delta32-dw.parquet $(BIN)/chain-fit
@@ -290,10 +293,10 @@ $(FOUT)/fig3/fig3.json: $(VMEAN_DW) $(VMEAN_HOM) $(REPORT)
 
 $(FOUT)/fig4/fig4.json: $(ERFC_DW) $(ERFC_HOM) $(FOUT)/fig4/sigma-vs-rhod.json $(FOUT)/fig4/tau-vs-rhod.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter \
-	    panel:"σ, steel grains" y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr $(call converged,$(ERFC_DW)) \
-	    panel:"τ*, steel grains" y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr $(call converged,$(ERFC_DW)) \
-	    panel:"σ, homogeneous" x:rho-d y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/sigma-vs-rhod.json slope:0.4 \
-	    panel:"τ*, homogeneous" x:rho-d y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/tau-vs-rhod.json slope:0.4 \
+	    panel:"σ, steel grains" y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr_members $(call converged,$(ERFC_DW)) \
+	    panel:"τ*, steel grains" y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr_members $(call converged,$(ERFC_DW)) \
+	    panel:"σ, homogeneous" x:rho-d y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr_members $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/sigma-vs-rhod.json slope:0.4 \
+	    panel:"τ*, homogeneous" x:rho-d y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr_members $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/tau-vs-rhod.json slope:0.4 \
 	    --title "Fig. 4: erfc fits (Eq. 4) of |v_max|(t)" \
 	    --caption "Relaxation time σ and midpoint τ* against ρD_w (steel grains) and ρD (homogeneous chains), with power-law fits and the exact-scaling slope 0.4. Fits that did not converge are left out (see the fit table)." \
 	    -o $(FOUT)/fig4/fig4 $(T1)
@@ -303,7 +306,7 @@ $(FOUT)/fig5/fig5a.json: $(FMEAN_DW) $(FOUT)/fig5/kappa-tail-dw5.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) kappa $(FMEAN_DW) fit:$(FOUT)/fig5/kappa-tail-dw5.json --label-from dw \
 	    --y-col kappa_mean --band-col kappa_std \
 	    --title "Fig. 5(a): running kinetic-energy fluctuation κ(t), steel grains, N = 38" \
-	    --caption "κ(t) (Eq. 6) over τ = 100 µs windows, for each wall prefactor D_w: the mean over $(MEMBERS) members, with a band of ± one standard deviation across them; black: power-law fit of the D_w = 5 tail (t ≥ $(T_TAIL) µs)." \
+	    --caption "κ(t) (Eq. 6) over τ = 100 µs windows, for each wall prefactor D_w: the mean over $(MEMBERS) members, with a band of ± one standard deviation across them; black: κ∞ + A·t^(−b) fitted to the D_w = 5 tail (from $(KAPPA_TAIL_FROM) of the run on)." \
 	    -o $(FOUT)/fig5/fig5a $(T1)
 $(FOUT)/fig5/fig5bd.json: $(FLUCT_N_DW19) $(FLUCT_N_STEEL) $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter --x n --y /kappa_final --err /across_members/kappa_final/sem --letters bd \
