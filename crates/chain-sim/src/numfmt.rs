@@ -48,6 +48,27 @@ fn trim_zeros(s: &str) -> &str {
     }
 }
 
+/// A number echoed in a message: Rust's shortest round-trip form, with an
+/// exponent where `{}` would print hundreds of digits (`5e-324`, `1e308`),
+/// and whole numbers without a trailing `.0` (`400`).
+///
+/// ```
+/// use chain_sim::numfmt::echo;
+///
+/// assert_eq!(echo(5e-324), "5e-324");
+/// assert_eq!(echo(1e308), "1e308");
+/// assert_eq!(echo(400.0), "400");
+/// assert_eq!(echo(-0.25), "-0.25");
+/// assert_eq!(echo(f64::NAN), "NaN");
+/// ```
+pub fn echo(x: f64) -> String {
+    let text = format!("{x:?}");
+    match text.strip_suffix(".0") {
+        Some(whole) => whole.to_owned(),
+        None => text,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::significant;
@@ -76,26 +97,5 @@ mod tests {
         for &(x, p, want) in cases {
             assert_eq!(significant(x, p), want, "%.{p}g of {x:e}");
         }
-    }
-}
-
-/// A number echoed in a message: Rust's shortest round-trip form, with an
-/// exponent where `{}` would print hundreds of digits (`5e-324`, `1e308`),
-/// and whole numbers without a trailing `.0` (`400`).
-///
-/// ```
-/// use chain_sim::numfmt::echo;
-///
-/// assert_eq!(echo(5e-324), "5e-324");
-/// assert_eq!(echo(1e308), "1e308");
-/// assert_eq!(echo(400.0), "400");
-/// assert_eq!(echo(-0.25), "-0.25");
-/// assert_eq!(echo(f64::NAN), "NaN");
-/// ```
-pub fn echo(x: f64) -> String {
-    let text = format!("{x:?}");
-    match text.strip_suffix(".0") {
-        Some(whole) => whole.to_owned(),
-        None => text,
     }
 }
