@@ -128,7 +128,11 @@ fn bad_ensemble_settings_are_one_line() {
         (&["--members", "4097"], &["ensemble.members", "4097"]),
         (
             &["--members", "4", "--perturbation", "-1e-8"],
-            &["ensemble.perturbation", "≥ 0"],
+            &["ensemble.perturbation", "in 0..=1", "-1e-8"],
+        ),
+        (
+            &["--members", "4", "--perturbation", "1e308"],
+            &["ensemble.perturbation", "in 0..=1", "1e308"],
         ),
         (
             &["--members", "4", "--perturbation", "inf"],
