@@ -34,7 +34,7 @@ LAUNCH ?=
 SRUN_FLAGS ?=
 SRUN = srun -N1 -n1 --exclusive --quiet --quit-on-interrupt --job-name=$(@F) $(SRUN_FLAGS)
 
-.PHONY: help build test fuzz bench bench-sim bench-analyze trajectory clean sweep plan sweep-rules
+.PHONY: help build test fuzz bench bench-sim bench-analyze bench-fit trajectory clean sweep plan sweep-rules
 .DEFAULT_GOAL := help
 
 help:
@@ -49,9 +49,10 @@ help:
 	@echo "  MAX_STEP_HOURS=24 (both): ensembles longer than a step may run are split into shards of members"
 	@echo "make trajectory   simulate preset steel-n38-dw-19 (N=38 steel, rubber walls, 1 s) to $(OUT)/trajectories/"
 	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
+	@echo "make ens-NAME     an ensemble of any preset, MEMBERS (32) realisations in one run, to $(OUT)/ensembles/kK/"
 	@echo "make test         run every test (release build)"
 	@echo "make fuzz         every input surface fuzzed, FUZZ_CASES (10000) cases each"
-	@echo "make bench        chain-sim against bench/baseline.c, then chain-analyze on 10^8 rows (bench-sim, bench-analyze)"
+	@echo "make bench        chain-sim against bench/baseline.c, chain-analyze on 10^8 rows, chain-fit erfc against scipy (bench-sim, bench-analyze, bench-fit)"
 	@echo "make clean        remove $(OUT)/ and out-quick/ (not target/)"
 
 
@@ -109,13 +110,18 @@ fuzz:
 
 # The simulator against the C yardstick, then the analyses' single-pass
 # throughput (arrow readers and polars lazy) on a 10^8-row trajectory.
-bench: bench-sim bench-analyze
+bench: bench-sim bench-analyze bench-fit
 
 bench-sim:
 	bash bench/run.sh
 
 bench-analyze:
 	CHAIN_ANALYZE_BENCH_ROWS=$${CHAIN_ANALYZE_BENCH_ROWS:-1e8} $(CARGO) bench -p chain-analyze --features polars
+
+# chain-fit erfc against scipy's curve_fit on the same 2·10^4 and 10^5
+# points, interleaved, the ratio of the medians (bench/fit_scipy.py).
+bench-fit:
+	bash bench/fit-scipy.sh
 
 clean:
 	rm -rf $(OUT) out-quick
@@ -125,3 +131,14 @@ EXACT_FLAG = $(if $(filter exact,$(KERNEL)),--exact)
 
 include pipelines/figures.mk
 include pipelines/lib/sweep.mk
+
+# Ensembles of any preset: `make ens-PRESET [MEMBERS=32]` runs K = MEMBERS
+# realisations in one process (member 0 the preset itself, the others
+# perturbed; see docs/data-contract.md) into $(OUT)/ensembles/kK/PRESET.parquet
+# (the folder names K, so another K is another file). CHECKPOINT applies.
+MEMBERS ?= 32
+ens-%: $(OUT)/ensembles/k$(MEMBERS)/%.parquet
+	@echo "ensemble of $(MEMBERS): $<"
+$(OUT)/ensembles/k$(MEMBERS)/%.parquet: $(BIN)/chain-sim
+	@mkdir -p $(@D)
+	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(BIN)/chain-sim run preset:$* --members $(MEMBERS) $(EXACT_FLAG) -o $@ $(T1)

@@ -37,6 +37,7 @@
 pub mod collect;
 pub mod curve;
 pub mod data;
+pub mod ensemble;
 pub mod error;
 pub mod fit;
 pub mod job;
@@ -44,13 +45,14 @@ pub mod model;
 pub mod models;
 pub mod result;
 pub mod solver;
+pub mod special;
 pub mod stats;
 pub mod sweep;
 pub mod table;
 
 pub use data::{Data, Range};
 pub use error::{Error, Result};
-pub use fit::{Curve, FitOptions, fit, fit_with_curve};
+pub use fit::{Curve, FitOptions, fit, fit_from, fit_starting, fit_with_curve};
 pub use job::{Done, FitJob};
 pub use model::Model;
 pub use result::FitResult;

@@ -29,8 +29,8 @@ Exit status: 0 converged; 1 bad input or failed fit (one line on stderr);
 2 bad command line; 3 a fit did not converge (result still written).";
 
 /// Fits the study's models (Eq. (4), power law, line, log-log quadratic,
-/// Maxwell-Boltzmann) to chain-toolkit tables with argmin: standard
-/// errors, R², provenance.
+/// Maxwell-Boltzmann, κ(t)'s tail) to chain-toolkit tables with argmin:
+/// standard errors (jackknife over an ensemble's members), R², provenance.
 #[derive(Debug, Parser)]
 #[command(name = TOOL, version, after_help = EXAMPLES)]
 struct Cli {
@@ -45,6 +45,7 @@ enum Command {
     Line(cmd::line::Args),
     Quadratic(cmd::quadratic::Args),
     Maxwell(cmd::maxwell::Args),
+    KappaTail(cmd::kappa_tail::Args),
     Collect(cmd::collect::Args),
 }
 
@@ -60,6 +61,7 @@ fn run(cli: Cli) -> i32 {
         Command::Line(a) => cmd::line::run(a).map(fitted),
         Command::Quadratic(a) => cmd::quadratic::run(a).map(fitted),
         Command::Maxwell(a) => cmd::maxwell::run(a).map(fitted),
+        Command::KappaTail(a) => cmd::kappa_tail::run(a).map(fitted),
         Command::Collect(a) => cmd::collect::run(a).map(|_| 0),
     };
     match result {
