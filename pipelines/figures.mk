@@ -108,9 +108,9 @@ comma := ,
 empty :=
 space := $(empty) $(empty)
 
-FIGURES := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11
+FIGURES := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 fig12 fig13
 # the figure stems on the page
-STEMS := fig1 fig2 fig3 fig4 fig5a fig5bd fig5c fig6a fig6b fig6d fig7 fig7cd fig8 fig9 fig10 fig11
+STEMS := fig1 fig2 fig3 fig4 fig5a fig5bd fig5c fig6a fig6b fig6d fig7 fig7cd fig8 fig9 fig10 fig11 fig12 fig13
 
 .PHONY: all report figures $(FIGURES) quick
 
@@ -384,6 +384,40 @@ $(FOUT)/fig11/fig11.json: $(VMEAN_HOM) $(REPORT)
 	    --caption "Ensemble-mean |v_max|/v0 ($(MEMBERS) members) against t/(ρD/ρD_steel)^{2/5}, every homogeneous material on one panel (the clock factor of each run's chain.run, v0 its kick). At a fixed kick and radius the Hertz law makes each chain an exact time-rescaling of the steel one, so the curves fall on one: the exact scaling, shown. A violation would be a curve that leaves the others by more than the members' spread (Fig. 3's bands) — a transition shifted in scaled time, or a different plateau — which would point at a run not on its material's clock (time step, sampling, walls) rather than at physics." \
 	    -o $(FOUT)/fig11/fig11 $(T1)
 
+# Fig. 12: the initial solitary wave at the far wall (chain-analyze walls),
+# from the early runs of Fig. 1 (sampled every 2 µs).
+WALLS_DW := $(foreach d,$(FIG1_DW),$(FOUT)/fig12/walls-dw$(d).parquet)
+$(FOUT)/fig12/walls-dw%.parquet: $(FOUT)/fig1/trajectory-dw%.parquet $(ANALYZE)
+	$(T0) $(LAUNCH) $(ANALYZE) walls $< -o $@ $(T1)
+$(FOUT)/fig12/fig12.json: $(WALLS_DW) $(REPORT)
+	$(T0) $(LAUNCH) $(REPORT) means --x dw \
+	    panel:"the ISW's first pulse on the far wall" ylabel:"time (µs)" series:"measured: width at half the peak overlap" y:/isw_half_width_us $(WALLS_DW) \
+	    series:"two-body Hertz bounce: width at half maximum" y:/hertz_half_width_us $(WALLS_DW) \
+	    series:"two-body Hertz contact time" y:/hertz_contact_time_us $(WALLS_DW) \
+	    --title "Fig. 12: the initial solitary wave at the far wall against D_w" \
+	    --caption "From chain-analyze walls on the first 10 000 µs of each run (sampled every 2 µs): the width at half maximum of the end grain's first overlap pulse on the far wall, beside the same width and the full contact time of a two-body Hertz bounce of the end grain on that wall at its measured incoming speed (chain-physics). Where the two widths meet, the wave rebounds as a single grain would; the paper's ≈ 1600 µs at D_w = 19 is the two-body contact time there (the page's rebound row)." \
+	    -o $(FOUT)/fig12/fig12 $(T1)
+
+# Fig. 13: ergodicity deep in QEQ (Thirumalai-Mountain metric on the kinetic
+# energy from 20 ms on the steel clock), the members' mean with its spread.
+ERGODICITY := dw19 stainless-steel
+$(FOUT)/fig13/ergodicity-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
+	$(T0) $(LAUNCH) $(ANALYZE) ergodicity $< --from-us 20000 --energy kinetic -o $@ $(T1)
+$(FOUT)/fig13/ergodicity-%.parquet: $(call traj-hom,%) $(ANALYZE)
+	$(T0) $(LAUNCH) $(ANALYZE) ergodicity $< --from-us 20000 --energy kinetic -o $@ $(T1)
+$(FOUT)/fig13/mean/ergodicity-%.parquet: $(FOUT)/fig13/ergodicity-%.parquet $(ANALYZE)
+	@mkdir -p $(@D)
+	$(T0) $(LAUNCH) $(ANALYZE) ensemble $< -o $@ $(T1)
+ERG_MEAN := $(foreach e,$(ERGODICITY),$(FOUT)/fig13/mean/ergodicity-$(e).parquet)
+$(FOUT)/fig13/fig13.json: $(ERG_MEAN) $(ERGODICITY:%=$(FOUT)/fig13/ergodicity-%.parquet) $(REPORT)
+	$(T0) $(LAUNCH) $(REPORT) series --y-col omega_ratio_mean --band-col omega_ratio_std \
+	    --y-label "Ω(t₀)/Ω(t), mean over members" \
+	    label:"steel grains, D_w = 19" $(FOUT)/fig13/mean/ergodicity-dw19.parquet \
+	    label:"homogeneous steel" $(FOUT)/fig13/mean/ergodicity-stainless-steel.parquet \
+	    --title "Fig. 13: ergodicity deep in QEQ, N = 38" \
+	    --caption "The Thirumalai–Mountain energy metric Ω(t) = (1/N) Σ_i (ē_i(t) − ⟨ē(t)⟩)² of the grains' kinetic energies time-averaged from t₀ = 20 ms: Ω(t₀)/Ω(t) grows linearly in t for an ergodic system, its slope the rate. The mean over $(MEMBERS) members, with a band of ± one standard deviation. Verdicts (the page's ergodicity rows; each table's chain.analyze.result): ergodic when the members' mean ratio has a positive slope with R² ≥ 0.9 and every grain's late time average lies within 3.5 combined standard errors of the ensemble average." \
+	    -o $(FOUT)/fig13/fig13 $(T1)
+
 # ---------------------------------------------------------------- targets
 
 fig1:  $(FOUT)/fig1/fig1.json
@@ -397,13 +431,16 @@ fig8:  $(FOUT)/fig8/fig8.json
 fig9:  $(FOUT)/fig9/fig9.json
 fig10: $(FOUT)/fig10/fig10.json
 fig11: $(FOUT)/fig11/fig11.json
+fig12: $(FOUT)/fig12/fig12.json
+fig13: $(FOUT)/fig13/fig13.json
 figures: $(FIGURES)
 
 SIDECARS := $(FOUT)/fig1/fig1.json $(FOUT)/fig2/fig2.json $(FOUT)/fig3/fig3.json $(FOUT)/fig4/fig4.json \
             $(FOUT)/fig5/fig5a.json $(FOUT)/fig5/fig5bd.json $(FOUT)/fig5/fig5c.json \
             $(FOUT)/fig6/fig6a.json $(FOUT)/fig6/fig6b.json $(FOUT)/fig6/fig6d.json \
             $(FOUT)/fig7/fig7.json $(FOUT)/fig7/fig7cd.json $(FOUT)/fig8/fig8.json \
-            $(FOUT)/fig9/fig9.json $(FOUT)/fig10/fig10.json $(FOUT)/fig11/fig11.json
+            $(FOUT)/fig9/fig9.json $(FOUT)/fig10/fig10.json $(FOUT)/fig11/fig11.json \
+            $(FOUT)/fig12/fig12.json $(FOUT)/fig13/fig13.json
 
 $(FOUT)/report/index.html: $(SIDECARS) $(FIG5_FITS) data/paper-values.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) page --figures $(FOUT) --values data/paper-values.json --fits $(FOUT) -o $@ \
