@@ -129,7 +129,11 @@ pub fn fluctuation_table(path: &Path, name: &str, dw: f64, c: f64) {
         rows.take_batch().unwrap(),
         metadata(
             &run_record(name, 38, dw),
-            Some(serde_json::json!({"kappa_final": kappa_final})),
+            Some(serde_json::json!({
+                "kappa_final": kappa_final,
+                "sigma_k_rms_late": kappa_final,
+                "sigma_k_mean_late": kappa_final
+            })),
         ),
     );
 }
