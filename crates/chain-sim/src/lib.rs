@@ -55,6 +55,7 @@ pub mod plan;
 pub mod presets;
 pub mod run;
 pub mod simulation;
+pub mod steel_clock;
 
 pub use chain::{AUTO_DT_DIVISOR, Chain, Plan};
 pub use config::RunConfig;

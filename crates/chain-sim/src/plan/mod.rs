@@ -31,8 +31,9 @@
 //!   are `t_end_us`, `sample_every_us` and `dt_us` (a number or `"auto"`).
 //!   With `steel_clock`, `t_end_us` and `sample_every_us` are on the steel
 //!   clock and are multiplied by each system's clock factor
-//!   (ρD/ρD_steel)^{2/5}, rounded to 10 significant digits (as
-//!   `pipelines/lib/sim.sh` does).
+//!   (ρD/ρD_steel)^{2/5} exactly, as doubles, the run length chosen for
+//!   exactly the steel run's samples ([`crate::steel_clock`], as `chain-sim
+//!   run --steel-clock` and the figure pipelines do).
 //! * `members` (1 … [`crate::ensemble::MAX_MEMBERS`]) runs each system as
 //!   an ensemble of K members, `chain-sim run … --members K [--seed S]`
 //!   (a config's own `ensemble` counts as well).

@@ -11,7 +11,7 @@ use super::json::{Ctx, glob, object, one_or_many, positive_number, string, whole
 use super::{AnalysisSpec, MAX_RUNS, RESERVED, RunSpec, Shape, Sweep, TimeStep, number, safe};
 use crate::chain::{Chain, Plan};
 use crate::error::SimError;
-use crate::{Overrides, load_config, numfmt, presets};
+use crate::{Overrides, load_config, presets};
 
 /// One combination of override values.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -377,16 +377,27 @@ fn expand_group(g: &Value, gi: usize, ctx: &Ctx, out: &mut Vec<RunSpec>) -> Resu
         } else {
             None
         };
-        let scale = |x: f64| match clock {
-            Some(f) => numfmt::significant(x * f, 10)
-                .parse::<f64>()
-                .expect("a number"),
-            None => x,
-        };
         for given in &combos {
+            // On the steel clock: both times scaled exactly, with the steel
+            // run's number of samples (crate::steel_clock), or one of them
+            // times the factor as a double; never through decimal text.
+            let (t_end_us, sample_every_us) = match (clock, given.t_end_us, given.sample_every_us) {
+                (Some(_), Some(t), Some(e)) => {
+                    let (t, e) = crate::steel_clock::on_steel_clock(
+                        &sys.config,
+                        &Overrides::default(),
+                        t,
+                        e,
+                    )
+                    .map_err(|err| ctx.err(format!("{field}.steel_clock"), err.to_string()))?;
+                    (Some(t), Some(e))
+                }
+                (Some(f), t, e) => (t.map(|x| x * f), e.map(|x| x * f)),
+                (None, t, e) => (t, e),
+            };
             let values = Values {
-                t_end_us: given.t_end_us.map(scale),
-                sample_every_us: given.sample_every_us.map(scale),
+                t_end_us,
+                sample_every_us,
                 dt_us: given.dt_us.clone(),
             };
             let (shape, _) = resolve(&sys.config, &values, ctx.source)?;

@@ -120,6 +120,10 @@ fn a_configs_own_ensemble_counts() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+fn chain_sim_steel_clock(config: &str, t: f64, e: f64) -> (f64, f64) {
+    crate::steel_clock::on_steel_clock(config, &crate::Overrides::default(), t, e).unwrap()
+}
+
 #[test]
 fn steel_clock_scales_times_by_the_clock_factor() {
     let s = sweep(
@@ -127,11 +131,20 @@ fn steel_clock_scales_times_by_the_clock_factor() {
             "steel_clock": true, "overrides": {"t_end_us": 20000, "sample_every_us": 10}}]}"#,
     )
     .unwrap();
-    // as pipelines/lib/sim.sh: 20000 * 3.994325872 (10 digits)
-    assert_eq!(s.runs[0].t_end_us, Some(79886.51744));
+    // As `chain-sim run --steel-clock`: the factor applied as a double
+    // (3.994325871986718…, not its 10 digits), with steel's samples.
+    let (t, e) = chain_sim_steel_clock("preset:homogeneous-n38-teflon", 20000.0, 10.0);
+    assert_eq!(s.runs[0].t_end_us, Some(t));
+    assert_eq!(s.runs[0].sample_every_us, Some(e));
+    assert!((t / 20000.0 - 3.994325872).abs() < 1e-9, "{t}");
+    assert_ne!(t, 79886.51744, "rounded to 10 digits");
     assert_eq!(s.runs[0].id, "homogeneous-n38-teflon_t20000_every10");
     assert_eq!(s.runs[1].t_end_us, Some(20000.0));
     assert_eq!(s.runs[0].shape.samples, s.runs[1].shape.samples);
+    assert_eq!(
+        s.runs[0].shape.steps_per_sample,
+        s.runs[1].shape.steps_per_sample
+    );
     let e = sweep(r#"{"groups": [{"presets": ["toy-*"], "steel_clock": true}]}"#).unwrap_err();
     assert!(e.to_string().contains("no clock factor"), "{e}");
 }
