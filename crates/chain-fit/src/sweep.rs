@@ -18,7 +18,7 @@ use chain_io::{OutputTarget, RunRecord, TableWriter, writer_properties};
 use chain_physics::Side;
 
 use crate::error::{Error, Result};
-use crate::result::{FitResult, GroupKey};
+use crate::result::{FitResult, GroupKey, ParamValue};
 
 /// The fixed columns of a sweep table, in order (docs/fit.md, "Sweep table").
 #[allow(non_upper_case_globals)]
@@ -256,52 +256,26 @@ pub fn write_sweep(
             f64_col(results.iter().map(|r| r.as_ref().map(get)).collect()),
         );
     }
+    // Each parameter's value, classical s.e. and jackknife s.e., in that order.
+    let per_parameter: [(&str, fn(&ParamValue) -> Option<f64>); 3] = [
+        ("", |v| Some(v.value)),
+        (SE_SUFFIX, |v| Some(v.stderr)),
+        (SE_MEMBERS_SUFFIX, |v| v.stderr_members),
+    ];
     for p in params {
-        push(
-            p,
-            DataType::Float64,
-            true,
-            f64_col(
-                results
-                    .iter()
-                    .map(|r| {
-                        r.as_ref()
-                            .and_then(|f| f.parameters.get(p))
-                            .map(|v| v.value)
-                    })
-                    .collect(),
-            ),
-        );
-        push(
-            &format!("{p}{SE_SUFFIX}"),
-            DataType::Float64,
-            true,
-            f64_col(
-                results
-                    .iter()
-                    .map(|r| {
-                        r.as_ref()
-                            .and_then(|f| f.parameters.get(p))
-                            .map(|v| v.stderr)
-                    })
-                    .collect(),
-            ),
-        );
-        push(
-            &format!("{p}{SE_MEMBERS_SUFFIX}"),
-            DataType::Float64,
-            true,
-            f64_col(
-                results
-                    .iter()
-                    .map(|r| {
-                        r.as_ref()
-                            .and_then(|f| f.parameters.get(p))
-                            .and_then(|v| v.stderr_members)
-                    })
-                    .collect(),
-            ),
-        );
+        for (suffix, field) in per_parameter {
+            push(
+                &format!("{p}{suffix}"),
+                DataType::Float64,
+                true,
+                f64_col(
+                    results
+                        .iter()
+                        .map(|r| r.as_ref().and_then(|f| f.parameters.get(p)).and_then(field))
+                        .collect(),
+                ),
+            );
+        }
     }
     let mut derived: Vec<String> = Vec::new();
     for f in results.iter().flatten() {
