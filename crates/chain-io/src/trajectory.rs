@@ -547,39 +547,31 @@ impl Order {
 }
 
 fn f64_column<'b>(batch: &'b RecordBatch, column: &str, name: &Path) -> Result<&'b Float64Array> {
-    let arr = batch
-        .column_by_name(column)
-        .and_then(|c| c.as_any().downcast_ref::<Float64Array>())
-        .ok_or_else(|| Error::Column {
-            path: name.to_path_buf(),
-            column: column.into(),
-            problem: "expected f64".into(),
-        })?;
-    if arr.null_count() > 0 {
-        return Err(Error::Column {
-            path: name.to_path_buf(),
-            column: column.into(),
-            problem: "has null values".into(),
-        });
-    }
-    Ok(arr)
+    typed_column(batch, column, name, "expected f64")
 }
 
 fn u32_column<'b>(batch: &'b RecordBatch, column: &str, name: &Path) -> Result<&'b UInt32Array> {
+    typed_column(batch, column, name, "expected u32")
+}
+
+/// A column of one Arrow type with no nulls, or an error naming it.
+fn typed_column<'b, A: Array + 'static>(
+    batch: &'b RecordBatch,
+    column: &str,
+    name: &Path,
+    expected: &str,
+) -> Result<&'b A> {
+    let problem = |what: &str| Error::Column {
+        path: name.to_path_buf(),
+        column: column.into(),
+        problem: what.into(),
+    };
     let arr = batch
         .column_by_name(column)
-        .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
-        .ok_or_else(|| Error::Column {
-            path: name.to_path_buf(),
-            column: column.into(),
-            problem: "expected u32".into(),
-        })?;
+        .and_then(|c| c.as_any().downcast_ref::<A>())
+        .ok_or_else(|| problem(expected))?;
     if arr.null_count() > 0 {
-        return Err(Error::Column {
-            path: name.to_path_buf(),
-            column: column.into(),
-            problem: "has null values".into(),
-        });
+        return Err(problem("has null values"));
     }
     Ok(arr)
 }
