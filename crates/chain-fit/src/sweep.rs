@@ -20,6 +20,9 @@ use chain_physics::Side;
 use crate::error::{Error, Result};
 use crate::result::{FitResult, GroupKey, ParamValue};
 
+/// One number of a fitted parameter (its value or one of its errors).
+type ParamField = fn(&ParamValue) -> Option<f64>;
+
 /// The fixed columns of a sweep table, in order (docs/fit.md, "Sweep table").
 #[allow(non_upper_case_globals)]
 pub mod col {
@@ -257,7 +260,7 @@ pub fn write_sweep(
         );
     }
     // Each parameter's value, classical s.e. and jackknife s.e., in that order.
-    let per_parameter: [(&str, fn(&ParamValue) -> Option<f64>); 3] = [
+    let per_parameter: [(&str, ParamField); 3] = [
         ("", |v| Some(v.value)),
         (SE_SUFFIX, |v| Some(v.stderr)),
         (SE_MEMBERS_SUFFIX, |v| v.stderr_members),
