@@ -8,7 +8,9 @@
 #   bash tests/slurm/stop.sh [STATE]      # stops exactly what this started
 #
 # Nothing outside STATE is written or read (no /etc/slurm, /etc/munge,
-# /run/munge), and the TCP ports are chosen free at start, so several such
+# /run/munge; munged's folder alone goes under /tmp when a folder above
+# STATE is private, below),
+# and the TCP ports are chosen free at start, so several such
 # clusters (other sessions, other worktrees) can run on one host side by side.
 #
 # Environment (all optional):
@@ -55,9 +57,29 @@ fi
 rm -rf "$state"/{munge,ctld,spool,run,log} "$state"/{slurm.conf,env.sh,pids}
 mkdir -p "$state"/{ctld,spool,run,log}
 # munged refuses a key or socket folder that group or others can write to
-# and a key that others can read, and wants the socket's folder searchable
-# by all (clients of every user connect to it): 755, key 600.
-mkdir -m 755 "$state/munge"
+# and a key that others can read, and wants the socket's folder and every
+# folder above it searchable by all (clients of every user connect to it):
+# 755, key 600. Where a folder above STATE is private (a clone inside
+# `mktemp -d`, mode 700), its folder goes under /tmp instead (sticky and
+# searchable by all), recorded in STATE/munge-dir for stop.sh to remove.
+searchable_by_all() {  # every folder from / down to $1 has o+x
+    local d=$1
+    while [[ $d != / ]]; do
+        [[ $(( 8#$(stat -c %a "$d") & 1 )) -eq 1 ]] || return 1
+        d=$(dirname "$d")
+    done
+}
+old_munge=$(cat "$state/munge-dir" 2>/dev/null || true)
+[[ $old_munge == /tmp/chain-munge.* ]] && rm -rf "$old_munge"
+rm -f "$state/munge-dir"
+if searchable_by_all "$state"; then
+    munge_dir=$state/munge
+    mkdir -m 755 "$munge_dir"
+else
+    munge_dir=$(mktemp -d /tmp/chain-munge.XXXXXX)
+    chmod 755 "$munge_dir"
+    echo "$munge_dir" >"$state/munge-dir"
+fi
 
 node=$(hostname -s)
 cpus=$(nproc)
@@ -105,7 +127,7 @@ SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
 CredType=cred/munge
-AuthInfo=socket=$state/munge/munge.socket.2
+AuthInfo=socket=$munge_dir/munge.socket.2
 StateSaveLocation=$state/ctld
 SlurmdSpoolDir=$state/spool
 SlurmctldPidFile=$state/run/slurmctld.pid
@@ -183,19 +205,19 @@ alive_or_die() {
 }
 
 # MUNGE: a fresh 1024-byte key for this cluster only.
-dd if=/dev/urandom of="$state/munge/munge.key" bs=1024 count=1 status=none
-chmod 600 "$state/munge/munge.key"
+dd if=/dev/urandom of="$munge_dir/munge.key" bs=1024 count=1 status=none
+chmod 600 "$munge_dir/munge.key"
 launch munged munged -F \
-    --key-file="$state/munge/munge.key" \
-    --socket="$state/munge/munge.socket.2" \
-    --pid-file="$state/munge/munged.pid" \
-    --seed-file="$state/munge/munged.seed" \
+    --key-file="$munge_dir/munge.key" \
+    --socket="$munge_dir/munge.socket.2" \
+    --pid-file="$munge_dir/munged.pid" \
+    --seed-file="$munge_dir/munged.seed" \
     --log-file="$state/log/munged.log"
 
 # slurmctld talks to munged at once; wait until a credential round-trips.
 t0=$SECONDS
-until munge -n -S "$state/munge/munge.socket.2" 2>/dev/null |
-      unmunge -S "$state/munge/munge.socket.2" >/dev/null 2>&1; do
+until munge -n -S "$munge_dir/munge.socket.2" 2>/dev/null |
+      unmunge -S "$munge_dir/munge.socket.2" >/dev/null 2>&1; do
     alive_or_die
     (( SECONDS - t0 < timeout )) || { show_logs; die "munged not answering after ${timeout}s"; }
     sleep 0.2

@@ -91,5 +91,9 @@ if [[ ${#left[@]} -gt 0 ]]; then
 fi
 [[ ${#zombies[@]} -eq 0 ]] || echo "stop.sh: exited, not yet reaped by pid 1: ${zombies[*]}" >&2
 mv "$state/pids" "$state/pids.stopped"
+# munged's folder, where start.sh put it under /tmp (STATE/munge-dir).
+munge_dir=$(cat "$state/munge-dir" 2>/dev/null || true)
+[[ $munge_dir == /tmp/chain-munge.* ]] && rm -rf "$munge_dir"
+rm -f "$state/munge-dir"
 awk -v a="$t_term" -v b="$t_exited" -v c="$EPOCHREALTIME" -v w="${names[*]:-nothing} (${pids[*]:-})" \
     'BEGIN { printf "stop.sh: stopped %s: exited %.1f s after SIGTERM, gone from ps after %.1f s\n", w, b - a, c - a }' >&2
