@@ -51,7 +51,7 @@ help:
 	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
 	@echo "make ens-NAME     an ensemble of any preset, MEMBERS (32) realisations in one run, to $(OUT)/ensembles/kK/"
 	@echo "make test         run every test (release build)"
-	@echo "make fuzz         every input surface fuzzed, FUZZ_CASES (10000) cases each"
+	@echo "make fuzz         every input surface fuzzed, FUZZ_CASES (10000) cases each from FUZZ_SEED (fixed; FUZZ_SEED=random explores)"
 	@echo "make bench        chain-sim against bench/baseline.c, chain-analyze on 10^8 rows, chain-fit erfc against scipy (bench-sim, bench-analyze, bench-fit)"
 	@echo "make clean        remove $(OUT)/ and out-quick/ (not target/)"
 
@@ -104,9 +104,13 @@ test:
 
 # Every input surface fuzzed (tests named fuzz_*, each through
 # chain_testkit::fuzz): FUZZ_CASES cases per surface, each with a deadline.
+# The cases come from a fixed seed, so CI runs exactly the cases a change was
+# checked with (a random seed once failed a landing on a case no one had
+# seen); FUZZ_SEED=random explores new cases, FUZZ_SEED=N others.
 FUZZ_CASES ?= 10000
+FUZZ_SEED ?= 20261216
 fuzz:
-	CHAIN_FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test --workspace --release -- fuzz_
+	$(if $(filter random,$(FUZZ_SEED)),,PROPTEST_RNG_SEED=$(FUZZ_SEED)) CHAIN_FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test --workspace --release -- fuzz_
 
 # The simulator against the C yardstick, then the analyses' single-pass
 # throughput (arrow readers and polars lazy) on a 10^8-row trajectory.

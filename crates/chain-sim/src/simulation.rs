@@ -430,8 +430,8 @@ impl Simulation {
                 path: source.into(),
                 problem: format!(
                     "the state is no longer finite at t = {} µs: dt_us = {} is far too large for these contacts (shortest collision time {} µs)",
-                    self.t_us(),
-                    dt,
+                    crate::numfmt::echo(self.t_us()),
+                    crate::numfmt::echo(dt),
                     self.plan
                         .shortest_collision_time_us
                         .map_or_else(|| "n/a".to_owned(), crate::numfmt::echo)

@@ -179,3 +179,25 @@ proptest! {
         fuzz::within(DEADLINE, move || exercise(text, overrides));
     }
 }
+
+/// A case the fuzzer found (CI, stop 14): a step of 1e308 µs blows the state
+/// up, and the message printed t and dt with `{}` — 309 digits each.
+#[test]
+fn a_huge_step_is_refused_in_one_short_line() {
+    let overrides = Overrides {
+        t_end_us: Some(1e308),
+        sample_every_us: Some(1e308),
+        dt_us: Some(1e308.to_string()),
+        members: Some(1),
+        ..Overrides::default()
+    };
+    let dir = WorkDir::new();
+    let config = dir.path("c.json");
+    std::fs::write(&config, &seeds()[0]).expect("write the config");
+    let out = dir.path("o.parquet");
+    let message = attempt(&config.display().to_string(), &overrides, &out)
+        .expect_err("a step of 1e308 µs cannot run");
+    assert!(message.contains("no longer finite"), "{message}");
+    assert!(message.chars().count() <= LONGEST_ERROR, "{message}");
+    exercise(seeds()[0].clone().into_bytes(), overrides);
+}

@@ -5,7 +5,9 @@
 //! * [`cases`]: how many cases a surface runs — `CHAIN_FUZZ_CASES` (CI's
 //!   fuzz step sets 10 000), else 256 for an ordinary `cargo test`.
 //! * [`config`]: a `ProptestConfig` with that many cases and no failure
-//!   persistence files written into the source tree.
+//!   persistence files written into the source tree. Its seed is proptest's
+//!   `PROPTEST_RNG_SEED`, which `make fuzz` fixes (FUZZ_SEED) so that CI
+//!   runs the cases a change was checked with; unset, it is random.
 //! * [`within`]: runs one case on a thread and fails if it takes longer
 //!   than the deadline (a hang) or panics (a panic is a bug: bad input must
 //!   be an error).
