@@ -4,11 +4,11 @@
 # `make` reruns nothing; `make -j2` runs two stages at once.
 #
 # Where things go (FOUT = out, or out-quick with QUICK=1):
-#   FOUT/ensembles/PRESET.parquet     the long runs of Figs. 3-8 and 11, MEMBERS
+#   FOUT/ensembles/PRESET.parquet     the long runs of Figs. 3-8, 11 and 13, MEMBERS
 #                                     realisations each (chain-sim run --members),
-#                                     that several analyses read (kept: 5-7
-#                                     analyses each, any of them can be rerun or
-#                                     added without simulating again)
+#                                     that 5-7 analyses read in one stage; then
+#                                     removed, unless KEEP_ENSEMBLES=1 (QUICK's
+#                                     default: CI compares them)
 #   FOUT/trajectories/toy-*.parquet   the toy models' runs (Figs. 9, 10; one each)
 #   FOUT/figN/trajectory-*.parquet    the short early-time runs of the heatmaps
 #                                     (Figs. 1, 2), kept for inspection
@@ -167,32 +167,43 @@ $(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet 
 
 # ---------------------------------------------------------------- per-run analyses
 
-# steel N = 38 with wall prefactor D_w
-$(FOUT)/fig3/vmax-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) vmax $< -o $@ $(T1)
-$(FOUT)/fig5/fluctuation-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) fluctuation $< -o $@ $(T1)
-$(FOUT)/fig5/energy-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) energy $< -o $@ $(T1)
-$(FOUT)/fig6/vel-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) velocities $< -o $@ $(T1)
-$(FOUT)/fig7/contacts-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) contacts $< -o $@ $(T1)
-$(FOUT)/fig7/impulse-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) impulse $< -o $@ $(T1)
+# Every analysis of one ensemble is one stage (pipelines/lib/fanout.sh): the
+# tables below are made together, as a grouped target, from the ensemble,
+# which KEEP_ENSEMBLES=0 (full mode's default) removes once they are all
+# written: 29 kept ensembles of 32 members over 1 s would need ≈ 56 GB of
+# disk, and this way the disk holds about as many as run at once. Every
+# target is .SECONDARY (the Makefile), so a removed ensemble is not run
+# again while its tables are up to date; QUICK keeps them (CI compares them).
+KEEP_ENSEMBLES ?= $(if $(filter 1,$(QUICK)),1,0)
+ifneq ($(filter-out 0 1,$(KEEP_ENSEMBLES)),)
+$(error KEEP_ENSEMBLES=$(KEEP_ENSEMBLES): expected 0 or 1)
+endif
+ERGODICITY := dw19 stainless-steel
+ENERGY     := dw19
 
-# homogeneous N = 38 of material M (windows scale with the clock factor)
-$(FOUT)/fig3/vmax-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) vmax $< -o $@ $(T1)
-# (tau = 100 us on the steel clock: the clock factor to 17 digits, exact)
-$(FOUT)/fig5/fluctuation-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) fluctuation $< --tau-us $$(awk -v f=$$($(BIN)/chain-sim clock preset:homogeneous-n38-$*) 'BEGIN { printf "%.17g", 100 * f }') -o $@ $(T1)
-$(FOUT)/fig6/vel-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) velocities $< -o $@ $(T1)
-$(FOUT)/fig7/contacts-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) contacts $< -o $@ $(T1)
-$(FOUT)/fig7/impulse-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) impulse $< -o $@ $(T1)
+# ens-analyses KEY,ENSEMBLE,FLUCTUATION-OPTIONS: the analyses of one
+# ensemble (KEY: dwD or a material), one `target: command` per line.
+ens-tables = $(FOUT)/fig3/vmax-$(1).parquet $(FOUT)/fig5/fluctuation-$(1).parquet \
+             $(FOUT)/fig6/vel-$(1).parquet $(FOUT)/fig7/contacts-$(1).parquet $(FOUT)/fig7/impulse-$(1).parquet \
+             $(if $(filter $(1),$(ENERGY)),$(FOUT)/fig5/energy-$(1).parquet) \
+             $(if $(filter $(1),$(ERGODICITY)),$(FOUT)/fig13/ergodicity-$(1).parquet)
+ens-lines = '$(ANALYZE) vmax $(2) -o $(FOUT)/fig3/vmax-$(1).parquet' \
+            '$(ANALYZE) fluctuation $(2) $(3) -o $(FOUT)/fig5/fluctuation-$(1).parquet' \
+            '$(ANALYZE) velocities $(2) -o $(FOUT)/fig6/vel-$(1).parquet' \
+            '$(ANALYZE) contacts $(2) -o $(FOUT)/fig7/contacts-$(1).parquet' \
+            '$(ANALYZE) impulse $(2) -o $(FOUT)/fig7/impulse-$(1).parquet' \
+            $(if $(filter $(1),$(ENERGY)),'$(ANALYZE) energy $(2) -o $(FOUT)/fig5/energy-$(1).parquet') \
+            $(if $(filter $(1),$(ERGODICITY)),'$(ANALYZE) ergodicity $(2) --from-us 20000 --energy kinetic -o $(FOUT)/fig13/ergodicity-$(1).parquet')
+define ens-rule
+$(call ens-tables,$(1)) &: $(2) $(ANALYZE)
+	@mkdir -p $(FOUT)/fig3 $(FOUT)/fig5 $(FOUT)/fig6 $(FOUT)/fig7 $(FOUT)/fig13
+	$$(T0) $$(LAUNCH) pipelines/lib/fanout.sh $(KEEP_ENSEMBLES) $(2) $(call ens-lines,$(1),$(2),$(3)) $$(T1)
+endef
+# steel N = 38 with wall prefactor D_w
+$(foreach d,$(DW),$(eval $(call ens-rule,dw$(d),$(call traj-dw,$(d)),)))
+# homogeneous N = 38 of material M (κ's window, 100 µs on the steel clock,
+# scales with the clock factor: exact to 17 digits)
+$(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),--tau-us $$$$(pipelines/lib/steel-time.sh homogeneous-n38-$(m) 100))))
 
 # N sweeps: one analysis each, so the trajectory flows through a pipe.
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
@@ -400,11 +411,6 @@ $(FOUT)/fig12/fig12.json: $(WALLS_DW) $(REPORT)
 
 # Fig. 13: ergodicity deep in QEQ (Thirumalai-Mountain metric on the kinetic
 # energy from 20 ms on the steel clock), the members' mean with its spread.
-ERGODICITY := dw19 stainless-steel
-$(FOUT)/fig13/ergodicity-dw%.parquet: $(call traj-dw,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) ergodicity $< --from-us 20000 --energy kinetic -o $@ $(T1)
-$(FOUT)/fig13/ergodicity-%.parquet: $(call traj-hom,%) $(ANALYZE)
-	$(T0) $(LAUNCH) $(ANALYZE) ergodicity $< --from-us 20000 --energy kinetic -o $@ $(T1)
 $(FOUT)/fig13/mean/ergodicity-%.parquet: $(FOUT)/fig13/ergodicity-%.parquet $(ANALYZE)
 	@mkdir -p $(@D)
 	$(T0) $(LAUNCH) $(ANALYZE) ensemble $< -o $@ $(T1)
