@@ -116,10 +116,13 @@ STEMS := fig1 fig2 fig3 fig4 fig5a fig5bd fig5c fig6a fig6b fig6d fig7 fig7cd fi
 
 # ---------------------------------------------------------------- runs
 
-# Long runs (several analyses each), kept: ensembles of MEMBERS realisations,
-# T_LONG us sampled every S_LONG us on the steel clock.
+# Long runs (several analyses each): ensembles of MEMBERS realisations,
+# T_LONG us sampled every S_LONG us on the steel clock. The figures make
+# them inside their analyses' stage (ens-rule below); this rule makes one
+# on its own (make out/ensembles/PRESET.parquet), kept.
+ens-run = pipelines/lib/resumable.sh $(2) $(SIM) $(1) $(T_LONG) $(S_LONG) --members $(MEMBERS) -o $(2)
 $(FOUT)/ensembles/%.parquet: $(BIN)/chain-sim
-	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(SIM) $* $(T_LONG) $(S_LONG) --members $(MEMBERS) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(call ens-run,$*,$@) $(T1)
 # The toys run their preset (100 000 us). Full mode: the Makefile's
 # $(OUT)/trajectories rule (the presets as they are).
 ifneq ($(FOUT),$(OUT))
@@ -167,13 +170,15 @@ $(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet 
 
 # ---------------------------------------------------------------- per-run analyses
 
-# Every analysis of one ensemble is one stage (pipelines/lib/fanout.sh): the
-# tables below are made together, as a grouped target, from the ensemble,
-# which KEEP_ENSEMBLES=0 (full mode's default) removes once they are all
-# written: 29 kept ensembles of 32 members over 1 s would need ≈ 56 GB of
-# disk, and this way the disk holds about as many as run at once. Every
-# target is .SECONDARY (the Makefile), so a removed ensemble is not run
-# again while its tables are up to date; QUICK keeps them (CI compares them).
+# One stage per ensemble (pipelines/lib/fanout.sh): the run, then every
+# analysis of it, the tables below made together as a grouped target; then
+# KEEP_ENSEMBLES=0 (full mode's default) removes the ensemble. 29 kept
+# ensembles of 32 members over 1 s would need ≈ 56 GB of disk; this way
+# the disk holds as many as stages run at once (-j). (The run is inside
+# the stage, not a target of its own, because make starts every runnable
+# prerequisite before the stages waiting on the first: all 29 ensembles
+# would exist at once.) QUICK keeps them (CI compares them); a kept
+# ensemble newer than chain-sim is reused instead of run again.
 KEEP_ENSEMBLES ?= $(if $(filter 1,$(QUICK)),1,0)
 ifneq ($(filter-out 0 1,$(KEEP_ENSEMBLES)),)
 $(error KEEP_ENSEMBLES=$(KEEP_ENSEMBLES): expected 0 or 1)
@@ -181,8 +186,9 @@ endif
 ERGODICITY := dw19 stainless-steel
 ENERGY     := dw19
 
-# ens-analyses KEY,ENSEMBLE,FLUCTUATION-OPTIONS: the analyses of one
-# ensemble (KEY: dwD or a material), one `target: command` per line.
+# ens-tables KEY: the tables of one ensemble (KEY: dwD or a material);
+# ens-lines KEY,ENSEMBLE,FLUCTUATION-OPTIONS: the analyses that write them;
+# ens-rule KEY,ENSEMBLE,PRESET,FLUCTUATION-OPTIONS: the stage.
 ens-tables = $(FOUT)/fig3/vmax-$(1).parquet $(FOUT)/fig5/fluctuation-$(1).parquet \
              $(FOUT)/fig6/vel-$(1).parquet $(FOUT)/fig7/contacts-$(1).parquet $(FOUT)/fig7/impulse-$(1).parquet \
              $(if $(filter $(1),$(ENERGY)),$(FOUT)/fig5/energy-$(1).parquet) \
@@ -195,15 +201,15 @@ ens-lines = '$(ANALYZE) vmax $(2) -o $(FOUT)/fig3/vmax-$(1).parquet' \
             $(if $(filter $(1),$(ENERGY)),'$(ANALYZE) energy $(2) -o $(FOUT)/fig5/energy-$(1).parquet') \
             $(if $(filter $(1),$(ERGODICITY)),'$(ANALYZE) ergodicity $(2) --from-us 20000 --energy kinetic -o $(FOUT)/fig13/ergodicity-$(1).parquet')
 define ens-rule
-$(call ens-tables,$(1)) &: $(2) $(ANALYZE)
-	@mkdir -p $(FOUT)/fig3 $(FOUT)/fig5 $(FOUT)/fig6 $(FOUT)/fig7 $(FOUT)/fig13
-	$$(T0) $$(LAUNCH) pipelines/lib/fanout.sh $(KEEP_ENSEMBLES) $(2) $(call ens-lines,$(1),$(2),$(3)) $$(T1)
+$(call ens-tables,$(1)) &: $(BIN)/chain-sim $(ANALYZE)
+	@mkdir -p $(FOUT)/ensembles $(FOUT)/fig3 $(FOUT)/fig5 $(FOUT)/fig6 $(FOUT)/fig7 $(FOUT)/fig13
+	$$(T0) $$(LAUNCH) pipelines/lib/fanout.sh $(KEEP_ENSEMBLES) $(2) '$(call ens-run,$(3),$(2))' $(call ens-lines,$(1),$(2),$(4)) $$(T1)
 endef
 # steel N = 38 with wall prefactor D_w
-$(foreach d,$(DW),$(eval $(call ens-rule,dw$(d),$(call traj-dw,$(d)),)))
+$(foreach d,$(DW),$(eval $(call ens-rule,dw$(d),$(call traj-dw,$(d)),steel-n38-dw-$(d),)))
 # homogeneous N = 38 of material M (κ's window, 100 µs on the steel clock,
 # scales with the clock factor: exact to 17 digits)
-$(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),--tau-us $$$$(pipelines/lib/steel-time.sh homogeneous-n38-$(m) 100))))
+$(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),homogeneous-n38-$(m),--tau-us $$$$(pipelines/lib/steel-time.sh homogeneous-n38-$(m) 100))))
 
 # N sweeps: one analysis each, so the trajectory flows through a pipe.
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
