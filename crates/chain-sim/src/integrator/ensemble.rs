@@ -23,10 +23,9 @@
 //!   a single exact run from member m's initial state with the same time
 //!   step (tested), on every machine.
 //! * [`EnsembleKernel::Fast`]: on CPUs with AVX-512F, the single-pass sweep
-//!   of the AVX-512 single-chain kernel (δ^{1/2} from `vrsqrt14pd` and two
-//!   Newton steps, fused multiply-adds), lane-wise: member m is
-//!   bit-identical to a single AVX-512 run of member m. Elsewhere it is the
-//!   exact kernel.
+//!   of the AVX-512 single-chain kernel (the same [`super::avx512`] force,
+//!   fused multiply-adds), lane-wise: member m is bit-identical to a single
+//!   AVX-512 run of member m. Elsewhere it is the exact kernel.
 //!
 //! Memory is 3 × (N + 2) × 8 doubles per group of 8 members (x, v and the
 //! force scratch) plus the shared coefficients: K × N, independent of the
@@ -34,6 +33,8 @@
 
 use chain_physics::hertz;
 
+#[cfg(target_arch = "x86_64")]
+use super::avx512::{ForceConstants, hertz_force};
 use super::state::{Lane, overlap_floor};
 
 /// Members per group: one AVX-512 vector of doubles (two AVX2 vectors).
@@ -428,20 +429,14 @@ unsafe fn block_fast_avx512(b: &mut GroupBlock<'_>, steps: u64) {
     let zero = _mm512_setzero_pd();
     let mut imp_left = zero;
     let mut imp_right = zero;
-    // A positive floor keeps δ/2 and the root estimate normal numbers.
-    let floor = {
-        let mut f = b.floor.0;
-        for v in &mut f {
-            *v = v.max(1e-200);
-        }
-        f
-    };
+    // SAFETY: AVX-512F is present (this function's contract).
+    let constants = unsafe { ForceConstants::new(&b.floor.0) };
     let dt = b.dt;
     // SAFETY (all): AVX-512F is present and the slices hold N + 2 lanes.
     unsafe {
         sweep_avx512(
             b,
-            &floor,
+            &constants,
             b.half,
             0.5 * dt,
             true,
@@ -449,11 +444,19 @@ unsafe fn block_fast_avx512(b: &mut GroupBlock<'_>, steps: u64) {
             &mut imp_right,
         );
         for _ in 1..steps {
-            sweep_avx512(b, &floor, b.full, dt, true, &mut imp_left, &mut imp_right);
+            sweep_avx512(
+                b,
+                &constants,
+                b.full,
+                dt,
+                true,
+                &mut imp_left,
+                &mut imp_right,
+            );
         }
         sweep_avx512(
             b,
-            &floor,
+            &constants,
             b.half,
             0.5 * dt,
             false,
@@ -483,7 +486,7 @@ unsafe fn block_fast_avx512(b: &mut GroupBlock<'_>, steps: u64) {
 #[inline]
 unsafe fn sweep_avx512(
     b: &mut GroupBlock<'_>,
-    floor: &[f64; LANES],
+    constants: &ForceConstants,
     w: &[f64],
     weight: f64,
     drift: bool,
@@ -496,9 +499,6 @@ unsafe fn sweep_avx512(
     let v = b.v.as_mut_ptr().cast::<f64>();
     // SAFETY (loads and stores): slot s lives at 8s..8s+8, s ≤ N + 1.
     unsafe {
-        let floor = _mm512_loadu_pd(floor.as_ptr());
-        let half = _mm512_set1_pd(0.5);
-        let three_halves = _mm512_set1_pd(1.5);
         let dtv = _mm512_set1_pd(b.dt);
         let weight = _mm512_set1_pd(weight);
         let mut gprev = _mm512_setzero_pd();
@@ -507,15 +507,8 @@ unsafe fn sweep_avx512(
         for k in 0..=n {
             let xn = _mm512_loadu_pd(x.add(8 * (k + 1)));
             let raw = _mm512_sub_pd(xk, xn);
-            let closed = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(raw, floor);
-            let dd = _mm512_max_pd(raw, floor);
-            let hd = _mm512_mul_pd(half, dd);
-            let mut r = _mm512_rsqrt14_pd(dd);
-            r = _mm512_mul_pd(r, _mm512_fnmadd_pd(_mm512_mul_pd(hd, r), r, three_halves));
-            r = _mm512_mul_pd(r, _mm512_fnmadd_pd(_mm512_mul_pd(hd, r), r, three_halves));
             let ck = _mm512_set1_pd(*b.c.get_unchecked(k));
-            // Closed: dd = δ, as the single kernel's d; open: exactly +0.
-            let g = _mm512_maskz_mul_pd(closed, ck, _mm512_mul_pd(dd, _mm512_mul_pd(dd, r)));
+            let g = hertz_force(constants, raw, ck);
             if k == 0 {
                 *imp_left = _mm512_fmadd_pd(weight, g, *imp_left);
             }

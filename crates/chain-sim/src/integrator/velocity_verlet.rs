@@ -27,10 +27,10 @@
 //!   give bit-identical trajectories on every x86-64 (and any other) CPU.
 //! * **avx512** (chosen at run time when the CPU has AVX-512F): one fused
 //!   pass per step, the neighbour's displacement and force shifted in
-//!   registers (`valignq`) rather than reloaded, and δ^{1/2} from the
-//!   14-bit `vrsqrt14pd` estimate refined by two Newton steps
-//!   r ← r(3/2 − δr²/2) (relative error ≈ 2⁻⁵² after rounding, against
-//!   2⁻⁵³ for a correctly rounded root). The hardware square root is the
+//!   registers (`valignq`) rather than reloaded, and δ^{3/2} from the
+//!   14-bit `vrsqrt14pd` estimate refined by a third-order series in one
+//!   go ([`super::avx512`]: within about two units in the last place of
+//!   the correctly rounded value). The hardware square root is the
 //!   bottleneck of the exact kernel; this one is about twice as fast.
 //!   Its trajectories agree with the exact kernel's to rounding at first
 //!   and, the dynamics being chaotic, drift apart after long times: choose
@@ -42,6 +42,8 @@
 
 use chain_physics::hertz;
 
+#[cfg(target_arch = "x86_64")]
+use super::avx512::{ForceConstants, hertz_force};
 use super::state::Aligned;
 use super::{ChainState, Integrator};
 
@@ -307,8 +309,7 @@ unsafe fn block_avx512(k: &mut Block<'_>, steps: u64) {
         vectors,
         right_vector,
         dt: k.dt,
-        // A positive floor keeps δ/2 and the root estimate normal numbers.
-        floor: k.floor.max(1e-200),
+        floor: k.floor,
     };
     // SAFETY (all three): the buffers have the layout `sweep` reads.
     unsafe {
@@ -381,9 +382,8 @@ unsafe fn sweep(
 ) {
     use std::arch::x86_64::*;
     let zero = _mm512_setzero_pd();
-    let floor = _mm512_set1_pd(p.floor);
-    let half = _mm512_set1_pd(0.5);
-    let three_halves = _mm512_set1_pd(1.5);
+    // SAFETY: AVX-512F is present (this function's contract).
+    let constants = unsafe { ForceConstants::new(&[p.floor; 8]) };
     let dtv = _mm512_set1_pd(p.dt);
     let weight = _mm512_set1_pd(weight);
     let (x, v, c) = (p.x, p.v, p.c);
@@ -398,17 +398,8 @@ unsafe fn sweep(
             _mm512_castpd_si512(xj),
         ));
         let raw = _mm512_sub_pd(xj, xs);
-        // Closed contacts (δ > floor) keep δ; open ones get 0 force, and
-        // the root is taken of the floor instead, to stay finite.
-        let closed = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(raw, floor);
-        let d = _mm512_maskz_mov_pd(closed, raw);
-        let dd = _mm512_max_pd(raw, floor);
-        let hd = _mm512_mul_pd(half, dd);
-        let mut r = _mm512_rsqrt14_pd(dd);
-        r = _mm512_mul_pd(r, _mm512_fnmadd_pd(_mm512_mul_pd(hd, r), r, three_halves));
-        r = _mm512_mul_pd(r, _mm512_fnmadd_pd(_mm512_mul_pd(hd, r), r, three_halves));
         let cj = unsafe { _mm512_loadu_pd(c.add(o)) };
-        let g = _mm512_mul_pd(cj, _mm512_mul_pd(d, _mm512_mul_pd(d, r)));
+        let g = hertz_force(&constants, raw, cj);
         let gprev = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
             _mm512_castpd_si512(g),
             _mm512_castpd_si512(carry),

@@ -1,0 +1,175 @@
+//! The Hertz force of eight contacts at once, as the AVX-512 kernels take
+//! it: the single-chain sweep (`velocity_verlet`) and the ensemble lanes
+//! (`ensemble`) call this one function, so that a member of an ensemble is
+//! bit-identical to a single AVX-512 run of it by construction.
+//!
+//! F = c δ^{3/2} needs √δ. The hardware square root (`vsqrtpd`) is the
+//! slowest instruction of the step, so the root comes from the 14-bit
+//! reciprocal-root estimate r₀ = `vrsqrt14pd`(δ) (relative error below
+//! 2⁻¹⁴) refined in one go rather than by Newton steps: with
+//! e = 1 − δ r₀², exactly 1/√δ = r₀ (1 − e)^{−1/2}, so
+//!
+//! ```text
+//! δ^{3/2} = δ · (δ r₀) · (1 − e)^{−1/2}
+//!         = z (1 + q),   z = δ (δ r₀),   q = e/2 + 3e²/8 + 5e³/16 (+ 35e⁴/128 + …)
+//! ```
+//!
+//! |e| < 2⁻¹³, so the first term left out is below 0.3 · 2⁻⁵²: the result
+//! is within about two units in the last place of the correctly rounded
+//! δ^{3/2} (the exact kernel's), as two Newton steps were, in 8 dependent
+//! vector operations after the estimate instead of 10 (`make bench`).
+//! Every operation commutes with scaling δ by a power of two
+//! (`vrsqrt14pd` included), so the Hertz scaling symmetry holds bit for bit.
+
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
+
+/// The constants of [`hertz_force`], set once per sweep.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct ForceConstants {
+    /// Overlaps at or below this (per lane) are open contacts, with force
+    /// exactly +0. At least 1e-200, so that δ, r₀ and z stay normal
+    /// numbers (a subnormal costs a microcode assist).
+    floor: __m512d,
+    one: __m512d,
+    half: __m512d,
+    three_eighths: __m512d,
+    five_sixteenths: __m512d,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl ForceConstants {
+    /// `floor` per lane, raised to 1e-200 where it is smaller.
+    ///
+    /// # Safety
+    /// AVX-512F must be present.
+    #[target_feature(enable = "avx512f")]
+    pub(crate) unsafe fn new(floor: &[f64; 8]) -> ForceConstants {
+        let mut f = *floor;
+        for v in &mut f {
+            *v = v.max(1e-200);
+        }
+        ForceConstants {
+            // SAFETY: 8 doubles.
+            floor: unsafe { _mm512_loadu_pd(f.as_ptr()) },
+            one: _mm512_set1_pd(1.0),
+            half: _mm512_set1_pd(0.5),
+            three_eighths: _mm512_set1_pd(0.375),
+            five_sixteenths: _mm512_set1_pd(0.3125),
+        }
+    }
+}
+
+/// c · δ^{3/2} per lane for the overlaps `raw` (δ = x_k − x_{k+1}) above
+/// the floor, exactly +0 for the others.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+pub(crate) fn hertz_force(k: &ForceConstants, raw: __m512d, c: __m512d) -> __m512d {
+    let closed = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(raw, k.floor);
+    // Open contacts take the root of the floor instead, to stay finite;
+    // the masked multiply at the end gives them +0.
+    let d = _mm512_max_pd(raw, k.floor);
+    let r0 = _mm512_rsqrt14_pd(d);
+    let y = _mm512_mul_pd(d, r0);
+    let e = _mm512_fnmadd_pd(y, r0, k.one);
+    let q = _mm512_fmadd_pd(e, k.five_sixteenths, k.three_eighths);
+    let q = _mm512_fmadd_pd(q, e, k.half);
+    let q = _mm512_mul_pd(q, e);
+    let z = _mm512_mul_pd(d, y);
+    let d32 = _mm512_fmadd_pd(z, q, z);
+    _mm512_maskz_mul_pd(closed, c, d32)
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    /// `hertz_force` with c = 1 on eight overlaps, floor 0.
+    fn d32(raw: [f64; 8]) -> [f64; 8] {
+        assert!(std::arch::is_x86_feature_detected!("avx512f"));
+        let mut out = [0.0; 8];
+        // SAFETY: AVX-512F present (asserted); 8 doubles each.
+        unsafe {
+            let k = ForceConstants::new(&[0.0; 8]);
+            let g = hertz_force(&k, _mm512_loadu_pd(raw.as_ptr()), _mm512_set1_pd(1.0));
+            _mm512_storeu_pd(out.as_mut_ptr(), g);
+        }
+        out
+    }
+
+    fn ulps(a: f64, b: f64) -> u64 {
+        (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+    }
+
+    fn has_avx512() -> bool {
+        let yes = std::arch::is_x86_feature_detected!("avx512f");
+        if !yes {
+            eprintln!("no AVX-512F on this CPU: the AVX-512 force is not run here");
+        }
+        yes
+    }
+
+    #[test]
+    fn within_two_ulps_of_the_correctly_rounded_power() {
+        if !has_avx512() {
+            return;
+        }
+        // Overlaps log-uniform over 1e-150 .. 1 (a splitmix sequence), and
+        // every mantissa region of vrsqrt14's table at one exponent.
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = move || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            (z ^ (z >> 31)) as f64 / u64::MAX as f64
+        };
+        let mut worst = 0;
+        for i in 0..200_000 {
+            let d: [f64; 8] = std::array::from_fn(|l| {
+                if i % 2 == 0 {
+                    10f64.powf(-150.0 * next())
+                } else {
+                    1.0 + (i * 8 + l) as f64 / 1.6e6
+                }
+            });
+            let got = d32(d);
+            for l in 0..8 {
+                // The exact kernel's c·(δ·√δ), c = 1; against the
+                // correctly rounded δ^{3/2}, which `powf` may miss by one.
+                let exact = d[l] * d[l].sqrt();
+                worst = worst.max(ulps(got[l], exact));
+            }
+        }
+        assert!(worst <= 2, "{worst} units in the last place from δ·√δ");
+    }
+
+    #[test]
+    fn scaling_by_four_scales_the_force_by_eight_bit_for_bit() {
+        if !has_avx512() {
+            return;
+        }
+        let d = [3.7e-5, 1.1e-3, 0.5, 2.0e-9, 7.77e-7, 1.0, 0.3, 6.1e-12];
+        let base = d32(d);
+        for power in [-40, -3, 1, 17] {
+            let s = 4f64.powi(power);
+            let scaled = d32(d.map(|x| x * s));
+            for l in 0..8 {
+                assert_eq!(scaled[l].to_bits(), (base[l] * 8f64.powi(power)).to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn open_contacts_have_exactly_zero_force() {
+        if !has_avx512() {
+            return;
+        }
+        let got = d32([0.0, -1.0, -1e-300, f64::NAN, -0.0, 1e-201, 0.0, -5.0]);
+        for g in got {
+            assert_eq!(g.to_bits(), 0.0f64.to_bits(), "{got:?}");
+        }
+    }
+}
