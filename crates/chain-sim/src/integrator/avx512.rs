@@ -1,7 +1,8 @@
-//! The Hertz force of eight contacts at once, as the AVX-512 kernels take
-//! it: the single-chain sweep (`velocity_verlet`) and the ensemble lanes
-//! (`ensemble`) call this one function, so that a member of an ensemble is
-//! bit-identical to a single AVX-512 run of it by construction.
+//! The Hertz overlap power δ^{3/2} of eight contacts at once, as the
+//! AVX-512 kernels take it: the single-chain sweep (`velocity_verlet`) and
+//! the ensemble lanes (`ensemble`) call this one function and kick with
+//! [`KickFactors`] alike, so that a member of an ensemble is bit-identical
+//! to a single AVX-512 run of it by construction.
 //!
 //! F = c δ^{3/2} needs √δ. The hardware square root (`vsqrtpd`) is the
 //! slowest instruction of the step, so the root comes from the 14-bit
@@ -15,22 +16,30 @@
 //! ```
 //!
 //! |e| < 2⁻¹³, so the first term left out is below 0.3 · 2⁻⁵²: the result
-//! is within about two units in the last place of the correctly rounded
-//! δ^{3/2} (the exact kernel's), as two Newton steps were, in 8 dependent
-//! vector operations after the estimate instead of 10 (`make bench`).
-//! Every operation commutes with scaling δ by a power of two
-//! (`vrsqrt14pd` included), so the Hertz scaling symmetry holds bit for bit.
+//! is within two units in the last place of the exact kernel's δ·√δ
+//! (tested), as two Newton steps were, in 8 vector operations after the
+//! estimate instead of 10. Every operation commutes with scaling δ by a
+//! power of two (`vrsqrt14pd` included), so the Hertz scaling symmetry
+//! holds bit for bit.
+//!
+//! The kick of grain i by its contacts i − 1 and i, v_i += w_i (F_{i−1} −
+//! F_i) with w_i = h/m_i, is taken as v_i += A_i s_{i−1} − B_i s_i with
+//! s = δ^{3/2}, A_i = w_i c_{i−1} and B_i = w_i c_i precomputed: two fused
+//! operations instead of the multiply by c, a subtraction and a fused
+//! multiply-add. The kernels are bound by the vector floating-point ports
+//! (about one operation per port and cycle), so the count is the cost:
+//! 13 operations per contact and grain, from 17 (`make bench`).
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
-/// The constants of [`hertz_force`], set once per sweep.
+/// The constants of [`overlap_power`], set once per block.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 pub(crate) struct ForceConstants {
     /// Overlaps at or below this (per lane) are open contacts, with force
-    /// exactly +0. At least 1e-200, so that δ, r₀ and z stay normal
-    /// numbers (a subnormal costs a microcode assist).
+    /// exactly +0. At least 1e-200, so that z = δ^{3/2} stays a normal
+    /// number (a subnormal costs a microcode assist).
     floor: __m512d,
     one: __m512d,
     half: __m512d,
@@ -61,39 +70,81 @@ impl ForceConstants {
     }
 }
 
-/// c · δ^{3/2} per lane for the overlaps `raw` (δ = x_k − x_{k+1}) above
-/// the floor, exactly +0 for the others.
+/// δ^{3/2} per lane for the overlaps `raw` (δ = x_k − x_{k+1}) above the
+/// floor, exactly +0 for the others.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
-pub(crate) fn hertz_force(k: &ForceConstants, raw: __m512d, c: __m512d) -> __m512d {
+pub(crate) fn overlap_power(k: &ForceConstants, raw: __m512d) -> __m512d {
     let closed = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(raw, k.floor);
-    // Open contacts take the root of the floor instead, to stay finite;
-    // the masked multiply at the end gives them +0.
-    let d = _mm512_max_pd(raw, k.floor);
-    let r0 = _mm512_rsqrt14_pd(d);
-    let y = _mm512_mul_pd(d, r0);
+    // Open contacts get r₀ = 0, so every step below stays finite (no
+    // root of a negative number, no subnormal) and the masked last one
+    // gives them +0.
+    let r0 = _mm512_maskz_rsqrt14_pd(closed, raw);
+    let y = _mm512_mul_pd(raw, r0);
     let e = _mm512_fnmadd_pd(y, r0, k.one);
     let q = _mm512_fmadd_pd(e, k.five_sixteenths, k.three_eighths);
     let q = _mm512_fmadd_pd(q, e, k.half);
     let q = _mm512_mul_pd(q, e);
-    let z = _mm512_mul_pd(d, y);
-    let d32 = _mm512_fmadd_pd(z, q, z);
-    _mm512_maskz_mul_pd(closed, c, d32)
+    let z = _mm512_mul_pd(raw, y);
+    _mm512_maskz_fmadd_pd(closed, z, q, z)
+}
+
+/// The kick factors of one block, per slot i: A_i = w_i c_{i−1} and
+/// B_i = w_i c_i for the half (h/2) and the full (h) kick, w_i = h/m_i;
+/// zero for walls and padding (w = 0), and A_0 = 0 (no contact left of
+/// the left wall).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct KickFactors {
+    pub(crate) half_a: Vec<f64>,
+    pub(crate) half_b: Vec<f64>,
+    pub(crate) full_a: Vec<f64>,
+    pub(crate) full_b: Vec<f64>,
+}
+
+impl KickFactors {
+    /// From the kick weights (h/2)/m and h/m per slot and the force
+    /// coefficients c of contacts 0.. (`c[i]` joins slots i and i + 1).
+    pub(crate) fn new(half: &[f64], full: &[f64], c: &[f64]) -> KickFactors {
+        let a = |w: &[f64]| -> Vec<f64> {
+            (0..w.len())
+                .map(|i| if i == 0 { 0.0 } else { w[i] * c[i - 1] })
+                .collect()
+        };
+        let b = |w: &[f64]| -> Vec<f64> {
+            (0..w.len())
+                .map(|i| w[i] * c.get(i).copied().unwrap_or(0.0))
+                .collect()
+        };
+        KickFactors {
+            half_a: a(half),
+            half_b: b(half),
+            full_a: a(full),
+            full_b: b(full),
+        }
+    }
+}
+
+/// v + A s_prev − B s, the kick (as `fnmadd`, then `fmadd`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+pub(crate) fn kick(v: __m512d, a: __m512d, s_prev: __m512d, b: __m512d, s: __m512d) -> __m512d {
+    _mm512_fmadd_pd(a, s_prev, _mm512_fnmadd_pd(b, s, v))
 }
 
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
 
-    /// `hertz_force` with c = 1 on eight overlaps, floor 0.
+    /// `overlap_power` on eight overlaps, floor 0.
     fn d32(raw: [f64; 8]) -> [f64; 8] {
         assert!(std::arch::is_x86_feature_detected!("avx512f"));
         let mut out = [0.0; 8];
         // SAFETY: AVX-512F present (asserted); 8 doubles each.
         unsafe {
             let k = ForceConstants::new(&[0.0; 8]);
-            let g = hertz_force(&k, _mm512_loadu_pd(raw.as_ptr()), _mm512_set1_pd(1.0));
+            let g = overlap_power(&k, _mm512_loadu_pd(raw.as_ptr()));
             _mm512_storeu_pd(out.as_mut_ptr(), g);
         }
         out

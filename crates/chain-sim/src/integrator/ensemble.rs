@@ -33,8 +33,9 @@
 
 use chain_physics::hertz;
 
+use super::avx512::KickFactors;
 #[cfg(target_arch = "x86_64")]
-use super::avx512::{ForceConstants, hertz_force};
+use super::avx512::{self, ForceConstants};
 use super::state::{Lane, overlap_floor};
 
 /// Members per group: one AVX-512 vector of doubles (two AVX2 vectors).
@@ -221,6 +222,13 @@ impl EnsembleState {
         // The kick factors exactly as the single-chain kernel computes them.
         let full: Vec<f64> = self.inv_m.iter().map(|im| dt * im).collect();
         let half: Vec<f64> = self.inv_m.iter().map(|im| 0.5 * dt * im).collect();
+        // The fast kernel's kick factors (A, B of `avx512`), from the same
+        // weights.
+        let kicks = if kernel == EnsembleKernel::Fast && has_avx512() {
+            KickFactors::new(&half, &full, &self.c)
+        } else {
+            KickFactors::default()
+        };
         let slots = self.slots;
         for g in 0..self.groups {
             let mut block = GroupBlock {
@@ -230,6 +238,7 @@ impl EnsembleState {
                 c: &self.c,
                 full: &full,
                 half: &half,
+                kicks: &kicks,
                 n: self.n,
                 dt,
                 floor: self.floor[g],
@@ -264,6 +273,7 @@ impl EnsembleState {
     pub fn advance_exact_portable(&mut self, dt: f64, steps: u64) {
         let full: Vec<f64> = self.inv_m.iter().map(|im| dt * im).collect();
         let half: Vec<f64> = self.inv_m.iter().map(|im| 0.5 * dt * im).collect();
+        let kicks = KickFactors::default();
         let slots = self.slots;
         for g in 0..self.groups {
             let mut block = GroupBlock {
@@ -273,6 +283,7 @@ impl EnsembleState {
                 c: &self.c,
                 full: &full,
                 half: &half,
+                kicks: &kicks,
                 n: self.n,
                 dt,
                 floor: self.floor[g],
@@ -292,6 +303,8 @@ struct GroupBlock<'a> {
     c: &'a [f64],
     full: &'a [f64],
     half: &'a [f64],
+    /// The fast kernel's kick factors (empty for the exact kernel).
+    kicks: &'a KickFactors,
     n: usize,
     dt: f64,
     floor: Lane,
@@ -420,53 +433,32 @@ fn kick(b: &mut GroupBlock<'_>) {
 /// The AVX-512 sweep kernel, lane-wise: `steps + 1` single-pass sweeps
 /// (half kick + drift, `steps − 1` × full kick + drift, closing half kick).
 /// Per member it performs the operations of `velocity_verlet::sweep` in
-/// the same order; the masked multiply that zeroes open contacts gives the
-/// same +0 as the single kernel's zeroed overlap.
+/// the same order (the same [`super::avx512`] overlap power and kick).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn block_fast_avx512(b: &mut GroupBlock<'_>, steps: u64) {
     use std::arch::x86_64::*;
     let zero = _mm512_setzero_pd();
-    let mut imp_left = zero;
-    let mut imp_right = zero;
+    let mut imp = [zero, zero];
     // SAFETY: AVX-512F is present (this function's contract).
     let constants = unsafe { ForceConstants::new(&b.floor.0) };
     let dt = b.dt;
+    let kicks = b.kicks;
+    let (half, full) = (
+        (&kicks.half_a[..], &kicks.half_b[..]),
+        (&kicks.full_a[..], &kicks.full_b[..]),
+    );
     // SAFETY (all): AVX-512F is present and the slices hold N + 2 lanes.
     unsafe {
-        sweep_avx512(
-            b,
-            &constants,
-            b.half,
-            0.5 * dt,
-            true,
-            &mut imp_left,
-            &mut imp_right,
-        );
+        sweep_avx512::<true>(b, &constants, half, 0.5 * dt, &mut imp);
         for _ in 1..steps {
-            sweep_avx512(
-                b,
-                &constants,
-                b.full,
-                dt,
-                true,
-                &mut imp_left,
-                &mut imp_right,
-            );
+            sweep_avx512::<true>(b, &constants, full, dt, &mut imp);
         }
-        sweep_avx512(
-            b,
-            &constants,
-            b.half,
-            0.5 * dt,
-            false,
-            &mut imp_left,
-            &mut imp_right,
-        );
+        sweep_avx512::<false>(b, &constants, half, 0.5 * dt, &mut imp);
         let mut left = [0.0; LANES];
         let mut right = [0.0; LANES];
-        _mm512_storeu_pd(left.as_mut_ptr(), imp_left);
-        _mm512_storeu_pd(right.as_mut_ptr(), imp_right);
+        _mm512_storeu_pd(left.as_mut_ptr(), imp[0]);
+        _mm512_storeu_pd(right.as_mut_ptr(), imp[1]);
         for l in 0..LANES {
             b.impulse_left.0[l] += left[l];
             b.impulse_right.0[l] -= right[l];
@@ -474,24 +466,25 @@ unsafe fn block_fast_avx512(b: &mut GroupBlock<'_>, steps: u64) {
     }
 }
 
-/// One sweep over the contacts and grains of a group: the force of contact
-/// k from the (not yet drifted) x_k and x_{k+1}, then grain k's kick with
-/// contacts k − 1 and k and its drift.
+/// One sweep over the contacts and grains of a group: contact k's δ^{3/2}
+/// from the (not yet drifted) x_k and x_{k+1}, then grain k's kick with
+/// contacts k − 1 and k (factors `(A, B)` of [`KickFactors`]) and, with
+/// `DRIFT`, its drift; `weight` × the wall forces is added to `imp` (left,
+/// right). The wall contacts 0 and N are taken outside the loop, so that
+/// its body has no branch (the kernel is bound by its instructions).
 ///
 /// # Safety
-/// AVX-512F must be present; `b.x`, `b.v` hold N + 2 lanes, `w` N + 2
-/// doubles, `b.c` N + 1.
+/// AVX-512F must be present; `b.x`, `b.v` hold N + 2 lanes, `ab` N + 2
+/// doubles each, `b.c` N + 1.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
-unsafe fn sweep_avx512(
+unsafe fn sweep_avx512<const DRIFT: bool>(
     b: &mut GroupBlock<'_>,
     constants: &ForceConstants,
-    w: &[f64],
+    (a, bk): (&[f64], &[f64]),
     weight: f64,
-    drift: bool,
-    imp_left: &mut std::arch::x86_64::__m512d,
-    imp_right: &mut std::arch::x86_64::__m512d,
+    imp: &mut [std::arch::x86_64::__m512d; 2],
 ) {
     use std::arch::x86_64::*;
     let n = b.n;
@@ -500,33 +493,41 @@ unsafe fn sweep_avx512(
     // SAFETY (loads and stores): slot s lives at 8s..8s+8, s ≤ N + 1.
     unsafe {
         let dtv = _mm512_set1_pd(b.dt);
-        let weight = _mm512_set1_pd(weight);
-        let mut gprev = _mm512_setzero_pd();
-        // Slot 0 is the left wall: x = 0.
-        let mut xk = _mm512_loadu_pd(x);
-        for k in 0..=n {
+        // The wall forces' weights as the single kernel forms them.
+        let wall_left = _mm512_set1_pd(weight * *b.c.get_unchecked(0));
+        let wall_right = _mm512_set1_pd(weight * *b.c.get_unchecked(n));
+        // Grain k (1 ≤ k ≤ N): kicked by contacts k − 1 and k, drifted.
+        let grain = |k: usize, sprev: __m512d, s: __m512d, xk: __m512d| {
+            let o = 8 * k;
+            let vk = avx512::kick(
+                _mm512_loadu_pd(v.add(o)),
+                _mm512_set1_pd(*a.get_unchecked(k)),
+                sprev,
+                _mm512_set1_pd(*bk.get_unchecked(k)),
+                s,
+            );
+            _mm512_storeu_pd(v.add(o), vk);
+            if DRIFT {
+                _mm512_storeu_pd(x.add(o), _mm512_fmadd_pd(dtv, vk, xk));
+            }
+        };
+        // Contact 0: the left wall (slot 0, x = 0) and grain 1.
+        let mut xk = _mm512_loadu_pd(x.add(8));
+        let mut sprev = avx512::overlap_power(constants, _mm512_sub_pd(_mm512_loadu_pd(x), xk));
+        imp[0] = _mm512_fmadd_pd(wall_left, sprev, imp[0]);
+        for k in 1..n {
             let xn = _mm512_loadu_pd(x.add(8 * (k + 1)));
-            let raw = _mm512_sub_pd(xk, xn);
-            let ck = _mm512_set1_pd(*b.c.get_unchecked(k));
-            let g = hertz_force(constants, raw, ck);
-            if k == 0 {
-                *imp_left = _mm512_fmadd_pd(weight, g, *imp_left);
-            }
-            if k == n {
-                *imp_right = _mm512_fmadd_pd(weight, g, *imp_right);
-            }
-            if k >= 1 {
-                // Grain k: contacts k − 1 (gprev) and k (g).
-                let o = 8 * k;
-                let wk = _mm512_set1_pd(*w.get_unchecked(k));
-                let vk = _mm512_fmadd_pd(wk, _mm512_sub_pd(gprev, g), _mm512_loadu_pd(v.add(o)));
-                _mm512_storeu_pd(v.add(o), vk);
-                if drift {
-                    _mm512_storeu_pd(x.add(o), _mm512_fmadd_pd(dtv, vk, xk));
-                }
-            }
-            gprev = g;
+            let s = avx512::overlap_power(constants, _mm512_sub_pd(xk, xn));
+            grain(k, sprev, s, xk);
+            sprev = s;
             xk = xn;
         }
+        // Contact N: grain N and the right wall (slot N + 1).
+        let s = avx512::overlap_power(
+            constants,
+            _mm512_sub_pd(xk, _mm512_loadu_pd(x.add(8 * (n + 1)))),
+        );
+        imp[1] = _mm512_fmadd_pd(wall_right, s, imp[1]);
+        grain(n, sprev, s, xk);
     }
 }

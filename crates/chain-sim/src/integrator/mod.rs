@@ -9,7 +9,6 @@
 //! |---|---|---|---|
 //! | velocity Verlet | [`velocity_verlet`] | 2 | symplectic, time-reversible; the paper's scheme |
 
-#[cfg(target_arch = "x86_64")]
 mod avx512;
 pub mod ensemble;
 pub mod state;

@@ -42,8 +42,9 @@
 
 use chain_physics::hertz;
 
+use super::avx512::KickFactors;
 #[cfg(target_arch = "x86_64")]
-use super::avx512::{ForceConstants, hertz_force};
+use super::avx512::{self, ForceConstants};
 use super::state::Aligned;
 use super::{ChainState, Integrator};
 
@@ -63,7 +64,13 @@ pub struct VelocityVerlet {
     /// dt/m and (dt/2)/m per slot, cached for the last dt.
     full: Aligned,
     half: Aligned,
+    /// The AVX-512 kernel's kick factors (A, B of `avx512`), padded to
+    /// whole vectors.
+    kicks: KickFactors,
+    /// What the cached factors were computed from.
     dt: f64,
+    inv_m: Vec<f64>,
+    c: Vec<f64>,
 }
 
 impl Default for VelocityVerlet {
@@ -82,7 +89,10 @@ impl VelocityVerlet {
             kernel,
             full: Aligned::zeros(0),
             half: Aligned::zeros(0),
+            kicks: KickFactors::default(),
             dt: 0.0,
+            inv_m: Vec::new(),
+            c: Vec::new(),
         }
     }
 
@@ -104,6 +114,7 @@ impl VelocityVerlet {
             c: &state.c,
             full: &self.full,
             half: &self.half,
+            kicks: &self.kicks,
             lanes: state.lanes,
             n: state.n,
             dt,
@@ -112,15 +123,26 @@ impl VelocityVerlet {
         }
     }
 
+    /// The kick factors for `dt` and this state's masses and contacts
+    /// (recomputed when any of them differs from the last call's).
     fn prepare(&mut self, state: &ChainState, dt: f64) {
-        if self.dt != dt || self.full.len() != state.lanes {
-            self.full = Aligned::zeros(state.lanes);
-            self.half = Aligned::zeros(state.lanes);
-            for i in 0..state.lanes {
+        let lanes = state.lanes;
+        if self.dt != dt
+            || self.full.len() != lanes
+            || self.inv_m[..] != state.inv_m[..lanes]
+            || self.c[..] != state.c[..lanes]
+        {
+            self.full = Aligned::zeros(lanes);
+            self.half = Aligned::zeros(lanes);
+            for i in 0..lanes {
                 self.full[i] = dt * state.inv_m[i];
                 self.half[i] = 0.5 * dt * state.inv_m[i];
             }
+            self.kicks =
+                KickFactors::new(&self.half[..lanes], &self.full[..lanes], &state.c[..lanes]);
             self.dt = dt;
+            self.inv_m = state.inv_m[..lanes].to_vec();
+            self.c = state.c[..lanes].to_vec();
         }
     }
 }
@@ -189,6 +211,7 @@ struct Block<'a> {
     c: &'a [f64],
     full: &'a [f64],
     half: &'a [f64],
+    kicks: &'a KickFactors,
     lanes: usize,
     n: usize,
     dt: f64,
@@ -311,34 +334,15 @@ unsafe fn block_avx512(k: &mut Block<'_>, steps: u64) {
         dt: k.dt,
         floor: k.floor,
     };
+    let half = (k.kicks.half_a.as_ptr(), k.kicks.half_b.as_ptr());
+    let full = (k.kicks.full_a.as_ptr(), k.kicks.full_b.as_ptr());
     // SAFETY (all three): the buffers have the layout `sweep` reads.
     unsafe {
-        sweep(
-            &p,
-            k.half.as_ptr(),
-            0.5 * k.dt,
-            true,
-            &mut imp_left,
-            &mut imp_right,
-        );
+        sweep(&p, half, 0.5 * k.dt, true, &mut imp_left, &mut imp_right);
         for _ in 1..steps {
-            sweep(
-                &p,
-                k.full.as_ptr(),
-                k.dt,
-                true,
-                &mut imp_left,
-                &mut imp_right,
-            );
+            sweep(&p, full, k.dt, true, &mut imp_left, &mut imp_right);
         }
-        sweep(
-            &p,
-            k.half.as_ptr(),
-            0.5 * k.dt,
-            false,
-            &mut imp_left,
-            &mut imp_right,
-        );
+        sweep(&p, half, 0.5 * k.dt, false, &mut imp_left, &mut imp_right);
     }
 
     let mut left = [0.0; 8];
@@ -363,18 +367,19 @@ struct Sweep {
     floor: f64,
 }
 
-/// One sweep: forces at the current x, kick with `w`, drift if asked;
-/// `weight`·(wall forces) is added to the impulse accumulators.
+/// One sweep: δ^{3/2} at the current x, the kick with the factors
+/// `(A, B)` of [`KickFactors`], the drift if asked; `weight` × the wall
+/// forces is added to the impulse accumulators.
 ///
 /// # Safety
 /// AVX-512F must be present; `x` must hold `8·vectors + 8` doubles and
-/// `v`, `c`, `w` `8·vectors`.
+/// `v`, `c` and both factor arrays `8·vectors`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
 unsafe fn sweep(
     p: &Sweep,
-    w: *const f64,
+    (a, b): (*const f64, *const f64),
     weight: f64,
     drift: bool,
     imp_left: &mut std::arch::x86_64::__m512d,
@@ -397,28 +402,35 @@ unsafe fn sweep(
             _mm512_castpd_si512(xn),
             _mm512_castpd_si512(xj),
         ));
-        let raw = _mm512_sub_pd(xj, xs);
-        let cj = unsafe { _mm512_loadu_pd(c.add(o)) };
-        let g = hertz_force(&constants, raw, cj);
-        let gprev = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
-            _mm512_castpd_si512(g),
+        let s = avx512::overlap_power(&constants, _mm512_sub_pd(xj, xs));
+        let sprev = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
+            _mm512_castpd_si512(s),
             _mm512_castpd_si512(carry),
         ));
-        let wj = unsafe { _mm512_loadu_pd(w.add(o)) };
-        let vj = _mm512_fmadd_pd(wj, _mm512_sub_pd(gprev, g), unsafe {
-            _mm512_loadu_pd(v.add(o))
-        });
+        let vj = unsafe {
+            avx512::kick(
+                _mm512_loadu_pd(v.add(o)),
+                _mm512_loadu_pd(a.add(o)),
+                sprev,
+                _mm512_loadu_pd(b.add(o)),
+                s,
+            )
+        };
         unsafe { _mm512_storeu_pd(v.add(o), vj) };
         if drift {
             unsafe { _mm512_storeu_pd(x.add(o), _mm512_fmadd_pd(dtv, vj, xj)) };
         }
+        // The wall contacts' weights as the lanes kernel forms them:
+        // weight × c, then times δ^{3/2}.
         if j == 0 {
-            *imp_left = _mm512_fmadd_pd(weight, g, *imp_left);
+            let wc = _mm512_mul_pd(weight, unsafe { _mm512_loadu_pd(c) });
+            *imp_left = _mm512_fmadd_pd(wc, s, *imp_left);
         }
         if j == p.right_vector {
-            *imp_right = _mm512_fmadd_pd(weight, g, *imp_right);
+            let wc = _mm512_mul_pd(weight, unsafe { _mm512_loadu_pd(c.add(o)) });
+            *imp_right = _mm512_fmadd_pd(wc, s, *imp_right);
         }
-        carry = g;
+        carry = s;
         xj = xn;
     }
 }
