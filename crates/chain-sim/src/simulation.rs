@@ -58,6 +58,19 @@ impl Engine {
         }
     }
 
+    /// Every slot's total energy (the lanes all at once; a single engine
+    /// holds one slot).
+    fn total_energies(&self) -> Vec<f64> {
+        match self {
+            Engine::Single { state, .. } => vec![state.energy().total_mg_mm2_per_us2],
+            Engine::Lanes { state, .. } => {
+                let mut out = Vec::with_capacity(state.members());
+                state.total_energies(&mut out);
+                out
+            }
+        }
+    }
+
     fn wall_impulse(&self, slot: usize) -> [f64; 2] {
         match self {
             Engine::Single { state, .. } => state.wall_impulse(),
@@ -393,10 +406,10 @@ impl Simulation {
     fn check_energy(&mut self) {
         self.energy_checks += 1;
         self.steps_since_check = 0;
-        for slot in 0..self.members.len() {
+        let totals = self.engine.total_energies();
+        for (slot, &e) in totals.iter().enumerate() {
             let e0 = self.initial[slot].total_mg_mm2_per_us2;
             if e0 > 0.0 {
-                let e = self.engine.energy(slot).total_mg_mm2_per_us2;
                 let rel = ((e - e0) / e0).abs();
                 // NaN (a blown-up state) must register as the worst error.
                 let worst = &mut self.max_rel_error[slot];

@@ -205,6 +205,49 @@ impl EnsembleState {
         }
     }
 
+    /// Every member's total energy K + V into `out` (K values), bit for
+    /// bit as [`Self::energy`] computes it: per lane the operations of
+    /// `Chain::kinetic` and `Chain::potential` in their order, for eight
+    /// members at once. The energy is checked at every sample, and member
+    /// by member (a gather of 2N strided values and N + 1 scalar roots
+    /// each) it cost a fifth of the kernel's time at N = 38.
+    pub fn total_energies(&self, out: &mut Vec<f64>) {
+        out.clear();
+        let (n, slots) = (self.n, self.slots);
+        let half_mass: Vec<f64> = self.chain.masses().iter().map(|m| 0.5 * m).collect();
+        let a = self.chain.prefactors();
+        for g in 0..self.groups {
+            let x = &self.x[g * slots..(g + 1) * slots];
+            let v = &self.v[g * slots..(g + 1) * slots];
+            let mut kinetic = [0.0; LANES];
+            for (i, h) in half_mass.iter().enumerate() {
+                let vi = &v[i + 1].0;
+                for l in 0..LANES {
+                    kinetic[l] += h * vi[l] * vi[l];
+                }
+            }
+            // Contacts 0..=N join slots k, k + 1 (the walls' x is +0, so
+            // x_k − 0 and 0 − x_1 are the Chain's wall overlaps exactly).
+            let contact = |k: usize| -> [f64; LANES] {
+                let (x0, x1) = (&x[k].0, &x[k + 1].0);
+                std::array::from_fn(|l| hertz::potential(a[k], hertz::overlap(x0[l], x1[l])))
+            };
+            let mut potential = contact(0);
+            for k in 1..n {
+                let p = contact(k);
+                for l in 0..LANES {
+                    potential[l] += p[l];
+                }
+            }
+            let last = contact(n);
+            for l in 0..LANES {
+                if g * LANES + l < self.members {
+                    out.push(kinetic[l] + (potential[l] + last[l]));
+                }
+            }
+        }
+    }
+
     /// True when every member's state is finite.
     pub fn is_finite(&self) -> bool {
         self.x
@@ -529,5 +572,38 @@ unsafe fn sweep_avx512<const DRIFT: bool>(
         );
         imp[1] = _mm512_fmadd_pd(wall_right, s, imp[1]);
         grain(n, sprev, s, xk);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lanes' total energies are each member's `energy(m).total`, bit
+    /// for bit, also for a partly filled last group.
+    #[test]
+    fn total_energies_are_the_members_energies_bit_for_bit() {
+        let masses = [1.0, 2.5, 0.7, 1.3];
+        let a = [0.9, 1.1, 0.4, 2.0, 0.6];
+        let v0: Vec<Vec<f64>> = (0..11)
+            .map(|m| {
+                (0..4)
+                    .map(|i| 1e-3 * ((m * 7 + i * 3) % 5) as f64 - 2e-3)
+                    .collect()
+            })
+            .collect();
+        let mut s = EnsembleState::new(&masses, &a, &v0);
+        s.advance(EnsembleKernel::Exact, 0.05, 300);
+        let mut totals = Vec::new();
+        s.total_energies(&mut totals);
+        assert_eq!(totals.len(), 11);
+        for (m, t) in totals.iter().enumerate() {
+            assert_eq!(
+                t.to_bits(),
+                s.energy(m).total_mg_mm2_per_us2.to_bits(),
+                "member {m}"
+            );
+        }
+        assert!(totals.iter().any(|&t| t > 0.0));
     }
 }
