@@ -327,10 +327,10 @@ $(FOUT)/fig5/fig5a.json: $(FMEAN_DW) $(FOUT)/fig5/kappa-tail-dw5.json $(REPORT)
 	    -o $(FOUT)/fig5/fig5a $(T1)
 $(FOUT)/fig5/fig5bd.json: $(FLUCT_N_DW19) $(FLUCT_N_STEEL) $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter --x n --y /kappa_final --err /across_members/kappa_final/sem --letters bd \
-	    panel:"steel grains, rubber walls (D_w = 19)" $(FLUCT_N_DW19) fit:$(FOUT)/fig5/kappa-vs-n-dw19.json slope:-0.5 \
-	    panel:"homogeneous steel" $(FLUCT_N_STEEL) fit:$(FOUT)/fig5/kappa-vs-n-steel.json slope:-0.5 \
+	    panel:"steel grains, rubber walls (D_w = 19)" $(FLUCT_N_DW19) fit:$(FOUT)/fig5/kappa-vs-n-dw19.json slope:-0.5 theory:kappa-eq \
+	    panel:"homogeneous steel" $(FLUCT_N_STEEL) fit:$(FOUT)/fig5/kappa-vs-n-steel.json slope:-0.5 theory:kappa-eq \
 	    --title "Fig. 5(b), (d): κ(t → ∞) against N" \
-	    --caption "κ at the end of the run against the chain length (mean over $(MEMBERS) members ± its standard error), power-law fits and the slope −1/2 guide." \
+	    --caption "κ at the end of the run against the chain length (mean over $(MEMBERS) members ± its standard error), power-law fits, the slope −1/2 guide, and the equilibrium prediction κ_eq = √(8/(9N+10)) (microcanonical, Hertz potential). κ here is Eq. (6), the mean of per-window σ_K, which sits a few per cent below κ_eq for τ = 100 µs windows of 10 samples (an estimator property: the RMS over windows matches κ_eq; see the page's κ rows)." \
 	    -o $(FOUT)/fig5/fig5bd $(T1)
 $(FOUT)/fig5/fig5c.json: $(FLUCT_HOM) $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter --x rho-d --y /kappa_final --err /across_members/kappa_final/sem --letters c $(FLUCT_HOM) \

@@ -11,6 +11,7 @@
 //! | `xlabel:TEXT` `ylabel:TEXT` | axis labels of the current panel |
 //! | `fit:FILE.json` | draws a `chain-fit` result over the current panel |
 //! | `slope:B` | a guide line ∝ x^B through the panel's points |
+//! | `theory:kappa-eq` | κ_eq = √(8/(9N + 10)) against N (x), the equilibrium prediction |
 //! | `table:FILE` | points from columns of a table (point kinds) |
 //!
 //! ```
@@ -56,11 +57,19 @@ pub enum Entry {
     },
     Fit(PathBuf),
     Slope(f64),
+    Theory(Theory),
 }
 
-const TOKENS: [&str; 14] = [
+/// An exact prediction drawn over a panel (`theory:NAME`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Theory {
+    /// κ_eq = √(8/(9N + 10)) against N (`chain_physics::equilibrium`).
+    KappaEq,
+}
+
+const TOKENS: [&str; 15] = [
     "panel:", "label:", "series:", "x:", "y:", "err:", "xlabel:", "ylabel:", "fit:", "slope:",
-    "table:", "xcol:", "ycol:", "errcol:",
+    "table:", "xcol:", "ycol:", "errcol:", "theory:",
 ];
 
 /// Splits ITEMS into panels. An item starting with `./` is always a file.
@@ -108,6 +117,15 @@ pub fn parse_items(items: &[String]) -> Result<Vec<PanelItems>> {
                     })?;
                 cur.entries.push(Entry::Slope(b));
             }
+            "theory" => match rest {
+                "kappa-eq" => cur.entries.push(Entry::Theory(Theory::KappaEq)),
+                _ => {
+                    return Err(Error::usage(format!(
+                        "`{}`: expected theory:kappa-eq (κ_eq = √(8/(9N+10)) against N)",
+                        chain_io::clip(item)
+                    )));
+                }
+            },
             "xcol" => cols[0] = Some(rest.to_owned()),
             "ycol" => cols[1] = Some(rest.to_owned()),
             "errcol" => cols[2] = Some(rest.to_owned()),
@@ -184,6 +202,11 @@ mod tests {
         assert!(parse_items(&s(&["slope:x", "a"])).is_err());
         assert!(parse_items(&s(&["slope:inf", "a"])).is_err());
         assert!(parse_items(&s(&["slope:NaN", "a"])).is_err());
+        assert!(matches!(
+            parse_items(&s(&["a", "theory:kappa-eq"])).unwrap()[0].entries[1],
+            Entry::Theory(Theory::KappaEq)
+        ));
+        assert!(parse_items(&s(&["a", "theory:kappa"])).is_err());
         assert!(parse_items(&s(&["panel:x"])).is_err());
     }
 

@@ -39,7 +39,7 @@ pub fn guard(items: &[String], stem: &std::path::Path) -> Result<()> {
         .flat_map(|panel| panel.entries)
         .filter_map(|e| match e {
             Entry::File { path, .. } | Entry::Table { path, .. } | Entry::Fit(path) => Some(path),
-            Entry::Slope(_) => None,
+            Entry::Slope(_) | Entry::Theory(_) => None,
         })
         .collect();
     chain_io::guard::check(&inputs, Written::for_stem(stem).files())?;

@@ -16,7 +16,8 @@ table, or into a chain-fit result (/parameters/sigma_us/value); abs: or neg: bef
 `table:FILE` gives one point per row of its columns (--x-col, --y-col, --err-col, or xcol: … items; \
 rows with a null are skipped, as a chain-fit sweep leaves failed fits). `series:TEXT` starts a series \
 (own colour and marker), `panel:TITLE` a panel; `fit:FILE.json` draws a chain-fit result, `slope:B` a \
-guide ∝ x^B through the panel's points. Axes: log–log.
+guide ∝ x^B through the panel's points, `theory:kappa-eq` the equilibrium κ_eq = √(8/(9N+10)) against \
+x = N. Axes: log–log.
 
 Examples:
   chain-sim run preset:steel-n38-dw-5 --t-end-us 20000 -o dw5.parquet

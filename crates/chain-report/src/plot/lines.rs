@@ -217,7 +217,7 @@ impl<K: LineKind> Plot for Lines<K> {
                             show_path(path)
                         )));
                     }
-                    Entry::Fit(_) | Entry::Slope(_) => {}
+                    Entry::Fit(_) | Entry::Slope(_) | Entry::Theory(_) => {}
                 }
             }
             let overlays = overlay::load(&items, inputs)?;

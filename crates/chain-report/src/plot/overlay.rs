@@ -1,7 +1,8 @@
 //! What is drawn over a panel's data: `fit:FILE.json` (a chain-fit result,
-//! evaluated by chain-fit's library: no model is written twice) and
+//! evaluated by chain-fit's library: no model is written twice),
 //! `slope:B` (a guide line ∝ x^B through the geometric centre of the
-//! panel's points).
+//! panel's points) and `theory:kappa-eq` (κ_eq(N) from chain-physics, at
+//! every whole N of the panel's x range).
 
 use std::path::{Path, PathBuf};
 
@@ -12,11 +13,13 @@ use crate::draw::limits::{self, on_axis};
 use crate::draw::xy::{Mark, Panel, Series};
 use crate::error::{Error, Result};
 use crate::figure::{InputRecord, Provenance};
-use crate::items::{Entry, PanelItems};
+use crate::items::{Entry, PanelItems, Theory};
 use crate::source::{MAX_JSON_BYTES, regular_file};
 
 /// Samples of a fitted curve.
 const CURVE_POINTS: usize = 300;
+/// Whole N at which `theory:kappa-eq` is drawn (at most).
+const THEORY_POINTS: usize = 48;
 
 /// One overlay of a panel, read.
 #[derive(Debug, Clone)]
@@ -26,6 +29,7 @@ pub enum Overlay {
         result: Box<FitResult>,
     },
     Slope(f64),
+    Theory(Theory),
 }
 
 /// The overlays of a panel in the order given, fit results read (each
@@ -45,6 +49,7 @@ pub fn load(items: &PanelItems, inputs: &mut Provenance) -> Result<Vec<Overlay>>
                 });
             }
             Entry::Slope(b) => out.push(Overlay::Slope(*b)),
+            Entry::Theory(t) => out.push(Overlay::Theory(*t)),
             Entry::File { .. } | Entry::Table { .. } => {}
         }
     }
@@ -169,7 +174,76 @@ pub fn draw(panel: &mut Panel, overlays: &[Overlay], x_factor: f64) -> Result<()
                 s.color = Some(6);
                 panel.series.push(s);
             }
+            Overlay::Theory(Theory::KappaEq) => {
+                // x is N: whole N across the data's range, log-spaced (a
+                // smooth line on the log axis), κ_eq exactly as
+                // chain-physics has it.
+                let (first, last) = (xlo.ceil(), xhi.floor());
+                if data.is_empty() || !(first >= 1.0 && last >= first && last < u32::MAX as f64) {
+                    return Err(Error::usage(
+                        "theory:kappa-eq: the panel's x must be the chain length N (whole numbers ≥ 1)",
+                    ));
+                }
+                let steps = THEORY_POINTS - 1;
+                let mut grains: Vec<u32> = (0..=steps)
+                    .map(|i| (first * (last / first).powf(i as f64 / steps as f64)).round() as u32)
+                    .collect();
+                grains.dedup();
+                let xs: Vec<f64> = grains.iter().map(|&n| n as f64).collect();
+                let ys: Vec<f64> = grains
+                    .iter()
+                    .map(|&n| chain_physics::equilibrium::kappa_eq(n))
+                    .collect();
+                let mut s = Series::new(Some("κ_eq = √(8/(9N+10))".into()), xs, ys, Mark::Fit);
+                s.color = Some(5);
+                panel.series.push(s);
+            }
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn panel_with_points(xs: Vec<f64>) -> Panel {
+        let ys = xs.iter().map(|n| 0.9 / n.sqrt()).collect();
+        Panel {
+            x_log: true,
+            y_log: true,
+            series: vec![Series::new(None, xs, ys, Mark::Points)],
+            ..Panel::default()
+        }
+    }
+
+    /// κ_eq over the panel's N, exactly: √(8/(9N+10)) at N = 38 is
+    /// √(8/352) = 0.150755…, at N = 10 √(8/100).
+    #[test]
+    fn kappa_eq_is_drawn_at_the_whole_n_of_the_points() {
+        let mut panel = panel_with_points(vec![10.0, 38.0, 320.0]);
+        draw(&mut panel, &[Overlay::Theory(Theory::KappaEq)], 1.0).unwrap();
+        let curve = panel.series.last().unwrap();
+        assert_eq!(curve.x.first(), Some(&10.0));
+        assert_eq!(curve.x.last(), Some(&320.0));
+        // At most THEORY_POINTS whole N, log-spaced, the ends and every N
+        // of a short range included.
+        assert!(curve.x.len() <= THEORY_POINTS && curve.x.len() > 40);
+        assert!(curve.x.iter().all(|n| n.fract() == 0.0));
+        assert!(curve.x.windows(2).all(|w| w[1] > w[0]));
+        let at = |n: f64| curve.y[curve.x.iter().position(|&x| x == n).unwrap()];
+        assert_eq!(at(10.0), (8.0f64 / 100.0).sqrt());
+        assert_eq!(at(320.0), (8.0f64 / 2890.0).sqrt());
+        let mut short = panel_with_points(vec![10.0, 20.0, 38.0]);
+        draw(&mut short, &[Overlay::Theory(Theory::KappaEq)], 1.0).unwrap();
+        let curve = short.series.last().unwrap();
+        let at = |n: f64| curve.y[curve.x.iter().position(|&x| x == n).unwrap()];
+        assert!((at(38.0) - 0.150_755).abs() < 1e-6);
+    }
+
+    #[test]
+    fn kappa_eq_needs_chain_lengths_on_x() {
+        let mut panel = panel_with_points(vec![0.01, 0.5]);
+        assert!(draw(&mut panel, &[Overlay::Theory(Theory::KappaEq)], 1.0).is_err());
+    }
 }

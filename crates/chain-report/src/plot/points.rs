@@ -166,7 +166,7 @@ impl<K> Points<K> {
                     }
                     inputs.add_input(InputRecord::of(&source));
                 }
-                Entry::Fit(_) | Entry::Slope(_) => {}
+                Entry::Fit(_) | Entry::Slope(_) | Entry::Theory(_) => {}
             }
         }
         Ok(out)
@@ -190,7 +190,7 @@ impl<K> Points<K> {
                     own.clone().or(spec.cloned())
                 }
                 Entry::Table { cols, .. } => Some(cols[k].clone().unwrap_or(col.clone())),
-                Entry::Fit(_) | Entry::Slope(_) => None,
+                Entry::Fit(_) | Entry::Slope(_) | Entry::Theory(_) => None,
             })
             .unwrap_or_default()
     }
