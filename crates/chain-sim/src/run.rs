@@ -821,11 +821,8 @@ fn new_block(values_per_sample: usize, samples: usize) -> Block {
 
 fn push_sample(block: &mut Block, sim: &Simulation, n: usize) {
     block.t.push(sim.t_us());
-    for slot in 0..sim.members().len() {
-        let at = block.x.len();
-        block.x.resize(at + n, 0.0);
-        block.v.resize(at + n, 0.0);
-        sim.member_x(slot, &mut block.x[at..]);
-        sim.member_v(slot, &mut block.v[at..]);
-    }
+    let (at, values) = (block.x.len(), n * sim.members().len());
+    block.x.resize(at + values, 0.0);
+    block.v.resize(at + values, 0.0);
+    sim.all_xv(&mut block.x[at..], &mut block.v[at..]);
 }

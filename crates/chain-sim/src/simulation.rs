@@ -279,6 +279,21 @@ impl Simulation {
         }
     }
 
+    /// Displacements then velocities of every member slot, member-major
+    /// (slot s's N values at s·N), into `x` and `v` (K·N each).
+    pub fn all_xv(&self, x: &mut [f64], v: &mut [f64]) {
+        match &self.engine {
+            Engine::Single { state, .. } => {
+                x.copy_from_slice(state.x());
+                v.copy_from_slice(state.v());
+            }
+            Engine::Lanes { state, .. } => {
+                state.x_all(x);
+                state.v_all(v);
+            }
+        }
+    }
+
     /// Velocities of the member in slot `slot`, into `out`.
     pub fn member_v(&self, slot: usize, out: &mut [f64]) {
         match &self.engine {

@@ -157,6 +157,35 @@ impl EnsembleState {
         self.gather(&self.v, m, out)
     }
 
+    /// Displacements of every member's grains 1..=N, member-major
+    /// (member m's at m·N), into `out` (at least K·N long).
+    pub fn x_all(&self, out: &mut [f64]) {
+        self.transpose(&self.x, out)
+    }
+
+    /// Velocities of every member's grains, as [`Self::x_all`].
+    pub fn v_all(&self, out: &mut [f64]) {
+        self.transpose(&self.v, out)
+    }
+
+    /// Lanes to rows: each slot's cache line of 8 members is read once
+    /// (a gather member by member reads every line 8 times; at N = 1000
+    /// that was a tenth of the kernel's time at every sample).
+    fn transpose(&self, buf: &[Lane], out: &mut [f64]) {
+        let n = self.n;
+        assert!(out.len() >= self.members * n);
+        for g in 0..self.groups {
+            let lanes = (self.members - g * LANES).min(LANES);
+            let base = g * self.slots + 1;
+            let rows = &mut out[g * LANES * n..(g * LANES + lanes) * n];
+            for (i, lane) in buf[base..base + n].iter().enumerate() {
+                for (l, &value) in lane.0[..lanes].iter().enumerate() {
+                    rows[l * n + i] = value;
+                }
+            }
+        }
+    }
+
     fn gather(&self, buf: &[Lane], m: usize, out: &mut [f64]) {
         let (g, l) = (m / LANES, m % LANES);
         let base = g * self.slots + 1;
@@ -605,5 +634,32 @@ mod tests {
             );
         }
         assert!(totals.iter().any(|&t| t > 0.0));
+    }
+
+    /// All members at once, member-major, are each member's x_of / v_of.
+    #[test]
+    fn x_all_and_v_all_are_the_members_rows() {
+        let masses = [1.0, 2.5, 0.7];
+        let a = [0.9, 1.1, 0.4, 2.0];
+        let v0: Vec<Vec<f64>> = (0..10)
+            .map(|m| {
+                (0..3)
+                    .map(|i| 1e-3 * ((m * 5 + i) % 7) as f64 - 3e-3)
+                    .collect()
+            })
+            .collect();
+        let mut s = EnsembleState::new(&masses, &a, &v0);
+        s.advance(EnsembleKernel::Exact, 0.05, 200);
+        let (mut xs, mut vs) = (vec![0.0; 30], vec![0.0; 30]);
+        s.x_all(&mut xs);
+        s.v_all(&mut vs);
+        for m in 0..10 {
+            let (mut x, mut v) = (vec![0.0; 3], vec![0.0; 3]);
+            s.x_of(m, &mut x);
+            s.v_of(m, &mut v);
+            assert_eq!(&xs[m * 3..m * 3 + 3], &x[..], "member {m}");
+            assert_eq!(&vs[m * 3..m * 3 + 3], &v[..], "member {m}");
+        }
+        assert!(xs.iter().any(|&x| x != 0.0));
     }
 }
