@@ -125,13 +125,20 @@ impl TrajectoryWriter {
         let rows_per_sample = grains * k;
         let samples_per_group = (ROW_GROUP_ROWS / rows_per_sample).max(1);
         // Displacements and velocities are all distinct: a dictionary only
-        // costs hashing before the writer gives up on it. Times repeat N·K
-        // times and members and grains cycle, which dictionaries compress to
+        // costs hashing before the writer gives up on it, and snappy saves
+        // 0.7 % of them (measured on a 32-member run) for a tenth of the
+        // writer's time, so they are stored plain. Times repeat N·K times
+        // and members and grains cycle, which dictionaries compress to
         // almost nothing.
         let props = writer_properties(samples_per_group * rows_per_sample)
             .into_builder()
             .set_column_dictionary_enabled(X_MM.into(), false)
             .set_column_dictionary_enabled(V_MM_PER_US.into(), false)
+            .set_column_compression(X_MM.into(), parquet::basic::Compression::UNCOMPRESSED)
+            .set_column_compression(
+                V_MM_PER_US.into(),
+                parquet::basic::Compression::UNCOMPRESSED,
+            )
             .build();
         let table = TableWriter::create(target, schema.clone(), props)?;
         let rows_per_batch = (BATCH_ROWS / grains).max(1) * grains;
