@@ -325,12 +325,19 @@ $(FOUT)/fig5/fig5a.json: $(FMEAN_DW) $(FOUT)/fig5/kappa-tail-dw5.json $(REPORT)
 	    --title "Fig. 5(a): running kinetic-energy fluctuation κ(t), steel grains, N = 38" \
 	    --caption "κ(t) (Eq. 6) over τ = 100 µs windows, for each wall prefactor D_w: the mean over $(MEMBERS) members, with a band of ± one standard deviation across them; black: κ∞ + A·t^(−b) fitted to the D_w = 5 tail (from $(KAPPA_TAIL_FROM) of the run on)." \
 	    -o $(FOUT)/fig5/fig5a $(T1)
+# κ at the end against N: Eq. (6) (the mean of per-window σ_K, the paper's
+# κ, with its fit and the −1/2 guide) beside the RMS of σ_K over the same
+# late windows, and the equilibrium κ_eq(N) they are measured against.
+KAPPA_EQ6 := 'series:Eq. (6): mean of σ_K' y:/kappa_final err:/across_members/kappa_final/sem
+KAPPA_RMS := 'series:RMS of σ_K' y:/across_members/sigma_k_rms_late/mean err:/across_members/sigma_k_rms_late/sem
 $(FOUT)/fig5/fig5bd.json: $(FLUCT_N_DW19) $(FLUCT_N_STEEL) $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(REPORT)
-	$(T0) $(LAUNCH) $(REPORT) scatter --x n --y /kappa_final --err /across_members/kappa_final/sem --letters bd \
-	    panel:"steel grains, rubber walls (D_w = 19)" $(FLUCT_N_DW19) fit:$(FOUT)/fig5/kappa-vs-n-dw19.json slope:-0.5 theory:kappa-eq \
-	    panel:"homogeneous steel" $(FLUCT_N_STEEL) fit:$(FOUT)/fig5/kappa-vs-n-steel.json slope:-0.5 theory:kappa-eq \
+	$(T0) $(LAUNCH) $(REPORT) scatter --x n --letters bd \
+	    panel:"steel grains, rubber walls (D_w = 19)" $(KAPPA_EQ6) $(FLUCT_N_DW19) $(KAPPA_RMS) $(FLUCT_N_DW19) \
+	    fit:$(FOUT)/fig5/kappa-vs-n-dw19.json slope:-0.5 theory:kappa-eq \
+	    panel:"homogeneous steel" $(KAPPA_EQ6) $(FLUCT_N_STEEL) $(KAPPA_RMS) $(FLUCT_N_STEEL) \
+	    fit:$(FOUT)/fig5/kappa-vs-n-steel.json slope:-0.5 theory:kappa-eq \
 	    --title "Fig. 5(b), (d): κ(t → ∞) against N" \
-	    --caption "κ at the end of the run against the chain length (mean over $(MEMBERS) members ± its standard error), power-law fits, the slope −1/2 guide, and the equilibrium prediction κ_eq = √(8/(9N+10)) (microcanonical, Hertz potential). κ here is Eq. (6), the mean of per-window σ_K, which sits a few per cent below κ_eq for τ = 100 µs windows of 10 samples (an estimator property: the RMS over windows matches κ_eq; see the page's κ rows)." \
+	    --caption "κ at the end of the run against the chain length, each point the mean over $(MEMBERS) members ± its standard error: Eq. (6), the mean of the per-window σ_K (the paper's κ), with its power-law fit and the slope −1/2 guide; the RMS of σ_K over the same late windows; and the equilibrium prediction κ_eq = √(8/(9N+10)) (microcanonical, Hertz potential). The RMS lies on κ_eq; Eq. (6) sits 3–11 % below it for τ = 100 µs windows of 10 samples, the mean of square roots being below the root of the mean (an estimator property, not physics; see the page's κ rows)." \
 	    -o $(FOUT)/fig5/fig5bd $(T1)
 $(FOUT)/fig5/fig5c.json: $(FLUCT_HOM) $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter --x rho-d --y /kappa_final --err /across_members/kappa_final/sem --letters c $(FLUCT_HOM) \
