@@ -337,7 +337,7 @@ $(FOUT)/fig5/fig5bd.json: $(FLUCT_N_DW19) $(FLUCT_N_STEEL) $(FOUT)/fig5/kappa-vs
 	    panel:"homogeneous steel" $(KAPPA_EQ6) $(FLUCT_N_STEEL) $(KAPPA_RMS) $(FLUCT_N_STEEL) \
 	    fit:$(FOUT)/fig5/kappa-vs-n-steel.json slope:-0.5 theory:kappa-eq \
 	    --title "Fig. 5(b), (d): κ(t → ∞) against N" \
-	    --caption "κ at the end of the run against the chain length, each point the mean over $(MEMBERS) members ± its standard error: Eq. (6), the mean of the per-window σ_K (the paper's κ), with its power-law fit and the slope −1/2 guide; the RMS of σ_K over the same late windows; and the equilibrium prediction κ_eq = √(8/(9N+10)) (microcanonical, Hertz potential). The RMS lies on κ_eq; Eq. (6) sits 3–11 % below it for τ = 100 µs windows of 10 samples, the mean of square roots being below the root of the mean (an estimator property, not physics; see the page's κ rows)." \
+	    --caption "κ at the end of the run against the chain length, each point the mean over $(MEMBERS) members ± its standard error: Eq. (6), the mean of the per-window σ_K (the paper's κ), with its power-law fit and the slope −1/2 guide; the RMS of σ_K over the same late windows; and the equilibrium prediction κ_eq = √(8/(9N+10)) (microcanonical, Hertz potential). The RMS lies on κ_eq; Eq. (6) sits 2–11 % below it for τ = 100 µs windows of 10 samples, the mean of square roots being below the root of the mean (an estimator property, not physics; see the page's κ rows)." \
 	    -o $(FOUT)/fig5/fig5bd $(T1)
 $(FOUT)/fig5/fig5c.json: $(FLUCT_HOM) $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter --x rho-d --y /kappa_final --err /across_members/kappa_final/sem --letters c $(FLUCT_HOM) \
