@@ -31,9 +31,10 @@ pub struct Args {
 const EXAMPLES: &str = concat!(
     "\
 Examples:
-  # κ(t) of four members of a 200 ms run in windows of 100 µs, then its
-  # tail from 10 % of the run, with jackknife errors over the members:
-  chain-sim run my-chain.json --t-end-us 200000 --members 4 -q -o - \\
+  # κ(t) of four members of a 200 ms run in windows of 100 µs (the exact
+  # kernel: the same realisations on every machine), then its tail from
+  # 10 % of the run, with jackknife errors over the members:
+  chain-sim run my-chain.json --t-end-us 200000 --members 4 --exact -q -o - \\
       | chain-analyze fluctuation - -o fluct.parquet
   chain-fit kappa-tail fluct.parquet -o kappa-tail.json
 
