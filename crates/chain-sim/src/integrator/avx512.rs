@@ -95,6 +95,8 @@ pub(crate) fn overlap_power(k: &ForceConstants, raw: __m512d) -> __m512d {
 /// zero for walls and padding (w = 0), and A_0 = 0 (no contact left of
 /// the left wall).
 #[derive(Debug, Clone, Default)]
+// Elsewhere than x86-64 only the exact kernel runs: built, never read.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) struct KickFactors {
     pub(crate) half_a: Vec<f64>,
     pub(crate) half_b: Vec<f64>,
