@@ -18,10 +18,12 @@ use chain_io::{OutputTarget, RunRecord, TableWriter, writer_properties};
 use chain_physics::Side;
 
 use crate::error::{Error, Result};
-use crate::result::{FitResult, GroupKey, ParamValue};
+use crate::result::{DerivedValue, FitResult, GroupKey, ParamValue};
 
 /// One number of a fitted parameter (its value or one of its errors).
 type ParamField = fn(&ParamValue) -> Option<f64>;
+/// One number of a derived quantity (its value or one of its errors).
+type DerivedField = fn(&DerivedValue) -> Option<f64>;
 
 /// The fixed columns of a sweep table, in order (docs/fit.md, "Sweep table").
 #[allow(non_upper_case_globals)]
@@ -288,48 +290,27 @@ pub fn write_sweep(
             }
         }
     }
+    // Each derived quantity's value, classical s.e. and jackknife s.e., as
+    // the parameters'.
+    let per_derived: [(&str, DerivedField); 3] = [
+        ("", |v| Some(v.value)),
+        (SE_SUFFIX, |v| v.stderr),
+        (SE_MEMBERS_SUFFIX, |v| v.stderr_members),
+    ];
     for d in &derived {
-        push(
-            d,
-            DataType::Float64,
-            true,
-            f64_col(
-                results
-                    .iter()
-                    .map(|r| r.as_ref().and_then(|f| f.derived.get(d)).map(|v| v.value))
-                    .collect(),
-            ),
-        );
-        push(
-            &format!("{d}{SE_SUFFIX}"),
-            DataType::Float64,
-            true,
-            f64_col(
-                results
-                    .iter()
-                    .map(|r| {
-                        r.as_ref()
-                            .and_then(|f| f.derived.get(d))
-                            .and_then(|v| v.stderr)
-                    })
-                    .collect(),
-            ),
-        );
-        push(
-            &format!("{d}{SE_MEMBERS_SUFFIX}"),
-            DataType::Float64,
-            true,
-            f64_col(
-                results
-                    .iter()
-                    .map(|r| {
-                        r.as_ref()
-                            .and_then(|f| f.derived.get(d))
-                            .and_then(|v| v.stderr_members)
-                    })
-                    .collect(),
-            ),
-        );
+        for (suffix, field) in per_derived {
+            push(
+                &format!("{d}{suffix}"),
+                DataType::Float64,
+                true,
+                f64_col(
+                    results
+                        .iter()
+                        .map(|r| r.as_ref().and_then(|f| f.derived.get(d)).and_then(field))
+                        .collect(),
+                ),
+            );
+        }
     }
     let runs: Vec<Option<&RunRecord>> = rows.iter().map(|r| r.run.as_ref()).collect();
     push(
