@@ -219,6 +219,20 @@ impl Verdict {
             why: why.into(),
         }
     }
+
+    /// The rule, in one place: agrees within [`SE_LIMIT`] standard errors
+    /// (`distance_se`), else differs.
+    fn by_distance(distance_se: f64, why: String) -> Verdict {
+        Verdict {
+            judgement: if distance_se <= SE_LIMIT {
+                Judgement::Agrees
+            } else {
+                Judgement::Differs
+            },
+            distance_se: Some(distance_se),
+            why,
+        }
+    }
 }
 
 /// The number a value is checked against: given, or exact theory.
@@ -337,18 +351,7 @@ impl Check {
                     0.0
                 };
                 match e {
-                    Some(e) => {
-                        let d = gap / e;
-                        Verdict {
-                            judgement: if d <= SE_LIMIT {
-                                Judgement::Agrees
-                            } else {
-                                Judgement::Differs
-                            },
-                            distance_se: Some(d),
-                            why: format!("{why} (± 2 s.e.)"),
-                        }
-                    }
+                    Some(e) => Verdict::by_distance(gap / e, format!("{why} (± 2 s.e.)")),
                     None => Verdict {
                         judgement: if gap == 0.0 {
                             Judgement::Agrees
@@ -374,16 +377,10 @@ impl Check {
                         "against {name}: no standard error to judge the distance by"
                     ));
                 }
-                let d = (v - t).abs() / combined;
-                Verdict {
-                    judgement: if d <= SE_LIMIT {
-                        Judgement::Agrees
-                    } else {
-                        Judgement::Differs
-                    },
-                    distance_se: Some(d),
-                    why: format!("{name} ± 2 combined s.e."),
-                }
+                Verdict::by_distance(
+                    (v - t).abs() / combined,
+                    format!("{name} ± 2 combined s.e."),
+                )
             }
         }
     }
