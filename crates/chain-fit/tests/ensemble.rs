@@ -10,26 +10,9 @@ use chain_fit::FitOptions;
 use chain_fit::ensemble::{Members, fit_members};
 use chain_fit::models::Erfc;
 use chain_testkit::WorkDir;
-use rand_xoshiro::Xoshiro256PlusPlus;
-use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 
 mod common;
-use common::{read_json, run, write_table};
-
-struct Normal(Xoshiro256PlusPlus);
-
-impl Normal {
-    fn new(seed: u64) -> Self {
-        Normal(Xoshiro256PlusPlus::seed_from_u64(seed))
-    }
-    fn uniform(&mut self) -> f64 {
-        ((self.0.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
-    }
-    fn sample(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-}
+use common::{Normal, read_json, run, write_table};
 
 const TAU: f64 = 25_000.0;
 const SIGMA: f64 = 6_000.0;

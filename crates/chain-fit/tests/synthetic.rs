@@ -5,27 +5,11 @@
 
 use chain_fit::models::{Erfc, Line, Maxwell, PowerLaw, Quadratic, Space};
 use chain_fit::{Data, FitOptions, Model, fit};
-use rand_xoshiro::Xoshiro256PlusPlus;
-use rand_xoshiro::rand_core::{RngCore, SeedableRng};
+
+mod common;
+use common::Normal;
 
 const REPEATS: usize = 200;
-
-/// Standard normal deviates by Box–Muller from a seeded xoshiro256++.
-struct Normal(Xoshiro256PlusPlus);
-
-impl Normal {
-    fn new(seed: u64) -> Self {
-        Normal(Xoshiro256PlusPlus::seed_from_u64(seed))
-    }
-    fn uniform(&mut self) -> f64 {
-        // 53 random bits in (0, 1].
-        ((self.0.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
-    }
-    fn sample(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-}
 
 struct Summary {
     /// mean reported SE / scatter of the estimates, per parameter.

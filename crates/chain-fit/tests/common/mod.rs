@@ -1,11 +1,13 @@
 //! Helpers shared by the binary's tests.
 
-#![allow(dead_code)] // each test file uses some of them
+#![allow(dead_code, unused_imports)] // each test file uses some of them
 
 use std::path::Path;
 
 use chain_io::{NullPolicy, RunRecord, TableReader};
 use chain_testkit::{Ran, Tool};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 use serde_json::Value;
 
 pub fn run(args: &[&str]) -> Ran {
@@ -66,4 +68,21 @@ pub fn columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
         .unwrap()
         .read_f64(names, NullPolicy::AsNan)
         .unwrap()
+}
+
+/// Standard normal deviates by Box–Muller from a seeded xoshiro256++.
+pub struct Normal(Xoshiro256PlusPlus);
+
+impl Normal {
+    pub fn new(seed: u64) -> Self {
+        Normal(Xoshiro256PlusPlus::seed_from_u64(seed))
+    }
+    pub fn uniform(&mut self) -> f64 {
+        // 53 random bits in (0, 1].
+        ((self.0.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
+    }
+    pub fn sample(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
 }
