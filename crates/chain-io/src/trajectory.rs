@@ -124,22 +124,40 @@ impl TrajectoryWriter {
         };
         let rows_per_sample = grains * k;
         let samples_per_group = (ROW_GROUP_ROWS / rows_per_sample).max(1);
-        // Displacements and velocities are all distinct: a dictionary only
-        // costs hashing before the writer gives up on it, and snappy saves
-        // 0.7 % of them (measured on a 32-member run) for a tenth of the
-        // writer's time, so they are stored plain. Times repeat N·K times
-        // and members and grains cycle, which dictionaries compress to
-        // almost nothing.
-        let props = writer_properties(samples_per_group * rows_per_sample)
-            .into_builder()
-            .set_column_dictionary_enabled(X_MM.into(), false)
-            .set_column_dictionary_enabled(V_MM_PER_US.into(), false)
-            .set_column_compression(X_MM.into(), parquet::basic::Compression::UNCOMPRESSED)
-            .set_column_compression(
-                V_MM_PER_US.into(),
-                parquet::basic::Compression::UNCOMPRESSED,
-            )
-            .build();
+        // What the encoding costs decides how fast an ensemble runs: the
+        // writer thread shares the CPUs with the kernel's. Measured on a
+        // 32-member N = 38 file (6·10⁶ rows), per row of writer CPU time:
+        // 47 ns as first written, 24 ns as set here, for a file 5 % larger.
+        // * No dictionaries: x and v are all distinct, so a dictionary
+        //   only costs hashing before the writer gives up on it; t, member
+        //   and grain would compress to almost nothing with one, but
+        //   hashing every value was a third of the writer's time, and
+        //   plain with snappy (which the runs of equal values suit) keeps
+        //   them at a few percent of the file.
+        // * x and v uncompressed: snappy saved 0.7 % of them.
+        // * No statistics for x and v: a min/max per page of chaotic
+        //   displacements serves no reader, and cost a tenth. t keeps its
+        //   statistics, so a reader can skip row groups by time.
+        // * Mini-batches of 8192 values (parquet-rs's default 1024 checks
+        //   the page size 8 times as often).
+        let plain = |b: parquet::file::properties::WriterPropertiesBuilder, column: &str| {
+            b.set_column_compression(column.into(), parquet::basic::Compression::UNCOMPRESSED)
+                .set_column_statistics_enabled(
+                    column.into(),
+                    parquet::file::properties::EnabledStatistics::None,
+                )
+        };
+        let props = plain(
+            plain(
+                writer_properties(samples_per_group * rows_per_sample)
+                    .into_builder()
+                    .set_dictionary_enabled(false)
+                    .set_write_batch_size(8192),
+                X_MM,
+            ),
+            V_MM_PER_US,
+        )
+        .build();
         let table = TableWriter::create(target, schema.clone(), props)?;
         let rows_per_batch = (BATCH_ROWS / grains).max(1) * grains;
         Ok(TrajectoryWriter {

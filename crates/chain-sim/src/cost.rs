@@ -91,10 +91,11 @@ impl Engine {
     }
 }
 
-/// Bytes per trajectory row on disk (snappy Parquet), measured: 12–13 for
-/// one member, 16 with the member column.
-pub const DISK_BYTES_PER_ROW: u64 = 13;
-pub const DISK_BYTES_PER_ENSEMBLE_ROW: u64 = 16;
+/// Bytes per trajectory row on disk, measured on N = 38 runs: 16.7 for one
+/// member, 16.8 with the member column (x and v are stored plain, 16
+/// bytes; t, grain and member snappy-compress to under one).
+pub const DISK_BYTES_PER_ROW: u64 = 17;
+pub const DISK_BYTES_PER_ENSEMBLE_ROW: u64 = 17;
 
 /// Past this output on disk a run needs `--allow-large`.
 pub const LARGE_OUTPUT_BYTES: u64 = 16 << 30;
@@ -349,7 +350,7 @@ mod tests {
             Engine::Lanes { exact: true },
         )
         .line();
-        assert!(line.starts_with("38 grains × 32 members, 1.00e11 steps (1.22e14 grain-steps), 100001 samples → 1.22e8 rows, ≈ 1.95 GB on disk, ≈ "), "{line}");
+        assert!(line.starts_with("38 grains × 32 members, 1.00e11 steps (1.22e14 grain-steps), 100001 samples → 1.22e8 rows, ≈ 2.07 GB on disk, ≈ "), "{line}");
         assert!(
             line.ends_with(" at ~1.9 ns per member-grain-step"),
             "{line}"

@@ -100,7 +100,7 @@ fn the_paper_study_plans_forty_ensembles_at_the_literal_step() {
     assert_eq!(f["kind"], "trajectory");
     assert_eq!(f["rows"], 100_001u64 * 38 * 32);
     assert_eq!(f["bytes_per_row"], 32);
-    assert_eq!(f["disk_bytes"], 100_001u64 * 38 * 32 * 16);
+    assert_eq!(f["disk_bytes"], 100_001u64 * 38 * 32 * 17);
     // 1.2·10^14 grain-steps: past chain-sim run's limit, so asked for
     assert_eq!(
         j["runs"][0]["command"],
