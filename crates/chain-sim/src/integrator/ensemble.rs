@@ -30,6 +30,12 @@
 //! Memory is 3 × (N + 2) × 8 doubles per group of 8 members (x, v and the
 //! force scratch) plus the shared coefficients: K × N, independent of the
 //! run length.
+//!
+//! The groups never read each other's state, so [`EnsembleState::split`]
+//! lends them out one by one and `Simulation::advance_samples` runs them
+//! on parallel threads, a run of groups per thread for a whole block of
+//! samples; the operations on each member, and so its bits, are the same
+//! whichever thread runs it.
 
 use chain_physics::hertz;
 
@@ -168,22 +174,22 @@ impl EnsembleState {
         self.transpose(&self.v, out)
     }
 
-    /// Lanes to rows: each slot's cache line of 8 members is read once
-    /// (a gather member by member reads every line 8 times; at N = 1000
-    /// that was a tenth of the kernel's time at every sample).
     fn transpose(&self, buf: &[Lane], out: &mut [f64]) {
         let n = self.n;
         assert!(out.len() >= self.members * n);
         for g in 0..self.groups {
-            let lanes = (self.members - g * LANES).min(LANES);
-            let base = g * self.slots + 1;
-            let rows = &mut out[g * LANES * n..(g * LANES + lanes) * n];
-            for (i, lane) in buf[base..base + n].iter().enumerate() {
-                for (l, &value) in lane.0[..lanes].iter().enumerate() {
-                    rows[l * n + i] = value;
-                }
-            }
+            let lanes = self.lanes_of(g);
+            write_rows(
+                &buf[g * self.slots..(g + 1) * self.slots],
+                n,
+                &mut out[g * LANES * n..(g * LANES + lanes) * n],
+            );
         }
+    }
+
+    /// Members in group g (8, or fewer in a partly filled last group).
+    fn lanes_of(&self, g: usize) -> usize {
+        (self.members - g * LANES).min(LANES)
     }
 
     fn gather(&self, buf: &[Lane], m: usize, out: &mut [f64]) {
@@ -235,54 +241,29 @@ impl EnsembleState {
     }
 
     /// Every member's total energy K + V into `out` (K values), bit for
-    /// bit as [`Self::energy`] computes it: per lane the operations of
-    /// `Chain::kinetic` and `Chain::potential` in their order, for eight
-    /// members at once. The energy is checked at every sample, and member
-    /// by member (a gather of 2N strided values and N + 1 scalar roots
-    /// each) it cost a fifth of the kernel's time at N = 38.
+    /// bit as [`Self::energy`] computes it (see [`group_energies`]).
     pub fn total_energies(&self, out: &mut Vec<f64>) {
         out.clear();
-        let (n, slots) = (self.n, self.slots);
-        let half_mass: Vec<f64> = self.chain.masses().iter().map(|m| 0.5 * m).collect();
-        let a = self.chain.prefactors();
+        let half_mass = self.half_masses();
+        let slots = self.slots;
         for g in 0..self.groups {
-            let x = &self.x[g * slots..(g + 1) * slots];
-            let v = &self.v[g * slots..(g + 1) * slots];
-            let mut kinetic = [0.0; LANES];
-            for (i, h) in half_mass.iter().enumerate() {
-                let vi = &v[i + 1].0;
-                for l in 0..LANES {
-                    kinetic[l] += h * vi[l] * vi[l];
-                }
-            }
-            // Contacts 0..=N join slots k, k + 1 (the walls' x is +0, so
-            // x_k − 0 and 0 − x_1 are the Chain's wall overlaps exactly).
-            let contact = |k: usize| -> [f64; LANES] {
-                let (x0, x1) = (&x[k].0, &x[k + 1].0);
-                std::array::from_fn(|l| hertz::potential(a[k], hertz::overlap(x0[l], x1[l])))
-            };
-            let mut potential = contact(0);
-            for k in 1..n {
-                let p = contact(k);
-                for l in 0..LANES {
-                    potential[l] += p[l];
-                }
-            }
-            let last = contact(n);
-            for l in 0..LANES {
-                if g * LANES + l < self.members {
-                    out.push(kinetic[l] + (potential[l] + last[l]));
-                }
-            }
+            let energies = group_energies(
+                &self.x[g * slots..(g + 1) * slots],
+                &self.v[g * slots..(g + 1) * slots],
+                &half_mass,
+                self.chain.prefactors(),
+            );
+            out.extend_from_slice(&energies[..self.lanes_of(g)]);
         }
+    }
+
+    fn half_masses(&self) -> Vec<f64> {
+        self.chain.masses().iter().map(|m| 0.5 * m).collect()
     }
 
     /// True when every member's state is finite.
     pub fn is_finite(&self) -> bool {
-        self.x
-            .iter()
-            .chain(self.v.iter())
-            .all(|l| l.0.iter().all(|z| z.is_finite()))
+        lanes_finite(&self.x) && lanes_finite(&self.v)
     }
 
     /// Advances every member by `steps` steps of `dt` (one block: the state
@@ -291,51 +272,9 @@ impl EnsembleState {
         if steps == 0 {
             return;
         }
-        // The kick factors exactly as the single-chain kernel computes them.
-        let full: Vec<f64> = self.inv_m.iter().map(|im| dt * im).collect();
-        let half: Vec<f64> = self.inv_m.iter().map(|im| 0.5 * dt * im).collect();
-        // The fast kernel's kick factors (A, B of `avx512`), from the same
-        // weights.
-        let kicks = if kernel == EnsembleKernel::Fast && has_avx512() {
-            KickFactors::new(&half, &full, &self.c)
-        } else {
-            KickFactors::default()
-        };
-        let slots = self.slots;
-        for g in 0..self.groups {
-            let mut block = GroupBlock {
-                x: &mut self.x[g * slots..(g + 1) * slots],
-                v: &mut self.v[g * slots..(g + 1) * slots],
-                f: &mut self.f[g * (slots + 1)..(g + 1) * (slots + 1)],
-                c: &self.c,
-                full: &full,
-                half: &half,
-                kicks: &kicks,
-                n: self.n,
-                dt,
-                floor: self.floor[g],
-                impulse_left: &mut self.impulse_left[g],
-                impulse_right: &mut self.impulse_right[g],
-            };
-            #[cfg(target_arch = "x86_64")]
-            {
-                if kernel == EnsembleKernel::Fast && has_avx512() {
-                    // SAFETY: the CPU has AVX-512F (checked); the slices
-                    // have the lengths `block_fast_avx512` indexes.
-                    unsafe { block_fast_avx512(&mut block, steps) };
-                    continue;
-                } else if has_avx512() {
-                    // SAFETY: AVX-512F present (checked).
-                    unsafe { block_exact_avx512(&mut block, steps) };
-                    continue;
-                } else if has_avx2() {
-                    // SAFETY: AVX2 present (checked).
-                    unsafe { block_exact_avx2(&mut block, steps) };
-                    continue;
-                }
-            }
-            let _ = kernel;
-            block_exact(&mut block, steps);
+        let (shared, mut groups) = self.split(kernel, dt);
+        for g in &mut groups {
+            g.advance(&shared, steps);
         }
     }
 
@@ -343,28 +282,228 @@ impl EnsembleState {
     /// the compiled variants bit for bit.
     #[doc(hidden)]
     pub fn advance_exact_portable(&mut self, dt: f64, steps: u64) {
-        let full: Vec<f64> = self.inv_m.iter().map(|im| dt * im).collect();
-        let half: Vec<f64> = self.inv_m.iter().map(|im| 0.5 * dt * im).collect();
-        let kicks = KickFactors::default();
-        let slots = self.slots;
-        for g in 0..self.groups {
-            let mut block = GroupBlock {
-                x: &mut self.x[g * slots..(g + 1) * slots],
-                v: &mut self.v[g * slots..(g + 1) * slots],
-                f: &mut self.f[g * (slots + 1)..(g + 1) * (slots + 1)],
-                c: &self.c,
-                full: &full,
-                half: &half,
-                kicks: &kicks,
-                n: self.n,
-                dt,
-                floor: self.floor[g],
-                impulse_left: &mut self.impulse_left[g],
-                impulse_right: &mut self.impulse_right[g],
-            };
-            block_exact(&mut block, steps);
+        let (shared, mut groups) = self.split(EnsembleKernel::Exact, dt);
+        for g in &mut groups {
+            block_exact(&mut g.block(&shared), steps);
         }
     }
+
+    /// The groups of 8 members as separate borrows, with what they share
+    /// for steps of `dt` with `kernel`. The groups are independent, so
+    /// they may be advanced on separate threads: each member's operations
+    /// are the same whichever thread runs its group, and the results are
+    /// bit-identical to [`Self::advance`].
+    pub fn split(&mut self, kernel: EnsembleKernel, dt: f64) -> (Shared<'_>, Vec<Group<'_>>) {
+        let half_mass = self.half_masses();
+        let EnsembleState {
+            n,
+            members,
+            slots,
+            x,
+            v,
+            f,
+            c,
+            inv_m,
+            floor,
+            impulse_left,
+            impulse_right,
+            chain,
+            ..
+        } = self;
+        let (n, members, slots) = (*n, *members, *slots);
+        // The kick factors exactly as the single-chain kernel computes them.
+        let full: Vec<f64> = inv_m.iter().map(|im| dt * im).collect();
+        let half: Vec<f64> = inv_m.iter().map(|im| 0.5 * dt * im).collect();
+        // The fast kernel's kick factors (A, B of `avx512`), from the same
+        // weights.
+        let kicks = if kernel == EnsembleKernel::Fast && has_avx512() {
+            KickFactors::new(&half, &full, c)
+        } else {
+            KickFactors::default()
+        };
+        let groups = x
+            .chunks_mut(slots)
+            .zip(v.chunks_mut(slots))
+            .zip(f.chunks_mut(slots + 1))
+            .zip(floor.iter())
+            .zip(impulse_left.iter_mut().zip(impulse_right.iter_mut()))
+            .enumerate()
+            .map(|(g, ((((x, v), f), &floor), (left, right)))| Group {
+                first_member: g * LANES,
+                lanes: (members - g * LANES).min(LANES),
+                x,
+                v,
+                f,
+                floor,
+                impulse_left: left,
+                impulse_right: right,
+            })
+            .collect();
+        let shared = Shared {
+            n,
+            kernel,
+            dt,
+            c,
+            full,
+            half,
+            kicks,
+            half_mass,
+            prefactors: chain.prefactors(),
+        };
+        (shared, groups)
+    }
+}
+
+/// What every group of an [`EnsembleState`] shares for steps of one dt.
+pub struct Shared<'a> {
+    n: usize,
+    kernel: EnsembleKernel,
+    dt: f64,
+    c: &'a [f64],
+    full: Vec<f64>,
+    half: Vec<f64>,
+    kicks: KickFactors,
+    half_mass: Vec<f64>,
+    prefactors: &'a [f64],
+}
+
+/// One group of (up to) 8 members, borrowed out of an [`EnsembleState`]
+/// by [`EnsembleState::split`].
+pub struct Group<'a> {
+    first_member: usize,
+    lanes: usize,
+    x: &'a mut [Lane],
+    v: &'a mut [Lane],
+    f: &'a mut [Lane],
+    floor: Lane,
+    impulse_left: &'a mut Lane,
+    impulse_right: &'a mut Lane,
+}
+
+impl Group<'_> {
+    /// The members of this group: `first()..first() + len()`.
+    pub fn first(&self) -> usize {
+        self.first_member
+    }
+
+    pub fn len(&self) -> usize {
+        self.lanes
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.lanes == 0
+    }
+
+    fn block<'b>(&'b mut self, s: &'b Shared<'_>) -> GroupBlock<'b> {
+        GroupBlock {
+            x: self.x,
+            v: self.v,
+            f: self.f,
+            c: s.c,
+            full: &s.full,
+            half: &s.half,
+            kicks: &s.kicks,
+            n: s.n,
+            dt: s.dt,
+            floor: self.floor,
+            impulse_left: self.impulse_left,
+            impulse_right: self.impulse_right,
+        }
+    }
+
+    /// Advances the group's members by `steps` steps (one block).
+    pub fn advance(&mut self, s: &Shared<'_>, steps: u64) {
+        if steps == 0 {
+            return;
+        }
+        let kernel = s.kernel;
+        let mut block = self.block(s);
+        #[cfg(target_arch = "x86_64")]
+        {
+            if kernel == EnsembleKernel::Fast && has_avx512() {
+                // SAFETY: the CPU has AVX-512F (checked); the slices
+                // have the lengths `block_fast_avx512` indexes.
+                unsafe { block_fast_avx512(&mut block, steps) };
+                return;
+            } else if has_avx512() {
+                // SAFETY: AVX-512F present (checked).
+                unsafe { block_exact_avx512(&mut block, steps) };
+                return;
+            } else if has_avx2() {
+                // SAFETY: AVX2 present (checked).
+                unsafe { block_exact_avx2(&mut block, steps) };
+                return;
+            }
+        }
+        let _ = kernel;
+        block_exact(&mut block, steps);
+    }
+
+    /// The members' total energies (lanes past [`Self::len`] are padding).
+    pub fn total_energies(&self, s: &Shared<'_>) -> [f64; LANES] {
+        group_energies(self.x, self.v, &s.half_mass, s.prefactors)
+    }
+
+    /// The members' displacements and velocities as rows, member-major
+    /// (`len()` × N values each).
+    pub fn rows(&self, n: usize, x: &mut [f64], v: &mut [f64]) {
+        write_rows(self.x, n, x);
+        write_rows(self.v, n, v);
+    }
+
+    pub fn is_finite(&self) -> bool {
+        lanes_finite(self.x) && lanes_finite(self.v)
+    }
+}
+
+/// Lanes to rows for one group's slots (wall, grains, wall): member l's
+/// N values at l·N of `out`, for as many members as `out` holds. Each
+/// slot's cache line of 8 members is read once (a gather member by member
+/// reads every line 8 times; at N = 1000 that was a tenth of the kernel's
+/// time at every sample).
+fn write_rows(group: &[Lane], n: usize, out: &mut [f64]) {
+    let lanes = out.len() / n;
+    for (i, lane) in group[1..=n].iter().enumerate() {
+        for (l, &value) in lane.0[..lanes].iter().enumerate() {
+            out[l * n + i] = value;
+        }
+    }
+}
+
+fn lanes_finite(buf: &[Lane]) -> bool {
+    buf.iter().all(|l| l.0.iter().all(|z| z.is_finite()))
+}
+
+/// One group's total energies K + V, bit for bit as
+/// [`EnsembleState::energy`] computes them: per lane the operations of
+/// `Chain::kinetic` and `Chain::potential` in their order, for eight
+/// members at once. The energy is checked at every sample, and member by
+/// member (a gather of 2N strided values and N + 1 scalar roots each) it
+/// cost a fifth of the kernel's time at N = 38.
+fn group_energies(x: &[Lane], v: &[Lane], half_mass: &[f64], a: &[f64]) -> [f64; LANES] {
+    let n = half_mass.len();
+    let mut kinetic = [0.0; LANES];
+    for (i, h) in half_mass.iter().enumerate() {
+        let vi = &v[i + 1].0;
+        for l in 0..LANES {
+            kinetic[l] += h * vi[l] * vi[l];
+        }
+    }
+    // Contacts 0..=N join slots k, k + 1 (the walls' x is +0, so x_k − 0
+    // and 0 − x_1 are the Chain's wall overlaps exactly).
+    let contact = |k: usize| -> [f64; LANES] {
+        let (x0, x1) = (&x[k].0, &x[k + 1].0);
+        std::array::from_fn(|l| hertz::potential(a[k], hertz::overlap(x0[l], x1[l])))
+    };
+    let mut potential = contact(0);
+    for k in 1..n {
+        let p = contact(k);
+        for l in 0..LANES {
+            potential[l] += p[l];
+        }
+    }
+    let last = contact(n);
+    std::array::from_fn(|l| kinetic[l] + (potential[l] + last[l]))
 }
 
 /// One group's buffers for one block of steps.
