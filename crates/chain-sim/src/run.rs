@@ -36,6 +36,9 @@ pub struct RunOptions {
     /// Keep a checkpoint folder beside the output and save the state this
     /// often (see [`crate::checkpoint`]).
     pub checkpoint: Option<Every>,
+    /// Threads for an ensemble's groups (0: every CPU this process may
+    /// use; see [`SimulationOptions::threads`]).
+    pub threads: usize,
 }
 
 impl Default for RunOptions {
@@ -49,6 +52,7 @@ impl Default for RunOptions {
             allow_large: false,
             print_plan: false,
             checkpoint: None,
+            threads: 0,
         }
     }
 }
@@ -254,6 +258,16 @@ impl Checkpointing {
             Every::Samples(n) => sample - self.last_sample >= n,
         }
     }
+
+    /// Samples from `sample` until a checkpoint counted in samples is due
+    /// (`None` for one counted in seconds: it is looked at between
+    /// blocks).
+    fn samples_until_due(&self, sample: u64) -> Option<u64> {
+        match self.every {
+            Every::Seconds(_) => None,
+            Every::Samples(n) => Some((self.last_sample + n).saturating_sub(sample)),
+        }
+    }
 }
 
 /// Runs `config` and writes its trajectory to `target`. The Parquet
@@ -275,6 +289,7 @@ pub fn run(
         SimulationOptions {
             exact: options.exact,
             only_members: options.only_members,
+            threads: options.threads,
         },
     )?;
     let cost = sim.cost();
@@ -395,6 +410,7 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
         SimulationOptions {
             exact: header.exact,
             only_members: header.only_members,
+            threads: options.threads,
         },
     )?;
     if plan_record(&sim) != header.plan {
@@ -579,8 +595,18 @@ fn drive(
             if !sim.has_next() {
                 return Ok(true);
             }
-            sim.advance_to_next_sample(source)?;
-            push_sample(&mut block, &sim, n);
+            // As many samples as the block holds, to the end, or to the
+            // next checkpoint counted in samples.
+            let left = sim.plan.samples - 1 - sim.sample();
+            let until_checkpoint = checkpointing
+                .as_ref()
+                .and_then(|c| c.samples_until_due(sim.sample()))
+                .unwrap_or(u64::MAX);
+            let count = ((per_block - block.t.len()) as u64)
+                .min(left)
+                .min(until_checkpoint)
+                .max(1);
+            advance_into(&mut block, &mut sim, count, source)?;
         }
     })();
     // The last part closes with everything written.
@@ -817,6 +843,30 @@ fn new_block(values_per_sample: usize, samples: usize) -> Block {
         x: Vec::with_capacity(samples * values_per_sample),
         v: Vec::with_capacity(samples * values_per_sample),
     }
+}
+
+/// Integrates `count` samples onto the end of `block`.
+fn advance_into(
+    block: &mut Block,
+    sim: &mut Simulation,
+    count: u64,
+    source: &str,
+) -> Result<(), SimError> {
+    let (at, values) = (block.x.len(), sim.chain.len() * sim.members().len());
+    let end = at + count as usize * values;
+    block.x.resize(end, 0.0);
+    block.v.resize(end, 0.0);
+    let first = sim.sample();
+    let advanced = sim.advance_samples(count, &mut block.x[at..], &mut block.v[at..], source);
+    // The samples reached (all, unless the state stopped being finite).
+    let reached = sim.sample() - first;
+    block.x.truncate(at + reached as usize * values);
+    block.v.truncate(at + reached as usize * values);
+    let every = sim.plan.sample_every_us;
+    block
+        .t
+        .extend((first + 1..=sim.sample()).map(|s| s as f64 * every));
+    advanced
 }
 
 fn push_sample(block: &mut Block, sim: &Simulation, n: usize) {

@@ -12,7 +12,8 @@
 //! Both advance in the same blocks (at most [`ENERGY_CHECK_MAX_STEPS`]
 //! steps, and whole sample intervals), check every member's energy at the
 //! same steps, and sum the wall impulses the same way, so a member's
-//! trajectory and record are the same whichever engine ran it.
+//! trajectory and record are the same whichever engine ran it, and
+//! whichever thread ran its group ([`Simulation::advance_samples`]).
 
 use chain_io::{
     EnergyRecord, EnsembleRecord, MemberRecord, RunRecord, RunSummary, TimeStepRecord, ToolInfo,
@@ -22,7 +23,7 @@ use crate::chain::{AUTO_DT_DIVISOR, Chain, Plan};
 use crate::config::{RunConfig, TimeStep};
 use crate::ensemble;
 use crate::error::SimError;
-use crate::integrator::ensemble::{EnsembleKernel, EnsembleState};
+use crate::integrator::ensemble::{EnsembleKernel, EnsembleState, Group, LANES};
 use crate::integrator::{self, ChainState, Integrator};
 
 /// The energy is checked at a sample once at least this many steps have
@@ -112,6 +113,11 @@ pub struct SimulationOptions {
     /// (each bit-identical to its rows in the whole ensemble's file): a
     /// rerun of one member, or one shard of an ensemble split across jobs.
     pub only_members: Option<(u32, u32)>,
+    /// Threads that advance an ensemble's groups of 8 members
+    /// ([`Simulation::advance_samples`]); 0: as many as this process may
+    /// use (its CPU affinity: one under `srun` without `--cpus-per-task`).
+    /// The results do not depend on it.
+    pub threads: usize,
 }
 
 /// Everything a simulation holds that the config does not: what a
@@ -144,6 +150,68 @@ pub struct Simulation {
     steps_since_check: u64,
     max_rel_error: Vec<f64>,
     energy_checks: u64,
+    /// Threads for [`Simulation::advance_samples`] (at least 1).
+    threads: usize,
+}
+
+/// One sample interval's steps in blocks of at most
+/// [`ENERGY_CHECK_MAX_STEPS`], and the energy checks between them: after
+/// every full block, and at the sample's end once
+/// [`ENERGY_CHECK_MIN_STEPS`] steps have passed since the last check (and
+/// at the last sample). Every engine, and every thread of one, follows
+/// it, so members are checked at the same steps however they ran.
+#[derive(Debug, Clone, Copy)]
+struct CheckSchedule {
+    steps_per_sample: u64,
+    steps_since_check: u64,
+    checks: u64,
+}
+
+enum Step {
+    Advance(u64),
+    CheckEnergy,
+}
+
+impl CheckSchedule {
+    fn sample(&mut self, last: bool, mut act: impl FnMut(Step)) {
+        let check = |s: &mut CheckSchedule, act: &mut dyn FnMut(Step)| {
+            act(Step::CheckEnergy);
+            s.checks += 1;
+            s.steps_since_check = 0;
+        };
+        let mut remaining = self.steps_per_sample;
+        while remaining > 0 {
+            let steps = remaining.min(ENERGY_CHECK_MAX_STEPS);
+            act(Step::Advance(steps));
+            remaining -= steps;
+            self.steps_since_check += steps;
+            if steps == ENERGY_CHECK_MAX_STEPS {
+                check(self, &mut act);
+            }
+        }
+        if self.steps_since_check >= ENERGY_CHECK_MIN_STEPS || last {
+            check(self, &mut act);
+        }
+    }
+}
+
+/// Keeps the largest |E − E₀|/E₀ of one member in `worst`; a NaN (a
+/// blown-up state) registers as the worst error.
+fn record_energy(worst: &mut f64, e0: f64, e: f64) {
+    if e0 > 0.0 {
+        let rel = ((e - e0) / e0).abs();
+        if rel.is_nan() || rel > *worst {
+            *worst = if rel.is_nan() { f64::INFINITY } else { rel };
+        }
+    }
+}
+
+/// What one thread of [`Simulation::advance_samples`] did.
+struct Share {
+    schedule: CheckSchedule,
+    /// Samples its groups completed (all asked, unless one stopped being
+    /// finite).
+    samples: u64,
 }
 
 impl Simulation {
@@ -163,7 +231,7 @@ impl Simulation {
             source,
             SimulationOptions {
                 exact,
-                only_members: None,
+                ..SimulationOptions::default()
             },
         )
     }
@@ -248,6 +316,10 @@ impl Simulation {
             steps_since_check: 0,
             max_rel_error: vec![0.0; k],
             energy_checks: 0,
+            threads: match options.threads {
+                0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+                t => t,
+            },
         })
     }
 
@@ -418,53 +490,212 @@ impl Simulation {
         self.max_rel_error.iter().fold(0.0, |a, &b| a.max(b))
     }
 
-    fn check_energy(&mut self) {
-        self.energy_checks += 1;
-        self.steps_since_check = 0;
-        let totals = self.engine.total_energies();
-        for (slot, &e) in totals.iter().enumerate() {
-            let e0 = self.initial[slot].total_mg_mm2_per_us2;
-            if e0 > 0.0 {
-                let rel = ((e - e0) / e0).abs();
-                // NaN (a blown-up state) must register as the worst error.
-                let worst = &mut self.max_rel_error[slot];
-                if rel.is_nan() || rel > *worst {
-                    *worst = if rel.is_nan() { f64::INFINITY } else { rel };
-                }
-            }
+    fn schedule(&self) -> CheckSchedule {
+        CheckSchedule {
+            steps_per_sample: self.plan.steps_per_sample,
+            steps_since_check: self.steps_since_check,
+            checks: self.energy_checks,
         }
+    }
+
+    fn adopt(&mut self, schedule: CheckSchedule) {
+        self.steps_since_check = schedule.steps_since_check;
+        self.energy_checks = schedule.checks;
     }
 
     /// Integrates to the next sample time. Errors when the state stops
     /// being finite (a time step far too large).
     pub fn advance_to_next_sample(&mut self, source: &str) -> Result<(), SimError> {
         let dt = self.plan.dt_us;
-        let mut remaining = self.plan.steps_per_sample;
-        while remaining > 0 {
-            let steps = remaining.min(ENERGY_CHECK_MAX_STEPS);
-            self.engine.advance(dt, steps);
-            remaining -= steps;
-            self.steps_since_check += steps;
-            if steps == ENERGY_CHECK_MAX_STEPS {
-                self.check_energy();
+        let mut schedule = self.schedule();
+        let last = self.sample + 2 >= self.plan.samples;
+        let Simulation {
+            engine,
+            initial,
+            max_rel_error,
+            ..
+        } = self;
+        schedule.sample(last, |step| match step {
+            Step::Advance(steps) => engine.advance(dt, steps),
+            Step::CheckEnergy => {
+                for (slot, &e) in engine.total_energies().iter().enumerate() {
+                    record_energy(
+                        &mut max_rel_error[slot],
+                        initial[slot].total_mg_mm2_per_us2,
+                        e,
+                    );
+                }
+            }
+        });
+        self.adopt(schedule);
+        self.sample += 1;
+        if !self.engine.is_finite() {
+            return Err(self.not_finite(source));
+        }
+        Ok(())
+    }
+
+    fn not_finite(&self, source: &str) -> SimError {
+        SimError::Run {
+            path: source.into(),
+            problem: format!(
+                "the state is no longer finite at t = {} µs: dt_us = {} is far too large for these contacts (shortest collision time {} µs)",
+                crate::numfmt::echo(self.t_us()),
+                crate::numfmt::echo(self.plan.dt_us),
+                self.plan
+                    .shortest_collision_time_us
+                    .map_or_else(|| "n/a".to_owned(), crate::numfmt::echo)
+            ),
+        }
+    }
+
+    /// Integrates `count` more samples and writes each one's displacements
+    /// and velocities, member-major as [`Simulation::all_xv`], into `x` and
+    /// `v` (sample s at s·K·N; `count`·K·N values each). The same as
+    /// `count` × ([`Simulation::advance_to_next_sample`], `all_xv`), bit
+    /// for bit, but an ensemble's groups of 8 members are shared out over
+    /// the threads of [`SimulationOptions::threads`]: the groups are
+    /// independent, and each runs its `count` samples with no wait for the
+    /// others (one join per call, not one per sample, so the threads cost
+    /// nothing noticeable even at N = 38).
+    pub fn advance_samples(
+        &mut self,
+        count: u64,
+        x: &mut [f64],
+        v: &mut [f64],
+        source: &str,
+    ) -> Result<(), SimError> {
+        let kn = self.chain.len() * self.members.len();
+        assert!(x.len() == count as usize * kn && v.len() == x.len());
+        assert!(
+            self.sample + count < self.plan.samples,
+            "past the last sample"
+        );
+        let threads = match &self.engine {
+            Engine::Lanes { state, .. } => self.threads.min(state.members().div_ceil(LANES)),
+            Engine::Single { .. } => 1,
+        };
+        if threads <= 1 || count == 0 {
+            for (xs, vs) in x.chunks_mut(kn.max(1)).zip(v.chunks_mut(kn.max(1))) {
+                self.advance_to_next_sample(source)?;
+                self.all_xv(xs, vs);
+            }
+            return Ok(());
+        }
+        let n = self.chain.len();
+        let (dt, first, samples) = (self.plan.dt_us, self.sample, self.plan.samples);
+        let schedule = self.schedule();
+        let Simulation {
+            engine: Engine::Lanes { state, kernel },
+            initial,
+            max_rel_error,
+            ..
+        } = self
+        else {
+            unreachable!("threads > 1 only for lanes")
+        };
+        let (shared, groups) = state.split(*kernel, dt);
+        // Contiguous runs of groups, as even as whole groups allow, and
+        // each sample's rows cut at the same member boundaries.
+        let per = groups.len().div_ceil(threads);
+        let mut runs: Vec<Vec<Group<'_>>> = Vec::new();
+        let mut groups = groups.into_iter().peekable();
+        while groups.peek().is_some() {
+            runs.push(groups.by_ref().take(per).collect());
+        }
+        let mut x_rows: Vec<Vec<&mut [f64]>> = runs.iter().map(|_| Vec::new()).collect();
+        let mut v_rows: Vec<Vec<&mut [f64]>> = runs.iter().map(|_| Vec::new()).collect();
+        for (xs, vs) in x.chunks_mut(kn).zip(v.chunks_mut(kn)) {
+            let (mut xs, mut vs) = (xs, vs);
+            for (r, run) in runs.iter().enumerate() {
+                let len = run.iter().map(|g| g.len()).sum::<usize>() * n;
+                let (xa, xb) = xs.split_at_mut(len);
+                let (va, vb) = vs.split_at_mut(len);
+                x_rows[r].push(xa);
+                v_rows[r].push(va);
+                (xs, vs) = (xb, vb);
             }
         }
-        self.sample += 1;
-        if self.steps_since_check >= ENERGY_CHECK_MIN_STEPS || !self.has_next() {
-            self.check_energy();
+        let mut errors: Vec<&mut [f64]> = Vec::new();
+        let mut rest = &mut max_rel_error[..];
+        for run in &runs {
+            let (a, b) = rest.split_at_mut(run.iter().map(|g| g.len()).sum());
+            errors.push(a);
+            rest = b;
         }
-        if !self.engine.is_finite() {
-            return Err(SimError::Run {
-                path: source.into(),
-                problem: format!(
-                    "the state is no longer finite at t = {} µs: dt_us = {} is far too large for these contacts (shortest collision time {} µs)",
-                    crate::numfmt::echo(self.t_us()),
-                    crate::numfmt::echo(dt),
-                    self.plan
-                        .shortest_collision_time_us
-                        .map_or_else(|| "n/a".to_owned(), crate::numfmt::echo)
-                ),
-            });
+        let shared = &shared;
+        let initial = &initial[..];
+        let work = |mut run: Vec<Group<'_>>,
+                    x_rows: Vec<&mut [f64]>,
+                    v_rows: Vec<&mut [f64]>,
+                    worst: &mut [f64]| {
+            let mut schedule = schedule;
+            let offset = run[0].first();
+            for (done, (xs, vs)) in x_rows.into_iter().zip(v_rows).enumerate() {
+                let last = first + done as u64 + 2 >= samples;
+                schedule.sample(last, |step| match step {
+                    Step::Advance(steps) => run.iter_mut().for_each(|g| g.advance(shared, steps)),
+                    Step::CheckEnergy => {
+                        for g in &run {
+                            let energies = g.total_energies(shared);
+                            for (l, &e) in energies[..g.len()].iter().enumerate() {
+                                let m = g.first() + l;
+                                record_energy(
+                                    &mut worst[m - offset],
+                                    initial[m].total_mg_mm2_per_us2,
+                                    e,
+                                );
+                            }
+                        }
+                    }
+                });
+                if !run.iter().all(|g| g.is_finite()) {
+                    return Share {
+                        schedule,
+                        samples: done as u64 + 1,
+                    };
+                }
+                for g in &run {
+                    let at = (g.first() - offset) * n;
+                    let len = g.len() * n;
+                    g.rows(n, &mut xs[at..at + len], &mut vs[at..at + len]);
+                }
+            }
+            Share {
+                schedule,
+                samples: count,
+            }
+        };
+        let shares: Vec<Share> = std::thread::scope(|scope| {
+            let mut work_items = runs
+                .into_iter()
+                .zip(x_rows)
+                .zip(v_rows)
+                .zip(errors)
+                .map(|(((run, xr), vr), worst)| (run, xr, vr, worst));
+            let own = work_items.next().expect("at least one run");
+            let handles: Vec<_> = work_items
+                .map(|(run, xr, vr, worst)| scope.spawn(move || work(run, xr, vr, worst)))
+                .collect();
+            let mut shares = vec![work(own.0, own.1, own.2, own.3)];
+            shares.extend(
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("a kernel thread does not panic")),
+            );
+            shares
+        });
+        // Every run followed the same schedule; the first sample at which
+        // any group stopped being finite is where the run fails.
+        let done = shares.iter().map(|s| s.samples).min().unwrap_or(count);
+        let schedule = shares
+            .iter()
+            .find(|s| s.samples == done)
+            .map_or(schedule, |s| s.schedule);
+        self.adopt(schedule);
+        self.sample = first + done;
+        if done < count || !self.engine.is_finite() {
+            return Err(self.not_finite(source));
         }
         Ok(())
     }

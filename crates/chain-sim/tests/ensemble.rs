@@ -181,3 +181,39 @@ fn bad_ensemble_settings_are_one_line() {
         .run(&["run", cfg.to_str().unwrap(), "-o", &out])
         .one_line_error(Tool::Sim, &["unknown field `sede`"]);
 }
+
+/// The threads that run an ensemble's groups change nothing: the files
+/// are the same byte for byte (24 members: three groups on one, two and
+/// three threads). `--threads 0` is refused in one line.
+#[test]
+fn threads_give_the_same_file_byte_for_byte() {
+    let dir = WorkDir::new();
+    for t in ["1", "2", "3"] {
+        run(
+            &dir,
+            &["--members", "24", "--threads", t],
+            &format!("t{t}.parquet"),
+        );
+    }
+    let one = std::fs::read(dir.path("t1.parquet")).unwrap();
+    assert!(one.len() > 100_000, "{} bytes", one.len());
+    for t in ["2", "3"] {
+        let other = std::fs::read(dir.path(&format!("t{t}.parquet"))).unwrap();
+        assert!(other == one, "--threads {t} wrote another file");
+    }
+    let out = dir.str("z.parquet");
+    let args = [
+        "run",
+        "preset:steel-n38-dw-19",
+        "--members",
+        "8",
+        "--threads",
+        "0",
+        "-o",
+        out.as_str(),
+    ];
+    let ran = Tool::Sim.run(&args);
+    ran.one_line_error(Tool::Sim, &["--threads", "0"]);
+    assert_eq!(ran.code(), Some(2));
+    assert!(!dir.path("z.parquet").exists());
+}

@@ -2,7 +2,7 @@
 
 use chain_sim::integrator::ensemble::{EnsembleKernel, EnsembleState};
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
-use chain_sim::{Chain, Overrides, Plan, RunConfig, load_config};
+use chain_sim::{Chain, Overrides, Plan, RunConfig, Simulation, SimulationOptions, load_config};
 
 fn preset(name: &str) -> (Chain, Plan) {
     let loaded = load_config(&format!("preset:{name}"), &Overrides::default()).unwrap();
@@ -125,6 +125,132 @@ fn fast_lanes_are_bit_identical_to_single_fast_runs() {
         Kernel::Fastest,
         EnsembleKernel::Fast,
     );
+}
+
+/// An ensemble of `k` members of `name`, `samples` samples every
+/// `every_us`.
+fn simulation(
+    name: &str,
+    k: i64,
+    every_us: f64,
+    samples: u64,
+    exact: bool,
+    threads: usize,
+) -> Simulation {
+    let overrides = Overrides {
+        members: Some(k),
+        sample_every_us: Some(every_us),
+        t_end_us: Some(every_us * (samples - 1) as f64),
+        ..Overrides::default()
+    };
+    let loaded = load_config(&format!("preset:{name}"), &overrides).unwrap();
+    let options = SimulationOptions {
+        exact,
+        threads,
+        ..SimulationOptions::default()
+    };
+    Simulation::with_options(&loaded.config, "test", options).unwrap()
+}
+
+/// Every sample's rows, sample by sample: the serial reference.
+fn serial_rows(sim: &mut Simulation) -> Vec<u64> {
+    let kn = sim.chain.len() * sim.members().len();
+    let (mut x, mut v) = (vec![0.0; kn], vec![0.0; kn]);
+    let mut rows = Vec::new();
+    while sim.has_next() {
+        sim.advance_to_next_sample("test").unwrap();
+        sim.all_xv(&mut x, &mut v);
+        rows.extend(x.iter().chain(&v).map(|z| z.to_bits()));
+    }
+    rows
+}
+
+/// The same samples through `advance_samples`, in calls of `counts`
+/// samples (cycled) until the last sample.
+fn threaded_rows(sim: &mut Simulation, counts: &[u64]) -> Vec<u64> {
+    let kn = sim.chain.len() * sim.members().len();
+    let mut rows = Vec::new();
+    for &count in counts.iter().cycle() {
+        let count = count.min(sim.plan.samples - 1 - sim.sample());
+        if count == 0 {
+            break;
+        }
+        let (mut x, mut v) = (
+            vec![0.0; kn * count as usize],
+            vec![0.0; kn * count as usize],
+        );
+        sim.advance_samples(count, &mut x, &mut v, "test").unwrap();
+        for (xs, vs) in x.chunks(kn).zip(v.chunks(kn)) {
+            rows.extend(xs.iter().chain(vs).map(|z| z.to_bits()));
+        }
+    }
+    rows
+}
+
+/// The groups of 8 members shared out over threads give every member's
+/// trajectory, energy checks and wall impulses bit for bit as the serial
+/// loop: 19 members (two full groups and a partial one) over 1, 2 and 3
+/// threads, with samples of fewer and of more steps than an energy-check
+/// block (339 and 1695), for both kernels.
+#[test]
+fn threads_change_nothing_bit_for_bit() {
+    for exact in [true, false] {
+        for (every_us, samples) in [(10.0, 40), (50.0, 9)] {
+            let mut serial = simulation("steel-n38-dw-19", 19, every_us, samples, exact, 1);
+            let reference = serial_rows(&mut serial);
+            assert!(reference.iter().any(|&b| b != 0));
+            for threads in [1, 2, 3] {
+                let mut sim = simulation("steel-n38-dw-19", 19, every_us, samples, exact, threads);
+                let rows = threaded_rows(&mut sim, &[1, 7, 3]);
+                let case = format!("exact {exact}, every {every_us} µs, {threads} threads");
+                assert_eq!(rows.len(), reference.len(), "{case}");
+                assert!(rows == reference, "{case}: the rows differ");
+                assert_eq!(sim.snapshot(), serial.snapshot(), "{case}");
+                assert_eq!(
+                    sim.max_rel_energy_error().to_bits(),
+                    serial.max_rel_energy_error().to_bits(),
+                    "{case}"
+                );
+                assert!(!sim.has_next());
+            }
+        }
+    }
+}
+
+/// A state that stops being finite is refused at the same sample, with
+/// the same line, whichever threads ran it.
+#[test]
+fn a_blow_up_is_the_same_error_on_any_threads() {
+    let overrides = Overrides {
+        members: Some(17),
+        dt_us: Some("40".into()),
+        t_end_us: Some(20000.0),
+        sample_every_us: Some(40.0),
+        ..Overrides::default()
+    };
+    let loaded = load_config("preset:steel-n38-dw-19", &overrides).unwrap();
+    let error = |threads: usize| {
+        let options = SimulationOptions {
+            threads,
+            ..SimulationOptions::default()
+        };
+        let mut sim = Simulation::with_options(&loaded.config, "test", options).unwrap();
+        let kn = sim.chain.len() * 17;
+        let count = sim.plan.samples - 1;
+        let (mut x, mut v) = (
+            vec![0.0; kn * count as usize],
+            vec![0.0; kn * count as usize],
+        );
+        let e = sim
+            .advance_samples(count, &mut x, &mut v, "test")
+            .expect_err("dt = 40 µs blows up");
+        (e.to_string(), sim.sample())
+    };
+    let (line, at) = error(1);
+    assert!(line.contains("no longer finite"), "{line}");
+    assert!(at < 500, "stopped at sample {at}");
+    assert_eq!(error(2), (line.clone(), at));
+    assert_eq!(error(3), (line, at));
 }
 
 #[test]
