@@ -158,6 +158,9 @@ pub fn calibrate(
     if exact {
         args.push("--exact".into());
     }
+    // One thread, as a job step of one CPU runs it (a core-hour is the
+    // CPU time either way; more threads only add their hand-offs).
+    args.extend(["--threads".into(), "1".into()]);
     args.extend(["-q".into(), "-o".into(), "-".into()]);
     let shown = format!("chain-sim {}", args.join(" "));
     let mut times = Vec::new();
