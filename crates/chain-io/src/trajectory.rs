@@ -126,8 +126,10 @@ impl TrajectoryWriter {
         let samples_per_group = (ROW_GROUP_ROWS / rows_per_sample).max(1);
         // What the encoding costs decides how fast an ensemble runs: the
         // writer thread shares the CPUs with the kernel's. Measured on a
-        // 32-member N = 38 file (6·10⁶ rows), per row of writer CPU time:
-        // 47 ns as first written, 24 ns as set here, for a file 5 % larger.
+        // 32-member N = 38 file (6·10⁶ rows), side by side on a loaded
+        // machine, in writer CPU time per row: parquet-rs 96–102 ns with
+        // dictionaries and statistics, 46–53 ns as set here, and the whole
+        // TrajectoryWriter 100 → 60 ns, for a file 5 % larger.
         // * No dictionaries: x and v are all distinct, so a dictionary
         //   only costs hashing before the writer gives up on it; t, member
         //   and grain would compress to almost nothing with one, but
