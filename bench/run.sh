@@ -49,19 +49,36 @@ echo
 # Ensembles: K members in SIMD lanes, the whole process (integration,
 # sampling, Parquet output), against the C loop running the same K members
 # one after another. N = 38 for the first 50 ms (one end kicked), N = 1000
-# for its 5 ms (every grain kicked).
+# for its 5 ms (every grain kicked). The process uses every CPU it may
+# (the groups of 8 members on parallel threads, the writer beside them);
+# `1 thread` is the same run with --threads 1 (the writer still beside it).
+# Machines that share their cores are noisy (seconds of stolen time), so
+# each system runs BENCH_ROUNDS rounds of (chain-sim, C) side by side and
+# the ratio quoted is the median of the rounds' ratios.
 K=${BENCH_MEMBERS:-32}
-echo "ensembles of K = $K members (ns per member-grain-step):"
-printf '%-28s %12s %12s %12s %8s\n' system "chain-sim" "--exact" "C, K runs" "C/sim"
+R=${BENCH_ROUNDS:-3}
+median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
+echo "ensembles of K = $K members (ns per member-grain-step; $(nproc) CPUs, $R rounds):"
+printf '%-24s %10s %10s %10s %10s %8s %8s\n' system "chain-sim" "1 thread" "--exact" "C, K runs" "C/sim" "C/1 thr"
 for sys in n38:38:0:50000 n1000:1000:1:5000; do
   IFS=: read -r name n all t_end <<<"$sys"
-  line=$(./target/release/chain-sim run "$out/$name.json" --members "$K" --t-end-us "$t_end" -o "$out/$name-ens.parquet" 2>&1 | tail -1)
-  exact=$(./target/release/chain-sim run "$out/$name.json" --members "$K" --t-end-us "$t_end" --exact -o "$out/$name-ens.parquet" 2>&1 | tail -1 | member_ns_of)
-  sim=$(echo "$line" | member_ns_of)
-  dt=$(echo "$line" | dt_of)
-  steps=$(echo "$line" | sed -E 's/.* members, ([0-9]+) steps.*/\1/')
-  c=$("$out/baseline" "$n" "$all" "$dt" "$steps" "$K" | sed -E 's/^([0-9.]+) ns.*/\1/')
-  printf '%-28s %12s %12s %12s %8.2f\n' "N=$n × $K members" "$sim ns" "$exact ns" "$c ns" "$(echo "$c / $sim" | bc -l)"
+  run() { ./target/release/chain-sim run "$out/$name.json" --members "$K" --t-end-us "$t_end" -o "$out/$name-ens.parquet" "$@" 2>&1 | tail -1; }
+  exact="$(run --exact | member_ns_of) ns"
+  ratios=() ratios1=()
+  for r in $(seq 1 "$R"); do
+    line=$(run)
+    sim=$(echo "$line" | member_ns_of)
+    one=$(run --threads 1 | member_ns_of)
+    dt=$(echo "$line" | dt_of)
+    steps=$(echo "$line" | sed -E 's/.* members, ([0-9]+) steps.*/\1/')
+    c=$("$out/baseline" "$n" "$all" "$dt" "$steps" "$K" | sed -E 's/^([0-9.]+) ns.*/\1/')
+    ratio=$(echo "$c / $sim" | bc -l) ratio1=$(echo "$c / $one" | bc -l)
+    ratios+=("$ratio") ratios1+=("$ratio1")
+    printf '%-24s %10s %10s %10s %10s %8.2f %8.2f\n' "N=$n × $K, round $r" "$sim ns" "$one ns" "$exact" "$c ns" "$ratio" "$ratio1"
+    exact=""
+  done
+  printf '%-24s %10s %10s %10s %10s %8.2f %8.2f\n' "N=$n × $K, median" "" "" "" "" \
+    "$(printf '%s\n' "${ratios[@]}" | median)" "$(printf '%s\n' "${ratios1[@]}" | median)"
 done
 echo
 echo "kernel alone (no output):"
