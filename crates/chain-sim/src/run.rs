@@ -857,16 +857,11 @@ fn advance_into(
     block.x.resize(end, 0.0);
     block.v.resize(end, 0.0);
     let first = sim.sample();
-    let advanced = sim.advance_samples(count, &mut block.x[at..], &mut block.v[at..], source);
-    // The samples reached (all, unless the state stopped being finite).
-    let reached = sim.sample() - first;
-    block.x.truncate(at + reached as usize * values);
-    block.v.truncate(at + reached as usize * values);
-    let every = sim.plan.sample_every_us;
+    sim.advance_samples(count, &mut block.x[at..], &mut block.v[at..], source)?;
     block
         .t
-        .extend((first + 1..=sim.sample()).map(|s| s as f64 * every));
-    advanced
+        .extend((first + 1..=first + count).map(|s| sim.t_of(s)));
+    Ok(())
 }
 
 fn push_sample(block: &mut Block, sim: &Simulation, n: usize) {

@@ -23,7 +23,7 @@ use crate::chain::{AUTO_DT_DIVISOR, Chain, Plan};
 use crate::config::{RunConfig, TimeStep};
 use crate::ensemble;
 use crate::error::SimError;
-use crate::integrator::ensemble::{EnsembleKernel, EnsembleState, Group, LANES};
+use crate::integrator::ensemble::{EnsembleKernel, EnsembleState, Group, LANES, Shared};
 use crate::integrator::{self, ChainState, Integrator};
 
 /// The energy is checked at a sample once at least this many steps have
@@ -202,6 +202,67 @@ fn record_energy(worst: &mut f64, e0: f64, e: f64) {
         let rel = ((e - e0) / e0).abs();
         if rel.is_nan() || rel > *worst {
             *worst = if rel.is_nan() { f64::INFINITY } else { rel };
+        }
+    }
+}
+
+/// One thread's part of [`Simulation::advance_samples`]: a run of groups,
+/// its members' rows of every sample, and their worst energy errors.
+struct Lot<'a, 'g> {
+    groups: Vec<Group<'g>>,
+    x: Vec<&'a mut [f64]>,
+    v: Vec<&'a mut [f64]>,
+    worst: &'a mut [f64],
+}
+
+impl Lot<'_, '_> {
+    /// Advances the groups over their samples, from sample `first` of
+    /// `samples`, as [`Simulation::advance_to_next_sample`] does each,
+    /// and stops after a sample at which a group is no longer finite.
+    fn run(
+        mut self,
+        shared: &Shared<'_>,
+        initial: &[EnergyRecord],
+        mut schedule: CheckSchedule,
+        first: u64,
+        samples: u64,
+    ) -> Share {
+        let offset = self.groups[0].first();
+        let count = self.x.len() as u64;
+        for (done, (xs, vs)) in self.x.into_iter().zip(self.v).enumerate() {
+            let last = first + done as u64 + 2 >= samples;
+            let (groups, worst) = (&mut self.groups, &mut *self.worst);
+            schedule.sample(last, |step| match step {
+                Step::Advance(steps) => groups.iter_mut().for_each(|g| g.advance(shared, steps)),
+                Step::CheckEnergy => {
+                    for g in groups.iter() {
+                        let energies = g.total_energies(shared);
+                        for (l, &e) in energies[..g.len()].iter().enumerate() {
+                            let m = g.first() + l;
+                            record_energy(
+                                &mut worst[m - offset],
+                                initial[m].total_mg_mm2_per_us2,
+                                e,
+                            );
+                        }
+                    }
+                }
+            });
+            if !self.groups.iter().all(|g| g.is_finite()) {
+                return Share {
+                    schedule,
+                    samples: done as u64 + 1,
+                };
+            }
+            let n = shared.grains();
+            for g in &self.groups {
+                let rows = (g.first() - offset) * n..(g.first() - offset + g.len()) * n;
+                g.rows(n, &mut xs[rows.clone()], &mut vs[rows]);
+            }
+        }
+        Share {
+            schedule,
+            samples: count,
         }
     }
 }
@@ -477,7 +538,12 @@ impl Simulation {
 
     /// Time of the current sample, µs (an exact multiple of the interval).
     pub fn t_us(&self) -> f64 {
-        self.sample as f64 * self.plan.sample_every_us
+        self.t_of(self.sample)
+    }
+
+    /// Time of sample `sample`, µs.
+    pub fn t_of(&self, sample: u64) -> f64 {
+        sample as f64 * self.plan.sample_every_us
     }
 
     /// False once the last sample has been reached.
@@ -595,91 +661,42 @@ impl Simulation {
             unreachable!("threads > 1 only for lanes")
         };
         let (shared, groups) = state.split(*kernel, dt);
-        // Contiguous runs of groups, as even as whole groups allow, and
-        // each sample's rows cut at the same member boundaries.
+        // Contiguous runs of groups, as even as whole groups allow; each
+        // sample's rows and the worst errors cut at the same members.
         let per = groups.len().div_ceil(threads);
-        let mut runs: Vec<Vec<Group<'_>>> = Vec::new();
+        let mut lots = Vec::new();
         let mut groups = groups.into_iter().peekable();
+        let mut worst = &mut max_rel_error[..];
         while groups.peek().is_some() {
-            runs.push(groups.by_ref().take(per).collect());
+            let run: Vec<Group<'_>> = groups.by_ref().take(per).collect();
+            let (mine, rest) = worst.split_at_mut(run.iter().map(|g| g.len()).sum());
+            worst = rest;
+            lots.push(Lot {
+                groups: run,
+                x: Vec::new(),
+                v: Vec::new(),
+                worst: mine,
+            });
         }
-        let mut x_rows: Vec<Vec<&mut [f64]>> = runs.iter().map(|_| Vec::new()).collect();
-        let mut v_rows: Vec<Vec<&mut [f64]>> = runs.iter().map(|_| Vec::new()).collect();
-        for (xs, vs) in x.chunks_mut(kn).zip(v.chunks_mut(kn)) {
-            let (mut xs, mut vs) = (xs, vs);
-            for (r, run) in runs.iter().enumerate() {
-                let len = run.iter().map(|g| g.len()).sum::<usize>() * n;
-                let (xa, xb) = xs.split_at_mut(len);
-                let (va, vb) = vs.split_at_mut(len);
-                x_rows[r].push(xa);
-                v_rows[r].push(va);
+        for (mut xs, mut vs) in x.chunks_mut(kn).zip(v.chunks_mut(kn)) {
+            for lot in &mut lots {
+                let len = lot.worst.len() * n;
+                let (xa, xb) = std::mem::take(&mut xs).split_at_mut(len);
+                let (va, vb) = std::mem::take(&mut vs).split_at_mut(len);
+                lot.x.push(xa);
+                lot.v.push(va);
                 (xs, vs) = (xb, vb);
             }
         }
-        let mut errors: Vec<&mut [f64]> = Vec::new();
-        let mut rest = &mut max_rel_error[..];
-        for run in &runs {
-            let (a, b) = rest.split_at_mut(run.iter().map(|g| g.len()).sum());
-            errors.push(a);
-            rest = b;
-        }
-        let shared = &shared;
-        let initial = &initial[..];
-        let work = |mut run: Vec<Group<'_>>,
-                    x_rows: Vec<&mut [f64]>,
-                    v_rows: Vec<&mut [f64]>,
-                    worst: &mut [f64]| {
-            let mut schedule = schedule;
-            let offset = run[0].first();
-            for (done, (xs, vs)) in x_rows.into_iter().zip(v_rows).enumerate() {
-                let last = first + done as u64 + 2 >= samples;
-                schedule.sample(last, |step| match step {
-                    Step::Advance(steps) => run.iter_mut().for_each(|g| g.advance(shared, steps)),
-                    Step::CheckEnergy => {
-                        for g in &run {
-                            let energies = g.total_energies(shared);
-                            for (l, &e) in energies[..g.len()].iter().enumerate() {
-                                let m = g.first() + l;
-                                record_energy(
-                                    &mut worst[m - offset],
-                                    initial[m].total_mg_mm2_per_us2,
-                                    e,
-                                );
-                            }
-                        }
-                    }
-                });
-                if !run.iter().all(|g| g.is_finite()) {
-                    return Share {
-                        schedule,
-                        samples: done as u64 + 1,
-                    };
-                }
-                for g in &run {
-                    let at = (g.first() - offset) * n;
-                    let len = g.len() * n;
-                    g.rows(n, &mut xs[at..at + len], &mut vs[at..at + len]);
-                }
-            }
-            Share {
-                schedule,
-                samples: count,
-            }
-        };
+        let (shared, initial) = (&shared, &initial[..]);
+        let work = |lot: Lot<'_, '_>| lot.run(shared, initial, schedule, first, samples);
         let shares: Vec<Share> = std::thread::scope(|scope| {
-            let mut work_items = runs
-                .into_iter()
-                .zip(x_rows)
-                .zip(v_rows)
-                .zip(errors)
-                .map(|(((run, xr), vr), worst)| (run, xr, vr, worst));
-            let own = work_items.next().expect("at least one run");
-            let handles: Vec<_> = work_items
-                .map(|(run, xr, vr, worst)| scope.spawn(move || work(run, xr, vr, worst)))
-                .collect();
-            let mut shares = vec![work(own.0, own.1, own.2, own.3)];
+            let mut lots = lots.into_iter();
+            let own = lots.next().expect("at least one lot");
+            let others: Vec<_> = lots.map(|lot| scope.spawn(move || work(lot))).collect();
+            let mut shares = vec![work(own)];
             shares.extend(
-                handles
+                others
                     .into_iter()
                     .map(|h| h.join().expect("a kernel thread does not panic")),
             );
@@ -694,7 +711,7 @@ impl Simulation {
             .map_or(schedule, |s| s.schedule);
         self.adopt(schedule);
         self.sample = first + done;
-        if done < count || !self.engine.is_finite() {
+        if done < count {
             return Err(self.not_finite(source));
         }
         Ok(())

@@ -367,6 +367,13 @@ pub struct Shared<'a> {
     prefactors: &'a [f64],
 }
 
+impl Shared<'_> {
+    /// N.
+    pub fn grains(&self) -> usize {
+        self.n
+    }
+}
+
 /// One group of (up to) 8 members, borrowed out of an [`EnsembleState`]
 /// by [`EnsembleState::split`].
 pub struct Group<'a> {
