@@ -187,9 +187,9 @@ impl EnsembleState {
         }
     }
 
-    /// Members in group g (8, or fewer in a partly filled last group).
+    /// Members in group g (see [`lanes_in_group`]).
     fn lanes_of(&self, g: usize) -> usize {
-        (self.members - g * LANES).min(LANES)
+        lanes_in_group(self.members, g)
     }
 
     fn gather(&self, buf: &[Lane], m: usize, out: &mut [f64]) {
@@ -330,7 +330,7 @@ impl EnsembleState {
             .enumerate()
             .map(|(g, ((((x, v), f), &floor), (left, right)))| Group {
                 first_member: g * LANES,
-                lanes: (members - g * LANES).min(LANES),
+                lanes: lanes_in_group(members, g),
                 x,
                 v,
                 f,
@@ -352,6 +352,12 @@ impl EnsembleState {
         };
         (shared, groups)
     }
+}
+
+/// Members in group g of an ensemble of `members`: 8, or fewer in a
+/// partly filled last group.
+fn lanes_in_group(members: usize, g: usize) -> usize {
+    (members - g * LANES).min(LANES)
 }
 
 /// What every group of an [`EnsembleState`] shares for steps of one dt.
