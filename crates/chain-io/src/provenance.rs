@@ -240,6 +240,19 @@ pub struct MemberRecord {
     pub wall_impulse_right_mg_mm_per_us: f64,
 }
 
+/// The engine that integrated a run (`chain.run.engine`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EngineRecord {
+    /// `single` (one member) or `lanes` (one member per SIMD lane).
+    pub name: String,
+    /// The kernel asked for or picked: `exact` or `avx512` (`kernel` beside
+    /// it names the compiled variant).
+    pub kernel: String,
+    /// Why this engine and kernel: the members, the physics, the CPU or
+    /// the request.
+    pub reason: String,
+}
+
 /// The simulator's run record, stored as JSON under [`RUN_KEY`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
@@ -261,6 +274,10 @@ pub struct RunRecord {
     /// `exact`): trajectories are bit-identical for the same kernel.
     #[serde(default)]
     pub kernel: String,
+    /// Which engine ran and why it was picked (absent in files written
+    /// before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub engine: Option<EngineRecord>,
     pub time_step: TimeStepRecord,
     pub t_end_us: f64,
     pub sample_every_us: f64,
@@ -534,6 +551,7 @@ impl RunRecord {
             kicks: Vec::new(),
             integrator: "none".into(),
             kernel: String::new(),
+            engine: None,
             time_step: TimeStepRecord {
                 requested: serde_json::Value::Null,
                 dt_us: sample_every_us,

@@ -2,7 +2,7 @@
 //! integration kernel alone (no output), for the two benchmark systems.
 use std::time::Instant;
 
-use chain_sim::integrator::ensemble::{EnsembleKernel, EnsembleState};
+use chain_sim::integrator::ensemble::EnsembleState;
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
 use chain_sim::{Chain, Plan, RunConfig};
 
@@ -37,7 +37,7 @@ fn main() {
         ("N=1000, all kicked ±v0", 1000, true),
     ] {
         let (chain, plan) = system(n, all);
-        for kernel in [Kernel::Fastest, Kernel::Exact] {
+        for kernel in [Kernel::Avx512, Kernel::Exact] {
             let mut state = ChainState::from_chain(chain.physics(), &chain.v0);
             let mut vv = VelocityVerlet::with_kernel(kernel);
             // Warm up into the dynamics, then time.
@@ -63,7 +63,7 @@ fn main() {
             .unwrap_or(32usize);
         let v0: Vec<Vec<f64>> = (0..k).map(|_| chain.v0.clone()).collect();
         let physics = chain.physics();
-        for kernel in [EnsembleKernel::Fast, EnsembleKernel::Exact] {
+        for kernel in [Kernel::Avx512, Kernel::Exact] {
             let mut state = EnsembleState::new(physics.masses(), physics.prefactors(), &v0);
             state.advance(kernel, plan.dt_us, 20_000);
             let target = 2e9 as u64;

@@ -14,20 +14,21 @@
 //! about two either way; the plan says which figure it used. The lanes
 //! engine integrates members in groups of [`LANES`], so an ensemble of
 //! K members costs as many steps as ⌈K/8⌉·8 members would
-//! ([`Engine::slots`]).
+//! ([`EngineId::slots`]).
 //!
 //! ```
-//! use chain_sim::cost::{Cost, Engine};
-//! let c = Cost::new(38, 1, 100_001, 339, 33_900_000, Engine::Single { exact: false });
+//! use chain_sim::cost::{Cost, EngineId};
+//! use chain_sim::engine::kernel::Kernel;
+//! let c = Cost::new(38, 1, 100_001, 339, 33_900_000, EngineId::for_members(1, Kernel::Avx512));
 //! assert_eq!(c.rows, 38 * 100_001);
 //! assert_eq!(c.grain_steps, 38 * 33_900_000);
 //! assert_eq!(c.bytes_per_row, 28); // t_us, grain, x_mm, v_mm_per_us
 //! assert!(!c.is_large());
 //! // 32 members in lanes: the ensemble schema, 4 full groups of 8
-//! let e = Cost::of_run(38, 32, 100_001, 33_900_000, Engine::for_members(32, false), true);
+//! let e = Cost::of_run(38, 32, 100_001, 33_900_000, EngineId::for_members(32, Kernel::Avx512), true);
 //! assert_eq!(e.bytes_per_row, 32); // and `member`
 //! assert_eq!(e.slots, 32);
-//! assert_eq!(Engine::for_members(5, false).slots(5), 8);
+//! assert_eq!(EngineId::for_members(5, Kernel::Avx512).slots(5), 8);
 //! ```
 
 use arrow_schema::Schema;
@@ -36,60 +37,8 @@ use arrow_schema::Schema;
 /// (`crate::integrator::ensemble`).
 pub use crate::integrator::ensemble::LANES;
 
-/// Which engine will run, for the time estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Engine {
-    /// One member: the single-chain kernels.
-    Single { exact: bool },
-    /// Several members, one per SIMD lane.
-    Lanes { exact: bool },
-}
-
-impl Engine {
-    /// The engine that integrates `members` members (held by one run or
-    /// shard): the single-chain kernels for one, lanes for more.
-    pub fn for_members(members: u64, exact: bool) -> Engine {
-        if members > 1 {
-            Engine::Lanes { exact }
-        } else {
-            Engine::Single { exact }
-        }
-    }
-
-    /// ns per (member-)grain-step, whole process (see the module doc).
-    pub fn ns_per_grain_step(self) -> f64 {
-        match self {
-            Engine::Single { exact: false } => 0.9,
-            Engine::Single { exact: true } => 1.3,
-            Engine::Lanes { exact: false } => 0.5,
-            Engine::Lanes { exact: true } => 1.9,
-        }
-    }
-
-    pub fn exact(self) -> bool {
-        match self {
-            Engine::Single { exact } | Engine::Lanes { exact } => exact,
-        }
-    }
-
-    /// `single` or `lanes`, and the kernel: `lanes, exact`.
-    pub fn describe(self) -> String {
-        let (engine, exact) = match self {
-            Engine::Single { exact } => ("single", exact),
-            Engine::Lanes { exact } => ("lanes", exact),
-        };
-        format!("{engine}, {}", if exact { "exact" } else { "fastest" })
-    }
-
-    /// The members integrated per step for `members` held: the lanes
-    /// engine fills whole groups of [`LANES`].
-    pub fn slots(self, members: u64) -> u64 {
-        match self {
-            Engine::Single { .. } => members,
-            Engine::Lanes { .. } => members.div_ceil(LANES as u64) * LANES as u64,
-        }
-    }
-}
+/// Which engine and kernel will run, for the time estimate.
+pub use crate::engine::EngineId;
 
 /// Bytes per trajectory row on disk, measured on N = 38 runs: 16.7 for one
 /// member, 16.8 with the member column (x and v are stored plain, 16
@@ -142,8 +91,8 @@ pub struct Cost {
     /// The estimate on disk: rows × [`DISK_BYTES_PER_ROW`] (or
     /// [`DISK_BYTES_PER_ENSEMBLE_ROW`]).
     pub bytes: u64,
-    pub engine: Engine,
-    /// Members per step the engine integrates ([`Engine::slots`]).
+    pub engine: EngineId,
+    /// Members per step the engine integrates ([`EngineId::slots`]).
     pub slots: u64,
     pub ns_per_grain_step: f64,
     /// steps × N × slots × ns.
@@ -161,10 +110,10 @@ impl Cost {
         samples: u64,
         steps_per_sample: u64,
         steps: u64,
-        engine: Engine,
+        engine: EngineId,
     ) -> Cost {
         let _ = steps_per_sample;
-        let ensemble = members > 1 || matches!(engine, Engine::Lanes { .. });
+        let ensemble = members > 1 || engine.kind == crate::engine::EngineKind::Lanes;
         Cost::of_run(grains, members, samples, steps, engine, ensemble)
     }
 
@@ -175,7 +124,7 @@ impl Cost {
         members: u64,
         samples: u64,
         steps: u64,
-        engine: Engine,
+        engine: EngineId,
         ensemble: bool,
     ) -> Cost {
         let per = grains.saturating_mul(members);
@@ -298,6 +247,7 @@ pub fn duration(s: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::{EngineKind, kernel::Kernel};
 
     #[test]
     fn units() {
@@ -323,10 +273,13 @@ mod tests {
 
     #[test]
     fn lanes_pad_to_whole_groups_and_time_follows() {
-        let e = Engine::for_members(12, false);
-        assert_eq!(e, Engine::Lanes { exact: false });
+        let e = EngineId::for_members(12, Kernel::Avx512);
+        assert_eq!(e.kind, EngineKind::Lanes);
         assert_eq!(e.slots(12), 16);
-        assert_eq!(Engine::for_members(1, true), Engine::Single { exact: true });
+        assert_eq!(
+            EngineId::for_members(1, Kernel::Exact).kind,
+            EngineKind::Single
+        );
         let c = Cost::of_run(10, 12, 11, 1000, e, true);
         assert_eq!(c.grain_steps, 1000 * 10 * 12);
         assert!((c.seconds - 1000.0 * 10.0 * 16.0 * 0.5e-9).abs() < 1e-15);
@@ -339,15 +292,25 @@ mod tests {
     #[test]
     fn the_limits() {
         let steps = LARGE_GRAIN_STEPS / 38 + 1;
-        assert!(Cost::new(38, 1, 2, 1, steps, Engine::Single { exact: false }).is_large());
-        assert!(!Cost::new(38, 1, 2, 1, steps - 1, Engine::Single { exact: false }).is_large());
+        assert!(Cost::new(38, 1, 2, 1, steps, EngineId::for_members(1, Kernel::Avx512)).is_large());
+        assert!(
+            !Cost::new(
+                38,
+                1,
+                2,
+                1,
+                steps - 1,
+                EngineId::for_members(1, Kernel::Avx512)
+            )
+            .is_large()
+        );
         let line = Cost::new(
             38,
             32,
             100_001,
             1,
             1e11 as u64,
-            Engine::Lanes { exact: true },
+            EngineId::for_members(32, Kernel::Exact),
         )
         .line();
         assert!(line.starts_with("38 grains × 32 members, 1.00e11 steps (1.22e14 grain-steps), 100001 samples → 1.22e8 rows, ≈ 2.07 GB on disk, ≈ "), "{line}");

@@ -11,6 +11,7 @@ use chain_io::{OutputTarget, RunRecord, TrajectoryReader, TrajectoryWriter};
 use crate::chain::AUTO_DT_DIVISOR;
 use crate::checkpoint::{self, At, Every, Header, PlanRecord};
 use crate::config::RunConfig;
+use crate::engine::kernel::KernelRequest;
 use crate::error::SimError;
 use crate::simulation::{Simulation, SimulationOptions};
 
@@ -25,8 +26,8 @@ pub struct RunOptions {
     pub energy_tolerance: f64,
     /// Draw a progress bar (only when stderr is a terminal).
     pub progress: bool,
-    /// Use the bit-reproducible kernel (see `integrator::velocity_verlet`).
-    pub exact: bool,
+    /// The kernel asked for (see [`crate::engine::kernel`]).
+    pub kernel: KernelRequest,
     /// Run only these members of the config's ensemble (first, last).
     pub only_members: Option<(u32, u32)>,
     /// Start even past the sizes of [`crate::cost::Cost::is_large`].
@@ -47,7 +48,7 @@ impl Default for RunOptions {
             strict: false,
             energy_tolerance: DEFAULT_ENERGY_TOLERANCE,
             progress: true,
-            exact: false,
+            kernel: KernelRequest::Fastest,
             only_members: None,
             allow_large: false,
             print_plan: false,
@@ -287,7 +288,7 @@ pub fn run(
         config,
         source,
         SimulationOptions {
-            exact: options.exact,
+            kernel: options.kernel,
             only_members: options.only_members,
             threads: options.threads,
         },
@@ -342,7 +343,7 @@ pub fn run(
                 output: path.clone(),
                 source: source.into(),
                 config: config_as_given.clone(),
-                exact: options.exact,
+                exact: options.kernel == KernelRequest::Exact,
                 only_members: options.only_members,
                 allow_large: options.allow_large,
                 every: every.into(),
@@ -408,7 +409,7 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
         &config,
         &header.source,
         SimulationOptions {
-            exact: header.exact,
+            kernel: KernelRequest::from_exact(header.exact),
             only_members: header.only_members,
             threads: options.threads,
         },
@@ -426,7 +427,7 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
     checkpoint::remove_unnamed(&dir, &header);
     let target = OutputTarget::File(header.output.clone());
     let mut opts = options.clone();
-    opts.exact = header.exact;
+    opts.kernel = KernelRequest::from_exact(header.exact);
     opts.only_members = header.only_members;
     opts.allow_large = header.allow_large;
     let (part_rows, state) = match &header.at {

@@ -2,12 +2,10 @@
 //! sample: the library's way to run a simulation without files.
 //!
 //! One [`Simulation`] holds one or more *members* (realisations of the
-//! system; see [`crate::ensemble`]) and one engine that advances them all:
-//!
-//! * one member: the single-chain [`crate::integrator::VelocityVerlet`]
-//!   kernels (a plain run, or one member of an ensemble rerun alone);
-//! * several: [`crate::integrator::ensemble`], one member per SIMD lane,
-//!   each bit-identical to its single-chain run.
+//! system; see [`crate::ensemble`]) and one [`Engine`] that advances them
+//! all, picked by [`engine::select`] for the members and the kernel asked
+//! for (the single-chain engine for one member, the lanes for several,
+//! each member bit-identical to its single-chain run).
 //!
 //! Both advance in the same blocks (at most [`ENERGY_CHECK_MAX_STEPS`]
 //! steps, and whole sample intervals), check every member's energy at the
@@ -16,83 +14,24 @@
 //! whichever thread ran its group ([`Simulation::advance_samples`]).
 
 use chain_io::{
-    EnergyRecord, EnsembleRecord, MemberRecord, RunRecord, RunSummary, TimeStepRecord, ToolInfo,
+    EnergyRecord, EngineRecord, EnsembleRecord, MemberRecord, RunRecord, RunSummary,
+    TimeStepRecord, ToolInfo,
 };
 
 use crate::chain::{AUTO_DT_DIVISOR, Chain, Plan};
 use crate::config::{RunConfig, TimeStep};
+use crate::engine::kernel::KernelRequest;
+use crate::engine::{self, Engine, EngineId, Needs, Selection, cpu::Cpu};
 use crate::ensemble;
 use crate::error::SimError;
-use crate::integrator::ensemble::{EnsembleKernel, EnsembleState, Group, LANES, Shared};
-use crate::integrator::{self, ChainState, Integrator};
+use crate::integrator::ensemble::{Group, Shared};
+use crate::integrator::{self, ChainState};
 
 /// The energy is checked at a sample once at least this many steps have
 /// passed since the last check, and within a sample every
 /// [`ENERGY_CHECK_MAX_STEPS`] steps.
 pub const ENERGY_CHECK_MIN_STEPS: u64 = 64;
 pub const ENERGY_CHECK_MAX_STEPS: u64 = 1024;
-
-/// What advances the members.
-enum Engine {
-    Single {
-        state: ChainState,
-        integrator: Box<dyn Integrator + Send>,
-    },
-    Lanes {
-        state: EnsembleState,
-        kernel: EnsembleKernel,
-    },
-}
-
-impl Engine {
-    fn advance(&mut self, dt: f64, steps: u64) {
-        match self {
-            Engine::Single { state, integrator } => integrator.advance(state, dt, steps),
-            Engine::Lanes { state, kernel } => state.advance(*kernel, dt, steps),
-        }
-    }
-
-    fn energy(&self, slot: usize) -> EnergyRecord {
-        match self {
-            Engine::Single { state, .. } => state.energy(),
-            Engine::Lanes { state, .. } => state.energy(slot),
-        }
-    }
-
-    /// Every slot's total energy (the lanes all at once; a single engine
-    /// holds one slot).
-    fn total_energies(&self) -> Vec<f64> {
-        match self {
-            Engine::Single { state, .. } => vec![state.energy().total_mg_mm2_per_us2],
-            Engine::Lanes { state, .. } => {
-                let mut out = Vec::with_capacity(state.members());
-                state.total_energies(&mut out);
-                out
-            }
-        }
-    }
-
-    fn wall_impulse(&self, slot: usize) -> [f64; 2] {
-        match self {
-            Engine::Single { state, .. } => state.wall_impulse(),
-            Engine::Lanes { state, .. } => state.wall_impulse(slot),
-        }
-    }
-
-    fn is_finite(&self) -> bool {
-        match self {
-            Engine::Single { state, .. } => state.is_finite(),
-            Engine::Lanes { state, .. } => state.is_finite(),
-        }
-    }
-
-    fn kernel_name(&self) -> &'static str {
-        match self {
-            Engine::Single { integrator, .. } => integrator.variant(),
-            Engine::Lanes { kernel, .. } => kernel.single_kernel_name(),
-        }
-    }
-}
 
 /// The ensemble a simulation belongs to.
 #[derive(Debug, Clone, PartialEq)]
@@ -107,8 +46,9 @@ pub struct EnsembleSetup {
 /// How a simulation is built beyond its config.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SimulationOptions {
-    /// The bit-reproducible kernel (see `integrator::velocity_verlet`).
-    pub exact: bool,
+    /// The kernel asked for (`--kernel`; `Exact` is `--exact`, the
+    /// bit-reproducible one: see [`crate::engine::kernel`]).
+    pub kernel: KernelRequest,
     /// Run only these members of the config's ensemble, `first..=last`
     /// (each bit-identical to its rows in the whole ensemble's file): a
     /// rerun of one member, or one shard of an ensemble split across jobs.
@@ -141,7 +81,9 @@ pub struct SimulationState {
 pub struct Simulation {
     pub chain: Chain,
     pub plan: Plan,
-    engine: Engine,
+    engine: Box<dyn Engine>,
+    /// Which engine and kernel, and why.
+    selection: Selection,
     /// The members held, in order.
     members: Vec<u32>,
     ensemble: Option<EnsembleSetup>,
@@ -283,17 +225,17 @@ impl Simulation {
         Self::with_options(config, source, SimulationOptions::default())
     }
 
-    /// As [`Simulation::new`]; `exact` picks the bit-reproducible kernel.
+    /// As [`Simulation::new`], on the kernel `kernel` asks for.
     pub fn with_kernel(
         config: &RunConfig,
         source: &str,
-        exact: bool,
+        kernel: KernelRequest,
     ) -> Result<Simulation, SimError> {
         Self::with_options(
             config,
             source,
             SimulationOptions {
-                exact,
+                kernel,
                 ..SimulationOptions::default()
             },
         )
@@ -306,16 +248,15 @@ impl Simulation {
     ) -> Result<Simulation, SimError> {
         let chain = Chain::from_config(config, source)?;
         let plan = Plan::from_config(config, &chain, source)?;
-        let integrator = integrator::by_name(config.integrator.as_deref(), options.exact)
-            .ok_or_else(|| SimError::Config {
-                path: source.into(),
-                field: "integrator".into(),
-                problem: format!(
-                    "unknown scheme `{}`; known: {}",
-                    chain_io::clip(config.integrator.as_deref().unwrap_or("")),
-                    integrator::KNOWN.join(", ")
-                ),
-            })?;
+        integrator::scheme(config.integrator.as_deref()).ok_or_else(|| SimError::Config {
+            path: source.into(),
+            field: "integrator".into(),
+            problem: format!(
+                "unknown scheme `{}`; known: {}",
+                chain_io::clip(config.integrator.as_deref().unwrap_or("")),
+                integrator::KNOWN.join(", ")
+            ),
+        })?;
         let physics = chain.physics();
         let (ensemble, members, v0s) = match (&config.ensemble, options.only_members) {
             (None, None) => (None, vec![0], vec![chain.v0.clone()]),
@@ -351,27 +292,16 @@ impl Simulation {
                 (Some(setup), members, v0s)
             }
         };
-        let engine = if v0s.len() == 1 {
-            Engine::Single {
-                state: ChainState::from_chain(physics, &v0s[0]),
-                integrator,
-            }
-        } else {
-            Engine::Lanes {
-                state: EnsembleState::new(physics.masses(), physics.prefactors(), &v0s),
-                kernel: if options.exact {
-                    EnsembleKernel::Exact
-                } else {
-                    EnsembleKernel::Fast
-                },
-            }
-        };
+        let selection = engine::select(&Needs::hertz(v0s.len()), options.kernel, &Cpu::this())
+            .map_err(|problem| SimError::Usage(format!("--kernel: {problem}")))?;
+        let engine = engine::build(selection.id, &physics, &v0s);
         let initial = (0..members.len()).map(|s| engine.energy(s)).collect();
         let k = members.len();
         Ok(Simulation {
             chain,
             plan,
             engine,
+            selection,
             members,
             ensemble,
             initial,
@@ -391,10 +321,9 @@ impl Simulation {
     /// # Panics
     /// For a simulation of several members: use [`Simulation::member_x`].
     pub fn state(&self) -> &ChainState {
-        match &self.engine {
-            Engine::Single { state, .. } => state,
-            Engine::Lanes { .. } => panic!("several members: use member_x / member_v"),
-        }
+        self.engine
+            .chain_state()
+            .expect("several members: use member_x / member_v")
     }
 
     /// The members held, in order.
@@ -408,33 +337,18 @@ impl Simulation {
 
     /// Displacements of the member in slot `slot` (grains 1..=N), into `out`.
     pub fn member_x(&self, slot: usize, out: &mut [f64]) {
-        match &self.engine {
-            Engine::Single { state, .. } => out.copy_from_slice(state.x()),
-            Engine::Lanes { state, .. } => state.x_of(slot, out),
-        }
+        self.engine.x_of(slot, out);
     }
 
     /// Displacements then velocities of every member slot, member-major
     /// (slot s's N values at s·N), into `x` and `v` (K·N each).
     pub fn all_xv(&self, x: &mut [f64], v: &mut [f64]) {
-        match &self.engine {
-            Engine::Single { state, .. } => {
-                x.copy_from_slice(state.x());
-                v.copy_from_slice(state.v());
-            }
-            Engine::Lanes { state, .. } => {
-                state.x_all(x);
-                state.v_all(v);
-            }
-        }
+        self.engine.all_xv(x, v);
     }
 
     /// Velocities of the member in slot `slot`, into `out`.
     pub fn member_v(&self, slot: usize, out: &mut [f64]) {
-        match &self.engine {
-            Engine::Single { state, .. } => out.copy_from_slice(state.v()),
-            Engine::Lanes { state, .. } => state.v_of(slot, out),
-        }
+        self.engine.v_of(slot, out);
     }
 
     pub fn integrator_name(&self) -> &'static str {
@@ -444,7 +358,12 @@ impl Simulation {
     /// The kernel whose arithmetic ran (`avx512`, `exact-avx2`, `exact`):
     /// every member is bit-identical to a single run on this kernel.
     pub fn integrator_variant(&self) -> &'static str {
-        self.engine.kernel_name()
+        self.engine.variant()
+    }
+
+    /// The engine and kernel that run, and why they were picked.
+    pub fn selection(&self) -> &Selection {
+        &self.selection
     }
 
     /// The state beyond the config, for a checkpoint (at a sample).
@@ -492,10 +411,7 @@ impl Simulation {
             ));
         }
         for (slot, ((x, v), imp)) in state.xv.iter().zip(&state.wall_impulse).enumerate() {
-            match &mut self.engine {
-                Engine::Single { state, .. } => state.restore(x, v, *imp),
-                Engine::Lanes { state, .. } => state.restore(slot, x, v, *imp),
-            }
+            self.engine.restore(slot, x, v, *imp);
         }
         self.sample = state.sample;
         self.steps_since_check = state.steps_since_check;
@@ -506,26 +422,24 @@ impl Simulation {
 
     /// What the run will cost (see [`crate::cost`]).
     pub fn cost(&self) -> crate::cost::Cost {
-        let exact = self.integrator_variant() != "avx512";
         crate::cost::Cost::new(
             self.chain.len() as u64,
             self.members.len() as u64,
             self.plan.samples,
             self.plan.steps_per_sample,
             self.plan.steps(),
-            match self.engine {
-                Engine::Single { .. } => crate::cost::Engine::Single { exact },
-                Engine::Lanes { .. } => crate::cost::Engine::Lanes { exact },
-            },
+            self.engine.id(),
         )
     }
 
-    /// Which engine ran: `single` or `lanes`.
+    /// Which engine and kernel run.
+    pub fn engine_id(&self) -> EngineId {
+        self.engine.id()
+    }
+
+    /// Which engine runs: `single` or `lanes`.
     pub fn engine_name(&self) -> &'static str {
-        match self.engine {
-            Engine::Single { .. } => "single",
-            Engine::Lanes { .. } => "lanes",
-        }
+        self.engine.id().kind.name()
     }
 
     /// E(0) of the first member held.
@@ -583,9 +497,13 @@ impl Simulation {
             max_rel_error,
             ..
         } = self;
+        let mut energies = Vec::with_capacity(initial.len());
         schedule.sample(last, |step| match step {
             Step::Advance(steps) => engine.advance(dt, steps),
-            Step::CheckEnergy => record_energies(max_rel_error, initial, &engine.total_energies()),
+            Step::CheckEnergy => {
+                engine.total_energies(&mut energies);
+                record_energies(max_rel_error, initial, &energies);
+            }
         });
         self.adopt(schedule);
         self.sample += 1;
@@ -631,10 +549,7 @@ impl Simulation {
             self.sample + count < self.plan.samples,
             "past the last sample"
         );
-        let threads = match &self.engine {
-            Engine::Lanes { state, .. } => self.threads.min(state.members().div_ceil(LANES)),
-            Engine::Single { .. } => 1,
-        };
+        let threads = self.threads.min(self.engine.parts());
         if threads <= 1 || count == 0 {
             for (xs, vs) in x.chunks_mut(kn.max(1)).zip(v.chunks_mut(kn.max(1))) {
                 self.advance_to_next_sample(source)?;
@@ -646,15 +561,14 @@ impl Simulation {
         let (dt, first, samples) = (self.plan.dt_us, self.sample, self.plan.samples);
         let schedule = self.schedule();
         let Simulation {
-            engine: Engine::Lanes { state, kernel },
+            engine,
             initial,
             max_rel_error,
             ..
-        } = self
-        else {
-            unreachable!("threads > 1 only for lanes")
-        };
-        let (shared, groups) = state.split(*kernel, dt);
+        } = self;
+        let (shared, groups) = engine
+            .split(dt)
+            .expect("an engine of several parts lends them out");
         // Contiguous runs of groups, as even as whole groups allow; each
         // sample's rows and the worst errors cut at the same members.
         let per = groups.len().div_ceil(threads);
@@ -782,6 +696,11 @@ impl Simulation {
             kicks: self.chain.kicks_record(),
             integrator: self.integrator_name().into(),
             kernel: self.integrator_variant().into(),
+            engine: Some(EngineRecord {
+                name: self.selection.id.kind.name().into(),
+                kernel: self.selection.id.kernel.name().into(),
+                reason: self.selection.reason.clone(),
+            }),
             time_step: TimeStepRecord {
                 requested: match config.dt_us {
                     TimeStep::Auto => serde_json::json!(format!("auto (t_c / {AUTO_DT_DIVISOR})")),

@@ -428,3 +428,93 @@ fn presets_write_to_a_folder() {
             .json()
     );
 }
+
+/// `--kernel NAME` picks the kernel (`--exact` is `--kernel exact`), and
+/// `chain.run.engine` records the engine, the kernel and why: one member
+/// on the single-chain engine, several on the lanes; `--kernel avx512` on a
+/// CPU without AVX-512F is one error line and no output.
+#[test]
+fn the_kernel_asked_for_runs_and_the_record_says_which_engine_and_why() {
+    let short = ["--t-end-us", "20", "--sample-every-us", "10", "-q"];
+    let engine_of = |extra: &[&str]| {
+        let mut args = short.to_vec();
+        args.extend_from_slice(extra);
+        let (ran, dir) = run_to_dir("preset:steel-n38-dw-19", &args);
+        ran.ok();
+        let reader = TrajectoryReader::open(&dir.str("out.parquet")).unwrap();
+        let run = reader.run().clone();
+        (
+            run.engine.expect("chain.run.engine is recorded"),
+            run.kernel,
+        )
+    };
+    for flags in [&["--kernel", "exact"][..], &["--exact"][..]] {
+        let (engine, variant) = engine_of(flags);
+        assert_eq!(
+            (engine.name.as_str(), engine.kernel.as_str()),
+            ("single", "exact")
+        );
+        assert!(variant.starts_with("exact"), "{variant}");
+        assert!(
+            engine.reason.contains("1 member: the single engine"),
+            "{}",
+            engine.reason
+        );
+        assert!(
+            engine.reason.contains("--kernel exact"),
+            "{}",
+            engine.reason
+        );
+    }
+    let (engine, _) = engine_of(&["--members", "3", "--kernel", "exact"]);
+    assert_eq!(engine.name, "lanes");
+    assert!(
+        engine.reason.contains("single holds one member, not 3"),
+        "{}",
+        engine.reason
+    );
+
+    let avx512 = chain_sim::engine::cpu::Cpu::this().avx512f;
+    let mut args = short.to_vec();
+    args.extend_from_slice(&["--kernel", "avx512"]);
+    let (ran, dir) = run_to_dir("preset:steel-n38-dw-19", &args);
+    if avx512 {
+        ran.ok();
+        let run = TrajectoryReader::open(&dir.str("out.parquet"))
+            .unwrap()
+            .run()
+            .clone();
+        assert_eq!(run.engine.unwrap().kernel, "avx512");
+        assert_eq!(run.kernel, "avx512");
+    } else {
+        ran.one_line_error(Tool::Sim, &["--kernel", "needs AVX-512F"]);
+        assert!(dir.files().is_empty(), "left {:?}", dir.files());
+    }
+    let (fastest, _) = engine_of(&[]);
+    assert_eq!(fastest.kernel, if avx512 { "avx512" } else { "exact" });
+    assert!(
+        fastest.reason.contains("the fastest kernel this CPU has"),
+        "{}",
+        fastest.reason
+    );
+
+    let ran = Tool::Sim.run(&[
+        "run",
+        "preset:steel-n38-dw-19",
+        "-o",
+        "x.parquet",
+        "--exact",
+        "--kernel",
+        "avx512",
+    ]);
+    assert_eq!(ran.code(), Some(2), "{}", ran.stderr());
+    let ran = Tool::Sim.run(&[
+        "run",
+        "preset:steel-n38-dw-19",
+        "-o",
+        "x.parquet",
+        "--kernel",
+        "fast",
+    ]);
+    assert_eq!(ran.code(), Some(2), "{}", ran.stderr());
+}

@@ -1,6 +1,7 @@
 //! The ensemble kernels against the single-chain kernels, bit for bit.
 
-use chain_sim::integrator::ensemble::{EnsembleKernel, EnsembleState};
+use chain_sim::engine::kernel::KernelRequest;
+use chain_sim::integrator::ensemble::EnsembleState;
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
 use chain_sim::{Chain, Overrides, Plan, RunConfig, Simulation, SimulationOptions, load_config};
 
@@ -34,7 +35,7 @@ fn members(chain: &Chain, k: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn compare(name: &str, k: usize, blocks: &[u64], single: Kernel, lanes: EnsembleKernel) {
+fn compare(name: &str, k: usize, blocks: &[u64], single: Kernel, lanes: Kernel) {
     let (chain, plan) = preset(name);
     let v0 = members(&chain, k);
     let mut ens = EnsembleState::new(&chain.masses(), &chain.prefactors(), &v0);
@@ -86,19 +87,13 @@ fn exact_lanes_are_bit_identical_to_single_exact_runs() {
     let long: Vec<u64> = std::iter::repeat_n(1024, 300)
         .chain([700, 1, 1024])
         .collect();
-    compare(
-        "steel-n38-dw-19",
-        11,
-        &long,
-        Kernel::Exact,
-        EnsembleKernel::Exact,
-    );
+    compare("steel-n38-dw-19", 11, &long, Kernel::Exact, Kernel::Exact);
     compare(
         "toy-n39-3-rubber",
         5,
         &[1024, 333, 1024],
         Kernel::Exact,
-        EnsembleKernel::Exact,
+        Kernel::Exact,
     );
 }
 
@@ -111,19 +106,13 @@ fn fast_lanes_are_bit_identical_to_single_fast_runs() {
     let long: Vec<u64> = std::iter::repeat_n(1024, 300)
         .chain([700, 1, 1024])
         .collect();
-    compare(
-        "steel-n38-dw-19",
-        9,
-        &long,
-        Kernel::Fastest,
-        EnsembleKernel::Fast,
-    );
+    compare("steel-n38-dw-19", 9, &long, Kernel::Avx512, Kernel::Avx512);
     compare(
         "homogeneous-n38-teflon",
         8,
         &[1024, 55, 1024],
-        Kernel::Fastest,
-        EnsembleKernel::Fast,
+        Kernel::Avx512,
+        Kernel::Avx512,
     );
 }
 
@@ -145,7 +134,7 @@ fn simulation(
     };
     let loaded = load_config(&format!("preset:{name}"), &overrides).unwrap();
     let options = SimulationOptions {
-        exact,
+        kernel: KernelRequest::from_exact(exact),
         threads,
         ..SimulationOptions::default()
     };
@@ -259,7 +248,7 @@ fn speed() {
     for (name, k) in [("steel-n38-dw-19", 32usize), ("sweep-steel-n320", 32)] {
         let (chain, plan) = preset(name);
         let v0 = members(&chain, k);
-        for kernel in [EnsembleKernel::Fast, EnsembleKernel::Exact] {
+        for kernel in [Kernel::Avx512, Kernel::Exact] {
             let mut ens = EnsembleState::new(&chain.masses(), &chain.prefactors(), &v0);
             let t = std::time::Instant::now();
             let blocks = 100;
@@ -271,7 +260,7 @@ fn speed() {
             println!("{name} K={k} {kernel:?}: {ns:.3} ns per member-grain-step");
         }
         let mut s = ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
-        let mut vv = VelocityVerlet::with_kernel(Kernel::Fastest);
+        let mut vv = VelocityVerlet::with_kernel(Kernel::Avx512);
         let t = std::time::Instant::now();
         for _ in 0..1000 {
             vv.advance(&mut s, plan.dt_us, 1024);

@@ -4,13 +4,14 @@
 //! kernels (see `integrator::velocity_verlet`).
 
 use chain_physics::hertz;
+use chain_sim::engine::kernel::KernelRequest;
 use chain_sim::integrator::velocity_verlet::advance_exact_portable;
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
 use chain_sim::materials::lookup;
 use chain_sim::{Chain, RunConfig, Simulation};
 
 const V0: f64 = 9.899e-5;
-const KERNELS: [Kernel; 2] = [Kernel::Fastest, Kernel::Exact];
+const KERNELS: [Kernel; 2] = [Kernel::Avx512, Kernel::Exact];
 
 fn steel_mass(r: f64) -> f64 {
     lookup("stainless-steel").unwrap().density_mg_per_mm3 * 4.0 / 3.0
@@ -139,7 +140,8 @@ fn auto_dt_keeps_energy_error_below_1e_6_in_a_soft_wall_chain() {
         "\"auto\"",
     );
     for exact in [false, true] {
-        let mut sim = Simulation::with_kernel(&cfg, "test", exact).unwrap();
+        let mut sim =
+            Simulation::with_kernel(&cfg, "test", KernelRequest::from_exact(exact)).unwrap();
         while sim.has_next() {
             sim.advance_to_next_sample("test").unwrap();
         }
@@ -162,7 +164,8 @@ fn momentum_changes_by_the_wall_impulses() {
         "\"auto\"",
     );
     for exact in [false, true] {
-        let mut sim = Simulation::with_kernel(&cfg, "test", exact).unwrap();
+        let mut sim =
+            Simulation::with_kernel(&cfg, "test", KernelRequest::from_exact(exact)).unwrap();
         let p0 = sim.state().momentum();
         while sim.has_next() {
             sim.advance_to_next_sample("test").unwrap();
@@ -202,8 +205,10 @@ fn kick_times_32_is_time_over_2_and_displacement_times_16_exactly() {
     scaled.sample_every_us /= 2.0;
     scaled.dt_us = chain_sim::config::TimeStep::Fixed(0.005);
     for exact in [false, true] {
-        let mut a = Simulation::with_kernel(&base, "base", exact).unwrap();
-        let mut b = Simulation::with_kernel(&scaled, "scaled", exact).unwrap();
+        let mut a =
+            Simulation::with_kernel(&base, "base", KernelRequest::from_exact(exact)).unwrap();
+        let mut b =
+            Simulation::with_kernel(&scaled, "scaled", KernelRequest::from_exact(exact)).unwrap();
         assert_eq!(a.plan.steps_per_sample, b.plan.steps_per_sample);
         assert_eq!(b.state().overlap_floor(), 16.0 * a.state().overlap_floor());
         let mut moved = 0;
@@ -256,7 +261,7 @@ fn kernels_agree() {
     assert_eq!(portable.x(), exact.x());
     assert_eq!(portable.v(), exact.v());
     let mut fastest = new_state();
-    VelocityVerlet::with_kernel(Kernel::Fastest).advance(&mut fastest, dt, steps);
+    VelocityVerlet::with_kernel(Kernel::Avx512).advance(&mut fastest, dt, steps);
     let v_scale = V0;
     for i in 0..38 {
         assert!(

@@ -1,4 +1,5 @@
 use chain_sim::SimError;
+use chain_sim::engine::kernel::KernelRequest;
 use chain_sim::plan::{self, CalibrationKey, Part, ReportOptions, Sizing, Speed};
 
 /// What a sweep costs before it runs, or its makefile fragment.
@@ -59,7 +60,7 @@ pub struct Args {
     makefile: Option<String>,
     /// The kernel the runs will use, and that calibrations run.
     #[arg(long, value_enum, default_value = "fastest")]
-    kernel: Kernel,
+    kernel: KernelRequest,
     /// The longest a job step may run, in hours (overrides the sweep's
     /// `max_step_hours`): longer ensembles are split into member shards.
     #[arg(long, value_name = "HOURS", value_parser = super::positive)]
@@ -87,12 +88,6 @@ pub struct Args {
     /// the totals).
     #[arg(long)]
     json: bool,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum Kernel {
-    Exact,
-    Fastest,
 }
 
 /// Where the speed of each part comes from.
@@ -158,7 +153,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         .clone()
         .unwrap_or_else(|| plan::default_dir(&sweep.source));
     let dir = dir.trim_end_matches('/').to_owned();
-    let exact = args.kernel == Kernel::Exact;
+    let exact = args.kernel == KernelRequest::Exact;
     let sizing = Sizing {
         max_step_hours: args.max_step_hours.or(sweep.max_step_hours),
         ns_per_grain_step: args.ns_per_grain_step,
@@ -168,8 +163,8 @@ pub fn run(args: Args) -> Result<(), SimError> {
 
     if let Some(file) = &args.makefile {
         let mut made_by = format!("chain-sim plan {} --dir {dir}", sweep.source);
-        if exact {
-            made_by.push_str(" --kernel exact");
+        if args.kernel != KernelRequest::Fastest {
+            made_by.push_str(&format!(" --kernel {}", args.kernel.name()));
         }
         if let Some(h) = args.max_step_hours {
             made_by.push_str(&format!(" --max-step-hours {}", plan::number(h)));

@@ -1,4 +1,5 @@
 use chain_io::OutputTarget;
+use chain_sim::engine::kernel::KernelRequest;
 use chain_sim::{Overrides, RunOptions, SimError, load_config, run as simulate};
 
 /// Run a simulation and write its trajectory as Parquet.
@@ -95,9 +96,14 @@ pub struct Args {
           allow_hyphen_values = true,
           default_value_t = chain_sim::run::DEFAULT_ENERGY_TOLERANCE)]
     energy_tolerance: f64,
-    /// Use the exact kernel (correctly rounded square roots): bit-identical
-    /// trajectories on every machine, about half the speed of AVX-512.
-    #[arg(long)]
+    /// The kernel: `fastest` (what this CPU runs fastest), `exact`
+    /// (correctly rounded square roots: bit-identical trajectories on every
+    /// machine, about half the speed of AVX-512) or `avx512` (an error
+    /// without AVX-512F). `chain.run.engine` records which ran and why.
+    #[arg(long, value_enum, value_name = "NAME", default_value = "fastest")]
+    kernel: KernelRequest,
+    /// The same as `--kernel exact`.
+    #[arg(long, conflicts_with = "kernel")]
     exact: bool,
     /// Run an ensemble of K members (sets ensemble.members of the config).
     #[arg(long, value_name = "K", allow_hyphen_values = true)]
@@ -195,7 +201,11 @@ pub fn run(args: Args) -> Result<(), SimError> {
         strict: args.strict,
         energy_tolerance: args.energy_tolerance,
         progress: !args.quiet,
-        exact: args.exact,
+        kernel: if args.exact {
+            KernelRequest::Exact
+        } else {
+            args.kernel
+        },
         only_members: args.only_member.map(|m| (m, m)).or(args.only_members),
         allow_large: args.allow_large,
         // The plan is for a person watching; logs get the summary line.

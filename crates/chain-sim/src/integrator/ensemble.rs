@@ -18,11 +18,11 @@
 //! momentum), and each variant repeats, per lane, the floating-point
 //! operations of its single-chain counterpart in the same order:
 //!
-//! * [`EnsembleKernel::Exact`]: plain IEEE operations and correctly rounded
+//! * [`Kernel::Exact`]: plain IEEE operations and correctly rounded
 //!   square roots, no fused multiply-add. Member m is **bit-identical** to
 //!   a single exact run from member m's initial state with the same time
 //!   step (tested), on every machine.
-//! * [`EnsembleKernel::Fast`]: on CPUs with AVX-512F, the single-pass sweep
+//! * [`Kernel::Avx512`]: on CPUs with AVX-512F, the single-pass sweep
 //!   of the AVX-512 single-chain kernel (the same [`super::avx512`] force,
 //!   fused multiply-adds), lane-wise: member m is bit-identical to a single
 //!   AVX-512 run of member m. Elsewhere it is the exact kernel.
@@ -43,41 +43,11 @@ use super::avx512::KickFactors;
 #[cfg(target_arch = "x86_64")]
 use super::avx512::{self, ForceConstants};
 use super::state::{Lane, overlap_floor};
+use crate::engine::cpu::{has_avx2, has_avx512};
+use crate::engine::kernel::Kernel;
 
 /// Members per group: one AVX-512 vector of doubles (two AVX2 vectors).
 pub const LANES: usize = 8;
-
-/// Which variant to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum EnsembleKernel {
-    /// The fastest this CPU has (AVX-512 rsqrt sweep, else exact).
-    #[default]
-    Fast,
-    /// Correctly rounded square roots, bit-identical on every machine.
-    Exact,
-}
-
-impl EnsembleKernel {
-    /// The name recorded in `chain.run.kernel`: the single-chain kernel
-    /// whose results each member reproduces, with `-lanes`.
-    pub fn name(self) -> &'static str {
-        match (self, has_avx512()) {
-            (EnsembleKernel::Fast, true) => "avx512-lanes",
-            _ if has_avx512() => "exact-avx512-lanes",
-            _ if has_avx2() => "exact-avx2-lanes",
-            _ => "exact-lanes",
-        }
-    }
-
-    /// The single-chain kernel a member is bit-identical to.
-    pub fn single_kernel_name(self) -> &'static str {
-        match (self, has_avx512()) {
-            (EnsembleKernel::Fast, true) => "avx512",
-            _ if has_avx2() => "exact-avx2",
-            _ => "exact",
-        }
-    }
-}
 
 /// The state of K members of one chain.
 #[derive(Debug, Clone)]
@@ -268,7 +238,7 @@ impl EnsembleState {
 
     /// Advances every member by `steps` steps of `dt` (one block: the state
     /// is synchronised on entry and exit).
-    pub fn advance(&mut self, kernel: EnsembleKernel, dt: f64, steps: u64) {
+    pub fn advance(&mut self, kernel: Kernel, dt: f64, steps: u64) {
         if steps == 0 {
             return;
         }
@@ -282,7 +252,7 @@ impl EnsembleState {
     /// the compiled variants bit for bit.
     #[doc(hidden)]
     pub fn advance_exact_portable(&mut self, dt: f64, steps: u64) {
-        let (shared, mut groups) = self.split(EnsembleKernel::Exact, dt);
+        let (shared, mut groups) = self.split(Kernel::Exact, dt);
         for g in &mut groups {
             block_exact(&mut g.block(&shared), steps);
         }
@@ -293,7 +263,7 @@ impl EnsembleState {
     /// they may be advanced on separate threads: each member's operations
     /// are the same whichever thread runs its group, and the results are
     /// bit-identical to [`Self::advance`].
-    pub fn split(&mut self, kernel: EnsembleKernel, dt: f64) -> (Shared<'_>, Vec<Group<'_>>) {
+    pub fn split(&mut self, kernel: Kernel, dt: f64) -> (Shared<'_>, Vec<Group<'_>>) {
         let half_mass = self.half_masses();
         let EnsembleState {
             n,
@@ -316,7 +286,7 @@ impl EnsembleState {
         let half: Vec<f64> = inv_m.iter().map(|im| 0.5 * dt * im).collect();
         // The fast kernel's kick factors (A, B of `avx512`), from the same
         // weights.
-        let kicks = if kernel == EnsembleKernel::Fast && has_avx512() {
+        let kicks = if kernel == Kernel::Avx512 && has_avx512() {
             KickFactors::new(&half, &full, c)
         } else {
             KickFactors::default()
@@ -363,7 +333,7 @@ fn lanes_in_group(members: usize, g: usize) -> usize {
 /// What every group of an [`EnsembleState`] shares for steps of one dt.
 pub struct Shared<'a> {
     n: usize,
-    kernel: EnsembleKernel,
+    kernel: Kernel,
     dt: f64,
     c: &'a [f64],
     full: Vec<f64>,
@@ -433,7 +403,7 @@ impl Group<'_> {
         let mut block = self.block(s);
         #[cfg(target_arch = "x86_64")]
         {
-            if kernel == EnsembleKernel::Fast && has_avx512() {
+            if kernel == Kernel::Avx512 && has_avx512() {
                 // SAFETY: the CPU has AVX-512F (checked); the slices
                 // have the lengths `block_fast_avx512` indexes.
                 unsafe { block_fast_avx512(&mut block, steps) };
@@ -534,28 +504,6 @@ struct GroupBlock<'a> {
     floor: Lane,
     impulse_left: &'a mut Lane,
     impulse_right: &'a mut Lane,
-}
-
-fn has_avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -774,7 +722,7 @@ mod tests {
             })
             .collect();
         let mut s = EnsembleState::new(&masses, &a, &v0);
-        s.advance(EnsembleKernel::Exact, 0.05, 300);
+        s.advance(Kernel::Exact, 0.05, 300);
         let mut totals = Vec::new();
         s.total_energies(&mut totals);
         assert_eq!(totals.len(), 11);
@@ -801,7 +749,7 @@ mod tests {
             })
             .collect();
         let mut s = EnsembleState::new(&masses, &a, &v0);
-        s.advance(EnsembleKernel::Exact, 0.05, 200);
+        s.advance(Kernel::Exact, 0.05, 200);
         let (mut xs, mut vs) = (vec![0.0; 30], vec![0.0; 30]);
         s.x_all(&mut xs);
         s.v_all(&mut vs);

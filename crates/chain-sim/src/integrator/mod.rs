@@ -14,8 +14,9 @@ pub mod ensemble;
 pub mod state;
 pub mod velocity_verlet;
 
+pub use crate::engine::kernel::Kernel;
 pub use state::ChainState;
-pub use velocity_verlet::{Kernel, VelocityVerlet};
+pub use velocity_verlet::VelocityVerlet;
 
 /// A time-stepping scheme for the Hertzian chain.
 pub trait Integrator {
@@ -31,19 +32,15 @@ pub trait Integrator {
     fn advance(&mut self, state: &mut ChainState, dt_us: f64, steps: u64);
 }
 
-/// The scheme named in a config (`None` is the default).
-/// `exact` asks for the bit-reproducible variant where a scheme has one.
-pub fn by_name(name: Option<&str>, exact: bool) -> Option<Box<dyn Integrator + Send>> {
-    let kernel = if exact {
-        Kernel::Exact
-    } else {
-        Kernel::Fastest
-    };
+/// The canonical name of the scheme a config names (`None` is the
+/// default), or `None` for a scheme there is not. The engines
+/// ([`crate::engine`]) integrate it.
+pub fn scheme(name: Option<&str>) -> Option<&'static str> {
     match name.unwrap_or("velocity-verlet") {
-        "velocity-verlet" | "verlet" => Some(Box::new(VelocityVerlet::with_kernel(kernel))),
+        "velocity-verlet" | "verlet" => Some("velocity-verlet"),
         _ => None,
     }
 }
 
-/// The names `by_name` knows, for error messages.
+/// The names `scheme` knows, for error messages.
 pub const KNOWN: &[&str] = &["velocity-verlet"];

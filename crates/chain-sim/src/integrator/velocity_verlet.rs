@@ -48,16 +48,8 @@ use super::avx512::KickFactors;
 use super::avx512::{self, ForceConstants};
 use super::state::Aligned;
 use super::{ChainState, Integrator};
-
-/// Which kernel to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Kernel {
-    /// The fastest this CPU has.
-    #[default]
-    Fastest,
-    /// Correctly rounded square roots, bit-identical on every machine.
-    Exact,
-}
+use crate::engine::cpu::{Cpu, has_avx2, has_avx512};
+use crate::engine::kernel::Kernel;
 
 #[derive(Debug, Clone)]
 pub struct VelocityVerlet {
@@ -76,7 +68,7 @@ pub struct VelocityVerlet {
 
 impl Default for VelocityVerlet {
     fn default() -> Self {
-        Self::with_kernel(Kernel::Fastest)
+        Self::with_kernel(Kernel::fastest(&Cpu::this()))
     }
 }
 
@@ -97,13 +89,9 @@ impl VelocityVerlet {
         }
     }
 
-    /// The kernel that runs on this CPU, by name.
+    /// The compiled variant that runs on this CPU, by name.
     pub fn kernel_name(&self) -> &'static str {
-        match (self.kernel, has_avx512()) {
-            (Kernel::Fastest, true) => "avx512",
-            (_, _) if has_avx2() => "exact-avx2",
-            _ => "exact",
-        }
+        self.kernel.variant(&Cpu::this())
     }
 
     /// The buffers of `state` and the cached kick factors, for one block.
@@ -165,7 +153,7 @@ impl Integrator for VelocityVerlet {
         let mut k = self.block(state, dt);
         #[cfg(target_arch = "x86_64")]
         {
-            if self.kernel == Kernel::Fastest && has_avx512() {
+            if self.kernel == Kernel::Avx512 && has_avx512() {
                 // SAFETY: the CPU has AVX-512F (checked), and the buffers
                 // have the layout `block_avx512` reads (see state.rs).
                 unsafe { block_avx512(&mut k, steps) };
@@ -179,28 +167,6 @@ impl Integrator for VelocityVerlet {
         #[cfg(not(target_arch = "x86_64"))]
         block_exact(&mut k, steps);
         state.wall_impulse = k.impulse;
-    }
-}
-
-fn has_avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
     }
 }
 

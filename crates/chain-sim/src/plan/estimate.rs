@@ -67,7 +67,7 @@ pub struct CalibrationRun {
     /// steps × N × members it integrates.
     pub grain_steps: u64,
     /// The same with the members the engine integrates per step
-    /// ([`crate::cost::Engine::slots`]): what the speed is per.
+    /// ([`crate::cost::EngineId::slots`]): what the speed is per.
     pub slot_grain_steps: u64,
 }
 

@@ -66,7 +66,8 @@
 //! # Ok::<(), chain_sim::SimError>(())
 //! ```
 
-use crate::cost::{self, Cost, Engine};
+use crate::cost::{self, Cost, EngineId};
+use crate::engine::kernel::KernelRequest;
 
 pub mod estimate;
 mod json;
@@ -266,8 +267,11 @@ impl Part<'_> {
     }
 
     /// The engine that runs it.
-    pub fn engine(&self, exact: bool) -> Engine {
-        Engine::for_members(self.members(), exact)
+    pub fn engine(&self, exact: bool) -> EngineId {
+        EngineId::for_members(
+            self.members(),
+            KernelRequest::from_exact(exact).documented(),
+        )
     }
 
     /// What it costs at the documented speed of its engine on the kernel.

@@ -1,0 +1,106 @@
+//! What this CPU can run: the one place that asks it.
+//!
+//! The kernels are compiled for every x86-64 and pick their instructions
+//! at run time ([`Cpu::this`]); nothing is built with `target-cpu=native`.
+//! Elsewhere than x86-64 every feature reads as absent and only the
+//! portable exact kernel runs.
+//!
+//! ```
+//! use chain_sim::engine::cpu::Cpu;
+//! let cpu = Cpu::this();
+//! // AVX-512F implies AVX2 on every CPU that has it.
+//! assert!(!cpu.avx512f || cpu.avx2);
+//! assert!(!Cpu::portable().avx2);
+//! ```
+
+use std::sync::OnceLock;
+
+/// The instruction-set extensions the kernels use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Cpu {
+    /// AVX-512 Foundation: the fast kernels' `vrsqrt14pd` series and
+    /// 8-wide lanes.
+    pub avx512f: bool,
+    /// AVX2: the exact kernels compiled 4-wide.
+    pub avx2: bool,
+    /// Fused multiply-add (not used by the exact kernels, which must not
+    /// fuse).
+    pub fma: bool,
+}
+
+impl Cpu {
+    /// This machine's CPU, detected once per process.
+    pub fn this() -> Cpu {
+        static DETECTED: OnceLock<Cpu> = OnceLock::new();
+        *DETECTED.get_or_init(detect)
+    }
+
+    /// A CPU with none of the extensions (the portable build).
+    pub const fn portable() -> Cpu {
+        Cpu {
+            avx512f: false,
+            avx2: false,
+            fma: false,
+        }
+    }
+
+    /// The extensions present, for records and messages:
+    /// `AVX-512F, AVX2, FMA` or `none of AVX-512F, AVX2, FMA`.
+    pub fn describe(&self) -> String {
+        let present: Vec<&str> = [
+            (self.avx512f, "AVX-512F"),
+            (self.avx2, "AVX2"),
+            (self.fma, "FMA"),
+        ]
+        .iter()
+        .filter(|(has, _)| *has)
+        .map(|(_, name)| *name)
+        .collect();
+        if present.is_empty() {
+            "none of AVX-512F, AVX2, FMA".into()
+        } else {
+            present.join(", ")
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn detect() -> Cpu {
+    Cpu {
+        avx512f: std::arch::is_x86_feature_detected!("avx512f"),
+        avx2: std::arch::is_x86_feature_detected!("avx2"),
+        fma: std::arch::is_x86_feature_detected!("fma"),
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn detect() -> Cpu {
+    Cpu::portable()
+}
+
+/// AVX-512F on this CPU (the kernels' dispatch).
+pub(crate) fn has_avx512() -> bool {
+    Cpu::this().avx512f
+}
+
+/// AVX2 on this CPU (the exact kernels' 4-wide build).
+pub(crate) fn has_avx2() -> bool {
+    Cpu::this().avx2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detection_is_stable_and_described() {
+        assert_eq!(Cpu::this(), Cpu::this());
+        assert_eq!(Cpu::portable().describe(), "none of AVX-512F, AVX2, FMA");
+        let all = Cpu {
+            avx512f: true,
+            avx2: true,
+            fma: true,
+        };
+        assert_eq!(all.describe(), "AVX-512F, AVX2, FMA");
+    }
+}

@@ -1,0 +1,206 @@
+//! The kernels: the arithmetic an engine's steps are made of.
+//!
+//! | kernel | needs | δ^{3/2} | reproducible |
+//! |---|---|---|---|
+//! | `exact` | any CPU (built 4-wide for AVX2 where present) | δ·√δ, correctly rounded root, no fused multiply-add | bit-identical on every machine |
+//! | `avx512` | AVX-512F | `vrsqrt14pd` and a series, within 5.7·10⁻¹³ of the force ([`crate::integrator`]'s `avx512`) | bit-identical on AVX-512 machines |
+//!
+//! A run names what it wants with a [`KernelRequest`] (`--kernel NAME`;
+//! `--exact` is `--kernel exact`); [`KernelRequest::resolve`] turns it into
+//! the kernel that runs on this CPU, with the reason.
+//!
+//! ```
+//! use chain_sim::engine::cpu::Cpu;
+//! use chain_sim::engine::kernel::{Kernel, KernelRequest};
+//! let (k, why) = KernelRequest::Fastest.resolve(&Cpu::portable()).unwrap();
+//! assert_eq!(k, Kernel::Exact);
+//! assert!(why.contains("AVX-512F"));
+//! assert!(KernelRequest::Avx512.resolve(&Cpu::portable()).is_err());
+//! ```
+
+use super::cpu::Cpu;
+
+/// The arithmetic of a step. Results are bit-identical for the same
+/// kernel, scheme, time step and initial state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Kernel {
+    /// Plain IEEE operations, correctly rounded square roots, no fused
+    /// multiply-add: the same bits on every machine.
+    Exact,
+    /// AVX-512F: δ^{3/2} from `vrsqrt14pd` refined by a series, fused
+    /// multiply-adds. On a CPU without AVX-512F the kernels run the exact
+    /// arithmetic instead ([`Kernel::variant`] says so); a run never asks
+    /// for it there ([`KernelRequest::resolve`]).
+    Avx512,
+}
+
+impl Kernel {
+    /// Every kernel, slowest first.
+    pub const ALL: [Kernel; 2] = [Kernel::Exact, Kernel::Avx512];
+
+    /// The name `--kernel` takes and the plan prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Exact => "exact",
+            Kernel::Avx512 => "avx512",
+        }
+    }
+
+    /// The fastest kernel `cpu` runs.
+    pub fn fastest(cpu: &Cpu) -> Kernel {
+        if cpu.avx512f {
+            Kernel::Avx512
+        } else {
+            Kernel::Exact
+        }
+    }
+
+    /// The kernels `cpu` runs, slowest first.
+    pub fn available(cpu: &Cpu) -> Vec<Kernel> {
+        Kernel::ALL
+            .into_iter()
+            .filter(|k| k.unavailable(cpu).is_none())
+            .collect()
+    }
+
+    /// Why `cpu` cannot run this kernel, if it cannot.
+    pub fn unavailable(self, cpu: &Cpu) -> Option<String> {
+        match self {
+            Kernel::Exact => None,
+            Kernel::Avx512 if cpu.avx512f => None,
+            Kernel::Avx512 => Some(format!(
+                "kernel avx512 needs AVX-512F; this CPU has {}",
+                cpu.describe()
+            )),
+        }
+    }
+
+    /// The compiled variant that runs on `cpu`, as `chain.run.kernel`
+    /// records it: `avx512`, `exact-avx2` or `exact`. Every member of an
+    /// ensemble is bit-identical to a single run of this variant.
+    pub fn variant(self, cpu: &Cpu) -> &'static str {
+        match self {
+            Kernel::Avx512 if cpu.avx512f => "avx512",
+            _ if cpu.avx2 => "exact-avx2",
+            _ => "exact",
+        }
+    }
+
+    /// True for the kernel whose results are the same on every machine.
+    pub fn is_exact(self) -> bool {
+        self == Kernel::Exact
+    }
+}
+
+/// The kernel a run asks for (`--kernel NAME`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum KernelRequest {
+    /// The fastest this CPU has.
+    #[default]
+    Fastest,
+    /// The bit-reproducible kernel (`--exact`).
+    Exact,
+    /// The AVX-512 kernel (an error where the CPU lacks AVX-512F).
+    Avx512,
+}
+
+impl KernelRequest {
+    /// `--exact` as a request.
+    pub fn from_exact(exact: bool) -> KernelRequest {
+        if exact {
+            KernelRequest::Exact
+        } else {
+            KernelRequest::Fastest
+        }
+    }
+
+    /// The name `--kernel` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelRequest::Fastest => "fastest",
+            KernelRequest::Exact => "exact",
+            KernelRequest::Avx512 => "avx512",
+        }
+    }
+
+    /// The kernel this request runs on `cpu`, and why; an error line
+    /// when the CPU cannot run the kernel asked for.
+    pub fn resolve(self, cpu: &Cpu) -> Result<(Kernel, String), String> {
+        match self {
+            KernelRequest::Fastest => {
+                let k = Kernel::fastest(cpu);
+                let why = match k {
+                    Kernel::Avx512 => "the fastest kernel this CPU has (AVX-512F)".to_owned(),
+                    Kernel::Exact => format!(
+                        "the fastest kernel this CPU has (no AVX-512F; it has {})",
+                        cpu.describe()
+                    ),
+                };
+                Ok((k, why))
+            }
+            KernelRequest::Exact => Ok((
+                Kernel::Exact,
+                "asked for (--kernel exact): bit-identical on every machine".to_owned(),
+            )),
+            KernelRequest::Avx512 => match Kernel::Avx512.unavailable(cpu) {
+                Some(problem) => Err(problem),
+                None => Ok((Kernel::Avx512, "asked for (--kernel avx512)".to_owned())),
+            },
+        }
+    }
+
+    /// The kernel whose documented speed prices this request in a plan
+    /// for another machine: `fastest` is priced as the fastest kernel
+    /// there is.
+    pub fn documented(self) -> Kernel {
+        match self {
+            KernelRequest::Exact => Kernel::Exact,
+            KernelRequest::Fastest | KernelRequest::Avx512 => Kernel::Avx512,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const AVX512: Cpu = Cpu {
+        avx512f: true,
+        avx2: true,
+        fma: true,
+    };
+    const AVX2: Cpu = Cpu {
+        avx512f: false,
+        avx2: true,
+        fma: true,
+    };
+
+    #[test]
+    fn requests_resolve_per_cpu() {
+        assert_eq!(
+            KernelRequest::Fastest.resolve(&AVX512).unwrap().0,
+            Kernel::Avx512
+        );
+        assert_eq!(
+            KernelRequest::Fastest.resolve(&AVX2).unwrap().0,
+            Kernel::Exact
+        );
+        assert_eq!(
+            KernelRequest::Exact.resolve(&AVX512).unwrap().0,
+            Kernel::Exact
+        );
+        let refused = KernelRequest::Avx512.resolve(&AVX2).unwrap_err();
+        assert_eq!(
+            refused,
+            "kernel avx512 needs AVX-512F; this CPU has AVX2, FMA"
+        );
+    }
+
+    #[test]
+    fn variants_name_the_compiled_code() {
+        assert_eq!(Kernel::Avx512.variant(&AVX512), "avx512");
+        assert_eq!(Kernel::Exact.variant(&AVX512), "exact-avx2");
+        assert_eq!(Kernel::Exact.variant(&AVX2), "exact-avx2");
+        assert_eq!(Kernel::Exact.variant(&Cpu::portable()), "exact");
+    }
+}

@@ -1,0 +1,345 @@
+//! Engines: what advances a simulation's members, behind one interface.
+//!
+//! An *engine* holds the members' state in the layout its kernels want
+//! and advances them by whole steps of the scheme ([`crate::integrator`]);
+//! a *kernel* ([`kernel::Kernel`]) is the arithmetic of those steps. Two
+//! engines integrate velocity Verlet today:
+//!
+//! | engine | holds | layout | file |
+//! |---|---|---|---|
+//! | `single` | one member | one chain in padded lanes | [`single`] (over `integrator::velocity_verlet`) |
+//! | `lanes` | any number of members | one member per SIMD lane, 8 per group | [`lanes`] (over `integrator::ensemble`) |
+//!
+//! Each engine declares the physics it integrates ([`EngineKind::supports`])
+//! and the documented speed of each of its kernels
+//! ([`EngineId::ns_per_grain_step`]). [`select`] takes what a run needs
+//! ([`Needs`]), the kernel asked for and this CPU ([`cpu::Cpu`]), and picks
+//! the engine and kernel that support it at the lowest documented cost per
+//! member; [`Selection::reason`] says why, and `chain.run.engine` records
+//! both. A member's trajectory is bit-identical whichever engine runs it,
+//! for the same kernel (tested).
+//!
+//! ```
+//! use chain_sim::engine::{self, cpu::Cpu, kernel::{Kernel, KernelRequest}, EngineKind, Needs};
+//! let s = engine::select(&Needs::hertz(32), KernelRequest::Exact, &Cpu::portable()).unwrap();
+//! assert_eq!((s.id.kind, s.id.kernel), (EngineKind::Lanes, Kernel::Exact));
+//! let s = engine::select(&Needs::hertz(1), KernelRequest::Fastest, &Cpu::portable()).unwrap();
+//! assert_eq!(s.id.kind, EngineKind::Single);
+//! assert!(s.reason.contains("1 member"));
+//! ```
+
+pub mod cpu;
+pub mod kernel;
+pub mod lanes;
+pub mod single;
+
+use chain_io::EnergyRecord;
+
+use crate::integrator::ChainState;
+use crate::integrator::ensemble::{Group, LANES, Shared};
+use cpu::Cpu;
+use kernel::{Kernel, KernelRequest};
+
+/// What advances the members of one simulation, in blocks of steps.
+///
+/// Every method that takes a `slot` takes the index of a member among
+/// those the engine holds (0..[`Engine::members`]).
+pub trait Engine: Send {
+    /// Which engine and kernel this is.
+    fn id(&self) -> EngineId;
+
+    /// Members held.
+    fn members(&self) -> usize;
+
+    /// Advances every member by `steps` steps of `dt` (µs). On entry and
+    /// on exit the state is synchronised (x, v and the forces at one
+    /// instant).
+    fn advance(&mut self, dt: f64, steps: u64);
+
+    /// The energies of the member in `slot`.
+    fn energy(&self, slot: usize) -> EnergyRecord;
+
+    /// Every member's total energy, in slot order, into `out` (cleared
+    /// first).
+    fn total_energies(&self, out: &mut Vec<f64>);
+
+    /// ∫F dt of the left wall on grain 1 and of the right wall on grain N.
+    fn wall_impulse(&self, slot: usize) -> [f64; 2];
+
+    /// True when every member's state is finite.
+    fn is_finite(&self) -> bool;
+
+    /// Displacements of grains 1..=N of the member in `slot`.
+    fn x_of(&self, slot: usize, out: &mut [f64]);
+
+    /// Velocities of grains 1..=N of the member in `slot`.
+    fn v_of(&self, slot: usize, out: &mut [f64]);
+
+    /// Displacements then velocities of every member, member-major
+    /// (slot s's N values at s·N).
+    fn all_xv(&self, x: &mut [f64], v: &mut [f64]);
+
+    /// Puts back one member's state (a checkpoint's).
+    fn restore(&mut self, slot: usize, x: &[f64], v: &[f64], wall_impulse: [f64; 2]);
+
+    /// The compiled variant that runs (`avx512`, `exact-avx2`, `exact`),
+    /// as `chain.run.kernel` records it.
+    fn variant(&self) -> &'static str {
+        self.id().kernel.variant(&Cpu::this())
+    }
+
+    /// Independent parts that may advance on separate threads.
+    fn parts(&self) -> usize {
+        1
+    }
+
+    /// The parts of [`Engine::parts`] lent out separately, with what they
+    /// share for steps of `dt`; `None` for an engine of one part.
+    fn split(&mut self, _dt: f64) -> Option<(Shared<'_>, Vec<Group<'_>>)> {
+        None
+    }
+
+    /// The single chain's state, for an engine that holds one.
+    fn chain_state(&self) -> Option<&ChainState> {
+        None
+    }
+}
+
+/// The engines there are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum EngineKind {
+    /// One member: the single-chain kernels.
+    Single,
+    /// Any number of members, one per SIMD lane.
+    Lanes,
+}
+
+impl EngineKind {
+    pub const ALL: [EngineKind; 2] = [EngineKind::Single, EngineKind::Lanes];
+
+    /// `single` or `lanes`.
+    pub fn name(self) -> &'static str {
+        match self {
+            EngineKind::Single => "single",
+            EngineKind::Lanes => "lanes",
+        }
+    }
+
+    /// Why this engine cannot integrate `needs`, if it cannot: the physics
+    /// each engine declares.
+    pub fn supports(self, needs: &Needs) -> Result<(), String> {
+        match needs.law {
+            ContactLaw::Hertz => {}
+        }
+        match self {
+            EngineKind::Single if needs.members != 1 => {
+                Err(format!("holds one member, not {}", needs.members))
+            }
+            _ if needs.members == 0 => Err("no members".into()),
+            _ => Ok(()),
+        }
+    }
+
+    /// The kernels this engine is built with.
+    pub fn kernels(self) -> &'static [Kernel] {
+        &Kernel::ALL
+    }
+}
+
+/// One engine with one kernel: what a run or a plan is priced at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct EngineId {
+    pub kind: EngineKind,
+    pub kernel: Kernel,
+}
+
+impl EngineId {
+    /// The engine that holds `members` members with `kernel`: the
+    /// single-chain engine for one, lanes for more (what [`select`] picks).
+    pub fn for_members(members: u64, kernel: Kernel) -> EngineId {
+        EngineId {
+            kind: if members > 1 {
+                EngineKind::Lanes
+            } else {
+                EngineKind::Single
+            },
+            kernel,
+        }
+    }
+
+    /// Documented ns per (member-)grain-step, whole process, one kernel
+    /// thread: `make bench`'s figures, as [`crate::cost`]'s module doc
+    /// says where they were measured.
+    pub fn ns_per_grain_step(self) -> f64 {
+        match (self.kind, self.kernel) {
+            (EngineKind::Single, Kernel::Avx512) => 0.9,
+            (EngineKind::Single, Kernel::Exact) => 1.3,
+            (EngineKind::Lanes, Kernel::Avx512) => 0.5,
+            (EngineKind::Lanes, Kernel::Exact) => 1.9,
+        }
+    }
+
+    /// The members integrated per step for `members` held: the lanes
+    /// engine fills whole groups of [`LANES`].
+    pub fn slots(self, members: u64) -> u64 {
+        match self.kind {
+            EngineKind::Single => members,
+            EngineKind::Lanes => members.div_ceil(LANES as u64) * LANES as u64,
+        }
+    }
+
+    /// Documented ns per grain-step of each member held.
+    pub fn ns_per_member_grain_step(self, members: u64) -> f64 {
+        self.ns_per_grain_step() * self.slots(members.max(1)) as f64 / members.max(1) as f64
+    }
+
+    /// `lanes, exact`.
+    pub fn describe(self) -> String {
+        format!("{}, {}", self.kind.name(), self.kernel.name())
+    }
+}
+
+/// The contact laws the engines know.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactLaw {
+    /// F = (5/2) a δ^{3/2} on every contact ([`chain_physics::hertz`]).
+    Hertz,
+}
+
+/// What a run asks of an engine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Needs {
+    /// Members to hold.
+    pub members: usize,
+    pub law: ContactLaw,
+}
+
+impl Needs {
+    /// Conservative Hertz contacts for `members` members.
+    pub fn hertz(members: usize) -> Needs {
+        Needs {
+            members,
+            law: ContactLaw::Hertz,
+        }
+    }
+}
+
+/// The engine and kernel picked for a run, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Selection {
+    pub id: EngineId,
+    /// One line: why this engine and this kernel.
+    pub reason: String,
+}
+
+/// The engine and kernel that integrate `needs` on `cpu` at the lowest
+/// documented cost per member, among the kernels `request` allows; an
+/// error line when none can.
+pub fn select(needs: &Needs, request: KernelRequest, cpu: &Cpu) -> Result<Selection, String> {
+    let (kernel, kernel_why) = request.resolve(cpu)?;
+    let mut refusals = Vec::new();
+    let mut best: Option<EngineId> = None;
+    for kind in EngineKind::ALL {
+        if let Err(why) = kind.supports(needs) {
+            refusals.push(format!("{} {why}", kind.name()));
+            continue;
+        }
+        if !kind.kernels().contains(&kernel) {
+            refusals.push(format!("{} has no kernel {}", kind.name(), kernel.name()));
+            continue;
+        }
+        let id = EngineId { kind, kernel };
+        let members = needs.members as u64;
+        if best.is_none_or(|b| {
+            id.ns_per_member_grain_step(members) < b.ns_per_member_grain_step(members)
+        }) {
+            best = Some(id);
+        }
+    }
+    let Some(id) = best else {
+        return Err(format!("no engine runs this: {}", refusals.join("; ")));
+    };
+    let members = match needs.members {
+        1 => "1 member".to_owned(),
+        k => format!("{k} members"),
+    };
+    Ok(Selection {
+        id,
+        reason: format!(
+            "{members}: the {} engine, the cheapest per member that integrates Hertz contacts{}; kernel {}: {kernel_why}",
+            id.kind.name(),
+            if refusals.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", refusals.join("; "))
+            },
+            kernel.name()
+        ),
+    })
+}
+
+/// Builds the engine `id` for members starting at rest in the touching
+/// positions with velocities `v0s[slot]` (N each).
+pub fn build(id: EngineId, physics: &chain_physics::Chain, v0s: &[Vec<f64>]) -> Box<dyn Engine> {
+    match id.kind {
+        EngineKind::Single => Box::new(single::SingleEngine::new(id.kernel, physics, &v0s[0])),
+        EngineKind::Lanes => Box::new(lanes::LanesEngine::new(id.kernel, physics, v0s)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const AVX512: Cpu = Cpu {
+        avx512f: true,
+        avx2: true,
+        fma: true,
+    };
+
+    #[test]
+    fn one_member_runs_single_and_more_run_lanes() {
+        for (k, kind) in [
+            (1, EngineKind::Single),
+            (2, EngineKind::Lanes),
+            (33, EngineKind::Lanes),
+        ] {
+            for cpu in [AVX512, Cpu::portable()] {
+                let s = select(&Needs::hertz(k), KernelRequest::Fastest, &cpu).unwrap();
+                assert_eq!(s.id.kind, kind, "{k} members");
+                assert_eq!(s.id.kernel, Kernel::fastest(&cpu));
+            }
+        }
+    }
+
+    #[test]
+    fn the_reason_names_the_engine_the_kernel_and_the_refusals() {
+        let s = select(&Needs::hertz(8), KernelRequest::Fastest, &AVX512).unwrap();
+        assert!(
+            s.reason.starts_with("8 members: the lanes engine"),
+            "{}",
+            s.reason
+        );
+        assert!(
+            s.reason.contains("single holds one member, not 8"),
+            "{}",
+            s.reason
+        );
+        assert!(
+            s.reason.contains("kernel avx512: the fastest"),
+            "{}",
+            s.reason
+        );
+        let refused = select(&Needs::hertz(8), KernelRequest::Avx512, &Cpu::portable());
+        assert!(refused.unwrap_err().contains("needs AVX-512F"));
+        assert!(select(&Needs::hertz(0), KernelRequest::Exact, &AVX512).is_err());
+    }
+
+    #[test]
+    fn documented_costs_per_member_count_whole_groups() {
+        let lanes = EngineId::for_members(5, Kernel::Avx512);
+        assert_eq!(lanes.slots(5), 8);
+        assert_eq!(lanes.ns_per_member_grain_step(5), 0.5 * 8.0 / 5.0);
+        assert_eq!(EngineId::for_members(1, Kernel::Exact).slots(1), 1);
+    }
+}

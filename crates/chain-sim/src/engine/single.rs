@@ -1,0 +1,84 @@
+//! The single-chain engine: one member, velocity Verlet over the padded
+//! lanes of [`ChainState`] ([`crate::integrator::velocity_verlet`]).
+
+use chain_io::EnergyRecord;
+
+use super::kernel::Kernel;
+use super::{Engine, EngineId, EngineKind};
+use crate::integrator::{ChainState, Integrator, VelocityVerlet};
+
+pub struct SingleEngine {
+    state: ChainState,
+    scheme: VelocityVerlet,
+    kernel: Kernel,
+}
+
+impl SingleEngine {
+    /// The chain at rest in the touching positions with velocities `v0`.
+    pub fn new(kernel: Kernel, physics: &chain_physics::Chain, v0: &[f64]) -> SingleEngine {
+        SingleEngine {
+            state: ChainState::from_chain(physics.clone(), v0),
+            scheme: VelocityVerlet::with_kernel(kernel),
+            kernel,
+        }
+    }
+}
+
+impl Engine for SingleEngine {
+    fn id(&self) -> EngineId {
+        EngineId {
+            kind: EngineKind::Single,
+            kernel: self.kernel,
+        }
+    }
+
+    fn members(&self) -> usize {
+        1
+    }
+
+    fn advance(&mut self, dt: f64, steps: u64) {
+        self.scheme.advance(&mut self.state, dt, steps);
+    }
+
+    fn energy(&self, _slot: usize) -> EnergyRecord {
+        self.state.energy()
+    }
+
+    fn total_energies(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.push(self.state.energy().total_mg_mm2_per_us2);
+    }
+
+    fn wall_impulse(&self, _slot: usize) -> [f64; 2] {
+        self.state.wall_impulse()
+    }
+
+    fn is_finite(&self) -> bool {
+        self.state.is_finite()
+    }
+
+    fn x_of(&self, _slot: usize, out: &mut [f64]) {
+        out.copy_from_slice(self.state.x());
+    }
+
+    fn v_of(&self, _slot: usize, out: &mut [f64]) {
+        out.copy_from_slice(self.state.v());
+    }
+
+    fn all_xv(&self, x: &mut [f64], v: &mut [f64]) {
+        x.copy_from_slice(self.state.x());
+        v.copy_from_slice(self.state.v());
+    }
+
+    fn restore(&mut self, _slot: usize, x: &[f64], v: &[f64], wall_impulse: [f64; 2]) {
+        self.state.restore(x, v, wall_impulse);
+    }
+
+    fn variant(&self) -> &'static str {
+        self.scheme.variant()
+    }
+
+    fn chain_state(&self) -> Option<&ChainState> {
+        Some(&self.state)
+    }
+}
