@@ -55,6 +55,7 @@ pub mod numfmt;
 pub mod plan;
 pub mod presets;
 pub mod run;
+mod sample_writer;
 pub mod simulation;
 pub mod steel_clock;
 

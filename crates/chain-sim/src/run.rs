@@ -2,8 +2,6 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
-use std::thread;
 use std::time::Instant;
 
 use chain_io::{OutputTarget, RunRecord, TrajectoryReader, TrajectoryWriter};
@@ -13,6 +11,7 @@ use crate::checkpoint::{self, At, Every, Header, PlanRecord};
 use crate::config::RunConfig;
 use crate::engine::kernel::KernelRequest;
 use crate::error::SimError;
+use crate::sample_writer::{Block, Layout, Parts, RowSink, WriterThread, samples_per_block};
 use crate::simulation::{Simulation, SimulationOptions};
 
 /// Default energy-error level past which a run warns (or fails, `--strict`).
@@ -113,146 +112,34 @@ impl RunOutcome {
     }
 }
 
-/// Samples handed from the integrator to the writer thread: per sample,
-/// every member's N displacements and velocities, members in order.
-struct Block {
-    t: Vec<f64>,
-    x: Vec<f64>,
-    v: Vec<f64>,
-}
-
-/// What the integrator tells the writer thread.
-enum ToWriter {
-    Samples(Block),
-    /// Close the current part (a checkpoint) and report its rows.
-    Cut(SyncSender<Result<u64, SimError>>),
-}
-
-/// Where the writer thread puts the rows: the output itself, or the parts
-/// of a checkpoint folder.
-enum Sink {
-    Direct(TrajectoryWriter),
-    Parts(Parts),
-}
-
-/// The parts of a checkpointed run: part `next` is being written.
-struct Parts {
-    dir: PathBuf,
-    next: usize,
-    current: Option<(TrajectoryWriter, u64)>,
-    layout: Layout,
-    /// The record every part carries (structurally valid; the final file
-    /// gets the final one).
-    metadata: (String, String),
-}
-
-/// How rows are laid out: N grains, the members in order, and whether the
-/// file has a member column.
-#[derive(Clone)]
-struct Layout {
-    grains: usize,
-    members: Vec<u32>,
-    ensemble: bool,
-}
-
-impl Layout {
-    fn writer(&self, target: &OutputTarget) -> Result<TrajectoryWriter, SimError> {
-        Ok(if self.ensemble {
-            TrajectoryWriter::create_ensemble(target, self.grains, self.members.clone())?
-        } else {
-            TrajectoryWriter::create(target, self.grains)?
-        })
-    }
-
-    fn push(
-        &self,
-        w: &mut TrajectoryWriter,
-        t: f64,
-        member: u32,
-        x: &[f64],
-        v: &[f64],
-    ) -> Result<(), SimError> {
-        if self.ensemble {
-            w.push_member(t, member, x, v)?;
-        } else {
-            w.push(t, x, v)?;
-        }
-        Ok(())
-    }
-}
-
-impl Parts {
-    fn writer(&mut self) -> Result<&mut (TrajectoryWriter, u64), SimError> {
-        if self.current.is_none() {
-            let path = self.dir.join(checkpoint::part_name(self.next));
-            self.current = Some((self.layout.writer(&OutputTarget::File(path))?, 0));
-        }
-        Ok(self.current.as_mut().expect("just opened"))
-    }
-
-    /// Closes the current part (an empty part when nothing was written).
-    fn cut(&mut self) -> Result<u64, SimError> {
-        let (w, rows) = match self.current.take() {
-            Some(c) => c,
-            None => (
-                self.layout.writer(&OutputTarget::File(
-                    self.dir.join(checkpoint::part_name(self.next)),
-                ))?,
-                0,
-            ),
-        };
-        w.finish(vec![self.metadata.clone()])?;
-        self.next += 1;
-        Ok(rows)
-    }
-}
-
-fn write_blocks(mut sink: Sink, rx: Receiver<ToWriter>, layout: Layout) -> Result<Sink, SimError> {
-    let (n, k) = (layout.grains, layout.members.len());
-    for msg in rx {
-        match msg {
-            ToWriter::Samples(block) => {
-                for (s, t) in block.t.iter().enumerate() {
-                    for (slot, &member) in layout.members.iter().enumerate() {
-                        let at = (s * k + slot) * n;
-                        let (x, v) = (&block.x[at..at + n], &block.v[at..at + n]);
-                        match &mut sink {
-                            Sink::Direct(w) => layout.push(w, *t, member, x, v)?,
-                            Sink::Parts(parts) => {
-                                let (w, rows) = parts.writer()?;
-                                layout.push(w, *t, member, x, v)?;
-                                *rows += n as u64;
-                            }
-                        }
-                    }
-                }
-            }
-            ToWriter::Cut(reply) => {
-                let result = match &mut sink {
-                    Sink::Parts(parts) => parts.cut(),
-                    Sink::Direct(_) => Ok(0),
-                };
-                let failed = result.is_err();
-                let _ = reply.send(result);
-                if failed {
-                    break;
-                }
-            }
-        }
-    }
-    Ok(sink)
-}
-
-/// A checkpointed run's folder and what its next checkpoint needs.
+/// A checkpointed run's folder, what its next checkpoint needs, and the
+/// rows of each part written so far.
 struct Checkpointing {
     dir: PathBuf,
     header: Header,
     every: Every,
     last: Instant,
     last_sample: u64,
+    part_rows: Vec<u64>,
 }
 
 impl Checkpointing {
+    /// Saves the state at the simulation's sample after the parts so far
+    /// (`complete`: every sample is in them).
+    fn save(&mut self, sim: &Simulation, complete: bool) -> Result<(), SimError> {
+        let state = sim.snapshot();
+        self.header.at = Some(At {
+            state: state.clone(),
+            state_file: format!("state-{:06}.f64", self.part_rows.len()),
+            part_rows: self.part_rows.clone(),
+            complete,
+        });
+        checkpoint::save(&self.dir, &self.header, &state)?;
+        self.last = Instant::now();
+        self.last_sample = sim.sample();
+        Ok(())
+    }
+
     fn due(&self, sample: u64) -> bool {
         match self.every {
             Every::Seconds(s) => self.last.elapsed().as_secs_f64() >= s,
@@ -298,15 +185,21 @@ pub fn run(
         return Err(SimError::Run {
             path: source.into(),
             problem: format!(
-                "refused before the first step: {} (past {} of output or {:e} grain-steps; --allow-large starts it anyway)",
-                cost.line(),
+                "refused before the first step: {} rows, ≈ {} on disk, {} grain-steps (limits {}, {:e}; --allow-large starts it anyway)",
+                crate::cost::count(cost.rows),
+                crate::cost::bytes(cost.bytes),
+                crate::cost::count(cost.grain_steps),
                 crate::cost::bytes(crate::cost::LARGE_OUTPUT_BYTES),
                 crate::cost::LARGE_GRAIN_STEPS as f64
             ),
         });
     }
     if options.print_plan {
-        eprintln!("chain-sim: plan: {}", cost.line());
+        eprintln!(
+            "chain-sim: plan: {} on {}",
+            cost.line(),
+            sim.engine_id().describe()
+        );
     }
     let checkpointing = match options.checkpoint {
         None => None,
@@ -362,19 +255,21 @@ pub fn run(
                 every,
                 last: Instant::now(),
                 last_sample: 0,
+                part_rows: Vec::new(),
             })
         }
     };
-    drive(
-        sim,
+    let job = Job {
         config,
-        config_as_given,
+        as_given: config_as_given,
         source,
         target,
         options,
-        checkpointing,
-        Vec::new(),
-    )
+    };
+    match checkpointing {
+        None => drive_direct(sim, &job),
+        Some(c) => drive_checkpointed(sim, &job, c),
+    }
 }
 
 /// Finishes a checkpointed run from its checkpoint folder (or its output
@@ -448,31 +343,19 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
         every,
         last: Instant::now(),
         last_sample: sim.sample(),
-    };
-    let as_given = header.config.clone();
-    if complete {
-        return finish_parts(
-            sim,
-            &config,
-            as_given,
-            &header.source,
-            &target,
-            &opts,
-            checkpointing,
-            part_rows,
-            0.0,
-        );
-    }
-    drive(
-        sim,
-        &config,
-        as_given,
-        &header.source,
-        &target,
-        &opts,
-        Some(checkpointing),
         part_rows,
-    )
+    };
+    let job = Job {
+        config: &config,
+        as_given: header.config.clone(),
+        source: &header.source,
+        target: &target,
+        options: &opts,
+    };
+    if complete {
+        return finish_parts(sim, &job, checkpointing, 0.0);
+    }
+    drive_checkpointed(sim, &job, checkpointing)
 }
 
 /// The outcome of resuming a run that had finished.
@@ -499,45 +382,170 @@ fn plan_record(sim: &Simulation) -> PlanRecord {
     }
 }
 
-/// The integration loop with its writer thread, from the simulation's
-/// current sample (0, or a checkpoint's) to the end.
-#[allow(clippy::too_many_arguments)]
-fn drive(
-    mut sim: Simulation,
-    config: &RunConfig,
-    config_as_given: serde_json::Value,
-    source: &str,
-    target: &OutputTarget,
-    options: &RunOptions,
-    mut checkpointing: Option<Checkpointing>,
-    mut part_rows: Vec<u64>,
+/// What a run was asked to do, as every part of the driver needs it.
+struct Job<'a> {
+    config: &'a RunConfig,
+    /// The config exactly as given, for the record.
+    as_given: serde_json::Value,
+    source: &'a str,
+    target: &'a OutputTarget,
+    options: &'a RunOptions,
+}
+
+impl Job<'_> {
+    fn record(&self, sim: &Simulation) -> RunRecord {
+        sim.record(self.config, self.as_given.clone(), self.source)
+    }
+}
+
+/// How long the integration took, for the summary line.
+#[derive(Debug, Clone, Copy)]
+struct Timing {
+    wall_seconds: f64,
+    /// Steps integrated × N × members held.
+    grain_steps: f64,
+}
+
+impl Timing {
+    fn ns_per_grain_step(&self) -> f64 {
+        if self.grain_steps > 0.0 {
+            self.wall_seconds * 1e9 / self.grain_steps
+        } else {
+            0.0
+        }
+    }
+}
+
+/// A run straight into its output: integrate, then the footer.
+fn drive_direct(sim: Simulation, job: &Job<'_>) -> Result<RunOutcome, SimError> {
+    let writer = Layout::of(&sim).writer(job.target)?;
+    let (sim, writer, timing) = integrate(sim, job, writer, None)?;
+    finish(sim, writer, job, timing)
+}
+
+/// A checkpointed run, from its current sample (0, or a checkpoint's):
+/// integrate into the folder's parts, save the last checkpoint, assemble.
+fn drive_checkpointed(
+    sim: Simulation,
+    job: &Job<'_>,
+    mut c: Checkpointing,
 ) -> Result<RunOutcome, SimError> {
-    let n = sim.chain.len();
-    let k = sim.members().len();
-    let layout = Layout {
-        grains: n,
-        members: sim.members().to_vec(),
-        ensemble: sim.ensemble().is_some(),
-    };
-    let resumed = sim.sample() > 0 || !part_rows.is_empty();
-    let sink = match &checkpointing {
-        None => Sink::Direct(layout.writer(target)?),
-        Some(c) => Sink::Parts(Parts {
-            dir: c.dir.clone(),
-            next: part_rows.len() + 1,
-            current: None,
-            layout: layout.clone(),
-            metadata: sim
-                .record(config, config_as_given.clone(), source)
-                .to_metadata(),
-        }),
-    };
+    let parts = Parts::new(
+        c.dir.clone(),
+        c.part_rows.len() + 1,
+        Layout::of(&sim),
+        job.record(&sim).to_metadata(),
+    );
+    let (sim, _, timing) =
+        integrate(sim, job, parts, Some(&mut c)).map_err(|e| give_up(e, Some(&c)))?;
+    // Every sample is in the parts: only the assembly is left.
+    c.save(&sim, true)?;
+    finish_parts(sim, job, c, timing.ns_per_grain_step())
+}
 
-    let (tx, rx) = sync_channel::<ToWriter>(4);
-    let writer_layout = layout.clone();
-    let writer_thread = thread::spawn(move || write_blocks(sink, rx, writer_layout));
+/// The integration loop with its writer thread into `sink`, from the
+/// simulation's current sample to the end, with checkpoints when `c` is
+/// given (the last part closed at the end). Whatever happens, the writer
+/// thread is joined before returning, so an error leaves no stray
+/// temporary.
+fn integrate<S: RowSink>(
+    mut sim: Simulation,
+    job: &Job<'_>,
+    sink: S,
+    mut c: Option<&mut Checkpointing>,
+) -> Result<(Simulation, S, Timing), SimError> {
+    let writer = WriterThread::start(sink, Layout::of(&sim));
+    let progress = progress_bar(job.options, &sim);
+    let (started, first_sample) = (Instant::now(), sim.sample());
+    let resumed = sim.sample() > 0 || c.as_ref().is_some_and(|c| !c.part_rows.is_empty());
+    let looped = sample_loop(&mut sim, &writer, c.as_deref_mut(), resumed, job.source);
+    let last_part = match (&looped, &c) {
+        (Ok(true), Some(_)) => Some(writer.cut()),
+        _ => None,
+    };
+    let written = writer.join();
+    let sink = match (looped, written) {
+        (Err(e), _) | (Ok(_), Err(e)) => return Err(e),
+        (Ok(false), _) => return Err(run_error(job.target, "the writer stopped early")),
+        (Ok(true), Ok(sink)) => sink,
+    };
+    if let Some(c) = c {
+        match last_part.flatten() {
+            Some(Ok(rows)) => c.part_rows.push(rows),
+            Some(Err(e)) => return Err(e),
+            None => {
+                return Err(run_error(
+                    job.target,
+                    "the writer stopped before the last part",
+                ));
+            }
+        }
+    }
+    if let Some(bar) = progress {
+        bar.finish_and_clear();
+    }
+    let held = (sim.chain.len() * sim.members().len()) as f64;
+    let timing = Timing {
+        wall_seconds: started.elapsed().as_secs_f64(),
+        grain_steps: ((sim.sample() - first_sample) * sim.plan.steps_per_sample) as f64 * held,
+    };
+    Ok((sim, sink, timing))
+}
 
-    let progress = (options.progress && std::io::stderr().is_terminal()).then(|| {
+/// Integrates block by block, hands each block to the writer, and takes
+/// the checkpoints that fall due; false when the writer stopped first.
+fn sample_loop<S: RowSink>(
+    sim: &mut Simulation,
+    writer: &WriterThread<S>,
+    mut c: Option<&mut Checkpointing>,
+    resumed: bool,
+    source: &str,
+) -> Result<bool, SimError> {
+    let values = sim.chain.len() * sim.members().len();
+    let per_block = samples_per_block(values);
+    let mut block = Block::with_capacity(values, per_block);
+    if !resumed {
+        block.push_current(sim);
+    }
+    loop {
+        let at_checkpoint = c
+            .as_ref()
+            .is_some_and(|c| c.due(sim.sample()) && sim.has_next() && !block.is_empty());
+        if block.len() == per_block || !sim.has_next() || at_checkpoint {
+            let full = std::mem::replace(&mut block, Block::with_capacity(values, per_block));
+            if !full.is_empty() && !writer.send(full) {
+                return Ok(false);
+            }
+        }
+        if at_checkpoint && let Some(c) = c.as_deref_mut() {
+            match writer.cut() {
+                None => return Ok(false),
+                Some(rows) => c.part_rows.push(rows?),
+            }
+            c.save(sim, false)?;
+        }
+        if !sim.has_next() {
+            return Ok(true);
+        }
+        // As many samples as the block holds, to the end, or to the next
+        // checkpoint counted in samples.
+        let left = sim.plan.samples - 1 - sim.sample();
+        let until_checkpoint = c
+            .as_ref()
+            .and_then(|c| c.samples_until_due(sim.sample()))
+            .unwrap_or(u64::MAX);
+        let count = ((per_block - block.len()) as u64)
+            .min(left)
+            .min(until_checkpoint)
+            .max(1);
+        block.advance(sim, count, source)?;
+    }
+}
+
+/// A progress bar over the samples, when asked for and stderr is a
+/// terminal.
+fn progress_bar(options: &RunOptions, sim: &Simulation) -> Option<indicatif::ProgressBar> {
+    (options.progress && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(sim.plan.samples);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
@@ -547,148 +555,13 @@ fn drive(
         );
         bar.set_position(sim.sample());
         bar
-    });
+    })
+}
 
-    let started = Instant::now();
-    let first_sample = sim.sample();
-    // The integration loop; whatever it returns, the writer thread is
-    // joined before leaving, so an error never leaves a stray temporary.
-    let integrated = (|| -> Result<bool, SimError> {
-        let per_block = samples_per_block(n * k);
-        let mut block = new_block(n * k, per_block);
-        if !resumed {
-            push_sample(&mut block, &sim, n);
-        }
-        loop {
-            let at_checkpoint = checkpointing
-                .as_ref()
-                .is_some_and(|c| c.due(sim.sample()) && sim.has_next() && !block.t.is_empty());
-            if block.t.len() == per_block || !sim.has_next() || at_checkpoint {
-                let full = std::mem::replace(&mut block, new_block(n * k, per_block));
-                if !full.t.is_empty() && tx.send(ToWriter::Samples(full)).is_err() {
-                    return Ok(false);
-                }
-                if let Some(bar) = &progress {
-                    bar.set_position(sim.sample() + 1);
-                }
-            }
-            if at_checkpoint && let Some(c) = checkpointing.as_mut() {
-                let (reply_tx, reply_rx) = sync_channel(1);
-                if tx.send(ToWriter::Cut(reply_tx)).is_err() {
-                    return Ok(false);
-                }
-                let rows = reply_rx.recv().map_err(|_| SimError::Run {
-                    path: c.dir.display().to_string(),
-                    problem: "the writer stopped before the checkpoint".into(),
-                })??;
-                part_rows.push(rows);
-                let state = sim.snapshot();
-                c.header.at = Some(At {
-                    state: state.clone(),
-                    state_file: format!("state-{:06}.f64", part_rows.len()),
-                    part_rows: part_rows.clone(),
-                    complete: false,
-                });
-                checkpoint::save(&c.dir, &c.header, &state)?;
-                c.last = Instant::now();
-                c.last_sample = sim.sample();
-            }
-            if !sim.has_next() {
-                return Ok(true);
-            }
-            // As many samples as the block holds, to the end, or to the
-            // next checkpoint counted in samples.
-            let left = sim.plan.samples - 1 - sim.sample();
-            let until_checkpoint = checkpointing
-                .as_ref()
-                .and_then(|c| c.samples_until_due(sim.sample()))
-                .unwrap_or(u64::MAX);
-            let count = ((per_block - block.t.len()) as u64)
-                .min(left)
-                .min(until_checkpoint)
-                .max(1);
-            advance_into(&mut block, &mut sim, count, source)?;
-        }
-    })();
-    // The last part closes with everything written.
-    let closed = match (&integrated, &checkpointing) {
-        (Ok(true), Some(_)) => {
-            let (reply_tx, reply_rx) = sync_channel(1);
-            tx.send(ToWriter::Cut(reply_tx))
-                .ok()
-                .and_then(|_| reply_rx.recv().ok())
-        }
-        _ => None,
-    };
-    drop(tx);
-    let written = writer_thread
-        .join()
-        .expect("the writer thread does not panic");
-    let sink = match (integrated, written) {
-        (Err(e), _) | (Ok(_), Err(e)) => return Err(give_up(e, checkpointing.as_ref())),
-        (Ok(false), _) => {
-            return Err(SimError::Run {
-                path: target.display_name().display().to_string(),
-                problem: "the writer stopped early".into(),
-            });
-        }
-        (Ok(true), Ok(sink)) => sink,
-    };
-    let wall_seconds = started.elapsed().as_secs_f64();
-    if let Some(bar) = progress {
-        bar.finish_and_clear();
-    }
-    let steps_done = (sim.sample() - first_sample) * sim.plan.steps_per_sample;
-    match (sink, checkpointing) {
-        (Sink::Direct(writer), None) => finish(
-            sim,
-            writer,
-            config,
-            config_as_given,
-            source,
-            options,
-            wall_seconds,
-            steps_done,
-        ),
-        (Sink::Parts(_), Some(mut c)) => {
-            let rows = match closed {
-                Some(Ok(rows)) => rows,
-                Some(Err(e)) => return Err(e),
-                None => {
-                    return Err(SimError::Run {
-                        path: c.dir.display().to_string(),
-                        problem: "the writer stopped before the last part".into(),
-                    });
-                }
-            };
-            part_rows.push(rows);
-            // Every sample is in the parts: only the assembly is left.
-            let state = sim.snapshot();
-            c.header.at = Some(At {
-                state: state.clone(),
-                state_file: format!("state-{:06}.f64", part_rows.len()),
-                part_rows: part_rows.clone(),
-                complete: true,
-            });
-            checkpoint::save(&c.dir, &c.header, &state)?;
-            let ns = if steps_done > 0 {
-                wall_seconds * 1e9 / (steps_done as f64 * (n * k) as f64)
-            } else {
-                0.0
-            };
-            finish_parts(
-                sim,
-                config,
-                config_as_given,
-                source,
-                target,
-                options,
-                c,
-                part_rows,
-                ns,
-            )
-        }
-        _ => unreachable!("the sink matches the checkpointing"),
+fn run_error(target: &OutputTarget, problem: &str) -> SimError {
+    SimError::Run {
+        path: target.display_name().display().to_string(),
+        problem: problem.into(),
     }
 }
 
@@ -704,30 +577,20 @@ fn give_up(e: SimError, c: Option<&Checkpointing>) -> SimError {
 }
 
 /// Checks the energy error and writes the footer with the final record.
-#[allow(clippy::too_many_arguments)]
 fn finish(
     sim: Simulation,
     writer: TrajectoryWriter,
-    config: &RunConfig,
-    config_as_given: serde_json::Value,
-    source: &str,
-    options: &RunOptions,
-    wall_seconds: f64,
-    steps_done: u64,
+    job: &Job<'_>,
+    timing: Timing,
 ) -> Result<RunOutcome, SimError> {
-    let record = sim.record(config, config_as_given, source);
-    let warnings = energy_check(&sim, &record, source, options)?;
+    let record = job.record(&sim);
+    let warnings = energy_check(&sim, &record, job.source, job.options)?;
     writer.finish(vec![record.to_metadata()])?;
-    let grain_steps = steps_done as f64 * (sim.chain.len() * sim.members().len()) as f64;
     Ok(RunOutcome {
         members: sim.members().len(),
-        ns_per_grain_step: if grain_steps > 0.0 {
-            wall_seconds * 1e9 / grain_steps
-        } else {
-            0.0
-        },
+        ns_per_grain_step: timing.ns_per_grain_step(),
         record,
-        wall_seconds,
+        wall_seconds: timing.wall_seconds,
         kernel: sim.integrator_variant().to_owned(),
         warnings,
     })
@@ -767,39 +630,29 @@ fn energy_check(
 /// Writes the output from the parts of a checkpointed run, through the
 /// writer an uninterrupted run uses (so the files are byte-identical), and
 /// removes the checkpoint folder.
-#[allow(clippy::too_many_arguments)]
 fn finish_parts(
     sim: Simulation,
-    config: &RunConfig,
-    config_as_given: serde_json::Value,
-    source: &str,
-    target: &OutputTarget,
-    options: &RunOptions,
+    job: &Job<'_>,
     c: Checkpointing,
-    part_rows: Vec<u64>,
     ns_per_grain_step: f64,
 ) -> Result<RunOutcome, SimError> {
     let started = Instant::now();
-    let record = sim.record(config, config_as_given, source);
-    let warnings = match energy_check(&sim, &record, source, options) {
+    let record = job.record(&sim);
+    let warnings = match energy_check(&sim, &record, job.source, job.options) {
         Ok(w) => w,
         Err(e) => return Err(give_up(e, Some(&c))),
     };
-    let layout = Layout {
-        grains: sim.chain.len(),
-        members: sim.members().to_vec(),
-        ensemble: sim.ensemble().is_some(),
-    };
-    let mut writer = layout.writer(target)?;
+    let layout = Layout::of(&sim);
+    let mut writer = layout.writer(job.target)?;
     let expected: u64 = sim.plan.samples * (layout.grains * layout.members.len()) as u64;
-    let total: u64 = part_rows.iter().sum();
+    let total: u64 = c.part_rows.iter().sum();
     if total != expected {
         return Err(SimError::Run {
             path: c.dir.display().to_string(),
             problem: format!("the parts hold {total} rows, the run {expected}"),
         });
     }
-    for i in 1..=part_rows.len() {
+    for i in 1..=c.part_rows.len() {
         let part = c.dir.join(checkpoint::part_name(i));
         let reader =
             TrajectoryReader::open(part.to_str().ok_or_else(|| {
@@ -830,45 +683,4 @@ fn finish_parts(
         kernel: sim.integrator_variant().to_owned(),
         warnings,
     })
-}
-
-/// Samples per block handed to the writer: about 2^18 values of x (and of
-/// v), at least one sample.
-fn samples_per_block(values_per_sample: usize) -> usize {
-    ((1usize << 18) / values_per_sample.max(1)).clamp(1, 256)
-}
-
-fn new_block(values_per_sample: usize, samples: usize) -> Block {
-    Block {
-        t: Vec::with_capacity(samples),
-        x: Vec::with_capacity(samples * values_per_sample),
-        v: Vec::with_capacity(samples * values_per_sample),
-    }
-}
-
-/// Integrates `count` samples onto the end of `block`.
-fn advance_into(
-    block: &mut Block,
-    sim: &mut Simulation,
-    count: u64,
-    source: &str,
-) -> Result<(), SimError> {
-    let (at, values) = (block.x.len(), sim.chain.len() * sim.members().len());
-    let end = at + count as usize * values;
-    block.x.resize(end, 0.0);
-    block.v.resize(end, 0.0);
-    let first = sim.sample();
-    sim.advance_samples(count, &mut block.x[at..], &mut block.v[at..], source)?;
-    block
-        .t
-        .extend((first + 1..=first + count).map(|s| sim.t_of(s)));
-    Ok(())
-}
-
-fn push_sample(block: &mut Block, sim: &Simulation, n: usize) {
-    block.t.push(sim.t_us());
-    let (at, values) = (block.x.len(), n * sim.members().len());
-    block.x.resize(at + values, 0.0);
-    block.v.resize(at + values, 0.0);
-    sim.all_xv(&mut block.x[at..], &mut block.v[at..]);
 }
