@@ -78,6 +78,22 @@ fn detect() -> Cpu {
     Cpu::portable()
 }
 
+/// A CPU with AVX-512F, AVX2 and FMA (AMD Zen 4), for tests.
+#[cfg(test)]
+pub(crate) const ZEN4: Cpu = Cpu {
+    avx512f: true,
+    avx2: true,
+    fma: true,
+};
+
+/// A CPU with AVX2 and FMA but no AVX-512 (AMD Zen 3), for tests.
+#[cfg(test)]
+pub(crate) const ZEN3: Cpu = Cpu {
+    avx512f: false,
+    avx2: true,
+    fma: true,
+};
+
 /// AVX-512F on this CPU (the kernels' dispatch).
 pub(crate) fn has_avx512() -> bool {
     Cpu::this().avx512f
@@ -96,11 +112,7 @@ mod tests {
     fn detection_is_stable_and_described() {
         assert_eq!(Cpu::this(), Cpu::this());
         assert_eq!(Cpu::portable().describe(), "none of AVX-512F, AVX2, FMA");
-        let all = Cpu {
-            avx512f: true,
-            avx2: true,
-            fma: true,
-        };
-        assert_eq!(all.describe(), "AVX-512F, AVX2, FMA");
+        assert_eq!(ZEN4.describe(), "AVX-512F, AVX2, FMA");
+        assert_eq!(ZEN3.describe(), "AVX2, FMA");
     }
 }

@@ -163,17 +163,7 @@ impl KernelRequest {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const AVX512: Cpu = Cpu {
-        avx512f: true,
-        avx2: true,
-        fma: true,
-    };
-    const AVX2: Cpu = Cpu {
-        avx512f: false,
-        avx2: true,
-        fma: true,
-    };
+    use crate::engine::cpu::{ZEN3 as AVX2, ZEN4 as AVX512};
 
     #[test]
     fn requests_resolve_per_cpu() {

@@ -290,12 +290,7 @@ pub fn build(id: EngineId, physics: &chain_physics::Chain, v0s: &[Vec<f64>]) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const AVX512: Cpu = Cpu {
-        avx512f: true,
-        avx2: true,
-        fma: true,
-    };
+    use cpu::ZEN4 as AVX512;
 
     #[test]
     fn one_member_runs_single_and_more_run_lanes() {
