@@ -11,9 +11,10 @@
 //! key-value metadata key [`CHECKSUM_KEY`] (`chain.checksum`):
 //!
 //! ```json
-//! {"scheme": "crc32/1", "writer": "parquet-rs version 60.2.0", "rows": 76,
+//! {"scheme": "crc32/2", "writer": "parquet-rs version 60.2.0", "rows": 76,
 //!  "metadata": "1c291ca3",
-//!  "columns": {"t_us": {"type": "Float64", "crc32": "8a3f…"}, …}}
+//!  "columns": {"t_us": {"type": "Float64", "crc32": "8a3f…"}, …},
+//!  "record": "5d0e…"}
 //! ```
 //!
 //! * `columns`: per column the Arrow type and a CRC-32 of the *decoded*
@@ -28,15 +29,24 @@
 //!   when the file opens, so a changed `chain.run` is refused before any
 //!   work.
 //! * `rows`: checked against the footer's row count when the file opens.
+//! * `record`: a CRC-32 of the record's own fields (`scheme`, `writer`,
+//!   `rows`, `metadata`, every column's name, type and sum), checked when
+//!   the file opens: the checksum covers its own description, so no edit of
+//!   the record (a column's name, the scheme) turns a check off.
+//! * `scheme`: [`SCHEME`]; any other (a damaged one, `crc32/1` of earlier
+//!   versions, whose records did not cover themselves) is an error, never
+//!   a file read unchecked.
 //! * The record is recognised by its start (`{"scheme":"crc`) as well as
 //!   by its key: a record under another key (a bit flip in the key) is an
 //!   error, not a file without checksum.
-//! * `writer`: the footer's `created_by` when written. A file rewritten by
-//!   another program (pyarrow keeps the metadata it read) has another
-//!   `created_by`; its record is then ignored, not failed (like every
-//!   key, the record is in the footer and in the embedded schema, so
-//!   pyarrow keeps it). A file without
-//!   the key (from any other writer) is read unchecked.
+//! * `writer`: the footer's `created_by` when written. A record is always
+//!   checked, whoever wrote the file: a file that another program rewrote
+//!   keeping the metadata it read (pyarrow keeps every key) reads when its
+//!   values, rows and metadata are still those recorded, and is refused
+//!   otherwise, the message naming that writer (remove the key
+//!   `chain.checksum` to read such a file unchecked). Only a file without
+//!   any record (from any other writer) is read unchecked; the readers'
+//!   checks of the data against the run record apply to every file.
 //!
 //! [`TableWriter`]: crate::TableWriter
 //! [`TableReader`]: crate::TableReader
@@ -54,7 +64,7 @@ use crate::table::ARROW_SCHEMA_KEY;
 pub const CHECKSUM_KEY: &str = "chain.checksum";
 
 /// The scheme this version writes and checks.
-pub const SCHEME: &str = "crc32/1";
+pub const SCHEME: &str = "crc32/2";
 
 /// How every record's JSON starts (`scheme` is its first field), so that a
 /// record is recognised under a damaged key.
@@ -71,6 +81,79 @@ pub struct Record {
     /// CRC-32 of the other key-value metadata, 8 hex digits.
     pub metadata: String,
     pub columns: BTreeMap<String, ColumnSum>,
+    /// CRC-32 of the fields above ([`Record::own_crc`]), 8 hex digits.
+    pub record: String,
+}
+
+impl Record {
+    /// CRC-32 of the record's description and sums: every field but
+    /// `record`, each length-prefixed.
+    pub fn own_crc(&self) -> String {
+        let mut h = crc32fast::Hasher::new();
+        let mut part = |bytes: &[u8]| {
+            h.update(&(bytes.len() as u64).to_le_bytes());
+            h.update(bytes);
+        };
+        part(self.scheme.as_bytes());
+        part(self.writer.as_bytes());
+        part(&self.rows.to_le_bytes());
+        part(self.metadata.as_bytes());
+        for (name, sum) in &self.columns {
+            part(name.as_bytes());
+            part(sum.data_type.as_bytes());
+            part(sum.crc32.as_bytes());
+        }
+        hex(h.finalize())
+    }
+
+    /// The record stored as `raw` in a file whose footer says `created_by`
+    /// and `rows` and whose other metadata is `metadata`, if it is whole and
+    /// matches them; otherwise the problem, as a message says it.
+    pub fn checked(
+        raw: &str,
+        created_by: &str,
+        rows: u64,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<Record, String> {
+        let unreadable = || "not a checksum record: the file is damaged".to_owned();
+        let value: serde_json::Value = serde_json::from_str(raw).map_err(|_| unreadable())?;
+        match value.get("scheme").and_then(|s| s.as_str()) {
+            Some(SCHEME) => {}
+            Some(other) => {
+                return Err(format!(
+                    "checksum scheme `{}` is not {SCHEME}, the one this version checks: the file is damaged, or from another version (write it again)",
+                    crate::error::clip(other)
+                ));
+            }
+            None => return Err(unreadable()),
+        }
+        let record: Record = serde_json::from_value(value).map_err(|_| unreadable())?;
+        if record.record != record.own_crc() {
+            return Err("the checksum record does not match its own checksum: the file is damaged".into());
+        }
+        // A file another program rewrote, keeping this record: still
+        // checked, and a failure names that program.
+        let rewritten = if record.writer == created_by {
+            String::new()
+        } else {
+            format!(
+                " (rewritten by `{}`, which kept this record: remove the key {CHECKSUM_KEY} to read it unchecked)",
+                crate::error::clip(created_by)
+            )
+        };
+        if record.rows != rows {
+            return Err(format!(
+                "records {} rows, the footer {rows}: the file is damaged{rewritten}",
+                record.rows
+            ));
+        }
+        if record.metadata != metadata_crc(metadata) {
+            return Err(format!(
+                "the key-value metadata does not match its checksum: the file changed after it was written{rewritten}"
+            ));
+        }
+        Ok(record)
+    }
 }
 
 /// The checksum of one column.
@@ -163,7 +246,7 @@ impl Sums {
 
     /// The record of a finished table.
     pub fn record(&self, writer: &str, metadata: &BTreeMap<String, String>) -> Record {
-        Record {
+        let mut record = Record {
             scheme: SCHEME.into(),
             writer: writer.into(),
             rows: self.rows,
@@ -181,7 +264,10 @@ impl Sums {
                     )
                 })
                 .collect(),
-        }
+            record: String::new(),
+        };
+        record.record = record.own_crc();
+        record
     }
 
     /// The first column (in the order read) whose values or type differ
@@ -371,5 +457,107 @@ mod tests {
         assert_eq!(metadata_crc(&m), base);
         m.insert("chain.run".into(), "{ }".into());
         assert_ne!(metadata_crc(&m), base);
+    }
+
+    /// The record covers its own description: an edit of any byte of its
+    /// JSON (the scheme, the writer, a column's name or type, a sum) is an
+    /// error, never a record that is skipped or checks less.
+    #[test]
+    fn the_record_covers_itself() {
+        let b = batch(vec![Some(1.0)], vec![7], vec![Some("a")]);
+        let mut sums = Sums::new(&b.schema());
+        sums.update(&b);
+        let meta: BTreeMap<String, String> = [("chain.run".to_owned(), "{}".to_owned())].into();
+        let record = sums.record("parquet-rs version 60.2.0", &meta);
+        let raw = serde_json::to_string(&record).unwrap();
+        let created_by = "parquet-rs version 60.2.0";
+        assert_eq!(Record::checked(&raw, created_by, 1, &meta), Ok(record.clone()));
+        let mut accepted = Vec::new();
+        for at in 0..raw.len() {
+            for bit in 0..7 {
+                let mut bytes = raw.clone().into_bytes();
+                bytes[at] ^= 1 << bit;
+                let Ok(text) = String::from_utf8(bytes) else {
+                    continue;
+                };
+                if let Ok(r) = Record::checked(&text, created_by, 1, &meta)
+                    && r != record
+                {
+                    accepted.push(text);
+                }
+            }
+        }
+        assert!(accepted.is_empty(), "accepted changed: {accepted:?}");
+        let old_scheme = raw.replace(SCHEME, "crc32/1");
+        let err = Record::checked(&old_scheme, created_by, 1, &meta).unwrap_err();
+        assert!(err.contains("scheme `crc32/1`"), "{err}");
+        // Another writer kept the record: checked all the same, and named.
+        assert_eq!(Record::checked(&raw, "pyarrow", 1, &meta), Ok(record));
+        let err = Record::checked(&raw, "pyarrow", 2, &meta).unwrap_err();
+        assert!(err.contains("rewritten by `pyarrow`"), "{err}");
+    }
+
+    /// A real table with a velocity changed and, beside it, one edit of the
+    /// record's description (its scheme, its writer, a column's name): every
+    /// pair is refused (the scheme edit used to switch the check off).
+    #[test]
+    fn a_changed_value_cannot_hide_behind_an_edited_record() {
+        use crate::{OutputTarget, TableReader, table::writer_properties};
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let schema = Arc::new(Schema::new(vec![Field::new(
+            "v_mm_per_us",
+            DataType::Float64,
+            false,
+        )]));
+        let mut w = crate::TableWriter::create(
+            &OutputTarget::File(path.clone()),
+            schema.clone(),
+            writer_properties(16),
+        )
+        .unwrap();
+        let v = 0.123_456_789_012_345_f64;
+        let col: ArrayRef = Arc::new(Float64Array::from(vec![v]));
+        w.write(&RecordBatch::try_new(schema, vec![col]).unwrap())
+            .unwrap();
+        w.finish(vec![]).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let find = |needle: &[u8]| {
+            bytes
+                .windows(needle.len())
+                .position(|w| w == needle)
+                .unwrap_or_else(|| panic!("{:?} not in the file", String::from_utf8_lossy(needle)))
+        };
+        // Every copy of the value (the page's, and any statistics').
+        let value_at: Vec<usize> = bytes
+            .windows(8)
+            .enumerate()
+            .filter(|(_, w)| *w == v.to_le_bytes())
+            .map(|(i, _)| i)
+            .collect();
+        assert!(!value_at.is_empty());
+        let edits: [(&[u8], usize); 3] = [
+            (b"\"scheme\":\"crc32/2", 16),
+            (b"\"writer\":\"parquet-rs", 19),
+            (b"\"v_mm_per_us\":{", 2),
+        ];
+        let damaged = dir.path().join("d.parquet");
+        for (needle, offset) in edits {
+            let mut b = bytes.clone();
+            // The first copy is the footer's key-value entry (the embedded
+            // schema holds the record in base64).
+            b[find(needle) + offset] ^= 0x08;
+            for &at in &value_at {
+                b[at] ^= 0x01;
+            }
+            std::fs::write(&damaged, &b).unwrap();
+            let read = TableReader::open(damaged.to_str().unwrap())
+                .and_then(|r| r.load(&["v_mm_per_us"], &[]));
+            let what = String::from_utf8_lossy(needle);
+            match read {
+                Ok(got) => panic!("{what}: read {:?}", got.columns),
+                Err(e) => assert!(e.to_string().contains("checksum"), "{what}: {e}"),
+            }
+        }
     }
 }

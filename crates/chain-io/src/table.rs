@@ -42,7 +42,7 @@ use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
-use crate::checksum::{CHECKSUM_KEY, RECORD_START, Record, SCHEME, Sums, Verifier};
+use crate::checksum::{CHECKSUM_KEY, RECORD_START, Record, Sums, Verifier};
 use crate::error::{Error, Result, clip};
 use crate::provenance::{RUN_KEY, RunRecord, STAGES_KEY, StageRecord};
 use crate::sink::{Output, OutputTarget};
@@ -953,8 +953,7 @@ fn check_layout(
 }
 
 /// The checksum record of a file, checked against its metadata and row
-/// count; `None` when it does not apply (another writer rewrote the file,
-/// or a newer scheme).
+/// count ([`Record::checked`]).
 fn checked_record(
     name: &std::path::Path,
     raw: &str,
@@ -962,36 +961,13 @@ fn checked_record(
     rows: u64,
     metadata: &BTreeMap<String, String>,
 ) -> Result<Option<Record>> {
-    let damaged = |problem: String| Error::Metadata {
-        path: name.to_path_buf(),
-        key: CHECKSUM_KEY.into(),
-        problem,
-    };
-    let unreadable = || damaged("not a checksum record: the file is damaged".into());
-    let value: serde_json::Value = serde_json::from_str(raw).map_err(|_| unreadable())?;
-    match value.get("scheme").and_then(|s| s.as_str()) {
-        Some(SCHEME) => {}
-        // A later version's scheme: not this reader's to check.
-        Some(_) => return Ok(None),
-        None => return Err(unreadable()),
-    }
-    let record: Record = serde_json::from_value(value).map_err(|_| unreadable())?;
-    if record.writer != created_by {
-        // Rewritten by another program, which kept our metadata.
-        return Ok(None);
-    }
-    if record.rows != rows {
-        return Err(damaged(format!(
-            "records {} rows, the footer {rows}: the file is damaged",
-            record.rows
-        )));
-    }
-    if record.metadata != crate::checksum::metadata_crc(metadata) {
-        return Err(damaged(
-            "the key-value metadata does not match its checksum: the file changed after it was written".into(),
-        ));
-    }
-    Ok(Some(record))
+    Record::checked(raw, created_by, rows, metadata)
+        .map(Some)
+        .map_err(|problem| Error::Metadata {
+            path: name.to_path_buf(),
+            key: CHECKSUM_KEY.into(),
+            problem,
+        })
 }
 
 /// Shorthand for a shared schema.
