@@ -5,15 +5,30 @@
 //!
 //! * **An error, a panic, a return.** Dropping an uncommitted output
 //!   removes its temporary ([`crate::sink`]); so does a failed commit.
-//! * **SIGINT, SIGTERM, SIGHUP.** The first registration starts a watcher
-//!   thread. The signal handler itself is signal-hook's: it only writes a
+//! * **Every signal whose default ends the process** ([`SIGNALS`]:
+//!   SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1 and SIGUSR2 (Slurm's
+//!   `--signal`), SIGALRM, SIGVTALRM, SIGPROF, SIGXCPU and SIGXFSZ (limits
+//!   of `ulimit` and the batch system), SIGABRT sent by another process,
+//!   and on Linux SIGIO, SIGPWR and SIGSTKFLT). The first registration
+//!   starts a watcher thread. The signal handler itself is signal-hook's: it only writes a
 //!   byte to a self-pipe, which is async-signal-safe. The watcher wakes on
 //!   that pipe, takes the registry's lock (so no rename can start or be half
 //!   done), removes every registered temporary, and ends the process the way
 //!   the signal would have (its default action, re-raised): a shell sees
-//!   status 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP.
+//!   status 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP, 128 + N for
+//!   signal N (a core dump where the default dumps one).
 //!   A signal the process was started ignoring (`nohup`, a background job
-//!   of a script) stays ignored.
+//!   of a script) stays ignored. Left out: SIGKILL and SIGSTOP (they
+//!   cannot be caught); SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGTRAP and
+//!   SIGSYS (faults of the process itself, which a handler cannot resume
+//!   from); SIGPIPE (Rust ignores it, a closed pipe is the write's
+//!   `EPIPE`). SIGXFSZ caught also makes the write that passed the limit
+//!   fail with `EFBIG`: whichever comes first, the temporary goes.
+//!
+//! The temporary's name is `.NAME.tmp-PID`; when that would pass the
+//! 255-byte limit of a file name (a legal NAME of more than 240 bytes),
+//! NAME is cut and a hash of the whole name keeps it apart from its
+//! neighbours: `.CUT~HHHHHHHH.tmp-PID` ([`temp_name`]).
 //! * **kill -9** cannot be caught: the temporary stays. The next output to
 //!   the same target removes every `.NAME.tmp-PID` whose process is gone
 //!   ([`remove_stale`]); one whose process still runs is left alone.
@@ -28,12 +43,29 @@ use std::sync::{Mutex, MutexGuard, Once};
 static REGISTRY: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 static WATCHER: Once = Once::new();
 
-/// The signals after which the registered temporaries are removed.
+/// The signals after which the registered temporaries are removed: every
+/// one whose default action ends the process and that can be caught and
+/// returned from (see the module doc for those left out).
 #[cfg(unix)]
-pub const SIGNALS: [i32; 3] = [
-    signal_hook::consts::SIGINT,
-    signal_hook::consts::SIGTERM,
-    signal_hook::consts::SIGHUP,
+pub const SIGNALS: &[i32] = &[
+    libc::SIGINT,
+    libc::SIGTERM,
+    libc::SIGHUP,
+    libc::SIGQUIT,
+    libc::SIGUSR1,
+    libc::SIGUSR2,
+    libc::SIGALRM,
+    libc::SIGVTALRM,
+    libc::SIGPROF,
+    libc::SIGXCPU,
+    libc::SIGXFSZ,
+    libc::SIGABRT,
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    libc::SIGIO,
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    libc::SIGPWR,
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    libc::SIGSTKFLT,
 ];
 
 /// The registry, locked (a panic elsewhere does not disable the cleanup).
@@ -48,7 +80,7 @@ pub(crate) fn watch_signals() {
         {
             // A signal the process was started ignoring (`nohup`, `cmd &` in
             // a script) stays ignored.
-            let caught: Vec<i32> = SIGNALS.into_iter().filter(|&s| !ignored(s)).collect();
+            let caught: Vec<i32> = SIGNALS.iter().copied().filter(|&s| !ignored(s)).collect();
             let Ok(mut signals) = signal_hook::iterator::Signals::new(caught) else {
                 // No handler: the default action still ends the process,
                 // and the next run removes the stale temporary.
@@ -88,21 +120,55 @@ pub(crate) fn unregister(registry: &mut MutexGuard<'static, Vec<PathBuf>>, temp:
     registry.retain(|p| p != temp);
 }
 
-/// The temporary name of `file_name` for process `pid`: `.NAME.tmp-PID`.
-pub fn temp_name(file_name: &OsStr, pid: u32) -> String {
-    format!(".{}.tmp-{pid}", file_name.to_string_lossy())
+/// The longest file name most file systems take (NAME_MAX).
+const NAME_MAX: usize = 255;
+
+/// The digits of the largest pid.
+const PID_DIGITS: usize = 10;
+
+/// The temporary name of `file_name` up to its pid: `.NAME.tmp-`, or
+/// `.CUT~HHHHHHHH.tmp-` (NAME cut on a character boundary, HHHHHHHH the
+/// CRC-32 of the whole name) when `.NAME.tmp-PID` could pass [`NAME_MAX`].
+fn temp_prefix(file_name: &OsStr) -> Vec<u8> {
+    let name = file_name.as_encoded_bytes();
+    const SUFFIX: &[u8] = b".tmp-";
+    if 1 + name.len() + SUFFIX.len() + PID_DIGITS <= NAME_MAX {
+        return [b".", name, SUFFIX].concat();
+    }
+    let hash = format!("~{:08x}", crc32fast::hash(name));
+    let mut keep = NAME_MAX - 1 - hash.len() - SUFFIX.len() - PID_DIGITS;
+    // Cut where a character starts (a UTF-8 continuation byte is 10xxxxxx),
+    // so that a UTF-8 name stays UTF-8.
+    while keep > 0 && name[keep] & 0xc0 == 0x80 {
+        keep -= 1;
+    }
+    [b".", &name[..keep], hash.as_bytes(), SUFFIX].concat()
 }
 
-/// The process id in a temporary's name, if it is `.NAME.tmp-PID` for
-/// `file_name`.
+/// The temporary name of `file_name` for process `pid`: `.NAME.tmp-PID`,
+/// NAME cut and hashed when that would be too long for a file name.
+pub fn temp_name(file_name: &OsStr, pid: u32) -> std::ffi::OsString {
+    let mut bytes = temp_prefix(file_name);
+    bytes.extend_from_slice(pid.to_string().as_bytes());
+    // SAFETY: the bytes are the name's own (cut where a UTF-8 character
+    // starts, or whole) followed by ASCII, as `from_encoded_bytes_unchecked`
+    // requires.
+    unsafe { std::ffi::OsString::from_encoded_bytes_unchecked(bytes) }
+}
+
+/// The process id in a temporary's name, if it is `file_name`'s
+/// [`temp_name`] for some pid.
 fn temp_pid(entry: &OsStr, file_name: &OsStr) -> Option<u32> {
-    let entry = entry.to_str()?;
-    let prefix = format!(".{}.tmp-", file_name.to_str()?);
-    let digits = entry.strip_prefix(&prefix)?;
-    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+    let prefix = temp_prefix(file_name);
+    let digits = entry.as_encoded_bytes().strip_prefix(prefix.as_slice())?;
+    if digits.is_empty() || !digits.iter().all(|b| b.is_ascii_digit()) {
         return None;
     }
-    digits.parse().ok().filter(|&pid| pid > 0)
+    std::str::from_utf8(digits)
+        .ok()?
+        .parse()
+        .ok()
+        .filter(|&pid| pid > 0)
 }
 
 /// Whether a process with this id runs (or may run: when in doubt, yes).
@@ -156,6 +222,7 @@ mod tests {
     fn temp_names_parse() {
         let name = OsStr::new("t.parquet");
         assert_eq!(temp_name(name, 42), ".t.parquet.tmp-42");
+        assert_eq!(temp_pid(&temp_name(name, u32::MAX), name), Some(u32::MAX));
         assert_eq!(temp_pid(OsStr::new(".t.parquet.tmp-42"), name), Some(42));
         assert_eq!(temp_pid(OsStr::new(".t.parquet.tmp-"), name), None);
         assert_eq!(temp_pid(OsStr::new(".t.parquet.tmp-0"), name), None);
@@ -192,5 +259,27 @@ mod tests {
                 "t.parquet".to_owned()
             ]
         );
+    }
+
+    /// A legal name of up to 255 bytes has a temporary name that fits too,
+    /// that parses back to its pid, and that no other name shares.
+    #[test]
+    fn long_names_have_temporaries_that_fit() {
+        let dir = tempfile::tempdir().unwrap();
+        for (len, c) in [(240, "a"), (241, "a"), (253, "b"), (255, "c"), (126, "µ")] {
+            let name = std::ffi::OsString::from(c.repeat(len / c.len()));
+            let temp = temp_name(&name, u32::MAX);
+            assert!(temp.len() <= NAME_MAX, "{len}: {}", temp.len());
+            assert!(temp.to_str().is_some(), "{len}: not UTF-8");
+            assert_eq!(temp_pid(&temp, &name), Some(u32::MAX));
+            std::fs::write(dir.path().join(&temp), b"x").unwrap();
+            std::fs::write(dir.path().join(&name), b"x").unwrap();
+        }
+        // Two long names that differ only past the cut: different temporaries.
+        let a = OsStr::new(&"d".repeat(250)).to_owned();
+        let mut b = a.clone();
+        b.push("e");
+        assert_ne!(temp_name(&a, 7), temp_name(&b, 7));
+        assert_eq!(temp_pid(&temp_name(&a, 7), &b), None);
     }
 }
