@@ -7,8 +7,9 @@
 //!
 //! * dropping an uncommitted [`Output`] (an error, a panic) removes the
 //!   temporary, and so does a commit that fails (the final rename too);
-//! * SIGINT, SIGTERM and SIGHUP remove every open temporary before the
-//!   process ends with the signal's status;
+//! * every signal that ends a process (SIGINT, SIGTERM, SIGHUP, SIGUSR1,
+//!   SIGXCPU, …; [`crate::cleanup::SIGNALS`]) removes every open temporary
+//!   before the process ends with the signal's status;
 //! * after a `kill -9`, the next output to the same target removes the
 //!   temporaries whose process is gone.
 //!
@@ -16,9 +17,20 @@
 //! when the output is opened (before any work, when the stage opens it
 //! first or checks it with [`crate::guard::check`]).
 //!
-//! A target that exists and is not a regular file (`/dev/null`, a FIFO, a
-//! terminal) is written directly: renaming a temporary over it would
-//! replace the device with a plain file.
+//! A target is first resolved through its symbolic links, so that neither
+//! a link nor a device is ever replaced by the rename:
+//!
+//! * one that resolves to something other than a regular file (a FIFO, a
+//!   terminal, `/dev/null`, `/dev/stdout` or `/proc/self/fd/N` when that is
+//!   a pipe or a terminal) is written in place, streamed as it is written
+//!   (no temporary, nothing to rename);
+//! * a symbolic link to a regular file, or to a name that does not exist
+//!   yet in an existing folder, is written through: the temporary goes in
+//!   the folder of the file the link leads to and is renamed onto that
+//!   file; the link stays a link. `-o /dev/stdout` with stdout redirected
+//!   to a file (`> got.parquet`) thus writes `got.parquet`, atomically;
+//! * a link that leads nowhere (a loop, a missing folder) is refused with
+//!   one line.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Stdout, Write};
@@ -77,7 +89,10 @@ enum Inner {
     File {
         writer: Option<BufWriter<File>>,
         temp: PathBuf,
+        /// The name given, for messages.
         target: PathBuf,
+        /// The file renamed onto: `target` through its symbolic links.
+        resolved: PathBuf,
     },
 }
 
@@ -88,7 +103,9 @@ pub struct Output {
 
 impl Output {
     fn create_file(target: &Path) -> Result<Output> {
-        let (dir, file_name) = creatable(target)?;
+        creatable(target)?;
+        // metadata follows the links: a magic link of /proc (a pipe's
+        // `pipe:[N]`) is no path, but it opens.
         if let Ok(meta) = std::fs::metadata(target)
             && !meta.is_file()
         {
@@ -103,6 +120,8 @@ impl Output {
                 ),
             });
         }
+        let resolved = resolve(target)?;
+        let (dir, file_name) = creatable(&resolved)?;
         let temp = dir.join(cleanup::temp_name(&file_name, std::process::id()));
         cleanup::watch_signals();
         // Created and registered under the lock: a signal's cleanup sees
@@ -117,6 +136,7 @@ impl Output {
                 writer: Some(BufWriter::with_capacity(1 << 20, file)),
                 temp,
                 target: target.to_path_buf(),
+                resolved,
             },
         })
     }
@@ -131,6 +151,7 @@ impl Output {
                 writer,
                 temp,
                 target,
+                resolved,
             } => {
                 let Some(w) = writer.take() else {
                     return Ok(());
@@ -143,7 +164,7 @@ impl Output {
                 // either the temporary (and removes it) or the whole file.
                 let mut registry = cleanup::lock();
                 let done = done.and_then(|()| {
-                    std::fs::rename(&*temp, &*target).map_err(|e| Error::io(&*target, e))
+                    std::fs::rename(&*temp, &*resolved).map_err(|e| Error::io(&*target, e))
                 });
                 if done.is_err() {
                     let _ = std::fs::remove_file(&*temp);
@@ -153,6 +174,48 @@ impl Output {
             }
         }
     }
+}
+
+/// `target` through its symbolic links: itself when it is none; the file
+/// a link leads to (or the name it gives in an existing folder); an error
+/// for a link that leads nowhere.
+fn resolve(target: &Path) -> Result<PathBuf> {
+    let is_link = std::fs::symlink_metadata(target).is_ok_and(|m| m.file_type().is_symlink());
+    if !is_link {
+        return Ok(target.to_path_buf());
+    }
+    if let Ok(end) = target.canonicalize() {
+        return Ok(end);
+    }
+    // A link to a name that does not exist yet: its folder must.
+    let mut at = target.to_path_buf();
+    for _ in 0..40 {
+        let Ok(next) = std::fs::read_link(&at) else {
+            break;
+        };
+        at = match at.parent() {
+            Some(dir) => dir.join(next),
+            None => next,
+        };
+        if std::fs::symlink_metadata(&at).is_err() {
+            if let (Some(dir), Some(name)) = (at.parent(), at.file_name())
+                && let Ok(dir) = if dir.as_os_str().is_empty() {
+                    Path::new(".").canonicalize()
+                } else {
+                    dir.canonicalize()
+                }
+            {
+                return Ok(dir.join(name));
+            }
+            break;
+        }
+    }
+    Err(Error::Invalid {
+        path: target.to_path_buf(),
+        problem: "is a symbolic link that leads nowhere (a loop, or a folder that does not exist); \
+                  name the file itself"
+            .into(),
+    })
 }
 
 /// The folder and file name of a file target, or why it cannot be created:
@@ -336,5 +399,94 @@ mod tests {
             .err()
             .unwrap();
         assert!(err.to_string().contains("/no/such/folder"), "{err}");
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    /// An output through a symbolic link writes the file it leads to (the
+    /// rename happens in that file's folder) and leaves the link a link;
+    /// a link to a device writes the device in place; a link that leads
+    /// nowhere is refused.
+    #[cfg(unix)]
+    #[test]
+    fn links_are_written_through_never_replaced() {
+        use std::os::unix::fs::symlink;
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::create_dir(d.join("data")).unwrap();
+        std::fs::write(d.join("data/real.bin"), b"old").unwrap();
+        symlink("data/real.bin", d.join("link.bin")).unwrap();
+        symlink("data/new.bin", d.join("dangling.bin")).unwrap();
+        symlink("/dev/null", d.join("null")).unwrap();
+        symlink("loop", d.join("loop")).unwrap();
+        symlink("no/such/x.bin", d.join("nowhere.bin")).unwrap();
+        for (link, end) in [("link.bin", "data/real.bin"), ("dangling.bin", "data/new.bin")] {
+            let mut out = OutputTarget::File(d.join(link)).open().unwrap();
+            out.write_all(link.as_bytes()).unwrap();
+            out.commit().unwrap();
+            let meta = std::fs::symlink_metadata(d.join(link)).unwrap();
+            assert!(meta.file_type().is_symlink(), "{link} was replaced");
+            assert_eq!(std::fs::read(d.join(end)).unwrap(), link.as_bytes());
+        }
+        let mut out = OutputTarget::File(d.join("null")).open().unwrap();
+        out.write_all(b"discarded").unwrap();
+        out.commit().unwrap();
+        assert!(std::fs::symlink_metadata(d.join("null")).unwrap().file_type().is_symlink());
+        for bad in ["loop", "nowhere.bin"] {
+            let err = OutputTarget::File(d.join(bad)).open().err().unwrap();
+            assert!(err.to_string().contains("leads nowhere"), "{bad}: {err}");
+        }
+        assert_eq!(
+            names(d),
+            ["dangling.bin", "data", "link.bin", "loop", "nowhere.bin", "null"]
+        );
+        assert_eq!(names(&d.join("data")), ["new.bin", "real.bin"]);
+    }
+
+    /// `/proc/self/fd/N` (what `/dev/stdout` leads to) on a regular file is
+    /// written through to that file; on a pipe, in place.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn proc_fd_links_reach_the_file_or_the_pipe() {
+        use std::os::fd::AsRawFd;
+        let dir = tempfile::tempdir().unwrap();
+        let got = dir.path().join("got.bin");
+        let held = File::create(&got).unwrap();
+        let fd = PathBuf::from(format!("/proc/self/fd/{}", held.as_raw_fd()));
+        let mut out = OutputTarget::File(fd.clone()).open().unwrap();
+        out.write_all(b"through").unwrap();
+        out.commit().unwrap();
+        assert_eq!(std::fs::read(&got).unwrap(), b"through");
+        assert_eq!(names(dir.path()), ["got.bin"]);
+        let (mut rx, tx) = std::io::pipe().unwrap();
+        let fd = PathBuf::from(format!("/proc/self/fd/{}", tx.as_raw_fd()));
+        let mut out = OutputTarget::File(fd).open().unwrap();
+        out.write_all(b"streamed").unwrap();
+        out.commit().unwrap();
+        drop(tx);
+        let mut read = Vec::new();
+        std::io::Read::read_to_end(&mut rx, &mut read).unwrap();
+        assert_eq!(read, b"streamed");
+    }
+
+    /// A legal 253-byte name is written (its temporary's name fits too).
+    #[test]
+    fn the_longest_names_are_written() {
+        let dir = tempfile::tempdir().unwrap();
+        for len in [240, 253, 255] {
+            let path = dir.path().join("n".repeat(len));
+            let mut out = OutputTarget::File(path.clone()).open().unwrap();
+            out.write_all(b"x").unwrap();
+            out.commit().unwrap();
+            assert_eq!(std::fs::read(&path).unwrap(), b"x");
+        }
+        assert_eq!(names(dir.path()).len(), 3);
     }
 }
