@@ -6,6 +6,12 @@
 //!   [`EXIT_USAGE`].
 //! * [`fail`]: an error as one line `TOOL: error: …`, exit status
 //!   [`EXIT_ERROR`].
+//! * Every line these print (errors, mistakes, warnings) goes through
+//!   [`line`]: control characters are escaped the way Rust's
+//!   `escape_debug` writes them (a newline in a file name is `\n`, so the
+//!   line stays one line), and a line longer than [`LINE_LIMIT`]
+//!   characters is cut in the middle, keeping its start (the tool, the
+//!   file) and its end (what was expected).
 //! * [`print_stdout`]: writes text to stdout; a failure is an I/O error
 //!   naming `-`; [`is_broken_pipe`] tells a reader that closed the pipe
 //!   (`| head`), which is not an error.
@@ -44,8 +50,43 @@ pub fn parse<C: clap::Parser>(tool: &str) -> C {
 
 /// Prints `TOOL: error: MESSAGE (see TOOL --help)` and exits [`EXIT_USAGE`].
 pub fn usage_exit(tool: &str, message: &str) -> ! {
-    eprintln!("{tool}: error: {message} (see {tool} --help)");
+    eprintln!(
+        "{}",
+        line(&format!("{tool}: error: "), message, &format!(" (see {tool} --help)"))
+    );
     std::process::exit(EXIT_USAGE as i32);
+}
+
+/// The longest line, in characters, that [`line`] lets through.
+pub const LINE_LIMIT: usize = 200;
+
+/// `head`, `message` and `tail` as one line of at most [`LINE_LIMIT`]
+/// characters: control characters of `message` escaped (`\n`, `\t`,
+/// `\u{1b}`), and a message too long cut in its middle (`…`).
+pub fn line(head: &str, message: &str, tail: &str) -> String {
+    let escaped: Vec<char> = message
+        .chars()
+        .flat_map(|c| {
+            let e: Vec<char> = if c.is_control() {
+                c.escape_debug().collect()
+            } else {
+                vec![c]
+            };
+            e
+        })
+        .collect();
+    let room = LINE_LIMIT.saturating_sub(head.chars().count() + tail.chars().count());
+    let body: String = if escaped.len() <= room {
+        escaped.into_iter().collect()
+    } else {
+        let keep = room.saturating_sub(3);
+        let front = keep - keep / 2;
+        let back = keep / 2;
+        let a: String = escaped[..front].iter().collect();
+        let b: String = escaped[escaped.len() - back..].iter().collect();
+        format!("{a} … {b}")
+    };
+    format!("{head}{body}{tail}")
 }
 
 /// clap's message as one line: its first paragraph without `error: `, the
@@ -78,14 +119,15 @@ pub fn usage_line(rendered: &str) -> String {
 const USAGE_LINE_LIMIT: usize = 300;
 
 /// Prints `TOOL: error: ERR` and returns the error exit status.
+/// (One [`line`].)
 pub fn fail(tool: &str, err: &dyn std::fmt::Display) -> ExitCode {
-    eprintln!("{tool}: error: {err}");
+    eprintln!("{}", line(&format!("{tool}: error: "), &err.to_string(), ""));
     ExitCode::from(EXIT_ERROR)
 }
 
-/// Prints `TOOL: warning: TEXT`.
+/// Prints `TOOL: warning: TEXT` (one [`line`]).
 pub fn warn(tool: &str, text: &dyn std::fmt::Display) {
-    eprintln!("{tool}: warning: {text}");
+    eprintln!("{}", line(&format!("{tool}: warning: "), &text.to_string(), ""));
 }
 
 /// Writes `text` to stdout and flushes; a failure is an I/O error on `-`.
@@ -135,5 +177,22 @@ mod tests {
             line.starts_with("invalid value '111")
                 && line.ends_with("'--y-range <LO:HI>': expected LO:HI")
         );
+    }
+
+    /// Control characters are escaped, never printed; a long message is cut
+    /// to the limit keeping both ends.
+    #[test]
+    fn lines_are_one_line_and_short() {
+        let l = line("t: error: ", "a\nb.parquet: bad\tx\u{1b}[2J", "");
+        assert_eq!(l, "t: error: a\\nb.parquet: bad\\tx\\u{1b}[2J");
+        assert_eq!(l.lines().count(), 1);
+        assert_eq!(line("t: ", "µs ok", ""), "t: µs ok");
+        let long = format!("START{}END", "x\n".repeat(500));
+        let l = line("tool: error: ", &long, " (see tool --help)");
+        assert_eq!(l.chars().count(), LINE_LIMIT, "{l}");
+        assert!(l.starts_with("tool: error: START") && l.ends_with("END (see tool --help)"));
+        assert_eq!(l.lines().count(), 1);
+        let just = "y".repeat(LINE_LIMIT - 3);
+        assert_eq!(line("t: ", &just, ""), format!("t: {just}"));
     }
 }

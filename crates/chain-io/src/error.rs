@@ -79,11 +79,28 @@ impl Error {
         }
     }
 
+    /// A Parquet error, or the I/O error it carries (a full disk, `EFBIG`
+    /// past a file-size limit, `EIO`): that is no unreadable file, and is
+    /// said as the system says it.
     pub(crate) fn parquet(path: impl Into<PathBuf>, source: parquet::errors::ParquetError) -> Self {
-        Error::Parquet {
-            path: path.into(),
-            source,
-        }
+        use parquet::errors::ParquetError;
+        let path = path.into();
+        let source = match source {
+            ParquetError::External(inner) => match inner.downcast::<std::io::Error>() {
+                Ok(io) => return Error::Io { path, source: *io },
+                Err(inner) => match inner.downcast::<arrow_schema::ArrowError>() {
+                    Ok(arrow) => match *arrow {
+                        arrow_schema::ArrowError::IoError(_, io) => {
+                            return Error::Io { path, source: io };
+                        }
+                        other => ParquetError::External(Box::new(other)),
+                    },
+                    Err(inner) => ParquetError::External(inner),
+                },
+            },
+            other => other,
+        };
+        Error::Parquet { path, source }
     }
 }
 
@@ -103,5 +120,24 @@ mod tests {
         let r = reason(&e);
         assert!(r.ends_with("Utf8Error") && !r.contains("Some("), "{r}");
         assert!(r.chars().count() <= ECHO_LIMIT);
+    }
+
+    /// An I/O error inside a Parquet error (a write past `ulimit -f`) is an
+    /// I/O error, not an unreadable file.
+    #[test]
+    fn io_errors_inside_parquet_errors_are_io_errors() {
+        let efbig = std::io::Error::from_raw_os_error(27);
+        let e = Error::parquet("t.parquet", efbig.into());
+        let text = e.to_string();
+        assert!(matches!(e, Error::Io { .. }), "{text}");
+        assert!(!text.contains("Parquet"), "{text}");
+        let arrow = arrow_schema::ArrowError::IoError(
+            "write".into(),
+            std::io::Error::from_raw_os_error(28),
+        );
+        let e = Error::parquet("t.parquet", arrow.into());
+        assert!(matches!(e, Error::Io { .. }), "{e}");
+        let e = Error::parquet("t.parquet", parquet::errors::ParquetError::EOF("x".into()));
+        assert!(e.to_string().contains("not a readable Parquet file"), "{e}");
     }
 }
