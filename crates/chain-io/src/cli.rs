@@ -57,6 +57,30 @@ pub fn usage_exit(tool: &str, message: &str) -> ! {
     std::process::exit(EXIT_USAGE as i32);
 }
 
+/// The characters of a message's first field (up to the first `: `, the
+/// file a message names) kept when [`line`] shortens it.
+const FIRST_FIELD_KEPT: usize = 32;
+
+/// `message` with its first field (the file it names: `PATH: problem`)
+/// cut at its start (`…` and its end, the file's name, kept) as far as
+/// needed to fit in `room`, so that the problem stays whole.
+fn shorten_first_field(message: Vec<char>, room: usize) -> Vec<char> {
+    if message.len() <= room {
+        return message;
+    }
+    let Some(end) = message.windows(2).position(|w| w == [':', ' ']) else {
+        return message;
+    };
+    let droppable = end.saturating_sub(FIRST_FIELD_KEPT);
+    if droppable < 2 {
+        return message;
+    }
+    let drop = (message.len() - room + 1).min(droppable);
+    let mut out = vec!['…'];
+    out.extend_from_slice(&message[drop..]);
+    out
+}
+
 /// The longest line, in characters, that [`line`] lets through.
 pub const LINE_LIMIT: usize = 200;
 
@@ -76,6 +100,7 @@ pub fn line(head: &str, message: &str, tail: &str) -> String {
         })
         .collect();
     let room = LINE_LIMIT.saturating_sub(head.chars().count() + tail.chars().count());
+    let escaped = shorten_first_field(escaped, room);
     let body: String = if escaped.len() <= room {
         escaped.into_iter().collect()
     } else {
@@ -192,6 +217,12 @@ mod tests {
         assert_eq!(l.chars().count(), LINE_LIMIT, "{l}");
         assert!(l.starts_with("tool: error: START") && l.ends_with("END (see tool --help)"));
         assert_eq!(l.lines().count(), 1);
+        // A long path gives way first: the problem stays whole.
+        let path = format!("/{}minimal.json", "dir/".repeat(40));
+        let problem = "grains[0].material: inline material: unknown field `youngs`, expected one of `youngs_gpa`, `poisson`";
+        let l = line("chain-sim: error: ", &format!("{path}: {problem}"), "");
+        assert_eq!(l.chars().count(), LINE_LIMIT, "{l}");
+        assert!(l.starts_with("chain-sim: error: …") && l.ends_with(&format!("/dir/minimal.json: {problem}")), "{l}");
         let just = "y".repeat(LINE_LIMIT - 3);
         assert_eq!(line("t: ", &just, ""), format!("t: {just}"));
     }
