@@ -444,7 +444,7 @@ impl RangeSpec {
                 if !(f > 0.0 && f <= 1.0) {
                     return Err(Error::option(
                         "--last-fraction",
-                        format!("{f}: expected a number in (0, 1]"),
+                        format!("{f:?}: expected a number in (0, 1]"),
                     ));
                 }
                 (t1 - f * (t1 - t0), t1)
@@ -454,7 +454,7 @@ impl RangeSpec {
         if !(from.is_finite() && to.is_finite()) || from > to {
             return Err(Error::input(
                 &ctx.input,
-                format!("time range {from} to {to} µs is empty or reversed"),
+                format!("time range {from:?} to {to:?} µs is empty or reversed"),
             ));
         }
         let eps = 1e-9 * (1.0 + t1.abs());
@@ -462,7 +462,7 @@ impl RangeSpec {
             return Err(Error::input(
                 &ctx.input,
                 format!(
-                    "time range {from} to {to} µs is outside the run, which has samples from {t0} to {t1} µs"
+                    "time range {from:?} to {to:?} µs is outside the run, which has samples from {t0:?} to {t1:?} µs"
                 ),
             ));
         }

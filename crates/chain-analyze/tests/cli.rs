@@ -307,6 +307,12 @@ fn bad_input_is_one_line_and_leaves_nothing() {
         &out,
         &["reversed"],
     );
+    // A huge time is echoed in its shortest form, not as 301 digits.
+    fails(
+        &["contacts", t, "-o", o, "--from-us", "1e300"],
+        &out,
+        &["time range 1e300 to", "reversed"],
+    );
     // Grain out of range.
     fails(
         &["spectrum", t, "-o", o, "--grain", "3"],

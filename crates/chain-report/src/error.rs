@@ -37,18 +37,26 @@ pub enum Error {
 
 /// The longest path a message shows whole; longer ones keep their end
 /// (the file name).
-const PATH_LIMIT: usize = 200;
+const PATH_LIMIT: usize = 120;
 /// The longest error line [`one_line`] lets through.
 pub const LINE_LIMIT: usize = 600;
 
-/// A path as a message shows it: control characters as spaces, at most
-/// [`PATH_LIMIT`] characters (`…` and the end of a longer one).
+/// A path as a message shows it: control characters escaped (`\n`, as
+/// `escape_debug` writes them), at most [`PATH_LIMIT`] characters (`…` and
+/// the end of a longer one).
 pub fn show_path(path: &std::path::Path) -> String {
     let s: String = path
         .display()
         .to_string()
         .chars()
-        .map(|c| if c.is_control() { ' ' } else { c })
+        .flat_map(|c| {
+            let e: Vec<char> = if c.is_control() {
+                c.escape_debug().collect()
+            } else {
+                vec![c]
+            };
+            e
+        })
         .collect();
     let n = s.chars().count();
     if n <= PATH_LIMIT {
@@ -127,7 +135,7 @@ mod tests {
         assert!(cut.starts_with("start ") && cut.ends_with(" end"));
         let p = PathBuf::from(format!("/{}/fig1.json", "d".repeat(5000)));
         let shown = show_path(&p);
-        assert!(shown.chars().count() <= 200 && shown.ends_with("/fig1.json"));
-        assert_eq!(show_path(std::path::Path::new("a\nb.json")), "a b.json");
+        assert!(shown.chars().count() <= PATH_LIMIT && shown.ends_with("/fig1.json"));
+        assert_eq!(show_path(std::path::Path::new("a\nb.json")), "a\\nb.json");
     }
 }

@@ -1,7 +1,7 @@
 //! The `chain-report` command: a thin layer over the library that parses
 //! the arguments, runs one subcommand, and turns any error into one short
 //! line on stderr (`chain-report: error: …`, through
-//! [`chain_report::error::one_line`]) and an exit status: 1 for a file
+//! `chain_io::cli`, which escapes and cuts it) and an exit status: 1 for a file
 //! that is missing or wrong, 2 for a mistake on the command line.
 
 mod cmd;
@@ -61,8 +61,9 @@ fn main() {
         Command::Page(a) => cmd::page::run(a),
     };
     if let Err(err) = result {
-        // One short line, whatever the error echoes.
-        let line = chain_report::error::one_line(&err.to_string());
+        // One short line, whatever the error echoes (escaped and cut by
+        // chain_io::cli).
+        let line = err.to_string();
         if err.is_usage() {
             chain_io::cli::usage_exit(TOOL, &line);
         }

@@ -370,10 +370,7 @@ pub fn resolve_material(
     };
     match spec {
         MaterialSpec::Named(name) => materials::lookup(name).cloned().ok_or_else(|| {
-            err(format!(
-                "unknown material `{name}`; known: {}",
-                materials::known_slugs()
-            ))
+            err(materials::unknown(name))
         }),
         MaterialSpec::Inline(m) => {
             if !(m.youngs_gpa.is_finite() && m.youngs_gpa > 0.0) {

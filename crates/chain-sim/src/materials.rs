@@ -107,13 +107,52 @@ pub fn lookup(name: &str) -> Option<&'static Material> {
         .find(|m| m.slug.as_deref() == Some(wanted.as_str()))
 }
 
-/// The known slugs, comma separated, for error messages.
+/// The known slugs, comma separated.
 pub fn known_slugs() -> String {
     table()
         .iter()
         .filter_map(|m| m.slug.as_deref())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The problem with an unknown material `name`, for an error message: the
+/// three known slugs closest to it (by edit distance, a slug that contains
+/// it or that it contains first), not all of Table I.
+pub fn unknown(name: &str) -> String {
+    let wanted = name.trim().to_ascii_lowercase().replace('_', "-");
+    let mut slugs: Vec<(usize, &str)> = table()
+        .iter()
+        .filter_map(|m| m.slug.as_deref())
+        .map(|s| {
+            let inside = !wanted.is_empty() && (s.contains(&wanted) || wanted.contains(s));
+            (if inside { 0 } else { 1 + edit_distance(&wanted, s) }, s)
+        })
+        .collect();
+    slugs.sort();
+    let closest: Vec<&str> = slugs.iter().take(3).map(|(_, s)| *s).collect();
+    format!(
+        "unknown material `{}`; closest: {} (`chain-sim materials` lists all {})",
+        chain_io::clip(name),
+        closest.join(", "),
+        slugs.len()
+    )
+}
+
+/// Levenshtein distance of two names, in characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1).min(row[j] + 1).min(diagonal + usize::from(ca != *cb));
+            diagonal = above;
+        }
+    }
+    row[b.len()]
 }
 
 /// Parses the materials CSV: header `slug,name,youngs_gpa,poisson,density_mg_per_mm3,rho_d_paper`,
@@ -177,6 +216,22 @@ fn split_csv_line(line: &str) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An unknown material is answered with the closest names, not all
+    /// eighteen, in a short line.
+    #[test]
+    fn unknown_materials_suggest_the_closest() {
+        let m = unknown("stainles_steel");
+        assert!(m.contains("closest: stainless-steel,"), "{m}");
+        assert!(unknown("Steel").contains("closest: stainless-steel,"));
+        assert!(unknown("polyurethane").contains("closest: polyurethane-i"));
+        assert!(!m.contains("diamond"), "{m}");
+        assert_eq!(m.matches(", ").count(), 2, "{m}");
+        let long = unknown(&"x".repeat(5000));
+        assert!(long.chars().count() < 200, "{long}");
+        let named = table().iter().filter(|m| m.slug.is_some()).count();
+        assert!(long.contains(&format!("lists all {named}")), "{long}");
+    }
 
     #[test]
     fn table_has_the_papers_eighteen_rows() {

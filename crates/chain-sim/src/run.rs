@@ -744,7 +744,7 @@ fn energy_check(
     let err = sim.max_rel_energy_error();
     if err.is_nan() || err > options.energy_tolerance {
         let message = format!(
-            "largest relative energy error {err:.3e} exceeds {:.1e}: dt_us = {} is too large for these contacts (shortest collision time {} µs; \"auto\" uses t_c/{AUTO_DT_DIVISOR})",
+            "largest relative energy error {err:.3e} exceeds {:.1e}: dt_us = {} is too large (shortest collision time {} µs; \"auto\" uses t_c/{AUTO_DT_DIVISOR})",
             options.energy_tolerance,
             record.time_step.dt_us,
             record

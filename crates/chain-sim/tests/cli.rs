@@ -50,7 +50,9 @@ fn every_bad_config_gives_its_one_line_error_and_no_output() {
         let name = config.to_string_lossy();
         let (ran, dir) = run_to_dir(&name, &[]);
         assert_eq!(ran.code(), Some(1), "{name}: {}", ran.stderr());
-        ran.one_line_error(Tool::Sim, &[&name, expected.trim()]);
+        // The file's name (a long folder may be cut to fit 200 characters).
+        let file = config.file_name().unwrap().to_string_lossy();
+        ran.one_line_error(Tool::Sim, &[&file, expected.trim()]);
         assert!(dir.files().is_empty(), "{name}: left {:?}", dir.files());
     }
 }
