@@ -273,6 +273,13 @@ impl Ran {
         );
         let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
         assert_eq!(lines.len(), 1, "`{}`: expected one line:\n{err}", self.what);
+        assert!(
+            lines[0].chars().count() <= 200,
+            "`{}`: an error line of {} characters (at most 200): {}",
+            self.what,
+            lines[0].chars().count(),
+            lines[0]
+        );
         let prefix = format!("{}: error: ", tool.name());
         assert!(
             lines[0].starts_with(&prefix),

@@ -4,9 +4,15 @@
 //!   (the same name, `./x`, a hard link, a symlink, stdin/stdout redirected);
 //! * an output that cannot be created is refused before any work;
 //! * SIGINT and SIGTERM at random moments of a run leave no temporary and
-//!   no output, and end with the signal's status; after kill -9 the next
+//!   no output, and end with the signal's status; so does every other
+//!   signal whose default ends the process (SIGUSR1 of Slurm, SIGXCPU and
+//!   SIGXFSZ of the limits, …), and a write past `ulimit -f` with SIGXFSZ
+//!   ignored is one line; after kill -9 the next
 //!   run to the same target removes the stale temporary (a live writer's
 //!   temporary is left alone);
+//! * an output through a symbolic link (`/proc/self/fd/1`, `/dev/stdout`)
+//!   writes the file or pipe it leads to and leaves the link; a 253-byte
+//!   name is written;
 //! * the stdin spool is never a file anyone can see.
 
 use std::os::unix::process::ExitStatusExt;
@@ -324,6 +330,130 @@ fn signals_at_random_moments_leave_nothing() {
         "no kill -9 hit an open output: {report:?}"
     );
     eprintln!("{}", report.join("\n"));
+}
+
+/// Every signal whose default action ends the process, sent to a real
+/// `chain-sim run` while its temporary exists: nothing is left, and the
+/// process ends with that signal (or its shell status 128 + N).
+#[test]
+fn every_terminating_signal_leaves_nothing() {
+    let dir = WorkDir::new();
+    let signals = [
+        ("HUP", 1),
+        ("INT", 2),
+        ("QUIT", 3),
+        ("ABRT", 6),
+        ("USR1", 10),
+        ("USR2", 12),
+        ("ALRM", 14),
+        ("TERM", 15),
+        ("STKFLT", 16),
+        ("XCPU", 24),
+        ("XFSZ", 25),
+        ("VTALRM", 26),
+        ("PROF", 27),
+        ("IO", 29),
+        ("PWR", 30),
+    ];
+    for (name, number) in signals {
+        // Every signal at its default (a background job ignores some), and
+        // no core dump of the signals whose default dumps one.
+        let mut child = Command::new("sh")
+            .args(["-c", "ulimit -c 0; exec env --default-signal \"$@\"", "sh"])
+            .arg(Tool::Sim.path())
+            .args([
+                "run",
+                "preset:steel-n38-dw-19",
+                "--t-end-us",
+                "5000000",
+                "-q",
+                "-o",
+                "out.parquet",
+            ])
+            .current_dir(dir.root())
+            .stdin(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("chain-sim starts");
+        let start = Instant::now();
+        while temporaries(&dir).is_empty() {
+            assert!(
+                start.elapsed() < Duration::from_secs(20),
+                "{name}: no temporary appeared"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        send(&child, name);
+        let status = child.wait().unwrap();
+        assert_eq!(temporaries(&dir), Vec::<String>::new(), "SIG{name} left it");
+        assert!(!dir.path("out.parquet").exists(), "SIG{name}");
+        let by_signal = status.signal() == Some(number);
+        let by_code = status.code() == Some(128 + number);
+        assert!(by_signal || by_code, "SIG{name}: {status:?}");
+    }
+    assert_eq!(dir.files(), Vec::<String>::new());
+}
+
+/// A write past `ulimit -f`: with SIGXFSZ at its default the process ends
+/// by it and leaves nothing; with SIGXFSZ ignored the write fails with
+/// EFBIG, said as one line (not "not a readable Parquet file").
+#[test]
+fn a_write_past_the_file_size_limit_leaves_nothing() {
+    let dir = WorkDir::new();
+    let run = "chain-sim run preset:steel-n38-dw-19 --t-end-us 20000 -q -o out.parquet";
+    let ran = shell(
+        dir.root(),
+        &format!("ulimit -c 0; ulimit -f 64; trap - XFSZ; {run}"),
+    );
+    assert_ne!(ran.code(), Some(0));
+    assert!(temporaries(&dir).is_empty() && !dir.path("out.parquet").exists());
+    let ran = shell(dir.root(), &format!("ulimit -f 64; trap '' XFSZ; {run}"));
+    let line = ran.one_line_error(Tool::Sim, &["out.parquet", "File too large"]);
+    assert!(!line.contains("Parquet file"), "{line}");
+    assert_eq!(dir.files(), Vec::<String>::new());
+}
+
+/// `-o` through a link to a redirected stdout (`/proc/self/fd/1`,
+/// `/dev/stdout`) writes the file stdout goes to, atomically, and leaves
+/// the link a link; to a pipe it streams; a 253-byte name is written.
+#[test]
+fn outputs_through_links_reach_their_file() {
+    let dir = WorkDir::new();
+    let long = "n".repeat(245) + ".parquet";
+    shell(
+        dir.root(),
+        &format!(
+            "chain-sim run preset:steel-n38-dw-19 --t-end-us 300 -q -o t.parquet && \
+             ln -s /proc/self/fd/1 so && \
+             chain-analyze vmax t.parquet -o so > got.parquet && \
+             chain-analyze vmax t.parquet -o /dev/stdout > stdout.parquet && \
+             chain-analyze vmax t.parquet -o so | cat > piped.parquet && \
+             chain-analyze vmax t.parquet -o {long} && \
+             test -L so"
+        ),
+    )
+    .ok();
+    for name in ["got.parquet", "stdout.parquet", "piped.parquet", &long] {
+        let path = dir.path(name);
+        let table = chain_io::TableReader::open(path.to_str().unwrap())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(table.is_checksummed() && table.num_rows() > 0, "{name}");
+        for batch in table.batches(&["vmax_mm_per_us"], 1024).unwrap() {
+            batch.unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+    let mut files = dir.files();
+    files.sort();
+    let mut want = vec![
+        "got.parquet".to_owned(),
+        long,
+        "piped.parquet".into(),
+        "so".into(),
+        "stdout.parquet".into(),
+        "t.parquet".into(),
+    ];
+    want.sort();
+    assert_eq!(files, want);
 }
 
 /// A temporary whose process still runs is not stale: a second run to the
