@@ -29,7 +29,25 @@ impl FitResult {
                 source: e,
             })
         })?;
-        let result: FitResult = serde_json::from_str(&text).map_err(|e| {
+        // The field that does not read is named (`provenance.run.grains`).
+        let de = &mut serde_json::Deserializer::from_str(&text);
+        let result: FitResult = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+            let at = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            let problem = if at == "." || at == "?" {
+                inner
+            } else {
+                format!("{at}: {inner}")
+            };
+            Error::data(
+                &name,
+                format!(
+                    "not a chain-fit result ({}; see docs/fit.md)",
+                    chain_io::clip(&problem)
+                ),
+            )
+        })?;
+        de.end().map_err(|e| {
             Error::data(
                 &name,
                 format!(
@@ -46,6 +64,19 @@ impl FitResult {
                     chain_io::clip(&result.schema)
                 ),
             ));
+        }
+        // The embedded run record is checked as a table's is, so that what
+        // a reader takes from it is there and in range.
+        if let Some(run) = &result.provenance.run {
+            run.check().map_err(|e| {
+                Error::data(
+                    &name,
+                    format!(
+                        "provenance.run: not a valid run record ({})",
+                        chain_io::clip(&e)
+                    ),
+                )
+            })?;
         }
         Ok(result)
     }

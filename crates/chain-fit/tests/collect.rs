@@ -237,3 +237,99 @@ fn bad_specs_and_inputs_give_one_error_line() {
     // Nothing was written by the failures.
     assert_eq!(dir.files(), vec![bare.to_owned(), f]);
 }
+
+/// A fit result whose embedded run record is broken — grains `[]`, the
+/// record of the wrong type, a right-wall D_w or a density that is not a
+/// positive number — gives one line naming the file and the field, never a
+/// panic (`--x rho-dw` on `grains: []` once indexed an empty list).
+#[test]
+fn broken_run_records_in_fit_results_give_one_error_line() {
+    let dir = WorkDir::new();
+    let mut record = RunRecord::synthetic(&[2.0, 2.0, 2.0], &[1.0, 1.0, 1.0, 1.0], 10.0);
+    for c in &mut record.contacts {
+        c.d_mm_us2_per_mg = Some(0.5);
+    }
+    for g in &mut record.grains {
+        g.material.density_mg_per_mm3 = 8.0;
+    }
+    let doc = json!({
+        "schema": "chain-fit/1",
+        "parameters": {"sigma_us": {"value": 3.0, "stderr": 0.1}},
+        "provenance": {"run": serde_json::to_value(&record).unwrap()},
+    });
+    let good = "good.json";
+    std::fs::write(dir.path(good), doc.to_string()).unwrap();
+    let y = "/parameters/sigma_us/value";
+    run(
+        &dir,
+        &[
+            "collect",
+            "--x",
+            "rho-dw",
+            "--y",
+            y,
+            good,
+            "-o",
+            "ok.parquet",
+        ],
+    )
+    .ok();
+    let edits: [(&str, Value, &[&str]); 8] = [
+        (
+            "/provenance/run/grains",
+            json!([]),
+            &["provenance.run", "grains"],
+        ),
+        (
+            "/provenance/run/contacts",
+            json!([]),
+            &["provenance.run", "contacts"],
+        ),
+        (
+            "/provenance/run",
+            json!([1, 2]),
+            &["provenance.run", "object"],
+        ),
+        (
+            "/provenance/run/grain_count",
+            json!("3"),
+            &["provenance.run", "grain_count"],
+        ),
+        (
+            "/provenance/run/grains/0/mass_mg",
+            json!("NaN"),
+            &["provenance.run", "mass_mg"],
+        ),
+        (
+            "/provenance/run/contacts/3/d_mm_us2_per_mg",
+            json!(-0.5),
+            &["D_w", "> 0"],
+        ),
+        (
+            "/provenance/run/contacts/3/d_mm_us2_per_mg",
+            json!(1e308),
+            &["rho-dw", "finite"],
+        ),
+        (
+            "/provenance/run/grains/2/material/density_mg_per_mm3",
+            json!(0.0),
+            &["density_mg_per_mm3", "> 0"],
+        ),
+    ];
+    for (k, (pointer, value, needles)) in edits.into_iter().enumerate() {
+        let mut bad = doc.clone();
+        *bad.pointer_mut(pointer).unwrap() = value;
+        let name = format!("bad{k}.json");
+        std::fs::write(dir.path(&name), bad.to_string()).unwrap();
+        let out = format!("out{k}.parquet");
+        let ran = run(
+            &dir,
+            &["collect", "--x", "rho-dw", "--y", y, &name, "-o", &out],
+        );
+        ran.fails_with(1);
+        let mut want = vec![name.as_str()];
+        want.extend_from_slice(needles);
+        ran.one_line_error(Tool::Fit, &want);
+        assert!(!dir.path(&out).exists());
+    }
+}

@@ -57,25 +57,7 @@ impl Source {
                 path: path.to_path_buf(),
                 problem: format!("not valid JSON ({})", crate::error::clip(&e.to_string())),
             })?;
-            let run_value = doc
-                .pointer("/provenance/run")
-                .filter(|v| v.is_object())
-                .or_else(|| find_key(&doc, RUN_KEY))
-                .cloned();
-            let run =
-                match run_value {
-                    Some(v) => Some(serde_json::from_value::<RunRecord>(v).map_err(|e| {
-                        Error::Metadata {
-                            path: path.to_path_buf(),
-                            key: "provenance.run".into(),
-                            problem: format!(
-                                "not a valid run record ({})",
-                                crate::error::clip(&e.to_string())
-                            ),
-                        }
-                    })?),
-                    None => None,
-                };
+            let run = json_run_record(path, &doc)?;
             let stages = doc
                 .pointer("/provenance/stages")
                 .or_else(|| find_key(&doc, STAGES_KEY))
@@ -125,6 +107,43 @@ impl Source {
             problem: format!("no `{RUN_KEY}` record, which `{what}` needs"),
         })
     }
+}
+
+/// The run record a JSON document embeds: at `/provenance/run` (`null`
+/// there: none), else the first `chain.run` object in it. It is parsed and
+/// checked as a table's is ([`RunRecord::check`]), so that every value read
+/// from it later is present, of its type and in range.
+fn json_run_record(path: &Path, doc: &Value) -> Result<Option<RunRecord>> {
+    let (key, value) = match doc.pointer("/provenance/run") {
+        Some(Value::Null) => return Ok(None),
+        Some(v) => ("provenance.run", Some(v)),
+        None => (RUN_KEY, find_key(doc, RUN_KEY)),
+    };
+    let Some(value) = value else {
+        return Ok(None);
+    };
+    let bad = |problem: String| Error::Metadata {
+        path: path.to_path_buf(),
+        key: key.into(),
+        problem,
+    };
+    if !value.is_object() {
+        return Err(bad("expected a run record (an object)".into()));
+    }
+    let run: RunRecord = serde_path_to_error::deserialize(value).map_err(|e| {
+        bad(format!(
+            "{}: {}",
+            crate::error::clip(&e.path().to_string()),
+            crate::error::clip(&e.into_inner().to_string())
+        ))
+    })?;
+    run.check().map_err(|e| {
+        bad(format!(
+            "not a valid run record ({})",
+            crate::error::clip(&e)
+        ))
+    })?;
+    Ok(Some(run))
 }
 
 /// First value under `key` in a depth-first walk of `doc`.
@@ -227,22 +246,45 @@ impl ValueSpec {
         let need = |v: Option<f64>, what: &str| {
             v.ok_or_else(|| self.invalid(src, format!("needs {what}, which chain.run lacks")))
         };
+        // What the record says, in range: a prefactor D, a density or a
+        // clock factor that is not a positive number is a broken record,
+        // not a point to place.
+        let positive = |v: f64, field: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(self.invalid(src, format!("needs chain.run {field} > 0, found {v}")))
+            }
+        };
+        let wall = "D_w of the right wall (is it a free end?)";
+        let grains = "the grain–grain D (contact 1)";
+        let density = |run: &RunRecord, side: Side| {
+            let g = run.end_grain(side);
+            positive(
+                g.material.density_mg_per_mm3,
+                &format!("grain {} density_mg_per_mm3", g.grain),
+            )
+        };
         match &self.base {
             Base::N => Ok(src.run(&self.text)?.grain_count as f64),
-            Base::Dw => need(
-                src.run(&self.text)?.d_w(Side::Right),
-                "D_w of the right wall (is it a free end?)",
+            Base::Dw => positive(
+                need(src.run(&self.text)?.d_w(Side::Right), wall)?,
+                "D_w of the right wall",
             ),
-            Base::D => need(src.run(&self.text)?.d_g(), "the grain–grain D (contact 1)"),
-            Base::RhoDw => need(
-                src.run(&self.text)?.rho_d_w(Side::Right),
-                "D_w of the right wall (is it a free end?)",
-            ),
-            Base::RhoD => need(
-                src.run(&self.text)?.rho_d(),
-                "the grain–grain D (contact 1)",
-            ),
-            Base::Clock => Ok(src.run(&self.text)?.clock_factor()),
+            Base::D => positive(need(src.run(&self.text)?.d_g(), grains)?, "D of contact 1"),
+            Base::RhoDw => {
+                let run = src.run(&self.text)?;
+                positive(need(run.d_w(Side::Right), wall)?, "D_w of the right wall")?;
+                density(run, Side::Right)?;
+                need(run.rho_d_w(Side::Right), wall)
+            }
+            Base::RhoD => {
+                let run = src.run(&self.text)?;
+                positive(need(run.d_g(), grains)?, "D of contact 1")?;
+                density(run, Side::Left)?;
+                need(run.rho_d(), grains)
+            }
+            Base::Clock => positive(src.run(&self.text)?.clock_factor(), "clock.factor"),
             Base::Run(p) => {
                 let run = serde_json::to_value(src.run(&self.text)?).expect("records serialise");
                 run.pointer(p).and_then(Value::as_f64).ok_or_else(|| {

@@ -273,3 +273,99 @@ fn pipes_and_devices_are_not_read() {
     )
     .ok();
 }
+
+/// A fit result whose embedded run record is broken (grains `[]`, a
+/// negative or absent D_w, the record of the wrong type): every reader of
+/// it — a point's value spec, a `fit:` overlay, the page's fit table —
+/// gives one line naming the file and the field, never a panic.
+#[test]
+fn broken_run_records_in_fit_results_are_one_line() {
+    let dir = WorkDir::new();
+    let v = dir.path("vmax.parquet");
+    vmax_table(&v, "steel-dw19", 19.0, 20_000.0, 5_000.0, 300);
+    let good = dir.path("erfc.json");
+    fit("erfc", &v, &[], &good);
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&good).unwrap()).unwrap();
+    let run = &doc["provenance"]["run"];
+    let last = |list: &str| run[list].as_array().unwrap().len() - 1;
+    let right_wall = format!(
+        "/provenance/run/contacts/{}/d_mm_us2_per_mg",
+        last("contacts")
+    );
+    let end_grain = format!(
+        "/provenance/run/grains/{}/material/density_mg_per_mm3",
+        last("grains")
+    );
+    let edits: [(&str, serde_json::Value, &[&str]); 6] = [
+        (
+            "/provenance/run/grains",
+            serde_json::json!([]),
+            &["provenance.run", "grains"],
+        ),
+        (
+            "/provenance/run/contacts",
+            serde_json::json!([]),
+            &["provenance.run", "contacts"],
+        ),
+        (
+            "/provenance/run/grain_count",
+            serde_json::json!(0),
+            &["provenance.run", "grain_count"],
+        ),
+        (
+            "/provenance/run",
+            serde_json::json!("x"),
+            &["provenance.run", "object"],
+        ),
+        (&right_wall, serde_json::json!(-1.0), &["D_w", "> 0"]),
+        (
+            &end_grain,
+            serde_json::json!(0.0),
+            &["density_mg_per_mm3", "> 0"],
+        ),
+    ];
+    for (k, (pointer, value, needles)) in edits.into_iter().enumerate() {
+        let mut bad = doc.clone();
+        *bad.pointer_mut(pointer)
+            .unwrap_or_else(|| panic!("{pointer}")) = value;
+        let file = dir.write(&format!("bad{k}.json"), &bad.to_string());
+        let name = format!("bad{k}.json");
+        let mut want = vec![name.as_str()];
+        want.extend_from_slice(needles);
+        for kind in ["scatter", "means"] {
+            let out = dir.path(&format!("{kind}{k}"));
+            Tool::Report
+                .run(&[
+                    kind,
+                    "x:rho-dw",
+                    "y:/parameters/sigma_us/value",
+                    s(&file),
+                    "-o",
+                    s(&out),
+                ])
+                .one_line_error(Tool::Report, &want);
+            assert!(litter(dir.root(), &format!("{kind}{k}")).is_empty());
+        }
+    }
+    // The page's table of fits reads every result: a broken record fails it.
+    let fits = dir.path("fits");
+    std::fs::create_dir_all(&fits).unwrap();
+    let mut bad = doc.clone();
+    bad["provenance"]["run"]["grains"] = serde_json::json!([]);
+    std::fs::write(fits.join("bad.json"), bad.to_string()).unwrap();
+    let figs = dir.path("figs");
+    std::fs::create_dir_all(&figs).unwrap();
+    Tool::Report
+        .run(&[
+            "page",
+            "--figures",
+            s(&figs),
+            "--fits",
+            s(&fits),
+            "-o",
+            s(&dir.path("index.html")),
+        ])
+        .one_line_error(Tool::Report, &["bad.json", "provenance.run"]);
+    assert!(!dir.path("index.html").exists());
+}
