@@ -426,3 +426,40 @@ fn only_the_images_chain_report_wrote_are_published() {
         std::fs::read(&svg_path).unwrap()
     );
 }
+
+/// Symbolic links that make the folders a loop (`l1 -> .`, `l2 -> .`):
+/// the page walks each folder once and finishes, with the figure once;
+/// a chain of folders deeper than any the pipelines write is an error.
+#[cfg(unix)]
+#[test]
+fn folder_loops_are_walked_once_and_depth_is_bounded() {
+    let dir = WorkDir::new();
+    let figs = one_figure(&dir, "fig3");
+    std::os::unix::fs::symlink(".", figs.join("l1")).unwrap();
+    std::os::unix::fs::symlink(".", figs.join("l2")).unwrap();
+    std::os::unix::fs::symlink("..", figs.join("report/up")).unwrap();
+    page_of(&figs).ok();
+    let html = std::fs::read_to_string(figs.join("report/index.html")).unwrap();
+    assert_eq!(html.matches("src=\"fig3.png\"").count(), 1, "{html}");
+    let mut deep = dir.path("deep");
+    for _ in 0..=chain_report::page::discover::MAX_DEPTH {
+        deep.push("d");
+    }
+    std::fs::create_dir_all(&deep).unwrap();
+    let root = dir.path("deep");
+    run_timeout(
+        Tool::Report,
+        &[
+            "page",
+            "--figures",
+            s(&root),
+            "--fits",
+            s(&root),
+            "-o",
+            s(&dir.path("deep.html")),
+        ],
+        60,
+    )
+    .one_line_error(Tool::Report, &["folders deep"]);
+    assert!(!dir.path("deep.html").exists());
+}

@@ -36,14 +36,41 @@ pub struct FoundFit {
     pub result: FitResult,
 }
 
-/// All files under `dir` (sorted), depth-first; unreadable folders are an error.
+/// The deepest folder searched below `--figures` or `--fits`: far below
+/// any the pipelines write, and a bound on a walk whatever the links.
+pub const MAX_DEPTH: usize = 32;
+
+/// All files under `dir` (sorted), depth-first; unreadable folders are an
+/// error. A folder reached again (through a symbolic link to itself or to
+/// a folder above it, or two links to one folder) is walked once: folders
+/// are known by their canonical path, every link resolved. Deeper than
+/// [`MAX_DEPTH`] is an error.
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+    let mut seen = std::collections::HashSet::new();
+    walk_in(dir, 0, &mut seen, out)
+}
+
+fn walk_in(
+    dir: &Path,
+    depth: usize,
+    seen: &mut std::collections::HashSet<PathBuf>,
+    out: &mut Vec<PathBuf>,
+) -> Result<()> {
+    if depth > MAX_DEPTH {
+        return Err(Error::input(
+            dir,
+            format!("more than {MAX_DEPTH} folders deep: not searched further"),
+        ));
+    }
+    if !seen.insert(dir.canonicalize().map_err(|e| Error::file(dir, e))?) {
+        return Ok(());
+    }
     let rd = std::fs::read_dir(dir).map_err(|e| Error::file(dir, e))?;
     let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
     entries.sort();
     for p in entries {
         if p.is_dir() {
-            walk(&p, out)?;
+            walk_in(&p, depth + 1, seen, out)?;
         } else if p.is_file() {
             // Pipes, sockets and devices are skipped: reading one could block.
             out.push(p);
