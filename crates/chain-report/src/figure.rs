@@ -164,9 +164,10 @@ impl Provenance {
     }
 }
 
-/// Text that may stand inside `<!-- … -->`: no `--`, no trailing `-`.
+/// Text that may stand inside `<!-- … -->`: [`crate::style::printable`],
+/// no `--`, no trailing `-`.
 pub fn xml_comment_safe(s: &str) -> String {
-    let mut out = s.replace("--", "- -");
+    let mut out = crate::style::printable(s).replace("--", "- -");
     while out.contains("--") {
         out = out.replace("--", "- -");
     }
@@ -440,6 +441,7 @@ mod tests {
     fn comments_never_hold_double_dash() {
         assert_eq!(xml_comment_safe("a--b---c-"), "a- -b- - -c- ");
         assert!(!xml_comment_safe("----").contains("--"));
+        assert_eq!(xml_comment_safe("in:\x1b-\x00-"), "in:- - ");
     }
 
     #[test]

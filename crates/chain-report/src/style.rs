@@ -27,8 +27,24 @@ pub fn color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-/// "(a) title", "(a)", "title" or "".
+/// Text as it may stand in an SVG or the page: every control character
+/// left out (XML 1.0 forbids most of them, and a figure shows none), a tab
+/// or line break as a space. Every string drawn into a figure or written
+/// into the page goes through this: titles, captions, axis labels, legends,
+/// file names (plotters and [`crate::page::render::esc`] escape the rest).
+pub fn printable(s: &str) -> String {
+    s.chars()
+        .filter_map(|c| match c {
+            '\t' | '\n' | '\r' => Some(' '),
+            c if c.is_control() => None,
+            c => Some(c),
+        })
+        .collect()
+}
+
+/// "(a) title", "(a)", "title" or "" (the title [`printable`]).
 pub fn caption(letter: Option<&str>, title: &str) -> String {
+    let title = printable(title);
     match (letter, title.is_empty()) {
         (Some(l), false) => format!("({l}) {title}"),
         (Some(l), true) => format!("({l})"),
@@ -127,6 +143,8 @@ mod tests {
         assert_eq!(tick(1.0, true), "1");
         assert_eq!(tick(0.25, false), "0.25");
         assert_eq!(caption(Some("b"), "D_w = 19"), "(b) D_w = 19");
+        assert_eq!(caption(None, "a\x1bb\u{85}c\nd"), "abc d");
+        assert_eq!(printable("σ\t<b>\u{7f}"), "σ <b>");
         assert_eq!(letters(Some("bd"), 2), vec!["b", "d"]);
         assert_eq!(letters(None, 3), vec!["a", "b", "c"]);
         assert_eq!(tick(1234.6, false), "1235");

@@ -463,3 +463,43 @@ fn folder_loops_are_walked_once_and_depth_is_bounded() {
     .one_line_error(Tool::Report, &["folders deep"]);
     assert!(!dir.path("deep.html").exists());
 }
+
+/// Control characters in a title, a caption, an axis label, a legend or
+/// an input's file name never reach the SVG or the page: the SVG is
+/// well-formed XML, and an SVG holding one is not published.
+#[test]
+fn control_characters_never_reach_svg_or_html() {
+    let dir = WorkDir::new();
+    let figs = dir.path("out");
+    std::fs::create_dir_all(figs.join("report")).unwrap();
+    let v = figs.join("vmax\u{7}\u{1b}.parquet");
+    vmax_table(&v, "steel-dw19", 19.0, 20_000.0, 5_000.0, 300);
+    Tool::Report
+        .run(&[
+            "series",
+            "--title",
+            "a\u{1b}b",
+            "--caption",
+            "c\u{1f}d\u{85}e",
+            "--y-label",
+            "y\u{8}z",
+            &format!("label:l\u{1}m"),
+            s(&v),
+            "-o",
+            s(&figs.join("fig1")),
+        ])
+        .ok();
+    let svg = std::fs::read_to_string(figs.join("fig1.svg")).unwrap();
+    let bad = |t: &str| t.chars().find(|&c| c.is_control() && c != '\n');
+    assert_eq!(bad(&svg), None, "{svg}");
+    for text in ["ab", "yz", "lm"] {
+        assert!(svg.contains(text), "{text}");
+    }
+    chain_report::page::publish::check_svg(&svg).unwrap();
+    page_of(&figs).ok();
+    let html = std::fs::read_to_string(figs.join("report/index.html")).unwrap();
+    assert_eq!(bad(&html), None);
+    assert!(html.contains("ab") && html.contains("cde"), "{html}");
+    let copy = std::fs::read_to_string(figs.join("report/fig1.svg")).unwrap();
+    assert_eq!(bad(&copy), None);
+}

@@ -165,7 +165,9 @@ impl Figure for Heatmap {
     ) -> Result<(), String> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         let area = match &self.title {
-            Some(t) => root.titled(t, (FAMILY, style::TITLE_FONT)).map_err(err)?,
+            Some(t) => root
+                .titled(&style::printable(t), (FAMILY, style::TITLE_FONT))
+                .map_err(err)?,
             None => root.clone(),
         };
         let (w, _) = area.dim_in_pixel();
@@ -245,7 +247,7 @@ impl Heatmap {
             .configure_mesh()
             .disable_mesh()
             .x_desc(self.time_unit.label())
-            .y_desc(self.grain_label.as_str())
+            .y_desc(style::printable(&self.grain_label))
             .x_labels(7)
             .y_labels(grains.clamp(2, 9) as usize)
             .x_label_formatter(&|v| style::tick(*v, false))
@@ -303,7 +305,7 @@ impl Heatmap {
                     String::new()
                 }
             })
-            .y_desc(self.value_label.as_str())
+            .y_desc(style::printable(&self.value_label))
             .label_style((FAMILY, style::TICK_FONT))
             .axis_desc_style((FAMILY, style::AXIS_FONT))
             .draw()

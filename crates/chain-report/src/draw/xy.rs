@@ -114,7 +114,7 @@ impl Figure for XyFigure {
     ) -> Result<(), String> {
         let area = match &self.title {
             Some(t) => root
-                .titled(t, (FAMILY, style::TITLE_FONT))
+                .titled(&style::printable(t), (FAMILY, style::TITLE_FONT))
                 .map_err(|e| e.to_string())?,
             None => root.clone(),
         };
@@ -275,8 +275,8 @@ where
     let yfmt = move |v: &f64| style::tick(*v, yl);
     chart
         .configure_mesh()
-        .x_desc(panel.x_label.as_str())
-        .y_desc(panel.y_label.as_str())
+        .x_desc(style::printable(&panel.x_label))
+        .y_desc(style::printable(&panel.y_label))
         .x_labels(if xl { 12 } else { 8 })
         .y_labels(if yl { 12 } else { 8 })
         .x_label_formatter(&xfmt)
@@ -302,13 +302,13 @@ where
             Mark::Fit => ShapeStyle::from(&color).stroke_width(2),
             _ => ShapeStyle::from(&color).stroke_width(3),
         };
-        let label = s.label.as_deref();
+        let label = s.label.as_deref().map(style::printable);
         labelled |= label.is_some();
         macro_rules! with_label {
             ($anno:expr, $legend:expr) => {{
                 let anno = $anno;
-                if let Some(l) = label {
-                    anno.label(l).legend($legend);
+                if let Some(l) = &label {
+                    anno.label(l.as_str()).legend($legend);
                 }
             }};
         }

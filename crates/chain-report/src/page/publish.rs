@@ -108,6 +108,17 @@ const DATA_PNG: &str = "data:image/png;base64,";
 /// Whether `text` is an SVG as chain-report writes it; otherwise the first
 /// thing it would not write, and where.
 pub fn check_svg(text: &str) -> Result<(), String> {
+    // XML 1.0 allows no control character but tab and line breaks, and
+    // chain-report writes none but `\n` (`crate::style::printable`).
+    if let Some((at, c)) = text
+        .char_indices()
+        .find(|&(_, c)| c.is_control() && c != '\n')
+    {
+        return Err(format!(
+            "a control character (U+{:04X}) at byte {at}: not well-formed XML",
+            u32::from(c)
+        ));
+    }
     let mut stack: Vec<&str> = Vec::new();
     let mut roots = 0;
     let mut rest = text;
@@ -238,13 +249,18 @@ fn check_entities(text: &str) -> Result<(), String> {
         let tail = &rest[i + 1..];
         let end = tail.find(';').filter(|&e| e <= 10).ok_or("a bare `&`")?;
         let ent = &tail[..end];
+        // A character reference must name a character XML allows.
+        let allowed = |code: Option<u32>| {
+            code.and_then(char::from_u32)
+                .is_some_and(|c| !c.is_control() || matches!(c, '\t' | '\n' | '\r'))
+        };
         let ok = matches!(ent, "amp" | "lt" | "gt" | "quot" | "apos")
-            || ent
-                .strip_prefix("#x")
-                .is_some_and(|h| !h.is_empty() && h.bytes().all(|b| b.is_ascii_hexdigit()))
+            || ent.strip_prefix("#x").is_some_and(|h| {
+                h.bytes().all(|b| b.is_ascii_hexdigit()) && allowed(u32::from_str_radix(h, 16).ok())
+            })
             || ent
                 .strip_prefix('#')
-                .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
+                .is_some_and(|d| d.bytes().all(|b| b.is_ascii_digit()) && allowed(d.parse().ok()));
         if !ok {
             return Err(format!("the entity `&{};`", chain_io::clip(ent)));
         }
@@ -301,6 +317,11 @@ mod tests {
         assert!(bad("</svg>", "<foreignObject/></svg>").contains("foreignObject"));
         assert!(bad("<rect ", "<a href=\"javascript:x\"><rect ").contains("<a>"));
         assert!(bad("&amp;", "&x;").contains("entity"));
+        assert!(bad("&amp;", "&#27;").contains("entity"));
+        assert!(bad("&amp;", "&#x1b;").contains("entity"));
+        assert!(bad("&amp;", "&#x+1b;").contains("entity"));
+        assert!(bad("|v_max|", "a\x1bb").contains("U+001B"));
+        assert!(bad("|v_max|", "a\u{85}b").contains("U+0085"));
         assert!(bad("|v_max|", "a <b>").contains("<b>"));
         assert!(bad("</svg>\n", "</svg>\n<svg/>").contains("<svg>"));
         assert!(bad("</text>", "</rect>").contains("</rect>"));

@@ -23,10 +23,11 @@ pub struct Shown<'a> {
     pub svg: Option<String>,
 }
 
-/// Text safe inside HTML elements and attributes.
+/// Text safe inside HTML elements and attributes:
+/// [`crate::style::printable`], then `& < > " '` escaped.
 pub fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
+    for c in crate::style::printable(s).chars() {
         match c {
             '&' => o.push_str("&amp;"),
             '<' => o.push_str("&lt;"),
@@ -310,6 +311,7 @@ mod tests {
     #[test]
     fn escapes_and_errors() {
         assert_eq!(esc("<a&\"b\">"), "&lt;a&amp;&quot;b&quot;&gt;");
+        assert_eq!(esc("a\x1bb\nc"), "ab c");
         assert_eq!(pm(-0.52, Some(0.03)), "-0.52 ± 0.03");
         assert_eq!(pm(0.16, Some(0.0)), "0.16");
         assert_eq!(pm(0.16, None), "0.16");
