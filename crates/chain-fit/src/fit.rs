@@ -234,8 +234,18 @@ fn fit_core(
             },
         );
     }
-    let derived = model
-        .derived(&p, &cov)
+    let derived = model.derived(&p, &cov);
+    // A derived value that is not a number is a failed fit, not a result
+    // with a `null` in it.
+    if let Some(d) = derived.iter().find(|d| !d.value.is_finite()) {
+        return Err(solver_err(format!(
+            "the derived {} is {} at the solution {}",
+            d.name,
+            d.value,
+            fmt_params(&names, &p)
+        )));
+    }
+    let derived = derived
         .into_iter()
         .map(|d| {
             (

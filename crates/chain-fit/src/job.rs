@@ -196,6 +196,7 @@ impl FitJob {
         if self.max_iters == 0 {
             return Err(Error::Usage("--max-iters must be at least 1".into()));
         }
+        self.model.check()?;
         if self.is_sweep() && self.curve.is_some() {
             return Err(Error::Usage(
                 "--curve writes the points of one fit; it does not go with a sweep".into(),

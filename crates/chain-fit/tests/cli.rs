@@ -256,6 +256,120 @@ fn maxwell_gives_temperature_and_kinetic_comparison() {
     assert!(r["parameters"].get("mean").is_none());
 }
 
+/// A mass, mean kinetic energy or grain count that is not a positive
+/// number (from the command line or the input's columns) is refused with
+/// one line; nothing is written, and no result carries k_BT = null.
+#[test]
+fn maxwell_refuses_non_finite_and_non_positive_parameters() {
+    let dir = WorkDir::new();
+    let s = 0.01f64;
+    let v: Vec<f64> = (0..61).map(|i| -0.045 + 0.0015 * i as f64).collect();
+    let dens: Vec<f64> = v
+        .iter()
+        .map(|&v| chain_fit::models::maxwell::gaussian(v, 1.0, 0.0, s))
+        .collect();
+    let n = v.len();
+    let input = dir.path("vel.parquet");
+    write_table(
+        &input,
+        &[
+            ("v_mid_mm_per_us", v.clone()),
+            ("density_per_mm_per_us", dens.clone()),
+        ],
+        provenance(),
+    );
+    let out = dir.path("mb.json");
+    let (i, o) = (input.to_str().unwrap(), out.to_str().unwrap());
+    for (flag, value) in [
+        ("--mass-mg", "nan"),
+        ("--mass-mg", "inf"),
+        ("--mass-mg", "0"),
+        ("--mass-mg", "-7"),
+        ("--mean-kinetic", "NaN"),
+        ("--mean-kinetic", "-1e-3"),
+        ("--grains", "0"),
+    ] {
+        let ran = run(&["maxwell", i, flag, value, "-o", o]);
+        ran.fails_with(2);
+        ran.one_line_error(Tool::Fit, &[flag]);
+        assert!(!out.exists(), "{flag} {value}: a result was written");
+    }
+    // A derived value that overflows: k_BT = m s² = 1e308 × 10² is inf,
+    // a failed fit (once written with k_BT null and exit 0).
+    let wide = dir.path("wide.parquet");
+    let vw: Vec<f64> = v.iter().map(|v| v * 1000.0).collect();
+    let dw: Vec<f64> = vw
+        .iter()
+        .map(|&v| chain_fit::models::maxwell::gaussian(v, 1.0, 0.0, 10.0))
+        .collect();
+    write_table(
+        &wide,
+        &[("v_mid_mm_per_us", vw), ("density_per_mm_per_us", dw)],
+        provenance(),
+    );
+    let ran = run(&[
+        "maxwell",
+        wide.to_str().unwrap(),
+        "--zero-mean",
+        "--mass-mg",
+        "1e308",
+        "-o",
+        o,
+    ]);
+    ran.fails_with(1);
+    ran.one_line_error(Tool::Fit, &["wide.parquet", "kbt_mg_mm2_per_us2 is inf"]);
+    assert!(!out.exists());
+    // The library refuses the options as the command line does.
+    for options in [
+        chain_fit::models::MaxwellOptions {
+            mass_mg: Some(f64::NAN),
+            ..Default::default()
+        },
+        chain_fit::models::MaxwellOptions {
+            mean_kinetic: Some(-1.0),
+            ..Default::default()
+        },
+        chain_fit::models::MaxwellOptions {
+            grains: Some(0),
+            ..Default::default()
+        },
+    ] {
+        let job = chain_fit::FitJob::new(
+            chain_fit::models::ModelChoice::Maxwell(options),
+            vec![i.to_owned()],
+            o,
+        );
+        let err = job.run().unwrap_err();
+        assert!(matches!(err, chain_fit::Error::Usage(_)), "{err}");
+        assert!(!out.exists());
+    }
+    // The same from the input's columns: bad input, exit 1.
+    for (column, value, why) in [
+        ("mass_ref_mg", f64::NAN, "not a finite number"),
+        ("mass_ref_mg", -7.0, "expected a positive number"),
+        (
+            "mean_kinetic_mg_mm2_per_us2",
+            0.0,
+            "expected a positive number",
+        ),
+    ] {
+        let bad = dir.path("bad-vel.parquet");
+        write_table(
+            &bad,
+            &[
+                ("v_mid_mm_per_us", v.clone()),
+                ("density_per_mm_per_us", dens.clone()),
+                (column, vec![value; n]),
+            ],
+            provenance(),
+        );
+        let ran = run(&["maxwell", bad.to_str().unwrap(), "-o", o]);
+        ran.fails_with(1);
+        ran.one_line_error(Tool::Fit, &["bad-vel.parquet", why]);
+        assert!(!out.exists(), "{column} = {value}: a result was written");
+    }
+}
+
 #[test]
 fn line_and_quadratic_through_the_binary() {
     let dir = WorkDir::new();

@@ -23,14 +23,19 @@ pub struct Args {
     pub zero_mean: bool,
     /// Grain mass for k_BT = m s² [default: column mass_ref_mg, else the
     /// run's grain mass if all are equal].
-    #[arg(long, value_name = "MG")]
+    #[arg(long, value_name = "MG", value_parser = super::positive, allow_hyphen_values = true)]
     pub mass_mg: Option<f64>,
     /// Number of grains N for N k_BT/2 [default: chain.run grain_count].
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub grains: Option<u32>,
     /// Measured ⟨Σ m v²/2⟩ to compare with [default: column
     /// mean_kinetic_mg_mm2_per_us2].
-    #[arg(long, value_name = "MG_MM2_PER_US2")]
+    #[arg(
+        long,
+        value_name = "MG_MM2_PER_US2",
+        value_parser = super::positive,
+        allow_hyphen_values = true
+    )]
     pub mean_kinetic: Option<f64>,
 }
 

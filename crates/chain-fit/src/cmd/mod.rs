@@ -29,6 +29,18 @@ pub mod quadratic;
 use chain_fit::models::ModelChoice;
 use chain_fit::{Done, FitJob};
 
+/// A number > 0 and finite, for options such as a mass (clap's parser:
+/// `nan`, `inf`, 0 and negatives are a bad command line, exit 2).
+pub fn positive(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
+        _ => Err(format!(
+            "expected a number > 0, got `{}`",
+            chain_io::clip(text)
+        )),
+    }
+}
+
 /// The options every fit has.
 #[derive(Debug, clap::Args)]
 pub struct FitArgs {

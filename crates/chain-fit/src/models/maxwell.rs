@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 use chain_io::tables::velocities;
 
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::model::{Derived, Model, ParamSpec, Start, unit_of};
 use crate::models::line::{checked, span_and_scale};
 use crate::table::Table;
@@ -69,6 +69,28 @@ impl MaxwellOptions {
             .mean_kinetic
             .or_else(|| column(velocities::col::mean_kinetic_mg_mm2_per_us2));
         m
+    }
+
+    /// Refuses what the command line gives that is not a positive number:
+    /// a mass, a grain count or a mean kinetic energy of NaN, ±inf, 0 or
+    /// less would make k_BT and the ratio meaningless.
+    pub fn check(&self) -> Result<()> {
+        for (flag, v) in [
+            ("--mass-mg", self.mass_mg),
+            ("--mean-kinetic", self.mean_kinetic),
+        ] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(Error::Usage(format!(
+                    "{flag} {v}: expected a positive number"
+                )));
+            }
+        }
+        if self.grains == Some(0) {
+            return Err(Error::Usage("--grains 0: expected at least 1 grain".into()));
+        }
+        Ok(())
     }
 
     /// The options a result records in its settings ([`Model::settings`]).
@@ -169,6 +191,27 @@ impl Model for Maxwell {
         v
     }
     fn prepare(&self, data: &Data, x_name: &str, y_name: &str) -> Result<Data> {
+        // The mass and mean kinetic energy may come from the input's
+        // columns: a value there that is not a positive number is bad input.
+        for (what, v) in [
+            ("the grain mass (mg)", self.mass_mg),
+            ("the mean kinetic energy", self.mean_kinetic),
+        ] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(Error::data(
+                    &data.input,
+                    format!("{what} is {v}; expected a positive number"),
+                ));
+            }
+        }
+        if self.grains == Some(0) {
+            return Err(Error::data(
+                &data.input,
+                "N = 0 grains; expected at least 1",
+            ));
+        }
         let k = if self.zero_mean { 2 } else { 3 };
         checked(data, x_name, y_name, k, "maxwell")
     }

@@ -84,6 +84,15 @@ impl ModelChoice {
         }
     }
 
+    /// Checks the options the command line gave the model (a usage error
+    /// names the option).
+    pub fn check(&self) -> crate::Result<()> {
+        match self {
+            ModelChoice::Maxwell(options) => options.check(),
+            _ => Ok(()),
+        }
+    }
+
     /// Columns read when present (maxwell's mass and mean kinetic energy).
     pub fn optional_columns(&self) -> &'static [&'static str] {
         match self {
