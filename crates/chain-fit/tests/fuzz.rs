@@ -11,6 +11,13 @@
 //! * `fuzz_fit_table_columns`: the fitted columns with random types,
 //!   nullability, nulls and values (NaN, ±inf, 0, negative, huge), random
 //!   row counts (0 included), under real metadata.
+//! * `fuzz_collect_fit_json`: a real erfc result as `collect` reads it,
+//!   its embedded run record (now and then the whole document) edited as
+//!   JSON — values replaced (nulls, wrong types, NaN and inf as strings,
+//!   huge numbers), members removed, arrays emptied, cut or grown — with x
+//!   read from the record (`rho-dw`, `n`, `dw`, `d`, `rho-d`, `clock`,
+//!   `run:/grain_count`), 1 case in 50 through the whole `collect`. Each
+//!   case is a point (a table) or one short error line naming the file.
 //!
 //! `make fuzz` runs 10 000 cases per surface (CHAIN_FUZZ_CASES).
 
@@ -25,10 +32,11 @@ use arrow_array::{
 };
 use arrow_schema::{DataType, Field, Schema};
 use chain_fit::FitJob;
-use chain_fit::collect::Collect;
+use chain_fit::collect::{Collect, PointSpec};
 use chain_fit::models::ModelChoice;
 use chain_fit::models::maxwell::MaxwellOptions;
 use chain_fit::models::powerlaw::Space;
+use chain_io::pick::{Source, ValueSpec};
 use chain_io::{ANALYSIS_RESULT_KEY, RUN_KEY, STAGES_KEY, TableReader};
 use chain_testkit::fuzz::{self, proptest};
 use chain_testkit::{WorkDir, shell};
@@ -419,6 +427,124 @@ proptest! {
         let schema = Arc::new(Schema::new(fields));
         let batch = RecordBatch::try_new(schema.clone(), cols).unwrap();
         fit_all(write_table(schema, &[batch], seed.metadata.clone()));
+    }
+}
+
+/// A real erfc result (of the vmax seed), as JSON text.
+fn fit_json() -> &'static str {
+    static JSON: OnceLock<String> = OnceLock::new();
+    JSON.get_or_init(|| {
+        let input = case_path("fit-seed");
+        std::fs::write(&input, &seeds()[0].checked).unwrap();
+        let out = input.with_extension("json");
+        job(
+            ModelChoice::Erfc,
+            input.to_str().unwrap(),
+            out.to_str().unwrap(),
+        )
+        .run()
+        .unwrap();
+        std::fs::read_to_string(&out).unwrap()
+    })
+}
+
+/// What a hand-edited or foreign fit JSON holds where a number belongs.
+fn run_record_value() -> impl Strategy<Value = serde_json::Value> {
+    use serde_json::json;
+    prop_oneof![
+        6 => fuzz::nasty_value(),
+        1 => prop_oneof![
+            Just(json!("NaN")),
+            Just(json!("inf")),
+            Just(json!("-Infinity")),
+            Just(json!("1e999")),
+            Just(json!(-0.0)),
+            Just(json!(f64::MAX)),
+        ],
+    ]
+}
+
+/// 1 to 3 structural edits: values replaced, members removed, arrays
+/// emptied, cut or grown.
+fn run_record_edits() -> impl Strategy<Value = Vec<fuzz::JsonEdit>> {
+    use fuzz::JsonEdit;
+    let edit = prop_oneof![
+        4 => (any::<usize>(), run_record_value())
+            .prop_map(|(at, value)| JsonEdit::Replace { at, value }),
+        2 => any::<usize>().prop_map(|at| JsonEdit::Remove { at }),
+        2 => (any::<usize>(), any::<usize>()).prop_map(|(at, len)| JsonEdit::Resize { at, len }),
+        1 => any::<usize>().prop_map(|at| JsonEdit::Resize { at, len: 0 }),
+    ];
+    proptest::collection::vec(edit, 1..=3)
+}
+
+/// The value specs a point reads from a file's run record.
+const RUN_SPECS: [&str; 7] = [
+    "rho-dw",
+    "n",
+    "dw",
+    "d",
+    "rho-d",
+    "clock",
+    "run:/grain_count",
+];
+
+proptest! {
+    #![proptest_config(fuzz::config())]
+
+    #[test]
+    fn fuzz_collect_fit_json(
+        spec in 0..RUN_SPECS.len(),
+        edits in run_record_edits(),
+        whole in proptest::bool::weighted(0.1),
+        write in proptest::bool::weighted(0.02),
+    ) {
+        let mut doc: serde_json::Value = serde_json::from_str(fit_json()).unwrap();
+        let target = if whole {
+            &mut doc
+        } else {
+            doc.pointer_mut("/provenance/run").unwrap()
+        };
+        for e in &edits {
+            fuzz::apply_edit(target, e);
+        }
+        let input = case_path("fit").with_extension("json");
+        std::fs::write(&input, serde_json::to_vec(&doc).unwrap()).unwrap();
+        let output = input.with_extension("parquet");
+        fuzz::within(DEADLINE, move || {
+            let y = "/parameters/sigma_us/value";
+            // The reading of every case (the file, its run record, the
+            // point); 1 in 50 the whole collect, which also writes the table
+            // (its cost is the disk's).
+            let r = if write {
+                Collect::new(
+                    vec![input.to_str().unwrap().to_owned()],
+                    RUN_SPECS[spec],
+                    Some(y),
+                    output.to_str().unwrap(),
+                )
+                .run()
+                .map(|_| ())
+            } else {
+                let spec = PointSpec {
+                    x: ValueSpec::parse(RUN_SPECS[spec]).unwrap(),
+                    y: ValueSpec::parse(y).unwrap(),
+                    err: None,
+                };
+                Source::open(&input)
+                    .map_err(chain_fit::Error::from)
+                    .and_then(|src| spec.point(&src, None))
+                    .map(|_| ())
+            };
+            if let Err(e) = r {
+                let msg = e.to_string();
+                assert!(!msg.contains('\n') && msg.chars().count() <= 600, "{msg:?}");
+                assert!(!msg.contains("Some("), "{msg}");
+                assert!(msg.contains(input.to_str().unwrap()), "names no file: {msg}");
+            }
+            let _ = std::fs::remove_file(&input);
+            let _ = std::fs::remove_file(&output);
+        });
     }
 }
 

@@ -4,6 +4,7 @@
 //!
 //! | target | surface | inputs |
 //! |---|---|---|
+//! | `fuzz_fit_run_record` | the run record a fit JSON embeds | real `chain-fit` results, `provenance.run` (now and then the whole document) edited as JSON: values replaced (nulls, wrong types, NaN and inf as strings, huge numbers), members removed, arrays emptied, cut or grown; each case a point of `scatter` and `means` whose x is read from the record (rho-dw, n, dw, d, rho-d, clock, run:/grain_count), a `fit:` overlay and the page's fit table |
 //! | `fuzz_fit_json` | the fit JSON chain-report reads | real `chain-fit` results (erfc, powerlaw, maxwell), bytes mutated or one value replaced; each case drawn as a `fit:` overlay, as a point of `scatter` (y, err: value specs into it) and through the page's fit table |
 //! | `fuzz_table_bytes` | the analysis tables, as files | small tables of every kind the report draws, written with the table contracts, bytes mutated |
 //! | `fuzz_table_values` | the tables' numbers | one cell replaced by an edge value (±inf, NaN, ±1e308, 5e-324, 0, …) |
@@ -381,6 +382,125 @@ fn fuzz_fit_json() {
         }
         drew
     });
+}
+
+/// Values a hand-edited or foreign fit JSON holds where a number belongs:
+/// [`fuzz::nasty_value`]s, NaN and infinities spelled as strings, numbers
+/// past f64.
+fn run_record_value() -> impl Strategy<Value = Value> {
+    prop_oneof![
+        6 => fuzz::nasty_value(),
+        1 => prop_oneof![
+            Just(serde_json::json!("NaN")),
+            Just(serde_json::json!("inf")),
+            Just(serde_json::json!("-Infinity")),
+            Just(serde_json::json!("1e999")),
+            Just(serde_json::json!(-0.0)),
+            Just(serde_json::json!(f64::MAX)),
+        ],
+    ]
+}
+
+/// 1 to 3 structural edits of a run record: values replaced, members
+/// removed, arrays emptied, cut or grown.
+fn run_record_edits() -> impl Strategy<Value = Vec<fuzz::JsonEdit>> {
+    use fuzz::JsonEdit;
+    let edit = prop_oneof![
+        4 => (any::<usize>(), run_record_value())
+            .prop_map(|(at, value)| JsonEdit::Replace { at, value }),
+        2 => any::<usize>().prop_map(|at| JsonEdit::Remove { at }),
+        2 => (any::<usize>(), any::<usize>()).prop_map(|(at, len)| JsonEdit::Resize { at, len }),
+        1 => any::<usize>().prop_map(|at| JsonEdit::Resize { at, len: 0 }),
+    ];
+    proptest::collection::vec(edit, 1..=3)
+}
+
+/// The value specs a point reads from a file's run record.
+const RUN_SPECS: [&str; 7] = [
+    "rho-dw",
+    "n",
+    "dw",
+    "d",
+    "rho-d",
+    "clock",
+    "run:/grain_count",
+];
+
+#[test]
+fn fuzz_fit_run_record() {
+    let dir = WorkDir::new();
+    // The fits of analysis tables (erfc, maxwell) embed their run record;
+    // the power law of a bare x–y table has none.
+    let fits: Vec<_> = fit_fixtures(&dir)
+        .into_iter()
+        .filter(|f| {
+            let doc: Value = serde_json::from_str(&f.1).unwrap();
+            doc["provenance"]["run"].is_object()
+        })
+        .collect();
+    assert_eq!(fits.len(), 2, "erfc and maxwell carry a run record");
+    let fits = Arc::new(fits);
+    let strategy = (
+        0..fits.len(),
+        0..RUN_SPECS.len(),
+        run_record_edits(),
+        proptest::bool::weighted(0.1),
+    );
+    run_cases(
+        "fuzz_fit_run_record",
+        &dir,
+        strategy,
+        move |(k, spec, edits, whole), folder| {
+            let mut doc: Value = serde_json::from_str(&fits[k].1).unwrap();
+            // Mostly the run record; now and then the whole document.
+            let target = if whole {
+                &mut doc
+            } else {
+                doc.pointer_mut("/provenance/run").unwrap()
+            };
+            for e in &edits {
+                fuzz::apply_edit(target, e);
+            }
+            let file = folder.join(format!("{}.json", fits[k].0));
+            std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+            let f = file.display().to_string();
+            let out = folder.join("fig");
+            let p = &fits[k].2;
+            let x = RUN_SPECS[spec];
+            let items = [f.clone(), format!("fit:{f}")];
+            let point = PointOptions {
+                x: x.into(),
+                y: Some(format!("/parameters/{p}/value")),
+                err: Some(format!("/parameters/{p}/stderr")),
+                ..PointOptions::default()
+            };
+            let scatter = Points {
+                kind: chain_report::plot::scatter::Scatter,
+                options: point.clone(),
+            };
+            let mut drew = check("scatter", render_svg(&scatter, &items, &options(&out)));
+            // The same point on means' axes, where the record read (where it
+            // did not, means reads it through the same value spec).
+            if drew {
+                let means = Points {
+                    kind: chain_report::plot::means::Means,
+                    options: point,
+                };
+                drew &= check("means", render_svg(&means, &items[..1], &options(&out)));
+            }
+            let found = discover::find_fits(folder);
+            drew &= check("the page's fit table", found.as_ref().map(|_| ()));
+            if let Ok(found) = found {
+                let opts = PageOptions::new(folder, folder.join("index.html"));
+                let html = render::page(&opts, None, &[], &found, &[]);
+                assert!(
+                    !html.chars().any(|c| c.is_control() && c != '\n'),
+                    "a control character in the page"
+                );
+            }
+            drew
+        },
+    );
 }
 
 // ---------------------------------------------------------------- tables
