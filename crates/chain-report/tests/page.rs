@@ -483,7 +483,7 @@ fn control_characters_never_reach_svg_or_html() {
             "c\u{1f}d\u{85}e",
             "--y-label",
             "y\u{8}z",
-            &format!("label:l\u{1}m"),
+            "label:l\u{1}m",
             s(&v),
             "-o",
             s(&figs.join("fig1")),
