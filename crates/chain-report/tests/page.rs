@@ -426,3 +426,80 @@ fn only_the_images_chain_report_wrote_are_published() {
         std::fs::read(&svg_path).unwrap()
     );
 }
+
+/// Symbolic links that make the folders a loop (`l1 -> .`, `l2 -> .`):
+/// the page walks each folder once and finishes, with the figure once;
+/// a chain of folders deeper than any the pipelines write is an error.
+#[cfg(unix)]
+#[test]
+fn folder_loops_are_walked_once_and_depth_is_bounded() {
+    let dir = WorkDir::new();
+    let figs = one_figure(&dir, "fig3");
+    std::os::unix::fs::symlink(".", figs.join("l1")).unwrap();
+    std::os::unix::fs::symlink(".", figs.join("l2")).unwrap();
+    std::os::unix::fs::symlink("..", figs.join("report/up")).unwrap();
+    page_of(&figs).ok();
+    let html = std::fs::read_to_string(figs.join("report/index.html")).unwrap();
+    assert_eq!(html.matches("src=\"fig3.png\"").count(), 1, "{html}");
+    let mut deep = dir.path("deep");
+    for _ in 0..=chain_report::page::discover::MAX_DEPTH {
+        deep.push("d");
+    }
+    std::fs::create_dir_all(&deep).unwrap();
+    let root = dir.path("deep");
+    run_timeout(
+        Tool::Report,
+        &[
+            "page",
+            "--figures",
+            s(&root),
+            "--fits",
+            s(&root),
+            "-o",
+            s(&dir.path("deep.html")),
+        ],
+        60,
+    )
+    .one_line_error(Tool::Report, &["folders deep"]);
+    assert!(!dir.path("deep.html").exists());
+}
+
+/// Control characters in a title, a caption, an axis label, a legend or
+/// an input's file name never reach the SVG or the page: the SVG is
+/// well-formed XML, and an SVG holding one is not published.
+#[test]
+fn control_characters_never_reach_svg_or_html() {
+    let dir = WorkDir::new();
+    let figs = dir.path("out");
+    std::fs::create_dir_all(figs.join("report")).unwrap();
+    let v = figs.join("vmax\u{7}\u{1b}.parquet");
+    vmax_table(&v, "steel-dw19", 19.0, 20_000.0, 5_000.0, 300);
+    Tool::Report
+        .run(&[
+            "series",
+            "--title",
+            "a\u{1b}b",
+            "--caption",
+            "c\u{1f}d\u{85}e",
+            "--y-label",
+            "y\u{8}z",
+            "label:l\u{1}m",
+            s(&v),
+            "-o",
+            s(&figs.join("fig1")),
+        ])
+        .ok();
+    let svg = std::fs::read_to_string(figs.join("fig1.svg")).unwrap();
+    let bad = |t: &str| t.chars().find(|&c| c.is_control() && c != '\n');
+    assert_eq!(bad(&svg), None, "{svg}");
+    for text in ["ab", "yz", "lm"] {
+        assert!(svg.contains(text), "{text}");
+    }
+    chain_report::page::publish::check_svg(&svg).unwrap();
+    page_of(&figs).ok();
+    let html = std::fs::read_to_string(figs.join("report/index.html")).unwrap();
+    assert_eq!(bad(&html), None);
+    assert!(html.contains("ab") && html.contains("cde"), "{html}");
+    let copy = std::fs::read_to_string(figs.join("report/fig1.svg")).unwrap();
+    assert_eq!(bad(&copy), None);
+}
