@@ -24,11 +24,7 @@ fn write_trajectory(path: &std::path::Path, rows: u64) {
     let samples = rows / N as u64;
     let mut run = RunRecord::synthetic(&[7075.0; N], &[139.0; N + 1], 1.0);
     run.t_end_us = (samples - 1) as f64;
-    run.initial_energy = EnergyRecord {
-        kinetic_mg_mm2_per_us2: 3.47e-5,
-        potential_mg_mm2_per_us2: 0.0,
-        total_mg_mm2_per_us2: 3.47e-5,
-    };
+    run.summary.samples = samples;
     let mut w = TrajectoryWriter::create(&OutputTarget::File(path.to_path_buf()), N).unwrap();
     let mut x = [0.0f64; N];
     let mut v = [0.0f64; N];
@@ -38,6 +34,16 @@ fn write_trajectory(path: &std::path::Path, rows: u64) {
             let ph = 0.013 * t * (1.0 + 0.07 * i as f64) + i as f64;
             x[i] = 1e-4 * ph.sin();
             v[i] = 1e-5 * ph.cos();
+        }
+        if s == 0 {
+            // The reader checks the recorded E(0) against the first sample.
+            let k = run.chain().kinetic(&v);
+            let p = run.chain().potential(&x);
+            run.initial_energy = EnergyRecord {
+                kinetic_mg_mm2_per_us2: k,
+                potential_mg_mm2_per_us2: p,
+                total_mg_mm2_per_us2: k + p,
+            };
         }
         w.push(t, &x, &v).unwrap();
     }

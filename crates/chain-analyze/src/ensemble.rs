@@ -83,18 +83,39 @@ impl Col<'_> {
     }
 }
 
-fn column<'a>(batch: &'a RecordBatch, i: usize, name: &str, path: &Path) -> Result<Col<'a>> {
+/// Column `i` of a batch whose first row is row `first_row` of the file:
+/// no nulls, and f64 values finite (the mean of a NaN is no statistic).
+fn column<'a>(
+    batch: &'a RecordBatch,
+    i: usize,
+    name: &str,
+    path: &Path,
+    first_row: u64,
+) -> Result<Col<'a>> {
     let c = batch.column(i);
     if c.null_count() > 0 {
+        let at = (0..c.len()).find(|&r| c.is_null(r)).unwrap_or(0);
         return Err(chain_io::Error::Column {
             path: path.to_path_buf(),
             column: name.into(),
-            problem: "has null values".into(),
+            problem: format!("row {}: null, expected a number", first_row + at as u64),
         }
         .into());
     }
     let any = c.as_any();
     if let Some(a) = any.downcast_ref::<Float64Array>() {
+        if let Some(i) = a.values().iter().position(|x| !x.is_finite()) {
+            return Err(chain_io::Error::Column {
+                path: path.to_path_buf(),
+                column: name.into(),
+                problem: format!(
+                    "row {}: {} is not a finite number",
+                    first_row + i as u64,
+                    a.value(i)
+                ),
+            }
+            .into());
+        }
         Ok(Col::F(a.values()))
     } else if let Some(a) = any.downcast_ref::<UInt32Array>() {
         Ok(Col::U32(a.values()))
@@ -431,7 +452,7 @@ pub fn reduce(input: &str, target: &OutputTarget) -> Result<Results> {
         let batch = batch?;
         // The projection keeps the file's order, which `wanted` follows.
         let cols = (0..batch.num_columns())
-            .map(|i| column(&batch, i, &names[i], &path))
+            .map(|i| column(&batch, i, &names[i], &path, row))
             .collect::<Result<Vec<_>>>()?;
         let Col::U32(members) = &cols[nk] else {
             return Err(chain_io::Error::Column {

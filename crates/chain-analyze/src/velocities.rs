@@ -35,6 +35,18 @@ use crate::error::{Error, Result};
 /// Values kept in memory before the bin span is frozen (128 MiB).
 pub const MAX_KEPT: usize = 1 << 24;
 
+/// The most bins a histogram may have (8 MiB of counts per member): far
+/// finer than any sample resolves, and a bound on what a typo can ask for.
+pub const MAX_BINS: usize = 1 << 20;
+
+/// Whether ±`span` in `bins` bins gives finite edges and densities: a bin
+/// width of at least the smallest normal f64 (so 1/width, the most a
+/// density can be, is finite) and 2·span finite.
+fn span_is_usable(span: f64, bins: usize) -> bool {
+    let w = 2.0 * span / bins as f64;
+    span.is_finite() && w.is_finite() && w >= f64::MIN_POSITIVE
+}
+
 /// One member's histogram and sums.
 #[derive(Debug, Clone)]
 struct Member {
@@ -94,15 +106,22 @@ impl Velocities {
         scale: Scale,
         v_max: Option<f64>,
     ) -> Result<Velocities> {
-        if bins == 0 {
-            return Err(Error::option("--bins", "0: expected 1 or more"));
+        if !(1..=MAX_BINS).contains(&bins) {
+            return Err(Error::option(
+                "--bins",
+                format!("{bins}: expected 1 to {MAX_BINS}"),
+            ));
         }
         if let Some(v) = v_max
-            && !(v.is_finite() && v > 0.0)
+            && !(v.is_finite() && v > 0.0 && span_is_usable(v, bins))
         {
             return Err(Error::option(
                 "--v-max",
-                format!("{v}: expected a positive speed in mm/µs"),
+                format!(
+                    "{v}: expected a positive speed in mm/µs whose {bins} bins have a finite \
+                     width of at least {:e}",
+                    f64::MIN_POSITIVE
+                ),
             ));
         }
         let chain = &ctx.chain;
@@ -301,6 +320,17 @@ impl Analysis for Velocities {
                 s
             }
         };
+        if !span_is_usable(span, self.bins) {
+            return Err(Error::input(
+                &self.input,
+                format!(
+                    "the velocities span ±{span} mm/µs: {} bins over it do not have a finite \
+                     width of at least {:e}; fix the span with --v-max",
+                    self.bins,
+                    f64::MIN_POSITIVE
+                ),
+            ));
+        }
         let members = std::mem::take(&mut self.members);
         let mut rows = std::mem::take(&mut self.rows);
         let out = if members.len() == 1 {

@@ -410,23 +410,23 @@ fn dct_matches_the_naive_sum() {
 /// Kinetic energy per grain over E_ref and over the kick energy; stride.
 #[test]
 fn ke_density_normalisations() {
-    let mut r = run(&[2.0, 8.0], &[0.0, 1.0, 0.0], 1.0, 3.0, Some(16.0));
-    kick(&mut r, 1, 2.0); // kick energy 4
+    let mut r = run(&[2.0, 8.0], &[0.0, 1.0, 0.0], 1.0, 3.0, Some(1.0));
+    kick(&mut r, 1, 0.5); // kick energy 0.25
     let samples: Vec<Sample> = (0..4)
-        .map(|i| (i as f64, vec![0.0, 0.0], vec![2.0, 1.0]))
+        .map(|i| (i as f64, vec![0.0, 0.0], vec![0.5, 0.25]))
         .collect();
     let (_d, p) = traj(&r, &samples);
     let t = analyze(&p, |c| KeDensity::new(c, Normalize::Total, 1).unwrap());
     t.assert_contract(&ke_density::SPEC);
     assert_eq!(t.u32("grain"), vec![1, 2, 1, 2, 1, 2, 1, 2]);
-    assert_eq!(t.f64("kinetic_mg_mm2_per_us2")[..2], [4.0, 4.0]);
+    assert_eq!(t.f64("kinetic_mg_mm2_per_us2")[..2], [0.25, 0.25]);
     assert_eq!(t.f64("ke_norm")[..2], [0.25, 0.25]);
     let t = analyze(&p, |c| KeDensity::new(c, Normalize::Kick, 2).unwrap());
     assert_eq!(t.f64("t_us"), vec![0.0, 0.0, 2.0, 2.0]);
     assert_eq!(t.f64("ke_norm"), vec![1.0, 1.0, 1.0, 1.0]);
     let r: ke_density::Results = t.results();
     assert_eq!(r.normalize, Normalize::Kick);
-    assert_eq!(r.normalizing_energy_mg_mm2_per_us2, Some(4.0));
+    assert_eq!(r.normalizing_energy_mg_mm2_per_us2, Some(0.25));
 }
 
 #[test]

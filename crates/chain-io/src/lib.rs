@@ -33,7 +33,9 @@
 //! let dir = tempfile::tempdir()?;
 //! let path = dir.path().join("one-grain.parquet");
 //! // One grain of 10 mg between two walls with prefactor a = 2.
-//! let run = RunRecord::synthetic(&[10.0], &[2.0, 2.0], 1.0);
+//! let mut run = RunRecord::synthetic(&[10.0], &[2.0, 2.0], 1.0);
+//! // The reader checks the file against its record: two samples.
+//! run.summary.samples = 2;
 //!
 //! let mut writer = TrajectoryWriter::create(&OutputTarget::File(path.clone()), 1)?;
 //! writer.push(0.0, &[0.0], &[0.5])?;

@@ -25,6 +25,10 @@ pub const STAGES_KEY: &str = "chain.stages";
 /// Key of an analysis' scalar results (JSON object).
 pub const ANALYSIS_RESULT_KEY: &str = "chain.analyze.result";
 
+/// The largest kick speed a record may hold, mm/µs: chain-sim's
+/// `MAX_KICK_MM_PER_US`, the most its configs accept.
+pub const MAX_KICK_MM_PER_US: f64 = 1.0;
+
 /// A tool and its version, as written into every output.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ToolInfo {
@@ -289,7 +293,10 @@ impl RunRecord {
     /// The structural checks every reader relies on: grains 1..N and
     /// contacts 0..N each listed once, in order; masses, radii and the
     /// sample interval positive and finite; prefactors finite, positive
-    /// except at a free end (0).
+    /// except at a free end (0); kicks on grains 1..N, finite and at most
+    /// [`MAX_KICK_MM_PER_US`]; initial energies finite and ≥ 0; a clock
+    /// factor finite, > 0 and (ρD/ρD_ref)^{2/5} of its own ρDs; the
+    /// per-member records in the members' order.
     pub fn check(&self) -> Result<(), String> {
         let n = self.grain_count as u64;
         if n == 0 {
@@ -353,6 +360,51 @@ impl RunRecord {
                 self.sample_every_us
             ));
         }
+        if !(self.t_end_us.is_finite() && self.t_end_us >= 0.0) {
+            return Err(format!("t_end_us {} must be ≥ 0", self.t_end_us));
+        }
+        for k in &self.kicks {
+            if !(1..=n).contains(&(k.grain as u64)) {
+                return Err(format!(
+                    "kicks: grain {} is not one of grains 1..{n}",
+                    k.grain
+                ));
+            }
+            if !(k.v_mm_per_us.is_finite() && k.v_mm_per_us.abs() <= MAX_KICK_MM_PER_US) {
+                return Err(format!(
+                    "kicks: grain {}: v_mm_per_us {} must be finite and at most \
+                     {MAX_KICK_MM_PER_US} in size",
+                    k.grain, k.v_mm_per_us
+                ));
+            }
+        }
+        let e = &self.initial_energy;
+        for (what, v) in [
+            ("kinetic", e.kinetic_mg_mm2_per_us2),
+            ("potential", e.potential_mg_mm2_per_us2),
+            ("total", e.total_mg_mm2_per_us2),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("initial_energy: {what} {v} must be ≥ 0"));
+            }
+        }
+        if let Some(c) = &self.clock {
+            let (rho, rho_ref) = (c.rho_d_us2_per_mm2, c.rho_d_reference_us2_per_mm2);
+            let positive = |x: f64| x.is_finite() && x > 0.0;
+            if !(positive(c.factor) && positive(rho) && positive(rho_ref)) {
+                return Err(format!(
+                    "clock: factor {} (ρD {rho}, reference {rho_ref}) must be > 0",
+                    c.factor
+                ));
+            }
+            let expected = elastic::clock_factor(rho, rho_ref);
+            if (c.factor - expected).abs() > 1e-9 * expected {
+                return Err(format!(
+                    "clock: factor {} is not (ρD/ρD_ref)^(2/5) = {expected}",
+                    c.factor
+                ));
+            }
+        }
         if let Some(e) = &self.ensemble {
             let ids = e.member_ids();
             if e.members == 0 || ids.is_empty() || ids.iter().any(|&m| m >= e.members) {
@@ -368,6 +420,22 @@ impl RunRecord {
                     e.per_member.len(),
                     ids.len()
                 ));
+            }
+            if !(e.perturbation.is_finite() && e.perturbation >= 0.0) {
+                return Err(format!(
+                    "ensemble: perturbation {} must be ≥ 0",
+                    e.perturbation
+                ));
+            }
+            for (m, &id) in e.per_member.iter().zip(&ids) {
+                let e0 = m.initial_energy_mg_mm2_per_us2;
+                if m.member != id || !(e0.is_finite() && e0 >= 0.0) {
+                    return Err(format!(
+                        "ensemble: per-member record of member {} (initial energy {e0}) where \
+                         member {id} with an energy ≥ 0 was expected",
+                        m.member
+                    ));
+                }
             }
         }
         Ok(())

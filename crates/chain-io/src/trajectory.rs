@@ -15,9 +15,22 @@
 //! members in `chain.run.ensemble`; each sample time holds every listed
 //! member in that order, each with grains 1..N.
 //!
-//! The reader refuses a file whose rows are out of this order, whose
-//! members differ in their sample counts (a sample missing a member), or
-//! whose positions or velocities are not finite, naming the row.
+//! The reader checks the data against its `chain.run` record, whether or
+//! not the file carries a checksum (a file rewritten by another program
+//! has none), and refuses, naming the row or sample:
+//!
+//! * rows out of this order, a member missing from a sample, a frame or a
+//!   sample cut short;
+//! * a count of samples other than `chain.run.summary.samples`;
+//! * a sample time off the record's grid: sample `i` is at
+//!   `i × sample_every_us`, within rounding;
+//! * a position or velocity that is not finite, in every row, whether the
+//!   caller reads that column or not;
+//! * in a record by chain-sim, a member whose first sample's K + V is not
+//!   the initial energy the record states (when it states one, > 0).
+//!
+//! The record's own values are checked when it is parsed
+//! ([`RunRecord::check`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -326,6 +339,19 @@ impl TrajectoryReader {
                 ),
             });
         }
+        let samples = rows / rows_per_sample;
+        if samples != run.summary.samples {
+            return Err(Error::Invalid {
+                path: table.name().clone(),
+                problem: format!(
+                    "holds {samples} samples of {} members × {} grains, but \
+                     chain.run.summary.samples records {}; is the file truncated?",
+                    members.len(),
+                    run.grain_count,
+                    run.summary.samples
+                ),
+            });
+        }
         Ok(TrajectoryReader {
             table,
             run,
@@ -366,25 +392,22 @@ impl TrajectoryReader {
     }
 
     /// Calls `f` for every frame in file order. `need_x` / `need_v` choose
-    /// what is decoded: pass `false` for a column the caller does not need
-    /// (its slice is then empty), which saves decoding time.
+    /// what the frames lend: pass `false` for a column the caller does not
+    /// need (its slice is then empty). Both are decoded and checked either
+    /// way.
     pub fn for_each_frame<F>(self, need_x: bool, need_v: bool, mut f: F) -> Result<()>
     where
         F: FnMut(Frame<'_>) -> Result<()>,
     {
         let n = self.grains();
         let name = self.table.name().clone();
-        let mut columns = vec![T_US, GRAIN];
+        // Every column is decoded, whatever the caller needs: the contract
+        // (every x and v finite) holds for the whole file or it is refused.
+        let mut columns = vec![T_US, GRAIN, X_MM, V_MM_PER_US];
         if self.has_member_column {
             columns.push(MEMBER);
         }
-        if need_x {
-            columns.push(X_MM);
-        }
-        if need_v {
-            columns.push(V_MM_PER_US);
-        }
-        let mut order = Order::new(self.members.clone(), n, name.clone());
+        let mut order = Order::new(&self.run, self.members.clone(), name.clone());
         let batch_rows = (BATCH_ROWS / n).max(1) * n;
         let batches = self.table.batches(&columns, batch_rows)?;
         // A frame can straddle two batches when another writer chose batch
@@ -401,16 +424,8 @@ impl TrajectoryReader {
             } else {
                 None
             };
-            let x = if need_x {
-                finite_column(&batch, X_MM, &name, row)?
-            } else {
-                &[][..]
-            };
-            let v = if need_v {
-                finite_column(&batch, V_MM_PER_US, &name, row)?
-            } else {
-                &[][..]
-            };
+            let x = finite_column(&batch, X_MM, &name, row)?;
+            let v = finite_column(&batch, V_MM_PER_US, &name, row)?;
             let member_at = |i: usize| m.map_or(0, |m| m[i]);
             let len = t.len();
             let mut start = 0usize;
@@ -420,15 +435,16 @@ impl TrajectoryReader {
                     t[start],
                     member_at(start),
                     g[start],
-                    x.get(start),
-                    v.get(start),
+                    x[start],
+                    v[start],
                     row,
                     &name,
                 )?;
                 start += 1;
                 row += 1;
                 if carry.len == n {
-                    let (index, slot) = order.next(carry.t, carry.member, row - n as u64)?;
+                    let (index, slot) =
+                        order.next(carry.t, carry.member, &carry.x, &carry.v, row - n as u64)?;
                     f(Frame {
                         index,
                         t_us: carry.t,
@@ -451,14 +467,15 @@ impl TrajectoryReader {
                         return Err(out_of_order(&name, row + k as u64, n, g[start + k], k + 1));
                     }
                 }
-                let (index, slot) = order.next(t0, m0, row)?;
+                let (xs, vs) = (&x[start..start + n], &v[start..start + n]);
+                let (index, slot) = order.next(t0, m0, xs, vs, row)?;
                 f(Frame {
                     index,
                     t_us: t0,
                     member: m0,
                     slot,
-                    x_mm: if need_x { &x[start..start + n] } else { &[] },
-                    v_mm_per_us: if need_v { &v[start..start + n] } else { &[] },
+                    x_mm: if need_x { xs } else { &[] },
+                    v_mm_per_us: if need_v { vs } else { &[] },
                 })?;
                 start += n;
                 row += n as u64;
@@ -469,8 +486,8 @@ impl TrajectoryReader {
                     t[start],
                     member_at(start),
                     g[start],
-                    x.get(start),
-                    v.get(start),
+                    x[start],
+                    v[start],
                     row,
                     &name,
                 )?;
@@ -491,29 +508,59 @@ impl TrajectoryReader {
     }
 }
 
-/// The expected sequence of (time, member) frames.
+/// The expected sequence of (time, member) frames, checked against the
+/// run record: sample `i` at `i × sample_every_us` (within rounding), the
+/// listed members in order, and each member's first sample holding the
+/// initial energy the record states.
 struct Order {
     members: Vec<u32>,
     slot: usize,
     index: u64,
     t: f64,
+    sample_every_us: f64,
+    /// The chain and each slot's recorded E(0), when some E(0) is recorded
+    /// (> 0; a record of 0 states none).
+    energy: Option<(chain_physics::Chain, Vec<f64>)>,
     name: PathBuf,
 }
 
+/// How far a sample time may be from its place on the record's grid, and
+/// a recomputed E(0) from the recorded one, relative: rounding, nothing
+/// more (chain-sim writes both exactly).
+const GRID_TOLERANCE: f64 = 1e-9;
+/// The tool that writes trajectories (`chain.run.tool.name`).
+const SIMULATOR: &str = "chain-sim";
+const ENERGY_TOLERANCE: f64 = 1e-9;
+
 impl Order {
-    fn new(members: Vec<u32>, _n: usize, name: PathBuf) -> Order {
+    fn new(run: &RunRecord, members: Vec<u32>, name: PathBuf) -> Order {
+        let recorded: Vec<f64> = match &run.ensemble {
+            Some(e) => e
+                .per_member
+                .iter()
+                .map(|m| m.initial_energy_mg_mm2_per_us2)
+                .collect(),
+            None => vec![run.initial_energy.total_mg_mm2_per_us2],
+        };
+        // chain-sim records E(0) as the K + V of each member's first
+        // sample; a hand-built record (`RunRecord::synthetic`) may state
+        // any reference energy.
+        let energy = (run.tool.name == SIMULATOR && recorded.iter().any(|&e| e > 0.0))
+            .then(|| (run.chain(), recorded));
         Order {
             members,
             slot: 0,
             index: 0,
             t: f64::NEG_INFINITY,
+            sample_every_us: run.sample_every_us,
+            energy,
             name,
         }
     }
 
-    /// Checks the next frame's time and member; returns its sample index
-    /// and member slot.
-    fn next(&mut self, t: f64, member: u32, row: u64) -> Result<(u64, usize)> {
+    /// Checks the next frame's time, member and (at the first sample) its
+    /// energy; returns its sample index and member slot.
+    fn next(&mut self, t: f64, member: u32, x: &[f64], v: &[f64], row: u64) -> Result<(u64, usize)> {
         let expected = self.members[self.slot];
         if member != expected {
             return Err(Error::Row {
@@ -537,6 +584,18 @@ impl Order {
                     ),
                 });
             }
+            let on_grid = self.index as f64 * self.sample_every_us;
+            if (t - on_grid).abs() > GRID_TOLERANCE * on_grid.max(self.sample_every_us) {
+                return Err(Error::Row {
+                    path: self.name.clone(),
+                    row,
+                    problem: format!(
+                        "t_us = {t} at sample {}, expected {on_grid} (sample × \
+                         chain.run.sample_every_us = {})",
+                        self.index, self.sample_every_us
+                    ),
+                });
+            }
             self.t = t;
         } else if t != self.t {
             return Err(Error::Row {
@@ -548,6 +607,22 @@ impl Order {
                     self.t
                 ),
             });
+        }
+        if self.index == 0
+            && let Some((chain, recorded)) = &self.energy
+        {
+            let e0 = recorded[self.slot];
+            let e = chain.energy(x, v);
+            if e0 > 0.0 && !((e - e0).abs() <= ENERGY_TOLERANCE * e0) {
+                return Err(Error::Row {
+                    path: self.name.clone(),
+                    row,
+                    problem: format!(
+                        "member {member}'s first sample has K + V = {e}, but chain.run records an \
+                         initial energy of {e0}"
+                    ),
+                });
+            }
         }
         let out = (self.index, self.slot);
         self.slot += 1;
@@ -666,8 +741,8 @@ impl FrameBuffer {
         t: f64,
         member: u32,
         g: u32,
-        x: Option<&f64>,
-        v: Option<&f64>,
+        x: f64,
+        v: f64,
         row: u64,
         name: &Path,
     ) -> Result<()> {
@@ -678,12 +753,8 @@ impl FrameBuffer {
         if g as usize != self.len + 1 || t != self.t || member != self.member {
             return Err(out_of_order(name, row, self.n, g, self.len + 1));
         }
-        if let Some(x) = x {
-            self.x[self.len] = *x;
-        }
-        if let Some(v) = v {
-            self.v[self.len] = *v;
-        }
+        self.x[self.len] = x;
+        self.v[self.len] = v;
         self.len += 1;
         Ok(())
     }

@@ -36,12 +36,18 @@ pub fn kick(run: &mut RunRecord, grain: u32, v: f64) {
     });
 }
 
-/// Writes a trajectory of `samples` with `run` as its `chain.run`.
+/// Writes a trajectory of `samples` with `run` as its `chain.run`; a
+/// record of 0 samples (as [`RunRecord::synthetic`] makes it) gets the
+/// count written, as chain-sim records it.
 pub fn write_trajectory(path: &Path, run: &RunRecord, samples: &[Sample]) {
     let n = run.grain_count as usize;
     let mut w = TrajectoryWriter::create(&OutputTarget::File(path.to_path_buf()), n).unwrap();
     for (t, x, v) in samples {
         w.push(*t, x, v).unwrap();
+    }
+    let mut run = run.clone();
+    if run.summary.samples == 0 {
+        run.summary.samples = samples.len() as u64;
     }
     w.finish(vec![run.to_metadata()]).unwrap();
 }

@@ -164,6 +164,10 @@ pub fn write_ensemble(path: &Path, run: &RunRecord, samples: &[EnsembleSample]) 
             w.push_member(*t, *m, x, v).unwrap();
         }
     }
+    let mut run = run.clone();
+    if run.summary.samples == 0 {
+        run.summary.samples = samples.len() as u64;
+    }
     w.finish(vec![run.to_metadata()]).unwrap();
 }
 
