@@ -118,7 +118,7 @@ impl Velocities {
             return Err(Error::option(
                 "--v-max",
                 format!(
-                    "{v}: expected a positive speed in mm/µs whose {bins} bins have a finite \
+                    "{v:e}: expected a positive speed in mm/µs whose {bins} bins have a finite \
                      width of at least {:e}",
                     f64::MIN_POSITIVE
                 ),
@@ -324,7 +324,7 @@ impl Analysis for Velocities {
             return Err(Error::input(
                 &self.input,
                 format!(
-                    "the velocities span ±{span} mm/µs: {} bins over it do not have a finite \
+                    "the velocities span ±{span:e} mm/µs: {} bins over it do not have a finite \
                      width of at least {:e}; fix the span with --v-max",
                     self.bins,
                     f64::MIN_POSITIVE

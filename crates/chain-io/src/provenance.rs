@@ -294,7 +294,8 @@ impl RunRecord {
     /// contacts 0..N each listed once, in order; masses, radii and the
     /// sample interval positive and finite; prefactors finite, positive
     /// except at a free end (0); kicks on grains 1..N, finite and at most
-    /// [`MAX_KICK_MM_PER_US`]; initial energies finite and ≥ 0; a clock
+    /// [`MAX_KICK_MM_PER_US`]; initial energies finite, ≥ 0 and the total
+    /// their sum; a clock
     /// factor finite, > 0 and (ρD/ρD_ref)^{2/5} of its own ρDs; the
     /// per-member records in the members' order.
     pub fn check(&self) -> Result<(), String> {
@@ -372,7 +373,7 @@ impl RunRecord {
             }
             if !(k.v_mm_per_us.is_finite() && k.v_mm_per_us.abs() <= MAX_KICK_MM_PER_US) {
                 return Err(format!(
-                    "kicks: grain {}: v_mm_per_us {} must be finite and at most \
+                    "kicks: grain {}: v_mm_per_us {:e} must be finite and at most \
                      {MAX_KICK_MM_PER_US} in size",
                     k.grain, k.v_mm_per_us
                 ));
@@ -387,6 +388,13 @@ impl RunRecord {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("initial_energy: {what} {v} must be ≥ 0"));
             }
+        }
+        let sum = e.kinetic_mg_mm2_per_us2 + e.potential_mg_mm2_per_us2;
+        if (e.total_mg_mm2_per_us2 - sum).abs() > 1e-12 * sum {
+            return Err(format!(
+                "initial_energy: total {} is not kinetic + potential = {sum}",
+                e.total_mg_mm2_per_us2
+            ));
         }
         if let Some(c) = &self.clock {
             let (rho, rho_ref) = (c.rho_d_us2_per_mm2, c.rho_d_reference_us2_per_mm2);
