@@ -46,7 +46,13 @@ fn seed() -> &'static Seed {
             .ok();
         let reader = TableReader::open(dir.str("t.parquet").as_str()).unwrap();
         let run: Value = serde_json::from_str(&reader.metadata()[RUN_KEY]).unwrap();
-        let schema = Arc::new(reader.schema().as_ref().clone().with_metadata(std::collections::HashMap::<String, String>::new()));
+        let schema = Arc::new(
+            reader
+                .schema()
+                .as_ref()
+                .clone()
+                .with_metadata(std::collections::HashMap::<String, String>::new()),
+        );
         let names: Vec<String> = schema.fields().iter().map(|f| f.name().clone()).collect();
         let cols: Vec<&str> = names.iter().map(String::as_str).collect();
         let batches: Vec<RecordBatch> = reader
@@ -199,7 +205,11 @@ fn a_file_cut_at_a_frame_boundary_is_refused() {
     r.drop_sample(SAMPLES - 1);
     refused(
         &file("cut", &r, &seed().run),
-        &["holds 15 samples", "summary.samples records 16", "truncated"],
+        &[
+            "holds 15 samples",
+            "summary.samples records 16",
+            "truncated",
+        ],
     );
 }
 
@@ -211,7 +221,10 @@ fn times_off_the_record_grid_are_refused() {
     }
     refused(&file("t", &r, &seed().run), &["row 21", "sample 7"]);
     let run = run_with(|j| j["sample_every_us"] = 8.0.into());
-    refused(&file("dt", &rows(), &run), &["sample 1", "sample_every_us = 8"]);
+    refused(
+        &file("dt", &rows(), &run),
+        &["sample 1", "sample_every_us = 8"],
+    );
 }
 
 #[test]
@@ -251,7 +264,10 @@ fn record_values_out_of_range_are_refused() {
             "initial_energy: total -1",
         ),
     ] {
-        refused(&file("rec", &rows(), &run_with(edit)), &["chain.run", needle]);
+        refused(
+            &file("rec", &rows(), &run_with(edit)),
+            &["chain.run", needle],
+        );
     }
 }
 
@@ -318,10 +334,19 @@ fn the_ensemble_reduction_refuses_non_finite_statistics() {
     w.finish(vec![]).unwrap();
     let out = dir.path("mean.parquet");
     Tool::Analyze
-        .run(&["ensemble", path.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .run(&[
+            "ensemble",
+            path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
         .one_line_error(
             Tool::Analyze,
-            &["vm.parquet", "vmax_mm_per_us", "row 2: NaN is not a finite number"],
+            &[
+                "vm.parquet",
+                "vmax_mm_per_us",
+                "row 2: NaN is not a finite number",
+            ],
         );
     assert!(!out.exists());
 }
@@ -336,7 +361,10 @@ fn velocities_options_that_cannot_make_finite_bins_are_refused() {
     for (extra, needles) in [
         (["--v-max", "1e308"], ["--v-max", "1e308"]),
         (["--v-max", "1e-310"], ["1e-310", "finite width"]),
-        (["--bins", "4294967295"], ["--bins", "expected 1 to 1048576"]),
+        (
+            ["--bins", "4294967295"],
+            ["--bins", "expected 1 to 1048576"],
+        ),
     ] {
         let mut args = vec!["velocities", t, "-o", o];
         args.extend(extra);
@@ -359,7 +387,11 @@ enum Tamper {
     ScaleInterval(f64),
     Count(u64),
     ScaleEnergy(f64),
-    Value { row: usize, v: bool, value: Option<f64> },
+    Value {
+        row: usize,
+        v: bool,
+        value: Option<f64>,
+    },
     Kick(f64),
     Clock(f64),
 }
@@ -380,15 +412,21 @@ fn tamper() -> impl Strategy<Value = Tamper> {
     prop_oneof![
         (0..SAMPLES).prop_map(Tamper::DropSample),
         (1..SAMPLES).prop_map(Tamper::DropTail),
-        (0..SAMPLES, prop_oneof![(1e-6..100.0f64), (-100.0..-1e-6f64)])
+        (
+            0..SAMPLES,
+            prop_oneof![(1e-6..100.0f64), (-100.0..-1e-6f64)]
+        )
             .prop_map(|(s, d)| Tamper::ShiftTime(s, d)),
         factor.clone().prop_map(Tamper::ScaleInterval),
         (0..1000u64)
             .prop_filter("another count", |c| *c != SAMPLES as u64)
             .prop_map(Tamper::Count),
         factor.prop_map(Tamper::ScaleEnergy),
-        (0..N * SAMPLES, any::<bool>(), bad)
-            .prop_map(|(row, v, value)| Tamper::Value { row, v, value }),
+        (0..N * SAMPLES, any::<bool>(), bad).prop_map(|(row, v, value)| Tamper::Value {
+            row,
+            v,
+            value
+        }),
         prop_oneof![Just(1e200), Just(-1.5), (1.0001..1e300f64)].prop_map(Tamper::Kick),
         prop_oneof![Just(0.0), Just(-1.0), Just(1e-300), (1.001..1e3f64)].prop_map(Tamper::Clock),
     ]

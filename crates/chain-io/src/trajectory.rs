@@ -31,6 +31,13 @@
 //!
 //! The record's own values are checked when it is parsed
 //! ([`RunRecord::check`]).
+//!
+//! What the checks cost, measured with `examples/read_throughput.rs` (10⁷
+//! rows, N = 38, on a shared 2-core host, best of 3): a reader of both
+//! columns ran at 60 Mrows/s before and after; a reader of `v` only, which
+//! skipped decoding `x`, went from 78 to 52 Mrows/s (x is now decoded and
+//! checked too). The grid, count and E(0) checks themselves are lost in
+//! the noise.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -560,7 +567,14 @@ impl Order {
 
     /// Checks the next frame's time, member and (at the first sample) its
     /// energy; returns its sample index and member slot.
-    fn next(&mut self, t: f64, member: u32, x: &[f64], v: &[f64], row: u64) -> Result<(u64, usize)> {
+    fn next(
+        &mut self,
+        t: f64,
+        member: u32,
+        x: &[f64],
+        v: &[f64],
+        row: u64,
+    ) -> Result<(u64, usize)> {
         let expected = self.members[self.slot];
         if member != expected {
             return Err(Error::Row {
@@ -613,7 +627,8 @@ impl Order {
         {
             let e0 = recorded[self.slot];
             let e = chain.energy(x, v);
-            if e0 > 0.0 && !((e - e0).abs() <= ENERGY_TOLERANCE * e0) {
+            let off = (e - e0).abs();
+            if e0 > 0.0 && (off.is_nan() || off > ENERGY_TOLERANCE * e0) {
                 return Err(Error::Row {
                     path: self.name.clone(),
                     row,
