@@ -129,7 +129,9 @@ impl Record {
         }
         let record: Record = serde_json::from_value(value).map_err(|_| unreadable())?;
         if record.record != record.own_crc() {
-            return Err("the checksum record does not match its own checksum: the file is damaged".into());
+            return Err(
+                "the checksum record does not match its own checksum: the file is damaged".into(),
+            );
         }
         // A file another program rewrote, keeping this record: still
         // checked, and a failure names that program.
@@ -471,7 +473,10 @@ mod tests {
         let record = sums.record("parquet-rs version 60.2.0", &meta);
         let raw = serde_json::to_string(&record).unwrap();
         let created_by = "parquet-rs version 60.2.0";
-        assert_eq!(Record::checked(&raw, created_by, 1, &meta), Ok(record.clone()));
+        assert_eq!(
+            Record::checked(&raw, created_by, 1, &meta),
+            Ok(record.clone())
+        );
         let mut accepted = Vec::new();
         for at in 0..raw.len() {
             for bit in 0..7 {

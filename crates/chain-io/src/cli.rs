@@ -52,7 +52,11 @@ pub fn parse<C: clap::Parser>(tool: &str) -> C {
 pub fn usage_exit(tool: &str, message: &str) -> ! {
     eprintln!(
         "{}",
-        line(&format!("{tool}: error: "), message, &format!(" (see {tool} --help)"))
+        line(
+            &format!("{tool}: error: "),
+            message,
+            &format!(" (see {tool} --help)")
+        )
     );
     std::process::exit(EXIT_USAGE as i32);
 }
@@ -90,13 +94,12 @@ pub const LINE_LIMIT: usize = 200;
 pub fn line(head: &str, message: &str, tail: &str) -> String {
     let escaped: Vec<char> = message
         .chars()
-        .flat_map(|c| {
-            let e: Vec<char> = if c.is_control() {
+        .flat_map(|c| -> Vec<char> {
+            if c.is_control() {
                 c.escape_debug().collect()
             } else {
                 vec![c]
-            };
-            e
+            }
         })
         .collect();
     let room = LINE_LIMIT.saturating_sub(head.chars().count() + tail.chars().count());
@@ -146,13 +149,19 @@ const USAGE_LINE_LIMIT: usize = 300;
 /// Prints `TOOL: error: ERR` and returns the error exit status.
 /// (One [`line`].)
 pub fn fail(tool: &str, err: &dyn std::fmt::Display) -> ExitCode {
-    eprintln!("{}", line(&format!("{tool}: error: "), &err.to_string(), ""));
+    eprintln!(
+        "{}",
+        line(&format!("{tool}: error: "), &err.to_string(), "")
+    );
     ExitCode::from(EXIT_ERROR)
 }
 
 /// Prints `TOOL: warning: TEXT` (one [`line`]).
 pub fn warn(tool: &str, text: &dyn std::fmt::Display) {
-    eprintln!("{}", line(&format!("{tool}: warning: "), &text.to_string(), ""));
+    eprintln!(
+        "{}",
+        line(&format!("{tool}: warning: "), &text.to_string(), "")
+    );
 }
 
 /// Writes `text` to stdout and flushes; a failure is an I/O error on `-`.
@@ -222,7 +231,11 @@ mod tests {
         let problem = "grains[0].material: inline material: unknown field `youngs`, expected one of `youngs_gpa`, `poisson`";
         let l = line("chain-sim: error: ", &format!("{path}: {problem}"), "");
         assert_eq!(l.chars().count(), LINE_LIMIT, "{l}");
-        assert!(l.starts_with("chain-sim: error: …") && l.ends_with(&format!("/dir/minimal.json: {problem}")), "{l}");
+        assert!(
+            l.starts_with("chain-sim: error: …")
+                && l.ends_with(&format!("/dir/minimal.json: {problem}")),
+            "{l}"
+        );
         let just = "y".repeat(LINE_LIMIT - 3);
         assert_eq!(line("t: ", &just, ""), format!("t: {just}"));
     }

@@ -212,9 +212,10 @@ fn resolve(target: &Path) -> Result<PathBuf> {
     }
     Err(Error::Invalid {
         path: target.to_path_buf(),
-        problem: "is a symbolic link that leads nowhere (a loop, or a folder that does not exist); \
+        problem:
+            "is a symbolic link that leads nowhere (a loop, or a folder that does not exist); \
                   name the file itself"
-            .into(),
+                .into(),
     })
 }
 
@@ -427,7 +428,10 @@ mod tests {
         symlink("/dev/null", d.join("null")).unwrap();
         symlink("loop", d.join("loop")).unwrap();
         symlink("no/such/x.bin", d.join("nowhere.bin")).unwrap();
-        for (link, end) in [("link.bin", "data/real.bin"), ("dangling.bin", "data/new.bin")] {
+        for (link, end) in [
+            ("link.bin", "data/real.bin"),
+            ("dangling.bin", "data/new.bin"),
+        ] {
             let mut out = OutputTarget::File(d.join(link)).open().unwrap();
             out.write_all(link.as_bytes()).unwrap();
             out.commit().unwrap();
@@ -438,14 +442,26 @@ mod tests {
         let mut out = OutputTarget::File(d.join("null")).open().unwrap();
         out.write_all(b"discarded").unwrap();
         out.commit().unwrap();
-        assert!(std::fs::symlink_metadata(d.join("null")).unwrap().file_type().is_symlink());
+        assert!(
+            std::fs::symlink_metadata(d.join("null"))
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
         for bad in ["loop", "nowhere.bin"] {
             let err = OutputTarget::File(d.join(bad)).open().err().unwrap();
             assert!(err.to_string().contains("leads nowhere"), "{bad}: {err}");
         }
         assert_eq!(
             names(d),
-            ["dangling.bin", "data", "link.bin", "loop", "nowhere.bin", "null"]
+            [
+                "dangling.bin",
+                "data",
+                "link.bin",
+                "loop",
+                "nowhere.bin",
+                "null"
+            ]
         );
         assert_eq!(names(&d.join("data")), ["new.bin", "real.bin"]);
     }

@@ -49,13 +49,12 @@ pub fn show_path(path: &std::path::Path) -> String {
         .display()
         .to_string()
         .chars()
-        .flat_map(|c| {
-            let e: Vec<char> = if c.is_control() {
+        .flat_map(|c| -> Vec<char> {
+            if c.is_control() {
                 c.escape_debug().collect()
             } else {
                 vec![c]
-            };
-            e
+            }
         })
         .collect();
     let n = s.chars().count();

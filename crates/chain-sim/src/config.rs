@@ -369,9 +369,9 @@ pub fn resolve_material(
         problem,
     };
     match spec {
-        MaterialSpec::Named(name) => materials::lookup(name).cloned().ok_or_else(|| {
-            err(materials::unknown(name))
-        }),
+        MaterialSpec::Named(name) => materials::lookup(name)
+            .cloned()
+            .ok_or_else(|| err(materials::unknown(name))),
         MaterialSpec::Inline(m) => {
             if !(m.youngs_gpa.is_finite() && m.youngs_gpa > 0.0) {
                 return Err(err(format!(

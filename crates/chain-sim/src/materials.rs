@@ -126,7 +126,14 @@ pub fn unknown(name: &str) -> String {
         .filter_map(|m| m.slug.as_deref())
         .map(|s| {
             let inside = !wanted.is_empty() && (s.contains(&wanted) || wanted.contains(s));
-            (if inside { 0 } else { 1 + edit_distance(&wanted, s) }, s)
+            (
+                if inside {
+                    0
+                } else {
+                    1 + edit_distance(&wanted, s)
+                },
+                s,
+            )
         })
         .collect();
     slugs.sort();
@@ -148,7 +155,9 @@ fn edit_distance(a: &str, b: &str) -> usize {
         row[0] = i + 1;
         for (j, cb) in b.iter().enumerate() {
             let above = row[j + 1];
-            row[j + 1] = (above + 1).min(row[j] + 1).min(diagonal + usize::from(ca != *cb));
+            row[j + 1] = (above + 1)
+                .min(row[j] + 1)
+                .min(diagonal + usize::from(ca != *cb));
             diagonal = above;
         }
     }
