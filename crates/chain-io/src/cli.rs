@@ -66,7 +66,7 @@ pub fn usage_exit(tool: &str, message: &str) -> ! {
 const FIRST_FIELD_KEPT: usize = 32;
 
 /// `message` with its first field (the file it names: `PATH: problem`)
-/// cut at its start (`…` and its end, the file's name, kept) as far as
+/// cut in its middle (its start and its end, the file's name, kept) as far as
 /// needed to fit in `room`, so that the problem stays whole.
 fn shorten_first_field(message: Vec<char>, room: usize) -> Vec<char> {
     if message.len() <= room {
@@ -80,8 +80,12 @@ fn shorten_first_field(message: Vec<char>, room: usize) -> Vec<char> {
         return message;
     }
     let drop = (message.len() - room + 1).min(droppable);
-    let mut out = vec!['…'];
-    out.extend_from_slice(&message[drop..]);
+    // Its start and its end stay (a path's root and its file's name, a
+    // value's first characters).
+    let start = FIRST_FIELD_KEPT / 2;
+    let mut out = message[..start].to_vec();
+    out.push('…');
+    out.extend_from_slice(&message[start + drop..]);
     out
 }
 
@@ -232,7 +236,7 @@ mod tests {
         let l = line("chain-sim: error: ", &format!("{path}: {problem}"), "");
         assert_eq!(l.chars().count(), LINE_LIMIT, "{l}");
         assert!(
-            l.starts_with("chain-sim: error: …")
+            l.starts_with("chain-sim: error: /dir/dir/dir/dir…")
                 && l.ends_with(&format!("/dir/minimal.json: {problem}")),
             "{l}"
         );
