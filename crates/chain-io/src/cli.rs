@@ -52,7 +52,11 @@ pub fn parse<C: clap::Parser>(tool: &str) -> C {
 pub fn usage_exit(tool: &str, message: &str) -> ! {
     eprintln!(
         "{}",
-        line(&format!("{tool}: error: "), message, &format!(" (see {tool} --help)"))
+        line(
+            &format!("{tool}: error: "),
+            message,
+            &format!(" (see {tool} --help)")
+        )
     );
     std::process::exit(EXIT_USAGE as i32);
 }
@@ -62,7 +66,7 @@ pub fn usage_exit(tool: &str, message: &str) -> ! {
 const FIRST_FIELD_KEPT: usize = 32;
 
 /// `message` with its first field (the file it names: `PATH: problem`)
-/// cut at its start (`…` and its end, the file's name, kept) as far as
+/// cut in its middle (its start and its end, the file's name, kept) as far as
 /// needed to fit in `room`, so that the problem stays whole.
 fn shorten_first_field(message: Vec<char>, room: usize) -> Vec<char> {
     if message.len() <= room {
@@ -76,8 +80,12 @@ fn shorten_first_field(message: Vec<char>, room: usize) -> Vec<char> {
         return message;
     }
     let drop = (message.len() - room + 1).min(droppable);
-    let mut out = vec!['…'];
-    out.extend_from_slice(&message[drop..]);
+    // Its start and its end stay (a path's root and its file's name, a
+    // value's first characters).
+    let start = FIRST_FIELD_KEPT / 2;
+    let mut out = message[..start].to_vec();
+    out.push('…');
+    out.extend_from_slice(&message[start + drop..]);
     out
 }
 
@@ -90,13 +98,12 @@ pub const LINE_LIMIT: usize = 200;
 pub fn line(head: &str, message: &str, tail: &str) -> String {
     let escaped: Vec<char> = message
         .chars()
-        .flat_map(|c| {
-            let e: Vec<char> = if c.is_control() {
+        .flat_map(|c| -> Vec<char> {
+            if c.is_control() {
                 c.escape_debug().collect()
             } else {
                 vec![c]
-            };
-            e
+            }
         })
         .collect();
     let room = LINE_LIMIT.saturating_sub(head.chars().count() + tail.chars().count());
@@ -146,13 +153,19 @@ const USAGE_LINE_LIMIT: usize = 300;
 /// Prints `TOOL: error: ERR` and returns the error exit status.
 /// (One [`line`].)
 pub fn fail(tool: &str, err: &dyn std::fmt::Display) -> ExitCode {
-    eprintln!("{}", line(&format!("{tool}: error: "), &err.to_string(), ""));
+    eprintln!(
+        "{}",
+        line(&format!("{tool}: error: "), &err.to_string(), "")
+    );
     ExitCode::from(EXIT_ERROR)
 }
 
 /// Prints `TOOL: warning: TEXT` (one [`line`]).
 pub fn warn(tool: &str, text: &dyn std::fmt::Display) {
-    eprintln!("{}", line(&format!("{tool}: warning: "), &text.to_string(), ""));
+    eprintln!(
+        "{}",
+        line(&format!("{tool}: warning: "), &text.to_string(), "")
+    );
 }
 
 /// Writes `text` to stdout and flushes; a failure is an I/O error on `-`.
@@ -222,7 +235,11 @@ mod tests {
         let problem = "grains[0].material: inline material: unknown field `youngs`, expected one of `youngs_gpa`, `poisson`";
         let l = line("chain-sim: error: ", &format!("{path}: {problem}"), "");
         assert_eq!(l.chars().count(), LINE_LIMIT, "{l}");
-        assert!(l.starts_with("chain-sim: error: …") && l.ends_with(&format!("/dir/minimal.json: {problem}")), "{l}");
+        assert!(
+            l.starts_with("chain-sim: error: /dir/dir/dir/dir…")
+                && l.ends_with(&format!("/dir/minimal.json: {problem}")),
+            "{l}"
+        );
         let just = "y".repeat(LINE_LIMIT - 3);
         assert_eq!(line("t: ", &just, ""), format!("t: {just}"));
     }
