@@ -95,9 +95,7 @@ fn absurd_sizes_are_refused_unless_asked_for() {
         &dir,
         &c,
         &["--t-end-us", "1e11", "--sample-every-us", "1"],
-        // (`rows` is in the middle of this ~420-character line, which the
-        // 200-character limit of chain_io::cli cuts until it is shortened.)
-        &["refused before the first step", "--allow-large"],
+        &["refused before the first step", "rows", "--allow-large"],
     );
     // Two segments of 10^8 grains: the limit is on the total.
     let big = STEEL.replace(
