@@ -22,6 +22,7 @@
 //! ```
 
 use crate::hertz;
+use crate::power_law::Law;
 
 /// Masses and contact prefactors of an N-grain chain.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,6 +33,10 @@ pub struct Chain {
     half_mass: Vec<f64>,
     /// a_k of contacts 0..=N (0 at a free end).
     a: Vec<f64>,
+    /// The law F = k δ^p of each contact 0..=N, for a chain built
+    /// [`Chain::with_laws`] with some p ≠ 3/2; `None` for an all-Hertz
+    /// chain (whose sums are then the Hertz functions' exactly).
+    laws: Option<Vec<Law>>,
 }
 
 /// Closed contacts (δ > 0) in one configuration.
@@ -58,7 +63,43 @@ impl Chain {
             mass_mg: masses,
             half_mass,
             a: prefactors,
+            laws: None,
         }
+    }
+
+    /// `masses` of grains 1..=N and the law F = k δ^p of each contact
+    /// 0..=N (stiffness 0 at a free end). When every p is 3/2 this is
+    /// `Chain::new` with a_k = k_k/(5/2); otherwise the prefactors are
+    /// those nominal a_k (0 exactly at a free end) and V, the wall forces
+    /// and [`Chain::law`] use each contact's law.
+    ///
+    /// # Panics
+    /// As [`Chain::new`].
+    pub fn with_laws(masses: Vec<f64>, laws: Vec<Law>) -> Chain {
+        let prefactors = laws.iter().map(Law::hertz_prefactor).collect();
+        let mut chain = Chain::new(masses, prefactors);
+        if laws.iter().any(|l| !l.is_hertz()) {
+            chain.laws = Some(laws);
+        }
+        chain
+    }
+
+    /// The law of contact k: its own, or Hertz p = 3/2, k = (5/2) a_k.
+    pub fn law(&self, k: usize) -> Law {
+        match &self.laws {
+            Some(laws) => laws[k],
+            None => Law::hertz(self.a[k]),
+        }
+    }
+
+    /// Every contact's law when some p ≠ 3/2; `None` for all Hertz.
+    pub fn laws(&self) -> Option<&[Law]> {
+        self.laws.as_deref()
+    }
+
+    /// True when every contact is Hertz (p = 3/2).
+    pub fn is_hertz(&self) -> bool {
+        self.laws.is_none()
     }
 
     /// N.
@@ -138,10 +179,18 @@ impl Chain {
         k
     }
 
-    /// V = Σ_k a_k δ_k^{5/2} over the N + 1 contacts, summed in contact order.
+    /// V = Σ_k a_k δ_k^{5/2} over the N + 1 contacts, summed in contact order
+    /// (Σ_k k_k δ_k^{p_k+1}/(p_k+1) for a chain of power laws).
     #[inline]
     pub fn potential(&self, x: &[f64]) -> f64 {
         let n = self.len();
+        if let Some(laws) = &self.laws {
+            let mut v = laws[0].potential(Self::left_overlap(x));
+            for (w, law) in x.windows(2).zip(&laws[1..n]) {
+                v += law.potential(hertz::overlap(w[0], w[1]));
+            }
+            return v + laws[n].potential(Self::right_overlap(x));
+        }
         let mut v = hertz::potential(self.a[0], Self::left_overlap(x));
         for (w, a) in x.windows(2).zip(&self.a[1..n]) {
             v += hertz::potential(*a, hertz::overlap(w[0], w[1]));
@@ -163,6 +212,12 @@ impl Chain {
     #[inline]
     pub fn wall_forces(&self, x: &[f64]) -> (f64, f64) {
         let n = self.len();
+        if let Some(laws) = &self.laws {
+            return (
+                laws[0].force(Self::left_overlap(x)),
+                0.0 - laws[n].force(Self::right_overlap(x)),
+            );
+        }
         (
             hertz::force(self.a[0], Self::left_overlap(x)),
             // 0 − F rather than −F: an open contact gives +0, not −0.
@@ -223,6 +278,39 @@ mod tests {
         assert_eq!(chain.reduced_mass(0), 1.0);
         assert_eq!(chain.reduced_mass(1), 2.0 / 3.0);
         assert_eq!(chain.reduced_mass(3), 3.0);
+    }
+
+    #[test]
+    fn power_laws_sum_their_own_potential_and_wall_forces() {
+        let law = |p: f64, k: f64| Law {
+            exponent: p,
+            stiffness: k,
+        };
+        let laws = vec![law(1.0, 4.0), law(2.5, 6.0), law(4.0, 3.0)];
+        let chain = Chain::with_laws(vec![1.0, 2.0], laws.clone());
+        assert!(!chain.is_hertz());
+        assert_eq!(chain.law(1), laws[1]);
+        // δ_0 = 0.1, δ_1 = −0.1 − 0.2 < 0, δ_2 = 0.2.
+        let x = [-0.1, 0.2];
+        let expected = 4.0 * 0.01 / 2.0 + 3.0 * 0.2f64.powi(5) / 5.0;
+        assert!((chain.potential(&x) - expected).abs() < 1e-16);
+        let (fl, fr) = chain.wall_forces(&x);
+        assert!((fl - 0.4).abs() < 1e-16);
+        assert!((fr + 3.0 * 0.2f64.powi(4)).abs() < 1e-16);
+        assert_eq!(chain.contacts(&x).grain_wall, 2);
+        // A free end (k = 0) is no wall for any p.
+        let free = Chain::with_laws(vec![1.0], vec![law(2.5, 0.0), law(2.5, 1.0)]);
+        assert!(!free.has_wall(Side::Left) && free.has_wall(Side::Right));
+        assert_eq!(free.contacts(&[-1.0]).grain_wall, 0);
+    }
+
+    #[test]
+    fn all_hertz_laws_are_the_prefactor_chain() {
+        let laws = vec![Law::hertz(2.0), Law::hertz(4.0)];
+        let chain = Chain::with_laws(vec![3.0], laws);
+        assert!(chain.is_hertz());
+        assert_eq!(chain, Chain::new(vec![3.0], vec![2.0, 4.0]));
+        assert_eq!(chain.law(1), Law::hertz(4.0));
     }
 
     #[test]

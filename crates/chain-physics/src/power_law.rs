@@ -30,6 +30,50 @@
 //! }
 //! ```
 
+/// The exponent of the Hertz law, F = (5/2) a δ^{3/2}.
+pub const HERTZ_EXPONENT: f64 = 1.5;
+
+/// One contact's law, F = k δ^p: `exponent` p > 0 and `stiffness` k ≥ 0
+/// (0 at a free end) in mg·mm^{1−p}·µs⁻² (1 N/m^p = 10^{−3(p+1)} of them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Law {
+    pub exponent: f64,
+    pub stiffness: f64,
+}
+
+impl Law {
+    /// The Hertz contact of prefactor a: p = 3/2, k = (5/2) a.
+    pub fn hertz(a: f64) -> Law {
+        Law {
+            exponent: HERTZ_EXPONENT,
+            stiffness: crate::hertz::force_coefficient(a),
+        }
+    }
+
+    /// True for p = 3/2.
+    pub fn is_hertz(&self) -> bool {
+        self.exponent == HERTZ_EXPONENT
+    }
+
+    /// The Hertz prefactor a = k/(5/2) of the same stiffness (what a Hertz
+    /// engine integrates when p = 3/2; positive exactly when k is).
+    pub fn hertz_prefactor(&self) -> f64 {
+        self.stiffness / 2.5
+    }
+
+    /// F = k δ^p for δ > 0, else 0.
+    #[inline]
+    pub fn force(&self, delta: f64) -> f64 {
+        force(self.exponent, self.stiffness, delta)
+    }
+
+    /// V = k δ^{p+1}/(p+1) for δ > 0, else 0.
+    #[inline]
+    pub fn potential(&self, delta: f64) -> f64 {
+        potential(self.exponent, self.stiffness, delta)
+    }
+}
+
 /// F = k δ^p for δ > 0, else 0 (also for a NaN δ).
 #[inline]
 pub fn force(p: f64, k: f64, delta: f64) -> f64 {
