@@ -15,6 +15,7 @@
 //! Numbers round-trip: serde_json is built with `float_roundtrip`, so every
 //! f64 of a record reads back bit for bit.
 
+use chain_physics::power_law::Law;
 use chain_physics::{Chain, Side, elastic};
 use serde::{Deserialize, Serialize};
 
@@ -114,6 +115,33 @@ pub struct ContactRecord {
     pub radius_eff_mm: f64,
     /// a = 2/(5D) · sqrt(radius_eff), Eq. (1); 0 at a free end.
     pub a_mg_per_sqrt_mm_per_us2: f64,
+    /// p of the law F = k δ^p when the config set one; absent for the
+    /// Hertz law of `a` (p = 3/2, k = (5/2) a), as in files written before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exponent: Option<f64>,
+    /// k of F = k δ^p in mg·mm^{1−p}·µs⁻², beside `exponent`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+}
+
+impl ContactRecord {
+    /// The law of these contacts: `exponent` and `stiffness` when given
+    /// (k = (5/2) a when only p is), Hertz of `a` otherwise; no force at a
+    /// free end.
+    pub fn law(&self) -> Law {
+        let hertz = Law::hertz(self.a_mg_per_sqrt_mm_per_us2);
+        match self.exponent {
+            _ if self.kind == ContactKind::FreeEnd => Law {
+                stiffness: 0.0,
+                ..hertz
+            },
+            None => hertz,
+            Some(p) => Law {
+                exponent: p,
+                stiffness: self.stiffness.unwrap_or(hertz.stiffness),
+            },
+        }
+    }
 }
 
 /// A wall as resolved.
@@ -356,6 +384,16 @@ impl RunRecord {
                     c.contact
                 ));
             }
+            if let Some(p) = c.exponent
+                && !(p.is_finite() && p > 0.0)
+            {
+                return Err(format!("contact {}: exponent {p} must be > 0", c.contact));
+            }
+            if let Some(k) = c.stiffness
+                && !(k.is_finite() && (k > 0.0 || free))
+            {
+                return Err(format!("contact {}: stiffness {k} must be > 0", c.contact));
+            }
             next += c.count as u64;
         }
         if next != n + 1 {
@@ -390,9 +428,18 @@ impl RunRecord {
         Ok(())
     }
 
-    /// The chain as the contact law sees it: masses and prefactors.
+    /// The chain as the contact law sees it: masses and prefactors, and
+    /// each contact's law when some contact records one.
     pub fn chain(&self) -> Chain {
-        Chain::new(self.masses_mg(), self.prefactors())
+        if self.contacts.iter().all(|c| c.exponent.is_none()) {
+            return Chain::new(self.masses_mg(), self.prefactors());
+        }
+        let laws = self
+            .contacts
+            .iter()
+            .flat_map(|c| std::iter::repeat_n(c.law(), c.count as usize))
+            .collect();
+        Chain::with_laws(self.masses_mg(), laws)
     }
 
     /// The grain next to a wall (grain 1 on the left, grain N on the right).
@@ -523,6 +570,8 @@ impl RunRecord {
                 d_mm_us2_per_mg: None,
                 radius_eff_mm: 1.0,
                 a_mg_per_sqrt_mm_per_us2: a,
+                exponent: None,
+                stiffness: None,
             })
             .collect();
         let wall = WallRecord {
@@ -637,6 +686,41 @@ mod tests {
             back.summary.wall_impulse_left_mg_mm_per_us.to_bits(),
             (-100.983_612_080_875_4f64).to_bits()
         );
+    }
+
+    #[test]
+    fn contact_laws_are_written_only_when_given_and_reach_the_chain() {
+        let hertz = RunRecord::synthetic(&[1.0, 2.0], &[1.0, 1.0, 1.0], 1.0);
+        let text = hertz.to_metadata().1;
+        assert!(!text.contains("exponent") && !text.contains("stiffness"));
+        assert!(RunRecord::from_json(&text).unwrap().chain().is_hertz());
+
+        let mut run = hertz.clone();
+        run.contacts[1].exponent = Some(2.5);
+        run.contacts[1].stiffness = Some(7.0);
+        // Only p given: k = (5/2) a.
+        run.contacts[2].exponent = Some(1.0);
+        let back = RunRecord::from_json(&run.to_metadata().1).unwrap();
+        assert_eq!(back, run);
+        let chain = back.chain();
+        assert_eq!((chain.law(1).exponent, chain.law(1).stiffness), (2.5, 7.0));
+        assert_eq!((chain.law(2).exponent, chain.law(2).stiffness), (1.0, 2.5));
+        assert_eq!((chain.law(0).exponent, chain.law(0).stiffness), (1.5, 2.5));
+        // V = 7 δ^{3.5}/3.5 at contact 1 (δ_1 = x_1 − x_2 = 0.2).
+        let v = chain.potential(&[0.1, -0.1]);
+        assert!((v - 2.0 * 0.2f64.powf(3.5)).abs() < 1e-15);
+
+        for (p, k, what) in [
+            (0.0, 1.0, "exponent 0 must be > 0"),
+            (f64::INFINITY, 1.0, "exponent inf"),
+            (2.0, -1.0, "stiffness -1 must be > 0"),
+        ] {
+            let mut bad = hertz.clone();
+            bad.contacts[1].exponent = Some(p);
+            bad.contacts[1].stiffness = Some(k);
+            let err = bad.check().unwrap_err();
+            assert!(err.contains(what), "{err}");
+        }
     }
 
     #[test]
