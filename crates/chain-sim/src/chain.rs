@@ -9,6 +9,7 @@ use chain_io::{
 };
 
 use chain_physics::hertz;
+use chain_physics::power_law::{self, Law};
 
 use crate::config::{RunConfig, TimeStep, Wall, resolve_material, resolve_wall};
 use crate::error::SimError;
@@ -84,20 +85,46 @@ impl Chain {
         (&self.grains[at - 1], &self.materials[at - 1])
     }
 
-    /// The chain as the contact law sees it (masses and prefactors): its
-    /// energies, reduced masses and wall forces are `chain_physics`'s.
+    /// The chain as the contact law sees it (masses and prefactors, and
+    /// each contact's law when a segment sets one): its energies, reduced
+    /// masses and wall forces are `chain_physics`'s.
     pub fn physics(&self) -> chain_physics::Chain {
-        chain_physics::Chain::new(self.masses(), self.prefactors())
+        if self.contacts.iter().all(|c| c.exponent.is_none()) {
+            return chain_physics::Chain::new(self.masses(), self.prefactors());
+        }
+        let laws = self
+            .contacts
+            .iter()
+            .flat_map(|c| std::iter::repeat_n(c.law(), c.count as usize))
+            .collect();
+        chain_physics::Chain::with_laws(self.masses(), laws)
     }
 
-    /// The shortest two-body Hertz collision time among the contacts at
-    /// relative speed `v` (None when no contact can act or v = 0).
+    /// The shortest two-body collision time among the contacts at
+    /// relative speed `v` (None when no contact can act or v = 0): Hertz's
+    /// of a_k, or [`power_law::contact_time`] of each contact's law when
+    /// some p ≠ 3/2.
     pub fn shortest_collision_time(&self, v: f64) -> Option<f64> {
         if v <= 0.0 {
             return None;
         }
         let physics = self.physics();
-        self.prefactors
+        if !physics.is_hertz() {
+            return (0..=self.len())
+                .map(|k| (k, physics.law(k)))
+                .filter(|(_, law)| law.stiffness > 0.0)
+                .map(|(k, law)| {
+                    power_law::contact_time(
+                        law.exponent,
+                        physics.reduced_mass(k),
+                        law.stiffness,
+                        v,
+                    )
+                })
+                .min_by(f64::total_cmp);
+        }
+        physics
+            .prefactors()
             .iter()
             .enumerate()
             .filter(|(_, a)| **a > 0.0)
@@ -143,6 +170,8 @@ impl Chain {
         let mut materials: Vec<Material> = Vec::new();
         // Per segment: (first grain, count, radius, material).
         let mut segments: Vec<(usize, usize, f64, Material)> = Vec::new();
+        // Per segment: its contacts' law, None for Hertz of the materials.
+        let mut laws: Vec<Option<Law>> = Vec::new();
         let mut first = 1usize;
         for (s, seg) in config.grains.iter().enumerate() {
             if !(seg.radius_mm.is_finite() && seg.radius_mm > 0.0) {
@@ -188,6 +217,7 @@ impl Chain {
                 }
             }
             segments.push((first, count, seg.radius_mm, material));
+            laws.push(seg.law(source, s)?);
             first += count;
         }
         let n = first - 1;
@@ -207,6 +237,8 @@ impl Chain {
                     && last.d_mm_us2_per_mg == c.d_mm_us2_per_mg
                     && last.radius_eff_mm == c.radius_eff_mm
                     && last.a_mg_per_sqrt_mm_per_us2 == c.a_mg_per_sqrt_mm_per_us2
+                    && last.exponent == c.exponent
+                    && last.stiffness == c.stiffness
                     && last.contact + last.count == c.contact =>
             {
                 last.count += c.count
@@ -214,30 +246,31 @@ impl Chain {
             _ => contacts.push(c),
         };
         let (_, _, r_first, m_first) = &segments[0];
-        push(wall_contact(
-            0,
-            ContactKind::LeftWall,
-            &left,
-            m_first,
-            *r_first,
+        push(with_law(
+            wall_contact(0, ContactKind::LeftWall, &left, m_first, *r_first),
+            laws[0],
         ));
         for (i, (start, count, r, m)) in segments.iter().enumerate() {
             if i > 0 {
-                // Between the last grain of the previous segment and this one.
+                // Between the last grain of the previous segment and this
+                // one, with the previous (left) segment's law.
                 let (_, _, r0, m0) = &segments[i - 1];
-                push(grain_contact(start - 1, 1, m0, *r0, m, *r));
+                push(with_law(
+                    grain_contact(start - 1, 1, m0, *r0, m, *r),
+                    laws[i - 1],
+                ));
             }
             if *count > 1 {
-                push(grain_contact(*start, count - 1, m, *r, m, *r));
+                push(with_law(
+                    grain_contact(*start, count - 1, m, *r, m, *r),
+                    laws[i],
+                ));
             }
         }
         let (_, _, r_last, m_last) = &segments[segments.len() - 1];
-        push(wall_contact(
-            n,
-            ContactKind::RightWall,
-            &right,
-            m_last,
-            *r_last,
+        push(with_law(
+            wall_contact(n, ContactKind::RightWall, &right, m_last, *r_last),
+            laws[segments.len() - 1],
         ));
         let prefactors: Vec<f64> = contacts
             .iter()
@@ -362,7 +395,21 @@ fn grain_contact(
         d_mm_us2_per_mg: Some(d),
         radius_eff_mm: r_eff,
         a_mg_per_sqrt_mm_per_us2: hertz::prefactor(d, r_eff),
+        exponent: None,
+        stiffness: None,
     }
+}
+
+/// `contact` with the law F = k δ^p of its segment recorded (`None`: the
+/// Hertz law of its materials, nothing recorded); a free end keeps none.
+fn with_law(mut contact: ContactRecord, law: Option<Law>) -> ContactRecord {
+    if let Some(law) = law
+        && contact.kind != ContactKind::FreeEnd
+    {
+        contact.exponent = Some(law.exponent);
+        contact.stiffness = Some(law.stiffness);
+    }
+    contact
 }
 
 fn wall_contact(
@@ -389,6 +436,8 @@ fn wall_contact(
         d_mm_us2_per_mg: d,
         radius_eff_mm: r_eff,
         a_mg_per_sqrt_mm_per_us2: d.map_or(0.0, |d| hertz::prefactor(d, r_eff)),
+        exponent: None,
+        stiffness: None,
     }
 }
 

@@ -102,6 +102,69 @@ pub struct Segment {
     pub count: i64,
     pub radius_mm: f64,
     pub material: MaterialSpec,
+    /// p of the contact law F = k δ^p of this segment's contacts (see
+    /// [`Segment::law`]); absent: 3/2, Hertz.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exponent: Option<f64>,
+    /// k of F = k δ^p, mg·mm^{1−p}·µs⁻² (1 N/m^p = 10^{−3(p+1)} of them);
+    /// absent: (5/2) a of Eq. (1)–(2), which only p = 3/2 may take.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+}
+
+impl Segment {
+    /// The law of segment `s`'s contacts, `None` for the Hertz law of its
+    /// materials (no `exponent` and no `stiffness`, or `exponent` 1.5
+    /// alone). A segment's law acts on every contact of its grains with
+    /// the next grain to the right, and on its wall for the first (left)
+    /// and last (right) segment: the contact between two segments takes
+    /// the left one's law. p ≠ 3/2 needs a stiffness.
+    pub fn law(
+        &self,
+        source: &str,
+        s: usize,
+    ) -> Result<Option<chain_physics::power_law::Law>, SimError> {
+        use chain_physics::power_law::{HERTZ_EXPONENT, Law};
+        let err = |field: &str, problem: String| SimError::Config {
+            path: source.into(),
+            field: format!("grains[{s}].{field}"),
+            problem,
+        };
+        if let Some(p) = self.exponent
+            && !(p.is_finite() && p > 0.0)
+        {
+            return Err(err(
+                "exponent",
+                format!("must be a number > 0, got {}", crate::numfmt::echo(p)),
+            ));
+        }
+        if let Some(k) = self.stiffness
+            && !(k.is_finite() && k > 0.0)
+        {
+            return Err(err(
+                "stiffness",
+                format!(
+                    "must be a number > 0 (mg·mm^(1−p)·µs⁻²), got {}",
+                    crate::numfmt::echo(k)
+                ),
+            ));
+        }
+        let exponent = self.exponent.unwrap_or(HERTZ_EXPONENT);
+        match self.stiffness {
+            Some(stiffness) => Ok(Some(Law {
+                exponent,
+                stiffness,
+            })),
+            None if exponent == HERTZ_EXPONENT => Ok(None),
+            None => Err(err(
+                "stiffness",
+                format!(
+                    "exponent {} needs a stiffness k (mg·mm^(1−p)·µs⁻²); only 1.5 defaults to Hertz",
+                    crate::numfmt::echo(exponent)
+                ),
+            )),
+        }
+    }
 }
 
 /// A Table I slug, or the constants inline.

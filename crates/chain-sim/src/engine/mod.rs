@@ -9,6 +9,7 @@
 //! |---|---|---|---|
 //! | `single` | one member | one chain in padded lanes | [`single`] (over `integrator::velocity_verlet`) |
 //! | `lanes` | any number of members | one member per SIMD lane, 8 per group | [`lanes`] (over `integrator::ensemble`) |
+//! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar, `exact` only | [`general`] |
 //!
 //! Each engine declares the physics it integrates ([`EngineKind::supports`])
 //! and the documented speed of each of its kernels
@@ -29,6 +30,7 @@
 //! ```
 
 pub mod cpu;
+pub mod general;
 pub mod kernel;
 pub mod lanes;
 pub mod single;
@@ -112,24 +114,30 @@ pub enum EngineKind {
     Single,
     /// Any number of members, one per SIMD lane.
     Lanes,
+    /// Any number of members and any power-law contacts, scalar.
+    General,
 }
 
 impl EngineKind {
-    pub const ALL: [EngineKind; 2] = [EngineKind::Single, EngineKind::Lanes];
+    pub const ALL: [EngineKind; 3] = [EngineKind::Single, EngineKind::Lanes, EngineKind::General];
 
     /// `single` or `lanes`.
     pub fn name(self) -> &'static str {
         match self {
             EngineKind::Single => "single",
             EngineKind::Lanes => "lanes",
+            EngineKind::General => "general",
         }
     }
 
     /// Why this engine cannot integrate `needs`, if it cannot: the physics
     /// each engine declares.
     pub fn supports(self, needs: &Needs) -> Result<(), String> {
-        match needs.law {
-            ContactLaw::Hertz => {}
+        match (self, needs.law) {
+            (_, ContactLaw::Hertz) | (EngineKind::General, ContactLaw::PowerLaw) => {}
+            (_, ContactLaw::PowerLaw) => {
+                return Err("integrates Hertz contacts (p = 3/2) only".into());
+            }
         }
         match self {
             EngineKind::Single if needs.members != 1 => {
@@ -142,9 +150,16 @@ impl EngineKind {
 
     /// The kernels this engine is built with.
     pub fn kernels(self) -> &'static [Kernel] {
-        &Kernel::ALL
+        match self {
+            EngineKind::General => &[Kernel::Exact],
+            _ => &Kernel::ALL,
+        }
     }
 }
+
+/// The general engine's documented ns per (member-)grain-step (exact
+/// kernel, one thread): MEASURED.
+pub const GENERAL_NS_PER_GRAIN_STEP: f64 = 5.0;
 
 /// One engine with one kernel: what a run or a plan is priced at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -176,6 +191,7 @@ impl EngineId {
             (EngineKind::Single, Kernel::Exact) => 1.3,
             (EngineKind::Lanes, Kernel::Avx512) => 0.5,
             (EngineKind::Lanes, Kernel::Exact) => 1.9,
+            (EngineKind::General, _) => GENERAL_NS_PER_GRAIN_STEP,
         }
     }
 
@@ -183,7 +199,7 @@ impl EngineId {
     /// engine fills whole groups of [`LANES`].
     pub fn slots(self, members: u64) -> u64 {
         match self.kind {
-            EngineKind::Single => members,
+            EngineKind::Single | EngineKind::General => members,
             EngineKind::Lanes => members.div_ceil(LANES as u64) * LANES as u64,
         }
     }
@@ -204,6 +220,27 @@ impl EngineId {
 pub enum ContactLaw {
     /// F = (5/2) a δ^{3/2} on every contact ([`chain_physics::hertz`]).
     Hertz,
+    /// F = k δ^p with some p ≠ 3/2 ([`chain_physics::power_law`]).
+    PowerLaw,
+}
+
+impl ContactLaw {
+    /// The law of `physics`: power law when some contact has p ≠ 3/2.
+    pub fn of(physics: &chain_physics::Chain) -> ContactLaw {
+        if physics.is_hertz() {
+            ContactLaw::Hertz
+        } else {
+            ContactLaw::PowerLaw
+        }
+    }
+
+    /// `Hertz contacts`, `power-law contacts`: how a reason names it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            ContactLaw::Hertz => "Hertz contacts",
+            ContactLaw::PowerLaw => "power-law contacts",
+        }
+    }
 }
 
 /// What a run asks of an engine.
@@ -222,6 +259,14 @@ impl Needs {
             law: ContactLaw::Hertz,
         }
     }
+
+    /// The contacts of `physics` for `members` members.
+    pub fn of(physics: &chain_physics::Chain, members: usize) -> Needs {
+        Needs {
+            members,
+            law: ContactLaw::of(physics),
+        }
+    }
 }
 
 /// The engine and kernel picked for a run, and why.
@@ -235,19 +280,37 @@ pub struct Selection {
 /// The engine and kernel that integrate `needs` on `cpu` at the lowest
 /// documented cost per member, among the kernels `request` allows; an
 /// error line when none can.
+///
+/// An engine that lacks the kernel asked for is priced with its own
+/// fastest one when the request is `fastest` (the general engine has
+/// `exact` only), and is named in the error when no engine runs `needs`
+/// with a kernel asked for by name; it is not named in the reason of an
+/// engine that runs, so a Hertz run's reason is the same as before the
+/// general engine.
 pub fn select(needs: &Needs, request: KernelRequest, cpu: &Cpu) -> Result<Selection, String> {
     let (kernel, kernel_why) = request.resolve(cpu)?;
     let mut refusals = Vec::new();
+    let mut lacking = Vec::new();
     let mut best: Option<EngineId> = None;
     for kind in EngineKind::ALL {
         if let Err(why) = kind.supports(needs) {
             refusals.push(format!("{} {why}", kind.name()));
             continue;
         }
-        if !kind.kernels().contains(&kernel) {
-            refusals.push(format!("{} has no kernel {}", kind.name(), kernel.name()));
+        let kernel = if kind.kernels().contains(&kernel) {
+            kernel
+        } else if request == KernelRequest::Fastest
+            && let Some(own) = kind
+                .kernels()
+                .iter()
+                .copied()
+                .rfind(|k| k.unavailable(cpu).is_none())
+        {
+            own
+        } else {
+            lacking.push(format!("{} has no kernel {}", kind.name(), kernel.name()));
             continue;
-        }
+        };
         let id = EngineId { kind, kernel };
         let members = needs.members as u64;
         if best.is_none_or(|b| {
@@ -257,8 +320,19 @@ pub fn select(needs: &Needs, request: KernelRequest, cpu: &Cpu) -> Result<Select
         }
     }
     let Some(id) = best else {
+        refusals.extend(lacking);
         return Err(format!("no engine runs this: {}", refusals.join("; ")));
     };
+    let kernel_why = if id.kernel == kernel {
+        kernel_why
+    } else {
+        format!(
+            "the {} engine's only kernel (the fastest here is {})",
+            id.kind.name(),
+            kernel.name()
+        )
+    };
+    let kernel = id.kernel;
     let members = match needs.members {
         1 => "1 member".to_owned(),
         k => format!("{k} members"),
@@ -266,8 +340,9 @@ pub fn select(needs: &Needs, request: KernelRequest, cpu: &Cpu) -> Result<Select
     Ok(Selection {
         id,
         reason: format!(
-            "{members}: the {} engine, the cheapest per member that integrates Hertz contacts{}; kernel {}: {kernel_why}",
+            "{members}: the {} engine, the cheapest per member that integrates {}{}; kernel {}: {kernel_why}",
             id.kind.name(),
+            needs.law.describe(),
             if refusals.is_empty() {
                 String::new()
             } else {
@@ -284,6 +359,7 @@ pub fn build(id: EngineId, physics: &chain_physics::Chain, v0s: &[Vec<f64>]) -> 
     match id.kind {
         EngineKind::Single => Box::new(single::SingleEngine::new(id.kernel, physics, &v0s[0])),
         EngineKind::Lanes => Box::new(lanes::LanesEngine::new(id.kernel, physics, v0s)),
+        EngineKind::General => Box::new(general::GeneralEngine::new(physics, v0s)),
     }
 }
 

@@ -213,6 +213,8 @@ fn segment(count: i64, radius_mm: f64, slug: &str) -> Segment {
         count,
         radius_mm,
         material: MaterialSpec::Named(slug.into()),
+        exponent: None,
+        stiffness: None,
     }
 }
 
