@@ -157,9 +157,14 @@ impl EngineKind {
     }
 }
 
-/// The general engine's documented ns per (member-)grain-step (exact
-/// kernel, one thread): MEASURED.
-pub const GENERAL_NS_PER_GRAIN_STEP: f64 = 5.0;
+/// The general engine's documented ns per (member-)grain-step, one
+/// thread: 27, measured with `chain-sim run` on 100 steel grains with
+/// p = 5/2 over 983 580 steps (the energy spread along the chain, so most
+/// contacts closed and one `powf` each per step) on an AMD EPYC (2 cores
+/// shared, load ≈ 9), where the same chain with Hertz contacts on the
+/// single engine's exact kernel took 2.1: the general engine is about
+/// 13 × slower, and priced so that Hertz runs never take it.
+pub const GENERAL_NS_PER_GRAIN_STEP: f64 = 27.0;
 
 /// One engine with one kernel: what a run or a plan is priced at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
