@@ -114,12 +114,7 @@ impl Chain {
                 .map(|k| (k, physics.law(k)))
                 .filter(|(_, law)| law.stiffness > 0.0)
                 .map(|(k, law)| {
-                    power_law::contact_time(
-                        law.exponent,
-                        physics.reduced_mass(k),
-                        law.stiffness,
-                        v,
-                    )
+                    power_law::contact_time(law.exponent, physics.reduced_mass(k), law.stiffness, v)
                 })
                 .min_by(f64::total_cmp);
         }

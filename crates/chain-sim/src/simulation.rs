@@ -292,7 +292,8 @@ impl Simulation {
                 (Some(setup), members, v0s)
             }
         };
-        let selection = engine::select(&Needs::of(&physics, v0s.len()), options.kernel, &Cpu::this())
+        let needs = Needs::of(&physics, v0s.len());
+        let selection = engine::select(&needs, options.kernel, &Cpu::this())
             .map_err(|problem| SimError::Usage(format!("--kernel: {problem}")))?;
         let engine = engine::build(selection.id, &physics, &v0s);
         let initial = (0..members.len()).map(|s| engine.energy(s)).collect();

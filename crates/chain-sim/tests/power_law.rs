@@ -189,7 +189,11 @@ fn scaling_the_velocities_by_4_scales_time_and_overlap_as_the_exponent_says() {
             worst_v = worst_v.max((vb[i] / speed - va[i]).abs());
         }
     }
-    eprintln!("scaling: x {:.2e} of |x|max, v {:.2e} of v0", worst_x / x_max, worst_v / 1e-4);
+    eprintln!(
+        "scaling: x {:.2e} of |x|max, v {:.2e} of v0",
+        worst_x / x_max,
+        worst_v / 1e-4
+    );
     let delta_max = power_law::max_overlap(p, 5.0, 2.0e3, 1e-4);
     assert!(x_max > 0.5 * delta_max, "the grains must have collided");
     assert!(worst_x < 1e-12 * x_max, "x off by {worst_x:e} of {x_max:e}");
@@ -228,7 +232,11 @@ fn three_halves_on_the_general_engine_is_the_hertz_exact_engine() {
             worst_v = worst_v.max((vg[i] - vh[i]).abs());
         }
     }
-    eprintln!("p = 3/2 vs Hertz: x {:.2e} of |x|max, v {:.2e} of v0", worst_x / x_max, worst_v / 1e-4);
+    eprintln!(
+        "p = 3/2 vs Hertz: x {:.2e} of |x|max, v {:.2e} of v0",
+        worst_x / x_max,
+        worst_v / 1e-4
+    );
     assert!(x_max > 1e-4, "the grains must have moved: {x_max:e}");
     assert!(worst_x < 1e-12 * x_max, "x off by {worst_x:e} of {x_max:e}");
     assert!(worst_v < 1e-12 * 1e-4, "v off by {worst_v:e}");

@@ -141,12 +141,7 @@ fn overlap_floor(physics: &chain_physics::Chain, v0: &[f64]) -> f64 {
             continue;
         }
         let mu = physics.reduced_mass(k);
-        largest = largest.max(power_law::max_overlap(
-            law.exponent,
-            mu,
-            law.stiffness,
-            v,
-        ));
+        largest = largest.max(power_law::max_overlap(law.exponent, mu, law.stiffness, v));
     }
     if largest > 0.0 && largest.is_finite() {
         (largest.log2().floor() - 400.0).exp2()

@@ -417,6 +417,64 @@ mod tests {
     }
 
     #[test]
+    fn power_laws_take_the_general_engine_and_hertz_never_does() {
+        let power = Needs {
+            members: 3,
+            law: ContactLaw::PowerLaw,
+        };
+        for cpu in [AVX512, Cpu::portable()] {
+            let s = select(&power, KernelRequest::Fastest, &cpu).unwrap();
+            assert_eq!(
+                s.id,
+                EngineId {
+                    kind: EngineKind::General,
+                    kernel: Kernel::Exact
+                }
+            );
+            assert!(
+                s.reason.starts_with(
+                    "3 members: the general engine, the cheapest per member that integrates power-law contacts (single integrates Hertz contacts (p = 3/2) only; lanes"
+                ),
+                "{}",
+                s.reason
+            );
+        }
+        let s = select(&power, KernelRequest::Fastest, &AVX512).unwrap();
+        assert!(
+            s.reason
+                .contains("the general engine's only kernel (the fastest here is avx512)")
+        );
+        let refused = select(&power, KernelRequest::Avx512, &AVX512).unwrap_err();
+        assert!(
+            refused.contains("general has no kernel avx512"),
+            "{refused}"
+        );
+        // Hertz: the general engine is dearer and never named.
+        for members in [1, 8, 33] {
+            for request in [
+                KernelRequest::Fastest,
+                KernelRequest::Exact,
+                KernelRequest::Avx512,
+            ] {
+                let s = select(&Needs::hertz(members), request, &AVX512).unwrap();
+                assert_ne!(s.id.kind, EngineKind::General);
+                assert!(!s.reason.contains("general"), "{}", s.reason);
+            }
+        }
+        for kernel in Kernel::ALL {
+            let lanes = EngineId::for_members(8, kernel);
+            let general = EngineId {
+                kind: EngineKind::General,
+                kernel: Kernel::Exact,
+            };
+            assert!(general.ns_per_member_grain_step(8) > lanes.ns_per_member_grain_step(8));
+            assert!(
+                general.ns_per_grain_step() > EngineId::for_members(1, kernel).ns_per_grain_step()
+            );
+        }
+    }
+
+    #[test]
     fn documented_costs_per_member_count_whole_groups() {
         let lanes = EngineId::for_members(5, Kernel::Avx512);
         assert_eq!(lanes.slots(5), 8);
