@@ -297,3 +297,34 @@ fn a_power_law_config_runs_on_the_general_engine_with_its_own_t_c() {
     let same = Simulation::with_kernel(&same, "test", KernelRequest::Exact).unwrap();
     assert_eq!(same.chain.contacts, sim.chain.contacts);
 }
+
+/// Two segments, p = 5/2 on the left and Hertz on the right: the left
+/// wall and the left segment's contacts take its law, so does the
+/// interface (the left segment's law), and the right segment's contacts
+/// and wall stay Hertz with nothing recorded; the chain runs on general.
+#[test]
+fn an_interface_takes_the_left_segments_law() {
+    let cfg = config(
+        r#"{"grains": [{"count": 3, "radius_mm": 6.0, "material": "stainless-steel", "exponent": 2.5, "stiffness": 1e4},
+                       {"count": 2, "radius_mm": 6.0, "material": "stainless-steel"}],
+            "walls": {"left": {"material": "stainless-steel"}, "right": {"d_w": 19.0}},
+            "kicks": [{"grain": 1, "v_mm_per_us": 1e-4}], "t_end_us": 10.0, "sample_every_us": 1.0}"#,
+    );
+    let sim = Simulation::with_kernel(&cfg, "test", KernelRequest::Exact).unwrap();
+    let chain = &sim.chain;
+    let law = |k: usize| (chain.contact(k).exponent, chain.contact(k).stiffness);
+    for k in 0..=3 {
+        assert_eq!(law(k), (Some(2.5), Some(1e4)), "contact {k}");
+    }
+    for k in 4..=5 {
+        assert_eq!(law(k), (None, None), "contact {k}");
+    }
+    let physics = chain.physics();
+    assert_eq!(physics.law(3).exponent, 2.5);
+    assert_eq!(physics.law(4).exponent, 1.5);
+    assert_eq!(
+        physics.law(4).stiffness,
+        2.5 * chain.contact(4).a_mg_per_sqrt_mm_per_us2
+    );
+    assert_eq!(sim.selection().id, GENERAL);
+}

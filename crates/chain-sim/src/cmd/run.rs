@@ -17,6 +17,11 @@ A minimal config (units mm, µs, mg):
    \"kicks\": [{\"grain\": 1, \"v_mm_per_us\": 9.899e-5}],
    \"dt_us\": \"auto\", \"t_end_us\": 10000.0, \"sample_every_us\": 1.0}
 
+Contact laws: a segment may add \"exponent\": p and \"stiffness\": k for F = k δ^p
+on its grains' contacts (and its wall, at an end; an interface takes the left
+segment's law), k in mg·mm^(1−p)·µs⁻²; such a chain runs on the general
+engine (docs/physics.md).
+
 Ensembles: --members K runs K realisations together, one per SIMD lane
 (member 0 is the system as given; members 1..K add a seeded perturbation of
 kinetic energy ε × the kick energy, zero momentum, orthogonal to the kick);
