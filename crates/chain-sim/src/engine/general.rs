@@ -115,18 +115,23 @@ fn forces(m: &mut Member, exponent: &[f64], stiffness: &[f64]) {
 /// right wall's (whose w is 0 like the left wall's).
 #[inline]
 fn kick_drift(m: &mut Member, w: &[f64], dt: f64) {
-    for i in 0..m.x.len() - 1 {
-        let vi = m.v[i] + w[i] * (m.f[i] - m.f[i + 1]);
-        m.v[i] = vi;
-        m.x[i] += dt * vi;
+    let n = m.x.len() - 1;
+    let (f0, f1) = (&m.f[..n], &m.f[1..=n]);
+    let slots = m.x[..n].iter_mut().zip(&mut m.v[..n]).zip(&w[..n]);
+    for (((x, v), w), (f0, f1)) in slots.zip(f0.iter().zip(f1)) {
+        let vi = *v + w * (f0 - f1);
+        *v = vi;
+        *x += dt * vi;
     }
 }
 
 /// v_i += w_i (f_i − f_{i+1}).
 #[inline]
 fn kick(m: &mut Member, w: &[f64]) {
-    for i in 0..m.x.len() - 1 {
-        m.v[i] += w[i] * (m.f[i] - m.f[i + 1]);
+    let n = m.x.len() - 1;
+    let (f0, f1) = (&m.f[..n], &m.f[1..=n]);
+    for ((v, w), (f0, f1)) in m.v[..n].iter_mut().zip(&w[..n]).zip(f0.iter().zip(f1)) {
+        *v += w * (f0 - f1);
     }
 }
 
