@@ -283,6 +283,23 @@ pub struct Context {
 }
 
 impl Context {
+    /// Refuses a chain with power-law contacts for an analysis that
+    /// applies the Hertz law itself (`what` names it): it would be
+    /// silently wrong.
+    pub fn require_hertz(&self, what: &str) -> crate::error::Result<()> {
+        if self.chain.is_hertz() {
+            return Ok(());
+        }
+        let p = (0..=self.chain.len())
+            .map(|k| self.chain.law(k).exponent)
+            .find(|&p| p != chain_physics::power_law::HERTZ_EXPONENT)
+            .unwrap_or(f64::NAN);
+        Err(crate::error::Error::input(
+            &self.input,
+            format!("{what} assumes Hertz contacts (p = 3/2); this run has contacts with p = {p}"),
+        ))
+    }
+
     /// From a run record and the number of samples in the file. The time
     /// span is `[0, (samples − 1)·sample_every_us]` (the contract: samples at
     /// every multiple of `sample_every_us` from 0, the last at or before

@@ -37,7 +37,7 @@
 
 use chain_io::Frame;
 use chain_io::tables::ergodicity::{Pooled, Results, Row, Rows};
-use chain_physics::{Chain, hertz};
+use chain_physics::{Chain, hertz, power_law};
 use serde_json::json;
 
 use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember, RefEnergy};
@@ -63,19 +63,26 @@ pub enum GrainEnergy {
 }
 
 /// Every grain's energy e_i into `out` (length N): m_i v_i²/2, half of each
-/// grain–grain contact's potential a δ^{5/2}, all of a wall contact's.
+/// grain–grain contact's potential (a δ^{5/2}, or k δ^{p+1}/(p+1) for a
+/// power law), all of a wall contact's.
 /// Σ e_i = `chain.energy(x, v)` up to rounding.
 pub fn grain_energies(chain: &Chain, x: &[f64], v: &[f64], out: &mut [f64]) {
     let n = chain.len();
     let a = chain.prefactors();
     let m = chain.masses();
+    // Each contact's V by its own law (Hertz a δ^{5/2} unless the run set
+    // a power law).
+    let potential = |k: usize, delta: f64| match chain.laws() {
+        None => hertz::potential(a[k], delta),
+        Some(laws) => power_law::potential(laws[k].exponent, laws[k].stiffness, delta),
+    };
     for i in 0..n {
         out[i] = 0.5 * m[i] * v[i] * v[i];
     }
-    out[0] += hertz::potential(a[0], Chain::left_overlap(x));
-    out[n - 1] += hertz::potential(a[n], Chain::right_overlap(x));
+    out[0] += potential(0, Chain::left_overlap(x));
+    out[n - 1] += potential(n, Chain::right_overlap(x));
     for k in 1..n {
-        let half = 0.5 * hertz::potential(a[k], hertz::overlap(x[k - 1], x[k]));
+        let half = 0.5 * potential(k, hertz::overlap(x[k - 1], x[k]));
         out[k - 1] += half;
         out[k] += half;
     }
@@ -607,6 +614,26 @@ mod tests {
         assert!((e[0] - (0.045 + v0)).abs() < 1e-15);
         assert!((e[1] - (0.04 + 0.5 * v2)).abs() < 1e-15);
         assert!((e[2] - (0.015 + 0.5 * v2)).abs() < 1e-15);
+        let sum: f64 = e.iter().sum();
+        assert!((sum / chain.energy(&x, &v) - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn grain_energies_of_power_law_contacts_sum_to_the_chains_energy() {
+        use chain_physics::power_law::Law;
+        let law = |exponent, stiffness| Law { exponent, stiffness };
+        let laws = vec![law(1.0, 5.0), law(2.5, 7.0), law(4.0, 11.0), law(1.5, 13.0)];
+        let chain = Chain::with_laws(vec![1.0, 2.0, 3.0], laws);
+        // δ_0 = 0.01 (left wall, p = 1), δ_2 = 0.05 (p = 4); the others open.
+        let x = [-0.01, 0.02, -0.03];
+        let v = [0.3, -0.2, 0.1];
+        let mut e = [0.0; 3];
+        grain_energies(&chain, &x, &v, &mut e);
+        let v0 = 5.0 * 0.01f64.powi(2) / 2.0;
+        let v2 = 11.0 * 0.05f64.powi(5) / 5.0;
+        assert!((e[0] - (0.045 + v0)).abs() < 1e-15, "{e:?}");
+        assert!((e[1] - (0.04 + 0.5 * v2)).abs() < 1e-15, "{e:?}");
+        assert!((e[2] - (0.015 + 0.5 * v2)).abs() < 1e-15, "{e:?}");
         let sum: f64 = e.iter().sum();
         assert!((sum / chain.energy(&x, &v) - 1.0).abs() < 1e-14);
     }

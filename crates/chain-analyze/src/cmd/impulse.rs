@@ -29,6 +29,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<()> {
     let (reader, ctx) = args.io.open()?;
+    ctx.require_hertz("impulse (⟨δ^{3/2}⟩ from the Hertz force)")?;
     let range = args.range.spec(super::LAST_TENTH).resolve(&ctx)?;
     args.io.write(reader, Impulse::new(&ctx, range))
 }

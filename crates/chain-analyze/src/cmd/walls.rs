@@ -32,6 +32,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<()> {
     let (reader, ctx) = args.io.open()?;
+    ctx.require_hertz("walls (episodes against a two-body Hertz bounce)")?;
     let far = far_wall(reader.run());
     args.io.write(reader, Walls::new(&ctx, far))
 }
