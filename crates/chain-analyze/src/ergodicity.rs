@@ -621,7 +621,10 @@ mod tests {
     #[test]
     fn grain_energies_of_power_law_contacts_sum_to_the_chains_energy() {
         use chain_physics::power_law::Law;
-        let law = |exponent, stiffness| Law { exponent, stiffness };
+        let law = |exponent, stiffness| Law {
+            exponent,
+            stiffness,
+        };
         let laws = vec![law(1.0, 5.0), law(2.5, 7.0), law(4.0, 11.0), law(1.5, 13.0)];
         let chain = Chain::with_laws(vec![1.0, 2.0, 3.0], laws);
         // δ_0 = 0.01 (left wall, p = 1), δ_2 = 0.05 (p = 4); the others open.

@@ -293,11 +293,26 @@ pub struct TrajectoryReader {
     /// The members in file order; `[0]` without a member column.
     members: Vec<u32>,
     has_member_column: bool,
+    /// The sample index of the file's first sample: 0, except for a part
+    /// of a checkpointed run ([`TrajectoryReader::open_part`]).
+    first_sample: u64,
 }
 
 impl TrajectoryReader {
     /// Opens a file, or `-` for standard input.
     pub fn open(arg: &str) -> Result<Self> {
+        Self::open_from(arg, None)
+    }
+
+    /// Opens one part of a checkpointed run, whose samples start at
+    /// `first_sample` of the run its record describes: the times are
+    /// checked on the record's grid from there, the count is the part's
+    /// own, and E(0) is checked only in the part that holds sample 0.
+    pub fn open_part(arg: &str, first_sample: u64) -> Result<Self> {
+        Self::open_from(arg, Some(first_sample))
+    }
+
+    fn open_from(arg: &str, part_from: Option<u64>) -> Result<Self> {
         let table = TableReader::open(arg)?;
         let has_member_column = table.schema().field_with_name(MEMBER).is_ok();
         let columns: &[(&str, DataType)] = if has_member_column {
@@ -347,7 +362,7 @@ impl TrajectoryReader {
             });
         }
         let samples = rows / rows_per_sample;
-        if samples != run.summary.samples {
+        if part_from.is_none() && samples != run.summary.samples {
             return Err(Error::Invalid {
                 path: table.name().clone(),
                 problem: format!(
@@ -364,6 +379,7 @@ impl TrajectoryReader {
             run,
             members,
             has_member_column,
+            first_sample: part_from.unwrap_or(0),
         })
     }
 
@@ -414,7 +430,12 @@ impl TrajectoryReader {
         if self.has_member_column {
             columns.push(MEMBER);
         }
-        let mut order = Order::new(&self.run, self.members.clone(), name.clone());
+        let mut order = Order::new(
+            &self.run,
+            self.members.clone(),
+            name.clone(),
+            self.first_sample,
+        );
         let batch_rows = (BATCH_ROWS / n).max(1) * n;
         let batches = self.table.batches(&columns, batch_rows)?;
         // A frame can straddle two batches when another writer chose batch
@@ -540,7 +561,8 @@ const SIMULATOR: &str = "chain-sim";
 const ENERGY_TOLERANCE: f64 = 1e-9;
 
 impl Order {
-    fn new(run: &RunRecord, members: Vec<u32>, name: PathBuf) -> Order {
+    /// The checks of a file whose first sample is sample `first_sample`.
+    fn new(run: &RunRecord, members: Vec<u32>, name: PathBuf, first_sample: u64) -> Order {
         let recorded: Vec<f64> = match &run.ensemble {
             Some(e) => e
                 .per_member
@@ -552,12 +574,13 @@ impl Order {
         // chain-sim records E(0) as the K + V of each member's first
         // sample; a hand-built record (`RunRecord::synthetic`) may state
         // any reference energy.
-        let energy = (run.tool.name == SIMULATOR && recorded.iter().any(|&e| e > 0.0))
-            .then(|| (run.chain(), recorded));
+        let energy =
+            (first_sample == 0 && run.tool.name == SIMULATOR && recorded.iter().any(|&e| e > 0.0))
+                .then(|| (run.chain(), recorded));
         Order {
             members,
             slot: 0,
-            index: 0,
+            index: first_sample,
             t: f64::NEG_INFINITY,
             sample_every_us: run.sample_every_us,
             energy,

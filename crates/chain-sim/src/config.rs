@@ -414,8 +414,30 @@ fn kind_of(v: &Value) -> &'static str {
 /// serde's messages end with " at line L column C"; the path already says
 /// where, and a trailing position of the whole document misleads.
 fn clean_serde_message(msg: &str) -> String {
-    match msg.rfind(" at line ") {
-        Some(i) => msg[..i].to_owned(),
+    let msg = match msg.rfind(" at line ") {
+        Some(i) => &msg[..i],
+        None => msg,
+    };
+    shorten_expected_list(msg)
+}
+
+/// serde's "unknown field `x`, expected one of `a`, `b`, …" (or "unknown
+/// variant"), when longer than 100 characters, as the unknown name and the
+/// closest known one: the whole list would not fit one line.
+fn shorten_expected_list(msg: &str) -> String {
+    let Some((head, list)) = msg.split_once(", expected one of ") else {
+        return msg.to_owned();
+    };
+    if msg.chars().count() <= 100 {
+        return msg.to_owned();
+    }
+    let unknown = head.split('`').nth(1).unwrap_or("");
+    let known: Vec<&str> = list.split('`').skip(1).step_by(2).collect();
+    match known
+        .iter()
+        .min_by_key(|k| crate::materials::edit_distance(unknown, k))
+    {
+        Some(best) => format!("{head}; did you mean `{best}`? ({} known)", known.len()),
         None => msg.to_owned(),
     }
 }
@@ -514,5 +536,21 @@ pub fn resolve_wall(spec: &WallSpec, source: &str, field: &str) -> Result<Wall, 
             "free",
             "only `true` is meaningful; give a wall instead".into(),
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_lists_of_known_names_become_the_closest() {
+        let long = "unknown field `t_end`, expected one of `name`, `description`, `grains`, `walls`, `kicks`, `dt_us`, `t_end_us`, `sample_every_us`, `integrator`, `ensemble`";
+        assert_eq!(
+            shorten_expected_list(long),
+            "unknown field `t_end`; did you mean `t_end_us`? (10 known)"
+        );
+        let short = "unknown field `radius`, expected one of `count`, `radius_mm`, `material`";
+        assert_eq!(shorten_expected_list(short), short);
     }
 }

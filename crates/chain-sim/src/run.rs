@@ -652,12 +652,15 @@ fn finish_parts(
             problem: format!("the parts hold {total} rows, the run {expected}"),
         });
     }
+    let rows_per_sample = (layout.grains * layout.members.len()) as u64;
+    let mut first_sample = 0;
     for i in 1..=c.part_rows.len() {
         let part = c.dir.join(checkpoint::part_name(i));
-        let reader =
-            TrajectoryReader::open(part.to_str().ok_or_else(|| {
-                SimError::Usage("the checkpoint folder's path is not UTF-8".into())
-            })?)?;
+        let name = part
+            .to_str()
+            .ok_or_else(|| SimError::Usage("the checkpoint folder's path is not UTF-8".into()))?;
+        let reader = TrajectoryReader::open_part(name, first_sample)?;
+        first_sample += c.part_rows[i - 1] / rows_per_sample;
         let mut failed = None;
         reader.for_each_frame(true, true, |f| {
             if let Err(e) = layout.push(&mut writer, f.t_us, f.member, f.x_mm, f.v_mm_per_us) {

@@ -184,17 +184,11 @@ impl Model for KappaTail {
             return Err(Error::data(
                 &data.input,
                 format!(
-                    "kappa-tail: the tail is not identifiable over t = {}..{} µs: the best \
-                     exponent b is at the edge of [{B_LO}, {B_HI}] ({}): κ(t) shows no \
-                     approach to a plateau there; fit a longer run or a later part \
-                     (--late-fraction, --range)",
+                    "kappa-tail: not identifiable over t = {}..{} µs ({}, the edge of \
+                     [{B_LO}, {B_HI}]); try a longer run or a later part (--late-fraction, --range)",
                     data.x[0],
                     data.x[data.len() - 1],
-                    if best == 0 {
-                        "b → 0, a drift like log t"
-                    } else {
-                        "b → ∞"
-                    }
+                    if best == 0 { "b → 0" } else { "b → ∞" }
                 ),
             ));
         }
