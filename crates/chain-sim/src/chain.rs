@@ -29,8 +29,12 @@ pub use crate::materials::CLOCK_REFERENCE;
 pub const MAX_KICK_MM_PER_US: f64 = 1.0;
 
 /// The most grains one chain may have, over all its segments: tested (a
-/// short run and `check` at this N, `make bench`), about 110 bytes of state
-/// per grain (2.2 GB here) besides what the output buffers hold.
+/// short run and `check` at this N, `make bench`). One member of this N
+/// holds ≈ 1.8 GB once built (what `check` builds, 1.72 GB measured) and
+/// ≈ 6.5 GB while it runs and writes (5.95 GB measured): about 320 bytes
+/// per grain, ≈ 150 more per grain and member of an ensemble
+/// ([`crate::cost::run_memory`], checked against the memory available
+/// before anything is allocated).
 pub const MAX_GRAINS: u64 = 20_000_000;
 
 /// The resolved chain. Grains and contacts are kept as runs of identical
@@ -103,6 +107,47 @@ impl Chain {
             .filter(|(_, a)| **a > 0.0)
             .map(|(k, &a)| hertz::contact_time(physics.reduced_mass(k), a, v))
             .min_by(f64::total_cmp)
+    }
+
+    /// The contact whose two-body Hertz collision at relative speed `v`
+    /// compresses furthest against the radius of its smaller body: its
+    /// index k (0..=N), δ_max = (½μv²/a)^{2/5} (`hertz::max_overlap`) and
+    /// that radius (a grain's against a wall). `None` when no contact can
+    /// act or v = 0.
+    pub fn largest_overlap(&self, v: f64) -> Option<(usize, f64, f64)> {
+        if v.is_nan() || v <= 0.0 {
+            return None;
+        }
+        let n = self.len();
+        let radius = |i: usize| self.grain(i).0.radius_mm;
+        let mut best: Option<(usize, f64, f64)> = None;
+        let mut last: Option<(f64, f64, f64, f64)> = None;
+        for (k, &a) in self.prefactors.iter().enumerate() {
+            if a.is_nan() || a <= 0.0 {
+                continue;
+            }
+            let mu = match k {
+                0 => hertz::reduced_mass_on_wall(self.masses[0]),
+                k if k == n => hertz::reduced_mass_on_wall(self.masses[n - 1]),
+                k => hertz::reduced_mass(self.masses[k - 1], self.masses[k]),
+            };
+            let r = match k {
+                0 => radius(1),
+                k if k == n => radius(n),
+                k => radius(k).min(radius(k + 1)),
+            };
+            // Runs of identical contacts (a homogeneous chain's N − 1) cost
+            // one evaluation.
+            let delta = match last {
+                Some((la, lmu, lr, d)) if la == a && lmu == mu && lr == r => d,
+                _ => hertz::max_overlap(mu, a, v),
+            };
+            last = Some((a, mu, r, delta));
+            if best.is_none_or(|(_, bd, br)| delta / r > bd / br) {
+                best = Some((k, delta, r));
+            }
+        }
+        best
     }
 
     /// Builds the chain from a config, checking every field. `source`
@@ -283,8 +328,19 @@ impl Chain {
                     ),
                 ));
             }
-            // Two kicks on one grain add up.
-            v0[kick.grain as usize - 1] += kick.v_mm_per_us;
+            // Two kicks on one grain add up, and the cap is on the sum.
+            let v = &mut v0[kick.grain as usize - 1];
+            *v += kick.v_mm_per_us;
+            if v.abs() > MAX_KICK_MM_PER_US {
+                return Err(err(
+                    format!("kicks[{i}].v_mm_per_us"),
+                    format!(
+                        "the kicks on grain {} add up to {} mm/µs; at most {MAX_KICK_MM_PER_US} mm/µs in size per grain",
+                        kick.grain,
+                        crate::numfmt::echo(*v)
+                    ),
+                ));
+            }
         }
         Ok(Chain {
             grains,
@@ -392,6 +448,18 @@ fn wall_contact(
     }
 }
 
+/// The largest overlap a run may reach, as a fraction of the radius of the
+/// smaller body of the contact (a grain's against a wall), by the two-body
+/// Hertz estimate at the largest initial speed: δ_max = (½μv²/a)^{2/5}
+/// (`chain_physics::hertz::max_overlap`). Past it a run is refused (one
+/// kick of 1 mm/µs on a steel grain against a wall of D_w = 19 reaches
+/// 14 radii): the contact law describes overlaps small against the radii,
+/// and at half the radius the spheres are no longer spheres.
+pub const MAX_OVERLAP_OF_RADIUS: f64 = 0.5;
+/// Past this fraction of the radius a run warns (the paper's kick of
+/// 9.9·10⁻⁵ mm/µs reaches under 1 %).
+pub const WARN_OVERLAP_OF_RADIUS: f64 = 0.1;
+
 /// At most this many steps per sample interval.
 pub const MAX_STEPS_PER_SAMPLE: f64 = 1e12;
 /// At most this many steps in one run (the paper's literal dt = 10⁻⁵ µs
@@ -489,6 +557,45 @@ impl Plan {
                     crate::numfmt::echo(v_max)
                 ),
             ));
+        }
+        // Hertz's law holds for overlaps small against the radii: the
+        // two-body estimate at the largest initial speed decides.
+        if let Some((k, delta, r)) = chain.largest_overlap(v_max) {
+            let what = || {
+                format!(
+                    "the kick speed {} mm/µs compresses contact {k} ({}) to δ_max ≈ {} mm, {}× the radius {} mm (two-body Hertz estimate, ½μv² = a δ_max^(5/2))",
+                    crate::numfmt::echo(v_max),
+                    if k == 0 {
+                        "the left wall".to_owned()
+                    } else if k == chain.len() {
+                        "the right wall".to_owned()
+                    } else {
+                        format!("grains {k} and {}", k + 1)
+                    },
+                    crate::numfmt::significant(delta, 3),
+                    crate::numfmt::significant(delta / r, 2),
+                    crate::numfmt::echo(r)
+                )
+            };
+            if delta > MAX_OVERLAP_OF_RADIUS * r {
+                return Err(err(
+                    "kicks",
+                    format!(
+                        "{}: past {MAX_OVERLAP_OF_RADIUS} of the radius the contact law does not describe the grains; give a smaller kick or stiffer contacts",
+                        what()
+                    ),
+                ));
+            }
+            if delta > WARN_OVERLAP_OF_RADIUS * r {
+                let warning = format!(
+                    "{}: Hertz's law assumes overlaps much smaller than the radius",
+                    what()
+                );
+                note = Some(match note {
+                    Some(n) => format!("{n}; {warning}"),
+                    None => warning,
+                });
+            }
         }
         let (dt, steps_per_sample) = match config.dt_us {
             TimeStep::Fixed(dt) => {

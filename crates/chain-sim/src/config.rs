@@ -13,6 +13,16 @@
 //!   "sample_every_us": 1.0
 //! }
 //! ```
+//!
+//! Besides each field's own range, the kicks are checked together
+//! (`crate::chain`): kicks on one grain add up, and the sum is at most
+//! `MAX_KICK_MM_PER_US` (1 mm/µs) in size per grain; and the largest
+//! overlap of the two-body Hertz collision of every contact at the largest
+//! initial speed, δ_max = (½μv²/a)^{2/5}, must stay below
+//! `MAX_OVERLAP_OF_RADIUS` (half) of the radius of the contact's smaller
+//! body (a grain's own against a wall) — past it the run is refused, since
+//! the contact law describes overlaps small against the radii — and past
+//! `WARN_OVERLAP_OF_RADIUS` (a tenth) the run warns.
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;

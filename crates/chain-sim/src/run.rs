@@ -283,6 +283,14 @@ pub fn run(
     target: &OutputTarget,
     options: &RunOptions,
 ) -> Result<RunOutcome, SimError> {
+    // The memory first: building the members' state is the allocation.
+    crate::cost::refuse_past_memory(
+        config,
+        options.only_members,
+        options.allow_large,
+        false,
+        source,
+    )?;
     let sim = Simulation::with_options(
         config,
         source,
@@ -307,6 +315,9 @@ pub fn run(
     if options.print_plan {
         eprintln!("chain-sim: plan: {}", cost.line());
     }
+    // The folder appears only with its marker, its lock (held here until
+    // the run ends) and its header (see `checkpoint::create`).
+    let mut held = None;
     let checkpointing = match options.checkpoint {
         None => None,
         Some(every) => {
@@ -315,30 +326,10 @@ pub fn run(
                     "--checkpoint-every needs an output file (-o FILE), not a pipe".into(),
                 ));
             };
-            let dir = checkpoint::folder_of(path);
-            if dir.exists() {
-                return Err(SimError::Run {
-                    path: dir.display().to_string(),
-                    problem: "a checkpoint of this output exists: `chain-sim resume` finishes it (or remove the folder to start again)".into(),
-                });
-            }
-            // The folder appears only with its header: made under a
-            // temporary name, then renamed into place.
-            let tmp = dir.with_file_name(format!(
-                ".{}.tmp-{}",
-                dir.file_name().unwrap_or_default().to_string_lossy(),
-                std::process::id()
-            ));
-            let io = |path: &PathBuf, e: std::io::Error| {
-                SimError::Io(chain_io::Error::Io {
-                    path: path.clone(),
-                    source: e,
-                })
-            };
-            std::fs::create_dir(&tmp).map_err(|e| io(&tmp, e))?;
-            let header = Header {
+            let mut header = Header {
                 format: checkpoint::FORMAT.into(),
                 tool_version: env!("CARGO_PKG_VERSION").into(),
+                id: String::new(),
                 output: path.clone(),
                 source: source.into(),
                 config: config_as_given.clone(),
@@ -349,12 +340,8 @@ pub fn run(
                 plan: plan_record(&sim),
                 at: None,
             };
-            if let Err(e) = checkpoint::write_header(&tmp, &header)
-                .and_then(|_| std::fs::rename(&tmp, &dir).map_err(|e| io(&dir, e)))
-            {
-                let _ = std::fs::remove_dir_all(&tmp);
-                return Err(e);
-            }
+            let (dir, lock) = checkpoint::create(path, &mut header)?;
+            held = Some(lock);
             Some(Checkpointing {
                 dir,
                 header,
@@ -364,7 +351,8 @@ pub fn run(
             })
         }
     };
-    drive(
+    let folder = checkpointing.as_ref().map(|c| c.dir.clone());
+    let outcome = drive(
         sim,
         config,
         config_as_given,
@@ -373,37 +361,60 @@ pub fn run(
         options,
         checkpointing,
         Vec::new(),
-    )
+    );
+    drop(held);
+    kept_folder(outcome, folder.as_deref())
+}
+
+/// A finished checkpointed run whose folder is still there: it holds files
+/// chain-sim did not write (they are never removed), which the user hears of.
+fn kept_folder(
+    outcome: Result<RunOutcome, SimError>,
+    folder: Option<&Path>,
+) -> Result<RunOutcome, SimError> {
+    let mut outcome = outcome?;
+    if let Some(dir) = folder
+        && dir.exists()
+    {
+        outcome.warnings.push(format!(
+            "kept {}: it holds files chain-sim did not write (its own are removed)",
+            dir.display()
+        ));
+    }
+    Ok(outcome)
 }
 
 /// Finishes a checkpointed run from its checkpoint folder (or its output
-/// file's name): rebuilds the chain from the config the header holds,
-/// checks the plan is the same, puts the state back, and continues; the
-/// result is bit-identical to the run never stopped.
+/// file's name): takes the folder's lock and proves it is the folder the
+/// run made ([`checkpoint::open`]: refused, and nothing touched, when it
+/// is not, or when another process runs it), rebuilds the chain from the
+/// config the header holds, checks the plan is the same, puts the state
+/// back, and continues; the result is bit-identical to the run never
+/// stopped, written to the header's (absolute) output whatever the
+/// current folder.
 pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> {
     let dir = if arg.join(checkpoint::HEADER).is_file()
+        || arg.join(checkpoint::LOCK).is_file()
         || arg.extension().is_some_and(|e| e == "checkpoint")
     {
         arg.to_path_buf()
     } else {
         checkpoint::folder_of(arg)
     };
-    // A finished run has no folder (or one without a header, killed while
-    // it was removed): resuming it again is no error.
-    let output_of_dir = dir.with_extension("");
-    if !dir.join(checkpoint::HEADER).is_file() && output_of_dir.is_file() {
-        checkpoint::remove(&dir);
-        return already_finished(&output_of_dir, "nothing to resume");
-    }
-    let mut header = checkpoint::load(&dir)?;
-    // Killed after the output was committed and before the folder went:
-    // the run is finished; only the folder is left to remove.
-    if header.at.as_ref().is_some_and(|a| a.complete) && header.output.is_file() {
-        checkpoint::remove(&dir);
-        return already_finished(&header.output, "removed its checkpoint folder");
-    }
-    checkpoint::load_state(&dir, &mut header)?;
+    let (dir, mut header, lock) = match checkpoint::open(&dir)? {
+        checkpoint::Opened::Finished { output, what } => return already_finished(&output, &what),
+        checkpoint::Opened::Held { dir, header, lock } => (dir, *header, lock),
+    };
     let config = RunConfig::from_json(&header.config.to_string(), &header.source)?;
+    let allow_large = header.allow_large || options.allow_large;
+    crate::cost::refuse_past_memory(
+        &config,
+        header.only_members,
+        allow_large,
+        false,
+        &dir.display().to_string(),
+    )?;
+    checkpoint::load_state(&dir, &mut header)?;
     let mut sim = Simulation::with_options(
         &config,
         &header.source,
@@ -428,19 +439,23 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
     let mut opts = options.clone();
     opts.exact = header.exact;
     opts.only_members = header.only_members;
-    opts.allow_large = header.allow_large;
-    let (part_rows, state) = match &header.at {
-        Some(at) => (at.part_rows.clone(), Some(at.state.clone())),
-        None => (Vec::new(), None),
-    };
+    opts.allow_large = allow_large;
+    let part_rows = header
+        .at
+        .as_ref()
+        .map_or_else(Vec::new, |at| at.part_rows.clone());
     let complete = header.at.as_ref().is_some_and(|a| a.complete);
-    if let Some(state) = &state {
-        sim.restore(state).map_err(|problem| SimError::Run {
+    if let Some(at) = &mut header.at {
+        sim.restore(&at.state).map_err(|problem| SimError::Run {
             path: dir.display().to_string(),
             problem,
         })?;
+        // Back in the simulation: the header keeps no second copy of
+        // every member's state (the state file has it).
+        at.state.xv = Vec::new();
     }
     let every: Every = header.every.into();
+    let folder = dir.clone();
     let checkpointing = Checkpointing {
         dir,
         header: header.clone(),
@@ -449,8 +464,8 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
         last_sample: sim.sample(),
     };
     let as_given = header.config.clone();
-    if complete {
-        return finish_parts(
+    let outcome = if complete {
+        finish_parts(
             sim,
             &config,
             as_given,
@@ -460,18 +475,21 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
             checkpointing,
             part_rows,
             0.0,
-        );
-    }
-    drive(
-        sim,
-        &config,
-        as_given,
-        &header.source,
-        &target,
-        &opts,
-        Some(checkpointing),
-        part_rows,
-    )
+        )
+    } else {
+        drive(
+            sim,
+            &config,
+            as_given,
+            &header.source,
+            &target,
+            &opts,
+            Some(checkpointing),
+            part_rows,
+        )
+    };
+    drop(lock);
+    kept_folder(outcome, Some(&folder))
 }
 
 /// The outcome of resuming a run that had finished.

@@ -445,3 +445,104 @@ fn the_makefile_is_written_whole_and_plans_nothing() {
     );
     assert_eq!(dir.files(), vec!["s.mk".to_owned()], "no temporary left");
 }
+
+/// Issue 19, 2: a sweep's (or a config's) file name went into the makefile
+/// as it was: `x$(shell touch PWNED).json` ran a command when make read the
+/// rules, and a newline in the name added rules. Every name that goes into
+/// make text is refused unless make and the shell take it as it is.
+#[test]
+fn names_that_make_would_run_are_refused() {
+    let dir = WorkDir::new();
+    let small = std::fs::read_to_string(repo_root().join("pipelines/sweeps/small.json")).unwrap();
+    let config = r#"{"grains": [{"count": 3, "radius_mm": 6.0, "material": "stainless-steel"}],
+        "walls": {"left": {"d_w": 19.0}, "right": {"d_w": 19.0}},
+        "kicks": [{"grain": 1, "v_mm_per_us": 1e-4}],
+        "dt_us": "auto", "t_end_us": 100.0, "sample_every_us": 10.0}"#;
+    let names = [
+        "x$(shell touch PWNED).json",
+        "x\nall:\n\ttouch PWNED\n.json",
+        "with space.json",
+        "hash#.json",
+        "back\\slash.json",
+        "semi;colon.json",
+        "quote'.json",
+        "per%cent.json",
+    ];
+    for (what, text) in [("sweep", small.as_str()), ("config", config)] {
+        for name in names {
+            std::fs::write(dir.path(name), text).unwrap();
+            let mk = dir.path("sw.mk");
+            let line = Tool::Sim
+                .run_in(
+                    dir.root(),
+                    &["plan", name, "--dir", "out/sw", "--makefile", "sw.mk"],
+                )
+                .one_line_error(Tool::Sim, &["cannot go into make rules", "rename it"]);
+            assert!(!line.contains('\n'));
+            assert!(!mk.exists(), "{what} {name:?}: a makefile was written");
+            assert!(!dir.path("PWNED").exists(), "{what} {name:?}: make ran it");
+            std::fs::remove_file(dir.path(name)).unwrap();
+            // Only planned, not written for make: the name is fine.
+            std::fs::write(dir.path(name), text).unwrap();
+            Tool::Sim
+                .run_in(dir.root(), &["plan", name, "--documented", "--totals"])
+                .ok();
+            std::fs::remove_file(dir.path(name)).unwrap();
+        }
+    }
+    // A plain name still makes rules that make reads without running
+    // anything.
+    std::fs::write(dir.path("plain-1.json"), config).unwrap();
+    Tool::Sim
+        .run_in(
+            dir.root(),
+            &[
+                "plan",
+                "plain-1.json",
+                "--dir",
+                "out/sw",
+                "--makefile",
+                "sw.mk",
+            ],
+        )
+        .ok();
+    let text = std::fs::read_to_string(dir.path("sw.mk")).unwrap();
+    assert!(text.contains("SWEEP_FROM := plain-1.json"), "{text}");
+}
+
+/// Issue 19, 11: `--max-step-hours 0.001` over a large sweep made shards
+/// without bound (4096 per ensemble, for every run). The parts are counted
+/// before any is made, and past as many as a sweep may have runs the plan
+/// is refused.
+#[test]
+fn a_tiny_limit_per_step_cannot_make_unbounded_shards() {
+    let dir = WorkDir::new();
+    let sweep = dir.write(
+        "big.json",
+        r#"{"groups": [{"presets": ["*"],
+            "overrides": {"t_end_us": [1000000, 2000000, 3000000, 4000000, 5000000, 6000000, 7000000]},
+            "members": 4096}]}"#,
+    );
+    let sweep = sweep.to_str().unwrap();
+    for extra in [&["--totals"][..], &["--makefile", "big.mk"][..]] {
+        let mut a = vec!["plan", sweep, "--documented", "--max-step-hours", "0.001"];
+        a.extend_from_slice(extra);
+        Tool::Sim
+            .run_within(30.0, &a)
+            .one_line_error(Tool::Sim, &["more than 1000000 parts", "raise the limit"]);
+    }
+    // A day per step splits nothing here.
+    Tool::Sim
+        .run_within(
+            30.0,
+            &[
+                "plan",
+                sweep,
+                "--documented",
+                "--max-step-hours",
+                "24",
+                "--totals",
+            ],
+        )
+        .ok();
+}

@@ -169,3 +169,114 @@ fn the_run_record_stays_small_for_a_million_grains() {
     assert_eq!(record.masses_mg().len(), 1_000_000);
     assert_eq!((record.grains.len(), record.contacts.len()), (1, 3));
 }
+
+/// Issue 19, 14: kicks on one grain add up past the 1 mm/µs cap (1000
+/// kicks of 1.0: overlaps 119× the radius), and one kick at the cap
+/// against a wall overlaps 14× the radius: both refused, with the rule in
+/// the message; a kick whose overlap is a third of the radius warns.
+#[test]
+fn kicks_that_break_the_contact_law_are_refused() {
+    let dir = WorkDir::new();
+    let kicks = vec![r#"{"grain": 1, "v_mm_per_us": 1.0}"#; 1000].join(", ");
+    let many = STEEL.replace(r#"{"grain": 1, "v_mm_per_us": 9.899e-5}"#, &kicks);
+    let m = with(&dir, "many.json", &many);
+    refused(
+        &dir,
+        &m,
+        &[],
+        &[
+            "kicks[1].v_mm_per_us",
+            "add up to 2 mm/µs",
+            "at most 1 mm/µs",
+        ],
+    );
+    let one = with(&dir, "one.json", &STEEL.replace("9.899e-5", "1.0"));
+    refused(
+        &dir,
+        &one,
+        &[],
+        &["kicks", "δ_max", "14× the radius", "the left wall"],
+    );
+    // Opposite kicks on one grain cancel: the sum is what counts.
+    let both = STEEL.replace(
+        r#"{"grain": 1, "v_mm_per_us": 9.899e-5}"#,
+        r#"{"grain": 1, "v_mm_per_us": 1.0}, {"grain": 1, "v_mm_per_us": -0.9999}"#,
+    );
+    let b = with(&dir, "both.json", &both);
+    let ran = Tool::Sim.run_within(20.0, &["check", &b]).ok();
+    assert!(!ran.stdout().contains("Hertz's law"), "{}", ran.stdout());
+    // A third of the radius: a warning, and the run.
+    let soft = with(&dir, "soft.json", &STEEL.replace("9.899e-5", "0.01"));
+    let out = dir.str("soft.parquet");
+    let ran = Tool::Sim
+        .run_within(60.0, &["run", &soft, "-q", "-o", &out])
+        .ok();
+    assert!(
+        ran.stderr().contains("warning") && ran.stderr().contains("0.36× the radius"),
+        "{}",
+        ran.stderr()
+    );
+    let note = Tool::Sim.run_within(20.0, &["check", &soft]).ok().stdout();
+    assert!(note.contains("Hertz's law assumes overlaps"), "{note}");
+}
+
+/// Issue 19, 11: memory was not part of "refuse before you spend": N = 10⁶
+/// × `--members 4096` allocated for 31 s and aborted with a backtrace,
+/// leaving `.NAME.tmp-PID`, and `check` of N = 2·10⁷ × 4096 aborted. Both
+/// are now one line at once, before anything is allocated, and leave
+/// nothing. (The runs need ≈ 630 GB and ≈ 12 TB: past any test machine.)
+#[test]
+fn runs_past_the_memory_available_are_refused_before_anything_is_allocated() {
+    let dir = WorkDir::new();
+    let million = with(
+        &dir,
+        "million.json",
+        &STEEL.replace("\"count\": 38", "\"count\": 1000000"),
+    );
+    let started = std::time::Instant::now();
+    refused(
+        &dir,
+        &million,
+        &["--members", "4096"],
+        &[
+            "refused before the first step",
+            "of memory",
+            "4096 members × 1000000 grains",
+            "available",
+            "--allow-large",
+        ],
+    );
+    let huge = with(
+        &dir,
+        "huge.json",
+        &STEEL
+            .replace("\"count\": 38", "\"count\": 20000000")
+            .replace(
+                "\"dt_us\": \"auto\"",
+                "\"ensemble\": {\"members\": 4096}, \"dt_us\": \"auto\"",
+            ),
+    );
+    refused(&dir, &huge, &[], &["of memory", "available"]);
+    Tool::Sim
+        .run_within(20.0, &["check", &huge])
+        .one_line_error(
+            Tool::Sim,
+            &["huge.json", "building it takes", "chain-sim plan"],
+        );
+    assert!(
+        started.elapsed().as_secs_f64() < 20.0,
+        "the refusals took {:?}",
+        started.elapsed()
+    );
+    // The plan line says what a run holds.
+    let plan = Tool::Sim
+        .run_within(20.0, &["check", &with(&dir, "c.json", STEEL)])
+        .ok()
+        .stdout();
+    let v: serde_json::Value = serde_json::from_str(&plan).unwrap();
+    assert!(
+        v["cost"]["plan"].as_str().unwrap().contains("of memory"),
+        "{plan}"
+    );
+    assert!(v["cost"]["memory_bytes_estimate"].as_u64().unwrap() > 16 << 20);
+}

@@ -4,9 +4,12 @@ use chain_sim::{Overrides, SimError, Simulation, load_config};
 #[derive(clap::Args)]
 #[command(after_help = "\
 Prints the resolved chain as JSON: grains, contacts (D, a), the time step and
-why, the number of steps and samples, the initial energy, and `clock` (the
-clock factor against steel, null for a chain of mixed grains). Exits non-zero
-with one line naming the field when the config is wrong.
+why, the number of steps and samples, the initial energy, `cost` (the plan
+line, rows, disk, the memory a run holds and what this machine has
+available) and `clock` (the clock factor against steel, null for a chain of
+mixed grains). Exits non-zero with one line naming the field when the config
+is wrong, or when building it would take more memory than this machine has
+available (`chain-sim plan` prices such a run without building it).
 
 Examples:
   chain-sim check my-chain.json
@@ -19,6 +22,9 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<(), SimError> {
     let loaded = load_config(&args.config, &Overrides::default())?;
+    // Building it allocates every member's state: not past what this
+    // machine has (one line instead of an abort).
+    chain_sim::cost::refuse_past_memory(&loaded.config, None, false, true, &loaded.source)?;
     let sim = Simulation::new(&loaded.config, &loaded.source)?;
     let mut record =
         serde_json::to_value(sim.record(&loaded.config, loaded.as_given, &loaded.source))
@@ -36,6 +42,8 @@ pub fn run(args: Args) -> Result<(), SimError> {
                 "grain_steps": cost.grain_steps,
                 "rows": cost.rows,
                 "bytes_on_disk_estimate": cost.bytes,
+                "memory_bytes_estimate": cost.memory,
+                "memory_bytes_available": chain_sim::cost::available_memory().map(|(b, _)| b),
                 "seconds_estimate": cost.seconds,
                 "ns_per_grain_step_assumed": cost.ns_per_grain_step,
                 "large": cost.is_large(),

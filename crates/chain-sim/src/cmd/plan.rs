@@ -164,7 +164,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         ns_per_grain_step: args.ns_per_grain_step,
         exact,
     };
-    let parts = plan::parts(&sweep, &sizing);
+    let parts = plan::parts(&sweep, &sizing)?;
 
     if let Some(file) = &args.makefile {
         let mut made_by = format!("chain-sim plan {} --dir {dir}", sweep.source);

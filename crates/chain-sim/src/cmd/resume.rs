@@ -11,7 +11,16 @@ checkpoint, and the config and options. `resume` rebuilds the run from that
 folder, checks that it plans the same steps, and continues from the last
 checkpoint; killed again, it can be resumed again. The finished OUT is
 byte-identical to the file an uninterrupted run writes, and the folder is
-removed. CHECKPOINT is the folder or OUT itself.
+removed. CHECKPOINT is the folder or OUT itself; OUT is written where the run
+would have written it (the header holds its absolute path), whatever the
+current folder.
+
+One process at a time runs a checkpoint: a resume while the run (or another
+resume) still runs fails with `... is being run by process P` and changes
+nothing. A folder is resumed, and its files removed, only when its marker
+holds the id of its header (a checkpoint.json copied elsewhere is refused);
+even then only the files the run wrote are removed, never another file or
+folder put there.
 
 Examples:
   chain-sim run my-chain.json --checkpoint-every 100 -q -o ck.parquet
@@ -30,6 +39,10 @@ pub struct Args {
           allow_hyphen_values = true,
           default_value_t = chain_sim::run::DEFAULT_ENERGY_TOLERANCE)]
     energy_tolerance: f64,
+    /// Start even past the memory this machine has available (a run started
+    /// with --allow-large resumes with it).
+    #[arg(long)]
+    allow_large: bool,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     quiet: bool,
@@ -40,6 +53,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         strict: args.strict,
         energy_tolerance: args.energy_tolerance,
         progress: !args.quiet,
+        allow_large: args.allow_large,
         ..RunOptions::default()
     };
     let outcome = resume(&args.checkpoint, &options)?;

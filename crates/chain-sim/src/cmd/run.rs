@@ -27,8 +27,10 @@ as the process may use (--threads T sets it; the file is the same).
 
 Before the first step a plan line (on a terminal; `chain-sim check` prints
 it as `cost`) says what the run will cost: steps, rows, bytes on disk, an
-estimate of the time. A run past 16 GB of output or 10^14 grain-steps is
-refused unless --allow-large. A progress bar with ETA is drawn
+estimate of the time, the memory it holds. A run past 16 GB of output or
+10^14 grain-steps, or one that needs more memory than this machine has
+available (MemAvailable, or its control group's limit), is refused before
+anything is allocated unless --allow-large. A progress bar with ETA is drawn
 on stderr when it is a terminal; one summary line follows (steps, dt, energy
 error, ns per grain-step).
 
@@ -122,7 +124,8 @@ pub struct Args {
     #[arg(long, value_name = "TIME|SAMPLES", value_parser = chain_sim::checkpoint::Every::parse)]
     checkpoint_every: Option<chain_sim::checkpoint::Every>,
     /// Start a run past the size limits (16 GB of output or 10^14
-    /// grain-steps); without it such a run is refused before its first step.
+    /// grain-steps, or more memory than this machine has available); without
+    /// it such a run is refused before its first step.
     #[arg(long)]
     allow_large: bool,
     /// Threads that advance an ensemble, a group of 8 members each at a

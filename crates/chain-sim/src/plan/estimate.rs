@@ -307,6 +307,10 @@ pub struct Totals {
     pub steps_submitted: usize,
     pub longest_seconds: f64,
     pub longest: String,
+    /// The part that holds the most memory, and how much
+    /// ([`crate::cost::run_memory`]).
+    pub largest_memory: u64,
+    pub largest_memory_part: String,
     /// Parts longer than [`DAY_S`] on one CPU.
     pub over_a_day: usize,
     /// Parts past the limit even so (at the sizing speed).
@@ -360,6 +364,11 @@ pub fn totals(est: &[PartEstimate], limit_s: Option<f64>) -> Totals {
         t.over_limit += usize::from(e.over_limit);
         t.over_limit_here += usize::from(limit_s.is_some_and(|l| e.seconds > l));
         t.large += usize::from(e.part.cost(false).is_large());
+        let memory = e.part.cost(false).memory;
+        if memory > t.largest_memory || t.largest_memory_part.is_empty() {
+            t.largest_memory = memory;
+            t.largest_memory_part = e.part.id();
+        }
         if e.seconds > t.longest_seconds || t.longest.is_empty() {
             t.longest_seconds = e.seconds;
             t.longest = e.part.id();

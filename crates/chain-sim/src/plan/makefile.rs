@@ -1,5 +1,13 @@
 //! The makefile fragment of a sweep: the rules of every part (a run, or a
 //! shard of its members), included by `pipelines/lib/sweep.mk`.
+//!
+//! Every name and argument goes into make text (targets, prerequisites,
+//! `:=` values, recipes run by the shell) unquoted, so each is refused,
+//! with one line naming it, unless it holds only letters, digits and
+//! `._-/+` (and `:=,` in arguments, `:` in the sweep's name): no `$`, no
+//! space, no quote, `#`, `\`, `%`, `;` or newline can reach make or the
+//! shell. The comments at the top echo the command line with any other
+//! character shown as `?`.
 
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
@@ -28,6 +36,26 @@ pub fn makefile(
         )));
     }
     let dir = dir.trim_end_matches('/');
+    for_make(&sweep.source, ":", "the sweep's name", &sweep.source)?;
+    for p in parts {
+        let r = p.run;
+        for_make(&p.id(), "", "a run's name", &sweep.source)?;
+        for_make(&r.config, ":", "a run's config", &sweep.source)?;
+        if let Some(f) = &r.config_file {
+            for_make(f, "", "a config file", &sweep.source)?;
+        }
+        for a in p.sim_args() {
+            for_make(&a, ":=,", "an argument of chain-sim", &sweep.source)?;
+        }
+        for a in &r.analyses {
+            for_make(&a.name, "", "an analysis's name", &sweep.source)?;
+            for_make(&a.analysis, "", "an analysis", &sweep.source)?;
+            for x in &a.args {
+                for_make(x, ":=,", "an argument of an analysis", &sweep.source)?;
+            }
+        }
+    }
+    let made_by = comment(made_by);
     let mut mk = String::new();
     let outputs: usize = parts.iter().map(|p| p.outputs(dir).len()).sum();
     let split = sweep.runs.len() != parts.len();
@@ -117,4 +145,35 @@ pub fn makefile(
         mk.push('\n');
     }
     Ok(mk)
+}
+
+/// Refuses `text` unless make and the shell take it as it is (letters,
+/// digits, `._-/+` and `extra`): one line naming `what`.
+fn for_make(text: &str, extra: &str, what: &str, source: &str) -> Result<(), SimError> {
+    if safe(text, extra) {
+        return Ok(());
+    }
+    let allowed: String = "._-/+".chars().chain(extra.chars()).collect();
+    Err(SimError::Config {
+        path: chain_io::clip(source),
+        field: String::new(),
+        problem: format!(
+            "{what} `{}` cannot go into make rules: names for make may hold only letters, digits and {allowed} (no spaces, `$`, quotes or newlines); rename it",
+            chain_io::clip(text)
+        ),
+    })
+}
+
+/// Text for a make comment: printable ASCII but `\` (which would continue
+/// the comment onto the next line); anything else becomes `?`.
+fn comment(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if (c.is_ascii_graphic() || c == ' ') && c != '\\' {
+                c
+            } else {
+                '?'
+            }
+        })
+        .collect()
 }

@@ -204,6 +204,13 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
         duration(t.longest_seconds)
     )
     .unwrap();
+    writeln!(
+        s,
+        "largest in memory: {}, ≈ {} (src/cost.rs; chain-sim run refuses a run past the memory its machine has available)",
+        t.largest_memory_part,
+        bytes(t.largest_memory)
+    )
+    .unwrap();
     let they = |n: usize| if n == 1 { "it" } else { "them" };
     match opts.sizing.max_step_hours {
         None if t.over_a_day > 0 => writeln!(
@@ -336,6 +343,7 @@ pub fn report_json(
                 "samples": r.shape.samples,
                 "dt_us": r.shape.dt_us,
                 "grain_steps": run.iter().map(|e| e.part.grain_steps()).sum::<u64>(),
+                "memory_bytes": run.iter().map(|e| e.part.cost(false).memory).max(),
                 "ns_per_grain_step": run[0].ns_per_grain_step,
                 "seconds": seconds,
                 "core_hours": seconds / 3600.0,
@@ -346,6 +354,7 @@ pub fn report_json(
                     "members": e.part.shard.map(|(a, b)| [a, b]),
                     "command": command(e),
                     "grain_steps": e.part.grain_steps(),
+                    "memory_bytes": e.part.cost(false).memory,
                     "ns_per_grain_step": e.ns_per_grain_step,
                     "seconds": e.seconds,
                     "over_limit": e.over_limit,
@@ -383,6 +392,8 @@ pub fn report_json(
             },
             "longest_step": t.longest,
             "longest_seconds": t.longest_seconds,
+            "largest_memory_step": t.largest_memory_part,
+            "largest_memory_bytes": t.largest_memory,
             "steps_over_a_day": t.over_a_day,
             "steps_over_the_limit": t.over_limit,
             "steps_over_the_limit_at_these_speeds": t.over_limit_here,

@@ -14,6 +14,7 @@
 
 use super::{Part, RunSpec, Sweep};
 use crate::cost::LANES;
+use crate::error::SimError;
 
 /// How runs are split.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -55,13 +56,19 @@ impl Sizing {
     }
 }
 
-/// The parts of `run`: the whole run, or its shards when it outlasts the
-/// limit.
-pub fn split<'a>(run: &'a RunSpec, sizing: &Sizing) -> Vec<Part<'a>> {
-    let whole = run.whole();
+/// The most parts (runs and member shards) one sweep may be split into:
+/// as many as it may have runs ([`super::MAX_RUNS`]). A time limit per step
+/// that would split it further (`--max-step-hours 0.001` over a large
+/// sweep) is refused before a part is made.
+pub const MAX_PARTS: u64 = super::MAX_RUNS as u64;
+
+/// The members per shard of `run` (`None`: it is not split): the largest
+/// multiple of 8 below K that fits the limit, else one member, then made
+/// as even as that allows.
+fn shard_size(run: &RunSpec, sizing: &Sizing) -> Option<u64> {
     let k = run.member_count();
-    if k == 1 || !sizing.over(&whole) {
-        return vec![whole];
+    if k == 1 || !sizing.over(&run.whole()) {
+        return None;
     }
     let fits = |size: u64| {
         !sizing.over(&Part {
@@ -70,18 +77,38 @@ pub fn split<'a>(run: &'a RunSpec, sizing: &Sizing) -> Vec<Part<'a>> {
         })
     };
     let lanes = LANES as u64;
-    // The largest multiple of 8 below K that fits, else one member.
-    let largest = (1..=(k - 1) / lanes)
-        .rev()
-        .map(|groups| groups * lanes)
-        .find(|&s| fits(s))
-        .unwrap_or(1);
+    // The largest multiple of 8 below K that fits, else one member: a
+    // larger shard costs more, so the groups that fit are the first ones.
+    let (mut lo, mut hi) = (0, (k - 1) / lanes);
+    while lo < hi {
+        let mid = (lo + hi).div_ceil(2);
+        if fits(mid * lanes) {
+            lo = mid;
+        } else {
+            hi = mid - 1;
+        }
+    }
+    let largest = if lo == 0 { 1 } else { lo * lanes };
     let shards = k.div_ceil(largest);
-    let size = if largest == 1 {
+    Some(if largest == 1 {
         1
     } else {
         (k.div_ceil(shards).div_ceil(lanes) * lanes).min(largest)
+    })
+}
+
+/// How many parts `run` is made of (1, or its shards), without making them.
+pub fn count(run: &RunSpec, sizing: &Sizing) -> u64 {
+    shard_size(run, sizing).map_or(1, |size| run.member_count().div_ceil(size))
+}
+
+/// The parts of `run`: the whole run, or its shards when it outlasts the
+/// limit.
+pub fn split<'a>(run: &'a RunSpec, sizing: &Sizing) -> Vec<Part<'a>> {
+    let Some(size) = shard_size(run, sizing) else {
+        return vec![run.whole()];
     };
+    let k = run.member_count();
     (0..k)
         .step_by(size as usize)
         .map(|first| Part {
@@ -91,7 +118,22 @@ pub fn split<'a>(run: &'a RunSpec, sizing: &Sizing) -> Vec<Part<'a>> {
         .collect()
 }
 
-/// Every part of the sweep, in order: each run, or its shards.
-pub fn parts<'a>(sweep: &'a Sweep, sizing: &Sizing) -> Vec<Part<'a>> {
-    sweep.runs.iter().flat_map(|r| split(r, sizing)).collect()
+/// Every part of the sweep, in order: each run, or its shards; refused,
+/// before any is made, past [`MAX_PARTS`].
+pub fn parts<'a>(sweep: &'a Sweep, sizing: &Sizing) -> Result<Vec<Part<'a>>, SimError> {
+    let mut total: u64 = 0;
+    for r in &sweep.runs {
+        total = total.saturating_add(count(r, sizing));
+        if total > MAX_PARTS {
+            return Err(SimError::Config {
+                path: chain_io::clip(&sweep.source),
+                field: String::new(),
+                problem: format!(
+                    "a limit of {} per step splits the sweep into more than {MAX_PARTS} parts (runs and shards of their members), the most one sweep may make: raise the limit (--max-step-hours, `max_step_hours`), or split the sweep",
+                    crate::cost::duration(sizing.max_step_hours.unwrap_or(0.0) * 3600.0)
+                ),
+            });
+        }
+    }
+    Ok(sweep.runs.iter().flat_map(|r| split(r, sizing)).collect())
 }

@@ -8,7 +8,7 @@ fn sweep(text: &str) -> Result<Sweep, SimError> {
 }
 
 fn whole(s: &Sweep) -> Vec<Part<'_>> {
-    parts(s, &Sizing::default())
+    parts(s, &Sizing::default()).expect("few parts")
 }
 
 #[test]
@@ -508,7 +508,7 @@ fn the_report_counts_shards() {
         exact: true,
         ns_per_grain_step: None,
     };
-    let p = parts(&s, &sizing);
+    let p = parts(&s, &sizing).unwrap();
     let est = estimate(&p, "d", &sizing, &|p| p.engine(true).ns_per_grain_step());
     let t = totals(&est, None);
     assert_eq!((t.runs, t.split_runs, t.shards, t.parts), (1, 1, 4, 4));
