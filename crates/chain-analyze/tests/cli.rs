@@ -415,3 +415,32 @@ fn stdout_failures_are_io_and_a_closed_pipe_is_quiet() {
     assert_eq!(ran.code(), Some(0), "{}", ran.stderr());
     assert_eq!(ran.stderr(), "", "a closed pipe is no error");
 }
+
+/// An analysis that applies the Hertz law itself (walls, impulse) refuses
+/// a run with power-law contacts in one line; one that sums each
+/// contact's own potential (summary's energies) reads it.
+#[test]
+fn hertz_only_analyses_refuse_power_law_contacts() {
+    let dir = WorkDir::new();
+    dir.write(
+        "p52.json",
+        r#"{"grains": [{"count": 3, "radius_mm": 6.0, "material": "stainless-steel", "exponent": 2.5, "stiffness": 10000.0}], "walls": {"left": {"material": "stainless-steel"}, "right": {"d_w": 19.0}}, "kicks": [{"grain": 1, "v_mm_per_us": 1e-4}], "t_end_us": 100.0, "sample_every_us": 1.0}"#,
+    );
+    Tool::Sim
+        .run_in(dir.root(), &["run", "p52.json", "-q", "-o", "t.parquet"])
+        .ok();
+    for analysis in ["walls", "impulse"] {
+        let ran = Tool::Analyze.run_in(dir.root(), &[analysis, "t.parquet", "-o", "out.parquet"]);
+        ran.one_line_error(
+            Tool::Analyze,
+            &["t.parquet", "assumes Hertz contacts", "p = 2.5"],
+        );
+        assert!(
+            !dir.path("out.parquet").exists(),
+            "{analysis} left its output"
+        );
+    }
+    Tool::Analyze
+        .run_in(dir.root(), &["summary", "t.parquet", "-o", "s.json"])
+        .ok();
+}

@@ -607,7 +607,7 @@ impl Plan {
         if let Some((k, delta, r)) = chain.largest_overlap(v_max) {
             let what = || {
                 format!(
-                    "the kick speed {} mm/µs compresses contact {k} ({}) to δ_max ≈ {} mm, {}× the radius {} mm (two-body Hertz estimate, ½μv² = a δ_max^(5/2))",
+                    "kick {} mm/µs: contact {k} ({}) reaches δ_max ≈ {} mm, {}× the radius {} mm",
                     crate::numfmt::echo(v_max),
                     if k == 0 {
                         "the left wall".to_owned()
@@ -625,7 +625,7 @@ impl Plan {
                 return Err(err(
                     "kicks",
                     format!(
-                        "{}: past {MAX_OVERLAP_OF_RADIUS} of the radius the contact law does not describe the grains; give a smaller kick or stiffer contacts",
+                        "{}; past {MAX_OVERLAP_OF_RADIUS}× Hertz fails: kick less",
                         what()
                     ),
                 ));

@@ -127,8 +127,8 @@ pub fn available_memory() -> Option<(u64, &'static str)> {
                     .map(|kb| kb.saturating_mul(1024))
             })
         })
-        .map(|b| (b, "MemAvailable in /proc/meminfo"));
-    let cgroup = cgroup_available().map(|b| (b, "the limit of its control group"));
+        .map(|b| (b, "MemAvailable"));
+    let cgroup = cgroup_available().map(|b| (b, "its cgroup limit"));
     match (meminfo, cgroup) {
         (Some(m), Some(c)) => Some(if c.0 < m.0 { c } else { m }),
         (m, c) => m.or(c),
@@ -245,13 +245,13 @@ pub fn refuse_past_memory(
         path: source.into(),
         problem: if building_only {
             format!(
-                "building it takes ≈ {} of memory ({size}), past the {} this machine has available ({from}); `chain-sim plan` prices it without building it",
+                "building it takes ≈ {} of memory ({size}) > {} available ({from}); `chain-sim plan` prices it",
                 bytes(need),
                 bytes(available)
             )
         } else {
             format!(
-                "refused before the first step: it needs ≈ {} of memory ({size}), past the {} this machine has available ({from}); --allow-large starts it anyway",
+                "refused before the first step: ≈ {} of memory ({size}) > {} available ({from}); --allow-large",
                 bytes(need),
                 bytes(available)
             )

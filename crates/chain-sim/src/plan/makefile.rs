@@ -158,7 +158,7 @@ fn for_make(text: &str, extra: &str, what: &str, source: &str) -> Result<(), Sim
         path: chain_io::clip(source),
         field: String::new(),
         problem: format!(
-            "{what} `{}` cannot go into make rules: names for make may hold only letters, digits and {allowed} (no spaces, `$`, quotes or newlines); rename it",
+            "{what} `{}` cannot go into make rules: only letters, digits and {allowed}; rename it",
             chain_io::clip(text)
         ),
     })

@@ -129,7 +129,7 @@ pub fn parts<'a>(sweep: &'a Sweep, sizing: &Sizing) -> Result<Vec<Part<'a>>, Sim
                 path: chain_io::clip(&sweep.source),
                 field: String::new(),
                 problem: format!(
-                    "a limit of {} per step splits the sweep into more than {MAX_PARTS} parts (runs and shards of their members), the most one sweep may make: raise the limit (--max-step-hours, `max_step_hours`), or split the sweep",
+                    "a limit of {} per step makes more than {MAX_PARTS} parts (runs and shards): raise the limit (--max-step-hours) or split the sweep",
                     crate::cost::duration(sizing.max_step_hours.unwrap_or(0.0) * 3600.0)
                 ),
             });
