@@ -476,7 +476,14 @@ fn integrate<S: RowSink>(
     let progress = progress_bar(job.options, &sim);
     let (started, first_sample) = (Instant::now(), sim.sample());
     let resumed = sim.sample() > 0 || c.as_ref().is_some_and(|c| !c.part_rows.is_empty());
-    let looped = sample_loop(&mut sim, &writer, c.as_deref_mut(), resumed, job.source);
+    let looped = sample_loop(
+        &mut sim,
+        &writer,
+        c.as_deref_mut(),
+        progress.as_ref(),
+        resumed,
+        job.source,
+    );
     let last_part = match (&looped, &c) {
         (Ok(true), Some(_)) => Some(writer.cut()),
         _ => None,
@@ -516,6 +523,7 @@ fn sample_loop<S: RowSink>(
     sim: &mut Simulation,
     writer: &WriterThread<S>,
     mut c: Option<&mut Checkpointing>,
+    progress: Option<&indicatif::ProgressBar>,
     resumed: bool,
     source: &str,
 ) -> Result<bool, SimError> {
@@ -533,6 +541,9 @@ fn sample_loop<S: RowSink>(
             let full = std::mem::replace(&mut block, Block::with_capacity(values, per_block));
             if !full.is_empty() && !writer.send(full) {
                 return Ok(false);
+            }
+            if let Some(bar) = progress {
+                bar.set_position(sim.sample() + 1);
             }
         }
         if at_checkpoint && let Some(c) = c.as_deref_mut() {
