@@ -448,36 +448,6 @@ fn fit_json() -> &'static str {
     })
 }
 
-/// What a hand-edited or foreign fit JSON holds where a number belongs.
-fn run_record_value() -> impl Strategy<Value = serde_json::Value> {
-    use serde_json::json;
-    prop_oneof![
-        6 => fuzz::nasty_value(),
-        1 => prop_oneof![
-            Just(json!("NaN")),
-            Just(json!("inf")),
-            Just(json!("-Infinity")),
-            Just(json!("1e999")),
-            Just(json!(-0.0)),
-            Just(json!(f64::MAX)),
-        ],
-    ]
-}
-
-/// 1 to 3 structural edits: values replaced, members removed, arrays
-/// emptied, cut or grown.
-fn run_record_edits() -> impl Strategy<Value = Vec<fuzz::JsonEdit>> {
-    use fuzz::JsonEdit;
-    let edit = prop_oneof![
-        4 => (any::<usize>(), run_record_value())
-            .prop_map(|(at, value)| JsonEdit::Replace { at, value }),
-        2 => any::<usize>().prop_map(|at| JsonEdit::Remove { at }),
-        2 => (any::<usize>(), any::<usize>()).prop_map(|(at, len)| JsonEdit::Resize { at, len }),
-        1 => any::<usize>().prop_map(|at| JsonEdit::Resize { at, len: 0 }),
-    ];
-    proptest::collection::vec(edit, 1..=3)
-}
-
 /// The value specs a point reads from a file's run record.
 const RUN_SPECS: [&str; 7] = [
     "rho-dw",
@@ -495,7 +465,7 @@ proptest! {
     #[test]
     fn fuzz_collect_fit_json(
         spec in 0..RUN_SPECS.len(),
-        edits in run_record_edits(),
+        edits in fuzz::record_edits(),
         whole in proptest::bool::weighted(0.1),
         write in proptest::bool::weighted(0.02),
     ) {

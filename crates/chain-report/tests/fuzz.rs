@@ -384,37 +384,6 @@ fn fuzz_fit_json() {
     });
 }
 
-/// Values a hand-edited or foreign fit JSON holds where a number belongs:
-/// [`fuzz::nasty_value`]s, NaN and infinities spelled as strings, numbers
-/// past f64.
-fn run_record_value() -> impl Strategy<Value = Value> {
-    prop_oneof![
-        6 => fuzz::nasty_value(),
-        1 => prop_oneof![
-            Just(serde_json::json!("NaN")),
-            Just(serde_json::json!("inf")),
-            Just(serde_json::json!("-Infinity")),
-            Just(serde_json::json!("1e999")),
-            Just(serde_json::json!(-0.0)),
-            Just(serde_json::json!(f64::MAX)),
-        ],
-    ]
-}
-
-/// 1 to 3 structural edits of a run record: values replaced, members
-/// removed, arrays emptied, cut or grown.
-fn run_record_edits() -> impl Strategy<Value = Vec<fuzz::JsonEdit>> {
-    use fuzz::JsonEdit;
-    let edit = prop_oneof![
-        4 => (any::<usize>(), run_record_value())
-            .prop_map(|(at, value)| JsonEdit::Replace { at, value }),
-        2 => any::<usize>().prop_map(|at| JsonEdit::Remove { at }),
-        2 => (any::<usize>(), any::<usize>()).prop_map(|(at, len)| JsonEdit::Resize { at, len }),
-        1 => any::<usize>().prop_map(|at| JsonEdit::Resize { at, len: 0 }),
-    ];
-    proptest::collection::vec(edit, 1..=3)
-}
-
 /// The value specs a point reads from a file's run record.
 const RUN_SPECS: [&str; 7] = [
     "rho-dw",
@@ -443,7 +412,7 @@ fn fuzz_fit_run_record() {
     let strategy = (
         0..fits.len(),
         0..RUN_SPECS.len(),
-        run_record_edits(),
+        fuzz::record_edits(),
         proptest::bool::weighted(0.1),
     );
     run_cases(

@@ -318,6 +318,39 @@ pub fn json_edits(most: usize) -> impl proptest::strategy::Strategy<Value = Vec<
     proptest::collection::vec(edit, 1..=most.max(1))
 }
 
+/// [`nasty_value`]s (6 in 7) and numbers a record must never hold
+/// (1 in 7): NaN and infinities as strings, an out-of-range literal, −0,
+/// the largest double.
+pub fn record_value() -> impl proptest::strategy::Strategy<Value = serde_json::Value> {
+    use proptest::prelude::*;
+    use serde_json::json;
+    prop_oneof![
+        6 => nasty_value(),
+        1 => prop_oneof![
+            Just(json!("NaN")),
+            Just(json!("inf")),
+            Just(json!("-Infinity")),
+            Just(json!("1e999")),
+            Just(json!(-0.0)),
+            Just(json!(f64::MAX)),
+        ],
+    ]
+}
+
+/// 1 to 3 structural edits of an embedded run record: values replaced by
+/// [`record_value`]s, members removed, arrays emptied, cut or grown.
+pub fn record_edits() -> impl proptest::strategy::Strategy<Value = Vec<JsonEdit>> {
+    use proptest::prelude::*;
+    let edit = prop_oneof![
+        4 => (any::<usize>(), record_value())
+            .prop_map(|(at, value)| JsonEdit::Replace { at, value }),
+        2 => any::<usize>().prop_map(|at| JsonEdit::Remove { at }),
+        2 => (any::<usize>(), any::<usize>()).prop_map(|(at, len)| JsonEdit::Resize { at, len }),
+        1 => any::<usize>().prop_map(|at| JsonEdit::Resize { at, len: 0 }),
+    ];
+    proptest::collection::vec(edit, 1..=3)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
