@@ -74,9 +74,10 @@ pub use arrow_array;
 
 pub use error::{Error, Result, clip};
 pub use provenance::{
-    ANALYSIS_RESULT_KEY, ClockRecord, ContactKind, ContactRecord, EnergyRecord, EngineRecord,
-    EnsembleRecord, GrainRecord, KickRecord, MaterialRecord, MemberRecord, RUN_KEY, RunRecord,
-    RunSummary, STAGES_KEY, StageRecord, TimeStepRecord, ToolInfo, WallRecord, WallsRecord,
+    ANALYSIS_RESULT_KEY, ClockRecord, ContactKind, ContactRecord, DampingRecord, EnergyRecord,
+    EngineRecord, EnsembleRecord, GrainRecord, KickRecord, MaterialRecord, MemberRecord,
+    PrecompressionRecord, RUN_KEY, RunRecord, RunSummary, STAGES_KEY, StageRecord, TimeStepRecord,
+    ToolInfo, WallRecord, WallsRecord,
 };
 pub use sink::{Output, OutputTarget};
 pub use source::{Input, open_input};

@@ -15,6 +15,7 @@
 //! Numbers round-trip: serde_json is built with `float_roundtrip`, so every
 //! f64 of a record reads back bit for bit.
 
+use chain_physics::dissipation::{Damping, Model as DampingModel};
 use chain_physics::power_law::Law;
 use chain_physics::{Chain, Side, elastic};
 use serde::{Deserialize, Serialize};
@@ -126,6 +127,49 @@ pub struct ContactRecord {
     /// k of F = k δ^p in mg·mm^{1−p}·µs⁻², beside `exponent`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<f64>,
+    /// The damping of these contacts; absent when undamped.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<DampingRecord>,
+}
+
+/// A contact's damping as resolved (`chain_physics::dissipation`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DampingRecord {
+    /// `viscous` (F_d = γ δ̇) or `viscoelastic` (F_d = γ δ^{1/2} δ̇).
+    pub model: String,
+    /// γ: mg/µs (viscous) or mg·mm^{−1/2}/µs (viscoelastic).
+    pub gamma: f64,
+    /// Whether the contact force is clamped at 0 (never attractive).
+    pub clamp: bool,
+    /// The restitution γ was set for, when the config gave one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
+    /// The impact speed that restitution holds at (mm/µs), when it
+    /// depends on one (every law but the unclamped linear spring).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub impact_speed_mm_per_us: Option<f64>,
+}
+
+impl DampingRecord {
+    /// The damping law this record describes; `None` for an unknown
+    /// model name.
+    pub fn damping(&self) -> Option<Damping> {
+        Some(Damping {
+            model: DampingModel::from_name(&self.model)?,
+            gamma: self.gamma,
+            clamp: self.clamp,
+        })
+    }
+}
+
+/// A static load (`precompression` in the config): every contact carries
+/// `force` at rest, besides the weights under gravity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PrecompressionRecord {
+    /// F0 as given, N.
+    pub force_n: f64,
+    /// F0 in the toolkit's units, mg·mm/µs² (F0 / 1000).
+    pub force_mg_mm_per_us2: f64,
 }
 
 impl ContactRecord {
@@ -155,6 +199,10 @@ pub struct WallRecord {
     pub kind: String,
     pub material: Option<MaterialRecord>,
     pub d_w_mm_us2_per_mg: Option<f64>,
+    /// The wall's displacement from the touching position, mm, when a
+    /// static load moved it in; absent: 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_mm: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -210,6 +258,10 @@ pub struct RunSummary {
     pub wall_impulse_left_mg_mm_per_us: f64,
     /// ∫F dt of the right wall on grain N (negative: pushes left).
     pub wall_impulse_right_mg_mm_per_us: f64,
+    /// The energy the damping dissipated over the run, in step with the
+    /// scheme; absent for a conservative run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dissipated_mg_mm2_per_us2: Option<f64>,
 }
 
 /// The chain's clock against a reference material: a homogeneous chain is an
@@ -270,6 +322,9 @@ pub struct MemberRecord {
     pub max_rel_energy_error: f64,
     pub wall_impulse_left_mg_mm_per_us: f64,
     pub wall_impulse_right_mg_mm_per_us: f64,
+    /// As [`RunSummary::dissipated_mg_mm2_per_us2`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dissipated_mg_mm2_per_us2: Option<f64>,
 }
 
 /// The engine that integrated a run (`chain.run.engine`).
@@ -301,6 +356,13 @@ pub struct RunRecord {
     /// N+1 entries, contact 0 (left wall) to contact N (right wall).
     pub contacts: Vec<ContactRecord>,
     pub kicks: Vec<KickRecord>,
+    /// Gravity, mm/µs² (+ towards the right wall); absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_mm_per_us2: Option<f64>,
+    /// The static load the run started from; absent: none (the grains
+    /// start touching, or resting under gravity when it acts).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub precompression: Option<PrecompressionRecord>,
     pub integrator: String,
     /// Which compiled kernel ran the integrator (`avx512`, `exact-avx2`,
     /// `exact`): trajectories are bit-identical for the same kernel.
@@ -402,6 +464,21 @@ impl RunRecord {
             {
                 return Err(format!("contact {}: stiffness {k} must be > 0", c.contact));
             }
+            if let Some(d) = &c.damping {
+                let Some(law) = d.damping() else {
+                    return Err(format!(
+                        "contact {}: damping model `{}` is not viscous or viscoelastic",
+                        c.contact,
+                        crate::error::clip(&d.model)
+                    ));
+                };
+                if !(law.gamma.is_finite() && law.gamma >= 0.0) {
+                    return Err(format!(
+                        "contact {}: damping gamma {} must be ≥ 0",
+                        c.contact, law.gamma
+                    ));
+                }
+            }
             next += c.count as u64;
         }
         if next != n + 1 {
@@ -435,17 +512,31 @@ impl RunRecord {
             }
         }
         let e = &self.initial_energy;
+        // Gravity's potential, 0 at the touching positions, may be negative.
+        let gravity = self.gravity_mm_per_us2.is_some_and(|g| g != 0.0);
         for (what, v) in [
             ("kinetic", e.kinetic_mg_mm2_per_us2),
             ("potential", e.potential_mg_mm2_per_us2),
             ("total", e.total_mg_mm2_per_us2),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
+            if !(v.is_finite() && (v >= 0.0 || (gravity && what != "kinetic"))) {
                 return Err(format!("initial_energy: {what} {v} must be ≥ 0"));
             }
         }
+        if let Some(g) = self.gravity_mm_per_us2
+            && !g.is_finite()
+        {
+            return Err(format!("gravity_mm_per_us2 {g} must be finite"));
+        }
+        for (side, w) in [("left", &self.walls.left), ("right", &self.walls.right)] {
+            if let Some(x) = w.x_mm
+                && !x.is_finite()
+            {
+                return Err(format!("walls.{side}.x_mm {x} must be finite"));
+            }
+        }
         let sum = e.kinetic_mg_mm2_per_us2 + e.potential_mg_mm2_per_us2;
-        if (e.total_mg_mm2_per_us2 - sum).abs() > 1e-12 * sum {
+        if (e.total_mg_mm2_per_us2 - sum).abs() > 1e-12 * sum.abs() {
             return Err(format!(
                 "initial_energy: total {} is not kinetic + potential = {sum}",
                 e.total_mg_mm2_per_us2
@@ -506,16 +597,41 @@ impl RunRecord {
 
     /// The chain as the contact law sees it: masses and prefactors, and
     /// each contact's law when some contact records one.
+    ///
+    /// With the walls where the record puts them, its gravity and its
+    /// contacts' damping.
     pub fn chain(&self) -> Chain {
-        if self.contacts.iter().all(|c| c.exponent.is_none()) {
-            return Chain::new(self.masses_mg(), self.prefactors());
+        let chain = if self.contacts.iter().all(|c| c.exponent.is_none()) {
+            Chain::new(self.masses_mg(), self.prefactors())
+        } else {
+            let laws = self
+                .contacts
+                .iter()
+                .flat_map(|c| std::iter::repeat_n(c.law(), c.count as usize))
+                .collect();
+            Chain::with_laws(self.masses_mg(), laws)
+        };
+        let walls = [
+            self.walls.left.x_mm.unwrap_or(0.0),
+            self.walls.right.x_mm.unwrap_or(0.0),
+        ];
+        let chain = chain
+            .with_walls_at(walls)
+            .with_gravity(self.gravity_mm_per_us2.unwrap_or(0.0));
+        if self.contacts.iter().all(|c| c.damping.is_none()) {
+            return chain;
         }
-        let laws = self
+        let damping = self
             .contacts
             .iter()
-            .flat_map(|c| std::iter::repeat_n(c.law(), c.count as usize))
+            .flat_map(|c| {
+                std::iter::repeat_n(
+                    c.damping.as_ref().and_then(DampingRecord::damping),
+                    c.count as usize,
+                )
+            })
             .collect();
-        Chain::with_laws(self.masses_mg(), laws)
+        chain.with_damping(damping)
     }
 
     /// The grain next to a wall (grain 1 on the left, grain N on the right).
@@ -648,12 +764,14 @@ impl RunRecord {
                 a_mg_per_sqrt_mm_per_us2: a,
                 exponent: None,
                 stiffness: None,
+                damping: None,
             })
             .collect();
         let wall = WallRecord {
             kind: "synthetic".into(),
             material: None,
             d_w_mm_us2_per_mg: None,
+            x_mm: None,
         };
         let zero = EnergyRecord {
             kinetic_mg_mm2_per_us2: 0.0,
@@ -674,6 +792,8 @@ impl RunRecord {
             },
             contacts,
             kicks: Vec::new(),
+            gravity_mm_per_us2: None,
+            precompression: None,
             integrator: "none".into(),
             kernel: String::new(),
             engine: None,
@@ -698,6 +818,7 @@ impl RunRecord {
                 final_energy: zero,
                 wall_impulse_left_mg_mm_per_us: 0.0,
                 wall_impulse_right_mg_mm_per_us: 0.0,
+                dissipated_mg_mm2_per_us2: None,
             },
         }
     }

@@ -21,6 +21,7 @@
 //! assert!(right < 0.0); // the right wall pushes left
 //! ```
 
+use crate::dissipation::Damping;
 use crate::hertz;
 use crate::power_law::Law;
 
@@ -37,6 +38,15 @@ pub struct Chain {
     /// [`Chain::with_laws`] with some p ≠ 3/2; `None` for an all-Hertz
     /// chain (whose sums are then the Hertz functions' exactly).
     laws: Option<Vec<Law>>,
+    /// The damping of each contact 0..=N, for a chain built
+    /// [`Chain::with_damping`] with some; `None` when conservative.
+    damping: Option<Vec<Option<Damping>>>,
+    /// The walls' displacements [x_L, x_R] from the touching positions
+    /// (both 0 unless a static load moved them in: [`crate::statics`]).
+    wall_x: [f64; 2],
+    /// Gravity g, mm/µs², + towards the right wall: each grain feels m_i g
+    /// and V gains −Σ m_i g x_i.
+    gravity: f64,
 }
 
 /// Closed contacts (δ > 0) in one configuration.
@@ -64,7 +74,75 @@ impl Chain {
             half_mass,
             a: prefactors,
             laws: None,
+            damping: None,
+            wall_x: [0.0; 2],
+            gravity: 0.0,
         }
+    }
+
+    /// This chain with each contact's damping (N + 1 entries, `None` for
+    /// an undamped one); all `None` keeps it conservative.
+    ///
+    /// # Panics
+    /// If the count is not N + 1.
+    pub fn with_damping(mut self, damping: Vec<Option<Damping>>) -> Chain {
+        assert_eq!(damping.len(), self.a.len(), "one damping per contact");
+        self.damping = damping.iter().any(|d| d.is_some()).then_some(damping);
+        self
+    }
+
+    /// This chain with its walls at displacements [x_L, x_R].
+    pub fn with_walls_at(mut self, wall_x: [f64; 2]) -> Chain {
+        self.wall_x = wall_x;
+        self
+    }
+
+    /// This chain under gravity `g` (mm/µs², + towards the right wall).
+    pub fn with_gravity(mut self, g: f64) -> Chain {
+        self.gravity = g;
+        self
+    }
+
+    /// The damping of contact k, if any.
+    pub fn damping(&self, k: usize) -> Option<Damping> {
+        self.damping.as_ref().and_then(|d| d[k])
+    }
+
+    /// The walls' displacements [x_L, x_R].
+    pub fn wall_x(&self) -> [f64; 2] {
+        self.wall_x
+    }
+
+    /// Gravity, mm/µs² (+ towards the right wall).
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+
+    /// True when no contact is damped.
+    pub fn is_conservative(&self) -> bool {
+        self.damping.is_none()
+    }
+
+    /// True for the paper's setting: conservative, no gravity, both walls
+    /// at 0 (what every analysis written before static loads assumes).
+    pub fn is_plain(&self) -> bool {
+        self.is_conservative() && self.gravity == 0.0 && self.wall_x == [0.0; 2]
+    }
+
+    /// What makes this chain not [`Chain::is_plain`], for messages:
+    /// `damping`, `gravity`, `moved walls`, joined by `, `.
+    pub fn beyond_plain(&self) -> String {
+        let mut what = Vec::new();
+        if !self.is_conservative() {
+            what.push("damping");
+        }
+        if self.gravity != 0.0 {
+            what.push("gravity");
+        }
+        if self.wall_x != [0.0; 2] {
+            what.push("walls moved in by a static load");
+        }
+        what.join(", ")
     }
 
     /// `masses` of grains 1..=N and the law F = k δ^p of each contact
@@ -180,9 +258,19 @@ impl Chain {
     }
 
     /// V = Σ_k a_k δ_k^{5/2} over the N + 1 contacts, summed in contact order
-    /// (Σ_k k_k δ_k^{p_k+1}/(p_k+1) for a chain of power laws).
+    /// (Σ_k k_k δ_k^{p_k+1}/(p_k+1) for a chain of power laws), with the
+    /// walls where they are and gravity's −Σ m_i g x_i.
     #[inline]
     pub fn potential(&self, x: &[f64]) -> f64 {
+        if self.wall_x != [0.0; 2] || self.gravity != 0.0 {
+            return self.elastic_potential(x) + self.gravity_potential(x);
+        }
+        self.contact_potential(x)
+    }
+
+    /// V of the contacts with both walls at 0.
+    #[inline]
+    fn contact_potential(&self, x: &[f64]) -> f64 {
         let n = self.len();
         if let Some(laws) = &self.laws {
             let mut v = laws[0].potential(Self::left_overlap(x));
@@ -203,6 +291,33 @@ impl Chain {
         self.kinetic(v) + self.potential(x)
     }
 
+    /// The overlap of contact k with the walls where they are
+    /// ([`Chain::wall_x`]).
+    #[inline]
+    pub fn overlap_at(&self, x: &[f64], k: usize) -> f64 {
+        let left = if k == 0 { self.wall_x[0] } else { x[k - 1] };
+        let right = if k == x.len() { self.wall_x[1] } else { x[k] };
+        hertz::overlap(left, right)
+    }
+
+    /// The elastic potential Σ_k V_k(δ_k), the walls where they are.
+    pub fn elastic_potential(&self, x: &[f64]) -> f64 {
+        if self.wall_x == [0.0; 2] {
+            return self.contact_potential(x);
+        }
+        (0..=self.len())
+            .map(|k| self.law(k).potential(self.overlap_at(x, k)))
+            .sum()
+    }
+
+    /// −Σ m_i g x_i: the potential of gravity, 0 at the touching positions.
+    pub fn gravity_potential(&self, x: &[f64]) -> f64 {
+        if self.gravity == 0.0 {
+            return 0.0;
+        }
+        -self.gravity * self.mass_mg.iter().zip(x).map(|(m, x)| m * x).sum::<f64>()
+    }
+
     /// Σ m_i v_i, mg mm/µs.
     pub fn momentum(&self, v: &[f64]) -> f64 {
         self.mass_mg.iter().zip(v).map(|(m, v)| m * v).sum()
@@ -212,16 +327,14 @@ impl Chain {
     #[inline]
     pub fn wall_forces(&self, x: &[f64]) -> (f64, f64) {
         let n = self.len();
+        let (left, right) = (self.overlap_at(x, 0), self.overlap_at(x, n));
         if let Some(laws) = &self.laws {
-            return (
-                laws[0].force(Self::left_overlap(x)),
-                0.0 - laws[n].force(Self::right_overlap(x)),
-            );
+            return (laws[0].force(left), 0.0 - laws[n].force(right));
         }
         (
-            hertz::force(self.a[0], Self::left_overlap(x)),
+            hertz::force(self.a[0], left),
             // 0 − F rather than −F: an open contact gives +0, not −0.
-            0.0 - hertz::force(self.a[n], Self::right_overlap(x)),
+            0.0 - hertz::force(self.a[n], right),
         )
     }
 
@@ -232,8 +345,9 @@ impl Chain {
         for w in x.windows(2) {
             gg += (hertz::overlap(w[0], w[1]) > 0.0) as u32;
         }
-        let gw = (self.has_wall(Side::Left) && Self::left_overlap(x) > 0.0) as u32
-            + (self.has_wall(Side::Right) && Self::right_overlap(x) > 0.0) as u32;
+        let n = self.len();
+        let gw = (self.has_wall(Side::Left) && self.overlap_at(x, 0) > 0.0) as u32
+            + (self.has_wall(Side::Right) && self.overlap_at(x, n) > 0.0) as u32;
         ContactCount {
             grain_grain: gg,
             grain_wall: gw,

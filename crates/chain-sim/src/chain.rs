@@ -13,6 +13,7 @@ use chain_physics::power_law::{self, Law};
 
 use crate::config::{RunConfig, TimeStep, Wall, resolve_material, resolve_wall};
 use crate::error::SimError;
+use crate::loads::{self, Loads};
 use crate::materials::Material;
 
 /// The automatic time step is the shortest two-body collision time among
@@ -54,6 +55,9 @@ pub struct Chain {
     pub contacts: Vec<ContactRecord>,
     /// Initial velocities of grains 1..=N.
     pub v0: Vec<f64>,
+    /// Gravity, damping and the static state ([`crate::loads`]); its
+    /// `x0` are the initial displacements.
+    pub loads: Loads,
     masses: Vec<f64>,
     prefactors: Vec<f64>,
 }
@@ -92,7 +96,31 @@ impl Chain {
     /// The chain as the contact law sees it (masses and prefactors, and
     /// each contact's law when a segment sets one): its energies, reduced
     /// masses and wall forces are `chain_physics`'s.
+    ///
+    /// With the loads: the walls where the static state puts them,
+    /// gravity and each contact's damping.
     pub fn physics(&self) -> chain_physics::Chain {
+        let physics = self.elastic_physics();
+        if self.loads.is_none() {
+            return physics;
+        }
+        let physics = physics
+            .with_walls_at(self.loads.wall_x)
+            .with_gravity(self.loads.gravity);
+        if self.loads.damping.is_empty() {
+            return physics;
+        }
+        physics.with_damping(
+            self.loads
+                .damping
+                .iter()
+                .map(|d| d.as_ref().map(loads::law_of))
+                .collect(),
+        )
+    }
+
+    /// The masses and contact laws alone.
+    fn elastic_physics(&self) -> chain_physics::Chain {
         if self.contacts.iter().all(|c| c.exponent.is_none()) {
             return chain_physics::Chain::new(self.masses(), self.prefactors());
         }
@@ -102,6 +130,70 @@ impl Chain {
             .flat_map(|c| std::iter::repeat_n(c.law(), c.count as usize))
             .collect();
         chain_physics::Chain::with_laws(self.masses(), laws)
+    }
+
+    /// The energy of the rest state the run starts from (0 without a
+    /// static load): what the energy error is measured above.
+    pub fn rest_energy(&self) -> f64 {
+        if !self.loads.is_static() {
+            return 0.0;
+        }
+        self.physics().potential(&self.loads.x0)
+    }
+
+    /// The shortest time the step must resolve: the two-body collision
+    /// time at the largest initial speed ([`Chain::shortest_collision_time`]),
+    /// half the period π√(μ/K) of every contact's small oscillation about
+    /// a static state (K = p k δ₀^{p−1}), and 2μ/γ_eff for every damped
+    /// contact (γ_eff = γ, or γ√δ for the viscoelastic model at the
+    /// larger of δ₀ and δ_max); `None` when nothing moves or acts.
+    pub fn shortest_time_scale(&self, v: f64) -> Option<f64> {
+        let mut best = self.shortest_collision_time(v);
+        if self.loads.is_none() {
+            return best;
+        }
+        let physics = self.physics();
+        let x0 = &self.loads.x0;
+        let mut keep = |t: f64| {
+            if t.is_finite() && t > 0.0 && best.is_none_or(|b| t < b) {
+                best = Some(t);
+            }
+        };
+        for k in 0..=self.len() {
+            let law = physics.law(k);
+            if law.stiffness <= 0.0 {
+                continue;
+            }
+            let mu = physics.reduced_mass(k);
+            let delta0 = physics.overlap_at(x0, k).max(0.0);
+            if delta0 > 0.0 {
+                let stiff = chain_physics::statics::linearised_stiffness(
+                    law.exponent,
+                    law.stiffness,
+                    delta0,
+                );
+                keep(PI * (mu / stiff).sqrt());
+            }
+            if let Some(d) = physics.damping(k)
+                && d.gamma > 0.0
+            {
+                let gamma = match d.model {
+                    chain_physics::dissipation::Model::Viscous => d.gamma,
+                    chain_physics::dissipation::Model::Viscoelastic => {
+                        let dmax = if v > 0.0 {
+                            power_law::max_overlap(law.exponent, mu, law.stiffness, v)
+                        } else {
+                            0.0
+                        };
+                        d.gamma * delta0.max(dmax).sqrt()
+                    }
+                };
+                if gamma > 0.0 {
+                    keep(2.0 * mu / gamma);
+                }
+            }
+        }
+        best
     }
 
     /// The shortest two-body collision time among the contacts at
@@ -370,15 +462,27 @@ impl Chain {
                 ));
             }
         }
-        Ok(Chain {
+        let mut chain = Chain {
             grains,
             materials,
             walls: [left, right],
             contacts,
             v0,
+            loads: Loads::default(),
             masses,
             prefactors,
-        })
+        };
+        chain.loads = loads::resolve(
+            config,
+            &loads::Context {
+                physics: &chain.elastic_physics(),
+                walls: [chain.walls[0] != Wall::Free, chain.walls[1] != Wall::Free],
+                v_max: chain.v0.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+            },
+            source,
+        )?;
+        chain.contacts = with_damping(std::mem::take(&mut chain.contacts), &chain.loads.damping);
+        Ok(chain)
     }
 
     /// The clock factor against stainless steel when every grain is of one
@@ -406,6 +510,10 @@ impl Chain {
                 _ => None,
             },
             d_w_mm_us2_per_mg: self.contact(k).d_mm_us2_per_mg,
+            x_mm: {
+                let x = self.loads.wall_x[usize::from(k != 0)];
+                (x != 0.0).then_some(x)
+            },
         };
         let n = self.len();
         WallsRecord {
@@ -448,7 +556,53 @@ fn grain_contact(
         a_mg_per_sqrt_mm_per_us2: hertz::prefactor(d, r_eff),
         exponent: None,
         stiffness: None,
+        damping: None,
     }
+}
+
+/// The contact records with each contact's damping, runs split where the
+/// damping changes (γ set from a restitution depends on the reduced mass,
+/// which the other fields of a record do not fix).
+fn with_damping(
+    contacts: Vec<ContactRecord>,
+    damping: &[Option<chain_io::DampingRecord>],
+) -> Vec<ContactRecord> {
+    if damping.is_empty() {
+        return contacts;
+    }
+    let mut out: Vec<ContactRecord> = Vec::with_capacity(contacts.len());
+    for c in contacts {
+        for k in c.contact..c.contact + c.count {
+            let d = &damping[k as usize];
+            match out.last_mut() {
+                Some(last)
+                    if last.contact + last.count == k
+                        && same_run(last, &c)
+                        && &last.damping == d =>
+                {
+                    last.count += 1;
+                }
+                _ => out.push(ContactRecord {
+                    contact: k,
+                    count: 1,
+                    damping: d.clone(),
+                    ..c.clone()
+                }),
+            }
+        }
+    }
+    out
+}
+
+/// Whether two contact records describe the same contact but for their
+/// place and damping.
+fn same_run(a: &ContactRecord, b: &ContactRecord) -> bool {
+    a.kind == b.kind
+        && a.d_mm_us2_per_mg == b.d_mm_us2_per_mg
+        && a.radius_eff_mm == b.radius_eff_mm
+        && a.a_mg_per_sqrt_mm_per_us2 == b.a_mg_per_sqrt_mm_per_us2
+        && a.exponent == b.exponent
+        && a.stiffness == b.stiffness
 }
 
 /// `contact` with the law F = k δ^p of its segment recorded (`None`: the
@@ -489,6 +643,7 @@ fn wall_contact(
         a_mg_per_sqrt_mm_per_us2: d.map_or(0.0, |d| hertz::prefactor(d, r_eff)),
         exponent: None,
         stiffness: None,
+        damping: None,
     }
 }
 
@@ -589,7 +744,7 @@ impl Plan {
             ));
         }
         let v_max = chain.v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let t_c = chain.shortest_collision_time(v_max);
+        let t_c = chain.shortest_time_scale(v_max);
         if let Some(t) = t_c
             && !(t.is_finite() && t > 0.0)
         {

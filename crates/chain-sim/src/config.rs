@@ -54,6 +54,15 @@ pub struct RunConfig {
     /// K realisations of the system instead of one (see `ensemble.rs`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ensemble: Option<EnsembleSpec>,
+    /// g in mm/µs², + towards the right wall ([`crate::loads`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_mm_per_us2: Option<f64>,
+    /// Every contact's damping ([`crate::loads`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<crate::loads::DampingSpec>,
+    /// The static load the run starts from ([`crate::loads`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub precompression: Option<crate::loads::PrecompressionSpec>,
 }
 
 /// `"ensemble": {"members": K, "perturbation": ε, "seed": S}`: member 0 is
@@ -228,6 +237,9 @@ pub struct WallSpec {
     pub d_w: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free: Option<bool>,
+    /// This wall's contact's damping, in place of the config's `damping`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<crate::loads::DampingSpec>,
 }
 
 /// An initial velocity: 1-based grain, + is towards the right wall.

@@ -50,6 +50,7 @@ pub mod engine;
 pub mod ensemble;
 pub mod error;
 pub mod integrator;
+pub mod loads;
 pub mod materials;
 pub mod numfmt;
 pub mod plan;

@@ -71,6 +71,10 @@ pub struct SimulationState {
     pub max_rel_error: Vec<f64>,
     /// Per member slot: the wall impulses (left, right).
     pub wall_impulse: Vec<[f64; 2]>,
+    /// Per member slot: the energy dissipated so far (empty for a
+    /// conservative run).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dissipated: Vec<f64>,
     /// Per member slot: displacements then velocities of grains 1..=N
     /// (kept beside the header in a binary file, not in JSON).
     #[serde(skip)]
@@ -88,6 +92,9 @@ pub struct Simulation {
     members: Vec<u32>,
     ensemble: Option<EnsembleSetup>,
     initial: Vec<EnergyRecord>,
+    /// Per member: what its energy error is relative to
+    /// ([`energy_scale`]).
+    scale: Vec<f64>,
     sample: u64,
     steps_since_check: u64,
     max_rel_error: Vec<f64>,
@@ -137,15 +144,25 @@ impl CheckSchedule {
     }
 }
 
-/// Keeps each member's largest |E − E₀|/E₀ in `worst`, from its total
-/// energy now in `energies` and its initial one in `initial` (the three
+/// What a member's energy error is measured against: E₀ − E_rest, the
+/// energy above the rest state the run started from (E₀ itself without a
+/// static load, E_rest = 0); for a run at rest (E₀ = E_rest) |E_rest|,
+/// the energy stored in the static load.
+pub fn energy_scale(e0: f64, rest: f64) -> f64 {
+    let above = e0 - rest;
+    if above > 0.0 { above } else { rest.abs() }
+}
+
+/// Keeps each member's largest |E − E₀|/scale in `worst`, from its
+/// conserved total now in `energies` (E, plus what the damping took out),
+/// its initial one in `initial` and its [`energy_scale`] in `scale` (the
 /// slices for the same members, in order); a NaN (a blown-up state)
 /// registers as the worst error.
-fn record_energies(worst: &mut [f64], initial: &[EnergyRecord], energies: &[f64]) {
-    for ((worst, e0), &e) in worst.iter_mut().zip(initial).zip(energies) {
+fn record_energies(worst: &mut [f64], initial: &[EnergyRecord], scale: &[f64], energies: &[f64]) {
+    for (((worst, e0), &s), &e) in worst.iter_mut().zip(initial).zip(scale).zip(energies) {
         let e0 = e0.total_mg_mm2_per_us2;
-        if e0 > 0.0 {
-            let rel = ((e - e0) / e0).abs();
+        if s > 0.0 {
+            let rel = ((e - e0) / s).abs();
             if rel.is_nan() || rel > *worst {
                 *worst = if rel.is_nan() { f64::INFINITY } else { rel };
             }
@@ -169,7 +186,7 @@ impl Lot<'_, '_> {
     fn run(
         mut self,
         shared: &Shared<'_>,
-        initial: &[EnergyRecord],
+        (initial, scale): (&[EnergyRecord], &[f64]),
         mut schedule: CheckSchedule,
         first: u64,
         samples: u64,
@@ -186,7 +203,8 @@ impl Lot<'_, '_> {
                         let members = g.first()..g.first() + g.len();
                         record_energies(
                             &mut worst[members.start - offset..members.end - offset],
-                            &initial[members],
+                            &initial[members.clone()],
+                            &scale[members],
                             &g.total_energies(shared),
                         );
                     }
@@ -295,8 +313,13 @@ impl Simulation {
         let needs = Needs::of(&physics, v0s.len());
         let selection = engine::select(&needs, options.kernel, &Cpu::this())
             .map_err(|problem| SimError::Usage(format!("--kernel: {problem}")))?;
-        let engine = engine::build(selection.id, &physics, &v0s);
-        let initial = (0..members.len()).map(|s| engine.energy(s)).collect();
+        let engine = engine::build(selection.id, &physics, &chain.loads.x0, &v0s);
+        let initial: Vec<EnergyRecord> = (0..members.len()).map(|s| engine.energy(s)).collect();
+        let rest = chain.rest_energy();
+        let scale = initial
+            .iter()
+            .map(|e| energy_scale(e.total_mg_mm2_per_us2, rest))
+            .collect();
         let k = members.len();
         Ok(Simulation {
             chain,
@@ -306,6 +329,7 @@ impl Simulation {
             members,
             ensemble,
             initial,
+            scale,
             sample: 0,
             steps_since_check: 0,
             max_rel_error: vec![0.0; k],
@@ -386,6 +410,13 @@ impl Simulation {
             wall_impulse: (0..self.members.len())
                 .map(|s| self.engine.wall_impulse(s))
                 .collect(),
+            dissipated: if self.chain.loads.damping.is_empty() {
+                Vec::new()
+            } else {
+                (0..self.members.len())
+                    .map(|s| self.engine.dissipated(s))
+                    .collect()
+            },
             xv,
         }
     }
@@ -411,8 +442,18 @@ impl Simulation {
                 state.sample, self.plan.samples
             ));
         }
+        let damped = !self.chain.loads.damping.is_empty();
+        if damped && state.dissipated.len() != k {
+            return Err(format!(
+                "the checkpoint holds the dissipated energy of {} members, the damped run has {k}",
+                state.dissipated.len()
+            ));
+        }
         for (slot, ((x, v), imp)) in state.xv.iter().zip(&state.wall_impulse).enumerate() {
             self.engine.restore(slot, x, v, *imp);
+            if damped {
+                self.engine.restore_dissipated(slot, state.dissipated[slot]);
+            }
         }
         self.sample = state.sample;
         self.steps_since_check = state.steps_since_check;
@@ -468,7 +509,8 @@ impl Simulation {
         self.sample + 1 < self.plan.samples
     }
 
-    /// Largest |E − E₀|/E₀ seen so far, over every member.
+    /// Largest |E + W_dissipated − E₀|/scale seen so far, over every
+    /// member ([`energy_scale`]: E₀ without a static load).
     pub fn max_rel_energy_error(&self) -> f64 {
         self.max_rel_error.iter().fold(0.0, |a, &b| a.max(b))
     }
@@ -495,6 +537,7 @@ impl Simulation {
         let Simulation {
             engine,
             initial,
+            scale,
             max_rel_error,
             ..
         } = self;
@@ -503,7 +546,7 @@ impl Simulation {
             Step::Advance(steps) => engine.advance(dt, steps),
             Step::CheckEnergy => {
                 engine.total_energies(&mut energies);
-                record_energies(max_rel_error, initial, &energies);
+                record_energies(max_rel_error, initial, scale, &energies);
             }
         });
         self.adopt(schedule);
@@ -564,6 +607,7 @@ impl Simulation {
         let Simulation {
             engine,
             initial,
+            scale,
             max_rel_error,
             ..
         } = self;
@@ -597,7 +641,7 @@ impl Simulation {
                 (xs, vs) = (xb, vb);
             }
         }
-        let (shared, initial) = (&shared, &initial[..]);
+        let (shared, initial) = (&shared, (&initial[..], &scale[..]));
         let work = |lot: Lot<'_, '_>| lot.run(shared, initial, schedule, first, samples);
         let shares: Vec<Share> = std::thread::scope(|scope| {
             let mut lots = lots.into_iter();
@@ -638,7 +682,14 @@ impl Simulation {
             final_energy: self.engine.energy(slot),
             wall_impulse_left_mg_mm_per_us: left,
             wall_impulse_right_mg_mm_per_us: right,
+            dissipated_mg_mm2_per_us2: self.dissipated(slot),
         }
+    }
+
+    /// The energy the damping of the member in `slot` dissipated so far;
+    /// `None` for a conservative run.
+    pub fn dissipated(&self, slot: usize) -> Option<f64> {
+        (!self.chain.loads.damping.is_empty()).then(|| self.engine.dissipated(slot))
     }
 
     /// What the run measured, for the metadata: the first member's.
@@ -669,6 +720,7 @@ impl Simulation {
                         max_rel_energy_error: s.max_rel_energy_error,
                         wall_impulse_left_mg_mm_per_us: s.wall_impulse_left_mg_mm_per_us,
                         wall_impulse_right_mg_mm_per_us: s.wall_impulse_right_mg_mm_per_us,
+                        dissipated_mg_mm2_per_us2: s.dissipated_mg_mm2_per_us2,
                     }
                 })
                 .collect(),
@@ -695,6 +747,9 @@ impl Simulation {
             walls: self.chain.walls_record(),
             contacts: self.chain.contacts.clone(),
             kicks: self.chain.kicks_record(),
+            gravity_mm_per_us2: (self.chain.loads.gravity != 0.0)
+                .then_some(self.chain.loads.gravity),
+            precompression: self.chain.loads.precompression.clone(),
             integrator: self.integrator_name().into(),
             kernel: self.integrator_variant().into(),
             engine: Some(EngineRecord {

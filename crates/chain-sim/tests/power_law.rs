@@ -43,7 +43,7 @@ fn wall_collision(p: f64, k: f64, m: f64, v: f64, per: f64) -> Collision {
     // A wall is infinitely heavy: the reduced mass is the grain's.
     let t_c = power_law::contact_time(p, m, k, v);
     let dt = t_c / per;
-    let mut e = engine::build(GENERAL, &chain, &[vec![v]]);
+    let mut e = engine::build(GENERAL, &chain, &[0.0], &[vec![v]]);
     let e0 = e.energy(0).total_mg_mm2_per_us2;
     let (mut x, mut vel) = ([0.0], [0.0]);
     let (mut x_prev, mut v_prev, mut t) = (0.0, v, 0.0);
@@ -171,9 +171,14 @@ fn scaling_the_velocities_by_4_scales_time_and_overlap_as_the_exponent_says() {
     let speed = length / time;
     assert!((speed / s - 1.0).abs() < 1e-14, "v scales as s itself");
     let dt = 0.05;
-    let mut a = engine::build(GENERAL, &chain, std::slice::from_ref(&v0));
+    let mut a = engine::build(
+        GENERAL,
+        &chain,
+        &vec![0.0; v0.len()],
+        std::slice::from_ref(&v0),
+    );
     let scaled: Vec<f64> = v0.iter().map(|v| v * s).collect();
-    let mut b = engine::build(GENERAL, &chain, &[scaled]);
+    let mut b = engine::build(GENERAL, &chain, &vec![0.0; scaled.len()], &[scaled]);
     let (mut xa, mut xb, mut va, mut vb) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
     let (mut worst_x, mut worst_v, mut x_max) = (0.0f64, 0.0f64, 0.0f64);
     for _ in 0..40 {
@@ -215,8 +220,13 @@ fn three_halves_on_the_general_engine_is_the_hertz_exact_engine() {
         kind: EngineKind::Single,
         kernel: Kernel::Exact,
     };
-    let mut h = engine::build(single, &chain, std::slice::from_ref(&v0));
-    let mut g = engine::build(GENERAL, &chain, &[v0]);
+    let mut h = engine::build(
+        single,
+        &chain,
+        &vec![0.0; v0.len()],
+        std::slice::from_ref(&v0),
+    );
+    let mut g = engine::build(GENERAL, &chain, &vec![0.0; v0.len()], &[v0]);
     let (mut xh, mut xg, mut vh, mut vg) = ([0.0; 10], [0.0; 10], [0.0; 10], [0.0; 10]);
     let (mut worst_x, mut worst_v, mut x_max) = (0.0f64, 0.0f64, 0.0f64);
     for _ in 0..50 {

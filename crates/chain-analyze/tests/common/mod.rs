@@ -134,6 +134,7 @@ pub fn make_ensemble(run: &mut RunRecord, members: &[u32], k: u32, eps: f64) {
             max_rel_energy_error: run.summary.max_rel_energy_error,
             wall_impulse_left_mg_mm_per_us: run.summary.wall_impulse_left_mg_mm_per_us,
             wall_impulse_right_mg_mm_per_us: run.summary.wall_impulse_right_mg_mm_per_us,
+            dissipated_mg_mm2_per_us2: None,
         })
         .collect();
     let all: Vec<u32> = (0..k).collect();

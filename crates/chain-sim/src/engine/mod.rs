@@ -84,6 +84,15 @@ pub trait Engine: Send {
     /// Puts back one member's state (a checkpoint's).
     fn restore(&mut self, slot: usize, x: &[f64], v: &[f64], wall_impulse: [f64; 2]);
 
+    /// The energy the damping of the member in `slot` has dissipated so
+    /// far (0 for a conservative engine).
+    fn dissipated(&self, _slot: usize) -> f64 {
+        0.0
+    }
+
+    /// Puts back what [`Engine::dissipated`] said (a checkpoint's).
+    fn restore_dissipated(&mut self, _slot: usize, _dissipated: f64) {}
+
     /// The compiled variant that runs (`avx512`, `exact-avx2`, `exact`),
     /// as `chain.run.kernel` records it.
     fn variant(&self) -> &'static str {
@@ -133,6 +142,13 @@ impl EngineKind {
     /// Why this engine cannot integrate `needs`, if it cannot: the physics
     /// each engine declares.
     pub fn supports(self, needs: &Needs) -> Result<(), String> {
+        if let Some(what) = &needs.beyond
+            && self != EngineKind::General
+        {
+            return Err(format!(
+                "integrates conservative contacts alone, not {what}"
+            ));
+        }
         match (self, needs.law) {
             (_, ContactLaw::Hertz) | (EngineKind::General, ContactLaw::PowerLaw) => {}
             (_, ContactLaw::PowerLaw) => {
@@ -249,11 +265,16 @@ impl ContactLaw {
 }
 
 /// What a run asks of an engine.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Needs {
     /// Members to hold.
     pub members: usize,
     pub law: ContactLaw,
+    /// What acts beyond conservative contacts between walls at rest at 0
+    /// ([`chain_physics::Chain::beyond_plain`]: damping, gravity, moved
+    /// walls), which only the general engine integrates; `None` for the
+    /// paper's setting.
+    pub beyond: Option<String>,
 }
 
 impl Needs {
@@ -262,14 +283,16 @@ impl Needs {
         Needs {
             members,
             law: ContactLaw::Hertz,
+            beyond: None,
         }
     }
 
-    /// The contacts of `physics` for `members` members.
+    /// The contacts and loads of `physics` for `members` members.
     pub fn of(physics: &chain_physics::Chain, members: usize) -> Needs {
         Needs {
             members,
             law: ContactLaw::of(physics),
+            beyond: (!physics.is_plain()).then(|| physics.beyond_plain()),
         }
     }
 }
@@ -345,9 +368,13 @@ pub fn select(needs: &Needs, request: KernelRequest, cpu: &Cpu) -> Result<Select
     Ok(Selection {
         id,
         reason: format!(
-            "{members}: the {} engine, the cheapest per member that integrates {}{}; kernel {}: {kernel_why}",
+            "{members}: the {} engine, the cheapest per member that integrates {}{}{}; kernel {}: {kernel_why}",
             id.kind.name(),
             needs.law.describe(),
+            needs
+                .beyond
+                .as_ref()
+                .map_or_else(String::new, |what| format!(" with {what}")),
             if refusals.is_empty() {
                 String::new()
             } else {
@@ -358,13 +385,28 @@ pub fn select(needs: &Needs, request: KernelRequest, cpu: &Cpu) -> Result<Select
     })
 }
 
-/// Builds the engine `id` for members starting at rest in the touching
-/// positions with velocities `v0s[slot]` (N each).
-pub fn build(id: EngineId, physics: &chain_physics::Chain, v0s: &[Vec<f64>]) -> Box<dyn Engine> {
+/// Builds the engine `id` for members starting at displacements `x0`
+/// (N; all 0, the touching positions, but for a static load, which only
+/// the general engine takes) with velocities `v0s[slot]` (N each).
+pub fn build(
+    id: EngineId,
+    physics: &chain_physics::Chain,
+    x0: &[f64],
+    v0s: &[Vec<f64>],
+) -> Box<dyn Engine> {
     match id.kind {
-        EngineKind::Single => Box::new(single::SingleEngine::new(id.kernel, physics, &v0s[0])),
-        EngineKind::Lanes => Box::new(lanes::LanesEngine::new(id.kernel, physics, v0s)),
-        EngineKind::General => Box::new(general::GeneralEngine::new(physics, v0s)),
+        EngineKind::Single | EngineKind::Lanes => {
+            assert!(
+                x0.iter().all(|x| *x == 0.0),
+                "the Hertz engines start from the touching positions"
+            );
+            if id.kind == EngineKind::Single {
+                Box::new(single::SingleEngine::new(id.kernel, physics, &v0s[0]))
+            } else {
+                Box::new(lanes::LanesEngine::new(id.kernel, physics, v0s))
+            }
+        }
+        EngineKind::General => Box::new(general::GeneralEngine::new(physics, x0, v0s)),
     }
 }
 
@@ -416,6 +458,7 @@ mod tests {
         let power = Needs {
             members: 3,
             law: ContactLaw::PowerLaw,
+            beyond: None,
         };
         for cpu in [AVX512, Cpu::portable()] {
             let s = select(&power, KernelRequest::Fastest, &cpu).unwrap();

@@ -201,6 +201,9 @@ fn config(
         t_end_us: STEEL_T_END_US,
         sample_every_us: STEEL_SAMPLE_EVERY_US,
         integrator: None,
+        gravity_mm_per_us2: None,
+        damping: None,
+        precompression: None,
     }
 }
 
@@ -227,6 +230,7 @@ fn prefactor_wall(d_w: f64) -> WallSpec {
         material: None,
         d_w: Some(d_w),
         free: None,
+        damping: None,
     }
 }
 
@@ -235,5 +239,6 @@ fn material_wall(slug: &str) -> WallSpec {
         material: Some(MaterialSpec::Named(slug.into())),
         d_w: None,
         free: None,
+        damping: None,
     }
 }
