@@ -283,10 +283,11 @@ pub struct Context {
 }
 
 impl Context {
-    /// Refuses a chain with power-law contacts for an analysis that
-    /// applies the Hertz law itself (`what` names it): it would be
-    /// silently wrong.
+    /// Refuses a chain with power-law contacts, damping, gravity or moved
+    /// walls for an analysis that applies the plain Hertz law itself
+    /// (`what` names it): it would be silently wrong.
     pub fn require_hertz(&self, what: &str) -> crate::error::Result<()> {
+        self.require_plain(what)?;
         if self.chain.is_hertz() {
             return Ok(());
         }
@@ -297,6 +298,21 @@ impl Context {
         Err(crate::error::Error::input(
             &self.input,
             format!("{what} assumes Hertz contacts (p = 3/2); this run has contacts with p = {p}"),
+        ))
+    }
+
+    /// An error naming `what` when the run has damping, gravity or walls
+    /// moved in by a static load, which the analysis does not model.
+    pub fn require_plain(&self, what: &str) -> crate::error::Result<()> {
+        if self.chain.is_plain() {
+            return Ok(());
+        }
+        Err(crate::error::Error::input(
+            &self.input,
+            format!(
+                "{what} does not model this run's {}",
+                self.chain.beyond_plain()
+            ),
         ))
     }
 

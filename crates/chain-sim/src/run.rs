@@ -87,7 +87,7 @@ impl RunOutcome {
     pub fn summary_line(&self, output: &str) -> String {
         let r = &self.record;
         format!(
-            "chain-sim: {} grains{}, {} steps of dt = {:.6e} µs{}, {} samples to {} µs, max |ΔE/E| = {:.2e}, {:.3} ns per {}grain-step ({} kernel, {:.2} s) -> {}",
+            "chain-sim: {} grains{}, {} steps of dt = {:.6e} µs{}, {} samples to {} µs, max {} = {:.2e}, {:.3} ns per {}grain-step ({} kernel, {:.2} s) -> {}",
             r.grain_count,
             if self.members > 1 {
                 format!(" × {} members", self.members)
@@ -102,6 +102,11 @@ impl RunOutcome {
                 .unwrap_or_default(),
             r.summary.samples,
             r.t_end_us,
+            if r.summary.dissipated_mg_mm2_per_us2.is_some() {
+                "|ΔE + W_dissipated|/E"
+            } else {
+                "|ΔE/E|"
+            },
             self.max_rel_energy_error(),
             self.ns_per_grain_step,
             if self.members > 1 { "member-" } else { "" },

@@ -302,8 +302,9 @@ fn long_time_average_of_k_over_e_is_five_ninths() {
     );
 }
 
-/// The presets are the paper's systems. Each must resolve, and the
-/// automatic time step must hold |ΔE/E| ≤ 1e-6 on each through its first
+/// The presets are the paper's systems and the next study's. Each must
+/// resolve, and the automatic time step must hold |ΔE/E| ≤ 1e-6 (the
+/// balance with the energy dissipated to 3e-6) on each through its first
 /// 30 ms on its own clock (the steel clock stretched by the clock factor;
 /// the toy models run on steel's), which covers the ISW, its wall rebounds
 /// and the collisions of the toy model's waves.
@@ -323,7 +324,11 @@ fn every_preset_resolves_and_auto_dt_holds_energy_to_1e_6() {
             sim.advance_to_next_sample(name).unwrap();
         }
         let err = sim.max_rel_energy_error();
-        assert!(err <= 1e-6, "{name}: max |ΔE/E| = {err:.3e}");
+        // A damped run's balance E + W_dissipated − E₀ closes to about the
+        // conservative scheme's error (1.1e-6 measured on damped-n38-e0.95:
+        // tests/loads.rs says why).
+        let bound = if sim.chain.loads.damping.is_empty() { 1e-6 } else { 3e-6 };
+        assert!(err <= bound, "{name}: max |ΔE/E| = {err:.3e}");
     }
 }
 

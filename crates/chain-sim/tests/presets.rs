@@ -59,6 +59,15 @@ fn the_generator_reproduces_every_committed_preset() {
     assert_eq!(generated.len(), 42);
 }
 
+/// The families of `presets::study`, the next study's physics.
+const STUDY: [&str; 5] = [
+    "precompressed-",
+    "damped-",
+    "gravity-column-",
+    "power-law-",
+    "interface-",
+];
+
 /// Every preset parses as a config and builds a chain; the names say what
 /// the configs hold.
 #[test]
@@ -107,6 +116,19 @@ fn names_match_the_systems() {
             assert_eq!(n, 36 + soft as usize, "{name}");
             assert_eq!(chain.v0[0], generate::KICK_MM_PER_US);
             assert_eq!(chain.v0[n - 1], -generate::KICK_MM_PER_US);
+        } else if let Some(what) = STUDY.iter().find(|f| name.starts_with(*f)) {
+            assert_eq!(n, 38, "{name}");
+            let physics = chain.physics();
+            match *what {
+                "precompressed-" => assert!(chain.loads.precompression.is_some()),
+                "damped-" => assert!(!physics.is_conservative()),
+                "gravity-column-" => assert!(physics.gravity() > 0.0),
+                "power-law-" => assert!((0..=n).all(|k| physics.law(k).exponent == 2.5)),
+                _ => {
+                    assert_eq!(physics.law(19).exponent, 1.5, "{name}: the interface is Hertz");
+                    assert_eq!(physics.law(20).exponent, 2.5, "{name}");
+                }
+            }
         } else {
             panic!("{name}: a preset of no known family");
         }
@@ -127,6 +149,9 @@ fn homogeneous_presets_run_on_their_clock() {
     let mut seen = 0;
     for preset in presets::all() {
         let chain = Chain::from_config(&preset.config, &preset.name).unwrap();
+        if STUDY.iter().any(|f| preset.name.starts_with(f)) {
+            continue;
+        }
         let Some(clock) = chain.clock() else {
             assert!(preset.name.starts_with("toy-"), "{}", preset.name);
             continue;

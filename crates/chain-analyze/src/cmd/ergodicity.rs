@@ -76,6 +76,7 @@ enum Energy {
 
 pub fn run(args: Args) -> Result<()> {
     let (reader, ctx) = args.io.open()?;
+    ctx.require_plain("ergodicity (local energies with the walls at 0)")?;
     let opts = Options {
         from_us: args.from_us,
         fit_fraction: args.fit_fraction,

@@ -1,6 +1,7 @@
 //! The run presets: the paper's systems, ready to run as `preset:NAME`.
 //!
-//! They are built in code ([`generate`]) from the study's constants and
+//! They are built in code ([`generate`]; the next study's physics in
+//! [`study`]) from the study's constants and
 //! Table I, with D and the clock factor from `chain_physics::elastic`, so
 //! there is no second copy of Eq. (2). `pipelines/presets/*.json` holds the
 //! same configs as files for readers and scripts; `chain-sim presets
@@ -18,6 +19,7 @@
 //! ```
 
 pub mod generate;
+pub mod study;
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -58,6 +60,7 @@ pub fn all() -> &'static [Preset] {
     static ALL: OnceLock<Vec<Preset>> = OnceLock::new();
     ALL.get_or_init(|| {
         let mut presets = generate::presets();
+        presets.extend(study::presets());
         presets.sort_by(|a, b| a.name.cmp(&b.name));
         presets
     })
