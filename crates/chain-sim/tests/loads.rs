@@ -489,3 +489,40 @@ fn without_loads_nothing_changes() {
         assert!(!text.contains(absent), "{absent} in {text}");
     }
 }
+
+/// A damped, precompressed run restored from a snapshot halfway goes on
+/// bit for bit as the run that never stopped, the energy dissipated
+/// included: the scheme's state is x, v and that sum.
+#[test]
+fn a_damped_run_resumes_bit_for_bit() {
+    let cfg = config(
+        r#"{"grains": [{"count": 6, "radius_mm": 6.0, "material": "stainless-steel"}],
+            "walls": {"left": {"material": "stainless-steel"}, "right": {"d_w": 19.0}},
+            "precompression": {"force_n": 0.5}, "gravity_mm_per_us2": 1e-8,
+            "damping": {"model": "viscous", "restitution": 0.8},
+            "kicks": [{"grain": 1, "v_mm_per_us": 1e-4}], "t_end_us": 400.0, "sample_every_us": 8.0}"#,
+    );
+    let mut whole = Simulation::new(&cfg, "test").unwrap();
+    run_to_end(&mut whole);
+    let mut first = Simulation::new(&cfg, "test").unwrap();
+    for _ in 0..25 {
+        first.advance_to_next_sample("test").unwrap();
+    }
+    let state = first.snapshot();
+    let mut rest = Simulation::new(&cfg, "test").unwrap();
+    rest.restore(&state).unwrap();
+    run_to_end(&mut rest);
+    let (mut a, mut b) = (vec![0.0; 6], vec![0.0; 6]);
+    whole.member_v(0, &mut a);
+    rest.member_v(0, &mut b);
+    assert_eq!(a, b);
+    whole.member_x(0, &mut a);
+    rest.member_x(0, &mut b);
+    assert_eq!(a, b);
+    assert_eq!(whole.dissipated(0), rest.dissipated(0));
+    assert!(whole.dissipated(0).unwrap() > 0.0);
+    let mut undamped_state = state.clone();
+    undamped_state.dissipated.clear();
+    let mut refused = Simulation::new(&cfg, "test").unwrap();
+    assert!(refused.restore(&undamped_state).is_err());
+}

@@ -327,7 +327,11 @@ fn every_preset_resolves_and_auto_dt_holds_energy_to_1e_6() {
         // A damped run's balance E + W_dissipated − E₀ closes to about the
         // conservative scheme's error (1.1e-6 measured on damped-n38-e0.95:
         // tests/loads.rs says why).
-        let bound = if sim.chain.loads.damping.is_empty() { 1e-6 } else { 3e-6 };
+        let bound = if sim.chain.loads.damping.is_empty() {
+            1e-6
+        } else {
+            3e-6
+        };
         assert!(err <= bound, "{name}: max |ΔE/E| = {err:.3e}");
     }
 }

@@ -125,7 +125,11 @@ fn names_match_the_systems() {
                 "gravity-column-" => assert!(physics.gravity() > 0.0),
                 "power-law-" => assert!((0..=n).all(|k| physics.law(k).exponent == 2.5)),
                 _ => {
-                    assert_eq!(physics.law(19).exponent, 1.5, "{name}: the interface is Hertz");
+                    assert_eq!(
+                        physics.law(19).exponent,
+                        1.5,
+                        "{name}: the interface is Hertz"
+                    );
                     assert_eq!(physics.law(20).exponent, 2.5, "{name}");
                 }
             }

@@ -22,6 +22,16 @@ on its grains' contacts (and its wall, at an end; an interface takes the left
 segment's law), k in mg·mm^(1−p)·µs⁻²; such a chain runs on the general
 engine (docs/physics.md).
 
+Loads (docs/physics.md; the general engine runs them):
+  \"gravity_mm_per_us2\": g            + towards the right wall (9.81 m/s² = 9.81e-9);
+                                      the run starts at rest on that wall
+  \"damping\": {\"model\": \"viscous\" | \"viscoelastic\", \"gamma\": γ}
+            or {\"model\": …, \"restitution\": e, \"impact_speed_mm_per_us\": v}
+            and \"clamp\": false to let the damped force pull; a wall's own
+            \"damping\" replaces it on that wall
+  \"precompression\": {\"force_n\": F0} the run starts from the static state
+                                      (every contact F0, plus weights)
+
 Ensembles: --members K runs K realisations together, one per SIMD lane
 (member 0 is the system as given; members 1..K add a seeded perturbation of
 kinetic energy ε × the kick energy, zero momentum, orthogonal to the kick);
@@ -52,6 +62,11 @@ Examples:
   # The paper's literal time step, failing if the energy drifts past 1e-7:
   chain-sim run my-chain.json --t-end-us 10 --dt-us 1e-5 \\
       --strict --energy-tolerance 1e-7 -o literal.parquet
+
+  # The next study's physics: a precompressed chain, a damped one, a
+  # gravity column (presets; `chain-sim presets` lists them):
+  chain-sim run preset:precompressed-n38-f1n --t-end-us 5000 -o pre.parquet
+  chain-sim run preset:damped-n38-e0.95 --t-end-us 5000 -o damped.parquet
 
   # 50 ms sampled every 10 us on the steel clock, on the Teflon chain's
   # clock: exactly the steel run's samples and steps:
