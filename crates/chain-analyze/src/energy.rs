@@ -1,6 +1,11 @@
 //! `energy`: per sample and member K, V (walls included), E, the relative
 //! energy error and K/E. Over a long run the time average of K/E must come
 //! out as 5/9, the virial share for a potential of degree 5/2.
+//!
+//! With loads (`chain_sim::loads`): V_g = −Σ m_i g x_i enters E beside V,
+//! and a damped run's trajectory carries the energy dissipated W_d at
+//! every sample, so the balance E + W_d − E_ref is checked sample by
+//! sample (`balance_error`, and `max_abs_balance_error` in the result).
 
 use chain_io::Frame;
 use chain_io::tables::energy::{Results, Row, Rows};
@@ -26,6 +31,9 @@ pub struct EnergyMember {
     samples: u64,
     sum_fraction: f64,
     max_abs_err: f64,
+    /// Whether the trajectory carries W_d, and the largest balance error.
+    damped: bool,
+    max_abs_balance: f64,
 }
 
 impl Energy {
@@ -54,6 +62,8 @@ impl EnergyMember {
             samples: 0,
             sum_fraction: 0.0,
             max_abs_err: 0.0,
+            damped: !ctx.chain.is_conservative(),
+            max_abs_balance: 0.0,
         }
     }
 
@@ -106,13 +116,23 @@ impl MemberState for EnergyMember {
     fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
         let e0 = self.e_ref.get(&self.chain, frame, &self.input)?;
         let k = self.chain.kinetic(frame.v_mm_per_us);
-        let v = self.chain.potential(frame.x_mm);
-        let e = k + v;
+        let (v, vg) = if self.chain.is_plain() {
+            (self.chain.potential(frame.x_mm), 0.0)
+        } else {
+            (
+                self.chain.elastic_potential(frame.x_mm),
+                self.chain.gravity_potential(frame.x_mm),
+            )
+        };
+        let e = k + v + vg;
         let err = (e - e0) / e0;
         let frac = k / e;
+        let w = frame.dissipated_mg_mm2_per_us2.unwrap_or(0.0);
+        let balance = (e + w - e0) / e0.abs();
         self.samples += 1;
         self.sum_fraction += frac;
         self.max_abs_err = self.max_abs_err.max(err.abs());
+        self.max_abs_balance = self.max_abs_balance.max(balance.abs());
         if self.keep_rows {
             rows.push(Row {
                 t_us: frame.t_us,
@@ -122,6 +142,9 @@ impl MemberState for EnergyMember {
                 total_mg_mm2_per_us2: e,
                 rel_energy_error: err,
                 kinetic_fraction: frac,
+                gravity_potential_mg_mm2_per_us2: vg,
+                dissipated_mg_mm2_per_us2: w,
+                balance_error: balance,
             });
         }
         Ok(())
@@ -133,6 +156,7 @@ impl MemberState for EnergyMember {
             e_ref_mg_mm2_per_us2: self.e_ref.value(),
             max_abs_rel_energy_error: self.max_abs_err,
             reported_max_rel_energy_error: self.reported,
+            max_abs_balance_error: self.damped.then_some(self.max_abs_balance),
             mean_kinetic_fraction: (self.samples > 0)
                 .then(|| self.sum_fraction / self.samples as f64),
             virial_kinetic_fraction: VIRIAL_KINETIC_FRACTION,

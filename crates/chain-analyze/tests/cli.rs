@@ -444,3 +444,72 @@ fn hertz_only_analyses_refuse_power_law_contacts() {
         .run_in(dir.root(), &["summary", "t.parquet", "-o", "s.json"])
         .ok();
 }
+
+/// A damped run's trajectory carries the energy dissipated at every
+/// sample, and `energy` closes the balance on it sample by sample: W_d
+/// starts at 0 and never falls, E + W_d − E_ref stays within the
+/// simulator's reported error (1e-6 and less at the automatic step, held
+/// to 3e-6) while E itself falls by a good part; a gravity column's
+/// V_g is its own column, negative (the grains rest below the touching
+/// positions), and its balance is its energy error. The analyses that
+/// model neither refuse both runs in one line.
+#[test]
+fn energy_closes_the_balance_of_damped_and_gravity_runs() {
+    let dir = WorkDir::new();
+    for (preset, damped) in [("damped-n38-e0.95", true), ("gravity-column-n38", false)] {
+        let traj = format!("{preset}.parquet");
+        Tool::Sim
+            .run_in(
+                dir.root(),
+                &[
+                    "run",
+                    &format!("preset:{preset}"),
+                    "--t-end-us",
+                    "3000",
+                    "-q",
+                    "-o",
+                    &traj,
+                ],
+            )
+            .ok();
+        Tool::Analyze
+            .run_in(dir.root(), &["energy", &traj, "-o", "e.parquet"])
+            .ok();
+        let table = common::read_table(&dir.path("e.parquet"));
+        table.assert_contract(&chain_io::tables::energy::SPEC);
+        let (w, balance) = (
+            table.f64("dissipated_mg_mm2_per_us2"),
+            table.f64("balance_error"),
+        );
+        let (total, vg) = (
+            table.f64("total_mg_mm2_per_us2"),
+            table.f64("gravity_potential_mg_mm2_per_us2"),
+        );
+        let worst = balance.iter().fold(0.0f64, |m, b| m.max(b.abs()));
+        assert!(worst < 3e-6, "{preset}: balance {worst:e}");
+        let result = table.result();
+        if damped {
+            assert_eq!(w[0], 0.0);
+            assert!(w.windows(2).all(|p| p[1] >= p[0]), "{preset}: W_d falls");
+            assert!(
+                total[total.len() - 1] < 0.8 * total[0],
+                "{preset}: E hardly fell"
+            );
+            assert!(vg.iter().all(|v| *v == 0.0));
+            assert_eq!(result["max_abs_balance_error"].as_f64(), Some(worst));
+        } else {
+            assert!(w.iter().all(|w| *w == 0.0));
+            assert!(vg.iter().all(|v| *v < 0.0), "{preset}: V_g");
+            assert!(result.get("max_abs_balance_error").is_none());
+        }
+        for analysis in ["walls", "impulse", "ergodicity"] {
+            let ran = Tool::Analyze.run_in(dir.root(), &[analysis, &traj, "-o", "out.parquet"]);
+            let what = if damped { "damping" } else { "gravity" };
+            ran.one_line_error(Tool::Analyze, &[&traj, "does not model this run's", what]);
+            assert!(
+                !dir.path("out.parquet").exists(),
+                "{analysis} left its output"
+            );
+        }
+    }
+}

@@ -9,6 +9,11 @@
 //! | `grain`       | u32  | grain index, 1-based, left to right                      |
 //! | `x_mm`        | f64  | displacement from the barely-touching rest, mm           |
 //! | `v_mm_per_us` | f64  | velocity, mm/µs (+ is towards the right wall)            |
+//! | `dissipated_mg_mm2_per_us2` | f64 | energy the damping took out since t = 0 (damped runs only; the same on every grain row of a frame) |
+//!
+//! The `dissipated_mg_mm2_per_us2` column is there exactly when the run
+//! record damps some contact (`chain.run.contacts[].damping`), so that
+//! E(t) + W_dissipated(t) = E₀ can be checked sample by sample.
 //!
 //! A file without the `member` column is one member, member 0: every file
 //! written before ensembles existed stays valid. An ensemble file lists its
@@ -55,6 +60,7 @@ pub const MEMBER: &str = "member";
 pub const GRAIN: &str = "grain";
 pub const X_MM: &str = "x_mm";
 pub const V_MM_PER_US: &str = "v_mm_per_us";
+pub const DISSIPATED: &str = "dissipated_mg_mm2_per_us2";
 
 /// The columns of a one-member trajectory, in order, with their Arrow types.
 pub const COLUMNS: [(&str, DataType); 4] = [
@@ -92,6 +98,13 @@ fn schema_of(columns: &[(&str, DataType)]) -> SchemaRef {
     ))
 }
 
+/// `schema` with the `dissipated_mg_mm2_per_us2` column after the others.
+fn with_dissipation(schema: SchemaRef) -> SchemaRef {
+    let mut fields: Vec<Field> = schema.fields().iter().map(|f| f.as_ref().clone()).collect();
+    fields.push(Field::new(DISSIPATED, DataType::Float64, false));
+    Arc::new(Schema::new(fields))
+}
+
 /// About this many rows per row group (rounded to whole sample times).
 const ROW_GROUP_ROWS: usize = 1 << 20;
 /// About this many rows per record batch handed to the Parquet writer.
@@ -111,6 +124,8 @@ pub struct TrajectoryWriter {
     grain: Vec<u32>,
     x: Vec<f64>,
     v: Vec<f64>,
+    /// With the dissipation column: its values.
+    dissipated: Option<Vec<f64>>,
     schema: SchemaRef,
     frames: u64,
 }
@@ -118,7 +133,23 @@ pub struct TrajectoryWriter {
 impl TrajectoryWriter {
     /// A one-member trajectory (no `member` column).
     pub fn create(target: &OutputTarget, grains: usize) -> Result<Self> {
-        Self::with_members(target, grains, None)
+        Self::with_members(target, grains, None, false)
+    }
+
+    /// A trajectory of `members` (`None`: one member, no `member` column),
+    /// with the `dissipated_mg_mm2_per_us2` column when `dissipation`
+    /// (frames then go through [`TrajectoryWriter::push_frame`] with a
+    /// value).
+    pub fn create_with(
+        target: &OutputTarget,
+        grains: usize,
+        members: Option<Vec<u32>>,
+        dissipation: bool,
+    ) -> Result<Self> {
+        if let Some(ids) = &members {
+            assert!(!ids.is_empty(), "an ensemble has at least one member");
+        }
+        Self::with_members(target, grains, members, dissipation)
     }
 
     /// An ensemble trajectory of the listed members, written in this order
@@ -129,18 +160,24 @@ impl TrajectoryWriter {
         members: Vec<u32>,
     ) -> Result<Self> {
         assert!(!members.is_empty(), "an ensemble has at least one member");
-        Self::with_members(target, grains, Some(members))
+        Self::with_members(target, grains, Some(members), false)
     }
 
     fn with_members(
         target: &OutputTarget,
         grains: usize,
         members: Option<Vec<u32>>,
+        dissipation: bool,
     ) -> Result<Self> {
         assert!(grains > 0, "a chain has at least one grain");
         let (schema, k) = match &members {
             None => (trajectory_schema(), 1),
             Some(ids) => (ensemble_trajectory_schema(), ids.len()),
+        };
+        let schema = if dissipation {
+            with_dissipation(schema)
+        } else {
+            schema
         };
         let rows_per_sample = grains * k;
         let samples_per_group = (ROW_GROUP_ROWS / rows_per_sample).max(1);
@@ -192,6 +229,7 @@ impl TrajectoryWriter {
             grain: Vec::with_capacity(rows_per_batch),
             x: Vec::with_capacity(rows_per_batch),
             v: Vec::with_capacity(rows_per_batch),
+            dissipated: dissipation.then(|| Vec::with_capacity(rows_per_batch)),
             schema,
             frames: 0,
         })
@@ -201,19 +239,38 @@ impl TrajectoryWriter {
     /// velocities of grains 1..=N.
     pub fn push(&mut self, t_us: f64, x: &[f64], v: &[f64]) -> Result<()> {
         debug_assert!(self.members.is_none(), "ensemble files take push_member");
-        self.push_frame(t_us, 0, x, v)
+        self.push_frame(t_us, 0, x, v, None)
     }
 
     /// Appends member `member`'s state at `t_us`. The caller pushes the
     /// members in the listed order at every sample time.
     pub fn push_member(&mut self, t_us: f64, member: u32, x: &[f64], v: &[f64]) -> Result<()> {
         debug_assert!(self.members.is_some(), "one-member files take push");
-        self.push_frame(t_us, member, x, v)
+        self.push_frame(t_us, member, x, v, None)
     }
 
-    fn push_frame(&mut self, t_us: f64, member: u32, x: &[f64], v: &[f64]) -> Result<()> {
+    /// Appends one member's frame (`member` is ignored in a one-member
+    /// file), with the energy dissipated so far when the file has that
+    /// column.
+    ///
+    /// # Panics
+    /// When `dissipated` is given to a file without the column or missing
+    /// for one with it.
+    pub fn push_frame(
+        &mut self,
+        t_us: f64,
+        member: u32,
+        x: &[f64],
+        v: &[f64],
+        dissipated: Option<f64>,
+    ) -> Result<()> {
         debug_assert_eq!(x.len(), self.grains);
         debug_assert_eq!(v.len(), self.grains);
+        match (&mut self.dissipated, dissipated) {
+            (Some(column), Some(w)) => column.extend(std::iter::repeat_n(w, self.grains)),
+            (None, None) => {}
+            _ => panic!("the dissipation column and the value go together"),
+        }
         self.t.extend(std::iter::repeat_n(t_us, self.grains));
         if self.members.is_some() {
             self.member.extend(std::iter::repeat_n(member, self.grains));
@@ -247,6 +304,10 @@ impl TrajectoryWriter {
         columns.push(Arc::new(UInt32Array::from(std::mem::take(&mut self.grain))));
         columns.push(Arc::new(Float64Array::from(std::mem::take(&mut self.x))));
         columns.push(Arc::new(Float64Array::from(std::mem::take(&mut self.v))));
+        if let Some(w) = &mut self.dissipated {
+            columns.push(Arc::new(Float64Array::from(std::mem::take(w))));
+            w.reserve(self.rows_per_batch);
+        }
         let batch =
             RecordBatch::try_new(self.schema.clone(), columns).expect("columns match schema");
         self.table.write(&batch)?;
@@ -281,6 +342,9 @@ pub struct Frame<'a> {
     pub slot: usize,
     pub x_mm: &'a [f64],
     pub v_mm_per_us: &'a [f64],
+    /// The energy the damping took out since t = 0, in a damped run's
+    /// file (its `dissipated_mg_mm2_per_us2` column); `None` otherwise.
+    pub dissipated_mg_mm2_per_us2: Option<f64>,
 }
 
 /// Reads a trajectory frame by frame (one member at one sample time),
@@ -293,6 +357,9 @@ pub struct TrajectoryReader {
     /// The members in file order; `[0]` without a member column.
     members: Vec<u32>,
     has_member_column: bool,
+    /// Whether the file has the `dissipated_mg_mm2_per_us2` column (a
+    /// damped run's).
+    has_dissipation: bool,
     /// The sample index of the file's first sample: 0, except for a part
     /// of a checkpointed run ([`TrajectoryReader::open_part`]).
     first_sample: u64,
@@ -324,6 +391,17 @@ impl TrajectoryReader {
             table.require_column(name, ty)?;
         }
         let run = table.run_record()?;
+        let damped = run.contacts.iter().any(|c| c.damping.is_some());
+        let has_dissipation = table.schema().field_with_name(DISSIPATED).is_ok();
+        if damped {
+            table.require_column(DISSIPATED, &DataType::Float64)?;
+        } else if has_dissipation {
+            return Err(Error::Column {
+                path: table.name().clone(),
+                column: DISSIPATED.into(),
+                problem: "present, but chain.run damps no contact".into(),
+            });
+        }
         let members = match (&run.ensemble, has_member_column) {
             (Some(e), true) => e.member_ids(),
             (None, false) => vec![0],
@@ -379,6 +457,7 @@ impl TrajectoryReader {
             run,
             members,
             has_member_column,
+            has_dissipation,
             first_sample: part_from.unwrap_or(0),
         })
     }
@@ -430,6 +509,9 @@ impl TrajectoryReader {
         if self.has_member_column {
             columns.push(MEMBER);
         }
+        if self.has_dissipation {
+            columns.push(DISSIPATED);
+        }
         let mut order = Order::new(
             &self.run,
             self.members.clone(),
@@ -441,6 +523,8 @@ impl TrajectoryReader {
         // A frame can straddle two batches when another writer chose batch
         // sizes that are not multiples of N: carry the partial one.
         let mut carry = FrameBuffer::new(n);
+        // The carried frame's energy dissipated, once a row gave it.
+        let mut carry_w: Option<f64> = None;
         let mut row: u64 = 0;
         let members = self.has_member_column;
         for batch in batches {
@@ -454,6 +538,11 @@ impl TrajectoryReader {
             };
             let x = finite_column(&batch, X_MM, &name, row)?;
             let v = finite_column(&batch, V_MM_PER_US, &name, row)?;
+            let w = if self.has_dissipation {
+                Some(finite_column(&batch, DISSIPATED, &name, row)?)
+            } else {
+                None
+            };
             let member_at = |i: usize| m.map_or(0, |m| m[i]);
             let len = t.len();
             let mut start = 0usize;
@@ -468,6 +557,9 @@ impl TrajectoryReader {
                     row,
                     &name,
                 )?;
+                if let Some(w) = w {
+                    carry_w = same_dissipation(carry_w, w[start], row, &name)?;
+                }
                 start += 1;
                 row += 1;
                 if carry.len == n {
@@ -480,6 +572,7 @@ impl TrajectoryReader {
                         slot,
                         x_mm: if need_x { &carry.x } else { &[] },
                         v_mm_per_us: if need_v { &carry.v } else { &[] },
+                        dissipated_mg_mm2_per_us2: carry_w.take(),
                     })?;
                     carry.len = 0;
                 }
@@ -496,6 +589,12 @@ impl TrajectoryReader {
                     }
                 }
                 let (xs, vs) = (&x[start..start + n], &v[start..start + n]);
+                let mut frame_w = None;
+                if let Some(w) = w {
+                    for k in 0..n {
+                        frame_w = same_dissipation(frame_w, w[start + k], row + k as u64, &name)?;
+                    }
+                }
                 let (index, slot) = order.next(t0, m0, xs, vs, row)?;
                 f(Frame {
                     index,
@@ -504,6 +603,7 @@ impl TrajectoryReader {
                     slot,
                     x_mm: if need_x { xs } else { &[] },
                     v_mm_per_us: if need_v { vs } else { &[] },
+                    dissipated_mg_mm2_per_us2: frame_w,
                 })?;
                 start += n;
                 row += n as u64;
@@ -519,6 +619,9 @@ impl TrajectoryReader {
                     row,
                     &name,
                 )?;
+                if let Some(w) = w {
+                    carry_w = same_dissipation(carry_w, w[start], row, &name)?;
+                }
                 start += 1;
                 row += 1;
             }
@@ -752,6 +855,23 @@ fn out_of_order(name: &Path, row: u64, n: usize, found: u32, expected: usize) ->
     }
 }
 
+/// The frame's energy dissipated so far, `frame` (None before its first
+/// row), checked against row `row`'s value `w`: never negative, and the
+/// same on every grain row of the frame.
+fn same_dissipation(frame: Option<f64>, w: f64, row: u64, name: &Path) -> Result<Option<f64>> {
+    if w < 0.0 || frame.is_some_and(|f| f != w) {
+        return Err(Error::Row {
+            path: name.to_path_buf(),
+            row,
+            problem: format!(
+                "{DISSIPATED} = {w}: must be ≥ 0 and the same on every grain of a frame{}",
+                frame.map_or_else(String::new, |f| format!(" ({f} above)"))
+            ),
+        });
+    }
+    Ok(Some(w))
+}
+
 struct FrameBuffer {
     n: usize,
     len: usize,
@@ -795,5 +915,78 @@ impl FrameBuffer {
         self.v[self.len] = v;
         self.len += 1;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::provenance::DampingRecord;
+
+    /// A two-grain record, damped on contact 1 when `damped`.
+    fn record(damped: bool, samples: u64) -> RunRecord {
+        let mut run = RunRecord::synthetic(&[1.0, 1.0], &[1.0, 1.0, 1.0], 1.0);
+        run.summary.samples = samples;
+        if damped {
+            run.contacts[1].damping = Some(DampingRecord {
+                model: "viscous".into(),
+                gamma: 0.5,
+                clamp: true,
+                restitution: None,
+                impact_speed_mm_per_us: None,
+            });
+        }
+        run
+    }
+
+    /// Writes frames of (t, W) with the dissipation column when `column`.
+    fn write(path: &Path, run: &RunRecord, column: bool, frames: &[(f64, f64)]) {
+        let mut w =
+            TrajectoryWriter::create_with(&OutputTarget::File(path.into()), 2, None, column)
+                .unwrap();
+        for &(t, d) in frames {
+            w.push_frame(t, 0, &[0.0, 0.0], &[0.0, 0.0], column.then_some(d))
+                .unwrap();
+        }
+        w.finish(vec![run.to_metadata()]).unwrap();
+    }
+
+    fn read(path: &Path) -> Result<Vec<Option<f64>>> {
+        let mut out = Vec::new();
+        TrajectoryReader::open(path.to_str().unwrap())?.for_each_frame(true, true, |f| {
+            out.push(f.dissipated_mg_mm2_per_us2);
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
+    #[test]
+    fn a_damped_runs_frames_lend_the_energy_dissipated() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        write(
+            &path,
+            &record(true, 3),
+            true,
+            &[(0.0, 0.0), (1.0, 0.5), (2.0, 0.75)],
+        );
+        assert_eq!(read(&path).unwrap(), vec![Some(0.0), Some(0.5), Some(0.75)]);
+        write(&path, &record(false, 2), false, &[(0.0, 0.0), (1.0, 0.0)]);
+        assert_eq!(read(&path).unwrap(), vec![None, None]);
+    }
+
+    #[test]
+    fn the_dissipation_column_goes_with_a_damped_record_and_is_never_negative() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        write(&path, &record(true, 2), false, &[(0.0, 0.0), (1.0, 0.0)]);
+        let err = read(&path).unwrap_err().to_string();
+        assert!(err.contains(DISSIPATED), "{err}");
+        write(&path, &record(false, 2), true, &[(0.0, 0.0), (1.0, 0.5)]);
+        let err = read(&path).unwrap_err().to_string();
+        assert!(err.contains("damps no contact"), "{err}");
+        write(&path, &record(true, 2), true, &[(0.0, 0.0), (1.0, -0.5)]);
+        let err = read(&path).unwrap_err().to_string();
+        assert!(err.contains("must be ≥ 0"), "{err}");
     }
 }

@@ -697,7 +697,13 @@ fn finish_parts(
         first_sample += c.part_rows[i - 1] / rows_per_sample;
         let mut failed = None;
         reader.for_each_frame(true, true, |f| {
-            if let Err(e) = layout.push(&mut writer, f.t_us, f.member, f.x_mm, f.v_mm_per_us) {
+            if let Err(e) = layout.push(
+                &mut writer,
+                f.t_us,
+                f.member,
+                (f.x_mm, f.v_mm_per_us),
+                f.dissipated_mg_mm2_per_us2,
+            ) {
                 failed = Some(e);
                 return Err(chain_io::Error::Invalid {
                     path: part.clone(),

@@ -15,11 +15,14 @@ use crate::error::SimError;
 use crate::simulation::Simulation;
 
 /// Samples handed from the integrator to the writer thread: per sample,
-/// every member's N displacements and velocities, members in order.
+/// every member's N displacements and velocities, members in order, and
+/// for a damped run each member's energy dissipated so far.
 pub(crate) struct Block {
     pub t: Vec<f64>,
     pub x: Vec<f64>,
     pub v: Vec<f64>,
+    /// Per sample and member (damped runs; empty otherwise).
+    pub w: Vec<f64>,
 }
 
 impl Block {
@@ -29,6 +32,16 @@ impl Block {
             t: Vec::with_capacity(samples),
             x: Vec::with_capacity(samples * values_per_sample),
             v: Vec::with_capacity(samples * values_per_sample),
+            w: Vec::new(),
+        }
+    }
+
+    /// Each member's energy dissipated now, for a damped run.
+    fn push_dissipated(&mut self, sim: &Simulation) {
+        for slot in 0..sim.members().len() {
+            if let Some(w) = sim.dissipated(slot) {
+                self.w.push(w);
+            }
         }
     }
 
@@ -48,6 +61,7 @@ impl Block {
         self.x.resize(at + values, 0.0);
         self.v.resize(at + values, 0.0);
         sim.all_xv(&mut self.x[at..], &mut self.v[at..]);
+        self.push_dissipated(sim);
     }
 
     /// Integrates `count` samples onto the end.
@@ -62,7 +76,18 @@ impl Block {
         self.x.resize(end, 0.0);
         self.v.resize(end, 0.0);
         let first = sim.sample();
-        sim.advance_samples(count, &mut self.x[at..], &mut self.v[at..], source)?;
+        if sim.dissipated(0).is_some() {
+            // Damped: the general engine, one part; the sum after each
+            // sample.
+            for s in 0..count as usize {
+                let at = at + s * values;
+                let rows = at..at + values;
+                sim.advance_samples(1, &mut self.x[rows.clone()], &mut self.v[rows], source)?;
+                self.push_dissipated(sim);
+            }
+        } else {
+            sim.advance_samples(count, &mut self.x[at..], &mut self.v[at..], source)?;
+        }
         self.t
             .extend((first + 1..=first + count).map(|s| sim.t_of(s)));
         Ok(())
@@ -82,6 +107,8 @@ pub(crate) struct Layout {
     pub grains: usize,
     pub members: Vec<u32>,
     pub ensemble: bool,
+    /// Whether rows carry the energy dissipated (a damped run).
+    pub dissipation: bool,
 }
 
 impl Layout {
@@ -90,32 +117,31 @@ impl Layout {
             grains: sim.chain.len(),
             members: sim.members().to_vec(),
             ensemble: sim.ensemble().is_some(),
+            dissipation: sim.dissipated(0).is_some(),
         }
     }
 
     /// A trajectory writer for these rows at `target`.
     pub fn writer(&self, target: &OutputTarget) -> Result<TrajectoryWriter, SimError> {
-        Ok(if self.ensemble {
-            TrajectoryWriter::create_ensemble(target, self.grains, self.members.clone())?
-        } else {
-            TrajectoryWriter::create(target, self.grains)?
-        })
+        Ok(TrajectoryWriter::create_with(
+            target,
+            self.grains,
+            self.ensemble.then(|| self.members.clone()),
+            self.dissipation,
+        )?)
     }
 
-    /// One member's rows of one sample.
+    /// One member's rows of one sample (with its energy dissipated so
+    /// far in a damped run).
     pub fn push(
         &self,
         w: &mut TrajectoryWriter,
         t: f64,
         member: u32,
-        x: &[f64],
-        v: &[f64],
+        (x, v): (&[f64], &[f64]),
+        dissipated: Option<f64>,
     ) -> Result<(), SimError> {
-        if self.ensemble {
-            w.push_member(t, member, x, v)?;
-        } else {
-            w.push(t, x, v)?;
-        }
+        w.push_frame(t, member, x, v, dissipated)?;
         Ok(())
     }
 }
@@ -128,8 +154,8 @@ pub(crate) trait RowSink: Send + 'static {
         layout: &Layout,
         t: f64,
         member: u32,
-        x: &[f64],
-        v: &[f64],
+        xv: (&[f64], &[f64]),
+        dissipated: Option<f64>,
     ) -> Result<(), SimError>;
 
     /// Closes the part being written and returns its rows (a checkpoint).
@@ -143,10 +169,10 @@ impl RowSink for TrajectoryWriter {
         layout: &Layout,
         t: f64,
         member: u32,
-        x: &[f64],
-        v: &[f64],
+        xv: (&[f64], &[f64]),
+        dissipated: Option<f64>,
     ) -> Result<(), SimError> {
-        layout.push(self, t, member, x, v)
+        layout.push(self, t, member, xv, dissipated)
     }
 
     fn cut(&mut self) -> Result<u64, SimError> {
@@ -189,15 +215,15 @@ impl RowSink for Parts {
         layout: &Layout,
         t: f64,
         member: u32,
-        x: &[f64],
-        v: &[f64],
+        xv: (&[f64], &[f64]),
+        dissipated: Option<f64>,
     ) -> Result<(), SimError> {
         if self.current.is_none() {
             self.current = Some((self.open()?, 0));
         }
         let (w, rows) = self.current.as_mut().expect("just opened");
-        layout.push(w, t, member, x, v)?;
-        *rows += x.len() as u64;
+        layout.push(w, t, member, xv, dissipated)?;
+        *rows += xv.0.len() as u64;
         Ok(())
     }
 
@@ -273,8 +299,8 @@ fn write_blocks<S: RowSink>(
                             &layout,
                             *t,
                             member,
-                            &block.x[at..at + n],
-                            &block.v[at..at + n],
+                            (&block.x[at..at + n], &block.v[at..at + n]),
+                            block.w.get(s * k + slot).copied(),
                         )?;
                     }
                 }

@@ -181,7 +181,8 @@ fn written_trajectory_matches_the_documented_columns() {
             )
         })
         .collect();
-    assert_eq!(documented.len(), 5, "{documented:?}");
+    assert_eq!(documented.len(), 6, "{documented:?}");
+    const DISSIPATED: &str = "dissipated_mg_mm2_per_us2";
 
     let (ran, dir) = run_to_dir(&minimal(), &["--quiet"]);
     ran.ok();
@@ -202,10 +203,33 @@ fn written_trajectory_matches_the_documented_columns() {
     // A one-member file has every documented column but `member`.
     let plain: Vec<(String, String)> = documented
         .iter()
-        .filter(|(name, _)| name != "member")
+        .filter(|(name, _)| name != "member" && name != DISSIPATED)
         .cloned()
         .collect();
     assert_eq!(fields, plain);
+    // A damped run's file has the dissipation column after the others.
+    let damped = std::fs::read_to_string(minimal()).unwrap().replacen(
+        r#""kicks""#,
+        r#""damping": {"model": "viscous", "gamma": 1.0}, "kicks""#,
+        1,
+    );
+    let config_dir = WorkDir::new();
+    let damped = config_dir.write("damped.json", &damped);
+    let (ran, damped_dir) = run_to_dir(damped.to_str().unwrap(), &["--quiet"]);
+    ran.ok();
+    let reader = chain_io::TableReader::open(&damped_dir.str("out.parquet")).unwrap();
+    let names: Vec<&str> = reader
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().as_str())
+        .collect();
+    let expected: Vec<&str> = documented
+        .iter()
+        .map(|(n, _)| n.as_str())
+        .filter(|n| *n != "member")
+        .collect();
+    assert_eq!(names, expected);
     let (ran, dir) = run_to_dir(&minimal(), &["--quiet", "--members", "3"]);
     ran.ok();
     let reader = chain_io::TableReader::open(&dir.str("out.parquet")).unwrap();
@@ -215,7 +239,11 @@ fn written_trajectory_matches_the_documented_columns() {
         .iter()
         .map(|f| f.name().clone())
         .collect();
-    let documented_names: Vec<String> = documented.iter().map(|(n, _)| n.clone()).collect();
+    let documented_names: Vec<String> = documented
+        .iter()
+        .map(|(n, _)| n.clone())
+        .filter(|n| n != DISSIPATED)
+        .collect();
     assert_eq!(names, documented_names);
     // The metadata keys the contract names, in the footer and in the
     // embedded Arrow schema (which pyarrow reads).

@@ -192,6 +192,7 @@ pub fn ensemble_frames<'a>(
                     slot,
                     x_mm: x,
                     v_mm_per_us: v,
+                    dissipated_mg_mm2_per_us2: None,
                 })
         })
 }

@@ -34,14 +34,20 @@ table_contract! {
         member: u32,
         /// K = Σ m_i v_i²/2
         kinetic_mg_mm2_per_us2: f64,
-        /// V = Σ_k a_k δ_k^{5/2} over the N+1 contacts with δ_k > 0, walls included
+        /// V = Σ_k a_k δ_k^{5/2} over the N+1 contacts with δ_k > 0, walls included (each contact's k δ^{p+1}/(p+1) for power laws)
         potential_mg_mm2_per_us2: f64,
-        /// E = K + V
+        /// E = K + V + V_g
         total_mg_mm2_per_us2: f64,
         /// (E − E_ref)/E_ref, signed
         rel_energy_error: f64,
         /// K/E
         kinetic_fraction: f64,
+        /// V_g = −Σ m_i g x_i, gravity's potential (0 without gravity)
+        gravity_potential_mg_mm2_per_us2: f64,
+        /// W_d, the energy the damping took out since t = 0 (0 when undamped)
+        dissipated_mg_mm2_per_us2: f64,
+        /// (E + W_d − E_ref)/|E_ref|: the energy balance, signed
+        balance_error: f64,
     }
 
     /// The result of `energy`.
@@ -56,6 +62,10 @@ table_contract! {
         pub max_abs_rel_energy_error: f64,
         /// The simulator's `summary.max_rel_energy_error`.
         pub reported_max_rel_energy_error: Option<f64>,
+        /// max |E + W_d − E_ref|/|E_ref| over the samples, for a damped run
+        /// (absent otherwise: it is `max_abs_rel_energy_error`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub max_abs_balance_error: Option<f64>,
         /// Time average of K/E over the whole run (`None` without samples).
         pub mean_kinetic_fraction: Option<f64>,
         /// The virial value 5/9 it is compared with.
