@@ -61,6 +61,7 @@ pub mod error;
 pub mod guard;
 pub mod pick;
 pub mod provenance;
+pub mod runs;
 pub mod sink;
 pub mod source;
 pub mod spec;

@@ -19,6 +19,8 @@ use chain_physics::power_law::Law;
 use chain_physics::{Chain, Side, elastic};
 use serde::{Deserialize, Serialize};
 
+use crate::runs::{self, Run};
+
 /// Key of the simulator's run record (JSON).
 pub const RUN_KEY: &str = "chain.run";
 /// Key of the list of later stages (JSON array).
@@ -71,22 +73,31 @@ fn one() -> u32 {
     1
 }
 
-/// A run of `count` identical grains, the first of them 1-based `grain`
-/// (`count` is 1 in files written before runs were merged). A chain of one
-/// material and radius is one record, whatever its N, so `chain.run` stays
-/// small for any N.
+fn is_one(x: &u32) -> bool {
+    *x == 1
+}
+
+/// A run of `count` identical grains, the first of them 1-based `grain`,
+/// `stride` apart (`count` is 1 in files written before runs were merged;
+/// `stride` is written only when not 1, and is 1 in files written before
+/// strides). A chain of one material and radius is one record, whatever
+/// its N; a periodic one (R₁, R₂, R₁, R₂, …) one block of records of stride
+/// the period ([`crate::runs`] gives the layout), so `chain.run` stays small
+/// for any N.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrainRecord {
     pub grain: u32,
     #[serde(default = "one")]
     pub count: u32,
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub stride: u32,
     pub radius_mm: f64,
     pub mass_mg: f64,
     pub material: MaterialRecord,
 }
 
 /// What sits on either side of a contact.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ContactKind {
     /// Between grains `contact` and `contact + 1`.
@@ -105,13 +116,16 @@ pub enum ContactKind {
 /// positions, the overlap is `δ_k = x_k − x_{k+1}` and the potential
 /// `a·δ_k^{5/2}` for `δ_k > 0`.
 ///
-/// A record stands for `count` consecutive identical contacts, the first of
-/// them `contact` (1 in files written before runs were merged).
+/// A record stands for `count` identical contacts, the first of them
+/// `contact`, `stride` apart (`count` 1 in files written before runs were
+/// merged; `stride` as for [`GrainRecord`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContactRecord {
     pub contact: u32,
     #[serde(default = "one")]
     pub count: u32,
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub stride: u32,
     pub kind: ContactKind,
     /// The prefactor D of Eq. (2) (for a wall, D_w); `None` at a free end.
     pub d_mm_us2_per_mg: Option<f64>,
@@ -146,6 +160,79 @@ impl ContactRecord {
             },
         }
     }
+}
+
+impl Run for GrainRecord {
+    fn first(&self) -> u64 {
+        self.grain.into()
+    }
+    fn count(&self) -> u64 {
+        self.count.into()
+    }
+    fn stride(&self) -> u64 {
+        self.stride.into()
+    }
+    fn placed(&self, grain: u32, count: u32, stride: u32) -> Self {
+        GrainRecord {
+            grain,
+            count,
+            stride,
+            ..self.clone()
+        }
+    }
+}
+
+impl Run for ContactRecord {
+    fn first(&self) -> u64 {
+        self.contact.into()
+    }
+    fn count(&self) -> u64 {
+        self.count.into()
+    }
+    fn stride(&self) -> u64 {
+        self.stride.into()
+    }
+    fn placed(&self, contact: u32, count: u32, stride: u32) -> Self {
+        ContactRecord {
+            contact,
+            count,
+            stride,
+            ..self.clone()
+        }
+    }
+}
+
+/// Contiguous runs of grains (as chain-sim builds them) in the fewest
+/// records [`runs::compact`] finds: a periodic chain becomes blocks of
+/// strided records; any other keeps its runs.
+pub fn compact_grains(grains: &[GrainRecord]) -> Vec<GrainRecord> {
+    runs::compact(grains, |g| {
+        let m = &g.material;
+        (
+            g.radius_mm.to_bits(),
+            g.mass_mg.to_bits(),
+            m.name.clone(),
+            [m.youngs_gpa, m.poisson, m.density_mg_per_mm3].map(f64::to_bits),
+        )
+    })
+}
+
+/// Contiguous runs of contacts in the fewest records, as
+/// [`compact_grains`].
+pub fn compact_contacts(contacts: &[ContactRecord]) -> Vec<ContactRecord> {
+    runs::compact(contacts, |c| {
+        (
+            c.kind,
+            [
+                c.d_mm_us2_per_mg,
+                Some(c.radius_eff_mm),
+                Some(c.a_mg_per_sqrt_mm_per_us2),
+                c.exponent,
+                c.stiffness,
+            ]
+            .map(|x| x.map(f64::to_bits)),
+        )
+    })
 }
 
 /// A wall as resolved.
@@ -336,7 +423,8 @@ impl RunRecord {
     }
 
     /// The structural checks every reader relies on: grains 1..N and
-    /// contacts 0..N each listed once, in order; masses, radii and the
+    /// contacts 0..N each covered exactly once, in order, by contiguous
+    /// runs and blocks of strided records ([`runs::covered`]); masses, radii and the
     /// sample interval positive and finite; prefactors finite, positive
     /// except at a free end (0); kicks on grains 1..N, finite and at most
     /// [`MAX_KICK_MM_PER_US`]; initial energies finite, ≥ 0 and the total
@@ -348,14 +436,8 @@ impl RunRecord {
         if n == 0 {
             return Err("grain_count is 0: a chain has at least one grain".into());
         }
-        let mut next = 1u64;
+        let next = runs::covered(&self.grains, 1, "grain")?;
         for g in &self.grains {
-            if g.grain as u64 != next || g.count == 0 {
-                return Err(format!(
-                    "grains: expected a run starting at grain {next}, found grain {} × {}",
-                    g.grain, g.count
-                ));
-            }
             if !(g.mass_mg.is_finite() && g.mass_mg > 0.0) {
                 return Err(format!(
                     "grain {}: mass_mg {} must be > 0",
@@ -368,7 +450,6 @@ impl RunRecord {
                     g.grain, g.radius_mm
                 ));
             }
-            next += g.count as u64;
         }
         if next != n + 1 {
             return Err(format!(
@@ -376,14 +457,8 @@ impl RunRecord {
                 next - 1
             ));
         }
-        let mut next = 0u64;
+        let next = runs::covered(&self.contacts, 0, "contact")?;
         for c in &self.contacts {
-            if c.contact as u64 != next || c.count == 0 {
-                return Err(format!(
-                    "contacts: expected a run starting at contact {next}, found contact {} × {}",
-                    c.contact, c.count
-                ));
-            }
             let a = c.a_mg_per_sqrt_mm_per_us2;
             let free = c.kind == ContactKind::FreeEnd;
             if !(a.is_finite() && (a > 0.0 || (free && a == 0.0))) {
@@ -402,7 +477,6 @@ impl RunRecord {
             {
                 return Err(format!("contact {}: stiffness {k} must be > 0", c.contact));
             }
-            next += c.count as u64;
         }
         if next != n + 1 {
             return Err(format!(
@@ -510,36 +584,33 @@ impl RunRecord {
         if self.contacts.iter().all(|c| c.exponent.is_none()) {
             return Chain::new(self.masses_mg(), self.prefactors());
         }
-        let laws = self
-            .contacts
-            .iter()
-            .flat_map(|c| std::iter::repeat_n(c.law(), c.count as usize))
-            .collect();
-        Chain::with_laws(self.masses_mg(), laws)
+        Chain::with_laws(
+            self.masses_mg(),
+            runs::expand(&self.contacts, 0, ContactRecord::law),
+        )
     }
 
     /// The grain next to a wall (grain 1 on the left, grain N on the right).
     pub fn end_grain(&self, side: Side) -> &GrainRecord {
-        match side {
+        let i = match side {
+            Side::Left => 1,
+            Side::Right => self.grain_count,
+        };
+        // A checked record covers both; the list's ends otherwise.
+        self.grain(i).unwrap_or_else(|| match side {
             Side::Left => &self.grains[0],
             Side::Right => &self.grains[self.grains.len() - 1],
-        }
+        })
     }
 
-    /// The record of grain `i` (1-based).
+    /// The record of grain `i` (1-based), by binary search (O(log records)).
     pub fn grain(&self, i: u32) -> Option<&GrainRecord> {
-        let at = self.grains.partition_point(|g| g.grain <= i);
-        self.grains
-            .get(at.checked_sub(1)?)
-            .filter(|g| i < g.grain + g.count)
+        runs::find(&self.grains, i.into())
     }
 
-    /// The record of contact `k` (0..=N).
+    /// The record of contact `k` (0..=N), by binary search.
     pub fn contact(&self, k: u32) -> Option<&ContactRecord> {
-        let at = self.contacts.partition_point(|c| c.contact <= k);
-        self.contacts
-            .get(at.checked_sub(1)?)
-            .filter(|c| k < c.contact + c.count)
+        runs::find(&self.contacts, k.into())
     }
 
     /// D of the grain–grain contacts (contact 1), if there are two grains.
@@ -583,18 +654,12 @@ impl RunRecord {
 
     /// Grain masses in mg, grain 1 first.
     pub fn masses_mg(&self) -> Vec<f64> {
-        self.grains
-            .iter()
-            .flat_map(|g| std::iter::repeat_n(g.mass_mg, g.count as usize))
-            .collect()
+        runs::expand(&self.grains, 1, |g| g.mass_mg)
     }
 
     /// Potential prefactors a_k of contacts 0..=N.
     pub fn prefactors(&self) -> Vec<f64> {
-        self.contacts
-            .iter()
-            .flat_map(|c| std::iter::repeat_n(c.a_mg_per_sqrt_mm_per_us2, c.count as usize))
-            .collect()
+        runs::expand(&self.contacts, 0, |c| c.a_mg_per_sqrt_mm_per_us2)
     }
 }
 
@@ -623,6 +688,7 @@ impl RunRecord {
             .map(|(i, &m)| GrainRecord {
                 grain: i as u32 + 1,
                 count: 1,
+                stride: 1,
                 radius_mm: 1.0,
                 mass_mg: m,
                 material: material.clone(),
@@ -634,6 +700,7 @@ impl RunRecord {
             .map(|(k, &a)| ContactRecord {
                 contact: k as u32,
                 count: 1,
+                stride: 1,
                 kind: if a == 0.0 {
                     ContactKind::FreeEnd
                 } else if k == 0 {
@@ -808,5 +875,154 @@ mod tests {
             err.contains("2 contacts listed; a chain of 2 grains has 3"),
             "{err}"
         );
+    }
+
+    /// A synthetic record of N grains alternating between two masses, its
+    /// grains and contacts compacted as chain-sim writes them.
+    fn alternating(n: usize) -> RunRecord {
+        let masses: Vec<f64> = (0..n).map(|i| [7.0, 2.0][i % 2]).collect();
+        // Contacts alternate too (the walls differ from the grain contacts).
+        let prefactors: Vec<f64> = (0..=n)
+            .map(|k| match k {
+                0 => 5.0,
+                k if k == n => 6.0,
+                k => [1.0, 3.0][k % 2],
+            })
+            .collect();
+        let mut run = RunRecord::synthetic(&masses, &prefactors, 1.0);
+        run.grains = compact_grains(&run.grains);
+        run.contacts = compact_contacts(&run.contacts);
+        run
+    }
+
+    #[test]
+    fn strided_records_round_trip_and_expand() {
+        let run = alternating(9);
+        // Grains: a block of two (1, 3, 5, 7 and 2, 4, 6, 8), then grain 9.
+        let layout: Vec<_> = run
+            .grains
+            .iter()
+            .map(|g| (g.grain, g.count, g.stride))
+            .collect();
+        assert_eq!(layout, [(1, 4, 2), (2, 4, 2), (9, 1, 1)]);
+        let layout: Vec<_> = run
+            .contacts
+            .iter()
+            .map(|c| (c.contact, c.count, c.stride))
+            .collect();
+        assert_eq!(layout, [(0, 1, 1), (1, 4, 2), (2, 4, 2), (9, 1, 1)]);
+        let text = run.to_metadata().1;
+        assert!(text.contains(r#""stride":2"#), "{text}");
+        let back = RunRecord::from_json(&text).unwrap();
+        assert_eq!(back, run);
+        let masses: Vec<f64> = (0..9).map(|i| [7.0, 2.0][i % 2]).collect();
+        assert_eq!(back.masses_mg(), masses);
+        assert_eq!(
+            back.prefactors(),
+            [5.0, 3.0, 1.0, 3.0, 1.0, 3.0, 1.0, 3.0, 1.0, 6.0]
+        );
+        for i in 1..=9 {
+            assert_eq!(back.grain(i).unwrap().mass_mg, masses[i as usize - 1]);
+        }
+        assert_eq!(back.grain(0), None);
+        assert_eq!(back.grain(10), None);
+        assert_eq!(back.contact(4).unwrap().a_mg_per_sqrt_mm_per_us2, 1.0);
+        assert_eq!(back.contact(10), None);
+        assert_eq!(back.end_grain(Side::Right).mass_mg, 7.0);
+        assert_eq!(back.chain().masses(), masses.as_slice());
+        // The laws expand with the strides too.
+        let mut lawful = back.clone();
+        lawful.contacts[1].exponent = Some(2.0);
+        lawful.contacts[1].stiffness = Some(4.0);
+        let chain = lawful.chain();
+        assert_eq!((chain.law(1).exponent, chain.law(3).stiffness), (2.0, 4.0));
+        assert_eq!(chain.law(2).exponent, 1.5);
+    }
+
+    #[test]
+    fn records_of_plain_chains_are_written_as_before() {
+        // A homogeneous chain: runs, and no `stride` anywhere.
+        let mut run = RunRecord::synthetic(&[1.0; 5], &[2.0, 1.0, 1.0, 1.0, 1.0, 2.0], 1.0);
+        run.grains = compact_grains(&run.grains);
+        run.contacts = compact_contacts(&run.contacts);
+        assert_eq!((run.grains.len(), run.contacts.len()), (1, 3));
+        assert!(!run.to_metadata().1.contains("stride"));
+    }
+
+    #[test]
+    fn files_without_stride_or_count_still_read() {
+        let mut value = serde_json::to_value(RunRecord::synthetic(
+            &[1.0, 2.0, 3.0],
+            &[1.0, 1.0, 1.0, 1.0],
+            1.0,
+        ))
+        .unwrap();
+        for list in ["grains", "contacts"] {
+            for r in value[list].as_array_mut().unwrap() {
+                let r = r.as_object_mut().unwrap();
+                assert!(r.remove("count").is_some() && !r.contains_key("stride"));
+            }
+        }
+        let run = RunRecord::from_json(&value.to_string()).unwrap();
+        assert!(run.grains.iter().all(|g| (g.count, g.stride) == (1, 1)));
+        assert_eq!(run.masses_mg(), [1.0, 2.0, 3.0]);
+        assert_eq!(run.grain(2).unwrap().mass_mg, 2.0);
+    }
+
+    #[test]
+    fn records_that_miss_or_repeat_a_grain_or_contact_are_refused() {
+        let run = alternating(9);
+        let refused = |edit: &dyn Fn(&mut RunRecord), what: &str| {
+            let mut bad = run.clone();
+            edit(&mut bad);
+            let err = RunRecord::from_json(&bad.to_metadata().1).unwrap_err();
+            assert!(err.contains(what), "{what}: {err}");
+            assert!(err.chars().count() <= 200, "{err}");
+        };
+        // Overlap: the block reaches grain 9, listed again.
+        refused(&|r| r.grains[0].count = 5, "record 2 of the block");
+        refused(
+            &|r| {
+                r.grains[0].count = 5;
+                r.grains[1].count = 5;
+            },
+            "grains: grain 9 is listed twice",
+        );
+        // Gap: grain 9 missing.
+        refused(&|r| r.grains[2].grain = 10, "grains: grain 9 is not listed");
+        refused(&|r| r.contacts[1].stride = 3, "record 2 of the block");
+        refused(&|r| r.contacts[0].stride = 0, "count 1 and stride 0");
+        refused(
+            &|r| {
+                r.contacts.remove(0);
+            },
+            "contacts: contact 0 is not listed",
+        );
+        refused(&|r| r.grain_count = 10, "grain_count 10 does not match the 9");
+    }
+
+    /// The defect of issue 19 item 12: an alternating chain of 10⁵ grains
+    /// wrote one record per grain (an 83 MB footer). Compacted, with its
+    /// config in the repeat form, `chain.run` is a few kilobytes.
+    #[test]
+    fn an_alternating_chain_of_1e5_grains_has_a_small_record() {
+        let n = 100_000;
+        let mut run = alternating(n);
+        run.config = serde_json::json!({
+            "grains": [{"repeat": n / 2, "grains": [
+                {"count": 1, "radius_mm": 6.0, "material": "stainless-steel"},
+                {"count": 1, "radius_mm": 4.0, "material": "stainless-steel"}
+            ]}],
+            "walls": {"left": {"material": "stainless-steel"}, "right": {"d_w": 19.0}},
+            "kicks": [{"grain": 1, "v_mm_per_us": 9.899e-5}],
+            "t_end_us": 2.0, "sample_every_us": 2.0
+        });
+        let text = run.to_metadata().1;
+        assert!(text.len() < 20_000, "{} bytes", text.len());
+        // Contacts: the walls, a block of two over contacts 1..=99998, contact 99999.
+        assert_eq!((run.grains.len(), run.contacts.len()), (2, 5));
+        let back = RunRecord::from_json(&text).unwrap();
+        assert_eq!(back.masses_mg().len(), n);
+        assert_eq!(back.grain(n as u32).unwrap().mass_mg, 2.0);
     }
 }
