@@ -998,7 +998,10 @@ mod tests {
             },
             "contacts: contact 0 is not listed",
         );
-        refused(&|r| r.grain_count = 10, "grain_count 10 does not match the 9");
+        refused(
+            &|r| r.grain_count = 10,
+            "grain_count 10 does not match the 9",
+        );
     }
 
     /// The defect of issue 19 item 12: an alternating chain of 10⁵ grains

@@ -165,7 +165,9 @@ where
     // Fewer than four runs hold no pattern repeated twice that a run
     // would not write as well.
     let contiguous = runs.iter().all(|r| r.stride() == 1)
-        && runs.windows(2).all(|w| w[0].first() + w[0].count() == w[1].first());
+        && runs
+            .windows(2)
+            .all(|w| w[0].first() + w[0].count() == w[1].first());
     if runs.len() < 4 || !contiguous {
         return runs.to_vec();
     }
@@ -302,10 +304,7 @@ mod tests {
             .map(|i| R(if i % 2 == 0 { 'A' } else { 'B' }, i + 1, 1, 1))
             .collect();
         let packed = compact(&rs, |r| r.0);
-        assert_eq!(
-            packed,
-            vec![R('A', 1, 500_000, 2), R('B', 2, 500_000, 2)]
-        );
+        assert_eq!(packed, vec![R('A', 1, 500_000, 2), R('B', 2, 500_000, 2)]);
         assert_eq!(find(&packed, 999_999).map(|r| r.0), Some('A'));
         assert_eq!(find(&packed, 1_000_000).map(|r| r.0), Some('B'));
     }
@@ -313,8 +312,14 @@ mod tests {
     #[test]
     fn covered_refuses_gaps_overlaps_and_broken_blocks() {
         let cases = [
-            (vec![R('A', 1, 2, 1), R('B', 4, 1, 1)], "grain 3 is not listed"),
-            (vec![R('A', 1, 2, 1), R('B', 2, 1, 1)], "grain 2 is listed twice"),
+            (
+                vec![R('A', 1, 2, 1), R('B', 4, 1, 1)],
+                "grain 3 is not listed",
+            ),
+            (
+                vec![R('A', 1, 2, 1), R('B', 2, 1, 1)],
+                "grain 2 is listed twice",
+            ),
             (vec![R('A', 2, 2, 1)], "grain 1 is not listed"),
             (vec![R('A', 4, 2, 1)], "grains 1..=3 are not listed"),
             (vec![R('A', 1, 0, 1)], "count 0 and stride 1"),

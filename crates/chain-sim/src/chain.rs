@@ -186,26 +186,9 @@ impl Chain {
                 "expected at least one segment of grains".into(),
             ));
         }
-        // Counts first, over all segments, before anything is allocated.
-        let mut total: u64 = 0;
-        for (s, seg) in config.grains.iter().enumerate() {
-            if seg.count < 1 {
-                return Err(err(
-                    format!("grains[{s}].count"),
-                    format!("must be ≥ 1, got {}", seg.count),
-                ));
-            }
-            total = total.saturating_add(seg.count as u64);
-            if total > MAX_GRAINS {
-                return Err(err(
-                    format!("grains[{s}].count"),
-                    format!(
-                        "the chain would have {} grains or more; this tool handles up to {MAX_GRAINS} in all",
-                        total
-                    ),
-                ));
-            }
-        }
+        // Repeats written out, once; the counts and the total checked first,
+        // on the compact form, before anything is allocated.
+        let expanded = crate::segments::expand(&config.grains, source)?;
         let mut grains: Vec<GrainRecord> = Vec::new();
         let mut materials: Vec<Material> = Vec::new();
         // Per segment: (first grain, count, radius, material).
@@ -213,22 +196,21 @@ impl Chain {
         // Per segment: its contacts' law, None for Hertz of the materials.
         let mut laws: Vec<Option<Law>> = Vec::new();
         let mut first = 1usize;
-        for (s, seg) in config.grains.iter().enumerate() {
+        for &(s, seg) in &expanded {
             if !(seg.radius_mm.is_finite() && seg.radius_mm > 0.0) {
                 return Err(err(
-                    format!("grains[{s}].radius_mm"),
+                    format!("{s}.radius_mm"),
                     format!(
                         "must be a number > 0 (mm), got {}",
                         crate::numfmt::echo(seg.radius_mm)
                     ),
                 ));
             }
-            let material =
-                resolve_material(&seg.material, source, &format!("grains[{s}].material"))?;
+            let material = resolve_material(&seg.material, source, &format!("{s}.material"))?;
             let mass = material.density_mg_per_mm3 * 4.0 / 3.0 * PI * seg.radius_mm.powi(3);
             if !(mass.is_finite() && mass > 0.0) {
                 return Err(err(
-                    format!("grains[{s}]"),
+                    format!("{s}"),
                     format!(
                         "the grain mass ρ·(4/3)πR³ = {mass} mg is not a positive finite number"
                     ),
@@ -238,6 +220,7 @@ impl Chain {
             let record = GrainRecord {
                 grain: first as u32,
                 count: count as u32,
+                stride: 1,
                 radius_mm: seg.radius_mm,
                 mass_mg: mass,
                 material: material.record(),
@@ -442,6 +425,7 @@ fn grain_contact(
     ContactRecord {
         contact: first as u32,
         count: count as u32,
+        stride: 1,
         kind: ContactKind::GrainGrain,
         d_mm_us2_per_mg: Some(d),
         radius_eff_mm: r_eff,
@@ -479,6 +463,7 @@ fn wall_contact(
     ContactRecord {
         contact: k as u32,
         count: 1,
+        stride: 1,
         kind: if d.is_some() {
             kind
         } else {

@@ -14,6 +14,10 @@
 //! }
 //! ```
 //!
+//! A periodic chain is written in O(period): an entry `{"repeat": R,
+//! "grains": [segment, …]}` of `grains` stands for its segments written out
+//! R times (`crate::segments`).
+//!
 //! Besides each field's own range, the kicks are checked together
 //! (`crate::chain`): kicks on one grain add up, and the sum is at most
 //! `MAX_KICK_MM_PER_US` (1 mm/µs) in size per grain; and the largest
@@ -38,8 +42,9 @@ pub struct RunConfig {
     pub name: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
-    /// Segments from left to right.
-    pub grains: Vec<Segment>,
+    /// Segments from left to right, or patterns of them repeated
+    /// (`crate::segments`: `{"repeat": R, "grains": [...]}`).
+    pub grains: Vec<crate::segments::GrainsEntry>,
     pub walls: Walls,
     #[serde(default)]
     pub kicks: Vec<Kick>,
@@ -123,7 +128,8 @@ pub struct Segment {
 }
 
 impl Segment {
-    /// The law of segment `s`'s contacts, `None` for the Hertz law of its
+    /// The law of the contacts of segment `s` (where it was given,
+    /// `grains[3]` or `grains[1].grains[0]`), `None` for the Hertz law of its
     /// materials (no `exponent` and no `stiffness`, or `exponent` 1.5
     /// alone). A segment's law acts on every contact of its grains with
     /// the next grain to the right, and on its wall for the first (left)
@@ -132,12 +138,12 @@ impl Segment {
     pub fn law(
         &self,
         source: &str,
-        s: usize,
+        s: impl std::fmt::Display,
     ) -> Result<Option<chain_physics::power_law::Law>, SimError> {
         use chain_physics::power_law::{HERTZ_EXPONENT, Law};
         let err = |field: &str, problem: String| SimError::Config {
             path: source.into(),
-            field: format!("grains[{s}].{field}"),
+            field: format!("{s}.{field}"),
             problem,
         };
         if let Some(p) = self.exponent
@@ -316,10 +322,9 @@ impl RunConfig {
                     ),
                 )
             } else {
-                (
-                    if path == "." { String::new() } else { path },
-                    clean_serde_message(&inner.to_string()),
-                )
+                // A `grains` entry's error carries the path inside it.
+                let (field, problem) = crate::segments::join_inner_path(&path, &inner.to_string());
+                (field, clean_serde_message(&problem))
             };
             SimError::Config {
                 path: source.into(),

@@ -185,10 +185,7 @@ pub fn config_size(
     config: &crate::config::RunConfig,
     only: Option<(u32, u32)>,
 ) -> Option<(u64, u64)> {
-    let mut grains: u64 = 0;
-    for seg in &config.grains {
-        grains = grains.checked_add(u64::try_from(seg.count).ok().filter(|&c| c > 0)?)?;
-    }
+    let grains = crate::segments::grain_total(&config.grains)?;
     if grains == 0 || grains > crate::chain::MAX_GRAINS {
         return None;
     }

@@ -56,6 +56,7 @@ pub mod plan;
 pub mod presets;
 pub mod run;
 mod sample_writer;
+pub mod segments;
 pub mod simulation;
 pub mod steel_clock;
 

@@ -691,9 +691,11 @@ impl Simulation {
             config_source: source.into(),
             config: config_as_given,
             grain_count: self.chain.len() as u32,
-            grains: self.chain.grains.clone(),
+            // A periodic chain's runs as blocks of strided records: the
+            // record stays O(period) (`chain_io::runs`).
+            grains: chain_io::provenance::compact_grains(&self.chain.grains),
             walls: self.chain.walls_record(),
-            contacts: self.chain.contacts.clone(),
+            contacts: chain_io::provenance::compact_contacts(&self.chain.contacts),
             kicks: self.chain.kicks_record(),
             integrator: self.integrator_name().into(),
             kernel: self.integrator_variant().into(),

@@ -191,7 +191,7 @@ fn config(
         ensemble: None,
         name: Some(title.into()),
         description: Some(description.into()),
-        grains,
+        grains: grains.into_iter().map(Into::into).collect(),
         walls: Walls {
             left: wall.clone(),
             right: wall,

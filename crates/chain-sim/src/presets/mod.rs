@@ -11,7 +11,7 @@
 //! use chain_sim::presets;
 //!
 //! let teflon = presets::get("homogeneous-n38-teflon").unwrap();
-//! assert_eq!(teflon.config.grains[0].count, 38);
+//! assert_eq!(teflon.config.grains[0].segment().unwrap().count, 38);
 //! // On the Teflon clock: the steel sampling interval of 10 µs stretched.
 //! assert_eq!(teflon.config.sample_every_us, 39.94325872);
 //! assert!(presets::get("fig1-steel-dw19").is_none());
