@@ -6,7 +6,7 @@ recompute numbers the report shows.
 
 Checks (exit 1 on a mismatch):
   * the initial energy E0 = sum m_i v_i^2 / 2 over the t = 0 sample, with the
-    masses from chain.run.grains[] (runs of `count` identical grains), equals chain.run.initial_energy (the
+    masses from chain.run.grains[] (runs of `count` identical grains, `stride` apart), equals chain.run.initial_energy (the
     energy every figure is normalised by);
   * max |v| at t = 0 is the kick, chain.run.kicks[0].v_mm_per_us;
   * rho*D = density of grain 1 x D of contact 1: the page's "rho D of
@@ -28,7 +28,10 @@ def main() -> int:
     print(f"  run {run['name']!r}, N = {run['grain_count']}, dt = {run['time_step']['dt_us']:.6g} us, "
           f"t_end = {run['t_end_us']:g} us")
 
-    masses = pl.DataFrame({"grain": [g["grain"] + i for g in run["grains"] for i in range(g.get("count", 1))],
+    # A record stands for `count` grains from `grain` on, `stride` apart
+    # (both 1 when absent).
+    masses = pl.DataFrame({"grain": [g["grain"] + i * g.get("stride", 1)
+                                     for g in run["grains"] for i in range(g.get("count", 1))],
                            "mass_mg": [g["mass_mg"] for g in run["grains"] for _ in range(g.get("count", 1))]},
                           schema={"grain": pl.UInt32, "mass_mg": pl.Float64})
     t0 = df.filter(pl.col("t_us") == 0.0).join(masses, on="grain")

@@ -106,13 +106,10 @@ fn exercise(text: Vec<u8>, overrides: Overrides) {
 /// Ok(true) when it ran, Ok(false) when it was only planned.
 fn attempt(config: &str, overrides: &Overrides, out: &std::path::Path) -> Result<bool, String> {
     let loaded = load_config(config, overrides).map_err(|e| e.to_string())?;
-    let grains: i64 = loaded
-        .config
-        .grains
-        .iter()
-        .map(|s| s.count.max(0))
-        .fold(0i64, i64::saturating_add);
-    if grains > MOST_GRAINS_BUILT {
+    // Repeats counted; a config whose counts do not add up is refused by
+    // `Simulation::new` below.
+    let grains = chain_sim::segments::grain_total(&loaded.config.grains).unwrap_or(0);
+    if grains > MOST_GRAINS_BUILT as u64 {
         return Ok(false);
     }
     let sim = Simulation::new(&loaded.config, &loaded.source).map_err(|e| e.to_string())?;

@@ -17,6 +17,9 @@ A minimal config (units mm, µs, mg):
    \"kicks\": [{\"grain\": 1, \"v_mm_per_us\": 9.899e-5}],
    \"dt_us\": \"auto\", \"t_end_us\": 10000.0, \"sample_every_us\": 1.0}
 
+Periodic chains: a `grains` entry {\"repeat\": R, \"grains\": [segment, …]} stands for
+its segments written out R times (no repeat inside a repeat).
+
 Contact laws: a segment may add \"exponent\": p and \"stiffness\": k for F = k δ^p
 on its grains' contacts (and its wall, at an end; an interface takes the left
 segment's law), k in mg·mm^(1−p)·µs⁻²; such a chain runs on the general
