@@ -115,7 +115,7 @@ pub fn find<T: Run>(runs: &[T], i: u64) -> Option<&T> {
         runs.get((at + offset as usize).checked_sub(s as usize - 1)?)?
     };
     let (first, stride) = (found.first(), found.stride().max(1));
-    (first <= i && (i - first) % stride == 0 && (i - first) / stride < found.count())
+    (first <= i && (i - first).is_multiple_of(stride) && (i - first) / stride < found.count())
         .then_some(found)
 }
 

@@ -173,16 +173,12 @@ fn bad_repeats_are_one_line_naming_the_field() {
             "invalid type",
         ),
         (
-            format!(
-                "[{{\"repeat\": 2, \"grains\": [{{\"count\": 1, \"radius_mm\": 1.0, \"material\": \"unobtainium\"}}]}}]"
-            ),
+            r#"[{"repeat": 2, "grains": [{"count": 1, "radius_mm": 1.0, "material": "unobtainium"}]}]"#.to_owned(),
             "grains[0].grains[0].material",
             "unobtainium",
         ),
         (
-            format!(
-                "[{{\"repeat\": 2, \"grains\": [{{\"count\": 1, \"radius_mm\": 1.0, \"material\": \"stainless-steel\", \"exponent\": 2.0}}]}}]"
-            ),
+            r#"[{"repeat": 2, "grains": [{"count": 1, "radius_mm": 1.0, "material": "stainless-steel", "exponent": 2.0}]}]"#.to_owned(),
             "grains[0].grains[0].stiffness",
             "needs a stiffness",
         ),
