@@ -743,9 +743,11 @@ impl Simulation {
             config_source: source.into(),
             config: config_as_given,
             grain_count: self.chain.len() as u32,
-            grains: self.chain.grains.clone(),
+            // A periodic chain's runs as blocks of strided records: the
+            // record stays O(period) (`chain_io::runs`).
+            grains: chain_io::provenance::compact_grains(&self.chain.grains),
             walls: self.chain.walls_record(),
-            contacts: self.chain.contacts.clone(),
+            contacts: chain_io::provenance::compact_contacts(&self.chain.contacts),
             kicks: self.chain.kicks_record(),
             gravity_mm_per_us2: (self.chain.loads.gravity != 0.0)
                 .then_some(self.chain.loads.gravity),

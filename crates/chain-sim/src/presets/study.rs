@@ -154,7 +154,7 @@ fn base(title: &str, description: &str, grains: Vec<Segment>, wall: WallSpec) ->
     RunConfig {
         name: Some(title.into()),
         description: Some(description.into()),
-        grains,
+        grains: grains.into_iter().map(Into::into).collect(),
         walls: Walls {
             left: wall.clone(),
             right: wall,
