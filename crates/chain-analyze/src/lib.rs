@@ -25,6 +25,7 @@
 //! | [`fluctuation`] | σ_K (Eq. 5), κ (Eq. 6) | Fig. 5 |
 //! | [`velocities`] | velocity histogram, ⟨Σ m v²/2⟩ | Fig. 6 |
 //! | [`contacts`] | grain–grain and grain–wall contacts | Fig. 7a, c |
+//! | [`forces`] | per contact: overlap, elastic, damping and whole force | the next study (TaperChain's interface output) |
 //! | [`impulse`] | wall forces, I(t), ⟨δ^{3/2}⟩ | Figs. 7b, d, 8 |
 //! | [`spectrum`] | DCT-II of v² of one grain | Fig. 10 |
 //! | [`walls`] | grain–wall contact episodes, the ISW's dwell at the far wall | Sec. III (≈ 1600 µs at D_w = 19) |
@@ -63,6 +64,7 @@ pub mod ensemble;
 pub mod ergodicity;
 pub mod error;
 pub mod fluctuation;
+pub mod forces;
 pub mod impulse;
 pub mod ke_density;
 pub mod spectrum;

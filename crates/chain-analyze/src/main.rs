@@ -49,6 +49,9 @@ Examples:
   chain-analyze ke-density toy39.parquet -o ke.parquet \\
       --normalize kick --stride 10
 
+  # Overlap and forces of contacts 0, 19 and 38 (a damped run's damping too):
+  chain-analyze forces traj.parquet -o forces.parquet --contacts 0,19,38
+
   # Wall-contact episodes; the energy metric of Thirumalai and Mountain:
   chain-analyze walls traj.parquet -o walls.parquet
   chain-analyze ergodicity traj.parquet -o ergodicity.parquet
@@ -76,6 +79,7 @@ enum Command {
     Fluctuation(cmd::fluctuation::Args),
     Velocities(cmd::velocities::Args),
     Contacts(cmd::contacts::Args),
+    Forces(cmd::forces::Args),
     Impulse(cmd::impulse::Args),
     Spectrum(cmd::spectrum::Args),
     Summary(cmd::summary::Args),
@@ -93,6 +97,7 @@ fn main() -> ExitCode {
         Command::Fluctuation(args) => cmd::fluctuation::run(args),
         Command::Velocities(args) => cmd::velocities::run(args),
         Command::Contacts(args) => cmd::contacts::run(args),
+        Command::Forces(args) => cmd::forces::run(args),
         Command::Impulse(args) => cmd::impulse::run(args),
         Command::Spectrum(args) => cmd::spectrum::run(args),
         Command::Summary(args) => cmd::summary::run(args),

@@ -513,3 +513,92 @@ fn energy_closes_the_balance_of_damped_and_gravity_runs() {
         }
     }
 }
+
+/// `forces` against exact results: a precompressed chain at rest carries
+/// F0 on every contact (10 N = 0.01 mg·mm/µs²) to 1e-12 at every sample,
+/// with no damping share; a damped run's forces are the elastic force
+/// plus the damping's share, exactly, and never negative (clamped). Bad
+/// contact lists are one line.
+#[test]
+fn forces_carry_the_static_load_and_split_the_damping() {
+    let dir = WorkDir::new();
+    dir.write(
+        "pre.json",
+        r#"{"grains": [{"count": 5, "radius_mm": 6.0, "material": "stainless-steel"}],
+            "walls": {"left": {"material": "stainless-steel"}, "right": {"material": "stainless-steel"}},
+            "precompression": {"force_n": 10.0}, "damping": {"model": "viscous", "gamma": 3.0},
+            "t_end_us": 50.0, "sample_every_us": 5.0}"#,
+    );
+    Tool::Sim
+        .run_in(dir.root(), &["run", "pre.json", "-q", "-o", "pre.parquet"])
+        .ok();
+    Tool::Analyze
+        .run_in(dir.root(), &["forces", "pre.parquet", "-o", "f.parquet"])
+        .ok();
+    let table = common::read_table(&dir.path("f.parquet"));
+    table.assert_contract(&chain_io::tables::forces::SPEC);
+    assert_eq!(table.rows(), 11 * 6);
+    for (f, d) in table
+        .f64("force_mg_mm_per_us2")
+        .iter()
+        .zip(table.f64("damping_force_mg_mm_per_us2"))
+    {
+        assert!((f / 0.01 - 1.0).abs() < 1e-12, "{f}");
+        assert!(d.abs() < 1e-12 * 0.01, "{d}");
+    }
+    Tool::Sim
+        .run_in(
+            dir.root(),
+            &[
+                "run",
+                "preset:damped-n38-e0.95",
+                "--t-end-us",
+                "2000",
+                "-q",
+                "-o",
+                "d.parquet",
+            ],
+        )
+        .ok();
+    Tool::Analyze
+        .run_in(
+            dir.root(),
+            &[
+                "forces",
+                "d.parquet",
+                "-o",
+                "g.parquet",
+                "--contacts",
+                "0-3,38",
+                "--to-us",
+                "500",
+            ],
+        )
+        .ok();
+    let table = common::read_table(&dir.path("g.parquet"));
+    assert_eq!(table.rows(), 51 * 5);
+    let (f, e, d) = (
+        table.f64("force_mg_mm_per_us2"),
+        table.f64("elastic_force_mg_mm_per_us2"),
+        table.f64("damping_force_mg_mm_per_us2"),
+    );
+    assert!(d.iter().any(|d| *d != 0.0), "the damping acts somewhere");
+    for ((f, e), d) in f.iter().zip(&e).zip(&d) {
+        assert!(*f >= 0.0 && f - e == *d, "{f} {e} {d}");
+    }
+    assert_eq!(
+        table.result()["contacts"],
+        serde_json::json!([0, 1, 2, 3, 38])
+    );
+    for (list, needle) in [
+        ("3-1", "--contacts"),
+        ("0,39", "contact 39 is not one of 0..=38"),
+    ] {
+        let ran = Tool::Analyze.run_in(
+            dir.root(),
+            &["forces", "d.parquet", "-o", "h.parquet", "--contacts", list],
+        );
+        ran.one_line_error(Tool::Analyze, &[needle]);
+        assert!(!dir.path("h.parquet").exists());
+    }
+}

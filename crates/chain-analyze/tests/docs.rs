@@ -203,6 +203,10 @@ fn every_result_field_written_is_documented() {
             result_keys(|c| Velocities::new(c, whole(c), 5, Scale::Mass, None).unwrap()),
         ),
         ("contacts", result_keys(|c| Contacts::new(c, whole(c)))),
+        (
+            "forces",
+            result_keys(|c| chain_analyze::forces::Forces::new(c, whole(c), vec![0, 3]).unwrap()),
+        ),
         ("impulse", result_keys(|c| Impulse::new(c, whole(c)))),
         (
             "spectrum",

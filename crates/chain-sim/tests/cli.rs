@@ -286,12 +286,12 @@ fn presets_list_show_and_check() {
     assert_eq!(ran.code(), Some(1));
     ran.one_line_error(
         Tool::Sim,
-        &["no preset `nope`; `chain-sim presets` lists the 42"],
+        &["no preset `nope`; `chain-sim presets` lists the 47"],
     );
     let ran = Tool::Sim.run(&["run", "preset:fig1-steel-dw19", "-o", "x.parquet"]);
     ran.one_line_error(
         Tool::Sim,
-        &["preset:fig1-steel-dw19: no such preset; `chain-sim presets` lists the 42"],
+        &["preset:fig1-steel-dw19: no such preset; `chain-sim presets` lists the 47"],
     );
 
     let check = Tool::Sim

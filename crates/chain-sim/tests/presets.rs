@@ -56,7 +56,7 @@ fn the_generator_reproduces_every_committed_preset() {
              (run `chain-sim presets --write-to pipelines/presets`)"
         );
     }
-    assert_eq!(generated.len(), 42);
+    assert_eq!(generated.len(), 47);
 }
 
 /// The families of `presets::study`, the next study's physics.

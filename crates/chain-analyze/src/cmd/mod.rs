@@ -7,6 +7,7 @@ pub mod energy;
 pub mod ensemble;
 pub mod ergodicity;
 pub mod fluctuation;
+pub mod forces;
 pub mod impulse;
 pub mod ke_density;
 pub mod spectrum;

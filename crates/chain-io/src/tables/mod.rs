@@ -312,6 +312,46 @@ table_contract! {
 }
 
 table_contract! {
+    /// `forces`: one row per sample, member and contact asked for.
+    pub mod forces = "forces" {
+        /// sample time, µs
+        t_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
+        /// the contact k, joining grain k and k + 1 (0: the left wall, N: the right wall)
+        contact: u32,
+        /// δ_k = x_k − x_{k+1}, the walls where the run put them (negative: open)
+        overlap_mm: f64,
+        /// k δ^p of the contact's law when δ > 0, else 0
+        elastic_force_mg_mm_per_us2: f64,
+        /// F − F_el: the damping's share of the force (the clamp included; 0 when undamped)
+        damping_force_mg_mm_per_us2: f64,
+        /// F, the compressive force of the contact (never negative when clamped)
+        force_mg_mm_per_us2: f64,
+    }
+
+    /// The result of `forces`, over its time range.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Results {
+        pub from_us: f64,
+        pub to_us: f64,
+        /// Samples in the range.
+        pub samples: u64,
+        /// The contacts written per sample.
+        pub contacts: Vec<u32>,
+        /// The largest force over the range and contacts, its contact and
+        /// time (`None` without a sample).
+        pub max_force_mg_mm_per_us2: Option<f64>,
+        pub max_force_contact: Option<u32>,
+        pub max_force_t_us: Option<f64>,
+    }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
+}
+
+table_contract! {
     /// `impulse`: one row per sample (Figs. 7b, d and 8).
     pub mod impulse = "impulse" {
         /// sample time, µs
@@ -627,6 +667,7 @@ pub const ALL: &[crate::TableSpec] = &[
     fluctuation::SPEC,
     velocities::SPEC,
     contacts::SPEC,
+    forces::SPEC,
     impulse::SPEC,
     spectrum::SPEC,
     walls::SPEC,
