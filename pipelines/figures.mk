@@ -114,6 +114,22 @@ STEMS := fig1 fig2 fig3 fig4 fig5a fig5bd fig5c fig6a fig6b fig6d fig7 fig7cd fi
 
 .PHONY: all report figures $(FIGURES) quick
 
+# A figure's caption is the text of CAPTIONS/STEM.txt for its sidecar
+# STEM.json (a prerequisite of it, below SIDECARS): one paragraph, its lines
+# joined by one space, @MEMBERS@, @T_EARLY@ and @KAPPA_TAIL_FROM@ this
+# build's values; it reaches the shell in single quotes (sq). Make does not
+# expand the text it reads, so a caption may hold any character.
+CAPTIONS := pipelines/captions
+define newline
+
+
+endef
+sq = '$(subst ','\'',$(1))'
+caption-text = $(subst @MEMBERS@,$(MEMBERS),$(subst @T_EARLY@,$(T_EARLY),$(subst @KAPPA_TAIL_FROM@,$(KAPPA_TAIL_FROM),$(subst $(newline),$(space),$(file <$(1))))))
+# caption-arg FILE,TEXT: --caption 'TEXT', or make stops naming FILE.
+caption-arg = $(if $(strip $(2)),,$(error $(1): empty or missing; expected the caption's text))$(if $(findstring @,$(2)),$(error $(1): an @ other than @MEMBERS@$(comma) @T_EARLY@ or @KAPPA_TAIL_FROM@))--caption $(call sq,$(2))
+caption = $(call caption-arg,$(CAPTIONS)/$(basename $(@F)).txt,$(call caption-text,$(CAPTIONS)/$(basename $(@F)).txt))
+
 # ---------------------------------------------------------------- runs
 
 # Long runs (several analyses each): ensembles of MEMBERS realisations,
@@ -153,19 +169,19 @@ KE_FIG2 := $(foreach m,$(FIG2_HOM),$(FOUT)/fig2/ke-$(m).parquet)
 $(FOUT)/fig1/fig1.json: $(KE_FIG1) $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) heatmap $(KE_FIG1) --label-from dw \
 	    --title "Fig. 1: kinetic energy density, steel grains (N = 38, D_g = 0.0071) between soft walls" \
-	    --caption "Kinetic energy per grain over the total energy, log scale, the first $(T_EARLY) µs (preset runs shortened with --t-end-us)." \
+	    $(caption) \
 	    -o $(FOUT)/fig1/fig1 $(T1)
 $(FOUT)/fig2/fig2.json: $(KE_FIG2) $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) heatmap $(KE_FIG2) --label-from material \
 	    --title "Fig. 2: kinetic energy density, homogeneous chains (N = 38, D_w = D_g = D)" \
-	    --caption "Kinetic energy per grain over the total energy, log scale. Each panel spans $(T_EARLY) µs × (ρD/ρD_steel)^{2/5}, the same number of steps for every material." \
+	    $(caption) \
 	    -o $(FOUT)/fig2/fig2 $(T1)
 $(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) heatmap label:"3 soft grains, N = 39" $(FOUT)/fig9/ke-n39.parquet \
 	    label:"4 soft grains, N = 40" $(FOUT)/fig9/ke-n40.parquet --letters bd \
 	    --colorbar-label "kinetic energy / E_kick" \
 	    --title "Fig. 9: toy models, hard-rubber grains of half radius in a steel chain, rubber walls" \
-	    --caption "Both ends kicked towards the centre with v0 = 9.899e-5 mm/µs; kinetic energy per grain over the kick energy." \
+	    $(caption) \
 	    -o $(FOUT)/fig9/fig9 $(T1)
 
 # ---------------------------------------------------------------- per-run analyses
@@ -305,7 +321,7 @@ $(FOUT)/fig3/fig3.json: $(VMEAN_DW) $(VMEAN_HOM) $(REPORT)
 	    panel:"homogeneous, ρD ≤ 0.3" $(foreach m,$(HOM_HARD),label:$(m) $(FOUT)/fig3/mean/vmax-$(m).parquet) \
 	    panel:"homogeneous, ρD > 0.3" $(foreach m,$(HOM_SOFT),label:$(m) $(FOUT)/fig3/mean/vmax-$(m).parquet) \
 	    --title "Fig. 3: speed of the fastest grain, N = 38" \
-	    --caption "|v_max|(t), the mean over $(MEMBERS) members, with a band of ± one standard deviation across them; (a), (b) steel grains (D_g = 0.0071) with walls of prefactor D_w; (c), (d) homogeneous chains (D_w = D_g = D). Logarithmic time axis (the sample at t = 0 left out), so that the transition from the solitary wave to quasi-equilibrium (10–50 ms for steel, later for soft walls and softer materials) is visible beside the whole run." \
+	    $(caption) \
 	    -o $(FOUT)/fig3/fig3 $(T1)
 
 $(FOUT)/fig4/fig4.json: $(ERFC_DW) $(ERFC_HOM) $(FOUT)/fig4/sigma-vs-rhod.json $(FOUT)/fig4/tau-vs-rhod.json $(REPORT)
@@ -315,7 +331,7 @@ $(FOUT)/fig4/fig4.json: $(ERFC_DW) $(ERFC_HOM) $(FOUT)/fig4/sigma-vs-rhod.json $
 	    panel:"σ, homogeneous" x:rho-d y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr_members $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/sigma-vs-rhod.json slope:0.4 \
 	    panel:"τ*, homogeneous" x:rho-d y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr_members $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/tau-vs-rhod.json slope:0.4 \
 	    --title "Fig. 4: erfc fits (Eq. 4) of |v_max|(t)" \
-	    --caption "Relaxation time σ and midpoint τ* against ρD_w (steel grains) and ρD (homogeneous chains), with power-law fits and the exact-scaling slope 0.4. Fits that did not converge are left out (see the fit table)." \
+	    $(caption) \
 	    -o $(FOUT)/fig4/fig4 $(T1)
 
 FIG5_FITS := $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(FOUT)/fig5/kappa-tail-dw5.json $(FOUT)/fig5/energy-dw19.parquet
@@ -323,7 +339,7 @@ $(FOUT)/fig5/fig5a.json: $(FMEAN_DW) $(FOUT)/fig5/kappa-tail-dw5.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) kappa $(FMEAN_DW) fit:$(FOUT)/fig5/kappa-tail-dw5.json --label-from dw \
 	    --y-col kappa_mean --band-col kappa_std \
 	    --title "Fig. 5(a): running kinetic-energy fluctuation κ(t), steel grains, N = 38" \
-	    --caption "κ(t) (Eq. 6) over τ = 100 µs windows, for each wall prefactor D_w: the mean over $(MEMBERS) members, with a band of ± one standard deviation across them; black: κ∞ + A·t^(−b) fitted to the D_w = 5 tail (from $(KAPPA_TAIL_FROM) of the run on)." \
+	    $(caption) \
 	    -o $(FOUT)/fig5/fig5a $(T1)
 # κ at the end against N: Eq. (6) (the mean of per-window σ_K, the paper's
 # κ, with its fit and the −1/2 guide) beside the RMS of σ_K over the same
@@ -337,12 +353,12 @@ $(FOUT)/fig5/fig5bd.json: $(FLUCT_N_DW19) $(FLUCT_N_STEEL) $(FOUT)/fig5/kappa-vs
 	    panel:"homogeneous steel" $(KAPPA_EQ6) $(FLUCT_N_STEEL) $(KAPPA_RMS) $(FLUCT_N_STEEL) \
 	    fit:$(FOUT)/fig5/kappa-vs-n-steel.json slope:-0.5 theory:kappa-eq \
 	    --title "Fig. 5(b), (d): κ(t → ∞) against N" \
-	    --caption "κ at the end of the run against the chain length, each point the mean over $(MEMBERS) members ± its standard error: Eq. (6), the mean of the per-window σ_K (the paper's κ), with its power-law fit and the slope −1/2 guide; the RMS of σ_K over the same late windows; and the equilibrium prediction κ_eq = √(8/(9N+10)) (microcanonical, Hertz potential). The RMS lies on κ_eq; Eq. (6) sits 2–11 % below it for τ = 100 µs windows of 10 samples, the mean of square roots being below the root of the mean (an estimator property, not physics; see the page's κ rows)." \
+	    $(caption) \
 	    -o $(FOUT)/fig5/fig5bd $(T1)
 $(FOUT)/fig5/fig5c.json: $(FLUCT_HOM) $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter --x rho-d --y /kappa_final --err /across_members/kappa_final/sem --letters c $(FLUCT_HOM) \
 	    --title "Fig. 5(c): κ(t → ∞), homogeneous chains, N = 38" \
-	    --caption "κ at the end of the run (mean over $(MEMBERS) members ± its standard error), windows τ = 100 µs × (ρD/ρD_steel)^{2/5}." \
+	    $(caption) \
 	    -o $(FOUT)/fig5/fig5c $(T1)
 
 $(FOUT)/fig6/fig6a.json: $(FOUT)/fig6/vel-dw19.parquet $(FOUT)/fig6/maxwell-dw19.json $(FOUT)/fig6/vel-stainless-steel.parquet $(FOUT)/fig6/maxwell-stainless-steel.json $(REPORT)
@@ -350,21 +366,21 @@ $(FOUT)/fig6/fig6a.json: $(FOUT)/fig6/vel-dw19.parquet $(FOUT)/fig6/maxwell-dw19
 	    panel:"steel grains, D_w = 19" $(FOUT)/fig6/vel-dw19.parquet fit:$(FOUT)/fig6/maxwell-dw19.json \
 	    panel:"homogeneous steel" $(FOUT)/fig6/vel-stainless-steel.parquet fit:$(FOUT)/fig6/maxwell-stainless-steel.json \
 	    --title "Fig. 6(a), (c): velocity distributions deep in quasi-equilibrium" \
-	    --caption "Histogram of the grain velocities over the last 10 % of the run, with the Maxwell–Boltzmann fit (zero mean)." \
+	    $(caption) \
 	    -o $(FOUT)/fig6/fig6a $(T1)
 $(FOUT)/fig6/fig6b.json: $(MAXWELL_DW) $(VEL_DW) $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) means --x dw --letters b \
 	    series:"⟨Σ m v²/2⟩" y:/mean_kinetic_mg_mm2_per_us2 $(VEL_DW) \
 	    series:"N k_BT/2" y:/derived/kinetic_from_t_mg_mm2_per_us2/value err:/derived/kinetic_from_t_mg_mm2_per_us2/stderr $(MAXWELL_DW) \
 	    --title "Fig. 6(b): kinetic energy from T and from the velocities, steel grains" \
-	    --caption "Last 10 % of each run; N k_BT/2 from the Maxwell–Boltzmann fit against ⟨Σ m v²/2⟩." \
+	    $(caption) \
 	    -o $(FOUT)/fig6/fig6b $(T1)
 $(FOUT)/fig6/fig6d.json: $(MAXWELL_HOM) $(VEL_HOM) $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter --x rho-d --letters d \
 	    series:"⟨Σ m v²/2⟩" y:/mean_kinetic_mg_mm2_per_us2 $(VEL_HOM) \
 	    series:"N k_BT/2" y:/derived/kinetic_from_t_mg_mm2_per_us2/value err:/derived/kinetic_from_t_mg_mm2_per_us2/stderr $(MAXWELL_HOM) \
 	    --title "Fig. 6(d): kinetic energy from T and from the velocities, homogeneous chains" \
-	    --caption "Last 10 % of each run (log–log: the same kick speed gives each material a different energy)." \
+	    $(caption) \
 	    -o $(FOUT)/fig6/fig6d $(T1)
 
 $(FOUT)/fig7/fig7.json: $(CONTACTS_DW) $(IMPULSE_DW) $(FOUT)/fig7/impulse-line-dw19.json $(REPORT)
@@ -373,7 +389,7 @@ $(FOUT)/fig7/fig7.json: $(CONTACTS_DW) $(IMPULSE_DW) $(FOUT)/fig7/impulse-line-d
 	    series:grain–wall y:/grain_wall_mean err:/grain_wall_std $(CONTACTS_DW) \
 	    panel:"impulse slope, steel grains" y:abs:/impulse_slope_right_mg_mm_per_us2 $(IMPULSE_DW) \
 	    --title "Fig. 7(a), (b): contacts and wall impulse deep in quasi-equilibrium, steel grains" \
-	    --caption "Last 10 % of each run: mean ± std of the number of contacts, and the least-squares slope of the right-wall impulse I(t)." \
+	    $(caption) \
 	    -o $(FOUT)/fig7/fig7 $(T1)
 $(FOUT)/fig7/fig7cd.json: $(CONTACTS_HOM) $(IMPULSE_HOM) $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) means --x rho-d --letters cd \
@@ -381,7 +397,7 @@ $(FOUT)/fig7/fig7cd.json: $(CONTACTS_HOM) $(IMPULSE_HOM) $(REPORT)
 	    series:grain–wall y:/grain_wall_mean err:/grain_wall_std $(CONTACTS_HOM) \
 	    panel:"impulse slope, homogeneous" y:abs:/impulse_slope_right_mg_mm_per_us2 $(IMPULSE_HOM) \
 	    --title "Fig. 7(c), (d): contacts and wall impulse deep in quasi-equilibrium, homogeneous chains" \
-	    --caption "Last 10 % of each run." \
+	    $(caption) \
 	    -o $(FOUT)/fig7/fig7cd $(T1)
 
 $(FOUT)/fig8/fig8.json: $(IMPULSE_DW) $(IMPULSE_HOM) $(FOUT)/fig8/delta32-soft.json $(FOUT)/fig8/delta32-homogeneous.json $(REPORT)
@@ -389,14 +405,14 @@ $(FOUT)/fig8/fig8.json: $(IMPULSE_DW) $(IMPULSE_HOM) $(FOUT)/fig8/delta32-soft.j
 	    series:"soft walls (steel grains)" $(IMPULSE_DW) series:homogeneous x:rho-d $(IMPULSE_HOM) \
 	    fit:$(FOUT)/fig8/delta32-soft.json fit:$(FOUT)/fig8/delta32-homogeneous.json \
 	    --title "Fig. 8: end-grain–wall overlap ⟨δ^{3/2}⟩ against ρD_w" \
-	    --caption "From the mean right-wall force over the last 10 % of each run; quadratic (log–log) fit for the soft walls, power law for the homogeneous chains (exact scaling: slope 0.6)." \
+	    $(caption) \
 	    -o $(FOUT)/fig8/fig8 $(T1)
 
 $(FOUT)/fig10/fig10.json: $(FOUT)/fig10/spectrum-n39.parquet $(FOUT)/fig10/spectrum-n40.parquet $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) spectrum label:"grain 19, N = 39 (3 soft grains)" $(FOUT)/fig10/spectrum-n39.parquet \
 	    label:"grain 21, N = 40 (4 soft grains)" $(FOUT)/fig10/spectrum-n40.parquet --x-range 0:8000 \
 	    --title "Fig. 10: DCT of v² of a soft grain, the first 100 000 µs" \
-	    --caption "Discrete cosine transform (DCT-II) of the squared speed; components below 200 Hz removed." \
+	    $(caption) \
 	    -o $(FOUT)/fig10/fig10 $(T1)
 
 # Fig. 11: the scaling collapse of the homogeneous chains.
@@ -405,7 +421,7 @@ $(FOUT)/fig11/fig11.json: $(VMEAN_HOM) $(REPORT)
 	    --x-label "t / (ρD/ρD_steel)^{2/5} (ms, steel clock)" --y-label "|v_max| / v0, mean over members" \
 	    $(foreach m,$(HOM),label:$(m) $(FOUT)/fig3/mean/vmax-$(m).parquet) \
 	    --title "Fig. 11: the scaling collapse, homogeneous chains, N = 38" \
-	    --caption "Ensemble-mean |v_max|/v0 ($(MEMBERS) members) against t/(ρD/ρD_steel)^{2/5}, every homogeneous material on one panel (the clock factor of each run's chain.run, v0 its kick). At a fixed kick and radius the Hertz law makes each chain an exact time-rescaling of the steel one, so the curves fall on one: the exact scaling, shown. A violation would be a curve that leaves the others by more than the members' spread (Fig. 3's bands) — a transition shifted in scaled time, or a different plateau — which would point at a run not on its material's clock (time step, sampling, walls) rather than at physics." \
+	    $(caption) \
 	    -o $(FOUT)/fig11/fig11 $(T1)
 
 # Fig. 12: the initial solitary wave at the far wall (chain-analyze walls),
@@ -419,7 +435,7 @@ $(FOUT)/fig12/fig12.json: $(WALLS_DW) $(REPORT)
 	    series:"two-body Hertz bounce: width at half maximum" y:/hertz_half_width_us $(WALLS_DW) \
 	    series:"two-body Hertz contact time" y:/hertz_contact_time_us $(WALLS_DW) \
 	    --title "Fig. 12: the initial solitary wave at the far wall against D_w" \
-	    --caption "From chain-analyze walls on the first 10 000 µs of each run (sampled every 2 µs): the width at half maximum of the end grain's first overlap pulse on the far wall, beside the same width and the full contact time of a two-body Hertz bounce of the end grain on that wall at its measured incoming speed (chain-physics). Where the two widths meet, the wave rebounds as a single grain would; the paper's ≈ 1600 µs at D_w = 19 is the two-body contact time there (the page's rebound row)." \
+	    $(caption) \
 	    -o $(FOUT)/fig12/fig12 $(T1)
 
 # Fig. 13: ergodicity deep in QEQ (Thirumalai-Mountain metric on the kinetic
@@ -434,7 +450,7 @@ $(FOUT)/fig13/fig13.json: $(ERG_MEAN) $(ERGODICITY:%=$(FOUT)/fig13/ergodicity-%.
 	    label:"steel grains, D_w = 19" $(FOUT)/fig13/mean/ergodicity-dw19.parquet \
 	    label:"homogeneous steel" $(FOUT)/fig13/mean/ergodicity-stainless-steel.parquet \
 	    --title "Fig. 13: ergodicity deep in QEQ, N = 38" \
-	    --caption "The Thirumalai–Mountain energy metric Ω(t) = (1/N) Σ_i (ē_i(t) − ⟨ē(t)⟩)² of the grains' kinetic energies time-averaged from t₀ = 20 ms: Ω(t₀)/Ω(t) grows linearly in t for an ergodic system, its slope the rate. The mean over $(MEMBERS) members, with a band of ± one standard deviation. Verdicts (the page's ergodicity rows; each table's chain.analyze.result): ergodic when the members' mean ratio has a positive slope with R² ≥ 0.9 and every grain's late time average lies within 3.5 combined standard errors of the ensemble average." \
+	    $(caption) \
 	    -o $(FOUT)/fig13/fig13 $(T1)
 
 # ---------------------------------------------------------------- targets
@@ -460,6 +476,7 @@ SIDECARS := $(FOUT)/fig1/fig1.json $(FOUT)/fig2/fig2.json $(FOUT)/fig3/fig3.json
             $(FOUT)/fig7/fig7.json $(FOUT)/fig7/fig7cd.json $(FOUT)/fig8/fig8.json \
             $(FOUT)/fig9/fig9.json $(FOUT)/fig10/fig10.json $(FOUT)/fig11/fig11.json \
             $(FOUT)/fig12/fig12.json $(FOUT)/fig13/fig13.json
+$(foreach f,$(SIDECARS),$(eval $(f): $(CAPTIONS)/$(basename $(notdir $(f))).txt))
 
 $(FOUT)/report/index.html: $(SIDECARS) $(FIG5_FITS) data/paper-values.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) page --figures $(FOUT) --values data/paper-values.json --fits $(FOUT) -o $@ \
