@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use crate::data::{Data, Range};
 use crate::error::{Error, Result};
 use crate::model::Model;
-use crate::model::Start;
+use crate::model::{ParamSpec, Start};
 use crate::result::{
     CoarseStage, DerivedValue, FitResult, FittedRange, ParamValue, Provenance, SCHEMA,
     SolverReport, StartRecord, Statistics, Uncertainty,
@@ -140,6 +140,8 @@ pub fn fit_from(
         .map(|(r, c)| (r, c.expect("asked for")))
 }
 
+/// The steps of a fit: the points, the solve, the covariance, the values
+/// and the report, each below.
 fn fit_core(
     model: &dyn Model,
     raw: &Data,
@@ -151,8 +153,6 @@ fn fit_core(
 ) -> Result<(FitResult, Option<Curve>)> {
     let (points, n_selected) = points(raw, x_column, y_column, opts)?;
     let prepared = model.prepare(&points, x_column, y_column)?;
-    let specs = model.params();
-    let m = specs.len();
     let starts = match starts {
         Some(s) => s,
         None => model.starts(&prepared)?,
@@ -162,6 +162,8 @@ fn fit_core(
         model: model.name().to_owned(),
         problem,
     };
+    let specs = model.params();
+    let names: Vec<String> = specs.iter().map(|s| s.name.clone()).collect();
     let weights: Option<Vec<f64>> = prepared
         .err
         .as_ref()
@@ -175,77 +177,209 @@ fn fit_core(
             "the solution is not finite ({p:?}); the data do not determine this model"
         )));
     }
+    let at =
+        at_solution(model, &prepared, w, &sol, &p, want_curve, names.len()).map_err(solver_err)?;
+    let errors = covariance(&at, prepared.err.is_some(), &names, &p).map_err(solver_err)?;
+    let parameters = parameter_values(&specs, &p, &errors.se);
+    let derived = derived_values(model, &p, &errors.cov, &names).map_err(solver_err)?;
+    let mut warnings = model.warnings(&prepared, &p, &errors.se);
+    if !sol.converged {
+        warnings.push(format!("the solver did not converge: {}", sol.termination));
+    }
+    let curve = at
+        .fitted
+        .as_deref()
+        .filter(|_| want_curve)
+        .map(|fitted| fitted_curve(model, &points, &prepared, fitted));
+    let result = FitResult {
+        schema: SCHEMA.into(),
+        model: model.name().into(),
+        formula: model.formula(),
+        fit_space: model.fit_space().into(),
+        x_column: x_column.into(),
+        y_column: y_column.into(),
+        input: raw.input.clone(),
+        selection: Vec::new(),
+        parameter_order: names.clone(),
+        parameters,
+        covariance: errors.cov,
+        derived,
+        statistics: statistics(&at.good, names.len(), errors.chi_squared),
+        range: fitted_range(opts, &points, n_selected),
+        solver: solver_report(&sol, starts.len(), &names),
+        uncertainty: errors.uncertainty,
+        settings: model.settings(),
+        warnings,
+        provenance: Provenance::default(),
+    };
+    Ok((result, curve))
+}
 
-    // The sums at the solution (JᵀWJ, RSS): the solver's last evaluation
-    // when it is at this point and nothing more is needed, else one pass
-    // (which also gives the fitted values).
-    let (sums, fitted, good) = match &sol.sums {
-        Some(s) if p == sol.params && w.is_none() && !want_curve => {
-            let good = Goodness::from_rss(&prepared.y, s.rss, m);
-            (s.clone(), None, good)
-        }
+/// The goodness of fit of `m` parameters, with χ² when the fit was weighted.
+fn statistics(good: &Goodness, m: usize, chi_squared: Option<f64>) -> Statistics {
+    let dof = good.dof();
+    Statistics {
+        n_points: good.n,
+        n_parameters: m,
+        dof,
+        rss: good.rss,
+        tss: good.tss,
+        r_squared: good.r_squared(),
+        residual_std: good.residual_std(),
+        chi_squared,
+        chi_squared_reduced: chi_squared.map(|c| c / dof as f64),
+    }
+}
+
+/// The range asked for and the one the fitted points span.
+fn fitted_range(opts: &FitOptions, points: &Data, n_selected: usize) -> FittedRange {
+    let (x_first, x_last) = points
+        .x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    FittedRange {
+        requested_lo: opts.range.lo,
+        requested_hi: opts.range.hi,
+        x_first,
+        x_last,
+        n_selected,
+        envelope_width: opts.envelope,
+    }
+}
+
+/// The sums at the solution (JᵀWJ, RSS), the fitted values when they were
+/// computed, and the goodness of fit.
+struct AtSolution {
+    sums: solver::Sums,
+    fitted: Option<Vec<f64>>,
+    good: Goodness,
+}
+
+/// [`AtSolution`] at `p`: the solver's last evaluation when it is at this
+/// point and nothing more is needed, else one pass (which also gives the
+/// fitted values).
+fn at_solution(
+    model: &dyn Model,
+    prepared: &Data,
+    w: Option<&[f64]>,
+    sol: &solver::Solution,
+    p: &[f64],
+    want_curve: bool,
+    m: usize,
+) -> std::result::Result<AtSolution, String> {
+    match &sol.sums {
+        Some(s) if p == sol.params && w.is_none() && !want_curve => Ok(AtSolution {
+            sums: s.clone(),
+            fitted: None,
+            good: Goodness::from_rss(&prepared.y, s.rss, m),
+        }),
         _ => {
             let mut fitted = vec![0.0; prepared.len()];
-            let s = solver::accumulate(model, &prepared.x, &prepared.y, w, &p, Some(&mut fitted))
-                .ok_or_else(|| solver_err("the model is not finite at the solution".into()))?;
+            let sums = solver::accumulate(model, &prepared.x, &prepared.y, w, p, Some(&mut fitted))
+                .ok_or_else(|| "the model is not finite at the solution".to_owned())?;
             let good = Goodness::new(&prepared.y, &fitted, m);
-            (s, Some(fitted), good)
+            Ok(AtSolution {
+                sums,
+                fitted: Some(fitted),
+                good,
+            })
         }
-    };
+    }
+}
+
+/// The parameters' covariance, standard errors, what they mean, and χ²
+/// (a weighted fit's).
+struct Errors {
+    cov: Vec<Vec<f64>>,
+    se: Vec<f64>,
+    uncertainty: Uncertainty,
+    chi_squared: Option<f64>,
+}
+
+/// (JᵀWJ)⁻¹: as it stands when errors were given (the errors taken as
+/// exact), else scaled by the residual variance.
+fn covariance(
+    at: &AtSolution,
+    weighted: bool,
+    names: &[String],
+    p: &[f64],
+) -> std::result::Result<Errors, String> {
+    let m = names.len();
     let jtj: Vec<Vec<f64>> = (0..m)
-        .map(|a| sums.h[a * m..(a + 1) * m].to_vec())
+        .map(|a| at.sums.h[a * m..(a + 1) * m].to_vec())
         .collect();
-    let names: Vec<String> = specs.iter().map(|s| s.name.clone()).collect();
     let inv = invert_spd(&jtj).ok_or_else(|| {
-        solver_err(format!(
+        format!(
             "the parameters are not identifiable: JᵀJ is singular at the solution {}",
-            fmt_params(&names, &p)
-        ))
+            fmt_params(names, p)
+        )
     })?;
-    let (cov_scale, uncertainty, chi2) = match &prepared.err {
-        // Errors given: (JᵀWJ)⁻¹ as it stands (the errors taken as exact).
-        Some(_) => (
+    let (cov_scale, uncertainty, chi_squared) = if weighted {
+        (
             1.0,
             Uncertainty {
                 method: "weights".into(),
                 note: WEIGHTS_NOTE.into(),
                 ..Uncertainty::classical()
             },
-            Some(sums.rss),
-        ),
-        None => (good.residual_variance(), Uncertainty::classical(), None),
+            Some(at.sums.rss),
+        )
+    } else {
+        (at.good.residual_variance(), Uncertainty::classical(), None)
     };
     let cov: Vec<Vec<f64>> = inv
         .iter()
         .map(|r| r.iter().map(|v| v * cov_scale).collect())
         .collect();
     let se: Vec<f64> = (0..m).map(|k| cov[k][k].max(0.0).sqrt()).collect();
+    Ok(Errors {
+        cov,
+        se,
+        uncertainty,
+        chi_squared,
+    })
+}
 
-    let mut parameters = BTreeMap::new();
-    for (k, spec) in specs.iter().enumerate() {
-        parameters.insert(
-            spec.name.clone(),
-            ParamValue {
-                value: p[k],
-                stderr: se[k],
-                stderr_members: None,
-                unit: spec.unit.clone(),
-                description: spec.description.clone(),
-            },
-        );
-    }
-    let derived = model.derived(&p, &cov);
-    // A derived value that is not a number is a failed fit, not a result
-    // with a `null` in it.
+/// Each parameter's value and standard error, with its unit and meaning.
+fn parameter_values(specs: &[ParamSpec], p: &[f64], se: &[f64]) -> BTreeMap<String, ParamValue> {
+    specs
+        .iter()
+        .enumerate()
+        .map(|(k, spec)| {
+            (
+                spec.name.clone(),
+                ParamValue {
+                    value: p[k],
+                    stderr: se[k],
+                    stderr_members: None,
+                    unit: spec.unit.clone(),
+                    description: spec.description.clone(),
+                },
+            )
+        })
+        .collect()
+}
+
+/// The model's derived quantities at `p`. One that is not a number is a
+/// failed fit, not a result with a `null` in it.
+fn derived_values(
+    model: &dyn Model,
+    p: &[f64],
+    cov: &[Vec<f64>],
+    names: &[String],
+) -> std::result::Result<BTreeMap<String, DerivedValue>, String> {
+    let derived = model.derived(p, cov);
     if let Some(d) = derived.iter().find(|d| !d.value.is_finite()) {
-        return Err(solver_err(format!(
+        return Err(format!(
             "the derived {} is {} at the solution {}",
             d.name,
             d.value,
-            fmt_params(&names, &p)
-        )));
+            fmt_params(names, p)
+        ));
     }
-    let derived = derived
+    Ok(derived
         .into_iter()
         .map(|d| {
             (
@@ -259,51 +393,47 @@ fn fit_core(
                 },
             )
         })
-        .collect();
-    let mut warnings = model.warnings(&prepared, &p, &se);
-    if !sol.converged {
-        warnings.push(format!("the solver did not converge: {}", sol.termination));
+        .collect())
+}
+
+/// The fitted points in the input's units. The points as given, in the
+/// prepared (x-sorted) order: every prepare() sorts stably by a monotone
+/// map of x, so sorting the input points by x gives the same order (no
+/// round trip through log10).
+fn fitted_curve(model: &dyn Model, points: &Data, prepared: &Data, fitted: &[f64]) -> Curve {
+    let mut sorted = points.clone();
+    sorted.sort_by_x();
+    let (cx, cy) = if sorted.rows == prepared.rows {
+        (sorted.x, sorted.y)
+    } else {
+        (
+            prepared
+                .x
+                .iter()
+                .map(|&x| model.to_input(x, true))
+                .collect(),
+            prepared
+                .y
+                .iter()
+                .map(|&y| model.to_input(y, false))
+                .collect(),
+        )
+    };
+    Curve {
+        x: cx,
+        y: cy,
+        fitted: fitted.iter().map(|&f| model.to_input(f, false)).collect(),
+        residual: prepared.y.iter().zip(fitted).map(|(y, f)| y - f).collect(),
     }
-    let (x_first, x_last) = points
-        .x
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    let curve = fitted.filter(|_| want_curve).map(|fitted| {
-        // The points as given, in the prepared (x-sorted) order: every
-        // prepare() sorts stably by a monotone map of x, so sorting the
-        // input points by x gives the same order (no round trip through
-        // log10).
-        let mut sorted = points.clone().into_owned();
-        sorted.sort_by_x();
-        let (cx, cy) = if sorted.rows == prepared.rows {
-            (sorted.x, sorted.y)
-        } else {
-            (
-                prepared
-                    .x
-                    .iter()
-                    .map(|&x| model.to_input(x, true))
-                    .collect(),
-                prepared
-                    .y
-                    .iter()
-                    .map(|&y| model.to_input(y, false))
-                    .collect(),
-            )
-        };
-        Curve {
-            x: cx,
-            y: cy,
-            fitted: fitted.iter().map(|&f| model.to_input(f, false)).collect(),
-            residual: prepared.y.iter().zip(&fitted).map(|(y, f)| y - f).collect(),
-        }
-    });
+}
+
+/// The solver's part of the result: the chosen start, the totals over
+/// every start, and each start's record.
+fn solver_report(sol: &solver::Solution, starts_tried: usize, names: &[String]) -> SolverReport {
     let named = |v: &[f64]| -> BTreeMap<String, f64> {
         names.iter().cloned().zip(v.iter().copied()).collect()
     };
-    let starts_report: Vec<StartRecord> = sol
+    let starts = sol
         .starts
         .iter()
         .enumerate()
@@ -323,65 +453,26 @@ fn fit_core(
             chosen: i == sol.chosen,
         })
         .collect();
-    let dof = good.dof();
-    let result = FitResult {
-        schema: SCHEMA.into(),
-        model: model.name().into(),
-        formula: model.formula(),
-        fit_space: model.fit_space().into(),
-        x_column: x_column.into(),
-        y_column: y_column.into(),
-        input: raw.input.clone(),
-        selection: Vec::new(),
-        parameter_order: names.clone(),
-        parameters,
-        covariance: cov,
-        derived,
-        statistics: Statistics {
-            n_points: good.n,
-            n_parameters: m,
-            dof,
-            rss: good.rss,
-            tss: good.tss,
-            r_squared: good.r_squared(),
-            residual_std: good.residual_std(),
-            chi_squared: chi2,
-            chi_squared_reduced: chi2.map(|c| c / dof as f64),
+    SolverReport {
+        method: solver::METHOD.into(),
+        status: if sol.converged {
+            "converged".into()
+        } else {
+            "not-converged".into()
         },
-        range: FittedRange {
-            requested_lo: opts.range.lo,
-            requested_hi: opts.range.hi,
-            x_first,
-            x_last,
-            n_selected,
-            envelope_width: opts.envelope,
-        },
-        solver: SolverReport {
-            method: solver::METHOD.into(),
-            status: if sol.converged {
-                "converged".into()
-            } else {
-                "not-converged".into()
-            },
-            converged: sol.converged,
-            termination: sol.termination.clone(),
-            // Every start's together (on purpose: the chosen start's alone
-            // hid the iterations the others spent); each start's are in
-            // `starts`.
-            iterations: sol.total_iterations(),
-            cost_evaluations: sol.total_evaluations(),
-            starts_tried: starts.len(),
-            start: named(&sol.start),
-            total_iterations: sol.total_iterations(),
-            total_evaluations: sol.total_evaluations(),
-            starts: starts_report,
-        },
-        uncertainty,
-        settings: model.settings(),
-        warnings,
-        provenance: Provenance::default(),
-    };
-    Ok((result, curve))
+        converged: sol.converged,
+        termination: sol.termination.clone(),
+        // Every start's together (on purpose: the chosen start's alone
+        // hid the iterations the others spent); each start's are in
+        // `starts`.
+        iterations: sol.total_iterations(),
+        cost_evaluations: sol.total_evaluations(),
+        starts_tried,
+        start: named(&sol.start),
+        total_iterations: sol.total_iterations(),
+        total_evaluations: sol.total_evaluations(),
+        starts,
+    }
 }
 
 /// What `stderr` of a weighted fit means.

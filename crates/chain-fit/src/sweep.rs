@@ -124,6 +124,20 @@ fn str_col(v: Vec<Option<String>>) -> ArrayRef {
     Arc::new(StringArray::from(v))
 }
 
+/// The columns of a table being built, in order.
+#[derive(Default)]
+struct Columns {
+    fields: Vec<Field>,
+    arrays: Vec<ArrayRef>,
+}
+
+impl Columns {
+    fn push(&mut self, name: &str, dt: DataType, nullable: bool, col: ArrayRef) {
+        self.fields.push(Field::new(name, dt, nullable));
+        self.arrays.push(col);
+    }
+}
+
 /// Writes the sweep table. `params` are the model's parameter names (one
 /// value column and one `_se` column each); the derived quantities of the
 /// successful fits get columns too. Returns the number of rows whose fit
@@ -134,42 +148,59 @@ pub fn write_sweep(
     rows: &[SweepRow],
     metadata: Vec<(String, String)>,
 ) -> Result<usize> {
-    let mut fields: Vec<Field> = Vec::new();
-    let mut cols: Vec<ArrayRef> = Vec::new();
-    let mut push = |name: &str, dt: DataType, nullable: bool, col: ArrayRef| {
-        fields.push(Field::new(name, dt, nullable));
-        cols.push(col);
-    };
-    let ok = |r: &SweepRow| r.outcome.as_ref().ok().cloned();
-    let results: Vec<Option<FitResult>> = rows.iter().map(ok).collect();
-    push(
+    let results: Vec<Option<FitResult>> = rows
+        .iter()
+        .map(|r| r.outcome.as_ref().ok().cloned())
+        .collect();
+    let mut cols = Columns::default();
+    cols.push(
         col::input,
         DataType::Utf8,
         false,
         str_col(rows.iter().map(|r| Some(r.input.clone())).collect()),
     );
-    // The group-by column under its own name: numbers if every value is one.
-    if let Some(group_col) = rows
+    push_group(&mut cols, rows);
+    push_outcome(&mut cols, rows, &results);
+    push_statistics(&mut cols, &results);
+    push_parameters(&mut cols, params, &results);
+    push_derived(&mut cols, params, &results);
+    push_run(&mut cols, rows);
+    write_table(target, cols, rows.len(), metadata)?;
+    Ok(results
+        .iter()
+        .filter(|r| !r.as_ref().is_some_and(|f| f.solver.converged))
+        .count())
+}
+
+/// The group-by column under its own name: numbers if every value is one.
+fn push_group(cols: &mut Columns, rows: &[SweepRow]) {
+    let Some(group_col) = rows
         .iter()
         .find_map(|r| r.group.as_ref().map(|g| g.column.clone()))
-    {
-        let values: Vec<Option<String>> = rows
-            .iter()
-            .map(|r| r.group.as_ref().map(|g| g.value.clone()))
-            .collect();
-        let nums: Option<Vec<Option<f64>>> = values
-            .iter()
-            .map(|v| match v {
-                Some(s) => s.parse::<f64>().ok().map(Some),
-                None => Some(None),
-            })
-            .collect();
-        match nums {
-            Some(n) => push(&group_col, DataType::Float64, true, f64_col(n)),
-            None => push(&group_col, DataType::Utf8, true, str_col(values)),
-        }
+    else {
+        return;
+    };
+    let values: Vec<Option<String>> = rows
+        .iter()
+        .map(|r| r.group.as_ref().map(|g| g.value.clone()))
+        .collect();
+    let nums: Option<Vec<Option<f64>>> = values
+        .iter()
+        .map(|v| match v {
+            Some(s) => s.parse::<f64>().ok().map(Some),
+            None => Some(None),
+        })
+        .collect();
+    match nums {
+        Some(n) => cols.push(&group_col, DataType::Float64, true, f64_col(n)),
+        None => cols.push(&group_col, DataType::Utf8, true, str_col(values)),
     }
-    push(
+}
+
+/// What each fit selected and how it ended: selection, status, converged,
+/// error, iterations.
+fn push_outcome(cols: &mut Columns, rows: &[SweepRow], results: &[Option<FitResult>]) {
+    cols.push(
         col::selection,
         DataType::Utf8,
         true,
@@ -187,7 +218,7 @@ pub fn write_sweep(
                 .collect(),
         ),
     );
-    push(
+    cols.push(
         col::status,
         DataType::Utf8,
         false,
@@ -203,7 +234,7 @@ pub fn write_sweep(
                 .collect(),
         ),
     );
-    push(
+    cols.push(
         col::converged,
         DataType::Boolean,
         false,
@@ -214,7 +245,7 @@ pub fn write_sweep(
                 .collect::<Vec<bool>>(),
         )),
     );
-    push(
+    cols.push(
         col::error,
         DataType::Utf8,
         true,
@@ -224,7 +255,7 @@ pub fn write_sweep(
                 .collect(),
         ),
     );
-    push(
+    cols.push(
         col::iterations,
         DataType::UInt64,
         true,
@@ -235,7 +266,12 @@ pub fn write_sweep(
                 .collect::<Vec<_>>(),
         )),
     );
-    push(
+}
+
+/// The fit's points, range and goodness: n_points, x_first, x_last,
+/// r_squared, residual_std.
+fn push_statistics(cols: &mut Columns, results: &[Option<FitResult>]) {
+    cols.push(
         col::n_points,
         DataType::UInt64,
         true,
@@ -254,14 +290,17 @@ pub fn write_sweep(
         (col::residual_std, |f| f.statistics.residual_std),
     ];
     for (name, get) in stats {
-        push(
+        cols.push(
             name,
             DataType::Float64,
             true,
             f64_col(results.iter().map(|r| r.as_ref().map(get)).collect()),
         );
     }
-    // Each parameter's value, classical s.e. and jackknife s.e., in that order.
+}
+
+/// Each parameter's value, classical s.e. and jackknife s.e., in that order.
+fn push_parameters(cols: &mut Columns, params: &[String], results: &[Option<FitResult>]) {
     let per_parameter: [(&str, ParamField); 3] = [
         ("", |v| Some(v.value)),
         (SE_SUFFIX, |v| Some(v.stderr)),
@@ -269,7 +308,7 @@ pub fn write_sweep(
     ];
     for p in params {
         for (suffix, field) in per_parameter {
-            push(
+            cols.push(
                 &format!("{p}{suffix}"),
                 DataType::Float64,
                 true,
@@ -282,6 +321,12 @@ pub fn write_sweep(
             );
         }
     }
+}
+
+/// Each derived quantity of the successful fits (in the order first met,
+/// none that is also a parameter): value, classical s.e. and jackknife
+/// s.e., as the parameters'.
+fn push_derived(cols: &mut Columns, params: &[String], results: &[Option<FitResult>]) {
     let mut derived: Vec<String> = Vec::new();
     for f in results.iter().flatten() {
         for k in f.derived.keys() {
@@ -290,8 +335,6 @@ pub fn write_sweep(
             }
         }
     }
-    // Each derived quantity's value, classical s.e. and jackknife s.e., as
-    // the parameters'.
     let per_derived: [(&str, DerivedField); 3] = [
         ("", |v| Some(v.value)),
         (SE_SUFFIX, |v| v.stderr),
@@ -299,7 +342,7 @@ pub fn write_sweep(
     ];
     for d in &derived {
         for (suffix, field) in per_derived {
-            push(
+            cols.push(
                 &format!("{d}{suffix}"),
                 DataType::Float64,
                 true,
@@ -312,8 +355,12 @@ pub fn write_sweep(
             );
         }
     }
+}
+
+/// The run columns ([`RUN_COLUMNS`]) from each input's `chain.run`.
+fn push_run(cols: &mut Columns, rows: &[SweepRow]) {
     let runs: Vec<Option<&RunRecord>> = rows.iter().map(|r| r.run.as_ref()).collect();
-    push(
+    cols.push(
         col::run_name,
         DataType::Utf8,
         true,
@@ -323,7 +370,7 @@ pub fn write_sweep(
                 .collect(),
         ),
     );
-    push(
+    cols.push(
         col::grain_count,
         DataType::UInt32,
         true,
@@ -347,23 +394,29 @@ pub fn write_sweep(
         }),
     ];
     for (name, get) in run_cols {
-        push(
+        cols.push(
             name,
             DataType::Float64,
             true,
             f64_col(runs.iter().map(|r| r.and_then(get)).collect()),
         );
     }
-    let schema = Arc::new(Schema::new(fields));
-    let batch = RecordBatch::try_new(schema.clone(), cols).map_err(|e| Error::Output {
+}
+
+/// Writes `cols` as one batch of `n_rows` rows with `metadata`.
+fn write_table(
+    target: &OutputTarget,
+    cols: Columns,
+    n_rows: usize,
+    metadata: Vec<(String, String)>,
+) -> Result<()> {
+    let schema = Arc::new(Schema::new(cols.fields));
+    let batch = RecordBatch::try_new(schema.clone(), cols.arrays).map_err(|e| Error::Output {
         path: target.display_name(),
         problem: format!("cannot build the sweep table ({e})"),
     })?;
-    let mut w = TableWriter::create(target, schema, writer_properties(rows.len().max(1)))?;
+    let mut w = TableWriter::create(target, schema, writer_properties(n_rows.max(1)))?;
     w.write(&batch)?;
     w.finish(metadata)?;
-    Ok(results
-        .iter()
-        .filter(|r| !r.as_ref().is_some_and(|f| f.solver.converged))
-        .count())
+    Ok(())
 }
