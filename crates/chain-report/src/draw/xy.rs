@@ -245,6 +245,18 @@ pub fn draw_panel<DB: DrawingBackend>(
     }
 }
 
+/// Labels a drawn series in the legend (with the legend mark `$legend`)
+/// when it has a label.
+macro_rules! with_label {
+    ($anno:expr, $label:expr, $legend:expr) => {{
+        let anno = $anno;
+        if let Some(l) = $label {
+            anno.label(l).legend($legend);
+        }
+    }};
+}
+
+/// One panel on its axes: the frame, every series, the legend.
 fn draw_in<DB, X, Y>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
@@ -257,7 +269,56 @@ where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (x0, x1) = (xr.range().start, xr.range().end);
+    let (y0, y1) = (yr.range().start, yr.range().end);
+    let mut chart = frame(area, panel, caption, xr, yr)?;
+    let axes = (panel.x_log, panel.y_log);
+    let mut labelled = false;
+    for (i, s) in panel.series.iter().enumerate() {
+        let color = style::color(s.color.unwrap_or(i));
+        let n = s.x.len().min(s.y.len());
+        let pts: Vec<(f64, f64)> = (0..n)
+            .map(|k| (s.x[k], s.y[k]))
+            .filter(|&(x, y)| on_axis(x, axes.0) && on_axis(y, axes.1))
+            .collect();
+        let label = s.label.as_deref().map(style::printable);
+        labelled |= label.is_some();
+        let label = label.as_deref();
+        match s.mark {
+            Mark::Line | Mark::Fit => draw_line(&mut chart, s, &pts, axes, color, label)?,
+            Mark::Points | Mark::PointsLine => {
+                draw_points(&mut chart, s, &pts, i, axes, color, label)?
+            }
+            Mark::Steps => draw_steps(&mut chart, s, axes.1, color, label)?,
+        }
+    }
+    if labelled {
+        let corner = legend_corner(panel, (x0, x1), (y0, y1));
+        chart
+            .configure_series_labels()
+            .position(corner)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(150, 150, 150))
+            .label_font((FAMILY, style::LEGEND_FONT))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// The panel's chart: caption, axes, ticks, labels and grid.
+fn frame<'a, DB, X, Y>(
+    area: &'a DrawingArea<DB, Shift>,
+    panel: &Panel,
+    caption: &str,
+    xr: X,
+    yr: Y,
+) -> Result<ChartContext<'a, DB, Cartesian2d<X, Y>>, String>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
     let (xl, yl) = (panel.x_log, panel.y_log);
     let mut builder = ChartBuilder::on(area);
     builder
@@ -268,9 +329,9 @@ where
     if !caption.is_empty() {
         builder.caption(caption, (FAMILY, style::CAPTION_FONT));
     }
-    let (x0, x1) = (xr.range().start, xr.range().end);
-    let (y0, y1) = (yr.range().start, yr.range().end);
-    let mut chart = builder.build_cartesian_2d(xr, yr).map_err(err)?;
+    let mut chart = builder
+        .build_cartesian_2d(xr, yr)
+        .map_err(|e| e.to_string())?;
     let xfmt = move |v: &f64| style::tick(*v, xl);
     let yfmt = move |v: &f64| style::tick(*v, yl);
     chart
@@ -287,153 +348,183 @@ where
         .light_line_style(RGBColor(238, 238, 238))
         .bold_line_style(RGBColor(215, 215, 215))
         .draw()
-        .map_err(err)?;
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
 
-    let ok = on_axis;
-    let mut labelled = false;
-    for (i, s) in panel.series.iter().enumerate() {
-        let color = style::color(s.color.unwrap_or(i));
-        let n = s.x.len().min(s.y.len());
-        let pts: Vec<(f64, f64)> = (0..n)
-            .map(|k| (s.x[k], s.y[k]))
-            .filter(|&(x, y)| ok(x, xl) && ok(y, yl))
-            .collect();
-        let legend_style = match s.mark {
-            Mark::Fit => ShapeStyle::from(&color).stroke_width(2),
-            _ => ShapeStyle::from(&color).stroke_width(3),
-        };
-        let label = s.label.as_deref().map(style::printable);
-        labelled |= label.is_some();
-        macro_rules! with_label {
-            ($anno:expr, $legend:expr) => {{
-                let anno = $anno;
-                if let Some(l) = &label {
-                    anno.label(l.as_str()).legend($legend);
-                }
-            }};
-        }
-        match s.mark {
-            Mark::Line | Mark::Fit => {
-                if let Some(band) = &s.err {
-                    draw_band(&mut chart, s, band, (xl, yl), color)?;
-                }
-                let width = if s.mark == Mark::Fit { 2 } else { 1 };
-                with_label!(
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(
-                            pts.clone(),
-                            color.stroke_width(width),
-                        )))
-                        .map_err(err)?,
-                    move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_style)
-                );
-            }
-            Mark::Points | Mark::PointsLine => {
-                if let Some(errs) = &s.err {
-                    let mut bars = Vec::new();
-                    for k in 0..n {
-                        let (x, y, e) = (s.x[k], s.y[k], errs.get(k).copied().unwrap_or(0.0));
-                        if !(ok(x, xl) && ok(y, yl)) || e.is_nan() || e <= 0.0 {
-                            continue;
-                        }
-                        let lo = if yl && y - e <= 0.0 { y * 1e-3 } else { y - e };
-                        bars.push(((x, lo), (x, y + e)));
-                    }
-                    chart
-                        .draw_series(
-                            bars.iter()
-                                .map(|&(a, b)| PathElement::new(vec![a, b], color.stroke_width(1))),
-                        )
-                        .map_err(err)?;
-                    chart
-                        .draw_series(bars.iter().flat_map(|&(a, b)| [a, b]).map(|end| {
-                            EmptyElement::at(end)
-                                + PathElement::new(vec![(-4, 0), (4, 0)], color.stroke_width(1))
-                        }))
-                        .map_err(err)?;
-                }
-                if s.mark == Mark::PointsLine {
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(
-                            pts.clone(),
-                            color.mix(0.6).stroke_width(1),
-                        )))
-                        .map_err(err)?;
-                }
-                match i % 3 {
-                    0 => with_label!(
-                        chart
-                            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                            .map_err(err)?,
-                        move |(x, y)| Circle::new((x + 10, y), 4, color.filled())
-                    ),
-                    1 => with_label!(
-                        chart
-                            .draw_series(pts.iter().map(|&p| {
-                                EmptyElement::at(p)
-                                    + Rectangle::new([(-4, -4), (4, 4)], color.filled())
-                            }))
-                            .map_err(err)?,
-                        move |(x, y)| Rectangle::new(
-                            [(x + 6, y - 4), (x + 14, y + 4)],
-                            color.filled()
-                        )
-                    ),
-                    _ => with_label!(
-                        chart
-                            .draw_series(pts.iter().map(|&p| TriangleMarker::new(
-                                p,
-                                5,
-                                color.filled()
-                            )))
-                            .map_err(err)?,
-                        move |(x, y)| TriangleMarker::new((x + 10, y), 5, color.filled())
-                    ),
-                }
-            }
-            Mark::Steps => {
-                let edges = bin_edges(&s.x[..n]);
-                let base = if yl { chart.y_range().start } else { 0.0 };
-                chart
-                    .draw_series((0..n).filter(|&k| ok(s.y[k], yl)).map(|k| {
-                        Rectangle::new(
-                            [(edges[k], base), (edges[k + 1], s.y[k])],
-                            color.mix(0.35).filled(),
-                        )
-                    }))
-                    .map_err(err)?;
-                let mut path = Vec::with_capacity(2 * n + 2);
-                for k in 0..n {
-                    let y = if ok(s.y[k], yl) { s.y[k] } else { base };
-                    path.push((edges[k], y));
-                    path.push((edges[k + 1], y));
-                }
-                with_label!(
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(
-                            path,
-                            color.stroke_width(1)
-                        )))
-                        .map_err(err)?,
-                    move |(x, y)| Rectangle::new(
-                        [(x, y - 5), (x + 20, y + 5)],
-                        color.mix(0.5).filled()
-                    )
-                );
-            }
-        }
+/// A line or a fitted curve (`pts`, the points on the axes), over its
+/// band when `s.err` holds one.
+fn draw_line<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    s: &Series,
+    pts: &[(f64, f64)],
+    axes: (bool, bool),
+    color: RGBColor,
+    label: Option<&str>,
+) -> Result<(), String>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    if let Some(band) = &s.err {
+        draw_band(chart, s, band, axes, color)?;
     }
-    if labelled {
-        let corner = legend_corner(panel, (x0, x1), (y0, y1));
+    let (width, legend_width) = if s.mark == Mark::Fit { (2, 2) } else { (1, 3) };
+    let legend_style = ShapeStyle::from(&color).stroke_width(legend_width);
+    with_label!(
         chart
-            .configure_series_labels()
-            .position(corner)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(150, 150, 150))
-            .label_font((FAMILY, style::LEGEND_FONT))
-            .draw()
+            .draw_series(std::iter::once(PathElement::new(
+                pts.to_vec(),
+                color.stroke_width(width),
+            )))
+            .map_err(|e| e.to_string())?,
+        label,
+        move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_style)
+    );
+    Ok(())
+}
+
+/// Markers (circles, squares, triangles by the series' position `i`),
+/// with error bars where `s.err` gives them, joined by a thin line for
+/// [`Mark::PointsLine`].
+fn draw_points<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    s: &Series,
+    pts: &[(f64, f64)],
+    i: usize,
+    axes: (bool, bool),
+    color: RGBColor,
+    label: Option<&str>,
+) -> Result<(), String>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    if let Some(errs) = &s.err {
+        draw_error_bars(chart, s, errs, axes, color)?;
+    }
+    if s.mark == Mark::PointsLine {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                pts.to_vec(),
+                color.mix(0.6).stroke_width(1),
+            )))
             .map_err(err)?;
     }
+    match i % 3 {
+        0 => with_label!(
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(err)?,
+            label,
+            move |(x, y)| Circle::new((x + 10, y), 4, color.filled())
+        ),
+        1 => with_label!(
+            chart
+                .draw_series(pts.iter().map(|&p| {
+                    EmptyElement::at(p) + Rectangle::new([(-4, -4), (4, 4)], color.filled())
+                }))
+                .map_err(err)?,
+            label,
+            move |(x, y)| Rectangle::new([(x + 6, y - 4), (x + 14, y + 4)], color.filled())
+        ),
+        _ => with_label!(
+            chart
+                .draw_series(
+                    pts.iter()
+                        .map(|&p| TriangleMarker::new(p, 5, color.filled()))
+                )
+                .map_err(err)?,
+            label,
+            move |(x, y)| TriangleMarker::new((x + 10, y), 5, color.filled())
+        ),
+    }
+    Ok(())
+}
+
+/// Error bars of ± `errs` with end caps at the points on the axes (none
+/// where the error is not positive; on a log y axis a bar reaching zero
+/// stops at a thousandth of the value).
+fn draw_error_bars<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    s: &Series,
+    errs: &[f64],
+    (xl, yl): (bool, bool),
+    color: RGBColor,
+) -> Result<(), String>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let n = s.x.len().min(s.y.len());
+    let mut bars = Vec::new();
+    for k in 0..n {
+        let (x, y, e) = (s.x[k], s.y[k], errs.get(k).copied().unwrap_or(0.0));
+        if !(on_axis(x, xl) && on_axis(y, yl)) || e.is_nan() || e <= 0.0 {
+            continue;
+        }
+        let lo = if yl && y - e <= 0.0 { y * 1e-3 } else { y - e };
+        bars.push(((x, lo), (x, y + e)));
+    }
+    chart
+        .draw_series(
+            bars.iter()
+                .map(|&(a, b)| PathElement::new(vec![a, b], color.stroke_width(1))),
+        )
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(bars.iter().flat_map(|&(a, b)| [a, b]).map(|end| {
+            EmptyElement::at(end) + PathElement::new(vec![(-4, 0), (4, 0)], color.stroke_width(1))
+        }))
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// A histogram: light bars between the midpoints of neighbouring x, from
+/// zero (the bottom of a log axis), and their outline.
+fn draw_steps<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    s: &Series,
+    yl: bool,
+    color: RGBColor,
+    label: Option<&str>,
+) -> Result<(), String>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let n = s.x.len().min(s.y.len());
+    let edges = bin_edges(&s.x[..n]);
+    let base = if yl { chart.y_range().start } else { 0.0 };
+    chart
+        .draw_series((0..n).filter(|&k| on_axis(s.y[k], yl)).map(|k| {
+            Rectangle::new(
+                [(edges[k], base), (edges[k + 1], s.y[k])],
+                color.mix(0.35).filled(),
+            )
+        }))
+        .map_err(|e| e.to_string())?;
+    let mut path = Vec::with_capacity(2 * n + 2);
+    for k in 0..n {
+        let y = if on_axis(s.y[k], yl) { s.y[k] } else { base };
+        path.push((edges[k], y));
+        path.push((edges[k + 1], y));
+    }
+    with_label!(
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                path,
+                color.stroke_width(1)
+            )))
+            .map_err(|e| e.to_string())?,
+        label,
+        move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.5).filled())
+    );
     Ok(())
 }
 
