@@ -19,94 +19,27 @@ pub struct Sums {
 }
 
 /// Dot product with eight accumulators: lane j sums the products of the
-/// elements i ≡ j (mod 8), the lanes are added pairwise, then the tail in
-/// order. The order is fixed, so the result is the same on every machine:
-/// on x86-64 the lanes are four SSE2 registers (SSE2 is part of the
-/// x86-64 baseline), elsewhere eight scalars.
+/// elements i ≡ j (mod 8) in order, the lanes are added pairwise, then the
+/// tail in order. The order is fixed (and Rust fuses no multiply-add), so
+/// the result is the same on every machine; the compiler keeps the eight
+/// lanes in vector registers (two per SSE2 register on x86-64).
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let body = n - n % 8;
-    let lanes = lanes8(&a[..body], &b[..body]);
+    let mut lanes = [0.0f64; 8];
+    for (x, y) in a[..body].chunks_exact(8).zip(b[..body].chunks_exact(8)) {
+        for k in 0..8 {
+            lanes[k] += x[k] * y[k];
+        }
+    }
     let mut s = ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3]))
         + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
     for (x, y) in a[body..].iter().zip(&b[body..]) {
         s += x * y;
     }
     s
-}
-
-/// The eight lane sums of [`dot`] over slices whose length is a multiple
-/// of 8.
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn lanes8(a: &[f64], b: &[f64]) -> [f64; 8] {
-    use std::arch::x86_64::{_mm_add_pd, _mm_loadu_pd, _mm_mul_pd, _mm_setzero_pd, _mm_storeu_pd};
-    debug_assert!(a.len() == b.len() && a.len().is_multiple_of(8));
-    let mut out = [0.0f64; 8];
-    // SAFETY: SSE2 is always present on x86-64; every load reads
-    // a[i..i + 8] and b[i..i + 8] with i + 8 ≤ len, inside both slices; the
-    // stores write the eight elements of `out`.
-    unsafe {
-        let (mut s0, mut s1, mut s2, mut s3) = (
-            _mm_setzero_pd(),
-            _mm_setzero_pd(),
-            _mm_setzero_pd(),
-            _mm_setzero_pd(),
-        );
-        let (pa, pb) = (a.as_ptr(), b.as_ptr());
-        let mut i = 0;
-        while i + 8 <= a.len() {
-            s0 = _mm_add_pd(
-                s0,
-                _mm_mul_pd(_mm_loadu_pd(pa.add(i)), _mm_loadu_pd(pb.add(i))),
-            );
-            s1 = _mm_add_pd(
-                s1,
-                _mm_mul_pd(_mm_loadu_pd(pa.add(i + 2)), _mm_loadu_pd(pb.add(i + 2))),
-            );
-            s2 = _mm_add_pd(
-                s2,
-                _mm_mul_pd(_mm_loadu_pd(pa.add(i + 4)), _mm_loadu_pd(pb.add(i + 4))),
-            );
-            s3 = _mm_add_pd(
-                s3,
-                _mm_mul_pd(_mm_loadu_pd(pa.add(i + 6)), _mm_loadu_pd(pb.add(i + 6))),
-            );
-            i += 8;
-        }
-        let p = out.as_mut_ptr();
-        _mm_storeu_pd(p, s0);
-        _mm_storeu_pd(p.add(2), s1);
-        _mm_storeu_pd(p.add(4), s2);
-        _mm_storeu_pd(p.add(6), s3);
-    }
-    out
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-#[inline]
-fn lanes8(a: &[f64], b: &[f64]) -> [f64; 8] {
-    let mut acc = [0.0f64; 8];
-    for (x, y) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    acc
-}
-
-/// [`lanes8`] without SIMD (the reference the tests compare with).
-#[cfg(test)]
-fn lanes8_scalar(a: &[f64], b: &[f64]) -> [f64; 8] {
-    let mut acc = [0.0f64; 8];
-    for (x, y) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    acc
 }
 
 /// One pass over the points: the residual sum of squares, Jᵀr and JᵀJ at
@@ -180,18 +113,28 @@ pub fn accumulate(
 mod tests {
     use super::*;
 
+    /// [`dot`]'s order written out element by element: lane j sums
+    /// a[j]·b[j], a[j + 8]·b[j + 8], … from zero.
+    fn dot_in_order(a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len();
+        let body = n - n % 8;
+        let lane = |j: usize| (j..body).step_by(8).fold(0.0, |s, i| s + a[i] * b[i]);
+        let mut s = ((lane(0) + lane(1)) + (lane(2) + lane(3)))
+            + ((lane(4) + lane(5)) + (lane(6) + lane(7)));
+        for i in body..n {
+            s += a[i] * b[i];
+        }
+        s
+    }
+
     #[test]
-    fn dot_matches_the_naive_sum_and_the_scalar_lanes_bit_for_bit() {
+    fn dot_matches_the_naive_sum_and_its_order_bit_for_bit() {
         for n in [0usize, 1, 7, 8, 11, 64, 257] {
             let a: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
             let b: Vec<f64> = (0..n).map(|i| 1.0 - (i as f64 * 0.11).cos()).collect();
             let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
             assert!((dot(&a, &b) - naive).abs() < 1e-12, "{n}");
-            let body = n - n % 8;
-            assert_eq!(
-                lanes8(&a[..body], &b[..body]),
-                lanes8_scalar(&a[..body], &b[..body])
-            );
+            assert_eq!(dot(&a, &b).to_bits(), dot_in_order(&a, &b).to_bits(), "{n}");
         }
     }
 }
