@@ -207,6 +207,87 @@ impl LevenbergMarquardt {
             )
         })
     }
+
+    /// The step h solving (H + μD) h = −g, μ raised until the system is
+    /// positive definite (it is unless H is singular and μ tiny); none if
+    /// no damping makes it so.
+    fn damped_step(&mut self, cur: &Normal) -> Option<Vec<f64>> {
+        let m = cur.g.len();
+        let minus_g: Vec<f64> = cur.g.iter().map(|v| -v).collect();
+        for _ in 0..80 {
+            let mut a = cur.h.clone();
+            for k in 0..m {
+                a[k * m + k] += self.mu * self.d[k];
+            }
+            if let Some(h) = cholesky_solve(&a, &minus_g) {
+                return Some(h);
+            }
+            self.mu *= self.nu;
+            self.nu *= 2.0;
+        }
+        None
+    }
+
+    /// The stopping tests after an iteration at `cur` (Gauss–Newton step
+    /// `distance` standard errors, largest gradient cosine `cosine`), in
+    /// order: stationary, ftol (`small_reduction`), xtol (`small_step`),
+    /// diverged (`q`), damping run away, no progress. ftol, xtol and the
+    /// last two converge only within [`FLOOR_DISTANCE`] of the optimum.
+    fn stop_after(
+        &self,
+        cur: &Normal,
+        distance: f64,
+        cosine: f64,
+        small_reduction: bool,
+        small_step: bool,
+        q: &[f64],
+    ) -> Option<(bool, String)> {
+        let stationary_or_stalled = |test: &str| {
+            if distance <= FLOOR_DISTANCE {
+                (true, test.to_owned())
+            } else {
+                (
+                    false,
+                    format!(
+                        "stalled: {test} at a point that is not a minimum (the Gauss-Newton \
+                         step is {distance:.2e} standard errors, largest gradient cosine \
+                         {cosine:.2e})"
+                    ),
+                )
+            }
+        };
+        if let Some(s) = self.stationary(cur, distance) {
+            Some(s)
+        } else if small_reduction {
+            Some(stationary_or_stalled(&format!(
+                "ftol: the cost fell by ≤ {:e} relative",
+                self.opts.ftol
+            )))
+        } else if small_step {
+            Some(stationary_or_stalled(&format!(
+                "xtol: the step is ≤ {:e} of the parameters",
+                self.opts.xtol
+            )))
+        } else if q.iter().any(|v| v.abs() > 1e10) {
+            Some((
+                false,
+                "diverged: the parameters ran away from the start (> 1e10 scale units)".into(),
+            ))
+        } else if self.mu > 1e30 {
+            Some(stationary_or_stalled(
+                "every step rejected (the damping ran away)",
+            ))
+        } else if self.history.len() > PROGRESS_WINDOW {
+            let before = self.history[self.history.len() - 1 - PROGRESS_WINDOW];
+            (before - cur.cost <= 1e-7 * cur.cost.abs()).then(|| {
+                stationary_or_stalled(&format!(
+                    "no progress: the cost fell by < 1e-7 relative over {PROGRESS_WINDOW} iterations"
+                ))
+            })
+        } else {
+            None
+        }
+    }
 }
 
 impl<'a> Solver<Lsq<'a>, St> for LevenbergMarquardt {
@@ -248,23 +329,7 @@ impl<'a> Solver<Lsq<'a>, St> for LevenbergMarquardt {
         let cur = self.current.clone().expect("init ran");
         let q = state.get_param().cloned().expect("init set the parameters");
         let m = q.len();
-        // Solve (H + μD) h = −g, raising μ until the system is positive
-        // definite (it is unless H is singular and μ tiny).
-        let minus_g: Vec<f64> = cur.g.iter().map(|v| -v).collect();
-        let mut step = None;
-        for _ in 0..80 {
-            let mut a = cur.h.clone();
-            for k in 0..m {
-                a[k * m + k] += self.mu * self.d[k];
-            }
-            if let Some(h) = cholesky_solve(&a, &minus_g) {
-                step = Some(h);
-                break;
-            }
-            self.mu *= self.nu;
-            self.nu *= 2.0;
-        }
-        let Some(h) = step else {
+        let Some(h) = self.damped_step(&cur) else {
             self.stop = Some((false, "stalled: no damping makes the step defined".into()));
             return Ok((state, None));
         };
@@ -322,54 +387,9 @@ impl<'a> Solver<Lsq<'a>, St> for LevenbergMarquardt {
                 if accepted { "accepted" } else { "rejected" }
             );
         }
-        let stationary_or_stalled = |test: &str| {
-            if distance <= FLOOR_DISTANCE {
-                (true, test.to_owned())
-            } else {
-                (
-                    false,
-                    format!(
-                        "stalled: {test} at a point that is not a minimum (the Gauss-Newton \
-                         step is {distance:.2e} standard errors, largest gradient cosine \
-                         {cosine:.2e})"
-                    ),
-                )
-            }
-        };
+        let small_step = step_norm <= self.opts.xtol * (q_norm + self.opts.xtol);
         let q_now = state.get_param().expect("set");
-        self.stop = if let Some(s) = self.stationary(cur, distance) {
-            Some(s)
-        } else if small_reduction {
-            Some(stationary_or_stalled(&format!(
-                "ftol: the cost fell by ≤ {:e} relative",
-                self.opts.ftol
-            )))
-        } else if step_norm <= self.opts.xtol * (q_norm + self.opts.xtol) {
-            Some(stationary_or_stalled(&format!(
-                "xtol: the step is ≤ {:e} of the parameters",
-                self.opts.xtol
-            )))
-        } else if q_now.iter().any(|v| v.abs() > 1e10) {
-            Some((
-                false,
-                "diverged: the parameters ran away from the start (> 1e10 scale units)".into(),
-            ))
-        } else if self.mu > 1e30 {
-            Some(stationary_or_stalled(
-                "every step rejected (the damping ran away)",
-            ))
-        } else if self.history.len() > PROGRESS_WINDOW {
-            let before = self.history[self.history.len() - 1 - PROGRESS_WINDOW];
-            if before - cur.cost <= 1e-7 * cur.cost.abs() {
-                Some(stationary_or_stalled(&format!(
-                    "no progress: the cost fell by < 1e-7 relative over {PROGRESS_WINDOW} iterations"
-                )))
-            } else {
-                None
-            }
-        } else {
-            None
-        };
+        self.stop = self.stop_after(cur, distance, cosine, small_reduction, small_step, q_now);
         Ok((state, None))
     }
 
@@ -445,6 +465,47 @@ impl Run {
     }
 }
 
+/// The typical |w y| the cost is scaled by: the largest, or 1 where that
+/// is not a positive number.
+fn y_scale(data: &Data, w: Option<&[f64]>) -> f64 {
+    let m = match w {
+        None => data.y.iter().map(|y| y.abs()).fold(0.0, f64::max),
+        Some(w) => data
+            .y
+            .iter()
+            .zip(w)
+            .map(|(y, w)| (y * w).abs())
+            .fold(0.0, f64::max),
+    };
+    if m > 0.0 && m.is_finite() { m } else { 1.0 }
+}
+
+/// How a run ended: the test that stopped it (the solver's own words for
+/// convergence) and its outcome (`converged`, `max-iters`, `diverged` or
+/// `stalled`).
+fn ending(
+    reason: Option<&TerminationReason>,
+    solver: &LevenbergMarquardt,
+) -> (String, &'static str) {
+    let termination = match reason {
+        Some(TerminationReason::SolverExit(s)) => s.clone(),
+        Some(TerminationReason::SolverConverged) => solver
+            .stop
+            .as_ref()
+            .map(|s| s.1.clone())
+            .unwrap_or_else(|| "Solver converged".into()),
+        Some(r) => r.text().to_owned(),
+        None => "not terminated".to_owned(),
+    };
+    let outcome = match reason {
+        Some(TerminationReason::SolverConverged) => "converged",
+        Some(TerminationReason::MaxItersReached) => "max-iters",
+        _ if termination.starts_with("diverged") => "diverged",
+        _ => "stalled",
+    };
+    (termination, outcome)
+}
+
 /// Levenberg–Marquardt on (x, y, w) from `start`.
 pub(super) fn run(
     model: &dyn Model,
@@ -453,27 +514,14 @@ pub(super) fn run(
     start: &[f64],
     opts: &SolverOptions,
 ) -> Run {
-    let scale = scales_for(model, data, start);
-    let y_scale = {
-        let m = match w {
-            None => data.y.iter().map(|y| y.abs()).fold(0.0, f64::max),
-            Some(w) => data
-                .y
-                .iter()
-                .zip(w)
-                .map(|(y, w)| (y * w).abs())
-                .fold(0.0, f64::max),
-        };
-        if m > 0.0 && m.is_finite() { m } else { 1.0 }
-    };
     let problem = Lsq {
         model,
         x: &data.x,
         y: &data.y,
         w,
         p0: start.to_vec(),
-        scale,
-        y_scale,
+        scale: scales_for(model, data, start),
+        y_scale: y_scale(data, w),
     };
     let n = start.len();
     let res = match Executor::new(problem, LevenbergMarquardt::new(*opts))
@@ -496,23 +544,7 @@ pub(super) fn run(
     };
     let reason = state.get_termination_reason();
     let converged = matches!(reason, Some(TerminationReason::SolverConverged));
-    let termination = match reason {
-        Some(TerminationReason::SolverExit(s)) => s.clone(),
-        Some(TerminationReason::SolverConverged) => res
-            .solver()
-            .stop
-            .as_ref()
-            .map(|s| s.1.clone())
-            .unwrap_or_else(|| "Solver converged".into()),
-        Some(r) => r.text().to_owned(),
-        None => "not terminated".to_owned(),
-    };
-    let outcome = match reason {
-        Some(TerminationReason::SolverConverged) => "converged",
-        Some(TerminationReason::MaxItersReached) => "max-iters",
-        _ if termination.starts_with("diverged") => "diverged",
-        _ => "stalled",
-    };
+    let (termination, outcome) = ending(reason, res.solver());
     let Some(lsq) = res.problem().problem.as_ref() else {
         return Run::failed("argmin lost the problem".into(), evaluations);
     };
