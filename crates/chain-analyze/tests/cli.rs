@@ -77,6 +77,7 @@ fn every_analysis_writes_its_contract() {
             "fluctuation" => typed_results::<tables::fluctuation::Results>(&t),
             "velocities" => typed_results::<tables::velocities::Results>(&t),
             "contacts" => typed_results::<tables::contacts::Results>(&t),
+            "forces" => typed_results::<tables::forces::Results>(&t),
             "impulse" => typed_results::<tables::impulse::Results>(&t),
             "spectrum" => typed_results::<tables::spectrum::Results>(&t),
             "walls" => typed_results::<tables::walls::Results>(&t),

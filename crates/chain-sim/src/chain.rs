@@ -445,6 +445,7 @@ impl Chain {
                 ));
             }
         }
+        let contacts = crate::contact_laws::apply(contacts, &config.contacts, n, source)?;
         let mut chain = Chain {
             grains,
             materials,

@@ -68,6 +68,10 @@ pub struct RunConfig {
     /// The static load the run starts from ([`crate::loads`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precompression: Option<crate::loads::PrecompressionSpec>,
+    /// The law of single contacts or ranges, over the segments'
+    /// ([`crate::contact_laws`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub contacts: Vec<crate::contact_laws::ContactOverride>,
 }
 
 /// `"ensemble": {"members": K, "perturbation": ε, "seed": S}`: member 0 is

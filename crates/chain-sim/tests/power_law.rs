@@ -338,3 +338,79 @@ fn an_interface_takes_the_left_segments_law() {
     );
     assert_eq!(sim.selection().id, GENERAL);
 }
+
+/// `"contacts"` sets the law of single contacts and ranges over the
+/// segments': here the interface (contact 2) and the left wall (contact
+/// 0) of a Hertz chain; the rest stays Hertz with nothing recorded, the
+/// runs of identical contacts merge again, and a free end, a contact past
+/// N or a bad exponent are refused by field.
+#[test]
+fn contacts_override_single_contacts_and_ranges() {
+    let json = |contacts: &str, left: &str| {
+        format!(
+            r#"{{"grains": [{{"count": 4, "radius_mm": 6.0, "material": "stainless-steel"}}],
+               "walls": {{"left": {left}, "right": {{"d_w": 19.0}}}},
+               "contacts": {contacts},
+               "kicks": [{{"grain": 1, "v_mm_per_us": 1e-4}}], "t_end_us": 10.0, "sample_every_us": 1.0}}"#
+        )
+    };
+    let steel = r#"{"material": "stainless-steel"}"#;
+    let cfg = config(&json(
+        r#"[{"contact": 2, "exponent": 2.5, "stiffness": 1e4}, {"from": 0, "to": 0, "exponent": 1, "stiffness": 50}]"#,
+        steel,
+    ));
+    let sim = Simulation::new(&cfg, "test").unwrap();
+    let physics = sim.chain.physics();
+    assert_eq!(physics.law(0), law(1.0, 50.0));
+    assert_eq!(physics.law(2), law(2.5, 1e4));
+    for k in [1, 3, 4] {
+        assert_eq!(physics.law(k).exponent, 1.5, "contact {k}");
+        assert_eq!(sim.chain.contact(k).exponent, None, "contact {k}");
+    }
+    // wall, 1, interface, 3, wall: five records (1 and 3 cannot merge).
+    assert_eq!(sim.chain.contacts.len(), 5);
+    assert_eq!(sim.selection().id, GENERAL);
+    let same = config(&json(
+        r#"[{"from": 1, "to": 3, "exponent": 1.5, "stiffness": 7.0}]"#,
+        steel,
+    ));
+    let sim = Simulation::new(&same, "test").unwrap();
+    assert_eq!(
+        sim.chain.contact(1).count,
+        3,
+        "one run of three overridden contacts"
+    );
+    for (contacts, left, needle) in [
+        (
+            r#"[{"contact": 0, "exponent": 2, "stiffness": 1}]"#,
+            r#"{"free": true}"#,
+            "free end",
+        ),
+        (
+            r#"[{"contact": 5, "exponent": 2, "stiffness": 1}]"#,
+            steel,
+            "contacts[0].contact",
+        ),
+        (
+            r#"[{"from": 3, "to": 1, "exponent": 2, "stiffness": 1}]"#,
+            steel,
+            "contacts[0].from",
+        ),
+        (
+            r#"[{"contact": 1, "exponent": 0, "stiffness": 1}]"#,
+            steel,
+            "contacts[0].exponent",
+        ),
+        (
+            r#"[{"contact": 1, "from": 1, "to": 2, "exponent": 2, "stiffness": 1}]"#,
+            steel,
+            "contacts[0].contact",
+        ),
+    ] {
+        let err = Simulation::new(&config(&json(contacts, left)), "cfg.json")
+            .err()
+            .expect(contacts)
+            .to_string();
+        assert!(err.contains(needle), "{contacts}: {err}");
+    }
+}

@@ -15,7 +15,8 @@ const EXAMPLES: &str = "\
 chain-analyze forces traj.parquet -o forces.parquet
 
 # The interface of a two-segment chain and both walls, first 5 ms:
-chain-analyze forces traj.parquet -o interface.parquet --contacts 0,19,38 --to-us 5000
+chain-analyze forces traj.parquet -o interface.parquet \\
+    --contacts 0,19,38 --to-us 5000
 
 # A damped run's contact forces straight from the simulator:
 chain-sim run preset:damped-n38-e0.95 --t-end-us 2000 -o - \\

@@ -22,8 +22,10 @@ its segments written out R times (no repeat inside a repeat).
 
 Contact laws: a segment may add \"exponent\": p and \"stiffness\": k for F = k δ^p
 on its grains' contacts (and its wall, at an end; an interface takes the left
-segment's law), k in mg·mm^(1−p)·µs⁻²; such a chain runs on the general
-engine (docs/physics.md).
+segment's law), k in mg·mm^(1−p)·µs⁻²; \"contacts\": [{\"contact\": k | \"from\": a,
+\"to\": b, \"exponent\": p, \"stiffness\": k}] overrides single contacts or ranges
+(0 and N are the walls). Such a chain runs on the general engine
+(docs/physics.md).
 
 Loads (docs/physics.md; the general engine runs them):
   \"gravity_mm_per_us2\": g            + towards the right wall (9.81 m/s² = 9.81e-9);

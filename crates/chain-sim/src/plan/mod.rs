@@ -124,6 +124,8 @@ pub struct Shape {
     pub members: u64,
     /// Whether it is an ensemble (its trajectory has the `member` column).
     pub ensemble: bool,
+    /// Whether only the general engine integrates it (power laws, loads).
+    pub general: bool,
 }
 
 /// One run of a sweep.
@@ -268,6 +270,12 @@ impl Part<'_> {
 
     /// The engine that runs it.
     pub fn engine(&self, exact: bool) -> EngineId {
+        if self.run.shape.general {
+            return EngineId {
+                kind: crate::engine::EngineKind::General,
+                kernel: crate::engine::kernel::Kernel::Exact,
+            };
+        }
         EngineId::for_members(
             self.members(),
             KernelRequest::from_exact(exact).documented(),

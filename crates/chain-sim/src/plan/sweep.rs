@@ -272,6 +272,10 @@ fn resolve(config: &str, values: &Values, source: &str) -> Result<(Shape, Option
             t_last_us: plan.t_last_us(),
             members: members.unwrap_or(1),
             ensemble: members.is_some(),
+            general: {
+                let physics = chain.physics();
+                !(physics.is_hertz() && physics.is_plain())
+            },
         },
         chain.clock().map(|c| c.factor),
     ))

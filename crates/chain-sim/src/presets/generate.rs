@@ -204,6 +204,7 @@ fn config(
         gravity_mm_per_us2: None,
         damping: None,
         precompression: None,
+        contacts: Vec::new(),
     }
 }
 

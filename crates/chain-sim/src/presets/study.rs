@@ -171,6 +171,7 @@ fn base(title: &str, description: &str, grains: Vec<Segment>, wall: WallSpec) ->
         gravity_mm_per_us2: None,
         damping: None,
         precompression: None,
+        contacts: Vec::new(),
     }
 }
 
