@@ -489,3 +489,71 @@ fn without_loads_nothing_changes() {
         assert!(!text.contains(absent), "{absent} in {text}");
     }
 }
+
+/// The damped scheme's state does not depend on how its steps are
+/// blocked: one block of 2 steps is 2 blocks of 1, and 4000 steps are
+/// blocks of 1, 999 and 3000, bit for bit (x, v, wall impulses, energy
+/// dissipated), for both members of an ensemble, for viscous (clamped
+/// and not) and viscoelastic damping with gravity, on contacts whose
+/// exponents take each of the engine's forms (1, 3/2, 2, 5/2, powi,
+/// powf) in runs of one law and one damping, a wall contact undamped.
+#[test]
+fn damped_steps_do_not_depend_on_how_they_are_blocked() {
+    use chain_physics::Chain;
+    use chain_physics::dissipation::{Damping, Model};
+    use chain_physics::power_law::Law;
+    let n = 12;
+    let masses: Vec<f64> = (0..n).map(|i| 6.0 + (i % 3) as f64).collect();
+    let exponents = [1.0, 1.5, 2.0, 2.5, 3.0, 2.4];
+    let laws: Vec<Law> = (0..=n)
+        .map(|k| Law {
+            exponent: exponents[(k / 2) % exponents.len()],
+            stiffness: 300.0 + 10.0 * (k % 4) as f64,
+        })
+        .collect();
+    let v0: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 1e-4 } else { -0.7e-4 })
+        .collect();
+    let mut v1 = vec![0.0; n];
+    v1[0] = 1e-4;
+    let dampings = [
+        (Model::Viscous, 0.3, true),
+        (Model::Viscous, 0.3, false),
+        (Model::Viscoelastic, 2.0, true),
+    ];
+    for (model, gamma, clamp) in dampings {
+        let mut per = vec![
+            Some(Damping {
+                model,
+                gamma,
+                clamp
+            });
+            n + 1
+        ];
+        per[n] = None;
+        let chain = Chain::with_laws(masses.clone(), laws.clone())
+            .with_damping(per)
+            .with_gravity(3e-7);
+        let state = |blocks: &[u64]| {
+            let mut e = engine::build(GENERAL, &chain, &vec![0.0; n], &[v0.clone(), v1.clone()]);
+            for &steps in blocks {
+                e.advance(0.02, steps);
+            }
+            let (mut x, mut v) = (vec![0.0; n], vec![0.0; n]);
+            let mut bits = Vec::new();
+            for slot in 0..2 {
+                e.x_of(slot, &mut x);
+                e.v_of(slot, &mut v);
+                let [left, right] = e.wall_impulse(slot);
+                let dissipated = e.dissipated(slot);
+                assert!(dissipated > 0.0, "{model:?}: nothing dissipated");
+                let ends = [left, right, dissipated];
+                bits.extend(x.iter().chain(&v).chain(&ends).map(|z| z.to_bits()));
+            }
+            bits
+        };
+        let name = format!("{model:?}, clamp {clamp}");
+        assert_eq!(state(&[2]), state(&[1, 1]), "{name}: 2 steps");
+        assert_eq!(state(&[4000]), state(&[1, 999, 3000]), "{name}: 4000 steps");
+    }
+}

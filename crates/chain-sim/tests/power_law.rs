@@ -205,9 +205,11 @@ fn scaling_the_velocities_by_4_scales_time_and_overlap_as_the_exponent_says() {
     assert!(worst_v < 1e-12 * 1e-4, "v off by {worst_v:e}");
 }
 
-/// p = 3/2 on the general engine (k δ^{3/2} by `powf`) agrees with the
-/// single-chain Hertz exact kernel (c·(δ·√δ)) to rounding over a short
-/// run: within 1e-12 of the largest |x| and of the kick speed.
+/// p = 3/2 on the general engine is the single-chain Hertz exact kernel
+/// bit for bit: the same force c·(δ·√δ) (the general engine's form for
+/// p = 3/2, with k = c = (5/2) a), the same kicks and wall impulses, the
+/// same overlap floor. Blocks of 100 steps, compared after each: the
+/// displacements, velocities, energies and wall impulses are equal.
 #[test]
 fn three_halves_on_the_general_engine_is_the_hertz_exact_engine() {
     let masses: Vec<f64> = (0..10).map(|i| 6.0 + (i % 3) as f64).collect();
@@ -228,40 +230,30 @@ fn three_halves_on_the_general_engine_is_the_hertz_exact_engine() {
     );
     let mut g = engine::build(GENERAL, &chain, &vec![0.0; v0.len()], &[v0]);
     let (mut xh, mut xg, mut vh, mut vg) = ([0.0; 10], [0.0; 10], [0.0; 10], [0.0; 10]);
-    let (mut worst_x, mut worst_v, mut x_max) = (0.0f64, 0.0f64, 0.0f64);
-    for _ in 0..50 {
+    let mut x_max = 0.0f64;
+    let bits = |z: &[f64]| z.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
+    for block in 0..50 {
         h.advance(0.02, 100);
         g.advance(0.02, 100);
         h.x_of(0, &mut xh);
         g.x_of(0, &mut xg);
         h.v_of(0, &mut vh);
         g.v_of(0, &mut vg);
-        for i in 0..10 {
-            x_max = x_max.max(xh[i].abs());
-            worst_x = worst_x.max((xg[i] - xh[i]).abs());
-            worst_v = worst_v.max((vg[i] - vh[i]).abs());
-        }
+        x_max = xh.iter().fold(x_max, |m, x| m.max(x.abs()));
+        assert_eq!(bits(&xg), bits(&xh), "x after block {block}");
+        assert_eq!(bits(&vg), bits(&vh), "v after block {block}");
+        let (ih, ig) = (h.wall_impulse(0), g.wall_impulse(0));
+        assert_eq!(bits(&ig), bits(&ih), "wall impulses after block {block}");
     }
-    eprintln!(
-        "p = 3/2 vs Hertz: x {:.2e} of |x|max, v {:.2e} of v0",
-        worst_x / x_max,
-        worst_v / 1e-4
-    );
     assert!(x_max > 1e-4, "the grains must have moved: {x_max:e}");
-    assert!(worst_x < 1e-12 * x_max, "x off by {worst_x:e} of {x_max:e}");
-    assert!(worst_v < 1e-12 * 1e-4, "v off by {worst_v:e}");
     let (eh, eg) = (h.energy(0), g.energy(0));
-    let rel = (eg.total_mg_mm2_per_us2 / eh.total_mg_mm2_per_us2 - 1.0).abs();
-    assert!(rel < 1e-12, "energies differ by {rel:e}");
-    let (ih, ig) = (h.wall_impulse(0), g.wall_impulse(0));
-    for side in 0..2 {
-        assert!(
-            (ig[side] - ih[side]).abs() <= 1e-12 * ih[side].abs().max(1e-12),
-            "wall impulse {side}: {} vs {}",
-            ig[side],
-            ih[side]
-        );
-    }
+    assert_eq!(
+        eg.total_mg_mm2_per_us2.to_bits(),
+        eh.total_mg_mm2_per_us2.to_bits(),
+        "energies {} and {}",
+        eg.total_mg_mm2_per_us2,
+        eh.total_mg_mm2_per_us2
+    );
 }
 
 fn config(json: &str) -> RunConfig {

@@ -10,10 +10,23 @@
 //! `velocity_verlet`'s exact kernel: forces, half kick + drift,
 //! (steps − 1) × (forces, full kick + drift), forces, closing half kick,
 //! and the wall impulses trapezoidal in the forces exactly as the kicks
-//! use them. The force is `k · δ.powf(p)`: one `powf` per contact and
-//! step, which is what makes this engine slower than the Hertz ones
-//! ([`super::EngineId::ns_per_grain_step`]); for p = 3/2 it agrees with
-//! the Hertz exact kernel's c·(δ·√δ) to rounding, not bit for bit.
+//! use them.
+//!
+//! **Forces.** The contacts are held in runs of one exponent (and one
+//! damping), and each run's loop is compiled for the form of δ^p its p
+//! takes (`Power`): δ for p = 1, δ·√δ for 3/2, δ·δ for 2, δ·(δ·√δ)
+//! for 5/2, `powi` for another integer up to 16 and `powf` otherwise;
+//! the sqrt forms have no branch, so that their loops vectorise. p = 1
+//! and every `powf` exponent give the bits `k · δ.powf(p)` gave; p = 2
+//! differs from it where `powf` is not correctly rounded (now and then,
+//! in the last bit); 3/2, 5/2 and `powi` are within a few ulps of it (two
+//! or three roundings), so runs with them differ from what the all-`powf`
+//! engine gave in the last bits, and then, the dynamics being chaotic,
+//! drift apart as the Hertz kernels do. p = 3/2 is the Hertz exact
+//! kernel's c·(δ·√δ) with k = c, and without gravity the kicks are its
+//! kicks: the general engine integrates a Hertz chain bit for bit as the
+//! single-chain exact kernel does. `make bench` quotes the engine against
+//! a C loop doing the same work (docs/benchmarks.md).
 //!
 //! **Loads** ([`crate::loads`]). Gravity adds g·dt (g·dt/2 in a half
 //! kick) to every grain's velocity in each kick; the walls sit where the
@@ -29,7 +42,11 @@
 //! step. The energy dissipated is accumulated by the trapezoidal rule
 //! over the dissipated power P = Σ_k (F_k − F_el,k) δ̇_k at the step's
 //! ends, with the velocities after each closing kick, so that
-//! E + W_dissipated keeps the conservative scheme's own error.
+//! E + W_dissipated keeps the conservative scheme's own error. A damped
+//! step is four passes: half kick, drift and prediction; the elastic
+//! forces (one δ^p per contact, kept) and the whole forces at v*; the
+//! closing kick; the whole forces at v_{n+1} from the kept elastic ones,
+//! with their power.
 //!
 //! Overlaps at or below a floor count as open, as in the Hertz engines
 //! (the subnormal precursor): 2⁻⁴⁰⁰ times the largest two-body overlap
@@ -65,9 +82,10 @@ struct Member {
 pub struct GeneralEngine {
     physics: chain_physics::Chain,
     n: usize,
-    /// p_k and k_k of contacts 0..=N (k = 0 at a free end).
-    exponent: Vec<f64>,
+    /// k_k of contacts 0..=N (0 at a free end), and the contacts in runs
+    /// of one exponent and one damping.
     stiffness: Vec<f64>,
+    runs: Vec<Run>,
     /// 1/m per slot, 0 at the walls.
     inv_m: Vec<f64>,
     /// dt/m and (dt/2)/m per slot for `dt`.
@@ -128,8 +146,11 @@ impl GeneralEngine {
         GeneralEngine {
             physics: physics.clone(),
             n,
-            exponent: laws.iter().map(|l| l.exponent).collect(),
             stiffness: laws.iter().map(|l| l.stiffness).collect(),
+            runs: runs(
+                &laws.iter().map(|l| l.exponent).collect::<Vec<_>>(),
+                &damping,
+            ),
             inv_m,
             full: Vec::new(),
             half: Vec::new(),
@@ -160,130 +181,410 @@ impl GeneralEngine {
     /// a checkpoint, which keeps x and v, resumes bit for bit).
     fn advance_damped(&self, m: &mut Member, dt: f64, steps: u64) {
         let right = self.n + 1;
-        let (p, k, damping) = (&self.exponent[..], &self.stiffness[..], &self.damping[..]);
-        elastic_forces(m, p, k);
-        let mut power = damp(m, damping, Rates::Current);
+        let (runs, k) = (&self.runs[..], &self.stiffness[..]);
+        let (half, g) = (&self.half[..], &self.g_half[..]);
+        let mut power = m.current_forces(runs, k, true);
         for _ in 0..steps {
             let (f_left, f_right) = (m.f[1], m.f[right]);
-            half_kick_drift(m, &self.half, &self.g_half, dt);
-            elastic_forces(m, p, k);
-            damp(m, damping, Rates::Predicted);
+            m.half_kick_drift(half, g, dt);
+            m.predicted_forces(runs, k);
             let (c_left, c_right) = (m.f[1], m.f[right]);
-            closing_kick(m, &self.half, &self.g_half);
+            m.closing_kick(half, g);
             m.impulse[0] += 0.5 * dt * (f_left + c_left);
             m.impulse[1] -= 0.5 * dt * (f_right + c_right);
-            let now = damp(m, damping, Rates::Current);
+            let now = m.current_forces(runs, k, false);
             m.dissipated += 0.5 * dt * (power + now);
             power = now;
         }
     }
-}
 
-/// With damping: v_{n+½} = v_n + (dt/2m) F_n + g dt/2 into `vh`, the
-/// drift x += dt v_{n+½}, and the prediction v* = 2 v_{n+½} − v_n.
-#[inline]
-fn half_kick_drift(m: &mut Member, w: &[f64], g: &[f64], dt: f64) {
-    let n = m.x.len() - 1;
-    for i in 0..n {
-        let vh = m.v[i] + w[i] * (m.f[i] - m.f[i + 1]) + g[i];
-        m.vh[i] = vh;
-        m.x[i] += dt * vh;
-        m.predicted[i] = 2.0 * vh - m.v[i];
+    /// `steps` steps of plain velocity Verlet for one member (the module
+    /// doc), with gravity's term in the kicks when `GRAVITY`.
+    fn advance_conservative<const GRAVITY: bool>(&self, m: &mut Member, dt: f64, steps: u64) {
+        let right = self.n + 1;
+        let (runs, k) = (&self.runs[..], &self.stiffness[..]);
+        let (gf, gh) = (&self.g_full[..], &self.g_half[..]);
+        m.forces(runs, k);
+        let mut imp_left = m.impulse[0] + 0.5 * dt * m.f[1];
+        let mut imp_right = m.impulse[1] - 0.5 * dt * m.f[right];
+        m.kick_drift::<GRAVITY>(&self.half, gh, dt);
+        for _ in 1..steps {
+            m.forces(runs, k);
+            imp_left += dt * m.f[1];
+            imp_right -= dt * m.f[right];
+            m.kick_drift::<GRAVITY>(&self.full, gf, dt);
+        }
+        m.forces(runs, k);
+        imp_left += 0.5 * dt * m.f[1];
+        imp_right -= 0.5 * dt * m.f[right];
+        m.kick::<GRAVITY>(&self.half, gh);
+        m.impulse = [imp_left, imp_right];
     }
-}
 
-/// With damping: v_{n+1} = v_{n+½} + (dt/2m) F_{n+1} + g dt/2.
-#[inline]
-fn closing_kick(m: &mut Member, w: &[f64], g: &[f64]) {
-    let n = m.x.len() - 1;
-    for i in 0..n {
-        m.v[i] = m.vh[i] + w[i] * (m.f[i] - m.f[i + 1]) + g[i];
-    }
-}
-
-/// e[k + 1] = k_k δ_k^{p_k}, the elastic force of contact k, as
-/// [`forces`] forms it.
-#[inline]
-fn elastic_forces(m: &mut Member, exponent: &[f64], stiffness: &[f64]) {
-    for k in 0..exponent.len() {
-        let d = m.x[k] - m.x[k + 1];
-        let d = if d > m.floor { d } else { 0.0 };
-        m.e[k + 1] = power_law::force(exponent[k], stiffness[k], d);
-    }
-}
-
-/// Which velocities the damping forces take.
-#[derive(Clone, Copy, PartialEq)]
-enum Rates {
-    /// v: the state's own.
-    Current,
-    /// v*: the prediction for the closing kick.
-    Predicted,
-}
-
-/// f[k + 1] = the whole force of contact k from its elastic force e and
-/// the rate δ̇_k of `rates`; returns P = Σ_k (f − e)_k δ̇_k, the power the
-/// damping takes out (≥ 0) at those rates.
-#[inline]
-fn damp(m: &mut Member, damping: &[Option<Damping>], rates: Rates) -> f64 {
-    let v = match rates {
-        Rates::Current => &m.v,
-        Rates::Predicted => &m.predicted,
-    };
-    let mut power = 0.0;
-    for (k, damp) in damping.iter().enumerate() {
-        let elastic = m.e[k + 1];
-        let total = match damp {
-            Some(damp) => {
-                let d = m.x[k] - m.x[k + 1];
-                let d = if d > m.floor { d } else { 0.0 };
-                let rate = v[k] - v[k + 1];
-                let total = damp.total(elastic, d, rate);
-                power += (total - elastic) * rate;
-                total
+    /// Every member `steps` steps: the body of [`Engine::advance`], inlined
+    /// into the portable and the AVX2 build.
+    #[inline(always)]
+    fn advance_members(&self, members: &mut [Member], dt: f64, steps: u64) {
+        for m in members {
+            if !self.damping.is_empty() {
+                self.advance_damped(m, dt, steps);
+            } else if self.gravity != 0.0 {
+                self.advance_conservative::<true>(m, dt, steps);
+            } else {
+                self.advance_conservative::<false>(m, dt, steps);
             }
-            None => elastic,
-        };
-        m.f[k + 1] = total;
-    }
-    power
-}
-
-/// f[k + 1] = k_k δ_k^{p_k}, δ_k = x_k − x_{k+1} when above the floor.
-#[inline]
-fn forces(m: &mut Member, exponent: &[f64], stiffness: &[f64]) {
-    for k in 0..exponent.len() {
-        let d = m.x[k] - m.x[k + 1];
-        let d = if d > m.floor { d } else { 0.0 };
-        m.f[k + 1] = power_law::force(exponent[k], stiffness[k], d);
+        }
     }
 }
 
-/// v_i += w_i (f_i − f_{i+1}) + g_i; x_i += dt v_i over every slot but
-/// the right wall's (whose w and g are 0 like the left wall's).
-#[inline]
-fn kick_drift(m: &mut Member, w: &[f64], g: &[f64], dt: f64) {
-    let n = m.x.len() - 1;
-    let (f0, f1) = (&m.f[..n], &m.f[1..=n]);
-    let slots = m.x[..n]
-        .iter_mut()
-        .zip(&mut m.v[..n])
-        .zip(w[..n].iter().zip(&g[..n]));
-    for (((x, v), (w, g)), (f0, f1)) in slots.zip(f0.iter().zip(f1)) {
-        let vi = *v + w * (f0 - f1) + g;
-        *v = vi;
-        *x += dt * vi;
+/// δ^p for a closed contact, δ ≥ 0 (0 for δ = 0): the form chosen once,
+/// from p, for a run of contacts that share their law (`Run`), so that
+/// the step loops are compiled once per form and the common exponents
+/// take a few multiplies and a square root instead of `powf`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Power {
+    /// p = 1: δ, which is `powf`'s result exactly.
+    One,
+    /// p = 3/2: δ·√δ, the Hertz kernels' expression
+    /// ([`chain_physics::hertz::closed_force`]), so that k·(δ·√δ) is
+    /// their force bit for bit.
+    ThreeHalves,
+    /// p = 2: δ·δ, correctly rounded (`powf` is not always: its result
+    /// differs in the last bit now and then).
+    Two,
+    /// p = 5/2: δ·(δ·√δ).
+    FiveHalves,
+    /// Another integer p (up to [`Power::MAX_INTEGER`]): `powi`, repeated
+    /// multiplication.
+    Integer(i32),
+    /// Any other p: `powf`.
+    Real(f64),
+}
+
+impl Power {
+    /// The largest integer p taken by `powi` rather than `powf`.
+    const MAX_INTEGER: f64 = 16.0;
+
+    fn of(p: f64) -> Power {
+        match p {
+            1.0 => Power::One,
+            1.5 => Power::ThreeHalves,
+            2.0 => Power::Two,
+            2.5 => Power::FiveHalves,
+            _ if p.fract() == 0.0 && p > 0.0 && p <= Self::MAX_INTEGER => Power::Integer(p as i32),
+            _ => Power::Real(p),
+        }
     }
 }
 
-/// v_i += w_i (f_i − f_{i+1}) + g_i.
-#[inline]
-fn kick(m: &mut Member, w: &[f64], g: &[f64]) {
-    let n = m.x.len() - 1;
-    let (f0, f1) = (&m.f[..n], &m.f[1..=n]);
-    let slots = m.v[..n].iter_mut().zip(w[..n].iter().zip(&g[..n]));
-    for ((v, (w, g)), (f0, f1)) in slots.zip(f0.iter().zip(f1)) {
-        *v += w * (f0 - f1) + g;
+/// One form of [`Power`]: the force k δ^p of a contact of stiffness k at
+/// overlap δ (already floored: ≥ 0, or 0 when open).
+trait Form: Copy {
+    fn force(self, k: f64, d: f64) -> f64;
+}
+
+#[derive(Clone, Copy)]
+struct One;
+#[derive(Clone, Copy)]
+struct ThreeHalves;
+#[derive(Clone, Copy)]
+struct Two;
+#[derive(Clone, Copy)]
+struct FiveHalves;
+#[derive(Clone, Copy)]
+struct Integer(i32);
+#[derive(Clone, Copy)]
+struct Real(f64);
+
+// Without a branch (δ = 0 gives 0), so that the loops vectorise; `powf`
+// keeps [`power_law::force`]'s branch, which skips the call for an open
+// contact.
+impl Form for One {
+    #[inline(always)]
+    fn force(self, k: f64, d: f64) -> f64 {
+        k * d
+    }
+}
+impl Form for ThreeHalves {
+    #[inline(always)]
+    fn force(self, k: f64, d: f64) -> f64 {
+        chain_physics::hertz::closed_force(k, d)
+    }
+}
+impl Form for Two {
+    #[inline(always)]
+    fn force(self, k: f64, d: f64) -> f64 {
+        k * (d * d)
+    }
+}
+impl Form for FiveHalves {
+    #[inline(always)]
+    fn force(self, k: f64, d: f64) -> f64 {
+        k * (d * (d * d.sqrt()))
+    }
+}
+impl Form for Integer {
+    #[inline(always)]
+    fn force(self, k: f64, d: f64) -> f64 {
+        k * d.powi(self.0)
+    }
+}
+impl Form for Real {
+    #[inline(always)]
+    fn force(self, k: f64, d: f64) -> f64 {
+        power_law::force(self.0, k, d)
+    }
+}
+
+/// `$body` with `$form` bound to the [`Form`] of `$power`: one copy of
+/// the body per form.
+macro_rules! with_form {
+    ($power:expr, |$form:ident| $body:expr) => {
+        match $power {
+            Power::One => {
+                let $form = One;
+                $body
+            }
+            Power::ThreeHalves => {
+                let $form = ThreeHalves;
+                $body
+            }
+            Power::Two => {
+                let $form = Two;
+                $body
+            }
+            Power::FiveHalves => {
+                let $form = FiveHalves;
+                $body
+            }
+            Power::Integer(n) => {
+                let $form = Integer(n);
+                $body
+            }
+            Power::Real(p) => {
+                let $form = Real(p);
+                $body
+            }
+        }
+    };
+}
+
+/// Contacts `start..end`, consecutive, of one exponent and one damping.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    start: usize,
+    end: usize,
+    power: Power,
+    damping: Option<Damping>,
+}
+
+/// The runs of contacts 0..=N (`damping` empty when conservative).
+fn runs(exponent: &[f64], damping: &[Option<Damping>]) -> Vec<Run> {
+    let mut runs: Vec<Run> = Vec::new();
+    for (k, p) in exponent.iter().enumerate() {
+        let (power, damping) = (Power::of(*p), damping.get(k).copied().flatten());
+        match runs.last_mut() {
+            Some(r) if r.power == power && r.damping == damping => r.end = k + 1,
+            _ => runs.push(Run {
+                start: k,
+                end: k + 1,
+                power,
+                damping,
+            }),
+        }
+    }
+    runs
+}
+
+/// δ = x_k − x_{k+1} when above `floor`, else 0 (open).
+#[inline(always)]
+fn overlap(left: f64, right: f64, floor: f64) -> f64 {
+    let d = left - right;
+    if d > floor { d } else { 0.0 }
+}
+
+/// f_k = k_k δ_k^p over one run: `x` its slots (one more than its
+/// contacts), `k` and `f` its contacts. (Every slice is cut to its length
+/// first, so that the indexing needs no bounds checks.)
+#[inline(always)]
+fn forces_run<F: Form>(form: F, x: &[f64], k: &[f64], f: &mut [f64], floor: f64) {
+    let n = k.len();
+    let (x0, x1, f) = (&x[..n], &x[1..=n], &mut f[..n]);
+    for i in 0..n {
+        f[i] = form.force(k[i], overlap(x0[i], x1[i], floor));
+    }
+}
+
+/// e_k = k_k δ_k^p and f_k the whole force at the rates of `rates` (the
+/// predicted velocities) over one run, as [`Damping::total`] forms it
+/// (f = e undamped): `x` and `rates` its slots, `k`, `e` and `f` its
+/// contacts.
+#[inline(always)]
+fn predicted_forces_run<F: Form>(
+    form: F,
+    damping: Option<Damping>,
+    (x, rates): (&[f64], &[f64]),
+    k: &[f64],
+    (e, f): (&mut [f64], &mut [f64]),
+    floor: f64,
+) {
+    let n = k.len();
+    let (x0, x1, e, f) = (&x[..n], &x[1..=n], &mut e[..n], &mut f[..n]);
+    match damping {
+        None => {
+            for i in 0..n {
+                let elastic = form.force(k[i], overlap(x0[i], x1[i], floor));
+                e[i] = elastic;
+                f[i] = elastic;
+            }
+        }
+        Some(damp) => {
+            let (r0, r1) = (&rates[..n], &rates[1..=n]);
+            for i in 0..n {
+                let d = overlap(x0[i], x1[i], floor);
+                let elastic = form.force(k[i], d);
+                e[i] = elastic;
+                f[i] = damp.total(elastic, d, r0[i] - r1[i]);
+            }
+        }
+    }
+}
+
+/// f_k from the elastic forces `e` at the rates of `v` (the state's own)
+/// over one run; adds the power the damping takes out, (f − e)_k δ̇_k, to
+/// `power` in contact order.
+#[inline(always)]
+fn current_forces_run(
+    damping: Option<Damping>,
+    (x, v): (&[f64], &[f64]),
+    (e, f): (&[f64], &mut [f64]),
+    floor: f64,
+    power: &mut f64,
+) {
+    let n = e.len();
+    let Some(damp) = damping else {
+        f[..n].copy_from_slice(e);
+        return;
+    };
+    let (x0, x1, v0, v1, f) = (&x[..n], &x[1..=n], &v[..n], &v[1..=n], &mut f[..n]);
+    for i in 0..n {
+        let d = overlap(x0[i], x1[i], floor);
+        let rate = v0[i] - v1[i];
+        let total = damp.total(e[i], d, rate);
+        *power += (total - e[i]) * rate;
+        f[i] = total;
+    }
+}
+
+impl Member {
+    /// f[k + 1] = k_k δ_k^{p_k} for every contact k.
+    #[inline(always)]
+    fn forces(&mut self, runs: &[Run], stiffness: &[f64]) {
+        for r in runs {
+            let (x, k) = (&self.x[r.start..=r.end], &stiffness[r.start..r.end]);
+            let f = &mut self.f[r.start + 1..=r.end];
+            with_form!(r.power, |form| forces_run(form, x, k, f, self.floor));
+        }
+    }
+
+    /// With damping: e = the elastic forces at x and f the whole forces
+    /// at the predicted velocities, for the closing kick.
+    #[inline(always)]
+    fn predicted_forces(&mut self, runs: &[Run], stiffness: &[f64]) {
+        for r in runs {
+            let (x, rates) = (&self.x[r.start..=r.end], &self.predicted[r.start..=r.end]);
+            let k = &stiffness[r.start..r.end];
+            let e = &mut self.e[r.start + 1..=r.end];
+            let f = &mut self.f[r.start + 1..=r.end];
+            with_form!(r.power, |form| predicted_forces_run(
+                form,
+                r.damping,
+                (x, rates),
+                k,
+                (&mut *e, &mut *f),
+                self.floor
+            ));
+        }
+    }
+
+    /// With damping: f = the whole forces at (x, v), from e when
+    /// `elastic` is false (e holds the elastic forces at x), else from the
+    /// elastic forces computed here into e; returns the power the damping
+    /// takes out, P = Σ_k (f − e)_k δ̇_k (≥ 0 clamped).
+    #[inline(always)]
+    fn current_forces(&mut self, runs: &[Run], stiffness: &[f64], elastic: bool) -> f64 {
+        if elastic {
+            for r in runs {
+                let (x, k) = (&self.x[r.start..=r.end], &stiffness[r.start..r.end]);
+                let e = &mut self.e[r.start + 1..=r.end];
+                with_form!(r.power, |form| forces_run(form, x, k, e, self.floor));
+            }
+        }
+        let mut power = 0.0;
+        for r in runs {
+            let (x, v) = (&self.x[r.start..=r.end], &self.v[r.start..=r.end]);
+            let e = &self.e[r.start + 1..=r.end];
+            let f = &mut self.f[r.start + 1..=r.end];
+            current_forces_run(r.damping, (x, v), (e, f), self.floor, &mut power);
+        }
+        power
+    }
+
+    /// With damping: v_{n+½} = v_n + (dt/2m) F_n + g dt/2 into `vh`, the
+    /// drift x += dt v_{n+½}, and the prediction v* = 2 v_{n+½} − v_n,
+    /// over every slot but the right wall's (whose w and g are 0 like the
+    /// left wall's). (The slices are cut to one length, so that the
+    /// indexing needs no bounds checks.)
+    #[inline(always)]
+    fn half_kick_drift(&mut self, w: &[f64], g: &[f64], dt: f64) {
+        let n = self.x.len() - 1;
+        let (f0, f1) = (&self.f[..n], &self.f[1..=n]);
+        let (x, v, w, g) = (&mut self.x[..n], &self.v[..n], &w[..n], &g[..n]);
+        let (vh, predicted) = (&mut self.vh[..n], &mut self.predicted[..n]);
+        for i in 0..n {
+            let half = v[i] + w[i] * (f0[i] - f1[i]) + g[i];
+            vh[i] = half;
+            x[i] += dt * half;
+            predicted[i] = 2.0 * half - v[i];
+        }
+    }
+
+    /// With damping: v_{n+1} = v_{n+½} + (dt/2m) F_{n+1} + g dt/2.
+    #[inline(always)]
+    fn closing_kick(&mut self, w: &[f64], g: &[f64]) {
+        let n = self.x.len() - 1;
+        let (f0, f1) = (&self.f[..n], &self.f[1..=n]);
+        let (v, vh, w, g) = (&mut self.v[..n], &self.vh[..n], &w[..n], &g[..n]);
+        for i in 0..n {
+            v[i] = vh[i] + w[i] * (f0[i] - f1[i]) + g[i];
+        }
+    }
+
+    /// v_i += w_i (f_i − f_{i+1}) (+ g_i with `GRAVITY`); x_i += dt v_i
+    /// over every slot but the right wall's.
+    #[inline(always)]
+    fn kick_drift<const GRAVITY: bool>(&mut self, w: &[f64], g: &[f64], dt: f64) {
+        let n = self.x.len() - 1;
+        let (f0, f1) = (&self.f[..n], &self.f[1..=n]);
+        let (x, v, w, g) = (&mut self.x[..n], &mut self.v[..n], &w[..n], &g[..n]);
+        for i in 0..n {
+            let kicked = v[i] + w[i] * (f0[i] - f1[i]);
+            let vi = if GRAVITY { kicked + g[i] } else { kicked };
+            v[i] = vi;
+            x[i] += dt * vi;
+        }
+    }
+
+    /// v_i += w_i (f_i − f_{i+1}) (+ g_i with `GRAVITY`).
+    #[inline(always)]
+    fn kick<const GRAVITY: bool>(&mut self, w: &[f64], g: &[f64]) {
+        let n = self.x.len() - 1;
+        let (f0, f1) = (&self.f[..n], &self.f[1..=n]);
+        let (v, w, g) = (&mut self.v[..n], &w[..n], &g[..n]);
+        for i in 0..n {
+            let kick = w[i] * (f0[i] - f1[i]);
+            v[i] += if GRAVITY { kick + g[i] } else { kick };
+        }
     }
 }
 
@@ -324,34 +625,9 @@ impl Engine for GeneralEngine {
             return;
         }
         self.prepare(dt);
-        if !self.damping.is_empty() {
-            let mut members = std::mem::take(&mut self.members);
-            for m in &mut members {
-                self.advance_damped(m, dt, steps);
-            }
-            self.members = members;
-            return;
-        }
-        let right = self.n + 1;
-        let (p, k) = (&self.exponent[..], &self.stiffness[..]);
-        let (gf, gh) = (&self.g_full[..], &self.g_half[..]);
-        for m in &mut self.members {
-            forces(m, p, k);
-            let mut imp_left = m.impulse[0] + 0.5 * dt * m.f[1];
-            let mut imp_right = m.impulse[1] - 0.5 * dt * m.f[right];
-            kick_drift(m, &self.half, gh, dt);
-            for _ in 1..steps {
-                forces(m, p, k);
-                imp_left += dt * m.f[1];
-                imp_right -= dt * m.f[right];
-                kick_drift(m, &self.full, gf, dt);
-            }
-            forces(m, p, k);
-            imp_left += 0.5 * dt * m.f[1];
-            imp_right -= 0.5 * dt * m.f[right];
-            kick(m, &self.half, gh);
-            m.impulse = [imp_left, imp_right];
-        }
+        let mut members = std::mem::take(&mut self.members);
+        self.advance_members(&mut members, dt, steps);
+        self.members = members;
     }
 
     fn energy(&self, slot: usize) -> EnergyRecord {
