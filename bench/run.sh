@@ -2,7 +2,9 @@
 # `make bench`: ns per grain-step of `chain-sim run` as a whole process
 # (integration, sampling, Parquet output), of its kernel alone, and of the
 # C velocity-Verlet yardstick (bench/baseline.c, -O3 -march=native), all in
-# one run so that the ratios compare like with like on a noisy machine.
+# one run so that the ratios compare like with like on a noisy machine:
+# the Hertz engines, ensembles, then the general engine (power laws and
+# damping) against the same loop with `pow` and damping.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=target/bench
@@ -79,6 +81,64 @@ for sys in n38:38:0:50000 n1000:1000:1:5000; do
   done
   printf '%-24s %10s %10s %10s %10s %8.2f %8.2f\n' "N=$n × $K, median" "" "" "" "" \
     "$(printf '%s\n' "${ratios[@]}" | median)" "$(printf '%s\n' "${ratios1[@]}" | median)"
+done
+echo
+# The general engine (any power law F = k δ^p, damping, gravity, static
+# loads; one member here) against the C loop doing the same physics
+# (bench/baseline.c -p/-k/-g: `pow` on every contact, and for damping the
+# engine's predicted-velocity scheme): N = 100 steel grains, every grain
+# kicked ±v0, F = 10⁴ δ^p on every contact (walls included), 10 ms.
+# p = 5/2 conservative and with viscous damping γ = 0.1 mg/µs (clamped:
+# about a third of the energy is dissipated by the end), where the engine
+# takes δ·(δ·√δ) and C `pow`; p = 3/2 (the Hertz law), which only the
+# kernel bench puts on the general engine (`chain-sim run` gives it to
+# the Hertz engines); and p = 2.4, where both take `pow`: the same work
+# exactly. `chain-sim` is the whole process (integration, sampling,
+# Parquet output), `kernel` the engine alone (benches/kernel.rs general),
+# each against the C loop run beside it with the same dt and steps;
+# BENCH_ROUNDS rounds, the medians.
+kernel() { cargo bench -q -p chain-sim --bench kernel -- general "$@" 2>/dev/null | tail -1; }
+steel_p='{"count": 100, "radius_mm": 6.0, "material": "stainless-steel", "exponent": P, "stiffness": 1e4}'
+walls_p='"walls": {"left": {"material": "stainless-steel"}, "right": {"material": "stainless-steel"}}'
+kicks=$(for i in $(seq 1 100); do
+  if (( i % 2 )); then s=$v0; else s=-$v0; fi
+  printf '{"grain": %d, "v_mm_per_us": %s}' "$i" "$s"
+  if (( i < 100 )); then printf ','; fi
+done)
+c_ns() { "$out/baseline" "$@" | sed -E 's/^([0-9.]+) ns.*/\1/'; }
+echo "general engine, N = 100, every grain kicked ±v0, F = 10⁴ δ^p (ns per grain-step; $R rounds, medians):"
+printf '%-24s %10s %10s %10s %10s %8s %8s\n' system "chain-sim" "C" "kernel" "C" "C/sim" "C/kern"
+for sys in 2.5:0 2.5:0.1 1.5:0 2.4:0 2.4:0.1; do
+  IFS=: read -r p gamma <<<"$sys"
+  damping=""
+  gflag=()
+  if [ "$gamma" != 0 ]; then
+    damping="\"damping\": {\"model\": \"viscous\", \"gamma\": $gamma},"
+    gflag=(-g "$gamma")
+  fi
+  cat > "$out/general.json" <<JSON
+{"grains": [${steel_p/P/$p}], $walls_p, $damping "kicks": [$kicks],
+ "t_end_us": 10000.0, "sample_every_us": 10.0}
+JSON
+  sims=() cs=() kerns=() cks=() ratios=() ratios_k=()
+  for r in $(seq 1 "$R"); do
+    if [ "$p" != 1.5 ]; then
+      line=$(./target/release/chain-sim run "$out/general.json" -o "$out/general.parquet" 2>&1 | tail -1)
+      sim=$(echo "$line" | ns_of) dt=$(echo "$line" | dt_of) steps=$(echo "$line" | steps_of)
+      c=$(c_ns -p "$p" -k 1e4 "${gflag[@]}" 100 1 "$dt" "$steps")
+      sims+=("$sim") cs+=("$c") ratios+=("$(echo "$c / $sim" | bc -l)")
+    fi
+    line=$(kernel "$p" "$gamma" 164000)
+    kern=$(echo "$line" | ns_of) dt=$(echo "$line" | dt_of) steps=$(echo "$line" | sed -E 's/.* ([0-9]+) steps of.*/\1/')
+    ck=$(c_ns -p "$p" -k 1e4 "${gflag[@]}" 100 1 "$dt" "$steps")
+    kerns+=("$kern") cks+=("$ck") ratios_k+=("$(echo "$ck / $kern" | bc -l)")
+  done
+  med() { if (( $# )); then printf '%s\n' "$@" | median; else echo "—"; fi; }
+  label="p = $p"
+  if [ "$gamma" != 0 ]; then label+=", γ = $gamma"; fi
+  ratio=$(med "${ratios[@]}") ratio_k=$(med "${ratios_k[@]}")
+  printf '%-24s %10s %10s %10s %10s %8s %8.2f\n' "$label" "$(med "${sims[@]}")" "$(med "${cs[@]}")" \
+    "$(med "${kerns[@]}")" "$(med "${cks[@]}")" "$([ "$ratio" = — ] && echo — || printf '%.2f' "$ratio")" "$ratio_k"
 done
 echo
 echo "kernel alone (no output):"

@@ -1,7 +1,13 @@
 //! `cargo bench -p chain-sim --bench kernel`: ns per grain-step of the
 //! integration kernel alone (no output), for the two benchmark systems.
+//!
+//! `cargo bench -p chain-sim --bench kernel -- general P GAMMA STEPS`: the
+//! general engine alone on the system of [`general_json`] instead (what
+//! `make bench-sim` runs beside the C loop).
 use std::time::Instant;
 
+use chain_sim::engine::kernel::Kernel as EngineKernel;
+use chain_sim::engine::{self, EngineId, EngineKind};
 use chain_sim::integrator::ensemble::EnsembleState;
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
 use chain_sim::{Chain, Plan, RunConfig};
@@ -31,7 +37,69 @@ fn system(n: usize, all_kicked: bool) -> (Chain, Plan) {
     (chain, plan)
 }
 
+/// The general engine's benchmark system (bench/run.sh writes the same):
+/// N = 100 steel grains (R = 6 mm) between steel walls, every grain
+/// kicked, alternating ±v0, F = 10⁴ δ^p on every contact, walls included,
+/// with viscous damping γ (clamped) when γ > 0.
+fn general_json(p: f64, gamma: f64) -> String {
+    let kicks: Vec<String> = (1..=100)
+        .map(|i| {
+            let v = if i % 2 == 1 { 9.899e-5 } else { -9.899e-5 };
+            format!("{{\"grain\": {i}, \"v_mm_per_us\": {v}}}")
+        })
+        .collect();
+    let damping = if gamma > 0.0 {
+        format!(r#""damping": {{"model": "viscous", "gamma": {gamma}}},"#)
+    } else {
+        String::new()
+    };
+    format!(
+        r#"{{"grains": [{{"count": 100, "radius_mm": 6.0, "material": "stainless-steel", "exponent": {p}, "stiffness": 1e4}}],
+        "walls": {{"left": {{"material": "stainless-steel"}}, "right": {{"material": "stainless-steel"}}}},
+        {damping} "kicks": [{}], "t_end_us": 10000.0, "sample_every_us": 10.0}}"#,
+        kicks.join(",")
+    )
+}
+
+/// `steps` steps of the general engine on [`general_json`] after 20 000
+/// steps of warm-up, in blocks of 1000 (the time step: the config's auto).
+fn general(p: f64, gamma: f64, steps: u64) {
+    let config = RunConfig::from_json(&general_json(p, gamma), "bench").unwrap();
+    let chain = Chain::from_config(&config, "bench").unwrap();
+    let plan = Plan::from_config(&config, &chain, "bench").unwrap();
+    let physics = chain.physics();
+    let id = EngineId {
+        kind: EngineKind::General,
+        kernel: EngineKernel::Exact,
+    };
+    let n = physics.len();
+    let mut e = engine::build(id, &physics, &vec![0.0; n], std::slice::from_ref(&chain.v0));
+    e.advance(plan.dt_us, 20_000);
+    let t0 = Instant::now();
+    let mut done = 0;
+    while done < steps {
+        let block = (steps - done).min(1000);
+        e.advance(plan.dt_us, block);
+        done += block;
+    }
+    let ns = t0.elapsed().as_secs_f64() * 1e9 / (done as f64 * n as f64);
+    assert!(e.is_finite());
+    println!(
+        "general engine, p = {p}, gamma = {gamma}: {ns:.3} ns per grain-step, {done} steps of dt = {:e} µs",
+        plan.dt_us
+    );
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
+    if args.first().map(String::as_str) == Some("general") {
+        let arg = |i: usize| -> f64 { args[i].parse().expect("general P GAMMA STEPS") };
+        general(arg(1), arg(2), arg(3) as u64);
+        return;
+    }
     for (label, n, all) in [
         ("N=38, one end kicked", 38, false),
         ("N=1000, all kicked ±v0", 1000, true),
