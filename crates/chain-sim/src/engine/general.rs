@@ -54,7 +54,7 @@
 //! initial speed, rounded down to a power of two.
 
 use chain_io::EnergyRecord;
-use chain_physics::dissipation::Damping;
+use chain_physics::dissipation::{Damping, Model};
 use chain_physics::power_law;
 
 use super::kernel::Kernel;
@@ -221,9 +221,9 @@ impl GeneralEngine {
         m.impulse = [imp_left, imp_right];
     }
 
-    /// Every member `steps` steps: the body of [`Engine::advance`], inlined
-    /// into the portable and the AVX2 build.
-    #[inline(always)]
+    /// Every member `steps` steps: by the damped scheme, or by plain
+    /// velocity Verlet with gravity's term in the kicks only where there
+    /// is gravity (without it, the Hertz exact kernel's kicks).
     fn advance_members(&self, members: &mut [Member], dt: f64, steps: u64) {
         for m in members {
             if !self.damping.is_empty() {
@@ -369,6 +369,47 @@ macro_rules! with_form {
     };
 }
 
+/// `$body` with `$total` bound to `$damp`'s [`Damping::total`] for its
+/// model and clamp, made constants: one copy of the body per model and
+/// clamp. The whole force is [`Damping::total`]'s expression, F_el + F_d
+/// ([`Damping::force`]) clamped at 0 when asked, computed for every
+/// contact and masked to 0 where it is open (δ = 0 after the floor; its
+/// F_el is 0 and F_d finite then), rather than branched on: the same
+/// bits, and a loop without branches, which the compiler vectorises.
+macro_rules! with_damping {
+    ($damp:expr, |$total:ident| $body:expr) => {{
+        let gamma = $damp.gamma;
+        macro_rules! arm {
+            ($model:expr, $clamp:expr) => {{
+                let damp = Damping {
+                    model: $model,
+                    gamma,
+                    clamp: $clamp,
+                };
+                let $total = |elastic: f64, d: f64, rate: f64| {
+                    let whole = elastic + damp.force(d, rate);
+                    let whole = if $clamp { whole.max(0.0) } else { whole };
+                    closed_only(d, whole)
+                };
+                $body
+            }};
+        }
+        match ($damp.model, $damp.clamp) {
+            (Model::Viscous, true) => arm!(Model::Viscous, true),
+            (Model::Viscous, false) => arm!(Model::Viscous, false),
+            (Model::Viscoelastic, true) => arm!(Model::Viscoelastic, true),
+            (Model::Viscoelastic, false) => arm!(Model::Viscoelastic, false),
+        }
+    }};
+}
+
+/// `z` where the contact is closed (δ > 0), else 0, by a bit mask.
+#[inline(always)]
+fn closed_only(d: f64, z: f64) -> f64 {
+    let mask = if d > 0.0 { u64::MAX } else { 0 };
+    f64::from_bits(z.to_bits() & mask)
+}
+
 /// Contacts `start..end`, consecutive, of one exponent and one damping.
 #[derive(Debug, Clone, Copy)]
 struct Run {
@@ -438,15 +479,15 @@ fn predicted_forces_run<F: Form>(
                 f[i] = elastic;
             }
         }
-        Some(damp) => {
+        Some(damp) => with_damping!(damp, |total| {
             let (r0, r1) = (&rates[..n], &rates[1..=n]);
             for i in 0..n {
                 let d = overlap(x0[i], x1[i], floor);
                 let elastic = form.force(k[i], d);
                 e[i] = elastic;
-                f[i] = damp.total(elastic, d, r0[i] - r1[i]);
+                f[i] = total(elastic, d, r0[i] - r1[i]);
             }
-        }
+        }),
     }
 }
 
@@ -467,13 +508,17 @@ fn current_forces_run(
         return;
     };
     let (x0, x1, v0, v1, f) = (&x[..n], &x[1..=n], &v[..n], &v[1..=n], &mut f[..n]);
-    for i in 0..n {
-        let d = overlap(x0[i], x1[i], floor);
-        let rate = v0[i] - v1[i];
-        let total = damp.total(e[i], d, rate);
-        *power += (total - e[i]) * rate;
-        f[i] = total;
-    }
+    with_damping!(damp, |total| {
+        let mut sum = *power;
+        for i in 0..n {
+            let d = overlap(x0[i], x1[i], floor);
+            let rate = v0[i] - v1[i];
+            let whole = total(e[i], d, rate);
+            sum += (whole - e[i]) * rate;
+            f[i] = whole;
+        }
+        *power = sum;
+    })
 }
 
 impl Member {
@@ -693,7 +738,8 @@ impl Engine for GeneralEngine {
     }
 
     fn variant(&self) -> &'static str {
-        // Plain scalar IEEE arithmetic and `powf`: no target-feature build.
+        // Plain IEEE arithmetic (no fused multiply-add), correctly rounded
+        // square roots, `powi` and `powf`: no target-feature build.
         "exact"
     }
 }
