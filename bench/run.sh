@@ -87,9 +87,9 @@ echo
 # loads; one member here) against the C loop doing the same physics
 # (bench/baseline.c -p/-k/-g: `pow` on every contact, and for damping the
 # engine's predicted-velocity scheme): N = 100 steel grains, every grain
-# kicked ±v0, F = 10⁴ δ^p on every contact (walls included), 10 ms.
+# kicked ±v0, F = 10⁴ δ^p on every contact (walls included), 30 ms.
 # p = 5/2 conservative and with viscous damping γ = 0.1 mg/µs (clamped:
-# about a third of the energy is dissipated by the end), where the engine
+# about two thirds of the energy is dissipated by the end), where the engine
 # takes δ·(δ·√δ) and C `pow`; p = 3/2 (the Hertz law), which only the
 # kernel bench puts on the general engine (`chain-sim run` gives it to
 # the Hertz engines); and p = 2.4, where both take `pow`: the same work
@@ -118,17 +118,18 @@ for sys in 2.5:0 2.5:0.1 1.5:0 2.4:0 2.4:0.1; do
   fi
   cat > "$out/general.json" <<JSON
 {"grains": [${steel_p/P/$p}], $walls_p, $damping "kicks": [$kicks],
- "t_end_us": 10000.0, "sample_every_us": 10.0}
+ "t_end_us": 30000.0, "sample_every_us": 10.0}
 JSON
   sims=() cs=() kerns=() cks=() ratios=() ratios_k=()
   for r in $(seq 1 "$R"); do
+    steps=492000 # 30 ms at p = 3/2's dt, which no chain-sim run gives here
     if [ "$p" != 1.5 ]; then
       line=$(./target/release/chain-sim run "$out/general.json" -o "$out/general.parquet" 2>&1 | tail -1)
       sim=$(echo "$line" | ns_of) dt=$(echo "$line" | dt_of) steps=$(echo "$line" | steps_of)
       c=$(c_ns -p "$p" -k 1e4 "${gflag[@]}" 100 1 "$dt" "$steps")
       sims+=("$sim") cs+=("$c") ratios+=("$(echo "$c / $sim" | bc -l)")
     fi
-    line=$(kernel "$p" "$gamma" 164000)
+    line=$(kernel "$p" "$gamma" "$steps")
     kern=$(echo "$line" | ns_of) dt=$(echo "$line" | dt_of) steps=$(echo "$line" | sed -E 's/.* ([0-9]+) steps of.*/\1/')
     ck=$(c_ns -p "$p" -k 1e4 "${gflag[@]}" 100 1 "$dt" "$steps")
     kerns+=("$kern") cks+=("$ck") ratios_k+=("$(echo "$ck / $kern" | bc -l)")

@@ -56,7 +56,7 @@ fn general_json(p: f64, gamma: f64) -> String {
     format!(
         r#"{{"grains": [{{"count": 100, "radius_mm": 6.0, "material": "stainless-steel", "exponent": {p}, "stiffness": 1e4}}],
         "walls": {{"left": {{"material": "stainless-steel"}}, "right": {{"material": "stainless-steel"}}}},
-        {damping} "kicks": [{}], "t_end_us": 10000.0, "sample_every_us": 10.0}}"#,
+        {damping} "kicks": [{}], "t_end_us": 30000.0, "sample_every_us": 10.0}}"#,
         kicks.join(",")
     )
 }
@@ -84,9 +84,13 @@ fn general(p: f64, gamma: f64, steps: u64) {
     }
     let ns = t0.elapsed().as_secs_f64() * 1e9 / (done as f64 * n as f64);
     assert!(e.is_finite());
+    // The energy dissipated and the kinetic energy left, as the C loop
+    // prints them (W, K), to check that both integrate the same chain.
     println!(
-        "general engine, p = {p}, gamma = {gamma}: {ns:.3} ns per grain-step, {done} steps of dt = {:e} µs",
-        plan.dt_us
+        "general engine, p = {p}, gamma = {gamma}: {ns:.3} ns per grain-step, {done} steps of dt = {:e} µs (W = {:.6e}; K = {:.6e})",
+        plan.dt_us,
+        e.dissipated(0),
+        e.energy(0).kinetic_mg_mm2_per_us2
     );
 }
 
