@@ -174,13 +174,14 @@ impl EngineKind {
 }
 
 /// The general engine's documented ns per (member-)grain-step, one
-/// thread: 27, measured with `chain-sim run` on 100 steel grains with
-/// p = 5/2 over 983 580 steps (the energy spread along the chain, so most
-/// contacts closed and one `powf` each per step) on an AMD EPYC (2 cores
-/// shared, load ≈ 9), where the same chain with Hertz contacts on the
-/// single engine's exact kernel took 2.1: the general engine is about
-/// 13 × slower, and priced so that Hertz runs never take it.
-pub const GENERAL_NS_PER_GRAIN_STEP: f64 = 27.0;
+/// thread, whole process: its dearest case, a damped run whose exponent
+/// takes `powf` (one call per contact and step), so that a plan does not
+/// underprice a run on it. The exponents with a form of their own (1,
+/// 3/2, 2, 5/2, integers; [`general`]) cost a fraction of it: `make bench`
+/// measures both against the C loop doing the same work, and
+/// docs/benchmarks.md has the figures, the machine and the date. It is
+/// above every Hertz engine's figure, so that Hertz runs never take it.
+pub const GENERAL_NS_PER_GRAIN_STEP: f64 = 13.0;
 
 /// One engine with one kernel: what a run or a plan is priced at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
