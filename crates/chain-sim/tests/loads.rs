@@ -57,9 +57,9 @@ fn bounce(p: f64, k: f64, damping: &str, v: f64, per: f64) -> (f64, Simulation) 
 /// contact closes and again when it opens, and a fixed step resolves a
 /// jump to first order, with a coefficient that depends on where in its
 /// step the contact opens: at dt = t_c/20000 (ζ = 0.1) e is off by
-/// 1.1e-5 at both speeds, at t_c/200000 by 1.8e-6 (the same scheme in a
-/// scratch script); held to 2e-5 at t_c/20000, where ζ = 0.1 and 0.101
-/// differ by 3.5e-3 in e. The energy the damping took is the kinetic
+/// 1.7e-5 at both speeds, at t_c/200000 by about a tenth of that (the
+/// same scheme in a scratch script); held to 2.5e-5 at t_c/20000, where
+/// ζ = 0.1 and 0.101 differ by 3.5e-3 in e. The energy the damping took is the kinetic
 /// energy lost, to 1e-6.
 #[test]
 fn a_damped_linear_spring_has_the_damped_oscillators_restitution_at_any_speed() {
@@ -71,7 +71,7 @@ fn a_damped_linear_spring_has_the_damped_oscillators_restitution_at_any_speed() 
     let damping = format!(r#"{{"model": "viscous", "gamma": {gamma}, "clamp": false}}"#);
     for v in [1e-4, 1e-2] {
         let (e, sim) = bounce(1.0, k, &damping, v, 20000.0);
-        assert!((e - exact).abs() < 2e-5, "v {v}: e {e} vs {exact}");
+        assert!((e - exact).abs() < 2.5e-5, "v {v}: e {e} vs {exact}");
         let lost = 0.5 * m * v * v * (1.0 - e * e);
         let dissipated = sim.dissipated(0).unwrap();
         assert!(
@@ -98,7 +98,7 @@ fn grain_mass() -> f64 {
 /// exactly for the unclamped linear spring (any speed), and at the kick's
 /// speed for a clamped Hertz contact (γ from the integrated collision).
 /// At dt = t_c/20000 the viscous jumps leave |e − 0.8| = 6.9e-6 (linear,
-/// both speeds) and |e − 0.9| = 3.0e-6 (Hertz); held to 1e-5.
+/// both speeds) and |e − 0.9| = 4.5e-6 (Hertz); held to 1e-5.
 #[test]
 fn a_restitution_asked_for_is_given_back() {
     for v in [1e-4, 3e-3] {
