@@ -133,6 +133,11 @@ pub struct Header {
     pub source: String,
     pub config: serde_json::Value,
     pub exact: bool,
+    /// The kernel asked for (`--kernel`: `fastest`, `exact`, `avx512`),
+    /// which the resumed run asks for again; absent in headers written
+    /// before it was kept (then `exact` decides).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kernel: Option<String>,
     pub only_members: Option<(u32, u32)>,
     pub allow_large: bool,
     pub every: EveryRecord,
@@ -140,6 +145,17 @@ pub struct Header {
     pub plan: PlanRecord,
     /// `None` until the first checkpoint: nothing kept yet.
     pub at: Option<At>,
+}
+
+impl Header {
+    /// The kernel the run asked for.
+    pub fn kernel_request(&self) -> crate::engine::kernel::KernelRequest {
+        use crate::engine::kernel::KernelRequest;
+        self.kernel
+            .as_deref()
+            .and_then(|name| <KernelRequest as clap::ValueEnum>::from_str(name, false).ok())
+            .unwrap_or_else(|| KernelRequest::from_exact(self.exact))
+    }
 }
 
 /// [`Every`] as stored.
@@ -762,6 +778,46 @@ pub fn remove(dir: &Path) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A resume asks for the kernel the run asked for: `avx512` stays
+    /// `avx512` (not `fastest`), and a header without the field falls back
+    /// on `exact`.
+    #[test]
+    fn the_kernel_asked_for_survives_a_checkpoint() {
+        use crate::engine::kernel::KernelRequest;
+        let header = |kernel: Option<&str>, exact: bool| Header {
+            format: FORMAT.into(),
+            tool_version: "0".into(),
+            id: String::new(),
+            output: PathBuf::new(),
+            source: String::new(),
+            config: serde_json::Value::Null,
+            exact,
+            kernel: kernel.map(Into::into),
+            only_members: None,
+            allow_large: false,
+            every: EveryRecord::Samples(1),
+            plan: PlanRecord {
+                dt_us: 1.0,
+                steps_per_sample: 1,
+                samples: 2,
+                grains: 1,
+                members: vec![0],
+            },
+            at: None,
+        };
+        for request in [
+            KernelRequest::Fastest,
+            KernelRequest::Exact,
+            KernelRequest::Avx512,
+        ] {
+            let h = header(Some(request.name()), request == KernelRequest::Exact);
+            let back: Header = serde_json::from_str(&serde_json::to_string(&h).unwrap()).unwrap();
+            assert_eq!(back.kernel_request(), request);
+        }
+        assert_eq!(header(None, true).kernel_request(), KernelRequest::Exact);
+        assert_eq!(header(None, false).kernel_request(), KernelRequest::Fastest);
+    }
 
     #[test]
     fn plan_differences_are_short_for_any_ensemble() {

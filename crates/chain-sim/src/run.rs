@@ -233,6 +233,7 @@ pub fn run(
                 source: source.into(),
                 config: config_as_given.clone(),
                 exact: options.kernel == KernelRequest::Exact,
+                kernel: Some(options.kernel.name().into()),
                 only_members: options.only_members,
                 allow_large: options.allow_large,
                 every: every.into(),
@@ -320,7 +321,7 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
         &config,
         &header.source,
         SimulationOptions {
-            kernel: KernelRequest::from_exact(header.exact),
+            kernel: header.kernel_request(),
             only_members: header.only_members,
             threads: options.threads,
         },
@@ -338,7 +339,7 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
     checkpoint::remove_unnamed(&dir, &header);
     let target = OutputTarget::File(header.output.clone());
     let mut opts = options.clone();
-    opts.kernel = KernelRequest::from_exact(header.exact);
+    opts.kernel = header.kernel_request();
     opts.only_members = header.only_members;
     opts.allow_large = allow_large;
     let part_rows = header

@@ -272,6 +272,7 @@ fn ck_header() -> &'static Header {
             source: loaded.source.clone(),
             config: loaded.as_given.clone(),
             exact: false,
+            kernel: None,
             only_members: None,
             allow_large: false,
             every: checkpoint::EveryRecord::Samples(10),
