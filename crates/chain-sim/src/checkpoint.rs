@@ -639,7 +639,29 @@ pub fn open(dir: &Path) -> Result<Opened, SimError> {
     // Held: is it ours? The marker holds the id of the folder.
     let marker = std::fs::read_to_string(dir.join(MARKER)).ok();
     let marker = marker.as_deref().map(str::trim).filter(|m| !m.is_empty());
+    let only_the_lock = || {
+        std::fs::read_dir(&dir).is_ok_and(|entries| {
+            entries
+                .map(|e| e.map(|e| e.file_name()))
+                .collect::<Result<Vec<_>, _>>()
+                .is_ok_and(|names| names.len() == 1 && names[0] == LOCK)
+        })
+    };
     let Some(marker) = marker else {
+        if only_the_lock() {
+            // The last step of a removal: everything but the lock was
+            // gone when the run was killed.
+            remove(&dir);
+            return match output_by_name.filter(|o| o.is_file()) {
+                Some(output) => Ok(Opened::Finished {
+                    output,
+                    what: "removed its checkpoint folder".into(),
+                }),
+                None => Err(bad(
+                    "no checkpoint left (its run ended and was removing the folder); removed what was left of it: run it again".into(),
+                )),
+            };
+        }
         return Err(bad(format!(
             "has no {MARKER}: not a checkpoint folder made by chain-sim run --checkpoint-every; nothing was changed"
         )));

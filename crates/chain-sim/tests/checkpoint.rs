@@ -439,3 +439,29 @@ fn a_resume_never_writes_over_the_checkpoint_it_reads() {
         .one_line_error(Tool::Sim, &["would destroy that input"]);
     assert_eq!(snapshot(&folder), before);
 }
+
+/// A run killed at the last step of removing its folder leaves the folder
+/// with its lock alone: a resume finishes the removal (the lock is its
+/// own file, nothing else is there) and reports the finished output; a
+/// folder holding the lock and anything else is refused untouched.
+#[test]
+fn a_folder_left_with_its_lock_alone_is_finished_off() {
+    let dir = WorkDir::new();
+    let out = dir.str("x.parquet");
+    Tool::Sim.run(&args(&out, &["--t-end-us", "100"])).ok();
+    let written = std::fs::read(&out).unwrap();
+    let folder = dir.path("x.parquet.checkpoint");
+    std::fs::create_dir(&folder).unwrap();
+    std::fs::write(folder.join(".chain-sim-lock"), b"").unwrap();
+    Tool::Sim.run(&["resume", &out, "-q"]).ok();
+    assert!(!folder.exists(), "the folder was not removed");
+    assert_eq!(std::fs::read(&out).unwrap(), written);
+    std::fs::create_dir(&folder).unwrap();
+    std::fs::write(folder.join(".chain-sim-lock"), b"").unwrap();
+    std::fs::write(folder.join("notes.txt"), b"mine").unwrap();
+    Tool::Sim.run(&["resume", &out, "-q"]).one_line_error(
+        Tool::Sim,
+        &["has no .chain-sim-checkpoint", "nothing was changed"],
+    );
+    assert_eq!(std::fs::read(folder.join("notes.txt")).unwrap(), b"mine");
+}
