@@ -290,7 +290,7 @@ fn resolve_damping(
     }
     let n = ctx.physics.len();
     // γ from a restitution costs an integration per distinct contact.
-    let mut solved: HashMap<[u64; 5], Option<f64>> = HashMap::new();
+    let mut solved: HashMap<([u64; 5], bool, bool), Option<f64>> = HashMap::new();
     let mut out = Vec::with_capacity(n + 1);
     for k in 0..=n {
         let (spec, field) = match k {
@@ -327,15 +327,17 @@ fn resolve_damping(
                         });
                     }
                 };
-                let key = [
-                    law.exponent.to_bits(),
-                    law.stiffness.to_bits(),
-                    mu.to_bits(),
-                    v.to_bits(),
-                    e.to_bits()
-                        ^ ((spec.model == Model::Viscous) as u64)
-                        ^ ((spec.clamp as u64) << 1),
-                ];
+                let key = (
+                    [
+                        law.exponent.to_bits(),
+                        law.stiffness.to_bits(),
+                        mu.to_bits(),
+                        v.to_bits(),
+                        e.to_bits(),
+                    ],
+                    spec.model == Model::Viscous,
+                    spec.clamp,
+                );
                 let gamma = *solved.entry(key).or_insert_with(|| {
                     dissipation::gamma_for_restitution(
                         law.exponent,
