@@ -647,20 +647,25 @@ pub fn open(dir: &Path) -> Result<Opened, SimError> {
                 .is_ok_and(|names| names.len() == 1 && names[0] == LOCK)
         })
     };
+    // What is left of a folder whose run ended and was killed while
+    // removing it: removed, and the output named when it is there.
+    let finish_removal = || {
+        remove(&dir);
+        match output_by_name.as_ref().filter(|o| o.is_file()) {
+            Some(output) => Ok(Opened::Finished {
+                output: output.clone(),
+                what: "removed its checkpoint folder".into(),
+            }),
+            None => Err(bad(
+                "no checkpoint left (its run ended and was removing the folder); removed what was left of it: run it again".into(),
+            )),
+        }
+    };
     let Some(marker) = marker else {
         if only_the_lock() {
             // The last step of a removal: everything but the lock was
             // gone when the run was killed.
-            remove(&dir);
-            return match output_by_name.filter(|o| o.is_file()) {
-                Some(output) => Ok(Opened::Finished {
-                    output,
-                    what: "removed its checkpoint folder".into(),
-                }),
-                None => Err(bad(
-                    "no checkpoint left (its run ended and was removing the folder); removed what was left of it: run it again".into(),
-                )),
-            };
+            return finish_removal();
         }
         return Err(bad(format!(
             "has no {MARKER}: not a checkpoint folder made by chain-sim run --checkpoint-every; nothing was changed"
@@ -669,16 +674,7 @@ pub fn open(dir: &Path) -> Result<Opened, SimError> {
     if !dir.join(HEADER).is_file() {
         // Ours, and its header is gone: the run ended (finished, or failed
         // for good) and was killed while removing the folder.
-        remove(&dir);
-        return match output_by_name.filter(|o| o.is_file()) {
-            Some(output) => Ok(Opened::Finished {
-                output,
-                what: "removed its checkpoint folder".into(),
-            }),
-            None => Err(bad(
-                "no checkpoint left (its run ended and was removing the folder); removed what was left of it: run it again".into(),
-            )),
-        };
+        return finish_removal();
     }
     let header = load(&dir)?;
     if header.id != marker {

@@ -180,7 +180,7 @@ fn toy(soft: i64) -> Preset {
 }
 
 /// A config on the steel clock (the steel run length and sampling).
-fn config(
+pub(crate) fn config(
     title: &str,
     description: &str,
     grains: Vec<Segment>,

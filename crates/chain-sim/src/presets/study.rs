@@ -27,7 +27,7 @@
 use chain_physics::{hertz, power_law};
 
 use super::generate::{GRAINS, KICK_MM_PER_US, RADIUS_MM, RUBBER_D_W, STEEL};
-use crate::config::{Kick, MaterialSpec, RunConfig, Segment, TimeStep, WallSpec, Walls};
+use crate::config::{Kick, MaterialSpec, RunConfig, Segment, WallSpec};
 use crate::loads::{DampingSpec, PrecompressionSpec};
 use crate::materials;
 use crate::presets::Preset;
@@ -151,27 +151,14 @@ pub fn matched_stiffness(p: f64) -> f64 {
 }
 
 fn base(title: &str, description: &str, grains: Vec<Segment>, wall: WallSpec) -> RunConfig {
+    let kick = Kick {
+        grain: 1,
+        v_mm_per_us: KICK_MM_PER_US,
+    };
     RunConfig {
-        name: Some(title.into()),
-        description: Some(description.into()),
-        grains: grains.into_iter().map(Into::into).collect(),
-        walls: Walls {
-            left: wall.clone(),
-            right: wall,
-        },
-        kicks: vec![Kick {
-            grain: 1,
-            v_mm_per_us: KICK_MM_PER_US,
-        }],
-        dt_us: TimeStep::Auto,
         t_end_us: STUDY_T_END_US,
         sample_every_us: STUDY_SAMPLE_EVERY_US,
-        integrator: None,
-        ensemble: None,
-        gravity_mm_per_us2: None,
-        damping: None,
-        precompression: None,
-        contacts: Vec::new(),
+        ..super::generate::config(title, description, grains, wall, vec![kick])
     }
 }
 
