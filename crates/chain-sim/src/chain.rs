@@ -133,12 +133,13 @@ impl Chain {
     }
 
     /// The energy of the rest state the run starts from (0 without a
-    /// static load): what the energy error is measured above.
-    pub fn rest_energy(&self) -> f64 {
+    /// static load), `physics` being this chain's [`Chain::physics`]:
+    /// what the energy error is measured above.
+    pub fn rest_energy(&self, physics: &chain_physics::Chain) -> f64 {
         if !self.loads.is_static() {
             return 0.0;
         }
-        self.physics().potential(&self.loads.x0)
+        physics.potential(&self.loads.x0)
     }
 
     /// The shortest time the step must resolve: the two-body collision
@@ -148,11 +149,11 @@ impl Chain {
     /// contact (γ_eff = γ, or γ√δ for the viscoelastic model at the
     /// larger of δ₀ and δ_max); `None` when nothing moves or acts.
     pub fn shortest_time_scale(&self, v: f64) -> Option<f64> {
-        let mut best = self.shortest_collision_time(v);
+        let physics = self.physics();
+        let mut best = collision_time_of(&physics, v);
         if self.loads.is_none() {
             return best;
         }
-        let physics = self.physics();
         let x0 = &self.loads.x0;
         let mut keep = |t: f64| {
             if t.is_finite() && t > 0.0 && best.is_none_or(|b| t < b) {
@@ -201,26 +202,7 @@ impl Chain {
     /// of a_k, or [`power_law::contact_time`] of each contact's law when
     /// some p ≠ 3/2.
     pub fn shortest_collision_time(&self, v: f64) -> Option<f64> {
-        if v <= 0.0 {
-            return None;
-        }
-        let physics = self.physics();
-        if !physics.is_hertz() {
-            return (0..=self.len())
-                .map(|k| (k, physics.law(k)))
-                .filter(|(_, law)| law.stiffness > 0.0)
-                .map(|(k, law)| {
-                    power_law::contact_time(law.exponent, physics.reduced_mass(k), law.stiffness, v)
-                })
-                .min_by(f64::total_cmp);
-        }
-        physics
-            .prefactors()
-            .iter()
-            .enumerate()
-            .filter(|(_, a)| **a > 0.0)
-            .map(|(k, &a)| hertz::contact_time(physics.reduced_mass(k), a, v))
-            .min_by(f64::total_cmp)
+        collision_time_of(&self.physics(), v)
     }
 
     /// The contact whose two-body Hertz collision at relative speed `v`
@@ -545,6 +527,29 @@ fn grain_contact(
     }
 }
 
+/// [`Chain::shortest_collision_time`] of the chain `physics`.
+fn collision_time_of(physics: &chain_physics::Chain, v: f64) -> Option<f64> {
+    if v <= 0.0 {
+        return None;
+    }
+    if !physics.is_hertz() {
+        return (0..=physics.len())
+            .map(|k| (k, physics.law(k)))
+            .filter(|(_, law)| law.stiffness > 0.0)
+            .map(|(k, law)| {
+                power_law::contact_time(law.exponent, physics.reduced_mass(k), law.stiffness, v)
+            })
+            .min_by(f64::total_cmp);
+    }
+    physics
+        .prefactors()
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| **a > 0.0)
+        .map(|(k, &a)| hertz::contact_time(physics.reduced_mass(k), a, v))
+        .min_by(f64::total_cmp)
+}
+
 /// The contact records with each contact's damping, runs split where the
 /// damping changes (γ set from a restitution depends on the reduced mass,
 /// which the other fields of a record do not fix).
@@ -555,39 +560,11 @@ fn with_damping(
     if damping.is_empty() {
         return contacts;
     }
-    let mut out: Vec<ContactRecord> = Vec::with_capacity(contacts.len());
-    for c in contacts {
-        for k in c.contact..c.contact + c.count {
-            let d = &damping[k as usize];
-            match out.last_mut() {
-                Some(last)
-                    if last.contact + last.count == k
-                        && same_run(last, &c)
-                        && &last.damping == d =>
-                {
-                    last.count += 1;
-                }
-                _ => out.push(ContactRecord {
-                    contact: k,
-                    count: 1,
-                    damping: d.clone(),
-                    ..c.clone()
-                }),
-            }
-        }
-    }
-    out
-}
-
-/// Whether two contact records describe the same contact but for their
-/// place and damping.
-fn same_run(a: &ContactRecord, b: &ContactRecord) -> bool {
-    a.kind == b.kind
-        && a.d_mm_us2_per_mg == b.d_mm_us2_per_mg
-        && a.radius_eff_mm == b.radius_eff_mm
-        && a.a_mg_per_sqrt_mm_per_us2 == b.a_mg_per_sqrt_mm_per_us2
-        && a.exponent == b.exponent
-        && a.stiffness == b.stiffness
+    crate::contact_laws::edit_each(contacts, |k, c| {
+        c.damping = damping[k as usize].clone();
+        Ok::<(), std::convert::Infallible>(())
+    })
+    .unwrap_or_else(|never| match never {})
 }
 
 /// `contact` with the law F = k δ^p of its segment recorded (`None`: the

@@ -97,7 +97,32 @@ pub fn apply(
             *law = Some((o.exponent, o.stiffness));
         }
     }
-    let mut out: Vec<ContactRecord> = Vec::with_capacity(contacts.len() + 2 * overrides.len());
+    edit_each(contacts, |k, one| {
+        if let Some((p, stiffness)) = laws[k as usize] {
+            if one.kind == ContactKind::FreeEnd {
+                return Err(SimError::Config {
+                    path: source.into(),
+                    field: "contacts".into(),
+                    problem: format!("contact {k} is a free end: it has no law to set"),
+                });
+            }
+            one.exponent = Some(p);
+            one.stiffness = Some(stiffness);
+        }
+        Ok(())
+    })
+}
+
+/// Contiguous runs of contact records (stride 1) taken contact by
+/// contact, each edited by `edit(k, record of contact k alone)`, and
+/// merged again into runs wherever neighbours came out identical: how a
+/// per-contact setting (a law here, a damping in `crate::chain`) splits
+/// the runs exactly where it changes.
+pub(crate) fn edit_each<E>(
+    contacts: Vec<ContactRecord>,
+    mut edit: impl FnMut(u32, &mut ContactRecord) -> Result<(), E>,
+) -> Result<Vec<ContactRecord>, E> {
+    let mut out: Vec<ContactRecord> = Vec::with_capacity(contacts.len());
     for c in contacts {
         for k in c.contact..c.contact + c.count {
             let mut one = ContactRecord {
@@ -105,17 +130,7 @@ pub fn apply(
                 count: 1,
                 ..c.clone()
             };
-            if let Some((p, stiffness)) = laws[k as usize] {
-                if c.kind == ContactKind::FreeEnd {
-                    return Err(SimError::Config {
-                        path: source.into(),
-                        field: "contacts".into(),
-                        problem: format!("contact {k} is a free end: it has no law to set"),
-                    });
-                }
-                one.exponent = Some(p);
-                one.stiffness = Some(stiffness);
-            }
+            edit(k, &mut one)?;
             match out.last_mut() {
                 Some(last)
                     if last.contact + last.count == k
