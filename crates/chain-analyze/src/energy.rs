@@ -116,14 +116,9 @@ impl MemberState for EnergyMember {
     fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
         let e0 = self.e_ref.get(&self.chain, frame, &self.input)?;
         let k = self.chain.kinetic(frame.v_mm_per_us);
-        let (v, vg) = if self.chain.is_plain() {
-            (self.chain.potential(frame.x_mm), 0.0)
-        } else {
-            (
-                self.chain.elastic_potential(frame.x_mm),
-                self.chain.gravity_potential(frame.x_mm),
-            )
-        };
+        // V_g is +0 without gravity, and V ≥ 0: E is K + V bit for bit then.
+        let v = self.chain.elastic_potential(frame.x_mm);
+        let vg = self.chain.gravity_potential(frame.x_mm);
         let e = k + v + vg;
         let err = (e - e0) / e0;
         let frac = k / e;

@@ -73,10 +73,16 @@ pub const MG_MM_PER_US2_PER_NEWTON: f64 = 1e-3;
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Checked {
     model: Model,
-    gamma: Option<f64>,
-    restitution: Option<f64>,
-    impact_speed: Option<f64>,
+    strength: Strength,
     clamp: bool,
+}
+
+/// How strong a checked damping is: γ itself, or the restitution e γ is
+/// set for (at the impact speed given, if one was).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Strength {
+    Gamma(f64),
+    Restitution { e: f64, impact_speed: Option<f64> },
 }
 
 impl DampingSpec {
@@ -95,7 +101,7 @@ impl DampingSpec {
                 ),
             )
         })?;
-        match (self.gamma, self.restitution) {
+        let strength = match (self.gamma, self.restitution) {
             (Some(_), Some(_)) | (None, None) => {
                 return Err(err(
                     "gamma",
@@ -114,8 +120,12 @@ impl DampingSpec {
                     format!("must be in (0, 1], got {}", echo(e)),
                 ));
             }
-            _ => {}
-        }
+            (Some(g), None) => Strength::Gamma(g),
+            (None, Some(e)) => Strength::Restitution {
+                e,
+                impact_speed: self.impact_speed_mm_per_us,
+            },
+        };
         if let Some(v) = self.impact_speed_mm_per_us
             && !(v.is_finite() && v > 0.0 && v <= crate::chain::MAX_KICK_MM_PER_US)
         {
@@ -136,9 +146,7 @@ impl DampingSpec {
         }
         Ok(Checked {
             model,
-            gamma: self.gamma,
-            restitution: self.restitution,
-            impact_speed: self.impact_speed_mm_per_us,
+            strength,
             clamp: self.clamp.unwrap_or(true),
         })
     }
@@ -309,11 +317,11 @@ fn resolve_damping(
             continue;
         }
         let mu = ctx.physics.reduced_mass(k);
-        let (gamma, impact) = match (spec.gamma, spec.restitution) {
-            (Some(g), _) => (g, None),
-            (None, Some(e)) => {
+        let (gamma, restitution, impact) = match spec.strength {
+            Strength::Gamma(g) => (g, None, None),
+            Strength::Restitution { e, impact_speed } => {
                 let exact = law.exponent == 1.0 && spec.model == Model::Viscous && !spec.clamp;
-                let v = match spec.impact_speed {
+                let v = match impact_speed {
                     Some(v) => v,
                     None if exact => 1.0,
                     None if ctx.v_max > 0.0 => ctx.v_max,
@@ -359,15 +367,14 @@ fn resolve_damping(
                         ),
                     });
                 };
-                (gamma, (!exact).then_some(v))
+                (gamma, Some(e), (!exact).then_some(v))
             }
-            (None, None) => unreachable!("checked: one of gamma and restitution"),
         };
         out.push(Some(DampingRecord {
             model: spec.model.name().into(),
             gamma,
             clamp: spec.clamp,
-            restitution: spec.restitution,
+            restitution,
             impact_speed_mm_per_us: impact,
         }));
     }

@@ -315,7 +315,7 @@ impl Simulation {
             .map_err(|problem| SimError::Usage(format!("--kernel: {problem}")))?;
         let engine = engine::build(selection.id, &physics, &chain.loads.x0, &v0s);
         let initial: Vec<EnergyRecord> = (0..members.len()).map(|s| engine.energy(s)).collect();
-        let rest = chain.rest_energy();
+        let rest = chain.rest_energy(&physics);
         let scale = initial
             .iter()
             .map(|e| energy_scale(e.total_mg_mm2_per_us2, rest))
