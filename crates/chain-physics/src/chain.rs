@@ -22,6 +22,7 @@
 //! ```
 
 use crate::dissipation::Damping;
+use crate::drive::Drive;
 use crate::hertz;
 use crate::power_law::Law;
 
@@ -47,6 +48,8 @@ pub struct Chain {
     /// Gravity g, mm/µs², + towards the right wall: each grain feels m_i g
     /// and V gains −Σ m_i g x_i.
     gravity: f64,
+    /// Prescribed motions of walls and grains ([`crate::drive`]).
+    drives: Vec<Drive>,
 }
 
 /// Closed contacts (δ > 0) in one configuration.
@@ -77,6 +80,7 @@ impl Chain {
             damping: None,
             wall_x: [0.0; 2],
             gravity: 0.0,
+            drives: Vec::new(),
         }
     }
 
@@ -103,6 +107,17 @@ impl Chain {
         self
     }
 
+    /// This chain with its walls and grains driven by `drives`.
+    pub fn with_drives(mut self, drives: Vec<Drive>) -> Chain {
+        self.drives = drives;
+        self
+    }
+
+    /// The drives of walls and grains (empty when nothing is driven).
+    pub fn drives(&self) -> &[Drive] {
+        &self.drives
+    }
+
     /// The damping of contact k, if any.
     pub fn damping(&self, k: usize) -> Option<Damping> {
         self.damping.as_ref().and_then(|d| d[k])
@@ -126,11 +141,14 @@ impl Chain {
     /// True for the paper's setting: conservative, no gravity, both walls
     /// at 0 (what every analysis written before static loads assumes).
     pub fn is_plain(&self) -> bool {
-        self.is_conservative() && self.gravity == 0.0 && self.wall_x == [0.0; 2]
+        self.is_conservative()
+            && self.gravity == 0.0
+            && self.wall_x == [0.0; 2]
+            && self.drives.is_empty()
     }
 
     /// What makes this chain not [`Chain::is_plain`], for messages:
-    /// `damping`, `gravity`, `moved walls`, joined by `, `.
+    /// `damping`, `gravity`, `moved walls`, `drives`, joined by `, `.
     pub fn beyond_plain(&self) -> String {
         let mut what = Vec::new();
         if !self.is_conservative() {
@@ -141,6 +159,9 @@ impl Chain {
         }
         if self.wall_x != [0.0; 2] {
             what.push("walls moved in by a static load");
+        }
+        if !self.drives.is_empty() {
+            what.push("drives");
         }
         what.join(", ")
     }
@@ -305,8 +326,19 @@ impl Chain {
         if self.wall_x == [0.0; 2] {
             return self.contact_potential(x);
         }
-        (0..=self.len())
-            .map(|k| self.law(k).potential(self.overlap_at(x, k)))
+        self.elastic_potential_walls_at(x, self.wall_x)
+    }
+
+    /// The elastic potential with the walls at `wall_x` (where drives
+    /// have moved them).
+    pub fn elastic_potential_walls_at(&self, x: &[f64], wall_x: [f64; 2]) -> f64 {
+        let n = self.len();
+        (0..=n)
+            .map(|k| {
+                let left = if k == 0 { wall_x[0] } else { x[k - 1] };
+                let right = if k == n { wall_x[1] } else { x[k] };
+                self.law(k).potential(hertz::overlap(left, right))
+            })
             .sum()
     }
 

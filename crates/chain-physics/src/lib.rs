@@ -6,6 +6,7 @@
 //! | [`hertz`] | overlap, potential a δ^{5/2}, force (5/2) a δ^{3/2}, the prefactor a, effective radius, reduced mass, two-body collision (δ_max, t_c, the time above a fraction of δ_max) | Eq. (1) |
 //! | [`power_law`] | F = k δ^p, V = k δ^{p+1}/(p+1), the two-body collision for any p (δ_max, t_c with a Beta function), the time-scaling exponent | the next study |
 //! | [`dissipation`] | viscous and viscoelastic damping, the clamp, the two-body restitution (exact for a linear spring, integrated otherwise) and the γ that gives a restitution | the next study |
+//! | [`drive`] | prescribed motion of a wall or grain (sine, polynomial, frozen) as X(τ), V(τ); the work a driver does | the next study |
 //! | [`statics`] | the chain at rest under a precompression and gravity: contact forces, overlaps, positions; normal modes about it | the next study |
 //! | [`elastic`] | D from two materials, ρD, the clock factor (ρD/ρD_ref)^{2/5} | Eq. (2), Sec. III |
 //! | [`chain`] | a chain's masses and prefactors and the sums over it: K, V, wall forces, contacts | Sec. II |
@@ -33,6 +34,7 @@
 
 pub mod chain;
 pub mod dissipation;
+pub mod drive;
 pub mod elastic;
 pub mod equilibrium;
 pub mod hertz;
