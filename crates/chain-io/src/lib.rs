@@ -57,6 +57,7 @@
 pub mod checksum;
 pub mod cleanup;
 pub mod cli;
+pub mod drives;
 pub mod error;
 pub mod guard;
 pub mod pick;
@@ -73,6 +74,7 @@ pub mod trajectory;
 #[doc(hidden)]
 pub use arrow_array;
 
+pub use drives::DriveRecord;
 pub use error::{Error, Result, clip};
 pub use provenance::{
     ANALYSIS_RESULT_KEY, ClockRecord, ContactKind, ContactRecord, DampingRecord, EnergyRecord,
@@ -87,4 +89,6 @@ pub use table::{
     Loaded, NullPolicy, TableReader, TableWriter, Values, carry_metadata, derived_properties,
     writer_properties,
 };
-pub use trajectory::{Frame, TrajectoryReader, TrajectoryWriter, trajectory_schema};
+pub use trajectory::{
+    Frame, FrameColumns, FrameScalars, TrajectoryReader, TrajectoryWriter, trajectory_schema,
+};

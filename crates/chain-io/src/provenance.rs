@@ -20,6 +20,7 @@ use chain_physics::power_law::Law;
 use chain_physics::{Chain, Side, elastic};
 use serde::{Deserialize, Serialize};
 
+use crate::drives::DriveRecord;
 use crate::runs::{self, Run};
 
 /// Key of the simulator's run record (JSON).
@@ -349,6 +350,10 @@ pub struct RunSummary {
     /// scheme; absent for a conservative run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dissipated_mg_mm2_per_us2: Option<f64>,
+    /// The work the drives did on the chain over the run, in step with the
+    /// scheme; absent for a run without drives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive_work_mg_mm2_per_us2: Option<f64>,
 }
 
 /// The chain's clock against a reference material: a homogeneous chain is an
@@ -412,6 +417,9 @@ pub struct MemberRecord {
     /// As [`RunSummary::dissipated_mg_mm2_per_us2`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dissipated_mg_mm2_per_us2: Option<f64>,
+    /// As [`RunSummary::drive_work_mg_mm2_per_us2`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive_work_mg_mm2_per_us2: Option<f64>,
 }
 
 /// The engine that integrated a run (`chain.run.engine`).
@@ -450,6 +458,10 @@ pub struct RunRecord {
     /// start touching, or resting under gravity when it acts).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precompression: Option<PrecompressionRecord>,
+    /// Prescribed motions of walls and grains ([`crate::drives`]); absent:
+    /// none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drives: Vec<DriveRecord>,
     pub integrator: String,
     /// Which compiled kernel ran the integrator (`avx512`, `exact-avx2`,
     /// `exact`): trajectories are bit-identical for the same kernel.
@@ -609,6 +621,8 @@ impl RunRecord {
                 return Err(format!("walls.{side}.x_mm {x} must be finite"));
             }
         }
+        crate::drives::resolve(&self.drives, n as usize, self.walls_present())
+            .map_err(|e| format!("{}: {}", e.field, e.problem))?;
         let sum = e.kinetic_mg_mm2_per_us2 + e.potential_mg_mm2_per_us2;
         if (e.total_mg_mm2_per_us2 - sum).abs() > 1e-12 * sum.abs() {
             return Err(format!(
@@ -687,9 +701,16 @@ impl RunRecord {
             self.walls.left.x_mm.unwrap_or(0.0),
             self.walls.right.x_mm.unwrap_or(0.0),
         ];
+        let drives = crate::drives::resolve(
+            &self.drives,
+            self.grain_count as usize,
+            self.walls_present(),
+        )
+        .expect("a checked record's drives resolve");
         let chain = chain
             .with_walls_at(walls)
-            .with_gravity(self.gravity_mm_per_us2.unwrap_or(0.0));
+            .with_gravity(self.gravity_mm_per_us2.unwrap_or(0.0))
+            .with_drives(drives);
         if self.contacts.iter().all(|c| c.damping.is_none()) {
             return chain;
         }
@@ -697,6 +718,13 @@ impl RunRecord {
             c.damping.as_ref().and_then(DampingRecord::damping)
         });
         chain.with_damping(damping)
+    }
+
+    /// Which ends have a wall ([left, right]): a free end's contact has no
+    /// stiffness.
+    pub fn walls_present(&self) -> [bool; 2] {
+        let n = self.grain_count as u64;
+        [0, n].map(|k| runs::find(&self.contacts, k).is_some_and(|c| c.law().stiffness > 0.0))
     }
 
     /// The grain next to a wall (grain 1 on the left, grain N on the right).
@@ -854,6 +882,7 @@ impl RunRecord {
             kicks: Vec::new(),
             gravity_mm_per_us2: None,
             precompression: None,
+            drives: Vec::new(),
             integrator: "none".into(),
             kernel: String::new(),
             engine: None,
@@ -879,6 +908,7 @@ impl RunRecord {
                 wall_impulse_left_mg_mm_per_us: 0.0,
                 wall_impulse_right_mg_mm_per_us: 0.0,
                 dissipated_mg_mm2_per_us2: None,
+                drive_work_mg_mm2_per_us2: None,
             },
         }
     }

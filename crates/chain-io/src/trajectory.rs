@@ -9,11 +9,18 @@
 //! | `grain`       | u32  | grain index, 1-based, left to right                      |
 //! | `x_mm`        | f64  | displacement from the barely-touching rest, mm           |
 //! | `v_mm_per_us` | f64  | velocity, mm/µs (+ is towards the right wall)            |
-//! | `dissipated_mg_mm2_per_us2` | f64 | energy the damping took out since t = 0 (damped runs only; the same on every grain row of a frame) |
+//! | `dissipated_mg_mm2_per_us2` | f64 | energy the damping took out since t = 0 (damped runs only) |
+//! | `drive_work_mg_mm2_per_us2` | f64 | work the drives did on the chain since t = 0 (driven runs only) |
+//! | `wall_left_x_mm` | f64 | the left wall's displacement (runs that drive it only) |
+//! | `wall_right_x_mm` | f64 | the right wall's displacement (runs that drive it only) |
 //!
-//! The `dissipated_mg_mm2_per_us2` column is there exactly when the run
-//! record damps some contact (`chain.run.contacts[].damping`), so that
-//! E(t) + W_dissipated(t) = E₀ can be checked sample by sample.
+//! The last four are per frame, the same on every grain row of a frame
+//! ([`FrameScalars`]), and each is there exactly when the run record says
+//! so ([`FrameColumns::of`]): `dissipated_mg_mm2_per_us2` when it damps
+//! some contact (`chain.run.contacts[].damping`), the drive's work when
+//! it has `drives`, a wall's position when a drive moves that wall. So
+//! E(t) + W_dissipated(t) − W_drive(t) = E₀ can be checked sample by
+//! sample.
 //!
 //! A file without the `member` column is one member, member 0: every file
 //! written before ensembles existed stays valid. An ensemble file lists its
@@ -61,6 +68,87 @@ pub const GRAIN: &str = "grain";
 pub const X_MM: &str = "x_mm";
 pub const V_MM_PER_US: &str = "v_mm_per_us";
 pub const DISSIPATED: &str = "dissipated_mg_mm2_per_us2";
+pub const DRIVE_WORK: &str = "drive_work_mg_mm2_per_us2";
+pub const WALL_LEFT_X_MM: &str = "wall_left_x_mm";
+pub const WALL_RIGHT_X_MM: &str = "wall_right_x_mm";
+
+/// The per-frame columns, in the order they follow `v_mm_per_us`.
+pub const FRAME_SCALARS: [&str; 4] = [DISSIPATED, DRIVE_WORK, WALL_LEFT_X_MM, WALL_RIGHT_X_MM];
+
+/// A frame's values beyond x and v, the same on every grain row of it
+/// (`None` where the file has no such column).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FrameScalars {
+    /// W_dissipated, ≥ 0.
+    pub dissipated: Option<f64>,
+    /// W_drive.
+    pub drive_work: Option<f64>,
+    pub wall_left_x_mm: Option<f64>,
+    pub wall_right_x_mm: Option<f64>,
+}
+
+impl FrameScalars {
+    /// In [`FRAME_SCALARS`] order.
+    pub fn values(&self) -> [Option<f64>; 4] {
+        [
+            self.dissipated,
+            self.drive_work,
+            self.wall_left_x_mm,
+            self.wall_right_x_mm,
+        ]
+    }
+
+    fn from_values(v: [Option<f64>; 4]) -> FrameScalars {
+        FrameScalars {
+            dissipated: v[0],
+            drive_work: v[1],
+            wall_left_x_mm: v[2],
+            wall_right_x_mm: v[3],
+        }
+    }
+
+    /// Which columns these values fill.
+    pub fn columns(&self) -> FrameColumns {
+        FrameColumns(self.values().map(|v| v.is_some()))
+    }
+}
+
+/// Which of the [`FrameScalars`] a trajectory has as columns, in
+/// [`FRAME_SCALARS`] order.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameColumns(pub [bool; 4]);
+
+impl FrameColumns {
+    /// None of them: the paper's trajectories.
+    pub const NONE: FrameColumns = FrameColumns([false; 4]);
+
+    /// What a trajectory of the run `run` carries: the energy dissipated
+    /// when it damps a contact, the drives' work when it has drives, and a
+    /// wall's position when a drive moves that wall.
+    pub fn of(run: &RunRecord) -> FrameColumns {
+        let n = run.grain_count as usize;
+        let moved = |slot: usize| {
+            run.drives
+                .iter()
+                .any(|d| d.slot(n, run.walls_present()) == Ok(slot))
+        };
+        FrameColumns([
+            run.contacts.iter().any(|c| c.damping.is_some()),
+            !run.drives.is_empty(),
+            moved(0),
+            moved(n + 1),
+        ])
+    }
+
+    /// The present columns' names.
+    pub fn names(self) -> Vec<&'static str> {
+        FRAME_SCALARS
+            .iter()
+            .zip(self.0)
+            .filter_map(|(name, on)| on.then_some(*name))
+            .collect()
+    }
+}
 
 /// The columns of a one-member trajectory, in order, with their Arrow types.
 pub const COLUMNS: [(&str, DataType); 4] = [
@@ -98,10 +186,12 @@ fn schema_of(columns: &[(&str, DataType)]) -> SchemaRef {
     ))
 }
 
-/// `schema` with the `dissipated_mg_mm2_per_us2` column after the others.
-fn with_dissipation(schema: SchemaRef) -> SchemaRef {
+/// `schema` with the per-frame columns `columns` after the others.
+fn with_scalars(schema: SchemaRef, columns: FrameColumns) -> SchemaRef {
     let mut fields: Vec<Field> = schema.fields().iter().map(|f| f.as_ref().clone()).collect();
-    fields.push(Field::new(DISSIPATED, DataType::Float64, false));
+    for name in columns.names() {
+        fields.push(Field::new(name, DataType::Float64, false));
+    }
     Arc::new(Schema::new(fields))
 }
 
@@ -124,8 +214,9 @@ pub struct TrajectoryWriter {
     grain: Vec<u32>,
     x: Vec<f64>,
     v: Vec<f64>,
-    /// With the dissipation column: its values.
-    dissipated: Option<Vec<f64>>,
+    /// The per-frame columns' values, in [`FRAME_SCALARS`] order (`None`
+    /// for a column the file does not have).
+    scalars: [Option<Vec<f64>>; 4],
     schema: SchemaRef,
     frames: u64,
 }
@@ -133,23 +224,22 @@ pub struct TrajectoryWriter {
 impl TrajectoryWriter {
     /// A one-member trajectory (no `member` column).
     pub fn create(target: &OutputTarget, grains: usize) -> Result<Self> {
-        Self::with_members(target, grains, None, false)
+        Self::with_members(target, grains, None, FrameColumns::NONE)
     }
 
     /// A trajectory of `members` (`None`: one member, no `member` column),
-    /// with the `dissipated_mg_mm2_per_us2` column when `dissipation`
-    /// (frames then go through [`TrajectoryWriter::push_frame`] with a
-    /// value).
+    /// with the per-frame columns `columns` (frames then go through
+    /// [`TrajectoryWriter::push_frame`] with their values).
     pub fn create_with(
         target: &OutputTarget,
         grains: usize,
         members: Option<Vec<u32>>,
-        dissipation: bool,
+        columns: FrameColumns,
     ) -> Result<Self> {
         if let Some(ids) = &members {
             assert!(!ids.is_empty(), "an ensemble has at least one member");
         }
-        Self::with_members(target, grains, members, dissipation)
+        Self::with_members(target, grains, members, columns)
     }
 
     /// An ensemble trajectory of the listed members, written in this order
@@ -160,25 +250,21 @@ impl TrajectoryWriter {
         members: Vec<u32>,
     ) -> Result<Self> {
         assert!(!members.is_empty(), "an ensemble has at least one member");
-        Self::with_members(target, grains, Some(members), false)
+        Self::with_members(target, grains, Some(members), FrameColumns::NONE)
     }
 
     fn with_members(
         target: &OutputTarget,
         grains: usize,
         members: Option<Vec<u32>>,
-        dissipation: bool,
+        columns: FrameColumns,
     ) -> Result<Self> {
         assert!(grains > 0, "a chain has at least one grain");
         let (schema, k) = match &members {
             None => (trajectory_schema(), 1),
             Some(ids) => (ensemble_trajectory_schema(), ids.len()),
         };
-        let schema = if dissipation {
-            with_dissipation(schema)
-        } else {
-            schema
-        };
+        let schema = with_scalars(schema, columns);
         let rows_per_sample = grains * k;
         let samples_per_group = (ROW_GROUP_ROWS / rows_per_sample).max(1);
         // What the encoding costs decides how fast an ensemble runs: the
@@ -229,7 +315,9 @@ impl TrajectoryWriter {
             grain: Vec::with_capacity(rows_per_batch),
             x: Vec::with_capacity(rows_per_batch),
             v: Vec::with_capacity(rows_per_batch),
-            dissipated: dissipation.then(|| Vec::with_capacity(rows_per_batch)),
+            scalars: columns
+                .0
+                .map(|on| on.then(|| Vec::with_capacity(rows_per_batch))),
             schema,
             frames: 0,
         })
@@ -239,37 +327,38 @@ impl TrajectoryWriter {
     /// velocities of grains 1..=N.
     pub fn push(&mut self, t_us: f64, x: &[f64], v: &[f64]) -> Result<()> {
         debug_assert!(self.members.is_none(), "ensemble files take push_member");
-        self.push_frame(t_us, 0, x, v, None)
+        self.push_frame(t_us, 0, x, v, FrameScalars::default())
     }
 
     /// Appends member `member`'s state at `t_us`. The caller pushes the
     /// members in the listed order at every sample time.
     pub fn push_member(&mut self, t_us: f64, member: u32, x: &[f64], v: &[f64]) -> Result<()> {
         debug_assert!(self.members.is_some(), "one-member files take push");
-        self.push_frame(t_us, member, x, v, None)
+        self.push_frame(t_us, member, x, v, FrameScalars::default())
     }
 
     /// Appends one member's frame (`member` is ignored in a one-member
-    /// file), with the energy dissipated so far when the file has that
-    /// column.
+    /// file), with its per-frame values for the columns the file has.
     ///
     /// # Panics
-    /// When `dissipated` is given to a file without the column or missing
-    /// for one with it.
+    /// When `scalars` gives a value for a column the file lacks or lacks
+    /// one for a column it has.
     pub fn push_frame(
         &mut self,
         t_us: f64,
         member: u32,
         x: &[f64],
         v: &[f64],
-        dissipated: Option<f64>,
+        scalars: FrameScalars,
     ) -> Result<()> {
         debug_assert_eq!(x.len(), self.grains);
         debug_assert_eq!(v.len(), self.grains);
-        match (&mut self.dissipated, dissipated) {
-            (Some(column), Some(w)) => column.extend(std::iter::repeat_n(w, self.grains)),
-            (None, None) => {}
-            _ => panic!("the dissipation column and the value go together"),
+        for (column, value) in self.scalars.iter_mut().zip(scalars.values()) {
+            match (column, value) {
+                (Some(column), Some(w)) => column.extend(std::iter::repeat_n(w, self.grains)),
+                (None, None) => {}
+                _ => panic!("a frame's values go with the file's per-frame columns"),
+            }
         }
         self.t.extend(std::iter::repeat_n(t_us, self.grains));
         if self.members.is_some() {
@@ -304,7 +393,7 @@ impl TrajectoryWriter {
         columns.push(Arc::new(UInt32Array::from(std::mem::take(&mut self.grain))));
         columns.push(Arc::new(Float64Array::from(std::mem::take(&mut self.x))));
         columns.push(Arc::new(Float64Array::from(std::mem::take(&mut self.v))));
-        if let Some(w) = &mut self.dissipated {
+        for w in self.scalars.iter_mut().flatten() {
             columns.push(Arc::new(Float64Array::from(std::mem::take(w))));
             w.reserve(self.rows_per_batch);
         }
@@ -342,9 +431,9 @@ pub struct Frame<'a> {
     pub slot: usize,
     pub x_mm: &'a [f64],
     pub v_mm_per_us: &'a [f64],
-    /// The energy the damping took out since t = 0, in a damped run's
-    /// file (its `dissipated_mg_mm2_per_us2` column); `None` otherwise.
-    pub dissipated_mg_mm2_per_us2: Option<f64>,
+    /// The frame's per-frame values (the energy dissipated, the drives'
+    /// work, the driven walls' positions) where the file has them.
+    pub scalars: FrameScalars,
 }
 
 /// Reads a trajectory frame by frame (one member at one sample time),
@@ -357,9 +446,8 @@ pub struct TrajectoryReader {
     /// The members in file order; `[0]` without a member column.
     members: Vec<u32>,
     has_member_column: bool,
-    /// Whether the file has the `dissipated_mg_mm2_per_us2` column (a
-    /// damped run's).
-    has_dissipation: bool,
+    /// The per-frame columns the file has (those its record asks for).
+    scalars: FrameColumns,
     /// The sample index of the file's first sample: 0, except for a part
     /// of a checkpointed run ([`TrajectoryReader::open_part`]).
     first_sample: u64,
@@ -391,16 +479,23 @@ impl TrajectoryReader {
             table.require_column(name, ty)?;
         }
         let run = table.run_record()?;
-        let damped = run.contacts.iter().any(|c| c.damping.is_some());
-        let has_dissipation = table.schema().field_with_name(DISSIPATED).is_ok();
-        if damped {
-            table.require_column(DISSIPATED, &DataType::Float64)?;
-        } else if has_dissipation {
-            return Err(Error::Column {
-                path: table.name().clone(),
-                column: DISSIPATED.into(),
-                problem: "present, but chain.run damps no contact".into(),
-            });
+        let scalars = FrameColumns::of(&run);
+        let why = [
+            "damps no contact",
+            "has no drives",
+            "drives no left wall",
+            "drives no right wall",
+        ];
+        for ((name, wanted), why) in FRAME_SCALARS.iter().zip(scalars.0).zip(why) {
+            if wanted {
+                table.require_column(name, &DataType::Float64)?;
+            } else if table.schema().field_with_name(name).is_ok() {
+                return Err(Error::Column {
+                    path: table.name().clone(),
+                    column: (*name).into(),
+                    problem: format!("present, but chain.run {why}"),
+                });
+            }
         }
         let members = match (&run.ensemble, has_member_column) {
             (Some(e), true) => e.member_ids(),
@@ -457,7 +552,7 @@ impl TrajectoryReader {
             run,
             members,
             has_member_column,
-            has_dissipation,
+            scalars,
             first_sample: part_from.unwrap_or(0),
         })
     }
@@ -509,9 +604,7 @@ impl TrajectoryReader {
         if self.has_member_column {
             columns.push(MEMBER);
         }
-        if self.has_dissipation {
-            columns.push(DISSIPATED);
-        }
+        columns.extend(self.scalars.names());
         let mut order = Order::new(
             &self.run,
             self.members.clone(),
@@ -523,8 +616,8 @@ impl TrajectoryReader {
         // A frame can straddle two batches when another writer chose batch
         // sizes that are not multiples of N: carry the partial one.
         let mut carry = FrameBuffer::new(n);
-        // The carried frame's energy dissipated, once a row gave it.
-        let mut carry_w: Option<f64> = None;
+        // The carried frame's per-frame values, once a row gave them.
+        let mut carry_w = FrameScalars::default();
         let mut row: u64 = 0;
         let members = self.has_member_column;
         for batch in batches {
@@ -538,11 +631,12 @@ impl TrajectoryReader {
             };
             let x = finite_column(&batch, X_MM, &name, row)?;
             let v = finite_column(&batch, V_MM_PER_US, &name, row)?;
-            let w = if self.has_dissipation {
-                Some(finite_column(&batch, DISSIPATED, &name, row)?)
-            } else {
-                None
-            };
+            let mut w: [Option<&[f64]>; 4] = [None; 4];
+            for ((w, name_of), on) in w.iter_mut().zip(FRAME_SCALARS).zip(self.scalars.0) {
+                if on {
+                    *w = Some(finite_column(&batch, name_of, &name, row)?);
+                }
+            }
             let member_at = |i: usize| m.map_or(0, |m| m[i]);
             let len = t.len();
             let mut start = 0usize;
@@ -557,9 +651,7 @@ impl TrajectoryReader {
                     row,
                     &name,
                 )?;
-                if let Some(w) = w {
-                    carry_w = same_dissipation(carry_w, w[start], row, &name)?;
-                }
+                carry_w = same_in_frame(carry_w, &w, start, row, &name)?;
                 start += 1;
                 row += 1;
                 if carry.len == n {
@@ -572,7 +664,7 @@ impl TrajectoryReader {
                         slot,
                         x_mm: if need_x { &carry.x } else { &[] },
                         v_mm_per_us: if need_v { &carry.v } else { &[] },
-                        dissipated_mg_mm2_per_us2: carry_w.take(),
+                        scalars: std::mem::take(&mut carry_w),
                     })?;
                     carry.len = 0;
                 }
@@ -589,10 +681,10 @@ impl TrajectoryReader {
                     }
                 }
                 let (xs, vs) = (&x[start..start + n], &v[start..start + n]);
-                let mut frame_w = None;
-                if let Some(w) = w {
+                let mut frame_w = FrameScalars::default();
+                if self.scalars != FrameColumns::NONE {
                     for k in 0..n {
-                        frame_w = same_dissipation(frame_w, w[start + k], row + k as u64, &name)?;
+                        frame_w = same_in_frame(frame_w, &w, start + k, row + k as u64, &name)?;
                     }
                 }
                 let (index, slot) = order.next(t0, m0, xs, vs, row)?;
@@ -603,7 +695,7 @@ impl TrajectoryReader {
                     slot,
                     x_mm: if need_x { xs } else { &[] },
                     v_mm_per_us: if need_v { vs } else { &[] },
-                    dissipated_mg_mm2_per_us2: frame_w,
+                    scalars: frame_w,
                 })?;
                 start += n;
                 row += n as u64;
@@ -619,9 +711,7 @@ impl TrajectoryReader {
                     row,
                     &name,
                 )?;
-                if let Some(w) = w {
-                    carry_w = same_dissipation(carry_w, w[start], row, &name)?;
-                }
+                carry_w = same_in_frame(carry_w, &w, start, row, &name)?;
                 start += 1;
                 row += 1;
             }
@@ -855,21 +945,35 @@ fn out_of_order(name: &Path, row: u64, n: usize, found: u32, expected: usize) ->
     }
 }
 
-/// The frame's energy dissipated so far, `frame` (None before its first
-/// row), checked against row `row`'s value `w`: never negative, and the
-/// same on every grain row of the frame.
-fn same_dissipation(frame: Option<f64>, w: f64, row: u64, name: &Path) -> Result<Option<f64>> {
-    if w < 0.0 || frame.is_some_and(|f| f != w) {
-        return Err(Error::Row {
-            path: name.to_path_buf(),
-            row,
-            problem: format!(
-                "{DISSIPATED} = {w}: must be ≥ 0 and the same on every grain of a frame{}",
-                frame.map_or_else(String::new, |f| format!(" ({f} above)"))
-            ),
-        });
+/// The frame's per-frame values with row `at` of the batch's columns `w`
+/// (file row `row`), checked: each the same on every grain row of a
+/// frame, the energy dissipated ≥ 0.
+fn same_in_frame(
+    frame: FrameScalars,
+    w: &[Option<&[f64]>; 4],
+    at: usize,
+    row: u64,
+    name: &Path,
+) -> Result<FrameScalars> {
+    let mut out = frame.values();
+    for (k, (slot, column)) in out.iter_mut().zip(w).enumerate() {
+        let Some(column) = column else { continue };
+        let value = column[at];
+        if (k == 0 && value < 0.0) || slot.is_some_and(|f| f != value) {
+            return Err(Error::Row {
+                path: name.to_path_buf(),
+                row,
+                problem: format!(
+                    "{} = {value}: must be {}the same on every grain of a frame{}",
+                    FRAME_SCALARS[k],
+                    if k == 0 { "≥ 0 and " } else { "" },
+                    slot.map_or_else(String::new, |f| format!(" ({f} above)"))
+                ),
+            });
+        }
+        *slot = Some(value);
     }
-    Ok(Some(w))
+    Ok(FrameScalars::from_values(out))
 }
 
 struct FrameBuffer {
@@ -941,11 +1045,19 @@ mod tests {
 
     /// Writes frames of (t, W) with the dissipation column when `column`.
     fn write(path: &Path, run: &RunRecord, column: bool, frames: &[(f64, f64)]) {
-        let mut w =
-            TrajectoryWriter::create_with(&OutputTarget::File(path.into()), 2, None, column)
-                .unwrap();
+        let mut w = TrajectoryWriter::create_with(
+            &OutputTarget::File(path.into()),
+            2,
+            None,
+            FrameColumns([column, false, false, false]),
+        )
+        .unwrap();
         for &(t, d) in frames {
-            w.push_frame(t, 0, &[0.0, 0.0], &[0.0, 0.0], column.then_some(d))
+            let scalars = FrameScalars {
+                dissipated: column.then_some(d),
+                ..FrameScalars::default()
+            };
+            w.push_frame(t, 0, &[0.0, 0.0], &[0.0, 0.0], scalars)
                 .unwrap();
         }
         w.finish(vec![run.to_metadata()]).unwrap();
@@ -954,7 +1066,7 @@ mod tests {
     fn read(path: &Path) -> Result<Vec<Option<f64>>> {
         let mut out = Vec::new();
         TrajectoryReader::open(path.to_str().unwrap())?.for_each_frame(true, true, |f| {
-            out.push(f.dissipated_mg_mm2_per_us2);
+            out.push(f.scalars.dissipated);
             Ok(())
         })?;
         Ok(out)

@@ -46,7 +46,9 @@ table_contract! {
         gravity_potential_mg_mm2_per_us2: f64,
         /// W_d, the energy the damping took out since t = 0 (0 when undamped)
         dissipated_mg_mm2_per_us2: f64,
-        /// (E + W_d − E_ref)/|E_ref|: the energy balance, signed
+        /// W_drive, the work the drives did on the chain since t = 0 (0 without drives)
+        drive_work_mg_mm2_per_us2: f64,
+        /// ((E − E_ref) − (W_drive − W_d))/scale, the energy balance, signed; scale = |E_ref|, or max(|E_ref|, ½ M V²) with drives of largest speed V
         balance_error: f64,
     }
 
@@ -62,8 +64,8 @@ table_contract! {
         pub max_abs_rel_energy_error: f64,
         /// The simulator's `summary.max_rel_energy_error`.
         pub reported_max_rel_energy_error: Option<f64>,
-        /// max |E + W_d − E_ref|/|E_ref| over the samples, for a damped run
-        /// (absent otherwise: it is `max_abs_rel_energy_error`).
+        /// max |balance_error| over the samples, for a damped or driven
+        /// run (absent otherwise: it is `max_abs_rel_energy_error`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub max_abs_balance_error: Option<f64>,
         /// Time average of K/E over the whole run (`None` without samples).
