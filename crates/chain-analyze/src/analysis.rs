@@ -419,7 +419,9 @@ impl RefEnergy {
             ));
         }
         let e = chain.energy(frame.x_mm, frame.v_mm_per_us);
-        if !(e.is_finite() && e > 0.0) {
+        // A chain driven from rest starts with E = 0.
+        let at_rest = e == 0.0 && !chain.drives().is_empty();
+        if !(e.is_finite() && (e > 0.0 || at_rest)) {
             return Err(Error::input(
                 input,
                 format!(

@@ -6,6 +6,11 @@
 //! and a damped run's trajectory carries the energy dissipated W_d at
 //! every sample, so the balance E + W_d − E_ref is checked sample by
 //! sample (`balance_error`, and `max_abs_balance_error` in the result).
+//! A driven run's carries the drives' work W_drive too, and the balance
+//! is (E − E_ref) − (W_drive − W_d), over max(|E_ref|, ½ M V²) with V the
+//! drives' largest speed (a chain driven from rest has E_ref = 0), as
+//! chain-sim measures it; V then takes the walls where each sample has
+//! them.
 
 use chain_io::Frame;
 use chain_io::tables::energy::{Results, Row, Rows};
@@ -31,8 +36,12 @@ pub struct EnergyMember {
     samples: u64,
     sum_fraction: f64,
     max_abs_err: f64,
-    /// Whether the trajectory carries W_d, and the largest balance error.
+    /// Whether the trajectory carries W_d or W_drive, and the largest
+    /// balance error.
     damped: bool,
+    /// With drives: ½ M V² at their largest speed (the chain-sim
+    /// measure), which the balance is taken over beside |E_ref|.
+    driven: Option<f64>,
     max_abs_balance: f64,
 }
 
@@ -63,6 +72,13 @@ impl EnergyMember {
             sum_fraction: 0.0,
             max_abs_err: 0.0,
             damped: !ctx.chain.is_conservative(),
+            driven: (!ctx.chain.drives().is_empty()).then(|| {
+                chain_physics::drive::energy_scale(
+                    ctx.chain.masses().iter().sum(),
+                    ctx.chain.drives(),
+                    ctx.t_last_us,
+                )
+            }),
             max_abs_balance: 0.0,
         }
     }
@@ -72,6 +88,11 @@ impl EnergyMember {
         self.keep_rows = false;
         self
     }
+}
+
+/// a/b, and 0 for 0/0 (a chain driven from rest, at its first sample).
+fn ratio(a: f64, b: f64) -> f64 {
+    if a == 0.0 && b == 0.0 { 0.0 } else { a / b }
 }
 
 /// The member's record, or an error naming the input when the analysis was
@@ -117,13 +138,24 @@ impl MemberState for EnergyMember {
         let e0 = self.e_ref.get(&self.chain, frame, &self.input)?;
         let k = self.chain.kinetic(frame.v_mm_per_us);
         // V_g is +0 without gravity, and V ≥ 0: E is K + V bit for bit then.
-        let v = self.chain.elastic_potential(frame.x_mm);
+        let rest = self.chain.wall_x();
+        let walls = [
+            frame.scalars.wall_left_x_mm.unwrap_or(rest[0]),
+            frame.scalars.wall_right_x_mm.unwrap_or(rest[1]),
+        ];
+        let v = if walls == rest {
+            self.chain.elastic_potential(frame.x_mm)
+        } else {
+            self.chain.elastic_potential_walls_at(frame.x_mm, walls)
+        };
         let vg = self.chain.gravity_potential(frame.x_mm);
         let e = k + v + vg;
-        let err = (e - e0) / e0;
-        let frac = k / e;
-        let w = frame.dissipated_mg_mm2_per_us2.unwrap_or(0.0);
-        let balance = (e + w - e0) / e0.abs();
+        let w = frame.scalars.dissipated.unwrap_or(0.0);
+        let w_drive = frame.scalars.drive_work.unwrap_or(0.0);
+        let scale = self.driven.map_or(e0.abs(), |d| e0.abs().max(d));
+        let err = ratio(e - e0, if self.driven.is_some() { scale } else { e0 });
+        let frac = ratio(k, e);
+        let balance = ratio((e - e0) - (w_drive - w), scale);
         self.samples += 1;
         self.sum_fraction += frac;
         self.max_abs_err = self.max_abs_err.max(err.abs());
@@ -139,6 +171,7 @@ impl MemberState for EnergyMember {
                 kinetic_fraction: frac,
                 gravity_potential_mg_mm2_per_us2: vg,
                 dissipated_mg_mm2_per_us2: w,
+                drive_work_mg_mm2_per_us2: w_drive,
                 balance_error: balance,
             });
         }
@@ -151,7 +184,8 @@ impl MemberState for EnergyMember {
             e_ref_mg_mm2_per_us2: self.e_ref.value(),
             max_abs_rel_energy_error: self.max_abs_err,
             reported_max_rel_energy_error: self.reported,
-            max_abs_balance_error: self.damped.then_some(self.max_abs_balance),
+            max_abs_balance_error: (self.damped || self.driven.is_some())
+                .then_some(self.max_abs_balance),
             mean_kinetic_fraction: (self.samples > 0)
                 .then(|| self.sum_fraction / self.samples as f64),
             virial_kinetic_fraction: VIRIAL_KINETIC_FRACTION,

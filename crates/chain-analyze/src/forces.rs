@@ -2,7 +2,9 @@
 //! k δ^p, the damping's share and the whole compressive force, from the
 //! laws the run record holds (`chain_physics::power_law`,
 //! `chain_physics::dissipation`) — what TaperChain's interface output
-//! gives its users. The walls are where the run put them, and the damping
+//! gives its users. The walls are where the run put them (a driven wall
+//! where each sample has it; a damped contact with a driven wall is
+//! refused, the trajectory not carrying the wall's velocity), and the damping
 //! takes the sample's own velocities, as the engine does at the start of a
 //! step, so a row is the force the integrator applied there.
 //!
@@ -77,6 +79,17 @@ impl Forces {
     /// Rows of `contacts` (0..=N each; checked) over `range`.
     pub fn new(ctx: &Context, range: TimeRange, contacts: Vec<u32>) -> Result<Forces> {
         let n = ctx.chain.len() as u32;
+        let drives = ctx.chain.drives();
+        for (slot, k) in [(0, 0), (n as usize + 1, n as usize)] {
+            if drives.iter().any(|d| d.slot == slot) && ctx.chain.damping(k).is_some() {
+                return Err(Error::input(
+                    &ctx.input,
+                    format!(
+                        "contact {k} is damped against a driven wall, whose velocity the trajectory does not carry; forces cannot give its damping force"
+                    ),
+                ));
+            }
+        }
         if let Some(bad) = contacts.iter().find(|&&k| k > n) {
             return Err(Error::input(
                 &ctx.input,
@@ -120,8 +133,16 @@ impl MemberState for ForcesMember {
             return Ok(());
         }
         self.samples += 1;
+        // A driven wall is where the sample has it.
+        let rest = self.chain.wall_x();
+        let walls = [
+            frame.scalars.wall_left_x_mm.unwrap_or(rest[0]),
+            frame.scalars.wall_right_x_mm.unwrap_or(rest[1]),
+        ];
+        let moved = (walls != rest).then(|| self.chain.clone().with_walls_at(walls));
+        let chain = moved.as_ref().unwrap_or(&self.chain);
         for &k in &self.contacts {
-            let f = contact_force(&self.chain, frame.x_mm, frame.v_mm_per_us, k as usize);
+            let f = contact_force(chain, frame.x_mm, frame.v_mm_per_us, k as usize);
             if self.max.is_none_or(|(m, _, _)| f.force_mg_mm_per_us2 > m) {
                 self.max = Some((f.force_mg_mm_per_us2, k, frame.t_us));
             }

@@ -533,7 +533,7 @@ fn velocity_histogram_freezes_its_span_past_the_cap() {
         slot: 0,
         x_mm: &x,
         v_mm_per_us: v,
-        dissipated_mg_mm2_per_us2: None,
+        scalars: Default::default(),
     });
     let (batches, r) = run_in_memory(&mut h, frames).unwrap();
     let r = r.one().expect("one member");

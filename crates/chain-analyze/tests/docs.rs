@@ -175,7 +175,7 @@ fn result_keys<A: Analysis>(make: impl FnOnce(&Context) -> A) -> BTreeSet<String
         slot: 0,
         x_mm: x,
         v_mm_per_us: v,
-        dissipated_mg_mm2_per_us2: None,
+        scalars: Default::default(),
     });
     let (_, results) = run_in_memory(&mut analysis, frames).unwrap();
     match serde_json::to_value(&results).unwrap() {

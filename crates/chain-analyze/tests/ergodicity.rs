@@ -28,7 +28,7 @@ fn omega_by_hand() {
         slot: 0,
         x_mm: &x,
         v_mm_per_us: v,
-        dissipated_mg_mm2_per_us2: None,
+        scalars: Default::default(),
     });
     let (batches, results) = run_in_memory(&mut a, frames).unwrap();
     let omega = f64s(&batches, "omega");

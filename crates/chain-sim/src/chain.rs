@@ -8,6 +8,7 @@ use chain_io::{
     ClockRecord, ContactKind, ContactRecord, GrainRecord, KickRecord, WallRecord, WallsRecord,
 };
 
+use chain_physics::drive::{Motion, Profile};
 use chain_physics::hertz;
 use chain_physics::power_law::{self, Law};
 
@@ -106,7 +107,8 @@ impl Chain {
         }
         let physics = physics
             .with_walls_at(self.loads.wall_x)
-            .with_gravity(self.loads.gravity);
+            .with_gravity(self.loads.gravity)
+            .with_drives(self.loads.resolved_drives.clone());
         if self.loads.damping.is_empty() {
             return physics;
         }
@@ -145,7 +147,8 @@ impl Chain {
     /// The shortest time the step must resolve: the two-body collision
     /// time at the largest initial speed ([`Chain::shortest_collision_time`]),
     /// half the period π√(μ/K) of every contact's small oscillation about
-    /// a static state (K = p k δ₀^{p−1}), and 2μ/γ_eff for every damped
+    /// a static state (K = p k δ₀^{p−1}), half the period of every sine
+    /// drive, and 2μ/γ_eff for every damped
     /// contact (γ_eff = γ, or γ√δ for the viscoelastic model at the
     /// larger of δ₀ and δ_max); `None` when nothing moves or acts.
     pub fn shortest_time_scale(&self, v: f64) -> Option<f64> {
@@ -160,6 +163,15 @@ impl Chain {
                 best = Some(t);
             }
         };
+        for d in &self.loads.resolved_drives {
+            if let Motion::Displacement(Profile::Sine { omega, .. })
+            | Motion::Velocity(Profile::Sine { omega, .. }) = d.motion
+                && omega > 0.0
+            {
+                // Half the drive's period.
+                keep(PI / omega);
+            }
+        }
         for k in 0..=self.len() {
             let law = physics.law(k);
             if law.stiffness <= 0.0 {
@@ -707,6 +719,10 @@ impl Plan {
             ));
         }
         let v_max = chain.v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // A drive moves its target at up to its own speed, and a grain it
+        // pushes at up to twice that.
+        let v_max = v_max
+            .max(2.0 * chain_physics::drive::largest_speed(&chain.loads.resolved_drives, t_end));
         let t_c = chain.shortest_time_scale(v_max);
         if let Some(t) = t_c
             && !(t.is_finite() && t > 0.0)

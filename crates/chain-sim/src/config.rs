@@ -72,6 +72,9 @@ pub struct RunConfig {
     /// ([`crate::contact_laws`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<crate::contact_laws::ContactOverride>,
+    /// Prescribed motions of walls and grains ([`chain_io::drives`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drives: Vec<chain_io::DriveRecord>,
 }
 
 /// `"ensemble": {"members": K, "perturbation": ε, "seed": S}`: member 0 is

@@ -27,6 +27,9 @@
 //! * `precompression`: `{"force_n": F0}`; every contact carries F0 at rest
 //!   (plus the weights under gravity), and the walls move in
 //!   ([`chain_physics::statics`]); kicks start from that state.
+//! * `drives`: prescribed motions of walls and grains, checked by
+//!   [`chain_io::drives`] ([`chain_physics::drive`] is their physics);
+//!   they start from the same state.
 
 use std::collections::HashMap;
 
@@ -167,6 +170,9 @@ pub struct Loads {
     pub x0: Vec<f64>,
     /// [x_L, x_R].
     pub wall_x: [f64; 2],
+    /// The drives, as given and resolved (empty when nothing is driven).
+    pub drives: Vec<chain_io::DriveRecord>,
+    pub resolved_drives: Vec<chain_physics::drive::Drive>,
 }
 
 impl Loads {
@@ -176,6 +182,7 @@ impl Loads {
             && self.precompression.is_none()
             && self.damping.is_empty()
             && self.wall_x == [0.0; 2]
+            && self.drives.is_empty()
     }
 
     /// Whether the run starts from a static state (precompression or
@@ -230,12 +237,16 @@ pub fn resolve(
         }),
     };
     let damping = resolve_damping(config, ctx, source)?;
+    let resolved_drives = chain_io::drives::resolve(&config.drives, n, ctx.walls)
+        .map_err(|e| err(&e.field, e.problem))?;
     let mut loads = Loads {
         gravity,
         precompression,
         damping,
         x0: vec![0.0; n],
         wall_x: [0.0; 2],
+        drives: config.drives.clone(),
+        resolved_drives,
     };
     if loads.is_static() {
         let f0 = loads

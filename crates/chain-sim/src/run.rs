@@ -703,7 +703,7 @@ fn finish_parts(
                 f.t_us,
                 f.member,
                 (f.x_mm, f.v_mm_per_us),
-                f.dissipated_mg_mm2_per_us2,
+                f.scalars,
             ) {
                 failed = Some(e);
                 return Err(chain_io::Error::Invalid {

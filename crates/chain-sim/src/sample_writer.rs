@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::{self, JoinHandle};
 
-use chain_io::{OutputTarget, TrajectoryWriter};
+use chain_io::{FrameColumns, FrameScalars, OutputTarget, TrajectoryWriter};
 
 use crate::checkpoint;
 use crate::error::SimError;
@@ -16,13 +16,14 @@ use crate::simulation::Simulation;
 
 /// Samples handed from the integrator to the writer thread: per sample,
 /// every member's N displacements and velocities, members in order, and
-/// for a damped run each member's energy dissipated so far.
+/// for a damped or driven run each member's per-frame values (the energy
+/// dissipated, the drives' work, the driven walls' positions).
 pub(crate) struct Block {
     pub t: Vec<f64>,
     pub x: Vec<f64>,
     pub v: Vec<f64>,
-    /// Per sample and member (damped runs; empty otherwise).
-    pub w: Vec<f64>,
+    /// Per sample and member (damped or driven runs; empty otherwise).
+    pub w: Vec<FrameScalars>,
 }
 
 impl Block {
@@ -36,12 +37,11 @@ impl Block {
         }
     }
 
-    /// Each member's energy dissipated now, for a damped run.
-    fn push_dissipated(&mut self, sim: &Simulation) {
-        for slot in 0..sim.members().len() {
-            if let Some(w) = sim.dissipated(slot) {
-                self.w.push(w);
-            }
+    /// Each member's per-frame values now, for a damped or driven run.
+    fn push_scalars(&mut self, sim: &Simulation) {
+        if sim.frame_columns() != FrameColumns::NONE {
+            self.w
+                .extend((0..sim.members().len()).map(|slot| sim.frame_scalars(slot)));
         }
     }
 
@@ -61,7 +61,7 @@ impl Block {
         self.x.resize(at + values, 0.0);
         self.v.resize(at + values, 0.0);
         sim.all_xv(&mut self.x[at..], &mut self.v[at..]);
-        self.push_dissipated(sim);
+        self.push_scalars(sim);
     }
 
     /// Integrates `count` samples onto the end.
@@ -76,14 +76,14 @@ impl Block {
         self.x.resize(end, 0.0);
         self.v.resize(end, 0.0);
         let first = sim.sample();
-        if sim.dissipated(0).is_some() {
-            // Damped: the general engine, one part; the sum after each
-            // sample.
+        if sim.frame_columns() != FrameColumns::NONE {
+            // Damped or driven: the general engine, one part; the values
+            // after each sample.
             for s in 0..count as usize {
                 let at = at + s * values;
                 let rows = at..at + values;
                 sim.advance_samples(1, &mut self.x[rows.clone()], &mut self.v[rows], source)?;
-                self.push_dissipated(sim);
+                self.push_scalars(sim);
             }
         } else {
             sim.advance_samples(count, &mut self.x[at..], &mut self.v[at..], source)?;
@@ -107,8 +107,8 @@ pub(crate) struct Layout {
     pub grains: usize,
     pub members: Vec<u32>,
     pub ensemble: bool,
-    /// Whether rows carry the energy dissipated (a damped run).
-    pub dissipation: bool,
+    /// The per-frame columns rows carry.
+    pub columns: FrameColumns,
 }
 
 impl Layout {
@@ -117,7 +117,7 @@ impl Layout {
             grains: sim.chain.len(),
             members: sim.members().to_vec(),
             ensemble: sim.ensemble().is_some(),
-            dissipation: sim.dissipated(0).is_some(),
+            columns: sim.frame_columns(),
         }
     }
 
@@ -127,21 +127,20 @@ impl Layout {
             target,
             self.grains,
             self.ensemble.then(|| self.members.clone()),
-            self.dissipation,
+            self.columns,
         )?)
     }
 
-    /// One member's rows of one sample (with its energy dissipated so
-    /// far in a damped run).
+    /// One member's rows of one sample, with its per-frame values.
     pub fn push(
         &self,
         w: &mut TrajectoryWriter,
         t: f64,
         member: u32,
         (x, v): (&[f64], &[f64]),
-        dissipated: Option<f64>,
+        scalars: FrameScalars,
     ) -> Result<(), SimError> {
-        w.push_frame(t, member, x, v, dissipated)?;
+        w.push_frame(t, member, x, v, scalars)?;
         Ok(())
     }
 }
@@ -155,7 +154,7 @@ pub(crate) trait RowSink: Send + 'static {
         t: f64,
         member: u32,
         xv: (&[f64], &[f64]),
-        dissipated: Option<f64>,
+        scalars: FrameScalars,
     ) -> Result<(), SimError>;
 
     /// Closes the part being written and returns its rows (a checkpoint).
@@ -170,9 +169,9 @@ impl RowSink for TrajectoryWriter {
         t: f64,
         member: u32,
         xv: (&[f64], &[f64]),
-        dissipated: Option<f64>,
+        scalars: FrameScalars,
     ) -> Result<(), SimError> {
-        layout.push(self, t, member, xv, dissipated)
+        layout.push(self, t, member, xv, scalars)
     }
 
     fn cut(&mut self) -> Result<u64, SimError> {
@@ -216,13 +215,13 @@ impl RowSink for Parts {
         t: f64,
         member: u32,
         xv: (&[f64], &[f64]),
-        dissipated: Option<f64>,
+        scalars: FrameScalars,
     ) -> Result<(), SimError> {
         if self.current.is_none() {
             self.current = Some((self.open()?, 0));
         }
         let (w, rows) = self.current.as_mut().expect("just opened");
-        layout.push(w, t, member, xv, dissipated)?;
+        layout.push(w, t, member, xv, scalars)?;
         *rows += xv.0.len() as u64;
         Ok(())
     }
@@ -300,7 +299,7 @@ fn write_blocks<S: RowSink>(
                             *t,
                             member,
                             (&block.x[at..at + n], &block.v[at..at + n]),
-                            block.w.get(s * k + slot).copied(),
+                            block.w.get(s * k + slot).copied().unwrap_or_default(),
                         )?;
                     }
                 }

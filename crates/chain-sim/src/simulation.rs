@@ -75,6 +75,10 @@ pub struct SimulationState {
     /// conservative run).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub dissipated: Vec<f64>,
+    /// Per member slot: the work the drives did so far (empty for a run
+    /// without drives).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drive_work: Vec<f64>,
     /// Per member slot: displacements then velocities of grains 1..=N
     /// (kept beside the header in a binary file, not in JSON).
     #[serde(skip)]
@@ -316,9 +320,16 @@ impl Simulation {
         let engine = engine::build(selection.id, &physics, &chain.loads.x0, &v0s);
         let initial: Vec<EnergyRecord> = (0..members.len()).map(|s| engine.energy(s)).collect();
         let rest = chain.rest_energy(&physics);
+        // With drives, at least the energy they give (a chain driven from
+        // rest has none of its own).
+        let driven = chain_physics::drive::energy_scale(
+            physics.masses().iter().sum(),
+            physics.drives(),
+            plan.t_end_us,
+        );
         let scale = initial
             .iter()
-            .map(|e| energy_scale(e.total_mg_mm2_per_us2, rest))
+            .map(|e| energy_scale(e.total_mg_mm2_per_us2, rest).max(driven))
             .collect();
         let k = members.len();
         Ok(Simulation {
@@ -417,6 +428,13 @@ impl Simulation {
                     .map(|s| self.engine.dissipated(s))
                     .collect()
             },
+            drive_work: if self.chain.loads.drives.is_empty() {
+                Vec::new()
+            } else {
+                (0..self.members.len())
+                    .map(|s| self.engine.drive_work(s))
+                    .collect()
+            },
             xv,
         }
     }
@@ -449,10 +467,22 @@ impl Simulation {
                 state.dissipated.len()
             ));
         }
+        let driven = !self.chain.loads.drives.is_empty();
+        if driven && state.drive_work.len() != k {
+            return Err(format!(
+                "the checkpoint holds the drives' work on {} members, the driven run has {k}",
+                state.drive_work.len()
+            ));
+        }
+        self.engine
+            .seek(state.sample * self.plan.steps_per_sample, self.plan.dt_us);
         for (slot, ((x, v), imp)) in state.xv.iter().zip(&state.wall_impulse).enumerate() {
             self.engine.restore(slot, x, v, *imp);
             if damped {
                 self.engine.restore_dissipated(slot, state.dissipated[slot]);
+            }
+            if driven {
+                self.engine.restore_drive_work(slot, state.drive_work[slot]);
             }
         }
         self.sample = state.sample;
@@ -509,8 +539,9 @@ impl Simulation {
         self.sample + 1 < self.plan.samples
     }
 
-    /// Largest |E + W_dissipated − E₀|/scale seen so far, over every
-    /// member ([`energy_scale`]: E₀ without a static load).
+    /// Largest |E + W_dissipated − W_drive − E₀|/scale seen so far, over
+    /// every member ([`energy_scale`]: E₀ without a static load; with
+    /// drives, at least ½ M V² at their largest speed V).
     pub fn max_rel_energy_error(&self) -> f64 {
         self.max_rel_error.iter().fold(0.0, |a, &b| a.max(b))
     }
@@ -683,6 +714,43 @@ impl Simulation {
             wall_impulse_left_mg_mm_per_us: left,
             wall_impulse_right_mg_mm_per_us: right,
             dissipated_mg_mm2_per_us2: self.dissipated(slot),
+            drive_work_mg_mm2_per_us2: self.drive_work(slot),
+        }
+    }
+
+    /// The work the drives did on the member in `slot` so far; `None` for
+    /// a run without drives.
+    pub fn drive_work(&self, slot: usize) -> Option<f64> {
+        (!self.chain.loads.drives.is_empty()).then(|| self.engine.drive_work(slot))
+    }
+
+    /// Which per-frame columns this run's trajectory carries.
+    pub fn frame_columns(&self) -> chain_io::FrameColumns {
+        let moved = |slot: usize| {
+            self.chain
+                .loads
+                .resolved_drives
+                .iter()
+                .any(|d| d.slot == slot)
+        };
+        chain_io::FrameColumns([
+            !self.chain.loads.damping.is_empty(),
+            !self.chain.loads.drives.is_empty(),
+            moved(0),
+            moved(self.chain.len() + 1),
+        ])
+    }
+
+    /// The member in `slot`'s per-frame values now, for the columns of
+    /// [`Simulation::frame_columns`].
+    pub fn frame_scalars(&self, slot: usize) -> chain_io::FrameScalars {
+        let [on_w, _, on_left, on_right] = self.frame_columns().0;
+        let walls = self.engine.wall_x_of(slot);
+        chain_io::FrameScalars {
+            dissipated: on_w.then(|| self.engine.dissipated(slot)),
+            drive_work: self.drive_work(slot),
+            wall_left_x_mm: on_left.then_some(walls[0]),
+            wall_right_x_mm: on_right.then_some(walls[1]),
         }
     }
 
@@ -721,6 +789,7 @@ impl Simulation {
                         wall_impulse_left_mg_mm_per_us: s.wall_impulse_left_mg_mm_per_us,
                         wall_impulse_right_mg_mm_per_us: s.wall_impulse_right_mg_mm_per_us,
                         dissipated_mg_mm2_per_us2: s.dissipated_mg_mm2_per_us2,
+                        drive_work_mg_mm2_per_us2: s.drive_work_mg_mm2_per_us2,
                     }
                 })
                 .collect(),
@@ -752,6 +821,7 @@ impl Simulation {
             gravity_mm_per_us2: (self.chain.loads.gravity != 0.0)
                 .then_some(self.chain.loads.gravity),
             precompression: self.chain.loads.precompression.clone(),
+            drives: self.chain.loads.drives.clone(),
             integrator: self.integrator_name().into(),
             kernel: self.integrator_variant().into(),
             engine: Some(EngineRecord {

@@ -181,8 +181,9 @@ fn written_trajectory_matches_the_documented_columns() {
             )
         })
         .collect();
-    assert_eq!(documented.len(), 6, "{documented:?}");
+    assert_eq!(documented.len(), 9, "{documented:?}");
     const DISSIPATED: &str = "dissipated_mg_mm2_per_us2";
+    let per_frame = chain_io::trajectory::FRAME_SCALARS;
 
     let (ran, dir) = run_to_dir(&minimal(), &["--quiet"]);
     ran.ok();
@@ -203,7 +204,7 @@ fn written_trajectory_matches_the_documented_columns() {
     // A one-member file has every documented column but `member`.
     let plain: Vec<(String, String)> = documented
         .iter()
-        .filter(|(name, _)| name != "member" && name != DISSIPATED)
+        .filter(|(name, _)| name != "member" && !per_frame.contains(&name.as_str()))
         .cloned()
         .collect();
     assert_eq!(fields, plain);
@@ -218,6 +219,30 @@ fn written_trajectory_matches_the_documented_columns() {
     let (ran, damped_dir) = run_to_dir(damped.to_str().unwrap(), &["--quiet"]);
     ran.ok();
     let reader = chain_io::TableReader::open(&damped_dir.str("out.parquet")).unwrap();
+    let names: Vec<&str> = reader
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().as_str())
+        .collect();
+    let expected: Vec<&str> = documented
+        .iter()
+        .map(|(n, _)| n.as_str())
+        .filter(|n| *n != "member" && (*n == DISSIPATED || !per_frame.contains(n)))
+        .collect();
+    assert_eq!(names, expected);
+    // A damped run that drives both walls has every per-frame column, in
+    // the documented order.
+    let driven = std::fs::read_to_string(damped.as_path()).unwrap().replacen(
+        r#""kicks""#,
+        r#""drives": [{"target": "left-wall", "velocity": {"poly": [1e-6]}},
+                      {"target": "right-wall", "frozen": false, "velocity": {"poly": [-1e-6]}}], "kicks""#,
+        1,
+    );
+    let driven = config_dir.write("driven.json", &driven);
+    let (ran, driven_dir) = run_to_dir(driven.to_str().unwrap(), &["--quiet"]);
+    ran.ok();
+    let reader = chain_io::TableReader::open(&driven_dir.str("out.parquet")).unwrap();
     let names: Vec<&str> = reader
         .schema()
         .fields()
@@ -242,7 +267,7 @@ fn written_trajectory_matches_the_documented_columns() {
     let documented_names: Vec<String> = documented
         .iter()
         .map(|(n, _)| n.clone())
-        .filter(|n| n != DISSIPATED)
+        .filter(|n| !per_frame.contains(&n.as_str()))
         .collect();
     assert_eq!(names, documented_names);
     // The metadata keys the contract names, in the footer and in the
@@ -284,14 +309,19 @@ fn presets_list_show_and_check() {
     assert_eq!(json["kicks"].as_array().unwrap().len(), 2);
     let ran = Tool::Sim.run(&["preset", "nope"]);
     assert_eq!(ran.code(), Some(1));
+    let count = chain_sim::presets::all().len();
     ran.one_line_error(
         Tool::Sim,
-        &["no preset `nope`; `chain-sim presets` lists the 47"],
+        &[&format!(
+            "no preset `nope`; `chain-sim presets` lists the {count}"
+        )],
     );
     let ran = Tool::Sim.run(&["run", "preset:fig1-steel-dw19", "-o", "x.parquet"]);
     ran.one_line_error(
         Tool::Sim,
-        &["preset:fig1-steel-dw19: no such preset; `chain-sim presets` lists the 47"],
+        &[&format!(
+            "preset:fig1-steel-dw19: no such preset; `chain-sim presets` lists the {count}"
+        )],
     );
 
     let check = Tool::Sim

@@ -56,16 +56,17 @@ fn the_generator_reproduces_every_committed_preset() {
              (run `chain-sim presets --write-to pipelines/presets`)"
         );
     }
-    assert_eq!(generated.len(), 47);
+    assert_eq!(generated.len(), 48);
 }
 
 /// The families of `presets::study`, the next study's physics.
-const STUDY: [&str; 5] = [
+const STUDY: [&str; 6] = [
     "precompressed-",
     "damped-",
     "gravity-column-",
     "power-law-",
     "interface-",
+    "driven-",
 ];
 
 /// Every preset parses as a config and builds a chain; the names say what
@@ -124,6 +125,13 @@ fn names_match_the_systems() {
                 "damped-" => assert!(!physics.is_conservative()),
                 "gravity-column-" => assert!(physics.gravity() > 0.0),
                 "power-law-" => assert!((0..=n).all(|k| physics.law(k).exponent == 2.5)),
+                "driven-" => {
+                    assert!(chain.loads.precompression.is_some());
+                    assert_eq!(physics.drives().len(), 1);
+                    assert_eq!(physics.drives()[0].slot, 0, "{name}: the left wall");
+                    assert!(chain.v0.iter().all(|v| *v == 0.0), "{name}: not kicked");
+                    continue;
+                }
                 _ => {
                     assert_eq!(
                         physics.law(19).exponent,

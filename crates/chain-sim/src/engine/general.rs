@@ -48,6 +48,23 @@
 //! closing kick; the whole forces at v_{n+1} from the kept elastic ones,
 //! with their power.
 //!
+//! **Drives** ([`chain_physics::drive`]) prescribe the motion of walls
+//! and grains, so a driven run steps one step at a time too (the damped
+//! scheme, which without damping is velocity Verlet step by step). A
+//! drive's window is put on the step grid: it holds the states at steps s
+//! with from ≤ s·dt < to (`from_step ≤ s < to_step`), τ = (s −
+//! from_step)·dt. A driven wall's x and v at step s are functions of s
+//! alone (its rest position plus what its drives moved it), so a
+//! checkpoint needs nothing more to resume it. A driven grain moves by
+//! X(τ_{s+1}) − X(τ_s) over a step it is driven at both ends of, takes
+//! V(τ) at each driven step (at its first, after moving freely to it),
+//! and goes on freely after its window. Its predicted velocity (for the
+//! damping) is V(τ_{s+1}). The drives' work is summed step by step: a
+//! wall's as its force, trapezoidal, times its displacement over the
+//! step (no work where it does not move, as over the step a drive starts
+//! or stops in, where its velocity jumps), a grain's as
+//! [`chain_physics::drive::grain_work`] over each step that ends driven.
+//!
 //! Overlaps at or below a floor count as open, as in the Hertz engines
 //! (the subnormal precursor): 2⁻⁴⁰⁰ times the largest two-body overlap
 //! [`power_law::max_overlap`] of any contact at the member's largest
@@ -55,6 +72,7 @@
 
 use chain_io::EnergyRecord;
 use chain_physics::dissipation::{Damping, Model};
+use chain_physics::drive::{self, Motion};
 use chain_physics::power_law;
 
 use super::kernel::Kernel;
@@ -77,6 +95,61 @@ struct Member {
     predicted: Vec<f64>,
     /// The energy dissipated so far.
     dissipated: f64,
+    /// The work the drives did so far.
+    drive_work: f64,
+    /// Scratch: the driven grains' x, v and chain force at a step's start,
+    /// and the driven walls' force on the chain and x.
+    held: Vec<(f64, f64, f64)>,
+    held_walls: Vec<(f64, f64)>,
+}
+
+/// A drive on the step grid (the module doc).
+#[derive(Debug, Clone)]
+struct StepDrive {
+    slot: usize,
+    motion: Motion,
+    from_us: f64,
+    to_us: f64,
+    from_step: u64,
+    /// `u64::MAX` for a drive that never ends.
+    to_step: u64,
+}
+
+impl StepDrive {
+    /// Whether it holds the state at step `s`.
+    fn holds(&self, s: u64) -> bool {
+        self.from_step <= s && s < self.to_step
+    }
+
+    /// τ at step `s` (≥ from_step).
+    fn tau(&self, s: u64, dt: f64) -> f64 {
+        (s - self.from_step) as f64 * dt
+    }
+
+    /// `from_us` and `to_us` on the grid of `dt`: the first step at or
+    /// after each (a time within 10⁻⁹ of a step counts as on it; a window
+    /// that starts after 0 never holds step 0).
+    fn on_grid(&mut self, dt: f64) {
+        let step_at = |t: f64| {
+            let q = t / dt;
+            let r = q.round();
+            if (q - r).abs() <= 1e-9 * r.max(1.0) {
+                r as u64
+            } else {
+                q.ceil() as u64
+            }
+        };
+        self.from_step = if self.from_us > 0.0 {
+            step_at(self.from_us).max(1)
+        } else {
+            0
+        };
+        self.to_step = if self.to_us.is_finite() {
+            step_at(self.to_us).max(self.from_step + 1)
+        } else {
+            u64::MAX
+        };
+    }
 }
 
 pub struct GeneralEngine {
@@ -99,6 +172,14 @@ pub struct GeneralEngine {
     gravity: f64,
     /// Each contact's damping, empty when conservative.
     damping: Vec<Option<Damping>>,
+    /// The drives (on the grid of `dt` once `prepare`d).
+    drives: Vec<StepDrive>,
+    /// The walls' rest positions.
+    wall_rest: [f64; 2],
+    /// The wall slots some drive moves (0 and/or N + 1).
+    driven_walls: Vec<usize>,
+    /// The step the members are at.
+    step: u64,
     members: Vec<Member>,
 }
 
@@ -114,7 +195,24 @@ impl GeneralEngine {
         } else {
             (0..=n).map(|k| physics.damping(k)).collect()
         };
-        let damped = !damping.is_empty();
+        let drives: Vec<StepDrive> = physics
+            .drives()
+            .iter()
+            .map(|d| {
+                let mut d = StepDrive {
+                    slot: d.slot,
+                    motion: d.motion.clone(),
+                    from_us: d.from_us,
+                    to_us: d.to_us,
+                    from_step: 0,
+                    to_step: u64::MAX,
+                };
+                // Step 0 is the same on every grid.
+                d.on_grid(1.0);
+                d
+            })
+            .collect();
+        let stepwise = !damping.is_empty() || !drives.is_empty();
         let laws: Vec<_> = (0..=n).map(|k| physics.law(k)).collect();
         let mut inv_m = vec![0.0; n + 2];
         for (i, m) in physics.masses().iter().enumerate() {
@@ -129,7 +227,17 @@ impl GeneralEngine {
                 let mut x = vec![0.0; n + 2];
                 x[1..=n].copy_from_slice(x0);
                 (x[0], x[n + 1]) = (wall_left, wall_right);
-                let scratch = || if damped { vec![0.0; n + 2] } else { Vec::new() };
+                // Step 0 of the drives that hold it.
+                for d in drives.iter().filter(|d| d.holds(0)) {
+                    v[d.slot] = d.motion.velocity(0.0);
+                }
+                let scratch = || {
+                    if stepwise {
+                        vec![0.0; n + 2]
+                    } else {
+                        Vec::new()
+                    }
+                };
                 Member {
                     x,
                     v,
@@ -140,6 +248,9 @@ impl GeneralEngine {
                     vh: scratch(),
                     predicted: scratch(),
                     dissipated: 0.0,
+                    drive_work: 0.0,
+                    held: Vec::new(),
+                    held_walls: Vec::new(),
                 }
             })
             .collect();
@@ -158,14 +269,50 @@ impl GeneralEngine {
             g_half: Vec::new(),
             dt: 0.0,
             damping,
+            drives,
+            wall_rest: [wall_left, wall_right],
+            driven_walls: [0, n + 1]
+                .into_iter()
+                .filter(|&w| physics.drives().iter().any(|d| d.slot == w))
+                .collect(),
+            step: 0,
             members,
             gravity: physics.gravity(),
         }
     }
 
-    /// The kick factors for `dt`, as the Hertz kernels form them.
+    /// A driven wall's x and v at step `s` (slot 0 or N + 1): its rest
+    /// position plus what each of its drives moved it by then, and the
+    /// velocity of the drive that holds it (0 when none does).
+    fn wall_at(&self, slot: usize, s: u64, dt: f64) -> (f64, f64) {
+        let rest = self.wall_rest[if slot == 0 { 0 } else { 1 }];
+        let (mut x, mut v) = (rest, 0.0);
+        for d in self
+            .drives
+            .iter()
+            .filter(|d| d.slot == slot && s >= d.from_step)
+        {
+            let last = s.min(d.to_step - 1);
+            x += d.motion.displacement(d.tau(last, dt));
+            if d.holds(s) {
+                v = d.motion.velocity(d.tau(s, dt));
+            }
+        }
+        (x, v)
+    }
+
+    /// Whether `slot` is a wall.
+    fn is_wall(&self, slot: usize) -> bool {
+        slot == 0 || slot == self.n + 1
+    }
+
+    /// The kick factors for `dt`, as the Hertz kernels form them, and the
+    /// drives on its grid.
     fn prepare(&mut self, dt: f64) {
         if self.dt != dt || self.full.is_empty() {
+            for d in &mut self.drives {
+                d.on_grid(dt);
+            }
             self.full = self.inv_m.iter().map(|im| dt * im).collect();
             self.half = self.inv_m.iter().map(|im| 0.5 * dt * im).collect();
             let g = |im: &f64, h: f64| if *im > 0.0 { self.gravity * h } else { 0.0 };
@@ -175,27 +322,136 @@ impl GeneralEngine {
         }
     }
 
-    /// `steps` steps of the damped scheme (the module doc) for one member.
-    /// Each step starts from the forces at (x_n, v_n) exactly, so a block
-    /// of steps gives the same state however the steps are blocked (and
-    /// a checkpoint, which keeps x and v, resumes bit for bit).
-    fn advance_damped(&self, m: &mut Member, dt: f64, steps: u64) {
+    /// `steps` steps of the damped scheme (the module doc) for one member
+    /// from step `s0`, with its drives. Each step starts from the forces
+    /// at (x_n, v_n) exactly, so a block of steps gives the same state
+    /// however the steps are blocked (and a checkpoint, which keeps x and
+    /// v, resumes bit for bit).
+    fn advance_stepwise(&self, m: &mut Member, dt: f64, s0: u64, steps: u64) {
         let right = self.n + 1;
         let (runs, k) = (&self.runs[..], &self.stiffness[..]);
         let (half, g) = (&self.half[..], &self.g_half[..]);
+        let driven = !self.drives.is_empty();
         let mut power = m.current_forces(runs, k, true);
-        for _ in 0..steps {
+        for s in s0..s0 + steps {
             let (f_left, f_right) = (m.f[1], m.f[right]);
+            if driven {
+                self.hold(m, s);
+            }
             m.half_kick_drift(half, g, dt);
+            if driven {
+                self.impose_positions(m, s, dt);
+            }
             m.predicted_forces(runs, k);
             let (c_left, c_right) = (m.f[1], m.f[right]);
             m.closing_kick(half, g);
+            if driven {
+                self.impose_velocities(m, s + 1, dt);
+            }
             m.impulse[0] += 0.5 * dt * (f_left + c_left);
             m.impulse[1] -= 0.5 * dt * (f_right + c_right);
             let now = m.current_forces(runs, k, false);
             m.dissipated += 0.5 * dt * (power + now);
             power = now;
+            if driven {
+                m.drive_work += self.step_work(m, s + 1);
+            }
         }
+    }
+
+    /// At the start of step s → s + 1: keeps each grain that ends the
+    /// step driven its x, v and chain force (with gravity) in `m.held`, in
+    /// drive order, and each driven wall its force on the chain and x in
+    /// `m.held_walls`.
+    fn hold(&self, m: &mut Member, s: u64) {
+        m.held.clear();
+        for d in &self.drives {
+            let j = d.slot;
+            if !self.is_wall(j) && d.holds(s + 1) {
+                m.held.push((m.x[j], m.v[j], self.chain_force(m, j)));
+            }
+        }
+        m.held_walls.clear();
+        for &w in &self.driven_walls {
+            m.held_walls.push((self.wall_force(m, w), m.x[w]));
+        }
+    }
+
+    /// The force wall `slot` exerts on the chain: its contact's
+    /// compressive force, + (to the right) from the left wall.
+    fn wall_force(&self, m: &Member, slot: usize) -> f64 {
+        if slot == 0 { m.f[1] } else { -m.f[slot] }
+    }
+
+    /// The force on grain j from its contacts and gravity.
+    fn chain_force(&self, m: &Member, j: usize) -> f64 {
+        (m.f[j] - m.f[j + 1]) + self.gravity * self.physics.masses()[j - 1]
+    }
+
+    /// After the drift of step s → s + 1: the driven walls and grains
+    /// where their drives put them at s + 1, their predicted velocities
+    /// their drives' (the module doc).
+    fn impose_positions(&self, m: &mut Member, s: u64, dt: f64) {
+        for &w in &self.driven_walls {
+            let (x, v) = self.wall_at(w, s + 1, dt);
+            m.x[w] = x;
+            m.predicted[w] = v;
+        }
+        let mut held = 0;
+        for d in &self.drives {
+            let j = d.slot;
+            if !self.is_wall(j) && d.holds(s + 1) {
+                if d.holds(s) {
+                    let moved = d.motion.displacement(d.tau(s + 1, dt))
+                        - d.motion.displacement(d.tau(s, dt));
+                    m.x[j] = m.held[held].0 + moved;
+                }
+                m.predicted[j] = d.motion.velocity(d.tau(s + 1, dt));
+                held += 1;
+            }
+        }
+    }
+
+    /// After the closing kick: the driven walls and grains at their
+    /// drives' velocities at step `s`.
+    fn impose_velocities(&self, m: &mut Member, s: u64, dt: f64) {
+        for &w in &self.driven_walls {
+            m.v[w] = self.wall_at(w, s, dt).1;
+        }
+        for d in &self.drives {
+            let j = d.slot;
+            if !self.is_wall(j) && d.holds(s) {
+                m.v[j] = d.motion.velocity(d.tau(s, dt));
+            }
+        }
+    }
+
+    /// The drives' work over the step that ends at step `s`: a wall's
+    /// force (trapezoidal) times its displacement over the step, a
+    /// grain's [`drive::grain_work`]. (Over the steps where a drive starts
+    /// or ends a wall does not move, so its velocity's jump there does no
+    /// work.)
+    fn step_work(&self, m: &Member, s: u64) -> f64 {
+        let mut work = 0.0;
+        for (&w, &(f0, x0)) in self.driven_walls.iter().zip(&m.held_walls) {
+            work += 0.5 * (f0 + self.wall_force(m, w)) * (m.x[w] - x0);
+        }
+        let mut held = 0;
+        for d in &self.drives {
+            let j = d.slot;
+            if !self.is_wall(j) && d.holds(s) {
+                let (x0, v0, f0) = m.held[held];
+                let mass = self.physics.masses()[j - 1];
+                work += drive::grain_work(
+                    mass,
+                    (v0, m.v[j]),
+                    (f0, self.chain_force(m, j)),
+                    m.x[j] - x0,
+                );
+                held += 1;
+            }
+        }
+        work
     }
 
     /// `steps` steps of plain velocity Verlet for one member (the module
@@ -226,8 +482,8 @@ impl GeneralEngine {
     /// is gravity (without it, the Hertz exact kernel's kicks).
     fn advance_members(&self, members: &mut [Member], dt: f64, steps: u64) {
         for m in members {
-            if !self.damping.is_empty() {
-                self.advance_damped(m, dt, steps);
+            if !self.damping.is_empty() || !self.drives.is_empty() {
+                self.advance_stepwise(m, dt, self.step, steps);
             } else if self.gravity != 0.0 {
                 self.advance_conservative::<true>(m, dt, steps);
             } else {
@@ -673,12 +929,43 @@ impl Engine for GeneralEngine {
         let mut members = std::mem::take(&mut self.members);
         self.advance_members(&mut members, dt, steps);
         self.members = members;
+        self.step += steps;
+    }
+
+    /// The walls of every member where their drives have them at `step`.
+    fn seek(&mut self, step: u64, dt: f64) {
+        self.prepare(dt);
+        self.step = step;
+        let right = self.n + 1;
+        let walls = [self.wall_at(0, step, dt), self.wall_at(right, step, dt)];
+        for m in &mut self.members {
+            (m.x[0], m.v[0]) = walls[0];
+            (m.x[right], m.v[right]) = walls[1];
+        }
+    }
+
+    fn drive_work(&self, slot: usize) -> f64 {
+        self.members[slot].drive_work
+    }
+
+    fn restore_drive_work(&mut self, slot: usize, work: f64) {
+        self.members[slot].drive_work = work;
+    }
+
+    fn wall_x_of(&self, slot: usize) -> [f64; 2] {
+        let m = &self.members[slot];
+        [m.x[0], m.x[self.n + 1]]
     }
 
     fn energy(&self, slot: usize) -> EnergyRecord {
         let m = &self.members[slot];
         let kinetic = self.physics.kinetic(&m.v[1..=self.n]);
-        let potential = self.physics.potential(&m.x[1..=self.n]);
+        let (x, walls) = (&m.x[1..=self.n], [m.x[0], m.x[self.n + 1]]);
+        let potential = if walls == self.wall_rest {
+            self.physics.potential(x)
+        } else {
+            self.physics.elastic_potential_walls_at(x, walls) + self.physics.gravity_potential(x)
+        };
         EnergyRecord {
             kinetic_mg_mm2_per_us2: kinetic,
             potential_mg_mm2_per_us2: potential,
@@ -686,13 +973,13 @@ impl Engine for GeneralEngine {
         }
     }
 
-    /// E + W_dissipated: what the scheme conserves.
+    /// E + W_dissipated − W_drive: what the scheme conserves.
     fn total_energies(&self, out: &mut Vec<f64>) {
         out.clear();
-        out.extend(
-            (0..self.members.len())
-                .map(|s| self.energy(s).total_mg_mm2_per_us2 + self.members[s].dissipated),
-        );
+        out.extend((0..self.members.len()).map(|s| {
+            let m = &self.members[s];
+            self.energy(s).total_mg_mm2_per_us2 + m.dissipated - m.drive_work
+        }));
     }
 
     fn dissipated(&self, slot: usize) -> f64 {

@@ -93,6 +93,26 @@ pub trait Engine: Send {
     /// Puts back what [`Engine::dissipated`] said (a checkpoint's).
     fn restore_dissipated(&mut self, _slot: usize, _dissipated: f64) {}
 
+    /// The work the drives did on the member in `slot` so far (0 for an
+    /// engine without drives).
+    fn drive_work(&self, _slot: usize) -> f64 {
+        0.0
+    }
+
+    /// Puts back what [`Engine::drive_work`] said (a checkpoint's).
+    fn restore_drive_work(&mut self, _slot: usize, _work: f64) {}
+
+    /// Puts the engine at step `step` of a run with time step `dt` (a
+    /// checkpoint's): what is a function of time alone, the driven walls,
+    /// follows. (The members' own state comes with [`Engine::restore`].)
+    fn seek(&mut self, _step: u64, _dt: f64) {}
+
+    /// Where the walls of the member in `slot` are, [x_L, x_R] (where a
+    /// static load put them unless driven).
+    fn wall_x_of(&self, _slot: usize) -> [f64; 2] {
+        [0.0; 2]
+    }
+
     /// The compiled variant that runs (`avx512`, `exact-avx2`, `exact`),
     /// as `chain.run.kernel` records it.
     fn variant(&self) -> &'static str {

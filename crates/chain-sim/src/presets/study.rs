@@ -16,6 +16,9 @@
 //! * `interface-n38-p1.5-p2.5`: 19 Hertz grains, then 19 with that
 //!   p = 5/2 law; the interface contact takes the left (Hertz) segment's
 //!   law.
+//! * `driven-n38-f1n-1khz`: the precompressed chain, not kicked, its left
+//!   wall driven by a displacement sine of 0.2 µm at 1 kHz for the first
+//!   5 ms (TaperChain's sinusoidal wall drive).
 //!
 //! ```
 //! use chain_sim::presets;
@@ -42,6 +45,11 @@ pub const EARTH_GRAVITY_MM_PER_US2: f64 = 9.81e-9;
 pub const PRECOMPRESSION_N: f64 = 1.0;
 /// The restitution of `damped-n38-e0.95`.
 pub const RESTITUTION: f64 = 0.95;
+/// The drive of `driven-n38-f1n-1khz`: amplitude (mm), frequency (Hz)
+/// and how long it lasts (µs).
+pub const DRIVE_AMPLITUDE_MM: f64 = 2e-4;
+pub const DRIVE_FREQUENCY_HZ: f64 = 1e3;
+pub const DRIVE_LASTS_US: f64 = 5_000.0;
 /// The exponent of the power-law presets.
 pub const POWER_LAW_EXPONENT: f64 = 2.5;
 
@@ -107,6 +115,31 @@ pub fn presets() -> Vec<Preset> {
         ],
         steel_wall(),
     );
+    let mut driven = base(
+        "steel N=38, precompressed by 1 N, left wall driven at 1 kHz",
+        "N = 38 steel grains between steel walls under a static load of 1 N, not kicked; the left wall moves by 0.2 um sin(2 pi 1 kHz t) for the first 5 ms, then stops where it is.",
+        vec![steel_segment(GRAINS)],
+        steel_wall(),
+    );
+    driven.precompression = Some(PrecompressionSpec {
+        force_n: PRECOMPRESSION_N,
+    });
+    driven.kicks = Vec::new();
+    driven.drives = vec![chain_io::DriveRecord {
+        target: serde_json::json!("left-wall"),
+        displacement: Some(chain_io::drives::MotionRecord {
+            sine: Some(chain_io::drives::SineRecord {
+                amplitude: DRIVE_AMPLITUDE_MM,
+                frequency_hz: DRIVE_FREQUENCY_HZ,
+                phase: 0.0,
+            }),
+            poly: None,
+        }),
+        velocity: None,
+        frozen: false,
+        from_us: None,
+        to_us: Some(DRIVE_LASTS_US),
+    }];
     vec![
         Preset {
             name: "precompressed-n38-f1n".into(),
@@ -127,6 +160,10 @@ pub fn presets() -> Vec<Preset> {
         Preset {
             name: "interface-n38-p1.5-p2.5".into(),
             config: interface,
+        },
+        Preset {
+            name: "driven-n38-f1n-1khz".into(),
+            config: driven,
         },
     ]
 }
