@@ -282,7 +282,14 @@ impl Chain {
         // Per segment: its contacts' law, None for Hertz of the materials.
         let mut laws: Vec<Option<Law>> = Vec::new();
         let mut first = 1usize;
+        let mut pieces = Vec::with_capacity(expanded.len());
         for &(s, seg) in &expanded {
+            for piece in crate::profiles::write_out(seg, &s.to_string(), source)? {
+                pieces.push((s, piece));
+            }
+        }
+        for (s, seg) in &pieces {
+            let s = *s;
             if !(seg.radius_mm.is_finite() && seg.radius_mm > 0.0) {
                 return Err(err(
                     format!("{s}.radius_mm"),
@@ -293,7 +300,9 @@ impl Chain {
                 ));
             }
             let material = resolve_material(&seg.material, source, &format!("{s}.material"))?;
-            let mass = material.density_mg_per_mm3 * 4.0 / 3.0 * PI * seg.radius_mm.powi(3);
+            let mass = seg
+                .mass_mg
+                .unwrap_or(material.density_mg_per_mm3 * 4.0 / 3.0 * PI * seg.radius_mm.powi(3));
             if !(mass.is_finite() && mass > 0.0) {
                 return Err(err(
                     format!("{s}"),

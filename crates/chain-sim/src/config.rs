@@ -126,7 +126,8 @@ impl EnsembleSpec {
     }
 }
 
-/// `count` grains of one radius and one material.
+/// `count` grains of one radius and one material (or a profile along
+/// them: [`crate::profiles`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Segment {
@@ -141,6 +142,15 @@ pub struct Segment {
     /// absent: (5/2) a of Eq. (1)–(2), which only p = 3/2 may take.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<f64>,
+    /// R_i = R_1 q^{i−1} along the segment ([`crate::profiles`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub taper: Option<crate::profiles::TaperSpec>,
+    /// Every grain's mass, mg, instead of ρ·(4/3)πR³.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_mg: Option<f64>,
+    /// Grains of the segment that differ from it ([`crate::profiles`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub intruders: Vec<crate::profiles::Intruder>,
 }
 
 impl Segment {

@@ -56,6 +56,7 @@ pub mod materials;
 pub mod numfmt;
 pub mod plan;
 pub mod presets;
+pub mod profiles;
 pub mod run;
 mod sample_writer;
 pub mod segments;

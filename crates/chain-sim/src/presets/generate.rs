@@ -220,6 +220,9 @@ fn segment(count: i64, radius_mm: f64, slug: &str) -> Segment {
         material: MaterialSpec::Named(slug.into()),
         exponent: None,
         stiffness: None,
+        taper: None,
+        mass_mg: None,
+        intruders: Vec::new(),
     }
 }
 

@@ -206,6 +206,9 @@ fn steel_segment(count: i64) -> Segment {
         material: MaterialSpec::Named(STEEL.into()),
         exponent: None,
         stiffness: None,
+        taper: None,
+        mass_mg: None,
+        intruders: Vec::new(),
     }
 }
 

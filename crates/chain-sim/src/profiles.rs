@@ -1,0 +1,285 @@
+//! Profiles along a segment: a taper, a mass given outright, intruders.
+//!
+//! ```json
+//! "grains": [
+//!   {"count": 20, "radius_mm": 6.0, "material": "stainless-steel",
+//!    "taper": {"ratio": 0.95}},
+//!   {"count": 30, "radius_mm": 4.0, "material": "stainless-steel",
+//!    "intruders": [{"grain": 10, "radius_mm": 6.0, "material": "tungsten-carbide"},
+//!                  {"grain": 20, "mass_mg": 50.0}]}
+//! ]
+//! ```
+//!
+//! * `taper`: `{"ratio": q}`, q > 0: grain i of the segment (1-based) has
+//!   radius R_i = R_1·q^{i−1} ([`taper_radius`]: q^{i−1} by repeated
+//!   squaring in plain multiplications, the same bits on every machine and
+//!   build), its mass from its own radius.
+//! * `mass_mg`: every grain of the segment has this mass instead of
+//!   ρ·(4/3)πR³ (the radius still sets the contacts).
+//! * `intruders`: grains of the segment (1-based within it) that differ in
+//!   `radius_mm`, `material` and/or `mass_mg` (what is not given is the
+//!   segment's); an intruder's contacts take the segment's law.
+//!
+//! [`write_out`] turns a segment with a profile into plain segments, one
+//! per run of equal grains, before the chain is built (so that everything
+//! downstream sees plain segments); a segment without one is borrowed as
+//! it is.
+
+use std::borrow::Cow;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{MaterialSpec, Segment};
+use crate::error::SimError;
+use crate::numfmt::echo;
+
+/// `"taper"` of a segment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaperSpec {
+    /// q > 0: R_i = R_1 q^{i−1}.
+    pub ratio: f64,
+}
+
+/// One of a segment's `"intruders"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Intruder {
+    /// The grain within the segment, 1-based.
+    pub grain: i64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_mm: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_mg: Option<f64>,
+}
+
+/// Whether `seg` has a profile that [`write_out`] expands.
+pub fn has_profile(seg: &Segment) -> bool {
+    seg.taper.is_some() || !seg.intruders.is_empty()
+}
+
+/// `seg` as plain segments (no taper, no intruders), left to right: one
+/// per grain of a taper, the stretches between intruders and each
+/// intruder; `seg` itself, borrowed, when it has no profile. `field`
+/// names it in errors (`grains[2]`).
+pub fn write_out<'a>(
+    seg: &'a Segment,
+    field: &str,
+    source: &str,
+) -> Result<Vec<Cow<'a, Segment>>, SimError> {
+    let err = |f: String, problem: String| SimError::Config {
+        path: source.into(),
+        field: format!("{field}.{f}"),
+        problem,
+    };
+    if let Some(m) = seg.mass_mg
+        && !(m.is_finite() && m > 0.0)
+    {
+        return Err(err(
+            "mass_mg".into(),
+            format!("must be a number > 0 (mg), got {}", echo(m)),
+        ));
+    }
+    if !has_profile(seg) {
+        return Ok(vec![Cow::Borrowed(seg)]);
+    }
+    let count = seg.count.max(0) as usize;
+    let plain = Segment {
+        taper: None,
+        intruders: Vec::new(),
+        ..seg.clone()
+    };
+    // Per grain: its radius, and the intruder that replaces it.
+    let radius = |i: usize| match &seg.taper {
+        Some(t) => taper_radius(seg.radius_mm, t.ratio, i as u64),
+        None => seg.radius_mm,
+    };
+    if let Some(t) = &seg.taper {
+        if !(t.ratio.is_finite() && t.ratio > 0.0) {
+            return Err(err(
+                "taper.ratio".into(),
+                format!("must be a number > 0, got {}", echo(t.ratio)),
+            ));
+        }
+        let last = radius(count.saturating_sub(1));
+        if !(last.is_finite() && last >= MIN_RADIUS_MM && radius(0).is_finite()) {
+            return Err(err(
+                "taper.ratio".into(),
+                format!(
+                    "takes grain {count}'s radius to {} mm; radii must stay finite and ≥ {MIN_RADIUS_MM:e} mm",
+                    echo(last)
+                ),
+            ));
+        }
+    }
+    let mut by_grain: Vec<Option<&Intruder>> = vec![None; count];
+    for (j, intruder) in seg.intruders.iter().enumerate() {
+        let at = |f: &str| format!("intruders[{j}].{f}");
+        let i = intruder.grain;
+        if !(1..=count as i64).contains(&i) {
+            return Err(err(
+                at("grain"),
+                format!("grain {i} is not one of the segment's 1..={count}"),
+            ));
+        }
+        if by_grain[i as usize - 1].is_some() {
+            return Err(err(
+                at("grain"),
+                format!("grain {i} is already an intruder"),
+            ));
+        }
+        if let Some(r) = intruder.radius_mm
+            && !(r.is_finite() && r > 0.0)
+        {
+            return Err(err(
+                at("radius_mm"),
+                format!("must be a number > 0 (mm), got {}", echo(r)),
+            ));
+        }
+        if let Some(m) = intruder.mass_mg
+            && !(m.is_finite() && m > 0.0)
+        {
+            return Err(err(
+                at("mass_mg"),
+                format!("must be a number > 0 (mg), got {}", echo(m)),
+            ));
+        }
+        by_grain[i as usize - 1] = Some(intruder);
+    }
+    let grain = |i: usize| -> Segment {
+        match by_grain[i] {
+            Some(x) => Segment {
+                count: 1,
+                radius_mm: x.radius_mm.unwrap_or(radius(i)),
+                material: x.material.clone().unwrap_or_else(|| seg.material.clone()),
+                mass_mg: x.mass_mg.or(seg.mass_mg),
+                ..plain.clone()
+            },
+            None => Segment {
+                count: 1,
+                radius_mm: radius(i),
+                ..plain.clone()
+            },
+        }
+    };
+    let mut out: Vec<Cow<'a, Segment>> = Vec::new();
+    for i in 0..count {
+        let g = grain(i);
+        match out.last_mut() {
+            Some(Cow::Owned(last))
+                if Segment {
+                    count: 1,
+                    ..last.clone()
+                } == g =>
+            {
+                last.count += 1;
+            }
+            _ => out.push(Cow::Owned(g)),
+        }
+    }
+    Ok(out)
+}
+
+/// R_1·q^k: the radius of the grain k places down a taper. q^k by
+/// repeated squaring, in plain multiplications (`powi` is not used: a
+/// compiler may fold it for constant arguments to other bits than it
+/// computes at run time).
+pub fn taper_radius(r1: f64, q: f64, k: u64) -> f64 {
+    let (mut power, mut base, mut k) = (1.0f64, q, k);
+    while k > 0 {
+        if k & 1 == 1 {
+            power *= base;
+        }
+        base *= base;
+        k >>= 1;
+    }
+    r1 * power
+}
+
+/// The smallest radius a taper may reach, mm (a nanometre).
+pub const MIN_RADIUS_MM: f64 = 1e-6;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn segment(json: &str) -> Segment {
+        serde_json::from_str(json).unwrap()
+    }
+
+    #[test]
+    fn a_taper_gives_each_grain_r1_q_to_the_i_minus_1() {
+        let s = segment(
+            r#"{"count": 5, "radius_mm": 6.0, "material": "stainless-steel", "taper": {"ratio": 0.9}}"#,
+        );
+        let out = write_out(&s, "grains[0]", "t").unwrap();
+        let radii: Vec<f64> = out.iter().map(|s| s.radius_mm).collect();
+        let exact: Vec<f64> = (0..5).map(|i| taper_radius(6.0, 0.9, i)).collect();
+        assert_eq!(radii, exact);
+        for (i, r) in radii.iter().enumerate() {
+            let closed = 6.0 * 0.9f64.powf(i as f64);
+            assert!(
+                (r / closed - 1.0).abs() < 4.0 * f64::EPSILON,
+                "{i}: {r} vs {closed}"
+            );
+        }
+        assert!(out.iter().all(|s| s.count == 1 && s.taper.is_none()));
+    }
+
+    #[test]
+    fn intruders_split_the_segment_where_they_sit() {
+        let s = segment(
+            r#"{"count": 6, "radius_mm": 4.0, "material": "stainless-steel",
+                "intruders": [{"grain": 3, "mass_mg": 50.0}, {"grain": 6, "radius_mm": 6.0}]}"#,
+        );
+        let out = write_out(&s, "grains[0]", "t").unwrap();
+        let got: Vec<(i64, f64, Option<f64>)> = out
+            .iter()
+            .map(|s| (s.count, s.radius_mm, s.mass_mg))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (2, 4.0, None),
+                (1, 4.0, Some(50.0)),
+                (2, 4.0, None),
+                (1, 6.0, None)
+            ]
+        );
+    }
+
+    #[test]
+    fn bad_profiles_name_their_field() {
+        for (json, field) in [
+            (r#""taper": {"ratio": 0}"#, "grains[1].taper.ratio"),
+            (r#""taper": {"ratio": 1e-30}"#, "grains[1].taper.ratio"),
+            (r#""mass_mg": -1"#, "grains[1].mass_mg"),
+            (
+                r#""intruders": [{"grain": 7}]"#,
+                "grains[1].intruders[0].grain",
+            ),
+            (
+                r#""intruders": [{"grain": 2}, {"grain": 2}]"#,
+                "grains[1].intruders[1].grain",
+            ),
+            (
+                r#""intruders": [{"grain": 2, "radius_mm": 0}]"#,
+                "grains[1].intruders[0].radius_mm",
+            ),
+            (
+                r#""intruders": [{"grain": 2, "mass_mg": 0}]"#,
+                "grains[1].intruders[0].mass_mg",
+            ),
+        ] {
+            let s = segment(&format!(
+                r#"{{"count": 6, "radius_mm": 4.0, "material": "stainless-steel", {json}}}"#
+            ));
+            match write_out(&s, "grains[1]", "t") {
+                Err(SimError::Config { field: f, .. }) => assert_eq!(f, field, "{json}"),
+                other => panic!("{json}: {other:?}"),
+            }
+        }
+    }
+}
