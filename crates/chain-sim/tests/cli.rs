@@ -521,7 +521,14 @@ fn the_kernel_asked_for_runs_and_the_record_says_which_engine_and_why() {
         assert!(dir.files().is_empty(), "left {:?}", dir.files());
     }
     let (fastest, _) = engine_of(&[]);
-    assert_eq!(fastest.kernel, if avx512 { "avx512" } else { "exact" });
+    let cpu = chain_sim::engine::cpu::Cpu::this();
+    assert_eq!(
+        fastest.kernel,
+        chain_sim::engine::kernel::Kernel::fastest(&cpu).name()
+    );
+    if !avx512 && cpu.avx2 && cpu.fma {
+        assert_eq!(fastest.kernel, "avx2");
+    }
     assert!(
         fastest.reason.contains("the fastest kernel this CPU has"),
         "{}",

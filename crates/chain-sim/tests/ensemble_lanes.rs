@@ -116,6 +116,34 @@ fn fast_lanes_are_bit_identical_to_single_fast_runs() {
     );
 }
 
+#[test]
+fn avx2_lanes_are_bit_identical_to_single_avx2_runs() {
+    if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"))
+    {
+        eprintln!("no AVX2 and FMA here: the AVX2 lanes are the exact lanes (tested above)");
+        return;
+    }
+    let long: Vec<u64> = std::iter::repeat_n(1024, 300)
+        .chain([700, 1, 1024])
+        .collect();
+    // 11 members: one full group and a partial one.
+    compare("steel-n38-dw-19", 11, &long, Kernel::Avx2, Kernel::Avx2);
+    compare(
+        "homogeneous-n38-teflon",
+        8,
+        &[1024, 55, 1024],
+        Kernel::Avx2,
+        Kernel::Avx2,
+    );
+    compare(
+        "toy-n39-3-rubber",
+        5,
+        &[1024, 333, 1024],
+        Kernel::Avx2,
+        Kernel::Avx2,
+    );
+}
+
 /// An ensemble of `k` members of `name`, `samples` samples every
 /// `every_us`.
 fn simulation(
@@ -242,30 +270,57 @@ fn a_blow_up_is_the_same_error_on_any_threads() {
     assert_eq!(error(3), (line, at));
 }
 
+/// This thread's time on a CPU so far, s (Linux: /proc/thread-self/schedstat,
+/// ns), so that time stolen by other processes does not count; the wall
+/// clock elsewhere.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(stat.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
+}
+
+/// `work` timed on this thread's CPU time where the system says it, else
+/// on the wall clock, s.
+fn timed(work: impl FnOnce()) -> f64 {
+    let (t, c) = (std::time::Instant::now(), cpu_seconds());
+    work();
+    match (c, cpu_seconds()) {
+        (Some(a), Some(b)) => b - a,
+        _ => t.elapsed().as_secs_f64(),
+    }
+}
+
+/// `cargo test --release -p chain-sim --test ensemble_lanes speed --
+/// --ignored --nocapture`: ns per member-grain-step of each kernel on
+/// this CPU (on-CPU time), the lanes (K = 32) and the single chain.
 #[test]
 #[ignore]
 fn speed() {
     for (name, k) in [("steel-n38-dw-19", 32usize), ("sweep-steel-n320", 32)] {
         let (chain, plan) = preset(name);
         let v0 = members(&chain, k);
-        for kernel in [Kernel::Avx512, Kernel::Exact] {
+        let cpu = chain_sim::engine::cpu::Cpu::this();
+        for kernel in Kernel::available(&cpu) {
             let mut ens = EnsembleState::new(&chain.masses(), &chain.prefactors(), &v0);
-            let t = std::time::Instant::now();
             let blocks = 100;
-            for _ in 0..blocks {
-                ens.advance(kernel, plan.dt_us, 1024);
-            }
-            let ns = t.elapsed().as_secs_f64() * 1e9
-                / (blocks as f64 * 1024.0 * k as f64 * chain.len() as f64);
-            println!("{name} K={k} {kernel:?}: {ns:.3} ns per member-grain-step");
+            let s = timed(|| {
+                for _ in 0..blocks {
+                    ens.advance(kernel, plan.dt_us, 1024);
+                }
+            });
+            let ns = s * 1e9 / (blocks as f64 * 1024.0 * k as f64 * chain.len() as f64);
+            println!("{name} K={k} lanes {kernel:?}: {ns:.3} ns per member-grain-step");
         }
-        let mut s = ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
-        let mut vv = VelocityVerlet::with_kernel(Kernel::Avx512);
-        let t = std::time::Instant::now();
-        for _ in 0..1000 {
-            vv.advance(&mut s, plan.dt_us, 1024);
+        for kernel in Kernel::available(&cpu) {
+            let mut s = ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
+            let mut vv = VelocityVerlet::with_kernel(kernel);
+            let blocks = 30_000_000 / (1024 * chain.len());
+            let t = timed(|| {
+                for _ in 0..blocks {
+                    vv.advance(&mut s, plan.dt_us, 1024);
+                }
+            });
+            let ns = t * 1e9 / (blocks as f64 * 1024.0 * chain.len() as f64);
+            println!("{name} single {kernel:?}: {ns:.3} ns per grain-step");
         }
-        let ns = t.elapsed().as_secs_f64() * 1e9 / (1000.0 * 1024.0 * chain.len() as f64);
-        println!("{name} single fastest: {ns:.3} ns per grain-step");
     }
 }

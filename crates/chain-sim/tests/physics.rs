@@ -1,7 +1,7 @@
 //! Physics against exact results: two-body Hertz collisions, complete
 //! velocity transfer, energy and momentum conservation, the exact scaling
-//! symmetry of the Hertz law, the virial theorem. Every test runs on both
-//! kernels (see `integrator::velocity_verlet`).
+//! symmetry of the Hertz law, the virial theorem. Every test runs on every
+//! kernel (see `integrator::velocity_verlet`).
 
 use chain_physics::hertz;
 use chain_sim::engine::kernel::KernelRequest;
@@ -11,7 +11,7 @@ use chain_sim::materials::lookup;
 use chain_sim::{Chain, RunConfig, Simulation};
 
 const V0: f64 = 9.899e-5;
-const KERNELS: [Kernel; 2] = [Kernel::Avx512, Kernel::Exact];
+const KERNELS: [Kernel; 3] = [Kernel::Avx512, Kernel::Avx2, Kernel::Exact];
 
 fn steel_mass(r: f64) -> f64 {
     lookup("stainless-steel").unwrap().density_mg_per_mm3 * 4.0 / 3.0
@@ -204,11 +204,18 @@ fn kick_times_32_is_time_over_2_and_displacement_times_16_exactly() {
     scaled.t_end_us /= 2.0;
     scaled.sample_every_us /= 2.0;
     scaled.dt_us = chain_sim::config::TimeStep::Fixed(0.005);
-    for exact in [false, true] {
-        let mut a =
-            Simulation::with_kernel(&base, "base", KernelRequest::from_exact(exact)).unwrap();
-        let mut b =
-            Simulation::with_kernel(&scaled, "scaled", KernelRequest::from_exact(exact)).unwrap();
+    let cpu = chain_sim::engine::cpu::Cpu::this();
+    for request in [
+        KernelRequest::Exact,
+        KernelRequest::Avx2,
+        KernelRequest::Avx512,
+    ] {
+        if let Err(why) = request.resolve(&cpu) {
+            eprintln!("{why}: its scaling symmetry is not run here");
+            continue;
+        }
+        let mut a = Simulation::with_kernel(&base, "base", request).unwrap();
+        let mut b = Simulation::with_kernel(&scaled, "scaled", request).unwrap();
         assert_eq!(a.plan.steps_per_sample, b.plan.steps_per_sample);
         assert_eq!(b.state().overlap_floor(), 16.0 * a.state().overlap_floor());
         let mut moved = 0;
@@ -239,7 +246,8 @@ fn kick_times_32_is_time_over_2_and_displacement_times_16_exactly() {
 }
 
 /// The portable and AVX2 builds of the exact kernel are bit-identical, and
-/// the AVX-512 kernel agrees with them to rounding over a short run.
+/// the AVX-512 and AVX2 kernels agree with them to rounding over a short
+/// run.
 #[test]
 fn kernels_agree() {
     let cfg = steel_chain(
@@ -260,15 +268,17 @@ fn kernels_agree() {
     VelocityVerlet::with_kernel(Kernel::Exact).advance(&mut exact, dt, steps);
     assert_eq!(portable.x(), exact.x());
     assert_eq!(portable.v(), exact.v());
-    let mut fastest = new_state();
-    VelocityVerlet::with_kernel(Kernel::Avx512).advance(&mut fastest, dt, steps);
-    let v_scale = V0;
-    for i in 0..38 {
-        assert!(
-            (fastest.v()[i] - exact.v()[i]).abs() < 1e-9 * v_scale,
-            "grain {}",
-            i + 1
-        );
+    for kernel in [Kernel::Avx512, Kernel::Avx2] {
+        let mut fast = new_state();
+        VelocityVerlet::with_kernel(kernel).advance(&mut fast, dt, steps);
+        let v_scale = V0;
+        for i in 0..38 {
+            assert!(
+                (fast.v()[i] - exact.v()[i]).abs() < 1e-9 * v_scale,
+                "{kernel:?}: grain {}",
+                i + 1
+            );
+        }
     }
 }
 

@@ -21,10 +21,11 @@ pub struct Cpu {
     /// AVX-512 Foundation: the fast kernels' `vrsqrt14pd` series and
     /// 8-wide lanes.
     pub avx512f: bool,
-    /// AVX2: the exact kernels compiled 4-wide.
+    /// AVX2: the exact kernels compiled 4-wide, and with FMA the AVX2
+    /// kernels' `vrsqrtps` series and 4-wide vectors.
     pub avx2: bool,
-    /// Fused multiply-add (not used by the exact kernels, which must not
-    /// fuse).
+    /// Fused multiply-add (used by the fast kernels, not by the exact
+    /// kernels, which must not fuse).
     pub fma: bool,
 }
 
@@ -102,6 +103,12 @@ pub(crate) fn has_avx512() -> bool {
 /// AVX2 on this CPU (the exact kernels' 4-wide build).
 pub(crate) fn has_avx2() -> bool {
     Cpu::this().avx2
+}
+
+/// AVX2 and FMA on this CPU (the AVX2 kernels' dispatch).
+pub(crate) fn has_avx2_fma() -> bool {
+    let cpu = Cpu::this();
+    cpu.avx2 && cpu.fma
 }
 
 #[cfg(test)]

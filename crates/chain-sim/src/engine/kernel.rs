@@ -3,6 +3,7 @@
 //! | kernel | needs | δ^{3/2} | reproducible |
 //! |---|---|---|---|
 //! | `exact` | any CPU (built 4-wide for AVX2 where present) | δ·√δ, correctly rounded root, no fused multiply-add | bit-identical on every machine |
+//! | `avx2` | AVX2 and FMA | `vrsqrtps` of δ scaled by a power of four and a series, within 2.5·10⁻¹³ of the force ([`crate::integrator`]'s `avx2`) | bit-identical on AVX2 + FMA machines |
 //! | `avx512` | AVX-512F | `vrsqrt14pd` and a series, within 5.7·10⁻¹³ of the force ([`crate::integrator`]'s `avx512`) | bit-identical on AVX-512 machines |
 //!
 //! A run names what it wants with a [`KernelRequest`] (`--kernel NAME`;
@@ -16,6 +17,7 @@
 //! assert_eq!(k, Kernel::Exact);
 //! assert!(why.contains("AVX-512F"));
 //! assert!(KernelRequest::Avx512.resolve(&Cpu::portable()).is_err());
+//! assert!(KernelRequest::Avx2.resolve(&Cpu::portable()).is_err());
 //! ```
 
 use super::cpu::Cpu;
@@ -27,6 +29,11 @@ pub enum Kernel {
     /// Plain IEEE operations, correctly rounded square roots, no fused
     /// multiply-add: the same bits on every machine.
     Exact,
+    /// AVX2 and FMA: δ^{3/2} from `vrsqrtps` refined by a series, fused
+    /// multiply-adds, 4-wide. On a CPU without both the kernels run the
+    /// exact arithmetic instead ([`Kernel::variant`] says so); a run never
+    /// asks for it there ([`KernelRequest::resolve`]).
+    Avx2,
     /// AVX-512F: δ^{3/2} from `vrsqrt14pd` refined by a series, fused
     /// multiply-adds. On a CPU without AVX-512F the kernels run the exact
     /// arithmetic instead ([`Kernel::variant`] says so); a run never asks
@@ -36,20 +43,24 @@ pub enum Kernel {
 
 impl Kernel {
     /// Every kernel, slowest first.
-    pub const ALL: [Kernel; 2] = [Kernel::Exact, Kernel::Avx512];
+    pub const ALL: [Kernel; 3] = [Kernel::Exact, Kernel::Avx2, Kernel::Avx512];
 
     /// The name `--kernel` takes and the plan prints.
     pub fn name(self) -> &'static str {
         match self {
             Kernel::Exact => "exact",
+            Kernel::Avx2 => "avx2",
             Kernel::Avx512 => "avx512",
         }
     }
 
-    /// The fastest kernel `cpu` runs.
+    /// The fastest kernel `cpu` runs: AVX-512, else AVX2 (with FMA), else
+    /// exact.
     pub fn fastest(cpu: &Cpu) -> Kernel {
         if cpu.avx512f {
             Kernel::Avx512
+        } else if cpu.avx2 && cpu.fma {
+            Kernel::Avx2
         } else {
             Kernel::Exact
         }
@@ -68,6 +79,11 @@ impl Kernel {
         match self {
             Kernel::Exact => None,
             Kernel::Avx512 if cpu.avx512f => None,
+            Kernel::Avx2 if cpu.avx2 && cpu.fma => None,
+            Kernel::Avx2 => Some(format!(
+                "kernel avx2 needs AVX2 and FMA; this CPU has {}",
+                cpu.describe()
+            )),
             Kernel::Avx512 => Some(format!(
                 "kernel avx512 needs AVX-512F; this CPU has {}",
                 cpu.describe()
@@ -76,11 +92,12 @@ impl Kernel {
     }
 
     /// The compiled variant that runs on `cpu`, as `chain.run.kernel`
-    /// records it: `avx512`, `exact-avx2` or `exact`. Every member of an
-    /// ensemble is bit-identical to a single run of this variant.
+    /// records it: `avx512`, `avx2`, `exact-avx2` or `exact`. Every member
+    /// of an ensemble is bit-identical to a single run of this variant.
     pub fn variant(self, cpu: &Cpu) -> &'static str {
         match self {
             Kernel::Avx512 if cpu.avx512f => "avx512",
+            Kernel::Avx2 if cpu.avx2 && cpu.fma => "avx2",
             _ if cpu.avx2 => "exact-avx2",
             _ => "exact",
         }
@@ -100,6 +117,8 @@ pub enum KernelRequest {
     Fastest,
     /// The bit-reproducible kernel (`--exact`).
     Exact,
+    /// The AVX2 kernel (an error where the CPU lacks AVX2 or FMA).
+    Avx2,
     /// The AVX-512 kernel (an error where the CPU lacks AVX-512F).
     Avx512,
 }
@@ -119,6 +138,7 @@ impl KernelRequest {
         match self {
             KernelRequest::Fastest => "fastest",
             KernelRequest::Exact => "exact",
+            KernelRequest::Avx2 => "avx2",
             KernelRequest::Avx512 => "avx512",
         }
     }
@@ -131,8 +151,11 @@ impl KernelRequest {
                 let k = Kernel::fastest(cpu);
                 let why = match k {
                     Kernel::Avx512 => "the fastest kernel this CPU has (AVX-512F)".to_owned(),
+                    Kernel::Avx2 => {
+                        "the fastest kernel this CPU has (AVX2 and FMA, no AVX-512F)".to_owned()
+                    }
                     Kernel::Exact => format!(
-                        "the fastest kernel this CPU has (no AVX-512F; it has {})",
+                        "the fastest kernel this CPU has (no AVX-512F, nor AVX2 with FMA; it has {})",
                         cpu.describe()
                     ),
                 };
@@ -142,10 +165,17 @@ impl KernelRequest {
                 Kernel::Exact,
                 "asked for (--kernel exact): bit-identical on every machine".to_owned(),
             )),
-            KernelRequest::Avx512 => match Kernel::Avx512.unavailable(cpu) {
-                Some(problem) => Err(problem),
-                None => Ok((Kernel::Avx512, "asked for (--kernel avx512)".to_owned())),
-            },
+            KernelRequest::Avx2 | KernelRequest::Avx512 => {
+                let k = if self == KernelRequest::Avx2 {
+                    Kernel::Avx2
+                } else {
+                    Kernel::Avx512
+                };
+                match k.unavailable(cpu) {
+                    Some(problem) => Err(problem),
+                    None => Ok((k, format!("asked for (--kernel {})", k.name()))),
+                }
+            }
         }
     }
 
@@ -155,6 +185,7 @@ impl KernelRequest {
     pub fn documented(self) -> Kernel {
         match self {
             KernelRequest::Exact => Kernel::Exact,
+            KernelRequest::Avx2 => Kernel::Avx2,
             KernelRequest::Fastest | KernelRequest::Avx512 => Kernel::Avx512,
         }
     }
@@ -173,7 +204,24 @@ mod tests {
         );
         assert_eq!(
             KernelRequest::Fastest.resolve(&AVX2).unwrap().0,
+            Kernel::Avx2
+        );
+        assert_eq!(
+            KernelRequest::Fastest.resolve(&Cpu::portable()).unwrap().0,
             Kernel::Exact
+        );
+        assert_eq!(
+            KernelRequest::Avx2.resolve(&AVX512).unwrap().0,
+            Kernel::Avx2
+        );
+        let no_fma = Cpu { fma: false, ..AVX2 };
+        assert_eq!(
+            KernelRequest::Fastest.resolve(&no_fma).unwrap().0,
+            Kernel::Exact
+        );
+        assert_eq!(
+            KernelRequest::Avx2.resolve(&no_fma).unwrap_err(),
+            "kernel avx2 needs AVX2 and FMA; this CPU has AVX2"
         );
         assert_eq!(
             KernelRequest::Exact.resolve(&AVX512).unwrap().0,
@@ -191,6 +239,10 @@ mod tests {
         assert_eq!(Kernel::Avx512.variant(&AVX512), "avx512");
         assert_eq!(Kernel::Exact.variant(&AVX512), "exact-avx2");
         assert_eq!(Kernel::Exact.variant(&AVX2), "exact-avx2");
+        assert_eq!(Kernel::Avx2.variant(&AVX2), "avx2");
+        assert_eq!(Kernel::Avx2.variant(&AVX512), "avx2");
+        assert_eq!(Kernel::Avx512.variant(&AVX2), "exact-avx2");
+        assert_eq!(Kernel::Avx2.variant(&Cpu::portable()), "exact");
         assert_eq!(Kernel::Exact.variant(&Cpu::portable()), "exact");
     }
 }

@@ -93,8 +93,8 @@ pub trait Engine: Send {
     /// Puts back what [`Engine::dissipated`] said (a checkpoint's).
     fn restore_dissipated(&mut self, _slot: usize, _dissipated: f64) {}
 
-    /// The compiled variant that runs (`avx512`, `exact-avx2`, `exact`),
-    /// as `chain.run.kernel` records it.
+    /// The compiled variant that runs (`avx512`, `avx2`, `exact-avx2`,
+    /// `exact`), as `chain.run.kernel` records it.
     fn variant(&self) -> &'static str {
         self.id().kernel.variant(&Cpu::this())
     }
@@ -210,8 +210,10 @@ impl EngineId {
     pub fn ns_per_grain_step(self) -> f64 {
         match (self.kind, self.kernel) {
             (EngineKind::Single, Kernel::Avx512) => 0.9,
+            (EngineKind::Single, Kernel::Avx2) => 1.1,
             (EngineKind::Single, Kernel::Exact) => 1.3,
             (EngineKind::Lanes, Kernel::Avx512) => 0.5,
+            (EngineKind::Lanes, Kernel::Avx2) => 1.0,
             (EngineKind::Lanes, Kernel::Exact) => 1.9,
             (EngineKind::General, _) => GENERAL_NS_PER_GRAIN_STEP,
         }

@@ -26,6 +26,10 @@
 //!   of the AVX-512 single-chain kernel (the same [`super::avx512`] force,
 //!   fused multiply-adds), lane-wise: member m is bit-identical to a single
 //!   AVX-512 run of member m. Elsewhere it is the exact kernel.
+//! * [`Kernel::Avx2`]: on CPUs with AVX2 and FMA, the same sweep with the
+//!   [`super::avx2`] force, each group of 8 as two vectors of 4 taken
+//!   side by side: member m is bit-identical to a single AVX2 run of
+//!   member m. Elsewhere it is the exact kernel.
 //!
 //! Memory is 3 × (N + 2) × 8 doubles per group of 8 members (x, v and the
 //! force scratch) plus the shared coefficients: K × N, independent of the
@@ -39,11 +43,13 @@
 
 use chain_physics::hertz;
 
+#[cfg(target_arch = "x86_64")]
+use super::avx2;
 use super::avx512::KickFactors;
 #[cfg(target_arch = "x86_64")]
 use super::avx512::{self, ForceConstants};
 use super::state::{Lane, overlap_floor};
-use crate::engine::cpu::{has_avx2, has_avx512};
+use crate::engine::cpu::{has_avx2, has_avx2_fma, has_avx512};
 use crate::engine::kernel::Kernel;
 
 /// Members per group: one AVX-512 vector of doubles (two AVX2 vectors).
@@ -286,7 +292,12 @@ impl EnsembleState {
         let half: Vec<f64> = inv_m.iter().map(|im| 0.5 * dt * im).collect();
         // The fast kernel's kick factors (A, B of `avx512`), from the same
         // weights.
-        let kicks = if kernel == Kernel::Avx512 && has_avx512() {
+        let fast = match kernel {
+            Kernel::Avx512 => has_avx512(),
+            Kernel::Avx2 => has_avx2_fma(),
+            Kernel::Exact => false,
+        };
+        let kicks = if fast {
             KickFactors::new(&half, &full, c)
         } else {
             KickFactors::default()
@@ -407,6 +418,11 @@ impl Group<'_> {
                 // SAFETY: the CPU has AVX-512F (checked); the slices
                 // have the lengths `block_fast_avx512` indexes.
                 unsafe { block_fast_avx512(&mut block, steps) };
+                return;
+            } else if kernel == Kernel::Avx2 && has_avx2_fma() {
+                // SAFETY: the CPU has AVX2 and FMA (checked); the slices
+                // have the lengths `block_fast_avx2` indexes.
+                unsafe { block_fast_avx2(&mut block, steps) };
                 return;
             } else if has_avx512() {
                 // SAFETY: AVX-512F present (checked).
@@ -700,6 +716,128 @@ unsafe fn sweep_avx512<const DRIFT: bool>(
             _mm512_sub_pd(xk, _mm512_loadu_pd(x.add(8 * (n + 1)))),
         );
         imp[1] = _mm512_fmadd_pd(wall_right, s, imp[1]);
+        grain(n, sprev, s, xk);
+    }
+}
+
+/// The AVX2 sweep kernel, lane-wise: the sweeps of [`block_fast_avx512`]
+/// with the [`super::avx2`] force, a group's 8 lanes as two vectors of 4
+/// (independent, so that the two halves' operations overlap). Per member
+/// it performs the operations of `velocity_verlet::sweep_avx2` in the
+/// same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn block_fast_avx2(b: &mut GroupBlock<'_>, steps: u64) {
+    use std::arch::x86_64::*;
+    let zero = _mm256_setzero_pd();
+    // Left and right wall impulses, low and high half.
+    let mut imp = [[zero; 2]; 2];
+    let (lo, hi) = b.floor.0.split_at(4);
+    // SAFETY: AVX2 and FMA are present (this function's contract).
+    let constants = unsafe {
+        [
+            avx2::ForceConstants::new(lo.try_into().unwrap()),
+            avx2::ForceConstants::new(hi.try_into().unwrap()),
+        ]
+    };
+    let dt = b.dt;
+    let kicks = b.kicks;
+    let (half, full) = (
+        (&kicks.half_a[..], &kicks.half_b[..]),
+        (&kicks.full_a[..], &kicks.full_b[..]),
+    );
+    // SAFETY (all): AVX2 and FMA are present and the slices hold N + 2
+    // lanes.
+    unsafe {
+        sweep_avx2::<true>(b, &constants, half, 0.5 * dt, &mut imp);
+        for _ in 1..steps {
+            sweep_avx2::<true>(b, &constants, full, dt, &mut imp);
+        }
+        sweep_avx2::<false>(b, &constants, half, 0.5 * dt, &mut imp);
+        let mut left = [0.0; LANES];
+        let mut right = [0.0; LANES];
+        _mm256_storeu_pd(left.as_mut_ptr(), imp[0][0]);
+        _mm256_storeu_pd(left.as_mut_ptr().add(4), imp[0][1]);
+        _mm256_storeu_pd(right.as_mut_ptr(), imp[1][0]);
+        _mm256_storeu_pd(right.as_mut_ptr().add(4), imp[1][1]);
+        for l in 0..LANES {
+            b.impulse_left.0[l] += left[l];
+            b.impulse_right.0[l] -= right[l];
+        }
+    }
+}
+
+/// One AVX2 sweep over the contacts and grains of a group, as
+/// [`sweep_avx512`], each slot's 8 lanes as two vectors of 4 (`imp`:
+/// left then right wall, each low then high half).
+///
+/// # Safety
+/// AVX2 and FMA must be present; `b.x`, `b.v` hold N + 2 lanes, `ab`
+/// N + 2 doubles each, `b.c` N + 1.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn sweep_avx2<const DRIFT: bool>(
+    b: &mut GroupBlock<'_>,
+    constants: &[avx2::ForceConstants; 2],
+    (a, bk): (&[f64], &[f64]),
+    weight: f64,
+    imp: &mut [[std::arch::x86_64::__m256d; 2]; 2],
+) {
+    use std::arch::x86_64::*;
+    let n = b.n;
+    let x = b.x.as_mut_ptr().cast::<f64>();
+    let v = b.v.as_mut_ptr().cast::<f64>();
+    let [k0, k1] = constants;
+    // SAFETY (loads and stores): slot s lives at 8s..8s+8, s ≤ N + 1.
+    unsafe {
+        let dtv = _mm256_set1_pd(b.dt);
+        // The wall forces' weights as the single kernel forms them.
+        let wall_left = _mm256_set1_pd(weight * *b.c.get_unchecked(0));
+        let wall_right = _mm256_set1_pd(weight * *b.c.get_unchecked(n));
+        let load = |k: usize| {
+            (
+                _mm256_loadu_pd(x.add(8 * k)),
+                _mm256_loadu_pd(x.add(8 * k + 4)),
+            )
+        };
+        let power = |left: (__m256d, __m256d), right: (__m256d, __m256d)| {
+            (
+                avx2::overlap_power(k0, _mm256_sub_pd(left.0, right.0)),
+                avx2::overlap_power(k1, _mm256_sub_pd(left.1, right.1)),
+            )
+        };
+        // Grain k (1 ≤ k ≤ N): kicked by contacts k − 1 and k, drifted.
+        let grain =
+            |k: usize, sprev: (__m256d, __m256d), s: (__m256d, __m256d), xk: (__m256d, __m256d)| {
+                let o = 8 * k;
+                let ak = _mm256_set1_pd(*a.get_unchecked(k));
+                let bk = _mm256_set1_pd(*bk.get_unchecked(k));
+                let v0 = avx2::kick(_mm256_loadu_pd(v.add(o)), ak, sprev.0, bk, s.0);
+                let v1 = avx2::kick(_mm256_loadu_pd(v.add(o + 4)), ak, sprev.1, bk, s.1);
+                _mm256_storeu_pd(v.add(o), v0);
+                _mm256_storeu_pd(v.add(o + 4), v1);
+                if DRIFT {
+                    _mm256_storeu_pd(x.add(o), _mm256_fmadd_pd(dtv, v0, xk.0));
+                    _mm256_storeu_pd(x.add(o + 4), _mm256_fmadd_pd(dtv, v1, xk.1));
+                }
+            };
+        // Contact 0: the left wall (slot 0, x = 0) and grain 1.
+        let mut xk = load(1);
+        let mut sprev = power(load(0), xk);
+        imp[0][0] = _mm256_fmadd_pd(wall_left, sprev.0, imp[0][0]);
+        imp[0][1] = _mm256_fmadd_pd(wall_left, sprev.1, imp[0][1]);
+        for k in 1..n {
+            let xn = load(k + 1);
+            let s = power(xk, xn);
+            grain(k, sprev, s, xk);
+            sprev = s;
+            xk = xn;
+        }
+        // Contact N: grain N and the right wall (slot N + 1).
+        let s = power(xk, load(n + 1));
+        imp[1][0] = _mm256_fmadd_pd(wall_right, s.0, imp[1][0]);
+        imp[1][1] = _mm256_fmadd_pd(wall_right, s.1, imp[1][1]);
         grain(n, sprev, s, xk);
     }
 }

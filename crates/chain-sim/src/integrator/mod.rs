@@ -9,6 +9,7 @@
 //! |---|---|---|---|
 //! | velocity Verlet | [`velocity_verlet`] | 2 | symplectic, time-reversible; the paper's scheme |
 
+mod avx2;
 mod avx512;
 pub mod ensemble;
 pub mod state;

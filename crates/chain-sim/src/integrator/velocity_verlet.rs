@@ -43,12 +43,14 @@
 
 use chain_physics::hertz;
 
+#[cfg(target_arch = "x86_64")]
+use super::avx2;
 use super::avx512::KickFactors;
 #[cfg(target_arch = "x86_64")]
 use super::avx512::{self, ForceConstants};
 use super::state::Aligned;
 use super::{ChainState, Integrator};
-use crate::engine::cpu::{Cpu, has_avx2, has_avx512};
+use crate::engine::cpu::{Cpu, has_avx2, has_avx2_fma, has_avx512};
 use crate::engine::kernel::Kernel;
 
 #[derive(Debug, Clone)]
@@ -57,7 +59,7 @@ pub struct VelocityVerlet {
     /// dt/m and (dt/2)/m per slot, cached for the last dt.
     full: Aligned,
     half: Aligned,
-    /// The AVX-512 kernel's kick factors (A, B of `avx512`), padded to
+    /// The fast kernels' kick factors (A, B of `avx512`), padded to
     /// whole vectors.
     kicks: KickFactors,
     /// What the cached factors were computed from.
@@ -157,6 +159,10 @@ impl Integrator for VelocityVerlet {
                 // SAFETY: the CPU has AVX-512F (checked), and the buffers
                 // have the layout `block_avx512` reads (see state.rs).
                 unsafe { block_avx512(&mut k, steps) };
+            } else if self.kernel == Kernel::Avx2 && has_avx2_fma() {
+                // SAFETY: the CPU has AVX2 and FMA (checked), and the
+                // buffers have the layout `block_avx2` reads (see state.rs).
+                unsafe { block_avx2(&mut k, steps) };
             } else if has_avx2() {
                 // SAFETY: the CPU has AVX2, checked.
                 unsafe { block_exact_avx2(&mut k, steps) };
@@ -398,6 +404,119 @@ unsafe fn sweep(
             *imp_right = _mm512_fmadd_pd(wc, s, *imp_right);
         }
         carry = s;
+        xj = xn;
+    }
+}
+
+/// The AVX2 kernel: the AVX-512 kernel's `steps + 1` fused sweeps, 4
+/// contacts per vector and δ^{3/2} from [`super::avx2`]. Vector j of
+/// contacts needs slots 4j..4j+5 of x: its own vector and the same one
+/// lane on (an unaligned load, before either is drifted); vector j of
+/// grains needs contacts 4j−1..4j+3 (the last lane of the previous force
+/// vector, carried in a register and blended in).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn block_avx2(k: &mut Block<'_>, steps: u64) {
+    use std::arch::x86_64::*;
+
+    let vectors = k.lanes / 4;
+    let right_vector = k.n / 4;
+    let right_lane = k.n % 4;
+    let zero = _mm256_setzero_pd();
+    let mut imp_left = zero;
+    let mut imp_right = zero;
+
+    let p = Sweep {
+        x: k.x.as_mut_ptr(),
+        v: k.v.as_mut_ptr(),
+        c: k.c.as_ptr(),
+        vectors,
+        right_vector,
+        dt: k.dt,
+        floor: k.floor,
+    };
+    let half = (k.kicks.half_a.as_ptr(), k.kicks.half_b.as_ptr());
+    let full = (k.kicks.full_a.as_ptr(), k.kicks.full_b.as_ptr());
+    // SAFETY (all three): the buffers have the layout `sweep_avx2` reads.
+    unsafe {
+        sweep_avx2(&p, half, 0.5 * k.dt, true, &mut imp_left, &mut imp_right);
+        for _ in 1..steps {
+            sweep_avx2(&p, full, k.dt, true, &mut imp_left, &mut imp_right);
+        }
+        sweep_avx2(&p, half, 0.5 * k.dt, false, &mut imp_left, &mut imp_right);
+    }
+
+    let mut left = [0.0; 4];
+    let mut right = [0.0; 4];
+    // SAFETY: 4 doubles each.
+    unsafe {
+        _mm256_storeu_pd(left.as_mut_ptr(), imp_left);
+        _mm256_storeu_pd(right.as_mut_ptr(), imp_right);
+    }
+    k.impulse[0] += left[0];
+    k.impulse[1] -= right[right_lane];
+}
+
+/// One AVX2 sweep, as [`sweep`]: δ^{3/2} at the current x, the kick with
+/// the factors `(A, B)`, the drift if asked; `weight` × the wall forces
+/// is added to the impulse accumulators.
+///
+/// # Safety
+/// AVX2 and FMA must be present; `x` must hold `4·vectors + 8` doubles
+/// and `v`, `c` and both factor arrays `4·vectors`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn sweep_avx2(
+    p: &Sweep,
+    (a, b): (*const f64, *const f64),
+    weight: f64,
+    drift: bool,
+    imp_left: &mut std::arch::x86_64::__m256d,
+    imp_right: &mut std::arch::x86_64::__m256d,
+) {
+    use std::arch::x86_64::*;
+    // SAFETY: AVX2 and FMA are present (this function's contract).
+    let constants = unsafe { avx2::ForceConstants::new(&[p.floor; 4]) };
+    let dtv = _mm256_set1_pd(p.dt);
+    let weight = _mm256_set1_pd(weight);
+    let (x, v, c) = (p.x, p.v, p.c);
+    // Lane 0 of the previous force vector's rotation holds its last lane.
+    let mut carry = _mm256_setzero_pd();
+    // SAFETY (all loads and stores): offsets stay below the lengths above.
+    let mut xj = unsafe { _mm256_loadu_pd(x) };
+    for j in 0..p.vectors {
+        let o = 4 * j;
+        let xn = unsafe { _mm256_loadu_pd(x.add(o + 4)) };
+        let xs = unsafe { _mm256_loadu_pd(x.add(o + 1)) };
+        let s = avx2::overlap_power(&constants, _mm256_sub_pd(xj, xs));
+        // (s₃, s₀, s₁, s₂), then the previous vector's s₃ into lane 0.
+        let rotated = _mm256_permute4x64_pd::<0b10_01_00_11>(s);
+        let sprev = _mm256_blend_pd::<0b0001>(rotated, carry);
+        let vj = unsafe {
+            avx2::kick(
+                _mm256_loadu_pd(v.add(o)),
+                _mm256_loadu_pd(a.add(o)),
+                sprev,
+                _mm256_loadu_pd(b.add(o)),
+                s,
+            )
+        };
+        unsafe { _mm256_storeu_pd(v.add(o), vj) };
+        if drift {
+            unsafe { _mm256_storeu_pd(x.add(o), _mm256_fmadd_pd(dtv, vj, xj)) };
+        }
+        // The wall contacts' weights as the lanes kernel forms them:
+        // weight × c, then times δ^{3/2}.
+        if j == 0 {
+            let wc = _mm256_mul_pd(weight, unsafe { _mm256_loadu_pd(c) });
+            *imp_left = _mm256_fmadd_pd(wc, s, *imp_left);
+        }
+        if j == p.right_vector {
+            let wc = _mm256_mul_pd(weight, unsafe { _mm256_loadu_pd(c.add(o)) });
+            *imp_right = _mm256_fmadd_pd(wc, s, *imp_right);
+        }
+        carry = rotated;
         xj = xn;
     }
 }
