@@ -279,14 +279,19 @@ fn cpu_seconds() -> Option<f64> {
 }
 
 /// `work` timed on this thread's CPU time where the system says it, else
-/// on the wall clock, s.
-fn timed(work: impl FnOnce()) -> f64 {
-    let (t, c) = (std::time::Instant::now(), cpu_seconds());
-    work();
-    match (c, cpu_seconds()) {
-        (Some(a), Some(b)) => b - a,
-        _ => t.elapsed().as_secs_f64(),
+/// on the wall clock, s: the least of 5 rounds (a machine shared with
+/// other work slows some rounds, never speeds one up).
+fn timed(mut work: impl FnMut()) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let (t, c) = (std::time::Instant::now(), cpu_seconds());
+        work();
+        best = best.min(match (c, cpu_seconds()) {
+            (Some(a), Some(b)) => b - a,
+            _ => t.elapsed().as_secs_f64(),
+        });
     }
+    best
 }
 
 /// `cargo test --release -p chain-sim --test ensemble_lanes speed --
@@ -301,7 +306,7 @@ fn speed() {
         let cpu = chain_sim::engine::cpu::Cpu::this();
         for kernel in Kernel::available(&cpu) {
             let mut ens = EnsembleState::new(&chain.masses(), &chain.prefactors(), &v0);
-            let blocks = 100;
+            let blocks = 20;
             let s = timed(|| {
                 for _ in 0..blocks {
                     ens.advance(kernel, plan.dt_us, 1024);
@@ -313,7 +318,7 @@ fn speed() {
         for kernel in Kernel::available(&cpu) {
             let mut s = ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
             let mut vv = VelocityVerlet::with_kernel(kernel);
-            let blocks = 30_000_000 / (1024 * chain.len());
+            let blocks = 6_000_000 / (1024 * chain.len());
             let t = timed(|| {
                 for _ in 0..blocks {
                     vv.advance(&mut s, plan.dt_us, 1024);

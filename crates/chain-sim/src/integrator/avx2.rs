@@ -100,17 +100,38 @@ pub(crate) fn estimate(k: &ForceConstants, d: __m256d) -> __m256d {
     _mm256_castsi256_pd(_mm256_add_epi64(_mm256_castpd_si256(rn), shift))
 }
 
-/// δ^{3/2} per lane for the overlaps `raw` (δ = x_k − x_{k+1}) above the
-/// floor, exactly +0 for the others.
+/// An overlap on its way to δ^{3/2}: masked, with its estimate r₀
+/// ([`start`]; [`finish`] completes it). The sweeps start the next
+/// contact before they finish this one, so that the estimate's long
+/// chain of dependent operations overlaps the rest of the step.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct Started {
+    d: __m256d,
+    r0: __m256d,
+}
+
+/// The first half of [`overlap_power`]: the overlaps `raw` above the
+/// floor, +0 for the others, and their estimates.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-pub(crate) fn overlap_power(k: &ForceConstants, raw: __m256d) -> __m256d {
+pub(crate) fn start(k: &ForceConstants, raw: __m256d) -> Started {
     let closed = _mm256_cmp_pd::<_CMP_GT_OQ>(raw, k.floor);
     // Open contacts go on as δ = +0: r₀ is finite, y = z = +0, and the
     // force z + (z e) p is +0 exactly (no subnormal on the way).
     let d = _mm256_and_pd(raw, closed);
-    let r0 = estimate(k, d);
+    Started {
+        d,
+        r0: estimate(k, d),
+    }
+}
+
+/// The second half of [`overlap_power`]: δ^{3/2} from δ and r₀.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(crate) fn finish(k: &ForceConstants, Started { d, r0 }: Started) -> __m256d {
     let y = _mm256_mul_pd(d, r0);
     let e = _mm256_fnmadd_pd(y, r0, k.one);
     // z (1 + q) as z + (z e)(1/2 + e (3/8 + 5e/16)): z e is formed beside
@@ -122,6 +143,16 @@ pub(crate) fn overlap_power(k: &ForceConstants, raw: __m256d) -> __m256d {
     let p = _mm256_fmadd_pd(e, k.five_sixteenths, k.three_eighths);
     let p = _mm256_fmadd_pd(p, e, k.half);
     _mm256_fmadd_pd(ze, p, z)
+}
+
+/// δ^{3/2} per lane for the overlaps `raw` (δ = x_k − x_{k+1}) above the
+/// floor, exactly +0 for the others: [`start`] then [`finish`], as the
+/// sweeps take them (here for the tests).
+#[cfg(all(test, target_arch = "x86_64"))]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(crate) fn overlap_power(k: &ForceConstants, raw: __m256d) -> __m256d {
+    finish(k, start(k, raw))
 }
 
 /// v + A s_prev − B s, the kick, as `fmadd` with the previous contact's

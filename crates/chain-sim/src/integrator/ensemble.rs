@@ -801,11 +801,14 @@ unsafe fn sweep_avx2<const DRIFT: bool>(
                 _mm256_loadu_pd(x.add(8 * k + 4)),
             )
         };
-        let power = |left: (__m256d, __m256d), right: (__m256d, __m256d)| {
+        let start = |left: (__m256d, __m256d), right: (__m256d, __m256d)| {
             (
-                avx2::overlap_power(k0, _mm256_sub_pd(left.0, right.0)),
-                avx2::overlap_power(k1, _mm256_sub_pd(left.1, right.1)),
+                avx2::start(k0, _mm256_sub_pd(left.0, right.0)),
+                avx2::start(k1, _mm256_sub_pd(left.1, right.1)),
             )
+        };
+        let finish = |started: (avx2::Started, avx2::Started)| {
+            (avx2::finish(k0, started.0), avx2::finish(k1, started.1))
         };
         // Grain k (1 ≤ k ≤ N): kicked by contacts k − 1 and k, drifted.
         let grain =
@@ -824,18 +827,32 @@ unsafe fn sweep_avx2<const DRIFT: bool>(
             };
         // Contact 0: the left wall (slot 0, x = 0) and grain 1.
         let mut xk = load(1);
-        let mut sprev = power(load(0), xk);
+        let mut sprev = finish(start(load(0), xk));
         imp[0][0] = _mm256_fmadd_pd(wall_left, sprev.0, imp[0][0]);
         imp[0][1] = _mm256_fmadd_pd(wall_left, sprev.1, imp[0][1]);
+        // Contact k + 1 is started before contact k is finished (the same
+        // operations per lane, in an order with more of them in flight).
+        // Two contacts ahead: k + 1 and k + 2 started (slot n + 2 is past
+        // the right wall, so the last start reuses its slot: never finished).
+        let slot = |k: usize| k.min(n + 1);
+        let mut xn = load(2);
+        let mut xnn = load(slot(3));
+        let mut started = start(xk, xn);
+        let mut started2 = start(xn, xnn);
         for k in 1..n {
-            let xn = load(k + 1);
-            let s = power(xk, xn);
+            let x3 = load(slot(k + 3));
+            let next = start(xnn, x3);
+            let s = finish(started);
             grain(k, sprev, s, xk);
             sprev = s;
             xk = xn;
+            xn = xnn;
+            xnn = x3;
+            started = started2;
+            started2 = next;
         }
-        // Contact N: grain N and the right wall (slot N + 1).
-        let s = power(xk, load(n + 1));
+        // Contact N: grain N and the right wall (slot N + 1), started last.
+        let s = finish(started);
         imp[1][0] = _mm256_fmadd_pd(wall_right, s.0, imp[1][0]);
         imp[1][1] = _mm256_fmadd_pd(wall_right, s.1, imp[1][1]);
         grain(n, sprev, s, xk);

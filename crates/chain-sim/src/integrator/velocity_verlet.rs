@@ -408,115 +408,113 @@ unsafe fn sweep(
     }
 }
 
-/// The AVX2 kernel: the AVX-512 kernel's `steps + 1` fused sweeps, 4
-/// contacts per vector and δ^{3/2} from [`super::avx2`]. Vector j of
-/// contacts needs slots 4j..4j+5 of x: its own vector and the same one
-/// lane on (an unaligned load, before either is drifted); vector j of
-/// grains needs contacts 4j−1..4j+3 (the last lane of the previous force
-/// vector, carried in a register and blended in).
+/// The AVX2 kernel: per sweep, δ^{3/2} of every contact from
+/// [`super::avx2`] into the scratch `f` (s_k at `f[k + 1]`), then the kick
+/// with the factors `(A, B)` of [`KickFactors`] and the drift; `steps + 1`
+/// sweeps as in [`block_avx512`] (half kick + drift, `steps − 1` × full
+/// kick + drift, closing half kick). Per contact and grain it performs the
+/// operations of the lanes kernel (`ensemble::sweep_avx2`) in the same
+/// order. Two passes rather than the AVX-512 kernel's one: AVX2 has no
+/// cheap shift across a vector's halves, and the force's long chain of
+/// dependent operations keeps fewer of them waiting when the pass does
+/// nothing else (about twice as fast on Zen 3 as one fused pass).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn block_avx2(k: &mut Block<'_>, steps: u64) {
-    use std::arch::x86_64::*;
-
-    let vectors = k.lanes / 4;
-    let right_vector = k.n / 4;
-    let right_lane = k.n % 4;
-    let zero = _mm256_setzero_pd();
-    let mut imp_left = zero;
-    let mut imp_right = zero;
-
-    let p = Sweep {
-        x: k.x.as_mut_ptr(),
-        v: k.v.as_mut_ptr(),
-        c: k.c.as_ptr(),
-        vectors,
-        right_vector,
-        dt: k.dt,
-        floor: k.floor,
+    let n = k.n;
+    // SAFETY: AVX2 and FMA are present (this function's contract).
+    let constants = unsafe { avx2::ForceConstants::new(&[k.floor; 4]) };
+    let (wall_left, wall_right) = (k.c[0], k.c[n]);
+    let (mut imp_left, mut imp_right) = (0.0f64, 0.0f64);
+    let half = (&k.kicks.half_a[..], &k.kicks.half_b[..]);
+    let full = (&k.kicks.full_a[..], &k.kicks.full_b[..]);
+    let mut sweep = |k: &mut Block<'_>, ab: (&[f64], &[f64]), weight: f64, drift: bool| {
+        // SAFETY (both): AVX2 and FMA are present; `x` holds lanes + 8
+        // doubles, `f` lanes + 8, `v` and the factors lanes.
+        unsafe { powers_avx2(k.x, k.f, &constants, k.lanes) };
+        // The wall contacts' weights as the lanes kernel forms them:
+        // weight × c, then times δ^{3/2}, fused.
+        imp_left = (weight * wall_left).mul_add(k.f[1], imp_left);
+        imp_right = (weight * wall_right).mul_add(k.f[n + 1], imp_right);
+        unsafe { kick_drift_avx2(k.x, k.v, k.f, ab, k.dt, k.lanes, drift) };
     };
-    let half = (k.kicks.half_a.as_ptr(), k.kicks.half_b.as_ptr());
-    let full = (k.kicks.full_a.as_ptr(), k.kicks.full_b.as_ptr());
-    // SAFETY (all three): the buffers have the layout `sweep_avx2` reads.
-    unsafe {
-        sweep_avx2(&p, half, 0.5 * k.dt, true, &mut imp_left, &mut imp_right);
-        for _ in 1..steps {
-            sweep_avx2(&p, full, k.dt, true, &mut imp_left, &mut imp_right);
-        }
-        sweep_avx2(&p, half, 0.5 * k.dt, false, &mut imp_left, &mut imp_right);
+    let dt = k.dt;
+    sweep(k, half, 0.5 * dt, true);
+    for _ in 1..steps {
+        sweep(k, full, dt, true);
     }
-
-    let mut left = [0.0; 4];
-    let mut right = [0.0; 4];
-    // SAFETY: 4 doubles each.
-    unsafe {
-        _mm256_storeu_pd(left.as_mut_ptr(), imp_left);
-        _mm256_storeu_pd(right.as_mut_ptr(), imp_right);
-    }
-    k.impulse[0] += left[0];
-    k.impulse[1] -= right[right_lane];
+    sweep(k, half, 0.5 * dt, false);
+    k.impulse[0] += imp_left;
+    k.impulse[1] -= imp_right;
 }
 
-/// One AVX2 sweep, as [`sweep`]: δ^{3/2} at the current x, the kick with
-/// the factors `(A, B)`, the drift if asked; `weight` × the wall forces
-/// is added to the impulse accumulators.
+/// s_k = δ_k^{3/2} of contacts k = 0..lanes into `f[k + 1]` (δ_k =
+/// x_k − x_{k+1}; +0 for open contacts).
 ///
 /// # Safety
-/// AVX2 and FMA must be present; `x` must hold `4·vectors + 8` doubles
-/// and `v`, `c` and both factor arrays `4·vectors`.
+/// AVX2 and FMA must be present; `x` and `f` must hold `lanes + 4`
+/// doubles, `lanes` a multiple of 4.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn sweep_avx2(
-    p: &Sweep,
-    (a, b): (*const f64, *const f64),
-    weight: f64,
+unsafe fn powers_avx2(x: &[f64], f: &mut [f64], constants: &avx2::ForceConstants, lanes: usize) {
+    use std::arch::x86_64::*;
+    debug_assert!(x.len() >= lanes + 4 && f.len() >= lanes + 4);
+    let (x, f) = (x.as_ptr(), f.as_mut_ptr());
+    // SAFETY (loads and stores): offsets below lanes + 5 ≤ the lengths.
+    unsafe {
+        for o in (0..lanes).step_by(4) {
+            let d = _mm256_sub_pd(_mm256_loadu_pd(x.add(o)), _mm256_loadu_pd(x.add(o + 1)));
+            let s = avx2::finish(constants, avx2::start(constants, d));
+            _mm256_storeu_pd(f.add(o + 1), s);
+        }
+    }
+}
+
+/// v_i += A_i s_{i−1} − B_i s_i (s_{i−1} = `f[i]`, s_i = `f[i + 1]`), then
+/// x_i += dt v_i if `drift`, for slots 0..lanes.
+///
+/// # Safety
+/// AVX2 and FMA must be present; `x`, `v` and both factor arrays must
+/// hold `lanes` doubles, `f` `lanes + 4`, `lanes` a multiple of 4.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn kick_drift_avx2(
+    x: &mut [f64],
+    v: &mut [f64],
+    f: &[f64],
+    (a, b): (&[f64], &[f64]),
+    dt: f64,
+    lanes: usize,
     drift: bool,
-    imp_left: &mut std::arch::x86_64::__m256d,
-    imp_right: &mut std::arch::x86_64::__m256d,
 ) {
     use std::arch::x86_64::*;
-    // SAFETY: AVX2 and FMA are present (this function's contract).
-    let constants = unsafe { avx2::ForceConstants::new(&[p.floor; 4]) };
-    let dtv = _mm256_set1_pd(p.dt);
-    let weight = _mm256_set1_pd(weight);
-    let (x, v, c) = (p.x, p.v, p.c);
-    // Lane 0 of the previous force vector's rotation holds its last lane.
-    let mut carry = _mm256_setzero_pd();
-    // SAFETY (all loads and stores): offsets stay below the lengths above.
-    let mut xj = unsafe { _mm256_loadu_pd(x) };
-    for j in 0..p.vectors {
-        let o = 4 * j;
-        let xn = unsafe { _mm256_loadu_pd(x.add(o + 4)) };
-        let xs = unsafe { _mm256_loadu_pd(x.add(o + 1)) };
-        let s = avx2::overlap_power(&constants, _mm256_sub_pd(xj, xs));
-        // (s₃, s₀, s₁, s₂), then the previous vector's s₃ into lane 0.
-        let rotated = _mm256_permute4x64_pd::<0b10_01_00_11>(s);
-        let sprev = _mm256_blend_pd::<0b0001>(rotated, carry);
-        let vj = unsafe {
-            avx2::kick(
+    debug_assert!(x.len() >= lanes && v.len() >= lanes && f.len() >= lanes + 4);
+    debug_assert!(a.len() >= lanes && b.len() >= lanes);
+    let dtv = _mm256_set1_pd(dt);
+    let (x, v, f, a, b) = (
+        x.as_mut_ptr(),
+        v.as_mut_ptr(),
+        f.as_ptr(),
+        a.as_ptr(),
+        b.as_ptr(),
+    );
+    // SAFETY (loads and stores): offsets below lanes + 1 ≤ the lengths.
+    unsafe {
+        for o in (0..lanes).step_by(4) {
+            let vo = avx2::kick(
                 _mm256_loadu_pd(v.add(o)),
                 _mm256_loadu_pd(a.add(o)),
-                sprev,
+                _mm256_loadu_pd(f.add(o)),
                 _mm256_loadu_pd(b.add(o)),
-                s,
-            )
-        };
-        unsafe { _mm256_storeu_pd(v.add(o), vj) };
-        if drift {
-            unsafe { _mm256_storeu_pd(x.add(o), _mm256_fmadd_pd(dtv, vj, xj)) };
+                _mm256_loadu_pd(f.add(o + 1)),
+            );
+            _mm256_storeu_pd(v.add(o), vo);
+            if drift {
+                let xo = _mm256_loadu_pd(x.add(o));
+                _mm256_storeu_pd(x.add(o), _mm256_fmadd_pd(dtv, vo, xo));
+            }
         }
-        // The wall contacts' weights as the lanes kernel forms them:
-        // weight × c, then times δ^{3/2}.
-        if j == 0 {
-            let wc = _mm256_mul_pd(weight, unsafe { _mm256_loadu_pd(c) });
-            *imp_left = _mm256_fmadd_pd(wc, s, *imp_left);
-        }
-        if j == p.right_vector {
-            let wc = _mm256_mul_pd(weight, unsafe { _mm256_loadu_pd(c.add(o)) });
-            *imp_right = _mm256_fmadd_pd(wc, s, *imp_right);
-        }
-        carry = rotated;
-        xj = xn;
     }
 }
