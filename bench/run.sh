@@ -12,6 +12,18 @@ mkdir -p "$out"
 cargo build --release -q -p chain-sim
 gcc -O3 -march=native -o "$out/baseline" bench/baseline.c -lm
 
+# The machine first: the ratios hold for this CPU only. Every kernel this
+# CPU runs is measured (`chain-sim kernels` lists them, slowest first; the
+# last is what `--kernel fastest` takes).
+./target/release/chain-sim kernels | sed -n '1,2p'
+kernels=$(./target/release/chain-sim kernels | sed -nE 's/^  ([a-z0-9]+) +runs here.*/\1/p' | tr '\n' ' ')
+fastest=${kernels% }
+fastest=${fastest##* }
+others=${kernels% }
+others=${others% "$fastest"}
+echo "kernels here: $kernels(fastest: $fastest)"
+echo
+
 v0=9.899e-5
 steel='{"count": COUNT, "radius_mm": 6.0, "material": "stainless-steel"}'
 walls='"walls": {"left": {"material": "stainless-steel"}, "right": {"d_w": 19.0}}'
@@ -36,16 +48,32 @@ member_ns_of() { sed -E 's/.* ([0-9.]+) ns per member-grain-step.*/\1/'; }
 dt_of() { sed -E 's/.* steps of dt = ([0-9.e+-]+) µs.*/\1/'; }
 steps_of() { sed -E 's/.* grains, ([0-9]+) steps.*/\1/'; }
 
-printf '%-28s %12s %12s %12s %8s\n' system "chain-sim" "--exact" "C baseline" "C/sim"
+# One column per kernel (ns per grain-step, whole process), then the C
+# loop with the fastest kernel's dt and steps, then C/each kernel.
+header="$(printf '%-28s' system)"
+for k in $kernels; do header+="$(printf ' %12s' "$k")"; done
+header+="$(printf ' %12s' "C baseline")"
+for k in $kernels; do header+="$(printf ' %9s' "C/$k")"; done
+echo "$header"
 for sys in n38:38:0 n1000:1000:1; do
   IFS=: read -r name n all <<<"$sys"
-  line=$(./target/release/chain-sim run "$out/$name.json" -o "$out/$name.parquet" 2>&1 | tail -1)
-  exact=$(./target/release/chain-sim run "$out/$name.json" --exact -o "$out/$name.parquet" 2>&1 | tail -1 | ns_of)
-  sim=$(echo "$line" | ns_of)
+  line=$(./target/release/chain-sim run "$out/$name.json" --kernel "$fastest" -o "$out/$name.parquet" 2>&1 | tail -1)
   dt=$(echo "$line" | dt_of)
   steps=$(echo "$line" | steps_of)
+  declare -A ns=()
+  for k in $kernels; do
+    if [ "$k" = "$fastest" ]; then
+      ns[$k]=$(echo "$line" | ns_of)
+    else
+      ns[$k]=$(./target/release/chain-sim run "$out/$name.json" --kernel "$k" -o "$out/$name.parquet" 2>&1 | tail -1 | ns_of)
+    fi
+  done
   c=$("$out/baseline" "$n" "$all" "$dt" "$steps" | sed -E 's/^([0-9.]+) ns.*/\1/')
-  printf '%-28s %12s %12s %12s %8.2f\n' "N=$n $([ "$all" = 1 ] && echo 'all kicked ±v0' || echo 'one end kicked')" "$sim ns" "$exact ns" "$c ns" "$(echo "$c / $sim" | bc -l)"
+  row="$(printf '%-28s' "N=$n $([ "$all" = 1 ] && echo 'all kicked ±v0' || echo 'one end kicked')")"
+  for k in $kernels; do row+="$(printf ' %12s' "${ns[$k]} ns")"; done
+  row+="$(printf ' %12s' "$c ns")"
+  for k in $kernels; do row+="$(printf ' %9.2f' "$(echo "$c / ${ns[$k]}" | bc -l)")"; done
+  echo "$row"
 done
 echo
 # Ensembles: K members in SIMD lanes, the whole process (integration,
@@ -61,28 +89,36 @@ K=${BENCH_MEMBERS:-32}
 R=${BENCH_ROUNDS:-3}
 median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 echo "ensembles of K = $K members (ns per member-grain-step; $(nproc) CPUs, $R rounds):"
-printf '%-24s %10s %10s %10s %10s %8s %8s\n' system "chain-sim" "1 thread" "--exact" "C, K runs" "C/sim" "C/1 thr"
+# `chain-sim` and `1 thread` are the fastest kernel; each other kernel
+# this CPU runs is measured once (every CPU), in the first round.
+others_header=""
+for k in $others; do others_header+="$(printf ' %10s' "$k")"; done
+printf '%-24s %10s %10s%s %10s %8s %8s\n' system "$fastest" "1 thread" "$others_header" "C, K runs" "C/sim" "C/1 thr"
 for sys in n38:38:0:50000 n1000:1000:1:5000; do
   IFS=: read -r name n all t_end <<<"$sys"
   run() { ./target/release/chain-sim run "$out/$name.json" --members "$K" --t-end-us "$t_end" -o "$out/$name-ens.parquet" "$@" 2>&1 | tail -1; }
-  exact="$(run --exact | member_ns_of) ns"
+  other=""
+  for k in $others; do other+="$(printf ' %10s' "$(run --kernel "$k" | member_ns_of) ns")"; done
+  blank="${other//[^ ]/ }"
   ratios=() ratios1=()
   for r in $(seq 1 "$R"); do
-    line=$(run)
+    line=$(run --kernel "$fastest")
     sim=$(echo "$line" | member_ns_of)
-    one=$(run --threads 1 | member_ns_of)
+    one=$(run --kernel "$fastest" --threads 1 | member_ns_of)
     dt=$(echo "$line" | dt_of)
     steps=$(echo "$line" | sed -E 's/.* members, ([0-9]+) steps.*/\1/')
     c=$("$out/baseline" "$n" "$all" "$dt" "$steps" "$K" | sed -E 's/^([0-9.]+) ns.*/\1/')
     ratio=$(echo "$c / $sim" | bc -l) ratio1=$(echo "$c / $one" | bc -l)
     ratios+=("$ratio") ratios1+=("$ratio1")
-    printf '%-24s %10s %10s %10s %10s %8.2f %8.2f\n' "N=$n × $K, round $r" "$sim ns" "$one ns" "$exact" "$c ns" "$ratio" "$ratio1"
-    exact=""
+    printf '%-24s %10s %10s%s %10s %8.2f %8.2f\n' "N=$n × $K, round $r" "$sim ns" "$one ns" "$other" "$c ns" "$ratio" "$ratio1"
+    other="$blank"
   done
-  printf '%-24s %10s %10s %10s %10s %8.2f %8.2f\n' "N=$n × $K, median" "" "" "" "" \
+  printf '%-24s %10s %10s%s %10s %8.2f %8.2f\n' "N=$n × $K, median" "" "" "$blank" "" \
     "$(printf '%s\n' "${ratios[@]}" | median)" "$(printf '%s\n' "${ratios1[@]}" | median)"
 done
 echo
+# BENCH_HERTZ_ONLY=1 skips the general engine (the Hertz kernels alone).
+if [ "${BENCH_HERTZ_ONLY:-0}" != 1 ]; then
 # The general engine (any power law F = k δ^p, damping, gravity, static
 # loads; one member here) against the C loop doing the same physics
 # (bench/baseline.c -p/-k/-g: `pow` on every contact, and for damping the
@@ -142,6 +178,7 @@ JSON
     "$(med "${kerns[@]}")" "$(med "${cks[@]}")" "$([ "$ratio" = — ] && echo — || printf '%.2f' "$ratio")" "$ratio_k"
 done
 echo
+fi
 echo "kernel alone (no output):"
 cargo bench -q -p chain-sim --bench kernel 2>/dev/null | sed 's/^/  /'
 rm -f "$out"/*.parquet

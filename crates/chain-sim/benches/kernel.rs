@@ -6,6 +6,7 @@
 //! `make bench-sim` runs beside the C loop).
 use std::time::Instant;
 
+use chain_sim::engine::cpu::Cpu;
 use chain_sim::engine::kernel::Kernel as EngineKernel;
 use chain_sim::engine::{self, EngineId, EngineKind};
 use chain_sim::integrator::ensemble::EnsembleState;
@@ -109,7 +110,7 @@ fn main() {
         ("N=1000, all kicked ±v0", 1000, true),
     ] {
         let (chain, plan) = system(n, all);
-        for kernel in [Kernel::Avx512, Kernel::Exact] {
+        for kernel in Kernel::available(&Cpu::this()).into_iter().rev() {
             let mut state = ChainState::from_chain(chain.physics(), &chain.v0);
             let mut vv = VelocityVerlet::with_kernel(kernel);
             // Warm up into the dynamics, then time.
@@ -135,7 +136,7 @@ fn main() {
             .unwrap_or(32usize);
         let v0: Vec<Vec<f64>> = (0..k).map(|_| chain.v0.clone()).collect();
         let physics = chain.physics();
-        for kernel in [Kernel::Avx512, Kernel::Exact] {
+        for kernel in Kernel::available(&Cpu::this()).into_iter().rev() {
             let mut state = EnsembleState::new(physics.masses(), physics.prefactors(), &v0);
             state.advance(kernel, plan.dt_us, 20_000);
             let target = 2e9 as u64;

@@ -12,7 +12,9 @@
 //! The speeds are ns per grain-step (per member-grain-step for an
 //! ensemble) measured by `make bench` on the 2-core development machine (a
 //! Xeon at 2.6 GHz with AVX-512): whole process, output included, 32
-//! members for the lanes engine. Other machines differ by a factor of
+//! members for the lanes engine; the AVX2 kernel's, which that machine
+//! does not run, scaled from it by the AVX2 : exact ratio measured on an
+//! AMD Zen 3 (docs/benchmarks.md). Other machines differ by a factor of
 //! about two either way; the plan says which figure it used. The lanes
 //! engine integrates members in groups of [`LANES`], so an ensemble of
 //! K members costs as many steps as ⌈K/8⌉·8 members would

@@ -26,7 +26,8 @@ Examples:
   chain-sim run my-chain.json -o - | chain-analyze vmax - -o vmax.parquet
   chain-sim check my-chain.json
   chain-sim clock preset:homogeneous-n38-teflon
-  chain-sim materials"
+  chain-sim materials
+  chain-sim kernels"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -39,6 +40,7 @@ enum Command {
     Resume(cmd::resume::Args),
     Check(cmd::check::Args),
     Clock(cmd::clock::Args),
+    Kernels(cmd::kernels::Args),
     Materials(cmd::materials::Args),
     Presets(cmd::presets::Args),
     Preset(cmd::preset::Args),
@@ -52,6 +54,7 @@ fn main() -> ExitCode {
         Command::Resume(args) => cmd::resume::run(args),
         Command::Check(args) => cmd::check::run(args),
         Command::Clock(args) => cmd::clock::run(args),
+        Command::Kernels(args) => cmd::kernels::run(args),
         Command::Materials(args) => cmd::materials::run(args),
         Command::Presets(args) => cmd::presets::run(args),
         Command::Preset(args) => cmd::preset::run(args),

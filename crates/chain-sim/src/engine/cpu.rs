@@ -65,6 +65,29 @@ impl Cpu {
     }
 }
 
+/// This machine's CPU model as the system names it, with its family and
+/// model numbers where known (Linux: /proc/cpuinfo), e.g. `AMD EPYC
+/// (family 25, model 1)`; `unknown` elsewhere. For `chain-sim kernels`
+/// and the benchmarks' records, never for a decision (that is [`Cpu`]'s).
+pub fn model_name() -> String {
+    let Ok(info) = std::fs::read_to_string("/proc/cpuinfo") else {
+        return "unknown".into();
+    };
+    let field = |key: &str| {
+        info.lines()
+            .filter_map(|l| l.split_once(':'))
+            .find(|(k, _)| k.trim() == key)
+            .map(|(_, v)| v.trim().to_owned())
+    };
+    match (field("model name"), field("cpu family"), field("model")) {
+        (Some(name), Some(family), Some(model)) => {
+            format!("{name} (family {family}, model {model})")
+        }
+        (Some(name), _, _) => name,
+        _ => "unknown".into(),
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 fn detect() -> Cpu {
     Cpu {

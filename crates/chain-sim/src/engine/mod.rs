@@ -206,14 +206,16 @@ impl EngineId {
 
     /// Documented ns per (member-)grain-step, whole process, one kernel
     /// thread: `make bench`'s figures, as [`crate::cost`]'s module doc
-    /// says where they were measured.
+    /// says where they were measured. The AVX2 kernel runs on no AVX-512
+    /// machine, so its figures are the exact kernel's here times the
+    /// ratio of the two on an AMD Zen 3 (docs/benchmarks.md).
     pub fn ns_per_grain_step(self) -> f64 {
         match (self.kind, self.kernel) {
             (EngineKind::Single, Kernel::Avx512) => 0.9,
-            (EngineKind::Single, Kernel::Avx2) => 1.1,
+            (EngineKind::Single, Kernel::Avx2) => 1.5,
             (EngineKind::Single, Kernel::Exact) => 1.3,
             (EngineKind::Lanes, Kernel::Avx512) => 0.5,
-            (EngineKind::Lanes, Kernel::Avx2) => 1.0,
+            (EngineKind::Lanes, Kernel::Avx2) => 1.2,
             (EngineKind::Lanes, Kernel::Exact) => 1.9,
             (EngineKind::General, _) => GENERAL_NS_PER_GRAIN_STEP,
         }

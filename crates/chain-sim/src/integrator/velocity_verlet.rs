@@ -18,7 +18,7 @@
 //! "leapfrog" form): the same scheme with one pass over the chain fewer per
 //! step. The state is synchronised again at the end of every block.
 //!
-//! Two kernels compute the same scheme over the fixed-width lanes of
+//! Three kernels compute the same scheme over the fixed-width lanes of
 //! [`super::state`]:
 //!
 //! * **exact** (portable, compiled also for AVX2): two passes per step,
@@ -37,9 +37,14 @@
 //!   dynamics being chaotic, drift apart after long times: choose
 //!   `Kernel::Exact` (`--exact`) where bit-reproducibility across machines
 //!   matters more than speed.
+//! * **avx2** (chosen at run time when the CPU has AVX2 and FMA but not
+//!   AVX-512F): two passes per step, δ^{3/2} of every contact from the
+//!   single-precision `vrsqrtps` estimate refined by a third-order series
+//!   ([`super::avx2`]: within 2.5·10⁻¹³ of the force), then the fused
+//!   kick and drift with the AVX-512 kernel's factors.
 //!
-//! Both respect the exact scaling symmetry of the Hertz law bit for bit
-//! (every operation commutes with scaling by powers of two).
+//! All three respect the exact scaling symmetry of the Hertz law bit for
+//! bit (every operation commutes with scaling by powers of two).
 
 use chain_physics::hertz;
 
@@ -409,7 +414,7 @@ unsafe fn sweep(
 }
 
 /// The AVX2 kernel: per sweep, δ^{3/2} of every contact from
-/// [`super::avx2`] into the scratch `f` (s_k at `f[k + 1]`), then the kick
+/// [`super::avx2`] into the scratch `f` (s_k at `f[k]`), then the kick
 /// with the factors `(A, B)` of [`KickFactors`] and the drift; `steps + 1`
 /// sweeps as in [`block_avx512`] (half kick + drift, `steps − 1` × full
 /// kick + drift, closing half kick). Per contact and grain it performs the
@@ -434,8 +439,8 @@ unsafe fn block_avx2(k: &mut Block<'_>, steps: u64) {
         unsafe { powers_avx2(k.x, k.f, &constants, k.lanes) };
         // The wall contacts' weights as the lanes kernel forms them:
         // weight × c, then times δ^{3/2}, fused.
-        imp_left = (weight * wall_left).mul_add(k.f[1], imp_left);
-        imp_right = (weight * wall_right).mul_add(k.f[n + 1], imp_right);
+        imp_left = (weight * wall_left).mul_add(k.f[0], imp_left);
+        imp_right = (weight * wall_right).mul_add(k.f[n], imp_right);
         unsafe { kick_drift_avx2(k.x, k.v, k.f, ab, k.dt, k.lanes, drift) };
     };
     let dt = k.dt;
@@ -448,35 +453,54 @@ unsafe fn block_avx2(k: &mut Block<'_>, steps: u64) {
     k.impulse[1] -= imp_right;
 }
 
-/// s_k = δ_k^{3/2} of contacts k = 0..lanes into `f[k + 1]` (δ_k =
+/// (a₁, a₂, a₃, b₀): `a` shifted one lane down, `b`'s first lane in. The
+/// AVX2 passes shift in registers rather than load at an offset of one
+/// lane: a load across two recent vector stores cannot be forwarded from
+/// them and waits for both to reach the cache, which at N = 38 chained
+/// the passes one after the other.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn shift_in(
+    a: std::arch::x86_64::__m256d,
+    b: std::arch::x86_64::__m256d,
+) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    _mm256_shuffle_pd::<0b0101>(a, _mm256_permute2f128_pd::<0x21>(a, b))
+}
+
+/// s_k = δ_k^{3/2} of contacts k = 0..lanes into `f[k]` (δ_k =
 /// x_k − x_{k+1}; +0 for open contacts).
 ///
 /// # Safety
-/// AVX2 and FMA must be present; `x` and `f` must hold `lanes + 4`
-/// doubles, `lanes` a multiple of 4.
+/// AVX2 and FMA must be present; `x` must hold `lanes + 4` doubles, `f`
+/// `lanes`, `lanes` a multiple of 4.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
 unsafe fn powers_avx2(x: &[f64], f: &mut [f64], constants: &avx2::ForceConstants, lanes: usize) {
     use std::arch::x86_64::*;
-    debug_assert!(x.len() >= lanes + 4 && f.len() >= lanes + 4);
+    debug_assert!(x.len() >= lanes + 4 && f.len() >= lanes);
     let (x, f) = (x.as_ptr(), f.as_mut_ptr());
-    // SAFETY (loads and stores): offsets below lanes + 5 ≤ the lengths.
+    // SAFETY (loads and stores): offsets below lanes + 4 ≤ the lengths.
     unsafe {
+        let mut xo = _mm256_loadu_pd(x);
         for o in (0..lanes).step_by(4) {
-            let d = _mm256_sub_pd(_mm256_loadu_pd(x.add(o)), _mm256_loadu_pd(x.add(o + 1)));
+            let xn = _mm256_loadu_pd(x.add(o + 4));
+            let d = _mm256_sub_pd(xo, shift_in(xo, xn));
             let s = avx2::finish(constants, avx2::start(constants, d));
-            _mm256_storeu_pd(f.add(o + 1), s);
+            _mm256_storeu_pd(f.add(o), s);
+            xo = xn;
         }
     }
 }
 
-/// v_i += A_i s_{i−1} − B_i s_i (s_{i−1} = `f[i]`, s_i = `f[i + 1]`), then
+/// v_i += A_i s_{i−1} − B_i s_i (s_k = `f[k]`, s_{−1} = 0), then
 /// x_i += dt v_i if `drift`, for slots 0..lanes.
 ///
 /// # Safety
-/// AVX2 and FMA must be present; `x`, `v` and both factor arrays must
-/// hold `lanes` doubles, `f` `lanes + 4`, `lanes` a multiple of 4.
+/// AVX2 and FMA must be present; `x`, `v`, `f` and both factor arrays
+/// must hold `lanes` doubles, `lanes` a multiple of 4.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
@@ -490,7 +514,7 @@ unsafe fn kick_drift_avx2(
     drift: bool,
 ) {
     use std::arch::x86_64::*;
-    debug_assert!(x.len() >= lanes && v.len() >= lanes && f.len() >= lanes + 4);
+    debug_assert!(x.len() >= lanes && v.len() >= lanes && f.len() >= lanes);
     debug_assert!(a.len() >= lanes && b.len() >= lanes);
     let dtv = _mm256_set1_pd(dt);
     let (x, v, f, a, b) = (
@@ -500,21 +524,28 @@ unsafe fn kick_drift_avx2(
         a.as_ptr(),
         b.as_ptr(),
     );
-    // SAFETY (loads and stores): offsets below lanes + 1 ≤ the lengths.
+    // SAFETY (loads and stores): offsets below lanes ≤ the lengths.
     unsafe {
+        // The contacts before this vector's: (s₋₄..s₋₁), no contact left
+        // of the left wall.
+        let mut before = _mm256_setzero_pd();
         for o in (0..lanes).step_by(4) {
+            let s = _mm256_loadu_pd(f.add(o));
+            // (s_{o−1}, s_o, s_{o+1}, s_{o+2}).
+            let sprev = _mm256_shuffle_pd::<0b0101>(_mm256_permute2f128_pd::<0x21>(before, s), s);
             let vo = avx2::kick(
                 _mm256_loadu_pd(v.add(o)),
                 _mm256_loadu_pd(a.add(o)),
-                _mm256_loadu_pd(f.add(o)),
+                sprev,
                 _mm256_loadu_pd(b.add(o)),
-                _mm256_loadu_pd(f.add(o + 1)),
+                s,
             );
             _mm256_storeu_pd(v.add(o), vo);
             if drift {
                 let xo = _mm256_loadu_pd(x.add(o));
                 _mm256_storeu_pd(x.add(o), _mm256_fmadd_pd(dtv, vo, xo));
             }
+            before = s;
         }
     }
 }
