@@ -32,7 +32,8 @@
 
 # KERNEL=exact: every run on the exact kernel, bit-identical on every machine
 # (the default for QUICK=1, whose numbers CI compares with a committed
-# summary); KERNEL=fastest: AVX-512 where the CPU has it.
+# summary); KERNEL=fastest: avx512 where the CPU has AVX-512F, else avx2
+# where it has AVX2 and FMA (`chain-sim kernels`).
 ifeq ($(QUICK),1)
 KERNEL ?= exact
 else

@@ -521,13 +521,32 @@ fn the_kernel_asked_for_runs_and_the_record_says_which_engine_and_why() {
         assert!(dir.files().is_empty(), "left {:?}", dir.files());
     }
     let (fastest, _) = engine_of(&[]);
+    // The fastest kernel this CPU has: avx512, else avx2 (with FMA), else
+    // exact.
     let cpu = chain_sim::engine::cpu::Cpu::this();
     assert_eq!(
         fastest.kernel,
         chain_sim::engine::kernel::Kernel::fastest(&cpu).name()
     );
-    if !avx512 && cpu.avx2 && cpu.fma {
-        assert_eq!(fastest.kernel, "avx2");
+    if cpu.avx2 && cpu.fma {
+        let (lanes, variant) = engine_of(&["--members", "3"]);
+        let expected = if avx512 { "avx512" } else { "avx2" };
+        assert_eq!(
+            (lanes.kernel.as_str(), variant.as_str()),
+            (expected, expected)
+        );
+        let (asked, variant) = engine_of(&["--kernel", "avx2"]);
+        assert_eq!((asked.kernel.as_str(), variant.as_str()), ("avx2", "avx2"));
+    } else {
+        let ran = Tool::Sim.run(&[
+            "run",
+            "preset:steel-n38-dw-19",
+            "-o",
+            "x.parquet",
+            "--kernel",
+            "avx2",
+        ]);
+        ran.one_line_error(Tool::Sim, &["--kernel", "needs AVX2 and FMA"]);
     }
     assert!(
         fastest.reason.contains("the fastest kernel this CPU has"),

@@ -10,8 +10,10 @@ use chain_sim::engine::{self, ContactLaw, EngineKind, Needs};
 The kernels pick their instructions at run time (nothing is built for one CPU):
 `exact` runs everywhere, bit-identical on every machine; `avx2` needs AVX2 and
 FMA; `avx512` needs AVX-512F. `--kernel fastest` (the default of `chain-sim
-run`) takes the last of these the CPU has. `variant` is what `chain.run.kernel`
-records; ns is the documented cost per (member-)grain-step a plan prices.
+run`) takes the last of these the CPU has, for every engine that has it (so
+that an ensemble's members are bit-identical to their single runs): the table.
+`variant` is what `chain.run.kernel` records; ns is the documented cost per
+(member-)grain-step a plan prices.
 
 Examples:
   chain-sim kernels")]
