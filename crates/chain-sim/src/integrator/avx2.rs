@@ -22,11 +22,12 @@
 //!     z = δ (δ r₀),   q = e/2 + 3e²/8 + 5e³/16   (+ 35e⁴/128 + …)
 //! ```
 //!
-//! |e| < 2⁻¹⁰ (measured on Zen 3: 5.2·10⁻⁴), so the terms left out come to less
-//! than 35/128 · 2⁻⁴⁰ ≈ 2.5·10⁻¹³ of the force, within the AVX-512
-//! kernel's bound of 5.7·10⁻¹³ (both tested over 10⁶ overlaps from
-//! 10⁻¹⁵⁰ to 1). The estimate is coarser than `vrsqrt14pd`'s 14 bits, so
-//! the series takes one term more. The force stays a function of δ alone.
+//! |e| < 2⁻¹⁰ (measured on Zen 3: 5.2·10⁻⁴), so the terms left out come
+//! to less than 35/128 · 2⁻⁴⁰ ≈ 2.5·10⁻¹³ of the force, within the
+//! AVX-512 kernel's bound of 5.7·10⁻¹³ (tested over 10⁶ overlaps
+//! log-spaced from 10⁻¹⁵⁰ to 1 and every mantissa: at most 2.0·10⁻¹⁴ on
+//! Zen 3). The estimate is coarser than `vrsqrt14pd`'s 14 bits, so the
+//! series takes one term more. The force stays a function of δ alone.
 //! Every step commutes with scaling δ by a power of four (δₙ is the same,
 //! r₀ halves exactly), so the Hertz scaling symmetry holds bit for bit.
 
@@ -101,8 +102,8 @@ pub(crate) fn estimate(k: &ForceConstants, d: __m256d) -> __m256d {
 }
 
 /// An overlap on its way to δ^{3/2}: masked, with its estimate r₀
-/// ([`start`]; [`finish`] completes it). The sweeps start the next
-/// contact before they finish this one, so that the estimate's long
+/// ([`start`]; [`finish`] completes it). The lanes sweep starts the next
+/// contacts before it finishes this one, so that the estimate's long
 /// chain of dependent operations overlaps the rest of the step.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]

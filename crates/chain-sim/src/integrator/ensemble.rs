@@ -723,8 +723,9 @@ unsafe fn sweep_avx512<const DRIFT: bool>(
 /// The AVX2 sweep kernel, lane-wise: the sweeps of [`block_fast_avx512`]
 /// with the [`super::avx2`] force, a group's 8 lanes as two vectors of 4
 /// (independent, so that the two halves' operations overlap). Per member
-/// it performs the operations of `velocity_verlet::sweep_avx2` in the
-/// same order.
+/// it performs the operations of `velocity_verlet::block_avx2` (the same
+/// force, kick and drift, and the wall impulses formed alike) in the same
+/// order.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn block_fast_avx2(b: &mut GroupBlock<'_>, steps: u64) {

@@ -420,9 +420,9 @@ unsafe fn sweep(
 /// kick + drift, closing half kick). Per contact and grain it performs the
 /// operations of the lanes kernel (`ensemble::sweep_avx2`) in the same
 /// order. Two passes rather than the AVX-512 kernel's one: AVX2 has no
-/// cheap shift across a vector's halves, and the force's long chain of
-/// dependent operations keeps fewer of them waiting when the pass does
-/// nothing else (about twice as fast on Zen 3 as one fused pass).
+/// single-instruction shift across a vector's halves, and on Zen 3 one
+/// fused pass with the shifts was no faster (docs/benchmarks.md; neither
+/// beats the exact kernel for a single chain there).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn block_avx2(k: &mut Block<'_>, steps: u64) {
