@@ -144,6 +144,51 @@ fn avx2_lanes_are_bit_identical_to_single_avx2_runs() {
     );
 }
 
+/// Chains of 1, 2, 3 and 5 grains (the lanes sweep's first and last
+/// contacts meet or nearly), every kernel this CPU runs: each member
+/// bit-identical to its single run.
+#[test]
+fn short_chains_are_bit_identical_lanes_and_single() {
+    let cpu = chain_sim::engine::cpu::Cpu::this();
+    for n in [1usize, 2, 3, 5] {
+        let masses: Vec<f64> = (0..n).map(|i| 1.0 + 0.3 * i as f64).collect();
+        let a: Vec<f64> = (0..=n).map(|k| 0.8 + 0.1 * k as f64).collect();
+        let v0: Vec<Vec<f64>> = (0..3)
+            .map(|m| {
+                (0..n)
+                    .map(|i| 1e-3 * (1 + m + i) as f64 * if i % 2 == 0 { 1.0 } else { -1.0 })
+                    .collect()
+            })
+            .collect();
+        for kernel in Kernel::available(&cpu) {
+            let mut ens = EnsembleState::new(&masses, &a, &v0);
+            for steps in [100, 1, 37] {
+                ens.advance(kernel, 0.01, steps);
+            }
+            for (m, vm) in v0.iter().enumerate() {
+                let mut s = ChainState::new(&masses, &a, vm);
+                let mut vv = VelocityVerlet::with_kernel(kernel);
+                for steps in [100, 1, 37] {
+                    vv.advance(&mut s, 0.01, steps);
+                }
+                let (mut x, mut v) = (vec![0.0; n], vec![0.0; n]);
+                ens.x_of(m, &mut x);
+                ens.v_of(m, &mut v);
+                let bits = |z: &[f64]| z.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
+                let case = format!("{kernel:?}, N = {n}, member {m}");
+                assert_eq!(bits(&x), bits(s.x()), "{case}: x");
+                assert_eq!(bits(&v), bits(s.v()), "{case}: v");
+                assert_eq!(
+                    bits(&ens.wall_impulse(m)),
+                    bits(&s.wall_impulse()),
+                    "{case}"
+                );
+                assert!(x.iter().any(|&x| x != 0.0), "{case}: nothing moved");
+            }
+        }
+    }
+}
+
 /// An ensemble of `k` members of `name`, `samples` samples every
 /// `every_us`.
 fn simulation(
