@@ -463,7 +463,7 @@ pub struct RunRecord {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drives: Vec<DriveRecord>,
     pub integrator: String,
-    /// Which compiled kernel ran the integrator (`avx512`, `exact-avx2`,
+    /// Which compiled kernel ran the integrator (`avx512`, `avx2`, `exact-avx2`,
     /// `exact`): trajectories are bit-identical for the same kernel.
     #[serde(default)]
     pub kernel: String,

@@ -21,10 +21,11 @@ pub struct Cpu {
     /// AVX-512 Foundation: the fast kernels' `vrsqrt14pd` series and
     /// 8-wide lanes.
     pub avx512f: bool,
-    /// AVX2: the exact kernels compiled 4-wide.
+    /// AVX2: the exact kernels compiled 4-wide, and with FMA the AVX2
+    /// kernels' `vrsqrtps` series and 4-wide vectors.
     pub avx2: bool,
-    /// Fused multiply-add (not used by the exact kernels, which must not
-    /// fuse).
+    /// Fused multiply-add (used by the fast kernels, not by the exact
+    /// kernels, which must not fuse).
     pub fma: bool,
 }
 
@@ -61,6 +62,29 @@ impl Cpu {
         } else {
             present.join(", ")
         }
+    }
+}
+
+/// This machine's CPU model as the system names it, with its family and
+/// model numbers where known (Linux: /proc/cpuinfo), e.g. `AMD EPYC
+/// (family 25, model 1)`; `unknown` elsewhere. For `chain-sim kernels`
+/// and the benchmarks' records, never for a decision (that is [`Cpu`]'s).
+pub fn model_name() -> String {
+    let Ok(info) = std::fs::read_to_string("/proc/cpuinfo") else {
+        return "unknown".into();
+    };
+    let field = |key: &str| {
+        info.lines()
+            .filter_map(|l| l.split_once(':'))
+            .find(|(k, _)| k.trim() == key)
+            .map(|(_, v)| v.trim().to_owned())
+    };
+    match (field("model name"), field("cpu family"), field("model")) {
+        (Some(name), Some(family), Some(model)) => {
+            format!("{name} (family {family}, model {model})")
+        }
+        (Some(name), _, _) => name,
+        _ => "unknown".into(),
     }
 }
 
@@ -102,6 +126,12 @@ pub(crate) fn has_avx512() -> bool {
 /// AVX2 on this CPU (the exact kernels' 4-wide build).
 pub(crate) fn has_avx2() -> bool {
     Cpu::this().avx2
+}
+
+/// AVX2 and FMA on this CPU (the AVX2 kernels' dispatch).
+pub(crate) fn has_avx2_fma() -> bool {
+    let cpu = Cpu::this();
+    cpu.avx2 && cpu.fma
 }
 
 #[cfg(test)]
