@@ -337,7 +337,13 @@ impl Chain {
             .map(|k| {
                 let left = if k == 0 { wall_x[0] } else { x[k - 1] };
                 let right = if k == n { wall_x[1] } else { x[k] };
-                self.law(k).potential(hertz::overlap(left, right))
+                let delta = hertz::overlap(left, right);
+                // An all-Hertz chain's terms are the Hertz functions' (as
+                // with the walls at 0), every engine's the same bits.
+                match &self.laws {
+                    Some(laws) => laws[k].potential(delta),
+                    None => hertz::potential(self.a[k], delta),
+                }
             })
             .sum()
     }

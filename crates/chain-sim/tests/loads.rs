@@ -236,7 +236,9 @@ fn a_precompressed_chain_or_a_gravity_column_stays_at_rest() {
         let dt = probe.plan.dt_us;
         let mut sim = Simulation::new(&config(&json(1.05e5 * dt, 1.05e3 * dt)), "test").unwrap();
         assert!(sim.plan.steps() >= 100_000, "{} steps", sim.plan.steps());
-        assert_eq!(sim.selection().id, GENERAL);
+        // A static load alone runs on the Hertz engines, gravity on the
+        // general one.
+        assert_eq!(sim.selection().id == GENERAL, g != 0.0, "{load}");
         let m = sim.chain.physics().masses().to_vec();
         let expected = statics::contact_forces(&m, f0, g, [f0 > 0.0, true]).unwrap();
         // The weight checks itself: contact N carries F0 + g Σ m.
@@ -525,6 +527,76 @@ fn a_damped_run_resumes_bit_for_bit() {
     undamped_state.dissipated.clear();
     let mut refused = Simulation::new(&cfg, "test").unwrap();
     assert!(refused.restore(&undamped_state).is_err());
+}
+
+/// A static load alone runs on the Hertz engines, the walls in their
+/// slots: a kicked precompressed Hertz chain on the single-chain exact
+/// kernel is the general engine's run bit for bit (the general engine's
+/// p = 3/2 form is that kernel's arithmetic), and an ensemble's members on
+/// the lanes engine are single runs of the same kernel, bit for bit, for
+/// every kernel this CPU has.
+#[test]
+fn a_precompressed_hertz_chain_runs_on_the_hertz_engines_bit_for_bit() {
+    use chain_sim::engine::cpu::Cpu;
+    let cfg = config(
+        r#"{"grains": [{"count": 9, "radius_mm": 6.0, "material": "stainless-steel"}],
+            "walls": {"left": {"material": "stainless-steel"}, "right": {"d_w": 19.0}},
+            "precompression": {"force_n": 2.0},
+            "kicks": [{"grain": 1, "v_mm_per_us": 1e-4}], "t_end_us": 300.0, "sample_every_us": 10.0}"#,
+    );
+    let sim = Simulation::new(&cfg, "test").unwrap();
+    assert_ne!(sim.selection().id.kind, EngineKind::General);
+    let physics = sim.chain.physics();
+    let x0 = sim.chain.loads.x0.clone();
+    let v0 = vec![sim.chain.v0.clone()];
+    let (dt, steps) = (sim.plan.dt_us, 20_000);
+    let end = |id: EngineId, v0s: &[Vec<f64>]| {
+        let mut e = engine::build(id, &physics, &x0, v0s);
+        e.advance(dt, steps);
+        let (mut x, mut v) = (vec![0.0; 9 * v0s.len()], vec![0.0; 9 * v0s.len()]);
+        e.all_xv(&mut x, &mut v);
+        (x, v, e.wall_impulse(0), e.energy(0))
+    };
+    let single = |kernel| EngineId {
+        kind: EngineKind::Single,
+        kernel,
+    };
+    let general = end(GENERAL, &v0);
+    let exact = end(single(Kernel::Exact), &v0);
+    assert_eq!(general.0, exact.0);
+    assert_eq!(general.1, exact.1);
+    assert_eq!(general.2, exact.2);
+    assert!(exact.0.iter().any(|x| *x != 0.0));
+    let cpu = Cpu::this();
+    let perturbed: Vec<Vec<f64>> = (0..5)
+        .map(|m| {
+            let mut v = sim.chain.v0.clone();
+            v[8] = -1e-6 * m as f64;
+            v
+        })
+        .collect();
+    for kernel in Kernel::available(&cpu) {
+        let lanes = end(
+            EngineId {
+                kind: EngineKind::Lanes,
+                kernel,
+            },
+            &perturbed,
+        );
+        for (m, vm) in perturbed.iter().enumerate() {
+            let one = end(single(kernel), std::slice::from_ref(vm));
+            assert_eq!(
+                lanes.0[9 * m..9 * (m + 1)],
+                one.0[..],
+                "{kernel:?} member {m}"
+            );
+            assert_eq!(
+                lanes.1[9 * m..9 * (m + 1)],
+                one.1[..],
+                "{kernel:?} member {m}"
+            );
+        }
+    }
 }
 
 /// The damped scheme's state does not depend on how its steps are

@@ -14,11 +14,16 @@ pub struct LanesEngine {
 }
 
 impl LanesEngine {
-    /// The members at rest in the touching positions with velocities
-    /// `v0s[slot]`.
-    pub fn new(kernel: Kernel, physics: &chain_physics::Chain, v0s: &[Vec<f64>]) -> LanesEngine {
+    /// The members at displacements `x0` (the touching positions, or a
+    /// static state with the walls moved in) with velocities `v0s[slot]`.
+    pub fn new(
+        kernel: Kernel,
+        physics: &chain_physics::Chain,
+        x0: &[f64],
+        v0s: &[Vec<f64>],
+    ) -> LanesEngine {
         LanesEngine {
-            state: EnsembleState::new(physics.masses(), physics.prefactors(), v0s),
+            state: EnsembleState::from_chain_at(physics, x0, v0s),
             kernel,
         }
     }

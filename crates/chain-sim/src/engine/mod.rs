@@ -295,9 +295,9 @@ pub struct Needs {
     /// Members to hold.
     pub members: usize,
     pub law: ContactLaw,
-    /// What acts beyond conservative contacts between walls at rest at 0
-    /// ([`chain_physics::Chain::beyond_plain`]: damping, gravity, moved
-    /// walls), which only the general engine integrates; `None` for the
+    /// What acts beyond conservative contacts between walls at rest
+    /// ([`chain_physics::Chain::beyond_plain`]: damping, gravity, drives),
+    /// which only the general engine integrates; `None` for the
     /// paper's setting.
     pub beyond: Option<String>,
 }
@@ -317,7 +317,12 @@ impl Needs {
         Needs {
             members,
             law: ContactLaw::of(physics),
-            beyond: (!physics.is_plain()).then(|| physics.beyond_plain()),
+            // Walls moved in by a static load are where the wall slots
+            // hold them: every engine takes them, at no cost.
+            beyond: (!(physics.is_conservative()
+                && physics.gravity() == 0.0
+                && physics.drives().is_empty()))
+            .then(|| physics.beyond_plain()),
         }
     }
 }
@@ -411,8 +416,8 @@ pub fn select(needs: &Needs, request: KernelRequest, cpu: &Cpu) -> Result<Select
 }
 
 /// Builds the engine `id` for members starting at displacements `x0`
-/// (N; all 0, the touching positions, but for a static load, which only
-/// the general engine takes) with velocities `v0s[slot]` (N each).
+/// (N; all 0, the touching positions, but for a static load) with
+/// velocities `v0s[slot]` (N each), the walls where `physics` has them.
 pub fn build(
     id: EngineId,
     physics: &chain_physics::Chain,
@@ -420,17 +425,8 @@ pub fn build(
     v0s: &[Vec<f64>],
 ) -> Box<dyn Engine> {
     match id.kind {
-        EngineKind::Single | EngineKind::Lanes => {
-            assert!(
-                x0.iter().all(|x| *x == 0.0),
-                "the Hertz engines start from the touching positions"
-            );
-            if id.kind == EngineKind::Single {
-                Box::new(single::SingleEngine::new(id.kernel, physics, &v0s[0]))
-            } else {
-                Box::new(lanes::LanesEngine::new(id.kernel, physics, v0s))
-            }
-        }
+        EngineKind::Single => Box::new(single::SingleEngine::new(id.kernel, physics, x0, &v0s[0])),
+        EngineKind::Lanes => Box::new(lanes::LanesEngine::new(id.kernel, physics, x0, v0s)),
         EngineKind::General => Box::new(general::GeneralEngine::new(physics, x0, v0s)),
     }
 }

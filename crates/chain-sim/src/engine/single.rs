@@ -14,10 +14,16 @@ pub struct SingleEngine {
 }
 
 impl SingleEngine {
-    /// The chain at rest in the touching positions with velocities `v0`.
-    pub fn new(kernel: Kernel, physics: &chain_physics::Chain, v0: &[f64]) -> SingleEngine {
+    /// The chain at displacements `x0` (the touching positions, or a
+    /// static state with the walls moved in) with velocities `v0`.
+    pub fn new(
+        kernel: Kernel,
+        physics: &chain_physics::Chain,
+        x0: &[f64],
+        v0: &[f64],
+    ) -> SingleEngine {
         SingleEngine {
-            state: ChainState::from_chain(physics.clone(), v0),
+            state: ChainState::from_chain_at(physics.clone(), x0, v0),
             scheme: VelocityVerlet::with_kernel(kernel),
             kernel,
         }

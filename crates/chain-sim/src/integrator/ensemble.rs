@@ -85,6 +85,20 @@ impl EnsembleState {
     /// Members at rest in the barely-touching positions with initial
     /// velocities `v0[m]` (N each); `a` the N + 1 contact prefactors.
     pub fn new(masses: &[f64], a: &[f64], v0: &[Vec<f64>]) -> EnsembleState {
+        let chain = chain_physics::Chain::new(masses.to_vec(), a.to_vec());
+        Self::from_chain_at(&chain, &vec![0.0; masses.len()], v0)
+    }
+
+    /// Members of `chain` at displacements `x0` (a static state, every
+    /// lane's, the unused lanes' too, so that they stay at rest) with
+    /// velocities `v0[m]`, the walls where `chain` has them: the wall
+    /// slots hold their displacements, as in [`crate::integrator::ChainState`].
+    pub fn from_chain_at(
+        chain: &chain_physics::Chain,
+        x0: &[f64],
+        v0: &[Vec<f64>],
+    ) -> EnsembleState {
+        let (masses, a) = (chain.masses(), chain.prefactors());
         let n = masses.len();
         assert!(n >= 1 && a.len() == n + 1 && !v0.is_empty());
         let members = v0.len();
@@ -106,8 +120,19 @@ impl EnsembleState {
             floor: vec![Lane::default(); groups],
             impulse_left: vec![Lane::default(); groups],
             impulse_right: vec![Lane::default(); groups],
-            chain: chain_physics::Chain::new(masses.to_vec(), a.to_vec()),
+            chain: chain_physics::Chain::new(masses.to_vec(), a.to_vec())
+                .with_walls_at(chain.wall_x()),
         };
+        assert_eq!(x0.len(), n, "N initial displacements");
+        let [left, right] = chain.wall_x();
+        for g in 0..groups {
+            let lanes = &mut s.x[g * slots..(g + 1) * slots];
+            lanes[0] = Lane([left; LANES]);
+            lanes[n + 1] = Lane([right; LANES]);
+            for (i, &xi) in x0.iter().enumerate() {
+                lanes[i + 1] = Lane([xi; LANES]);
+            }
+        }
         for (m, vm) in v0.iter().enumerate() {
             assert_eq!(vm.len(), n, "member {m}: {n} initial velocities");
             let (g, l) = (m / LANES, m % LANES);
@@ -488,8 +513,8 @@ fn group_energies(x: &[Lane], v: &[Lane], half_mass: &[f64], a: &[f64]) -> [f64;
             kinetic[l] += h * vi[l] * vi[l];
         }
     }
-    // Contacts 0..=N join slots k, k + 1 (the walls' x is +0, so x_k − 0
-    // and 0 − x_1 are the Chain's wall overlaps exactly).
+    // Contacts 0..=N join slots k, k + 1 (the wall slots hold the walls'
+    // displacements, so these are the Chain's wall overlaps exactly).
     let contact = |k: usize| -> [f64; LANES] {
         let (x0, x1) = (&x[k].0, &x[k + 1].0);
         std::array::from_fn(|l| hertz::potential(a[k], hertz::overlap(x0[l], x1[l])))

@@ -95,6 +95,16 @@ impl ChainState {
 
     /// As [`ChainState::new`], from the chain's masses and prefactors.
     pub fn from_chain(chain: Chain, v0: &[f64]) -> ChainState {
+        let x0 = vec![0.0; chain.len()];
+        Self::from_chain_at(chain, &x0, v0)
+    }
+
+    /// The chain at displacements `x0` (a static state) with velocities
+    /// `v0`, its walls where `chain` has them ([`Chain::wall_x`]): the wall
+    /// slots hold the walls' displacements, which the kernels read as
+    /// they read a grain's (a wall's inverse mass and velocity are 0, so
+    /// it stays there).
+    pub fn from_chain_at(chain: Chain, x0: &[f64], v0: &[f64]) -> ChainState {
         let n = chain.len();
         assert!(n >= 1 && v0.len() == n);
         let lanes = (n + 2).div_ceil(8) * 8;
@@ -113,10 +123,13 @@ impl ChainState {
         for (k, ak) in s.chain.prefactors().iter().enumerate() {
             s.c[k] = hertz::force_coefficient(*ak);
         }
-        for (i, (m, v)) in s.chain.masses().iter().zip(v0).enumerate() {
+        assert_eq!(x0.len(), n, "N initial displacements");
+        for (i, ((m, v), x)) in s.chain.masses().iter().zip(v0).zip(x0).enumerate() {
             s.inv_m[i + 1] = 1.0 / m;
             s.v[i + 1] = *v;
+            s.x[i + 1] = *x;
         }
+        [s.x[0], s.x[n + 1]] = s.chain.wall_x();
         s.update_forces();
         s
     }

@@ -124,7 +124,8 @@ pub struct Shape {
     pub members: u64,
     /// Whether it is an ensemble (its trajectory has the `member` column).
     pub ensemble: bool,
-    /// Whether only the general engine integrates it (power laws, loads).
+    /// Whether only the general engine integrates it (power laws, damping,
+    /// gravity, drives; a static load alone runs on the Hertz engines).
     pub general: bool,
 }
 

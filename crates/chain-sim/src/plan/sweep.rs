@@ -273,8 +273,8 @@ fn resolve(config: &str, values: &Values, source: &str) -> Result<(Shape, Option
             members: members.unwrap_or(1),
             ensemble: members.is_some(),
             general: {
-                let physics = chain.physics();
-                !(physics.is_hertz() && physics.is_plain())
+                let needs = crate::engine::Needs::of(&chain.physics(), 1);
+                needs.law != crate::engine::ContactLaw::Hertz || needs.beyond.is_some()
             },
         },
         chain.clock().map(|c| c.factor),
