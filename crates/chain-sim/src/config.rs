@@ -151,6 +151,9 @@ pub struct Segment {
     /// Grains of the segment that differ from it ([`crate::profiles`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub intruders: Vec<crate::profiles::Intruder>,
+    /// Seeded disorder of the radii or masses ([`crate::profiles`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disorder: Option<crate::profiles::DisorderSpec>,
 }
 
 impl Segment {

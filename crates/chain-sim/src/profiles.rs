@@ -19,6 +19,16 @@
 //! * `intruders`: grains of the segment (1-based within it) that differ in
 //!   `radius_mm`, `material` and/or `mass_mg` (what is not given is the
 //!   segment's); an intruder's contacts take the segment's law.
+//! * `disorder`: `{"of": "radius" | "mass", "distribution": "uniform" |
+//!   "normal" | "lognormal", "width": w, "seed": s}`: each grain's radius
+//!   (after the taper) or mass x̄ becomes x̄(1 + w u) with u uniform in
+//!   [−1, 1), x̄(1 + w z) with z standard normal, or x̄ exp(w z); w < 1 for
+//!   the first two (a draw ≤ 0 of the normal one is drawn again, and a
+//!   grain that draws ≤ 0 64 times is refused), w ≤ 5 for the last. The
+//!   draws are SplitMix64 seeded with s, in grain order, z by Box–Muller
+//!   (√(−2 ln u₁) cos 2πu₂, the std libm's ln, cos); intruders keep their
+//!   own values. The values drawn are in `chain.run`'s grain records, so a
+//!   run is rerun from its record alone.
 //!
 //! [`write_out`] turns a segment with a profile into plain segments, one
 //! per run of equal grains, before the chain is built (so that everything
@@ -41,6 +51,112 @@ pub struct TaperSpec {
     pub ratio: f64,
 }
 
+/// `"disorder"` of a segment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisorderSpec {
+    /// `radius` or `mass`.
+    pub of: String,
+    /// `uniform`, `normal` or `lognormal`.
+    pub distribution: String,
+    /// w, relative.
+    pub width: f64,
+    pub seed: u64,
+}
+
+/// The most times a normal draw that is ≤ 0 is drawn again.
+pub const MAX_REDRAWS: u32 = 64;
+
+impl DisorderSpec {
+    /// Checks the spec; `field` names it (`grains[0].disorder`).
+    fn check(&self, field: &str, source: &str) -> Result<(), SimError> {
+        let err = |f: &str, problem: String| SimError::Config {
+            path: source.into(),
+            field: format!("{field}.{f}"),
+            problem,
+        };
+        if self.of != "radius" && self.of != "mass" {
+            return Err(err(
+                "of",
+                format!(
+                    "expected radius or mass, got `{}`",
+                    chain_io::clip(&self.of)
+                ),
+            ));
+        }
+        let most = match self.distribution.as_str() {
+            "uniform" | "normal" => 1.0,
+            "lognormal" => 5.0,
+            other => {
+                return Err(err(
+                    "distribution",
+                    format!(
+                        "expected uniform, normal or lognormal, got `{}`",
+                        chain_io::clip(other)
+                    ),
+                ));
+            }
+        };
+        let open = self.distribution != "lognormal";
+        if !(self.width.is_finite()
+            && self.width > 0.0
+            && (if open {
+                self.width < most
+            } else {
+                self.width <= most
+            }))
+        {
+            return Err(err(
+                "width",
+                format!(
+                    "must be a number in (0, {most}{} for {}, got {}",
+                    if open { ")" } else { "]" },
+                    self.distribution,
+                    echo(self.width)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The factors x/x̄ of `count` grains, in order.
+    fn factors(&self, count: usize) -> Result<Vec<f64>, u32> {
+        let mut rng = crate::ensemble::SplitMix64::new(self.seed);
+        let mut unit = || (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        let w = self.width;
+        let mut out = Vec::with_capacity(count);
+        for i in 0..count {
+            let f = match self.distribution.as_str() {
+                "uniform" => 1.0 + w * (2.0 * unit() - 1.0),
+                "lognormal" => (w * normal(&mut unit)).exp(),
+                _ => {
+                    let mut tries = 0;
+                    loop {
+                        let f = 1.0 + w * normal(&mut unit);
+                        if f > 0.0 {
+                            break f;
+                        }
+                        tries += 1;
+                        if tries >= MAX_REDRAWS {
+                            return Err(i as u32 + 1);
+                        }
+                    }
+                }
+            };
+            out.push(f);
+        }
+        Ok(out)
+    }
+}
+
+/// A standard normal draw by Box–Muller from two uniforms in [0, 1)
+/// (u₁ taken as 1 − u so that ln never sees 0).
+fn normal(unit: &mut impl FnMut() -> f64) -> f64 {
+    let u1 = 1.0 - unit();
+    let u2 = unit();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
 /// One of a segment's `"intruders"`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -57,7 +173,7 @@ pub struct Intruder {
 
 /// Whether `seg` has a profile that [`write_out`] expands.
 pub fn has_profile(seg: &Segment) -> bool {
-    seg.taper.is_some() || !seg.intruders.is_empty()
+    seg.taper.is_some() || !seg.intruders.is_empty() || seg.disorder.is_some()
 }
 
 /// `seg` as plain segments (no taper, no intruders), left to right: one
@@ -89,7 +205,25 @@ pub fn write_out<'a>(
     let plain = Segment {
         taper: None,
         intruders: Vec::new(),
+        disorder: None,
         ..seg.clone()
+    };
+    let drawn = match &seg.disorder {
+        None => None,
+        Some(d) => {
+            let at = format!("{field}.disorder");
+            d.check(&at, source)?;
+            Some((
+                d.of == "radius",
+                d.factors(count).map_err(|grain| SimError::Config {
+                    path: source.into(),
+                    field: format!("{at}.width"),
+                    problem: format!(
+                        "grain {grain} drew a non-positive value {MAX_REDRAWS} times; narrow the width"
+                    ),
+                })?,
+            ))
+        }
     };
     // Per grain: its radius, and the intruder that replaces it.
     let radius = |i: usize| match &seg.taper {
@@ -148,6 +282,16 @@ pub fn write_out<'a>(
         }
         by_grain[i as usize - 1] = Some(intruder);
     }
+    // A mass drawn about the one the material gives, as the chain forms it.
+    let density = match &drawn {
+        Some((false, _)) if seg.mass_mg.is_none() => Some(
+            crate::config::resolve_material(&seg.material, source, &format!("{field}.material"))?
+                .density_mg_per_mm3,
+        ),
+        _ => None,
+    };
+    let material_mass =
+        |r: f64| density.unwrap_or(f64::NAN) * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
     let grain = |i: usize| -> Segment {
         match by_grain[i] {
             Some(x) => Segment {
@@ -157,10 +301,23 @@ pub fn write_out<'a>(
                 mass_mg: x.mass_mg.or(seg.mass_mg),
                 ..plain.clone()
             },
-            None => Segment {
-                count: 1,
-                radius_mm: radius(i),
-                ..plain.clone()
+            None => match &drawn {
+                Some((true, f)) => Segment {
+                    count: 1,
+                    radius_mm: radius(i) * f[i],
+                    ..plain.clone()
+                },
+                Some((false, f)) => Segment {
+                    count: 1,
+                    radius_mm: radius(i),
+                    mass_mg: Some(f[i] * seg.mass_mg.unwrap_or_else(|| material_mass(radius(i)))),
+                    ..plain.clone()
+                },
+                None => Segment {
+                    count: 1,
+                    radius_mm: radius(i),
+                    ..plain.clone()
+                },
             },
         }
     };
@@ -250,6 +407,71 @@ mod tests {
         );
     }
 
+    fn drawn(json: &str) -> Vec<(f64, Option<f64>)> {
+        let s = segment(&format!(
+            r#"{{"count": 4000, "radius_mm": 4.0, "material": "stainless-steel", "disorder": {json}}}"#
+        ));
+        write_out(&s, "grains[0]", "t")
+            .unwrap()
+            .iter()
+            .flat_map(|s| std::iter::repeat_n((s.radius_mm, s.mass_mg), s.count as usize))
+            .collect()
+    }
+
+    /// Mean and standard deviation of `x`.
+    fn moments(x: &[f64]) -> (f64, f64) {
+        let n = x.len() as f64;
+        let mean = x.iter().sum::<f64>() / n;
+        let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        (mean, var.sqrt())
+    }
+
+    /// A seeded draw repeats and differs between seeds, and has the
+    /// moments of its distribution: over 4000 grains the mean within 4
+    /// standard errors, the spread within 5 % (its standard error is
+    /// about 1.1 %).
+    #[test]
+    fn seeded_disorder_repeats_and_has_its_distributions_moments() {
+        let w = 0.1;
+        for (dist, sd) in [
+            ("uniform", w / 3f64.sqrt()),
+            ("normal", w),
+            ("lognormal", w),
+        ] {
+            let spec = |seed: u64| {
+                format!(
+                    r#"{{"of": "radius", "distribution": "{dist}", "width": {w}, "seed": {seed}}}"#
+                )
+            };
+            let a = drawn(&spec(7));
+            assert_eq!(a, drawn(&spec(7)), "{dist}");
+            assert_ne!(a, drawn(&spec(8)), "{dist}");
+            let factors: Vec<f64> = a.iter().map(|(r, _)| r / 4.0).collect();
+            let values: Vec<f64> = if dist == "lognormal" {
+                factors.iter().map(|f| f.ln()).collect()
+            } else {
+                factors.iter().map(|f| f - 1.0).collect()
+            };
+            let (mean, spread) = moments(&values);
+            let se = sd / (values.len() as f64).sqrt();
+            assert!(mean.abs() < 4.0 * se, "{dist}: mean {mean} vs se {se}");
+            assert!(
+                (spread / sd - 1.0).abs() < 0.05,
+                "{dist}: sd {spread} vs {sd}"
+            );
+        }
+        // A mass disorder keeps the radius and draws about the material's mass.
+        let m = drawn(r#"{"of": "mass", "distribution": "uniform", "width": 0.2, "seed": 1}"#);
+        let rho = crate::materials::lookup("stainless-steel")
+            .unwrap()
+            .density_mg_per_mm3;
+        let nominal = rho * 4.0 / 3.0 * std::f64::consts::PI * 4.0f64.powi(3);
+        assert!(
+            m.iter()
+                .all(|(r, mass)| *r == 4.0 && (mass.unwrap() / nominal - 1.0).abs() <= 0.2)
+        );
+    }
+
     #[test]
     fn bad_profiles_name_their_field() {
         for (json, field) in [
@@ -271,6 +493,22 @@ mod tests {
             (
                 r#""intruders": [{"grain": 2, "mass_mg": 0}]"#,
                 "grains[1].intruders[0].mass_mg",
+            ),
+            (
+                r#""disorder": {"of": "density", "distribution": "normal", "width": 0.1, "seed": 1}"#,
+                "grains[1].disorder.of",
+            ),
+            (
+                r#""disorder": {"of": "mass", "distribution": "cauchy", "width": 0.1, "seed": 1}"#,
+                "grains[1].disorder.distribution",
+            ),
+            (
+                r#""disorder": {"of": "mass", "distribution": "uniform", "width": 1.0, "seed": 1}"#,
+                "grains[1].disorder.width",
+            ),
+            (
+                r#""disorder": {"of": "radius", "distribution": "lognormal", "width": 0, "seed": 1}"#,
+                "grains[1].disorder.width",
             ),
         ] {
             let s = segment(&format!(

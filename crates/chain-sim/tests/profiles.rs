@@ -86,3 +86,29 @@ fn a_mass_given_as_the_density_gives_is_the_same_chain() {
     );
     assert_eq!(end_state(plain), end_state(given));
 }
+
+/// A disordered chain is rerun from its record alone: the config as the
+/// record keeps it (serialised) draws the same radii and masses, bit for
+/// bit; another seed draws others.
+#[test]
+fn seeded_disorder_reruns_from_its_record() {
+    let config = |seed: u64| {
+        let grains = steel(
+            10,
+            6.0,
+            &format!(
+                r#", "disorder": {{"of": "mass", "distribution": "normal", "width": 0.1, "seed": {seed}}}"#
+            ),
+        );
+        RunConfig::from_json(&format!(r#"{{"grains": [{grains}], {WALLS}}}"#), "test").unwrap()
+    };
+    let first = Simulation::new(&config(5), "test").unwrap();
+    let masses = first.chain.physics().masses().to_vec();
+    let kept = serde_json::to_string(&config(5)).unwrap();
+    let again = Simulation::new(&RunConfig::from_json(&kept, "record").unwrap(), "record").unwrap();
+    assert_eq!(again.chain.physics().masses(), &masses[..]);
+    assert_eq!(again.chain.grains, first.chain.grains);
+    let other = Simulation::new(&config(6), "test").unwrap();
+    assert_ne!(other.chain.physics().masses(), &masses[..]);
+    assert!(masses.windows(2).all(|w| w[0] != w[1]));
+}

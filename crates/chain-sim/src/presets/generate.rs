@@ -223,6 +223,7 @@ fn segment(count: i64, radius_mm: f64, slug: &str) -> Segment {
         taper: None,
         mass_mg: None,
         intruders: Vec::new(),
+        disorder: None,
     }
 }
 

@@ -209,6 +209,7 @@ fn steel_segment(count: i64) -> Segment {
         taper: None,
         mass_mg: None,
         intruders: Vec::new(),
+        disorder: None,
     }
 }
 
