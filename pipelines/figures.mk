@@ -282,9 +282,9 @@ IMPULSE_HOM  := $(foreach m,$(HOM),$(FOUT)/fig7/impulse-$(m).parquet)
 # (the erfc fits that converged: chain-fit writes "converged": true/false)
 converged = $$(grep -l '"converged": *true' $(1))
 $(FOUT)/fig4/sigma-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/sigma_us/value --err /parameters/sigma_us/stderr_members $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/sigma_us/value --err /parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
 $(FOUT)/fig4/tau-hom.parquet: $(ERFC_HOM) $(BIN)/chain-fit
-	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr_members $(call converged,$(ERFC_HOM)) -o $@ $(T1)
+	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x rho-d --y /parameters/tau_star_us/value --err /parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) -o $@ $(T1)
 $(FOUT)/fig5/kappa-n-dw19.parquet: $(FLUCT_N_DW19) $(BIN)/chain-fit
 	$(T0) $(LAUNCH) $(BIN)/chain-fit collect --x n --y /kappa_final --err /across_members/kappa_final/sem $(FLUCT_N_DW19) -o $@ $(T1)
 $(FOUT)/fig5/kappa-n-steel.parquet: $(FLUCT_N_STEEL) $(BIN)/chain-fit
@@ -326,10 +326,10 @@ $(FOUT)/fig3/fig3.json: $(VMEAN_DW) $(VMEAN_HOM) $(REPORT)
 
 $(FOUT)/fig4/fig4.json: $(ERFC_DW) $(ERFC_HOM) $(FOUT)/fig4/sigma-vs-rhod.json $(FOUT)/fig4/tau-vs-rhod.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter \
-	    panel:"σ, steel grains" y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr_members $(call converged,$(ERFC_DW)) \
-	    panel:"τ*, steel grains" y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr_members $(call converged,$(ERFC_DW)) \
-	    panel:"σ, homogeneous" x:rho-d y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr_members $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/sigma-vs-rhod.json slope:0.4 \
-	    panel:"τ*, homogeneous" x:rho-d y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr_members $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/tau-vs-rhod.json slope:0.4 \
+	    panel:"σ, steel grains" y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr $(call converged,$(ERFC_DW)) \
+	    panel:"τ*, steel grains" y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr $(call converged,$(ERFC_DW)) \
+	    panel:"σ, homogeneous" x:rho-d y:/parameters/sigma_us/value err:/parameters/sigma_us/stderr $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/sigma-vs-rhod.json slope:0.4 \
+	    panel:"τ*, homogeneous" x:rho-d y:/parameters/tau_star_us/value err:/parameters/tau_star_us/stderr $(call converged,$(ERFC_HOM)) fit:$(FOUT)/fig4/tau-vs-rhod.json slope:0.4 \
 	    --title "Fig. 4: erfc fits (Eq. 4) of |v_max|(t)" \
 	    $(caption) \
 	    -o $(FOUT)/fig4/fig4 $(T1)

@@ -11,9 +11,11 @@ build with tests/regress/quick-exact.json, made on the exact kernel).
 Compared, for every file present in both folders under the same relative
 path:
 
-* chain-fit results (`*.json` with "schema": "chain-fit/1"): every
-  parameter's value and standard error, the covariance, the derived
-  quantities, the statistics, the fitted range and the solver's outcome;
+* chain-fit results (`*.json` with "schema": "chain-fit/2", or
+  "chain-fit/1" mapped onto /2's fields as chain-fit reads it): every
+  parameter's value, standard error (`stderr`, `stderr_kind`,
+  `stderr_classical`), the covariance, the derived quantities, the
+  statistics, the fitted range and the solver's outcome;
 * analysis tables (`*.parquet` with `chain.analyze.result` metadata): every
   number of that result object, and the row count;
 * trajectories and other tables (`*.parquet` with `chain.run`): the row
@@ -47,7 +49,37 @@ def numbers(doc, path=""):
 
 
 FIT_KEYS = ["parameters", "covariance", "derived", "statistics", "range", "solver/converged",
-            "solver/status", "model", "fit_space", "x_column", "y_column"]
+            "model", "fit_space", "x_column", "y_column"]
+
+
+def upgrade_v1(doc):
+    """A chain-fit/1 document in chain-fit/2's fields, as chain-fit's reader
+    maps it (crates/chain-fit/src/result.rs, upgrade_v1): `stderr` was the
+    classical error and becomes `stderr_classical`; `stderr` is the old
+    `stderr_members` where that is a number (kind members-jackknife), else
+    the classical one (kind classical, or weights for a weighted fit); the
+    solver's repeated `status`, `total_iterations`, `total_evaluations` go.
+    A saved summary has no `uncertainty`: there a weighted fit is known by
+    its statistics' chi_squared."""
+    weighted = (doc.get("uncertainty") or {}).get("method") == "weights" \
+        or "chi_squared" in (doc.get("statistics") or {})
+    for group in ("parameters", "derived"):
+        for v in (doc.get(group) or {}).values():
+            if not isinstance(v, dict) or "stderr_kind" in v:
+                continue
+            classical = v.pop("stderr", None)
+            members = v.pop("stderr_members", None)
+            if isinstance(members, (int, float)) and not isinstance(members, bool):
+                v["stderr"], v["stderr_kind"] = members, "members-jackknife"
+            else:
+                v["stderr"], v["stderr_kind"] = classical, "weights" if weighted else "classical"
+            v["stderr_classical"] = classical
+    solver = doc.get("solver")
+    if isinstance(solver, dict):
+        for k in ("status", "total_iterations", "total_evaluations"):
+            solver.pop(k, None)
+    doc.pop("solver/status", None)
+    return doc
 RUN_SUMMARY = ["summary", "grain_count", "time_step", "steps_per_sample", "sample_every_us",
                "t_end_us", "initial_energy"]
 
@@ -78,6 +110,8 @@ def describe(path):
         if not isinstance(doc, dict):
             return None
         if doc.get("schema") == "chain-fit/1":
+            doc = upgrade_v1(doc)
+        if doc.get("schema") in ("chain-fit/1", "chain-fit/2"):
             return {"fit": pick(doc, FIT_KEYS)}
         if os.path.basename(path) == "values.json" and "values" in doc:
             return {"page": doc["values"]}
@@ -112,7 +146,12 @@ def summary(side):
     """{relative path: comparable content} of a folder or a saved summary."""
     if os.path.isfile(side):
         with open(side) as f:
-            return json.load(f)["files"]
+            files = json.load(f)["files"]
+        # A summary saved from chain-fit/1 results compares in /2's fields.
+        for d in files.values():
+            if "fit" in d:
+                upgrade_v1(d["fit"])
+        return files
     out = {}
     for rel, full in sorted(walk(side).items()):
         d = describe(full)

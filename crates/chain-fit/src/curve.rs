@@ -17,10 +17,13 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::model::Model;
-use crate::result::{FitResult, SCHEMA};
+use crate::result::{FitResult, SCHEMA, SCHEMA_V1, upgrade_v1};
 
 impl FitResult {
-    /// Reads a result file written by `chain-fit` (schema `chain-fit/1`).
+    /// Reads a result file written by `chain-fit`: schema `chain-fit/2`, or
+    /// `chain-fit/1` with its fields mapped onto /2's
+    /// ([`crate::result::upgrade_v1`]: `stderr` is then the honest error
+    /// for both).
     pub fn read(path: &Path) -> Result<FitResult> {
         let name = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| {
@@ -29,42 +32,43 @@ impl FitResult {
                 source: e,
             })
         })?;
+        let not_a_result = |problem: &str| {
+            Error::data(
+                &name,
+                format!(
+                    "not a chain-fit result ({}; see docs/fit.md)",
+                    chain_io::clip(problem)
+                ),
+            )
+        };
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| not_a_result(&e.to_string()))?;
+        // The schema first: a file of another version is named as such,
+        // not by the first field that does not read.
+        match doc.get("schema").and_then(serde_json::Value::as_str) {
+            Some(SCHEMA) => {}
+            Some(SCHEMA_V1) => upgrade_v1(&mut doc),
+            Some(other) => {
+                return Err(Error::data(
+                    &name,
+                    format!(
+                        "schema `{}`, expected `{SCHEMA}` (or `{SCHEMA_V1}`)",
+                        chain_io::clip(other)
+                    ),
+                ));
+            }
+            None => return Err(not_a_result("no `schema` string")),
+        }
         // The field that does not read is named (`provenance.run.grains`).
-        let de = &mut serde_json::Deserializer::from_str(&text);
-        let result: FitResult = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+        let result: FitResult = serde_path_to_error::deserialize(doc).map_err(|e| {
             let at = e.path().to_string();
             let inner = e.into_inner().to_string();
-            let problem = if at == "." || at == "?" {
-                inner
+            if at == "." || at == "?" {
+                not_a_result(&inner)
             } else {
-                format!("{at}: {inner}")
-            };
-            Error::data(
-                &name,
-                format!(
-                    "not a chain-fit result ({}; see docs/fit.md)",
-                    chain_io::clip(&problem)
-                ),
-            )
+                not_a_result(&format!("{at}: {inner}"))
+            }
         })?;
-        de.end().map_err(|e| {
-            Error::data(
-                &name,
-                format!(
-                    "not a chain-fit result ({}; see docs/fit.md)",
-                    chain_io::clip(&e.to_string())
-                ),
-            )
-        })?;
-        if result.schema != SCHEMA {
-            return Err(Error::data(
-                &name,
-                format!(
-                    "schema `{}`, expected `{SCHEMA}`",
-                    chain_io::clip(&result.schema)
-                ),
-            ));
-        }
         // The embedded run record is checked as a table's is, so that what
         // a reader takes from it is there and in range.
         if let Some(run) = &result.provenance.run {

@@ -32,19 +32,20 @@ use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::fit::{Curve, FitOptions, fit, fit_starting, fit_with_curve};
 use crate::model::{Model, Start};
-use crate::result::{CLASSICAL_NOTE, FitResult, Refits, Uncertainty};
+use crate::result::{CLASSICAL_NOTE, FitResult, Refits, StderrKind, Uncertainty};
 use crate::table::Table;
 
 /// What the errors of an ensemble fit mean.
 pub const JACKKNIFE_NOTE: &str = "the fit is of the ensemble mean over the members at every x; \
-    stderr_members = delete-one-member jackknife, sqrt((K−1)/K Σ (θ₍ₖ₎ − θ̄)²) over the K refits \
-    of the mean without member k (each from the full fit's optimum): the members' scatter, \
-    honest for correlated residuals; stderr = classical sqrt(diag(s²(JᵀJ)⁻¹)) of the mean \
-    series, which assumes independent residuals of equal variance (optimistic for a chaotic run)";
+    stderr (stderr_kind members-jackknife) = delete-one-member jackknife, \
+    sqrt((K−1)/K Σ (θ₍ₖ₎ − θ̄)²) over the K refits of the mean without member k (each from the \
+    full fit's optimum): the members' scatter, honest for correlated residuals; \
+    stderr_classical = sqrt(diag(s²(JᵀJ)⁻¹)) of the mean series, which assumes independent \
+    residuals of equal variance (optimistic for a chaotic run)";
 
 /// What the errors of a fit of one member mean.
-pub const ONE_MEMBER_NOTE: &str = "one member: no jackknife (stderr_members null; the members' \
-    scatter needs at least two); stderr = classical sqrt(diag(s²(JᵀJ)⁻¹)), which assumes \
+pub const ONE_MEMBER_NOTE: &str = "one member: no jackknife (the members' scatter needs at \
+    least two); stderr = classical sqrt(diag(s²(JᵀJ)⁻¹)), which assumes \
     independent residuals of equal variance (optimistic for a chaotic run)";
 
 /// One fit of `rows` of `table`: the series itself, or for an input with a
@@ -87,11 +88,12 @@ pub fn fit_rows(
     }
 }
 
-/// The fit of the members' mean series, with `stderr_members` from the
-/// delete-one-member jackknife (K ≥ 2; one member: null, and the result
-/// says why). A leave-one-out refit that fails or does not converge
-/// leaves the jackknife out (null) with a warning: an error from a subset
-/// of the members would understate the scatter.
+/// The fit of the members' mean series, with `stderr` from the
+/// delete-one-member jackknife (K ≥ 2; one member: the classical one, and
+/// the result says why). A leave-one-out refit that fails or does not
+/// converge leaves the jackknife out (`stderr` classical, its kind says so)
+/// with a warning: an error from a subset of the members would understate
+/// the scatter.
 pub fn fit_members(
     model: &dyn Model,
     members: &Members,
@@ -171,7 +173,7 @@ pub fn fit_members(
     };
     if !failed.is_empty() {
         result.warnings.push(format!(
-            "no jackknife (stderr_members null): {} of the {k} leave-one-member-out refits failed \
+            "no jackknife (stderr classical): {} of the {k} leave-one-member-out refits failed \
              or did not converge ({})",
             failed.len(),
             chain_io::clip(&failed.join("; "))
@@ -184,14 +186,20 @@ pub fn fit_members(
     let cov = jackknife_covariance(&theta);
     for (a, n) in names.iter().enumerate() {
         if let Some(p) = result.parameters.get_mut(n) {
-            p.stderr_members = Some(cov[a][a].max(0.0).sqrt());
+            p.stderr = cov[a][a].max(0.0).sqrt();
+            p.stderr_kind = StderrKind::MembersJackknife;
         }
     }
     let cov_d = jackknife_covariance(&theta_derived);
     for (a, n) in derived.iter().enumerate() {
         if let Some(d) = result.derived.get_mut(n) {
+            // A derived quantity undefined in some refit keeps its
+            // classical error (its kind says so).
             let v = cov_d[a][a];
-            d.stderr_members = v.is_finite().then(|| v.max(0.0).sqrt());
+            if v.is_finite() {
+                d.stderr = Some(v.max(0.0).sqrt());
+                d.stderr_kind = StderrKind::MembersJackknife;
+            }
         }
     }
     uncertainty.covariance_members = Some(cov);

@@ -12,7 +12,7 @@ use crate::model::Model;
 use crate::model::{ParamSpec, Start};
 use crate::result::{
     CoarseStage, DerivedValue, FitResult, FittedRange, ParamValue, Provenance, SCHEMA,
-    SolverReport, StartRecord, Statistics, Uncertainty,
+    SolverReport, StartRecord, Statistics, StderrKind, Uncertainty,
 };
 use crate::solver::{self, SolverOptions};
 use crate::stats::{Goodness, invert_spd};
@@ -180,8 +180,9 @@ fn fit_core(
     let at =
         at_solution(model, &prepared, w, &sol, &p, want_curve, names.len()).map_err(solver_err)?;
     let errors = covariance(&at, prepared.err.is_some(), &names, &p).map_err(solver_err)?;
-    let parameters = parameter_values(&specs, &p, &errors.se);
-    let derived = derived_values(model, &p, &errors.cov, &names).map_err(solver_err)?;
+    let kind = errors.kind();
+    let parameters = parameter_values(&specs, &p, &errors.se, kind);
+    let derived = derived_values(model, &p, &errors.cov, &names, kind).map_err(solver_err)?;
     let mut warnings = model.warnings(&prepared, &p, &errors.se);
     if !sol.converged {
         warnings.push(format!("the solver did not converge: {}", sol.termination));
@@ -298,6 +299,18 @@ struct Errors {
     chi_squared: Option<f64>,
 }
 
+impl Errors {
+    /// What these errors are, until a jackknife over members replaces them
+    /// ([`crate::ensemble`]).
+    fn kind(&self) -> StderrKind {
+        if self.chi_squared.is_some() {
+            StderrKind::Weights
+        } else {
+            StderrKind::Classical
+        }
+    }
+}
+
 /// (JᵀWJ)⁻¹: as it stands when errors were given (the errors taken as
 /// exact), else scaled by the residual variance.
 fn covariance(
@@ -343,7 +356,12 @@ fn covariance(
 }
 
 /// Each parameter's value and standard error, with its unit and meaning.
-fn parameter_values(specs: &[ParamSpec], p: &[f64], se: &[f64]) -> BTreeMap<String, ParamValue> {
+fn parameter_values(
+    specs: &[ParamSpec],
+    p: &[f64],
+    se: &[f64],
+    kind: StderrKind,
+) -> BTreeMap<String, ParamValue> {
     specs
         .iter()
         .enumerate()
@@ -353,7 +371,8 @@ fn parameter_values(specs: &[ParamSpec], p: &[f64], se: &[f64]) -> BTreeMap<Stri
                 ParamValue {
                     value: p[k],
                     stderr: se[k],
-                    stderr_members: None,
+                    stderr_kind: kind,
+                    stderr_classical: se[k],
                     unit: spec.unit.clone(),
                     description: spec.description.clone(),
                 },
@@ -369,6 +388,7 @@ fn derived_values(
     p: &[f64],
     cov: &[Vec<f64>],
     names: &[String],
+    kind: StderrKind,
 ) -> std::result::Result<BTreeMap<String, DerivedValue>, String> {
     let derived = model.derived(p, cov);
     if let Some(d) = derived.iter().find(|d| !d.value.is_finite()) {
@@ -382,12 +402,14 @@ fn derived_values(
     Ok(derived
         .into_iter()
         .map(|d| {
+            let stderr = d.stderr.filter(|v| v.is_finite());
             (
                 d.name,
                 DerivedValue {
                     value: d.value,
-                    stderr: d.stderr.filter(|v| v.is_finite()),
-                    stderr_members: None,
+                    stderr,
+                    stderr_kind: kind,
+                    stderr_classical: stderr,
                     unit: d.unit,
                     description: d.description,
                 },
@@ -455,11 +477,6 @@ fn solver_report(sol: &solver::Solution, starts_tried: usize, names: &[String]) 
         .collect();
     SolverReport {
         method: solver::METHOD.into(),
-        status: if sol.converged {
-            "converged".into()
-        } else {
-            "not-converged".into()
-        },
         converged: sol.converged,
         termination: sol.termination.clone(),
         // Every start's together (on purpose: the chosen start's alone
@@ -469,8 +486,6 @@ fn solver_report(sol: &solver::Solution, starts_tried: usize, names: &[String]) 
         cost_evaluations: sol.total_evaluations(),
         starts_tried,
         start: named(&sol.start),
-        total_iterations: sol.total_iterations(),
-        total_evaluations: sol.total_evaluations(),
         starts,
     }
 }

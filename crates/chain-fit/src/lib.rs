@@ -9,7 +9,7 @@
 //! (finite, enough points, not constant, positive for logs), least squares
 //! with argmin ([`solver`]), and the statistics ([`stats`]): standard
 //! errors from cov = s²(JᵀJ)⁻¹ at the optimum, R², residual standard
-//! deviation. Results are [`FitResult`]s (JSON, `chain-fit/1`); [`sweep`]
+//! deviation. Results are [`FitResult`]s (JSON, `chain-fit/2`); [`sweep`]
 //! writes one Parquet row per fit for fits of fits.
 //!
 //! What the binary runs lives here too: [`job::FitJob`] fits a model over

@@ -22,7 +22,7 @@ Examples:
   chain-fit maxwell velocities.parquet --zero-mean -o mb.json
 
 Every model has its own help with worked examples: chain-fit erfc --help.
-The result (JSON, schema chain-fit/1) and the sweep table are described in
+The result (JSON, schema chain-fit/2) and the sweep table are described in
 docs/fit.md.
 
 Exit status: 0 converged; 1 bad input or failed fit (one line on stderr);

@@ -1,4 +1,5 @@
-//! The JSON a fit writes (`chain-fit/1`).
+//! The JSON a fit writes (`chain-fit/2`), and the mapping that reads the
+//! files of `chain-fit/1` into it ([`upgrade_v1`]).
 
 use std::collections::BTreeMap;
 
@@ -18,24 +19,57 @@ fn matrix_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>
         .collect())
 }
 
-/// Version tag of the result format.
-pub const SCHEMA: &str = "chain-fit/1";
+/// Version tag of the result format this chain-fit writes.
+pub const SCHEMA: &str = "chain-fit/2";
+
+/// The earlier version, which [`FitResult::read`] still reads
+/// ([`upgrade_v1`]): `stderr` was the classical error and the members'
+/// jackknife sat beside it as `stderr_members`.
+pub const SCHEMA_V1: &str = "chain-fit/1";
+
+/// Where a `stderr` comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StderrKind {
+    /// The delete-one-member jackknife over an ensemble's members: the
+    /// members' scatter, which holds the correlation of each member's
+    /// residuals in time.
+    MembersJackknife,
+    /// s²(JᵀJ)⁻¹ of one series: assumes independent residuals of equal
+    /// variance (optimistic for a chaotic run's time series).
+    Classical,
+    /// (JᵀWJ)⁻¹ of a weighted fit, the given errors taken as exact.
+    Weights,
+}
+
+impl StderrKind {
+    /// The name the JSON writes (`members-jackknife`, `classical`,
+    /// `weights`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StderrKind::MembersJackknife => "members-jackknife",
+            StderrKind::Classical => "classical",
+            StderrKind::Weights => "weights",
+        }
+    }
+}
 
 /// A fitted parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ParamValue {
     #[serde(deserialize_with = "f64_or_nan")]
     pub value: f64,
+    /// The most honest standard error the fit has: the members' jackknife
+    /// when the input was an ensemble and every refit converged, else the
+    /// classical one ([`ParamValue::stderr_kind`] says which).
+    #[serde(deserialize_with = "f64_or_nan")]
+    pub stderr: f64,
+    pub stderr_kind: StderrKind,
     /// sqrt of the diagonal of `covariance`: s²(JᵀJ)⁻¹, which assumes
     /// independent residuals of equal variance, or (JᵀWJ)⁻¹ of a weighted
     /// fit (the given errors taken as exact). See [`Uncertainty`].
     #[serde(deserialize_with = "f64_or_nan")]
-    pub stderr: f64,
-    /// The standard error from the members' scatter (delete-one-member
-    /// jackknife over the members of an ensemble); null for a fit of one
-    /// series or of one member (there is no scatter to take it from).
-    #[serde(default)]
-    pub stderr_members: Option<f64>,
+    pub stderr_classical: f64,
     pub unit: String,
     pub description: String,
 }
@@ -45,11 +79,14 @@ pub struct ParamValue {
 pub struct DerivedValue {
     #[serde(deserialize_with = "f64_or_nan")]
     pub value: f64,
+    /// As [`ParamValue::stderr`]: the members' jackknife of the quantity
+    /// (computed for every leave-one-member-out fit) where there is one,
+    /// else the delta method's classical error; null when neither exists.
     pub stderr: Option<f64>,
-    /// As [`ParamValue::stderr_members`]: the quantity computed for every
-    /// leave-one-member-out fit, jackknifed (null without members).
-    #[serde(default)]
-    pub stderr_members: Option<f64>,
+    pub stderr_kind: StderrKind,
+    /// The delta method on the classical covariance (null where the model
+    /// gives none).
+    pub stderr_classical: Option<f64>,
     pub unit: String,
     pub description: String,
 }
@@ -59,8 +96,9 @@ pub struct DerivedValue {
 pub struct Uncertainty {
     /// `classical` (s²(JᵀJ)⁻¹: independent residuals of equal variance),
     /// `weights` (a weighted fit: (JᵀWJ)⁻¹ from the given errors) or
-    /// `jackknife` (an ensemble: `stderr` classical as above,
-    /// `stderr_members` from the members' scatter).
+    /// `jackknife` (an ensemble: `stderr` from the members' scatter,
+    /// `stderr_classical` as above; each value's `stderr_kind` says which
+    /// its `stderr` is, classical where the jackknife failed).
     pub method: String,
     /// K, the members whose mean series was fitted (absent: one series).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -193,8 +231,6 @@ pub struct FittedRange {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SolverReport {
     pub method: String,
-    /// `converged` or `not-converged`.
-    pub status: String,
     pub converged: bool,
     /// The stopping test of the chosen start (`gtol: …`, `ftol: …`,
     /// argmin's `Maximum number of iterations reached`, `stalled: …`).
@@ -208,12 +244,6 @@ pub struct SolverReport {
     pub starts_tried: usize,
     /// The start the reported solution came from.
     pub start: BTreeMap<String, f64>,
-    /// Iterations of every start together.
-    #[serde(default)]
-    pub total_iterations: u64,
-    /// Evaluations of every start together.
-    #[serde(default)]
-    pub total_evaluations: u64,
     /// Every start tried, in order.
     #[serde(default)]
     pub starts: Vec<StartRecord>,
@@ -282,7 +312,8 @@ impl FitResult {
             .or_else(|| self.derived.get(name).map(|d| d.value))
     }
 
-    /// Standard error of a parameter or derived quantity by name.
+    /// The standard error of a parameter or derived quantity by name: the
+    /// honest one (`stderr`: the members' jackknife where there is one).
     pub fn stderr(&self, name: &str) -> Option<f64> {
         self.parameters
             .get(name)
@@ -290,19 +321,69 @@ impl FitResult {
             .or_else(|| self.derived.get(name).and_then(|d| d.stderr))
     }
 
-    /// The members' standard error of a parameter or derived quantity
-    /// (jackknife over an ensemble's members), if the fit has one.
-    pub fn stderr_members(&self, name: &str) -> Option<f64> {
+    /// Where [`FitResult::stderr`] of `name` comes from.
+    pub fn stderr_kind(&self, name: &str) -> Option<StderrKind> {
         self.parameters
             .get(name)
-            .and_then(|p| p.stderr_members)
-            .or_else(|| self.derived.get(name).and_then(|d| d.stderr_members))
+            .map(|p| p.stderr_kind)
+            .or_else(|| self.derived.get(name).map(|d| d.stderr_kind))
     }
 
-    /// The most honest standard error there is: the members' where the fit
-    /// has one, else `stderr`.
-    pub fn best_stderr(&self, name: &str) -> Option<f64> {
-        self.stderr_members(name).or_else(|| self.stderr(name))
+    /// The classical standard error (s²(JᵀJ)⁻¹, or a weighted fit's
+    /// (JᵀWJ)⁻¹) of a parameter or derived quantity.
+    pub fn stderr_classical(&self, name: &str) -> Option<f64> {
+        self.parameters
+            .get(name)
+            .map(|p| p.stderr_classical)
+            .or_else(|| self.derived.get(name).and_then(|d| d.stderr_classical))
+    }
+
+    /// The members' jackknife standard error, if `stderr` is one.
+    pub fn stderr_members(&self, name: &str) -> Option<f64> {
+        (self.stderr_kind(name) == Some(StderrKind::MembersJackknife))
+            .then(|| self.stderr(name))
+            .flatten()
+    }
+}
+
+/// Maps a `chain-fit/1` document onto the fields of `chain-fit/2`, in
+/// place (the `schema` stays `chain-fit/1`, so a reader still knows what
+/// the file is): each value's `stderr` (classical in /1) becomes
+/// `stderr_classical`, and `stderr` is the old `stderr_members` where that
+/// was a number (`stderr_kind` `members-jackknife`), else the classical one
+/// (`classical`, or `weights` for a weighted fit); the solver's repeated
+/// fields (`status`, `total_iterations`, `total_evaluations`) are dropped
+/// (`converged`, `iterations`, `cost_evaluations` held the same numbers).
+/// A document of another shape is left for the typed reader to refuse.
+pub fn upgrade_v1(doc: &mut serde_json::Value) {
+    use serde_json::Value;
+    let weighted = doc.pointer("/uncertainty/method").and_then(Value::as_str) == Some("weights");
+    let plain = if weighted {
+        StderrKind::Weights
+    } else {
+        StderrKind::Classical
+    };
+    for group in ["parameters", "derived"] {
+        let Some(Value::Object(values)) = doc.get_mut(group) else {
+            continue;
+        };
+        for v in values.values_mut() {
+            let Value::Object(v) = v else { continue };
+            let classical = v.remove("stderr").unwrap_or(Value::Null);
+            let members = v.remove("stderr_members").filter(|m| m.is_number());
+            let (stderr, kind) = match members {
+                Some(m) => (m, StderrKind::MembersJackknife),
+                None => (classical.clone(), plain),
+            };
+            v.insert("stderr".into(), stderr);
+            v.insert("stderr_kind".into(), Value::from(kind.as_str()));
+            v.insert("stderr_classical".into(), classical);
+        }
+    }
+    if let Some(Value::Object(solver)) = doc.get_mut("solver") {
+        for repeated in ["status", "total_iterations", "total_evaluations"] {
+            solver.remove(repeated);
+        }
     }
 }
 
@@ -334,12 +415,48 @@ mod tests {
     #[test]
     fn null_numbers_read_back_as_nan() {
         let p: ParamValue = serde_json::from_str(
-            r#"{"value": 1.5, "stderr": null, "unit": "us", "description": ""}"#,
+            r#"{"value": 1.5, "stderr": null, "stderr_kind": "classical",
+                "stderr_classical": null, "unit": "us", "description": ""}"#,
         )
         .unwrap();
         assert_eq!(p.value, 1.5);
-        assert!(p.stderr.is_nan());
+        assert!(p.stderr.is_nan() && p.stderr_classical.is_nan());
         let back: ParamValue = serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();
         assert!(back.stderr.is_nan());
+    }
+
+    /// A /1 value with a jackknife reads with that as its `stderr`; one
+    /// without (one member, or a failed jackknife) keeps the classical one,
+    /// and a weighted fit's says so; the repeated solver fields go.
+    #[test]
+    fn v1_documents_map_onto_v2_fields() {
+        let mut doc = serde_json::json!({
+            "parameters": {
+                "b": {"value": 1.0, "stderr": 0.1, "stderr_members": 0.4},
+                "c": {"value": 2.0, "stderr": 0.2, "stderr_members": null}},
+            "derived": {"a": {"value": 3.0, "stderr": null}},
+            "solver": {"status": "converged", "converged": true, "iterations": 4,
+                       "total_iterations": 4, "total_evaluations": 5, "cost_evaluations": 5}});
+        upgrade_v1(&mut doc);
+        let b = &doc["parameters"]["b"];
+        assert_eq!(
+            (b["stderr"].as_f64(), b["stderr_classical"].as_f64()),
+            (Some(0.4), Some(0.1))
+        );
+        assert_eq!(b["stderr_kind"], "members-jackknife");
+        let c = &doc["parameters"]["c"];
+        assert_eq!(
+            (c["stderr"].as_f64(), c["stderr_kind"].as_str()),
+            (Some(0.2), Some("classical"))
+        );
+        assert!(c.get("stderr_members").is_none());
+        assert!(doc["derived"]["a"]["stderr"].is_null());
+        let solver = doc["solver"].as_object().unwrap();
+        assert!(!solver.contains_key("status") && !solver.contains_key("total_iterations"));
+        assert_eq!(solver["cost_evaluations"], 5);
+        let mut weighted = serde_json::json!({"uncertainty": {"method": "weights"},
+            "parameters": {"b": {"value": 1.0, "stderr": 0.1}}});
+        upgrade_v1(&mut weighted);
+        assert_eq!(weighted["parameters"]["b"]["stderr_kind"], "weights");
     }
 }

@@ -18,7 +18,7 @@ use chain_io::{OutputTarget, RunRecord, TableWriter, writer_properties};
 use chain_physics::Side;
 
 use crate::error::{Error, Result};
-use crate::result::{DerivedValue, FitResult, GroupKey, ParamValue};
+use crate::result::{DerivedValue, FitResult, GroupKey, ParamValue, StderrKind};
 
 /// One number of a fitted parameter (its value or one of its errors).
 type ParamField = fn(&ParamValue) -> Option<f64>;
@@ -227,7 +227,8 @@ fn push_outcome(cols: &mut Columns, rows: &[SweepRow], results: &[Option<FitResu
                 .iter()
                 .map(|r| {
                     Some(match r {
-                        Some(f) => f.solver.status.clone(),
+                        Some(f) if f.solver.converged => "converged".into(),
+                        Some(_) => "not-converged".into(),
                         None => "error".into(),
                     })
                 })
@@ -303,8 +304,10 @@ fn push_statistics(cols: &mut Columns, results: &[Option<FitResult>]) {
 fn push_parameters(cols: &mut Columns, params: &[String], results: &[Option<FitResult>]) {
     let per_parameter: [(&str, ParamField); 3] = [
         ("", |v| Some(v.value)),
-        (SE_SUFFIX, |v| Some(v.stderr)),
-        (SE_MEMBERS_SUFFIX, |v| v.stderr_members),
+        (SE_SUFFIX, |v| Some(v.stderr_classical)),
+        (SE_MEMBERS_SUFFIX, |v| {
+            (v.stderr_kind == StderrKind::MembersJackknife).then_some(v.stderr)
+        }),
     ];
     for p in params {
         for (suffix, field) in per_parameter {
@@ -337,8 +340,11 @@ fn push_derived(cols: &mut Columns, params: &[String], results: &[Option<FitResu
     }
     let per_derived: [(&str, DerivedField); 3] = [
         ("", |v| Some(v.value)),
-        (SE_SUFFIX, |v| v.stderr),
-        (SE_MEMBERS_SUFFIX, |v| v.stderr_members),
+        (SE_SUFFIX, |v| v.stderr_classical),
+        (SE_MEMBERS_SUFFIX, |v| {
+            v.stderr
+                .filter(|_| v.stderr_kind == StderrKind::MembersJackknife)
+        }),
     ];
     for d in &derived {
         for (suffix, field) in per_derived {

@@ -20,7 +20,7 @@ fn erfc_result_json_has_parameters_statistics_and_provenance() {
     let out = dir.path("fit.json");
     run(&["erfc", input.to_str().unwrap(), "-o", out.to_str().unwrap()]).ok();
     let r = read_json(&out);
-    assert_eq!(r["schema"], "chain-fit/1");
+    assert_eq!(r["schema"], "chain-fit/2");
     assert_eq!(r["model"], "erfc");
     assert_eq!(r["x_column"], "t_us");
     assert_eq!(r["y_column"], "vmax_mm_per_us");
@@ -34,6 +34,10 @@ fn erfc_result_json_has_parameters_statistics_and_provenance() {
         let v = p[name]["value"].as_f64().unwrap();
         let se = p[name]["stderr"].as_f64().unwrap();
         assert!(se > 0.0, "{name}");
+        // One series: the honest error is the classical one, and says so.
+        assert_eq!(p[name]["stderr_kind"], "classical", "{name}");
+        assert_eq!(p[name]["stderr_classical"].as_f64(), Some(se), "{name}");
+        assert!(p[name].get("stderr_members").is_none(), "{name}");
         // Uniform jitter, not Gaussian: 4 SE is generous but still tight.
         assert!(
             (v - want).abs() < 4.0 * se,
@@ -47,8 +51,11 @@ fn erfc_result_json_has_parameters_statistics_and_provenance() {
     assert!(r["statistics"]["r_squared"].as_f64().unwrap() > 0.95);
     assert!(r["statistics"]["residual_std"].as_f64().unwrap() > 0.0);
     assert_eq!(r["covariance"].as_array().unwrap().len(), 4);
-    assert_eq!(r["solver"]["status"], "converged");
     assert_eq!(r["solver"]["converged"], true);
+    // chain-fit/2 keeps one of each repeated pair.
+    for gone in ["status", "total_iterations", "total_evaluations"] {
+        assert!(r["solver"].get(gone).is_none(), "{gone}");
+    }
     assert!(r["solver"]["iterations"].as_u64().unwrap() >= 1);
     assert_eq!(r["range"]["x_first"], 0.0);
     assert_eq!(r["range"]["x_last"], 59_900.0);
@@ -665,7 +672,6 @@ fn non_convergence_is_reported_in_status_and_exit_code() {
     assert!(err.contains("did not converge"), "{err}");
     let r = read_json(&out);
     assert_eq!(r["solver"]["converged"], false);
-    assert_eq!(r["solver"]["status"], "not-converged");
     assert_eq!(
         r["solver"]["termination"],
         "Maximum number of iterations reached"

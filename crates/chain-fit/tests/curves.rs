@@ -8,6 +8,7 @@ use std::path::Path;
 
 use chain_fit::FitResult;
 use chain_fit::models::{self, ModelChoice};
+use chain_fit::result::StderrKind;
 use chain_io::{NullPolicy, TableReader};
 use chain_testkit::synthetic::write_f64_table;
 use chain_testkit::{Tool, WorkDir};
@@ -206,6 +207,57 @@ fn legends_name_the_key_numbers() {
     assert_eq!(odd.legend(), "cubic fit");
 }
 
+/// A `chain-fit/1` file (as chain-fit wrote them before /2) reads with
+/// its fields mapped: the members' jackknife becomes `stderr`, the
+/// classical error `stderr_classical`, and the legend shows the jackknife.
+#[test]
+fn chain_fit_1_files_read_with_the_honest_error() {
+    let dir = WorkDir::new();
+    let xs: Vec<f64> = (1..=20).map(f64::from).collect();
+    let ys: Vec<f64> = xs
+        .iter()
+        .map(|x| 1.0 + 2.0 * x + 0.01 * (x * 7.0).sin())
+        .collect();
+    let (r, _, _) = fit_with_curve(&dir, "l", "line", ("t_us", xs), ("y_mm", ys), &[]);
+    let classical = r.parameters["slope"].stderr;
+    // The /1 shape: `stderr` classical, `stderr_members` beside it, and the
+    // solver's repeated fields.
+    let mut doc = serde_json::to_value(&r).unwrap();
+    doc["schema"] = "chain-fit/1".into();
+    for (name, members) in [
+        ("slope", serde_json::json!(0.25)),
+        ("intercept", serde_json::Value::Null),
+    ] {
+        let v = doc["parameters"][name].as_object_mut().unwrap();
+        let se = v.remove("stderr_classical").unwrap();
+        v.remove("stderr_kind");
+        v.insert("stderr".into(), se);
+        v.insert("stderr_members".into(), members);
+    }
+    let solver = doc["solver"].as_object_mut().unwrap();
+    solver.insert("status".into(), "converged".into());
+    solver.insert("total_iterations".into(), solver["iterations"].clone());
+    solver.insert(
+        "total_evaluations".into(),
+        solver["cost_evaluations"].clone(),
+    );
+    let p = dir.write("v1.json", &doc.to_string());
+    let old = FitResult::read(&p).unwrap();
+    assert_eq!(old.schema, "chain-fit/1");
+    assert_eq!(old.stderr("slope"), Some(0.25));
+    assert_eq!(old.stderr_kind("slope"), Some(StderrKind::MembersJackknife));
+    assert_eq!(old.stderr_classical("slope"), Some(classical));
+    assert_eq!(old.stderr_members("slope"), Some(0.25));
+    assert_eq!(
+        old.stderr("intercept"),
+        Some(r.parameters["intercept"].stderr)
+    );
+    assert_eq!(old.stderr_kind("intercept"), Some(StderrKind::Classical));
+    assert_eq!(old.stderr_members("intercept"), None);
+    assert_eq!(old.solver, r.solver);
+    assert_eq!(old.legend(), "line fit: slope = 2 ± 0.25");
+}
+
 #[test]
 fn read_refuses_what_is_not_a_result() {
     let dir = WorkDir::new();
@@ -227,11 +279,11 @@ fn read_refuses_what_is_not_a_result() {
         .collect();
     let (r, _, _) = fit_with_curve(&dir, "l", "line", ("t_us", xs), ("y_mm", ys), &[]);
     let mut doc = serde_json::to_value(&r).unwrap();
-    doc["schema"] = "chain-fit/2".into();
-    let p = dir.write("v2.json", &doc.to_string());
+    doc["schema"] = "chain-fit/3".into();
+    let p = dir.write("v3.json", &doc.to_string());
     let err = FitResult::read(&p).unwrap_err().to_string();
     assert!(
-        err.contains("schema `chain-fit/2`, expected `chain-fit/1`"),
+        err.contains("schema `chain-fit/3`, expected `chain-fit/2` (or `chain-fit/1`)"),
         "{err}"
     );
 }

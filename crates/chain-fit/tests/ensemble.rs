@@ -6,9 +6,11 @@
 //! estimates; the classical one, which assumes independent residuals,
 //! does not.
 
-use chain_fit::FitOptions;
+use chain_fit::curve::short_number;
 use chain_fit::ensemble::{Members, fit_members};
 use chain_fit::models::Erfc;
+use chain_fit::result::StderrKind;
+use chain_fit::{FitOptions, FitResult};
 use chain_testkit::WorkDir;
 
 mod common;
@@ -80,8 +82,9 @@ fn jackknife_matches_the_spread_of_repeated_experiments() {
         for (i, n) in names.iter().enumerate() {
             let p = &r.parameters[*n];
             est[i].push(p.value);
-            jack[i].push(p.stderr_members.unwrap());
-            classical[i].push(p.stderr);
+            assert_eq!(p.stderr_kind, StderrKind::MembersJackknife, "{n}");
+            jack[i].push(p.stderr);
+            classical[i].push(p.stderr_classical);
         }
     }
     let median = |v: &[f64]| {
@@ -116,7 +119,7 @@ fn jackknife_matches_the_spread_of_repeated_experiments() {
 }
 
 /// Through the binary: a per-member vmax table gives the ensemble fit with
-/// `stderr_members`; one member gives null and says why; a ragged table is
+/// the jackknife as `stderr`; one member gives the classical one and says why; a ragged table is
 /// one error line naming the file and the member column.
 #[test]
 fn member_tables_through_the_binary() {
@@ -141,8 +144,21 @@ fn member_tables_through_the_binary() {
     assert_eq!(r["uncertainty"]["members"], 4);
     assert_eq!(r["statistics"]["n_points"], 1500);
     let tau = &r["parameters"]["tau_star_us"];
-    assert!(tau["stderr_members"].as_f64().unwrap() > tau["stderr"].as_f64().unwrap());
+    assert_eq!(tau["stderr_kind"], "members-jackknife");
+    assert!(tau["stderr"].as_f64().unwrap() > tau["stderr_classical"].as_f64().unwrap());
     assert!((tau["value"].as_f64().unwrap() - TAU).abs() < 3000.0);
+    // The legend a figure draws shows the jackknife, not the classical error.
+    let sigma = &r["parameters"]["sigma_us"];
+    let (jack, classical) = (
+        sigma["stderr"].as_f64().unwrap(),
+        sigma["stderr_classical"].as_f64().unwrap(),
+    );
+    let legend = FitResult::read(&out).unwrap().legend();
+    assert!(
+        legend.contains(&format!("± {} µs", short_number(jack))),
+        "{legend}"
+    );
+    assert!(!legend.contains(&short_number(classical)), "{legend}");
 
     // Member 0 alone.
     let keep: Vec<usize> = (0..t.len()).filter(|&i| m[i] == 0).collect();
@@ -161,7 +177,9 @@ fn member_tables_through_the_binary() {
     run(&["erfc", one.to_str().unwrap(), "-o", out1.to_str().unwrap()]).ok();
     let r1 = read_json(&out1);
     assert_eq!(r1["uncertainty"]["members"], 1);
-    assert!(r1["parameters"]["tau_star_us"]["stderr_members"].is_null());
+    let tau1 = &r1["parameters"]["tau_star_us"];
+    assert_eq!(tau1["stderr_kind"], "classical");
+    assert_eq!(tau1["stderr"], tau1["stderr_classical"]);
     assert!(
         r1["uncertainty"]["note"]
             .as_str()
@@ -246,13 +264,11 @@ fn kappa_tail_recovers_plateau_amplitude_and_exponent() {
     assert_eq!(r["statistics"]["n_points"], 1801);
     for (name, truth) in [("kappa_inf", kappa_inf), ("a", a), ("b", b)] {
         let p = &r["parameters"][name];
-        let (v, se) = (
-            p["value"].as_f64().unwrap(),
-            p["stderr_members"].as_f64().unwrap(),
-        );
+        let (v, se) = (p["value"].as_f64().unwrap(), p["stderr"].as_f64().unwrap());
+        assert_eq!(p["stderr_kind"], "members-jackknife", "{name}");
         eprintln!(
             "{name}: {v} ± {se} (classical {}) against {truth}",
-            p["stderr"]
+            p["stderr_classical"]
         );
         assert!(
             (v - truth).abs() < 3.0 * se,

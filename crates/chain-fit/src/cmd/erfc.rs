@@ -9,7 +9,8 @@ use chain_fit::models::{ModelChoice, erfc::DEFAULT_COLUMNS};
 /// quasi-equilibrium level v_b around τ* over σ (both in µs). The input is
 /// a `chain-analyze vmax` table, the whole run by default; of an ensemble
 /// (`member` column) the members' mean |v_max|(t) is fitted, with jackknife
-/// errors over the members (`stderr_members`) beside the classical ones.
+/// errors over the members as `stderr` (the classical ones beside them as
+/// `stderr_classical`).
 #[derive(Debug, clap::Args)]
 #[command(
     mut_arg("x", |a| a.default_value(DEFAULT_COLUMNS.0)),

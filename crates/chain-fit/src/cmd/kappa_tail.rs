@@ -12,7 +12,7 @@ use chain_fit::models::{
 /// plateau κ∞ as 1/t in the paper (b = 1). Only the late part is fitted:
 /// t ≥ --late-fraction × the last t (with --range, both apply). A table of
 /// several members is fitted through their mean, with jackknife errors
-/// over the members (`stderr_members`); successive points of a running
+/// over the members (`stderr`, kind `members-jackknife`); successive points of a running
 /// mean are correlated, so the classical errors of one member mean little.
 #[derive(Debug, clap::Args)]
 #[command(

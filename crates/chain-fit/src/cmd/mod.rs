@@ -6,12 +6,13 @@
 macro_rules! output_and_exit {
     () => {
         "\
-Output: one input → a JSON result (schema chain-fit/1: parameters with
-standard errors from s²(JᵀJ)⁻¹, R², residual std, points, range, solver
-status, provenance); several inputs, --group-by or --sweep → a Parquet
-table, one row per fit (docs/fit.md). `-` is stdin/stdout. An input with a
-`member` column is fitted through the members' mean, with jackknife
-errors over the members (stderr_members; docs/fit.md, Ensembles).
+Output: one input → a JSON result (schema chain-fit/2: parameters with
+their standard error, its kind and the classical s²(JᵀJ)⁻¹ one, R²,
+residual std, points, range, solver status, provenance); several inputs,
+--group-by or --sweep → a Parquet table, one row per fit (docs/fit.md).
+`-` is stdin/stdout. An input with a `member` column is fitted through the
+members' mean; its stderr is the jackknife over the members
+(stderr_kind members-jackknife; docs/fit.md, Ensembles).
 
 Exit status: 0 converged; 1 bad input or failed fit (one line on stderr);
 2 bad command line; 3 a fit did not converge (result still written)."

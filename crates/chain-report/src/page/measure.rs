@@ -12,9 +12,10 @@
 //! number that carries no standard error (nothing to judge the distance by).
 //!
 //! The standard error is the one the input carries: a chain-fit result's
-//! `stderr_members` (jackknife over an ensemble's members) where it has one,
-//! else its classical `stderr` (which assumes independent residuals: for one
-//! chaotic run, optimistic); an analysis table's `across_members/FIELD/sem`
+//! `stderr`, the jackknife over an ensemble's members where its
+//! `stderr_kind` says so (a `chain-fit/1` file's `stderr_members`), else
+//! the classical one (which assumes independent residuals: for one chaotic
+//! run, optimistic); an analysis table's `across_members/FIELD/sem`
 //! (over K members). Each value on the page says which it is.
 //!
 //! ```
@@ -121,7 +122,8 @@ pub enum Outcome {
 /// Where a standard error comes from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ErrorKind {
-    /// A fit's jackknife over an ensemble's members (`stderr_members`); the
+    /// A fit's jackknife over an ensemble's members (`stderr` of kind
+    /// `members-jackknife`; `stderr_members` in `chain-fit/1`); the
     /// classical one beside it, if the fit has it.
     Jackknife {
         members: Option<u64>,
@@ -447,7 +449,8 @@ fn pointer_of(spec: &str) -> Option<&str> {
 }
 
 /// The standard error the input carries for the value at `value_spec`, and
-/// its kind: a fit's `…/stderr_members` (jackknife) or `…/stderr` beside
+/// its kind: a fit's `…/stderr` (the jackknife where `…/stderr_kind` says
+/// so, or a `chain-fit/1` file's `…/stderr_members`) beside
 /// `…/value`; an analysis result's `/across_members/FIELD/sem`. With
 /// `stderr_spec` given, that (upgraded to the jackknife sibling of a
 /// `…/stderr` where the fit has one).
@@ -457,7 +460,26 @@ fn uncertainty(
     stderr_spec: Option<&str>,
 ) -> std::result::Result<(Option<f64>, Option<ErrorKind>), String> {
     let members = count_at(source, "/uncertainty/members");
+    // chain-fit/2: `stderr` is the jackknife when `stderr_kind` says so,
+    // the classical one beside it; chain-fit/1: `stderr_members` beside the
+    // classical `stderr`.
     let jackknife = |base: &str| {
+        let kind = source
+            .result
+            .as_ref()
+            .and_then(|r| r.pointer(&format!("{base}/stderr_kind")))
+            .and_then(Value::as_str);
+        if kind == Some("members-jackknife") {
+            return at(source, &format!("{base}/stderr")).map(|e| {
+                (
+                    Some(e),
+                    Some(ErrorKind::Jackknife {
+                        members,
+                        classical: at(source, &format!("{base}/stderr_classical")),
+                    }),
+                )
+            });
+        }
         at(source, &format!("{base}/stderr_members")).map(|e| {
             (
                 Some(e),
@@ -707,14 +729,20 @@ mod tests {
             json!({"parameters": {"b": {"value": 0.39, "stderr": 0.002, "stderr_members": 0.02}},
                              "uncertainty": {"method": "jackknife", "members": 32}}),
         );
-        for stderr in [None, Some("/parameters/b/stderr")] {
-            let (e, kind) = uncertainty(&fit, "/parameters/b/value", stderr).unwrap();
-            assert_eq!(e, Some(0.02));
-            let kind = kind.unwrap();
-            assert_eq!(
-                kind.label(),
-                "jackknife s.e. over 32 members; classical s.e. 0.002"
-            );
+        // chain-fit/2: the same errors under their new names.
+        let fit2 = src(json!({"parameters": {"b": {"value": 0.39, "stderr": 0.02,
+                                   "stderr_kind": "members-jackknife", "stderr_classical": 0.002}},
+                              "uncertainty": {"method": "jackknife", "members": 32}}));
+        for fit in [&fit, &fit2] {
+            for stderr in [None, Some("/parameters/b/stderr")] {
+                let (e, kind) = uncertainty(fit, "/parameters/b/value", stderr).unwrap();
+                assert_eq!(e, Some(0.02));
+                let kind = kind.unwrap();
+                assert_eq!(
+                    kind.label(),
+                    "jackknife s.e. over 32 members; classical s.e. 0.002"
+                );
+            }
         }
         // A fit of one series: classical, and labelled so.
         let fit = src(json!({"parameters": {"b": {"value": 0.39, "stderr": 0.002}}}));
