@@ -169,7 +169,13 @@ fn fit_core(
         .as_ref()
         .map(|e| e.iter().map(|e| 1.0 / e).collect());
     let w = weights.as_deref();
-    let sol = solver::solve(model, &prepared, w, &starts, &opts.solver).map_err(solver_err)?;
+    // A straight line in the fit space is solved exactly; the solver (and
+    // its starts) only for the rest.
+    let closed = model.closed_form(&prepared, w);
+    let sol = match &closed {
+        Some(c) => solver::Solution::closed_form(c.params.clone()),
+        None => solver::solve(model, &prepared, w, &starts, &opts.solver).map_err(solver_err)?,
+    };
     let mut p = sol.params.clone();
     model.canonical(&mut p);
     if p.iter().any(|v| !v.is_finite()) {
@@ -179,7 +185,9 @@ fn fit_core(
     }
     let at =
         at_solution(model, &prepared, w, &sol, &p, want_curve, names.len()).map_err(solver_err)?;
-    let errors = covariance(&at, prepared.err.is_some(), &names, &p).map_err(solver_err)?;
+    let inverse = closed.map(|c| c.inverse_normal);
+    let errors =
+        covariance(&at, inverse, prepared.err.is_some(), &names, &p).map_err(solver_err)?;
     let kind = errors.kind();
     let parameters = parameter_values(&specs, &p, &errors.se, kind);
     let derived = derived_values(model, &p, &errors.cov, &names, kind).map_err(solver_err)?;
@@ -312,23 +320,31 @@ impl Errors {
 }
 
 /// (JᵀWJ)⁻¹: as it stands when errors were given (the errors taken as
-/// exact), else scaled by the residual variance.
+/// exact), else scaled by the residual variance. `inverse`: (JᵀWJ)⁻¹ of a
+/// closed-form solution, in centred terms; else JᵀWJ at the solution is
+/// inverted.
 fn covariance(
     at: &AtSolution,
+    inverse: Option<Vec<Vec<f64>>>,
     weighted: bool,
     names: &[String],
     p: &[f64],
 ) -> std::result::Result<Errors, String> {
     let m = names.len();
-    let jtj: Vec<Vec<f64>> = (0..m)
-        .map(|a| at.sums.h[a * m..(a + 1) * m].to_vec())
-        .collect();
-    let inv = invert_spd(&jtj).ok_or_else(|| {
-        format!(
-            "the parameters are not identifiable: JᵀJ is singular at the solution {}",
-            fmt_params(names, p)
-        )
-    })?;
+    let inv = match inverse {
+        Some(inv) => inv,
+        None => {
+            let jtj: Vec<Vec<f64>> = (0..m)
+                .map(|a| at.sums.h[a * m..(a + 1) * m].to_vec())
+                .collect();
+            invert_spd(&jtj).ok_or_else(|| {
+                format!(
+                    "the parameters are not identifiable: JᵀJ is singular at the solution {}",
+                    fmt_params(names, p)
+                )
+            })?
+        }
+    };
     let (cov_scale, uncertainty, chi_squared) = if weighted {
         (
             1.0,

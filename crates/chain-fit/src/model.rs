@@ -90,6 +90,13 @@ pub trait Model {
     /// Starting values derived from the (prepared) data, most trusted
     /// first; the solver is run from each and the lowest cost wins.
     fn starts(&self, data: &Data) -> Result<Vec<Start>>;
+    /// The least-squares solution in closed form, for a model that is a
+    /// straight line in its fit space (`line`, `powerlaw` in log space):
+    /// then the solver is not run ([`crate::solver::closed`]). `w` is
+    /// 1/err of a weighted fit. `None` (the default): solve iteratively.
+    fn closed_form(&self, _data: &Data, _w: Option<&[f64]>) -> Option<crate::solver::ClosedForm> {
+        None
+    }
     /// Typical size of each parameter, for the scaled variables the solver
     /// works in (p = p_start + scale ⊙ q).
     fn scales(&self, data: &Data, start: &[f64]) -> Vec<f64>;

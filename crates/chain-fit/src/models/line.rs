@@ -112,4 +112,7 @@ impl Model for Line {
         let (span, ys) = span_and_scale(data);
         vec![ys, ys / span]
     }
+    fn closed_form(&self, data: &Data, w: Option<&[f64]>) -> Option<crate::solver::ClosedForm> {
+        crate::solver::straight_line(&data.x, &data.y, w)
+    }
 }

@@ -151,6 +151,14 @@ impl Model for PowerLaw {
             ],
         }
     }
+    /// In log space the model is the line log10 y = log10_a + b·log10 x:
+    /// solved in closed form. In linear space it is not linear in b.
+    fn closed_form(&self, data: &Data, w: Option<&[f64]>) -> Option<crate::solver::ClosedForm> {
+        match self.space {
+            Space::Log => crate::solver::straight_line(&data.x, &data.y, w),
+            Space::Linear => None,
+        }
+    }
     fn derived(&self, p: &[f64], cov: &[Vec<f64>]) -> Vec<Derived> {
         match self.space {
             Space::Log => {

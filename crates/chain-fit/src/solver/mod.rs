@@ -35,11 +35,13 @@
 //! or when the parameters **diverge** (|q| > 1e10 scale units): a bad start
 //! costs a few dozen evaluations, not hundreds.
 
+pub mod closed;
 mod coarse;
 mod lm;
 mod multistart;
 mod sums;
 
+pub use closed::{ClosedForm, straight_line};
 pub use coarse::{COARSE_ABOVE, COARSE_BINS, SAME_OPTIMUM, coarsen};
 pub use lm::{LevenbergMarquardt, Lsq};
 pub use multistart::{solve, solve_from};
@@ -150,6 +152,37 @@ pub struct Solution {
 }
 
 impl Solution {
+    /// The report of a solution in closed form ([`closed`]): converged, no
+    /// iterations, one "start" named `closed-form` at the solution.
+    pub fn closed_form(params: Vec<f64>) -> Solution {
+        let termination = closed::CLOSED_FORM_TERMINATION.to_owned();
+        Solution {
+            params: params.clone(),
+            cost: f64::NAN,
+            converged: true,
+            termination: termination.clone(),
+            iterations: 0,
+            evaluations: 0,
+            start: params.clone(),
+            chosen: 0,
+            sums: None,
+            starts: vec![StartReport {
+                name: closed::CLOSED_FORM_START.into(),
+                start: params.clone(),
+                params,
+                cost: f64::NAN,
+                converged: true,
+                outcome: "converged".into(),
+                termination,
+                iterations: 0,
+                evaluations: 0,
+                coarse: None,
+                same_as: None,
+                sums: None,
+            }],
+        }
+    }
+
     /// Iterations over every start.
     pub fn total_iterations(&self) -> u64 {
         self.starts.iter().map(|s| s.iterations).sum()
