@@ -598,17 +598,15 @@ impl TableReader {
             .map_err(|_| Error::Column {
                 path: self.name.clone(),
                 column: column.into(),
-                problem: format!(
-                    "missing (expected {expected}); the file has: {}",
-                    clip(
-                        &self
-                            .schema()
-                            .fields()
-                            .iter()
-                            .map(|f| f.name().as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
+                problem: crate::tables::missing_column(
+                    &self.metadata,
+                    expected,
+                    &self
+                        .schema()
+                        .fields()
+                        .iter()
+                        .map(|f| f.name().as_str())
+                        .collect::<Vec<_>>(),
                 ),
             })
     }

@@ -674,6 +674,129 @@ pub const ALL: &[crate::TableSpec] = &[
     ergodicity::SPEC,
 ];
 
+/// What kind of file a table is, from its own stage records (the last
+/// entry of `chain.stages`), in words for an error: "a fluctuation table
+/// (chain-analyze fluctuation)", "an ensemble table (chain-analyze
+/// ensemble)", "a trajectory (chain-sim run)", "a chain-fit collect table".
+/// `None` when the file records no stage (or an unreadable one): then
+/// nothing is claimed about it.
+pub fn kind_of(metadata: &std::collections::BTreeMap<String, String>) -> Option<String> {
+    let stages: Vec<crate::StageRecord> =
+        serde_json::from_str(metadata.get(crate::provenance::STAGES_KEY)?).ok()?;
+    let last = stages.last()?;
+    let (tool, stage) = (last.tool.name.as_str(), crate::clip(&last.stage));
+    Some(match tool {
+        "chain-sim" => format!("a trajectory ({tool} {stage})"),
+        "chain-analyze" => {
+            let article = if stage.starts_with(['a', 'e', 'i', 'o', 'u']) {
+                "an"
+            } else {
+                "a"
+            };
+            format!("{article} {stage} table ({tool} {stage})")
+        }
+        _ => format!("a {} {stage} table", crate::clip(tool)),
+    })
+}
+
+/// The problem of a column a reader needs and the file lacks. A file whose
+/// stage records say what it is is named as that kind first — "missing
+/// (expected Float64); the file is a fluctuation table (chain-analyze
+/// fluctuation): window, t_start_us, …" — so that a table of the wrong
+/// kind (`summary`, which reads a trajectory, given a fluctuation table)
+/// reads as that, not as a broken file; its columns follow, cut short
+/// enough that the kind survives the 200-character error line. Otherwise
+/// "missing (expected …); the file has: COLUMNS".
+pub fn missing_column(
+    metadata: &std::collections::BTreeMap<String, String>,
+    expected: &str,
+    columns: &[&str],
+) -> String {
+    let all = columns.join(", ");
+    match kind_of(metadata) {
+        Some(kind) => {
+            const ROOM: usize = 40;
+            let listed = if all.chars().count() <= ROOM {
+                all
+            } else {
+                let cut: String = all.chars().take(ROOM).collect();
+                let cut = cut.rsplit_once(", ").map_or(cut.as_str(), |(head, _)| head);
+                format!("{cut}, …")
+            };
+            format!("missing (expected {expected}); the file is {kind}: {listed}")
+        }
+        None => format!(
+            "missing (expected {expected}); the file has: {}",
+            crate::clip(&all)
+        ),
+    }
+}
+
+#[cfg(test)]
+mod kind_tests {
+    use super::*;
+
+    fn with_stages(stages: &[(&str, &str)]) -> std::collections::BTreeMap<String, String> {
+        let records: Vec<crate::StageRecord> = stages
+            .iter()
+            .map(|(tool, stage)| crate::StageRecord {
+                tool: crate::ToolInfo::new(tool, "0.1.0"),
+                stage: (*stage).into(),
+                input: "in.parquet".into(),
+                parameters: serde_json::json!({}),
+            })
+            .collect();
+        [(
+            crate::STAGES_KEY.to_owned(),
+            serde_json::to_string(&records).unwrap(),
+        )]
+        .into()
+    }
+
+    /// The last stage names the kind; no stage (or a broken record)
+    /// claims nothing.
+    #[test]
+    fn kinds_from_the_last_stage() {
+        let fl = with_stages(&[("chain-sim", "run"), ("chain-analyze", "fluctuation")]);
+        assert_eq!(
+            kind_of(&fl).as_deref(),
+            Some("a fluctuation table (chain-analyze fluctuation)")
+        );
+        let columns = [
+            "window",
+            "t_start_us",
+            "t_end_us",
+            "member",
+            "samples",
+            "sigma_k",
+            "kappa",
+        ];
+        assert_eq!(
+            missing_column(&fl, "Float64", &columns),
+            "missing (expected Float64); the file is a fluctuation table (chain-analyze \
+             fluctuation): window, t_start_us, t_end_us, member, …"
+        );
+        let ens = with_stages(&[("chain-analyze", "vmax"), ("chain-analyze", "ensemble")]);
+        assert_eq!(
+            kind_of(&ens).as_deref(),
+            Some("an ensemble table (chain-analyze ensemble)")
+        );
+        let traj = with_stages(&[("chain-sim", "run")]);
+        assert_eq!(
+            kind_of(&traj).as_deref(),
+            Some("a trajectory (chain-sim run)")
+        );
+        let col = with_stages(&[("chain-fit", "collect")]);
+        assert_eq!(kind_of(&col).as_deref(), Some("a chain-fit collect table"));
+        assert_eq!(
+            missing_column(&Default::default(), "a number", &["t_us", "y"]),
+            "missing (expected a number); the file has: t_us, y"
+        );
+        let broken = [(crate::STAGES_KEY.to_owned(), "[1]".to_owned())].into();
+        assert_eq!(kind_of(&broken), None);
+    }
+}
+
 /// The spread of one numeric result field over the members of an ensemble.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Spread {
