@@ -72,6 +72,22 @@ const TOKENS: [&str; 15] = [
     "table:", "xcol:", "ycol:", "errcol:", "theory:",
 ];
 
+/// A `label:` names the file right after it (other tokens for that file,
+/// `x:` … `errcol:`, may stand between). One followed by something it
+/// cannot name — `fit:` (a fit carries its run's label), `slope:`,
+/// `theory:`, `table:`, `panel:`, another `label:` or the end — would be
+/// dropped without a word: it is an error naming both.
+fn misplaced_label(label: &Option<String>, next: &str) -> Result<()> {
+    match label {
+        Some(l) => Err(Error::usage(format!(
+            "`label:{}` is followed by {}: a label names the file right after it",
+            chain_io::clip(l),
+            next
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Splits ITEMS into panels. An item starting with `./` is always a file.
 pub fn parse_items(items: &[String]) -> Result<Vec<PanelItems>> {
     let mut panels: Vec<PanelItems> = Vec::new();
@@ -85,6 +101,12 @@ pub fn parse_items(items: &[String]) -> Result<Vec<PanelItems>> {
             Some((k, r)) if TOKENS.contains(&format!("{k}:").as_str()) => (k, r),
             _ => ("", item.as_str()),
         };
+        if matches!(
+            key,
+            "panel" | "label" | "fit" | "slope" | "theory" | "table"
+        ) {
+            misplaced_label(&label, &format!("`{}`", chain_io::clip(item)))?;
+        }
         match key {
             "panel" => {
                 if started {
@@ -150,6 +172,7 @@ pub fn parse_items(items: &[String]) -> Result<Vec<PanelItems>> {
             }
         }
     }
+    misplaced_label(&label, "no file")?;
     if started || !cur.entries.is_empty() {
         panels.push(cur);
     }
@@ -208,6 +231,33 @@ mod tests {
         ));
         assert!(parse_items(&s(&["a", "theory:kappa"])).is_err());
         assert!(parse_items(&s(&["panel:x"])).is_err());
+    }
+
+    /// A `label:` that names no file is an error naming it and what
+    /// followed, not dropped: before `fit:`, another label, a new panel or
+    /// the end; tokens for the same file may stand between.
+    #[test]
+    fn misplaced_labels_are_errors() {
+        for (items, next) in [
+            (
+                &["label:steel", "fit:f.json", "a.parquet"][..],
+                "`fit:f.json`",
+            ),
+            (
+                &["label:steel", "label:rubber", "a.parquet"][..],
+                "`label:rubber`",
+            ),
+            (
+                &["a.parquet", "label:steel", "panel:b", "b.parquet"][..],
+                "`panel:b`",
+            ),
+            (&["a.parquet", "label:steel"][..], "no file"),
+        ] {
+            let e = parse_items(&s(items)).unwrap_err().to_string();
+            assert!(e.contains("`label:") && e.contains(next), "{items:?}: {e}");
+        }
+        let ok = parse_items(&s(&["label:steel", "x:n", "a.parquet", "fit:f.json"])).unwrap();
+        assert!(matches!(&ok[0].entries[0], Entry::File { label: Some(l), .. } if l == "steel"));
     }
 
     #[test]

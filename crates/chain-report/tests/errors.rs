@@ -44,6 +44,9 @@ fn bad_input_is_one_line() {
             "t_us",
             "--y-col",
             "ke_norm",
+            // One grain's line: a ke-density table holds every grain at each t.
+            "--grain",
+            "1",
             s(&p),
             &format!("fit:{}", s(&not_fit)),
         ])

@@ -48,6 +48,10 @@ pub struct Args {
     /// What a bin holding several samples shows.
     #[arg(long, value_enum, default_value_t = Agg::Max)]
     pub agg: Agg,
+    /// Of a per-member table (`member` column), draw member M: required
+    /// there (one heatmap shows one run).
+    #[arg(long, value_name = "M")]
+    pub member: Option<u32>,
     /// Unit of the time axis.
     #[arg(long, value_enum, default_value_t = TimeUnit::Ms)]
     pub time_unit: TimeUnit,
@@ -97,6 +101,7 @@ pub fn run(a: Args) -> Result<()> {
         },
         bins: a.bins,
         agg: a.agg,
+        member: a.member,
         time_unit: a.time_unit,
         t_min_us: a.t_min_us,
         t_max_us: a.t_max_us,

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use chain_report::Result;
 use chain_report::figure::Written;
 use chain_report::items::{Entry, parse_items};
-use chain_report::plot::lines::{LineKind, LineOptions, Lines};
+use chain_report::plot::lines::{LineKind, LineOptions, Lines, Members};
 use chain_report::plot::points::{PointKind, PointOptions, Points};
 use chain_report::plot::{self, Axes, FigureOptions, Scale, parse_range};
 use chain_report::source::LabelFrom;
@@ -156,6 +156,21 @@ pub struct LineArgs {
     /// Divide each table's y by its run's kick speed v0.
     #[arg(long)]
     pub y_over_kick: bool,
+    /// Of a per-member table (`member` column), draw member M only.
+    #[arg(long, value_name = "M", conflicts_with_all = ["mean", "members"])]
+    pub member: Option<u32>,
+    /// Of a per-member table, draw the members' mean with a band of ± 1
+    /// standard deviation across them (series' default).
+    #[arg(long, conflicts_with = "members")]
+    pub mean: bool,
+    /// Of a per-member table, draw one line per member. Without --member,
+    /// --mean or --members a per-member table is refused (series: --mean).
+    #[arg(long)]
+    pub members: bool,
+    /// Of a table with one row per grain at each x (ke-density), draw
+    /// grain G (required there).
+    #[arg(long, value_name = "G")]
+    pub grain: Option<u32>,
     #[command(flatten)]
     pub axes: AxisArgs,
 }
@@ -175,6 +190,13 @@ impl LineArgs {
                 band_col: self.band_col,
                 x_over_clock: self.x_over_clock,
                 y_over_kick: self.y_over_kick,
+                members: match (self.member, self.mean, self.members) {
+                    (Some(m), _, _) => Some(Members::One(m)),
+                    (None, true, _) => Some(Members::Mean),
+                    (None, false, true) => Some(Members::Each),
+                    (None, false, false) => None,
+                },
+                grain: self.grain,
             },
         };
         plot::write(&plot, &self.items, &self.fig.options()).map(|_| ())

@@ -51,6 +51,10 @@ pub struct HeatmapPlot {
     /// Time bins per panel (at most one per sample).
     pub bins: usize,
     pub agg: Agg,
+    /// The member of a per-member table (`--member M`): required there (a
+    /// heatmap of every member's rows would silently take the maximum or
+    /// the mean over members in each cell).
+    pub member: Option<u32>,
     pub time_unit: TimeUnit,
     /// Start of the time axis in µs: none, one for all panels, or one per panel.
     pub t_min_us: Vec<f64>,
@@ -72,6 +76,7 @@ impl Default for HeatmapPlot {
             columns: HeatColumns::default(),
             bins: 600,
             agg: Agg::Max,
+            member: None,
             time_unit: TimeUnit::Ms,
             t_min_us: Vec::new(),
             t_max_us: Vec::new(),
@@ -151,6 +156,7 @@ impl Plot for HeatmapPlot {
                 t_min,
                 t_max,
                 self.agg,
+                self.member,
             )?;
             panel.title = title
                 .clone()
@@ -200,6 +206,9 @@ impl Plot for HeatmapPlot {
     }
 }
 
+/// The ensemble's member column (`chain_io::tables`' spelling).
+const MEMBER_COLUMN: &str = "member";
+
 /// The largest grain index (in magnitude) a heatmap reads.
 const MAX_GRAIN: f64 = 1e9;
 /// The most cells (grains × time bins) of one panel.
@@ -214,8 +223,9 @@ pub fn load_panel(
     t_min: Option<f64>,
     t_max: Option<f64>,
     agg: Agg,
+    member: Option<u32>,
 ) -> Result<(Source, HeatPanel)> {
-    let names = [cols.t.as_str(), cols.grain.as_str(), cols.value.as_str()];
+    let mut names = vec![cols.t.as_str(), cols.grain.as_str(), cols.value.as_str()];
     if path.as_os_str() == "-" {
         return Err(Error::input(
             path,
@@ -226,12 +236,28 @@ pub fn load_panel(
     let reader = open_table(path)?;
     let source = Source::from_reader(&reader)?;
     reader.require_numeric(&names)?;
+    // An ensemble's table: the member column read too, one member kept.
+    let has_member =
+        reader.schema().field_with_name(MEMBER_COLUMN).is_ok() && !names.contains(&MEMBER_COLUMN);
+    if has_member {
+        names.push(MEMBER_COLUMN);
+    } else if let Some(m) = member {
+        return Err(Error::usage(format!(
+            "--member {m}: {} has no `member` column (one run)",
+            crate::error::show_path(path)
+        )));
+    }
+    let pass1: Vec<&str> = [names[0], names[1]]
+        .into_iter()
+        .chain(has_member.then_some(MEMBER_COLUMN))
+        .collect();
+    let mut members: Vec<u32> = Vec::new();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut g0, mut g1) = (i64::MAX, i64::MIN);
     let mut distinct = 0usize;
     let mut last = f64::NAN;
     let mut row = 0usize;
-    reader.for_each_f64_batch(&names[..2], NullPolicy::Refuse, |c| {
+    reader.for_each_f64_batch(&pass1, NullPolicy::Refuse, |c| {
         check_column(path, &cols.t, &c[0], row)?;
         for (i, &g) in c[1].iter().enumerate() {
             if !(g.is_finite() && g.fract() == 0.0 && g.abs() <= MAX_GRAIN) {
@@ -243,7 +269,16 @@ pub fn load_panel(
             }
         }
         row += c[0].len();
-        for (&t, &g) in c[0].iter().zip(&c[1]) {
+        for (i, (&t, &g)) in c[0].iter().zip(&c[1]).enumerate() {
+            if has_member {
+                let m = c[2][i] as u32;
+                if !members.contains(&m) {
+                    members.push(m);
+                }
+                if member.is_some_and(|want| want != m) {
+                    continue;
+                }
+            }
             if t_min.is_some_and(|m| t < m) || t_max.is_some_and(|m| t > m) {
                 continue;
             }
@@ -258,6 +293,23 @@ pub fn load_panel(
         }
         Ok(())
     })?;
+    if member.is_none() && members.len() > 1 {
+        return Err(Error::input(
+            path,
+            format!(
+                "a table of {} members: a heatmap draws one run; choose it with --member M",
+                members.len()
+            ),
+        ));
+    }
+    if let Some(m) = member
+        && !members.contains(&m)
+    {
+        return Err(Error::input(
+            path,
+            format!("--member {m}: no rows of member {m} in column `member`"),
+        ));
+    }
     if distinct == 0 {
         return Err(Error::input(
             path,
@@ -298,7 +350,10 @@ pub fn load_panel(
     open_table(path)?.for_each_f64_batch(&names, NullPolicy::Refuse, |c| {
         check_column(path, &cols.value, &c[2], row)?;
         row += c[2].len();
-        for ((&t, &g), &v) in c[0].iter().zip(&c[1]).zip(&c[2]) {
+        for (i, ((&t, &g), &v)) in c[0].iter().zip(&c[1]).zip(&c[2]).enumerate() {
+            if has_member && member.is_some_and(|want| c[3][i] as u32 != want) {
+                continue;
+            }
             let g = g as i64;
             if t < t0 || t > t1 || g < g0 || g > g1 {
                 continue;

@@ -97,10 +97,29 @@ pub fn check_fit(path: &Path, result: &FitResult) -> Result<()> {
     Ok(())
 }
 
+/// A curve of the panel as a fit of the same run finds it: the run's name,
+/// the curve's legend label and its colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunStyle {
+    pub run: String,
+    pub label: String,
+    pub color: usize,
+}
+
 /// Adds the overlays to a panel whose data series are in place. The fits'
 /// x is in the tables' units; the panel's is that times `x_factor` (a time
-/// unit).
-pub fn draw(panel: &mut Panel, overlays: &[Overlay], x_factor: f64) -> Result<()> {
+/// unit). A fit of one run carries that run's label: the label and colour
+/// of the panel's curve of the same run (`runs`, by `chain.run.name`), else
+/// the run's label from `label_from`, in black. A fit of many runs (a
+/// power law through a collect table: no run record) is black with its
+/// key numbers.
+pub fn draw(
+    panel: &mut Panel,
+    overlays: &[Overlay],
+    x_factor: f64,
+    runs: &[RunStyle],
+    label_from: crate::source::LabelFrom,
+) -> Result<()> {
     // Data extent (x in plotted units) of the non-overlay series.
     let data: Vec<(f64, f64)> = panel
         .series
@@ -140,10 +159,36 @@ pub fn draw(panel: &mut Panel, overlays: &[Overlay], x_factor: f64) -> Result<()
                     .zip(ys)
                     .filter(|&(x, y)| on_axis(x, panel.x_log) && on_axis(y, panel.y_log))
                     .unzip();
-                let mut s = Series::new(Some(result.legend()), xs, ys, Mark::Fit);
-                // Black, then dark grey: the palette's last two.
-                s.color = Some(7 - (fits % 2));
-                fits += 1;
+                let run = result.provenance.run.as_ref();
+                let same = run
+                    .and_then(|r| r.name.as_deref())
+                    .and_then(|name| runs.iter().find(|s| s.run == name));
+                let legend = match (same, run) {
+                    (Some(s), _) => format!("{}: {}", s.label, result.legend()),
+                    (None, Some(r)) => {
+                        let source = chain_io::pick::Source::from_parts(
+                            &path.display().to_string(),
+                            Some(r.clone()),
+                            None,
+                        );
+                        format!(
+                            "{}: {}",
+                            crate::source::label(&source, label_from),
+                            result.legend()
+                        )
+                    }
+                    (None, None) => result.legend(),
+                };
+                let mut s = Series::new(Some(legend), xs, ys, Mark::Fit);
+                // The run's colour; else black, then dark grey (the
+                // palette's last two).
+                s.color = Some(match same {
+                    Some(s) => s.color,
+                    None => {
+                        fits += 1;
+                        7 - ((fits - 1) % 2)
+                    }
+                });
                 panel.series.push(s);
             }
             Overlay::Slope(b) => {
@@ -206,6 +251,7 @@ pub fn draw(panel: &mut Panel, overlays: &[Overlay], x_factor: f64) -> Result<()
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::source::LabelFrom;
 
     fn panel_with_points(xs: Vec<f64>) -> Panel {
         let ys = xs.iter().map(|n| 0.9 / n.sqrt()).collect();
@@ -222,7 +268,14 @@ mod tests {
     #[test]
     fn kappa_eq_is_drawn_at_the_whole_n_of_the_points() {
         let mut panel = panel_with_points(vec![10.0, 38.0, 320.0]);
-        draw(&mut panel, &[Overlay::Theory(Theory::KappaEq)], 1.0).unwrap();
+        draw(
+            &mut panel,
+            &[Overlay::Theory(Theory::KappaEq)],
+            1.0,
+            &[],
+            LabelFrom::Name,
+        )
+        .unwrap();
         let curve = panel.series.last().unwrap();
         assert_eq!(curve.x.first(), Some(&10.0));
         assert_eq!(curve.x.last(), Some(&320.0));
@@ -235,15 +288,78 @@ mod tests {
         assert_eq!(at(10.0), (8.0f64 / 100.0).sqrt());
         assert_eq!(at(320.0), (8.0f64 / 2890.0).sqrt());
         let mut short = panel_with_points(vec![10.0, 20.0, 38.0]);
-        draw(&mut short, &[Overlay::Theory(Theory::KappaEq)], 1.0).unwrap();
+        draw(
+            &mut short,
+            &[Overlay::Theory(Theory::KappaEq)],
+            1.0,
+            &[],
+            LabelFrom::Name,
+        )
+        .unwrap();
         let curve = short.series.last().unwrap();
         let at = |n: f64| curve.y[curve.x.iter().position(|&x| x == n).unwrap()];
         assert!((at(38.0) - 0.150_755).abs() < 1e-6);
     }
 
+    /// A fit of a run on the panel takes that curve's label and colour; a
+    /// fit of a run not on the panel its run's label, in black.
+    #[test]
+    fn fits_take_their_runs_label_and_colour() {
+        let x: Vec<f64> = (1..=10).map(f64::from).collect();
+        let y: Vec<f64> = x.iter().map(|v| 2.0 * v + 0.01 * (v * 3.0).sin()).collect();
+        let data = chain_fit::Data::new("t.parquet", x.clone(), y.clone());
+        let model = chain_fit::models::Line::new("t_us", "y_mm");
+        let mut result =
+            chain_fit::fit(&model, &data, "t_us", "y_mm", &Default::default()).unwrap();
+        let mut run = chain_io::RunRecord::synthetic(&[1.0; 3], &[1.0; 4], 1.0);
+        run.name = Some("steel".into());
+        result.provenance.run = Some(run);
+        let overlays = [Overlay::Fit {
+            path: "f.json".into(),
+            result: Box::new(result.clone()),
+        }];
+        let mut panel = Panel {
+            series: vec![Series::new(Some("soft walls".into()), x, y, Mark::Line)],
+            ..Panel::default()
+        };
+        let runs = [RunStyle {
+            run: "steel".into(),
+            label: "soft walls".into(),
+            color: 3,
+        }];
+        draw(&mut panel, &overlays, 1.0, &runs, LabelFrom::Name).unwrap();
+        let fit = panel.series.last().unwrap();
+        assert_eq!(fit.color, Some(3));
+        assert_eq!(
+            fit.label.as_deref(),
+            Some(format!("soft walls: {}", result.legend()).as_str())
+        );
+        let mut alone = Panel {
+            series: panel.series[..1].to_vec(),
+            ..Panel::default()
+        };
+        draw(&mut alone, &overlays, 1.0, &[], LabelFrom::Name).unwrap();
+        let fit = alone.series.last().unwrap();
+        assert_eq!(fit.color, Some(7));
+        assert!(
+            fit.label.as_deref().unwrap().starts_with("steel: "),
+            "{:?}",
+            fit.label
+        );
+    }
+
     #[test]
     fn kappa_eq_needs_chain_lengths_on_x() {
         let mut panel = panel_with_points(vec![0.01, 0.5]);
-        assert!(draw(&mut panel, &[Overlay::Theory(Theory::KappaEq)], 1.0).is_err());
+        assert!(
+            draw(
+                &mut panel,
+                &[Overlay::Theory(Theory::KappaEq)],
+                1.0,
+                &[],
+                LabelFrom::Name
+            )
+            .is_err()
+        );
     }
 }

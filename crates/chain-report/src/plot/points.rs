@@ -253,7 +253,7 @@ impl<K: PointKind> Plot for Points<K> {
                 s.color = Some(i);
                 panel.series.push(s);
             }
-            overlay::draw(&mut panel, &p.overlays, 1.0)?;
+            overlay::draw(&mut panel, &p.overlays, 1.0, &[], fig.label_from)?;
             panels.push(panel);
         }
         Ok(fig.xy_figure(panels))

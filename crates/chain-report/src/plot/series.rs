@@ -17,4 +17,5 @@ impl LineKind for Series {
     const SCALES: (Scale, Scale) = (Scale::Lin, Scale::Lin);
     const MARK: Mark = Mark::Line;
     const THIN: bool = true;
+    const MEAN_BY_DEFAULT: bool = true;
 }
