@@ -4,7 +4,7 @@
 //! R² included. The iterative solver these fits used before stopped up to
 //! 2·10⁻⁷ relative from it.
 //!
-//! The reference numbers were computed once, outside this crate, in exact
+//! The reference numbers (rounded to the nearest f64) were computed once, outside this crate, in exact
 //! rational arithmetic (Python's `fractions`) on the exact binary values
 //! of the inputs below, log10 in 60-digit decimal arithmetic:
 //! x̄, ȳ, Sxx = Σ(x − x̄)², Sxy = Σ(x − x̄)(y − ȳ), b = Sxy/Sxx,
@@ -41,28 +41,20 @@ fn line_equals_the_exact_least_squares_line() {
     close(
         "intercept",
         r.parameters["intercept"].value,
-        -9.684_990_736_596_735_416_64e4,
+        -96849.90736596736,
     );
-    close(
-        "slope",
-        r.parameters["slope"].value,
-        9.685_314_685_314_684_134_59e-2,
-    );
+    close("slope", r.parameters["slope"].value, 0.09685314685314685);
     close(
         "se intercept",
         r.parameters["intercept"].stderr,
-        6.376_908_878_033_445_447_08e3,
+        6376.908878033445,
     );
     close(
         "se slope",
         r.parameters["slope"].stderr,
-        6.376_891_341_572_757_237_06e-3,
+        0.006376891341572757,
     );
-    close(
-        "r2",
-        r.statistics.r_squared,
-        9.584_510_090_619_125_250_85e-1,
-    );
+    close("r2", r.statistics.r_squared, 0.9584510090619125);
     assert!(r.solver.converged);
     assert_eq!(r.solver.iterations, 0);
     assert_eq!(r.solver.starts[0].name, "closed-form");
@@ -81,32 +73,16 @@ fn log_space_powerlaw_equals_the_exact_line_in_log_log() {
         &FitOptions::default(),
     )
     .unwrap();
-    close(
-        "log10_a",
-        r.parameters["log10_a"].value,
-        3.291_663_657_758_498_038_84e-1,
-    );
-    close(
-        "b",
-        r.parameters["b"].value,
-        3.963_965_702_275_432_752_82e-1,
-    );
+    close("log10_a", r.parameters["log10_a"].value, 0.3291663657758498);
+    close("b", r.parameters["b"].value, 0.39639657022754327);
     close(
         "se log10_a",
         r.parameters["log10_a"].stderr,
-        9.283_358_361_088_683_072_68e-3,
+        0.009283358361088683,
     );
-    close(
-        "se b",
-        r.parameters["b"].stderr,
-        2.230_279_775_064_934_956_81e-3,
-    );
-    close(
-        "r2",
-        r.statistics.r_squared,
-        9.998_417_439_998_117_063_43e-1,
-    );
-    close("a", r.derived["a"].value, 2.133_862_178_078_102_815_80);
+    close("se b", r.parameters["b"].stderr, 0.002230279775064935);
+    close("r2", r.statistics.r_squared, 0.9998417439998117);
+    close("a", r.derived["a"].value, 2.1338621780781026);
     assert_eq!(r.solver.iterations, 0);
 }
 
