@@ -4,6 +4,7 @@
 #                     (out/report/index.html); QUICK=1: short runs, small sweeps (out-quick/)
 #   make fig1 ... fig10, make report   one figure, or the page
 #   make trajectory   the main job for now: simulate a paper preset to Parquet
+#   make install      the four tools into $(PREFIX)/bin (PREFIX=~/.local by default)
 #   make test         every test (what CI runs, through .ci/run)
 #   make bench        ns per grain-step against a C velocity-Verlet yardstick
 
@@ -34,7 +35,7 @@ LAUNCH ?=
 SRUN_FLAGS ?=
 SRUN = srun -N1 -n1 --exclusive --quiet --quit-on-interrupt --job-name=$(@F) $(SRUN_FLAGS)
 
-.PHONY: help build test fuzz bench bench-sim bench-analyze bench-fit trajectory clean sweep plan sweep-rules
+.PHONY: help build install test fuzz bench bench-sim bench-analyze bench-fit trajectory clean sweep plan sweep-rules
 .DEFAULT_GOAL := help
 
 help:
@@ -50,6 +51,7 @@ help:
 	@echo "make trajectory   simulate preset steel-n38-dw-19 (N=38 steel, rubber walls, 1 s) to $(OUT)/trajectories/"
 	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
 	@echo "make ens-NAME     an ensemble of any preset, MEMBERS (32) realisations in one run, to $(OUT)/ensembles/kK/"
+	@echo "make install      the four tools into PREFIX/bin (PREFIX=~/.local; put PREFIX/bin on PATH)"
 	@echo "make test         run every test (release build)"
 	@echo "make fuzz         every input surface fuzzed, FUZZ_CASES (10000) cases each from FUZZ_SEED (fixed; FUZZ_SEED=random explores)"
 	@echo "make bench        chain-sim against bench/baseline.c, chain-analyze on 10^8 rows, chain-fit erfc against scipy (bench-sim, bench-analyze, bench-fit)"
@@ -70,6 +72,19 @@ crate-sources = $(shell find $(1:%=crates/%) -name '*.rs' -o -name Cargo.toml -o
 LIB_CRATES := chain-physics chain-io
 
 build: $(BINARIES)
+
+# The four tools onto PATH: copied (not linked) into $(PREFIX)/bin, made
+# first if stale. PREFIX reaches the recipe only through the environment
+# (INSTALL_PREFIX), never pasted into shell text, so no character in it is
+# run; one holding a newline is refused.
+PREFIX ?= $(HOME)/.local
+install: export INSTALL_PREFIX := $(PREFIX)
+install: $(BINARIES)
+	@[[ -n "$$INSTALL_PREFIX" && "$$INSTALL_PREFIX" != *$$'\n'* ]] || { echo "make install: PREFIX must be a path without newlines" >&2; exit 2; }
+	@mkdir -p -- "$$INSTALL_PREFIX/bin"
+	@for t in $(TOOLS); do install -m 0755 -- "$(BIN)/$$t" "$$INSTALL_PREFIX/bin/$$t"; done
+	@printf 'installed %s into %s/bin\n' "$(TOOLS)" "$$INSTALL_PREFIX"
+	@case ":$$PATH:" in *":$$INSTALL_PREFIX/bin:"*) ;; *) printf 'add it to PATH: export PATH="%s/bin:$$PATH"\n' "$$INSTALL_PREFIX";; esac
 
 $(BIN)/chain-sim: $(call crate-sources,chain-sim $(LIB_CRATES)) data/materials.csv
 $(BIN)/chain-analyze: $(call crate-sources,chain-analyze $(LIB_CRATES))
