@@ -513,6 +513,23 @@ pub fn tool() -> ToolInfo {
     ToolInfo::new("chain-analyze", env!("CARGO_PKG_VERSION"))
 }
 
+/// This stage's record: analysis `name` with its resolved `parameters`
+/// reading `reader` (its input as named: `-` for stdin). One function for
+/// [`run_to_table`] and the fan-out (`crate::fanout`), so that both record
+/// the same.
+pub fn stage_record(
+    reader: &chain_io::TrajectoryReader,
+    name: &str,
+    parameters: serde_json::Value,
+) -> StageRecord {
+    StageRecord {
+        tool: tool(),
+        stage: name.to_owned(),
+        input: reader.name().display().to_string(),
+        parameters,
+    }
+}
+
 /// Feeds one frame to `analysis`, then hands its buffered rows to `write`
 /// once there are [`BATCH_ROWS`] of them.
 fn push_and_drain<A: Analysis + ?Sized>(
@@ -583,12 +600,7 @@ pub fn run_to_table<A: Analysis + ?Sized>(
     analysis: &mut A,
     target: &OutputTarget,
 ) -> Result<A::Results> {
-    let stage = StageRecord {
-        tool: tool(),
-        stage: analysis.name().to_owned(),
-        input: reader.name().display().to_string(),
-        parameters: analysis.parameters(),
-    };
+    let stage = stage_record(&reader, analysis.name(), analysis.parameters());
     let mut metadata = reader.table().carried_metadata(stage)?;
     let schema = analysis.rows().spec().schema();
     let mut writer = TableWriter::create(target, schema, derived_properties())?;

@@ -31,6 +31,7 @@
 //! | [`walls`] | grain–wall contact episodes, the ISW's dwell at the far wall | Sec. III (≈ 1600 µs at D_w = 19) |
 //! | [`ergodicity`] | Thirumalai–Mountain Ω(t), time against ensemble averages | Sec. III ("found to be ergodic") |
 //! | [`summary`] | the headline numbers as JSON | |
+//! | [`fanout`] | several analyses over one read of a trajectory (`many`) | |
 //! | [`ensemble`] | mean, std, sem over the members of any per-member table | |
 //!
 //! # Example
@@ -63,6 +64,7 @@ pub mod energy;
 pub mod ensemble;
 pub mod ergodicity;
 pub mod error;
+pub mod fanout;
 pub mod fluctuation;
 pub mod forces;
 pub mod impulse;

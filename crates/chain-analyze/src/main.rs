@@ -86,24 +86,26 @@ enum Command {
     Ensemble(cmd::ensemble::Args),
     Walls(cmd::walls::Args),
     Ergodicity(cmd::ergodicity::Args),
+    Many(cmd::many::Args),
 }
 
 fn main() -> ExitCode {
     let cli: Cli = chain_io::cli::parse("chain-analyze");
     let result = match cli.command {
-        Command::Energy(args) => cmd::energy::run(args),
-        Command::KeDensity(args) => cmd::ke_density::run(args),
-        Command::Vmax(args) => cmd::vmax::run(args),
-        Command::Fluctuation(args) => cmd::fluctuation::run(args),
-        Command::Velocities(args) => cmd::velocities::run(args),
-        Command::Contacts(args) => cmd::contacts::run(args),
-        Command::Forces(args) => cmd::forces::run(args),
-        Command::Impulse(args) => cmd::impulse::run(args),
-        Command::Spectrum(args) => cmd::spectrum::run(args),
+        Command::Energy(args) => cmd::run(args),
+        Command::KeDensity(args) => cmd::run(args),
+        Command::Vmax(args) => cmd::run(args),
+        Command::Fluctuation(args) => cmd::run(args),
+        Command::Velocities(args) => cmd::run(args),
+        Command::Contacts(args) => cmd::run(args),
+        Command::Forces(args) => cmd::run(args),
+        Command::Impulse(args) => cmd::run(args),
+        Command::Spectrum(args) => cmd::run(args),
         Command::Summary(args) => cmd::summary::run(args),
         Command::Ensemble(args) => cmd::ensemble::run(args),
-        Command::Walls(args) => cmd::walls::run(args),
-        Command::Ergodicity(args) => cmd::ergodicity::run(args),
+        Command::Walls(args) => cmd::run(args),
+        Command::Ergodicity(args) => cmd::run(args),
+        Command::Many(args) => cmd::many::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

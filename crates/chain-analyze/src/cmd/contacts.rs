@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::contacts::Contacts;
+use chain_io::TrajectoryReader;
 use chain_io::tables::contacts::SPEC;
 
 const PROSE: &str = "\
@@ -23,8 +25,14 @@ pub struct Args {
     range: super::Range,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    let range = args.range.spec(super::LAST_TENTH).resolve(&ctx)?;
-    args.io.write(reader, Contacts::new(&ctx, range))
+impl super::Single for Args {
+    const NAME: &'static str = "contacts";
+    type Analysis = Contacts;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Contacts> {
+        let range = self.range.spec(super::LAST_TENTH).resolve(ctx)?;
+        Ok(Contacts::new(ctx, range))
+    }
 }

@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::energy::Energy;
+use chain_io::TrajectoryReader;
 use chain_io::tables::energy::SPEC;
 
 const PROSE: &str = "\
@@ -22,7 +24,13 @@ pub struct Args {
     io: super::Io,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    args.io.write(reader, Energy::new(&ctx))
+impl super::Single for Args {
+    const NAME: &'static str = "energy";
+    type Analysis = Energy;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Energy> {
+        Ok(Energy::new(ctx))
+    }
 }

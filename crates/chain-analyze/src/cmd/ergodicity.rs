@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::ergodicity::{self, Ergodicity, Options};
+use chain_io::TrajectoryReader;
 use chain_io::tables::ergodicity::SPEC;
 
 const PROSE: &str = "\
@@ -74,20 +76,26 @@ enum Energy {
     Kinetic,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    ctx.require_plain("ergodicity (local energies with the walls at 0)")?;
-    let opts = Options {
-        from_us: args.from_us,
-        fit_fraction: args.fit_fraction,
-        late_fraction: args.late_fraction,
-        min_r2: args.min_r2,
-        max_z: args.max_z,
-        snapshots: args.snapshots,
-        energy: match args.energy {
-            Energy::Total => ergodicity::GrainEnergy::Total,
-            Energy::Kinetic => ergodicity::GrainEnergy::Kinetic,
-        },
-    };
-    args.io.write(reader, Ergodicity::new(&ctx, opts)?)
+impl super::Single for Args {
+    const NAME: &'static str = "ergodicity";
+    type Analysis = Ergodicity;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Ergodicity> {
+        ctx.require_plain("ergodicity (local energies with the walls at 0)")?;
+        let opts = Options {
+            from_us: self.from_us,
+            fit_fraction: self.fit_fraction,
+            late_fraction: self.late_fraction,
+            min_r2: self.min_r2,
+            max_z: self.max_z,
+            snapshots: self.snapshots,
+            energy: match self.energy {
+                Energy::Total => ergodicity::GrainEnergy::Total,
+                Energy::Kinetic => ergodicity::GrainEnergy::Kinetic,
+            },
+        };
+        Ergodicity::new(ctx, opts)
+    }
 }

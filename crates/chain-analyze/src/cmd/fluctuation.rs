@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::fluctuation::Fluctuation;
+use chain_io::TrajectoryReader;
 use chain_io::tables::fluctuation::SPEC;
 
 const PROSE: &str = "\
@@ -47,8 +49,13 @@ pub struct Args {
     late_fraction: f64,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    let analysis = Fluctuation::new(&ctx, args.tau_us)?.late_fraction(&ctx, args.late_fraction)?;
-    args.io.write(reader, analysis)
+impl super::Single for Args {
+    const NAME: &'static str = "fluctuation";
+    type Analysis = Fluctuation;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Fluctuation> {
+        Fluctuation::new(ctx, self.tau_us)?.late_fraction(ctx, self.late_fraction)
+    }
 }

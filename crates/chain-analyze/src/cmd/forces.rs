@@ -1,6 +1,8 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::forces::{Forces, parse_contacts};
 use chain_analyze::{Error, RangeSpec};
+use chain_io::TrajectoryReader;
 use chain_io::tables::forces::SPEC;
 
 const PROSE: &str = "\
@@ -35,18 +37,24 @@ pub struct Args {
     contacts: Option<String>,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    let range = args.range.spec(RangeSpec::Whole).resolve(&ctx)?;
-    let contacts = match &args.contacts {
-        None => (0..=ctx.chain.len() as u32).collect(),
-        Some(text) => parse_contacts(text).ok_or_else(|| Error::Option {
-            option: "--contacts".into(),
-            problem: format!(
-                "`{}`: expected contacts and ranges such as 0,19-21,38",
-                chain_io::clip(text)
-            ),
-        })?,
-    };
-    args.io.write(reader, Forces::new(&ctx, range, contacts)?)
+impl super::Single for Args {
+    const NAME: &'static str = "forces";
+    type Analysis = Forces;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Forces> {
+        let range = self.range.spec(RangeSpec::Whole).resolve(ctx)?;
+        let contacts = match &self.contacts {
+            None => (0..=ctx.chain.len() as u32).collect(),
+            Some(text) => parse_contacts(text).ok_or_else(|| Error::Option {
+                option: "--contacts".into(),
+                problem: format!(
+                    "`{}`: expected contacts and ranges such as 0,19-21,38",
+                    chain_io::clip(text)
+                ),
+            })?,
+        };
+        Forces::new(ctx, range, contacts)
+    }
 }

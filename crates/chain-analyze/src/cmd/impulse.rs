@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::impulse::Impulse;
+use chain_io::TrajectoryReader;
 use chain_io::tables::impulse::SPEC;
 
 const PROSE: &str = "\
@@ -27,9 +29,15 @@ pub struct Args {
     range: super::Range,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    ctx.require_hertz("impulse (⟨δ^{3/2}⟩ from the Hertz force)")?;
-    let range = args.range.spec(super::LAST_TENTH).resolve(&ctx)?;
-    args.io.write(reader, Impulse::new(&ctx, range))
+impl super::Single for Args {
+    const NAME: &'static str = "impulse";
+    type Analysis = Impulse;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Impulse> {
+        ctx.require_hertz("impulse (⟨δ^{3/2}⟩ from the Hertz force)")?;
+        let range = self.range.spec(super::LAST_TENTH).resolve(ctx)?;
+        Ok(Impulse::new(ctx, range))
+    }
 }

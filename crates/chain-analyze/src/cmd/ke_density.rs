@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::ke_density::{KeDensity, Normalize};
+use chain_io::TrajectoryReader;
 use chain_io::tables::ke_density::SPEC;
 
 const PROSE: &str = "\
@@ -47,8 +49,13 @@ pub struct Args {
     stride: u64,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    let analysis = KeDensity::new(&ctx, args.normalize.into(), args.stride)?;
-    args.io.write(reader, analysis)
+impl super::Single for Args {
+    const NAME: &'static str = "ke-density";
+    type Analysis = KeDensity;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<KeDensity> {
+        KeDensity::new(ctx, self.normalize.into(), self.stride)
+    }
 }

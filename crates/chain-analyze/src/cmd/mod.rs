@@ -1,6 +1,8 @@
 //! One file per subcommand, each with its usage text and worked examples;
 //! here what they share: the input/output pair, the time range, opening a
-//! trajectory and writing an analysis' table.
+//! trajectory and writing an analysis' table, and [`Single`], how each
+//! analysis' arguments build its analysis (for its own subcommand and for
+//! `many`, which runs several over one read).
 
 pub mod contacts;
 pub mod energy;
@@ -10,6 +12,7 @@ pub mod fluctuation;
 pub mod forces;
 pub mod impulse;
 pub mod ke_density;
+pub mod many;
 pub mod spectrum;
 pub mod summary;
 pub mod velocities;
@@ -42,6 +45,30 @@ impl Io {
     pub fn write<A: Analysis>(&self, reader: TrajectoryReader, mut analysis: A) -> Result<()> {
         run_to_table(reader, &mut analysis, &OutputTarget::parse(&self.output)).map(|_| ())
     }
+}
+
+/// A subcommand that runs one analysis into one table: its arguments (the
+/// clap struct of its file, [`Io`] flattened in) and how they build the
+/// analysis. `run` runs it alone; `many` parses the same struct from its
+/// prefixed options and runs several over one read, so that an option
+/// means the same in both and each output is the same.
+pub trait Single: clap::Args + clap::FromArgMatches + 'static {
+    /// The subcommand (`vmax`, `ke-density`, …): `analysis(…).name()`.
+    const NAME: &'static str;
+    type Analysis: Analysis + 'static;
+    fn io(&self) -> &Io;
+    /// The analysis these arguments ask for over the run of `reader`
+    /// (`ctx` its context). Its errors (an option that does not fit the
+    /// run) come before any sample is read.
+    fn analysis(&self, ctx: &Context, reader: &TrajectoryReader) -> Result<Self::Analysis>;
+}
+
+/// Runs a [`Single`] subcommand: checks the output, opens the input, builds
+/// the analysis and writes its table.
+pub fn run<S: Single>(args: S) -> Result<()> {
+    let (reader, ctx) = args.io().open()?;
+    let analysis = args.analysis(&ctx, &reader)?;
+    args.io().write(reader, analysis)
 }
 
 /// The time range of a range statistic.

@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::spectrum::Spectrum;
 use chain_analyze::{RangeSpec, Result};
+use chain_io::TrajectoryReader;
 use chain_io::tables::spectrum::SPEC;
 
 const PROSE: &str = "\
@@ -60,10 +62,15 @@ pub struct Args {
     smooth_hz: f64,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    let range = args.range.spec(RangeSpec::Whole).resolve(&ctx)?;
-    let analysis = Spectrum::new(&ctx, args.grain, range, args.cut_hz)?
-        .bands(args.band_fraction, args.smooth_hz)?;
-    args.io.write(reader, analysis)
+impl super::Single for Args {
+    const NAME: &'static str = "spectrum";
+    type Analysis = Spectrum;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Spectrum> {
+        let range = self.range.spec(RangeSpec::Whole).resolve(ctx)?;
+        Spectrum::new(ctx, self.grain, range, self.cut_hz)?
+            .bands(self.band_fraction, self.smooth_hz)
+    }
 }

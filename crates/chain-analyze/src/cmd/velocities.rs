@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::velocities::{Scale, Velocities};
+use chain_io::TrajectoryReader;
 use chain_io::tables::velocities::SPEC;
 
 const PROSE: &str = "\
@@ -69,10 +71,17 @@ pub struct Args {
     per_member: bool,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    let range = args.range.spec(super::LAST_TENTH).resolve(&ctx)?;
-    let analysis = Velocities::new(&ctx, range, args.bins, args.scale.into(), args.v_max)?
-        .per_member(args.per_member);
-    args.io.write(reader, analysis)
+impl super::Single for Args {
+    const NAME: &'static str = "velocities";
+    type Analysis = Velocities;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Velocities> {
+        let range = self.range.spec(super::LAST_TENTH).resolve(ctx)?;
+        Ok(
+            Velocities::new(ctx, range, self.bins, self.scale.into(), self.v_max)?
+                .per_member(self.per_member),
+        )
+    }
 }

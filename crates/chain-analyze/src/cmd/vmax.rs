@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::vmax::Vmax;
+use chain_io::TrajectoryReader;
 use chain_io::tables::vmax::SPEC;
 
 const PROSE: &str = "\
@@ -21,7 +23,13 @@ pub struct Args {
     io: super::Io,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, _) = args.io.open()?;
-    args.io.write(reader, Vmax::new())
+impl super::Single for Args {
+    const NAME: &'static str = "vmax";
+    type Analysis = Vmax;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, _ctx: &Context, _reader: &TrajectoryReader) -> Result<Vmax> {
+        Ok(Vmax::new())
+    }
 }

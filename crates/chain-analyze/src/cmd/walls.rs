@@ -1,5 +1,7 @@
+use chain_analyze::Context;
 use chain_analyze::Result;
 use chain_analyze::walls::{Walls, far_wall};
+use chain_io::TrajectoryReader;
 use chain_io::tables::walls::SPEC;
 
 const PROSE: &str = "\
@@ -30,9 +32,14 @@ pub struct Args {
     io: super::Io,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let (reader, ctx) = args.io.open()?;
-    ctx.require_hertz("walls (episodes against a two-body Hertz bounce)")?;
-    let far = far_wall(reader.run());
-    args.io.write(reader, Walls::new(&ctx, far))
+impl super::Single for Args {
+    const NAME: &'static str = "walls";
+    type Analysis = Walls;
+    fn io(&self) -> &super::Io {
+        &self.io
+    }
+    fn analysis(&self, ctx: &Context, reader: &TrajectoryReader) -> Result<Walls> {
+        ctx.require_hertz("walls (episodes against a two-body Hertz bounce)")?;
+        Ok(Walls::new(ctx, far_wall(reader.run())))
+    }
 }

@@ -1,0 +1,155 @@
+//! One pass, many analyses: a trajectory read once (decoded once, from a
+//! file or a pipe) and every frame handed to several analyses, each
+//! writing its own table (`chain-analyze many`).
+//!
+//! Each output is what [`run_to_table`](crate::run_to_table) writes for
+//! that analysis alone, byte for byte: the same stage record (name, input,
+//! parameters), the same carried metadata, the same batches in the same
+//! order (each analysis' rows drained at [`BATCH_ROWS`] as the single run
+//! drains them), the same result object. An analysis sees exactly the
+//! frames it would see alone: the file is decoded with the columns any of
+//! them needs, and each is lent only the columns it declares
+//! ([`Needs`]), the others empty, as the reader lends them to a single run.
+//!
+//! Atomic as a whole as far as files allow: every output is a temporary
+//! until every analysis has finished; an error in any analysis (a bad
+//! frame, a range without samples) leaves no output at all. The outputs are
+//! then committed one after another (each by its own rename), so only a
+//! failure of a commit itself (a full disk) can leave some, each whole.
+
+use arrow_array::RecordBatch;
+use chain_io::{
+    ANALYSIS_RESULT_KEY, Frame, OutputTarget, RowBuffer, TableWriter, TrajectoryReader,
+    derived_properties,
+};
+
+use crate::analysis::{Analysis, BATCH_ROWS, Needs, result_json, stage_record, stream};
+use crate::error::Result;
+
+/// An [`Analysis`] whose result type is erased (its result object comes
+/// out as the JSON text the metadata stores), so that analyses of
+/// different kinds can sit in one list.
+pub trait AnyAnalysis {
+    fn name(&self) -> &'static str;
+    fn needs(&self) -> Needs;
+    fn parameters(&self) -> serde_json::Value;
+    fn push(&mut self, frame: &Frame<'_>) -> Result<()>;
+    fn rows(&mut self) -> &mut dyn RowBuffer;
+    /// [`Analysis::finish`], its results as stored under
+    /// [`ANALYSIS_RESULT_KEY`].
+    fn finish_json(&mut self) -> Result<String>;
+}
+
+impl<A: Analysis> AnyAnalysis for A {
+    fn name(&self) -> &'static str {
+        Analysis::name(self)
+    }
+    fn needs(&self) -> Needs {
+        Analysis::needs(self)
+    }
+    fn parameters(&self) -> serde_json::Value {
+        Analysis::parameters(self)
+    }
+    #[inline]
+    fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
+        Analysis::push(self, frame)
+    }
+    fn rows(&mut self) -> &mut dyn RowBuffer {
+        Analysis::rows(self)
+    }
+    fn finish_json(&mut self) -> Result<String> {
+        Analysis::finish(self).map(|r| result_json(&r))
+    }
+}
+
+/// `frame` with only the columns `needs` asks for (the others empty), as
+/// [`TrajectoryReader::for_each_frame`] lends it to a run of that analysis
+/// alone.
+#[inline]
+fn lent<'a>(frame: &Frame<'a>, needs: Needs) -> Frame<'a> {
+    Frame {
+        x_mm: if needs.x { frame.x_mm } else { &[] },
+        v_mm_per_us: if needs.v { frame.v_mm_per_us } else { &[] },
+        ..*frame
+    }
+}
+
+/// One analysis of the fan-out with its open output.
+struct Lane {
+    analysis: Box<dyn AnyAnalysis>,
+    needs: Needs,
+    writer: TableWriter,
+    metadata: Vec<(String, String)>,
+}
+
+impl Lane {
+    #[inline]
+    fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
+        self.analysis.push(&lent(frame, self.needs))?;
+        let rows = self.analysis.rows();
+        if rows.len() >= BATCH_ROWS
+            && let Some(batch) = rows.take_batch()
+        {
+            self.write(&batch)?;
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, batch: &RecordBatch) -> Result<()> {
+        Ok(self.writer.write(batch)?)
+    }
+}
+
+/// Reads `reader` once and runs every analysis of `jobs` over every
+/// sample, each into its own target. The targets must be distinct and none
+/// the input (the caller checks that, `chain_io::guard::check`, before
+/// opening the input). Nothing is committed unless every analysis
+/// finishes.
+pub fn run_to_tables(
+    reader: TrajectoryReader,
+    jobs: Vec<(Box<dyn AnyAnalysis>, OutputTarget)>,
+) -> Result<()> {
+    let mut lanes = Vec::with_capacity(jobs.len());
+    for (mut analysis, target) in jobs {
+        let metadata = reader.table().carried_metadata(stage_record(
+            &reader,
+            analysis.name(),
+            analysis.parameters(),
+        ))?;
+        let schema = analysis.rows().spec().schema();
+        let writer = TableWriter::create(&target, schema, derived_properties())?;
+        let needs = analysis.needs();
+        lanes.push(Lane {
+            analysis,
+            needs,
+            writer,
+            metadata,
+        });
+    }
+    // Decode what any of them reads.
+    let needs = lanes
+        .iter()
+        .fold(Needs { x: false, v: false }, |n, l| Needs {
+            x: n.x || l.needs.x,
+            v: n.v || l.needs.v,
+        });
+    stream(reader, needs, |frame| {
+        for lane in lanes.iter_mut() {
+            lane.push(frame)?;
+        }
+        Ok(())
+    })?;
+    // Every analysis finishes (and writes its last rows) before any output
+    // is committed.
+    for lane in lanes.iter_mut() {
+        let result = lane.analysis.finish_json()?;
+        if let Some(batch) = lane.analysis.rows().take_batch() {
+            lane.write(&batch)?;
+        }
+        lane.metadata.push((ANALYSIS_RESULT_KEY.to_owned(), result));
+    }
+    for lane in lanes {
+        lane.writer.finish(lane.metadata)?;
+    }
+    Ok(())
+}
