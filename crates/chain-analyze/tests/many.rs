@@ -1,0 +1,349 @@
+//! `chain-analyze many`: several analyses over one read of a trajectory.
+//! Every output is byte for byte what the analysis' own command writes for
+//! the same input and options (from a file, from a pipe, to stdout); the
+//! options are the analyses' own, prefixed; refusals are one line and leave
+//! no output.
+
+use chain_testkit::{Tool, WorkDir, shell};
+
+/// A small ensemble from the simulator (3 members of N = 38 between
+/// D_w = 19 walls, 2000 µs sampled every 2 µs: the walls' episodes, the
+/// precursor's contacts, a spectrum, Ω(t) all have something to show, and
+/// ke-density's and forces' tables are longer than one batch of rows,
+/// 65 536, so that the batches' boundaries are tested too).
+fn ensemble() -> WorkDir {
+    let dir = WorkDir::new();
+    shell(
+        dir.root(),
+        "chain-sim run preset:steel-n38-dw-19 --members 3 --t-end-us 2000 \
+         --sample-every-us 2 -q -o traj.parquet",
+    )
+    .ok();
+    dir
+}
+
+/// Every analysis with a table, each with options other than its defaults
+/// where it has any (as its own command takes them), so that passing them
+/// on is tested too.
+const ANALYSES: [(&str, &str); 11] = [
+    ("energy", ""),
+    ("ke-density", "--normalize kick"),
+    ("vmax", ""),
+    ("fluctuation", "--tau-us 50 --late-fraction 0.5"),
+    ("velocities", "--bins 11 --per-member --from-us 1000"),
+    ("contacts", "--last-fraction 0.25"),
+    ("forces", "--to-us 1500"),
+    ("impulse", "--from-us 500 --to-us 1800"),
+    ("spectrum", "--grain 19 --cut-hz 0 --smooth-hz 300 --from-us 2"),
+    ("walls", ""),
+    ("ergodicity", "--from-us 100 --energy kinetic --snapshots 4"),
+];
+
+/// `--opt value …` of analysis `name` as `many` takes them: `--name-opt value …`.
+fn prefixed(name: &str, opts: &str) -> String {
+    opts.split_whitespace()
+        .map(|w| match w.strip_prefix("--") {
+            Some(o) => format!("--{name}-{o}"),
+            None => w.to_owned(),
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The `many` arguments for every analysis of `ANALYSES`, output `STEM-NAME.parquet`.
+fn many_args(stem: &str) -> String {
+    ANALYSES
+        .iter()
+        .map(|(name, opts)| format!("--{name} {stem}-{name}.parquet {}", prefixed(name, opts)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[track_caller]
+fn assert_same_bytes(dir: &WorkDir, a: &str, b: &str) {
+    let (x, y) = (
+        std::fs::read(dir.path(a)).unwrap(),
+        std::fs::read(dir.path(b)).unwrap(),
+    );
+    assert!(!x.is_empty(), "{a} is empty");
+    assert!(
+        x == y,
+        "{a} ({} bytes) differs from {b} ({} bytes)",
+        x.len(),
+        y.len()
+    );
+}
+
+#[test]
+fn every_output_is_the_single_commands_byte_for_byte() {
+    let dir = ensemble();
+    // From the file, every analysis at once; then each alone.
+    shell(
+        dir.root(),
+        &format!("chain-analyze many traj.parquet {}", many_args("many")),
+    )
+    .ok();
+    // From a pipe (the stage records `-` as the input, both ways).
+    shell(
+        dir.root(),
+        &format!(
+            "cat traj.parquet | chain-analyze many - {}",
+            many_args("pipe")
+        ),
+    )
+    .ok();
+    for (name, opts) in ANALYSES {
+        shell(
+            dir.root(),
+            &format!(
+                "chain-analyze {name} traj.parquet -o one-{name}.parquet {opts} && \
+                 cat traj.parquet | chain-analyze {name} - -o - {opts} > onepipe-{name}.parquet"
+            ),
+        )
+        .ok();
+        assert_same_bytes(
+            &dir,
+            &format!("many-{name}.parquet"),
+            &format!("one-{name}.parquet"),
+        );
+        assert_same_bytes(
+            &dir,
+            &format!("pipe-{name}.parquet"),
+            &format!("onepipe-{name}.parquet"),
+        );
+    }
+    // The file and the pipe differ only in the input's name: the test
+    // would notice the pipe's outputs standing in for the file's.
+    assert_ne!(
+        std::fs::read(dir.path("many-vmax.parquet")).unwrap(),
+        std::fs::read(dir.path("pipe-vmax.parquet")).unwrap()
+    );
+}
+
+/// Straight from the simulator, one table to stdout, the default options:
+/// each as its own command writes it from the same bytes.
+#[test]
+fn from_the_simulator_through_a_pipe_and_to_stdout() {
+    let dir = ensemble();
+    shell(
+        dir.root(),
+        "chain-sim run preset:steel-n38-dw-19 --members 2 --t-end-us 1000 -q -o - \
+         | tee sim.parquet \
+         | chain-analyze many - --vmax - --fluctuation f.parquet --contacts c.parquet \
+           --energy e.parquet --impulse i.parquet > v.parquet",
+    )
+    .ok();
+    for (name, file) in [
+        ("vmax", "v"),
+        ("fluctuation", "f"),
+        ("contacts", "c"),
+        ("energy", "e"),
+        ("impulse", "i"),
+    ] {
+        shell(
+            dir.root(),
+            &format!("cat sim.parquet | chain-analyze {name} - -o {file}1.parquet"),
+        )
+        .ok();
+        assert_same_bytes(
+            &dir,
+            &format!("{file}.parquet"),
+            &format!("{file}1.parquet"),
+        );
+    }
+}
+
+#[test]
+fn refusals_are_one_line_and_leave_no_output() {
+    let dir = ensemble();
+    let before = dir.files();
+    let many = |args: &[&str]| {
+        let mut a = vec!["many"];
+        a.extend(args);
+        Tool::Analyze.run_in(dir.root(), &a)
+    };
+    let cases: [(&[&str], i32, &[&str]); 10] = [
+        // Two outputs that are one file.
+        (
+            &[
+                "traj.parquet",
+                "--vmax",
+                "a.parquet",
+                "--energy",
+                "./a.parquet",
+            ],
+            1,
+            &["a.parquet", "own name"],
+        ),
+        // An output that is the input.
+        (
+            &[
+                "traj.parquet",
+                "--vmax",
+                "v.parquet",
+                "--energy",
+                "traj.parquet",
+            ],
+            1,
+            &["traj.parquet", "destroy"],
+        ),
+        // Two tables to stdout.
+        (
+            &["traj.parquet", "--vmax", "-", "--energy", "-"],
+            1,
+            &["--energy", "standard output"],
+        ),
+        // Nothing to do.
+        (&["traj.parquet"], 2, &["at least one analysis"]),
+        // A bad value, named as many takes it.
+        (
+            &[
+                "traj.parquet",
+                "--fluctuation",
+                "f.parquet",
+                "--fluctuation-tau-us",
+                "abc",
+            ],
+            2,
+            &["--fluctuation-tau-us"],
+        ),
+        // A value the analysis refuses, named as many takes it.
+        (
+            &[
+                "traj.parquet",
+                "--fluctuation",
+                "f.parquet",
+                "--fluctuation-tau-us",
+                "-5",
+            ],
+            1,
+            &["--fluctuation-tau-us"],
+        ),
+        // An option without its analysis.
+        (
+            &[
+                "traj.parquet",
+                "--vmax",
+                "v.parquet",
+                "--spectrum-grain",
+                "3",
+            ],
+            2,
+            &["--spectrum <OUT>"],
+        ),
+        // An analysis without an option it needs.
+        (
+            &[
+                "traj.parquet",
+                "--vmax",
+                "v.parquet",
+                "--spectrum",
+                "s.parquet",
+            ],
+            2,
+            &["--spectrum-grain"],
+        ),
+        // Options of one analysis that exclude each other.
+        (
+            &[
+                "traj.parquet",
+                "--contacts",
+                "c.parquet",
+                "--contacts-from-us",
+                "5",
+                "--contacts-last-fraction",
+                "0.5",
+            ],
+            2,
+            &["--contacts-from-us", "--contacts-last-fraction"],
+        ),
+        // A range outside the run, from the analysis' own checks.
+        (
+            &[
+                "traj.parquet",
+                "--vmax",
+                "v.parquet",
+                "--impulse",
+                "i.parquet",
+                "--impulse-to-us",
+                "1e9",
+            ],
+            1,
+            &["--impulse", "outside the run"],
+        ),
+    ];
+    for (args, code, needles) in cases {
+        let ran = many(args);
+        ran.fails_with(code);
+        ran.one_line_error(Tool::Analyze, needles);
+        assert_eq!(dir.files(), before, "{args:?} left files behind");
+    }
+}
+
+/// An analysis that fails only at the end (a range between two samples
+/// holds none) fails the whole run: not even the other analyses' outputs,
+/// complete as they are, appear.
+#[test]
+fn an_error_at_the_end_leaves_no_output_at_all() {
+    let dir = ensemble();
+    let before = dir.files();
+    let ran = Tool::Analyze.run_in(
+        dir.root(),
+        &[
+            "many",
+            "traj.parquet",
+            "--vmax",
+            "v.parquet",
+            "--energy",
+            "e.parquet",
+            "--contacts",
+            "c.parquet",
+            "--contacts-from-us",
+            "1000.5",
+            "--contacts-to-us",
+            "1001.5",
+        ],
+    );
+    ran.one_line_error(Tool::Analyze, &["traj.parquet"]);
+    assert_eq!(dir.files(), before);
+    // The same range fails the single command the same way.
+    Tool::Analyze
+        .run_in(
+            dir.root(),
+            &[
+                "contacts",
+                "traj.parquet",
+                "-o",
+                "c.parquet",
+                "--from-us",
+                "1000.5",
+                "--to-us",
+                "1001.5",
+            ],
+        )
+        .one_line_error(Tool::Analyze, &["traj.parquet"]);
+}
+
+/// The help lists every analysis with its options prefixed, with their
+/// defaults and help, taken from the analyses' own commands.
+#[test]
+fn help_lists_each_analysis_and_its_prefixed_options() {
+    let help = Tool::Analyze.run(&["many", "--help"]).ok().stdout();
+    for spec in chain_io::tables::ALL {
+        assert!(help.contains(&format!("--{} <OUT>", spec.name)), "{help}");
+    }
+    for needle in [
+        "--fluctuation-tau-us <TAU>",
+        "[default: 100]",
+        "--velocities-per-member",
+        "--spectrum-grain <GRAIN>",
+        "--ke-density-normalize",
+        "--forces-contacts <LIST>",
+        "--contacts-last-fraction <F>",
+        "Examples:",
+    ] {
+        assert!(help.contains(needle), "the help lacks {needle}:\n{help}");
+    }
+    // Options of the outputs only: no analysis' own -o or input.
+    assert!(!help.contains("--vmax-output"), "{help}");
+}
