@@ -24,7 +24,7 @@ use chain_io::{
 };
 
 use crate::analysis::{Analysis, BATCH_ROWS, Needs, result_json, stage_record, stream};
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// An [`Analysis`] whose result type is erased (its result object comes
 /// out as the JSON text the metadata stores), so that analyses of
@@ -74,6 +74,19 @@ fn lent<'a>(frame: &Frame<'a>, needs: Needs) -> Frame<'a> {
     }
 }
 
+/// A problem one analysis found with the input, saying which analysis:
+/// `PATH: NAME: problem` (among several, the input's name alone does not
+/// tell).
+pub fn tagged(name: &str, e: Error) -> Error {
+    match e {
+        Error::Input { path, problem } => Error::Input {
+            path,
+            problem: format!("{name}: {problem}"),
+        },
+        other => other,
+    }
+}
+
 /// One analysis of the fan-out with its open output.
 struct Lane {
     analysis: Box<dyn AnyAnalysis>,
@@ -85,7 +98,10 @@ struct Lane {
 impl Lane {
     #[inline]
     fn push(&mut self, frame: &Frame<'_>) -> Result<()> {
-        self.analysis.push(&lent(frame, self.needs))?;
+        let name = self.analysis.name();
+        self.analysis
+            .push(&lent(frame, self.needs))
+            .map_err(|e| tagged(name, e))?;
         let rows = self.analysis.rows();
         if rows.len() >= BATCH_ROWS
             && let Some(batch) = rows.take_batch()
@@ -142,7 +158,8 @@ pub fn run_to_tables(
     // Every analysis finishes (and writes its last rows) before any output
     // is committed.
     for lane in lanes.iter_mut() {
-        let result = lane.analysis.finish_json()?;
+        let name = lane.analysis.name();
+        let result = lane.analysis.finish_json().map_err(|e| tagged(name, e))?;
         if let Some(batch) = lane.analysis.rows().take_batch() {
             lane.write(&batch)?;
         }

@@ -22,7 +22,10 @@ Ensembles (chain-sim run --members K): every analysis reads them; per-member
 tables gain a `member` column after their key, results for K > 1 hold the
 mean over the members (plus per_member, across_members); velocities pools
 the members into one histogram unless --per-member. `ensemble` reduces any
-per-member table to mean, std and sem over the members at every key.";
+per-member table to mean, std and sem over the members at every key.
+
+`many` runs several analyses over one read (a pipe read once), each writing
+the table its own command writes.";
 
 const EXAMPLES: &str = "\
 Examples:
@@ -55,6 +58,10 @@ Examples:
   # Wall-contact episodes; the energy metric of Thirumalai and Mountain:
   chain-analyze walls traj.parquet -o walls.parquet
   chain-analyze ergodicity traj.parquet -o ergodicity.parquet
+
+  # Several analyses over one read of the trajectory, each its own table:
+  chain-analyze many traj.parquet --vmax vmax.parquet \\
+      --fluctuation kappa.parquet --fluctuation-tau-us 50
 
   # Headline numbers as JSON:
   chain-analyze summary traj.parquet | grep mean_kinetic_fraction

@@ -406,3 +406,96 @@ fn the_parser_reads_cells_and_brace_lists() {
         vec!["from_us", "f_left_mm", "f_right_mm"]
     );
 }
+
+/// The table "Columns each analysis needs" (section `## many`) says what
+/// every analysis' `needs()` declares: `yes`, `no`, or `without E(0)` (x
+/// only when some member's reference energy comes from its first sample),
+/// checked with E(0) recorded and without.
+#[test]
+fn the_columns_each_analysis_needs_are_documented() {
+    let text = std::fs::read_to_string(repo_root().join("docs/analyses.md")).unwrap();
+    let start = text
+        .find("| analysis | x | v |")
+        .expect("docs/analyses.md has the table `| analysis | x | v |`");
+    let documented: BTreeMap<String, (String, String)> = text[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            let c = cells(l);
+            (names(&c[0])[0].clone(), (c[1].clone(), c[2].clone()))
+        })
+        .collect();
+    // Every analysis' needs with E(0) recorded and without.
+    let needs = |ctx: &Context| -> Vec<(&'static str, chain_analyze::Needs)> {
+        let whole = RangeSpec::Whole.resolve(ctx).unwrap();
+        vec![
+            ("energy", Analysis::needs(&Energy::new(ctx))),
+            (
+                "ke-density",
+                Analysis::needs(&KeDensity::new(ctx, Normalize::Total, 1).unwrap()),
+            ),
+            ("vmax", Analysis::needs(&Vmax::new())),
+            (
+                "fluctuation",
+                Analysis::needs(&Fluctuation::new(ctx, 10.0).unwrap()),
+            ),
+            (
+                "velocities",
+                Analysis::needs(&Velocities::new(ctx, whole, 5, Scale::Mass, None).unwrap()),
+            ),
+            ("contacts", Analysis::needs(&Contacts::new(ctx, whole))),
+            (
+                "forces",
+                Analysis::needs(&chain_analyze::forces::Forces::new(ctx, whole, vec![0]).unwrap()),
+            ),
+            ("impulse", Analysis::needs(&Impulse::new(ctx, whole))),
+            (
+                "spectrum",
+                Analysis::needs(&Spectrum::new(ctx, 2, whole, 0.0).unwrap()),
+            ),
+            ("walls", Analysis::needs(&Walls::new(ctx, None))),
+            (
+                "ergodicity",
+                Analysis::needs(&Ergodicity::new(ctx, ergodicity::Options::default()).unwrap()),
+            ),
+        ]
+    };
+    // chain() records no E(0); the same run with one.
+    let (unrecorded, samples) = chain();
+    let mut recorded = unrecorded.clone();
+    recorded.initial_energy.total_mg_mm2_per_us2 = 1.0;
+    let with = Context::new("docs", &recorded, samples.len() as u64);
+    let without = Context::new("docs", &unrecorded, samples.len() as u64);
+    assert!(!with.needs_first_sample_energy() && without.needs_first_sample_energy());
+    let cell = |a: bool, b: bool| match (a, b) {
+        (true, true) => "yes",
+        (false, false) => "no",
+        (false, true) => "without E(0)",
+        (true, false) => "only with E(0)",
+    };
+    let mut seen = Vec::new();
+    for ((name, w), (_, wo)) in needs(&with).into_iter().zip(needs(&without)) {
+        let (x, v) = documented
+            .get(name)
+            .unwrap_or_else(|| panic!("docs/analyses.md: no row for `{name}` in the needs table"));
+        // The cell's first words; what follows in parentheses is a note.
+        let x = x.split(" (").next().unwrap();
+        assert_eq!(
+            (x, v.as_str()),
+            (cell(w.x, wo.x), cell(w.v, wo.v)),
+            "docs/analyses.md, the columns `{name}` needs"
+        );
+        seen.push(name);
+    }
+    assert_eq!(
+        seen,
+        tables::ALL.iter().map(|s| s.name).collect::<Vec<_>>(),
+        "every table's analysis is checked"
+    );
+    assert_eq!(
+        documented.len(),
+        seen.len(),
+        "a row for an analysis that is not one"
+    );
+}

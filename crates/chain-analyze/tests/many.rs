@@ -34,7 +34,10 @@ const ANALYSES: [(&str, &str); 11] = [
     ("contacts", "--last-fraction 0.25"),
     ("forces", "--to-us 1500"),
     ("impulse", "--from-us 500 --to-us 1800"),
-    ("spectrum", "--grain 19 --cut-hz 0 --smooth-hz 300 --from-us 2"),
+    (
+        "spectrum",
+        "--grain 19 --cut-hz 0 --smooth-hz 300 --from-us 2",
+    ),
     ("walls", ""),
     ("ergodicity", "--from-us 100 --energy kinetic --snapshots 4"),
 ];
@@ -269,7 +272,7 @@ fn refusals_are_one_line_and_leave_no_output() {
                 "1e9",
             ],
             1,
-            &["--impulse", "outside the run"],
+            &["traj.parquet: impulse: ", "outside the run"],
         ),
     ];
     for (args, code, needles) in cases {
@@ -304,7 +307,7 @@ fn an_error_at_the_end_leaves_no_output_at_all() {
             "1001.5",
         ],
     );
-    ran.one_line_error(Tool::Analyze, &["traj.parquet"]);
+    ran.one_line_error(Tool::Analyze, &["traj.parquet: contacts: no sample"]);
     assert_eq!(dir.files(), before);
     // The same range fails the single command the same way.
     Tool::Analyze

@@ -299,18 +299,15 @@ fn with_prefixes(text: &str, name: &str, longs: &[&str]) -> String {
 }
 
 /// An error of analysis `name`'s own checks, in `many`'s terms: an option
-/// as `--NAME-OPT`, a problem with the input as that analysis'.
+/// as `--NAME-OPT`, a problem with the input as that analysis'
+/// ([`fanout::tagged`], as the fan-out names its analyses' problems).
 fn in_terms_of(name: &str, e: Error) -> Error {
     match e {
         Error::Option { option, problem } => Error::Option {
             option: format!("--{}", prefixed(name, option.trim_start_matches("--"))),
             problem,
         },
-        Error::Input { path, problem } => Error::Input {
-            path,
-            problem: format!("--{name}: {problem}"),
-        },
-        other => other,
+        other => fanout::tagged(name, other),
     }
 }
 
