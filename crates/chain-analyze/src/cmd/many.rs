@@ -60,13 +60,17 @@ Examples:
 /// output.
 const IO_IDS: [&str; 2] = ["input", "output"];
 
+/// An analysis' own subcommand's parser: its arguments from an argument
+/// list, ready to build.
+type Parse = fn(Vec<OsString>) -> std::result::Result<Box<dyn Planned>, clap::Error>;
+
 /// One analysis `many` can run, its argument types erased.
 struct Kind {
     name: &'static str,
     /// Its own subcommand's arguments (those of `chain-analyze NAME`).
     command: fn() -> Command,
     /// Its own subcommand's parser, from an argument list.
-    parse: fn(Vec<OsString>) -> std::result::Result<Box<dyn Planned>, clap::Error>,
+    parse: Parse,
 }
 
 fn kind<S: Single>() -> Kind {
@@ -182,10 +186,7 @@ impl clap::Args for Args {
             let mut output = Arg::new(kind.name)
                 .long(kind.name)
                 .value_name("OUT")
-                .help(format!(
-                    "Write the {} table to OUT (`-` for stdout); options --{}-…",
-                    kind.name, kind.name
-                ))
+                .help(format!("Run {} into OUT (`-` for stdout)", kind.name))
                 .help_heading(kind.name);
             let mut options = Vec::new();
             for (arg, long) in own_options(&kind) {
