@@ -22,7 +22,10 @@ Ensembles (chain-sim run --members K): every analysis reads them; per-member
 tables gain a `member` column after their key, results for K > 1 hold the
 mean over the members (plus per_member, across_members); velocities pools
 the members into one histogram unless --per-member. `ensemble` reduces any
-per-member table to mean, std and sem over the members at every key.";
+per-member table to mean, std and sem over the members at every key.
+
+`many` runs several analyses over one read (a pipe read once), each writing
+the table its own command writes.";
 
 const EXAMPLES: &str = "\
 Examples:
@@ -56,6 +59,10 @@ Examples:
   chain-analyze walls traj.parquet -o walls.parquet
   chain-analyze ergodicity traj.parquet -o ergodicity.parquet
 
+  # Several analyses over one read of the trajectory, each its own table:
+  chain-analyze many traj.parquet --vmax vmax.parquet \\
+      --fluctuation kappa.parquet --fluctuation-tau-us 50
+
   # Headline numbers as JSON:
   chain-analyze summary traj.parquet | grep mean_kinetic_fraction
 
@@ -86,24 +93,26 @@ enum Command {
     Ensemble(cmd::ensemble::Args),
     Walls(cmd::walls::Args),
     Ergodicity(cmd::ergodicity::Args),
+    Many(cmd::many::Args),
 }
 
 fn main() -> ExitCode {
     let cli: Cli = chain_io::cli::parse("chain-analyze");
     let result = match cli.command {
-        Command::Energy(args) => cmd::energy::run(args),
-        Command::KeDensity(args) => cmd::ke_density::run(args),
-        Command::Vmax(args) => cmd::vmax::run(args),
-        Command::Fluctuation(args) => cmd::fluctuation::run(args),
-        Command::Velocities(args) => cmd::velocities::run(args),
-        Command::Contacts(args) => cmd::contacts::run(args),
-        Command::Forces(args) => cmd::forces::run(args),
-        Command::Impulse(args) => cmd::impulse::run(args),
-        Command::Spectrum(args) => cmd::spectrum::run(args),
+        Command::Energy(args) => cmd::run(args),
+        Command::KeDensity(args) => cmd::run(args),
+        Command::Vmax(args) => cmd::run(args),
+        Command::Fluctuation(args) => cmd::run(args),
+        Command::Velocities(args) => cmd::run(args),
+        Command::Contacts(args) => cmd::run(args),
+        Command::Forces(args) => cmd::run(args),
+        Command::Impulse(args) => cmd::run(args),
+        Command::Spectrum(args) => cmd::run(args),
         Command::Summary(args) => cmd::summary::run(args),
         Command::Ensemble(args) => cmd::ensemble::run(args),
-        Command::Walls(args) => cmd::walls::run(args),
-        Command::Ergodicity(args) => cmd::ergodicity::run(args),
+        Command::Walls(args) => cmd::run(args),
+        Command::Ergodicity(args) => cmd::run(args),
+        Command::Many(args) => cmd::many::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
