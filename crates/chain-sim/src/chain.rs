@@ -417,7 +417,38 @@ impl Chain {
             }
         }
 
-        let mut v0 = vec![0.0; n];
+        let mut v0 = match &config.thermal {
+            None => vec![0.0; n],
+            Some(t) => {
+                let e = t.kinetic_energy_mg_mm2_per_us2;
+                if !(e.is_finite() && e > 0.0) {
+                    return Err(err(
+                        "thermal.kinetic_energy_mg_mm2_per_us2".into(),
+                        format!("must be a number > 0, got {}", crate::numfmt::echo(e)),
+                    ));
+                }
+                if n < 2 {
+                    return Err(err(
+                        "thermal".into(),
+                        "one grain has no motion of zero momentum; a thermal state needs N ≥ 2"
+                            .into(),
+                    ));
+                }
+                let v = crate::thermal::velocities(&masses, t);
+                if let Some(fastest) = v.iter().map(|v| v.abs()).reduce(f64::max)
+                    && fastest > MAX_KICK_MM_PER_US
+                {
+                    return Err(err(
+                        "thermal.kinetic_energy_mg_mm2_per_us2".into(),
+                        format!(
+                            "draws a grain at {} mm/µs; at most {MAX_KICK_MM_PER_US} mm/µs in size per grain",
+                            crate::numfmt::echo(fastest)
+                        ),
+                    ));
+                }
+                v
+            }
+        };
         for (i, kick) in config.kicks.iter().enumerate() {
             if kick.grain < 1 || kick.grain as usize > n {
                 return Err(err(

@@ -72,6 +72,9 @@ pub struct RunConfig {
     /// ([`crate::contact_laws`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<crate::contact_laws::ContactOverride>,
+    /// A seeded thermal state the kicks add to ([`crate::thermal`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thermal: Option<crate::thermal::ThermalSpec>,
     /// Prescribed motions of walls and grains ([`chain_io::drives`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drives: Vec<chain_io::DriveRecord>,

@@ -62,6 +62,7 @@ mod sample_writer;
 pub mod segments;
 pub mod simulation;
 pub mod steel_clock;
+pub mod thermal;
 
 pub use chain::{AUTO_DT_DIVISOR, Chain, Plan};
 pub use config::RunConfig;

@@ -22,11 +22,12 @@
 //! * `disorder`: `{"of": "radius" | "mass", "distribution": "uniform" |
 //!   "normal" | "lognormal", "width": w, "seed": s}`: each grain's radius
 //!   (after the taper) or mass x̄ becomes x̄(1 + w u) with u uniform in
-//!   [−1, 1), x̄(1 + w z) with z standard normal, or x̄ exp(w z); w < 1 for
+//!   [−1, 1) (the ensembles' `next_symmetric`), x̄(1 + w z) with z standard normal, or x̄ exp(w z); w < 1 for
 //!   the first two (a draw ≤ 0 of the normal one is drawn again, and a
 //!   grain that draws ≤ 0 64 times is refused), w ≤ 5 for the last. The
 //!   draws are SplitMix64 seeded with s, in grain order, z by Box–Muller
-//!   (√(−2 ln u₁) cos 2πu₂, the std libm's ln, cos); intruders keep their
+//!   ([`crate::thermal::normal`]: √(−2 ln u₁) cos 2πu₂, the std libm's
+//!   ln and cos); intruders keep their
 //!   own values. The values drawn are in `chain.run`'s grain records, so a
 //!   run is rerun from its record alone.
 //!
@@ -42,6 +43,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{MaterialSpec, Segment};
 use crate::error::SimError;
 use crate::numfmt::echo;
+use crate::thermal::normal;
 
 /// `"taper"` of a segment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -122,17 +124,16 @@ impl DisorderSpec {
     /// The factors x/x̄ of `count` grains, in order.
     fn factors(&self, count: usize) -> Result<Vec<f64>, u32> {
         let mut rng = crate::ensemble::SplitMix64::new(self.seed);
-        let mut unit = || (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
         let w = self.width;
         let mut out = Vec::with_capacity(count);
         for i in 0..count {
             let f = match self.distribution.as_str() {
-                "uniform" => 1.0 + w * (2.0 * unit() - 1.0),
-                "lognormal" => (w * normal(&mut unit)).exp(),
+                "uniform" => 1.0 + w * rng.next_symmetric(),
+                "lognormal" => (w * normal(&mut rng)).exp(),
                 _ => {
                     let mut tries = 0;
                     loop {
-                        let f = 1.0 + w * normal(&mut unit);
+                        let f = 1.0 + w * normal(&mut rng);
                         if f > 0.0 {
                             break f;
                         }
@@ -147,14 +148,6 @@ impl DisorderSpec {
         }
         Ok(out)
     }
-}
-
-/// A standard normal draw by Box–Muller from two uniforms in [0, 1)
-/// (u₁ taken as 1 − u so that ln never sees 0).
-fn normal(unit: &mut impl FnMut() -> f64) -> f64 {
-    let u1 = 1.0 - unit();
-    let u2 = unit();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// One of a segment's `"intruders"`.

@@ -205,6 +205,7 @@ pub(crate) fn config(
         damping: None,
         precompression: None,
         contacts: Vec::new(),
+        thermal: None,
         drives: Vec::new(),
     }
 }
