@@ -488,7 +488,9 @@ report: $(FOUT)/report/index.html
 	@echo "report: $<"
 
 # `make all`: each figure in turn (every one with -j from the command line),
-# timed; then the page; then the timing table and the slowest stages.
+# timed; then the page; then the timing table (with the CPU time of every
+# stage, from the shell's `times`, and the machine and kernel it ran on)
+# and the slowest stages.
 # Under a launcher (LAUNCH set: a cluster) in one graph instead, the page
 # and everything it needs at once, so that no figure waits for the slowest
 # stage of the one before while the allocation's CPUs idle (the files are
@@ -510,6 +512,9 @@ all: $(BIN)/chain-sim $(ANALYZE) $(BIN)/chain-fit $(REPORT)
 	echo; echo "== time per figure (what it still needed; runs shared with an earlier figure count there)$(if $(filter 1,$(QUICK)), [QUICK=1])$(if $(filter 1,$(ALL_BY_FIGURE)),, [one graph: report = every figure and the page])"; \
 	cat $(FOUT)/log/figures.txt; \
 	awk -v a=$$start -v b=$$(date +%s.%N) 'BEGIN { printf "  %-8s %8.1f s\n", "total", b - a }'; \
+	times > $(FOUT)/log/times.txt; \
+	awk 'NR == 2 { gsub(/[ms]/, " "); printf "  %-8s %8.1f s of CPU (user + system, every stage)\n", "cpu", $$1 * 60 + $$2 + $$3 * 60 + $$4 }' $(FOUT)/log/times.txt; \
+	echo "== where it ran: $$($(BIN)/chain-sim kernels | awk -F': ' 'NR <= 2 { printf "%s%s", (NR > 1 ? "; " : ""), $$2 }'); $$(nproc) CPUs; KERNEL=$(KERNEL) (the fastest here: $$($(BIN)/chain-sim kernels | awk '$$1 == "lanes" { print $$4 }'))"; \
 	tail -n +$$((skip + 1)) $(FOUT)/log/stages.txt > $(FOUT)/log/this-build.txt; \
 	if [ -s $(FOUT)/log/this-build.txt ]; then \
 	    echo "== slowest stages of this build (seconds; all: $(FOUT)/log/stages.txt)"; \
