@@ -7,18 +7,11 @@
 //! W_drive = E₀ closes to the scheme's own error, second order in dt;
 //! a driven run resumes bit for bit; and bad drives are refused by field.
 
+mod common;
+
 use chain_sim::engine::EngineKind;
 use chain_sim::{RunConfig, Simulation};
-
-fn config(json: &str) -> RunConfig {
-    RunConfig::from_json(json, "test").unwrap()
-}
-
-fn run_to_end(sim: &mut Simulation) {
-    while sim.has_next() {
-        sim.advance_to_next_sample("test").unwrap();
-    }
-}
+use common::{config, grain_mass, run_to_end};
 
 fn v_of(sim: &Simulation, n: usize) -> Vec<f64> {
     let mut v = vec![0.0; n];
@@ -30,19 +23,6 @@ fn x_of(sim: &Simulation, n: usize) -> Vec<f64> {
     let mut x = vec![0.0; n];
     sim.member_x(0, &mut x);
     x
-}
-
-/// The mass of a 6 mm stainless-steel grain, as the simulator has it.
-fn grain_mass() -> f64 {
-    let cfg = config(
-        r#"{"grains": [{"count": 1, "radius_mm": 6.0, "material": "stainless-steel"}],
-            "walls": {"left": {"free": true}, "right": {"free": true}}, "t_end_us": 1.0, "sample_every_us": 1.0}"#,
-    );
-    Simulation::new(&cfg, "test")
-        .unwrap()
-        .chain
-        .physics()
-        .masses()[0]
 }
 
 /// The left wall moves in at V into one grain at rest, touching it, the

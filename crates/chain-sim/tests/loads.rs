@@ -6,26 +6,19 @@
 //! precompressed linear chain, the energy balance of damped runs, and the
 //! scheme's second order by step halving.
 
+mod common;
+
 use chain_physics::dissipation;
 use chain_physics::statics;
 use chain_sim::engine::kernel::Kernel;
 use chain_sim::engine::{self, EngineId, EngineKind};
 use chain_sim::{RunConfig, Simulation};
+use common::{config, grain_mass, run_to_end};
 
 const GENERAL: EngineId = EngineId {
     kind: EngineKind::General,
     kernel: Kernel::Exact,
 };
-
-fn config(json: &str) -> RunConfig {
-    RunConfig::from_json(json, "test").unwrap()
-}
-
-fn run_to_end(sim: &mut Simulation) {
-    while sim.has_next() {
-        sim.advance_to_next_sample("test").unwrap();
-    }
-}
 
 /// The velocity one grain leaves the right wall with, kicked at `v` into
 /// it from the touching position, the wall's contact of law (p, k) with
@@ -79,19 +72,6 @@ fn a_damped_linear_spring_has_the_damped_oscillators_restitution_at_any_speed() 
             "{dissipated} vs {lost}"
         );
     }
-}
-
-/// The mass of a 6 mm stainless-steel grain, as the simulator has it.
-fn grain_mass() -> f64 {
-    let cfg = config(
-        r#"{"grains": [{"count": 1, "radius_mm": 6.0, "material": "stainless-steel"}],
-            "walls": {"left": {"free": true}, "right": {"free": true}}, "t_end_us": 1.0, "sample_every_us": 1.0}"#,
-    );
-    Simulation::new(&cfg, "test")
-        .unwrap()
-        .chain
-        .physics()
-        .masses()[0]
 }
 
 /// `"restitution": e` sets γ so that the two-body collision has it:
