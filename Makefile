@@ -2,8 +2,8 @@
 #
 #   make all          the main job: every figure of the paper and the report page
 #                     (out/report/index.html); QUICK=1: short runs, small sweeps (out-quick/)
-#   make fig1 ... fig10, make report   one figure, or the page
-#   make trajectory   the main job for now: simulate a paper preset to Parquet
+#   make fig1 ... fig13, make report   one figure, or the page
+#   make trajectory   one paper preset (N = 38 steel, rubber walls) to Parquet
 #   make install      the four tools into $(PREFIX)/bin (PREFIX=~/.local by default)
 #   make test         every test (what CI runs, through .ci/run)
 #   make bench        ns per grain-step against a C velocity-Verlet yardstick
@@ -40,7 +40,7 @@ SRUN = srun -N1 -n1 --exclusive --quiet --quit-on-interrupt --job-name=$(@F) $(S
 
 help:
 	@echo "make all          every figure (out/figN/) and the report page out/report/index.html; prints a timing table"
-	@echo "make fig1 ... fig10   one figure and exactly what it needs; make report: the page"
+	@echo "make fig1 ... fig13   one figure and exactly what it needs; make report: the page"
 	@echo "make all QUICK=1  the same with short runs and small sweeps, in out-quick/ (what CI runs; exact kernel)"
 	@echo "make all KERNEL=exact  every run on the bit-reproducible kernel"
 	@echo "make all FOUT=DIR the figures' files in DIR instead of out/ (out-quick/ with QUICK=1)"
