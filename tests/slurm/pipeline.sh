@@ -141,10 +141,18 @@ salloc -Q -N1 -n"$cpus" -J pipeline-resume \
 check "rerunning the same make completes it" same "$rc" 0
 check "the files made before the interrupt were not made again" \
     cmp -s "$state/pipeline-int.mtimes" <(cut -d' ' -f1 "$state/pipeline-int.mtimes" | xargs stat -c '%n %Y.%y')
-# Every stage logged at least once; twice only for a target make deleted on
-# the interrupt after its stage had logged (it was still in its recipe).
-check "the stages before and after the interrupt add up to the whole build" \
-    same "$(awk '{ print $2 }' "$int/log/stages.txt" | sort -u | wc -l)" "$stages"
+# Every stage logged at least once, or made whole by the interrupted build
+# without its log line (the interrupt came after the stage renamed its
+# target into place and before it logged its time; the rerun rightly does
+# not make it again); twice only for a target make deleted on the interrupt
+# after its stage had logged (it was still in its recipe).
+whole_build=$(awk '{ print $2 }' "$out/log/stages.txt" | sed "s|^$out/|$int/|" | sort -u)
+covered=$( { awk '{ print $2 }' "$int/log/stages.txt"; cut -d' ' -f1 "$state/pipeline-int.mtimes"; } |
+           sort -u | comm -12 - <(cat <<<"$whole_build") | wc -l)
+unlogged=$(comm -23 <(cut -d' ' -f1 "$state/pipeline-int.mtimes" | sort -u) \
+                    <(awk '{ print $2 }' "$int/log/stages.txt" | sort -u) | comm -12 - <(cat <<<"$whole_build") | wc -l)
+check "the stages before and after the interrupt add up to the whole build ($unlogged made whole but not logged)" \
+    same "$covered" "$stages"
 deleted=$(grep -c "Deleting file" "$state/pipeline-int.log" || true)
 check "only a target deleted on the interrupt was made twice ($deleted deleted)" \
     test "$(awk '{ print $2 }' "$int/log/stages.txt" | sort | uniq -d | wc -l)" -le "$deleted"
