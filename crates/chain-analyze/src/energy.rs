@@ -138,16 +138,8 @@ impl MemberState for EnergyMember {
         let e0 = self.e_ref.get(&self.chain, frame, &self.input)?;
         let k = self.chain.kinetic(frame.v_mm_per_us);
         // V_g is +0 without gravity, and V ≥ 0: E is K + V bit for bit then.
-        let rest = self.chain.wall_x();
-        let walls = [
-            frame.scalars.wall_left_x_mm.unwrap_or(rest[0]),
-            frame.scalars.wall_right_x_mm.unwrap_or(rest[1]),
-        ];
-        let v = if walls == rest {
-            self.chain.elastic_potential(frame.x_mm)
-        } else {
-            self.chain.elastic_potential_walls_at(frame.x_mm, walls)
-        };
+        let walls = frame.scalars.walls_or(self.chain.wall_x());
+        let v = self.chain.elastic_potential_walls_at(frame.x_mm, walls);
         let vg = self.chain.gravity_potential(frame.x_mm);
         let e = k + v + vg;
         let w = frame.scalars.dissipated.unwrap_or(0.0);

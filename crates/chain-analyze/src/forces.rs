@@ -134,12 +134,8 @@ impl MemberState for ForcesMember {
         }
         self.samples += 1;
         // A driven wall is where the sample has it.
-        let rest = self.chain.wall_x();
-        let walls = [
-            frame.scalars.wall_left_x_mm.unwrap_or(rest[0]),
-            frame.scalars.wall_right_x_mm.unwrap_or(rest[1]),
-        ];
-        let moved = (walls != rest).then(|| self.chain.clone().with_walls_at(walls));
+        let walls = frame.scalars.walls_or(self.chain.wall_x());
+        let moved = (walls != self.chain.wall_x()).then(|| self.chain.clone().with_walls_at(walls));
         let chain = moved.as_ref().unwrap_or(&self.chain);
         for &k in &self.contacts {
             let f = contact_force(chain, frame.x_mm, frame.v_mm_per_us, k as usize);

@@ -98,6 +98,15 @@ impl FrameScalars {
         ]
     }
 
+    /// [x_L, x_R]: a driven wall where the frame has it, the other at
+    /// `rest` (where the run record puts it).
+    pub fn walls_or(&self, rest: [f64; 2]) -> [f64; 2] {
+        [
+            self.wall_left_x_mm.unwrap_or(rest[0]),
+            self.wall_right_x_mm.unwrap_or(rest[1]),
+        ]
+    }
+
     fn from_values(v: [Option<f64>; 4]) -> FrameScalars {
         FrameScalars {
             dissipated: v[0],

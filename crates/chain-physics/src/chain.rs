@@ -283,8 +283,14 @@ impl Chain {
     /// walls where they are and gravity's −Σ m_i g x_i.
     #[inline]
     pub fn potential(&self, x: &[f64]) -> f64 {
-        if self.wall_x != [0.0; 2] || self.gravity != 0.0 {
-            return self.elastic_potential(x) + self.gravity_potential(x);
+        self.potential_walls_at(x, self.wall_x)
+    }
+
+    /// V with the walls at `wall_x` (where drives have moved them).
+    #[inline]
+    pub fn potential_walls_at(&self, x: &[f64], wall_x: [f64; 2]) -> f64 {
+        if wall_x != [0.0; 2] || self.gravity != 0.0 {
+            return self.elastic_potential_walls_at(x, wall_x) + self.gravity_potential(x);
         }
         self.contact_potential(x)
     }
@@ -323,15 +329,15 @@ impl Chain {
 
     /// The elastic potential Σ_k V_k(δ_k), the walls where they are.
     pub fn elastic_potential(&self, x: &[f64]) -> f64 {
-        if self.wall_x == [0.0; 2] {
-            return self.contact_potential(x);
-        }
         self.elastic_potential_walls_at(x, self.wall_x)
     }
 
     /// The elastic potential with the walls at `wall_x` (where drives
     /// have moved them).
     pub fn elastic_potential_walls_at(&self, x: &[f64], wall_x: [f64; 2]) -> f64 {
+        if wall_x == [0.0; 2] {
+            return self.contact_potential(x);
+        }
         let n = self.len();
         (0..=n)
             .map(|k| {

@@ -158,6 +158,16 @@ fn output_to_stdout_is_a_whole_parquet_file() {
     assert_eq!(reader.samples(), 201);
 }
 
+/// The names of a table's columns, in order.
+fn column_names(reader: &chain_io::TableReader) -> Vec<String> {
+    reader
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect()
+}
+
 /// The columns of the trajectory are those the data contract documents, in
 /// order and with those types: the table between the markers in
 /// docs/data-contract.md is parsed and checked against a written file.
@@ -219,12 +229,7 @@ fn written_trajectory_matches_the_documented_columns() {
     let (ran, damped_dir) = run_to_dir(damped.to_str().unwrap(), &["--quiet"]);
     ran.ok();
     let reader = chain_io::TableReader::open(&damped_dir.str("out.parquet")).unwrap();
-    let names: Vec<&str> = reader
-        .schema()
-        .fields()
-        .iter()
-        .map(|f| f.name().as_str())
-        .collect();
+    let names = column_names(&reader);
     let expected: Vec<&str> = documented
         .iter()
         .map(|(n, _)| n.as_str())
@@ -243,12 +248,7 @@ fn written_trajectory_matches_the_documented_columns() {
     let (ran, driven_dir) = run_to_dir(driven.to_str().unwrap(), &["--quiet"]);
     ran.ok();
     let reader = chain_io::TableReader::open(&driven_dir.str("out.parquet")).unwrap();
-    let names: Vec<&str> = reader
-        .schema()
-        .fields()
-        .iter()
-        .map(|f| f.name().as_str())
-        .collect();
+    let names = column_names(&reader);
     let expected: Vec<&str> = documented
         .iter()
         .map(|(n, _)| n.as_str())
@@ -258,12 +258,7 @@ fn written_trajectory_matches_the_documented_columns() {
     let (ran, dir) = run_to_dir(&minimal(), &["--quiet", "--members", "3"]);
     ran.ok();
     let reader = chain_io::TableReader::open(&dir.str("out.parquet")).unwrap();
-    let names: Vec<String> = reader
-        .schema()
-        .fields()
-        .iter()
-        .map(|f| f.name().clone())
-        .collect();
+    let names = column_names(&reader);
     let documented_names: Vec<String> = documented
         .iter()
         .map(|(n, _)| n.clone())

@@ -174,8 +174,6 @@ pub struct GeneralEngine {
     damping: Vec<Option<Damping>>,
     /// The drives (on the grid of `dt` once `prepare`d).
     drives: Vec<StepDrive>,
-    /// The walls' rest positions.
-    wall_rest: [f64; 2],
     /// The wall slots some drive moves (0 and/or N + 1).
     driven_walls: Vec<usize>,
     /// The step the members are at.
@@ -270,7 +268,6 @@ impl GeneralEngine {
             dt: 0.0,
             damping,
             drives,
-            wall_rest: [wall_left, wall_right],
             driven_walls: [0, n + 1]
                 .into_iter()
                 .filter(|&w| physics.drives().iter().any(|d| d.slot == w))
@@ -285,7 +282,7 @@ impl GeneralEngine {
     /// position plus what each of its drives moved it by then, and the
     /// velocity of the drive that holds it (0 when none does).
     fn wall_at(&self, slot: usize, s: u64, dt: f64) -> (f64, f64) {
-        let rest = self.wall_rest[if slot == 0 { 0 } else { 1 }];
+        let rest = self.physics.wall_x()[if slot == 0 { 0 } else { 1 }];
         let (mut x, mut v) = (rest, 0.0);
         for d in self
             .drives
@@ -960,12 +957,9 @@ impl Engine for GeneralEngine {
     fn energy(&self, slot: usize) -> EnergyRecord {
         let m = &self.members[slot];
         let kinetic = self.physics.kinetic(&m.v[1..=self.n]);
-        let (x, walls) = (&m.x[1..=self.n], [m.x[0], m.x[self.n + 1]]);
-        let potential = if walls == self.wall_rest {
-            self.physics.potential(x)
-        } else {
-            self.physics.elastic_potential_walls_at(x, walls) + self.physics.gravity_potential(x)
-        };
+        let potential = self
+            .physics
+            .potential_walls_at(&m.x[1..=self.n], [m.x[0], m.x[self.n + 1]]);
         EnergyRecord {
             kinetic_mg_mm2_per_us2: kinetic,
             potential_mg_mm2_per_us2: potential,
