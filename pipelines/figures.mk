@@ -6,9 +6,9 @@
 # Where things go (FOUT = out, or out-quick with QUICK=1):
 #   FOUT/ensembles/PRESET.parquet     the long runs of Figs. 3-8, 11 and 13, MEMBERS
 #                                     realisations each (chain-sim run --members),
-#                                     that 5-7 analyses read in one stage; then
-#                                     removed, unless KEEP_ENSEMBLES=1 (QUICK's
-#                                     default: CI compares them)
+#                                     that 5-7 analyses read in one pass; only
+#                                     with KEEP_ENSEMBLES=1 (QUICK's default: CI
+#                                     compares them), else piped into the analyses
 #   FOUT/trajectories/toy-*.parquet   the toy models' runs (Figs. 9, 10; one each)
 #   FOUT/figN/trajectory-*.parquet    the short early-time runs of the heatmaps
 #                                     (Figs. 1, 2), kept for inspection
@@ -40,6 +40,18 @@ else
 KERNEL ?= fastest
 endif
 export KERNEL
+
+# THREADS: the kernel threads of each run (chain-sim run --threads), by
+# default this machine's CPUs over make's -j (at least 1; plain make: every
+# CPU, -j without a number: 1), so that the stages make runs at once share
+# the cores instead of each taking all of them (docs/benchmarks.md has the
+# measurement). THREADS=0 leaves each run chain-sim's default (every CPU).
+# Expanded in each recipe: MAKEFLAGS holds -jN there, not while parsing.
+CPUS      := $(shell nproc)
+make-j     = $(filter -j%,$(MAKEFLAGS))
+make-jobs  = $(if $(make-j),$(or $(patsubst -j%,%,$(make-j)),$(CPUS)),1)
+THREADS   ?= $(shell echo $$(( $(CPUS) / $(make-jobs) > 0 ? $(CPUS) / $(make-jobs) : 1 )))
+export THREADS
 
 ANALYZE := $(BIN)/chain-analyze
 FIT     := pipelines/lib/fit.sh
@@ -138,6 +150,7 @@ caption = $(call caption-arg,$(CAPTIONS)/$(basename $(@F)).txt,$(call caption-te
 # them inside their analyses' stage (ens-rule below); this rule makes one
 # on its own (make out/ensembles/PRESET.parquet), kept.
 ens-run = pipelines/lib/resumable.sh $(2) $(SIM) $(1) $(T_LONG) $(S_LONG) --members $(MEMBERS) -o $(2)
+ens-pipe = $(SIM) $(1) $(T_LONG) $(S_LONG) --members $(MEMBERS) -o -
 $(FOUT)/ensembles/%.parquet: $(BIN)/chain-sim
 	$(T0) $(LAUNCH) $(call ens-run,$*,$@) $(T1)
 # The toys run their preset (100 000 us). Full mode: the Makefile's
@@ -187,15 +200,17 @@ $(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet 
 
 # ---------------------------------------------------------------- per-run analyses
 
-# One stage per ensemble (pipelines/lib/fanout.sh): the run, then every
-# analysis of it, the tables below made together as a grouped target; then
-# KEEP_ENSEMBLES=0 (full mode's default) removes the ensemble. 29 kept
-# ensembles of 32 members over 1 s would need ≈ 56 GB of disk; this way
-# the disk holds as many as stages run at once (-j). (The run is inside
-# the stage, not a target of its own, because make starts every runnable
-# prerequisite before the stages waiting on the first: all 29 ensembles
-# would exist at once.) QUICK keeps them (CI compares them); a kept
-# ensemble newer than chain-sim is reused instead of run again.
+# One stage per ensemble (pipelines/lib/fanout.sh): the run, read once by
+# chain-analyze many, which writes the tables below (a grouped target).
+# KEEP_ENSEMBLES=0 (full mode's default) pipes the run into it: the
+# trajectory never reaches the disk (29 kept ensembles of 32 members over
+# 1 s would need ≈ 56 GB, and writing one and reading it back costs a third
+# of its stage). KEEP_ENSEMBLES=1 (QUICK's default: CI compares them)
+# writes FOUT/ensembles/PRESET.parquet first. A kept ensemble newer than
+# chain-sim is read instead of run again. (The run is inside the stage,
+# not a target of its own, because make starts every runnable prerequisite
+# before the stages waiting on the first: all 29 ensembles would exist at
+# once.)
 KEEP_ENSEMBLES ?= $(if $(filter 1,$(QUICK)),1,0)
 ifneq ($(filter-out 0 1,$(KEEP_ENSEMBLES)),)
 $(error KEEP_ENSEMBLES=$(KEEP_ENSEMBLES): expected 0 or 1)
@@ -204,29 +219,29 @@ ERGODICITY := dw19 stainless-steel
 ENERGY     := dw19
 
 # ens-tables KEY: the tables of one ensemble (KEY: dwD or a material);
-# ens-lines KEY,ENSEMBLE,FLUCTUATION-OPTIONS: the analyses that write them;
-# ens-rule KEY,ENSEMBLE,PRESET,FLUCTUATION-OPTIONS: the stage.
+# ens-options KEY,FLUCTUATION-OPTIONS: chain-analyze many's options that
+# write them; ens-rule KEY,ENSEMBLE,PRESET,FLUCTUATION-OPTIONS: the stage.
 ens-tables = $(FOUT)/fig3/vmax-$(1).parquet $(FOUT)/fig5/fluctuation-$(1).parquet \
              $(FOUT)/fig6/vel-$(1).parquet $(FOUT)/fig7/contacts-$(1).parquet $(FOUT)/fig7/impulse-$(1).parquet \
              $(if $(filter $(1),$(ENERGY)),$(FOUT)/fig5/energy-$(1).parquet) \
              $(if $(filter $(1),$(ERGODICITY)),$(FOUT)/fig13/ergodicity-$(1).parquet)
-ens-lines = '$(ANALYZE) vmax $(2) -o $(FOUT)/fig3/vmax-$(1).parquet' \
-            '$(ANALYZE) fluctuation $(2) $(3) -o $(FOUT)/fig5/fluctuation-$(1).parquet' \
-            '$(ANALYZE) velocities $(2) -o $(FOUT)/fig6/vel-$(1).parquet' \
-            '$(ANALYZE) contacts $(2) -o $(FOUT)/fig7/contacts-$(1).parquet' \
-            '$(ANALYZE) impulse $(2) -o $(FOUT)/fig7/impulse-$(1).parquet' \
-            $(if $(filter $(1),$(ENERGY)),'$(ANALYZE) energy $(2) -o $(FOUT)/fig5/energy-$(1).parquet') \
-            $(if $(filter $(1),$(ERGODICITY)),'$(ANALYZE) ergodicity $(2) --from-us 20000 --energy kinetic -o $(FOUT)/fig13/ergodicity-$(1).parquet')
+ens-options = --vmax $(FOUT)/fig3/vmax-$(1).parquet \
+              --fluctuation $(FOUT)/fig5/fluctuation-$(1).parquet $(2) \
+              --velocities $(FOUT)/fig6/vel-$(1).parquet \
+              --contacts $(FOUT)/fig7/contacts-$(1).parquet \
+              --impulse $(FOUT)/fig7/impulse-$(1).parquet \
+              $(if $(filter $(1),$(ENERGY)),--energy $(FOUT)/fig5/energy-$(1).parquet) \
+              $(if $(filter $(1),$(ERGODICITY)),--ergodicity $(FOUT)/fig13/ergodicity-$(1).parquet --ergodicity-from-us 20000 --ergodicity-energy kinetic)
 define ens-rule
 $(call ens-tables,$(1)) &: $(BIN)/chain-sim $(ANALYZE)
 	@mkdir -p $(FOUT)/ensembles $(FOUT)/fig3 $(FOUT)/fig5 $(FOUT)/fig6 $(FOUT)/fig7 $(FOUT)/fig13
-	$$(T0) $$(LAUNCH) pipelines/lib/fanout.sh $(KEEP_ENSEMBLES) $(2) '$(call ens-run,$(3),$(2))' $(call ens-lines,$(1),$(2),$(4)) $$(T1)
+	$$(T0) $$(LAUNCH) pipelines/lib/fanout.sh $(KEEP_ENSEMBLES) $(2) '$(call ens-run,$(3),$(2))' '$(call ens-pipe,$(3))' $(call ens-options,$(1),$(4)) $$(T1)
 endef
 # steel N = 38 with wall prefactor D_w
 $(foreach d,$(DW),$(eval $(call ens-rule,dw$(d),$(call traj-dw,$(d)),steel-n38-dw-$(d),)))
 # homogeneous N = 38 of material M (κ's window, 100 µs on the steel clock,
 # scales with the clock factor: exact to 17 digits)
-$(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),homogeneous-n38-$(m),--tau-us $$$$(pipelines/lib/steel-time.sh homogeneous-n38-$(m) 100))))
+$(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),homogeneous-n38-$(m),--fluctuation-tau-us $$$$(pipelines/lib/steel-time.sh homogeneous-n38-$(m) 100))))
 
 # N sweeps: one analysis each, so the trajectory flows through a pipe.
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
@@ -514,7 +529,7 @@ all: $(BIN)/chain-sim $(ANALYZE) $(BIN)/chain-fit $(REPORT)
 	awk -v a=$$start -v b=$$(date +%s.%N) 'BEGIN { printf "  %-8s %8.1f s\n", "total", b - a }'; \
 	times > $(FOUT)/log/times.txt; \
 	awk 'NR == 2 { gsub(/[ms]/, " "); printf "  %-8s %8.1f s of CPU (user + system, every stage)\n", "cpu", $$1 * 60 + $$2 + $$3 * 60 + $$4 }' $(FOUT)/log/times.txt; \
-	echo "== where it ran: $$($(BIN)/chain-sim kernels | awk -F': ' 'NR <= 2 { printf "%s%s", (NR > 1 ? "; " : ""), $$2 }'); $$(nproc) CPUs; KERNEL=$(KERNEL) (the fastest here: $$($(BIN)/chain-sim kernels | awk '$$1 == "lanes" { print $$4 }'))"; \
+	echo "== where it ran: $$($(BIN)/chain-sim kernels | awk -F': ' 'NR <= 2 { printf "%s%s", (NR > 1 ? "; " : ""), $$2 }'); $$(nproc) CPUs; THREADS=$(THREADS) per run; KERNEL=$(KERNEL) (the fastest here: $$($(BIN)/chain-sim kernels | awk '$$1 == "lanes" { print $$4 }'))"; \
 	tail -n +$$((skip + 1)) $(FOUT)/log/stages.txt > $(FOUT)/log/this-build.txt; \
 	if [ -s $(FOUT)/log/this-build.txt ]; then \
 	    echo "== slowest stages of this build (seconds; all: $(FOUT)/log/stages.txt)"; \

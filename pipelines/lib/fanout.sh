@@ -1,30 +1,37 @@
 #!/usr/bin/env bash
-# pipelines/lib/fanout.sh KEEP ENSEMBLE 'RUN LINE' 'ANALYSIS LINE' ['ANALYSIS LINE'...]
+# pipelines/lib/fanout.sh KEEP ENSEMBLE 'RUN TO FILE' 'RUN TO STDOUT' MANY-OPTIONS...
 #
-# One stage for one ensemble: RUN LINE writes the trajectory ENSEMBLE
-# (skipped when ENSEMBLE exists and is newer than chain-sim: kept from an
-# earlier build, or left by a failed analysis), then every analysis line
-# reads it and writes its table, in turn; then, with KEEP = 0, ENSEMBLE is
-# removed. Each line is a bash command, run under -eu -o pipefail.
+# One stage for one ensemble: its run, read once by `chain-analyze many`,
+# which writes every table (MANY-OPTIONS: --vmax FILE --fluctuation FILE
+# --fluctuation-tau-us T …, passed as they are; each table is byte for byte
+# what the single analysis writes).
 #
-# Why: the full study's 29 ensembles of 32 members over 1 s are 1.2·10⁸
-# rows, ≈ 2 GB, each; kept, they need ≈ 56 GB of disk. With KEEP=0 an
-# ensemble lives only while its stage runs, so the disk holds as many as
-# stages run at once. The figures.mk rule that calls this makes all of an
-# ensemble's tables together (a grouped target).
+#   KEEP = 1: RUN TO FILE writes the trajectory ENSEMBLE, kept (QUICK's
+#             default: CI compares it), then `many` reads it.
+#   KEEP = 0: RUN TO STDOUT flows through a pipe into `many`; the
+#             trajectory never reaches the disk.
+# Either way an ENSEMBLE that exists and is newer than chain-sim (kept by
+# an earlier build) is read instead of run again, and left where it is.
+# The run lines are bash commands, run under -eu -o pipefail.
 #
-# A failing line fails the stage with its status. A finished trajectory
-# stays then (a later make reuses it instead of simulating again); an
-# interrupted run leaves what chain-sim leaves (nothing, or a checkpoint
-# that resumable.sh resumes); tables of analyses that finished are complete
-# files (each tool writes to a temporary name and renames), and make
-# rebuilds the group as a whole.
+# Why the pipe: the full study's 29 ensembles of 32 members over 1 s are
+# 1.2·10⁸ rows, ≈ 2 GB, each; kept, they need ≈ 56 GB of disk, and writing
+# one and reading it back costs a third of its stage. The figures.mk rule
+# that calls this makes all of an ensemble's tables together (a grouped
+# target).
+#
+# A failing run or analysis fails the stage with its status, and `many`
+# leaves no table of it (each is written to a temporary name and renamed
+# only when every analysis has finished), so make reruns the stage whole.
+# An interrupted KEEP = 1 run leaves what chain-sim leaves (nothing, or a
+# checkpoint that resumable.sh resumes); a piped one starts again.
 set -euo pipefail
-(( $# >= 4 )) || { echo "fanout.sh: error: expected KEEP ENSEMBLE, a run line and at least one analysis line, got $# arguments" >&2; exit 2; }
+(( $# >= 5 )) || { echo "fanout.sh: error: expected KEEP ENSEMBLE, two run lines and chain-analyze many's options, got $# arguments" >&2; exit 2; }
 keep=$1
 ensemble=$2
-run=$3
-shift 3
+to_file=$3
+to_stdout=$4
+shift 4
 case "$keep" in
     0|1) ;;
     *) echo "fanout.sh: error: KEEP must be 0 or 1, got '$keep'" >&2; exit 2 ;;
@@ -32,13 +39,11 @@ esac
 bin=${BIN:-target/release}
 if [ -f "$ensemble" ] && [ "$ensemble" -nt "$bin/chain-sim" ]; then
     echo "fanout.sh: $ensemble is newer than chain-sim: reused" >&2
-else
+    exec "$bin/chain-analyze" many "$ensemble" "$@"
+elif [ "$keep" = 1 ]; then
     mkdir -p "$(dirname "$ensemble")"
-    bash -eu -o pipefail -c "$run"
-fi
-for line in "$@"; do
-    bash -eu -o pipefail -c "$line"
-done
-if [ "$keep" = 0 ]; then
-    rm -f -- "$ensemble"
+    bash -eu -o pipefail -c "$to_file"
+    exec "$bin/chain-analyze" many "$ensemble" "$@"
+else
+    bash -eu -o pipefail -c "$to_stdout" | "$bin/chain-analyze" many - "$@"
 fi

@@ -8,7 +8,8 @@
 # number of samples and steps. '-' '-' keeps the preset's own values (the
 # toy presets, of mixed grains, have no clock factor). Everything after
 # SAMPLE_US goes to chain-sim (e.g. --members 32, -o FILE or -o -).
-# KERNEL=exact (the Makefile exports it) runs the bit-reproducible kernel.
+# KERNEL=exact (the Makefile exports it) runs the bit-reproducible kernel;
+# THREADS=T (exported too) gives the run T kernel threads (0: every CPU).
 set -euo pipefail
 preset=${1:?usage: sim.sh PRESET T_US SAMPLE_US [options]}
 t=${2:?T_US}
@@ -23,4 +24,9 @@ elif [ "$t" != - ] || [ "$s" != - ]; then
     exit 2
 fi
 [ "${KERNEL:-fastest}" = exact ] && args+=(--exact)
+case "${THREADS:-0}" in
+    0) ;;
+    *[!0-9]*) echo "sim.sh: error: THREADS=$THREADS: expected a whole number of threads (0: every CPU)" >&2; exit 2 ;;
+    *) args+=(--threads "$THREADS") ;;
+esac
 exec "$bin/chain-sim" run "preset:$preset" "${args[@]}" "$@"
