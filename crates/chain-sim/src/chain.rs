@@ -23,6 +23,7 @@ use crate::materials::Material;
 /// is 1.0e-6 at t_c/1180 and 4e-7 at t_c/2000, so 2000 keeps |ΔE/E| ≤ 1e-6
 /// on the paper's systems with a margin (checked by the
 /// `auto_dt_keeps_energy_error_below_1e_6_*` tests and the presets test).
+/// docs/time-step.md compares the figures' numbers at t_c/250 … t_c/4000.
 pub const AUTO_DT_DIVISOR: f64 = 2000.0;
 
 pub use crate::materials::CLOCK_REFERENCE;
