@@ -216,9 +216,8 @@ fn a_precompressed_chain_or_a_gravity_column_stays_at_rest() {
         let dt = probe.plan.dt_us;
         let mut sim = Simulation::new(&config(&json(1.05e5 * dt, 1.05e3 * dt)), "test").unwrap();
         assert!(sim.plan.steps() >= 100_000, "{} steps", sim.plan.steps());
-        // A static load alone runs on the Hertz engines, gravity on the
-        // general one.
-        assert_eq!(sim.selection().id == GENERAL, g != 0.0, "{load}");
+        // Static loads and gravity run on the Hertz engines.
+        assert_ne!(sim.selection().id.kind, EngineKind::General, "{load}");
         let m = sim.chain.physics().masses().to_vec();
         let expected = statics::contact_forces(&m, f0, g, [f0 > 0.0, true]).unwrap();
         // The weight checks itself: contact N carries F0 + g Σ m.
@@ -509,23 +508,40 @@ fn a_damped_run_resumes_bit_for_bit() {
     assert!(refused.restore(&undamped_state).is_err());
 }
 
-/// A static load alone runs on the Hertz engines, the walls in their
-/// slots: a kicked precompressed Hertz chain on the single-chain exact
-/// kernel is the general engine's run bit for bit (the general engine's
-/// p = 3/2 form is that kernel's arithmetic), and an ensemble's members on
+/// Static loads and gravity run on the Hertz engines, the walls in their
+/// slots and gravity an increment after each kick: a kicked
+/// precompressed Hertz chain, a kicked column under gravity, and both, on
+/// the single-chain exact kernel, are the general engine's runs bit for
+/// bit (x, v, wall impulses, energies: the general engine's p = 3/2 form
+/// and kicks are that kernel's arithmetic), and an ensemble's members on
 /// the lanes engine are single runs of the same kernel, bit for bit, for
-/// every kernel this CPU has.
+/// every kernel this CPU has, with the lanes' energies each member's.
 #[test]
-fn a_precompressed_hertz_chain_runs_on_the_hertz_engines_bit_for_bit() {
+fn loaded_hertz_chains_run_on_the_hertz_engines_bit_for_bit() {
+    for (load, left) in [
+        (
+            r#""precompression": {"force_n": 2.0}"#,
+            r#"{"material": "stainless-steel"}"#,
+        ),
+        (r#""gravity_mm_per_us2": 1e-6"#, r#"{"free": true}"#),
+        (
+            r#""gravity_mm_per_us2": -1e-6, "precompression": {"force_n": 2.0}"#,
+            r#"{"material": "stainless-steel"}"#,
+        ),
+    ] {
+        loaded_chain_bit_for_bit(load, left);
+    }
+}
+
+fn loaded_chain_bit_for_bit(load: &str, left: &str) {
     use chain_sim::engine::cpu::Cpu;
-    let cfg = config(
-        r#"{"grains": [{"count": 9, "radius_mm": 6.0, "material": "stainless-steel"}],
-            "walls": {"left": {"material": "stainless-steel"}, "right": {"d_w": 19.0}},
-            "precompression": {"force_n": 2.0},
-            "kicks": [{"grain": 1, "v_mm_per_us": 1e-4}], "t_end_us": 300.0, "sample_every_us": 10.0}"#,
-    );
+    let cfg = config(&format!(
+        r#"{{"grains": [{{"count": 9, "radius_mm": 6.0, "material": "stainless-steel"}}],
+            "walls": {{"left": {left}, "right": {{"d_w": 19.0}}}}, {load},
+            "kicks": [{{"grain": 1, "v_mm_per_us": 1e-4}}], "t_end_us": 300.0, "sample_every_us": 10.0}}"#
+    ));
     let sim = Simulation::new(&cfg, "test").unwrap();
-    assert_ne!(sim.selection().id.kind, EngineKind::General);
+    assert_ne!(sim.selection().id.kind, EngineKind::General, "{load}");
     let physics = sim.chain.physics();
     let x0 = sim.chain.loads.x0.clone();
     let v0 = vec![sim.chain.v0.clone()];
@@ -535,6 +551,12 @@ fn a_precompressed_hertz_chain_runs_on_the_hertz_engines_bit_for_bit() {
         e.advance(dt, steps);
         let (mut x, mut v) = (vec![0.0; 9 * v0s.len()], vec![0.0; 9 * v0s.len()]);
         e.all_xv(&mut x, &mut v);
+        let mut totals = Vec::new();
+        e.total_energies(&mut totals);
+        let each: Vec<f64> = (0..v0s.len())
+            .map(|m| e.energy(m).total_mg_mm2_per_us2)
+            .collect();
+        assert_eq!(totals, each, "{load}: {id:?}'s energies");
         (x, v, e.wall_impulse(0), e.energy(0))
     };
     let single = |kernel| EngineId {
@@ -543,9 +565,10 @@ fn a_precompressed_hertz_chain_runs_on_the_hertz_engines_bit_for_bit() {
     };
     let general = end(GENERAL, &v0);
     let exact = end(single(Kernel::Exact), &v0);
-    assert_eq!(general.0, exact.0);
-    assert_eq!(general.1, exact.1);
-    assert_eq!(general.2, exact.2);
+    assert_eq!(general.0, exact.0, "{load}");
+    assert_eq!(general.1, exact.1, "{load}");
+    assert_eq!(general.2, exact.2, "{load}");
+    assert_eq!(general.3, exact.3, "{load}");
     assert!(exact.0.iter().any(|x| *x != 0.0));
     let cpu = Cpu::this();
     let perturbed: Vec<Vec<f64>> = (0..5)
@@ -568,12 +591,12 @@ fn a_precompressed_hertz_chain_runs_on_the_hertz_engines_bit_for_bit() {
             assert_eq!(
                 lanes.0[9 * m..9 * (m + 1)],
                 one.0[..],
-                "{kernel:?} member {m}"
+                "{load}: {kernel:?} member {m}"
             );
             assert_eq!(
                 lanes.1[9 * m..9 * (m + 1)],
                 one.1[..],
-                "{kernel:?} member {m}"
+                "{load}: {kernel:?} member {m}"
             );
         }
     }

@@ -295,10 +295,9 @@ pub struct Needs {
     /// Members to hold.
     pub members: usize,
     pub law: ContactLaw,
-    /// What acts beyond conservative contacts between walls at rest
-    /// ([`chain_physics::Chain::beyond_plain`]: damping, gravity, drives),
-    /// which only the general engine integrates; `None` for the
-    /// paper's setting.
+    /// What acts beyond conservative contacts under gravity and a static
+    /// load ([`chain_physics::Chain::beyond_plain`]: damping, drives),
+    /// which only the general engine integrates; `None` otherwise.
     pub beyond: Option<String>,
 }
 
@@ -318,11 +317,10 @@ impl Needs {
             members,
             law: ContactLaw::of(physics),
             // Walls moved in by a static load are where the wall slots
-            // hold them: every engine takes them, at no cost.
-            beyond: (!(physics.is_conservative()
-                && physics.gravity() == 0.0
-                && physics.drives().is_empty()))
-            .then(|| physics.beyond_plain()),
+            // hold them, and gravity is an increment after each kick:
+            // every engine takes both.
+            beyond: (!(physics.is_conservative() && physics.drives().is_empty()))
+                .then(|| physics.beyond_plain()),
         }
     }
 }

@@ -121,7 +121,8 @@ impl EnsembleState {
             impulse_left: vec![Lane::default(); groups],
             impulse_right: vec![Lane::default(); groups],
             chain: chain_physics::Chain::new(masses.to_vec(), a.to_vec())
-                .with_walls_at(chain.wall_x()),
+                .with_walls_at(chain.wall_x())
+                .with_gravity(chain.gravity()),
         };
         assert_eq!(x0.len(), n, "N initial displacements");
         let [left, right] = chain.wall_x();
@@ -252,7 +253,7 @@ impl EnsembleState {
                 &self.x[g * slots..(g + 1) * slots],
                 &self.v[g * slots..(g + 1) * slots],
                 &half_mass,
-                self.chain.prefactors(),
+                &self.chain,
             );
             out.extend_from_slice(&energies[..self.lanes_of(g)]);
         }
@@ -315,6 +316,15 @@ impl EnsembleState {
         // The kick factors exactly as the single-chain kernel computes them.
         let full: Vec<f64> = inv_m.iter().map(|im| dt * im).collect();
         let half: Vec<f64> = inv_m.iter().map(|im| 0.5 * dt * im).collect();
+        // Gravity's increments as the single-chain kernel forms them.
+        let g = chain.gravity();
+        let increments = |h: f64| -> Vec<f64> {
+            inv_m
+                .iter()
+                .map(|im| if *im > 0.0 { g * h } else { 0.0 })
+                .collect()
+        };
+        let (gravity_full, gravity_half) = (increments(dt), increments(0.5 * dt));
         // The fast kernel's kick factors (A, B of `avx512`), from the same
         // weights.
         let fast = match kernel {
@@ -352,9 +362,10 @@ impl EnsembleState {
             c,
             full,
             half,
+            gravity: (g != 0.0).then_some((gravity_full, gravity_half)),
             kicks,
             half_mass,
-            prefactors: chain.prefactors(),
+            chain,
         };
         (shared, groups)
     }
@@ -374,9 +385,11 @@ pub struct Shared<'a> {
     c: &'a [f64],
     full: Vec<f64>,
     half: Vec<f64>,
+    /// Gravity's increments per slot (full, half), when there is gravity.
+    gravity: Option<(Vec<f64>, Vec<f64>)>,
     kicks: KickFactors,
     half_mass: Vec<f64>,
-    prefactors: &'a [f64],
+    chain: &'a chain_physics::Chain,
 }
 
 impl Shared<'_> {
@@ -421,6 +434,7 @@ impl Group<'_> {
             c: s.c,
             full: &s.full,
             half: &s.half,
+            gravity: s.gravity.as_ref().map(|(f, h)| (&f[..], &h[..])),
             kicks: &s.kicks,
             n: s.n,
             dt: s.dt,
@@ -465,7 +479,7 @@ impl Group<'_> {
 
     /// The members' total energies (lanes past [`Self::len`] are padding).
     pub fn total_energies(&self, s: &Shared<'_>) -> [f64; LANES] {
-        group_energies(self.x, self.v, &s.half_mass, s.prefactors)
+        group_energies(self.x, self.v, &s.half_mass, s.chain)
     }
 
     /// The members' displacements and velocities as rows, member-major
@@ -504,7 +518,13 @@ fn lanes_finite(buf: &[Lane]) -> bool {
 /// members at once. The energy is checked at every sample, and member by
 /// member (a gather of 2N strided values and N + 1 scalar roots each) it
 /// cost a fifth of the kernel's time at N = 38.
-fn group_energies(x: &[Lane], v: &[Lane], half_mass: &[f64], a: &[f64]) -> [f64; LANES] {
+fn group_energies(
+    x: &[Lane],
+    v: &[Lane],
+    half_mass: &[f64],
+    chain: &chain_physics::Chain,
+) -> [f64; LANES] {
+    let a = chain.prefactors();
     let n = half_mass.len();
     let mut kinetic = [0.0; LANES];
     for (i, h) in half_mass.iter().enumerate() {
@@ -527,6 +547,14 @@ fn group_energies(x: &[Lane], v: &[Lane], half_mass: &[f64], a: &[f64]) -> [f64;
         }
     }
     let last = contact(n);
+    if chain.gravity() != 0.0 {
+        // V = V_elastic + V_g, each member's V_g by
+        // `Chain::gravity_potential`'s own expression.
+        return std::array::from_fn(|l| {
+            let x_l: Vec<f64> = x[1..=n].iter().map(|s| s.0[l]).collect();
+            kinetic[l] + ((potential[l] + last[l]) + chain.gravity_potential(&x_l))
+        });
+    }
     std::array::from_fn(|l| kinetic[l] + (potential[l] + last[l]))
 }
 
@@ -538,6 +566,8 @@ struct GroupBlock<'a> {
     c: &'a [f64],
     full: &'a [f64],
     half: &'a [f64],
+    /// Gravity's increments per slot (full, half), when there is gravity.
+    gravity: Option<(&'a [f64], &'a [f64])>,
     /// The fast kernel's kick factors (empty for the exact kernel).
     kicks: &'a KickFactors,
     n: usize,
@@ -610,35 +640,58 @@ fn forces(b: &mut GroupBlock<'_>) {
     }
 }
 
-/// v_i += w_i (f_i − f_{i+1}); x_i += dt v_i for the grains, with w the
-/// full (`full`) or half kick factors.
+/// v_i += w_i (f_i − f_{i+1}) (then + g_i with gravity); x_i += dt v_i
+/// for the grains, with w the full (`full`) or half kick factors.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // i indexes x, v, f and w alike
 fn kick_drift(b: &mut GroupBlock<'_>, full: bool) {
+    match b.gravity {
+        Some((g_full, g_half)) => {
+            kick_drift_with::<true>(b, full, if full { g_full } else { g_half })
+        }
+        None => kick_drift_with::<false>(b, full, &[]),
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // i indexes x, v, f, w and g alike
+fn kick_drift_with<const GRAVITY: bool>(b: &mut GroupBlock<'_>, full: bool, g: &[f64]) {
     let dt = b.dt;
     let w = if full { b.full } else { b.half };
     for i in 1..=b.n {
         let (f0, f1) = (b.f[i].0, b.f[i + 1].0);
         let wi = w[i];
+        let gi = if GRAVITY { g[i] } else { 0.0 };
         let (x, v) = (&mut b.x[i].0, &mut b.v[i].0);
         for l in 0..LANES {
             let vi = v[l] + wi * (f0[l] - f1[l]);
+            let vi = if GRAVITY { vi + gi } else { vi };
             v[l] = vi;
             x[l] += dt * vi;
         }
     }
 }
 
-/// The closing half kick v_i += w_i (f_i − f_{i+1}).
+/// The closing half kick v_i += w_i (f_i − f_{i+1}) (+ g_i with gravity,
+/// summed first, as the single-chain kernel does).
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // i indexes v, f and w alike
 fn kick(b: &mut GroupBlock<'_>) {
+    match b.gravity {
+        Some((_, g_half)) => kick_with::<true>(b, g_half),
+        None => kick_with::<false>(b, &[]),
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // i indexes v, f, w and g alike
+fn kick_with<const GRAVITY: bool>(b: &mut GroupBlock<'_>, g: &[f64]) {
     for i in 1..=b.n {
         let (f0, f1) = (b.f[i].0, b.f[i + 1].0);
         let wi = b.half[i];
+        let gi = if GRAVITY { g[i] } else { 0.0 };
         let v = &mut b.v[i].0;
         for l in 0..LANES {
-            v[l] += wi * (f0[l] - f1[l]);
+            let kick = wi * (f0[l] - f1[l]);
+            v[l] += if GRAVITY { kick + gi } else { kick };
         }
     }
 }
@@ -663,11 +716,22 @@ unsafe fn block_fast_avx512(b: &mut GroupBlock<'_>, steps: u64) {
     );
     // SAFETY (all): AVX-512F is present and the slices hold N + 2 lanes.
     unsafe {
-        sweep_avx512::<true>(b, &constants, half, 0.5 * dt, &mut imp);
-        for _ in 1..steps {
-            sweep_avx512::<true>(b, &constants, full, dt, &mut imp);
+        match b.gravity {
+            Some((g_full, g_half)) => {
+                sweep_avx512::<true, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
+                for _ in 1..steps {
+                    sweep_avx512::<true, true>(b, &constants, full, g_full, dt, &mut imp);
+                }
+                sweep_avx512::<false, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
+            }
+            None => {
+                sweep_avx512::<true, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
+                for _ in 1..steps {
+                    sweep_avx512::<true, false>(b, &constants, full, &[], dt, &mut imp);
+                }
+                sweep_avx512::<false, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
+            }
         }
-        sweep_avx512::<false>(b, &constants, half, 0.5 * dt, &mut imp);
         let mut left = [0.0; LANES];
         let mut right = [0.0; LANES];
         _mm512_storeu_pd(left.as_mut_ptr(), imp[0]);
@@ -692,10 +756,11 @@ unsafe fn block_fast_avx512(b: &mut GroupBlock<'_>, steps: u64) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
-unsafe fn sweep_avx512<const DRIFT: bool>(
+unsafe fn sweep_avx512<const DRIFT: bool, const GRAVITY: bool>(
     b: &mut GroupBlock<'_>,
     constants: &ForceConstants,
     (a, bk): (&[f64], &[f64]),
+    g: &[f64],
     weight: f64,
     imp: &mut [std::arch::x86_64::__m512d; 2],
 ) {
@@ -719,6 +784,11 @@ unsafe fn sweep_avx512<const DRIFT: bool>(
                 _mm512_set1_pd(*bk.get_unchecked(k)),
                 s,
             );
+            let vk = if GRAVITY {
+                _mm512_add_pd(vk, _mm512_set1_pd(*g.get_unchecked(k)))
+            } else {
+                vk
+            };
             _mm512_storeu_pd(v.add(o), vk);
             if DRIFT {
                 _mm512_storeu_pd(x.add(o), _mm512_fmadd_pd(dtv, vk, xk));
@@ -775,11 +845,22 @@ unsafe fn block_fast_avx2(b: &mut GroupBlock<'_>, steps: u64) {
     // SAFETY (all): AVX2 and FMA are present and the slices hold N + 2
     // lanes.
     unsafe {
-        sweep_avx2::<true>(b, &constants, half, 0.5 * dt, &mut imp);
-        for _ in 1..steps {
-            sweep_avx2::<true>(b, &constants, full, dt, &mut imp);
+        match b.gravity {
+            Some((g_full, g_half)) => {
+                sweep_avx2::<true, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
+                for _ in 1..steps {
+                    sweep_avx2::<true, true>(b, &constants, full, g_full, dt, &mut imp);
+                }
+                sweep_avx2::<false, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
+            }
+            None => {
+                sweep_avx2::<true, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
+                for _ in 1..steps {
+                    sweep_avx2::<true, false>(b, &constants, full, &[], dt, &mut imp);
+                }
+                sweep_avx2::<false, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
+            }
         }
-        sweep_avx2::<false>(b, &constants, half, 0.5 * dt, &mut imp);
         let mut left = [0.0; LANES];
         let mut right = [0.0; LANES];
         _mm256_storeu_pd(left.as_mut_ptr(), imp[0][0]);
@@ -803,10 +884,11 @@ unsafe fn block_fast_avx2(b: &mut GroupBlock<'_>, steps: u64) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn sweep_avx2<const DRIFT: bool>(
+unsafe fn sweep_avx2<const DRIFT: bool, const GRAVITY: bool>(
     b: &mut GroupBlock<'_>,
     constants: &[avx2::ForceConstants; 2],
     (a, bk): (&[f64], &[f64]),
+    g: &[f64],
     weight: f64,
     imp: &mut [[std::arch::x86_64::__m256d; 2]; 2],
 ) {
@@ -844,6 +926,12 @@ unsafe fn sweep_avx2<const DRIFT: bool>(
                 let bk = _mm256_set1_pd(*bk.get_unchecked(k));
                 let v0 = avx2::kick(_mm256_loadu_pd(v.add(o)), ak, sprev.0, bk, s.0);
                 let v1 = avx2::kick(_mm256_loadu_pd(v.add(o + 4)), ak, sprev.1, bk, s.1);
+                let (v0, v1) = if GRAVITY {
+                    let gk = _mm256_set1_pd(*g.get_unchecked(k));
+                    (_mm256_add_pd(v0, gk), _mm256_add_pd(v1, gk))
+                } else {
+                    (v0, v1)
+                };
                 _mm256_storeu_pd(v.add(o), v0);
                 _mm256_storeu_pd(v.add(o + 4), v1);
                 if DRIFT {

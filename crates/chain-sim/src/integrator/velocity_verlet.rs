@@ -64,6 +64,13 @@ pub struct VelocityVerlet {
     /// dt/m and (dt/2)/m per slot, cached for the last dt.
     full: Aligned,
     half: Aligned,
+    /// Gravity's velocity increments g·dt and g·(dt/2) per grain (0 at
+    /// the walls and the padding), added after each kick when the chain
+    /// has gravity: the general engine's kicks, bit for bit.
+    gravity_full: Aligned,
+    gravity_half: Aligned,
+    /// g, mm/µs², of the chain the factors were computed for.
+    gravity: f64,
     /// The fast kernels' kick factors (A, B of `avx512`), padded to
     /// whole vectors.
     kicks: KickFactors,
@@ -89,6 +96,9 @@ impl VelocityVerlet {
             kernel,
             full: Aligned::zeros(0),
             half: Aligned::zeros(0),
+            gravity_full: Aligned::zeros(0),
+            gravity_half: Aligned::zeros(0),
+            gravity: 0.0,
             kicks: KickFactors::default(),
             dt: 0.0,
             inv_m: Vec::new(),
@@ -110,6 +120,8 @@ impl VelocityVerlet {
             c: &state.c,
             full: &self.full,
             half: &self.half,
+            gravity: (self.gravity != 0.0)
+                .then_some((&self.gravity_full[..], &self.gravity_half[..])),
             kicks: &self.kicks,
             lanes: state.lanes,
             n: state.n,
@@ -123,17 +135,26 @@ impl VelocityVerlet {
     /// (recomputed when any of them differs from the last call's).
     fn prepare(&mut self, state: &ChainState, dt: f64) {
         let lanes = state.lanes;
+        let gravity = state.chain.gravity();
         if self.dt != dt
             || self.full.len() != lanes
             || self.inv_m[..] != state.inv_m[..lanes]
             || self.c[..] != state.c[..lanes]
+            || self.gravity != gravity
         {
             self.full = Aligned::zeros(lanes);
             self.half = Aligned::zeros(lanes);
+            self.gravity_full = Aligned::zeros(lanes);
+            self.gravity_half = Aligned::zeros(lanes);
             for i in 0..lanes {
                 self.full[i] = dt * state.inv_m[i];
                 self.half[i] = 0.5 * dt * state.inv_m[i];
+                if state.inv_m[i] > 0.0 {
+                    self.gravity_full[i] = gravity * dt;
+                    self.gravity_half[i] = gravity * (0.5 * dt);
+                }
             }
+            self.gravity = gravity;
             self.kicks =
                 KickFactors::new(&self.half[..lanes], &self.full[..lanes], &state.c[..lanes]);
             self.dt = dt;
@@ -189,6 +210,8 @@ struct Block<'a> {
     c: &'a [f64],
     full: &'a [f64],
     half: &'a [f64],
+    /// Gravity's increments (full, half), when the chain has gravity.
+    gravity: Option<(&'a [f64], &'a [f64])>,
     kicks: &'a KickFactors,
     lanes: usize,
     n: usize,
@@ -215,9 +238,22 @@ unsafe fn block_exact_avx2(k: &mut Block<'_>, steps: u64) {
 }
 
 /// Exact kernel: forces, then half kick + drift, then (steps − 1) ×
-/// (forces, full kick + drift), then forces and the closing half kick.
+/// (forces, full kick + drift), then forces and the closing half kick;
+/// with gravity, its increment after every kick.
 #[inline(always)]
 fn block_exact(k: &mut Block<'_>, steps: u64) {
+    match k.gravity {
+        Some(g) => block_exact_with::<true>(k, steps, g),
+        None => block_exact_with::<false>(k, steps, (&[], &[])),
+    }
+}
+
+#[inline(always)]
+fn block_exact_with<const GRAVITY: bool>(
+    k: &mut Block<'_>,
+    steps: u64,
+    (g_full, g_half): (&[f64], &[f64]),
+) {
     let lanes = k.lanes;
     let dt = k.dt;
     let right = k.n + 1;
@@ -225,17 +261,17 @@ fn block_exact(k: &mut Block<'_>, steps: u64) {
     // Wall impulses, trapezoidal in the forces exactly as the kicks use them.
     let mut imp_left = k.impulse[0] + 0.5 * dt * k.f[1];
     let mut imp_right = k.impulse[1] - 0.5 * dt * k.f[right];
-    kick_drift(k.x, k.v, k.f, k.half, dt, lanes);
+    kick_drift::<GRAVITY>(k.x, k.v, k.f, (k.half, g_half), dt, lanes);
     for _ in 1..steps {
         forces(k.x, k.f, k.c, k.floor, lanes);
         imp_left += dt * k.f[1];
         imp_right -= dt * k.f[right];
-        kick_drift(k.x, k.v, k.f, k.full, dt, lanes);
+        kick_drift::<GRAVITY>(k.x, k.v, k.f, (k.full, g_full), dt, lanes);
     }
     forces(k.x, k.f, k.c, k.floor, lanes);
     imp_left += 0.5 * dt * k.f[1];
     imp_right -= 0.5 * dt * k.f[right];
-    kick(k.v, k.f, k.half, lanes);
+    kick::<GRAVITY>(k.v, k.f, (k.half, g_half), lanes);
     k.impulse = [imp_left, imp_right];
 }
 
@@ -254,30 +290,42 @@ fn forces(x: &[f64], f: &mut [f64], c: &[f64], floor: f64, lanes: usize) {
     }
 }
 
-/// v_i += w_i (f_i − f_{i+1}); x_i += dt v_i.
+/// v_i += w_i (f_i − f_{i+1}) (then + g_i with `GRAVITY`); x_i += dt v_i.
 #[inline(always)]
-fn kick_drift(x: &mut [f64], v: &mut [f64], f: &[f64], w: &[f64], dt: f64, lanes: usize) {
+fn kick_drift<const GRAVITY: bool>(
+    x: &mut [f64],
+    v: &mut [f64],
+    f: &[f64],
+    (w, g): (&[f64], &[f64]),
+    dt: f64,
+    lanes: usize,
+) {
     let x = &mut x[..lanes];
     let v = &mut v[..lanes];
     let f0 = &f[..lanes];
     let f1 = &f[1..lanes + 1];
     let w = &w[..lanes];
+    let g = if GRAVITY { &g[..lanes] } else { g };
     for i in 0..lanes {
         let vi = v[i] + w[i] * (f0[i] - f1[i]);
+        let vi = if GRAVITY { vi + g[i] } else { vi };
         v[i] = vi;
         x[i] += dt * vi;
     }
 }
 
-/// v_i += w_i (f_i − f_{i+1}).
+/// v_i += w_i (f_i − f_{i+1}) (+ g_i with `GRAVITY`, summed first: the
+/// general engine's closing kick).
 #[inline(always)]
-fn kick(v: &mut [f64], f: &[f64], w: &[f64], lanes: usize) {
+fn kick<const GRAVITY: bool>(v: &mut [f64], f: &[f64], (w, g): (&[f64], &[f64]), lanes: usize) {
     let v = &mut v[..lanes];
     let f0 = &f[..lanes];
     let f1 = &f[1..lanes + 1];
     let w = &w[..lanes];
+    let g = if GRAVITY { &g[..lanes] } else { g };
     for i in 0..lanes {
-        v[i] += w[i] * (f0[i] - f1[i]);
+        let kick = w[i] * (f0[i] - f1[i]);
+        v[i] += if GRAVITY { kick + g[i] } else { kick };
     }
 }
 
@@ -314,13 +362,61 @@ unsafe fn block_avx512(k: &mut Block<'_>, steps: u64) {
     };
     let half = (k.kicks.half_a.as_ptr(), k.kicks.half_b.as_ptr());
     let full = (k.kicks.full_a.as_ptr(), k.kicks.full_b.as_ptr());
-    // SAFETY (all three): the buffers have the layout `sweep` reads.
+    // SAFETY (all): the buffers have the layout `sweep` reads.
     unsafe {
-        sweep(&p, half, 0.5 * k.dt, true, &mut imp_left, &mut imp_right);
-        for _ in 1..steps {
-            sweep(&p, full, k.dt, true, &mut imp_left, &mut imp_right);
+        match k.gravity {
+            Some((g_full, g_half)) => {
+                let (g_full, g_half) = (g_full.as_ptr(), g_half.as_ptr());
+                sweep::<true>(
+                    &p,
+                    half,
+                    g_half,
+                    0.5 * k.dt,
+                    true,
+                    (&mut imp_left, &mut imp_right),
+                );
+                for _ in 1..steps {
+                    sweep::<true>(
+                        &p,
+                        full,
+                        g_full,
+                        k.dt,
+                        true,
+                        (&mut imp_left, &mut imp_right),
+                    );
+                }
+                sweep::<true>(
+                    &p,
+                    half,
+                    g_half,
+                    0.5 * k.dt,
+                    false,
+                    (&mut imp_left, &mut imp_right),
+                );
+            }
+            None => {
+                let none = std::ptr::null();
+                sweep::<false>(
+                    &p,
+                    half,
+                    none,
+                    0.5 * k.dt,
+                    true,
+                    (&mut imp_left, &mut imp_right),
+                );
+                for _ in 1..steps {
+                    sweep::<false>(&p, full, none, k.dt, true, (&mut imp_left, &mut imp_right));
+                }
+                sweep::<false>(
+                    &p,
+                    half,
+                    none,
+                    0.5 * k.dt,
+                    false,
+                    (&mut imp_left, &mut imp_right),
+                );
+            }
         }
-        sweep(&p, half, 0.5 * k.dt, false, &mut imp_left, &mut imp_right);
     }
 
     let mut left = [0.0; 8];
@@ -346,22 +442,26 @@ struct Sweep {
 }
 
 /// One sweep: δ^{3/2} at the current x, the kick with the factors
-/// `(A, B)` of [`KickFactors`], the drift if asked; `weight` × the wall
-/// forces is added to the impulse accumulators.
+/// `(A, B)` of [`KickFactors`] (then + g with `GRAVITY`), the drift if
+/// asked; `weight` × the wall forces is added to the impulse accumulators
+/// (left, right).
 ///
 /// # Safety
 /// AVX-512F must be present; `x` must hold `8·vectors + 8` doubles and
-/// `v`, `c` and both factor arrays `8·vectors`.
+/// `v`, `c`, both factor arrays and, with `GRAVITY`, `g` `8·vectors`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
-unsafe fn sweep(
+unsafe fn sweep<const GRAVITY: bool>(
     p: &Sweep,
     (a, b): (*const f64, *const f64),
+    g: *const f64,
     weight: f64,
     drift: bool,
-    imp_left: &mut std::arch::x86_64::__m512d,
-    imp_right: &mut std::arch::x86_64::__m512d,
+    (imp_left, imp_right): (
+        &mut std::arch::x86_64::__m512d,
+        &mut std::arch::x86_64::__m512d,
+    ),
 ) {
     use std::arch::x86_64::*;
     let zero = _mm512_setzero_pd();
@@ -393,6 +493,11 @@ unsafe fn sweep(
                 _mm512_loadu_pd(b.add(o)),
                 s,
             )
+        };
+        let vj = if GRAVITY {
+            _mm512_add_pd(vj, unsafe { _mm512_loadu_pd(g.add(o)) })
+        } else {
+            vj
         };
         unsafe { _mm512_storeu_pd(v.add(o), vj) };
         if drift {
@@ -433,22 +538,30 @@ unsafe fn block_avx2(k: &mut Block<'_>, steps: u64) {
     let (mut imp_left, mut imp_right) = (0.0f64, 0.0f64);
     let half = (&k.kicks.half_a[..], &k.kicks.half_b[..]);
     let full = (&k.kicks.full_a[..], &k.kicks.full_b[..]);
-    let mut sweep = |k: &mut Block<'_>, ab: (&[f64], &[f64]), weight: f64, drift: bool| {
-        // SAFETY (both): AVX2 and FMA are present; `x` holds lanes + 8
-        // doubles, `f` lanes + 8, `v` and the factors lanes.
-        unsafe { powers_avx2(k.x, k.f, &constants, k.lanes) };
-        // The wall contacts' weights as the lanes kernel forms them:
-        // weight × c, then times δ^{3/2}, fused.
-        imp_left = (weight * wall_left).mul_add(k.f[0], imp_left);
-        imp_right = (weight * wall_right).mul_add(k.f[n], imp_right);
-        unsafe { kick_drift_avx2(k.x, k.v, k.f, ab, k.dt, k.lanes, drift) };
-    };
+    let (g_full, g_half) = k.gravity.unwrap_or((&[], &[]));
+    let gravity = k.gravity.is_some();
+    let mut sweep =
+        |k: &mut Block<'_>, ab: (&[f64], &[f64]), g: &[f64], weight: f64, drift: bool| {
+            // SAFETY (both): AVX2 and FMA are present; `x` holds lanes + 8
+            // doubles, `f` lanes + 8, `v`, the factors and `g` (with
+            // gravity) lanes.
+            unsafe { powers_avx2(k.x, k.f, &constants, k.lanes) };
+            // The wall contacts' weights as the lanes kernel forms them:
+            // weight × c, then times δ^{3/2}, fused.
+            imp_left = (weight * wall_left).mul_add(k.f[0], imp_left);
+            imp_right = (weight * wall_right).mul_add(k.f[n], imp_right);
+            if gravity {
+                unsafe { kick_drift_avx2::<true>(k.x, k.v, k.f, ab, g, k.dt, k.lanes, drift) };
+            } else {
+                unsafe { kick_drift_avx2::<false>(k.x, k.v, k.f, ab, g, k.dt, k.lanes, drift) };
+            }
+        };
     let dt = k.dt;
-    sweep(k, half, 0.5 * dt, true);
+    sweep(k, half, g_half, 0.5 * dt, true);
     for _ in 1..steps {
-        sweep(k, full, dt, true);
+        sweep(k, full, g_full, dt, true);
     }
-    sweep(k, half, 0.5 * dt, false);
+    sweep(k, half, g_half, 0.5 * dt, false);
     k.impulse[0] += imp_left;
     k.impulse[1] -= imp_right;
 }
@@ -496,33 +609,36 @@ unsafe fn powers_avx2(x: &[f64], f: &mut [f64], constants: &avx2::ForceConstants
 }
 
 /// v_i += A_i s_{i−1} − B_i s_i (s_k = `f[k]`, s_{−1} = 0), then
-/// x_i += dt v_i if `drift`, for slots 0..lanes.
+/// + g_i with `GRAVITY`, then x_i += dt v_i if `drift`, for slots 0..lanes.
 ///
 /// # Safety
-/// AVX2 and FMA must be present; `x`, `v`, `f` and both factor arrays
-/// must hold `lanes` doubles, `lanes` a multiple of 4.
+/// AVX2 and FMA must be present; `x`, `v`, `f`, both factor arrays and,
+/// with `GRAVITY`, `g` must hold `lanes` doubles, `lanes` a multiple of 4.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn kick_drift_avx2(
+#[allow(clippy::too_many_arguments)] // one kernel pass: every buffer it touches
+unsafe fn kick_drift_avx2<const GRAVITY: bool>(
     x: &mut [f64],
     v: &mut [f64],
     f: &[f64],
     (a, b): (&[f64], &[f64]),
+    g: &[f64],
     dt: f64,
     lanes: usize,
     drift: bool,
 ) {
     use std::arch::x86_64::*;
     debug_assert!(x.len() >= lanes && v.len() >= lanes && f.len() >= lanes);
-    debug_assert!(a.len() >= lanes && b.len() >= lanes);
+    debug_assert!(a.len() >= lanes && b.len() >= lanes && (!GRAVITY || g.len() >= lanes));
     let dtv = _mm256_set1_pd(dt);
-    let (x, v, f, a, b) = (
+    let (x, v, f, a, b, g) = (
         x.as_mut_ptr(),
         v.as_mut_ptr(),
         f.as_ptr(),
         a.as_ptr(),
         b.as_ptr(),
+        g.as_ptr(),
     );
     // SAFETY (loads and stores): offsets below lanes ≤ the lengths.
     unsafe {
@@ -540,6 +656,11 @@ unsafe fn kick_drift_avx2(
                 _mm256_loadu_pd(b.add(o)),
                 s,
             );
+            let vo = if GRAVITY {
+                _mm256_add_pd(vo, _mm256_loadu_pd(g.add(o)))
+            } else {
+                vo
+            };
             _mm256_storeu_pd(v.add(o), vo);
             if drift {
                 let xo = _mm256_loadu_pd(x.add(o));

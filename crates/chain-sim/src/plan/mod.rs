@@ -125,7 +125,7 @@ pub struct Shape {
     /// Whether it is an ensemble (its trajectory has the `member` column).
     pub ensemble: bool,
     /// Whether only the general engine integrates it (power laws, damping,
-    /// gravity, drives; a static load alone runs on the Hertz engines).
+    /// drives; static loads and gravity run on the Hertz engines).
     pub general: bool,
 }
 
