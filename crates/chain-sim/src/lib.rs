@@ -55,6 +55,7 @@ pub mod loads;
 pub mod materials;
 pub mod numfmt;
 pub mod plan;
+pub mod pointer;
 pub mod presets;
 pub mod profiles;
 pub mod run;
@@ -83,13 +84,20 @@ pub struct Overrides {
     pub seed: Option<u64>,
     /// `ensemble.perturbation`.
     pub perturbation: Option<f64>,
+    /// `--set POINTER=VALUE`, in order, before the flags above
+    /// ([`pointer`]): (pointer, value as typed).
+    pub set: Vec<(String, String)>,
 }
 
 impl Overrides {
     /// The overrides as a user typed them; numbers in Rust's shortest
     /// round-trip form (`{:?}`: 5e-324, not 324 digits of `{}`).
     fn describe(&self) -> Vec<String> {
-        let mut out = Vec::new();
+        let mut out: Vec<String> = self
+            .set
+            .iter()
+            .map(|(p, v)| format!("--set {p}={}", chain_io::clip(v)))
+            .collect();
         if let Some(t) = self.t_end_us {
             out.push(format!("--t-end-us {t:?}"));
         }
@@ -159,6 +167,13 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
             as_given,
             source,
         });
+    }
+    for (p, v) in &overrides.set {
+        pointer::set(&mut as_given, p, pointer::value(v)).map_err(|problem| SimError::Config {
+            path: source.clone(),
+            field: p.clone(),
+            problem,
+        })?;
     }
     let Some(obj) = as_given.as_object_mut() else {
         return Err(SimError::Config {

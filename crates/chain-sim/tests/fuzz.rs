@@ -186,6 +186,7 @@ proptest! {
             members,
             seed: ensemble_seed,
             perturbation,
+            ..Overrides::default()
         };
         let text = seeds()[seed].clone().into_bytes();
         fuzz::within(DEADLINE, move || exercise(text, overrides));

@@ -73,6 +73,10 @@ Examples:
   chain-sim run preset:precompressed-n38-f1n --t-end-us 5000 -o pre.parquet
   chain-sim run preset:damped-n38-e0.95 --t-end-us 5000 -o damped.parquet
 
+  # Any field by its JSON pointer (a sweep's \"/walls/left/d_w\": [...]):
+  chain-sim run preset:steel-n38-dw-19 --set /walls/right/d_w=5 \\
+      --set /grains/0/count=20 --t-end-us 5000 -q -o dw5-n20.parquet
+
   # 50 ms sampled every 10 us on the steel clock, on the Teflon chain's
   # clock: exactly the steel run's samples and steps:
   chain-sim run preset:homogeneous-n38-teflon --steel-clock \\
@@ -114,6 +118,11 @@ pub struct Args {
     /// Override dt_us of the config (a number or `auto`).
     #[arg(long, value_name = "US|auto", value_parser = time_step, allow_hyphen_values = true)]
     dt_us: Option<String>,
+    /// Set the field POINTER (RFC 6901, `/walls/left/d_w`) of the config to
+    /// VALUE (JSON, or else a string), before the flags above; repeatable.
+    #[arg(long = "set", value_name = "POINTER=VALUE", value_parser = chain_sim::pointer::split,
+          allow_hyphen_values = true)]
+    set: Vec<(String, String)>,
     /// Fail, writing nothing, when the energy error passes --energy-tolerance
     /// (otherwise it is a warning).
     #[arg(long)]
@@ -213,6 +222,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         members: args.members,
         seed: args.seed,
         perturbation: args.perturbation,
+        set: args.set,
     };
     if args.steel_clock
         && let (Some(t), Some(every)) = (args.t_end_us, args.sample_every_us)
