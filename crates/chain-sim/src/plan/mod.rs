@@ -98,6 +98,18 @@ pub enum TimeStep {
     Us(f64),
 }
 
+/// One field of a run's description set through its JSON pointer
+/// (`chain-sim run … --set POINTER=VALUE`, [`crate::pointer`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setting {
+    /// `/walls/left/d_w`.
+    pub pointer: String,
+    /// The value as the command line gives it (`19`, `rubber-hard`).
+    pub value: String,
+    /// Its part of the run's name: `d_w19`.
+    pub name: String,
+}
+
 /// One analysis every run of a group feeds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnalysisSpec {
@@ -145,6 +157,8 @@ pub struct RunSpec {
     pub t_end_us: Option<f64>,
     pub sample_every_us: Option<f64>,
     pub dt_us: Option<TimeStep>,
+    /// Fields set through their pointers, in the group's order.
+    pub set: Vec<Setting>,
     pub members: Option<u64>,
     pub seed: Option<u64>,
     pub analyses: Vec<AnalysisSpec>,
@@ -208,7 +222,7 @@ impl RunSpec {
 
     /// The arguments of `chain-sim` for this run, without the kernel, the
     /// shard and the output: `run CONFIG [--t-end-us T] [--sample-every-us
-    /// S] [--dt-us D] [--members K [--seed S]]`.
+    /// S] [--dt-us D] [--set POINTER=VALUE …] [--members K [--seed S]]`.
     pub fn sim_args(&self) -> Vec<String> {
         let mut a = vec!["run".to_owned(), self.config.clone()];
         if let Some(t) = self.t_end_us {
@@ -221,6 +235,9 @@ impl RunSpec {
             Some(TimeStep::Auto) => a.extend(["--dt-us".into(), "auto".into()]),
             Some(TimeStep::Us(d)) => a.extend(["--dt-us".into(), number(*d)]),
             None => {}
+        }
+        for s in &self.set {
+            a.extend(["--set".into(), format!("{}={}", s.pointer, s.value)]);
         }
         if let Some(k) = self.members {
             a.extend(["--members".into(), k.to_string()]);

@@ -8,10 +8,12 @@ use std::fmt::Write as _;
 use serde_json::{Map, Value};
 
 use super::json::{Ctx, glob, object, one_or_many, positive_number, string, whole_number};
-use super::{AnalysisSpec, MAX_RUNS, RESERVED, RunSpec, Shape, Sweep, TimeStep, number, safe};
+use super::{
+    AnalysisSpec, MAX_RUNS, RESERVED, RunSpec, Setting, Shape, Sweep, TimeStep, number, safe,
+};
 use crate::chain::{Chain, Plan};
 use crate::error::SimError;
-use crate::{Overrides, load_config, presets};
+use crate::{Overrides, load_config, pointer, presets};
 
 /// One combination of override values.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -19,51 +21,267 @@ struct Values {
     t_end_us: Option<f64>,
     sample_every_us: Option<f64>,
     dt_us: Option<TimeStep>,
+    set: Vec<Setting>,
+}
+
+/// One value of one key of a grid.
+#[derive(Debug, Clone)]
+enum Item {
+    TEnd(f64),
+    Every(f64),
+    Dt(TimeStep),
+    Set(Setting),
+}
+
+impl Values {
+    fn with(mut self, item: &Item) -> Values {
+        match item {
+            Item::TEnd(t) => self.t_end_us = Some(*t),
+            Item::Every(e) => self.sample_every_us = Some(*e),
+            Item::Dt(d) => self.dt_us = Some(d.clone()),
+            Item::Set(s) => self.set.push(s.clone()),
+        }
+        self
+    }
+
+    /// The overrides of `chain-sim run` these values are.
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            t_end_us: self.t_end_us,
+            sample_every_us: self.sample_every_us,
+            dt_us: self.dt_us.as_ref().map(|d| match d {
+                TimeStep::Auto => "auto".to_owned(),
+                TimeStep::Us(x) => number(*x),
+            }),
+            set: self
+                .set
+                .iter()
+                .map(|s| (s.pointer.clone(), s.value.clone()))
+                .collect(),
+            ..Default::default()
+        }
+    }
+
+    /// Their part of a run's name, in a fixed order: `_t50000_every10_dt1e-5`
+    /// and then each pointer's, `_d_w19_count40`.
+    fn name(&self) -> String {
+        let mut id = String::new();
+        if let Some(t) = self.t_end_us {
+            write!(id, "_t{}", number(t)).unwrap();
+        }
+        if let Some(e) = self.sample_every_us {
+            write!(id, "_every{}", number(e)).unwrap();
+        }
+        match &self.dt_us {
+            Some(TimeStep::Auto) => id.push_str("_dtauto"),
+            Some(TimeStep::Us(d)) => write!(id, "_dt{}", number(*d)).unwrap(),
+            None => {}
+        }
+        for s in &self.set {
+            write!(id, "_{}", s.name).unwrap();
+        }
+        id
+    }
 }
 
 const OVERRIDE_KEYS: [&str; 3] = ["t_end_us", "sample_every_us", "dt_us"];
+/// The key of a grid that says how its lists combine: `"grid"` (every
+/// combination, the default) or `"zip"` (the first values, the second, …).
+const COMBINE: &str = "combine";
 
-/// Every combination of one grid, the first key varying slowest.
+/// Every combination of one grid, the first list varying slowest, or its
+/// lists zipped.
 fn grid(v: &Value, ctx: &Ctx, field: &str) -> Result<Vec<Values>, SimError> {
-    let obj = object(v, ctx, field, &OVERRIDE_KEYS)?;
+    let obj = v.as_object().ok_or_else(|| {
+        ctx.err(
+            field,
+            format!("expected an object, got {}", chain_io::clip(&v.to_string())),
+        )
+    })?;
+    let axes = axes(obj, ctx, field)?;
+    match obj.get(COMBINE).map(|c| c.as_str()) {
+        None | Some(Some("grid")) => Ok(product(&axes)),
+        Some(Some("zip")) => zipped(&axes, ctx, field),
+        Some(_) => Err(ctx.err(format!("{field}.{COMBINE}"), "expected \"grid\" or \"zip\"")),
+    }
+}
+
+fn product(axes: &[Vec<Item>]) -> Vec<Values> {
     let mut out = vec![Values::default()];
+    for axis in axes {
+        out = out
+            .iter()
+            .flat_map(|base| axis.iter().map(|i| base.clone().with(i)))
+            .collect();
+    }
+    out
+}
+
+/// The lists zipped: the first values, the second, …; a single value goes
+/// with every point.
+fn zipped(axes: &[Vec<Item>], ctx: &Ctx, field: &str) -> Result<Vec<Values>, SimError> {
+    let n = axes.iter().map(Vec::len).max().unwrap_or(1);
+    if axes.iter().any(|a| a.len() != n && a.len() != 1) {
+        let lengths: Vec<String> = axes.iter().map(|a| a.len().to_string()).collect();
+        return Err(ctx.err(
+            format!("{field}.{COMBINE}"),
+            format!(
+                "\"zip\" pairs lists of one length (or single values); these have {}",
+                lengths.join(", ")
+            ),
+        ));
+    }
+    Ok((0..n)
+        .map(|i| {
+            axes.iter()
+                .fold(Values::default(), |v, a| v.with(&a[i.min(a.len() - 1)]))
+        })
+        .collect())
+}
+
+/// The lists of a grid: the named keys in their fixed order, then the
+/// pointers in theirs (sorted: a JSON object's keys have no order here).
+fn axes(obj: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Vec<Item>>, SimError> {
+    if let Some(key) = obj
+        .keys()
+        .find(|k| !(OVERRIDE_KEYS.contains(&k.as_str()) || *k == COMBINE || k.starts_with('/')))
+    {
+        return Err(ctx.err(
+            format!("{field}.{key}"),
+            "unknown key; known: t_end_us, sample_every_us, dt_us, combine, or a pointer /KEY/…",
+        ));
+    }
+    let mut out = Vec::new();
     for key in OVERRIDE_KEYS {
-        let Some(list) = obj.get(key) else { continue };
-        let f = format!("{field}.{key}");
-        let mut next = Vec::new();
-        for base in &out {
-            for (i, item) in one_or_many(list, ctx, &f)?.into_iter().enumerate() {
-                let fi = if list.is_array() {
-                    format!("{f}[{i}]")
-                } else {
-                    f.clone()
-                };
-                let mut v = base.clone();
-                match key {
-                    "t_end_us" => v.t_end_us = Some(positive_number(item, ctx, &fi)?),
-                    "sample_every_us" => v.sample_every_us = Some(positive_number(item, ctx, &fi)?),
-                    _ => {
-                        v.dt_us = Some(if item.as_str() == Some("auto") {
-                            TimeStep::Auto
-                        } else {
-                            TimeStep::Us(positive_number(item, ctx, &fi).map_err(|_| {
-                                ctx.err(
-                                    &fi,
-                                    format!(
-                                        "expected a number > 0 or \"auto\", got {}",
-                                        chain_io::clip(&item.to_string())
-                                    ),
-                                )
-                            })?)
-                        })
-                    }
-                }
-                next.push(v);
-            }
+        if let Some(list) = obj.get(key) {
+            let f = format!("{field}.{key}");
+            out.push(axis(list, ctx, &f, |v, fi| named(key, v, ctx, fi))?);
         }
-        out = next;
+    }
+    let pointers: Vec<&str> = obj
+        .keys()
+        .map(String::as_str)
+        .filter(|k| k.starts_with('/'))
+        .collect();
+    for (p, slug) in pointers.iter().zip(slugs(&pointers)) {
+        let f = format!("{field}.{p}");
+        pointer::tokens(p).map_err(|e| ctx.err(&f, e))?;
+        out.push(axis(&obj[*p], ctx, &f, |v, fi| {
+            setting(p, &slug, v, ctx, fi)
+        })?);
     }
     Ok(out)
+}
+
+/// The items of one key's value or list of values (`fi` names each).
+fn axis(
+    list: &Value,
+    ctx: &Ctx,
+    f: &str,
+    item: impl Fn(&Value, &str) -> Result<Item, SimError>,
+) -> Result<Vec<Item>, SimError> {
+    let items = one_or_many(list, ctx, f)?;
+    let one = !list.is_array();
+    items
+        .into_iter()
+        .enumerate()
+        .map(|(i, v)| {
+            item(
+                v,
+                &if one {
+                    f.to_owned()
+                } else {
+                    format!("{f}[{i}]")
+                },
+            )
+        })
+        .collect()
+}
+
+/// A value of `t_end_us`, `sample_every_us` or `dt_us`.
+fn named(key: &str, v: &Value, ctx: &Ctx, fi: &str) -> Result<Item, SimError> {
+    match key {
+        "t_end_us" => Ok(Item::TEnd(positive_number(v, ctx, fi)?)),
+        "sample_every_us" => Ok(Item::Every(positive_number(v, ctx, fi)?)),
+        _ if v.as_str() == Some("auto") => Ok(Item::Dt(TimeStep::Auto)),
+        _ => positive_number(v, ctx, fi)
+            .map(|x| Item::Dt(TimeStep::Us(x)))
+            .map_err(|_| {
+                ctx.err(
+                    fi,
+                    format!(
+                        "expected a number > 0 or \"auto\", got {}",
+                        chain_io::clip(&v.to_string())
+                    ),
+                )
+            }),
+    }
+}
+
+/// A value of a pointer: a number, `true`/`false`, or a string of letters,
+/// digits and `._-+` that does not read as JSON — what goes onto the
+/// command line (`--set P=V`, read back by [`pointer::value`]) and into the
+/// run's name as it is. Whether it fits the field, the run description's
+/// typed parse says when the point is resolved.
+fn setting(pointer: &str, slug: &str, v: &Value, ctx: &Ctx, fi: &str) -> Result<Item, SimError> {
+    let (value, shown) = match v {
+        Value::Number(n) if n.is_f64() => (n.to_string(), n.as_f64().map_or(n.to_string(), number)),
+        Value::Number(n) => (n.to_string(), n.to_string()),
+        Value::Bool(b) => (b.to_string(), b.to_string()),
+        Value::String(s) if !safe(s, "") || s.contains('/') => {
+            return Err(ctx.err(
+                fi,
+                format!(
+                    "`{}`: a value may hold only letters, digits and ._-+ (it goes into run names)",
+                    chain_io::clip(s)
+                ),
+            ));
+        }
+        Value::String(s) if serde_json::from_str::<Value>(s).is_ok() => {
+            return Err(ctx.err(
+                fi,
+                format!("\"{s}\" would reach the run as JSON, not a string: give it unquoted"),
+            ));
+        }
+        Value::String(s) => (s.clone(), s.clone()),
+        other => {
+            return Err(ctx.err(
+                fi,
+                format!(
+                    "expected a number, a string or true/false (it goes onto a command line), got {}",
+                    chain_io::clip(&other.to_string())
+                ),
+            ));
+        }
+    };
+    Ok(Item::Set(Setting {
+        pointer: pointer.to_owned(),
+        value,
+        name: format!("{slug}{shown}"),
+    }))
+}
+
+/// Each pointer's part of a run's name: as few of its keys from the end,
+/// joined by `-`, as tell it from the grid's other pointers and hold a
+/// letter (`/grains/0/count` is `count`; `/walls/left/d_w` beside
+/// `/walls/right/d_w` is `left-d_w`).
+fn slugs(pointers: &[&str]) -> Vec<String> {
+    let keys: Vec<Vec<&str>> = pointers
+        .iter()
+        .map(|p| p[1..].split('/').collect())
+        .collect();
+    let tail = |k: &[&str], n: usize| k[k.len().saturating_sub(n)..].join("-");
+    keys.iter()
+        .map(|k| {
+            (1..=k.len())
+                .map(|n| (n, tail(k, n)))
+                .find(|(n, s)| {
+                    s.chars().any(|c| c.is_ascii_alphabetic())
+                        && keys.iter().filter(|o| tail(o, *n) == *s).count() == 1
+                })
+                .map_or_else(|| tail(k, k.len()), |(_, s)| s)
+        })
+        .collect()
 }
 
 /// A system of a group: its name in run names, the CONFIG, the file.
@@ -238,27 +456,28 @@ fn analyses(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Analys
 }
 
 /// The shape of a run (its config's own ensemble, if it has one) and, for
-/// a homogeneous chain, its clock factor.
+/// a homogeneous chain, its clock factor; the description's errors are
+/// put in the sweep's (`source`).
 fn resolve(config: &str, values: &Values, source: &str) -> Result<(Shape, Option<f64>), SimError> {
-    let overrides = Overrides {
-        t_end_us: values.t_end_us,
-        sample_every_us: values.sample_every_us,
-        dt_us: values.dt_us.as_ref().map(|d| match d {
-            TimeStep::Auto => "auto".to_owned(),
-            TimeStep::Us(x) => number(*x),
-        }),
-        ..Default::default()
-    };
     let in_sweep = |e: SimError| SimError::Config {
         path: source.to_owned(),
         field: String::new(),
         problem: e.to_string(),
     };
-    let loaded = load_config(config, &overrides).map_err(in_sweep)?;
+    resolve_with(config, values, &in_sweep)
+}
+
+/// [`resolve`], the errors of loading and planning passed through `wrap`.
+fn resolve_with(
+    config: &str,
+    values: &Values,
+    wrap: &dyn Fn(SimError) -> SimError,
+) -> Result<(Shape, Option<f64>), SimError> {
+    let loaded = load_config(config, &values.overrides()).map_err(wrap)?;
     let chain = Chain::from_config(&loaded.config, &loaded.source)?;
-    let plan = Plan::from_config(&loaded.config, &chain, &loaded.source).map_err(in_sweep)?;
+    let plan = Plan::from_config(&loaded.config, &chain, &loaded.source).map_err(wrap)?;
     let members = match &loaded.config.ensemble {
-        Some(e) => Some(e.check(&loaded.source).map_err(in_sweep)?.0 as u64),
+        Some(e) => Some(e.check(&loaded.source).map_err(wrap)?.0 as u64),
         None => None,
     };
     Ok((
@@ -281,179 +500,286 @@ fn resolve(config: &str, values: &Values, source: &str) -> Result<(Shape, Option
     ))
 }
 
-fn expand_group(g: &Value, gi: usize, ctx: &Ctx, out: &mut Vec<RunSpec>) -> Result<(), SimError> {
-    let field = format!("groups[{gi}]");
-    let g = object(
-        g,
-        ctx,
-        &field,
-        &[
-            "about",
-            "presets",
-            "configs",
-            "steel_clock",
-            "overrides",
-            "members",
-            "seeds",
-            "analyses",
-            "trajectory",
-        ],
-    )?;
+/// What a group gives each of its runs.
+struct Group {
+    field: String,
+    systems: Vec<System>,
+    steel_clock: bool,
+    combos: Vec<Values>,
+    members: Vec<Option<u64>>,
+    seeds: Vec<Option<u64>>,
+    analyses: Vec<AnalysisSpec>,
+    keep: bool,
+}
+
+const GROUP_KEYS: [&str; 9] = [
+    "about",
+    "presets",
+    "configs",
+    "steel_clock",
+    "overrides",
+    "members",
+    "seeds",
+    "analyses",
+    "trajectory",
+];
+
+fn read_group(g: &Value, field: String, ctx: &Ctx) -> Result<Group, SimError> {
+    let g = object(g, ctx, &field, &GROUP_KEYS)?;
     let systems = systems(g, ctx, &field)?;
     let steel_clock = match g.get("steel_clock") {
         None => false,
         Some(Value::Bool(b)) => *b,
         Some(_) => return Err(ctx.err(format!("{field}.steel_clock"), "expected true or false")),
     };
-    let combos = match g.get("overrides") {
-        None => vec![Values::default()],
+    let combos = combos(g, ctx, &field)?;
+    let members = members(g, ctx, &field)?;
+    let seeds = seeds(g, ctx, &field)?;
+    let analyses = analyses(g, ctx, &field)?;
+    Ok(Group {
+        keep: keep(g, ctx, &field, analyses.len())?,
+        systems,
+        steel_clock,
+        combos,
+        members,
+        seeds,
+        analyses,
+        field,
+    })
+}
+
+fn combos(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Values>, SimError> {
+    match g.get("overrides") {
+        None => Ok(vec![Values::default()]),
         Some(Value::Array(list)) if list.is_empty() => {
-            return Err(ctx.err(format!("{field}.overrides"), "an empty list"));
+            Err(ctx.err(format!("{field}.overrides"), "an empty list"))
         }
         Some(Value::Array(list)) => {
             let mut all = Vec::new();
             for (i, item) in list.iter().enumerate() {
                 all.extend(grid(item, ctx, &format!("{field}.overrides[{i}]"))?);
             }
-            all
+            Ok(all)
         }
-        Some(v) => grid(v, ctx, &format!("{field}.overrides"))?,
+        Some(v) => grid(v, ctx, &format!("{field}.overrides")),
+    }
+}
+
+fn members(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Option<u64>>, SimError> {
+    let Some(v) = g.get("members") else {
+        return Ok(vec![None]);
     };
-    let members: Vec<Option<u64>> = match g.get("members") {
-        None => vec![None],
-        Some(v) => {
-            let f = format!("{field}.members");
-            one_or_many(v, ctx, &f)?
-                .into_iter()
-                .map(|m| whole_number(m, ctx, &f, 1, crate::ensemble::MAX_MEMBERS as u64).map(Some))
-                .collect::<Result<_, _>>()?
-        }
+    let f = format!("{field}.members");
+    one_or_many(v, ctx, &f)?
+        .into_iter()
+        .map(|m| whole_number(m, ctx, &f, 1, crate::ensemble::MAX_MEMBERS as u64).map(Some))
+        .collect()
+}
+
+fn seeds(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Option<u64>>, SimError> {
+    let Some(v) = g.get("seeds") else {
+        return Ok(vec![None]);
     };
-    let seeds: Vec<Option<u64>> = match g.get("seeds") {
-        None => vec![None],
-        Some(_) if g.get("members").is_none() => {
-            return Err(ctx.err(
-                format!("{field}.seeds"),
-                "seeds perturb the members of an ensemble: give `members` too",
-            ));
-        }
-        Some(v) => {
-            let f = format!("{field}.seeds");
-            one_or_many(v, ctx, &f)?
-                .into_iter()
-                .map(|s| whole_number(s, ctx, &f, 0, u64::MAX).map(Some))
-                .collect::<Result<_, _>>()?
-        }
+    let f = format!("{field}.seeds");
+    if g.get("members").is_none() {
+        return Err(ctx.err(
+            f,
+            "seeds perturb the members of an ensemble: give `members` too",
+        ));
+    }
+    one_or_many(v, ctx, &f)?
+        .into_iter()
+        .map(|s| whole_number(s, ctx, &f, 0, u64::MAX).map(Some))
+        .collect()
+}
+
+/// Whether the group's trajectories are kept (`trajectory`).
+fn keep(g: &Map<String, Value>, ctx: &Ctx, field: &str, analyses: usize) -> Result<bool, SimError> {
+    let f = format!("{field}.trajectory");
+    match g.get("trajectory").map(|v| v.as_str()) {
+        None => Ok(analyses != 1),
+        Some(Some("keep")) => Ok(true),
+        Some(Some("pipe")) if analyses == 1 => Ok(false),
+        Some(Some("pipe")) => Err(ctx.err(
+            f,
+            format!(
+                "\"pipe\" streams a run into one analysis, and this group has {analyses}: keep it, or split the group"
+            ),
+        )),
+        Some(_) => Err(ctx.err(f, "expected \"keep\" or \"pipe\"")),
+    }
+}
+
+/// The values a system runs at: on the steel clock both times scaled
+/// exactly, with the steel run's number of samples (crate::steel_clock), or
+/// one of them times the factor as a double; never through decimal text.
+/// The factor is the point's own (a pointer may change the grains).
+fn clocked(sys: &System, given: &Values, g: &Group, ctx: &Ctx) -> Result<Values, SimError> {
+    let fields = Values {
+        set: given.set.clone(),
+        ..Values::default()
     };
-    let analyses = analyses(g, ctx, &field)?;
-    let keep = match g.get("trajectory").map(|v| v.as_str()) {
-        None => analyses.len() != 1,
-        Some(Some("keep")) => true,
-        Some(Some("pipe")) if analyses.len() == 1 => false,
-        Some(Some("pipe")) => {
-            return Err(ctx.err(
-                format!("{field}.trajectory"),
-                format!(
-                    "\"pipe\" streams a run into one analysis, and this group has {}: keep it, or split the group",
-                    analyses.len()
-                ),
-            ));
+    let (_, f) = resolve_point(sys, &fields, given, g, ctx)?;
+    let f = f.ok_or_else(|| {
+        ctx.err(
+            format!("{}.steel_clock", g.field),
+            format!(
+                "{} has no clock factor (its grains are not all of one material and radius)",
+                sys.config
+            ),
+        )
+    })?;
+    let (t_end_us, sample_every_us) = match (given.t_end_us, given.sample_every_us) {
+        (Some(t), Some(e)) => {
+            let (t, e) = crate::steel_clock::on_steel_clock(&sys.config, &fields.overrides(), t, e)
+                .map_err(|err| ctx.err(format!("{}.steel_clock", g.field), err.to_string()))?;
+            (Some(t), Some(e))
         }
-        Some(_) => {
-            return Err(ctx.err(
-                format!("{field}.trajectory"),
-                "expected \"keep\" or \"pipe\"",
-            ));
-        }
+        (t, e) => (t.map(|x| x * f), e.map(|x| x * f)),
     };
-    for sys in &systems {
-        let clock = if steel_clock {
-            let (_, f) = resolve(&sys.config, &Values::default(), ctx.source)?;
-            Some(f.ok_or_else(|| {
-                ctx.err(
-                    format!("{field}.steel_clock"),
-                    format!(
-                        "{} has no clock factor (its grains are not all of one material and radius)",
-                        sys.config
-                    ),
-                )
-            })?)
-        } else {
-            None
+    Ok(Values {
+        t_end_us,
+        sample_every_us,
+        ..given.clone()
+    })
+}
+
+/// [`resolve`] of one point of a group; with pointers, an error names the
+/// pointer it comes from and the run, in one line.
+fn resolve_point(
+    sys: &System,
+    values: &Values,
+    given: &Values,
+    g: &Group,
+    ctx: &Ctx,
+) -> Result<(Shape, Option<f64>), SimError> {
+    if given.set.is_empty() {
+        return resolve(&sys.config, values, ctx.source);
+    }
+    resolve_with(&sys.config, values, &|e| e).map_err(|e| {
+        let (inner, problem) = match &e {
+            SimError::Config { field, problem, .. } => (field.clone(), problem.clone()),
+            other => (String::new(), other.to_string()),
         };
-        for given in &combos {
-            // On the steel clock: both times scaled exactly, with the steel
-            // run's number of samples (crate::steel_clock), or one of them
-            // times the factor as a double; never through decimal text.
-            let (t_end_us, sample_every_us) = match (clock, given.t_end_us, given.sample_every_us) {
-                (Some(_), Some(t), Some(e)) => {
-                    let (t, e) = crate::steel_clock::on_steel_clock(
-                        &sys.config,
-                        &Overrides::default(),
-                        t,
-                        e,
-                    )
-                    .map_err(|err| ctx.err(format!("{field}.steel_clock"), err.to_string()))?;
-                    (Some(t), Some(e))
-                }
-                (Some(f), t, e) => (t.map(|x| x * f), e.map(|x| x * f)),
-                (None, t, e) => (t, e),
+        let named = given
+            .set
+            .iter()
+            .find(|s| {
+                let d = dotted(&s.pointer);
+                s.pointer == inner
+                    || inner.starts_with(&d)
+                    || (!inner.is_empty() && d.starts_with(&inner))
+            })
+            .or((given.set.len() == 1).then(|| &given.set[0]));
+        let what = named.map_or(String::new(), |s| format!("{} = {} ", s.pointer, s.value));
+        let at = if inner.is_empty() || inner.starts_with('/') {
+            String::new()
+        } else {
+            format!("{inner}: ")
+        };
+        let field = format!("{}.overrides", g.field);
+        let text = format!("{what}(run {}{}): {at}{problem}", sys.name, given.name());
+        // One short line: the whole message at most LINE characters.
+        let room = LINE.saturating_sub(ctx.source.chars().count() + field.chars().count() + 4);
+        let text: String = text
+            .chars()
+            .map(|c| if c.is_control() { ' ' } else { c })
+            .collect();
+        let text = if text.chars().count() > room {
+            text.chars()
+                .take(room.saturating_sub(1))
+                .collect::<String>()
+                + "…"
+        } else {
+            text
+        };
+        ctx.err(field, text)
+    })
+}
+
+/// The longest error line a point gives, characters.
+const LINE: usize = 200;
+
+/// A pointer as a parse error names its field: `/grains/0/count` is
+/// `grains[0].count`.
+fn dotted(pointer: &str) -> String {
+    let mut out = String::new();
+    for t in pointer[1..].split('/') {
+        if t.bytes().all(|b| b.is_ascii_digit()) {
+            write!(out, "[{t}]").unwrap();
+        } else {
+            if !out.is_empty() {
+                out.push('.');
+            }
+            out.push_str(t);
+        }
+    }
+    out
+}
+
+fn expand_group(g: &Value, gi: usize, ctx: &Ctx, out: &mut Vec<RunSpec>) -> Result<(), SimError> {
+    let g = read_group(g, format!("groups[{gi}]"), ctx)?;
+    for sys in &g.systems {
+        for given in &g.combos {
+            let values = if g.steel_clock {
+                clocked(sys, given, &g, ctx)?
+            } else {
+                given.clone()
             };
-            let values = Values {
-                t_end_us,
-                sample_every_us,
-                dt_us: given.dt_us.clone(),
-            };
-            let (shape, _) = resolve(&sys.config, &values, ctx.source)?;
-            for &m in &members {
-                for &s in &seeds {
-                    let mut id = sys.name.clone();
-                    if let Some(t) = given.t_end_us {
-                        write!(id, "_t{}", number(t)).unwrap();
-                    }
-                    if let Some(e) = given.sample_every_us {
-                        write!(id, "_every{}", number(e)).unwrap();
-                    }
-                    match &given.dt_us {
-                        Some(TimeStep::Auto) => id.push_str("_dtauto"),
-                        Some(TimeStep::Us(d)) => write!(id, "_dt{}", number(*d)).unwrap(),
-                        None => {}
-                    }
-                    if let Some(m) = m {
-                        write!(id, "_m{m}").unwrap();
-                    }
-                    if let Some(s) = s {
-                        write!(id, "_seed{s}").unwrap();
-                    }
+            let (shape, _) = resolve_point(sys, &values, given, &g, ctx)?;
+            for &m in &g.members {
+                for &s in &g.seeds {
                     if out.len() >= MAX_RUNS {
                         return Err(ctx.err(
                             "groups",
                             format!("more than {MAX_RUNS} runs: split the sweep"),
                         ));
                     }
-                    out.push(RunSpec {
-                        id,
-                        group: gi + 1,
-                        config: sys.config.clone(),
-                        config_file: sys.file.clone(),
-                        t_end_us: values.t_end_us,
-                        sample_every_us: values.sample_every_us,
-                        dt_us: values.dt_us.clone(),
-                        members: m,
-                        seed: s,
-                        analyses: analyses.clone(),
-                        keep,
-                        shape: Shape {
-                            members: m.unwrap_or(shape.members),
-                            ensemble: m.is_some() || shape.ensemble,
-                            ..shape
-                        },
-                    });
+                    out.push(run(sys, given, &values, shape, (m, s), gi, &g));
                 }
             }
         }
     }
     Ok(())
+}
+
+/// One run of a group: its name is the system and the values as given
+/// (before the steel clock), then members and seed.
+fn run(
+    sys: &System,
+    given: &Values,
+    values: &Values,
+    shape: Shape,
+    (m, s): (Option<u64>, Option<u64>),
+    gi: usize,
+    g: &Group,
+) -> RunSpec {
+    let mut id = format!("{}{}", sys.name, given.name());
+    if let Some(m) = m {
+        write!(id, "_m{m}").unwrap();
+    }
+    if let Some(s) = s {
+        write!(id, "_seed{s}").unwrap();
+    }
+    RunSpec {
+        id,
+        group: gi + 1,
+        config: sys.config.clone(),
+        config_file: sys.file.clone(),
+        t_end_us: values.t_end_us,
+        sample_every_us: values.sample_every_us,
+        dt_us: values.dt_us.clone(),
+        set: values.set.clone(),
+        members: m,
+        seed: s,
+        analyses: g.analyses.clone(),
+        keep: g.keep,
+        shape: Shape {
+            members: m.unwrap_or(shape.members),
+            ensemble: m.is_some() || shape.ensemble,
+            ..shape
+        },
+    }
 }
 
 /// Expands a sweep description (`source` names it in errors).
@@ -532,6 +858,7 @@ pub fn single(config: &str) -> Result<Sweep, SimError> {
             t_end_us: None,
             sample_every_us: None,
             dt_us: None,
+            set: Vec::new(),
             members: None,
             seed: None,
             analyses: Vec::new(),
