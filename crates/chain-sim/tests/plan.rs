@@ -546,3 +546,160 @@ fn a_tiny_limit_per_step_cannot_make_unbounded_shards() {
         )
         .ok();
 }
+
+/// Issue 20, 4: the shipped sweep over fields by their pointers plans a
+/// 2 × 3 grid and three zipped pairs, each at its own size, and its rules
+/// set the fields on the command line.
+#[test]
+fn the_fields_sweep_plans_a_grid_and_zipped_pairs() {
+    let j = plan_json(&["pipelines/sweeps/fields.json", "--documented"]);
+    let runs = j["runs"].as_array().unwrap();
+    let got: Vec<(&str, u64)> = runs
+        .iter()
+        .map(|r| (r["id"].as_str().unwrap(), r["grains"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(
+        got,
+        [
+            ("steel-n38-dw-19_t5000_count10_d_w1", 10),
+            ("steel-n38-dw-19_t5000_count10_d_w5", 10),
+            ("steel-n38-dw-19_t5000_count20_d_w1", 20),
+            ("steel-n38-dw-19_t5000_count20_d_w5", 20),
+            ("steel-n38-dw-19_t5000_count40_d_w1", 40),
+            ("steel-n38-dw-19_t5000_count40_d_w5", 40),
+            ("steel-n38-dw-19_t5000_count10_d_w2", 10),
+            ("steel-n38-dw-19_t5000_count20_d_w8", 20),
+            ("steel-n38-dw-19_t5000_count40_d_w15", 40),
+        ]
+    );
+    let gs = |i: usize| runs[i]["grain_steps"].as_u64().unwrap();
+    assert_eq!(gs(4), 4 * gs(0), "priced at each point's N");
+    let dir = WorkDir::new();
+    let mk = dir.str("f.mk");
+    Tool::Sim
+        .run_in(
+            &repo_root(),
+            &["plan", "pipelines/sweeps/fields.json", "--makefile", &mk],
+        )
+        .ok();
+    let text = std::fs::read_to_string(&mk).unwrap();
+    assert!(
+        text.contains(
+            "chain-sim run preset:steel-n38-dw-19 --t-end-us 5000 \
+             --set /grains/0/count=40 --set /walls/right/d_w=15 $(EXACT_FLAG) -o -"
+        ),
+        "{text}"
+    );
+}
+
+/// A pointer that names no field, or a value the field refuses, is one
+/// line naming the pointer and the run, and nothing is written.
+#[test]
+fn a_bad_pointer_is_one_line_and_writes_nothing() {
+    let dir = WorkDir::new();
+    for (overrides, want) in [
+        (
+            r#"{"/walls/rigt/d_w": [1, 19]}"#,
+            "/walls/rigt/d_w = 1 (run steel-n38-dw-19_d_w1): names no field",
+        ),
+        (
+            r#"{"/grains/0/count": [10, "ten"]}"#,
+            "/grains/0/count = ten (run steel-n38-dw-19_countten): grains[0].count: invalid type",
+        ),
+        (
+            r#"{"/walls/right/d_w": 5, "zip": true}"#,
+            "overrides.zip: unknown key",
+        ),
+    ] {
+        let sweep = dir.write(
+            "bad.json",
+            &format!(
+                r#"{{"groups": [{{"presets": ["steel-n38-dw-19"], "overrides": {overrides}}}]}}"#
+            ),
+        );
+        let b = sweep.to_str().unwrap();
+        let ran = Tool::Sim.run(&["plan", b, "--makefile", &dir.str("x.mk")]);
+        assert_eq!(ran.code(), Some(1));
+        ran.one_line_error(Tool::Sim, &[b, "groups[0].overrides", want]);
+        assert!(!dir.path("x.mk").exists());
+    }
+}
+
+/// `chain-sim run --set`: the run's description (`chain.run`) holds the
+/// field as set; a field that is not there is refused before anything is
+/// written.
+#[test]
+fn run_sets_a_field_by_its_pointer() {
+    let dir = WorkDir::new();
+    let out = dir.str("r.parquet");
+    Tool::Sim
+        .run(&[
+            "run",
+            "preset:steel-n38-dw-19",
+            "--set",
+            "/grains/0/count=12",
+            "--set",
+            "/walls/right/d_w=5",
+            "--t-end-us",
+            "100",
+            "-q",
+            "-o",
+            &out,
+        ])
+        .ok();
+    let r = chain_io::TableReader::open(&out).unwrap();
+    let run: Value = serde_json::from_str(&r.metadata()["chain.run"]).unwrap();
+    assert_eq!(run["config"]["grains"][0]["count"], 12);
+    assert_eq!(run["config"]["walls"]["right"]["d_w"], 5);
+    let bad = dir.str("b.parquet");
+    let ran = Tool::Sim.run(&[
+        "run",
+        "preset:steel-n38-dw-19",
+        "--set",
+        "/walls/right/dw=5",
+        "-o",
+        &bad,
+    ]);
+    ran.one_line_error(
+        Tool::Sim,
+        &["--set /walls/right/dw=5", "walls.right.dw: unknown field"],
+    );
+    assert!(!dir.path("b.parquet").exists());
+}
+
+/// Sweeps written before pointer overrides expand to the same runs, names
+/// and commands: `tests/sweeps/before-pointers.expanded` is what main
+/// planned (id, command per run or shard) before they were added.
+#[test]
+fn sweeps_before_pointers_expand_as_they_did() {
+    let root = repo_root();
+    let want = std::fs::read_to_string(
+        root.join("crates/chain-sim/tests/sweeps/before-pointers.expanded"),
+    )
+    .unwrap();
+    let mut got = Vec::new();
+    for line in want.lines().filter(|l| l.starts_with("# ")) {
+        let args: Vec<&str> = line[2..].split(' ').collect();
+        got.push(line.to_owned());
+        let mut a = args.clone();
+        a.push("--documented");
+        for r in plan_json(&a)["runs"].as_array().unwrap() {
+            let parts = match r["shards"].as_array() {
+                Some(shards) => shards.clone(),
+                None => vec![r.clone()],
+            };
+            for p in parts {
+                got.push(format!(
+                    "{}\t{}",
+                    p["id"].as_str().unwrap(),
+                    p["command"].as_str().unwrap()
+                ));
+            }
+        }
+    }
+    let want: Vec<&str> = want.lines().collect();
+    assert_eq!(got.len(), want.len());
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g, w);
+    }
+}
