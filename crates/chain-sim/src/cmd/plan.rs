@@ -44,6 +44,10 @@ Examples:
   chain-sim plan - --documented --max-step-hours 24 --kernel exact \\
       --totals <<< '{\"groups\": [{\"presets\": [\"steel-n38-dw-19\"], \\
       \"overrides\": {\"dt_us\": 1e-5}, \"members\": 32}]}'
+  # Any field by its JSON pointer: N = 10, 20, 40 at D_w = 1 and 5 (6 runs):
+  chain-sim plan - --documented --totals <<< '{\"groups\": [{\"presets\": \\
+      [\"steel-n38-dw-19\"], \"overrides\": {\"/walls/right/d_w\": [1, 5], \\
+      \"/grains/0/count\": [10, 20, 40]}}]}'
   # One config, machine-readable:
   chain-sim plan my-chain.json --ns-per-grain-step 2 --json | grep core_hours
   # The rules of a sweep, for make:

@@ -28,7 +28,13 @@
 //!
 //! * `overrides` is a grid (every combination of the listed values, the
 //!   first key varying slowest) or a list of grids (concatenated); the keys
-//!   are `t_end_us`, `sample_every_us` and `dt_us` (a number or `"auto"`).
+//!   are `t_end_us`, `sample_every_us` and `dt_us` (a number or `"auto"`),
+//!   and any JSON pointer into the run description (`"/walls/left/d_w":
+//!   [1, 19]`, run as `chain-sim run … --set POINTER=VALUE`,
+//!   [`crate::pointer`]), after the named keys in sorted order; with
+//!   `"combine": "zip"` a grid's lists are paired instead (a single value
+//!   goes with every pair). Every point is resolved through the run's own
+//!   parse and checks before anything is written.
 //!   With `steel_clock`, `t_end_us` and `sample_every_us` are on the steel
 //!   clock and are multiplied by each system's clock factor
 //!   (ρD/ρD_steel)^{2/5} exactly, as doubles, the run length chosen for
@@ -46,7 +52,8 @@
 //!   (`--only-members A-B`), each its own make target and job step.
 //!
 //! A run's name is its system (the preset, or the config file's stem) and
-//! each value it was given: `steel-n38-dw-19_t50000_dt1e-5_m32_seed1`; a
+//! each value it was given: `steel-n38-dw-19_t50000_dt1e-5_m32_seed1`, a
+//! pointer's as its last key and value (`…_count40_d_w19`); a
 //! shard's adds its members, `…_seed1_members0-7`. Its files are
 //! `DIR/trajectories/NAME.parquet` and `DIR/ANALYSIS/NAME.parquet`.
 //!
