@@ -561,19 +561,19 @@ fn the_fields_sweep_plans_a_grid_and_zipped_pairs() {
     assert_eq!(
         got,
         [
-            ("steel-n38-dw-19_t5000_count10_d_w1", 10),
-            ("steel-n38-dw-19_t5000_count10_d_w5", 10),
-            ("steel-n38-dw-19_t5000_count20_d_w1", 20),
-            ("steel-n38-dw-19_t5000_count20_d_w5", 20),
-            ("steel-n38-dw-19_t5000_count40_d_w1", 40),
-            ("steel-n38-dw-19_t5000_count40_d_w5", 40),
-            ("steel-n38-dw-19_t5000_count10_d_w2", 10),
-            ("steel-n38-dw-19_t5000_count20_d_w8", 20),
-            ("steel-n38-dw-19_t5000_count40_d_w15", 40),
+            ("steel-n38-dw-19_t5000_d_w1_count10", 10),
+            ("steel-n38-dw-19_t5000_d_w1_count20", 20),
+            ("steel-n38-dw-19_t5000_d_w1_count40", 40),
+            ("steel-n38-dw-19_t5000_d_w5_count10", 10),
+            ("steel-n38-dw-19_t5000_d_w5_count20", 20),
+            ("steel-n38-dw-19_t5000_d_w5_count40", 40),
+            ("steel-n38-dw-19_t5000_d_w2_count10", 10),
+            ("steel-n38-dw-19_t5000_d_w8_count20", 20),
+            ("steel-n38-dw-19_t5000_d_w15_count40", 40),
         ]
     );
     let gs = |i: usize| runs[i]["grain_steps"].as_u64().unwrap();
-    assert_eq!(gs(4), 4 * gs(0), "priced at each point's N");
+    assert_eq!(gs(2), 4 * gs(0), "priced at each point's N");
     let dir = WorkDir::new();
     let mk = dir.str("f.mk");
     Tool::Sim
@@ -586,7 +586,7 @@ fn the_fields_sweep_plans_a_grid_and_zipped_pairs() {
     assert!(
         text.contains(
             "chain-sim run preset:steel-n38-dw-19 --t-end-us 5000 \
-             --set /grains/0/count=40 --set /walls/right/d_w=15 $(EXACT_FLAG) -o -"
+             --set /walls/right/d_w=15 --set /grains/0/count=40 $(EXACT_FLAG) -o -"
         ),
         "{text}"
     );

@@ -31,7 +31,7 @@
 //!   are `t_end_us`, `sample_every_us` and `dt_us` (a number or `"auto"`),
 //!   and any JSON pointer into the run description (`"/walls/left/d_w":
 //!   [1, 19]`, run as `chain-sim run … --set POINTER=VALUE`,
-//!   [`crate::pointer`]), after the named keys in sorted order; with
+//!   [`crate::pointer`]), after the named keys in the file's order; with
 //!   `"combine": "zip"` a grid's lists are paired instead (a single value
 //!   goes with every pair). Every point is resolved through the run's own
 //!   parse and checks before anything is written.
@@ -53,7 +53,7 @@
 //!
 //! A run's name is its system (the preset, or the config file's stem) and
 //! each value it was given: `steel-n38-dw-19_t50000_dt1e-5_m32_seed1`, a
-//! pointer's as its last key and value (`…_count40_d_w19`); a
+//! pointer's as its last key and value (`…_d_w19_count40`); a
 //! shard's adds its members, `…_seed1_members0-7`. Its files are
 //! `DIR/trajectories/NAME.parquet` and `DIR/ANALYSIS/NAME.parquet`.
 //!
@@ -77,6 +77,7 @@ use crate::cost::{self, Cost, EngineId};
 use crate::engine::kernel::KernelRequest;
 
 pub mod estimate;
+mod file;
 mod json;
 pub mod makefile;
 pub mod report;

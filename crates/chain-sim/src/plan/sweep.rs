@@ -5,15 +5,16 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use serde_json::{Map, Value};
+use serde_json::Value;
 
-use super::json::{Ctx, glob, object, one_or_many, positive_number, string, whole_number};
+use super::file::{self, AnalysisFile, GroupFile, OneOrMany, Trajectory};
+use super::json::{Ctx, glob};
 use super::{
     AnalysisSpec, MAX_RUNS, RESERVED, RunSpec, Setting, Shape, Sweep, TimeStep, number, safe,
 };
 use crate::chain::{Chain, Plan};
 use crate::error::SimError;
-use crate::{Overrides, load_config, pointer, presets};
+use crate::{Overrides, load_config, presets};
 
 /// One combination of override values.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -84,25 +85,14 @@ impl Values {
     }
 }
 
-const OVERRIDE_KEYS: [&str; 3] = ["t_end_us", "sample_every_us", "dt_us"];
-/// The key of a grid that says how its lists combine: `"grid"` (every
-/// combination, the default) or `"zip"` (the first values, the second, …).
-const COMBINE: &str = "combine";
-
 /// Every combination of one grid, the first list varying slowest, or its
-/// lists zipped.
-fn grid(v: &Value, ctx: &Ctx, field: &str) -> Result<Vec<Values>, SimError> {
-    let obj = v.as_object().ok_or_else(|| {
-        ctx.err(
-            field,
-            format!("expected an object, got {}", chain_io::clip(&v.to_string())),
-        )
-    })?;
-    let axes = axes(obj, ctx, field)?;
-    match obj.get(COMBINE).map(|c| c.as_str()) {
-        None | Some(Some("grid")) => Ok(product(&axes)),
-        Some(Some("zip")) => zipped(&axes, ctx, field),
-        Some(_) => Err(ctx.err(format!("{field}.{COMBINE}"), "expected \"grid\" or \"zip\"")),
+/// lists zipped (`"combine": "zip"`).
+fn grid(g: &file::Grid, ctx: &Ctx, field: &str) -> Result<Vec<Values>, SimError> {
+    let axes = axes(g);
+    if g.zip {
+        zipped(&axes, ctx, field)
+    } else {
+        Ok(product(&axes))
     }
 }
 
@@ -124,7 +114,7 @@ fn zipped(axes: &[Vec<Item>], ctx: &Ctx, field: &str) -> Result<Vec<Values>, Sim
     if axes.iter().any(|a| a.len() != n && a.len() != 1) {
         let lengths: Vec<String> = axes.iter().map(|a| a.len().to_string()).collect();
         return Err(ctx.err(
-            format!("{field}.{COMBINE}"),
+            format!("{field}.combine"),
             format!(
                 "\"zip\" pairs lists of one length (or single values); these have {}",
                 lengths.join(", ")
@@ -139,126 +129,36 @@ fn zipped(axes: &[Vec<Item>], ctx: &Ctx, field: &str) -> Result<Vec<Values>, Sim
         .collect())
 }
 
-/// The lists of a grid: the named keys in their fixed order, then the
-/// pointers in theirs (sorted: a JSON object's keys have no order here).
-fn axes(obj: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Vec<Item>>, SimError> {
-    if let Some(key) = obj
-        .keys()
-        .find(|k| !(OVERRIDE_KEYS.contains(&k.as_str()) || *k == COMBINE || k.starts_with('/')))
-    {
-        return Err(ctx.err(
-            format!("{field}.{key}"),
-            "unknown key; known: t_end_us, sample_every_us, dt_us, combine, or a pointer /KEY/…",
-        ));
-    }
+/// The lists of a grid: the named keys in their fixed order (`t_end_us`,
+/// `sample_every_us`, `dt_us`), then the pointers in the file's.
+fn axes(g: &file::Grid) -> Vec<Vec<Item>> {
     let mut out = Vec::new();
-    for key in OVERRIDE_KEYS {
-        if let Some(list) = obj.get(key) {
-            let f = format!("{field}.{key}");
-            out.push(axis(list, ctx, &f, |v, fi| named(key, v, ctx, fi))?);
-        }
+    if let Some(t) = &g.t_end_us {
+        out.push(t.items.iter().map(|x| Item::TEnd(x.0)).collect());
     }
-    let pointers: Vec<&str> = obj
-        .keys()
-        .map(String::as_str)
-        .filter(|k| k.starts_with('/'))
-        .collect();
-    for (p, slug) in pointers.iter().zip(slugs(&pointers)) {
-        let f = format!("{field}.{p}");
-        pointer::tokens(p).map_err(|e| ctx.err(&f, e))?;
-        out.push(axis(&obj[*p], ctx, &f, |v, fi| {
-            setting(p, &slug, v, ctx, fi)
-        })?);
+    if let Some(e) = &g.sample_every_us {
+        out.push(e.items.iter().map(|x| Item::Every(x.0)).collect());
     }
-    Ok(out)
-}
-
-/// The items of one key's value or list of values (`fi` names each).
-fn axis(
-    list: &Value,
-    ctx: &Ctx,
-    f: &str,
-    item: impl Fn(&Value, &str) -> Result<Item, SimError>,
-) -> Result<Vec<Item>, SimError> {
-    let items = one_or_many(list, ctx, f)?;
-    let one = !list.is_array();
-    items
-        .into_iter()
-        .enumerate()
-        .map(|(i, v)| {
-            item(
-                v,
-                &if one {
-                    f.to_owned()
-                } else {
-                    format!("{f}[{i}]")
-                },
-            )
-        })
-        .collect()
-}
-
-/// A value of `t_end_us`, `sample_every_us` or `dt_us`.
-fn named(key: &str, v: &Value, ctx: &Ctx, fi: &str) -> Result<Item, SimError> {
-    match key {
-        "t_end_us" => Ok(Item::TEnd(positive_number(v, ctx, fi)?)),
-        "sample_every_us" => Ok(Item::Every(positive_number(v, ctx, fi)?)),
-        _ if v.as_str() == Some("auto") => Ok(Item::Dt(TimeStep::Auto)),
-        _ => positive_number(v, ctx, fi)
-            .map(|x| Item::Dt(TimeStep::Us(x)))
-            .map_err(|_| {
-                ctx.err(
-                    fi,
-                    format!(
-                        "expected a number > 0 or \"auto\", got {}",
-                        chain_io::clip(&v.to_string())
-                    ),
-                )
-            }),
+    if let Some(d) = &g.dt_us {
+        out.push(d.items.iter().map(|x| Item::Dt(x.0.clone())).collect());
     }
-}
-
-/// A value of a pointer: a number, `true`/`false`, or a string of letters,
-/// digits and `._-+` that does not read as JSON — what goes onto the
-/// command line (`--set P=V`, read back by [`pointer::value`]) and into the
-/// run's name as it is. Whether it fits the field, the run description's
-/// typed parse says when the point is resolved.
-fn setting(pointer: &str, slug: &str, v: &Value, ctx: &Ctx, fi: &str) -> Result<Item, SimError> {
-    let (value, shown) = match v {
-        Value::Number(n) if n.is_f64() => (n.to_string(), n.as_f64().map_or(n.to_string(), number)),
-        Value::Number(n) => (n.to_string(), n.to_string()),
-        Value::Bool(b) => (b.to_string(), b.to_string()),
-        Value::String(s) if !safe(s, "") || s.contains('/') => {
-            return Err(ctx.err(
-                fi,
-                format!(
-                    "`{}`: a value may hold only letters, digits and ._-+ (it goes into run names)",
-                    chain_io::clip(s)
-                ),
-            ));
-        }
-        Value::String(s) if serde_json::from_str::<Value>(s).is_ok() => {
-            return Err(ctx.err(
-                fi,
-                format!("\"{s}\" would reach the run as JSON, not a string: give it unquoted"),
-            ));
-        }
-        Value::String(s) => (s.clone(), s.clone()),
-        other => {
-            return Err(ctx.err(
-                fi,
-                format!(
-                    "expected a number, a string or true/false (it goes onto a command line), got {}",
-                    chain_io::clip(&other.to_string())
-                ),
-            ));
-        }
-    };
-    Ok(Item::Set(Setting {
-        pointer: pointer.to_owned(),
-        value,
-        name: format!("{slug}{shown}"),
-    }))
+    let pointers: Vec<&str> = g.pointers.iter().map(|(p, _)| p.as_str()).collect();
+    for ((p, values), slug) in g.pointers.iter().zip(slugs(&pointers)) {
+        out.push(
+            values
+                .items
+                .iter()
+                .map(|v| {
+                    Item::Set(Setting {
+                        pointer: p.clone(),
+                        value: v.value.clone(),
+                        name: format!("{slug}{}", v.shown),
+                    })
+                })
+                .collect(),
+        );
+    }
+    out
 }
 
 /// Each pointer's part of a run's name: as few of its keys from the end,
@@ -291,61 +191,27 @@ struct System {
     file: Option<String>,
 }
 
-fn systems(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<System>, SimError> {
+/// A list's `i`th item's name: `KEY[i]`, or `KEY` for a single value.
+fn item<T>(list: &OneOrMany<T>, f: &str, i: usize) -> String {
+    if list.many {
+        format!("{f}[{i}]")
+    } else {
+        f.to_owned()
+    }
+}
+
+fn systems(g: &GroupFile, ctx: &Ctx, field: &str) -> Result<Vec<System>, SimError> {
     let mut out = Vec::new();
-    if let Some(list) = g.get("presets") {
+    if let Some(list) = &g.presets {
         let f = format!("{field}.presets");
-        for (i, p) in one_or_many(list, ctx, &f)?.into_iter().enumerate() {
-            let fi = format!("{f}[{i}]");
-            let pattern = string(p, ctx, &fi)?;
-            let names: Vec<&str> = presets::names()
-                .into_iter()
-                .filter(|n| glob(pattern, n))
-                .collect();
-            if names.is_empty() {
-                return Err(ctx.err(
-                    fi,
-                    format!(
-                        "no preset {} `{}` (see `chain-sim presets`)",
-                        if pattern.contains('*') {
-                            "matches"
-                        } else {
-                            "is called"
-                        },
-                        chain_io::clip(pattern)
-                    ),
-                ));
-            }
-            out.extend(names.into_iter().map(|n| System {
-                name: n.to_owned(),
-                config: format!("preset:{n}"),
-                file: None,
-            }));
+        for (i, pattern) in list.items.iter().enumerate() {
+            out.extend(presets_matching(pattern, ctx, &format!("{f}[{i}]"))?);
         }
     }
-    if let Some(list) = g.get("configs") {
+    if let Some(list) = &g.configs {
         let f = format!("{field}.configs");
-        for (i, p) in one_or_many(list, ctx, &f)?.into_iter().enumerate() {
-            let fi = format!("{f}[{i}]");
-            let path = string(p, ctx, &fi)?;
-            if !safe(path, "") {
-                return Err(ctx.err(
-                    fi,
-                    format!(
-                        "`{}`: a config path may hold only letters, digits and ._-/+",
-                        chain_io::clip(path)
-                    ),
-                ));
-            }
-            let stem = std::path::Path::new(path)
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            out.push(System {
-                name: stem,
-                config: path.to_owned(),
-                file: Some(path.to_owned()),
-            });
+        for (i, path) in list.items.iter().enumerate() {
+            out.push(config_file(path, ctx, &format!("{f}[{i}]"))?);
         }
     }
     if out.is_empty() {
@@ -354,93 +220,61 @@ fn systems(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<System>
     Ok(out)
 }
 
-fn analyses(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<AnalysisSpec>, SimError> {
-    let Some(list) = g.get("analyses") else {
-        return Ok(Vec::new());
-    };
-    let f = format!("{field}.analyses");
-    let items = list
-        .as_array()
-        .ok_or_else(|| ctx.err(&f, "expected a list of analyses"))?;
-    let known: Vec<&str> = chain_io::tables::ALL.iter().map(|s| s.name).collect();
+fn presets_matching(pattern: &str, ctx: &Ctx, fi: &str) -> Result<Vec<System>, SimError> {
+    let names: Vec<&str> = presets::names()
+        .into_iter()
+        .filter(|n| glob(pattern, n))
+        .collect();
+    if names.is_empty() {
+        return Err(ctx.err(
+            fi,
+            format!(
+                "no preset {} `{}` (see `chain-sim presets`)",
+                if pattern.contains('*') {
+                    "matches"
+                } else {
+                    "is called"
+                },
+                chain_io::clip(pattern)
+            ),
+        ));
+    }
+    Ok(names
+        .into_iter()
+        .map(|n| System {
+            name: n.to_owned(),
+            config: format!("preset:{n}"),
+            file: None,
+        })
+        .collect())
+}
+
+fn config_file(path: &str, ctx: &Ctx, fi: &str) -> Result<System, SimError> {
+    if !safe(path, "") {
+        return Err(ctx.err(
+            fi,
+            format!(
+                "`{}`: a config path may hold only letters, digits and ._-/+",
+                chain_io::clip(path)
+            ),
+        ));
+    }
+    let stem = std::path::Path::new(path)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    Ok(System {
+        name: stem,
+        config: path.to_owned(),
+        file: Some(path.to_owned()),
+    })
+}
+
+fn analyses(g: &GroupFile, ctx: &Ctx, field: &str) -> Result<Vec<AnalysisSpec>, SimError> {
     let mut out: Vec<AnalysisSpec> = Vec::new();
-    for (i, item) in items.iter().enumerate() {
-        let fi = format!("{f}[{i}]");
-        let spec = if let Some(name) = item.as_str() {
-            AnalysisSpec {
-                name: name.to_owned(),
-                analysis: name.to_owned(),
-                args: Vec::new(),
-            }
-        } else {
-            let obj = object(item, ctx, &fi, &["analysis", "args", "name"])?;
-            let analysis = string(
-                obj.get("analysis")
-                    .ok_or_else(|| ctx.err(&fi, "no `analysis`"))?,
-                ctx,
-                &format!("{fi}.analysis"),
-            )?
-            .to_owned();
-            let mut args = Vec::new();
-            if let Some(a) = obj.get("args") {
-                let fa = format!("{fi}.args");
-                let a = a
-                    .as_array()
-                    .ok_or_else(|| ctx.err(&fa, "expected a list of strings"))?;
-                for (j, x) in a.iter().enumerate() {
-                    let fj = format!("{fa}[{j}]");
-                    let s = match x {
-                        Value::Number(n) => n.to_string(),
-                        other => string(other, ctx, &fj)?.to_owned(),
-                    };
-                    if !safe(&s, ":=,") {
-                        return Err(ctx.err(
-                            fj,
-                            format!(
-                                "`{}`: an argument may hold only letters, digits and ._-/+:=,",
-                                chain_io::clip(&s)
-                            ),
-                        ));
-                    }
-                    if ["-o", "--output"].contains(&s.as_str()) || s.starts_with("--output=") {
-                        return Err(ctx.err(fj, "the output is the sweep's: leave out -o"));
-                    }
-                    args.push(s);
-                }
-            }
-            let name = match obj.get("name") {
-                Some(n) => string(n, ctx, &format!("{fi}.name"))?.to_owned(),
-                None => analysis.clone(),
-            };
-            AnalysisSpec {
-                name,
-                analysis,
-                args,
-            }
-        };
-        if !known.contains(&spec.analysis.as_str()) {
-            return Err(ctx.err(
-                &fi,
-                format!(
-                    "unknown analysis `{}`; known: {}",
-                    chain_io::clip(&spec.analysis),
-                    known.join(", ")
-                ),
-            ));
-        }
-        if !safe(&spec.name, "")
-            || spec.name.contains('/')
-            || RESERVED.contains(&spec.name.as_str())
-        {
-            return Err(ctx.err(
-                &fi,
-                format!(
-                    "`{}` cannot name an output folder (letters, digits, ._-+; not {})",
-                    chain_io::clip(&spec.name),
-                    RESERVED.join(" or ")
-                ),
-            ));
-        }
+    for (i, a) in g.analyses.iter().flatten().enumerate() {
+        let fi = format!("{field}.analyses[{i}]");
+        let spec = analysis(a, ctx, &fi)?;
         if out.iter().any(|o| o.name == spec.name) {
             return Err(ctx.err(
                 &fi,
@@ -451,6 +285,66 @@ fn analyses(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Analys
             ));
         }
         out.push(spec);
+    }
+    Ok(out)
+}
+
+/// One analysis of a group, checked: a known one, arguments make and the
+/// shell take as they are, a name that can be a folder.
+fn analysis(a: &AnalysisFile, ctx: &Ctx, fi: &str) -> Result<AnalysisSpec, SimError> {
+    let spec = match a {
+        AnalysisFile::Name(name) => AnalysisSpec {
+            name: name.clone(),
+            analysis: name.clone(),
+            args: Vec::new(),
+        },
+        AnalysisFile::Spec(o) => AnalysisSpec {
+            name: o.name.clone().unwrap_or_else(|| o.analysis.clone()),
+            analysis: o.analysis.clone(),
+            args: arguments(&o.args, ctx, &format!("{fi}.args"))?,
+        },
+    };
+    let known: Vec<&str> = chain_io::tables::ALL.iter().map(|s| s.name).collect();
+    if !known.contains(&spec.analysis.as_str()) {
+        return Err(ctx.err(
+            fi,
+            format!(
+                "unknown analysis `{}`; known: {}",
+                chain_io::clip(&spec.analysis),
+                known.join(", ")
+            ),
+        ));
+    }
+    if !safe(&spec.name, "") || spec.name.contains('/') || RESERVED.contains(&spec.name.as_str()) {
+        return Err(ctx.err(
+            fi,
+            format!(
+                "`{}` cannot name an output folder (letters, digits, ._-+; not {})",
+                chain_io::clip(&spec.name),
+                RESERVED.join(" or ")
+            ),
+        ));
+    }
+    Ok(spec)
+}
+
+fn arguments(args: &[file::Arg], ctx: &Ctx, fa: &str) -> Result<Vec<String>, SimError> {
+    let mut out = Vec::new();
+    for (j, file::Arg(s)) in args.iter().enumerate() {
+        let fj = format!("{fa}[{j}]");
+        if !safe(s, ":=,") {
+            return Err(ctx.err(
+                fj,
+                format!(
+                    "`{}`: an argument may hold only letters, digits and ._-/+:=,",
+                    chain_io::clip(s)
+                ),
+            ));
+        }
+        if ["-o", "--output"].contains(&s.as_str()) || s.starts_with("--output=") {
+            return Err(ctx.err(fj, "the output is the sweep's: leave out -o"));
+        }
+        out.push(s.clone());
     }
     Ok(out)
 }
@@ -512,34 +406,28 @@ struct Group {
     keep: bool,
 }
 
-const GROUP_KEYS: [&str; 9] = [
-    "about",
-    "presets",
-    "configs",
-    "steel_clock",
-    "overrides",
-    "members",
-    "seeds",
-    "analyses",
-    "trajectory",
-];
-
-fn read_group(g: &Value, field: String, ctx: &Ctx) -> Result<Group, SimError> {
-    let g = object(g, ctx, &field, &GROUP_KEYS)?;
+fn read_group(g: &GroupFile, field: String, ctx: &Ctx) -> Result<Group, SimError> {
     let systems = systems(g, ctx, &field)?;
-    let steel_clock = match g.get("steel_clock") {
-        None => false,
-        Some(Value::Bool(b)) => *b,
-        Some(_) => return Err(ctx.err(format!("{field}.steel_clock"), "expected true or false")),
-    };
     let combos = combos(g, ctx, &field)?;
-    let members = members(g, ctx, &field)?;
-    let seeds = seeds(g, ctx, &field)?;
+    let members: Vec<Option<u64>> = match &g.members {
+        None => vec![None],
+        Some(list) => list.items.iter().map(|m| Some(m.0)).collect(),
+    };
+    let seeds: Vec<Option<u64>> = match &g.seeds {
+        None => vec![None],
+        Some(_) if g.members.is_none() => {
+            return Err(ctx.err(
+                format!("{field}.seeds"),
+                "seeds perturb the members of an ensemble: give `members` too",
+            ));
+        }
+        Some(list) => list.items.iter().map(|s| Some(s.0)).collect(),
+    };
     let analyses = analyses(g, ctx, &field)?;
     Ok(Group {
-        keep: keep(g, ctx, &field, analyses.len())?,
+        keep: keep(g.trajectory, ctx, &field, analyses.len())?,
         systems,
-        steel_clock,
+        steel_clock: g.steel_clock.0,
         combos,
         members,
         seeds,
@@ -548,65 +436,30 @@ fn read_group(g: &Value, field: String, ctx: &Ctx) -> Result<Group, SimError> {
     })
 }
 
-fn combos(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Values>, SimError> {
-    match g.get("overrides") {
-        None => Ok(vec![Values::default()]),
-        Some(Value::Array(list)) if list.is_empty() => {
-            Err(ctx.err(format!("{field}.overrides"), "an empty list"))
-        }
-        Some(Value::Array(list)) => {
-            let mut all = Vec::new();
-            for (i, item) in list.iter().enumerate() {
-                all.extend(grid(item, ctx, &format!("{field}.overrides[{i}]"))?);
-            }
-            Ok(all)
-        }
-        Some(v) => grid(v, ctx, &format!("{field}.overrides")),
-    }
-}
-
-fn members(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Option<u64>>, SimError> {
-    let Some(v) = g.get("members") else {
-        return Ok(vec![None]);
+fn combos(g: &GroupFile, ctx: &Ctx, field: &str) -> Result<Vec<Values>, SimError> {
+    let Some(list) = &g.overrides else {
+        return Ok(vec![Values::default()]);
     };
-    let f = format!("{field}.members");
-    one_or_many(v, ctx, &f)?
-        .into_iter()
-        .map(|m| whole_number(m, ctx, &f, 1, crate::ensemble::MAX_MEMBERS as u64).map(Some))
-        .collect()
-}
-
-fn seeds(g: &Map<String, Value>, ctx: &Ctx, field: &str) -> Result<Vec<Option<u64>>, SimError> {
-    let Some(v) = g.get("seeds") else {
-        return Ok(vec![None]);
-    };
-    let f = format!("{field}.seeds");
-    if g.get("members").is_none() {
-        return Err(ctx.err(
-            f,
-            "seeds perturb the members of an ensemble: give `members` too",
-        ));
+    let f = format!("{field}.overrides");
+    let mut all = Vec::new();
+    for (i, one) in list.items.iter().enumerate() {
+        all.extend(grid(one, ctx, &item(list, &f, i))?);
     }
-    one_or_many(v, ctx, &f)?
-        .into_iter()
-        .map(|s| whole_number(s, ctx, &f, 0, u64::MAX).map(Some))
-        .collect()
+    Ok(all)
 }
 
 /// Whether the group's trajectories are kept (`trajectory`).
-fn keep(g: &Map<String, Value>, ctx: &Ctx, field: &str, analyses: usize) -> Result<bool, SimError> {
-    let f = format!("{field}.trajectory");
-    match g.get("trajectory").map(|v| v.as_str()) {
+fn keep(t: Option<Trajectory>, ctx: &Ctx, field: &str, analyses: usize) -> Result<bool, SimError> {
+    match t {
         None => Ok(analyses != 1),
-        Some(Some("keep")) => Ok(true),
-        Some(Some("pipe")) if analyses == 1 => Ok(false),
-        Some(Some("pipe")) => Err(ctx.err(
-            f,
+        Some(Trajectory::Keep) => Ok(true),
+        Some(Trajectory::Pipe) if analyses == 1 => Ok(false),
+        Some(Trajectory::Pipe) => Err(ctx.err(
+            format!("{field}.trajectory"),
             format!(
                 "\"pipe\" streams a run into one analysis, and this group has {analyses}: keep it, or split the group"
             ),
         )),
-        Some(_) => Err(ctx.err(f, "expected \"keep\" or \"pipe\"")),
     }
 }
 
@@ -717,7 +570,12 @@ fn dotted(pointer: &str) -> String {
     out
 }
 
-fn expand_group(g: &Value, gi: usize, ctx: &Ctx, out: &mut Vec<RunSpec>) -> Result<(), SimError> {
+fn expand_group(
+    g: &GroupFile,
+    gi: usize,
+    ctx: &Ctx,
+    out: &mut Vec<RunSpec>,
+) -> Result<(), SimError> {
     let g = read_group(g, format!("groups[{gi}]"), ctx)?;
     for sys in &g.systems {
         for given in &g.combos {
@@ -785,30 +643,33 @@ fn run(
 /// Expands a sweep description (`source` names it in errors).
 pub fn parse(text: &str, source: &str) -> Result<Sweep, SimError> {
     let ctx = Ctx { source };
+    // Syntax first, and an object: a typed parse alone would take serde's
+    // sequence form of a struct.
     let doc: Value = serde_json::from_str(text).map_err(|e| {
         ctx.err(
             "",
             format!("not JSON: {e} (line {}, column {})", e.line(), e.column()),
         )
     })?;
-    let top = object(&doc, &ctx, "", &["about", "max_step_hours", "groups"])?;
-    let about = match top.get("about") {
-        None => None,
-        Some(v) => Some(string(v, &ctx, "about")?.to_owned()),
-    };
-    let max_step_hours = match top.get("max_step_hours") {
-        None => None,
-        Some(v) => Some(positive_number(v, &ctx, "max_step_hours")?),
-    };
-    let groups = top
-        .get("groups")
-        .ok_or_else(|| ctx.err("groups", "missing: a sweep is {\"groups\": [GROUP, ...]}"))?
-        .as_array()
-        .filter(|g| !g.is_empty())
-        .ok_or_else(|| ctx.err("groups", "expected a non-empty list of groups"))?;
+    if !doc.is_object() {
+        return Err(ctx.err(
+            "",
+            format!(
+                "expected an object, got {}",
+                chain_io::clip(&doc.to_string())
+            ),
+        ));
+    }
+    let sweep = file::read(text, &ctx)?;
+    let groups = sweep
+        .groups
+        .ok_or_else(|| ctx.err("groups", "missing: a sweep is {\"groups\": [GROUP, ...]}"))?;
+    if groups.is_empty() {
+        return Err(ctx.err("groups", "expected a non-empty list of groups"));
+    }
     let mut runs = Vec::new();
     for (gi, g) in groups.iter().enumerate() {
-        expand_group(g, gi, &ctx, &mut runs)?;
+        expand_group(&g.0, gi, &ctx, &mut runs)?;
     }
     let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
     for r in &runs {
@@ -824,9 +685,9 @@ pub fn parse(text: &str, source: &str) -> Result<Sweep, SimError> {
     }
     Ok(Sweep {
         source: source.to_owned(),
-        about,
+        about: sweep.about,
         groups: groups.len(),
-        max_step_hours,
+        max_step_hours: sweep.max_step_hours.map(|h| h.0),
         runs,
     })
 }

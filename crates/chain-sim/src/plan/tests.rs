@@ -602,14 +602,14 @@ fn a_grid_over_a_wall_and_a_count_gives_six_runs_differing_in_those_fields() {
     assert_eq!(
         ids,
         [
-            "steel-n38-dw-19_count10_d_w1",
-            "steel-n38-dw-19_count10_d_w5",
-            "steel-n38-dw-19_count20_d_w1",
-            "steel-n38-dw-19_count20_d_w5",
-            "steel-n38-dw-19_count40_d_w1",
-            "steel-n38-dw-19_count40_d_w5",
+            "steel-n38-dw-19_d_w1_count10",
+            "steel-n38-dw-19_d_w1_count20",
+            "steel-n38-dw-19_d_w1_count40",
+            "steel-n38-dw-19_d_w5_count10",
+            "steel-n38-dw-19_d_w5_count20",
+            "steel-n38-dw-19_d_w5_count40",
         ],
-        "pointers in sorted order, the first varying slowest"
+        "pointers in the file's order, the first varying slowest"
     );
     let base = crate::load_config("preset:steel-n38-dw-19", &crate::Overrides::default())
         .unwrap()
@@ -617,7 +617,7 @@ fn a_grid_over_a_wall_and_a_count_gives_six_runs_differing_in_those_fields() {
     for (r, (count, d_w)) in
         s.runs
             .iter()
-            .zip([(10, 1), (10, 5), (20, 1), (20, 5), (40, 1), (40, 5)])
+            .zip([(10, 1), (20, 1), (40, 1), (10, 5), (20, 5), (40, 5)])
     {
         let got = described(r);
         let mut diff = Vec::new();
@@ -629,14 +629,14 @@ fn a_grid_over_a_wall_and_a_count_gives_six_runs_differing_in_those_fields() {
         assert_eq!(
             r.sim_args().join(" "),
             format!(
-                "run preset:steel-n38-dw-19 --set /grains/0/count={count} --set /walls/right/d_w={d_w}"
+                "run preset:steel-n38-dw-19 --set /walls/right/d_w={d_w} --set /grains/0/count={count}"
             )
         );
     }
-    assert_eq!(s.runs[4].grain_steps(), 4 * s.runs[0].grain_steps());
+    assert_eq!(s.runs[2].grain_steps(), 4 * s.runs[0].grain_steps());
     let mk = makefile(&s, &whole(&s), "d", "test").unwrap();
     assert!(
-        mk.contains("--set /grains/0/count=40 --set /walls/right/d_w=5 "),
+        mk.contains("--set /walls/right/d_w=5 --set /grains/0/count=40 "),
         "{mk}"
     );
 }
@@ -652,9 +652,9 @@ fn zipped_lists_pair_their_values() {
     assert_eq!(
         ids,
         [
-            "steel-n38-dw-19_t1000_count10_d_w1",
-            "steel-n38-dw-19_t1000_count20_d_w5",
-            "steel-n38-dw-19_t1000_count40_d_w9.5",
+            "steel-n38-dw-19_t1000_d_w1_count10",
+            "steel-n38-dw-19_t1000_d_w5_count20",
+            "steel-n38-dw-19_t1000_d_w9.5_count40",
         ]
     );
     assert_eq!(described(&s.runs[2])["walls"]["right"]["d_w"], 9.5);
@@ -671,7 +671,7 @@ fn pointer_names_tell_pointers_apart_and_strings_go_as_they_are() {
     .unwrap();
     assert_eq!(
         s.runs[0].id,
-        "steel-n38-dw-19_v_mm_per_us0.0001_nameplain_left-d_w3_right-d_w5"
+        "steel-n38-dw-19_left-d_w3_right-d_w5_v_mm_per_us0.0001_nameplain"
     );
     assert_eq!(described(&s.runs[0])["name"], "plain");
 }
@@ -739,7 +739,7 @@ fn pointer_mistakes_are_one_line_naming_the_pointer() {
         ),
         (
             r#"{"/walls/right/d_w": [1, 2], "/grains/0/count": [3, 4, 5], "combine": "zip"}"#,
-            "groups[0].overrides.combine: \"zip\" pairs lists of one length (or single values); these have 3, 2",
+            "groups[0].overrides.combine: \"zip\" pairs lists of one length (or single values); these have 2, 3",
         ),
         (
             r#"{"/walls/right/d_w": 1, "combine": "pairs"}"#,
