@@ -393,6 +393,16 @@ impl<'de> Deserialize<'de> for Grid {
                             if let Err(e) = crate::pointer::tokens(p) {
                                 map.next_value_seed(Refuse(e))?;
                             }
+                            // Its own key puts it on the steel clock and in
+                            // the name as such; the flag would win anyway.
+                            if let Some(own) = ["t_end_us", "sample_every_us", "dt_us"]
+                                .into_iter()
+                                .find(|k| p[1..] == **k)
+                            {
+                                map.next_value_seed(Refuse(format!(
+                                    "{p} has its own key: give \"{own}\""
+                                )))?;
+                            }
                             let values = map.next_value()?;
                             g.pointers.push((key, values));
                         }

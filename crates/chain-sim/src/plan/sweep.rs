@@ -90,10 +90,17 @@ impl Values {
 fn grid(g: &file::Grid, ctx: &Ctx, field: &str) -> Result<Vec<Values>, SimError> {
     let axes = axes(g);
     if g.zip {
-        zipped(&axes, ctx, field)
-    } else {
-        Ok(product(&axes))
+        return zipped(&axes, ctx, field);
     }
+    // Counted before it is made: a few long lists would fill the memory.
+    let points = axes.iter().fold(1usize, |n, a| n.saturating_mul(a.len()));
+    if points > MAX_RUNS {
+        return Err(ctx.err(
+            field,
+            format!("{points} combinations, more than {MAX_RUNS} runs: split the sweep"),
+        ));
+    }
+    Ok(product(&axes))
 }
 
 fn product(axes: &[Vec<Item>]) -> Vec<Values> {

@@ -699,6 +699,14 @@ fn pointer_mistakes_are_one_line_naming_the_pointer() {
     let group = |o: &str| {
         format!(r#"{{"groups": [{{"presets": ["steel-n38-dw-19"], "overrides": {o}}}]}}"#)
     };
+    // 101³ points: refused before they are made.
+    let big = format!(
+        r#"{{"/walls/right/d_w": [{0}], "/walls/left/d_w": [{0}], "/grains/0/count": [{0}]}}"#,
+        (1..=101)
+            .map(|i| i.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     let cases = [
         (
             r#"{"/walls/rigt/d_w": [1, 19]}"#,
@@ -736,6 +744,18 @@ fn pointer_mistakes_are_one_line_naming_the_pointer() {
         (
             r#"{"walls/right/d_w": 1}"#,
             "groups[0].overrides.walls/right/d_w: unknown key",
+        ),
+        (
+            r#"{"/t_end_us": 1}"#,
+            "groups[0].overrides./t_end_us: /t_end_us has its own key: give \"t_end_us\"",
+        ),
+        (
+            big.as_str(),
+            "groups[0].overrides: 1030301 combinations, more than 1000000 runs",
+        ),
+        (
+            r#"{"t_end_us": 1, "t_end_us": 2}"#,
+            "groups[0].overrides.t_end_us: given twice",
         ),
         (
             r#"{"/walls/right/d_w": [1, 2], "/grains/0/count": [3, 4, 5], "combine": "zip"}"#,
