@@ -516,45 +516,51 @@ fn resolve_point(
     if given.set.is_empty() {
         return resolve(&sys.config, values, ctx.source);
     }
-    resolve_with(&sys.config, values, &|e| e).map_err(|e| {
-        let (inner, problem) = match &e {
-            SimError::Config { field, problem, .. } => (field.clone(), problem.clone()),
-            other => (String::new(), other.to_string()),
-        };
-        let named = given
-            .set
-            .iter()
-            .find(|s| {
-                let d = dotted(&s.pointer);
-                s.pointer == inner
-                    || inner.starts_with(&d)
-                    || (!inner.is_empty() && d.starts_with(&inner))
-            })
-            .or((given.set.len() == 1).then(|| &given.set[0]));
-        let what = named.map_or(String::new(), |s| format!("{} = {} ", s.pointer, s.value));
-        let at = if inner.is_empty() || inner.starts_with('/') {
-            String::new()
-        } else {
-            format!("{inner}: ")
-        };
-        let field = format!("{}.overrides", g.field);
-        let text = format!("{what}(run {}{}): {at}{problem}", sys.name, given.name());
-        // One short line: the whole message at most LINE characters.
-        let room = LINE.saturating_sub(ctx.source.chars().count() + field.chars().count() + 4);
-        let text: String = text
+    resolve_with(&sys.config, values, &|e| e).map_err(|e| point_error(e, sys, given, g, ctx))
+}
+
+/// A point's error as one line: the pointer it comes from (the one whose
+/// field the error names, or the point's only one), its value, the run.
+fn point_error(e: SimError, sys: &System, given: &Values, g: &Group, ctx: &Ctx) -> SimError {
+    let (inner, problem) = match &e {
+        SimError::Config { field, problem, .. } => (field.clone(), problem.clone()),
+        other => (String::new(), other.to_string()),
+    };
+    // `a.b` is within `a` (and `a` holds `a.b`); `a.bc` is neither.
+    let within = |x: &str, y: &str| {
+        x.strip_prefix(y)
+            .is_some_and(|rest| rest.is_empty() || rest.starts_with(['.', '[']))
+    };
+    let named = given
+        .set
+        .iter()
+        .find(|s| {
+            let d = dotted(&s.pointer);
+            s.pointer == inner || within(&inner, &d) || (!inner.is_empty() && within(&d, &inner))
+        })
+        .or((given.set.len() == 1).then(|| &given.set[0]));
+    let what = named.map_or(String::new(), |s| format!("{} = {} ", s.pointer, s.value));
+    let at = if inner.is_empty() || inner.starts_with('/') {
+        String::new()
+    } else {
+        format!("{inner}: ")
+    };
+    let field = format!("{}.overrides", g.field);
+    let text = format!("{what}(run {}{}): {at}{problem}", sys.name, given.name());
+    // One short line: the whole message at most LINE characters.
+    let room = LINE.saturating_sub(ctx.source.chars().count() + field.chars().count() + 4);
+    let mut text: String = text
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    if text.chars().count() > room {
+        text = text
             .chars()
-            .map(|c| if c.is_control() { ' ' } else { c })
-            .collect();
-        let text = if text.chars().count() > room {
-            text.chars()
-                .take(room.saturating_sub(1))
-                .collect::<String>()
-                + "…"
-        } else {
-            text
-        };
-        ctx.err(field, text)
-    })
+            .take(room.saturating_sub(1))
+            .collect::<String>()
+            + "…";
+    }
+    ctx.err(field, text)
 }
 
 /// The longest error line a point gives, characters.
