@@ -31,7 +31,7 @@ pub(super) struct SweepFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct GroupFile {
-    #[allow(dead_code)] // for the reader of the file
+    #[allow(dead_code)] // a note for people: the plan does not print it
     pub about: Option<String>,
     pub presets: Option<OneOrMany<String>>,
     pub configs: Option<OneOrMany<String>>,

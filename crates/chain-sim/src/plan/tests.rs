@@ -379,6 +379,23 @@ fn mistakes_name_the_field() {
             "max_step_hours: expected a number > 0, got 0",
         ),
         ("{", "not JSON"),
+        // the types: an object, never serde's list form of a struct; a key once
+        (
+            r#"{"groups": [["toy-*"]]}"#,
+            "groups[0]: invalid type: sequence, expected an object",
+        ),
+        (
+            r#"{"groups": [{"presets": ["toy-*"], "presets": ["toy-*"]}]}"#,
+            "groups[0]: duplicate field `presets`",
+        ),
+        (
+            r#"{"groups": [{"presets": ["toy-*"], "analyses": [{"analysis": "vmax", "arg": []}]}]}"#,
+            "groups[0].analyses[0].arg: unknown key; known: analysis, args, name",
+        ),
+        (
+            r#"{"groups": [{"presets": ["toy-*"], "members": [1, 0]}]}"#,
+            "groups[0].members[1]: expected a whole number from 1 to 4096, got 0",
+        ),
     ];
     for (text, want) in cases {
         let e = sweep(text).expect_err(text).to_string();
