@@ -28,7 +28,13 @@
 //!
 //! * `overrides` is a grid (every combination of the listed values, the
 //!   first key varying slowest) or a list of grids (concatenated); the keys
-//!   are `t_end_us`, `sample_every_us` and `dt_us` (a number or `"auto"`).
+//!   are `t_end_us`, `sample_every_us` and `dt_us` (a number or `"auto"`),
+//!   and any JSON pointer into the run description (`"/walls/left/d_w":
+//!   [1, 19]`, run as `chain-sim run … --set POINTER=VALUE`,
+//!   [`crate::pointer`]), after the named keys in the file's order; with
+//!   `"combine": "zip"` a grid's lists are paired instead (a single value
+//!   goes with every pair). Every point is resolved through the run's own
+//!   parse and checks before anything is written.
 //!   With `steel_clock`, `t_end_us` and `sample_every_us` are on the steel
 //!   clock and are multiplied by each system's clock factor
 //!   (ρD/ρD_steel)^{2/5} exactly, as doubles, the run length chosen for
@@ -46,7 +52,8 @@
 //!   (`--only-members A-B`), each its own make target and job step.
 //!
 //! A run's name is its system (the preset, or the config file's stem) and
-//! each value it was given: `steel-n38-dw-19_t50000_dt1e-5_m32_seed1`; a
+//! each value it was given: `steel-n38-dw-19_t50000_dt1e-5_m32_seed1`, a
+//! pointer's as its last key and value (`…_d_w19_count40`); a
 //! shard's adds its members, `…_seed1_members0-7`. Its files are
 //! `DIR/trajectories/NAME.parquet` and `DIR/ANALYSIS/NAME.parquet`.
 //!
@@ -70,6 +77,7 @@ use crate::cost::{self, Cost, EngineId};
 use crate::engine::kernel::KernelRequest;
 
 pub mod estimate;
+mod file;
 mod json;
 pub mod makefile;
 pub mod report;
@@ -96,6 +104,18 @@ const RESERVED: [&str; 2] = ["trajectories", "log"];
 pub enum TimeStep {
     Auto,
     Us(f64),
+}
+
+/// One field of a run's description set through its JSON pointer
+/// (`chain-sim run … --set POINTER=VALUE`, [`crate::pointer`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setting {
+    /// `/walls/left/d_w`.
+    pub pointer: String,
+    /// The value as the command line gives it (`19`, `rubber-hard`).
+    pub value: String,
+    /// Its part of the run's name: `d_w19`.
+    pub name: String,
 }
 
 /// One analysis every run of a group feeds.
@@ -145,6 +165,8 @@ pub struct RunSpec {
     pub t_end_us: Option<f64>,
     pub sample_every_us: Option<f64>,
     pub dt_us: Option<TimeStep>,
+    /// Fields set through their pointers, in the group's order.
+    pub set: Vec<Setting>,
     pub members: Option<u64>,
     pub seed: Option<u64>,
     pub analyses: Vec<AnalysisSpec>,
@@ -208,7 +230,7 @@ impl RunSpec {
 
     /// The arguments of `chain-sim` for this run, without the kernel, the
     /// shard and the output: `run CONFIG [--t-end-us T] [--sample-every-us
-    /// S] [--dt-us D] [--members K [--seed S]]`.
+    /// S] [--dt-us D] [--set POINTER=VALUE …] [--members K [--seed S]]`.
     pub fn sim_args(&self) -> Vec<String> {
         let mut a = vec!["run".to_owned(), self.config.clone()];
         if let Some(t) = self.t_end_us {
@@ -221,6 +243,9 @@ impl RunSpec {
             Some(TimeStep::Auto) => a.extend(["--dt-us".into(), "auto".into()]),
             Some(TimeStep::Us(d)) => a.extend(["--dt-us".into(), number(*d)]),
             None => {}
+        }
+        for s in &self.set {
+            a.extend(["--set".into(), format!("{}={}", s.pointer, s.value)]);
         }
         if let Some(k) = self.members {
             a.extend(["--members".into(), k.to_string()]);
