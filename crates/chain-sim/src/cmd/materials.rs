@@ -5,8 +5,8 @@ use chain_sim::{SimError, materials};
 #[command(after_help = "\
 The slug is what a config names (case-insensitive):
   {\"material\": \"stainless-steel\"}
-D for a contact follows Eq. (2): D = ¾[(1−σ₁²)/Y₁ + (1−σ₂²)/Y₂]; `D self` is two
-grains of the material, ρD the paper's sort key.
+D for a contact follows Eq. (2): D = ¾[(1−σ₁²)/Y₁ + (1−σ₂²)/Y₂], in mm µs²/mg
+(1/GPa); the column is two grains of the material, ρD the paper's sort key.
 
 Examples:
   chain-sim materials
@@ -22,12 +22,12 @@ pub fn run(args: Args) -> Result<(), SimError> {
         return super::print_out(materials::MATERIALS_CSV);
     }
     let mut out = format!(
-        "{:<22} {:<24} {:>10} {:>7} {:>9} {:>10} {:>10}\n",
-        "slug", "name", "Y (GPa)", "σ", "ρ (mg/mm³)", "D self", "ρD (mm/µs)⁻²"
+        "{:<22} {:<24} {:>10} {:>7} {:>9} {:>14} {:>10}\n",
+        "slug", "name", "Y (GPa)", "σ", "ρ (mg/mm³)", "D (mm µs²/mg)", "ρD (mm/µs)⁻²"
     );
     for m in materials::table() {
         out += &format!(
-            "{:<22} {:<24} {:>10} {:>7} {:>9} {:>10.4e} {:>10.4}\n",
+            "{:<22} {:<24} {:>10} {:>7} {:>9} {:>14.4e} {:>10.4}\n",
             m.slug.as_deref().unwrap_or(""),
             m.name,
             m.youngs_gpa,
