@@ -46,6 +46,7 @@ pub mod chain;
 pub mod checkpoint;
 pub mod config;
 pub mod contact_laws;
+pub mod continuation;
 pub mod cost;
 pub mod engine;
 pub mod ensemble;

@@ -25,6 +25,7 @@ Examples:
   chain-sim run preset:steel-n38-dw-19 --t-end-us 20000 -o dw19.parquet
   chain-sim run my-chain.json -o - | chain-analyze vmax - -o vmax.parquet
   chain-sim check my-chain.json
+  chain-sim continue dw19.parquet --t-end-us 40000 -o dw19-longer.parquet
   chain-sim clock preset:homogeneous-n38-teflon
   chain-sim materials
   chain-sim kernels"
@@ -38,6 +39,7 @@ struct Cli {
 enum Command {
     Run(cmd::run::Args),
     Resume(cmd::resume::Args),
+    Continue(cmd::continue_run::Args),
     Check(cmd::check::Args),
     Clock(cmd::clock::Args),
     Kernels(cmd::kernels::Args),
@@ -52,6 +54,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => cmd::run::run(args),
         Command::Resume(args) => cmd::resume::run(args),
+        Command::Continue(args) => cmd::continue_run::run(args),
         Command::Check(args) => cmd::check::run(args),
         Command::Clock(args) => cmd::clock::run(args),
         Command::Kernels(args) => cmd::kernels::run(args),

@@ -407,13 +407,13 @@ fn plan_record(sim: &Simulation) -> PlanRecord {
 }
 
 /// What a run was asked to do, as every part of the driver needs it.
-struct Job<'a> {
-    config: &'a RunConfig,
+pub(crate) struct Job<'a> {
+    pub(crate) config: &'a RunConfig,
     /// The config exactly as given, for the record.
-    as_given: serde_json::Value,
-    source: &'a str,
-    target: &'a OutputTarget,
-    options: &'a RunOptions,
+    pub(crate) as_given: serde_json::Value,
+    pub(crate) source: &'a str,
+    pub(crate) target: &'a OutputTarget,
+    pub(crate) options: &'a RunOptions,
 }
 
 impl Job<'_> {
@@ -443,6 +443,16 @@ impl Timing {
 /// A run straight into its output: integrate, then the footer.
 fn drive_direct(sim: Simulation, job: &Job<'_>) -> Result<RunOutcome, SimError> {
     let writer = Layout::of(&sim).writer(job.target)?;
+    drive_into(sim, job, writer)
+}
+
+/// A run from its current sample into `writer` (which holds the samples
+/// before it: none, or those of a run being continued), then the footer.
+pub(crate) fn drive_into(
+    sim: Simulation,
+    job: &Job<'_>,
+    writer: TrajectoryWriter,
+) -> Result<RunOutcome, SimError> {
     let (sim, writer, timing) = integrate(sim, job, writer, None)?;
     finish(sim, writer, job, timing)
 }

@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod clock;
+pub mod continue_run;
 pub mod kernels;
 pub mod materials;
 pub mod plan;

@@ -1,0 +1,145 @@
+//! `chain-sim continue`: a finished run continued to a later end is the
+//! run made to that end in one go, sample for sample and bit for bit, for
+//! one chain and ensembles, conservative, damped, driven and under
+//! gravity, on the exact and the avx2 kernels; bad continuations are one
+//! line each and write nothing.
+
+use chain_io::{FrameScalars, TrajectoryReader};
+use chain_testkit::{Tool, WorkDir};
+
+/// Every frame of a trajectory: (t, member, x, v, per-frame values).
+type Frames = Vec<(f64, u32, Vec<f64>, Vec<f64>, FrameScalars)>;
+
+fn frames(path: &str) -> Frames {
+    let mut out = Vec::new();
+    TrajectoryReader::open(path)
+        .unwrap()
+        .for_each_frame(true, true, |f| {
+            out.push((
+                f.t_us,
+                f.member,
+                f.x_mm.to_vec(),
+                f.v_mm_per_us.to_vec(),
+                f.scalars,
+            ));
+            Ok(())
+        })
+        .unwrap();
+    out
+}
+
+#[test]
+fn a_continued_run_is_the_run_made_in_one_go_bit_for_bit() {
+    let dir = WorkDir::new();
+    let cases: [(&str, &[&str]); 5] = [
+        ("steel-n38-dw-19", &["--exact"]),
+        ("steel-n38-dw-19", &["--members", "5"]),
+        ("damped-n38-e0.95", &["--exact"]),
+        ("driven-n38-f1n-1khz", &["--members", "3"]),
+        ("gravity-column-n38", &["--members", "2", "--exact"]),
+    ];
+    for (i, (preset, extra)) in cases.iter().enumerate() {
+        let (short, cont, one) = (
+            dir.str(&format!("short{i}.parquet")),
+            dir.str(&format!("cont{i}.parquet")),
+            dir.str(&format!("one{i}.parquet")),
+        );
+        let system = format!("preset:{preset}");
+        let run = |t_end: &str, out: &str| {
+            let mut args = vec!["run", &system, "--t-end-us", t_end, "-q", "-o", out];
+            args.extend_from_slice(extra);
+            Tool::Sim.run(&args).ok();
+        };
+        run("1500", &short);
+        run("3000", &one);
+        let before = std::fs::read(&short).unwrap();
+        Tool::Sim
+            .run(&["continue", &short, "--t-end-us", "3000", "-q", "-o", &cont])
+            .ok();
+        assert!(
+            std::fs::read(&short).unwrap() == before,
+            "the input changed"
+        );
+        let (a, b) = (frames(&cont), frames(&one));
+        assert_eq!(a.len(), b.len(), "{preset} {extra:?}");
+        for (fa, fb) in a.iter().zip(&b) {
+            assert_eq!(fa.0.to_bits(), fb.0.to_bits(), "{preset} {extra:?}: t");
+            assert_eq!(fa.1, fb.1, "{preset} {extra:?}: member");
+            assert_eq!(fa.2, fb.2, "{preset} {extra:?}: x at {}", fa.0);
+            assert_eq!(fa.3, fb.3, "{preset} {extra:?}: v at {}", fa.0);
+            assert_eq!(
+                fa.4, fb.4,
+                "{preset} {extra:?}: per-frame values at {}",
+                fa.0
+            );
+        }
+        let record = |p: &str| TrajectoryReader::open(p).unwrap().run().clone();
+        let (ra, rb) = (record(&cont), record(&one));
+        assert_eq!(ra.summary.steps, rb.summary.steps, "{preset}");
+        assert_eq!(ra.summary.final_energy, rb.summary.final_energy, "{preset}");
+        assert_eq!(
+            [
+                ra.summary.wall_impulse_left_mg_mm_per_us,
+                ra.summary.wall_impulse_right_mg_mm_per_us
+            ],
+            [
+                rb.summary.wall_impulse_left_mg_mm_per_us,
+                rb.summary.wall_impulse_right_mg_mm_per_us
+            ],
+            "{preset}"
+        );
+        assert_eq!(ra.initial_energy, rb.initial_energy, "{preset}");
+        // The same engine and kernel (the continuation asks for the
+        // input's kernel by name, so its reason says so).
+        let engine = |r: &chain_io::RunRecord| {
+            r.engine
+                .as_ref()
+                .map(|e| (e.name.clone(), e.kernel.clone()))
+        };
+        assert_eq!(engine(&ra), engine(&rb), "{preset}");
+    }
+}
+
+#[test]
+fn bad_continuations_are_one_line_and_write_nothing() {
+    let dir = WorkDir::new();
+    let short = dir.str("short.parquet");
+    Tool::Sim
+        .run(&[
+            "run",
+            "preset:steel-n38-dw-19",
+            "--t-end-us",
+            "500",
+            "-q",
+            "-o",
+            &short,
+        ])
+        .ok();
+    let (out, none) = (dir.str("out.parquet"), dir.str("none.parquet"));
+    let cases: [(Vec<&str>, &[&str]); 4] = [
+        (
+            vec!["continue", &short, "--t-end-us", "500", "-o", &out],
+            &["not after the run's end, 500 µs"],
+        ),
+        (
+            vec!["continue", &short, "--t-end-us", "200", "-o", &out],
+            &["not after the run's end"],
+        ),
+        (
+            vec!["continue", &short, "--t-end-us", "900", "-o", &short],
+            &["short.parquet"],
+        ),
+        (
+            vec!["continue", &none, "--t-end-us", "900", "-o", &out],
+            &["none.parquet"],
+        ),
+    ];
+    for (args, needles) in cases {
+        Tool::Sim.run(&args).one_line_error(Tool::Sim, needles);
+        assert!(
+            !dir.path("out.parquet").exists(),
+            "{args:?} wrote its output"
+        );
+    }
+    assert_eq!(frames(&short).len(), 51, "the input is whole");
+}
