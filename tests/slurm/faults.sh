@@ -26,30 +26,16 @@
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+. "$here/lib.sh"
 repo=$(cd "$here/../.." && pwd)
 state=$(realpath -m "${1:-$repo/target/slurm}")
 cd "$repo"
 limit=${FAULTS_LIMIT_S:-4}
 
-[[ -e $state/env.sh ]] || { echo "faults.sh: no cluster at $state: run tests/slurm/start.sh first" >&2; exit 1; }
-. "$state/env.sh"
-sinfo -h >/dev/null || { echo "faults.sh: the cluster at $state does not answer" >&2; exit 1; }
-cpus=$(sinfo -h -N -o %c | head -n1)
+join_cluster faults.sh "$state"
 work=$state/faults
 rm -rf "$work"
 mkdir -p "$work"
-
-passed=0 failed=0
-check() {  # description command...
-    local what=$1; shift
-    if "$@"; then
-        echo "ok - $what"; passed=$((passed + 1))
-    else
-        echo "not ok - $what"; failed=$((failed + 1))
-    fi
-}
-measured() { echo "measured: $*"; }
-same() { [[ "$1" == "$2" ]]; }
 
 make build -s >/dev/null
 # The slow runs' length: about 3 × LIMIT of wall time on this machine as it
@@ -166,7 +152,6 @@ check "(3) the 18 files made before are untouched" \
     cmp -s "$work/quick.mtimes" <(stat -c '%n %Y.%y' "${quick[@]}")
 check "(3) every file of the sweep exists" same "$(count_present "${all[@]}")" 21
 check "(3) make -q finds nothing to do" "${mk[@]}" -q sweep
-measured "(3) rerun of the 3 missing files: $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }') s; temporaries still there: $(temporaries) (a rerun writes its own, under its own pid)"
+measured "(3) rerun of the 3 missing files: $(seconds "$t0" "$t1") s; temporaries still there: $(temporaries) (a rerun writes its own, under its own pid)"
 
-echo "faults: $passed passed, $failed failed"
-(( failed == 0 ))
+summary faults

@@ -26,30 +26,15 @@
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+. "$here/lib.sh"
 repo=$(cd "$here/../.." && pwd)
 state=$(realpath -m "${1:-$repo/target/slurm}")
 cd "$repo"
 local_out=${2:-out-quick}
 python=${PYTHON:-$repo/target/venv-py/bin/python}
 
-[[ -e $state/env.sh ]] || { echo "pipeline.sh: no cluster at $state: run tests/slurm/start.sh first" >&2; exit 1; }
-. "$state/env.sh"
-sinfo -h >/dev/null || { echo "pipeline.sh: the cluster at $state does not answer" >&2; exit 1; }
+join_cluster pipeline.sh "$state"
 [[ -x $python ]] || { echo "pipeline.sh: no $python (tests/python/run.sh makes it; or set PYTHON)" >&2; exit 1; }
-cpus=$(sinfo -h -N -o %c | head -n1)
-
-passed=0 failed=0
-check() {  # description command...
-    local what=$1; shift
-    if "$@"; then
-        echo "ok - $what"; passed=$((passed + 1))
-    else
-        echo "not ok - $what"; failed=$((failed + 1))
-    fi
-}
-measured() { echo "measured: $*"; }
-same() { [[ "$1" == "$2" ]]; }
-seconds() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
 
 make build -s >/dev/null
 
@@ -161,5 +146,4 @@ check "only a target deleted on the interrupt was made twice ($deleted deleted)"
 check "the resumed build equals the local one ($(tail -n1 "$state/pipeline-int-compare.txt"))" \
     same "$cmp_rc" 0
 
-echo "pipeline: $passed passed, $failed failed"
-(( failed == 0 ))
+summary pipeline

@@ -26,6 +26,7 @@
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+. "$here/lib.sh"
 probe=$here/probe.sh
 toy=$here/toy/Makefile
 # Every stage through one launcher; the step is named after its target, so
@@ -119,30 +120,16 @@ fi
 
 # ---------------------------------------------------------------- outside
 state=$(realpath -m "${1:-$here/../../target/slurm}")
-[[ -e $state/env.sh ]] || { echo "smoke.sh: no cluster at $state: run tests/slurm/start.sh first" >&2; exit 1; }
-. "$state/env.sh"
-sinfo -h >/dev/null || { echo "smoke.sh: the cluster at $state does not answer" >&2; exit 1; }
+join_cluster smoke.sh "$state"
 work=$state/smoke
 rm -rf "$work"
 mkdir -p "$work"
-cpus=$(sinfo -h -N -o %c | head -n1)
 killwait=$(scontrol show config | awk -F= '/^KillWait/ { gsub(/[^0-9]/, "", $2); print $2 }')
 
-passed=0 failed=0
-check() {  # description command...
-    local what=$1; shift
-    if "$@"; then
-        echo "ok - $what"; passed=$((passed + 1))
-    else
-        echo "not ok - $what"; failed=$((failed + 1))
-    fi
-}
-measured() { echo "measured: $*"; }
 want() { [[ " ${SMOKE_PARTS:-a b c} " == *" $1 "* ]]; }
 # A probe experiment's result line, and one field of it.
 r() { cat "$work/$1.result" 2>/dev/null || echo "rc=? (no result)"; }
 field() { r "$1" | tr ' ' '\n' | awk -F= -v k="$2" '$1 == k { print $2 }'; }
-same() { [[ "$1" == "$2" ]]; }
 salloc_in() {  # part jobname ; runs `smoke.sh --in-alloc part` in a fresh allocation
     salloc -Q -N1 -n"$cpus" -J "$2" bash "${BASH_SOURCE[0]}" --in-alloc "$1" "$work"
 }
@@ -260,5 +247,4 @@ if want c; then
         test ! -e "$work/c/part-2.txt" -a ! -e "$work/c/part-2.txt.tmp" -a -s "$work/c/part-1.txt"
 fi
 
-echo "smoke: $passed passed, $failed failed"
-[[ $failed -eq 0 ]]
+summary smoke
