@@ -36,15 +36,17 @@ impl Error {
             problem: problem.into(),
         }
     }
+}
 
-    /// Whether this is a write into a closed pipe (`| head`): the reader
-    /// has all it wanted, which is no failure.
-    pub fn is_broken_pipe(&self) -> bool {
+impl chain_io::cli::Failure for Error {
+    /// A write into a closed pipe (`| head`): the reader has all it
+    /// wanted, which is no failure.
+    fn is_broken_pipe(&self) -> bool {
         let io = match self {
             Error::Io(chain_io::Error::Io { source, .. }) | Error::Write { source, .. } => source,
             _ => return false,
         };
-        io.kind() == std::io::ErrorKind::BrokenPipe
+        chain_io::cli::is_broken_pipe(io)
     }
 }
 

@@ -1,6 +1,6 @@
 //! `chain-analyze ANALYSIS IN -o OUT [options]`: the thin binary over the
 //! library. Parses arguments, runs one subcommand (`src/cmd/NAME.rs`), and
-//! turns any error into one line on stderr.
+//! ends through `chain_io::cli::main` (any error one line on stderr).
 
 mod cmd;
 
@@ -97,8 +97,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli: Cli = chain_io::cli::parse("chain-analyze");
-    let result = match cli.command {
+    chain_io::cli::main("chain-analyze", |cli: Cli| match cli.command {
         Command::Energy(args) => cmd::run(args),
         Command::KeDensity(args) => cmd::run(args),
         Command::Vmax(args) => cmd::run(args),
@@ -113,11 +112,5 @@ fn main() -> ExitCode {
         Command::Walls(args) => cmd::run(args),
         Command::Ergodicity(args) => cmd::run(args),
         Command::Many(args) => cmd::many::run(args),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        // `| head` closed the pipe: the reader has what it wanted.
-        Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
-        Err(e) => chain_io::cli::fail("chain-analyze", &e),
-    }
+    })
 }

@@ -65,12 +65,13 @@ impl Error {
             source,
         })
     }
+}
 
+impl chain_io::cli::Failure for Error {
     /// A write to a closed pipe (`chain-fit … | head`): the binary exits
     /// quietly with status 0.
-    pub fn is_broken_pipe(&self) -> bool {
-        matches!(self, Error::Io(chain_io::Error::Io { source, .. })
-            if source.kind() == std::io::ErrorKind::BrokenPipe)
+    fn is_broken_pipe(&self) -> bool {
+        matches!(self, Error::Io(e) if e.is_broken_pipe())
     }
 }
 

@@ -1,15 +1,16 @@
 //! The `chain-fit` command: parses the command line, hands it to the
-//! library (`src/cmd/NAME.rs` per subcommand), prints any error as one line
-//! and exits 0 (converged), 1 (bad input or a failed fit), 2 (bad command
+//! library (`src/cmd/NAME.rs` per subcommand) and ends through
+//! `chain_io::cli::main`: any error one line on stderr, exit 0 (converged), 1 (bad input or a failed fit), 2 (bad command
 //! line) or 3 (a fit ran but did not converge; its result is written).
 
 mod cmd;
 
+use std::process::ExitCode;
+
 use clap::{Parser, Subcommand};
 
 const TOOL: &str = "chain-fit";
-const EXIT_ERROR: i32 = 1;
-const EXIT_NOT_CONVERGED: i32 = 3;
+const EXIT_NOT_CONVERGED: u8 = 3;
 
 const EXAMPLES: &str = "\
 Examples:
@@ -49,13 +50,8 @@ enum Command {
     Collect(cmd::collect::Args),
 }
 
-fn main() {
-    let code = run(chain_io::cli::parse(TOOL));
-    std::process::exit(code);
-}
-
-fn run(cli: Cli) -> i32 {
-    let result = match cli.command {
+fn main() -> ExitCode {
+    chain_io::cli::main(TOOL, |cli: Cli| match cli.command {
         Command::Erfc(a) => cmd::erfc::run(a).map(fitted),
         Command::Powerlaw(a) => cmd::powerlaw::run(a).map(fitted),
         Command::Line(a) => cmd::line::run(a).map(fitted),
@@ -63,20 +59,11 @@ fn run(cli: Cli) -> i32 {
         Command::Maxwell(a) => cmd::maxwell::run(a).map(fitted),
         Command::KappaTail(a) => cmd::kappa_tail::run(a).map(fitted),
         Command::Collect(a) => cmd::collect::run(a).map(|_| 0),
-    };
-    match result {
-        Ok(code) => code,
-        // `chain-fit … -o - | head`: the reader has all it wanted.
-        Err(e) if e.is_broken_pipe() => 0,
-        Err(e) => {
-            let _ = chain_io::cli::fail(TOOL, &e);
-            EXIT_ERROR
-        }
-    }
+    })
 }
 
 /// Prints the notices of fits that did not converge; the exit status.
-fn fitted(done: chain_fit::Done) -> i32 {
+fn fitted(done: chain_fit::Done) -> u8 {
     for notice in &done.notices {
         chain_io::cli::warn(TOOL, notice);
     }

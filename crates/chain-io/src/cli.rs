@@ -1,20 +1,28 @@
-//! What the four binaries share on the command line: parsing with one form
-//! for mistakes, one form for errors, and stdout that may be a closed pipe.
+//! What the four binaries share on the command line: one way to run and
+//! end ([`main`]), with one form for mistakes, one form for errors, and
+//! stdout that may be a closed pipe.
 //!
-//! * [`parse`]: `--help` / `--version` print and exit 0; a mistake is one
-//!   line `TOOL: error: … (see TOOL --help)` and exit status
-//!   [`EXIT_USAGE`].
-//! * [`fail`]: an error as one line `TOOL: error: …`, exit status
+//! [`main`] parses the command line, runs the command and maps its end to
+//! an exit status, the same in every tool:
+//!
+//! * success: the status the command returns ([`Success`]: 0, or
+//!   chain-fit's 3 for a fit that did not converge);
+//! * `--help` / `--version`: printed, exit 0 (a closed pipe included);
+//! * a command-line mistake (clap's, or an error whose
+//!   [`Failure::is_usage`] holds): one line `TOOL: error: … (see TOOL
+//!   --help)`, exit status [`EXIT_USAGE`];
+//! * a write to a closed pipe (`| head`, [`Failure::is_broken_pipe`]):
+//!   nothing printed, exit 0; the reader has what it wanted;
+//! * any other error: one line `TOOL: error: …`, exit status
 //!   [`EXIT_ERROR`].
-//! * Every line these print (errors, mistakes, warnings) goes through
-//!   [`line`]: control characters are escaped the way Rust's
-//!   `escape_debug` writes them (a newline in a file name is `\n`, so the
-//!   line stays one line), and a line longer than [`LINE_LIMIT`]
-//!   characters is cut in the middle, keeping its start (the tool, the
-//!   file) and its end (what was expected).
-//! * [`print_stdout`]: writes text to stdout; a failure is an I/O error
-//!   naming `-`; [`is_broken_pipe`] tells a reader that closed the pipe
-//!   (`| head`), which is not an error.
+//!
+//! Every line these print (errors, mistakes, warnings) goes through
+//! [`line`]: control characters are escaped the way Rust's `escape_debug`
+//! writes them (a newline in a file name is `\n`, so the line stays one
+//! line), and a line longer than [`LINE_LIMIT`] characters is cut in the
+//! middle, keeping its start (the tool, the file) and its end (what was
+//! expected). [`print_stdout`] writes text to stdout; a failure is an I/O
+//! error naming `-`.
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -26,30 +34,95 @@ pub const EXIT_ERROR: u8 = 1;
 /// Exit status of a command-line mistake.
 pub const EXIT_USAGE: u8 = 2;
 
-/// Parses the command line of `tool`, or prints the help, the version or
-/// the one-line mistake and exits.
-pub fn parse<C: clap::Parser>(tool: &str) -> C {
-    match C::try_parse() {
-        Ok(cli) => cli,
-        Err(e) => {
-            use clap::error::ErrorKind;
-            match e.kind() {
-                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
-                    // A closed pipe (`TOOL --help | head`) is no error.
-                    let _ = e.print();
-                    std::process::exit(0);
-                }
-                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-                    usage_exit(tool, "a subcommand is required")
-                }
-                _ => usage_exit(tool, &usage_line(&e.render().to_string())),
-            }
-        }
+/// An error a tool's command ends with, as [`main`] maps it to an exit.
+pub trait Failure: std::fmt::Display {
+    /// Whether this is a write into a closed pipe: a quiet exit 0.
+    fn is_broken_pipe(&self) -> bool;
+
+    /// Whether this is a command-line mistake found after parsing: exit
+    /// status [`EXIT_USAGE`] and a pointer to `--help`. None by default:
+    /// only chain-report counts its own checks of the arguments so.
+    fn is_usage(&self) -> bool {
+        false
     }
 }
 
-/// Prints `TOOL: error: MESSAGE (see TOOL --help)` and exits [`EXIT_USAGE`].
-pub fn usage_exit(tool: &str, message: &str) -> ! {
+impl Failure for Error {
+    fn is_broken_pipe(&self) -> bool {
+        Error::is_broken_pipe(self)
+    }
+}
+
+/// What a command's success ends with: its exit status.
+pub trait Success {
+    /// The exit status.
+    fn code(self) -> u8;
+}
+
+impl Success for () {
+    fn code(self) -> u8 {
+        0
+    }
+}
+
+impl Success for u8 {
+    fn code(self) -> u8 {
+        self
+    }
+}
+
+/// The one way every binary runs: parses the command line of `tool` into
+/// `C`, runs `command` on it and maps its end to an exit status (see the
+/// module's list).
+pub fn main<C, T, E>(tool: &str, command: impl FnOnce(C) -> std::result::Result<T, E>) -> ExitCode
+where
+    C: clap::Parser,
+    T: Success,
+    E: Failure,
+{
+    match try_parse::<C>(tool) {
+        Ok(cli) => exit(tool, command(cli)),
+        Err(code) => code,
+    }
+}
+
+/// The exit of a command's `result`: its status, a quiet 0 for a closed
+/// pipe, or one line on stderr and [`EXIT_USAGE`] or [`EXIT_ERROR`].
+pub fn exit<T: Success, E: Failure>(tool: &str, result: std::result::Result<T, E>) -> ExitCode {
+    match result {
+        Ok(done) => ExitCode::from(done.code()),
+        // `| head` closed the pipe: the reader has what it wanted.
+        Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
+        Err(e) if e.is_usage() => usage(tool, &e.to_string()),
+        Err(e) => fail(tool, &e),
+    }
+}
+
+/// Parses the command line of `tool`; `--help` and `--version` printed
+/// (exit 0), or a mistake printed as one line (exit [`EXIT_USAGE`]), are
+/// the exit status to end with.
+pub fn try_parse<C: clap::Parser>(tool: &str) -> std::result::Result<C, ExitCode> {
+    let e = match C::try_parse() {
+        Ok(cli) => return Ok(cli),
+        Err(e) => e,
+    };
+    use clap::error::ErrorKind;
+    Err(match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            // A closed pipe (`TOOL --help | head`) is no error.
+            let _ = e.print();
+            ExitCode::SUCCESS
+        }
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            usage(tool, "a subcommand is required")
+        }
+        _ => usage(tool, &usage_line(&e.render().to_string())),
+    })
+}
+
+/// Prints `TOOL: error: MESSAGE (see TOOL --help)` and returns
+/// [`EXIT_USAGE`].
+pub fn usage(tool: &str, message: &str) -> ExitCode {
     eprintln!(
         "{}",
         line(
@@ -58,7 +131,7 @@ pub fn usage_exit(tool: &str, message: &str) -> ! {
             &format!(" (see {tool} --help)")
         )
     );
-    std::process::exit(EXIT_USAGE as i32);
+    ExitCode::from(EXIT_USAGE)
 }
 
 /// The characters of a message's first field (up to the first `: `, the

@@ -105,10 +105,17 @@ impl Error {
     pub(crate) fn usage(problem: impl Into<String>) -> Self {
         Error::Usage(problem.into())
     }
+}
 
-    /// Whether this is a mistake on the command line (exit status 2)
-    /// rather than in a file (exit status 1).
-    pub fn is_usage(&self) -> bool {
+impl chain_io::cli::Failure for Error {
+    /// A write into a closed pipe: a quiet exit 0.
+    fn is_broken_pipe(&self) -> bool {
+        matches!(self, Error::Io(e) if e.is_broken_pipe())
+    }
+
+    /// A mistake on the command line (exit status 2) rather than in a file
+    /// (exit status 1).
+    fn is_usage(&self) -> bool {
         matches!(
             self,
             Error::Usage(_)

@@ -1,10 +1,12 @@
 //! The `chain-report` command: a thin layer over the library that parses
-//! the arguments, runs one subcommand, and turns any error into one short
-//! line on stderr (`chain-report: error: …`, through
-//! `chain_io::cli`, which escapes and cuts it) and an exit status: 1 for a file
-//! that is missing or wrong, 2 for a mistake on the command line.
+//! the arguments, runs one subcommand, and ends through
+//! `chain_io::cli::main`: any error one short line on stderr
+//! (`chain-report: error: …`, escaped and cut) and an exit status: 1 for a
+//! file that is missing or wrong, 2 for a mistake on the command line.
 
 mod cmd;
+
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
@@ -48,9 +50,8 @@ enum Command {
     Page(cmd::page::Args),
 }
 
-fn main() {
-    let cli: Cli = chain_io::cli::parse(TOOL);
-    let result = match cli.command {
+fn main() -> ExitCode {
+    chain_io::cli::main(TOOL, |cli: Cli| match cli.command {
         Command::Heatmap(a) => cmd::heatmap::run(a),
         Command::Series(a) => cmd::series::run(a),
         Command::Kappa(a) => cmd::kappa::run(a),
@@ -59,15 +60,5 @@ fn main() {
         Command::Scatter(a) => cmd::scatter::run(a),
         Command::Means(a) => cmd::means::run(a),
         Command::Page(a) => cmd::page::run(a),
-    };
-    if let Err(err) = result {
-        // One short line, whatever the error echoes (escaped and cut by
-        // chain_io::cli).
-        let line = err.to_string();
-        if err.is_usage() {
-            chain_io::cli::usage_exit(TOOL, &line);
-        }
-        let _ = chain_io::cli::fail(TOOL, &line);
-        std::process::exit(chain_io::cli::EXIT_ERROR as i32);
-    }
+    })
 }

@@ -24,6 +24,12 @@ pub enum SimError {
     Usage(String),
 }
 
+impl chain_io::cli::Failure for SimError {
+    fn is_broken_pipe(&self) -> bool {
+        matches!(self, SimError::Io(e) if e.is_broken_pipe())
+    }
+}
+
 impl SimError {
     /// An I/O failure on `path` (`-` for stdout).
     pub fn io(path: impl Into<std::path::PathBuf>, source: std::io::Error) -> SimError {

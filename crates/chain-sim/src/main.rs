@@ -1,7 +1,7 @@
 //! The `chain-sim` command: a thin layer over the library that parses
-//! arguments, dispatches to `cmd/NAME.rs`, and turns any error into one
-//! line (`chain-sim: error: …`) and an exit status: 1 for a failed command,
-//! 2 for a command-line mistake, 0 for a closed stdout pipe.
+//! arguments, dispatches to `cmd/NAME.rs`, and ends through
+//! `chain_io::cli::main`: any error one line (`chain-sim: error: …`) and
+//! exit status 1, a command-line mistake 2, a closed stdout pipe 0.
 
 mod cmd;
 
@@ -48,8 +48,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli: Cli = chain_io::cli::parse("chain-sim");
-    let result = match cli.command {
+    chain_io::cli::main("chain-sim", |cli: Cli| match cli.command {
         Command::Run(args) => cmd::run::run(args),
         Command::Resume(args) => cmd::resume::run(args),
         Command::Check(args) => cmd::check::run(args),
@@ -59,6 +58,5 @@ fn main() -> ExitCode {
         Command::Presets(args) => cmd::presets::run(args),
         Command::Preset(args) => cmd::preset::run(args),
         Command::Plan(args) => cmd::plan::run(args),
-    };
-    cmd::finish(result)
+    })
 }

@@ -11,24 +11,12 @@ pub mod presets;
 pub mod resume;
 pub mod run;
 
-use std::process::ExitCode;
-
 use chain_sim::SimError;
 
 /// Prints to stdout. A closed pipe (`| head`) is a quiet exit; any other
 /// failure is an I/O error on `-`.
 pub fn print_out(text: &str) -> Result<(), SimError> {
     Ok(chain_io::cli::print_stdout(text)?)
-}
-
-/// The exit of a command: 0, or its error as one line and 1. A closed
-/// stdout pipe is not an error (the reader has what it wanted).
-pub fn finish(result: Result<(), SimError>) -> ExitCode {
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(SimError::Io(e)) if e.is_broken_pipe() => ExitCode::SUCCESS,
-        Err(e) => chain_io::cli::fail("chain-sim", &e),
-    }
 }
 
 /// A number > 0 (for clap).
