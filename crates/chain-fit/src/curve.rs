@@ -15,6 +15,8 @@
 
 use std::path::Path;
 
+use chain_io::numfmt::short_number;
+
 use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::result::{FitResult, SCHEMA, SCHEMA_V1, upgrade_v1};
@@ -175,29 +177,5 @@ impl FitResult {
             (Some(v), _) => short_number(v),
             _ => "?".into(),
         }
-    }
-}
-
-/// A number as a short label: 4 significant digits, trailing zeros dropped,
-/// scientific notation outside 1e-3 ≤ |v| < 1e5.
-pub fn short_number(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let a = v.abs();
-    if !(1e-3..1e5).contains(&a) {
-        let s = format!("{v:.3e}");
-        let (m, e) = s.split_once('e').expect("scientific");
-        return format!("{}e{e}", trim_zeros(m));
-    }
-    let digits = (3 - a.log10().floor() as i32).max(0) as usize;
-    trim_zeros(&format!("{v:.digits$}"))
-}
-
-fn trim_zeros(s: &str) -> String {
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_owned()
-    } else {
-        s.to_owned()
     }
 }

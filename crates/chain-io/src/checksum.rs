@@ -58,10 +58,12 @@ use arrow_array::{Array, RecordBatch, cast::AsArray};
 use arrow_schema::{DataType, Schema};
 use serde::{Deserialize, Serialize};
 
-use crate::table::ARROW_SCHEMA_KEY;
-
 /// The key-value metadata key of the record.
 pub const CHECKSUM_KEY: &str = "chain.checksum";
+
+/// The key under which Parquet files keep their Arrow schema (which
+/// repeats every other entry, so [`metadata_crc`] leaves it out).
+pub const ARROW_SCHEMA_KEY: &str = "ARROW:schema";
 
 /// The scheme this version writes and checks.
 pub const SCHEME: &str = "crc32/2";
@@ -507,7 +509,7 @@ mod tests {
     /// pair is refused (the scheme edit used to switch the check off).
     #[test]
     fn a_changed_value_cannot_hide_behind_an_edited_record() {
-        use crate::{OutputTarget, TableReader, table::writer_properties};
+        use crate::{OutputTarget, TableReader, writer_properties};
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.parquet");
         let schema = Arc::new(Schema::new(vec![Field::new(

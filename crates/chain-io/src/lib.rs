@@ -18,6 +18,7 @@
 //!   only when complete (temporary name, then rename); [`cleanup`]: no
 //!   temporary survives an error, a signal or (at the next run) a kill -9.
 //! * [`guard`]: no output may be an input; every tool checks before work.
+//! * [`numfmt`]: every number a tool prints or a figure shows.
 //! * [`checksum`]: every table records a checksum of its decoded columns
 //!   and metadata; every reader verifies it, so a damaged file is an error.
 //!
@@ -60,6 +61,7 @@ pub mod cli;
 pub mod drives;
 pub mod error;
 pub mod guard;
+pub mod numfmt;
 pub mod pick;
 pub mod provenance;
 pub mod runs;

@@ -42,14 +42,12 @@ use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
+pub use crate::checksum::ARROW_SCHEMA_KEY;
 use crate::checksum::{CHECKSUM_KEY, RECORD_START, Record, Sums, Verifier};
 use crate::error::{Error, Result, clip};
 use crate::provenance::{RUN_KEY, RunRecord, STAGES_KEY, StageRecord};
 use crate::sink::{Output, OutputTarget};
 use crate::source::{Input, open_input};
-
-/// The key under which Parquet files keep their Arrow schema.
-pub const ARROW_SCHEMA_KEY: &str = "ARROW:schema";
 
 /// The Arrow-schema key pandas (≥ 2.1) reads into `DataFrame.attrs`.
 pub const PANDAS_ATTRS_KEY: &str = "PANDAS_ATTRS";

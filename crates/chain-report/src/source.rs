@@ -6,8 +6,8 @@
 
 use std::path::Path;
 
-use chain_fit::curve::short_number;
 use chain_io::TableReader;
+use chain_io::numfmt::short_number;
 use chain_io::pick::Source;
 use chain_physics::Side;
 

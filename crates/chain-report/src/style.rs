@@ -1,7 +1,7 @@
 //! Shared look: font sizes, palette, panel letters, tick labels, the unit
 //! of time axes.
 
-use chain_fit::curve::short_number;
+use chain_io::numfmt::short_number;
 use plotters::style::RGBColor;
 
 pub const TITLE_H: u32 = 40;
@@ -62,20 +62,6 @@ pub fn letters(given: Option<&str>, n: usize) -> Vec<String> {
     }
 }
 
-const SUPERSCRIPT: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
-
-/// "10⁻³" for an integer power of ten.
-pub fn pow10_label(e: i32) -> String {
-    let mut s = String::from("10");
-    if e < 0 {
-        s.push('⁻');
-    }
-    for d in e.unsigned_abs().to_string().bytes() {
-        s.push(SUPERSCRIPT[(d - b'0') as usize]);
-    }
-    s
-}
-
 /// A tick label. On a log axis, powers of ten read 10ⁿ (plain for 0.1, 1,
 /// 10, 100) and the other ticks get no label; linear ticks are short
 /// numbers.
@@ -94,7 +80,7 @@ pub fn tick(v: f64, log: bool) -> String {
             0 => "1".into(),
             1 => "10".into(),
             2 => "100".into(),
-            _ => pow10_label(e),
+            _ => chain_io::numfmt::pow10(e),
         };
     }
     if v.abs() < 1e-12 {

@@ -97,7 +97,7 @@ fn page_shows_figures_values_and_fits() {
     assert!(figs.join("report/fig1.png").is_file() && figs.join("report/fig5a.svg").is_file());
     assert!(html.contains("Reproducing: Test paper."));
     assert!(html.contains("Steel grains, rubber walls."));
-    let kappa = chain_fit::curve::short_number(kappa_final);
+    let kappa = chain_io::numfmt::short_number(kappa_final);
     assert!(html.contains(&format!("D_w = 19: {kappa}")), "κ measured");
     assert!(
         html.contains(&format!("fig5/kappa-n.json: {b}")),

@@ -53,7 +53,7 @@ pub mod error;
 pub mod integrator;
 pub mod loads;
 pub mod materials;
-pub mod numfmt;
+pub use chain_io::numfmt;
 pub mod plan;
 pub mod presets;
 pub mod profiles;

@@ -402,7 +402,7 @@ impl Model for Erfc {
         format!(
             "erfc fit: σ = {} µs, R² = {}",
             r.value_with_error("sigma_us"),
-            crate::curve::short_number(r.statistics.r_squared)
+            chain_io::numfmt::short_number(r.statistics.r_squared)
         )
     }
 

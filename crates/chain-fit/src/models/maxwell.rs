@@ -353,7 +353,7 @@ impl Model for Maxwell {
         match r.value("kbt_mg_mm2_per_us2") {
             Some(t) => format!(
                 "Maxwell–Boltzmann, k_BT = {}",
-                crate::curve::short_number(t)
+                chain_io::numfmt::short_number(t)
             ),
             None => format!("Maxwell–Boltzmann, σ_v = {}", r.value_with_error("sigma_v")),
         }

@@ -104,7 +104,7 @@ impl Model for Quadratic {
     fn legend(&self, r: &crate::result::FitResult) -> String {
         format!(
             "quadratic fit, R² = {}",
-            crate::curve::short_number(r.statistics.r_squared)
+            chain_io::numfmt::short_number(r.statistics.r_squared)
         )
     }
     fn settings(&self) -> serde_json::Value {

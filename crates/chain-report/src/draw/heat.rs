@@ -300,7 +300,7 @@ impl Heatmap {
             .y_labels(decades + 1)
             .y_label_formatter(&|v| {
                 if (v - v.round()).abs() < 1e-6 {
-                    style::pow10_label(v.round() as i32)
+                    chain_io::numfmt::pow10(v.round() as i32)
                 } else {
                     String::new()
                 }

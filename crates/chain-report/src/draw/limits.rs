@@ -26,6 +26,8 @@
 //! out like values ≤ 0. The limits are far beyond any figure of the paper
 //! (its axes span at most 15 decades, values between 1e-12 and 1e6).
 
+use chain_io::numfmt::compact;
+
 /// The largest magnitude of a value drawn (data, fit curve, error bar).
 pub const MAX_VALUE: f64 = 1e300;
 /// The smallest positive value a log axis shows.
@@ -41,26 +43,17 @@ pub const MAX_AXIS: f64 = 1e302;
 /// The smallest lower bound of a log axis, decade rounding included.
 pub const MIN_LOG_AXIS: f64 = 1e-302;
 
-/// `v` as a message says it: `inf`, `NaN`, `1e308`.
-pub fn show(v: f64) -> String {
-    if v.is_finite() && v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
-
 /// A data value: finite and within ±[`MAX_VALUE`], or what is wrong
 /// with it ("inf, expected a finite number").
 pub fn value(v: f64) -> Result<(), String> {
     if !v.is_finite() {
-        return Err(format!("{}, expected a finite number", show(v)));
+        return Err(format!("{}, expected a finite number", compact(v)));
     }
     if v.abs() > MAX_VALUE {
         return Err(format!(
             "{}, beyond ±{}: more than a figure can show",
-            show(v),
-            show(MAX_VALUE)
+            compact(v),
+            compact(MAX_VALUE)
         ));
     }
     Ok(())
@@ -81,44 +74,48 @@ fn check(lo: f64, hi: f64, log: bool, max: f64, min_log: f64) -> Result<(), Stri
     if !(lo.is_finite() && hi.is_finite()) {
         return Err(format!(
             "{}..{}: the bounds must be finite",
-            show(lo),
-            show(hi)
+            compact(lo),
+            compact(hi)
         ));
     }
     if lo >= hi {
-        return Err(format!("{}..{}: expected LO < HI", show(lo), show(hi)));
+        return Err(format!(
+            "{}..{}: expected LO < HI",
+            compact(lo),
+            compact(hi)
+        ));
     }
     if lo.abs() > max || hi.abs() > max {
         return Err(format!(
             "{}..{}: the bounds must lie within ±{}",
-            show(lo),
-            show(hi),
-            show(max)
+            compact(lo),
+            compact(hi),
+            compact(max)
         ));
     }
     if log {
         if lo < min_log {
             return Err(format!(
                 "{}..{}: a log axis needs LO ≥ {}",
-                show(lo),
-                show(hi),
-                show(min_log)
+                compact(lo),
+                compact(hi),
+                compact(min_log)
             ));
         }
         let d = decades(lo, hi);
         if d > MAX_DECADES {
             return Err(format!(
                 "{}..{} spans {d:.0} decades; a log axis shows at most {MAX_DECADES}",
-                show(lo),
-                show(hi)
+                compact(lo),
+                compact(hi)
             ));
         }
     } else if hi - lo < MIN_REL_SPAN * lo.abs().max(hi.abs()) {
         return Err(format!(
             "{}..{}: LO and HI too close (the span must be at least {} of their magnitude)",
-            show(lo),
-            show(hi),
-            show(MIN_REL_SPAN)
+            compact(lo),
+            compact(hi),
+            compact(MIN_REL_SPAN)
         ));
     }
     Ok(())

@@ -30,7 +30,7 @@
 
 use std::path::{Path, PathBuf};
 
-use chain_fit::curve::short_number;
+use chain_io::numfmt::short_number;
 use chain_io::pick::{Source, ValueSpec};
 use chain_physics::equilibrium::{VIRIAL_KINETIC_FRACTION, kappa_eq};
 use serde_json::Value;

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use chain_fit::curve::short_number;
+use chain_io::numfmt::short_number;
 use serde_json::Value;
 
 use crate::figure::{TOOL, VERSION, xml_comment_safe};

@@ -171,7 +171,7 @@ impl Plot for HeatmapPlot {
         if !(self.decades.is_finite() && self.decades <= limits::MAX_DECADES) {
             return Err(Error::usage(format!(
                 "--decades {}: expected a number of decades up to {}",
-                limits::show(self.decades),
+                chain_io::numfmt::compact(self.decades),
                 limits::MAX_DECADES
             )));
         }
@@ -180,7 +180,7 @@ impl Plot for HeatmapPlot {
             Some(v) if v > 0.0 && v.is_finite() => Ok(Some(v.log10())),
             Some(v) => Err(Error::usage(format!(
                 "--{what} {}: must be a finite number > 0",
-                limits::show(v)
+                chain_io::numfmt::compact(v)
             ))),
             None => Ok(None),
         };
@@ -263,7 +263,7 @@ pub fn load_panel(
             if !(g.is_finite() && g.fract() == 0.0 && g.abs() <= MAX_GRAIN) {
                 let problem = format!(
                     "{}, expected a grain index (a whole number within ±{MAX_GRAIN:e})",
-                    limits::show(g)
+                    chain_io::numfmt::compact(g)
                 );
                 return Err(bad_cell(path, &cols.grain, row + i, &problem));
             }

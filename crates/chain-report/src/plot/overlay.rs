@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use chain_fit::FitResult;
-use chain_fit::curve::short_number;
+use chain_io::numfmt::short_number;
 
 use crate::draw::limits::{self, on_axis};
 use crate::draw::xy::{Mark, Panel, Series};

@@ -1,10 +1,21 @@
-//! Numbers as C's `printf("%.Pg")` (and Python's `format(x, ".Pg")`) write
-//! them: P significant digits, trailing zeros dropped, exponent form outside
-//! 1e-4 ≤ |x| < 10^P. Shell tools (`awk`, `printf`) read and write this
-//! form, and the preset descriptions were first written with it.
+//! Every number a tool prints or a figure shows, in one of a few forms,
+//! each kept exactly (the regression outputs and the figures' hashes
+//! depend on the characters):
+//!
+//! * [`significant`]: C's `printf("%.Pg")` (Python's `format(x, ".Pg")`):
+//!   P significant digits, trailing zeros dropped, exponent form outside
+//!   1e-4 ≤ |x| < 10^P. Shell tools (`awk`, `printf`) read and write this
+//!   form; the preset descriptions and chain-sim's reports use it.
+//! * [`short_number`]: a label (a legend, a table of the report page, a
+//!   tick): 4 significant digits, exponent form outside 1e-3 ≤ |v| < 1e5.
+//! * [`echo`]: a number echoed in a message, as given (shortest
+//!   round-trip form).
+//! * [`compact`]: a bound or value in a message, Rust's `{}` or, outside
+//!   1e-4 ≤ |v| < 1e6, `{:e}`.
+//! * [`pow10`]: a power of ten as a label, `10⁻³`.
 //!
 //! ```
-//! use chain_sim::numfmt::significant;
+//! use chain_io::numfmt::significant;
 //!
 //! assert_eq!(significant(3.994325871986718, 6), "3.99433");
 //! assert_eq!(significant(1.0, 17), "1");
@@ -53,7 +64,7 @@ fn trim_zeros(s: &str) -> &str {
 /// and whole numbers without a trailing `.0` (`400`).
 ///
 /// ```
-/// use chain_sim::numfmt::echo;
+/// use chain_io::numfmt::echo;
 ///
 /// assert_eq!(echo(5e-324), "5e-324");
 /// assert_eq!(echo(1e308), "1e308");
@@ -69,9 +80,71 @@ pub fn echo(x: f64) -> String {
     }
 }
 
+/// A number as a short label: 4 significant digits, trailing zeros dropped,
+/// scientific notation outside 1e-3 ≤ |v| < 1e5.
+///
+/// ```
+/// use chain_io::numfmt::short_number;
+///
+/// assert_eq!(short_number(3.14159), "3.142");
+/// assert_eq!(short_number(0.5), "0.5");
+/// assert_eq!(short_number(123456.0), "1.235e5");
+/// assert_eq!(short_number(0.0), "0");
+/// ```
+pub fn short_number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.3e}");
+        let (m, e) = s.split_once('e').expect("scientific");
+        return format!("{}e{e}", trim_zeros(m));
+    }
+    let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+    trim_zeros(&format!("{v:.digits$}")).to_owned()
+}
+
+/// `v` as a message states a bound or a value: Rust's `{}` form, or its
+/// `{:e}` form for a finite non-zero `v` outside 1e-4 ≤ |v| < 1e6
+/// (`inf`, `NaN`, `1e308`).
+///
+/// ```
+/// use chain_io::numfmt::compact;
+///
+/// assert_eq!(compact(1e308), "1e308");
+/// assert_eq!(compact(f64::INFINITY), "inf");
+/// assert_eq!(compact(2.5), "2.5");
+/// ```
+pub fn compact(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+const SUPERSCRIPT: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+
+/// 10^e as a label with superscript digits: `10³`, `10⁻¹²`.
+///
+/// ```
+/// assert_eq!(chain_io::numfmt::pow10(-12), "10⁻¹²");
+/// ```
+pub fn pow10(e: i32) -> String {
+    let mut s = String::from("10");
+    if e < 0 {
+        s.push('⁻');
+    }
+    for d in e.unsigned_abs().to_string().bytes() {
+        s.push(SUPERSCRIPT[(d - b'0') as usize]);
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
-    use super::significant;
+    use super::*;
 
     /// What C's `printf("%.Pg")` prints for the same doubles (checked with
     /// Python's `format(x, ".Pg")`; bash's printf reads long doubles and
