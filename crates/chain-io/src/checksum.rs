@@ -53,10 +53,13 @@
 //! [`TableReader::batches`]: crate::TableReader::batches
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use arrow_array::{Array, RecordBatch, cast::AsArray};
 use arrow_schema::{DataType, Schema};
 use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, clip};
 
 /// The key-value metadata key of the record.
 pub const CHECKSUM_KEY: &str = "chain.checksum";
@@ -124,7 +127,7 @@ impl Record {
             Some(other) => {
                 return Err(format!(
                     "checksum scheme `{}` is not {SCHEME}, the one this version checks: the file is damaged, or from another version (write it again)",
-                    crate::error::clip(other)
+                    clip(other)
                 ));
             }
             None => return Err(unreadable()),
@@ -142,7 +145,7 @@ impl Record {
         } else {
             format!(
                 " (rewritten by `{}`, which kept this record: remove the key {CHECKSUM_KEY} to read it unchecked)",
-                crate::error::clip(created_by)
+                clip(created_by)
             )
         };
         if record.rows != rows {
@@ -308,6 +311,61 @@ impl Verifier {
             sums: Sums::expecting(&record.columns, columns),
         }
     }
+
+    /// Once every batch is read: the error naming `name` when the rows or
+    /// a column read do not match the record.
+    pub fn mismatch(&self, name: &Path) -> Option<Error> {
+        let damaged = |what: String| Error::Invalid {
+            path: name.to_path_buf(),
+            problem: format!(
+                "{what} does not match the file's checksum (chain.checksum): the file changed after it was written"
+            ),
+        };
+        if self.sums.rows() != self.rows {
+            return Some(damaged(format!(
+                "the number of rows read ({})",
+                self.sums.rows()
+            )));
+        }
+        self.sums
+            .mismatch(&self.expected)
+            .map(|c| damaged(format!("column `{}`", clip(&c))))
+    }
+}
+
+/// The record of a file opened for reading, taken out of its key-value
+/// `metadata` and checked ([`Record::checked`]) against the rest, the
+/// footer's `created_by` and its `rows`: `None` for a file without one;
+/// an error naming the file (`name`) for a record that is damaged, does not
+/// match, or sits under another key (it is known by its content too, so a
+/// damaged key is no way around the check).
+pub(crate) fn take_checked(
+    name: &Path,
+    metadata: &mut BTreeMap<String, String>,
+    created_by: &str,
+    rows: u64,
+) -> crate::Result<Option<Record>> {
+    if let Some(key) = metadata
+        .iter()
+        .find(|(k, v)| *k != CHECKSUM_KEY && v.starts_with(RECORD_START))
+        .map(|(k, _)| k.clone())
+    {
+        return Err(Error::Metadata {
+            path: name.to_path_buf(),
+            key: clip(&key),
+            problem: "holds a checksum record under another key: the file is damaged".into(),
+        });
+    }
+    let Some(raw) = metadata.remove(CHECKSUM_KEY) else {
+        return Ok(None);
+    };
+    Record::checked(&raw, created_by, rows, metadata)
+        .map(Some)
+        .map_err(|problem| Error::Metadata {
+            path: name.to_path_buf(),
+            key: CHECKSUM_KEY.into(),
+            problem,
+        })
 }
 
 fn summed(t: &DataType) -> bool {
