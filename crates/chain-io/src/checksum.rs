@@ -79,12 +79,15 @@ pub const RECORD_START: &str = "{\"scheme\":\"crc";
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Record {
+    /// [`SCHEME`] when written.
     pub scheme: String,
     /// The footer's `created_by` of the file it was written into.
     pub writer: String,
+    /// The footer's row count when written.
     pub rows: u64,
     /// CRC-32 of the other key-value metadata, 8 hex digits.
     pub metadata: String,
+    /// Per column: its Arrow type and the CRC-32 of its decoded values.
     pub columns: BTreeMap<String, ColumnSum>,
     /// CRC-32 of the fields above ([`Record::own_crc`]), 8 hex digits.
     pub record: String,
@@ -290,6 +293,7 @@ impl Sums {
         })
     }
 
+    /// The rows summed so far.
     pub fn rows(&self) -> u64 {
         self.rows
     }

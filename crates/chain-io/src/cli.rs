@@ -17,7 +17,7 @@
 //!   [`EXIT_ERROR`].
 //!
 //! Every line these print (errors, mistakes, warnings) goes through
-//! [`line`]: control characters are escaped the way Rust's `escape_debug`
+//! [`line()`]: control characters are escaped the way Rust's `escape_debug`
 //! writes them (a newline in a file name is `\n`, so the line stays one
 //! line), and a line longer than [`LINE_LIMIT`] characters is cut in the
 //! middle, keeping its start (the tool, the file) and its end (what was
@@ -135,7 +135,7 @@ pub fn usage(tool: &str, message: &str) -> ExitCode {
 }
 
 /// The characters of a message's first field (up to the first `: `, the
-/// file a message names) kept when [`line`] shortens it.
+/// file a message names) kept when [`line()`] shortens it.
 const FIRST_FIELD_KEPT: usize = 32;
 
 /// `message` with its first field (the file it names: `PATH: problem`)
@@ -162,7 +162,7 @@ fn shorten_first_field(message: Vec<char>, room: usize) -> Vec<char> {
     out
 }
 
-/// The longest line, in characters, that [`line`] lets through.
+/// The longest line, in characters, that [`line()`] lets through.
 pub const LINE_LIMIT: usize = 200;
 
 /// `head`, `message` and `tail` as one line of at most [`LINE_LIMIT`]
@@ -224,7 +224,7 @@ pub fn usage_line(rendered: &str) -> String {
 const USAGE_LINE_LIMIT: usize = 300;
 
 /// Prints `TOOL: error: ERR` and returns the error exit status.
-/// (One [`line`].)
+/// (One [`line()`].)
 pub fn fail(tool: &str, err: &dyn std::fmt::Display) -> ExitCode {
     eprintln!(
         "{}",
@@ -233,7 +233,7 @@ pub fn fail(tool: &str, err: &dyn std::fmt::Display) -> ExitCode {
     ExitCode::from(EXIT_ERROR)
 }
 
-/// Prints `TOOL: warning: TEXT` (one [`line`]).
+/// Prints `TOOL: warning: TEXT` (one [`line()`]).
 pub fn warn(tool: &str, text: &dyn std::fmt::Display) {
     eprintln!(
         "{}",

@@ -34,14 +34,19 @@ use serde::{Deserialize, Serialize};
 pub struct DriveRecord {
     /// `"left-wall"`, `"right-wall"` or a grain number.
     pub target: serde_json::Value,
+    /// A prescribed displacement from the start.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub displacement: Option<MotionRecord>,
+    /// A prescribed velocity.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity: Option<MotionRecord>,
+    /// Held in place (velocity zero) over the window.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub frozen: bool,
+    /// The window's start, µs (0 when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from_us: Option<f64>,
+    /// The window's end, µs (never when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub to_us: Option<f64>,
 }
@@ -50,8 +55,10 @@ pub struct DriveRecord {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MotionRecord {
+    /// A sine.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sine: Option<SineRecord>,
+    /// A polynomial's coefficients, c₀ first.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub poly: Option<Vec<f64>>,
 }
@@ -60,8 +67,11 @@ pub struct MotionRecord {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SineRecord {
+    /// A, mm (a displacement) or mm/µs (a velocity).
     pub amplitude: f64,
+    /// f in Hz.
     pub frequency_hz: f64,
+    /// φ in rad (0 when absent).
     #[serde(default)]
     pub phase: f64,
 }
@@ -72,7 +82,9 @@ pub const MAX_POLY_TERMS: usize = 16;
 /// A bad drive: the field (below `drives[i]`) and what is wrong.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DriveError {
+    /// The field below `drives[i]`.
     pub field: String,
+    /// What is wrong with it.
     pub problem: String,
 }
 

@@ -7,38 +7,62 @@ use std::path::PathBuf;
 /// binary can print it as one line and exit.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// Reading or writing the file failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file (`-` for a pipe).
         path: PathBuf,
+        /// What the system said.
         #[source]
         source: std::io::Error,
     },
+    /// The parquet crate could not read or write the file.
     #[error("{path}: not a readable Parquet file ({})", reason(source))]
     Parquet {
+        /// The file (`-` for a pipe).
         path: PathBuf,
+        /// What the parquet crate said.
         #[source]
         source: parquet::errors::ParquetError,
     },
+    /// A column is missing or holds what it may not.
     #[error("{path}: column `{}`: {problem}", clip(column))]
     Column {
+        /// The file (`-` for a pipe).
         path: PathBuf,
+        /// The column's name.
         column: String,
+        /// What is wrong with it.
         problem: String,
     },
+    /// A key-value metadata entry is missing or not what it should be.
     #[error("{path}: metadata `{}`: {problem}", clip(key))]
     Metadata {
+        /// The file (`-` for a pipe).
         path: PathBuf,
+        /// The entry's key.
         key: String,
+        /// What is wrong with it.
         problem: String,
     },
+    /// A row does not fit the contract.
     #[error("{path}: row {row}: {problem}")]
     Row {
+        /// The file (`-` for a pipe).
         path: PathBuf,
+        /// The row it is in.
         row: u64,
+        /// What is wrong with it.
         problem: String,
     },
+    /// The file as a whole is not what it should be (damaged, empty).
     #[error("{path}: {problem}")]
-    Invalid { path: PathBuf, problem: String },
+    Invalid {
+        /// The file (`-` for a pipe).
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// A malformed argument (a value spec, an option), not tied to a file.
     #[error("{0}")]
     Usage(String),

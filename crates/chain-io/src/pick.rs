@@ -42,9 +42,13 @@ use crate::table::TableReader;
 /// run record is at `/provenance/run` (or the first `chain.run` object in it).
 #[derive(Debug, Clone)]
 pub struct Source {
+    /// The input's path.
     pub path: PathBuf,
+    /// The run record, when the input has one.
     pub run: Option<RunRecord>,
+    /// The scalar results (`chain.analyze.result`, or a fit result's document).
     pub result: Option<Value>,
+    /// The stages (`chain.stages`), when recorded.
     pub stages: Option<Value>,
 }
 
@@ -160,6 +164,7 @@ fn find_key<'a>(doc: &'a Value, key: &str) -> Option<&'a Value> {
 /// A parsed value spec (see the module docs for the grammar).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValueSpec {
+    /// The spec as given.
     pub text: String,
     base: Base,
     transform: Transform,
@@ -185,6 +190,8 @@ enum Transform {
 }
 
 impl ValueSpec {
+    /// Parses a value spec (the grammar is in the module docs); a spec it
+    /// does not know is a usage error naming it.
     pub fn parse(text: &str) -> Result<ValueSpec> {
         let (transform, rest) = if let Some(r) = text.strip_prefix("abs:") {
             (Transform::Abs, r)

@@ -37,11 +37,14 @@ pub const MAX_KICK_MM_PER_US: f64 = 1.0;
 /// A tool and its version, as written into every output.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ToolInfo {
+    /// The tool's name (`chain-sim`).
     pub name: String,
+    /// Its version.
     pub version: String,
 }
 
 impl ToolInfo {
+    /// A tool of `name` at `version`.
     pub fn new(name: &str, version: &str) -> Self {
         ToolInfo {
             name: name.to_owned(),
@@ -54,10 +57,13 @@ impl ToolInfo {
 /// which input.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageRecord {
+    /// The tool that ran the stage.
     pub tool: ToolInfo,
     /// The subcommand or analysis, e.g. `vmax`.
     pub stage: String,
+    /// The input it read (a path, or `-`).
     pub input: String,
+    /// Its parameters, as JSON.
     pub parameters: serde_json::Value,
 }
 
@@ -66,8 +72,11 @@ pub struct StageRecord {
 pub struct MaterialRecord {
     /// Table I slug (`stainless-steel`), or `None` for an inline material.
     pub name: Option<String>,
+    /// Young's modulus, GPa.
     pub youngs_gpa: f64,
+    /// Poisson's ratio.
     pub poisson: f64,
+    /// Density, mg/mm³.
     pub density_mg_per_mm3: f64,
 }
 
@@ -88,13 +97,19 @@ fn is_one(x: &u32) -> bool {
 /// for any N.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrainRecord {
+    /// The first grain of the run, 1-based.
     pub grain: u32,
+    /// How many grains the record stands for.
     #[serde(default = "one")]
     pub count: u32,
+    /// The distance between them.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub stride: u32,
+    /// Radius, mm.
     pub radius_mm: f64,
+    /// Mass, mg.
     pub mass_mg: f64,
+    /// The grains' material.
     pub material: MaterialRecord,
 }
 
@@ -123,11 +138,15 @@ pub enum ContactKind {
 /// merged; `stride` as for [`GrainRecord`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContactRecord {
+    /// The first contact of the run, 0-based.
     pub contact: u32,
+    /// How many contacts the record stands for.
     #[serde(default = "one")]
     pub count: u32,
+    /// The distance between them.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub stride: u32,
+    /// What sits on either side.
     pub kind: ContactKind,
     /// The prefactor D of Eq. (2) (for a wall, D_w); `None` at a free end.
     pub d_mm_us2_per_mg: Option<f64>,
@@ -285,7 +304,9 @@ pub fn compact_contacts(contacts: &[ContactRecord]) -> Vec<ContactRecord> {
 pub struct WallRecord {
     /// `material`, `d_w` or `free`.
     pub kind: String,
+    /// The wall's material (`material` walls).
     pub material: Option<MaterialRecord>,
+    /// D_w, mm·µs²/mg (`material` and `d_w` walls; `None` for a free end).
     pub d_w_mm_us2_per_mg: Option<f64>,
     /// The wall's displacement from the touching position, mm, when a
     /// static load moved it in; absent: 0.
@@ -293,15 +314,21 @@ pub struct WallRecord {
     pub x_mm: Option<f64>,
 }
 
+/// The two walls.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WallsRecord {
+    /// The left wall.
     pub left: WallRecord,
+    /// The right wall.
     pub right: WallRecord,
 }
 
+/// An initial velocity given to one grain.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct KickRecord {
+    /// The grain, 1-based.
     pub grain: u32,
+    /// Its velocity, mm/µs (+ towards the right wall).
     pub v_mm_per_us: f64,
 }
 
@@ -310,6 +337,7 @@ pub struct KickRecord {
 pub struct TimeStepRecord {
     /// What the config asked for: a number or `"auto"`.
     pub requested: serde_json::Value,
+    /// The time step used, µs.
     pub dt_us: f64,
     /// Shortest two-body Hertz collision time among the contacts at the
     /// largest initial speed, t_c = 2.94328·δ_max/v.
@@ -321,15 +349,20 @@ pub struct TimeStepRecord {
 /// Kinetic, potential and total energy, in mg·mm²/µs².
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EnergyRecord {
+    /// Kinetic energy.
     pub kinetic_mg_mm2_per_us2: f64,
+    /// Potential energy.
     pub potential_mg_mm2_per_us2: f64,
+    /// Their sum.
     pub total_mg_mm2_per_us2: f64,
 }
 
 /// What the run measured while it ran (only known at its end).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
+    /// Time steps taken.
     pub steps: u64,
+    /// Samples written (per member).
     pub samples: u64,
     /// Largest |E(t) − E(0)| / E(0) over the energy checks.
     pub max_rel_energy_error: f64,
@@ -339,7 +372,9 @@ pub struct RunSummary {
     /// sample. (So with fewer than 64 steps per sample not every sample is
     /// checked.)
     pub energy_checks: u64,
+    /// The fewest steps between two energy checks at samples.
     pub energy_check_every_steps: u64,
+    /// The energy at the end of the run.
     pub final_energy: EnergyRecord,
     /// ∫F dt of the left wall on grain 1 (positive: pushes right), summed
     /// every step exactly as velocity Verlet transfers momentum, in mg·mm/µs.
@@ -382,6 +417,7 @@ pub struct EnsembleRecord {
     pub members: u32,
     /// ε: each perturbation's kinetic energy over the kick energy.
     pub perturbation: f64,
+    /// The seed of the perturbations.
     pub seed: u64,
     /// How member m's initial state is derived from the config, ε and the
     /// seed.
@@ -408,11 +444,17 @@ impl EnsembleRecord {
 /// One member's energies and wall impulses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MemberRecord {
+    /// The member, 0..K.
     pub member: u32,
+    /// E(0), mg·mm²/µs².
     pub initial_energy_mg_mm2_per_us2: f64,
+    /// E at the end, mg·mm²/µs².
     pub final_energy_mg_mm2_per_us2: f64,
+    /// Largest \|E(t) − E(0)\| / E(0) over the energy checks.
     pub max_rel_energy_error: f64,
+    /// As [`RunSummary::wall_impulse_left_mg_mm_per_us`].
     pub wall_impulse_left_mg_mm_per_us: f64,
+    /// As [`RunSummary::wall_impulse_right_mg_mm_per_us`].
     pub wall_impulse_right_mg_mm_per_us: f64,
     /// As [`RunSummary::dissipated_mg_mm2_per_us2`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -438,18 +480,25 @@ pub struct EngineRecord {
 /// The simulator's run record, stored as JSON under [`RUN_KEY`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
+    /// The simulator and its version.
     pub tool: ToolInfo,
+    /// The config's `name`, if it has one.
     pub name: Option<String>,
+    /// The config's `description`, if it has one.
     pub description: Option<String>,
     /// A path, or `preset:NAME`.
     pub config_source: String,
     /// The config exactly as given.
     pub config: serde_json::Value,
+    /// N, the number of grains.
     pub grain_count: u32,
+    /// The grains, as runs of identical ones ([`GrainRecord`]).
     pub grains: Vec<GrainRecord>,
+    /// The walls as resolved.
     pub walls: WallsRecord,
     /// N+1 entries, contact 0 (left wall) to contact N (right wall).
     pub contacts: Vec<ContactRecord>,
+    /// The initial kicks.
     pub kicks: Vec<KickRecord>,
     /// Gravity, mm/µs² (+ towards the right wall); absent: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -462,6 +511,7 @@ pub struct RunRecord {
     /// none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drives: Vec<DriveRecord>,
+    /// The integration scheme: `velocity-verlet` (`none` in a synthetic record).
     pub integrator: String,
     /// Which compiled kernel ran the integrator (`avx512`, `avx2`, `exact-avx2`,
     /// `exact`): trajectories are bit-identical for the same kernel.
@@ -471,11 +521,17 @@ pub struct RunRecord {
     /// before it was recorded).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub engine: Option<EngineRecord>,
+    /// How the time step was chosen.
     pub time_step: TimeStepRecord,
+    /// The run's end, µs.
     pub t_end_us: f64,
+    /// The interval between samples, µs.
     pub sample_every_us: f64,
+    /// Time steps per sample interval.
     pub steps_per_sample: u64,
+    /// The energy at t = 0.
     pub initial_energy: EnergyRecord,
+    /// What the run measured while it ran.
     pub summary: RunSummary,
     /// The clock factor against steel, for chains of one grain material
     /// (absent in files written before it was recorded).

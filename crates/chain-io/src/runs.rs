@@ -32,7 +32,9 @@ pub const MAX_PERIOD: usize = 256;
 pub trait Run {
     /// The first position (1-based grain, 0-based contact).
     fn first(&self) -> u64;
+    /// The number of positions it stands for.
     fn count(&self) -> u64;
+    /// The distance between them.
     fn stride(&self) -> u64;
     /// The same record moved to stand for `count` positions from `first`,
     /// `stride` apart.

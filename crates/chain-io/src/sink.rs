@@ -42,7 +42,9 @@ use crate::error::{Error, Result};
 /// The destination named on a command line: `-` is standard output.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum OutputTarget {
+    /// `-`: standard output.
     Stdout,
+    /// A file, written atomically.
     File(PathBuf),
 }
 

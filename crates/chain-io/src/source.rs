@@ -14,7 +14,9 @@ use crate::error::{Error, Result};
 
 /// An input opened for random access, with the name to use in messages.
 pub struct Input {
+    /// The open file (standard input spooled to a temporary file).
     pub file: File,
+    /// The name used in messages (`-` for standard input).
     pub name: PathBuf,
 }
 

@@ -53,13 +53,18 @@ use arrow_schema::{DataType, Field, Schema, SchemaRef};
 /// The column types the toolkit's tables use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ColumnType {
+    /// `f64`, Arrow's Float64.
     F64,
+    /// `u32`, Arrow's UInt32.
     U32,
+    /// `u64`, Arrow's UInt64.
     U64,
+    /// `bool`, Arrow's Boolean.
     Bool,
 }
 
 impl ColumnType {
+    /// The Arrow type of a column of this type.
     pub fn data_type(self) -> DataType {
         match self {
             ColumnType::F64 => DataType::Float64,
@@ -83,7 +88,9 @@ impl ColumnType {
 /// One column of a contract.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ColumnSpec {
+    /// The column's name.
     pub name: &'static str,
+    /// Its type.
     pub ty: ColumnType,
     /// What the column holds (its doc comment).
     pub meaning: &'static str,
@@ -94,6 +101,7 @@ pub struct ColumnSpec {
 pub struct TableSpec {
     /// The table's name (the analysis or stage that writes it).
     pub name: &'static str,
+    /// Its columns, in order.
     pub columns: &'static [ColumnSpec],
 }
 
@@ -113,6 +121,7 @@ impl TableSpec {
         self.columns.iter().map(|c| c.name).collect()
     }
 
+    /// The column named `name`, if the table has one.
     pub fn column(&self, name: &str) -> Option<&ColumnSpec> {
         self.columns.iter().find(|c| c.name == name)
     }
@@ -120,7 +129,9 @@ impl TableSpec {
 
 /// A Rust type that can be a column (maps to a [`ColumnType`]).
 pub trait ColumnValue: Copy {
+    /// Its column type.
     const TYPE: ColumnType;
+    /// A column of `values`, as an Arrow array.
     fn into_array(values: Vec<Self>) -> ArrayRef;
 }
 
@@ -159,6 +170,7 @@ pub trait RowBuffer {
     fn spec(&self) -> &'static TableSpec;
     /// Rows buffered.
     fn len(&self) -> usize;
+    /// Whether no rows are buffered.
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -188,7 +200,10 @@ macro_rules! table_contract {
             /// The column names, as constants.
             #[allow(non_upper_case_globals)]
             pub mod col {
-                $( pub const $field: &str = stringify!($field); )+
+                $(
+                    #[doc = concat!("`", stringify!($field), "`")]
+                    pub const $field: &str = stringify!($field);
+                )+
             }
 
             /// The contract: names, types and meanings, in column order.
@@ -210,15 +225,18 @@ macro_rules! table_contract {
             }
 
             impl Rows {
+                /// Buffers one row.
                 #[inline]
                 pub fn push(&mut self, row: Row) {
                     $( self.$field.push(row.$field); )+
                 }
 
+                /// Rows buffered.
                 pub fn len(&self) -> usize {
                     $crate::table_contract!(@first $(self.$field.len()),+)
                 }
 
+                /// Whether no rows are buffered.
                 pub fn is_empty(&self) -> bool {
                     self.len() == 0
                 }

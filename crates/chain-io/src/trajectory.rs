@@ -62,14 +62,23 @@ use crate::provenance::RunRecord;
 use crate::sink::OutputTarget;
 use crate::table::{TableReader, TableWriter, writer_properties};
 
+/// The time column, µs.
 pub const T_US: &str = "t_us";
+/// The ensemble member column (files of K > 1 members).
 pub const MEMBER: &str = "member";
+/// The grain column, 1..=N.
 pub const GRAIN: &str = "grain";
+/// The displacement column, mm.
 pub const X_MM: &str = "x_mm";
+/// The velocity column, mm/µs.
 pub const V_MM_PER_US: &str = "v_mm_per_us";
+/// The energy dissipated so far, mg·mm²/µs² (a damped run).
 pub const DISSIPATED: &str = "dissipated_mg_mm2_per_us2";
+/// The work the drives have done so far, mg·mm²/µs² (a driven run).
 pub const DRIVE_WORK: &str = "drive_work_mg_mm2_per_us2";
+/// The left wall's position, mm (a driven left wall).
 pub const WALL_LEFT_X_MM: &str = "wall_left_x_mm";
+/// The right wall's position, mm (a driven right wall).
 pub const WALL_RIGHT_X_MM: &str = "wall_right_x_mm";
 
 /// The per-frame columns, in the order they follow `v_mm_per_us`.
@@ -83,7 +92,9 @@ pub struct FrameScalars {
     pub dissipated: Option<f64>,
     /// W_drive.
     pub drive_work: Option<f64>,
+    /// The left wall's position (mm).
     pub wall_left_x_mm: Option<f64>,
+    /// The right wall's position (mm).
     pub wall_right_x_mm: Option<f64>,
 }
 
@@ -433,12 +444,15 @@ impl TrajectoryWriter {
 pub struct Frame<'a> {
     /// 0-based sample index (the same for every member of one time).
     pub index: u64,
+    /// The sample time, µs.
     pub t_us: f64,
     /// The member (0 in a one-member file).
     pub member: u32,
     /// Position of the member in the file's member list (0..K).
     pub slot: usize,
+    /// Displacements of grains 1..=N (mm).
     pub x_mm: &'a [f64],
+    /// Velocities of grains 1..=N (mm/µs).
     pub v_mm_per_us: &'a [f64],
     /// The frame's per-frame values (the energy dissipated, the drives'
     /// work, the driven walls' positions) where the file has them.
@@ -566,18 +580,22 @@ impl TrajectoryReader {
         })
     }
 
+    /// The run record (`chain.run`).
     pub fn run(&self) -> &RunRecord {
         &self.run
     }
 
+    /// The table underneath.
     pub fn table(&self) -> &TableReader {
         &self.table
     }
 
+    /// The name used in messages (`-` for standard input).
     pub fn name(&self) -> &PathBuf {
         self.table.name()
     }
 
+    /// The number of grains, N.
     pub fn grains(&self) -> usize {
         self.run.grain_count as usize
     }

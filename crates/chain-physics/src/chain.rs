@@ -55,6 +55,7 @@ pub struct Chain {
 /// Closed contacts (δ > 0) in one configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ContactCount {
+    /// Contacts between neighbouring grains.
     pub grain_grain: u32,
     /// Grain–wall contacts; a free end (a = 0) never counts.
     pub grain_wall: u32,
@@ -211,6 +212,7 @@ impl Chain {
         self.mass_mg.is_empty()
     }
 
+    /// The grains' masses (mg), left to right.
     pub fn masses(&self) -> &[f64] {
         &self.mass_mg
     }
@@ -402,7 +404,9 @@ impl Chain {
 /// Which wall.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Side {
+    /// The wall at the left end (slot 0).
     Left,
+    /// The wall at the right end (slot N + 1).
     Right,
 }
 

@@ -74,6 +74,7 @@ impl Model {
 /// One contact's damping.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Damping {
+    /// How the force depends on the overlap and its rate.
     pub model: Model,
     /// γ ≥ 0: mg/µs (viscous) or mg·mm^{−1/2}/µs (viscoelastic).
     pub gamma: f64,

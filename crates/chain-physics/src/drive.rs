@@ -53,8 +53,11 @@ pub fn omega_per_us(hz: f64) -> f64 {
 pub enum Profile {
     /// A sin(ω τ + φ), ω in rad/µs.
     Sine {
+        /// A, in the unit of the profile (mm, or mm/µs).
         amplitude: f64,
+        /// ω in rad/µs.
         omega: f64,
+        /// φ in rad.
         phase: f64,
     },
     /// Σ_j c_j τ^j, c₀ first.
@@ -141,10 +144,13 @@ pub type Slot = usize;
 /// A motion of one target over a window of time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Drive {
+    /// The wall or grain it moves.
     pub slot: Slot,
+    /// What it does to it.
     pub motion: Motion,
-    /// The window [from, to) in µs (`to` = ∞ for a drive that never ends).
+    /// The window [from, to) in µs: its start.
     pub from_us: f64,
+    /// Its end (∞ for a drive that never ends).
     pub to_us: f64,
 }
 

@@ -32,6 +32,8 @@
 //! assert!((t_c - 68.0).abs() < 1.0, "{t_c}"); // µs
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod chain;
 pub mod dissipation;
 pub mod drive;

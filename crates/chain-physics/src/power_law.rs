@@ -37,7 +37,9 @@ pub const HERTZ_EXPONENT: f64 = 1.5;
 /// (0 at a free end) in mg·mm^{1−p}·µs⁻² (1 N/m^p = 10^{−3(p+1)} of them).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Law {
+    /// p > 0.
     pub exponent: f64,
+    /// k ≥ 0 in mg·mm^{1−p}·µs⁻².
     pub stiffness: f64,
 }
 

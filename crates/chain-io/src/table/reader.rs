@@ -94,10 +94,12 @@ impl TableReader {
         &self.metadata
     }
 
+    /// The Arrow schema of the file.
     pub fn schema(&self) -> &SchemaRef {
         self.builder.schema()
     }
 
+    /// The footer's row count.
     pub fn num_rows(&self) -> u64 {
         self.builder.metadata().file_metadata().num_rows().max(0) as u64
     }
@@ -375,8 +377,11 @@ fn append(
 pub struct Loaded {
     /// The input's name for messages.
     pub name: PathBuf,
+    /// The footer's key-value metadata, as [`TableReader::metadata`].
     pub metadata: BTreeMap<String, String>,
+    /// The number of rows read.
     pub rows: usize,
+    /// The columns read, by name.
     pub columns: BTreeMap<String, Values>,
 }
 

@@ -19,11 +19,14 @@ pub enum NullPolicy {
 /// `false`); `None` is a null.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Values {
+    /// Numbers (any integer or float column).
     Num(Vec<Option<f64>>),
+    /// Text (strings, and booleans as `true` / `false`).
     Text(Vec<Option<String>>),
 }
 
 impl Values {
+    /// The number of rows.
     pub fn len(&self) -> usize {
         match self {
             Values::Num(v) => v.len(),
@@ -31,6 +34,7 @@ impl Values {
         }
     }
 
+    /// Whether there are no rows.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

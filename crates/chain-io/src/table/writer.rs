@@ -126,6 +126,7 @@ impl TableWriter {
         })
     }
 
+    /// Writes a batch of rows (buffered; flushed a row group at a time).
     pub fn write(&mut self, batch: &RecordBatch) -> Result<()> {
         self.writer
             .write(batch)

@@ -107,6 +107,7 @@ table_contract! {
     /// The result of `ke-density`.
     #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
     pub struct Results {
+        /// What the kinetic energies are divided by.
         pub normalize: Normalize,
         /// The energy divided by (`None` without samples).
         pub normalizing_energy_mg_mm2_per_us2: Option<f64>,
@@ -176,6 +177,7 @@ table_contract! {
         /// last `late_fraction` of the span of the samples.
         #[serde(default)]
         pub late_fraction: f64,
+        /// The start of the late part (`None` without samples).
         pub late_from_us: Option<f64>,
         /// Complete windows in the late part.
         #[serde(default)]
@@ -244,7 +246,9 @@ table_contract! {
     /// The result of `velocities`, over its time range.
     #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
     pub struct Results {
+        /// The start of the range, µs.
         pub from_us: f64,
+        /// Its end, µs.
         pub to_us: f64,
         /// Samples in the range.
         pub samples: u64,
@@ -254,6 +258,7 @@ table_contract! {
         pub outside: u64,
         /// The bins span ±this.
         pub span_mm_per_us: f64,
+        /// How velocities of different masses share the axis.
         pub scale: Scale,
         /// m_ref, the mean grain mass.
         pub mass_ref_mg: f64,
@@ -293,13 +298,19 @@ table_contract! {
     /// deviations over the samples).
     #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
     pub struct Results {
+        /// The start of the range, µs.
         pub from_us: f64,
+        /// Its end, µs.
         pub to_us: f64,
         /// Samples in the range.
         pub samples: u64,
+        /// Mean number of closed grain–grain contacts per sample.
         pub grain_grain_mean: f64,
+        /// Their standard deviation.
         pub grain_grain_std: f64,
+        /// Mean number of closed grain–wall contacts per sample.
         pub grain_wall_mean: f64,
+        /// Their standard deviation.
         pub grain_wall_std: f64,
     }
 
@@ -335,7 +346,9 @@ table_contract! {
     /// The result of `forces`, over its time range.
     #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
     pub struct Results {
+        /// The start of the range, µs.
         pub from_us: f64,
+        /// Its end, µs.
         pub to_us: f64,
         /// Samples in the range.
         pub samples: u64,
@@ -344,7 +357,9 @@ table_contract! {
         /// The largest force over the range and contacts, its contact and
         /// time (`None` without a sample).
         pub max_force_mg_mm_per_us2: Option<f64>,
+        /// The contact of the largest force.
         pub max_force_contact: Option<u32>,
+        /// Its time, µs.
         pub max_force_t_us: Option<f64>,
     }
 
@@ -374,24 +389,31 @@ table_contract! {
     /// the whole file.
     #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
     pub struct Results {
+        /// The start of the range, µs.
         pub from_us: f64,
+        /// Its end, µs.
         pub to_us: f64,
         /// Samples in the range.
         pub samples: u64,
         /// ∫F dt / duration over the range (trapezoid).
         pub mean_force_left_mg_mm_per_us2: f64,
+        /// The same for the right wall.
         pub mean_force_right_mg_mm_per_us2: f64,
         /// Least-squares slope of I(t) over the range (the paper's method).
         pub impulse_slope_left_mg_mm_per_us2: Option<f64>,
+        /// The same for the right wall.
         pub impulse_slope_right_mg_mm_per_us2: Option<f64>,
         /// ⟨δ^{3/2}⟩ = |F_avg|/(5/2·a) (`None` at a free end).
         pub delta32_left_mm3_2: Option<f64>,
+        /// The same for the right wall.
         pub delta32_right_mm3_2: Option<f64>,
         /// I at the last sample: the integral over the whole file.
         pub impulse_total_left_mg_mm_per_us: f64,
+        /// The same for the right wall.
         pub impulse_total_right_mg_mm_per_us: f64,
         /// The simulator's step-by-step `summary.wall_impulse_*`.
         pub reported_impulse_left_mg_mm_per_us: f64,
+        /// The same for the right wall.
         pub reported_impulse_right_mg_mm_per_us: f64,
     }
 
@@ -420,7 +442,9 @@ table_contract! {
     pub struct Results {
         /// The grain (1-based).
         pub grain: u32,
+        /// The start of the range, µs.
         pub from_us: f64,
+        /// Its end, µs.
         pub to_us: f64,
         /// L, samples transformed.
         pub samples: u64,
@@ -508,12 +532,15 @@ table_contract! {
     #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
     #[serde(rename_all = "kebab-case")]
     pub enum Wall {
+        /// The left wall (contact 0).
         Left,
+        /// The right wall (contact N).
         Right,
     }
 
-    /// `censored` flags.
+    /// `censored` flag: the episode had begun before the file's first sample.
     pub const OPEN_AT_START: u32 = 1;
+    /// `censored` flag: the episode had not ended at the file's last sample.
     pub const OPEN_AT_END: u32 = 2;
 
     /// The result of `walls`.
@@ -525,6 +552,7 @@ table_contract! {
         pub samples: u64,
         /// Episodes at each wall (rows), censored ones included.
         pub episodes_left: u64,
+        /// The same at the right wall.
         pub episodes_right: u64,
         /// Episodes cut by the start or end of the file (`censored` ≠ 0).
         pub censored: u64,
@@ -534,13 +562,18 @@ table_contract! {
         /// The first episode at the far wall, the ISW's arrival (`None`
         /// without one).
         pub isw_start_us: Option<f64>,
+        /// Its end (`None` without one).
         pub isw_end_us: Option<f64>,
         /// Its duration: the ISW's dwell at the far wall.
         pub isw_dwell_us: Option<f64>,
         /// Whether it ended within the file (else the dwell is a lower bound).
         pub isw_complete: Option<bool>,
+        /// The end grain's speed towards the wall at the episode's start
+        /// (interpolated between samples), mm/µs.
         pub isw_speed_in_mm_per_us: Option<f64>,
+        /// The largest sampled overlap with the wall over the episode, mm.
         pub isw_peak_overlap_mm: Option<f64>,
+        /// ∫F dt of the wall over the episode, mg·mm/µs.
         pub isw_impulse_mg_mm_per_us: Option<f64>,
         /// The two-body Hertz contact time of the end grain on the far
         /// wall at the ISW's incoming speed (chain-physics), µs.
@@ -555,6 +588,7 @@ table_contract! {
         /// Where the overlap crosses half that peak going up and coming
         /// down (interpolated).
         pub isw_pulse_rise_us: Option<f64>,
+        /// The crossing coming down.
         pub isw_pulse_fall_us: Option<f64>,
         /// isw_pulse_fall_us − isw_pulse_rise_us: the pulse's full width at
         /// half maximum.
@@ -595,23 +629,31 @@ table_contract! {
         pub samples: u64,
         /// Ω(t₀)/E_ref² and Ω at the last sample / E_ref².
         pub omega_first: Option<f64>,
+        /// The same at the last sample.
         pub omega_final: Option<f64>,
         /// Ω(t₀)/Ω at the last sample.
         pub ratio_final: Option<f64>,
         /// The fit of omega_ratio = intercept + slope·t over the last
         /// `fit_fraction` of [t₀, t_end].
         pub fit_fraction: f64,
+        /// The start of the fitted part, µs.
         pub fit_from_us: Option<f64>,
+        /// Samples fitted.
         pub fit_samples: u64,
+        /// The fit's slope, per µs.
         pub ratio_slope_per_us: Option<f64>,
+        /// Its intercept.
         pub ratio_intercept: Option<f64>,
+        /// Its R².
         pub ratio_r2: Option<f64>,
         /// slope > 0 and R² ≥ `min_r2`.
         pub ratio_linear: bool,
+        /// The least R² of a linear ratio (`--min-r2`).
         pub min_r2: f64,
         /// The time averages compared with the ensemble: grain energies
         /// averaged over the last `late_fraction` of the run.
         pub late_fraction: f64,
+        /// The start of the late part, µs.
         pub late_from_us: f64,
         /// The largest |z| allowed (`--max-z`).
         pub max_z: f64,
@@ -632,6 +674,7 @@ table_contract! {
     /// `pooled`, K > 1).
     #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
     pub struct Pooled {
+        /// K, the members pooled.
         pub members: u32,
         /// The instants of the ensemble average: the samples at or after
         /// `--snapshots` instants spread evenly over the late part (the
@@ -640,6 +683,7 @@ table_contract! {
         /// The fit of the members' mean omega_ratio against t (the same
         /// part as the members' fits; `None` with fewer than 3 samples).
         pub mean_ratio_slope_per_us: Option<f64>,
+        /// Its R².
         pub mean_ratio_r2: Option<f64>,
         /// Its slope > 0 and R² ≥ `min_r2`.
         pub mean_ratio_linear: bool,
@@ -840,7 +884,9 @@ impl Spread {
 /// One member's own result object, with its member number.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MemberResults<R> {
+    /// The member, 0..K.
     pub member: u32,
+    /// Its result object (its fields flattened beside `member`).
     #[serde(flatten)]
     pub results: R,
 }
@@ -860,6 +906,7 @@ pub struct MemberResults<R> {
 /// `across_members` as `object/field`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EnsembleResults<R, P = ()> {
+    /// The mean over the members (its fields flattened into this object).
     #[serde(flatten)]
     pub mean: R,
     /// K.
@@ -879,7 +926,9 @@ pub struct EnsembleResults<R, P = ()> {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(untagged)]
 pub enum AnyResults<R, P = ()> {
+    /// An ensemble's result object.
     Ensemble(EnsembleResults<R, P>),
+    /// One member's (a run without an ensemble).
     One(R),
 }
 
@@ -1024,7 +1073,7 @@ fn mean_value(
 /// table (sorted by its key, then member), one row per key value with the
 /// number of members and the mean, standard deviation and standard error
 /// over the members of every other numeric column. Its columns follow
-/// from the input's, by [`COLUMN_RULE`]:
+/// from the input's, by [`ensemble::COLUMN_RULE`]:
 ///
 /// ```
 /// use chain_io::tables::{ensemble, vmax};
@@ -1092,6 +1141,7 @@ pub mod ensemble {
         pub statistics: Vec<usize>,
         /// Columns after `member` that are not numbers (left out).
         pub skipped: Vec<usize>,
+        /// The output's schema: the keys, then C_mean, C_std, C_sem per statistic.
         pub schema: SchemaRef,
     }
 
@@ -1171,6 +1221,7 @@ pub mod ensemble {
         pub member_ids: Vec<u32>,
         /// Rows written: one per key value.
         pub keys: u64,
+        /// The key columns' names.
         pub key_columns: Vec<String>,
         /// The input columns reduced to C_mean, C_std, C_sem.
         pub statistics: Vec<String>,
