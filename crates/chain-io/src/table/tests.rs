@@ -26,14 +26,20 @@ fn one_column_table(path: &std::path::Path) {
         .unwrap();
 }
 
+/// [`one_column_table`] written in `dir` as `t.parquet`, and its reader.
+fn one_column_opened(dir: &std::path::Path) -> (std::path::PathBuf, TableReader) {
+    let path = dir.join("t.parquet");
+    one_column_table(&path);
+    let r = TableReader::open(path.to_str().unwrap()).unwrap();
+    (path, r)
+}
+
 /// The key-value metadata is in the footer and in the embedded Arrow
 /// schema, the one pyarrow reads.
 #[test]
 fn metadata_reaches_the_arrow_schema() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("t.parquet");
-    one_column_table(&path);
-    let r = TableReader::open(path.to_str().unwrap()).unwrap();
+    let (_, r) = one_column_opened(dir.path());
     assert_eq!(r.metadata()["chain.test"], "{\"k\": 1}");
     assert_eq!(r.schema().metadata()["chain.test"], "{\"k\": 1}");
     assert!(r.metadata().contains_key(ARROW_SCHEMA_KEY));
@@ -182,9 +188,7 @@ fn every_codec_reads() {
 #[test]
 fn damage_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("t.parquet");
-    one_column_table(&path);
-    let r = TableReader::open(path.to_str().unwrap()).unwrap();
+    let (path, r) = one_column_opened(dir.path());
     assert!(r.is_checksummed());
     assert!(!r.metadata().contains_key(CHECKSUM_KEY));
     r.read_f64(&["y"], NullPolicy::AsNan).unwrap();
