@@ -53,15 +53,20 @@
 //! [`TableReader::batches`]: crate::TableReader::batches
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use arrow_array::{Array, RecordBatch, cast::AsArray};
 use arrow_schema::{DataType, Schema};
 use serde::{Deserialize, Serialize};
 
-use crate::table::ARROW_SCHEMA_KEY;
+use crate::error::{Error, clip};
 
 /// The key-value metadata key of the record.
 pub const CHECKSUM_KEY: &str = "chain.checksum";
+
+/// The key under which Parquet files keep their Arrow schema (which
+/// repeats every other entry, so [`metadata_crc`] leaves it out).
+pub const ARROW_SCHEMA_KEY: &str = "ARROW:schema";
 
 /// The scheme this version writes and checks.
 pub const SCHEME: &str = "crc32/2";
@@ -74,12 +79,15 @@ pub const RECORD_START: &str = "{\"scheme\":\"crc";
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Record {
+    /// [`SCHEME`] when written.
     pub scheme: String,
     /// The footer's `created_by` of the file it was written into.
     pub writer: String,
+    /// The footer's row count when written.
     pub rows: u64,
     /// CRC-32 of the other key-value metadata, 8 hex digits.
     pub metadata: String,
+    /// Per column: its Arrow type and the CRC-32 of its decoded values.
     pub columns: BTreeMap<String, ColumnSum>,
     /// CRC-32 of the fields above ([`Record::own_crc`]), 8 hex digits.
     pub record: String,
@@ -122,7 +130,7 @@ impl Record {
             Some(other) => {
                 return Err(format!(
                     "checksum scheme `{}` is not {SCHEME}, the one this version checks: the file is damaged, or from another version (write it again)",
-                    crate::error::clip(other)
+                    clip(other)
                 ));
             }
             None => return Err(unreadable()),
@@ -140,7 +148,7 @@ impl Record {
         } else {
             format!(
                 " (rewritten by `{}`, which kept this record: remove the key {CHECKSUM_KEY} to read it unchecked)",
-                crate::error::clip(created_by)
+                clip(created_by)
             )
         };
         if record.rows != rows {
@@ -285,6 +293,7 @@ impl Sums {
         })
     }
 
+    /// The rows summed so far.
     pub fn rows(&self) -> u64 {
         self.rows
     }
@@ -306,6 +315,61 @@ impl Verifier {
             sums: Sums::expecting(&record.columns, columns),
         }
     }
+
+    /// Once every batch is read: the error naming `name` when the rows or
+    /// a column read do not match the record.
+    pub fn mismatch(&self, name: &Path) -> Option<Error> {
+        let damaged = |what: String| Error::Invalid {
+            path: name.to_path_buf(),
+            problem: format!(
+                "{what} does not match the file's checksum (chain.checksum): the file changed after it was written"
+            ),
+        };
+        if self.sums.rows() != self.rows {
+            return Some(damaged(format!(
+                "the number of rows read ({})",
+                self.sums.rows()
+            )));
+        }
+        self.sums
+            .mismatch(&self.expected)
+            .map(|c| damaged(format!("column `{}`", clip(&c))))
+    }
+}
+
+/// The record of a file opened for reading, taken out of its key-value
+/// `metadata` and checked ([`Record::checked`]) against the rest, the
+/// footer's `created_by` and its `rows`: `None` for a file without one;
+/// an error naming the file (`name`) for a record that is damaged, does not
+/// match, or sits under another key (it is known by its content too, so a
+/// damaged key is no way around the check).
+pub(crate) fn take_checked(
+    name: &Path,
+    metadata: &mut BTreeMap<String, String>,
+    created_by: &str,
+    rows: u64,
+) -> crate::Result<Option<Record>> {
+    if let Some(key) = metadata
+        .iter()
+        .find(|(k, v)| *k != CHECKSUM_KEY && v.starts_with(RECORD_START))
+        .map(|(k, _)| k.clone())
+    {
+        return Err(Error::Metadata {
+            path: name.to_path_buf(),
+            key: clip(&key),
+            problem: "holds a checksum record under another key: the file is damaged".into(),
+        });
+    }
+    let Some(raw) = metadata.remove(CHECKSUM_KEY) else {
+        return Ok(None);
+    };
+    Record::checked(&raw, created_by, rows, metadata)
+        .map(Some)
+        .map_err(|problem| Error::Metadata {
+            path: name.to_path_buf(),
+            key: CHECKSUM_KEY.into(),
+            problem,
+        })
 }
 
 fn summed(t: &DataType) -> bool {
@@ -507,7 +571,7 @@ mod tests {
     /// pair is refused (the scheme edit used to switch the check off).
     #[test]
     fn a_changed_value_cannot_hide_behind_an_edited_record() {
-        use crate::{OutputTarget, TableReader, table::writer_properties};
+        use crate::{OutputTarget, TableReader, writer_properties};
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.parquet");
         let schema = Arc::new(Schema::new(vec![Field::new(

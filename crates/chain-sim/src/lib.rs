@@ -54,7 +54,7 @@ pub mod error;
 pub mod integrator;
 pub mod loads;
 pub mod materials;
-pub mod numfmt;
+pub use chain_io::numfmt;
 pub mod plan;
 pub mod pointer;
 pub mod presets;
