@@ -418,8 +418,21 @@ impl Chain {
             }
         }
 
+        if config.thermal.is_some() && config.initial_state.is_some() {
+            return Err(err(
+                "initial_state".into(),
+                "a run starts from a thermal state or from a file's, not both".into(),
+            ));
+        }
+        let from_file = config
+            .initial_state
+            .as_ref()
+            .map(|spec| crate::initial_state::read(spec, &masses, source))
+            .transpose()?;
         let mut v0 = match &config.thermal {
-            None => vec![0.0; n],
+            None => from_file
+                .as_ref()
+                .map_or_else(|| vec![0.0; n], |s| s.v.clone()),
             Some(t) => {
                 let e = t.kinetic_energy_mg_mm2_per_us2;
                 if !(e.is_finite() && e > 0.0) {
@@ -500,6 +513,10 @@ impl Chain {
             },
             source,
         )?;
+        if let Some(state) = from_file {
+            // The file's displacements; a static load still places the walls.
+            chain.loads.x0 = state.x;
+        }
         chain.contacts = with_damping(std::mem::take(&mut chain.contacts), &chain.loads.damping);
         Ok(chain)
     }

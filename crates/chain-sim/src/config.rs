@@ -75,6 +75,10 @@ pub struct RunConfig {
     /// A seeded thermal state the kicks add to ([`crate::thermal`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thermal: Option<crate::thermal::ThermalSpec>,
+    /// A state read from a trajectory, which the kicks add to
+    /// ([`crate::initial_state`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_state: Option<crate::initial_state::InitialStateSpec>,
     /// Prescribed motions of walls and grains ([`chain_io::drives`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drives: Vec<chain_io::DriveRecord>,

@@ -51,6 +51,7 @@ pub mod cost;
 pub mod engine;
 pub mod ensemble;
 pub mod error;
+pub mod initial_state;
 pub mod integrator;
 pub mod loads;
 pub mod materials;

@@ -143,3 +143,160 @@ fn bad_continuations_are_one_line_and_write_nothing() {
     }
     assert_eq!(frames(&short).len(), 51, "the input is whole");
 }
+
+/// A config of the N = 38 chain with soft walls starting from `state`
+/// (JSON), no kicks, `t_end_us` long, at the time step `dt`.
+fn from_state(state: &str, t_end: f64, dt: f64) -> String {
+    format!(
+        r#"{{"grains": [{{"count": 38, "radius_mm": 6.0, "material": "stainless-steel"}}],
+            "walls": {{"left": {{"d_w": 19.0}}, "right": {{"d_w": 19.0}}}},
+            "initial_state": {state}, "dt_us": {dt:?}, "t_end_us": {t_end}, "sample_every_us": 10.0}}"#
+    )
+}
+
+#[test]
+fn a_run_from_a_files_state_goes_on_as_the_file_did_bit_for_bit() {
+    let dir = WorkDir::new();
+    let a = dir.str("a.parquet");
+    Tool::Sim
+        .run(&[
+            "run",
+            "preset:steel-n38-dw-19",
+            "--t-end-us",
+            "2000",
+            "--exact",
+            "-q",
+            "-o",
+            &a,
+        ])
+        .ok();
+    let dt = TrajectoryReader::open(&a).unwrap().run().time_step.dt_us;
+    let cfg = dir.path("b.json");
+    let state = format!(r#"{{"from": {a:?}, "at_us": 1000.0}}"#);
+    std::fs::write(&cfg, from_state(&state, 1000.0, dt)).unwrap();
+    let b = dir.str("b.parquet");
+    Tool::Sim
+        .run(&["run", cfg.to_str().unwrap(), "--exact", "-q", "-o", &b])
+        .ok();
+    let (fa, fb) = (frames(&a), frames(&b));
+    let later: Vec<_> = fa.iter().filter(|f| f.0 >= 1000.0).collect();
+    assert_eq!(later.len(), fb.len());
+    for (x, y) in later.iter().zip(&fb) {
+        assert_eq!(x.2, y.2, "x at {} µs", y.0);
+        assert_eq!(x.3, y.3, "v at {} µs", y.0);
+    }
+    // An ensemble's perturbations act on top of the state, member 0 is it.
+    let e = dir.str("e.parquet");
+    Tool::Sim
+        .run(&[
+            "run",
+            cfg.to_str().unwrap(),
+            "--exact",
+            "--members",
+            "3",
+            "-q",
+            "-o",
+            &e,
+        ])
+        .ok();
+    let fe = frames(&e);
+    assert_eq!(fe[0].3, fb[0].3, "member 0 starts from the state");
+    assert_ne!(fe[1].3, fb[0].3, "member 1 is perturbed");
+    // "last" is the file's last sample.
+    let last = format!(r#"{{"from": {a:?}, "at_us": "last"}}"#);
+    std::fs::write(&cfg, from_state(&last, 100.0, dt)).unwrap();
+    Tool::Sim
+        .run(&["run", cfg.to_str().unwrap(), "--exact", "-q", "-o", &b])
+        .ok();
+    assert_eq!(frames(&b)[0].3, fa.last().unwrap().3);
+}
+
+#[test]
+fn bad_initial_states_are_one_line_and_write_nothing() {
+    let dir = WorkDir::new();
+    let a = dir.str("a.parquet");
+    Tool::Sim
+        .run(&[
+            "run",
+            "preset:steel-n38-dw-19",
+            "--t-end-us",
+            "500",
+            "-q",
+            "-o",
+            &a,
+        ])
+        .ok();
+    let short = dir.str("short.parquet");
+    Tool::Sim
+        .run(&[
+            "run",
+            "preset:sweep-steel-n010",
+            "--t-end-us",
+            "100",
+            "-q",
+            "-o",
+            &short,
+        ])
+        .ok();
+    let teflon = dir.str("teflon.parquet");
+    Tool::Sim
+        .run(&[
+            "run",
+            "preset:homogeneous-n38-teflon",
+            "--t-end-us",
+            "100",
+            "-q",
+            "-o",
+            &teflon,
+        ])
+        .ok();
+    let thermal = r#""thermal": {"kinetic_energy_mg_mm2_per_us2": 1e-3, "seed": 1},"#;
+    let cases: [(String, &str, &[&str]); 7] = [
+        (
+            format!(r#"{{"from": {teflon:?}, "at_us": 0.0}}"#),
+            "",
+            &["initial_state.from", "grain 1 weighs", "another chain"],
+        ),
+        (
+            format!(r#"{{"from": {a:?}, "at_us": 505.0}}"#),
+            "",
+            &["initial_state.at_us", "no sample"],
+        ),
+        (
+            format!(r#"{{"from": {a:?}, "at_us": "first"}}"#),
+            "",
+            &["initial_state", "\"last\""],
+        ),
+        (
+            format!(r#"{{"from": {a:?}, "at_us": 0.0, "member": 2}}"#),
+            "",
+            &["initial_state.member", "no member 2"],
+        ),
+        (
+            format!(r#"{{"from": {short:?}, "at_us": 0.0}}"#),
+            "",
+            &["initial_state.from", "10 grains, the config 38"],
+        ),
+        (
+            format!(r#"{{"from": {:?}, "at_us": 0.0}}"#, dir.str("none.parquet")),
+            "",
+            &["initial_state.from", "none.parquet"],
+        ),
+        (
+            format!(r#"{{"from": {a:?}, "at_us": 0.0}}"#),
+            thermal,
+            &["initial_state", "not both"],
+        ),
+    ];
+    let cfg = dir.path("c.json");
+    for (state, extra, needles) in cases {
+        let json =
+            from_state(&state, 100.0, 0.01).replacen("\"dt_us\"", &format!("{extra} \"dt_us\""), 1);
+        std::fs::write(&cfg, json).unwrap();
+        let out = dir.str("out.parquet");
+        Tool::Sim
+            .run(&["run", cfg.to_str().unwrap(), "-q", "-o", &out])
+            .one_line_error(Tool::Sim, needles);
+        assert!(!dir.path("out.parquet").exists());
+    }
+}

@@ -206,6 +206,7 @@ pub(crate) fn config(
         precompression: None,
         contacts: Vec::new(),
         thermal: None,
+        initial_state: None,
         drives: Vec::new(),
     }
 }
