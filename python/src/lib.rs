@@ -1,0 +1,344 @@
+//! `chain_toolkit._native`: the toolkit's libraries inside the Python
+//! process, under the pure-Python layer in `chain_toolkit/`.
+//!
+//! * [`run`] is `chain-sim run` through `chain_sim::run`: the same config
+//!   loading, overrides, engine choice and trajectory writer, so its file is
+//!   the one the CLI writes for the same inputs.
+//! * [`analyze`] and [`fit`] take a command line (without the tool's name)
+//!   and run it through the binaries' own subcommand modules, compiled in
+//!   here from `crates/chain-analyze/src/cmd/` and `crates/chain-fit/src/cmd/`
+//!   (the binaries keep their options there, not in the libraries): every
+//!   option means exactly what it means on the command line, with the same
+//!   checks and the same messages, and the same library code computes the
+//!   table or the fit. Nothing is shelled out.
+//!
+//! Every error is a `ChainError` whose message is the line the CLI prints
+//! (`TOOL: error: …`); a panic becomes one too, never a crash of Python.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use clap::{Parser, Subcommand};
+use pyo3::create_exception;
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+
+// The binaries' subcommand modules. Each binary uses all of its own; here
+// some helpers (help texts of `many`, …) go unused.
+#[allow(dead_code, unused_imports)]
+#[path = "../../crates/chain-analyze/src/cmd/mod.rs"]
+mod analyze_cmd;
+#[allow(dead_code, unused_imports, unused_macros)]
+#[path = "../../crates/chain-fit/src/cmd/mod.rs"]
+mod fit_cmd;
+
+create_exception!(
+    _native,
+    ChainError,
+    PyException,
+    "An error of the chain toolkit: the one line the command-line tool prints."
+);
+
+/// The one line the CLI prints for an error of `tool`.
+fn error_line(tool: &str, err: &dyn std::fmt::Display) -> PyErr {
+    ChainError::new_err(chain_io::cli::line(
+        &format!("{tool}: error: "),
+        &err.to_string(),
+        "",
+    ))
+}
+
+/// Runs `work` without the GIL, a panic turned into a `ChainError`.
+fn guarded<T: Send>(
+    py: Python<'_>,
+    tool: &str,
+    work: impl FnOnce() -> PyResult<T> + Send,
+) -> PyResult<T> {
+    py.detach(|| match catch_unwind(AssertUnwindSafe(work)) {
+        Ok(result) => result,
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| payload.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                .unwrap_or_else(|| "unknown".into());
+            Err(ChainError::new_err(format!(
+                "{tool}: error: internal error (a bug; please report it): {what}"
+            )))
+        }
+    })
+}
+
+/// A clap mistake as the CLI's one line (`TOOL: error: … (see TOOL --help)`).
+fn usage_error(tool: &str, e: &clap::Error) -> PyErr {
+    let rendered = e.render().to_string();
+    let first = rendered
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .trim_start_matches("error: ");
+    ChainError::new_err(chain_io::cli::line(
+        &format!("{tool}: error: "),
+        first,
+        &format!(" (see {tool} --help)"),
+    ))
+}
+
+/// What `run` returns: the record as the file's `chain.run` JSON, the
+/// warnings the CLI prints and its summary line.
+type RunResult = (String, Vec<String>, String);
+
+/// `chain-sim run CONFIG -o OUTPUT [overrides]`; returns the run record
+/// (JSON), the warnings and the summary line.
+#[pyfunction]
+#[pyo3(signature = (config, output, *, t_end_us=None, sample_every_us=None, dt_us=None,
+                    members=None, seed=None, perturbation=None, kernel="fastest",
+                    strict=false, energy_tolerance=None, only_members=None,
+                    threads=None, allow_large=false))]
+#[allow(clippy::too_many_arguments)]
+fn run(
+    py: Python<'_>,
+    config: String,
+    output: String,
+    t_end_us: Option<f64>,
+    sample_every_us: Option<f64>,
+    dt_us: Option<String>,
+    members: Option<i64>,
+    seed: Option<u64>,
+    perturbation: Option<f64>,
+    kernel: &str,
+    strict: bool,
+    energy_tolerance: Option<f64>,
+    only_members: Option<(u32, u32)>,
+    threads: Option<u16>,
+    allow_large: bool,
+) -> PyResult<RunResult> {
+    const TOOL: &str = "chain-sim";
+    let kernel =
+        <chain_sim::engine::kernel::KernelRequest as clap::ValueEnum>::from_str(kernel, false)
+            .map_err(|_| {
+                ChainError::new_err(format!(
+                    "{TOOL}: error: kernel: expected fastest, exact, avx2 or avx512, got `{}`",
+                    chain_io::clip(kernel)
+                ))
+            })?;
+    guarded(py, TOOL, move || {
+        let err = |e: chain_sim::SimError| error_line(TOOL, &e);
+        if let Some(tol) = energy_tolerance
+            && !(tol > 0.0 && tol.is_finite())
+        {
+            return Err(ChainError::new_err(format!(
+                "{TOOL}: error: energy_tolerance: expected a number > 0, got {tol:?}"
+            )));
+        }
+        if threads == Some(0) {
+            return Err(ChainError::new_err(format!(
+                "{TOOL}: error: threads: expected at least 1"
+            )));
+        }
+        let config_file = Some(&config).filter(|c| !c.starts_with("preset:"));
+        chain_io::guard::check(config_file, [&output]).map_err(|e| error_line(TOOL, &e))?;
+        let overrides = chain_sim::Overrides {
+            t_end_us,
+            sample_every_us,
+            dt_us,
+            members,
+            seed,
+            perturbation,
+        };
+        let loaded = chain_sim::load_config(&config, &overrides).map_err(err)?;
+        let options = chain_sim::RunOptions {
+            strict,
+            energy_tolerance: energy_tolerance.unwrap_or(chain_sim::run::DEFAULT_ENERGY_TOLERANCE),
+            progress: false,
+            kernel,
+            only_members,
+            allow_large,
+            print_plan: false,
+            checkpoint: None,
+            threads: threads.map_or(0, usize::from),
+        };
+        let target = chain_io::OutputTarget::parse(&output);
+        let outcome = chain_sim::run(
+            &loaded.config,
+            loaded.as_given,
+            &loaded.source,
+            &target,
+            &options,
+        )
+        .map_err(err)?;
+        let record = serde_json::to_string(&outcome.record)
+            .map_err(|e| ChainError::new_err(format!("{TOOL}: error: the run record: {e}")))?;
+        let summary = outcome.summary_line(&output);
+        Ok((record, outcome.warnings, summary))
+    })
+}
+
+/// The rows and uncompressed bytes of the trajectory `config` (with the
+/// overrides) would write, from the plan alone: nothing is integrated.
+#[pyfunction]
+#[pyo3(signature = (config, *, t_end_us=None, sample_every_us=None, dt_us=None,
+                    members=None, seed=None, perturbation=None, only_members=None))]
+#[allow(clippy::too_many_arguments)]
+fn plan(
+    py: Python<'_>,
+    config: String,
+    t_end_us: Option<f64>,
+    sample_every_us: Option<f64>,
+    dt_us: Option<String>,
+    members: Option<i64>,
+    seed: Option<u64>,
+    perturbation: Option<f64>,
+    only_members: Option<(u32, u32)>,
+) -> PyResult<(u64, u64)> {
+    const TOOL: &str = "chain-sim";
+    guarded(py, TOOL, move || {
+        let err = |e: chain_sim::SimError| error_line(TOOL, &e);
+        let overrides = chain_sim::Overrides {
+            t_end_us,
+            sample_every_us,
+            dt_us,
+            members,
+            seed,
+            perturbation,
+        };
+        let loaded = chain_sim::load_config(&config, &overrides).map_err(err)?;
+        chain_sim::cost::refuse_past_memory(
+            &loaded.config,
+            only_members,
+            false,
+            true,
+            &loaded.source,
+        )
+        .map_err(err)?;
+        let sim = chain_sim::Simulation::with_options(
+            &loaded.config,
+            &loaded.source,
+            chain_sim::SimulationOptions {
+                kernel: chain_sim::engine::kernel::KernelRequest::Fastest,
+                only_members,
+                threads: 1,
+            },
+        )
+        .map_err(err)?;
+        let cost = sim.cost();
+        Ok((cost.rows, cost.uncompressed_bytes()))
+    })
+}
+
+/// chain-analyze's subcommands, as its `main.rs` lists them (`summary`,
+/// which prints to stdout, is left out).
+#[derive(Parser)]
+#[command(name = "chain-analyze")]
+struct AnalyzeCli {
+    #[command(subcommand)]
+    command: AnalyzeCommand,
+}
+
+#[derive(Subcommand)]
+enum AnalyzeCommand {
+    Energy(analyze_cmd::energy::Args),
+    KeDensity(analyze_cmd::ke_density::Args),
+    Vmax(analyze_cmd::vmax::Args),
+    Fluctuation(analyze_cmd::fluctuation::Args),
+    Velocities(analyze_cmd::velocities::Args),
+    Contacts(analyze_cmd::contacts::Args),
+    Forces(analyze_cmd::forces::Args),
+    Impulse(analyze_cmd::impulse::Args),
+    Spectrum(analyze_cmd::spectrum::Args),
+    Ensemble(analyze_cmd::ensemble::Args),
+    Walls(analyze_cmd::walls::Args),
+    Ergodicity(analyze_cmd::ergodicity::Args),
+    Many(analyze_cmd::many::Args),
+}
+
+/// `chain-analyze ARGS…` (ARGS without the tool's name), in process.
+#[pyfunction]
+fn analyze(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
+    const TOOL: &str = "chain-analyze";
+    // Parsed without the GIL too: the parsed `many` holds analyses that
+    // are not Send.
+    guarded(py, TOOL, move || {
+        let cli = AnalyzeCli::try_parse_from(std::iter::once(TOOL.to_owned()).chain(args))
+            .map_err(|e| usage_error(TOOL, &e))?;
+        use analyze_cmd::run as single;
+        let result = match cli.command {
+            AnalyzeCommand::Energy(a) => single(a),
+            AnalyzeCommand::KeDensity(a) => single(a),
+            AnalyzeCommand::Vmax(a) => single(a),
+            AnalyzeCommand::Fluctuation(a) => single(a),
+            AnalyzeCommand::Velocities(a) => single(a),
+            AnalyzeCommand::Contacts(a) => single(a),
+            AnalyzeCommand::Forces(a) => single(a),
+            AnalyzeCommand::Impulse(a) => single(a),
+            AnalyzeCommand::Spectrum(a) => single(a),
+            AnalyzeCommand::Ensemble(a) => analyze_cmd::ensemble::run(a),
+            AnalyzeCommand::Walls(a) => single(a),
+            AnalyzeCommand::Ergodicity(a) => single(a),
+            AnalyzeCommand::Many(a) => analyze_cmd::many::run(a),
+        };
+        result.map_err(|e| error_line(TOOL, &e))
+    })
+}
+
+/// chain-fit's subcommands, as its `main.rs` lists them.
+#[derive(Parser)]
+#[command(name = "chain-fit")]
+struct FitCli {
+    #[command(subcommand)]
+    command: FitCommand,
+}
+
+#[derive(Subcommand)]
+enum FitCommand {
+    Erfc(fit_cmd::erfc::Args),
+    Powerlaw(fit_cmd::powerlaw::Args),
+    Line(fit_cmd::line::Args),
+    Quadratic(fit_cmd::quadratic::Args),
+    Maxwell(fit_cmd::maxwell::Args),
+    KappaTail(fit_cmd::kappa_tail::Args),
+    Collect(fit_cmd::collect::Args),
+}
+
+/// `chain-fit ARGS…` in process; returns whether every fit converged (the
+/// CLI's exit status 0 or 3) and the notices it prints as warnings.
+#[pyfunction]
+fn fit(py: Python<'_>, args: Vec<String>) -> PyResult<(bool, Vec<String>)> {
+    const TOOL: &str = "chain-fit";
+    guarded(py, TOOL, move || {
+        let cli = FitCli::try_parse_from(std::iter::once(TOOL.to_owned()).chain(args))
+            .map_err(|e| usage_error(TOOL, &e))?;
+        let done = match cli.command {
+            FitCommand::Erfc(a) => fit_cmd::erfc::run(a),
+            FitCommand::Powerlaw(a) => fit_cmd::powerlaw::run(a),
+            FitCommand::Line(a) => fit_cmd::line::run(a),
+            FitCommand::Quadratic(a) => fit_cmd::quadratic::run(a),
+            FitCommand::Maxwell(a) => fit_cmd::maxwell::run(a),
+            FitCommand::KappaTail(a) => fit_cmd::kappa_tail::run(a),
+            FitCommand::Collect(a) => {
+                return fit_cmd::collect::run(a)
+                    .map(|_| (true, Vec::new()))
+                    .map_err(|e| error_line(TOOL, &e));
+            }
+        }
+        .map_err(|e| error_line(TOOL, &e))?;
+        let notices = done.notices.iter().map(|n| n.to_string()).collect();
+        Ok((done.converged, notices))
+    })
+}
+
+/// The version of the toolkit's crates compiled in.
+#[pyfunction]
+fn version() -> &'static str {
+    env!("CARGO_PKG_VERSION")
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("ChainError", m.py().get_type::<ChainError>())?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(fit, m)?)?;
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    Ok(())
+}
