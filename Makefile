@@ -5,6 +5,7 @@
 #   make fig1 ... fig13, make report   one figure, or the page
 #   make trajectory   one paper preset (N = 38 steel, rubber walls) to Parquet
 #   make install      the four tools into $(PREFIX)/bin (PREFIX=~/.local by default)
+#   make python       the Python package chain_toolkit into the venv $(VENV) (target/venv-py)
 #   make test         every test (what CI runs, through .ci/run)
 #   make bench        ns per grain-step against a C velocity-Verlet yardstick
 
@@ -35,7 +36,7 @@ LAUNCH ?=
 SRUN_FLAGS ?=
 SRUN = srun -N1 -n1 --exclusive --quiet --quit-on-interrupt --job-name=$(@F) $(SRUN_FLAGS)
 
-.PHONY: help build install test fuzz bench bench-sim bench-analyze bench-fit trajectory clean sweep plan sweep-rules
+.PHONY: help build install python test fuzz bench bench-sim bench-analyze bench-fit trajectory clean sweep plan sweep-rules
 .DEFAULT_GOAL := help
 
 help:
@@ -52,6 +53,7 @@ help:
 	@echo "make traj-NAME    simulate any preset (see: $(BIN)/chain-sim presets)"
 	@echo "make ens-NAME     an ensemble of any preset, MEMBERS (32) realisations in one run, to $(OUT)/ensembles/kK/"
 	@echo "make install      the four tools into PREFIX/bin (PREFIX=~/.local; put PREFIX/bin on PATH)"
+	@echo "make python       the Python package chain_toolkit (python/) built and installed into VENV (target/venv-py)"
 	@echo "make test         run every test (release build)"
 	@echo "make fuzz         every input surface fuzzed, FUZZ_CASES (10000) cases each from FUZZ_SEED (fixed; FUZZ_SEED=random explores)"
 	@echo "make bench        chain-sim against bench/baseline.c, chain-analyze on 10^8 rows, chain-fit erfc against scipy (bench-sim, bench-analyze, bench-fit)"
@@ -93,6 +95,23 @@ $(BIN)/chain-report: $(call crate-sources,chain-report chain-fit $(LIB_CRATES))
 $(BINARIES):
 	$(CARGO) build --release --bins
 	@touch $@
+
+# The Python package chain_toolkit (python/: PyO3, abi3, built by maturin)
+# installed into the virtual environment VENV, created when missing. The
+# extension builds into target/ with the repository's release profile, so
+# the workspace crates `make build` compiled are reused where their
+# features agree. `pip install ./python` builds the same package into any
+# environment.
+VENV ?= target/venv-py
+python:
+	@[ -x $(VENV)/bin/python ] || python3 -m venv $(VENV)
+	@$(VENV)/bin/python -c 'import maturin' 2>/dev/null || $(VENV)/bin/pip install --quiet 'maturin>=1.7,<2'
+	CARGO_TARGET_DIR=$(CURDIR)/target $(VENV)/bin/maturin build --release --quiet \
+	    -m python/Cargo.toml -i $(VENV)/bin/python -o target/wheels
+	@$(VENV)/bin/pip install --quiet --no-deps --force-reinstall target/wheels/chain_toolkit-*.whl
+	@$(VENV)/bin/pip install --quiet target/wheels/chain_toolkit-*.whl
+	@echo "python: chain_toolkit installed in $(VENV); try:"
+	@echo "  $(VENV)/bin/python -c 'import chain_toolkit as ct; df, rec = ct.run(\"preset:steel-n38-dw-19\", t_end_us=2000); print(df.shape, rec.dt_us)'"
 
 trajectory: $(OUT)/trajectories/steel-n38-dw-19.parquet
 	@echo "trajectory: $<  (inspect: $(BIN)/chain-sim check preset:steel-n38-dw-19)"
