@@ -14,7 +14,7 @@ shelled out), the same options as keyword arguments, the same numbers, and
 errors as :class:`ChainError` with the line the CLI prints. ``ct.read``
 reads any of the toolkit's files with its provenance parsed.
 """
-from . import analyze, fit
+from . import _signals, analyze, fit
 from ._native import ChainError
 from ._native import version as _version
 from ._run import run
@@ -22,5 +22,7 @@ from ._table import Table, read
 from .records import FitResult, RunRecord, Stage
 
 __version__ = _version()
+
+_signals.start_watcher_keeping_python_handlers()
 
 __all__ = ["run", "read", "analyze", "fit", "Table", "RunRecord", "FitResult", "Stage", "ChainError"]

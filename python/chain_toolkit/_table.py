@@ -2,13 +2,16 @@
 their provenance, ``read``, and the way a frame goes back to a file for the
 next stage.
 
-How the data travels, honestly: the Rust stages write Parquet (the same
-writer the CLI uses, so the same bytes), and polars reads it into memory;
-it is not a zero-copy hand-over of Arrow buffers from Rust. A run or an
-analysis without ``output=`` writes to a temporary file that is removed as
-soon as polars has read it. A frame handed back to a stage is written to a
-temporary Parquet file with its record in the metadata (pyarrow), exactly
-the numbers it holds.
+How the data travels: the Rust stages write Parquet (the writer the CLI
+uses, so the same bytes) and chain-io's reader decodes it in Rust, the
+checksum verified as every stage of the CLI verifies it; the decoded Arrow
+record batches go to polars through the Arrow C stream interface without a
+copy. The Parquet file itself is the hand-over from the stage to the reader
+(a run or an analysis without ``output=`` writes a temporary file, removed
+once read): the simulator and the analyses write files, not Arrow in
+memory. A frame handed back to a stage is written to a temporary Parquet
+file with its record in the metadata (pyarrow), exactly the numbers it
+holds.
 """
 from __future__ import annotations
 
@@ -22,6 +25,7 @@ from typing import Any, Dict, Iterator, List, Optional, Union
 
 import polars as pl
 
+from . import _native
 from ._native import ChainError
 from .records import FitResult, RunRecord, Stage
 
@@ -81,7 +85,7 @@ class Table:
         if self._df is None:
             if self.path is None:
                 raise ChainError("chain-toolkit: error: this table has neither a frame nor a file")
-            self._df = pl.read_parquet(self.path)
+            self._df = frame(self.path)
             _remember(self._df, self)
         return self._df
 
@@ -175,11 +179,16 @@ def scratch() -> Iterator[Path]:
         yield Path(d)
 
 
+def frame(path: PathLike) -> pl.DataFrame:
+    """The table at `path` as a polars DataFrame: decoded by chain-io (the
+    checksum verified), its Arrow buffers taken over by polars."""
+    stream = _native.read_arrow(os.fspath(path))
+    return pl.DataFrame(stream)
+
+
 def read_into_memory(path: Path) -> Table:
     """A table read whole into memory (its file may then go)."""
-    meta = footer(path)
-    df = pl.read_parquet(path, memory_map=False)
-    return Table(meta, df=df)
+    return Table(footer(path), df=frame(path))
 
 
 def source_path(

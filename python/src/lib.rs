@@ -12,15 +12,25 @@
 //!   checks and the same messages, and the same library code computes the
 //!   table or the fit. Nothing is shelled out.
 //!
+//! * [`read_arrow`] reads a table through chain-io's reader (the checksum
+//!   verified as the CLI's stages verify it) and hands its record batches
+//!   to Python through the Arrow C stream interface: polars takes the
+//!   buffers without a copy.
+//!
 //! Every error is a `ChainError` whose message is the line the CLI prints
 //! (`TOOL: error: …`); a panic becomes one too, never a crash of Python.
 
+use std::ffi::CStr;
 use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use arrow_array::ffi_stream::FFI_ArrowArrayStream;
+use arrow_array::{RecordBatch, RecordBatchIterator};
 
 use clap::{Parser, Subcommand};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
+use pyo3::types::PyCapsule;
 
 // The binaries' subcommand modules. Each binary uses all of its own; here
 // some helpers (help texts of `many`, …) go unused.
@@ -326,6 +336,81 @@ fn fit(py: Python<'_>, args: Vec<String>) -> PyResult<(bool, Vec<String>)> {
     })
 }
 
+/// A table's record batches, given once to an Arrow consumer through the
+/// Arrow PyCapsule interface (`__arrow_c_stream__`: polars, pyarrow).
+#[pyclass(module = "chain_toolkit._native")]
+struct ArrowStream {
+    schema: arrow_schema::SchemaRef,
+    batches: Option<Vec<RecordBatch>>,
+}
+
+#[pymethods]
+impl ArrowStream {
+    /// The batches as a C stream in a capsule; the buffers move to the
+    /// consumer (a second call is an error: they are gone).
+    #[pyo3(signature = (requested_schema=None))]
+    fn __arrow_c_stream__<'py>(
+        &mut self,
+        py: Python<'py>,
+        requested_schema: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyCapsule>> {
+        // The schema is the file's; a consumer asking for another casts.
+        let _ = requested_schema;
+        let batches = self.batches.take().ok_or_else(|| {
+            ChainError::new_err("chain-toolkit: error: this Arrow stream was consumed already")
+        })?;
+        let reader = RecordBatchIterator::new(batches.into_iter().map(Ok), self.schema.clone());
+        let stream = FFI_ArrowArrayStream::new(Box::new(reader));
+        const NAME: &CStr = c"arrow_array_stream";
+        PyCapsule::new_with_value(py, stream, NAME)
+    }
+}
+
+/// Reads the Parquet table at `path` through chain-io's reader, every
+/// column, the checksum (`chain.checksum`) verified when the file has one.
+#[pyfunction]
+fn read_arrow(py: Python<'_>, path: String) -> PyResult<ArrowStream> {
+    const TOOL: &str = "chain-toolkit";
+    guarded(py, TOOL, move || {
+        let err = |e: chain_io::Error| error_line(TOOL, &e);
+        let reader = chain_io::TableReader::open(&path).map_err(err)?;
+        let file_schema = reader.schema().clone();
+        let names: Vec<String> = reader
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
+        let columns: Vec<&str> = names.iter().map(String::as_str).collect();
+        let batches = reader
+            .batches(&columns, 1 << 20)
+            .map_err(err)?
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(err)?;
+        // The batches' schema; the file's for a table without rows.
+        let schema = batches.first().map_or(file_schema, RecordBatch::schema);
+        Ok(ArrowStream {
+            schema,
+            batches: Some(batches),
+        })
+    })
+}
+
+/// Starts chain-io's signal watcher now (an output opened in `folder` and
+/// dropped), so that the Python layer can put back the handlers Python
+/// had (SIGINT's KeyboardInterrupt) once, at import: the watcher, started
+/// by a stage's first output, would otherwise end the process on Ctrl-C
+/// after removing its temporaries, as the CLI does.
+#[pyfunction]
+fn start_signal_watcher(py: Python<'_>, folder: String) -> PyResult<()> {
+    const TOOL: &str = "chain-toolkit";
+    guarded(py, TOOL, move || {
+        let target = chain_io::OutputTarget::File(std::path::Path::new(&folder).join("signals"));
+        drop(target.open().map_err(|e| error_line(TOOL, &e))?);
+        Ok(())
+    })
+}
+
 /// The version of the toolkit's crates compiled in.
 #[pyfunction]
 fn version() -> &'static str {
@@ -339,6 +424,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
+    m.add_function(wrap_pyfunction!(read_arrow, m)?)?;
+    m.add_function(wrap_pyfunction!(start_signal_watcher, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
+    m.add_class::<ArrowStream>()?;
     Ok(())
 }

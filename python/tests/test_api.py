@@ -6,7 +6,7 @@ import polars as pl
 import pytest
 
 import chain_toolkit as ct
-from conftest import MEMBERS, PRESET, T_END_US
+from conftest import MEMBERS, PRESET, T_END_US, cli
 
 
 def test_run_record_is_typed(py_run):
@@ -117,3 +117,44 @@ def test_output_keeps_the_table(py_run, tmp_path):
     t = ct.analyze.vmax(py_run, output=out)
     assert out.is_file() and t.path == str(out)
     assert ct.read(out).df.equals(t.df)
+
+
+def test_read_verifies_the_checksum(cli_files, tmp_path):
+    # The CLI's vmax table with one value changed and its metadata (the
+    # checksum included) kept: the reader refuses it, as the CLI's would.
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(cli_files["vmax"])
+    v = table.column("vmax_mm_per_us").to_pylist()
+    v[3] *= 2
+    changed = table.set_column(table.schema.get_field_index("vmax_mm_per_us"),
+                               "vmax_mm_per_us", pa.array(v))
+    bad = tmp_path / "changed.parquet"
+    pq.write_table(changed.replace_schema_metadata(table.schema.metadata), bad)
+    done = cli("chain-fit", "erfc", bad, "-o", tmp_path / "fit.json", check=False)
+    assert done.returncode == 1
+    with pytest.raises(ct.ChainError, match="chain-toolkit: error: .*chain.checksum"):
+        ct.read(bad)
+    with pytest.raises(ct.ChainError) as e:
+        ct.fit.erfc(bad)
+    assert str(e.value) == done.stderr.strip()
+
+
+def test_ctrl_c_stays_keyboard_interrupt(tmp_path):
+    # In a fresh interpreter: a run (which would start chain-io's signal
+    # watcher), then SIGINT to itself: KeyboardInterrupt, not the end.
+    import subprocess
+    import sys
+
+    code = (
+        "import os, signal, time\n"
+        "import chain_toolkit as ct\n"
+        "ct.run('preset:steel-n38-dw-19', t_end_us=100)\n"
+        "try:\n"
+        "    os.kill(os.getpid(), signal.SIGINT); time.sleep(2); print('ignored')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('KeyboardInterrupt')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert (done.returncode, done.stdout.strip()) == (0, "KeyboardInterrupt"), done.stderr
