@@ -106,10 +106,11 @@ VENV ?= target/venv-py
 python:
 	@[ -x $(VENV)/bin/python ] || python3 -m venv $(VENV)
 	@$(VENV)/bin/python -c 'import maturin' 2>/dev/null || $(VENV)/bin/pip install --quiet 'maturin>=1.7,<2'
+	@rm -rf target/python-wheel
 	CARGO_TARGET_DIR=$(CURDIR)/target $(VENV)/bin/maturin build --release --quiet \
-	    -m python/Cargo.toml -i $(VENV)/bin/python -o target/wheels
-	@$(VENV)/bin/pip install --quiet --no-deps --force-reinstall target/wheels/chain_toolkit-*.whl
-	@$(VENV)/bin/pip install --quiet target/wheels/chain_toolkit-*.whl
+	    -m python/Cargo.toml -i $(VENV)/bin/python -o target/python-wheel
+	@$(VENV)/bin/pip install --quiet --no-deps --force-reinstall target/python-wheel/chain_toolkit-*.whl
+	@$(VENV)/bin/pip install --quiet target/python-wheel/chain_toolkit-*.whl
 	@echo "python: chain_toolkit installed in $(VENV); try:"
 	@echo "  $(VENV)/bin/python -c 'import chain_toolkit as ct; df, rec = ct.run(\"preset:steel-n38-dw-19\", t_end_us=2000); print(df.shape, rec.dt_us)'"
 

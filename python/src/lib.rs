@@ -11,7 +11,6 @@
 //!   option means exactly what it means on the command line, with the same
 //!   checks and the same messages, and the same library code computes the
 //!   table or the fit. Nothing is shelled out.
-//!
 //! * [`read_arrow`] reads a table through chain-io's reader (the checksum
 //!   verified as the CLI's stages verify it) and hands its record batches
 //!   to Python through the Arrow C stream interface: polars takes the
