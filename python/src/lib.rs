@@ -410,6 +410,15 @@ fn start_signal_watcher(py: Python<'_>, folder: String) -> PyResult<()> {
     })
 }
 
+/// Panics inside [`guarded`], as a bug in a stage would: the test that a
+/// panic reaches Python as a `ChainError`, not as a crash.
+#[pyfunction]
+fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
+    guarded(py, "chain-toolkit", || -> PyResult<()> {
+        panic!("a panic on purpose")
+    })
+}
+
 /// The version of the toolkit's crates compiled in.
 #[pyfunction]
 fn version() -> &'static str {
@@ -425,6 +434,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_function(wrap_pyfunction!(read_arrow, m)?)?;
     m.add_function(wrap_pyfunction!(start_signal_watcher, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_class::<ArrowStream>()?;
     Ok(())

@@ -158,3 +158,12 @@ def test_ctrl_c_stays_keyboard_interrupt(tmp_path):
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert (done.returncode, done.stdout.strip()) == (0, "KeyboardInterrupt"), done.stderr
+
+
+def test_a_panic_is_a_chain_error():
+    from chain_toolkit import _native
+
+    with pytest.raises(ct.ChainError, match="internal error .*a panic on purpose"):
+        _native._panic_for_tests()
+    # The interpreter goes on, and so does the library.
+    assert ct.run(PRESET, t_end_us=100).run.grain_count == 38
