@@ -19,15 +19,17 @@ def options(kwargs: Dict[str, Any]) -> List[str]:
         flag = "--" + name.replace("_", "-")
         if value is None or value is False:
             continue
+        # `--name=value`: a value that starts with `-` (a negative time)
+        # stays the option's value.
         if value is True:
             argv.append(flag)
         elif name == "where":
             for v in [value] if isinstance(value, str) else value:
-                argv += [flag, str(v)]
+                argv.append(f"{flag}={v}")
         elif isinstance(value, (list, tuple)):
-            argv += [flag, ",".join(_text(v) for v in value)]
+            argv.append(f"{flag}={','.join(_text(v) for v in value)}")
         else:
-            argv += [flag, _text(value)]
+            argv.append(f"{flag}={_text(value)}")
     return argv
 
 

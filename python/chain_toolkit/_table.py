@@ -31,10 +31,6 @@ from .records import FitResult, RunRecord, Stage
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-# The keys whose values are JSON (docs/data-contract.md, docs/fit.md).
-_JSON_KEYS = ("chain.run", "chain.stages", "chain.analyze.result", "chain.fit.inputs")
-
-
 class Table:
     """A table of the toolkit with its provenance.
 

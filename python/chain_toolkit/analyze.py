@@ -21,7 +21,7 @@ as well.
 from __future__ import annotations
 
 import os
-import shutil
+from pathlib import Path
 from typing import Any, Dict, Optional
 
 from . import _native
@@ -60,12 +60,13 @@ def run(
     name = name.replace("_", "-")
     with scratch() as folder:
         path = source_path(source, folder, "input.parquet", record)
-        out = folder / "table.parquet"
-        _native.analyze([name, path, "-o", os.fspath(out), *_options(options)])
-        table = read_into_memory(out)
+        # The output given is the CLI's -o (refused when it is the input,
+        # written atomically); without one, a file in the scratch folder.
+        out = os.fspath(output) if output is not None else os.fspath(folder / "table.parquet")
+        _native.analyze([name, path, "-o", out, *_options(options)])
+        table = read_into_memory(Path(out))
         if output is not None:
-            shutil.move(os.fspath(out), os.fspath(output))
-            table.path = os.fspath(output)
+            table.path = out
     return table
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
+from pathlib import Path
 import warnings as _warnings
 from typing import Any, Optional, Union
 
@@ -49,7 +49,9 @@ def run(
             source_path(s, folder, f"input-{i}.parquet", record) for i, s in enumerate(sources)
         ]
         table_out = len(paths) > 1 or options.get("group_by") or options.get("sweep") or model == "collect"
-        out = folder / ("fit.parquet" if table_out else "fit.json")
+        # The output given is the CLI's -o (refused when it is an input,
+        # written atomically); without one, a file in the scratch folder.
+        out = Path(output) if output is not None else folder / ("fit.parquet" if table_out else "fit.json")
         converged, notices = _native.fit([model, *paths, "-o", os.fspath(out), *_options(options)])
         for n in notices:
             _warnings.warn(f"chain-fit: warning: {n}", stacklevel=3)
@@ -60,10 +62,8 @@ def run(
         else:
             with open(out, encoding="utf-8") as f:
                 result = FitResult.from_dict(json.load(f))
-        if output is not None:
-            shutil.move(os.fspath(out), os.fspath(output))
-            if isinstance(result, Table):
-                result.path = os.fspath(output)
+        if output is not None and isinstance(result, Table):
+            result.path = os.fspath(out)
     return result
 
 

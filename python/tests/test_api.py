@@ -167,3 +167,22 @@ def test_a_panic_is_a_chain_error():
         _native._panic_for_tests()
     # The interpreter goes on, and so does the library.
     assert ct.run(PRESET, t_end_us=100).run.grain_count == 38
+
+
+def test_output_that_is_the_input_is_refused_as_by_the_cli(cli_files, tmp_path):
+    traj = tmp_path / "traj.parquet"
+    traj.write_bytes(cli_files["traj"].read_bytes())
+    done = cli("chain-analyze", "vmax", traj, "-o", traj, check=False)
+    assert done.returncode == 1
+    with pytest.raises(ct.ChainError) as e:
+        ct.analyze.vmax(traj, output=traj)
+    assert str(e.value) == done.stderr.strip()
+    assert traj.read_bytes() == cli_files["traj"].read_bytes()
+
+
+def test_negative_values_reach_the_option(cli_files):
+    done = cli("chain-analyze", "contacts", cli_files["traj"], "-o", "/dev/null", "--from-us", "-5", check=False)
+    with pytest.raises(ct.ChainError) as e:
+        ct.analyze.contacts(cli_files["traj"], from_us=-5.0)
+    assert done.returncode == 1 and "-5.0" in done.stderr
+    assert str(e.value) == done.stderr.strip()
