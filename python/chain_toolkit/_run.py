@@ -34,6 +34,7 @@ def run(
     dt_us: Union[float, str, None] = None,
     seed: Optional[int] = None,
     perturbation: Optional[float] = None,
+    steel_clock: bool = False,
     only_members: Union[int, Tuple[int, int], None] = None,
     kernel: str = "fastest",
     exact: bool = False,
@@ -51,8 +52,10 @@ def run(
     (``chain-sim presets`` lists them) or a dict in the config's JSON form.
     The keyword arguments are chain-sim run's options (``members`` is
     ``--members``, ``t_end_us`` ``--t-end-us``, ``exact=True`` ``--exact``,
-    ``only_members=5`` or ``(8, 15)`` ``--only-member(s)``, ...), with the
-    same meaning, checks and messages.
+    ``only_members=5`` or ``(8, 15)`` ``--only-member(s)``,
+    ``steel_clock=True`` ``--steel-clock``, ...), with the same meaning,
+    checks and messages. (Checkpoints and ``chain-sim resume`` are the
+    CLI's.)
 
     Without ``output`` the trajectory is read into memory (a polars
     DataFrame, ``.df``) and nothing stays on disk; a run whose trajectory
@@ -83,6 +86,7 @@ def run(
         members=members,
         seed=seed,
         perturbation=_float(perturbation),
+        steel_clock=steel_clock,
         only_members=only_members,
     )
     with scratch() as folder:

@@ -100,9 +100,9 @@ type RunResult = (String, Vec<String>, String);
 /// (JSON), the warnings and the summary line.
 #[pyfunction]
 #[pyo3(signature = (config, output, *, t_end_us=None, sample_every_us=None, dt_us=None,
-                    members=None, seed=None, perturbation=None, kernel="fastest",
-                    strict=false, energy_tolerance=None, only_members=None,
-                    threads=None, allow_large=false))]
+                    members=None, seed=None, perturbation=None, steel_clock=false,
+                    kernel="fastest", strict=false, energy_tolerance=None,
+                    only_members=None, threads=None, allow_large=false))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
@@ -114,6 +114,7 @@ fn run(
     members: Option<i64>,
     seed: Option<u64>,
     perturbation: Option<f64>,
+    steel_clock: bool,
     kernel: &str,
     strict: bool,
     energy_tolerance: Option<f64>,
@@ -154,6 +155,7 @@ fn run(
             seed,
             perturbation,
         };
+        let overrides = on_steel_clock(&config, overrides, steel_clock).map_err(err)?;
         let loaded = chain_sim::load_config(&config, &overrides).map_err(err)?;
         let options = chain_sim::RunOptions {
             strict,
@@ -182,11 +184,33 @@ fn run(
     })
 }
 
+/// `--steel-clock`: the run length and sample interval, given on the
+/// steel clock, on the config's own (`chain_sim::steel_clock`, as
+/// `chain-sim run` does); the overrides unchanged without it.
+fn on_steel_clock(
+    config: &str,
+    mut overrides: chain_sim::Overrides,
+    steel_clock: bool,
+) -> Result<chain_sim::Overrides, chain_sim::SimError> {
+    if !steel_clock {
+        return Ok(overrides);
+    }
+    let (Some(t), Some(every)) = (overrides.t_end_us, overrides.sample_every_us) else {
+        return Err(chain_sim::SimError::Usage(
+            "steel_clock=True needs t_end_us and sample_every_us (on the steel clock)".into(),
+        ));
+    };
+    let (t, every) = chain_sim::steel_clock::on_steel_clock(config, &overrides, t, every)?;
+    (overrides.t_end_us, overrides.sample_every_us) = (Some(t), Some(every));
+    Ok(overrides)
+}
+
 /// The rows and uncompressed bytes of the trajectory `config` (with the
 /// overrides) would write, from the plan alone: nothing is integrated.
 #[pyfunction]
 #[pyo3(signature = (config, *, t_end_us=None, sample_every_us=None, dt_us=None,
-                    members=None, seed=None, perturbation=None, only_members=None))]
+                    members=None, seed=None, perturbation=None, steel_clock=false,
+                    only_members=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan(
     py: Python<'_>,
@@ -197,6 +221,7 @@ fn plan(
     members: Option<i64>,
     seed: Option<u64>,
     perturbation: Option<f64>,
+    steel_clock: bool,
     only_members: Option<(u32, u32)>,
 ) -> PyResult<(u64, u64)> {
     const TOOL: &str = "chain-sim";
@@ -210,6 +235,7 @@ fn plan(
             seed,
             perturbation,
         };
+        let overrides = on_steel_clock(&config, overrides, steel_clock).map_err(err)?;
         let loaded = chain_sim::load_config(&config, &overrides).map_err(err)?;
         chain_sim::cost::refuse_past_memory(
             &loaded.config,

@@ -96,3 +96,15 @@ def test_analysis_error_is_the_cli_line(cli_files):
     with pytest.raises(ct.ChainError) as e:
         ct.analyze.spectrum(cli_files["traj"], grain=99)
     assert str(e.value) == done.stderr.strip()
+
+
+def test_steel_clock_run_is_the_cli_file(tmp_path):
+    cli_out, py_out = tmp_path / "cli.parquet", tmp_path / "py.parquet"
+    args = ["--steel-clock", "--t-end-us", 2000, "--sample-every-us", 10]
+    cli("chain-sim", "run", "preset:homogeneous-n38-teflon", *args, "-q", "-o", cli_out)
+    t = ct.run("preset:homogeneous-n38-teflon", steel_clock=True, t_end_us=2000,
+               sample_every_us=10, output=py_out)
+    assert py_out.read_bytes() == cli_out.read_bytes()
+    assert t.run.summary.samples == 201 and t.run.raw["clock"]["factor"] != 1.0
+    with pytest.raises(ct.ChainError, match="steel_clock=True needs t_end_us and sample_every_us"):
+        ct.run("preset:homogeneous-n38-teflon", steel_clock=True, t_end_us=2000)
