@@ -20,6 +20,7 @@ as well.
 """
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 from typing import Any, Dict, Optional
@@ -42,6 +43,7 @@ __all__ = [
     "walls",
     "ergodicity",
     "ensemble",
+    "summary",
     "many",
     "run",
 ]
@@ -97,6 +99,28 @@ ergodicity = _analysis("ergodicity", "the energy metric of Thirumalai and Mounta
 ensemble = _analysis("ensemble", "a per-member table reduced to mean, std and sem over the members at every key.")
 
 
+def summary(
+    source: Any,
+    *,
+    output: Optional[PathLike] = None,
+    record: Optional[RunRecord] = None,
+    **options: Any,
+) -> Dict[str, Any]:
+    """``chain-analyze summary``: the headline numbers of energy,
+    fluctuation (``tau_us=``), contacts and impulse over a range (the last
+    10 % by default) in one pass, as the JSON object the CLI prints (a dict;
+    docs/analyses.md describes every field).
+
+    >>> ct.analyze.summary(traj)["kappa_final"]      # doctest: +SKIP
+    """
+    with scratch() as folder:
+        path = source_path(source, folder, "input.parquet", record)
+        out = os.fspath(output) if output is not None else os.fspath(folder / "summary.json")
+        _native.analyze(["summary", path, "-o", out, *_options(options)])
+        with open(out, encoding="utf-8") as f:
+            return json.load(f)
+
+
 def many(source: Any, *, record: Optional[RunRecord] = None, **options: Any) -> Dict[str, Table]:
     """``chain-analyze many``: several analyses over one read of the
     trajectory. ``vmax=True, fluctuation=True, fluctuation_tau_us=50``
@@ -106,7 +130,10 @@ def many(source: Any, *, record: Optional[RunRecord] = None, **options: Any) -> 
     >>> tables = ct.analyze.many(traj, vmax=True, energy=True)  # doctest: +SKIP
     >>> tables["vmax"].df.height
     """
-    names = {n for n, v in options.items() if v is True and n in __all__ and n not in ("many", "run")}
+    names = {
+        n for n, v in options.items()
+        if v is True and n in __all__ and n not in ("many", "run", "summary")
+    }
     with scratch() as folder:
         path = source_path(source, folder, "input.parquet", record)
         outs = {n: folder / f"{n}.parquet" for n in names}

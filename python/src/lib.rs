@@ -260,8 +260,7 @@ fn plan(
     })
 }
 
-/// chain-analyze's subcommands, as its `main.rs` lists them (`summary`,
-/// which prints to stdout, is left out).
+/// chain-analyze's subcommands, as its `main.rs` lists them.
 #[derive(Parser)]
 #[command(name = "chain-analyze")]
 struct AnalyzeCli {
@@ -280,6 +279,7 @@ enum AnalyzeCommand {
     Forces(analyze_cmd::forces::Args),
     Impulse(analyze_cmd::impulse::Args),
     Spectrum(analyze_cmd::spectrum::Args),
+    Summary(analyze_cmd::summary::Args),
     Ensemble(analyze_cmd::ensemble::Args),
     Walls(analyze_cmd::walls::Args),
     Ergodicity(analyze_cmd::ergodicity::Args),
@@ -306,6 +306,7 @@ fn analyze(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
             AnalyzeCommand::Forces(a) => single(a),
             AnalyzeCommand::Impulse(a) => single(a),
             AnalyzeCommand::Spectrum(a) => single(a),
+            AnalyzeCommand::Summary(a) => analyze_cmd::summary::run(a),
             AnalyzeCommand::Ensemble(a) => analyze_cmd::ensemble::run(a),
             AnalyzeCommand::Walls(a) => single(a),
             AnalyzeCommand::Ergodicity(a) => single(a),

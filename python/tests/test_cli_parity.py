@@ -108,3 +108,10 @@ def test_steel_clock_run_is_the_cli_file(tmp_path):
     assert t.run.summary.samples == 201 and t.run.raw["clock"]["factor"] != 1.0
     with pytest.raises(ct.ChainError, match="steel_clock=True needs t_end_us and sample_every_us"):
         ct.run("preset:homogeneous-n38-teflon", steel_clock=True, t_end_us=2000)
+
+
+def test_summary_matches_cli(cli_files, tmp_path):
+    out = tmp_path / "summary.json"
+    cli("chain-analyze", "summary", cli_files["traj"], "-o", out, "--tau-us", 50, "--last-fraction", 0.5)
+    got = ct.analyze.summary(cli_files["traj"], tau_us=50.0, last_fraction=0.5)
+    assert got == json.loads(out.read_text())
