@@ -98,10 +98,11 @@ $(BINARIES):
 
 # The Python package chain_toolkit (python/: PyO3, abi3, built by maturin)
 # installed into the virtual environment VENV, created when missing. The
-# extension builds into target/ with the repository's release profile, so
-# the workspace crates `make build` compiled are reused where their
-# features agree. `pip install ./python` builds the same package into any
-# environment.
+# extension builds into target/ with the repository's release profile; it
+# shares no artifacts with `make build` (its dependencies' features differ,
+# arrow's `ffi` among them), so a cold build compiles arrow, parquet and
+# the workspace crates again (7 min on 2 cores). `pip install ./python`
+# builds the same package into any environment.
 VENV ?= target/venv-py
 python:
 	@[ -x $(VENV)/bin/python ] || python3 -m venv $(VENV)
