@@ -18,11 +18,13 @@ from . import _signals, analyze, fit
 from ._native import ChainError
 from ._native import version as _version
 from ._run import run
-from ._table import Table, read
+from ._table import Summary, Table, read
 from .records import FitResult, RunRecord, Stage
 
 __version__ = _version()
 
 _signals.start_watcher_keeping_python_handlers()
 
-__all__ = ["run", "read", "analyze", "fit", "Table", "RunRecord", "FitResult", "Stage", "ChainError"]
+__all__ = [
+    "run", "read", "analyze", "fit", "Table", "Summary", "RunRecord", "FitResult", "Stage", "ChainError",
+]

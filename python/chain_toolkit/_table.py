@@ -137,12 +137,14 @@ def footer(path: PathLike) -> Dict[str, str]:
     return {k: v for k, v in meta.items() if k != "ARROW:schema"}
 
 
-def read(path: PathLike, *, lazy: bool = False) -> Union[Table, FitResult]:
+def read(path: PathLike, *, lazy: bool = False) -> Union[Table, FitResult, "Summary"]:
     """Reads any file of the toolkit with its provenance parsed.
 
     A Parquet file (trajectory, analysis table, sweep or collect table)
-    gives a :class:`Table`; a fit result (JSON, ``chain-fit/2``) a
-    :class:`~chain_toolkit.records.FitResult`. ``lazy=True`` leaves a
+    gives a :class:`Table`, decoded by chain-io with its checksum verified
+    (a damaged or changed file is a ChainError); a fit result (JSON,
+    ``chain-fit/2``) a :class:`~chain_toolkit.records.FitResult`; a
+    ``chain-analyze summary`` JSON a :class:`Summary` (a dict). ``lazy=True`` leaves a
     Parquet file unread until ``.df`` (``.lazy()`` scans it).
 
     >>> traj = ct.read("traj.parquet")                # doctest: +SKIP
@@ -163,9 +165,28 @@ def read(path: PathLike, *, lazy: bool = False) -> Union[Table, FitResult]:
             doc = json.load(f)
     except (ValueError, UnicodeDecodeError) as e:
         raise ChainError(f"chain-toolkit: error: {p}: neither Parquet nor JSON ({e})") from None
-    if not isinstance(doc, dict) or not str(doc.get("schema", "")).startswith("chain-fit/"):
-        raise ChainError(f"chain-toolkit: error: {p}: JSON, but not a fit result (schema chain-fit/N)")
-    return FitResult.from_dict(doc)
+    if isinstance(doc, dict) and str(doc.get("schema", "")).startswith("chain-fit/"):
+        return FitResult.from_dict(doc)
+    if isinstance(doc, dict) and "chain.run" in doc and "chain.stages" in doc:
+        # chain-analyze summary's JSON: the dict, its provenance typed.
+        return Summary(doc)
+    raise ChainError(
+        f"chain-toolkit: error: {p}: JSON, but neither a fit result (schema chain-fit/N) "
+        "nor a summary (chain.run, chain.stages)"
+    )
+
+
+class Summary(dict):
+    """``chain-analyze summary``'s JSON: the dict as the CLI writes it, with
+    ``run`` (the run record, typed) and ``stages``."""
+
+    @property
+    def run(self) -> RunRecord:
+        return RunRecord.from_dict(self["chain.run"])
+
+    @property
+    def stages(self) -> List[Stage]:
+        return [Stage.from_dict(s) for s in self["chain.stages"]]
 
 
 @contextmanager

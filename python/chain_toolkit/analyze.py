@@ -27,7 +27,7 @@ from typing import Any, Dict, Optional
 
 from . import _native
 from ._stage import options as _options
-from ._table import PathLike, Table, read_into_memory, scratch, source_path
+from ._table import PathLike, Summary, Table, read_into_memory, scratch, source_path
 from .records import RunRecord
 
 __all__ = [
@@ -118,7 +118,7 @@ def summary(
         out = os.fspath(output) if output is not None else os.fspath(folder / "summary.json")
         _native.analyze(["summary", path, "-o", out, *_options(options)])
         with open(out, encoding="utf-8") as f:
-            return json.load(f)
+            return Summary(json.load(f))
 
 
 def many(source: Any, *, record: Optional[RunRecord] = None, **options: Any) -> Dict[str, Table]:

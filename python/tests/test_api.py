@@ -41,7 +41,7 @@ def test_read_every_kind_of_file(cli_files):
 def test_read_refuses_what_is_not_ours(tmp_path):
     p = tmp_path / "x.json"
     p.write_text('{"a": 1}')
-    with pytest.raises(ct.ChainError, match="not a fit result"):
+    with pytest.raises(ct.ChainError, match="neither a fit result"):
         ct.read(p)
     with pytest.raises(ct.ChainError, match="no such file"):
         ct.read(tmp_path / "missing.parquet")

@@ -115,3 +115,5 @@ def test_summary_matches_cli(cli_files, tmp_path):
     cli("chain-analyze", "summary", cli_files["traj"], "-o", out, "--tau-us", 50, "--last-fraction", 0.5)
     got = ct.analyze.summary(cli_files["traj"], tau_us=50.0, last_fraction=0.5)
     assert got == json.loads(out.read_text())
+    read = ct.read(out)
+    assert read == got and read.run.grain_count == 38 and read.stages[-1].stage == "summary"
