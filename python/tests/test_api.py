@@ -186,3 +186,15 @@ def test_negative_values_reach_the_option(cli_files):
         ct.analyze.contacts(cli_files["traj"], from_us=-5.0)
     assert done.returncode == 1 and "-5.0" in done.stderr
     assert str(e.value) == done.stderr.strip()
+
+
+def test_the_readme_example_runs(capsys):
+    # The README's Python section, its code block run as it stands.
+    from conftest import REPO
+
+    text = (REPO / "README.md").read_text()
+    section = text.split("\n## Python\n", 1)[1].split("\n## ", 1)[0]
+    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    exec(compile(code, "README.md (Python)", "exec"), {})
+    dt, members, sigma = capsys.readouterr().out.split()
+    assert int(members) == 8 and float(dt) > 0 and math.isfinite(float(sigma))
