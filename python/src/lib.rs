@@ -154,6 +154,8 @@ fn run(
             members,
             seed,
             perturbation,
+            // `--set POINTER=VALUE`: a dict config carries its fields.
+            set: Vec::new(),
         };
         let overrides = on_steel_clock(&config, overrides, steel_clock).map_err(err)?;
         let loaded = chain_sim::load_config(&config, &overrides).map_err(err)?;
@@ -234,6 +236,8 @@ fn plan(
             members,
             seed,
             perturbation,
+            // `--set POINTER=VALUE`: a dict config carries its fields.
+            set: Vec::new(),
         };
         let overrides = on_steel_clock(&config, overrides, steel_clock).map_err(err)?;
         let loaded = chain_sim::load_config(&config, &overrides).map_err(err)?;
