@@ -244,10 +244,14 @@ $(foreach d,$(DW),$(eval $(call ens-rule,dw$(d),$(call traj-dw,$(d)),steel-n38-d
 $(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),homogeneous-n38-$(m),--fluctuation-tau-us $$$$(pipelines/lib/steel-time.sh homogeneous-n38-$(m) 100))))
 
 # N sweeps: one analysis each, so the trajectory flows through a pipe.
+# --allow-large: the N = 320 ensembles of 32 members are 1.0·10⁹ rows,
+# ≈ 17.4 GB, past chain-sim's 16 GiB refusal; chain-analyze spools its
+# stdin to a temporary file (a Parquet footer is at the end), so such a
+# stage holds that much disk while it runs.
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-dw19-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
+	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-dw19-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --allow-large -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
 $(FOUT)/fig5/fluct-steel-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-steel-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
+	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-steel-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --allow-large -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
 
 # Per-member tables reduced over the members (mean, std, sem at every key).
 $(FOUT)/fig3/mean/%.parquet: $(FOUT)/fig3/%.parquet $(ANALYZE)
