@@ -28,6 +28,14 @@ fn frames(path: &str) -> Frames {
     out
 }
 
+/// `chain-sim run preset:PRESET --t-end-us T -q -o OUT`, which must succeed.
+fn run_preset(preset: &str, t_end: &str, out: &str) {
+    let system = format!("preset:{preset}");
+    Tool::Sim
+        .run(&["run", &system, "--t-end-us", t_end, "-q", "-o", out])
+        .ok();
+}
+
 #[test]
 fn a_continued_run_is_the_run_made_in_one_go_bit_for_bit() {
     let dir = WorkDir::new();
@@ -104,17 +112,7 @@ fn a_continued_run_is_the_run_made_in_one_go_bit_for_bit() {
 fn bad_continuations_are_one_line_and_write_nothing() {
     let dir = WorkDir::new();
     let short = dir.str("short.parquet");
-    Tool::Sim
-        .run(&[
-            "run",
-            "preset:steel-n38-dw-19",
-            "--t-end-us",
-            "500",
-            "-q",
-            "-o",
-            &short,
-        ])
-        .ok();
+    run_preset("steel-n38-dw-19", "500", &short);
     let (out, none) = (dir.str("out.parquet"), dir.str("none.parquet"));
     let cases: [(Vec<&str>, &[&str]); 4] = [
         (
@@ -215,41 +213,11 @@ fn a_run_from_a_files_state_goes_on_as_the_file_did_bit_for_bit() {
 fn bad_initial_states_are_one_line_and_write_nothing() {
     let dir = WorkDir::new();
     let a = dir.str("a.parquet");
-    Tool::Sim
-        .run(&[
-            "run",
-            "preset:steel-n38-dw-19",
-            "--t-end-us",
-            "500",
-            "-q",
-            "-o",
-            &a,
-        ])
-        .ok();
+    run_preset("steel-n38-dw-19", "500", &a);
     let short = dir.str("short.parquet");
-    Tool::Sim
-        .run(&[
-            "run",
-            "preset:sweep-steel-n010",
-            "--t-end-us",
-            "100",
-            "-q",
-            "-o",
-            &short,
-        ])
-        .ok();
+    run_preset("sweep-steel-n010", "100", &short);
     let teflon = dir.str("teflon.parquet");
-    Tool::Sim
-        .run(&[
-            "run",
-            "preset:homogeneous-n38-teflon",
-            "--t-end-us",
-            "100",
-            "-q",
-            "-o",
-            &teflon,
-        ])
-        .ok();
+    run_preset("homogeneous-n38-teflon", "100", &teflon);
     let thermal = r#""thermal": {"kinetic_energy_mg_mm2_per_us2": 1e-3, "seed": 1},"#;
     let cases: [(String, &str, &[&str]); 7] = [
         (

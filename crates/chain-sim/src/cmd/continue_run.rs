@@ -1,4 +1,3 @@
-use chain_io::OutputTarget;
 use chain_sim::{RunOptions, SimError, continuation};
 
 /// Continue a finished run to a later end, into a new trajectory.
@@ -47,12 +46,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<(), SimError> {
     chain_io::guard::check(Some(&args.input), [&args.output])?;
-    let target = OutputTarget::parse(&args.output);
-    if target == OutputTarget::Stdout && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
-        return Err(SimError::Usage(
-            "-o -: stdout is a terminal; pipe it into the next stage or give a file name".into(),
-        ));
-    }
+    let target = super::trajectory_target(&args.output)?;
     let options = RunOptions {
         strict: args.strict,
         energy_tolerance: args.energy_tolerance,

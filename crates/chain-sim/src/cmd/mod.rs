@@ -30,3 +30,17 @@ pub fn positive(text: &str) -> Result<f64, String> {
         )),
     }
 }
+
+/// The trajectory's output, `-` for stdout: refused when stdout is a
+/// terminal (Parquet is no text).
+pub fn trajectory_target(output: &str) -> Result<chain_io::OutputTarget, SimError> {
+    let target = chain_io::OutputTarget::parse(output);
+    if target == chain_io::OutputTarget::Stdout
+        && std::io::IsTerminal::is_terminal(&std::io::stdout())
+    {
+        return Err(SimError::Usage(
+            "-o -: stdout is a terminal; pipe it into the next stage or give a file name".into(),
+        ));
+    }
+    Ok(target)
+}

@@ -1,4 +1,3 @@
-use chain_io::OutputTarget;
 use chain_sim::engine::kernel::KernelRequest;
 use chain_sim::{Overrides, RunOptions, SimError, load_config, run as simulate};
 
@@ -231,12 +230,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         (overrides.t_end_us, overrides.sample_every_us) = (Some(t), Some(every));
     }
     let loaded = load_config(&args.config, &overrides)?;
-    let target = OutputTarget::parse(&args.output);
-    if target == OutputTarget::Stdout && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
-        return Err(SimError::Usage(
-            "-o -: stdout is a terminal; pipe it into the next stage or give a file name".into(),
-        ));
-    }
+    let target = super::trajectory_target(&args.output)?;
     let options = RunOptions {
         strict: args.strict,
         energy_tolerance: args.energy_tolerance,
