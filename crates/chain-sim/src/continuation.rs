@@ -214,11 +214,11 @@ fn state_at(record: &RunRecord, last: Last) -> Result<SimulationState, String> {
             last.xv.len()
         ));
     }
+    // Every member's value where the file has the column, else none.
     let column = |pick: fn(&chain_io::FrameScalars) -> Option<f64>| -> Vec<f64> {
-        let values: Vec<Option<f64>> = last.scalars.iter().map(pick).collect();
-        values
+        last.scalars
             .iter()
-            .copied()
+            .map(pick)
             .collect::<Option<Vec<f64>>>()
             .unwrap_or_default()
     };
