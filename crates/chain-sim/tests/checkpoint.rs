@@ -302,7 +302,25 @@ fn a_resume_removes_only_the_files_its_run_wrote() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    wait_for(&folder.join("state-000001.f64"), None);
+    // A checkpoint every 100 samples comes every fraction of a
+    // millisecond here: one state file may come and go between two looks
+    // (any will do), and the run may finish first; either ends the wait.
+    let saved = || {
+        std::fs::read_dir(&folder).is_ok_and(|entries| {
+            entries.flatten().any(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                name.starts_with("state-") && name.ends_with(".f64")
+            })
+        })
+    };
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !(saved() || dir.path("t.parquet").exists()) {
+        assert!(
+            Instant::now() < deadline,
+            "no checkpoint and no output after 30 s"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
     let _ = child.kill();
     let _ = child.wait();
     if dir.path("t.parquet").exists() {
