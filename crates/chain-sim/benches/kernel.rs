@@ -1,14 +1,15 @@
 //! `cargo bench -p chain-sim --bench kernel`: ns per grain-step of the
 //! integration kernel alone (no output), for the two benchmark systems.
 //!
-//! `cargo bench -p chain-sim --bench kernel -- general P GAMMA STEPS`: the
-//! general engine alone on the system of [`general_json`] instead (what
+//! `cargo bench -p chain-sim --bench kernel -- general P GAMMA STEPS
+//! [KERNEL]`: the general engine alone on the system of [`general_json`]
+//! instead, with KERNEL `fastest` (the default), `exact` or `avx2` (what
 //! `make bench-sim` runs beside the C loop).
 use std::time::Instant;
 
 use chain_sim::engine::cpu::Cpu;
-use chain_sim::engine::kernel::Kernel as EngineKernel;
-use chain_sim::engine::{self, EngineId, EngineKind};
+use chain_sim::engine::kernel::KernelRequest;
+use chain_sim::engine::{self, EngineKind, Needs};
 use chain_sim::integrator::ensemble::EnsembleState;
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
 use chain_sim::{Chain, Plan, RunConfig};
@@ -63,16 +64,18 @@ fn general_json(p: f64, gamma: f64) -> String {
 }
 
 /// `steps` steps of the general engine on [`general_json`] after 20 000
-/// steps of warm-up, in blocks of 1000 (the time step: the config's auto).
-fn general(p: f64, gamma: f64, steps: u64) {
+/// steps of warm-up, in blocks of 1000 (the time step: the config's auto),
+/// with the kernel `request` resolves to for it (a run's own choice for
+/// `fastest`).
+fn general(p: f64, gamma: f64, steps: u64, request: KernelRequest) {
     let config = RunConfig::from_json(&general_json(p, gamma), "bench").unwrap();
     let chain = Chain::from_config(&config, "bench").unwrap();
     let plan = Plan::from_config(&config, &chain, "bench").unwrap();
     let physics = chain.physics();
-    let id = EngineId {
-        kind: EngineKind::General,
-        kernel: EngineKernel::Exact,
-    };
+    let id = engine::select(&Needs::of(&physics, 1), request, &Cpu::this())
+        .expect("the general engine runs it")
+        .id;
+    assert_eq!(id.kind, EngineKind::General);
     let n = physics.len();
     let mut e = engine::build(id, &physics, &vec![0.0; n], std::slice::from_ref(&chain.v0));
     e.advance(plan.dt_us, 20_000);
@@ -88,7 +91,8 @@ fn general(p: f64, gamma: f64, steps: u64) {
     // The energy dissipated and the kinetic energy left, as the C loop
     // prints them (W, K), to check that both integrate the same chain.
     println!(
-        "general engine, p = {p}, gamma = {gamma}: {ns:.3} ns per grain-step, {done} steps of dt = {:e} µs (W = {:.6e}; K = {:.6e})",
+        "general engine, p = {p}, gamma = {gamma}, kernel {}: {ns:.3} ns per grain-step, {done} steps of dt = {:e} µs (W = {:.6e}; K = {:.6e})",
+        id.kernel.name(),
         plan.dt_us,
         e.dissipated(0),
         e.energy(0).kinetic_mg_mm2_per_us2
@@ -101,8 +105,14 @@ fn main() {
         .filter(|a| a != "--bench")
         .collect();
     if args.first().map(String::as_str) == Some("general") {
-        let arg = |i: usize| -> f64 { args[i].parse().expect("general P GAMMA STEPS") };
-        general(arg(1), arg(2), arg(3) as u64);
+        let arg = |i: usize| -> f64 { args[i].parse().expect("general P GAMMA STEPS [KERNEL]") };
+        let request = match args.get(4).map(String::as_str) {
+            None | Some("fastest") => KernelRequest::Fastest,
+            Some("exact") => KernelRequest::Exact,
+            Some("avx2") => KernelRequest::Avx2,
+            Some(other) => panic!("general P GAMMA STEPS [KERNEL]: no kernel {other}"),
+        };
+        general(arg(1), arg(2), arg(3) as u64, request);
         return;
     }
     for (label, n, all) in [

@@ -39,11 +39,16 @@ struct Collision {
 /// into the right one from the touching position, stepped by t_c/`per`
 /// until it is back at x = 0 (the crossing interpolated linearly).
 fn wall_collision(p: f64, k: f64, m: f64, v: f64, per: f64) -> Collision {
+    wall_collision_on(GENERAL, p, k, m, v, per)
+}
+
+/// [`wall_collision`] on the engine `id`.
+fn wall_collision_on(id: EngineId, p: f64, k: f64, m: f64, v: f64, per: f64) -> Collision {
     let chain = Chain::with_laws(vec![m], vec![law(p, k); 2]);
     // A wall is infinitely heavy: the reduced mass is the grain's.
     let t_c = power_law::contact_time(p, m, k, v);
     let dt = t_c / per;
-    let mut e = engine::build(GENERAL, &chain, &[0.0], &[vec![v]]);
+    let mut e = engine::build(id, &chain, &[0.0], &[vec![v]]);
     let e0 = e.energy(0).total_mg_mm2_per_us2;
     let (mut x, mut vel) = ([0.0], [0.0]);
     let (mut x_prev, mut v_prev, mut t) = (0.0, v, 0.0);
@@ -132,6 +137,43 @@ fn a_grain_on_a_power_law_wall_lasts_t_c_and_leaves_at_its_entry_speed() {
             );
         }
     }
+}
+
+/// An exponent without a closed form of its own (p = 2.4: `powf` on the
+/// exact kernel, the series of four at a time on the avx2 one) lasts t_c
+/// and leaves at its entry speed on both kernels, as the other exponents
+/// do, and the two kernels' durations agree to 1e-12 (their forces differ
+/// by at most 6·10⁻¹⁵ of the force at these overlaps; measured: 4e-16).
+#[test]
+fn a_real_exponent_lasts_t_c_on_both_kernels_of_the_general_engine() {
+    let (m, v, p, k) = (7.0, 1e-4, 2.4, 3.0e3);
+    let exact = wall_collision(p, k, m, v, 2000.0);
+    let mut kernels = vec![(Kernel::Exact, exact.duration)];
+    if Kernel::Avx2
+        .unavailable(&chain_sim::engine::cpu::Cpu::this())
+        .is_none()
+    {
+        let id = EngineId {
+            kind: EngineKind::General,
+            kernel: Kernel::Avx2,
+        };
+        let coarse = wall_collision_on(id, p, k, m, v, 2000.0);
+        let fine = wall_collision_on(id, p, k, m, v, 4000.0);
+        let order = coarse.duration_error / fine.duration_error;
+        assert!(coarse.duration_error.abs() < (1.0f64 / 2000.0).powi(2));
+        assert!((3.9..4.1).contains(&order), "halving dt: {order}");
+        assert!(coarse.exit_speed_error.abs() < 1e-9);
+        assert!(coarse.energy_error < 1e-6);
+        let apart = coarse.duration / exact.duration - 1.0;
+        eprintln!("p = 2.4: avx2 against exact durations {apart:+.1e}");
+        assert!(apart.abs() < 1e-12, "{apart:e}");
+        kernels.push((Kernel::Avx2, coarse.duration));
+    } else {
+        eprintln!("avx2 skipped: this CPU lacks AVX2 or FMA");
+    }
+    assert!(exact.duration_error.abs() < (1.0f64 / 2000.0).powi(2));
+    assert!(exact.exit_speed_error.abs() < 1e-9);
+    eprintln!("{kernels:?}");
 }
 
 /// A linear spring (p = 1) lasts π √(μ/k) whatever the speed: at 1e-5
@@ -275,7 +317,7 @@ fn a_power_law_config_runs_on_the_general_engine_with_its_own_t_c() {
     };
     let cfg = config(&json(r#", "exponent": 2.5, "stiffness": 1e4"#));
     let mut sim = Simulation::with_kernel(&cfg, "test", KernelRequest::Fastest).unwrap();
-    assert_eq!(sim.selection().id, GENERAL);
+    assert_eq!(sim.selection().id, GENERAL, "p = 5/2 has a form: exact");
     assert!(sim.selection().reason.contains("power-law contacts"));
     let physics = sim.chain.physics();
     // The stiffest contact at 1e-4 mm/µs: grain–grain (μ = m/2) here.
@@ -328,7 +370,7 @@ fn an_interface_takes_the_left_segments_law() {
         physics.law(4).stiffness,
         2.5 * chain.contact(4).a_mg_per_sqrt_mm_per_us2
     );
-    assert_eq!(sim.selection().id, GENERAL);
+    assert_eq!(sim.selection().id, GENERAL, "p = 5/2 has a form: exact");
 }
 
 /// `"contacts"` sets the law of single contacts and ranges over the
@@ -361,7 +403,7 @@ fn contacts_override_single_contacts_and_ranges() {
     }
     // wall, 1, interface, 3, wall: five records (1 and 3 cannot merge).
     assert_eq!(sim.chain.contacts.len(), 5);
-    assert_eq!(sim.selection().id, GENERAL);
+    assert_eq!(sim.selection().id, GENERAL, "p = 5/2 has a form: exact");
     let same = config(&json(
         r#"[{"from": 1, "to": 3, "exponent": 1.5, "stiffness": 7.0}]"#,
         steel,

@@ -12,8 +12,10 @@ The kernels pick their instructions at run time (nothing is built for one CPU):
 FMA; `avx512` needs AVX-512F. `--kernel fastest` (the default of `chain-sim
 run`) takes the last of these the CPU has, for every engine that has it (so
 that an ensemble's members are bit-identical to their single runs): the table.
-`variant` is what `chain.run.kernel` records; ns is the documented cost per
-(member-)grain-step a plan prices.
+The general engine has `exact`, and `avx2` for an exponent p without a closed
+form of δ^p (not 1, 3/2, 2, 5/2 or an integer up to 16), where `exact` calls
+`powf`. `variant` is what `chain.run.kernel` records; ns is the documented
+cost per (member-)grain-step a plan prices.
 
 Examples:
   chain-sim kernels")]
@@ -48,17 +50,26 @@ pub fn run(_args: Args) -> Result<(), SimError> {
         };
     }
     out += &format!(
-        "{:<8} {:<16} {:<8} {:<11} {:>4}\n",
+        "{:<8} {:<18} {:<8} {:<11} {:>4}\n",
         "engine", "runs", "kernel", "variant", "ns"
     );
-    let power = Needs {
-        law: ContactLaw::PowerLaw,
+    let power = |law| Needs {
+        law,
         ..Needs::hertz(1)
     };
     for (kind, needs, what) in [
         (EngineKind::Single, Needs::hertz(1), "1 member, Hertz"),
         (EngineKind::Lanes, Needs::hertz(8), "members, Hertz"),
-        (EngineKind::General, power, "any, power laws"),
+        (
+            EngineKind::General,
+            power(ContactLaw::PowerLaw),
+            "any, p with a form",
+        ),
+        (
+            EngineKind::General,
+            power(ContactLaw::RealPowerLaw),
+            "any, other p",
+        ),
     ] {
         let s = engine::select(&needs, KernelRequest::Fastest, &cpu).map_err(|problem| {
             SimError::Run {
@@ -67,14 +78,15 @@ pub fn run(_args: Args) -> Result<(), SimError> {
             }
         })?;
         debug_assert_eq!(s.id.kind, kind);
-        // The general engine is scalar, built without target features.
-        let variant = if kind == EngineKind::General {
+        // The general engine is scalar, built without target features,
+        // but for the avx2 kernel's powers.
+        let variant = if kind == EngineKind::General && s.id.kernel == Kernel::Exact {
             "exact"
         } else {
             s.id.kernel.variant(&cpu)
         };
         out += &format!(
-            "{:<8} {:<16} {:<8} {:<11} {:>4.1}\n",
+            "{:<8} {:<18} {:<8} {:<11} {:>4.1}\n",
             kind.name(),
             what,
             s.id.kernel.name(),

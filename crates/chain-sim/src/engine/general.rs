@@ -1,6 +1,7 @@
 //! The general engine: any number of members, any contact law F = k δ^p
 //! per contact ([`chain_physics::power_law`]), plain scalar velocity
-//! Verlet with the `exact` kernel only.
+//! Verlet with the `exact` kernel, and the `avx2` kernel for exponents
+//! without a closed form of δ^p.
 //!
 //! Each member keeps its own arrays, laid out as [`crate::integrator::state`]
 //! lays out one chain without the padding: slot 0 the left wall, 1..=N
@@ -16,7 +17,12 @@
 //! damping), and each run's loop is compiled for the form of δ^p its p
 //! takes (`Power`): δ for p = 1, δ·√δ for 3/2, δ·δ for 2, δ·(δ·√δ)
 //! for 5/2, `powi` for another integer up to 16 and `powf` otherwise;
-//! the sqrt forms have no branch, so that their loops vectorise. p = 1
+//! the sqrt forms have no branch, so that their loops vectorise. With the
+//! `avx2` kernel (offered only for a chain with such an exponent,
+//! [`super::ContactLaw::RealPowerLaw`]) the `powf` exponents take
+//! `integrator::avx2_pow` instead: exp(p ln δ) from series, four contacts
+//! at once, within (8 + 2|p ln δ|)·2⁻⁵³ of δ^p (6·10⁻¹⁵ at a chain's
+//! overlaps), bit-identical on every CPU with AVX2 and FMA. p = 1
 //! and every `powf` exponent give the bits `k · δ.powf(p)` gave; p = 2
 //! differs from it where `powf` is not correctly rounded (now and then,
 //! in the last bit); 3/2, 5/2 and `powi` are within a few ulps of it (two
@@ -179,12 +185,27 @@ pub struct GeneralEngine {
     /// The step the members are at.
     step: u64,
     members: Vec<Member>,
+    /// `exact` (`powf` for an exponent without a form of its own) or
+    /// `avx2` (those exponents' powers four at a time, `avx2_pow`).
+    kernel: Kernel,
 }
 
 impl GeneralEngine {
     /// The members at displacements `x0` (N) with velocities `v0s[slot]`
-    /// (N each), the walls where `physics` puts them.
-    pub fn new(physics: &chain_physics::Chain, x0: &[f64], v0s: &[Vec<f64>]) -> GeneralEngine {
+    /// (N each), the walls where `physics` puts them, stepped with
+    /// `kernel` (`exact`, or `avx2` where the CPU has AVX2 and FMA; any
+    /// other kernel, or `avx2` elsewhere, runs the exact arithmetic).
+    pub fn new(
+        kernel: Kernel,
+        physics: &chain_physics::Chain,
+        x0: &[f64],
+        v0s: &[Vec<f64>],
+    ) -> GeneralEngine {
+        let kernel = if kernel == Kernel::Avx2 && crate::engine::cpu::has_avx2_fma() {
+            Kernel::Avx2
+        } else {
+            Kernel::Exact
+        };
         let n = physics.len();
         assert_eq!(x0.len(), n, "N initial displacements");
         let [wall_left, wall_right] = physics.wall_x();
@@ -259,6 +280,7 @@ impl GeneralEngine {
             runs: runs(
                 &laws.iter().map(|l| l.exponent).collect::<Vec<_>>(),
                 &damping,
+                kernel == Kernel::Avx2,
             ),
             inv_m,
             full: Vec::new(),
@@ -275,6 +297,7 @@ impl GeneralEngine {
             step: 0,
             members,
             gravity: physics.gravity(),
+            kernel,
         }
     }
 
@@ -512,19 +535,25 @@ enum Power {
     Integer(i32),
     /// Any other p: `powf`.
     Real(f64),
+    /// Any other p with the `avx2` kernel: four contacts' powers at once
+    /// from series (`avx2_pow`), within its bound of `powf`.
+    Avx2Real(f64),
 }
 
 impl Power {
     /// The largest integer p taken by `powi` rather than `powf`.
     const MAX_INTEGER: f64 = 16.0;
 
-    fn of(p: f64) -> Power {
+    /// The form of δ^p; `avx2` where the `avx2` kernel runs on a CPU
+    /// with AVX2 and FMA.
+    fn of(p: f64, avx2: bool) -> Power {
         match p {
             1.0 => Power::One,
             1.5 => Power::ThreeHalves,
             2.0 => Power::Two,
             2.5 => Power::FiveHalves,
             _ if p.fract() == 0.0 && p > 0.0 && p <= Self::MAX_INTEGER => Power::Integer(p as i32),
+            _ if avx2 => Power::Avx2Real(p),
             _ => Power::Real(p),
         }
     }
@@ -589,6 +618,12 @@ impl Form for Real {
     }
 }
 
+/// Whether δ^p takes `powf` on the exact kernel (and the AVX2 series on
+/// the avx2 one): p has no closed form of its own.
+pub fn takes_powf(p: f64) -> bool {
+    matches!(Power::of(p, false), Power::Real(_))
+}
+
 /// `$body` with `$form` bound to the [`Form`] of `$power`: one copy of
 /// the body per form.
 macro_rules! with_form {
@@ -618,6 +653,7 @@ macro_rules! with_form {
                 let $form = Real(p);
                 $body
             }
+            Power::Avx2Real(_) => unreachable!("elastic_run takes the AVX2 powers"),
         }
     };
 }
@@ -672,11 +708,12 @@ struct Run {
     damping: Option<Damping>,
 }
 
-/// The runs of contacts 0..=N (`damping` empty when conservative).
-fn runs(exponent: &[f64], damping: &[Option<Damping>]) -> Vec<Run> {
+/// The runs of contacts 0..=N (`damping` empty when conservative), with
+/// the AVX2 powers where `avx2`.
+fn runs(exponent: &[f64], damping: &[Option<Damping>], avx2: bool) -> Vec<Run> {
     let mut runs: Vec<Run> = Vec::new();
     for (k, p) in exponent.iter().enumerate() {
-        let (power, damping) = (Power::of(*p), damping.get(k).copied().flatten());
+        let (power, damping) = (Power::of(*p, avx2), damping.get(k).copied().flatten());
         match runs.last_mut() {
             Some(r) if r.power == power && r.damping == damping => r.end = k + 1,
             _ => runs.push(Run {
@@ -707,6 +744,24 @@ fn forces_run<F: Form>(form: F, x: &[f64], k: &[f64], f: &mut [f64], floor: f64)
     for i in 0..n {
         f[i] = form.force(k[i], overlap(x0[i], x1[i], floor));
     }
+}
+
+/// f_k = k_k δ_k^p over one run in `power`'s form: [`forces_run`], or
+/// the AVX2 powers four at a time.
+#[inline(always)]
+fn elastic_run(power: Power, x: &[f64], k: &[f64], f: &mut [f64], floor: f64) {
+    if let Power::Avx2Real(p) = power {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Power::Avx2Real` is chosen only where the CPU has AVX2
+        // and FMA (`GeneralEngine::new`).
+        unsafe {
+            crate::integrator::avx2_pow::forces(p, x, k, f, floor)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        unreachable!("AVX2 powers on x86-64 only ({p})");
+        return;
+    }
+    with_form!(power, |form| forces_run(form, x, k, f, floor));
 }
 
 /// e_k = k_k δ_k^p and f_k the whole force at the rates of `rates` (the
@@ -781,7 +836,7 @@ impl Member {
         for r in runs {
             let (x, k) = (&self.x[r.start..=r.end], &stiffness[r.start..r.end]);
             let f = &mut self.f[r.start + 1..=r.end];
-            with_form!(r.power, |form| forces_run(form, x, k, f, self.floor));
+            elastic_run(r.power, x, k, f, self.floor);
         }
     }
 
@@ -794,6 +849,14 @@ impl Member {
             let k = &stiffness[r.start..r.end];
             let e = &mut self.e[r.start + 1..=r.end];
             let f = &mut self.f[r.start + 1..=r.end];
+            if let Power::Avx2Real(_) = r.power {
+                // The elastic forces four at a time, then the whole ones
+                // from them as `predicted_forces_run` forms them.
+                elastic_run(r.power, x, k, e, self.floor);
+                let mut unused = 0.0;
+                current_forces_run(r.damping, (x, rates), (e, f), self.floor, &mut unused);
+                continue;
+            }
             with_form!(r.power, |form| predicted_forces_run(
                 form,
                 r.damping,
@@ -815,7 +878,7 @@ impl Member {
             for r in runs {
                 let (x, k) = (&self.x[r.start..=r.end], &stiffness[r.start..r.end]);
                 let e = &mut self.e[r.start + 1..=r.end];
-                with_form!(r.power, |form| forces_run(form, x, k, e, self.floor));
+                elastic_run(r.power, x, k, e, self.floor);
             }
         }
         let mut power = 0.0;
@@ -910,7 +973,7 @@ impl Engine for GeneralEngine {
     fn id(&self) -> EngineId {
         EngineId {
             kind: EngineKind::General,
-            kernel: Kernel::Exact,
+            kernel: self.kernel,
         }
     }
 
@@ -1019,8 +1082,12 @@ impl Engine for GeneralEngine {
     }
 
     fn variant(&self) -> &'static str {
-        // Plain IEEE arithmetic (no fused multiply-add), correctly rounded
-        // square roots, `powi` and `powf`: no target-feature build.
-        "exact"
+        // Exact: plain IEEE arithmetic (no fused multiply-add), correctly
+        // rounded square roots, `powi` and `powf`, no target-feature
+        // build. AVX2: the same, but the powers `powf` would take.
+        match self.kernel {
+            Kernel::Avx2 => "avx2",
+            _ => "exact",
+        }
     }
 }

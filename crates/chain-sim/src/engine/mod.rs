@@ -9,7 +9,7 @@
 //! |---|---|---|---|
 //! | `single` | one member | one chain in padded lanes | [`single`] (over `integrator::velocity_verlet`) |
 //! | `lanes` | any number of members | one member per SIMD lane, 8 per group | [`lanes`] (over `integrator::ensemble`) |
-//! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar, `exact` only | [`general`] |
+//! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar but for the `avx2` kernel's powers | [`general`] |
 //!
 //! Each engine declares the physics it integrates ([`EngineKind::supports`])
 //! and the documented speed of each of its kernels
@@ -170,8 +170,9 @@ impl EngineKind {
             ));
         }
         match (self, needs.law) {
-            (_, ContactLaw::Hertz) | (EngineKind::General, ContactLaw::PowerLaw) => {}
-            (_, ContactLaw::PowerLaw) => {
+            (_, ContactLaw::Hertz)
+            | (EngineKind::General, ContactLaw::PowerLaw | ContactLaw::RealPowerLaw) => {}
+            (_, ContactLaw::PowerLaw | ContactLaw::RealPowerLaw) => {
                 return Err("integrates Hertz contacts (p = 3/2) only".into());
             }
         }
@@ -184,10 +185,13 @@ impl EngineKind {
         }
     }
 
-    /// The kernels this engine is built with.
-    pub fn kernels(self) -> &'static [Kernel] {
-        match self {
-            EngineKind::General => &[Kernel::Exact],
+    /// The kernels this engine is built with for `law`: the general
+    /// engine's avx2 kernel differs from its exact one only in the powers
+    /// without a closed form, so it offers it for those alone.
+    pub fn kernels(self, law: ContactLaw) -> &'static [Kernel] {
+        match (self, law) {
+            (EngineKind::General, ContactLaw::RealPowerLaw) => &[Kernel::Exact, Kernel::Avx2],
+            (EngineKind::General, _) => &[Kernel::Exact],
             _ => &Kernel::ALL,
         }
     }
@@ -266,15 +270,23 @@ impl EngineId {
 pub enum ContactLaw {
     /// F = (5/2) a δ^{3/2} on every contact ([`chain_physics::hertz`]).
     Hertz,
-    /// F = k δ^p with some p ≠ 3/2 ([`chain_physics::power_law`]).
+    /// F = k δ^p with some p ≠ 3/2 ([`chain_physics::power_law`]), each
+    /// p one with a closed form of δ^p (1, 3/2, 2, 5/2, an integer up to
+    /// 16: [`general`]).
     PowerLaw,
+    /// A power law where some p has no closed form (2.4, say): δ^p is
+    /// `powf` on the exact kernel, four at a time on the avx2 one.
+    RealPowerLaw,
 }
 
 impl ContactLaw {
-    /// The law of `physics`: power law when some contact has p ≠ 3/2.
+    /// The law of `physics`: power law when some contact has p ≠ 3/2,
+    /// a real one when some p has no closed form.
     pub fn of(physics: &chain_physics::Chain) -> ContactLaw {
         if physics.is_hertz() {
             ContactLaw::Hertz
+        } else if (0..=physics.len()).any(|k| general::takes_powf(physics.law(k).exponent)) {
+            ContactLaw::RealPowerLaw
         } else {
             ContactLaw::PowerLaw
         }
@@ -284,7 +296,7 @@ impl ContactLaw {
     pub fn describe(self) -> &'static str {
         match self {
             ContactLaw::Hertz => "Hertz contacts",
-            ContactLaw::PowerLaw => "power-law contacts",
+            ContactLaw::PowerLaw | ContactLaw::RealPowerLaw => "power-law contacts",
         }
     }
 }
@@ -339,7 +351,7 @@ pub struct Selection {
 ///
 /// An engine that lacks the kernel asked for is priced with its own
 /// fastest one when the request is `fastest` (the general engine has
-/// `exact` only), and is named in the error when no engine runs `needs`
+/// `exact`, and `avx2` for the powers without a closed form), and is named in the error when no engine runs `needs`
 /// with a kernel asked for by name; it is not named in the reason of an
 /// engine that runs, so a Hertz run's reason is the same as before the
 /// general engine.
@@ -353,11 +365,11 @@ pub fn select(needs: &Needs, request: KernelRequest, cpu: &Cpu) -> Result<Select
             refusals.push(format!("{} {why}", kind.name()));
             continue;
         }
-        let kernel = if kind.kernels().contains(&kernel) {
+        let kernel = if kind.kernels(needs.law).contains(&kernel) {
             kernel
         } else if request == KernelRequest::Fastest
             && let Some(own) = kind
-                .kernels()
+                .kernels(needs.law)
                 .iter()
                 .copied()
                 .rfind(|k| k.unavailable(cpu).is_none())
@@ -383,7 +395,7 @@ pub fn select(needs: &Needs, request: KernelRequest, cpu: &Cpu) -> Result<Select
         kernel_why
     } else {
         format!(
-            "the {} engine's only kernel (the fastest here is {})",
+            "the {} engine's fastest kernel here (it has no {})",
             id.kind.name(),
             kernel.name()
         )
@@ -425,7 +437,7 @@ pub fn build(
     match id.kind {
         EngineKind::Single => Box::new(single::SingleEngine::new(id.kernel, physics, x0, &v0s[0])),
         EngineKind::Lanes => Box::new(lanes::LanesEngine::new(id.kernel, physics, x0, v0s)),
-        EngineKind::General => Box::new(general::GeneralEngine::new(physics, x0, v0s)),
+        EngineKind::General => Box::new(general::GeneralEngine::new(id.kernel, physics, x0, v0s)),
     }
 }
 
@@ -476,16 +488,29 @@ mod tests {
     fn power_laws_take_the_general_engine_and_hertz_never_does() {
         let power = Needs {
             members: 3,
-            law: ContactLaw::PowerLaw,
+            law: ContactLaw::RealPowerLaw,
             beyond: None,
         };
-        for cpu in [AVX512, Cpu::portable()] {
+        let forms = Needs {
+            law: ContactLaw::PowerLaw,
+            ..power.clone()
+        };
+        let s = select(&forms, KernelRequest::Fastest, &AVX512).unwrap();
+        assert_eq!(s.id.kernel, Kernel::Exact);
+        assert!(
+            s.reason.contains(
+                "kernel exact: the general engine's fastest kernel here (it has no avx512)"
+            ),
+            "{}",
+            s.reason
+        );
+        for (cpu, kernel) in [(AVX512, Kernel::Avx2), (Cpu::portable(), Kernel::Exact)] {
             let s = select(&power, KernelRequest::Fastest, &cpu).unwrap();
             assert_eq!(
                 s.id,
                 EngineId {
                     kind: EngineKind::General,
-                    kernel: Kernel::Exact
+                    kernel
                 }
             );
             assert!(
@@ -498,8 +523,11 @@ mod tests {
         }
         let s = select(&power, KernelRequest::Fastest, &AVX512).unwrap();
         assert!(
+            s.reason.contains(
+                "kernel avx2: the general engine's fastest kernel here (it has no avx512)"
+            ),
+            "{}",
             s.reason
-                .contains("the general engine's only kernel (the fastest here is avx512)")
         );
         let refused = select(&power, KernelRequest::Avx512, &AVX512).unwrap_err();
         assert!(

@@ -10,6 +10,7 @@
 //! | velocity Verlet | [`velocity_verlet`] | 2 | symplectic, time-reversible; the paper's scheme |
 
 mod avx2;
+pub(crate) mod avx2_pow;
 mod avx512;
 pub mod ensemble;
 pub mod state;
