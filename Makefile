@@ -6,6 +6,7 @@
 #   make trajectory   one paper preset (N = 38 steel, rubber walls) to Parquet
 #   make install      the four tools into $(PREFIX)/bin (PREFIX=~/.local by default)
 #   make python       the Python package chain_toolkit into the venv $(VENV) (target/venv-py)
+#   make examples     every command of docs/examples/README.md (tapered, dimer, disordered, thermal, continued, interface)
 #   make test         every test (what CI runs, through .ci/run)
 #   make bench        ns per grain-step against a C velocity-Verlet yardstick
 
@@ -36,7 +37,7 @@ LAUNCH ?=
 SRUN_FLAGS ?=
 SRUN = srun -N1 -n1 --exclusive --quiet --quit-on-interrupt --job-name=$(@F) $(SRUN_FLAGS)
 
-.PHONY: help build install python test fuzz bench bench-sim bench-analyze bench-fit trajectory clean sweep plan sweep-rules
+.PHONY: help build install python examples test fuzz bench bench-sim bench-analyze bench-fit trajectory clean sweep plan sweep-rules
 .DEFAULT_GOAL := help
 
 help:
@@ -56,6 +57,7 @@ help:
 	@echo "make ens-NAME     an ensemble of any preset, MEMBERS (32) realisations in one run, to $(OUT)/ensembles/kK/"
 	@echo "make install      the four tools into PREFIX/bin (PREFIX=~/.local; put PREFIX/bin on PATH)"
 	@echo "make python       the Python package chain_toolkit (python/) built and installed into VENV (target/venv-py)"
+	@echo "make examples     run every command of docs/examples/README.md (short runs, out/examples/)"
 	@echo "make test         run every test (release build)"
 	@echo "make fuzz         every input surface fuzzed, FUZZ_CASES (10000) cases each from FUZZ_SEED (fixed; FUZZ_SEED=random explores)"
 	@echo "make bench        chain-sim against bench/baseline.c, chain-analyze on 10^8 rows, chain-fit erfc against scipy (bench-sim, bench-analyze, bench-fit)"
@@ -116,6 +118,11 @@ python:
 	@$(VENV)/bin/pip install --quiet target/python-wheel/chain_toolkit-*.whl
 	@echo "python: chain_toolkit installed in $(VENV); try:"
 	@echo "  $(VENV)/bin/python -c 'import chain_toolkit as ct; df, rec = ct.run(\"preset:steel-n38-dw-19\", t_end_us=2000); print(df.shape, rec.dt_us)'"
+
+# The worked examples as docs/examples/README.md writes them, and what
+# they claim (tests/examples/run.sh; pyarrow from $(VENV), as CI makes it).
+examples: $(BINARIES)
+	PYTHON=$(VENV)/bin/python bash tests/examples/run.sh
 
 trajectory: $(OUT)/trajectories/steel-n38-dw-19.parquet
 	@echo "trajectory: $<  (inspect: $(BIN)/chain-sim check preset:steel-n38-dw-19)"
