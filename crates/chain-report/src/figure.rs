@@ -85,7 +85,8 @@ impl Raster {
 }
 
 /// What the sidecar JSON (and the comments in PNG and SVG) record.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Provenance {
     pub tool: String,
     pub version: String,
@@ -97,10 +98,15 @@ pub struct Provenance {
     pub args: Vec<String>,
     pub inputs: Vec<InputRecord>,
     pub outputs: Vec<String>,
+    /// The images with their hashes: in the sidecar only (empty in the
+    /// PNG and SVG comments, which cannot hold their own hash).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub images: Vec<ImageRecord>,
 }
 
 /// One input file and what it says about itself.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct InputRecord {
     pub path: String,
     /// `chain.run` → `name`, when present.
@@ -140,6 +146,7 @@ impl Provenance {
             args: std::env::args().collect(),
             inputs: Vec::new(),
             outputs: Vec::new(),
+            images: Vec::new(),
         }
     }
 
@@ -181,17 +188,10 @@ pub fn xml_comment_safe(s: &str) -> String {
 /// the sidecar) and the SHA-256 of its bytes, so that the page publishes
 /// only the images this run of chain-report wrote.
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
 pub struct ImageRecord {
     pub file: String,
     pub sha256: String,
-}
-
-/// The sidecar `STEM.json`: the provenance, then the images.
-#[derive(Serialize)]
-struct Sidecar<'a> {
-    #[serde(flatten)]
-    provenance: &'a Provenance,
-    images: Vec<ImageRecord>,
 }
 
 /// The largest figure drawn, in pixels (an RGB buffer of 192 MiB).
@@ -266,12 +266,15 @@ pub fn write_figure(fig: &impl Figure, stem: &Path, prov: &Provenance) -> Result
             .unwrap_or_default(),
         sha256: crate::sha256::sha256_hex(bytes),
     };
-    let sidecar = Sidecar {
-        provenance: &prov,
+    // The sidecar `STEM.json`: the provenance with the images. The page
+    // reads it back as a `Provenance`, which refuses a field chain-report
+    // does not write.
+    let sidecar = Provenance {
         images: vec![
             image(&written.png, &png),
             image(&written.svg, svg.as_bytes()),
         ],
+        ..prov
     };
     let json = serde_json::to_string_pretty(&sidecar).expect("provenance serialises") + "\n";
     write_atomic(&written.png, &png)?;

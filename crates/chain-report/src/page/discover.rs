@@ -6,10 +6,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use chain_fit::FitResult;
+use serde::Deserialize;
 use serde_json::Value;
 
 use crate::error::{Error, Result};
-use crate::figure::{TOOL, with_ext};
+use crate::figure::{Provenance, TOOL, with_ext};
 use crate::page::publish;
 use crate::source::{MAX_JSON_BYTES, regular_file};
 
@@ -26,7 +27,7 @@ pub struct FoundFigure {
     pub png_bytes: Vec<u8>,
     pub svg_bytes: Option<Vec<u8>>,
     /// The sidecar: title, caption, kind, inputs, images.
-    pub sidecar: Value,
+    pub sidecar: Provenance,
 }
 
 /// A fit result found under `--fits`.
@@ -79,6 +80,23 @@ fn walk_in(
     Ok(())
 }
 
+/// What tells the toolkit's JSON documents apart: a sidecar's `tool`, a
+/// fit result's `schema` (any other keys are the document's own).
+#[derive(Deserialize)]
+struct Kind {
+    tool: Option<String>,
+    schema: Option<String>,
+}
+
+impl Kind {
+    fn of(doc: &Value) -> Kind {
+        Kind::deserialize(doc).unwrap_or(Kind {
+            tool: None,
+            schema: None,
+        })
+    }
+}
+
 /// The JSON documents under `dir` (files that do not parse, or are larger
 /// than any the toolkit writes, are skipped: they are not ours).
 fn json_documents(dir: &Path) -> Result<Vec<(PathBuf, Value)>> {
@@ -128,11 +146,10 @@ pub fn natural_key(s: &str) -> Vec<(u64, String)> {
 pub fn find_figures(dir: &Path, skip: Option<&Path>) -> Result<Vec<FoundFigure>> {
     let mut out = Vec::new();
     for (f, doc) in json_documents(dir)? {
-        if skip.is_some_and(|s| f.starts_with(s))
-            || doc.get("tool").and_then(Value::as_str) != Some(TOOL)
-        {
+        if skip.is_some_and(|s| f.starts_with(s)) || Kind::of(&doc).tool.as_deref() != Some(TOOL) {
             continue;
         }
+        let sidecar = sidecar_of(&f, doc)?;
         let stem_path = f.with_extension("");
         let stem = stem_path
             .file_name()
@@ -141,7 +158,11 @@ pub fn find_figures(dir: &Path, skip: Option<&Path>) -> Result<Vec<FoundFigure>>
         let png = with_ext(&stem_path, "png");
         let svg = with_ext(&stem_path, "svg");
         let (mut png_bytes, mut svg_bytes) = (None, None);
-        for (name, sha) in listed_images(&f, &doc)? {
+        for crate::figure::ImageRecord {
+            file: name,
+            sha256: sha,
+        } in sidecar.images.clone()
+        {
             let (path, slot) = if name == format!("{stem}.png") {
                 (&png, &mut png_bytes)
             } else if name == format!("{stem}.svg") {
@@ -165,7 +186,7 @@ pub fn find_figures(dir: &Path, skip: Option<&Path>) -> Result<Vec<FoundFigure>>
             svg: svg_bytes.is_some().then_some(svg),
             png_bytes,
             svg_bytes,
-            sidecar: doc,
+            sidecar,
         });
     }
     out.sort_by_key(|f| natural_key(&f.stem));
@@ -195,26 +216,26 @@ pub fn find_figures(dir: &Path, skip: Option<&Path>) -> Result<Vec<FoundFigure>>
     Ok(out)
 }
 
-/// The images a sidecar lists: `images: [{"file": NAME, "sha256": HEX}]`.
-fn listed_images(sidecar: &Path, doc: &Value) -> Result<Vec<(String, String)>> {
-    let bad = || {
-        Error::input(
-            sidecar,
-            "expected `images`: the list of the figure's files and their sha256 \
-             (written by an older chain-report? draw the figure again)",
-        )
-    };
-    let list = doc
-        .get("images")
-        .and_then(Value::as_array)
-        .ok_or_else(bad)?;
-    list.iter()
-        .map(|i| {
-            let file = i.get("file").and_then(Value::as_str).ok_or_else(bad)?;
-            let sha = i.get("sha256").and_then(Value::as_str).ok_or_else(bad)?;
-            Ok((file.to_owned(), sha.to_owned()))
-        })
-        .collect()
+/// A chain-report sidecar read as the [`Provenance`] it was written from,
+/// with the images it lists (`images: [{"file": NAME, "sha256": HEX}]`).
+fn sidecar_of(path: &Path, doc: Value) -> Result<Provenance> {
+    let older = "expected `images`: the list of the figure's files and their sha256 \
+                 (written by an older chain-report? draw the figure again)";
+    let sidecar = Provenance::deserialize(doc).map_err(|e| {
+        let e = e.to_string();
+        if e.contains("images") {
+            Error::input(path, older)
+        } else {
+            Error::input(
+                path,
+                format!("not a chain-report sidecar: {}", chain_io::clip(&e)),
+            )
+        }
+    })?;
+    if sidecar.images.is_empty() {
+        return Err(Error::input(path, older));
+    }
+    Ok(sidecar)
 }
 
 /// An image's bytes, if they hash to what its sidecar records and hold
@@ -246,9 +267,8 @@ fn checked_image(path: &Path, sha: &str) -> Result<Vec<u8>> {
 pub fn find_fits(dir: &Path) -> Result<Vec<FoundFit>> {
     let mut out = Vec::new();
     for (path, doc) in json_documents(dir)? {
-        let is_fit = doc
-            .get("schema")
-            .and_then(Value::as_str)
+        let is_fit = Kind::of(&doc)
+            .schema
             .is_some_and(|s| s.starts_with("chain-fit/"));
         if is_fit {
             let result = FitResult::read(&path)?;

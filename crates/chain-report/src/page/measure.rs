@@ -21,7 +21,7 @@
 //! ```
 //! use chain_report::page::measure::{Check, Judgement};
 //!
-//! let check = Check::from_entry(&serde_json::json!({"check": {"value": 0.4}})).unwrap().unwrap();
+//! let check = Check::parse(&serde_json::json!({"value": 0.4})).unwrap().unwrap();
 //! assert_eq!(check.verdict(0.381, Some(0.01), None).judgement, Judgement::Agrees);
 //! let v = check.verdict(0.369, Some(0.01), None);
 //! assert_eq!(v.judgement, Judgement::Differs);
@@ -33,6 +33,7 @@ use std::path::{Path, PathBuf};
 use chain_io::numfmt::short_number;
 use chain_io::pick::{Source, ValueSpec};
 use chain_physics::equilibrium::{VIRIAL_KINETIC_FRACTION, kappa_eq};
+use serde::{Deserialize, Deserializer};
 use serde_json::Value;
 
 use crate::error::{Error, Result};
@@ -52,13 +53,129 @@ pub const CRITERION: &str = "agrees: the measured value lies within 2 combined s
     fit's classical one, labelled as such: it assumes independent residuals, which one chaotic \
     run does not have, and is optimistic.";
 
-/// The paper's values file, read.
+/// The paper's values file, read: every entry typed ([`Entry`]), so a
+/// key the format does not have is refused with the entry it is in.
 #[derive(Debug, Clone)]
 pub struct PaperValues {
     pub path: PathBuf,
     /// The paper's citation.
     pub paper: Option<String>,
-    pub entries: Vec<Value>,
+    pub entries: Vec<Entry>,
+}
+
+/// `data/paper-values.json` as written: the citation, what the file is,
+/// the entries (each read on its own, so that an error names its entry).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ValuesFile {
+    paper: Option<String>,
+    #[serde(default, rename = "about")]
+    _about: Option<String>,
+    values: Vec<Value>,
+}
+
+/// One statement of the paper (an element of `values`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Entry {
+    pub id: Option<String>,
+    #[serde(default)]
+    pub quantity: String,
+    #[serde(default)]
+    pub figure: String,
+    /// What the paper says.
+    #[serde(default)]
+    pub paper: String,
+    /// The paper's sentence.
+    #[serde(default)]
+    pub source: String,
+    pub prediction: Option<Prediction>,
+    /// How the value is checked; absent: shown.
+    pub check: Option<CheckSpec>,
+    /// Where the pipelines' measurement is.
+    #[serde(default)]
+    pub measured: MeasuredList,
+}
+
+/// What the exact scaling or a textbook argument predicts: a sentence, or
+/// one with its basis.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum Prediction {
+    Text(String),
+    Based(PredictionBasis),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PredictionBasis {
+    pub text: String,
+    pub basis: Option<String>,
+}
+
+impl Prediction {
+    /// `text (basis)`.
+    fn describe(&self) -> String {
+        match self {
+            Prediction::Text(t) => t.clone(),
+            Prediction::Based(PredictionBasis { text, basis }) => match basis {
+                Some(b) => format!("{text} ({b})"),
+                None => text.clone(),
+            },
+        }
+    }
+}
+
+/// `check` as written: `{"value": X}`, `{"exact": NAME}` or `{"range":
+/// [lo, hi]}`, optionally with `stderr` (the number's own) and a `note`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckSpec {
+    pub value: Option<f64>,
+    pub exact: Option<String>,
+    pub range: Option<Vec<f64>>,
+    pub stderr: Option<f64>,
+    pub note: Option<String>,
+}
+
+/// One measurement of a statement: a value spec (and optionally a
+/// standard-error spec) on a file under `--fits`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasuredSpec {
+    pub file: String,
+    /// A value spec, e.g. `/parameters/b/value`.
+    pub value: String,
+    pub label: Option<String>,
+    pub stderr: Option<String>,
+    /// A factor the value and its error are multiplied by.
+    pub scale: Option<f64>,
+}
+
+/// `measured`: one [`MeasuredSpec`] or a list of them.
+#[derive(Debug, Clone, Default)]
+pub struct MeasuredList(pub Vec<MeasuredSpec>);
+
+impl<'de> Deserialize<'de> for MeasuredList {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let list = match Value::deserialize(d)? {
+            Value::Null => Vec::new(),
+            Value::Array(a) => a,
+            v @ Value::Object(_) => vec![v],
+            _ => {
+                return Err(D::Error::custom(
+                    "`measured` must be an object or an array of objects",
+                ));
+            }
+        };
+        list.into_iter()
+            .map(|m| {
+                MeasuredSpec::deserialize(m).map_err(|e| D::Error::custom(format!("measured: {e}")))
+            })
+            .collect::<std::result::Result<_, _>>()
+            .map(MeasuredList)
+    }
 }
 
 impl PaperValues {
@@ -71,17 +188,50 @@ impl PaperValues {
                 format!("not valid JSON ({})", chain_io::clip(&e.to_string())),
             )
         })?;
-        let entries = doc
-            .get("values")
-            .and_then(Value::as_array)
-            .cloned()
-            .ok_or_else(|| Error::input(path, "expected an object with a `values` array"))?;
+        let file = ValuesFile::deserialize(doc).map_err(|e| {
+            Error::input(
+                path,
+                format!(
+                    "expected an object with a `values` array ({})",
+                    chain_io::clip(&e.to_string())
+                ),
+            )
+        })?;
+        let entries = file
+            .values
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let id = match v.pointer("/id") {
+                    Some(Value::String(id)) => format!("entry `{}`", chain_io::clip(id)),
+                    _ => format!("values[{i}]"),
+                };
+                Entry::deserialize(v).map_err(|e| {
+                    Error::input(path, format!("{id}: {}", entry_error(&e.to_string())))
+                })
+            })
+            .collect::<Result<Vec<Entry>>>()?;
         Ok(PaperValues {
             path: path.to_path_buf(),
-            paper: doc.get("paper").and_then(Value::as_str).map(str::to_owned),
+            paper: file.paper,
             entries,
         })
     }
+}
+
+/// A tolerance is no check: the one key of `check` refused with why.
+const NO_TOLERANCE: &str = "a tolerance is no check; a value agrees within 2 standard errors \
+    of its number, or inside a range the paper states (\"range\": [lo, hi])";
+
+/// A serde error on an entry as the page says it: a tolerance key with
+/// why there is none, anything else clipped.
+fn entry_error(e: &str) -> String {
+    for k in ["abs_tol", "rel_tol"] {
+        if e.contains(&format!("unknown field `{k}`")) {
+            return format!("check.{k}: {NO_TOLERANCE}");
+        }
+    }
+    chain_io::clip(e)
 }
 
 /// One statement of the paper beside what was measured.
@@ -259,47 +409,35 @@ pub enum Check {
 }
 
 impl Check {
-    /// The entry's `check`: `Ok(None)` when it has none (the value is
-    /// shown); an error names what is wrong with it.
-    pub fn from_entry(entry: &Value) -> std::result::Result<Option<Check>, String> {
-        let Some(check) = entry.get("check") else {
-            return Ok(None);
-        };
-        let obj = check.as_object().ok_or(
-            "check: expected an object, {\"value\": X}, {\"exact\": NAME} or {\"range\": [lo, hi]}",
-        )?;
-        for k in ["abs_tol", "rel_tol"] {
-            if obj.contains_key(k) {
-                return Err(format!(
-                    "check.{k}: a tolerance is no check; a value agrees within 2 standard errors \
-                     of its number, or inside a range the paper states (\"range\": [lo, hi])"
-                ));
+    /// A `check` object as JSON: `Ok(None)` when it names no number (the
+    /// value is shown); an error names what is wrong with it.
+    pub fn parse(check: &Value) -> std::result::Result<Option<Check>, String> {
+        let spec = CheckSpec::deserialize(check).map_err(|e| {
+            let e = entry_error(&e.to_string());
+            if e.starts_with("check.") {
+                e
+            } else {
+                format!("check: {e}")
             }
-        }
-        if let Some(key) = obj
-            .keys()
-            .find(|k| !matches!(k.as_str(), "value" | "exact" | "range" | "stderr" | "note"))
-        {
-            return Err(format!(
-                "check.{}: unknown (value, exact, range, stderr, note)",
-                chain_io::clip(key)
-            ));
-        }
-        if let Some(r) = obj.get("range") {
-            let pair = r.as_array().filter(|a| a.len() == 2);
-            let num = |i: usize| pair.and_then(|a| a[i].as_f64());
-            return match (num(0), num(1)) {
-                (Some(lo), Some(hi)) if lo <= hi => Ok(Some(Check::Range { lo, hi })),
+        })?;
+        Check::from_spec(&spec)
+    }
+
+    /// The check `spec` states: `Ok(None)` when it names no number.
+    pub fn from_spec(spec: &CheckSpec) -> std::result::Result<Option<Check>, String> {
+        if let Some(r) = &spec.range {
+            return match r[..] {
+                [lo, hi] if lo <= hi => Ok(Some(Check::Range { lo, hi })),
                 _ => Err("check.range: expected [lo, hi], two numbers with lo ≤ hi".into()),
             };
         }
-        let target = match (obj.get("value"), obj.get("exact")) {
+        let target = match (spec.value, spec.exact.as_deref()) {
             (Some(v), None) => Target::Number(
-                v.as_f64()
+                Some(v)
                     .filter(|v| v.is_finite())
                     .ok_or("check.value: expected a number")?,
             ),
-            (None, Some(Value::String(name))) => match name.as_str() {
+            (None, Some(name)) => match name {
                 "virial_kinetic_fraction" => Target::VirialKineticFraction,
                 "kappa_eq" => Target::KappaEq,
                 other => {
@@ -310,13 +448,11 @@ impl Check {
                 }
             },
             (Some(_), Some(_)) => return Err("check: give value or exact, not both".into()),
-            (None, Some(_)) => return Err("check.exact: expected a name".into()),
             (None, None) => return Ok(None),
         };
-        let stderr = match obj.get("stderr") {
+        let stderr = match spec.stderr {
             None => 0.0,
-            Some(v) => v
-                .as_f64()
+            Some(e) => Some(e)
                 .filter(|e| e.is_finite() && *e >= 0.0)
                 .ok_or("check.stderr: expected a number ≥ 0")?,
         };
@@ -398,32 +534,17 @@ pub fn measure_all(values: &PaperValues, base: &Path) -> Result<Vec<Statement>> 
         .collect()
 }
 
-fn statement(entry: &Value, base: &Path, values_path: &Path) -> Result<Statement> {
-    let get = |k: &str| {
-        entry
-            .get(k)
-            .and_then(Value::as_str)
-            .unwrap_or("")
-            .to_owned()
-    };
-    let prediction = match entry.get("prediction") {
-        Some(Value::String(s)) => s.clone(),
-        Some(Value::Object(o)) => format!(
-            "{}{}",
-            o.get("text").and_then(Value::as_str).unwrap_or(""),
-            o.get("basis")
-                .and_then(Value::as_str)
-                .map(|b| format!(" ({b})"))
-                .unwrap_or_default()
-        ),
-        _ => String::new(),
-    };
+fn statement(entry: &Entry, base: &Path, values_path: &Path) -> Result<Statement> {
     Ok(Statement {
-        quantity: get("quantity"),
-        figure: get("figure"),
-        paper: get("paper"),
-        prediction,
-        source: get("source"),
+        quantity: entry.quantity.clone(),
+        figure: entry.figure.clone(),
+        paper: entry.paper.clone(),
+        prediction: entry
+            .prediction
+            .as_ref()
+            .map(Prediction::describe)
+            .unwrap_or_default(),
+        source: entry.source.clone(),
         measured: measure(entry, base, values_path)?,
     })
 }
@@ -551,58 +672,34 @@ fn uncertainty(
     Ok((None, None))
 }
 
-fn measure(entry: &Value, base: &Path, values_path: &Path) -> Result<Vec<Measured>> {
-    let id = chain_io::clip(entry.get("id").and_then(Value::as_str).unwrap_or("?"));
-    let check = Check::from_entry(entry)
-        .map_err(|e| Error::input(values_path, format!("entry `{id}`: {e}")))?;
-    let list = match entry.get("measured") {
-        None | Some(Value::Null) => return Ok(Vec::new()),
-        Some(Value::Array(a)) => a.clone(),
-        Some(v @ Value::Object(_)) => vec![v.clone()],
-        Some(_) => {
-            return Err(Error::input(
-                values_path,
-                format!("entry `{id}`: `measured` must be an object or an array of objects"),
-            ));
-        }
+fn measure(entry: &Entry, base: &Path, values_path: &Path) -> Result<Vec<Measured>> {
+    let id = chain_io::clip(entry.id.as_deref().unwrap_or("?"));
+    let check = match &entry.check {
+        Some(spec) => Check::from_spec(spec)
+            .map_err(|e| Error::input(values_path, format!("entry `{id}`: {e}")))?,
+        None => None,
     };
     let spec = |text: &str| {
         ValueSpec::parse(text).map_err(|e| Error::input(values_path, format!("entry `{id}`: {e}")))
     };
     let mut out = Vec::new();
-    for m in list {
-        let file = m.get("file").and_then(Value::as_str).ok_or_else(|| {
-            Error::input(values_path, format!("entry `{id}`: measured.file missing"))
-        })?;
-        let value_spec = m.get("value").and_then(Value::as_str).ok_or_else(|| {
-            Error::input(
-                values_path,
-                format!(
-                    "entry `{id}`: measured.value (a value spec, e.g. /parameters/b/value) missing"
-                ),
-            )
-        })?;
-        let label = m
-            .get("label")
-            .and_then(Value::as_str)
-            .unwrap_or(file)
-            .to_owned();
-        let path = base.join(file);
+    for m in &entry.measured.0 {
+        let label = m.label.clone().unwrap_or_else(|| m.file.clone());
+        let path = base.join(&m.file);
         if !path.exists() {
             out.push(Measured {
                 label,
-                outcome: Outcome::NotBuilt(file.to_owned()),
+                outcome: Outcome::NotBuilt(m.file.clone()),
             });
             continue;
         }
         let source = open_source(&path)?;
-        let v = spec(value_spec)?.eval(&source)?;
-        let scale = m.get("scale").and_then(Value::as_f64).unwrap_or(1.0);
-        let stderr_spec = m.get("stderr").and_then(Value::as_str);
-        if let Some(s) = stderr_spec {
+        let v = spec(&m.value)?.eval(&source)?;
+        let scale = m.scale.unwrap_or(1.0);
+        if let Some(s) = &m.stderr {
             spec(s)?;
         }
-        let (e, error_kind) = uncertainty(&source, value_spec, stderr_spec)
+        let (e, error_kind) = uncertainty(&source, &m.value, m.stderr.as_deref())
             .map_err(|e| Error::input(&path, format!("entry `{id}`: measured.stderr: {e}")))?;
         let (value, stderr) = (v * scale, e.map(|e| (e * scale).abs()));
         let grains = source.run.as_ref().map(|r| r.grain_count);
@@ -629,7 +726,7 @@ mod tests {
     use serde_json::json;
 
     fn check(c: Value) -> Check {
-        Check::from_entry(&json!({ "check": c })).unwrap().unwrap()
+        Check::parse(&c).unwrap().unwrap()
     }
 
     #[test]
@@ -706,16 +803,62 @@ mod tests {
 
     #[test]
     fn no_number_is_shown_and_tolerances_are_refused() {
-        assert_eq!(Check::from_entry(&json!({})), Ok(None));
-        let e = Check::from_entry(&json!({"check": {"value": 0.15, "rel_tol": 0.33}})).unwrap_err();
+        assert_eq!(Check::parse(&json!({})), Ok(None));
+        let e = Check::parse(&json!({"value": 0.15, "rel_tol": 0.33})).unwrap_err();
         assert!(
             e.contains("rel_tol") && e.contains("2 standard errors"),
             "{e}"
         );
-        assert!(Check::from_entry(&json!({"check": {"value": 1, "abs_tol": 0.1}})).is_err());
-        assert!(Check::from_entry(&json!({"check": {"range": [2, 1]}})).is_err());
-        assert!(Check::from_entry(&json!({"check": {"exact": "pi"}})).is_err());
-        assert!(Check::from_entry(&json!({"check": {"valeu": 1}})).is_err());
+        assert!(Check::parse(&json!({"value": 1, "abs_tol": 0.1})).is_err());
+        assert!(Check::parse(&json!({"range": [2, 1]})).is_err());
+        assert!(Check::parse(&json!({"range": [1, 2, 3]})).is_err());
+        assert!(Check::parse(&json!({"exact": "pi"})).is_err());
+        assert!(Check::parse(&json!({"value": "0.4"})).is_err());
+        let e = Check::parse(&json!({"valeu": 1})).unwrap_err();
+        assert!(e.starts_with("check: unknown field `valeu`"), "{e}");
+    }
+
+    /// The values file is typed: a key it does not have is refused with
+    /// its entry, a tolerance with why, a shipped-like entry reads.
+    #[test]
+    fn unknown_keys_are_refused_by_the_type_with_their_entry() {
+        let dir = std::env::temp_dir().join(format!("measure-typed-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let read = |doc: Value| {
+            let path = dir.join("values.json");
+            std::fs::write(&path, doc.to_string()).unwrap();
+            PaperValues::read(&path).map_err(|e| e.to_string())
+        };
+        let good = json!({"id": "b", "quantity": "q", "figure": "Fig. 4", "paper": "0.4",
+            "source": "s", "prediction": {"text": "2/5", "basis": "scaling"},
+            "check": {"value": 0.4}, "measured": {"file": "f.json", "value": "/parameters/b/value"}});
+        let v = read(json!({"paper": "P", "values": [good]})).unwrap();
+        assert_eq!(v.entries[0].measured.0[0].file, "f.json");
+        assert_eq!(
+            v.entries[0].prediction.as_ref().unwrap().describe(),
+            "2/5 (scaling)"
+        );
+        let mut typo = good.clone();
+        typo["quantitiy"] = json!("q");
+        let e = read(json!({"values": [typo]})).unwrap_err();
+        assert!(e.contains("entry `b`: unknown field `quantitiy`"), "{e}");
+        let mut tolerance = good.clone();
+        tolerance["check"]["rel_tol"] = json!(0.1);
+        let e = read(json!({"values": [tolerance]})).unwrap_err();
+        assert!(
+            e.contains("entry `b`: check.rel_tol: a tolerance is no check"),
+            "{e}"
+        );
+        let mut measured = good.clone();
+        measured["measured"]["fille"] = json!("f.json");
+        let e = read(json!({"values": [measured]})).unwrap_err();
+        assert!(
+            e.contains("entry `b`: measured: unknown field `fille`"),
+            "{e}"
+        );
+        let e = read(json!({"values": [good], "extra": 1})).unwrap_err();
+        assert!(e.contains("unknown field `extra`"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     fn src(doc: Value) -> Source {

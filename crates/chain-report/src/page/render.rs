@@ -5,7 +5,6 @@
 use std::fmt::Write as _;
 
 use chain_io::numfmt::short_number;
-use serde_json::Value;
 
 use crate::figure::{TOOL, VERSION, xml_comment_safe};
 use crate::page::PageOptions;
@@ -117,7 +116,7 @@ fn head(
     let _ = writeln!(h, "<li><a href=\"#fits\">Every fit result</a></li>");
     for s in shown {
         let f = s.figure;
-        let title = f.sidecar.get("title").and_then(Value::as_str).unwrap_or("");
+        let title = f.sidecar.title.as_deref().unwrap_or("");
         let _ = writeln!(
             h,
             "<li><a href=\"#{}\">{}</a> {}</li>",
@@ -261,40 +260,32 @@ fn figures(h: &mut String, shown: &[Shown<'_>]) {
         svg,
     } in shown
     {
-        let text = |k: &str| f.sidecar.get(k).and_then(Value::as_str).unwrap_or("");
+        let p = &f.sidecar;
         let _ = writeln!(
             h,
             "<figure id=\"{0}\">\n<img src=\"{1}\" alt=\"{0}: {2}\">\n<figcaption><b>{0}</b> {2} {3}",
             esc(&f.stem),
             esc(png),
-            esc(text("title")),
-            esc(text("caption"))
+            esc(p.title.as_deref().unwrap_or("")),
+            esc(p.caption.as_deref().unwrap_or(""))
         );
         if let Some(svg) = svg {
             let _ = write!(h, " <a href=\"{}\">SVG</a>", esc(svg));
         }
-        let inputs: Vec<String> = f
-            .sidecar
-            .get("inputs")
-            .and_then(Value::as_array)
-            .map(|a| {
-                a.iter()
-                    .map(|i| {
-                        let p = i.get("path").and_then(Value::as_str).unwrap_or("?");
-                        match i.get("run_name").and_then(Value::as_str) {
-                            Some(r) => format!("{p} ({r})"),
-                            None => p.to_owned(),
-                        }
-                    })
-                    .collect()
+        let inputs: Vec<String> = p
+            .inputs
+            .iter()
+            .map(|i| match &i.run_name {
+                Some(r) => format!("{} ({r})", i.path),
+                None => i.path.clone(),
             })
-            .unwrap_or_default();
+            .collect();
         let _ = writeln!(
             h,
             "\n<details><summary>provenance</summary>{} {} {}; inputs:<br>{}</details>\n</figcaption>\n</figure>",
-            esc(text("tool")),
-            esc(text("version")),
-            esc(text("kind")),
+            esc(&p.tool),
+            esc(&p.version),
+            esc(&p.kind),
             inputs
                 .iter()
                 .map(|s| esc(s))
