@@ -147,8 +147,8 @@ c_ns() { "$out/baseline" "$@" | sed -E 's/^([0-9.]+) ns.*/\1/'; }
 echo "general engine, N = 100, every grain kicked ±v0, F = 10⁴ δ^p (ns per grain-step; $R rounds, medians):"
 printf '%-24s %10s %10s %10s %10s %8s %8s\n' system "chain-sim" "C" "kernel" "C" "C/sim" "C/kern"
 for sys in 2.5:0 2.5:0.1 1.5:0 2.4:0 2.4:0.1 2.4:0:exact 2.4:0.1:exact; do
-  IFS=: read -r p gamma kern <<<"$sys"
-  kern=${kern:-fastest}
+  IFS=: read -r p gamma kernel_name <<<"$sys"
+  kernel_name=${kernel_name:-fastest}
   damping=""
   gflag=()
   if [ "$gamma" != 0 ]; then
@@ -163,12 +163,12 @@ JSON
   for r in $(seq 1 "$R"); do
     steps=492000 # 30 ms at p = 3/2's dt, which no chain-sim run gives here
     if [ "$p" != 1.5 ]; then
-      line=$(./target/release/chain-sim run "$out/general.json" --kernel "$kern" -o "$out/general.parquet" 2>&1 | tail -1)
+      line=$(./target/release/chain-sim run "$out/general.json" --kernel "$kernel_name" -o "$out/general.parquet" 2>&1 | tail -1)
       sim=$(echo "$line" | ns_of) dt=$(echo "$line" | dt_of) steps=$(echo "$line" | steps_of)
       c=$(c_ns -p "$p" -k 1e4 "${gflag[@]}" 100 1 "$dt" "$steps")
       sims+=("$sim") cs+=("$c") ratios+=("$(echo "$c / $sim" | bc -l)")
     fi
-    line=$(kernel "$p" "$gamma" "$steps" "$kern")
+    line=$(kernel "$p" "$gamma" "$steps" "$kernel_name")
     kern=$(echo "$line" | ns_of) dt=$(echo "$line" | dt_of) steps=$(echo "$line" | sed -E 's/.* ([0-9]+) steps of.*/\1/')
     ck=$(c_ns -p "$p" -k 1e4 "${gflag[@]}" 100 1 "$dt" "$steps")
     kerns+=("$kern") cks+=("$ck") ratios_k+=("$(echo "$ck / $kern" | bc -l)")
@@ -176,7 +176,7 @@ JSON
   med() { if (( $# )); then printf '%s\n' "$@" | median; else echo "—"; fi; }
   label="p = $p"
   if [ "$gamma" != 0 ]; then label+=", γ = $gamma"; fi
-  if [ "$kern" != fastest ]; then label+=", $kern"; fi
+  if [ "$kernel_name" != fastest ]; then label+=", $kernel_name"; fi
   ratio=$(med "${ratios[@]}") ratio_k=$(med "${ratios_k[@]}")
   printf '%-24s %10s %10s %10s %10s %8s %8.2f\n' "$label" "$(med "${sims[@]}")" "$(med "${cs[@]}")" \
     "$(med "${kerns[@]}")" "$(med "${cks[@]}")" "$([ "$ratio" = — ] && echo — || printf '%.2f' "$ratio")" "$ratio_k"

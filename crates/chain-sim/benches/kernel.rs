@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use chain_sim::engine::cpu::Cpu;
 use chain_sim::engine::kernel::KernelRequest;
-use chain_sim::engine::{self, EngineKind, Needs};
+use chain_sim::engine::{self, ContactLaw, EngineKind, Needs};
 use chain_sim::integrator::ensemble::EnsembleState;
 use chain_sim::integrator::{ChainState, Integrator, Kernel, VelocityVerlet};
 use chain_sim::{Chain, Plan, RunConfig};
@@ -72,7 +72,13 @@ fn general(p: f64, gamma: f64, steps: u64, request: KernelRequest) {
     let chain = Chain::from_config(&config, "bench").unwrap();
     let plan = Plan::from_config(&config, &chain, "bench").unwrap();
     let physics = chain.physics();
-    let id = engine::select(&Needs::of(&physics, 1), request, &Cpu::this())
+    // A Hertz chain (p = 3/2) is priced for the general engine as a power
+    // law: only this bench puts it there.
+    let mut needs = Needs::of(&physics, 1);
+    if needs.law == ContactLaw::Hertz {
+        needs.law = ContactLaw::PowerLaw;
+    }
+    let id = engine::select(&needs, request, &Cpu::this())
         .expect("the general engine runs it")
         .id;
     assert_eq!(id.kind, EngineKind::General);
