@@ -35,7 +35,7 @@ use crate::error::SimError;
 use crate::materials::{self, Material};
 
 /// A parsed (not yet validated) run description.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -81,13 +81,14 @@ pub struct RunConfig {
     pub initial_state: Option<crate::initial_state::InitialStateSpec>,
     /// Prescribed motions of walls and grains ([`chain_io::drives`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[schemars(with = "Vec<crate::schema::Drive>")]
     pub drives: Vec<chain_io::DriveRecord>,
 }
 
 /// `"ensemble": {"members": K, "perturbation": ε, "seed": S}`: member 0 is
 /// the system as described, members 1..K add a seeded perturbation of
 /// kinetic energy ε × the kick energy to the initial velocities.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EnsembleSpec {
     /// K, 1 ..= `ensemble::MAX_MEMBERS`.
@@ -135,7 +136,7 @@ impl EnsembleSpec {
 
 /// `count` grains of one radius and one material (or a profile along
 /// them: [`crate::profiles`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Segment {
     pub count: i64,
@@ -220,7 +221,7 @@ impl Segment {
 }
 
 /// A Table I slug, or the constants inline.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum MaterialSpec {
     Named(String),
@@ -244,7 +245,7 @@ impl<'de> Deserialize<'de> for MaterialSpec {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InlineMaterial {
     pub youngs_gpa: f64,
@@ -252,7 +253,7 @@ pub struct InlineMaterial {
     pub density_mg_per_mm3: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Walls {
     pub left: WallSpec,
@@ -261,7 +262,7 @@ pub struct Walls {
 
 /// A wall: of a material (D_w from Eq. (2) with the end grain), with D_w
 /// given directly (the paper's contrived walls), or absent (`free`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -276,7 +277,7 @@ pub struct WallSpec {
 }
 
 /// An initial velocity: 1-based grain, + is towards the right wall.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Kick {
     pub grain: i64,

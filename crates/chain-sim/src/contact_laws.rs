@@ -21,7 +21,7 @@ use crate::error::SimError;
 use crate::numfmt::echo;
 
 /// One entry of `"contacts"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ContactOverride {
     #[serde(default, skip_serializing_if = "Option::is_none")]

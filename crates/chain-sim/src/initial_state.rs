@@ -33,7 +33,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::SimError;
 
 /// `"initial_state"` of a config.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InitialStateSpec {
     /// The trajectory.

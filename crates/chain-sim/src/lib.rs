@@ -62,6 +62,7 @@ pub mod presets;
 pub mod profiles;
 pub mod run;
 mod sample_writer;
+pub mod schema;
 pub mod segments;
 pub mod simulation;
 pub mod steel_clock;

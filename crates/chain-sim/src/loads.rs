@@ -42,10 +42,11 @@ use crate::error::SimError;
 use crate::numfmt::echo;
 
 /// `"damping"` of the config or of a wall.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DampingSpec {
     /// `viscous` or `viscoelastic`.
+    #[schemars(extend("enum" = ["viscous", "viscoelastic"]))]
     pub model: String,
     /// γ ≥ 0; exactly one of `gamma` and `restitution`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -62,7 +63,7 @@ pub struct DampingSpec {
 }
 
 /// `"precompression"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PrecompressionSpec {
     /// F0 ≥ 0, newtons.

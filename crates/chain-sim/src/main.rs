@@ -28,7 +28,8 @@ Examples:
   chain-sim continue dw19.parquet --t-end-us 40000 -o dw19-longer.parquet
   chain-sim clock preset:homogeneous-n38-teflon
   chain-sim materials
-  chain-sim kernels"
+  chain-sim kernels
+  chain-sim schema > run.schema.json"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -47,6 +48,7 @@ enum Command {
     Presets(cmd::presets::Args),
     Preset(cmd::preset::Args),
     Plan(cmd::plan::Args),
+    Schema(cmd::schema::Args),
 }
 
 fn main() -> ExitCode {
@@ -61,5 +63,6 @@ fn main() -> ExitCode {
         Command::Presets(args) => cmd::presets::run(args),
         Command::Preset(args) => cmd::preset::run(args),
         Command::Plan(args) => cmd::plan::run(args),
+        Command::Schema(args) => cmd::schema::run(args),
     })
 }

@@ -46,7 +46,7 @@ use crate::numfmt::echo;
 use crate::thermal::normal;
 
 /// `"taper"` of a segment.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TaperSpec {
     /// q > 0: R_i = R_1 q^{i−1}.
@@ -54,12 +54,14 @@ pub struct TaperSpec {
 }
 
 /// `"disorder"` of a segment.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DisorderSpec {
     /// `radius` or `mass`.
+    #[schemars(extend("enum" = ["radius", "mass"]))]
     pub of: String,
     /// `uniform`, `normal` or `lognormal`.
+    #[schemars(extend("enum" = ["uniform", "normal", "lognormal"]))]
     pub distribution: String,
     /// w, relative.
     pub width: f64,
@@ -151,7 +153,7 @@ impl DisorderSpec {
 }
 
 /// One of a segment's `"intruders"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Intruder {
     /// The grain within the segment, 1-based.

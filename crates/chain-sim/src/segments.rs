@@ -30,7 +30,7 @@ use crate::config::Segment;
 use crate::error::SimError;
 
 /// One entry of `grains`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum GrainsEntry {
     Segment(Segment),
@@ -54,11 +54,12 @@ impl GrainsEntry {
 }
 
 /// `{"repeat": R, "grains": [...]}`: the inner list written out R times.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Repeat {
     /// R, a whole number ≥ 1 (checked by [`expand`], so that 2.5 or −1 get
     /// a message naming the field).
+    #[schemars(with = "u64", range(min = 1))]
     pub repeat: serde_json::Number,
     /// The pattern, left to right; plain segments only.
     pub grains: Vec<GrainsEntry>,

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::ensemble::SplitMix64;
 
 /// `"thermal"` of a config.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ThermalSpec {
     /// E > 0, the state's kinetic energy.

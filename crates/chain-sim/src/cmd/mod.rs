@@ -11,6 +11,7 @@ pub mod preset;
 pub mod presets;
 pub mod resume;
 pub mod run;
+pub mod schema;
 
 use chain_sim::SimError;
 
