@@ -25,7 +25,7 @@ SHELL := bash
 # figure, the page; a whole pipe line through pipelines/lib/stage.sh) runs
 # as `$(LAUNCH) COMMAND`. Empty: here, as a plain process. On a cluster, set
 # it to an srun line inside an allocation, and every stage is one job step
-# (README, "Running on a cluster"):
+# (docs/cluster.md):
 #   salloc -N 4 make -j 128 all LAUNCH='$(SRUN)'
 #   salloc -N 4 make -j 128 all LAUNCH='srun -N1 -n1 --exclusive'
 # SRUN is the recommended line (tests/slurm/README.md): one task on one CPU

@@ -20,7 +20,7 @@
 #   FOUT/log/stages.txt               seconds per stage (appended)
 # The N sweeps (one analysis each) are piped: chain-sim ... -o - | chain-analyze.
 #
-# QUICK=1: short runs, small sweeps and ensembles, for CI (see README).
+# QUICK=1: short runs, small sweeps and ensembles, for CI (docs/guide.md).
 # MEMBERS=K: the realisations of every run of Figs. 3-8 and 11 (default 32;
 # 4 with QUICK=1); at least 2 (the figures draw their spread).
 # FOUT=DIR on the command line puts the figures' files in DIR instead (the

@@ -2,7 +2,7 @@
 """Open a chain-sim trajectory with polars, read its `chain.run` record and
 recompute numbers the report shows.
 
-    python tests/polars/inspect_trajectory.py out/fig1/trajectory-dw19.parquet [out/fig1/ke-dw19.parquet]
+    python tests/python/inspect_trajectory.py out/fig1/trajectory-dw19.parquet [out/fig1/ke-dw19.parquet]
 
 Checks (exit 1 on a mismatch):
   * the initial energy E0 = sum m_i v_i^2 / 2 over the t = 0 sample, with the
@@ -24,6 +24,10 @@ def main() -> int:
     meta = pl.read_parquet_metadata(traj)  # file-level key-value metadata, str -> str
     run = json.loads(meta["chain.run"])
     df = pl.read_parquet(traj)
+    if "member" in df.columns:
+        # An ensemble: member 0 is the system as described (the others
+        # are perturbed), which is what chain.run.initial_energy is of.
+        df = df.filter(pl.col("member") == 0)
     print(f"{traj}: {df.height} rows, columns {df.columns}")
     print(f"  run {run['name']!r}, N = {run['grain_count']}, dt = {run['time_step']['dt_us']:.6g} us, "
           f"t_end = {run['t_end_us']:g} us")
@@ -48,6 +52,8 @@ def main() -> int:
     ok = abs(e0 - e_rec) <= 1e-12 * e_rec and abs(vmax0 - kick) <= 1e-15 and abs(rho * d - 0.0551) < 0.0006
     if len(sys.argv) > 2:
         ke = pl.read_parquet(sys.argv[2])
+        if "member" in ke.columns:
+            ke = ke.filter(pl.col("member") == 0)
         s = ke.filter(pl.col("t_us") == 0.0).select(pl.col("ke_norm").sum()).item()
         stages = json.loads(pl.read_parquet_metadata(sys.argv[2])["chain.stages"])
         print(f"  {sys.argv[2]}: sum of ke_norm at t = 0 = {s:.12f} (stages: "

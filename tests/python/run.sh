@@ -2,7 +2,7 @@
 # Python consumers of the toolkit's files, as CI runs them: a virtual
 # environment with polars, pyarrow, pandas (and DuckDB when a wheel
 # installs) from PyPI, then
-#   * the README's polars example (inspect_trajectory.py) on a trajectory
+#   * the guide's polars checks (inspect_trajectory.py) on a trajectory
 #     and its ke-density table, and
 #   * readers.py: every reader finds chain.run in every given file.
 #
