@@ -272,7 +272,8 @@ fn record_values_out_of_range_are_refused() {
 }
 
 /// The kick and the clock through the command line: ke-density with
-/// --normalize kick used to write all zeros and exit 0.
+/// --normalize kick refuses a kick past the cap, rather than writing all
+/// zeros and exiting 0.
 #[test]
 fn ke_density_refuses_a_kick_past_the_cap() {
     let p = file(

@@ -1,4 +1,4 @@
-//! The physics check of ensembles (issue 9): homogeneous chains of two
+//! The physics check of ensembles: homogeneous chains of two
 //! materials are exact time-rescalings of each other (the clock goes as
 //! (ρD)^{2/5} at a fixed kick), so |v_max|(t) of steel and of PTFE, compared
 //! on the steel clock, must agree — in the ensemble means within their

@@ -568,7 +568,7 @@ mod tests {
 
     /// A real table with a velocity changed and, beside it, one edit of the
     /// record's description (its scheme, its writer, a column's name): every
-    /// pair is refused (the scheme edit used to switch the check off).
+    /// pair is refused (an edited scheme must not switch the check off).
     #[test]
     fn a_changed_value_cannot_hide_behind_an_edited_record() {
         use crate::{OutputTarget, TableReader, writer_properties};

@@ -1204,9 +1204,9 @@ mod tests {
         );
     }
 
-    /// The defect of issue 19 item 12: an alternating chain of 10⁵ grains
-    /// wrote one record per grain (an 83 MB footer). Compacted, with its
-    /// config in the repeat form, `chain.run` is a few kilobytes.
+    /// An alternating chain of 10⁵ grains, one record per grain, would
+    /// make an 83 MB footer. Compacted, with its config in the repeat
+    /// form, `chain.run` is a few kilobytes.
     #[test]
     fn an_alternating_chain_of_1e5_grains_has_a_small_record() {
         let n = 100_000;

@@ -344,8 +344,9 @@ mod tests {
     }
 
     /// A failed final rename (the target became a folder meanwhile) leaves
-    /// no temporary: `commit()` used to take the writer first, so `Drop`
-    /// skipped the cleanup.
+    /// no temporary: `commit()` takes the writer out of the sink, so it
+    /// removes the temporary itself when the rename fails rather than
+    /// leaving that to `Drop`.
     #[test]
     fn failed_rename_removes_the_temporary() {
         let dir = tempfile::tempdir().unwrap();

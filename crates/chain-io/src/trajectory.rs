@@ -44,12 +44,10 @@
 //! The record's own values are checked when it is parsed
 //! ([`RunRecord::check`]).
 //!
-//! What the checks cost, measured with `examples/read_throughput.rs` (10⁷
-//! rows, N = 38, on a shared 2-core host, best of 3): a reader of both
-//! columns ran at 60 Mrows/s before and after; a reader of `v` only, which
-//! skipped decoding `x`, went from 78 to 52 Mrows/s (x is now decoded and
-//! checked too). The grid, count and E(0) checks themselves are lost in
-//! the noise.
+//! Every column is decoded and checked even where the caller reads one
+//! (a reader of `v` alone decodes `x` too), so that no file passes with a
+//! bad value in a column nobody read. What that costs is measured by
+//! `examples/read_throughput.rs`; the figures are in docs/benchmarks.md.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

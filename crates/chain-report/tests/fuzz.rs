@@ -91,8 +91,8 @@ impl Tally {
 }
 
 /// `CHAIN_FUZZ_SURVEY=1`: instead of stopping at the first failing case
-/// (and shrinking it), count the failures by kind and go on — how the
-/// failures before issue 12's fixes were counted. Stops after 3 hangs
+/// (and shrinking it), count the failures by kind and go on, to see the
+/// kinds of a surface at once. Stops after 3 hangs
 /// (each leaves a thread spinning).
 fn survey() -> bool {
     std::env::var("CHAIN_FUZZ_SURVEY").is_ok_and(|v| v == "1")
@@ -835,9 +835,9 @@ fn fuzz_paper_values() {
     });
 }
 
-/// The fuzz targets' own check: an input known to hang plotters before
-/// issue 12 (a table holding an inf on a log axis) now ends, through the
-/// same path the targets use.
+/// The fuzz targets' own check: an input that hangs plotters unguarded
+/// (a table holding an inf on a log axis) ends, through the same path the
+/// targets use.
 #[test]
 fn an_inf_on_a_log_axis_ends() {
     let dir = WorkDir::new();
@@ -853,10 +853,10 @@ fn an_inf_on_a_log_axis_ends() {
 }
 
 /// What `fuzz_table_bytes` found: a footer whose column chunk lies outside
-/// the file made the parquet crate panic (an assertion in
-/// `ColumnChunkMetaData::byte_range`; before the fix, flipping bit 7 of
-/// footer byte 515, 599 or 686 of the x–y table did it). Every bit flip of
-/// that footer is now an error or a figure, and some are that error.
+/// the file, which the parquet crate meets with a panic (an assertion in
+/// `ColumnChunkMetaData::byte_range`; flipping bit 7 of footer byte 515,
+/// 599 or 686 of the x–y table makes one). Every bit flip of that footer
+/// is an error or a figure, and some are that error.
 #[test]
 fn corrupt_footers_are_errors_not_panics() {
     let dir = WorkDir::new();
@@ -889,8 +889,8 @@ fn corrupt_footers_are_errors_not_panics() {
                 }
             }
         }
-        // (chain-io now checks the footer's layout before decoding, so the
-        // flips that made the parquet crate panic end here.)
+        // (chain-io checks the footer's layout before decoding, so the
+        // flips that would make the parquet crate panic end here.)
         assert!(outside > 0, "no flip reached a chunk outside the file");
     });
     // The binary prints such a file's error as one line, no panic message.
@@ -912,7 +912,8 @@ fn corrupt_footers_are_errors_not_panics() {
 
 /// What `fuzz_fit_json` found: a maxwell result whose settings no longer
 /// match its parameters (zero_mean flipped: the model wants 3, the result
-/// has 2) indexed out of bounds in the model; now it names the fit file.
+/// has 2), which would index out of bounds in the model, is refused with
+/// an error naming the fit file.
 #[test]
 fn a_fit_with_another_model_s_parameters_is_refused() {
     let dir = WorkDir::new();

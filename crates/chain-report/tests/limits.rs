@@ -1,6 +1,6 @@
 //! Values at the edge of what a figure can show: ±inf, NaN, 1e308 in a
-//! table, a fit result or an axis range. Each once hung chain-report in
-//! plotters' key points (issue 12); now each is one error line naming the
+//! table, a fit result or an axis range. Each hangs plotters' key points
+//! unless refused first; each is one error line naming the
 //! file, the column and the row (or the option), exit 1 (2 for the command
 //! line), and nothing is written. Every run has a deadline.
 

@@ -1,4 +1,4 @@
-//! Figures that cannot mislead (issue 23, item 3): a per-member table is
+//! Figures that cannot mislead: a per-member table is
 //! drawn only as asked (`--member M`, `--mean`, `--members`; series draws
 //! the mean ± 1 sd by default, the other kinds refuse), a table of several
 //! grains per x only with `--grain G`, a heatmap of an ensemble only with

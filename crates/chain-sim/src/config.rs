@@ -53,7 +53,7 @@ pub struct RunConfig {
     pub dt_us: TimeStep,
     pub t_end_us: f64,
     pub sample_every_us: f64,
-    /// `velocity-verlet` (the default and, for now, the only scheme).
+    /// `velocity-verlet` (the default and the only scheme).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub integrator: Option<String>,
     /// K realisations of the system instead of one (see `ensemble.rs`).

@@ -274,7 +274,8 @@ fn a_copied_header_makes_no_folder_a_checkpoint_and_nothing_is_deleted() {
 }
 
 /// A folder named like a checkpoint, made by hand beside a finished output,
-/// is not removed as a leftover (it once was, with everything in it).
+/// is not removed as a leftover: without chain-sim's marker it is not
+/// chain-sim's to remove, with everything in it.
 #[test]
 fn a_finished_output_does_not_make_a_folder_of_that_name_a_leftover() {
     let dir = WorkDir::new();

@@ -215,7 +215,7 @@ fn a_huge_step_is_refused_in_one_short_line() {
     exercise(seeds()[0].clone().into_bytes(), overrides);
 }
 
-// ---- concurrent resumes (issue 19) ----
+// ---- concurrent resumes ----
 
 /// The run every checkpoint of the surface is of: the steel chain's first
 /// 200 µs (a preset, so that its record does not depend on a path).

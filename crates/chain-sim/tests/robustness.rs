@@ -1,6 +1,6 @@
-//! Inputs that once panicked, hung or planned absurd runs (issue 12's
-//! reproductions): each is now one clear error line, within seconds, and
-//! leaves nothing behind.
+//! Inputs that can panic, hang or plan absurd runs in a careless parser:
+//! each is one clear error line, within seconds, and leaves nothing
+//! behind.
 
 use chain_testkit::{Tool, WorkDir};
 
@@ -48,7 +48,7 @@ fn trailing_text_and_non_objects_are_refused() {
     );
     let a = with(&dir, "a.json", "[1, 2, 3]");
     refused(&dir, &a, &[], &["expected a JSON object", "an array"]);
-    // An array-form config with an override once panicked.
+    // An array-form config with an override (serde's sequence form).
     refused(
         &dir,
         &a,
@@ -220,11 +220,10 @@ fn kicks_that_break_the_contact_law_are_refused() {
     assert!(note.contains("Hertz's law assumes overlaps"), "{note}");
 }
 
-/// Issue 19, 11: memory was not part of "refuse before you spend": N = 10⁶
-/// × `--members 4096` allocated for 31 s and aborted with a backtrace,
-/// leaving `.NAME.tmp-PID`, and `check` of N = 2·10⁷ × 4096 aborted. Both
-/// are now one line at once, before anything is allocated, and leave
-/// nothing. (The runs need ≈ 630 GB and ≈ 12 TB: past any test machine.)
+/// Memory is part of "refuse before you spend": N = 10⁶ × `--members
+/// 4096` (`run`) and N = 2·10⁷ × 4096 (`check`), which need ≈ 630 GB and
+/// ≈ 12 TB, past any test machine, are one line at once, before anything
+/// is allocated, and leave nothing (no `.NAME.tmp-PID`).
 #[test]
 fn runs_past_the_memory_available_are_refused_before_anything_is_allocated() {
     let dir = WorkDir::new();

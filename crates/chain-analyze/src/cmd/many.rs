@@ -1,5 +1,5 @@
 //! `chain-analyze many IN --ANALYSIS OUT [--ANALYSIS-OPTION VALUE]…`:
-//! several analyses over one read of a trajectory (issue 22 item 2).
+//! several analyses over one read of a trajectory.
 //!
 //! The command line is built from the analyses' own: for every analysis
 //! with a table (every [`Single`]), `--NAME OUT` selects it and each option

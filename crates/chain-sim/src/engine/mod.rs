@@ -2,8 +2,8 @@
 //!
 //! An *engine* holds the members' state in the layout its kernels want
 //! and advances them by whole steps of the scheme ([`crate::integrator`]);
-//! a *kernel* ([`kernel::Kernel`]) is the arithmetic of those steps. Two
-//! engines integrate velocity Verlet today:
+//! a *kernel* ([`kernel::Kernel`]) is the arithmetic of those steps. Three
+//! engines integrate velocity Verlet:
 //!
 //! | engine | holds | layout | file |
 //! |---|---|---|---|
