@@ -38,6 +38,10 @@ use crate::materials::{self, Material};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
+    /// The JSON Schema an editor checks the file against (`chain-sim
+    /// schema > run.schema.json`); read by editors only, never recorded.
+    #[serde(rename = "$schema", default, skip_serializing)]
+    pub schema: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -124,6 +124,7 @@ fn schema_and_parser_agree_on_shapes() {
             json!({"model": "viscoelastic", "restitution": 0.9}),
         ),
         with("/gravity_mm_per_us2", Value::Null),
+        with("/$schema", json!("./run.schema.json")),
         with(
             "/grains/0/disorder",
             json!({"of": "mass", "distribution": "lognormal", "width": 0.1, "seed": 1}),
@@ -234,4 +235,17 @@ fn the_drive_mirror_has_the_records_fields() {
     assert_eq!(properties(&s, "Sine"), keys(&back["displacement"]["sine"]));
     let v = validator();
     assert!(errors(&v, &with("/drives", json!([full]))).is_empty());
+}
+
+#[test]
+fn a_schema_key_is_read_past_and_not_recorded() {
+    let config = with("/$schema", json!("./run.schema.json"));
+    let parsed = RunConfig::from_json(&config.to_string(), "test.json").unwrap();
+    assert_eq!(parsed.schema.as_deref(), Some("./run.schema.json"));
+    let back = serde_json::to_value(&parsed).unwrap();
+    assert!(back.get("$schema").is_none(), "{back}");
+    assert_eq!(
+        schema::run_description()["properties"]["$schema"]["type"],
+        json!(["string", "null"])
+    );
 }

@@ -5,19 +5,20 @@ use chain_sim::{SimError, schema};
 #[command(after_help = "\
 The schema (JSON Schema 2020-12) is generated from the types the parser reads
 configs into, so it takes exactly their keys: unknown keys are refused
-(additionalProperties false), optional fields show their defaults. What
+(additionalProperties false), optional fields are marked, with their
+defaults. What
 depends on other fields (a kick's grain within the chain, the overlap bound,
 a Table I slug) is checked by `chain-sim check`.
 
-An editor completes and checks a config against it: save it once, then in
-VS Code's settings.json
-  \"json.schemas\": [{\"fileMatch\": [\"*.chain.json\"], \"url\": \"./run.schema.json\"}]
-or in the config itself \"$schema\": \"./run.schema.json\" (chain-sim refuses
-the key: keep it to the editor's setting for files you run).
+An editor completes and checks a config against it: save it once, then name
+it in the config, \"$schema\": \"./run.schema.json\" (chain-sim ignores the
+key), or map configs to it, in VS Code's settings.json:
+  \"json.schemas\": [{\"fileMatch\": [\"*.chain.json\"],
+                    \"url\": \"./run.schema.json\"}]
 
 Examples:
   chain-sim schema > run.schema.json
-  chain-sim schema | jq '.properties | keys'")]
+  chain-sim schema | grep -c '\"description\"'")]
 pub struct Args {}
 
 pub fn run(_args: Args) -> Result<(), SimError> {

@@ -188,6 +188,7 @@ pub(crate) fn config(
     kicks: Vec<Kick>,
 ) -> RunConfig {
     RunConfig {
+        schema: None,
         ensemble: None,
         name: Some(title.into()),
         description: Some(description.into()),
