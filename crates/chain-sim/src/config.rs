@@ -35,9 +35,13 @@ use crate::error::SimError;
 use crate::materials::{self, Material};
 
 /// A parsed (not yet validated) run description.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
+    /// The JSON Schema an editor checks the file against (`chain-sim
+    /// schema > run.schema.json`); read by editors only, never recorded.
+    #[serde(rename = "$schema", default, skip_serializing)]
+    pub schema: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -53,7 +57,7 @@ pub struct RunConfig {
     pub dt_us: TimeStep,
     pub t_end_us: f64,
     pub sample_every_us: f64,
-    /// `velocity-verlet` (the default and, for now, the only scheme).
+    /// `velocity-verlet` (the default and the only scheme).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub integrator: Option<String>,
     /// K realisations of the system instead of one (see `ensemble.rs`).
@@ -81,13 +85,14 @@ pub struct RunConfig {
     pub initial_state: Option<crate::initial_state::InitialStateSpec>,
     /// Prescribed motions of walls and grains ([`chain_io::drives`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[schemars(with = "Vec<crate::schema::Drive>")]
     pub drives: Vec<chain_io::DriveRecord>,
 }
 
 /// `"ensemble": {"members": K, "perturbation": ε, "seed": S}`: member 0 is
 /// the system as described, members 1..K add a seeded perturbation of
 /// kinetic energy ε × the kick energy to the initial velocities.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EnsembleSpec {
     /// K, 1 ..= `ensemble::MAX_MEMBERS`.
@@ -135,7 +140,7 @@ impl EnsembleSpec {
 
 /// `count` grains of one radius and one material (or a profile along
 /// them: [`crate::profiles`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Segment {
     pub count: i64,
@@ -220,7 +225,7 @@ impl Segment {
 }
 
 /// A Table I slug, or the constants inline.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum MaterialSpec {
     Named(String),
@@ -244,7 +249,7 @@ impl<'de> Deserialize<'de> for MaterialSpec {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InlineMaterial {
     pub youngs_gpa: f64,
@@ -252,7 +257,7 @@ pub struct InlineMaterial {
     pub density_mg_per_mm3: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Walls {
     pub left: WallSpec,
@@ -261,7 +266,7 @@ pub struct Walls {
 
 /// A wall: of a material (D_w from Eq. (2) with the end grain), with D_w
 /// given directly (the paper's contrived walls), or absent (`free`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -276,7 +281,7 @@ pub struct WallSpec {
 }
 
 /// An initial velocity: 1-based grain, + is towards the right wall.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Kick {
     pub grain: i64,
