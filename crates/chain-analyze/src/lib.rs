@@ -30,6 +30,7 @@
 //! | [`spectrum`] | DCT-II of v² of one grain | Fig. 10 |
 //! | [`walls`] | grain–wall contact episodes, the ISW's dwell at the far wall | Sec. III (≈ 1600 µs at D_w = 19) |
 //! | [`ergodicity`] | Thirumalai–Mountain Ω(t), time against ensemble averages | Sec. III ("found to be ergodic") |
+//! | [`waves`] | the leading solitary wave: position, speed, amplitude; V_s against Nesterenko | Nesterenko (2001) |
 //! | [`summary`] | the headline numbers as JSON | |
 //! | [`fanout`] | several analyses over one read of a trajectory (`many`) | |
 //! | [`ensemble`] | mean, std, sem over the members of any per-member table | |
@@ -74,6 +75,7 @@ pub mod summary;
 pub mod velocities;
 pub mod vmax;
 pub mod walls;
+pub mod waves;
 
 pub use analysis::{
     Analysis, Context, MemberInfo, MemberState, Needs, PerMember, RangeSpec, TimeRange,

@@ -59,6 +59,9 @@ Examples:
   chain-analyze walls traj.parquet -o walls.parquet
   chain-analyze ergodicity traj.parquet -o ergodicity.parquet
 
+  # The leading solitary wave: position, speed, amplitude; V_s vs Nesterenko:
+  chain-analyze waves traj.parquet -o waves.parquet
+
   # Several analyses over one read of the trajectory, each its own table:
   chain-analyze many traj.parquet --vmax vmax.parquet \\
       --fluctuation kappa.parquet --fluctuation-tau-us 50
@@ -93,6 +96,7 @@ enum Command {
     Ensemble(cmd::ensemble::Args),
     Walls(cmd::walls::Args),
     Ergodicity(cmd::ergodicity::Args),
+    Waves(cmd::waves::Args),
     Many(cmd::many::Args),
 }
 
@@ -111,6 +115,7 @@ fn main() -> ExitCode {
         Command::Ensemble(args) => cmd::ensemble::run(args),
         Command::Walls(args) => cmd::run(args),
         Command::Ergodicity(args) => cmd::run(args),
+        Command::Waves(args) => cmd::run(args),
         Command::Many(args) => cmd::many::run(args),
     })
 }

@@ -36,6 +36,7 @@ fn args_for(analysis: &str) -> Vec<&'static str> {
         "velocities" => vec!["--bins", "11"],
         "spectrum" => vec!["--grain", "2", "--cut-hz", "0"],
         "fluctuation" => vec!["--tau-us", "20"],
+        "waves" => vec!["--margin", "0"],
         _ => vec![],
     }
 }
@@ -82,6 +83,7 @@ fn every_analysis_writes_its_contract() {
             "spectrum" => typed_results::<tables::spectrum::Results>(&t),
             "walls" => typed_results::<tables::walls::Results>(&t),
             "ergodicity" => typed_results::<tables::ergodicity::Results>(&t),
+            "waves" => typed_results::<tables::waves::Results>(&t),
             other => panic!("a table without a test: {other}"),
         }
     }

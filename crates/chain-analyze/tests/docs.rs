@@ -22,6 +22,7 @@ use chain_analyze::summary::{SummaryOptions, summarize};
 use chain_analyze::velocities::{Scale, Velocities};
 use chain_analyze::vmax::Vmax;
 use chain_analyze::walls::Walls;
+use chain_analyze::waves::{self, Waves};
 use chain_io::{Frame, RunRecord, TrajectoryReader, tables};
 use chain_testkit::repo_root;
 use chain_testkit::synthetic::{Sample, kick, run};
@@ -163,6 +164,15 @@ fn chain() -> (RunRecord, Vec<Sample>) {
     (r, samples)
 }
 
+/// `waves` on [`chain`] (three grains: no margin), the radii from its record.
+fn new_waves(ctx: &Context) -> Waves {
+    let opts = waves::Options {
+        margin: 0,
+        ..Default::default()
+    };
+    Waves::new(ctx, &waves::radii(&chain().0), opts).unwrap()
+}
+
 /// The keys of the result object `analysis` writes for [`chain`].
 fn result_keys<A: Analysis>(make: impl FnOnce(&Context) -> A) -> BTreeSet<String> {
     let (r, samples) = chain();
@@ -220,6 +230,7 @@ fn every_result_field_written_is_documented() {
             "ergodicity",
             result_keys(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
         ),
+        ("waves", result_keys(new_waves)),
     ];
     let docs = sections();
     assert_eq!(
@@ -328,6 +339,7 @@ fn ensemble_results_are_documented() {
             "ergodicity",
             ensemble_result(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
         ),
+        ("waves", ensemble_result(new_waves)),
     ];
     for (name, result) in written {
         let section = &docs[name];
@@ -459,6 +471,7 @@ fn the_columns_each_analysis_needs_are_documented() {
                 "ergodicity",
                 Analysis::needs(&Ergodicity::new(ctx, ergodicity::Options::default()).unwrap()),
             ),
+            ("waves", Analysis::needs(&new_waves(ctx))),
         ]
     };
     // chain() records no E(0); the same run with one.

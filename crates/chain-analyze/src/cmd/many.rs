@@ -99,6 +99,7 @@ fn kinds() -> Vec<Kind> {
         kind::<spectrum::Args>(),
         kind::<walls::Args>(),
         kind::<ergodicity::Args>(),
+        kind::<waves::Args>(),
     ]
 }
 

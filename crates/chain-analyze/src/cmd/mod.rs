@@ -18,6 +18,7 @@ pub mod summary;
 pub mod velocities;
 pub mod vmax;
 pub mod walls;
+pub mod waves;
 
 use chain_analyze::{Analysis, Context, RangeSpec, Result, run_to_table};
 use chain_io::{OutputTarget, TableSpec, TrajectoryReader};
