@@ -705,6 +705,70 @@ table_contract! {
     pub type Stored = crate::tables::AnyResults<Results, Pooled>;
 }
 
+table_contract! {
+    /// `waves`: the leading solitary wave, one row per sample and member.
+    pub mod waves = "waves" {
+        /// sample time, µs
+        t_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
+        /// the grain of the leading peak: the right-most local maximum of v_i among the grains with v_i ≥ threshold · max_j v_j (0 when no grain moves right)
+        grain: u32,
+        /// the peak's position in grains, sub-grain: the vertex of the parabola through v at grain − 1, grain, grain + 1 (the grain itself at an end; 0 without a peak)
+        position_grain: f64,
+        /// the same as a distance from the left wall, mm: interpolated between the grains' rest centres
+        position_mm: f64,
+        /// (position_mm(t) − position_mm(t − W))/W over the trailing window W = `--window-us` (shorter at the start; 0 at the first sample)
+        speed_mm_per_us: f64,
+        /// the parabola's vertex value: the peak velocity, mm/µs
+        amplitude_mm_per_us: f64,
+    }
+
+    /// The result of `waves`: the leading wave's first pass through the
+    /// chain, from each grain's velocity peak.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Results {
+        /// A peak counts when v_i ≥ threshold · max_j v_j (`--threshold`).
+        pub threshold: f64,
+        /// The trailing window of the `speed_mm_per_us` column, µs.
+        pub window_us: f64,
+        /// Grains left out at each end (`--margin`).
+        pub margin_grains: u32,
+        /// Whether the leading peak reached grain N − margin/2 (the first
+        /// pass ended); the fit below needs it.
+        pub first_pass_complete: bool,
+        /// The end of the first pass: the first sample with the peak at or
+        /// beyond grain N − margin/2 (`None` if it never got there).
+        pub first_pass_end_us: Option<f64>,
+        /// Grains fitted: 1 + margin to N − margin.
+        pub fit_grains: u32,
+        /// The first fitted grain's peak time, µs.
+        pub fit_from_us: Option<f64>,
+        /// The last fitted grain's peak time, µs.
+        pub fit_to_us: Option<f64>,
+        /// V_s: the least-squares slope of the fitted grains' rest centres
+        /// against their peak times (time of flight), mm/µs.
+        pub speed_mm_per_us: Option<f64>,
+        /// v_m: the mean over the fitted grains of each grain's largest
+        /// velocity in the first pass (a parabola through the samples
+        /// around it), mm/µs.
+        pub amplitude_mm_per_us: Option<f64>,
+        /// The population standard deviation of those peaks over the
+        /// fitted grains, relative to v_m (small for a steady wave).
+        pub amplitude_rel_std: Option<f64>,
+        /// Nesterenko's long-wavelength solitary-wave speed at amplitude
+        /// v_m, for a chain of identical grains with Hertz contacts
+        /// (`None` otherwise), mm/µs.
+        pub nesterenko_speed_mm_per_us: Option<f64>,
+        /// speed_mm_per_us / nesterenko_speed_mm_per_us.
+        pub speed_over_nesterenko: Option<f64>,
+    }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
+}
+
 /// Every analysis table, for tests and docs.
 pub const ALL: &[crate::TableSpec] = &[
     energy::SPEC,
@@ -718,6 +782,7 @@ pub const ALL: &[crate::TableSpec] = &[
     spectrum::SPEC,
     walls::SPEC,
     ergodicity::SPEC,
+    waves::SPEC,
 ];
 
 /// What kind of file a table is, from its own stage records (the last
