@@ -31,6 +31,7 @@
 //! | [`walls`] | grain–wall contact episodes, the ISW's dwell at the far wall | Sec. III (≈ 1600 µs at D_w = 19) |
 //! | [`ergodicity`] | Thirumalai–Mountain Ω(t), time against ensemble averages | Sec. III ("found to be ergodic") |
 //! | [`waves`] | the leading solitary wave: position, speed, amplitude; V_s against Nesterenko | Nesterenko (2001) |
+//! | [`lyapunov`] | the largest Lyapunov exponent from an ensemble's distances from member 0 | (the ≈ 6 ms decorrelation of `chain-sim`'s ensembles) |
 //! | [`summary`] | the headline numbers as JSON | |
 //! | [`fanout`] | several analyses over one read of a trajectory (`many`) | |
 //! | [`ensemble`] | mean, std, sem over the members of any per-member table | |
@@ -70,6 +71,7 @@ pub mod fluctuation;
 pub mod forces;
 pub mod impulse;
 pub mod ke_density;
+pub mod lyapunov;
 pub mod spectrum;
 pub mod summary;
 pub mod velocities;

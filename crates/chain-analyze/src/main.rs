@@ -62,6 +62,11 @@ Examples:
   # The leading solitary wave: position, speed, amplitude; V_s vs Nesterenko:
   chain-analyze waves traj.parquet -o waves.parquet
 
+  # The largest Lyapunov exponent from an ensemble (9 members, ε = 1e-20):
+  chain-sim run my-chain.json --members 9 --perturbation 1e-20 -q \
+      -o ens9.parquet
+  chain-analyze lyapunov ens9.parquet -o lyapunov.parquet
+
   # Several analyses over one read of the trajectory, each its own table:
   chain-analyze many traj.parquet --vmax vmax.parquet \\
       --fluctuation kappa.parquet --fluctuation-tau-us 50
@@ -97,6 +102,7 @@ enum Command {
     Walls(cmd::walls::Args),
     Ergodicity(cmd::ergodicity::Args),
     Waves(cmd::waves::Args),
+    Lyapunov(cmd::lyapunov::Args),
     Many(cmd::many::Args),
 }
 
@@ -116,6 +122,7 @@ fn main() -> ExitCode {
         Command::Walls(args) => cmd::run(args),
         Command::Ergodicity(args) => cmd::run(args),
         Command::Waves(args) => cmd::run(args),
+        Command::Lyapunov(args) => cmd::run(args),
         Command::Many(args) => cmd::many::run(args),
     })
 }

@@ -37,6 +37,8 @@ fn args_for(analysis: &str) -> Vec<&'static str> {
         "spectrum" => vec!["--grain", "2", "--cut-hz", "0"],
         "fluctuation" => vec!["--tau-us", "20"],
         "waves" => vec!["--margin", "0"],
+        // Member 1 is 1 % off member 0 from the start.
+        "lyapunov" => vec!["--max-distance", "1"],
         _ => vec![],
     }
 }
@@ -61,12 +63,39 @@ fn typed_results<T: serde::Serialize + serde::de::DeserializeOwned>(t: &Table) {
     assert_eq!(serde_json::to_value(&typed).unwrap(), t.result());
 }
 
+/// [`sample_trajectory`] as an ensemble of two members (member 1 1 %
+/// faster), for the analyses that need one.
+fn sample_ensemble(dir: &WorkDir) -> PathBuf {
+    let mut r = run(&[2.0, 3.0], &[40.0, 20.0, 60.0], 1.0, 200.0, None);
+    kick(&mut r, 1, 0.1);
+    make_ensemble(&mut r, &[0, 1], 2, 1e-8);
+    let samples: Vec<EnsembleSample> = (0..=200)
+        .map(|i| {
+            let t = i as f64;
+            let w = 2.0 * std::f64::consts::PI * t / 50.0;
+            let x = vec![-0.001 * w.cos(), 0.001 * w.sin()];
+            let v = vec![0.1 * w.sin(), 0.1 * w.cos()];
+            let v1 = v.iter().map(|v| v * 1.01).collect();
+            (t, vec![(x.clone(), v), (x, v1)])
+        })
+        .collect();
+    let path = dir.path("ensemble.parquet");
+    write_ensemble(&path, &r, &samples);
+    path
+}
+
 #[test]
 fn every_analysis_writes_its_contract() {
     let (dir, traj) = sample_trajectory();
+    let ensemble = sample_ensemble(&dir);
     for spec in tables::ALL {
         let out = dir.path(&format!("{}.parquet", spec.name));
-        let t = analyze(spec.name, &traj, &out);
+        let input = if spec.name == "lyapunov" {
+            &ensemble
+        } else {
+            &traj
+        };
+        let t = analyze(spec.name, input, &out);
         t.assert_contract(spec);
         assert!(t.rows() > 0, "{}: no rows", spec.name);
         assert!(t.metadata.contains_key(chain_io::RUN_KEY));
@@ -84,6 +113,7 @@ fn every_analysis_writes_its_contract() {
             "walls" => typed_results::<tables::walls::Results>(&t),
             "ergodicity" => typed_results::<tables::ergodicity::Results>(&t),
             "waves" => typed_results::<tables::waves::Results>(&t),
+            "lyapunov" => typed_results::<tables::lyapunov::Results>(&t),
             other => panic!("a table without a test: {other}"),
         }
     }
@@ -190,6 +220,11 @@ fn bad_input_is_one_line_and_leaves_nothing() {
     // The new analyses' options out of range.
     let t = traj.to_str().unwrap();
     for (args, needle) in [
+        (vec!["lyapunov", t, "-o", o], "lyapunov needs an ensemble"),
+        (
+            vec!["waves", t, "-o", o],
+            "--margin 10: the chain has 2 grains",
+        ),
         (
             vec!["ergodicity", t, "-o", o, "--from-us", "-5"],
             "--from-us -5",

@@ -17,6 +17,7 @@ use chain_analyze::ergodicity::{self, Ergodicity};
 use chain_analyze::fluctuation::Fluctuation;
 use chain_analyze::impulse::Impulse;
 use chain_analyze::ke_density::{KeDensity, Normalize};
+use chain_analyze::lyapunov::Lyapunov;
 use chain_analyze::spectrum::Spectrum;
 use chain_analyze::summary::{SummaryOptions, summarize};
 use chain_analyze::velocities::{Scale, Velocities};
@@ -173,6 +174,18 @@ fn new_waves(ctx: &Context) -> Waves {
     Waves::new(ctx, &waves::radii(&chain().0), opts).unwrap()
 }
 
+/// `lyapunov` (of an ensemble only: [`ensemble_chain`], whose member 1 is
+/// 1 % off member 0 from the start: the fit runs to d = 1).
+fn new_lyapunov(ctx: &Context) -> Lyapunov {
+    Lyapunov::new(ctx, 0.0, 1.0).unwrap()
+}
+
+/// The context of [`ensemble_chain`].
+fn ensemble_ctx() -> Context {
+    let (r, samples) = ensemble_chain();
+    Context::new("docs", &r, samples.len() as u64)
+}
+
 /// The keys of the result object `analysis` writes for [`chain`].
 fn result_keys<A: Analysis>(make: impl FnOnce(&Context) -> A) -> BTreeSet<String> {
     let (r, samples) = chain();
@@ -231,6 +244,7 @@ fn every_result_field_written_is_documented() {
             result_keys(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
         ),
         ("waves", result_keys(new_waves)),
+        ("lyapunov", keys(&ensemble_result(new_lyapunov))),
     ];
     let docs = sections();
     assert_eq!(
@@ -472,6 +486,8 @@ fn the_columns_each_analysis_needs_are_documented() {
                 Analysis::needs(&Ergodicity::new(ctx, ergodicity::Options::default()).unwrap()),
             ),
             ("waves", Analysis::needs(&new_waves(ctx))),
+            // An ensemble's analysis: its own context.
+            ("lyapunov", Analysis::needs(&new_lyapunov(&ensemble_ctx()))),
         ]
     };
     // chain() records no E(0); the same run with one.

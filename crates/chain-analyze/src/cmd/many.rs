@@ -100,6 +100,7 @@ fn kinds() -> Vec<Kind> {
         kind::<walls::Args>(),
         kind::<ergodicity::Args>(),
         kind::<waves::Args>(),
+        kind::<lyapunov::Args>(),
     ]
 }
 

@@ -12,6 +12,7 @@ pub mod fluctuation;
 pub mod forces;
 pub mod impulse;
 pub mod ke_density;
+pub mod lyapunov;
 pub mod many;
 pub mod spectrum;
 pub mod summary;

@@ -769,6 +769,77 @@ table_contract! {
     pub type Stored = crate::tables::AnyResults<Results>;
 }
 
+table_contract! {
+    /// `lyapunov`: the distance of every perturbed member from member 0,
+    /// one row per sample and member m ≥ 1.
+    pub mod lyapunov = "lyapunov" {
+        /// sample time, µs
+        t_us: f64,
+        /// the ensemble member m ≥ 1 (member 0 is the reference)
+        member: u32,
+        /// d_m = √((Σ_i m_i Δv_i² + Σ_k K_k (Δx_k − Δx_{k+1})²)/(2 E_0)): the energy norm of the difference from member 0, K_k = p k δ_k^{p−1} at member 0's closed contacts (0 at open ones), E_0 member 0's initial energy
+        distance: f64,
+        /// √(Σ_i m_i Δv_i² / (2 E_0)): the velocities' share of it
+        velocity_distance: f64,
+    }
+
+    /// The result of `lyapunov`.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Results {
+        /// K, the members of the file (member 0 the reference).
+        pub members: u32,
+        /// The fits start at the first sample at or after this time, µs
+        /// (`--from-us`).
+        pub from_us: f64,
+        /// Each member's fit ends at the first sample with d_m ≥ this
+        /// (`--max-distance`), before the distance saturates.
+        pub max_distance: f64,
+        /// λ: the mean over the perturbed members of their growth rates,
+        /// per µs.
+        pub lambda_per_us: f64,
+        /// The standard deviation of the members' rates (ddof = 1; `None`
+        /// for one perturbed member), per µs.
+        pub lambda_std_per_us: Option<f64>,
+        /// The standard error of λ: std / √(K − 1), per µs.
+        pub lambda_sem_per_us: Option<f64>,
+        /// 1/λ, µs (`None` unless λ > 0).
+        pub lyapunov_time_us: Option<f64>,
+        /// The mean over the members of d_m at the first sample.
+        pub initial_distance: f64,
+        /// ln(1/d₀)/λ: the time the distance takes to grow from its initial
+        /// value to 1, the members' decorrelation, at rate λ, µs (`None`
+        /// unless λ > 0).
+        pub decorrelation_us: Option<f64>,
+        /// Perturbed members whose distance reached `max_distance`.
+        pub saturated_members: u32,
+        /// Every perturbed member's own fit, in file order.
+        pub per_member: Vec<MemberFit>,
+    }
+
+    /// One perturbed member's fit of ln d_m against t.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct MemberFit {
+        /// The member, m ≥ 1.
+        pub member: u32,
+        /// The least-squares slope of ln d_m against t over its window,
+        /// per µs.
+        pub lambda_per_us: f64,
+        /// The window's first and last sample, µs.
+        pub fit_from_us: f64,
+        /// The window's last sample: the first with d_m ≥ max_distance, or
+        /// the last sample of the run.
+        pub fit_to_us: f64,
+        /// Samples fitted.
+        pub fit_samples: u64,
+        /// d_m at the first sample.
+        pub initial_distance: f64,
+        /// d_m at the last sample of the run.
+        pub final_distance: f64,
+        /// Whether d_m reached max_distance.
+        pub saturated: bool,
+    }
+}
+
 /// Every analysis table, for tests and docs.
 pub const ALL: &[crate::TableSpec] = &[
     energy::SPEC,
@@ -783,6 +854,7 @@ pub const ALL: &[crate::TableSpec] = &[
     walls::SPEC,
     ergodicity::SPEC,
     waves::SPEC,
+    lyapunov::SPEC,
 ];
 
 /// What kind of file a table is, from its own stage records (the last
