@@ -63,7 +63,7 @@ Examples:
   chain-analyze waves traj.parquet -o waves.parquet
 
   # The largest Lyapunov exponent from an ensemble (9 members, ε = 1e-20):
-  chain-sim run my-chain.json --members 9 --perturbation 1e-20 -q \
+  chain-sim run my-chain.json --members 9 --perturbation 1e-20 -q \\
       -o ens9.parquet
   chain-analyze lyapunov ens9.parquet -o lyapunov.parquet
 
