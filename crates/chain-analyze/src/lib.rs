@@ -30,6 +30,8 @@
 //! | [`spectrum`] | DCT-II of v² of one grain | Fig. 10 |
 //! | [`walls`] | grain–wall contact episodes, the ISW's dwell at the far wall | Sec. III (≈ 1600 µs at D_w = 19) |
 //! | [`ergodicity`] | Thirumalai–Mountain Ω(t), time against ensemble averages | Sec. III ("found to be ergodic") |
+//! | [`waves`] | the leading solitary wave: position, speed, amplitude; V_s against Nesterenko | Nesterenko (2001) |
+//! | [`lyapunov`] | the largest Lyapunov exponent from an ensemble's distances from member 0 | (the ≈ 6 ms decorrelation of `chain-sim`'s ensembles) |
 //! | [`summary`] | the headline numbers as JSON | |
 //! | [`fanout`] | several analyses over one read of a trajectory (`many`) | |
 //! | [`ensemble`] | mean, std, sem over the members of any per-member table | |
@@ -69,11 +71,13 @@ pub mod fluctuation;
 pub mod forces;
 pub mod impulse;
 pub mod ke_density;
+pub mod lyapunov;
 pub mod spectrum;
 pub mod summary;
 pub mod velocities;
 pub mod vmax;
 pub mod walls;
+pub mod waves;
 
 pub use analysis::{
     Analysis, Context, MemberInfo, MemberState, Needs, PerMember, RangeSpec, TimeRange,

@@ -17,11 +17,13 @@ use chain_analyze::ergodicity::{self, Ergodicity};
 use chain_analyze::fluctuation::Fluctuation;
 use chain_analyze::impulse::Impulse;
 use chain_analyze::ke_density::{KeDensity, Normalize};
+use chain_analyze::lyapunov::Lyapunov;
 use chain_analyze::spectrum::Spectrum;
 use chain_analyze::summary::{SummaryOptions, summarize};
 use chain_analyze::velocities::{Scale, Velocities};
 use chain_analyze::vmax::Vmax;
 use chain_analyze::walls::Walls;
+use chain_analyze::waves::{self, Waves};
 use chain_io::{Frame, RunRecord, TrajectoryReader, tables};
 use chain_testkit::repo_root;
 use chain_testkit::synthetic::{Sample, kick, run};
@@ -163,6 +165,27 @@ fn chain() -> (RunRecord, Vec<Sample>) {
     (r, samples)
 }
 
+/// `waves` on [`chain`] (three grains: no margin), the radii from its record.
+fn new_waves(ctx: &Context) -> Waves {
+    let opts = waves::Options {
+        margin: 0,
+        ..Default::default()
+    };
+    Waves::new(ctx, &waves::radii(&chain().0), opts).unwrap()
+}
+
+/// `lyapunov` (of an ensemble only: [`ensemble_chain`], whose member 1 is
+/// 1 % off member 0 from the start: the fit runs to d = 1).
+fn new_lyapunov(ctx: &Context) -> Lyapunov {
+    Lyapunov::new(ctx, 0.0, 1.0).unwrap()
+}
+
+/// The context of [`ensemble_chain`].
+fn ensemble_ctx() -> Context {
+    let (r, samples) = ensemble_chain();
+    Context::new("docs", &r, samples.len() as u64)
+}
+
 /// The keys of the result object `analysis` writes for [`chain`].
 fn result_keys<A: Analysis>(make: impl FnOnce(&Context) -> A) -> BTreeSet<String> {
     let (r, samples) = chain();
@@ -220,6 +243,8 @@ fn every_result_field_written_is_documented() {
             "ergodicity",
             result_keys(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
         ),
+        ("waves", result_keys(new_waves)),
+        ("lyapunov", keys(&ensemble_result(new_lyapunov))),
     ];
     let docs = sections();
     assert_eq!(
@@ -328,6 +353,7 @@ fn ensemble_results_are_documented() {
             "ergodicity",
             ensemble_result(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
         ),
+        ("waves", ensemble_result(new_waves)),
     ];
     for (name, result) in written {
         let section = &docs[name];
@@ -459,6 +485,9 @@ fn the_columns_each_analysis_needs_are_documented() {
                 "ergodicity",
                 Analysis::needs(&Ergodicity::new(ctx, ergodicity::Options::default()).unwrap()),
             ),
+            ("waves", Analysis::needs(&new_waves(ctx))),
+            // An ensemble's analysis: its own context.
+            ("lyapunov", Analysis::needs(&new_lyapunov(&ensemble_ctx()))),
         ]
     };
     // chain() records no E(0); the same run with one.

@@ -99,6 +99,8 @@ fn kinds() -> Vec<Kind> {
         kind::<spectrum::Args>(),
         kind::<walls::Args>(),
         kind::<ergodicity::Args>(),
+        kind::<waves::Args>(),
+        kind::<lyapunov::Args>(),
     ]
 }
 

@@ -12,12 +12,14 @@ pub mod fluctuation;
 pub mod forces;
 pub mod impulse;
 pub mod ke_density;
+pub mod lyapunov;
 pub mod many;
 pub mod spectrum;
 pub mod summary;
 pub mod velocities;
 pub mod vmax;
 pub mod walls;
+pub mod waves;
 
 use chain_analyze::{Analysis, Context, RangeSpec, Result, run_to_table};
 use chain_io::{OutputTarget, TableSpec, TrajectoryReader};

@@ -705,6 +705,141 @@ table_contract! {
     pub type Stored = crate::tables::AnyResults<Results, Pooled>;
 }
 
+table_contract! {
+    /// `waves`: the leading solitary wave, one row per sample and member.
+    pub mod waves = "waves" {
+        /// sample time, µs
+        t_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
+        /// the grain of the leading peak: the right-most local maximum of v_i among the grains with v_i ≥ threshold · max_j v_j (0 when no grain moves right)
+        grain: u32,
+        /// the peak's position in grains, sub-grain: the vertex of the parabola through v at grain − 1, grain, grain + 1 (the grain itself at an end; 0 without a peak)
+        position_grain: f64,
+        /// the same as a distance from the left wall, mm: interpolated between the grains' rest centres
+        position_mm: f64,
+        /// (position_mm(t) − position_mm(t − W))/W over the trailing window W = `--window-us` (shorter at the start; 0 at the first sample)
+        speed_mm_per_us: f64,
+        /// the parabola's vertex value: the peak velocity, mm/µs
+        amplitude_mm_per_us: f64,
+    }
+
+    /// The result of `waves`: the leading wave's first pass through the
+    /// chain, from each grain's velocity peak.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Results {
+        /// A peak counts when v_i ≥ threshold · max_j v_j (`--threshold`).
+        pub threshold: f64,
+        /// The trailing window of the `speed_mm_per_us` column, µs.
+        pub window_us: f64,
+        /// Grains left out at each end (`--margin`).
+        pub margin_grains: u32,
+        /// Whether the leading peak reached grain N − margin/2 (the first
+        /// pass ended); the fit below needs it.
+        pub first_pass_complete: bool,
+        /// The end of the first pass: the first sample with the peak at or
+        /// beyond grain N − margin/2 (`None` if it never got there).
+        pub first_pass_end_us: Option<f64>,
+        /// Grains fitted: 1 + margin to N − margin.
+        pub fit_grains: u32,
+        /// The first fitted grain's peak time, µs.
+        pub fit_from_us: Option<f64>,
+        /// The last fitted grain's peak time, µs.
+        pub fit_to_us: Option<f64>,
+        /// V_s: the least-squares slope of the fitted grains' rest centres
+        /// against their peak times (time of flight), mm/µs.
+        pub speed_mm_per_us: Option<f64>,
+        /// v_m: the mean over the fitted grains of each grain's largest
+        /// velocity in the first pass (a parabola through the samples
+        /// around it), mm/µs.
+        pub amplitude_mm_per_us: Option<f64>,
+        /// The population standard deviation of those peaks over the
+        /// fitted grains, relative to v_m (small for a steady wave).
+        pub amplitude_rel_std: Option<f64>,
+        /// Nesterenko's long-wavelength solitary-wave speed at amplitude
+        /// v_m, for a chain of identical grains with Hertz contacts
+        /// (`None` otherwise), mm/µs.
+        pub nesterenko_speed_mm_per_us: Option<f64>,
+        /// speed_mm_per_us / nesterenko_speed_mm_per_us.
+        pub speed_over_nesterenko: Option<f64>,
+    }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
+}
+
+table_contract! {
+    /// `lyapunov`: the distance of every perturbed member from member 0,
+    /// one row per sample and member m ≥ 1.
+    pub mod lyapunov = "lyapunov" {
+        /// sample time, µs
+        t_us: f64,
+        /// the ensemble member m ≥ 1 (member 0 is the reference)
+        member: u32,
+        /// d_m = √((Σ_i m_i Δv_i² + Σ_k K_k (Δx_k − Δx_{k+1})²)/(2 E_0)): the energy norm of the difference from member 0, K_k = p k δ_k^{p−1} at member 0's closed contacts (0 at open ones), E_0 member 0's initial energy
+        distance: f64,
+        /// √(Σ_i m_i Δv_i² / (2 E_0)): the velocities' share of it
+        velocity_distance: f64,
+    }
+
+    /// The result of `lyapunov`.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Results {
+        /// K, the members of the file (member 0 the reference).
+        pub members: u32,
+        /// The fits start at the first sample at or after this time, µs
+        /// (`--from-us`).
+        pub from_us: f64,
+        /// Each member's fit ends at the first sample with d_m ≥ this
+        /// (`--max-distance`), before the distance saturates.
+        pub max_distance: f64,
+        /// λ: the mean over the perturbed members of their growth rates,
+        /// per µs.
+        pub lambda_per_us: f64,
+        /// The standard deviation of the members' rates (ddof = 1; `None`
+        /// for one perturbed member), per µs.
+        pub lambda_std_per_us: Option<f64>,
+        /// The standard error of λ: std / √(K − 1), per µs.
+        pub lambda_sem_per_us: Option<f64>,
+        /// 1/λ, µs (`None` unless λ > 0).
+        pub lyapunov_time_us: Option<f64>,
+        /// The mean over the members of d_m at the first sample.
+        pub initial_distance: f64,
+        /// ln(1/d₀)/λ: the time the distance takes to grow from its initial
+        /// value to 1, the members' decorrelation, at rate λ, µs (`None`
+        /// unless λ > 0).
+        pub decorrelation_us: Option<f64>,
+        /// Perturbed members whose distance reached `max_distance`.
+        pub saturated_members: u32,
+        /// Every perturbed member's own fit, in file order.
+        pub per_member: Vec<MemberFit>,
+    }
+
+    /// One perturbed member's fit of ln d_m against t.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct MemberFit {
+        /// The member, m ≥ 1.
+        pub member: u32,
+        /// The least-squares slope of ln d_m against t over its window,
+        /// per µs.
+        pub lambda_per_us: f64,
+        /// The window's first and last sample, µs.
+        pub fit_from_us: f64,
+        /// The window's last sample: the first with d_m ≥ max_distance, or
+        /// the last sample of the run.
+        pub fit_to_us: f64,
+        /// Samples fitted.
+        pub fit_samples: u64,
+        /// d_m at the first sample.
+        pub initial_distance: f64,
+        /// d_m at the last sample of the run.
+        pub final_distance: f64,
+        /// Whether d_m reached max_distance.
+        pub saturated: bool,
+    }
+}
+
 /// Every analysis table, for tests and docs.
 pub const ALL: &[crate::TableSpec] = &[
     energy::SPEC,
@@ -718,6 +853,8 @@ pub const ALL: &[crate::TableSpec] = &[
     spectrum::SPEC,
     walls::SPEC,
     ergodicity::SPEC,
+    waves::SPEC,
+    lyapunov::SPEC,
 ];
 
 /// What kind of file a table is, from its own stage records (the last
