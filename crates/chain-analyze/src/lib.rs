@@ -31,7 +31,7 @@
 //! | [`walls`] | grain–wall contact episodes, the ISW's dwell at the far wall | Sec. III (≈ 1600 µs at D_w = 19) |
 //! | [`ergodicity`] | Thirumalai–Mountain Ω(t), time against ensemble averages | Sec. III ("found to be ergodic") |
 //! | [`waves`] | the leading solitary wave: position, speed, amplitude; V_s against Nesterenko | Nesterenko (2001) |
-//! | [`lyapunov`] | the largest Lyapunov exponent from an ensemble's distances from member 0 | (the ≈ 6 ms decorrelation of `chain-sim`'s ensembles) |
+//! | [`lyapunov`] | the largest Lyapunov exponent from an ensemble's distances from member 0 | how fast `chain-sim`'s ensemble members part (1/λ ≈ 0.5 ms for the paper's D_w = 19 chain) |
 //! | [`summary`] | the headline numbers as JSON | |
 //! | [`fanout`] | several analyses over one read of a trajectory (`many`) | |
 //! | [`ensemble`] | mean, std, sem over the members of any per-member table | |

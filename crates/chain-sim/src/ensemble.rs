@@ -1,9 +1,11 @@
 //! Ensembles: K realisations of one system, which differ only by a tiny
 //! seeded perturbation of their initial velocities.
 //!
-//! The chains are chaotic: states that differ in the last bit decorrelate
-//! within about 6 ms, so one run is one realisation and statistics need
-//! many. Member 0 is the unperturbed system (the run without an ensemble);
+//! The chains are chaotic: the paper's N = 38 steel chain with D_w = 19
+//! walls has a largest Lyapunov exponent of (2.03 ± 0.02)·10⁻³ per µs
+//! (`chain-analyze lyapunov`, docs/analyses.md), so states that differ in
+//! the last bit (10⁻¹⁶) part to order one in about 18 ms, and one run is
+//! one realisation: statistics need many. Member 0 is the unperturbed system (the run without an ensemble);
 //! member m ≥ 1 adds to every grain's initial velocity
 //!
 //! ```text
@@ -23,9 +25,10 @@
 //!   is within 10⁻⁸ of member 0's, so every time scale of the Hertz chain
 //!   (∝ E^{−1/5} at fixed masses) moves by 2·10⁻⁹ — far below any
 //!   statistical error — while the relative velocity differences,
-//!   √(ε/N) ≈ 1.6·10⁻⁵ for N = 38, grow to order one within about 2 ms
-//!   (the last-bit differences of 10⁻¹⁶ take about 6 ms): the members
-//!   decorrelate well before the 20–50 ms of the SW → QEQ transition.
+//!   √(ε/N) ≈ 1.6·10⁻⁵ for N = 38 (an energy-norm distance of 10⁻⁴),
+//!   grow to order one in about ln(10⁴)/λ ≈ 4.5 ms (the growth is slower,
+//!   0.7 per ms, while the first solitary wave is intact): the members
+//!   decorrelate before the 20–50 ms of the SW → QEQ transition.
 //!
 //! The random numbers are SplitMix64 (Steele, Lea & Flood 2014) seeded with
 //! `seed ⊕ (m · 0x9E3779B97F4A7C15)`, one 64-bit draw per grain in grain
