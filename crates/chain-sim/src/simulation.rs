@@ -24,7 +24,7 @@ use crate::engine::kernel::KernelRequest;
 use crate::engine::{self, Engine, EngineId, Needs, Selection, cpu::Cpu};
 use crate::ensemble;
 use crate::error::SimError;
-use crate::integrator::ensemble::{Group, Shared};
+use crate::integrator::ensemble::{self as lanes, Group, Shared};
 use crate::integrator::{self, ChainState};
 
 /// The energy is checked at a sample once at least this many steps have
@@ -53,7 +53,7 @@ pub struct SimulationOptions {
     /// (each bit-identical to its rows in the whole ensemble's file): a
     /// rerun of one member, or one shard of an ensemble split across jobs.
     pub only_members: Option<(u32, u32)>,
-    /// Threads that advance an ensemble's groups of 8 members
+    /// Threads that advance an ensemble's groups of members
     /// ([`Simulation::advance_samples`]); 0: as many as this process may
     /// use (its CPU affinity: one under `srun` without `--cpus-per-task`).
     /// The results do not depend on it.
@@ -317,7 +317,12 @@ impl Simulation {
         let needs = Needs::of(&physics, v0s.len());
         let selection = engine::select(&needs, options.kernel, &Cpu::this())
             .map_err(|problem| SimError::Usage(format!("--kernel: {problem}")))?;
-        let engine = engine::build(selection.id, &physics, &chain.loads.x0, &v0s);
+        let threads = match options.threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            t => t,
+        };
+        let engine =
+            engine::build_for_threads(selection.id, &physics, &chain.loads.x0, &v0s, threads);
         let initial: Vec<EnergyRecord> = (0..members.len()).map(|s| engine.energy(s)).collect();
         let rest = chain.rest_energy(&physics);
         // With drives, at least the energy they give (a chain driven from
@@ -345,10 +350,7 @@ impl Simulation {
             steps_since_check: 0,
             max_rel_error: vec![0.0; k],
             energy_checks: 0,
-            threads: match options.threads {
-                0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-                t => t,
-            },
+            threads,
         })
     }
 
@@ -606,8 +608,10 @@ impl Simulation {
     /// and velocities, member-major as [`Simulation::all_xv`], into `x` and
     /// `v` (sample s at s·K·N; `count`·K·N values each). The same as
     /// `count` × ([`Simulation::advance_to_next_sample`], `all_xv`), bit
-    /// for bit, but an ensemble's groups of 8 members are shared out over
-    /// the threads of [`SimulationOptions::threads`]: the groups are
+    /// for bit, but an ensemble's groups (of 8 members, or 4 where that
+    /// shares the vectors out more evenly: [`lanes::layout`]) are
+    /// shared out over the threads of [`SimulationOptions::threads`]: the
+    /// groups are
     /// independent, and each runs its `count` samples with no wait for the
     /// others (one join per call, not one per sample, so the threads cost
     /// nothing noticeable even at N = 38).
@@ -645,13 +649,14 @@ impl Simulation {
         let (shared, groups) = engine
             .split(dt)
             .expect("an engine of several parts lends them out");
-        // Contiguous runs of groups, as even as whole groups allow; each
-        // sample's rows and the worst errors cut at the same members.
-        let per = groups.len().div_ceil(threads);
+        // Contiguous runs of groups, as even in vectors as whole groups
+        // allow (the runs the engine's layout was made for); each sample's
+        // rows and the worst errors cut at the same members.
+        let runs = lanes::runs(&groups, threads);
         let mut lots = Vec::new();
-        let mut groups = groups.into_iter().peekable();
+        let mut groups = groups.into_iter();
         let mut worst = &mut max_rel_error[..];
-        while groups.peek().is_some() {
+        for per in runs {
             let run: Vec<Group<'_>> = groups.by_ref().take(per).collect();
             let (mine, rest) = worst.split_at_mut(run.iter().map(|g| g.len()).sum());
             worst = rest;

@@ -36,9 +36,22 @@ fn members(chain: &Chain, k: usize) -> Vec<Vec<f64>> {
 }
 
 fn compare(name: &str, k: usize, blocks: &[u64], single: Kernel, lanes: Kernel) {
+    compare_laid_out(name, k, blocks, single, lanes, 1);
+}
+
+/// As [`compare`], the members laid out for `threads` threads (half
+/// groups where that balances them).
+fn compare_laid_out(
+    name: &str,
+    k: usize,
+    blocks: &[u64],
+    single: Kernel,
+    lanes: Kernel,
+    threads: usize,
+) {
     let (chain, plan) = preset(name);
     let v0 = members(&chain, k);
-    let mut ens = EnsembleState::new(&chain.masses(), &chain.prefactors(), &v0);
+    let mut ens = EnsembleState::new_for(&chain.masses(), &chain.prefactors(), &v0, lanes, threads);
     for &steps in blocks {
         ens.advance(lanes, plan.dt_us, steps);
     }
@@ -189,6 +202,62 @@ fn short_chains_are_bit_identical_lanes_and_single() {
     }
 }
 
+/// The ensemble kernels in half groups (4 members in a group's low
+/// lanes, as the layout for 2 threads lays out K = 8 and K = 5) and in
+/// mixed layouts are bit-identical to single runs of the same kernel,
+/// the portable kernel to single exact runs too.
+#[test]
+fn half_groups_are_bit_identical_to_single_runs() {
+    use chain_sim::integrator::ensemble::{HALF, LANES, layout};
+    let blocks = [1024, 333, 1024, 1, 700];
+    let mut kernels = vec![
+        (Kernel::Exact, Kernel::Exact),
+        (Kernel::Portable, Kernel::Portable),
+        (Kernel::Exact, Kernel::Portable),
+    ];
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        kernels.push((Kernel::Avx2, Kernel::Avx2));
+    } else {
+        eprintln!("no AVX2 and FMA here: the AVX2 half groups are not tested");
+    }
+    for (single, lanes) in kernels {
+        assert_eq!(layout(8, 2, lanes), [HALF, HALF]);
+        assert_eq!(layout(5, 2, lanes), [HALF, HALF]);
+        assert_eq!(layout(19, 2, lanes), [LANES, HALF, LANES]);
+        for (k, threads) in [(8, 2), (5, 2), (19, 2), (11, 1), (3, 3)] {
+            compare_laid_out("steel-n38-dw-19", k, &blocks, single, lanes, threads);
+        }
+    }
+}
+
+/// K = 8 and K = 5 split over 2 threads (two half groups, one each) give
+/// every member's rows, energy checks and wall impulses bit for bit as 1
+/// thread, for every kernel this CPU runs.
+#[test]
+fn small_ensembles_split_over_two_threads_bit_for_bit() {
+    let mut kernels = vec![KernelRequest::Exact, KernelRequest::Portable];
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        kernels.push(KernelRequest::Avx2);
+    }
+    for kernel in kernels {
+        for k in [8, 5] {
+            let mut serial = simulation_on("steel-n38-dw-19", k, 10.0, 40, kernel, 1);
+            let reference = serial_rows(&mut serial);
+            assert!(reference.iter().any(|&b| b != 0));
+            let mut sim = simulation_on("steel-n38-dw-19", k, 10.0, 40, kernel, 2);
+            let rows = threaded_rows(&mut sim, &[1, 7, 3]);
+            let case = format!("{kernel:?}, K = {k}");
+            assert!(rows == reference, "{case}: the rows differ");
+            assert_eq!(sim.snapshot(), serial.snapshot(), "{case}");
+            assert_eq!(
+                sim.max_rel_energy_error().to_bits(),
+                serial.max_rel_energy_error().to_bits(),
+                "{case}"
+            );
+        }
+    }
+}
+
 /// An ensemble of `k` members of `name`, `samples` samples every
 /// `every_us`.
 fn simulation(
@@ -199,6 +268,19 @@ fn simulation(
     exact: bool,
     threads: usize,
 ) -> Simulation {
+    let kernel = KernelRequest::from_exact(exact);
+    simulation_on(name, k, every_us, samples, kernel, threads)
+}
+
+/// As [`simulation`], on the kernel `kernel` asks for.
+fn simulation_on(
+    name: &str,
+    k: i64,
+    every_us: f64,
+    samples: u64,
+    kernel: KernelRequest,
+    threads: usize,
+) -> Simulation {
     let overrides = Overrides {
         members: Some(k),
         sample_every_us: Some(every_us),
@@ -207,7 +289,7 @@ fn simulation(
     };
     let loaded = load_config(&format!("preset:{name}"), &overrides).unwrap();
     let options = SimulationOptions {
-        kernel: KernelRequest::from_exact(exact),
+        kernel,
         threads,
         ..SimulationOptions::default()
     };

@@ -2,6 +2,7 @@
 //!
 //! | kernel | needs | δ^{3/2} | reproducible |
 //! |---|---|---|---|
+//! | `portable` | any CPU, no run-time dispatch: the baseline ISA alone (SSE2 on x86-64, NEON on aarch64), vectorised by the compiler | the exact kernel's arithmetic | bit-identical to `exact` on every machine |
 //! | `exact` | any CPU (built 4-wide for AVX2 where present) | δ·√δ, correctly rounded root, no fused multiply-add | bit-identical on every machine |
 //! | `avx2` | AVX2 and FMA | `vrsqrtps` of δ scaled by a power of four and a series, within 2.5·10⁻¹³ of the force ([`crate::integrator`]'s `avx2`) | bit-identical on AVX2 + FMA machines |
 //! | `avx512` | AVX-512F | `vrsqrt14pd` and a series, within 5.7·10⁻¹³ of the force ([`crate::integrator`]'s `avx512`) | bit-identical on AVX-512 machines |
@@ -26,6 +27,15 @@ use super::cpu::Cpu;
 /// kernel, scheme, time step and initial state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Kernel {
+    /// The exact kernel's code built for the baseline ISA alone, without
+    /// intrinsics or target features: the plain-Rust lane loops, which the
+    /// compiler vectorises for whatever the build targets (SSE2 on x86-64,
+    /// NEON on aarch64). Its arithmetic is the exact kernel's (correctly
+    /// rounded roots, no fused multiply-add), so its results are
+    /// bit-identical to [`Kernel::Exact`]'s; it is the kernel a CPU
+    /// without the x86 extensions gets vectors from, and on x86-64 the
+    /// yardstick of what the compiler makes of plain code.
+    Portable,
     /// Plain IEEE operations, correctly rounded square roots, no fused
     /// multiply-add: the same bits on every machine.
     Exact,
@@ -43,11 +53,17 @@ pub enum Kernel {
 
 impl Kernel {
     /// Every kernel, slowest first.
-    pub const ALL: [Kernel; 3] = [Kernel::Exact, Kernel::Avx2, Kernel::Avx512];
+    pub const ALL: [Kernel; 4] = [
+        Kernel::Portable,
+        Kernel::Exact,
+        Kernel::Avx2,
+        Kernel::Avx512,
+    ];
 
     /// The name `--kernel` takes and the plan prints.
     pub fn name(self) -> &'static str {
         match self {
+            Kernel::Portable => "portable",
             Kernel::Exact => "exact",
             Kernel::Avx2 => "avx2",
             Kernel::Avx512 => "avx512",
@@ -77,7 +93,7 @@ impl Kernel {
     /// Why `cpu` cannot run this kernel, if it cannot.
     pub fn unavailable(self, cpu: &Cpu) -> Option<String> {
         match self {
-            Kernel::Exact => None,
+            Kernel::Exact | Kernel::Portable => None,
             Kernel::Avx512 if cpu.avx512f => None,
             Kernel::Avx2 if cpu.avx2 && cpu.fma => None,
             Kernel::Avx2 => Some(format!(
@@ -92,10 +108,12 @@ impl Kernel {
     }
 
     /// The compiled variant that runs on `cpu`, as `chain.run.kernel`
-    /// records it: `avx512`, `avx2`, `exact-avx2` or `exact`. Every member
-    /// of an ensemble is bit-identical to a single run of this variant.
+    /// records it: `avx512`, `avx2`, `exact-avx2`, `exact` or `portable`.
+    /// Every member of an ensemble is bit-identical to a single run of this
+    /// variant (and the last three to each other).
     pub fn variant(self, cpu: &Cpu) -> &'static str {
         match self {
+            Kernel::Portable => "portable",
             Kernel::Avx512 if cpu.avx512f => "avx512",
             Kernel::Avx2 if cpu.avx2 && cpu.fma => "avx2",
             _ if cpu.avx2 => "exact-avx2",
@@ -103,9 +121,10 @@ impl Kernel {
         }
     }
 
-    /// True for the kernel whose results are the same on every machine.
+    /// True for the kernels whose results are the same on every machine
+    /// (exact and portable, bit-identical to each other).
     pub fn is_exact(self) -> bool {
-        self == Kernel::Exact
+        matches!(self, Kernel::Exact | Kernel::Portable)
     }
 }
 
@@ -117,6 +136,9 @@ pub enum KernelRequest {
     Fastest,
     /// The bit-reproducible kernel (`--exact`).
     Exact,
+    /// The exact kernel built for the baseline ISA alone (no intrinsics,
+    /// no run-time dispatch), bit-identical to `exact`.
+    Portable,
     /// The AVX2 kernel (an error where the CPU lacks AVX2 or FMA).
     Avx2,
     /// The AVX-512 kernel (an error where the CPU lacks AVX-512F).
@@ -138,6 +160,7 @@ impl KernelRequest {
         match self {
             KernelRequest::Fastest => "fastest",
             KernelRequest::Exact => "exact",
+            KernelRequest::Portable => "portable",
             KernelRequest::Avx2 => "avx2",
             KernelRequest::Avx512 => "avx512",
         }
@@ -154,7 +177,7 @@ impl KernelRequest {
                     Kernel::Avx2 => {
                         "the fastest kernel this CPU has (AVX2 and FMA, no AVX-512F)".to_owned()
                     }
-                    Kernel::Exact => format!(
+                    Kernel::Exact | Kernel::Portable => format!(
                         "the fastest kernel this CPU has (no AVX-512F, nor AVX2 with FMA; it has {})",
                         cpu.describe()
                     ),
@@ -164,6 +187,11 @@ impl KernelRequest {
             KernelRequest::Exact => Ok((
                 Kernel::Exact,
                 "asked for (--kernel exact): bit-identical on every machine".to_owned(),
+            )),
+            KernelRequest::Portable => Ok((
+                Kernel::Portable,
+                "asked for (--kernel portable): the baseline ISA alone, bit-identical to exact"
+                    .to_owned(),
             )),
             KernelRequest::Avx2 | KernelRequest::Avx512 => {
                 let k = if self == KernelRequest::Avx2 {
@@ -185,6 +213,7 @@ impl KernelRequest {
     pub fn documented(self) -> Kernel {
         match self {
             KernelRequest::Exact => Kernel::Exact,
+            KernelRequest::Portable => Kernel::Portable,
             KernelRequest::Avx2 => Kernel::Avx2,
             KernelRequest::Fastest | KernelRequest::Avx512 => Kernel::Avx512,
         }
@@ -244,5 +273,12 @@ mod tests {
         assert_eq!(Kernel::Avx512.variant(&AVX2), "exact-avx2");
         assert_eq!(Kernel::Avx2.variant(&Cpu::portable()), "exact");
         assert_eq!(Kernel::Exact.variant(&Cpu::portable()), "exact");
+        for cpu in [AVX512, AVX2, Cpu::portable()] {
+            assert_eq!(Kernel::Portable.variant(&cpu), "portable");
+            assert_eq!(
+                KernelRequest::Portable.resolve(&cpu).unwrap().0,
+                Kernel::Portable
+            );
+        }
     }
 }

@@ -1,12 +1,13 @@
 //! The lanes engine: any number of members of one chain, one per SIMD
-//! lane in groups of [`LANES`] ([`crate::integrator::ensemble`]); each
-//! member bit-identical to a single run of the same kernel.
+//! lane in groups of 8 lanes ([`crate::integrator::ensemble`]), laid out
+//! for the threads that run them; each member bit-identical to a single
+//! run of the same kernel.
 
 use chain_io::EnergyRecord;
 
 use super::kernel::Kernel;
 use super::{Engine, EngineId, EngineKind};
-use crate::integrator::ensemble::{EnsembleState, Group, LANES, Shared};
+use crate::integrator::ensemble::{self, EnsembleState, Group, Shared};
 
 pub struct LanesEngine {
     state: EnsembleState,
@@ -15,15 +16,18 @@ pub struct LanesEngine {
 
 impl LanesEngine {
     /// The members at displacements `x0` (the touching positions, or a
-    /// static state with the walls moved in) with velocities `v0s[slot]`.
+    /// static state with the walls moved in) with velocities `v0s[slot]`,
+    /// in groups laid out for `threads` threads ([`ensemble::layout`]).
     pub fn new(
         kernel: Kernel,
         physics: &chain_physics::Chain,
         x0: &[f64],
         v0s: &[Vec<f64>],
+        threads: usize,
     ) -> LanesEngine {
+        let widths = ensemble::layout(v0s.len(), threads, kernel);
         LanesEngine {
-            state: EnsembleState::from_chain_at(physics, x0, v0s),
+            state: EnsembleState::laid_out(physics, x0, v0s, widths),
             kernel,
         }
     }
@@ -79,7 +83,7 @@ impl Engine for LanesEngine {
     }
 
     fn parts(&self) -> usize {
-        self.state.members().div_ceil(LANES)
+        self.state.groups()
     }
 
     fn split(&mut self, dt: f64) -> Option<(Shared<'_>, Vec<Group<'_>>)> {

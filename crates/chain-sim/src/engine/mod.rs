@@ -203,6 +203,13 @@ impl EngineKind {
 /// above every Hertz engine's figure, so that Hertz runs never take it.
 pub const GENERAL_NS_PER_GRAIN_STEP: f64 = 13.0;
 
+/// The portable kernel's documented ns per grain-step, single chain and
+/// lanes: measured on AMD Zen 3 (docs/benchmarks.md), the only figures
+/// there are; it is not the fastest kernel of any x86-64 machine, so a
+/// plan prices it only when asked for by name.
+const PORTABLE_SINGLE: f64 = 1.6;
+const PORTABLE_LANES: f64 = 2.2;
+
 /// One engine with one kernel: what a run or a plan is priced at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct EngineId {
@@ -234,9 +241,11 @@ impl EngineId {
             (EngineKind::Single, Kernel::Avx512) => 0.9,
             (EngineKind::Single, Kernel::Avx2) => 1.5,
             (EngineKind::Single, Kernel::Exact) => 1.3,
+            (EngineKind::Single, Kernel::Portable) => PORTABLE_SINGLE,
             (EngineKind::Lanes, Kernel::Avx512) => 0.5,
             (EngineKind::Lanes, Kernel::Avx2) => 1.2,
             (EngineKind::Lanes, Kernel::Exact) => 1.9,
+            (EngineKind::Lanes, Kernel::Portable) => PORTABLE_LANES,
             (EngineKind::General, _) => GENERAL_NS_PER_GRAIN_STEP,
         }
     }
@@ -422,9 +431,24 @@ pub fn build(
     x0: &[f64],
     v0s: &[Vec<f64>],
 ) -> Box<dyn Engine> {
+    build_for_threads(id, physics, x0, v0s, 1)
+}
+
+/// As [`build`], the members laid out to advance on `threads` threads
+/// (the lanes engine's groups: [`crate::integrator::ensemble::layout`]);
+/// the members' bits are the same for any `threads`.
+pub fn build_for_threads(
+    id: EngineId,
+    physics: &chain_physics::Chain,
+    x0: &[f64],
+    v0s: &[Vec<f64>],
+    threads: usize,
+) -> Box<dyn Engine> {
     match id.kind {
         EngineKind::Single => Box::new(single::SingleEngine::new(id.kernel, physics, x0, &v0s[0])),
-        EngineKind::Lanes => Box::new(lanes::LanesEngine::new(id.kernel, physics, x0, v0s)),
+        EngineKind::Lanes => Box::new(lanes::LanesEngine::new(
+            id.kernel, physics, x0, v0s, threads,
+        )),
         EngineKind::General => Box::new(general::GeneralEngine::new(physics, x0, v0s)),
     }
 }

@@ -61,6 +61,10 @@ pub struct EnsembleState {
     n: usize,
     members: usize,
     groups: usize,
+    /// Per group, its first member and how many it may hold ([`LANES`], or
+    /// [`HALF`] for a half group): see [`layout`].
+    firsts: Vec<usize>,
+    widths: Vec<usize>,
     /// N + 2 slots per group: walls and grains.
     slots: usize,
     /// Per group, `slots` lanes each.
@@ -89,6 +93,20 @@ impl EnsembleState {
         Self::from_chain_at(&chain, &vec![0.0; masses.len()], v0)
     }
 
+    /// As [`Self::new`], the members laid out for `threads` threads of
+    /// `kernel` ([`layout`]); the members' bits are the same in any layout.
+    pub fn new_for(
+        masses: &[f64],
+        a: &[f64],
+        v0: &[Vec<f64>],
+        kernel: Kernel,
+        threads: usize,
+    ) -> EnsembleState {
+        let chain = chain_physics::Chain::new(masses.to_vec(), a.to_vec());
+        let widths = layout(v0.len(), threads, kernel);
+        Self::laid_out(&chain, &vec![0.0; masses.len()], v0, widths)
+    }
+
     /// Members of `chain` at displacements `x0` (a static state, every
     /// lane's, the unused lanes' too, so that they stay at rest) with
     /// velocities `v0[m]`, the walls where `chain` has them: the wall
@@ -98,16 +116,45 @@ impl EnsembleState {
         x0: &[f64],
         v0: &[Vec<f64>],
     ) -> EnsembleState {
+        Self::laid_out(chain, x0, v0, layout(v0.len(), 1, Kernel::Exact))
+    }
+
+    /// As [`Self::from_chain_at`], in groups of the capacities `widths`
+    /// (their sum at least K, each [`LANES`] or [`HALF`]).
+    pub fn laid_out(
+        chain: &chain_physics::Chain,
+        x0: &[f64],
+        v0: &[Vec<f64>],
+        widths: Vec<usize>,
+    ) -> EnsembleState {
         let (masses, a) = (chain.masses(), chain.prefactors());
         let n = masses.len();
         assert!(n >= 1 && a.len() == n + 1 && !v0.is_empty());
         let members = v0.len();
-        let groups = members.div_ceil(LANES);
+        assert!(widths.iter().all(|&w| w == LANES || w == HALF));
+        let firsts: Vec<usize> = widths
+            .iter()
+            .scan(0, |first, &w| {
+                let this = *first;
+                *first += w;
+                Some(this)
+            })
+            .take_while(|&first| first < members)
+            .collect();
+        let groups = firsts.len();
+        assert!(
+            firsts[groups - 1] + widths[groups - 1] >= members,
+            "room for K members"
+        );
+        let mut widths = widths;
+        widths.truncate(groups);
         let slots = n + 2;
         let mut s = EnsembleState {
             n,
             members,
             groups,
+            firsts,
+            widths,
             slots,
             x: vec![Lane::default(); groups * slots],
             v: vec![Lane::default(); groups * slots],
@@ -136,7 +183,7 @@ impl EnsembleState {
         }
         for (m, vm) in v0.iter().enumerate() {
             assert_eq!(vm.len(), n, "member {m}: {n} initial velocities");
-            let (g, l) = (m / LANES, m % LANES);
+            let (g, l) = s.locate(m);
             for (i, &vi) in vm.iter().enumerate() {
                 s.v[g * slots + i + 1].0[l] = vi;
             }
@@ -153,6 +200,18 @@ impl EnsembleState {
     /// K.
     pub fn members(&self) -> usize {
         self.members
+    }
+
+    /// Groups (the parts that may run on separate threads).
+    pub fn groups(&self) -> usize {
+        self.groups
+    }
+
+    /// The group and lane of member m: the one place the layout is read.
+    fn locate(&self, m: usize) -> (usize, usize) {
+        assert!(m < self.members, "member {m} of {}", self.members);
+        let g = self.firsts.partition_point(|&first| first <= m) - 1;
+        (g, m - self.firsts[g])
     }
 
     /// Displacements of member m's grains 1..=N, into `out`.
@@ -180,22 +239,23 @@ impl EnsembleState {
         let n = self.n;
         assert!(out.len() >= self.members * n);
         for g in 0..self.groups {
-            let lanes = self.lanes_of(g);
+            let (first, lanes) = (self.firsts[g], self.lanes_of(g));
             write_rows(
                 &buf[g * self.slots..(g + 1) * self.slots],
                 n,
-                &mut out[g * LANES * n..(g * LANES + lanes) * n],
+                &mut out[first * n..(first + lanes) * n],
             );
         }
     }
 
-    /// Members in group g (see [`lanes_in_group`]).
+    /// Members in group g: its width, or fewer in a partly filled last
+    /// group.
     fn lanes_of(&self, g: usize) -> usize {
-        lanes_in_group(self.members, g)
+        (self.members - self.firsts[g]).min(self.widths[g])
     }
 
     fn gather(&self, buf: &[Lane], m: usize, out: &mut [f64]) {
-        let (g, l) = (m / LANES, m % LANES);
+        let (g, l) = self.locate(m);
         let base = g * self.slots + 1;
         for (i, o) in out.iter_mut().enumerate().take(self.n) {
             *o = buf[base + i].0[l];
@@ -206,7 +266,7 @@ impl EnsembleState {
     /// `ChainState::restore`.
     pub fn restore(&mut self, m: usize, x: &[f64], v: &[f64], wall_impulse: [f64; 2]) {
         assert!(x.len() == self.n && v.len() == self.n && m < self.members);
-        let (g, l) = (m / LANES, m % LANES);
+        let (g, l) = self.locate(m);
         let base = g * self.slots + 1;
         for i in 0..self.n {
             self.x[base + i].0[l] = x[i];
@@ -218,12 +278,13 @@ impl EnsembleState {
 
     /// The overlap floor of member m (see `state.rs`).
     pub fn overlap_floor(&self, m: usize) -> f64 {
-        self.floor[m / LANES].0[m % LANES]
+        let (g, l) = self.locate(m);
+        self.floor[g].0[l]
     }
 
     /// Member m's wall impulses (left on grain 1, right on grain N).
     pub fn wall_impulse(&self, m: usize) -> [f64; 2] {
-        let (g, l) = (m / LANES, m % LANES);
+        let (g, l) = self.locate(m);
         [self.impulse_left[g].0[l], self.impulse_right[g].0[l]]
     }
 
@@ -286,11 +347,12 @@ impl EnsembleState {
     pub fn advance_exact_portable(&mut self, dt: f64, steps: u64) {
         let (shared, mut groups) = self.split(Kernel::Exact, dt);
         for g in &mut groups {
-            block_exact(&mut g.block(&shared), steps);
+            let half = g.width == HALF;
+            block_portable(&mut g.block(&shared), steps, half);
         }
     }
 
-    /// The groups of 8 members as separate borrows, with what they share
+    /// The groups of members as separate borrows, with what they share
     /// for steps of `dt` with `kernel`. The groups are independent, so
     /// they may be advanced on separate threads: each member's operations
     /// are the same whichever thread runs its group, and the results are
@@ -300,6 +362,8 @@ impl EnsembleState {
         let EnsembleState {
             n,
             members,
+            firsts,
+            widths,
             slots,
             x,
             v,
@@ -330,7 +394,7 @@ impl EnsembleState {
         let fast = match kernel {
             Kernel::Avx512 => has_avx512(),
             Kernel::Avx2 => has_avx2_fma(),
-            Kernel::Exact => false,
+            Kernel::Exact | Kernel::Portable => false,
         };
         let kicks = if fast {
             KickFactors::new(&half, &full, c)
@@ -345,8 +409,9 @@ impl EnsembleState {
             .zip(impulse_left.iter_mut().zip(impulse_right.iter_mut()))
             .enumerate()
             .map(|(g, ((((x, v), f), &floor), (left, right)))| Group {
-                first_member: g * LANES,
-                lanes: lanes_in_group(members, g),
+                first_member: firsts[g],
+                lanes: (members - firsts[g]).min(widths[g]),
+                width: widths[g],
                 x,
                 v,
                 f,
@@ -371,10 +436,59 @@ impl EnsembleState {
     }
 }
 
-/// Members in group g of an ensemble of `members`: 8, or fewer in a
-/// partly filled last group.
-fn lanes_in_group(members: usize, g: usize) -> usize {
-    (members - g * LANES).min(LANES)
+/// Members in a half group: one AVX2 vector of doubles.
+pub const HALF: usize = 4;
+
+/// How many members each group holds for `members` members on `threads`
+/// threads of `kernel`: [`LANES`] (a full group) or [`HALF`] (a half
+/// group: 8 lanes of storage, so that no two groups share a cache line,
+/// and only the low 4 advanced).
+///
+/// A 4-wide kernel (AVX2, and the exact and portable ones, whose loops
+/// the compiler builds 4 or 2 wide) costs one unit per 4 lanes it
+/// advances, so the members' ⌈K/4⌉ units are shared out as evenly as
+/// threads allow, each thread's as full groups and at most one half
+/// group: K = 8 on 2 threads is two half groups (4 + 4), K = 11 on one
+/// thread 8 + 3 in a full and a half group. The AVX-512 kernel advances a
+/// group as one 8-wide vector, so a half group would save nothing: full
+/// groups only.
+pub fn layout(members: usize, threads: usize, kernel: Kernel) -> Vec<usize> {
+    if kernel == Kernel::Avx512 && has_avx512() {
+        return vec![LANES; members.div_ceil(LANES)];
+    }
+    let units = members.div_ceil(HALF);
+    let threads = threads.clamp(1, units.max(1));
+    let mut widths = Vec::new();
+    for t in 0..threads {
+        let mine = units / threads + usize::from(t < units % threads);
+        widths.extend(std::iter::repeat_n(LANES, mine / 2));
+        if mine % 2 == 1 {
+            widths.push(HALF);
+        }
+    }
+    widths
+}
+
+/// The groups' counts per thread for `threads` threads: contiguous runs,
+/// as even in units of 4 lanes as whole groups allow (the runs
+/// [`layout`] made for that many threads), none empty.
+pub fn runs(groups: &[Group<'_>], threads: usize) -> Vec<usize> {
+    let threads = threads.clamp(1, groups.len().max(1));
+    let total: usize = groups.iter().map(|g| g.width / HALF).sum();
+    let mut counts = Vec::new();
+    let (mut done, mut units) = (0, 0);
+    for t in 0..threads {
+        let target = (total * (t + 1)).div_ceil(threads);
+        let start = done;
+        // At least one group each, and one left for each later thread.
+        while done < groups.len() - (threads - 1 - t) && (done == start || units < target) {
+            units += groups[done].width / HALF;
+            done += 1;
+        }
+        counts.push(done - start);
+    }
+    *counts.last_mut().expect("one thread at least") += groups.len() - done;
+    counts
 }
 
 /// What every group of an [`EnsembleState`] shares for steps of one dt.
@@ -404,6 +518,8 @@ impl Shared<'_> {
 pub struct Group<'a> {
     first_member: usize,
     lanes: usize,
+    /// [`LANES`], or [`HALF`] for a half group.
+    width: usize,
     x: &'a mut [Lane],
     v: &'a mut [Lane],
     f: &'a mut [Lane],
@@ -424,6 +540,12 @@ impl Group<'_> {
 
     pub fn is_empty(&self) -> bool {
         self.lanes == 0
+    }
+
+    /// Members this group may hold: [`LANES`], or [`HALF`] for a half
+    /// group (see [`layout`]).
+    pub fn width(&self) -> usize {
+        self.width
     }
 
     fn block<'b>(&'b mut self, s: &'b Shared<'_>) -> GroupBlock<'b> {
@@ -450,7 +572,12 @@ impl Group<'_> {
             return;
         }
         let kernel = s.kernel;
+        let half = self.width == HALF;
         let mut block = self.block(s);
+        if kernel == Kernel::Portable {
+            block_portable(&mut block, steps, half);
+            return;
+        }
         #[cfg(target_arch = "x86_64")]
         {
             if kernel == Kernel::Avx512 && has_avx512() {
@@ -461,20 +588,25 @@ impl Group<'_> {
             } else if kernel == Kernel::Avx2 && has_avx2_fma() {
                 // SAFETY: the CPU has AVX2 and FMA (checked); the slices
                 // have the lengths `block_fast_avx2` indexes.
-                unsafe { block_fast_avx2(&mut block, steps) };
+                unsafe {
+                    if half {
+                        block_fast_avx2::<1>(&mut block, steps)
+                    } else {
+                        block_fast_avx2::<2>(&mut block, steps)
+                    }
+                };
                 return;
             } else if has_avx512() {
                 // SAFETY: AVX-512F present (checked).
-                unsafe { block_exact_avx512(&mut block, steps) };
+                unsafe { block_exact_avx512(&mut block, steps, half) };
                 return;
             } else if has_avx2() {
                 // SAFETY: AVX2 present (checked).
-                unsafe { block_exact_avx2(&mut block, steps) };
+                unsafe { block_exact_avx2(&mut block, steps, half) };
                 return;
             }
         }
-        let _ = kernel;
-        block_exact(&mut block, steps);
+        block_portable(&mut block, steps, half);
     }
 
     /// The members' total energies (lanes past [`Self::len`] are padding).
@@ -579,46 +711,67 @@ struct GroupBlock<'a> {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn block_exact_avx512(b: &mut GroupBlock<'_>, steps: u64) {
-    block_exact(b, steps)
+unsafe fn block_exact_avx512(b: &mut GroupBlock<'_>, steps: u64, half: bool) {
+    block_exact_of(b, steps, half)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn block_exact_avx2(b: &mut GroupBlock<'_>, steps: u64) {
-    block_exact(b, steps)
+unsafe fn block_exact_avx2(b: &mut GroupBlock<'_>, steps: u64, half: bool) {
+    block_exact_of(b, steps, half)
 }
 
-/// The exact kernel, lane-wise: forces, then half kick + drift, then
-/// (steps − 1) × (forces, full kick + drift), then forces and the closing
-/// half kick; per lane the operations of `velocity_verlet::block_exact`.
+/// The exact kernel built for the baseline ISA alone (SSE2 on x86-64,
+/// NEON on aarch64), no target feature: [`Kernel::Portable`]. The lane
+/// loops are plain Rust that the compiler vectorises (`sqrtpd`, `mulpd`:
+/// bench/portable-asm.sh checks this function's assembly); per lane the
+/// operations of the exact kernel, so its bits are the exact kernel's.
+#[inline(never)]
+fn block_portable(b: &mut GroupBlock<'_>, steps: u64, half: bool) {
+    block_exact_of(b, steps, half)
+}
+
+/// [`block_exact`] over a full group's 8 lanes, or a half group's low 4.
 #[inline(always)]
-fn block_exact(b: &mut GroupBlock<'_>, steps: u64) {
+fn block_exact_of(b: &mut GroupBlock<'_>, steps: u64, half: bool) {
+    if half {
+        block_exact::<HALF>(b, steps)
+    } else {
+        block_exact::<LANES>(b, steps)
+    }
+}
+
+/// The exact kernel, lane-wise over lanes 0..W: forces, then half kick +
+/// drift, then (steps − 1) × (forces, full kick + drift), then forces and
+/// the closing half kick; per lane the operations of
+/// `velocity_verlet::block_exact`.
+#[inline(always)]
+fn block_exact<const W: usize>(b: &mut GroupBlock<'_>, steps: u64) {
     let dt = b.dt;
     let n = b.n;
     let right = n + 1;
-    forces(b);
+    forces::<W>(b);
     let mut imp_left = *b.impulse_left;
     let mut imp_right = *b.impulse_right;
-    for l in 0..LANES {
+    for l in 0..W {
         imp_left.0[l] += 0.5 * dt * b.f[1].0[l];
         imp_right.0[l] -= 0.5 * dt * b.f[right].0[l];
     }
-    kick_drift(b, false);
+    kick_drift::<W>(b, false);
     for _ in 1..steps {
-        forces(b);
-        for l in 0..LANES {
+        forces::<W>(b);
+        for l in 0..W {
             imp_left.0[l] += dt * b.f[1].0[l];
             imp_right.0[l] -= dt * b.f[right].0[l];
         }
-        kick_drift(b, true);
+        kick_drift::<W>(b, true);
     }
-    forces(b);
-    for l in 0..LANES {
+    forces::<W>(b);
+    for l in 0..W {
         imp_left.0[l] += 0.5 * dt * b.f[1].0[l];
         imp_right.0[l] -= 0.5 * dt * b.f[right].0[l];
     }
-    kick(b);
+    kick::<W>(b);
     *b.impulse_left = imp_left;
     *b.impulse_right = imp_right;
 }
@@ -626,13 +779,13 @@ fn block_exact(b: &mut GroupBlock<'_>, steps: u64) {
 /// f[k+1] = c_k · δ^{3/2} for contacts k = 0..=N, δ = x_k − x_{k+1} when
 /// above the floor, else 0.
 #[inline(always)]
-fn forces(b: &mut GroupBlock<'_>) {
+fn forces<const W: usize>(b: &mut GroupBlock<'_>) {
     let floor = b.floor.0;
     for k in 0..=b.n {
         let (x0, x1) = (b.x[k].0, b.x[k + 1].0);
         let c = b.c[k];
         let out = &mut b.f[k + 1].0;
-        for l in 0..LANES {
+        for l in 0..W {
             let d = hertz::overlap(x0[l], x1[l]);
             let d = if d > floor[l] { d } else { 0.0 };
             out[l] = hertz::closed_force(c, d);
@@ -643,18 +796,22 @@ fn forces(b: &mut GroupBlock<'_>) {
 /// v_i += w_i (f_i − f_{i+1}) (then + g_i with gravity); x_i += dt v_i
 /// for the grains, with w the full (`full`) or half kick factors.
 #[inline(always)]
-fn kick_drift(b: &mut GroupBlock<'_>, full: bool) {
+fn kick_drift<const W: usize>(b: &mut GroupBlock<'_>, full: bool) {
     match b.gravity {
         Some((g_full, g_half)) => {
-            kick_drift_with::<true>(b, full, if full { g_full } else { g_half })
+            kick_drift_with::<W, true>(b, full, if full { g_full } else { g_half })
         }
-        None => kick_drift_with::<false>(b, full, &[]),
+        None => kick_drift_with::<W, false>(b, full, &[]),
     }
 }
 
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // i indexes x, v, f, w and g alike
-fn kick_drift_with<const GRAVITY: bool>(b: &mut GroupBlock<'_>, full: bool, g: &[f64]) {
+fn kick_drift_with<const W: usize, const GRAVITY: bool>(
+    b: &mut GroupBlock<'_>,
+    full: bool,
+    g: &[f64],
+) {
     let dt = b.dt;
     let w = if full { b.full } else { b.half };
     for i in 1..=b.n {
@@ -662,7 +819,7 @@ fn kick_drift_with<const GRAVITY: bool>(b: &mut GroupBlock<'_>, full: bool, g: &
         let wi = w[i];
         let gi = if GRAVITY { g[i] } else { 0.0 };
         let (x, v) = (&mut b.x[i].0, &mut b.v[i].0);
-        for l in 0..LANES {
+        for l in 0..W {
             let vi = v[l] + wi * (f0[l] - f1[l]);
             let vi = if GRAVITY { vi + gi } else { vi };
             v[l] = vi;
@@ -674,22 +831,22 @@ fn kick_drift_with<const GRAVITY: bool>(b: &mut GroupBlock<'_>, full: bool, g: &
 /// The closing half kick v_i += w_i (f_i − f_{i+1}) (+ g_i with gravity,
 /// summed first, as the single-chain kernel does).
 #[inline(always)]
-fn kick(b: &mut GroupBlock<'_>) {
+fn kick<const W: usize>(b: &mut GroupBlock<'_>) {
     match b.gravity {
-        Some((_, g_half)) => kick_with::<true>(b, g_half),
-        None => kick_with::<false>(b, &[]),
+        Some((_, g_half)) => kick_with::<W, true>(b, g_half),
+        None => kick_with::<W, false>(b, &[]),
     }
 }
 
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // i indexes v, f, w and g alike
-fn kick_with<const GRAVITY: bool>(b: &mut GroupBlock<'_>, g: &[f64]) {
+fn kick_with<const W: usize, const GRAVITY: bool>(b: &mut GroupBlock<'_>, g: &[f64]) {
     for i in 1..=b.n {
         let (f0, f1) = (b.f[i].0, b.f[i + 1].0);
         let wi = b.half[i];
         let gi = if GRAVITY { g[i] } else { 0.0 };
         let v = &mut b.v[i].0;
-        for l in 0..LANES {
+        for l in 0..W {
             let kick = wi * (f0[l] - f1[l]);
             v[l] += if GRAVITY { kick + gi } else { kick };
         }
@@ -816,26 +973,23 @@ unsafe fn sweep_avx512<const DRIFT: bool, const GRAVITY: bool>(
 }
 
 /// The AVX2 sweep kernel, lane-wise: the sweeps of [`block_fast_avx512`]
-/// with the [`super::avx2`] force, a group's 8 lanes as two vectors of 4
-/// (independent, so that the two halves' operations overlap). Per member
+/// with the [`super::avx2`] force, a group's lanes as `V` vectors of 4
+/// (two for a full group, independent, so that the two halves'
+/// operations overlap; one for a half group, its low 4 lanes). Per member
 /// it performs the operations of `velocity_verlet::block_avx2` (the same
 /// force, kick and drift, and the wall impulses formed alike) in the same
-/// order.
+/// order, whichever `V`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn block_fast_avx2(b: &mut GroupBlock<'_>, steps: u64) {
+unsafe fn block_fast_avx2<const V: usize>(b: &mut GroupBlock<'_>, steps: u64) {
     use std::arch::x86_64::*;
     let zero = _mm256_setzero_pd();
-    // Left and right wall impulses, low and high half.
-    let mut imp = [[zero; 2]; 2];
-    let (lo, hi) = b.floor.0.split_at(4);
+    // Left and right wall impulses, per vector.
+    let mut imp = [[zero; V]; 2];
     // SAFETY: AVX2 and FMA are present (this function's contract).
-    let constants = unsafe {
-        [
-            avx2::ForceConstants::new(lo.try_into().unwrap()),
-            avx2::ForceConstants::new(hi.try_into().unwrap()),
-        ]
-    };
+    let constants: [avx2::ForceConstants; V] = std::array::from_fn(|j| unsafe {
+        avx2::ForceConstants::new(b.floor.0[4 * j..4 * j + 4].try_into().unwrap())
+    });
     let dt = b.dt;
     let kicks = b.kicks;
     let (half, full) = (
@@ -847,27 +1001,27 @@ unsafe fn block_fast_avx2(b: &mut GroupBlock<'_>, steps: u64) {
     unsafe {
         match b.gravity {
             Some((g_full, g_half)) => {
-                sweep_avx2::<true, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
+                sweep_avx2::<V, true, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
                 for _ in 1..steps {
-                    sweep_avx2::<true, true>(b, &constants, full, g_full, dt, &mut imp);
+                    sweep_avx2::<V, true, true>(b, &constants, full, g_full, dt, &mut imp);
                 }
-                sweep_avx2::<false, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
+                sweep_avx2::<V, false, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
             }
             None => {
-                sweep_avx2::<true, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
+                sweep_avx2::<V, true, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
                 for _ in 1..steps {
-                    sweep_avx2::<true, false>(b, &constants, full, &[], dt, &mut imp);
+                    sweep_avx2::<V, true, false>(b, &constants, full, &[], dt, &mut imp);
                 }
-                sweep_avx2::<false, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
+                sweep_avx2::<V, false, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
             }
         }
         let mut left = [0.0; LANES];
         let mut right = [0.0; LANES];
-        _mm256_storeu_pd(left.as_mut_ptr(), imp[0][0]);
-        _mm256_storeu_pd(left.as_mut_ptr().add(4), imp[0][1]);
-        _mm256_storeu_pd(right.as_mut_ptr(), imp[1][0]);
-        _mm256_storeu_pd(right.as_mut_ptr().add(4), imp[1][1]);
-        for l in 0..LANES {
+        for j in 0..V {
+            _mm256_storeu_pd(left.as_mut_ptr().add(4 * j), imp[0][j]);
+            _mm256_storeu_pd(right.as_mut_ptr().add(4 * j), imp[1][j]);
+        }
+        for l in 0..4 * V {
             b.impulse_left.0[l] += left[l];
             b.impulse_right.0[l] -= right[l];
         }
@@ -875,8 +1029,8 @@ unsafe fn block_fast_avx2(b: &mut GroupBlock<'_>, steps: u64) {
 }
 
 /// One AVX2 sweep over the contacts and grains of a group, as
-/// [`sweep_avx512`], each slot's 8 lanes as two vectors of 4 (`imp`:
-/// left then right wall, each low then high half).
+/// [`sweep_avx512`], each slot's first 4·`V` lanes as `V` vectors of 4
+/// (`imp`: left then right wall, each per vector).
 ///
 /// # Safety
 /// AVX2 and FMA must be present; `b.x`, `b.v` hold N + 2 lanes, `ab`
@@ -884,66 +1038,78 @@ unsafe fn block_fast_avx2(b: &mut GroupBlock<'_>, steps: u64) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn sweep_avx2<const DRIFT: bool, const GRAVITY: bool>(
+unsafe fn sweep_avx2<const V: usize, const DRIFT: bool, const GRAVITY: bool>(
     b: &mut GroupBlock<'_>,
-    constants: &[avx2::ForceConstants; 2],
+    constants: &[avx2::ForceConstants; V],
     (a, bk): (&[f64], &[f64]),
     g: &[f64],
     weight: f64,
-    imp: &mut [[std::arch::x86_64::__m256d; 2]; 2],
+    imp: &mut [[std::arch::x86_64::__m256d; V]; 2],
 ) {
     use std::arch::x86_64::*;
+    type Vs<const V: usize> = [__m256d; V];
     let n = b.n;
     let x = b.x.as_mut_ptr().cast::<f64>();
     let v = b.v.as_mut_ptr().cast::<f64>();
-    let [k0, k1] = constants;
     // SAFETY (loads and stores): slot s lives at 8s..8s+8, s ≤ N + 1.
     unsafe {
+        let zero = _mm256_setzero_pd();
         let dtv = _mm256_set1_pd(b.dt);
         // The wall forces' weights as the single kernel forms them.
         let wall_left = _mm256_set1_pd(weight * *b.c.get_unchecked(0));
         let wall_right = _mm256_set1_pd(weight * *b.c.get_unchecked(n));
         let load = |k: usize| {
-            (
-                _mm256_loadu_pd(x.add(8 * k)),
-                _mm256_loadu_pd(x.add(8 * k + 4)),
-            )
+            let mut out = [zero; V];
+            for (j, o) in out.iter_mut().enumerate() {
+                *o = _mm256_loadu_pd(x.add(8 * k + 4 * j));
+            }
+            out
         };
-        let start = |left: (__m256d, __m256d), right: (__m256d, __m256d)| {
-            (
-                avx2::start(k0, _mm256_sub_pd(left.0, right.0)),
-                avx2::start(k1, _mm256_sub_pd(left.1, right.1)),
-            )
+        let start = |left: Vs<V>, right: Vs<V>| {
+            let d = _mm256_sub_pd(left[0], right[0]);
+            let mut out = [avx2::start(&constants[0], d); V];
+            for j in 1..V {
+                out[j] = avx2::start(&constants[j], _mm256_sub_pd(left[j], right[j]));
+            }
+            out
         };
-        let finish = |started: (avx2::Started, avx2::Started)| {
-            (avx2::finish(k0, started.0), avx2::finish(k1, started.1))
+        let finish = |started: [avx2::Started; V]| {
+            let mut out = [zero; V];
+            for j in 0..V {
+                out[j] = avx2::finish(&constants[j], started[j]);
+            }
+            out
         };
         // Grain k (1 ≤ k ≤ N): kicked by contacts k − 1 and k, drifted.
-        let grain =
-            |k: usize, sprev: (__m256d, __m256d), s: (__m256d, __m256d), xk: (__m256d, __m256d)| {
-                let o = 8 * k;
-                let ak = _mm256_set1_pd(*a.get_unchecked(k));
-                let bk = _mm256_set1_pd(*bk.get_unchecked(k));
-                let v0 = avx2::kick(_mm256_loadu_pd(v.add(o)), ak, sprev.0, bk, s.0);
-                let v1 = avx2::kick(_mm256_loadu_pd(v.add(o + 4)), ak, sprev.1, bk, s.1);
-                let (v0, v1) = if GRAVITY {
-                    let gk = _mm256_set1_pd(*g.get_unchecked(k));
-                    (_mm256_add_pd(v0, gk), _mm256_add_pd(v1, gk))
-                } else {
-                    (v0, v1)
-                };
-                _mm256_storeu_pd(v.add(o), v0);
-                _mm256_storeu_pd(v.add(o + 4), v1);
-                if DRIFT {
-                    _mm256_storeu_pd(x.add(o), _mm256_fmadd_pd(dtv, v0, xk.0));
-                    _mm256_storeu_pd(x.add(o + 4), _mm256_fmadd_pd(dtv, v1, xk.1));
+        let grain = |k: usize, sprev: Vs<V>, s: Vs<V>, xk: Vs<V>| {
+            let o = 8 * k;
+            let ak = _mm256_set1_pd(*a.get_unchecked(k));
+            let bk = _mm256_set1_pd(*bk.get_unchecked(k));
+            let mut vk = [zero; V];
+            for j in 0..V {
+                vk[j] = avx2::kick(_mm256_loadu_pd(v.add(o + 4 * j)), ak, sprev[j], bk, s[j]);
+            }
+            if GRAVITY {
+                let gk = _mm256_set1_pd(*g.get_unchecked(k));
+                for vj in &mut vk {
+                    *vj = _mm256_add_pd(*vj, gk);
                 }
-            };
+            }
+            for j in 0..V {
+                _mm256_storeu_pd(v.add(o + 4 * j), vk[j]);
+            }
+            if DRIFT {
+                for j in 0..V {
+                    _mm256_storeu_pd(x.add(o + 4 * j), _mm256_fmadd_pd(dtv, vk[j], xk[j]));
+                }
+            }
+        };
         // Contact 0: the left wall (slot 0, x = 0) and grain 1.
         let mut xk = load(1);
         let mut sprev = finish(start(load(0), xk));
-        imp[0][0] = _mm256_fmadd_pd(wall_left, sprev.0, imp[0][0]);
-        imp[0][1] = _mm256_fmadd_pd(wall_left, sprev.1, imp[0][1]);
+        for j in 0..V {
+            imp[0][j] = _mm256_fmadd_pd(wall_left, sprev[j], imp[0][j]);
+        }
         // Contact k + 1 is started before contact k is finished (the same
         // operations per lane, in an order with more of them in flight).
         // Two contacts ahead: k + 1 and k + 2 started (slot n + 2 is past
@@ -967,8 +1133,9 @@ unsafe fn sweep_avx2<const DRIFT: bool, const GRAVITY: bool>(
         }
         // Contact N: grain N and the right wall (slot N + 1), started last.
         let s = finish(started);
-        imp[1][0] = _mm256_fmadd_pd(wall_right, s.0, imp[1][0]);
-        imp[1][1] = _mm256_fmadd_pd(wall_right, s.1, imp[1][1]);
+        for j in 0..V {
+            imp[1][j] = _mm256_fmadd_pd(wall_right, s[j], imp[1][j]);
+        }
         grain(n, sprev, s, xk);
     }
 }
@@ -976,6 +1143,39 @@ unsafe fn sweep_avx2<const DRIFT: bool, const GRAVITY: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The layouts share ⌈K/4⌉ vectors out evenly, and `runs` cuts them
+    /// where the layout meant: K = 8 on 2 threads is 4 + 4.
+    #[test]
+    fn layouts_balance_the_vectors_over_the_threads() {
+        let four_wide = [Kernel::Exact, Kernel::Portable];
+        for kernel in four_wide {
+            assert_eq!(layout(8, 1, kernel), [LANES]);
+            assert_eq!(layout(8, 2, kernel), [HALF, HALF]);
+            assert_eq!(layout(5, 2, kernel), [HALF, HALF]);
+            assert_eq!(layout(3, 2, kernel), [HALF]);
+            assert_eq!(layout(11, 1, kernel), [LANES, HALF]);
+            assert_eq!(layout(19, 2, kernel), [LANES, HALF, LANES]);
+            assert_eq!(layout(32, 2, kernel), [LANES; 4]);
+            assert_eq!(layout(12, 3, kernel), [HALF; 3]);
+        }
+        let v0 = |k: usize| vec![vec![0.0; 2]; k];
+        let (masses, a) = ([1.0, 1.0], [1.0, 1.0, 1.0]);
+        for (k, threads, counts) in [
+            (8, 2, vec![1, 1]),
+            (19, 2, vec![2, 1]),
+            (19, 3, vec![1, 1, 1]),
+            (32, 2, vec![2, 2]),
+            (32, 3, vec![2, 2, 1]),
+            (3, 2, vec![1]),
+        ] {
+            let mut s = EnsembleState::new_for(&masses, &a, &v0(k), Kernel::Exact, threads);
+            let (_, groups) = s.split(Kernel::Exact, 0.1);
+            assert_eq!(runs(&groups, threads), counts, "K = {k}, {threads} threads");
+            let members: usize = groups.iter().map(|g| g.len()).sum();
+            assert_eq!(members, k);
+        }
+    }
 
     /// The lanes' total energies are each member's `energy(m).total`, bit
     /// for bit, also for a partly filled last group.

@@ -181,7 +181,10 @@ impl Integrator for VelocityVerlet {
         let mut k = self.block(state, dt);
         #[cfg(target_arch = "x86_64")]
         {
-            if self.kernel == Kernel::Avx512 && has_avx512() {
+            if self.kernel == Kernel::Portable {
+                // The baseline ISA alone (no target feature).
+                block_exact(&mut k, steps);
+            } else if self.kernel == Kernel::Avx512 && has_avx512() {
                 // SAFETY: the CPU has AVX-512F (checked), and the buffers
                 // have the layout `block_avx512` reads (see state.rs).
                 unsafe { block_avx512(&mut k, steps) };
