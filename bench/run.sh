@@ -19,9 +19,9 @@ gcc -O3 -march=native -o "$out/baseline" bench/baseline.c -lm
 kernels=$(./target/release/chain-sim kernels | sed -nE 's/^  ([a-z0-9]+) +runs here.*/\1/p' | tr '\n' ' ')
 fastest=${kernels% }
 fastest=${fastest##* }
-others=${kernels% }
-others=${others% "$fastest"}
 echo "kernels here: $kernels(fastest: $fastest)"
+# The portable kernel's hot loop is vector code (packed instructions).
+bash bench/portable-asm.sh | tail -1
 echo
 
 v0=9.899e-5
@@ -79,43 +79,72 @@ echo
 # Ensembles: K members in SIMD lanes, the whole process (integration,
 # sampling, Parquet output), against the C loop running the same K members
 # one after another. N = 38 for the first 50 ms (one end kicked), N = 1000
-# for its 5 ms (every grain kicked). The process uses every CPU it may
-# (the groups of 8 members on parallel threads, the writer beside them);
-# `1 thread` is the same run with --threads 1 (the writer still beside it).
+# for its 5 ms (every grain kicked). Every kernel this CPU runs, on 1 thread
+# and on every CPU (`--threads 1` and `--threads $(nproc)`: the members'
+# vectors shared out over the threads, the writer beside them).
 # Machines that share their cores are noisy (seconds of stolen time), so
-# each system runs BENCH_ROUNDS rounds of (chain-sim, C) side by side and
-# the ratio quoted is the median of the rounds' ratios.
-K=${BENCH_MEMBERS:-32}
+# each system runs BENCH_ROUNDS rounds of (chain-sim, C) side by side;
+# the figures quoted are the medians of the rounds' ns and ratios, and
+# `T:1` the median of the rounds' speed-ups of T threads over 1.
+Ks=${BENCH_MEMBERS:-8 32}
 R=${BENCH_ROUNDS:-3}
+T=$(nproc)
 median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
-echo "ensembles of K = $K members (ns per member-grain-step; $(nproc) CPUs, $R rounds):"
-# `chain-sim` and `1 thread` are the fastest kernel; each other kernel
-# this CPU runs is measured once (every CPU), in the first round.
-others_header=""
-for k in $others; do others_header+="$(printf ' %10s' "$k")"; done
-printf '%-24s %10s %10s%s %10s %8s %8s\n' system "$fastest" "1 thread" "$others_header" "C, K runs" "C/sim" "C/1 thr"
+echo "ensembles (ns per member-grain-step, whole process; 1 and $T threads; $R rounds; load: $(cut -d' ' -f1-3 /proc/loadavg)):"
+head="$(printf '%-22s' system)"
+for k in $kernels; do head+="$(printf ' %9s %9s' "$k/1" "$k/$T")"; done
+head+="$(printf ' %9s' "C, K runs")"
+for k in $kernels; do head+="$(printf ' %7s %7s %5s' "C/$k/1" "C/$k/$T" "$T:1")"; done
+for K in $Ks; do
+echo "$head"
 for sys in n38:38:0:50000 n1000:1000:1:5000; do
   IFS=: read -r name n all t_end <<<"$sys"
   run() { ./target/release/chain-sim run "$out/$name.json" --members "$K" --t-end-us "$t_end" -o "$out/$name-ens.parquet" "$@" 2>&1 | tail -1; }
-  other=""
-  for k in $others; do other+="$(printf ' %10s' "$(run --kernel "$k" | member_ns_of) ns")"; done
-  blank="${other//[^ ]/ }"
-  ratios=() ratios1=()
+  declare -A col=()
   for r in $(seq 1 "$R"); do
-    line=$(run --kernel "$fastest")
-    sim=$(echo "$line" | member_ns_of)
-    one=$(run --kernel "$fastest" --threads 1 | member_ns_of)
+    row="$(printf '%-22s' "N=$n × $K, round $r")"
+    line="" ratios=""
+    declare -A ns=()
+    for k in $kernels; do
+      for t in 1 "$T"; do
+        line=$(run --kernel "$k" --threads "$t")
+        ns[$k/$t]=$(echo "$line" | member_ns_of)
+        row+="$(printf ' %9s' "${ns[$k/$t]}")"
+      done
+    done
     dt=$(echo "$line" | dt_of)
     steps=$(echo "$line" | sed -E 's/.* members, ([0-9]+) steps.*/\1/')
     c=$("$out/baseline" "$n" "$all" "$dt" "$steps" "$K" | sed -E 's/^([0-9.]+) ns.*/\1/')
-    ratio=$(echo "$c / $sim" | bc -l) ratio1=$(echo "$c / $one" | bc -l)
-    ratios+=("$ratio") ratios1+=("$ratio1")
-    printf '%-24s %10s %10s%s %10s %8.2f %8.2f\n' "N=$n × $K, round $r" "$sim ns" "$one ns" "$other" "$c ns" "$ratio" "$ratio1"
-    other="$blank"
+    row+="$(printf ' %9s' "$c")"
+    col[c]+="$c "
+    for k in $kernels; do
+      for t in 1 "$T"; do
+        col[$k/$t]+="${ns[$k/$t]} "
+        ratio=$(echo "$c / ${ns[$k/$t]}" | bc -l)
+        col[C/$k/$t]+="$ratio "
+        row+="$(printf ' %7.2f' "$ratio")"
+      done
+      up=$(echo "${ns[$k/1]} / ${ns[$k/$T]}" | bc -l)
+      col[up/$k]+="$up "
+      row+="$(printf ' %5.2f' "$up")"
+    done
+    echo "$row"
   done
-  printf '%-24s %10s %10s%s %10s %8.2f %8.2f\n' "N=$n × $K, median" "" "" "$blank" "" \
-    "$(printf '%s\n' "${ratios[@]}" | median)" "$(printf '%s\n' "${ratios1[@]}" | median)"
+  med() { printf '%s\n' ${col[$1]} | median; }
+  row="$(printf '%-22s' "N=$n × $K, median")"
+  for k in $kernels; do
+    for t in 1 "$T"; do row+="$(printf ' %9s' "$(med "$k/$t")")"; done
+  done
+  row+="$(printf ' %9s' "$(med c)")"
+  for k in $kernels; do
+    for t in 1 "$T"; do row+="$(printf ' %7.2f' "$(med "C/$k/$t")")"; done
+    row+="$(printf ' %5.2f' "$(med "up/$k")")"
+  done
+  echo "$row"
+  unset col
 done
+done
+echo "load at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo
 # BENCH_HERTZ_ONLY=1 skips the general engine (the Hertz kernels alone).
 if [ "${BENCH_HERTZ_ONLY:-0}" != 1 ]; then

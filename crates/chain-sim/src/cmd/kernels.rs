@@ -8,7 +8,9 @@ use chain_sim::engine::{self, ContactLaw, EngineKind, Needs};
 #[derive(clap::Args)]
 #[command(after_help = "\
 The kernels pick their instructions at run time (nothing is built for one CPU):
-`exact` runs everywhere, bit-identical on every machine; `avx2` needs AVX2 and
+`exact` runs everywhere, bit-identical on every machine; `portable` is its
+arithmetic built for the baseline ISA alone (SSE2, NEON: vectorised by the
+compiler, no run-time dispatch), bit-identical to it; `avx2` needs AVX2 and
 FMA; `avx512` needs AVX-512F. `--kernel fastest` (the default of `chain-sim
 run`) takes the last of these the CPU has, for every engine that has it (so
 that an ensemble's members are bit-identical to their single runs): the table.
@@ -43,8 +45,8 @@ pub fn run(_args: Args) -> Result<(), SimError> {
     out += "kernels:\n";
     for k in Kernel::ALL {
         out += &match k.unavailable(&cpu) {
-            None => format!("  {:<7} runs here as {}\n", k.name(), k.variant(&cpu)),
-            Some(why) => format!("  {:<7} not here: {why}\n", k.name()),
+            None => format!("  {:<8} runs here as {}\n", k.name(), k.variant(&cpu)),
+            Some(why) => format!("  {:<8} not here: {why}\n", k.name()),
         };
     }
     out += &format!(

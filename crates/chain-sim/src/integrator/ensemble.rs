@@ -819,12 +819,15 @@ fn kick_drift_with<const W: usize, const GRAVITY: bool>(
         let wi = w[i];
         let gi = if GRAVITY { g[i] } else { 0.0 };
         let (x, v) = (&mut b.x[i].0, &mut b.v[i].0);
-        for l in 0..W {
+        // Every lane's new v and x before any store, so that the compiler
+        // need not prove x and v apart to build the lanes as vectors.
+        let vi: [f64; W] = std::array::from_fn(|l| {
             let vi = v[l] + wi * (f0[l] - f1[l]);
-            let vi = if GRAVITY { vi + gi } else { vi };
-            v[l] = vi;
-            x[l] += dt * vi;
-        }
+            if GRAVITY { vi + gi } else { vi }
+        });
+        let xi: [f64; W] = std::array::from_fn(|l| x[l] + dt * vi[l]);
+        v[..W].copy_from_slice(&vi);
+        x[..W].copy_from_slice(&xi);
     }
 }
 
@@ -846,10 +849,11 @@ fn kick_with<const W: usize, const GRAVITY: bool>(b: &mut GroupBlock<'_>, g: &[f
         let wi = b.half[i];
         let gi = if GRAVITY { g[i] } else { 0.0 };
         let v = &mut b.v[i].0;
-        for l in 0..W {
+        let vi: [f64; W] = std::array::from_fn(|l| {
             let kick = wi * (f0[l] - f1[l]);
-            v[l] += if GRAVITY { kick + gi } else { kick };
-        }
+            v[l] + if GRAVITY { kick + gi } else { kick }
+        });
+        v[..W].copy_from_slice(&vi);
     }
 }
 
