@@ -128,7 +128,7 @@ for sys in n38:38:0:50000 n1000:1000:1:5000; do
       col[up/$k]+="$up "
       row+="$(printf ' %5.2f' "$up")"
     done
-    echo "$row"
+    echo "$row  load $(cut -d' ' -f1 /proc/loadavg)"
   done
   med() { printf '%s\n' ${col[$1]} | median; }
   row="$(printf '%-22s' "N=$n × $K, median")"
