@@ -393,7 +393,8 @@ impl Simulation {
         "velocity-verlet"
     }
 
-    /// The kernel whose arithmetic ran (`avx512`, `avx2`, `exact-avx2`, `exact`):
+    /// The kernel whose arithmetic ran (`avx512`, `avx2`, `exact-avx2`,
+    /// `exact`, `portable`):
     /// every member is bit-identical to a single run on this kernel.
     pub fn integrator_variant(&self) -> &'static str {
         self.engine.variant()

@@ -42,8 +42,9 @@ kinetic energy ε × the kick energy, zero momentum, orthogonal to the kick);
 the trajectory gains a `member` column and chain.run an `ensemble` record.
 --only-member M reruns member M alone, and --only-members A-B members A to B
 (one shard of an ensemble split across jobs), each bit-identical to its rows
-in the whole ensemble's file. The groups of 8 members run on as many threads
-as the process may use (--threads T sets it; the file is the same).
+in the whole ensemble's file. The members' vectors are shared out over as
+many threads as the process may use (--threads T sets it; the file is the
+same): K = 8 is 4 + 4 members on 2 threads.
 
 Before the first step a plan line (on a terminal; `chain-sim check` prints
 it as `cost`) says what the run will cost: steps, rows, bytes on disk, an
@@ -169,9 +170,9 @@ pub struct Args {
     /// it such a run is refused before its first step.
     #[arg(long)]
     allow_large: bool,
-    /// Threads that advance an ensemble, a group of 8 members each at a
-    /// time (default: every CPU this process may use). The trajectory does
-    /// not depend on it, bit for bit.
+    /// Threads that advance an ensemble, its members' vectors of 4 (8 on
+    /// AVX-512) shared out evenly (default: every CPU this process may
+    /// use). The trajectory does not depend on it, bit for bit.
     #[arg(long, value_name = "T", value_parser = clap::value_parser!(u16).range(1..))]
     threads: Option<u16>,
     /// No progress bar and no summary line.

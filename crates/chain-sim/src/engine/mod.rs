@@ -8,7 +8,7 @@
 //! | engine | holds | layout | file |
 //! |---|---|---|---|
 //! | `single` | one member | one chain in padded lanes | [`single`] (over `integrator::velocity_verlet`) |
-//! | `lanes` | any number of members | one member per SIMD lane, 8 per group | [`lanes`] (over `integrator::ensemble`) |
+//! | `lanes` | any number of members | one member per SIMD lane, 8 (or 4, to balance the threads) per group | [`lanes`] (over `integrator::ensemble`) |
 //! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar, `exact` only | [`general`] |
 //!
 //! Each engine declares the physics it integrates ([`EngineKind::supports`])
@@ -114,7 +114,7 @@ pub trait Engine: Send {
     }
 
     /// The compiled variant that runs (`avx512`, `avx2`, `exact-avx2`,
-    /// `exact`), as `chain.run.kernel` records it.
+    /// `exact`, `portable`), as `chain.run.kernel` records it.
     fn variant(&self) -> &'static str {
         self.id().kernel.variant(&Cpu::this())
     }
@@ -204,11 +204,12 @@ impl EngineKind {
 pub const GENERAL_NS_PER_GRAIN_STEP: f64 = 13.0;
 
 /// The portable kernel's documented ns per grain-step, single chain and
-/// lanes: measured on AMD Zen 3 (docs/benchmarks.md), the only figures
-/// there are; it is not the fastest kernel of any x86-64 machine, so a
-/// plan prices it only when asked for by name.
-const PORTABLE_SINGLE: f64 = 1.6;
-const PORTABLE_LANES: f64 = 2.2;
+/// lanes: the exact kernel's figures times the portable : exact ratio
+/// measured on AMD Zen 3 (docs/benchmarks.md: 1.6 single, 1.85 lanes,
+/// SSE2 against AVX2 code). It is the fastest kernel of no x86-64
+/// machine, so a plan prices it only when asked for by name.
+const PORTABLE_SINGLE: f64 = 2.1;
+const PORTABLE_LANES: f64 = 3.5;
 
 /// One engine with one kernel: what a run or a plan is priced at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -3,7 +3,8 @@
 //!
 //! Every member is a whole chain with the same masses, contacts and time
 //! step; only its state differs. Storing the state slot-major with the
-//! members innermost — `x[group][slot][lane]`, 8 lanes per group — makes
+//! members innermost — `x[group][slot][lane]`, 8 lanes (one cache line)
+//! per group — makes
 //! every operation of the scheme a plain element-wise vector operation:
 //! no lane ever needs its neighbour (the single-chain AVX-512 kernel must
 //! shift contacts across lanes with `valignq`), and one vector instruction
@@ -30,16 +31,31 @@
 //!   [`super::avx2`] force, each group of 8 as two vectors of 4 taken
 //!   side by side: member m is bit-identical to a single AVX2 run of
 //!   member m. Elsewhere it is the exact kernel.
+//! * [`Kernel::Portable`]: the exact kernel's code built for the baseline
+//!   ISA alone (no target feature, no intrinsics: SSE2 on x86-64, NEON on
+//!   aarch64), its lane loops written so that the compiler builds them as
+//!   vectors (every lane's result formed before any store:
+//!   bench/portable-asm.sh checks the assembly). Its bits are the exact
+//!   kernel's.
+//!
+//! A group holds 8 members, or 4 (a *half group*, its low lanes; the
+//! kernels advance only those) where that shares the members' vectors
+//! out more evenly over the threads ([`layout`]): K = 8 on 2 threads is
+//! two half groups, one per thread, each a single AVX2 vector. Member m's
+//! group and lane come from one function (`locate`) wherever the state
+//! is read or written; a member's operations, and so its bits, are the
+//! same in any layout.
 //!
 //! Memory is 3 × (N + 2) × 8 doubles per group of 8 members (x, v and the
 //! force scratch) plus the shared coefficients: K × N, independent of the
 //! run length.
 //!
-//! The groups never read each other's state, so [`EnsembleState::split`]
-//! lends them out one by one and `Simulation::advance_samples` runs them
-//! on parallel threads, a run of groups per thread for a whole block of
-//! samples; the operations on each member, and so its bits, are the same
-//! whichever thread runs it.
+//! The groups never read each other's state (nor share a cache line), so
+//! [`EnsembleState::split`] lends them out one by one and
+//! `Simulation::advance_samples` runs them on parallel threads, a run of
+//! groups per thread ([`runs`]) for a whole block of samples; the
+//! operations on each member, and so its bits, are the same whichever
+//! thread runs it.
 
 use chain_physics::hertz;
 
@@ -984,6 +1000,7 @@ unsafe fn sweep_avx512<const DRIFT: bool, const GRAVITY: bool>(
 /// force, kick and drift, and the wall impulses formed alike) in the same
 /// order, whichever `V`.
 #[cfg(target_arch = "x86_64")]
+#[allow(clippy::needless_range_loop)] // j indexes several vectors alike
 #[target_feature(enable = "avx2,fma")]
 unsafe fn block_fast_avx2<const V: usize>(b: &mut GroupBlock<'_>, steps: u64) {
     use std::arch::x86_64::*;
@@ -1040,6 +1057,7 @@ unsafe fn block_fast_avx2<const V: usize>(b: &mut GroupBlock<'_>, steps: u64) {
 /// AVX2 and FMA must be present; `b.x`, `b.v` hold N + 2 lanes, `ab`
 /// N + 2 doubles each, `b.c` N + 1.
 #[cfg(target_arch = "x86_64")]
+#[allow(clippy::needless_range_loop)] // j indexes several vectors alike
 #[target_feature(enable = "avx2,fma")]
 #[inline]
 unsafe fn sweep_avx2<const V: usize, const DRIFT: bool, const GRAVITY: bool>(
