@@ -421,9 +421,53 @@ fn timed(mut work: impl FnMut()) -> f64 {
     best
 }
 
+/// K = 8 on one thread (one group) against K = 8 laid out for two (two
+/// half groups, one per thread), each thread's on-CPU time its own: the
+/// two threads' speed-up is the one thread's time over the slower
+/// thread's, what two free cores give (time stolen by other processes on
+/// a shared machine does not count).
+fn split_speed(name: &str, chain: &Chain, dt: f64, kernel: Kernel) {
+    let v0 = members(chain, 8);
+    let blocks = 40;
+    let work = 1e-9 * blocks as f64 * 1024.0 * 8.0 * chain.len() as f64;
+    let mut one = EnsembleState::new_for(&chain.masses(), &chain.prefactors(), &v0, kernel, 1);
+    let t1 = timed(|| {
+        for _ in 0..blocks {
+            one.advance(kernel, dt, 1024);
+        }
+    });
+    let mut two = EnsembleState::new_for(&chain.masses(), &chain.prefactors(), &v0, kernel, 2);
+    let (shared, groups) = two.split(kernel, dt);
+    let shared = &shared;
+    let times: Vec<f64> = std::thread::scope(|scope| {
+        let handles: Vec<_> = groups
+            .into_iter()
+            .map(|mut g| {
+                scope.spawn(move || {
+                    timed(|| {
+                        for _ in 0..blocks {
+                            g.advance(shared, 1024);
+                        }
+                    })
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let t2 = times.iter().fold(0.0f64, |a, &b| a.max(b));
+    println!(
+        "{name} K=8 lanes {kernel:?}: 1 thread {:.3}, 2 threads ({} groups) {:.3} ns per member-grain-step: {:.2}x",
+        t1 / work,
+        times.len(),
+        t2 / work,
+        t1 / t2
+    );
+}
+
 /// `cargo test --release -p chain-sim --test ensemble_lanes speed --
 /// --ignored --nocapture`: ns per member-grain-step of each kernel on
-/// this CPU (on-CPU time), the lanes (K = 32) and the single chain.
+/// this CPU (on-CPU time), the lanes (K = 32; K = 8 on one and on two
+/// threads) and the single chain.
 #[test]
 #[ignore]
 fn speed() {
@@ -441,6 +485,9 @@ fn speed() {
             });
             let ns = s * 1e9 / (blocks as f64 * 1024.0 * k as f64 * chain.len() as f64);
             println!("{name} K={k} lanes {kernel:?}: {ns:.3} ns per member-grain-step");
+        }
+        for kernel in Kernel::available(&cpu) {
+            split_speed(name, &chain, plan.dt_us, kernel);
         }
         for kernel in Kernel::available(&cpu) {
             let mut s = ChainState::new(&chain.masses(), &chain.prefactors(), &chain.v0);
