@@ -134,8 +134,10 @@ pub struct Args {
     energy_tolerance: f64,
     /// The kernel: `fastest` (what this CPU runs fastest), `exact`
     /// (correctly rounded square roots: bit-identical trajectories on every
-    /// machine, about half the speed of AVX-512), `avx2` (an error without
-    /// AVX2 and FMA) or `avx512` (an error without AVX-512F).
+    /// machine, about half the speed of AVX-512), `portable` (the exact
+    /// arithmetic built for the baseline ISA alone, SSE2 or NEON, no
+    /// run-time dispatch: the same bits as `exact`), `avx2` (an error
+    /// without AVX2 and FMA) or `avx512` (an error without AVX-512F).
     /// `chain.run.engine` records which ran and why; `chain-sim kernels`
     /// lists what this CPU has.
     #[arg(long, value_enum, value_name = "NAME", default_value = "fastest")]
