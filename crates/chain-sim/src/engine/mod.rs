@@ -8,7 +8,7 @@
 //! | engine | holds | layout | file |
 //! |---|---|---|---|
 //! | `single` | one member | one chain in padded lanes | [`single`] (over `integrator::velocity_verlet`) |
-//! | `lanes` | any number of members | one member per SIMD lane, 8 per group | [`lanes`] (over `integrator::ensemble`) |
+//! | `lanes` | any number of members | one member per SIMD lane, 8 (or 4, to balance the threads) per group | [`lanes`] (over `integrator::ensemble`) |
 //! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar but for the `avx2` kernel's powers | [`general`] |
 //!
 //! Each engine declares the physics it integrates ([`EngineKind::supports`])
@@ -114,7 +114,7 @@ pub trait Engine: Send {
     }
 
     /// The compiled variant that runs (`avx512`, `avx2`, `exact-avx2`,
-    /// `exact`), as `chain.run.kernel` records it.
+    /// `exact`, `portable`), as `chain.run.kernel` records it.
     fn variant(&self) -> &'static str {
         self.id().kernel.variant(&Cpu::this())
     }
@@ -207,6 +207,14 @@ impl EngineKind {
 /// above every Hertz engine's figure, so that Hertz runs never take it.
 pub const GENERAL_NS_PER_GRAIN_STEP: f64 = 13.0;
 
+/// The portable kernel's documented ns per grain-step, single chain and
+/// lanes: the exact kernel's figures times the portable : exact ratio
+/// measured on AMD Zen 3 (docs/benchmarks.md: 1.6 single, 1.85 lanes,
+/// SSE2 against AVX2 code). It is the fastest kernel of no x86-64
+/// machine, so a plan prices it only when asked for by name.
+const PORTABLE_SINGLE: f64 = 2.1;
+const PORTABLE_LANES: f64 = 3.5;
+
 /// One engine with one kernel: what a run or a plan is priced at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct EngineId {
@@ -238,9 +246,11 @@ impl EngineId {
             (EngineKind::Single, Kernel::Avx512) => 0.9,
             (EngineKind::Single, Kernel::Avx2) => 1.5,
             (EngineKind::Single, Kernel::Exact) => 1.3,
+            (EngineKind::Single, Kernel::Portable) => PORTABLE_SINGLE,
             (EngineKind::Lanes, Kernel::Avx512) => 0.5,
             (EngineKind::Lanes, Kernel::Avx2) => 1.2,
             (EngineKind::Lanes, Kernel::Exact) => 1.9,
+            (EngineKind::Lanes, Kernel::Portable) => PORTABLE_LANES,
             (EngineKind::General, _) => GENERAL_NS_PER_GRAIN_STEP,
         }
     }
@@ -434,9 +444,24 @@ pub fn build(
     x0: &[f64],
     v0s: &[Vec<f64>],
 ) -> Box<dyn Engine> {
+    build_for_threads(id, physics, x0, v0s, 1)
+}
+
+/// As [`build`], the members laid out to advance on `threads` threads
+/// (the lanes engine's groups: [`crate::integrator::ensemble::layout`]);
+/// the members' bits are the same for any `threads`.
+pub fn build_for_threads(
+    id: EngineId,
+    physics: &chain_physics::Chain,
+    x0: &[f64],
+    v0s: &[Vec<f64>],
+    threads: usize,
+) -> Box<dyn Engine> {
     match id.kind {
         EngineKind::Single => Box::new(single::SingleEngine::new(id.kernel, physics, x0, &v0s[0])),
-        EngineKind::Lanes => Box::new(lanes::LanesEngine::new(id.kernel, physics, x0, v0s)),
+        EngineKind::Lanes => Box::new(lanes::LanesEngine::new(
+            id.kernel, physics, x0, v0s, threads,
+        )),
         EngineKind::General => Box::new(general::GeneralEngine::new(id.kernel, physics, x0, v0s)),
     }
 }
