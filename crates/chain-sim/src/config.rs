@@ -16,7 +16,8 @@
 //!
 //! A periodic chain is written in O(period): an entry `{"repeat": R,
 //! "grains": [segment, …]}` of `grains` stands for its segments written out
-//! R times (`crate::segments`).
+//! R times (`crate::segments`); `{"table": "beads.csv"}` stands for the
+//! grains a CSV or Parquet table lists (`crate::chain_table`).
 //!
 //! Besides each field's own range, the kicks are checked together
 //! (`crate::chain`): kicks on one grain add up, and the sum is at most

@@ -43,6 +43,7 @@
 //! ```
 
 pub mod chain;
+pub mod chain_table;
 pub mod checkpoint;
 pub mod config;
 pub mod contact_laws;

@@ -19,6 +19,10 @@
 //! against `MAX_GRAINS`, so a huge R is refused before anything is built.
 //! The run record keeps the config as given (`chain.run.config`), repeat and
 //! all.
+//!
+//! `{"table": PATH}` stands for the grains a CSV or Parquet table lists,
+//! one row each ([`crate::chain_table`]); the table is read when the
+//! config is parsed, and its runs of equal rows are segments from then on.
 
 use std::fmt;
 
@@ -35,6 +39,7 @@ use crate::error::SimError;
 pub enum GrainsEntry {
     Segment(Segment),
     Repeat(Repeat),
+    Table(crate::chain_table::ChainTable),
 }
 
 impl From<Segment> for GrainsEntry {
@@ -48,7 +53,7 @@ impl GrainsEntry {
     pub fn segment(&self) -> Option<&Segment> {
         match self {
             GrainsEntry::Segment(s) => Some(s),
-            GrainsEntry::Repeat(_) => None,
+            GrainsEntry::Repeat(_) | GrainsEntry::Table(_) => None,
         }
     }
 }
@@ -79,6 +84,7 @@ impl<'de> Deserialize<'de> for GrainsEntry {
         let repeat = value
             .as_object()
             .is_some_and(|o| o.contains_key("repeat") || o.contains_key("grains"));
+        let table = value.as_object().is_some_and(|o| o.contains_key("table"));
         let marked = |e: serde_path_to_error::Error<serde_json::Error>| {
             let path = e.path().to_string();
             let (path, problem) = join_inner_path(&path, &e.into_inner().to_string());
@@ -88,7 +94,14 @@ impl<'de> Deserialize<'de> for GrainsEntry {
                 format!("{PATH_MARK}{path}{PATH_MARK}{problem}")
             })
         };
-        if repeat {
+        if table && !repeat {
+            let mut t: crate::chain_table::ChainTable =
+                serde_path_to_error::deserialize(&value).map_err(marked)?;
+            t.segments = crate::chain_table::read(&t.table).map_err(|problem| {
+                serde::de::Error::custom(format!("{PATH_MARK}table{PATH_MARK}{problem}"))
+            })?;
+            Ok(GrainsEntry::Table(t))
+        } else if repeat {
             serde_path_to_error::deserialize(&value)
                 .map(GrainsEntry::Repeat)
                 .map_err(marked)
@@ -121,7 +134,8 @@ pub fn join_inner_path(path: &str, message: &str) -> (String, String) {
 }
 
 /// Where a segment of the written-out list was given: `grains[i]`, or
-/// `grains[i].grains[j]` inside a repeat.
+/// `grains[i].grains[j]` inside a repeat or for the j-th segment of the
+/// rows of a table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SegmentPath {
     pub entry: usize,
@@ -163,7 +177,9 @@ fn repeats(r: &Repeat, at: usize, source: &str) -> Result<u64, SimError> {
     if let Some(j) = r.grains.iter().position(|e| e.segment().is_none()) {
         return Err(err(
             &format!("grains[{j}]"),
-            "a repeat inside a repeat is not supported: write the inner pattern out".into(),
+            "only plain segments repeat (a repeat or a table inside a repeat is not \
+             supported): write the inner pattern out"
+                .into(),
         ));
     }
     Ok(times)
@@ -184,6 +200,10 @@ pub fn grain_total(entries: &[GrainsEntry]) -> Option<u64> {
                     .try_fold(0u64, |sum, e| sum.checked_add(count(e.segment()?)?))?;
                 (once > 0).then_some(once)?.checked_mul(times)?
             }
+            GrainsEntry::Table(t) => t
+                .segments
+                .iter()
+                .try_fold(0u64, |sum, s| sum.checked_add(count(s)?))?,
         };
         total.checked_add(grains)
     })
@@ -256,6 +276,19 @@ pub fn expand<'a>(
                 // Each segment has a grain at least: ≤ MAX_GRAINS in all.
                 segments += r.grains.len() * times as usize;
             }
+            GrainsEntry::Table(t) => {
+                for (j, s) in t.segments.iter().enumerate() {
+                    let path = SegmentPath {
+                        entry: i,
+                        inner: Some(j),
+                    };
+                    total = total.saturating_add(counted(path, s)?);
+                }
+                if total > MAX_GRAINS {
+                    return Err(past_cap(format!("grains[{i}].table"), total));
+                }
+                segments += t.segments.len();
+            }
         }
     }
     let mut out = Vec::with_capacity(segments);
@@ -282,6 +315,15 @@ pub fn expand<'a>(
                     }));
                 }
             }
+            GrainsEntry::Table(t) => out.extend(t.segments.iter().enumerate().map(|(j, s)| {
+                (
+                    SegmentPath {
+                        entry: i,
+                        inner: Some(j),
+                    },
+                    s,
+                )
+            })),
         }
     }
     Ok(out)
