@@ -147,18 +147,17 @@ fn run(
         }
         let config_file = Some(&config).filter(|c| !c.starts_with("preset:"));
         chain_io::guard::check(config_file, [&output]).map_err(|e| error_line(TOOL, &e))?;
-        let overrides = chain_sim::Overrides {
+        let loaded = ConfigArgs {
             t_end_us,
             sample_every_us,
             dt_us,
             members,
             seed,
             perturbation,
-            // `--set POINTER=VALUE`: a dict config carries its fields.
-            set: Vec::new(),
-        };
-        let overrides = on_steel_clock(&config, overrides, steel_clock).map_err(err)?;
-        let loaded = chain_sim::load_config(&config, &overrides).map_err(err)?;
+            steel_clock,
+        }
+        .load(&config)
+        .map_err(err)?;
         let options = chain_sim::RunOptions {
             strict,
             energy_tolerance: energy_tolerance.unwrap_or(chain_sim::run::DEFAULT_ENERGY_TOLERANCE),
@@ -184,6 +183,38 @@ fn run(
         let summary = outcome.summary_line(&output);
         Ok((record, outcome.warnings, summary))
     })
+}
+
+/// The keywords `run` and `plan` share: chain-sim's flags over the config
+/// (`--t-end-us`, …, `--steel-clock`), one struct so that both load a
+/// config alike.
+struct ConfigArgs {
+    t_end_us: Option<f64>,
+    sample_every_us: Option<f64>,
+    dt_us: Option<String>,
+    members: Option<i64>,
+    seed: Option<u64>,
+    perturbation: Option<f64>,
+    steel_clock: bool,
+}
+
+impl ConfigArgs {
+    /// `config` (a path or `preset:NAME`) loaded with these overrides, as
+    /// `chain-sim run CONFIG [flags]` loads it.
+    fn load(self, config: &str) -> Result<chain_sim::LoadedConfig, chain_sim::SimError> {
+        let overrides = chain_sim::Overrides {
+            t_end_us: self.t_end_us,
+            sample_every_us: self.sample_every_us,
+            dt_us: self.dt_us,
+            members: self.members,
+            seed: self.seed,
+            perturbation: self.perturbation,
+            // `--set POINTER=VALUE`: a dict config carries its fields.
+            set: Vec::new(),
+        };
+        let overrides = on_steel_clock(config, overrides, self.steel_clock)?;
+        chain_sim::load_config(config, &overrides)
+    }
 }
 
 /// `--steel-clock`: the run length and sample interval, given on the
@@ -229,18 +260,17 @@ fn plan(
     const TOOL: &str = "chain-sim";
     guarded(py, TOOL, move || {
         let err = |e: chain_sim::SimError| error_line(TOOL, &e);
-        let overrides = chain_sim::Overrides {
+        let loaded = ConfigArgs {
             t_end_us,
             sample_every_us,
             dt_us,
             members,
             seed,
             perturbation,
-            // `--set POINTER=VALUE`: a dict config carries its fields.
-            set: Vec::new(),
-        };
-        let overrides = on_steel_clock(&config, overrides, steel_clock).map_err(err)?;
-        let loaded = chain_sim::load_config(&config, &overrides).map_err(err)?;
+            steel_clock,
+        }
+        .load(&config)
+        .map_err(err)?;
         chain_sim::cost::refuse_past_memory(
             &loaded.config,
             only_members,
