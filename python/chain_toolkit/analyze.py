@@ -42,6 +42,8 @@ __all__ = [
     "spectrum",
     "walls",
     "ergodicity",
+    "waves",
+    "lyapunov",
     "ensemble",
     "summary",
     "many",
@@ -96,6 +98,8 @@ impulse = _analysis("impulse", "the wall impulse over a time range.")
 spectrum = _analysis("spectrum", "the DCT of v² of one grain (``grain=``, ``cut_hz=``).")
 walls = _analysis("walls", "the wall-contact episodes.")
 ergodicity = _analysis("ergodicity", "the energy metric of Thirumalai and Mountain.")
+waves = _analysis("waves", "the leading solitary wave per sample and member; its speed V_s beside Nesterenko's (``threshold=``, ``window_us=``, ``margin=``).")
+lyapunov = _analysis("lyapunov", "the largest Lyapunov exponent from an ensemble of K ≥ 2 members (``from_us=``, ``max_distance=``).")
 ensemble = _analysis("ensemble", "a per-member table reduced to mean, std and sem over the members at every key.")
 
 

@@ -317,6 +317,8 @@ enum AnalyzeCommand {
     Ensemble(analyze_cmd::ensemble::Args),
     Walls(analyze_cmd::walls::Args),
     Ergodicity(analyze_cmd::ergodicity::Args),
+    Waves(analyze_cmd::waves::Args),
+    Lyapunov(analyze_cmd::lyapunov::Args),
     Many(analyze_cmd::many::Args),
 }
 
@@ -344,6 +346,8 @@ fn analyze(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
             AnalyzeCommand::Ensemble(a) => analyze_cmd::ensemble::run(a),
             AnalyzeCommand::Walls(a) => single(a),
             AnalyzeCommand::Ergodicity(a) => single(a),
+            AnalyzeCommand::Waves(a) => single(a),
+            AnalyzeCommand::Lyapunov(a) => single(a),
             AnalyzeCommand::Many(a) => analyze_cmd::many::run(a),
         };
         result.map_err(|e| error_line(TOOL, &e))

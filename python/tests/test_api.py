@@ -112,6 +112,15 @@ def test_many_analyses_in_one_read(py_run):
     assert tables["fluctuation"].df.equals(ct.analyze.fluctuation(py_run, tau_us=100.0).df)
 
 
+def test_many_runs_waves_and_lyapunov(py_run):
+    tables = ct.analyze.many(py_run, waves=True, lyapunov=True, waves_margin=5, lyapunov_from_us=500.0)
+    assert set(tables) == {"waves", "lyapunov"}
+    assert tables["waves"].df.equals(ct.analyze.waves(py_run, margin=5).df)
+    lyapunov = ct.analyze.lyapunov(py_run, from_us=500.0)
+    assert tables["lyapunov"].df.equals(lyapunov.df)
+    assert tables["lyapunov"].result == lyapunov.result
+
+
 def test_output_keeps_the_table(py_run, tmp_path):
     out = tmp_path / "vmax.parquet"
     t = ct.analyze.vmax(py_run, output=out)

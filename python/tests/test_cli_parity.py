@@ -2,6 +2,7 @@
 (on a file and on an in-memory frame) and the erfc fit, compared value for
 value (no tolerance)."""
 import json
+import re
 
 import polars as pl
 import pytest
@@ -52,6 +53,12 @@ def test_exact_kernel_matches_cli_exact(tmp_path):
         ("fluctuation", {"tau_us": 100.0}, ["--tau-us", "100"]),
         ("velocities", {"bins": 21, "last_fraction": 0.5}, ["--bins", "21", "--last-fraction", "0.5"]),
         ("forces", {"contacts": [0, 19, 38]}, ["--contacts", "0,19,38"]),
+        ("waves", {}, []),
+        ("waves", {"threshold": 0.75, "window_us": 40.0, "margin": 5},
+         ["--threshold", "0.75", "--window-us", "40", "--margin", "5"]),
+        ("lyapunov", {}, []),
+        # Every member's fit ended by the distance (saturated_members 3).
+        ("lyapunov", {"from_us": 50.0, "max_distance": 2e-4}, ["--from-us", "50", "--max-distance", "2e-4"]),
     ],
 )
 def test_analysis_matches_cli(cli_files, py_run, tmp_path, name, options, flags):
@@ -67,6 +74,29 @@ def test_analysis_matches_cli(cli_files, py_run, tmp_path, name, options, flags)
             assert got.result == json.loads(want_meta["chain.analyze.result"])
         assert got.run.raw == json.loads(want_meta["chain.run"])
         assert got.stages[-1].stage == json.loads(want_meta["chain.stages"])[-1]["stage"]
+
+
+@pytest.mark.parametrize("name", ["waves", "lyapunov"])
+def test_analysis_to_a_file_writes_the_cli_file_byte_for_byte(cli_files, tmp_path, name):
+    cli_out, py_out = tmp_path / f"cli-{name}.parquet", tmp_path / f"py-{name}.parquet"
+    cli("chain-analyze", name, cli_files["traj"], "-o", cli_out)
+    t = getattr(ct.analyze, name)(cli_files["traj"], output=py_out)
+    assert py_out.read_bytes() == cli_out.read_bytes()
+    assert t.path == str(py_out)
+
+
+def test_every_cli_analysis_is_in_ct_analyze():
+    # The subcommands `chain-analyze --help` lists, as Python names.
+    help_text = cli("chain-analyze", "--help").stdout
+    listed = help_text.split("Commands:")[1].split("\n\n")[0]
+    # A name starts its line after two spaces; a wrapped description is
+    # indented further.
+    names = [m.group(1).replace("-", "_") for m in re.finditer(r"^  (\S+)", listed, flags=re.M)]
+    names.remove("help")
+    assert "waves" in names and "lyapunov" in names
+    assert sorted(names) == sorted(n for n in ct.analyze.__all__ if n != "run")
+    for n in names:
+        assert callable(getattr(ct.analyze, n))
 
 
 def test_erfc_fit_matches_cli(cli_files, py_run):
@@ -117,3 +147,33 @@ def test_summary_matches_cli(cli_files, tmp_path):
     assert got == json.loads(out.read_text())
     read = ct.read(out)
     assert read == got and read.run.grain_count == 38 and read.stages[-1].stage == "summary"
+
+
+def test_lyapunov_on_one_member_is_the_cli_line(tmp_path):
+    one = tmp_path / "one.parquet"
+    cli("chain-sim", "run", PRESET, "--t-end-us", 200, "-q", "-o", one)
+    out = tmp_path / "lyapunov.parquet"
+    done = cli("chain-analyze", "lyapunov", one, "-o", out, check=False)
+    assert done.returncode == 1 and "lyapunov needs an ensemble" in done.stderr
+    with pytest.raises(ct.ChainError) as e:
+        ct.analyze.lyapunov(one, output=out)
+    assert str(e.value) == done.stderr.strip()
+    assert not out.exists()
+
+
+def test_lyapunov_fit_error_is_the_cli_line(cli_files):
+    # Every member past 1.2e-4 before 500 µs: too few samples to fit.
+    flags = ["--from-us", 500, "--max-distance", 1.2e-4]
+    done = cli("chain-analyze", "lyapunov", cli_files["traj"], "-o", "/dev/null", *flags, check=False)
+    assert done.returncode == 1 and "nothing to fit" in done.stderr
+    with pytest.raises(ct.ChainError) as e:
+        ct.analyze.lyapunov(cli_files["traj"], from_us=500.0, max_distance=1.2e-4)
+    assert str(e.value) == done.stderr.strip()
+
+
+def test_waves_option_error_is_the_cli_line(cli_files):
+    done = cli("chain-analyze", "waves", cli_files["traj"], "-o", "/dev/null", "--threshold", 1.5, check=False)
+    assert done.returncode == 1
+    with pytest.raises(ct.ChainError) as e:
+        ct.analyze.waves(cli_files["traj"], threshold=1.5)
+    assert str(e.value) == done.stderr.strip()
