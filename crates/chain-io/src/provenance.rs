@@ -207,6 +207,52 @@ pub struct PrecompressionRecord {
 }
 
 impl ContactRecord {
+    /// The contact's law sound: the prefactor finite and > 0 (0 only at a
+    /// free end), an exponent > 0, a stiffness > 0 (any finite one at a
+    /// free end) and a damping model known, its gamma ≥ 0.
+    fn check(&self) -> Result<(), String> {
+        let a = self.a_mg_per_sqrt_mm_per_us2;
+        let free = self.kind == ContactKind::FreeEnd;
+        if !(a.is_finite() && (a > 0.0 || (free && a == 0.0))) {
+            return Err(format!(
+                "contact {}: prefactor a = {a} must be > 0 (0 only at a free end)",
+                self.contact
+            ));
+        }
+        if let Some(p) = self.exponent
+            && !(p.is_finite() && p > 0.0)
+        {
+            return Err(format!(
+                "contact {}: exponent {p} must be > 0",
+                self.contact
+            ));
+        }
+        if let Some(k) = self.stiffness
+            && !(k.is_finite() && (k > 0.0 || free))
+        {
+            return Err(format!(
+                "contact {}: stiffness {k} must be > 0",
+                self.contact
+            ));
+        }
+        if let Some(d) = &self.damping {
+            let Some(law) = d.damping() else {
+                return Err(format!(
+                    "contact {}: damping model `{}` is not viscous or viscoelastic",
+                    self.contact,
+                    crate::error::clip(&d.model)
+                ));
+            };
+            if !(law.gamma.is_finite() && law.gamma >= 0.0) {
+                return Err(format!(
+                    "contact {}: damping gamma {} must be ≥ 0",
+                    self.contact, law.gamma
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The law of these contacts: `exponent` and `stiffness` when given
     /// (k = (5/2) a when only p is), Hertz of `a` otherwise; no force at a
     /// free end.
@@ -566,6 +612,20 @@ impl RunRecord {
         if n == 0 {
             return Err("grain_count is 0: a chain has at least one grain".into());
         }
+        self.check_grains(n)?;
+        self.check_contacts(n)?;
+        self.check_times()?;
+        self.check_kicks(n)?;
+        self.check_energy_signs()?;
+        self.check_placement(n)?;
+        self.check_energy_sum()?;
+        self.check_clock()?;
+        self.check_ensemble()
+    }
+
+    /// Grains 1..N covered once each, in order, with masses and radii
+    /// positive and finite.
+    fn check_grains(&self, n: u64) -> Result<(), String> {
         let next = runs::covered(&self.grains, 1, "grain")?;
         for g in &self.grains {
             if !(g.mass_mg.is_finite() && g.mass_mg > 0.0) {
@@ -587,41 +647,15 @@ impl RunRecord {
                 next - 1
             ));
         }
+        Ok(())
+    }
+
+    /// Contacts 0..N covered once each, in order, each one's law sound
+    /// ([`ContactRecord::check`]).
+    fn check_contacts(&self, n: u64) -> Result<(), String> {
         let next = runs::covered(&self.contacts, 0, "contact")?;
         for c in &self.contacts {
-            let a = c.a_mg_per_sqrt_mm_per_us2;
-            let free = c.kind == ContactKind::FreeEnd;
-            if !(a.is_finite() && (a > 0.0 || (free && a == 0.0))) {
-                return Err(format!(
-                    "contact {}: prefactor a = {a} must be > 0 (0 only at a free end)",
-                    c.contact
-                ));
-            }
-            if let Some(p) = c.exponent
-                && !(p.is_finite() && p > 0.0)
-            {
-                return Err(format!("contact {}: exponent {p} must be > 0", c.contact));
-            }
-            if let Some(k) = c.stiffness
-                && !(k.is_finite() && (k > 0.0 || free))
-            {
-                return Err(format!("contact {}: stiffness {k} must be > 0", c.contact));
-            }
-            if let Some(d) = &c.damping {
-                let Some(law) = d.damping() else {
-                    return Err(format!(
-                        "contact {}: damping model `{}` is not viscous or viscoelastic",
-                        c.contact,
-                        crate::error::clip(&d.model)
-                    ));
-                };
-                if !(law.gamma.is_finite() && law.gamma >= 0.0) {
-                    return Err(format!(
-                        "contact {}: damping gamma {} must be ≥ 0",
-                        c.contact, law.gamma
-                    ));
-                }
-            }
+            c.check()?;
         }
         if next != n + 1 {
             return Err(format!(
@@ -629,6 +663,11 @@ impl RunRecord {
                 n + 1
             ));
         }
+        Ok(())
+    }
+
+    /// The sample interval positive and finite, the end time ≥ 0.
+    fn check_times(&self) -> Result<(), String> {
         if !(self.sample_every_us.is_finite() && self.sample_every_us > 0.0) {
             return Err(format!(
                 "sample_every_us {} must be > 0",
@@ -638,6 +677,11 @@ impl RunRecord {
         if !(self.t_end_us.is_finite() && self.t_end_us >= 0.0) {
             return Err(format!("t_end_us {} must be ≥ 0", self.t_end_us));
         }
+        Ok(())
+    }
+
+    /// Kicks on grains 1..N, finite and at most [`MAX_KICK_MM_PER_US`].
+    fn check_kicks(&self, n: u64) -> Result<(), String> {
         for k in &self.kicks {
             if !(1..=n).contains(&(k.grain as u64)) {
                 return Err(format!(
@@ -653,8 +697,13 @@ impl RunRecord {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The initial energies finite and ≥ 0; under gravity the potential
+    /// (0 at the touching positions) and so the total may be negative.
+    fn check_energy_signs(&self) -> Result<(), String> {
         let e = &self.initial_energy;
-        // Gravity's potential, 0 at the touching positions, may be negative.
         let gravity = self.gravity_mm_per_us2.is_some_and(|g| g != 0.0);
         for (what, v) in [
             ("kinetic", e.kinetic_mg_mm2_per_us2),
@@ -665,6 +714,12 @@ impl RunRecord {
                 return Err(format!("initial_energy: {what} {v} must be ≥ 0"));
             }
         }
+        Ok(())
+    }
+
+    /// Gravity and the walls' positions finite, and the drives ones the
+    /// chain can carry ([`crate::drives::resolve`]).
+    fn check_placement(&self, n: u64) -> Result<(), String> {
         if let Some(g) = self.gravity_mm_per_us2
             && !g.is_finite()
         {
@@ -679,6 +734,13 @@ impl RunRecord {
         }
         crate::drives::resolve(&self.drives, n as usize, self.walls_present())
             .map_err(|e| format!("{}: {}", e.field, e.problem))?;
+        Ok(())
+    }
+
+    /// The total initial energy the sum of kinetic and potential (within
+    /// rounding).
+    fn check_energy_sum(&self) -> Result<(), String> {
+        let e = &self.initial_energy;
         let sum = e.kinetic_mg_mm2_per_us2 + e.potential_mg_mm2_per_us2;
         if (e.total_mg_mm2_per_us2 - sum).abs() > 1e-12 * sum.abs() {
             return Err(format!(
@@ -686,54 +748,68 @@ impl RunRecord {
                 e.total_mg_mm2_per_us2
             ));
         }
-        if let Some(c) = &self.clock {
-            let (rho, rho_ref) = (c.rho_d_us2_per_mm2, c.rho_d_reference_us2_per_mm2);
-            let positive = |x: f64| x.is_finite() && x > 0.0;
-            if !(positive(c.factor) && positive(rho) && positive(rho_ref)) {
-                return Err(format!(
-                    "clock: factor {} (ρD {rho}, reference {rho_ref}) must be > 0",
-                    c.factor
-                ));
-            }
-            let expected = elastic::clock_factor(rho, rho_ref);
-            if (c.factor - expected).abs() > 1e-9 * expected {
-                return Err(format!(
-                    "clock: factor {} is not (ρD/ρD_ref)^(2/5) = {expected}",
-                    c.factor
-                ));
-            }
+        Ok(())
+    }
+
+    /// A clock factor finite, > 0 and (ρD/ρD_ref)^{2/5} of its own ρDs.
+    fn check_clock(&self) -> Result<(), String> {
+        let Some(c) = &self.clock else {
+            return Ok(());
+        };
+        let (rho, rho_ref) = (c.rho_d_us2_per_mm2, c.rho_d_reference_us2_per_mm2);
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !(positive(c.factor) && positive(rho) && positive(rho_ref)) {
+            return Err(format!(
+                "clock: factor {} (ρD {rho}, reference {rho_ref}) must be > 0",
+                c.factor
+            ));
         }
-        if let Some(e) = &self.ensemble {
-            let ids = e.member_ids();
-            if e.members == 0 || ids.is_empty() || ids.iter().any(|&m| m >= e.members) {
+        let expected = elastic::clock_factor(rho, rho_ref);
+        if (c.factor - expected).abs() > 1e-9 * expected {
+            return Err(format!(
+                "clock: factor {} is not (ρD/ρD_ref)^(2/5) = {expected}",
+                c.factor
+            ));
+        }
+        Ok(())
+    }
+
+    /// An ensemble's members within its count, one per-member record for
+    /// each in the members' order with an initial energy ≥ 0, and a
+    /// perturbation ≥ 0.
+    fn check_ensemble(&self) -> Result<(), String> {
+        let Some(e) = &self.ensemble else {
+            return Ok(());
+        };
+        let ids = e.member_ids();
+        if e.members == 0 || ids.is_empty() || ids.iter().any(|&m| m >= e.members) {
+            return Err(format!(
+                "ensemble of {} members lists members {:?}",
+                e.members,
+                crate::error::clip(&format!("{ids:?}"))
+            ));
+        }
+        if e.per_member.len() != ids.len() {
+            return Err(format!(
+                "ensemble: {} per-member records for {} members",
+                e.per_member.len(),
+                ids.len()
+            ));
+        }
+        if !(e.perturbation.is_finite() && e.perturbation >= 0.0) {
+            return Err(format!(
+                "ensemble: perturbation {} must be ≥ 0",
+                e.perturbation
+            ));
+        }
+        for (m, &id) in e.per_member.iter().zip(&ids) {
+            let e0 = m.initial_energy_mg_mm2_per_us2;
+            if m.member != id || !(e0.is_finite() && e0 >= 0.0) {
                 return Err(format!(
-                    "ensemble of {} members lists members {:?}",
-                    e.members,
-                    crate::error::clip(&format!("{ids:?}"))
+                    "ensemble: per-member record of member {} (initial energy {e0}) where \
+                     member {id} with an energy ≥ 0 was expected",
+                    m.member
                 ));
-            }
-            if e.per_member.len() != ids.len() {
-                return Err(format!(
-                    "ensemble: {} per-member records for {} members",
-                    e.per_member.len(),
-                    ids.len()
-                ));
-            }
-            if !(e.perturbation.is_finite() && e.perturbation >= 0.0) {
-                return Err(format!(
-                    "ensemble: perturbation {} must be ≥ 0",
-                    e.perturbation
-                ));
-            }
-            for (m, &id) in e.per_member.iter().zip(&ids) {
-                let e0 = m.initial_energy_mg_mm2_per_us2;
-                if m.member != id || !(e0.is_finite() && e0 >= 0.0) {
-                    return Err(format!(
-                        "ensemble: per-member record of member {} (initial energy {e0}) where \
-                         member {id} with an energy ≥ 0 was expected",
-                        m.member
-                    ));
-                }
             }
         }
         Ok(())
@@ -856,6 +932,60 @@ impl RunRecord {
     }
 }
 
+/// [`RunRecord::synthetic`]'s grains: one record per grain, radius 1 mm,
+/// of no real material (its constants zero: JSON has no NaN).
+fn synthetic_grains(masses_mg: &[f64]) -> Vec<GrainRecord> {
+    let material = MaterialRecord {
+        name: Some("synthetic".into()),
+        youngs_gpa: 0.0,
+        poisson: 0.0,
+        density_mg_per_mm3: 0.0,
+    };
+    masses_mg
+        .iter()
+        .enumerate()
+        .map(|(i, &m)| GrainRecord {
+            grain: i as u32 + 1,
+            count: 1,
+            stride: 1,
+            radius_mm: 1.0,
+            mass_mg: m,
+            material: material.clone(),
+        })
+        .collect()
+}
+
+/// [`RunRecord::synthetic`]'s contacts 0..N with prefactors a_0..a_N: a
+/// free end where a is 0, else the walls at the ends and grain–grain
+/// contacts between.
+fn synthetic_contacts(prefactors: &[f64]) -> Vec<ContactRecord> {
+    let n = prefactors.len() - 1;
+    prefactors
+        .iter()
+        .enumerate()
+        .map(|(k, &a)| ContactRecord {
+            contact: k as u32,
+            count: 1,
+            stride: 1,
+            kind: if a == 0.0 {
+                ContactKind::FreeEnd
+            } else if k == 0 {
+                ContactKind::LeftWall
+            } else if k == n {
+                ContactKind::RightWall
+            } else {
+                ContactKind::GrainGrain
+            },
+            d_mm_us2_per_mg: None,
+            radius_eff_mm: 1.0,
+            a_mg_per_sqrt_mm_per_us2: a,
+            exponent: None,
+            stiffness: None,
+            damping: None,
+        })
+        .collect()
+}
+
 impl RunRecord {
     /// A run record for hand-built (synthetic) trajectories in tests and
     /// examples: grains of the given masses (radius 1 mm, no material),
@@ -868,49 +998,8 @@ impl RunRecord {
             "N grains have N+1 contacts"
         );
         let n = masses_mg.len();
-        // No real material: the constants are zero (JSON has no NaN).
-        let material = MaterialRecord {
-            name: Some("synthetic".into()),
-            youngs_gpa: 0.0,
-            poisson: 0.0,
-            density_mg_per_mm3: 0.0,
-        };
-        let grains = masses_mg
-            .iter()
-            .enumerate()
-            .map(|(i, &m)| GrainRecord {
-                grain: i as u32 + 1,
-                count: 1,
-                stride: 1,
-                radius_mm: 1.0,
-                mass_mg: m,
-                material: material.clone(),
-            })
-            .collect();
-        let contacts = prefactors
-            .iter()
-            .enumerate()
-            .map(|(k, &a)| ContactRecord {
-                contact: k as u32,
-                count: 1,
-                stride: 1,
-                kind: if a == 0.0 {
-                    ContactKind::FreeEnd
-                } else if k == 0 {
-                    ContactKind::LeftWall
-                } else if k == n {
-                    ContactKind::RightWall
-                } else {
-                    ContactKind::GrainGrain
-                },
-                d_mm_us2_per_mg: None,
-                radius_eff_mm: 1.0,
-                a_mg_per_sqrt_mm_per_us2: a,
-                exponent: None,
-                stiffness: None,
-                damping: None,
-            })
-            .collect();
+        let grains = synthetic_grains(masses_mg);
+        let contacts = synthetic_contacts(prefactors);
         let wall = WallRecord {
             kind: "synthetic".into(),
             material: None,

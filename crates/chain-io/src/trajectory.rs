@@ -501,73 +501,9 @@ impl TrajectoryReader {
         }
         let run = table.run_record()?;
         let scalars = FrameColumns::of(&run);
-        let why = [
-            "damps no contact",
-            "has no drives",
-            "drives no left wall",
-            "drives no right wall",
-        ];
-        for ((name, wanted), why) in FRAME_SCALARS.iter().zip(scalars.0).zip(why) {
-            if wanted {
-                table.require_column(name, &DataType::Float64)?;
-            } else if table.schema().field_with_name(name).is_ok() {
-                return Err(Error::Column {
-                    path: table.name().clone(),
-                    column: (*name).into(),
-                    problem: format!("present, but chain.run {why}"),
-                });
-            }
-        }
-        let members = match (&run.ensemble, has_member_column) {
-            (Some(e), true) => e.member_ids(),
-            (None, false) => vec![0],
-            (None, true) => {
-                return Err(Error::Metadata {
-                    path: table.name().clone(),
-                    key: crate::provenance::RUN_KEY.into(),
-                    problem: "the file has a member column but chain.run lists no ensemble".into(),
-                });
-            }
-            (Some(_), false) => {
-                return Err(Error::Column {
-                    path: table.name().clone(),
-                    column: MEMBER.into(),
-                    problem: "missing, but chain.run describes an ensemble".into(),
-                });
-            }
-        };
-        let rows_per_sample = run.grain_count as u64 * members.len() as u64;
-        let rows = table.num_rows();
-        if rows == 0 {
-            return Err(Error::Invalid {
-                path: table.name().clone(),
-                problem: "the trajectory has no samples (0 rows)".into(),
-            });
-        }
-        if rows % rows_per_sample != 0 {
-            return Err(Error::Invalid {
-                path: table.name().clone(),
-                problem: format!(
-                    "{rows} rows is not a whole number of samples of {} members × {} grains; \
-                     is the file truncated?",
-                    members.len(),
-                    run.grain_count
-                ),
-            });
-        }
-        let samples = rows / rows_per_sample;
-        if part_from.is_none() && samples != run.summary.samples {
-            return Err(Error::Invalid {
-                path: table.name().clone(),
-                problem: format!(
-                    "holds {samples} samples of {} members × {} grains, but \
-                     chain.run.summary.samples records {}; is the file truncated?",
-                    members.len(),
-                    run.grain_count,
-                    run.summary.samples
-                ),
-            });
-        }
+        check_frame_columns(&table, scalars)?;
+        let members = members_of(&table, &run, has_member_column)?;
+        check_row_count(&table, &run, members.len(), part_from.is_none())?;
         Ok(TrajectoryReader {
             table,
             run,
@@ -630,7 +566,7 @@ impl TrajectoryReader {
             columns.push(MEMBER);
         }
         columns.extend(self.scalars.names());
-        let mut order = Order::new(
+        let order = Order::new(
             &self.run,
             self.members.clone(),
             name.clone(),
@@ -638,119 +574,309 @@ impl TrajectoryReader {
         );
         let batch_rows = (BATCH_ROWS / n).max(1) * n;
         let batches = self.table.batches(&columns, batch_rows)?;
-        // A frame can straddle two batches when another writer chose batch
-        // sizes that are not multiples of N: carry the partial one.
-        let mut carry = FrameBuffer::new(n);
-        // The carried frame's per-frame values, once a row gave them.
-        let mut carry_w = FrameScalars::default();
-        let mut row: u64 = 0;
-        let members = self.has_member_column;
+        let mut cursor = FrameCursor {
+            n,
+            name,
+            order,
+            carry: FrameBuffer::new(n),
+            carry_w: FrameScalars::default(),
+            row: 0,
+            need_x,
+            need_v,
+        };
         for batch in batches {
             let batch = batch?;
-            let t = f64_column(&batch, T_US, &name)?.values();
-            let g = u32_column(&batch, GRAIN, &name)?.values();
-            let m = if members {
-                Some(u32_column(&batch, MEMBER, &name)?.values())
-            } else {
-                None
-            };
-            let x = finite_column(&batch, X_MM, &name, row)?;
-            let v = finite_column(&batch, V_MM_PER_US, &name, row)?;
-            let mut w: [Option<&[f64]>; 4] = [None; 4];
-            for ((w, name_of), on) in w.iter_mut().zip(FRAME_SCALARS).zip(self.scalars.0) {
-                if on {
-                    *w = Some(finite_column(&batch, name_of, &name, row)?);
-                }
-            }
-            let member_at = |i: usize| m.map_or(0, |m| m[i]);
-            let len = t.len();
-            let mut start = 0usize;
-            // Finish a frame carried over from the previous batch.
-            while carry.len > 0 && start < len {
-                carry.push_row(
-                    t[start],
-                    member_at(start),
-                    g[start],
-                    x[start],
-                    v[start],
-                    row,
-                    &name,
-                )?;
-                carry_w = same_in_frame(carry_w, &w, start, row, &name)?;
-                start += 1;
-                row += 1;
-                if carry.len == n {
-                    let (index, slot) =
-                        order.next(carry.t, carry.member, &carry.x, &carry.v, row - n as u64)?;
-                    f(Frame {
-                        index,
-                        t_us: carry.t,
-                        member: carry.member,
-                        slot,
-                        x_mm: if need_x { &carry.x } else { &[] },
-                        v_mm_per_us: if need_v { &carry.v } else { &[] },
-                        scalars: std::mem::take(&mut carry_w),
-                    })?;
-                    carry.len = 0;
-                }
-            }
-            // Whole frames inside this batch: no copy.
-            while start + n <= len {
-                let (t0, m0) = (t[start], member_at(start));
-                for k in 0..n {
-                    if g[start + k] as usize != k + 1
-                        || t[start + k] != t0
-                        || member_at(start + k) != m0
-                    {
-                        return Err(out_of_order(&name, row + k as u64, n, g[start + k], k + 1));
-                    }
-                }
-                let (xs, vs) = (&x[start..start + n], &v[start..start + n]);
-                let mut frame_w = FrameScalars::default();
-                if self.scalars != FrameColumns::NONE {
-                    for k in 0..n {
-                        frame_w = same_in_frame(frame_w, &w, start + k, row + k as u64, &name)?;
-                    }
-                }
-                let (index, slot) = order.next(t0, m0, xs, vs, row)?;
-                f(Frame {
-                    index,
-                    t_us: t0,
-                    member: m0,
-                    slot,
-                    x_mm: if need_x { xs } else { &[] },
-                    v_mm_per_us: if need_v { vs } else { &[] },
-                    scalars: frame_w,
-                })?;
-                start += n;
-                row += n as u64;
-            }
-            // The start of a frame that goes on in the next batch.
-            while start < len {
-                carry.push_row(
-                    t[start],
-                    member_at(start),
-                    g[start],
-                    x[start],
-                    v[start],
-                    row,
-                    &name,
-                )?;
-                carry_w = same_in_frame(carry_w, &w, start, row, &name)?;
-                start += 1;
-                row += 1;
+            let c = BatchColumns::decode(
+                &batch,
+                &cursor.name,
+                cursor.row,
+                self.has_member_column,
+                self.scalars,
+            )?;
+            let start = cursor.finish_carried(&c, &mut f)?;
+            let start = cursor.whole_frames(&c, start, self.scalars, &mut f)?;
+            cursor.carry_rest(&c, start)?;
+        }
+        cursor.finish()
+    }
+}
+
+/// Requires the per-frame columns the run record asks for (`scalars`) as
+/// f64 and refuses those it does not, saying why.
+fn check_frame_columns(table: &TableReader, scalars: FrameColumns) -> Result<()> {
+    let why = [
+        "damps no contact",
+        "has no drives",
+        "drives no left wall",
+        "drives no right wall",
+    ];
+    for ((name, wanted), why) in FRAME_SCALARS.iter().zip(scalars.0).zip(why) {
+        if wanted {
+            table.require_column(name, &DataType::Float64)?;
+        } else if table.schema().field_with_name(name).is_ok() {
+            return Err(Error::Column {
+                path: table.name().clone(),
+                column: (*name).into(),
+                problem: format!("present, but chain.run {why}"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The members in file order: the record's ensemble where the file has a
+/// member column, `[0]` where it has neither; one without the other is
+/// refused.
+fn members_of(table: &TableReader, run: &RunRecord, has_member_column: bool) -> Result<Vec<u32>> {
+    match (&run.ensemble, has_member_column) {
+        (Some(e), true) => Ok(e.member_ids()),
+        (None, false) => Ok(vec![0]),
+        (None, true) => Err(Error::Metadata {
+            path: table.name().clone(),
+            key: crate::provenance::RUN_KEY.into(),
+            problem: "the file has a member column but chain.run lists no ensemble".into(),
+        }),
+        (Some(_), false) => Err(Error::Column {
+            path: table.name().clone(),
+            column: MEMBER.into(),
+            problem: "missing, but chain.run describes an ensemble".into(),
+        }),
+    }
+}
+
+/// Refuses a file of no rows, or of rows that are not whole samples of
+/// `members` × N; for a whole run (`whole`), also a sample count other than
+/// the one the record states.
+fn check_row_count(
+    table: &TableReader,
+    run: &RunRecord,
+    members: usize,
+    whole: bool,
+) -> Result<()> {
+    let rows_per_sample = run.grain_count as u64 * members as u64;
+    let rows = table.num_rows();
+    if rows == 0 {
+        return Err(Error::Invalid {
+            path: table.name().clone(),
+            problem: "the trajectory has no samples (0 rows)".into(),
+        });
+    }
+    if !rows.is_multiple_of(rows_per_sample) {
+        return Err(Error::Invalid {
+            path: table.name().clone(),
+            problem: format!(
+                "{rows} rows is not a whole number of samples of {members} members × {} grains; \
+                 is the file truncated?",
+                run.grain_count
+            ),
+        });
+    }
+    let samples = rows / rows_per_sample;
+    if whole && samples != run.summary.samples {
+        return Err(Error::Invalid {
+            path: table.name().clone(),
+            problem: format!(
+                "holds {samples} samples of {members} members × {} grains, but \
+                 chain.run.summary.samples records {}; is the file truncated?",
+                run.grain_count, run.summary.samples
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// One batch's columns, decoded: x, v and the per-frame values checked
+/// finite ([`finite_column`]), t, grain and member free of nulls.
+struct BatchColumns<'b> {
+    t: &'b [f64],
+    g: &'b [u32],
+    /// The member column, where the file has one.
+    m: Option<&'b [u32]>,
+    x: &'b [f64],
+    v: &'b [f64],
+    /// The per-frame columns, in [`FRAME_SCALARS`] order, where present.
+    w: [Option<&'b [f64]>; 4],
+}
+
+impl<'b> BatchColumns<'b> {
+    /// The columns of `batch`, whose first row is file row `row`.
+    fn decode(
+        batch: &'b RecordBatch,
+        name: &Path,
+        row: u64,
+        members: bool,
+        scalars: FrameColumns,
+    ) -> Result<Self> {
+        let t = f64_column(batch, T_US, name)?.values();
+        let g = u32_column(batch, GRAIN, name)?.values();
+        let m = if members {
+            Some(&u32_column(batch, MEMBER, name)?.values()[..])
+        } else {
+            None
+        };
+        let x = finite_column(batch, X_MM, name, row)?;
+        let v = finite_column(batch, V_MM_PER_US, name, row)?;
+        let mut w: [Option<&[f64]>; 4] = [None; 4];
+        for ((w, name_of), on) in w.iter_mut().zip(FRAME_SCALARS).zip(scalars.0) {
+            if on {
+                *w = Some(finite_column(batch, name_of, name, row)?);
             }
         }
-        if carry.len != 0 {
+        Ok(BatchColumns { t, g, m, x, v, w })
+    }
+
+    /// The member of row `i` (0 without a member column).
+    fn member_at(&self, i: usize) -> u32 {
+        self.m.map_or(0, |m| m[i])
+    }
+}
+
+/// Where [`TrajectoryReader::for_each_frame`] stands: the file rows read,
+/// the frame order checked so far, and the frame that straddles two
+/// batches (another writer may choose batch sizes that are not multiples
+/// of N), carried until its last row arrives.
+struct FrameCursor {
+    /// N, the rows of one frame.
+    n: usize,
+    name: PathBuf,
+    order: Order,
+    carry: FrameBuffer,
+    /// The carried frame's per-frame values, once a row gave them.
+    carry_w: FrameScalars,
+    /// File rows read so far.
+    row: u64,
+    need_x: bool,
+    need_v: bool,
+}
+
+impl FrameCursor {
+    /// Finishes the frame carried over from the previous batch with the
+    /// first rows of `c`, handing it to `f` once whole; returns the row of
+    /// `c` after them.
+    fn finish_carried<F>(&mut self, c: &BatchColumns<'_>, f: &mut F) -> Result<usize>
+    where
+        F: FnMut(Frame<'_>) -> Result<()>,
+    {
+        let n = self.n;
+        let mut start = 0usize;
+        while self.carry.len > 0 && start < c.t.len() {
+            self.carry_row(c, start)?;
+            start += 1;
+            if self.carry.len == n {
+                let carry = &self.carry;
+                let (index, slot) = self.order.next(
+                    carry.t,
+                    carry.member,
+                    &carry.x,
+                    &carry.v,
+                    self.row - n as u64,
+                )?;
+                f(Frame {
+                    index,
+                    t_us: carry.t,
+                    member: carry.member,
+                    slot,
+                    x_mm: if self.need_x { &carry.x } else { &[] },
+                    v_mm_per_us: if self.need_v { &carry.v } else { &[] },
+                    scalars: std::mem::take(&mut self.carry_w),
+                })?;
+                self.carry.len = 0;
+            }
+        }
+        Ok(start)
+    }
+
+    /// Hands `f` every whole frame of `c` from row `start` on, lent from
+    /// the batch without a copy; returns the row of `c` after them.
+    fn whole_frames<F>(
+        &mut self,
+        c: &BatchColumns<'_>,
+        mut start: usize,
+        scalars: FrameColumns,
+        f: &mut F,
+    ) -> Result<usize>
+    where
+        F: FnMut(Frame<'_>) -> Result<()>,
+    {
+        let (n, row, name) = (self.n, &mut self.row, &self.name);
+        while start + n <= c.t.len() {
+            let (t0, m0) = (c.t[start], c.member_at(start));
+            for k in 0..n {
+                if c.g[start + k] as usize != k + 1
+                    || c.t[start + k] != t0
+                    || c.member_at(start + k) != m0
+                {
+                    return Err(out_of_order(
+                        name,
+                        *row + k as u64,
+                        n,
+                        c.g[start + k],
+                        k + 1,
+                    ));
+                }
+            }
+            let (xs, vs) = (&c.x[start..start + n], &c.v[start..start + n]);
+            let mut frame_w = FrameScalars::default();
+            if scalars != FrameColumns::NONE {
+                for k in 0..n {
+                    frame_w = same_in_frame(frame_w, &c.w, start + k, *row + k as u64, name)?;
+                }
+            }
+            let (index, slot) = self.order.next(t0, m0, xs, vs, *row)?;
+            f(Frame {
+                index,
+                t_us: t0,
+                member: m0,
+                slot,
+                x_mm: if self.need_x { xs } else { &[] },
+                v_mm_per_us: if self.need_v { vs } else { &[] },
+                scalars: frame_w,
+            })?;
+            start += n;
+            *row += n as u64;
+        }
+        Ok(start)
+    }
+
+    /// Carries the rows of `c` from `start` on: the start of a frame that
+    /// goes on in the next batch.
+    fn carry_rest(&mut self, c: &BatchColumns<'_>, start: usize) -> Result<()> {
+        for i in start..c.t.len() {
+            self.carry_row(c, i)?;
+        }
+        Ok(())
+    }
+
+    /// Adds row `i` of `c` to the carried frame, checking its place and
+    /// its per-frame values.
+    fn carry_row(&mut self, c: &BatchColumns<'_>, i: usize) -> Result<()> {
+        self.carry.push_row(
+            c.t[i],
+            c.member_at(i),
+            c.g[i],
+            c.x[i],
+            c.v[i],
+            self.row,
+            &self.name,
+        )?;
+        self.carry_w = same_in_frame(self.carry_w, &c.w, i, self.row, &self.name)?;
+        self.row += 1;
+        Ok(())
+    }
+
+    /// Refuses a file that ends inside a frame, then checks the frame
+    /// order's end ([`Order::finish`]).
+    fn finish(self) -> Result<()> {
+        if self.carry.len != 0 {
             return Err(Error::Invalid {
-                path: name,
+                path: self.name,
                 problem: format!(
-                    "the last frame has {} of {n} grains; is the file truncated?",
-                    carry.len
+                    "the last frame has {} of {} grains; is the file truncated?",
+                    self.carry.len, self.n
                 ),
             });
         }
-        order.finish()
+        self.order.finish()
     }
 }
 
