@@ -126,28 +126,8 @@ pub fn parse_items(items: &[String]) -> Result<Vec<PanelItems>> {
             "xlabel" => cur.x_label = Some(rest.to_owned()),
             "ylabel" => cur.y_label = Some(rest.to_owned()),
             "fit" => cur.entries.push(Entry::Fit(PathBuf::from(rest))),
-            "slope" => {
-                let b: f64 = rest
-                    .parse()
-                    .ok()
-                    .filter(|b: &f64| b.is_finite())
-                    .ok_or_else(|| {
-                        Error::usage(format!(
-                            "`{}`: expected slope:NUMBER (a finite number), e.g. slope:-0.5",
-                            chain_io::clip(item)
-                        ))
-                    })?;
-                cur.entries.push(Entry::Slope(b));
-            }
-            "theory" => match rest {
-                "kappa-eq" => cur.entries.push(Entry::Theory(Theory::KappaEq)),
-                _ => {
-                    return Err(Error::usage(format!(
-                        "`{}`: expected theory:kappa-eq (κ_eq = √(8/(9N+10)) against N)",
-                        chain_io::clip(item)
-                    )));
-                }
-            },
+            "slope" => cur.entries.push(Entry::Slope(slope_of(item, rest)?)),
+            "theory" => cur.entries.push(Entry::Theory(theory_of(item, rest)?)),
             "xcol" => cols[0] = Some(rest.to_owned()),
             "ycol" => cols[1] = Some(rest.to_owned()),
             "errcol" => cols[2] = Some(rest.to_owned()),
@@ -180,6 +160,30 @@ pub fn parse_items(items: &[String]) -> Result<Vec<PanelItems>> {
         return Err(Error::usage("no input files among the ITEMS"));
     }
     Ok(panels)
+}
+
+/// The exponent of `slope:B` (`rest` is B): a finite number.
+fn slope_of(item: &str, rest: &str) -> Result<f64> {
+    rest.parse()
+        .ok()
+        .filter(|b: &f64| b.is_finite())
+        .ok_or_else(|| {
+            Error::usage(format!(
+                "`{}`: expected slope:NUMBER (a finite number), e.g. slope:-0.5",
+                chain_io::clip(item)
+            ))
+        })
+}
+
+/// The curve of `theory:NAME` (`rest` is NAME): `kappa-eq` only.
+fn theory_of(item: &str, rest: &str) -> Result<Theory> {
+    match rest {
+        "kappa-eq" => Ok(Theory::KappaEq),
+        _ => Err(Error::usage(format!(
+            "`{}`: expected theory:kappa-eq (κ_eq = √(8/(9N+10)) against N)",
+            chain_io::clip(item)
+        ))),
+    }
 }
 
 #[cfg(test)]

@@ -119,91 +119,134 @@ pub fn check_svg(text: &str) -> Result<(), String> {
             u32::from(c)
         ));
     }
-    let mut stack: Vec<&str> = Vec::new();
-    let mut roots = 0;
+    let mut scan = SvgScan {
+        text,
+        stack: Vec::new(),
+        roots: 0,
+    };
     let mut rest = text;
-    let at = |rest: &str| text.len() - rest.len();
     while !rest.is_empty() {
-        if let Some(body) = rest.strip_prefix("<!--") {
-            let end = body
-                .find("-->")
-                .ok_or_else(|| format!("an unclosed comment at byte {}", at(rest)))?;
-            if body[..end].contains("--") {
-                return Err(format!("`--` inside a comment at byte {}", at(rest)));
-            }
-            rest = &body[end + 3..];
+        rest = if let Some(body) = rest.strip_prefix("<!--") {
+            scan.comment(rest, body)?
         } else if let Some(body) = rest.strip_prefix("</") {
-            let (name, after) = split_name(body);
-            let after = after
-                .strip_prefix('>')
-                .ok_or_else(|| format!("a malformed closing tag at byte {}", at(rest)))?;
-            if stack.pop() != Some(name) {
-                return Err(format!(
-                    "`</{}>` closes no open element at byte {}",
-                    chain_io::clip(name),
-                    at(rest)
-                ));
-            }
-            rest = after;
+            scan.closing_tag(rest, body)?
         } else if let Some(body) = rest.strip_prefix('<') {
-            let (name, mut after) = split_name(body);
-            if !ELEMENTS.contains(&name) {
-                let shown: String = body
-                    .chars()
-                    .take_while(|c| !c.is_whitespace() && *c != '>')
-                    .take(20)
-                    .collect();
-                return Err(format!(
-                    "element <{}> at byte {}: chain-report writes only {}",
-                    chain_io::clip(&shown),
-                    at(rest),
-                    ELEMENTS.join(", ")
-                ));
-            }
-            if (name == "svg") != stack.is_empty() {
-                return Err(format!("<{name}> out of place at byte {}", at(rest)));
-            }
-            if name == "svg" {
-                roots += 1;
-            }
-            loop {
-                after = after.trim_start_matches([' ', '\n']);
-                if let Some(a) = after.strip_prefix("/>") {
-                    after = a;
-                    break;
-                }
-                if let Some(a) = after.strip_prefix('>') {
-                    stack.push(name);
-                    after = a;
-                    break;
-                }
-                let (attr, a) = split_name(after);
-                let pos = at(after);
-                let value_and_more = a
-                    .strip_prefix("=\"")
-                    .ok_or_else(|| format!("a malformed attribute at byte {pos}"))?;
-                let end = value_and_more
-                    .find('"')
-                    .ok_or_else(|| format!("an unclosed attribute at byte {pos}"))?;
-                check_attribute(attr, &value_and_more[..end])
-                    .map_err(|e| format!("{e} at byte {pos}"))?;
-                after = &value_and_more[end + 1..];
-            }
-            rest = after;
+            scan.opening_tag(rest, body)?
         } else {
-            let end = rest.find('<').unwrap_or(rest.len());
-            let chunk = &rest[..end];
-            if stack.last() != Some(&"text") && !chunk.trim().is_empty() {
-                return Err(format!("text outside <text> at byte {}", at(rest)));
-            }
-            check_entities(chunk).map_err(|e| format!("{e} at byte {}", at(rest)))?;
-            rest = &rest[end..];
-        }
+            scan.text_chunk(rest)?
+        };
     }
-    if roots != 1 || !stack.is_empty() {
+    if scan.roots != 1 || !scan.stack.is_empty() {
         return Err("not one closed <svg> element".into());
     }
     Ok(())
+}
+
+/// Where [`check_svg`] stands in `text`: the elements open, and how many
+/// `<svg>` roots it has met. Each step takes the text from one construct
+/// on (`rest`) and returns the text after it.
+struct SvgScan<'a> {
+    text: &'a str,
+    stack: Vec<&'a str>,
+    roots: usize,
+}
+
+impl<'a> SvgScan<'a> {
+    /// The byte offset of `rest` in the text.
+    fn at(&self, rest: &str) -> usize {
+        self.text.len() - rest.len()
+    }
+
+    /// A comment (`body` follows its `<!--`): closed, with no `--` inside.
+    fn comment(&self, rest: &str, body: &'a str) -> Result<&'a str, String> {
+        let end = body
+            .find("-->")
+            .ok_or_else(|| format!("an unclosed comment at byte {}", self.at(rest)))?;
+        if body[..end].contains("--") {
+            return Err(format!("`--` inside a comment at byte {}", self.at(rest)));
+        }
+        Ok(&body[end + 3..])
+    }
+
+    /// A closing tag (`body` follows its `</`): the innermost open element's.
+    fn closing_tag(&mut self, rest: &str, body: &'a str) -> Result<&'a str, String> {
+        let (name, after) = split_name(body);
+        let after = after
+            .strip_prefix('>')
+            .ok_or_else(|| format!("a malformed closing tag at byte {}", self.at(rest)))?;
+        if self.stack.pop() != Some(name) {
+            return Err(format!(
+                "`</{}>` closes no open element at byte {}",
+                chain_io::clip(name),
+                self.at(rest)
+            ));
+        }
+        Ok(after)
+    }
+
+    /// An opening or empty-element tag (`body` follows its `<`): one of
+    /// [`ELEMENTS`], `<svg>` only as the root and nowhere else, its
+    /// attributes ones chain-report writes.
+    fn opening_tag(&mut self, rest: &str, body: &'a str) -> Result<&'a str, String> {
+        let (name, mut after) = split_name(body);
+        if !ELEMENTS.contains(&name) {
+            let shown: String = body
+                .chars()
+                .take_while(|c| !c.is_whitespace() && *c != '>')
+                .take(20)
+                .collect();
+            return Err(format!(
+                "element <{}> at byte {}: chain-report writes only {}",
+                chain_io::clip(&shown),
+                self.at(rest),
+                ELEMENTS.join(", ")
+            ));
+        }
+        if (name == "svg") != self.stack.is_empty() {
+            return Err(format!("<{name}> out of place at byte {}", self.at(rest)));
+        }
+        if name == "svg" {
+            self.roots += 1;
+        }
+        loop {
+            after = after.trim_start_matches([' ', '\n']);
+            if let Some(a) = after.strip_prefix("/>") {
+                return Ok(a);
+            }
+            if let Some(a) = after.strip_prefix('>') {
+                self.stack.push(name);
+                return Ok(a);
+            }
+            after = self.attribute(after)?;
+        }
+    }
+
+    /// One `name="value"` attribute at the start of `after`, checked
+    /// ([`check_attribute`]).
+    fn attribute(&self, after: &'a str) -> Result<&'a str, String> {
+        let (attr, a) = split_name(after);
+        let pos = self.at(after);
+        let value_and_more = a
+            .strip_prefix("=\"")
+            .ok_or_else(|| format!("a malformed attribute at byte {pos}"))?;
+        let end = value_and_more
+            .find('"')
+            .ok_or_else(|| format!("an unclosed attribute at byte {pos}"))?;
+        check_attribute(attr, &value_and_more[..end]).map_err(|e| format!("{e} at byte {pos}"))?;
+        Ok(&value_and_more[end + 1..])
+    }
+
+    /// Text up to the next tag: only inside `<text>` (else blank), its
+    /// entities ones chain-report writes ([`check_entities`]).
+    fn text_chunk(&self, rest: &'a str) -> Result<&'a str, String> {
+        let end = rest.find('<').unwrap_or(rest.len());
+        let chunk = &rest[..end];
+        if self.stack.last() != Some(&"text") && !chunk.trim().is_empty() {
+            return Err(format!("text outside <text> at byte {}", self.at(rest)));
+        }
+        check_entities(chunk).map_err(|e| format!("{e} at byte {}", self.at(rest)))?;
+        Ok(&rest[end..])
+    }
 }
 
 /// A name (`[A-Za-z0-9:_-]*`) at the start of `s`, and what follows.

@@ -215,7 +215,9 @@ const MAX_GRAIN: f64 = 1e9;
 const MAX_CELLS: usize = 10_000_000;
 
 /// Reads a ke-density table into a panel of at most `bins` time bins over
-/// `[t_min, t_max]` (default: the file's range), in two streaming passes.
+/// `[t_min, t_max]` (default: the file's range), in two streaming passes:
+/// [`scan_ranges`] finds the times and grains, [`bin_values`] fills the
+/// cells.
 pub fn load_panel(
     path: &Path,
     cols: &HeatColumns,
@@ -225,57 +227,123 @@ pub fn load_panel(
     agg: Agg,
     member: Option<u32>,
 ) -> Result<(Source, HeatPanel)> {
-    let mut names = vec![cols.t.as_str(), cols.grain.as_str(), cols.value.as_str()];
     if path.as_os_str() == "-" {
         return Err(Error::input(
             path,
             "heatmap reads its input twice (ranges, then bins): give a file, not standard input",
         ));
     }
-    // Pass 1: ranges and the number of distinct times.
     let reader = open_table(path)?;
     let source = Source::from_reader(&reader)?;
+    let names = [cols.t.as_str(), cols.grain.as_str(), cols.value.as_str()];
     reader.require_numeric(&names)?;
-    // An ensemble's table: the member column read too, one member kept.
-    let has_member =
-        reader.schema().field_with_name(MEMBER_COLUMN).is_ok() && !names.contains(&MEMBER_COLUMN);
-    if has_member {
-        names.push(MEMBER_COLUMN);
-    } else if let Some(m) = member {
-        return Err(Error::usage(format!(
-            "--member {m}: {} has no `member` column (one run)",
-            crate::error::show_path(path)
-        )));
+    let pick = MemberPick::of(&reader, path, &names, member)?;
+    let scan = scan_ranges(reader, path, cols, pick, (t_min, t_max))?;
+    check_members(path, &scan, member)?;
+    let grid = Grid::of(path, &scan, bins, t_min, t_max)?;
+    let cells = bin_values(path, cols, pick, &grid)?.cells(agg, &grid);
+    Ok((
+        source,
+        HeatPanel {
+            title: String::new(),
+            t0_us: grid.t0,
+            t1_us: grid.t1,
+            g0: grid.g0,
+            g1: grid.g1,
+            bins: grid.bins,
+            cells,
+        },
+    ))
+}
+
+/// Which rows a panel reads: an ensemble's table (one with a `member`
+/// column) has its member column read too and one member kept; a table of
+/// one run has no member to choose.
+#[derive(Debug, Clone, Copy)]
+struct MemberPick {
+    /// Whether the table has a `member` column (not already one of the
+    /// heatmap's own columns).
+    has_member: bool,
+    /// The member asked for (`--member M`).
+    member: Option<u32>,
+}
+
+impl MemberPick {
+    /// The pick for the table `reader`, refusing `--member` on a table of
+    /// one run.
+    fn of(
+        reader: &chain_io::TableReader,
+        path: &Path,
+        names: &[&str],
+        member: Option<u32>,
+    ) -> Result<MemberPick> {
+        let has_member = reader.schema().field_with_name(MEMBER_COLUMN).is_ok()
+            && !names.contains(&MEMBER_COLUMN);
+        if !has_member && let Some(m) = member {
+            return Err(Error::usage(format!(
+                "--member {m}: {} has no `member` column (one run)",
+                crate::error::show_path(path)
+            )));
+        }
+        Ok(MemberPick { has_member, member })
     }
-    let pass1: Vec<&str> = [names[0], names[1]]
+
+    /// Whether a row of member `m` is skipped (another member was asked for).
+    fn skips(self, m: u32) -> bool {
+        self.has_member && self.member.is_some_and(|want| want != m)
+    }
+}
+
+/// What the first pass finds: the members present, and the span of times
+/// and grains of the rows kept (the chosen member, within the time range).
+struct Scan {
+    /// The members in order of first appearance (empty for one run).
+    members: Vec<u32>,
+    /// The earliest and latest time kept.
+    lo: f64,
+    hi: f64,
+    /// The smallest and largest grain index kept.
+    g0: i64,
+    g1: i64,
+    /// How many distinct times the kept rows hold (a new one each time t
+    /// changes from one row to the next).
+    distinct: usize,
+}
+
+/// Pass 1: the times and grain indices (each grain a whole number within
+/// ±[`MAX_GRAIN`]) of the rows of the chosen member within `[t_min, t_max]`.
+fn scan_ranges(
+    reader: chain_io::TableReader,
+    path: &Path,
+    cols: &HeatColumns,
+    pick: MemberPick,
+    (t_min, t_max): (Option<f64>, Option<f64>),
+) -> Result<Scan> {
+    let names: Vec<&str> = [cols.t.as_str(), cols.grain.as_str()]
         .into_iter()
-        .chain(has_member.then_some(MEMBER_COLUMN))
+        .chain(pick.has_member.then_some(MEMBER_COLUMN))
         .collect();
-    let mut members: Vec<u32> = Vec::new();
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let (mut g0, mut g1) = (i64::MAX, i64::MIN);
-    let mut distinct = 0usize;
+    let mut scan = Scan {
+        members: Vec::new(),
+        lo: f64::INFINITY,
+        hi: f64::NEG_INFINITY,
+        g0: i64::MAX,
+        g1: i64::MIN,
+        distinct: 0,
+    };
     let mut last = f64::NAN;
     let mut row = 0usize;
-    reader.for_each_f64_batch(&pass1, NullPolicy::Refuse, |c| {
+    reader.for_each_f64_batch(&names, NullPolicy::Refuse, |c| {
         check_column(path, &cols.t, &c[0], row)?;
-        for (i, &g) in c[1].iter().enumerate() {
-            if !(g.is_finite() && g.fract() == 0.0 && g.abs() <= MAX_GRAIN) {
-                let problem = format!(
-                    "{}, expected a grain index (a whole number within ±{MAX_GRAIN:e})",
-                    chain_io::numfmt::compact(g)
-                );
-                return Err(bad_cell(path, &cols.grain, row + i, &problem));
-            }
-        }
+        check_grains(path, &cols.grain, &c[1], row)?;
         row += c[0].len();
         for (i, (&t, &g)) in c[0].iter().zip(&c[1]).enumerate() {
-            if has_member {
+            if pick.has_member {
                 let m = c[2][i] as u32;
-                if !members.contains(&m) {
-                    members.push(m);
+                if !scan.members.contains(&m) {
+                    scan.members.push(m);
                 }
-                if member.is_some_and(|want| want != m) {
+                if pick.skips(m) {
                     continue;
                 }
             }
@@ -283,75 +351,168 @@ pub fn load_panel(
                 continue;
             }
             if t != last {
-                distinct += 1;
+                scan.distinct += 1;
                 last = t;
             }
-            lo = lo.min(t);
-            hi = hi.max(t);
-            g0 = g0.min(g as i64);
-            g1 = g1.max(g as i64);
+            scan.lo = scan.lo.min(t);
+            scan.hi = scan.hi.max(t);
+            scan.g0 = scan.g0.min(g as i64);
+            scan.g1 = scan.g1.max(g as i64);
         }
         Ok(())
     })?;
-    if member.is_none() && members.len() > 1 {
+    Ok(scan)
+}
+
+/// Refuses a batch's grain value that is not a whole number within
+/// ±[`MAX_GRAIN`], naming its row (`first_row` is the batch's first).
+fn check_grains(
+    path: &Path,
+    column: &str,
+    grains: &[f64],
+    first_row: usize,
+) -> chain_io::Result<()> {
+    for (i, &g) in grains.iter().enumerate() {
+        if !(g.is_finite() && g.fract() == 0.0 && g.abs() <= MAX_GRAIN) {
+            let problem = format!(
+                "{}, expected a grain index (a whole number within ±{MAX_GRAIN:e})",
+                chain_io::numfmt::compact(g)
+            );
+            return Err(bad_cell(path, column, first_row + i, &problem));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a table of several members without `--member`, a member the
+/// table lacks, and a choice that keeps no rows.
+fn check_members(path: &Path, scan: &Scan, member: Option<u32>) -> Result<()> {
+    if member.is_none() && scan.members.len() > 1 {
         return Err(Error::input(
             path,
             format!(
                 "a table of {} members: a heatmap draws one run; choose it with --member M",
-                members.len()
+                scan.members.len()
             ),
         ));
     }
     if let Some(m) = member
-        && !members.contains(&m)
+        && !scan.members.contains(&m)
     {
         return Err(Error::input(
             path,
             format!("--member {m}: no rows of member {m} in column `member`"),
         ));
     }
-    if distinct == 0 {
+    if scan.distinct == 0 {
         return Err(Error::input(
             path,
             "no rows in the chosen time range: nothing to draw",
         ));
     }
-    let t0 = t_min.unwrap_or(lo);
-    let t1 = t_max.unwrap_or(hi);
-    // One time only (or a span too narrow to draw): a 1 µs wide panel, or
-    // wider where 1 µs is below what the bounds resolve.
-    let t1 = if limits::too_narrow(t0, t1) {
-        t0 + 1f64.max(t0.abs() * 1e-9)
-    } else {
-        t1
+    Ok(())
+}
+
+/// The panel's cells: time bins of `width` µs from `t0` to `t1`, one row
+/// per grain from `g0` to `g1`.
+struct Grid {
+    t0: f64,
+    t1: f64,
+    g0: i64,
+    g1: i64,
+    /// Time bins: at most the number asked for, and at most one per
+    /// distinct time.
+    bins: usize,
+    /// Grains, `g1 - g0 + 1`.
+    rows: usize,
+    width: f64,
+}
+
+impl Grid {
+    /// The grid over `[t_min, t_max]` (default: the scanned range), refusing
+    /// grain spans that are not a per-grain table's and grids of more than
+    /// [`MAX_CELLS`] cells.
+    fn of(
+        path: &Path,
+        scan: &Scan,
+        bins: usize,
+        t_min: Option<f64>,
+        t_max: Option<f64>,
+    ) -> Result<Grid> {
+        let t0 = t_min.unwrap_or(scan.lo);
+        let t1 = t_max.unwrap_or(scan.hi);
+        // One time only (or a span too narrow to draw): a 1 µs wide panel, or
+        // wider where 1 µs is below what the bounds resolve.
+        let t1 = if limits::too_narrow(t0, t1) {
+            t0 + 1f64.max(t0.abs() * 1e-9)
+        } else {
+            t1
+        };
+        let (g0, g1) = (scan.g0, scan.g1);
+        if g1 - g0 > 100_000 {
+            return Err(Error::input(
+                path,
+                format!("grain indices span {g0}..{g1}: not a per-grain table?"),
+            ));
+        }
+        let bins = bins.min(scan.distinct).max(1);
+        let rows = (g1 - g0 + 1) as usize;
+        if rows * bins > MAX_CELLS {
+            return Err(Error::input(
+                path,
+                format!(
+                    "{rows} grains × {bins} time bins: more than {MAX_CELLS} cells; give fewer --bins"
+                ),
+            ));
+        }
+        let width = (t1 - t0) / bins as f64;
+        Ok(Grid {
+            t0,
+            t1,
+            g0,
+            g1,
+            bins,
+            rows,
+            width,
+        })
+    }
+}
+
+/// Each cell's samples: their sum, count and largest value (NaN: none).
+struct Bins {
+    sum: Vec<f64>,
+    count: Vec<u32>,
+    best: Vec<f64>,
+}
+
+/// Pass 2: every value of the chosen member inside the grid, added to its
+/// cell.
+fn bin_values(path: &Path, cols: &HeatColumns, pick: MemberPick, grid: &Grid) -> Result<Bins> {
+    let mut names = vec![cols.t.as_str(), cols.grain.as_str(), cols.value.as_str()];
+    if pick.has_member {
+        names.push(MEMBER_COLUMN);
+    }
+    let cells = grid.rows * grid.bins;
+    let mut out = Bins {
+        sum: vec![0.0f64; cells],
+        count: vec![0u32; cells],
+        best: vec![f64::NAN; cells],
     };
-    if g1 - g0 > 100_000 {
-        return Err(Error::input(
-            path,
-            format!("grain indices span {g0}..{g1}: not a per-grain table?"),
-        ));
-    }
-    // Pass 2: the bins.
-    let bins = bins.min(distinct).max(1);
-    let rows = (g1 - g0 + 1) as usize;
-    if rows * bins > MAX_CELLS {
-        return Err(Error::input(
-            path,
-            format!(
-                "{rows} grains × {bins} time bins: more than {MAX_CELLS} cells; give fewer --bins"
-            ),
-        ));
-    }
-    let mut sum = vec![0.0f64; rows * bins];
-    let mut count = vec![0u32; rows * bins];
-    let mut best = vec![f64::NAN; rows * bins];
-    let width = (t1 - t0) / bins as f64;
+    let Grid {
+        t0,
+        t1,
+        g0,
+        g1,
+        bins,
+        width,
+        ..
+    } = *grid;
     let mut row = 0usize;
     open_table(path)?.for_each_f64_batch(&names, NullPolicy::Refuse, |c| {
         check_column(path, &cols.value, &c[2], row)?;
         row += c[2].len();
         for (i, ((&t, &g), &v)) in c[0].iter().zip(&c[1]).zip(&c[2]).enumerate() {
-            if has_member && member.is_some_and(|want| c[3][i] as u32 != want) {
+            if pick.has_member && pick.skips(c[3][i] as u32) {
                 continue;
             }
             let g = g as i64;
@@ -360,40 +521,38 @@ pub fn load_panel(
             }
             let b = (((t - t0) / width) as usize).min(bins - 1);
             let i = (g - g0) as usize * bins + b;
-            sum[i] += v;
-            count[i] += 1;
-            if best[i].is_nan() || v > best[i] {
-                best[i] = v;
+            out.sum[i] += v;
+            out.count[i] += 1;
+            if out.best[i].is_nan() || v > out.best[i] {
+                out.best[i] = v;
             }
         }
         Ok(())
     })?;
-    let mut cells: Vec<f64> = match agg {
-        Agg::Max => best,
-        Agg::Mean => sum
-            .iter()
-            .zip(&count)
-            .map(|(&s, &n)| if n > 0 { s / f64::from(n) } else { f64::NAN })
-            .collect(),
-    };
-    // Bins that caught no sample (uneven sampling) repeat the previous one.
-    for r in 0..rows {
-        for b in 1..bins {
-            if cells[r * bins + b].is_nan() {
-                cells[r * bins + b] = cells[r * bins + b - 1];
+    Ok(out)
+}
+
+impl Bins {
+    /// The cells as `agg` shows them; a bin that caught no sample (uneven
+    /// sampling) repeats the previous one in its row.
+    fn cells(self, agg: Agg, grid: &Grid) -> Vec<f64> {
+        let mut cells: Vec<f64> = match agg {
+            Agg::Max => self.best,
+            Agg::Mean => self
+                .sum
+                .iter()
+                .zip(&self.count)
+                .map(|(&s, &n)| if n > 0 { s / f64::from(n) } else { f64::NAN })
+                .collect(),
+        };
+        let bins = grid.bins;
+        for r in 0..grid.rows {
+            for b in 1..bins {
+                if cells[r * bins + b].is_nan() {
+                    cells[r * bins + b] = cells[r * bins + b - 1];
+                }
             }
         }
+        cells
     }
-    Ok((
-        source,
-        HeatPanel {
-            title: String::new(),
-            t0_us: t0,
-            t1_us: t1,
-            g0,
-            g1,
-            bins,
-            cells,
-        },
-    ))
 }

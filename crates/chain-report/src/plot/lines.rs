@@ -245,35 +245,9 @@ impl<K: LineKind> Lines<K> {
         member_at: Option<usize>,
         grain_at: Option<usize>,
     ) -> Result<Chosen> {
-        let n = cols[0].len();
-        let mut rows: Vec<usize> = (0..n).collect();
         // The grain first: a ke-density table holds every grain at every x.
-        match (grain_at, self.options.grain) {
-            (Some(g), Some(want)) => {
-                rows.retain(|&i| cols[g][i] == f64::from(want));
-                if rows.is_empty() {
-                    return Err(Error::input(
-                        path,
-                        format!("--grain {want}: no rows of grain {want} in column `grain`"),
-                    ));
-                }
-            }
-            (None, Some(want)) => {
-                return Err(Error::usage(format!(
-                    "--grain {want}: {} has no `grain` column",
-                    show_path(path)
-                )));
-            }
-            _ => {}
-        }
-        let mut groups: Vec<(u32, Vec<usize>)> = Vec::new();
-        for &i in &rows {
-            let m = member_at.map_or(0, |c| cols[c][i] as u32);
-            match groups.iter_mut().find(|(id, _)| *id == m) {
-                Some((_, g)) => g.push(i),
-                None => groups.push((m, vec![i])),
-            }
-        }
+        let rows = self.grain_rows(path, cols, grain_at)?;
+        let mut groups = member_groups(cols, &rows, member_at);
         // Several grains at one x of one member: one line through them
         // would zig-zag between grains.
         if self.options.grain.is_none()
@@ -326,6 +300,36 @@ impl<K: LineKind> Lines<K> {
                 ),
             )),
         }
+    }
+
+    /// The rows of the grain `--grain` chooses (all rows without it);
+    /// refused where the table has no grain column or no rows of it.
+    fn grain_rows(
+        &self,
+        path: &Path,
+        cols: &[Vec<f64>],
+        grain_at: Option<usize>,
+    ) -> Result<Vec<usize>> {
+        let mut rows: Vec<usize> = (0..cols[0].len()).collect();
+        match (grain_at, self.options.grain) {
+            (Some(g), Some(want)) => {
+                rows.retain(|&i| cols[g][i] == f64::from(want));
+                if rows.is_empty() {
+                    return Err(Error::input(
+                        path,
+                        format!("--grain {want}: no rows of grain {want} in column `grain`"),
+                    ));
+                }
+            }
+            (None, Some(want)) => {
+                return Err(Error::usage(format!(
+                    "--grain {want}: {} has no `grain` column",
+                    show_path(path)
+                )));
+            }
+            _ => {}
+        }
+        Ok(rows)
     }
 
     /// The divisor of x: the run's clock factor with `--x-over-clock`.
@@ -535,6 +539,24 @@ pub fn decimate_indices(y: &[f64], max_points: usize) -> Vec<usize> {
         });
     }
     out
+}
+
+/// `rows` by member (column `member_at`; all member 0 without one), the
+/// members in order of first appearance, each one's rows in table order.
+fn member_groups(
+    cols: &[Vec<f64>],
+    rows: &[usize],
+    member_at: Option<usize>,
+) -> Vec<(u32, Vec<usize>)> {
+    let mut groups: Vec<(u32, Vec<usize>)> = Vec::new();
+    for &i in rows {
+        let m = member_at.map_or(0, |c| cols[c][i] as u32);
+        match groups.iter_mut().find(|(id, _)| *id == m) {
+            Some((_, g)) => g.push(i),
+            None => groups.push((m, vec![i])),
+        }
+    }
+    groups
 }
 
 #[cfg(test)]

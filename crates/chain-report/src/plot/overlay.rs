@@ -120,132 +120,197 @@ pub fn draw(
     runs: &[RunStyle],
     label_from: crate::source::LabelFrom,
 ) -> Result<()> {
-    // Data extent (x in plotted units) of the non-overlay series.
-    let data: Vec<(f64, f64)> = panel
-        .series
-        .iter()
-        .flat_map(|s| s.x.iter().copied().zip(s.y.iter().copied()))
-        .filter(|&(x, y)| {
-            x.is_finite() && y.is_finite() && (!panel.x_log || x > 0.0) && (!panel.y_log || y > 0.0)
-        })
-        .collect();
-    let (xlo, xhi) = data
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(x, _)| {
-            (a.min(x), b.max(x))
-        });
+    let extent = Extent::of(panel);
     let mut fits = 0;
     for overlay in overlays {
-        match overlay {
+        let series = match overlay {
             Overlay::Fit { path, result } => {
-                let (a, b) = result.x_span();
-                let (lo, hi) = if b > a {
-                    (a * x_factor, b * x_factor)
-                } else if xhi > xlo {
-                    (xlo, xhi)
-                } else {
-                    return Err(Error::input(
-                        path,
-                        "no x range to draw the fit over (the fit spans one x and the panel has no data)",
-                    ));
+                let fit = FitOverlay {
+                    path,
+                    result,
+                    x_factor,
                 };
-                // Evaluate in the fit's own x units.
-                let (xs, ys) =
-                    result.curve(lo / x_factor, hi / x_factor, CURVE_POINTS, panel.x_log)?;
-                // Samples beyond what the axes show are left out.
-                let (xs, ys) = xs
-                    .iter()
-                    .map(|v| v * x_factor)
-                    .zip(ys)
-                    .filter(|&(x, y)| on_axis(x, panel.x_log) && on_axis(y, panel.y_log))
-                    .unzip();
-                let run = result.provenance.run.as_ref();
-                let same = run
-                    .and_then(|r| r.name.as_deref())
-                    .and_then(|name| runs.iter().find(|s| s.run == name));
-                let legend = match (same, run) {
-                    (Some(s), _) => format!("{}: {}", s.label, result.legend()),
-                    (None, Some(r)) => {
-                        let source = chain_io::pick::Source::from_parts(
-                            &path.display().to_string(),
-                            Some(r.clone()),
-                            None,
-                        );
-                        format!(
-                            "{}: {}",
-                            crate::source::label(&source, label_from),
-                            result.legend()
-                        )
-                    }
-                    (None, None) => result.legend(),
-                };
-                let mut s = Series::new(Some(legend), xs, ys, Mark::Fit);
-                // The run's colour; else black, then dark grey (the
-                // palette's last two).
-                s.color = Some(match same {
-                    Some(s) => s.color,
-                    None => {
-                        fits += 1;
-                        7 - ((fits - 1) % 2)
-                    }
-                });
-                panel.series.push(s);
+                fit.series(panel, &extent, runs, label_from, &mut fits)?
             }
-            Overlay::Slope(b) => {
-                if data.is_empty() || xhi.partial_cmp(&xlo) != Some(std::cmp::Ordering::Greater) {
-                    return Err(Error::usage(format!(
-                        "slope:{b}: the panel has no points to draw the guide through"
-                    )));
-                }
-                if !(panel.x_log && panel.y_log) {
-                    return Err(Error::usage(format!(
-                        "slope:{b}: guide lines are for log–log panels"
-                    )));
-                }
-                let n = data.len() as f64;
-                let lx = data.iter().map(|p| p.0.log10()).sum::<f64>() / n;
-                let ly = data.iter().map(|p| p.1.log10()).sum::<f64>() / n;
-                let (xs, ys) = [xlo, xhi]
-                    .iter()
-                    .map(|&x| (x, 10f64.powf(ly + b * (x.log10() - lx))))
-                    .filter(|&(x, y)| on_axis(x, true) && on_axis(y, true))
-                    .unzip();
-                let mut s = Series::new(
-                    Some(format!("slope {}", short_number(*b))),
-                    xs,
-                    ys,
-                    Mark::Fit,
-                );
-                s.color = Some(6);
-                panel.series.push(s);
-            }
-            Overlay::Theory(Theory::KappaEq) => {
-                // x is N: whole N across the data's range, log-spaced (a
-                // smooth line on the log axis), κ_eq exactly as
-                // chain-physics has it.
-                let (first, last) = (xlo.ceil(), xhi.floor());
-                if data.is_empty() || !(first >= 1.0 && last >= first && last < u32::MAX as f64) {
-                    return Err(Error::usage(
-                        "theory:kappa-eq: the panel's x must be the chain length N (whole numbers ≥ 1)",
-                    ));
-                }
-                let steps = THEORY_POINTS - 1;
-                let mut grains: Vec<u32> = (0..=steps)
-                    .map(|i| (first * (last / first).powf(i as f64 / steps as f64)).round() as u32)
-                    .collect();
-                grains.dedup();
-                let xs: Vec<f64> = grains.iter().map(|&n| n as f64).collect();
-                let ys: Vec<f64> = grains
-                    .iter()
-                    .map(|&n| chain_physics::equilibrium::kappa_eq(n))
-                    .collect();
-                let mut s = Series::new(Some("κ_eq = √(8/(9N+10))".into()), xs, ys, Mark::Fit);
-                s.color = Some(5);
-                panel.series.push(s);
-            }
-        }
+            Overlay::Slope(b) => slope_guide(panel, &extent, *b)?,
+            Overlay::Theory(Theory::KappaEq) => kappa_eq_curve(&extent)?,
+        };
+        panel.series.push(series);
     }
     Ok(())
+}
+
+/// The panel's data series' points (x in plotted units) that its axes
+/// show, and their x range (infinite bounds, the wrong way round, when
+/// there are none).
+struct Extent {
+    data: Vec<(f64, f64)>,
+    xlo: f64,
+    xhi: f64,
+}
+
+impl Extent {
+    /// The extent of the series already in `panel` (no overlay yet).
+    fn of(panel: &Panel) -> Extent {
+        let data: Vec<(f64, f64)> = panel
+            .series
+            .iter()
+            .flat_map(|s| s.x.iter().copied().zip(s.y.iter().copied()))
+            .filter(|&(x, y)| {
+                x.is_finite()
+                    && y.is_finite()
+                    && (!panel.x_log || x > 0.0)
+                    && (!panel.y_log || y > 0.0)
+            })
+            .collect();
+        let (xlo, xhi) = data
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(x, _)| {
+                (a.min(x), b.max(x))
+            });
+        Extent { data, xlo, xhi }
+    }
+}
+
+/// A fit result to draw, with the factor from its x units to the panel's.
+struct FitOverlay<'a> {
+    path: &'a Path,
+    result: &'a FitResult,
+    x_factor: f64,
+}
+
+impl FitOverlay<'_> {
+    /// The fitted curve over the fit's x range (else the panel's data's),
+    /// samples beyond the axes left out, labelled and coloured as the
+    /// panel's curve of the same run; `fits` counts the fits drawn in
+    /// black or grey so far.
+    fn series(
+        &self,
+        panel: &Panel,
+        extent: &Extent,
+        runs: &[RunStyle],
+        label_from: crate::source::LabelFrom,
+        fits: &mut usize,
+    ) -> Result<Series> {
+        let (result, x_factor) = (self.result, self.x_factor);
+        let (a, b) = result.x_span();
+        let (lo, hi) = if b > a {
+            (a * x_factor, b * x_factor)
+        } else if extent.xhi > extent.xlo {
+            (extent.xlo, extent.xhi)
+        } else {
+            return Err(Error::input(
+                self.path,
+                "no x range to draw the fit over (the fit spans one x and the panel has no data)",
+            ));
+        };
+        // Evaluate in the fit's own x units.
+        let (xs, ys) = result.curve(lo / x_factor, hi / x_factor, CURVE_POINTS, panel.x_log)?;
+        // Samples beyond what the axes show are left out.
+        let (xs, ys) = xs
+            .iter()
+            .map(|v| v * x_factor)
+            .zip(ys)
+            .filter(|&(x, y)| on_axis(x, panel.x_log) && on_axis(y, panel.y_log))
+            .unzip();
+        let same = result
+            .provenance
+            .run
+            .as_ref()
+            .and_then(|r| r.name.as_deref())
+            .and_then(|name| runs.iter().find(|s| s.run == name));
+        let mut s = Series::new(Some(self.legend(same, label_from)), xs, ys, Mark::Fit);
+        // The run's colour; else black, then dark grey (the palette's
+        // last two).
+        s.color = Some(match same {
+            Some(s) => s.color,
+            None => {
+                *fits += 1;
+                7 - ((*fits - 1) % 2)
+            }
+        });
+        Ok(s)
+    }
+
+    /// The fit's legend: its key numbers after the label of the panel's
+    /// curve of the same run (`same`), else after the run's own label,
+    /// else (a fit of many runs) alone.
+    fn legend(&self, same: Option<&RunStyle>, label_from: crate::source::LabelFrom) -> String {
+        let result = self.result;
+        match (same, result.provenance.run.as_ref()) {
+            (Some(s), _) => format!("{}: {}", s.label, result.legend()),
+            (None, Some(r)) => {
+                let source = chain_io::pick::Source::from_parts(
+                    &self.path.display().to_string(),
+                    Some(r.clone()),
+                    None,
+                );
+                format!(
+                    "{}: {}",
+                    crate::source::label(&source, label_from),
+                    result.legend()
+                )
+            }
+            (None, None) => result.legend(),
+        }
+    }
+}
+
+/// `slope:B`: a line ∝ x^B across the data's x range through the
+/// geometric centre of the panel's points (log–log panels only).
+fn slope_guide(panel: &Panel, extent: &Extent, b: f64) -> Result<Series> {
+    let Extent { data, xlo, xhi } = extent;
+    if data.is_empty() || xhi.partial_cmp(xlo) != Some(std::cmp::Ordering::Greater) {
+        return Err(Error::usage(format!(
+            "slope:{b}: the panel has no points to draw the guide through"
+        )));
+    }
+    if !(panel.x_log && panel.y_log) {
+        return Err(Error::usage(format!(
+            "slope:{b}: guide lines are for log–log panels"
+        )));
+    }
+    let n = data.len() as f64;
+    let lx = data.iter().map(|p| p.0.log10()).sum::<f64>() / n;
+    let ly = data.iter().map(|p| p.1.log10()).sum::<f64>() / n;
+    let (xs, ys) = [*xlo, *xhi]
+        .iter()
+        .map(|&x| (x, 10f64.powf(ly + b * (x.log10() - lx))))
+        .filter(|&(x, y)| on_axis(x, true) && on_axis(y, true))
+        .unzip();
+    let mut s = Series::new(
+        Some(format!("slope {}", short_number(b))),
+        xs,
+        ys,
+        Mark::Fit,
+    );
+    s.color = Some(6);
+    Ok(s)
+}
+
+/// `theory:kappa-eq`, where x is N: whole N across the data's range,
+/// log-spaced (a smooth line on the log axis), κ_eq exactly as
+/// chain-physics has it.
+fn kappa_eq_curve(extent: &Extent) -> Result<Series> {
+    let (first, last) = (extent.xlo.ceil(), extent.xhi.floor());
+    if extent.data.is_empty() || !(first >= 1.0 && last >= first && last < u32::MAX as f64) {
+        return Err(Error::usage(
+            "theory:kappa-eq: the panel's x must be the chain length N (whole numbers ≥ 1)",
+        ));
+    }
+    let steps = THEORY_POINTS - 1;
+    let mut grains: Vec<u32> = (0..=steps)
+        .map(|i| (first * (last / first).powf(i as f64 / steps as f64)).round() as u32)
+        .collect();
+    grains.dedup();
+    let xs: Vec<f64> = grains.iter().map(|&n| n as f64).collect();
+    let ys: Vec<f64> = grains
+        .iter()
+        .map(|&n| chain_physics::equilibrium::kappa_eq(n))
+        .collect();
+    let mut s = Series::new(Some("κ_eq = √(8/(9N+10))".into()), xs, ys, Mark::Fit);
+    s.color = Some(5);
+    Ok(s)
 }
 
 #[cfg(test)]
