@@ -119,92 +119,134 @@ pub fn fit_members(
         };
         return Ok((result, curve));
     }
-    let names = result.parameter_order.clone();
-    let derived: Vec<String> = result.derived.keys().cloned().collect();
-    let optimum: Vec<f64> = names.iter().map(|n| result.parameters[n].value).collect();
-    let start = Start::new("optimum", optimum);
-    let (mut theta, mut theta_derived) = (Vec::with_capacity(k), Vec::with_capacity(k));
-    let (mut converged, mut iterations, mut failed) = (0u32, 0u64, Vec::new());
-    for i in 0..k {
-        match fit_starting(
-            model,
-            &members.leave_out(i),
-            x,
-            y,
-            opts,
-            Some(vec![start.clone()]),
-        ) {
-            Ok(r) => {
-                iterations += r.solver.iterations;
-                if r.solver.converged {
-                    converged += 1;
-                } else {
-                    failed.push(format!(
-                        "member {}: {}",
-                        members.ids[i], r.solver.termination
-                    ));
-                }
-                theta.push(
-                    names
-                        .iter()
-                        .map(|n| r.parameters[n].value)
-                        .collect::<Vec<f64>>(),
-                );
-                theta_derived.push(
-                    derived
-                        .iter()
-                        .map(|n| r.derived.get(n).map_or(f64::NAN, |d| d.value))
-                        .collect::<Vec<f64>>(),
-                );
-            }
-            Err(e) => failed.push(format!("member {}: {e}", members.ids[i])),
-        }
-    }
+    let refits = LeaveOneOut::refit(model, members, x, y, opts, &result);
     let mut uncertainty = Uncertainty {
         method: "jackknife".into(),
         members: Some(k as u32),
         refits: Some(Refits {
             count: k as u32,
-            converged,
-            iterations,
+            converged: refits.converged,
+            iterations: refits.iterations,
         }),
         note: JACKKNIFE_NOTE.into(),
         ..Uncertainty::classical()
     };
-    if !failed.is_empty() {
+    if !refits.failed.is_empty() {
         result.warnings.push(format!(
             "no jackknife (stderr classical): {} of the {k} leave-one-member-out refits failed \
              or did not converge ({})",
-            failed.len(),
-            chain_io::clip(&failed.join("; "))
+            refits.failed.len(),
+            chain_io::clip(&refits.failed.join("; "))
         ));
         uncertainty.method = "classical".into();
         uncertainty.note = CLASSICAL_NOTE.into();
         result.uncertainty = uncertainty;
         return Ok((result, curve));
     }
-    let cov = jackknife_covariance(&theta);
-    for (a, n) in names.iter().enumerate() {
-        if let Some(p) = result.parameters.get_mut(n) {
-            p.stderr = cov[a][a].max(0.0).sqrt();
-            p.stderr_kind = StderrKind::MembersJackknife;
-        }
-    }
-    let cov_d = jackknife_covariance(&theta_derived);
-    for (a, n) in derived.iter().enumerate() {
-        if let Some(d) = result.derived.get_mut(n) {
-            // A derived quantity undefined in some refit keeps its
-            // classical error (its kind says so).
-            let v = cov_d[a][a];
-            if v.is_finite() {
-                d.stderr = Some(v.max(0.0).sqrt());
-                d.stderr_kind = StderrKind::MembersJackknife;
-            }
-        }
-    }
-    uncertainty.covariance_members = Some(cov);
+    uncertainty.covariance_members = Some(refits.apply(&mut result));
     result.uncertainty = uncertainty;
     Ok((result, curve))
+}
+
+/// The delete-one-member refits of a fit: each refit's parameters and
+/// derived quantities (in the fit's order), and how the refits went.
+struct LeaveOneOut {
+    /// The parameters' names, in the fit's order.
+    names: Vec<String>,
+    /// The derived quantities' names, in the fit's order.
+    derived: Vec<String>,
+    /// One row per refit that returned: its parameters.
+    theta: Vec<Vec<f64>>,
+    /// Likewise its derived quantities (NaN where one is undefined).
+    theta_derived: Vec<Vec<f64>>,
+    converged: u32,
+    iterations: u64,
+    /// "member M: why" for each refit that failed or did not converge.
+    failed: Vec<String>,
+}
+
+impl LeaveOneOut {
+    /// Refits the mean of all members but one, for each member in turn,
+    /// starting from the full fit's optimum (`full`).
+    fn refit(
+        model: &dyn Model,
+        members: &Members,
+        x: &str,
+        y: &str,
+        opts: &FitOptions,
+        full: &FitResult,
+    ) -> LeaveOneOut {
+        let k = members.len();
+        let names = full.parameter_order.clone();
+        let derived: Vec<String> = full.derived.keys().cloned().collect();
+        let optimum: Vec<f64> = names.iter().map(|n| full.parameters[n].value).collect();
+        let start = Start::new("optimum", optimum);
+        let mut out = LeaveOneOut {
+            names,
+            derived,
+            theta: Vec::with_capacity(k),
+            theta_derived: Vec::with_capacity(k),
+            converged: 0,
+            iterations: 0,
+            failed: Vec::new(),
+        };
+        for i in 0..k {
+            let starts = Some(vec![start.clone()]);
+            match fit_starting(model, &members.leave_out(i), x, y, opts, starts) {
+                Ok(r) => out.record(&r, members.ids[i]),
+                Err(e) => out.failed.push(format!("member {}: {e}", members.ids[i])),
+            }
+        }
+        out
+    }
+
+    /// Adds a refit that returned (leaving out member `id`).
+    fn record(&mut self, r: &FitResult, id: u32) {
+        self.iterations += r.solver.iterations;
+        if r.solver.converged {
+            self.converged += 1;
+        } else {
+            self.failed
+                .push(format!("member {id}: {}", r.solver.termination));
+        }
+        self.theta.push(
+            self.names
+                .iter()
+                .map(|n| r.parameters[n].value)
+                .collect::<Vec<f64>>(),
+        );
+        self.theta_derived.push(
+            self.derived
+                .iter()
+                .map(|n| r.derived.get(n).map_or(f64::NAN, |d| d.value))
+                .collect::<Vec<f64>>(),
+        );
+    }
+
+    /// Puts the jackknife errors on the fit's parameters and derived
+    /// quantities; returns the parameters' jackknife covariance.
+    fn apply(&self, result: &mut FitResult) -> Vec<Vec<f64>> {
+        let cov = jackknife_covariance(&self.theta);
+        for (a, n) in self.names.iter().enumerate() {
+            if let Some(p) = result.parameters.get_mut(n) {
+                p.stderr = cov[a][a].max(0.0).sqrt();
+                p.stderr_kind = StderrKind::MembersJackknife;
+            }
+        }
+        let cov_d = jackknife_covariance(&self.theta_derived);
+        for (a, n) in self.derived.iter().enumerate() {
+            if let Some(d) = result.derived.get_mut(n) {
+                // A derived quantity undefined in some refit keeps its
+                // classical error (its kind says so).
+                let v = cov_d[a][a];
+                if v.is_finite() {
+                    d.stderr = Some(v.max(0.0).sqrt());
+                    d.stderr_kind = StderrKind::MembersJackknife;
+                }
+            }
+        }
+        cov
+    }
 }
 
 /// The ensemble's member column (`chain_io::tables`' spelling).

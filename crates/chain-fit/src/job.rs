@@ -337,52 +337,19 @@ impl FitJob {
                     param_names.push(p.name);
                 }
             }
-            let selected = table.select(conditions);
-            let groups: Vec<(Option<GroupKey>, Vec<usize>)> = match &self.group_by {
-                Some(g) => table
-                    .groups(g, &selected)?
-                    .into_iter()
-                    .map(|(k, r)| (Some(k), r))
-                    .collect(),
-                None => vec![(None, selected)],
-            };
-            for (group, rows) in groups {
-                let mut selection = selection_keys(conditions);
-                selection.extend(group.clone());
-                let mut stages = table.stages.clone();
-                stages.push(self.stage(&table.input, x, y, model.as_ref()));
-                let err = self.err.as_deref();
-                let outcome = fit_rows(model.as_ref(), &table, x, y, err, &rows, opts, false)
-                    .map(|(mut r, _)| {
-                        r.selection = selection.clone();
-                        r.provenance = Provenance {
-                            input: table.input.clone(),
-                            run: table.run.clone(),
-                            stages,
-                            metadata: table.other_metadata(),
-                        };
-                        r
-                    })
-                    .map_err(|e| e.to_string());
-                let group_text = group
-                    .as_ref()
-                    .map(|g| format!(" [{}={}]", g.column, g.value))
-                    .unwrap_or_default();
-                match &outcome {
-                    Err(e) => notices.push(format!("{e}{group_text} (its row has status error)")),
-                    Ok(r) if !r.solver.converged => notices.push(format!(
-                        "{}{group_text}: the {} fit did not converge ({})",
-                        table.input, r.model, r.solver.termination
-                    )),
-                    Ok(_) => {}
+            for (group, rows) in self.groups(&table, conditions)? {
+                let fit = GroupFit {
+                    table: &table,
+                    model: model.as_ref(),
+                    x,
+                    y,
+                    opts,
+                };
+                let row = self.fit_group(&fit, conditions, group, &rows);
+                if let Some(notice) = sweep_notice(&table, &row) {
+                    notices.push(notice);
                 }
-                rows_out.push(SweepRow {
-                    input: table.input.clone(),
-                    selection,
-                    group,
-                    run: table.run.clone(),
-                    outcome,
-                });
+                rows_out.push(row);
             }
             inputs.push(InputRecord {
                 input: table.input.clone(),
@@ -407,6 +374,88 @@ impl FitJob {
             converged: failed == 0,
             notices,
         })
+    }
+
+    /// The table's rows that `conditions` select, split by `--group-by`
+    /// (one group of them all without it).
+    fn groups(
+        &self,
+        table: &Table,
+        conditions: &[Condition],
+    ) -> Result<Vec<(Option<GroupKey>, Vec<usize>)>> {
+        let selected = table.select(conditions);
+        Ok(match &self.group_by {
+            Some(g) => table
+                .groups(g, &selected)?
+                .into_iter()
+                .map(|(k, r)| (Some(k), r))
+                .collect(),
+            None => vec![(None, selected)],
+        })
+    }
+
+    /// The sweep's row for one group's rows: the fit with its selection and
+    /// provenance, or the fit's error.
+    fn fit_group(
+        &self,
+        fit: &GroupFit<'_>,
+        conditions: &[Condition],
+        group: Option<GroupKey>,
+        rows: &[usize],
+    ) -> SweepRow {
+        let (table, model, x, y) = (fit.table, fit.model, fit.x, fit.y);
+        let mut selection = selection_keys(conditions);
+        selection.extend(group.clone());
+        let mut stages = table.stages.clone();
+        stages.push(self.stage(&table.input, x, y, model));
+        let err = self.err.as_deref();
+        let outcome = fit_rows(model, table, x, y, err, rows, fit.opts, false)
+            .map(|(mut r, _)| {
+                r.selection = selection.clone();
+                r.provenance = Provenance {
+                    input: table.input.clone(),
+                    run: table.run.clone(),
+                    stages,
+                    metadata: table.other_metadata(),
+                };
+                r
+            })
+            .map_err(|e| e.to_string());
+        SweepRow {
+            input: table.input.clone(),
+            selection,
+            group,
+            run: table.run.clone(),
+            outcome,
+        }
+    }
+}
+
+/// One input's fit of a sweep: the table, the model built for it, the
+/// columns and the options.
+struct GroupFit<'a> {
+    table: &'a Table,
+    model: &'a dyn Model,
+    x: &'a str,
+    y: &'a str,
+    opts: &'a FitOptions,
+}
+
+/// What a sweep says of a row on standard error: its fit's error, or that
+/// its fit did not converge; nothing for a converged fit.
+fn sweep_notice(table: &Table, row: &SweepRow) -> Option<String> {
+    let group_text = row
+        .group
+        .as_ref()
+        .map(|g| format!(" [{}={}]", g.column, g.value))
+        .unwrap_or_default();
+    match &row.outcome {
+        Err(e) => Some(format!("{e}{group_text} (its row has status error)")),
+        Ok(r) if !r.solver.converged => Some(format!(
+            "{}{group_text}: the {} fit did not converge ({})",
+            table.input, r.model, r.solver.termination
+        )),
+        Ok(_) => None,
     }
 }
 

@@ -257,68 +257,10 @@ pub fn grid_start(data: &Data) -> Option<[f64; 4]> {
     if n <= 4 * GRID_RERANK * GRID_TAUS {
         return grid_start_exhaustive(data);
     }
-    let mean_y = data.y.iter().sum::<f64>() / n as f64;
-    let bins = GRID_BINS;
-    let w = span / bins as f64;
-    let mut count = vec![0.0f64; bins];
-    let mut sum_x = vec![0.0f64; bins];
-    let mut sum_y = vec![0.0f64; bins];
-    let mut syy = 0.0;
-    for (&x, &y) in data.x.iter().zip(&data.y) {
-        let b = (((x - x0) / w) as usize).min(bins - 1);
-        let yc = y - mean_y;
-        count[b] += 1.0;
-        sum_x[b] += x;
-        sum_y[b] += yc;
-        syy += yc * yc;
-    }
-    let per_tau = bins / GRID_TAUS;
-    // Prefix sums of the counts and of the centred y: where erfc is 2 (far
-    // before τ*) a cell's sums need no products.
-    let mut count_before = vec![0.0f64; bins + 1];
-    let mut y_before = vec![0.0f64; bins + 1];
-    for b in 0..bins {
-        count_before[b + 1] = count_before[b] + count[b];
-        y_before[b + 1] = y_before[b] + sum_y[b];
-    }
-    // e[d + bins] = erfc((d + ½)·w/σ) for d = −bins..bins: bin b against
-    // τ_i = x0 + i·per_tau·w is offset d = b − i·per_tau.
-    let mut e = vec![0.0f64; 2 * bins];
-    let mut e2 = vec![0.0f64; 2 * bins];
-    // (RSS, τ index, σ index, v_a, v_b) of every cell, from the bins.
-    let mut cells: Vec<(f64, usize, usize, f64, f64)> =
-        Vec::with_capacity((GRID_TAUS + 1) * (GRID_SIGMAS + 1));
-    for is in 0..=GRID_SIGMAS {
-        let (_, sigma) = grid_cell(x0, span, 0, is);
-        // erfc(−z) = 2 − erfc(z): the offsets below τ* mirror those above.
-        for j in 0..bins {
-            let v = erfc_fast((j as f64 + 0.5) * w / sigma);
-            e[bins + j] = v;
-            e[bins - 1 - j] = 2.0 - v;
-        }
-        for (v, v2) in e.iter().zip(e2.iter_mut()) {
-            *v2 = v * v;
-        }
-        // e is exactly 2 below `live_lo` and exactly 0 from `live_hi` on.
-        let live_lo = e.iter().position(|&v| v != 2.0).unwrap_or(e.len());
-        let live_hi = e.iter().rposition(|&v| v != 0.0).map_or(0, |k| k + 1);
-        for it in 0..=GRID_TAUS {
-            let off = bins - it * per_tau;
-            // Bins [0, lo) see e = 2, [lo, hi) the live part, [hi, bins) 0.
-            let lo = live_lo.saturating_sub(off).min(bins);
-            let hi = live_hi.saturating_sub(off).clamp(lo, bins);
-            let live = off + lo..off + hi;
-            let se = 2.0 * count_before[lo] + dot(&e[live.clone()], &count[lo..hi]);
-            let see = 4.0 * count_before[lo] + dot(&e2[live.clone()], &count[lo..hi]);
-            let sey = 2.0 * y_before[lo] + dot(&e[live], &sum_y[lo..hi]);
-            if let Some((a, b, rss)) = profile_from_sums(n as f64, se, see, sey, syy, mean_y) {
-                cells.push((rss, it, is, a, b));
-            }
-        }
-    }
+    let binned = Binned::of(data, x0, span);
+    let cells = binned.lattice_cells(x0, span);
     // The best cell, unless others come within the approximation's
     // margin: then those (at most three) by their exact RSS.
-    cells.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
     let (best_rss, it, is, a, b) = *cells.first()?;
     let close: Vec<_> = cells
         .iter()
@@ -329,33 +271,142 @@ pub fn grid_start(data: &Data) -> Option<[f64; 4]> {
         let (tau, sigma) = grid_cell(x0, span, it, is);
         return Some([a, tau, sigma, b]);
     }
-    // Re-ranked with every bin at its mean x (second order in the bin
-    // width, where the lattice is first order).
-    let means: Vec<(f64, f64, f64)> = (0..bins)
-        .filter(|&b| count[b] > 0.0)
-        .map(|b| (sum_x[b] / count[b], count[b], sum_y[b]))
-        .collect();
-    let mut best: Option<(f64, (usize, usize), [f64; 4])> = None;
-    for &&(_, it, is, _, _) in &close {
-        let (tau, sigma) = grid_cell(x0, span, it, is);
-        let (mut se, mut see, mut sey) = (0.0, 0.0, 0.0);
-        for &(xm, c, ys) in &means {
-            let e = erfc_fast((xm - tau) / sigma);
-            se += c * e;
-            see += c * e * e;
-            sey += e * ys;
+    binned.rerank(&close, x0, span)
+}
+
+/// One cell of [`grid_start`]'s grid as the binned data rates it: (RSS, τ
+/// index, σ index, v_a, v_b).
+type GridCell = (f64, usize, usize, f64, f64);
+
+/// A series in [`GRID_BINS`] equal bins of width `w` over its x span: each
+/// bin's count, sum of x and sum of centred y (y − mean y), with the
+/// series' size, mean y and sum of centred y².
+struct Binned {
+    n: f64,
+    mean_y: f64,
+    w: f64,
+    count: Vec<f64>,
+    sum_x: Vec<f64>,
+    sum_y: Vec<f64>,
+    syy: f64,
+}
+
+impl Binned {
+    /// Bins `data`, whose x runs from `x0` over `span`.
+    fn of(data: &Data, x0: f64, span: f64) -> Binned {
+        let n = data.len();
+        let mean_y = data.y.iter().sum::<f64>() / n as f64;
+        let bins = GRID_BINS;
+        let w = span / bins as f64;
+        let mut count = vec![0.0f64; bins];
+        let mut sum_x = vec![0.0f64; bins];
+        let mut sum_y = vec![0.0f64; bins];
+        let mut syy = 0.0;
+        for (&x, &y) in data.x.iter().zip(&data.y) {
+            let b = (((x - x0) / w) as usize).min(bins - 1);
+            let yc = y - mean_y;
+            count[b] += 1.0;
+            sum_x[b] += x;
+            sum_y[b] += yc;
+            syy += yc * yc;
         }
-        if let Some((a, b, rss)) = profile_from_sums(n as f64, se, see, sey, syy, mean_y) {
-            let better = match &best {
-                None => true,
-                Some((c, cell, _)) => rss < *c || (rss == *c && (it, is) < *cell),
-            };
-            if better {
-                best = Some((rss, (it, is), [a, tau, sigma, b]));
-            }
+        Binned {
+            n: n as f64,
+            mean_y,
+            w,
+            count,
+            sum_x,
+            sum_y,
+            syy,
         }
     }
-    best.map(|(_, _, p)| p)
+
+    /// Every cell of the grid whose profile has a solution, rated with each
+    /// bin's points at its centre, best (least RSS, then lowest τ and σ
+    /// index) first.
+    fn lattice_cells(&self, x0: f64, span: f64) -> Vec<GridCell> {
+        let (bins, w, count, sum_y) = (GRID_BINS, self.w, &self.count, &self.sum_y);
+        let per_tau = bins / GRID_TAUS;
+        // Prefix sums of the counts and of the centred y: where erfc is 2 (far
+        // before τ*) a cell's sums need no products.
+        let mut count_before = vec![0.0f64; bins + 1];
+        let mut y_before = vec![0.0f64; bins + 1];
+        for b in 0..bins {
+            count_before[b + 1] = count_before[b] + count[b];
+            y_before[b + 1] = y_before[b] + sum_y[b];
+        }
+        // e[d + bins] = erfc((d + ½)·w/σ) for d = −bins..bins: bin b against
+        // τ_i = x0 + i·per_tau·w is offset d = b − i·per_tau.
+        let mut e = vec![0.0f64; 2 * bins];
+        let mut e2 = vec![0.0f64; 2 * bins];
+        let mut cells: Vec<GridCell> = Vec::with_capacity((GRID_TAUS + 1) * (GRID_SIGMAS + 1));
+        for is in 0..=GRID_SIGMAS {
+            let (_, sigma) = grid_cell(x0, span, 0, is);
+            // erfc(−z) = 2 − erfc(z): the offsets below τ* mirror those above.
+            for j in 0..bins {
+                let v = erfc_fast((j as f64 + 0.5) * w / sigma);
+                e[bins + j] = v;
+                e[bins - 1 - j] = 2.0 - v;
+            }
+            for (v, v2) in e.iter().zip(e2.iter_mut()) {
+                *v2 = v * v;
+            }
+            // e is exactly 2 below `live_lo` and exactly 0 from `live_hi` on.
+            let live_lo = e.iter().position(|&v| v != 2.0).unwrap_or(e.len());
+            let live_hi = e.iter().rposition(|&v| v != 0.0).map_or(0, |k| k + 1);
+            for it in 0..=GRID_TAUS {
+                let off = bins - it * per_tau;
+                // Bins [0, lo) see e = 2, [lo, hi) the live part, [hi, bins) 0.
+                let lo = live_lo.saturating_sub(off).min(bins);
+                let hi = live_hi.saturating_sub(off).clamp(lo, bins);
+                let live = off + lo..off + hi;
+                let se = 2.0 * count_before[lo] + dot(&e[live.clone()], &count[lo..hi]);
+                let see = 4.0 * count_before[lo] + dot(&e2[live.clone()], &count[lo..hi]);
+                let sey = 2.0 * y_before[lo] + dot(&e[live], &sum_y[lo..hi]);
+                if let Some((a, b, rss)) =
+                    profile_from_sums(self.n, se, see, sey, self.syy, self.mean_y)
+                {
+                    cells.push((rss, it, is, a, b));
+                }
+            }
+        }
+        cells.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+        cells
+    }
+
+    /// The best of the `close` cells re-ranked with every bin at its mean x
+    /// (second order in the bin width, where the lattice is first order),
+    /// as [v_a, τ*, σ, v_b].
+    fn rerank(&self, close: &[&GridCell], x0: f64, span: f64) -> Option<[f64; 4]> {
+        let count = &self.count;
+        let means: Vec<(f64, f64, f64)> = (0..GRID_BINS)
+            .filter(|&b| count[b] > 0.0)
+            .map(|b| (self.sum_x[b] / count[b], count[b], self.sum_y[b]))
+            .collect();
+        let mut best: Option<(f64, (usize, usize), [f64; 4])> = None;
+        for &&(_, it, is, _, _) in close {
+            let (tau, sigma) = grid_cell(x0, span, it, is);
+            let (mut se, mut see, mut sey) = (0.0, 0.0, 0.0);
+            for &(xm, c, ys) in &means {
+                let e = erfc_fast((xm - tau) / sigma);
+                se += c * e;
+                see += c * e * e;
+                sey += e * ys;
+            }
+            if let Some((a, b, rss)) =
+                profile_from_sums(self.n, se, see, sey, self.syy, self.mean_y)
+            {
+                let better = match &best {
+                    None => true,
+                    Some((c, cell, _)) => rss < *c || (rss == *c && (it, is) < *cell),
+                };
+                if better {
+                    best = Some((rss, (it, is), [a, tau, sigma, b]));
+                }
+            }
+        }
+        best.map(|(_, _, p)| p)
+    }
 }
 
 /// The grid of [`grid_start`] searched exhaustively: every cell's exact
