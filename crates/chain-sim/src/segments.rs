@@ -175,11 +175,13 @@ fn repeats(r: &Repeat, at: usize, source: &str) -> Result<u64, SimError> {
         ));
     }
     if let Some(j) = r.grains.iter().position(|e| e.segment().is_none()) {
+        let inner = match r.grains[j] {
+            GrainsEntry::Table(_) => "a table",
+            _ => "a repeat",
+        };
         return Err(err(
             &format!("grains[{j}]"),
-            "only plain segments repeat (a repeat or a table inside a repeat is not \
-             supported): write the inner pattern out"
-                .into(),
+            format!("{inner} inside a repeat is not supported: write the inner pattern out"),
         ));
     }
     Ok(times)
