@@ -6,7 +6,7 @@
 //! grain,radius_mm,material,mass_mg
 //! 1,6.0,stainless-steel,
 //! 2,6.0,stainless-steel,
-//! 3,4.5,tungsten-carbide,
+//! 3,4.5,boron-carbide,
 //! 4,6.0,,                         <- needs a material or Y, ν, ρ
 //! ```
 //!

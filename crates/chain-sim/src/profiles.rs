@@ -5,7 +5,7 @@
 //!   {"count": 20, "radius_mm": 6.0, "material": "stainless-steel",
 //!    "taper": {"ratio": 0.95}},
 //!   {"count": 30, "radius_mm": 4.0, "material": "stainless-steel",
-//!    "intruders": [{"grain": 10, "radius_mm": 6.0, "material": "tungsten-carbide"},
+//!    "intruders": [{"grain": 10, "radius_mm": 6.0, "material": "boron-carbide"},
 //!                  {"grain": 20, "mass_mg": 50.0}]}
 //! ]
 //! ```

@@ -22,16 +22,16 @@ fn config(grains: &str) -> String {
     )
 }
 
-/// Three steel 6 mm grains, a tungsten-carbide intruder of 4.5 mm, two
+/// Three steel 6 mm grains, a boron-carbide intruder of 4.5 mm, two
 /// grains of an inline material, one of them 50 mg: as a table and as
 /// segments.
 const CSV: &str = "# beads\ngrain,radius_mm,material,youngs_gpa,poisson,density_mg_per_mm3,mass_mg\n\
 1,6.0,stainless-steel,,,,\n2,6.0,stainless-steel,,,,\n3, 6.0 ,stainless-steel,,,,\n\n\
-4,4.5,tungsten-carbide,,,,\n5,3.0,,2.0,0.45,1.2,\n6,3.0,,2.0,0.45,1.2,50.0\n";
+4,4.5,boron-carbide,,,,\n5,3.0,,2.0,0.45,1.2,\n6,3.0,,2.0,0.45,1.2,50.0\n";
 
 const SEGMENTS: &str = r#"[
   {"count": 3, "radius_mm": 6.0, "material": "stainless-steel"},
-  {"count": 1, "radius_mm": 4.5, "material": "tungsten-carbide"},
+  {"count": 1, "radius_mm": 4.5, "material": "boron-carbide"},
   {"count": 1, "radius_mm": 3.0, "material": {"youngs_gpa": 2.0, "poisson": 0.45, "density_mg_per_mm3": 1.2}},
   {"count": 1, "radius_mm": 3.0, "material": {"youngs_gpa": 2.0, "poisson": 0.45, "density_mg_per_mm3": 1.2}, "mass_mg": 50.0}
 ]"#;
@@ -79,7 +79,7 @@ fn a_csv_table_is_the_chain_of_its_rows_bit_for_bit() {
     same_chain_and_trajectory(&table, &written);
     // A table beside segments: its grains follow theirs.
     let mixed = format!(
-        "[{{\"count\": 2, \"radius_mm\": 5.0, \"material\": \"brass\"}}, {{\"table\": {}}}]",
+        "[{{\"count\": 2, \"radius_mm\": 5.0, \"material\": \"pyrex\"}}, {{\"table\": {}}}]",
         serde_json::json!(path.to_str().unwrap())
     );
     let chain = Chain::from_config(&parse(&config(&mixed)).unwrap(), "m").unwrap();
@@ -112,7 +112,7 @@ fn a_parquet_table_is_the_same_chain() {
                 steel,
                 steel,
                 steel,
-                Some("tungsten-carbide"),
+                Some("boron-carbide"),
                 None,
                 None,
             ])),
