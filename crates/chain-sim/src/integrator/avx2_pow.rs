@@ -12,8 +12,8 @@
 //!   first), and ln m = 2 atanh s = 2s Σ_{j=0}^{11} s^{2j}/(2j + 1),
 //!   s = (m − 1)/(m + 1), |s| ≤ 0.1716: the first term left out is below
 //!   2·10⁻¹⁹ of ln m;
-//! * ln δ = e ln 2 + ln m, ln 2 in two parts (the high one with 32
-//!   trailing zero bits, so e·ln2_hi is exact: fdlibm's split), and
+//! * ln δ = e ln 2 + ln m, ln 2 in two parts (the high one of 32
+//!   significant bits, so e·ln2_hi is exact: fdlibm's split), and
 //!   y = p ln δ;
 //! * exp y = 2^n exp r, n = round(y/ln 2), r = y − n ln 2 (the same two
 //!   parts), |r| ≤ 0.347, exp r = Σ_{j=0}^{13} r^j/j!: the first term
@@ -37,9 +37,11 @@
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
-/// ln 2 in two parts (fdlibm's): n·LN2_HI is exact for |n| < 2²⁰.
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+/// ln 2 in two parts (fdlibm's ln2_hi = 6.93147180369123816490e-1 and
+/// ln2_lo = 1.90821492927058770002e-10, by their bits): LN2_HI has 32
+/// significant bits, so n·LN2_HI is exact for |n| < 2²¹.
+const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76);
 /// |y| beyond this gives 0 or +∞ whatever δ is (e^{-1400} underflows,
 /// e^{1400} overflows), and both halves of 2^n stay normal within it.
 const Y_LIMIT: f64 = 1400.0;
@@ -371,6 +373,17 @@ mod tests {
         // A result in the subnormal range rounds gradually.
         let (fast, exact) = (one(2.0, 1.0, 1e-160, 0.0), 1e-160f64.powf(2.0));
         assert!((fast - exact).abs() <= 1e-3 * exact, "{fast:e} {exact:e}");
+    }
+
+    #[test]
+    fn the_two_parts_of_ln_2_are_fdlibms() {
+        assert_eq!(LN2_HI, 6.931_471_803_691_238e-1);
+        assert_eq!(LN2_LO, 1.908_214_929_270_587_7e-10);
+        assert!(
+            LN2_HI.to_bits().trailing_zeros() >= 21,
+            "32 significant bits"
+        );
+        assert!((LN2_HI + LN2_LO - std::f64::consts::LN_2).abs() <= f64::EPSILON * 0.5);
     }
 
     #[test]
