@@ -610,11 +610,10 @@ impl Simulation {
     /// `v` (sample s at s·K·N; `count`·K·N values each). The same as
     /// `count` × ([`Simulation::advance_to_next_sample`], `all_xv`), bit
     /// for bit, but an ensemble's groups (of 8 members, or 4 where that
-    /// shares the vectors out more evenly: [`lanes::layout`]) are
-    /// shared out over the threads of [`SimulationOptions::threads`]: the
-    /// groups are
-    /// independent, and each runs its `count` samples with no wait for the
-    /// others (one join per call, not one per sample, so the threads cost
+    /// shares the vectors out more evenly: [`lanes::layout`]) are shared
+    /// out over the threads of [`SimulationOptions::threads`]: the groups
+    /// are independent, and each runs its `count` samples with no wait for
+    /// the others (one join per call, not one per sample, so the threads cost
     /// nothing noticeable even at N = 38).
     pub fn advance_samples(
         &mut self,
