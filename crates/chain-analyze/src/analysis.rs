@@ -280,6 +280,9 @@ pub struct Context {
     pub samples: u64,
     /// The members of the file, in file order (their slots).
     pub members: Vec<MemberInfo>,
+    /// The times of the kicks after the start (`chain.run.later_kicks`),
+    /// in order: sample times, where the chain's energy changes.
+    pub later_kick_times_us: Vec<f64>,
 }
 
 impl Context {
@@ -378,6 +381,7 @@ impl Context {
             sample_every_us: run.sample_every_us,
             samples,
             members,
+            later_kick_times_us: run.later_kicks.iter().map(|k| k.at_us).collect(),
         }
     }
 
@@ -398,12 +402,25 @@ impl Context {
 #[derive(Debug, Clone, Copy)]
 pub struct RefEnergy {
     value: Option<f64>,
+    /// Whether E = 0 at the first sample is a chain at rest until a later
+    /// kick, rather than an error.
+    rest_ok: bool,
 }
 
 impl RefEnergy {
     /// `recorded`: the member's [`MemberInfo::recorded_energy`].
     pub fn new(recorded: Option<f64>) -> Self {
-        RefEnergy { value: recorded }
+        RefEnergy {
+            value: recorded,
+            rest_ok: false,
+        }
+    }
+
+    /// As [`RefEnergy::new`], taking E = 0 at the first sample when
+    /// `rest_ok` (a chain at rest until a later kick).
+    pub fn allowing_rest(mut self, rest_ok: bool) -> Self {
+        self.rest_ok = rest_ok;
+        self
     }
 
     /// E_ref, computing it from `frame` if not yet known.
@@ -420,7 +437,7 @@ impl RefEnergy {
         }
         let e = chain.energy(frame.x_mm, frame.v_mm_per_us);
         // A chain driven from rest starts with E = 0.
-        let at_rest = e == 0.0 && !chain.drives().is_empty();
+        let at_rest = e == 0.0 && (self.rest_ok || !chain.drives().is_empty());
         if !(e.is_finite() && (e > 0.0 || at_rest)) {
             return Err(Error::input(
                 input,

@@ -11,6 +11,12 @@
 //! drives' largest speed (a chain driven from rest has E_ref = 0), as
 //! chain-sim measures it; V then takes the walls where each sample has
 //! them.
+//!
+//! A later kick (`chain.run.later_kicks`) changes E at its sample: from
+//! there on E_ref is raised by the change of E + W_d − W_drive from the
+//! sample before, so the errors measure the drift since the kick on top
+//! of the drift before it (the one sample interval that ends at the kick
+//! is not measured).
 
 use chain_io::Frame;
 use chain_io::tables::energy::{Results, Row, Rows};
@@ -43,6 +49,12 @@ pub struct EnergyMember {
     /// measure), which the balance is taken over beside |E_ref|.
     driven: Option<f64>,
     max_abs_balance: f64,
+    /// The later kicks' sample indices, the sample interval, what they
+    /// added to E_ref so far and E + W_d − W_drive at the last sample.
+    kick_samples: Vec<u64>,
+    sample_every_us: f64,
+    kicked: f64,
+    last_e: Option<f64>,
 }
 
 impl Energy {
@@ -80,6 +92,14 @@ impl EnergyMember {
                 )
             }),
             max_abs_balance: 0.0,
+            kick_samples: ctx
+                .later_kick_times_us
+                .iter()
+                .map(|t| (t / ctx.sample_every_us).round() as u64)
+                .collect(),
+            sample_every_us: ctx.sample_every_us,
+            kicked: 0.0,
+            last_e: None,
         }
     }
 
@@ -128,7 +148,7 @@ impl MemberState for EnergyMember {
         let i = info(&self.input, member, i)?;
         Ok(EnergyMember {
             member,
-            e_ref: RefEnergy::new(i.recorded_energy),
+            e_ref: RefEnergy::new(i.recorded_energy).allowing_rest(!self.kick_samples.is_empty()),
             reported: Some(i.reported_max_rel_energy_error),
             ..self.clone()
         })
@@ -144,6 +164,18 @@ impl MemberState for EnergyMember {
         let e = k + v + vg;
         let w = frame.scalars.dissipated.unwrap_or(0.0);
         let w_drive = frame.scalars.drive_work.unwrap_or(0.0);
+        if !self.kick_samples.is_empty() {
+            // The balanced total E + W_d − W_drive, which only a kick moves.
+            let total = e + w - w_drive;
+            let sample = (frame.t_us / self.sample_every_us).round() as u64;
+            if let Some(before) = self.last_e
+                && self.kick_samples.contains(&sample)
+            {
+                self.kicked += total - before;
+            }
+            self.last_e = Some(total);
+        }
+        let e0 = e0 + self.kicked;
         let scale = self.driven.map_or(e0.abs(), |d| e0.abs().max(d));
         let err = ratio(e - e0, if self.driven.is_some() { scale } else { e0 });
         let frac = ratio(k, e);

@@ -82,9 +82,9 @@ pub use drives::DriveRecord;
 pub use error::{Error, Result, clip};
 pub use provenance::{
     ANALYSIS_RESULT_KEY, ClockRecord, ContactKind, ContactRecord, DampingRecord, EnergyRecord,
-    EngineRecord, EnsembleRecord, GrainRecord, KickRecord, MaterialRecord, MemberRecord,
-    PrecompressionRecord, RUN_KEY, RunRecord, RunSummary, STAGES_KEY, StageRecord, TimeStepRecord,
-    ToolInfo, WallRecord, WallsRecord,
+    EngineRecord, EnsembleRecord, GrainRecord, KickRecord, LaterKickRecord, MaterialRecord,
+    MemberRecord, PrecompressionRecord, RUN_KEY, RunRecord, RunSummary, STAGES_KEY, StageRecord,
+    TimeStepRecord, ToolInfo, WallRecord, WallsRecord,
 };
 pub use sink::{Output, OutputTarget};
 pub use source::{Input, open_input};

@@ -378,6 +378,18 @@ pub struct KickRecord {
     pub v_mm_per_us: f64,
 }
 
+/// A kick after the start: at a sample time, a velocity added to a grain's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LaterKickRecord {
+    /// The grain, 1-based.
+    pub grain: u32,
+    /// The velocity added, mm/µs (+ towards the right wall).
+    pub v_mm_per_us: f64,
+    /// When, µs: a sample time of the run (the sample there shows the
+    /// kicked velocity).
+    pub at_us: f64,
+}
+
 /// How the time step was chosen.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TimeStepRecord {
@@ -435,6 +447,11 @@ pub struct RunSummary {
     /// scheme; absent for a run without drives.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drive_work_mg_mm2_per_us2: Option<f64>,
+    /// The energy the later kicks gave the chain (each one's change of
+    /// the total at its sample), which the energy check adds to E(0);
+    /// absent for a run without later kicks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub later_kicks_energy_mg_mm2_per_us2: Option<f64>,
 }
 
 /// The chain's clock against a reference material: a homogeneous chain is an
@@ -508,6 +525,9 @@ pub struct MemberRecord {
     /// As [`RunSummary::drive_work_mg_mm2_per_us2`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drive_work_mg_mm2_per_us2: Option<f64>,
+    /// As [`RunSummary::later_kicks_energy_mg_mm2_per_us2`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub later_kicks_energy_mg_mm2_per_us2: Option<f64>,
 }
 
 /// The engine that integrated a run (`chain.run.engine`).
@@ -546,6 +566,9 @@ pub struct RunRecord {
     pub contacts: Vec<ContactRecord>,
     /// The initial kicks.
     pub kicks: Vec<KickRecord>,
+    /// The kicks after the start, in time order; absent: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub later_kicks: Vec<LaterKickRecord>,
     /// Gravity, mm/µs² (+ towards the right wall); absent: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity_mm_per_us2: Option<f64>,
@@ -694,6 +717,27 @@ impl RunRecord {
                     "kicks: grain {}: v_mm_per_us {:e} must be finite and at most \
                      {MAX_KICK_MM_PER_US} in size",
                     k.grain, k.v_mm_per_us
+                ));
+            }
+        }
+        for k in &self.later_kicks {
+            if !(1..=n).contains(&(k.grain as u64)) {
+                return Err(format!(
+                    "later_kicks: grain {} is not one of grains 1..{n}",
+                    k.grain
+                ));
+            }
+            if !(k.v_mm_per_us.is_finite() && k.v_mm_per_us.abs() <= MAX_KICK_MM_PER_US) {
+                return Err(format!(
+                    "later_kicks: grain {}: v_mm_per_us {:e} must be finite and at most \
+                     {MAX_KICK_MM_PER_US} in size",
+                    k.grain, k.v_mm_per_us
+                ));
+            }
+            if !(k.at_us.is_finite() && k.at_us > 0.0) {
+                return Err(format!(
+                    "later_kicks: grain {}: at_us {:e} must be a time after the start",
+                    k.grain, k.at_us
                 ));
             }
         }
@@ -1025,6 +1069,7 @@ impl RunRecord {
             },
             contacts,
             kicks: Vec::new(),
+            later_kicks: Vec::new(),
             gravity_mm_per_us2: None,
             precompression: None,
             drives: Vec::new(),
@@ -1054,6 +1099,7 @@ impl RunRecord {
                 wall_impulse_right_mg_mm_per_us: 0.0,
                 dissipated_mg_mm2_per_us2: None,
                 drive_work_mg_mm2_per_us2: None,
+                later_kicks_energy_mg_mm2_per_us2: None,
             },
         }
     }

@@ -5,7 +5,8 @@
 use std::f64::consts::PI;
 
 use chain_io::{
-    ClockRecord, ContactKind, ContactRecord, GrainRecord, KickRecord, WallRecord, WallsRecord,
+    ClockRecord, ContactKind, ContactRecord, GrainRecord, KickRecord, LaterKickRecord, WallRecord,
+    WallsRecord,
 };
 
 use chain_physics::drive::{Motion, Profile};
@@ -57,6 +58,8 @@ pub struct Chain {
     pub contacts: Vec<ContactRecord>,
     /// Initial velocities of grains 1..=N.
     pub v0: Vec<f64>,
+    /// The kicks after the start (`at_us` > 0), in the config's order.
+    pub later_kicks: Vec<LaterKickRecord>,
     /// Gravity, damping and the static state ([`crate::loads`]); its
     /// `x0` are the initial displacements.
     pub loads: Loads,
@@ -463,6 +466,7 @@ impl Chain {
                 v
             }
         };
+        let mut later_kicks = Vec::new();
         for (i, kick) in config.kicks.iter().enumerate() {
             if kick.grain < 1 || kick.grain as usize > n {
                 return Err(err(
@@ -479,6 +483,28 @@ impl Chain {
                     ),
                 ));
             }
+            if let Some(at) = kick.at_us
+                && at != 0.0
+            {
+                let every = config.sample_every_us;
+                let on_grid = (at / every).round() * every - at;
+                if !(at.is_finite() && at > 0.0 && on_grid.abs() <= 1e-9 * at) {
+                    return Err(err(
+                        format!("kicks[{i}].at_us"),
+                        format!(
+                            "must be a sample time (0 or a multiple of sample_every_us = {} µs), got {}",
+                            crate::numfmt::echo(every),
+                            crate::numfmt::echo(at)
+                        ),
+                    ));
+                }
+                later_kicks.push(LaterKickRecord {
+                    grain: kick.grain as u32,
+                    v_mm_per_us: kick.v_mm_per_us,
+                    at_us: at,
+                });
+                continue;
+            }
             // Two kicks on one grain add up, and the cap is on the sum.
             let v = &mut v0[kick.grain as usize - 1];
             *v += kick.v_mm_per_us;
@@ -493,6 +519,8 @@ impl Chain {
                 ));
             }
         }
+        // In time order; kicks at one time act in the config's order.
+        later_kicks.sort_by(|a, b| a.at_us.total_cmp(&b.at_us));
         let contacts = crate::contact_laws::apply(contacts, &config.contacts, n, source)?;
         let mut chain = Chain {
             grains,
@@ -500,6 +528,7 @@ impl Chain {
             walls: [left, right],
             contacts,
             v0,
+            later_kicks,
             loads: Loads::default(),
             masses,
             prefactors,
@@ -776,7 +805,13 @@ impl Plan {
                 crate::numfmt::echo(t_last)
             ));
         }
-        let v_max = chain.v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // A later kick adds its velocity to whatever the grain has then:
+        // its own size decides, as an initial kick's does.
+        let v_max = chain
+            .v0
+            .iter()
+            .chain(chain.later_kicks.iter().map(|k| &k.v_mm_per_us))
+            .fold(0.0f64, |m, v| m.max(v.abs()));
         // A drive moves its target at up to its own speed, and a grain it
         // pushes at up to twice that.
         let v_max = v_max

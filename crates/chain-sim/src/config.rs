@@ -19,6 +19,10 @@
 //! R times (`crate::segments`); `{"table": "beads.csv"}` stands for the
 //! grains a CSV or Parquet table lists (`crate::chain_table`).
 //!
+//! A kick with `"at_us": t` acts at the sample time t instead of at 0
+//! (`crate::simulation`: the velocity is added to the grain's there, and
+//! the energy check adds the change of the total).
+//!
 //! Besides each field's own range, the kicks are checked together
 //! (`crate::chain`): kicks on one grain add up, and the sum is at most
 //! `MAX_KICK_MM_PER_US` (1 mm/µs) in size per grain; and the largest
@@ -281,12 +285,19 @@ pub struct WallSpec {
     pub damping: Option<crate::loads::DampingSpec>,
 }
 
-/// An initial velocity: 1-based grain, + is towards the right wall.
+/// A velocity given to a grain: 1-based grain, + is towards the right
+/// wall; at t = 0 (the initial state) unless `at_us` says later.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Kick {
     pub grain: i64,
     pub v_mm_per_us: f64,
+    /// When the kick acts, µs: absent or 0 is the initial state; a later
+    /// time must be a sample time (a multiple of `sample_every_us`), and
+    /// the kick adds to the grain's velocity there, before that sample is
+    /// taken. A kick after `t_end_us` acts only in a continuation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at_us: Option<f64>,
 }
 
 /// `dt_us`: a number, or `"auto"`.

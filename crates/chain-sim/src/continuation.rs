@@ -185,6 +185,16 @@ fn copy_samples(
 /// dissipated and the drives' work).
 fn state_at(record: &RunRecord, last: Last) -> Result<SimulationState, String> {
     let s = &record.summary;
+    // What the later kicks so far gave each member (none: no later kicks).
+    let kicked: Vec<f64> = match &record.ensemble {
+        Some(e) => e
+            .per_member
+            .iter()
+            .map(|m| m.later_kicks_energy_mg_mm2_per_us2)
+            .collect::<Option<Vec<f64>>>()
+            .unwrap_or_default(),
+        None => s.later_kicks_energy_mg_mm2_per_us2.into_iter().collect(),
+    };
     let (errors, impulses): (Vec<f64>, Vec<[f64; 2]>) = match &record.ensemble {
         Some(e) => e
             .per_member
@@ -231,6 +241,7 @@ fn state_at(record: &RunRecord, last: Last) -> Result<SimulationState, String> {
         wall_impulse: impulses,
         dissipated: column(|f| f.dissipated),
         drive_work: column(|f| f.drive_work),
+        later_kicks_energy: kicked,
         xv: last.xv,
     })
 }

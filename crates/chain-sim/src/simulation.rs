@@ -79,6 +79,10 @@ pub struct SimulationState {
     /// without drives).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drive_work: Vec<f64>,
+    /// Per member slot: the energy the later kicks gave so far (empty for
+    /// a run without later kicks).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub later_kicks_energy: Vec<f64>,
     /// Per member slot: displacements then velocities of grains 1..=N
     /// (kept beside the header in a binary file, not in JSON).
     #[serde(skip)]
@@ -96,6 +100,17 @@ pub struct Simulation {
     members: Vec<u32>,
     ensemble: Option<EnsembleSetup>,
     initial: Vec<EnergyRecord>,
+    /// Per member: the total its energy checks compare with, E(0) plus
+    /// what the later kicks gave so far (`injected`).
+    reference: Vec<f64>,
+    /// Per member: the energy the later kicks gave so far.
+    injected: Vec<f64>,
+    /// The later kicks in time order: (sample, grain 0-based, Δv).
+    later_kicks: Vec<(u64, usize, f64)>,
+    /// What [`energy_scale`] measures from: the rest state's energy, and
+    /// the drives' least scale.
+    rest_energy: f64,
+    driven_scale: f64,
     /// Per member: what its energy error is relative to
     /// ([`energy_scale`]).
     scale: Vec<f64>,
@@ -159,12 +174,11 @@ pub fn energy_scale(e0: f64, rest: f64) -> f64 {
 
 /// Keeps each member's largest |E − E₀|/scale in `worst`, from its
 /// conserved total now in `energies` (E, plus what the damping took out),
-/// its initial one in `initial` and its [`energy_scale`] in `scale` (the
-/// slices for the same members, in order); a NaN (a blown-up state)
-/// registers as the worst error.
-fn record_energies(worst: &mut [f64], initial: &[EnergyRecord], scale: &[f64], energies: &[f64]) {
-    for (((worst, e0), &s), &e) in worst.iter_mut().zip(initial).zip(scale).zip(energies) {
-        let e0 = e0.total_mg_mm2_per_us2;
+/// its reference `reference` (E(0), plus what the later kicks so far gave)
+/// and its [`energy_scale`] in `scale` (the slices for the same members,
+/// in order); a NaN (a blown-up state) registers as the worst error.
+fn record_energies(worst: &mut [f64], reference: &[f64], scale: &[f64], energies: &[f64]) {
+    for (((worst, &e0), &s), &e) in worst.iter_mut().zip(reference).zip(scale).zip(energies) {
         if s > 0.0 {
             let rel = ((e - e0) / s).abs();
             if rel.is_nan() || rel > *worst {
@@ -190,7 +204,7 @@ impl Lot<'_, '_> {
     fn run(
         mut self,
         shared: &Shared<'_>,
-        (initial, scale): (&[EnergyRecord], &[f64]),
+        (reference, scale): (&[f64], &[f64]),
         mut schedule: CheckSchedule,
         first: u64,
         samples: u64,
@@ -207,7 +221,7 @@ impl Lot<'_, '_> {
                         let members = g.first()..g.first() + g.len();
                         record_energies(
                             &mut worst[members.start - offset..members.end - offset],
-                            &initial[members.clone()],
+                            &reference[members.clone()],
                             &scale[members],
                             &g.total_energies(shared),
                         );
@@ -289,6 +303,13 @@ impl Simulation {
             }
             (Some(spec), only) => {
                 let (k, perturbation, seed) = spec.check(source)?;
+                if k > 1 && !chain.later_kicks.is_empty() && chain.v0.iter().all(|v| *v == 0.0) {
+                    return Err(SimError::Config {
+                        path: source.into(),
+                        field: "ensemble".into(),
+                        problem: "the members differ by a perturbation of the velocities at t = 0, and every grain is at rest then (its kicks come later): kick at 0 as well, or sweep over a seed".into(),
+                    });
+                }
                 let members: Vec<u32> = match only {
                     Some((first, last)) if first > last || last >= k => {
                         return Err(SimError::Usage(format!(
@@ -321,8 +342,16 @@ impl Simulation {
             0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
             t => t,
         };
-        let engine =
+        let mut engine =
             engine::build_for_threads(selection.id, &physics, &chain.loads.x0, &v0s, threads);
+        if let Some(speed) = chain
+            .later_kicks
+            .iter()
+            .map(|k| k.v_mm_per_us.abs())
+            .reduce(f64::max)
+        {
+            engine.raise_overlap_floor(speed);
+        }
         let initial: Vec<EnergyRecord> = (0..members.len()).map(|s| engine.energy(s)).collect();
         let rest = chain.rest_energy(&physics);
         // With drives, at least the energy they give (a chain driven from
@@ -337,6 +366,7 @@ impl Simulation {
             .map(|e| energy_scale(e.total_mg_mm2_per_us2, rest).max(driven))
             .collect();
         let k = members.len();
+        let later_kicks = later_kick_samples(&chain, &plan);
         Ok(Simulation {
             chain,
             plan,
@@ -344,6 +374,11 @@ impl Simulation {
             selection,
             members,
             ensemble,
+            reference: initial.iter().map(|e| e.total_mg_mm2_per_us2).collect(),
+            injected: vec![0.0; k],
+            later_kicks,
+            rest_energy: rest,
+            driven_scale: driven,
             initial,
             scale,
             sample: 0,
@@ -438,6 +473,11 @@ impl Simulation {
                     .map(|s| self.engine.drive_work(s))
                     .collect()
             },
+            later_kicks_energy: if self.later_kicks.is_empty() {
+                Vec::new()
+            } else {
+                self.injected.clone()
+            },
             xv,
         }
     }
@@ -487,6 +527,16 @@ impl Simulation {
             if driven {
                 self.engine.restore_drive_work(slot, state.drive_work[slot]);
             }
+        }
+        if !self.later_kicks.is_empty() {
+            if state.later_kicks_energy.len() != k {
+                return Err(format!(
+                    "the checkpoint holds the later kicks' energy of {} members, the run has {k}",
+                    state.later_kicks_energy.len()
+                ));
+            }
+            self.injected = state.later_kicks_energy.clone();
+            self.rebase_energy_checks();
         }
         self.sample = state.sample;
         self.steps_since_check = state.steps_since_check;
@@ -570,17 +620,17 @@ impl Simulation {
         let last = self.sample + 2 >= self.plan.samples;
         let Simulation {
             engine,
-            initial,
+            reference,
             scale,
             max_rel_error,
             ..
         } = self;
-        let mut energies = Vec::with_capacity(initial.len());
+        let mut energies = Vec::with_capacity(reference.len());
         schedule.sample(last, |step| match step {
             Step::Advance(steps) => engine.advance(dt, steps),
             Step::CheckEnergy => {
                 engine.total_energies(&mut energies);
-                record_energies(max_rel_error, initial, scale, &energies);
+                record_energies(max_rel_error, reference, scale, &energies);
             }
         });
         self.adopt(schedule);
@@ -588,7 +638,59 @@ impl Simulation {
         if !self.engine.is_finite() {
             return Err(self.not_finite(source));
         }
+        self.kick_at_this_sample();
         Ok(())
+    }
+
+    /// The next sample at which later kicks act, after this one.
+    fn next_kick_sample(&self) -> Option<u64> {
+        self.later_kicks
+            .iter()
+            .map(|&(s, _, _)| s)
+            .find(|&s| s > self.sample)
+    }
+
+    /// Gives every member the later kicks of this sample (the state is
+    /// synchronised here), and adds the change of each one's total energy
+    /// to what its energy checks compare with.
+    fn kick_at_this_sample(&mut self) {
+        let kicks: Vec<(usize, f64)> = self
+            .later_kicks
+            .iter()
+            .filter(|&&(s, _, _)| s == self.sample)
+            .map(|&(_, grain, dv)| (grain, dv))
+            .collect();
+        if kicks.is_empty() {
+            return;
+        }
+        let n = self.chain.len();
+        let (mut x, mut v) = (vec![0.0; n], vec![0.0; n]);
+        let mut before = Vec::new();
+        self.engine.total_energies(&mut before);
+        for slot in 0..self.members.len() {
+            self.engine.x_of(slot, &mut x);
+            self.engine.v_of(slot, &mut v);
+            for &(grain, dv) in &kicks {
+                v[grain] += dv;
+            }
+            let impulse = self.engine.wall_impulse(slot);
+            self.engine.restore(slot, &x, &v, impulse);
+        }
+        let mut after = Vec::new();
+        self.engine.total_energies(&mut after);
+        for (slot, (b, a)) in before.iter().zip(&after).enumerate() {
+            self.injected[slot] += a - b;
+        }
+        self.rebase_energy_checks();
+    }
+
+    /// The energy checks' reference and scale from E(0) and `injected`.
+    fn rebase_energy_checks(&mut self) {
+        for (slot, e) in self.initial.iter().enumerate() {
+            let reference = e.total_mg_mm2_per_us2 + self.injected[slot];
+            self.reference[slot] = reference;
+            self.scale[slot] = energy_scale(reference, self.rest_energy).max(self.driven_scale);
+        }
     }
 
     fn not_finite(&self, source: &str) -> SimError {
@@ -628,6 +730,17 @@ impl Simulation {
             self.sample + count < self.plan.samples,
             "past the last sample"
         );
+        // Later kicks act between samples: the runs of samples end where
+        // one acts, and its sample is taken again once it has.
+        if let Some(k) = self.next_kick_sample()
+            && k < self.sample + count
+        {
+            let first = k - self.sample;
+            let (x0, x1) = x.split_at_mut(first as usize * kn);
+            let (v0, v1) = v.split_at_mut(first as usize * kn);
+            self.advance_samples(first, x0, v0, source)?;
+            return self.advance_samples(count - first, x1, v1, source);
+        }
         let threads = self.threads.min(self.engine.parts());
         if threads <= 1 || count == 0 {
             for (xs, vs) in x.chunks_mut(kn.max(1)).zip(v.chunks_mut(kn.max(1))) {
@@ -641,7 +754,7 @@ impl Simulation {
         let schedule = self.schedule();
         let Simulation {
             engine,
-            initial,
+            reference,
             scale,
             max_rel_error,
             ..
@@ -677,8 +790,8 @@ impl Simulation {
                 (xs, vs) = (xb, vb);
             }
         }
-        let (shared, initial) = (&shared, (&initial[..], &scale[..]));
-        let work = |lot: Lot<'_, '_>| lot.run(shared, initial, schedule, first, samples);
+        let (shared, reference) = (&shared, (&reference[..], &scale[..]));
+        let work = |lot: Lot<'_, '_>| lot.run(shared, reference, schedule, first, samples);
         let shares: Vec<Share> = std::thread::scope(|scope| {
             let mut lots = lots.into_iter();
             let own = lots.next().expect("at least one lot");
@@ -703,6 +816,11 @@ impl Simulation {
         if done < count {
             return Err(self.not_finite(source));
         }
+        if self.later_kicks.iter().any(|&(s, _, _)| s == self.sample) {
+            self.kick_at_this_sample();
+            let last = (count as usize - 1) * kn;
+            self.all_xv(&mut x[last..], &mut v[last..]);
+        }
         Ok(())
     }
 
@@ -720,6 +838,8 @@ impl Simulation {
             wall_impulse_right_mg_mm_per_us: right,
             dissipated_mg_mm2_per_us2: self.dissipated(slot),
             drive_work_mg_mm2_per_us2: self.drive_work(slot),
+            later_kicks_energy_mg_mm2_per_us2: (!self.later_kicks.is_empty())
+                .then_some(self.injected[slot]),
         }
     }
 
@@ -795,6 +915,7 @@ impl Simulation {
                         wall_impulse_right_mg_mm_per_us: s.wall_impulse_right_mg_mm_per_us,
                         dissipated_mg_mm2_per_us2: s.dissipated_mg_mm2_per_us2,
                         drive_work_mg_mm2_per_us2: s.drive_work_mg_mm2_per_us2,
+                        later_kicks_energy_mg_mm2_per_us2: s.later_kicks_energy_mg_mm2_per_us2,
                     }
                 })
                 .collect(),
@@ -823,6 +944,7 @@ impl Simulation {
             walls: self.chain.walls_record(),
             contacts: chain_io::provenance::compact_contacts(&self.chain.contacts),
             kicks: self.chain.kicks_record(),
+            later_kicks: self.chain.later_kicks.clone(),
             gravity_mm_per_us2: (self.chain.loads.gravity != 0.0)
                 .then_some(self.chain.loads.gravity),
             precompression: self.chain.loads.precompression.clone(),
@@ -855,4 +977,19 @@ impl Simulation {
             ensemble: self.ensemble_record(),
         }
     }
+}
+
+/// The later kicks of `chain` as (sample, grain 0-based, Δv) in time
+/// order, each at a sample time of `plan`'s grid (`Chain::from_config`
+/// checked it). A kick past the run's end is kept and never reached: it
+/// acts in a continuation of the run (`chain-sim continue`).
+fn later_kick_samples(chain: &Chain, plan: &Plan) -> Vec<(u64, usize, f64)> {
+    chain
+        .later_kicks
+        .iter()
+        .map(|kick| {
+            let sample = (kick.at_us / plan.sample_every_us).round() as u64;
+            (sample, kick.grain as usize - 1, kick.v_mm_per_us)
+        })
+        .collect()
 }

@@ -136,6 +136,7 @@ pub fn make_ensemble(run: &mut RunRecord, members: &[u32], k: u32, eps: f64) {
             wall_impulse_right_mg_mm_per_us: run.summary.wall_impulse_right_mg_mm_per_us,
             dissipated_mg_mm2_per_us2: None,
             drive_work_mg_mm2_per_us2: None,
+            later_kicks_energy_mg_mm2_per_us2: None,
         })
         .collect();
     let all: Vec<u32> = (0..k).collect();

@@ -970,6 +970,13 @@ fn overlap_floor(physics: &chain_physics::Chain, v0: &[f64]) -> f64 {
 }
 
 impl Engine for GeneralEngine {
+    fn raise_overlap_floor(&mut self, speed: f64) {
+        let floor = overlap_floor(&self.physics, &[speed]);
+        for m in &mut self.members {
+            m.floor = m.floor.max(floor);
+        }
+    }
+
     fn id(&self) -> EngineId {
         EngineId {
             kind: EngineKind::General,

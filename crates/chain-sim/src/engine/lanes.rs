@@ -34,6 +34,10 @@ impl LanesEngine {
 }
 
 impl Engine for LanesEngine {
+    fn raise_overlap_floor(&mut self, speed: f64) {
+        self.state.raise_overlap_floor(speed);
+    }
+
     fn id(&self) -> EngineId {
         EngineId {
             kind: EngineKind::Lanes,

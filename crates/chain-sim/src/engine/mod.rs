@@ -84,6 +84,12 @@ pub trait Engine: Send {
     /// Puts back one member's state (a checkpoint's).
     fn restore(&mut self, slot: usize, x: &[f64], v: &[f64], wall_impulse: [f64; 2]);
 
+    /// Raises every member's overlap floor (below which a contact counts
+    /// as open: `integrator::state`) to at least what an initial speed
+    /// `speed` sets, for a run whose later kicks are faster than its
+    /// start: a chain at rest kicked later then runs as if kicked at 0.
+    fn raise_overlap_floor(&mut self, speed: f64);
+
     /// The energy the damping of the member in `slot` has dissipated so
     /// far (0 for a conservative engine).
     fn dissipated(&self, _slot: usize) -> f64 {

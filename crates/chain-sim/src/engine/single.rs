@@ -31,6 +31,10 @@ impl SingleEngine {
 }
 
 impl Engine for SingleEngine {
+    fn raise_overlap_floor(&mut self, speed: f64) {
+        self.state.raise_overlap_floor(speed);
+    }
+
     fn id(&self) -> EngineId {
         EngineId {
             kind: EngineKind::Single,

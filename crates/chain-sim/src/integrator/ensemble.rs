@@ -292,6 +292,17 @@ impl EnsembleState {
         self.impulse_right[g].0[l] = wall_impulse[1];
     }
 
+    /// Every member's overlap floor raised to at least what an initial
+    /// speed `speed` sets (see `state.rs`).
+    pub(crate) fn raise_overlap_floor(&mut self, speed: f64) {
+        let floor = overlap_floor(&self.chain, &[speed]);
+        for lane in &mut self.floor {
+            for f in &mut lane.0 {
+                *f = f.max(floor);
+            }
+        }
+    }
+
     /// The overlap floor of member m (see `state.rs`).
     pub fn overlap_floor(&self, m: usize) -> f64 {
         let (g, l) = self.locate(m);

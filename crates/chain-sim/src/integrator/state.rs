@@ -208,6 +208,12 @@ impl ChainState {
         self.chain.momentum(self.v())
     }
 
+    /// The overlap floor raised to at least what an initial speed
+    /// `speed` sets.
+    pub(crate) fn raise_overlap_floor(&mut self, speed: f64) {
+        self.overlap_floor = self.overlap_floor.max(overlap_floor(&self.chain, &[speed]));
+    }
+
     /// True when every displacement and velocity is finite.
     pub fn is_finite(&self) -> bool {
         self.x.iter().chain(self.v.iter()).all(|z| z.is_finite())

@@ -231,7 +231,11 @@ fn segment(count: i64, radius_mm: f64, slug: &str) -> Segment {
 }
 
 fn kick(grain: i64, v_mm_per_us: f64) -> Kick {
-    Kick { grain, v_mm_per_us }
+    Kick {
+        grain,
+        v_mm_per_us,
+        at_us: None,
+    }
 }
 
 fn prefactor_wall(d_w: f64) -> WallSpec {

@@ -191,6 +191,7 @@ fn base(title: &str, description: &str, grains: Vec<Segment>, wall: WallSpec) ->
     let kick = Kick {
         grain: 1,
         v_mm_per_us: KICK_MM_PER_US,
+        at_us: None,
     };
     RunConfig {
         t_end_us: STUDY_T_END_US,
