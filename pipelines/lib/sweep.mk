@@ -18,9 +18,23 @@
 #                   `make sweep SHARD=k/N` each, for a sweep longer than one
 #                   allocation may run
 
+# The generated rules name only these variables (and LAUNCH, the
+# Makefile's): their interface, pipelines/sweeps/README.md "The generated
+# rules". Here they map onto the figures' own.
+CHAIN_SIM       := $(BIN)/chain-sim
+CHAIN_ANALYZE   := $(ANALYZE)
+CHAIN_SIM_FLAGS  = $(EXACT_FLAG)
+PIPE_STAGE      := $(STAGE)
+STAGE_BEGIN      = $(T0)
+STAGE_END        = $(T1)
+
 ifneq ($(strip $(SWEEP)),)
 SWEEP_NAME := $(basename $(notdir $(SWEEP)))
 SWEEP_DIR  ?= $(OUT)/sweeps/$(SWEEP_NAME)
+# A sweep's stages log their times to its own folder (SWEEP_DIR/log); the
+# rules name their files without a trailing /.
+SWEEP_TOP  := $(patsubst %/,%,$(SWEEP_DIR))
+$(SWEEP_TOP)/%: LOG_DIR := $(SWEEP_TOP)/log
 # How runs are split depends on the kernel and the limit: one set of rules
 # per choice, so that changing one writes the rules anew.
 SWEEP_SIZING := --kernel $(KERNEL)$(if $(MAX_STEP_HOURS), --max-step-hours $(MAX_STEP_HOURS))$(if \
