@@ -16,9 +16,11 @@
 //! does not run, scaled from it by the AVX2 : exact ratio measured on an
 //! AMD Zen 3 (docs/benchmarks.md). Other machines differ by a factor of
 //! about two either way; the plan says which figure it used. The lanes
-//! engine integrates members in groups of [`LANES`], so an ensemble of
-//! K members costs as many steps as ⌈K/8⌉·8 members would
-//! ([`EngineId::slots`]).
+//! engine advances its members in the groups its `layout` makes
+//! (`crate::integrator::ensemble`): 4-wide units (half groups of
+//! [`HALF`]) on the AVX2, exact and portable kernels, so K members cost as
+//! ⌈K/4⌉·4 would, whole groups of [`LANES`] on the AVX-512 kernel, ⌈K/8⌉·8
+//! ([`slots`]; the same sum on any number of threads, [`thread_slots`]).
 //!
 //! ```
 //! use chain_sim::cost::{Cost, EngineId};
@@ -32,14 +34,70 @@
 //! let e = Cost::of_run(38, 32, 100_001, 33_900_000, EngineId::for_members(32, Kernel::Avx512), true);
 //! assert_eq!(e.bytes_per_row, 32); // and `member`
 //! assert_eq!(e.slots, 32);
-//! assert_eq!(EngineId::for_members(5, Kernel::Avx512).slots(5), 8);
+//! // 5 members: a group of 8 on AVX-512, two units of 4 on the exact kernel
+//! use chain_sim::cost::slots;
+//! assert_eq!(slots(EngineId::for_members(5, Kernel::Avx512), 5), 8);
+//! assert_eq!(slots(EngineId::for_members(5, Kernel::Exact), 5), 8);
+//! assert_eq!(slots(EngineId::for_members(12, Kernel::Exact), 12), 12);
 //! ```
 
 use arrow_schema::Schema;
 
-/// Members per SIMD group of the lanes engine
+use crate::engine::kernel::Kernel;
+use crate::integrator::ensemble::{EnsembleState, layout, runs};
+/// Members per SIMD group of the lanes engine, and per half group
 /// (`crate::integrator::ensemble`).
-pub use crate::integrator::ensemble::LANES;
+pub use crate::integrator::ensemble::{HALF, LANES};
+
+/// The member slots the lanes engine advances per step for `members`
+/// members on `threads` kernel threads of `kernel`: the widths of the
+/// groups `layout` makes ([`LANES`] a full group, [`HALF`] a half one).
+/// The AVX-512 kernel, which `layout` lays out for only where the CPU has
+/// it, is priced as there, on any machine: whole groups.
+pub fn lane_slots(members: u64, threads: usize, kernel: Kernel) -> u64 {
+    widths(members, threads, kernel).iter().sum::<usize>() as u64
+}
+
+/// The groups' widths of [`lane_slots`].
+fn widths(members: u64, threads: usize, kernel: Kernel) -> Vec<usize> {
+    let k = usize::try_from(members).unwrap_or(usize::MAX).max(1);
+    if kernel == Kernel::Avx512 && !crate::engine::cpu::has_avx512() {
+        return vec![LANES; k.div_ceil(LANES)];
+    }
+    layout(k, threads, kernel)
+}
+
+/// The member slots each of `threads` kernel threads advances per step:
+/// the groups of [`lane_slots`]'s layout dealt out by `runs`, as a run
+/// deals them. Their sum is [`lane_slots`]; a step's wall time on that
+/// many threads is the largest's.
+pub fn thread_slots(members: u64, threads: usize, kernel: Kernel) -> Vec<u64> {
+    let k = usize::try_from(members).unwrap_or(usize::MAX).max(1);
+    // One grain is enough: the layout is the members', not the chain's.
+    let chain = chain_physics::Chain::new(vec![1.0], vec![1.0, 1.0]);
+    let v0 = vec![vec![0.0]; k];
+    let mut state = EnsembleState::laid_out(&chain, &[0.0], &v0, widths(members, threads, kernel));
+    let (_, groups) = state.split(kernel, 1e-3);
+    let mut out = Vec::new();
+    let mut rest = &groups[..];
+    for n in runs(&groups, threads) {
+        let (mine, later) = rest.split_at(n);
+        out.push(mine.iter().map(|g| g.width() as u64).sum());
+        rest = later;
+    }
+    out
+}
+
+/// The member slots `engine` advances per step for `members` members:
+/// [`lane_slots`] (on one thread; the sum is the same on any number) for
+/// the lanes engine, the members themselves for the others. What a
+/// (member-)grain-step's speed is per.
+pub fn slots(engine: EngineId, members: u64) -> u64 {
+    match engine.kind {
+        crate::engine::EngineKind::Lanes => lane_slots(members, 1, engine.kernel),
+        _ => members,
+    }
+}
 
 /// Which engine and kernel will run, for the time estimate.
 pub use crate::engine::EngineId;
@@ -298,7 +356,7 @@ pub struct Cost {
     /// [`DISK_BYTES_PER_ENSEMBLE_ROW`]).
     pub bytes: u64,
     pub engine: EngineId,
-    /// Members per step the engine integrates ([`EngineId::slots`]).
+    /// Member slots the engine advances per step ([`slots`]).
     pub slots: u64,
     pub ns_per_grain_step: f64,
     /// steps × N × slots × ns.
@@ -353,9 +411,10 @@ impl Cost {
             bytes_per_row: trajectory_row_bytes(ensemble),
             bytes: rows.saturating_mul(disk),
             engine,
-            slots: engine.slots(members),
+            slots: slots(engine, members),
             ns_per_grain_step: 0.0,
             seconds: 0.0,
+            // Storage: a half group holds 8 lanes all the same.
             memory: run_memory(grains, members, engine.slots(members)),
         }
         .at(engine.ns_per_grain_step())
@@ -497,6 +556,64 @@ mod tests {
         assert!((c.seconds - 1000.0 * 10.0 * 16.0 * 2e-9).abs() < 1e-15);
         assert_eq!(c.bytes, 11 * 10 * 12 * DISK_BYTES_PER_ENSEMBLE_ROW);
         assert_eq!(c.uncompressed_bytes(), 11 * 10 * 12 * 32);
+    }
+
+    /// The price follows the groups `layout` makes and `runs` deals out:
+    /// 4-wide units on the exact kernel (K = 5: 4 + 1 members, 8 slots;
+    /// K = 19 on 2 threads: 12 + 7 members, 12 + 8 slots), whole groups of
+    /// 8 on AVX-512; the same sum on any number of threads.
+    #[test]
+    fn lanes_are_priced_as_layout_lays_them_out() {
+        for (k, t, want) in [
+            (5u64, 2usize, vec![4u64, 4]),
+            (5, 1, vec![8]),
+            (19, 2, vec![12, 8]),
+            (19, 1, vec![20]),
+            (8, 2, vec![4, 4]),
+            (11, 1, vec![12]),
+            (32, 3, vec![12, 12, 8]),
+            (1, 4, vec![4]),
+        ] {
+            assert_eq!(thread_slots(k, t, Kernel::Exact), want, "K = {k} on {t}");
+        }
+        for kernel in [Kernel::Exact, Kernel::Avx2, Kernel::Portable] {
+            for k in 1..=40u64 {
+                for t in [1, 2, 3, 4, 7, 16] {
+                    let per = thread_slots(k, t, kernel);
+                    assert_eq!(per.iter().sum::<u64>(), lane_slots(k, t, kernel));
+                    assert_eq!(
+                        lane_slots(k, t, kernel),
+                        k.div_ceil(4) * 4,
+                        "K = {k} on {t}"
+                    );
+                    assert!(per.iter().all(|&s| s > 0), "K = {k} on {t}: {per:?}");
+                }
+                if k > 1 {
+                    let e = EngineId::for_members(k, kernel);
+                    assert_eq!(slots(e, k), k.div_ceil(4) * 4, "K = {k}");
+                }
+            }
+        }
+        // AVX-512: whole groups, wherever it is priced
+        for k in [2u64, 5, 8, 9, 19, 32] {
+            assert_eq!(lane_slots(k, 2, Kernel::Avx512), k.div_ceil(8) * 8);
+            assert_eq!(thread_slots(k, 1, Kernel::Avx512), vec![k.div_ceil(8) * 8]);
+        }
+        // the time: 12 members on the exact kernel, 12 slots of 1.9 ns
+        let c = Cost::of_run(
+            10,
+            12,
+            11,
+            1000,
+            EngineId::for_members(12, Kernel::Exact),
+            true,
+        );
+        assert_eq!(c.slots, 12);
+        assert!((c.seconds - 1000.0 * 10.0 * 12.0 * 1.9e-9).abs() < 1e-15);
+        // the memory: storage in groups of 8 all the same
+        assert_eq!(c.memory, run_memory(10, 12, 16));
+        // one member: the single-chain engine, no lanes
+        assert_eq!(slots(EngineId::for_members(1, Kernel::Exact), 1), 1);
     }
 
     /// The model against the peaks measured (`/usr/bin/time`, every sample

@@ -302,10 +302,10 @@ fn make_sweep_splits_members_into_shards_identical_to_the_whole_run() {
         r#"{"groups": [{"presets": ["steel-n38-dw-19"], "overrides": {"t_end_us": 200},
             "members": 10, "seeds": 5, "analyses": ["vmax", "energy"]}]}"#,
     );
-    // 6780 steps of 38 grains at 1000 ns: one member 0.26 s, 8 (a group of
-    // lanes) 2.1 s, 10 (two groups) 4.1 s: a 3.6 s limit makes shards of
-    // 8 and 2
-    let sizing = ["MAX_STEP_HOURS=0.001", "NS_PER_GRAIN_STEP=1000"];
+    // 6780 steps of 38 grains at 1000 ns on the exact kernel, whose lanes
+    // advance units of 4: one member 0.26 s, 8 (two units) 2.1 s, 10 (three)
+    // 3.1 s: a 2.5 s limit makes shards of 8 and 2
+    let sizing = ["MAX_STEP_HOURS=0.0007", "NS_PER_GRAIN_STEP=1000"];
     let sweep_arg = format!("SWEEP={}", sweep.display());
     let dir_arg = format!("SWEEP_DIR={}", dir.str("ens"));
     let mut args = vec!["-s", "-j2", "sweep", &sweep_arg, &dir_arg, "KERNEL=exact"];
@@ -318,12 +318,12 @@ fn make_sweep_splits_members_into_shards_identical_to_the_whole_run() {
         .flat_map(|d| ["0-7", "8-9"].map(|m| format!("{d}/{id}_members{m}.parquet")))
         .collect();
     assert_eq!(made, want);
-    assert!(dir.path("ens/sweep.exact.0.001h.1000ns.mk").exists());
+    assert!(dir.path("ens/sweep.exact.0.0007h.1000ns.mk").exists());
     // the plan says the same, and its rows are the files'
     let j = plan_json(&[
         sweep.to_str().unwrap(),
         "--max-step-hours",
-        "0.001",
+        "0.0007",
         "--ns-per-grain-step",
         "1000",
         "--kernel",
@@ -439,7 +439,7 @@ fn the_makefile_is_written_whole_and_plans_nothing() {
     let text = std::fs::read_to_string(&mk).unwrap();
     assert!(text.contains("SWEEP_RUNS := 6\n"));
     assert_eq!(
-        text.matches("\n\t$(T0) $(LAUNCH) ").count(),
+        text.matches("\n\t$(STAGE_BEGIN) $(LAUNCH) ").count(),
         14,
         "one rule per file"
     );
@@ -585,8 +585,8 @@ fn the_fields_sweep_plans_a_grid_and_zipped_pairs() {
     let text = std::fs::read_to_string(&mk).unwrap();
     assert!(
         text.contains(
-            "chain-sim run preset:steel-n38-dw-19 --t-end-us 5000 \
-             --set /walls/right/d_w=15 --set /grains/0/count=40 $(EXACT_FLAG) -o -"
+            "$(CHAIN_SIM) run preset:steel-n38-dw-19 --t-end-us 5000 \
+             --set /walls/right/d_w=15 --set /grains/0/count=40 $(CHAIN_SIM_FLAGS) -o -"
         ),
         "{text}"
     );

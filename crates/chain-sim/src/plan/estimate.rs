@@ -66,8 +66,9 @@ pub struct CalibrationRun {
     pub args: Vec<String>,
     /// steps × N × members it integrates.
     pub grain_steps: u64,
-    /// The same with the members the engine integrates per step
-    /// ([`crate::cost::EngineId::slots`]): what the speed is per.
+    /// The same with the member slots the engine advances per step on the
+    /// kernel ([`crate::cost::slots`]): what the speed is per, as the
+    /// part's price counts them.
     pub slot_grain_steps: u64,
 }
 
@@ -75,8 +76,9 @@ pub struct CalibrationRun {
 /// grain-steps (at least 1000 steps): the same system, dt and members (the
 /// first of the ensemble, as many as the part holds, so the same engine),
 /// at most the run's own length, sampled every
-/// `CalibrationKey::of(part).steps_per_sample` steps.
-pub fn calibration_run(part: &Part, grain_steps: f64) -> CalibrationRun {
+/// `CalibrationKey::of(part).steps_per_sample` steps; `exact`: on the
+/// exact kernel.
+pub fn calibration_run(part: &Part, grain_steps: f64, exact: bool) -> CalibrationRun {
     let shape = &part.run.shape;
     let k = part.members();
     let per_step = (shape.grains * k).max(1);
@@ -117,7 +119,7 @@ pub fn calibration_run(part: &Part, grain_steps: f64) -> CalibrationRun {
     CalibrationRun {
         args,
         grain_steps: done * per_step,
-        slot_grain_steps: done * shape.grains * part.engine(false).slots(k),
+        slot_grain_steps: done * shape.grains * crate::cost::slots(part.engine(exact), k),
     }
 }
 
@@ -153,7 +155,7 @@ pub fn calibrate(
     grain_steps: f64,
     exact: bool,
 ) -> Result<Speed, SimError> {
-    let run = calibration_run(part, grain_steps / CALIBRATION_REPEATS as f64);
+    let run = calibration_run(part, grain_steps / CALIBRATION_REPEATS as f64, exact);
     let mut args = run.args.clone();
     if exact {
         args.push("--exact".into());
@@ -215,7 +217,7 @@ pub fn calibrate(
             "the fastest of {CALIBRATION_REPEATS} runs of {:.2e} grain-steps, {what}: {shown}{}",
             run.grain_steps as f64,
             if padded {
-                "; per lane: the members fill whole groups of 8"
+                "; per lane: the members fill whole groups of lanes (8 on AVX-512, 4 on the others)"
             } else {
                 ""
             }

@@ -398,9 +398,11 @@ fn arg_value(args: &[String], flag: &str) -> Option<f64> {
 /// `fluctuation`), per sample of the `--from-us`/`--to-us` range
 /// (`spectrum`, at most: components cut below the frequency floor are not
 /// written); `velocities` pools the members into its `--bins` (default 61)
-/// unless `--per-member`.
+/// unless `--per-member`; `lyapunov` has a row per sample of each member
+/// but member 0, the one the others' distances are measured from.
 pub fn analysis_rows(a: &AnalysisSpec, shape: &Shape, members: u64) -> u64 {
     let per_member = match a.analysis.as_str() {
+        "lyapunov" => return shape.samples.saturating_mul(members.saturating_sub(1)),
         "ke-density" => shape.samples.saturating_mul(shape.grains),
         "fluctuation" => {
             let tau = arg_value(&a.args, "--tau-us").unwrap_or(100.0);

@@ -8,9 +8,10 @@
 //! engine on the kernel ([`crate::cost`]) — so the same sweep always splits
 //! the same way and its file names are stable; a calibrated speed only
 //! changes the estimate. The lanes engine integrates members in groups of
-//! [`LANES`], so a shard holds a multiple of 8 members (a smaller one costs
-//! as much per step), or one member (the single-chain kernels) when even
-//! 8 would outlast the limit. The shards are as even as that allows.
+//! [`LANES`] (on the AVX-512 kernel a smaller one costs as much per step;
+//! the others price units of 4, [`crate::cost::slots`]), so a shard holds
+//! a multiple of 8 members, or one member (the single-chain kernels) when
+//! even 8 would outlast the limit. The shards are as even as that allows.
 
 use super::{Part, RunSpec, Sweep};
 use crate::cost::LANES;
