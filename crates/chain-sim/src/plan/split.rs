@@ -124,6 +124,7 @@ pub fn split<'a>(run: &'a RunSpec, sizing: &Sizing) -> Vec<Part<'a>> {
 pub fn parts<'a>(sweep: &'a Sweep, sizing: &Sizing) -> Result<Vec<Part<'a>>, SimError> {
     let mut total: u64 = 0;
     for r in &sweep.runs {
+        from_member_zero(sweep, r, sizing)?;
         total = total.saturating_add(count(r, sizing));
         if total > MAX_PARTS {
             return Err(SimError::Config {
@@ -137,4 +138,26 @@ pub fn parts<'a>(sweep: &'a Sweep, sizing: &Sizing) -> Result<Vec<Part<'a>>, Sim
         }
     }
     Ok(sweep.runs.iter().flat_map(|r| split(r, sizing)).collect())
+}
+
+/// Refuses a run whose `lyapunov` analysis could not succeed: it measures
+/// every member's distance from member 0, so it needs an ensemble, and a
+/// shard without member 0 would fail.
+fn from_member_zero(sweep: &Sweep, r: &RunSpec, sizing: &Sizing) -> Result<(), SimError> {
+    if !r.analyses.iter().any(|a| a.analysis == "lyapunov") {
+        return Ok(());
+    }
+    let problem = if r.member_count() < 2 {
+        "lyapunov measures members' distances from member 0: give `members` (at least 2)"
+    } else if count(r, sizing) > 1 {
+        "lyapunov measures from member 0, and the run would be split into shards of members \
+         that lack it: raise the limit per step or shorten t_end_us"
+    } else {
+        return Ok(());
+    };
+    Err(SimError::Config {
+        path: chain_io::clip(&sweep.source),
+        field: format!("groups[{}]", r.group - 1),
+        problem: format!("run {}: {problem}", r.id),
+    })
 }

@@ -194,6 +194,24 @@ fn lyapunov_has_a_row_per_sample_of_each_perturbed_member() {
         assert_eq!(rows("lyapunov"), 101 * (k - 1), "{}", r.id);
         assert_eq!(rows("vmax"), 101 * k, "{}", r.id);
     }
+    // one member has nothing to measure from member 0; a shard without
+    // member 0 would fail: both refused in one line
+    let one = sweep(r#"{"groups": [{"presets": ["steel-n38-dw-19"], "analyses": ["lyapunov"]}]}"#)
+        .unwrap();
+    let e = parts(&one, &Sizing::default()).unwrap_err().to_string();
+    assert!(
+        e.contains("groups[0]") && e.contains("give `members`"),
+        "{e}"
+    );
+    let long = sweep(&LONG.replace(r#"["vmax", "energy"]"#, r#"["lyapunov"]"#)).unwrap();
+    let exact = Sizing {
+        max_step_hours: Some(24.0),
+        exact: true,
+        ..Default::default()
+    };
+    let e = parts(&long, &exact).unwrap_err().to_string();
+    assert!(e.contains("shards of members") && !e.contains('\n'), "{e}");
+    assert!(parts(&long, &Sizing::default()).is_ok(), "unsplit, it runs");
 }
 
 #[test]
