@@ -52,8 +52,8 @@ pub use crate::integrator::ensemble::{HALF, LANES};
 /// The member slots the lanes engine advances per step for `members`
 /// members on `threads` kernel threads of `kernel`: the widths of the
 /// groups `layout` makes ([`LANES`] a full group, [`HALF`] a half one).
-/// The AVX-512 kernel, which `layout` lays out for only where the CPU has
-/// it, is priced as there, on any machine: whole groups.
+/// `layout` gives the AVX-512 kernel whole groups only on a CPU that has
+/// it; that kernel is priced as such a CPU runs it, on any machine.
 pub fn lane_slots(members: u64, threads: usize, kernel: Kernel) -> u64 {
     widths(members, threads, kernel).iter().sum::<usize>() as u64
 }
@@ -414,7 +414,8 @@ impl Cost {
             slots: slots(engine, members),
             ns_per_grain_step: 0.0,
             seconds: 0.0,
-            // Storage: a half group holds 8 lanes all the same.
+            // Storage, on one thread: whole groups of 8 (a half group
+            // holds 8 lanes of storage too).
             memory: run_memory(grains, members, engine.slots(members)),
         }
         .at(engine.ns_per_grain_step())
