@@ -32,6 +32,7 @@
 //! | [`ergodicity`] | Thirumalai–Mountain Ω(t), time against ensemble averages | Sec. III ("found to be ergodic") |
 //! | [`waves`] | the leading solitary wave: position, speed, amplitude; V_s against Nesterenko | Nesterenko (2001) |
 //! | [`lyapunov`] | the largest Lyapunov exponent from an ensemble's distances from member 0 | how fast `chain-sim`'s ensemble members part (1/λ ≈ 0.5 ms for the paper's D_w = 19 chain) |
+//! | [`transmission`] | a pulse's energy across an interface: reflected, transmitted, near | Nesterenko (2001): light → heavy reflects, heavy → light breaks into a train |
 //! | [`summary`] | the headline numbers as JSON | |
 //! | [`fanout`] | several analyses over one read of a trajectory (`many`) | |
 //! | [`ensemble`] | mean, std, sem over the members of any per-member table | |
@@ -74,6 +75,7 @@ pub mod ke_density;
 pub mod lyapunov;
 pub mod spectrum;
 pub mod summary;
+pub mod transmission;
 pub mod velocities;
 pub mod vmax;
 pub mod walls;

@@ -67,6 +67,9 @@ Examples:
       -o ens9.parquet
   chain-analyze lyapunov ens9.parquet -o lyapunov.parquet
 
+  # The energy a pulse takes across contact 19, and what it leaves behind:
+  chain-analyze transmission traj.parquet -o tr.parquet --interface 19
+
   # Several analyses over one read of the trajectory, each its own table:
   chain-analyze many traj.parquet --vmax vmax.parquet \\
       --fluctuation kappa.parquet --fluctuation-tau-us 50
@@ -103,6 +106,7 @@ enum Command {
     Ergodicity(cmd::ergodicity::Args),
     Waves(cmd::waves::Args),
     Lyapunov(cmd::lyapunov::Args),
+    Transmission(cmd::transmission::Args),
     Many(cmd::many::Args),
 }
 
@@ -123,6 +127,7 @@ fn main() -> ExitCode {
         Command::Ergodicity(args) => cmd::run(args),
         Command::Waves(args) => cmd::run(args),
         Command::Lyapunov(args) => cmd::run(args),
+        Command::Transmission(args) => cmd::run(args),
         Command::Many(args) => cmd::many::run(args),
     })
 }

@@ -101,6 +101,7 @@ fn kinds() -> Vec<Kind> {
         kind::<ergodicity::Args>(),
         kind::<waves::Args>(),
         kind::<lyapunov::Args>(),
+        kind::<transmission::Args>(),
     ]
 }
 

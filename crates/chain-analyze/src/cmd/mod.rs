@@ -16,6 +16,7 @@ pub mod lyapunov;
 pub mod many;
 pub mod spectrum;
 pub mod summary;
+pub mod transmission;
 pub mod velocities;
 pub mod vmax;
 pub mod walls;

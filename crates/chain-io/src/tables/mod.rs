@@ -840,6 +840,113 @@ table_contract! {
     }
 }
 
+table_contract! {
+    /// `transmission`: the energy on either side of an interface and near
+    /// it, one row per sample and member.
+    pub mod transmission = "transmission" {
+        /// sample time, µs
+        t_us: f64,
+        /// the ensemble member, 0-based (0 for a run without an ensemble)
+        member: u32,
+        /// E_left = Σ e_i over grains 1 ..= k − W (k the interface contact, W = `--near`); e_i = m_i v_i²/2 + half of each of its two contacts' potential (a wall's contact wholly)
+        left_mg_mm2_per_us2: f64,
+        /// E_near = Σ e_i over grains k − W + 1 ..= k + W (within the chain)
+        near_mg_mm2_per_us2: f64,
+        /// E_right = Σ e_i over grains k + W + 1 ..= N
+        right_mg_mm2_per_us2: f64,
+        /// E_left + E_near + E_right
+        sum_mg_mm2_per_us2: f64,
+        /// E = K + V by the chain's own sums (chain_physics::Chain), which the sum equals up to rounding
+        total_mg_mm2_per_us2: f64,
+        /// E_0, the pulse's energy: E at the member's first sample (t = 0)
+        pulse_mg_mm2_per_us2: f64,
+        /// E_left / E_0
+        left_fraction: f64,
+        /// E_near / E_0
+        near_fraction: f64,
+        /// E_right / E_0
+        right_fraction: f64,
+    }
+
+    /// Where the interface came from.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum InterfaceFrom {
+        /// The one contact whose two grains differ (mass, radius or material).
+        Grains,
+        /// The one change of contact law between identical grains.
+        Laws,
+        /// `--interface K`.
+        Option,
+    }
+
+    /// Which sample the fractions are read at.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum AtFrom {
+        /// The last sample before the transmitted front reached the far
+        /// wall's zone.
+        FarWall,
+        /// The last sample before the reflected front reached the near
+        /// wall's zone.
+        NearWall,
+        /// The first sample at or after `--at-us`.
+        Option,
+        /// Neither front reached its wall: the last sample.
+        End,
+    }
+
+    /// The result of `transmission`: the interface, and the pulse's
+    /// reflected and transmitted shares at one sample.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Results {
+        /// k: the interface is contact k, between grains k and k + 1.
+        pub interface_contact: u32,
+        /// Where k came from.
+        pub interface_from: InterfaceFrom,
+        /// W (`--near`): the near zone is W grains on either side.
+        pub near_grains: u32,
+        /// The near zone's first grain, 1-based: max(1, k − W + 1).
+        pub near_first_grain: u32,
+        /// Its last grain: min(N, k + W) (the zone is empty for W = 0).
+        pub near_last_grain: u32,
+        /// F (`--floor`): a grain carries a pulse when e_i ≥ F · E_0.
+        pub floor: f64,
+        /// Samples read.
+        pub samples: u64,
+        /// E_0 (`None` without samples).
+        pub pulse_mg_mm2_per_us2: Option<f64>,
+        /// E_right / E_0 at the first sample (0 for a pulse from the left).
+        pub initial_right_fraction: Option<f64>,
+        /// The sample the fractions below are read at, µs.
+        pub at_us: Option<f64>,
+        /// Why that sample.
+        pub at_from: AtFrom,
+        /// R = E_left / E_0 there: the energy on the incident side.
+        pub reflected_fraction: Option<f64>,
+        /// E_near / E_0 there: what stays near the interface.
+        pub near_fraction: Option<f64>,
+        /// T = E_right / E_0 there: the energy that crossed.
+        pub transmitted_fraction: Option<f64>,
+        /// Pulses running left on the incident side there: local maxima
+        /// of −v_i > 0 at grains with e_i ≥ F · E_0.
+        pub reflected_pulses: Option<u32>,
+        /// Pulses running right beyond the near zone there: local maxima
+        /// of v_i > 0 at grains with e_i ≥ F · E_0.
+        pub transmitted_pulses: Option<u32>,
+        /// max over the samples of |E_left + E_near + E_right − E| / E_0:
+        /// the partition is exact (rounding only).
+        pub max_abs_partition_error: f64,
+        /// max over the samples of |E_left + E_near + E_right − E_0| / E_0:
+        /// the integrator's energy error.
+        pub max_abs_energy_error: f64,
+    }
+
+    /// The result object as stored: [`Results`] for one member, the
+    /// ensemble form for several.
+    pub type Stored = crate::tables::AnyResults<Results>;
+}
+
 /// Every analysis table, for tests and docs.
 pub const ALL: &[crate::TableSpec] = &[
     energy::SPEC,
@@ -855,6 +962,7 @@ pub const ALL: &[crate::TableSpec] = &[
     ergodicity::SPEC,
     waves::SPEC,
     lyapunov::SPEC,
+    transmission::SPEC,
 ];
 
 /// What kind of file a table is, from its own stage records (the last
