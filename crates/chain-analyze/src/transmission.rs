@@ -434,9 +434,7 @@ impl MemberState for TransmissionMember {
     }
 
     fn finish(&mut self, _rows: &mut Rows) -> Result<Results> {
-        let at = self
-            .picked
-            .or_else(|| self.prev.map(|s| (s, AtFrom::End)));
+        let at = self.picked.or_else(|| self.prev.map(|s| (s, AtFrom::End)));
         let e0 = self.e0;
         let frac = |f: fn(&Snapshot) -> f64| at.zip(e0).map(|((s, _), e0)| f(&s) / e0);
         Ok(Results {

@@ -114,6 +114,7 @@ fn every_analysis_writes_its_contract() {
             "ergodicity" => typed_results::<tables::ergodicity::Results>(&t),
             "waves" => typed_results::<tables::waves::Results>(&t),
             "lyapunov" => typed_results::<tables::lyapunov::Results>(&t),
+            "transmission" => typed_results::<tables::transmission::Results>(&t),
             other => panic!("a table without a test: {other}"),
         }
     }

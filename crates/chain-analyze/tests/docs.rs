@@ -20,6 +20,7 @@ use chain_analyze::ke_density::{KeDensity, Normalize};
 use chain_analyze::lyapunov::Lyapunov;
 use chain_analyze::spectrum::Spectrum;
 use chain_analyze::summary::{SummaryOptions, summarize};
+use chain_analyze::transmission::{self, Transmission};
 use chain_analyze::velocities::{Scale, Velocities};
 use chain_analyze::vmax::Vmax;
 use chain_analyze::walls::Walls;
@@ -174,6 +175,16 @@ fn new_waves(ctx: &Context) -> Waves {
     Waves::new(ctx, &waves::radii(&chain().0), opts).unwrap()
 }
 
+/// `transmission` on [`chain`] (masses 1, 2, 1: two changes, so the
+/// interface is named).
+fn new_transmission(ctx: &Context) -> Transmission {
+    let opts = transmission::Options {
+        interface: Some(1),
+        ..Default::default()
+    };
+    Transmission::new(ctx, &chain().0, opts).unwrap()
+}
+
 /// `lyapunov` (of an ensemble only: [`ensemble_chain`], whose member 1 is
 /// 1 % off member 0 from the start: the fit runs to d = 1).
 fn new_lyapunov(ctx: &Context) -> Lyapunov {
@@ -245,6 +256,7 @@ fn every_result_field_written_is_documented() {
         ),
         ("waves", result_keys(new_waves)),
         ("lyapunov", keys(&ensemble_result(new_lyapunov))),
+        ("transmission", result_keys(new_transmission)),
     ];
     let docs = sections();
     assert_eq!(
@@ -354,6 +366,7 @@ fn ensemble_results_are_documented() {
             ensemble_result(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
         ),
         ("waves", ensemble_result(new_waves)),
+        ("transmission", ensemble_result(new_transmission)),
     ];
     for (name, result) in written {
         let section = &docs[name];
@@ -488,6 +501,7 @@ fn the_columns_each_analysis_needs_are_documented() {
             ("waves", Analysis::needs(&new_waves(ctx))),
             // An ensemble's analysis: its own context.
             ("lyapunov", Analysis::needs(&new_lyapunov(&ensemble_ctx()))),
+            ("transmission", Analysis::needs(&new_transmission(ctx))),
         ]
     };
     // chain() records no E(0); the same run with one.

@@ -25,7 +25,7 @@ fn ensemble() -> WorkDir {
 /// Every analysis with a table, each with options other than its defaults
 /// where it has any (as its own command takes them), so that passing them
 /// on is tested too.
-const ANALYSES: [(&str, &str); 13] = [
+const ANALYSES: [(&str, &str); 14] = [
     ("energy", ""),
     ("ke-density", "--normalize kick"),
     ("vmax", ""),
@@ -42,6 +42,10 @@ const ANALYSES: [(&str, &str); 13] = [
     ("ergodicity", "--from-us 100 --energy kinetic --snapshots 4"),
     ("waves", "--threshold 0.4 --window-us 50 --margin 5"),
     ("lyapunov", "--from-us 100 --max-distance 1e-2"),
+    (
+        "transmission",
+        "--interface 19 --near 3 --floor 2e-3 --at-us 1000",
+    ),
 ];
 
 /// `--opt value …` of analysis `name` as `many` takes them: `--name-opt value …`.
