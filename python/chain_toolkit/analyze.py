@@ -44,6 +44,7 @@ __all__ = [
     "ergodicity",
     "waves",
     "lyapunov",
+    "transmission",
     "ensemble",
     "summary",
     "many",
@@ -100,6 +101,7 @@ walls = _analysis("walls", "the wall-contact episodes.")
 ergodicity = _analysis("ergodicity", "the energy metric of Thirumalai and Mountain.")
 waves = _analysis("waves", "the leading solitary wave per sample and member; its speed V_s beside Nesterenko's (``threshold=``, ``window_us=``, ``margin=``).")
 lyapunov = _analysis("lyapunov", "the largest Lyapunov exponent from an ensemble of K ≥ 2 members (``from_us=``, ``max_distance=``).")
+transmission = _analysis("transmission", "a pulse's energy on either side of an interface and near it; the reflected and transmitted fractions (``interface=``, ``near=``, ``floor=``, ``at_us=``).")
 ensemble = _analysis("ensemble", "a per-member table reduced to mean, std and sem over the members at every key.")
 
 

@@ -319,6 +319,7 @@ enum AnalyzeCommand {
     Ergodicity(analyze_cmd::ergodicity::Args),
     Waves(analyze_cmd::waves::Args),
     Lyapunov(analyze_cmd::lyapunov::Args),
+    Transmission(analyze_cmd::transmission::Args),
     Many(analyze_cmd::many::Args),
 }
 
@@ -348,6 +349,7 @@ fn analyze(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
             AnalyzeCommand::Ergodicity(a) => single(a),
             AnalyzeCommand::Waves(a) => single(a),
             AnalyzeCommand::Lyapunov(a) => single(a),
+            AnalyzeCommand::Transmission(a) => single(a),
             AnalyzeCommand::Many(a) => analyze_cmd::many::run(a),
         };
         result.map_err(|e| error_line(TOOL, &e))

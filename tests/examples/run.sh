@@ -2,7 +2,9 @@
 # Runs every command of docs/examples/README.md as it is written (each
 # ```sh block, line by line, from the repository root) with the release
 # binaries on PATH, then checks what the examples claim: the continued run
-# holds the one-go run's samples, and different seeds draw different chains.
+# holds the one-go run's samples, different seeds draw different chains, and
+# a pulse from light into heavy grains is partly reflected, one from heavy
+# into light crosses as a train.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 export PATH="$PWD/target/release:$PATH"
@@ -46,4 +48,14 @@ assert again == radii("out/sweeps/disorder-seeds/vmax/disordered_seed7.parquet")
 spread = max(max(c) for c in chains) / 6.0 - 1.0, min(min(c) for c in chains) / 6.0 - 1.0
 assert all(abs(r / 6.0 - 1.0) <= 0.05 for c in chains for r in c), "a radius outside 6 mm ± 5 %"
 print(f"32 seeds: 32 different chains, radii within {spread[1]:+.3%} … {spread[0]:+.3%} of 6 mm; seed 7 again: the same chain")
+
+def result(path):
+    return json.loads(pq.read_schema(path).metadata[b"chain.analyze.result"])
+
+lh = result("out/examples/light-heavy-tr.parquet")
+hl = result("out/examples/heavy-light-tr.parquet")
+assert 0.1 < lh["reflected_fraction"] < 0.9 and lh["reflected_pulses"] >= 1, lh
+assert hl["transmitted_fraction"] > 0.9 and hl["transmitted_pulses"] >= 2, hl
+print(f"light → heavy: R = {lh['reflected_fraction']:.3f}, T = {lh['transmitted_fraction']:.3f}; "
+      f"heavy → light: T = {hl['transmitted_fraction']:.3f}, {hl['transmitted_pulses']} solitary waves")
 PY
