@@ -267,6 +267,14 @@ impl Transmission {
     /// The analysis of `ctx`'s chain, whose record is `run`.
     pub fn new(ctx: &Context, run: &RunRecord, opts: Options) -> Result<Transmission> {
         ctx.require_plain("transmission")?;
+        if let Some(t) = ctx.later_kick_times_us.first() {
+            return Err(Error::input(
+                &ctx.input,
+                format!(
+                    "transmission follows the pulse of the kicks at t = 0, and this run kicks again at {t} µs"
+                ),
+            ));
+        }
         let n = ctx.chain.len();
         if !(opts.floor > 0.0 && opts.floor < 1.0) {
             return Err(Error::option(

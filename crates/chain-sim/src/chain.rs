@@ -58,8 +58,11 @@ pub struct Chain {
     pub contacts: Vec<ContactRecord>,
     /// Initial velocities of grains 1..=N.
     pub v0: Vec<f64>,
-    /// The kicks after the start (`at_us` > 0), in the config's order.
+    /// The kicks after the start (`at_us` > 0), in time order.
     pub later_kicks: Vec<LaterKickRecord>,
+    /// The static state's displacements when thermal displacements moved
+    /// the grains off it (`loads.x0` holds the displaced ones).
+    static_x: Option<Vec<f64>>,
     /// Gravity, damping and the static state ([`crate::loads`]); its
     /// `x0` are the initial displacements.
     pub loads: Loads,
@@ -145,7 +148,7 @@ impl Chain {
         if !self.loads.is_static() {
             return 0.0;
         }
-        physics.potential(&self.loads.x0)
+        physics.potential(self.static_x.as_ref().unwrap_or(&self.loads.x0))
     }
 
     /// The shortest time the step must resolve: the two-body collision
@@ -529,6 +532,7 @@ impl Chain {
             contacts,
             v0,
             later_kicks,
+            static_x: None,
             loads: Loads::default(),
             masses,
             prefactors,
@@ -546,8 +550,66 @@ impl Chain {
             // The file's displacements; a static load still places the walls.
             chain.loads.x0 = state.x;
         }
+        if let Some(t) = config.thermal.as_ref().filter(|t| t.displacements) {
+            chain.displace_thermally(t, &err)?;
+        }
         chain.contacts = with_damping(std::mem::take(&mut chain.contacts), &chain.loads.damping);
         Ok(chain)
+    }
+
+    /// Adds the harmonic thermal displacements of `spec`
+    /// ([`crate::thermal::displacements`]) to the static state: the
+    /// contacts linearised at their static overlaps, which must be held
+    /// closed by a static load, and stay closed.
+    fn displace_thermally(
+        &mut self,
+        spec: &crate::thermal::ThermalSpec,
+        err: &dyn Fn(String, String) -> SimError,
+    ) -> Result<(), SimError> {
+        let field = || "thermal.displacements".to_owned();
+        if !self.loads.is_static() {
+            return Err(err(
+                field(),
+                "needs a static load (precompression or gravity): an uncompressed chain has no harmonic modes".into(),
+            ));
+        }
+        let physics = self.elastic_physics().with_walls_at(self.loads.wall_x);
+        let n = self.len();
+        let slot = |x: &[f64], s: usize| match s {
+            0 => self.loads.wall_x[0],
+            s if s == n + 1 => self.loads.wall_x[1],
+            s => x[s - 1],
+        };
+        let overlap = |x: &[f64], k: usize| slot(x, k) - slot(x, k + 1);
+        let x0 = &self.loads.x0;
+        let stiffness: Vec<f64> = (0..=n)
+            .map(|k| {
+                let law = physics.law(k);
+                let d = overlap(x0, k);
+                if d > 0.0 && law.stiffness > 0.0 {
+                    chain_physics::statics::linearised_stiffness(law.exponent, law.stiffness, d)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let u = crate::thermal::displacements(
+            &stiffness,
+            spec.kinetic_energy_mg_mm2_per_us2,
+            spec.seed,
+        )
+        .map_err(|problem| err(field(), problem))?;
+        let x: Vec<f64> = x0.iter().zip(&u).map(|(x, u)| x + u).collect();
+        if let Some(k) = (0..=n).find(|&k| stiffness[k] > 0.0 && overlap(&x, k) <= 0.0) {
+            return Err(err(
+                field(),
+                format!(
+                    "the draw opens contact {k}: the thermal energy is too large for this static load (the displacements are harmonic)"
+                ),
+            ));
+        }
+        self.static_x = Some(std::mem::replace(&mut self.loads.x0, x));
+        Ok(())
     }
 
     /// The clock factor against stainless steel when every grain is of one

@@ -120,3 +120,85 @@ fn bad_thermal_states_are_refused_by_field() {
         .is_err()
     );
 }
+
+/// A precompressed steel chain with harmonic thermal displacements of
+/// energy `e` (and velocities of kinetic energy `e`).
+fn displaced(e: f64, seed: u64) -> Simulation {
+    thermal_precompressed(e, seed, true)
+}
+
+fn thermal_precompressed(e: f64, seed: u64, displacements: bool) -> Simulation {
+    let text = format!(
+        r#"{{"grains": [{{"count": 38, "radius_mm": 6.0, "material": "stainless-steel"}}],
+            "walls": {{"left": {{"material": "stainless-steel"}}, "right": {{"material": "stainless-steel"}}}},
+            "precompression": {{"force_n": 1.0}},
+            "thermal": {{"kinetic_energy_mg_mm2_per_us2": {e}, "seed": {seed}, "displacements": {displacements}}},
+            "t_end_us": 100.0, "sample_every_us": 10.0}}"#
+    );
+    Simulation::new(
+        &RunConfig::from_json(&text, "test.json").unwrap(),
+        "test.json",
+    )
+    .unwrap()
+}
+
+/// About the static state the potential above it is ½uᵀKu + O(u³) (the
+/// gradient vanishes there): the drawn displacements hold E of it to
+/// leading order, and the anharmonic rest falls as √E (the cubic term
+/// over the quadratic one), so a hundredth of the energy leaves a tenth
+/// of the relative deviation.
+#[test]
+fn thermal_displacements_hold_the_harmonic_energy_to_leading_order() {
+    let deviation = |e: f64| {
+        let sim = displaced(e, 5);
+        let rest = sim.chain.rest_energy(&sim.chain.physics());
+        let start = sim.initial_energy();
+        assert!((start.kinetic_mg_mm2_per_us2 / e - 1.0).abs() < 1e-12);
+        (start.potential_mg_mm2_per_us2 - rest) / e - 1.0
+    };
+    // Along one draw (one seed) u grows as √E exactly, so the deviation
+    // is a√E + bE + …: at these energies the quartic part is under 1 %.
+    let (big, small) = (deviation(1e-8), deviation(1e-10));
+    assert!(big.abs() < 5e-3 && small.abs() < 5e-4, "{big:e} {small:e}");
+    let ratio = big / small;
+    eprintln!("harmonic deviations: {big:e} at E = 1e-8, {small:e} at 1e-10 (ratio {ratio:.4})");
+    assert!(
+        (ratio / 10.0 - 1.0).abs() < 0.05,
+        "deviations {big:e}, {small:e}: ratio {ratio}"
+    );
+    // The same seed draws the same state, with the velocities of the seed
+    // without displacements.
+    let (a, b) = (displaced(1e-8, 5), displaced(1e-8, 5));
+    assert_eq!(a.chain.loads.x0, b.chain.loads.x0);
+    assert_ne!(a.chain.loads.x0, displaced(1e-8, 6).chain.loads.x0);
+    let still = thermal_precompressed(1e-8, 5, false);
+    assert_eq!(a.chain.v0, still.chain.v0);
+    assert_ne!(a.chain.loads.x0, still.chain.loads.x0);
+}
+
+#[test]
+fn thermal_displacements_need_a_static_load_and_closed_contacts() {
+    let bad = |extra: &str, e: f64| {
+        let text = format!(
+            r#"{{"grains": [{{"count": 10, "radius_mm": 6.0, "material": "stainless-steel"}}],
+                "walls": {{"left": {{"material": "stainless-steel"}}, "right": {{"material": "stainless-steel"}}}}
+                {extra},
+                "thermal": {{"kinetic_energy_mg_mm2_per_us2": {e}, "seed": 1, "displacements": true}},
+                "t_end_us": 100.0, "sample_every_us": 10.0}}"#
+        );
+        Simulation::new(&RunConfig::from_json(&text, "t.json").unwrap(), "t.json")
+            .err()
+            .unwrap()
+            .to_string()
+    };
+    let e = bad("", 1e-8);
+    assert!(
+        e.contains("thermal.displacements") && e.contains("static load"),
+        "{e}"
+    );
+    let e = bad(r#", "precompression": {"force_n": 1.0}"#, 1.0);
+    assert!(
+        e.contains("thermal.displacements") && e.contains("opens contact"),
+        "{e}"
+    );
+}
