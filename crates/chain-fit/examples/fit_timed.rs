@@ -4,7 +4,7 @@
 //! milliseconds of the call, the four parameters, every start.
 //!
 //!     fit_timed VMAX.parquet
-use chain_fit::{FitOptions, fit, models::Erfc, table::Table};
+use chain_fit::{FitOptions, Table, fit, models::Erfc};
 use chain_io::tables::vmax;
 
 fn main() {

@@ -16,7 +16,7 @@
 //! which the classical s²(JᵀJ)⁻¹ ignores.
 //!
 //! ```
-//! use chain_fit::ensemble::Members;
+//! use chain_fit::Members;
 //! use chain_fit::Data;
 //!
 //! // Two members at t = 0, 10: the mean is the fitted series.

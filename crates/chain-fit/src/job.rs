@@ -4,7 +4,7 @@
 //! into a [`FitJob`].
 //!
 //! ```
-//! use chain_fit::job::FitJob;
+//! use chain_fit::FitJob;
 //! use chain_fit::models::ModelChoice;
 //! use chain_io::tables::vmax;
 //!

@@ -105,20 +105,6 @@ impl Goodness {
     }
 }
 
-/// JᵀJ from the rows of J.
-pub fn jtj(rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let m = rows.first().map_or(0, |r| r.len());
-    let mut h = vec![vec![0.0; m]; m];
-    for r in rows {
-        for a in 0..m {
-            for b in 0..m {
-                h[a][b] += r[a] * r[b];
-            }
-        }
-    }
-    h
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,7 @@
 //! (`--where COL=VALUE`), grouping (`--group-by`) and the (x, y) points.
 //!
 //! ```
-//! use chain_fit::table::{Condition, Table};
+//! use chain_fit::{Condition, Table};
 //! use chain_io::tables::vmax;
 //!
 //! let dir = tempfile::tempdir()?;

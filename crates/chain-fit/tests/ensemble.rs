@@ -6,10 +6,9 @@
 //! estimates; the classical one, which assumes independent residuals,
 //! does not.
 
-use chain_fit::ensemble::{Members, fit_members};
 use chain_fit::models::Erfc;
 use chain_fit::result::StderrKind;
-use chain_fit::{FitOptions, FitResult};
+use chain_fit::{FitOptions, FitResult, Members, fit_members};
 use chain_io::numfmt::short_number;
 use chain_testkit::WorkDir;
 

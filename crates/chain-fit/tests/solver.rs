@@ -6,8 +6,7 @@
 //! against scipy is measured in `make bench-fit`, as a ratio, not here.)
 
 use chain_fit::models::Erfc;
-use chain_fit::solver::SolverOptions;
-use chain_fit::{Data, FitOptions, fit};
+use chain_fit::{Data, FitOptions, SolverOptions, fit};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 

@@ -42,9 +42,7 @@ mod multistart;
 mod sums;
 
 pub use closed::{ClosedForm, straight_line};
-pub use coarse::{COARSE_ABOVE, COARSE_BINS, SAME_OPTIMUM, coarsen};
-pub use lm::{LevenbergMarquardt, Lsq};
-pub use multistart::{solve, solve_from};
+pub use multistart::solve;
 pub use sums::{Sums, accumulate, dot};
 
 /// Options of the least-squares solver.
