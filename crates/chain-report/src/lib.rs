@@ -5,15 +5,15 @@
 //!   heatmap, series, kappa, spectrum, hist, scatter, means;
 //! * [`items`]: the ITEMS of the x–y kinds (files and `panel:`, `series:`,
 //!   `fit:` … tokens);
-//! * [`source`]: an input opened by path and the label it shows (what it
-//!   says about itself is `chain_io::pick::Source`);
+//! * `source` (private): an input opened by path and the label it shows
+//!   ([`LabelFrom`]; what it says about itself is `chain_io::pick::Source`);
 //! * [`draw`]: the drawing machinery: [`draw::xy`] panels and
-//!   [`draw::heat`] maps; [`style`] and [`font`] their look;
+//!   [`draw::heat`] maps; `style` and `font` (private) their look;
 //! * [`figure`]: a figure on disk: PNG + SVG + provenance sidecar, written
 //!   atomically;
 //! * [`page`]: the self-contained HTML report (discover, measure, render,
 //!   and what it may publish);
-//! * [`sha256`]: the image hashes of the sidecars.
+//! * [`sha256_hex`]: the image hashes of the sidecars.
 //!
 //! Fitted curves and their legends come from chain-fit's library
 //! ([`chain_fit::FitResult`]); values picked out of an input's provenance
@@ -45,15 +45,28 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+// pub: the drawing API (`draw::xy`, `draw::heat`, `draw::limits`) for
+// figures built in code, as the example above does.
 pub mod draw;
-pub mod error;
+mod error;
+// pub: the `Figure` trait and the sidecar's records (`Provenance`,
+// `InputRecord`, `Written`) that plot kinds and their callers name.
 pub mod figure;
-pub mod font;
+mod font;
+// pub: the ITEMS grammar's types (`PanelItems`, `Entry`, `Theory`) that the
+// binary parses and plot options hold.
 pub mod items;
+// pub: the page's stages (`discover`, `measure`, `render`, `publish`) are
+// each used and tested on their own.
 pub mod page;
+// pub: one module per plot kind (`plot::series::Series`, …), the namespace
+// the binary and the tests name them by.
 pub mod plot;
-pub mod sha256;
-pub mod source;
-pub mod style;
+mod sha256;
+mod source;
+mod style;
 
-pub use error::{Error, Result};
+pub use error::{Error, Result, one_line};
+pub use sha256::sha256_hex;
+pub use source::{LabelFrom, MAX_JSON_BYTES};
+pub use style::TimeUnit;

@@ -106,7 +106,7 @@ fn command_line_mistakes_exit_2_and_help_exits_0() {
 
 /// Every error line stays short, whatever it echoes: values cut
 /// (`chain_io::clip`), paths shown whole up to 200 characters, and the
-/// binary's backstop ([`chain_report::error::one_line`]).
+/// binary's backstop ([`chain_report::one_line`]).
 #[test]
 fn long_values_are_cut_and_never_printed_raw() {
     let dir = WorkDir::new();

@@ -57,7 +57,7 @@ fn check<T, E: std::fmt::Display>(what: &str, r: Result<T, E>) -> bool {
     match r {
         Ok(_) => true,
         Err(e) => {
-            let line = chain_report::error::one_line(&e.to_string());
+            let line = chain_report::one_line(&e.to_string());
             let msg = e.to_string();
             assert!(!msg.contains('\n'), "{what}: a multi-line error: {msg:?}");
             assert!(

@@ -330,6 +330,6 @@ fn the_documented_limits_are_the_code_s() {
     assert!(section.contains(&format!("at most {MAX_DECADES} decades")));
     assert_eq!(chain_report::figure::MAX_PIXELS, 64 << 20);
     assert!(section.contains("64 M pixels"));
-    assert_eq!(chain_report::source::MAX_JSON_BYTES, 64 << 20);
+    assert_eq!(chain_report::MAX_JSON_BYTES, 64 << 20);
     assert!(section.contains("64 MiB"));
 }

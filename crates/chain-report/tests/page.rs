@@ -375,8 +375,8 @@ fn only_the_images_chain_report_wrote_are_published() {
     nothing_published();
     // A sidecar forged to match: the SVG holds what chain-report never writes.
     let forged = side.replace(
-        &chain_report::sha256::sha256_hex(svg.as_bytes()),
-        &chain_report::sha256::sha256_hex(evil.as_bytes()),
+        &chain_report::sha256_hex(svg.as_bytes()),
+        &chain_report::sha256_hex(evil.as_bytes()),
     );
     assert_ne!(forged, side);
     std::fs::write(&side_path, &forged).unwrap();
@@ -388,8 +388,8 @@ fn only_the_images_chain_report_wrote_are_published() {
     std::fs::write(
         &side_path,
         side.replace(
-            &chain_report::sha256::sha256_hex(svg.as_bytes()),
-            &chain_report::sha256::sha256_hex(evil.as_bytes()),
+            &chain_report::sha256_hex(svg.as_bytes()),
+            &chain_report::sha256_hex(evil.as_bytes()),
         ),
     )
     .unwrap();

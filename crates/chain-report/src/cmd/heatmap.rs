@@ -2,10 +2,10 @@
 
 use chain_io::tables::ke_density;
 use chain_report::Result;
+use chain_report::TimeUnit;
 use chain_report::draw::heat::ColorMapName;
 use chain_report::plot::heatmap::{Agg, HeatColumns, HeatmapPlot};
 use chain_report::plot::{self};
-use chain_report::style::TimeUnit;
 
 use super::FigArgs;
 

@@ -5,14 +5,14 @@
 
 use std::path::PathBuf;
 
+use chain_report::LabelFrom;
 use chain_report::Result;
+use chain_report::TimeUnit;
 use chain_report::figure::Written;
 use chain_report::items::{Entry, parse_items};
 use chain_report::plot::lines::{LineKind, LineOptions, Lines, Members};
 use chain_report::plot::points::{PointKind, PointOptions, Points};
 use chain_report::plot::{self, Axes, FigureOptions, Scale, parse_range};
-use chain_report::source::LabelFrom;
-use chain_report::style::TimeUnit;
 
 pub mod heatmap;
 pub mod hist;
