@@ -8,7 +8,9 @@ use crate::error::{Error, Result};
 pub struct Data {
     /// The input's name in messages (a path, `-`, or a label).
     pub input: String,
+    /// The abscissae.
     pub x: Vec<f64>,
+    /// The ordinates, one per x.
     pub y: Vec<f64>,
     /// 0-based row in the source table of each point.
     pub rows: Vec<u64>,
@@ -20,7 +22,9 @@ pub struct Data {
 /// A closed interval `[lo, hi]` of x; either end may be open.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Range {
+    /// The lower end (`None`: open).
     pub lo: Option<f64>,
+    /// The upper end (`None`: open).
     pub hi: Option<f64>,
 }
 
@@ -60,12 +64,17 @@ impl Range {
         Ok(r)
     }
 
+    /// Whether `x` lies in the interval, ends included.
     pub fn contains(&self, x: f64) -> bool {
         self.lo.is_none_or(|lo| x >= lo) && self.hi.is_none_or(|hi| x <= hi)
     }
 }
 
 impl Data {
+    /// Unweighted points of `input`, rows 0.. in order.
+    ///
+    /// # Panics
+    /// When `x` and `y` differ in length.
     pub fn new(input: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Data {
         assert_eq!(x.len(), y.len(), "x and y of equal length");
         let rows = (0..x.len() as u64).collect();
@@ -124,10 +133,12 @@ impl Data {
         }
     }
 
+    /// The number of points.
     pub fn len(&self) -> usize {
         self.x.len()
     }
 
+    /// Whether there are no points.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }

@@ -255,6 +255,7 @@ pub const MEMBER_COLUMN: &str = "member";
 /// The members of an input's selected rows, one series each on the same x.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Members {
+    /// The input's name in messages.
     pub input: String,
     /// The member numbers, in the file's order.
     pub ids: Vec<u32>,
@@ -379,6 +380,7 @@ impl Members {
         self.ids.len()
     }
 
+    /// Whether there are no members.
     pub fn is_empty(&self) -> bool {
         self.ids.is_empty()
     }

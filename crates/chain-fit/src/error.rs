@@ -14,14 +14,22 @@ pub enum Error {
     /// A column is absent, of the wrong type, or holds a bad value.
     #[error("{}: column `{column}`: {problem}", path.display())]
     Column {
+        /// The input.
         path: PathBuf,
+        /// The column's name.
         column: String,
+        /// What is wrong with it.
         problem: String,
     },
     /// The data cannot support the fit (too few points, constant series,
     /// non-positive values for a log-space fit, …).
     #[error("{}: {problem}", path.display())]
-    Data { path: PathBuf, problem: String },
+    Data {
+        /// The input.
+        path: PathBuf,
+        /// Why the data cannot be fitted.
+        problem: String,
+    },
     /// A command-line option has a value that makes no sense.
     #[error("{0}")]
     Usage(String),
@@ -29,16 +37,25 @@ pub enum Error {
     /// which is a result with `converged: false`).
     #[error("{}: the {model} fit failed: {problem}", path.display())]
     Solver {
+        /// The input.
         path: PathBuf,
+        /// The model's name.
         model: String,
+        /// What the optimiser reported.
         problem: String,
     },
     /// Building JSON or a table in memory failed (writing it is `Io`).
     #[error("{}: {problem}", path.display())]
-    Output { path: PathBuf, problem: String },
+    Output {
+        /// The output.
+        path: PathBuf,
+        /// What failed.
+        problem: String,
+    },
 }
 
 impl Error {
+    /// An [`Error::Data`] of `path`.
     pub fn data(path: impl Into<PathBuf>, problem: impl Into<String>) -> Self {
         Error::Data {
             path: path.into(),
@@ -46,6 +63,7 @@ impl Error {
         }
     }
 
+    /// An [`Error::Column`] of `path`.
     pub fn column(
         path: impl Into<PathBuf>,
         column: impl Into<String>,

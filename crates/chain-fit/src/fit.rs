@@ -25,6 +25,7 @@ pub struct FitOptions {
     /// Fit the windowed envelope (max y per window of this width in x
     /// units) instead of every point.
     pub envelope: Option<f64>,
+    /// The least-squares solver's settings.
     pub solver: SolverOptions,
 }
 
@@ -32,9 +33,13 @@ pub struct FitOptions {
 /// units (`x`, `y`, `fitted`) and the fit-space residual y − f.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Curve {
+    /// The fitted points' x.
     pub x: Vec<f64>,
+    /// Their y.
     pub y: Vec<f64>,
+    /// The model at each x.
     pub fitted: Vec<f64>,
+    /// y − f in the fit's space.
     pub residual: Vec<f64>,
 }
 

@@ -91,6 +91,7 @@ pub fn stage_record(stage: &str, input: &str, parameters: serde_json::Value) -> 
 /// One model over one or more inputs, with the options of the command line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitJob {
+    /// The model and its options.
     pub model: ModelChoice,
     /// Input tables; `-` (at most once) is standard input.
     pub inputs: Vec<String>,
@@ -98,6 +99,7 @@ pub struct FitJob {
     pub output: String,
     /// The x and y columns (`None`: the model's default).
     pub x: Option<String>,
+    /// The y column (`None`: the model's default).
     pub y: Option<String>,
     /// `LO:HI`, `LO:` or `:HI` of x, as given.
     pub range: Option<String>,

@@ -13,6 +13,7 @@ pub struct ParamSpec {
     pub name: String,
     /// Unit, in the toolkit's spelling (`us`, `mm_per_us`, `1`, …).
     pub unit: String,
+    /// What the parameter is, in words.
     pub description: String,
 }
 
@@ -20,10 +21,15 @@ pub struct ParamSpec {
 /// error by the delta method where it has one.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Derived {
+    /// Field name in the result.
     pub name: String,
+    /// Its value at the fitted parameters.
     pub value: f64,
+    /// Its standard error by the delta method, where it has one.
     pub stderr: Option<f64>,
+    /// Unit, in the toolkit's spelling.
     pub unit: String,
+    /// What the quantity is, in words.
     pub description: String,
 }
 
@@ -33,10 +39,12 @@ pub struct Start {
     /// `data` (derived from the data), `grid` (a coarse search), `optimum`
     /// (a refit from a known solution), …
     pub name: String,
+    /// The parameters, in the model's order.
     pub params: Vec<f64>,
 }
 
 impl Start {
+    /// A start called `name` at `params`.
     pub fn new(name: &str, params: Vec<f64>) -> Start {
         Start {
             name: name.to_owned(),

@@ -35,11 +35,14 @@ use crate::result::GroupKey;
 /// `COL=VALUE`: keep the rows whose `COL` equals `VALUE`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Condition {
+    /// The column.
     pub column: String,
+    /// The value its rows must hold, as given.
     pub value: String,
 }
 
 impl Condition {
+    /// Parses `COL=VALUE` (a `--where` argument).
     pub fn parse(s: &str) -> Result<Condition> {
         match s.split_once('=') {
             Some((c, v)) if !c.trim().is_empty() => Ok(Condition {

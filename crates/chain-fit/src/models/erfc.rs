@@ -26,11 +26,15 @@ pub const DEFAULT_COLUMNS: (&str, &str) = (vmax::col::t_us, vmax::col::vmax_mm_p
 /// The erfc relaxation model. `x` is time in µs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Erfc {
+    /// The unit of x, from the x column's name.
     pub x_unit: String,
+    /// The unit of y, from the y column's name.
     pub y_unit: String,
 }
 
 impl Erfc {
+    /// The model for x in `x_column` and y in `y_column` (their units from
+    /// the names).
     pub fn new(x_column: &str, y_column: &str) -> Self {
         Erfc {
             x_unit: unit_of(x_column),

@@ -35,6 +35,7 @@ const B_LO: f64 = 0.01;
 const B_HI: f64 = 10.0;
 const B_SCAN: usize = 81;
 
+/// The κ(t) tail model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KappaTail {
     /// Points with x < this fraction of the largest x are not fitted.

@@ -17,13 +17,18 @@ use crate::model::{Model, ParamSpec, Start, unit_of, unit_ratio};
 pub const DEFAULT_COLUMNS: (&str, &str) =
     (impulse::col::t_us, impulse::col::impulse_left_mg_mm_per_us);
 
+/// The straight-line model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Line {
+    /// The unit of x, from the x column's name.
     pub x_unit: String,
+    /// The unit of y, from the y column's name.
     pub y_unit: String,
 }
 
 impl Line {
+    /// The model for x in `x_column` and y in `y_column` (their units from
+    /// the names).
     pub fn new(x_column: &str, y_column: &str) -> Self {
         Line {
             x_unit: unit_of(x_column),

@@ -37,9 +37,13 @@ pub const OPTIONAL_COLUMNS: [&str; 2] = [
 /// leaves open comes from each input ([`MaxwellOptions::build`]).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct MaxwellOptions {
+    /// As [`Maxwell::zero_mean`].
     pub zero_mean: bool,
+    /// As [`Maxwell::mass_mg`].
     pub mass_mg: Option<f64>,
+    /// As [`Maxwell::grains`].
     pub grains: Option<u32>,
+    /// As [`Maxwell::mean_kinetic`].
     pub mean_kinetic: Option<f64>,
 }
 
@@ -112,9 +116,12 @@ impl MaxwellOptions {
     }
 }
 
+/// The Maxwell–Boltzmann (Gaussian) velocity distribution model.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Maxwell {
+    /// The unit of x, from the x column's name.
     pub x_unit: String,
+    /// The unit of y, from the y column's name.
     pub y_unit: String,
     /// Fix the mean at 0 (two parameters) instead of fitting it.
     pub zero_mean: bool,
@@ -127,6 +134,8 @@ pub struct Maxwell {
 }
 
 impl Maxwell {
+    /// The model for x in `x_column` and y in `y_column`, its mean fixed at
+    /// 0 when `zero_mean`; no mass, N or measured energy.
     pub fn new(x_column: &str, y_column: &str, zero_mean: bool) -> Self {
         Maxwell {
             x_unit: unit_of(x_column),

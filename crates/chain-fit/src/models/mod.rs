@@ -46,15 +46,25 @@ pub enum ModelChoice {
     /// |v_max|(t) = v_a·erfc((t − τ*)/σ) + v_b, Eq. (4) (Figs. 3, 4)
     Erfc,
     /// y = a·x^b, fitted in log10–log10 by default (Figs. 4c, d; 5b, d)
-    PowerLaw { space: Space },
+    PowerLaw {
+        /// Where the residuals are taken.
+        space: Space,
+    },
     /// y = intercept + slope·x (impulse slope, Fig. 7b, d)
     Line,
     /// log10 y = c0 + c1 log10 x + c2 (log10 x)² (Fig. 8, soft walls)
-    Quadratic { space: Space },
+    Quadratic {
+        /// Where the residuals are taken.
+        space: Space,
+    },
     /// Gaussian velocity distribution → k_BT (Fig. 6)
     Maxwell(MaxwellOptions),
     /// κ(t) = κ∞ + A·t^(−b) over the late part of the running κ (Fig. 5)
-    KappaTail { late_fraction: f64 },
+    KappaTail {
+        /// Points with x below this fraction of the largest x are not
+        /// fitted.
+        late_fraction: f64,
+    },
 }
 
 impl ModelChoice {

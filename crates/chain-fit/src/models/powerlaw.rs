@@ -26,14 +26,20 @@ pub enum Space {
     Linear,
 }
 
+/// The power-law model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PowerLaw {
+    /// Where the residuals are taken.
     pub space: Space,
+    /// The unit of x, from the x column's name.
     pub x_unit: String,
+    /// The unit of y, from the y column's name.
     pub y_unit: String,
 }
 
 impl PowerLaw {
+    /// The model for x in `x_column` and y in `y_column` (their units from
+    /// the names), fitted in `space`.
     pub fn new(x_column: &str, y_column: &str, space: Space) -> Self {
         PowerLaw {
             space,

@@ -9,8 +9,10 @@ use crate::model::{Derived, Model, ParamSpec, Start};
 use crate::models::line::{checked, span_and_scale, two_point};
 use crate::models::powerlaw::Space;
 
+/// The quadratic model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Quadratic {
+    /// Where the residuals are taken (and the quadratic is in log10 x or x).
     pub space: Space,
 }
 

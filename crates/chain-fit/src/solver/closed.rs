@@ -19,7 +19,9 @@
 /// inverse of the normal matrix JᵀWJ (rows and columns in that order).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClosedForm {
+    /// Intercept and slope.
     pub params: Vec<f64>,
+    /// (JᵀWJ)⁻¹, rows and columns in the parameters' order.
     pub inverse_normal: Vec<Vec<f64>>,
 }
 
