@@ -71,10 +71,15 @@ const TOKENS: [&str; 4] = ["series", "x", "y", "err"];
 /// One input file with the specs that apply to it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Entry {
+    /// The file.
     pub path: PathBuf,
+    /// Its `series:` label, if any.
     pub series: Option<String>,
+    /// Its `x:` spec (`None`: the command line's).
     pub x: Option<ValueSpec>,
+    /// Its `y:` spec (`None`: the command line's).
     pub y: Option<ValueSpec>,
+    /// Its `err:` spec (`None`: the command line's).
     pub err: Option<ValueSpec>,
 }
 
@@ -108,18 +113,26 @@ pub fn parse_items(items: &[String]) -> Result<Vec<Entry>> {
 /// One collected point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
+    /// The `series:` label, if any.
     pub series: Option<String>,
+    /// The x value.
     pub x: f64,
+    /// The y value.
     pub y: f64,
+    /// The error of y, where an err spec gave one.
     pub err: Option<f64>,
+    /// The input it came from.
     pub input: String,
 }
 
 /// The value specs of one point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointSpec {
+    /// The spec of x.
     pub x: ValueSpec,
+    /// The spec of y.
     pub y: ValueSpec,
+    /// The spec of y's error, if any.
     pub err: Option<ValueSpec>,
 }
 
@@ -139,15 +152,20 @@ impl PointSpec {
 /// `chain-fit collect`: ITEMS, the default specs, the output.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Collect {
+    /// ITEMS, as given.
     pub items: Vec<String>,
+    /// The default x spec (`--x`).
     pub x: String,
+    /// The default y spec (`--y`; `None`: every file needs a `y:` item).
     pub y: Option<String>,
+    /// The default err spec (`--err`), if any.
     pub err: Option<String>,
     /// Parquet; `-` is standard output.
     pub output: String,
 }
 
 impl Collect {
+    /// ITEMS with default specs `x` and `y`, no err spec, into `output`.
     pub fn new(items: Vec<String>, x: &str, y: Option<&str>, output: &str) -> Collect {
         Collect {
             items,

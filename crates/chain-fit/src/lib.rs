@@ -41,7 +41,6 @@
 
 // pub: the collect table's columns (`collect::col`, `collect::COLUMNS`) are
 // a contract its tests check against docs/fit.md, beside `Collect` itself.
-#[allow(missing_docs)]
 pub mod collect;
 mod curve;
 mod data;
@@ -55,14 +54,12 @@ mod model;
 pub mod models;
 // pub: FitResult's parts (`result::ParamValue`, `result::Statistics`, …), the
 // JSON schema `chain-fit/2` that readers walk field by field.
-#[allow(missing_docs)]
 pub mod result;
 mod solver;
 mod special;
 mod stats;
 // pub: the sweep table's columns (`sweep::col`, `LEADING`, `RUN_COLUMNS`)
 // are a contract its tests check against docs/fit.md.
-#[allow(missing_docs)]
 pub mod sweep;
 mod table;
 

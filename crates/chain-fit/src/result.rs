@@ -57,6 +57,7 @@ impl StderrKind {
 /// A fitted parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ParamValue {
+    /// The fitted value.
     #[serde(deserialize_with = "f64_or_nan")]
     pub value: f64,
     /// The most honest standard error the fit has: the members' jackknife
@@ -64,30 +65,37 @@ pub struct ParamValue {
     /// classical one ([`ParamValue::stderr_kind`] says which).
     #[serde(deserialize_with = "f64_or_nan")]
     pub stderr: f64,
+    /// Which error `stderr` is.
     pub stderr_kind: StderrKind,
     /// sqrt of the diagonal of `covariance`: s²(JᵀJ)⁻¹, which assumes
     /// independent residuals of equal variance, or (JᵀWJ)⁻¹ of a weighted
     /// fit (the given errors taken as exact). See [`Uncertainty`].
     #[serde(deserialize_with = "f64_or_nan")]
     pub stderr_classical: f64,
+    /// Unit, in the toolkit's spelling.
     pub unit: String,
+    /// What the parameter is, in words.
     pub description: String,
 }
 
 /// A quantity derived from the parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DerivedValue {
+    /// Its value at the fitted parameters.
     #[serde(deserialize_with = "f64_or_nan")]
     pub value: f64,
     /// As [`ParamValue::stderr`]: the members' jackknife of the quantity
     /// (computed for every leave-one-member-out fit) where there is one,
     /// else the delta method's classical error; null when neither exists.
     pub stderr: Option<f64>,
+    /// Which error `stderr` is.
     pub stderr_kind: StderrKind,
     /// The delta method on the classical covariance (null where the model
     /// gives none).
     pub stderr_classical: Option<f64>,
+    /// Unit, in the toolkit's spelling.
     pub unit: String,
+    /// What the quantity is, in words.
     pub description: String,
 }
 
@@ -146,16 +154,22 @@ pub const CLASSICAL_NOTE: &str = "stderr = sqrt(diag(s²(JᵀJ)⁻¹)) assumes i
 /// The leave-one-member-out refits of a jackknife.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Refits {
+    /// How many (K, one per member left out).
     pub count: u32,
+    /// How many converged.
     pub converged: u32,
+    /// Their iterations together.
     pub iterations: u64,
 }
 
 /// The coarse stage of a start.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CoarseStage {
+    /// How it ended (`converged`, …).
     pub outcome: String,
+    /// Its iterations.
     pub iterations: u64,
+    /// Its cost evaluations.
     pub evaluations: u64,
 }
 
@@ -187,10 +201,14 @@ pub struct StartRecord {
     pub chosen: bool,
 }
 
+/// The fit's goodness, in the fit space.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Statistics {
+    /// n, the points fitted.
     pub n_points: usize,
+    /// p, the parameters fitted.
     pub n_parameters: usize,
+    /// n − p.
     pub dof: usize,
     /// Σ (y − f)², in the fit space.
     #[serde(deserialize_with = "f64_or_nan")]
@@ -216,10 +234,14 @@ pub struct Statistics {
 /// the input's x, before any log).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FittedRange {
+    /// The lower end of `--range` (`None`: open).
     pub requested_lo: Option<f64>,
+    /// The upper end of `--range` (`None`: open).
     pub requested_hi: Option<f64>,
+    /// The smallest x fitted.
     #[serde(deserialize_with = "f64_or_nan")]
     pub x_first: f64,
+    /// The largest x fitted.
     #[serde(deserialize_with = "f64_or_nan")]
     pub x_last: f64,
     /// Points in the range before the envelope.
@@ -228,9 +250,12 @@ pub struct FittedRange {
     pub envelope_width: Option<f64>,
 }
 
+/// How the solver ran.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SolverReport {
+    /// The method, in words.
     pub method: String,
+    /// Whether the chosen start converged.
     pub converged: bool,
     /// The stopping test of the chosen start (`gtol: …`, `ftol: …`,
     /// argmin's `Maximum number of iterations reached`, `stalled: …`).
@@ -241,6 +266,7 @@ pub struct SolverReport {
     pub iterations: u64,
     /// Evaluations of every start together (each start's iterations + 1).
     pub cost_evaluations: u64,
+    /// How many starts were solved.
     pub starts_tried: usize,
     /// The start the reported solution came from.
     pub start: BTreeMap<String, f64>,
@@ -253,6 +279,7 @@ pub struct SolverReport {
 /// since, this fit last.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Provenance {
+    /// The input's name.
     pub input: String,
     /// `chain.run` of the input (null if it had none, e.g. a `collect`
     /// table of many runs).
@@ -268,38 +295,55 @@ pub struct Provenance {
 /// A selection of rows by one column's value (`--where`, `--group-by`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GroupKey {
+    /// The column.
     pub column: String,
+    /// Its value in the selected rows.
     pub value: String,
 }
 
 /// One fit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FitResult {
+    /// [`SCHEMA`] (`chain-fit/2`).
     pub schema: String,
+    /// The model's name (`erfc`, `powerlaw`, …).
     pub model: String,
+    /// The model's formula, in words.
     pub formula: String,
     /// `linear` or `log10-log10`: where residuals, RSS and R² are taken.
     pub fit_space: String,
+    /// The x column.
     pub x_column: String,
+    /// The y column.
     pub y_column: String,
+    /// The input's name.
     pub input: String,
+    /// The `--where` and `--group-by` values that selected its rows.
     pub selection: Vec<GroupKey>,
     /// Parameter names in the model's order.
     pub parameter_order: Vec<String>,
+    /// The fitted parameters, by name.
     pub parameters: BTreeMap<String, ParamValue>,
     /// cov = s²(JᵀJ)⁻¹, rows and columns in `parameter_order`.
     #[serde(deserialize_with = "matrix_or_nan")]
     pub covariance: Vec<Vec<f64>>,
+    /// The derived quantities, by name.
     pub derived: BTreeMap<String, DerivedValue>,
+    /// The fit's goodness.
     pub statistics: Statistics,
+    /// The x range fitted.
     pub range: FittedRange,
+    /// How the solver ran.
     pub solver: SolverReport,
     /// Where the standard errors come from (absent in results written
     /// before it existed: classical).
     #[serde(default)]
     pub uncertainty: Uncertainty,
+    /// The model's settings ([`Model::settings`](crate::Model::settings)).
     pub settings: serde_json::Value,
+    /// What the fit warned about, one line each.
     pub warnings: Vec<String>,
+    /// Where the input came from.
     pub provenance: Provenance,
 }
 

@@ -34,23 +34,33 @@ pub mod col {
     pub const selection: &str = "selection";
     /// `converged`, `not-converged` or `error` (text).
     pub const status: &str = "status";
+    /// Whether the solver converged (bool).
     pub const converged: &str = "converged";
     /// The one-line message of a fit that failed (text, null if fitted).
     pub const error: &str = "error";
+    /// The solver's iterations (u64, null if the fit failed).
     pub const iterations: &str = "iterations";
+    /// The points fitted (u64).
     pub const n_points: &str = "n_points";
+    /// The smallest x fitted (f64).
     pub const x_first: &str = "x_first";
+    /// The largest x fitted (f64).
     pub const x_last: &str = "x_last";
+    /// R² of the fit (f64).
     pub const r_squared: &str = "r_squared";
+    /// The residual standard deviation (f64).
     pub const residual_std: &str = "residual_std";
     /// `chain.run.name`.
     pub const run_name: &str = "run_name";
+    /// N, `chain.run.grain_count`.
     pub const grain_count: &str = "grain_count";
     /// The density of grain 1.
     pub const density_mg_per_mm3: &str = "density_mg_per_mm3";
     /// D of the grain–grain contacts ([`RunRecord::d_g`](chain_io::RunRecord::d_g)).
     pub const d_g_mm_us2_per_mg: &str = "d_g_mm_us2_per_mg";
+    /// D_w of the left wall ([`RunRecord::d_w`](chain_io::RunRecord::d_w)).
     pub const d_w_left_mm_us2_per_mg: &str = "d_w_left_mm_us2_per_mg";
+    /// D_w of the right wall.
     pub const d_w_right_mm_us2_per_mg: &str = "d_w_right_mm_us2_per_mg";
     /// ρD of the grains ([`RunRecord::rho_d`](chain_io::RunRecord::rho_d)).
     pub const rho_d_g_us2_per_mm2: &str = "rho_d_g_us2_per_mm2";
@@ -96,11 +106,16 @@ pub const RUN_COLUMNS: [&str; 8] = [
 /// the one-line error that stopped it.
 #[derive(Debug, Clone)]
 pub struct SweepRow {
+    /// The input's name.
     pub input: String,
+    /// The `--where` conditions and the `--group-by` value that selected
+    /// its rows.
     pub selection: Vec<GroupKey>,
     /// `--group-by` value of this row, if grouping.
     pub group: Option<GroupKey>,
+    /// The input's `chain.run`, where it has one.
     pub run: Option<RunRecord>,
+    /// The result, or the one-line error that stopped the fit.
     pub outcome: std::result::Result<FitResult, String>,
 }
 
