@@ -57,19 +57,19 @@
 
 #![warn(missing_docs)]
 
-pub mod checksum;
-pub mod cleanup;
+mod checksum;
+mod cleanup;
 pub mod cli;
 pub mod drives;
-pub mod error;
+mod error;
 pub mod guard;
 pub mod numfmt;
 pub mod pick;
 pub mod provenance;
 pub mod runs;
-pub mod sink;
-pub mod source;
-pub mod spec;
+mod sink;
+mod source;
+mod spec;
 pub mod table;
 pub mod tables;
 pub mod trajectory;

@@ -39,7 +39,7 @@
 //! assert!(rows.take_batch().is_none());
 //!
 //! // Any table's buffer, drained by a writer that knows only the trait:
-//! use chain_io::spec::RowBuffer;
+//! use chain_io::RowBuffer;
 //! rows.push(speeds::Row { t_us: 1.0, grain: 1 });
 //! let buffer: &mut dyn RowBuffer = &mut rows;
 //! assert_eq!((buffer.spec().name, buffer.len()), ("speeds", 1));
@@ -257,7 +257,7 @@ macro_rules! table_contract {
                 }
             }
 
-            impl $crate::spec::RowBuffer for Rows {
+            impl $crate::RowBuffer for Rows {
                 fn spec(&self) -> &'static $crate::TableSpec {
                     &SPEC
                 }

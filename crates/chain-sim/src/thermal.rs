@@ -165,7 +165,11 @@ mod tests {
             let r: Vec<usize> = (0..3).filter(|&r| r != j).collect();
             let c: Vec<usize> = (0..3).filter(|&c| c != i).collect();
             let minor = m[r[0]][c[0]] * m[r[1]][c[1]] - m[r[0]][c[1]] * m[r[1]][c[0]];
-            if (i + j).is_multiple_of(2) { minor } else { -minor }
+            if (i + j).is_multiple_of(2) {
+                minor
+            } else {
+                -minor
+            }
         };
         let draws = 40_000;
         let e = 1.5; // 2E/N = 1: E[u uᵀ] = K⁻¹
