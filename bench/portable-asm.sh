@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p chain-sim
 bin=target/release/chain-sim
-symbol='chain_sim::integrator::ensemble::block_portable'
+symbol='chain_sim::integrator::ensemble::exact::block_portable'
 asm=$(objdump -d --no-show-raw-insn -C "$bin" --disassemble="$symbol")
 count() { grep -cE "$1" <<<"$asm" || true; }
 case "$(uname -m)" in
