@@ -5,6 +5,8 @@ use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, Write};
 use std::path::Path;
 
+#[cfg(doc)]
+use super::open;
 use super::{LOCK, io_err, same_file};
 use crate::error::SimError;
 

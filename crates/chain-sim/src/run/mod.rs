@@ -20,6 +20,8 @@ use crate::checkpoint::Every;
 use crate::config::RunConfig;
 use crate::engine::kernel::KernelRequest;
 use crate::simulation::Simulation;
+#[cfg(doc)]
+use crate::simulation::SimulationOptions;
 
 /// Default energy-error level past which a run warns (or fails, `--strict`).
 pub const DEFAULT_ENERGY_TOLERANCE: f64 = 1e-5;

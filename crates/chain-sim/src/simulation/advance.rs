@@ -4,6 +4,8 @@
 //! part a [`Lot`]).
 
 use super::Simulation;
+#[cfg(doc)]
+use super::SimulationOptions;
 use super::checks::{CheckSchedule, Step, record_energies};
 use crate::error::SimError;
 use crate::integrator::ensemble::{self as lanes, Group, Shared};
