@@ -134,7 +134,7 @@ pub const MEMORY_PER_MEMBER_GRAIN: u64 = 8;
 pub const MEMORY_WRITER_PER_GRAIN: u64 = 112;
 /// … per value of a sample (N × K, at least 2¹⁸): the blocks of samples
 /// between the integrator and the writer thread, 6 in flight of x and v
-/// (`run.rs`: a channel of 4, one being filled, one being written) …
+/// (`sample_writer.rs`: a channel of 4, one being filled, one being written) …
 pub const MEMORY_BLOCKS_PER_VALUE: u64 = 96;
 /// … and per row of a Parquet row group (N × K rows, at least 2²⁰): the
 /// encoded pages held until the row group is flushed.
@@ -142,7 +142,7 @@ pub const MEMORY_ROW_GROUP_PER_ROW: u64 = 26;
 
 /// Bytes a simulation of `members` members of `grains` grains holds once
 /// built (what `chain-sim check` builds), `slots` members per step in its
-/// engine ([`Engine::slots`]).
+/// engine ([`crate::engine::EngineId::slots`]).
 pub fn build_memory(grains: u64, members: u64, slots: u64) -> u64 {
     MEMORY_BASE
         .saturating_add(grains.saturating_mul(MEMORY_PER_GRAIN))
