@@ -179,6 +179,7 @@ impl Chain {
                 keep(PI / omega);
             }
         }
+        let stiffness = linearised_stiffnesses(&physics, x0);
         for k in 0..=self.len() {
             let law = physics.law(k);
             if law.stiffness <= 0.0 {
@@ -187,12 +188,7 @@ impl Chain {
             let mu = physics.reduced_mass(k);
             let delta0 = physics.overlap_at(x0, k).max(0.0);
             if delta0 > 0.0 {
-                let stiff = chain_physics::statics::linearised_stiffness(
-                    law.exponent,
-                    law.stiffness,
-                    delta0,
-                );
-                keep(PI * (mu / stiff).sqrt());
+                keep(PI * (mu / stiffness[k]).sqrt());
             }
             if let Some(d) = physics.damping(k)
                 && d.gamma > 0.0
@@ -574,25 +570,8 @@ impl Chain {
             ));
         }
         let physics = self.elastic_physics().with_walls_at(self.loads.wall_x);
-        let n = self.len();
-        let slot = |x: &[f64], s: usize| match s {
-            0 => self.loads.wall_x[0],
-            s if s == n + 1 => self.loads.wall_x[1],
-            s => x[s - 1],
-        };
-        let overlap = |x: &[f64], k: usize| slot(x, k) - slot(x, k + 1);
         let x0 = &self.loads.x0;
-        let stiffness: Vec<f64> = (0..=n)
-            .map(|k| {
-                let law = physics.law(k);
-                let d = overlap(x0, k);
-                if d > 0.0 && law.stiffness > 0.0 {
-                    chain_physics::statics::linearised_stiffness(law.exponent, law.stiffness, d)
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let stiffness = linearised_stiffnesses(&physics, x0);
         let u = crate::thermal::displacements(
             &stiffness,
             spec.kinetic_energy_mg_mm2_per_us2,
@@ -600,7 +579,9 @@ impl Chain {
         )
         .map_err(|problem| err(field(), problem))?;
         let x: Vec<f64> = x0.iter().zip(&u).map(|(x, u)| x + u).collect();
-        if let Some(k) = (0..=n).find(|&k| stiffness[k] > 0.0 && overlap(&x, k) <= 0.0) {
+        if let Some(k) =
+            (0..=self.len()).find(|&k| stiffness[k] > 0.0 && physics.overlap_at(&x, k) <= 0.0)
+        {
             return Err(err(
                 field(),
                 format!(
@@ -660,6 +641,24 @@ impl Chain {
             })
             .collect()
     }
+}
+
+/// K_k = p k δ_k^{p−1} of every contact 0..=N linearised at the
+/// displacements `x` (the walls where `physics` has them): the stiffness
+/// of its small motions about a static state; 0 where the contact is open
+/// or has no stiffness.
+fn linearised_stiffnesses(physics: &chain_physics::Chain, x: &[f64]) -> Vec<f64> {
+    (0..=physics.len())
+        .map(|k| {
+            let law = physics.law(k);
+            let delta0 = physics.overlap_at(x, k);
+            if delta0 > 0.0 && law.stiffness > 0.0 {
+                chain_physics::statics::linearised_stiffness(law.exponent, law.stiffness, delta0)
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// `count` identical grain–grain contacts from contact `first` on, between
