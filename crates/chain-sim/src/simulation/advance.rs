@@ -104,6 +104,7 @@ impl Simulation {
         if !self.engine.is_finite() {
             return Err(self.not_finite(source));
         }
+        // The sample is taken after its kicks (the caller reads it now).
         self.kick_at_this_sample();
         Ok(())
     }
@@ -231,8 +232,8 @@ impl Simulation {
         if done < count {
             return Err(self.not_finite(source));
         }
-        if self.later_kicks.iter().any(|&(s, _, _)| s == self.sample) {
-            self.kick_at_this_sample();
+        // The last sample's rows were taken before its kicks: again.
+        if self.kick_at_this_sample() {
             let last = (count as usize - 1) * kn;
             self.all_xv(&mut x[last..], &mut v[last..]);
         }

@@ -17,8 +17,8 @@ impl Simulation {
 
     /// Gives every member the later kicks of this sample (the state is
     /// synchronised here), and adds the change of each one's total energy
-    /// to what its energy checks compare with.
-    pub(super) fn kick_at_this_sample(&mut self) {
+    /// to what its energy checks compare with; false when none acts here.
+    pub(super) fn kick_at_this_sample(&mut self) -> bool {
         let kicks: Vec<(usize, f64)> = self
             .later_kicks
             .iter()
@@ -26,7 +26,7 @@ impl Simulation {
             .map(|&(_, grain, dv)| (grain, dv))
             .collect();
         if kicks.is_empty() {
-            return;
+            return false;
         }
         let n = self.chain.len();
         let (mut x, mut v) = (vec![0.0; n], vec![0.0; n]);
@@ -47,6 +47,7 @@ impl Simulation {
             self.injected[slot] += a - b;
         }
         self.rebase_energy_checks();
+        true
     }
 
     /// The energy checks' reference and scale from E(0) and `injected`.
