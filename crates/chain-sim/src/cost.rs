@@ -44,10 +44,10 @@
 use arrow_schema::Schema;
 
 use crate::engine::kernel::Kernel;
-use crate::integrator::ensemble::{EnsembleState, layout, runs};
 /// Members per SIMD group of the lanes engine, and per half group
 /// (`crate::integrator::ensemble`).
 pub use crate::integrator::ensemble::{HALF, LANES};
+use crate::integrator::ensemble::{layout, runs_of_widths};
 
 /// The member slots the lanes engine advances per step for `members`
 /// members on `threads` kernel threads of `kernel`: the widths of the
@@ -72,17 +72,12 @@ fn widths(members: u64, threads: usize, kernel: Kernel) -> Vec<usize> {
 /// deals them. Their sum is [`lane_slots`]; a step's wall time on that
 /// many threads is the largest's.
 pub fn thread_slots(members: u64, threads: usize, kernel: Kernel) -> Vec<u64> {
-    let k = usize::try_from(members).unwrap_or(usize::MAX).max(1);
-    // One grain is enough: the layout is the members', not the chain's.
-    let chain = chain_physics::Chain::new(vec![1.0], vec![1.0, 1.0]);
-    let v0 = vec![vec![0.0]; k];
-    let mut state = EnsembleState::laid_out(&chain, &[0.0], &v0, widths(members, threads, kernel));
-    let (_, groups) = state.split(kernel, 1e-3);
+    let widths = widths(members, threads, kernel);
     let mut out = Vec::new();
-    let mut rest = &groups[..];
-    for n in runs(&groups, threads) {
+    let mut rest = &widths[..];
+    for n in runs_of_widths(&widths, threads) {
         let (mine, later) = rest.split_at(n);
-        out.push(mine.iter().map(|g| g.width() as u64).sum());
+        out.push(mine.iter().sum::<usize>() as u64);
         rest = later;
     }
     out

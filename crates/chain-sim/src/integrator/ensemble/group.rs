@@ -56,21 +56,28 @@ pub fn layout(members: usize, threads: usize, kernel: Kernel) -> Vec<usize> {
 /// as even in units of 4 lanes as whole groups allow (the runs
 /// [`layout`] made for that many threads), none empty.
 pub fn runs(groups: &[Group<'_>], threads: usize) -> Vec<usize> {
-    let threads = threads.clamp(1, groups.len().max(1));
-    let total: usize = groups.iter().map(|g| g.width / HALF).sum();
+    let widths: Vec<usize> = groups.iter().map(|g| g.width).collect();
+    runs_of_widths(&widths, threads)
+}
+
+/// [`runs`] for groups of these widths ([`LANES`] or [`HALF`] each), as
+/// [`layout`] gives them: what the cost model deals out without groups.
+pub fn runs_of_widths(widths: &[usize], threads: usize) -> Vec<usize> {
+    let threads = threads.clamp(1, widths.len().max(1));
+    let total: usize = widths.iter().map(|w| w / HALF).sum();
     let mut counts = Vec::new();
     let (mut done, mut units) = (0, 0);
     for t in 0..threads {
         let target = (total * (t + 1)).div_ceil(threads);
         let start = done;
         // At least one group each, and one left for each later thread.
-        while done < groups.len() - (threads - 1 - t) && (done == start || units < target) {
-            units += groups[done].width / HALF;
+        while done < widths.len() - (threads - 1 - t) && (done == start || units < target) {
+            units += widths[done] / HALF;
             done += 1;
         }
         counts.push(done - start);
     }
-    *counts.last_mut().expect("one thread at least") += groups.len() - done;
+    *counts.last_mut().expect("one thread at least") += widths.len() - done;
     counts
 }
 

@@ -76,7 +76,7 @@ mod rows;
 #[cfg(test)]
 mod tests;
 
-pub use group::{Group, HALF, Shared, layout, runs};
+pub use group::{Group, HALF, Shared, layout, runs, runs_of_widths};
 
 use chain_physics::hertz;
 
