@@ -40,7 +40,7 @@ use std::ops::Range;
 
 use chain_io::tables::transmission::{AtFrom, InterfaceFrom, Results, Row, Rows};
 use chain_io::{Frame, RunRecord};
-use chain_physics::{Chain, hertz};
+use chain_physics::Chain;
 use serde_json::json;
 
 use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember};
@@ -87,11 +87,7 @@ impl Default for Options {
 /// both walls at 0: the chain's own law of that contact.
 #[inline]
 fn contact_potential(chain: &Chain, x: &[f64], k: usize) -> f64 {
-    let delta = Chain::overlap(x, k);
-    match chain.laws() {
-        Some(laws) => laws[k].potential(delta),
-        None => hertz::potential(chain.prefactors()[k], delta),
-    }
+    chain.potential_of_contact(k, Chain::overlap(x, k))
 }
 
 /// Every grain's energy e_i into `e` (cleared first): its kinetic energy

@@ -345,15 +345,21 @@ impl Chain {
             .map(|k| {
                 let left = if k == 0 { wall_x[0] } else { x[k - 1] };
                 let right = if k == n { wall_x[1] } else { x[k] };
-                let delta = hertz::overlap(left, right);
-                // An all-Hertz chain's terms are the Hertz functions' (as
-                // with the walls at 0), every engine's the same bits.
-                match &self.laws {
-                    Some(laws) => laws[k].potential(delta),
-                    None => hertz::potential(self.a[k], delta),
-                }
+                self.potential_of_contact(k, hertz::overlap(left, right))
             })
             .sum()
+    }
+
+    /// V_k(δ): the potential of contact k (0..=N) at overlap δ by its own
+    /// law. An all-Hertz chain's terms are the Hertz functions' (as in
+    /// [`Chain::potential`] with the walls at 0), every engine's the same
+    /// bits.
+    #[inline]
+    pub fn potential_of_contact(&self, k: usize, delta: f64) -> f64 {
+        match &self.laws {
+            Some(laws) => laws[k].potential(delta),
+            None => hertz::potential(self.a[k], delta),
+        }
     }
 
     /// −Σ m_i g x_i: the potential of gravity, 0 at the touching positions.
