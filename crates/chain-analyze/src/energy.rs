@@ -54,7 +54,7 @@ pub struct EnergyMember {
     kick_samples: Vec<u64>,
     sample_every_us: f64,
     kicked: f64,
-    last_e: Option<f64>,
+    last_total: Option<f64>,
 }
 
 impl Energy {
@@ -99,7 +99,7 @@ impl EnergyMember {
                 .collect(),
             sample_every_us: ctx.sample_every_us,
             kicked: 0.0,
-            last_e: None,
+            last_total: None,
         }
     }
 
@@ -168,12 +168,12 @@ impl MemberState for EnergyMember {
             // The balanced total E + W_d − W_drive, which only a kick moves.
             let total = e + w - w_drive;
             let sample = (frame.t_us / self.sample_every_us).round() as u64;
-            if let Some(before) = self.last_e
+            if let Some(before) = self.last_total
                 && self.kick_samples.contains(&sample)
             {
                 self.kicked += total - before;
             }
-            self.last_e = Some(total);
+            self.last_total = Some(total);
         }
         let e0 = e0 + self.kicked;
         let scale = self.driven.map_or(e0.abs(), |d| e0.abs().max(d));
