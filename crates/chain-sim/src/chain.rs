@@ -180,7 +180,7 @@ impl Chain {
             }
         }
         let stiffness = linearised_stiffnesses(&physics, x0);
-        for k in 0..=self.len() {
+        for (k, &stiff) in stiffness.iter().enumerate() {
             let law = physics.law(k);
             if law.stiffness <= 0.0 {
                 continue;
@@ -188,7 +188,7 @@ impl Chain {
             let mu = physics.reduced_mass(k);
             let delta0 = physics.overlap_at(x0, k).max(0.0);
             if delta0 > 0.0 {
-                keep(PI * (mu / stiffness[k]).sqrt());
+                keep(PI * (mu / stiff).sqrt());
             }
             if let Some(d) = physics.damping(k)
                 && d.gamma > 0.0
