@@ -30,6 +30,19 @@
 //! series takes one term more. The force stays a function of δ alone.
 //! Every step commutes with scaling δ by a power of four (δₙ is the same,
 //! r₀ halves exactly), so the Hertz scaling symmetry holds bit for bit.
+//!
+//! Where every overlap a block can see lies in single precision's normal
+//! range, the split is not needed: r₀ = `vrsqrtps`(δ) rounded to single
+//! precision gives the same bits ([`estimate_in_float_range`]). δ and δₙ
+//! differ by a power of four, so they round to single precision alike,
+//! and `vrsqrtps` looks its result up by the mantissa and the lowest bit of
+//! the exponent, so it halves exactly when its input is multiplied by four
+//! (tested over every single-precision mantissa, both parities, at
+//! exponents from −124 to 124). That holds when the block's floor is at
+//! least [`FLOAT_RANGE_FLOOR`]: the closed overlaps are then above it, and
+//! the open ones are estimated at the floor instead (finite, their force
+//! +0 either way). It saves six of the estimate's eleven vector
+//! operations.
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
@@ -54,7 +67,15 @@ pub(crate) struct ForceConstants {
     exponent: __m256i,
     /// 511 in the exponent field: k = ⌊E/2⌋ − 511.
     bias: __m256i,
+    /// Whether every lane's floor is at least [`FLOAT_RANGE_FLOOR`], so
+    /// that [`estimate_in_float_range`] gives the estimate.
+    float_range: bool,
 }
+
+/// The smallest floor at which [`estimate_in_float_range`] is the
+/// estimate: 2⁻¹²⁴, so that every overlap estimated (at least the floor)
+/// is a normal single-precision number, and so is its root.
+pub(crate) const FLOAT_RANGE_FLOOR: f64 = 1.0 / (1u128 << 124) as f64;
 
 #[cfg(target_arch = "x86_64")]
 impl ForceConstants {
@@ -79,7 +100,14 @@ impl ForceConstants {
             half_exponent: _mm256_set1_epi64x(0x3FE0_0000_0000_0000),
             exponent: _mm256_set1_epi64x(0x3FF0_0000_0000_0000),
             bias: _mm256_set1_epi64x(0x1FF0_0000_0000_0000),
+            float_range: f.iter().all(|&v| v >= FLOAT_RANGE_FLOOR),
         }
+    }
+
+    /// Whether every lane's floor is at least [`FLOAT_RANGE_FLOOR`]: then
+    /// `start::<true>` gives the same forces with fewer operations.
+    pub(crate) fn float_range(&self) -> bool {
+        self.float_range
     }
 }
 
@@ -101,6 +129,16 @@ pub(crate) fn estimate(k: &ForceConstants, d: __m256d) -> __m256d {
     _mm256_castsi256_pd(_mm256_add_epi64(_mm256_castpd_si256(rn), shift))
 }
 
+/// r₀ ≈ 1/√δ as [`estimate`] gives it, for δ in single precision's normal
+/// range (from [`FLOAT_RANGE_FLOOR`] to 2¹²⁷): `vrsqrtps` of δ rounded to
+/// single precision, the same bits (the module doc).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(crate) fn estimate_in_float_range(d: __m256d) -> __m256d {
+    _mm256_cvtps_pd(_mm_rsqrt_ps(_mm256_cvtpd_ps(d)))
+}
+
 /// An overlap on its way to δ^{3/2}: masked, with its estimate r₀
 /// ([`start`]; [`finish`] completes it). The lanes sweep starts the next
 /// contacts before it finishes this one, so that the estimate's long
@@ -113,19 +151,24 @@ pub(crate) struct Started {
 }
 
 /// The first half of [`overlap_power`]: the overlaps `raw` above the
-/// floor, +0 for the others, and their estimates.
+/// floor, +0 for the others, and their estimates; `FLOAT`: by
+/// [`estimate_in_float_range`] (only where [`ForceConstants::float_range`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-pub(crate) fn start(k: &ForceConstants, raw: __m256d) -> Started {
+pub(crate) fn start<const FLOAT: bool>(k: &ForceConstants, raw: __m256d) -> Started {
+    debug_assert!(!FLOAT || k.float_range);
     let closed = _mm256_cmp_pd::<_CMP_GT_OQ>(raw, k.floor);
     // Open contacts go on as δ = +0: r₀ is finite, y = z = +0, and the
     // force z + (z e) p is +0 exactly (no subnormal on the way).
     let d = _mm256_and_pd(raw, closed);
-    Started {
-        d,
-        r0: estimate(k, d),
-    }
+    let r0 = if FLOAT {
+        // Open contacts are estimated at the floor: r₀ finite, the force +0.
+        estimate_in_float_range(_mm256_max_pd(raw, k.floor))
+    } else {
+        estimate(k, d)
+    };
+    Started { d, r0 }
 }
 
 /// The second half of [`overlap_power`]: δ^{3/2} from δ and r₀.
@@ -153,7 +196,11 @@ pub(crate) fn finish(k: &ForceConstants, Started { d, r0 }: Started) -> __m256d 
 #[target_feature(enable = "avx2,fma")]
 #[inline]
 pub(crate) fn overlap_power(k: &ForceConstants, raw: __m256d) -> __m256d {
-    finish(k, start(k, raw))
+    if k.float_range {
+        finish(k, start::<true>(k, raw))
+    } else {
+        finish(k, start::<false>(k, raw))
+    }
 }
 
 /// v + A s_prev − B s, the kick, as `fmadd` with the previous contact's
@@ -316,6 +363,85 @@ mod tests {
             for g in got {
                 assert_eq!(g.to_bits(), 0.0f64.to_bits(), "{got:?}");
             }
+        }
+    }
+
+    /// `overlap_power` on four overlaps with one floor for every lane.
+    fn d32_floor(raw: [f64; 4], floor: f64) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        // SAFETY: AVX2 and FMA present (the callers check); 4 doubles each.
+        unsafe {
+            let k = ForceConstants::new(&[floor; 4]);
+            let g = overlap_power(&k, _mm256_loadu_pd(raw.as_ptr()));
+            _mm256_storeu_pd(out.as_mut_ptr(), g);
+        }
+        out
+    }
+
+    /// The estimate without the exponent split gives the split's bits for
+    /// every single-precision mantissa (each of the 2²³ float mantissas
+    /// with both exponent parities, as doubles whose low bits vary too), at
+    /// exponents from −124 to 124: `vrsqrtps` halves exactly under ×4 on
+    /// this CPU, which the blocks at a floor of `FLOAT_RANGE_FLOOR` or more
+    /// rely on.
+    #[test]
+    fn the_float_range_estimate_has_the_split_estimates_bits() {
+        if !has_avx2_fma() {
+            return;
+        }
+        let k = unsafe { ForceConstants::new(&[0.0; 4]) };
+        let mut checked = 0u64;
+        for exponent in [-124, -123, -77, -20, -1, 0, 1, 2, 33, 90, 123, 124] {
+            let scale = 2f64.powi(exponent);
+            for m in (0..1u64 << 24).step_by(4) {
+                // Four doubles in [1, 4): float mantissa m (and its parity
+                // bit) in the top bits, different low bits.
+                let d: [f64; 4] = std::array::from_fn(|l| {
+                    let bits =
+                        (0x3FF0_0000_0000_0000u64 + (m << 28)) | (l as u64 * 0x0555_5555 + 1);
+                    f64::from_bits(bits) * scale
+                });
+                let mut split = [0.0; 4];
+                let mut float = [0.0; 4];
+                // SAFETY: AVX2 and FMA present (checked); 4 doubles each.
+                unsafe {
+                    let v = _mm256_loadu_pd(d.as_ptr());
+                    _mm256_storeu_pd(split.as_mut_ptr(), estimate(&k, v));
+                    _mm256_storeu_pd(float.as_mut_ptr(), estimate_in_float_range(v));
+                }
+                for l in 0..4 {
+                    assert_eq!(split[l].to_bits(), float[l].to_bits(), "δ = {:e}", d[l]);
+                }
+                checked += 4;
+            }
+        }
+        assert_eq!(checked, 12 << 24);
+    }
+
+    /// At a floor of `FLOAT_RANGE_FLOOR` (the estimate without the split)
+    /// the force is the split's bit for bit over 10⁶ overlaps log-spaced
+    /// from just above the floor to 1, and open contacts are +0.
+    #[test]
+    fn a_float_range_block_gives_the_same_forces() {
+        if !has_avx2_fma() {
+            return;
+        }
+        const COUNT: usize = 1_000_000;
+        let low = FLOAT_RANGE_FLOOR.log10() + 1e-9;
+        for i in 0..COUNT / 4 {
+            let d: [f64; 4] = std::array::from_fn(|l| {
+                let j = 4 * i + l;
+                10f64.powf(low * (1.0 - j as f64 / (COUNT - 1) as f64))
+            });
+            let fast = d32_floor(d, FLOAT_RANGE_FLOOR);
+            let split = d32_floor(d, 0.0);
+            for l in 0..4 {
+                assert_eq!(fast[l].to_bits(), split[l].to_bits(), "δ = {:e}", d[l]);
+            }
+        }
+        let open = d32_floor([0.0, -1.0, FLOAT_RANGE_FLOOR, f64::NAN], FLOAT_RANGE_FLOOR);
+        for g in open {
+            assert_eq!(g.to_bits(), 0.0f64.to_bits(), "{open:?}");
         }
     }
 }

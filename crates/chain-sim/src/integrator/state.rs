@@ -27,10 +27,13 @@
 //! without a floor its overlaps, forces and velocities sink into subnormal
 //! numbers, and every arithmetic operation on a subnormal costs a
 //! microcode assist of ~100 cycles: a few per step triple the cost of the
-//! whole chain. The floor is a power of two, 2⁻⁴⁰⁰ ≈ 4e-121 times the
+//! whole chain. The floor is a power of two, 2⁻⁹⁰ ≈ 8e-28 times the
 //! largest two-body overlap of the initial kick (so it scales exactly with
-//! the Hertz scaling symmetry), and forces it drops are ~1e-180 of the
-//! wave's: no physical effect.
+//! the Hertz scaling symmetry), and forces it drops are below 2⁻¹³⁵ ≈
+//! 2e-41 of the wave's: no physical effect. For kicks whose overlap is
+//! above 2⁻³⁴ mm (any kick above ~10⁻¹⁴ mm/µs on steel) the floor is then
+//! in single precision's range, where the AVX2 kernels' estimate needs no
+//! exponent split (`integrator::avx2`).
 
 use chain_io::EnergyRecord;
 use chain_physics::{Chain, hertz};
@@ -220,7 +223,10 @@ impl ChainState {
     }
 }
 
-/// 2⁻⁴⁰⁰ times the largest two-body overlap any contact reaches at the
+/// The floor's distance below the largest overlap, in powers of two.
+const FLOOR_BELOW_LARGEST_OVERLAP: f64 = 90.0;
+
+/// 2⁻⁹⁰ times the largest two-body overlap any contact reaches at the
 /// largest initial speed, rounded down to a power of two; 0 when nothing
 /// moves.
 pub(crate) fn overlap_floor(chain: &Chain, v0: &[f64]) -> f64 {
@@ -233,7 +239,7 @@ pub(crate) fn overlap_floor(chain: &Chain, v0: &[f64]) -> f64 {
         largest = largest.max(hertz::max_overlap(chain.reduced_mass(k), ak, v));
     }
     if largest > 0.0 && largest.is_finite() {
-        (largest.log2().floor() - 400.0).exp2()
+        (largest.log2().floor() - FLOOR_BELOW_LARGEST_OVERLAP).exp2()
     } else {
         0.0
     }

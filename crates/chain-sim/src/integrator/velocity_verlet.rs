@@ -595,6 +595,29 @@ fn shift_in(
 #[target_feature(enable = "avx2,fma")]
 #[inline]
 unsafe fn powers_avx2(x: &[f64], f: &mut [f64], constants: &avx2::ForceConstants, lanes: usize) {
+    // SAFETY: as this function's.
+    unsafe {
+        if constants.float_range() {
+            powers_avx2_by::<true>(x, f, constants, lanes)
+        } else {
+            powers_avx2_by::<false>(x, f, constants, lanes)
+        }
+    }
+}
+
+/// [`powers_avx2`] with the estimate `FLOAT` picks (`avx2::start`).
+///
+/// # Safety
+/// As [`powers_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn powers_avx2_by<const FLOAT: bool>(
+    x: &[f64],
+    f: &mut [f64],
+    constants: &avx2::ForceConstants,
+    lanes: usize,
+) {
     use std::arch::x86_64::*;
     debug_assert!(x.len() >= lanes + 4 && f.len() >= lanes);
     let (x, f) = (x.as_ptr(), f.as_mut_ptr());
@@ -604,7 +627,7 @@ unsafe fn powers_avx2(x: &[f64], f: &mut [f64], constants: &avx2::ForceConstants
         for o in (0..lanes).step_by(4) {
             let xn = _mm256_loadu_pd(x.add(o + 4));
             let d = _mm256_sub_pd(xo, shift_in(xo, xn));
-            let s = avx2::finish(constants, avx2::start(constants, d));
+            let s = avx2::finish(constants, avx2::start::<FLOAT>(constants, d));
             _mm256_storeu_pd(f.add(o), s);
             xo = xn;
         }

@@ -27,7 +27,6 @@ pub(super) unsafe fn block_fast_avx2<const V: usize>(b: &mut GroupBlock<'_>, ste
     let constants: [avx2::ForceConstants; V] = std::array::from_fn(|j| unsafe {
         avx2::ForceConstants::new(b.floor.0[4 * j..4 * j + 4].try_into().unwrap())
     });
-    let dt = b.dt;
     let kicks = b.kicks;
     let (half, full) = (
         (&kicks.half_a[..], &kicks.half_b[..]),
@@ -36,21 +35,30 @@ pub(super) unsafe fn block_fast_avx2<const V: usize>(b: &mut GroupBlock<'_>, ste
     // SAFETY (all): AVX2 and FMA are present and the slices hold N + 2
     // lanes.
     unsafe {
-        match b.gravity {
-            Some((g_full, g_half)) => {
-                sweep_avx2::<V, true, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
-                for _ in 1..steps {
-                    sweep_avx2::<V, true, true>(b, &constants, full, g_full, dt, &mut imp);
-                }
-                sweep_avx2::<V, false, true>(b, &constants, half, g_half, 0.5 * dt, &mut imp);
+        let float = constants.iter().all(|c| c.float_range());
+        match (b.gravity, float) {
+            (Some(g), true) => {
+                steps_avx2::<V, true, true>(b, &constants, (half, full), g, steps, &mut imp)
             }
-            None => {
-                sweep_avx2::<V, true, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
-                for _ in 1..steps {
-                    sweep_avx2::<V, true, false>(b, &constants, full, &[], dt, &mut imp);
-                }
-                sweep_avx2::<V, false, false>(b, &constants, half, &[], 0.5 * dt, &mut imp);
+            (Some(g), false) => {
+                steps_avx2::<V, true, false>(b, &constants, (half, full), g, steps, &mut imp)
             }
+            (None, true) => steps_avx2::<V, false, true>(
+                b,
+                &constants,
+                (half, full),
+                (&[], &[]),
+                steps,
+                &mut imp,
+            ),
+            (None, false) => steps_avx2::<V, false, false>(
+                b,
+                &constants,
+                (half, full),
+                (&[], &[]),
+                steps,
+                &mut imp,
+            ),
         }
         let mut left = [0.0; LANES];
         let mut right = [0.0; LANES];
@@ -65,6 +73,34 @@ pub(super) unsafe fn block_fast_avx2<const V: usize>(b: &mut GroupBlock<'_>, ste
     }
 }
 
+/// `steps` steps of velocity Verlet: a half kick and drift, whole kicks and
+/// drifts, a last half kick (the kicks' factors `(half, full)`, gravity's
+/// increments `(full, half)` with `GRAVITY`, the estimate `FLOAT` picks).
+///
+/// # Safety
+/// As [`sweep_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::type_complexity)] // the factors as the kicks hold them
+unsafe fn steps_avx2<const V: usize, const GRAVITY: bool, const FLOAT: bool>(
+    b: &mut GroupBlock<'_>,
+    constants: &[avx2::ForceConstants; V],
+    (half, full): ((&[f64], &[f64]), (&[f64], &[f64])),
+    (g_full, g_half): (&[f64], &[f64]),
+    steps: u64,
+    imp: &mut [[std::arch::x86_64::__m256d; V]; 2],
+) {
+    let dt = b.dt;
+    // SAFETY: as this function's.
+    unsafe {
+        sweep_avx2::<V, true, GRAVITY, FLOAT>(b, constants, half, g_half, 0.5 * dt, imp);
+        for _ in 1..steps {
+            sweep_avx2::<V, true, GRAVITY, FLOAT>(b, constants, full, g_full, dt, imp);
+        }
+        sweep_avx2::<V, false, GRAVITY, FLOAT>(b, constants, half, g_half, 0.5 * dt, imp);
+    }
+}
+
 /// One AVX2 sweep over the contacts and grains of a group, as
 /// `sweep_avx512`, each slot's first 4·`V` lanes as `V` vectors of 4
 /// (`imp`: left then right wall, each per vector).
@@ -76,7 +112,7 @@ pub(super) unsafe fn block_fast_avx2<const V: usize>(b: &mut GroupBlock<'_>, ste
 #[allow(clippy::needless_range_loop)] // j indexes several vectors alike
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn sweep_avx2<const V: usize, const DRIFT: bool, const GRAVITY: bool>(
+unsafe fn sweep_avx2<const V: usize, const DRIFT: bool, const GRAVITY: bool, const FLOAT: bool>(
     b: &mut GroupBlock<'_>,
     constants: &[avx2::ForceConstants; V],
     (a, bk): (&[f64], &[f64]),
@@ -105,9 +141,9 @@ unsafe fn sweep_avx2<const V: usize, const DRIFT: bool, const GRAVITY: bool>(
         };
         let start = |left: Vs<V>, right: Vs<V>| {
             let d = _mm256_sub_pd(left[0], right[0]);
-            let mut out = [avx2::start(&constants[0], d); V];
+            let mut out = [avx2::start::<FLOAT>(&constants[0], d); V];
             for j in 1..V {
-                out[j] = avx2::start(&constants[j], _mm256_sub_pd(left[j], right[j]));
+                out[j] = avx2::start::<FLOAT>(&constants[j], _mm256_sub_pd(left[j], right[j]));
             }
             out
         };
