@@ -8,14 +8,14 @@
 
 use std::time::Instant;
 
-use chain_analyze::analysis::{Analysis, Context, RangeSpec, run_to_table};
-use chain_analyze::contacts::Contacts;
-use chain_analyze::energy::Energy;
-use chain_analyze::fluctuation::Fluctuation;
-use chain_analyze::impulse::Impulse;
-use chain_analyze::summary::{SummaryOptions, summarize};
-use chain_analyze::velocities::{Scale, Velocities};
-use chain_analyze::vmax::Vmax;
+use chain_analyze::Contacts;
+use chain_analyze::Energy;
+use chain_analyze::Fluctuation;
+use chain_analyze::Impulse;
+use chain_analyze::Vmax;
+use chain_analyze::{Analysis, Context, RangeSpec, run_to_table};
+use chain_analyze::{Scale, Velocities};
+use chain_analyze::{SummaryOptions, summarize};
 use chain_io::{EnergyRecord, OutputTarget, RunRecord, TrajectoryReader, TrajectoryWriter};
 
 const N: usize = 38;

@@ -25,7 +25,9 @@ pub const BATCH_ROWS: usize = 1 << 16;
 /// Which trajectory columns an analysis reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Needs {
+    /// The positions (`x_mm`); without them the reader skips that column.
     pub x: bool,
+    /// The velocities (`v_mm_per_us`).
     pub v: bool,
 }
 
@@ -68,8 +70,11 @@ pub trait MemberState: Sized {
     /// `ke-density`'s time and grain).
     const ENDS_SAMPLES: bool = false;
 
+    /// The analysis' name on the command line, as [`Analysis::name`].
     fn name(&self) -> &'static str;
+    /// The columns it reads, as [`Analysis::needs`].
     fn needs(&self) -> Needs;
+    /// Its parameters as resolved, for the provenance record.
     fn parameters(&self) -> serde_json::Value;
     /// The state of `member` in slot `slot`, from this prototype (which
     /// holds the options) and what the run record says of the member
@@ -248,6 +253,7 @@ impl<S: MemberState> Analysis for PerMember<S> {
 /// for an ensemble: `chain.run.ensemble.per_member`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MemberInfo {
+    /// The member's number as the simulator gave it (0 for a single run).
     pub member: u32,
     /// The member's simulated E(0) if recorded (> 0), else `None`: then its
     /// first sample's K + V is its reference energy.
@@ -267,16 +273,20 @@ pub struct MemberInfo {
 pub struct Context {
     /// The input's name for messages (`-` for stdin).
     pub input: String,
+    /// The chain of the run record: masses, contact laws, walls, drives.
     pub chain: Chain,
     /// The first member's E(0) if recorded (> 0), else `None` (see
     /// [`MemberInfo::recorded_energy`]).
     pub recorded_energy: Option<f64>,
     /// Energy of the initial kicks, Σ m_g v_g²/2 (0 if there are none).
     pub kick_energy: f64,
-    /// First and last sample time of the run, µs.
+    /// First sample time of the run, µs (0 by the contract).
     pub t_first_us: f64,
+    /// Last sample time of the run, µs.
     pub t_last_us: f64,
+    /// The interval between samples, µs (0 when the record has none).
     pub sample_every_us: f64,
+    /// Samples in the file, per member.
     pub samples: u64,
     /// The members of the file, in file order (their slots).
     pub members: Vec<MemberInfo>,
@@ -465,7 +475,9 @@ pub enum RangeSpec {
     LastFraction(f64),
     /// Inclusive bounds; a missing one is the run's own end.
     Between {
+        /// The first time, µs (`--from-us`).
         from_us: Option<f64>,
+        /// The last time, µs (`--to-us`).
         to_us: Option<f64>,
     },
 }
@@ -473,7 +485,9 @@ pub enum RangeSpec {
 /// A resolved, non-empty, inclusive time range inside the run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TimeRange {
+    /// The first time inside, µs.
     pub from_us: f64,
+    /// The last time inside, µs.
     pub to_us: f64,
 }
 

@@ -60,6 +60,7 @@ pub struct ContactsMember {
 }
 
 impl Contacts {
+    /// Contact counts and overlaps of `ctx`'s chain over `range`.
     pub fn new(ctx: &Context, range: TimeRange) -> Contacts {
         PerMember::from_proto(ContactsMember::new(ctx, range), Some(ctx))
     }

@@ -44,11 +44,15 @@ use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember, RefEne
 use crate::energy::info;
 use crate::error::{Error, Result};
 
-/// Default options.
+/// The default share of [t₀, t_end] the ratio is fitted over: the last half.
 pub const FIT_FRACTION: f64 = 0.5;
+/// The default late part of the run, where time and ensemble averages meet.
 pub const LATE_FRACTION: f64 = 0.2;
+/// The default smallest R² of a line that "grows linearly".
 pub const MIN_R2: f64 = 0.9;
+/// The default largest |z| of a grain for the verdict `ergodic`.
 pub const MAX_Z: f64 = 3.5;
+/// The default number of instants of the ensemble average.
 pub const SNAPSHOTS: u32 = 10;
 
 /// Which energy of a grain the metric averages.
@@ -91,12 +95,19 @@ pub fn grain_energies(chain: &Chain, x: &[f64], v: &[f64], out: &mut [f64]) {
 /// The options of the analysis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
+    /// The start of the time averages t₀, µs.
     pub from_us: f64,
+    /// Fit Ω(t₀)/Ω(t) over the last this share of [t₀, t_end].
     pub fit_fraction: f64,
+    /// Compare time and ensemble averages over the last this share of the run.
     pub late_fraction: f64,
+    /// The smallest R² of the line for "grows linearly".
     pub min_r2: f64,
+    /// The largest |time average − ensemble average|, in standard errors.
     pub max_z: f64,
+    /// Instants of the ensemble average, spread evenly over the late part.
     pub snapshots: u32,
+    /// The grain energy averaged.
     pub energy: GrainEnergy,
 }
 
@@ -190,6 +201,7 @@ pub struct ErgodicityMember {
 }
 
 impl Ergodicity {
+    /// The metric of `ctx`'s chain with `opts`, checked against the run.
     pub fn new(ctx: &Context, opts: Options) -> Result<Ergodicity> {
         for (name, f) in [
             ("--fit-fraction", opts.fit_fraction),

@@ -9,14 +9,26 @@ pub enum Error {
     Io(#[from] chain_io::Error),
     /// An option that does not fit the input `path` (time range, grain, …).
     #[error("{path}: {problem}")]
-    Input { path: String, problem: String },
+    Input {
+        /// The input's name (`-` for stdin).
+        path: String,
+        /// What is wrong and what was expected.
+        problem: String,
+    },
     /// An option that is wrong whatever the input.
     #[error("option {option}: {problem}")]
-    Option { option: String, problem: String },
+    Option {
+        /// The option's flag (`--bins`).
+        option: String,
+        /// What is wrong and what was expected.
+        problem: String,
+    },
     /// Writing a JSON output (`path` is `-` for stdout).
     #[error("{path}: {source}")]
     Write {
+        /// The output's name (`-` for stdout).
         path: String,
+        /// The failed write.
         #[source]
         source: std::io::Error,
     },

@@ -30,10 +30,15 @@ use crate::error::{Error, Result};
 /// out as the JSON text the metadata stores), so that analyses of
 /// different kinds can sit in one list.
 pub trait AnyAnalysis {
+    /// [`Analysis::name`]: the name its stage record carries.
     fn name(&self) -> &'static str;
+    /// [`Analysis::needs`]: the columns it is lent.
     fn needs(&self) -> Needs;
+    /// [`Analysis::parameters`]: its resolved parameters, for provenance.
     fn parameters(&self) -> serde_json::Value;
+    /// [`Analysis::push`]: one sample of the chain.
     fn push(&mut self, frame: &Frame<'_>) -> Result<()>;
+    /// [`Analysis::rows`]: its output rows so far, drained by the fan-out.
     fn rows(&mut self) -> &mut dyn RowBuffer;
     /// [`Analysis::finish`], its results as stored under
     /// [`ANALYSIS_RESULT_KEY`].

@@ -57,6 +57,8 @@ pub struct FluctuationMember {
 pub const LATE_FRACTION: f64 = 0.5;
 
 impl Fluctuation {
+    /// σ_K over windows of `tau_us` µs and κ of `ctx`'s chain, the late
+    /// part the last [`LATE_FRACTION`] of the run.
     pub fn new(ctx: &Context, tau_us: f64) -> Result<Fluctuation> {
         Ok(PerMember::from_proto(
             FluctuationMember::new(ctx, tau_us)?,

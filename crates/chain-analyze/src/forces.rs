@@ -9,7 +9,7 @@
 //! step, so a row is the force the integrator applied there.
 //!
 //! ```
-//! use chain_analyze::forces::contact_force;
+//! use chain_analyze::contact_force;
 //! use chain_physics::Chain;
 //! // One grain pressed 0.01 mm into the right wall (a = 2): F = (5/2)·2·δ^{3/2}.
 //! let chain = Chain::new(vec![1.0], vec![2.0, 2.0]);
@@ -30,9 +30,13 @@ use crate::error::{Error, Result};
 /// One contact's state at one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactForce {
+    /// δ, mm (negative when the contact is open).
     pub overlap_mm: f64,
+    /// The contact law's force k δ^p at the closed overlap, mg mm/µs².
     pub elastic_force_mg_mm_per_us2: f64,
+    /// The damping's share: the whole force less the elastic, mg mm/µs².
     pub damping_force_mg_mm_per_us2: f64,
+    /// The whole compressive force, as the integrator applies it, mg mm/µs².
     pub force_mg_mm_per_us2: f64,
 }
 

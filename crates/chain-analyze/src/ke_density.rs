@@ -38,6 +38,8 @@ pub struct KeDensityMember {
 }
 
 impl KeDensity {
+    /// Each grain's kinetic energy over `normalize`'s energy, at every
+    /// `stride`-th sample.
     pub fn new(ctx: &Context, normalize: Normalize, stride: u64) -> Result<KeDensity> {
         if stride == 0 {
             return Err(Error::option("--stride", "0: expected 1 or more"));

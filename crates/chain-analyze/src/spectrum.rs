@@ -124,6 +124,8 @@ pub struct SpectrumMember {
 }
 
 impl Spectrum {
+    /// The DCT-II of v² of `grain` (1-based) over `range`, components
+    /// below `cut_hz` removed.
     pub fn new(ctx: &Context, grain: u32, range: TimeRange, cut_hz: f64) -> Result<Spectrum> {
         if grain == 0 || grain as usize > ctx.chain.len() {
             return Err(Error::input(

@@ -19,6 +19,7 @@ use crate::impulse::ImpulseMember;
 /// Options of the summary.
 #[derive(Debug, Clone, Copy)]
 pub struct SummaryOptions {
+    /// The window of σ_K, µs (`fluctuation --tau-us`).
     pub tau_us: f64,
     /// Range of the contact and force statistics.
     pub range: RangeSpec,
@@ -61,6 +62,7 @@ struct Scratch {
 }
 
 impl Summary {
+    /// The summary's analyses of `ctx`'s chain, as `opts` sets them.
     pub fn new(ctx: &Context, opts: &SummaryOptions) -> Result<Summary> {
         let range = opts.range.resolve(ctx)?;
         let proto = SummaryMember {
@@ -159,13 +161,16 @@ pub struct SummaryResults {
 /// What `chain-analyze summary` prints: results first, provenance last.
 #[derive(Debug, Clone, Serialize)]
 pub struct SummaryReport {
+    /// The trajectory's name as given (`-` for stdin).
     pub input: String,
     /// One member's results, or an ensemble's (the mean in the same
     /// fields, `members`, `per_member`, `across_members`, `pooled`).
     #[serde(flatten)]
     pub results: AnyResults<SummaryResults, SummaryPooled>,
+    /// The simulator's run record, carried from the input.
     #[serde(rename = "chain.run")]
     pub run: RunRecord,
+    /// The input's stages with this one appended.
     #[serde(rename = "chain.stages")]
     pub stages: Vec<StageRecord>,
 }

@@ -80,6 +80,9 @@ impl Member {
     }
 }
 
+/// The velocity histogram: every grain's (scaled) velocity at every
+/// sample of the range, binned once the range is over; the members pooled
+/// into one histogram unless [`Velocities::per_member`].
 pub struct Velocities {
     input: String,
     chain: Chain,
@@ -99,6 +102,8 @@ pub struct Velocities {
 }
 
 impl Velocities {
+    /// `bins` bins of `scale`d velocities over `range`, spanning ±`v_max`
+    /// (default: the largest |u| in the range).
     pub fn new(
         ctx: &Context,
         range: TimeRange,

@@ -65,7 +65,7 @@ pub const MARGIN: u32 = 10;
 /// (A/m)^{2/5} v_m^{1/5}, which depends on the chain only through A/m.
 ///
 /// ```
-/// use chain_analyze::waves::nesterenko_speed;
+/// use chain_analyze::nesterenko_speed;
 /// use chain_physics::{elastic, hertz};
 ///
 /// // Stainless steel, R = 6 mm: c² = 2E/(πρ(1 − ν²)).
@@ -123,8 +123,12 @@ pub fn leading_peak(v: &[f64], threshold: f64) -> Option<(u32, f64, f64)> {
 /// The options of `waves`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
+    /// A peak leads only if its velocity is at least this share of the
+    /// sample's largest.
     pub threshold: f64,
+    /// The trailing window of the speed column, µs.
     pub window_us: f64,
+    /// Grains left out of the first-pass fit at each end.
     pub margin: u32,
 }
 

@@ -5,16 +5,16 @@ mod common;
 
 use std::path::Path;
 
-use chain_analyze::analysis::{Analysis, Context, RangeSpec, run_to_table};
-use chain_analyze::contacts::Contacts;
-use chain_analyze::energy::Energy;
-use chain_analyze::fluctuation::Fluctuation;
-use chain_analyze::impulse::Impulse;
-use chain_analyze::ke_density::{KeDensity, Normalize};
-use chain_analyze::spectrum::{self, Spectrum};
-use chain_analyze::summary::{SummaryOptions, summarize};
-use chain_analyze::velocities::{Scale, Velocities};
-use chain_analyze::vmax::Vmax;
+use chain_analyze::Contacts;
+use chain_analyze::Energy;
+use chain_analyze::Fluctuation;
+use chain_analyze::Impulse;
+use chain_analyze::Vmax;
+use chain_analyze::{Analysis, Context, RangeSpec, run_to_table};
+use chain_analyze::{KeDensity, Normalize};
+use chain_analyze::{Scale, Velocities};
+use chain_analyze::{Spectrum, dct2};
+use chain_analyze::{SummaryOptions, summarize};
 use chain_io::tables::{
     contacts, energy, fluctuation, impulse, ke_density, spectrum as dct, velocities, vmax,
 };
@@ -393,7 +393,7 @@ fn dct_of_a_pure_cosine_peaks_at_its_frequency() {
 #[test]
 fn dct_matches_the_naive_sum() {
     let s: Vec<f64> = (0..37).map(|i| ((i * i) % 11) as f64 - 3.0).collect();
-    let x = spectrum::dct2(&s);
+    let x = dct2(&s);
     let l = s.len() as f64;
     for (k, xk) in x.iter().enumerate() {
         let naive: f64 = s

@@ -10,21 +10,21 @@ mod common;
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use chain_analyze::analysis::{Analysis, Context, RangeSpec, run_in_memory};
-use chain_analyze::contacts::Contacts;
-use chain_analyze::energy::Energy;
-use chain_analyze::ergodicity::{self, Ergodicity};
-use chain_analyze::fluctuation::Fluctuation;
-use chain_analyze::impulse::Impulse;
-use chain_analyze::ke_density::{KeDensity, Normalize};
-use chain_analyze::lyapunov::Lyapunov;
-use chain_analyze::spectrum::Spectrum;
-use chain_analyze::summary::{SummaryOptions, summarize};
-use chain_analyze::transmission::{self, Transmission};
-use chain_analyze::velocities::{Scale, Velocities};
-use chain_analyze::vmax::Vmax;
-use chain_analyze::walls::Walls;
-use chain_analyze::waves::{self, Waves};
+use chain_analyze::Contacts;
+use chain_analyze::Energy;
+use chain_analyze::Fluctuation;
+use chain_analyze::Impulse;
+use chain_analyze::Lyapunov;
+use chain_analyze::Spectrum;
+use chain_analyze::Vmax;
+use chain_analyze::Walls;
+use chain_analyze::{Analysis, Context, RangeSpec, run_in_memory};
+use chain_analyze::{Ergodicity, ErgodicityOptions};
+use chain_analyze::{KeDensity, Normalize};
+use chain_analyze::{Scale, Velocities};
+use chain_analyze::{SummaryOptions, summarize};
+use chain_analyze::{Transmission, TransmissionOptions};
+use chain_analyze::{Waves, WavesOptions, radii};
 use chain_io::{Frame, RunRecord, TrajectoryReader, tables};
 use chain_testkit::repo_root;
 use chain_testkit::synthetic::{Sample, kick, run};
@@ -168,17 +168,17 @@ fn chain() -> (RunRecord, Vec<Sample>) {
 
 /// `waves` on [`chain`] (three grains: no margin), the radii from its record.
 fn new_waves(ctx: &Context) -> Waves {
-    let opts = waves::Options {
+    let opts = WavesOptions {
         margin: 0,
         ..Default::default()
     };
-    Waves::new(ctx, &waves::radii(&chain().0), opts).unwrap()
+    Waves::new(ctx, &radii(&chain().0), opts).unwrap()
 }
 
 /// `transmission` on [`chain`] (masses 1, 2, 1: two changes, so the
 /// interface is named).
 fn new_transmission(ctx: &Context) -> Transmission {
-    let opts = transmission::Options {
+    let opts = TransmissionOptions {
         interface: Some(1),
         ..Default::default()
     };
@@ -239,7 +239,7 @@ fn every_result_field_written_is_documented() {
         ("contacts", result_keys(|c| Contacts::new(c, whole(c)))),
         (
             "forces",
-            result_keys(|c| chain_analyze::forces::Forces::new(c, whole(c), vec![0, 3]).unwrap()),
+            result_keys(|c| chain_analyze::Forces::new(c, whole(c), vec![0, 3]).unwrap()),
         ),
         ("impulse", result_keys(|c| Impulse::new(c, whole(c)))),
         (
@@ -252,7 +252,7 @@ fn every_result_field_written_is_documented() {
         ),
         (
             "ergodicity",
-            result_keys(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
+            result_keys(|c| Ergodicity::new(c, ErgodicityOptions::default()).unwrap()),
         ),
         ("waves", result_keys(new_waves)),
         ("lyapunov", keys(&ensemble_result(new_lyapunov))),
@@ -363,7 +363,7 @@ fn ensemble_results_are_documented() {
         ),
         (
             "ergodicity",
-            ensemble_result(|c| Ergodicity::new(c, ergodicity::Options::default()).unwrap()),
+            ensemble_result(|c| Ergodicity::new(c, ErgodicityOptions::default()).unwrap()),
         ),
         ("waves", ensemble_result(new_waves)),
         ("transmission", ensemble_result(new_transmission)),
@@ -486,7 +486,7 @@ fn the_columns_each_analysis_needs_are_documented() {
             ("contacts", Analysis::needs(&Contacts::new(ctx, whole))),
             (
                 "forces",
-                Analysis::needs(&chain_analyze::forces::Forces::new(ctx, whole, vec![0]).unwrap()),
+                Analysis::needs(&chain_analyze::Forces::new(ctx, whole, vec![0]).unwrap()),
             ),
             ("impulse", Analysis::needs(&Impulse::new(ctx, whole))),
             (
@@ -496,7 +496,7 @@ fn the_columns_each_analysis_needs_are_documented() {
             ("walls", Analysis::needs(&Walls::new(ctx, None))),
             (
                 "ergodicity",
-                Analysis::needs(&Ergodicity::new(ctx, ergodicity::Options::default()).unwrap()),
+                Analysis::needs(&Ergodicity::new(ctx, ErgodicityOptions::default()).unwrap()),
             ),
             ("waves", Analysis::needs(&new_waves(ctx))),
             // An ensemble's analysis: its own context.

@@ -3,8 +3,8 @@
 
 mod common;
 
-use chain_analyze::analysis::{Context, run_in_memory};
-use chain_analyze::ergodicity::{Ergodicity, Options, grain_energies};
+use chain_analyze::{Context, run_in_memory};
+use chain_analyze::{Ergodicity, ErgodicityOptions as Options, grain_energies};
 use chain_io::{Frame, TrajectoryReader, tables};
 use chain_testkit::synthetic::run;
 use chain_testkit::{Tool, WorkDir};

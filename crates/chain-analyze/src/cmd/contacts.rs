@@ -1,6 +1,6 @@
+use chain_analyze::Contacts;
 use chain_analyze::Context;
 use chain_analyze::Result;
-use chain_analyze::contacts::Contacts;
 use chain_io::TrajectoryReader;
 use chain_io::tables::contacts::SPEC;
 

@@ -1,6 +1,6 @@
 use chain_analyze::Context;
+use chain_analyze::Energy;
 use chain_analyze::Result;
-use chain_analyze::energy::Energy;
 use chain_io::TrajectoryReader;
 use chain_io::tables::energy::SPEC;
 

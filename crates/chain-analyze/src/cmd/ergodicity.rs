@@ -1,6 +1,7 @@
 use chain_analyze::Context;
 use chain_analyze::Result;
-use chain_analyze::ergodicity::{self, Ergodicity, Options};
+use chain_analyze::defaults::ergodicity;
+use chain_analyze::{Ergodicity, ErgodicityOptions as Options, GrainEnergy};
 use chain_io::TrajectoryReader;
 use chain_io::tables::ergodicity::SPEC;
 
@@ -92,8 +93,8 @@ impl super::Single for Args {
             max_z: self.max_z,
             snapshots: self.snapshots,
             energy: match self.energy {
-                Energy::Total => ergodicity::GrainEnergy::Total,
-                Energy::Kinetic => ergodicity::GrainEnergy::Kinetic,
+                Energy::Total => GrainEnergy::Total,
+                Energy::Kinetic => GrainEnergy::Kinetic,
             },
         };
         Ergodicity::new(ctx, opts)

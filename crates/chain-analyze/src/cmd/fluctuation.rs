@@ -1,6 +1,6 @@
 use chain_analyze::Context;
+use chain_analyze::Fluctuation;
 use chain_analyze::Result;
-use chain_analyze::fluctuation::Fluctuation;
 use chain_io::TrajectoryReader;
 use chain_io::tables::fluctuation::SPEC;
 
@@ -42,7 +42,7 @@ pub struct Args {
     /// of the run.
     #[arg(
         long,
-        default_value_t = chain_analyze::fluctuation::LATE_FRACTION,
+        default_value_t = chain_analyze::defaults::fluctuation::LATE_FRACTION,
         value_name = "F",
         allow_negative_numbers = true
     )]

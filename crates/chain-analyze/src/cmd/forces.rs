@@ -1,7 +1,7 @@
 use chain_analyze::Context;
 use chain_analyze::Result;
-use chain_analyze::forces::{Forces, parse_contacts};
 use chain_analyze::{Error, RangeSpec};
+use chain_analyze::{Forces, parse_contacts};
 use chain_io::TrajectoryReader;
 use chain_io::tables::forces::SPEC;
 

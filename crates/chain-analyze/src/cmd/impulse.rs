@@ -1,6 +1,6 @@
 use chain_analyze::Context;
+use chain_analyze::Impulse;
 use chain_analyze::Result;
-use chain_analyze::impulse::Impulse;
 use chain_io::TrajectoryReader;
 use chain_io::tables::impulse::SPEC;
 

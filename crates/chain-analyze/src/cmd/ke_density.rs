@@ -1,6 +1,6 @@
 use chain_analyze::Context;
 use chain_analyze::Result;
-use chain_analyze::ke_density::{KeDensity, Normalize};
+use chain_analyze::{KeDensity, Normalize};
 use chain_io::TrajectoryReader;
 use chain_io::tables::ke_density::SPEC;
 

@@ -1,4 +1,5 @@
-use chain_analyze::lyapunov::{self, Lyapunov};
+use chain_analyze::Lyapunov;
+use chain_analyze::defaults::lyapunov;
 use chain_analyze::{Context, Result};
 use chain_io::TrajectoryReader;
 use chain_io::tables::lyapunov::SPEC;

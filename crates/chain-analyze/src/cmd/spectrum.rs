@@ -1,5 +1,5 @@
 use chain_analyze::Context;
-use chain_analyze::spectrum::Spectrum;
+use chain_analyze::Spectrum;
 use chain_analyze::{RangeSpec, Result};
 use chain_io::TrajectoryReader;
 use chain_io::tables::spectrum::SPEC;
@@ -47,7 +47,7 @@ pub struct Args {
     /// A band: smoothed power above this fraction of its largest value.
     #[arg(
         long,
-        default_value_t = chain_analyze::spectrum::BAND_FRACTION,
+        default_value_t = chain_analyze::defaults::spectrum::BAND_FRACTION,
         value_name = "F",
         allow_negative_numbers = true
     )]
@@ -55,7 +55,7 @@ pub struct Args {
     /// Width of the moving average smoothing the power for the bands, Hz.
     #[arg(
         long,
-        default_value_t = chain_analyze::spectrum::SMOOTH_HZ,
+        default_value_t = chain_analyze::defaults::spectrum::SMOOTH_HZ,
         value_name = "HZ",
         allow_negative_numbers = true
     )]

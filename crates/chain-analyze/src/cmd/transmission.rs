@@ -1,5 +1,6 @@
-use chain_analyze::transmission::{self, Options, Transmission};
+use chain_analyze::defaults::transmission;
 use chain_analyze::{Context, Result};
+use chain_analyze::{Transmission, TransmissionOptions as Options};
 use chain_io::TrajectoryReader;
 use chain_io::tables::transmission::SPEC;
 

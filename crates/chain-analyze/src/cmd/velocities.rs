@@ -1,6 +1,6 @@
 use chain_analyze::Context;
 use chain_analyze::Result;
-use chain_analyze::velocities::{Scale, Velocities};
+use chain_analyze::{Scale, Velocities};
 use chain_io::TrajectoryReader;
 use chain_io::tables::velocities::SPEC;
 

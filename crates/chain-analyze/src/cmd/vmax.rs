@@ -1,6 +1,6 @@
 use chain_analyze::Context;
 use chain_analyze::Result;
-use chain_analyze::vmax::Vmax;
+use chain_analyze::Vmax;
 use chain_io::TrajectoryReader;
 use chain_io::tables::vmax::SPEC;
 

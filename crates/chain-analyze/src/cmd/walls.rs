@@ -1,6 +1,6 @@
 use chain_analyze::Context;
 use chain_analyze::Result;
-use chain_analyze::walls::{Walls, far_wall};
+use chain_analyze::{Walls, far_wall};
 use chain_io::TrajectoryReader;
 use chain_io::tables::walls::SPEC;
 

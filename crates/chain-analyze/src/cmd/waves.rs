@@ -1,5 +1,6 @@
-use chain_analyze::waves::{self, Options, Waves};
+use chain_analyze::defaults::waves;
 use chain_analyze::{Context, Result};
+use chain_analyze::{Waves, WavesOptions as Options, radii};
 use chain_io::TrajectoryReader;
 use chain_io::tables::waves::SPEC;
 
@@ -58,6 +59,6 @@ impl super::Single for Args {
             window_us: self.window_us,
             margin: self.margin,
         };
-        Waves::new(ctx, &waves::radii(reader.run()), opts)
+        Waves::new(ctx, &radii(reader.run()), opts)
     }
 }
