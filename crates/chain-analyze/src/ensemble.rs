@@ -209,9 +209,24 @@ impl Reducer {
 
     /// One row of the input: its key, member and statistics.
     fn row(&mut self, row: u64, key: &[Key], member: u32, stats: &[f64]) -> Result<()> {
-        let new_key = match &self.group {
-            None => true,
-            Some(g) if g.key == key => false,
+        if self.starts_key(row, key)? {
+            self.open(row, key, stats.len())?;
+        }
+        self.check_member(row, member)?;
+        let g = self.group.as_mut().expect("a group is open");
+        g.members.push(member);
+        for (v, &x) in g.values.iter_mut().zip(stats) {
+            v.push(x);
+        }
+        Ok(())
+    }
+
+    /// Whether `key` starts a new key (the first, or one after the open
+    /// key); an error names the row if it comes before the open key.
+    fn starts_key(&self, row: u64, key: &[Key]) -> Result<bool> {
+        match &self.group {
+            None => Ok(true),
+            Some(g) if g.key == key => Ok(false),
             Some(g) => {
                 let order = g
                     .key
@@ -230,28 +245,37 @@ impl Reducer {
                         ),
                     ));
                 }
-                true
+                Ok(true)
             }
-        };
-        if new_key {
-            let old = self.group.take();
-            if let Some(g) = &old {
-                self.close(g, Some(row))?;
-            }
-            // Reuse the buffers of the key just closed.
-            let mut g = old.unwrap_or_else(|| Group {
-                key: Vec::new(),
-                first_row: row,
-                members: Vec::new(),
-                values: vec![Vec::new(); stats.len()],
-            });
-            g.key.clear();
-            g.key.extend_from_slice(key);
-            g.first_row = row;
-            g.members.clear();
-            g.values.iter_mut().for_each(Vec::clear);
-            self.group = Some(g);
         }
+    }
+
+    /// Closes the open key (if any), which `row` ends, and opens `key` at
+    /// `row` with `statistics` columns.
+    fn open(&mut self, row: u64, key: &[Key], statistics: usize) -> Result<()> {
+        let old = self.group.take();
+        if let Some(g) = &old {
+            self.close(g, Some(row))?;
+        }
+        // Reuse the buffers of the key just closed.
+        let mut g = old.unwrap_or_else(|| Group {
+            key: Vec::new(),
+            first_row: row,
+            members: Vec::new(),
+            values: vec![Vec::new(); statistics],
+        });
+        g.key.clear();
+        g.key.extend_from_slice(key);
+        g.first_row = row;
+        g.members.clear();
+        g.values.iter_mut().for_each(Vec::clear);
+        self.group = Some(g);
+        Ok(())
+    }
+
+    /// Checks that `member` (at `row`) is the member the open key expects
+    /// next, or, before the members are known, one the key does not hold.
+    fn check_member(&self, row: u64, member: u32) -> Result<()> {
         let g = self.group.as_ref().expect("a group is open");
         let p = g.members.len();
         if let Some(expected) = &self.expected {
@@ -292,11 +316,6 @@ impl Reducer {
                 row,
                 format!("member {member} twice at key ({})", self.describe(&g.key)),
             ));
-        }
-        let g = self.group.as_mut().expect("a group is open");
-        g.members.push(member);
-        for (v, &x) in g.values.iter_mut().zip(stats) {
-            v.push(x);
         }
         Ok(())
     }
@@ -352,6 +371,93 @@ impl Reducer {
             self.stats_out[3 * i + 2].push(s.sem.expect("2 or more members"));
         }
         self.keys_written += 1;
+        Ok(())
+    }
+
+    /// The reduction of `path`, whose `schema` has its key columns at
+    /// `keys`, into `statistics` × (mean, std, sem) columns of `out_schema`;
+    /// `expected`: the members the run record lists, if it does.
+    fn new(
+        path: PathBuf,
+        schema: &arrow_schema::Schema,
+        keys: &[usize],
+        expected: Option<Vec<u32>>,
+        statistics: usize,
+        out_schema: arrow_schema::SchemaRef,
+    ) -> Reducer {
+        let keys_out = keys
+            .iter()
+            .map(|&i| match schema.field(i).data_type() {
+                arrow_schema::DataType::Float64 => KeyOut::F(Vec::new()),
+                arrow_schema::DataType::UInt32 => KeyOut::U32(Vec::new()),
+                _ => KeyOut::U64(Vec::new()),
+            })
+            .collect();
+        Reducer {
+            path,
+            key_names: keys
+                .iter()
+                .map(|&i| schema.field(i).name().clone())
+                .collect(),
+            expected,
+            group: None,
+            keys_out,
+            members_out: Vec::new(),
+            stats_out: vec![Vec::new(); 3 * statistics],
+            schema: out_schema,
+            keys_written: 0,
+        }
+    }
+
+    /// Reduces every row of `batches` (columns `names`: the `nk` keys, the
+    /// member, the statistics) and writes the output rows to `writer`
+    /// every [`BATCH_ROWS`] keys, the last key and batch included.
+    fn feed(
+        &mut self,
+        batches: impl Iterator<Item = chain_io::Result<RecordBatch>>,
+        names: &[String],
+        nk: usize,
+        writer: &mut TableWriter,
+    ) -> Result<()> {
+        let ns = names.len() - nk - 1;
+        let mut row: u64 = 0;
+        let mut stats = vec![0.0; ns];
+        let mut key: Vec<Key> = Vec::with_capacity(nk);
+        for batch in batches {
+            let batch = batch?;
+            // The projection keeps the file's order, which `names` follows.
+            let cols = (0..batch.num_columns())
+                .map(|i| column(&batch, i, &names[i], &self.path, row))
+                .collect::<Result<Vec<_>>>()?;
+            let Col::U32(members) = &cols[nk] else {
+                return Err(chain_io::Error::Column {
+                    path: self.path.clone(),
+                    column: ensemble::MEMBER.into(),
+                    problem: "expected u32".into(),
+                }
+                .into());
+            };
+            for i in 0..batch.num_rows() {
+                key.clear();
+                key.extend(cols[..nk].iter().map(|c| c.key(i)));
+                for (s, c) in stats.iter_mut().zip(&cols[nk + 1..]) {
+                    *s = c.f64(i);
+                }
+                self.row(row, &key, members[i], &stats)?;
+                row += 1;
+                if self.members_out.len() >= BATCH_ROWS
+                    && let Some(b) = self.take_batch()
+                {
+                    writer.write(&b)?;
+                }
+            }
+        }
+        if let Some(g) = self.group.take() {
+            self.close(&g, None)?;
+        }
+        if let Some(b) = self.take_batch() {
+            writer.write(&b)?;
+        }
         Ok(())
     }
 
@@ -418,25 +524,7 @@ pub fn reduce(input: &str, target: &OutputTarget) -> Result<Results> {
         return Err(Error::input(&shown, "the table has no rows"));
     }
     let mut writer = TableWriter::create(target, out_schema.clone(), derived_properties())?;
-    let keys_out = keys
-        .iter()
-        .map(|&i| match schema.field(i).data_type() {
-            arrow_schema::DataType::Float64 => KeyOut::F(Vec::new()),
-            arrow_schema::DataType::UInt32 => KeyOut::U32(Vec::new()),
-            _ => KeyOut::U64(Vec::new()),
-        })
-        .collect();
-    let mut red = Reducer {
-        path: path.clone(),
-        key_names: keys.iter().map(|&i| name(i)).collect(),
-        expected,
-        group: None,
-        keys_out,
-        members_out: Vec::new(),
-        stats_out: vec![Vec::new(); 3 * statistics.len()],
-        schema: out_schema,
-        keys_written: 0,
-    };
+    let mut red = Reducer::new(path, &schema, &keys, expected, statistics.len(), out_schema);
     // Read the key, member and statistics columns (in the file's order).
     let mut wanted: Vec<usize> = keys.clone();
     wanted.push(member);
@@ -444,45 +532,7 @@ pub fn reduce(input: &str, target: &OutputTarget) -> Result<Results> {
     let names: Vec<String> = wanted.iter().map(|&i| name(i)).collect();
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let batches = reader.batches(&refs, BATCH_ROWS)?;
-    let (nk, ns) = (keys.len(), statistics.len());
-    let mut row: u64 = 0;
-    let mut stats = vec![0.0; ns];
-    let mut key: Vec<Key> = Vec::with_capacity(nk);
-    for batch in batches {
-        let batch = batch?;
-        // The projection keeps the file's order, which `wanted` follows.
-        let cols = (0..batch.num_columns())
-            .map(|i| column(&batch, i, &names[i], &path, row))
-            .collect::<Result<Vec<_>>>()?;
-        let Col::U32(members) = &cols[nk] else {
-            return Err(chain_io::Error::Column {
-                path,
-                column: ensemble::MEMBER.into(),
-                problem: "expected u32".into(),
-            }
-            .into());
-        };
-        for i in 0..batch.num_rows() {
-            key.clear();
-            key.extend(cols[..nk].iter().map(|c| c.key(i)));
-            for (s, c) in stats.iter_mut().zip(&cols[nk + 1..]) {
-                *s = c.f64(i);
-            }
-            red.row(row, &key, members[i], &stats)?;
-            row += 1;
-            if red.members_out.len() >= BATCH_ROWS
-                && let Some(b) = red.take_batch()
-            {
-                writer.write(&b)?;
-            }
-        }
-    }
-    if let Some(g) = red.group.take() {
-        red.close(&g, None)?;
-    }
-    if let Some(b) = red.take_batch() {
-        writer.write(&b)?;
-    }
+    red.feed(batches, &names, keys.len(), &mut writer)?;
     let results = Results {
         input_stage,
         members: red.expected.as_ref().map_or(0, |e| e.len() as u32),

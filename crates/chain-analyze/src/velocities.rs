@@ -309,6 +309,31 @@ impl Analysis for Velocities {
                 ),
             ));
         }
+        let span = self.final_span()?;
+        let members = std::mem::take(&mut self.members);
+        let mut rows = std::mem::take(&mut self.rows);
+        let out = if members.len() == 1 {
+            let m = &members[0];
+            let mean_k = m.sum_k / m.samples as f64;
+            for (i, &count) in m.counts.iter().enumerate() {
+                rows.push(self.histogram_row(i, span, m.member, count, m.values, mean_k));
+            }
+            AnyResults::One(self.results(m, span))
+        } else if self.per_member {
+            self.per_member_histograms(&members, span, &mut rows)?
+        } else {
+            self.pooled_histogram(&members, span, &mut rows)
+        };
+        self.rows = rows;
+        Ok(out)
+    }
+}
+
+/// The final histograms, once the range is over.
+impl Velocities {
+    /// The histogram's half-width: `--v-max`, or the largest |u| seen (the
+    /// values kept so far binned now); an error if its bins are too narrow.
+    fn final_span(&mut self) -> Result<f64> {
         let span = match self.span {
             Some(s) => s,
             None => {
@@ -336,52 +361,53 @@ impl Analysis for Velocities {
                 ),
             ));
         }
-        let members = std::mem::take(&mut self.members);
-        let mut rows = std::mem::take(&mut self.rows);
-        let out = if members.len() == 1 {
-            let m = &members[0];
-            let mean_k = m.sum_k / m.samples as f64;
-            for (i, &count) in m.counts.iter().enumerate() {
-                rows.push(self.histogram_row(i, span, m.member, count, m.values, mean_k));
+        Ok(span)
+    }
+
+    /// One histogram per member (`--per-member`), rows by bin then member,
+    /// into `rows`; the ensemble result.
+    fn per_member_histograms(
+        &self,
+        members: &[Member],
+        span: f64,
+        rows: &mut Rows,
+    ) -> Result<Stored> {
+        let means: Vec<f64> = members.iter().map(|m| m.sum_k / m.samples as f64).collect();
+        for i in 0..self.bins {
+            for (m, &mean_k) in members.iter().zip(&means) {
+                rows.push(self.histogram_row(i, span, m.member, m.counts[i], m.values, mean_k));
             }
-            AnyResults::One(self.results(m, span))
-        } else if self.per_member {
-            let means: Vec<f64> = members.iter().map(|m| m.sum_k / m.samples as f64).collect();
-            for i in 0..self.bins {
-                for (m, &mean_k) in members.iter().zip(&means) {
-                    rows.push(self.histogram_row(i, span, m.member, m.counts[i], m.values, mean_k));
-                }
+        }
+        let each = members
+            .iter()
+            .map(|m| (m.member, self.results(m, span)))
+            .collect();
+        Ok(AnyResults::Ensemble(
+            EnsembleResults::of(each, None).map_err(|p| Error::input(&self.input, p))?,
+        ))
+    }
+
+    /// One histogram of every member's values, into `rows`; its result
+    /// names how many members it pools.
+    fn pooled_histogram(&self, members: &[Member], span: f64, rows: &mut Rows) -> Stored {
+        let mut all = members[0].clone();
+        all.member = POOLED;
+        for m in &members[1..] {
+            for (a, c) in all.counts.iter_mut().zip(&m.counts) {
+                *a += c;
             }
-            let each = members
-                .iter()
-                .map(|m| (m.member, self.results(m, span)))
-                .collect();
-            AnyResults::Ensemble(
-                EnsembleResults::of(each, None).map_err(|p| Error::input(&self.input, p))?,
-            )
-        } else {
-            // One histogram of every member's values.
-            let mut all = members[0].clone();
-            all.member = POOLED;
-            for m in &members[1..] {
-                for (a, c) in all.counts.iter_mut().zip(&m.counts) {
-                    *a += c;
-                }
-                all.outside += m.outside;
-                all.samples += m.samples;
-                all.values += m.values;
-                all.sum_k += m.sum_k;
-                all.sum_u2 += m.sum_u2;
-            }
-            let mean_k = all.sum_k / all.samples as f64;
-            for (i, &count) in all.counts.iter().enumerate() {
-                rows.push(self.histogram_row(i, span, POOLED, count, all.values, mean_k));
-            }
-            let mut r = self.results(&all, span);
-            r.pooled_members = Some(members.len() as u32);
-            AnyResults::One(r)
-        };
-        self.rows = rows;
-        Ok(out)
+            all.outside += m.outside;
+            all.samples += m.samples;
+            all.values += m.values;
+            all.sum_k += m.sum_k;
+            all.sum_u2 += m.sum_u2;
+        }
+        let mean_k = all.sum_k / all.samples as f64;
+        for (i, &count) in all.counts.iter().enumerate() {
+            rows.push(self.histogram_row(i, span, POOLED, count, all.values, mean_k));
+        }
+        let mut r = self.results(&all, span);
+        r.pooled_members = Some(members.len() as u32);
+        AnyResults::One(r)
     }
 }

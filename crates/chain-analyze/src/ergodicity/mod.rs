@@ -35,14 +35,31 @@
 //! member: no ensemble to compare with). Each member's own fit is in its
 //! result.
 
+//!
+//! Its parts: the grain energies ([`grain_energies`], `energies`), the
+//! small statistics of the metric (`stats`: the online line fit, the
+//! spread over grains, mean and standard error), the comparison of time
+//! and ensemble averages and the verdict (`compare`); the running state of
+//! each member is here.
+
 use chain_io::Frame;
 use chain_io::tables::ergodicity::{Pooled, Results, Row, Rows};
-use chain_physics::{Chain, hertz, power_law};
+use chain_physics::Chain;
 use serde_json::json;
 
 use crate::analysis::{Context, MemberInfo, MemberState, Needs, PerMember, RefEnergy};
 use crate::energy::info;
 use crate::error::{Error, Result};
+
+mod compare;
+mod energies;
+mod stats;
+#[cfg(test)]
+mod tests;
+
+use compare::{compare, verdict};
+pub use energies::grain_energies;
+use stats::{LineFit, spread};
 
 /// The default share of [t₀, t_end] the ratio is fitted over: the last half.
 pub const FIT_FRACTION: f64 = 0.5;
@@ -64,32 +81,6 @@ pub enum GrainEnergy {
     Total,
     /// m_i v_i²/2 alone.
     Kinetic,
-}
-
-/// Every grain's energy e_i into `out` (length N): m_i v_i²/2, half of each
-/// grain–grain contact's potential (a δ^{5/2}, or k δ^{p+1}/(p+1) for a
-/// power law), all of a wall contact's.
-/// Σ e_i = `chain.energy(x, v)` up to rounding.
-pub fn grain_energies(chain: &Chain, x: &[f64], v: &[f64], out: &mut [f64]) {
-    let n = chain.len();
-    let a = chain.prefactors();
-    let m = chain.masses();
-    // Each contact's V by its own law (Hertz a δ^{5/2} unless the run set
-    // a power law).
-    let potential = |k: usize, delta: f64| match chain.laws() {
-        None => hertz::potential(a[k], delta),
-        Some(laws) => power_law::potential(laws[k].exponent, laws[k].stiffness, delta),
-    };
-    for i in 0..n {
-        out[i] = 0.5 * m[i] * v[i] * v[i];
-    }
-    out[0] += potential(0, Chain::left_overlap(x));
-    out[n - 1] += potential(n, Chain::right_overlap(x));
-    for k in 1..n {
-        let half = 0.5 * potential(k, hertz::overlap(x[k - 1], x[k]));
-        out[k - 1] += half;
-        out[k] += half;
-    }
 }
 
 /// The options of the analysis.
@@ -122,47 +113,6 @@ impl Default for Options {
             snapshots: SNAPSHOTS,
             energy: GrainEnergy::Total,
         }
-    }
-}
-
-/// Online mean and co-moments of (t, r), for the straight-line fit.
-#[derive(Debug, Clone, Copy, Default)]
-struct LineFit {
-    n: u64,
-    mt: f64,
-    mr: f64,
-    ctt: f64,
-    crr: f64,
-    ctr: f64,
-}
-
-impl LineFit {
-    fn push(&mut self, t: f64, r: f64) {
-        self.n += 1;
-        let k = self.n as f64;
-        let dt = t - self.mt;
-        let dr = r - self.mr;
-        self.mt += dt / k;
-        self.mr += dr / k;
-        self.ctt += dt * (t - self.mt);
-        self.crr += dr * (r - self.mr);
-        self.ctr += dt * (r - self.mr);
-    }
-    /// (slope, intercept, R²) where defined.
-    fn line(&self) -> Option<(f64, f64, f64)> {
-        if self.n < 3
-            || self.ctt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
-            || !self.crr.is_finite()
-        {
-            return None;
-        }
-        let slope = self.ctr / self.ctt;
-        let r2 = if self.crr > 0.0 {
-            self.ctr * self.ctr / (self.ctt * self.crr)
-        } else {
-            1.0
-        };
-        Some((slope, self.mr - slope * self.mt, r2))
     }
 }
 
@@ -200,52 +150,57 @@ pub struct ErgodicityMember {
     ens_fit: LineFit,
 }
 
+/// Refuses options out of their ranges, and a `--from-us` outside the run.
+fn check(ctx: &Context, opts: &Options) -> Result<()> {
+    for (name, f) in [
+        ("--fit-fraction", opts.fit_fraction),
+        ("--late-fraction", opts.late_fraction),
+    ] {
+        if !(f > 0.0 && f <= 1.0) {
+            return Err(Error::option(
+                name,
+                format!("{f}: expected a number in (0, 1]"),
+            ));
+        }
+    }
+    if !(opts.min_r2 >= 0.0 && opts.min_r2 <= 1.0) {
+        return Err(Error::option(
+            "--min-r2",
+            format!("{}: expected a number in [0, 1]", opts.min_r2),
+        ));
+    }
+    if opts.snapshots == 0 || opts.snapshots > 10_000 {
+        return Err(Error::option(
+            "--snapshots",
+            format!("{}: expected 1 to 10000", opts.snapshots),
+        ));
+    }
+    if !(opts.max_z.is_finite() && opts.max_z > 0.0) {
+        return Err(Error::option(
+            "--max-z",
+            format!("{}: expected a positive number", opts.max_z),
+        ));
+    }
+    let (t_first, t_last) = (ctx.t_first_us, ctx.t_last_us);
+    let eps = 1e-9 * (1.0 + t_last.abs());
+    if !(opts.from_us.is_finite() && opts.from_us >= t_first - eps && opts.from_us <= t_last + eps)
+    {
+        return Err(Error::input(
+            &ctx.input,
+            format!(
+                "--from-us {} is outside the run, which has samples from {t_first} to {t_last} µs",
+                opts.from_us
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl Ergodicity {
     /// The metric of `ctx`'s chain with `opts`, checked against the run.
     pub fn new(ctx: &Context, opts: Options) -> Result<Ergodicity> {
-        for (name, f) in [
-            ("--fit-fraction", opts.fit_fraction),
-            ("--late-fraction", opts.late_fraction),
-        ] {
-            if !(f > 0.0 && f <= 1.0) {
-                return Err(Error::option(
-                    name,
-                    format!("{f}: expected a number in (0, 1]"),
-                ));
-            }
-        }
-        if !(opts.min_r2 >= 0.0 && opts.min_r2 <= 1.0) {
-            return Err(Error::option(
-                "--min-r2",
-                format!("{}: expected a number in [0, 1]", opts.min_r2),
-            ));
-        }
-        if opts.snapshots == 0 || opts.snapshots > 10_000 {
-            return Err(Error::option(
-                "--snapshots",
-                format!("{}: expected 1 to 10000", opts.snapshots),
-            ));
-        }
-        if !(opts.max_z.is_finite() && opts.max_z > 0.0) {
-            return Err(Error::option(
-                "--max-z",
-                format!("{}: expected a positive number", opts.max_z),
-            ));
-        }
+        check(ctx, &opts)?;
         let (t_first, t_last) = (ctx.t_first_us, ctx.t_last_us);
-        let eps = 1e-9 * (1.0 + t_last.abs());
-        if !(opts.from_us.is_finite()
-            && opts.from_us >= t_first - eps
-            && opts.from_us <= t_last + eps)
-        {
-            return Err(Error::input(
-                &ctx.input,
-                format!(
-                    "--from-us {} is outside the run, which has samples from {t_first} to {t_last} µs",
-                    opts.from_us
-                ),
-            ));
-        }
         let from = opts.from_us.max(t_first);
         let n = ctx.chain.len();
         let proto = ErgodicityMember {
@@ -282,77 +237,26 @@ impl Ergodicity {
     }
 }
 
-/// (1/N) Σ (y_i − ȳ)², two passes.
-fn spread(y: impl Iterator<Item = f64> + Clone) -> f64 {
-    let (mut n, mut s) = (0usize, 0.0);
-    for v in y.clone() {
-        n += 1;
-        s += v;
-    }
-    let mean = s / n as f64;
-    y.map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64
-}
-
-/// Mean and standard error (ddof = 1) of `v`.
-fn mean_se(v: &[f64]) -> (f64, f64) {
-    let k = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / k;
-    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (k - 1.0);
-    (mean, (var / k).sqrt())
-}
-
-/// The time averages against the ensemble average, for K ≥ 2 members
-/// that all have late samples.
-fn compare(states: &[ErgodicityMember]) -> Option<Pooled> {
-    if states.len() < 2
-        || states
-            .iter()
-            .any(|s| s.late_n == 0 || s.snap_times.is_empty())
-    {
-        return None;
-    }
-    let n = states[0].chain.len();
-    let mut best: Option<(f64, u32, f64)> = None;
-    let mut max_rel = 0.0f64;
-    for i in 0..n {
-        let t: Vec<f64> = states.iter().map(|s| s.late[i] / s.late_n as f64).collect();
-        let a: Vec<f64> = states
-            .iter()
-            .flat_map(|s| s.snaps.chunks(n).map(move |c| c[i]))
-            .collect();
-        let (tm, ts) = mean_se(&t);
-        let (am, asd) = mean_se(&a);
-        let se = (ts * ts + asd * asd).sqrt();
-        let diff = tm - am;
-        let z = if se > 0.0 {
-            diff / se
-        } else if diff == 0.0 {
-            0.0
-        } else {
-            f64::INFINITY
-        };
-        let rel = diff / am;
-        max_rel = max_rel.max(rel.abs());
-        if best.is_none_or(|(bz, _, _)| z.abs() > bz) {
-            best = Some((z.abs(), i as u32 + 1, rel));
+impl ErgodicityMember {
+    /// This sample's energy of every grain, as `--energy` asks, into `e`.
+    fn fill_energies(&mut self, frame: &Frame<'_>) {
+        match self.opts.energy {
+            GrainEnergy::Total => {
+                grain_energies(&self.chain, frame.x_mm, frame.v_mm_per_us, &mut self.e)
+            }
+            GrainEnergy::Kinetic => {
+                for ((e, m), v) in self
+                    .e
+                    .iter_mut()
+                    .zip(self.chain.masses())
+                    .zip(frame.v_mm_per_us)
+                {
+                    *e = 0.5 * m * v * v;
+                }
+            }
         }
     }
-    let (z, grain, rel) = best?;
-    let line = states[0].ens_fit.line();
-    Some(Pooled {
-        mean_ratio_slope_per_us: line.map(|l| l.0),
-        mean_ratio_r2: line.map(|l| l.2),
-        mean_ratio_linear: line.is_some_and(|(b, _, r2)| b > 0.0 && r2 >= states[0].opts.min_r2),
-        members: states.len() as u32,
-        snapshot_times_us: states[0].snap_times.clone(),
-        max_abs_z: z,
-        grain_at_max_z: grain,
-        rel_diff_at_max_z: rel,
-        max_abs_rel_diff: max_rel,
-    })
-}
 
-impl ErgodicityMember {
     fn results(&self) -> Results {
         let line = self.fit.line();
         let ratio_linear = line.is_some_and(|(s, _, r2)| s > 0.0 && r2 >= self.opts.min_r2);
@@ -382,70 +286,6 @@ impl ErgodicityMember {
             verdict: String::new(),
             reason: String::new(),
         }
-    }
-}
-
-/// The system's verdict from every member's result and the comparison:
-/// for K ≥ 2, the members' mean ratio must grow linearly and every grain's
-/// time average lie within `max_z` standard errors of the ensemble average;
-/// one member is never enough.
-fn verdict(results: &[Results], cmp: Option<&Pooled>, opts: &Options) -> (String, String) {
-    let line = |s: Option<f64>, r2: Option<f64>| match (s, r2) {
-        (Some(s), Some(r2)) => format!("slope {s:.3e}/µs, R² {r2:.3}"),
-        _ => "no fit (fewer than 3 samples)".into(),
-    };
-    let mut why = Vec::new();
-    if results.len() < 2 {
-        let r = &results[0];
-        why.push(format!(
-            "one member: the time averages have no ensemble to be compared with \
-             (chain-sim run --members K, K ≥ 2); its Ω(t₀)/Ω(t) {} linearly ({})",
-            if r.ratio_linear {
-                "grows"
-            } else {
-                "does not grow"
-            },
-            line(r.ratio_slope_per_us, r.ratio_r2)
-        ));
-        return ("not shown".into(), why.join("; "));
-    }
-    let Some(c) = cmp else {
-        return (
-            "not shown".into(),
-            "no late samples to compare with the ensemble".into(),
-        );
-    };
-    if !c.mean_ratio_linear {
-        why.push(format!(
-            "the members' mean Ω(t₀)/Ω(t) does not grow linearly (slope > 0, R² ≥ {}): {}",
-            opts.min_r2,
-            line(c.mean_ratio_slope_per_us, c.mean_ratio_r2)
-        ));
-    }
-    if c.max_abs_z.is_nan() || c.max_abs_z > opts.max_z {
-        why.push(format!(
-            "grain {}'s time-averaged energy differs from the ensemble average by {:.2} \
-             standard errors (> {}; relative difference {:.3})",
-            c.grain_at_max_z, c.max_abs_z, opts.max_z, c.rel_diff_at_max_z
-        ));
-    }
-    if why.is_empty() {
-        (
-            "ergodic".into(),
-            format!(
-                "the mean over {} members of Ω(t₀)/Ω(t) grows linearly ({}; R² ≥ {}), and \
-                 every grain's time-averaged energy is within {} standard errors of the \
-                 ensemble average (largest {:.2}, grain {})",
-                results.len(),
-                line(c.mean_ratio_slope_per_us, c.mean_ratio_r2),
-                opts.min_r2,
-                opts.max_z,
-                c.max_abs_z,
-                c.grain_at_max_z
-            ),
-        )
-    } else {
-        ("not shown".into(), why.join("; "))
     }
 }
 
@@ -484,21 +324,7 @@ impl MemberState for ErgodicityMember {
         if !(in_range || in_late) {
             return Ok(());
         }
-        match self.opts.energy {
-            GrainEnergy::Total => {
-                grain_energies(&self.chain, frame.x_mm, frame.v_mm_per_us, &mut self.e)
-            }
-            GrainEnergy::Kinetic => {
-                for ((e, m), v) in self
-                    .e
-                    .iter_mut()
-                    .zip(self.chain.masses())
-                    .zip(frame.v_mm_per_us)
-                {
-                    *e = 0.5 * m * v * v;
-                }
-            }
-        }
+        self.fill_energies(frame);
         if in_late {
             for (l, e) in self.late.iter_mut().zip(&self.e) {
                 *l += e;
@@ -606,67 +432,5 @@ impl MemberState for ErgodicityMember {
             let from = states[0].fit_from_us;
             states[0].ens_fit.push(t - from, sum / k);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn grain_energies_split_contacts_and_give_walls_to_their_grain() {
-        let chain = Chain::new(vec![1.0, 2.0, 3.0], vec![5.0, 7.0, 11.0, 13.0]);
-        // δ_0 = 0.01 (left wall), δ_1 = −0.03, δ_2 = 0.05, δ_3 = −0.03.
-        let x = [-0.01, 0.02, -0.03];
-        let v = [0.3, -0.2, 0.1];
-        let mut e = [0.0; 3];
-        grain_energies(&chain, &x, &v, &mut e);
-        let v0 = 5.0 * 0.01f64.powf(2.5);
-        let v2 = 11.0 * 0.05f64.powf(2.5);
-        assert!((e[0] - (0.045 + v0)).abs() < 1e-15);
-        assert!((e[1] - (0.04 + 0.5 * v2)).abs() < 1e-15);
-        assert!((e[2] - (0.015 + 0.5 * v2)).abs() < 1e-15);
-        let sum: f64 = e.iter().sum();
-        assert!((sum / chain.energy(&x, &v) - 1.0).abs() < 1e-14);
-    }
-
-    #[test]
-    fn grain_energies_of_power_law_contacts_sum_to_the_chains_energy() {
-        use chain_physics::power_law::Law;
-        let law = |exponent, stiffness| Law {
-            exponent,
-            stiffness,
-        };
-        let laws = vec![law(1.0, 5.0), law(2.5, 7.0), law(4.0, 11.0), law(1.5, 13.0)];
-        let chain = Chain::with_laws(vec![1.0, 2.0, 3.0], laws);
-        // δ_0 = 0.01 (left wall, p = 1), δ_2 = 0.05 (p = 4); the others open.
-        let x = [-0.01, 0.02, -0.03];
-        let v = [0.3, -0.2, 0.1];
-        let mut e = [0.0; 3];
-        grain_energies(&chain, &x, &v, &mut e);
-        let v0 = 5.0 * 0.01f64.powi(2) / 2.0;
-        let v2 = 11.0 * 0.05f64.powi(5) / 5.0;
-        assert!((e[0] - (0.045 + v0)).abs() < 1e-15, "{e:?}");
-        assert!((e[1] - (0.04 + 0.5 * v2)).abs() < 1e-15, "{e:?}");
-        assert!((e[2] - (0.015 + 0.5 * v2)).abs() < 1e-15, "{e:?}");
-        let sum: f64 = e.iter().sum();
-        assert!((sum / chain.energy(&x, &v) - 1.0).abs() < 1e-14);
-    }
-
-    #[test]
-    fn the_line_fit_is_exact_on_a_line() {
-        let mut f = LineFit::default();
-        for i in 0..10 {
-            f.push(i as f64, 3.0 + 0.5 * i as f64);
-        }
-        let (s, c, r2) = f.line().unwrap();
-        assert!((s - 0.5).abs() < 1e-14 && (c - 3.0).abs() < 1e-13 && (r2 - 1.0).abs() < 1e-14);
-        let mut g = LineFit::default();
-        for (t, r) in [(0.0, 1.0), (1.0, -1.0), (2.0, 1.0), (3.0, -1.0)] {
-            g.push(t, r);
-        }
-        // slope −0.4, R² = 0.2 (by hand: c_tr = −2, c_tt = 5, c_rr = 4).
-        let (s, _, r2) = g.line().unwrap();
-        assert!((s + 0.4).abs() < 1e-15 && (r2 - 0.2).abs() < 1e-15);
     }
 }
