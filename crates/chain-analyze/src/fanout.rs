@@ -5,7 +5,7 @@
 //! Each output is what [`run_to_table`](crate::run_to_table) writes for
 //! that analysis alone, byte for byte: the same stage record (name, input,
 //! parameters), the same carried metadata, the same batches in the same
-//! order (each analysis' rows drained at [`BATCH_ROWS`] as the single run
+//! order (each analysis' rows drained at `BATCH_ROWS` as the single run
 //! drains them), the same result object. An analysis sees exactly the
 //! frames it would see alone: the file is decoded with the columns any of
 //! them needs, and each is lent only the columns it declares

@@ -159,7 +159,7 @@ impl Velocities {
     }
 
     /// Keep at most `limit` values before freezing the span (default
-    /// [`MAX_KEPT`]).
+    /// `MAX_KEPT`, 2²⁴).
     pub fn with_keep_limit(mut self, limit: usize) -> Self {
         self.keep_limit = limit.max(1);
         self

@@ -5,7 +5,7 @@
 //! The driver owns the plumbing: it drains the analysis' row buffer
 //! ([`RowBuffer`], the table contract's `Rows`) every [`BATCH_ROWS`] rows,
 //! so memory stays bounded whatever the file size, and stores the typed
-//! results under [`ANALYSIS_RESULT_KEY`].
+//! results under [`ANALYSIS_RESULT_KEY`](chain_io::ANALYSIS_RESULT_KEY).
 //!
 //! Its parts: [`MemberState`] and [`PerMember`], the member-by-member form
 //! most analyses take (`per_member`); [`Context`], what the run record says

@@ -34,7 +34,6 @@
 //! max_i |z_i| ≤ `--max-z`; otherwise `not shown`, with the reason (one
 //! member: no ensemble to compare with). Each member's own fit is in its
 //! result.
-
 //!
 //! Its parts: the grain energies ([`grain_energies`], `energies`), the
 //! small statistics of the metric (`stats`: the online line fit, the
