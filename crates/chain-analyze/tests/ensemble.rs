@@ -104,6 +104,38 @@ fn analyze(dir: &WorkDir, input: &str, analysis: &str, opts: &[&str], out: &str)
 fn every_analysis_of_an_ensemble_equals_its_members_run_alone() {
     let dir = WorkDir::new();
     dir.write("chain.json", CHAIN);
+    simulate_ensemble_and_members(&dir);
+    let run = chain_io::TrajectoryReader::open(dir.path("ens.parquet").to_str().unwrap())
+        .unwrap()
+        .run()
+        .clone();
+    let record = run.ensemble.clone().unwrap();
+    let kick = 0.5 * run.masses_mg()[0] * 9.899e-5 * 9.899e-5;
+    for (i, (analysis, opts)) in ANALYSES.iter().enumerate() {
+        let e = analyze(
+            &dir,
+            "ens.parquet",
+            analysis,
+            opts,
+            &format!("a{i}-ens.parquet"),
+        );
+        check_ensemble_shape(&e, analysis);
+        let result = e.result();
+        let per_member = result["per_member"].as_array().unwrap();
+        // Each member is measured against its own record.
+        check_against_records(analysis, opts, per_member, &record, kick);
+        // The members differ: their E(0) by ε, their trajectories by chaos.
+        if *analysis == "vmax" {
+            assert_ne!(member_rows(&e, 0)[2].1, member_rows(&e, 1)[2].1);
+        }
+        check_members_alone(&dir, &e, per_member, i, analysis, opts);
+    }
+    summary_members_are_their_runs_alone(&dir);
+}
+
+/// The ensemble `ens.parquet` of K members and each member alone
+/// (`m{m}.parquet`); member m's rows of the ensemble are its run alone's.
+fn simulate_ensemble_and_members(dir: &WorkDir) {
     let k = K.to_string();
     let sim = |extra: &[&str], out: &str| {
         let mut args = vec![
@@ -134,92 +166,98 @@ fn every_analysis_of_an_ensemble_equals_its_members_run_alone() {
             "trajectory of member {m}"
         );
     }
+}
 
-    let run = chain_io::TrajectoryReader::open(dir.path("ens.parquet").to_str().unwrap())
-        .unwrap()
-        .run()
-        .clone();
-    let record = run.ensemble.clone().unwrap();
-    let kick = 0.5 * run.masses_mg()[0] * 9.899e-5 * 9.899e-5;
-    for (i, (analysis, opts)) in ANALYSES.iter().enumerate() {
-        let e = analyze(
-            &dir,
-            "ens.parquet",
-            analysis,
-            opts,
-            &format!("a{i}-ens.parquet"),
-        );
-        let members = member_rows(&e, 0)[0].1.len();
-        assert!(members > 0, "{analysis}: rows of member 0");
-        assert_eq!(
-            e.rows(),
-            members * K as usize,
-            "{analysis}: K members' rows"
-        );
-        // Sorted by key, then member: the member column cycles 0..K.
-        let member_col = e.u32("member");
-        let key_rows = e.rows() / K as usize;
-        let cycle: Vec<u32> = (0..key_rows).flat_map(|_| 0..K).collect();
-        assert_eq!(member_col, cycle, "{analysis}: rows by key, then member");
-        let result = e.result();
-        assert_eq!(result["members"], K, "{analysis}: {result}");
-        let per_member = result["per_member"].as_array().unwrap();
-        // Each member is measured against its own record.
-        for (m, rec) in per_member.iter().zip(&record.per_member) {
-            let f = |key: &str| m[key].as_f64().unwrap();
-            match (*analysis, opts.first()) {
-                ("energy", _) => {
-                    assert_eq!(f("e_ref_mg_mm2_per_us2"), rec.initial_energy_mg_mm2_per_us2);
-                    assert_eq!(f("reported_max_rel_energy_error"), rec.max_rel_energy_error);
-                }
-                ("impulse", _) => {
-                    assert_eq!(
-                        f("reported_impulse_left_mg_mm_per_us"),
-                        rec.wall_impulse_left_mg_mm_per_us
-                    );
-                    assert_eq!(
-                        f("reported_impulse_right_mg_mm_per_us"),
-                        rec.wall_impulse_right_mg_mm_per_us
-                    );
-                }
-                ("ke-density", Some(&"--normalize")) => {
-                    let want = if rec.member == 0 {
-                        kick
-                    } else {
-                        kick * (1.0 + record.perturbation)
-                    };
-                    assert_close(f("normalizing_energy_mg_mm2_per_us2"), want, 1e-15);
-                }
-                _ => {}
+/// K members' rows, sorted by key then member, and an ensemble result.
+fn check_ensemble_shape(e: &Table, analysis: &str) {
+    let members = member_rows(e, 0)[0].1.len();
+    assert!(members > 0, "{analysis}: rows of member 0");
+    assert_eq!(
+        e.rows(),
+        members * K as usize,
+        "{analysis}: K members' rows"
+    );
+    // Sorted by key, then member: the member column cycles 0..K.
+    let member_col = e.u32("member");
+    let key_rows = e.rows() / K as usize;
+    let cycle: Vec<u32> = (0..key_rows).flat_map(|_| 0..K).collect();
+    assert_eq!(member_col, cycle, "{analysis}: rows by key, then member");
+    let result = e.result();
+    assert_eq!(result["members"], K, "{analysis}: {result}");
+}
+
+/// The per-member results that come from the run record: each member's own.
+fn check_against_records(
+    analysis: &str,
+    opts: &[&str],
+    per_member: &[Value],
+    record: &chain_io::EnsembleRecord,
+    kick: f64,
+) {
+    for (m, rec) in per_member.iter().zip(&record.per_member) {
+        let f = |key: &str| m[key].as_f64().unwrap();
+        match (analysis, opts.first()) {
+            ("energy", _) => {
+                assert_eq!(f("e_ref_mg_mm2_per_us2"), rec.initial_energy_mg_mm2_per_us2);
+                assert_eq!(f("reported_max_rel_energy_error"), rec.max_rel_energy_error);
             }
-        }
-        // The members differ: their E(0) by ε, their trajectories by chaos.
-        if *analysis == "vmax" {
-            assert_ne!(member_rows(&e, 0)[2].1, member_rows(&e, 1)[2].1);
-        }
-        for m in 0..K {
-            let alone = analyze(
-                &dir,
-                &format!("m{m}.parquet"),
-                analysis,
-                opts,
-                &format!("a{i}-m{m}.parquet"),
-            );
-            assert_eq!(
-                member_rows(&e, m),
-                bits(&alone),
-                "{analysis} {opts:?}: the rows of member {m}"
-            );
-            assert_eq!(per_member[m as usize]["member"], m);
-            assert_eq!(
-                without_member(&per_member[m as usize]),
-                alone.result(),
-                "{analysis} {opts:?}: the results of member {m}"
-            );
+            ("impulse", _) => {
+                assert_eq!(
+                    f("reported_impulse_left_mg_mm_per_us"),
+                    rec.wall_impulse_left_mg_mm_per_us
+                );
+                assert_eq!(
+                    f("reported_impulse_right_mg_mm_per_us"),
+                    rec.wall_impulse_right_mg_mm_per_us
+                );
+            }
+            ("ke-density", Some(&"--normalize")) => {
+                let want = if rec.member == 0 {
+                    kick
+                } else {
+                    kick * (1.0 + record.perturbation)
+                };
+                assert_close(f("normalizing_energy_mg_mm2_per_us2"), want, 1e-15);
+            }
+            _ => {}
         }
     }
+}
 
-    // summary: each member's object is its run alone's.
+/// Every member's rows and result in the ensemble table `e` (of analysis
+/// number `i`) are its run alone's, bit for bit.
+fn check_members_alone(
+    dir: &WorkDir,
+    e: &Table,
+    per_member: &[Value],
+    i: usize,
+    analysis: &str,
+    opts: &[&str],
+) {
+    for m in 0..K {
+        let alone = analyze(
+            dir,
+            &format!("m{m}.parquet"),
+            analysis,
+            opts,
+            &format!("a{i}-m{m}.parquet"),
+        );
+        assert_eq!(
+            member_rows(e, m),
+            bits(&alone),
+            "{analysis} {opts:?}: the rows of member {m}"
+        );
+        assert_eq!(per_member[m as usize]["member"], m);
+        assert_eq!(
+            without_member(&per_member[m as usize]),
+            alone.result(),
+            "{analysis} {opts:?}: the results of member {m}"
+        );
+    }
+}
+
+/// summary: each member's object is its run alone's.
+fn summary_members_are_their_runs_alone(dir: &WorkDir) {
     let s: Value = serde_json::from_str(
         &Tool::Analyze
             .run_in(dir.root(), &["summary", "ens.parquet", "--from-us", "1000"])
@@ -268,7 +306,13 @@ fn ensemble_results_pool_and_average_the_members() {
     )
     .ok();
 
-    // velocities, pooled by default: the counts are the members' summed.
+    pooled_velocities_sum_the_members(&dir);
+    pooled_contacts_are_every_member_sample(&dir);
+    pooled_fluctuation_is_every_window(&dir);
+}
+
+/// velocities, pooled by default: the counts are the members' summed.
+fn pooled_velocities_sum_the_members(dir: &WorkDir) {
     let v = read_table(&dir.path("v.parquet"));
     v.assert_contract(&tables::velocities::SPEC);
     assert!(
@@ -297,8 +341,10 @@ fn ensemble_results_pool_and_average_the_members() {
         1.0 - r.outside as f64 / values as f64,
         1e-12,
     );
+}
 
-    // contacts: the pooled moments over every member-sample.
+/// contacts: the pooled moments over every member-sample.
+fn pooled_contacts_are_every_member_sample(dir: &WorkDir) {
     let c = read_table(&dir.path("c.parquet"));
     let stored: tables::contacts::Stored = c.results();
     let e = stored.ensemble().expect("the ensemble form");
@@ -342,8 +388,10 @@ fn ensemble_results_pool_and_average_the_members() {
     // Counts the members share are exact, with no spread.
     assert_eq!(e.mean.samples, e.per_member[0].results.samples);
     assert_eq!(e.across_members["samples"].std, Some(0.0));
+}
 
-    // fluctuation: the pooled RMS of σ_K over every window of every member.
+/// fluctuation: the pooled RMS of σ_K over every window of every member.
+fn pooled_fluctuation_is_every_window(dir: &WorkDir) {
     let f = read_table(&dir.path("f.parquet"));
     let sigma = f.f64("sigma_k");
     let rms = (sigma.iter().map(|s| s * s).sum::<f64>() / sigma.len() as f64).sqrt();
