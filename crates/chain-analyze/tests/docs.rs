@@ -392,7 +392,14 @@ fn ensemble_results_are_documented() {
             assert_eq!(keys(m), own, "`## {name}`: a per_member entry");
         }
     }
-    // The default pooled histogram: the one-member fields and pooled ones.
+    pooled_histogram_results_are_documented(&docs);
+    ensemble_summary_is_documented(&docs, extra);
+    reduction_results_are_documented(&docs);
+}
+
+/// The default pooled histogram: the one-member fields and pooled ones.
+fn pooled_histogram_results_are_documented(docs: &BTreeMap<String, Section>) {
+    let whole = |c: &Context| RangeSpec::Whole.resolve(c).unwrap();
     let pooled = ensemble_result(|c| Velocities::new(c, whole(c), 5, Scale::Mass, None).unwrap());
     let mut want = docs["velocities"].results.clone();
     want.extend(docs["velocities"].pooled_results.iter().cloned());
@@ -401,8 +408,10 @@ fn ensemble_results_are_documented() {
         want,
         "`## velocities`: a pooled histogram's result"
     );
+}
 
-    // The summary of an ensemble.
+/// The summary of an ensemble: the summary's fields and those an ensemble adds.
+fn ensemble_summary_is_documented(docs: &BTreeMap<String, Section>, extra: &BTreeSet<String>) {
     let dir = chain_testkit::WorkDir::new();
     let path = dir.path("e.parquet");
     let (r, samples) = ensemble_chain();
@@ -416,8 +425,10 @@ fn ensemble_results_are_documented() {
         want,
         "`## summary` of an ensemble"
     );
+}
 
-    // The reduction's own result object.
+/// The reduction's own result object.
+fn reduction_results_are_documented(docs: &BTreeMap<String, Section>) {
     let results = tables::ensemble::Results {
         input_stage: None,
         members: 2,
