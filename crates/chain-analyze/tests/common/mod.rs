@@ -198,3 +198,15 @@ pub fn ensemble_frames<'a>(
                 })
         })
 }
+
+/// Eight steel grains between soft walls, kicked (the ensemble tests'
+/// chain): contacts with the walls within the run, so every analysis has
+/// something to measure.
+pub const ENSEMBLE_CHAIN: &str = r#"{
+  "grains": [{"count": 8, "radius_mm": 6.0, "material": "stainless-steel"}],
+  "walls": {"left": {"d_w": 19.0}, "right": {"d_w": 19.0}},
+  "kicks": [{"grain": 1, "v_mm_per_us": 9.899e-5}],
+  "dt_us": "auto",
+  "t_end_us": 4000.0,
+  "sample_every_us": 2.0
+}"#;
