@@ -5,7 +5,7 @@
 //! Each output is what [`run_to_table`](crate::run_to_table) writes for
 //! that analysis alone, byte for byte: the same stage record (name, input,
 //! parameters), the same carried metadata, the same batches in the same
-//! order (each analysis' rows drained at [`BATCH_ROWS`] as the single run
+//! order (each analysis' rows drained at `BATCH_ROWS` as the single run
 //! drains them), the same result object. An analysis sees exactly the
 //! frames it would see alone: the file is decoded with the columns any of
 //! them needs, and each is lent only the columns it declares
@@ -30,10 +30,15 @@ use crate::error::{Error, Result};
 /// out as the JSON text the metadata stores), so that analyses of
 /// different kinds can sit in one list.
 pub trait AnyAnalysis {
+    /// [`Analysis::name`]: the name its stage record carries.
     fn name(&self) -> &'static str;
+    /// [`Analysis::needs`]: the columns it is lent.
     fn needs(&self) -> Needs;
+    /// [`Analysis::parameters`]: its resolved parameters, for provenance.
     fn parameters(&self) -> serde_json::Value;
+    /// [`Analysis::push`]: one sample of the chain.
     fn push(&mut self, frame: &Frame<'_>) -> Result<()>;
+    /// [`Analysis::rows`]: its output rows so far, drained by the fan-out.
     fn rows(&mut self) -> &mut dyn RowBuffer;
     /// [`Analysis::finish`], its results as stored under
     /// [`ANALYSIS_RESULT_KEY`].
