@@ -4,7 +4,7 @@
 //! |---|---|---|---|
 //! | `portable` | any CPU, no run-time dispatch: the baseline ISA alone (SSE2 on x86-64, NEON on aarch64), vectorised by the compiler | the exact kernel's arithmetic | bit-identical to `exact` on every machine |
 //! | `exact` | any CPU (built 4-wide for AVX2 where present) | δ·√δ, correctly rounded root, no fused multiply-add | bit-identical on every machine |
-//! | `avx2` | AVX2 and FMA | `vrsqrtps` of δ scaled by a power of four and a series, within 2.5·10⁻¹³ of the force ([`crate::integrator`]'s `avx2`) | bit-identical on AVX2 + FMA machines |
+//! | `avx2` | AVX2 and FMA | `vrsqrtps` of δ (scaled by a power of four where the block's floor is below single precision's range) and a series, within 2.5·10⁻¹³ of the force ([`crate::integrator`]'s `avx2`) | bit-identical on AVX2 + FMA machines whose `vrsqrtps` agree (the ISA bounds its error, not its bits: one vendor's CPUs) |
 //! | `avx512` | AVX-512F | `vrsqrt14pd` and a series, within 5.7·10⁻¹³ of the force ([`crate::integrator`]'s `avx512`) | bit-identical on AVX-512 machines |
 //!
 //! A run names what it wants with a [`KernelRequest`] (`--kernel NAME`;

@@ -217,10 +217,23 @@ impl ChainState {
         self.overlap_floor = self.overlap_floor.max(overlap_floor(&self.chain, &[speed]));
     }
 
-    /// True when every displacement and velocity is finite.
+    /// True when every velocity is finite and every displacement within
+    /// [`DISPLACEMENT_LIMIT_MM`].
     pub fn is_finite(&self) -> bool {
-        self.x.iter().chain(self.v.iter()).all(|z| z.is_finite())
+        self.x.iter().all(|&z| displacement_is_sane(z)) && self.v.iter().all(|z| z.is_finite())
     }
+}
+
+/// The largest displacement a state may hold, mm (2¹⁰⁰ ≈ 1.3·10³⁰): no
+/// chain moves a grain that far, and below it every overlap is within
+/// single precision's range, where the AVX2 kernels take the estimate of
+/// its root (a blown-up state's overlaps past 2¹²⁷ would get force 0
+/// there, not infinity). A state past it counts as no longer finite.
+pub const DISPLACEMENT_LIMIT_MM: f64 = (1u128 << 100) as f64;
+
+/// Whether a displacement is finite and within [`DISPLACEMENT_LIMIT_MM`].
+pub(crate) fn displacement_is_sane(x: f64) -> bool {
+    x.abs() <= DISPLACEMENT_LIMIT_MM
 }
 
 /// The floor's distance below the largest overlap, in powers of two.

@@ -39,8 +39,10 @@
 //!   matters more than speed.
 //! * **avx2** (chosen at run time when the CPU has AVX2 and FMA but not
 //!   AVX-512F): two passes per step, δ^{3/2} of every contact from the
-//!   single-precision `vrsqrtps` estimate refined by a third-order series
-//!   ([`super::avx2`]: within 2.5·10⁻¹³ of the force), then the fused
+//!   single-precision `vrsqrtps` estimate (without the exponent split
+//!   where the floor is in single precision's range) refined by a
+//!   third-order series ([`super::avx2`]: within 2.5·10⁻¹³ of the force),
+//!   then the fused
 //!   kick and drift with the AVX-512 kernel's factors.
 //!
 //! All three respect the exact scaling symmetry of the Hertz law bit for

@@ -113,7 +113,7 @@ impl Simulation {
         SimError::Run {
             path: source.into(),
             problem: format!(
-                "the state is no longer finite at t = {} µs: dt_us = {} is far too large for these contacts (shortest collision time {} µs)",
+                "the state is no longer finite (or past 1e30 mm) at t = {} µs: dt_us = {} is far too large for these contacts (shortest collision time {} µs)",
                 crate::numfmt::echo(self.t_us()),
                 crate::numfmt::echo(self.plan.dt_us),
                 self.plan

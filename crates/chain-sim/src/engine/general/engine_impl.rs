@@ -4,6 +4,7 @@ use chain_io::EnergyRecord;
 use super::{GeneralEngine, overlap_floor};
 use crate::engine::kernel::Kernel;
 use crate::engine::{Engine, EngineId, EngineKind};
+use crate::integrator::state::displacement_is_sane;
 
 impl Engine for GeneralEngine {
     fn raise_overlap_floor(&mut self, speed: f64) {
@@ -95,9 +96,9 @@ impl Engine for GeneralEngine {
     }
 
     fn is_finite(&self) -> bool {
-        self.members
-            .iter()
-            .all(|m| m.x.iter().chain(&m.v).all(|z| z.is_finite()))
+        self.members.iter().all(|m| {
+            m.x.iter().all(|&z| displacement_is_sane(z)) && m.v.iter().all(|z| z.is_finite())
+        })
     }
 
     fn x_of(&self, slot: usize, out: &mut [f64]) {

@@ -13,7 +13,7 @@ use super::avx512::block_fast_avx512;
 use super::exact::block_portable;
 #[cfg(target_arch = "x86_64")]
 use super::exact::{block_exact_avx2, block_exact_avx512};
-use super::rows::{group_energies, lanes_finite, write_rows};
+use super::rows::{group_energies, lanes_finite, lanes_sane_displacements, write_rows};
 use crate::engine::cpu::{has_avx2, has_avx2_fma, has_avx512};
 use crate::engine::kernel::Kernel;
 use crate::integrator::avx512::KickFactors;
@@ -212,7 +212,7 @@ impl Group<'_> {
     }
 
     pub fn is_finite(&self) -> bool {
-        lanes_finite(self.x) && lanes_finite(self.v)
+        lanes_sane_displacements(self.x) && lanes_finite(self.v)
     }
 }
 

@@ -85,7 +85,7 @@ use super::state::{Lane, overlap_floor};
 use crate::engine::cpu::{has_avx2_fma, has_avx512};
 use crate::engine::kernel::Kernel;
 use exact::block_portable;
-use rows::{group_energies, lanes_finite, write_rows};
+use rows::{group_energies, lanes_finite, lanes_sane_displacements, write_rows};
 
 /// Members per group: one AVX-512 vector of doubles (two AVX2 vectors).
 pub const LANES: usize = 8;
@@ -372,7 +372,7 @@ impl EnsembleState {
 
     /// True when every member's state is finite.
     pub fn is_finite(&self) -> bool {
-        lanes_finite(&self.x) && lanes_finite(&self.v)
+        lanes_sane_displacements(&self.x) && lanes_finite(&self.v)
     }
 
     /// Advances every member by `steps` steps of `dt` (one block: the state

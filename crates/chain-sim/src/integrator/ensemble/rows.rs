@@ -5,7 +5,7 @@
 use chain_physics::hertz;
 
 use super::LANES;
-use crate::integrator::state::Lane;
+use crate::integrator::state::{Lane, displacement_is_sane};
 
 /// Lanes to rows for one group's slots (wall, grains, wall): member l's
 /// N values at l·N of `out`, for as many members as `out` holds. Each
@@ -23,6 +23,13 @@ pub(super) fn write_rows(group: &[Lane], n: usize, out: &mut [f64]) {
 
 pub(super) fn lanes_finite(buf: &[Lane]) -> bool {
     buf.iter().all(|l| l.0.iter().all(|z| z.is_finite()))
+}
+
+/// Whether every displacement is finite and within the limit
+/// ([`crate::integrator::state::DISPLACEMENT_LIMIT_MM`]).
+pub(super) fn lanes_sane_displacements(buf: &[Lane]) -> bool {
+    buf.iter()
+        .all(|l| l.0.iter().all(|&z| displacement_is_sane(z)))
 }
 
 /// One group's total energies K + V, bit for bit as
