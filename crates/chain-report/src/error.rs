@@ -19,20 +19,32 @@ pub enum Error {
     /// Reading or writing a file failed.
     #[error("{}: {source}", show_path(path))]
     File {
+        /// The file.
         path: PathBuf,
+        /// What the operating system said.
         #[source]
         source: std::io::Error,
     },
     /// A file that is there but does not hold what was expected.
     #[error("{}: {problem}", show_path(path))]
-    Input { path: PathBuf, problem: String },
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// What it holds instead of what was expected.
+        problem: String,
+    },
     /// A command-line mistake found after parsing (a bad ITEMS token, an
     /// impossible colour range): exit status 2, like clap's own.
     #[error("{0}")]
     Usage(String),
     /// plotters could not draw, or the PNG could not be encoded.
     #[error("drawing {}: {problem}", show_path(path))]
-    Draw { path: PathBuf, problem: String },
+    Draw {
+        /// The image being written.
+        path: PathBuf,
+        /// What plotters or the encoder said.
+        problem: String,
+    },
 }
 
 /// The longest path a message shows whole; longer ones keep their end

@@ -25,6 +25,7 @@ use crate::error::{Error, Result};
 
 /// Name and version written into every output.
 pub const TOOL: &str = "chain-report";
+/// The version of chain-report written into every output.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// A figure that can draw itself on any backend.
@@ -42,13 +43,19 @@ pub trait Figure {
 /// An RGB image to be shown at a pixel rectangle of the figure.
 #[derive(Debug, Clone)]
 pub struct RasterImage {
+    /// Left edge of the image's rectangle, in figure pixels.
     pub x: i32,
+    /// Top edge of the image's rectangle, in figure pixels.
     pub y: i32,
+    /// Width of the rectangle the image is stretched to, in figure pixels.
     pub w: i32,
+    /// Height of the rectangle the image is stretched to, in figure pixels.
     pub h: i32,
     /// Image size in pixels (`width × height` RGB triples, row 0 at the top).
     pub width: u32,
+    /// Image height in pixels (rows of `rgb`).
     pub height: u32,
+    /// The pixels, row by row, three bytes (R, G, B) each.
     pub rgb: Vec<u8>,
 }
 
@@ -57,6 +64,7 @@ pub struct RasterImage {
 pub struct Raster {
     /// `true` for the SVG pass: images are deferred and embedded afterwards.
     pub deferred: bool,
+    /// The images recorded on the SVG pass, embedded after drawing.
     pub images: Vec<RasterImage>,
 }
 
@@ -88,15 +96,21 @@ impl Raster {
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Provenance {
+    /// The program that wrote the figure ([`TOOL`]).
     pub tool: String,
+    /// Its version ([`VERSION`]).
     pub version: String,
     /// The subcommand: `heatmap`, `series`, …
     pub kind: String,
+    /// The figure's title, if it has one.
     pub title: Option<String>,
+    /// The caption the page shows under the figure, if given.
     pub caption: Option<String>,
     /// The command line, as given.
     pub args: Vec<String>,
+    /// Every file the figure was drawn from, each once.
     pub inputs: Vec<InputRecord>,
+    /// The files written: PNG, SVG and this sidecar.
     pub outputs: Vec<String>,
     /// The images with their hashes: in the sidecar only (empty in the
     /// PNG and SVG comments, which cannot hold their own hash).
@@ -108,6 +122,7 @@ pub struct Provenance {
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InputRecord {
+    /// The input's path, as it was opened.
     pub path: String,
     /// `chain.run` → `name`, when present.
     pub run_name: Option<String>,
@@ -136,6 +151,8 @@ impl InputRecord {
 }
 
 impl Provenance {
+    /// The record of a figure of `kind` drawn by this process: tool, version and command line
+    /// filled in, no inputs or outputs yet.
     pub fn new(kind: &str, title: Option<String>, caption: Option<String>) -> Self {
         Provenance {
             tool: TOOL.into(),
@@ -190,7 +207,9 @@ pub fn xml_comment_safe(s: &str) -> String {
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq, Eq)]
 #[serde(deny_unknown_fields)]
 pub struct ImageRecord {
+    /// The image's file name, beside the sidecar.
     pub file: String,
+    /// The SHA-256 of its bytes, in lower-case hex.
     pub sha256: String,
 }
 
@@ -215,8 +234,11 @@ pub fn check_size(fig: &impl Figure) -> Result<(u32, u32)> {
 /// The files a figure was written to.
 #[derive(Debug, Clone)]
 pub struct Written {
+    /// The PNG image.
     pub png: PathBuf,
+    /// The SVG image.
     pub svg: PathBuf,
+    /// The provenance sidecar.
     pub json: PathBuf,
 }
 

@@ -32,31 +32,48 @@ use crate::error::{Error, Result};
 /// One panel's worth of items, as given.
 #[derive(Debug, Default, Clone)]
 pub struct PanelItems {
+    /// The panel's title (`panel:TITLE`), if given.
     pub title: Option<String>,
+    /// The x axis' label (`xlabel:TEXT`), else the kind's default.
     pub x_label: Option<String>,
+    /// The y axis' label (`ylabel:TEXT`), else the kind's default.
     pub y_label: Option<String>,
+    /// The panel's inputs and overlays, in the order given.
     pub entries: Vec<Entry>,
 }
 
 /// One input of a panel, with the tokens in force where it stood.
 #[derive(Debug, Clone)]
 pub enum Entry {
+    /// A file: a table (line kinds) or an input whose provenance gives one point (point kinds).
     File {
+        /// The file.
         path: PathBuf,
+        /// Its legend label (`label:TEXT`), else its run's.
         label: Option<String>,
+        /// The series its point belongs to (`series:TEXT`).
         series: Option<String>,
+        /// The value spec of its point's x (`x:SPEC`), else the option's.
         x: Option<String>,
+        /// The value spec of its point's y (`y:SPEC`), else the option's.
         y: Option<String>,
+        /// The value spec of its point's error bar (`err:SPEC`), else the option's.
         err: Option<String>,
     },
+    /// A table whose rows are points (`table:FILE`, point kinds).
     Table {
+        /// The table.
         path: PathBuf,
+        /// The series its points belong to (`series:TEXT`).
         series: Option<String>,
         /// Column overrides (`xcol:`, `ycol:`, `errcol:`).
         cols: [Option<String>; 3],
     },
+    /// A chain-fit result drawn over the panel (`fit:FILE.json`).
     Fit(PathBuf),
+    /// A guide line ∝ x^B through the panel's points (`slope:B`).
     Slope(f64),
+    /// An exact prediction drawn over the panel (`theory:NAME`).
     Theory(Theory),
 }
 

@@ -45,6 +45,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![warn(missing_docs)]
+
 // pub: the drawing API (`draw::xy`, `draw::heat`, `draw::limits`) for
 // figures built in code, as the example above does.
 pub mod draw;

@@ -89,7 +89,10 @@ pub fn tick(v: f64, log: bool) -> String {
     short_number(v)
 }
 
-/// The unit of a time axis.
+/// The unit of a time axis: µs (`us`), ms (`ms`) or s (`s`).
+// No doc comments on the values: clap would show them as their help in
+// `--help`.
+#[allow(missing_docs)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum TimeUnit {
     Us,

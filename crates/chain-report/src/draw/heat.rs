@@ -3,6 +3,8 @@
 //! all panels, and one colour bar. The cells come binned
 //! ([`crate::plot::heatmap`] reads and bins the tables).
 
+use std::ops::Range;
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -14,9 +16,13 @@ use crate::style::{self, TimeUnit};
 /// Colour maps, dark (low) to light (high).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ColorMapName {
+    // No doc comment: clap would show it as the value's help in `--help`.
+    #[allow(missing_docs)]
     Viridis,
     /// Blue–cyan–yellow–red, like the paper's figures.
     Jet,
+    // No doc comment: clap would show it as the value's help in `--help`.
+    #[allow(missing_docs)]
     Gray,
 }
 
@@ -65,22 +71,30 @@ impl ColorMapName {
 /// One panel: a grid of `grains × bins` values (NaN where no sample fell).
 #[derive(Debug, Clone)]
 pub struct HeatPanel {
+    /// Shown as "(a) title" above the panel.
     pub title: String,
+    /// Start of the time axis, in µs.
     pub t0_us: f64,
+    /// End of the time axis, in µs.
     pub t1_us: f64,
+    /// The lowest grain shown (row 0).
     pub g0: i64,
+    /// The highest grain shown (the last row).
     pub g1: i64,
+    /// Time bins per row (columns of `cells`).
     pub bins: usize,
     /// Row `g − g0`, column `bin`.
     pub cells: Vec<f64>,
 }
 
 impl HeatPanel {
-    pub fn rows(&self) -> usize {
+    /// Rows of the grid: one per grain from `g0` to `g1`.
+    pub(crate) fn rows(&self) -> usize {
         (self.g1 - self.g0 + 1) as usize
     }
 
-    pub fn get(&self, row: usize, bin: usize) -> f64 {
+    /// The value of the cell at `row`, `bin` (NaN where no sample fell).
+    pub(crate) fn get(&self, row: usize, bin: usize) -> f64 {
         self.cells[row * self.bins + bin]
     }
 
@@ -97,17 +111,27 @@ impl HeatPanel {
 /// Heatmap panels in a grid with one colour bar.
 #[derive(Debug, Clone)]
 pub struct Heatmap {
+    /// The figure title above all panels, if any.
     pub title: Option<String>,
+    /// The panels, in reading order.
     pub panels: Vec<HeatPanel>,
+    /// Panel letters in order (`abcd…` by default).
     pub letters: Vec<String>,
+    /// Panels per row of the grid.
     pub cols: usize,
+    /// Size of one panel in pixels (width, height).
     pub panel_size: (u32, u32),
+    /// The unit the time axis is labelled in (the panels hold µs).
     pub time_unit: TimeUnit,
-    /// log10 of the values at the bottom and top of the colour scale.
+    /// log10 of the value at the bottom of the colour scale (the lowest colour).
     pub log_lo: f64,
+    /// log10 of the value at the top of the colour scale (the highest colour).
     pub log_hi: f64,
+    /// The colour map of the cells and the bar.
     pub colormap: ColorMapName,
+    /// The colour bar's label (what the cells hold).
     pub value_label: String,
+    /// The vertical axis' label.
     pub grain_label: String,
 }
 
@@ -211,24 +235,7 @@ impl Heatmap {
         let mut chart = builder.build_cartesian_2d(t0..t1, y0..y1).map_err(err)?;
         let rows = p.rows();
         let (px, py) = chart.plotting_area().get_pixel_range();
-        let placed = raster.place(cell, || {
-            let mut rgb = Vec::with_capacity(rows * p.bins * 3);
-            for r in (0..rows).rev() {
-                for b in 0..p.bins {
-                    let c = self.color_of(p.get(r, b));
-                    rgb.extend_from_slice(&[c.0, c.1, c.2]);
-                }
-            }
-            RasterImage {
-                x: px.start,
-                y: py.start,
-                w: px.end - px.start,
-                h: py.end - py.start,
-                width: p.bins as u32,
-                height: rows as u32,
-                rgb,
-            }
-        })?;
+        let placed = raster.place(cell, || self.panel_image(p, px, py))?;
         if !placed {
             let dt = (t1 - t0) / p.bins as f64;
             chart
@@ -263,6 +270,28 @@ impl Heatmap {
             .draw()
             .map_err(err)?;
         Ok(())
+    }
+
+    /// The panel's cells as an image, one pixel per cell (the highest grain
+    /// in the top row), stretched over the plotting area's pixels `px`, `py`.
+    fn panel_image(&self, p: &HeatPanel, px: Range<i32>, py: Range<i32>) -> RasterImage {
+        let rows = p.rows();
+        let mut rgb = Vec::with_capacity(rows * p.bins * 3);
+        for r in (0..rows).rev() {
+            for b in 0..p.bins {
+                let c = self.color_of(p.get(r, b));
+                rgb.extend_from_slice(&[c.0, c.1, c.2]);
+            }
+        }
+        RasterImage {
+            x: px.start,
+            y: py.start,
+            w: px.end - px.start,
+            h: py.end - py.start,
+            width: p.bins as u32,
+            height: rows as u32,
+            rgb,
+        }
     }
 
     fn draw_bar<DB: DrawingBackend>(&self, bar: &DrawingArea<DB, Shift>) -> Result<(), String> {

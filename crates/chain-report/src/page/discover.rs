@@ -20,11 +20,14 @@ use crate::source::{MAX_JSON_BYTES, regular_file};
 pub struct FoundFigure {
     /// The name on the page (`fig1`; `fig5-fig1` when two folders hold a `fig1`).
     pub stem: String,
+    /// The PNG image (STEM.png, beside the sidecar).
     pub png: PathBuf,
+    /// The SVG image, where the sidecar lists one and it was read.
     pub svg: Option<PathBuf>,
     /// The bytes of `png` and `svg` as read, hashed and checked: what the
     /// page publishes.
     pub png_bytes: Vec<u8>,
+    /// The bytes of `svg`, where there is one.
     pub svg_bytes: Option<Vec<u8>>,
     /// The sidecar: title, caption, kind, inputs, images.
     pub sidecar: Provenance,
@@ -33,7 +36,9 @@ pub struct FoundFigure {
 /// A fit result found under `--fits`.
 #[derive(Debug, Clone)]
 pub struct FoundFit {
+    /// The result file.
     pub path: PathBuf,
+    /// The result, read.
     pub result: FitResult,
 }
 

@@ -43,6 +43,7 @@ pub struct PageOptions {
     pub fits: PathBuf,
     /// The page; the images are copied beside it.
     pub output: PathBuf,
+    /// The page's title (its `<title>` and heading).
     pub title: String,
     /// Figure stems that must be present.
     pub expect: Vec<String>,

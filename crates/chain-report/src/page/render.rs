@@ -17,9 +17,9 @@ use crate::page::publish::href;
 /// [`crate::page::publish::href`]).
 #[derive(Debug, Clone)]
 pub struct Shown<'a> {
-    pub figure: &'a FoundFigure,
-    pub png: String,
-    pub svg: Option<String>,
+    pub(crate) figure: &'a FoundFigure,
+    pub(crate) png: String,
+    pub(crate) svg: Option<String>,
 }
 
 /// Text safe inside HTML elements and attributes:

@@ -29,8 +29,11 @@ pub enum Agg {
 /// The columns a heatmap reads.
 #[derive(Debug, Clone)]
 pub struct HeatColumns {
+    /// The time column, in µs.
     pub t: String,
+    /// The grain column (whole numbers).
     pub grain: String,
+    /// The column whose values the cells show.
     pub value: String,
 }
 
@@ -47,14 +50,17 @@ impl Default for HeatColumns {
 /// The heatmap kind and its options.
 #[derive(Debug, Clone)]
 pub struct HeatmapPlot {
+    /// The columns read from each table.
     pub columns: HeatColumns,
     /// Time bins per panel (at most one per sample).
     pub bins: usize,
+    /// What a bin shows when several samples fall in it.
     pub agg: Agg,
     /// The member of a per-member table (`--member M`): required there (a
     /// heatmap of every member's rows would silently take the maximum or
     /// the mean over members in each cell).
     pub member: Option<u32>,
+    /// The unit the time axis is labelled in.
     pub time_unit: TimeUnit,
     /// Start of the time axis in µs: none, one for all panels, or one per panel.
     pub t_min_us: Vec<f64>,
@@ -64,9 +70,13 @@ pub struct HeatmapPlot {
     pub vmin: Option<f64>,
     /// Top of the colour scale (default: the largest value, rounded up to a power of ten).
     pub vmax: Option<f64>,
+    /// Decades the colour scale spans below its top, where `vmin` is not given.
     pub decades: f64,
+    /// The colour map.
     pub colormap: ColorMapName,
+    /// The colour bar's label.
     pub colorbar_label: String,
+    /// The vertical axis' label.
     pub grain_label: String,
 }
 

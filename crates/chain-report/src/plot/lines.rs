@@ -18,6 +18,8 @@ use crate::plot::{Axes, FigureOptions, Plot, Scale, check_column};
 use crate::source::{LabelFrom, label, open_table};
 use crate::style::TimeUnit;
 
+pub use super::decimate::{decimate, decimate_indices};
+
 /// What one line kind draws by default.
 pub trait LineKind {
     /// The subcommand.
@@ -64,6 +66,7 @@ pub struct LineOptions {
     pub y_col: Option<String>,
     /// Unit of the time axis when the x column is in µs (`*_us`).
     pub time_unit: TimeUnit,
+    /// Scales, labels and ranges of the axes, over the kind's defaults.
     pub axes: Axes,
     /// Points kept per curve (min/max per bucket, so peaks stay).
     pub max_points: usize,
@@ -105,7 +108,9 @@ impl Default for LineOptions {
 /// A line kind with its options: the [`Plot`].
 #[derive(Debug, Clone)]
 pub struct Lines<K> {
+    /// The kind: its columns, axes and marks.
     pub kind: K,
+    /// The command line's options.
     pub options: LineOptions,
 }
 
@@ -113,19 +118,26 @@ pub struct Lines<K> {
 /// its overlays.
 #[derive(Debug, Clone)]
 pub struct LinePanel {
+    /// The panel's items as given.
     pub items: PanelItems,
+    /// Its curves, one per table (or member), in order.
     pub curves: Vec<Curve>,
+    /// Its fits, slopes and predictions, read.
     pub overlays: Vec<Overlay>,
 }
 
 /// One table's curve (or one member's, or the members' mean).
 #[derive(Debug, Clone)]
 pub struct Curve {
+    /// The legend label: its table's (as `--label-from` says), with the
+    /// member, or the members' mean, it shows.
     pub label: String,
     /// The run's `chain.run.name`, so that a fit of the same run is drawn
     /// in this curve's colour.
     pub run: Option<String>,
+    /// x in the axis' unit.
     pub x: Vec<f64>,
+    /// y, paired with `x` by position.
     pub y: Vec<f64>,
     /// ± half-width of a band around the curve, per point.
     pub band: Option<Vec<f64>>,
@@ -186,22 +198,8 @@ impl<K: LineKind> Lines<K> {
         let base = label(&source, label_from);
         let run = source.run.as_ref().and_then(|r| r.name.clone());
         let curve = |suffix: Option<String>, x: Vec<f64>, y: Vec<f64>, band: Option<Vec<f64>>| {
-            let x: Vec<f64> = x.iter().map(|v| v * factor).collect();
-            let y: Vec<f64> = y.iter().map(|v| v * y_factor).collect();
-            let band = band.map(|b| b.iter().map(|v| v.abs() * y_factor).collect::<Vec<f64>>());
-            let keep = if K::THIN {
-                decimate_indices(&y, self.options.max_points)
-            } else {
-                (0..x.len().min(y.len())).collect()
-            };
-            let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-            Curve {
-                label: suffix.map_or_else(|| base.clone(), |s| format!("{base}{s}")),
-                run: run.clone(),
-                x: pick(&x),
-                y: pick(&y),
-                band: band.as_deref().map(pick),
-            }
+            let label = suffix.map_or_else(|| base.clone(), |s| format!("{base}{s}"));
+            self.scaled_curve(label, run.clone(), (factor, y_factor), (x, y, band))
         };
         let column = |at: usize, rows: &[usize]| rows.iter().map(|&i| cols[at][i]).collect();
         let curves = match rows {
@@ -233,6 +231,34 @@ impl<K: LineKind> Lines<K> {
             }
         };
         Ok((source, curves))
+    }
+
+    /// A curve of the table's values `x`, `y` (and `band`) in the axes'
+    /// units (`factor` on x, `y_factor` on y and the band), thinned where
+    /// the kind thins.
+    fn scaled_curve(
+        &self,
+        label: String,
+        run: Option<String>,
+        (factor, y_factor): (f64, f64),
+        (x, y, band): (Vec<f64>, Vec<f64>, Option<Vec<f64>>),
+    ) -> Curve {
+        let x: Vec<f64> = x.iter().map(|v| v * factor).collect();
+        let y: Vec<f64> = y.iter().map(|v| v * y_factor).collect();
+        let band = band.map(|b| b.iter().map(|v| v.abs() * y_factor).collect::<Vec<f64>>());
+        let keep = if K::THIN {
+            decimate_indices(&y, self.options.max_points)
+        } else {
+            (0..x.len().min(y.len())).collect()
+        };
+        let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        Curve {
+            label,
+            run,
+            x: pick(&x),
+            y: pick(&y),
+            band: band.as_deref().map(pick),
+        }
     }
 
     /// The rows to draw: one member's (or all, for a table of one member),
@@ -500,47 +526,6 @@ impl<K: LineKind> Plot for Lines<K> {
     }
 }
 
-/// Reduces a long series to at most about `max_points` points, keeping the
-/// minimum and the maximum of each bucket (in x order) so that peaks stay.
-pub fn decimate(x: &[f64], y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = x.len().min(y.len());
-    let keep = decimate_indices(&y[..n], max_points);
-    (
-        keep.iter().map(|&i| x[i]).collect(),
-        keep.iter().map(|&i| y[i]).collect(),
-    )
-}
-
-/// The indices [`decimate`] keeps (in order), so that other columns (a
-/// band) follow the same points.
-pub fn decimate_indices(y: &[f64], max_points: usize) -> Vec<usize> {
-    let n = y.len();
-    if n <= max_points || max_points < 4 {
-        return (0..n).collect();
-    }
-    let buckets = max_points / 2;
-    let mut out = Vec::with_capacity(buckets * 2);
-    for b in 0..buckets {
-        let lo = b * n / buckets;
-        let hi = ((b + 1) * n / buckets).max(lo + 1);
-        let (mut imin, mut imax) = (lo, lo);
-        for i in lo..hi {
-            if y[i] < y[imin] {
-                imin = i;
-            }
-            if y[i] > y[imax] {
-                imax = i;
-            }
-        }
-        out.extend(if imin <= imax {
-            [imin, imax]
-        } else {
-            [imax, imin]
-        });
-    }
-    out
-}
-
 /// `rows` by member (column `member_at`; all member 0 without one), the
 /// members in order of first appearance, each one's rows in table order.
 fn member_groups(
@@ -581,19 +566,5 @@ mod tests {
             e.to_string().contains("member 1 does not hold the x"),
             "{e}"
         );
-    }
-
-    #[test]
-    fn decimation_keeps_extremes() {
-        let x: Vec<f64> = (0..10_000).map(f64::from).collect();
-        let mut y = vec![0.0; 10_000];
-        y[4321] = 5.0;
-        y[777] = -3.0;
-        let (dx, dy) = decimate(&x, &y, 100);
-        assert!(dx.len() <= 100);
-        assert!(dy.contains(&5.0) && dy.contains(&-3.0));
-        assert!(dx.windows(2).all(|w| w[0] <= w[1]));
-        let (sx, _) = decimate(&x[..50], &y[..50], 100);
-        assert_eq!(sx.len(), 50, "short series stay whole");
     }
 }

@@ -46,6 +46,7 @@ use crate::items::PanelItems;
 use crate::source::LabelFrom;
 use crate::style;
 
+mod decimate;
 pub mod heatmap;
 pub mod hist;
 pub mod kappa;
@@ -162,7 +163,10 @@ pub fn bad_cell(path: &Path, column: &str, row: usize, problem: &str) -> chain_i
     }
 }
 
-/// Linear or logarithmic axis.
+/// Linear (`lin`) or logarithmic (`log`) axis.
+// No doc comments on the values: clap would show them as their help in
+// `--help`.
+#[allow(missing_docs)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Scale {
     Lin,
@@ -174,12 +178,17 @@ pub enum Scale {
 /// data's range).
 #[derive(Debug, Clone, Default)]
 pub struct Axes {
+    /// Linear or logarithmic x axis (`--x-scale`).
     pub x_scale: Option<Scale>,
+    /// Linear or logarithmic y axis (`--y-scale`).
     pub y_scale: Option<Scale>,
+    /// The x axis' label (`--x-label`).
     pub x_label: Option<String>,
+    /// The y axis' label (`--y-label`).
     pub y_label: Option<String>,
-    /// LO..HI in the axis' units (after the time unit).
+    /// LO..HI of the x axis in its units (after the time unit).
     pub x_range: Option<(f64, f64)>,
+    /// LO..HI of the y axis in its units.
     pub y_range: Option<(f64, f64)>,
 }
 

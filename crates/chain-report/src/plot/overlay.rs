@@ -24,11 +24,16 @@ const THEORY_POINTS: usize = 48;
 /// One overlay of a panel, read.
 #[derive(Debug, Clone)]
 pub enum Overlay {
+    /// A chain-fit result, its curve drawn over the panel.
     Fit {
+        /// The result file (named by errors and the sidecar).
         path: PathBuf,
+        /// The result, read and checked.
         result: Box<FitResult>,
     },
+    /// A guide line ∝ x^B through the geometric centre of the panel's points.
     Slope(f64),
+    /// An exact prediction.
     Theory(Theory),
 }
 
@@ -100,10 +105,10 @@ pub fn check_fit(path: &Path, result: &FitResult) -> Result<()> {
 /// A curve of the panel as a fit of the same run finds it: the run's name,
 /// the curve's legend label and its colour.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RunStyle {
-    pub run: String,
-    pub label: String,
-    pub color: usize,
+pub(crate) struct RunStyle {
+    pub(crate) run: String,
+    pub(crate) label: String,
+    pub(crate) color: usize,
 }
 
 /// Adds the overlays to a panel whose data series are in place. The fits'
@@ -113,7 +118,7 @@ pub struct RunStyle {
 /// the run's label from `label_from`, in black. A fit of many runs (a
 /// power law through a collect table: no run record) is black with its
 /// key numbers.
-pub fn draw(
+pub(crate) fn draw(
     panel: &mut Panel,
     overlays: &[Overlay],
     x_factor: f64,

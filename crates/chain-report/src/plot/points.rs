@@ -6,6 +6,8 @@
 //! and `slope:` overlays as for the line kinds. What sets one kind apart is
 //! a [`PointKind`]: its axes and its marks.
 
+use std::path::Path;
+
 use chain_io::NullPolicy;
 use chain_io::pick::{Source, ValueSpec};
 
@@ -38,11 +40,14 @@ pub struct PointOptions {
     pub y: Option<String>,
     /// Error bar (±) of each point.
     pub err: Option<String>,
-    /// Columns of `table:` items (`xcol:` … override them); the error
-    /// column is skipped when the table lacks it.
+    /// The x column of `table:` items (`xcol:` overrides it).
     pub x_col: String,
+    /// The y column of `table:` items (`ycol:` overrides it).
     pub y_col: String,
+    /// The error column of `table:` items (`errcol:` overrides it);
+    /// skipped where the table lacks it.
     pub err_col: String,
+    /// Scales, labels and ranges of the axes, over the kind's defaults.
     pub axes: Axes,
 }
 
@@ -63,24 +68,33 @@ impl Default for PointOptions {
 /// A point kind with its options: the [`Plot`].
 #[derive(Debug, Clone)]
 pub struct Points<K> {
+    /// The kind: its axes and marks.
     pub kind: K,
+    /// The command line's options.
     pub options: PointOptions,
 }
 
 /// One point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
+    /// The series it belongs to (`series:TEXT`); `None`: the panel's unnamed one.
     pub series: Option<String>,
+    /// Its x.
     pub x: f64,
+    /// Its y.
     pub y: f64,
+    /// Its error bar (± err), if it has one.
     pub err: Option<f64>,
 }
 
 /// One panel's points as read, and its overlays.
 #[derive(Debug, Clone)]
 pub struct PointPanel {
+    /// The panel's items as given.
     pub items: PanelItems,
+    /// Its points, in the order read.
     pub points: Vec<Point>,
+    /// Its fits, slopes and predictions, read.
     pub overlays: Vec<Overlay>,
 }
 
@@ -88,7 +102,6 @@ impl<K> Points<K> {
     /// The point of every file entry of a panel and the rows of its
     /// `table:` entries, each input listed in `inputs`.
     fn gather(&self, items: &PanelItems, inputs: &mut Provenance) -> Result<Vec<Point>> {
-        let o = &self.options;
         let mut out = Vec::new();
         for entry in &items.entries {
             match entry {
@@ -100,76 +113,103 @@ impl<K> Points<K> {
                     err,
                     ..
                 } => {
-                    let source = open_source(path)?;
-                    let xs = ValueSpec::parse(x.as_deref().unwrap_or(&o.x))?;
-                    let ys = y.as_deref().or(o.y.as_deref()).ok_or_else(|| {
-                        Error::usage("no y value: give --y SPEC or a y:SPEC item before the files")
-                    })?;
-                    let ys = ValueSpec::parse(ys)?;
-                    let es = err
-                        .as_deref()
-                        .or(o.err.as_deref())
-                        .map(ValueSpec::parse)
-                        .transpose()?;
-                    // A value a figure cannot show names its file and spec.
-                    let eval = |spec: &ValueSpec| -> Result<f64> {
-                        let v = spec.eval(&source)?;
-                        limits::value(v).map_err(|e| {
-                            Error::input(path, format!("`{}` is {e}", chain_io::clip(&spec.text)))
-                        })?;
-                        Ok(v)
-                    };
-                    out.push(Point {
-                        series: series.clone(),
-                        x: eval(&xs)?,
-                        y: eval(&ys)?,
-                        err: es.as_ref().map(eval).transpose()?,
-                    });
+                    let specs = [x.as_deref(), y.as_deref(), err.as_deref()];
+                    let (point, source) = self.file_point(path, series, specs)?;
+                    out.push(point);
                     inputs.add_input(InputRecord::of(&source));
                 }
                 Entry::Table { path, series, cols } => {
-                    let xc = cols[0].as_deref().unwrap_or(&o.x_col);
-                    let yc = cols[1].as_deref().unwrap_or(&o.y_col);
-                    let ec = cols[2].as_deref().unwrap_or(&o.err_col);
-                    let reader = open_table(path)?;
-                    let source = Source::from_reader(&reader)?;
-                    let has_err = reader.schema().field_with_name(ec).is_ok();
-                    let names: Vec<&str> = if has_err {
-                        vec![xc, yc, ec]
-                    } else {
-                        vec![xc, yc]
-                    };
-                    // Null cells (a failed fit in a chain-fit sweep) drop the row.
-                    // Finite values beyond what a figure shows are errors.
-                    let c = reader.read_f64(&names, NullPolicy::AsNan)?;
-                    for (col, name) in c.iter().zip(&names) {
-                        for (r, &v) in col.iter().enumerate() {
-                            if v.is_finite() {
-                                limits::value(v).map_err(|e| bad_cell(path, name, r, &e))?;
-                            }
-                        }
-                    }
-                    for (r, (&x, &y)) in c[0].iter().zip(&c[1]).enumerate() {
-                        if !(x.is_finite() && y.is_finite()) {
-                            continue;
-                        }
-                        out.push(Point {
-                            series: series.clone(),
-                            x,
-                            y,
-                            err: if has_err {
-                                Some(c[2][r]).filter(|e| e.is_finite())
-                            } else {
-                                None
-                            },
-                        });
-                    }
+                    let source = self.table_points(path, series, cols, &mut out)?;
                     inputs.add_input(InputRecord::of(&source));
                 }
                 Entry::Fit(_) | Entry::Slope(_) | Entry::Theory(_) => {}
             }
         }
         Ok(out)
+    }
+
+    /// The point of one file: its x, y and error specs (`specs`, the
+    /// entry's own or else the options'), evaluated on its provenance;
+    /// with the input it was read from.
+    fn file_point(
+        &self,
+        path: &Path,
+        series: &Option<String>,
+        [x, y, err]: [Option<&str>; 3],
+    ) -> Result<(Point, Source)> {
+        let o = &self.options;
+        let source = open_source(path)?;
+        let xs = ValueSpec::parse(x.unwrap_or(&o.x))?;
+        let ys = y.or(o.y.as_deref()).ok_or_else(|| {
+            Error::usage("no y value: give --y SPEC or a y:SPEC item before the files")
+        })?;
+        let ys = ValueSpec::parse(ys)?;
+        let es = err.or(o.err.as_deref()).map(ValueSpec::parse).transpose()?;
+        // A value a figure cannot show names its file and spec.
+        let eval = |spec: &ValueSpec| -> Result<f64> {
+            let v = spec.eval(&source)?;
+            limits::value(v).map_err(|e| {
+                Error::input(path, format!("`{}` is {e}", chain_io::clip(&spec.text)))
+            })?;
+            Ok(v)
+        };
+        let point = Point {
+            series: series.clone(),
+            x: eval(&xs)?,
+            y: eval(&ys)?,
+            err: es.as_ref().map(eval).transpose()?,
+        };
+        Ok((point, source))
+    }
+
+    /// The points of a `table:` entry, one per row with finite x and y,
+    /// appended to `out` (its columns `cols`, else the options'); returns
+    /// the input they were read from.
+    fn table_points(
+        &self,
+        path: &Path,
+        series: &Option<String>,
+        cols: &[Option<String>; 3],
+        out: &mut Vec<Point>,
+    ) -> Result<Source> {
+        let o = &self.options;
+        let xc = cols[0].as_deref().unwrap_or(&o.x_col);
+        let yc = cols[1].as_deref().unwrap_or(&o.y_col);
+        let ec = cols[2].as_deref().unwrap_or(&o.err_col);
+        let reader = open_table(path)?;
+        let source = Source::from_reader(&reader)?;
+        let has_err = reader.schema().field_with_name(ec).is_ok();
+        let names: Vec<&str> = if has_err {
+            vec![xc, yc, ec]
+        } else {
+            vec![xc, yc]
+        };
+        // Null cells (a failed fit in a chain-fit sweep) drop the row.
+        // Finite values beyond what a figure shows are errors.
+        let c = reader.read_f64(&names, NullPolicy::AsNan)?;
+        for (col, name) in c.iter().zip(&names) {
+            for (r, &v) in col.iter().enumerate() {
+                if v.is_finite() {
+                    limits::value(v).map_err(|e| bad_cell(path, name, r, &e))?;
+                }
+            }
+        }
+        for (r, (&x, &y)) in c[0].iter().zip(&c[1]).enumerate() {
+            if !(x.is_finite() && y.is_finite()) {
+                continue;
+            }
+            out.push(Point {
+                series: series.clone(),
+                x,
+                y,
+                err: if has_err {
+                    Some(c[2][r]).filter(|e| e.is_finite())
+                } else {
+                    None
+                },
+            });
+        }
+        Ok(source)
     }
 
     /// What names an axis by default: the first input's spec (file) or
