@@ -100,7 +100,7 @@ pub trait Model {
     fn starts(&self, data: &Data) -> Result<Vec<Start>>;
     /// The least-squares solution in closed form, for a model that is a
     /// straight line in its fit space (`line`, `powerlaw` in log space):
-    /// then the solver is not run ([`crate::solver::closed`]). `w` is
+    /// then the solver is not run ([`ClosedForm`](crate::ClosedForm)). `w` is
     /// 1/err of a weighted fit. `None` (the default): solve iteratively.
     fn closed_form(&self, _data: &Data, _w: Option<&[f64]>) -> Option<crate::solver::ClosedForm> {
         None

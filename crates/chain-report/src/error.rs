@@ -82,7 +82,7 @@ pub fn show_path(path: &std::path::Path) -> String {
 
 /// An error message as one short line, whatever it echoes: control
 /// characters (a newline in a file name or a value) as spaces, and a line
-/// longer than [`LINE_LIMIT`] characters cut in the middle, so that its
+/// longer than `LINE_LIMIT` (600) characters cut in the middle, so that its
 /// start (the file) and its end (what was expected) stay. The binary
 /// prints every error through this; the messages themselves clip what
 /// they echo (`chain_io::clip`), this is the backstop.

@@ -188,7 +188,7 @@ impl Provenance {
     }
 }
 
-/// Text that may stand inside `<!-- … -->`: [`crate::style::printable`],
+/// Text that may stand inside `<!-- … -->`: `crate::style::printable`,
 /// no `--`, no trailing `-`.
 pub fn xml_comment_safe(s: &str) -> String {
     let mut out = crate::style::printable(s).replace("--", "- -");

@@ -7,7 +7,7 @@
 //! Successive points of a running mean are strongly correlated, so the
 //! classical standard errors mean little here; a table of several members
 //! is fitted through the members' mean with the jackknife over members
-//! (its `stderr`, [`crate::ensemble`]).
+//! (its `stderr`, [`crate::fit_members`]).
 //!
 //! Start: b profiled: for each b, κ∞ and A by linear least squares on
 //! (1, t^(−b)); the profile RSS(b) is scanned on 81 log-spaced b from

@@ -62,7 +62,7 @@ pub struct SolverOptions {
     /// Converged when the Gauss–Newton step is at most this many standard
     /// errors (the distance to the optimum that matters for the result).
     pub setol: f64,
-    /// Solve large fits on binned points first ([`solve`]).
+    /// Solve large fits on binned points first (`solve`).
     pub coarse: bool,
 }
 

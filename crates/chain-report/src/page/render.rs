@@ -23,7 +23,7 @@ pub struct Shown<'a> {
 }
 
 /// Text safe inside HTML elements and attributes:
-/// [`crate::style::printable`], then `& < > " '` escaped.
+/// `crate::style::printable`, then `& < > " '` escaped.
 pub fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for c in crate::style::printable(s).chars() {

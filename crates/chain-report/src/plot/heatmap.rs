@@ -226,7 +226,7 @@ const MAX_CELLS: usize = 10_000_000;
 
 /// Reads a ke-density table into a panel of at most `bins` time bins over
 /// `[t_min, t_max]` (default: the file's range), in two streaming passes:
-/// [`scan_ranges`] finds the times and grains, [`bin_values`] fills the
+/// `scan_ranges` finds the times and grains, `bin_values` fills the
 /// cells.
 pub fn load_panel(
     path: &Path,

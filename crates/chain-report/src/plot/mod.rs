@@ -2,7 +2,7 @@
 //!
 //! A kind reads its inputs ([`Plot::load`]: tables, fit results, values from
 //! their metadata) and lays them out as a figure ([`Plot::draw`]: panels,
-//! axes, labels, overlays, colour scale); [`write`] runs both and writes
+//! axes, labels, overlays, colour scale); [`write()`] runs both and writes
 //! `STEM.png`, `STEM.svg` and the sidecar `STEM.json`.
 //!
 //! | kind | file | reads | draws |
@@ -87,7 +87,7 @@ pub fn write<P: Plot>(plot: &P, items: &[String], fig: &FigureOptions) -> Result
 }
 
 /// Reads and lays out `plot` of `items` and draws it as SVG in memory,
-/// writing nothing: [`write`] without the files (what the fuzz tests run
+/// writing nothing: [`write()`] without the files (what the fuzz tests run
 /// every input through; the PNG pass draws the same ranges).
 pub fn render_svg<P: Plot>(plot: &P, items: &[String], fig: &FigureOptions) -> Result<String> {
     crate::font::register();

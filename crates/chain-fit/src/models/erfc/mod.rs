@@ -46,13 +46,13 @@ impl Erfc {
     }
 }
 
-/// erfc (fdlibm's algorithm with the platform's exp: [`crate::special`]).
+/// erfc (fdlibm's algorithm with the platform's exp: `crate::special`).
 pub fn erfc(z: f64) -> f64 {
     crate::special::erfc(z)
 }
 
 /// erfc(z) and its slope's magnitude 2/√π·exp(−z²) in one call
-/// ([`crate::special::erfc_and_slope`]), the tail where both vanish in f64
+/// (`crate::special::erfc_and_slope`), the tail where both vanish in f64
 /// (z > 27.5) taken without one.
 #[inline]
 pub fn erfc_and_slope(z: f64) -> (f64, f64) {
