@@ -14,7 +14,7 @@ use crate::result::{
     CoarseStage, DerivedValue, FitResult, FittedRange, ParamValue, Provenance, SCHEMA,
     SolverReport, StartRecord, Statistics, StderrKind, Uncertainty,
 };
-use crate::solver::{self, SolverOptions};
+use crate::solver::{self, ClosedForm, SolverOptions};
 use crate::stats::{Goodness, invert_spd};
 
 /// How to fit, apart from the model.
@@ -177,17 +177,8 @@ fn fit_core(
     // A straight line in the fit space is solved exactly; the solver (and
     // its starts) only for the rest.
     let closed = model.closed_form(&prepared, w);
-    let sol = match &closed {
-        Some(c) => solver::Solution::closed_form(c.params.clone()),
-        None => solver::solve(model, &prepared, w, &starts, &opts.solver).map_err(solver_err)?,
-    };
-    let mut p = sol.params.clone();
-    model.canonical(&mut p);
-    if p.iter().any(|v| !v.is_finite()) {
-        return Err(solver_err(format!(
-            "the solution is not finite ({p:?}); the data do not determine this model"
-        )));
-    }
+    let (sol, p) =
+        solved(model, &prepared, w, &starts, &opts.solver, closed.as_ref()).map_err(solver_err)?;
     let at =
         at_solution(model, &prepared, w, &sol, &p, want_curve, names.len()).map_err(solver_err)?;
     let inverse = closed.map(|c| c.inverse_normal);
@@ -227,6 +218,32 @@ fn fit_core(
         provenance: Provenance::default(),
     };
     Ok((result, curve))
+}
+
+/// The solution of `model` on the prepared points `data` and its
+/// parameters made canonical: the closed form where the model has one
+/// (`closed`), else the best of the solver's runs from `starts`. An error
+/// says why there is none.
+fn solved(
+    model: &dyn Model,
+    data: &Data,
+    w: Option<&[f64]>,
+    starts: &[Start],
+    opts: &SolverOptions,
+    closed: Option<&ClosedForm>,
+) -> std::result::Result<(solver::Solution, Vec<f64>), String> {
+    let sol = match closed {
+        Some(c) => solver::Solution::closed_form(c.params.clone()),
+        None => solver::solve(model, data, w, starts, opts)?,
+    };
+    let mut p = sol.params.clone();
+    model.canonical(&mut p);
+    if p.iter().any(|v| !v.is_finite()) {
+        return Err(format!(
+            "the solution is not finite ({p:?}); the data do not determine this model"
+        ));
+    }
+    Ok((sol, p))
 }
 
 /// The goodness of fit of `m` parameters, with χ² when the fit was weighted.
