@@ -19,20 +19,32 @@ pub enum Error {
     /// Reading or writing a file failed.
     #[error("{}: {source}", show_path(path))]
     File {
+        /// The file.
         path: PathBuf,
+        /// What the operating system said.
         #[source]
         source: std::io::Error,
     },
     /// A file that is there but does not hold what was expected.
     #[error("{}: {problem}", show_path(path))]
-    Input { path: PathBuf, problem: String },
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// What it holds instead of what was expected.
+        problem: String,
+    },
     /// A command-line mistake found after parsing (a bad ITEMS token, an
     /// impossible colour range): exit status 2, like clap's own.
     #[error("{0}")]
     Usage(String),
     /// plotters could not draw, or the PNG could not be encoded.
     #[error("drawing {}: {problem}", show_path(path))]
-    Draw { path: PathBuf, problem: String },
+    Draw {
+        /// The image being written.
+        path: PathBuf,
+        /// What plotters or the encoder said.
+        problem: String,
+    },
 }
 
 /// The longest path a message shows whole; longer ones keep their end
@@ -70,7 +82,7 @@ pub fn show_path(path: &std::path::Path) -> String {
 
 /// An error message as one short line, whatever it echoes: control
 /// characters (a newline in a file name or a value) as spaces, and a line
-/// longer than [`LINE_LIMIT`] characters cut in the middle, so that its
+/// longer than `LINE_LIMIT` (600) characters cut in the middle, so that its
 /// start (the file) and its end (what was expected) stay. The binary
 /// prints every error through this; the messages themselves clip what
 /// they echo (`chain_io::clip`), this is the backstop.

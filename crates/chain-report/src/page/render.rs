@@ -17,13 +17,13 @@ use crate::page::publish::href;
 /// [`crate::page::publish::href`]).
 #[derive(Debug, Clone)]
 pub struct Shown<'a> {
-    pub figure: &'a FoundFigure,
-    pub png: String,
-    pub svg: Option<String>,
+    pub(crate) figure: &'a FoundFigure,
+    pub(crate) png: String,
+    pub(crate) svg: Option<String>,
 }
 
 /// Text safe inside HTML elements and attributes:
-/// [`crate::style::printable`], then `& < > " '` escaped.
+/// `crate::style::printable`, then `& < > " '` escaped.
 pub fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for c in crate::style::printable(s).chars() {
