@@ -87,6 +87,21 @@ impl Order {
                 ),
             });
         }
+        self.check_time(t, member, row)?;
+        self.check_energy(member, x, v, row)?;
+        let out = (self.index, self.slot);
+        self.slot += 1;
+        if self.slot == self.members.len() {
+            self.slot = 0;
+            self.index += 1;
+        }
+        Ok(out)
+    }
+
+    /// The frame's time: at a sample's first member, later than the last
+    /// sample and on the record's grid (then it is the sample's time); at
+    /// any other member, the sample's time.
+    fn check_time(&mut self, t: f64, member: u32, row: u64) -> Result<()> {
         if self.slot == 0 {
             if !t.is_finite() || t <= self.t {
                 return Err(Error::Row {
@@ -122,6 +137,12 @@ impl Order {
                 ),
             });
         }
+        Ok(())
+    }
+
+    /// At sample 0, when the record states an E(0) for this member: the
+    /// frame's K + V is that energy, within rounding.
+    fn check_energy(&self, member: u32, x: &[f64], v: &[f64], row: u64) -> Result<()> {
         if self.index == 0
             && let Some((chain, recorded)) = &self.energy
         {
@@ -139,13 +160,7 @@ impl Order {
                 });
             }
         }
-        let out = (self.index, self.slot);
-        self.slot += 1;
-        if self.slot == self.members.len() {
-            self.slot = 0;
-            self.index += 1;
-        }
-        Ok(out)
+        Ok(())
     }
 
     pub(super) fn finish(self) -> Result<()> {
