@@ -23,9 +23,9 @@
 
 use std::collections::BTreeMap;
 
-use chain_io::table::ARROW_SCHEMA_KEY;
 use chain_io::{
-    Loaded, RUN_KEY, RunRecord, STAGES_KEY, StageRecord, TableReader, Values, carry_metadata,
+    ARROW_SCHEMA_KEY, Loaded, RUN_KEY, RunRecord, STAGES_KEY, StageRecord, TableReader, Values,
+    carry_metadata,
 };
 
 use crate::data::Data;

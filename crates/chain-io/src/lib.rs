@@ -10,19 +10,27 @@
 //! * [`provenance`]: the JSON carried in Parquet key-value metadata, the
 //!   simulator's [`RunRecord`] under `chain.run` and the later stages under
 //!   `chain.stages`, so that any file explains itself.
-//! * [`table`]: generic Parquet tables with that metadata, for derived data:
-//!   writer settings, stdout spooling, numeric columns with a null policy.
-//! * [`spec`] and [`tables`]: typed table contracts, one declaration per
-//!   table that its producer writes and its consumers read.
-//! * [`sink`] and [`source`]: `-` for stdout/stdin, and outputs that appear
-//!   only when complete (temporary name, then rename); [`cleanup`]: no
+//! * [`TableWriter`] and [`TableReader`]: generic Parquet tables with that
+//!   metadata, for derived data: writer settings ([`writer_properties`]),
+//!   stdout spooling, numeric columns with a null policy ([`NullPolicy`]).
+//! * [`table_contract!`] and [`tables`]: typed table contracts
+//!   ([`TableSpec`]), one declaration per table that its producer writes
+//!   and its consumers read.
+//! * [`OutputTarget`] and [`open_input`]: `-` for stdout/stdin, and outputs
+//!   that appear only when complete (temporary name, then rename); no
 //!   temporary survives an error, a signal or (at the next run) a kill -9.
 //! * [`guard`]: no output may be an input; every tool checks before work.
 //! * [`numfmt`]: every number a tool prints or a figure shows.
-//! * [`checksum`]: every table records a checksum of its decoded columns
-//!   and metadata; every reader verifies it, so a damaged file is an error.
+//! * `chain.checksum`: every table records a checksum of its decoded
+//!   columns and metadata; every reader verifies it, so a damaged file is
+//!   an error.
 //!
-//! `docs/data-contract.md` in the repository is the prose version.
+//! The modules behind the items at the root (`table`, `spec`, `sink`,
+//! `source`, `cleanup`, `checksum`, `runs`, `error`) are private, each
+//! split by job with a module doc of its own; the public modules are those
+//! whose names read better as namespaces (each says why where it is
+//! declared). `docs/data-contract.md` in the repository is the prose
+//! version.
 //!
 //! # Example
 //!
@@ -59,19 +67,44 @@
 
 mod checksum;
 mod cleanup;
+// pub: the ending every binary shares (`cli::main`, `cli::Failure`,
+// `cli::line`, `cli::warn`): names that say what they do only beside `cli`.
 pub mod cli;
+// pub: the drives' records and their resolution (`drives::resolve`,
+// `drives::MotionRecord`, `drives::MAX_POLY_TERMS`), read as the drives'
+// (chain-sim's config links its field to this page); `DriveRecord`, which
+// the run record holds, is also at the root.
 pub mod drives;
 mod error;
+// pub: `guard::check(inputs, outputs)`, the one check every tool makes
+// before work; `check` alone would not say what it checks.
 pub mod guard;
+// pub: every number a tool prints or a figure shows
+// (`numfmt::short_number`, `numfmt::compact`, `numfmt::pow10`): generic
+// names that read as formats only beside `numfmt`.
 pub mod numfmt;
+// pub: one value of a table's provenance, named on a command line
+// (`pick::Source`, `pick::ValueSpec`); `Source` at the root would read as
+// an input file, which `open_input` is.
 pub mod pick;
+// pub: its page is the reference for the key-value metadata (`chain.run`,
+// `chain.stages`); every record is also at the root, and the compaction
+// helpers (`provenance::compact_grains`, `compact_contacts`) and
+// `provenance::MAX_KICK_MM_PER_US` read as the record's.
 pub mod provenance;
-pub mod runs;
+mod runs;
 mod sink;
 mod source;
 mod spec;
-pub mod table;
+mod table;
+// pub: one module per table contract (`tables::vmax::col::…`,
+// `tables::vmax::Results`, `tables::ALL`), each checked against
+// docs/analyses.md: the table's name is the namespace of its columns.
 pub mod tables;
+// pub: its page is the reference for the trajectory table (columns, order,
+// what the reader checks), and its column names read as the trajectory's
+// (`trajectory::X_MM`, `trajectory::FRAME_SCALARS`); the reader, the
+// writer and the schema are also at the root.
 pub mod trajectory;
 
 // The table contracts' generated code names these.
@@ -79,7 +112,7 @@ pub mod trajectory;
 pub use arrow_array;
 
 pub use drives::DriveRecord;
-pub use error::{Error, Result, clip};
+pub use error::{ECHO_LIMIT, Error, Result, clip};
 pub use provenance::{
     ANALYSIS_RESULT_KEY, ClockRecord, ContactKind, ContactRecord, DampingRecord, EnergyRecord,
     EngineRecord, EnsembleRecord, GrainRecord, KickRecord, LaterKickRecord, MaterialRecord,
@@ -90,8 +123,8 @@ pub use sink::{Output, OutputTarget};
 pub use source::{Input, open_input};
 pub use spec::{ColumnSpec, ColumnType, ColumnValue, RowBuffer, TableSpec};
 pub use table::{
-    Loaded, NullPolicy, TableReader, TableWriter, Values, carry_metadata, derived_properties,
-    writer_properties,
+    ARROW_SCHEMA_KEY, Batches, Loaded, NullPolicy, TableReader, TableWriter, Values,
+    carry_metadata, derived_properties, writer_properties,
 };
 pub use trajectory::{
     Frame, FrameColumns, FrameScalars, TrajectoryReader, TrajectoryWriter, trajectory_schema,

@@ -179,7 +179,11 @@ pub trait RowBuffer {
     fn take_batch(&mut self) -> Option<RecordBatch>;
 }
 
-/// Declares a table contract; see the [module docs](self).
+/// Declares a table contract: a module of the table's name holding `Row`,
+/// `Rows` (a [`RowBuffer`](crate::RowBuffer)), the `col::FIELD` name
+/// constants and `SPEC`, its [`TableSpec`](crate::TableSpec); items after
+/// the column block go into the same module. [`tables`](crate::tables)
+/// declares every analysis table with it.
 #[macro_export]
 macro_rules! table_contract {
     (

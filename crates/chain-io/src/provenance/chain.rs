@@ -38,7 +38,7 @@ fn is_one(x: &u32) -> bool {
 /// `stride` is written only when not 1, and is 1 in files written before
 /// strides). A chain of one material and radius is one record, whatever
 /// its N; a periodic one (R₁, R₂, R₁, R₂, …) one block of records of stride
-/// the period ([`crate::runs`] gives the layout), so `chain.run` stays small
+/// the period (docs/data-contract.md gives the layout), so `chain.run` stays small
 /// for any N.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrainRecord {
@@ -211,7 +211,7 @@ impl Run for ContactRecord {
 }
 
 /// Contiguous runs of grains (as chain-sim builds them) in the fewest
-/// records [`runs::compact`] finds: a periodic chain becomes blocks of
+/// records `runs::compact` finds: a periodic chain becomes blocks of
 /// strided records; any other keeps its runs.
 pub fn compact_grains(grains: &[GrainRecord]) -> Vec<GrainRecord> {
     runs::compact(grains, |g| {

@@ -59,7 +59,7 @@ impl ContactRecord {
 impl RunRecord {
     /// The structural checks every reader relies on: grains 1..N and
     /// contacts 0..N each covered exactly once, in order, by contiguous
-    /// runs and blocks of strided records ([`runs::covered`]); masses, radii and the
+    /// runs and blocks of strided records (`runs::covered`); masses, radii and the
     /// sample interval positive and finite; prefactors finite, positive
     /// except at a free end (0); kicks on grains 1..N, finite and at most
     /// [`MAX_KICK_MM_PER_US`]; initial energies finite, ≥ 0 and the total

@@ -29,12 +29,8 @@
 //!
 //! The writer is in `writer.rs`, the reader in `reader.rs`, a column's
 //! values and their policies in `values.rs`, and what damaged input must
-//! not do to the reader in `damage.rs`; every item is used from here
-//! (`chain_io::table::…`).
-
-use std::sync::Arc;
-
-use arrow_schema::SchemaRef;
+//! not do to the reader in `damage.rs`; what consumers use is re-exported
+//! at the crate's root (`chain_io::TableReader`, …).
 
 mod damage;
 mod reader;
@@ -43,16 +39,11 @@ mod writer;
 
 pub use crate::checksum::ARROW_SCHEMA_KEY;
 pub use reader::{Batches, Loaded, TableReader};
-pub use values::{NullPolicy, Values, column_f64, column_values, is_numeric, is_textual};
+pub use values::{NullPolicy, Values};
 pub use writer::{TableWriter, carry_metadata, derived_properties, writer_properties};
 
 /// The Arrow-schema key pandas (≥ 2.1) reads into `DataFrame.attrs`.
 pub const PANDAS_ATTRS_KEY: &str = "PANDAS_ATTRS";
-
-/// Shorthand for a shared schema.
-pub fn schema_ref(schema: arrow_schema::Schema) -> SchemaRef {
-    Arc::new(schema)
-}
 
 #[cfg(test)]
 mod tests;

@@ -22,6 +22,17 @@ use crate::provenance::{RUN_KEY, RunRecord, STAGES_KEY, StageRecord};
 use crate::source::{Input, open_input};
 
 /// A Parquet table opened for reading, its key-value metadata at hand.
+///
+/// Numeric (and text) columns are read with a stated [`NullPolicy`]: a NaN
+/// or an infinity in a column read as numbers is an error naming the file,
+/// the column and the row (a missing value is a null, never a NaN; only
+/// [`NullPolicy::AsNan`] turns nulls into NaN for the caller). The
+/// checksum record (`chain.checksum`) is checked against the metadata and
+/// the footer's row count when the file opens, and against the columns
+/// read once they are all read, so a damaged file is an error.
+///
+/// [`NullPolicy`]: crate::NullPolicy
+/// [`NullPolicy::AsNan`]: crate::NullPolicy::AsNan
 pub struct TableReader {
     builder: ParquetRecordBatchReaderBuilder<std::fs::File>,
     name: PathBuf,
@@ -66,7 +77,7 @@ impl TableReader {
     }
 
     /// Whether the file carries a checksum that its reads are verified
-    /// against ([`crate::checksum`]).
+    /// against (the `chain.checksum` record, docs/data-contract.md).
     pub fn is_checksummed(&self) -> bool {
         self.checksum.is_some()
     }

@@ -86,7 +86,14 @@ impl Write for Sink {
 }
 
 /// A Parquet table being written to a file (atomically) or stdout (spooled),
-/// with the checksum of what it holds ([`crate::checksum`]).
+/// with the checksum of what it holds (`chain.checksum`).
+///
+/// The key-value metadata goes into the Parquet footer *and* into the
+/// Arrow schema embedded in it (`ARROW:schema`): polars and DuckDB read the
+/// former, pyarrow the latter, and pandas finds it in `df.attrs`. A table
+/// written to `-` is spooled to an anonymous temporary file and copied to
+/// stdout only once it is complete, so a failing stage never leaves half a
+/// table in a pipe.
 pub struct TableWriter {
     writer: ArrowWriter<Sink>,
     schema: SchemaRef,
