@@ -21,15 +21,20 @@
 //!   temporary survives an error, a signal or (at the next run) a kill -9.
 //! * [`guard`]: no output may be an input; every tool checks before work.
 //! * [`numfmt`]: every number a tool prints or a figure shows.
+//! * [`cli`]: how the four binaries run and end: one form for mistakes,
+//!   one for errors, stdout that may be a closed pipe.
+//! * [`pick`]: one number picked out of an input's provenance
+//!   (`chain-fit collect`, `chain-report`'s points).
+//! * [`drives`]: prescribed motions of walls and grains, as a config gives
+//!   them and `chain.run` records them.
 //! * `chain.checksum`: every table records a checksum of its decoded
 //!   columns and metadata; every reader verifies it, so a damaged file is
 //!   an error.
 //!
 //! The modules behind the items at the root (`table`, `spec`, `sink`,
 //! `source`, `cleanup`, `checksum`, `runs`, `error`) are private, each
-//! split by job with a module doc of its own; the public modules are those
-//! whose names read better as namespaces (each says why where it is
-//! declared). `docs/data-contract.md` in the repository is the prose
+//! with a module doc of its own; the public modules are those whose names
+//! read better as namespaces (each says why where it is declared). `docs/data-contract.md` in the repository is the prose
 //! version.
 //!
 //! # Example
