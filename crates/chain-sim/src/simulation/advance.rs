@@ -165,6 +165,26 @@ impl Simulation {
             }
             return Ok(());
         }
+        self.advance_on_threads(count, threads, x, v, source)?;
+        // The last sample's rows were taken before its kicks: again.
+        if self.kick_at_this_sample() {
+            let last = (count as usize - 1) * kn;
+            self.all_xv(&mut x[last..], &mut v[last..]);
+        }
+        Ok(())
+    }
+
+    /// [`Simulation::advance_samples`] of `count` samples with no kick
+    /// before the last, the groups' runs on `threads` threads (the caller's
+    /// and `threads` − 1 more).
+    fn advance_on_threads(
+        &mut self,
+        count: u64,
+        threads: usize,
+        x: &mut [f64],
+        v: &mut [f64],
+        source: &str,
+    ) -> Result<(), SimError> {
         let n = self.chain.len();
         let (dt, first, samples) = (self.plan.dt_us, self.sample, self.plan.samples);
         let schedule = self.schedule();
@@ -178,34 +198,7 @@ impl Simulation {
         let (shared, groups) = engine
             .split(dt)
             .expect("an engine of several parts lends them out");
-        // Contiguous runs of groups, as even in vectors as whole groups
-        // allow (the runs the engine's layout was made for); each sample's
-        // rows and the worst errors cut at the same members.
-        let runs = lanes::runs(&groups, threads);
-        let mut lots = Vec::new();
-        let mut groups = groups.into_iter();
-        let mut worst = &mut max_rel_error[..];
-        for per in runs {
-            let run: Vec<Group<'_>> = groups.by_ref().take(per).collect();
-            let (mine, rest) = worst.split_at_mut(run.iter().map(|g| g.len()).sum());
-            worst = rest;
-            lots.push(Lot {
-                groups: run,
-                x: Vec::new(),
-                v: Vec::new(),
-                worst: mine,
-            });
-        }
-        for (mut xs, mut vs) in x.chunks_mut(kn).zip(v.chunks_mut(kn)) {
-            for lot in &mut lots {
-                let len = lot.worst.len() * n;
-                let (xa, xb) = std::mem::take(&mut xs).split_at_mut(len);
-                let (va, vb) = std::mem::take(&mut vs).split_at_mut(len);
-                lot.x.push(xa);
-                lot.v.push(va);
-                (xs, vs) = (xb, vb);
-            }
-        }
+        let lots = lots(groups, threads, max_rel_error, (x, v), n);
         let (shared, reference) = (&shared, (&reference[..], &scale[..]));
         let work = |lot: Lot<'_, '_>| lot.run(shared, reference, schedule, first, samples);
         let shares: Vec<Share> = std::thread::scope(|scope| {
@@ -232,11 +225,45 @@ impl Simulation {
         if done < count {
             return Err(self.not_finite(source));
         }
-        // The last sample's rows were taken before its kicks: again.
-        if self.kick_at_this_sample() {
-            let last = (count as usize - 1) * kn;
-            self.all_xv(&mut x[last..], &mut v[last..]);
-        }
         Ok(())
     }
+}
+
+/// The groups as contiguous runs, one [`Lot`] per thread, as even in
+/// vectors as whole groups allow (the runs the engine's layout was made
+/// for); each sample's rows of `x` and `v` (K·N values a sample, N = `n`)
+/// and the worst errors `worst` cut at the same members.
+fn lots<'a, 'g>(
+    groups: Vec<Group<'g>>,
+    threads: usize,
+    mut worst: &'a mut [f64],
+    (x, v): (&'a mut [f64], &'a mut [f64]),
+    n: usize,
+) -> Vec<Lot<'a, 'g>> {
+    let kn = worst.len() * n;
+    let runs = lanes::runs(&groups, threads);
+    let mut lots = Vec::new();
+    let mut groups = groups.into_iter();
+    for per in runs {
+        let run: Vec<Group<'_>> = groups.by_ref().take(per).collect();
+        let (mine, rest) = worst.split_at_mut(run.iter().map(|g| g.len()).sum());
+        worst = rest;
+        lots.push(Lot {
+            groups: run,
+            x: Vec::new(),
+            v: Vec::new(),
+            worst: mine,
+        });
+    }
+    for (mut xs, mut vs) in x.chunks_mut(kn).zip(v.chunks_mut(kn)) {
+        for lot in &mut lots {
+            let len = lot.worst.len() * n;
+            let (xa, xb) = std::mem::take(&mut xs).split_at_mut(len);
+            let (va, vb) = std::mem::take(&mut vs).split_at_mut(len);
+            lot.x.push(xa);
+            lot.v.push(va);
+            (xs, vs) = (xb, vb);
+        }
+    }
+    lots
 }

@@ -158,6 +158,8 @@ impl Simulation {
         )
     }
 
+    /// As [`Simulation::new`], with the kernel, threads and members of
+    /// `options`.
     pub fn with_options(
         config: &RunConfig,
         source: &str,
@@ -165,57 +167,10 @@ impl Simulation {
     ) -> Result<Simulation, SimError> {
         let chain = Chain::from_config(config, source)?;
         let plan = Plan::from_config(config, &chain, source)?;
-        integrator::scheme(config.integrator.as_deref()).ok_or_else(|| SimError::Config {
-            path: source.into(),
-            field: "integrator".into(),
-            problem: format!(
-                "unknown scheme `{}`; known: {}",
-                chain_io::clip(config.integrator.as_deref().unwrap_or("")),
-                integrator::KNOWN.join(", ")
-            ),
-        })?;
+        check_scheme(config, source)?;
         let physics = chain.physics();
-        let (ensemble, members, v0s) = match (&config.ensemble, options.only_members) {
-            (None, None) => (None, vec![0], vec![chain.v0.clone()]),
-            (None, Some(_)) => {
-                return Err(SimError::Usage(
-                    "--only-member(s): the config has no ensemble (give --members K)".into(),
-                ));
-            }
-            (Some(spec), only) => {
-                let (k, perturbation, seed) = spec.check(source)?;
-                if k > 1 && !chain.later_kicks.is_empty() && chain.v0.iter().all(|v| *v == 0.0) {
-                    return Err(SimError::Config {
-                        path: source.into(),
-                        field: "ensemble".into(),
-                        problem: "the members differ by a perturbation of the velocities at t = 0, and every grain is at rest then (its kicks come later): kick at 0 as well, or sweep over a seed".into(),
-                    });
-                }
-                let members: Vec<u32> = match only {
-                    Some((first, last)) if first > last || last >= k => {
-                        return Err(SimError::Usage(format!(
-                            "--only-member(s) {first}{}: the ensemble has members 0..{k}",
-                            if first == last {
-                                String::new()
-                            } else {
-                                format!("-{last}")
-                            }
-                        )));
-                    }
-                    Some((first, last)) => (first..=last).collect(),
-                    None => (0..k).collect(),
-                };
-                let v0s =
-                    ensemble::initial_velocities(&physics, &chain.v0, perturbation, seed, &members);
-                let setup = EnsembleSetup {
-                    members: k,
-                    perturbation,
-                    seed,
-                    only: only.map(|_| members.clone()),
-                };
-                (Some(setup), members, v0s)
-            }
-        };
+        let (ensemble, members, v0s) =
+            ensemble_members(config, &chain, &physics, options.only_members, source)?;
         let needs = Needs::of(&physics, v0s.len());
         let selection = engine::select(&needs, options.kernel, &Cpu::this())
             .map_err(|problem| SimError::Usage(format!("--kernel: {problem}")))?;
@@ -374,4 +329,72 @@ impl Simulation {
     pub fn max_rel_energy_error(&self) -> f64 {
         self.max_rel_error.iter().fold(0.0, |a, &b| a.max(b))
     }
+}
+
+/// The config's integrator is one this build has ([`integrator::KNOWN`]).
+fn check_scheme(config: &RunConfig, source: &str) -> Result<(), SimError> {
+    integrator::scheme(config.integrator.as_deref())
+        .ok_or_else(|| SimError::Config {
+            path: source.into(),
+            field: "integrator".into(),
+            problem: format!(
+                "unknown scheme `{}`; known: {}",
+                chain_io::clip(config.integrator.as_deref().unwrap_or("")),
+                integrator::KNOWN.join(", ")
+            ),
+        })
+        .map(|_| ())
+}
+
+/// The members a simulation of `chain` holds (`only_members`: a shard of
+/// its ensemble) and their initial velocities, with the ensemble's setup
+/// when the config has one.
+fn ensemble_members(
+    config: &RunConfig,
+    chain: &Chain,
+    physics: &chain_physics::Chain,
+    only_members: Option<(u32, u32)>,
+    source: &str,
+) -> Result<(Option<EnsembleSetup>, Vec<u32>, Vec<Vec<f64>>), SimError> {
+    Ok(match (&config.ensemble, only_members) {
+        (None, None) => (None, vec![0], vec![chain.v0.clone()]),
+        (None, Some(_)) => {
+            return Err(SimError::Usage(
+                "--only-member(s): the config has no ensemble (give --members K)".into(),
+            ));
+        }
+        (Some(spec), only) => {
+            let (k, perturbation, seed) = spec.check(source)?;
+            if k > 1 && !chain.later_kicks.is_empty() && chain.v0.iter().all(|v| *v == 0.0) {
+                return Err(SimError::Config {
+                    path: source.into(),
+                    field: "ensemble".into(),
+                    problem: "the members differ by a perturbation of the velocities at t = 0, and every grain is at rest then (its kicks come later): kick at 0 as well, or sweep over a seed".into(),
+                });
+            }
+            let members: Vec<u32> = match only {
+                Some((first, last)) if first > last || last >= k => {
+                    return Err(SimError::Usage(format!(
+                        "--only-member(s) {first}{}: the ensemble has members 0..{k}",
+                        if first == last {
+                            String::new()
+                        } else {
+                            format!("-{last}")
+                        }
+                    )));
+                }
+                Some((first, last)) => (first..=last).collect(),
+                None => (0..k).collect(),
+            };
+            let v0s =
+                ensemble::initial_velocities(physics, &chain.v0, perturbation, seed, &members);
+            let setup = EnsembleSetup {
+                members: k,
+                perturbation,
+                seed,
+                only: only.map(|_| members.clone()),
+            };
+            (Some(setup), members, v0s)
+        }
+    })
 }
