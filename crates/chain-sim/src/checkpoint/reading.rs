@@ -82,34 +82,7 @@ pub fn open(dir: &Path) -> Result<Opened, SimError> {
         .map(|n| dir.with_file_name(n));
     let lock = match lock(&dir)? {
         Locked::Held(lock) => lock,
-        Locked::NoLock => {
-            if dir.join(HEADER).is_file() {
-                // A header without a lock: not a folder chain-sim made (or
-                // of an older format, which `load` names).
-                load(&dir)?;
-                return Err(bad(format!(
-                    "has no {LOCK}: not a checkpoint folder made by chain-sim run --checkpoint-every (a copied {HEADER}?); nothing was changed"
-                )));
-            }
-            // Emptied by a kill at the very end of its removal: an empty
-            // folder holds nothing to lose (`remove_dir` takes no other).
-            let emptied = std::fs::remove_dir(&dir).is_ok();
-            // A finished run has no folder; resuming it is no error.
-            if let Some(out) = output_by_name.as_ref().filter(|o| o.is_file()) {
-                return Ok(Opened::Finished {
-                    output: out.clone(),
-                    what: "nothing to resume".into(),
-                });
-            }
-            if emptied {
-                return Err(bad(
-                    "was an empty folder (its run ended while removing it): removed it; run it again".into(),
-                ));
-            }
-            return Err(bad(format!(
-                "no {HEADER}: not a checkpoint folder of chain-sim run --checkpoint-every"
-            )));
-        }
+        Locked::NoLock => return not_locked(&dir, output_by_name.as_deref(), &bad),
     };
     // Held: is it ours? The marker holds the id of the folder.
     let marker = std::fs::read_to_string(dir.join(MARKER)).ok();
@@ -152,6 +125,64 @@ pub fn open(dir: &Path) -> Result<Opened, SimError> {
         return finish_removal();
     }
     let header = load(&dir)?;
+    check_own_header(&dir, &header, marker, &bad)?;
+    // Killed after the output was committed and before the folder went:
+    // the run is finished; only the folder is left to remove.
+    if header.at.as_ref().is_some_and(|a| a.complete) && header.output.is_file() {
+        remove(&dir);
+        return Ok(Opened::Finished {
+            output: header.output,
+            what: "removed its checkpoint folder".into(),
+        });
+    }
+    hold(dir, header, lock)
+}
+
+/// [`open`] of a folder this process could not lock because it has no
+/// lock file: a finished run's output, the removal of an emptied folder,
+/// or a refusal naming what is missing.
+fn not_locked(
+    dir: &Path,
+    output_by_name: Option<&Path>,
+    bad: &dyn Fn(String) -> SimError,
+) -> Result<Opened, SimError> {
+    if dir.join(HEADER).is_file() {
+        // A header without a lock: not a folder chain-sim made (or
+        // of an older format, which `load` names).
+        load(dir)?;
+        return Err(bad(format!(
+            "has no {LOCK}: not a checkpoint folder made by chain-sim run --checkpoint-every (a copied {HEADER}?); nothing was changed"
+        )));
+    }
+    // Emptied by a kill at the very end of its removal: an empty
+    // folder holds nothing to lose (`remove_dir` takes no other).
+    let emptied = std::fs::remove_dir(dir).is_ok();
+    // A finished run has no folder; resuming it is no error.
+    if let Some(out) = output_by_name.filter(|o| o.is_file()) {
+        return Ok(Opened::Finished {
+            output: out.to_path_buf(),
+            what: "nothing to resume".into(),
+        });
+    }
+    if emptied {
+        return Err(bad(
+            "was an empty folder (its run ended while removing it): removed it; run it again"
+                .into(),
+        ));
+    }
+    Err(bad(format!(
+        "no {HEADER}: not a checkpoint folder of chain-sim run --checkpoint-every"
+    )))
+}
+
+/// The header is this folder's own (its id the marker's), and names an
+/// absolute output whose checkpoint folder is `dir`.
+fn check_own_header(
+    dir: &Path,
+    header: &Header,
+    marker: &str,
+    bad: &dyn Fn(String) -> SimError,
+) -> Result<(), SimError> {
     if header.id != marker {
         return Err(bad(format!(
             "{HEADER} is not this folder's ({MARKER} holds another id: copied from another checkpoint?); nothing was changed"
@@ -167,7 +198,7 @@ pub fn open(dir: &Path) -> Result<Opened, SimError> {
     // same file whatever the current folder, and a moved folder is not
     // taken for another's.
     let beside = folder_of(&header.output);
-    let same = match (std::fs::metadata(&beside), std::fs::metadata(&dir)) {
+    let same = match (std::fs::metadata(&beside), std::fs::metadata(dir)) {
         (Ok(a), Ok(b)) => same_file(&a, &b),
         _ => false,
     };
@@ -178,15 +209,12 @@ pub fn open(dir: &Path) -> Result<Opened, SimError> {
             chain_io::clip(&beside.display().to_string())
         )));
     }
-    // Killed after the output was committed and before the folder went:
-    // the run is finished; only the folder is left to remove.
-    if header.at.as_ref().is_some_and(|a| a.complete) && header.output.is_file() {
-        remove(&dir);
-        return Ok(Opened::Finished {
-            output: header.output,
-            what: "removed its checkpoint folder".into(),
-        });
-    }
+    Ok(())
+}
+
+/// The checkpoint held for the resume: the lock claimed, once the output
+/// is checked to be none of the files it is made from.
+fn hold(dir: PathBuf, header: Header, lock: Lock) -> Result<Opened, SimError> {
     // The output is an output like any other: never one of the files it
     // is made from.
     let mut inputs = vec![dir.join(HEADER), dir.join(MARKER), dir.join(LOCK)];
