@@ -203,80 +203,16 @@ pub fn write_out<'a>(
         disorder: None,
         ..seg.clone()
     };
-    let drawn = match &seg.disorder {
-        None => None,
-        Some(d) => {
-            let at = format!("{field}.disorder");
-            d.check(&at, source)?;
-            Some((
-                d.of == "radius",
-                d.factors(count).map_err(|grain| SimError::Config {
-                    path: source.into(),
-                    field: format!("{at}.width"),
-                    problem: format!(
-                        "grain {grain} drew a non-positive value {MAX_REDRAWS} times; narrow the width"
-                    ),
-                })?,
-            ))
-        }
-    };
+    let drawn = disorder_factors(seg, count, field, source)?;
     // Per grain: its radius, and the intruder that replaces it.
     let radius = |i: usize| match &seg.taper {
         Some(t) => taper_radius(seg.radius_mm, t.ratio, i as u64),
         None => seg.radius_mm,
     };
     if let Some(t) = &seg.taper {
-        if !(t.ratio.is_finite() && t.ratio > 0.0) {
-            return Err(err(
-                "taper.ratio".into(),
-                format!("must be a number > 0, got {}", echo(t.ratio)),
-            ));
-        }
-        let last = radius(count.saturating_sub(1));
-        if !(last.is_finite() && last >= MIN_RADIUS_MM && radius(0).is_finite()) {
-            return Err(err(
-                "taper.ratio".into(),
-                format!(
-                    "takes grain {count}'s radius to {} mm; radii must stay finite and ≥ {MIN_RADIUS_MM:e} mm",
-                    echo(last)
-                ),
-            ));
-        }
+        check_taper(t.ratio, count, &radius, &err)?;
     }
-    let mut by_grain: Vec<Option<&Intruder>> = vec![None; count];
-    for (j, intruder) in seg.intruders.iter().enumerate() {
-        let at = |f: &str| format!("intruders[{j}].{f}");
-        let i = intruder.grain;
-        if !(1..=count as i64).contains(&i) {
-            return Err(err(
-                at("grain"),
-                format!("grain {i} is not one of the segment's 1..={count}"),
-            ));
-        }
-        if by_grain[i as usize - 1].is_some() {
-            return Err(err(
-                at("grain"),
-                format!("grain {i} is already an intruder"),
-            ));
-        }
-        if let Some(r) = intruder.radius_mm
-            && !(r.is_finite() && r > 0.0)
-        {
-            return Err(err(
-                at("radius_mm"),
-                format!("must be a number > 0 (mm), got {}", echo(r)),
-            ));
-        }
-        if let Some(m) = intruder.mass_mg
-            && !(m.is_finite() && m > 0.0)
-        {
-            return Err(err(
-                at("mass_mg"),
-                format!("must be a number > 0 (mg), got {}", echo(m)),
-            ));
-        }
-        by_grain[i as usize - 1] = Some(intruder);
-    }
+    let by_grain = intruders_by_grain(seg, count, &err)?;
     // A mass drawn about the one the material gives, as the chain forms it.
     let density = match &drawn {
         Some((false, _)) if seg.mass_mg.is_none() => Some(
@@ -316,9 +252,14 @@ pub fn write_out<'a>(
             },
         }
     };
+    Ok(runs((0..count).map(grain)))
+}
+
+/// Plain one-grain segments as runs: equal consecutive grains are one
+/// segment of their count.
+fn runs<'a>(grains: impl Iterator<Item = Segment>) -> Vec<Cow<'a, Segment>> {
     let mut out: Vec<Cow<'a, Segment>> = Vec::new();
-    for i in 0..count {
-        let g = grain(i);
+    for g in grains {
         match out.last_mut() {
             Some(Cow::Owned(last))
                 if Segment {
@@ -331,7 +272,105 @@ pub fn write_out<'a>(
             _ => out.push(Cow::Owned(g)),
         }
     }
-    Ok(out)
+    out
+}
+
+/// The factors a segment's disorder draws, one per grain, and whether they
+/// scale the radius (else the mass); `None` without disorder.
+fn disorder_factors(
+    seg: &Segment,
+    count: usize,
+    field: &str,
+    source: &str,
+) -> Result<Option<(bool, Vec<f64>)>, SimError> {
+    Ok(match &seg.disorder {
+        None => None,
+        Some(d) => {
+            let at = format!("{field}.disorder");
+            d.check(&at, source)?;
+            Some((
+                d.of == "radius",
+                d.factors(count).map_err(|grain| SimError::Config {
+                    path: source.into(),
+                    field: format!("{at}.width"),
+                    problem: format!(
+                        "grain {grain} drew a non-positive value {MAX_REDRAWS} times; narrow the width"
+                    ),
+                })?,
+            ))
+        }
+    })
+}
+
+/// A taper's ratio is positive and keeps the radii, `radius(i)` of grain
+/// i + 1, finite and at least [`MIN_RADIUS_MM`] down to grain `count`.
+fn check_taper(
+    ratio: f64,
+    count: usize,
+    radius: &dyn Fn(usize) -> f64,
+    err: &dyn Fn(String, String) -> SimError,
+) -> Result<(), SimError> {
+    if !(ratio.is_finite() && ratio > 0.0) {
+        return Err(err(
+            "taper.ratio".into(),
+            format!("must be a number > 0, got {}", echo(ratio)),
+        ));
+    }
+    let last = radius(count.saturating_sub(1));
+    if !(last.is_finite() && last >= MIN_RADIUS_MM && radius(0).is_finite()) {
+        return Err(err(
+            "taper.ratio".into(),
+            format!(
+                "takes grain {count}'s radius to {} mm; radii must stay finite and ≥ {MIN_RADIUS_MM:e} mm",
+                echo(last)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Per grain of the segment, the intruder that replaces it, each checked
+/// (a grain of the segment, one intruder a grain, radius and mass > 0).
+fn intruders_by_grain<'a>(
+    seg: &'a Segment,
+    count: usize,
+    err: &dyn Fn(String, String) -> SimError,
+) -> Result<Vec<Option<&'a Intruder>>, SimError> {
+    let mut by_grain: Vec<Option<&Intruder>> = vec![None; count];
+    for (j, intruder) in seg.intruders.iter().enumerate() {
+        let at = |f: &str| format!("intruders[{j}].{f}");
+        let i = intruder.grain;
+        if !(1..=count as i64).contains(&i) {
+            return Err(err(
+                at("grain"),
+                format!("grain {i} is not one of the segment's 1..={count}"),
+            ));
+        }
+        if by_grain[i as usize - 1].is_some() {
+            return Err(err(
+                at("grain"),
+                format!("grain {i} is already an intruder"),
+            ));
+        }
+        if let Some(r) = intruder.radius_mm
+            && !(r.is_finite() && r > 0.0)
+        {
+            return Err(err(
+                at("radius_mm"),
+                format!("must be a number > 0 (mm), got {}", echo(r)),
+            ));
+        }
+        if let Some(m) = intruder.mass_mg
+            && !(m.is_finite() && m > 0.0)
+        {
+            return Err(err(
+                at("mass_mg"),
+                format!("must be a number > 0 (mg), got {}", echo(m)),
+            ));
+        }
+        by_grain[i as usize - 1] = Some(intruder);
+    }
+    Ok(by_grain)
 }
 
 /// R_1·q^k: the radius of the grain k places down a taper. q^k by
