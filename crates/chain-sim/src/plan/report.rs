@@ -62,6 +62,24 @@ pub fn report(
 ) -> String {
     let mut s = String::new();
     let t = totals(est, opts.sizing.max_step_hours.map(|h| h * 3600.0));
+    header_text(&mut s, sweep, dir, &t, speeds, opts);
+    if !opts.totals_only {
+        runs_table(&mut s, est);
+    }
+    totals_text(&mut s, &t, opts);
+    s
+}
+
+/// The report's first lines: the sweep, the step limit and its shards, and
+/// the speeds it is costed at.
+fn header_text(
+    s: &mut String,
+    sweep: &Sweep,
+    dir: &str,
+    t: &Totals,
+    speeds: &[(String, Speed)],
+    opts: &ReportOptions,
+) {
     writeln!(
         s,
         "plan: {}{}: {} run{} in {} group{}, kernel {}, files under {dir}/",
@@ -108,63 +126,105 @@ pub fn report(
         )
         .unwrap();
     }
-    if !opts.totals_only {
-        let w = est
-            .iter()
-            .map(|e| e.part.run.id.len())
-            .max()
-            .unwrap_or(3)
-            .max(3);
-        writeln!(
-            s,
-            "\n{:w$}  {:>5} {:>7} {:>6} {:>9} {:>11} {:>9} {:>10} {:>10} {:>5}",
-            "run",
-            "N",
-            "members",
-            "shards",
-            "steps",
-            "grain-steps",
-            "core-h",
-            "trajectory",
-            "tables",
-            "steps"
-        )
-        .unwrap();
-        for run in by_run(est) {
-            let r = run[0].part.run;
-            let shards = match run.len() {
-                1 => "-".to_owned(),
-                n => format!(
-                    "{n}×{}",
-                    run.iter().map(|e| e.part.members()).max().unwrap()
-                ),
-            };
-            writeln!(
-                s,
-                "{:w$}  {:>5} {:>7} {:>6} {:>9} {:>11} {:>9} {:>10} {:>10} {:>5}",
-                r.id,
-                r.shape.grains,
-                r.member_count(),
-                shards,
-                count(r.shape.steps),
-                count(run.iter().map(|e| e.part.grain_steps()).sum()),
-                amount(run.iter().map(|e| e.seconds).sum::<f64>() / 3600.0),
-                if r.keep {
-                    bytes(bytes_of(run, true))
-                } else {
-                    "piped".into()
-                },
-                bytes(bytes_of(run, false)),
-                run.iter().map(|e| e.steps_submitted()).sum::<usize>(),
-            )
-            .unwrap();
-        }
-    }
-    totals_text(&mut s, &t, opts);
-    s
 }
 
+/// A line per run: its size, shards, steps, core-hours and files.
+fn runs_table(s: &mut String, est: &[PartEstimate]) {
+    let w = est
+        .iter()
+        .map(|e| e.part.run.id.len())
+        .max()
+        .unwrap_or(3)
+        .max(3);
+    writeln!(
+        s,
+        "\n{:w$}  {:>5} {:>7} {:>6} {:>9} {:>11} {:>9} {:>10} {:>10} {:>5}",
+        "run",
+        "N",
+        "members",
+        "shards",
+        "steps",
+        "grain-steps",
+        "core-h",
+        "trajectory",
+        "tables",
+        "steps"
+    )
+    .unwrap();
+    for run in by_run(est) {
+        let r = run[0].part.run;
+        let shards = match run.len() {
+            1 => "-".to_owned(),
+            n => format!(
+                "{n}×{}",
+                run.iter().map(|e| e.part.members()).max().unwrap()
+            ),
+        };
+        writeln!(
+            s,
+            "{:w$}  {:>5} {:>7} {:>6} {:>9} {:>11} {:>9} {:>10} {:>10} {:>5}",
+            r.id,
+            r.shape.grains,
+            r.member_count(),
+            shards,
+            count(r.shape.steps),
+            count(run.iter().map(|e| e.part.grain_steps()).sum()),
+            amount(run.iter().map(|e| e.seconds).sum::<f64>() / 3600.0),
+            if r.keep {
+                bytes(bytes_of(run, true))
+            } else {
+                "piped".into()
+            },
+            bytes(bytes_of(run, false)),
+            run.iter().map(|e| e.steps_submitted()).sum::<usize>(),
+        )
+        .unwrap();
+    }
+}
+
+/// The plan's totals: runs, time, memory and disk, with its notes.
 fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
+    totals_summary(s, t);
+    totals_notes(s, t, opts);
+    if let Some(c) = opts.cores {
+        let wall = (t.seconds / c as f64).max(t.longest_seconds);
+        writeln!(
+            s,
+            "on {c} CPUs: at least {} of wall time (the larger of total/{c} and the longest step)",
+            duration(wall)
+        )
+        .unwrap();
+    }
+    writeln!(
+        s,
+        "disk: ≈ {}: {} trajector{} ≈ {} (Parquet at the bytes per row measured: {} B, {} \
+         with members; {} uncompressed), {} analysis table{} ≤ {} (rows × the widths of \
+         their schemas)",
+        bytes(t.trajectory_disk_bytes + t.table_bytes),
+        t.trajectory_files,
+        if t.trajectory_files == 1 { "y" } else { "ies" },
+        bytes(t.trajectory_disk_bytes),
+        cost::DISK_BYTES_PER_ROW,
+        cost::DISK_BYTES_PER_ENSEMBLE_ROW,
+        bytes(t.trajectory_bytes),
+        t.table_files,
+        plural(t.table_files as u64),
+        bytes(t.table_bytes),
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "submitted: 1 job (the salloc or sbatch allocation), {} job step{} (one per file, \
+         `make sweep LAUNCH='$(SRUN)'`)",
+        t.steps_submitted,
+        plural(t.steps_submitted as u64),
+    )
+    .unwrap();
+}
+
+/// The totals' first lines: runs and steps, the expected and documented
+/// core-hours, the longest step and the largest in memory.
+fn totals_summary(s: &mut String, t: &Totals) {
     writeln!(
         s,
         "\ntotal: {} run{}, {} member{}{}, {} steps, {} grain-steps",
@@ -211,6 +271,11 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
         bytes(t.largest_memory)
     )
     .unwrap();
+}
+
+/// The totals' notes: steps past a day or the step limit, shards' tables,
+/// runs past `chain-sim run`'s limits.
+fn totals_notes(s: &mut String, t: &Totals, opts: &ReportOptions) {
     let they = |n: usize| if n == 1 { "it" } else { "them" };
     match opts.sizing.max_step_hours {
         None if t.over_a_day > 0 => writeln!(
@@ -264,40 +329,6 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
         )
         .unwrap();
     }
-    if let Some(c) = opts.cores {
-        let wall = (t.seconds / c as f64).max(t.longest_seconds);
-        writeln!(
-            s,
-            "on {c} CPUs: at least {} of wall time (the larger of total/{c} and the longest step)",
-            duration(wall)
-        )
-        .unwrap();
-    }
-    writeln!(
-        s,
-        "disk: ≈ {}: {} trajector{} ≈ {} (Parquet at the bytes per row measured: {} B, {} \
-         with members; {} uncompressed), {} analysis table{} ≤ {} (rows × the widths of \
-         their schemas)",
-        bytes(t.trajectory_disk_bytes + t.table_bytes),
-        t.trajectory_files,
-        if t.trajectory_files == 1 { "y" } else { "ies" },
-        bytes(t.trajectory_disk_bytes),
-        cost::DISK_BYTES_PER_ROW,
-        cost::DISK_BYTES_PER_ENSEMBLE_ROW,
-        bytes(t.trajectory_bytes),
-        t.table_files,
-        plural(t.table_files as u64),
-        bytes(t.table_bytes),
-    )
-    .unwrap();
-    writeln!(
-        s,
-        "submitted: 1 job (the salloc or sbatch allocation), {} job step{} (one per file, \
-         `make sweep LAUNCH='$(SRUN)'`)",
-        t.steps_submitted,
-        plural(t.steps_submitted as u64),
-    )
-    .unwrap();
 }
 
 fn files_json(outputs: &[OutputFile]) -> Vec<Value> {
