@@ -358,43 +358,7 @@ pub fn report_json(
     opts: &ReportOptions,
 ) -> Value {
     let t = totals(est, opts.sizing.max_step_hours.map(|h| h * 3600.0));
-    let runs: Vec<Value> = by_run(est)
-        .into_iter()
-        .map(|run| {
-            let r = run[0].part.run;
-            let seconds: f64 = run.iter().map(|e| e.seconds).sum();
-            let split = run[0].part.shard.is_some();
-            json!({
-                "id": r.id,
-                "group": r.group,
-                "command": (!split).then(|| command(&run[0])),
-                "grains": r.shape.grains,
-                "members": r.member_count(),
-                "steps": r.shape.steps,
-                "samples": r.shape.samples,
-                "dt_us": r.shape.dt_us,
-                "grain_steps": run.iter().map(|e| e.part.grain_steps()).sum::<u64>(),
-                "memory_bytes": run.iter().map(|e| e.part.cost(false).memory).max(),
-                "ns_per_grain_step": run[0].ns_per_grain_step,
-                "seconds": seconds,
-                "core_hours": seconds / 3600.0,
-                "kept": r.keep,
-                "over_limit": run.iter().any(|e| e.over_limit),
-                "shards": split.then(|| run.iter().map(|e| json!({
-                    "id": e.part.id(),
-                    "members": e.part.shard.map(|(a, b)| [a, b]),
-                    "command": command(e),
-                    "grain_steps": e.part.grain_steps(),
-                    "memory_bytes": e.part.cost(false).memory,
-                    "ns_per_grain_step": e.ns_per_grain_step,
-                    "seconds": e.seconds,
-                    "over_limit": e.over_limit,
-                    "files": e.outputs.iter().map(|o| &o.path).collect::<Vec<_>>(),
-                })).collect::<Vec<_>>()),
-                "files": run.iter().flat_map(|e| files_json(&e.outputs)).collect::<Vec<_>>(),
-            })
-        })
-        .collect();
+    let runs: Vec<Value> = by_run(est).into_iter().map(run_json).collect();
     json!({
         "sweep": sweep.source,
         "about": sweep.about,
@@ -407,36 +371,77 @@ pub fn report_json(
             "parts": what, "ns_per_grain_step": sp.ns_per_grain_step, "how": sp.how,
         })).collect::<Vec<_>>(),
         "runs": runs,
-        "totals": {
-            "runs": t.runs,
-            "members": t.members,
-            "split_runs": t.split_runs,
-            "shards": t.shards,
-            "parts": t.parts,
-            "steps": t.steps,
-            "grain_steps": t.grain_steps,
-            "seconds": t.seconds,
-            "core_hours": t.seconds / 3600.0,
-            "documented_core_hours": {
-                "fastest": t.documented_seconds[0] / 3600.0,
-                "exact": t.documented_seconds[1] / 3600.0,
-            },
-            "longest_step": t.longest,
-            "longest_seconds": t.longest_seconds,
-            "largest_memory_step": t.largest_memory_part,
-            "largest_memory_bytes": t.largest_memory,
-            "steps_over_a_day": t.over_a_day,
-            "steps_over_the_limit": t.over_limit,
-            "steps_over_the_limit_at_these_speeds": t.over_limit_here,
-            "steps_allowed_large": t.large,
-            "trajectory_bytes": t.trajectory_bytes,
-            "trajectory_disk_bytes": t.trajectory_disk_bytes,
-            "trajectory_files": t.trajectory_files,
-            "table_bytes": t.table_bytes,
-            "table_files": t.table_files,
-            "jobs": 1,
-            "job_steps": t.steps_submitted,
-            "shard_tables": (t.shards > 0).then_some(SHARD_TABLES),
+        "totals": totals_json(&t),
+    })
+}
+
+/// One run of the JSON report, with its shards and files.
+fn run_json(run: &[PartEstimate]) -> Value {
+    let r = run[0].part.run;
+    let seconds: f64 = run.iter().map(|e| e.seconds).sum();
+    let split = run[0].part.shard.is_some();
+    json!({
+        "id": r.id,
+        "group": r.group,
+        "command": (!split).then(|| command(&run[0])),
+        "grains": r.shape.grains,
+        "members": r.member_count(),
+        "steps": r.shape.steps,
+        "samples": r.shape.samples,
+        "dt_us": r.shape.dt_us,
+        "grain_steps": run.iter().map(|e| e.part.grain_steps()).sum::<u64>(),
+        "memory_bytes": run.iter().map(|e| e.part.cost(false).memory).max(),
+        "ns_per_grain_step": run[0].ns_per_grain_step,
+        "seconds": seconds,
+        "core_hours": seconds / 3600.0,
+        "kept": r.keep,
+        "over_limit": run.iter().any(|e| e.over_limit),
+        "shards": split.then(|| run.iter().map(|e| json!({
+            "id": e.part.id(),
+            "members": e.part.shard.map(|(a, b)| [a, b]),
+            "command": command(e),
+            "grain_steps": e.part.grain_steps(),
+            "memory_bytes": e.part.cost(false).memory,
+            "ns_per_grain_step": e.ns_per_grain_step,
+            "seconds": e.seconds,
+            "over_limit": e.over_limit,
+            "files": e.outputs.iter().map(|o| &o.path).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>()),
+        "files": run.iter().flat_map(|e| files_json(&e.outputs)).collect::<Vec<_>>(),
+    })
+}
+
+/// The totals of the JSON report.
+fn totals_json(t: &Totals) -> Value {
+    json!({
+        "runs": t.runs,
+        "members": t.members,
+        "split_runs": t.split_runs,
+        "shards": t.shards,
+        "parts": t.parts,
+        "steps": t.steps,
+        "grain_steps": t.grain_steps,
+        "seconds": t.seconds,
+        "core_hours": t.seconds / 3600.0,
+        "documented_core_hours": {
+            "fastest": t.documented_seconds[0] / 3600.0,
+            "exact": t.documented_seconds[1] / 3600.0,
         },
+        "longest_step": t.longest,
+        "longest_seconds": t.longest_seconds,
+        "largest_memory_step": t.largest_memory_part,
+        "largest_memory_bytes": t.largest_memory,
+        "steps_over_a_day": t.over_a_day,
+        "steps_over_the_limit": t.over_limit,
+        "steps_over_the_limit_at_these_speeds": t.over_limit_here,
+        "steps_allowed_large": t.large,
+        "trajectory_bytes": t.trajectory_bytes,
+        "trajectory_disk_bytes": t.trajectory_disk_bytes,
+        "trajectory_files": t.trajectory_files,
+        "table_bytes": t.table_bytes,
+        "table_files": t.table_files,
+        "jobs": 1,
+        "job_steps": t.steps_submitted,
+        "shard_tables": (t.shards > 0).then_some(SHARD_TABLES),
     })
 }
