@@ -62,25 +62,7 @@ pub fn makefile(
         )));
     }
     let dir = dir.trim_end_matches('/');
-    for_make(&sweep.source, ":", "the sweep's name", &sweep.source)?;
-    for p in parts {
-        let r = p.run;
-        for_make(&p.id(), "", "a run's name", &sweep.source)?;
-        for_make(&r.config, ":", "a run's config", &sweep.source)?;
-        if let Some(f) = &r.config_file {
-            for_make(f, "", "a config file", &sweep.source)?;
-        }
-        for a in p.sim_args() {
-            for_make(&a, ":=,", "an argument of chain-sim", &sweep.source)?;
-        }
-        for a in &r.analyses {
-            for_make(&a.name, "", "an analysis's name", &sweep.source)?;
-            for_make(&a.analysis, "", "an analysis", &sweep.source)?;
-            for x in &a.args {
-                for_make(x, ":=,", "an argument of an analysis", &sweep.source)?;
-            }
-        }
-    }
+    check_for_make(sweep, parts)?;
     let made_by = comment(made_by);
     let mut mk = String::new();
     let outputs: usize = parts.iter().map(|p| p.outputs(dir).len()).sum();
@@ -117,60 +99,93 @@ pub fn makefile(
                 });
             }
         }
-        let k = p.members();
+        part_rules(&mut mk, dir, i, p, &files);
+        mk.push('\n');
+    }
+    Ok(mk)
+}
+
+/// Every name and argument of the sweep's parts is one make and the shell
+/// take as it is ([`for_make`]).
+fn check_for_make(sweep: &Sweep, parts: &[Part]) -> Result<(), SimError> {
+    for_make(&sweep.source, ":", "the sweep's name", &sweep.source)?;
+    for p in parts {
+        let r = p.run;
+        for_make(&p.id(), "", "a run's name", &sweep.source)?;
+        for_make(&r.config, ":", "a run's config", &sweep.source)?;
+        if let Some(f) = &r.config_file {
+            for_make(f, "", "a config file", &sweep.source)?;
+        }
+        for a in p.sim_args() {
+            for_make(&a, ":=,", "an argument of chain-sim", &sweep.source)?;
+        }
+        for a in &r.analyses {
+            for_make(&a.name, "", "an analysis's name", &sweep.source)?;
+            for_make(&a.analysis, "", "an analysis", &sweep.source)?;
+            for x in &a.args {
+                for_make(x, ":=,", "an argument of an analysis", &sweep.source)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Part `i`'s rules (0-based): its `SWEEP_RUN_n` list of `files`, and the
+/// rule of its trajectory and each analysis of it, or of its piped
+/// analysis.
+fn part_rules(mk: &mut String, dir: &str, i: usize, p: &Part, files: &[String]) {
+    let r = p.run;
+    let k = p.members();
+    writeln!(
+        mk,
+        "# {what} {n}: {id} (group {g}; {k} member{s}{of}, {steps} steps of {grains} grains)\n\
+         SWEEP_RUN_{n} := {files}",
+        what = if p.shard.is_some() { "shard" } else { "run" },
+        n = i + 1,
+        id = p.id(),
+        g = r.group,
+        s = if k == 1 { "" } else { "s" },
+        of = match p.shard {
+            Some(_) => format!(" of {}", r.member_count()),
+            None => String::new(),
+        },
+        steps = r.shape.steps,
+        grains = r.shape.grains,
+        files = files.join(" "),
+    )
+    .unwrap();
+    let sim = format!("$(CHAIN_SIM) {} $(CHAIN_SIM_FLAGS)", p.sim_args().join(" "));
+    let config_dep = r.config_file.as_deref().unwrap_or("");
+    if r.keep {
+        let traj = p.trajectory_path(dir);
         writeln!(
             mk,
-            "# {what} {n}: {id} (group {g}; {k} member{s}{of}, {steps} steps of {grains} grains)\n\
-             SWEEP_RUN_{n} := {files}",
-            what = if p.shard.is_some() { "shard" } else { "run" },
-            n = i + 1,
-            id = p.id(),
-            g = r.group,
-            s = if k == 1 { "" } else { "s" },
-            of = match p.shard {
-                Some(_) => format!(" of {}", r.member_count()),
-                None => String::new(),
-            },
-            steps = r.shape.steps,
-            grains = r.shape.grains,
-            files = files.join(" "),
+            "{traj}: {config_dep} | $(CHAIN_SIM)\n\t$(STAGE_BEGIN) $(LAUNCH) {sim} -o $@ $(STAGE_END)"
         )
         .unwrap();
-        let sim = format!("$(CHAIN_SIM) {} $(CHAIN_SIM_FLAGS)", p.sim_args().join(" "));
-        let config_dep = r.config_file.as_deref().unwrap_or("");
-        if r.keep {
-            let traj = p.trajectory_path(dir);
+        for a in &r.analyses {
             writeln!(
                 mk,
-                "{traj}: {config_dep} | $(CHAIN_SIM)\n\t$(STAGE_BEGIN) $(LAUNCH) {sim} -o $@ $(STAGE_END)"
-            )
-            .unwrap();
-            for a in &r.analyses {
-                writeln!(
-                    mk,
-                    "{out}: {traj} | $(CHAIN_ANALYZE)\n\t$(STAGE_BEGIN) $(LAUNCH) $(CHAIN_ANALYZE) \
-                     {an} $< {args}-o $@ $(STAGE_END)",
-                    out = p.analysis_path(dir, a),
-                    an = a.analysis,
-                    args = a.args.iter().map(|x| format!("{x} ")).collect::<String>(),
-                )
-                .unwrap();
-            }
-        } else {
-            let a = &r.analyses[0];
-            writeln!(
-                mk,
-                "{out}: {config_dep} | $(CHAIN_SIM) $(CHAIN_ANALYZE)\n\t$(STAGE_BEGIN) $(LAUNCH) \
-                 $(PIPE_STAGE) \"{sim} -o - | $(CHAIN_ANALYZE) {an} - {args}-o $@\" $(STAGE_END)",
+                "{out}: {traj} | $(CHAIN_ANALYZE)\n\t$(STAGE_BEGIN) $(LAUNCH) $(CHAIN_ANALYZE) \
+                 {an} $< {args}-o $@ $(STAGE_END)",
                 out = p.analysis_path(dir, a),
                 an = a.analysis,
                 args = a.args.iter().map(|x| format!("{x} ")).collect::<String>(),
             )
             .unwrap();
         }
-        mk.push('\n');
+    } else {
+        let a = &r.analyses[0];
+        writeln!(
+            mk,
+            "{out}: {config_dep} | $(CHAIN_SIM) $(CHAIN_ANALYZE)\n\t$(STAGE_BEGIN) $(LAUNCH) \
+             $(PIPE_STAGE) \"{sim} -o - | $(CHAIN_ANALYZE) {an} - {args}-o $@\" $(STAGE_END)",
+            out = p.analysis_path(dir, a),
+            an = a.analysis,
+            args = a.args.iter().map(|x| format!("{x} ")).collect::<String>(),
+        )
+        .unwrap();
     }
-    Ok(mk)
 }
 
 /// Refuses `text` unless make and the shell take it as it is (letters,
