@@ -211,15 +211,10 @@ pub fn grain_total(entries: &[GrainsEntry]) -> Option<u64> {
     })
 }
 
-/// The segments of `entries` left to right, each repeat written out, with
-/// where each was given. Checks first, on the compact form, every count
-/// (≥ 1), every repeat (above) and the total against [`MAX_GRAINS`], so a
-/// list of more than `MAX_GRAINS` segments is never built. `source` names
-/// the file in errors.
-pub fn expand<'a>(
-    entries: &'a [GrainsEntry],
-    source: &str,
-) -> Result<Vec<(SegmentPath, &'a Segment)>, SimError> {
+/// The number of segments `entries` write out, after checking every
+/// count (≥ 1), every repeat and the running total against
+/// [`MAX_GRAINS`], on the compact form ([`expand`]).
+fn count_checked(entries: &[GrainsEntry], source: &str) -> Result<usize, SimError> {
     let err = |field: String, problem: String| SimError::Config {
         path: source.into(),
         field,
@@ -293,6 +288,19 @@ pub fn expand<'a>(
             }
         }
     }
+    Ok(segments)
+}
+
+/// The segments of `entries` left to right, each repeat written out, with
+/// where each was given. Checks first, on the compact form, every count
+/// (≥ 1), every repeat (above) and the total against [`MAX_GRAINS`], so a
+/// list of more than `MAX_GRAINS` segments is never built. `source` names
+/// the file in errors.
+pub fn expand<'a>(
+    entries: &'a [GrainsEntry],
+    source: &str,
+) -> Result<Vec<(SegmentPath, &'a Segment)>, SimError> {
+    let segments = count_checked(entries, source)?;
     let mut out = Vec::with_capacity(segments);
     for (i, e) in entries.iter().enumerate() {
         match e {
