@@ -136,25 +136,7 @@ pub struct LoadedConfig {
 
 /// Reads a run description. `arg` is a path, `-`, or `preset:NAME`.
 pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, SimError> {
-    let (text, source) = if let Some(name) = arg.strip_prefix("preset:") {
-        let preset = presets::get(name).ok_or_else(|| SimError::Config {
-            path: arg.into(),
-            field: String::new(),
-            problem: format!(
-                "no such preset; `chain-sim presets` lists the {}",
-                presets::names().len()
-            ),
-        })?;
-        (preset.json(), arg.to_owned())
-    } else if arg == "-" {
-        (
-            config::read_limited(std::io::stdin().lock(), "-")?,
-            "-".to_owned(),
-        )
-    } else {
-        let file = config::open_config_file(std::path::Path::new(arg), arg)?;
-        (config::read_limited(file, arg)?, arg.to_owned())
-    };
+    let (text, source) = read_text(arg)?;
     // The typed parse gives precise messages (line, field path) and checks
     // that the text is one JSON object.
     let config = RunConfig::from_json(&text, &source)?;
@@ -172,16 +154,58 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
             source,
         });
     }
+    apply_overrides(&mut as_given, overrides, &source)?;
+    let source = format!("{source} (with {})", changes.join(" "));
+    let config = RunConfig::from_json(&as_given.to_string(), &source)?;
+    Ok(LoadedConfig {
+        config,
+        as_given,
+        source,
+    })
+}
+
+/// The text of a run description and the name it goes by: a preset's, a
+/// file's (at most [`config::CONFIG_LIMIT`] bytes) or stdin's (`-`).
+fn read_text(arg: &str) -> Result<(String, String), SimError> {
+    Ok(if let Some(name) = arg.strip_prefix("preset:") {
+        let preset = presets::get(name).ok_or_else(|| SimError::Config {
+            path: arg.into(),
+            field: String::new(),
+            problem: format!(
+                "no such preset; `chain-sim presets` lists the {}",
+                presets::names().len()
+            ),
+        })?;
+        (preset.json(), arg.to_owned())
+    } else if arg == "-" {
+        (
+            config::read_limited(std::io::stdin().lock(), "-")?,
+            "-".to_owned(),
+        )
+    } else {
+        let file = config::open_config_file(std::path::Path::new(arg), arg)?;
+        (config::read_limited(file, arg)?, arg.to_owned())
+    })
+}
+
+/// The command line's overrides applied to the description `as_given`
+/// (from `source`): pointers first, then the times, the step and the
+/// ensemble.
+fn apply_overrides(
+    as_given: &mut serde_json::Value,
+    overrides: &Overrides,
+    source: &str,
+) -> Result<(), SimError> {
     for (p, v) in &overrides.set {
-        pointer::set(&mut as_given, p, pointer::value(v)).map_err(|problem| SimError::Config {
-            path: source.clone(),
+        pointer::set(as_given, p, pointer::value(v)).map_err(|problem| SimError::Config {
+            path: source.to_owned(),
             field: p.clone(),
             problem,
         })?;
     }
     let Some(obj) = as_given.as_object_mut() else {
         return Err(SimError::Config {
-            path: source,
+            path: source.to_owned(),
             field: String::new(),
             problem: "expected a JSON object".into(),
         });
@@ -214,7 +238,7 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
             .or_insert_with(|| serde_json::json!({}));
         let Some(e) = ensemble.as_object_mut() else {
             return Err(SimError::Config {
-                path: source,
+                path: source.to_owned(),
                 field: "ensemble".into(),
                 problem: "expected an object {\"members\": K, …}".into(),
             });
@@ -234,11 +258,5 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
             ));
         }
     }
-    let source = format!("{source} (with {})", changes.join(" "));
-    let config = RunConfig::from_json(&as_given.to_string(), &source)?;
-    Ok(LoadedConfig {
-        config,
-        as_given,
-        source,
-    })
+    Ok(())
 }
