@@ -309,8 +309,11 @@ fn resolve_damping(
         return Ok(Vec::new());
     }
     let n = ctx.physics.len();
-    // γ from a restitution costs an integration per distinct contact.
-    let mut solved: HashMap<([u64; 5], bool, bool), Option<f64>> = HashMap::new();
+    let mut restitutions = Restitutions {
+        ctx,
+        source,
+        solved: HashMap::new(),
+    };
     let mut out = Vec::with_capacity(n + 1);
     for k in 0..=n {
         let (spec, field) = match k {
@@ -328,58 +331,10 @@ fn resolve_damping(
             out.push(None);
             continue;
         }
-        let mu = ctx.physics.reduced_mass(k);
         let (gamma, restitution, impact) = match spec.strength {
             Strength::Gamma(g) => (g, None, None),
             Strength::Restitution { e, impact_speed } => {
-                let exact = law.exponent == 1.0 && spec.model == Model::Viscous && !spec.clamp;
-                let v = match impact_speed {
-                    Some(v) => v,
-                    None if exact => 1.0,
-                    None if ctx.v_max > 0.0 => ctx.v_max,
-                    None => {
-                        return Err(SimError::Config {
-                            path: source.into(),
-                            field: format!("{field}.impact_speed_mm_per_us"),
-                            problem:
-                                "restitution needs an impact speed here (no kick to take it from)"
-                                    .into(),
-                        });
-                    }
-                };
-                let key = (
-                    [
-                        law.exponent.to_bits(),
-                        law.stiffness.to_bits(),
-                        mu.to_bits(),
-                        v.to_bits(),
-                        e.to_bits(),
-                    ],
-                    spec.model == Model::Viscous,
-                    spec.clamp,
-                );
-                let gamma = *solved.entry(key).or_insert_with(|| {
-                    dissipation::gamma_for_restitution(
-                        law.exponent,
-                        law.stiffness,
-                        spec.model,
-                        spec.clamp,
-                        mu,
-                        v,
-                        e,
-                    )
-                });
-                let Some(gamma) = gamma else {
-                    return Err(SimError::Config {
-                        path: source.into(),
-                        field: format!("{field}.restitution"),
-                        problem: format!(
-                            "no γ gives e = {} on contact {k} with the clamp; try \"clamp\": false or a larger e",
-                            echo(e)
-                        ),
-                    });
-                };
-                (gamma, Some(e), (!exact).then_some(v))
+                restitutions.gamma(&spec, e, impact_speed, k, field)?
             }
         };
         out.push(Some(DampingRecord {
@@ -394,6 +349,78 @@ fn resolve_damping(
         out.clear();
     }
     Ok(out)
+}
+
+/// γ of the restitutions asked for on the contacts of `ctx`, each distinct
+/// contact solved once (an integration each).
+struct Restitutions<'a> {
+    ctx: &'a Context<'a>,
+    source: &'a str,
+    solved: HashMap<([u64; 5], bool, bool), Option<f64>>,
+}
+
+impl Restitutions<'_> {
+    /// γ, e and the impact speed recorded (none where the restitution is
+    /// exact at any speed) for restitution `e` on contact `k` under `spec`;
+    /// `field` names the spec in errors.
+    fn gamma(
+        &mut self,
+        spec: &Checked,
+        e: f64,
+        impact_speed: Option<f64>,
+        k: usize,
+        field: &str,
+    ) -> Result<(f64, Option<f64>, Option<f64>), SimError> {
+        let law = self.ctx.physics.law(k);
+        let mu = self.ctx.physics.reduced_mass(k);
+        let exact = law.exponent == 1.0 && spec.model == Model::Viscous && !spec.clamp;
+        let v = match impact_speed {
+            Some(v) => v,
+            None if exact => 1.0,
+            None if self.ctx.v_max > 0.0 => self.ctx.v_max,
+            None => {
+                return Err(SimError::Config {
+                    path: self.source.into(),
+                    field: format!("{field}.impact_speed_mm_per_us"),
+                    problem: "restitution needs an impact speed here (no kick to take it from)"
+                        .into(),
+                });
+            }
+        };
+        let key = (
+            [
+                law.exponent.to_bits(),
+                law.stiffness.to_bits(),
+                mu.to_bits(),
+                v.to_bits(),
+                e.to_bits(),
+            ],
+            spec.model == Model::Viscous,
+            spec.clamp,
+        );
+        let gamma = *self.solved.entry(key).or_insert_with(|| {
+            dissipation::gamma_for_restitution(
+                law.exponent,
+                law.stiffness,
+                spec.model,
+                spec.clamp,
+                mu,
+                v,
+                e,
+            )
+        });
+        let Some(gamma) = gamma else {
+            return Err(SimError::Config {
+                path: self.source.into(),
+                field: format!("{field}.restitution"),
+                problem: format!(
+                    "no γ gives e = {} on contact {k} with the clamp; try \"clamp\": false or a larger e",
+                    echo(e)
+                ),
+            });
+        };
+        Ok((gamma, Some(e), (!exact).then_some(v)))
+    }
 }
 
 /// The damping law of a record made here.
