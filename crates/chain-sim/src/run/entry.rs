@@ -68,40 +68,12 @@ pub fn run(
     }
     // The folder appears only with its marker, its lock (held here until
     // the run ends) and its header (see `checkpoint::create`).
-    let mut held = None;
-    let checkpointing = match options.checkpoint {
-        None => None,
+    let (checkpointing, held) = match options.checkpoint {
+        None => (None, None),
         Some(every) => {
-            let OutputTarget::File(path) = target else {
-                return Err(SimError::Usage(
-                    "--checkpoint-every needs an output file (-o FILE), not a pipe".into(),
-                ));
-            };
-            let mut header = Header {
-                format: checkpoint::FORMAT.into(),
-                tool_version: env!("CARGO_PKG_VERSION").into(),
-                id: String::new(),
-                output: path.clone(),
-                source: source.into(),
-                config: config_as_given.clone(),
-                exact: options.kernel == KernelRequest::Exact,
-                kernel: Some(options.kernel.name().into()),
-                only_members: options.only_members,
-                allow_large: options.allow_large,
-                every: every.into(),
-                plan: plan_record(&sim),
-                at: None,
-            };
-            let (dir, lock) = checkpoint::create(path, &mut header)?;
-            held = Some(lock);
-            Some(Checkpointing {
-                dir,
-                header,
-                every,
-                last: Instant::now(),
-                last_sample: 0,
-                part_rows: Vec::new(),
-            })
+            let (c, lock) =
+                start_checkpoint(&sim, every, &config_as_given, source, target, options)?;
+            (Some(c), Some(lock))
         }
     };
     let folder = checkpointing.as_ref().map(|c| c.dir.clone());
@@ -118,6 +90,49 @@ pub fn run(
     };
     drop(held);
     kept_folder(outcome, folder.as_deref())
+}
+
+/// The checkpoint folder of a run that saves one `every` so often,
+/// created beside its output file with its header, and the lock held on
+/// it until the run ends.
+fn start_checkpoint(
+    sim: &Simulation,
+    every: Every,
+    config_as_given: &serde_json::Value,
+    source: &str,
+    target: &OutputTarget,
+    options: &RunOptions,
+) -> Result<(Checkpointing, checkpoint::Lock), SimError> {
+    let OutputTarget::File(path) = target else {
+        return Err(SimError::Usage(
+            "--checkpoint-every needs an output file (-o FILE), not a pipe".into(),
+        ));
+    };
+    let mut header = Header {
+        format: checkpoint::FORMAT.into(),
+        tool_version: env!("CARGO_PKG_VERSION").into(),
+        id: String::new(),
+        output: path.clone(),
+        source: source.into(),
+        config: config_as_given.clone(),
+        exact: options.kernel == KernelRequest::Exact,
+        kernel: Some(options.kernel.name().into()),
+        only_members: options.only_members,
+        allow_large: options.allow_large,
+        every: every.into(),
+        plan: plan_record(sim),
+        at: None,
+    };
+    let (dir, lock) = checkpoint::create(path, &mut header)?;
+    let checkpointing = Checkpointing {
+        dir,
+        header,
+        every,
+        last: Instant::now(),
+        last_sample: 0,
+        part_rows: Vec::new(),
+    };
+    Ok((checkpointing, lock))
 }
 
 /// A finished checkpointed run whose folder is still there: it holds files
