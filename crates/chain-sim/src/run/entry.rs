@@ -176,33 +176,7 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
     };
     let config = RunConfig::from_json(&header.config.to_string(), &header.source)?;
     let allow_large = header.allow_large || options.allow_large;
-    crate::cost::refuse_past_memory(
-        &config,
-        header.only_members,
-        allow_large,
-        false,
-        &dir.display().to_string(),
-    )?;
-    checkpoint::load_state(&dir, &mut header)?;
-    let mut sim = Simulation::with_options(
-        &config,
-        &header.source,
-        SimulationOptions {
-            kernel: header.kernel_request(),
-            only_members: header.only_members,
-            threads: options.threads,
-        },
-    )?;
-    if plan_record(&sim) != header.plan {
-        return Err(SimError::Run {
-            path: dir.display().to_string(),
-            problem: format!(
-                "this chain-sim plans the run differently from the one that wrote the checkpoint (version {}): {}",
-                header.tool_version,
-                plan_record(&sim).differences(&header.plan)
-            ),
-        });
-    }
+    let mut sim = rebuild(&config, &mut header, &dir, options.threads, allow_large)?;
     checkpoint::remove_unnamed(&dir, &header);
     let target = OutputTarget::File(header.output.clone());
     let mut opts = options.clone();
@@ -247,6 +221,46 @@ pub fn resume(arg: &Path, options: &RunOptions) -> Result<RunOutcome, SimError> 
     };
     drop(lock);
     kept_folder(outcome, Some(&folder))
+}
+
+/// The simulation of a checkpointed run rebuilt from its header's `config`
+/// (its memory checked first, its state file read), refused unless this
+/// chain-sim plans it as the one that wrote the checkpoint did.
+fn rebuild(
+    config: &RunConfig,
+    header: &mut Header,
+    dir: &Path,
+    threads: usize,
+    allow_large: bool,
+) -> Result<Simulation, SimError> {
+    crate::cost::refuse_past_memory(
+        config,
+        header.only_members,
+        allow_large,
+        false,
+        &dir.display().to_string(),
+    )?;
+    checkpoint::load_state(dir, header)?;
+    let sim = Simulation::with_options(
+        config,
+        &header.source,
+        SimulationOptions {
+            kernel: header.kernel_request(),
+            only_members: header.only_members,
+            threads,
+        },
+    )?;
+    if plan_record(&sim) != header.plan {
+        return Err(SimError::Run {
+            path: dir.display().to_string(),
+            problem: format!(
+                "this chain-sim plans the run differently from the one that wrote the checkpoint (version {}): {}",
+                header.tool_version,
+                plan_record(&sim).differences(&header.plan)
+            ),
+        });
+    }
+    Ok(sim)
 }
 
 /// The outcome of resuming a run that had finished.
