@@ -113,9 +113,9 @@ pub fn presets() -> Vec<Preset> {
 }
 
 /// `steel_us` on a clock `factor` times slower, rounded to 10 significant
-/// digits as the presets were first written (so that the committed files
-/// and every figure stay the same). Issue 10 replaces this lossy rounding
-/// with clock-scaled lengths that keep the sample count exact.
+/// digits: the committed preset files and every figure are made from these
+/// lengths. The rounding is lossy (the sample count need not be exactly
+/// the steel run's; `crate::steel_clock` scales a sweep's times exactly).
 fn on_clock(steel_us: f64, factor: f64) -> f64 {
     format!("{:.9e}", steel_us * factor)
         .parse()
