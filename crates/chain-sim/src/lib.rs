@@ -6,7 +6,7 @@
 //! * [`config`]: the JSON run description.
 //! * [`chain`]: grains, contacts (D and a, walls included), time step.
 //! * [`integrator`]: the schemes behind one trait; velocity Verlet first.
-//! * [`run`]: the driver, sampling to a Parquet trajectory (`chain-io`).
+//! * [`run`](mod@run): the driver, sampling to a Parquet trajectory (`chain-io`).
 //! * [`presets`]: the paper's systems, generated from the study's constants.
 //!
 //! The contact law itself (overlap, potential, force, Eq. (2), reduced
@@ -89,7 +89,7 @@ pub struct Overrides {
     /// `ensemble.perturbation`.
     pub perturbation: Option<f64>,
     /// `--set POINTER=VALUE`, in order, before the flags above
-    /// ([`pointer`]): (pointer, value as typed).
+    /// ([`pointer`](mod@pointer)): (pointer, value as typed).
     pub set: Vec<(String, String)>,
 }
 

@@ -166,56 +166,10 @@ pub fn run(args: Args) -> Result<(), SimError> {
     let parts = plan::parts(&sweep, &sizing)?;
 
     if let Some(file) = &args.makefile {
-        let mut made_by = format!("chain-sim plan {} --dir {dir}", sweep.source);
-        if args.kernel != KernelRequest::Fastest {
-            made_by.push_str(&format!(" --kernel {}", args.kernel.name()));
-        }
-        if let Some(h) = args.max_step_hours {
-            made_by.push_str(&format!(" --max-step-hours {}", plan::number(h)));
-        }
-        if let Some(ns) = args.ns_per_grain_step {
-            made_by.push_str(&format!(" --ns-per-grain-step {}", plan::number(ns)));
-        }
-        made_by.push_str(" --makefile FILE");
-        let text = plan::makefile(&sweep, &parts, &dir, &made_by)?;
-        let target = chain_io::OutputTarget::parse(file);
-        let mut out = target.open()?;
-        std::io::Write::write_all(&mut out, text.as_bytes()).map_err(|e| SimError::io(file, e))?;
-        out.commit()?;
-        let files: usize = parts.iter().map(|p| p.outputs(&dir).len()).sum();
-        let shards = parts.iter().filter(|p| p.shard.is_some()).count();
-        eprintln!(
-            "chain-sim plan: {} runs{}, {files} files under {dir}/ -> {file}",
-            sweep.runs.len(),
-            if shards > 0 {
-                format!(" ({shards} shards)")
-            } else {
-                String::new()
-            }
-        );
-        return Ok(());
+        return write_makefile(&args, file, &sweep, &parts, &dir);
     }
 
-    let speeds = if let Some(ns) = args.ns_per_grain_step {
-        Speeds::Given(ns)
-    } else if args.documented {
-        Speeds::Documented
-    } else {
-        let exe = std::env::current_exe().map_err(|e| {
-            SimError::Usage(format!("cannot find chain-sim itself to calibrate: {e}"))
-        })?;
-        let mut list: Vec<(CalibrationKey, Speed)> = Vec::new();
-        for p in &parts {
-            let k = CalibrationKey::of(p);
-            if !list.iter().any(|(s, _)| *s == k) {
-                list.push((
-                    k,
-                    plan::estimate::calibrate(&exe, p, args.calibrate, exact)?,
-                ));
-            }
-        }
-        Speeds::Calibrated(list)
-    };
+    let speeds = speeds(&args, &parts, exact)?;
     let est = plan::estimate(&parts, &dir, &sizing, &|p| speeds.of(p, exact));
     let opts = ReportOptions {
         totals_only: args.totals,
@@ -232,4 +186,68 @@ pub fn run(args: Args) -> Result<(), SimError> {
         plan::report(&sweep, &dir, &est, &labelled, &opts)
     };
     super::print_out(&text)
+}
+
+/// `--makefile FILE`: the sweep's make rules written to `file`, and a line
+/// on stderr saying what they make.
+fn write_makefile(
+    args: &Args,
+    file: &str,
+    sweep: &plan::Sweep,
+    parts: &[Part],
+    dir: &str,
+) -> Result<(), SimError> {
+    let mut made_by = format!("chain-sim plan {} --dir {dir}", sweep.source);
+    if args.kernel != KernelRequest::Fastest {
+        made_by.push_str(&format!(" --kernel {}", args.kernel.name()));
+    }
+    if let Some(h) = args.max_step_hours {
+        made_by.push_str(&format!(" --max-step-hours {}", plan::number(h)));
+    }
+    if let Some(ns) = args.ns_per_grain_step {
+        made_by.push_str(&format!(" --ns-per-grain-step {}", plan::number(ns)));
+    }
+    made_by.push_str(" --makefile FILE");
+    let text = plan::makefile(sweep, parts, dir, &made_by)?;
+    let target = chain_io::OutputTarget::parse(file);
+    let mut out = target.open()?;
+    std::io::Write::write_all(&mut out, text.as_bytes()).map_err(|e| SimError::io(file, e))?;
+    out.commit()?;
+    let files: usize = parts.iter().map(|p| p.outputs(dir).len()).sum();
+    let shards = parts.iter().filter(|p| p.shard.is_some()).count();
+    eprintln!(
+        "chain-sim plan: {} runs{}, {files} files under {dir}/ -> {file}",
+        sweep.runs.len(),
+        if shards > 0 {
+            format!(" ({shards} shards)")
+        } else {
+            String::new()
+        }
+    );
+    Ok(())
+}
+
+/// The speeds the parts are costed at: given, documented, or calibrated
+/// here once per kind of part.
+fn speeds(args: &Args, parts: &[Part], exact: bool) -> Result<Speeds, SimError> {
+    Ok(if let Some(ns) = args.ns_per_grain_step {
+        Speeds::Given(ns)
+    } else if args.documented {
+        Speeds::Documented
+    } else {
+        let exe = std::env::current_exe().map_err(|e| {
+            SimError::Usage(format!("cannot find chain-sim itself to calibrate: {e}"))
+        })?;
+        let mut list: Vec<(CalibrationKey, Speed)> = Vec::new();
+        for p in parts {
+            let k = CalibrationKey::of(p);
+            if !list.iter().any(|(s, _)| *s == k) {
+                list.push((
+                    k,
+                    plan::estimate::calibrate(&exe, p, args.calibrate, exact)?,
+                ));
+            }
+        }
+        Speeds::Calibrated(list)
+    })
 }

@@ -9,8 +9,8 @@
 //!   ([`parse`], [`load`]);
 //! * [`split`]: runs into member shards under a time limit per step;
 //! * [`makefile`](mod@makefile): the make rules of every part;
-//! * [`estimate`]: speeds (documented, given or calibrated here), each
-//!   part's cost, the totals; [`report`]: the plan as text or JSON.
+//! * [`estimate`](mod@estimate): speeds (documented, given or calibrated here), each
+//!   part's cost, the totals; [`report`](mod@report): the plan as text or JSON.
 //!
 //! A sweep is JSON: `{"about": "…", "max_step_hours": 24, "groups":
 //! [GROUP, …]}`. Each group is systems × overrides × members × seeds, and

@@ -169,8 +169,11 @@ impl Simulation {
         let plan = Plan::from_config(config, &chain, source)?;
         check_scheme(config, source)?;
         let physics = chain.physics();
-        let (ensemble, members, v0s) =
-            ensemble_members(config, &chain, &physics, options.only_members, source)?;
+        let Members {
+            ensemble,
+            members,
+            v0s,
+        } = ensemble_members(config, &chain, &physics, options.only_members, source)?;
         let needs = Needs::of(&physics, v0s.len());
         let selection = engine::select(&needs, options.kernel, &Cpu::this())
             .map_err(|problem| SimError::Usage(format!("--kernel: {problem}")))?;
@@ -346,6 +349,16 @@ fn check_scheme(config: &RunConfig, source: &str) -> Result<(), SimError> {
         .map(|_| ())
 }
 
+/// What [`ensemble_members`] sets up.
+struct Members {
+    /// The ensemble, when the config has one.
+    ensemble: Option<EnsembleSetup>,
+    /// The members held, in order.
+    members: Vec<u32>,
+    /// Each member's initial velocities.
+    v0s: Vec<Vec<f64>>,
+}
+
 /// The members a simulation of `chain` holds (`only_members`: a shard of
 /// its ensemble) and their initial velocities, with the ensemble's setup
 /// when the config has one.
@@ -355,9 +368,13 @@ fn ensemble_members(
     physics: &chain_physics::Chain,
     only_members: Option<(u32, u32)>,
     source: &str,
-) -> Result<(Option<EnsembleSetup>, Vec<u32>, Vec<Vec<f64>>), SimError> {
+) -> Result<Members, SimError> {
     Ok(match (&config.ensemble, only_members) {
-        (None, None) => (None, vec![0], vec![chain.v0.clone()]),
+        (None, None) => Members {
+            ensemble: None,
+            members: vec![0],
+            v0s: vec![chain.v0.clone()],
+        },
         (None, Some(_)) => {
             return Err(SimError::Usage(
                 "--only-member(s): the config has no ensemble (give --members K)".into(),
@@ -394,7 +411,11 @@ fn ensemble_members(
                 seed,
                 only: only.map(|_| members.clone()),
             };
-            (Some(setup), members, v0s)
+            Members {
+                ensemble: Some(setup),
+                members,
+                v0s,
+            }
         }
     })
 }
