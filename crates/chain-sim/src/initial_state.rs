@@ -132,8 +132,32 @@ pub fn read(spec: &InitialStateSpec, masses: &[f64], source: &str) -> Result<Sta
         ));
     };
     let samples = reader.samples();
+    let index = sample_index(spec, samples, &record, &err)?;
+    let mut state = None;
+    reader
+        .for_each_frame(true, true, |f| {
+            if f.index == index && f.slot == slot {
+                state = Some(State {
+                    x: f.x_mm.to_vec(),
+                    v: f.v_mm_per_us.to_vec(),
+                });
+            }
+            Ok(())
+        })
+        .map_err(|e| err("from", chain_io::clip(&e.to_string())))?;
+    state.ok_or_else(|| err("at_us", format!("{}: sample {index} not found", spec.from)))
+}
+
+/// The index of the sample `spec.at_us` names among the `samples` of the
+/// run `record` (the last, or one at a sample time).
+fn sample_index(
+    spec: &InitialStateSpec,
+    samples: u64,
+    record: &chain_io::RunRecord,
+    err: &dyn Fn(&str, String) -> SimError,
+) -> Result<u64, SimError> {
     let every = record.sample_every_us;
-    let index = match spec.at_us {
+    Ok(match spec.at_us {
         SampleAt::Last => samples.saturating_sub(1),
         SampleAt::Time(t) => {
             let i = (t / every).round();
@@ -151,18 +175,5 @@ pub fn read(spec: &InitialStateSpec, masses: &[f64], source: &str) -> Result<Sta
             }
             i as u64
         }
-    };
-    let mut state = None;
-    reader
-        .for_each_frame(true, true, |f| {
-            if f.index == index && f.slot == slot {
-                state = Some(State {
-                    x: f.x_mm.to_vec(),
-                    v: f.v_mm_per_us.to_vec(),
-                });
-            }
-            Ok(())
-        })
-        .map_err(|e| err("from", chain_io::clip(&e.to_string())))?;
-    state.ok_or_else(|| err("at_us", format!("{}: sample {index} not found", spec.from)))
+    })
 }

@@ -250,39 +250,51 @@ pub fn resolve(
         resolved_drives,
     };
     if loads.is_static() {
-        let f0 = loads
-            .precompression
-            .as_ref()
-            .map_or(0.0, |p| p.force_mg_mm_per_us2);
-        let forces = statics::contact_forces(ctx.physics.masses(), f0, gravity, ctx.walls)
-            .map_err(|problem| {
-                err(
-                    if config.precompression.is_some() {
-                        "precompression"
-                    } else {
-                        "gravity_mm_per_us2"
-                    },
-                    problem,
-                )
-            })?;
-        let laws: Vec<(f64, f64)> = (0..=n)
-            .map(|k| {
-                let l = ctx.physics.law(k);
-                (l.exponent, l.stiffness)
-            })
-            .collect();
-        let overlaps = statics::overlaps(&laws, &forces);
-        let (x0, wall_x) = statics::positions(&overlaps, ctx.walls);
-        if !(x0.iter().all(|x| x.is_finite()) && wall_x.iter().all(|x| x.is_finite())) {
-            return Err(err(
-                "precompression",
-                "the static state is not finite (a load far too large)".into(),
-            ));
-        }
-        loads.x0 = x0;
-        loads.wall_x = wall_x;
+        (loads.x0, loads.wall_x) = static_state(config, ctx, &loads, &err)?;
     }
     Ok(loads)
+}
+
+/// The static state of `loads` on the chain of `ctx`: the grains'
+/// displacements and the walls' positions at which the contact forces
+/// balance the precompression and gravity.
+fn static_state(
+    config: &crate::config::RunConfig,
+    ctx: &Context<'_>,
+    loads: &Loads,
+    err: &dyn Fn(&str, String) -> SimError,
+) -> Result<(Vec<f64>, [f64; 2]), SimError> {
+    let n = ctx.physics.len();
+    let f0 = loads
+        .precompression
+        .as_ref()
+        .map_or(0.0, |p| p.force_mg_mm_per_us2);
+    let forces = statics::contact_forces(ctx.physics.masses(), f0, loads.gravity, ctx.walls)
+        .map_err(|problem| {
+            err(
+                if config.precompression.is_some() {
+                    "precompression"
+                } else {
+                    "gravity_mm_per_us2"
+                },
+                problem,
+            )
+        })?;
+    let laws: Vec<(f64, f64)> = (0..=n)
+        .map(|k| {
+            let l = ctx.physics.law(k);
+            (l.exponent, l.stiffness)
+        })
+        .collect();
+    let overlaps = statics::overlaps(&laws, &forces);
+    let (x0, wall_x) = statics::positions(&overlaps, ctx.walls);
+    if !(x0.iter().all(|x| x.is_finite()) && wall_x.iter().all(|x| x.is_finite())) {
+        return Err(err(
+            "precompression",
+            "the static state is not finite (a load far too large)".into(),
+        ));
+    }
+    Ok((x0, wall_x))
 }
 
 /// The largest gravity accepted, mm/µs² (10⁶ g).
