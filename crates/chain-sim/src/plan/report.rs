@@ -62,6 +62,24 @@ pub fn report(
 ) -> String {
     let mut s = String::new();
     let t = totals(est, opts.sizing.max_step_hours.map(|h| h * 3600.0));
+    header_text(&mut s, sweep, dir, &t, speeds, opts);
+    if !opts.totals_only {
+        runs_table(&mut s, est);
+    }
+    totals_text(&mut s, &t, opts);
+    s
+}
+
+/// The report's first lines: the sweep, the step limit and its shards, and
+/// the speeds it is costed at.
+fn header_text(
+    s: &mut String,
+    sweep: &Sweep,
+    dir: &str,
+    t: &Totals,
+    speeds: &[(String, Speed)],
+    opts: &ReportOptions,
+) {
     writeln!(
         s,
         "plan: {}{}: {} run{} in {} group{}, kernel {}, files under {dir}/",
@@ -108,63 +126,105 @@ pub fn report(
         )
         .unwrap();
     }
-    if !opts.totals_only {
-        let w = est
-            .iter()
-            .map(|e| e.part.run.id.len())
-            .max()
-            .unwrap_or(3)
-            .max(3);
-        writeln!(
-            s,
-            "\n{:w$}  {:>5} {:>7} {:>6} {:>9} {:>11} {:>9} {:>10} {:>10} {:>5}",
-            "run",
-            "N",
-            "members",
-            "shards",
-            "steps",
-            "grain-steps",
-            "core-h",
-            "trajectory",
-            "tables",
-            "steps"
-        )
-        .unwrap();
-        for run in by_run(est) {
-            let r = run[0].part.run;
-            let shards = match run.len() {
-                1 => "-".to_owned(),
-                n => format!(
-                    "{n}×{}",
-                    run.iter().map(|e| e.part.members()).max().unwrap()
-                ),
-            };
-            writeln!(
-                s,
-                "{:w$}  {:>5} {:>7} {:>6} {:>9} {:>11} {:>9} {:>10} {:>10} {:>5}",
-                r.id,
-                r.shape.grains,
-                r.member_count(),
-                shards,
-                count(r.shape.steps),
-                count(run.iter().map(|e| e.part.grain_steps()).sum()),
-                amount(run.iter().map(|e| e.seconds).sum::<f64>() / 3600.0),
-                if r.keep {
-                    bytes(bytes_of(run, true))
-                } else {
-                    "piped".into()
-                },
-                bytes(bytes_of(run, false)),
-                run.iter().map(|e| e.steps_submitted()).sum::<usize>(),
-            )
-            .unwrap();
-        }
-    }
-    totals_text(&mut s, &t, opts);
-    s
 }
 
+/// A line per run: its size, shards, steps, core-hours and files.
+fn runs_table(s: &mut String, est: &[PartEstimate]) {
+    let w = est
+        .iter()
+        .map(|e| e.part.run.id.len())
+        .max()
+        .unwrap_or(3)
+        .max(3);
+    writeln!(
+        s,
+        "\n{:w$}  {:>5} {:>7} {:>6} {:>9} {:>11} {:>9} {:>10} {:>10} {:>5}",
+        "run",
+        "N",
+        "members",
+        "shards",
+        "steps",
+        "grain-steps",
+        "core-h",
+        "trajectory",
+        "tables",
+        "steps"
+    )
+    .unwrap();
+    for run in by_run(est) {
+        let r = run[0].part.run;
+        let shards = match run.len() {
+            1 => "-".to_owned(),
+            n => format!(
+                "{n}×{}",
+                run.iter().map(|e| e.part.members()).max().unwrap()
+            ),
+        };
+        writeln!(
+            s,
+            "{:w$}  {:>5} {:>7} {:>6} {:>9} {:>11} {:>9} {:>10} {:>10} {:>5}",
+            r.id,
+            r.shape.grains,
+            r.member_count(),
+            shards,
+            count(r.shape.steps),
+            count(run.iter().map(|e| e.part.grain_steps()).sum()),
+            amount(run.iter().map(|e| e.seconds).sum::<f64>() / 3600.0),
+            if r.keep {
+                bytes(bytes_of(run, true))
+            } else {
+                "piped".into()
+            },
+            bytes(bytes_of(run, false)),
+            run.iter().map(|e| e.steps_submitted()).sum::<usize>(),
+        )
+        .unwrap();
+    }
+}
+
+/// The plan's totals: runs, time, memory and disk, with its notes.
 fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
+    totals_summary(s, t);
+    totals_notes(s, t, opts);
+    if let Some(c) = opts.cores {
+        let wall = (t.seconds / c as f64).max(t.longest_seconds);
+        writeln!(
+            s,
+            "on {c} CPUs: at least {} of wall time (the larger of total/{c} and the longest step)",
+            duration(wall)
+        )
+        .unwrap();
+    }
+    writeln!(
+        s,
+        "disk: ≈ {}: {} trajector{} ≈ {} (Parquet at the bytes per row measured: {} B, {} \
+         with members; {} uncompressed), {} analysis table{} ≤ {} (rows × the widths of \
+         their schemas)",
+        bytes(t.trajectory_disk_bytes + t.table_bytes),
+        t.trajectory_files,
+        if t.trajectory_files == 1 { "y" } else { "ies" },
+        bytes(t.trajectory_disk_bytes),
+        cost::DISK_BYTES_PER_ROW,
+        cost::DISK_BYTES_PER_ENSEMBLE_ROW,
+        bytes(t.trajectory_bytes),
+        t.table_files,
+        plural(t.table_files as u64),
+        bytes(t.table_bytes),
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "submitted: 1 job (the salloc or sbatch allocation), {} job step{} (one per file, \
+         `make sweep LAUNCH='$(SRUN)'`)",
+        t.steps_submitted,
+        plural(t.steps_submitted as u64),
+    )
+    .unwrap();
+}
+
+/// The totals' first lines: runs and steps, the expected and documented
+/// core-hours, the longest step and the largest in memory.
+fn totals_summary(s: &mut String, t: &Totals) {
     writeln!(
         s,
         "\ntotal: {} run{}, {} member{}{}, {} steps, {} grain-steps",
@@ -211,6 +271,11 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
         bytes(t.largest_memory)
     )
     .unwrap();
+}
+
+/// The totals' notes: steps past a day or the step limit, shards' tables,
+/// runs past `chain-sim run`'s limits.
+fn totals_notes(s: &mut String, t: &Totals, opts: &ReportOptions) {
     let they = |n: usize| if n == 1 { "it" } else { "them" };
     match opts.sizing.max_step_hours {
         None if t.over_a_day > 0 => writeln!(
@@ -264,40 +329,6 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
         )
         .unwrap();
     }
-    if let Some(c) = opts.cores {
-        let wall = (t.seconds / c as f64).max(t.longest_seconds);
-        writeln!(
-            s,
-            "on {c} CPUs: at least {} of wall time (the larger of total/{c} and the longest step)",
-            duration(wall)
-        )
-        .unwrap();
-    }
-    writeln!(
-        s,
-        "disk: ≈ {}: {} trajector{} ≈ {} (Parquet at the bytes per row measured: {} B, {} \
-         with members; {} uncompressed), {} analysis table{} ≤ {} (rows × the widths of \
-         their schemas)",
-        bytes(t.trajectory_disk_bytes + t.table_bytes),
-        t.trajectory_files,
-        if t.trajectory_files == 1 { "y" } else { "ies" },
-        bytes(t.trajectory_disk_bytes),
-        cost::DISK_BYTES_PER_ROW,
-        cost::DISK_BYTES_PER_ENSEMBLE_ROW,
-        bytes(t.trajectory_bytes),
-        t.table_files,
-        plural(t.table_files as u64),
-        bytes(t.table_bytes),
-    )
-    .unwrap();
-    writeln!(
-        s,
-        "submitted: 1 job (the salloc or sbatch allocation), {} job step{} (one per file, \
-         `make sweep LAUNCH='$(SRUN)'`)",
-        t.steps_submitted,
-        plural(t.steps_submitted as u64),
-    )
-    .unwrap();
 }
 
 fn files_json(outputs: &[OutputFile]) -> Vec<Value> {
@@ -327,43 +358,7 @@ pub fn report_json(
     opts: &ReportOptions,
 ) -> Value {
     let t = totals(est, opts.sizing.max_step_hours.map(|h| h * 3600.0));
-    let runs: Vec<Value> = by_run(est)
-        .into_iter()
-        .map(|run| {
-            let r = run[0].part.run;
-            let seconds: f64 = run.iter().map(|e| e.seconds).sum();
-            let split = run[0].part.shard.is_some();
-            json!({
-                "id": r.id,
-                "group": r.group,
-                "command": (!split).then(|| command(&run[0])),
-                "grains": r.shape.grains,
-                "members": r.member_count(),
-                "steps": r.shape.steps,
-                "samples": r.shape.samples,
-                "dt_us": r.shape.dt_us,
-                "grain_steps": run.iter().map(|e| e.part.grain_steps()).sum::<u64>(),
-                "memory_bytes": run.iter().map(|e| e.part.cost(false).memory).max(),
-                "ns_per_grain_step": run[0].ns_per_grain_step,
-                "seconds": seconds,
-                "core_hours": seconds / 3600.0,
-                "kept": r.keep,
-                "over_limit": run.iter().any(|e| e.over_limit),
-                "shards": split.then(|| run.iter().map(|e| json!({
-                    "id": e.part.id(),
-                    "members": e.part.shard.map(|(a, b)| [a, b]),
-                    "command": command(e),
-                    "grain_steps": e.part.grain_steps(),
-                    "memory_bytes": e.part.cost(false).memory,
-                    "ns_per_grain_step": e.ns_per_grain_step,
-                    "seconds": e.seconds,
-                    "over_limit": e.over_limit,
-                    "files": e.outputs.iter().map(|o| &o.path).collect::<Vec<_>>(),
-                })).collect::<Vec<_>>()),
-                "files": run.iter().flat_map(|e| files_json(&e.outputs)).collect::<Vec<_>>(),
-            })
-        })
-        .collect();
+    let runs: Vec<Value> = by_run(est).into_iter().map(run_json).collect();
     json!({
         "sweep": sweep.source,
         "about": sweep.about,
@@ -376,36 +371,77 @@ pub fn report_json(
             "parts": what, "ns_per_grain_step": sp.ns_per_grain_step, "how": sp.how,
         })).collect::<Vec<_>>(),
         "runs": runs,
-        "totals": {
-            "runs": t.runs,
-            "members": t.members,
-            "split_runs": t.split_runs,
-            "shards": t.shards,
-            "parts": t.parts,
-            "steps": t.steps,
-            "grain_steps": t.grain_steps,
-            "seconds": t.seconds,
-            "core_hours": t.seconds / 3600.0,
-            "documented_core_hours": {
-                "fastest": t.documented_seconds[0] / 3600.0,
-                "exact": t.documented_seconds[1] / 3600.0,
-            },
-            "longest_step": t.longest,
-            "longest_seconds": t.longest_seconds,
-            "largest_memory_step": t.largest_memory_part,
-            "largest_memory_bytes": t.largest_memory,
-            "steps_over_a_day": t.over_a_day,
-            "steps_over_the_limit": t.over_limit,
-            "steps_over_the_limit_at_these_speeds": t.over_limit_here,
-            "steps_allowed_large": t.large,
-            "trajectory_bytes": t.trajectory_bytes,
-            "trajectory_disk_bytes": t.trajectory_disk_bytes,
-            "trajectory_files": t.trajectory_files,
-            "table_bytes": t.table_bytes,
-            "table_files": t.table_files,
-            "jobs": 1,
-            "job_steps": t.steps_submitted,
-            "shard_tables": (t.shards > 0).then_some(SHARD_TABLES),
+        "totals": totals_json(&t),
+    })
+}
+
+/// One run of the JSON report, with its shards and files.
+fn run_json(run: &[PartEstimate]) -> Value {
+    let r = run[0].part.run;
+    let seconds: f64 = run.iter().map(|e| e.seconds).sum();
+    let split = run[0].part.shard.is_some();
+    json!({
+        "id": r.id,
+        "group": r.group,
+        "command": (!split).then(|| command(&run[0])),
+        "grains": r.shape.grains,
+        "members": r.member_count(),
+        "steps": r.shape.steps,
+        "samples": r.shape.samples,
+        "dt_us": r.shape.dt_us,
+        "grain_steps": run.iter().map(|e| e.part.grain_steps()).sum::<u64>(),
+        "memory_bytes": run.iter().map(|e| e.part.cost(false).memory).max(),
+        "ns_per_grain_step": run[0].ns_per_grain_step,
+        "seconds": seconds,
+        "core_hours": seconds / 3600.0,
+        "kept": r.keep,
+        "over_limit": run.iter().any(|e| e.over_limit),
+        "shards": split.then(|| run.iter().map(|e| json!({
+            "id": e.part.id(),
+            "members": e.part.shard.map(|(a, b)| [a, b]),
+            "command": command(e),
+            "grain_steps": e.part.grain_steps(),
+            "memory_bytes": e.part.cost(false).memory,
+            "ns_per_grain_step": e.ns_per_grain_step,
+            "seconds": e.seconds,
+            "over_limit": e.over_limit,
+            "files": e.outputs.iter().map(|o| &o.path).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>()),
+        "files": run.iter().flat_map(|e| files_json(&e.outputs)).collect::<Vec<_>>(),
+    })
+}
+
+/// The totals of the JSON report.
+fn totals_json(t: &Totals) -> Value {
+    json!({
+        "runs": t.runs,
+        "members": t.members,
+        "split_runs": t.split_runs,
+        "shards": t.shards,
+        "parts": t.parts,
+        "steps": t.steps,
+        "grain_steps": t.grain_steps,
+        "seconds": t.seconds,
+        "core_hours": t.seconds / 3600.0,
+        "documented_core_hours": {
+            "fastest": t.documented_seconds[0] / 3600.0,
+            "exact": t.documented_seconds[1] / 3600.0,
         },
+        "longest_step": t.longest,
+        "longest_seconds": t.longest_seconds,
+        "largest_memory_step": t.largest_memory_part,
+        "largest_memory_bytes": t.largest_memory,
+        "steps_over_a_day": t.over_a_day,
+        "steps_over_the_limit": t.over_limit,
+        "steps_over_the_limit_at_these_speeds": t.over_limit_here,
+        "steps_allowed_large": t.large,
+        "trajectory_bytes": t.trajectory_bytes,
+        "trajectory_disk_bytes": t.trajectory_disk_bytes,
+        "trajectory_files": t.trajectory_files,
+        "table_bytes": t.table_bytes,
+        "table_files": t.table_files,
+        "jobs": 1,
+        "job_steps": t.steps_submitted,
+        "shard_tables": (t.shards > 0).then_some(SHARD_TABLES),
     })
 }
