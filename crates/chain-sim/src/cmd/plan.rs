@@ -20,11 +20,11 @@ sweep: the cluster's), an ensemble that would outlast it is split into
 shards of its members (`chain-sim run ... --only-members A-B`, member 0 in
 the first), each its own make target and job step, with its own analyses.
 Shards are sized at --ns-per-grain-step, or else at the documented speed of
-their engine on the kernel (src/cost.rs), never at a calibration: the same
+their engine on the kernel (src/cost/), never at a calibration: the same
 sweep always splits the same way, so the files keep their names.
 
 The ns per grain-step of the estimate: --ns-per-grain-step; --documented
-for src/cost.rs's figure per engine and kernel; or else a calibration here,
+for src/cost/'s figure per engine and kernel; or else a calibration here,
 per kind of part (grains, members, steps per sample): three short runs like
 it (ensembles in lanes, as the part will run), --calibrate grain-steps in
 all, timed by their CPU time (what a core-hour is; wall time where the
@@ -75,7 +75,7 @@ pub struct Args {
           conflicts_with = "documented")]
     ns_per_grain_step: Option<f64>,
     /// Cost every run at the documented speed of its engine and kernel
-    /// (src/cost.rs) instead of calibrating.
+    /// (src/cost/) instead of calibrating.
     #[arg(long)]
     documented: bool,
     /// Grain-steps of each calibration (at least 1000 steps per run).
@@ -136,7 +136,7 @@ impl Speeds {
                             e.describe(),
                             Speed {
                                 ns_per_grain_step: e.ns_per_grain_step(),
-                                how: "documented (src/cost.rs, --documented)".into(),
+                                how: "documented (src/cost/, --documented)".into(),
                             },
                         )
                     })

@@ -252,7 +252,7 @@ fn totals_summary(s: &mut String, t: &Totals) {
     .unwrap();
     writeln!(
         s,
-        "at the documented speeds (src/cost.rs): {} core-hours on the fastest kernel, {} on the exact",
+        "at the documented speeds (src/cost/): {} core-hours on the fastest kernel, {} on the exact",
         amount(t.documented_seconds[0] / 3600.0),
         amount(t.documented_seconds[1] / 3600.0),
     )
@@ -266,7 +266,7 @@ fn totals_summary(s: &mut String, t: &Totals) {
     .unwrap();
     writeln!(
         s,
-        "largest in memory: {}, ≈ {} (src/cost.rs; chain-sim run refuses a run past the memory its machine has available)",
+        "largest in memory: {}, ≈ {} (src/cost/; chain-sim run refuses a run past the memory its machine has available)",
         t.largest_memory_part,
         bytes(t.largest_memory)
     )

@@ -50,7 +50,7 @@ impl Sizing {
         match self.ns_per_grain_step {
             Some(ns) => format!("{} ns per grain-step (given)", super::number(ns)),
             None => format!(
-                "the documented speed of each shard's engine on the {} kernel (src/cost.rs)",
+                "the documented speed of each shard's engine on the {} kernel (src/cost/)",
                 if self.exact { "exact" } else { "fastest" }
             ),
         }
