@@ -289,6 +289,12 @@ FLUCT_DW     := $(foreach d,$(DW),$(FOUT)/fig5/fluctuation-dw$(d).parquet)
 FLUCT_HOM    := $(foreach m,$(HOM),$(FOUT)/fig5/fluctuation-$(m).parquet)
 FLUCT_N_DW19 := $(foreach n,$(SWEEP_N),$(FOUT)/fig5/fluct-dw19-n$(n).parquet)
 FLUCT_N_STEEL:= $(foreach n,$(SWEEP_N),$(FOUT)/fig5/fluct-steel-n$(n).parquet)
+# The N sweeps' stages in the order make should start them: the largest N
+# of both series first (the N = 320 stages take about half of fig5), so
+# that the short ones fill the other job slot at the end instead of one
+# long stage running alone on one kernel thread while the other CPU idles.
+reverse = $(if $(1),$(call reverse,$(wordlist 2,$(words $(1)),$(1))) $(firstword $(1)))
+FLUCT_N_LONGEST_FIRST := $(foreach n,$(call reverse,$(SWEEP_N)),$(FOUT)/fig5/fluct-dw19-n$(n).parquet $(FOUT)/fig5/fluct-steel-n$(n).parquet)
 VEL_DW       := $(foreach d,$(DW),$(FOUT)/fig6/vel-dw$(d).parquet)
 VEL_HOM      := $(foreach m,$(HOM),$(FOUT)/fig6/vel-$(m).parquet)
 MAXWELL_DW   := $(foreach d,$(DW),$(FOUT)/fig6/maxwell-dw$(d).json)
@@ -366,7 +372,7 @@ $(FOUT)/fig5/fig5a.json: $(FMEAN_DW) $(FOUT)/fig5/kappa-tail-dw5.json $(REPORT)
 # late windows, and the equilibrium κ_eq(N) they are measured against.
 KAPPA_EQ6 := 'series:Eq. (6): mean of σ_K' y:/kappa_final err:/across_members/kappa_final/sem
 KAPPA_RMS := 'series:RMS of σ_K' y:/across_members/sigma_k_rms_late/mean err:/across_members/sigma_k_rms_late/sem
-$(FOUT)/fig5/fig5bd.json: $(FLUCT_N_DW19) $(FLUCT_N_STEEL) $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(REPORT)
+$(FOUT)/fig5/fig5bd.json: $(FLUCT_N_LONGEST_FIRST) $(FOUT)/fig5/kappa-vs-n-dw19.json $(FOUT)/fig5/kappa-vs-n-steel.json $(REPORT)
 	$(T0) $(LAUNCH) $(REPORT) scatter --x n --letters bd \
 	    panel:"steel grains, rubber walls (D_w = 19)" $(KAPPA_EQ6) $(FLUCT_N_DW19) $(KAPPA_RMS) $(FLUCT_N_DW19) \
 	    fit:$(FOUT)/fig5/kappa-vs-n-dw19.json slope:-0.5 theory:kappa-eq \
