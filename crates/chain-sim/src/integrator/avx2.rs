@@ -37,12 +37,12 @@
 //! differ by a power of four, so they round to single precision alike,
 //! and `vrsqrtps` looks its result up by the mantissa and the lowest bit of
 //! the exponent, so it halves exactly when its input is multiplied by four
-//! (tested over every single-precision mantissa, both parities, at
-//! exponents from −124 to 124). That holds when the block's floor is at
-//! least [`FLOAT_RANGE_FLOOR`]: the closed overlaps are then above it, and
-//! the open ones are estimated at the floor instead (finite, their force
-//! +0 either way). It saves six of the estimate's eleven vector
-//! operations.
+//! (tested over every single-precision mantissa and its roundings, at
+//! twelve exponents of both parities from −124 to 124). That holds when
+//! the block's floor is at least [`FLOAT_RANGE_FLOOR`]: the closed
+//! overlaps are then above it, and the open ones are estimated at the
+//! floor instead (finite, their force +0 either way). It saves six of the
+//! estimate's eleven vector operations.
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
@@ -379,27 +379,29 @@ mod tests {
     }
 
     /// The estimate without the exponent split gives the split's bits for
-    /// every single-precision mantissa (each of the 2²³ float mantissas
-    /// with both exponent parities, as doubles whose low bits vary too), at
-    /// exponents from −124 to 124: `vrsqrtps` halves exactly under ×4 on
-    /// this CPU, which the blocks at a floor of `FLOAT_RANGE_FLOOR` or more
-    /// rely on.
+    /// every single-precision mantissa (all 2²³), each as four doubles that
+    /// round to single precision down, to the even neighbour of a tie, up
+    /// past the half, and down just below it (the mantissa of all ones
+    /// rounding up into the next power of two), at twelve exponents from
+    /// −124 to 124 of both parities: `vrsqrtps` halves exactly under ×4
+    /// on this CPU, which the blocks at a floor of `FLOAT_RANGE_FLOOR` or
+    /// more rely on.
     #[test]
     fn the_float_range_estimate_has_the_split_estimates_bits() {
         if !has_avx2_fma() {
             return;
         }
+        // The double bits below single precision's 23-bit mantissa: the
+        // rounding bit is bit 28.
+        const LOW: [u64; 4] = [0, 1 << 28, (1 << 28) | 1, (1 << 28) - 1];
         let k = unsafe { ForceConstants::new(&[0.0; 4]) };
         let mut checked = 0u64;
         for exponent in [-124, -123, -77, -20, -1, 0, 1, 2, 33, 90, 123, 124] {
             let scale = 2f64.powi(exponent);
-            for m in (0..1u64 << 24).step_by(4) {
-                // Four doubles in [1, 4): float mantissa m (and its parity
-                // bit) in the top bits, different low bits.
+            for m in 0..1u64 << 23 {
+                // Four doubles in [1, 2) with single-precision mantissa m.
                 let d: [f64; 4] = std::array::from_fn(|l| {
-                    let bits =
-                        (0x3FF0_0000_0000_0000u64 + (m << 28)) | (l as u64 * 0x0555_5555 + 1);
-                    f64::from_bits(bits) * scale
+                    f64::from_bits(0x3FF0_0000_0000_0000u64 | (m << 29) | LOW[l]) * scale
                 });
                 let mut split = [0.0; 4];
                 let mut float = [0.0; 4];
@@ -415,7 +417,7 @@ mod tests {
                 checked += 4;
             }
         }
-        assert_eq!(checked, 12 << 24);
+        assert_eq!(checked, 12 << 25);
     }
 
     /// At a floor of `FLOAT_RANGE_FLOOR` (the estimate without the split)
