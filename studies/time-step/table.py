@@ -160,21 +160,23 @@ def shift_table(root, system, finest, control_seed, divisors):
     upper bound of its shift in units of the number's standard error there.
     Returns the steps that qualify."""
     base = root / system
-    tagged = [(n, base / f"n{n}") for n in divisors]
-    tagged.append((finest, base / f"n{finest}-seed{control_seed}"))
-    done = [(n, p) for n, p in tagged if (p / "done").exists()]
+    # (n, folder, is the control)
+    tagged = [(n, base / f"n{n}", False) for n in divisors]
+    tagged.append((finest, base / f"n{finest}-seed{control_seed}", True))
+    done = [(n, p, c) for n, p, c in tagged if (p / "done").exists()]
     if len(done) < 3:
         print(f"(fewer than 3 steps of {system} done: no fit)\n")
         return set()
-    per_point = [(n, *numbers(p)) for n, p in done]
+    per_point = [(n, *numbers(p), c) for n, p, c in done]
     names = list(per_point[0][1])
-    fits = {k: dt2_fit([((1000 / n) ** 2, nums[k]) for n, nums, _ in per_point]) for k in names}
+    fits = {k: dt2_fit([((1000 / n) ** 2, nums[k]) for n, nums, _, _ in per_point]) for k in names}
     print(f"What the step changes, {system}: the fitted shift c·(1000/n)² and, per step, "
           f"(|c| + {SHIFT_SIGMAS:g} se_c)·(1000/n)² / se(n)\n")
     print("| number | c (shift at t_c/1000) | χ²/dof | " +
           " | ".join(f"t_c/{n}" for n in divisors) + " |")
     print("|---|---|---|" + "---|" * len(divisors))
-    own = {n: nums for n, nums, _ in per_point if n in divisors}
+    # Each step's own numbers and energy error (not the control's).
+    own = {n: nums for n, nums, _, control in per_point if not control}
     bounds = {n: 0.0 for n in divisors}
     for k in names:
         fit = fits[k]
@@ -196,7 +198,7 @@ def shift_table(root, system, finest, control_seed, divisors):
             bounds[n] = max(bounds[n], r)
             cells.append(f"{r:.2f}")
         print(f"| {k} | {c:.3g} ± {se_c:.2g} | {chi2 / dof if dof else 0:.2f} | " + " | ".join(cells) + " |")
-    errors = {n: e for n, _, e in per_point if n in divisors}
+    errors = {n: e for n, _, e, control in per_point if not control}
     ok = set()
     verdict = []
     for n in divisors:
