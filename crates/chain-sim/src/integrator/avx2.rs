@@ -75,6 +75,7 @@ pub(crate) struct ForceConstants {
 /// The smallest floor at which [`estimate_in_float_range`] is the
 /// estimate: 2⁻¹²⁴, so that every overlap estimated (at least the floor)
 /// is a normal single-precision number, and so is its root.
+#[cfg(target_arch = "x86_64")]
 pub(crate) const FLOAT_RANGE_FLOOR: f64 = 1.0 / (1u128 << 124) as f64;
 
 #[cfg(target_arch = "x86_64")]
