@@ -42,8 +42,7 @@
 //!   single-precision `vrsqrtps` estimate (without the exponent split
 //!   where the floor is in single precision's range) refined by a
 //!   third-order series ([`super::avx2`]: within 2.5·10⁻¹³ of the force),
-//!   then the fused
-//!   kick and drift with the AVX-512 kernel's factors.
+//!   then the fused kick and drift with the AVX-512 kernel's factors.
 //!
 //! All three respect the exact scaling symmetry of the Hertz law bit for
 //! bit (every operation commutes with scaling by powers of two).

@@ -36,29 +36,19 @@ pub(super) unsafe fn block_fast_avx2<const V: usize>(b: &mut GroupBlock<'_>, ste
     // lanes.
     unsafe {
         let float = constants.iter().all(|c| c.float_range());
-        match (b.gravity, float) {
-            (Some(g), true) => {
-                steps_avx2::<V, true, true>(b, &constants, (half, full), g, steps, &mut imp)
+        let g = b.gravity.unwrap_or((&[], &[]));
+        let factors = (half, full);
+        match (b.gravity.is_some(), float) {
+            (true, true) => steps_avx2::<V, true, true>(b, &constants, factors, g, steps, &mut imp),
+            (true, false) => {
+                steps_avx2::<V, true, false>(b, &constants, factors, g, steps, &mut imp)
             }
-            (Some(g), false) => {
-                steps_avx2::<V, true, false>(b, &constants, (half, full), g, steps, &mut imp)
+            (false, true) => {
+                steps_avx2::<V, false, true>(b, &constants, factors, g, steps, &mut imp)
             }
-            (None, true) => steps_avx2::<V, false, true>(
-                b,
-                &constants,
-                (half, full),
-                (&[], &[]),
-                steps,
-                &mut imp,
-            ),
-            (None, false) => steps_avx2::<V, false, false>(
-                b,
-                &constants,
-                (half, full),
-                (&[], &[]),
-                steps,
-                &mut imp,
-            ),
+            (false, false) => {
+                steps_avx2::<V, false, false>(b, &constants, factors, g, steps, &mut imp)
+            }
         }
         let mut left = [0.0; LANES];
         let mut right = [0.0; LANES];
