@@ -12,7 +12,7 @@ use crate::integrator::avx2;
 /// vectors of 4 (two for a full group, independent, so that the two
 /// halves' operations overlap; one for a half group, its low 4 lanes).
 /// Per member
-/// it performs the operations of `velocity_verlet::block_avx2` (the same
+/// it performs the operations of `velocity_verlet::avx2::block_avx2` (the same
 /// force, kick and drift, and the wall impulses formed alike) in the same
 /// order, whichever `V`.
 #[cfg(target_arch = "x86_64")]

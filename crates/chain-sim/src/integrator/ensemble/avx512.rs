@@ -9,7 +9,7 @@ use crate::integrator::avx512::{self, ForceConstants};
 
 /// The AVX-512 sweep kernel, lane-wise: `steps + 1` single-pass sweeps
 /// (half kick + drift, `steps − 1` × full kick + drift, closing half kick).
-/// Per member it performs the operations of `velocity_verlet::sweep` in
+/// Per member it performs the operations of `velocity_verlet::avx512::sweep` in
 /// the same order (the same [`crate::integrator::avx512`] overlap power
 /// and kick).
 #[cfg(target_arch = "x86_64")]

@@ -1,5 +1,5 @@
 //! The exact kernel, lane-wise over a group: plain IEEE operations in
-//! the order of `velocity_verlet::block_exact`, built for AVX-512, AVX2
+//! the order of `velocity_verlet::exact::block_exact`, built for AVX-512, AVX2
 //! or the baseline ISA alone (the portable kernel).
 
 use chain_physics::hertz;
@@ -43,7 +43,7 @@ fn block_exact_of(b: &mut GroupBlock<'_>, steps: u64, half: bool) {
 /// The exact kernel, lane-wise over lanes 0..W: forces, then half kick +
 /// drift, then (steps − 1) × (forces, full kick + drift), then forces and
 /// the closing half kick; per lane the operations of
-/// `velocity_verlet::block_exact`.
+/// `velocity_verlet::exact::block_exact`.
 #[inline(always)]
 fn block_exact<const W: usize>(b: &mut GroupBlock<'_>, steps: u64) {
     let dt = b.dt;
