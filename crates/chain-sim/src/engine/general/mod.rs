@@ -173,29 +173,12 @@ impl GeneralEngine {
         };
         let n = physics.len();
         assert_eq!(x0.len(), n, "N initial displacements");
-        let [wall_left, wall_right] = physics.wall_x();
         let damping: Vec<Option<Damping>> = if physics.is_conservative() {
             Vec::new()
         } else {
             (0..=n).map(|k| physics.damping(k)).collect()
         };
-        let drives: Vec<StepDrive> = physics
-            .drives()
-            .iter()
-            .map(|d| {
-                let mut d = StepDrive {
-                    slot: d.slot,
-                    motion: d.motion.clone(),
-                    from_us: d.from_us,
-                    to_us: d.to_us,
-                    from_step: 0,
-                    to_step: u64::MAX,
-                };
-                // Step 0 is the same on every grid.
-                d.on_grid(1.0);
-                d
-            })
-            .collect();
+        let drives = step_drives(physics);
         let stepwise = !damping.is_empty() || !drives.is_empty();
         let laws: Vec<_> = (0..=n).map(|k| physics.law(k)).collect();
         let mut inv_m = vec![0.0; n + 2];
@@ -204,39 +187,7 @@ impl GeneralEngine {
         }
         let members = v0s
             .iter()
-            .map(|v0| {
-                assert_eq!(v0.len(), n, "N initial velocities per member");
-                let mut v = vec![0.0; n + 2];
-                v[1..=n].copy_from_slice(v0);
-                let mut x = vec![0.0; n + 2];
-                x[1..=n].copy_from_slice(x0);
-                (x[0], x[n + 1]) = (wall_left, wall_right);
-                // Step 0 of the drives that hold it.
-                for d in drives.iter().filter(|d| d.holds(0)) {
-                    v[d.slot] = d.motion.velocity(0.0);
-                }
-                let scratch = || {
-                    if stepwise {
-                        vec![0.0; n + 2]
-                    } else {
-                        Vec::new()
-                    }
-                };
-                Member {
-                    x,
-                    v,
-                    f: vec![0.0; n + 2],
-                    floor: overlap_floor(physics, v0),
-                    impulse: [0.0; 2],
-                    e: scratch(),
-                    vh: scratch(),
-                    predicted: scratch(),
-                    dissipated: 0.0,
-                    drive_work: 0.0,
-                    held: Vec::new(),
-                    held_walls: Vec::new(),
-                }
-            })
+            .map(|v0| Member::at_start(physics, x0, v0, &drives, stepwise))
             .collect();
         GeneralEngine {
             physics: physics.clone(),
@@ -263,6 +214,74 @@ impl GeneralEngine {
             members,
             gravity: physics.gravity(),
             kernel,
+        }
+    }
+}
+
+/// The chain's prescribed motions, each on the step grid of dt = 1 until
+/// the first step sets the real one (step 0 is the same on every grid).
+fn step_drives(physics: &chain_physics::Chain) -> Vec<StepDrive> {
+    physics
+        .drives()
+        .iter()
+        .map(|d| {
+            let mut d = StepDrive {
+                slot: d.slot,
+                motion: d.motion.clone(),
+                from_us: d.from_us,
+                to_us: d.to_us,
+                from_step: 0,
+                to_step: u64::MAX,
+            };
+            d.on_grid(1.0);
+            d
+        })
+        .collect()
+}
+
+impl Member {
+    /// One member at t = 0: the grains at `x0` with velocities `v0`, the
+    /// walls where `physics` puts them, the drives that hold step 0 at
+    /// their velocities; `stepwise` (damping or drives): with the scratch
+    /// the stepwise integration needs.
+    fn at_start(
+        physics: &chain_physics::Chain,
+        x0: &[f64],
+        v0: &[f64],
+        drives: &[StepDrive],
+        stepwise: bool,
+    ) -> Member {
+        let n = physics.len();
+        assert_eq!(v0.len(), n, "N initial velocities per member");
+        let [wall_left, wall_right] = physics.wall_x();
+        let mut v = vec![0.0; n + 2];
+        v[1..=n].copy_from_slice(v0);
+        let mut x = vec![0.0; n + 2];
+        x[1..=n].copy_from_slice(x0);
+        (x[0], x[n + 1]) = (wall_left, wall_right);
+        for d in drives.iter().filter(|d| d.holds(0)) {
+            v[d.slot] = d.motion.velocity(0.0);
+        }
+        let scratch = || {
+            if stepwise {
+                vec![0.0; n + 2]
+            } else {
+                Vec::new()
+            }
+        };
+        Member {
+            x,
+            v,
+            f: vec![0.0; n + 2],
+            floor: overlap_floor(physics, v0),
+            impulse: [0.0; 2],
+            e: scratch(),
+            vh: scratch(),
+            predicted: scratch(),
+            dissipated: 0.0,
+            drive_work: 0.0,
+            held: Vec::new(),
+            held_walls: Vec::new(),
         }
     }
 }
