@@ -55,7 +55,18 @@ pub const POWER_LAW_EXPONENT: f64 = 2.5;
 
 /// The presets of this module, in the order built.
 pub fn presets() -> Vec<Preset> {
-    let k = matched_stiffness(POWER_LAW_EXPONENT);
+    vec![
+        precompressed(),
+        damped(),
+        gravity_column(),
+        power_law(),
+        interface(),
+        driven(),
+    ]
+}
+
+/// `precompressed-n38-f1n`: a steel chain under a static load of 1 N, kicked.
+fn precompressed() -> Preset {
     let mut precompressed = base(
         "steel N=38, precompressed by 1 N",
         "N = 38 steel grains between steel walls under a static load of 1 N (every contact carries it at rest), left end kicked with v0.",
@@ -65,6 +76,14 @@ pub fn presets() -> Vec<Preset> {
     precompressed.precompression = Some(PrecompressionSpec {
         force_n: PRECOMPRESSION_N,
     });
+    Preset {
+        name: "precompressed-n38-f1n".into(),
+        config: precompressed,
+    }
+}
+
+/// `damped-n38-e0.95`: a damped steel chain (e = 0.95) between rubber walls, kicked.
+fn damped() -> Preset {
     let mut damped = base(
         "steel N=38, damped (e = 0.95), rubber walls",
         "N = 38 steel grains between rubber walls (D_w = 19), viscoelastic (Kuwabara-Kono) damping on every contact with gamma set for a two-body restitution e = 0.95 at v0; left end kicked with v0.",
@@ -81,6 +100,14 @@ pub fn presets() -> Vec<Preset> {
         impact_speed_mm_per_us: None,
         clamp: None,
     });
+    Preset {
+        name: "damped-n38-e0.95".into(),
+        config: damped,
+    }
+}
+
+/// `gravity-column-n38`: a steel column resting under gravity on a steel floor, its top kicked.
+fn gravity_column() -> Preset {
     let mut column = base(
         "steel column N=38 under gravity",
         "A vertical column of N = 38 steel grains resting under 9.81 m/s^2 on a steel floor (the right wall), the top free; the top grain kicked down with v0.",
@@ -92,6 +119,15 @@ pub fn presets() -> Vec<Preset> {
         ..empty_wall()
     };
     column.gravity_mm_per_us2 = Some(EARTH_GRAVITY_MM_PER_US2);
+    Preset {
+        name: "gravity-column-n38".into(),
+        config: column,
+    }
+}
+
+/// `power-law-n38-p2.5`: a steel chain with F = k δ^{5/2} contacts, k matched to Hertz at v₀.
+fn power_law() -> Preset {
+    let k = matched_stiffness(POWER_LAW_EXPONENT);
     let power = base(
         "steel N=38, F = k delta^(5/2)",
         "N = 38 steel grains with F = k delta^(5/2) on every contact (walls included), k such that two grains meeting at v0 compress as deep as steel's Hertz contact; steel walls, left end kicked with v0.",
@@ -102,6 +138,15 @@ pub fn presets() -> Vec<Preset> {
         }],
         steel_wall(),
     );
+    Preset {
+        name: "power-law-n38-p2.5".into(),
+        config: power,
+    }
+}
+
+/// `interface-n38-p1.5-p2.5`: half Hertz, half F = k δ^{5/2}: a chain with an interface.
+fn interface() -> Preset {
+    let k = matched_stiffness(POWER_LAW_EXPONENT);
     let interface = base(
         "steel N=38, Hertz | p = 5/2 interface",
         "19 steel grains with Hertz contacts, then 19 with F = k delta^(5/2) (k as in power-law-n38-p2.5); the interface contact takes the left segment's (Hertz) law; steel walls, left end kicked with v0.",
@@ -115,6 +160,14 @@ pub fn presets() -> Vec<Preset> {
         ],
         steel_wall(),
     );
+    Preset {
+        name: "interface-n38-p1.5-p2.5".into(),
+        config: interface,
+    }
+}
+
+/// `driven-n38-f1n-1khz`: a precompressed steel chain not kicked but driven by its left wall.
+fn driven() -> Preset {
     let mut driven = base(
         "steel N=38, precompressed by 1 N, left wall driven at 1 kHz",
         "N = 38 steel grains between steel walls under a static load of 1 N, not kicked; the left wall moves by 0.2 um sin(2 pi 1 kHz t) for the first 5 ms, then stops where it is.",
@@ -140,32 +193,10 @@ pub fn presets() -> Vec<Preset> {
         from_us: None,
         to_us: Some(DRIVE_LASTS_US),
     }];
-    vec![
-        Preset {
-            name: "precompressed-n38-f1n".into(),
-            config: precompressed,
-        },
-        Preset {
-            name: "damped-n38-e0.95".into(),
-            config: damped,
-        },
-        Preset {
-            name: "gravity-column-n38".into(),
-            config: column,
-        },
-        Preset {
-            name: "power-law-n38-p2.5".into(),
-            config: power,
-        },
-        Preset {
-            name: "interface-n38-p1.5-p2.5".into(),
-            config: interface,
-        },
-        Preset {
-            name: "driven-n38-f1n-1khz".into(),
-            config: driven,
-        },
-    ]
+    Preset {
+        name: "driven-n38-f1n-1khz".into(),
+        config: driven,
+    }
 }
 
 /// k of F = k δ^p for which two steel grains (R = 6 mm) meeting at v₀
