@@ -160,7 +160,7 @@ fn run(
         .map_err(err)?;
         let options = chain_sim::RunOptions {
             strict,
-            energy_tolerance: energy_tolerance.unwrap_or(chain_sim::run::DEFAULT_ENERGY_TOLERANCE),
+            energy_tolerance: energy_tolerance.unwrap_or(chain_sim::DEFAULT_ENERGY_TOLERANCE),
             progress: false,
             kernel,
             only_members,
@@ -233,7 +233,7 @@ fn on_steel_clock(
             "steel_clock=True needs t_end_us and sample_every_us (on the steel clock)".into(),
         ));
     };
-    let (t, every) = chain_sim::steel_clock::on_steel_clock(config, &overrides, t, every)?;
+    let (t, every) = chain_sim::on_steel_clock(config, &overrides, t, every)?;
     (overrides.t_end_us, overrides.sample_every_us) = (Some(t), Some(every));
     Ok(overrides)
 }

@@ -16,9 +16,9 @@
 //!
 //! ```no_run
 //! use chain_io::OutputTarget;
-//! use chain_sim::{RunOptions, continuation};
+//! use chain_sim::{RunOptions, continue_run};
 //! let target = OutputTarget::parse("longer.parquet");
-//! let outcome = continuation::continue_run("short.parquet", 20_000.0, &target, &RunOptions::default())?;
+//! let outcome = continue_run("short.parquet", 20_000.0, &target, &RunOptions::default())?;
 //! assert_eq!(outcome.record.t_end_us, 20_000.0);
 //! # Ok::<(), chain_sim::SimError>(())
 //! ```

@@ -42,38 +42,68 @@
 //! # Ok::<(), chain_sim::SimError>(())
 //! ```
 
-pub mod chain;
-pub mod chain_table;
+#![warn(missing_docs)]
+
+mod chain;
+mod chain_table;
+// pub: a run's checkpoint folder and its files (`checkpoint::open`,
+// `checkpoint::load`, `checkpoint::Header`, `checkpoint::LOCK`): names
+// that say what they are only beside `checkpoint`.
 pub mod checkpoint;
-pub mod config;
-pub mod contact_laws;
-pub mod continuation;
+mod config;
+mod contact_laws;
+mod continuation;
+// pub: what a run costs (`cost::Cost`, `cost::slots`, `cost::bytes`,
+// `cost::refuse_past_memory`): generic names that read as a run's cost
+// only beside `cost`.
 pub mod cost;
+// pub: the engines and their kernels (`engine::select`,
+// `engine::kernel::KernelRequest`, `engine::cpu::Cpu::this`): a kernel, a
+// CPU and a selection are the engine's.
 pub mod engine;
-pub mod ensemble;
-pub mod error;
-pub mod initial_state;
+mod ensemble;
+mod error;
+mod initial_state;
+// pub: the schemes and their state (`integrator::VelocityVerlet`,
+// `integrator::ensemble::EnsembleState`), which the benchmarks and the
+// kernel tests drive without a simulation around them.
 pub mod integrator;
-pub mod loads;
+mod loads;
+// pub: Table I (`materials::table`, `materials::lookup`,
+// `materials::MATERIALS_CSV`): a table and a lookup are the materials'.
 pub mod materials;
 pub use chain_io::numfmt;
+// pub: sweeps (`plan::parse`, `plan::load`, `plan::parts`,
+// `plan::report`, `plan::makefile`): each names a step of a plan.
 pub mod plan;
+// pub: JSON pointers into a run description (`pointer::split`,
+// `pointer::set`): `split` and `set` alone would not say into what.
 pub mod pointer;
+// pub: the paper's systems (`presets::get`, `presets::all`,
+// `presets::generate::KICK_MM_PER_US`): a preset's lookup and constants.
 pub mod presets;
-pub mod profiles;
-pub mod run;
+mod profiles;
+mod run;
 mod sample_writer;
+// pub: the JSON Schema of the run description (`schema::run_description`).
 pub mod schema;
-pub mod segments;
-pub mod simulation;
-pub mod steel_clock;
+mod segments;
+mod simulation;
+mod steel_clock;
+// pub: a thermal initial state (`thermal::velocities`,
+// `thermal::displacements`, `thermal::ThermalSpec`): the draws read as
+// thermal only beside `thermal`.
 pub mod thermal;
 
 pub use chain::{AUTO_DT_DIVISOR, Chain, Plan};
-pub use config::RunConfig;
+pub use config::{RunConfig, TimeStep};
+pub use continuation::continue_run;
 pub use error::SimError;
-pub use run::{RunOptions, RunOutcome, resume, run};
+pub use profiles::taper_radius;
+pub use run::{DEFAULT_ENERGY_TOLERANCE, RunOptions, RunOutcome, resume, run};
+pub use segments::grain_total;
 pub use simulation::{Simulation, SimulationOptions};
+pub use steel_clock::on_steel_clock;
 
 /// Command-line changes to a config, applied before it is checked.
 #[derive(Debug, Clone, Default)]
@@ -165,7 +195,7 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
 }
 
 /// The text of a run description and the name it goes by: a preset's, a
-/// file's (at most [`config::CONFIG_LIMIT`] bytes) or stdin's (`-`).
+/// file's (at most `config::parse::CONFIG_LIMIT` bytes) or stdin's (`-`).
 fn read_text(arg: &str) -> Result<(String, String), SimError> {
     Ok(if let Some(name) = arg.strip_prefix("preset:") {
         let preset = presets::get(name).ok_or_else(|| SimError::Config {

@@ -108,7 +108,7 @@ fn attempt(config: &str, overrides: &Overrides, out: &std::path::Path) -> Result
     let loaded = load_config(config, overrides).map_err(|e| e.to_string())?;
     // Repeats counted; a config whose counts do not add up is refused by
     // `Simulation::new` below.
-    let grains = chain_sim::segments::grain_total(&loaded.config.grains).unwrap_or(0);
+    let grains = chain_sim::grain_total(&loaded.config.grains).unwrap_or(0);
     if grains > MOST_GRAINS_BUILT as u64 {
         return Ok(false);
     }

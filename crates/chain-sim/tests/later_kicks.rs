@@ -10,8 +10,8 @@
 //! * A kick off the sample grid is refused, naming its field.
 
 use chain_sim::engine::kernel::KernelRequest;
-use chain_sim::simulation::{Simulation, SimulationOptions};
 use chain_sim::{Chain, RunConfig};
+use chain_sim::{Simulation, SimulationOptions};
 
 const GRAINS: &str = r#"[{"count": 10, "radius_mm": 6.0, "material": "stainless-steel"}]"#;
 const WALLS: &str =

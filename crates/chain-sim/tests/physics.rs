@@ -203,7 +203,7 @@ fn kick_times_32_is_time_over_2_and_displacement_times_16_exactly() {
     scaled.kicks[0].v_mm_per_us *= 32.0;
     scaled.t_end_us /= 2.0;
     scaled.sample_every_us /= 2.0;
-    scaled.dt_us = chain_sim::config::TimeStep::Fixed(0.005);
+    scaled.dt_us = chain_sim::TimeStep::Fixed(0.005);
     let cpu = chain_sim::engine::cpu::Cpu::this();
     for request in [
         KernelRequest::Exact,

@@ -1,4 +1,4 @@
-//! Profiles along a segment (`chain_sim::profiles`): a taper's radii are
+//! Profiles along a segment (`chain_sim::taper_radius`): a taper's radii are
 //! R_1·q^{i−1} exactly in the record; a tapered segment, a segment with
 //! intruders and a `mass_mg` equal to ρ·(4/3)πR³ each integrate bit for bit
 //! as the same chain spelled out grain by grain.
@@ -42,7 +42,7 @@ fn a_taper_is_its_grains_spelled_out() {
         .flat_map(|g| std::iter::repeat_n(g.radius_mm, g.count as usize))
         .collect();
     let exact: Vec<f64> = (0..12)
-        .map(|i| chain_sim::profiles::taper_radius(6.0, q, i))
+        .map(|i| chain_sim::taper_radius(6.0, q, i))
         .collect();
     assert_eq!(radii, exact);
     for (i, r) in radii.iter().enumerate() {

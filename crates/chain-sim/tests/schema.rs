@@ -5,7 +5,7 @@
 //! too; the hand-written parts (`dt_us`, `at_us`, the drives) match the
 //! types they describe.
 
-use chain_sim::config::RunConfig;
+use chain_sim::RunConfig;
 use chain_sim::{presets, schema};
 use chain_testkit::{Tool, repo_root};
 use serde_json::{Value, json};
@@ -186,7 +186,7 @@ fn schema_and_parser_agree_on_shapes() {
         // The parser refuses the shape itself, or (drives, enumerations)
         // when it checks the values: either way the config does not run.
         let checked =
-            parsed.and_then(|c| chain_sim::chain::Chain::from_config(&c, "test.json").map(|_| ()));
+            parsed.and_then(|c| chain_sim::Chain::from_config(&c, "test.json").map(|_| ()));
         assert!(checked.is_err(), "parser takes {config}");
     }
     let missing = {

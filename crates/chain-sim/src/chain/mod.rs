@@ -14,9 +14,7 @@ mod build;
 mod plan;
 mod time_scales;
 
-pub use plan::{
-    MAX_OVERLAP_OF_RADIUS, MAX_STEPS, MAX_STEPS_PER_SAMPLE, Plan, WARN_OVERLAP_OF_RADIUS,
-};
+pub use plan::Plan;
 
 /// The automatic time step is the shortest two-body collision time among
 /// the contacts, at the largest initial speed, divided by this. Velocity
@@ -26,8 +24,6 @@ pub use plan::{
 /// `auto_dt_keeps_energy_error_below_1e_6_*` tests and the presets test).
 /// docs/time-step.md compares the figures' numbers at t_c/250 … t_c/4000.
 pub const AUTO_DT_DIVISOR: f64 = 2000.0;
-
-pub use crate::materials::CLOCK_REFERENCE;
 
 /// The largest kick speed accepted, mm/µs (1 km/s; the paper's kick is
 /// 9.9·10⁻⁵): beyond it the collision times underflow the time step.

@@ -1,4 +1,4 @@
-pub use chain_sim::steel_clock::on_steel_clock;
+pub use chain_sim::on_steel_clock;
 use chain_sim::{Chain, Overrides, SimError, load_config, numfmt};
 
 /// Print the clock factor (ρD/ρD_steel)^{2/5} of a config's grains.

@@ -1,4 +1,4 @@
-use chain_sim::{RunOptions, SimError, continuation};
+use chain_sim::{RunOptions, SimError, continue_run};
 
 /// Continue a finished run to a later end, into a new trajectory.
 #[derive(clap::Args)]
@@ -30,7 +30,7 @@ pub struct Args {
     /// Largest acceptable relative energy error |E − E₀|/E₀.
     #[arg(long, value_name = "REL", value_parser = super::positive,
           allow_hyphen_values = true,
-          default_value_t = chain_sim::run::DEFAULT_ENERGY_TOLERANCE)]
+          default_value_t = chain_sim::DEFAULT_ENERGY_TOLERANCE)]
     energy_tolerance: f64,
     /// Threads that advance an ensemble (default: every CPU this process
     /// may use); the trajectory does not depend on it.
@@ -55,7 +55,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         threads: args.threads.map_or(0, usize::from),
         ..RunOptions::default()
     };
-    let outcome = continuation::continue_run(&args.input, args.t_end_us, &target, &options)?;
+    let outcome = continue_run(&args.input, args.t_end_us, &target, &options)?;
     for w in &outcome.warnings {
         eprintln!("chain-sim: warning: {w}");
     }

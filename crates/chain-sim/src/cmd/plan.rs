@@ -175,7 +175,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         totals_only: args.totals,
         cores: args.cores,
         sizing,
-        measured_on: matches!(speeds, Speeds::Calibrated(_)).then(plan::estimate::machine),
+        measured_on: matches!(speeds, Speeds::Calibrated(_)).then(plan::machine),
     };
     let labelled = speeds.labelled(&parts, exact);
     let text = if args.json {
@@ -242,10 +242,7 @@ fn speeds(args: &Args, parts: &[Part], exact: bool) -> Result<Speeds, SimError> 
         for p in parts {
             let k = CalibrationKey::of(p);
             if !list.iter().any(|(s, _)| *s == k) {
-                list.push((
-                    k,
-                    plan::estimate::calibrate(&exe, p, args.calibrate, exact)?,
-                ));
+                list.push((k, plan::calibrate(&exe, p, args.calibrate, exact)?));
             }
         }
         Speeds::Calibrated(list)

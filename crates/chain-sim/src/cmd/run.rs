@@ -130,7 +130,7 @@ pub struct Args {
     /// Largest acceptable relative energy error |E − E₀|/E₀.
     #[arg(long, value_name = "REL", value_parser = super::positive,
           allow_hyphen_values = true,
-          default_value_t = chain_sim::run::DEFAULT_ENERGY_TOLERANCE)]
+          default_value_t = chain_sim::DEFAULT_ENERGY_TOLERANCE)]
     energy_tolerance: f64,
     /// The kernel: `fastest` (what this CPU runs fastest), `exact`
     /// (correctly rounded square roots: bit-identical trajectories on every

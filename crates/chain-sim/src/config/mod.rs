@@ -42,7 +42,7 @@ use crate::materials::Material;
 mod parse;
 mod resolve;
 
-pub use parse::{CONFIG_LIMIT, open_config_file, read_limited};
+pub use parse::{open_config_file, read_limited};
 pub use resolve::{resolve_material, resolve_wall};
 
 /// A parsed (not yet validated) run description.

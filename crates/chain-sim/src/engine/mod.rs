@@ -29,11 +29,14 @@
 //! assert!(s.reason.contains("1 member"));
 //! ```
 
+// pub: `cpu::Cpu::this` and `kernel::KernelRequest`: a CPU and a kernel
+// are named beside the engine that runs them; the engines themselves are
+// private (each reached through `select`).
 pub mod cpu;
-pub mod general;
+mod general;
 pub mod kernel;
-pub mod lanes;
-pub mod single;
+mod lanes;
+mod single;
 
 use chain_io::EnergyRecord;
 

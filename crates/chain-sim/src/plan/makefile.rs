@@ -31,8 +31,10 @@ use crate::error::SimError;
 /// (`--exact`), `LAUNCH` before every stage, `PIPE_STAGE` running one
 /// quoted pipe line as one stage, `STAGE_BEGIN` and `STAGE_END` around
 /// every recipe (the target's folder made, the command echoed, its time
-/// logged). Besides them only make's `$@` and `$<`.
-pub const INTERFACE: [&str; 7] = [
+/// logged). Besides them only make's `$@` and `$<`. Its tests check the
+/// rules and the README against it.
+#[cfg(test)]
+const INTERFACE: [&str; 7] = [
     "CHAIN_SIM",
     "CHAIN_ANALYZE",
     "CHAIN_SIM_FLAGS",

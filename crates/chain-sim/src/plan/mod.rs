@@ -76,18 +76,19 @@
 use crate::cost::{self, Cost, EngineId};
 use crate::engine::kernel::KernelRequest;
 
-pub mod estimate;
+mod estimate;
 mod file;
 mod json;
-pub mod makefile;
-pub mod report;
-pub mod split;
-pub mod sweep;
+mod makefile;
+mod report;
+mod split;
+mod sweep;
 #[cfg(test)]
 mod tests;
 
 pub use estimate::{
-    CALIBRATION_MAX_STEPS_PER_SAMPLE, CalibrationKey, PartEstimate, Speed, Totals, estimate, totals,
+    CALIBRATION_MAX_STEPS_PER_SAMPLE, CalibrationKey, PartEstimate, Speed, Totals, calibrate,
+    estimate, machine, totals,
 };
 pub use makefile::makefile;
 pub use report::{ReportOptions, report, report_json};
