@@ -8,8 +8,11 @@ pub enum SimError {
     /// A problem with the run description.
     #[error("{path}: {}{problem}", if field.is_empty() { String::new() } else { format!("{field}: ") })]
     Config {
+        /// The file, preset or `-` the description came from.
         path: String,
+        /// The field at fault (`walls.left.d_w`), empty for the whole text.
         field: String,
+        /// What was expected, and what was found.
         problem: String,
     },
     /// Reading or writing a file of the data contract, or stdout (`-`).
@@ -18,7 +21,12 @@ pub enum SimError {
     /// The run went wrong: the state stopped being finite, or the energy
     /// error passed the limit under `--strict`.
     #[error("{path}: {problem}")]
-    Run { path: String, problem: String },
+    Run {
+        /// The file, folder or preset it concerns.
+        path: String,
+        /// What went wrong.
+        problem: String,
+    },
     /// Anything about the command line itself.
     #[error("{0}")]
     Usage(String),

@@ -108,7 +108,9 @@ pub use steel_clock::on_steel_clock;
 /// Command-line changes to a config, applied before it is checked.
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {
+    /// `t_end_us`, µs.
     pub t_end_us: Option<f64>,
+    /// `sample_every_us`, µs.
     pub sample_every_us: Option<f64>,
     /// A number, or `auto`.
     pub dt_us: Option<String>,
@@ -157,6 +159,7 @@ impl Overrides {
 /// A config read from a file, stdin (`-`) or a preset (`preset:NAME`).
 #[derive(Debug, Clone)]
 pub struct LoadedConfig {
+    /// The parsed description, overrides applied.
     pub config: RunConfig,
     /// The JSON as given (with any command-line overrides applied).
     pub as_given: serde_json::Value,

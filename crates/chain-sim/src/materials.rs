@@ -33,8 +33,11 @@ pub struct Material {
     pub slug: Option<String>,
     /// The name the paper prints (`Stainless steel`).
     pub name: String,
+    /// Young's modulus E, GPa.
     pub youngs_gpa: f64,
+    /// Poisson's ratio σ.
     pub poisson: f64,
+    /// Density ρ, mg/mm³.
     pub density_mg_per_mm3: f64,
     /// The paper's ρD column, kept to check the table against Eq. (2).
     pub rho_d_paper: Option<f64>,

@@ -41,6 +41,7 @@ use crate::ensemble::SplitMix64;
 pub struct ThermalSpec {
     /// E > 0, the state's kinetic energy.
     pub kinetic_energy_mg_mm2_per_us2: f64,
+    /// The seed of the draw: the same seed, the same state.
     pub seed: u64,
     /// Also draw harmonic displacements about the static state, of
     /// potential energy E (see the module doc).

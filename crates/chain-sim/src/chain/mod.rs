@@ -48,6 +48,7 @@ pub struct Chain {
     pub grains: Vec<GrainRecord>,
     /// The material of each record of `grains`.
     pub materials: Vec<Material>,
+    /// The left and the right wall, as the config resolves them.
     pub walls: [Wall; 2],
     /// Runs of identical contacts 0..=N; contact k joins grain k and k+1
     /// (0 and N+1: the walls).
@@ -67,10 +68,12 @@ pub struct Chain {
 }
 
 impl Chain {
+    /// N, the number of grains.
     pub fn len(&self) -> usize {
         self.masses.len()
     }
 
+    /// Whether the chain has no grain (a config cannot give one).
     pub fn is_empty(&self) -> bool {
         self.masses.is_empty()
     }
@@ -159,6 +162,8 @@ impl Chain {
         Some(first.clock())
     }
 
+    /// The walls as `chain.run.walls` records them: kind, material, D_w
+    /// and position when not 0.
     pub fn walls_record(&self) -> WallsRecord {
         let rec = |w: &Wall, k: usize| WallRecord {
             kind: match w {
@@ -184,6 +189,8 @@ impl Chain {
         }
     }
 
+    /// The initial kicks as `chain.run.kicks` records them: every grain
+    /// whose initial velocity is not 0 (1-based, mm/µs).
     pub fn kicks_record(&self) -> Vec<KickRecord> {
         self.v0
             .iter()

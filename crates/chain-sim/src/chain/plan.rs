@@ -28,18 +28,29 @@ pub const MAX_STEPS: f64 = 1e15;
 /// The time step and the sampling plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
+    /// The time step, µs: the sample interval over `steps_per_sample`,
+    /// the config's step (which must divide it) or t_c/[`AUTO_DT_DIVISOR`]
+    /// rounded down to divide it.
     pub dt_us: f64,
+    /// Steps between two samples (the sample interval over `dt_us`).
     pub steps_per_sample: u64,
     /// Samples at t = k · sample_every_us for k = 0..samples.
     pub samples: u64,
+    /// The sample interval, µs, as the config gives it.
     pub sample_every_us: f64,
+    /// The end the config asks for, µs; the run ends at the last sample
+    /// ([`Plan::t_last_us`]), which `note` mentions when it falls short.
     pub t_end_us: f64,
+    /// The shortest time scale the step resolves, µs
+    /// ([`Chain::shortest_time_scale`] at the largest kick or drive
+    /// speed); `None` when nothing moves or acts.
     pub shortest_collision_time_us: Option<f64>,
     /// A note for the user about rounding, if any.
     pub note: Option<String>,
 }
 
 impl Plan {
+    /// Steps in the whole run: (samples − 1) × steps per sample.
     pub fn steps(&self) -> u64 {
         (self.samples - 1) * self.steps_per_sample
     }
@@ -49,6 +60,9 @@ impl Plan {
         (self.samples - 1) as f64 * self.sample_every_us
     }
 
+    /// The plan of `config` on its resolved `chain`: the sample grid, the
+    /// time step and the checks on both (a refusal names `source` and the
+    /// field).
     pub fn from_config(config: &RunConfig, chain: &Chain, source: &str) -> Result<Plan, SimError> {
         let err = |field: &str, problem: String| SimError::Config {
             path: source.into(),

@@ -140,7 +140,9 @@ pub fn folder_of(output: &Path) -> PathBuf {
 /// What a run needs to be rebuilt.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Header {
+    /// The header's format, [`FORMAT`]; a resume refuses any other.
     pub format: String,
+    /// The chain-sim version that wrote it.
     pub tool_version: String,
     /// The folder's id: its marker ([`MARKER`]) must hold the same.
     pub id: String,
@@ -149,15 +151,21 @@ pub struct Header {
     /// Where the config came from, and the config as given (overrides
     /// applied): the resumed run rebuilds its chain from this.
     pub source: String,
+    /// The config as given, overrides applied.
     pub config: serde_json::Value,
+    /// `--exact`: the kernel when `kernel` is absent.
     pub exact: bool,
     /// The kernel asked for (`--kernel`: `fastest`, `exact`, `avx512`),
     /// which the resumed run asks for again; absent in headers written
     /// before it was kept (then `exact` decides).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kernel: Option<String>,
+    /// `--only-members`: the first and last member the run holds.
     pub only_members: Option<(u32, u32)>,
+    /// `--allow-large`: start past the sizes of
+    /// [`crate::cost::Cost::is_large`].
     pub allow_large: bool,
+    /// `--checkpoint-every`: when the run takes a checkpoint.
     pub every: EveryRecord,
     /// The plan the resumed run must reproduce exactly.
     pub plan: PlanRecord,
@@ -180,7 +188,9 @@ impl Header {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EveryRecord {
+    /// [`Every::Seconds`]: wall time since the last checkpoint.
     Seconds(f64),
+    /// [`Every::Samples`]: samples between checkpoints.
     Samples(u64),
 }
 
@@ -205,10 +215,15 @@ impl From<EveryRecord> for Every {
 /// The plan's numbers that decide every step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanRecord {
+    /// The time step, µs ([`crate::Plan::dt_us`]).
     pub dt_us: f64,
+    /// Steps between two samples.
     pub steps_per_sample: u64,
+    /// Samples of the whole run.
     pub samples: u64,
+    /// N, grains per member.
     pub grains: usize,
+    /// The members the run holds, by their number in the ensemble.
     pub members: Vec<u32>,
 }
 
@@ -253,6 +268,8 @@ impl PlanRecord {
 /// sample up to it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct At {
+    /// The simulation's state at that sample (besides x and v, which the
+    /// state file holds).
     pub state: SimulationState,
     /// The state file (`state-NNNNNN.f64`).
     pub state_file: String,

@@ -52,11 +52,19 @@ pub fn load(dir: &Path) -> Result<Header, SimError> {
 #[derive(Debug)]
 pub enum Opened {
     /// The run had finished: its output, and what was done.
-    Finished { output: PathBuf, what: String },
+    Finished {
+        /// The run's output, complete.
+        output: PathBuf,
+        /// What was done with the folder, for the message.
+        what: String,
+    },
     /// A checkpoint to resume, held by this process.
     Held {
+        /// The checkpoint folder.
         dir: PathBuf,
+        /// Its header, checked.
         header: Box<Header>,
+        /// The folder's lock, held until the resumed run ends.
         lock: Lock,
     },
 }

@@ -53,20 +53,29 @@ pub struct RunConfig {
     /// schema > run.schema.json`); read by editors only, never recorded.
     #[serde(rename = "$schema", default, skip_serializing)]
     pub schema: Option<String>,
+    /// A short name for the run, recorded in `chain.run`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    /// Free text about the run, recorded in `chain.run`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
     /// Segments from left to right, or patterns of them repeated
     /// (`crate::segments`: `{"repeat": R, "grains": [...]}`).
     pub grains: Vec<crate::segments::GrainsEntry>,
+    /// The left and the right wall: each of a material, with D_w given
+    /// (`d_w`), or free.
     pub walls: Walls,
+    /// Velocities given to single grains, mm/µs: at t = 0, or at a later
+    /// sample time (`at_us`).
     #[serde(default)]
     pub kicks: Vec<Kick>,
     /// A number of µs, or `"auto"` (the default).
     #[serde(default)]
     pub dt_us: TimeStep,
+    /// How long the run lasts, µs; it ends at the last sample at or before
+    /// this.
     pub t_end_us: f64,
+    /// The interval between two samples (rows of the trajectory), µs.
     pub sample_every_us: f64,
     /// `velocity-verlet` (the default and the only scheme).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -309,8 +318,12 @@ pub struct Kick {
 /// `dt_us`: a number, or `"auto"`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum TimeStep {
+    /// `"auto"`: the shortest collision time over
+    /// [`AUTO_DT_DIVISOR`](crate::AUTO_DT_DIVISOR), rounded down to divide
+    /// `sample_every_us`.
     #[default]
     Auto,
+    /// A step of this many µs, which must divide `sample_every_us`.
     Fixed(f64),
 }
 

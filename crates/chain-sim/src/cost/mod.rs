@@ -101,6 +101,8 @@ pub use crate::engine::EngineId;
 /// member, 16.8 with the member column (x and v are stored plain, 16
 /// bytes; t, grain and member snappy-compress to under one).
 pub const DISK_BYTES_PER_ROW: u64 = 17;
+/// The same for a row of an ensemble's trajectory, with its `member`
+/// column (16.8 measured).
 pub const DISK_BYTES_PER_ENSEMBLE_ROW: u64 = 17;
 
 /// Past this output on disk a run needs `--allow-large`.
@@ -144,10 +146,13 @@ pub fn trajectory_row_bytes(ensemble: bool) -> u64 {
 /// The cost of one run (or of one shard of an ensemble's members).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cost {
+    /// N, grains per member.
     pub grains: u64,
     /// Members integrated (1 without an ensemble).
     pub members: u64,
+    /// Samples in the trajectory.
     pub samples: u64,
+    /// Time steps of the run.
     pub steps: u64,
     /// steps × N × K.
     pub grain_steps: u64,
@@ -160,9 +165,13 @@ pub struct Cost {
     /// The estimate on disk: rows × [`DISK_BYTES_PER_ROW`] (or
     /// [`DISK_BYTES_PER_ENSEMBLE_ROW`]).
     pub bytes: u64,
+    /// The engine and kernel that will run it.
     pub engine: EngineId,
     /// Member slots the engine advances per step ([`slots`]).
     pub slots: u64,
+    /// The speed the time is estimated at, ns per grain-step of one slot:
+    /// the engine's documented one ([`EngineId::ns_per_grain_step`]) or one
+    /// given or calibrated ([`Cost::at`]).
     pub ns_per_grain_step: f64,
     /// steps × N × slots × ns.
     pub seconds: f64,

@@ -157,6 +157,7 @@ pub enum EngineKind {
 }
 
 impl EngineKind {
+    /// Every engine: single, lanes, general.
     pub const ALL: [EngineKind; 3] = [EngineKind::Single, EngineKind::Lanes, EngineKind::General];
 
     /// `single` or `lanes`.
@@ -227,7 +228,9 @@ const PORTABLE_LANES: f64 = 3.5;
 /// One engine with one kernel: what a run or a plan is priced at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct EngineId {
+    /// The engine.
     pub kind: EngineKind,
+    /// The kernel it runs.
     pub kernel: Kernel,
 }
 
@@ -325,6 +328,7 @@ impl ContactLaw {
 pub struct Needs {
     /// Members to hold.
     pub members: usize,
+    /// The contact law of every contact.
     pub law: ContactLaw,
     /// What acts beyond conservative contacts under gravity and a static
     /// load ([`chain_physics::Chain::beyond_plain`]: damping, drives),
@@ -359,6 +363,7 @@ impl Needs {
 /// The engine and kernel picked for a run, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Selection {
+    /// The engine and kernel picked.
     pub id: EngineId,
     /// One line: why this engine and this kernel.
     pub reason: String,

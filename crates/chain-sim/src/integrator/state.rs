@@ -72,6 +72,8 @@ impl std::ops::DerefMut for Aligned {
     }
 }
 
+/// One chain's displacements, velocities, forces and prefactors in the
+/// padded, aligned layout of the module doc.
 #[derive(Debug, Clone)]
 pub struct ChainState {
     pub(crate) n: usize,
@@ -137,10 +139,13 @@ impl ChainState {
         s
     }
 
+    /// N, the number of grains.
     pub fn len(&self) -> usize {
         self.n
     }
 
+    /// Whether the chain has no grain (never: [`ChainState::from_chain_at`]
+    /// asserts N ≥ 1).
     pub fn is_empty(&self) -> bool {
         self.n == 0
     }

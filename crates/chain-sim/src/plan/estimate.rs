@@ -23,12 +23,16 @@ pub const CALIBRATION_REPEATS: usize = 3;
 /// most [`CALIBRATION_MAX_STEPS_PER_SAMPLE`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct CalibrationKey {
+    /// N, grains per member.
     pub grains: u64,
+    /// Members the part integrates.
     pub members: u64,
+    /// Steps per sample, rounded down to a power of two.
     pub steps_per_sample: u64,
 }
 
 impl CalibrationKey {
+    /// The key that `part` is measured by.
     pub fn of(part: &Part) -> CalibrationKey {
         CalibrationKey {
             grains: part.run.shape.grains,
@@ -126,6 +130,7 @@ pub fn calibration_run(part: &Part, grain_steps: f64, exact: bool) -> Calibratio
 /// How fast parts go: ns per (member-)grain-step, and where it comes from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Speed {
+    /// ns per (member-)grain-step.
     pub ns_per_grain_step: f64,
     /// How it was found (a calibration run's command and timing, "given",
     /// or the documented figure).
@@ -248,12 +253,15 @@ pub fn machine() -> String {
 /// The estimate of one part.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PartEstimate<'a> {
+    /// The part estimated.
     pub part: Part<'a>,
+    /// The speed it is estimated at, ns per (member-)grain-step.
     pub ns_per_grain_step: f64,
     /// At that speed, lane padding included.
     pub seconds: f64,
     /// Past the limit at the sizing speed (it could not be split further).
     pub over_limit: bool,
+    /// The files it makes: its trajectory (kept) and its analyses' tables.
     pub outputs: Vec<OutputFile>,
 }
 
@@ -289,29 +297,44 @@ pub fn estimate<'a>(
 /// Totals over the parts.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Totals {
+    /// Runs of the sweep.
     pub runs: usize,
-    /// Runs split into shards, and their shards.
+    /// Runs split into shards.
     pub split_runs: usize,
+    /// The shards of those runs.
     pub shards: usize,
+    /// Parts: runs not split, and shards.
     pub parts: usize,
+    /// Time steps, summed over the runs.
     pub steps: u64,
+    /// (Member-)grain-steps, summed over the parts.
     pub grain_steps: u64,
+    /// Members, summed over the runs.
     pub members: u64,
+    /// Core-seconds at the speeds of the estimate.
     pub seconds: f64,
     /// Core-seconds at the documented speeds, fastest and exact kernel.
     pub documented_seconds: [f64; 2],
-    /// Uncompressed, and the estimate on disk.
+    /// Bytes of the kept trajectories, uncompressed.
     pub trajectory_bytes: u64,
+    /// The same on disk, estimated ([`OutputFile::disk_bytes`]).
     pub trajectory_disk_bytes: u64,
+    /// Trajectories kept.
     pub trajectory_files: usize,
+    /// Bytes of the analyses' tables, uncompressed.
     pub table_bytes: u64,
+    /// Analysis tables written.
     pub table_files: usize,
+    /// Job steps under a launcher ([`PartEstimate::steps_submitted`]).
     pub steps_submitted: usize,
+    /// Seconds of the longest part, at the speed of the estimate.
     pub longest_seconds: f64,
+    /// The longest part's id.
     pub longest: String,
     /// The part that holds the most memory, and how much
     /// ([`crate::cost::run_memory`]).
     pub largest_memory: u64,
+    /// That part's id.
     pub largest_memory_part: String,
     /// Parts longer than [`DAY_S`] on one CPU.
     pub over_a_day: usize,

@@ -103,7 +103,9 @@ const RESERVED: [&str; 2] = ["trajectories", "log"];
 /// The time step a run is given.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TimeStep {
+    /// `--dt-us auto`.
     Auto,
+    /// `--dt-us` this many µs.
     Us(f64),
 }
 
@@ -134,12 +136,19 @@ pub struct AnalysisSpec {
 /// What a run integrates, resolved from its config and overrides.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shape {
+    /// N, grains per member.
     pub grains: u64,
+    /// Time steps of the run ([`crate::Plan::steps`]).
     pub steps: u64,
+    /// Samples in its trajectory.
     pub samples: u64,
+    /// Steps between two samples.
     pub steps_per_sample: u64,
+    /// The time step, µs.
     pub dt_us: f64,
+    /// The sample interval, µs.
     pub sample_every_us: f64,
+    /// The time of the last sample, µs: where the run ends.
     pub t_last_us: f64,
     /// Its ensemble's K (1 without an ensemble).
     pub members: u64,
@@ -162,23 +171,30 @@ pub struct RunSpec {
     /// The config file, when it is one (a prerequisite of the run).
     pub config_file: Option<String>,
     /// Overrides as given to `chain-sim run` (steel-clock values already
-    /// scaled).
+    /// scaled): `--t-end-us`, µs.
     pub t_end_us: Option<f64>,
+    /// `--sample-every-us`, µs.
     pub sample_every_us: Option<f64>,
+    /// `--dt-us`.
     pub dt_us: Option<TimeStep>,
     /// Fields set through their pointers, in the group's order.
     pub set: Vec<Setting>,
+    /// `--members K`.
     pub members: Option<u64>,
+    /// `--seed S`.
     pub seed: Option<u64>,
+    /// The analyses its trajectory feeds.
     pub analyses: Vec<AnalysisSpec>,
     /// Whether the trajectory is written (else piped into the one analysis).
     pub keep: bool,
+    /// What it integrates, from its resolved config.
     pub shape: Shape,
 }
 
 /// One file a part makes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OutputFile {
+    /// `DIR/trajectories/RUN.parquet` or `DIR/ANALYSIS/RUN.parquet`.
     pub path: String,
     /// `trajectory`, or the analysis.
     pub kind: String,
@@ -203,10 +219,13 @@ impl OutputFile {
 pub struct Sweep {
     /// Where it came from (a path, `-`, or `preset:NAME` for one run).
     pub source: String,
+    /// The sweep's `about`, if it has one.
     pub about: Option<String>,
+    /// Groups in the sweep.
     pub groups: usize,
     /// The sweep's `max_step_hours`, if it has one.
     pub max_step_hours: Option<f64>,
+    /// Every run, in the groups' order.
     pub runs: Vec<RunSpec>,
 }
 
@@ -268,6 +287,7 @@ impl RunSpec {
 /// the whole run).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Part<'a> {
+    /// The run it is (a part) of.
     pub run: &'a RunSpec,
     /// The shard's members, first and last (0-based), when the run is split.
     pub shard: Option<(u64, u64)>,
@@ -337,10 +357,12 @@ impl Part<'_> {
         a
     }
 
+    /// Its trajectory's file under `dir`: `DIR/trajectories/ID.parquet`.
     pub fn trajectory_path(&self, dir: &str) -> String {
         format!("{dir}/trajectories/{}.parquet", self.id())
     }
 
+    /// Analysis `a`'s table under `dir`: `DIR/NAME/ID.parquet`.
     pub fn analysis_path(&self, dir: &str, a: &AnalysisSpec) -> String {
         format!("{dir}/{}/{}.parquet", a.name, self.id())
     }

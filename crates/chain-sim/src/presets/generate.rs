@@ -65,6 +65,7 @@ pub const TOY_OUTER_GRAINS: i64 = 18;
 pub const TOY_SOFT_GRAINS: [i64; 2] = [3, 4];
 /// The toy runs: length and sampling, µs.
 pub const TOY_T_END_US: f64 = 100_000.0;
+/// The toy runs' sample interval, µs.
 pub const TOY_SAMPLE_EVERY_US: f64 = 5.0;
 
 /// Every preset, in the order built (see [`crate::presets::all`] for the

@@ -33,7 +33,9 @@ use crate::error::SimError;
 /// One preset: its name (`preset:NAME`, `NAME.json`) and its config.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Preset {
+    /// `steel-n38-dw-19`: `preset:NAME` on a command line.
     pub name: String,
+    /// The run description it stands for.
     pub config: RunConfig,
 }
 

@@ -48,7 +48,9 @@ pub const RESTITUTION: f64 = 0.95;
 /// The drive of `driven-n38-f1n-1khz`: amplitude (mm), frequency (Hz)
 /// and how long it lasts (µs).
 pub const DRIVE_AMPLITUDE_MM: f64 = 2e-4;
+/// The drive's frequency, Hz.
 pub const DRIVE_FREQUENCY_HZ: f64 = 1e3;
+/// How long the drive lasts, µs.
 pub const DRIVE_LASTS_US: f64 = 5_000.0;
 /// The exponent of the power-law presets.
 pub const POWER_LAW_EXPONENT: f64 = 2.5;

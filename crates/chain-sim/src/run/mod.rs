@@ -31,6 +31,8 @@ pub const DEFAULT_ENERGY_TOLERANCE: f64 = 1e-5;
 pub struct RunOptions {
     /// Fail (and write nothing) when the energy error passes the tolerance.
     pub strict: bool,
+    /// The relative energy error past which a run warns (or, `strict`,
+    /// fails); [`DEFAULT_ENERGY_TOLERANCE`] by default.
     pub energy_tolerance: f64,
     /// Draw a progress bar (only when stderr is a terminal).
     pub progress: bool,
@@ -69,12 +71,15 @@ impl Default for RunOptions {
 /// What a finished run reports.
 #[derive(Debug, Clone)]
 pub struct RunOutcome {
+    /// The run record written as `chain.run`.
     pub record: RunRecord,
+    /// Wall time of the integration, s.
     pub wall_seconds: f64,
     /// Wall time per grain-step of every member (per member-grain-step).
     pub ns_per_grain_step: f64,
     /// Members integrated.
     pub members: usize,
+    /// The kernel whose arithmetic ran ([`Simulation::integrator_variant`]).
     pub kernel: String,
     /// Lines for the user (rounding notes, energy warnings).
     pub warnings: Vec<String>,

@@ -105,7 +105,9 @@ pub struct SimulationState {
 
 /// One or more members of a chain being integrated, sample by sample.
 pub struct Simulation {
+    /// The resolved chain.
     pub chain: Chain,
+    /// Its time step and sampling.
     pub plan: Plan,
     engine: Box<dyn Engine>,
     /// Which engine and kernel, and why.
@@ -243,6 +245,7 @@ impl Simulation {
         &self.members
     }
 
+    /// The ensemble the members belong to; `None` without one.
     pub fn ensemble(&self) -> Option<&EnsembleSetup> {
         self.ensemble.as_ref()
     }
@@ -263,6 +266,7 @@ impl Simulation {
         self.engine.v_of(slot, out);
     }
 
+    /// The scheme, as `chain.run` records it: `velocity-verlet`.
     pub fn integrator_name(&self) -> &'static str {
         "velocity-verlet"
     }

@@ -124,10 +124,12 @@ impl Group<'_> {
         self.first_member
     }
 
+    /// Members in this group (its lanes in use).
     pub fn len(&self) -> usize {
         self.lanes
     }
 
+    /// Whether the group holds no member.
     pub fn is_empty(&self) -> bool {
         self.lanes == 0
     }
@@ -211,6 +213,9 @@ impl Group<'_> {
         write_rows(self.v, n, v);
     }
 
+    /// Whether every member's displacements are finite and within
+    /// [`DISPLACEMENT_LIMIT_MM`](crate::integrator::state::DISPLACEMENT_LIMIT_MM)
+    /// and its velocities finite.
     pub fn is_finite(&self) -> bool {
         lanes_sane_displacements(self.x) && lanes_finite(self.v)
     }
