@@ -2,12 +2,35 @@
 //! without dissipation, integrated with velocity Verlet (Sec. II of
 //! Przedborski, Harroun & Sen, PRE 91, 042207).
 //!
+//! At the root, what a run needs:
+//!
+//! * [`RunConfig`]: the JSON run description, read by [`load_config`]
+//!   (a file, `-` or `preset:NAME`) with the command line's [`Overrides`].
+//! * [`Chain`]: grains, contacts (D and a, walls included); [`Plan`]: the
+//!   time step and the samples.
+//! * [`Simulation`]: one or more members integrated sample by sample.
+//! * [`run()`], [`resume`], [`continue_run`]: the driver, sampling to a
+//!   Parquet trajectory (`chain-io`), from a checkpoint, or on past a
+//!   finished run's end.
+//! * [`SimError`]: every error, as one line.
+//!
+//! and, as namespaces:
+//!
 //! * [`materials`]: Table I (`data/materials.csv`).
-//! * [`config`]: the JSON run description.
-//! * [`chain`]: grains, contacts (D and a, walls included), time step.
-//! * [`integrator`]: the schemes behind one trait; velocity Verlet first.
-//! * [`run`](mod@run): the driver, sampling to a Parquet trajectory (`chain-io`).
 //! * [`presets`]: the paper's systems, generated from the study's constants.
+//! * [`engine`]: what advances the members, and its kernels;
+//!   [`integrator`]: the scheme (velocity Verlet) and the chain's state.
+//! * [`checkpoint`]: a run's checkpoint folder; [`cost`]: what a run costs;
+//!   [`plan`]: sweeps; [`pointer`](mod@pointer): `--set POINTER=VALUE`;
+//!   [`schema`]: the run description's JSON Schema; [`thermal`]: a thermal
+//!   initial state.
+//!
+//! The modules behind the items at the root (`config`, `chain`,
+//! `simulation`, `run`, `continuation`, `error` and the config's parts:
+//! `segments`, `chain_table`, `profiles`, `contact_laws`, `loads`,
+//! `initial_state`, `ensemble`, `steel_clock`) are private, each with a
+//! module doc of its own; the public modules are those whose names read
+//! better as namespaces (each says why where it is declared).
 //!
 //! The contact law itself (overlap, potential, force, Eq. (2), reduced
 //! masses, the two-body collision) is `chain_physics`'s; this crate calls it.

@@ -9,7 +9,7 @@
 //!
 //! Types with a hand-written parser get their schema here, by hand:
 //! `dt_us` ([`TimeStep`]: a number or `"auto"`), `initial_state.at_us`
-//! ([`SampleAt`]: a number or `"last"`), and the drives, whose type
+//! (`SampleAt`: a number or `"last"`), and the drives, whose type
 //! (`chain_io::DriveRecord`) lives in chain-io, which has no schema
 //! derive: [`Drive`] mirrors it field for field (a test compares the two).
 //!

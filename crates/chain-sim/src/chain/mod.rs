@@ -60,7 +60,7 @@ pub struct Chain {
     /// The static state's displacements when thermal displacements moved
     /// the grains off it (`loads.x0` holds the displaced ones).
     static_x: Option<Vec<f64>>,
-    /// Gravity, damping and the static state ([`crate::loads`]); its
+    /// Gravity, damping and the static state (`crate::loads`); its
     /// `x0` are the initial displacements.
     pub loads: Loads,
     masses: Vec<f64>,

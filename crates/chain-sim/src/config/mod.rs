@@ -83,24 +83,24 @@ pub struct RunConfig {
     /// K realisations of the system instead of one (see `ensemble.rs`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ensemble: Option<EnsembleSpec>,
-    /// g in mm/µs², + towards the right wall ([`crate::loads`]).
+    /// g in mm/µs², + towards the right wall (`crate::loads`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity_mm_per_us2: Option<f64>,
-    /// Every contact's damping ([`crate::loads`]).
+    /// Every contact's damping (`crate::loads`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping: Option<crate::loads::DampingSpec>,
-    /// The static load the run starts from ([`crate::loads`]).
+    /// The static load the run starts from (`crate::loads`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precompression: Option<crate::loads::PrecompressionSpec>,
     /// The law of single contacts or ranges, over the segments'
-    /// ([`crate::contact_laws`]).
+    /// (`crate::contact_laws`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<crate::contact_laws::ContactOverride>,
     /// A seeded thermal state the kicks add to ([`crate::thermal`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thermal: Option<crate::thermal::ThermalSpec>,
     /// A state read from a trajectory, which the kicks add to
-    /// ([`crate::initial_state`]).
+    /// (`crate::initial_state`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_state: Option<crate::initial_state::InitialStateSpec>,
     /// Prescribed motions of walls and grains ([`chain_io::drives`]).

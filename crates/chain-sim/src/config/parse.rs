@@ -60,7 +60,7 @@ impl RunConfig {
         })
     }
 
-    /// Reads and parses a file (at most [`CONFIG_LIMIT`] bytes).
+    /// Reads and parses a file (at most `CONFIG_LIMIT`, 16 MiB).
     pub fn from_file(path: &std::path::Path) -> Result<RunConfig, SimError> {
         let source = path.display().to_string();
         let text = read_limited(open_config_file(path, &source)?, &source)?;

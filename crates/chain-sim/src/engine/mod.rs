@@ -7,9 +7,9 @@
 //!
 //! | engine | holds | layout | file |
 //! |---|---|---|---|
-//! | `single` | one member | one chain in padded lanes | [`single`] (over `integrator::velocity_verlet`) |
-//! | `lanes` | any number of members | one member per SIMD lane, 8 (or 4, to balance the threads) per group | [`lanes`] (over `integrator::ensemble`) |
-//! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar but for the `avx2` kernel's powers | [`general`] |
+//! | `single` | one member | one chain in padded lanes | `single.rs` (over `integrator::velocity_verlet`) |
+//! | `lanes` | any number of members | one member per SIMD lane, 8 (or 4, to balance the threads) per group | `lanes.rs` (over `integrator::ensemble`) |
+//! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar but for the `avx2` kernel's powers | `general/` |
 //!
 //! Each engine declares the physics it integrates ([`EngineKind::supports`])
 //! and the documented speed of each of its kernels
@@ -211,7 +211,7 @@ impl EngineKind {
 /// thread, whole process: its dearest case, a damped run whose exponent
 /// takes `powf` (one call per contact and step), so that a plan does not
 /// underprice a run on it. The exponents with a form of their own (1,
-/// 3/2, 2, 5/2, integers; [`general`]) cost a fraction of it: `make bench`
+/// 3/2, 2, 5/2, integers; `general/`) cost a fraction of it: `make bench`
 /// measures both against the C loop doing the same work, and
 /// docs/benchmarks.md has the figures, the machine and the date. It is
 /// above every Hertz engine's figure, so that Hertz runs never take it.
@@ -294,7 +294,7 @@ pub enum ContactLaw {
     Hertz,
     /// F = k δ^p with some p ≠ 3/2 ([`chain_physics::power_law`]), each
     /// p one with a closed form of δ^p (1, 3/2, 2, 5/2, an integer up to
-    /// 16: [`general`]).
+    /// 16: the general engine).
     PowerLaw,
     /// A power law where some p has no closed form (2.4, say): δ^p is
     /// `powf` on the exact kernel, four at a time on the avx2 one.

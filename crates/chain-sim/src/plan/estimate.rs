@@ -150,7 +150,7 @@ fn children_cpu_seconds() -> Option<f64> {
     Some(ticks / 100.0)
 }
 
-/// Times [`CALIBRATION_REPEATS`] short runs like `part` with the chain-sim
+/// Times a few (`CALIBRATION_REPEATS`) short runs like `part` with the chain-sim
 /// at `exe`, `grain_steps` in all, on the kernel; the fastest counts, by
 /// its CPU time (what a core-hour is, and what a busy machine's other work
 /// does not add to) where the system says it, else by wall time.
@@ -336,7 +336,7 @@ pub struct Totals {
     pub largest_memory: u64,
     /// That part's id.
     pub largest_memory_part: String,
-    /// Parts longer than [`DAY_S`] on one CPU.
+    /// Parts longer than a day on one CPU.
     pub over_a_day: usize,
     /// Parts past the limit even so (at the sizing speed).
     pub over_limit: usize,

@@ -2,7 +2,7 @@
 //! shard of its members), included by `pipelines/lib/sweep.mk`.
 //!
 //! The rules name no variable of the makefile that includes them but the
-//! few of [`INTERFACE`] (the tools, chain-sim's flags, the launcher, the
+//! few of `INTERFACE` (the tools, chain-sim's flags, the launcher, the
 //! pipe runner and what wraps every stage), documented in
 //! `pipelines/sweeps/README.md` and defined by `sweep.mk` from the
 //! figures' own; the fragment itself defines only `SWEEP_FROM`,
@@ -46,7 +46,7 @@ const INTERFACE: [&str; 7] = [
 
 /// The makefile fragment that makes every file of `parts` (of `sweep`)
 /// under `dir` (included by `pipelines/lib/sweep.mk`, which defines the
-/// variables of [`INTERFACE`]). Each part is its own rule: its trajectory (kept) or its analysis (piped), each
+/// variables the rules name, `pipelines/sweeps/README.md`). Each part is its own rule: its trajectory (kept) or its analysis (piped), each
 /// analysis of a kept trajectory another; `SWEEP_RUN_n` lists the files of
 /// part n, for `SHARD=K/N`. The tools are order-only prerequisites:
 /// rebuilding chain-sim does not rerun a sweep; a config file is a

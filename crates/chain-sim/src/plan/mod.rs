@@ -5,12 +5,17 @@
 //! (`chain-sim plan`, `make sweep`, `make plan`; the format is in
 //! `pipelines/sweeps/README.md`).
 //!
-//! * [`sweep`]: reading the description and expanding it into runs
-//!   ([`parse`], [`load`]);
-//! * [`split`]: runs into member shards under a time limit per step;
-//! * [`makefile`](mod@makefile): the make rules of every part;
-//! * [`estimate`](mod@estimate): speeds (documented, given or calibrated here), each
-//!   part's cost, the totals; [`report`](mod@report): the plan as text or JSON.
+//! * [`parse`], [`load`]: reading the description and expanding it into
+//!   runs ([`Sweep`], [`RunSpec`]);
+//! * [`parts`]: runs into member shards under a time limit per step
+//!   ([`Part`], [`Sizing`]);
+//! * [`makefile()`]: the make rules of every part;
+//! * [`estimate()`], [`totals`]: each part's cost at a speed ([`Speed`]:
+//!   documented, given or [`calibrate`]d here), the totals;
+//!   [`report()`], [`report_json`]: the plan as text or JSON.
+//!
+//! Each step has a private module of its own (`sweep`, `split`,
+//! `makefile`, `estimate`, `report`); the items are here.
 //!
 //! A sweep is JSON: `{"about": "…", "max_step_hours": 24, "groups":
 //! [GROUP, …]}`. Each group is systems × overrides × members × seeds, and
@@ -38,9 +43,9 @@
 //!   With `steel_clock`, `t_end_us` and `sample_every_us` are on the steel
 //!   clock and are multiplied by each system's clock factor
 //!   (ρD/ρD_steel)^{2/5} exactly, as doubles, the run length chosen for
-//!   exactly the steel run's samples ([`crate::steel_clock`], as `chain-sim
+//!   exactly the steel run's samples ([`crate::on_steel_clock`], as `chain-sim
 //!   run --steel-clock` and the figure pipelines do).
-//! * `members` (1 … [`crate::ensemble::MAX_MEMBERS`]) runs each system as
+//! * `members` (1 … 4096, an ensemble's most) runs each system as
 //!   an ensemble of K members, `chain-sim run … --members K [--seed S]`
 //!   (a config's own `ensemble` counts as well).
 //! * `trajectory`: `"keep"` writes each run's trajectory and every analysis

@@ -120,7 +120,7 @@ pub fn split<'a>(run: &'a RunSpec, sizing: &Sizing) -> Vec<Part<'a>> {
 }
 
 /// Every part of the sweep, in order: each run, or its shards; refused,
-/// before any is made, past [`MAX_PARTS`].
+/// before any is made, past `MAX_PARTS` (as many as [`MAX_RUNS`](super::MAX_RUNS)).
 pub fn parts<'a>(sweep: &'a Sweep, sizing: &Sizing) -> Result<Vec<Part<'a>>, SimError> {
     let mut total: u64 = 0;
     for r in &sweep.runs {

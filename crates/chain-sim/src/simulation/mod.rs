@@ -331,7 +331,7 @@ impl Simulation {
     }
 
     /// Largest |E + W_dissipated − W_drive − E₀|/scale seen so far, over
-    /// every member ([`energy_scale`]: E₀ without a static load; with
+    /// every member (the scale: E₀ without a static load; with
     /// drives, at least ½ M V² at their largest speed V).
     pub fn max_rel_energy_error(&self) -> f64 {
         self.max_rel_error.iter().fold(0.0, |a, &b| a.max(b))

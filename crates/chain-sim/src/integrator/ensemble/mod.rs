@@ -24,11 +24,11 @@
 //!   a single exact run from member m's initial state with the same time
 //!   step (tested), on every machine.
 //! * [`Kernel::Avx512`]: on CPUs with AVX-512F, the single-pass sweep
-//!   of the AVX-512 single-chain kernel (the same [`super::avx512`] force,
+//!   of the AVX-512 single-chain kernel (the same `integrator::avx512` force,
 //!   fused multiply-adds), lane-wise: member m is bit-identical to a single
 //!   AVX-512 run of member m. Elsewhere it is the exact kernel.
 //! * [`Kernel::Avx2`]: on CPUs with AVX2 and FMA, the same sweep with the
-//!   [`super::avx2`] force, each group of 8 as two vectors of 4 taken
+//!   `integrator::avx2` force, each group of 8 as two vectors of 4 taken
 //!   side by side: member m is bit-identical to a single AVX2 run of
 //!   member m. Elsewhere it is the exact kernel.
 //! * [`Kernel::Portable`]: the exact kernel's code built for the baseline
@@ -350,7 +350,7 @@ impl EnsembleState {
     }
 
     /// Every member's total energy K + V into `out` (K values), bit for
-    /// bit as [`Self::energy`] computes it (see [`group_energies`]).
+    /// bit as [`Self::energy`] computes it (see `group_energies`).
     pub fn total_energies(&self, out: &mut Vec<f64>) {
         out.clear();
         let half_mass = self.half_masses();
