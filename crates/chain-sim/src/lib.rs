@@ -26,11 +26,11 @@
 //!   initial state.
 //!
 //! The modules behind the items at the root (`config`, `chain`,
-//! `simulation`, `run`, `continuation`, `error` and the config's parts:
-//! `segments`, `chain_table`, `profiles`, `contact_laws`, `loads`,
-//! `initial_state`, `ensemble`, `steel_clock`) are private, each with a
-//! module doc of its own; the public modules are those whose names read
-//! better as namespaces (each says why where it is declared).
+//! `simulation`, `run`, `continuation`, `steel_clock`, `error`, and the
+//! parts of a config: `segments`, `chain_table`, `profiles`,
+//! `contact_laws`, `loads`, `initial_state`, `ensemble`) are private, each
+//! with a module doc of its own; the public modules are those whose names
+//! read better as namespaces (each says why where it is declared).
 //!
 //! The contact law itself (overlap, potential, force, Eq. (2), reduced
 //! masses, the two-body collision) is `chain_physics`'s; this crate calls it.

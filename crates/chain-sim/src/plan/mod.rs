@@ -45,7 +45,7 @@
 //!   (ρD/ρD_steel)^{2/5} exactly, as doubles, the run length chosen for
 //!   exactly the steel run's samples ([`crate::on_steel_clock`], as `chain-sim
 //!   run --steel-clock` and the figure pipelines do).
-//! * `members` (1 … 4096, an ensemble's most) runs each system as
+//! * `members` (1 … 4096, an ensemble's limit) runs each system as
 //!   an ensemble of K members, `chain-sim run … --members K [--seed S]`
 //!   (a config's own `ensemble` counts as well).
 //! * `trajectory`: `"keep"` writes each run's trajectory and every analysis
