@@ -10,7 +10,7 @@ pub enum SimError {
     Config {
         /// The file, preset or `-` the description came from.
         path: String,
-        /// The field at fault (`walls.left.d_w`), empty for the whole text.
+        /// The field at fault (`walls.left`), empty for the whole text.
         field: String,
         /// What was expected, and what was found.
         problem: String,

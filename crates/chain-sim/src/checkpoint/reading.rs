@@ -64,7 +64,7 @@ pub enum Opened {
         dir: PathBuf,
         /// Its header, checked.
         header: Box<Header>,
-        /// The folder's lock, held until the resumed run ends.
+        /// The folder's lock, held by this process.
         lock: Lock,
     },
 }

@@ -328,7 +328,7 @@ impl ContactLaw {
 pub struct Needs {
     /// Members to hold.
     pub members: usize,
-    /// The contact law of every contact.
+    /// The contacts' law: Hertz on every one, or power laws.
     pub law: ContactLaw,
     /// What acts beyond conservative contacts under gravity and a static
     /// load ([`chain_physics::Chain::beyond_plain`]: damping, drives),
