@@ -318,9 +318,10 @@ pub struct Kick {
 /// `dt_us`: a number, or `"auto"`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum TimeStep {
-    /// `"auto"`: the shortest collision time over
-    /// [`AUTO_DT_DIVISOR`](crate::AUTO_DT_DIVISOR), rounded down to divide
-    /// `sample_every_us`.
+    /// `"auto"`: the chain's shortest time scale
+    /// ([`Plan::shortest_collision_time_us`](crate::Plan::shortest_collision_time_us))
+    /// over [`AUTO_DT_DIVISOR`](crate::AUTO_DT_DIVISOR), rounded down to
+    /// divide `sample_every_us`.
     #[default]
     Auto,
     /// A step of this many µs, which must divide `sample_every_us`.
