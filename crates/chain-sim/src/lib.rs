@@ -2,12 +2,35 @@
 //! without dissipation, integrated with velocity Verlet (Sec. II of
 //! Przedborski, Harroun & Sen, PRE 91, 042207).
 //!
+//! At the root, what a run needs:
+//!
+//! * [`RunConfig`]: the JSON run description, read by [`load_config`]
+//!   (a file, `-` or `preset:NAME`) with the command line's [`Overrides`].
+//! * [`Chain`]: grains, contacts (D and a, walls included); [`Plan`]: the
+//!   time step and the samples.
+//! * [`Simulation`]: one or more members integrated sample by sample.
+//! * [`run()`], [`resume`], [`continue_run`]: the driver, sampling to a
+//!   Parquet trajectory (`chain-io`), from a checkpoint, or on past a
+//!   finished run's end.
+//! * [`SimError`]: every error, as one line.
+//!
+//! and, as namespaces:
+//!
 //! * [`materials`]: Table I (`data/materials.csv`).
-//! * [`config`]: the JSON run description.
-//! * [`chain`]: grains, contacts (D and a, walls included), time step.
-//! * [`integrator`]: the schemes behind one trait; velocity Verlet first.
-//! * [`run`](mod@run): the driver, sampling to a Parquet trajectory (`chain-io`).
 //! * [`presets`]: the paper's systems, generated from the study's constants.
+//! * [`engine`]: what advances the members, and its kernels;
+//!   [`integrator`]: the scheme (velocity Verlet) and the chain's state.
+//! * [`checkpoint`]: a run's checkpoint folder; [`cost`]: what a run costs;
+//!   [`plan`]: sweeps; [`pointer`](mod@pointer): `--set POINTER=VALUE`;
+//!   [`schema`]: the run description's JSON Schema; [`thermal`]: a thermal
+//!   initial state.
+//!
+//! The modules behind the items at the root (`config`, `chain`,
+//! `simulation`, `run`, `continuation`, `steel_clock`, `error`, and the
+//! parts of a config: `segments`, `chain_table`, `profiles`,
+//! `contact_laws`, `loads`, `initial_state`, `ensemble`) are private, each
+//! with a module doc of its own; the public modules are those whose names
+//! read better as namespaces (each says why where it is declared).
 //!
 //! The contact law itself (overlap, potential, force, Eq. (2), reduced
 //! masses, the two-body collision) is `chain_physics`'s; this crate calls it.
@@ -42,43 +65,75 @@
 //! # Ok::<(), chain_sim::SimError>(())
 //! ```
 
-pub mod chain;
-pub mod chain_table;
+#![warn(missing_docs)]
+
+mod chain;
+mod chain_table;
+// pub: a run's checkpoint folder and its files (`checkpoint::open`,
+// `checkpoint::load`, `checkpoint::Header`, `checkpoint::LOCK`): names
+// that say what they are only beside `checkpoint`.
 pub mod checkpoint;
-pub mod config;
-pub mod contact_laws;
-pub mod continuation;
+mod config;
+mod contact_laws;
+mod continuation;
+// pub: what a run costs (`cost::Cost`, `cost::slots`, `cost::bytes`,
+// `cost::refuse_past_memory`): generic names that read as a run's cost
+// only beside `cost`.
 pub mod cost;
+// pub: the engines and their kernels (`engine::select`,
+// `engine::kernel::KernelRequest`, `engine::cpu::Cpu::this`): a kernel, a
+// CPU and a selection are the engine's.
 pub mod engine;
-pub mod ensemble;
-pub mod error;
-pub mod initial_state;
+mod ensemble;
+mod error;
+mod initial_state;
+// pub: the schemes and their state (`integrator::VelocityVerlet`,
+// `integrator::ensemble::EnsembleState`), which the benchmarks and the
+// kernel tests drive without a simulation around them.
 pub mod integrator;
-pub mod loads;
+mod loads;
+// pub: Table I (`materials::table`, `materials::lookup`,
+// `materials::MATERIALS_CSV`): a table and a lookup are the materials'.
 pub mod materials;
 pub use chain_io::numfmt;
+// pub: sweeps (`plan::parse`, `plan::load`, `plan::parts`,
+// `plan::report`, `plan::makefile`): each names a step of a plan.
 pub mod plan;
+// pub: JSON pointers into a run description (`pointer::split`,
+// `pointer::set`): `split` and `set` alone would not say into what.
 pub mod pointer;
+// pub: the paper's systems (`presets::get`, `presets::all`,
+// `presets::generate::KICK_MM_PER_US`): a preset's lookup and constants.
 pub mod presets;
-pub mod profiles;
-pub mod run;
+mod profiles;
+mod run;
 mod sample_writer;
+// pub: the JSON Schema of the run description (`schema::run_description`).
 pub mod schema;
-pub mod segments;
-pub mod simulation;
-pub mod steel_clock;
+mod segments;
+mod simulation;
+mod steel_clock;
+// pub: a thermal initial state (`thermal::velocities`,
+// `thermal::displacements`, `thermal::ThermalSpec`): the draws read as
+// thermal only beside `thermal`.
 pub mod thermal;
 
 pub use chain::{AUTO_DT_DIVISOR, Chain, Plan};
-pub use config::RunConfig;
+pub use config::{RunConfig, TimeStep};
+pub use continuation::continue_run;
 pub use error::SimError;
-pub use run::{RunOptions, RunOutcome, resume, run};
+pub use profiles::taper_radius;
+pub use run::{DEFAULT_ENERGY_TOLERANCE, RunOptions, RunOutcome, resume, run};
+pub use segments::grain_total;
 pub use simulation::{Simulation, SimulationOptions};
+pub use steel_clock::on_steel_clock;
 
 /// Command-line changes to a config, applied before it is checked.
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {
+    /// `t_end_us`, µs.
     pub t_end_us: Option<f64>,
+    /// `sample_every_us`, µs.
     pub sample_every_us: Option<f64>,
     /// A number, or `auto`.
     pub dt_us: Option<String>,
@@ -127,6 +182,7 @@ impl Overrides {
 /// A config read from a file, stdin (`-`) or a preset (`preset:NAME`).
 #[derive(Debug, Clone)]
 pub struct LoadedConfig {
+    /// The parsed description, overrides applied.
     pub config: RunConfig,
     /// The JSON as given (with any command-line overrides applied).
     pub as_given: serde_json::Value,
@@ -165,7 +221,7 @@ pub fn load_config(arg: &str, overrides: &Overrides) -> Result<LoadedConfig, Sim
 }
 
 /// The text of a run description and the name it goes by: a preset's, a
-/// file's (at most [`config::CONFIG_LIMIT`] bytes) or stdin's (`-`).
+/// file's (at most `config::parse::CONFIG_LIMIT` bytes) or stdin's (`-`).
 fn read_text(arg: &str) -> Result<(String, String), SimError> {
     Ok(if let Some(name) = arg.strip_prefix("preset:") {
         let preset = presets::get(name).ok_or_else(|| SimError::Config {

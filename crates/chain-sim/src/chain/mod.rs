@@ -14,9 +14,7 @@ mod build;
 mod plan;
 mod time_scales;
 
-pub use plan::{
-    MAX_OVERLAP_OF_RADIUS, MAX_STEPS, MAX_STEPS_PER_SAMPLE, Plan, WARN_OVERLAP_OF_RADIUS,
-};
+pub use plan::Plan;
 
 /// The automatic time step is the shortest two-body collision time among
 /// the contacts, at the largest initial speed, divided by this. Velocity
@@ -26,8 +24,6 @@ pub use plan::{
 /// `auto_dt_keeps_energy_error_below_1e_6_*` tests and the presets test).
 /// docs/time-step.md compares the figures' numbers at t_c/250 … t_c/4000.
 pub const AUTO_DT_DIVISOR: f64 = 2000.0;
-
-pub use crate::materials::CLOCK_REFERENCE;
 
 /// The largest kick speed accepted, mm/µs (1 km/s; the paper's kick is
 /// 9.9·10⁻⁵): beyond it the collision times underflow the time step.
@@ -52,6 +48,7 @@ pub struct Chain {
     pub grains: Vec<GrainRecord>,
     /// The material of each record of `grains`.
     pub materials: Vec<Material>,
+    /// The left and the right wall, as the config resolves them.
     pub walls: [Wall; 2],
     /// Runs of identical contacts 0..=N; contact k joins grain k and k+1
     /// (0 and N+1: the walls).
@@ -63,7 +60,7 @@ pub struct Chain {
     /// The static state's displacements when thermal displacements moved
     /// the grains off it (`loads.x0` holds the displaced ones).
     static_x: Option<Vec<f64>>,
-    /// Gravity, damping and the static state ([`crate::loads`]); its
+    /// Gravity, damping and the static state (`crate::loads`); its
     /// `x0` are the initial displacements.
     pub loads: Loads,
     masses: Vec<f64>,
@@ -71,10 +68,12 @@ pub struct Chain {
 }
 
 impl Chain {
+    /// N, the number of grains.
     pub fn len(&self) -> usize {
         self.masses.len()
     }
 
+    /// Whether the chain has no grain (a config cannot give one).
     pub fn is_empty(&self) -> bool {
         self.masses.is_empty()
     }
@@ -163,6 +162,8 @@ impl Chain {
         Some(first.clock())
     }
 
+    /// The walls as `chain.run.walls` records them: kind, material, D_w
+    /// and position when not 0.
     pub fn walls_record(&self) -> WallsRecord {
         let rec = |w: &Wall, k: usize| WallRecord {
             kind: match w {
@@ -188,6 +189,8 @@ impl Chain {
         }
     }
 
+    /// The initial kicks as `chain.run.kicks` records them: every grain
+    /// whose initial velocity is not 0 (1-based, mm/µs).
     pub fn kicks_record(&self) -> Vec<KickRecord> {
         self.v0
             .iter()

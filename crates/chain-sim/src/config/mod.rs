@@ -42,7 +42,7 @@ use crate::materials::Material;
 mod parse;
 mod resolve;
 
-pub use parse::{CONFIG_LIMIT, open_config_file, read_limited};
+pub use parse::{open_config_file, read_limited};
 pub use resolve::{resolve_material, resolve_wall};
 
 /// A parsed (not yet validated) run description.
@@ -53,20 +53,29 @@ pub struct RunConfig {
     /// schema > run.schema.json`); read by editors only, never recorded.
     #[serde(rename = "$schema", default, skip_serializing)]
     pub schema: Option<String>,
+    /// A short name for the run, recorded in `chain.run`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    /// Free text about the run, recorded in `chain.run`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
     /// Segments from left to right, or patterns of them repeated
     /// (`crate::segments`: `{"repeat": R, "grains": [...]}`).
     pub grains: Vec<crate::segments::GrainsEntry>,
+    /// The left and the right wall: each of a material, with D_w given
+    /// (`d_w`), or free.
     pub walls: Walls,
+    /// Velocities given to single grains, mm/µs: at t = 0, or at a later
+    /// sample time (`at_us`).
     #[serde(default)]
     pub kicks: Vec<Kick>,
     /// A number of µs, or `"auto"` (the default).
     #[serde(default)]
     pub dt_us: TimeStep,
+    /// How long the run lasts, µs; it ends at the last sample at or before
+    /// this.
     pub t_end_us: f64,
+    /// The interval between two samples (rows of the trajectory), µs.
     pub sample_every_us: f64,
     /// `velocity-verlet` (the default and the only scheme).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -74,24 +83,24 @@ pub struct RunConfig {
     /// K realisations of the system instead of one (see `ensemble.rs`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ensemble: Option<EnsembleSpec>,
-    /// g in mm/µs², + towards the right wall ([`crate::loads`]).
+    /// g in mm/µs², + towards the right wall (`crate::loads`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity_mm_per_us2: Option<f64>,
-    /// Every contact's damping ([`crate::loads`]).
+    /// Every contact's damping (`crate::loads`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping: Option<crate::loads::DampingSpec>,
-    /// The static load the run starts from ([`crate::loads`]).
+    /// The static load the run starts from (`crate::loads`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precompression: Option<crate::loads::PrecompressionSpec>,
     /// The law of single contacts or ranges, over the segments'
-    /// ([`crate::contact_laws`]).
+    /// (`crate::contact_laws`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<crate::contact_laws::ContactOverride>,
     /// A seeded thermal state the kicks add to ([`crate::thermal`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thermal: Option<crate::thermal::ThermalSpec>,
     /// A state read from a trajectory, which the kicks add to
-    /// ([`crate::initial_state`]).
+    /// (`crate::initial_state`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_state: Option<crate::initial_state::InitialStateSpec>,
     /// Prescribed motions of walls and grains ([`chain_io::drives`]).
@@ -309,8 +318,13 @@ pub struct Kick {
 /// `dt_us`: a number, or `"auto"`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum TimeStep {
+    /// `"auto"`: the chain's shortest time scale
+    /// ([`Plan::shortest_collision_time_us`](crate::Plan::shortest_collision_time_us))
+    /// over [`AUTO_DT_DIVISOR`](crate::AUTO_DT_DIVISOR), rounded down to
+    /// divide `sample_every_us`.
     #[default]
     Auto,
+    /// A step of this many µs, which must divide `sample_every_us`.
     Fixed(f64),
 }
 

@@ -2,7 +2,7 @@
 //! shard of its members), included by `pipelines/lib/sweep.mk`.
 //!
 //! The rules name no variable of the makefile that includes them but the
-//! few of [`INTERFACE`] (the tools, chain-sim's flags, the launcher, the
+//! few of `INTERFACE` (the tools, chain-sim's flags, the launcher, the
 //! pipe runner and what wraps every stage), documented in
 //! `pipelines/sweeps/README.md` and defined by `sweep.mk` from the
 //! figures' own; the fragment itself defines only `SWEEP_FROM`,
@@ -31,8 +31,10 @@ use crate::error::SimError;
 /// (`--exact`), `LAUNCH` before every stage, `PIPE_STAGE` running one
 /// quoted pipe line as one stage, `STAGE_BEGIN` and `STAGE_END` around
 /// every recipe (the target's folder made, the command echoed, its time
-/// logged). Besides them only make's `$@` and `$<`.
-pub const INTERFACE: [&str; 7] = [
+/// logged). Besides them only make's `$@` and `$<`. Its tests check the
+/// rules and the README against it.
+#[cfg(test)]
+const INTERFACE: [&str; 7] = [
     "CHAIN_SIM",
     "CHAIN_ANALYZE",
     "CHAIN_SIM_FLAGS",
@@ -44,7 +46,7 @@ pub const INTERFACE: [&str; 7] = [
 
 /// The makefile fragment that makes every file of `parts` (of `sweep`)
 /// under `dir` (included by `pipelines/lib/sweep.mk`, which defines the
-/// variables of [`INTERFACE`]). Each part is its own rule: its trajectory (kept) or its analysis (piped), each
+/// variables the rules name, `pipelines/sweeps/README.md`). Each part is its own rule: its trajectory (kept) or its analysis (piped), each
 /// analysis of a kept trajectory another; `SWEEP_RUN_n` lists the files of
 /// part n, for `SHARD=K/N`. The tools are order-only prerequisites:
 /// rebuilding chain-sim does not rerun a sweep; a config file is a

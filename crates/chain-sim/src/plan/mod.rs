@@ -5,12 +5,17 @@
 //! (`chain-sim plan`, `make sweep`, `make plan`; the format is in
 //! `pipelines/sweeps/README.md`).
 //!
-//! * [`sweep`]: reading the description and expanding it into runs
-//!   ([`parse`], [`load`]);
-//! * [`split`]: runs into member shards under a time limit per step;
-//! * [`makefile`](mod@makefile): the make rules of every part;
-//! * [`estimate`](mod@estimate): speeds (documented, given or calibrated here), each
-//!   part's cost, the totals; [`report`](mod@report): the plan as text or JSON.
+//! * [`parse`], [`load`]: reading the description and expanding it into
+//!   runs ([`Sweep`], [`RunSpec`]);
+//! * [`parts`]: runs into member shards under a time limit per step
+//!   ([`Part`], [`Sizing`]);
+//! * [`makefile()`]: the make rules of every part;
+//! * [`estimate()`], [`totals`]: each part's cost at a speed ([`Speed`]:
+//!   documented, given or [`calibrate`]d here), the totals;
+//!   [`report()`], [`report_json`]: the plan as text or JSON.
+//!
+//! Each step has a private module of its own (`sweep`, `split`,
+//! `makefile`, `estimate`, `report`); the items are here.
 //!
 //! A sweep is JSON: `{"about": "…", "max_step_hours": 24, "groups":
 //! [GROUP, …]}`. Each group is systems × overrides × members × seeds, and
@@ -38,9 +43,9 @@
 //!   With `steel_clock`, `t_end_us` and `sample_every_us` are on the steel
 //!   clock and are multiplied by each system's clock factor
 //!   (ρD/ρD_steel)^{2/5} exactly, as doubles, the run length chosen for
-//!   exactly the steel run's samples ([`crate::steel_clock`], as `chain-sim
+//!   exactly the steel run's samples ([`crate::on_steel_clock`], as `chain-sim
 //!   run --steel-clock` and the figure pipelines do).
-//! * `members` (1 … [`crate::ensemble::MAX_MEMBERS`]) runs each system as
+//! * `members` (1 … 4096, an ensemble's limit) runs each system as
 //!   an ensemble of K members, `chain-sim run … --members K [--seed S]`
 //!   (a config's own `ensemble` counts as well).
 //! * `trajectory`: `"keep"` writes each run's trajectory and every analysis
@@ -76,18 +81,19 @@
 use crate::cost::{self, Cost, EngineId};
 use crate::engine::kernel::KernelRequest;
 
-pub mod estimate;
+mod estimate;
 mod file;
 mod json;
-pub mod makefile;
-pub mod report;
-pub mod split;
-pub mod sweep;
+mod makefile;
+mod report;
+mod split;
+mod sweep;
 #[cfg(test)]
 mod tests;
 
 pub use estimate::{
-    CALIBRATION_MAX_STEPS_PER_SAMPLE, CalibrationKey, PartEstimate, Speed, Totals, estimate, totals,
+    CALIBRATION_MAX_STEPS_PER_SAMPLE, CalibrationKey, PartEstimate, Speed, Totals, calibrate,
+    estimate, machine, totals,
 };
 pub use makefile::makefile;
 pub use report::{ReportOptions, report, report_json};
@@ -102,7 +108,9 @@ const RESERVED: [&str; 2] = ["trajectories", "log"];
 /// The time step a run is given.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TimeStep {
+    /// `--dt-us auto`.
     Auto,
+    /// `--dt-us` this many µs.
     Us(f64),
 }
 
@@ -133,12 +141,19 @@ pub struct AnalysisSpec {
 /// What a run integrates, resolved from its config and overrides.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shape {
+    /// N, grains per member.
     pub grains: u64,
+    /// Time steps of the run ([`crate::Plan::steps`]).
     pub steps: u64,
+    /// Samples in its trajectory.
     pub samples: u64,
+    /// Steps between two samples.
     pub steps_per_sample: u64,
+    /// The time step, µs.
     pub dt_us: f64,
+    /// The sample interval, µs.
     pub sample_every_us: f64,
+    /// The time of the last sample, µs: where the run ends.
     pub t_last_us: f64,
     /// Its ensemble's K (1 without an ensemble).
     pub members: u64,
@@ -161,23 +176,30 @@ pub struct RunSpec {
     /// The config file, when it is one (a prerequisite of the run).
     pub config_file: Option<String>,
     /// Overrides as given to `chain-sim run` (steel-clock values already
-    /// scaled).
+    /// scaled): `--t-end-us`, µs.
     pub t_end_us: Option<f64>,
+    /// `--sample-every-us`, µs.
     pub sample_every_us: Option<f64>,
+    /// `--dt-us`.
     pub dt_us: Option<TimeStep>,
     /// Fields set through their pointers, in the group's order.
     pub set: Vec<Setting>,
+    /// `--members K`.
     pub members: Option<u64>,
+    /// `--seed S`.
     pub seed: Option<u64>,
+    /// The analyses its trajectory feeds.
     pub analyses: Vec<AnalysisSpec>,
     /// Whether the trajectory is written (else piped into the one analysis).
     pub keep: bool,
+    /// What it integrates, from its resolved config.
     pub shape: Shape,
 }
 
 /// One file a part makes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OutputFile {
+    /// `DIR/trajectories/RUN.parquet` or `DIR/ANALYSIS/RUN.parquet`.
     pub path: String,
     /// `trajectory`, or the analysis.
     pub kind: String,
@@ -202,10 +224,13 @@ impl OutputFile {
 pub struct Sweep {
     /// Where it came from (a path, `-`, or `preset:NAME` for one run).
     pub source: String,
+    /// The sweep's `about`, if it has one.
     pub about: Option<String>,
+    /// Groups in the sweep.
     pub groups: usize,
     /// The sweep's `max_step_hours`, if it has one.
     pub max_step_hours: Option<f64>,
+    /// Every run, in the groups' order.
     pub runs: Vec<RunSpec>,
 }
 
@@ -267,6 +292,7 @@ impl RunSpec {
 /// the whole run).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Part<'a> {
+    /// The run it is (a part) of.
     pub run: &'a RunSpec,
     /// The shard's members, first and last (0-based), when the run is split.
     pub shard: Option<(u64, u64)>,
@@ -336,10 +362,12 @@ impl Part<'_> {
         a
     }
 
+    /// Its trajectory's file under `dir`: `DIR/trajectories/ID.parquet`.
     pub fn trajectory_path(&self, dir: &str) -> String {
         format!("{dir}/trajectories/{}.parquet", self.id())
     }
 
+    /// Analysis `a`'s table under `dir`: `DIR/NAME/ID.parquet`.
     pub fn analysis_path(&self, dir: &str, a: &AnalysisSpec) -> String {
         format!("{dir}/{}/{}.parquet", a.name, self.id())
     }
