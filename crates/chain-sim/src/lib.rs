@@ -1,5 +1,6 @@
-//! `chain-sim`: one-dimensional chains of Hertzian spheres between walls,
-//! without dissipation, integrated with velocity Verlet (Sec. II of
+//! `chain-sim`: one-dimensional chains of spheres between walls, with
+//! Hertz (or power-law) contacts, optionally damped, driven, under gravity
+//! or a static load, integrated with velocity Verlet (Sec. II of
 //! Przedborski, Harroun & Sen, PRE 91, 042207).
 //!
 //! At the root, what a run needs:

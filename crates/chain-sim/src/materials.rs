@@ -110,15 +110,6 @@ pub fn lookup(name: &str) -> Option<&'static Material> {
         .find(|m| m.slug.as_deref() == Some(wanted.as_str()))
 }
 
-/// The known slugs, comma separated.
-pub fn known_slugs() -> String {
-    table()
-        .iter()
-        .filter_map(|m| m.slug.as_deref())
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
 /// The problem with an unknown material `name`, for an error message: the
 /// three known slugs closest to it (by edit distance, a slug that contains
 /// it or that it contains first), not all of Table I.

@@ -120,12 +120,6 @@ impl Kernel {
             _ => "exact",
         }
     }
-
-    /// True for the kernels whose results are the same on every machine
-    /// (exact and portable, bit-identical to each other).
-    pub fn is_exact(self) -> bool {
-        matches!(self, Kernel::Exact | Kernel::Portable)
-    }
 }
 
 /// The kernel a run asks for (`--kernel NAME`).

@@ -29,7 +29,7 @@
 //!   pass per step, the neighbour's displacement and force shifted in
 //!   registers (`valignq`) rather than reloaded, and δ^{3/2} from the
 //!   14-bit `vrsqrt14pd` estimate refined by a second-order series in one
-//!   go ([`super::avx512`]: within 5.7·10⁻¹³ of the Hertz force, far
+//!   go (`integrator::avx512`: within 5.7·10⁻¹³ of the Hertz force, far
 //!   below the integrator's own error). The hardware square root is the
 //!   bottleneck of the exact kernel; this one is about twice as fast.
 //!   Its trajectories agree with the exact kernel's at first (N = 38:
@@ -41,8 +41,9 @@
 //!   AVX-512F): two passes per step, δ^{3/2} of every contact from the
 //!   single-precision `vrsqrtps` estimate (without the exponent split
 //!   where the floor is in single precision's range) refined by a
-//!   third-order series ([`crate::integrator::avx2`]: within 2.5·10⁻¹³ of the force),
-//!   then the fused kick and drift with the AVX-512 kernel's factors.
+//!   third-order series (`integrator::avx2`: within 2.5·10⁻¹³ of the
+//!   force), then the fused kick and drift with the AVX-512 kernel's
+//!   factors.
 //!
 //! All three respect the exact scaling symmetry of the Hertz law bit for
 //! bit (every operation commutes with scaling by powers of two).
@@ -66,6 +67,8 @@ use exact::block_exact;
 #[cfg(target_arch = "x86_64")]
 use exact::block_exact_avx2;
 
+/// Velocity Verlet with one of the kernels above, and the kick factors it
+/// cached for the last time step and chain.
 #[derive(Debug, Clone)]
 pub struct VelocityVerlet {
     kernel: Kernel,
@@ -95,10 +98,14 @@ impl Default for VelocityVerlet {
 }
 
 impl VelocityVerlet {
+    /// The scheme with the fastest kernel this CPU runs
+    /// ([`Kernel::fastest`]).
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// The scheme with `kernel`; one this CPU lacks runs the exact
+    /// arithmetic (the portable build or its AVX2 build).
     pub fn with_kernel(kernel: Kernel) -> Self {
         VelocityVerlet {
             kernel,
