@@ -33,7 +33,7 @@ pub fn is_ours(name: &str) -> bool {
 /// Removes the files of the folder that are the writer's ([`is_ours`]) and
 /// that the header does not name (parts past the checkpoint, temporaries,
 /// old state files): leftovers of a kill. Any other file stays.
-pub fn remove_unnamed(dir: &Path, header: &Header) {
+pub(crate) fn remove_unnamed(dir: &Path, header: &Header) {
     let mut keep = vec![HEADER.to_owned(), MARKER.to_owned(), LOCK.to_owned()];
     if let Some(at) = &header.at {
         keep.push(at.state_file.clone());

@@ -62,10 +62,12 @@ mod reading;
 mod tests;
 mod writing;
 
-pub use cleaning::{is_ours, remove, remove_unnamed};
+pub(crate) use cleaning::remove_unnamed;
+pub use cleaning::{is_ours, remove};
 pub use locking::{Lock, Locked, lock};
-pub use reading::{Opened, load, load_state, open};
-pub use writing::{absolute_output, create, new_id, save, write_header};
+pub(crate) use reading::load_state;
+pub use reading::{Opened, load, open};
+pub use writing::{absolute_output, create, new_id, save};
 
 use std::path::{Path, PathBuf};
 
@@ -175,7 +177,7 @@ pub struct Header {
 
 impl Header {
     /// The kernel the run asked for.
-    pub fn kernel_request(&self) -> crate::engine::kernel::KernelRequest {
+    pub(crate) fn kernel_request(&self) -> crate::engine::kernel::KernelRequest {
         use crate::engine::kernel::KernelRequest;
         self.kernel
             .as_deref()
@@ -280,7 +282,7 @@ pub struct At {
 }
 
 /// The name of part `i` (1-based).
-pub fn part_name(i: usize) -> String {
+pub(crate) fn part_name(i: usize) -> String {
     format!("part-{i:06}.parquet")
 }
 

@@ -9,7 +9,7 @@ use super::{
 };
 use crate::error::SimError;
 
-/// Reads a checkpoint folder's header (then [`load_state`] for the state).
+/// Reads a checkpoint folder's header (then `load_state` for the state).
 pub fn load(dir: &Path) -> Result<Header, SimError> {
     let bad = |problem: String| SimError::Run {
         path: dir.display().to_string(),
@@ -240,7 +240,7 @@ fn hold(dir: PathBuf, header: Header, lock: Lock) -> Result<Opened, SimError> {
 }
 
 /// Reads the state file and checks the parts a header names.
-pub fn load_state(dir: &Path, header: &mut Header) -> Result<(), SimError> {
+pub(crate) fn load_state(dir: &Path, header: &mut Header) -> Result<(), SimError> {
     let bad = |problem: String| SimError::Run {
         path: dir.display().to_string(),
         problem,

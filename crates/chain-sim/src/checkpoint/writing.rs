@@ -45,7 +45,7 @@ pub fn save(dir: &Path, header: &Header, state: &SimulationState) -> Result<(), 
 }
 
 /// Writes the header alone (the commit point).
-pub fn write_header(dir: &Path, header: &Header) -> Result<(), SimError> {
+pub(crate) fn write_header(dir: &Path, header: &Header) -> Result<(), SimError> {
     let text = serde_json::to_vec_pretty(header).expect("headers serialise");
     write_atomic(&dir.join(HEADER), &text)
 }

@@ -11,7 +11,7 @@ pub fn count(n: u64) -> String {
 }
 
 /// Three significant digits, without an exponent from 1e-4 to 1e9.
-pub fn amount(x: f64) -> String {
+pub(crate) fn amount(x: f64) -> String {
     if (1000.0..1e9).contains(&x.abs()) {
         format!(
             "{:.0}",

@@ -9,31 +9,31 @@ use super::{EngineId, bytes};
 /// pipeline full): at most 10 % above the measured peak from 120 MB to
 /// 6 GB (22 % at 65 MB), never below (`memory_is_priced_above_the_measured_peaks`).
 /// A fixed part (the process and its libraries) …
-pub const MEMORY_BASE: u64 = 16 << 20;
+pub(crate) const MEMORY_BASE: u64 = 16 << 20;
 /// … per grain, whatever the members: masses, prefactors and their copies
 /// in the chain, the kernels and the energy sums (check measured 86 B per
 /// grain in all at N = 2·10⁷, K = 1) …
-pub const MEMORY_PER_GRAIN: u64 = 56;
+pub(crate) const MEMORY_PER_GRAIN: u64 = 56;
 /// … per grain and member slot of the engine (lanes padded to whole groups
 /// of [`LANES`](super::LANES)): x, v and the force scratch …
-pub const MEMORY_PER_SLOT_GRAIN: u64 = 24;
+pub(crate) const MEMORY_PER_SLOT_GRAIN: u64 = 24;
 /// … per grain and member: the initial velocities …
-pub const MEMORY_PER_MEMBER_GRAIN: u64 = 8;
+pub(crate) const MEMORY_PER_MEMBER_GRAIN: u64 = 8;
 /// … and, while the run writes, per grain (at least 2¹⁶ grains): the
 /// trajectory writer's batch of rows and the one being encoded …
-pub const MEMORY_WRITER_PER_GRAIN: u64 = 112;
+pub(crate) const MEMORY_WRITER_PER_GRAIN: u64 = 112;
 /// … per value of a sample (N × K, at least 2¹⁸): the blocks of samples
 /// between the integrator and the writer thread, 6 in flight of x and v
 /// (`sample_writer.rs`: a channel of 4, one being filled, one being written) …
-pub const MEMORY_BLOCKS_PER_VALUE: u64 = 96;
+pub(crate) const MEMORY_BLOCKS_PER_VALUE: u64 = 96;
 /// … and per row of a Parquet row group (N × K rows, at least 2²⁰): the
 /// encoded pages held until the row group is flushed.
-pub const MEMORY_ROW_GROUP_PER_ROW: u64 = 26;
+pub(crate) const MEMORY_ROW_GROUP_PER_ROW: u64 = 26;
 
 /// Bytes a simulation of `members` members of `grains` grains holds once
 /// built (what `chain-sim check` builds), `slots` members per step in its
 /// engine ([`crate::engine::EngineId::slots`]).
-pub fn build_memory(grains: u64, members: u64, slots: u64) -> u64 {
+pub(crate) fn build_memory(grains: u64, members: u64, slots: u64) -> u64 {
     MEMORY_BASE
         .saturating_add(grains.saturating_mul(MEMORY_PER_GRAIN))
         .saturating_add(
@@ -52,7 +52,7 @@ pub fn build_memory(grains: u64, members: u64, slots: u64) -> u64 {
 /// what writing its trajectory holds (checkpoints and their resume add
 /// nothing to the peak: a checkpoint is taken with the pipeline drained).
 /// For N = 2·10⁷ grains, one member: ≈ 6.5 GB (5.95 GB measured).
-pub fn run_memory(grains: u64, members: u64, slots: u64) -> u64 {
+pub(crate) fn run_memory(grains: u64, members: u64, slots: u64) -> u64 {
     let values = grains.saturating_mul(members);
     build_memory(grains, members, slots)
         .saturating_add(grains.max(1 << 16).saturating_mul(MEMORY_WRITER_PER_GRAIN))
@@ -131,7 +131,7 @@ fn cgroup_available() -> Option<u64> {
 /// The grains and members a run of `config` will hold (`only`: the members
 /// it is restricted to), read from the config alone, nothing built; `None`
 /// when the config is wrong in a way that building it reports.
-pub fn config_size(
+pub(crate) fn config_size(
     config: &crate::config::RunConfig,
     only: Option<(u32, u32)>,
 ) -> Option<(u64, u64)> {
@@ -155,7 +155,7 @@ pub fn config_size(
 }
 
 /// Refuses, before anything is allocated, a run of `config` (restricted to
-/// the members `only`) whose memory ([`run_memory`]; [`build_memory`] when
+/// the members `only`) whose memory (`run_memory`; `build_memory` when
 /// `building_only`, as `chain-sim check` does) is past what this machine
 /// has available, unless `allow_large`. One line, naming `source`.
 pub fn refuse_past_memory(

@@ -2,7 +2,7 @@
 //! grain-steps, rows and bytes from the trajectory's schema (the ensemble
 //! schema, with its `member` column, when the run has members), the time at
 //! the documented speed of its engine and kernel (or at a speed measured
-//! elsewhere, [`Cost::at`]), the memory it holds ([`run_memory`]), the
+//! elsewhere, [`Cost::at`]), the memory it holds (`run_memory`), the
 //! sizes past which `chain-sim run` refuses to start without
 //! `--allow-large` (and the memory this machine has available,
 //! [`refuse_past_memory`]), and how all of it is written.
@@ -54,7 +54,7 @@ use crate::integrator::ensemble::{layout, runs_of_widths};
 /// groups `layout` makes ([`LANES`] a full group, [`HALF`] a half one).
 /// `layout` gives the AVX-512 kernel whole groups only on a CPU that has
 /// it; that kernel is priced as such a CPU runs it, on any machine.
-pub fn lane_slots(members: u64, threads: usize, kernel: Kernel) -> u64 {
+pub(crate) fn lane_slots(members: u64, threads: usize, kernel: Kernel) -> u64 {
     widths(members, threads, kernel).iter().sum::<usize>() as u64
 }
 
@@ -68,8 +68,8 @@ fn widths(members: u64, threads: usize, kernel: Kernel) -> Vec<usize> {
 }
 
 /// The member slots each of `threads` kernel threads advances per step:
-/// the groups of [`lane_slots`]'s layout dealt out by `runs`, as a run
-/// deals them. Their sum is [`lane_slots`]; a step's wall time on that
+/// the groups of `lane_slots`'s layout dealt out by `runs`, as a run
+/// deals them. Their sum is `lane_slots`; a step's wall time on that
 /// many threads is the largest's.
 pub fn thread_slots(members: u64, threads: usize, kernel: Kernel) -> Vec<u64> {
     let widths = widths(members, threads, kernel);
@@ -84,7 +84,7 @@ pub fn thread_slots(members: u64, threads: usize, kernel: Kernel) -> Vec<u64> {
 }
 
 /// The member slots `engine` advances per step for `members` members:
-/// [`lane_slots`] (on one thread; the sum is the same on any number) for
+/// `lane_slots` (on one thread; the sum is the same on any number) for
 /// the lanes engine, the members themselves for the others. What a
 /// (member-)grain-step's speed is per.
 pub fn slots(engine: EngineId, members: u64) -> u64 {
@@ -100,32 +100,32 @@ pub use crate::engine::EngineId;
 /// Bytes per trajectory row on disk, measured on N = 38 runs: 16.7 for one
 /// member, 16.8 with the member column (x and v are stored plain, 16
 /// bytes; t, grain and member snappy-compress to under one).
-pub const DISK_BYTES_PER_ROW: u64 = 17;
+pub(crate) const DISK_BYTES_PER_ROW: u64 = 17;
 /// The same for a row of an ensemble's trajectory, with its `member`
 /// column (16.8 measured).
-pub const DISK_BYTES_PER_ENSEMBLE_ROW: u64 = 17;
+pub(crate) const DISK_BYTES_PER_ENSEMBLE_ROW: u64 = 17;
 
 /// Past this output on disk a run needs `--allow-large`.
-pub const LARGE_OUTPUT_BYTES: u64 = 16 << 30;
+pub(crate) const LARGE_OUTPUT_BYTES: u64 = 16 << 30;
 /// Past this many (member-)grain-steps a run needs `--allow-large` (about
 /// a day at the single-chain speed).
-pub const LARGE_GRAIN_STEPS: u64 = 100_000_000_000_000;
+pub(crate) const LARGE_GRAIN_STEPS: u64 = 100_000_000_000_000;
 
 mod format;
 mod memory;
 #[cfg(test)]
 mod tests;
 
-pub use format::{amount, bytes, count, duration};
-pub use memory::{
-    MEMORY_BASE, MEMORY_BLOCKS_PER_VALUE, MEMORY_PER_GRAIN, MEMORY_PER_MEMBER_GRAIN,
-    MEMORY_PER_SLOT_GRAIN, MEMORY_ROW_GROUP_PER_ROW, MEMORY_WRITER_PER_GRAIN, available_memory,
-    build_memory, config_size, refuse_past_memory, run_memory,
-};
+pub(crate) use format::amount;
+pub use format::{bytes, count, duration};
+#[cfg(test)]
+use memory::build_memory;
+pub(crate) use memory::run_memory;
+pub use memory::{available_memory, refuse_past_memory};
 
 /// Bytes per row of a schema, uncompressed: the widths of its fixed-width
 /// columns (8 for any other).
-pub fn schema_bytes(schema: &Schema) -> u64 {
+pub(crate) fn schema_bytes(schema: &Schema) -> u64 {
     schema
         .fields()
         .iter()
@@ -135,7 +135,7 @@ pub fn schema_bytes(schema: &Schema) -> u64 {
 
 /// Bytes per trajectory row, uncompressed, from its schema: with the
 /// `member` column for an ensemble's file.
-pub fn trajectory_row_bytes(ensemble: bool) -> u64 {
+pub(crate) fn trajectory_row_bytes(ensemble: bool) -> u64 {
     if ensemble {
         schema_bytes(&chain_io::trajectory::ensemble_trajectory_schema())
     } else {
@@ -162,8 +162,8 @@ pub struct Cost {
     pub ensemble: bool,
     /// Uncompressed, from the trajectory's schema.
     pub bytes_per_row: u64,
-    /// The estimate on disk: rows × [`DISK_BYTES_PER_ROW`] (or
-    /// [`DISK_BYTES_PER_ENSEMBLE_ROW`]).
+    /// The estimate on disk: rows × `DISK_BYTES_PER_ROW` (or
+    /// `DISK_BYTES_PER_ENSEMBLE_ROW`).
     pub bytes: u64,
     /// The engine and kernel that will run it.
     pub engine: EngineId,
@@ -175,7 +175,7 @@ pub struct Cost {
     pub ns_per_grain_step: f64,
     /// steps × N × slots × ns.
     pub seconds: f64,
-    /// The memory it holds at its peak ([`run_memory`]).
+    /// The memory it holds at its peak (`run_memory`).
     pub memory: u64,
 }
 

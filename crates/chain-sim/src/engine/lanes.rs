@@ -9,7 +9,7 @@ use super::kernel::Kernel;
 use super::{Engine, EngineId, EngineKind};
 use crate::integrator::ensemble::{self, EnsembleState, Group, Shared};
 
-pub struct LanesEngine {
+pub(crate) struct LanesEngine {
     state: EnsembleState,
     kernel: Kernel,
 }

@@ -11,7 +11,7 @@
 //! | `lanes` | any number of members | one member per SIMD lane, 8 (or 4, to balance the threads) per group | `lanes.rs` (over `integrator::ensemble`) |
 //! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar but for the `avx2` kernel's powers | `general/` |
 //!
-//! Each engine declares the physics it integrates ([`EngineKind::supports`])
+//! Each engine declares the physics it integrates (`EngineKind::supports`)
 //! and the documented speed of each of its kernels
 //! ([`EngineId::ns_per_grain_step`]). [`select`] takes what a run needs
 //! ([`Needs`]), the kernel asked for and this CPU ([`cpu::Cpu`]), and picks
@@ -171,7 +171,7 @@ impl EngineKind {
 
     /// Why this engine cannot integrate `needs`, if it cannot: the physics
     /// each engine declares.
-    pub fn supports(self, needs: &Needs) -> Result<(), String> {
+    pub(crate) fn supports(self, needs: &Needs) -> Result<(), String> {
         if let Some(what) = &needs.beyond
             && self != EngineKind::General
         {
@@ -215,7 +215,7 @@ impl EngineKind {
 /// measures both against the C loop doing the same work, and
 /// docs/benchmarks.md has the figures, the machine and the date. It is
 /// above every Hertz engine's figure, so that Hertz runs never take it.
-pub const GENERAL_NS_PER_GRAIN_STEP: f64 = 13.0;
+pub(crate) const GENERAL_NS_PER_GRAIN_STEP: f64 = 13.0;
 
 /// The portable kernel's documented ns per grain-step, single chain and
 /// lanes: the exact kernel's figures times the portable : exact ratio
@@ -277,7 +277,7 @@ impl EngineId {
     }
 
     /// Documented ns per grain-step of each member held.
-    pub fn ns_per_member_grain_step(self, members: u64) -> f64 {
+    pub(crate) fn ns_per_member_grain_step(self, members: u64) -> f64 {
         self.ns_per_grain_step() * self.slots(members.max(1)) as f64 / members.max(1) as f64
     }
 
@@ -464,7 +464,7 @@ pub fn build(
 /// As [`build`], the members laid out to advance on `threads` threads
 /// (the lanes engine's groups: [`crate::integrator::ensemble::layout`]);
 /// the members' bits are the same for any `threads`.
-pub fn build_for_threads(
+pub(crate) fn build_for_threads(
     id: EngineId,
     physics: &chain_physics::Chain,
     x0: &[f64],

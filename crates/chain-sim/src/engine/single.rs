@@ -7,7 +7,7 @@ use super::kernel::Kernel;
 use super::{Engine, EngineId, EngineKind};
 use crate::integrator::{ChainState, Integrator, VelocityVerlet};
 
-pub struct SingleEngine {
+pub(crate) struct SingleEngine {
     state: ChainState,
     scheme: VelocityVerlet,
     kernel: Kernel,

@@ -13,14 +13,14 @@ use crate::numfmt;
 
 /// Calibration runs keep the run's steps per sample up to this many (a
 /// sample costs its Parquet row; past this the writing is negligible).
-pub const CALIBRATION_MAX_STEPS_PER_SAMPLE: u64 = 4096;
+pub(crate) const CALIBRATION_MAX_STEPS_PER_SAMPLE: u64 = 4096;
 /// Calibration runs per kind of part; the fastest counts (the others were
 /// slowed by whatever else the machine ran).
-pub const CALIBRATION_REPEATS: usize = 3;
+pub(crate) const CALIBRATION_REPEATS: usize = 3;
 
 /// Parts that one calibration measures for: grains, members the part
 /// integrates, and steps per sample (rounded down to a power of two, at
-/// most [`CALIBRATION_MAX_STEPS_PER_SAMPLE`]).
+/// most `CALIBRATION_MAX_STEPS_PER_SAMPLE`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct CalibrationKey {
     /// N, grains per member.
@@ -65,7 +65,7 @@ pub(super) fn bucket(steps_per_sample: u64) -> u64 {
 
 /// A short run like a part.
 #[derive(Debug, Clone, PartialEq)]
-pub struct CalibrationRun {
+pub(crate) struct CalibrationRun {
     /// The arguments of `chain-sim`, without the kernel and the output.
     pub args: Vec<String>,
     /// steps × N × members it integrates.
@@ -82,7 +82,7 @@ pub struct CalibrationRun {
 /// at most the run's own length, sampled every
 /// `CalibrationKey::of(part).steps_per_sample` steps; `exact`: on the
 /// exact kernel.
-pub fn calibration_run(part: &Part, grain_steps: f64, exact: bool) -> CalibrationRun {
+pub(crate) fn calibration_run(part: &Part, grain_steps: f64, exact: bool) -> CalibrationRun {
     let shape = &part.run.shape;
     let k = part.members();
     let per_step = (shape.grains * k).max(1);
@@ -267,7 +267,7 @@ pub struct PartEstimate<'a> {
 
 impl PartEstimate<'_> {
     /// Job steps under a launcher: one per file.
-    pub fn steps_submitted(&self) -> usize {
+    pub(crate) fn steps_submitted(&self) -> usize {
         self.outputs.len()
     }
 }
@@ -325,14 +325,14 @@ pub struct Totals {
     pub table_bytes: u64,
     /// Analysis tables written.
     pub table_files: usize,
-    /// Job steps under a launcher ([`PartEstimate::steps_submitted`]).
+    /// Job steps under a launcher (`PartEstimate::steps_submitted`).
     pub steps_submitted: usize,
     /// Seconds of the longest part, at the speed of the estimate.
     pub longest_seconds: f64,
     /// The longest part's id.
     pub longest: String,
     /// The part that holds the most memory, and how much
-    /// ([`crate::cost::run_memory`]).
+    /// (`crate::cost::run_memory`).
     pub largest_memory: u64,
     /// That part's id.
     pub largest_memory_part: String,
@@ -347,7 +347,7 @@ pub struct Totals {
 }
 
 /// A day, in seconds: past it a single step outlasts many clusters' limit.
-pub const DAY_S: f64 = 86400.0;
+pub(crate) const DAY_S: f64 = 86400.0;
 
 /// The totals; `limit_s`, the limit per step, if there is one.
 pub fn totals(est: &[PartEstimate], limit_s: Option<f64>) -> Totals {

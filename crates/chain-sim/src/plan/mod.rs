@@ -92,8 +92,7 @@ mod sweep;
 mod tests;
 
 pub use estimate::{
-    CALIBRATION_MAX_STEPS_PER_SAMPLE, CalibrationKey, PartEstimate, Speed, Totals, calibrate,
-    estimate, machine, totals,
+    CalibrationKey, PartEstimate, Speed, Totals, calibrate, estimate, machine, totals,
 };
 pub use makefile::makefile;
 pub use report::{ReportOptions, report, report_json};
@@ -101,7 +100,7 @@ pub use split::{Sizing, parts};
 pub use sweep::{default_dir, load, parse, single};
 
 /// The most runs one sweep may expand to.
-pub const MAX_RUNS: usize = 1_000_000;
+pub(crate) const MAX_RUNS: usize = 1_000_000;
 /// Folders of a sweep's output that an analysis may not be named.
 const RESERVED: [&str; 2] = ["trajectories", "log"];
 
@@ -203,7 +202,7 @@ pub struct OutputFile {
     pub path: String,
     /// `trajectory`, or the analysis.
     pub kind: String,
-    /// Rows (an estimate for some analyses; see [`analysis_rows`]).
+    /// Rows (an estimate for some analyses; see `analysis_rows`).
     pub rows: u64,
     /// Bytes per row, uncompressed: the widths of the schema's columns.
     pub bytes_per_row: u64,
@@ -236,7 +235,7 @@ pub struct Sweep {
 
 impl RunSpec {
     /// K, the members of the run (1 without an ensemble).
-    pub fn member_count(&self) -> u64 {
+    pub(crate) fn member_count(&self) -> u64 {
         self.shape.members
     }
 
@@ -256,7 +255,7 @@ impl RunSpec {
     /// The arguments of `chain-sim` for this run, without the kernel, the
     /// shard and the output: `run CONFIG [--t-end-us T] [--sample-every-us
     /// S] [--dt-us D] [--set POINTER=VALUE …] [--members K [--seed S]]`.
-    pub fn sim_args(&self) -> Vec<String> {
+    pub(crate) fn sim_args(&self) -> Vec<String> {
         let mut a = vec!["run".to_owned(), self.config.clone()];
         if let Some(t) = self.t_end_us {
             a.extend(["--t-end-us".into(), number(t)]);
@@ -363,12 +362,12 @@ impl Part<'_> {
     }
 
     /// Its trajectory's file under `dir`: `DIR/trajectories/ID.parquet`.
-    pub fn trajectory_path(&self, dir: &str) -> String {
+    pub(crate) fn trajectory_path(&self, dir: &str) -> String {
         format!("{dir}/trajectories/{}.parquet", self.id())
     }
 
     /// Analysis `a`'s table under `dir`: `DIR/NAME/ID.parquet`.
-    pub fn analysis_path(&self, dir: &str, a: &AnalysisSpec) -> String {
+    pub(crate) fn analysis_path(&self, dir: &str, a: &AnalysisSpec) -> String {
         format!("{dir}/{}/{}.parquet", a.name, self.id())
     }
 
@@ -404,7 +403,7 @@ impl Part<'_> {
 }
 
 /// The contract of the analysis table called `name`.
-pub fn table_spec(name: &str) -> Option<&'static chain_io::TableSpec> {
+pub(crate) fn table_spec(name: &str) -> Option<&'static chain_io::TableSpec> {
     chain_io::tables::ALL.iter().find(|s| s.name == name)
 }
 
@@ -428,7 +427,7 @@ fn arg_value(args: &[String], flag: &str) -> Option<f64> {
 /// written); `velocities` pools the members into its `--bins` (default 61)
 /// unless `--per-member`; `lyapunov` has a row per sample of each member
 /// but member 0, the one the others' distances are measured from.
-pub fn analysis_rows(a: &AnalysisSpec, shape: &Shape, members: u64) -> u64 {
+pub(crate) fn analysis_rows(a: &AnalysisSpec, shape: &Shape, members: u64) -> u64 {
     let per_member = match a.analysis.as_str() {
         "lyapunov" => return shape.samples.saturating_mul(members.saturating_sub(1)),
         "ke-density" => shape.samples.saturating_mul(shape.grains),

@@ -61,7 +61,7 @@ impl Sizing {
 /// as many as it may have runs ([`super::MAX_RUNS`]). A time limit per step
 /// that would split it further (`--max-step-hours 0.001` over a large
 /// sweep) is refused before a part is made.
-pub const MAX_PARTS: u64 = super::MAX_RUNS as u64;
+pub(crate) const MAX_PARTS: u64 = super::MAX_RUNS as u64;
 
 /// The members per shard of `run` (`None`: it is not split): the largest
 /// multiple of 8 below K that fits the limit, else one member, then made
@@ -120,7 +120,7 @@ pub fn split<'a>(run: &'a RunSpec, sizing: &Sizing) -> Vec<Part<'a>> {
 }
 
 /// Every part of the sweep, in order: each run, or its shards; refused,
-/// before any is made, past `MAX_PARTS` (as many as [`MAX_RUNS`](super::MAX_RUNS)).
+/// before any is made, past `MAX_PARTS` (as many as `MAX_RUNS`).
 pub fn parts<'a>(sweep: &'a Sweep, sizing: &Sizing) -> Result<Vec<Part<'a>>, SimError> {
     let mut total: u64 = 0;
     for r in &sweep.runs {

@@ -113,7 +113,7 @@ impl Form for Real {
 
 /// Whether δ^p takes `powf` on the exact kernel (and the AVX2 series on
 /// the avx2 one): p has no closed form of its own.
-pub fn takes_powf(p: f64) -> bool {
+pub(crate) fn takes_powf(p: f64) -> bool {
     matches!(Power::of(p, false), Power::Real(_))
 }
 

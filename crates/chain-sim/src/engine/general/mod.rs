@@ -89,7 +89,7 @@ mod engine_impl;
 mod forces;
 mod step;
 
-pub use forces::takes_powf;
+pub(crate) use forces::takes_powf;
 
 use chain_physics::dissipation::Damping;
 use chain_physics::power_law;
@@ -123,7 +123,7 @@ struct Member {
     held_walls: Vec<(f64, f64)>,
 }
 
-pub struct GeneralEngine {
+pub(crate) struct GeneralEngine {
     physics: chain_physics::Chain,
     n: usize,
     /// k_k of contacts 0..=N (0 at a free end), and the contacts in runs
