@@ -245,9 +245,11 @@ $(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),homogeneous
 
 # N sweeps: one analysis each, so the trajectory flows through a pipe.
 # --allow-large: the N = 320 ensembles of 32 members are 1.0·10⁹ rows,
-# ≈ 17.4 GB, past chain-sim's 16 GiB refusal; chain-analyze spools its
-# stdin to a temporary file (a Parquet footer is at the end), so such a
-# stage holds that much disk while it runs.
+# ≈ 15 GB, past chain-sim's 16 GiB refusal. chain-sim spools its stdout
+# and chain-analyze its stdin to temporary files (a Parquet footer is at
+# the end), so such a stage holds two copies at its end (29 GiB measured),
+# and -j2 runs the two of them at once: `all` checks TMPDIR first
+# (DISK_CHECK).
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
 	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-dw19-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --allow-large -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
 $(FOUT)/fig5/fluct-steel-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
@@ -522,12 +524,20 @@ report: $(FOUT)/report/index.html
 # the same). ALL_BY_FIGURE=1|0 chooses either way.
 # (Under `make -n` only the figure targets are listed: the loop would run.)
 ALL_BY_FIGURE ?= $(if $(strip $(LAUNCH)),0,1)
+# Before any work, the temporary disk the piped N sweeps need at their
+# largest N (pipelines/lib/disk-check.sh), unless both of those are built
+# or DISK_CHECK=0.
+DISK_CHECK ?= 1
+DISK_CHECK_LARGEST := $(FOUT)/fig5/fluct-dw19-n$(lastword $(SWEEP_N)).parquet $(FOUT)/fig5/fluct-steel-n$(lastword $(SWEEP_N)).parquet
+DISK_CHECK_NEEDED = $(if $(filter 0,$(DISK_CHECK)),,$(filter-out $(wildcard $(DISK_CHECK_LARGEST)),$(DISK_CHECK_LARGEST)))
+DISK_CHECK_ARGS = $(lastword $(SWEEP_N)) $$(( $(T_LONG) / $(S_LONG) + 1 )) $(MEMBERS)
 ALL_PASSES = $(if $(filter 1,$(ALL_BY_FIGURE)),$(FIGURES) report,report)
 ifneq (,$(findstring n,$(firstword -$(MAKEFLAGS))))
 all: $(FIGURES) report
 else
 all: $(BIN)/chain-sim $(ANALYZE) $(BIN)/chain-fit $(REPORT)
-	@mkdir -p $(FOUT)/log; : > $(FOUT)/log/figures.txt; touch $(FOUT)/log/stages.txt; start=$$(date +%s.%N); \
+	@$(if $(DISK_CHECK_NEEDED),bash pipelines/lib/disk-check.sh $(DISK_CHECK_ARGS) || exit 1;) \
+	mkdir -p $(FOUT)/log; : > $(FOUT)/log/figures.txt; touch $(FOUT)/log/stages.txt; start=$$(date +%s.%N); \
 	skip=$$(wc -l < $(FOUT)/log/stages.txt); \
 	for f in $(ALL_PASSES); do \
 	    t0=$$(date +%s.%N); \
