@@ -528,7 +528,8 @@ ALL_BY_FIGURE ?= $(if $(strip $(LAUNCH)),0,1)
 # largest N (pipelines/lib/disk-check.sh), unless both of those are built
 # or DISK_CHECK=0.
 DISK_CHECK ?= 1
-DISK_CHECK_LARGEST := $(FOUT)/fig5/fluct-dw19-n$(lastword $(SWEEP_N)).parquet $(FOUT)/fig5/fluct-steel-n$(lastword $(SWEEP_N)).parquet
+# The two largest-N outputs: the first two of the longest-first list.
+DISK_CHECK_LARGEST := $(wordlist 1,2,$(FLUCT_N_LONGEST_FIRST))
 DISK_CHECK_NEEDED = $(if $(filter 0,$(DISK_CHECK)),,$(filter-out $(wildcard $(DISK_CHECK_LARGEST)),$(DISK_CHECK_LARGEST)))
 DISK_CHECK_ARGS = $(lastword $(SWEEP_N)) $$(( $(T_LONG) / $(S_LONG) + 1 )) $(MEMBERS)
 ALL_PASSES = $(if $(filter 1,$(ALL_BY_FIGURE)),$(FIGURES) report,report)

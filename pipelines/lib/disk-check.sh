@@ -7,7 +7,9 @@
 # neither side can stream). `make -j2` runs the largest N of both series
 # (D_w = 19 and homogeneous steel) at once: four copies of N × SAMPLES ×
 # MEMBERS rows, each ≈ 15.2 bytes (measured: one N = 320 stage of 32
-# members took 29 GiB at its end). The copies go to TMPDIR (else /tmp).
+# members took 29 GiB at its end; chain-sim's cost estimate takes 17, its
+# DISK_BYTES_PER_ENSEMBLE_ROW measured at N = 38, and is the larger on
+# purpose). The copies go to TMPDIR (else /tmp).
 set -euo pipefail
 if [ $# -ne 3 ]; then
   echo "usage: $0 N SAMPLES MEMBERS" >&2
