@@ -36,62 +36,28 @@ pub(super) unsafe fn block_avx512(k: &mut Block<'_>, steps: u64) {
     };
     let half = (k.kicks.half_a.as_ptr(), k.kicks.half_b.as_ptr());
     let full = (k.kicks.full_a.as_ptr(), k.kicks.full_b.as_ptr());
-    // SAFETY (all): the buffers have the layout `sweep` reads.
-    unsafe {
-        match k.gravity {
-            Some((g_full, g_half)) => {
-                let (g_full, g_half) = (g_full.as_ptr(), g_half.as_ptr());
-                sweep::<true>(
-                    &p,
-                    half,
-                    g_half,
-                    0.5 * k.dt,
-                    true,
-                    (&mut imp_left, &mut imp_right),
-                );
-                for _ in 1..steps {
-                    sweep::<true>(
-                        &p,
-                        full,
-                        g_full,
-                        k.dt,
-                        true,
-                        (&mut imp_left, &mut imp_right),
-                    );
-                }
-                sweep::<true>(
-                    &p,
-                    half,
-                    g_half,
-                    0.5 * k.dt,
-                    false,
-                    (&mut imp_left, &mut imp_right),
-                );
-            }
-            None => {
-                let none = std::ptr::null();
-                sweep::<false>(
-                    &p,
-                    half,
-                    none,
-                    0.5 * k.dt,
-                    true,
-                    (&mut imp_left, &mut imp_right),
-                );
-                for _ in 1..steps {
-                    sweep::<false>(&p, full, none, k.dt, true, (&mut imp_left, &mut imp_right));
-                }
-                sweep::<false>(
-                    &p,
-                    half,
-                    none,
-                    0.5 * k.dt,
-                    false,
-                    (&mut imp_left, &mut imp_right),
-                );
-            }
+    let gravity = k.gravity.is_some();
+    let (g_full, g_half) = k
+        .gravity
+        .map_or((std::ptr::null(), std::ptr::null()), |(full, half)| {
+            (full.as_ptr(), half.as_ptr())
+        });
+    let mut sweep_once = |ab: (*const f64, *const f64), g: *const f64, weight: f64, drift: bool| {
+        let impulses = (&mut imp_left, &mut imp_right);
+        // SAFETY (both): AVX-512F is present (this function's contract) and
+        // the buffers have the layout `sweep` reads.
+        if gravity {
+            unsafe { sweep::<true>(&p, ab, g, weight, drift, impulses) };
+        } else {
+            unsafe { sweep::<false>(&p, ab, g, weight, drift, impulses) };
         }
+    };
+    let dt = k.dt;
+    sweep_once(half, g_half, 0.5 * dt, true);
+    for _ in 1..steps {
+        sweep_once(full, g_full, dt, true);
     }
+    sweep_once(half, g_half, 0.5 * dt, false);
 
     let mut left = [0.0; 8];
     let mut right = [0.0; 8];
