@@ -1,10 +1,12 @@
 //! Where a stage reads: a file, or `-` for standard input.
 //!
 //! Parquet keeps its index in a footer at the end of the file, so a reader
-//! needs random access. Standard input is therefore spooled to an anonymous
-//! temporary file first (unlinked at once, gone when the process ends):
-//! memory stays bounded whatever the size of the stream; the disk holds one
-//! copy while the stage runs.
+//! needs random access. Standard input from a pipe is therefore spooled to
+//! an anonymous temporary file first (unlinked at once, gone when the
+//! process ends): memory stays bounded whatever the size of the stream; the
+//! disk holds one copy while the stage runs. Standard input that is a
+//! regular file at its start (`- < FILE`, or a descriptor a script hands
+//! over) is read in place, without the copy.
 
 use std::fs::File;
 use std::io::{self, Seek};
@@ -20,9 +22,24 @@ pub struct Input {
     pub name: PathBuf,
 }
 
+/// Standard input as a file, when it is a regular file read from its start
+/// (so its offsets are the table's); `None` for a pipe or a terminal.
+fn stdin_file() -> Option<File> {
+    use std::os::fd::AsFd;
+    let mut file = File::from(io::stdin().as_fd().try_clone_to_owned().ok()?);
+    let regular = file.metadata().ok()?.file_type().is_file();
+    (regular && file.stream_position().ok()? == 0).then_some(file)
+}
+
 /// Opens `arg` (`-` is standard input) for random-access reading.
 pub fn open_input(arg: &str) -> Result<Input> {
     if arg == "-" {
+        if let Some(file) = stdin_file() {
+            return Ok(Input {
+                file,
+                name: PathBuf::from("-"),
+            });
+        }
         let mut spool = tempfile::tempfile().map_err(|e| Error::io("-", e))?;
         io::copy(&mut io::stdin().lock(), &mut spool).map_err(|e| Error::io("-", e))?;
         spool.rewind().map_err(|e| Error::io("-", e))?;

@@ -1,6 +1,8 @@
 //! Writing a table: the writer settings, the metadata every reader sees
-//! (footer and embedded Arrow schema), atomic files and stdout spooled
-//! whole, and the metadata a derived table carries.
+//! (footer and embedded Arrow schema), atomic files, stdout spooled whole
+//! (or, when it is an empty regular file, written in place and emptied
+//! again unless the table completes), and the metadata a derived table
+//! carries.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -58,10 +60,53 @@ pub fn derived_properties() -> WriterProperties {
         .build()
 }
 
-/// Where the Parquet bytes go: the target itself, or a spool for stdout.
+/// Where the Parquet bytes go: the target itself, a spool for stdout, or
+/// stdout itself when it is an empty regular file.
 enum Sink {
     Output(Output),
     Spool(File),
+    InPlace(InPlace),
+}
+
+/// Standard output redirected to an empty regular file (`-o - > FILE`, or
+/// an unlinked temporary a script hands over as a descriptor), written
+/// directly: there is no pipe to leave half a table in, and a spool would
+/// only copy the bytes once more. Unless [`TableWriter::finish`] completes
+/// the table, the file is emptied again when the writer is dropped, so a
+/// failing stage leaves nothing that reads as a table.
+struct InPlace {
+    file: File,
+    complete: bool,
+}
+
+impl InPlace {
+    /// Standard output as a file, when it is a regular file that is empty
+    /// and at its start (so the table is the whole file); `None` for a
+    /// pipe, a terminal, or a file that holds something already.
+    fn stdout() -> Option<InPlace> {
+        use std::os::fd::AsFd;
+        let mut file = File::from(io::stdout().as_fd().try_clone_to_owned().ok()?);
+        let meta = file.metadata().ok()?;
+        let empty = meta.file_type().is_file() && meta.len() == 0;
+        // Built only when it is to be used: dropped, it empties the file.
+        if empty && file.stream_position().ok()? == 0 {
+            Some(InPlace {
+                file,
+                complete: false,
+            })
+        } else {
+            None
+        }
+    }
+}
+
+impl Drop for InPlace {
+    fn drop(&mut self) {
+        if !self.complete {
+            // Best effort: a table that failed leaves an empty file.
+            let _ = self.file.set_len(0);
+        }
+    }
 }
 
 impl Write for Sink {
@@ -69,18 +114,21 @@ impl Write for Sink {
         match self {
             Sink::Output(o) => o.write(buf),
             Sink::Spool(f) => f.write(buf),
+            Sink::InPlace(p) => p.file.write(buf),
         }
     }
     fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
         match self {
             Sink::Output(o) => o.write_all(buf),
             Sink::Spool(f) => f.write_all(buf),
+            Sink::InPlace(p) => p.file.write_all(buf),
         }
     }
     fn flush(&mut self) -> io::Result<()> {
         match self {
             Sink::Output(o) => o.flush(),
             Sink::Spool(f) => f.flush(),
+            Sink::InPlace(p) => p.file.flush(),
         }
     }
 }
@@ -93,7 +141,8 @@ impl Write for Sink {
 /// former, pyarrow the latter, and pandas finds it in `df.attrs`. A table
 /// written to `-` is spooled to an anonymous temporary file and copied to
 /// stdout only once it is complete, so a failing stage never leaves half a
-/// table in a pipe.
+/// table in a pipe; where stdout is an empty regular file instead, the
+/// table is written into it directly and emptied again unless it completes.
 pub struct TableWriter {
     writer: ArrowWriter<Sink>,
     schema: SchemaRef,
@@ -113,9 +162,10 @@ impl TableWriter {
         let name = target.display_name();
         let created_by = props.created_by().to_owned();
         let sink = match target {
-            OutputTarget::Stdout => {
-                Sink::Spool(tempfile::tempfile().map_err(|e| Error::io("-", e))?)
-            }
+            OutputTarget::Stdout => match InPlace::stdout() {
+                Some(in_place) => Sink::InPlace(in_place),
+                None => Sink::Spool(tempfile::tempfile().map_err(|e| Error::io("-", e))?),
+            },
             OutputTarget::File(_) => Sink::Output(target.open()?),
         };
         // The Arrow schema is written at the end, with the metadata in it.
@@ -155,7 +205,8 @@ impl TableWriter {
 
     /// Adds the key-value metadata and the checksum record (to the footer
     /// and to the embedded Arrow schema), writes the footer, and commits:
-    /// renames the file into place, or copies the spool to stdout.
+    /// renames the file into place, copies the spool to stdout, or keeps
+    /// what stdout's file holds.
     pub fn finish(mut self, metadata: Vec<(String, String)>) -> Result<()> {
         let metadata: Vec<(String, String)> = metadata
             .into_iter()
@@ -188,6 +239,11 @@ impl TableWriter {
             .map_err(|e| Error::parquet(&self.name, e))?;
         match sink {
             Sink::Output(out) => out.commit(),
+            Sink::InPlace(mut in_place) => {
+                in_place.file.flush().map_err(|e| Error::io("-", e))?;
+                in_place.complete = true;
+                Ok(())
+            }
             Sink::Spool(mut file) => {
                 file.rewind().map_err(|e| Error::io("-", e))?;
                 let stdout = io::stdout();
