@@ -28,7 +28,8 @@
 #
 # Every stage command runs behind $(LAUNCH) (the Makefile: empty = here; an
 # srun line = one Slurm step per stage). A pipe is one stage: $(STAGE) runs
-# the whole line, so the launcher wraps both of its commands.
+# the whole line, so the launcher wraps both of its commands; so is a run
+# into a temporary file and the analysis of it ($(THROUGH_FILE), below).
 
 # KERNEL=exact: every run on the exact kernel, bit-identical on every machine
 # (the default for QUICK=1, whose numbers CI compares with a committed
@@ -202,10 +203,10 @@ $(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet 
 
 # One stage per ensemble (pipelines/lib/fanout.sh): the run, read once by
 # chain-analyze many, which writes the tables below (a grouped target).
-# KEEP_ENSEMBLES=0 (full mode's default) pipes the run into it: the
-# trajectory never reaches the disk (29 kept ensembles of 32 members over
-# 1 s would need ≈ 56 GB, and writing one and reading it back costs a third
-# of its stage). KEEP_ENSEMBLES=1 (QUICK's default: CI compares them)
+# KEEP_ENSEMBLES=0 (full mode's default) runs it into an unlinked
+# temporary file that `many` reads (pipelines/lib/through-file.sh): the
+# trajectory is never kept (29 kept ensembles of 32 members over 1 s would
+# need ≈ 56 GB). KEEP_ENSEMBLES=1 (QUICK's default: CI compares them)
 # writes FOUT/ensembles/PRESET.parquet first. A kept ensemble newer than
 # chain-sim is read instead of run again. (The run is inside the stage,
 # not a target of its own, because make starts every runnable prerequisite
@@ -243,17 +244,18 @@ $(foreach d,$(DW),$(eval $(call ens-rule,dw$(d),$(call traj-dw,$(d)),steel-n38-d
 # scales with the clock factor: exact to 17 digits)
 $(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),homogeneous-n38-$(m),--fluctuation-tau-us $$$$(pipelines/lib/steel-time.sh homogeneous-n38-$(m) 100))))
 
-# N sweeps: one analysis each, so the trajectory flows through a pipe.
-# --allow-large: the N = 320 ensembles of 32 members are 1.0·10⁹ rows,
-# ≈ 15 GB, past chain-sim's 16 GiB refusal. chain-sim spools its stdout
-# and chain-analyze its stdin to temporary files (a Parquet footer is at
-# the end), so such a stage holds two copies at its end (29 GiB measured),
-# and -j2 runs the two of them at once: `all` checks TMPDIR first
-# (DISK_CHECK).
+# N sweeps: one analysis each, the trajectory never kept: the run writes
+# it into an unlinked temporary file in TMPDIR, which the analysis then
+# reads (pipelines/lib/through-file.sh: one copy, gone however the stage
+# ends; a pipe would make chain-sim spool its stdout and chain-analyze its
+# stdin, two copies). --allow-large: the N = 320 ensembles of 32 members
+# are 1.0·10⁹ rows, ≈ 15 GB, past chain-sim's 16 GiB refusal, and -j2 runs
+# the two of them at once: `all` checks TMPDIR first (DISK_CHECK).
+THROUGH_FILE := pipelines/lib/through-file.sh
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-dw19-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --allow-large -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
+	$(T0) $(LAUNCH) $(THROUGH_FILE) "$(SIM) sweep-dw19-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --allow-large -o -" $(ANALYZE) fluctuation - -o $@ $(T1)
 $(FOUT)/fig5/fluct-steel-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(LAUNCH) $(STAGE) "$(SIM) sweep-steel-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --allow-large -o - | $(ANALYZE) fluctuation - -o $@" $(T1)
+	$(T0) $(LAUNCH) $(THROUGH_FILE) "$(SIM) sweep-steel-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --allow-large -o -" $(ANALYZE) fluctuation - -o $@ $(T1)
 
 # Per-member tables reduced over the members (mean, std, sem at every key).
 $(FOUT)/fig3/mean/%.parquet: $(FOUT)/fig3/%.parquet $(ANALYZE)

@@ -8,15 +8,16 @@
 #
 #   KEEP = 1: RUN TO FILE writes the trajectory ENSEMBLE, kept (QUICK's
 #             default: CI compares it), then `many` reads it.
-#   KEEP = 0: RUN TO STDOUT flows through a pipe into `many`; the
-#             trajectory never reaches the disk.
+#   KEEP = 0: RUN TO STDOUT writes into an unlinked temporary file that
+#             `many` then reads (pipelines/lib/through-file.sh): one copy
+#             on disk while the stage runs, gone however it ends, and
+#             neither end spools as a pipe makes them.
 # Either way an ENSEMBLE that exists and is newer than chain-sim (kept by
 # an earlier build) is read instead of run again, and left where it is.
 # The run lines are bash commands, run under -eu -o pipefail.
 #
-# Why the pipe: the full study's 29 ensembles of 32 members over 1 s are
-# 1.2·10⁸ rows, ≈ 2 GB, each; kept, they need ≈ 56 GB of disk, and writing
-# one and reading it back costs a third of its stage. The figures.mk rule
+# Why not kept: the full study's 29 ensembles of 32 members over 1 s are
+# 1.2·10⁸ rows, ≈ 2 GB, each; kept, they need ≈ 56 GB of disk. The figures.mk rule
 # that calls this makes all of an ensemble's tables together (a grouped
 # target).
 #
@@ -24,7 +25,7 @@
 # leaves no table of it (each is written to a temporary name and renamed
 # only when every analysis has finished), so make reruns the stage whole.
 # An interrupted KEEP = 1 run leaves what chain-sim leaves (nothing, or a
-# checkpoint that resumable.sh resumes); a piped one starts again.
+# checkpoint that resumable.sh resumes); a KEEP = 0 one starts again.
 set -euo pipefail
 (( $# >= 5 )) || { echo "fanout.sh: error: expected KEEP ENSEMBLE, two run lines and chain-analyze many's options, got $# arguments" >&2; exit 2; }
 keep=$1
@@ -45,5 +46,5 @@ elif [ "$keep" = 1 ]; then
     bash -eu -o pipefail -c "$to_file"
     exec "$bin/chain-analyze" many "$ensemble" "$@"
 else
-    bash -eu -o pipefail -c "$to_stdout" | "$bin/chain-analyze" many - "$@"
+    exec "$(dirname "$0")/through-file.sh" "$to_stdout" "$bin/chain-analyze" many - "$@"
 fi

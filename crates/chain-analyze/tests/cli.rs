@@ -137,6 +137,52 @@ fn pipes_on_both_sides() {
     assert_eq!(stages[0].input, "-");
 }
 
+/// Standard input that is a regular file is read where it is, not spooled:
+/// the table is byte for byte what the same file through a pipe gives; and
+/// the two ends handed over as descriptors of one unlinked file
+/// (pipelines/lib/through-file.sh, as the figure stages run) give it too,
+/// leaving nothing in TMPDIR.
+#[test]
+fn stdin_as_a_file_gives_what_a_pipe_gives() {
+    let (dir, _traj) = sample_trajectory();
+    shell(
+        dir.root(),
+        "cat traj.parquet | chain-analyze vmax - -o piped.parquet",
+    )
+    .ok();
+    shell(
+        dir.root(),
+        "chain-analyze vmax - -o file.parquet < traj.parquet",
+    )
+    .ok();
+    let piped = std::fs::read(dir.path("piped.parquet")).unwrap();
+    assert_eq!(piped, std::fs::read(dir.path("file.parquet")).unwrap());
+    let through = chain_testkit::repo_root().join("pipelines/lib/through-file.sh");
+    std::fs::create_dir(dir.path("tmp")).unwrap();
+    shell(
+        dir.root(),
+        &format!(
+            "TMPDIR=tmp '{}' 'cat traj.parquet' chain-analyze vmax - -o through.parquet",
+            through.display()
+        ),
+    )
+    .ok();
+    assert_eq!(piped, std::fs::read(dir.path("through.parquet")).unwrap());
+    assert!(std::fs::read_dir(dir.path("tmp")).unwrap().next().is_none());
+    // A failing producer fails the stage with its status, before the
+    // consumer runs.
+    let ran = shell(
+        dir.root(),
+        &format!(
+            "TMPDIR=tmp '{}' 'exit 3' chain-analyze vmax - -o never.parquet",
+            through.display()
+        ),
+    );
+    assert_eq!(ran.code(), Some(3));
+    assert!(!dir.path("never.parquet").exists());
+    assert!(std::fs::read_dir(dir.path("tmp")).unwrap().next().is_none());
+}
+
 #[test]
 fn summary_prints_json() {
     let (_dir, traj) = sample_trajectory();

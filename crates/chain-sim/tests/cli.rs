@@ -158,6 +158,49 @@ fn output_to_stdout_is_a_whole_parquet_file() {
     assert_eq!(reader.samples(), 201);
 }
 
+/// Standard output that is an empty regular file is written in place, not
+/// spooled: the same bytes as through a pipe. A run that fails leaves the
+/// file empty, as a pipe gets nothing.
+#[test]
+fn stdout_as_a_file_holds_what_a_pipe_gets_and_nothing_on_failure() {
+    let dir = WorkDir::new();
+    let config = minimal();
+    shell(
+        dir.root(),
+        &format!("chain-sim run '{config}' -o - --quiet > file.parquet"),
+    )
+    .ok();
+    shell(
+        dir.root(),
+        &format!("chain-sim run '{config}' -o - --quiet | cat > piped.parquet"),
+    )
+    .ok();
+    let file = std::fs::read(dir.path("file.parquet")).unwrap();
+    assert_eq!(&file[..4], b"PAR1");
+    assert_eq!(file, std::fs::read(dir.path("piped.parquet")).unwrap());
+    // A file that already holds something is not written over in place:
+    // the table is spooled and appended after it, as to a pipe.
+    std::fs::write(dir.path("held.parquet"), b"held").unwrap();
+    shell(
+        dir.root(),
+        &format!("chain-sim run '{config}' -o - --quiet >> held.parquet"),
+    )
+    .ok();
+    let held = std::fs::read(dir.path("held.parquet")).unwrap();
+    assert_eq!(&held[..4], b"held");
+    assert_eq!(&held[4..], &file[..]);
+    // --strict fails at the end, after every row was written.
+    let ran = shell(
+        dir.root(),
+        &format!("chain-sim run '{config}' --dt-us 1 --strict -o - > failed.parquet"),
+    );
+    assert_eq!(ran.code(), Some(1));
+    assert_eq!(
+        std::fs::metadata(dir.path("failed.parquet")).unwrap().len(),
+        0
+    );
+}
+
 /// The names of a table's columns, in order.
 fn column_names(reader: &chain_io::TableReader) -> Vec<String> {
     reader
