@@ -13,8 +13,9 @@
 //!   temporary file (gone on any exit) and copied to stdout only once it is
 //!   complete, so a failing stage never leaves half a table in a pipe.
 //!   Where stdout is an empty regular file instead, the table is written
-//!   into it directly and the file emptied again unless the table completes;
-//!   a regular file on stdin is read in place ([`open_input`]).
+//!   into it directly and the file emptied again unless the table completes
+//!   (a killed process leaves it without the footer, which every reader
+//!   refuses); a regular file on stdin is read in place ([`open_input`]).
 //! * **Reading numbers.** [`TableReader::read_f64`],
 //!   [`TableReader::for_each_f64_batch`] and [`TableReader::load`] read
 //!   numeric (and text) columns with a stated null policy ([`NullPolicy`]).

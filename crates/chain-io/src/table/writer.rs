@@ -73,7 +73,8 @@ enum Sink {
 /// directly: there is no pipe to leave half a table in, and a spool would
 /// only copy the bytes once more. Unless [`TableWriter::finish`] completes
 /// the table, the file is emptied again when the writer is dropped, so a
-/// failing stage leaves nothing that reads as a table.
+/// failing stage leaves nothing that reads as a table (a killed one leaves
+/// bytes without the footer, which every reader refuses).
 struct InPlace {
     file: File,
     complete: bool,
