@@ -165,31 +165,27 @@ fn output_to_stdout_is_a_whole_parquet_file() {
 fn stdout_as_a_file_holds_what_a_pipe_gets_and_nothing_on_failure() {
     let dir = WorkDir::new();
     let config = minimal();
-    shell(
-        dir.root(),
-        &format!("chain-sim run '{config}' -o - --quiet > file.parquet"),
-    )
-    .ok();
-    shell(
-        dir.root(),
-        &format!("chain-sim run '{config}' -o - --quiet | cat > piped.parquet"),
-    )
-    .ok();
+    let run_into = |redirect: &str| {
+        shell(
+            dir.root(),
+            &format!("chain-sim run '{config}' -o - --quiet {redirect}"),
+        )
+        .ok()
+    };
+    run_into("> file.parquet");
+    run_into("| cat > piped.parquet");
     let file = std::fs::read(dir.path("file.parquet")).unwrap();
     assert_eq!(&file[..4], b"PAR1");
     assert_eq!(file, std::fs::read(dir.path("piped.parquet")).unwrap());
     // A file that already holds something is not written over in place:
     // the table is spooled and appended after it, as to a pipe.
     std::fs::write(dir.path("held.parquet"), b"held").unwrap();
-    shell(
-        dir.root(),
-        &format!("chain-sim run '{config}' -o - --quiet >> held.parquet"),
-    )
-    .ok();
+    run_into(">> held.parquet");
     let held = std::fs::read(dir.path("held.parquet")).unwrap();
     assert_eq!(&held[..4], b"held");
     assert_eq!(&held[4..], &file[..]);
-    // --strict fails at the end, after every row was written.
+    // --strict fails the run after the writer has put Parquet's leading
+    // magic into the file, which is emptied again.
     let ran = shell(
         dir.root(),
         &format!("chain-sim run '{config}' --dt-us 1 --strict -o - > failed.parquet"),
