@@ -78,8 +78,8 @@ check "each stage was its own job step" \
     same "$(cut -d' ' -f2 "$steps"/* | grep -cv '^-$')" "$stages"
 check "each step id is distinct" \
     same "$(cut -d' ' -f2 "$steps"/* | sort -u | wc -l)" "$stages"
-pipes=$(grep -l 'stage.sh' "$steps"/* | wc -l)
-check "the piped N sweeps ran whole inside their step (stage.sh: $pipes steps)" test "$pipes" -gt 0
+pipes=$(grep -l 'through-file.sh' "$steps"/* | wc -l)
+check "the N sweeps ran whole (the run and its analysis) inside their step (through-file.sh: $pipes steps)" test "$pipes" -gt 0
 check "no temporary is left (.NAME.tmp-PID)" \
     same "$(find "$out" -name '.*.tmp-*' | wc -l)" 0
 "$python" tests/regress/compare.py "$local_out" "$out" --rel-tol 0 --all-files \
