@@ -8,7 +8,8 @@
 #                                     realisations each (chain-sim run --members),
 #                                     that 5-7 analyses read in one pass; only
 #                                     with KEEP_ENSEMBLES=1 (QUICK's default: CI
-#                                     compares them), else piped into the analyses
+#                                     compares them), else only in an unlinked
+#                                     temporary file while their analyses read it
 #   FOUT/trajectories/toy-*.parquet   the toy models' runs (Figs. 9, 10; one each)
 #   FOUT/figN/trajectory-*.parquet    the short early-time runs of the heatmaps
 #                                     (Figs. 1, 2), kept for inspection
@@ -18,7 +19,7 @@
 #                                     (chain-analyze ensemble: C_mean, C_std, C_sem)
 #   FOUT/report/index.html            the page
 #   FOUT/log/stages.txt               seconds per stage (appended)
-# The N sweeps (one analysis each) are piped: chain-sim ... -o - | chain-analyze.
+# The N sweeps (one analysis each) go the same way: through-file.sh 'chain-sim ... -o -' chain-analyze ... -.
 #
 # QUICK=1: short runs, small sweeps and ensembles, for CI (docs/guide.md).
 # MEMBERS=K: the realisations of every run of Figs. 3-8 and 11 (default 32;
@@ -526,7 +527,7 @@ report: $(FOUT)/report/index.html
 # the same). ALL_BY_FIGURE=1|0 chooses either way.
 # (Under `make -n` only the figure targets are listed: the loop would run.)
 ALL_BY_FIGURE ?= $(if $(strip $(LAUNCH)),0,1)
-# Before any work, the temporary disk the piped N sweeps need at their
+# Before any work, the temporary disk the N sweeps need at their
 # largest N (pipelines/lib/disk-check.sh), unless both of those are built
 # or DISK_CHECK=0.
 DISK_CHECK ?= 1

@@ -17,9 +17,9 @@
 # The run lines are bash commands, run under -eu -o pipefail.
 #
 # Why not kept: the full study's 29 ensembles of 32 members over 1 s are
-# 1.2·10⁸ rows, ≈ 2 GB, each; kept, they need ≈ 56 GB of disk. The figures.mk rule
-# that calls this makes all of an ensemble's tables together (a grouped
-# target).
+# 1.2·10⁸ rows, ≈ 2 GB, each; kept, they need ≈ 56 GB of disk. The
+# figures.mk rule that calls this makes all of an ensemble's tables
+# together (a grouped target).
 #
 # A failing run or analysis fails the stage with its status, and `many`
 # leaves no table of it (each is written to a temporary name and renamed
