@@ -22,11 +22,12 @@ pub struct Input {
     pub name: PathBuf,
 }
 
-/// Standard input as a file, when it is a regular file read from its start
-/// (so its offsets are the table's); `None` for a pipe or a terminal.
-fn stdin_file() -> Option<File> {
-    use std::os::fd::AsFd;
-    let mut file = File::from(io::stdin().as_fd().try_clone_to_owned().ok()?);
+/// A standard stream as a file of its own (a duplicate descriptor), when it
+/// is a regular file at its start (so its offsets are a table's); `None`
+/// for a pipe or a terminal. Standard input read in place, and standard
+/// output written in place (`table::writer`), both take it from here.
+pub(crate) fn regular_file_at_start(stream: std::os::fd::BorrowedFd<'_>) -> Option<File> {
+    let mut file = File::from(stream.try_clone_to_owned().ok()?);
     let regular = file.metadata().ok()?.file_type().is_file();
     (regular && file.stream_position().ok()? == 0).then_some(file)
 }
@@ -34,7 +35,7 @@ fn stdin_file() -> Option<File> {
 /// Opens `arg` (`-` is standard input) for random-access reading.
 pub fn open_input(arg: &str) -> Result<Input> {
     if arg == "-" {
-        if let Some(file) = stdin_file() {
+        if let Some(file) = regular_file_at_start(std::os::fd::AsFd::as_fd(&io::stdin())) {
             return Ok(Input {
                 file,
                 name: PathBuf::from("-"),

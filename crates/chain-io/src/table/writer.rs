@@ -22,6 +22,7 @@ use crate::checksum::{ARROW_SCHEMA_KEY, CHECKSUM_KEY, Sums};
 use crate::error::{Error, Result};
 use crate::provenance::{STAGES_KEY, StageRecord};
 use crate::sink::{Output, OutputTarget};
+use crate::source::regular_file_at_start;
 
 /// The metadata as one JSON object for pandas' `df.attrs`: each value
 /// parsed when it is JSON (so `df.attrs["chain.run"]["grain_count"]`
@@ -86,11 +87,9 @@ impl InPlace {
     /// pipe, a terminal, or a file that holds something already.
     fn stdout() -> Option<InPlace> {
         use std::os::fd::AsFd;
-        let mut file = File::from(io::stdout().as_fd().try_clone_to_owned().ok()?);
-        let meta = file.metadata().ok()?;
-        let empty = meta.file_type().is_file() && meta.len() == 0;
+        let file = regular_file_at_start(io::stdout().as_fd())?;
         // Built only when it is to be used: dropped, it empties the file.
-        if empty && file.stream_position().ok()? == 0 {
+        if file.metadata().ok()?.len() == 0 {
             Some(InPlace {
                 file,
                 complete: false,
