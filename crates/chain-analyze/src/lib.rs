@@ -53,10 +53,10 @@
 //!
 //! let x = [0.0; 3];
 //! let frames = [
-//!     Frame { index: 0, t_us: 0.0, member: 0, slot: 0, x_mm: &x, v_mm_per_us: &[1.0, 0.0, 0.0], scalars: Default::default() },
-//!     Frame { index: 0, t_us: 0.0, member: 1, slot: 1, x_mm: &x, v_mm_per_us: &[0.0, 2.0, 0.0], scalars: Default::default() },
-//!     Frame { index: 1, t_us: 1.0, member: 0, slot: 0, x_mm: &x, v_mm_per_us: &[0.0, -0.5, 0.25], scalars: Default::default() },
-//!     Frame { index: 1, t_us: 1.0, member: 1, slot: 1, x_mm: &x, v_mm_per_us: &[0.0, 0.0, 3.0], scalars: Default::default() },
+//!     Frame { index: 0, t_us: 0.0, member: 0, slot: 0, x_mm: &x, v_mm_per_us: &[1.0, 0.0, 0.0], scalars: Default::default(), energies: None },
+//!     Frame { index: 0, t_us: 0.0, member: 1, slot: 1, x_mm: &x, v_mm_per_us: &[0.0, 2.0, 0.0], scalars: Default::default(), energies: None },
+//!     Frame { index: 1, t_us: 1.0, member: 0, slot: 0, x_mm: &x, v_mm_per_us: &[0.0, -0.5, 0.25], scalars: Default::default(), energies: None },
+//!     Frame { index: 1, t_us: 1.0, member: 1, slot: 1, x_mm: &x, v_mm_per_us: &[0.0, 0.0, 3.0], scalars: Default::default(), energies: None },
 //! ];
 //! let (batches, results) = run_in_memory(&mut Vmax::new(), frames)?;
 //! let b = &batches[0];

@@ -534,6 +534,7 @@ fn velocity_histogram_freezes_its_span_past_the_cap() {
         x_mm: &x,
         v_mm_per_us: v,
         scalars: Default::default(),
+        energies: None,
     });
     let (batches, r) = run_in_memory(&mut h, frames).unwrap();
     let r = r.one().expect("one member");

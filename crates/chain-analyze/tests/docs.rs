@@ -210,6 +210,7 @@ fn result_keys<A: Analysis>(make: impl FnOnce(&Context) -> A) -> BTreeSet<String
         x_mm: x,
         v_mm_per_us: v,
         scalars: Default::default(),
+        energies: None,
     });
     let (_, results) = run_in_memory(&mut analysis, frames).unwrap();
     match serde_json::to_value(&results).unwrap() {

@@ -29,6 +29,7 @@ fn omega_by_hand() {
         x_mm: &x,
         v_mm_per_us: v,
         scalars: Default::default(),
+        energies: None,
     });
     let (batches, results) = run_in_memory(&mut a, frames).unwrap();
     let omega = f64s(&batches, "omega");

@@ -132,5 +132,6 @@ pub use table::{
     carry_metadata, derived_properties, writer_properties,
 };
 pub use trajectory::{
-    Frame, FrameColumns, FrameScalars, TrajectoryReader, TrajectoryWriter, trajectory_schema,
+    Energies, EnergySeriesWriter, Frame, FrameColumns, FrameScalars, TrajectoryReader,
+    TrajectoryWriter, trajectory_schema,
 };

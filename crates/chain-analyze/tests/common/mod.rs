@@ -195,6 +195,7 @@ pub fn ensemble_frames<'a>(
                     x_mm: x,
                     v_mm_per_us: v,
                     scalars: Default::default(),
+                    energies: None,
                 })
         })
 }

@@ -96,8 +96,7 @@ impl FrameCursor {
                 let (index, slot) = self.order.next(
                     carry.t,
                     carry.member,
-                    &carry.x,
-                    &carry.v,
+                    |chain| chain.energy(&carry.x, &carry.v),
                     self.row - n as u64,
                 )?;
                 f(Frame {
@@ -108,6 +107,7 @@ impl FrameCursor {
                     x_mm: if self.need_x { &carry.x } else { &[] },
                     v_mm_per_us: if self.need_v { &carry.v } else { &[] },
                     scalars: std::mem::take(&mut self.carry_w),
+                    energies: None,
                 })?;
                 self.carry.len = 0;
             }
@@ -151,7 +151,9 @@ impl FrameCursor {
                     frame_w = same_in_frame(frame_w, &c.w, start + k, *row + k as u64, name)?;
                 }
             }
-            let (index, slot) = self.order.next(t0, m0, xs, vs, *row)?;
+            let (index, slot) = self
+                .order
+                .next(t0, m0, |chain| chain.energy(xs, vs), *row)?;
             f(Frame {
                 index,
                 t_us: t0,
@@ -160,6 +162,7 @@ impl FrameCursor {
                 x_mm: if self.need_x { xs } else { &[] },
                 v_mm_per_us: if self.need_v { vs } else { &[] },
                 scalars: frame_w,
+                energies: None,
             })?;
             start += n;
             *row += n as u64;
@@ -209,11 +212,19 @@ impl FrameCursor {
     }
 }
 
-fn f64_column<'b>(batch: &'b RecordBatch, column: &str, name: &Path) -> Result<&'b Float64Array> {
+pub(super) fn f64_column<'b>(
+    batch: &'b RecordBatch,
+    column: &str,
+    name: &Path,
+) -> Result<&'b Float64Array> {
     typed_column(batch, column, name, "expected f64")
 }
 
-fn u32_column<'b>(batch: &'b RecordBatch, column: &str, name: &Path) -> Result<&'b UInt32Array> {
+pub(super) fn u32_column<'b>(
+    batch: &'b RecordBatch,
+    column: &str,
+    name: &Path,
+) -> Result<&'b UInt32Array> {
     typed_column(batch, column, name, "expected u32")
 }
 
@@ -242,7 +253,7 @@ fn typed_column<'b, A: Array + 'static>(
 /// An f64 column whose values are all finite (a NaN or ±inf position or
 /// velocity is refused, naming its row: no analysis may take a blown-up
 /// state for a quiet one).
-fn finite_column<'b>(
+pub(super) fn finite_column<'b>(
     batch: &'b RecordBatch,
     column: &str,
     name: &Path,

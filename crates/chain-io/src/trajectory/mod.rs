@@ -49,16 +49,22 @@
 //! bad value in a column nobody read. What that costs is measured by
 //! `examples/read_throughput.rs`; the figures are in docs/benchmarks.md.
 //!
+//! A run may instead be written as an energy series, each member's K and
+//! V at every sample and no grains (`series`, `chain-sim run
+//! --energies-only`); the same reader reads it, its frames lending K and V.
+//!
 //! The module is split by job: `schema` names the columns and builds the
 //! Arrow schemas, `writer` streams samples into a file, `reader` opens one
 //! and checks it against its record, `frames` turns record batches into
-//! frames, checking every row, and `order` checks the sequence of frames
-//! against the run record. Every public item is re-exported here.
+//! frames, checking every row, `order` checks the sequence of frames
+//! against the run record, and `series` writes and reads energy series.
+//! Every public item is re-exported here.
 
 mod frames;
 mod order;
 mod reader;
 mod schema;
+mod series;
 mod writer;
 
 pub use reader::{Frame, TrajectoryReader};
@@ -66,6 +72,10 @@ pub use schema::{
     COLUMNS, DISSIPATED, DRIVE_WORK, ENSEMBLE_COLUMNS, FRAME_SCALARS, FrameColumns, FrameScalars,
     GRAIN, MEMBER, T_US, V_MM_PER_US, WALL_LEFT_X_MM, WALL_RIGHT_X_MM, X_MM,
     ensemble_trajectory_schema, trajectory_schema,
+};
+pub use series::{
+    ENSEMBLE_SERIES_COLUMNS, Energies, EnergySeriesWriter, KINETIC, POTENTIAL, SERIES_COLUMNS,
+    energy_series_schema,
 };
 pub use writer::TrajectoryWriter;
 

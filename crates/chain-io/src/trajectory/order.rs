@@ -66,13 +66,13 @@ impl Order {
     }
 
     /// Checks the next frame's time, member and (at the first sample) its
-    /// energy; returns its sample index and member slot.
+    /// energy, K + V as `energy` computes it for the record's chain;
+    /// returns its sample index and member slot.
     pub(super) fn next(
         &mut self,
         t: f64,
         member: u32,
-        x: &[f64],
-        v: &[f64],
+        energy: impl FnOnce(&chain_physics::Chain) -> f64,
         row: u64,
     ) -> Result<(u64, usize)> {
         let expected = self.members[self.slot];
@@ -88,7 +88,7 @@ impl Order {
             });
         }
         self.check_time(t, member, row)?;
-        self.check_energy(member, x, v, row)?;
+        self.check_energy(member, energy, row)?;
         let out = (self.index, self.slot);
         self.slot += 1;
         if self.slot == self.members.len() {
@@ -142,12 +142,17 @@ impl Order {
 
     /// At sample 0, when the record states an E(0) for this member: the
     /// frame's K + V is that energy, within rounding.
-    fn check_energy(&self, member: u32, x: &[f64], v: &[f64], row: u64) -> Result<()> {
+    fn check_energy(
+        &self,
+        member: u32,
+        energy: impl FnOnce(&chain_physics::Chain) -> f64,
+        row: u64,
+    ) -> Result<()> {
         if self.index == 0
             && let Some((chain, recorded)) = &self.energy
         {
             let e0 = recorded[self.slot];
-            let e = chain.energy(x, v);
+            let e = energy(chain);
             let off = (e - e0).abs();
             if e0 > 0.0 && (off.is_nan() || off > ENERGY_TOLERANCE * e0) {
                 return Err(Error::Row {

@@ -8,6 +8,7 @@ use arrow_schema::DataType;
 
 use super::frames::{BatchColumns, FrameBuffer, FrameCursor};
 use super::order::Order;
+use super::series::{self, ENSEMBLE_SERIES_COLUMNS, Energies, KINETIC, SERIES_COLUMNS};
 use super::{
     BATCH_ROWS, COLUMNS, ENSEMBLE_COLUMNS, FRAME_SCALARS, FrameColumns, FrameScalars, GRAIN,
     MEMBER, T_US, V_MM_PER_US, X_MM,
@@ -35,12 +36,37 @@ pub struct Frame<'a> {
     /// The frame's per-frame values (the energy dissipated, the drives'
     /// work, the driven walls' positions) where the file has them.
     pub scalars: FrameScalars,
+    /// K and V, where the file is an energy series (then `x_mm` and
+    /// `v_mm_per_us` are empty: the file has no grains).
+    pub energies: Option<Energies>,
+}
+
+impl Frame<'_> {
+    /// K: the series' value, or Σ m v²/2 of the velocities by `chain`.
+    #[inline]
+    pub fn kinetic(&self, chain: &chain_physics::Chain) -> f64 {
+        match self.energies {
+            Some(e) => e.kinetic,
+            None => chain.kinetic(self.v_mm_per_us),
+        }
+    }
+
+    /// K + V: the series' values summed, or `chain`'s energy of x and v.
+    #[inline]
+    pub fn energy(&self, chain: &chain_physics::Chain) -> f64 {
+        match self.energies {
+            Some(e) => e.total(),
+            None => chain.energy(self.x_mm, self.v_mm_per_us),
+        }
+    }
 }
 
 /// Reads a trajectory frame by frame (one member at one sample time),
 /// checking the contract as it goes: the columns with their types, the
 /// `chain.run` record, rows in order (grains 1..=N of one member at one
 /// time; the listed members in order; times increasing) and finite values.
+/// An energy series (`series`) is read the same way, its frames lending K
+/// and V instead of x and v.
 pub struct TrajectoryReader {
     table: TableReader,
     run: RunRecord,
@@ -52,6 +78,8 @@ pub struct TrajectoryReader {
     /// The sample index of the file's first sample: 0, except for a part
     /// of a checkpointed run ([`TrajectoryReader::open_part`]).
     first_sample: u64,
+    /// Whether the file is an energy series (a row per member and sample).
+    series: bool,
 }
 
 impl TrajectoryReader {
@@ -71,19 +99,32 @@ impl TrajectoryReader {
     fn open_from(arg: &str, part_from: Option<u64>) -> Result<Self> {
         let table = TableReader::open(arg)?;
         let has_member_column = table.schema().field_with_name(MEMBER).is_ok();
-        let columns: &[(&str, DataType)] = if has_member_column {
-            &ENSEMBLE_COLUMNS
-        } else {
-            &COLUMNS
+        let series = table.schema().field_with_name(KINETIC).is_ok();
+        let columns: &[(&str, DataType)] = match (series, has_member_column) {
+            (false, true) => &ENSEMBLE_COLUMNS,
+            (false, false) => &COLUMNS,
+            (true, true) => &ENSEMBLE_SERIES_COLUMNS,
+            (true, false) => &SERIES_COLUMNS,
         };
         for (name, ty) in columns {
             table.require_column(name, ty)?;
         }
         let run = table.run_record()?;
         let scalars = FrameColumns::of(&run);
-        check_frame_columns(&table, scalars)?;
+        if series {
+            series::check_record(&table, scalars)?;
+        } else {
+            check_frame_columns(&table, scalars)?;
+        }
         let members = members_of(&table, &run, has_member_column)?;
-        check_row_count(&table, &run, members.len(), part_from.is_none())?;
+        let rows_per_frame = if series { 1 } else { run.grain_count as u64 };
+        check_row_count(
+            &table,
+            &run,
+            rows_per_frame,
+            members.len(),
+            part_from.is_none(),
+        )?;
         Ok(TrajectoryReader {
             table,
             run,
@@ -91,6 +132,7 @@ impl TrajectoryReader {
             has_member_column,
             scalars,
             first_sample: part_from.unwrap_or(0),
+            series,
         })
     }
 
@@ -124,21 +166,34 @@ impl TrajectoryReader {
         self.has_member_column
     }
 
-    /// Number of sample times in the file (rows / (N·K)).
+    /// Whether the file is an energy series: K and V per member and
+    /// sample, no grains (see [`EnergySeriesWriter`](super::EnergySeriesWriter)).
+    pub fn is_energy_series(&self) -> bool {
+        self.series
+    }
+
+    /// Number of sample times in the file (rows / (N·K), or rows / K for
+    /// an energy series).
     pub fn samples(&self) -> u64 {
-        self.table.num_rows() / (self.grains() as u64 * self.members.len() as u64)
+        let rows_per_frame = if self.series { 1 } else { self.grains() as u64 };
+        self.table.num_rows() / (rows_per_frame * self.members.len() as u64)
     }
 
     /// Calls `f` for every frame in file order. `need_x` / `need_v` choose
     /// what the frames lend: pass `false` for a column the caller does not
     /// need (its slice is then empty). Both are decoded and checked either
-    /// way.
+    /// way. The frames of an energy series lend K and V
+    /// ([`Frame::energies`]) and no x or v, whatever is asked.
     pub fn for_each_frame<F>(self, need_x: bool, need_v: bool, mut f: F) -> Result<()>
     where
         F: FnMut(Frame<'_>) -> Result<()>,
     {
-        let n = self.grains();
         let name = self.table.name().clone();
+        if self.series {
+            let order = Order::new(&self.run, self.members.clone(), name, self.first_sample);
+            return series::for_each_frame(self.table, order, self.has_member_column, f);
+        }
+        let n = self.grains();
         // Every column is decoded, whatever the caller needs: the contract
         // (every x and v finite) holds for the whole file or it is refused.
         let mut columns = vec![T_US, GRAIN, X_MM, V_MM_PER_US];
@@ -225,15 +280,22 @@ fn members_of(table: &TableReader, run: &RunRecord, has_member_column: bool) -> 
 }
 
 /// Refuses a file of no rows, or of rows that are not whole samples of
-/// `members` × N; for a whole run (`whole`), also a sample count other than
-/// the one the record states.
+/// `members` × `rows_per_frame` (N, or 1 for an energy series); for a
+/// whole run (`whole`), also a sample count other than the one the record
+/// states.
 fn check_row_count(
     table: &TableReader,
     run: &RunRecord,
+    rows_per_frame: u64,
     members: usize,
     whole: bool,
 ) -> Result<()> {
-    let rows_per_sample = run.grain_count as u64 * members as u64;
+    let rows_per_sample = rows_per_frame * members as u64;
+    let per = if rows_per_frame == 1 {
+        String::new()
+    } else {
+        format!(" × {} grains", run.grain_count)
+    };
     let rows = table.num_rows();
     if rows == 0 {
         return Err(Error::Invalid {
@@ -245,9 +307,8 @@ fn check_row_count(
         return Err(Error::Invalid {
             path: table.name().clone(),
             problem: format!(
-                "{rows} rows is not a whole number of samples of {members} members × {} grains; \
-                 is the file truncated?",
-                run.grain_count
+                "{rows} rows is not a whole number of samples of {members} members{per}; is the \
+                 file truncated?"
             ),
         });
     }
@@ -256,9 +317,9 @@ fn check_row_count(
         return Err(Error::Invalid {
             path: table.name().clone(),
             problem: format!(
-                "holds {samples} samples of {members} members × {} grains, but \
+                "holds {samples} samples of {members} members{per}, but \
                  chain.run.summary.samples records {}; is the file truncated?",
-                run.grain_count, run.summary.samples
+                run.summary.samples
             ),
         });
     }
