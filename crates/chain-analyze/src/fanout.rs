@@ -23,7 +23,9 @@ use chain_io::{
     derived_properties,
 };
 
-use crate::analysis::{Analysis, BATCH_ROWS, Needs, result_json, stage_record, stream};
+use crate::analysis::{
+    Analysis, BATCH_ROWS, Needs, check_input, result_json, stage_record, stream,
+};
 use crate::error::{Error, Result};
 
 /// An [`Analysis`] whose result type is erased (its result object comes
@@ -34,6 +36,8 @@ pub trait AnyAnalysis {
     fn name(&self) -> &'static str;
     /// [`Analysis::needs`]: the columns it is lent.
     fn needs(&self) -> Needs;
+    /// [`Analysis::reads_energy_series`].
+    fn reads_energy_series(&self) -> bool;
     /// [`Analysis::parameters`]: its resolved parameters, for provenance.
     fn parameters(&self) -> serde_json::Value;
     /// [`Analysis::push`]: one sample of the chain.
@@ -51,6 +55,9 @@ impl<A: Analysis> AnyAnalysis for A {
     }
     fn needs(&self) -> Needs {
         Analysis::needs(self)
+    }
+    fn reads_energy_series(&self) -> bool {
+        Analysis::reads_energy_series(self)
     }
     fn parameters(&self) -> serde_json::Value {
         Analysis::parameters(self)
@@ -130,6 +137,9 @@ pub fn run_to_tables(
     reader: TrajectoryReader,
     jobs: Vec<(Box<dyn AnyAnalysis>, OutputTarget)>,
 ) -> Result<()> {
+    for (analysis, _) in &jobs {
+        check_input(&reader, analysis.name(), analysis.reads_energy_series())?;
+    }
     let mut lanes = Vec::with_capacity(jobs.len());
     for (mut analysis, target) in jobs {
         let metadata = reader.table().carried_metadata(stage_record(

@@ -193,6 +193,10 @@ impl MemberState for FluctuationMember {
             v: true,
         }
     }
+    /// It reads K alone (and E_ref, recorded or the first sample's K + V).
+    fn reads_energy_series(&self) -> bool {
+        true
+    }
     fn parameters(&self) -> serde_json::Value {
         json!({"tau_us": self.tau_us})
     }
@@ -215,7 +219,7 @@ impl MemberState for FluctuationMember {
             self.close_window(rows);
             self.current = idx;
         }
-        let d = self.chain.kinetic(frame.v_mm_per_us) - self.k_virial;
+        let d = frame.kinetic(&self.chain) - self.k_virial;
         self.sum_sq += d * d;
         self.n += 1;
         self.last_t = frame.t_us;

@@ -199,13 +199,13 @@ impl RefEnergy {
         if let Some(e) = self.value {
             return Ok(e);
         }
-        if frame.x_mm.is_empty() || frame.v_mm_per_us.is_empty() {
+        if frame.energies.is_none() && (frame.x_mm.is_empty() || frame.v_mm_per_us.is_empty()) {
             return Err(Error::input(
                 input,
                 "no recorded initial energy and the first sample was read without positions",
             ));
         }
-        let e = chain.energy(frame.x_mm, frame.v_mm_per_us);
+        let e = frame.energy(chain);
         // A chain driven from rest starts with E = 0.
         let at_rest = e == 0.0 && (self.rest_ok || !chain.drives().is_empty());
         if !(e.is_finite() && (e > 0.0 || at_rest)) {

@@ -34,6 +34,25 @@ pub fn stage_record(
     }
 }
 
+/// Refuses an energy series for analysis `name` unless it
+/// `reads_energy_series`: it needs the grains, which the series lacks.
+pub fn check_input(
+    reader: &chain_io::TrajectoryReader,
+    name: &str,
+    reads_energy_series: bool,
+) -> Result<()> {
+    if reader.is_energy_series() && !reads_energy_series {
+        return Err(Error::input(
+            reader.name().display().to_string(),
+            format!(
+                "an energy series (K and V per sample, no grains); {name} reads the grains' \
+                 positions or velocities: give it the trajectory"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Feeds one frame to `analysis`, then hands its buffered rows to `write`
 /// once there are [`BATCH_ROWS`] of them.
 fn push_and_drain<A: Analysis + ?Sized>(
@@ -104,6 +123,7 @@ pub fn run_to_table<A: Analysis + ?Sized>(
     analysis: &mut A,
     target: &OutputTarget,
 ) -> Result<A::Results> {
+    check_input(&reader, analysis.name(), analysis.reads_energy_series())?;
     let stage = stage_record(&reader, analysis.name(), analysis.parameters());
     let mut metadata = reader.table().carried_metadata(stage)?;
     let schema = analysis.rows().spec().schema();

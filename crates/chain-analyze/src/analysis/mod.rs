@@ -24,7 +24,9 @@ mod per_member;
 mod range;
 
 pub use context::{Context, MemberInfo, RefEnergy};
-pub use driver::{result_json, run_in_memory, run_to_table, stage_record, stream, tool};
+pub use driver::{
+    check_input, result_json, run_in_memory, run_to_table, stage_record, stream, tool,
+};
 pub use per_member::{MemberState, PerMember};
 pub use range::{RangeSpec, TimeRange};
 
@@ -50,6 +52,12 @@ pub trait Analysis {
     fn name(&self) -> &'static str;
     /// The columns it reads.
     fn needs(&self) -> Needs;
+    /// Whether it can read an energy series (K and V per member and
+    /// sample, no grains: `chain-sim run --energies-only`) to the same
+    /// result, taking K and E from [`Frame::kinetic`] and [`Frame::energy`].
+    fn reads_energy_series(&self) -> bool {
+        false
+    }
     /// Its parameters as resolved, for the provenance record.
     fn parameters(&self) -> serde_json::Value;
     /// One sample of the chain.

@@ -33,6 +33,10 @@ pub trait MemberState: Sized {
     fn name(&self) -> &'static str;
     /// The columns it reads, as [`Analysis::needs`].
     fn needs(&self) -> Needs;
+    /// As [`Analysis::reads_energy_series`].
+    fn reads_energy_series(&self) -> bool {
+        false
+    }
     /// Its parameters as resolved, for the provenance record.
     fn parameters(&self) -> serde_json::Value;
     /// The state of `member` in slot `slot`, from this prototype (which
@@ -191,6 +195,9 @@ impl<S: MemberState> Analysis for PerMember<S> {
     }
     fn needs(&self) -> Needs {
         self.proto.needs()
+    }
+    fn reads_energy_series(&self) -> bool {
+        self.proto.reads_energy_series()
     }
     fn parameters(&self) -> serde_json::Value {
         self.proto.parameters()

@@ -12,13 +12,19 @@ samples do not reach its end is dropped. The result reports, over the late
 windows (those starting in the last --late-fraction of the run), both the
 mean of σ_K (Eq. (6)'s estimator) and its RMS beside κ_eq = √(8/(9N+10)):
 for short windows the mean sits below κ_eq (an estimator property: the mean
-of a square root is below the root of the mean), the RMS matches it.";
+of a square root is below the root of the mean), the RMS matches it. It reads
+K alone, so it also takes the run's energy series (`chain-sim run
+--energies-only`, N times smaller), to the same table byte for byte.";
 
 const EXAMPLES: &str = "\
 chain-analyze fluctuation traj.parquet -o kappa.parquet
 
 # Shorter windows:
 chain-analyze fluctuation traj.parquet -o kappa-50.parquet --tau-us 50
+
+# From the energy series alone, straight from the simulator:
+chain-sim run preset:steel-n38-dw-19 --members 8 --t-end-us 20000 \\
+    --energies-only -q -o - | chain-analyze fluctuation - -o kappa.parquet
 
 # Mean and RMS of σ_K over the last 20 % of the run:
 chain-analyze fluctuation traj.parquet -o kappa-late.parquet \\
