@@ -168,6 +168,7 @@ fn run(
             print_plan: false,
             checkpoint: None,
             threads: threads.map_or(0, usize::from),
+            energies_only: false,
         };
         let target = chain_io::OutputTarget::parse(&output);
         let outcome = chain_sim::run(

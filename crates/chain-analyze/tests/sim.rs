@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::Stdio;
 
 use chain_io::tables;
-use chain_testkit::{Tool, WorkDir};
+use chain_testkit::{Tool, WorkDir, shell};
 use common::*;
 
 /// `chain-sim run CONFIG -o - | chain-analyze ARGS… - -o OUT`, checked for
@@ -303,4 +303,77 @@ fn wall_episodes_of_a_single_grain_are_hertz_bounces() {
     assert_close(r.hertz_contact_time_us.unwrap(), t_c, 1e-4);
     assert_close(r.isw_half_width_over_hertz.unwrap(), 1.0, 1e-3);
     assert_eq!(r.sample_interval_us, 1.0);
+}
+
+/// `chain-sim run --energies-only` writes each member's K and V alone, and
+/// `fluctuation` reads that series to the table it writes from the whole
+/// trajectory of the same run, byte for byte (both read from stdin, so
+/// that the stage records name the same input); an analysis of the grains
+/// refuses the series in one line, alone or in `many`, writing nothing.
+#[test]
+fn fluctuation_of_the_energy_series_is_that_of_the_trajectory_byte_for_byte() {
+    let dir = WorkDir::new();
+    let run = "chain-sim run preset:steel-n38-dw-19 --t-end-us 3000 --sample-every-us 5 \
+               --members 4 -q";
+    shell(dir.root(), &format!("{run} -o traj.parquet")).ok();
+    shell(
+        dir.root(),
+        &format!("{run} --energies-only -o series.parquet"),
+    )
+    .ok();
+    let (traj, series) = (
+        std::fs::metadata(dir.path("traj.parquet")).unwrap().len(),
+        std::fs::metadata(dir.path("series.parquet")).unwrap().len(),
+    );
+    assert!(series * 10 < traj, "series {series} B, trajectory {traj} B");
+    for input in ["traj", "series"] {
+        shell(
+            dir.root(),
+            &format!(
+                "chain-analyze fluctuation - --tau-us 100 -o kappa-{input}.parquet < {input}.parquet"
+            ),
+        )
+        .ok();
+    }
+    let from_traj = std::fs::read(dir.path("kappa-traj.parquet")).unwrap();
+    assert_eq!(
+        from_traj,
+        std::fs::read(dir.path("kappa-series.parquet")).unwrap()
+    );
+    let t = read_table(&dir.path("kappa-traj.parquet"));
+    assert!(t.rows() >= 4 * 29, "{} windows", t.rows());
+    // Straight from the simulator, through a pipe: the same table.
+    shell(
+        dir.root(),
+        &format!(
+            "{run} --energies-only -o - | chain-analyze fluctuation - --tau-us 100 -o piped.parquet"
+        ),
+    )
+    .ok();
+    assert_eq!(from_traj, std::fs::read(dir.path("piped.parquet")).unwrap());
+    for args in [
+        "vmax series.parquet -o never.parquet",
+        "many series.parquet --fluctuation never.parquet --contacts never2.parquet",
+    ] {
+        let ran = shell(dir.root(), &format!("chain-analyze {args}"));
+        let err = ran.fails_with(1);
+        assert!(
+            err.contains("series.parquet: an energy series") && err.lines().count() == 1,
+            "{err}"
+        );
+    }
+    assert!(!dir.path("never.parquet").exists() && !dir.path("never2.parquet").exists());
+    // Refused before the first step: a damped run (its balance needs the
+    // work per frame) and a checkpointed one.
+    let ran = shell(
+        dir.root(),
+        "chain-sim run preset:damped-n38-e0.95 --t-end-us 100 --energies-only -q -o d.parquet",
+    );
+    assert!(ran.fails_with(1).contains("damps or drives"));
+    let ran = shell(
+        dir.root(),
+        &format!("{run} --energies-only --checkpoint-every 10 -o c.parquet"),
+    );
+    assert!(ran.fails_with(2).contains("--checkpoint-every"));
+    assert!(!dir.path("d.parquet").exists() && !dir.path("c.parquet").exists());
 }

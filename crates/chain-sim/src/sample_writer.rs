@@ -8,7 +8,9 @@ use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::{self, JoinHandle};
 
-use chain_io::{FrameColumns, FrameScalars, OutputTarget, TrajectoryWriter};
+use chain_io::{
+    Energies, EnergySeriesWriter, FrameColumns, FrameScalars, OutputTarget, TrajectoryWriter,
+};
 
 use crate::checkpoint;
 use crate::error::SimError;
@@ -172,6 +174,53 @@ impl RowSink for TrajectoryWriter {
         scalars: FrameScalars,
     ) -> Result<(), SimError> {
         layout.push(self, t, member, xv, scalars)
+    }
+
+    fn cut(&mut self) -> Result<u64, SimError> {
+        Ok(0)
+    }
+}
+
+/// An energy series: each member's K and V at every sample, computed here
+/// (on the writer thread) from the x and v the trajectory would hold, with
+/// the chain of the run's own record, as an analysis of that trajectory
+/// computes them ([`Energies::of`]).
+pub(crate) struct EnergySink {
+    pub writer: EnergySeriesWriter,
+    chain: chain_physics::Chain,
+}
+
+impl EnergySink {
+    /// The series of `sim`'s run at `job`'s target. Refused for a damped or
+    /// driven run, whose energy balance needs the per-frame work.
+    pub fn create(sim: &Simulation, job: &crate::run::Job<'_>) -> Result<EnergySink, SimError> {
+        if sim.frame_columns() != FrameColumns::NONE {
+            return Err(SimError::Run {
+                path: job.source.into(),
+                problem: "--energies-only: this run damps or drives, and its energy balance \
+                          needs the work per frame; write the trajectory"
+                    .into(),
+            });
+        }
+        Ok(EnergySink {
+            writer: EnergySeriesWriter::create(job.target, sim.ensemble().is_some())?,
+            chain: job.record(sim).chain(),
+        })
+    }
+}
+
+impl RowSink for EnergySink {
+    fn push(
+        &mut self,
+        _layout: &Layout,
+        t: f64,
+        member: u32,
+        (x, v): (&[f64], &[f64]),
+        _scalars: FrameScalars,
+    ) -> Result<(), SimError> {
+        self.writer
+            .push(t, member, Energies::of(&self.chain, x, v))?;
+        Ok(())
     }
 
     fn cut(&mut self) -> Result<u64, SimError> {

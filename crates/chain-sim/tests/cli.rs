@@ -207,6 +207,70 @@ fn column_names(reader: &chain_io::TableReader) -> Vec<String> {
         .collect()
 }
 
+/// The columns of an energy series are those the data contract documents,
+/// in order and with those types (the table between its markers in
+/// docs/data-contract.md), without `member` for one run and with it for an
+/// ensemble.
+#[test]
+fn written_energy_series_matches_the_documented_columns() {
+    let doc = std::fs::read_to_string(repo_root().join("docs/data-contract.md")).unwrap();
+    let start = doc
+        .find("<!-- energy-series-columns:begin -->")
+        .expect("begin marker");
+    let end = doc
+        .find("<!-- energy-series-columns:end -->")
+        .expect("end marker");
+    let documented: Vec<(String, String)> = doc[start..end]
+        .lines()
+        .filter(|l| l.starts_with("| `"))
+        .map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            (
+                cells[1].trim_matches('`').to_owned(),
+                cells[2].trim_matches('`').to_owned(),
+            )
+        })
+        .collect();
+    let declared = |columns: &[(&str, arrow_schema::DataType)]| -> Vec<(String, String)> {
+        columns
+            .iter()
+            .map(|(name, ty)| {
+                let ty = match ty {
+                    arrow_schema::DataType::Float64 => "f64",
+                    arrow_schema::DataType::UInt32 => "u32",
+                    other => panic!("undocumented type {other}"),
+                };
+                ((*name).to_owned(), ty.to_owned())
+            })
+            .collect()
+    };
+    assert_eq!(
+        declared(&chain_io::trajectory::ENSEMBLE_SERIES_COLUMNS),
+        documented
+    );
+    let one: Vec<_> = documented
+        .iter()
+        .filter(|(name, _)| name != "member")
+        .cloned()
+        .collect();
+    assert_eq!(declared(&chain_io::trajectory::SERIES_COLUMNS), one);
+    for (extra, columns) in [
+        (&[][..], &chain_io::trajectory::SERIES_COLUMNS[..]),
+        (
+            &["--members", "3"][..],
+            &chain_io::trajectory::ENSEMBLE_SERIES_COLUMNS[..],
+        ),
+    ] {
+        let mut args = vec!["--quiet", "--energies-only"];
+        args.extend(extra);
+        let (ran, dir) = run_to_dir(&minimal(), &args);
+        ran.ok();
+        let reader = chain_io::TableReader::open(&dir.str("out.parquet")).unwrap();
+        let names: Vec<&str> = columns.iter().map(|(n, _)| *n).collect();
+        assert_eq!(column_names(&reader), names);
+    }
+}
+
 /// The columns of the trajectory are those the data contract documents, in
 /// order and with those types: the table between the markers in
 /// docs/data-contract.md is parsed and checked against a written file.

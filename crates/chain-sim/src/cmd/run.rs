@@ -93,6 +93,11 @@ Examples:
       -q -o long.parquet
   chain-sim resume long.parquet -q
 
+  # Only K and V of each member at every sample (38 times smaller here),
+  # enough for the fluctuation of Fig. 5:
+  chain-sim run preset:steel-n38-dw-19 --t-end-us 20000 --members 8 \\
+      --energies-only -q -o - | chain-analyze fluctuation - -o kappa.parquet
+
   # Bit-identical on every machine (the exact kernel):
   chain-sim run preset:toy-n39-3-rubber --t-end-us 20000 --exact -q \\
       -o toy.parquet")]
@@ -177,6 +182,14 @@ pub struct Args {
     /// use). The trajectory does not depend on it, bit for bit.
     #[arg(long, value_name = "T", value_parser = clap::value_parser!(u16).range(1..))]
     threads: Option<u16>,
+    /// Write only each member's kinetic and potential energy at every
+    /// sample (an energy series: t_us, member, kinetic_mg_mm2_per_us2,
+    /// potential_mg_mm2_per_us2), N times fewer rows than the trajectory.
+    /// `chain-analyze fluctuation` reads it to the same table, byte for
+    /// byte; the analyses of the grains refuse it. Not for a damped or
+    /// driven run, nor with --checkpoint-every.
+    #[arg(long, conflicts_with = "checkpoint_every")]
+    energies_only: bool,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     quiet: bool,
@@ -249,6 +262,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
         print_plan: !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()),
         checkpoint: args.checkpoint_every,
         threads: args.threads.map_or(0, usize::from),
+        energies_only: args.energies_only,
     };
     let outcome = simulate(
         &loaded.config,

@@ -243,6 +243,16 @@ impl Cost {
         self
     }
 
+    /// The same run written as an energy series (`--energies-only`): a
+    /// row per sample and member, K and V, uncompressed on disk.
+    pub fn energies_only(mut self) -> Cost {
+        self.rows = self.samples.saturating_mul(self.members);
+        self.bytes_per_row =
+            schema_bytes(&chain_io::trajectory::energy_series_schema(self.ensemble));
+        self.bytes = self.rows.saturating_mul(self.bytes_per_row);
+        self
+    }
+
     /// rows × the schema's bytes per row.
     pub fn uncompressed_bytes(&self) -> u64 {
         self.rows.saturating_mul(self.bytes_per_row)

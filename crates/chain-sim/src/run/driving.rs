@@ -10,11 +10,16 @@ use super::checkpointing::Checkpointing;
 use super::{Job, RunOptions, RunOutcome, Timing};
 use crate::chain::AUTO_DT_DIVISOR;
 use crate::error::SimError;
-use crate::sample_writer::{Block, Layout, RowSink, WriterThread, samples_per_block};
+use crate::sample_writer::{Block, EnergySink, Layout, RowSink, WriterThread, samples_per_block};
 use crate::simulation::Simulation;
 
 /// A run straight into its output: integrate, then the footer.
 pub(super) fn drive_direct(sim: Simulation, job: &Job<'_>) -> Result<RunOutcome, SimError> {
+    if job.options.energies_only {
+        let sink = EnergySink::create(&sim, job)?;
+        let (sim, sink, timing) = integrate(sim, job, sink, None)?;
+        return finish(sim, job, timing, |metadata| sink.writer.finish(metadata));
+    }
     let writer = Layout::of(&sim).writer(job.target)?;
     drive_into(sim, job, writer)
 }
@@ -27,7 +32,7 @@ pub(crate) fn drive_into(
     writer: TrajectoryWriter,
 ) -> Result<RunOutcome, SimError> {
     let (sim, writer, timing) = integrate(sim, job, writer, None)?;
-    finish(sim, writer, job, timing)
+    finish(sim, job, timing, |metadata| writer.finish(metadata))
 }
 
 /// The integration loop with its writer thread into `sink`, from the
@@ -163,16 +168,17 @@ fn run_error(target: &OutputTarget, problem: &str) -> SimError {
     }
 }
 
-/// Checks the energy error and writes the footer with the final record.
+/// Checks the energy error and has `commit` write the footer with the
+/// final record.
 fn finish(
     sim: Simulation,
-    writer: TrajectoryWriter,
     job: &Job<'_>,
     timing: Timing,
+    commit: impl FnOnce(Vec<(String, String)>) -> chain_io::Result<()>,
 ) -> Result<RunOutcome, SimError> {
     let record = job.record(&sim);
     let warnings = energy_check(&sim, &record, job.source, job.options)?;
-    writer.finish(vec![record.to_metadata()])?;
+    commit(vec![record.to_metadata()])?;
     Ok(RunOutcome {
         members: sim.members().len(),
         ns_per_grain_step: timing.ns_per_grain_step(),

@@ -45,7 +45,17 @@ pub fn run(
             threads: options.threads,
         },
     )?;
-    let cost = sim.cost();
+    if options.energies_only && options.checkpoint.is_some() {
+        return Err(SimError::Run {
+            path: source.into(),
+            problem: "--energies-only writes no checkpoint parts: drop --checkpoint-every".into(),
+        });
+    }
+    let cost = if options.energies_only {
+        sim.cost().energies_only()
+    } else {
+        sim.cost()
+    };
     if cost.is_large() && !options.allow_large {
         return Err(SimError::Run {
             path: source.into(),

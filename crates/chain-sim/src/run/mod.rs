@@ -50,6 +50,9 @@ pub struct RunOptions {
     /// Threads for an ensemble's groups (0: every CPU this process may
     /// use; see [`SimulationOptions::threads`]).
     pub threads: usize,
+    /// Write each member's K and V at every sample (an energy series,
+    /// `chain_io::EnergySeriesWriter`) instead of every grain's x and v.
+    pub energies_only: bool,
 }
 
 impl Default for RunOptions {
@@ -64,6 +67,7 @@ impl Default for RunOptions {
             print_plan: false,
             checkpoint: None,
             threads: 0,
+            energies_only: false,
         }
     }
 }
@@ -142,7 +146,7 @@ pub(crate) struct Job<'a> {
 }
 
 impl Job<'_> {
-    fn record(&self, sim: &Simulation) -> RunRecord {
+    pub(crate) fn record(&self, sim: &Simulation) -> RunRecord {
         sim.record(self.config, self.as_given.clone(), self.source)
     }
 }
