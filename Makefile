@@ -47,7 +47,7 @@ help:
 	@echo "make all KERNEL=exact  every run on the bit-reproducible kernel"
 	@echo "make all THREADS=T  T kernel threads per run (default: CPUs / -j; 0: every CPU)"
 	@echo "make all KEEP_ENSEMBLES=1  write the N = 38 ensembles to out/ensembles/ and keep them (default: each written into an unlinked temporary file its analyses read)"
-	@echo "make all DISK_CHECK=0  skip the check that TMPDIR has room for the N = 320 sweeps' temporary copies (31 GB at 32 members)"
+	@echo "make all DISK_CHECK=0  skip the check that TMPDIR has room for two N = 38 ensembles' temporary copies (4.1 GB at 32 members)"
 	@echo "make all FOUT=DIR the figures' files in DIR instead of out/ (out-quick/ with QUICK=1)"
 	@echo "make all LAUNCH='\$$(SRUN)'  inside salloc/sbatch: every stage one Slurm step (SRUN_FLAGS='--mem-per-cpu=2G ...')"
 	@echo "make sweep SWEEP=pipelines/sweeps/NAME.json   every run and analysis of a sweep -> $(OUT)/sweeps/NAME/ (LAUNCH as above)"

@@ -245,18 +245,19 @@ $(foreach d,$(DW),$(eval $(call ens-rule,dw$(d),$(call traj-dw,$(d)),steel-n38-d
 # scales with the clock factor: exact to 17 digits)
 $(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),homogeneous-n38-$(m),--fluctuation-tau-us $$$$(pipelines/lib/steel-time.sh homogeneous-n38-$(m) 100))))
 
-# N sweeps: one analysis each, the trajectory never kept: the run writes
-# it into an unlinked temporary file in TMPDIR, which the analysis then
-# reads (pipelines/lib/through-file.sh: one copy, gone however the stage
-# ends; a pipe would make chain-sim spool its stdout and chain-analyze its
-# stdin, two copies). --allow-large: the N = 320 ensembles of 32 members
-# are 1.0·10⁹ rows, ≈ 15 GB, past chain-sim's 16 GiB refusal, and -j2 runs
-# the two of them at once: `all` checks TMPDIR first (DISK_CHECK).
+# N sweeps: fluctuation alone, which reads each member's K and nothing of
+# the grains, so the run writes its energy series (--energies-only: K and
+# V per member and sample, N times fewer rows than the trajectory, the
+# same table byte for byte) into an unlinked temporary file in TMPDIR,
+# which the analysis then reads (pipelines/lib/through-file.sh: gone
+# however the stage ends). An N = 320 ensemble of 32 members is 3.2·10⁶
+# rows, ≈ 90 MB; its trajectory would be 1.0·10⁹ rows, ≈ 15 GB, whose
+# writing and reading took a third of the stage.
 THROUGH_FILE := pipelines/lib/through-file.sh
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(LAUNCH) $(THROUGH_FILE) "$(SIM) sweep-dw19-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --allow-large -o -" $(ANALYZE) fluctuation - -o $@ $(T1)
+	$(T0) $(LAUNCH) $(THROUGH_FILE) "$(SIM) sweep-dw19-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --energies-only -o -" $(ANALYZE) fluctuation - -o $@ $(T1)
 $(FOUT)/fig5/fluct-steel-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
-	$(T0) $(LAUNCH) $(THROUGH_FILE) "$(SIM) sweep-steel-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --allow-large -o -" $(ANALYZE) fluctuation - -o $@ $(T1)
+	$(T0) $(LAUNCH) $(THROUGH_FILE) "$(SIM) sweep-steel-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --energies-only -o -" $(ANALYZE) fluctuation - -o $@ $(T1)
 
 # Per-member tables reduced over the members (mean, std, sem at every key).
 $(FOUT)/fig3/mean/%.parquet: $(FOUT)/fig3/%.parquet $(ANALYZE)
@@ -527,14 +528,14 @@ report: $(FOUT)/report/index.html
 # the same). ALL_BY_FIGURE=1|0 chooses either way.
 # (Under `make -n` only the figure targets are listed: the loop would run.)
 ALL_BY_FIGURE ?= $(if $(strip $(LAUNCH)),0,1)
-# Before any work, the temporary disk the N sweeps need at their
-# largest N (pipelines/lib/disk-check.sh), unless both of those are built
-# or DISK_CHECK=0.
+# Before any work, the temporary disk the largest stages need: two N = 38
+# ensembles at once, each in its unlinked file (KEEP_ENSEMBLES=0;
+# pipelines/lib/disk-check.sh), unless every D_w ensemble's table is built
+# or DISK_CHECK=0. The N sweeps' energy series are a few MB.
 DISK_CHECK ?= 1
-# The two largest-N outputs: the first two of the longest-first list.
-DISK_CHECK_LARGEST := $(wordlist 1,2,$(FLUCT_N_LONGEST_FIRST))
+DISK_CHECK_LARGEST := $(if $(filter 0,$(KEEP_ENSEMBLES)),$(VMAX_DW))
 DISK_CHECK_NEEDED = $(if $(filter 0,$(DISK_CHECK)),,$(filter-out $(wildcard $(DISK_CHECK_LARGEST)),$(DISK_CHECK_LARGEST)))
-DISK_CHECK_ARGS = $(lastword $(SWEEP_N)) $$(( $(T_LONG) / $(S_LONG) + 1 )) $(MEMBERS)
+DISK_CHECK_ARGS = 38 $$(( $(T_LONG) / $(S_LONG) + 1 )) $(MEMBERS)
 ALL_PASSES = $(if $(filter 1,$(ALL_BY_FIGURE)),$(FIGURES) report,report)
 ifneq (,$(findstring n,$(firstword -$(MAKEFLAGS))))
 all: $(FIGURES) report
