@@ -23,7 +23,7 @@ SHELL := bash
 .SECONDARY:
 
 # The launcher: every stage command (a simulation, an analysis, a fit, a
-# figure, the page; a whole pipe line through pipelines/lib/stage.sh) runs
+# figure, the page; a run and its analysis through pipelines/lib/through-file.sh) runs
 # as `$(LAUNCH) COMMAND`. Empty: here, as a plain process. On a cluster, set
 # it to an srun line inside an allocation, and every stage is one job step
 # (docs/cluster.md):

@@ -28,9 +28,9 @@
 # Slurm test builds QUICK=1 into its own folder and compares it with out-quick/).
 #
 # Every stage command runs behind $(LAUNCH) (the Makefile: empty = here; an
-# srun line = one Slurm step per stage). A pipe is one stage: $(STAGE) runs
-# the whole line, so the launcher wraps both of its commands; so is a run
-# into a temporary file and the analysis of it ($(THROUGH_FILE), below).
+# srun line = one Slurm step per stage). A run into a temporary file and
+# the analysis of it are one stage: $(THROUGH_FILE) runs both, so the
+# launcher wraps both commands.
 
 # KERNEL=exact: every run on the exact kernel, bit-identical on every machine
 # (the default for QUICK=1, whose numbers CI compares with a committed
@@ -59,7 +59,7 @@ ANALYZE := $(BIN)/chain-analyze
 FIT     := pipelines/lib/fit.sh
 REPORT  := $(BIN)/chain-report
 SIM     := pipelines/lib/sim.sh
-STAGE   := pipelines/lib/stage.sh
+THROUGH_FILE := pipelines/lib/through-file.sh
 export BIN
 
 ALL_DW  := 0.0041 0.0071 0.05 0.5 5 10 19 30 50 75
@@ -253,7 +253,6 @@ $(foreach m,$(HOM),$(eval $(call ens-rule,$(m),$(call traj-hom,$(m)),homogeneous
 # however the stage ends). An N = 320 ensemble of 32 members is 3.2·10⁶
 # rows, ≈ 90 MB; its trajectory would be 1.0·10⁹ rows, ≈ 15 GB, whose
 # writing and reading took a third of the stage.
-THROUGH_FILE := pipelines/lib/through-file.sh
 $(FOUT)/fig5/fluct-dw19-n%.parquet: $(BIN)/chain-sim $(ANALYZE)
 	$(T0) $(LAUNCH) $(THROUGH_FILE) "$(SIM) sweep-dw19-n$* $(T_LONG) $(S_LONG) --members $(MEMBERS) --energies-only -o -" $(ANALYZE) fluctuation - -o $@ $(T1)
 $(FOUT)/fig5/fluct-steel-n%.parquet: $(BIN)/chain-sim $(ANALYZE)

@@ -24,7 +24,7 @@
 CHAIN_SIM       := $(BIN)/chain-sim
 CHAIN_ANALYZE   := $(ANALYZE)
 CHAIN_SIM_FLAGS  = $(EXACT_FLAG)
-PIPE_STAGE      := $(STAGE)
+THROUGH_FILE_STAGE := $(THROUGH_FILE)
 STAGE_BEGIN      = $(T0)
 STAGE_END        = $(T1)
 

@@ -225,12 +225,9 @@ fn a_thousand_run_sweep_is_one_command() {
     let steps = ran
         .stdout()
         .lines()
-        .filter(|l| l.contains("srun -N1 -n1 --exclusive") && l.contains("stage.sh"))
+        .filter(|l| l.contains("srun -N1 -n1 --exclusive") && l.contains("through-file.sh"))
         .count();
-    assert_eq!(
-        steps, 1000,
-        "every run one srun step, piped into its analysis"
-    );
+    assert_eq!(steps, 1000, "every run one srun step, with its analysis");
 }
 
 #[test]

@@ -28,8 +28,9 @@ use crate::error::SimError;
 /// these (`pipelines/sweeps/README.md`, "The generated rules"):
 /// `CHAIN_SIM` and `CHAIN_ANALYZE` the tools (files, order-only
 /// prerequisites), `CHAIN_SIM_FLAGS` added to every `chain-sim run`
-/// (`--exact`), `LAUNCH` before every stage, `PIPE_STAGE` running one
-/// quoted pipe line as one stage, `STAGE_BEGIN` and `STAGE_END` around
+/// (`--exact`), `LAUNCH` before every stage, `THROUGH_FILE_STAGE` running a
+/// quoted producer into an unlinked temporary file and then its consumer
+/// on that file, as one stage, `STAGE_BEGIN` and `STAGE_END` around
 /// every recipe (the target's folder made, the command echoed, its time
 /// logged). Besides them only make's `$@` and `$<`. Its tests check the
 /// rules and the README against it.
@@ -39,14 +40,15 @@ const INTERFACE: [&str; 7] = [
     "CHAIN_ANALYZE",
     "CHAIN_SIM_FLAGS",
     "LAUNCH",
-    "PIPE_STAGE",
+    "THROUGH_FILE_STAGE",
     "STAGE_BEGIN",
     "STAGE_END",
 ];
 
 /// The makefile fragment that makes every file of `parts` (of `sweep`)
 /// under `dir` (included by `pipelines/lib/sweep.mk`, which defines the
-/// variables the rules name, `pipelines/sweeps/README.md`). Each part is its own rule: its trajectory (kept) or its analysis (piped), each
+/// variables the rules name, `pipelines/sweeps/README.md`). Each part is
+/// its own rule: its trajectory (kept) or its one analysis (not kept), each
 /// analysis of a kept trajectory another; `SWEEP_RUN_n` lists the files of
 /// part n, for `SHARD=K/N`. The tools are order-only prerequisites:
 /// rebuilding chain-sim does not rerun a sweep; a config file is a
@@ -133,8 +135,14 @@ fn check_for_make(sweep: &Sweep, parts: &[Part]) -> Result<(), SimError> {
 }
 
 /// Part `i`'s rules (0-based): its `SWEEP_RUN_n` list of `files`, and the
-/// rule of its trajectory and each analysis of it, or of its piped
-/// analysis.
+/// rule of its trajectory and each analysis of it, or of its one analysis
+/// of a trajectory not kept: the run written into an unlinked temporary
+/// file, which the analysis then reads (`pipelines/lib/through-file.sh`:
+/// one copy, where a pipe would spool it at both ends). A `fluctuation`
+/// reads each member's K alone, so there the run writes its energy series
+/// (`--energies-only`, N times fewer rows, the same table), unless only the
+/// general engine runs it (power laws, damping, drives: a damped or driven
+/// run has no series).
 fn part_rules(mk: &mut String, dir: &str, i: usize, p: &Part, files: &[String]) {
     let r = p.run;
     let k = p.members();
@@ -178,11 +186,14 @@ fn part_rules(mk: &mut String, dir: &str, i: usize, p: &Part, files: &[String]) 
         }
     } else {
         let a = &r.analyses[0];
+        let series = a.analysis == "fluctuation" && !r.shape.general;
         writeln!(
             mk,
             "{out}: {config_dep} | $(CHAIN_SIM) $(CHAIN_ANALYZE)\n\t$(STAGE_BEGIN) $(LAUNCH) \
-             $(PIPE_STAGE) \"{sim} -o - | $(CHAIN_ANALYZE) {an} - {args}-o $@\" $(STAGE_END)",
+             $(THROUGH_FILE_STAGE) \"{sim}{energies} -o -\" $(CHAIN_ANALYZE) {an} - {args}-o $@ \
+             $(STAGE_END)",
             out = p.analysis_path(dir, a),
+            energies = if series { " --energies-only" } else { "" },
             an = a.analysis,
             args = a.args.iter().map(|x| format!("{x} ")).collect::<String>(),
         )
@@ -273,7 +284,11 @@ mod tests {
         let mk = makefile(&s, &p, "d", "test").unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
         assert!(mk.contains("--only-members"), "shards: {mk}");
-        assert!(mk.contains("$(PIPE_STAGE)"), "a piped run: {mk}");
+        assert!(
+            mk.contains("$(THROUGH_FILE_STAGE) \"$(CHAIN_SIM) run preset:sweep-dw19-n010 $(CHAIN_SIM_FLAGS) \
+                         --energies-only -o -\" $(CHAIN_ANALYZE) fluctuation - -o $@"),
+            "a run not kept, into fluctuation through its energy series: {mk}"
+        );
         let named: BTreeSet<String> = references(&mk).into_iter().collect();
         let documented: BTreeSet<String> = INTERFACE.iter().map(|s| s.to_string()).collect();
         assert_eq!(named, documented, "{mk}");

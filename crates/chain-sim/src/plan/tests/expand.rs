@@ -161,12 +161,23 @@ fn pipe_and_keep() {
     assert!(
         mk.contains(
             "d/f50/sweep-dw19-n010.parquet:  | $(CHAIN_SIM) $(CHAIN_ANALYZE)\n\t$(STAGE_BEGIN) $(LAUNCH) \
-             $(PIPE_STAGE) \"$(CHAIN_SIM) run preset:sweep-dw19-n010 $(CHAIN_SIM_FLAGS) -o - | \
-             $(CHAIN_ANALYZE) fluctuation - --tau-us 50 -o $@\" $(STAGE_END)"
+             $(THROUGH_FILE_STAGE) \"$(CHAIN_SIM) run preset:sweep-dw19-n010 $(CHAIN_SIM_FLAGS) \
+             --energies-only -o -\" $(CHAIN_ANALYZE) fluctuation - --tau-us 50 -o $@ $(STAGE_END)"
         ),
         "{mk}"
     );
     assert!(mk.contains("SWEEP_RUN_1 := d/f50/sweep-dw19-n010.parquet\n"));
+    // A damped run has no energy series (its balance needs the work per
+    // frame): its fluctuation reads the trajectory.
+    let s =
+        sweep(r#"{"groups": [{"presets": ["damped-n38-e0.95"], "analyses": ["fluctuation"]}]}"#)
+            .unwrap();
+    let mk = makefile(&s, &whole(&s), "d", "chain-sim plan s.json").unwrap();
+    assert!(
+        mk.contains("$(CHAIN_SIM_FLAGS) -o -\" $(CHAIN_ANALYZE) fluctuation - -o $@")
+            && !mk.contains("--energies-only"),
+        "{mk}"
+    );
     let e = sweep(r#"{"groups": [{"presets": ["sweep-dw19-n010"], "trajectory": "pipe"}]}"#)
         .unwrap_err();
     assert!(e.to_string().contains("has 0"), "{e}");
