@@ -351,18 +351,23 @@ fn fluctuation_of_the_energy_series_is_that_of_the_trajectory_byte_for_byte() {
     )
     .ok();
     assert_eq!(from_traj, std::fs::read(dir.path("piped.parquet")).unwrap());
+    // Every reader of the grains refuses it, in one line, writing nothing.
     for args in [
-        "vmax series.parquet -o never.parquet",
-        "many series.parquet --fluctuation never.parquet --contacts never2.parquet",
+        "chain-analyze vmax series.parquet -o never.parquet",
+        "chain-analyze many series.parquet --fluctuation never.parquet --contacts never2.parquet",
+        "chain-analyze summary series.parquet -o never.json",
+        "chain-sim continue series.parquet --t-end-us 4000 -q -o never.parquet",
     ] {
-        let ran = shell(dir.root(), &format!("chain-analyze {args}"));
+        let ran = shell(dir.root(), args);
         let err = ran.fails_with(1);
         assert!(
             err.contains("series.parquet: an energy series") && err.lines().count() == 1,
-            "{err}"
+            "{args}: {err}"
         );
     }
-    assert!(!dir.path("never.parquet").exists() && !dir.path("never2.parquet").exists());
+    for never in ["never.parquet", "never2.parquet", "never.json"] {
+        assert!(!dir.path(never).exists(), "{never}");
+    }
     // Refused before the first step: a damped run (its balance needs the
     // work per frame) and a checkpointed one.
     let ran = shell(

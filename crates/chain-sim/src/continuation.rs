@@ -42,6 +42,7 @@ pub fn continue_run(
     options: &RunOptions,
 ) -> Result<RunOutcome, SimError> {
     let reader = TrajectoryReader::open(input)?;
+    reader.require_grains("continue")?;
     let record = reader.run().clone();
     let bad = |problem: String| SimError::Run {
         path: input.into(),

@@ -93,6 +93,9 @@ pub fn read(spec: &InitialStateSpec, masses: &[f64], source: &str) -> Result<Sta
     };
     let reader = chain_io::TrajectoryReader::open(&spec.from)
         .map_err(|e| err("from", chain_io::clip(&e.to_string())))?;
+    reader
+        .require_grains("an initial state")
+        .map_err(|e| err("from", e.to_string()))?;
     let record = reader.run().clone();
     let n = masses.len();
     if reader.grains() != n {

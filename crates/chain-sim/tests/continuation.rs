@@ -218,8 +218,30 @@ fn bad_initial_states_are_one_line_and_write_nothing() {
     run_preset("sweep-steel-n010", "100", &short);
     let teflon = dir.str("teflon.parquet");
     run_preset("homogeneous-n38-teflon", "100", &teflon);
+    let series = dir.str("series.parquet");
+    Tool::Sim
+        .run(&[
+            "run",
+            "preset:steel-n38-dw-19",
+            "--t-end-us",
+            "100",
+            "--energies-only",
+            "-q",
+            "-o",
+            &series,
+        ])
+        .ok();
     let thermal = r#""thermal": {"kinetic_energy_mg_mm2_per_us2": 1e-3, "seed": 1},"#;
-    let cases: [(String, &str, &[&str]); 7] = [
+    let cases: [(String, &str, &[&str]); 8] = [
+        (
+            format!(r#"{{"from": {series:?}, "at_us": 0.0}}"#),
+            "",
+            &[
+                "initial_state.from",
+                "an energy series, not a trajectory",
+                "an initial state reads the grains",
+            ],
+        ),
         (
             format!(r#"{{"from": {teflon:?}, "at_us": 0.0}}"#),
             "",

@@ -41,14 +41,8 @@ pub fn check_input(
     name: &str,
     reads_energy_series: bool,
 ) -> Result<()> {
-    if reader.is_energy_series() && !reads_energy_series {
-        return Err(Error::input(
-            reader.name().display().to_string(),
-            format!(
-                "an energy series (K and V per sample, no grains); {name} reads the grains' \
-                 positions or velocities: give it the trajectory"
-            ),
-        ));
+    if !reads_energy_series {
+        reader.require_grains(name)?;
     }
     Ok(())
 }

@@ -42,6 +42,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     chain_io::guard::check([&args.input], [&args.output])?;
     let reader = TrajectoryReader::open(&args.input)?;
+    reader.require_grains("summary")?;
     let opts = SummaryOptions {
         tau_us: args.tau_us,
         range: args.range.spec(super::LAST_TENTH),

@@ -172,6 +172,18 @@ impl TrajectoryReader {
         self.series
     }
 
+    /// Refuses an energy series for `what`, a reader of the grains'
+    /// positions or velocities, in one line.
+    pub fn require_grains(&self, what: &str) -> Result<()> {
+        if !self.series {
+            return Ok(());
+        }
+        Err(Error::Invalid {
+            path: self.name().clone(),
+            problem: format!("an energy series, not a trajectory: {what} reads the grains"),
+        })
+    }
+
     /// Number of sample times in the file (rows / (N·K), or rows / K for
     /// an energy series).
     pub fn samples(&self) -> u64 {
