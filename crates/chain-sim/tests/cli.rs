@@ -207,20 +207,17 @@ fn column_names(reader: &chain_io::TableReader) -> Vec<String> {
         .collect()
 }
 
-/// The columns of an energy series are those the data contract documents,
-/// in order and with those types (the table between its markers in
-/// docs/data-contract.md), without `member` for one run and with it for an
-/// ensemble.
-#[test]
-fn written_energy_series_matches_the_documented_columns() {
+/// The (name, type) rows of the columns table between `<!-- MARKER:begin -->`
+/// and `<!-- MARKER:end -->` in docs/data-contract.md.
+fn documented_columns(marker: &str) -> Vec<(String, String)> {
     let doc = std::fs::read_to_string(repo_root().join("docs/data-contract.md")).unwrap();
     let start = doc
-        .find("<!-- energy-series-columns:begin -->")
+        .find(&format!("<!-- {marker}:begin -->"))
         .expect("begin marker");
     let end = doc
-        .find("<!-- energy-series-columns:end -->")
+        .find(&format!("<!-- {marker}:end -->"))
         .expect("end marker");
-    let documented: Vec<(String, String)> = doc[start..end]
+    doc[start..end]
         .lines()
         .filter(|l| l.starts_with("| `"))
         .map(|l| {
@@ -230,7 +227,16 @@ fn written_energy_series_matches_the_documented_columns() {
                 cells[2].trim_matches('`').to_owned(),
             )
         })
-        .collect();
+        .collect()
+}
+
+/// The columns of an energy series are those the data contract documents,
+/// in order and with those types (the table between its markers in
+/// docs/data-contract.md), without `member` for one run and with it for an
+/// ensemble.
+#[test]
+fn written_energy_series_matches_the_documented_columns() {
+    let documented = documented_columns("energy-series-columns");
     let declared = |columns: &[(&str, arrow_schema::DataType)]| -> Vec<(String, String)> {
         columns
             .iter()
@@ -276,24 +282,7 @@ fn written_energy_series_matches_the_documented_columns() {
 /// docs/data-contract.md is parsed and checked against a written file.
 #[test]
 fn written_trajectory_matches_the_documented_columns() {
-    let doc = std::fs::read_to_string(repo_root().join("docs/data-contract.md")).unwrap();
-    let start = doc
-        .find("<!-- trajectory-columns:begin -->")
-        .expect("begin marker");
-    let end = doc
-        .find("<!-- trajectory-columns:end -->")
-        .expect("end marker");
-    let documented: Vec<(String, String)> = doc[start..end]
-        .lines()
-        .filter(|l| l.starts_with("| `"))
-        .map(|l| {
-            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
-            (
-                cells[1].trim_matches('`').to_owned(),
-                cells[2].trim_matches('`').to_owned(),
-            )
-        })
-        .collect();
+    let documented = documented_columns("trajectory-columns");
     assert_eq!(documented.len(), 9, "{documented:?}");
     const DISSIPATED: &str = "dissipated_mg_mm2_per_us2";
     let per_frame = chain_io::trajectory::FRAME_SCALARS;

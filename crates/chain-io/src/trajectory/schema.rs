@@ -144,7 +144,7 @@ pub fn ensemble_trajectory_schema() -> SchemaRef {
     schema_of(&ENSEMBLE_COLUMNS)
 }
 
-fn schema_of(columns: &[(&str, DataType)]) -> SchemaRef {
+pub(super) fn schema_of(columns: &[(&str, DataType)]) -> SchemaRef {
     Arc::new(Schema::new(
         columns
             .iter()

@@ -23,11 +23,12 @@
 use std::sync::Arc;
 
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt32Array};
-use arrow_schema::{DataType, Field, Schema, SchemaRef};
+use arrow_schema::{DataType, SchemaRef};
 use chain_physics::Chain;
 
 use super::frames::{f64_column, finite_column, u32_column};
 use super::order::Order;
+use super::schema::schema_of;
 use super::{BATCH_ROWS, Frame, FrameColumns, FrameScalars, GRAIN, MEMBER, T_US};
 use crate::error::{Error, Result};
 use crate::sink::OutputTarget;
@@ -81,17 +82,11 @@ pub const ENSEMBLE_SERIES_COLUMNS: [(&str, DataType); 4] = [
 /// The Arrow schema of an energy series, with a member column when
 /// `ensemble`.
 pub fn energy_series_schema(ensemble: bool) -> SchemaRef {
-    let columns: &[(&str, DataType)] = if ensemble {
+    schema_of(if ensemble {
         &ENSEMBLE_SERIES_COLUMNS
     } else {
         &SERIES_COLUMNS
-    };
-    Arc::new(Schema::new(
-        columns
-            .iter()
-            .map(|(name, ty)| Field::new(*name, ty.clone(), false))
-            .collect::<Vec<_>>(),
-    ))
+    })
 }
 
 /// Streams each member's K and V, sample by sample, into an energy series:
