@@ -141,6 +141,12 @@ impl MemberState for EnergyMember {
     fn needs(&self) -> Needs {
         Needs { x: true, v: true }
     }
+    /// Without gravity the series' V is this table's V, bit for bit (V_g
+    /// is +0); with it the series' V holds V_g, which the table keeps
+    /// apart. A series has no damping or drives.
+    fn reads_energy_series(&self) -> bool {
+        self.chain.gravity() == 0.0
+    }
     fn parameters(&self) -> serde_json::Value {
         json!({})
     }
@@ -156,11 +162,18 @@ impl MemberState for EnergyMember {
 
     fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
         let e0 = self.e_ref.get(&self.chain, frame, &self.input)?;
-        let k = self.chain.kinetic(frame.v_mm_per_us);
+        let k = frame.kinetic(&self.chain);
         // V_g is +0 without gravity, and V ≥ 0: E is K + V bit for bit then.
-        let walls = frame.scalars.walls_or(self.chain.wall_x());
-        let v = self.chain.elastic_potential_walls_at(frame.x_mm, walls);
-        let vg = self.chain.gravity_potential(frame.x_mm);
+        let (v, vg) = match frame.energies {
+            Some(series) => (series.potential, 0.0),
+            None => {
+                let walls = frame.scalars.walls_or(self.chain.wall_x());
+                (
+                    self.chain.elastic_potential_walls_at(frame.x_mm, walls),
+                    self.chain.gravity_potential(frame.x_mm),
+                )
+            }
+        };
         let e = k + v + vg;
         let w = frame.scalars.dissipated.unwrap_or(0.0);
         let w_drive = frame.scalars.drive_work.unwrap_or(0.0);

@@ -306,12 +306,12 @@ fn wall_episodes_of_a_single_grain_are_hertz_bounces() {
 }
 
 /// `chain-sim run --energies-only` writes each member's K and V alone, and
-/// `fluctuation` reads that series to the table it writes from the whole
-/// trajectory of the same run, byte for byte (both read from stdin, so
-/// that the stage records name the same input); an analysis of the grains
-/// refuses the series in one line, alone or in `many`, writing nothing.
+/// `fluctuation` and `energy` read that series to the tables they write
+/// from the whole trajectory of the same run, byte for byte (both read
+/// from stdin, so that the stage records name the same input); a reader of
+/// the grains refuses the series in one line, writing nothing.
 #[test]
-fn fluctuation_of_the_energy_series_is_that_of_the_trajectory_byte_for_byte() {
+fn fluctuation_and_energy_of_the_energy_series_are_those_of_the_trajectory() {
     let dir = WorkDir::new();
     let run = "chain-sim run preset:steel-n38-dw-19 --t-end-us 3000 --sample-every-us 5 \
                --members 4 -q";
@@ -334,7 +334,29 @@ fn fluctuation_of_the_energy_series_is_that_of_the_trajectory_byte_for_byte() {
             ),
         )
         .ok();
+        shell(
+            dir.root(),
+            &format!("chain-analyze energy - -o energy-{input}.parquet < {input}.parquet"),
+        )
+        .ok();
     }
+    assert_eq!(
+        std::fs::read(dir.path("energy-traj.parquet")).unwrap(),
+        std::fs::read(dir.path("energy-series.parquet")).unwrap()
+    );
+    // With gravity the series' V holds V_g, which energy keeps apart: it
+    // asks for the trajectory.
+    shell(
+        dir.root(),
+        "chain-sim run preset:gravity-column-n38 --t-end-us 100 --energies-only -q -o g.parquet",
+    )
+    .ok();
+    let err = shell(
+        dir.root(),
+        "chain-analyze energy g.parquet -o never.parquet",
+    )
+    .fails_with(1);
+    assert!(err.contains("g.parquet: an energy series"), "{err}");
     let from_traj = std::fs::read(dir.path("kappa-traj.parquet")).unwrap();
     assert_eq!(
         from_traj,

@@ -8,7 +8,9 @@ const PROSE: &str = "\
 One row per sample: K, V (walls included), E = K + V, the relative error
 (E − E_ref)/E_ref and K/E. The result holds the largest sampled error beside
 the one the simulator reported, and the time average of K/E, which over a long
-run must come out as the virial value 5/9.";
+run must come out as the virial value 5/9. Without gravity it also reads the
+run's energy series (`chain-sim run --energies-only`) to the same table, byte
+for byte.";
 
 const EXAMPLES: &str = "\
 chain-analyze energy traj.parquet -o energy.parquet

@@ -185,8 +185,9 @@ pub struct Args {
     /// Write only each member's kinetic and potential energy at every
     /// sample (an energy series: t_us, member, kinetic_mg_mm2_per_us2,
     /// potential_mg_mm2_per_us2), N times fewer rows than the trajectory.
-    /// `chain-analyze fluctuation` reads it to the same table, byte for
-    /// byte; the analyses of the grains refuse it. Not for a damped or
+    /// `chain-analyze fluctuation` (and `energy`, without gravity) read it
+    /// to the same table, byte for byte; the analyses of the grains refuse
+    /// it. Not for a damped or
     /// driven run, nor with --checkpoint-every.
     #[arg(long, conflicts_with = "checkpoint_every")]
     energies_only: bool,
