@@ -250,9 +250,9 @@ fn typed_column<'b, A: Array + 'static>(
     Ok(arr)
 }
 
-/// An f64 column whose values are all finite (a NaN or ±inf position or
-/// velocity is refused, naming its row: no analysis may take a blown-up
-/// state for a quiet one).
+/// An f64 column whose values are all finite (a NaN or ±inf position,
+/// velocity, per-frame value or energy is refused, naming its column and
+/// row: no analysis may take a blown-up state for a quiet one).
 pub(super) fn finite_column<'b>(
     batch: &'b RecordBatch,
     column: &str,
@@ -267,7 +267,7 @@ pub(super) fn finite_column<'b>(
             path: name.to_path_buf(),
             row: first_row + i as u64,
             problem: format!(
-                "{column} = {}: positions and velocities must be finite",
+                "{column} = {}: every value of a trajectory must be finite",
                 values[i]
             ),
         });
