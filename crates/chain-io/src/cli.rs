@@ -73,13 +73,15 @@ impl Success for u8 {
 
 /// The one way every binary runs: parses the command line of `tool` into
 /// `C`, runs `command` on it and maps its end to an exit status (see the
-/// module's list).
+/// module's list). First it keeps freed memory for reuse
+/// ([`crate::allocator`]).
 pub fn main<C, T, E>(tool: &str, command: impl FnOnce(C) -> std::result::Result<T, E>) -> ExitCode
 where
     C: clap::Parser,
     T: Success,
     E: Failure,
 {
+    crate::allocator::keep_freed_memory();
     match try_parse::<C>(tool) {
         Ok(cli) => exit(tool, command(cli)),
         Err(code) => code,

@@ -70,6 +70,8 @@
 
 #![warn(missing_docs)]
 
+// pub: called as `allocator::keep_freed_memory` by every binary's start.
+pub mod allocator;
 mod checksum;
 mod cleanup;
 // pub: the ending every binary shares (`cli::main`, `cli::Failure`,
