@@ -9,8 +9,8 @@ use arrow_schema::SchemaRef;
 
 use super::schema::with_scalars;
 use super::{
-    BATCH_ROWS, FrameColumns, FrameScalars, V_MM_PER_US, X_MM, ensemble_trajectory_schema,
-    trajectory_schema,
+    BATCH_ROWS, FrameColumns, FrameScalars, GRAIN, MEMBER, V_MM_PER_US, X_MM,
+    ensemble_trajectory_schema, trajectory_schema,
 };
 use crate::error::Result;
 use crate::sink::OutputTarget;
@@ -102,27 +102,29 @@ impl TrajectoryWriter {
         // * x and v uncompressed: snappy saved 0.7 % of them.
         // * No statistics for x and v: a min/max per page of chaotic
         //   displacements serves no reader, and cost a tenth. t keeps its
-        //   statistics, so a reader can skip row groups by time.
+        //   statistics, so a reader can skip row groups by time. member
+        //   and grain have none either: every row group holds all of them
+        //   (1.3 % of a 32-member N = 38 run's time, perf on Zen 5).
         // * Mini-batches of 8192 values (parquet-rs's default 1024 checks
         //   the page size 8 times as often).
-        let plain = |b: parquet::file::properties::WriterPropertiesBuilder, column: &str| {
-            b.set_column_compression(column.into(), parquet::basic::Compression::UNCOMPRESSED)
-                .set_column_statistics_enabled(
-                    column.into(),
-                    parquet::file::properties::EnabledStatistics::None,
-                )
+        type Builder = parquet::file::properties::WriterPropertiesBuilder;
+        let no_statistics = |b: Builder, column: &str| {
+            b.set_column_statistics_enabled(
+                column.into(),
+                parquet::file::properties::EnabledStatistics::None,
+            )
         };
-        let props = plain(
-            plain(
-                writer_properties(samples_per_group * rows_per_sample)
-                    .into_builder()
-                    .set_dictionary_enabled(false)
-                    .set_write_batch_size(8192),
-                X_MM,
-            ),
-            V_MM_PER_US,
-        )
-        .build();
+        let plain = |b: Builder, column: &str| {
+            no_statistics(b, column)
+                .set_column_compression(column.into(), parquet::basic::Compression::UNCOMPRESSED)
+        };
+        let mut props = writer_properties(samples_per_group * rows_per_sample)
+            .into_builder()
+            .set_dictionary_enabled(false)
+            .set_write_batch_size(8192);
+        props = plain(plain(props, X_MM), V_MM_PER_US);
+        props = no_statistics(no_statistics(props, MEMBER), GRAIN);
+        let props = props.build();
         let table = TableWriter::create(target, schema.clone(), props)?;
         let rows_per_batch = (BATCH_ROWS / grains).max(1) * grains;
         Ok(TrajectoryWriter {
