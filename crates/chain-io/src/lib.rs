@@ -23,6 +23,8 @@
 //! * [`numfmt`]: every number a tool prints or a figure shows.
 //! * [`cli`]: how the four binaries run and end: one form for mistakes,
 //!   one for errors, stdout that may be a closed pipe.
+//! * [`allocator`]: freed memory kept for the next batch rather than
+//!   handed back to the system and faulted in again (`cli::main` sets it).
 //! * [`pick`]: one number picked out of an input's provenance
 //!   (`chain-fit collect`, `chain-report`'s points).
 //! * [`drives`]: prescribed motions of walls and grains, as a config gives
