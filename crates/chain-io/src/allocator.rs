@@ -8,7 +8,7 @@
 //! when more than its trim threshold is free, so the next batch faults
 //! the same pages in again, zeroed by the kernel. One fig3 stage (an
 //! N = 38, 32-member ensemble over 1 s, 2 GB of samples written and read
-//! back) took 3·10⁵ page faults that way, a second or more of system time
+//! back) took 3·10⁵ page faults that way, about a second of system time
 //! on a 2-vCPU virtual machine (docs/benchmarks.md).
 //!
 //! [`keep_freed_memory`] sets the mmap threshold to its largest value
@@ -30,8 +30,8 @@ const TRIM_THRESHOLD: libc::c_int = 1 << 30;
 /// thing, by [`crate::cli::main`].
 pub fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only sets the allocator's parameters; called before
-    // any thread is started. A refusal (0) leaves glibc's defaults, which
+    // SAFETY: mallopt only sets the allocator's parameters, under the
+    // allocator's own lock. A refusal (0) leaves glibc's defaults, which
     // are correct, only slower.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD);
