@@ -331,6 +331,12 @@ pub struct Totals {
     pub longest_seconds: f64,
     /// The longest part's id.
     pub longest: String,
+    /// The largest temporary file a part not kept writes while it runs
+    /// ([`Part::temporary_bytes`](super::Part::temporary_bytes)), and
+    /// that part's id (empty when every trajectory is kept).
+    pub largest_temporary: u64,
+    /// That part's id.
+    pub largest_temporary_part: String,
     /// The part that holds the most memory, and how much
     /// (`crate::cost::run_memory`).
     pub largest_memory: u64,
@@ -389,6 +395,11 @@ pub fn totals(est: &[PartEstimate], limit_s: Option<f64>) -> Totals {
         t.over_limit += usize::from(e.over_limit);
         t.over_limit_here += usize::from(limit_s.is_some_and(|l| e.seconds > l));
         t.large += usize::from(e.part.cost(false).is_large());
+        let temporary = e.part.temporary_bytes();
+        if temporary > t.largest_temporary {
+            t.largest_temporary = temporary;
+            t.largest_temporary_part = e.part.id();
+        }
         let memory = e.part.cost(false).memory;
         if memory > t.largest_memory || t.largest_memory_part.is_empty() {
             t.largest_memory = memory;

@@ -142,7 +142,7 @@ fn check_for_make(sweep: &Sweep, parts: &[Part]) -> Result<(), SimError> {
 /// reads each member's K alone, so there the run writes its energy series
 /// (`--energies-only`, N times fewer rows, the same table), unless only the
 /// general engine runs it (power laws, damping, drives: a damped or driven
-/// run has no series).
+/// run has no series; [`Part::writes_energy_series`]).
 fn part_rules(mk: &mut String, dir: &str, i: usize, p: &Part, files: &[String]) {
     let r = p.run;
     let k = p.members();
@@ -186,7 +186,7 @@ fn part_rules(mk: &mut String, dir: &str, i: usize, p: &Part, files: &[String]) 
         }
     } else {
         let a = &r.analyses[0];
-        let series = a.analysis == "fluctuation" && !r.shape.general;
+        let series = p.writes_energy_series();
         writeln!(
             mk,
             "{out}: {config_dep} | $(CHAIN_SIM) $(CHAIN_ANALYZE)\n\t$(STAGE_BEGIN) $(LAUNCH) \

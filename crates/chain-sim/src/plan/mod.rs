@@ -49,9 +49,12 @@
 //!   an ensemble of K members, `chain-sim run … --members K [--seed S]`
 //!   (a config's own `ensemble` counts as well).
 //! * `trajectory`: `"keep"` writes each run's trajectory and every analysis
-//!   reads it; `"pipe"` streams it into the one analysis
-//!   (`chain-sim run … -o - | chain-analyze A - …`). Default: pipe when the
-//!   group has exactly one analysis, keep otherwise.
+//!   reads it; `"pipe"` runs it into an unlinked temporary file in TMPDIR
+//!   that the one analysis then reads (`pipelines/lib/through-file.sh`;
+//!   an energy series for a `fluctuation`, [`Part::writes_energy_series`]),
+//!   gone when the stage ends; the plan prices the largest such file
+//!   ([`Part::temporary_bytes`]). Default: pipe when the group has exactly
+//!   one analysis, keep otherwise.
 //! * `max_step_hours`: the longest a step may run (the cluster's time
 //!   limit): an ensemble estimated longer is split into shards of members
 //!   (`--only-members A-B`), each its own make target and job step.
@@ -369,6 +372,36 @@ impl Part<'_> {
     /// Analysis `a`'s table under `dir`: `DIR/NAME/ID.parquet`.
     pub(crate) fn analysis_path(&self, dir: &str, a: &AnalysisSpec) -> String {
         format!("{dir}/{}/{}.parquet", a.name, self.id())
+    }
+
+    /// Whether this part, its trajectory not kept, writes its run as an
+    /// energy series (`--energies-only`) for its one analysis: a
+    /// `fluctuation` reads each member's K alone, unless only the general
+    /// engine runs it (a damped or driven run has no series).
+    pub fn writes_energy_series(&self) -> bool {
+        !self.run.keep
+            && self
+                .run
+                .analyses
+                .first()
+                .is_some_and(|a| a.analysis == "fluctuation")
+            && !self.run.shape.general
+    }
+
+    /// The bytes of the unlinked temporary file this part's run goes into
+    /// while it runs, its trajectory not kept (`pipelines/lib/through-file.sh`
+    /// in TMPDIR; its energy series where [`Self::writes_energy_series`]);
+    /// 0 for a kept trajectory, which is counted among the outputs.
+    pub fn temporary_bytes(&self) -> u64 {
+        if self.run.keep {
+            return 0;
+        }
+        let c = self.cost(false);
+        if self.writes_energy_series() {
+            c.energies_only().bytes
+        } else {
+            c.bytes
+        }
     }
 
     /// The files this part makes under `dir`: its trajectory if kept, then

@@ -212,6 +212,17 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
         bytes(t.table_bytes),
     )
     .unwrap();
+    if t.largest_temporary > 0 {
+        writeln!(
+            s,
+            "temporary: ≈ {} in TMPDIR while {} runs, the largest of the runs not kept (each \
+             written into an unlinked file its analysis reads, gone when it ends): one such \
+             file per job running at once",
+            bytes(t.largest_temporary),
+            t.largest_temporary_part,
+        )
+        .unwrap();
+    }
     writeln!(
         s,
         "submitted: 1 job (the salloc or sbatch allocation), {} job step{} (one per file, \
@@ -440,6 +451,8 @@ fn totals_json(t: &Totals) -> Value {
         "trajectory_files": t.trajectory_files,
         "table_bytes": t.table_bytes,
         "table_files": t.table_files,
+        "largest_temporary_step": (t.largest_temporary > 0).then_some(&t.largest_temporary_part),
+        "largest_temporary_bytes": t.largest_temporary,
         "jobs": 1,
         "job_steps": t.steps_submitted,
         "shard_tables": (t.shards > 0).then_some(SHARD_TABLES),

@@ -165,3 +165,55 @@ fn the_report_counts_shards() {
     );
     assert!(!report(&s, "d", &est, &[], &opts).contains("would outlast"));
 }
+
+#[test]
+fn the_report_prices_the_temporary_file_of_a_run_not_kept() {
+    // One analysis each: the trajectory is not kept. A fluctuation's run
+    // goes into its energy series, a vmax's into its trajectory.
+    let s = sweep(
+        r#"{"groups": [
+            {"presets": ["sweep-steel-n038"], "overrides": {"t_end_us": 1000}, "members": 4,
+             "analyses": ["fluctuation"]},
+            {"presets": ["steel-n38-dw-19"], "overrides": {"t_end_us": 1000}, "members": 4,
+             "analyses": ["vmax"]},
+            {"presets": ["steel-n38-dw-5"], "overrides": {"t_end_us": 1000},
+             "analyses": ["vmax", "energy"]}]}"#,
+    )
+    .unwrap();
+    let p = whole(&s);
+    let (series, trajectory, kept) = (&p[0], &p[1], &p[2]);
+    assert!(series.writes_energy_series() && !trajectory.writes_energy_series());
+    assert!(kept.run.keep && !kept.writes_energy_series());
+    let c = series.cost(false);
+    // A row per sample and member, against a row per sample, member and grain.
+    assert_eq!(series.temporary_bytes(), c.clone().energies_only().bytes);
+    assert_eq!(trajectory.temporary_bytes(), trajectory.cost(false).bytes);
+    assert!(trajectory.temporary_bytes() > 10 * series.temporary_bytes());
+    assert_eq!(kept.temporary_bytes(), 0);
+
+    let est = estimate(&p, "d", &Sizing::default(), &|_| 2.0);
+    let t = totals(&est, None);
+    assert_eq!(t.largest_temporary, trajectory.temporary_bytes());
+    assert_eq!(t.largest_temporary_part, trajectory.id());
+    let text = report(&s, "d", &est, &[], &ReportOptions::default());
+    let line = format!(
+        "temporary: ≈ {} in TMPDIR while {} runs",
+        crate::cost::bytes(t.largest_temporary),
+        trajectory.id()
+    );
+    assert!(text.contains(&line), "{line}\n{text}");
+    let j = report_json(&s, "d", &est, &[], &ReportOptions::default());
+    assert_eq!(j["totals"]["largest_temporary_bytes"], t.largest_temporary);
+    assert_eq!(j["totals"]["largest_temporary_step"], trajectory.id());
+
+    // Every trajectory kept: no temporary line.
+    let kept_only = sweep(
+        r#"{"groups": [{"presets": ["steel-n38-dw-5"], "overrides": {"t_end_us": 1000},
+            "analyses": ["vmax", "energy"]}]}"#,
+    )
+    .unwrap();
+    let p = whole(&kept_only);
+    let est = estimate(&p, "d", &Sizing::default(), &|_| 2.0);
+    let text = report(&kept_only, "d", &est, &[], &ReportOptions::default());
+    assert!(!text.contains("temporary:"), "{text}");
+}
