@@ -332,10 +332,10 @@ pub struct Totals {
     /// The longest part's id.
     pub longest: String,
     /// The largest temporary file a part not kept writes while it runs
-    /// ([`Part::temporary_bytes`](super::Part::temporary_bytes)), and
-    /// that part's id (empty when every trajectory is kept).
+    /// ([`Part::temporary_bytes`](super::Part::temporary_bytes)); 0 when
+    /// every trajectory is kept.
     pub largest_temporary: u64,
-    /// That part's id.
+    /// That part's id (empty when every trajectory is kept).
     pub largest_temporary_part: String,
     /// The part that holds the most memory, and how much
     /// (`crate::cost::run_memory`).

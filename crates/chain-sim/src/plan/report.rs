@@ -217,7 +217,7 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
             s,
             "temporary: ≈ {} in TMPDIR while {} runs, the largest of the runs not kept (each \
              written into an unlinked file its analysis reads, gone when it ends): one such \
-             file per job running at once",
+             file for each stage running at once (`make -j`)",
             bytes(t.largest_temporary),
             t.largest_temporary_part,
         )
