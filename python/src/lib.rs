@@ -5,9 +5,9 @@
 //!   loading, overrides, engine choice and trajectory writer, so its file is
 //!   the one the CLI writes for the same inputs.
 //! * [`analyze`] and [`fit`] take a command line (without the tool's name)
-//!   and run it through the binaries' own subcommand modules, compiled in
-//!   here from `crates/chain-analyze/src/cmd/` and `crates/chain-fit/src/cmd/`
-//!   (the binaries keep their options there, not in the libraries): every
+//!   and run it through the binaries' own subcommand modules:
+//!   `chain_analyze::cmd`, and `crates/chain-fit/src/cmd/` compiled in here
+//!   (that binary keeps its options there, not in its library): every
 //!   option means exactly what it means on the command line, with the same
 //!   checks and the same messages, and the same library code computes the
 //!   table or the fit. Nothing is shelled out.
@@ -31,11 +31,10 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyCapsule;
 
-// The binaries' subcommand modules. Each binary uses all of its own; here
-// some helpers (help texts of `many`, …) go unused.
-#[allow(dead_code, unused_imports)]
-#[path = "../../crates/chain-analyze/src/cmd/mod.rs"]
-mod analyze_cmd;
+// The binaries' subcommand modules: chain-analyze's from its library;
+// chain-fit's compiled in here (its binary uses all of them; here some
+// helpers go unused).
+use chain_analyze::cmd as analyze_cmd;
 #[allow(dead_code, unused_imports, unused_macros)]
 #[path = "../../crates/chain-fit/src/cmd/mod.rs"]
 mod fit_cmd;

@@ -159,6 +159,9 @@ impl MemberState for EnergyMember {
             ..self.clone()
         })
     }
+    fn run_ended(&mut self, info: &MemberInfo) {
+        self.reported = Some(info.reported_max_rel_energy_error);
+    }
 
     fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
         let e0 = self.e_ref.get(&self.chain, frame, &self.input)?;

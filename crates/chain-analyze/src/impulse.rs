@@ -113,6 +113,9 @@ impl MemberState for ImpulseMember {
             ..self.clone()
         })
     }
+    fn run_ended(&mut self, info: &MemberInfo) {
+        self.reported = info.reported_impulse;
+    }
     fn push(&mut self, frame: &Frame<'_>, rows: &mut Rows) -> Result<()> {
         let t = frame.t_us;
         let (fl, fr) = self.chain.wall_forces(frame.x_mm);

@@ -20,8 +20,9 @@
 //! Everything sits at the crate root but three namespaces: [`fanout`] (one
 //! read, many tables), [`ensemble`] (the reduction over members) and
 //! [`defaults`] (each analysis' tunable defaults, which the binary's flags
-//! show). The binary (`src/main.rs`, `src/cmd/NAME.rs`) only parses the
-//! command line.
+//! show), and [`cmd`], the command line of every subcommand (one file
+//! each, with its usage text), which the binary (`src/main.rs`) only
+//! dispatches and `chain-sim run --analyze` parses for `many`'s analyses.
 //!
 //! | type | analysis | paper |
 //! |---|---|---|
@@ -70,6 +71,11 @@
 #![warn(missing_docs)]
 
 mod analysis;
+// pub: each subcommand's arguments and usage text (`cmd::NAME::Args`), for
+// the binary and for `chain-sim run --analyze` (`cmd::many`), which runs
+// `many`'s analyses on a run's frames in its own process.
+#[allow(missing_docs)]
+pub mod cmd;
 mod contacts;
 mod energy;
 // pub: `ensemble::reduce` and its table, the reduction of any per-member

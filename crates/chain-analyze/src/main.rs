@@ -2,7 +2,7 @@
 //! library. Parses arguments, runs one subcommand (`src/cmd/NAME.rs`), and
 //! ends through `chain_io::cli::main` (any error one line on stderr).
 
-mod cmd;
+use chain_analyze::cmd;
 
 use std::process::ExitCode;
 

@@ -4,7 +4,10 @@
 //! options are the analyses' own, prefixed; refusals are one line and leave
 //! no output.
 
+mod common;
+
 use chain_testkit::{Tool, WorkDir, shell};
+use common::read_table;
 
 /// A small ensemble from the simulator (3 members of N = 38 between
 /// D_w = 19 walls, 2000 µs sampled every 2 µs: the walls' episodes, the
@@ -160,6 +163,69 @@ fn from_the_simulator_through_a_pipe_and_to_stdout() {
             &format!("{file}1.parquet"),
         );
     }
+}
+
+/// In the simulator's process (`chain-sim run --analyze`, no trajectory
+/// written): every table is the one `many` writes of the run's trajectory,
+/// with the same options. The same columns, rows (batch by batch) and
+/// results, and the same metadata but for the stage record's input, which
+/// names the run's config instead of the file. The energy error and wall
+/// impulses the run reports at its end are in the results as from the
+/// file's record (energy, impulse).
+#[test]
+fn in_the_simulators_process_every_table_is_the_one_of_its_trajectory() {
+    let dir = WorkDir::new();
+    let run = "chain-sim run preset:steel-n38-dw-19 --members 3 --t-end-us 2000 \
+               --sample-every-us 2 -q";
+    shell(
+        dir.root(),
+        &format!(
+            "{run} -o traj.parquet && chain-analyze many traj.parquet {} && {run} --analyze {}",
+            many_args("file"),
+            many_args("live")
+        ),
+    )
+    .ok();
+    assert_eq!(
+        dir.files().len(),
+        1 + 2 * ANALYSES.len(),
+        "the trajectory and each analysis' two tables, nothing else: {:?}",
+        dir.files()
+    );
+    for (name, _) in ANALYSES {
+        let file = read_table(&dir.path(&format!("file-{name}.parquet")));
+        let live = read_table(&dir.path(&format!("live-{name}.parquet")));
+        assert_eq!(
+            file.schema.fields(),
+            live.schema.fields(),
+            "{name}: columns"
+        );
+        assert!(file.rows() > 0, "{name}: no rows");
+        assert_eq!(file.batches, live.batches, "{name}: rows");
+        let stages = |t: &common::Table| -> Vec<chain_io::StageRecord> {
+            serde_json::from_str(&t.metadata[chain_io::STAGES_KEY]).unwrap()
+        };
+        let (mut from_file, from_run) = (stages(&file), stages(&live));
+        assert_eq!(from_file.len(), 1, "{name}: one stage");
+        assert_eq!(from_file[0].input, "traj.parquet");
+        assert_eq!(from_run[0].input, "preset:steel-n38-dw-19", "{name}");
+        from_file[0].input = from_run[0].input.clone();
+        assert_eq!(from_file, from_run, "{name}: the stage record");
+        let others = |t: &common::Table| -> Vec<(String, String)> {
+            t.metadata
+                .iter()
+                .filter(|(k, _)| *k != chain_io::STAGES_KEY && *k != "ARROW:schema")
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect()
+        };
+        assert_eq!(
+            others(&file),
+            others(&live),
+            "{name}: run record and results"
+        );
+    }
+    let energy = read_table(&dir.path("live-energy.parquet")).result();
+    assert!(energy["reported_max_rel_energy_error"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

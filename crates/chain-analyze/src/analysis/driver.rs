@@ -18,18 +18,14 @@ pub fn tool() -> ToolInfo {
 }
 
 /// This stage's record: analysis `name` with its resolved `parameters`
-/// reading `reader` (its input as named: `-` for stdin). One function for
-/// [`run_to_table`] and the fan-out (`crate::fanout`), so that both record
-/// the same.
-pub fn stage_record(
-    reader: &chain_io::TrajectoryReader,
-    name: &str,
-    parameters: serde_json::Value,
-) -> StageRecord {
+/// reading `input` (as named: `-` for stdin, a file's path, or the run
+/// beside which it ran). One function for [`run_to_table`] and the fan-out
+/// (`crate::fanout`), so that both record the same.
+pub fn stage_record(input: &str, name: &str, parameters: serde_json::Value) -> StageRecord {
     StageRecord {
         tool: tool(),
         stage: name.to_owned(),
-        input: reader.name().display().to_string(),
+        input: input.to_owned(),
         parameters,
     }
 }
@@ -118,7 +114,8 @@ pub fn run_to_table<A: Analysis + ?Sized>(
     target: &OutputTarget,
 ) -> Result<A::Results> {
     check_input(&reader, analysis.name(), analysis.reads_energy_series())?;
-    let stage = stage_record(&reader, analysis.name(), analysis.parameters());
+    let input = reader.name().display().to_string();
+    let stage = stage_record(&input, analysis.name(), analysis.parameters());
     let mut metadata = reader.table().carried_metadata(stage)?;
     let schema = analysis.rows().spec().schema();
     let mut writer = TableWriter::create(target, schema, derived_properties())?;

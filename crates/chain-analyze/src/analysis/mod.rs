@@ -64,6 +64,13 @@ pub trait Analysis {
     fn push(&mut self, frame: &Frame<'_>) -> Result<()>;
     /// Its output rows so far (also what fixes the output's schema).
     fn rows(&mut self) -> &mut dyn RowBuffer;
+    /// What the run record says of the members once the run has ended
+    /// (each one's energy error and wall impulses), for an analysis built
+    /// from the record at the run's start, beside the run in its own
+    /// process (`chain-sim run --analyze`); called before
+    /// [`Analysis::finish`]. Built from a file's record, an analysis has it
+    /// already. Those that copy nothing of it keep the default.
+    fn run_ended(&mut self, _members: &[MemberInfo]) {}
     /// Called after the last frame: computes the results (and any rows
     /// that only exist at the end, such as a histogram).
     fn finish(&mut self) -> Result<Self::Results>;

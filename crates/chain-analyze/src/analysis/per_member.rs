@@ -43,6 +43,9 @@ pub trait MemberState: Sized {
     /// holds the options) and what the run record says of the member
     /// (`None` when the analysis was built without a context).
     fn for_member(&self, slot: usize, member: u32, info: Option<&MemberInfo>) -> Result<Self>;
+    /// What the run record says of this member once the run has ended
+    /// ([`Analysis::run_ended`]); the default copies nothing.
+    fn run_ended(&mut self, _info: &MemberInfo) {}
     /// One sample of this member.
     fn push(&mut self, frame: &Frame<'_>, rows: &mut Self::Rows) -> Result<()>;
     /// After the last member of a sample (only if `ENDS_SAMPLES`).
@@ -208,6 +211,16 @@ impl<S: MemberState> Analysis for PerMember<S> {
     }
     fn rows(&mut self) -> &mut dyn RowBuffer {
         &mut self.rows
+    }
+    fn run_ended(&mut self, members: &[MemberInfo]) {
+        if self.infos.is_empty() {
+            // Built without a record: it copies nothing of one.
+            return;
+        }
+        for (state, info) in self.states.iter_mut().zip(members) {
+            state.run_ended(info);
+        }
+        self.infos = members.to_vec();
     }
     fn finish(&mut self) -> Result<Self::Results> {
         self.finish_members()

@@ -1,7 +1,7 @@
-use chain_analyze::Contacts;
-use chain_analyze::Context;
-use chain_analyze::Result;
-use chain_io::TrajectoryReader;
+use crate::Contacts;
+use crate::Context;
+use crate::Result;
+use chain_io::RunRecord;
 use chain_io::tables::contacts::SPEC;
 
 const PROSE: &str = "\
@@ -31,7 +31,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Contacts> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<Contacts> {
         let range = self.range.spec(super::LAST_TENTH).resolve(ctx)?;
         Ok(Contacts::new(ctx, range))
     }

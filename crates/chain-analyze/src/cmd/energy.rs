@@ -1,7 +1,7 @@
-use chain_analyze::Context;
-use chain_analyze::Energy;
-use chain_analyze::Result;
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Energy;
+use crate::Result;
+use chain_io::RunRecord;
 use chain_io::tables::energy::SPEC;
 
 const PROSE: &str = "\
@@ -32,7 +32,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Energy> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<Energy> {
         Ok(Energy::new(ctx))
     }
 }

@@ -1,5 +1,5 @@
-use chain_analyze::Result;
-use chain_analyze::ensemble::reduce;
+use crate::Result;
+use crate::ensemble::reduce;
 use chain_io::OutputTarget;
 
 /// Mean, standard deviation and standard error over the members of a per-member table.

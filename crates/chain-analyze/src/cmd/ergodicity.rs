@@ -1,8 +1,8 @@
-use chain_analyze::Context;
-use chain_analyze::Result;
-use chain_analyze::defaults::ergodicity;
-use chain_analyze::{Ergodicity, ErgodicityOptions as Options, GrainEnergy};
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Result;
+use crate::defaults::ergodicity;
+use crate::{Ergodicity, ErgodicityOptions as Options, GrainEnergy};
+use chain_io::RunRecord;
 use chain_io::tables::ergodicity::SPEC;
 
 const PROSE: &str = "\
@@ -83,7 +83,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Ergodicity> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<Ergodicity> {
         ctx.require_plain("ergodicity (local energies with the walls at 0)")?;
         let opts = Options {
             from_us: self.from_us,

@@ -1,7 +1,7 @@
-use chain_analyze::Context;
-use chain_analyze::Fluctuation;
-use chain_analyze::Result;
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Fluctuation;
+use crate::Result;
+use chain_io::RunRecord;
 use chain_io::tables::fluctuation::SPEC;
 
 const PROSE: &str = "\
@@ -48,7 +48,7 @@ pub struct Args {
     /// of the run.
     #[arg(
         long,
-        default_value_t = chain_analyze::defaults::fluctuation::LATE_FRACTION,
+        default_value_t = crate::defaults::fluctuation::LATE_FRACTION,
         value_name = "F",
         allow_negative_numbers = true
     )]
@@ -61,7 +61,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Fluctuation> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<Fluctuation> {
         Fluctuation::new(ctx, self.tau_us)?.late_fraction(ctx, self.late_fraction)
     }
 }

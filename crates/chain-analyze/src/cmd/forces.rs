@@ -1,8 +1,8 @@
-use chain_analyze::Context;
-use chain_analyze::Result;
-use chain_analyze::{Error, RangeSpec};
-use chain_analyze::{Forces, parse_contacts};
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Result;
+use crate::{Error, RangeSpec};
+use crate::{Forces, parse_contacts};
+use chain_io::RunRecord;
 use chain_io::tables::forces::SPEC;
 
 const PROSE: &str = "\
@@ -43,7 +43,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Forces> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<Forces> {
         let range = self.range.spec(RangeSpec::Whole).resolve(ctx)?;
         let contacts = match &self.contacts {
             None => (0..=ctx.chain.len() as u32).collect(),

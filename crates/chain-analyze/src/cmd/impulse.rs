@@ -1,7 +1,7 @@
-use chain_analyze::Context;
-use chain_analyze::Impulse;
-use chain_analyze::Result;
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Impulse;
+use crate::Result;
+use chain_io::RunRecord;
 use chain_io::tables::impulse::SPEC;
 
 const PROSE: &str = "\
@@ -35,7 +35,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Impulse> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<Impulse> {
         ctx.require_hertz("impulse (⟨δ^{3/2}⟩ from the Hertz force)")?;
         let range = self.range.spec(super::LAST_TENTH).resolve(ctx)?;
         Ok(Impulse::new(ctx, range))

@@ -1,7 +1,7 @@
-use chain_analyze::Context;
-use chain_analyze::Result;
-use chain_analyze::{KeDensity, Normalize};
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Result;
+use crate::{KeDensity, Normalize};
+use chain_io::RunRecord;
 use chain_io::tables::ke_density::SPEC;
 
 const PROSE: &str = "\
@@ -55,7 +55,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<KeDensity> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<KeDensity> {
         KeDensity::new(ctx, self.normalize.into(), self.stride)
     }
 }

@@ -1,7 +1,7 @@
-use chain_analyze::Lyapunov;
-use chain_analyze::defaults::lyapunov;
-use chain_analyze::{Context, Result};
-use chain_io::TrajectoryReader;
+use crate::Lyapunov;
+use crate::defaults::lyapunov;
+use crate::{Context, Result};
+use chain_io::RunRecord;
 use chain_io::tables::lyapunov::SPEC;
 
 const PROSE: &str = "\
@@ -53,7 +53,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Lyapunov> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<Lyapunov> {
         Lyapunov::new(ctx, self.from_us, self.max_distance)
     }
 }

@@ -13,9 +13,9 @@
 
 use std::ffi::OsString;
 
-use chain_analyze::fanout::{self, AnyAnalysis};
-use chain_analyze::{Context, Error, Result};
-use chain_io::{OutputTarget, TrajectoryReader};
+use crate::fanout::{self, AnyAnalysis, FanOut};
+use crate::{Context, Error, Result};
+use chain_io::{OutputTarget, RunRecord};
 use clap::error::ErrorKind;
 use clap::parser::ValueSource;
 use clap::{Arg, ArgAction, ArgMatches, Command};
@@ -123,15 +123,15 @@ fn prefixed(name: &str, long: &str) -> String {
 /// A parsed analysis' arguments, ready to build once the input is open.
 trait Planned {
     fn output(&self) -> &str;
-    fn build(&self, ctx: &Context, reader: &TrajectoryReader) -> Result<Box<dyn AnyAnalysis>>;
+    fn build(&self, ctx: &Context, run: &RunRecord) -> Result<Box<dyn AnyAnalysis>>;
 }
 
 impl<S: Single> Planned for S {
     fn output(&self) -> &str {
         &self.io().output
     }
-    fn build(&self, ctx: &Context, reader: &TrajectoryReader) -> Result<Box<dyn AnyAnalysis>> {
-        Ok(Box::new(self.analysis(ctx, reader)?))
+    fn build(&self, ctx: &Context, run: &RunRecord) -> Result<Box<dyn AnyAnalysis>> {
+        Ok(Box::new(self.analysis(ctx, run)?))
     }
 }
 
@@ -315,27 +315,74 @@ fn in_terms_of(name: &str, e: Error) -> Error {
     }
 }
 
+impl Args {
+    /// The analyses and their options of `argv` (`many`'s command line
+    /// without its input: `--vmax OUT --fluctuation OUT
+    /// --fluctuation-tau-us 50 …`), for an input named `input`.
+    pub fn of_analyses<I, T>(input: &str, argv: I) -> std::result::Result<Args, clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<OsString>,
+    {
+        let mut all: Vec<OsString> = vec!["many".into()];
+        all.extend(argv.into_iter().map(Into::into));
+        all.extend(["--".into(), input.into()]);
+        let command = <Args as clap::Args>::augment_args(Command::new("many"))
+            .no_binary_name(false)
+            .override_usage("--analyze --NAME OUT [--NAME-OPTION VALUE]...");
+        let matches = command.try_get_matches_from(all)?;
+        <Args as clap::FromArgMatches>::from_arg_matches(&matches)
+    }
+
+    /// The outputs, in the order of the command line.
+    pub fn outputs(&self) -> impl Iterator<Item = &str> {
+        self.plans.iter().map(|(_, p)| p.output())
+    }
+
+    /// Refuses two tables for standard output (two would be one unreadable
+    /// stream).
+    pub fn check_outputs(&self) -> Result<()> {
+        let mut to_stdout = self.plans.iter().filter(|(_, p)| p.output() == "-");
+        if let (Some((first, _)), Some((second, _))) = (to_stdout.next(), to_stdout.next()) {
+            return Err(Error::Option {
+                option: format!("--{second}"),
+                problem: format!(
+                    "`-` (standard output) is already the output of --{first}; \
+                     one table at most can go to standard output"
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Every analysis built over the run of `ctx` and `run` (in the order
+    /// of the command line), each with its output.
+    fn jobs(
+        &self,
+        ctx: &Context,
+        run: &RunRecord,
+    ) -> Result<Vec<(Box<dyn AnyAnalysis>, OutputTarget)>> {
+        let mut jobs = Vec::with_capacity(self.plans.len());
+        for (name, plan) in &self.plans {
+            let analysis = plan.build(ctx, run).map_err(|e| in_terms_of(name, e))?;
+            jobs.push((analysis, OutputTarget::parse(plan.output())));
+        }
+        Ok(jobs)
+    }
+
+    /// The analyses over the run of `ctx` and `run`, their outputs opened,
+    /// to be fed frame by frame (each analysis checks that it can read a
+    /// trajectory with grains, as it checks a file).
+    pub fn fan_out(&self, ctx: &Context, run: &RunRecord) -> Result<FanOut> {
+        FanOut::create(&ctx.input, self.jobs(ctx, run)?)
+    }
+}
+
 pub fn run(args: Args) -> Result<()> {
-    // Standard output holds one table: two would be one unreadable stream.
-    let mut to_stdout = args.plans.iter().filter(|(_, p)| p.output() == "-");
-    if let (Some((first, _)), Some((second, _))) = (to_stdout.next(), to_stdout.next()) {
-        return Err(Error::Option {
-            option: format!("--{second}"),
-            problem: format!(
-                "`-` (standard output) is already the output of --{first}; \
-                 one table at most can go to standard output"
-            ),
-        });
-    }
-    chain_io::guard::check([&args.input], args.plans.iter().map(|(_, p)| p.output()))?;
+    args.check_outputs()?;
+    chain_io::guard::check([&args.input], args.outputs())?;
     let (reader, ctx) = super::open(&args.input)?;
-    let mut jobs = Vec::with_capacity(args.plans.len());
-    for (name, plan) in &args.plans {
-        let analysis = plan
-            .build(&ctx, &reader)
-            .map_err(|e| in_terms_of(name, e))?;
-        jobs.push((analysis, OutputTarget::parse(plan.output())));
-    }
+    let jobs = args.jobs(&ctx, reader.run())?;
     fanout::run_to_tables(reader, jobs)
 }
 

@@ -22,8 +22,8 @@ pub mod vmax;
 pub mod walls;
 pub mod waves;
 
-use chain_analyze::{Analysis, Context, RangeSpec, Result, run_to_table};
-use chain_io::{OutputTarget, TableSpec, TrajectoryReader};
+use crate::{Analysis, Context, RangeSpec, Result, run_to_table};
+use chain_io::{OutputTarget, RunRecord, TableSpec, TrajectoryReader};
 
 /// The trajectory read and the table written.
 #[derive(clap::Args)]
@@ -58,19 +58,19 @@ impl Io {
 pub trait Single: clap::Args + clap::FromArgMatches + 'static {
     /// The subcommand (`vmax`, `ke-density`, …): `analysis(…).name()`.
     const NAME: &'static str;
-    type Analysis: Analysis + 'static;
+    type Analysis: Analysis + Send + 'static;
     fn io(&self) -> &Io;
     /// The analysis these arguments ask for over the run of `reader`
     /// (`ctx` its context). Its errors (an option that does not fit the
     /// run) come before any sample is read.
-    fn analysis(&self, ctx: &Context, reader: &TrajectoryReader) -> Result<Self::Analysis>;
+    fn analysis(&self, ctx: &Context, run: &RunRecord) -> Result<Self::Analysis>;
 }
 
 /// Runs a [`Single`] subcommand: checks the output, opens the input, builds
 /// the analysis and writes its table.
 pub fn run<S: Single>(args: S) -> Result<()> {
     let (reader, ctx) = args.io().open()?;
-    let analysis = args.analysis(&ctx, &reader)?;
+    let analysis = args.analysis(&ctx, reader.run())?;
     args.io().write(reader, analysis)
 }
 

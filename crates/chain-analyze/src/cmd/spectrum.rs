@@ -1,7 +1,7 @@
-use chain_analyze::Context;
-use chain_analyze::Spectrum;
-use chain_analyze::{RangeSpec, Result};
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Spectrum;
+use crate::{RangeSpec, Result};
+use chain_io::RunRecord;
 use chain_io::tables::spectrum::SPEC;
 
 const PROSE: &str = "\
@@ -47,7 +47,7 @@ pub struct Args {
     /// A band: smoothed power above this fraction of its largest value.
     #[arg(
         long,
-        default_value_t = chain_analyze::defaults::spectrum::BAND_FRACTION,
+        default_value_t = crate::defaults::spectrum::BAND_FRACTION,
         value_name = "F",
         allow_negative_numbers = true
     )]
@@ -55,7 +55,7 @@ pub struct Args {
     /// Width of the moving average smoothing the power for the bands, Hz.
     #[arg(
         long,
-        default_value_t = chain_analyze::defaults::spectrum::SMOOTH_HZ,
+        default_value_t = crate::defaults::spectrum::SMOOTH_HZ,
         value_name = "HZ",
         allow_negative_numbers = true
     )]
@@ -68,7 +68,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Spectrum> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<Spectrum> {
         let range = self.range.spec(RangeSpec::Whole).resolve(ctx)?;
         Spectrum::new(ctx, self.grain, range, self.cut_hz)?
             .bands(self.band_fraction, self.smooth_hz)

@@ -1,7 +1,7 @@
 use std::io::Write;
 
-use chain_analyze::{Error, Result};
-use chain_analyze::{SummaryOptions, summarize};
+use crate::{Error, Result};
+use crate::{SummaryOptions, summarize};
 use chain_io::{OutputTarget, TrajectoryReader};
 
 /// Headline numbers as JSON: energy error, ⟨K⟩/E, κ at the end, contacts, wall forces.

@@ -1,7 +1,7 @@
-use chain_analyze::defaults::transmission;
-use chain_analyze::{Context, Result};
-use chain_analyze::{Transmission, TransmissionOptions as Options};
-use chain_io::TrajectoryReader;
+use crate::defaults::transmission;
+use crate::{Context, Result};
+use crate::{Transmission, TransmissionOptions as Options};
+use chain_io::RunRecord;
 use chain_io::tables::transmission::SPEC;
 
 const PROSE: &str = "\
@@ -59,13 +59,13 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, reader: &TrajectoryReader) -> Result<Transmission> {
+    fn analysis(&self, ctx: &Context, run: &RunRecord) -> Result<Transmission> {
         let opts = Options {
             interface: self.interface,
             near: self.near,
             floor: self.floor,
             at_us: self.at_us,
         };
-        Transmission::new(ctx, reader.run(), opts)
+        Transmission::new(ctx, run, opts)
     }
 }

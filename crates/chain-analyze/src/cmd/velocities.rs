@@ -1,7 +1,7 @@
-use chain_analyze::Context;
-use chain_analyze::Result;
-use chain_analyze::{Scale, Velocities};
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Result;
+use crate::{Scale, Velocities};
+use chain_io::RunRecord;
 use chain_io::tables::velocities::SPEC;
 
 const PROSE: &str = "\
@@ -77,7 +77,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, _reader: &TrajectoryReader) -> Result<Velocities> {
+    fn analysis(&self, ctx: &Context, _run: &RunRecord) -> Result<Velocities> {
         let range = self.range.spec(super::LAST_TENTH).resolve(ctx)?;
         Ok(
             Velocities::new(ctx, range, self.bins, self.scale.into(), self.v_max)?

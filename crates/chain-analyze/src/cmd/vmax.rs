@@ -1,7 +1,7 @@
-use chain_analyze::Context;
-use chain_analyze::Result;
-use chain_analyze::Vmax;
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Result;
+use crate::Vmax;
+use chain_io::RunRecord;
 use chain_io::tables::vmax::SPEC;
 
 const PROSE: &str = "\
@@ -29,7 +29,7 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, _ctx: &Context, _reader: &TrajectoryReader) -> Result<Vmax> {
+    fn analysis(&self, _ctx: &Context, _run: &RunRecord) -> Result<Vmax> {
         Ok(Vmax::new())
     }
 }

@@ -1,7 +1,7 @@
-use chain_analyze::Context;
-use chain_analyze::Result;
-use chain_analyze::{Walls, far_wall};
-use chain_io::TrajectoryReader;
+use crate::Context;
+use crate::Result;
+use crate::{Walls, far_wall};
+use chain_io::RunRecord;
 use chain_io::tables::walls::SPEC;
 
 const PROSE: &str = "\
@@ -38,8 +38,8 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, reader: &TrajectoryReader) -> Result<Walls> {
+    fn analysis(&self, ctx: &Context, run: &RunRecord) -> Result<Walls> {
         ctx.require_hertz("walls (episodes against a two-body Hertz bounce)")?;
-        Ok(Walls::new(ctx, far_wall(reader.run())))
+        Ok(Walls::new(ctx, far_wall(run)))
     }
 }

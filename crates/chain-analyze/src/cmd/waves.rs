@@ -1,7 +1,7 @@
-use chain_analyze::defaults::waves;
-use chain_analyze::{Context, Result};
-use chain_analyze::{Waves, WavesOptions as Options, radii};
-use chain_io::TrajectoryReader;
+use crate::defaults::waves;
+use crate::{Context, Result};
+use crate::{Waves, WavesOptions as Options, radii};
+use chain_io::RunRecord;
 use chain_io::tables::waves::SPEC;
 
 const PROSE: &str = "\
@@ -53,12 +53,12 @@ impl super::Single for Args {
     fn io(&self) -> &super::Io {
         &self.io
     }
-    fn analysis(&self, ctx: &Context, reader: &TrajectoryReader) -> Result<Waves> {
+    fn analysis(&self, ctx: &Context, run: &RunRecord) -> Result<Waves> {
         let opts = Options {
             threshold: self.threshold,
             window_us: self.window_us,
             margin: self.margin,
         };
-        Waves::new(ctx, &radii(reader.run()), opts)
+        Waves::new(ctx, &radii(run), opts)
     }
 }
