@@ -124,7 +124,9 @@ pub use config::{RunConfig, TimeStep};
 pub use continuation::continue_run;
 pub use error::SimError;
 pub use profiles::taper_radius;
-pub use run::{DEFAULT_ENERGY_TOLERANCE, RunOptions, RunOutcome, resume, run};
+pub use run::{
+    DEFAULT_ENERGY_TOLERANCE, FrameSink, RunOptions, RunOutcome, resume, run, run_analyzed,
+};
 pub use segments::grain_total;
 pub use simulation::{Simulation, SimulationOptions};
 pub use steel_clock::on_steel_clock;

@@ -1,5 +1,10 @@
+use chain_analyze::Context;
+use chain_analyze::cmd::many;
+use chain_analyze::fanout::{Carried, FanOut};
 use chain_sim::engine::kernel::KernelRequest;
-use chain_sim::{Overrides, RunOptions, SimError, load_config, run as simulate};
+use chain_sim::{
+    FrameSink, Overrides, RunOptions, SimError, load_config, run as simulate, run_analyzed,
+};
 
 /// Run a simulation and write its trajectory as Parquet.
 #[derive(clap::Args)]
@@ -106,8 +111,8 @@ pub struct Args {
     config: String,
     /// Output Parquet file, or `-` for stdout. Written to a temporary name
     /// and renamed when complete.
-    #[arg(short, long, value_name = "OUT")]
-    output: String,
+    #[arg(short, long, value_name = "OUT", required_unless_present = "analyze")]
+    output: Option<String>,
     /// Override t_end_us of the config.
     #[arg(long, value_name = "US", allow_hyphen_values = true)]
     t_end_us: Option<f64>,
@@ -194,6 +199,15 @@ pub struct Args {
     /// No progress bar and no summary line.
     #[arg(short, long)]
     quiet: bool,
+    /// Write no trajectory: hand every frame, as the run makes it, to the
+    /// analyses of `chain-analyze many` in this process, each writing the
+    /// table `chain-analyze NAME` writes of the trajectory (the same rows
+    /// and results; its stage record names CONFIG as its input). The rest
+    /// of the command line is `many`'s: --NAME OUT for each analysis and
+    /// its options as --NAME-OPTION VALUE (`chain-analyze many --help`).
+    #[arg(long, value_name = "ANALYSES", num_args = 1.., allow_hyphen_values = true,
+          conflicts_with_all = ["output", "checkpoint_every", "energies_only"])]
+    analyze: Option<Vec<String>>,
 }
 
 /// `A-B`, two member numbers, A ≤ B.
@@ -228,9 +242,29 @@ fn time_step(text: &str) -> Result<String, String> {
 }
 
 pub fn run(args: Args) -> Result<(), SimError> {
-    // A preset is no file; `-o` must not be the config file.
+    // A preset is no file; no output may be the config file.
     let config = Some(&args.config).filter(|c| !c.starts_with("preset:"));
-    chain_io::guard::check(config, [&args.output])?;
+    let analyses = match &args.analyze {
+        None => None,
+        Some(argv) => match many::Args::of_analyses(&args.config, argv) {
+            Ok(analyses) => Some(analyses),
+            Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelp => {
+                print!("{}", e.render());
+                return Ok(());
+            }
+            Err(e) => {
+                let line = chain_io::cli::usage_line(&e.render().to_string());
+                return Err(SimError::Usage(format!("--analyze: {line}")));
+            }
+        },
+    };
+    match &analyses {
+        None => chain_io::guard::check(config, args.output.iter())?,
+        Some(a) => {
+            a.check_outputs().map_err(from_analysis)?;
+            chain_io::guard::check(config, a.outputs())?;
+        }
+    }
     let mut overrides = Overrides {
         t_end_us: args.t_end_us,
         sample_every_us: args.sample_every_us,
@@ -247,7 +281,11 @@ pub fn run(args: Args) -> Result<(), SimError> {
         (overrides.t_end_us, overrides.sample_every_us) = (Some(t), Some(every));
     }
     let loaded = load_config(&args.config, &overrides)?;
-    let target = super::trajectory_target(&args.output)?;
+    let output = match &args.analyze {
+        None => args.output.clone().unwrap_or_default(),
+        Some(_) => "its analyses' tables".to_owned(),
+    };
+    let target = super::trajectory_target(&output)?;
     let options = RunOptions {
         strict: args.strict,
         energy_tolerance: args.energy_tolerance,
@@ -265,18 +303,73 @@ pub fn run(args: Args) -> Result<(), SimError> {
         threads: args.threads.map_or(0, usize::from),
         energies_only: args.energies_only,
     };
-    let outcome = simulate(
-        &loaded.config,
-        loaded.as_given,
-        &loaded.source,
-        &target,
-        &options,
-    )?;
+    let outcome = match analyses {
+        None => simulate(
+            &loaded.config,
+            loaded.as_given,
+            &loaded.source,
+            &target,
+            &options,
+        )?,
+        Some(analyses) => analyzed(&loaded, &args.config, &analyses, &options)?,
+    };
     for w in &outcome.warnings {
         eprintln!("chain-sim: warning: {w}");
     }
     if !args.quiet {
-        eprintln!("{}", outcome.summary_line(&args.output));
+        eprintln!("{}", outcome.summary_line(&output));
     }
     Ok(())
+}
+
+/// `chain-analyze many`'s analyses on a run's frames, on its writer thread.
+struct Analyses(FanOut);
+
+impl FrameSink for Analyses {
+    #[inline]
+    fn push(&mut self, frame: &chain_io::Frame<'_>) -> Result<(), SimError> {
+        self.0.push(frame).map_err(from_analysis)
+    }
+}
+
+/// The run of `loaded` into `analyses` (`--analyze`): built from its record
+/// at the start, as `chain-analyze many` builds them from its trajectory's
+/// (`input` names it in their stage records and messages), fed every
+/// frame, finished with its final record, and committed only then.
+fn analyzed(
+    loaded: &chain_sim::LoadedConfig,
+    input: &str,
+    analyses: &many::Args,
+    options: &RunOptions,
+) -> Result<chain_sim::RunOutcome, SimError> {
+    let (outcome, Analyses(fanout)) = run_analyzed(
+        &loaded.config,
+        loaded.as_given.clone(),
+        &loaded.source,
+        options,
+        |record, samples| {
+            let ctx = Context::new(input, record, samples);
+            analyses
+                .fan_out(&ctx, record)
+                .map(Analyses)
+                .map_err(from_analysis)
+        },
+    )?;
+    let samples = outcome.record.summary.samples;
+    let ended = Context::new(input, &outcome.record, samples);
+    let carried = Carried::of_trajectory(vec![outcome.record.to_metadata()]);
+    fanout
+        .finish(Some(&ended.members), &carried)
+        .map_err(from_analysis)?;
+    Ok(outcome)
+}
+
+/// An error of the analyses, as chain-sim reports it (the same line).
+fn from_analysis(e: chain_analyze::Error) -> SimError {
+    match e {
+        chain_analyze::Error::Io(e) => SimError::Io(e),
+        chain_analyze::Error::Input { path, problem } => SimError::Run { path, problem },
+        e @ chain_analyze::Error::Option { .. } => SimError::Usage(format!("--analyze: {e}")),
+        chain_analyze::Error::Write { path, source } => SimError::io(path, source),
+    }
 }

@@ -253,6 +253,14 @@ impl Cost {
         self
     }
 
+    /// The cost of the run writing nothing (`chain-sim run --analyze`: its
+    /// frames go to analyses in the same process): no rows, no bytes.
+    pub fn written_nowhere(mut self) -> Cost {
+        self.rows = 0;
+        self.bytes = 0;
+        self
+    }
+
     /// rows × the schema's bytes per row.
     pub fn uncompressed_bytes(&self) -> u64 {
         self.rows.saturating_mul(self.bytes_per_row)

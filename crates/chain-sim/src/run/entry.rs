@@ -28,54 +28,19 @@ pub fn run(
     target: &OutputTarget,
     options: &RunOptions,
 ) -> Result<RunOutcome, SimError> {
-    // The memory first: building the members' state is the allocation.
-    crate::cost::refuse_past_memory(
-        config,
-        options.only_members,
-        options.allow_large,
-        false,
-        source,
-    )?;
-    let sim = Simulation::with_options(
-        config,
-        source,
-        SimulationOptions {
-            kernel: options.kernel,
-            only_members: options.only_members,
-            threads: options.threads,
-        },
-    )?;
     if options.energies_only && options.checkpoint.is_some() {
         return Err(SimError::Run {
             path: source.into(),
             problem: "--energies-only writes no checkpoint parts: drop --checkpoint-every".into(),
         });
     }
-    let cost = if options.energies_only {
-        sim.cost().energies_only()
-    } else {
-        sim.cost()
-    };
-    if cost.is_large() && !options.allow_large {
-        return Err(SimError::Run {
-            path: source.into(),
-            problem: format!(
-                "refused before the first step: {} rows, ≈ {} on disk, {} grain-steps (limits {}, {:e}; --allow-large starts it anyway)",
-                crate::cost::count(cost.rows),
-                crate::cost::bytes(cost.bytes),
-                crate::cost::count(cost.grain_steps),
-                crate::cost::bytes(crate::cost::LARGE_OUTPUT_BYTES),
-                crate::cost::LARGE_GRAIN_STEPS as f64
-            ),
-        });
-    }
-    if options.print_plan {
-        eprintln!(
-            "chain-sim: plan: {} on {}",
-            cost.line(),
-            sim.engine_id().describe()
-        );
-    }
+    let sim = prepared(config, source, options, |cost| {
+        if options.energies_only {
+            cost.energies_only()
+        } else {
+            cost
+        }
+    })?;
     // The folder appears only with its marker, its lock (held here until
     // the run ends) and its header (see `checkpoint::create`).
     let (checkpointing, held) = match options.checkpoint {
@@ -100,6 +65,56 @@ pub fn run(
     };
     drop(held);
     kept_folder(outcome, folder.as_deref())
+}
+
+/// The simulation of `config`, once its memory, its size (its cost as
+/// `written` makes it: what the run writes) and `--allow-large` allow it,
+/// its plan printed when asked for.
+pub(super) fn prepared(
+    config: &RunConfig,
+    source: &str,
+    options: &RunOptions,
+    written: impl FnOnce(crate::cost::Cost) -> crate::cost::Cost,
+) -> Result<Simulation, SimError> {
+    // The memory first: building the members' state is the allocation.
+    crate::cost::refuse_past_memory(
+        config,
+        options.only_members,
+        options.allow_large,
+        false,
+        source,
+    )?;
+    let sim = Simulation::with_options(
+        config,
+        source,
+        SimulationOptions {
+            kernel: options.kernel,
+            only_members: options.only_members,
+            threads: options.threads,
+        },
+    )?;
+    let cost = written(sim.cost());
+    if cost.is_large() && !options.allow_large {
+        return Err(SimError::Run {
+            path: source.into(),
+            problem: format!(
+                "refused before the first step: {} rows, ≈ {} on disk, {} grain-steps (limits {}, {:e}; --allow-large starts it anyway)",
+                crate::cost::count(cost.rows),
+                crate::cost::bytes(cost.bytes),
+                crate::cost::count(cost.grain_steps),
+                crate::cost::bytes(crate::cost::LARGE_OUTPUT_BYTES),
+                crate::cost::LARGE_GRAIN_STEPS as f64
+            ),
+        });
+    }
+    if options.print_plan {
+        eprintln!(
+            "chain-sim: plan: {} on {}",
+            cost.line(),
+            sim.engine_id().describe()
+        );
+    }
+    Ok(sim)
 }
 
 /// The checkpoint folder of a run that saves one `every` so often,

@@ -6,11 +6,14 @@
 //! | `entry.rs` | the entry points: [`run`] and [`resume`] |
 //! | `driving.rs` | the integration loop, its writer thread, the footer |
 //! | `checkpointing.rs` | a checkpointed run: its folder, parts, assembly |
+//! | `analyzed.rs` | a run that writes nothing, its frames handed to consumers in the process ([`run_analyzed`]) |
 
+mod analyzed;
 mod checkpointing;
 mod driving;
 mod entry;
 
+pub use analyzed::{FrameSink, run_analyzed};
 pub(crate) use driving::drive_into;
 pub use entry::{resume, run};
 
