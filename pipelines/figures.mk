@@ -8,8 +8,9 @@
 #                                     realisations each (chain-sim run --members),
 #                                     that 5-7 analyses read in one pass; only
 #                                     with KEEP_ENSEMBLES=1 (QUICK's default: CI
-#                                     compares them), else only in an unlinked
-#                                     temporary file while their analyses read it
+#                                     compares them), else never written: their
+#                                     analyses run in the simulator's process
+#                                     (chain-sim run --analyze)
 #   FOUT/trajectories/toy-*.parquet   the toy models' runs (Figs. 9, 10; one each)
 #   FOUT/figN/trajectory-*.parquet    the short early-time runs of the heatmaps
 #                                     (Figs. 1, 2), kept for inspection
@@ -152,7 +153,7 @@ caption = $(call caption-arg,$(CAPTIONS)/$(basename $(@F)).txt,$(call caption-te
 # them inside their analyses' stage (ens-rule below); this rule makes one
 # on its own (make out/ensembles/PRESET.parquet), kept.
 ens-run = pipelines/lib/resumable.sh $(2) $(SIM) $(1) $(T_LONG) $(S_LONG) --members $(MEMBERS) -o $(2)
-ens-pipe = $(SIM) $(1) $(T_LONG) $(S_LONG) --members $(MEMBERS) -o -
+ens-analyzed = $(SIM) $(1) $(T_LONG) $(S_LONG) --members $(MEMBERS)
 $(FOUT)/ensembles/%.parquet: $(BIN)/chain-sim
 	$(T0) $(LAUNCH) $(call ens-run,$*,$@) $(T1)
 # The toys run their preset (100 000 us). Full mode: the Makefile's
@@ -202,12 +203,13 @@ $(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet 
 
 # ---------------------------------------------------------------- per-run analyses
 
-# One stage per ensemble (pipelines/lib/fanout.sh): the run, read once by
-# chain-analyze many, which writes the tables below (a grouped target).
-# KEEP_ENSEMBLES=0 (full mode's default) runs it into an unlinked
-# temporary file that `many` reads (pipelines/lib/through-file.sh): the
-# trajectory is never kept (29 kept ensembles of 32 members over 1 s would
-# need ≈ 56 GB). KEEP_ENSEMBLES=1 (QUICK's default: CI compares them)
+# One stage per ensemble (pipelines/lib/fanout.sh): the run and `chain-analyze
+# many`'s analyses, which write the tables below (a grouped target).
+# KEEP_ENSEMBLES=0 (full mode's default) runs them in the simulator's
+# process (chain-sim run --analyze), fed every frame as it is made: no
+# trajectory is written (29 kept ensembles of 32 members over 1 s would
+# need ≈ 56 GB; written and read through a temporary file they cost a
+# third of the stages' CPU). KEEP_ENSEMBLES=1 (QUICK's default: CI compares them)
 # writes FOUT/ensembles/PRESET.parquet first. A kept ensemble newer than
 # chain-sim is read instead of run again. (The run is inside the stage,
 # not a target of its own, because make starts every runnable prerequisite
@@ -237,7 +239,7 @@ ens-options = --vmax $(FOUT)/fig3/vmax-$(1).parquet \
 define ens-rule
 $(call ens-tables,$(1)) &: $(BIN)/chain-sim $(ANALYZE)
 	@mkdir -p $(FOUT)/ensembles $(FOUT)/fig3 $(FOUT)/fig5 $(FOUT)/fig6 $(FOUT)/fig7 $(FOUT)/fig13
-	$$(T0) $$(LAUNCH) pipelines/lib/fanout.sh $(KEEP_ENSEMBLES) $(2) '$(call ens-run,$(3),$(2))' '$(call ens-pipe,$(3))' $(call ens-options,$(1),$(4)) $$(T1)
+	$$(T0) $$(LAUNCH) pipelines/lib/fanout.sh $(KEEP_ENSEMBLES) $(2) '$(call ens-run,$(3),$(2))' '$(call ens-analyzed,$(3))' $(call ens-options,$(1),$(4)) $$(T1)
 endef
 # steel N = 38 with wall prefactor D_w
 $(foreach d,$(DW),$(eval $(call ens-rule,dw$(d),$(call traj-dw,$(d)),steel-n38-dw-$(d),)))
@@ -527,21 +529,12 @@ report: $(FOUT)/report/index.html
 # the same). ALL_BY_FIGURE=1|0 chooses either way.
 # (Under `make -n` only the figure targets are listed: the loop would run.)
 ALL_BY_FIGURE ?= $(if $(strip $(LAUNCH)),0,1)
-# Before any work, the temporary disk the largest stages need: two N = 38
-# ensembles at once, each in its unlinked file (KEEP_ENSEMBLES=0;
-# pipelines/lib/disk-check.sh), unless every D_w ensemble's table is built
-# or DISK_CHECK=0. The N sweeps' energy series are a few MB.
-DISK_CHECK ?= 1
-DISK_CHECK_LARGEST := $(if $(filter 0,$(KEEP_ENSEMBLES)),$(VMAX_DW))
-DISK_CHECK_NEEDED = $(if $(filter 0,$(DISK_CHECK)),,$(filter-out $(wildcard $(DISK_CHECK_LARGEST)),$(DISK_CHECK_LARGEST)))
-DISK_CHECK_ARGS = 38 $$(( $(T_LONG) / $(S_LONG) + 1 )) $(MEMBERS)
 ALL_PASSES = $(if $(filter 1,$(ALL_BY_FIGURE)),$(FIGURES) report,report)
 ifneq (,$(findstring n,$(firstword -$(MAKEFLAGS))))
 all: $(FIGURES) report
 else
 all: $(BIN)/chain-sim $(ANALYZE) $(BIN)/chain-fit $(REPORT)
-	@$(if $(DISK_CHECK_NEEDED),bash pipelines/lib/disk-check.sh $(DISK_CHECK_ARGS) || exit 1;) \
-	mkdir -p $(FOUT)/log; : > $(FOUT)/log/figures.txt; touch $(FOUT)/log/stages.txt; start=$$(date +%s.%N); \
+	@mkdir -p $(FOUT)/log; : > $(FOUT)/log/figures.txt; touch $(FOUT)/log/stages.txt; start=$$(date +%s.%N); \
 	skip=$$(wc -l < $(FOUT)/log/stages.txt); \
 	for f in $(ALL_PASSES); do \
 	    t0=$$(date +%s.%N); \
