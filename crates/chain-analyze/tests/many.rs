@@ -228,6 +228,68 @@ fn in_the_simulators_process_every_table_is_the_one_of_its_trajectory() {
     assert!(energy["reported_max_rel_energy_error"].as_f64().unwrap() > 0.0);
 }
 
+/// The figures' stage for one ensemble (pipelines/lib/fanout.sh), both
+/// ways: KEEP = 1 keeps the trajectory and `many` reads it; KEEP = 0 runs
+/// the analyses in the simulator's process and leaves no trajectory and
+/// nothing in TMPDIR, each table byte for byte what `chain-sim run
+/// --analyze` writes, and the same as KEEP = 1's but for the stage's input.
+/// A run that fails leaves no table either way.
+#[test]
+fn the_figures_stage_keeps_the_trajectory_or_writes_none() {
+    let dir = WorkDir::new();
+    std::fs::create_dir(dir.path("tmp")).unwrap();
+    let fanout = chain_testkit::repo_root().join("pipelines/lib/fanout.sh");
+    let bin = Tool::Sim.path().parent().unwrap().to_path_buf();
+    let run = "chain-sim run preset:steel-n38-dw-19 --members 2 --t-end-us 1000 -q";
+    let stage = |keep: u8, stem: &str, run: &str| {
+        format!(
+            "BIN='{}' TMPDIR=tmp '{}' {keep} ens-{stem}.parquet '{run} -o ens-{stem}.parquet' '{run}' \
+             --vmax {stem}-vmax.parquet --energy {stem}-energy.parquet \
+             --fluctuation {stem}-fl.parquet --fluctuation-tau-us 50",
+            bin.display(),
+            fanout.display()
+        )
+    };
+    shell(dir.root(), &stage(1, "kept", run)).ok();
+    shell(dir.root(), &stage(0, "live", run)).ok();
+    shell(
+        dir.root(),
+        &format!(
+            "{run} --analyze --vmax one-vmax.parquet --energy one-energy.parquet \
+             --fluctuation one-fl.parquet --fluctuation-tau-us 50"
+        ),
+    )
+    .ok();
+    assert!(dir.path("ens-kept.parquet").exists());
+    assert!(!dir.path("ens-live.parquet").exists());
+    assert!(std::fs::read_dir(dir.path("tmp")).unwrap().next().is_none());
+    for name in ["vmax", "energy", "fl"] {
+        assert_same_bytes(
+            &dir,
+            &format!("live-{name}.parquet"),
+            &format!("one-{name}.parquet"),
+        );
+        let kept = read_table(&dir.path(&format!("kept-{name}.parquet")));
+        let live = read_table(&dir.path(&format!("live-{name}.parquet")));
+        assert_eq!(kept.batches, live.batches, "{name}");
+        assert_eq!(
+            kept.metadata[chain_io::ANALYSIS_RESULT_KEY],
+            live.metadata[chain_io::ANALYSIS_RESULT_KEY],
+            "{name}"
+        );
+    }
+    let failing = format!("{run} --dt-us 1 --strict");
+    for keep in [0, 1] {
+        let ran = shell(dir.root(), &stage(keep, "failed", &failing));
+        assert_eq!(ran.code(), Some(1), "KEEP = {keep}");
+        assert!(
+            dir.files().iter().all(|f| !f.contains("failed")),
+            "KEEP = {keep}: {:?}",
+            dir.files()
+        );
+    }
+}
+
 #[test]
 fn refusals_are_one_line_and_leave_no_output() {
     let dir = ensemble();

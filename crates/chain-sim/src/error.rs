@@ -30,11 +30,20 @@ pub enum SimError {
     /// Anything about the command line itself.
     #[error("{0}")]
     Usage(String),
+    /// A mistake in `run --analyze`'s analyses or their options, which
+    /// clap hands over unparsed: exit status 2 and a pointer to `--help`,
+    /// as clap's own refusals.
+    #[error("--analyze: {0}")]
+    Analyses(String),
 }
 
 impl chain_io::cli::Failure for SimError {
     fn is_broken_pipe(&self) -> bool {
         matches!(self, SimError::Io(e) if e.is_broken_pipe())
+    }
+
+    fn is_usage(&self) -> bool {
+        matches!(self, SimError::Analyses(_))
     }
 }
 

@@ -12,7 +12,8 @@
 //! * [`Simulation`]: one or more members integrated sample by sample.
 //! * [`run()`], [`resume`], [`continue_run`]: the driver, sampling to a
 //!   Parquet trajectory (`chain-io`), from a checkpoint, or on past a
-//!   finished run's end.
+//!   finished run's end; [`run_analyzed`]: no trajectory, every frame handed
+//!   to a [`FrameSink`] in the process (`chain-sim run --analyze`).
 //! * [`SimError`]: every error, as one line.
 //!
 //! and, as namespaces:

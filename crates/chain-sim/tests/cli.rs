@@ -523,6 +523,104 @@ fn usage_errors_are_one_line_with_exit_2() {
     Tool::Sim.run(&["run", "--help"]).ok();
 }
 
+/// `--analyze` (the analyses in this process, no trajectory): a bad
+/// command line, an output that is the config or twice the same, a run
+/// that cannot go without a trajectory, and a run that fails under
+/// `--strict` are each one line and leave nothing behind; a good one
+/// leaves its tables and nothing else.
+#[test]
+fn analyze_refusals_are_one_line_and_leave_nothing() {
+    let dir = WorkDir::new();
+    let config = dir.path("chain.json");
+    std::fs::copy(minimal(), &config).unwrap();
+    let config = config.to_str().unwrap().to_owned();
+    let cases: [(&[&str], i32, &[&str]); 9] = [
+        (
+            &["-o", "x.parquet", "--analyze", "--vmax", "v.parquet"],
+            2,
+            &["--analyze", "--output"],
+        ),
+        (
+            &["--analyze", "--vmax", "v.parquet", "--bogus"],
+            2,
+            &["--analyze:", "--bogus"],
+        ),
+        (
+            &["--analyze", "--spectrum", "s.parquet"],
+            2,
+            &["--analyze:", "--spectrum-grain"],
+        ),
+        (
+            &[
+                "--analyze",
+                "--fluctuation",
+                "f.parquet",
+                "--fluctuation-tau-us",
+                "-1",
+            ],
+            2,
+            &["--fluctuation-tau-us"],
+        ),
+        (
+            &["--analyze", "--vmax", "-", "--energy", "-"],
+            2,
+            &["--energy", "standard output"],
+        ),
+        (
+            &["--analyze", "--vmax", "v.parquet", "--energy", "v.parquet"],
+            1,
+            &["v.parquet"],
+        ),
+        (&["--analyze", "--vmax", "chain.json"], 1, &["chain.json"]),
+        (
+            &["--energies-only", "--analyze", "--vmax", "v.parquet"],
+            2,
+            &["--energies-only", "--analyze"],
+        ),
+        (
+            &[
+                "--dt-us",
+                "1",
+                "--strict",
+                "--analyze",
+                "--vmax",
+                "v.parquet",
+            ],
+            1,
+            &["exceeds 1.0e-5", "(--strict)"],
+        ),
+    ];
+    for (extra, code, needles) in cases {
+        let mut args = vec!["run", config.as_str(), "-q"];
+        args.extend_from_slice(extra);
+        let ran = Tool::Sim.run_in(dir.root(), &args);
+        assert_eq!(ran.code(), Some(code), "{extra:?}: {}", ran.stderr());
+        ran.one_line_error(Tool::Sim, needles);
+        assert_eq!(dir.files(), ["chain.json"], "{extra:?}");
+    }
+    Tool::Sim
+        .run_in(
+            dir.root(),
+            &[
+                "run",
+                &config,
+                "-q",
+                "--analyze",
+                "--vmax",
+                "v.parquet",
+                "--energy",
+                "e.parquet",
+            ],
+        )
+        .ok();
+    assert_eq!(dir.files(), ["chain.json", "e.parquet", "v.parquet"]);
+    let help = Tool::Sim
+        .run(&["run", "preset:steel-n38-dw-19", "--analyze", "--help"])
+        .ok()
+        .stdout();
+    assert!(help.contains("--fluctuation-tau-us"), "{help}");
+}
+
 /// A failure writing stdout is an I/O error naming `-`; a closed pipe is a
 /// quiet success.
 #[cfg(target_os = "linux")]

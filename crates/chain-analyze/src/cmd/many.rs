@@ -49,6 +49,11 @@ Examples:
         --fluctuation kappa.parquet --contacts contacts.parquet \\
         --impulse impulse.parquet
 
+  # The same, in the simulator's process: no trajectory is written, and
+  # each table is the one above but for its stage's input (the config):
+  chain-sim run my-chain.json -q --analyze --vmax vmax.parquet \\
+      --energy energy.parquet --fluctuation kappa.parquet
+
   # Each analysis with its own options, prefixed with its name:
   chain-analyze many traj.parquet --fluctuation kappa-50.parquet \\
       --fluctuation-tau-us 50 --contacts contacts-late.parquet \\

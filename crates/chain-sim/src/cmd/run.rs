@@ -51,6 +51,15 @@ in the whole ensemble's file. The members' vectors are shared out over as
 many threads as the process may use (--threads T sets it; the file is the
 same): K = 8 is 4 + 4 members on 2 threads.
 
+Analyses in this process: --analyze, the last option, takes the rest of the
+command line as `chain-analyze many`'s (--NAME OUT for each analysis, its
+options as --NAME-OPTION VALUE) and writes no trajectory. Every frame goes to
+the analyses as the run makes it, and each writes the table `chain-analyze
+many` writes of the trajectory: the same rows, results and run record, with
+CONFIG as its stage record's input. The tables appear only once the run and
+every analysis have finished. What the file would cost (its encoding, its
+bytes on disk, their decoding) is never paid.
+
 Before the first step a plan line (on a terminal; `chain-sim check` prints
 it as `cost`) says what the run will cost: steps, rows, bytes on disk, an
 estimate of the time, the memory it holds. A run past 16 GB of output or
@@ -103,6 +112,12 @@ Examples:
   chain-sim run preset:steel-n38-dw-19 --t-end-us 20000 --members 8 \\
       --energies-only -q -o - | chain-analyze fluctuation - -o kappa.parquet
 
+  # An ensemble's analyses with no trajectory written (the figures' N = 38
+  # stages are these):
+  chain-sim run preset:steel-n38-dw-19 --t-end-us 20000 --members 8 -q \\
+      --analyze --vmax vmax.parquet --fluctuation kappa.parquet \\
+      --fluctuation-tau-us 50 --energy energy.parquet
+
   # Bit-identical on every machine (the exact kernel):
   chain-sim run preset:toy-n39-3-rubber --t-end-us 20000 --exact -q \\
       -o toy.parquet")]
@@ -110,7 +125,7 @@ pub struct Args {
     /// Run description: a JSON file, `-` for stdin, or preset:NAME.
     config: String,
     /// Output Parquet file, or `-` for stdout. Written to a temporary name
-    /// and renamed when complete.
+    /// and renamed when complete. Not with --analyze.
     #[arg(short, long, value_name = "OUT", required_unless_present = "analyze")]
     output: Option<String>,
     /// Override t_end_us of the config.
@@ -202,9 +217,10 @@ pub struct Args {
     /// Write no trajectory: hand every frame, as the run makes it, to the
     /// analyses of `chain-analyze many` in this process, each writing the
     /// table `chain-analyze NAME` writes of the trajectory (the same rows
-    /// and results; its stage record names CONFIG as its input). The rest
-    /// of the command line is `many`'s: --NAME OUT for each analysis and
-    /// its options as --NAME-OPTION VALUE (`chain-analyze many --help`).
+    /// and results; its stage record names CONFIG as its input). The last
+    /// option: the rest of the command line is `many`'s, --NAME OUT for
+    /// each analysis and its options as --NAME-OPTION VALUE (`chain-analyze
+    /// many --help`; `--analyze --help` shows them too).
     #[arg(long, value_name = "ANALYSES", num_args = 1.., allow_hyphen_values = true,
           conflicts_with_all = ["output", "checkpoint_every", "energies_only"])]
     analyze: Option<Vec<String>>,
@@ -254,7 +270,7 @@ pub fn run(args: Args) -> Result<(), SimError> {
             }
             Err(e) => {
                 let line = chain_io::cli::usage_line(&e.render().to_string());
-                return Err(SimError::Usage(format!("--analyze: {line}")));
+                return Err(SimError::Analyses(line));
             }
         },
     };
@@ -369,7 +385,7 @@ fn from_analysis(e: chain_analyze::Error) -> SimError {
     match e {
         chain_analyze::Error::Io(e) => SimError::Io(e),
         chain_analyze::Error::Input { path, problem } => SimError::Run { path, problem },
-        e @ chain_analyze::Error::Option { .. } => SimError::Usage(format!("--analyze: {e}")),
+        e @ chain_analyze::Error::Option { .. } => SimError::Analyses(e.to_string()),
         chain_analyze::Error::Write { path, source } => SimError::io(path, source),
     }
 }
