@@ -209,8 +209,9 @@ $(FOUT)/fig9/fig9.json: $(FOUT)/fig9/ke-n39.parquet $(FOUT)/fig9/ke-n40.parquet 
 # process (chain-sim run --analyze), fed every frame as it is made: no
 # trajectory is written (29 kept ensembles of 32 members over 1 s would
 # need ≈ 56 GB; written and read through a temporary file they cost a
-# third of the stages' CPU). KEEP_ENSEMBLES=1 (QUICK's default: CI compares them)
-# writes FOUT/ensembles/PRESET.parquet first. A kept ensemble newer than
+# third of the stages' CPU). KEEP_ENSEMBLES=1 (QUICK's default: CI
+# compares them) writes FOUT/ensembles/PRESET.parquet first, which `many`
+# then reads. A kept ensemble newer than
 # chain-sim is read instead of run again. (The run is inside the stage,
 # not a target of its own, because make starts every runnable prerequisite
 # before the stages waiting on the first: all 29 ensembles would exist at
