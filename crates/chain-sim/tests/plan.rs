@@ -192,6 +192,80 @@ fn make_sweep_makes_every_file_resumes_and_shards() {
     assert_ne!(bad.code(), Some(0));
 }
 
+/// A piped group of several analyses through `make sweep`: one stage per
+/// run writes every table, no trajectory and no temporary file is left,
+/// and each table is what `chain-sim run --analyze` writes for that run,
+/// byte for byte.
+#[test]
+fn make_sweep_runs_several_piped_analyses_in_one_stage() {
+    let dir = WorkDir::new();
+    let sweep = dir.write(
+        "several.json",
+        r#"{"groups": [{"presets": ["sweep-steel-n010"], "overrides": {"t_end_us": 2000},
+            "trajectory": "pipe", "analyses": ["vmax",
+            {"analysis": "contacts", "args": ["--from-us", "500"], "name": "late"}]}]}"#,
+    );
+    let j = plan_json(&[
+        sweep.to_str().unwrap(),
+        "--ns-per-grain-step",
+        "2",
+        "--totals",
+    ]);
+    assert_eq!(j["totals"]["job_steps"], 1, "one step writes both tables");
+    let out = dir.str("several");
+    std::fs::create_dir(dir.path("tmp")).unwrap();
+    let tmp = format!("TMPDIR={}", dir.str("tmp"));
+    make(&[
+        "-s",
+        "sweep",
+        &format!("SWEEP={}", sweep.display()),
+        &format!("SWEEP_DIR={out}"),
+        "KERNEL=exact",
+        &tmp,
+    ])
+    .ok();
+    let made = files_under(Path::new(&out), ".parquet");
+    assert_eq!(
+        made,
+        [
+            "late/sweep-steel-n010_t2000.parquet",
+            "vmax/sweep-steel-n010_t2000.parquet"
+        ],
+        "{made:?}"
+    );
+    let log = std::fs::read_to_string(format!("{out}/log/stages.txt")).unwrap();
+    assert_eq!(log.lines().count(), 1, "one stage:\n{log}");
+    assert!(std::fs::read_dir(dir.path("tmp")).unwrap().next().is_none());
+    Tool::Sim
+        .run_in(
+            dir.root(),
+            &[
+                "run",
+                "preset:sweep-steel-n010",
+                "--t-end-us",
+                "2000",
+                "--exact",
+                "-q",
+                "--analyze",
+                "--vmax",
+                "vmax.parquet",
+                "--contacts",
+                "late.parquet",
+                "--contacts-from-us",
+                "500",
+            ],
+        )
+        .ok();
+    for name in ["vmax", "late"] {
+        let swept = std::fs::read(format!("{out}/{name}/sweep-steel-n010_t2000.parquet")).unwrap();
+        let direct = std::fs::read(dir.path(&format!("{name}.parquet"))).unwrap();
+        assert!(
+            swept == direct,
+            "{name}: the sweep's table differs from the run's"
+        );
+    }
+}
+
 #[test]
 fn a_thousand_run_sweep_is_one_command() {
     let dir = WorkDir::new();

@@ -266,9 +266,14 @@ pub struct PartEstimate<'a> {
 }
 
 impl PartEstimate<'_> {
-    /// Job steps under a launcher: one per file.
+    /// Job steps under a launcher: one per file, but one for all the
+    /// tables of analyses run in the simulator's process.
     pub(crate) fn steps_submitted(&self) -> usize {
-        self.outputs.len()
+        if self.part.analyzes_in_process() {
+            1
+        } else {
+            self.outputs.len()
+        }
     }
 }
 

@@ -48,8 +48,9 @@ const INTERFACE: [&str; 7] = [
 /// The makefile fragment that makes every file of `parts` (of `sweep`)
 /// under `dir` (included by `pipelines/lib/sweep.mk`, which defines the
 /// variables the rules name, `pipelines/sweeps/README.md`). Each part is
-/// its own rule: its trajectory (kept) or its one analysis (not kept), each
-/// analysis of a kept trajectory another; `SWEEP_RUN_n` lists the files of
+/// its own rule: its trajectory (kept), its one analysis (not kept) or all
+/// its analyses (not kept, in the simulator's process), each analysis of a
+/// kept trajectory another; `SWEEP_RUN_n` lists the files of
 /// part n, for `SHARD=K/N`. The tools are order-only prerequisites:
 /// rebuilding chain-sim does not rerun a sweep; a config file is a
 /// prerequisite. `made_by` is the command line that wrote it.
@@ -135,10 +136,13 @@ fn check_for_make(sweep: &Sweep, parts: &[Part]) -> Result<(), SimError> {
 }
 
 /// Part `i`'s rules (0-based): its `SWEEP_RUN_n` list of `files`, and the
-/// rule of its trajectory and each analysis of it, or of its one analysis
-/// of a trajectory not kept: the run written into an unlinked temporary
-/// file, which the analysis then reads (`pipelines/lib/through-file.sh`:
-/// one copy, where a pipe would spool it at both ends). A `fluctuation`
+/// rule of its trajectory and each analysis of it; or, its trajectory not
+/// kept, one rule for all its analyses run in the simulator's process
+/// (`chain-sim run --analyze`, no trajectory written; a grouped target);
+/// or the rule of its one analysis: the run written into an unlinked
+/// temporary file, which the analysis then reads
+/// (`pipelines/lib/through-file.sh`: one copy, where a pipe would spool it
+/// at both ends). A `fluctuation`
 /// reads each member's K alone, so there the run writes its energy series
 /// (`--energies-only`, N times fewer rows, the same table), unless only the
 /// general engine runs it (power laws, damping, drives: a damped or driven
@@ -184,6 +188,40 @@ fn part_rules(mk: &mut String, dir: &str, i: usize, p: &Part, files: &[String]) 
             )
             .unwrap();
         }
+    } else if p.analyzes_in_process() {
+        // One stage writes every table (a grouped target): `many`'s
+        // options, each analysis' own prefixed with its name.
+        let outs: Vec<String> = r.analyses.iter().map(|a| p.analysis_path(dir, a)).collect();
+        let options: String = r
+            .analyses
+            .iter()
+            .zip(&outs)
+            .map(|(a, out)| {
+                let own: String = a
+                    .args
+                    .iter()
+                    .map(|x| match x.strip_prefix("--") {
+                        Some(opt) => format!(" --{}-{opt}", a.analysis),
+                        None => format!(" {x}"),
+                    })
+                    .collect();
+                format!(" --{} {out}{own}", a.analysis)
+            })
+            .collect();
+        // STAGE_BEGIN makes the folder of one target ($@); the others' too.
+        let mut dirs: Vec<&str> = outs
+            .iter()
+            .map(|o| o.rsplit_once('/').map_or(".", |(d, _)| d))
+            .collect();
+        dirs.dedup();
+        writeln!(
+            mk,
+            "{outs} &: {config_dep} | $(CHAIN_SIM)\n\t@mkdir -p {dirs}\n\t$(STAGE_BEGIN) $(LAUNCH) \
+             {sim} --analyze{options} $(STAGE_END)",
+            outs = outs.join(" "),
+            dirs = dirs.join(" "),
+        )
+        .unwrap();
     } else {
         let a = &r.analyses[0];
         let series = p.writes_energy_series();

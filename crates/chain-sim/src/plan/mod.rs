@@ -49,12 +49,15 @@
 //!   an ensemble of K members, `chain-sim run … --members K [--seed S]`
 //!   (a config's own `ensemble` counts as well).
 //! * `trajectory`: `"keep"` writes each run's trajectory and every analysis
-//!   reads it; `"pipe"` runs it into an unlinked temporary file in TMPDIR
-//!   that the one analysis then reads (`pipelines/lib/through-file.sh`;
+//!   reads it; `"pipe"` keeps none: one analysis reads the run through an
+//!   unlinked temporary file in TMPDIR (`pipelines/lib/through-file.sh`;
 //!   an energy series for a `fluctuation`, [`Part::writes_energy_series`]),
-//!   gone when the stage ends; the plan prices the largest such file
-//!   ([`Part::temporary_bytes`]). Default: pipe when the group has exactly
-//!   one analysis, keep otherwise.
+//!   gone when the stage ends, and the plan prices the largest such file
+//!   ([`Part::temporary_bytes`]); several (each at most once) run in the
+//!   simulator's process, one stage writing every table and no trajectory
+//!   at all (`chain-sim run --analyze`, [`Part::analyzes_in_process`]).
+//!   Default: pipe when the group has exactly one analysis, keep
+//!   otherwise.
 //! * `max_step_hours`: the longest a step may run (the cluster's time
 //!   limit): an ensemble estimated longer is split into shards of members
 //!   (`--only-members A-B`), each its own make target and job step.
@@ -192,7 +195,8 @@ pub struct RunSpec {
     pub seed: Option<u64>,
     /// The analyses its trajectory feeds.
     pub analyses: Vec<AnalysisSpec>,
-    /// Whether the trajectory is written (else piped into the one analysis).
+    /// Whether the trajectory is written (else read by the one analysis
+    /// through a temporary file, or by several in the simulator's process).
     pub keep: bool,
     /// What it integrates, from its resolved config.
     pub shape: Shape,
@@ -374,26 +378,32 @@ impl Part<'_> {
         format!("{dir}/{}/{}.parquet", a.name, self.id())
     }
 
+    /// Whether this part, its trajectory not kept, runs its several
+    /// analyses in the simulator's process (`chain-sim run --analyze`),
+    /// writing no trajectory at all; one analysis alone reads the run
+    /// through a temporary file instead.
+    pub fn analyzes_in_process(&self) -> bool {
+        !self.run.keep && self.run.analyses.len() > 1
+    }
+
     /// Whether this part, its trajectory not kept, writes its run as an
     /// energy series (`--energies-only`) for its one analysis: a
     /// `fluctuation` reads each member's K alone, unless only the general
     /// engine runs it (a damped or driven run has no series).
     pub fn writes_energy_series(&self) -> bool {
         !self.run.keep
-            && self
-                .run
-                .analyses
-                .first()
-                .is_some_and(|a| a.analysis == "fluctuation")
+            && matches!(&self.run.analyses[..], [a] if a.analysis == "fluctuation")
             && !self.run.shape.general
     }
 
     /// The bytes of the unlinked temporary file this part's run goes into
-    /// while it runs, its trajectory not kept (`pipelines/lib/through-file.sh`
-    /// in TMPDIR; its energy series where [`Self::writes_energy_series`]);
-    /// 0 for a kept trajectory, which is counted among the outputs.
+    /// while it runs, its trajectory not kept and read by its one analysis
+    /// (`pipelines/lib/through-file.sh` in TMPDIR; its energy series where
+    /// [`Self::writes_energy_series`]); 0 for a kept trajectory, which is
+    /// counted among the outputs, and for analyses in the simulator's
+    /// process ([`Self::analyzes_in_process`]), which write none.
     pub fn temporary_bytes(&self) -> u64 {
-        if self.run.keep {
+        if self.run.keep || self.analyzes_in_process() {
             return 0;
         }
         let c = self.cost(false);

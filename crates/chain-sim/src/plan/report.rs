@@ -226,7 +226,7 @@ fn totals_text(s: &mut String, t: &Totals, opts: &ReportOptions) {
     writeln!(
         s,
         "submitted: 1 job (the salloc or sbatch allocation), {} job step{} (one per file, \
-         `make sweep LAUNCH='$(SRUN)'`)",
+         or per run whose analyses run in its process; `make sweep LAUNCH='$(SRUN)'`)",
         t.steps_submitted,
         plural(t.steps_submitted as u64),
     )

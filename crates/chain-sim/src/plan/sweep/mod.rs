@@ -54,7 +54,7 @@ fn read_group(g: &GroupFile, field: String, ctx: &Ctx) -> Result<Group, SimError
     };
     let analyses = analyses(g, ctx, &field)?;
     Ok(Group {
-        keep: keep(g.trajectory, ctx, &field, analyses.len())?,
+        keep: keep(g.trajectory, ctx, &field, &analyses)?,
         systems,
         steel_clock: g.steel_clock.0,
         combos,
@@ -77,18 +77,39 @@ fn combos(g: &GroupFile, ctx: &Ctx, field: &str) -> Result<Vec<Values>, SimError
     Ok(all)
 }
 
-/// Whether the group's trajectories are kept (`trajectory`).
-fn keep(t: Option<Trajectory>, ctx: &Ctx, field: &str, analyses: usize) -> Result<bool, SimError> {
+/// Whether the group's trajectories are kept (`trajectory`). Not kept,
+/// one analysis reads the run through a temporary file, and several run in
+/// the simulator's process (`chain-sim run --analyze`, which takes each
+/// analysis once).
+fn keep(
+    t: Option<Trajectory>,
+    ctx: &Ctx,
+    field: &str,
+    analyses: &[AnalysisSpec],
+) -> Result<bool, SimError> {
     match t {
-        None => Ok(analyses != 1),
+        None => Ok(analyses.len() != 1),
         Some(Trajectory::Keep) => Ok(true),
-        Some(Trajectory::Pipe) if analyses == 1 => Ok(false),
-        Some(Trajectory::Pipe) => Err(ctx.err(
+        Some(Trajectory::Pipe) if analyses.is_empty() => Err(ctx.err(
             format!("{field}.trajectory"),
-            format!(
-                "\"pipe\" streams a run into one analysis, and this group has {analyses}: keep it, or split the group"
-            ),
+            "\"pipe\" hands a run to its analyses, and this group has 0: keep it, or name one",
         )),
+        Some(Trajectory::Pipe) => {
+            for (i, a) in analyses.iter().enumerate() {
+                if analyses[..i].iter().any(|b| b.analysis == a.analysis) {
+                    return Err(ctx.err(
+                        format!("{field}.trajectory"),
+                        format!(
+                            "\"pipe\" runs a group's analyses in the simulator's process, each \
+                             once, and this group runs {} twice: keep the trajectories, or split \
+                             the group",
+                            a.analysis
+                        ),
+                    ));
+                }
+            }
+            Ok(false)
+        }
     }
 }
 

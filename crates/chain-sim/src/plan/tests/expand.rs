@@ -183,6 +183,57 @@ fn pipe_and_keep() {
     assert!(e.to_string().contains("has 0"), "{e}");
 }
 
+/// A piped group of several analyses: one stage, the run with `--analyze`
+/// and every analysis' options prefixed with its name, a grouped target of
+/// all the tables; no trajectory, no temporary file, no energy series even
+/// for a `fluctuation` among them. Each analysis at most once.
+#[test]
+fn pipe_with_several_analyses_runs_them_in_the_simulators_process() {
+    let s = sweep(
+        r#"{"groups": [{"presets": ["sweep-dw19-n010"], "trajectory": "pipe",
+            "analyses": ["vmax", {"analysis": "fluctuation", "args": ["--tau-us", "50",
+            "--late-fraction=0.5"], "name": "f50"}]}]}"#,
+    )
+    .unwrap();
+    let parts = whole(&s);
+    let p = &parts[0];
+    assert!(!p.run.keep && p.analyzes_in_process());
+    assert!(!p.writes_energy_series());
+    assert_eq!(p.temporary_bytes(), 0);
+    assert_eq!(p.outputs("d").len(), 2);
+    let mk = makefile(&s, &parts, "d", "chain-sim plan s.json").unwrap();
+    assert!(
+        mk.contains(
+            "d/vmax/sweep-dw19-n010.parquet d/f50/sweep-dw19-n010.parquet &:  | $(CHAIN_SIM)\n\
+             \t@mkdir -p d/vmax d/f50\n\
+             \t$(STAGE_BEGIN) $(LAUNCH) $(CHAIN_SIM) run preset:sweep-dw19-n010 $(CHAIN_SIM_FLAGS) \
+             --analyze --vmax d/vmax/sweep-dw19-n010.parquet --fluctuation \
+             d/f50/sweep-dw19-n010.parquet --fluctuation-tau-us 50 \
+             --fluctuation-late-fraction=0.5 $(STAGE_END)\n"
+        ),
+        "{mk}"
+    );
+    assert!(
+        !mk.contains("THROUGH_FILE_STAGE") && !mk.contains("-o -"),
+        "{mk}"
+    );
+    let e = sweep(
+        r#"{"groups": [{"presets": ["sweep-dw19-n010"], "trajectory": "pipe",
+            "analyses": ["vmax", {"analysis": "vmax", "name": "again"}]}]}"#,
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("groups[0].trajectory: \"pipe\" runs a group's analyses in the simulator's process, each once, and this group runs vmax twice"),
+        "{e}"
+    );
+    // Kept by default, as before: several analyses read one file.
+    let s =
+        sweep(r#"{"groups": [{"presets": ["sweep-dw19-n010"], "analyses": ["vmax", "energy"]}]}"#)
+            .unwrap();
+    assert!(s.runs[0].keep);
+}
+
 #[test]
 fn mistakes_name_the_field() {
     let cases = [
