@@ -103,17 +103,7 @@ pub fn run_analyzed<S: FrameSink>(
     let (sim, frames, timing) = integrate(sim, &job, frames, None)?;
     let record = as_read(&job.record(&sim), source)?;
     let warnings = energy_check(&sim, &record, source, options)?;
-    Ok((
-        RunOutcome {
-            members: sim.members().len(),
-            ns_per_grain_step: timing.ns_per_grain_step(),
-            record,
-            wall_seconds: timing.wall_seconds,
-            kernel: sim.integrator_variant().to_owned(),
-            warnings,
-        },
-        frames.sink,
-    ))
+    Ok((RunOutcome::of(&sim, record, timing, warnings), frames.sink))
 }
 
 /// `record` through its metadata text and back, as a reader of the

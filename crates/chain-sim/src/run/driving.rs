@@ -179,14 +179,7 @@ fn finish(
     let record = job.record(&sim);
     let warnings = energy_check(&sim, &record, job.source, job.options)?;
     commit(vec![record.to_metadata()])?;
-    Ok(RunOutcome {
-        members: sim.members().len(),
-        ns_per_grain_step: timing.ns_per_grain_step(),
-        record,
-        wall_seconds: timing.wall_seconds,
-        kernel: sim.integrator_variant().to_owned(),
-        warnings,
-    })
+    Ok(RunOutcome::of(&sim, record, timing, warnings))
 }
 
 /// The energy warning (or, under `strict`, the error) of a finished run,

@@ -93,6 +93,19 @@ pub struct RunOutcome {
 }
 
 impl RunOutcome {
+    /// The outcome of `sim`'s finished run: its final `record`, how long
+    /// it took, and the `warnings` for the user.
+    fn of(sim: &Simulation, record: RunRecord, timing: Timing, warnings: Vec<String>) -> Self {
+        RunOutcome {
+            members: sim.members().len(),
+            ns_per_grain_step: timing.ns_per_grain_step(),
+            record,
+            wall_seconds: timing.wall_seconds,
+            kernel: sim.integrator_variant().to_owned(),
+            warnings,
+        }
+    }
+
     /// The largest relative energy error of any member.
     pub fn max_rel_energy_error(&self) -> f64 {
         match &self.record.ensemble {
