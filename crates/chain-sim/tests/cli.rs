@@ -619,6 +619,15 @@ fn analyze_refusals_are_one_line_and_leave_nothing() {
         .ok()
         .stdout();
     assert!(help.contains("--fluctuation-tau-us"), "{help}");
+    assert!(!help.contains("<IN>"), "the input is the run's: {help}");
+    // A failing stdout is an I/O error naming `-`, a pipe closed early is
+    // quiet: never a panic.
+    let help = "chain-sim run preset:steel-n38-dw-19 --analyze --help";
+    let ran = shell(dir.root(), &format!("{help} > /dev/full"));
+    assert_eq!(ran.code(), Some(1));
+    ran.one_line_error(Tool::Sim, &["chain-sim: error: -: "]);
+    let ran = shell(dir.root(), &format!("{help} | head -c 10 >/dev/null")).ok();
+    assert_eq!(ran.stderr(), "", "a closed pipe is not an error");
 }
 
 /// A failure writing stdout is an I/O error naming `-`; a closed pipe is a

@@ -332,8 +332,9 @@ impl Args {
         let mut all: Vec<OsString> = vec!["many".into()];
         all.extend(argv.into_iter().map(Into::into));
         all.extend(["--".into(), input.into()]);
+        // The input is the run's: not an argument here.
         let command = <Args as clap::Args>::augment_args(Command::new("many"))
-            .no_binary_name(false)
+            .mut_arg("input", |a| a.hide(true))
             .override_usage("--analyze --NAME OUT [--NAME-OPTION VALUE]...");
         let matches = command.try_get_matches_from(all)?;
         <Args as clap::FromArgMatches>::from_arg_matches(&matches)

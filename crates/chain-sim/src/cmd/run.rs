@@ -265,7 +265,11 @@ pub fn run(args: Args) -> Result<(), SimError> {
         Some(argv) => match many::Args::of_analyses(&args.config, argv) {
             Ok(analyses) => Some(analyses),
             Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelp => {
-                print!("{}", e.render());
+                // Through the error path, so that a closed pipe is quiet.
+                let mut out = std::io::stdout().lock();
+                std::io::Write::write_all(&mut out, e.render().to_string().as_bytes())
+                    .and_then(|()| std::io::Write::flush(&mut out))
+                    .map_err(|err| SimError::io("-", err))?;
                 return Ok(());
             }
             Err(e) => {
