@@ -44,7 +44,7 @@ help:
 	@echo "make all          every figure (out/figN/) and the report page out/report/index.html; prints a timing table"
 	@echo "make fig1 ... fig13   one figure and exactly what it needs; make report: the page"
 	@echo "make all QUICK=1  the same with short runs and small sweeps, in out-quick/ (what CI runs; exact kernel)"
-	@echo "make all KERNEL=exact  every run on the bit-reproducible kernel"
+	@echo "make all KERNEL=exact  every run on the bit-reproducible kernel (KERNEL=avx2, avx512, portable: that kernel; default fastest)"
 	@echo "make all THREADS=T  T kernel threads per run (default: CPUs / -j; 0: every CPU)"
 	@echo "make all KEEP_ENSEMBLES=1  write the N = 38 ensembles to out/ensembles/ and keep them (default: none written, their analyses run in chain-sim's process)"
 	@echo "make all FOUT=DIR the figures' files in DIR instead of out/ (out-quick/ with QUICK=1)"
@@ -138,7 +138,7 @@ CHECKPOINT ?=
 export CHECKPOINT
 $(OUT)/trajectories/%.parquet: $(BIN)/chain-sim
 	@mkdir -p $(@D)
-	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(BIN)/chain-sim run preset:$* $(EXACT_FLAG) -o $@ $(T1)
+	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(BIN)/chain-sim run preset:$* $(KERNEL_FLAG) -o $@ $(T1)
 
 # The same profile and features as `build`, so the tests reuse its
 # artifacts. (polars is not among them: its build costs more than all the
@@ -175,8 +175,9 @@ bench-fit:
 clean:
 	rm -rf $(OUT) out-quick
 
-# chain-sim's flag for KERNEL (pipelines/figures.mk sets KERNEL).
-EXACT_FLAG = $(if $(filter exact,$(KERNEL)),--exact)
+# chain-sim's flag for KERNEL (pipelines/figures.mk sets KERNEL): none for
+# fastest (its default), --exact, or --kernel NAME.
+KERNEL_FLAG = $(if $(filter exact,$(KERNEL)),--exact,$(if $(filter-out fastest,$(KERNEL)),--kernel $(KERNEL)))
 
 include pipelines/figures.mk
 include pipelines/lib/sweep.mk
@@ -190,4 +191,4 @@ ens-%: $(OUT)/ensembles/k$(MEMBERS)/%.parquet
 	@echo "ensemble of $(MEMBERS): $<"
 $(OUT)/ensembles/k$(MEMBERS)/%.parquet: $(BIN)/chain-sim
 	@mkdir -p $(@D)
-	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(BIN)/chain-sim run preset:$* --members $(MEMBERS) $(EXACT_FLAG) -o $@ $(T1)
+	$(T0) $(LAUNCH) pipelines/lib/resumable.sh $@ $(BIN)/chain-sim run preset:$* --members $(MEMBERS) $(KERNEL_FLAG) -o $@ $(T1)

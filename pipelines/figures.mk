@@ -36,11 +36,16 @@
 # KERNEL=exact: every run on the exact kernel, bit-identical on every machine
 # (the default for QUICK=1, whose numbers CI compares with a committed
 # summary); KERNEL=fastest: avx512 where the CPU has AVX-512F, else avx2
-# where it has AVX2 and FMA (`chain-sim kernels`).
+# where it has AVX2 and FMA (`chain-sim kernels`); KERNEL=avx2, avx512 or
+# portable: that kernel (an error where the CPU lacks it), e.g. the AVX2
+# kernel on an AVX-512 host, the nearest it comes to an AVX2-only one.
 ifeq ($(QUICK),1)
 KERNEL ?= exact
 else
 KERNEL ?= fastest
+endif
+ifneq ($(filter-out fastest exact portable avx2 avx512,$(KERNEL))$(word 2,$(KERNEL)),)
+$(error KERNEL=$(KERNEL): expected one of fastest, exact, portable, avx2, avx512)
 endif
 export KERNEL
 

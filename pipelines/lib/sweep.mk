@@ -2,7 +2,7 @@
 # expanded by `chain-sim plan` into make rules, made like the figures: each
 # stage behind $(LAUNCH), every output a real file written whole, a rerun
 # makes only what is missing. Included by the Makefile after figures.mk
-# (BIN, ANALYZE, STAGE, T0/T1, LOG_DIR, KERNEL, EXACT_FLAG).
+# (BIN, ANALYZE, STAGE, T0/T1, LOG_DIR, KERNEL, KERNEL_FLAG).
 #
 #   make sweep SWEEP=pipelines/sweeps/NAME.json   every file -> out/sweeps/NAME/
 #   make plan  SWEEP=pipelines/sweeps/NAME.json   its cost first (PLAN_FLAGS='--cores 128')
@@ -23,7 +23,7 @@
 # rules". Here they map onto the figures' own.
 CHAIN_SIM       := $(BIN)/chain-sim
 CHAIN_ANALYZE   := $(ANALYZE)
-CHAIN_SIM_FLAGS  = $(EXACT_FLAG)
+CHAIN_SIM_FLAGS  = $(KERNEL_FLAG)
 THROUGH_FILE_STAGE := $(THROUGH_FILE)
 STAGE_BEGIN      = $(T0)
 STAGE_END        = $(T1)
