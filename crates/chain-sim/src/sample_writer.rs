@@ -159,11 +159,14 @@ pub(crate) trait RowSink: Send + 'static {
         scalars: FrameScalars,
     ) -> Result<(), SimError>;
 
-    /// Closes the part being written and returns its rows (a checkpoint).
-    fn cut(&mut self) -> Result<u64, SimError>;
+    /// Closes the part being written and returns its rows (a checkpoint);
+    /// a sink without parts closes nothing.
+    fn cut(&mut self) -> Result<u64, SimError> {
+        Ok(0)
+    }
 }
 
-/// The output itself: it has no parts, so a cut closes nothing.
+/// The output itself: it has no parts.
 impl RowSink for TrajectoryWriter {
     fn push(
         &mut self,
@@ -174,10 +177,6 @@ impl RowSink for TrajectoryWriter {
         scalars: FrameScalars,
     ) -> Result<(), SimError> {
         layout.push(self, t, member, xv, scalars)
-    }
-
-    fn cut(&mut self) -> Result<u64, SimError> {
-        Ok(0)
     }
 }
 
@@ -221,10 +220,6 @@ impl RowSink for EnergySink {
         self.writer
             .push(t, member, Energies::of(&self.chain, x, v))?;
         Ok(())
-    }
-
-    fn cut(&mut self) -> Result<u64, SimError> {
-        Ok(0)
     }
 }
 

@@ -25,27 +25,25 @@ pub trait FrameSink: Send + 'static {
 /// index, member slot) as the trajectory's reader numbers them.
 struct Frames<S> {
     sink: S,
-    members: u64,
-    /// Whether the trajectory would have a member column (without one its
-    /// reader gives member 0).
-    ensemble: bool,
     pushed: u64,
 }
 
 impl<S: FrameSink> RowSink for Frames<S> {
     fn push(
         &mut self,
-        _layout: &Layout,
+        layout: &Layout,
         t: f64,
         member: u32,
         (x, v): (&[f64], &[f64]),
         scalars: FrameScalars,
     ) -> Result<(), SimError> {
+        let members = layout.members.len() as u64;
         let frame = Frame {
-            index: self.pushed / self.members,
+            index: self.pushed / members,
             t_us: t,
-            member: if self.ensemble { member } else { 0 },
-            slot: (self.pushed % self.members) as usize,
+            // Without a member column the trajectory's reader gives 0.
+            member: if layout.ensemble { member } else { 0 },
+            slot: (self.pushed % members) as usize,
             x_mm: x,
             v_mm_per_us: v,
             scalars,
@@ -53,10 +51,6 @@ impl<S: FrameSink> RowSink for Frames<S> {
         };
         self.pushed += 1;
         self.sink.push(&frame)
-    }
-
-    fn cut(&mut self) -> Result<u64, SimError> {
-        Ok(0)
     }
 }
 
@@ -96,8 +90,6 @@ pub fn run_analyzed<S: FrameSink>(
     let at_start = as_read(&job.record(&sim), source)?;
     let frames = Frames {
         sink: start(&at_start, sim.plan.samples)?,
-        members: sim.members().len() as u64,
-        ensemble: sim.ensemble().is_some(),
         pushed: 0,
     };
     let (sim, frames, timing) = integrate(sim, &job, frames, None)?;
