@@ -5,6 +5,11 @@
 //! [KERNEL]`: the general engine alone on the system of [`general_json`]
 //! instead, with KERNEL `fastest` (the default), `exact` or `avx2` (what
 //! `make bench-sim` runs beside the C loop).
+//!
+//! `cargo bench -p chain-sim --bench kernel -- split N THREADS`: a long
+//! single chain alone (N grains, every one kicked ±v0) on 1 and on
+//! THREADS threads, every kernel, rounds alternating (its grains split
+//! over the threads: `integrator::velocity_verlet::split`).
 use std::time::Instant;
 
 use chain_sim::engine::cpu::Cpu;
@@ -105,6 +110,31 @@ fn general(p: f64, gamma: f64, steps: u64, request: KernelRequest) {
     );
 }
 
+/// A long single chain alone on 1 and on `threads` threads: 3 rounds of
+/// both, alternating, each 2·10⁹ grain-steps in blocks of 1000 steps
+/// after 200 steps of warm-up.
+fn split(n: usize, threads: usize) {
+    let (chain, plan) = system(n, true);
+    for kernel in Kernel::available(&Cpu::this()).into_iter().rev() {
+        let mut line = format!("N={n}, all kicked ±v0, kernel {}:", kernel.name());
+        for _round in 0..3 {
+            for t in [1, threads] {
+                let mut state = ChainState::from_chain(chain.physics(), &chain.v0);
+                let mut vv = VelocityVerlet::with_kernel(kernel);
+                vv.advance_on(&mut state, plan.dt_us, 200, t);
+                let steps = (2e9 as u64 / n as u64).max(1000).div_ceil(1000) * 1000;
+                let t0 = Instant::now();
+                for _ in 0..steps / 1000 {
+                    vv.advance_on(&mut state, plan.dt_us, 1000, t);
+                }
+                let ns = t0.elapsed().as_secs_f64() * 1e9 / (steps as f64 * n as f64);
+                line += &format!(" {t}: {ns:.3}");
+            }
+        }
+        println!("{line} ns per grain-step");
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -119,6 +149,11 @@ fn main() {
             Some(other) => panic!("general P GAMMA STEPS [KERNEL]: no kernel {other}"),
         };
         general(arg(1), arg(2), arg(3) as u64, request);
+        return;
+    }
+    if args.first().map(String::as_str) == Some("split") {
+        let arg = |i: usize| -> usize { args[i].parse().expect("split N THREADS") };
+        split(arg(1), arg(2));
         return;
     }
     for (label, n, all) in [

@@ -49,7 +49,9 @@ the trajectory gains a `member` column and chain.run an `ensemble` record.
 (one shard of an ensemble split across jobs), each bit-identical to its rows
 in the whole ensemble's file. The members' vectors are shared out over as
 many threads as the process may use (--threads T sets it; the file is the
-same): K = 8 is 4 + 4 members on 2 threads.
+same): K = 8 is 4 + 4 members on 2 threads. A single chain of 10^4 grains
+or more splits its grains over them instead, in step every time step (the
+file is again the same).
 
 Analyses in this process: --analyze, the last option, takes the rest of the
 command line as `chain-analyze many`'s (--NAME OUT for each analysis, its
@@ -198,8 +200,10 @@ pub struct Args {
     #[arg(long)]
     allow_large: bool,
     /// Threads that advance an ensemble, its members' vectors of 4 (8 on
-    /// AVX-512) shared out evenly (default: every CPU this process may
-    /// use). The trajectory does not depend on it, bit for bit.
+    /// AVX-512) shared out evenly, or a single chain of 10^4 grains or
+    /// more, its grains in ranges of whole vectors (default: every CPU this
+    /// process may use; a single chain never takes more). The trajectory
+    /// does not depend on it, bit for bit.
     #[arg(long, value_name = "T", value_parser = clap::value_parser!(u16).range(1..))]
     threads: Option<u16>,
     /// Write only each member's kinetic and potential energy at every

@@ -7,7 +7,7 @@
 //!
 //! | engine | holds | layout | file |
 //! |---|---|---|---|
-//! | `single` | one member | one chain in padded lanes | `single.rs` (over `integrator::velocity_verlet`) |
+//! | `single` | one member | one chain in padded lanes (from 10⁴ grains, its grains split over the threads) | `single.rs` (over `integrator::velocity_verlet`) |
 //! | `lanes` | any number of members | one member per SIMD lane, 8 (or 4, to balance the threads) per group | `lanes.rs` (over `integrator::ensemble`) |
 //! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar but for the `avx2` kernel's powers | `general/` |
 //!
@@ -462,8 +462,10 @@ pub fn build(
 }
 
 /// As [`build`], the members laid out to advance on `threads` threads
-/// (the lanes engine's groups: [`crate::integrator::ensemble::layout`]);
-/// the members' bits are the same for any `threads`.
+/// (the lanes engine's groups: [`crate::integrator::ensemble::layout`];
+/// a long single chain's grains:
+/// [`crate::integrator::velocity_verlet::split`]); the members' bits are
+/// the same for any `threads`.
 pub(crate) fn build_for_threads(
     id: EngineId,
     physics: &chain_physics::Chain,
@@ -472,7 +474,9 @@ pub(crate) fn build_for_threads(
     threads: usize,
 ) -> Box<dyn Engine> {
     match id.kind {
-        EngineKind::Single => Box::new(single::SingleEngine::new(id.kernel, physics, x0, &v0s[0])),
+        EngineKind::Single => Box::new(single::SingleEngine::new(
+            id.kernel, physics, x0, &v0s[0], threads,
+        )),
         EngineKind::Lanes => Box::new(lanes::LanesEngine::new(
             id.kernel, physics, x0, v0s, threads,
         )),

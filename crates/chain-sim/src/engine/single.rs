@@ -1,5 +1,8 @@
 //! The single-chain engine: one member, velocity Verlet over the padded
-//! lanes of [`ChainState`] ([`crate::integrator::velocity_verlet`]).
+//! lanes of [`ChainState`] ([`crate::integrator::velocity_verlet`]); a
+//! long chain splits its grains over the run's threads
+//! ([`crate::integrator::velocity_verlet::split`]), its bits the same
+//! whatever the threads.
 
 use chain_io::EnergyRecord;
 
@@ -11,21 +14,26 @@ pub(crate) struct SingleEngine {
     state: ChainState,
     scheme: VelocityVerlet,
     kernel: Kernel,
+    /// The threads a long chain's blocks may split over.
+    threads: usize,
 }
 
 impl SingleEngine {
     /// The chain at displacements `x0` (the touching positions, or a
-    /// static state with the walls moved in) with velocities `v0`.
+    /// static state with the walls moved in) with velocities `v0`, its
+    /// blocks on up to `threads` threads.
     pub fn new(
         kernel: Kernel,
         physics: &chain_physics::Chain,
         x0: &[f64],
         v0: &[f64],
+        threads: usize,
     ) -> SingleEngine {
         SingleEngine {
             state: ChainState::from_chain_at(physics.clone(), x0, v0),
             scheme: VelocityVerlet::with_kernel(kernel),
             kernel,
+            threads,
         }
     }
 }
@@ -47,7 +55,8 @@ impl Engine for SingleEngine {
     }
 
     fn advance(&mut self, dt: f64, steps: u64) {
-        self.scheme.advance(&mut self.state, dt, steps);
+        self.scheme
+            .advance_on(&mut self.state, dt, steps, self.threads);
     }
 
     fn energy(&self, _slot: usize) -> EnergyRecord {

@@ -47,12 +47,20 @@
 //!
 //! All three respect the exact scaling symmetry of the Hertz law bit for
 //! bit (every operation commutes with scaling by powers of two).
+//!
+//! A chain of at least [`split::SPLIT_MIN_GRAINS`] grains splits its
+//! grains over threads ([`VelocityVerlet::advance_on`], [`split`]): each
+//! kernel runs its own passes over each thread's range of whole vectors,
+//! the threads in step every pass, so every contact and grain sees the
+//! same operations whatever the threads and the state is the same bit for
+//! bit.
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 mod exact;
+pub mod split;
 
 use super::avx512::KickFactors;
 use super::state::Aligned;
@@ -60,12 +68,14 @@ use super::{ChainState, Integrator};
 use crate::engine::cpu::{Cpu, has_avx2, has_avx2_fma, has_avx512};
 use crate::engine::kernel::Kernel;
 #[cfg(target_arch = "x86_64")]
-use avx2::block_avx2;
+use avx2::{block_avx2, block_avx2_split};
 #[cfg(target_arch = "x86_64")]
-use avx512::block_avx512;
-use exact::block_exact;
+use avx512::{block_avx512, block_avx512_split};
 #[cfg(target_arch = "x86_64")]
 use exact::block_exact_avx2;
+#[cfg(target_arch = "x86_64")]
+use exact::block_exact_split;
+use exact::{block_exact, block_exact_split_portable};
 
 /// Velocity Verlet with one of the kernels above, and the kick factors it
 /// cached for the last time step and chain.
@@ -189,24 +199,61 @@ impl Integrator for VelocityVerlet {
     }
 
     fn advance(&mut self, state: &mut ChainState, dt: f64, steps: u64) {
+        self.advance_on(state, dt, steps, 1);
+    }
+}
+
+impl VelocityVerlet {
+    /// As [`Integrator::advance`], on up to `threads` threads (and no
+    /// more than this process has CPUs): a chain of at least
+    /// [`split::SPLIT_MIN_GRAINS`] grains splits its grains over them for
+    /// a block of at least [`split::SPLIT_MIN_GRAIN_STEPS`] grain-steps
+    /// ([`split`]). The state it ends in is the same bit for
+    /// bit whatever `threads`.
+    pub fn advance_on(&mut self, state: &mut ChainState, dt: f64, steps: u64, threads: usize) {
         if steps == 0 {
             return;
         }
+        let threads = split::threads_for(state.n, steps, threads, split::cpus());
+        self.advance_in(state, dt, steps, threads);
+    }
+
+    /// [`VelocityVerlet::advance_on`] on exactly `threads` threads (split
+    /// when more than one), `steps` ≥ 1.
+    fn advance_in(&mut self, state: &mut ChainState, dt: f64, steps: u64, threads: usize) {
         self.prepare(state, dt);
         let mut k = self.block(state, dt);
+        let split = threads > 1;
         #[cfg(target_arch = "x86_64")]
         {
             if self.kernel == Kernel::Portable {
                 // The baseline ISA alone (no target feature).
-                block_exact(&mut k, steps);
+                if split {
+                    block_exact_split_portable(&mut k, steps, threads);
+                } else {
+                    block_exact(&mut k, steps);
+                }
             } else if self.kernel == Kernel::Avx512 && has_avx512() {
-                // SAFETY: the CPU has AVX-512F (checked), and the buffers
-                // have the layout `block_avx512` reads (see state.rs).
-                unsafe { block_avx512(&mut k, steps) };
+                // SAFETY (both): the CPU has AVX-512F (checked), and the
+                // buffers have the layout `block_avx512` reads (see
+                // state.rs).
+                if split {
+                    unsafe { block_avx512_split(&mut k, steps, threads) };
+                } else {
+                    unsafe { block_avx512(&mut k, steps) };
+                }
             } else if self.kernel == Kernel::Avx2 && has_avx2_fma() {
-                // SAFETY: the CPU has AVX2 and FMA (checked), and the
-                // buffers have the layout `block_avx2` reads (see state.rs).
-                unsafe { block_avx2(&mut k, steps) };
+                // SAFETY (both): the CPU has AVX2 and FMA (checked), and
+                // the buffers have the layout `block_avx2` reads (see
+                // state.rs).
+                if split {
+                    unsafe { block_avx2_split(&mut k, steps, threads) };
+                } else {
+                    unsafe { block_avx2(&mut k, steps) };
+                }
+            } else if split {
+                // The AVX2 build where the CPU has it.
+                block_exact_split(&mut k, steps, threads);
             } else if has_avx2() {
                 // SAFETY: the CPU has AVX2, checked.
                 unsafe { block_exact_avx2(&mut k, steps) };
@@ -215,7 +262,11 @@ impl Integrator for VelocityVerlet {
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
-        block_exact(&mut k, steps);
+        if split {
+            block_exact_split_portable(&mut k, steps, threads);
+        } else {
+            block_exact(&mut k, steps);
+        }
         state.wall_impulse = k.impulse;
     }
 }
