@@ -76,6 +76,63 @@ for sys in n38:38:0 n1000:1000:1; do
   echo "$row"
 done
 echo
+# A long single chain splits its grains over the threads (N ≥ 10⁴:
+# crates/chain-sim/src/integrator/velocity_verlet/split.rs): N = 10⁴ for
+# 5 ms and N = 10⁵ for 0.5 ms, every grain kicked ±v0, sampled every
+# 10 µs, the whole process on 1 thread and on every CPU (`--threads`),
+# every kernel, against the C loop (one thread) with the fastest kernel's
+# dt and steps; BENCH_ROUNDS rounds, the medians, `T:1` the median of the
+# rounds' speed-ups.
+R=${BENCH_ROUNDS:-3}
+T=$(nproc)
+median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
+echo "a long single chain (ns per grain-step, whole process; 1 and $T threads; $R rounds, medians):"
+head="$(printf '%-22s' system)"
+for k in $kernels; do head+="$(printf ' %9s %9s' "$k/1" "$k/$T")"; done
+head+="$(printf ' %9s' "C")"
+for k in $kernels; do head+="$(printf ' %7s %7s %5s' "C/$k/1" "C/$k/$T" "$T:1")"; done
+echo "$head"
+for sys in 10000:5000 100000:500; do
+  IFS=: read -r n t_end <<<"$sys"
+  long_kicks=$(awk -v n="$n" -v v="$v0" 'BEGIN { for (i = 1; i <= n; i++) printf "%s{\"grain\": %d, \"v_mm_per_us\": %s%s}", (i > 1 ? "," : ""), i, (i % 2 ? "" : "-"), v }')
+  cat > "$out/long.json" <<JSON
+{"grains": [${steel/COUNT/$n}], $walls, "kicks": [$long_kicks],
+ "t_end_us": $t_end, "sample_every_us": 10.0}
+JSON
+  declare -A col=()
+  for r in $(seq 1 "$R"); do
+    declare -A ns=()
+    line=""
+    for k in $kernels; do
+      for t in 1 "$T"; do
+        got=$(./target/release/chain-sim run "$out/long.json" --kernel "$k" --threads "$t" -o "$out/long.parquet" 2>&1 | tail -1)
+        ns[$k/$t]=$(echo "$got" | ns_of)
+        col[$k/$t]+="${ns[$k/$t]} "
+        if [ "$k" = "$fastest" ]; then line=$got; fi
+      done
+    done
+    c=$("$out/baseline" "$n" 1 "$(echo "$line" | dt_of)" "$(echo "$line" | steps_of)" | sed -E 's/^([0-9.]+) ns.*/\1/')
+    col[c]+="$c "
+    for k in $kernels; do
+      for t in 1 "$T"; do col[C/$k/$t]+="$(echo "$c / ${ns[$k/$t]}" | bc -l) "; done
+      col[up/$k]+="$(echo "${ns[$k/1]} / ${ns[$k/$T]}" | bc -l) "
+    done
+  done
+  med() { printf '%s\n' ${col[$1]} | median; }
+  row="$(printf '%-22s' "N=$n all kicked ±v0")"
+  for k in $kernels; do
+    for t in 1 "$T"; do row+="$(printf ' %9s' "$(med "$k/$t")")"; done
+  done
+  row+="$(printf ' %9s' "$(med c)")"
+  for k in $kernels; do
+    for t in 1 "$T"; do row+="$(printf ' %7.2f' "$(med "C/$k/$t")")"; done
+    row+="$(printf ' %5.2f' "$(med "up/$k")")"
+  done
+  echo "$row"
+  unset col
+done
+rm -f "$out/long.json"
+echo
 # Ensembles: K members in SIMD lanes, the whole process (integration,
 # sampling, Parquet output), against the C loop running the same K members
 # one after another. N = 38 for the first 50 ms (one end kicked), N = 1000
@@ -87,9 +144,6 @@ echo
 # the figures quoted are the medians of the rounds' ns and ratios, and
 # `T:1` the median of the rounds' speed-ups of T threads over 1.
 Ks=${BENCH_MEMBERS:-8 32}
-R=${BENCH_ROUNDS:-3}
-T=$(nproc)
-median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 echo "ensembles (ns per member-grain-step, whole process; 1 and $T threads; $R rounds; load: $(cut -d' ' -f1-3 /proc/loadavg)):"
 head="$(printf '%-22s' system)"
 for k in $kernels; do head+="$(printf ' %9s %9s' "$k/1" "$k/$T")"; done
@@ -214,4 +268,8 @@ echo
 fi
 echo "kernel alone (no output):"
 cargo bench -q -p chain-sim --bench kernel 2>/dev/null | sed 's/^/  /'
+echo "a long single chain alone, 1 thread and $T, 3 rounds alternating (ns per grain-step):"
+for n in 10000 100000; do
+  cargo bench -q -p chain-sim --bench kernel -- split "$n" "$T" 2>/dev/null | sed 's/^/  /'
+done
 rm -f "$out"/*.parquet
