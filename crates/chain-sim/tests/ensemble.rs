@@ -3,7 +3,9 @@
 //! the record says, and bad ensemble settings are one clear error line.
 
 use chain_io::TrajectoryReader;
-use chain_sim::integrator::velocity_verlet::split::SPLIT_MIN_GRAIN_STEPS;
+use chain_sim::integrator::velocity_verlet::split::{
+    SPLIT_MIN_GRAIN_STEPS, SPLIT_MIN_GRAINS_AVX512,
+};
 use chain_testkit::{Tool, WorkDir};
 
 /// Every frame of a trajectory: (member, t, x, v).
@@ -183,51 +185,59 @@ fn bad_ensemble_settings_are_one_line() {
         .one_line_error(Tool::Sim, &["unknown field `sede`"]);
 }
 
-/// A long single chain (10⁴ grains, every one kicked ±v₀ in turn, so
+/// A long single chain (4·10⁴ grains, every one kicked ±v₀ in turn, so
 /// that the contacts between the threads' ranges work) splits its grains
-/// over the threads, and the file is the same byte for byte on one, two
+/// over the threads, on the exact kernel and on the fastest (the AVX-512
+/// kernel's minimum), and the file is the same byte for byte on one, two
 /// and three.
 #[test]
 fn a_long_chain_on_threads_gives_the_same_file_byte_for_byte() {
     let dir = WorkDir::new();
-    let kicks: Vec<String> = (1..=10_000)
+    let n = SPLIT_MIN_GRAINS_AVX512;
+    let kicks: Vec<String> = (1..=n)
         .map(|i| {
-            format!(
-                r#"{{"grain": {i}, "v_mm_per_us": {}}}"#,
-                if i % 2 == 1 { 1e-4 } else { -1e-4 }
-            )
+            let v = if i % 2 == 1 { 1e-4 } else { -1e-4 };
+            format!(r#"{{"grain": {i}, "v_mm_per_us": {v}}}"#)
         })
         .collect();
     let cfg = dir.write(
         "long.json",
         &format!(
-            r#"{{"grains": [{{"count": 10000, "radius_mm": 6.0, "material": "stainless-steel"}}],
+            r#"{{"grains": [{{"count": {n}, "radius_mm": 6.0, "material": "stainless-steel"}}],
             "walls": {{"left": {{"d_w": 19.0}}, "right": {{"d_w": 19.0}}}},
-            "kicks": [{}], "t_end_us": 40.0, "sample_every_us": 10.0}}"#,
+            "kicks": [{}], "t_end_us": 30.0, "sample_every_us": 10.0}}"#,
             kicks.join(", ")
         ),
     );
-    for t in ["1", "2", "3"] {
-        let out = dir.str(&format!("t{t}.parquet"));
-        Tool::Sim
-            .run(&["run", cfg.to_str().unwrap(), "--threads", t, "-o", &out])
-            .ok();
-    }
-    let one = std::fs::read(dir.path("t1.parquet")).unwrap();
-    assert!(one.len() > 100_000, "{} bytes", one.len());
-    // Its blocks (a sample interval each) are long enough to split.
-    let run = TrajectoryReader::open(dir.str("t1.parquet").as_str())
-        .unwrap()
-        .run()
-        .clone();
-    assert!(
-        u64::from(run.grain_count) * run.steps_per_sample >= SPLIT_MIN_GRAIN_STEPS,
-        "{} steps a sample",
-        run.steps_per_sample
-    );
-    for t in ["2", "3"] {
-        let other = std::fs::read(dir.path(&format!("t{t}.parquet"))).unwrap();
-        assert!(other == one, "--threads {t} wrote another file");
+    for kernel in ["exact", "fastest"] {
+        for t in ["1", "2", "3"] {
+            let out = dir.str(&format!("{kernel}-t{t}.parquet"));
+            let args = [
+                "run",
+                cfg.to_str().unwrap(),
+                "--kernel",
+                kernel,
+                "--threads",
+                t,
+                "-o",
+                &out,
+            ];
+            Tool::Sim.run(&args).ok();
+        }
+        let one = std::fs::read(dir.path(&format!("{kernel}-t1.parquet"))).unwrap();
+        assert!(one.len() > 100_000, "{} bytes", one.len());
+        // Its blocks (a sample interval each) are long enough to split.
+        let path = dir.str(&format!("{kernel}-t1.parquet"));
+        let run = TrajectoryReader::open(path.as_str()).unwrap().run().clone();
+        assert!(
+            u64::from(run.grain_count) * run.steps_per_sample >= SPLIT_MIN_GRAIN_STEPS,
+            "{} steps a sample",
+            run.steps_per_sample
+        );
+        for t in ["2", "3"] {
+            let other = std::fs::read(dir.path(&format!("{kernel}-t{t}.parquet"))).unwrap();
+            assert!(other == one, "{kernel}, --threads {t} wrote another file");
+        }
     }
 }
 

@@ -50,8 +50,8 @@ the trajectory gains a `member` column and chain.run an `ensemble` record.
 in the whole ensemble's file. The members' vectors are shared out over as
 many threads as the process may use (--threads T sets it; the file is the
 same): K = 8 is 4 + 4 members on 2 threads. A single chain of 10^4 grains
-or more splits its grains over them instead, in step every time step (the
-file is again the same).
+or more (4·10^4 on the avx512 kernel) splits its grains over them instead,
+in step every time step (the file is again the same).
 
 Analyses in this process: --analyze, the last option, takes the rest of the
 command line as `chain-analyze many`'s (--NAME OUT for each analysis, its
@@ -201,9 +201,10 @@ pub struct Args {
     allow_large: bool,
     /// Threads that advance an ensemble, its members' vectors of 4 (8 on
     /// AVX-512) shared out evenly, or a single chain of 10^4 grains or
-    /// more, its grains in ranges of whole vectors (default: every CPU this
-    /// process may use; a single chain never takes more). The trajectory
-    /// does not depend on it, bit for bit.
+    /// more (4·10^4 on the avx512 kernel), its grains in ranges of whole
+    /// vectors (default: every CPU this process may use; a single chain
+    /// never takes more). The trajectory does not depend on it, bit for
+    /// bit.
     #[arg(long, value_name = "T", value_parser = clap::value_parser!(u16).range(1..))]
     threads: Option<u16>,
     /// Write only each member's kinetic and potential energy at every

@@ -7,7 +7,7 @@
 //!
 //! | engine | holds | layout | file |
 //! |---|---|---|---|
-//! | `single` | one member | one chain in padded lanes (from 10⁴ grains, its grains split over the threads) | `single.rs` (over `integrator::velocity_verlet`) |
+//! | `single` | one member | one chain in padded lanes (from 10⁴ grains, 4·10⁴ on avx512, its grains split over the threads) | `single.rs` (over `integrator::velocity_verlet`) |
 //! | `lanes` | any number of members | one member per SIMD lane, 8 (or 4, to balance the threads) per group | `lanes.rs` (over `integrator::ensemble`) |
 //! | `general` | any number of members, any power law F = k δ^p per contact | each member its own arrays, scalar but for the `avx2` kernel's powers | `general/` |
 //!

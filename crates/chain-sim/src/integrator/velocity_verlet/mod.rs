@@ -48,8 +48,8 @@
 //! All three respect the exact scaling symmetry of the Hertz law bit for
 //! bit (every operation commutes with scaling by powers of two).
 //!
-//! A chain of at least [`split::SPLIT_MIN_GRAINS`] grains splits its
-//! grains over threads ([`VelocityVerlet::advance_on`], [`split`]): each
+//! A chain of at least [`split::SPLIT_MIN_GRAINS`] grains (4·10⁴ on the
+//! AVX-512 kernel) splits its grains over threads ([`VelocityVerlet::advance_on`], [`split`]): each
 //! kernel runs its own passes over each thread's range of whole vectors,
 //! the threads in step every pass, so every contact and grain sees the
 //! same operations whatever the threads and the state is the same bit for
@@ -206,15 +206,25 @@ impl Integrator for VelocityVerlet {
 impl VelocityVerlet {
     /// As [`Integrator::advance`], on up to `threads` threads (and no
     /// more than this process has CPUs): a chain of at least
-    /// [`split::SPLIT_MIN_GRAINS`] grains splits its grains over them for
-    /// a block of at least [`split::SPLIT_MIN_GRAIN_STEPS`] grain-steps
-    /// ([`split`]). The state it ends in is the same bit for
+    /// [`split::SPLIT_MIN_GRAINS`] grains
+    /// ([`split::SPLIT_MIN_GRAINS_AVX512`] on the AVX-512 kernel) splits
+    /// its grains over them for a block of at least
+    /// [`split::SPLIT_MIN_GRAIN_STEPS`] grain-steps ([`split`]). The state it ends in is the same bit for
     /// bit whatever `threads`.
     pub fn advance_on(&mut self, state: &mut ChainState, dt: f64, steps: u64, threads: usize) {
         if steps == 0 {
             return;
         }
-        let threads = split::threads_for(state.n, steps, threads, split::cpus());
+        #[cfg(target_arch = "x86_64")]
+        let one_pass = self.kernel == Kernel::Avx512 && has_avx512();
+        #[cfg(not(target_arch = "x86_64"))]
+        let one_pass = false;
+        let min_grains = if one_pass {
+            split::SPLIT_MIN_GRAINS_AVX512
+        } else {
+            split::SPLIT_MIN_GRAINS
+        };
+        let threads = split::threads_for((state.n, min_grains), steps, threads, split::cpus);
         self.advance_in(state, dt, steps, threads);
     }
 

@@ -39,14 +39,22 @@
 //! N = 10³ the split lost ("A single long chain split over threads"
 //! there). Each block starts its threads afresh, which costs some 55 µs
 //! there (a thread's creation and join). So a chain splits from
-//! [`SPLIT_MIN_GRAINS`] grains and for blocks of at least
+//! [`SPLIT_MIN_GRAINS`] grains ([`SPLIT_MIN_GRAINS_AVX512`] on the
+//! AVX-512 kernel, whose step is the shortest) and for blocks of at least
 //! [`SPLIT_MIN_GRAIN_STEPS`], 0.7–2 ms of one thread's work.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// The fewest grains a chain splits its grains over threads at.
+/// The fewest grains a chain splits its grains over threads at, with the
+/// two-pass kernels (exact, portable, avx2).
 pub const SPLIT_MIN_GRAINS: usize = 10_000;
+
+/// The fewest grains a chain splits its grains over threads at with the
+/// AVX-512 kernel, whose step is two to three times shorter: at 10⁴ grains
+/// two threads were no faster than one there, at 4·10⁴ 1.5–1.7× (kernel
+/// alone, docs/benchmarks.md).
+pub const SPLIT_MIN_GRAINS_AVX512: usize = 40_000;
 
 /// The fewest grain-steps a block splits at: below it, starting the
 /// threads would cost more than a few percent of the block (the module
@@ -64,20 +72,30 @@ pub(super) fn ranges(lanes: usize, threads: usize) -> Vec<Range<usize>> {
 }
 
 /// The threads a block of `steps` steps of a chain of `n` grains splits
-/// over, out of `threads` allowed on `cpus` CPUs: 1 below the thresholds
-/// of the module doc, and never more than the CPUs (a thread that waits
-/// for a neighbour with no CPU to run on wastes its own).
-pub(super) fn threads_for(n: usize, steps: u64, threads: usize, cpus: usize) -> usize {
-    if n < SPLIT_MIN_GRAINS || (n as u64).saturating_mul(steps) < SPLIT_MIN_GRAIN_STEPS {
+/// over, out of `threads` allowed on `cpus()` CPUs: 1 below `min_grains`
+/// (the kernel's: [`SPLIT_MIN_GRAINS`], [`SPLIT_MIN_GRAINS_AVX512`]) or
+/// [`SPLIT_MIN_GRAIN_STEPS`], and never more than the CPUs (a thread
+/// that waits for a neighbour with no CPU to run on wastes its own).
+/// `cpus` is asked only past the thresholds.
+pub(super) fn threads_for(
+    (n, min_grains): (usize, usize),
+    steps: u64,
+    threads: usize,
+    cpus: impl FnOnce() -> usize,
+) -> usize {
+    if threads <= 1 || n < min_grains || (n as u64).saturating_mul(steps) < SPLIT_MIN_GRAIN_STEPS {
         1
     } else {
-        threads.min(cpus).max(1)
+        threads.min(cpus()).max(1)
     }
 }
 
-/// The CPUs this process may run on.
+/// The CPUs this process may run on, asked once: the question reads the
+/// affinity and the cgroup's quota, tens of µs, more than a short block
+/// of a small chain takes.
 pub(super) fn cpus() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    static CPUS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *CPUS.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 /// How the threads of a split block keep in step: each counts the passes
@@ -255,7 +273,10 @@ mod tests {
             // N = 10⁴ ends on a whole vector, 10 013 inside one (the right
             // wall's contact in the last thread's last vector but one).
             for n in [SPLIT_MIN_GRAINS, SPLIT_MIN_GRAINS + 13] {
-                assert!(threads_for(n, steps, 2, 2) == 2, "the blocks split");
+                assert!(
+                    n as u64 * steps >= SPLIT_MIN_GRAIN_STEPS,
+                    "blocks that split"
+                );
                 for gravity in [0.0, 2e-7] {
                     let run = |threads: usize| {
                         let mut state = long_chain(n, gravity);
@@ -316,13 +337,35 @@ mod tests {
 
     #[test]
     fn only_long_chains_and_long_blocks_split() {
-        assert_eq!(threads_for(SPLIT_MIN_GRAINS - 1, u64::MAX, 4, 8), 1);
-        assert_eq!(threads_for(SPLIT_MIN_GRAINS, 199, 4, 8), 1);
-        assert_eq!(threads_for(SPLIT_MIN_GRAINS, 200, 4, 8), 4);
-        assert_eq!(threads_for(2_000_000, 1, 2, 8), 2);
-        assert_eq!(threads_for(2_000_000, 1, 0, 8), 1);
-        // No more threads than CPUs.
-        assert_eq!(threads_for(2_000_000, 1, 4, 2), 2);
+        assert_eq!(
+            threads_for((SPLIT_MIN_GRAINS - 1, SPLIT_MIN_GRAINS), u64::MAX, 4, || 8),
+            1
+        );
+        assert_eq!(
+            threads_for((SPLIT_MIN_GRAINS, SPLIT_MIN_GRAINS), 199, 4, || 8),
+            1
+        );
+        assert_eq!(
+            threads_for((SPLIT_MIN_GRAINS, SPLIT_MIN_GRAINS), 200, 4, || 8),
+            4
+        );
+        assert_eq!(threads_for((2_000_000, SPLIT_MIN_GRAINS), 1, 2, || 8), 2);
+        assert_eq!(threads_for((2_000_000, SPLIT_MIN_GRAINS), 1, 0, || 8), 1);
+        // The AVX-512 kernel's own minimum.
+        assert_eq!(
+            threads_for((39_999, SPLIT_MIN_GRAINS_AVX512), 10_000, 2, || 2),
+            1
+        );
+        assert_eq!(
+            threads_for((40_000, SPLIT_MIN_GRAINS_AVX512), 10_000, 2, || 2),
+            2
+        );
+        // No more threads than CPUs, asked only past the thresholds.
+        assert_eq!(
+            threads_for((10, SPLIT_MIN_GRAINS), 1, 4, || unreachable!()),
+            1
+        );
+        assert_eq!(threads_for((2_000_000, SPLIT_MIN_GRAINS), 1, 4, || 2), 2);
     }
 
     #[test]
