@@ -77,8 +77,9 @@ for sys in n38:38:0 n1000:1000:1; do
 done
 echo
 # A long single chain splits its grains over the threads (N ≥ 10⁴:
-# crates/chain-sim/src/integrator/velocity_verlet/split.rs): N = 10⁴ for
-# 5 ms and N = 10⁵ for 0.5 ms, every grain kicked ±v0, sampled every
+# crates/chain-sim/src/integrator/velocity_verlet/split.rs; 4·10⁴ on
+# avx512): N = 10⁴ for 5 ms, 4·10⁴ for 1.25 ms and N = 10⁵ for
+# 0.5 ms, every grain kicked ±v0, sampled every
 # 10 µs, the whole process on 1 thread and on every CPU (`--threads`),
 # every kernel, against the C loop (one thread) with the fastest kernel's
 # dt and steps; BENCH_ROUNDS rounds, the medians, `T:1` the median of the
@@ -92,7 +93,7 @@ for k in $kernels; do head+="$(printf ' %9s %9s' "$k/1" "$k/$T")"; done
 head+="$(printf ' %9s' "C")"
 for k in $kernels; do head+="$(printf ' %7s %7s %5s' "C/$k/1" "C/$k/$T" "$T:1")"; done
 echo "$head"
-for sys in 10000:5000 100000:500; do
+for sys in 10000:5000 40000:1250 100000:500; do
   IFS=: read -r n t_end <<<"$sys"
   long_kicks=$(awk -v n="$n" -v v="$v0" 'BEGIN { for (i = 1; i <= n; i++) printf "%s{\"grain\": %d, \"v_mm_per_us\": %s%s}", (i > 1 ? "," : ""), i, (i % 2 ? "" : "-"), v }')
   cat > "$out/long.json" <<JSON
@@ -269,7 +270,7 @@ fi
 echo "kernel alone (no output):"
 cargo bench -q -p chain-sim --bench kernel 2>/dev/null | sed 's/^/  /'
 echo "a long single chain alone, 1 thread and $T, 3 rounds alternating (ns per grain-step):"
-for n in 10000 100000; do
+for n in 10000 40000 100000; do
   cargo bench -q -p chain-sim --bench kernel -- split "$n" "$T" 2>/dev/null | sed 's/^/  /'
 done
 rm -f "$out"/*.parquet
