@@ -87,6 +87,23 @@ echo
 R=${BENCH_ROUNDS:-3}
 T=$(nproc)
 median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
+# The row of medians under the label $1 of what a section's rounds put in
+# `col`: ns per kernel and thread count, the C loop's, the ratios to it
+# and the speed-ups.
+median_row() {
+  med() { printf '%s\n' ${col[$1]} | median; }
+  local row k t
+  row="$(printf '%-22s' "$1")"
+  for k in $kernels; do
+    for t in 1 "$T"; do row+="$(printf ' %9s' "$(med "$k/$t")")"; done
+  done
+  row+="$(printf ' %9s' "$(med c)")"
+  for k in $kernels; do
+    for t in 1 "$T"; do row+="$(printf ' %7.2f' "$(med "C/$k/$t")")"; done
+    row+="$(printf ' %5.2f' "$(med "up/$k")")"
+  done
+  echo "$row"
+}
 echo "a long single chain (ns per grain-step, whole process; 1 and $T threads; $R rounds, medians):"
 head="$(printf '%-22s' system)"
 for k in $kernels; do head+="$(printf ' %9s %9s' "$k/1" "$k/$T")"; done
@@ -119,17 +136,7 @@ JSON
       col[up/$k]+="$(echo "${ns[$k/1]} / ${ns[$k/$T]}" | bc -l) "
     done
   done
-  med() { printf '%s\n' ${col[$1]} | median; }
-  row="$(printf '%-22s' "N=$n all kicked ±v0")"
-  for k in $kernels; do
-    for t in 1 "$T"; do row+="$(printf ' %9s' "$(med "$k/$t")")"; done
-  done
-  row+="$(printf ' %9s' "$(med c)")"
-  for k in $kernels; do
-    for t in 1 "$T"; do row+="$(printf ' %7.2f' "$(med "C/$k/$t")")"; done
-    row+="$(printf ' %5.2f' "$(med "up/$k")")"
-  done
-  echo "$row"
+  median_row "N=$n all kicked ±v0"
   unset col
 done
 rm -f "$out/long.json"
@@ -185,17 +192,7 @@ for sys in n38:38:0:50000 n1000:1000:1:5000; do
     done
     echo "$row  load $(cut -d' ' -f1 /proc/loadavg)"
   done
-  med() { printf '%s\n' ${col[$1]} | median; }
-  row="$(printf '%-22s' "N=$n × $K, median")"
-  for k in $kernels; do
-    for t in 1 "$T"; do row+="$(printf ' %9s' "$(med "$k/$t")")"; done
-  done
-  row+="$(printf ' %9s' "$(med c)")"
-  for k in $kernels; do
-    for t in 1 "$T"; do row+="$(printf ' %7.2f' "$(med "C/$k/$t")")"; done
-    row+="$(printf ' %5.2f' "$(med "up/$k")")"
-  done
-  echo "$row"
+  median_row "N=$n × $K, median"
   unset col
 done
 done
