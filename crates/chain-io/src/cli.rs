@@ -45,6 +45,13 @@ pub trait Failure: std::fmt::Display {
     fn is_usage(&self) -> bool {
         false
     }
+
+    /// For a command-line mistake ([`Failure::is_usage`]), the command
+    /// whose `--help` explains it, when that is not the tool's own (a
+    /// tool that passes part of its command line on to another's parser).
+    fn see(&self) -> Option<&'static str> {
+        None
+    }
 }
 
 impl Failure for Error {
@@ -95,7 +102,10 @@ pub fn exit<T: Success, E: Failure>(tool: &str, result: std::result::Result<T, E
         Ok(done) => ExitCode::from(done.code()),
         // `| head` closed the pipe: the reader has what it wanted.
         Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
-        Err(e) if e.is_usage() => usage(tool, &e.to_string()),
+        Err(e) if e.is_usage() => match e.see() {
+            Some(command) => usage_seeing(tool, &e.to_string(), command),
+            None => usage(tool, &e.to_string()),
+        },
         Err(e) => fail(tool, &e),
     }
 }
@@ -125,12 +135,18 @@ pub fn try_parse<C: clap::Parser>(tool: &str) -> std::result::Result<C, ExitCode
 /// Prints `TOOL: error: MESSAGE (see TOOL --help)` and returns
 /// [`EXIT_USAGE`].
 pub fn usage(tool: &str, message: &str) -> ExitCode {
+    usage_seeing(tool, message, tool)
+}
+
+/// Prints `TOOL: error: MESSAGE (see COMMAND --help)` and returns
+/// [`EXIT_USAGE`].
+pub fn usage_seeing(tool: &str, message: &str, command: &str) -> ExitCode {
     eprintln!(
         "{}",
         line(
             &format!("{tool}: error: "),
             message,
-            &format!(" (see {tool} --help)")
+            &format!(" (see {command} --help)")
         )
     );
     ExitCode::from(EXIT_USAGE)

@@ -31,8 +31,8 @@ pub enum SimError {
     #[error("{0}")]
     Usage(String),
     /// A mistake in `run --analyze`'s analyses or their options, which
-    /// clap hands over unparsed: exit status 2 and a pointer to `--help`,
-    /// as clap's own refusals.
+    /// clap hands over unparsed: exit status 2 and a pointer to
+    /// `chain-analyze many --help`, as clap's own refusals point to theirs.
     #[error("--analyze: {0}")]
     Analyses(String),
 }
@@ -44,6 +44,11 @@ impl chain_io::cli::Failure for SimError {
 
     fn is_usage(&self) -> bool {
         matches!(self, SimError::Analyses(_))
+    }
+
+    /// `--analyze`'s options are `chain-analyze many`'s.
+    fn see(&self) -> Option<&'static str> {
+        matches!(self, SimError::Analyses(_)).then_some("chain-analyze many")
     }
 }
 

@@ -543,12 +543,16 @@ fn analyze_refusals_are_one_line_and_leave_nothing() {
         (
             &["--analyze", "--vmax", "v.parquet", "--bogus"],
             2,
-            &["--analyze:", "--bogus"],
+            &["--analyze:", "--bogus", "(see chain-analyze many --help)"],
         ),
         (
             &["--analyze", "--spectrum", "s.parquet"],
             2,
-            &["--analyze:", "--spectrum-grain"],
+            &[
+                "--analyze:",
+                "--spectrum-grain",
+                "(see chain-analyze many --help)",
+            ],
         ),
         (
             &[
