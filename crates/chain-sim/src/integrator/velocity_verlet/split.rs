@@ -51,9 +51,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 pub const SPLIT_MIN_GRAINS: usize = 10_000;
 
 /// The fewest grains a chain splits its grains over threads at with the
-/// AVX-512 kernel, whose step is two to three times shorter: at 10⁴ grains
-/// two threads were no faster than one there, at 4·10⁴ 1.5–1.7× (kernel
-/// alone, docs/benchmarks.md).
+/// AVX-512 kernel, whose step is two to three times shorter: on the AMD
+/// Zen 5 host of docs/benchmarks.md two threads were no faster than one at
+/// 10⁴ grains, and 1.0–1.7× faster at 4·10⁴ (kernel alone, over two runs).
 pub const SPLIT_MIN_GRAINS_AVX512: usize = 40_000;
 
 /// The fewest grain-steps a block splits at: below it, starting the
