@@ -80,12 +80,10 @@ pub(super) unsafe fn block_avx2_split(k: &mut Block<'_>, steps: u64, threads: us
         dt: k.dt,
         floor: k.floor,
     };
-    let impulses = split::on_threads(k.lanes, threads, |_, range, turn| {
-        // Each thread its own copy (see `avx512::block_avx512_split`).
-        let own = parts.clone();
+    let impulses = split::on_threads(k.lanes, threads, &parts, |own, _, range, turn| {
         // SAFETY: AVX2 and FMA are present (this function's contract); the
         // threads keep to the ranges of `split::ranges`.
-        unsafe { range_avx2(&own, range, turn, steps) }
+        unsafe { range_avx2(own, range, turn, steps) }
     });
     for (left, right) in impulses {
         k.impulse[0] += left.unwrap_or(0.0);

@@ -106,14 +106,10 @@ pub(super) unsafe fn block_avx512_split(k: &mut Block<'_>, steps: u64, threads: 
         ],
         gravity: k.gravity.map(|(full, half)| [half.as_ptr(), full.as_ptr()]),
     };
-    let impulses = split::on_threads(k.lanes, threads, |t, range, _| {
-        // Each thread its own copy: the caller's stack line that holds
-        // `parts` is written by the caller as it runs, and a thread that
-        // read its fields there would wait for that line each sweep.
-        let own = parts.clone();
+    let impulses = split::on_threads(k.lanes, threads, &parts, |own, t, range, _| {
         // SAFETY: AVX-512F is present (this function's contract); the
         // threads keep to the ranges of `split::ranges`.
-        unsafe { range_avx512(&own, t, range, steps) }
+        unsafe { range_avx512(own, t, range, steps) }
     });
     let right_lane = k.n % 8;
     for (left, right) in impulses {

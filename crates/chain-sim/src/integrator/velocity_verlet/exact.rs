@@ -83,18 +83,16 @@ fn split_with(k: &mut Block<'_>, steps: u64, threads: usize, avx2: bool) {
         right: k.n + 1,
         impulse: k.impulse,
     };
-    let impulses = split::on_threads(k.lanes, threads, |_, range, turn| {
-        // Each thread its own copy (see `avx512::block_avx512_split`).
-        let own = parts.clone();
+    let impulses = split::on_threads(k.lanes, threads, &parts, |own, _, range, turn| {
         // SAFETY (both): the threads keep to the ranges of
         // `split::ranges`, as `range_exact` asks; AVX2 is present where
         // `avx2` says so (the caller checked).
         #[cfg(target_arch = "x86_64")]
         if avx2 {
-            return unsafe { range_exact_avx2(&own, range, turn, steps) };
+            return unsafe { range_exact_avx2(own, range, turn, steps) };
         }
         let _ = avx2;
-        unsafe { range_exact(&own, range, turn, steps) }
+        unsafe { range_exact(own, range, turn, steps) }
     });
     for (left, right) in impulses {
         if let Some(left) = left {

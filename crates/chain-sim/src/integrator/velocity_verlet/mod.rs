@@ -49,11 +49,11 @@
 //! bit (every operation commutes with scaling by powers of two).
 //!
 //! A chain of at least [`split::SPLIT_MIN_GRAINS`] grains (4·10⁴ on the
-//! AVX-512 kernel) splits its grains over threads ([`VelocityVerlet::advance_on`], [`split`]): each
-//! kernel runs its own passes over each thread's range of whole vectors,
-//! the threads in step every pass, so every contact and grain sees the
-//! same operations whatever the threads and the state is the same bit for
-//! bit.
+//! AVX-512 kernel) splits its grains over threads
+//! ([`VelocityVerlet::advance_on`], [`split`]): each kernel runs its own
+//! passes over each thread's range of whole vectors, the threads in step
+//! every pass, so every contact and grain sees the same operations
+//! whatever the threads and the state is the same bit for bit.
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;

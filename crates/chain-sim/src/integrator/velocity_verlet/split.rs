@@ -22,10 +22,7 @@
 //! A thread waits for its two neighbours alone (`LockStep`, or the edge
 //! lines of the AVX-512 kernel), not for every thread: a range touches
 //! nothing of any other. What the threads read of the block's parameters
-//! they read from a copy of their own: the caller's stack, where the
-//! parameters are built, is written as it runs, and a thread that read
-//! them there would wait for that cache line every pass (it halved the
-//! speed of the AVX-512 kernel's second thread).
+//! they read from a copy of their own (`on_threads` says why).
 //!
 //! Every contact and grain sees the same operations in the same order
 //! whatever the threads (the kernels' arithmetic is lane by lane; a force
@@ -212,27 +209,33 @@ impl<T> SharedPtr<T> {
     }
 }
 
-/// Runs `body(thread, its range, its turn)` on each range of
-/// [`ranges`]`(lanes, threads)`, the first on the calling thread, and
-/// returns what each returned, in range order.
-pub(super) fn on_threads<R: Send>(
+/// Runs `body(its copy of parts, thread, its range, its turn)` on each
+/// range of [`ranges`]`(lanes, threads)`, the first on the calling thread,
+/// and returns what each returned, in range order. Each thread gets a copy
+/// of `parts` of its own: the caller's stack, where the parts are built,
+/// is written as it runs, and a thread that read them there would wait
+/// for that cache line every pass (it halved the speed of the AVX-512
+/// kernel's second thread).
+pub(super) fn on_threads<P: Clone + Sync, R: Send>(
     lanes: usize,
     threads: usize,
-    body: impl Fn(usize, Range<usize>, Turn<'_>) -> R + Sync,
+    parts: &P,
+    body: impl Fn(&P, usize, Range<usize>, Turn<'_>) -> R + Sync,
 ) -> Vec<R> {
     let ranges = ranges(lanes, threads);
     let step = LockStep::new(ranges.len());
     let (body, step) = (&body, &step);
+    let run = move |t: usize, r: Range<usize>| body(&parts.clone(), t, r, step.thread(t));
     std::thread::scope(|scope| {
         let others: Vec<_> = ranges[1..]
             .iter()
             .enumerate()
             .map(|(t, r)| {
                 let r = r.clone();
-                scope.spawn(move || body(t + 1, r, step.thread(t + 1)))
+                scope.spawn(move || run(t + 1, r))
             })
             .collect();
-        let mut out = vec![body(0, ranges[0].clone(), step.thread(0))];
+        let mut out = vec![run(0, ranges[0].clone())];
         out.extend(
             others
                 .into_iter()
@@ -376,7 +379,7 @@ mod tests {
         // early would show a neighbour a pass behind.
         let threads = 4;
         let cells: Vec<AtomicU64> = (0..threads).map(|_| AtomicU64::new(0)).collect();
-        let out = on_threads(8 * threads, threads, |t, _, mut turn| {
+        let out = on_threads(8 * threads, threads, &(), |_, t, _, mut turn| {
             let mut ok = true;
             for pass in 1..=2000u64 {
                 cells[t].store(pass, Ordering::Relaxed);
